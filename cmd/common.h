@@ -1,0 +1,32 @@
+// lensmap CLI — what every subcommand shares: registration, error reporting, exit codes.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <string>
+#include <string_view>
+
+namespace lensmap::cli {
+
+// Exit codes, the same for every subcommand.
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailure = 1;  // bad input data, failed check, I/O error
+inline constexpr int kExitUsage = 2;    // bad command line
+
+// A subcommand's setup declares its options on `app` (a fresh subcommand) and returns the
+// function that runs it once the command line is parsed; that function returns the exit code.
+using Runner = std::function<int()>;
+
+Runner setup_trace(CLI::App& sub);
+Runner setup_stability(CLI::App& sub);
+
+// Prints `lensmap ERROR: <command> : <message>` on stderr and returns kExitFailure.
+int fail(std::string_view command, std::string_view message);
+// Prints `lensmap WARNING: <command> : <message>` on stderr.
+void warn(std::string_view command, std::string_view message);
+
+// True when stderr is a terminal (progress bars only then).
+bool stderr_is_terminal();
+
+}  // namespace lensmap::cli

@@ -1,0 +1,54 @@
+// lensmap — one executable, one subcommand per file pair in cmd/. main only wires them.
+#include <iostream>
+#include <map>
+
+#include "common.h"
+
+namespace {
+
+struct Entry {
+  const char* name;
+  const char* description;
+  lensmap::cli::Runner (*setup)(CLI::App&);
+};
+
+constexpr Entry kSubcommands[] = {
+    {"trace", "Trace raw rays (JSON Lines) through a lens with any model", lensmap::cli::setup_trace},
+    {"stability", "Sweep stiff and extreme cases; check every model for NaN and error bounds",
+     lensmap::cli::setup_stability},
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"lensmap: refraction through glass as cheap as a reflection lookup"};
+  app.set_version_flag("--version", std::string("lensmap ") + LENSMAP_VERSION);
+  app.require_subcommand(1);
+  std::map<const CLI::App*, lensmap::cli::Runner> runners;
+  for (const Entry& e : kSubcommands) {
+    CLI::App* sub = app.add_subcommand(e.name, e.description);
+    runners[sub] = e.setup(*sub);
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return lensmap::cli::kExitUsage;
+  }
+  for (const auto& [sub, run] : runners) {
+    if (sub->parsed()) {
+      try {
+        return run();
+      } catch (const std::exception& e) {
+        return lensmap::cli::fail(sub->get_name(), std::string("internal error: ") + e.what());
+      }
+    }
+  }
+  return lensmap::cli::kExitUsage;
+}

@@ -1,0 +1,19 @@
+# One GoogleTest binary for every unit, property and CLI test, registered with CTest.
+file(GLOB LENSMAP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(lensmap_tests ${LENSMAP_TEST_SOURCES})
+target_link_libraries(lensmap_tests PRIVATE lensmap_lib GTest::gtest GTest::gtest_main
+  nlohmann_json::nlohmann_json PkgConfig::OIIO)
+target_compile_definitions(lensmap_tests PRIVATE LENSMAP_EXE="$<TARGET_FILE:lensmap>"
+  LENSMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(lensmap_tests lensmap)
+include(GoogleTest)
+gtest_discover_tests(lensmap_tests DISCOVERY_TIMEOUT 60
+  PROPERTIES ENVIRONMENT "LENSMAP_TEST_TMP=${CMAKE_CURRENT_BINARY_DIR}/tmp")
+
+# Plain CLI checks on usage and exit codes.
+add_test(NAME cli.help COMMAND lensmap --help)
+set_tests_properties(cli.help PROPERTIES PASS_REGULAR_EXPRESSION "trace.*stability")
+add_test(NAME cli.unknown_subcommand COMMAND lensmap frobnicate)
+set_tests_properties(cli.unknown_subcommand PROPERTIES WILL_FAIL TRUE)
+add_test(NAME cli.version COMMAND lensmap --version)
+set_tests_properties(cli.version PROPERTIES PASS_REGULAR_EXPRESSION "lensmap ${PROJECT_VERSION}")
