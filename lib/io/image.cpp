@@ -1,0 +1,505 @@
+// lensmap — image and colour I/O through OpenImageIO and OpenColorIO.
+#include "io/image.h"
+
+#include <OpenColorIO/OpenColorIO.h>
+#include <OpenImageIO/imageio.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cctype>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <system_error>
+#include <tuple>
+
+namespace lensmap::io {
+
+namespace fs = std::filesystem;
+namespace OCIO = OCIO_NAMESPACE;
+
+namespace {
+
+std::string Quote(std::string_view path) { return "'" + std::string(path) + "'"; }
+
+// OIIO messages may span lines and end with a newline: make them one clean line.
+std::string OneLine(std::string text) {
+  std::replace(text.begin(), text.end(), '\n', ' ');
+  while (!text.empty() && (text.back() == ' ' || text.back() == '\t')) text.pop_back();
+  return text;
+}
+
+PixelType FromTypeDesc(OIIO::TypeDesc type) {
+  switch (type.basetype) {
+    case OIIO::TypeDesc::UINT8:
+      return PixelType::kUint8;
+    case OIIO::TypeDesc::UINT16:
+      return PixelType::kUint16;
+    case OIIO::TypeDesc::UINT32:
+      return PixelType::kUint32;
+    case OIIO::TypeDesc::HALF:
+      return PixelType::kHalf;
+    case OIIO::TypeDesc::FLOAT:
+      return PixelType::kFloat;
+    case OIIO::TypeDesc::DOUBLE:
+      return PixelType::kDouble;
+    default:
+      return PixelType::kUnknown;
+  }
+}
+
+OIIO::TypeDesc ToTypeDesc(PixelType type) {
+  switch (type) {
+    case PixelType::kUint8:
+      return OIIO::TypeDesc::UINT8;
+    case PixelType::kUint16:
+      return OIIO::TypeDesc::UINT16;
+    case PixelType::kUint32:
+      return OIIO::TypeDesc::UINT32;
+    case PixelType::kHalf:
+      return OIIO::TypeDesc::HALF;
+    case PixelType::kDouble:
+      return OIIO::TypeDesc::DOUBLE;
+    case PixelType::kFloat:
+    case PixelType::kUnknown:
+      break;
+  }
+  return OIIO::TypeDesc::FLOAT;
+}
+
+bool SaysLinear(std::string_view color_space) {
+  std::string s(color_space);
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
+  return s == "linear" || s == "scene_linear" || s.rfind("lin_", 0) == 0 ||
+         s.find("linear rec.709") != std::string::npos;
+}
+
+// Loaded OCIO processors, keyed by (config path, from, to); OCIO objects are thread-safe once
+// built, the cache is guarded by a mutex.
+Expected<OCIO::ConstCPUProcessorRcPtr> GetProcessor(const std::string& config_path,
+                                                    std::string_view from, std::string_view to) {
+  static std::mutex mutex;
+  static std::map<std::tuple<std::string, std::string, std::string>, OCIO::ConstCPUProcessorRcPtr>
+      cache;
+  std::lock_guard<std::mutex> lock(mutex);
+  auto key = std::make_tuple(config_path, std::string(from), std::string(to));
+  if (auto it = cache.find(key); it != cache.end()) return it->second;
+  try {
+    OCIO::ConstConfigRcPtr config = OCIO::Config::CreateFromFile(config_path.c_str());
+    for (std::string_view name : {from, to}) {
+      if (!config->getColorSpace(std::string(name).c_str())) {
+        return Error{"OpenColorIO config " + Quote(config_path) + " has no colour space or role '" +
+                     std::string(name) + "'"};
+      }
+    }
+    OCIO::ConstCPUProcessorRcPtr cpu =
+        config->getProcessor(std::string(from).c_str(), std::string(to).c_str())
+            ->getDefaultCPUProcessor();
+    cache[key] = cpu;
+    return cpu;
+  } catch (const std::exception& e) {
+    return Error{"cannot load OpenColorIO config " + Quote(config_path) + ": " +
+                 OneLine(e.what())};
+  }
+}
+
+// Indices of the channels that carry colour: up to three non-alpha channels.
+std::vector<int> ColorChannels(const Image& image) {
+  std::vector<int> result;
+  for (int c = 0; c < image.channels && result.size() < 3; ++c) {
+    if (c != image.alpha_channel) result.push_back(c);
+  }
+  if (result.size() == 2) result.resize(1);  // e.g. Y + depth: treat the first as grey
+  return result;
+}
+
+bool CopyableMetadata(std::string_view key) {
+  static constexpr std::string_view kKeys[] = {
+      "Artist",  "Copyright", "DocumentName", "ImageDescription", "Keywords",
+      "owner",   "comments",  "HostComputer", "DateTime",
+  };
+  for (std::string_view k : kKeys) {
+    if (key == k) return true;
+  }
+  return key.rfind("lensmap:", 0) == 0;
+}
+
+// A temporary file name in the folder of `path`, keeping its extension.
+std::string TempPathFor(const fs::path& path) {
+  static std::atomic<unsigned> counter{0};
+  fs::path dir = path.parent_path();
+  std::string name = "." + path.stem().string() + ".lensmap-tmp-" + std::to_string(getpid()) +
+                     "-" + std::to_string(counter++) + path.extension().string();
+  return (dir / name).string();
+}
+
+void RemoveQuietly(const std::string& path) {
+  std::error_code ec;
+  fs::remove(path, ec);
+}
+
+// Writes `image` (for final destination `path`) to a fresh temporary file; returns its name.
+Expected<std::string> WriteTemporary(const std::string& path, const Image& image,
+                                     const WriteOptions& options) {
+  const std::string what = "cannot write " + Quote(path) + ": ";
+  if (image.width <= 0 || image.height <= 0 || image.channels <= 0 ||
+      image.pixels.size() !=
+          static_cast<std::size_t>(image.width) * image.height * image.channels) {
+    return Error{what + "the image is empty or its pixel buffer does not match " +
+                 std::to_string(image.width) + "x" + std::to_string(image.height) + "x" +
+                 std::to_string(image.channels)};
+  }
+  fs::path p(path);
+  fs::path dir = p.parent_path().empty() ? fs::path(".") : p.parent_path();
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) {
+    return Error{what + "folder " + Quote(dir.string()) + " does not exist"};
+  }
+  if (fs::is_directory(p, ec)) return Error{what + "it is a folder"};
+
+  std::unique_ptr<OIIO::ImageOutput> out = OIIO::ImageOutput::create(path);
+  if (!out) {
+    OIIO::geterror();  // clear
+    return Error{what + "no image format is known for the extension '" + p.extension().string() +
+                 "' (use .exr, .hdr, .png, .tif, .jpg...)"};
+  }
+  const std::string format = out->format_name();
+  const bool has_alpha = image.alpha_channel >= 0 || image.channels == 2 || image.channels == 4;
+  if (has_alpha && !out->supports("alpha")) {
+    return Error{what + "the " + format + " format cannot store the alpha channel of this " +
+                 std::to_string(image.channels) + "-channel image (use .exr, .png or .tif)"};
+  }
+  if (image.channels > 4 && !out->supports("nchannels")) {
+    return Error{what + "the " + format + " format cannot store " +
+                 std::to_string(image.channels) + " channels (use .exr or .tif)"};
+  }
+
+  // Describe the file.
+  PixelType wanted =
+      options.pixel_type == PixelType::kUnknown ? image.source_type : options.pixel_type;
+  if (wanted == PixelType::kUnknown) wanted = PixelType::kFloat;
+  OIIO::ImageSpec spec(image.width, image.height, image.channels, ToTypeDesc(wanted));
+  if (static_cast<int>(image.channel_names.size()) == image.channels) {
+    spec.channelnames = image.channel_names;
+  }
+  spec.alpha_channel = image.alpha_channel;
+  if (has_alpha) spec.attribute("oiio:UnassociatedAlpha", 1);  // alpha is written as stored
+  for (const auto& [key, value] : image.metadata) {
+    if (CopyableMetadata(key)) spec.attribute(key, value);
+  }
+  spec.attribute("Software", std::string("lensmap ") + LENSMAP_VERSION);
+  std::string texture_format;
+  if (options.envmap == EnvmapKind::kLatLong) {
+    texture_format = "LatLong Environment";
+  } else if (options.envmap == EnvmapKind::kCube) {
+    texture_format = "CubeFace Environment";
+  } else {
+    std::string tf = image.meta("textureformat");
+    if (tf == "LatLong Environment" || tf == "CubeFace Environment") texture_format = tf;
+  }
+  if (!texture_format.empty()) spec.attribute("textureformat", texture_format);
+  if (!options.compression.empty()) spec.attribute("compression", options.compression);
+
+  // Open the temporary; the writer may change the pixel type to one its format supports.
+  const std::string temp = TempPathFor(p);
+  if (!out->open(temp, spec)) {
+    std::string msg = OneLine(out->geterror());
+    out.reset();
+    RemoveQuietly(temp);
+    return Error{what + "the " + format + " writer refused the image (" +
+                 std::to_string(image.width) + "x" + std::to_string(image.height) + ", " +
+                 std::to_string(image.channels) + " channels): " + msg};
+  }
+  const PixelType actual = FromTypeDesc(out->spec().format);
+  const Image* data = &image;
+  Image encoded;
+  if (IsSrgbEncodedType(actual) && options.encode_srgb) {
+    encoded = image;
+    Status converted = ConvertColor(encoded, "linear", "sRGB", options.ocio_config);
+    if (!converted) {
+      out.reset();
+      RemoveQuietly(temp);
+      return Error{what + converted.error().message};
+    }
+    data = &encoded;
+  }
+  bool ok = out->write_image(OIIO::TypeFloat, data->pixels.data());
+  ok = out->close() && ok;
+  std::string msg = ok ? "" : OneLine(out->geterror());
+  out.reset();
+  if (!ok) {
+    RemoveQuietly(temp);
+    return Error{what + msg};
+  }
+  return temp;
+}
+
+Status RenameInto(const std::string& temp, const std::string& path) {
+  std::error_code ec;
+  fs::rename(temp, path, ec);
+  if (ec) {
+    RemoveQuietly(temp);
+    return Error{"cannot write " + Quote(path) + ": renaming the temporary file failed: " +
+                 ec.message()};
+  }
+  return ok_status();
+}
+
+}  // namespace
+
+std::string_view PixelTypeName(PixelType type) {
+  switch (type) {
+    case PixelType::kUint8:
+      return "uint8";
+    case PixelType::kUint16:
+      return "uint16";
+    case PixelType::kUint32:
+      return "uint32";
+    case PixelType::kHalf:
+      return "half";
+    case PixelType::kFloat:
+      return "float";
+    case PixelType::kDouble:
+      return "double";
+    case PixelType::kUnknown:
+      break;
+  }
+  return "unknown";
+}
+
+bool IsSrgbEncodedType(PixelType type) {
+  return type == PixelType::kUint8 || type == PixelType::kUint16;
+}
+
+std::string Image::meta(std::string_view key) const {
+  for (const auto& [k, v] : metadata) {
+    if (k == key) return v;
+  }
+  return {};
+}
+
+void Image::set_meta(std::string_view key, std::string_view value) {
+  for (auto& [k, v] : metadata) {
+    if (k == key) {
+      v = value;
+      return;
+    }
+  }
+  metadata.emplace_back(std::string(key), std::string(value));
+}
+
+Image MakeImage(int width, int height, int channels) {
+  Image image;
+  image.width = width;
+  image.height = height;
+  image.channels = channels;
+  image.pixels.assign(static_cast<std::size_t>(width) * height * channels, 0.0f);
+  static const char* kNames[] = {"R", "G", "B", "A"};
+  if (channels == 1) {
+    image.channel_names = {"Y"};
+  } else if (channels == 2) {
+    image.channel_names = {"Y", "A"};
+    image.alpha_channel = 1;
+  } else {
+    for (int c = 0; c < channels; ++c) {
+      image.channel_names.push_back(c < 4 ? kNames[c] : "c" + std::to_string(c));
+    }
+    if (channels >= 4) image.alpha_channel = 3;
+  }
+  return image;
+}
+
+Expected<std::string> FindOcioConfig(std::string_view explicit_path) {
+  std::string path;
+  std::string origin;
+  if (!explicit_path.empty()) {
+    path = explicit_path;
+    origin = "given";
+  } else if (const char* env = std::getenv("OCIO"); env && *env) {
+    path = env;
+    origin = "named by the OCIO environment variable";
+  } else if (const char* data = std::getenv("LENSMAP_DATA_DIR"); data && *data) {
+    path = (fs::path(data) / "ocio" / "config.ocio").string();
+    origin = "under LENSMAP_DATA_DIR";
+  } else {
+    path = (fs::path(LENSMAP_DATA_DIR) / "ocio" / "config.ocio").string();
+    origin = "shipped with lensmap";
+  }
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) {
+    return Error{"OpenColorIO config " + Quote(path) + " (" + origin + ") does not exist"};
+  }
+  return path;
+}
+
+Status ConvertColor(Image& image, std::string_view from, std::string_view to,
+                    std::string_view ocio_config) {
+  Expected<std::string> config = FindOcioConfig(ocio_config);
+  if (!config) return config.error();
+  Expected<OCIO::ConstCPUProcessorRcPtr> processor = GetProcessor(*config, from, to);
+  if (!processor) return processor.error();
+  const std::vector<int> color = ColorChannels(image);
+  if (color.empty()) return ok_status();
+  const std::size_t n = static_cast<std::size_t>(image.width) * image.height;
+  const std::size_t nc = static_cast<std::size_t>(image.channels);
+  // Gather the colour channels into packed RGB (grey as R = G = B), convert, scatter back.
+  std::vector<float> rgb(n * 3);
+  for (std::size_t i = 0; i < n; ++i) {
+    const float* px = image.pixels.data() + i * nc;
+    for (int k = 0; k < 3; ++k) rgb[i * 3 + k] = px[color[color.size() == 3 ? k : 0]];
+  }
+  try {
+    OCIO::PackedImageDesc desc(rgb.data(), static_cast<long>(n), 1, 3);
+    (*processor)->apply(desc);
+  } catch (const std::exception& e) {
+    return Error{"OpenColorIO conversion from '" + std::string(from) + "' to '" +
+                 std::string(to) + "' failed: " + OneLine(e.what())};
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    float* px = image.pixels.data() + i * nc;
+    for (std::size_t k = 0; k < color.size(); ++k) px[color[k]] = rgb[i * 3 + k];
+  }
+  return ok_status();
+}
+
+namespace {
+
+// Reads the current subimage of an open input into an Image.
+Expected<Image> ReadCurrent(OIIO::ImageInput& in, const std::string& path, int subimage,
+                            const ReadOptions& options) {
+  const std::string what = "cannot read " + Quote(path) + ": ";
+  const OIIO::ImageSpec& spec = in.spec();
+  if (spec.deep) return Error{what + "deep images are not supported"};
+  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0) {
+    return Error{what + "the image is empty"};
+  }
+  if (spec.depth > 1) return Error{what + "volume images are not supported"};
+  Image image;
+  image.width = spec.width;
+  image.height = spec.height;
+  image.channels = spec.nchannels;
+  image.channel_names = spec.channelnames;
+  image.channel_names.resize(spec.nchannels);
+  image.alpha_channel = spec.alpha_channel;
+  image.source_type = FromTypeDesc(spec.format);
+  image.source_format = in.format_name();
+  for (const OIIO::ParamValue& p : spec.extra_attribs) {
+    image.metadata.emplace_back(p.name().string(), p.get_string());
+  }
+  image.pixels.resize(static_cast<std::size_t>(image.width) * image.height * image.channels);
+  if (!in.read_image(subimage, 0, 0, spec.nchannels, OIIO::TypeFloat, image.pixels.data()) ||
+      in.has_error()) {
+    return Error{what + "corrupt or truncated image data (" + OneLine(in.geterror()) + ")"};
+  }
+  if (options.decode_srgb && IsSrgbEncodedType(image.source_type) &&
+      !SaysLinear(image.meta("oiio:ColorSpace"))) {
+    Status decoded = ConvertColor(image, "sRGB", "linear", options.ocio_config);
+    if (!decoded) return Error{what + decoded.error().message};
+    image.set_meta("oiio:ColorSpace", "Linear");
+  }
+  return image;
+}
+
+// The OIIO format that reads files with extension `ext` (".exr"), or "" when none does.
+std::string FormatForExtension(std::string ext) {
+  if (!ext.empty() && ext[0] == '.') ext.erase(0, 1);
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
+  if (ext.empty()) return {};
+  // "openexr:exr,sxr,mxr;tiff:tif,tiff,...;..."
+  const std::string list = OIIO::get_string_attribute("extension_list");
+  std::size_t pos = 0;
+  while (pos < list.size()) {
+    std::size_t end = list.find(';', pos);
+    if (end == std::string::npos) end = list.size();
+    const std::string entry = list.substr(pos, end - pos);
+    const std::size_t colon = entry.find(':');
+    if (colon != std::string::npos) {
+      const std::string exts = "," + entry.substr(colon + 1) + ",";
+      if (exts.find("," + ext + ",") != std::string::npos) return entry.substr(0, colon);
+    }
+    pos = end + 1;
+  }
+  return {};
+}
+
+// Opens `path` for reading with lensmap's settings, or explains why it cannot be.
+Expected<std::unique_ptr<OIIO::ImageInput>> OpenInput(const std::string& path) {
+  const std::string what = "cannot read " + Quote(path) + ": ";
+  std::error_code ec;
+  if (!fs::exists(path, ec)) return Error{what + "no such file"};
+  if (fs::is_directory(path, ec)) return Error{what + "it is a folder, not an image file"};
+  if (fs::file_size(path, ec) == 0) return Error{what + "the file is empty"};
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);  // keep alpha as stored, no premultiply
+  std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::open(path, &config);
+  if (!in) {
+    std::string msg = OneLine(OIIO::geterror());
+    // A reader for the extension exists: the file is damaged; otherwise the format is unknown.
+    std::string format = FormatForExtension(fs::path(path).extension().string());
+    if (format.empty()) {
+      return Error{what + "unsupported or unrecognised image format (" + msg + ")"};
+    }
+    return Error{what + "corrupt or not a valid " + format + " file (" + msg + ")"};
+  }
+  return in;
+}
+
+}  // namespace
+
+Expected<Image> ReadImage(const std::string& path, const ReadOptions& options) {
+  Expected<std::unique_ptr<OIIO::ImageInput>> in = OpenInput(path);
+  if (!in) return in.error();
+  if (options.subimage != 0 && !(*in)->seek_subimage(options.subimage, 0)) {
+    int count = 1;
+    while ((*in)->seek_subimage(count, 0)) ++count;
+    return Error{"cannot read " + Quote(path) + ": it has no subimage " +
+                 std::to_string(options.subimage) + " (it has " + std::to_string(count) + ")"};
+  }
+  return ReadCurrent(**in, path, options.subimage, options);
+}
+
+Expected<std::vector<Image>> ReadAllSubimages(const std::string& path,
+                                              const ReadOptions& options) {
+  Expected<std::unique_ptr<OIIO::ImageInput>> in = OpenInput(path);
+  if (!in) return in.error();
+  std::vector<Image> images;
+  for (int s = 0; s == 0 || (*in)->seek_subimage(s, 0); ++s) {
+    Expected<Image> image = ReadCurrent(**in, path, s, options);
+    if (!image) return image.error();
+    images.push_back(std::move(*image));
+  }
+  return images;
+}
+
+Status WriteImage(const std::string& path, const Image& image, const WriteOptions& options) {
+  Expected<std::string> temp = WriteTemporary(path, image, options);
+  if (!temp) return temp.error();
+  return RenameInto(*temp, path);
+}
+
+Status WriteImages(const std::vector<std::pair<std::string, const Image*>>& files,
+                   const WriteOptions& options) {
+  std::vector<std::string> temps;
+  for (const auto& [path, image] : files) {
+    Expected<std::string> temp = WriteTemporary(path, *image, options);
+    if (!temp) {
+      for (const std::string& t : temps) RemoveQuietly(t);
+      return temp.error();
+    }
+    temps.push_back(*temp);
+  }
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    Status renamed = RenameInto(temps[i], files[i].first);
+    if (!renamed) {
+      for (std::size_t j = i + 1; j < temps.size(); ++j) RemoveQuietly(temps[j]);
+      return renamed;
+    }
+  }
+  return ok_status();
+}
+
+}  // namespace lensmap::io

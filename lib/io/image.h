@@ -1,0 +1,123 @@
+// lensmap — image and colour I/O. The only module that includes OpenImageIO and OpenColorIO.
+//
+// Conventions:
+// - In memory every image is scene-linear float, interleaved (`channels` floats per pixel),
+//   row-major, row 0 at the top of the picture. Channel order and names are kept as in the file
+//   (alpha included); alpha is kept as stored (no premultiply or unpremultiply is done).
+// - 8-bit and 16-bit integer files are taken as sRGB-encoded: they are decoded to scene-linear
+//   on read and encoded back on write, through OpenColorIO and the config FindOcioConfig()
+//   locates (by default data/ocio/config.ocio, shipped with lensmap). Alpha and channels past
+//   the first three colour channels are never colour-converted. Float and half files (EXR, HDR,
+//   float TIFF) are taken as scene-linear and pass through unchanged, values above 1 included.
+// - Errors come back as lensmap::Error whose message names the file and the problem.
+#pragma once
+
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "core/expected.h"
+
+namespace lensmap::io {
+
+// Pixel data type of a file (what the file stores, not the in-memory type, always float).
+enum class PixelType { kUnknown, kUint8, kUint16, kUint32, kHalf, kFloat, kDouble };
+
+// "uint8", "uint16", "uint32", "half", "float", "double" or "unknown".
+std::string_view PixelTypeName(PixelType type);
+// True for the integer types that lensmap stores sRGB-encoded (uint8, uint16).
+bool IsSrgbEncodedType(PixelType type);
+
+// An image in memory. `pixels` holds width * height * channels floats.
+struct Image {
+  int width = 0;
+  int height = 0;
+  int channels = 0;
+  std::vector<float> pixels;
+  std::vector<std::string> channel_names;  // one per channel ("R", "G", "B", "A", ...)
+  int alpha_channel = -1;                  // index of the alpha channel, -1 if none
+  PixelType source_type = PixelType::kFloat;  // pixel type of the file it was read from
+  std::string source_format;  // OIIO format name of that file ("openexr", "png", ...), or ""
+  // Metadata as text: every attribute the reader reported (e.g. "textureformat" =
+  // "LatLong Environment", "oiio:ColorSpace", "Software", "DateTime").
+  std::vector<std::pair<std::string, std::string>> metadata;
+
+  float* pixel(int x, int y) {
+    return pixels.data() + (static_cast<std::size_t>(y) * width + x) * channels;
+  }
+  const float* pixel(int x, int y) const {
+    return pixels.data() + (static_cast<std::size_t>(y) * width + x) * channels;
+  }
+
+  // Value of a metadata key, or "" when absent.
+  std::string meta(std::string_view key) const;
+  // Sets (replaces) a metadata key.
+  void set_meta(std::string_view key, std::string_view value);
+};
+
+// Makes a zero-filled image with default channel names: 1 "Y", 2 "Y,A", 3 "R,G,B",
+// 4 "R,G,B,A" (alpha_channel 3), more: "R,G,B,A" then "c4", "c5"... The source_type is float.
+Image MakeImage(int width, int height, int channels);
+
+// Where the OpenColorIO config comes from, in order: `explicit_path` when not empty; the OCIO
+// environment variable when set and not empty; $LENSMAP_DATA_DIR/ocio/config.ocio when that
+// environment variable is set; the compile-time LENSMAP_DATA_DIR/ocio/config.ocio (the source
+// tree's data/). Error when the chosen file does not exist.
+Expected<std::string> FindOcioConfig(std::string_view explicit_path = {});
+
+// Colour conversion in place between the named colour spaces of an OCIO config (for lensmap's
+// config: "sRGB" and "linear"; names may be aliases or roles). Converts the colour channels
+// only: the first three non-alpha channels (RGB), or the single grey channel of a 1- or
+// 2-channel image. Error when the config cannot be loaded or a colour space is unknown.
+Status ConvertColor(Image& image, std::string_view from, std::string_view to,
+                    std::string_view ocio_config = {});
+
+struct ReadOptions {
+  int subimage = 0;           // which subimage (EXR part, TIFF directory...) to read
+  bool decode_srgb = true;    // decode 8/16-bit integer files from sRGB to scene-linear
+  std::string ocio_config;    // explicit OCIO config, see FindOcioConfig
+};
+
+// Reads one subimage (MIP level 0) of any format OpenImageIO reads. Integer files are decoded
+// from sRGB to scene-linear unless options.decode_srgb is false or the file's oiio:ColorSpace
+// says it is linear. Errors: the file does not exist, is not an image of a supported format,
+// is corrupt or truncated, is a deep image, or has no such subimage.
+Expected<Image> ReadImage(const std::string& path, const ReadOptions& options = {});
+
+// Reads every subimage of the file (MIP level 0 of each), in order.
+Expected<std::vector<Image>> ReadAllSubimages(const std::string& path,
+                                              const ReadOptions& options = {});
+
+// What an output file is, for its metadata.
+enum class EnvmapKind { kNone, kLatLong, kCube };
+
+struct WriteOptions {
+  // Pixel type in the file. kUnknown (auto): the image's source_type; the writer then picks the
+  // nearest type its format supports (an 8/16-bit image written as EXR becomes half; a float
+  // image written as PNG or JPEG becomes uint8).
+  PixelType pixel_type = PixelType::kUnknown;
+  bool encode_srgb = true;  // encode to sRGB when the file's pixel type is uint8/uint16
+  // EnvmapKind::kLatLong / kCube set the "textureformat" metadata to "LatLong Environment" /
+  // "CubeFace Environment", which OIIO 2.4 writes as OpenEXR's `envmap` attribute (latlong /
+  // cube) in EXR files. kNone keeps whatever textureformat the image's metadata has.
+  EnvmapKind envmap = EnvmapKind::kNone;
+  std::string compression;  // e.g. "zip", "piz", "dwaa"; empty = the format's default
+  std::string ocio_config;  // explicit OCIO config, see FindOcioConfig
+};
+
+// Writes an image to `path`, its format chosen from the extension. The data goes to a temporary
+// file in the same folder which is renamed to `path` only once complete: `path` is never left
+// half written, and on failure the temporary is removed and an existing `path` is untouched.
+// Keeps all channels and their names (error when the format cannot store them, e.g. alpha in
+// JPEG or 4 channels in HDR), values above 1 in float formats, and descriptive metadata
+// (Software, DateTime, Copyright, Artist, ImageDescription, textureformat, lensmap:*, ...);
+// format-specific metadata of the source file (compression, Exif, oiio:*) is not copied.
+Status WriteImage(const std::string& path, const Image& image, const WriteOptions& options = {});
+
+// Writes several images as one transaction: all go to temporaries first, then all are renamed.
+// When any write fails no file is renamed and every temporary is removed.
+Status WriteImages(const std::vector<std::pair<std::string, const Image*>>& files,
+                   const WriteOptions& options = {});
+
+}  // namespace lensmap::io
