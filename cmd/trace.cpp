@@ -1,0 +1,235 @@
+// lensmap trace — the optics on raw rays: JSON Lines in, JSON Lines out.
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "common.h"
+#include "optics/optics.h"
+
+namespace lensmap::cli {
+namespace {
+
+using nlohmann::json;
+using optics::Model;
+
+struct TraceOptions {
+  std::vector<double> lens;  // rho1, rho2, d, nu
+  std::string lens_file;
+  std::string model = "exact";
+  std::string precision = "double";
+  std::string rays = "-";
+  std::vector<double> axis;
+  std::vector<double> vertex;
+  double outside_index = 1.0;
+};
+
+struct LensSpec {
+  double rho1 = 0, rho2 = 0, d = 0, nu = 1.5;
+  std::vector<double> axis, vertex;
+};
+
+bool finite_all(const std::vector<double>& v) {
+  for (double x : v)
+    if (!std::isfinite(x)) return false;
+  return true;
+}
+
+// Reads the lens from a `lensmap fit` summary ({"lens": {...}}) or a bare lens object.
+bool read_lens_file(const std::string& path, LensSpec& spec, std::string& error) {
+  std::ifstream in(path);
+  if (!in) {
+    error = path + ": cannot open the lens file";
+    return false;
+  }
+  json j;
+  try {
+    j = json::parse(in);
+  } catch (const json::parse_error& e) {
+    error = path + ": not valid JSON: " + e.what();
+    return false;
+  }
+  const json* lens = j.contains("lens") ? &j["lens"] : &j;
+  auto num = [&](const char* key, double& out) {
+    if (!lens->contains(key) || !(*lens)[key].is_number()) {
+      error = path + ": lens." + key + ": expected a number";
+      return false;
+    }
+    out = (*lens)[key].get<double>();
+    return true;
+  };
+  if (!lens->is_object() || !num("rho1", spec.rho1) || !num("rho2", spec.rho2) ||
+      !num("d", spec.d) || !num("nu", spec.nu)) {
+    if (error.empty()) error = path + ": expected a lens object {rho1, rho2, d, nu}";
+    return false;
+  }
+  for (const char* key : {"axis", "vertex"}) {
+    if (!lens->contains(key)) continue;
+    const json& a = (*lens)[key];
+    std::vector<double>& dst = std::string(key) == "axis" ? spec.axis : spec.vertex;
+    if (!a.is_array() || a.size() != 3) {
+      error = path + ": lens." + key + ": expected an array of 3 numbers";
+      return false;
+    }
+    for (const json& x : a) {
+      if (!x.is_number()) {
+        error = path + ": lens." + key + ": expected an array of 3 numbers";
+        return false;
+      }
+      dst.push_back(x.get<double>());
+    }
+  }
+  return true;
+}
+
+// Reads one numeric 3-vector field of a ray line; an empty string when fine.
+std::string read_vec3(const json& j, const char* key, double out[3]) {
+  if (!j.contains(key)) return std::string("missing \"") + key + "\"";
+  const json& a = j[key];
+  if (!a.is_array() || a.size() != 3) return std::string("\"") + key + "\": expected [x, y, z]";
+  for (int i = 0; i < 3; ++i) {
+    if (!a[i].is_number()) return std::string("\"") + key + "\": expected numbers";
+    out[i] = a[i].get<double>();
+    if (!std::isfinite(out[i])) return std::string("\"") + key + "\": non-finite number";
+  }
+  return {};
+}
+
+json vec_json(double x, double y, double z) { return json::array({x, y, z}); }
+
+template <class T>
+int run_trace(const TraceOptions& opt, const LensSpec& spec, Model model, std::istream& in,
+              const std::string& source) {
+  const optics::Lens<T> lens{T(spec.rho1), T(spec.rho2), T(spec.d), T(spec.nu),
+                             T(opt.outside_index)};
+  std::optional<optics::LensFrame<T>> frame;
+  if (!spec.axis.empty()) {
+    const std::vector<double>& vx = spec.vertex;
+    frame = optics::LensFrame<T>::make(
+        optics::Vec3<T>(T(spec.axis[0]), T(spec.axis[1]), T(spec.axis[2])),
+        vx.empty() ? optics::Vec3<T>(0) : optics::Vec3<T>(T(vx[0]), T(vx[1]), T(vx[2])));
+    if (!frame) return fail("trace", "--axis: the optical axis must be a non-zero vector");
+  }
+  std::string line;
+  long line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;  // blank line
+    const std::string where = source + ":" + std::to_string(line_no) + ": ";
+    json j;
+    try {
+      j = json::parse(line);
+    } catch (const json::parse_error& e) {
+      return fail("trace", where + "not valid JSON (" + std::string(e.what()) + ")");
+    } catch (const json::out_of_range&) {
+      return fail("trace", where + "non-finite number (it overflows a double)");
+    }
+    if (!j.is_object()) return fail("trace", where + "expected an object {origin, direction}");
+    for (const auto& [key, value] : j.items()) {
+      if (key != "origin" && key != "direction" && key != "id")
+        return fail("trace", where + "unknown field \"" + key +
+                                 "\" (expected origin, direction and optionally id)");
+    }
+    double o[3], d[3];
+    if (std::string e = read_vec3(j, "origin", o); !e.empty()) return fail("trace", where + e);
+    if (std::string e = read_vec3(j, "direction", d); !e.empty())
+      return fail("trace", where + e);
+    if (d[0] == 0 && d[1] == 0 && d[2] == 0)
+      return fail("trace", where + "\"direction\": must not be the zero vector");
+
+    const optics::Ray<T> ray{optics::Vec3<T>(T(o[0]), T(o[1]), T(o[2])),
+                             optics::Vec3<T>(T(d[0]), T(d[1]), T(d[2]))};
+    const optics::Traced<T> t =
+        frame ? optics::trace_world(lens, model, *frame, ray) : optics::trace(lens, model, ray);
+    json out;
+    if (j.contains("id")) out["id"] = j["id"];
+    out["origin"] = vec_json(double(t.origin.x), double(t.origin.y), double(t.origin.z));
+    out["direction"] =
+        vec_json(double(t.direction.x), double(t.direction.y), double(t.direction.z));
+    out["status"] = std::string(optics::to_string(t.status));
+    std::cout << out.dump() << '\n';
+  }
+  std::cout.flush();
+  return kExitOk;
+}
+
+}  // namespace
+
+Runner setup_trace(CLI::App& sub) {
+  auto opt = std::make_shared<TraceOptions>();
+  sub.add_option("--lens", opt->lens, "The lens: RHO1,RHO2,D,NU (curvatures 1/length, signed)")
+      ->delimiter(',')
+      ->expected(4);
+  sub.add_option("--lens-file", opt->lens_file,
+                 "Read the lens from JSON (a `lensmap fit` summary or {rho1,rho2,d,nu})")
+      ->check(CLI::ExistingFile);
+  sub.add_option("--model", opt->model, "Refraction model")
+      ->check(CLI::IsMember({"exact", "paraxial", "thin", "mirror", "plate", "none"}))
+      ->capture_default_str();
+  sub.add_option("--precision", opt->precision, "Scalar type of the computation")
+      ->check(CLI::IsMember({"float", "double"}))
+      ->capture_default_str();
+  sub.add_option("--rays", opt->rays, "JSON Lines file of rays ('-' = standard input)")
+      ->capture_default_str();
+  sub.add_option("--axis", opt->axis, "World-frame input: the optical axis X,Y,Z")
+      ->delimiter(',')
+      ->expected(3);
+  sub.add_option("--vertex", opt->vertex, "World-frame input: the first vertex X,Y,Z")
+      ->delimiter(',')
+      ->expected(3);
+  sub.add_option("--outside-index", opt->outside_index,
+                 "Index of the medium around the lens (1 = air)")
+      ->capture_default_str();
+  sub.footer(
+      "Rays: one JSON object per line, {\"origin\":[x,y,z],\"direction\":[dx,dy,dz]} in the lens\n"
+      "frame (optical axis +z, first vertex at the origin, light toward +z), or in world space\n"
+      "with --axis/--vertex. Output: one line per ray, {\"origin\":..,\"direction\":..,\"status\":..},\n"
+      "origin on the second vertex plane z = d, direction unit length.");
+
+  return [opt]() -> int {
+    LensSpec spec;
+    if (!opt->lens_file.empty()) {
+      if (!opt->lens.empty()) return fail("trace", "give either --lens or --lens-file, not both");
+      std::string error;
+      if (!read_lens_file(opt->lens_file, spec, error)) return fail("trace", error);
+    } else if (opt->lens.size() == 4) {
+      spec.rho1 = opt->lens[0];
+      spec.rho2 = opt->lens[1];
+      spec.d = opt->lens[2];
+      spec.nu = opt->lens[3];
+    } else {
+      return fail("trace", "--lens RHO1,RHO2,D,NU or --lens-file FILE is required");
+    }
+    if (!opt->axis.empty()) spec.axis = opt->axis;
+    if (!opt->vertex.empty()) spec.vertex = opt->vertex;
+    if (!spec.vertex.empty() && spec.axis.empty())
+      return fail("trace", "--vertex needs --axis (world-frame rays)");
+    if (!finite_all({spec.rho1, spec.rho2, spec.d, spec.nu, opt->outside_index}) ||
+        !finite_all(spec.axis) || !finite_all(spec.vertex))
+      return fail("trace", "the lens parameters must be finite numbers");
+    if (!(spec.nu > 0)) return fail("trace", "the lens index NU must be > 0");
+    if (!(spec.d >= 0)) return fail("trace", "the thickness D must be >= 0");
+    if (!(opt->outside_index > 0)) return fail("trace", "--outside-index must be > 0");
+    const Model model = *optics::model_from_string(opt->model);
+
+    std::ifstream file;
+    std::istream* in = &std::cin;
+    std::string source = "<stdin>";
+    if (opt->rays != "-") {
+      file.open(opt->rays);
+      if (!file) return fail("trace", opt->rays + ": cannot open the rays file");
+      in = &file;
+      source = opt->rays;
+    }
+    std::ios::sync_with_stdio(false);
+    return opt->precision == "float" ? run_trace<float>(*opt, spec, model, *in, source)
+                                     : run_trace<double>(*opt, spec, model, *in, source);
+  };
+}
+
+}  // namespace lensmap::cli

@@ -1,0 +1,151 @@
+// lensmap optics — Procedure 3: the lens frame and world space, 3D rays in and out.
+#pragma once
+
+#include <cmath>
+#include <optional>
+
+#include "optics/lens.h"
+
+namespace lensmap::optics {
+
+// A ray in 3D: a point and a direction (any non-zero length).
+template <class T>
+struct Ray {
+  Vec3<T> origin{};
+  Vec3<T> direction{};
+};
+
+// An outgoing ray: in the lens frame `origin` lies on the second vertex plane z = d and
+// `direction` is unit length. On a non-ok status both are finite (the input ray's direction
+// and its point on the first vertex plane, or the last finite state).
+template <class T>
+struct Traced {
+  Status status = Status::ok;
+  Vec3<T> origin{};
+  Vec3<T> direction{};
+};
+
+// A lens frame in world space: unit optical axis n (light toward +n), the first vertex, and
+// two unit vectors u, v completing a right-handed orthonormal basis (u x v = n).
+template <class T>
+struct LensFrame {
+  Vec3<T> u{1, 0, 0}, v{0, 1, 0}, n{0, 0, 1};
+  Vec3<T> vertex{};
+
+  // A frame for any non-zero, finite axis; nullopt otherwise. The basis is the branch-free
+  // construction of Duff et al. 2017, continuous except across n.z = 0.
+  static std::optional<LensFrame> make(const Vec3<T>& axis, const Vec3<T>& vertex) {
+    using std::copysign;
+    const T len = length(axis);
+    if (!(len > T(0)) || !std::isfinite(static_cast<double>(len))) return std::nullopt;
+    LensFrame f;
+    f.n = axis / len;
+    f.vertex = vertex;
+    const T sign = copysign(T(1), f.n.z);
+    const T a = T(-1) / (sign + f.n.z);
+    const T b = f.n.x * f.n.y * a;
+    f.u = Vec3<T>(T(1) + sign * f.n.x * f.n.x * a, sign * b, -sign * f.n.x);
+    f.v = Vec3<T>(b, sign + f.n.y * f.n.y * a, -f.n.y);
+    return f;
+  }
+
+  Vec3<T> to_lens_direction(const Vec3<T>& w) const { return {dot(w, u), dot(w, v), dot(w, n)}; }
+  Vec3<T> to_lens_point(const Vec3<T>& p) const { return to_lens_direction(p - vertex); }
+  Vec3<T> to_world_direction(const Vec3<T>& l) const { return l.x * u + l.y * v + l.z * n; }
+  Vec3<T> to_world_point(const Vec3<T>& l) const { return vertex + to_world_direction(l); }
+};
+
+// The mirror matrix of Procedure 11 applied to a vector: M_n r = r - 2 (n.r) n, n unit.
+template <class T>
+Vec3<T> mirror_about_axis(const Vec3<T>& n, const Vec3<T>& r) {
+  return r - T(2) * dot(n, r) * n;
+}
+
+namespace detail {
+
+// The incident ray in the transverse form of the lens frame, with the sign of its axial
+// component (Procedure 3: the models take zeta > 0; a ray with zeta < 0 is traced mirrored in
+// z and its outgoing axial component is multiplied by that sign).
+template <class T>
+struct Incident {
+  bool valid = false;
+  T sign = 1;
+  Vec2<T> A{};
+  Vec2<T> S{};
+  T zeta = 0;
+  Vec3<T> unit{};   // unit incident direction
+  Vec3<T> point{};  // the ray's point on the plane z = 0 (or the input origin if none)
+};
+
+template <class T>
+Incident<T> incident(const Ray<T>& ray, T nu_out) {
+  using std::abs;
+  Incident<T> in;
+  in.point = ray.origin;
+  const T len = length(ray.direction);
+  if (!(len > T(0))) return in;
+  in.unit = ray.direction / len;
+  if (in.unit.z == T(0)) return in;  // parallel to the vertex plane: no point on it
+  in.sign = in.unit.z < T(0) ? T(-1) : T(1);
+  // Move the origin along the ray to the plane z = 0 (Eq. 4 with a on the vertex plane).
+  const Vec3<T> a = ray.origin - (ray.origin.z / in.unit.z) * in.unit;
+  in.point = Vec3<T>(a.x, a.y, T(0));
+  in.A = Vec2<T>(a.x, a.y);
+  in.S = nu_out * Vec2<T>(in.unit.x, in.unit.y);
+  in.zeta = nu_out * abs(in.unit.z);
+  in.valid = true;
+  return in;
+}
+
+}  // namespace detail
+
+// Procedure 7 in the lens frame: places the ray on the vertex plane, runs the model, and
+// rebuilds the 3D outgoing ray (Procedure 3). `ray` is in the lens frame; its direction need
+// not be unit length; a ray parallel to the vertex plane is outside_domain.
+template <class T>
+Traced<T> trace(const Lens<T>& lens, Model model, const Ray<T>& ray) {
+  const detail::Incident<T> in = detail::incident(ray, lens.nu_out);
+  if (!in.valid) {
+    const T len = length(ray.direction);
+    return {Status::outside_domain, ray.origin,
+            len > T(0) ? ray.direction / len : Vec3<T>(T(0), T(0), T(1))};
+  }
+  const PlaneRay<T> r = trace_model(lens, model, in.A, in.S, in.zeta);
+  if (r.status != Status::ok) return {r.status, in.point, in.unit};
+  const T inv = T(1) / lens.nu_out;
+  Vec3<T> dir(r.S.x * inv, r.S.y * inv, in.sign * r.zeta * inv);
+  dir /= length(dir);  // |s'| = nu_out up to rounding; make it unit to the last bit we can
+  return {Status::ok, Vec3<T>(r.A.x, r.A.y, lens.d), dir};
+}
+
+// The same in world space: the ray is taken into the frame, traced, and brought back. For
+// `mirror`, the refracted direction is obtained with reflection machinery as in Procedure 11:
+// the reflected world direction r off the equivalent mirror (Eq. 14), then s' = M_n r with
+// M_n = I - 2 n n^T (Theorem 10).
+template <class T>
+Traced<T> trace_world(const Lens<T>& lens, Model model, const LensFrame<T>& frame,
+                      const Ray<T>& world_ray) {
+  const Ray<T> local{frame.to_lens_point(world_ray.origin),
+                     frame.to_lens_direction(world_ray.direction)};
+  if (model == Model::mirror) {
+    const detail::Incident<T> in = detail::incident(local, lens.nu_out);
+    if (!in.valid) {
+      const Traced<T> t = trace(lens, model, local);
+      return {t.status, frame.to_world_point(t.origin), frame.to_world_direction(t.direction)};
+    }
+    const PlaneRay<T> r = reflect_paraxial(mirror_curvature(lens), lens.nu_out, in.A, in.S);
+    if (r.status != Status::ok) {
+      return {r.status, frame.to_world_point(in.point), frame.to_world_direction(in.unit)};
+    }
+    const T inv = T(1) / lens.nu_out;
+    const Vec3<T> reflected_world =
+        frame.to_world_direction(Vec3<T>(r.S.x * inv, r.S.y * inv, in.sign * r.zeta * inv));
+    Vec3<T> dir = mirror_about_axis(frame.n, reflected_world);
+    dir /= length(dir);
+    return {Status::ok, frame.to_world_point(Vec3<T>(r.A.x, r.A.y, lens.d)), dir};
+  }
+  const Traced<T> t = trace(lens, model, local);
+  return {t.status, frame.to_world_point(t.origin), frame.to_world_direction(t.direction)};
+}
+
+}  // namespace lensmap::optics
