@@ -100,7 +100,9 @@ std::string read_vec3(const json& j, const char* key, double out[3]) {
   return {};
 }
 
-json vec_json(double x, double y, double z) { return json::array({x, y, z}); }
+nlohmann::ordered_json vec_json(double x, double y, double z) {
+  return nlohmann::ordered_json::array({x, y, z});
+}
 
 template <class T>
 int run_trace(const TraceOptions& opt, const LensSpec& spec, Model model, std::istream& in,
@@ -146,7 +148,7 @@ int run_trace(const TraceOptions& opt, const LensSpec& spec, Model model, std::i
                              optics::Vec3<T>(T(d[0]), T(d[1]), T(d[2]))};
     const optics::Traced<T> t =
         frame ? optics::trace_world(lens, model, *frame, ray) : optics::trace(lens, model, ray);
-    json out;
+    nlohmann::ordered_json out;
     if (j.contains("id")) out["id"] = j["id"];
     out["origin"] = vec_json(double(t.origin.x), double(t.origin.y), double(t.origin.z));
     out["direction"] =

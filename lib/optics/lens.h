@@ -92,17 +92,18 @@ SurfaceHit<T> trace_surface(T rho, const Vec2<T>& A, const Vec2<T>& S, T zeta, T
   using std::sqrt;
   SurfaceHit<T> h;
   // Step 2: q^2 = (zeta - rho A.S)^2 - (nu1 rho |A|)^2; q = o.s at the hit.
+  // (Written b^2 - (nu1 rho)^2 |A|^2: factoring it as (b - r)(b + r) would need r = nu1 rho |A|
+  // and its square root, and be no more accurate, r being rounded itself.)
   const T b = zeta - rho * dot(A, S);
-  const T r = nu1 * rho * length(A);
-  const T q2 = diff_of_squares(b, r);
-  const T denom_q = b;  // q + b below
+  const T nr = nu1 * rho;
+  const T q2 = b * b - nr * nr * dot(A, A);
   if (!(q2 >= T(0))) {
     h.status = Status::miss;
     h.P = A;
     return h;
   }
   const T q = sqrt(q2);
-  const T denom = q + denom_q;
+  const T denom = q + b;
   if (!(denom > T(0))) {
     // Tangent ray with b = 0 (|A| = 0 is impossible here): no near root.
     h.status = Status::miss;
@@ -191,10 +192,21 @@ PlaneRay<T> trace_exact(std::span<const Surface<T>> surfaces, T nu_in, Vec2<T> A
   return out;
 }
 
+// Procedure 4 for a single lens, written out: surface 1, the move to the plane z = d
+// (A2 = A1' + (d - z1) S1' / zeta1'), surface 2, the move back to that plane. The same
+// contract as the series form above, which it equals for two surfaces.
 template <class T>
 PlaneRay<T> trace_exact(const Lens<T>& lens, Vec2<T> A, Vec2<T> S, T zeta) {
-  const auto surfaces = lens_surfaces(lens);
-  return trace_exact<T>(std::span<const Surface<T>>(surfaces), lens.nu_out, A, S, zeta);
+  const SurfaceHit<T> h1 = trace_surface(lens.rho1, A, S, zeta, lens.nu_out, lens.nu);
+  if (h1.status != Status::ok) return {h1.status, A, S, zeta};
+  if (!(h1.zeta > T(0))) return {Status::miss, A, S, zeta};
+  const Vec2<T> A2 = h1.P + ((lens.d - h1.z) / h1.zeta) * h1.S;
+  const SurfaceHit<T> h2 = trace_surface(lens.rho2, A2, h1.S, h1.zeta, lens.nu, lens.nu_out);
+  if (h2.status != Status::ok) return {h2.status, A2, h1.S, h1.zeta};
+  // The exit hit must not lie before the entry hit along the ray (beyond the rim).
+  if (h2.z < h1.z - lens.d) return {Status::miss, A2, h1.S, h1.zeta};
+  if (!(h2.zeta > T(0))) return {Status::outside_domain, A2, h1.S, h1.zeta};
+  return {Status::ok, h2.P - (h2.z / h2.zeta) * h2.S, h2.S, h2.zeta};
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -256,8 +268,7 @@ RayMatrix<T> paraxial_matrix(std::span<const Surface<T>> surfaces, T nu_in) {
 template <class T>
 Status axial_from_transverse(const Vec2<T>& S, T nu, T& zeta) {
   using std::sqrt;
-  const T s = length(S);
-  const T r = diff_of_squares(nu, s);
+  const T r = nu * nu - dot(S, S);
   if (!(r >= T(0))) {
     zeta = T(0);
     return Status::outside_domain;
