@@ -5,13 +5,19 @@
 //   centres at (i + 0.5)/N; row 0 is the top row of the stored face image.
 // - Lat-long default: OpenEXR's convention, dir = (sin(lon) cos(lat), sin(lat), cos(lon) cos(lat)),
 //   lon = -2 pi (u - 0.5), lat = pi (0.5 - v): the image centre looks at +Z, +X is at a quarter
-//   width, +Y is up.
+//   width, +Y is up. Row 0 is the top row (v = 0). Other conventions: mapping.h.
 // - Pixels are float, interleaved, `channels` per texel, row-major.
+//
+// The module: envmap.h (data), mapping.h (direction <-> texel), sample.h (lookups, filters),
+// transform.h (cube symmetries, resampling, conversions).
 #pragma once
 
 #include <array>
 #include <cstddef>
+#include <string>
 #include <vector>
+
+#include "core/expected.h"
 
 namespace lensmap::envmap {
 
@@ -28,6 +34,10 @@ struct CubeMap {
   const float* texel(int face, int col, int row) const {
     return faces[face].data() + (static_cast<std::size_t>(row) * size + col) * channels;
   }
+  // Floats per face: size * size * channels.
+  std::size_t face_floats() const {
+    return static_cast<std::size_t>(size) * size * static_cast<std::size_t>(channels);
+  }
 };
 
 struct LatLongMap {
@@ -43,5 +53,17 @@ struct LatLongMap {
     return pixels.data() + (static_cast<std::size_t>(row) * width + col) * channels;
   }
 };
+
+// A cube map of `size` x `size` faces with `channels` floats per texel, all zero.
+// Preconditions: size >= 1, channels >= 1 (not checked; use Validate on untrusted data).
+CubeMap MakeCubeMap(int size, int channels);
+// A width x height lat-long map with `channels` floats per texel, all zero. Same preconditions.
+LatLongMap MakeLatLongMap(int width, int height, int channels);
+
+// Ok when size >= 1, channels >= 1 and every face holds size * size * channels floats;
+// otherwise an Error naming `what` (e.g. the file name) and the inconsistency.
+Status Validate(const CubeMap& map, const std::string& what = "cube map");
+// Ok when width, height, channels >= 1 and pixels holds width * height * channels floats.
+Status Validate(const LatLongMap& map, const std::string& what = "lat-long map");
 
 }  // namespace lensmap::envmap

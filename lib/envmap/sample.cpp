@@ -1,0 +1,444 @@
+// lensmap — environment maps: seamless cube lookups, wrapping lat-long lookups, kernels.
+#include "envmap/sample.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdlib>
+#include <numbers>
+#include <string>
+
+namespace lensmap::envmap {
+
+// ---- Kernels ------------------------------------------------------------------------------------
+
+Expected<Filter> ParseFilter(std::string_view name) {
+  std::string n(name);
+  std::transform(n.begin(), n.end(), n.begin(),
+                 [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
+  std::replace(n.begin(), n.end(), '_', '-');
+  if (n == "bilinear") return Filter::bilinear;
+  if (n == "bicubic" || n == "catmull-rom" || n == "catmullrom") return Filter::catmull_rom;
+  if (n == "bspline" || n == "b-spline") return Filter::bspline;
+  if (n == "lanczos3" || n == "lanczos") return Filter::lanczos3;
+  return Error{"unknown filter '" + std::string(name) +
+               "' (expected bilinear, bicubic, catmull-rom, bspline, b-spline, lanczos3)"};
+}
+
+std::string_view ToString(Filter filter) {
+  switch (filter) {
+    case Filter::bilinear:
+      return "bilinear";
+    case Filter::catmull_rom:
+      return "catmull-rom";
+    case Filter::bspline:
+      return "bspline";
+    case Filter::lanczos3:
+      return "lanczos3";
+  }
+  return "bilinear";
+}
+
+int FilterTaps(Filter filter) {
+  switch (filter) {
+    case Filter::bilinear:
+      return 2;
+    case Filter::catmull_rom:
+    case Filter::bspline:
+      return 4;
+    case Filter::lanczos3:
+      return 6;
+  }
+  return 2;
+}
+
+bool HasNegativeLobes(Filter filter) {
+  return filter == Filter::catmull_rom || filter == Filter::lanczos3;
+}
+
+double FilterWeight(Filter filter, double x) {
+  const double t = std::abs(x);
+  switch (filter) {
+    case Filter::bilinear:
+      return std::max(0.0, 1.0 - t);
+    case Filter::catmull_rom:
+      // Mitchell-Netravali with B = 0, C = 1/2.
+      if (t < 1.0) return 1.5 * t * t * t - 2.5 * t * t + 1.0;
+      if (t < 2.0) return -0.5 * t * t * t + 2.5 * t * t - 4.0 * t + 2.0;
+      return 0.0;
+    case Filter::bspline:
+      if (t < 1.0) return (3.0 * t * t * t - 6.0 * t * t + 4.0) / 6.0;
+      if (t < 2.0) return (2.0 - t) * (2.0 - t) * (2.0 - t) / 6.0;
+      return 0.0;
+    case Filter::lanczos3: {
+      if (t < 1e-12) return 1.0;
+      if (t >= 3.0) return 0.0;
+      const double px = std::numbers::pi * t;
+      return 3.0 * std::sin(px) * std::sin(px / 3.0) / (px * px);
+    }
+  }
+  return 0.0;
+}
+
+namespace {
+
+constexpr int Taps(Filter f) {
+  return f == Filter::bilinear ? 2 : f == Filter::lanczos3 ? 6 : 4;
+}
+
+// Weights of the taps floor(x) - (K/2 - 1) + k, k = 0..K-1, for the fraction f = x - floor(x).
+template <Filter F, class T>
+inline void Weights(T f, T* w) {
+  if constexpr (F == Filter::bilinear) {
+    w[0] = T(1) - f;
+    w[1] = f;
+  } else if constexpr (F == Filter::catmull_rom) {
+    w[0] = ((T(-0.5) * f + T(1)) * f - T(0.5)) * f;
+    w[1] = (T(1.5) * f - T(2.5)) * f * f + T(1);
+    w[2] = ((T(-1.5) * f + T(2)) * f + T(0.5)) * f;
+    w[3] = (T(0.5) * f - T(0.5)) * f * f;
+  } else if constexpr (F == Filter::bspline) {
+    const T g = T(1) - f;
+    w[0] = g * g * g / T(6);
+    w[1] = (T(3) * f * f * f - T(6) * f * f + T(4)) / T(6);
+    w[2] = ((T(-3) * f + T(3)) * f + T(3)) * f / T(6) + T(1) / T(6);
+    w[3] = f * f * f / T(6);
+  } else {
+    // Lanczos 3: taps at distances d_k = f - k + 2 (k = 0..5) from the sample. sin(pi d) =
+    // (-1)^(k) sin(pi f) and sin(pi d / 3) by angle addition: one sin, one sin/cos pair.
+    const T pi = std::numbers::pi_v<T>;
+    const T sp = std::sin(pi * f);
+    const T s3 = std::sin(pi * f / T(3)), c3 = std::cos(pi * f / T(3));
+    T sum = 0;
+    for (int k = 0; k < 6; ++k) {
+      const int m = 2 - k;  // d = f + m
+      const T d = f + T(m);
+      // sin(pi (f + m)) = (-1)^m sin(pi f); sin(pi (f + m)/3) = s3 cos(m pi/3) + c3 sin(m pi/3).
+      const T sign = (m & 1) ? T(-1) : T(1);
+      static constexpr double kCos[6] = {-0.5, 0.5, 1.0, 0.5, -0.5, -1.0};  // m = 2..-3
+      static constexpr double kSin[6] = {0.8660254037844386, 0.8660254037844386, 0.0,
+                                         -0.8660254037844386, -0.8660254037844386, 0.0};
+      const T sin3 = s3 * T(kCos[k]) + c3 * T(kSin[k]);
+      const T pd = pi * d;
+      w[k] = (std::abs(d) < T(1e-6)) ? T(1) : T(3) * sign * sp * sin3 / (pd * pd);
+      sum += w[k];
+    }
+    const T inv = T(1) / sum;
+    for (int k = 0; k < 6; ++k) w[k] *= inv;
+  }
+}
+
+template <class T>
+inline int FastFloor(T x) {
+  const int i = static_cast<int>(x);
+  return i - (x < static_cast<T>(i));
+}
+
+// Clamps a continuous texel coordinate to [lo, hi]; NaN goes to lo.
+template <class T>
+inline T ClampCoord(T x, T lo, T hi) {
+  if (!(x >= lo)) x = lo;
+  if (!(x <= hi)) x = hi;
+  return x;
+}
+
+// out[0..C) += w * p[0..C).
+template <int C>
+inline void Madd(float* out, const float* p, float w, int channels) {
+  if constexpr (C > 0) {
+    for (int c = 0; c < C; ++c) out[c] += w * p[c];
+  } else {
+    for (int c = 0; c < channels; ++c) out[c] += w * p[c];
+  }
+}
+
+// Face of a direction and its continuous texel coordinates x = s N - 0.5, y = t N - 0.5
+// (the same table as mapping.cpp, written out for speed).
+template <class T>
+inline int Locate(T dx, T dy, T dz, int n, T* x, T* y) {
+  const T ax = std::abs(dx), ay = std::abs(dy), az = std::abs(dz);
+  int face;
+  T sc, tc, ma;
+  if (ax >= ay && ax >= az) {
+    ma = ax;
+    face = dx >= 0 ? 0 : 1;
+    sc = dx >= 0 ? -dz : dz;
+    tc = -dy;
+  } else if (ay >= az) {
+    ma = ay;
+    face = dy >= 0 ? 2 : 3;
+    sc = dx;
+    tc = dy >= 0 ? dz : -dz;
+  } else {
+    ma = az;
+    face = dz >= 0 ? 4 : 5;
+    sc = dz >= 0 ? dx : -dx;
+    tc = -dy;
+  }
+  const T half_n = T(0.5) * T(n);
+  if (!(ma > T(0))) {
+    *x = *y = half_n - T(0.5);
+    return 0;
+  }
+  const T inv = T(1) / ma;
+  const T hi = T(n) - T(0.5);
+  *x = ClampCoord((sc * inv + T(1)) * half_n - T(0.5), T(-0.5), hi);
+  *y = ClampCoord((tc * inv + T(1)) * half_n - T(0.5), T(-0.5), hi);
+  return face;
+}
+
+int FaceOfAxis(const std::array<int, 3>& v) {
+  for (int k = 0; k < 3; ++k) {
+    if (v[k] != 0) return 2 * k + (v[k] < 0 ? 1 : 0);
+  }
+  return 0;
+}
+
+int IDot(const std::array<int, 3>& a, const std::array<int, 3>& b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+// FetchFolded in doubled integer coordinates A = 2 col + 1 - N, B = 2 row + 1 - N: the texel's
+// direction (times N) is N normal + A u_axis + B v_axis. Folding over the edge at A = +-N keeps
+// B and moves the part beyond the edge, |A| - N, onto the adjacent face (normal sign(A) u_axis)
+// going inwards: P' = (2N - |A|) normal + sign(A) N u_axis + B v_axis. Exact integers.
+const float* FetchFoldedImpl(const CubeMap& m, int face, int col, int row) {
+  const int n = m.size;
+  if (col >= 0 && col < n && row >= 0 && row < n) return m.texel(face, col, row);
+  const auto& frames = FaceFrames();
+  int a = 2 * col + 1 - n, b = 2 * row + 1 - n;
+  for (;;) {
+    const bool a_out = std::abs(a) > n, b_out = std::abs(b) > n;
+    if (!a_out && !b_out) break;
+    if (a_out && b_out) return nullptr;
+    const FaceFrame& fr = frames[face];
+    std::array<int, 3> p, nn;
+    if (a_out) {
+      const int sg = a > 0 ? 1 : -1;
+      for (int k = 0; k < 3; ++k) {
+        p[k] = (2 * n - std::abs(a)) * fr.normal[k] + sg * n * fr.u_axis[k] + b * fr.v_axis[k];
+        nn[k] = sg * fr.u_axis[k];
+      }
+    } else {
+      const int sg = b > 0 ? 1 : -1;
+      for (int k = 0; k < 3; ++k) {
+        p[k] = (2 * n - std::abs(b)) * fr.normal[k] + a * fr.u_axis[k] + sg * n * fr.v_axis[k];
+        nn[k] = sg * fr.v_axis[k];
+      }
+    }
+    face = FaceOfAxis(nn);
+    a = IDot(p, frames[face].u_axis);
+    b = IDot(p, frames[face].v_axis);
+  }
+  return m.texel(face, (a + n - 1) / 2, (b + n - 1) / 2);
+}
+
+template <Filter F, int C, class T>
+void SampleCubeT(const CubeMap& m, T dx, T dy, T dz, float* out) {
+  constexpr int K = Taps(F);
+  const int n = m.size, channels = m.channels;
+  T x, y;
+  const int face = Locate(dx, dy, dz, n, &x, &y);
+  const int ix = FastFloor(x), iy = FastFloor(y);
+  T wx[K], wy[K];
+  Weights<F>(x - T(ix), wx);
+  Weights<F>(y - T(iy), wy);
+  const int i0 = ix - (K / 2 - 1), j0 = iy - (K / 2 - 1);
+  for (int c = 0; c < channels; ++c) out[c] = 0.0f;
+
+  // Footprint inside the face.
+  if (i0 >= 0 && j0 >= 0 && i0 + K <= n && j0 + K <= n) {
+    const float* base = m.faces[face].data();
+    for (int bj = 0; bj < K; ++bj) {
+      const float* p = base + (static_cast<std::size_t>(j0 + bj) * n + i0) * channels;
+      for (int ai = 0; ai < K; ++ai) {
+        Madd<C>(out, p + static_cast<std::size_t>(ai) * channels,
+                static_cast<float>(wx[ai] * wy[bj]), channels);
+      }
+    }
+    return;
+  }
+
+  // Footprint across an edge: fold onto the neighbours; renormalise over corner voids.
+  T wsum = 0;
+  bool hole = false;
+  for (int bj = 0; bj < K; ++bj) {
+    for (int ai = 0; ai < K; ++ai) {
+      const float* p = FetchFoldedImpl(m, face, i0 + ai, j0 + bj);
+      const T w = wx[ai] * wy[bj];
+      if (!p) {
+        hole = true;
+        continue;
+      }
+      wsum += w;
+      Madd<C>(out, p, static_cast<float>(w), channels);
+    }
+  }
+  if (hole && std::abs(wsum) > T(1e-6)) {
+    const float inv = static_cast<float>(T(1) / wsum);
+    for (int c = 0; c < channels; ++c) out[c] *= inv;
+  }
+}
+
+template <Filter F, int C, class T>
+void SampleLatLongT(const LatLongMap& m, T dx, T dy, T dz, LatLongConvention conv, float* out) {
+  constexpr int K = Taps(F);
+  const int w = m.width, h = m.height, channels = m.channels;
+  // Components along the convention's forward, right and up axes.
+  T fw, rt, up;
+  switch (conv) {
+    case LatLongConvention::cmft:
+      fw = dz, rt = -dx, up = dy;
+      break;
+    case LatLongConvention::oiio_zup:
+      fw = dx, rt = -dy, up = dz;
+      break;
+    case LatLongConvention::blender:
+      fw = dx, rt = dy, up = dz;
+      break;
+    case LatLongConvention::exr:
+    default:
+      fw = dz, rt = dx, up = dy;
+      break;
+  }
+  const T inv_pi = std::numbers::inv_pi_v<T>;
+  const T lon = std::atan2(rt, fw);
+  const T lat = std::atan2(up, std::sqrt(fw * fw + rt * rt));
+  const T u = T(0.5) - lon * (T(0.5) * inv_pi);
+  const T v = T(0.5) - lat * inv_pi;
+  const T x = ClampCoord(u * T(w) - T(0.5), T(-0.5), T(w) - T(0.5));
+  const T y = ClampCoord(v * T(h) - T(0.5), T(-0.5), T(h) - T(0.5));
+  const int ix = FastFloor(x), iy = FastFloor(y);
+  T wx[K], wy[K];
+  Weights<F>(x - T(ix), wx);
+  Weights<F>(y - T(iy), wy);
+  const int i0 = ix - (K / 2 - 1), j0 = iy - (K / 2 - 1);
+  for (int c = 0; c < channels; ++c) out[c] = 0.0f;
+
+  if (i0 >= 0 && j0 >= 0 && i0 + K <= w && j0 + K <= h) {
+    for (int bj = 0; bj < K; ++bj) {
+      const float* p = m.texel(i0, j0 + bj);
+      for (int ai = 0; ai < K; ++ai) {
+        Madd<C>(out, p + static_cast<std::size_t>(ai) * channels,
+                static_cast<float>(wx[ai] * wy[bj]), channels);
+      }
+    }
+    return;
+  }
+
+  // Wrap in longitude; beyond a pole, continue down the meridian half a turn away.
+  const int half = w / 2;
+  const bool odd = (w & 1) != 0;
+  for (int bj = 0; bj < K; ++bj) {
+    int j = j0 + bj;
+    bool over = false;
+    if (j < 0) {
+      j = -1 - j;
+      over = true;
+    } else if (j >= h) {
+      j = 2 * h - 1 - j;
+      over = true;
+    }
+    j = std::clamp(j, 0, h - 1);  // only for maps shorter than the kernel
+    for (int ai = 0; ai < K; ++ai) {
+      int i = (i0 + ai) % w;
+      if (i < 0) i += w;
+      const float wt = static_cast<float>(wx[ai] * wy[bj]);
+      if (!over) {
+        Madd<C>(out, m.texel(i, j), wt, channels);
+      } else if (!odd) {
+        Madd<C>(out, m.texel((i + half) % w, j), wt, channels);
+      } else {
+        Madd<C>(out, m.texel((i + half) % w, j), 0.5f * wt, channels);
+        Madd<C>(out, m.texel((i + half + 1) % w, j), 0.5f * wt, channels);
+      }
+    }
+  }
+}
+
+// Dispatch on the channel count (1-4 unrolled, others generic).
+template <Filter F, class T>
+void SampleCubeC(const CubeMap& m, T dx, T dy, T dz, float* out) {
+  switch (m.channels) {
+    case 1:
+      return SampleCubeT<F, 1>(m, dx, dy, dz, out);
+    case 2:
+      return SampleCubeT<F, 2>(m, dx, dy, dz, out);
+    case 3:
+      return SampleCubeT<F, 3>(m, dx, dy, dz, out);
+    case 4:
+      return SampleCubeT<F, 4>(m, dx, dy, dz, out);
+    default:
+      return SampleCubeT<F, 0>(m, dx, dy, dz, out);
+  }
+}
+
+template <Filter F, class T>
+void SampleLatLongC(const LatLongMap& m, T dx, T dy, T dz, LatLongConvention conv, float* out) {
+  switch (m.channels) {
+    case 1:
+      return SampleLatLongT<F, 1>(m, dx, dy, dz, conv, out);
+    case 2:
+      return SampleLatLongT<F, 2>(m, dx, dy, dz, conv, out);
+    case 3:
+      return SampleLatLongT<F, 3>(m, dx, dy, dz, conv, out);
+    case 4:
+      return SampleLatLongT<F, 4>(m, dx, dy, dz, conv, out);
+    default:
+      return SampleLatLongT<F, 0>(m, dx, dy, dz, conv, out);
+  }
+}
+
+}  // namespace
+
+const float* FetchFolded(const CubeMap& map, int face, int col, int row) {
+  return FetchFoldedImpl(map, face, col, row);
+}
+
+void SampleBilinear(const CubeMap& map, const glm::vec3& dir, float* out) {
+  SampleCubeC<Filter::bilinear, float>(map, dir.x, dir.y, dir.z, out);
+}
+
+void SampleBilinear(const CubeMap& map, const glm::dvec3& dir, float* out) {
+  SampleCubeC<Filter::bilinear, double>(map, dir.x, dir.y, dir.z, out);
+}
+
+void Sample(const CubeMap& map, const glm::dvec3& dir, Filter filter, float* out) {
+  switch (filter) {
+    case Filter::bilinear:
+      return SampleCubeC<Filter::bilinear, double>(map, dir.x, dir.y, dir.z, out);
+    case Filter::catmull_rom:
+      return SampleCubeC<Filter::catmull_rom, double>(map, dir.x, dir.y, dir.z, out);
+    case Filter::bspline:
+      return SampleCubeC<Filter::bspline, double>(map, dir.x, dir.y, dir.z, out);
+    case Filter::lanczos3:
+      return SampleCubeC<Filter::lanczos3, double>(map, dir.x, dir.y, dir.z, out);
+  }
+}
+
+void SampleBilinear(const LatLongMap& map, const glm::vec3& dir, float* out,
+                    LatLongConvention convention) {
+  SampleLatLongC<Filter::bilinear, float>(map, dir.x, dir.y, dir.z, convention, out);
+}
+
+void SampleBilinear(const LatLongMap& map, const glm::dvec3& dir, float* out,
+                    LatLongConvention convention) {
+  SampleLatLongC<Filter::bilinear, double>(map, dir.x, dir.y, dir.z, convention, out);
+}
+
+void Sample(const LatLongMap& map, const glm::dvec3& dir, Filter filter, float* out,
+            LatLongConvention convention) {
+  switch (filter) {
+    case Filter::bilinear:
+      return SampleLatLongC<Filter::bilinear, double>(map, dir.x, dir.y, dir.z, convention, out);
+    case Filter::catmull_rom:
+      return SampleLatLongC<Filter::catmull_rom, double>(map, dir.x, dir.y, dir.z, convention,
+                                                         out);
+    case Filter::bspline:
+      return SampleLatLongC<Filter::bspline, double>(map, dir.x, dir.y, dir.z, convention, out);
+    case Filter::lanczos3:
+      return SampleLatLongC<Filter::lanczos3, double>(map, dir.x, dir.y, dir.z, convention, out);
+  }
+}
+
+}  // namespace lensmap::envmap
