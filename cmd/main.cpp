@@ -16,6 +16,7 @@ constexpr Entry kSubcommands[] = {
     {"trace", "Trace raw rays (JSON Lines) through a lens with any model", lensmap::cli::setup_trace},
     {"stability", "Sweep stiff and extreme cases; check every model for NaN and error bounds",
      lensmap::cli::setup_stability},
+    {"cubemap", "Convert, mirror and rotate environment maps", lensmap::cli::setup_cubemap},
 };
 
 }  // namespace

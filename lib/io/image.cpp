@@ -23,7 +23,15 @@ namespace OCIO = OCIO_NAMESPACE;
 
 namespace {
 
-std::string Quote(std::string_view path) { return "'" + std::string(path) + "'"; }
+// 'text' (built by appending: GCC 12 warns falsely about "'" + std::string + "'").
+std::string Quote(std::string_view text) {
+  std::string out;
+  out.reserve(text.size() + 2);
+  out += '\'';
+  out.append(text);
+  out += '\'';
+  return out;
+}
 
 // OIIO messages may span lines and end with a newline: make them one clean line.
 std::string OneLine(std::string text) {
