@@ -273,6 +273,59 @@ TEST_F(CliCubemap, AlphaAndChannelsAreKept) {
   EXPECT_EQ(out->channel_names.back(), "A");
 }
 
+TEST_F(CliCubemap, LatLongConventionIsABasisChange) {
+  // cmft's lat-long has +X where OpenEXR's has -X: d_cmft(u, v) = diag(-1, 1, 1) d_exr(u, v), so
+  // reading a map as cmft is reading it as OpenEXR and mirroring in x.
+  envmap::LatLongMap ll = envmap::MakeLatLongMap(32, 16, 3);
+  for (std::size_t i = 0; i < ll.pixels.size(); ++i) ll.pixels[i] = 0.1f * (i % 97);
+  ASSERT_TRUE(envmap::WriteLatLong((dir_ / "ll.exr").string(), ll, Info(3)).ok());
+  test::RunResult a = run_lensmap("cubemap " + Q(dir_ / "ll.exr") + " -o " + Q(dir_ / "a.exr") +
+                                  " --out-layout hcross --latlong-convention cmft");
+  test::RunResult b = run_lensmap("cubemap " + Q(dir_ / "ll.exr") + " -o " + Q(dir_ / "b.exr") +
+                                  " --out-layout hcross --mirror 1,0,0");
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  CubeMap ca = ReadCube(dir_ / "a.exr"), cb = ReadCube(dir_ / "b.exr");
+  ASSERT_EQ(ca.size, cb.size);
+  for (int f = 0; f < 6; ++f) {
+    for (std::size_t i = 0; i < ca.faces[f].size(); ++i) {
+      ASSERT_NEAR(ca.faces[f][i], cb.faces[f][i], 1e-4) << "face " << f << " float " << i;
+    }
+  }
+}
+
+TEST_F(CliCubemap, EightBitPngCubeStaysWithinOneCode) {
+  // An 8-bit sRGB PNG cross through a lossless cube conversion keeps its codes within 1/255.
+  io::Image png = io::MakeImage(32, 24, 3);
+  for (std::size_t i = 0; i < png.pixels.size(); ++i) png.pixels[i] = (i * 37 % 256) / 255.0f;
+  io::WriteOptions raw;
+  raw.pixel_type = io::PixelType::kUint8;
+  raw.encode_srgb = false;  // store the codes as they are
+  ASSERT_TRUE(io::WriteImage((dir_ / "in.png").string(), png, raw).ok());
+  test::RunResult r = run_lensmap("cubemap " + Q(dir_ / "in.png") + " -o " +
+                                  Q(dir_ / "mid.exr") + " --mirror 0,0,1 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(ParseJson(r.out)["in_layout"], "hcross");
+  r = run_lensmap("cubemap " + Q(dir_ / "mid.exr") + " -o " + Q(dir_ / "out.png") +
+                  " --mirror 0,0,1 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(ParseJson(r.out)["exact"], true);
+  io::ReadOptions codes;
+  codes.decode_srgb = false;
+  Expected<io::Image> out = io::ReadImage((dir_ / "out.png").string(), codes);
+  ASSERT_TRUE(out.ok()) << out.error().message;
+  EXPECT_EQ(out->source_type, io::PixelType::kUint8);
+  // The crosses' unused cells are written as 0; compare the face cells.
+  Expected<CubeMap> a = envmap::UnpackCube(png, Layout::hcross, "in");
+  Expected<CubeMap> b = envmap::UnpackCube(*out, Layout::hcross, "out");
+  ASSERT_TRUE(a.ok() && b.ok());
+  for (int f = 0; f < 6; ++f) {
+    for (std::size_t i = 0; i < a->faces[f].size(); ++i) {
+      ASSERT_NEAR(a->faces[f][i], b->faces[f][i], 1.0 / 255.0 + 1e-6) << f << " " << i;
+    }
+  }
+}
+
 TEST_F(CliCubemap, BadInputIsRefusedAndWritesNothing) {
   const std::string in = Q(dir_ / "cross.exr");
   const std::string out = " -o " + Q(dir_ / "out.exr");
