@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 
@@ -362,6 +363,32 @@ TEST(IoColour, OcioConfigIsFoundAndConvertsSrgb) {
   Status bad = ConvertColor(image, "sRGB", "no-such-space");
   ASSERT_FALSE(bad.ok());
   EXPECT_NE(bad.error().message.find("no-such-space"), std::string::npos);
+}
+
+TEST(IoColour, OcioEnvironmentVariableOverridesTheShippedConfig) {
+  TempDir dir;
+  Expected<std::string> shipped = FindOcioConfig();
+  ASSERT_TRUE(shipped.ok());
+  const fs::path copy = dir / "my.ocio";
+  fs::copy_file(*shipped, copy);
+  const char* old = std::getenv("OCIO");
+  const std::string saved = old ? old : "";
+  setenv("OCIO", copy.string().c_str(), 1);
+  Expected<std::string> found = FindOcioConfig();
+  setenv("OCIO", (dir / "none.ocio").string().c_str(), 1);
+  Expected<std::string> missing = FindOcioConfig();
+  Expected<std::string> explicit_path = FindOcioConfig(*shipped);  // explicit beats OCIO
+  if (old) {
+    setenv("OCIO", saved.c_str(), 1);
+  } else {
+    unsetenv("OCIO");
+  }
+  ASSERT_TRUE(found.ok());
+  EXPECT_EQ(*found, copy.string());
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().message.find("OCIO environment variable"), std::string::npos);
+  ASSERT_TRUE(explicit_path.ok());
+  EXPECT_EQ(*explicit_path, *shipped);
 }
 
 }  // namespace
