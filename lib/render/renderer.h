@@ -1,0 +1,161 @@
+// lensmap render — the tiled scan-line (z-buffer) renderer.
+//
+// Tiles are rendered in parallel; triangles are binned to tiles in scene order; every sample
+// keeps the nearest surface, ties going to the earlier triangle. Sample positions are
+// stratified and jittered from a hash of the pixel and the sample index alone, so an image is
+// bit-identical for any thread count, tile size or region split.
+#pragma once
+
+#include <glm/mat3x3.hpp>
+#include <glm/vec3.hpp>
+
+#include <array>
+#include <atomic>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "core/expected.h"
+#include "envmap/envmap.h"
+#include "envmap/mapping.h"
+#include "mesh/mesh.h"
+
+namespace lensmap::render {
+
+// A pinhole camera: right-handed, looking from `position` at `look_at`, `up` roughly up.
+struct Camera {
+  glm::dvec3 position{0, 0, 4};
+  glm::dvec3 look_at{0, 0, 0};
+  glm::dvec3 up{0, 1, 0};
+  double vfov_deg = 40;
+  int width = 640;
+  int height = 480;
+  double near = 1e-3;  // near clipping distance (scene units)
+};
+
+// The camera's orthonormal frame and projection, derived once.
+struct CameraFrame {
+  glm::dvec3 position, forward, right, up;
+  double tan_half_y = 0, tan_half_x = 0;
+  int width = 0, height = 0;
+  double near = 1e-3;
+
+  // Clip coordinates of a world point: (x, y, 0, w), w = depth along `forward`.
+  glm::dvec4 ToClip(const glm::dvec3& p) const;
+  // The (unnormalised) direction of the camera ray through pixel coordinates (sx, sy), x right,
+  // y down, pixel (i, j) covering [i, i+1) x [j, j+1).
+  glm::dvec3 RayDirection(double sx, double sy) const;
+};
+
+// Errors: a zero or non-finite view direction, `up` parallel to it, a field of view outside
+// (0, 180), a non-positive size or near distance.
+Expected<CameraFrame> MakeCameraFrame(const Camera& camera);
+
+// Second-order spherical-harmonic irradiance (Ramamoorthi & Hanrahan 2001): 9 RGB coefficients.
+struct IrradianceSH {
+  std::array<glm::vec3, 9> c{};
+  // E(n) for a unit normal n; radiance of a Lambertian surface of albedo a is a E(n) / pi.
+  glm::vec3 Irradiance(const glm::vec3& n) const;
+};
+
+// The environment at infinity: a lat-long or cube map, a rotation and an intensity.
+struct Environment {
+  std::variant<envmap::LatLongMap, envmap::CubeMap> map;
+  envmap::LatLongConvention convention = envmap::LatLongConvention::exr;
+  glm::dmat3 rotation{1.0};  // the environment is rotated by this: lookup at rotation^T d
+  float intensity = 1;
+  IrradianceSH irradiance;  // of the rotated, scaled map, for diffuse shading
+
+  // RGB radiance arriving from world direction `dir` (need not be unit). Channels beyond the
+  // map's are repeated from the first (a grey map) and alpha is ignored.
+  glm::vec3 Lookup(const glm::vec3& dir) const;
+};
+
+// Builds an Environment; computes its irradiance by integrating the map over 16384 directions
+// of a spherical Fibonacci set (deterministic). Error when the map is empty.
+Expected<std::shared_ptr<Environment>> MakeEnvironment(
+    std::variant<envmap::LatLongMap, envmap::CubeMap> map, const glm::dmat3& rotation,
+    float intensity, envmap::LatLongConvention convention = envmap::LatLongConvention::exr);
+
+struct Diffuse {
+  glm::vec3 color{0.8f};
+};
+struct Mirror {
+  glm::vec3 tint{1.0f};
+};
+struct Emissive {
+  glm::vec3 color{1.0f};
+  float strength = 1;
+};
+using Material = std::variant<Diffuse, Mirror, Emissive>;
+
+// An object ready to render: its mesh in world space with unit smooth normals.
+struct Object {
+  std::string name;
+  mesh::TriangleMesh mesh;
+  Material material;
+};
+
+struct SceneData {
+  Camera camera;
+  std::shared_ptr<const Environment> environment;  // may be null: black background
+  glm::vec3 ambient{1.0f};  // irradiance / pi for diffuse surfaces when there is no environment
+  std::vector<Object> objects;
+};
+
+// A pixel window [x0, x1) x [y0, y1) of the full image.
+struct Region {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  int width() const { return x1 - x0; }
+  int height() const { return y1 - y0; }
+};
+
+struct RenderSettings {
+  int spp = 4;        // samples per pixel (1: the pixel centre)
+  int tile = 32;      // tile size in pixels
+  int threads = 0;    // 0: all cores
+  std::optional<Region> region;  // default: the whole image
+  bool aov_depth = false;   // channel "Z": nearest view depth in the pixel (0 if none)
+  bool aov_normal = false;  // channels "N.X", "N.Y", "N.Z": mean world normal of covered samples
+  bool aov_id = false;      // channel "id": 1 + index of the object nearest in the pixel, 0 if none
+  // Called after each tile from worker threads (tiles done, tiles in all).
+  std::function<void(int, int)> progress;
+};
+
+// Limits checked before any allocation.
+inline constexpr int kMaxImageSide = 32768;
+inline constexpr long long kMaxSamples = 1ll << 32;  // width * height * spp
+inline constexpr int kMaxSpp = 65536;
+inline constexpr long long kMaxTriangles = 100'000'000;
+
+struct RenderStats {
+  double seconds = 0;
+  long long triangles = 0;     // in the scene
+  long long rasterized = 0;    // screen triangles after clipping
+  int threads = 0;
+  int tiles = 0;
+};
+
+// The rendered window: RGBA (alpha = coverage) then the requested AOVs, float, interleaved.
+struct Frame {
+  int full_width = 0, full_height = 0;
+  Region region;
+  std::vector<std::string> channel_names;
+  std::vector<float> pixels;  // region.width() * region.height() * channels
+  int channels() const { return int(channel_names.size()); }
+};
+
+// Renders the scene. Errors: settings out of range (spp, tile, threads, region outside the
+// image or empty) or over the limits above, a bad camera. Every output value is finite.
+Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
+                       RenderStats* stats = nullptr);
+
+// The position, in [0, 1)^2 within pixel (px, py), of sample `s` of `spp`: the pixel centre
+// for spp = 1, otherwise a jittered cell of a gx x gy grid (gx gy = spp, gx the largest
+// divisor of spp not above its square root), jittered by a hash of (px, py, s).
+glm::dvec2 SamplePosition(int px, int py, int s, int spp);
+
+}  // namespace lensmap::render

@@ -1,0 +1,361 @@
+// Tests of the rasterizer and the renderer: exact coverage, clipping, z-order, an analytic
+// mirror sphere, the background, determinism, regions.
+#include <gtest/gtest.h>
+
+#include <glm/geometric.hpp>
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <vector>
+
+#include "envmap/mapping.h"
+#include "mesh/primitives.h"
+#include "render/raster.h"
+#include "render/renderer.h"
+
+namespace lensmap::render {
+namespace {
+
+struct Rng {
+  std::uint64_t s;
+  double uniform(double lo, double hi) {
+    s = s * 6364136223846793005ull + 1442695040888963407ull;
+    return lo + (hi - lo) * double(s >> 11) * 0x1.0p-53;
+  }
+};
+
+// ---- Coverage -------------------------------------------------------------------------------
+
+// A square [0, 16]^2 split into triangles over a jittered grid (shared edges everywhere).
+std::vector<std::array<glm::dvec2, 3>> JitteredGrid(int n, Rng& rng, bool mixed_winding) {
+  std::vector<glm::dvec2> v((n + 1) * (n + 1));
+  const double step = 16.0 / n;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) {
+      const bool border = i == 0 || j == 0 || i == n || j == n;
+      v[j * (n + 1) + i] = {i * step + (border ? 0 : rng.uniform(-0.3, 0.3) * step),
+                            j * step + (border ? 0 : rng.uniform(-0.3, 0.3) * step)};
+    }
+  std::vector<std::array<glm::dvec2, 3>> tris;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const glm::dvec2 a = v[j * (n + 1) + i], b = v[j * (n + 1) + i + 1],
+                       c = v[(j + 1) * (n + 1) + i], d = v[(j + 1) * (n + 1) + i + 1];
+      std::array<glm::dvec2, 3> t1{a, b, d}, t2{a, d, c};
+      if (mixed_winding && (i + j) % 2) std::swap(t1[1], t1[2]);
+      tris.push_back(t1);
+      tris.push_back(t2);
+    }
+  return tris;
+}
+
+TEST(RenderRaster, SharedEdgesCoverEverySampleExactlyOnce) {
+  Rng rng{3};
+  for (int trial = 0; trial < 4; ++trial) {
+    const auto tris = JitteredGrid(7, rng, trial % 2 == 1);
+    std::vector<EdgeSetup> setups;
+    for (const auto& t : tris) {
+      EdgeSetup s;
+      bool back;
+      ASSERT_TRUE(SetupTriangle(t, s, back));
+      setups.push_back(s);
+    }
+    // Every fixed-point position strictly inside the square, on a fine lattice that includes
+    // the vertices and many points exactly on edges.
+    const std::int64_t lo = 1, hi = 16 * kSubpixel - 1;
+    int checked = 0;
+    for (std::int64_t y = lo; y <= hi; y += 13)
+      for (std::int64_t x = lo; x <= hi; x += 7) {
+        int count = 0;
+        std::array<std::int64_t, 3> e;
+        for (const EdgeSetup& s : setups) count += Covers(s, x, y, e) ? 1 : 0;
+        ASSERT_EQ(count, 1) << "at " << x << "," << y;
+        ++checked;
+      }
+    // Each triangle vertex (shared by up to six triangles) is covered exactly once too.
+    for (const EdgeSetup& s0 : setups)
+      for (int k = 0; k < 3; ++k) {
+        if (s0.x[k] <= 0 || s0.y[k] <= 0 || s0.x[k] >= 16 * kSubpixel || s0.y[k] >= 16 * kSubpixel)
+          continue;
+        int count = 0;
+        std::array<std::int64_t, 3> e;
+        for (const EdgeSetup& s : setups) count += Covers(s, s0.x[k], s0.y[k], e) ? 1 : 0;
+        ASSERT_EQ(count, 1);
+      }
+    EXPECT_GT(checked, 10000);
+  }
+}
+
+TEST(RenderRaster, TopLeftFillRule) {
+  // A square of two triangles [0,4]^2: samples on its top and left edges are inside, those on
+  // its bottom and right edges are not.
+  const std::array<glm::dvec2, 3> t1{{{0, 0}, {4, 0}, {4, 4}}}, t2{{{0, 0}, {4, 4}, {0, 4}}};
+  EdgeSetup s1, s2;
+  bool b;
+  ASSERT_TRUE(SetupTriangle(t1, s1, b));
+  ASSERT_TRUE(SetupTriangle(t2, s2, b));
+  auto covered = [&](double x, double y) {
+    std::array<std::int64_t, 3> e;
+    return Covers(s1, ToFixed(x), ToFixed(y), e) || Covers(s2, ToFixed(x), ToFixed(y), e);
+  };
+  EXPECT_TRUE(covered(2, 0));   // top edge
+  EXPECT_TRUE(covered(0, 2));   // left edge
+  EXPECT_FALSE(covered(2, 4));  // bottom edge
+  EXPECT_FALSE(covered(4, 2));  // right edge
+  EXPECT_TRUE(covered(0, 0));   // top-left corner
+  EXPECT_FALSE(covered(4, 4));
+  EXPECT_TRUE(covered(2, 2));   // the shared diagonal: exactly one of the two
+  std::array<std::int64_t, 3> e;
+  EXPECT_NE(Covers(s1, ToFixed(2), ToFixed(2), e), Covers(s2, ToFixed(2), ToFixed(2), e));
+}
+
+TEST(RenderRaster, WindingTellsFacing) {
+  EdgeSetup s;
+  bool back = false;
+  // Counter-clockwise in a y-up view is clockwise in y-down pixels: front-facing.
+  ASSERT_TRUE(SetupTriangle({{{0, 4}, {4, 4}, {0, 0}}}, s, back));
+  EXPECT_FALSE(back);
+  ASSERT_TRUE(SetupTriangle({{{0, 4}, {0, 0}, {4, 4}}}, s, back));
+  EXPECT_TRUE(back);
+  EXPECT_FALSE(SetupTriangle({{{0, 0}, {1, 1}, {2, 2}}}, s, back));  // degenerate
+}
+
+TEST(RenderRaster, NearPlaneClippingKeepsTheVisiblePart) {
+  // A triangle with one vertex behind the camera (w < near).
+  const std::array<glm::dvec4, 3> clip = {glm::dvec4(-1, -1, 0, 2), glm::dvec4(1, -1, 0, 2),
+                                          glm::dvec4(0, -1, 0, -1)};
+  const ClipPolygon p = ClipTriangle(clip, 0.1, 1e6);
+  ASSERT_EQ(p.count, 4);
+  for (int k = 0; k < p.count; ++k) {
+    EXPECT_GE(p.v[k].clip.w, 0.1 - 1e-12);
+    EXPECT_NEAR(p.v[k].bary.x + p.v[k].bary.y + p.v[k].bary.z, 1.0, 1e-12);
+  }
+  // Fully behind: nothing.
+  const std::array<glm::dvec4, 3> behind = {glm::dvec4(0, 0, 0, -1), glm::dvec4(1, 0, 0, -2),
+                                            glm::dvec4(0, 1, 0, -1)};
+  EXPECT_EQ(ClipTriangle(behind, 0.1, 1e6).count, 0);
+  // A shared edge is cut at bit-identical points from both sides.
+  const glm::dvec4 a(0.3, -0.7, 0, 3), b(-0.2, 0.9, 0, -1.5);
+  const ClipPolygon p1 = ClipTriangle({a, b, glm::dvec4(1, 1, 0, 2)}, 0.1, 1e6);
+  const ClipPolygon p2 = ClipTriangle({b, a, glm::dvec4(-1, 1, 0, 2)}, 0.1, 1e6);
+  int shared = 0;
+  for (int i = 0; i < p1.count; ++i)
+    for (int j = 0; j < p2.count; ++j)
+      if (std::abs(p1.v[i].clip.w - 0.1) < 1e-12 && std::memcmp(&p1.v[i].clip, &p2.v[j].clip, sizeof(glm::dvec4)) == 0)
+        ++shared;
+  EXPECT_EQ(shared, 1);
+}
+
+// ---- Scenes ---------------------------------------------------------------------------------
+
+// A smooth, colourful lat-long environment (no seams): a function of direction.
+glm::vec3 EnvFunction(const glm::dvec3& d) {
+  return glm::vec3(float(0.5 + 0.5 * d.x), float(0.5 + 0.4 * d.y * d.y + 0.1 * d.z),
+                   float(1.0 + 2.0 * std::max(0.0, d.y)));
+}
+
+std::shared_ptr<const Environment> SmoothEnvironment() {
+  envmap::LatLongMap m;
+  m.width = 512;
+  m.height = 256;
+  m.channels = 3;
+  m.pixels.resize(std::size_t(m.width) * m.height * 3);
+  for (int r = 0; r < m.height; ++r)
+    for (int c = 0; c < m.width; ++c) {
+      const glm::dvec3 d = envmap::LatLongToDirection((c + 0.5) / m.width, (r + 0.5) / m.height);
+      const glm::vec3 v = EnvFunction(d);
+      float* p = m.texel(c, r);
+      p[0] = v.r, p[1] = v.g, p[2] = v.b;
+    }
+  return *MakeEnvironment(std::move(m), glm::dmat3(1.0), 1.0f);
+}
+
+SceneData MirrorSphereScene(int width, int height) {
+  SceneData s;
+  s.camera.position = {0, 0.3, 4};
+  s.camera.look_at = {0, 0, 0};
+  s.camera.width = width;
+  s.camera.height = height;
+  s.environment = SmoothEnvironment();
+  s.objects.push_back({"ball", *mesh::Sphere(1.0, 6), Mirror{}});
+  // A diffuse box partly in front, partly behind, for z-order and more triangles.
+  auto box = *mesh::Box({0.6, 0.6, 0.6});
+  for (auto& p : box.positions) p += glm::dvec3(0.9, -0.6, 0.6);
+  s.objects.push_back({"box", std::move(box), Diffuse{{0.8f, 0.3f, 0.2f}}});
+  return s;
+}
+
+TEST(RenderScene, BackgroundIsTheEnvironmentLookup) {
+  SceneData s;
+  s.camera.width = 64;
+  s.camera.height = 48;
+  s.environment = SmoothEnvironment();
+  RenderSettings rs;
+  rs.spp = 1;
+  const Frame f = *Render(s, rs);
+  const CameraFrame cam = *MakeCameraFrame(s.camera);
+  for (int y = 0; y < 48; ++y)
+    for (int x = 0; x < 64; ++x) {
+      const glm::vec3 want = s.environment->Lookup(glm::vec3(cam.RayDirection(x + 0.5, y + 0.5)));
+      const float* p = &f.pixels[(std::size_t(y) * 64 + x) * 4];
+      ASSERT_EQ(p[0], want.r);
+      ASSERT_EQ(p[1], want.g);
+      ASSERT_EQ(p[2], want.b);
+      ASSERT_EQ(p[3], 0.0f);  // no coverage
+    }
+}
+
+TEST(RenderScene, MirrorSphereMatchesAnalyticReflection) {
+  SceneData s = MirrorSphereScene(96, 96);
+  s.objects.pop_back();  // the sphere alone
+  RenderSettings rs;
+  rs.spp = 1;
+  const Frame f = *Render(s, rs);
+  const CameraFrame cam = *MakeCameraFrame(s.camera);
+  double sum = 0, worst = 0;
+  int n = 0;
+  for (int y = 0; y < 96; ++y)
+    for (int x = 0; x < 96; ++x) {
+      // The true sphere: intersect, reflect about the true normal, look up the same map.
+      const glm::dvec3 d = glm::normalize(cam.RayDirection(x + 0.5, y + 0.5));
+      const glm::dvec3 o = cam.position;
+      const double b = glm::dot(o, d), c = glm::dot(o, o) - 1, disc = b * b - c;
+      if (disc < 0) continue;
+      const glm::dvec3 p = o + (-b - std::sqrt(disc)) * d;
+      const glm::dvec3 nrm = glm::normalize(p);
+      if (-glm::dot(nrm, d) < 0.3) continue;  // skip the silhouette, where tessellation shows
+      const glm::dvec3 r = d - 2 * glm::dot(d, nrm) * nrm;
+      const glm::vec3 want = s.environment->Lookup(glm::vec3(r));
+      const float* px = &f.pixels[(std::size_t(y) * 96 + x) * 4];
+      ASSERT_EQ(px[3], 1.0f);
+      for (int k = 0; k < 3; ++k) {
+        const double err = std::abs(px[k] - want[k]);
+        sum += err;
+        worst = std::max(worst, err);
+        ++n;
+      }
+    }
+  ASSERT_GT(n, 3 * 2000);
+  // Icosphere with 6 subdivisions, smooth normals: mean error below 0.2% of the map's range
+  // (0..3), worst below 1%.
+  EXPECT_LT(sum / n, 0.006);
+  EXPECT_LT(worst, 0.03);
+}
+
+TEST(RenderScene, NearestSurfaceWinsWhateverTheOrder) {
+  SceneData s;
+  s.camera.width = 32;
+  s.camera.height = 32;
+  auto near_box = *mesh::Box({1, 1, 1});
+  auto far_box = *mesh::Box({1, 1, 1});
+  for (auto& p : far_box.positions) p += glm::dvec3(0, 0, -2);
+  s.objects.push_back({"far", far_box, Emissive{{0, 1, 0}, 1}});
+  s.objects.push_back({"near", near_box, Emissive{{1, 0, 0}, 1}});
+  RenderSettings rs;
+  rs.spp = 1;
+  const Frame a = *Render(s, rs);
+  std::swap(s.objects[0], s.objects[1]);
+  const Frame b = *Render(s, rs);
+  const std::size_t centre = (std::size_t(16) * 32 + 16) * 4;
+  EXPECT_EQ(a.pixels[centre + 0], 1.0f);
+  EXPECT_EQ(a.pixels[centre + 1], 0.0f);
+  EXPECT_EQ(b.pixels[centre + 0], 1.0f);
+  EXPECT_EQ(b.pixels[centre + 1], 0.0f);
+}
+
+TEST(RenderScene, FloorCrossingTheCameraPlaneIsClipped) {
+  SceneData s;
+  s.camera.position = {0, 1, 0};
+  s.camera.look_at = {0, 0.5, -5};
+  s.camera.width = 64;
+  s.camera.height = 48;
+  mesh::TriangleMesh floor;
+  floor.positions = {{-100, 0, -100}, {100, 0, -100}, {100, 0, 100}, {-100, 0, 100}};
+  floor.faces = {{0, 2, 1}, {0, 3, 2}};
+  s.objects.push_back({"floor", floor, Emissive{{1, 1, 1}, 1}});
+  RenderSettings rs;
+  rs.spp = 4;
+  const Frame f = *Render(s, rs);
+  // Every pixel of the bottom row sees the floor fully; the top row does not see it.
+  for (int x = 0; x < 64; ++x) {
+    EXPECT_EQ(f.pixels[(std::size_t(47) * 64 + x) * 4 + 3], 1.0f);
+    EXPECT_EQ(f.pixels[(std::size_t(0) * 64 + x) * 4 + 3], 0.0f);
+  }
+}
+
+TEST(RenderScene, BitIdenticalForAnyThreadCountAndTileSize) {
+  const SceneData s = MirrorSphereScene(80, 60);
+  RenderSettings rs;
+  rs.spp = 4;
+  rs.aov_depth = rs.aov_normal = rs.aov_id = true;
+  rs.threads = 1;
+  rs.tile = 32;
+  const Frame ref = *Render(s, rs);
+  for (const auto& [threads, tile] : {std::pair{2, 32}, {2, 7}, {1, 1}, {2, 64}, {0, 16}}) {
+    rs.threads = threads;
+    rs.tile = tile;
+    const Frame f = *Render(s, rs);
+    ASSERT_EQ(f.pixels.size(), ref.pixels.size());
+    EXPECT_EQ(std::memcmp(f.pixels.data(), ref.pixels.data(), f.pixels.size() * sizeof(float)), 0)
+        << threads << " threads, tile " << tile;
+  }
+}
+
+TEST(RenderScene, RegionsPasteIntoTheFullImage) {
+  const SceneData s = MirrorSphereScene(70, 50);
+  RenderSettings rs;
+  rs.spp = 2;
+  const Frame full = *Render(s, rs);
+  std::vector<float> pasted(full.pixels.size(), -1.0f);
+  const int nc = full.channels();
+  for (const Region& r : {Region{0, 0, 33, 20}, Region{33, 0, 70, 20}, Region{0, 20, 70, 50}}) {
+    rs.region = r;
+    const Frame f = *Render(s, rs);
+    EXPECT_EQ(f.full_width, 70);
+    for (int y = 0; y < r.height(); ++y)
+      std::memcpy(&pasted[((std::size_t(r.y0 + y) * 70) + r.x0) * nc],
+                  &f.pixels[std::size_t(y) * r.width() * nc], sizeof(float) * r.width() * nc);
+  }
+  EXPECT_EQ(std::memcmp(pasted.data(), full.pixels.data(), pasted.size() * sizeof(float)), 0);
+}
+
+TEST(RenderScene, SettingsAreChecked) {
+  const SceneData s = MirrorSphereScene(16, 16);
+  RenderSettings rs;
+  rs.spp = 0;
+  EXPECT_FALSE(Render(s, rs));
+  rs.spp = 1;
+  rs.region = Region{0, 0, 17, 16};
+  EXPECT_FALSE(Render(s, rs));
+  rs.region = Region{4, 4, 4, 8};
+  EXPECT_FALSE(Render(s, rs));
+  rs.region.reset();
+  rs.tile = 0;
+  EXPECT_FALSE(Render(s, rs));
+}
+
+TEST(RenderScene, SamplePositionsAreStratifiedAndDeterministic) {
+  for (int spp : {1, 2, 4, 6, 9, 16}) {
+    std::vector<glm::dvec2> pts;
+    for (int k = 0; k < spp; ++k) {
+      const glm::dvec2 u = SamplePosition(12, 34, k, spp);
+      EXPECT_EQ(u, SamplePosition(12, 34, k, spp));
+      EXPECT_GE(u.x, 0.0);
+      EXPECT_LT(u.x, 1.0);
+      EXPECT_GE(u.y, 0.0);
+      EXPECT_LT(u.y, 1.0);
+      pts.push_back(u);
+    }
+    if (spp == 4) {
+      // One sample per quadrant.
+      int q[4] = {0, 0, 0, 0};
+      for (const auto& u : pts) q[(u.x >= 0.5) + 2 * (u.y >= 0.5)]++;
+      for (int k = 0; k < 4; ++k) EXPECT_EQ(q[k], 1);
+    }
+  }
+  EXPECT_NE(SamplePosition(1, 2, 0, 4), SamplePosition(2, 1, 0, 4));
+}
+
+}  // namespace
+}  // namespace lensmap::render
