@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <numbers>
 #include <random>
@@ -140,18 +141,25 @@ struct DocFace {
 };
 DocFace DocForward(const glm::dvec3& r) {
   const double ax = std::abs(r.x), ay = std::abs(r.y), az = std::abs(r.z);
-  if (ax >= ay && ax >= az) return r.x > 0 ? DocFace{0, -r.z, -r.y, r.x} : DocFace{1, r.z, -r.y, r.x};
+  if (ax >= ay && ax >= az)
+    return r.x > 0 ? DocFace{0, -r.z, -r.y, r.x} : DocFace{1, r.z, -r.y, r.x};
   if (ay >= az) return r.y > 0 ? DocFace{2, r.x, r.z, r.y} : DocFace{3, r.x, -r.z, r.y};
   return r.z > 0 ? DocFace{4, r.x, -r.y, r.z} : DocFace{5, -r.x, -r.y, r.z};
 }
 glm::dvec3 DocInverse(int face, double a, double b) {
   switch (face) {
-    case 0: return {1, -b, -a};
-    case 1: return {-1, -b, a};
-    case 2: return {a, 1, b};
-    case 3: return {a, -1, -b};
-    case 4: return {a, -b, 1};
-    default: return {-a, -b, -1};
+    case 0:
+      return {1, -b, -a};
+    case 1:
+      return {-1, -b, a};
+    case 2:
+      return {a, 1, b};
+    case 3:
+      return {a, -1, -b};
+    case 4:
+      return {a, -b, 1};
+    default:
+      return {-a, -b, -1};
   }
 }
 
@@ -342,9 +350,9 @@ TEST(EnvmapLatLong, RoundTripsAndRanges) {
 TEST(EnvmapLatLong, ParsesNames) {
   using C = LatLongConvention;
   const std::pair<const char*, C> names[] = {
-      {"exr", C::exr},           {"OpenEXR", C::exr},         {"oiio-yup", C::exr},
-      {"cmft", C::cmft},         {"py360convert", C::cmft},   {"filament", C::cmft},
-      {"oiio-zup", C::oiio_zup}, {"oiio_zup", C::oiio_zup},   {"RenderMan", C::oiio_zup},
+      {"exr", C::exr},           {"OpenEXR", C::exr},       {"oiio-yup", C::exr},
+      {"cmft", C::cmft},         {"py360convert", C::cmft}, {"filament", C::cmft},
+      {"oiio-zup", C::oiio_zup}, {"oiio_zup", C::oiio_zup}, {"RenderMan", C::oiio_zup},
       {"blender", C::blender}};
   for (const auto& [name, want] : names) {
     const auto got = ParseLatLongConvention(name);
@@ -449,8 +457,9 @@ TEST(EnvmapSample, TexelCentresReturnTheTexel) {
   for (int r = 0; r < 10; ++r) {
     for (int c = 0; c < 20; ++c) {
       float o[2];
-      SampleBilinear(ll, LatLongToDirection((c + 0.5) / 20, (r + 0.5) / 10, LatLongConvention::cmft),
-                     o, LatLongConvention::cmft);
+      SampleBilinear(ll,
+                     LatLongToDirection((c + 0.5) / 20, (r + 0.5) / 10, LatLongConvention::cmft), o,
+                     LatLongConvention::cmft);
       EXPECT_NEAR(o[0], ll.texel(c, r)[0], 1e-6);
       EXPECT_NEAR(o[1], ll.texel(c, r)[1], 1e-6);
     }
@@ -488,10 +497,14 @@ TEST(EnvmapSample, FoldingMatchesTheGeometry) {
       for (int side = 0; side < 4; ++side) {
         auto pos = [&](int k) {  // k = 1: the first texel beyond the edge
           switch (side) {
-            case 0: return std::pair{-k, along};
-            case 1: return std::pair{n - 1 + k, along};
-            case 2: return std::pair{along, -k};
-            default: return std::pair{along, n - 1 + k};
+            case 0:
+              return std::pair{-k, along};
+            case 1:
+              return std::pair{n - 1 + k, along};
+            case 2:
+              return std::pair{along, -k};
+            default:
+              return std::pair{along, n - 1 + k};
           }
         };
         const auto [c1, r1] = pos(1);
@@ -549,7 +562,8 @@ std::vector<std::pair<double, double>> SeamPairs(const CubeMap& m, double delta,
   // (|difference|, angle) for every straddling pair.
   std::vector<std::pair<double, double>> out;
   auto add = [&](const glm::dvec3& a, const glm::dvec3& b) {
-    const double ang = std::acos(std::clamp(glm::dot(glm::normalize(a), glm::normalize(b)), -1.0, 1.0));
+    const double ang =
+        std::acos(std::clamp(glm::dot(glm::normalize(a), glm::normalize(b)), -1.0, 1.0));
     for (int c = 0; c < m.channels; ++c) {
       out.push_back({std::abs(double(probe(m, a, c)) - probe(m, b, c)), ang});
     }
@@ -604,7 +618,8 @@ TEST(EnvmapSample, BilinearIsContinuousAcrossEveryEdgeAndCorner) {
     const glm::dvec3 b = glm::normalize(a + 1e-3 * t);
     const double angle = std::acos(std::clamp(glm::dot(a, b), -1.0, 1.0));
     for (int c = 0; c < 3; ++c) {
-      interior_slope = std::max(interior_slope, std::abs(double(Probe(m, a, c)) - Probe(m, b, c)) / angle);
+      interior_slope =
+          std::max(interior_slope, std::abs(double(Probe(m, a, c)) - Probe(m, b, c)) / angle);
     }
   }
   ASSERT_GT(interior_slope, 0.1);
@@ -620,6 +635,8 @@ TEST(EnvmapSample, BilinearIsContinuousAcrossEveryEdgeAndCorner) {
   for (const auto& [diff, angle] : SeamPairs(m, delta, ProbeClamped)) {
     naive_worst = std::max(naive_worst, diff / bound(angle));
   }
+  std::printf("[   INFO   ] seams: worst |diff| / bound %.3f (clamping lookup: %.1f)\n", worst,
+              naive_worst);
   EXPECT_GT(naive_worst, 10.0);
   EXPECT_LT(worst, 1.0);
 }
@@ -637,17 +654,22 @@ TEST(EnvmapSample, LatLongWrapsAndCrossesThePoles) {
   std::mt19937 rng(10);
   double slope = 0.0;
   for (int k = 0; k < 2000; ++k) {
-    const glm::dvec3 a = LatLongToDirection(0.1 + 0.8 * (k % 97) / 97.0, 0.2 + 0.6 * (k % 89) / 89.0);
-    const glm::dvec3 b = glm::normalize(a + 1e-3 * glm::normalize(glm::cross(a, RandomDirection(rng))));
+    const glm::dvec3 a =
+        LatLongToDirection(0.1 + 0.8 * (k % 97) / 97.0, 0.2 + 0.6 * (k % 89) / 89.0);
+    const glm::dvec3 b =
+        glm::normalize(a + 1e-3 * glm::normalize(glm::cross(a, RandomDirection(rng))));
     const double angle = std::acos(std::clamp(glm::dot(a, b), -1.0, 1.0));
-    for (int c = 0; c < 2; ++c) slope = std::max(slope, std::abs(probe(a, c) - probe(b, c)) / angle);
+    for (int c = 0; c < 2; ++c)
+      slope = std::max(slope, std::abs(probe(a, c) - probe(b, c)) / angle);
   }
   // The seam at u = 0 / 1 (the -Z meridian in EXR), at several latitudes.
   for (double v : {0.05, 0.3, 0.5, 0.8, 0.97}) {
     const glm::dvec3 d = LatLongToDirection(0.0, v);
     const glm::dvec3 a = d + delta * glm::dvec3(1, 0, 0), b = d - delta * glm::dvec3(1, 0, 0);
-    const double angle = std::acos(std::clamp(glm::dot(glm::normalize(a), glm::normalize(b)), -1.0, 1.0));
-    for (int c = 0; c < 2; ++c) EXPECT_LE(std::abs(probe(a, c) - probe(b, c)), 3 * slope * angle + 2e-6);
+    const double angle =
+        std::acos(std::clamp(glm::dot(glm::normalize(a), glm::normalize(b)), -1.0, 1.0));
+    for (int c = 0; c < 2; ++c)
+      EXPECT_LE(std::abs(probe(a, c) - probe(b, c)), 3 * slope * angle + 2e-6);
   }
   // Across each pole along a meridian (any longitude).
   for (double u : {0.0, 0.13, 0.25, 0.61}) {
@@ -655,9 +677,11 @@ TEST(EnvmapSample, LatLongWrapsAndCrossesThePoles) {
       const glm::dvec3 t = LatLongToDirection(u, 0.5);
       const glm::dvec3 p(0, pole, 0);
       const glm::dvec3 a = p + delta * t, b = p - delta * t;
-      const double angle = std::acos(std::clamp(glm::dot(glm::normalize(a), glm::normalize(b)), -1.0, 1.0));
+      const double angle =
+          std::acos(std::clamp(glm::dot(glm::normalize(a), glm::normalize(b)), -1.0, 1.0));
       for (int c = 0; c < 2; ++c) {
-        EXPECT_LE(std::abs(probe(a, c) - probe(b, c)), 3 * slope * angle + 2e-6) << u << " " << pole;
+        EXPECT_LE(std::abs(probe(a, c) - probe(b, c)), 3 * slope * angle + 2e-6)
+            << u << " " << pole;
       }
     }
   }
@@ -779,8 +803,8 @@ TEST(EnvmapSymmetry, MatchesResamplingAtTexelCentres) {
 TEST(EnvmapSymmetry, MirrorTwiceIsTheIdentityBitExact) {
   const CubeMap src = RandomCube(16, 3, 14);
   // The nine mirror planes of the cube: three axis planes, six diagonal ones.
-  const glm::dvec3 normals[] = {{1, 0, 0}, {0, 1, 0},  {0, 0, 1},  {1, 1, 0},  {1, -1, 0},
-                                {0, 1, 1}, {0, 1, -1}, {1, 0, 1},  {-1, 0, 1}};
+  const glm::dvec3 normals[] = {{1, 0, 0}, {0, 1, 0},  {0, 0, 1}, {1, 1, 0}, {1, -1, 0},
+                                {0, 1, 1}, {0, 1, -1}, {1, 0, 1}, {-1, 0, 1}};
   for (const glm::dvec3& nrm : normals) {
     const glm::dmat3 m = Value(MirrorMatrix(nrm * 3.0));
     bool exact1 = false, exact2 = false;
@@ -856,8 +880,8 @@ TEST(EnvmapTransform, TakesTheExactPathOnlyWhenItCan) {
   const glm::dmat3 quarter = Value(RotationMatrix({0, 1, 0}, 90));
   ASSERT_TRUE(TransformCube(src, quarter, 12, Filter::bilinear, &exact).ok());
   EXPECT_TRUE(exact);
-  ASSERT_TRUE(TransformCube(src, Value(RotationMatrix({0, 1, 0}, 30)), 12, Filter::bilinear, &exact)
-                  .ok());
+  ASSERT_TRUE(
+      TransformCube(src, Value(RotationMatrix({0, 1, 0}, 30)), 12, Filter::bilinear, &exact).ok());
   EXPECT_FALSE(exact);
   // A symmetry at another size resamples.
   const auto bigger = TransformCube(src, quarter, 24, Filter::bilinear, &exact);
@@ -904,15 +928,17 @@ TEST(EnvmapTransform, MatricesAndErrors) {
   EXPECT_NE(err.error().message.find("face 3"), std::string::npos);
   EXPECT_FALSE(CubeToLatLong(src, 0, 4).ok());
   EXPECT_FALSE(LatLongToCube(LatLongMap{}, 4).ok());
-  EXPECT_FALSE(ResampleLatLong(SmoothLatLong(8, 4, 1, LatLongConvention::exr), glm::dmat3(1.0), 8, -1)
-                   .ok());
+  EXPECT_FALSE(
+      ResampleLatLong(SmoothLatLong(8, 4, 1, LatLongConvention::exr), glm::dmat3(1.0), 8, -1).ok());
 }
 
 // ---- Resampling ---------------------------------------------------------------------------------
 
-// An arbitrary rotation, then its inverse, on a smooth 64^2 map: PSNR >= 50 dB for every kernel
-// (the B-spline, which smooths, >= 40 dB); one rotation alone matches the analytic map within
-// 2e-3 (bilinear) at texel centres.
+// An arbitrary rotation (37 degrees about (1, 2, 3)), then its inverse, on a smooth 64^2 map:
+// PSNR >= 75 dB bilinear, >= 82 dB Catmull-Rom, >= 70 dB B-spline (it smooths), >= 80 dB
+// Lanczos 3 (measured 80.9, 88.6, 76.7, 86.2). One rotation alone matches the analytic map within
+// 2e-3 (bilinear; measured 1.2e-3, largest next to face edges, where a folded bilinear footprint
+// is sheared).
 TEST(EnvmapResample, RotationThenInverse) {
   const int n = 64;
   const CubeMap src = SmoothCube(n, 3);
@@ -925,7 +951,12 @@ TEST(EnvmapResample, RotationThenInverse) {
     const auto back = TransformCube(*once, glm::transpose(r), n, f, &exact);
     ASSERT_TRUE(back.ok());
     const double psnr = Psnr(AllTexels(src), AllTexels(*back));
-    EXPECT_GE(psnr, f == Filter::bspline ? 40.0 : 50.0) << ToString(f);
+    std::printf("[   INFO   ] rotate + inverse, %s: PSNR %.1f dB\n", ToString(f).data(), psnr);
+    const double want = f == Filter::bilinear      ? 75.0
+                        : f == Filter::catmull_rom ? 82.0
+                        : f == Filter::bspline     ? 70.0
+                                                   : 80.0;
+    EXPECT_GE(psnr, want) << ToString(f);
     if (f == Filter::bilinear) {
       double err = 0.0;
       for (int face = 0; face < 6; ++face) {
@@ -938,13 +969,15 @@ TEST(EnvmapResample, RotationThenInverse) {
           }
         }
       }
+      std::printf("[   INFO   ] one rotation vs analytic: max error %.2e\n", err);
       EXPECT_LE(err, 2e-3);
     }
   }
 }
 
-// Lat-long 256 x 128 -> cube 64 -> lat-long 256 x 128 on a smooth map: PSNR >= 45 dB, and the
-// cube matches the analytic map within 2e-3.
+// Lat-long 256 x 128 -> cube 64 -> lat-long 256 x 128 on a smooth map: PSNR >= 72 dB (measured
+// 78.6), and the cube matches the analytic map within 5e-4 (measured 2.3e-4). A lat-long rotation
+// (71 degrees) and back: PSNR >= 72 dB (measured 79.0).
 TEST(EnvmapResample, LatLongToCubeToLatLong) {
   const LatLongMap ll = SmoothLatLong(256, 128, 3, LatLongConvention::exr);
   const auto cube = LatLongToCube(ll, 64);
@@ -960,17 +993,22 @@ TEST(EnvmapResample, LatLongToCubeToLatLong) {
       }
     }
   }
-  EXPECT_LE(err, 2e-3);
+  EXPECT_LE(err, 5e-4);
   const auto back = CubeToLatLong(*cube, 256, 128);
   ASSERT_TRUE(back.ok());
-  EXPECT_GE(Psnr(ll.pixels, back->pixels), 45.0);
+  const double psnr = Psnr(ll.pixels, back->pixels);
+  std::printf("[   INFO   ] lat-long -> cube: max error %.2e; -> lat-long: PSNR %.1f dB\n", err,
+              psnr);
+  EXPECT_GE(psnr, 72.0);
   // Lat-long -> lat-long through a rotation and back.
   const glm::dmat3 r = Value(RotationMatrix({0.3, -1, 0.2}, 71));
   const auto rot = ResampleLatLong(ll, r, 256, 128);
   ASSERT_TRUE(rot.ok());
   const auto unrot = ResampleLatLong(*rot, glm::transpose(r), 256, 128);
   ASSERT_TRUE(unrot.ok());
-  EXPECT_GE(Psnr(ll.pixels, unrot->pixels), 40.0);
+  const double psnr_rot = Psnr(ll.pixels, unrot->pixels);
+  std::printf("[   INFO   ] lat-long rotate + inverse: PSNR %.1f dB\n", psnr_rot);
+  EXPECT_GE(psnr_rot, 72.0);
 }
 
 // Converting EXR -> cmft mirrors the longitude: cmft column c is EXR column W-1-c.
@@ -1025,8 +1063,8 @@ TEST(EnvmapResample, HdrValuesSurviveUnclamped) {
     for (int f = 0; f < 6; ++f) {
       for (int j = 0; j < n; ++j) {
         for (int i = 0; i < n; ++i) {
-          e += m.texel(f, i, j)[0] * CubeSolidAngle(double(i) / n, double(j) / n,
-                                                    double(i + 1) / n, double(j + 1) / n);
+          e += m.texel(f, i, j)[0] *
+               CubeSolidAngle(double(i) / n, double(j) / n, double(i + 1) / n, double(j + 1) / n);
         }
       }
     }
@@ -1057,6 +1095,45 @@ TEST(EnvmapResample, HdrValuesSurviveUnclamped) {
     for (float v : face) low = std::min(low, v);
   }
   EXPECT_LT(low, -1.0f);
+}
+
+// Downsampling 64 -> 2 with 32 x 32 sub-samples (exactly the source texel centres) gives each
+// output texel the solid-angle weighted mean of the 32 x 32 source texels it covers; the source
+// holds 1 + a^2 + b^2, which an unweighted mean would overestimate by 10%.
+TEST(EnvmapResample, DownsamplingIsSolidAngleWeighted) {
+  const int n = 64, out_n = 2, per = n / out_n;
+  CubeMap src = MakeCubeMap(n, 1);
+  for (int f = 0; f < 6; ++f) {
+    for (int j = 0; j < n; ++j) {
+      for (int i = 0; i < n; ++i) {
+        const double a = (2.0 * i + 1 - n) / n, b = (2.0 * j + 1 - n) / n;
+        src.texel(f, i, j)[0] = static_cast<float>(1 + a * a + b * b);
+      }
+    }
+  }
+  ResampleOptions o;
+  o.supersample = per;
+  const auto out = ResampleCube(src, glm::dmat3(1.0), out_n, o);
+  ASSERT_TRUE(out.ok());
+  for (int f = 0; f < 6; ++f) {
+    for (int j = 0; j < out_n; ++j) {
+      for (int i = 0; i < out_n; ++i) {
+        double sum = 0.0, wsum = 0.0, plain = 0.0;
+        for (int y = j * per; y < (j + 1) * per; ++y) {
+          for (int x = i * per; x < (i + 1) * per; ++x) {
+            const double w =
+                CubeSolidAngle(double(x) / n, double(y) / n, double(x + 1) / n, double(y + 1) / n);
+            sum += w * src.texel(f, x, y)[0];
+            wsum += w;
+            plain += src.texel(f, x, y)[0];
+          }
+        }
+        const double want = sum / wsum;
+        EXPECT_NEAR(out->texel(f, i, j)[0], want, 2e-4 * want);
+        EXPECT_GT(std::abs(plain / (per * per) - want), 0.05 * want);  // the weighting matters
+      }
+    }
+  }
 }
 
 TEST(EnvmapResample, DeterministicForAnyThreadCount) {

@@ -24,8 +24,8 @@ namespace lensmap::envmap {
 enum class CubeFace : int { px = 0, nx = 1, py = 2, ny = 3, pz = 4, nz = 5 };
 
 struct CubeMap {
-  int size = 0;      // N: every face is N x N texels
-  int channels = 0;  // any count (alpha included)
+  int size = 0;                             // N: every face is N x N texels
+  int channels = 0;                         // any count (alpha included)
   std::array<std::vector<float>, 6> faces;  // each size * size * channels floats
 
   float* texel(int face, int col, int row) {

@@ -31,7 +31,9 @@ double Dot(const std::array<int, 3>& a, const glm::dvec3& r) {
   return a[0] * r.x + a[1] * r.y + a[2] * r.z;
 }
 
-glm::dvec3 ToVec(const std::array<int, 3>& a) { return glm::dvec3(a[0], a[1], a[2]); }
+glm::dvec3 ToVec(const std::array<int, 3>& a) {
+  return glm::dvec3(a[0], a[1], a[2]);
+}
 
 }  // namespace
 

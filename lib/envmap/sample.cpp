@@ -116,7 +116,7 @@ inline void Weights(T f, T* w) {
       // sin(pi (f + m)) = (-1)^m sin(pi f); sin(pi (f + m)/3) = s3 cos(m pi/3) + c3 sin(m pi/3).
       const T sign = (m & 1) ? T(-1) : T(1);
       static constexpr double kCos[6] = {-0.5, 0.5, 1.0, 0.5, -0.5, -1.0};  // m = 2..-3
-      static constexpr double kSin[6] = {0.8660254037844386, 0.8660254037844386, 0.0,
+      static constexpr double kSin[6] = {0.8660254037844386,  0.8660254037844386,  0.0,
                                          -0.8660254037844386, -0.8660254037844386, 0.0};
       const T sin3 = s3 * T(kCos[k]) + c3 * T(kSin[k]);
       const T pd = pi * d;
@@ -432,8 +432,7 @@ void Sample(const LatLongMap& map, const glm::dvec3& dir, Filter filter, float* 
     case Filter::bilinear:
       return SampleLatLongC<Filter::bilinear, double>(map, dir.x, dir.y, dir.z, convention, out);
     case Filter::catmull_rom:
-      return SampleLatLongC<Filter::catmull_rom, double>(map, dir.x, dir.y, dir.z, convention,
-                                                         out);
+      return SampleLatLongC<Filter::catmull_rom, double>(map, dir.x, dir.y, dir.z, convention, out);
     case Filter::bspline:
       return SampleLatLongC<Filter::bspline, double>(map, dir.x, dir.y, dir.z, convention, out);
     case Filter::lanczos3:

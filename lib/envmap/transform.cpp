@@ -3,10 +3,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <numbers>
-#include <type_traits>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <tbb/blocked_range.h>
@@ -23,7 +24,9 @@ bool IsFinite(const glm::dvec3& v) {
 }
 
 std::string VecString(const glm::dvec3& v) {
-  return "(" + std::to_string(v.x) + ", " + std::to_string(v.y) + ", " + std::to_string(v.z) + ")";
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "(%g, %g, %g)", v.x, v.y, v.z);
+  return buf;
 }
 
 }  // namespace
@@ -156,7 +159,9 @@ IVec ApplyI(const SignedPermutation& p, const IVec& v) {
   return {p.sign[0] * v[p.perm[0]], p.sign[1] * v[p.perm[1]], p.sign[2] * v[p.perm[2]]};
 }
 
-int DotI(const IVec& a, const IVec& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+int DotI(const IVec& a, const IVec& b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
 
 int FaceOfAxisI(const IVec& v) {
   for (int k = 0; k < 3; ++k) {
@@ -209,42 +214,67 @@ inline void CopyTexel(float* dst, const float* src, int channels) {
   }
 }
 
-constexpr int kTile = 32;  // texels; a 32 x 32 tile of 4 floats is 16 KB
+// Copies a run of `count` texels, dst stepping forward by C floats and src by `step` floats.
+// For 3 channels each texel moves as one 16-byte load and store; the store's extra float lands
+// on the next texel of the run, which is written right after, so the last texel of the run (and a
+// source texel at the very end of its face, whose 16-byte load would overrun) moves exactly.
+template <int C>
+inline void CopyRun(float* d, const float* s, std::ptrdiff_t step, int count, int channels,
+                    const float* src_end) {
+  if constexpr (C == 3) {
+    for (int k = 0; k + 1 < count; ++k, d += 3, s += step) {
+      if (s + 4 <= src_end) {
+        std::memcpy(d, s, 16);
+      } else {
+        CopyTexel<3>(d, s, 3);
+      }
+    }
+    if (count > 0) CopyTexel<3>(d, s, 3);
+  } else {
+    const int ch = C > 0 ? C : channels;
+    for (int k = 0; k < count; ++k, d += ch, s += step) CopyTexel<C>(d, s, channels);
+  }
+}
 
-// Copies output rows [j_begin, j_end) of one face.
+// Work split of the exact copies: tasks of kRowsPerTask output rows; transposed faces copy
+// kTile x kRowsPerTask texel tiles, whose source rows (kRowsPerTask texels long, so the hardware
+// prefetcher follows them) stay in L2.
+constexpr int kTile = 16;
+constexpr int kRowsPerTask = 64;
+
+// Copies output rows [j_begin, j_end) of one face. Source texels are walked with signed pointer
+// steps (no per-texel index arithmetic); transposed faces go in kTile-wide tiles so the strided
+// source rows stay in L1.
 template <int C>
 void CopyFaceRows(const CubeMap& src, const FaceTexelMap& mp, float* dst_face, int j_begin,
                   int j_end) {
   const int n = src.size, ch = src.channels;
-  const std::size_t row_floats = static_cast<std::size_t>(n) * ch;
+  const std::ptrdiff_t row_floats = static_cast<std::ptrdiff_t>(n) * ch;
   const float* sface = src.faces[mp.src_face].data();
+  const float* src_end = sface + n * row_floats;
+  const std::ptrdiff_t step_row = mp.flip_row ? -row_floats : row_floats;
   if (!mp.swap) {
     for (int j = j_begin; j < j_end; ++j) {
       const int sr = mp.flip_row ? n - 1 - j : j;
       const float* s = sface + sr * row_floats;
       float* d = dst_face + j * row_floats;
       if (!mp.flip_col) {
-        std::memcpy(d, s, sizeof(float) * row_floats);
+        std::memcpy(d, s, sizeof(float) * static_cast<std::size_t>(row_floats));
       } else {
-        for (int i = 0; i < n; ++i) {
-          CopyTexel<C>(d + static_cast<std::size_t>(i) * ch,
-                       s + static_cast<std::size_t>(n - 1 - i) * ch, ch);
-        }
+        CopyRun<C>(d, s + (n - 1) * static_cast<std::ptrdiff_t>(ch), -ch, n, ch, src_end);
       }
     }
     return;
   }
-  // Transposed: output (i, j) <- input column fc(j), row fr(i); tiled for the strided reads.
+  // Transposed: output (i, j) <- input column fc(j), row fr(i).
+  const float* first_row = sface + (mp.flip_row ? (n - 1) * row_floats : 0);
   for (int i0 = 0; i0 < n; i0 += kTile) {
     const int i1 = std::min(n, i0 + kTile);
     for (int j = j_begin; j < j_end; ++j) {
       const int sc = mp.flip_col ? n - 1 - j : j;
-      float* d = dst_face + j * row_floats;
-      for (int i = i0; i < i1; ++i) {
-        const int sr = mp.flip_row ? n - 1 - i : i;
-        CopyTexel<C>(d + static_cast<std::size_t>(i) * ch,
-                     sface + sr * row_floats + static_cast<std::size_t>(sc) * ch, ch);
-      }
+      const float* s = first_row + i0 * step_row + static_cast<std::ptrdiff_t>(sc) * ch;
+      float* d = dst_face + j * row_floats + static_cast<std::ptrdiff_t>(i0) * ch;
+      CopyRun<C>(d, s, step_row, i1 - i0, ch, src_end);
     }
   }
 }
@@ -276,12 +306,13 @@ void ApplySymmetry(const CubeMap& src, const SignedPermutation& p, CubeMap* dst)
     if (f.size() != src.face_floats()) f.resize(src.face_floats());
   }
   const std::array<FaceTexelMap, 6> maps = SymmetryTexelMaps(p);
-  // Tasks: (face, block of kTile output rows).
-  const int blocks = (n + kTile - 1) / kTile;
+  // Tasks: (face, block of kRowsPerTask output rows).
+  const int blocks = (n + kRowsPerTask - 1) / kRowsPerTask;
   tbb::parallel_for(tbb::blocked_range<int>(0, 6 * blocks), [&](const tbb::blocked_range<int>& r) {
     for (int task = r.begin(); task != r.end(); ++task) {
       const int f = task / blocks, b = task % blocks;
-      CopyFaceRowsC(src, maps[f], dst->faces[f].data(), b * kTile, std::min(n, (b + 1) * kTile));
+      CopyFaceRowsC(src, maps[f], dst->faces[f].data(), b * kRowsPerTask,
+                    std::min(n, (b + 1) * kRowsPerTask));
     }
   });
 }
@@ -319,8 +350,12 @@ Status CheckOptions(const ResampleOptions& o) {
 
 // Texels per radian at the densest-sampled parametrisation centre, for the automatic
 // supersampling factor: a cube face's centre texel spans 2/N radians, a lat-long row pi/H.
-double CubeDensity(int n) { return 0.5 * n; }
-double LatLongDensity(int w, int h) { return std::max(w / (2.0 * std::numbers::pi), h / std::numbers::pi); }
+double CubeDensity(int n) {
+  return 0.5 * n;
+}
+double LatLongDensity(int w, int h) {
+  return std::max(w / (2.0 * std::numbers::pi), h / std::numbers::pi);
+}
 
 int SupersampleFactor(const ResampleOptions& o, double src_density, double dst_density) {
   if (o.supersample > 0) return o.supersample;
@@ -435,9 +470,8 @@ Expected<CubeMap> ResampleCube(const CubeMap& src, const glm::dmat3& m, int out_
   const int k = SupersampleFactor(options, CubeDensity(src.size), CubeDensity(out_size));
   CubeTarget tg{&out};
   const bool clamp = options.clamp_negative && HasNegativeLobes(options.filter);
-  ResampleInto(tg, src.channels, k, m, clamp, [&](const glm::dvec3& q, float* o) {
-    Sample(src, q, options.filter, o);
-  });
+  ResampleInto(tg, src.channels, k, m, clamp,
+               [&](const glm::dvec3& q, float* o) { Sample(src, q, options.filter, o); });
   return out;
 }
 
@@ -471,9 +505,8 @@ Expected<LatLongMap> CubeToLatLong(const CubeMap& src, int width, int height, co
   const int k = SupersampleFactor(options, CubeDensity(src.size), LatLongDensity(width, height));
   LatLongTarget tg(&out, convention, k);
   const bool clamp = options.clamp_negative && HasNegativeLobes(options.filter);
-  ResampleInto(tg, src.channels, k, m, clamp, [&](const glm::dvec3& q, float* o) {
-    Sample(src, q, options.filter, o);
-  });
+  ResampleInto(tg, src.channels, k, m, clamp,
+               [&](const glm::dvec3& q, float* o) { Sample(src, q, options.filter, o); });
   return out;
 }
 
