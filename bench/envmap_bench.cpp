@@ -132,22 +132,37 @@ BENCHMARK(BM_ResampleRotation)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 
-// Single seamless bilinear lookups with float directions (the renderer's call), one thread.
+// Single seamless bilinear lookups with float directions (the renderer's call), one thread:
+// 0 = random directions (every lookup a cache miss in the 72 MB map), 1 = a coherent scan of a
+// 90-degree view across the +Z/+X edge, 512 x 512 directions row by row.
 void BM_SampleBilinear(benchmark::State& state) {
   const CubeMap& src = Source();
-  std::mt19937 rng(1);
-  std::normal_distribution<float> g;
-  std::vector<glm::vec3> dirs(1 << 16);
-  for (auto& d : dirs) d = glm::vec3(g(rng), g(rng), g(rng));
+  std::vector<glm::vec3> dirs;
+  if (state.range(0) == 0) {
+    std::mt19937 rng(1);
+    std::normal_distribution<float> g;
+    dirs.resize(1 << 18);
+    for (auto& d : dirs) d = glm::vec3(g(rng), g(rng), g(rng));
+    state.SetLabel("random");
+  } else {
+    for (int y = 0; y < 512; ++y) {
+      for (int x = 0; x < 512; ++x) {
+        const float a = (x + 0.5f) / 256 - 1, b = (y + 0.5f) / 256 - 1;
+        dirs.push_back(glm::vec3(0.7f + a, b, 0.7f - a));
+      }
+    }
+    state.SetLabel("coherent");
+  }
   float out[kChannels];
   std::size_t k = 0;
   for (auto _ : state) {
-    SampleBilinear(src, dirs[k++ & (dirs.size() - 1)], out);
+    SampleBilinear(src, dirs[k], out);
+    if (++k == dirs.size()) k = 0;
     benchmark::DoNotOptimize(out);
   }
   state.SetItemsProcessed(state.iterations());
 }
-BENCHMARK(BM_SampleBilinear);
+BENCHMARK(BM_SampleBilinear)->Arg(0)->Arg(1);
 
 }  // namespace
 

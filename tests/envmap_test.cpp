@@ -487,6 +487,22 @@ TEST(EnvmapSample, ConstantMapsStayConstantEverywhere) {
 
 // FetchFolded one texel beyond an edge is the texel whose cell holds that texel's direction;
 // further beyond, it walks away from the edge on the adjacent face, one texel per step.
+TEST(EnvmapSample, DegenerateDirectionsAreHarmless) {
+  const CubeMap m = SmoothCube(8, 2);
+  const LatLongMap ll = SmoothLatLong(16, 8, 2, LatLongConvention::exr);
+  const float inf = INFINITY, nan = NAN;
+  for (const glm::vec3 d : {glm::vec3(0), glm::vec3(inf, 0, 0), glm::vec3(nan, 1, 0),
+                            glm::vec3(-inf, inf, 2), glm::vec3(1e-38f, 0, 0)}) {
+    float out[2];
+    SampleBilinear(m, d, out);
+    EXPECT_TRUE(std::isfinite(out[0]) && std::isfinite(out[1]));
+    Sample(m, glm::dvec3(d), Filter::lanczos3, out);
+    EXPECT_TRUE(std::isfinite(out[0]) && std::isfinite(out[1]));
+    SampleBilinear(ll, d, out);
+    EXPECT_TRUE(std::isfinite(out[0]) && std::isfinite(out[1]));
+  }
+}
+
 TEST(EnvmapSample, FoldingMatchesTheGeometry) {
   const int n = 8;
   const CubeMap lab = LabelledCube(n);
@@ -750,6 +766,11 @@ TEST(EnvmapSymmetry, AllFortyEightAreBitExactAndInvertible) {
     std::sort(b.begin(), b.end());
     EXPECT_EQ(a, b);
   }
+  // In place.
+  const auto p = *AsCubeSymmetry(Value(RotationMatrix({1, 1, 1}, 120)));
+  CubeMap inplace = src;
+  ApplySymmetry(inplace, p, &inplace);
+  EXPECT_TRUE(SameBytes(inplace, ApplySymmetry(src, p)));
   // Also with 1, 4 and 7 channels (the unrolled and the generic copies).
   for (int ch : {1, 4, 7}) {
     const CubeMap s = RandomCube(40, ch, 13);

@@ -1,8 +1,9 @@
 // lensmap — environment maps: lookups (the renderer's hot path) and reconstruction filters.
 //
 // All lookups are thread-safe (they only read the map), allocate nothing, and write
-// `map.channels` floats to `out`. Directions need not be normalised but must be non-zero and
-// finite; a zero direction yields face +X's centre texel.
+// `map.channels` floats to `out`. Directions need not be normalised but should be non-zero and
+// finite; zero, infinite or NaN directions give a finite value from somewhere in the map (never
+// undefined behaviour).
 //
 // Cube lookups are seamless: a filter footprint that crosses a face edge takes the texels beyond
 // the edge from the adjacent face, by folding the face's texel grid over the edge (the texel k
@@ -10,7 +11,10 @@
 // the edge; this is the texel whose cell contains that texel's direction). Within the three-face
 // corners no texel exists beyond both edges: those taps are dropped and the remaining weights
 // renormalised (for bilinear at the very corner: the mean of the three corner texels). The result
-// is continuous across every edge and corner.
+// is continuous across every edge and corner. Accuracy: away from an edge's midpoint the folded
+// footprint is sheared on the sphere, so next to edges a lookup is continuous but only first-order
+// accurate (as GPU seamless filtering): on a smooth map at N = 64, errors up to ~2e-3 of a unit
+// gradient next to edges against ~2e-4 inside faces.
 //
 // Lat-long lookups wrap around in longitude and cross over the poles: the row above row 0 is
 // row 0 half a turn away in longitude (for an odd width, the mean of the two nearest columns).

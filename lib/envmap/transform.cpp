@@ -7,7 +7,6 @@
 #include <cstring>
 #include <numbers>
 #include <string>
-#include <type_traits>
 #include <vector>
 
 #include <tbb/blocked_range.h>
@@ -297,6 +296,12 @@ void CopyFaceRowsC(const CubeMap& src, const FaceTexelMap& mp, float* dst_face, 
 }  // namespace
 
 void ApplySymmetry(const CubeMap& src, const SignedPermutation& p, CubeMap* dst) {
+  if (dst == &src) {  // in place: through a copy
+    CubeMap tmp;
+    ApplySymmetry(src, p, &tmp);
+    *dst = std::move(tmp);
+    return;
+  }
   const int n = src.size;
   if (dst->size != n || dst->channels != src.channels) {
     dst->size = n;
@@ -363,65 +368,87 @@ int SupersampleFactor(const ResampleOptions& o, double src_density, double dst_d
   return std::clamp(k, 4, 16);
 }
 
-// Output parametrisations: rows() x cols() texels; Sub() gives the direction and solid-angle
-// weight of the sub-sample at offset (su, sv) in (0, 1)^2 within texel (row, col).
+// Output parametrisations: rows() x cols() texels; Sub() gives M r for the sub-sample (pu, pv)
+// of k x k within texel (row, col), and its solid-angle weight. M is folded into the frames
+// (M r = M n + a M u + b M v on a cube face), and the trigonometry of lat-long rows and columns
+// is tabulated once.
 struct CubeTarget {
   CubeMap* map;
+  int k;
+  std::array<glm::dvec3, 6> mn, mu, mv;  // M normal, M u_axis, M v_axis per face
+  CubeTarget(CubeMap* m, int k_, const glm::dmat3& mat) : map(m), k(k_) {
+    const auto& frames = FaceFrames();
+    auto vec = [](const std::array<int, 3>& a) { return glm::dvec3(a[0], a[1], a[2]); };
+    for (int f = 0; f < 6; ++f) {
+      mn[f] = mat * vec(frames[f].normal);
+      mu[f] = mat * vec(frames[f].u_axis);
+      mv[f] = mat * vec(frames[f].v_axis);
+    }
+  }
   int rows() const { return 6 * map->size; }
   int cols() const { return map->size; }
   float* Row(int row) {
     const int n = map->size;
     return map->faces[row / n].data() + static_cast<std::size_t>(row % n) * n * map->channels;
   }
-  void Sub(int row, int col, double su, double sv, glm::dvec3* dir, double* w) const {
-    const int n = map->size;
-    const FaceFrame& fr = FaceFrames()[row / n];
-    const double a = 2.0 * (col + su) / n - 1.0;
-    const double b = 2.0 * (row % n + sv) / n - 1.0;
-    *dir = glm::dvec3(fr.normal[0], fr.normal[1], fr.normal[2]) +
-           a * glm::dvec3(fr.u_axis[0], fr.u_axis[1], fr.u_axis[2]) +
-           b * glm::dvec3(fr.v_axis[0], fr.v_axis[1], fr.v_axis[2]);
-    const double q = 1.0 + a * a + b * b;
-    *w = 1.0 / (q * std::sqrt(q));  // d(omega) = dA / (1 + a^2 + b^2)^(3/2)
+  void Sub(int row, int col, int pu, int pv, glm::dvec3* q, double* w) const {
+    const int n = map->size, f = row / n;
+    const double a = 2.0 * (col + (pu + 0.5) / k) / n - 1.0;
+    const double b = 2.0 * (row % n + (pv + 0.5) / k) / n - 1.0;
+    *q = mn[f] + a * mu[f] + b * mv[f];
+    const double r2 = 1.0 + a * a + b * b;
+    *w = 1.0 / (r2 * std::sqrt(r2));  // d(omega) = dA / (1 + a^2 + b^2)^(3/2)
   }
 };
 
 struct LatLongTarget {
   LatLongMap* map;
-  LatLongAxes axes;
   int k;
+  glm::dvec3 mf, mr, mup;                // M forward, M right, M up
   std::vector<double> cos_lon, sin_lon;  // per (col, sub-column)
-  LatLongTarget(LatLongMap* m, LatLongConvention conv, int k_) : map(m), axes(AxesOf(conv)), k(k_) {
-    const int w = m->width;
+  std::vector<double> cos_lat, sin_lat;  // per (row, sub-row)
+  LatLongTarget(LatLongMap* m, LatLongConvention conv, int k_, const glm::dmat3& mat)
+      : map(m), k(k_) {
+    const LatLongAxes axes = AxesOf(conv);
+    mf = mat * axes.forward;
+    mr = mat * axes.right;
+    mup = mat * axes.up;
+    const int w = m->width, h = m->height;
     cos_lon.resize(static_cast<std::size_t>(w) * k);
     sin_lon.resize(cos_lon.size());
     for (int c = 0; c < w; ++c) {
       for (int p = 0; p < k; ++p) {
-        const double u = (c + (p + 0.5) / k) / w;
-        const double lon = -2.0 * std::numbers::pi * (u - 0.5);
+        const double lon = -2.0 * std::numbers::pi * ((c + (p + 0.5) / k) / w - 0.5);
         cos_lon[c * k + p] = std::cos(lon);
         sin_lon[c * k + p] = std::sin(lon);
+      }
+    }
+    cos_lat.resize(static_cast<std::size_t>(h) * k);
+    sin_lat.resize(cos_lat.size());
+    for (int r = 0; r < h; ++r) {
+      for (int p = 0; p < k; ++p) {
+        const double lat = std::numbers::pi * (0.5 - (r + (p + 0.5) / k) / h);
+        cos_lat[r * k + p] = std::cos(lat);
+        sin_lat[r * k + p] = std::sin(lat);
       }
     }
   }
   int rows() const { return map->height; }
   int cols() const { return map->width; }
   float* Row(int row) { return map->texel(0, row); }
-  // Here su and sv are given as sub-sample indices through SubIdx (precomputed longitudes).
-  void SubIdx(int row, int col, int pu, double sv, glm::dvec3* dir, double* w) const {
-    const double v = (row + sv) / map->height;
-    const double lat = std::numbers::pi * (0.5 - v);
-    const double cl = std::cos(lat), sl = std::sin(lat);
-    const std::size_t idx = static_cast<std::size_t>(col) * k + pu;
-    *dir = cl * (cos_lon[idx] * axes.forward + sin_lon[idx] * axes.right) + sl * axes.up;
+  void Sub(int row, int col, int pu, int pv, glm::dvec3* q, double* w) const {
+    const std::size_t iu = static_cast<std::size_t>(col) * k + pu;
+    const std::size_t iv = static_cast<std::size_t>(row) * k + pv;
+    const double cl = cos_lat[iv];
+    *q = cl * (cos_lon[iu] * mf + sin_lon[iu] * mr) + sin_lat[iv] * mup;
     *w = cl;  // d(omega) = cos(lat) d(lat) d(lon)
   }
 };
 
-// The resampling loop over output rows, in parallel; `sample(q, out)` reconstructs the source.
+// The resampling loop over output rows, in parallel; `sample(q, out)` reconstructs the source
+// at q = M r. Every texel sums its k x k sub-samples in a fixed order.
 template <class Target, class SampleFn>
-void ResampleInto(Target& tg, int channels, int k, const glm::dmat3& m, bool clamp_negative,
-                  const SampleFn& sample) {
+void ResampleInto(Target& tg, int channels, int k, bool clamp_negative, const SampleFn& sample) {
   const int rows = tg.rows(), cols = tg.cols();
   tbb::parallel_for(tbb::blocked_range<int>(0, rows), [&](const tbb::blocked_range<int>& range) {
     std::vector<double> acc(channels);
@@ -432,16 +459,11 @@ void ResampleInto(Target& tg, int channels, int k, const glm::dmat3& m, bool cla
         std::fill(acc.begin(), acc.end(), 0.0);
         double wsum = 0.0;
         for (int pv = 0; pv < k; ++pv) {
-          const double sv = (pv + 0.5) / k;
           for (int pu = 0; pu < k; ++pu) {
-            glm::dvec3 dir;
+            glm::dvec3 q;
             double w;
-            if constexpr (std::is_same_v<Target, LatLongTarget>) {
-              tg.SubIdx(row, col, pu, sv, &dir, &w);
-            } else {
-              tg.Sub(row, col, (pu + 0.5) / k, sv, &dir, &w);
-            }
-            sample(m * dir, tmp.data());
+            tg.Sub(row, col, pu, pv, &q, &w);
+            sample(q, tmp.data());
             for (int c = 0; c < channels; ++c) acc[c] += w * tmp[c];
             wsum += w;
           }
@@ -468,9 +490,9 @@ Expected<CubeMap> ResampleCube(const CubeMap& src, const glm::dmat3& m, int out_
   if (out_size < 1) return Error{"resample: output size " + std::to_string(out_size) + " < 1"};
   CubeMap out = MakeCubeMap(out_size, src.channels);
   const int k = SupersampleFactor(options, CubeDensity(src.size), CubeDensity(out_size));
-  CubeTarget tg{&out};
+  CubeTarget tg(&out, k, m);
   const bool clamp = options.clamp_negative && HasNegativeLobes(options.filter);
-  ResampleInto(tg, src.channels, k, m, clamp,
+  ResampleInto(tg, src.channels, k, clamp,
                [&](const glm::dvec3& q, float* o) { Sample(src, q, options.filter, o); });
   return out;
 }
@@ -484,9 +506,9 @@ Expected<CubeMap> LatLongToCube(const LatLongMap& src, int out_size, const glm::
   CubeMap out = MakeCubeMap(out_size, src.channels);
   const int k =
       SupersampleFactor(options, LatLongDensity(src.width, src.height), CubeDensity(out_size));
-  CubeTarget tg{&out};
+  CubeTarget tg(&out, k, m);
   const bool clamp = options.clamp_negative && HasNegativeLobes(options.filter);
-  ResampleInto(tg, src.channels, k, m, clamp, [&](const glm::dvec3& q, float* o) {
+  ResampleInto(tg, src.channels, k, clamp, [&](const glm::dvec3& q, float* o) {
     Sample(src, q, options.filter, o, convention);
   });
   return out;
@@ -503,9 +525,9 @@ Expected<LatLongMap> CubeToLatLong(const CubeMap& src, int width, int height, co
   }
   LatLongMap out = MakeLatLongMap(width, height, src.channels);
   const int k = SupersampleFactor(options, CubeDensity(src.size), LatLongDensity(width, height));
-  LatLongTarget tg(&out, convention, k);
+  LatLongTarget tg(&out, convention, k, m);
   const bool clamp = options.clamp_negative && HasNegativeLobes(options.filter);
-  ResampleInto(tg, src.channels, k, m, clamp,
+  ResampleInto(tg, src.channels, k, clamp,
                [&](const glm::dvec3& q, float* o) { Sample(src, q, options.filter, o); });
   return out;
 }
@@ -524,9 +546,9 @@ Expected<LatLongMap> ResampleLatLong(const LatLongMap& src, const glm::dmat3& m,
   LatLongMap out = MakeLatLongMap(width, height, src.channels);
   const int k = SupersampleFactor(options, LatLongDensity(src.width, src.height),
                                   LatLongDensity(width, height));
-  LatLongTarget tg(&out, dst_convention, k);
+  LatLongTarget tg(&out, dst_convention, k, m);
   const bool clamp = options.clamp_negative && HasNegativeLobes(options.filter);
-  ResampleInto(tg, src.channels, k, m, clamp, [&](const glm::dvec3& q, float* o) {
+  ResampleInto(tg, src.channels, k, clamp, [&](const glm::dvec3& q, float* o) {
     Sample(src, q, options.filter, o, src_convention);
   });
   return out;

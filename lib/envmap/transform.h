@@ -82,8 +82,8 @@ std::array<FaceTexelMap, 6> SymmetryTexelMaps(const SignedPermutation& p);
 
 // The cube map whose direction r shows `src` at p.Apply(r): a face permutation plus a
 // rotate/flip/transpose per face, bit-exact copies of texels, no filtering. Writes into *dst
-// (reallocated only if its size or channels differ; dst must not be &src). Runs in parallel.
-// Precondition: Validate(src) holds.
+// (its faces reallocated only if their size differs; dst == &src works through a temporary).
+// Runs in parallel. Precondition: Validate(src) holds.
 void ApplySymmetry(const CubeMap& src, const SignedPermutation& p, CubeMap* dst);
 CubeMap ApplySymmetry(const CubeMap& src, const SignedPermutation& p);
 
