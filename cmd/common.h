@@ -21,6 +21,7 @@ using Runner = std::function<int()>;
 Runner setup_trace(CLI::App& sub);
 Runner setup_stability(CLI::App& sub);
 Runner setup_cubemap(CLI::App& sub);
+Runner setup_render(CLI::App& sub);
 
 // Prints `lensmap ERROR: <command> : <message>` on stderr and returns kExitFailure.
 int fail(std::string_view command, std::string_view message);

@@ -13,6 +13,7 @@ struct Entry {
 };
 
 constexpr Entry kSubcommands[] = {
+    {"render", "Render a scene file to an EXR", lensmap::cli::setup_render},
     {"trace", "Trace raw rays (JSON Lines) through a lens with any model", lensmap::cli::setup_trace},
     {"stability", "Sweep stiff and extreme cases; check every model for NaN and error bounds",
      lensmap::cli::setup_stability},

@@ -194,6 +194,12 @@ Expected<std::string> WriteTemporary(const std::string& path, const Image& image
     spec.channelnames = image.channel_names;
   }
   spec.alpha_channel = image.alpha_channel;
+  spec.x = image.x;
+  spec.y = image.y;
+  spec.full_x = 0;
+  spec.full_y = 0;
+  spec.full_width = image.full_width > 0 ? image.full_width : image.width;
+  spec.full_height = image.full_height > 0 ? image.full_height : image.height;
   if (has_alpha) spec.attribute("oiio:UnassociatedAlpha", 1);  // alpha is written as stored
   for (const auto& [key, value] : image.metadata) {
     if (CopyableMetadata(key)) spec.attribute(key, value);
@@ -393,6 +399,10 @@ Expected<Image> ReadCurrent(OIIO::ImageInput& in, const std::string& path, int s
   image.channel_names.resize(spec.nchannels);
   image.alpha_channel = spec.alpha_channel;
   image.source_type = FromTypeDesc(spec.format);
+  image.x = spec.x - spec.full_x;
+  image.y = spec.y - spec.full_y;
+  image.full_width = spec.full_width;
+  image.full_height = spec.full_height;
   image.source_format = in.format_name();
   for (const OIIO::ParamValue& p : spec.extra_attribs) {
     image.metadata.emplace_back(p.name().string(), p.get_string());

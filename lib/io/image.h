@@ -42,6 +42,13 @@ struct Image {
   // Metadata as text: every attribute the reader reported (e.g. "textureformat" =
   // "LatLong Environment", "oiio:ColorSpace", "Software", "DateTime").
   std::vector<std::pair<std::string, std::string>> metadata;
+  // Data and display windows: the pixels are the window at (x, y) of a full image of
+  // full_width x full_height (0 = the same as width x height). A crop of a larger frame, as
+  // `lensmap render --region` writes, keeps its place this way (EXR data/display windows).
+  int x = 0;
+  int y = 0;
+  int full_width = 0;
+  int full_height = 0;
 
   float* pixel(int x, int y) {
     return pixels.data() + (static_cast<std::size_t>(y) * width + x) * channels;

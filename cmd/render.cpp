@@ -1,0 +1,201 @@
+// lensmap render — a scene file to an EXR.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <mutex>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "common.h"
+#include "io/image.h"
+#include "render/renderer.h"
+#include "scene/scene.h"
+
+namespace lensmap::cli {
+namespace {
+
+struct RenderOptions {
+  std::string scene;
+  std::string output;
+  int spp = 0;
+  int threads = 0;
+  int tile = 0;
+  std::string size;
+  std::vector<int> region;
+  std::vector<std::string> aovs;
+  std::string preview;
+  std::string pixel_type;
+  bool quiet = false;
+  bool progress = false;
+  bool json = false;
+};
+
+bool ParseSize(const std::string& s, int& w, int& h) {
+  const auto x = s.find('x');
+  if (x == std::string::npos) return false;
+  try {
+    std::size_t a = 0, b = 0;
+    w = std::stoi(s.substr(0, x), &a);
+    h = std::stoi(s.substr(x + 1), &b);
+    return a == x && b == s.size() - x - 1 && w > 0 && h > 0;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+bool SameFile(const std::string& a, const std::string& b) {
+  std::error_code ec;
+  return std::filesystem::exists(a, ec) && std::filesystem::exists(b, ec) &&
+         std::filesystem::equivalent(a, b, ec);
+}
+
+// A progress bar on stderr: tiles done, elapsed, remaining.
+class Progress {
+ public:
+  explicit Progress(bool enabled) : enabled_(enabled), start_(std::chrono::steady_clock::now()) {}
+  void Update(int done, int total) {
+    if (!enabled_) return;
+    std::lock_guard<std::mutex> lock(mu_);
+    const double t =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    if (done < total && t - last_ < 0.1) return;
+    last_ = t;
+    const int width = 30, filled = total ? done * width / total : width;
+    const double remaining = done ? t * (total - done) / done : 0;
+    std::fprintf(stderr, "\r[%-*s] %d/%d tiles  %.1fs elapsed  %.1fs left ", width,
+                 std::string(filled, '#').c_str(), done, total, t, remaining);
+    if (done == total) std::fprintf(stderr, "\n");
+    std::fflush(stderr);
+  }
+
+ private:
+  bool enabled_;
+  std::chrono::steady_clock::time_point start_;
+  std::mutex mu_;
+  double last_ = -1;
+};
+
+}  // namespace
+
+Runner setup_render(CLI::App& sub) {
+  auto opt = std::make_shared<RenderOptions>();
+  sub.add_option("SCENE", opt->scene, "Scene file (JSON)")->required()->check(CLI::ExistingFile);
+  sub.add_option("-o,--output", opt->output, "Output EXR (default: the scene's render.output)");
+  sub.add_option("--spp", opt->spp, "Samples per pixel")->check(CLI::Range(1, render::kMaxSpp));
+  sub.add_option("--threads", opt->threads, "Worker threads (0 = all cores)")
+      ->check(CLI::Range(0, 1024));
+  sub.add_option("--tile", opt->tile, "Tile size in pixels")->check(CLI::Range(1, 4096));
+  sub.add_option("--size", opt->size, "Image size WxH (overrides the camera's)");
+  sub.add_option("--region", opt->region, "Render only the pixel window X0,Y0,X1,Y1 (exclusive)")
+      ->delimiter(',')
+      ->expected(4);
+  sub.add_option("--aov", opt->aovs, "Extra channels: depth, normal, id")
+      ->delimiter(',')
+      ->check(CLI::IsMember(scene::kAovNames));
+  sub.add_option("--preview", opt->preview, "Also write an 8-bit sRGB preview (PNG, JPEG, ...)");
+  sub.add_option("--pixel-type", opt->pixel_type, "EXR pixel type (default half)")
+      ->check(CLI::IsMember({"half", "float"}));
+  sub.add_flag("--quiet", opt->quiet, "No progress bar");
+  sub.add_flag("--progress", opt->progress, "Show the progress bar even when stderr is a pipe");
+  sub.add_flag("--json", opt->json, "Print a JSON summary on stdout");
+
+  return [opt]() -> int {
+    auto loaded = scene::LoadScene(opt->scene);
+    if (!loaded) return fail("render", loaded.error().message);
+    scene::Scene& sc = *loaded;
+
+    // Command-line options override the scene's render block.
+    std::string output = !opt->output.empty() ? opt->output : sc.render.output;
+    if (output.empty()) return fail("render", "no output: give -o OUT.exr or render.output");
+    const std::string preview = !opt->preview.empty() ? opt->preview : sc.render.preview;
+    if (SameFile(output, opt->scene) || (!preview.empty() && SameFile(preview, opt->scene)))
+      return fail("render", output + ": refusing to overwrite the scene file");
+    if (!opt->size.empty()) {
+      int w, h;
+      if (!ParseSize(opt->size, w, h))
+        return fail("render", "--size " + opt->size + ": expected WxH, e.g. 1920x1080");
+      sc.data.camera.width = w;
+      sc.data.camera.height = h;
+    }
+    render::RenderSettings rs;
+    rs.spp = opt->spp > 0 ? opt->spp : sc.render.spp;
+    rs.tile = opt->tile > 0 ? opt->tile : sc.render.tile;
+    rs.threads = opt->threads;
+    if (opt->region.size() == 4)
+      rs.region = render::Region{opt->region[0], opt->region[1], opt->region[2], opt->region[3]};
+    std::vector<std::string> aovs = !opt->aovs.empty() ? opt->aovs : sc.render.aovs;
+    for (const std::string& a : aovs) {
+      rs.aov_depth |= a == "depth";
+      rs.aov_normal |= a == "normal";
+      rs.aov_id |= a == "id";
+    }
+    Progress progress(!opt->quiet && (opt->progress || stderr_is_terminal()));
+    rs.progress = [&progress](int done, int total) { progress.Update(done, total); };
+
+    render::RenderStats stats;
+    auto frame_or = render::Render(sc.data, rs, &stats);
+    if (!frame_or) return fail("render", opt->scene + ": " + frame_or.error().message);
+    const render::Frame& frame = *frame_or;
+
+    io::Image img;
+    img.width = frame.region.width();
+    img.height = frame.region.height();
+    img.channels = frame.channels();
+    img.channel_names = frame.channel_names;
+    img.alpha_channel = 3;
+    img.pixels = frame.pixels;
+    img.x = frame.region.x0;
+    img.y = frame.region.y0;
+    img.full_width = frame.full_width;
+    img.full_height = frame.full_height;
+    img.set_meta("Software", std::string("lensmap ") + LENSMAP_VERSION);
+    img.set_meta("lensmap:version", LENSMAP_VERSION);
+    img.set_meta("lensmap:scene", std::filesystem::absolute(opt->scene).string());
+    img.set_meta("lensmap:model", "none");
+    img.set_meta("lensmap:spp", std::to_string(rs.spp));
+    img.set_meta("lensmap:render_seconds", std::to_string(stats.seconds));
+    const std::string pt = !opt->pixel_type.empty() ? opt->pixel_type : sc.render.pixel_type;
+    img.source_type = pt == "float" ? io::PixelType::kFloat : io::PixelType::kHalf;
+    std::vector<std::pair<std::string, const io::Image*>> files = {{output, &img}};
+    io::Image pv;
+    if (!preview.empty()) {
+      // The preview: RGB over black, encoded to 8-bit sRGB through OCIO by the writer.
+      pv = io::MakeImage(img.width, img.height, 3);
+      pv.x = img.x;
+      pv.y = img.y;
+      pv.full_width = img.full_width;
+      pv.full_height = img.full_height;
+      pv.source_type = io::PixelType::kUint8;
+      pv.metadata = img.metadata;
+      for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x)
+          for (int c = 0; c < 3; ++c) pv.pixel(x, y)[c] = std::max(0.0f, img.pixel(x, y)[c]);
+      files.emplace_back(preview, &pv);
+    }
+    // One transaction: every file is written to a temporary first, then all are renamed.
+    const Status st = io::WriteImages(files);
+    if (!st) return fail("render", st.error().message);
+
+    if (opt->json) {
+      nlohmann::ordered_json j = {{"seconds", stats.seconds},
+                                  {"width", frame.full_width},
+                                  {"height", frame.full_height},
+                                  {"region", {frame.region.x0, frame.region.y0, frame.region.x1,
+                                              frame.region.y1}},
+                                  {"spp", rs.spp},
+                                  {"triangles", stats.triangles},
+                                  {"threads", stats.threads},
+                                  {"tiles", stats.tiles},
+                                  {"output", output}};
+      if (!preview.empty()) j["preview"] = preview;
+      std::cout << j.dump() << std::endl;
+    }
+    return kExitOk;
+  };
+}
+
+}  // namespace lensmap::cli

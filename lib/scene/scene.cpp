@@ -1,0 +1,570 @@
+#include "scene/scene.h"
+
+#include <nlohmann/json.hpp>
+
+#include <glm/geometric.hpp>
+#include <glm/mat3x3.hpp>
+#include <glm/mat4x4.hpp>
+
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "core/json_locate.h"
+#include "envmap/layout.h"
+#include "envmap/transform.h"
+#include "io/image.h"
+#include "mesh/mesh_io.h"
+#include "mesh/normals.h"
+#include "mesh/primitives.h"
+
+namespace lensmap::scene {
+namespace {
+
+using nlohmann::json;
+
+// Thrown inside the parser only; LoadScene turns it into an Error.
+struct ParseFailure {
+  std::vector<JsonStep> path;
+  std::string message;
+};
+
+// A view of one JSON value with its path, for located messages.
+class Node {
+ public:
+  Node(const json& j, std::vector<JsonStep> path) : j_(j), path_(std::move(path)) {}
+
+  const json& raw() const { return j_; }
+  const std::vector<JsonStep>& path() const { return path_; }
+  [[noreturn]] void Fail(const std::string& message) const { throw ParseFailure{path_, message}; }
+
+  Node Child(const std::string& key) const {
+    auto p = path_;
+    p.emplace_back(key);
+    return Node(j_.at(key), std::move(p));
+  }
+  Node Element(std::size_t i) const {
+    auto p = path_;
+    p.emplace_back(i);
+    return Node(j_.at(i), std::move(p));
+  }
+  bool Has(const std::string& key) const { return j_.is_object() && j_.contains(key); }
+
+  // An object whose keys are all in `allowed`.
+  const Node& Object(std::initializer_list<const char*> allowed) const {
+    if (!j_.is_object()) Fail("expected an object, got " + std::string(j_.type_name()));
+    for (const auto& [key, value] : j_.items()) {
+      bool ok = false;
+      for (const char* a : allowed) ok = ok || key == a;
+      if (!ok) {
+        std::string names;
+        for (const char* a : allowed) names += std::string(names.empty() ? "" : ", ") + a;
+        auto p = path_;
+        p.emplace_back(key);
+        throw ParseFailure{p, "unknown field \"" + key + "\" (expected one of: " + names + ")"};
+      }
+    }
+    return *this;
+  }
+
+  double Number() const {
+    if (!j_.is_number()) Fail("expected a number, got " + std::string(j_.type_name()));
+    const double v = j_.get<double>();
+    if (!std::isfinite(v)) Fail("expected a finite number");
+    return v;
+  }
+  double Number(double lo, double hi, bool lo_open = false) const {
+    const double v = Number();
+    if (v < lo || v > hi || (lo_open && v == lo)) {
+      std::ostringstream s;
+      s << "expected a number in " << (lo_open ? "(" : "[") << lo << ", " << hi << "], got "
+        << v;
+      Fail(s.str());
+    }
+    return v;
+  }
+  int Integer(long long lo, long long hi) const {
+    if (!j_.is_number_integer() && !(j_.is_number() && std::floor(j_.get<double>()) == j_.get<double>()))
+      Fail("expected a whole number, got " + j_.dump());
+    const double v = j_.get<double>();
+    if (v < double(lo) || v > double(hi))
+      Fail("expected a whole number in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+           "], got " + j_.dump());
+    return int(v);
+  }
+  std::string String() const {
+    if (!j_.is_string()) Fail("expected a string, got " + std::string(j_.type_name()));
+    return j_.get<std::string>();
+  }
+  bool Bool() const {
+    if (!j_.is_boolean()) Fail("expected true or false");
+    return j_.get<bool>();
+  }
+  std::vector<double> Numbers(std::size_t n) const {
+    if (!j_.is_array() || j_.size() != n)
+      Fail("expected an array of " + std::to_string(n) + " numbers");
+    std::vector<double> v;
+    for (std::size_t i = 0; i < n; ++i) v.push_back(Element(i).Number());
+    return v;
+  }
+  glm::dvec3 Vec3() const {
+    const auto v = Numbers(3);
+    return {v[0], v[1], v[2]};
+  }
+
+ private:
+  const json& j_;
+  std::vector<JsonStep> path_;
+};
+
+double Opt(const Node& n, const char* key, double def, double lo, double hi, bool lo_open = false) {
+  return n.Has(key) ? n.Child(key).Number(lo, hi, lo_open) : def;
+}
+int OptInt(const Node& n, const char* key, int def, long long lo, long long hi) {
+  return n.Has(key) ? n.Child(key).Integer(lo, hi) : def;
+}
+glm::vec3 OptColor(const Node& n, const char* key, glm::vec3 def) {
+  if (!n.Has(key)) return def;
+  const Node c = n.Child(key);
+  const auto v = c.Numbers(3);
+  for (double x : v)
+    if (x < 0) c.Fail("colour components must be >= 0");
+  return glm::vec3(float(v[0]), float(v[1]), float(v[2]));
+}
+
+// A rotation [x, y, z, degrees].
+glm::dmat3 Rotation(const Node& n) {
+  const auto v = n.Numbers(4);
+  auto m = envmap::RotationMatrix({v[0], v[1], v[2]}, v[3]);
+  if (!m) n.Fail("the rotation axis must not be zero");
+  return *m;
+}
+
+// ---- Meshes -----------------------------------------------------------------------------------
+
+struct MeshSpec {
+  std::function<Expected<mesh::TriangleMesh>()> build;
+  long long triangles = 0;  // estimate, for the limit; 0 for files (checked by the reader)
+  std::filesystem::path file;
+  std::vector<JsonStep> path;
+};
+
+MeshSpec ParseMesh(const Node& n, const std::filesystem::path& base) {
+  n.Object({"sphere", "uv_sphere", "ellipsoid", "torus", "box", "plate", "lens", "revolution",
+            "wine_glass", "file"});
+  if (n.raw().size() != 1)
+    n.Fail("expected exactly one mesh kind (sphere, uv_sphere, ellipsoid, torus, box, plate, "
+           "lens, revolution, wine_glass or file)");
+  const std::string kind = n.raw().begin().key();
+  const Node p = n.Child(kind);
+  MeshSpec s;
+  s.path = p.path();
+  if (kind == "file") {
+    const Node& f = p.raw().is_string() ? p : p.Object({"path"}).Child("path");
+    s.file = base / f.String();
+    if (!std::filesystem::exists(s.file)) f.Fail("mesh file not found: " + s.file.string());
+    const auto file = s.file;
+    s.build = [file]() { return mesh::ReadMesh(file); };
+    return s;
+  }
+  if (kind == "sphere") {
+    p.Object({"radius", "subdivisions"});
+    const double r = Opt(p, "radius", 1, 0, 1e12, true);
+    const int sub = OptInt(p, "subdivisions", 5, 0, 10);
+    s.triangles = 20ll << (2 * sub);
+    s.build = [=] { return mesh::Sphere(r, sub); };
+  } else if (kind == "uv_sphere") {
+    p.Object({"radius", "segments", "rings"});
+    const double r = Opt(p, "radius", 1, 0, 1e12, true);
+    const int seg = OptInt(p, "segments", 64, 3, 100000), rings = OptInt(p, "rings", 32, 2, 100000);
+    s.triangles = 2ll * seg * rings;
+    s.build = [=] { return mesh::UvSphere(r, seg, rings); };
+  } else if (kind == "ellipsoid") {
+    p.Object({"radii", "subdivisions"});
+    const glm::dvec3 radii = p.Has("radii") ? p.Child("radii").Vec3() : glm::dvec3(1);
+    const int sub = OptInt(p, "subdivisions", 5, 0, 10);
+    s.triangles = 20ll << (2 * sub);
+    s.build = [=] { return mesh::Ellipsoid(radii, sub); };
+  } else if (kind == "torus") {
+    p.Object({"major", "minor", "segments", "rings"});
+    const double major = Opt(p, "major", 1, 0, 1e12, true), minor = Opt(p, "minor", 0.3, 0, 1e12, true);
+    const int seg = OptInt(p, "segments", 96, 3, 100000), rings = OptInt(p, "rings", 48, 3, 100000);
+    s.triangles = 2ll * seg * rings;
+    s.build = [=] { return mesh::Torus(major, minor, seg, rings); };
+  } else if (kind == "box") {
+    p.Object({"size"});
+    const glm::dvec3 size = p.Has("size") ? p.Child("size").Vec3() : glm::dvec3(1);
+    s.triangles = 12;
+    s.build = [=] { return mesh::Box(size); };
+  } else if (kind == "plate") {
+    p.Object({"width", "height", "thickness"});
+    const double w = Opt(p, "width", 1, 0, 1e12, true), h = Opt(p, "height", 1, 0, 1e12, true),
+                 t = Opt(p, "thickness", 0.1, 0, 1e12, true);
+    s.triangles = 12;
+    s.build = [=] { return mesh::Plate(w, h, t); };
+  } else if (kind == "lens") {
+    p.Object({"rho1", "rho2", "thickness", "diameter", "segments", "rings"});
+    mesh::LensShape shape;
+    shape.rho1 = Opt(p, "rho1", 0.5, -1e12, 1e12);
+    shape.rho2 = Opt(p, "rho2", -0.5, -1e12, 1e12);
+    shape.thickness = Opt(p, "thickness", 0.5, 0, 1e12, true);
+    shape.diameter = Opt(p, "diameter", 1.5, 0, 1e12, true);
+    shape.segments = OptInt(p, "segments", 96, 3, 100000);
+    shape.rings = OptInt(p, "rings", 24, 1, 100000);
+    if (auto e = mesh::LensEdgeThickness(shape); !e) p.Fail(e.error().message);
+    s.triangles = 4ll * shape.segments * (shape.rings + 1);
+    s.build = [=] { return mesh::SphericalLens(shape); };
+  } else if (kind == "revolution") {
+    p.Object({"profile", "segments", "crease_degrees"});
+    if (!p.Has("profile")) p.Fail("missing \"profile\": an array of [r, z] points");
+    const Node prof = p.Child("profile");
+    if (!prof.raw().is_array()) prof.Fail("expected an array of [r, z] points");
+    std::vector<glm::dvec2> pts;
+    for (std::size_t i = 0; i < prof.raw().size(); ++i) {
+      const auto v = prof.Element(i).Numbers(2);
+      pts.emplace_back(v[0], v[1]);
+    }
+    const int seg = OptInt(p, "segments", 96, 3, 100000);
+    const double crease = Opt(p, "crease_degrees", 30, 0, 180);
+    if (auto m = mesh::Revolution(pts, 3, crease); !m) p.Fail(m.error().message);
+    s.triangles = 2ll * seg * (long long)(pts.size() + 1);
+    s.build = [=] { return mesh::Revolution(pts, seg, crease); };
+  } else {  // wine_glass
+    p.Object({"bowl_radius", "wall", "lip_degrees", "stem_radius", "stem_height", "foot_radius",
+              "foot_thickness", "segments", "arc_points"});
+    mesh::WineGlassShape g;
+    g.bowl_radius = Opt(p, "bowl_radius", g.bowl_radius, 0, 1e12, true);
+    g.wall = Opt(p, "wall", g.wall, 0, 1e12, true);
+    g.lip_degrees = Opt(p, "lip_degrees", g.lip_degrees, 0, 80);
+    g.stem_radius = Opt(p, "stem_radius", g.stem_radius, 0, 1e12, true);
+    g.stem_height = Opt(p, "stem_height", g.stem_height, 0, 1e12, true);
+    g.foot_radius = Opt(p, "foot_radius", g.foot_radius, 0, 1e12, true);
+    g.foot_thickness = Opt(p, "foot_thickness", g.foot_thickness, 0, 1e12, true);
+    g.segments = OptInt(p, "segments", g.segments, 3, 100000);
+    g.arc_points = OptInt(p, "arc_points", g.arc_points, 2, 100000);
+    if (auto prof = mesh::WineGlassProfile(g); !prof) p.Fail(prof.error().message);
+    s.triangles = 2ll * g.segments * (4ll * g.arc_points + 16);
+    s.build = [=] { return mesh::WineGlass(g); };
+  }
+  return s;
+}
+
+// ---- Objects ----------------------------------------------------------------------------------
+
+struct ObjectSpec {
+  std::string name;
+  MeshSpec mesh;
+  glm::dmat4 transform{1.0};
+  render::Material material;
+};
+
+glm::dmat4 ParseTransform(const Node& n) {
+  n.Object({"translate", "rotate", "scale"});
+  glm::dvec3 t(0), s(1);
+  glm::dmat3 r(1.0);
+  if (n.Has("translate")) t = n.Child("translate").Vec3();
+  if (n.Has("rotate")) r = Rotation(n.Child("rotate"));
+  if (n.Has("scale")) {
+    const Node sc = n.Child("scale");
+    s = sc.raw().is_number() ? glm::dvec3(sc.Number()) : sc.Vec3();
+    if (s.x == 0 || s.y == 0 || s.z == 0) sc.Fail("scale factors must not be zero");
+  }
+  glm::dmat4 m(1.0);
+  // translate * rotate * scale
+  for (int c = 0; c < 3; ++c)
+    for (int row = 0; row < 3; ++row) m[c][row] = r[c][row] * s[c];
+  m[3] = glm::dvec4(t, 1);
+  return m;
+}
+
+render::Material ParseMaterial(const Node& n) {
+  n.Object({"diffuse", "mirror", "emissive"});
+  if (n.raw().size() != 1) n.Fail("expected exactly one material kind (diffuse, mirror, emissive)");
+  const std::string kind = n.raw().begin().key();
+  const Node p = n.Child(kind);
+  if (kind == "diffuse") {
+    p.Object({"color"});
+    return render::Diffuse{OptColor(p, "color", glm::vec3(0.8f))};
+  }
+  if (kind == "mirror") {
+    p.Object({"tint"});
+    return render::Mirror{OptColor(p, "tint", glm::vec3(1.0f))};
+  }
+  p.Object({"color", "strength"});
+  return render::Emissive{OptColor(p, "color", glm::vec3(1.0f)),
+                          float(Opt(p, "strength", 1, 0, 1e30))};
+}
+
+// ---- The whole file ---------------------------------------------------------------------------
+
+struct EnvSpec {
+  std::filesystem::path image;
+  std::optional<envmap::Layout> layout;
+  glm::dmat3 rotation{1.0};
+  float intensity = 1;
+  std::string colorspace = "scene_linear";
+  envmap::LatLongConvention convention = envmap::LatLongConvention::exr;
+  std::vector<JsonStep> path;
+};
+
+struct Parsed {
+  render::Camera camera;
+  std::optional<EnvSpec> environment;
+  glm::vec3 ambient{1.0f};
+  std::vector<ObjectSpec> objects;
+  RenderBlock render;
+  long long triangles = 0;
+};
+
+Parsed ParseRoot(const json& root, const std::filesystem::path& base, const SceneLimits& limits) {
+  Parsed out;
+  const Node n(root, {});
+  n.Object({"camera", "environment", "ambient", "objects", "render", "$schema", "comment"});
+  if (!n.Has("camera")) n.Fail("missing \"camera\"");
+  {
+    const Node c = n.Child("camera");
+    c.Object({"position", "look_at", "up", "vfov_deg", "width", "height", "near"});
+    render::Camera& cam = out.camera;
+    if (c.Has("position")) cam.position = c.Child("position").Vec3();
+    if (c.Has("look_at")) cam.look_at = c.Child("look_at").Vec3();
+    if (c.Has("up")) cam.up = c.Child("up").Vec3();
+    cam.vfov_deg = Opt(c, "vfov_deg", cam.vfov_deg, 0, 180, true);
+    if (cam.vfov_deg >= 180) c.Child("vfov_deg").Fail("expected a number in (0, 180)");
+    cam.width = OptInt(c, "width", cam.width, 1, limits.max_image_side);
+    cam.height = OptInt(c, "height", cam.height, 1, limits.max_image_side);
+    cam.near = Opt(c, "near", cam.near, 0, 1e12, true);
+    if (auto f = render::MakeCameraFrame(cam); !f) c.Fail(f.error().message);
+  }
+  if (n.Has("environment")) {
+    const Node e = n.Child("environment");
+    e.Object({"image", "layout", "rotate", "intensity", "colorspace", "convention"});
+    EnvSpec env;
+    env.path = e.path();
+    if (!e.Has("image")) e.Fail("missing \"image\"");
+    const Node img = e.Child("image");
+    env.image = base / img.String();
+    if (envmap::HasFacePattern(img.String())) {
+      if (!std::filesystem::exists(envmap::FacePath(env.image.string(), 0)))
+        img.Fail("environment face image not found: " + envmap::FacePath(env.image.string(), 0));
+    } else if (!std::filesystem::exists(env.image)) {
+      img.Fail("environment image not found: " + env.image.string());
+    }
+    if (e.Has("layout")) {
+      const Node l = e.Child("layout");
+      const std::string name = l.String();
+      if (name != "auto") {
+        auto layout = envmap::ParseLayout(name);
+        if (!layout) l.Fail(layout.error().message);
+        env.layout = *layout;
+      }
+    }
+    if (e.Has("rotate")) env.rotation = Rotation(e.Child("rotate"));
+    env.intensity = float(Opt(e, "intensity", 1, 0, 1e30));
+    if (e.Has("colorspace")) env.colorspace = e.Child("colorspace").String();
+    if (e.Has("convention")) {
+      const Node cv = e.Child("convention");
+      auto conv = envmap::ParseLatLongConvention(cv.String());
+      if (!conv) cv.Fail(conv.error().message);
+      env.convention = *conv;
+    }
+    out.environment = env;
+  }
+  if (n.Has("ambient")) out.ambient = OptColor(n, "ambient", out.ambient);
+  if (n.Has("objects")) {
+    const Node objs = n.Child("objects");
+    if (!objs.raw().is_array()) objs.Fail("expected an array of objects");
+    std::set<std::string> names;
+    for (std::size_t i = 0; i < objs.raw().size(); ++i) {
+      const Node o = objs.Element(i);
+      o.Object({"name", "mesh", "transform", "material"});
+      ObjectSpec spec;
+      spec.name = o.Has("name") ? o.Child("name").String() : "object" + std::to_string(i);
+      if (!names.insert(spec.name).second) o.Child("name").Fail("duplicate object name \"" + spec.name + "\"");
+      if (!o.Has("mesh")) o.Fail("missing \"mesh\"");
+      spec.mesh = ParseMesh(o.Child("mesh"), base);
+      if (o.Has("transform")) spec.transform = ParseTransform(o.Child("transform"));
+      if (!o.Has("material")) o.Fail("missing \"material\"");
+      spec.material = ParseMaterial(o.Child("material"));
+      out.triangles += spec.mesh.triangles;
+      if (out.triangles > limits.max_triangles)
+        o.Child("mesh").Fail("the scene would have more than " +
+                             std::to_string(limits.max_triangles) + " triangles");
+      out.objects.push_back(std::move(spec));
+    }
+  }
+  if (n.Has("render")) {
+    const Node r = n.Child("render");
+    r.Object({"spp", "tile", "output", "preview", "aov", "pixel_type"});
+    out.render.spp = OptInt(r, "spp", out.render.spp, 1, limits.max_spp);
+    out.render.tile = OptInt(r, "tile", out.render.tile, 1, 4096);
+    if (r.Has("output")) out.render.output = (base / r.Child("output").String()).string();
+    if (r.Has("preview")) out.render.preview = (base / r.Child("preview").String()).string();
+    if (r.Has("aov")) {
+      const Node a = r.Child("aov");
+      if (!a.raw().is_array()) a.Fail("expected an array of AOV names (depth, normal, id)");
+      for (std::size_t i = 0; i < a.raw().size(); ++i) {
+        const Node e = a.Element(i);
+        const std::string name = e.String();
+        if (std::find(kAovNames.begin(), kAovNames.end(), name) == kAovNames.end())
+          e.Fail("unknown AOV \"" + name + "\" (expected depth, normal or id)");
+        out.render.aovs.push_back(name);
+      }
+    }
+    if (r.Has("pixel_type")) {
+      const Node pt = r.Child("pixel_type");
+      out.render.pixel_type = pt.String();
+      if (out.render.pixel_type != "half" && out.render.pixel_type != "float")
+        pt.Fail("expected \"half\" or \"float\"");
+    }
+  }
+  const long long pixels = (long long)out.camera.width * out.camera.height;
+  if (pixels * out.render.spp > render::kMaxSamples)
+    n.Fail("width x height x spp exceeds " + std::to_string(render::kMaxSamples) + " samples");
+  return out;
+}
+
+std::string Located(const std::filesystem::path& path, const std::string& text,
+                    const std::vector<JsonStep>& where, const std::string& message) {
+  // (ostringstream: GCC 12 warns falsely on chained std::string + here, PR 105329.)
+  std::ostringstream s;
+  s << path.string();
+  if (const auto pos = LocateJsonValue(text, where)) s << ':' << pos->line << ':' << pos->column;
+  s << ": " << JsonPathString(where) << ": " << message;
+  return s.str();
+}
+
+Expected<Parsed> ReadAndParse(const std::filesystem::path& path, const SceneLimits& limits,
+                              std::string* text_out) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Error{path.string() + ": cannot open the scene file"};
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  json root;
+  try {
+    root = json::parse(text);
+  } catch (const json::parse_error& e) {
+    const TextPosition p = PositionOfOffset(text, e.byte > 0 ? e.byte - 1 : 0);
+    std::string what = e.what();
+    if (auto k = what.find("syntax error"); k != std::string::npos) what = what.substr(k);
+    return Error{path.string() + ":" + std::to_string(p.line) + ":" + std::to_string(p.column) +
+                 ": not valid JSON: " + what};
+  } catch (const json::exception& e) {
+    return Error{path.string() + ": not valid JSON: " + e.what()};
+  }
+  try {
+    Parsed parsed = ParseRoot(root, path.parent_path(), limits);
+    if (text_out) *text_out = std::move(text);
+    return parsed;
+  } catch (const ParseFailure& f) {
+    return Error{Located(path, text, f.path, f.message)};
+  }
+}
+
+// Applies the object's transform to a mesh: positions by M, normals by the inverse transpose,
+// and the winding reversed for a mirroring transform so that faces stay outward.
+void TransformMesh(mesh::TriangleMesh& m, const glm::dmat4& t) {
+  const glm::dmat3 l(t);
+  const glm::dmat3 nm = glm::transpose(glm::inverse(l));
+  for (auto& p : m.positions) p = glm::dvec3(t * glm::dvec4(p, 1));
+  for (auto& n : m.normals) {
+    n = nm * n;
+    const double len = glm::length(n);
+    if (len > 0) n /= len;
+  }
+  if (glm::determinant(l) < 0)
+    for (auto& f : m.faces) std::swap(f[1], f[2]);
+}
+
+}  // namespace
+
+Status ValidateScene(const std::filesystem::path& path, const SceneLimits& limits) {
+  auto p = ReadAndParse(path, limits, nullptr);
+  if (!p) return p.error();
+  return ok_status();
+}
+
+Expected<Scene> LoadScene(const std::filesystem::path& path, const SceneLimits& limits) {
+  std::string text;
+  auto parsed_or = ReadAndParse(path, limits, &text);
+  if (!parsed_or) return parsed_or.error();
+  Parsed& parsed = *parsed_or;
+  Scene scene;
+  scene.path = path;
+  scene.render = parsed.render;
+  scene.data.camera = parsed.camera;
+  scene.data.ambient = parsed.ambient;
+
+  if (parsed.environment) {
+    const EnvSpec& e = *parsed.environment;
+    auto env = envmap::ReadEnvironment(e.image.string(), e.layout);
+    if (!env) return Error{Located(path, text, e.path, env.error().message)};
+    std::variant<envmap::LatLongMap, envmap::CubeMap> map;
+    if (envmap::IsCubeLayout(env->layout)) map = std::move(env->cube);
+    else map = std::move(env->latlong);
+    if (e.colorspace != "scene_linear" && e.colorspace != "linear") {
+      // Convert every stored texel from the named colour space to scene-linear.
+      auto convert = [&](std::vector<float>& px, int channels) -> Status {
+        io::Image img;
+        img.width = int(px.size() / channels);
+        img.height = 1;
+        img.channels = channels;
+        img.pixels = std::move(px);
+        img.channel_names = env->info.channel_names;
+        img.alpha_channel = env->info.alpha_channel;
+        Status s = io::ConvertColor(img, e.colorspace, "linear");
+        px = std::move(img.pixels);
+        return s;
+      };
+      Status s = ok_status();
+      if (auto* ll = std::get_if<envmap::LatLongMap>(&map)) {
+        s = convert(ll->pixels, ll->channels);
+      } else {
+        auto& cube = std::get<envmap::CubeMap>(map);
+        for (auto& f : cube.faces)
+          if (s) s = convert(f, cube.channels);
+      }
+      if (!s) {
+        auto where = e.path;
+        where.emplace_back(std::string("colorspace"));
+        return Error{Located(path, text, where, s.error().message)};
+      }
+    }
+    auto made = render::MakeEnvironment(std::move(map), e.rotation, e.intensity, e.convention);
+    if (!made) return Error{Located(path, text, e.path, made.error().message)};
+    scene.data.environment = *made;
+  }
+
+  // Build meshes (a file named by several objects is read once).
+  std::map<std::string, mesh::TriangleMesh> files;
+  for (ObjectSpec& spec : parsed.objects) {
+    mesh::TriangleMesh m;
+    if (!spec.mesh.file.empty()) {
+      auto it = files.find(spec.mesh.file.string());
+      if (it == files.end()) {
+        auto read = spec.mesh.build();
+        if (!read) return Error{Located(path, text, spec.mesh.path, read.error().message)};
+        it = files.emplace(spec.mesh.file.string(), std::move(*read)).first;
+      }
+      m = it->second;
+    } else {
+      auto built = spec.mesh.build();
+      if (!built) return Error{Located(path, text, spec.mesh.path, built.error().message)};
+      m = std::move(*built);
+    }
+    if (m.normals.size() != m.positions.size()) mesh::ComputeVertexNormals(m);
+    TransformMesh(m, spec.transform);
+    scene.triangles += (long long)m.faces.size();
+    if (scene.triangles > limits.max_triangles)
+      return Error{Located(path, text, spec.mesh.path,
+                           "the scene has more than " + std::to_string(limits.max_triangles) +
+                               " triangles")};
+    scene.data.objects.push_back({spec.name, std::move(m), spec.material});
+  }
+  return scene;
+}
+
+}  // namespace lensmap::scene

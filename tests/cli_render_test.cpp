@@ -1,0 +1,248 @@
+// Scene files and `lensmap render` on real files: located errors, overrides, regions, the
+// golden demo image, AOVs, determinism through the CLI.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <string>
+
+#include "io/image.h"
+#include "scene/scene.h"
+#include "test_util.h"
+
+namespace lensmap {
+namespace {
+
+using nlohmann::json;
+using test::run_lensmap;
+namespace fs = std::filesystem;
+
+const std::string kDemo = std::string(LENSMAP_SOURCE_DIR) + "/data/scenes/demo.json";
+const std::string kGolden = std::string(LENSMAP_SOURCE_DIR) + "/data/golden/demo_160x90.exr";
+
+std::string Q(const fs::path& p) { return "'" + p.string() + "'"; }
+
+// A minimal valid scene around `objects` (a JSON array text), with an emissive backdrop.
+std::string SceneText(const std::string& objects, const std::string& extra = "") {
+  return R"({"camera": {"position": [0, 0, 4], "look_at": [0, 0, 0], "width": 32, "height": 24},
+  "objects": )" +
+         objects + extra + "}";
+}
+
+TEST(SceneFile, ErrorsNameFileLineColumnAndPath) {
+  test::TempDir dir;
+  struct Case {
+    std::string text;
+    std::string expect;  // a substring of the message
+  };
+  const std::string sphere = R"({"mesh": {"sphere": {}}, "material": {"mirror": {}}})";
+  const Case cases[] = {
+      {"{\"camera\": {\n  \"width\": 10,,\n}}", ":2:15: not valid JSON"},
+      {R"({"camera": {"width": 10, "heigth": 5}})", "camera.heigth: unknown field \"heigth\""},
+      {R"({"objects": []})", "missing \"camera\""},
+      {SceneText("[" + sphere + ", {\"mesh\": {\"file\": \"nope.obj\"}, \"material\": {\"mirror\": {}}}]"),
+       "objects[1].mesh.file: mesh file not found"},
+      {SceneText(R"([{"mesh": {"sphere": {"radius": -2}}, "material": {"mirror": {}}}])"),
+       "objects[0].mesh.sphere.radius: expected a number in (0"},
+      {SceneText(R"([{"mesh": {"sphere": {"subdivisions": 2.5}}, "material": {"mirror": {}}}])"),
+       "objects[0].mesh.sphere.subdivisions: expected a whole number"},
+      {SceneText(R"([{"mesh": {"cube": {}}, "material": {"mirror": {}}}])"),
+       "objects[0].mesh.cube: unknown field \"cube\""},
+      {SceneText(R"([{"mesh": {"sphere": {}}, "material": {"glassy": {}}}])"),
+       "objects[0].material.glassy: unknown field"},
+      {SceneText(R"([{"mesh": {"sphere": {}}}])"), "objects[0]: missing \"material\""},
+      {SceneText("[" + sphere + "]", R"(, "render": {"spp": 0})"), "render.spp: expected a whole number in [1"},
+      {SceneText("[" + sphere + "]", R"(, "render": {"aov": ["albedo"]})"), "render.aov[0]: unknown AOV"},
+      {SceneText("[" + sphere + "]", R"(, "environment": {"image": "missing.exr"})"),
+       "environment.image: environment image not found"},
+      {R"({"camera": {"width": 100000, "height": 10}})", "camera.width: expected a whole number in [1, 32768]"},
+      {R"({"camera": {"position": [0, 0, 0], "look_at": [0, 0, 0]}})", "camera: camera: look_at must differ"},
+      {SceneText(R"([{"mesh": {"sphere": {"subdivisions": 10}}, "material": {"mirror": {}}},
+                    {"mesh": {"sphere": {"subdivisions": 10}}, "material": {"mirror": {}}},
+                    {"mesh": {"sphere": {"subdivisions": 10}}, "material": {"mirror": {}}},
+                    {"mesh": {"sphere": {"subdivisions": 10}}, "material": {"mirror": {}}},
+                    {"mesh": {"sphere": {"subdivisions": 10}}, "material": {"mirror": {}}},
+                    {"mesh": {"sphere": {"subdivisions": 10}}, "material": {"mirror": {}}}])"),
+       "objects[4].mesh: the scene would have more than 100000000 triangles"},
+      {SceneText(R"([{"mesh": {"lens": {"rho1": 2, "rho2": -2, "diameter": 3}}, "material": {"mirror": {}}}])"),
+       "objects[0].mesh.lens:"},
+  };
+  int k = 0;
+  for (const Case& c : cases) {
+    const fs::path scene = dir / ("s" + std::to_string(k++) + ".json");
+    test::write_file(scene, c.text);
+    const fs::path out = dir / "out.exr";
+    const auto r = run_lensmap("render " + Q(scene) + " -o " + Q(out));
+    EXPECT_EQ(r.exit_code, 1) << c.text;
+    EXPECT_NE(r.err.find(scene.string() + ":"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(c.expect), std::string::npos) << c.text << "\n -> " << r.err;
+    EXPECT_FALSE(fs::exists(out)) << c.text;
+  }
+}
+
+TEST(SceneFile, LineAndColumnPointAtTheValue) {
+  test::TempDir dir;
+  const fs::path scene = dir / "s.json";
+  test::write_file(scene, "{\n  \"camera\": {\"width\": 32, \"height\": 24},\n  \"objects\": [\n    "
+                          "{\"mesh\": {\"sphere\": {\"radius\": \"big\"}}, \"material\": {\"mirror\": {}}}\n  ]\n}\n");
+  auto s = scene::LoadScene(scene);
+  ASSERT_FALSE(s);
+  EXPECT_NE(s.error().message.find(scene.string() + ":4:36: objects[0].mesh.sphere.radius: expected a number"),
+            std::string::npos)
+      << s.error().message;
+}
+
+TEST(SceneFile, DemoSceneLoadsWithEveryPart) {
+  auto s = scene::LoadScene(kDemo);
+  ASSERT_TRUE(s) << s.error().message;
+  EXPECT_EQ(s->data.objects.size(), 3u);
+  EXPECT_TRUE(s->data.environment);
+  EXPECT_EQ(s->render.spp, 4);
+  EXPECT_GT(s->triangles, 50000);
+  for (const auto& o : s->data.objects) EXPECT_EQ(o.mesh.normals.size(), o.mesh.positions.size());
+}
+
+TEST(SceneFile, EveryPrimitiveAndAMeshFile) {
+  test::TempDir dir;
+  test::write_file(dir / "tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  const std::string objects = R"([
+    {"name": "a", "mesh": {"sphere": {"radius": 0.3, "subdivisions": 2}}, "material": {"diffuse": {}}},
+    {"name": "b", "mesh": {"uv_sphere": {"radius": 0.3}}, "material": {"mirror": {}}},
+    {"name": "c", "mesh": {"ellipsoid": {"radii": [0.3, 0.2, 0.1]}}, "material": {"emissive": {"strength": 2}}},
+    {"name": "d", "mesh": {"torus": {}}, "material": {"mirror": {"tint": [1, 0.5, 0.5]}}},
+    {"name": "e", "mesh": {"box": {"size": [1, 2, 3]}}, "material": {"diffuse": {"color": [0.1, 0.2, 0.3]}}},
+    {"name": "f", "mesh": {"plate": {}}, "material": {"diffuse": {}}},
+    {"name": "g", "mesh": {"lens": {"rho1": 0.5, "rho2": -0.5, "thickness": 0.5, "diameter": 1.5}}, "material": {"mirror": {}}},
+    {"name": "h", "mesh": {"revolution": {"profile": [[0, 0], [1, 0], [1, 1], [0, 1]]}}, "material": {"mirror": {}}},
+    {"name": "i", "mesh": {"wine_glass": {}}, "transform": {"scale": 0.1}, "material": {"mirror": {}}},
+    {"name": "j", "mesh": {"file": "tri.obj"}, "transform": {"translate": [0, 0, -1], "rotate": [0, 1, 0, 30], "scale": [1, -1, 1]}, "material": {"mirror": {}}},
+    {"name": "k", "mesh": {"file": {"path": "tri.obj"}}, "material": {"mirror": {}}}
+  ])";
+  test::write_file(dir / "all.json", SceneText(objects));
+  auto s = scene::LoadScene(dir / "all.json");
+  ASSERT_TRUE(s) << s.error().message;
+  ASSERT_EQ(s->data.objects.size(), 11u);
+  // The mirroring transform (scale y by -1) keeps faces outward: the normal stays on the side
+  // the winding says.
+  const auto& tri = s->data.objects[9].mesh;
+  const glm::dvec3 g = glm::cross(tri.positions[tri.faces[0][1]] - tri.positions[tri.faces[0][0]],
+                                  tri.positions[tri.faces[0][2]] - tri.positions[tri.faces[0][0]]);
+  EXPECT_GT(glm::dot(g, tri.normals[0]), 0.0);
+  const auto r = run_lensmap("render " + Q(dir / "all.json") + " -o " + Q(dir / "all.exr") +
+                             " --spp 1 --quiet");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+}
+
+TEST(CliRender, GoldenDemoWithinTolerance) {
+  // Golden: data/golden/demo_160x90.exr, rendered by `lensmap render data/scenes/demo.json
+  // --size 160x90 --spp 4 --pixel-type float`. Tolerance: 1e-4 relative (+1e-5 absolute) per
+  // channel: the renderer is deterministic, so only compiler-level floating-point differences
+  // may show.
+  test::TempDir dir;
+  const auto r = run_lensmap("render " + Q(kDemo) + " -o " + Q(dir / "demo.exr") +
+                             " --size 160x90 --spp 4 --pixel-type float --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["width"], 160);
+  EXPECT_EQ(j["height"], 90);
+  EXPECT_EQ(j["spp"], 4);
+  EXPECT_GT(j["triangles"].get<int>(), 50000);
+  for (const char* key : {"seconds", "threads", "output"}) EXPECT_TRUE(j.contains(key)) << key;
+  auto got = io::ReadImage((dir / "demo.exr").string());
+  auto want = io::ReadImage(kGolden);
+  ASSERT_TRUE(got) << got.error().message;
+  ASSERT_TRUE(want) << want.error().message;
+  ASSERT_EQ(got->width, want->width);
+  ASSERT_EQ(got->height, want->height);
+  ASSERT_EQ(got->channels, want->channels);
+  int bad = 0;
+  for (std::size_t i = 0; i < got->pixels.size(); ++i) {
+    const float a = got->pixels[i], b = want->pixels[i];
+    ASSERT_TRUE(std::isfinite(a));
+    if (std::abs(a - b) > 1e-4f * std::abs(b) + 1e-5f) ++bad;
+  }
+  EXPECT_EQ(bad, 0);
+  EXPECT_EQ(got->meta("lensmap:spp"), "4");
+  EXPECT_FALSE(got->meta("lensmap:version").empty());
+  EXPECT_NE(got->meta("lensmap:scene").find("demo.json"), std::string::npos);
+}
+
+TEST(CliRender, RegionsPasteIntoTheFullFrame) {
+  test::TempDir dir;
+  const std::string base = "render " + Q(kDemo) + " --size 96x54 --spp 2 --pixel-type float --quiet ";
+  ASSERT_EQ(run_lensmap(base + "-o " + Q(dir / "full.exr")).exit_code, 0);
+  ASSERT_EQ(run_lensmap(base + "-o " + Q(dir / "top.exr") + " --region 0,0,96,30").exit_code, 0);
+  ASSERT_EQ(run_lensmap(base + "-o " + Q(dir / "bottom.exr") + " --region 0,30,96,54").exit_code, 0);
+  auto full = *io::ReadImage((dir / "full.exr").string());
+  auto top = *io::ReadImage((dir / "top.exr").string());
+  auto bottom = *io::ReadImage((dir / "bottom.exr").string());
+  EXPECT_EQ(top.full_width, 96);
+  EXPECT_EQ(top.full_height, 54);
+  EXPECT_EQ(bottom.y, 30);
+  EXPECT_EQ(bottom.height, 24);
+  const std::size_t row = std::size_t(96) * full.channels;
+  EXPECT_EQ(std::memcmp(full.pixels.data(), top.pixels.data(), 30 * row * sizeof(float)), 0);
+  EXPECT_EQ(std::memcmp(full.pixels.data() + 30 * row, bottom.pixels.data(), 24 * row * sizeof(float)), 0);
+  // A region outside the image is refused and writes nothing.
+  const auto r = run_lensmap(base + "-o " + Q(dir / "bad.exr") + " --region 0,0,97,54");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("region"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "bad.exr"));
+}
+
+TEST(CliRender, ThreadsAndTilesGiveTheSameBytes) {
+  test::TempDir dir;
+  const std::string base = "render " + Q(kDemo) + " --size 80x45 --spp 3 --pixel-type float --quiet ";
+  ASSERT_EQ(run_lensmap(base + "-o " + Q(dir / "a.exr") + " --threads 1 --tile 32").exit_code, 0);
+  ASSERT_EQ(run_lensmap(base + "-o " + Q(dir / "b.exr") + " --threads 2 --tile 5").exit_code, 0);
+  auto a = *io::ReadImage((dir / "a.exr").string());
+  auto b = *io::ReadImage((dir / "b.exr").string());
+  ASSERT_EQ(a.pixels.size(), b.pixels.size());
+  EXPECT_EQ(std::memcmp(a.pixels.data(), b.pixels.data(), a.pixels.size() * sizeof(float)), 0);
+}
+
+TEST(CliRender, AovsAndPreview) {
+  test::TempDir dir;
+  const auto r = run_lensmap("render " + Q(kDemo) + " -o " + Q(dir / "aov.exr") +
+                             " --size 64x36 --spp 1 --aov depth,normal,id --preview " +
+                             Q(dir / "preview.png"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(r.err.empty()) << "nothing on stderr when it is not a terminal: " << r.err;
+  auto img = *io::ReadImage((dir / "aov.exr").string());
+  EXPECT_EQ(img.channels, 9);
+  EXPECT_EQ(img.source_type, io::PixelType::kHalf);  // half by default
+  int id = -1, z = -1;
+  for (int c = 0; c < img.channels; ++c) {
+    if (img.channel_names[c] == "id") id = c;
+    if (img.channel_names[c] == "Z") z = c;
+  }
+  ASSERT_GE(id, 0);
+  ASSERT_GE(z, 0);
+  // The centre-left pixel sees the mirror ball (object 1), the bottom row the floor (3).
+  EXPECT_EQ(img.pixel(22, 14)[id], 1.0f);
+  EXPECT_EQ(img.pixel(32, 35)[id], 3.0f);
+  EXPECT_GT(img.pixel(22, 14)[z], 3.0f);
+  auto pv = io::ReadImage((dir / "preview.png").string());
+  ASSERT_TRUE(pv) << pv.error().message;
+  EXPECT_EQ(pv->source_type, io::PixelType::kUint8);
+  EXPECT_EQ(pv->width, 64);
+}
+
+TEST(CliRender, BadCommandLines) {
+  test::TempDir dir;
+  auto r = run_lensmap("render " + Q(kDemo) + " -o " + Q(dir / "x.exr") + " --size 64by36");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("expected WxH"), std::string::npos);
+  EXPECT_EQ(run_lensmap("render " + Q(kDemo) + " --spp 0").exit_code, 2);
+  EXPECT_EQ(run_lensmap("render /no/such/scene.json -o x.exr").exit_code, 2);
+  r = run_lensmap("render " + Q(kDemo) + " -o " + Q(kDemo));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("refusing to overwrite"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "x.exr"));
+}
+
+}  // namespace
+}  // namespace lensmap
