@@ -1,0 +1,188 @@
+// lensmap — measuring, checking and cleaning a TriangleMesh.
+#include "mesh/measure.h"
+
+#include <glm/geometric.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "mesh/io_detail.h"
+#include "mesh/normals.h"
+
+namespace lensmap::mesh {
+
+namespace {
+
+using detail::KeyOf;
+using detail::PositionKey;
+using detail::PositionKeyHash;
+
+bool InRange(const TriangleMesh& mesh, const std::array<std::uint32_t, 3>& f) {
+  const std::size_t n = mesh.positions.size();
+  return f[0] < n && f[1] < n && f[2] < n;
+}
+
+}  // namespace
+
+double SignedVolume(const TriangleMesh& mesh) {
+  const glm::dvec3 o = ComputeBounds(mesh).centre();
+  double six_v = 0.0;
+  for (const auto& f : mesh.faces) {
+    if (!InRange(mesh, f)) continue;
+    const glm::dvec3 a = mesh.positions[f[0]] - o;
+    const glm::dvec3 b = mesh.positions[f[1]] - o;
+    const glm::dvec3 c = mesh.positions[f[2]] - o;
+    six_v += glm::dot(a, glm::cross(b, c));
+  }
+  return six_v / 6.0;
+}
+
+double SurfaceArea(const TriangleMesh& mesh) {
+  double twice = 0.0;
+  for (const auto& f : mesh.faces) {
+    if (!InRange(mesh, f)) continue;
+    const glm::dvec3& a = mesh.positions[f[0]];
+    twice += glm::length(glm::cross(mesh.positions[f[1]] - a, mesh.positions[f[2]] - a));
+  }
+  return 0.5 * twice;
+}
+
+Bounds ComputeBounds(const TriangleMesh& mesh) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  Bounds b{glm::dvec3(kInf), glm::dvec3(-kInf)};
+  for (const glm::dvec3& p : mesh.positions) {
+    b.lo = glm::min(b.lo, p);
+    b.hi = glm::max(b.hi, p);
+  }
+  return b;
+}
+
+EdgeReport CheckEdges(const TriangleMesh& mesh) {
+  // Every directed edge as (min, max, direction), sorted, then counted per undirected edge.
+  struct Half {
+    std::uint32_t lo, hi;
+    bool forward;  // lo -> hi
+  };
+  std::vector<Half> halves;
+  halves.reserve(mesh.faces.size() * 3);
+  for (const auto& f : mesh.faces) {
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t a = f[k], b = f[(k + 1) % 3];
+      halves.push_back({std::min(a, b), std::max(a, b), a < b});
+    }
+  }
+  std::sort(halves.begin(), halves.end(),
+            [](const Half& x, const Half& y) { return x.lo != y.lo ? x.lo < y.lo : x.hi < y.hi; });
+  EdgeReport r;
+  for (std::size_t i = 0; i < halves.size();) {
+    std::size_t j = i, forward = 0;
+    while (j < halves.size() && halves[j].lo == halves[i].lo && halves[j].hi == halves[i].hi) {
+      forward += halves[j].forward ? 1 : 0;
+      ++j;
+    }
+    const std::size_t uses = j - i;
+    ++r.edges;
+    if (uses == 1) {
+      ++r.boundary_edges;
+    } else if (uses > 2) {
+      ++r.nonmanifold_edges;
+    } else if (forward != 1) {
+      ++r.misoriented_edges;
+    }
+    i = j;
+  }
+  return r;
+}
+
+TriangleMesh WeldByPosition(const TriangleMesh& mesh) {
+  TriangleMesh out;
+  std::unordered_map<PositionKey, std::uint32_t, PositionKeyHash> index;
+  index.reserve(mesh.positions.size());
+  std::vector<std::uint32_t> remap(mesh.positions.size());
+  for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
+    auto [it, inserted] = index.try_emplace(KeyOf(mesh.positions[i]),
+                                            static_cast<std::uint32_t>(out.positions.size()));
+    if (inserted) out.positions.push_back(mesh.positions[i] + 0.0);
+    remap[i] = it->second;
+  }
+  out.faces.reserve(mesh.faces.size());
+  for (const auto& f : mesh.faces) {
+    if (!InRange(mesh, f)) continue;
+    out.faces.push_back({remap[f[0]], remap[f[1]], remap[f[2]]});
+  }
+  if (!mesh.normals.empty()) ComputeVertexNormals(out);
+  return out;
+}
+
+bool IsDegenerateFace(const TriangleMesh& mesh, std::size_t face) {
+  const auto& f = mesh.faces[face];
+  if (f[0] == f[1] || f[1] == f[2] || f[0] == f[2]) return true;
+  const glm::dvec3& a = mesh.positions[f[0]];
+  const glm::dvec3& b = mesh.positions[f[1]];
+  const glm::dvec3& c = mesh.positions[f[2]];
+  const glm::dvec3 ab = b - a, ac = c - a, bc = c - b;
+  const double longest2 = std::max({glm::dot(ab, ab), glm::dot(ac, ac), glm::dot(bc, bc)});
+  const double cross = glm::length(glm::cross(ab, ac));
+  return !(cross > 1e-12 * longest2);
+}
+
+std::size_t RemoveDegenerateFaces(TriangleMesh& mesh) {
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < mesh.faces.size(); ++i) {
+    if (!IsDegenerateFace(mesh, i)) mesh.faces[kept++] = mesh.faces[i];
+  }
+  const std::size_t removed = mesh.faces.size() - kept;
+  mesh.faces.resize(kept);
+  return removed;
+}
+
+std::size_t CountUnreferencedVertices(const TriangleMesh& mesh) {
+  std::vector<char> used(mesh.positions.size(), 0);
+  for (const auto& f : mesh.faces) {
+    for (std::uint32_t i : f) {
+      if (i < used.size()) used[i] = 1;
+    }
+  }
+  return static_cast<std::size_t>(std::count(used.begin(), used.end(), 0));
+}
+
+Status CheckMesh(const TriangleMesh& mesh, const std::string& what) {
+  const std::size_t n = mesh.positions.size();
+  if (n > std::numeric_limits<std::uint32_t>::max()) {
+    return Error{what + ": " + std::to_string(n) + " vertices do not fit 32-bit indices"};
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const glm::dvec3& p = mesh.positions[i];
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
+      return Error{what + ": vertex " + std::to_string(i) + " has a non-finite coordinate"};
+    }
+  }
+  if (!mesh.normals.empty()) {
+    if (mesh.normals.size() != n) {
+      return Error{what + ": " + std::to_string(mesh.normals.size()) + " normals for " +
+                   std::to_string(n) + " vertices"};
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      const glm::dvec3& v = mesh.normals[i];
+      if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) {
+        return Error{what + ": normal " + std::to_string(i) + " is not finite"};
+      }
+    }
+  }
+  for (std::size_t i = 0; i < mesh.faces.size(); ++i) {
+    for (std::uint32_t v : mesh.faces[i]) {
+      if (v >= n) {
+        return Error{what + ": face " + std::to_string(i) + " uses vertex " + std::to_string(v) +
+                     ", out of range (" + std::to_string(n) + " vertices)"};
+      }
+    }
+  }
+  return ok_status();
+}
+
+}  // namespace lensmap::mesh

@@ -1,0 +1,103 @@
+// lensmap — reading and writing triangle meshes: OBJ, OFF, PLY and STL, with our own parsers
+// (GLM and the standard library only).
+//
+// Reading:
+// - The format comes from the file's extension, case-insensitive: .obj, .off, .ply, .stl.
+// - Polygons are fan-triangulated (v0, vi, vi+1); the result is an indexed TriangleMesh with
+//   smooth vertex normals recomputed (ComputeVertexNormals, angle-weighted). Normals, texture
+//   coordinates, colours and materials in the file are ignored.
+// - Repairs, counted in MeshReport: degenerate faces (a repeated index or zero area, see
+//   IsDegenerateFace) are removed; unreferenced vertices are kept (indices stay as in the file)
+//   but counted; STL corners are welded by exact position into shared vertices.
+// - Errors name the file and the place: "line N" in text files (OBJ, OFF, ASCII PLY and STL),
+//   "byte N" (offset from the start of the file) in binary ones, and what is wrong: a missing
+//   or unreadable file, an unknown extension, a bad header, a truncated file, a malformed
+//   number, an index out of range, a non-finite coordinate, no faces, a limit exceeded.
+// - ReadLimits are checked before allocating: against the header's counts where the format has
+//   them (OFF, PLY, binary STL), as elements arrive otherwise (OBJ, ASCII STL). Reservations
+//   are also capped by what the file's size could hold, so a lying header cannot make the
+//   reader allocate much more than the file's size.
+//
+// Format notes:
+// - OBJ: `v x y z [w]` (w and vertex colours ignored); `f` corners `i`, `i/t`, `i//n`, `i/t/n`,
+//   negative indices relative to the vertices read so far, forward references allowed; a face
+//   with fewer than 3 corners is an error (polylines are `l`). `vt vn vp o g s usemtl mtllib l
+//   p` and other keywords are ignored (unknown ones give one warning each). Comments `#`,
+//   lines continued with a trailing `\`.
+// - OFF: header `OFF`, `COFF`, `NOFF`, `CNOFF`, `STOFF`... (or none, the counts first);
+//   counts `nv nf [ne]`; per vertex x y z then anything (normals, colours) ignored; per face
+//   n i1..in then anything (a colour) ignored. `#` comments. Faces with n < 3 are skipped
+//   with a warning (counted as degenerate). 4D/nD and binary OFF are refused.
+// - PLY: ascii, binary_little_endian, binary_big_endian 1.0. Element `vertex` with scalar
+//   properties x, y, z of any type (others skipped); element `face` with a list property
+//   `vertex_indices` or `vertex_index` (any count and index types; other properties
+//   skipped); other elements skipped with a warning. Faces with fewer than 3 indices are
+//   skipped with a warning (counted as degenerate).
+// - STL: binary when the size is exactly 84 + 50 n (n the header's triangle count), ASCII when
+//   the file starts with `solid` and looks like text. Facet normals are ignored.
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/expected.h"
+#include "mesh/mesh.h"
+
+namespace lensmap::mesh {
+
+enum class MeshFormat { kUnknown, kObj, kOff, kPly, kStl };
+
+// "obj", "off", "ply", "stl" or "unknown".
+std::string_view MeshFormatName(MeshFormat format);
+
+// The format named by a path's extension (case-insensitive), kUnknown otherwise.
+MeshFormat MeshFormatFromPath(const std::filesystem::path& path);
+
+struct ReadLimits {
+  std::size_t max_vertices = 50'000'000;  // vertices in the mesh (after STL welding)
+  std::size_t max_faces = 50'000'000;     // triangles, after fan triangulation
+  bool compute_normals = true;            // fill TriangleMesh::normals
+};
+
+// What a reader found and repaired.
+struct MeshReport {
+  MeshFormat format = MeshFormat::kUnknown;
+  std::string encoding;              // "ascii", "binary", "binary_little_endian", ...
+  std::size_t vertices = 0;          // vertices in the result
+  std::size_t polygons = 0;          // faces as written in the file (any corner count)
+  std::size_t triangles = 0;         // after fan triangulation, before repairs
+  std::size_t degenerate_faces = 0;  // triangles removed, plus polygons with < 3 corners
+  std::size_t unreferenced_vertices = 0;
+  std::size_t welded_corners = 0;     // STL: corners merged into an earlier vertex
+  std::size_t normal_fallbacks = 0;   // vertices given the fallback normal (0, 0, 1)
+  std::vector<std::string> warnings;  // one sentence each, for the user
+};
+
+// Reads a mesh file (format from the extension). `report`, when given, receives the counts
+// and warnings (also on error: what was known by then).
+Expected<TriangleMesh> ReadMesh(const std::filesystem::path& path, const ReadLimits& limits = {},
+                                MeshReport* report = nullptr);
+
+// Parses a mesh from memory; `name` stands for the file in messages. ReadMesh reads the file
+// and calls this.
+Expected<TriangleMesh> ParseMesh(std::string_view bytes, MeshFormat format, const std::string& name,
+                                 const ReadLimits& limits = {}, MeshReport* report = nullptr);
+
+struct WriteOptions {
+  bool binary = false;  // PLY: binary_little_endian instead of ascii (STL is always binary)
+  bool normals = true;  // write `mesh.normals` when present (OBJ vn, PLY nx ny nz)
+};
+
+// Writes a mesh: OBJ, OFF (positions and faces only) or PLY (double coordinates, uchar/int
+// face lists) with coordinates in shortest round-trip form, so reading it back gives
+// bit-identical positions; STL binary (float coordinates: lossy; facet normals are the
+// geometric ones). Writes a temporary file in the same folder, then renames it over `path`,
+// so a failed write leaves no partial file. Errors: unknown extension, CheckMesh failures,
+// I/O errors.
+Status WriteMesh(const std::filesystem::path& path, const TriangleMesh& mesh,
+                 const WriteOptions& options = {});
+
+}  // namespace lensmap::mesh

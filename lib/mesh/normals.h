@@ -1,0 +1,30 @@
+// lensmap — smooth per-vertex shading normals for a TriangleMesh.
+#pragma once
+
+#include <cstddef>
+
+#include "mesh/mesh.h"
+
+namespace lensmap::mesh {
+
+// How the face normals around a vertex are weighted when they are averaged.
+enum class NormalWeighting {
+  kArea,   // by the face's area: simple, biased toward large faces
+  kAngle,  // by the face's corner angle at the vertex: independent of how a face is split
+};
+
+// What ComputeVertexNormals did.
+struct NormalReport {
+  // Vertices that got the fallback normal (0, 0, 1): isolated vertices, vertices whose faces
+  // all have zero area, and vertices whose weighted face normals cancel (a two-sided sheet).
+  std::size_t fallback_vertices = 0;
+};
+
+// Replaces `mesh.normals` with one unit normal per vertex: the weighted average of the unit
+// geometric normals (b - a) x (c - a) of the faces around it. Never NaN: a vertex with nothing
+// to average (see NormalReport) gets (0, 0, 1) and is counted. Faces with an index out of
+// range are ignored (CheckMesh reports them). Cost O(V + F).
+NormalReport ComputeVertexNormals(TriangleMesh& mesh,
+                                  NormalWeighting weighting = NormalWeighting::kAngle);
+
+}  // namespace lensmap::mesh

@@ -1,0 +1,381 @@
+// lensmap — PLY reader: ascii, binary_little_endian and binary_big_endian 1.0.
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "mesh/io_detail.h"
+
+namespace lensmap::mesh::detail {
+
+namespace {
+
+enum class Type { kInt8, kUint8, kInt16, kUint16, kInt32, kUint32, kFloat32, kFloat64 };
+
+bool TypeFromName(std::string_view name, Type& t) {
+  struct Entry {
+    const char* name;
+    Type type;
+  };
+  static const Entry kTypes[] = {
+      {"char", Type::kInt8},      {"int8", Type::kInt8},       {"uchar", Type::kUint8},
+      {"uint8", Type::kUint8},    {"short", Type::kInt16},     {"int16", Type::kInt16},
+      {"ushort", Type::kUint16},  {"uint16", Type::kUint16},   {"int", Type::kInt32},
+      {"int32", Type::kInt32},    {"uint", Type::kUint32},     {"uint32", Type::kUint32},
+      {"float", Type::kFloat32},  {"float32", Type::kFloat32}, {"double", Type::kFloat64},
+      {"float64", Type::kFloat64}};
+  for (const Entry& e : kTypes) {
+    if (name == e.name) {
+      t = e.type;
+      return true;
+    }
+  }
+  return false;
+}
+
+std::size_t TypeSize(Type t) {
+  switch (t) {
+    case Type::kInt8:
+    case Type::kUint8:
+      return 1;
+    case Type::kInt16:
+    case Type::kUint16:
+      return 2;
+    case Type::kInt32:
+    case Type::kUint32:
+    case Type::kFloat32:
+      return 4;
+    case Type::kFloat64:
+      return 8;
+  }
+  return 1;
+}
+
+bool IsIntegral(Type t) {
+  return t != Type::kFloat32 && t != Type::kFloat64;
+}
+
+struct Property {
+  std::string name;
+  bool list = false;
+  Type type = Type::kFloat32;      // the value type (list items for a list)
+  Type count_type = Type::kUint8;  // for a list
+};
+
+struct Element {
+  std::string name;
+  std::size_t count = 0;
+  std::size_t line = 0;  // header line that declares it
+  std::vector<Property> properties;
+};
+
+enum class Encoding { kAscii, kLittle, kBig };
+
+// Reads the body's values one by one, as text tokens or as binary numbers.
+class Body {
+ public:
+  Body(std::string_view bytes, std::size_t start, Encoding encoding, std::size_t body_line)
+      : bytes_(bytes), pos_(start), encoding_(encoding), tokens_(bytes.substr(start), body_line) {}
+
+  enum class Result { kOk, kEnd, kBad };
+
+  // Reads one value of type `t`. kEnd at the end of the file, kBad for a malformed token.
+  Result Read(Type t, double& out) {
+    if (encoding_ == Encoding::kAscii) {
+      if (!tokens_.Next(token_)) return Result::kEnd;
+      return ParseDouble(token_, out) ? Result::kOk : Result::kBad;
+    }
+    value_offset_ = pos_;
+    const std::size_t size = TypeSize(t);
+    if (bytes_.size() - pos_ < size) return Result::kEnd;
+    unsigned char b[8];
+    std::memcpy(b, bytes_.data() + pos_, size);
+    pos_ += size;
+    const bool big = encoding_ == Encoding::kBig;
+    if (big != (std::endian::native == std::endian::big)) std::reverse(b, b + size);
+    switch (t) {
+      case Type::kInt8:
+        return Get<std::int8_t>(b, out);
+      case Type::kUint8:
+        return Get<std::uint8_t>(b, out);
+      case Type::kInt16:
+        return Get<std::int16_t>(b, out);
+      case Type::kUint16:
+        return Get<std::uint16_t>(b, out);
+      case Type::kInt32:
+        return Get<std::int32_t>(b, out);
+      case Type::kUint32:
+        return Get<std::uint32_t>(b, out);
+      case Type::kFloat32:
+        return Get<float>(b, out);
+      case Type::kFloat64:
+        return Get<double>(b, out);
+    }
+    return Result::kBad;
+  }
+
+  // Bytes (binary) left after the current position; for ascii, a generous bound on tokens.
+  std::size_t remaining() const { return bytes_.size() - std::min(pos_, bytes_.size()); }
+  bool binary() const { return encoding_ != Encoding::kAscii; }
+
+  // Where the last value was: "line N" or "byte N".
+  std::string place() const {
+    return binary() ? "byte " + std::to_string(value_offset_)
+                    : "line " + std::to_string(tokens_.line());
+  }
+  // Where the file ended.
+  std::string end_place() const {
+    return binary() ? "byte " + std::to_string(bytes_.size())
+                    : "line " + std::to_string(tokens_.line());
+  }
+  std::string_view token() const { return token_; }
+
+ private:
+  template <class T>
+  static Result Get(const unsigned char* b, double& out) {
+    T v;
+    std::memcpy(&v, b, sizeof v);
+    out = static_cast<double>(v);
+    return Result::kOk;
+  }
+
+  std::string_view bytes_;
+  std::size_t pos_;
+  std::size_t value_offset_ = 0;
+  Encoding encoding_;
+  TokenReader tokens_;
+  std::string_view token_;
+};
+
+}  // namespace
+
+Status ParsePly(std::string_view bytes, MeshBuilder& b) {
+  LineReader lines(bytes);
+  std::vector<std::string_view> tokens;
+  std::string_view line;
+  auto place = [&] { return "line " + std::to_string(lines.line()); };
+
+  // --- Header ---
+  if (!lines.Next(line)) return b.Fail("line 1", "bad header: the file is empty");
+  SplitTokens(line, tokens);
+  if (tokens.size() != 1 || tokens[0] != "ply") {
+    return b.Fail(place(), "bad header: not a PLY file (the first line must be 'ply')");
+  }
+  bool have_format = false, ended = false;
+  Encoding encoding = Encoding::kAscii;
+  std::vector<Element> elements;
+  while (!ended && lines.Next(line)) {
+    SplitTokens(line, tokens);
+    if (tokens.empty()) continue;
+    const std::string_view key = tokens[0];
+    if (key == "comment" || key == "obj_info") continue;
+    if (key == "end_header") {
+      ended = true;
+    } else if (key == "format") {
+      if (tokens.size() != 3) return b.Fail(place(), "bad header: malformed 'format' line");
+      if (tokens[1] == "ascii") {
+        encoding = Encoding::kAscii;
+      } else if (tokens[1] == "binary_little_endian") {
+        encoding = Encoding::kLittle;
+      } else if (tokens[1] == "binary_big_endian") {
+        encoding = Encoding::kBig;
+      } else {
+        return b.Fail(place(), "bad header: unknown format " + Quote(tokens[1]));
+      }
+      if (tokens[2] != "1.0") {
+        return b.Fail(place(), "bad header: unsupported PLY version " + Quote(tokens[2]));
+      }
+      have_format = true;
+      b.report().encoding = std::string(tokens[1]);
+    } else if (key == "element") {
+      long long count;
+      if (tokens.size() != 3 || !ParseInt(tokens[2], count) || count < 0) {
+        return b.Fail(place(), "bad header: expected 'element <name> <count>'");
+      }
+      elements.push_back(
+          {std::string(tokens[1]), static_cast<std::size_t>(count), lines.line(), {}});
+    } else if (key == "property") {
+      if (elements.empty()) {
+        return b.Fail(place(), "bad header: 'property' before any 'element'");
+      }
+      Property p;
+      if (tokens.size() == 5 && tokens[1] == "list") {
+        p.list = true;
+        if (!TypeFromName(tokens[2], p.count_type) || !IsIntegral(p.count_type)) {
+          return b.Fail(place(), "bad header: list count type " + Quote(tokens[2]) +
+                                     " is not an integer type");
+        }
+        if (!TypeFromName(tokens[3], p.type)) {
+          return b.Fail(place(), "bad header: unknown type " + Quote(tokens[3]));
+        }
+        p.name = std::string(tokens[4]);
+      } else if (tokens.size() == 3) {
+        if (!TypeFromName(tokens[1], p.type)) {
+          return b.Fail(place(), "bad header: unknown type " + Quote(tokens[1]));
+        }
+        p.name = std::string(tokens[2]);
+      } else {
+        return b.Fail(place(),
+                      "bad header: expected 'property <type> <name>' or 'property "
+                      "list <count type> <type> <name>'");
+      }
+      elements.back().properties.push_back(p);
+    } else {
+      return b.Fail(place(), "bad header: unknown keyword " + Quote(key));
+    }
+  }
+  if (!ended) {
+    return b.Fail(place(), "truncated: the header has no 'end_header' line");
+  }
+  if (!have_format) return b.Fail(place(), "bad header: no 'format' line");
+  const std::size_t body_start = lines.offset();
+  const std::size_t header_end_line = lines.line();
+
+  // Find the vertex coordinates and the face indices.
+  int vertex_el = -1, face_el = -1, xyz[3] = {-1, -1, -1}, index_prop = -1;
+  for (std::size_t e = 0; e < elements.size(); ++e) {
+    if (elements[e].name == "vertex" && vertex_el < 0) vertex_el = static_cast<int>(e);
+    if (elements[e].name == "face" && face_el < 0) face_el = static_cast<int>(e);
+  }
+  if (vertex_el < 0) return b.Fail(place(), "bad header: no 'vertex' element");
+  const Element& ve = elements[vertex_el];
+  for (std::size_t k = 0; k < ve.properties.size(); ++k) {
+    for (int c = 0; c < 3; ++c) {
+      if (ve.properties[k].name == std::string(1, "xyz"[c]) && !ve.properties[k].list) {
+        xyz[c] = static_cast<int>(k);
+      }
+    }
+  }
+  for (int c = 0; c < 3; ++c) {
+    if (xyz[c] < 0) {
+      return b.Fail(
+          "line " + std::to_string(ve.line),
+          std::string("bad header: the vertex element has no scalar property '") + "xyz"[c] + "'");
+    }
+  }
+  if (face_el < 0) return b.Fail(place(), "no faces: the header has no 'face' element");
+  const Element& fe = elements[face_el];
+  for (std::size_t k = 0; k < fe.properties.size(); ++k) {
+    const Property& p = fe.properties[k];
+    if (p.list && (p.name == "vertex_indices" || p.name == "vertex_index")) {
+      index_prop = static_cast<int>(k);
+      break;
+    }
+  }
+  if (index_prop < 0) {
+    return b.Fail("line " + std::to_string(fe.line),
+                  "bad header: the face element has no list property 'vertex_indices' or "
+                  "'vertex_index'");
+  }
+  if (ve.count > b.limits().max_vertices) {
+    return b.Fail("line " + std::to_string(ve.line),
+                  LimitText(ve.count, "vertices", b.limits().max_vertices, "max_vertices"));
+  }
+  if (fe.count > b.limits().max_faces) {
+    return b.Fail("line " + std::to_string(fe.line),
+                  LimitText(fe.count, "faces", b.limits().max_faces, "max_faces"));
+  }
+  // Every vertex takes at least 3 bytes and every face at least 1 (text: more).
+  b.Reserve(ve.count, fe.count, (bytes.size() - body_start) / 3);
+
+  // --- Body ---
+  Body body(bytes, body_start, encoding, header_end_line + 1);
+  std::vector<std::uint32_t> polygon;
+  std::size_t skipped_faces = 0;
+  for (std::size_t e = 0; e < elements.size(); ++e) {
+    const Element& el = elements[e];
+    const bool is_vertex = static_cast<int>(e) == vertex_el;
+    const bool is_face = static_cast<int>(e) == face_el;
+    if (!is_vertex && !is_face && el.count > 0) {
+      b.report().warnings.push_back("skipped PLY element " + Quote(el.name) + " (" +
+                                    std::to_string(el.count) + " items)");
+    }
+    for (std::size_t i = 0; i < el.count; ++i) {
+      auto where = [&] {
+        return " in " + el.name + " " + std::to_string(i) + " of " + std::to_string(el.count);
+      };
+      auto fail = [&](Body::Result r, const std::string& what) {
+        if (r == Body::Result::kEnd) {
+          return b.Fail(body.end_place(), "truncated: the file ends" + where());
+        }
+        return b.Fail(body.place(),
+                      what + " " + Quote(body.token()) + " is not a number" + where());
+      };
+      glm::dvec3 p(0.0);
+      polygon.clear();
+      bool short_face = false;
+      for (std::size_t k = 0; k < el.properties.size(); ++k) {
+        const Property& prop = el.properties[k];
+        double v;
+        if (!prop.list) {
+          if (Body::Result r = body.Read(prop.type, v); r != Body::Result::kOk) {
+            return fail(r, "property '" + prop.name + "'");
+          }
+          if (is_vertex) {
+            for (int c = 0; c < 3; ++c) {
+              if (static_cast<int>(k) != xyz[c]) continue;
+              if (!std::isfinite(v)) {
+                return b.Fail(body.place(), "non-finite vertex coordinate " + prop.name + where());
+              }
+              p[c] = v;
+            }
+          }
+          continue;
+        }
+        // A list: its count, then the items.
+        double count_value;
+        if (Body::Result r = body.Read(prop.count_type, count_value); r != Body::Result::kOk) {
+          return fail(r, "list count of '" + prop.name + "'");
+        }
+        if (count_value < 0 || count_value != std::floor(count_value)) {
+          return b.Fail(body.place(), "list count of '" + prop.name + "' is " +
+                                          std::to_string(count_value) +
+                                          ", not a non-negative integer" + where());
+        }
+        const std::size_t min_bytes = body.binary() ? TypeSize(prop.type) : 1;
+        if (count_value * static_cast<double>(min_bytes) > static_cast<double>(body.remaining())) {
+          return b.Fail(body.end_place(), "truncated: a list of " +
+                                              std::to_string(static_cast<long long>(count_value)) +
+                                              " items runs past the end of the file" + where());
+        }
+        const std::size_t count = static_cast<std::size_t>(count_value);
+        const bool indices = is_face && static_cast<int>(k) == index_prop;
+        for (std::size_t j = 0; j < count; ++j) {
+          if (Body::Result r = body.Read(prop.type, v); r != Body::Result::kOk) {
+            return fail(r, "list item of '" + prop.name + "'");
+          }
+          if (!indices) continue;
+          if (v < 0 || v >= static_cast<double>(ve.count) || v != std::floor(v)) {
+            char text[32];
+            std::snprintf(text, sizeof text, "%.17g", v);
+            return b.Fail(body.place(), std::string("face vertex index ") + text +
+                                            " is out of range (the file has " +
+                                            std::to_string(ve.count) + " vertices)" + where());
+          }
+          polygon.push_back(static_cast<std::uint32_t>(v));
+        }
+        if (indices) short_face = count < 3;
+      }
+      if (is_vertex) {
+        if (Status s = b.AddVertex(p, body.place()); !s) return s;
+      } else if (is_face) {
+        if (short_face) {
+          ++skipped_faces;
+          ++b.report().polygons;
+        } else if (Status s = b.AddPolygon(polygon.data(), polygon.size(), body.place()); !s) {
+          return s;
+        }
+      }
+    }
+  }
+  if (skipped_faces > 0) {
+    b.report().degenerate_faces += skipped_faces;
+    b.report().warnings.push_back("skipped " + std::to_string(skipped_faces) +
+                                  " faces with fewer than 3 vertices");
+  }
+  return ok_status();
+}
+
+}  // namespace lensmap::mesh::detail
