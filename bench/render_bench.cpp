@@ -1,0 +1,88 @@
+// Mpixel-samples/s of the renderer: an environment-only scene, a mirror sphere and a
+// 1M-triangle mesh, at two image sizes and two triangle counts, on 1 and 2 threads.
+#include <benchmark/benchmark.h>
+
+#include <memory>
+#include <string>
+
+#include "envmap/layout.h"
+#include "mesh/primitives.h"
+#include "render/renderer.h"
+
+namespace {
+
+using namespace lensmap;
+
+std::shared_ptr<const render::Environment> Courtyard() {
+  static std::shared_ptr<const render::Environment> env = [] {
+    auto e = envmap::ReadEnvironment(std::string(LENSMAP_DATA_DIR) + "/envmaps/courtyard_512.exr",
+                                     envmap::Layout::latlong);
+    return std::shared_ptr<const render::Environment>(
+        *render::MakeEnvironment(std::move(e->latlong), glm::dmat3(1.0), 1.0f));
+  }();
+  return env;
+}
+
+// kind: 0 environment only, 1 mirror sphere (81920 triangles), 2 mirror torus of `tris`
+// triangles.
+render::SceneData MakeScene(int kind, int width, int height, long long tris) {
+  render::SceneData s;
+  s.camera.position = {0, 0.5, 4};
+  s.camera.width = width;
+  s.camera.height = height;
+  s.environment = Courtyard();
+  if (kind == 1) s.objects.push_back({"ball", *mesh::Sphere(1.2, 6), render::Mirror{}});
+  if (kind == 2) {
+    // segments * rings * 2 triangles.
+    const int rings = 500, segments = int(tris / (2 * rings));
+    s.objects.push_back({"torus", *mesh::Torus(1.2, 0.45, segments, rings), render::Mirror{}});
+  }
+  return s;
+}
+
+void BM_Render(benchmark::State& state, int kind, int width, int height, long long tris) {
+  const render::SceneData scene = MakeScene(kind, width, height, tris);
+  render::RenderSettings rs;
+  rs.spp = 4;
+  rs.threads = int(state.range(0));
+  for (auto _ : state) {
+    auto f = render::Render(scene, rs);
+    benchmark::DoNotOptimize(f);
+  }
+  state.counters["Mpixel_samples_per_s"] = benchmark::Counter(
+      double(width) * height * rs.spp * 1e-6 * double(state.iterations()),
+      benchmark::Counter::kIsRate);
+  state.counters["triangles"] = double(tris);
+}
+
+void Register() {
+  struct Case {
+    const char* name;
+    int kind, w, h;
+    long long tris;
+  };
+  const Case cases[] = {
+      {"env_only/960x540", 0, 960, 540, 0},       {"env_only/1920x1080", 0, 1920, 1080, 0},
+      {"mirror_sphere/960x540", 1, 960, 540, 81920}, {"mirror_sphere/1920x1080", 1, 1920, 1080, 81920},
+      {"mesh_250k/1920x1080", 2, 1920, 1080, 250000}, {"mesh_1M/1920x1080", 2, 1920, 1080, 1000000},
+  };
+  for (const Case& c : cases) {
+    benchmark::RegisterBenchmark(c.name, [c](benchmark::State& st) { BM_Render(st, c.kind, c.w, c.h, c.tris); })
+        ->ArgName("threads")
+        ->Arg(1)
+        ->Arg(2)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Register();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
