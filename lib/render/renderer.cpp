@@ -283,9 +283,8 @@ Shaded ShadeSurface(const SceneData& scene, const CameraFrame& cam, const Screen
   } else if (const auto* m = std::get_if<Mirror>(&obj.material)) {
     const glm::dvec3 r = view - 2 * glm::dot(view, n) * n;  // Property 1, Eq. 3
     s.color = scene.environment ? m->tint * scene.environment->Lookup(glm::vec3(r)) : glm::vec3(0);
-  } else {
-    const auto& em = std::get<Emissive>(obj.material);
-    s.color = em.color * em.strength;
+  } else if (const auto* em = std::get_if<Emissive>(&obj.material)) {
+    s.color = em->color * em->strength;
   }
   return s;
 }

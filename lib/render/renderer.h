@@ -10,6 +10,7 @@
 #include <glm/vec3.hpp>
 
 #include <array>
+#include <cstdint>
 #include <atomic>
 #include <functional>
 #include <memory>
@@ -90,7 +91,38 @@ struct Emissive {
   glm::vec3 color{1.0f};
   float strength = 1;
 };
-using Material = std::variant<Diffuse, Mirror, Emissive>;
+// Where a glass object's lens comes from (the paper's Section 2).
+enum class LensSource : std::uint8_t {
+  local,  // the lattice of lenses: per pixel, the osculating spheres at the entry and exit
+  fit,    // one lens per object, from the mesh (lensmap fit)
+  user,   // one lens per object, given in the scene
+};
+
+// A per-object lens in world space: rho1, rho2, d as in lens-model.md, the optical axis
+// (light travels along +axis) and the first vertex.
+struct ObjectLens {
+  double rho1 = 0, rho2 = 0, d = 0;
+  glm::dvec3 axis{0, 0, 1};
+  glm::dvec3 vertex{0, 0, 0};
+};
+
+// The refraction models of the renderer: the optics core's, plus `raytrace`, the exact
+// reference through the actual triangle mesh (its own module).
+enum class RenderModel : std::uint8_t { none, plate, thin, paraxial, exact, mirror, raytrace };
+
+// A translucent object (glTF KHR_materials_ior, _volume, _dispersion meanings).
+struct Glass {
+  float ior = 1.5f;
+  float abbe = 0;  // Abbe number V_d; 0 = no dispersion
+  glm::vec3 attenuation_color{1.0f};
+  float attenuation_distance = 0;  // 0 = no absorption (glTF: +infinity)
+  bool fresnel = true;             // Fresnel at the entry, with the true surface normal
+  LensSource lens = LensSource::local;
+  ObjectLens object_lens;                // for fit and user
+  std::optional<RenderModel> model;      // per object; else the render's model
+};
+
+using Material = std::variant<Diffuse, Mirror, Emissive, Glass>;
 
 // An object ready to render: its mesh in world space with unit smooth normals.
 struct Object {
