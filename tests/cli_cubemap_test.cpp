@@ -135,7 +135,7 @@ TEST_F(CliCubemap, JsonFieldsForLatLongToCube) {
   EXPECT_EQ(j["in_layout"], "faces");
   EXPECT_EQ(j["out_layout"], "latlong");
   Expected<io::Image> back = io::ReadImage((dir_ / "back.exr").string());
-  ASSERT_TRUE(back.ok());
+  ASSERT_TRUE(back.ok()) << back.error().message;
   EXPECT_EQ(back->width, 64);
   EXPECT_EQ(back->height, 32);
   EXPECT_EQ(back->meta("textureformat"), "LatLong Environment");
@@ -144,7 +144,7 @@ TEST_F(CliCubemap, JsonFieldsForLatLongToCube) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(ParseJson(r.out)["face_size"], 5);
   Expected<io::Image> c = io::ReadImage((dir_ / "c.exr").string());
-  ASSERT_TRUE(c.ok());
+  ASSERT_TRUE(c.ok()) << c.error().message;
   EXPECT_EQ(c->width, 15);
   EXPECT_EQ(c->height, 20);
 }
