@@ -118,32 +118,49 @@ Traced<T> trace(const Lens<T>& lens, Model model, const Ray<T>& ray) {
   return {Status::ok, Vec3<T>(r.A.x, r.A.y, lens.d), dir};
 }
 
+// Procedure 11, steps (i)-(ii): the world direction r of the view ray reflected off the mirror
+// equivalent to the thin lens (Theorem 10: 2 rho_m = (nu_out - nu)(rho1 - rho2), Eq. 14 with
+// the axial component negative). The refracted ray is then s' = M_n r, M_n = I - 2 n n^T:
+// which is why an environment map mirrored once about the lens axis, env'(r) = env(M_n r),
+// turns the refraction lookup into this reflection lookup. `origin` is the point of the
+// incident ray on the vertex plane (world space).
+template <class T>
+Traced<T> reflect_equivalent_mirror(const Lens<T>& lens, const LensFrame<T>& frame,
+                                    const Ray<T>& world_ray) {
+  const Ray<T> local{frame.to_lens_point(world_ray.origin),
+                     frame.to_lens_direction(world_ray.direction)};
+  const detail::Incident<T> in = detail::incident(local, lens.nu_out);
+  if (!in.valid) {
+    const T len = length(world_ray.direction);
+    return {Status::outside_domain, world_ray.origin,
+            len > T(0) ? world_ray.direction / len : frame.n};
+  }
+  const PlaneRay<T> r = reflect_paraxial(mirror_curvature(lens), lens.nu_out, in.A, in.S);
+  if (r.status != Status::ok) {
+    return {r.status, frame.to_world_point(in.point), frame.to_world_direction(in.unit)};
+  }
+  const T inv = T(1) / lens.nu_out;
+  return {Status::ok, frame.to_world_point(in.point),
+          frame.to_world_direction(Vec3<T>(r.S.x * inv, r.S.y * inv, in.sign * r.zeta * inv))};
+}
+
 // The same in world space: the ray is taken into the frame, traced, and brought back. For
 // `mirror`, the refracted direction is obtained with reflection machinery as in Procedure 11:
-// the reflected world direction r off the equivalent mirror (Eq. 14), then s' = M_n r with
-// M_n = I - 2 n n^T (Theorem 10).
+// the reflected world direction r off the equivalent mirror, then s' = M_n r (Theorem 10).
 template <class T>
 Traced<T> trace_world(const Lens<T>& lens, Model model, const LensFrame<T>& frame,
                       const Ray<T>& world_ray) {
+  if (model == Model::mirror) {
+    const Traced<T> r = reflect_equivalent_mirror(lens, frame, world_ray);
+    if (r.status != Status::ok) return r;
+    Vec3<T> dir = mirror_about_axis(frame.n, r.direction);
+    dir /= length(dir);
+    // The thin lens neglects the thickness: the outgoing point is A on the plane z = d.
+    const Vec3<T> a = frame.to_lens_point(r.origin);
+    return {Status::ok, frame.to_world_point(Vec3<T>(a.x, a.y, lens.d)), dir};
+  }
   const Ray<T> local{frame.to_lens_point(world_ray.origin),
                      frame.to_lens_direction(world_ray.direction)};
-  if (model == Model::mirror) {
-    const detail::Incident<T> in = detail::incident(local, lens.nu_out);
-    if (!in.valid) {
-      const Traced<T> t = trace(lens, model, local);
-      return {t.status, frame.to_world_point(t.origin), frame.to_world_direction(t.direction)};
-    }
-    const PlaneRay<T> r = reflect_paraxial(mirror_curvature(lens), lens.nu_out, in.A, in.S);
-    if (r.status != Status::ok) {
-      return {r.status, frame.to_world_point(in.point), frame.to_world_direction(in.unit)};
-    }
-    const T inv = T(1) / lens.nu_out;
-    const Vec3<T> reflected_world =
-        frame.to_world_direction(Vec3<T>(r.S.x * inv, r.S.y * inv, in.sign * r.zeta * inv));
-    Vec3<T> dir = mirror_about_axis(frame.n, reflected_world);
-    dir /= length(dir);
-    return {Status::ok, frame.to_world_point(Vec3<T>(r.A.x, r.A.y, lens.d)), dir};
-  }
   const Traced<T> t = trace(lens, model, local);
   return {t.status, frame.to_world_point(t.origin), frame.to_world_direction(t.direction)};
 }

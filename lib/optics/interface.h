@@ -103,4 +103,21 @@ Vec3<T> reflect(const Vec3<T>& s, const Vec3<T>& o) {
   return s - T(2) * dot(o, s) * o;
 }
 
+// Unpolarised Fresnel reflectance of a dielectric interface (the mean of the s and p
+// reflectances): light arriving at cos_i = |cos(theta_i)| from index n1 onto index n2,
+// eta = n2 / n1. Returns 1 on total internal reflection.
+template <class T>
+T fresnel_dielectric(T cos_i, T eta) {
+  using std::abs;
+  using std::sqrt;
+  cos_i = abs(cos_i);
+  if (cos_i > T(1)) cos_i = T(1);
+  const T sin2_t = (T(1) - cos_i * cos_i) / (eta * eta);
+  if (sin2_t >= T(1)) return T(1);
+  const T cos_t = sqrt(T(1) - sin2_t);
+  const T rs = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
+  const T rp = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
+  return T(0.5) * (rs * rs + rp * rp);
+}
+
 }  // namespace lensmap::optics

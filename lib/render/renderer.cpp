@@ -13,6 +13,9 @@
 #include <glm/geometric.hpp>
 
 #include "envmap/sample.h"
+#include "envmap/transform.h"
+#include "optics/dispersion.h"
+#include "optics/frame.h"
 #include "render/raster.h"
 
 namespace lensmap::render {
@@ -240,12 +243,29 @@ struct Shaded {
   glm::vec3 color{0};
   float depth = 0;
   glm::vec3 normal{0};
+  // Glass samples only.
+  bool glass = false;
+  bool fell_back = false;
+  glm::vec3 lens{0};  // d, rho1, rho2 of the lens used
 };
 
-// Shades the nearest surface of a sample: the hit triangle at screen position (sx, sy).
-Shaded ShadeSurface(const SceneData& scene, const CameraFrame& cam, const ScreenTri& t,
-                    const std::array<std::int64_t, 3>& e, double sx, double sy) {
-  // Perspective-correct barycentrics in the scene triangle.
+// Per-tile counters, summed after the tiles (integers: the sum does not depend on the order).
+struct GlassCounters {
+  long long samples = 0;
+  std::array<long long, kFallbackCount> fallbacks{};
+  void Count(Fallback f) { fallbacks[int(f)]++; }
+};
+
+// A point on a surface: the scene triangle's attributes at the sample, perspective-correct.
+struct SurfacePoint {
+  glm::dvec3 position;
+  glm::dvec3 normal;  // unit, outward (the mesh's side, not flipped toward the viewer)
+  double curvature = 0;
+  double depth = 0;  // view depth
+};
+
+SurfacePoint Interpolate(const SceneData& scene, const ScreenTri& t,
+                         const std::array<std::int64_t, 3>& e) {
   const double inv_area = 1.0 / double(t.edges.area2);
   double wsum = 0;
   glm::dvec3 b(0);
@@ -256,42 +276,251 @@ Shaded ShadeSurface(const SceneData& scene, const CameraFrame& cam, const Screen
   }
   b /= wsum;
   const Object& obj = scene.objects[t.object];
-  const auto& face = obj.mesh.faces[t.face];
-  glm::dvec3 n;
-  if (obj.mesh.normals.size() == obj.mesh.positions.size()) {
-    n = b.x * obj.mesh.normals[face[0]] + b.y * obj.mesh.normals[face[1]] +
-        b.z * obj.mesh.normals[face[2]];
-  } else {
-    n = glm::cross(obj.mesh.positions[face[1]] - obj.mesh.positions[face[0]],
-                   obj.mesh.positions[face[2]] - obj.mesh.positions[face[0]]);
+  const auto& f = obj.mesh.faces[t.face];
+  const auto& P = obj.mesh.positions;
+  SurfacePoint sp;
+  sp.depth = 1.0 / wsum;
+  sp.position = b.x * P[f[0]] + b.y * P[f[1]] + b.z * P[f[2]];
+  glm::dvec3 n = glm::cross(P[f[1]] - P[f[0]], P[f[2]] - P[f[0]]);
+  if (obj.mesh.normals.size() == P.size()) {
+    const auto& N = obj.mesh.normals;
+    const glm::dvec3 smooth = b.x * N[f[0]] + b.y * N[f[1]] + b.z * N[f[2]];
+    if (glm::length(smooth) > 0) n = smooth;
   }
   const double nl = glm::length(n);
-  n = nl > 0 ? n / nl : -glm::normalize(cam.RayDirection(sx, sy));
-  const glm::dvec3 view = glm::normalize(cam.RayDirection(sx, sy));
-  // Seen from behind: shade the side that faces the camera.
-  if (t.back_facing) n = -n;
+  sp.normal = nl > 0 ? n / nl : glm::dvec3(0, 0, 1);
+  if (obj.curvature.size() == P.size()) {
+    sp.curvature = b.x * obj.curvature[f[0]] + b.y * obj.curvature[f[1]] +
+                   b.z * obj.curvature[f[2]];
+  }
+  return sp;
+}
 
+glm::vec3 EnvLookup(const SceneData& scene, const glm::dvec3& dir) {
+  return scene.environment ? scene.environment->Lookup(glm::vec3(dir)) : glm::vec3(0);
+}
+
+// Shades an opaque surface (diffuse, mirror, emissive) seen along unit `view`.
+Shaded ShadeOpaque(const SceneData& scene, const Object& obj, const SurfacePoint& sp,
+                   const glm::dvec3& view, bool back_facing) {
+  // Seen from behind: shade the side that faces the camera.
+  const glm::dvec3 n = back_facing ? -sp.normal : sp.normal;
   Shaded s;
-  s.depth = float(1.0 / wsum);
+  s.depth = float(sp.depth);
   s.normal = glm::vec3(n);
   if (const auto* d = std::get_if<Diffuse>(&obj.material)) {
-    const glm::vec3 e_over_pi = scene.environment
-                                    ? scene.environment->irradiance.Irradiance(glm::vec3(n)) /
-                                          float(M_PI)
-                                    : scene.ambient;
+    const glm::vec3 e_over_pi =
+        scene.environment ? scene.environment->irradiance.Irradiance(glm::vec3(n)) / float(M_PI)
+                          : scene.ambient;
     s.color = d->color * glm::max(e_over_pi, glm::vec3(0));
   } else if (const auto* m = std::get_if<Mirror>(&obj.material)) {
     const glm::dvec3 r = view - 2 * glm::dot(view, n) * n;  // Property 1, Eq. 3
-    s.color = scene.environment ? m->tint * scene.environment->Lookup(glm::vec3(r)) : glm::vec3(0);
+    s.color = m->tint * EnvLookup(scene, r);
   } else if (const auto* em = std::get_if<Emissive>(&obj.material)) {
     s.color = em->color * em->strength;
   }
   return s;
 }
 
+// The lens of one glass sample.
+struct SampleLens {
+  optics::Lens<double> lens;
+  optics::LensFrame<double> frame;
+};
+
+// The lattice of lenses (Section 2): the osculating spheres at the entry and the exit, the
+// axis through both centres, the vertices where it meets them, d between the vertices. Flat
+// surfaces (centre at infinity) make the axis follow their normal; concentric spheres leave it
+// free (then: through the centre, along the ray). Returns the fallback when no lens exists.
+std::optional<Fallback> LocalLens(const SurfacePoint& in, const SurfacePoint& out,
+                                  const glm::dvec3& view, double ior, SampleLens& result,
+                                  GlassCounters& counters) {
+  const double chord = glm::length(out.position - in.position);
+  const double scale = std::max(chord, 1e-12);
+  const bool flat1 = std::abs(in.curvature) * scale < 1e-6;
+  const bool flat2 = std::abs(out.curvature) * scale < 1e-6;
+  const glm::dvec3 c1 = flat1 ? glm::dvec3(0) : in.position - in.normal / in.curvature;
+  const glm::dvec3 c2 = flat2 ? glm::dvec3(0) : out.position - out.normal / out.curvature;
+  const double r1 = flat1 ? 0 : 1 / std::abs(in.curvature);
+  const double r2 = flat2 ? 0 : 1 / std::abs(out.curvature);
+  auto oriented = [&](glm::dvec3 a) { return glm::dot(a, view) < 0 ? -a : a; };
+  glm::dvec3 a, through;
+  if (flat1 && flat2) {
+    counters.Count(Fallback::flat);
+    a = oriented(in.normal);
+    through = in.position;
+  } else if (flat1 || flat2) {
+    counters.Count(Fallback::flat);
+    a = oriented(flat1 ? in.normal : out.normal);
+    through = flat1 ? c2 : c1;
+  } else {
+    const glm::dvec3 between = c2 - c1;
+    const double len = glm::length(between);
+    // Centres closer than 1% of the smaller radius: the axis through them is ill-defined
+    // (a tessellated sphere puts its two fitted centres about 1e-3 R apart).
+    if (len < 1e-2 * std::min(r1, r2)) {
+      counters.Count(Fallback::concentric);
+      a = view;
+      through = 0.5 * (c1 + c2);
+    } else {
+      a = oriented(between / len);
+      through = c1;
+    }
+  }
+  // The vertex of a surface: the axis point on its sphere nearest the surface point, or the
+  // axis's crossing with its tangent plane when flat.
+  auto vertex = [&](const SurfacePoint& sp, bool flat, const glm::dvec3& c, double r) {
+    if (flat) {
+      const double den = glm::dot(a, sp.normal);
+      const double t = std::abs(den) > 1e-12 ? glm::dot(sp.position - through, sp.normal) / den
+                                             : glm::dot(sp.position - through, a);
+      return through + t * a;
+    }
+    const double side = glm::dot(sp.position - c, a) >= 0 ? 1.0 : -1.0;
+    return c + side * r * a;
+  };
+  const glm::dvec3 v1 = vertex(in, flat1, c1, r1), v2 = vertex(out, flat2, c2, r2);
+  const double d = glm::dot(v2 - v1, a);
+  if (!(d >= 0)) return Fallback::negative_thickness;
+  // Signed curvature: rho > 0 when the centre lies on the +axis side of the vertex.
+  const double rho1 = flat1 ? 0 : (glm::dot(c1 - v1, a) > 0 ? 1 : -1) / r1;
+  const double rho2 = flat2 ? 0 : (glm::dot(c2 - v2, a) > 0 ? 1 : -1) / r2;
+  const auto frame = optics::LensFrame<double>::make(a, v1);
+  if (!frame) return Fallback::outside_domain;
+  result.lens = {rho1, rho2, d, ior, 1.0};
+  result.frame = *frame;
+  return std::nullopt;
+}
+
+Fallback FromStatus(optics::Status s) {
+  switch (s) {
+    case optics::Status::total_internal_reflection: return Fallback::tir;
+    case optics::Status::miss: return Fallback::miss;
+    default: return Fallback::outside_domain;
+  }
+}
+
+optics::Model ToOptics(RenderModel m) { return optics::Model(int(m)); }
+
+// Shades a glass sample: Fresnel at the entry with the true normal, mixed with the refracted
+// lookup through the sample's lens (per channel with dispersion), Beer-Lambert over the lens
+// thickness. A sample whose lens or ray does not exist falls back to the straight ray and is
+// counted.
+Shaded ShadeGlass(const SceneData& scene, const Object& obj, const Glass& g,
+                  const SurfacePoint& in, const SurfacePoint* out, const glm::dvec3& view,
+                  const glm::dvec3& eye, RenderModel model, GlassCounters& counters) {
+  Shaded s;
+  s.glass = true;
+  s.depth = float(in.depth);
+  s.normal = glm::vec3(in.normal);
+  counters.samples++;
+  const double cos_i = -glm::dot(view, in.normal);
+  const double F = g.fresnel ? optics::fresnel_dielectric(cos_i, double(g.ior)) : 0.0;
+  const glm::dvec3 refl = view - 2 * glm::dot(view, in.normal) * in.normal;
+
+  const bool dispersion = g.abbe > 0;
+  const std::array<double, 3> iors =
+      dispersion ? optics::rgb_indices(g.ior, g.abbe)
+                 : std::array<double, 3>{double(g.ior), double(g.ior), double(g.ior)};
+  glm::vec3 transmitted(0);
+  double thickness = out ? glm::length(out->position - in.position) : 0.0;
+  std::optional<Fallback> failed;
+  for (int ch = 0; ch < (dispersion ? 3 : 1); ++ch) {
+    glm::dvec3 dir = view;
+    const std::shared_ptr<const Environment>* env_override = nullptr;
+    if (model != RenderModel::none) {
+      SampleLens sl;
+      std::optional<Fallback> fb;
+      if (g.lens == LensSource::local) {
+        if (!out) {
+          fb = Fallback::no_exit;
+        } else {
+          fb = LocalLens(in, *out, view, iors[ch], sl, counters);
+        }
+      } else {
+        const ObjectLens& ol = g.object_lens;
+        sl.lens = {ol.rho1, ol.rho2, ol.d, iors[ch], 1.0};
+        sl.frame = *optics::LensFrame<double>::make(ol.axis, ol.vertex);
+      }
+      if (!fb) {
+        const optics::Ray<double> ray{eye, view};
+        optics::Traced<double> t;
+        if (model == RenderModel::mirror && g.lens != LensSource::local &&
+            obj.mirrored_environment) {
+          // Procedure 11: the reflected ray looked up in the pre-mirrored map.
+          t = optics::reflect_equivalent_mirror(sl.lens, sl.frame, ray);
+          env_override = &obj.mirrored_environment;
+        } else {
+          t = optics::trace_world(sl.lens, ToOptics(model), sl.frame, ray);
+        }
+        if (t.status == optics::Status::ok) {
+          dir = t.direction;
+          thickness = sl.lens.d;
+          s.lens = glm::vec3(float(sl.lens.d), float(sl.lens.rho1), float(sl.lens.rho2));
+        } else {
+          fb = FromStatus(t.status);
+          env_override = nullptr;
+        }
+      }
+      if (fb && *fb != Fallback::flat && *fb != Fallback::concentric) failed = fb;
+    }
+    const glm::vec3 L = env_override ? (*env_override)->Lookup(glm::vec3(dir))
+                                     : EnvLookup(scene, dir);
+    if (dispersion) transmitted[ch] = L[ch];
+    else transmitted = L;
+  }
+  if (failed) {
+    counters.Count(*failed);
+    s.fell_back = true;
+  }
+  // Beer-Lambert (KHR_materials_volume): sigma = -ln(attenuation_color) / distance.
+  if (g.attenuation_distance > 0) {
+    for (int ch = 0; ch < 3; ++ch) {
+      const double c = std::max(double(g.attenuation_color[ch]), 1e-30);
+      transmitted[ch] *= float(std::exp(std::log(c) / g.attenuation_distance * thickness));
+    }
+  }
+  s.color = float(F) * EnvLookup(scene, refl) + float(1 - F) * transmitted;
+  return s;
+}
+
 float Finite(float v) { return std::isfinite(v) ? v : 0.0f; }
 
 }  // namespace
+
+std::string_view ToString(Fallback f) {
+  static constexpr std::string_view kNames[kFallbackCount] = {
+      "tir", "miss", "outside_domain", "flat", "concentric", "no_exit", "inside",
+      "negative_thickness"};
+  return kNames[int(f)];
+}
+
+Expected<std::shared_ptr<Environment>> MakeMirroredEnvironment(const Environment& env,
+                                                              const glm::dvec3& axis,
+                                                              bool* exact) {
+  auto m_n = envmap::MirrorMatrix(axis);
+  if (!m_n) return m_n.error();
+  // Lookup'(r) = Lookup(M_n r) = map(R^T M_n r): the stored map is transformed by
+  // R^T M_n R and keeps the rotation R.
+  const glm::dmat3 m = glm::transpose(env.rotation) * *m_n * env.rotation;
+  std::variant<envmap::LatLongMap, envmap::CubeMap> map;
+  bool was_exact = false;
+  if (const auto* cube = std::get_if<envmap::CubeMap>(&env.map)) {
+    auto t = envmap::TransformCube(*cube, m, cube->size, envmap::Filter::bilinear, &was_exact);
+    if (!t) return t.error();
+    map = std::move(*t);
+  } else {
+    const auto& ll = std::get<envmap::LatLongMap>(env.map);
+    auto t = envmap::ResampleLatLong(ll, m, ll.width, ll.height, {}, env.convention,
+                                     env.convention);
+    if (!t) return t.error();
+    map = std::move(*t);
+  }
+  if (exact) *exact = was_exact;
+  auto out = std::make_shared<Environment>(env);
+  out->map = std::move(map);
+  return out;
+}
 
 Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
                        RenderStats* stats) {
@@ -317,6 +546,20 @@ Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
   if (triangles > kMaxTriangles)
     return Error{"the scene has " + std::to_string(triangles) + " triangles, more than " +
                  std::to_string(kMaxTriangles)};
+  // Which objects are glass, and under which model.
+  std::vector<const Glass*> glass(scene.objects.size(), nullptr);
+  std::vector<RenderModel> models(scene.objects.size(), settings.model);
+  bool any_glass = false;
+  for (std::size_t o = 0; o < scene.objects.size(); ++o) {
+    glass[o] = std::get_if<Glass>(&scene.objects[o].material);
+    if (!glass[o]) continue;
+    any_glass = true;
+    models[o] = glass[o]->model.value_or(settings.model);
+    if (models[o] == RenderModel::raytrace)
+      return Error{"object \"" + scene.objects[o].name +
+                   "\": the raytrace model is rendered by the reference renderer, not the "
+                   "rasterizer"};
+  }
 
   Frame frame;
   frame.full_width = cam.width;
@@ -327,6 +570,9 @@ Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
   if (settings.aov_normal)
     frame.channel_names.insert(frame.channel_names.end(), {"N.X", "N.Y", "N.Z"});
   if (settings.aov_id) frame.channel_names.push_back("id");
+  if (settings.aov_lens)
+    frame.channel_names.insert(frame.channel_names.end(),
+                               {"lens.d", "lens.rho1", "lens.rho2", "lens.status"});
   const int nc = frame.channels();
   frame.pixels.assign(std::size_t(region.width()) * region.height() * nc, 0.0f);
 
@@ -337,6 +583,7 @@ Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
   const int ts = settings.tile;
   const int tiles_x = (region.width() + ts - 1) / ts, tiles_y = (region.height() + ts - 1) / ts;
   const int tile_count = tiles_x * tiles_y;
+  std::vector<GlassCounters> tile_counters(any_glass ? tile_count : 0);
 
   arena.execute([&] {
     threads_used = tbb::this_task_arena::max_concurrency();
@@ -375,48 +622,102 @@ Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
             sxf[k] = ToFixed(px0 + x + u.x);
             syf[k] = ToFixed(py0 + y + u.y);
           }
-      std::array<std::int64_t, 3> e;
-      for (const std::uint32_t ti : bins[tile]) {
-        const ScreenTri& t = geo.tris[ti];
+      // Visits every covered sample of triangle t in this tile with its 1/w.
+      auto raster = [&](const ScreenTri& t, auto&& visit) {
         const int x0 = std::max(t.edges.min_x, px0), x1 = std::min(t.edges.max_x, px1 - 1);
         const int y0 = std::max(t.edges.min_y, py0), y1 = std::min(t.edges.max_y, py1 - 1);
         const double inv_area = 1.0 / double(t.edges.area2);
+        std::array<std::int64_t, 3> e;
         for (int y = y0; y <= y1; ++y)
           for (int x = x0; x <= x1; ++x)
             for (int s = 0; s < spp; ++s) {
               const std::size_t k = (std::size_t(y - py0) * tw + (x - px0)) * spp + s;
               if (!Covers(t.edges, sxf[k], syf[k], e)) continue;
-              const double iw = (double(e[0]) * t.inv_w[0] + double(e[1]) * t.inv_w[1] +
-                                 double(e[2]) * t.inv_w[2]) *
-                                inv_area;
-              if (iw > best[k]) {  // strictly nearer: ties keep the earlier triangle
-                best[k] = iw;
-                hit[k] = std::int32_t(ti);
-              }
+              visit(k, (double(e[0]) * t.inv_w[0] + double(e[1]) * t.inv_w[1] +
+                        double(e[2]) * t.inv_w[2]) *
+                           inv_area);
             }
+      };
+      // Layer 1: the nearest surface (strictly nearer wins: ties keep the earlier triangle).
+      for (const std::uint32_t ti : bins[tile]) {
+        raster(geo.tris[ti], [&](std::size_t k, double iw) {
+          if (iw > best[k]) {
+            best[k] = iw;
+            hit[k] = std::int32_t(ti);
+          }
+        });
+      }
+      // Layer 2, only with glass: where the nearest surface is a glass front face, the nearest
+      // back face of the same object behind it (the exit).
+      std::vector<double> exit_best;
+      std::vector<std::int32_t> exit_hit;
+      if (any_glass) {
+        exit_best.assign(n, 0.0);
+        exit_hit.assign(n, -1);
+        for (const std::uint32_t ti : bins[tile]) {
+          const ScreenTri& t = geo.tris[ti];
+          if (!t.back_facing || !glass[t.object]) continue;
+          raster(t, [&](std::size_t k, double iw) {
+            if (hit[k] < 0) return;
+            const ScreenTri& h = geo.tris[hit[k]];
+            if (h.object != t.object || h.back_facing) return;
+            if (iw < best[k] && iw > exit_best[k]) {
+              exit_best[k] = iw;
+              exit_hit[k] = std::int32_t(ti);
+            }
+          });
+        }
       }
       // Shade and resolve.
+      GlassCounters* counters = any_glass ? &tile_counters[tile] : nullptr;
       const float inv_spp = 1.0f / float(spp);
       for (int y = 0; y < th; ++y)
         for (int x = 0; x < tw; ++x) {
-          glm::vec3 color(0), normal(0);
-          float coverage = 0, depth = 0;
+          glm::vec3 color(0), normal(0), lens(0);
+          float coverage = 0, depth = 0, glass_n = 0, fell_back = 0;
           int id = 0;
           for (int s = 0; s < spp; ++s) {
             const std::size_t k = (std::size_t(y) * tw + x) * spp + s;
             const double sx = double(sxf[k]) / double(kSubpixel);
             const double sy = double(syf[k]) / double(kSubpixel);
+            const glm::dvec3 view = glm::normalize(cam.RayDirection(sx, sy));
             if (hit[k] < 0) {
-              if (scene.environment)
-                color += scene.environment->Lookup(glm::vec3(cam.RayDirection(sx, sy)));
+              if (scene.environment) color += scene.environment->Lookup(glm::vec3(view));
               continue;
             }
             const ScreenTri& t = geo.tris[hit[k]];
-            const Shaded sh =
-                ShadeSurface(scene, cam, t, EdgeValues(t.edges, sxf[k], syf[k]), sx, sy);
+            const Object& obj = scene.objects[t.object];
+            const SurfacePoint sp = Interpolate(scene, t, EdgeValues(t.edges, sxf[k], syf[k]));
+            Shaded sh;
+            if (const Glass* g = glass[t.object]) {
+              if (t.back_facing) {
+                // The camera is inside the glass: look straight through, counted.
+                counters->Count(Fallback::inside);
+                counters->samples++;
+                sh.depth = float(sp.depth);
+                sh.normal = glm::vec3(-sp.normal);
+                sh.color = EnvLookup(scene, view);
+                sh.glass = sh.fell_back = true;
+              } else {
+                std::optional<SurfacePoint> exit;
+                if (exit_hit[k] >= 0) {
+                  const ScreenTri& et = geo.tris[exit_hit[k]];
+                  exit = Interpolate(scene, et, EdgeValues(et.edges, sxf[k], syf[k]));
+                }
+                sh = ShadeGlass(scene, obj, *g, sp, exit ? &*exit : nullptr, view, cam.position,
+                                models[t.object], *counters);
+              }
+            } else {
+              sh = ShadeOpaque(scene, obj, sp, view, t.back_facing);
+            }
             color += sh.color;
             normal += sh.normal;
             coverage += 1;
+            if (sh.glass) {
+              glass_n += 1;
+              lens += sh.lens;
+              fell_back += sh.fell_back ? 1.0f : 0.0f;
+            }
             if (depth == 0 || sh.depth < depth) {
               depth = sh.depth;
               id = int(t.object) + 1;
@@ -438,6 +739,13 @@ Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
             out[c++] = Finite(nm.z);
           }
           if (settings.aov_id) out[c++] = float(id);
+          if (settings.aov_lens) {
+            const glm::vec3 l = glass_n > 0 ? lens / glass_n : glm::vec3(0);
+            out[c++] = Finite(l.x);
+            out[c++] = Finite(l.y);
+            out[c++] = Finite(l.z);
+            out[c++] = glass_n > 0 ? fell_back / glass_n : 0.0f;
+          }
         }
       const int d = ++done;
       if (settings.progress) settings.progress(d, tile_count);
@@ -451,6 +759,12 @@ Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
     stats->rasterized = rasterized;
     stats->threads = threads_used;
     stats->tiles = tile_count;
+    stats->glass_samples = 0;
+    stats->fallbacks = {};
+    for (const GlassCounters& c : tile_counters) {
+      stats->glass_samples += c.samples;
+      for (int f = 0; f < kFallbackCount; ++f) stats->fallbacks[f] += c.fallbacks[f];
+    }
   }
   return frame;
 }

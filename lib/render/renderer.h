@@ -16,6 +16,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <variant>
 #include <vector>
 
@@ -129,7 +130,22 @@ struct Object {
   std::string name;
   mesh::TriangleMesh mesh;
   Material material;
+  // Glass with lens = local: the mean curvature H per vertex (H > 0 convex with outward
+  // normals; the osculating sphere has radius 1/|H| and its centre on the normal), from the
+  // fitting module. Empty otherwise.
+  std::vector<float> curvature;
+  // Glass with a per-object lens under the mirror model: the environment mirrored once about
+  // the lens axis (Procedure 11), env'(r) = env(M_n r). Built by MakeMirroredEnvironment.
+  std::shared_ptr<const Environment> mirrored_environment;
 };
+
+// Procedure 11's preprocessing: the environment whose lookup at r gives env(M_n r),
+// M_n = I - 2 n n^T for the unit axis n (world space). A cube map under a cube symmetry (n along
+// a world axis or at 45 degrees between two, taking the environment's rotation into account)
+// is permuted exactly; anything else is resampled (bilinear, supersampled). `*exact` tells.
+Expected<std::shared_ptr<Environment>> MakeMirroredEnvironment(const Environment& env,
+                                                              const glm::dvec3& axis,
+                                                              bool* exact = nullptr);
 
 struct SceneData {
   Camera camera;
@@ -153,6 +169,12 @@ struct RenderSettings {
   bool aov_depth = false;   // channel "Z": nearest view depth in the pixel (0 if none)
   bool aov_normal = false;  // channels "N.X", "N.Y", "N.Z": mean world normal of covered samples
   bool aov_id = false;      // channel "id": 1 + index of the object nearest in the pixel, 0 if none
+  // Glass channels "lens.d", "lens.rho1", "lens.rho2" (mean over the pixel's glass samples of
+  // the lens each used) and "lens.status" (the share of glass samples that fell back).
+  bool aov_lens = false;
+  // The refraction model of glass objects that do not name their own. `raytrace` is not the
+  // rasterizer's: Render refuses it (the reference module renders it).
+  RenderModel model = RenderModel::paraxial;
   // Called after each tile from worker threads (tiles done, tiles in all).
   std::function<void(int, int)> progress;
 };
@@ -163,12 +185,30 @@ inline constexpr long long kMaxSamples = 1ll << 32;  // width * height * spp
 inline constexpr int kMaxSpp = 65536;
 inline constexpr long long kMaxTriangles = 100'000'000;
 
+// Why a glass sample fell back to the straight-through ray (counted per sample).
+enum class Fallback : std::uint8_t {
+  tir,             // total internal reflection in the lens model
+  miss,            // the ray misses an osculating sphere, or meets it beyond the rim
+  outside_domain,  // the approximation has no real ray there
+  flat,            // a flat surface: its centre at infinity, the axis follows its normal (not a
+                   // fallback of the ray: counted as a degenerate lens that was handled)
+  concentric,      // concentric spheres: the axis is free, taken through the centre along the
+                   // ray (handled, counted)
+  no_exit,         // no exit surface behind the entry (an open mesh)
+  inside,          // the camera is inside the glass (a back face is nearest)
+  negative_thickness,  // the two vertices come in the wrong order along the axis
+};
+inline constexpr int kFallbackCount = 8;
+std::string_view ToString(Fallback f);
+
 struct RenderStats {
   double seconds = 0;
   long long triangles = 0;     // in the scene
   long long rasterized = 0;    // screen triangles after clipping
   int threads = 0;
   int tiles = 0;
+  long long glass_samples = 0;
+  std::array<long long, kFallbackCount> fallbacks{};
 };
 
 // The rendered window: RGBA (alpha = coverage) then the requested AOVs, float, interleaved.

@@ -562,7 +562,11 @@ Expected<Scene> LoadScene(const std::filesystem::path& path, const SceneLimits& 
       return Error{Located(path, text, spec.mesh.path,
                            "the scene has more than " + std::to_string(limits.max_triangles) +
                                " triangles")};
-    scene.data.objects.push_back({spec.name, std::move(m), spec.material});
+    render::Object obj;
+    obj.name = spec.name;
+    obj.mesh = std::move(m);
+    obj.material = spec.material;
+    scene.data.objects.push_back(std::move(obj));
   }
   return scene;
 }

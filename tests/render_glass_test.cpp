@@ -1,0 +1,368 @@
+// Glass in the rasterizer: every refraction model against analytic and optics-core traces,
+// the fallback counters, determinism, no NaN.
+#include <gtest/gtest.h>
+
+#include <glm/geometric.hpp>
+
+#include <cmath>
+#include <cstring>
+
+#include "envmap/mapping.h"
+#include "mesh/primitives.h"
+#include "optics/optics.h"
+#include "render/renderer.h"
+
+namespace lensmap::render {
+namespace {
+
+glm::vec3 EnvFunction(const glm::dvec3& d) {
+  return glm::vec3(float(0.5 + 0.5 * d.x), float(0.5 + 0.4 * d.y * d.y + 0.1 * d.z),
+                   float(1.0 + 2.0 * std::max(0.0, d.y) + 0.5 * d.z));
+}
+
+std::shared_ptr<const Environment> LatLongEnv() {
+  envmap::LatLongMap m;
+  m.width = 1024;
+  m.height = 512;
+  m.channels = 3;
+  m.pixels.resize(std::size_t(m.width) * m.height * 3);
+  for (int r = 0; r < m.height; ++r)
+    for (int c = 0; c < m.width; ++c) {
+      const glm::vec3 v =
+          EnvFunction(envmap::LatLongToDirection((c + 0.5) / m.width, (r + 0.5) / m.height));
+      float* p = m.texel(c, r);
+      p[0] = v.r, p[1] = v.g, p[2] = v.b;
+    }
+  return *MakeEnvironment(std::move(m), glm::dmat3(1.0), 1.0f);
+}
+
+std::shared_ptr<const Environment> CubeEnv(int size) {
+  envmap::CubeMap m;
+  m.size = size;
+  m.channels = 3;
+  for (int f = 0; f < 6; ++f) {
+    m.faces[f].resize(std::size_t(size) * size * 3);
+    for (int r = 0; r < size; ++r)
+      for (int c = 0; c < size; ++c) {
+        const glm::vec3 v = EnvFunction(envmap::CubeTexelToDirection(f, c, r, size));
+        float* p = m.texel(f, c, r);
+        p[0] = v.r, p[1] = v.g, p[2] = v.b;
+      }
+  }
+  return *MakeEnvironment(std::move(m), glm::dmat3(1.0), 1.0f);
+}
+
+Object GlassSphere(double radius, int subdivisions, Glass g = {}) {
+  Object o;
+  o.name = "glass";
+  o.mesh = *mesh::Sphere(radius, subdivisions);
+  o.curvature.assign(o.mesh.positions.size(), float(1 / radius));
+  o.material = g;
+  return o;
+}
+
+SceneData BaseScene(int w, int h) {
+  SceneData s;
+  s.camera.position = {0, 0.4, 4};
+  s.camera.look_at = {0, 0, 0};
+  s.camera.width = w;
+  s.camera.height = h;
+  s.environment = LatLongEnv();
+  return s;
+}
+
+const float* Px(const Frame& f, int x, int y) {
+  return &f.pixels[(std::size_t(y) * f.region.width() + x) * f.channels()];
+}
+
+// The true sphere, traced analytically: refract in at the hit, cross the chord, refract out.
+std::optional<glm::dvec3> AnalyticSphere(const glm::dvec3& o, const glm::dvec3& d, double R,
+                                         double ior, double* cos_entry) {
+  const double b = glm::dot(o, d), c = glm::dot(o, o) - R * R, disc = b * b - c;
+  if (disc < 0) return std::nullopt;
+  const glm::dvec3 p1 = o + (-b - std::sqrt(disc)) * d;
+  const glm::dvec3 n1 = p1 / R;
+  *cos_entry = -glm::dot(d, n1);
+  const auto in = optics::refract(d, n1, 1.0, ior);  // |d| = 1 = nu_out
+  if (in.status != optics::Status::ok) return std::nullopt;
+  const glm::dvec3 t = in.s / ior;
+  const double tb = glm::dot(p1, t);
+  const glm::dvec3 p2 = p1 + (-2 * tb) * t;  // the chord of a sphere through the origin
+  const auto out = optics::refract(in.s, -p2 / R, ior, 1.0);
+  if (out.status != optics::Status::ok) return std::nullopt;
+  return glm::normalize(out.s);
+}
+
+TEST(RenderGlass, LocalExactSphereMatchesTheAnalyticTrace) {
+  SceneData s = BaseScene(96, 96);
+  Glass g;
+  g.fresnel = false;
+  g.model = RenderModel::exact;
+  s.objects.push_back(GlassSphere(1.0, 6, g));
+  RenderSettings rs;
+  rs.spp = 1;
+  RenderStats stats;
+  const Frame f = *Render(s, rs, &stats);
+  const CameraFrame cam = *MakeCameraFrame(s.camera);
+  double sum = 0, worst = 0;
+  int n = 0;
+  for (int y = 0; y < 96; ++y)
+    for (int x = 0; x < 96; ++x) {
+      const glm::dvec3 d = glm::normalize(cam.RayDirection(x + 0.5, y + 0.5));
+      double cos_i;
+      const auto out = AnalyticSphere(cam.position, d, 1.0, 1.5, &cos_i);
+      if (!out || cos_i < 0.3) continue;  // off the sphere or near its silhouette
+      const glm::vec3 want = s.environment->Lookup(glm::vec3(*out));
+      for (int k = 0; k < 3; ++k) {
+        const double e = std::abs(Px(f, x, y)[k] - want[k]);
+        sum += e;
+        worst = std::max(worst, e);
+        ++n;
+      }
+    }
+  ASSERT_GT(n, 3 * 2000);
+  // The osculating spheres are the sphere itself (concentric: the axis follows the ray). The
+  // residue is the icosphere's tessellation (subdivisions 6) in the entry/exit points.
+  EXPECT_LT(sum / n, 0.01);
+  EXPECT_LT(worst, 0.08);
+  EXPECT_GT(stats.glass_samples, 2000);
+  EXPECT_GT(stats.fallbacks[int(Fallback::concentric)], 0);
+  EXPECT_EQ(stats.fallbacks[int(Fallback::no_exit)], 0);
+}
+
+// A biconvex lens on the z axis facing the camera, as a mesh and as the optics core's lens.
+struct LensSetup {
+  SceneData scene;
+  optics::Lens<double> lens;
+  optics::LensFrame<double> frame;
+};
+
+LensSetup BiconvexScene(RenderModel model, LensSource source, bool cube_env = false) {
+  LensSetup ls;
+  ls.scene = BaseScene(80, 80);
+  ls.scene.camera.position = {0, 0, 5};
+  ls.scene.camera.look_at = {0, 0, 0};
+  ls.scene.camera.vfov_deg = 20;
+  if (cube_env) ls.scene.environment = CubeEnv(128);
+  mesh::LensShape shape;
+  shape.rho1 = 0.4;
+  shape.rho2 = -0.4;
+  shape.thickness = 0.5;
+  shape.diameter = 1.6;
+  Object o;
+  o.name = "lens";
+  o.mesh = *mesh::SphericalLens(shape);
+  // Light travels toward -z (from the camera at +z): mirror the lens so its first vertex
+  // faces the camera at z = +0.25, the second at z = -0.25.
+  for (auto& p : o.mesh.positions) p = glm::dvec3(p.x, p.y, 0.25 - p.z);
+  for (auto& nm : o.mesh.normals) nm.z = -nm.z;
+  for (auto& f : o.mesh.faces) std::swap(f[1], f[2]);
+  // Analytic mean curvature: +rho on the caps (convex), 0 on the rim.
+  o.curvature.assign(o.mesh.positions.size(), 0.0f);
+  for (std::size_t i = 0; i < o.mesh.positions.size(); ++i) {
+    if (std::abs(o.mesh.normals[i].z) > 1e-9) o.curvature[i] = float(shape.rho1);
+  }
+  Glass g;
+  g.fresnel = false;
+  g.model = model;
+  g.lens = source;
+  g.object_lens = {shape.rho1, shape.rho2, shape.thickness, {0, 0, -1}, {0, 0, 0.25}};
+  o.material = g;
+  if (model == RenderModel::mirror && source != LensSource::local)
+    o.mirrored_environment = *MakeMirroredEnvironment(*ls.scene.environment, {0, 0, -1});
+  ls.scene.objects.push_back(std::move(o));
+  ls.lens = {shape.rho1, shape.rho2, shape.thickness, 1.5, 1.0};
+  ls.frame = *optics::LensFrame<double>::make({0, 0, -1}, {0, 0, 0.25});
+  return ls;
+}
+
+TEST(RenderGlass, UserLensEqualsTheOpticsCorePerPixel) {
+  for (RenderModel m : {RenderModel::exact, RenderModel::paraxial, RenderModel::thin}) {
+    LensSetup ls = BiconvexScene(m, LensSource::user);
+    RenderSettings rs;
+    rs.spp = 1;
+    const Frame f = *Render(ls.scene, rs);
+    const CameraFrame cam = *MakeCameraFrame(ls.scene.camera);
+    int n = 0;
+    for (int y = 0; y < 80; ++y)
+      for (int x = 0; x < 80; ++x) {
+        if (Px(f, x, y)[3] == 0) continue;
+        const glm::dvec3 d = glm::normalize(cam.RayDirection(x + 0.5, y + 0.5));
+        const auto t = optics::trace_world(ls.lens, optics::Model(int(m)), ls.frame,
+                                           optics::Ray<double>{cam.position, d});
+        if (t.status != optics::Status::ok) continue;
+        const glm::vec3 want = ls.scene.environment->Lookup(glm::vec3(t.direction));
+        for (int k = 0; k < 3; ++k) ASSERT_EQ(Px(f, x, y)[k], want[k]) << x << "," << y;
+        ++n;
+      }
+    EXPECT_GT(n, 1000);
+  }
+}
+
+TEST(RenderGlass, LocalLensOnTheProceduralLensAgreesWithItsTrueLens) {
+  // The lattice of lenses, from the caps' analytic curvature, against the lens itself.
+  LensSetup local = BiconvexScene(RenderModel::exact, LensSource::local);
+  LensSetup user = BiconvexScene(RenderModel::exact, LensSource::user);
+  RenderSettings rs;
+  rs.spp = 1;
+  const Frame a = *Render(local.scene, rs), b = *Render(user.scene, rs);
+  double sum = 0;
+  int n = 0;
+  for (int y = 0; y < 80; ++y)
+    for (int x = 0; x < 80; ++x) {
+      // Only the central part of the lens, away from the rim band.
+      const double r = std::hypot(x + 0.5 - 40, y + 0.5 - 40);
+      if (r > 20) continue;
+      for (int k = 0; k < 3; ++k) sum += std::abs(Px(a, x, y)[k] - Px(b, x, y)[k]);
+      n += 3;
+    }
+  ASSERT_GT(n, 3000);
+  EXPECT_LT(sum / n, 0.01);
+}
+
+TEST(RenderGlass, MirrorEqualsThinUpToTheMapsResampling) {
+  // Axis along -z (a cube symmetry): the mirrored map is an exact face permutation, so the
+  // two differ only by the bilinear weights computed from r instead of M_n r.
+  LensSetup thin = BiconvexScene(RenderModel::thin, LensSource::user, true);
+  LensSetup mirror = BiconvexScene(RenderModel::mirror, LensSource::user, true);
+  bool exact = false;
+  ASSERT_TRUE(MakeMirroredEnvironment(*mirror.scene.environment, {0, 0, -1}, &exact));
+  EXPECT_TRUE(exact);
+  RenderSettings rs;
+  rs.spp = 1;
+  const Frame a = *Render(thin.scene, rs), b = *Render(mirror.scene, rs);
+  double worst = 0;
+  for (std::size_t i = 0; i < a.pixels.size(); ++i)
+    worst = std::max(worst, double(std::abs(a.pixels[i] - b.pixels[i])));
+  EXPECT_LT(worst, 1e-5);
+  // An oblique axis needs resampling: still close.
+  ASSERT_TRUE(MakeMirroredEnvironment(*mirror.scene.environment, {0.3, 0.2, -1}, &exact));
+  EXPECT_FALSE(exact);
+}
+
+TEST(RenderGlass, NoneIsTheStraightThroughLookup) {
+  SceneData s = BaseScene(48, 48);
+  Glass g;
+  g.fresnel = false;
+  g.model = RenderModel::none;
+  s.objects.push_back(GlassSphere(1.0, 4, g));
+  RenderSettings rs;
+  rs.spp = 1;
+  const Frame f = *Render(s, rs);
+  const CameraFrame cam = *MakeCameraFrame(s.camera);
+  for (int y = 0; y < 48; ++y)
+    for (int x = 0; x < 48; ++x) {
+      const glm::dvec3 d = glm::normalize(cam.RayDirection(x + 0.5, y + 0.5));
+      const glm::vec3 want = s.environment->Lookup(glm::vec3(d));
+      for (int k = 0; k < 3; ++k) ASSERT_EQ(Px(f, x, y)[k], want[k]);
+    }
+}
+
+TEST(RenderGlass, PlateOnASlabLeavesDirectionsUnchanged) {
+  SceneData s = BaseScene(48, 48);
+  s.camera.position = {1.5, 1.0, 3};
+  Glass g;
+  g.fresnel = false;
+  g.model = RenderModel::plate;
+  Object slab;
+  slab.name = "slab";
+  slab.mesh = *mesh::Box({2, 2, 0.3});
+  slab.curvature.assign(slab.mesh.positions.size(), 0.0f);
+  slab.material = g;
+  s.objects.push_back(slab);
+  RenderSettings rs;
+  rs.spp = 1;
+  RenderStats stats;
+  const Frame f = *Render(s, rs, &stats);
+  const CameraFrame cam = *MakeCameraFrame(s.camera);
+  int n = 0;
+  for (int y = 0; y < 48; ++y)
+    for (int x = 0; x < 48; ++x) {
+      if (Px(f, x, y)[3] == 0) continue;
+      const glm::dvec3 d = glm::normalize(cam.RayDirection(x + 0.5, y + 0.5));
+      const glm::vec3 want = s.environment->Lookup(glm::vec3(d));
+      for (int k = 0; k < 3; ++k) EXPECT_NEAR(Px(f, x, y)[k], want[k], 1e-5);
+      ++n;
+    }
+  EXPECT_GT(n, 300);
+  EXPECT_GT(stats.fallbacks[int(Fallback::flat)], 0);  // flat faces, handled and counted
+}
+
+TEST(RenderGlass, FallbacksAreCounted) {
+  RenderSettings rs;
+  rs.spp = 1;
+  {  // An open mesh: one glass triangle has no exit surface.
+    SceneData s = BaseScene(32, 32);
+    Object tri;
+    tri.name = "sheet";
+    tri.mesh.positions = {{-2, -2, 0}, {2, -2, 0}, {0, 2, 0}};
+    tri.mesh.normals = {{0, 0, 1}, {0, 0, 1}, {0, 0, 1}};
+    tri.mesh.faces = {{0, 1, 2}};
+    tri.curvature = {0, 0, 0};
+    tri.material = Glass{};
+    s.objects.push_back(tri);
+    RenderStats st;
+    ASSERT_TRUE(Render(s, rs, &st));
+    EXPECT_GT(st.fallbacks[int(Fallback::no_exit)], 100);
+  }
+  {  // The camera inside a glass sphere.
+    SceneData s = BaseScene(32, 32);
+    s.camera.position = {0, 0, 0.2};
+    s.objects.push_back(GlassSphere(1.0, 3));
+    RenderStats st;
+    ASSERT_TRUE(Render(s, rs, &st));
+    EXPECT_EQ(st.fallbacks[int(Fallback::inside)], 32 * 32);
+  }
+  {  // A low-index sphere (nu < 1, a bubble): total internal reflection near its rim.
+    SceneData s = BaseScene(64, 64);
+    Glass g;
+    g.ior = 0.7f;
+    g.model = RenderModel::exact;
+    s.objects.push_back(GlassSphere(1.0, 5, g));
+    RenderStats st;
+    const Frame f = *Render(s, rs, &st);
+    EXPECT_GT(st.fallbacks[int(Fallback::tir)], 10);
+    for (float v : f.pixels) ASSERT_TRUE(std::isfinite(v));
+  }
+}
+
+TEST(RenderGlass, EveryModelIsFiniteAndDeterministic) {
+  for (RenderModel m : {RenderModel::none, RenderModel::plate, RenderModel::thin,
+                        RenderModel::paraxial, RenderModel::exact, RenderModel::mirror}) {
+    SceneData s = BaseScene(40, 30);
+    Glass g;
+    g.abbe = 30;
+    g.attenuation_color = {0.8f, 0.9f, 0.7f};
+    g.attenuation_distance = 1.0f;
+    s.objects.push_back(GlassSphere(1.0, 4, g));
+    auto box = *mesh::Box({0.8, 0.8, 0.8});
+    for (auto& p : box.positions) p += glm::dvec3(0.9, -0.5, 0.8);
+    Object b;
+    b.name = "box";
+    b.mesh = box;
+    b.curvature.assign(box.positions.size(), 0.0f);
+    b.material = Glass{};
+    s.objects.push_back(b);
+    RenderSettings rs;
+    rs.model = m;
+    rs.spp = 4;
+    rs.aov_lens = true;
+    rs.threads = 1;
+    const Frame a = *Render(s, rs);
+    rs.threads = 2;
+    rs.tile = 7;
+    const Frame c = *Render(s, rs);
+    for (float v : a.pixels) ASSERT_TRUE(std::isfinite(v));
+    ASSERT_EQ(a.pixels.size(), c.pixels.size());
+    EXPECT_EQ(std::memcmp(a.pixels.data(), c.pixels.data(), a.pixels.size() * sizeof(float)), 0)
+        << int(m);
+  }
+  SceneData s = BaseScene(8, 8);
+  s.objects.push_back(GlassSphere(1.0, 2));
+  RenderSettings rs;
+  rs.model = RenderModel::raytrace;
+  EXPECT_FALSE(Render(s, rs));  // the reference is not the rasterizer's
+}
+
+}  // namespace
+}  // namespace lensmap::render
