@@ -86,6 +86,26 @@ constexpr int Taps(Filter f) {
   return f == Filter::bilinear ? 2 : f == Filter::lanczos3 ? 6 : 4;
 }
 
+// Normalised Lanczos 3 weights of the taps floor(x) - 2 + k (k = 0..5) at fractions
+// f = i / kBins, i = 0..kBins: w[i][k] = L(f + 2 - k) / sum.
+struct LanczosTable {
+  static constexpr int kBins = 1024;
+  float w[kBins + 1][6];
+  LanczosTable() {
+    for (int i = 0; i <= kBins; ++i) {
+      const double f = static_cast<double>(i) / kBins;
+      double v[6], sum = 0.0;
+      for (int k = 0; k < 6; ++k) sum += v[k] = FilterWeight(Filter::lanczos3, f + 2 - k);
+      for (int k = 0; k < 6; ++k) w[i][k] = static_cast<float>(v[k] / sum);
+    }
+  }
+};
+
+const LanczosTable& Lanczos() {
+  static const LanczosTable table;
+  return table;
+}
+
 // Weights of the taps floor(x) - (K/2 - 1) + k, k = 0..K-1, for the fraction f = x - floor(x).
 template <Filter F, class T>
 inline void Weights(T f, T* w) {
@@ -104,27 +124,16 @@ inline void Weights(T f, T* w) {
     w[2] = ((T(-3) * f + T(3)) * f + T(3)) * f / T(6) + T(1) / T(6);
     w[3] = f * f * f / T(6);
   } else {
-    // Lanczos 3: taps at distances d_k = f - k + 2 (k = 0..5) from the sample. sin(pi d) =
-    // (-1)^(k) sin(pi f) and sin(pi d / 3) by angle addition: one sin, one sin/cos pair.
-    const T pi = std::numbers::pi_v<T>;
-    const T sp = std::sin(pi * f);
-    const T s3 = std::sin(pi * f / T(3)), c3 = std::cos(pi * f / T(3));
-    T sum = 0;
-    for (int k = 0; k < 6; ++k) {
-      const int m = 2 - k;  // d = f + m
-      const T d = f + T(m);
-      // sin(pi (f + m)) = (-1)^m sin(pi f); sin(pi (f + m)/3) = s3 cos(m pi/3) + c3 sin(m pi/3).
-      const T sign = (m & 1) ? T(-1) : T(1);
-      static constexpr double kCos[6] = {-0.5, 0.5, 1.0, 0.5, -0.5, -1.0};  // m = 2..-3
-      static constexpr double kSin[6] = {0.8660254037844386,  0.8660254037844386,  0.0,
-                                         -0.8660254037844386, -0.8660254037844386, 0.0};
-      const T sin3 = s3 * T(kCos[k]) + c3 * T(kSin[k]);
-      const T pd = pi * d;
-      w[k] = (std::abs(d) < T(1e-6)) ? T(1) : T(3) * sign * sp * sin3 / (pd * pd);
-      sum += w[k];
-    }
-    const T inv = T(1) / sum;
-    for (int k = 0; k < 6; ++k) w[k] *= inv;
+    // Lanczos 3 from a table of the normalised weights at 1024 fractions, linearly interpolated
+    // (interpolation error < 1e-6; the interpolated weights still sum to 1).
+    const LanczosTable& tab = Lanczos();
+    const T x = f * T(LanczosTable::kBins);
+    int b = static_cast<int>(x);
+    b = b < 0 ? 0 : (b >= LanczosTable::kBins ? LanczosTable::kBins - 1 : b);
+    const T g = x - T(b);
+    const float* w0 = tab.w[b];
+    const float* w1 = tab.w[b + 1];
+    for (int k = 0; k < 6; ++k) w[k] = T(w0[k]) + g * (T(w1[k]) - T(w0[k]));
   }
 }
 

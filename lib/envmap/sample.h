@@ -36,7 +36,8 @@ namespace lensmap::envmap {
 //                interpolating, sharp; small negative lobes.
 //   bspline      cubic B-spline (B = 1, C = 0), 4 x 4 taps, positive, smoothing (not
 //                interpolating).
-//   lanczos3     sinc windowed by sinc(x/3), 6 x 6 taps, weights normalised to sum 1; the
+//   lanczos3     sinc windowed by sinc(x/3), 6 x 6 taps, weights normalised to sum 1 (tabulated
+//                at 1024 fractions and interpolated, within 1e-6 of the exact kernel); the
 //                sharpest, with negative lobes (ringing at HDR edges).
 // Catmull-Rom and Lanczos can produce values below the source's minimum (and above its maximum)
 // near strong edges; lookups return them as they are. Resampling (transform.h) can clamp

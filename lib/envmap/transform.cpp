@@ -376,6 +376,7 @@ struct CubeTarget {
   CubeMap* map;
   int k;
   std::array<glm::dvec3, 6> mn, mu, mv;  // M normal, M u_axis, M v_axis per face
+  std::vector<double> coord;             // a (or b) of sub-sample p of texel i: coord[i k + p]
   CubeTarget(CubeMap* m, int k_, const glm::dmat3& mat) : map(m), k(k_) {
     const auto& frames = FaceFrames();
     auto vec = [](const std::array<int, 3>& a) { return glm::dvec3(a[0], a[1], a[2]); };
@@ -383,6 +384,11 @@ struct CubeTarget {
       mn[f] = mat * vec(frames[f].normal);
       mu[f] = mat * vec(frames[f].u_axis);
       mv[f] = mat * vec(frames[f].v_axis);
+    }
+    const int n = m->size;
+    coord.resize(static_cast<std::size_t>(n) * k);
+    for (int i = 0; i < n; ++i) {
+      for (int p = 0; p < k; ++p) coord[i * k + p] = 2.0 * (i + (p + 0.5) / k) / n - 1.0;
     }
   }
   int rows() const { return 6 * map->size; }
@@ -393,8 +399,8 @@ struct CubeTarget {
   }
   void Sub(int row, int col, int pu, int pv, glm::dvec3* q, double* w) const {
     const int n = map->size, f = row / n;
-    const double a = 2.0 * (col + (pu + 0.5) / k) / n - 1.0;
-    const double b = 2.0 * (row % n + (pv + 0.5) / k) / n - 1.0;
+    const double a = coord[static_cast<std::size_t>(col) * k + pu];
+    const double b = coord[static_cast<std::size_t>(row - f * n) * k + pv];
     *q = mn[f] + a * mu[f] + b * mv[f];
     const double r2 = 1.0 + a * a + b * b;
     *w = 1.0 / (r2 * std::sqrt(r2));  // d(omega) = dA / (1 + a^2 + b^2)^(3/2)
