@@ -9,3 +9,10 @@ target_compile_definitions(lensmap_lib PUBLIC LENSMAP_VERSION="${PROJECT_VERSION
   LENSMAP_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 target_link_libraries(lensmap_lib PUBLIC glm::glm TBB::tbb Threads::Threads
   PRIVATE PkgConfig::OIIO PkgConfig::OCIO nlohmann_json::nlohmann_json)
+
+# CGAL (header-only) and Eigen for fit/: curvature by jet fitting, mesh repairs. Only
+# lib/fit/*.cpp include them; no header does.
+find_package(CGAL REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+target_link_libraries(lensmap_lib PRIVATE CGAL::CGAL Eigen3::Eigen)
+target_compile_definitions(lensmap_lib PRIVATE CGAL_EIGEN3_ENABLED)

@@ -1,0 +1,676 @@
+// lensmap — per-vertex curvature by jet fitting (CGAL), with mesh repairs (CGAL PMP).
+// This file and the others in lib/fit/ are the only ones that include CGAL.
+#include "fit/curvature.h"
+
+#include <glm/geometric.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <mutex>
+#include <numeric>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
+#include <tbb/task_arena.h>
+
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpedantic"
+#pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wdeprecated-copy"
+#include <CGAL/Eigen_matrix.h>
+#include <CGAL/Eigen_vector.h>
+#include <CGAL/Monge_via_jet_fitting.h>
+#include <CGAL/Polygon_mesh_processing/orient_polygon_soup.h>
+#include <CGAL/Simple_cartesian.h>
+#include <Eigen/QR>
+#pragma GCC diagnostic pop
+
+#include "mesh/measure.h"
+
+namespace lensmap::fit {
+namespace {
+
+using Kernel = CGAL::Simple_cartesian<double>;
+using CgalPoint = Kernel::Point_3;
+using CgalVector = Kernel::Vector_3;
+
+// SvdTraits for Monge_via_jet_fitting: least squares by column-pivoting Householder QR.
+// Returns the condition number estimated from R's diagonal (|r_00| / |r_nn|).
+struct QrSolverTraits {
+  using FT = double;
+  using Vector = CGAL::Eigen_vector<double>;
+  using Matrix = CGAL::Eigen_matrix<double>;
+  static FT solve(const Matrix& m, Vector& b) {
+    const Eigen::ColPivHouseholderQR<Matrix::EigenType> qr(m.eigen_object());
+    b.eigen_object() = qr.solve(Vector::EigenType(b.eigen_object()));
+    const Eigen::Index n = std::min(qr.matrixQR().rows(), qr.matrixQR().cols());
+    const double hi = std::abs(qr.matrixQR()(0, 0));
+    const double lo = std::abs(qr.matrixQR()(n - 1, n - 1));
+    return lo > 0 ? hi / lo : std::numeric_limits<double>::infinity();
+  }
+};
+
+using Fitter = CGAL::Monge_via_jet_fitting<Kernel, Kernel, QrSolverTraits>;
+
+// A fit with a larger condition number (of the preconditioned system) is not trusted.
+constexpr double kMaxCondition = 1e10;
+// Fitted and vertex normals further apart than this (cosine) flag the vertex.
+constexpr double kMismatchCosine = 0.5;
+
+using Face = std::array<std::uint32_t, 3>;
+
+// Compressed rows: row i is items[offsets[i] .. offsets[i + 1]).
+struct Csr {
+  std::vector<std::uint32_t> offsets;
+  std::vector<std::uint32_t> items;
+  std::size_t size(std::size_t i) const { return offsets[i + 1] - offsets[i]; }
+  const std::uint32_t* begin(std::size_t i) const { return items.data() + offsets[i]; }
+  const std::uint32_t* end(std::size_t i) const { return items.data() + offsets[i + 1]; }
+};
+
+// Faces around each vertex, in face order.
+Csr VertexFaces(std::size_t n, const std::vector<Face>& faces) {
+  Csr c;
+  c.offsets.assign(n + 1, 0);
+  for (const Face& f : faces)
+    for (std::uint32_t v : f) ++c.offsets[v + 1];
+  for (std::size_t i = 0; i < n; ++i) c.offsets[i + 1] += c.offsets[i];
+  c.items.resize(c.offsets[n]);
+  std::vector<std::uint32_t> fill(c.offsets.begin(), c.offsets.end() - 1);
+  for (std::size_t f = 0; f < faces.size(); ++f)
+    for (std::uint32_t v : faces[f]) c.items[fill[v]++] = static_cast<std::uint32_t>(f);
+  return c;
+}
+
+// Position of v in face f (0..2), or -1.
+int CornerOf(const Face& f, std::uint32_t v) {
+  return f[0] == v ? 0 : f[1] == v ? 1 : f[2] == v ? 2 : -1;
+}
+
+// How the faces around vertex a use the undirected edge {a, b}: `same` in the direction
+// a -> b, `opposite` in b -> a.
+struct EdgeUse {
+  int same = 0, opposite = 0;
+  int total() const { return same + opposite; }
+};
+EdgeUse UseOfEdge(const Csr& vf, const std::vector<Face>& faces, std::uint32_t a, std::uint32_t b) {
+  EdgeUse use;
+  for (const std::uint32_t* it = vf.begin(a); it != vf.end(a); ++it) {
+    const Face& g = faces[*it];
+    const int i = CornerOf(g, a);
+    if (g[(i + 1) % 3] == b) ++use.same;
+    if (g[(i + 2) % 3] == b) ++use.opposite;
+  }
+  return use;
+}
+
+// Number of fans (connected components of the link graph) of the faces around v.
+int FanCount(const Csr& vf, const std::vector<Face>& faces, std::uint32_t v,
+             std::vector<std::uint32_t>& link, std::vector<std::uint32_t>& parent) {
+  // Link vertices: the two other corners of each face; faces join their two corners.
+  link.clear();
+  for (const std::uint32_t* it = vf.begin(v); it != vf.end(v); ++it) {
+    const Face& g = faces[*it];
+    for (std::uint32_t u : g)
+      if (u != v) link.push_back(u);
+  }
+  std::vector<std::uint32_t> sorted = link;
+  std::sort(sorted.begin(), sorted.end());
+  sorted.erase(std::unique(sorted.begin(), sorted.end()), sorted.end());
+  parent.resize(sorted.size());
+  std::iota(parent.begin(), parent.end(), 0u);
+  auto find = [&](std::uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  auto index = [&](std::uint32_t u) {
+    return static_cast<std::uint32_t>(std::lower_bound(sorted.begin(), sorted.end(), u) -
+                                      sorted.begin());
+  };
+  int components = static_cast<int>(sorted.size());
+  for (std::size_t k = 0; k + 1 < link.size(); k += 2) {
+    const std::uint32_t x = find(index(link[k])), y = find(index(link[k + 1]));
+    if (x != y) {
+      parent[x] = y;
+      --components;
+    }
+  }
+  return components;
+}
+
+// Visitor of orient_polygon_soup: records what it found and changed (held by pointer, since
+// CGAL copies the visitor).
+struct RepairLog {
+  std::vector<std::uint32_t> nonmanifold;                   // vertex ids (input numbering)
+  std::vector<std::pair<std::size_t, std::size_t>> copies;  // (original, new index)
+  std::vector<std::uint8_t> reversed;                       // per face
+};
+struct OrientVisitor : CGAL::Polygon_mesh_processing::Default_orientation_visitor {
+  RepairLog* log = nullptr;
+  void non_manifold_edge(std::size_t a, std::size_t b, std::size_t) {
+    log->nonmanifold.push_back(static_cast<std::uint32_t>(a));
+    log->nonmanifold.push_back(static_cast<std::uint32_t>(b));
+  }
+  void non_manifold_vertex(std::size_t v, std::size_t) {
+    log->nonmanifold.push_back(static_cast<std::uint32_t>(v));
+  }
+  void duplicated_vertex(std::size_t original, std::size_t copy) {
+    log->copies.emplace_back(original, copy);
+  }
+  void polygon_orientation_reversed(std::size_t f) { log->reversed[f] ^= 1; }
+};
+
+// Welds bit-identical positions (+0 == -0): `rep[i]` is the welded index of vertex i;
+// welded indices follow the first occurrences' order. Returns the welded positions.
+std::vector<glm::dvec3> Weld(const std::vector<glm::dvec3>& p, std::vector<std::uint32_t>& rep) {
+  const std::size_t n = p.size();
+  auto key = [&](std::uint32_t i) {
+    const glm::dvec3 q = p[i] + glm::dvec3(0.0);  // -0 + 0 = +0
+    return std::array<double, 3>{q.x, q.y, q.z};
+  };
+  std::vector<std::uint32_t> order(n);
+  std::iota(order.begin(), order.end(), 0u);
+  tbb::parallel_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+    const auto ka = key(a), kb = key(b);
+    return ka != kb ? ka < kb : a < b;
+  });
+  // first[i]: the smallest index with the same position as i.
+  std::vector<std::uint32_t> first(n);
+  for (std::size_t k = 0; k < n;) {
+    std::size_t e = k + 1;
+    while (e < n && key(order[e]) == key(order[k])) ++e;
+    for (std::size_t j = k; j < e; ++j) first[order[j]] = order[k];
+    k = e;
+  }
+  rep.assign(n, 0);
+  std::vector<glm::dvec3> welded;
+  welded.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (first[i] == i) {
+      rep[i] = static_cast<std::uint32_t>(welded.size());
+      welded.push_back(p[i]);
+    } else {
+      rep[i] = rep[first[i]];
+    }
+  }
+  return welded;
+}
+
+// An arbitrary unit tangent frame (t1, t2, n) for a unit n, right-handed.
+void TangentFrame(const glm::dvec3& n, glm::dvec3& t1, glm::dvec3& t2) {
+  const glm::dvec3 a = std::abs(n.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
+  t1 = glm::normalize(glm::cross(a, n));
+  t2 = glm::cross(n, t1);
+}
+
+bool Finite(const glm::dvec3& v) {
+  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
+
+glm::dvec3 ToGlm(const CgalVector& v) {
+  return {v.x(), v.y(), v.z()};
+}
+
+std::string Plural(std::size_t n, const char* one, const char* many) {
+  return std::to_string(n) + " " + (n == 1 ? one : many);
+}
+
+}  // namespace
+
+Status ValidateSettings(const CurvatureSettings& s) {
+  if (s.rings < kMinRings || s.rings > kMaxRings)
+    return Error{"rings: " + std::to_string(s.rings) + " is out of range [" +
+                 std::to_string(kMinRings) + ", " + std::to_string(kMaxRings) + "]"};
+  if (s.degree < kMinDegree || s.degree > kMaxDegree)
+    return Error{"degree: " + std::to_string(s.degree) + " is out of range [" +
+                 std::to_string(kMinDegree) + ", " + std::to_string(kMaxDegree) + "]"};
+  if (s.threads < 0) return Error{"threads: must be >= 0"};
+  return ok_status();
+}
+
+const std::vector<std::pair<std::uint32_t, std::string>>& AllFlags() {
+  static const std::vector<std::pair<std::uint32_t, std::string>> kFlags = {
+      {kFlagIsolated, "isolated"},
+      {kFlagNonManifold, "nonmanifold"},
+      {kFlagBoundary, "boundary"},
+      {kFlagWidened, "widened"},
+      {kFlagTooFewPoints, "too_few_points"},
+      {kFlagFitFailed, "fit_failed"},
+      {kFlagNormalFallback, "normal_fallback"},
+      {kFlagNormalMismatch, "normal_mismatch"},
+      {kFlagReoriented, "reoriented"},
+      {kFlagWelded, "welded"},
+  };
+  return kFlags;
+}
+
+std::vector<std::string> FlagNames(std::uint32_t flags) {
+  std::vector<std::string> names;
+  for (const auto& [bit, name] : AllFlags())
+    if (flags & bit) names.push_back(name);
+  return names;
+}
+
+Expected<CurvatureField> ComputeCurvature(const mesh::TriangleMesh& input,
+                                          const CurvatureSettings& settings,
+                                          const std::string& what) {
+  if (Status st = ValidateSettings(settings); !st) return Error{what + ": " + st.error().message};
+  if (input.faces.empty()) return Error{what + ": the mesh has no faces"};
+  for (std::size_t i = 0; i < input.vertex_count(); ++i)
+    if (!Finite(input.positions[i]))
+      return Error{what + ": vertex " + std::to_string(i) + " has a non-finite position"};
+  for (std::size_t f = 0; f < input.face_count(); ++f)
+    for (std::uint32_t v : input.faces[f])
+      if (v >= input.vertex_count())
+        return Error{what + ": face " + std::to_string(f) + " refers to vertex " +
+                     std::to_string(v) + ", out of range (" + std::to_string(input.vertex_count()) +
+                     " vertices)"};
+  if (input.vertex_count() >= std::numeric_limits<std::uint32_t>::max() / 2)
+    return Error{what + ": too many vertices"};
+
+  CurvatureField field;
+  field.rings = settings.rings;
+  field.degree = settings.degree;
+  CurvatureReport& report = field.report;
+  report.vertices = input.vertex_count();
+  report.faces = input.face_count();
+
+  // Weld coincident vertices; drop degenerate faces.
+  std::vector<std::uint32_t> rep;
+  std::vector<glm::dvec3> points = Weld(input.positions, rep);
+  const std::size_t welded_count = points.size();
+  report.welded_vertices = input.vertex_count() - welded_count;
+  std::vector<Face> faces;
+  std::vector<std::uint32_t> face_source;  // input face index of each kept face
+  faces.reserve(input.face_count());
+  face_source.reserve(input.face_count());
+  for (std::size_t f = 0; f < input.face_count(); ++f) {
+    const auto& in = input.faces[f];
+    const Face w{rep[in[0]], rep[in[1]], rep[in[2]]};
+    if (w[0] == w[1] || w[1] == w[2] || w[0] == w[2] || mesh::IsDegenerateFace(input, f)) {
+      ++report.degenerate_faces;
+      continue;
+    }
+    faces.push_back(w);
+    face_source.push_back(static_cast<std::uint32_t>(f));
+  }
+  if (faces.empty())
+    return Error{what + ": no usable face (all " + std::to_string(input.face_count()) +
+                 " are degenerate)"};
+  report.faces_used = faces.size();
+
+  std::vector<std::uint32_t> wflags(welded_count, 0);  // flags per welded vertex
+  std::vector<std::uint8_t> reversed(faces.size(), 0);
+
+  // Topology check: misoriented or non-manifold edges, singular vertices.
+  bool needs_repair = false;
+  {
+    const Csr vf = VertexFaces(welded_count, faces);
+    std::atomic<bool> bad{false};
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, welded_count, 1024),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        std::vector<std::uint32_t> link, parent;
+                        for (std::size_t v = r.begin(); v != r.end(); ++v) {
+                          if (bad.load(std::memory_order_relaxed)) return;
+                          const auto vv = static_cast<std::uint32_t>(v);
+                          for (const std::uint32_t* it = vf.begin(v); it != vf.end(v); ++it) {
+                            const Face& g = faces[*it];
+                            const std::uint32_t b = g[(CornerOf(g, vv) + 1) % 3];
+                            const EdgeUse use = UseOfEdge(vf, faces, vv, b);
+                            const EdgeUse back = UseOfEdge(vf, faces, b, vv);
+                            if (use.same > 1 || use.total() > 2 || back.total() > 2) bad = true;
+                          }
+                          if (vf.size(v) > 0 && FanCount(vf, faces, vv, link, parent) != 1)
+                            bad = true;
+                        }
+                      });
+    needs_repair = bad.load();
+  }
+
+  // Repair with CGAL: consistent orientation, singular vertices split per fan.
+  std::vector<std::uint32_t> parent_of;  // for every point: the welded vertex it copies
+  if (needs_repair) {
+    report.used_cgal_repair = true;
+    std::vector<CgalPoint> soup_points;
+    soup_points.reserve(points.size());
+    for (const glm::dvec3& p : points) soup_points.emplace_back(p.x, p.y, p.z);
+    std::vector<std::vector<std::size_t>> soup(faces.size());
+    for (std::size_t f = 0; f < faces.size(); ++f)
+      soup[f] = {faces[f][0], faces[f][1], faces[f][2]};
+    RepairLog log;
+    log.reversed.assign(faces.size(), 0);
+    OrientVisitor visitor;
+    visitor.log = &log;
+    CGAL::Polygon_mesh_processing::orient_polygon_soup(soup_points, soup,
+                                                       CGAL::parameters::visitor(visitor));
+    if (soup.size() != faces.size())
+      return Error{what + ": internal error: the orientation repair changed the face count"};
+    for (std::size_t f = 0; f < faces.size(); ++f)
+      for (int k = 0; k < 3; ++k) faces[f][k] = static_cast<std::uint32_t>(soup[f][k]);
+    reversed = log.reversed;
+    parent_of.resize(soup_points.size());
+    std::iota(parent_of.begin(), parent_of.end(), 0u);
+    points.resize(soup_points.size());
+    for (const auto& [original, copy] : log.copies) {
+      // A copy of a copy refers back to the welded vertex.
+      parent_of[copy] = parent_of[original];
+      points[copy] = points[parent_of[copy]];
+    }
+    for (std::uint32_t v : log.nonmanifold) wflags[parent_of[v]] |= kFlagNonManifold;
+  } else {
+    parent_of.resize(points.size());
+    std::iota(parent_of.begin(), parent_of.end(), 0u);
+  }
+  const std::size_t point_count = points.size();
+  const Csr vf = VertexFaces(point_count, faces);
+
+  // Turn each connected component outward (faces joined across edges with two faces).
+  {
+    std::vector<std::uint32_t> comp(faces.size());
+    std::iota(comp.begin(), comp.end(), 0u);
+    auto find = [&](std::uint32_t x) {
+      while (comp[x] != x) x = comp[x] = comp[comp[x]];
+      return x;
+    };
+    std::vector<std::uint8_t> open(faces.size(), 0);
+    for (std::size_t f = 0; f < faces.size(); ++f) {
+      for (int k = 0; k < 3; ++k) {
+        const std::uint32_t a = faces[f][k], b = faces[f][(k + 1) % 3];
+        std::uint32_t other = UINT32_MAX;
+        int count = 0;
+        for (const std::uint32_t* it = vf.begin(a); it != vf.end(a); ++it) {
+          if (*it == f) continue;
+          if (CornerOf(faces[*it], b) >= 0) {
+            other = *it;
+            ++count;
+          }
+        }
+        if (count == 1) {
+          const std::uint32_t x = find(static_cast<std::uint32_t>(f)), y = find(other);
+          if (x != y) comp[std::max(x, y)] = std::min(x, y);
+        } else {
+          open[f] = 1;  // a border or a non-manifold edge
+        }
+      }
+    }
+    struct Component {
+      bool open = false;
+      double volume6 = 0;             // 6 x signed volume against `origin`
+      double kept = 0, reversed = 0;  // area of faces as in the input / reversed
+      glm::dvec3 origin{0};
+      bool has_origin = false;
+    };
+    std::vector<Component> components(faces.size());
+    for (std::size_t f = 0; f < faces.size(); ++f) {
+      Component& c = components[find(static_cast<std::uint32_t>(f))];
+      const glm::dvec3 a = points[faces[f][0]], b = points[faces[f][1]], d = points[faces[f][2]];
+      if (!c.has_origin) {
+        c.origin = a;
+        c.has_origin = true;
+      }
+      c.open |= open[f] != 0;
+      c.volume6 += glm::dot(a - c.origin, glm::cross(b - c.origin, d - c.origin));
+      const double area = glm::length(glm::cross(b - a, d - a));
+      (reversed[f] ? c.reversed : c.kept) += area;
+    }
+    for (std::size_t f = 0; f < faces.size(); ++f) {
+      const Component& c = components[find(static_cast<std::uint32_t>(f))];
+      const bool flip = c.open ? c.reversed > c.kept : c.volume6 < 0;
+      if (flip) {
+        std::swap(faces[f][1], faces[f][2]);
+        reversed[f] ^= 1;
+      }
+    }
+  }
+  for (std::size_t f = 0; f < faces.size(); ++f) {
+    if (!reversed[f]) continue;
+    ++report.reoriented_faces;
+    for (std::uint32_t v : faces[f]) wflags[parent_of[v]] |= kFlagReoriented;
+  }
+
+  // Vertex normals (area-weighted) and neighbours.
+  std::vector<glm::dvec3> normals(point_count, glm::dvec3(0));
+  std::vector<double> weight(point_count, 0);
+  for (const Face& f : faces) {
+    const glm::dvec3 c = glm::cross(points[f[1]] - points[f[0]], points[f[2]] - points[f[0]]);
+    const double l = glm::length(c);
+    for (std::uint32_t v : f) {
+      normals[v] += c;
+      weight[v] += l;
+    }
+  }
+  Csr nbrs;
+  nbrs.offsets.assign(point_count + 1, 0);
+  std::vector<std::uint8_t> border(point_count, 0);  // on an edge used by one face
+  {
+    std::vector<std::vector<std::uint32_t>> rows(point_count);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, point_count, 4096),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                        for (std::size_t v = r.begin(); v != r.end(); ++v) {
+                          std::vector<std::uint32_t>& row = rows[v];
+                          for (const std::uint32_t* it = vf.begin(v); it != vf.end(v); ++it)
+                            for (std::uint32_t u : faces[*it])
+                              if (u != v) row.push_back(u);
+                          std::sort(row.begin(), row.end());
+                          row.erase(std::unique(row.begin(), row.end()), row.end());
+                          // A border edge: used by one face only.
+                          const auto vv = static_cast<std::uint32_t>(v);
+                          for (std::uint32_t u : row) {
+                            if (UseOfEdge(vf, faces, vv, u).total() == 1) {
+                              border[v] = 1;
+                              break;
+                            }
+                          }
+                        }
+                      });
+    for (std::size_t v = 0; v < point_count; ++v) {
+      nbrs.offsets[v + 1] = nbrs.offsets[v] + static_cast<std::uint32_t>(rows[v].size());
+    }
+    nbrs.items.resize(nbrs.offsets[point_count]);
+    for (std::size_t v = 0; v < point_count; ++v)
+      std::copy(rows[v].begin(), rows[v].end(), nbrs.items.begin() + nbrs.offsets[v]);
+  }
+  std::vector<std::uint8_t> fallback(point_count, 0);
+  for (std::size_t v = 0; v < point_count; ++v) {
+    if (border[v]) wflags[parent_of[v]] |= kFlagBoundary;
+    const double l = glm::length(normals[v]);
+    if (vf.size(v) == 0) {
+      normals[v] = glm::dvec3(0, 0, 1);
+      fallback[v] = 1;
+    } else if (!(l > 1e-12 * weight[v]) || !std::isfinite(l)) {
+      normals[v] = glm::dvec3(0, 0, 1);
+      fallback[v] = 1;
+      wflags[parent_of[v]] |= kFlagNormalFallback;
+    } else {
+      normals[v] /= l;
+    }
+  }
+
+  // Fit every welded vertex (copies made by the repair are neighbours only).
+  std::vector<VertexCurvature> result(welded_count);
+  struct Scratch {
+    std::vector<std::uint32_t> stamp;
+    std::uint32_t current = 0;
+    std::vector<CgalPoint> pts;
+    std::vector<std::uint32_t> frontier, next;
+  };
+  tbb::enumerable_thread_specific<Scratch> scratch;
+  const std::size_t need = RequiredPoints(settings.degree);
+  const auto degree = static_cast<std::size_t>(settings.degree);
+  std::atomic<std::size_t> done{0};
+  std::mutex progress_mutex;
+
+  auto fit_range = [&](const tbb::blocked_range<std::size_t>& r) {
+    Scratch& s = scratch.local();
+    if (s.stamp.size() != point_count) s.stamp.assign(point_count, 0);
+    Fitter fitter;  // one per task: it keeps state between the steps of a fit
+    for (std::size_t w = r.begin(); w != r.end(); ++w) {
+      VertexCurvature& out = result[w];
+      std::uint32_t flags = wflags[w];
+      out.normal = normals[w];
+      TangentFrame(out.normal, out.d1, out.d2);
+      if (vf.size(w) == 0) {
+        out.flags = flags | kFlagIsolated;
+        continue;
+      }
+      if (fallback[w]) flags |= kFlagNormalFallback;
+
+      // Gather the rings, the vertex first (it is the origin of CGAL's fitting frame).
+      if (++s.current == 0) {
+        std::fill(s.stamp.begin(), s.stamp.end(), 0);
+        s.current = 1;
+      }
+      s.pts.clear();
+      s.frontier.assign(1, static_cast<std::uint32_t>(w));
+      s.stamp[w] = s.current;
+      s.pts.emplace_back(points[w].x, points[w].y, points[w].z);
+      int ring = 0;
+      while (!s.frontier.empty() && (ring < settings.rings || s.pts.size() < need) &&
+             ring < settings.rings + kMaxExtraRings) {
+        s.next.clear();
+        for (std::uint32_t v : s.frontier) {
+          for (const std::uint32_t* it = nbrs.begin(v); it != nbrs.end(v); ++it) {
+            if (s.stamp[*it] == s.current) continue;
+            s.stamp[*it] = s.current;
+            s.next.push_back(*it);
+            const glm::dvec3& p = points[*it];
+            s.pts.emplace_back(p.x, p.y, p.z);
+          }
+        }
+        s.frontier.swap(s.next);
+        ++ring;
+      }
+      if (ring > settings.rings) flags |= kFlagWidened;
+      if (s.pts.size() < need) {
+        out.flags = flags | kFlagTooFewPoints;
+        continue;
+      }
+
+      // Fit; orient along the inward normal so that convex curvature is positive.
+      Fitter::Monge_form mf = fitter(s.pts.begin(), s.pts.end(), degree, 2);
+      const double condition = fitter.condition_number();
+      const glm::dvec3& nv = normals[w];
+      mf.comply_wrt_given_normal(CgalVector(-nv.x, -nv.y, -nv.z));
+      const double k1 = mf.coefficients()[0], k2 = mf.coefficients()[1];
+      glm::dvec3 n = -ToGlm(mf.normal_direction());
+      glm::dvec3 d1 = ToGlm(mf.maximal_principal_direction());
+      const bool finite = std::isfinite(k1) && std::isfinite(k2) && Finite(n) && Finite(d1);
+      if (!(condition <= kMaxCondition) || !finite || !(glm::length(n) > 0.5) ||
+          !(glm::length(d1) > 0.5)) {
+        out.flags = flags | kFlagFitFailed;
+        continue;
+      }
+      n = glm::normalize(n);
+      d1 = glm::normalize(d1 - glm::dot(d1, n) * n);
+      if (glm::dot(n, nv) < kMismatchCosine && !fallback[w]) flags |= kFlagNormalMismatch;
+      out.normal = n;
+      out.d1 = d1;
+      out.d2 = glm::cross(n, d1);
+      out.k1 = k1;
+      out.k2 = k2;
+      out.H = 0.5 * (k1 + k2);
+      out.flags = flags;
+    }
+    const std::size_t now = done.fetch_add(r.size()) + r.size();
+    if (settings.progress && progress_mutex.try_lock()) {
+      settings.progress(now, welded_count);
+      progress_mutex.unlock();
+    }
+  };
+  const tbb::blocked_range<std::size_t> all(0, welded_count, 256);
+  if (settings.threads > 0) {
+    tbb::task_arena arena(settings.threads);
+    arena.execute([&] { tbb::parallel_for(all, fit_range); });
+  } else {
+    tbb::parallel_for(all, fit_range);
+  }
+  if (settings.progress) settings.progress(welded_count, welded_count);
+
+  // Back to the input's numbering.
+  std::vector<std::uint32_t> group(welded_count, 0);
+  for (std::uint32_t w : rep) ++group[w];
+  field.vertices.resize(input.vertex_count());
+  for (std::size_t i = 0; i < input.vertex_count(); ++i) {
+    field.vertices[i] = result[rep[i]];
+    if (group[rep[i]] > 1) field.vertices[i].flags |= kFlagWelded;
+  }
+
+  // Counts and warnings.
+  for (const VertexCurvature& v : field.vertices) {
+    const std::uint32_t f = v.flags;
+    report.nonmanifold_vertices += (f & kFlagNonManifold) != 0;
+    report.boundary_vertices += (f & kFlagBoundary) != 0;
+    report.isolated_vertices += (f & kFlagIsolated) != 0;
+    report.widened_vertices += (f & kFlagWidened) != 0;
+    report.too_few_points += (f & kFlagTooFewPoints) != 0;
+    report.fit_failed += (f & kFlagFitFailed) != 0;
+    report.normal_fallbacks += (f & kFlagNormalFallback) != 0;
+    report.normal_mismatches += (f & kFlagNormalMismatch) != 0;
+    report.flagged_vertices += (f & ~kInformationalMask) != 0;
+  }
+  auto& warn = report.warnings;
+  if (report.degenerate_faces)
+    warn.push_back(Plural(report.degenerate_faces, "degenerate face", "degenerate faces") +
+                   " ignored");
+  if (report.welded_vertices)
+    warn.push_back(Plural(report.welded_vertices, "vertex", "vertices") +
+                   " share a position with another one and were welded for the fit");
+  if (report.reoriented_faces)
+    warn.push_back(Plural(report.reoriented_faces, "face", "faces") +
+                   " had an inconsistent or inward orientation and were reversed for the fit");
+  if (report.nonmanifold_vertices)
+    warn.push_back(
+        Plural(report.nonmanifold_vertices, "non-manifold vertex", "non-manifold vertices") +
+        " (flag nonmanifold): fitted on one sheet only");
+  if (report.isolated_vertices)
+    warn.push_back(Plural(report.isolated_vertices, "isolated vertex", "isolated vertices") +
+                   " (no face): no curvature (flag isolated)");
+  if (report.too_few_points)
+    warn.push_back(Plural(report.too_few_points, "vertex has", "vertices have") +
+                   " too small a neighbourhood for a degree-" + std::to_string(settings.degree) +
+                   " fit (" + std::to_string(need) +
+                   " points): no curvature (flag too_few_points)");
+  if (report.fit_failed)
+    warn.push_back(Plural(report.fit_failed, "vertex", "vertices") +
+                   ": ill-conditioned fit (e.g. collinear neighbours): no curvature (flag "
+                   "fit_failed)");
+  if (report.normal_fallbacks)
+    warn.push_back(Plural(report.normal_fallbacks, "vertex has", "vertices have") +
+                   " no usable normal: orientation arbitrary (flag normal_fallback)");
+  if (report.boundary_vertices)
+    warn.push_back(Plural(report.boundary_vertices, "vertex lies", "vertices lie") +
+                   " on an open border: one-sided fit (flag boundary)");
+  return field;
+}
+
+CurvatureStats MeanCurvatureStats(const CurvatureField& field) {
+  std::vector<double> h;
+  h.reserve(field.vertices.size());
+  for (const VertexCurvature& v : field.vertices)
+    if (!(v.flags & kUnusableMask)) h.push_back(v.H);
+  CurvatureStats s;
+  s.count = h.size();
+  if (h.empty()) return s;
+  const auto [lo, hi] = std::minmax_element(h.begin(), h.end());
+  s.min = *lo;
+  s.max = *hi;
+  const std::size_t mid = h.size() / 2;
+  std::nth_element(h.begin(), h.begin() + static_cast<std::ptrdiff_t>(mid), h.end());
+  s.median = h[mid];
+  if (h.size() % 2 == 0) {
+    const double below = *std::max_element(h.begin(), h.begin() + static_cast<std::ptrdiff_t>(mid));
+    s.median = 0.5 * (s.median + below);
+  }
+  return s;
+}
+
+}  // namespace lensmap::fit

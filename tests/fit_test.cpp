@@ -1,0 +1,452 @@
+// Tests of lib/fit: curvature against analytic surfaces, repairs and flags, lens fitting,
+// the cache and the per-vertex files.
+#include <gtest/gtest.h>
+
+#include <glm/geometric.hpp>
+#include <glm/vec2.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "fit/curvature.h"
+#include "mesh/measure.h"
+#include "mesh/primitives.h"
+
+namespace lensmap::fit {
+namespace {
+
+using glm::dvec3;
+using mesh::TriangleMesh;
+
+// Error of a fitted quantity against its analytic value over the usable vertices.
+struct ErrorStats {
+  std::size_t count = 0;
+  double max_abs = 0, rms = 0;
+};
+
+template <class Fn>
+ErrorStats Errors(const TriangleMesh& m, const CurvatureField& f, Fn&& expected_minus_fitted,
+                  std::uint32_t skip = kUnusableMask) {
+  ErrorStats s;
+  double sum = 0;
+  for (std::size_t i = 0; i < m.vertex_count(); ++i) {
+    if (f.vertices[i].flags & skip) continue;
+    const double e = std::abs(expected_minus_fitted(m.positions[i], f.vertices[i]));
+    s.max_abs = std::max(s.max_abs, e);
+    sum += e * e;
+    ++s.count;
+  }
+  s.rms = s.count ? std::sqrt(sum / s.count) : 0;
+  return s;
+}
+
+double MeanEdge(const TriangleMesh& m) {
+  double sum = 0;
+  for (const auto& f : m.faces)
+    for (int k = 0; k < 3; ++k)
+      sum += glm::distance(m.positions[f[k]], m.positions[f[(k + 1) % 3]]);
+  return sum / (3.0 * m.face_count());
+}
+
+// Moves every vertex by a Gaussian offset of `sigma` per coordinate (seeded).
+TriangleMesh Noisy(TriangleMesh m, double sigma, unsigned seed = 7) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g(0.0, sigma);
+  for (dvec3& p : m.positions) p += dvec3(g(rng), g(rng), g(rng));
+  m.normals.clear();
+  return m;
+}
+
+CurvatureField Fit(const TriangleMesh& m, int rings = 3, int degree = 2) {
+  CurvatureSettings s;
+  s.rings = rings;
+  s.degree = degree;
+  auto f = ComputeCurvature(m, s);
+  EXPECT_TRUE(f.ok()) << (f.ok() ? "" : f.error().message);
+  return f.ok() ? std::move(*f) : CurvatureField{};
+}
+
+void ExpectAllFinite(const CurvatureField& f) {
+  for (const VertexCurvature& v : f.vertices) {
+    ASSERT_TRUE(std::isfinite(v.k1) && std::isfinite(v.k2) && std::isfinite(v.H));
+    for (int i = 0; i < 3; ++i)
+      ASSERT_TRUE(std::isfinite(v.normal[i]) && std::isfinite(v.d1[i]) && std::isfinite(v.d2[i]));
+    ASSERT_NEAR(glm::length(v.normal), 1.0, 1e-9);
+    ASSERT_GE(v.k1, v.k2);
+  }
+}
+
+// --- Spheres: H = 1/r, K = 1/r^2, outward normals ------------------------------------------
+
+TEST(FitCurvature, SpheresOfSeveralRadiiAndResolutions) {
+  // Bounds reached (relative error of H, max over all vertices): 3 rings, d = 2.
+  for (double r : {0.01, 1.0, 250.0}) {
+    for (int sub : {3, 4, 5}) {
+      const TriangleMesh m = *mesh::Sphere(r, sub);
+      const CurvatureField f = Fit(m);
+      ExpectAllFinite(f);
+      EXPECT_EQ(f.report.flagged_vertices, 0u);
+      const ErrorStats h =
+          Errors(m, f, [&](const dvec3&, const VertexCurvature& v) { return v.H * r - 1.0; });
+      const ErrorStats k = Errors(
+          m, f, [&](const dvec3&, const VertexCurvature& v) { return v.k1 * v.k2 * r * r - 1.0; });
+      const ErrorStats n = Errors(m, f, [&](const dvec3& p, const VertexCurvature& v) {
+        return 1.0 - glm::dot(v.normal, glm::normalize(p));
+      });
+      // The bias of a quadric jet on a sphere falls as h^2 with the edge length h.
+      const double bound = sub == 3 ? 6.5e-2 : sub == 4 ? 1.7e-2 : 4.5e-3;
+      EXPECT_LT(h.max_abs, bound) << "r " << r << " sub " << sub;
+      EXPECT_LT(k.max_abs, 2 * bound) << "r " << r << " sub " << sub;
+      EXPECT_LT(n.max_abs, 1e-6) << "r " << r << " sub " << sub;
+      std::printf("sphere r=%g sub=%d: |dH|/H max %.2e rms %.2e, |dK|/K max %.2e\n", r, sub,
+                  h.max_abs, h.rms, k.max_abs);
+    }
+  }
+}
+
+TEST(FitCurvature, NoisySphereThreeRingsHoldUpOneRingDoesNot) {
+  const double r = 1.0;
+  const TriangleMesh clean = *mesh::Sphere(r, 5);
+  const TriangleMesh m = Noisy(clean, 0.02 * MeanEdge(clean));
+  auto rel = [&](const dvec3&, const VertexCurvature& v) { return v.H * r - 1.0; };
+  const ErrorStats three = Errors(m, Fit(m, 3), rel);
+  const ErrorStats one = Errors(m, Fit(m, 1), rel);
+  std::printf(
+      "noisy sphere (2%% of the edge): 3 rings rms %.3f max %.3f; 1 ring rms %.3f max %.3f\n",
+      three.rms, three.max_abs, one.rms, one.max_abs);
+  EXPECT_LT(three.rms, 0.08);
+  EXPECT_LT(three.max_abs, 0.3);
+  EXPECT_GT(one.rms, 10 * three.rms);
+}
+
+// --- Ellipsoid: closed-form H and K from the implicit function -----------------------------
+
+// F(p) = x^2/a^2 + y^2/b^2 + z^2/c^2 - 1: with g = grad F, Hs = Hessian F (outward normals),
+// H = (|g|^2 tr Hs - g.Hs g) / (2 |g|^3), K = g.adj(Hs) g / |g|^4.
+void EllipsoidCurvature(const dvec3& radii, const dvec3& p, double& H, double& K) {
+  const dvec3 h = 2.0 / (radii * radii);  // Hessian diagonal
+  const dvec3 g = h * p;
+  const double g2 = glm::dot(g, g), gl = std::sqrt(g2);
+  H = (g2 * (h.x + h.y + h.z) - glm::dot(g, h * g)) / (2 * g2 * gl);
+  const dvec3 adj(h.y * h.z, h.x * h.z, h.x * h.y);
+  K = glm::dot(g, adj * g) / (g2 * g2);
+}
+
+TEST(FitCurvature, EllipsoidMatchesClosedFormEverywhere) {
+  const dvec3 radii(1.0, 1.6, 2.5);
+  for (int sub : {4, 5}) {
+    const TriangleMesh m = *mesh::Ellipsoid(radii, sub);
+    const CurvatureField f = Fit(m);
+    ExpectAllFinite(f);
+    const ErrorStats h = Errors(m, f, [&](const dvec3& p, const VertexCurvature& v) {
+      double H, K;
+      EllipsoidCurvature(radii, p, H, K);
+      return (v.H - H) / H;
+    });
+    const ErrorStats k = Errors(m, f, [&](const dvec3& p, const VertexCurvature& v) {
+      double H, K;
+      EllipsoidCurvature(radii, p, H, K);
+      return (v.k1 * v.k2 - K) / K;
+    });
+    std::printf("ellipsoid sub=%d: |dH|/H max %.2e rms %.2e; |dK|/K max %.2e rms %.2e\n", sub,
+                h.max_abs, h.rms, k.max_abs, k.rms);
+    EXPECT_LT(h.max_abs, sub == 4 ? 0.045 : 0.02);
+    EXPECT_LT(k.max_abs, sub == 4 ? 0.09 : 0.04);
+    EXPECT_LT(h.rms, sub == 4 ? 0.017 : 0.006);
+  }
+}
+
+// --- Torus: saddle signs, closed-form H and K ----------------------------------------------
+
+TEST(FitCurvature, TorusSaddleSigns) {
+  const double R = 2.0, rt = 0.7;
+  for (int scale : {1, 2}) {
+    const TriangleMesh m = *mesh::Torus(R, rt, 128 * scale, 48 * scale);
+    const CurvatureField f = Fit(m);
+    ExpectAllFinite(f);
+    // At the tube angle v (cos v = (rho - R) / rt, rho = distance from the z axis):
+    // k_tube = 1/rt, k_around = cos v / (R + rt cos v), H = their mean, K = their product.
+    std::size_t inner = 0, outer = 0;
+    double max_dh = 0, max_dk = 0, max_dk1 = 0;
+    for (std::size_t i = 0; i < m.vertex_count(); ++i) {
+      const dvec3 p = m.positions[i];
+      const double rho = std::hypot(p.x, p.y), c = (rho - R) / rt;
+      const double ka = c / (R + rt * c), kt = 1 / rt;
+      const VertexCurvature& v = f.vertices[i];
+      max_dh = std::max(max_dh, std::abs(v.H - 0.5 * (ka + kt)));
+      max_dk = std::max(max_dk, std::abs(v.k1 * v.k2 - ka * kt));
+      max_dk1 = std::max(max_dk1, std::abs(v.k1 - kt) / kt);
+      if (c < -0.2) {
+        ++inner;
+        EXPECT_LT(v.k2, 0) << "saddle inside";
+        EXPECT_LT(v.k1 * v.k2, 0);
+      } else if (c > 0.2) {
+        ++outer;
+        EXPECT_GT(v.k2, 0) << "convex outside";
+      }
+    }
+    std::printf("torus x%d: max |dH| %.2e, max |dK| %.2e, max |dk1|/k1 %.2e (k_tube = %.3f)\n",
+                scale, max_dh, max_dk, max_dk1, 1 / rt);
+    EXPECT_GT(inner, 100u);
+    EXPECT_GT(outer, 100u);
+    const double bound = scale == 1 ? 1.0 : 0.27;  // h^2
+    EXPECT_LT(max_dh, 0.05 * bound);
+    EXPECT_LT(max_dk, 0.045 * bound);
+    EXPECT_LT(max_dk1, 0.05 * bound);
+  }
+}
+
+// --- Cylinder: k1 = 1/r, k2 = 0 --------------------------------------------------------------
+
+TEST(FitCurvature, OpenCylinderHasZeroMinimalCurvature) {
+  const double r = 0.8, length = 4.0;
+  for (int segments : {48, 96}) {
+    std::vector<glm::dvec2> profile;
+    const int rows = segments / 2;
+    for (int k = 0; k <= rows; ++k) profile.push_back({r, length * k / rows});
+    const TriangleMesh m = *mesh::Revolution(profile, segments);
+    const CurvatureField f = Fit(m);
+    ExpectAllFinite(f);
+    EXPECT_GT(f.report.boundary_vertices, 0u);
+    double max_d1 = 0, max_d2 = 0, max_axis = 0;
+    std::size_t count = 0;
+    for (std::size_t i = 0; i < m.vertex_count(); ++i) {
+      const dvec3 p = m.positions[i];
+      if (p.z < 0.25 * length || p.z > 0.75 * length) continue;  // away from the borders
+      const VertexCurvature& v = f.vertices[i];
+      EXPECT_EQ(v.flags & ~kInformationalMask, 0u);
+      max_d1 = std::max(max_d1, std::abs(v.k1 * r - 1));
+      max_d2 = std::max(max_d2, std::abs(v.k2 * r));
+      max_axis = std::max(max_axis, std::abs(v.d2.z) < 1 ? 1 - std::abs(v.d2.z) : 0.0);
+      EXPECT_GT(glm::dot(v.normal, glm::normalize(dvec3(p.x, p.y, 0))), 0.999);
+      ++count;
+    }
+    std::printf("cylinder %d segments: |k1 r - 1| max %.2e, |k2 r| max %.2e, d2 off axis %.2e\n",
+                segments, max_d1, max_d2, max_axis);
+    EXPECT_GT(count, 100u);
+    EXPECT_LT(max_d1, segments == 48 ? 4.5e-2 : 1.2e-2);  // h^2
+    EXPECT_LT(max_d2, segments == 48 ? 1e-3 : 2.5e-4);
+    EXPECT_LT(max_axis, 1e-6);  // the direction of k2 = 0 is the axis
+  }
+}
+
+// --- Settings, threads ----------------------------------------------------------------------
+
+TEST(FitCurvature, BitIdenticalForAnyThreadCount) {
+  const TriangleMesh m = Noisy(*mesh::Ellipsoid({1, 2, 3}, 4), 0.002);
+  CurvatureSettings one, two;
+  one.threads = 1;
+  two.threads = 2;
+  const auto a = ComputeCurvature(m, one), b = ComputeCurvature(m, two);
+  ASSERT_TRUE(a.ok() && b.ok());
+  for (std::size_t i = 0; i < m.vertex_count(); ++i) {
+    ASSERT_EQ(a->vertices[i].H, b->vertices[i].H);
+    ASSERT_EQ(a->vertices[i].k1, b->vertices[i].k1);
+    ASSERT_EQ(a->vertices[i].normal, b->vertices[i].normal);
+  }
+}
+
+TEST(FitCurvature, HigherDegreesAndRingsWork) {
+  const TriangleMesh m = *mesh::Sphere(2.0, 4);
+  for (int d = kMinDegree; d <= kMaxDegree; ++d) {
+    for (int rings : {1, 2, 3, 5}) {
+      const CurvatureField f = Fit(m, rings, d);
+      ExpectAllFinite(f);
+      const ErrorStats h =
+          Errors(m, f, [&](const dvec3&, const VertexCurvature& v) { return v.H * 2.0 - 1.0; });
+      std::printf("sphere sub=4 degree %d rings %d: |dH|/H max %.2e\n", d, rings, h.max_abs);
+      // The bias grows as the square of the neighbourhood's radius for d < 4.
+      // d = 3 needs 10 points: one ring (7) is widened to two.
+      const int used = d == 3 ? std::max(rings, 2) : rings;
+      EXPECT_LT(h.max_abs, d < 4 ? 2.5e-3 * used * used : 2e-3)
+          << "degree " << d << " rings " << rings;
+    }
+  }
+}
+
+TEST(FitCurvature, RejectsBadSettings) {
+  const TriangleMesh m = *mesh::Sphere(1.0, 2);
+  CurvatureSettings s;
+  s.rings = 0;
+  EXPECT_FALSE(ComputeCurvature(m, s).ok());
+  s.rings = 3;
+  s.degree = 1;
+  auto r = ComputeCurvature(m, s, "x.obj");
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("degree"), std::string::npos);
+  EXPECT_NE(r.error().message.find("x.obj"), std::string::npos);
+}
+
+// --- Bad meshes: repaired or flagged, never NaN, errors name the mesh ------------------------
+
+TEST(FitRobustness, NoFacesIsAnErrorNamingTheMesh) {
+  TriangleMesh m;
+  m.positions = {{0, 0, 0}, {1, 0, 0}};
+  auto r = ComputeCurvature(m, {}, "points.obj");
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("points.obj"), std::string::npos);
+  EXPECT_NE(r.error().message.find("no faces"), std::string::npos);
+  m.faces = {{0, 1, 5}};
+  EXPECT_FALSE(ComputeCurvature(m, {}, "bad.obj").ok());  // index out of range
+  m.positions.push_back({1, 1, 0});
+  m.faces = {{0, 1, 1}};
+  r = ComputeCurvature(m, {}, "degenerate.obj");
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("degenerate.obj"), std::string::npos);
+}
+
+TEST(FitRobustness, IsolatedVerticesAreFlagged) {
+  TriangleMesh m = *mesh::Sphere(1.0, 3);
+  m.positions.push_back({5, 5, 5});
+  m.positions.push_back({-5, 5, 5});
+  m.normals.clear();
+  const CurvatureField f = Fit(m);
+  ASSERT_EQ(f.vertices.size(), m.vertex_count());
+  ExpectAllFinite(f);
+  EXPECT_EQ(f.report.isolated_vertices, 2u);
+  EXPECT_TRUE(f.vertices.back().flags & kFlagIsolated);
+  EXPECT_EQ(f.vertices.back().H, 0.0);
+  EXPECT_EQ(f.report.flagged_vertices, 2u);
+  EXPECT_NEAR(MeanCurvatureStats(f).median, 1.0, 0.065);  // sub 3 bias
+}
+
+TEST(FitRobustness, DegenerateFacesAreIgnored) {
+  TriangleMesh m = *mesh::Sphere(1.0, 4);
+  const std::uint32_t a = m.faces[0][0], b = m.faces[0][1];
+  m.faces.push_back({a, b, a});  // repeated index
+  m.positions.push_back(m.positions[a]);
+  m.faces.push_back({a, static_cast<std::uint32_t>(m.vertex_count() - 1), b});  // zero area
+  const CurvatureField f = Fit(m);
+  ExpectAllFinite(f);
+  EXPECT_EQ(f.report.degenerate_faces, 2u);
+  const ErrorStats h =
+      Errors(m, f, [&](const dvec3&, const VertexCurvature& v) { return v.H - 1.0; });
+  EXPECT_LT(h.max_abs, 0.017);  // as the clean sphere
+}
+
+TEST(FitRobustness, InsideOutAndInconsistentOrientationAreRepaired) {
+  const TriangleMesh good = *mesh::Sphere(1.0, 4);
+  // Every face reversed: the component is turned outward again.
+  TriangleMesh inside_out = good;
+  for (auto& f : inside_out.faces) std::swap(f[1], f[2]);
+  CurvatureField f = Fit(inside_out);
+  ExpectAllFinite(f);
+  EXPECT_EQ(f.report.reoriented_faces, good.face_count());
+  EXPECT_GT(MeanCurvatureStats(f).min, 0.99);
+  // One face in seven reversed.
+  TriangleMesh mixed = good;
+  for (std::size_t k = 0; k < mixed.face_count(); k += 7)
+    std::swap(mixed.faces[k][1], mixed.faces[k][2]);
+  f = Fit(mixed);
+  ExpectAllFinite(f);
+  EXPECT_TRUE(f.report.used_cgal_repair);
+  EXPECT_EQ(f.report.reoriented_faces, (good.face_count() + 6) / 7);
+  const ErrorStats h =
+      Errors(mixed, f, [&](const dvec3&, const VertexCurvature& v) { return v.H - 1.0; });
+  EXPECT_LT(h.max_abs, 0.017);  // as the clean sphere
+  for (std::size_t i = 0; i < mixed.vertex_count(); ++i)
+    EXPECT_GT(glm::dot(f.vertices[i].normal, mixed.positions[i]), 0.999);
+}
+
+TEST(FitRobustness, NonManifoldVerticesAndEdgesAreFlagged) {
+  // Two spheres touching at one vertex (a singular vertex with two fans).
+  TriangleMesh a = *mesh::Sphere(1.0, 3);
+  const std::size_t n = a.vertex_count();
+  std::size_t top = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (a.positions[i].z > a.positions[top].z) top = i;
+  TriangleMesh m = a;
+  for (std::size_t i = 0; i < n; ++i) {
+    dvec3 p = a.positions[i];
+    p.z = 2 * a.positions[top].z - p.z;  // mirrored above the top vertex
+    m.positions.push_back(p);
+  }
+  for (const auto& f : a.faces) {
+    std::array<std::uint32_t, 3> g;
+    for (int k = 0; k < 3; ++k)
+      g[k] = f[k] == top ? static_cast<std::uint32_t>(top) : static_cast<std::uint32_t>(f[k] + n);
+    std::swap(g[1], g[2]);  // the mirror reverses the orientation: make it outward again
+    m.faces.push_back(g);
+  }
+  CurvatureField f = Fit(m);
+  ExpectAllFinite(f);
+  EXPECT_TRUE(f.vertices[top].flags & kFlagNonManifold);
+  EXPECT_NEAR(f.vertices[top].H, 1.0, 0.065);  // fitted on one sphere only (sub 3 bias)
+  EXPECT_GE(f.report.nonmanifold_vertices, 1u);
+
+  // A fin: a third face on an edge of a closed sphere.
+  TriangleMesh fin = *mesh::Sphere(1.0, 3);
+  const auto e = fin.faces[0];
+  fin.positions.push_back(2.0 * (fin.positions[e[0]] + fin.positions[e[1]]));
+  fin.faces.push_back({e[0], e[1], static_cast<std::uint32_t>(fin.vertex_count() - 1)});
+  f = Fit(fin);
+  ExpectAllFinite(f);
+  EXPECT_TRUE(f.vertices[e[0]].flags & kFlagNonManifold);
+  EXPECT_TRUE(f.vertices[e[1]].flags & kFlagNonManifold);
+}
+
+TEST(FitRobustness, BoundariesAndTinyNeighbourhoods) {
+  // An open hemisphere: border vertices flagged, curvature still close to 1/r.
+  TriangleMesh s = *mesh::Sphere(1.0, 4);
+  TriangleMesh hemi;
+  hemi.positions = s.positions;
+  for (const auto& f : s.faces)
+    if (s.positions[f[0]].z > 0 && s.positions[f[1]].z > 0 && s.positions[f[2]].z > 0)
+      hemi.faces.push_back(f);
+  CurvatureField f = Fit(hemi);
+  ExpectAllFinite(f);
+  EXPECT_GT(f.report.boundary_vertices, 10u);
+  const ErrorStats h =
+      Errors(hemi, f, [&](const dvec3&, const VertexCurvature& v) { return v.H - 1.0; });
+  EXPECT_LT(h.max_abs, 0.05);
+
+  // A single triangle: 3 points < 6 needed even widened.
+  TriangleMesh tri;
+  tri.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  tri.faces = {{0, 1, 2}};
+  f = Fit(tri);
+  ExpectAllFinite(f);
+  EXPECT_EQ(f.report.too_few_points, 3u);
+  for (const auto& v : f.vertices) {
+    EXPECT_TRUE(v.flags & kFlagTooFewPoints);
+    EXPECT_EQ(v.normal, dvec3(0, 0, 1));
+  }
+  // Two triangles with one ring: widened to reach 6 points? Only 4 exist: too few.
+  // A strip of two rows: the fit is rank-deficient across the strip.
+  TriangleMesh strip;
+  for (int i = 0; i < 30; ++i) {
+    strip.positions.push_back({i * 0.1, 0, 0});
+    strip.positions.push_back({i * 0.1, 0.1, 0});
+  }
+  for (std::uint32_t i = 0; i + 1 < 30; ++i) {
+    strip.faces.push_back({2 * i, 2 * i + 2, 2 * i + 1});
+    strip.faces.push_back({2 * i + 1, 2 * i + 2, 2 * i + 3});
+  }
+  f = Fit(strip);
+  ExpectAllFinite(f);
+  EXPECT_EQ(f.report.fit_failed, strip.vertex_count());
+}
+
+TEST(FitRobustness, WeldsDuplicatedPositions) {
+  // SphericalLens duplicates its rim vertices: welded for the fit, flagged "welded".
+  mesh::LensShape shape;
+  shape.rho1 = 0.5;
+  shape.rho2 = -0.5;
+  shape.thickness = 1.0;
+  shape.diameter = 2.0;
+  const TriangleMesh m = *mesh::SphericalLens(shape);
+  const CurvatureField f = Fit(m);
+  ExpectAllFinite(f);
+  EXPECT_GT(f.report.welded_vertices, 0u);
+  EXPECT_EQ(f.report.boundary_vertices, 0u);
+  EXPECT_EQ(f.report.reoriented_faces, 0u);
+  EXPECT_NEAR(f.vertices[0].H, 0.5, 0.005);  // vertex of surface 1
+}
+
+}  // namespace
+}  // namespace lensmap::fit
