@@ -59,7 +59,72 @@ struct QrSolverTraits {
   }
 };
 
-using Fitter = CGAL::Monge_via_jet_fitting<Kernel, Kernel, QrSolverTraits>;
+using MongeFitting = CGAL::Monge_via_jet_fitting<Kernel, Kernel, QrSolverTraits>;
+
+// Monge_via_jet_fitting with the least-squares matrix filled by products instead of
+// std::pow (which took 40% of the time). Fit() repeats the steps of
+// Monge_via_jet_fitting::operator() of CGAL 5.5 (PCA frame, fill, solve, Monge basis) for a
+// Monge degree of 2, through the class's protected members; other CGAL versions use
+// operator() itself. Keeps state between the steps: one per thread.
+class Fitter : public MongeFitting {
+ public:
+  Monge_form Fit(const std::vector<CgalPoint>& pts, int d) {
+#if CGAL_VERSION_NR >= 1050500000 && CGAL_VERSION_NR < 1050600000
+    const int n = static_cast<int>(pts.size());
+    this->deg = d;
+    this->deg_monge = 2;
+    this->nb_d_jet_coeff = (d + 1) * (d + 2) / 2;
+    this->nb_input_pts = n;
+    Monge_form monge_form;
+    monge_form.set_up(2);
+    LAMatrix m(n, this->nb_d_jet_coeff);
+    LAVector z(n);
+    this->compute_PCA(pts.begin(), pts.end());
+    FillMatrix(pts, d, m, z);
+    this->solve_linear_system(m, z);
+    this->compute_Monge_basis(z.vector(), monge_form);
+    return monge_form;
+#else
+    return (*this)(pts.begin(), pts.end(), static_cast<std::size_t>(d), 2);
+#endif
+  }
+
+ private:
+  // As Monge_via_jet_fitting::fill_matrix: coordinates in the PCA frame with the first point
+  // as origin, preconditioned by the mean |x| + |y|; row = x^(k-i) y^i / (i! (k-i)! p^k).
+  void FillMatrix(const std::vector<CgalPoint>& pts, int d, LAMatrix& m, LAVector& z) {
+    const CgalPoint& p0 = pts.front();
+    this->translate_p0 = Aff_transformation(CGAL::TRANSLATION, CGAL::ORIGIN - p0);
+    const CgalVector b0 = this->m_pca_basis[0].second, b1 = this->m_pca_basis[1].second,
+                     b2 = this->m_pca_basis[2].second;
+    local_.resize(pts.size());
+    double precond = 0;
+    for (std::size_t k = 0; k < pts.size(); ++k) {
+      const CgalVector v = pts[k] - p0;
+      local_[k] = {v * b0, v * b1, v * b2};
+      precond += std::abs(local_[k][0]) + std::abs(local_[k][1]);
+    }
+    precond /= 2.0 * static_cast<double>(pts.size());
+    this->preconditionning = precond;
+    double inv_fact[8] = {1, 1, 0.5, 1.0 / 6, 1.0 / 24, 1.0 / 120, 1.0 / 720, 1.0 / 5040};
+    double xp[8], yp[8];
+    for (std::size_t row = 0; row < pts.size(); ++row) {
+      const double x = local_[row][0] / precond, y = local_[row][1] / precond;
+      z.set(row, local_[row][2]);
+      xp[0] = yp[0] = 1;
+      for (int k = 1; k <= d; ++k) {
+        xp[k] = xp[k - 1] * x;
+        yp[k] = yp[k - 1] * y;
+      }
+      for (int k = 0; k <= d; ++k)
+        for (int i = 0; i <= k; ++i)
+          m.set(row, static_cast<std::size_t>(k * (k + 1) / 2 + i),
+                xp[k - i] * yp[i] * inv_fact[i] * inv_fact[k - i]);
+    }
+  }
+
+  std::vector<std::array<double, 3>> local_;
+};
 
 // A fit with a larger condition number (of the preconditioned system) is not trusted.
 constexpr double kMaxCondition = 1e10;
@@ -505,7 +570,6 @@ Expected<CurvatureField> ComputeCurvature(const mesh::TriangleMesh& input,
   };
   tbb::enumerable_thread_specific<Scratch> scratch;
   const std::size_t need = RequiredPoints(settings.degree);
-  const auto degree = static_cast<std::size_t>(settings.degree);
   std::atomic<std::size_t> done{0};
   std::mutex progress_mutex;
 
@@ -556,7 +620,7 @@ Expected<CurvatureField> ComputeCurvature(const mesh::TriangleMesh& input,
       }
 
       // Fit; orient along the inward normal so that convex curvature is positive.
-      Fitter::Monge_form mf = fitter(s.pts.begin(), s.pts.end(), degree, 2);
+      Fitter::Monge_form mf = fitter.Fit(s.pts, settings.degree);
       const double condition = fitter.condition_number();
       const glm::dvec3& nv = normals[w];
       mf.comply_wrt_given_normal(CgalVector(-nv.x, -nv.y, -nv.z));

@@ -1,0 +1,51 @@
+// Benchmarks of lib/fit: per-vertex curvature (jet fitting) at the default settings (3 rings,
+// degree 2) on regular tori of about 10k, 100k and 1M vertices, with 1 and 2 threads
+// (tbb::global_control). Run: build/bench/fit_bench [--benchmark_filter=...]
+#include <benchmark/benchmark.h>
+
+#include <map>
+
+#include <tbb/global_control.h>
+
+#include "fit/curvature.h"
+#include "mesh/primitives.h"
+
+namespace {
+
+using lensmap::mesh::TriangleMesh;
+
+// A torus with segments = 4 rings (square-ish quads), V = segments * rings.
+const TriangleMesh& TorusOf(int rings) {
+  static std::map<int, TriangleMesh> cache;
+  auto it = cache.find(rings);
+  if (it == cache.end())
+    it = cache.emplace(rings, *lensmap::mesh::Torus(2.0, 0.5, 4 * rings, rings)).first;
+  return it->second;
+}
+
+void BM_Curvature(benchmark::State& state) {
+  const int rings = static_cast<int>(state.range(0));
+  const int threads = static_cast<int>(state.range(1));
+  const TriangleMesh& m = TorusOf(rings);
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+  for (auto _ : state) {
+    auto field = lensmap::fit::ComputeCurvature(m);
+    if (!field) state.SkipWithError(field.error().message.c_str());
+    benchmark::DoNotOptimize(field);
+  }
+  state.counters["vertices"] = static_cast<double>(m.vertex_count());
+  state.counters["vertices/s"] = benchmark::Counter(static_cast<double>(m.vertex_count()),
+                                                    benchmark::Counter::kIsIterationInvariantRate);
+}
+
+// rings 50 -> 10'000 vertices, 158 -> 99'856, 500 -> 1'000'000.
+BENCHMARK(BM_Curvature)
+    ->ArgsProduct({{50, 158, 500}, {1, 2}})
+    ->ArgNames({"torus_rings", "threads"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(0.5);
+
+}  // namespace
+
+BENCHMARK_MAIN();
