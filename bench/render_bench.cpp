@@ -31,11 +31,19 @@ render::SceneData MakeScene(int kind, int width, int height, long long tris) {
   s.camera.width = width;
   s.camera.height = height;
   s.environment = Courtyard();
-  if (kind == 1) s.objects.push_back({"ball", *mesh::Sphere(1.2, 6), render::Mirror{}});
+  render::Object o;
+  o.material = render::Mirror{};
+  if (kind == 1) {
+    o.name = "ball";
+    o.mesh = *mesh::Sphere(1.2, 6);
+    s.objects.push_back(o);
+  }
   if (kind == 2) {
     // segments * rings * 2 triangles.
     const int rings = 500, segments = int(tris / (2 * rings));
-    s.objects.push_back({"torus", *mesh::Torus(1.2, 0.45, segments, rings), render::Mirror{}});
+    o.name = "torus";
+    o.mesh = *mesh::Torus(1.2, 0.45, segments, rings);
+    s.objects.push_back(o);
   }
   return s;
 }

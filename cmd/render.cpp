@@ -29,6 +29,7 @@ struct RenderOptions {
   std::vector<std::string> aovs;
   std::string preview;
   std::string pixel_type;
+  std::string model;
   bool quiet = false;
   bool progress = false;
   bool json = false;
@@ -99,6 +100,9 @@ Runner setup_render(CLI::App& sub) {
   sub.add_option("--preview", opt->preview, "Also write an 8-bit sRGB preview (PNG, JPEG, ...)");
   sub.add_option("--pixel-type", opt->pixel_type, "EXR pixel type (default half)")
       ->check(CLI::IsMember({"half", "float"}));
+  sub.add_option("--model", opt->model,
+                 "Refraction model of glass objects (overrides the scene's)")
+      ->check(CLI::IsMember({"none", "plate", "thin", "paraxial", "exact", "mirror"}));
   sub.add_flag("--quiet", opt->quiet, "No progress bar");
   sub.add_flag("--progress", opt->progress, "Show the progress bar even when stderr is a pipe");
   sub.add_flag("--json", opt->json, "Print a JSON summary on stdout");
@@ -132,6 +136,14 @@ Runner setup_render(CLI::App& sub) {
       rs.aov_depth |= a == "depth";
       rs.aov_normal |= a == "normal";
       rs.aov_id |= a == "id";
+      rs.aov_lens |= a == "lens";
+    }
+    rs.model = sc.render.model;
+    if (!opt->model.empty()) {
+      rs.model = *scene::ParseModelName(opt->model);
+      // The command line overrides every object's own model too.
+      for (auto& o : sc.data.objects)
+        if (auto* g = std::get_if<render::Glass>(&o.material)) g->model.reset();
     }
     Progress progress(!opt->quiet && (opt->progress || stderr_is_terminal()));
     rs.progress = [&progress](int done, int total) { progress.Update(done, total); };
@@ -155,7 +167,7 @@ Runner setup_render(CLI::App& sub) {
     img.set_meta("Software", std::string("lensmap ") + LENSMAP_VERSION);
     img.set_meta("lensmap:version", LENSMAP_VERSION);
     img.set_meta("lensmap:scene", std::filesystem::absolute(opt->scene).string());
-    img.set_meta("lensmap:model", "none");
+    img.set_meta("lensmap:model", scene::ModelName(rs.model));
     img.set_meta("lensmap:spp", std::to_string(rs.spp));
     img.set_meta("lensmap:render_seconds", std::to_string(stats.seconds));
     const std::string pt = !opt->pixel_type.empty() ? opt->pixel_type : sc.render.pixel_type;
@@ -192,6 +204,12 @@ Runner setup_render(CLI::App& sub) {
                                   {"tiles", stats.tiles},
                                   {"output", output}};
       if (!preview.empty()) j["preview"] = preview;
+      nlohmann::ordered_json fb = nlohmann::ordered_json::object();
+      for (int f = 0; f < render::kFallbackCount; ++f)
+        fb[std::string(render::ToString(render::Fallback(f)))] = stats.fallbacks[f];
+      j["model"] = scene::ModelName(rs.model);
+      j["glass_samples"] = stats.glass_samples;
+      j["fallbacks"] = fb;
       std::cout << j.dump() << std::endl;
     }
     return kExitOk;

@@ -178,11 +178,11 @@ SceneData MirrorSphereScene(int width, int height) {
   s.camera.width = width;
   s.camera.height = height;
   s.environment = SmoothEnvironment();
-  s.objects.push_back({"ball", *mesh::Sphere(1.0, 6), Mirror{}});
+  s.objects.push_back(MakeObject("ball", *mesh::Sphere(1.0, 6), Mirror{}));
   // A diffuse box partly in front, partly behind, for z-order and more triangles.
   auto box = *mesh::Box({0.6, 0.6, 0.6});
   for (auto& p : box.positions) p += glm::dvec3(0.9, -0.6, 0.6);
-  s.objects.push_back({"box", std::move(box), Diffuse{{0.8f, 0.3f, 0.2f}}});
+  s.objects.push_back(MakeObject("box", std::move(box), Diffuse{{0.8f, 0.3f, 0.2f}}));
   return s;
 }
 
@@ -197,7 +197,8 @@ TEST(RenderScene, BackgroundIsTheEnvironmentLookup) {
   const CameraFrame cam = *MakeCameraFrame(s.camera);
   for (int y = 0; y < 48; ++y)
     for (int x = 0; x < 64; ++x) {
-      const glm::vec3 want = s.environment->Lookup(glm::vec3(cam.RayDirection(x + 0.5, y + 0.5)));
+      const glm::vec3 want =
+          s.environment->Lookup(glm::vec3(glm::normalize(cam.RayDirection(x + 0.5, y + 0.5))));
       const float* p = &f.pixels[(std::size_t(y) * 64 + x) * 4];
       ASSERT_EQ(p[0], want.r);
       ASSERT_EQ(p[1], want.g);
@@ -250,8 +251,8 @@ TEST(RenderScene, NearestSurfaceWinsWhateverTheOrder) {
   auto near_box = *mesh::Box({1, 1, 1});
   auto far_box = *mesh::Box({1, 1, 1});
   for (auto& p : far_box.positions) p += glm::dvec3(0, 0, -2);
-  s.objects.push_back({"far", far_box, Emissive{{0, 1, 0}, 1}});
-  s.objects.push_back({"near", near_box, Emissive{{1, 0, 0}, 1}});
+  s.objects.push_back(MakeObject("far", far_box, Emissive{{0, 1, 0}, 1}));
+  s.objects.push_back(MakeObject("near", near_box, Emissive{{1, 0, 0}, 1}));
   RenderSettings rs;
   rs.spp = 1;
   const Frame a = *Render(s, rs);
@@ -273,7 +274,7 @@ TEST(RenderScene, FloorCrossingTheCameraPlaneIsClipped) {
   mesh::TriangleMesh floor;
   floor.positions = {{-100, 0, -100}, {100, 0, -100}, {100, 0, 100}, {-100, 0, 100}};
   floor.faces = {{0, 2, 1}, {0, 3, 2}};
-  s.objects.push_back({"floor", floor, Emissive{{1, 1, 1}, 1}});
+  s.objects.push_back(MakeObject("floor", floor, Emissive{{1, 1, 1}, 1}));
   RenderSettings rs;
   rs.spp = 4;
   const Frame f = *Render(s, rs);

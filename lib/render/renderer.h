@@ -139,6 +139,15 @@ struct Object {
   std::shared_ptr<const Environment> mirrored_environment;
 };
 
+// An object with no curvature or mirrored map (what opaque materials need).
+inline Object MakeObject(std::string name, mesh::TriangleMesh mesh, Material material) {
+  Object o;
+  o.name = std::move(name);
+  o.mesh = std::move(mesh);
+  o.material = std::move(material);
+  return o;
+}
+
 // Procedure 11's preprocessing: the environment whose lookup at r gives env(M_n r),
 // M_n = I - 2 n n^T for the unit axis n (world space). A cube map under a cube symmetry (n along
 // a world axis or at 45 degrees between two, taking the environment's rotation into account)

@@ -16,6 +16,7 @@
 #include "core/json_locate.h"
 #include "envmap/layout.h"
 #include "envmap/transform.h"
+#include "fit/curvature.h"
 #include "io/image.h"
 #include "mesh/mesh_io.h"
 #include "mesh/normals.h"
@@ -259,6 +260,7 @@ struct ObjectSpec {
   MeshSpec mesh;
   glm::dmat4 transform{1.0};
   render::Material material;
+  std::vector<JsonStep> material_path;
 };
 
 glm::dmat4 ParseTransform(const Node& n) {
@@ -280,9 +282,16 @@ glm::dmat4 ParseTransform(const Node& n) {
   return m;
 }
 
+render::RenderModel ParseModel(const Node& n) {
+  auto m = ParseModelName(n.String());
+  if (!m) n.Fail(m.error().message);
+  return *m;
+}
+
 render::Material ParseMaterial(const Node& n) {
-  n.Object({"diffuse", "mirror", "emissive"});
-  if (n.raw().size() != 1) n.Fail("expected exactly one material kind (diffuse, mirror, emissive)");
+  n.Object({"diffuse", "mirror", "emissive", "glass"});
+  if (n.raw().size() != 1)
+    n.Fail("expected exactly one material kind (diffuse, mirror, emissive, glass)");
   const std::string kind = n.raw().begin().key();
   const Node p = n.Child(kind);
   if (kind == "diffuse") {
@@ -293,9 +302,45 @@ render::Material ParseMaterial(const Node& n) {
     p.Object({"tint"});
     return render::Mirror{OptColor(p, "tint", glm::vec3(1.0f))};
   }
-  p.Object({"color", "strength"});
-  return render::Emissive{OptColor(p, "color", glm::vec3(1.0f)),
-                          float(Opt(p, "strength", 1, 0, 1e30))};
+  if (kind == "emissive") {
+    p.Object({"color", "strength"});
+    return render::Emissive{OptColor(p, "color", glm::vec3(1.0f)),
+                            float(Opt(p, "strength", 1, 0, 1e30))};
+  }
+  // Glass: names and meanings of glTF KHR_materials_ior, _volume and _dispersion.
+  p.Object({"ior", "abbe", "attenuation_color", "attenuation_distance", "fresnel", "lens",
+            "model"});
+  render::Glass g;
+  g.ior = float(Opt(p, "ior", 1.5, 0, 100, true));
+  g.abbe = float(Opt(p, "abbe", 0, 0, 1e6));
+  g.attenuation_color = OptColor(p, "attenuation_color", glm::vec3(1.0f));
+  for (int c = 0; c < 3; ++c)
+    if (g.attenuation_color[c] > 1 || g.attenuation_color[c] <= 0)
+      p.Child("attenuation_color").Fail("components must lie in (0, 1]");
+  g.attenuation_distance = float(Opt(p, "attenuation_distance", 0, 0, 1e30, true));
+  if (p.Has("fresnel")) g.fresnel = p.Child("fresnel").Bool();
+  if (p.Has("model")) g.model = ParseModel(p.Child("model"));
+  if (p.Has("lens")) {
+    const Node l = p.Child("lens");
+    if (l.raw().is_string()) {
+      const std::string src = l.String();
+      if (src == "local") g.lens = render::LensSource::local;
+      else if (src == "fit") g.lens = render::LensSource::fit;
+      else l.Fail("expected \"local\", \"fit\" or an object {rho1, rho2, d, axis, vertex}");
+    } else {
+      l.Object({"rho1", "rho2", "d", "axis", "vertex"});
+      for (const char* key : {"rho1", "rho2", "d", "axis", "vertex"})
+        if (!l.Has(key)) l.Fail(std::string("missing \"") + key + "\"");
+      g.lens = render::LensSource::user;
+      g.object_lens.rho1 = l.Child("rho1").Number();
+      g.object_lens.rho2 = l.Child("rho2").Number();
+      g.object_lens.d = l.Child("d").Number(0, 1e30);
+      g.object_lens.axis = l.Child("axis").Vec3();
+      if (glm::length(g.object_lens.axis) == 0) l.Child("axis").Fail("must not be zero");
+      g.object_lens.vertex = l.Child("vertex").Vec3();
+    }
+  }
+  return g;
 }
 
 // ---- The whole file ---------------------------------------------------------------------------
@@ -388,6 +433,7 @@ Parsed ParseRoot(const json& root, const std::filesystem::path& base, const Scen
       if (o.Has("transform")) spec.transform = ParseTransform(o.Child("transform"));
       if (!o.Has("material")) o.Fail("missing \"material\"");
       spec.material = ParseMaterial(o.Child("material"));
+      spec.material_path = o.Child("material").path();
       out.triangles += spec.mesh.triangles;
       if (out.triangles > limits.max_triangles)
         o.Child("mesh").Fail("the scene would have more than " +
@@ -397,19 +443,20 @@ Parsed ParseRoot(const json& root, const std::filesystem::path& base, const Scen
   }
   if (n.Has("render")) {
     const Node r = n.Child("render");
-    r.Object({"spp", "tile", "output", "preview", "aov", "pixel_type"});
+    r.Object({"spp", "tile", "output", "preview", "aov", "pixel_type", "model"});
+    if (r.Has("model")) out.render.model = ParseModel(r.Child("model"));
     out.render.spp = OptInt(r, "spp", out.render.spp, 1, limits.max_spp);
     out.render.tile = OptInt(r, "tile", out.render.tile, 1, 4096);
     if (r.Has("output")) out.render.output = (base / r.Child("output").String()).string();
     if (r.Has("preview")) out.render.preview = (base / r.Child("preview").String()).string();
     if (r.Has("aov")) {
       const Node a = r.Child("aov");
-      if (!a.raw().is_array()) a.Fail("expected an array of AOV names (depth, normal, id)");
+      if (!a.raw().is_array()) a.Fail("expected an array of AOV names (depth, normal, id, lens)");
       for (std::size_t i = 0; i < a.raw().size(); ++i) {
         const Node e = a.Element(i);
         const std::string name = e.String();
         if (std::find(kAovNames.begin(), kAovNames.end(), name) == kAovNames.end())
-          e.Fail("unknown AOV \"" + name + "\" (expected depth, normal or id)");
+          e.Fail("unknown AOV \"" + name + "\" (expected depth, normal, id or lens)");
         out.render.aovs.push_back(name);
       }
     }
@@ -479,7 +526,65 @@ void TransformMesh(mesh::TriangleMesh& m, const glm::dmat4& t) {
     for (auto& f : m.faces) std::swap(f[1], f[2]);
 }
 
+// Everything a glass object needs before rendering: the per-vertex mean curvature for the
+// lattice of lenses (fitted on the world-space mesh, so any transform is accounted for), the
+// per-object lens in world space, and for the mirror model the environment mirrored once
+// about that lens's axis (Procedure 11).
+Status PrepareGlass(render::Glass& g, render::Object& obj, const ObjectSpec& spec,
+                    const Scene& scene, render::RenderModel render_model) {
+  const render::RenderModel model = g.model.value_or(render_model);
+  if (g.lens == render::LensSource::local && model != render::RenderModel::none &&
+      model != render::RenderModel::raytrace) {
+    auto field = fit::ComputeCurvature(obj.mesh, {}, "object \"" + obj.name + "\"");
+    if (!field) return field.error();
+    obj.curvature.resize(field->vertices.size());
+    for (std::size_t i = 0; i < field->vertices.size(); ++i)
+      obj.curvature[i] = float(field->vertices[i].H);
+  }
+  if (g.lens == render::LensSource::fit)
+    return Error{"lens \"fit\": per-object lenses from the mesh are not available in this "
+                 "build; use \"local\" or give {rho1, rho2, d, axis, vertex}"};
+  if (g.lens == render::LensSource::user) {
+    // The lens is given in the object's space: carry it into world space.
+    const glm::dmat3 l(spec.transform);
+    const double sx = glm::length(l[0]), sy = glm::length(l[1]), sz = glm::length(l[2]);
+    if (std::abs(sx - sy) > 1e-9 * sx || std::abs(sx - sz) > 1e-9 * sx)
+      return Error{"a lens given in the scene needs a uniform scale on its object"};
+    render::ObjectLens& ol = g.object_lens;
+    ol.axis = glm::normalize(l * ol.axis);
+    ol.vertex = glm::dvec3(spec.transform * glm::dvec4(ol.vertex, 1));
+    ol.rho1 /= sx;
+    ol.rho2 /= sx;
+    ol.d *= sx;
+  }
+  if (g.lens != render::LensSource::local && model == render::RenderModel::mirror &&
+      scene.data.environment) {
+    auto mirrored = render::MakeMirroredEnvironment(*scene.data.environment, g.object_lens.axis);
+    if (!mirrored) return mirrored.error();
+    obj.mirrored_environment = *mirrored;
+  }
+  return ok_status();
+}
+
 }  // namespace
+
+Expected<render::RenderModel> ParseModelName(const std::string& name) {
+  static const std::pair<const char*, render::RenderModel> kModels[] = {
+      {"none", render::RenderModel::none},         {"plate", render::RenderModel::plate},
+      {"thin", render::RenderModel::thin},         {"paraxial", render::RenderModel::paraxial},
+      {"exact", render::RenderModel::exact},       {"mirror", render::RenderModel::mirror},
+      {"raytrace", render::RenderModel::raytrace}};
+  for (const auto& [key, m] : kModels)
+    if (name == key) return m;
+  return Error{"unknown model \"" + name +
+               "\" (expected none, plate, thin, paraxial, exact, mirror or raytrace)"};
+}
+
+std::string ModelName(render::RenderModel model) {
+  static const char* kNames[] = {"none", "plate", "thin", "paraxial", "exact", "mirror",
+                                 "raytrace"};
+  return kNames[int(model)];
+}
 
 Status ValidateScene(const std::filesystem::path& path, const SceneLimits& limits) {
   auto p = ReadAndParse(path, limits, nullptr);
@@ -566,6 +671,10 @@ Expected<Scene> LoadScene(const std::filesystem::path& path, const SceneLimits& 
     obj.name = spec.name;
     obj.mesh = std::move(m);
     obj.material = spec.material;
+    if (auto* g = std::get_if<render::Glass>(&obj.material)) {
+      if (Status st = PrepareGlass(*g, obj, spec, scene, parsed.render.model); !st)
+        return Error{Located(path, text, spec.material_path, st.error().message)};
+    }
     scene.data.objects.push_back(std::move(obj));
   }
   return scene;

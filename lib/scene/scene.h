@@ -24,6 +24,7 @@ struct RenderBlock {
   std::string preview;            // likewise
   std::vector<std::string> aovs;  // "depth", "normal", "id"
   std::string pixel_type = "half";  // "half" or "float"
+  render::RenderModel model = render::RenderModel::paraxial;  // for glass without its own
 };
 
 struct Scene {
@@ -48,6 +49,10 @@ Status ValidateScene(const std::filesystem::path& path, const SceneLimits& limit
 Expected<Scene> LoadScene(const std::filesystem::path& path, const SceneLimits& limits = {});
 
 // The accepted AOV names.
-inline const std::vector<std::string> kAovNames = {"depth", "normal", "id"};
+inline const std::vector<std::string> kAovNames = {"depth", "normal", "id", "lens"};
+
+// The model names, for command lines: none, plate, thin, paraxial, exact, mirror, raytrace.
+Expected<render::RenderModel> ParseModelName(const std::string& name);
+std::string ModelName(render::RenderModel model);
 
 }  // namespace lensmap::scene
