@@ -246,3 +246,53 @@ TEST(CliRender, BadCommandLines) {
 
 }  // namespace
 }  // namespace lensmap
+
+namespace lensmap {
+namespace {
+
+TEST(CliRender, EverySceneWithEveryModelIsFinite) {
+  test::TempDir dir;
+  int scenes = 0;
+  for (const auto& entry : fs::directory_iterator(std::string(LENSMAP_SOURCE_DIR) + "/data/scenes")) {
+    if (entry.path().extension() != ".json") continue;
+    ++scenes;
+    for (const char* model : {"none", "plate", "thin", "paraxial", "exact", "mirror"}) {
+      const fs::path out = dir / (entry.path().stem().string() + "_" + model + ".exr");
+      const auto r = run_lensmap("render " + Q(entry.path()) + " -o " + Q(out) +
+                                 " --size 96x54 --spp 2 --pixel-type float --aov lens --json --model " + model);
+      ASSERT_EQ(r.exit_code, 0) << entry.path() << " " << model << ": " << r.err;
+      const json j = json::parse(r.out);
+      EXPECT_EQ(j["model"], model);
+      ASSERT_TRUE(j.contains("fallbacks"));
+      auto img = io::ReadImage(out.string());
+      ASSERT_TRUE(img) << img.error().message;
+      for (float v : img->pixels) ASSERT_TRUE(std::isfinite(v)) << entry.path() << " " << model;
+    }
+  }
+  EXPECT_GE(scenes, 2);
+}
+
+TEST(CliRender, GlassErrorsAreLocated) {
+  test::TempDir dir;
+  const std::pair<std::string, std::string> cases[] = {
+      {R"({"glass": {"ior": -1}})", "objects[0].material.glass.ior: expected a number in (0"},
+      {R"({"glass": {"lens": "nearby"}})", "objects[0].material.glass.lens: expected \"local\""},
+      {R"({"glass": {"lens": {"rho1": 1, "rho2": -1, "d": 1, "axis": [0, 0, 0], "vertex": [0, 0, 0]}}})",
+       "objects[0].material.glass.lens.axis: must not be zero"},
+      {R"({"glass": {"model": "magic"}})", "objects[0].material.glass.model: unknown model \"magic\""},
+      {R"({"glass": {"attenuation_color": [0, 1, 1]}})", "attenuation_color: components must lie in (0, 1]"},
+  };
+  int k = 0;
+  for (const auto& [material, expect] : cases) {
+    const fs::path scene = dir / ("g" + std::to_string(k++) + ".json");
+    test::write_file(scene, R"({"camera": {"width": 16, "height": 16},
+      "objects": [{"mesh": {"sphere": {}}, "material": )" + material + "}]}");
+    const auto r = run_lensmap("render " + Q(scene) + " -o " + Q(dir / "o.exr"));
+    EXPECT_EQ(r.exit_code, 1) << material;
+    EXPECT_NE(r.err.find(expect), std::string::npos) << material << " -> " << r.err;
+  }
+  EXPECT_FALSE(fs::exists(dir / "o.exr"));
+}
+
+}  // namespace
+}  // namespace lensmap

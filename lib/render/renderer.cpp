@@ -435,7 +435,9 @@ Shaded ShadeGlass(const SceneData& scene, const Object& obj, const Glass& g,
         if (!out) {
           fb = Fallback::no_exit;
         } else {
-          fb = LocalLens(in, *out, view, iors[ch], sl, counters);
+          // The lens's degenerate cases are counted once per sample, not per wavelength.
+          GlassCounters scratch;
+          fb = LocalLens(in, *out, view, iors[ch], sl, ch == 0 ? counters : scratch);
         }
       } else {
         const ObjectLens& ol = g.object_lens;
