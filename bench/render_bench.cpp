@@ -63,7 +63,49 @@ void BM_Render(benchmark::State& state, int kind, int width, int height, long lo
   state.counters["triangles"] = double(tris);
 }
 
+// The same sphere rendered as a mirror and as glass under each model (lattice of lenses):
+// the cost ratios of the paper's claim. model < 0: the mirror material.
+void BM_Glass(benchmark::State& state, int model) {
+  render::SceneData s = MakeScene(0, 960, 540, 0);
+  render::Object o;
+  o.name = "ball";
+  o.mesh = *mesh::Sphere(1.2, 6);
+  if (model < 0) {
+    o.material = render::Mirror{};
+  } else {
+    render::Glass g;
+    g.model = render::RenderModel(model);
+    o.material = g;
+    o.curvature.assign(o.mesh.positions.size(), float(1 / 1.2));
+  }
+  s.objects.push_back(o);
+  render::RenderSettings rs;
+  rs.spp = 4;
+  rs.threads = int(state.range(0));
+  for (auto _ : state) {
+    auto f = render::Render(s, rs);
+    benchmark::DoNotOptimize(f);
+  }
+  state.counters["Mpixel_samples_per_s"] = benchmark::Counter(
+      960.0 * 540 * rs.spp * 1e-6 * double(state.iterations()), benchmark::Counter::kIsRate);
+}
+
 void Register() {
+  const std::pair<const char*, int> glass[] = {{"glass_sphere/mirror_material", -1},
+                                               {"glass_sphere/none", 0},
+                                               {"glass_sphere/plate", 1},
+                                               {"glass_sphere/thin", 2},
+                                               {"glass_sphere/paraxial", 3},
+                                               {"glass_sphere/exact", 4},
+                                               {"glass_sphere/mirror", 5}};
+  for (const auto& [name, model] : glass) {
+    const int m = model;
+    benchmark::RegisterBenchmark(name, [m](benchmark::State& st) { BM_Glass(st, m); })
+        ->ArgName("threads")
+        ->Arg(1)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+  }
   struct Case {
     const char* name;
     int kind, w, h;
