@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "fit/curvature.h"
+#include "fit/lens_fit.h"
 #include "mesh/measure.h"
 #include "mesh/primitives.h"
 
@@ -446,6 +447,148 @@ TEST(FitRobustness, WeldsDuplicatedPositions) {
   EXPECT_EQ(f.report.boundary_vertices, 0u);
   EXPECT_EQ(f.report.reoriented_faces, 0u);
   EXPECT_NEAR(f.vertices[0].H, 0.5, 0.005);  // vertex of surface 1
+}
+
+// --- The lens of an object -----------------------------------------------------------------
+
+struct LensCase {
+  double rho1, rho2, thickness;
+};
+
+TEST(FitLens, SphericalLensesRecoverTheirRadiiAndThickness) {
+  // Biconvex, biconcave, plano-convex, meniscus, plate (rho = 0 is flat).
+  for (const LensCase c :
+       {LensCase{0.5, -0.4, 1.0}, LensCase{-0.5, 0.5, 0.3}, LensCase{0.4, 0.0, 0.6},
+        LensCase{0.6, 0.3, 0.5}, LensCase{0.0, 0.0, 0.4}}) {
+    mesh::LensShape shape;
+    shape.rho1 = c.rho1;
+    shape.rho2 = c.rho2;
+    shape.thickness = c.thickness;
+    shape.diameter = 2.0;
+    shape.segments = 96;
+    shape.rings = 24;
+    const TriangleMesh m = *mesh::SphericalLens(shape);
+    const CurvatureField field = Fit(m);
+    for (bool automatic : {true, false}) {
+      LensFitSettings ls;
+      if (!automatic) ls.axis = dvec3(0, 0, 3);
+      ls.nu = 1.6;
+      auto lens = FitLens(m, field, ls);
+      ASSERT_TRUE(lens.ok()) << lens.error().message;
+      const LensElement& e = lens->front();
+      ASSERT_EQ(lens->elements.size(), 1u);
+      EXPECT_EQ(lens->automatic_axis, automatic);
+      EXPECT_NEAR(lens->axis.z, 1.0, 1e-9);
+      EXPECT_NEAR(e.d, c.thickness, 1e-9);
+      EXPECT_NEAR(glm::length(e.vertex1), 0.0, 1e-9);
+      EXPECT_NEAR(glm::distance(e.vertex2, dvec3(0, 0, c.thickness)), 0.0, 1e-9);
+      // The fit's bias on these caps (24 rings to the rim) stays below 0.5%.
+      EXPECT_NEAR(e.rho1, c.rho1, 5e-3 * std::abs(c.rho1) + 1e-6)
+          << c.rho1 << " " << c.rho2 << " " << c.thickness;
+      EXPECT_NEAR(e.rho2, c.rho2, 5e-3 * std::abs(c.rho2) + 1e-6)
+          << c.rho1 << " " << c.rho2 << " " << c.thickness;
+      EXPECT_EQ(lens->nu, 1.6);
+      std::printf("lens %g %g %g: fitted rho1 %.5f rho2 %.5f d %.9f\n", c.rho1, c.rho2, c.thickness,
+                  e.rho1, e.rho2, e.d);
+    }
+  }
+}
+
+TEST(FitLens, ReversedAxisFlipsTheLensAndAnyPlacementGivesTheSameLens) {
+  mesh::LensShape shape;
+  shape.rho1 = 0.5;
+  shape.rho2 = -0.25;
+  shape.thickness = 0.8;
+  shape.diameter = 2.0;
+  shape.segments = 96;
+  shape.rings = 24;
+  const TriangleMesh m = *mesh::SphericalLens(shape);
+  const CurvatureField field = Fit(m);
+  LensFitSettings ls;
+  const auto forward = FitLens(m, field, ls);
+  ls.axis = dvec3(0, 0, -1);
+  const auto backward = FitLens(m, field, ls);
+  ASSERT_TRUE(forward.ok() && backward.ok());
+  // Light from the other side: surface 2 comes first, and both signs flip.
+  EXPECT_NEAR(backward->front().rho1, -forward->front().rho2, 1e-12);
+  EXPECT_NEAR(backward->front().rho2, -forward->front().rho1, 1e-12);
+  EXPECT_NEAR(backward->front().d, forward->front().d, 1e-12);
+
+  // Rotated and moved: the same lens along the rotated axis.
+  const double ang = 0.7;
+  auto place = [&](dvec3 p) {
+    const dvec3 r(p.x, std::cos(ang) * p.y - std::sin(ang) * p.z,
+                  std::sin(ang) * p.y + std::cos(ang) * p.z);
+    return r + dvec3(3, -2, 5);
+  };
+  TriangleMesh moved = m;
+  for (dvec3& p : moved.positions) p = place(p);
+  moved.normals.clear();
+  const CurvatureField mf = Fit(moved);
+  LensFitSettings ms;
+  ms.axis = place(dvec3(0, 0, 1)) - place(dvec3(0));
+  const auto lens = FitLens(moved, mf, ms);
+  ASSERT_TRUE(lens.ok()) << lens.error().message;
+  EXPECT_NEAR(lens->front().rho1, forward->front().rho1, 1e-6);
+  EXPECT_NEAR(lens->front().rho2, forward->front().rho2, 1e-6);
+  EXPECT_NEAR(lens->front().d, 0.8, 1e-9);
+  EXPECT_NEAR(glm::distance(lens->front().vertex1, place(dvec3(0))), 0.0, 1e-9);
+  ms.axis.reset();  // automatic: the thinnest axis, up to its sign
+  const auto automatic = FitLens(moved, mf, ms);
+  ASSERT_TRUE(automatic.ok());
+  EXPECT_NEAR(std::abs(glm::dot(automatic->axis, lens->axis)), 1.0, 1e-9);
+}
+
+TEST(FitLens, HollowSphereIsALensSystem) {
+  // Outer wall r = 2 (outward), inner wall r = 1.5 facing the hollow.
+  TriangleMesh m = *mesh::Sphere(2.0, 4);
+  const TriangleMesh inner = *mesh::Sphere(1.5, 4);
+  const auto base = static_cast<std::uint32_t>(m.vertex_count());
+  m.positions.insert(m.positions.end(), inner.positions.begin(), inner.positions.end());
+  for (auto f : inner.faces) m.faces.push_back({f[0] + base, f[2] + base, f[1] + base});
+  m.normals.clear();
+  const CurvatureField field = Fit(m);
+  EXPECT_EQ(field.report.reoriented_faces, 0u);  // the cavity keeps facing inward
+  LensFitSettings ls;
+  ls.axis = dvec3(1, 0, 0);
+  const auto lens = FitLens(m, field, ls);
+  ASSERT_TRUE(lens.ok()) << lens.error().message;
+  ASSERT_EQ(lens->elements.size(), 2u);
+  EXPECT_EQ(lens->crossings, 4u);
+  const LensElement &a = lens->elements[0], &b = lens->elements[1];
+  // Front wall: enters the convex outside, leaves into the hollow (concave toward it).
+  EXPECT_NEAR(a.rho1, 0.5, 0.5 * 0.017);
+  EXPECT_NEAR(a.rho2, 1 / 1.5, 0.017 / 1.5);
+  EXPECT_NEAR(a.d, 0.5, 1e-3);
+  EXPECT_NEAR(b.gap, 3.0, 2e-3);
+  EXPECT_NEAR(b.rho1, -1 / 1.5, 0.017 / 1.5);
+  EXPECT_NEAR(b.rho2, -0.5, 0.5 * 0.017);
+  EXPECT_FALSE(lens->warnings.empty());
+}
+
+TEST(FitLens, ErrorsAndMisses) {
+  const TriangleMesh torus = *mesh::Torus(2.0, 0.5, 64, 24);
+  const CurvatureField field = Fit(torus);
+  LensFitSettings ls;
+  ls.axis = dvec3(0, 0, 1);  // through the hole
+  auto r = FitLens(torus, field, ls, "torus.obj");
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("misses"), std::string::npos);
+  EXPECT_NE(r.error().message.find("torus.obj"), std::string::npos);
+  ls.axis = dvec3(1, 0, 0);  // through both sides of the ring: two lenses
+  r = FitLens(torus, field, ls);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r->elements.size(), 2u);
+  EXPECT_GT(r->front().rho1, 0);
+  ls.axis = dvec3(0);
+  EXPECT_FALSE(FitLens(torus, field, ls).ok());
+  ls.axis = dvec3(1, 0, 0);
+  ls.nu = 0;
+  EXPECT_FALSE(FitLens(torus, field, ls).ok());
+  ls.nu = 1.5;
+  CurvatureField wrong = field;
+  wrong.vertices.pop_back();
+  EXPECT_FALSE(FitLens(torus, wrong, ls).ok());
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include "fit/curvature.h"
 
 #include <glm/geometric.hpp>
+#include <glm/vector_relational.hpp>
 
 #include <algorithm>
 #include <atomic>
@@ -487,9 +488,70 @@ Expected<CurvatureField> ComputeCurvature(const mesh::TriangleMesh& input,
       const double area = glm::length(glm::cross(b - a, d - a));
       (reversed[f] ? c.reversed : c.kept) += area;
     }
+    // Nesting of the closed components: one inside an odd number of others bounds a cavity
+    // and faces inward (negative volume), as orient_to_bound_a_volume would make it.
+    std::vector<std::uint32_t> closed;  // roots
+    std::vector<std::vector<std::uint32_t>> closed_faces(faces.size());
     for (std::size_t f = 0; f < faces.size(); ++f) {
-      const Component& c = components[find(static_cast<std::uint32_t>(f))];
-      const bool flip = c.open ? c.reversed > c.kept : c.volume6 < 0;
+      const std::uint32_t root = find(static_cast<std::uint32_t>(f));
+      if (components[root].open) continue;
+      if (closed_faces[root].empty()) closed.push_back(root);
+      closed_faces[root].push_back(static_cast<std::uint32_t>(f));
+    }
+    std::vector<int> depth(faces.size(), 0);
+    if (closed.size() > 1) {
+      struct Box {
+        glm::dvec3 lo{std::numeric_limits<double>::infinity()};
+        glm::dvec3 hi{-std::numeric_limits<double>::infinity()};
+      };
+      std::vector<Box> boxes(closed.size());
+      for (std::size_t c = 0; c < closed.size(); ++c)
+        for (std::uint32_t f : closed_faces[closed[c]])
+          for (std::uint32_t v : faces[f]) {
+            boxes[c].lo = glm::min(boxes[c].lo, points[v]);
+            boxes[c].hi = glm::max(boxes[c].hi, points[v]);
+          }
+      // Parity of the crossings of a ray from p with the faces of component c.
+      const glm::dvec3 dir = glm::normalize(glm::dvec3(0.5773502691, 0.5776, 0.5770));
+      auto inside = [&](const glm::dvec3& p, std::size_t c) {
+        int count = 0;
+        for (std::uint32_t f : closed_faces[closed[c]]) {
+          const glm::dvec3 p0 = points[faces[f][0]];
+          const glm::dvec3 e1 = points[faces[f][1]] - p0, e2 = points[faces[f][2]] - p0;
+          const glm::dvec3 q = glm::cross(dir, e2);
+          const double det = glm::dot(e1, q);
+          if (det == 0) continue;
+          const glm::dvec3 sv = p - p0;
+          const double u = glm::dot(sv, q) / det;
+          if (u < 0 || u > 1) continue;
+          const glm::dvec3 r = glm::cross(sv, e1);
+          const double v = glm::dot(dir, r) / det;
+          if (v < 0 || u + v > 1) continue;
+          if (glm::dot(e2, r) / det > 0) ++count;
+        }
+        return count % 2 == 1;
+      };
+      std::size_t budget = 50'000'000;  // triangle tests
+      for (std::size_t a = 0; a < closed.size(); ++a) {
+        const Face& f0 = faces[closed_faces[closed[a]].front()];
+        const glm::dvec3 probe = (points[f0[0]] + points[f0[1]] + points[f0[2]]) / 3.0;
+        for (std::size_t b = 0; b < closed.size(); ++b) {
+          if (a == b) continue;
+          const Box &ba = boxes[a], &bb = boxes[b];
+          if (!(glm::all(glm::lessThanEqual(bb.lo, ba.lo)) &&
+                glm::all(glm::greaterThanEqual(bb.hi, ba.hi))))
+            continue;
+          if (closed_faces[closed[b]].size() > budget) break;
+          budget -= closed_faces[closed[b]].size();
+          if (inside(probe, b)) ++depth[closed[a]];
+        }
+      }
+    }
+    for (std::size_t f = 0; f < faces.size(); ++f) {
+      const std::uint32_t root = find(static_cast<std::uint32_t>(f));
+      const Component& c = components[root];
+      const bool flip =
+          c.open ? c.reversed > c.kept : (depth[root] % 2 == 0 ? c.volume6 < 0 : c.volume6 > 0);
       if (flip) {
         std::swap(faces[f][1], faces[f][2]);
         reversed[f] ^= 1;

@@ -25,8 +25,9 @@
 //   several fans), CGAL's Polygon_mesh_processing::orient_polygon_soup makes the orientation
 //   consistent and splits singular vertices into one copy per fan; each vertex is then fitted
 //   on its first fan only. Each connected component is then turned outward: a closed one so
-//   that its signed volume is positive, an open one to agree with most of its input faces
-//   (by area);
+//   that its signed volume is positive, or negative when it lies inside an odd number of
+//   other closed components (a cavity: a hollow sphere's inner wall faces the hollow); an
+//   open one to agree with most of its input faces (by area);
 // - vertices where the result cannot be trusted are flagged (VertexFlag) and, when the fit
 //   is impossible, get k1 = k2 = H = 0 and the vertex normal. The output never holds NaN.
 // An unusable mesh (no faces, an index out of range, a non-finite position, no face left

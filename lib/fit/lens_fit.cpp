@@ -1,0 +1,253 @@
+// lensmap — the lens of a whole object from its fitted curvature.
+#include "fit/lens_fit.h"
+
+#include <glm/geometric.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpedantic"
+#include <Eigen/Eigenvalues>
+#pragma GCC diagnostic pop
+
+#include "mesh/measure.h"
+
+namespace lensmap::fit {
+namespace {
+
+using glm::dvec3;
+
+bool Finite(const dvec3& v) {
+  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
+
+std::string Vec(const dvec3& v) {
+  std::ostringstream s;
+  s.precision(6);
+  s << "(" << v.x << ", " << v.y << ", " << v.z << ")";
+  return s.str();
+}
+
+// Makes the largest-magnitude component positive.
+dvec3 Canonical(dvec3 v) {
+  int k = 0;
+  for (int i = 1; i < 3; ++i)
+    if (std::abs(v[i]) > std::abs(v[k])) k = i;
+  return v[k] < 0 ? -v : v;
+}
+
+// One crossing of the axis line with a triangle.
+struct Hit {
+  double t = 0;  // along the axis from `through`
+  std::uint32_t face = 0;
+  double b[3] = {0, 0, 0};  // barycentric weights of the face's corners
+  double side = 0;          // axis . outward normal: < 0 entering, > 0 leaving
+  double inner = 0;         // smallest barycentric weight (how far inside the triangle)
+};
+
+}  // namespace
+
+PrincipalFrame SurfacePrincipalFrame(const mesh::TriangleMesh& m) {
+  PrincipalFrame pf;
+  // First and second moments of each triangle (exact for a uniform density):
+  // integral of p = A (a + b + c) / 3, of p p^T = A/12 (sum_i v_i v_i^T + s s^T), s = a + b + c.
+  double area = 0;
+  dvec3 first(0);
+  Eigen::Matrix3d second = Eigen::Matrix3d::Zero();
+  const mesh::Bounds bounds = mesh::ComputeBounds(m);
+  const dvec3 o = bounds.empty() ? dvec3(0) : bounds.centre();  // for accuracy far away
+  for (const auto& f : m.faces) {
+    const dvec3 a = m.positions[f[0]] - o, b = m.positions[f[1]] - o, c = m.positions[f[2]] - o;
+    const double A = 0.5 * glm::length(glm::cross(b - a, c - a));
+    if (!(A > 0)) continue;
+    const dvec3 s = a + b + c;
+    area += A;
+    first += A * s / 3.0;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        second(i, j) += A / 12.0 * (a[i] * a[j] + b[i] * b[j] + c[i] * c[j] + s[i] * s[j]);
+  }
+  pf.area = area;
+  if (!(area > 0)) {
+    pf.centroid = o;
+    return pf;
+  }
+  const dvec3 mean = first / area;
+  pf.centroid = o + mean;
+  Eigen::Matrix3d cov = second / area;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) cov(i, j) -= mean[i] * mean[j];
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  for (int k = 0; k < 3; ++k) {  // Eigen sorts the eigenvalues in increasing order
+    const auto v = eig.eigenvectors().col(k);
+    pf.axes[k] = Canonical(glm::normalize(dvec3(v(0), v(1), v(2))));
+    pf.variances[k] = std::max(0.0, eig.eigenvalues()(k));
+  }
+  return pf;
+}
+
+Expected<FittedLens> FitLens(const mesh::TriangleMesh& m, const CurvatureField& field,
+                             const LensFitSettings& settings, const std::string& what) {
+  if (m.faces.empty()) return Error{what + ": the mesh has no faces"};
+  if (field.vertices.size() != m.vertex_count())
+    return Error{what + ": the curvature has " + std::to_string(field.vertices.size()) +
+                 " vertices, the mesh " + std::to_string(m.vertex_count())};
+  if (!(settings.nu > 0) || !std::isfinite(settings.nu))
+    return Error{what + ": the index of refraction must be a finite number > 0"};
+
+  FittedLens lens;
+  lens.nu = settings.nu;
+  const PrincipalFrame pf = SurfacePrincipalFrame(m);
+  if (settings.axis) {
+    const dvec3 a = *settings.axis;
+    const double l = glm::length(a);
+    if (!Finite(a) || !(l > 0) || !std::isfinite(l))
+      return Error{what + ": the axis must be a finite non-zero vector"};
+    lens.axis = a / l;
+  } else {
+    lens.automatic_axis = true;
+    lens.axis = pf.axes[0];
+    if (pf.variances[1] - pf.variances[0] <= 0.01 * pf.variances[1])
+      lens.warnings.push_back(
+          "the object has no distinct thinnest axis (principal variances within 1%): the "
+          "automatic axis " +
+          Vec(lens.axis) + " is one of several; give --axis");
+  }
+  lens.through = settings.through ? *settings.through : pf.centroid;
+  if (!Finite(lens.through)) return Error{what + ": the axis point must be finite"};
+  const dvec3 a = lens.axis, o = lens.through;
+
+  // Every crossing of the line o + t a with a triangle (edges and corners included).
+  const mesh::Bounds bounds = mesh::ComputeBounds(m);
+  const double scale = std::max(glm::length(bounds.size()), 1e-300);
+  constexpr double kEdge = 1e-9;
+  std::vector<Hit> hits;
+  for (std::size_t f = 0; f < m.face_count(); ++f) {
+    const auto& tri = m.faces[f];
+    const dvec3 p0 = m.positions[tri[0]], p1 = m.positions[tri[1]], p2 = m.positions[tri[2]];
+    // Moller-Trumbore for a line (t of any sign).
+    const dvec3 e1 = p1 - p0, e2 = p2 - p0, q = glm::cross(a, e2);
+    const double det = glm::dot(e1, q);
+    const double area2 = glm::length(glm::cross(e1, e2));
+    if (!(std::abs(det) > 1e-14 * area2)) continue;  // parallel to the triangle
+    const dvec3 s = o - p0;
+    const double u = glm::dot(s, q) / det;
+    const dvec3 r = glm::cross(s, e1);
+    const double v = glm::dot(a, r) / det;
+    if (u < -kEdge || v < -kEdge || u + v > 1 + kEdge) continue;
+    Hit h;
+    h.t = glm::dot(e2, r) / det;
+    h.face = static_cast<std::uint32_t>(f);
+    h.b[0] = 1 - u - v;
+    h.b[1] = u;
+    h.b[2] = v;
+    h.inner = std::min({h.b[0], h.b[1], h.b[2]});
+    // Outward normal: the fitted normals (consistently outward after the repairs), not the
+    // file's winding, which may be inconsistent.
+    dvec3 n(0);
+    for (int k = 0; k < 3; ++k) n += std::max(h.b[k], 0.0) * field.vertices[tri[k]].normal;
+    h.side = glm::dot(a, n);
+    hits.push_back(h);
+  }
+  std::sort(hits.begin(), hits.end(),
+            [](const Hit& x, const Hit& y) { return x.t != y.t ? x.t < y.t : x.face < y.face; });
+
+  // Merge the hits of one crossing (a shared edge or corner is hit by several triangles).
+  std::vector<Hit> crossings;
+  std::size_t grazing = 0;
+  for (std::size_t k = 0; k < hits.size();) {
+    std::size_t e = k + 1;
+    while (e < hits.size() && hits[e].t - hits[k].t <= 1e-9 * scale) ++e;
+    int enter = 0, leave = 0;
+    std::size_t best_in = k, best_out = k;
+    for (std::size_t j = k; j < e; ++j) {
+      if (hits[j].side < 0) {
+        if (!enter++ || hits[j].inner > hits[best_in].inner) best_in = j;
+      } else {
+        if (!leave++ || hits[j].inner > hits[best_out].inner) best_out = j;
+      }
+    }
+    if (enter && leave) {
+      ++grazing;  // touches the surface and turns back (a silhouette): no crossing
+    } else {
+      crossings.push_back(hits[enter ? best_in : best_out]);
+    }
+    k = e;
+  }
+  lens.crossings = crossings.size();
+  if (crossings.empty())
+    return Error{what + ": the optical axis through " + Vec(o) + " along " + Vec(a) +
+                 " misses the object"};
+  if (grazing)
+    lens.warnings.push_back("the axis grazes the surface at " + std::to_string(grazing) +
+                            " point(s); ignored");
+
+  // Curvature at a crossing: barycentric mean of H over the usable corners.
+  auto curvature_at = [&](const Hit& h, std::uint32_t& flags, bool& usable) {
+    double sum = 0, w = 0;
+    flags = 0;
+    for (int k = 0; k < 3; ++k) {
+      const VertexCurvature& v = field.vertices[m.faces[h.face][k]];
+      flags |= v.flags;
+      if (v.flags & kUnusableMask) continue;
+      const double b = std::max(h.b[k], 0.0) + 1e-12;
+      sum += b * v.H;
+      w += b;
+    }
+    usable = w > 0;
+    return usable ? sum / w : 0.0;
+  };
+
+  // Pair each entry with the next exit.
+  std::size_t unpaired = 0;
+  double previous_exit = 0;
+  for (std::size_t k = 0; k < crossings.size(); ++k) {
+    if (crossings[k].side >= 0) {
+      ++unpaired;  // an exit without an entry
+      continue;
+    }
+    if (k + 1 >= crossings.size() || crossings[k + 1].side < 0) {
+      ++unpaired;  // an entry followed by another entry, or by nothing
+      continue;
+    }
+    const Hit& in = crossings[k];
+    const Hit& out = crossings[k + 1];
+    LensElement el;
+    el.vertex1 = o + in.t * a;
+    el.vertex2 = o + out.t * a;
+    el.d = out.t - in.t;
+    el.face1 = in.face;
+    el.face2 = out.face;
+    bool ok1 = false, ok2 = false;
+    const double h1 = curvature_at(in, el.flags1, ok1);
+    const double h2 = curvature_at(out, el.flags2, ok2);
+    el.rho1 = h1;   // convex at the entry (H > 0): centre on the +axis side
+    el.rho2 = -h2;  // convex at the exit: centre on the -axis side
+    if (!ok1 || !ok2)
+      lens.warnings.push_back("element " + std::to_string(lens.elements.size() + 1) +
+                              ": no usable curvature at the " + (!ok1 ? "entry" : "exit") +
+                              " point (flagged vertices): taken as flat");
+    el.gap = lens.elements.empty() ? 0.0 : in.t - previous_exit;
+    previous_exit = out.t;
+    lens.elements.push_back(el);
+    ++k;
+  }
+  if (lens.elements.empty())
+    return Error{what + ": the optical axis along " + Vec(a) + " crosses the surface " +
+                 std::to_string(crossings.size()) +
+                 " time(s) but never enters and then leaves it (open or inside-out surface?)"};
+  if (unpaired)
+    lens.warnings.push_back(std::to_string(unpaired) +
+                            " crossing(s) of the axis have no partner (an open surface or "
+                            "flipped faces along the axis); ignored");
+  if (lens.elements.size() > 1)
+    lens.warnings.push_back("the axis crosses the surface " + std::to_string(crossings.size()) +
+                            " times: a system of " + std::to_string(lens.elements.size()) +
+                            " lenses; \"lens\" is the first, all are in \"lens.elements\"");
+  return lens;
+}
+
+}  // namespace lensmap::fit
