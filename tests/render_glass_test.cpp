@@ -181,7 +181,9 @@ TEST(RenderGlass, UserLensEqualsTheOpticsCorePerPixel) {
     LensSetup ls = BiconvexScene(m, LensSource::user);
     RenderSettings rs;
     rs.spp = 1;
+    rs.record_directions = true;
     const Frame f = *Render(ls.scene, rs);
+    ASSERT_EQ(f.directions.size(), std::size_t(80 * 80));
     const CameraFrame cam = *MakeCameraFrame(ls.scene.camera);
     int n = 0;
     for (int y = 0; y < 80; ++y)
@@ -193,6 +195,7 @@ TEST(RenderGlass, UserLensEqualsTheOpticsCorePerPixel) {
         if (t.status != optics::Status::ok) continue;
         const glm::vec3 want = ls.scene.environment->Lookup(glm::vec3(t.direction));
         for (int k = 0; k < 3; ++k) ASSERT_EQ(Px(f, x, y)[k], want[k]) << x << "," << y;
+        ASSERT_LT(glm::length(glm::dvec3(f.directions[y * 80 + x]) - t.direction), 1e-6);
         ++n;
       }
     EXPECT_GT(n, 1000);

@@ -247,6 +247,7 @@ struct Shaded {
   bool glass = false;
   bool fell_back = false;
   glm::vec3 lens{0};  // d, rho1, rho2 of the lens used
+  glm::vec3 direction{0};  // the refracted direction (the d line's with dispersion)
 };
 
 // Per-tile counters, summed after the tiles (integers: the sum does not depend on the order).
@@ -470,6 +471,7 @@ Shaded ShadeGlass(const SceneData& scene, const Object& obj, const Glass& g,
                                      : EnvLookup(scene, dir);
     if (dispersion) transmitted[ch] = L[ch];
     else transmitted = L;
+    if (!dispersion || ch == 1) s.direction = glm::vec3(dir);
   }
   if (failed) {
     counters.Count(*failed);
@@ -577,6 +579,8 @@ Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
                                {"lens.d", "lens.rho1", "lens.rho2", "lens.status"});
   const int nc = frame.channels();
   frame.pixels.assign(std::size_t(region.width()) * region.height() * nc, 0.0f);
+  if (settings.record_directions)
+    frame.directions.assign(std::size_t(region.width()) * region.height(), glm::vec3(0));
 
   tbb::task_arena arena(settings.threads > 0 ? settings.threads
                                              : tbb::task_arena::automatic);
@@ -675,7 +679,7 @@ Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
       const float inv_spp = 1.0f / float(spp);
       for (int y = 0; y < th; ++y)
         for (int x = 0; x < tw; ++x) {
-          glm::vec3 color(0), normal(0), lens(0);
+          glm::vec3 color(0), normal(0), lens(0), direction(0);
           float coverage = 0, depth = 0, glass_n = 0, fell_back = 0;
           int id = 0;
           for (int s = 0; s < spp; ++s) {
@@ -718,6 +722,7 @@ Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
             if (sh.glass) {
               glass_n += 1;
               lens += sh.lens;
+              direction += sh.direction;
               fell_back += sh.fell_back ? 1.0f : 0.0f;
             }
             if (depth == 0 || sh.depth < depth) {
@@ -741,6 +746,11 @@ Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
             out[c++] = Finite(nm.z);
           }
           if (settings.aov_id) out[c++] = float(id);
+          if (settings.record_directions && glass_n > 0) {
+            const float len = glm::length(direction);
+            frame.directions[std::size_t(py0 - region.y0 + y) * region.width() + (px0 - region.x0 + x)] =
+                len > 0 && std::isfinite(len) ? direction / len : glm::vec3(0);
+          }
           if (settings.aov_lens) {
             const glm::vec3 l = glass_n > 0 ? lens / glass_n : glm::vec3(0);
             out[c++] = Finite(l.x);

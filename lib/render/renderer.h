@@ -184,6 +184,9 @@ struct RenderSettings {
   // The refraction model of glass objects that do not name their own. `raytrace` is not the
   // rasterizer's: Render refuses it (the reference module renders it).
   RenderModel model = RenderModel::paraxial;
+  // Fill Frame::directions: per pixel, the mean over its glass samples of the refracted
+  // (outgoing) world direction, unit length (the d line's with dispersion); 0 elsewhere.
+  bool record_directions = false;
   // Called after each tile from worker threads (tiles done, tiles in all).
   std::function<void(int, int)> progress;
 };
@@ -226,6 +229,7 @@ struct Frame {
   Region region;
   std::vector<std::string> channel_names;
   std::vector<float> pixels;  // region.width() * region.height() * channels
+  std::vector<glm::vec3> directions;  // with RenderSettings::record_directions, one per pixel
   int channels() const { return int(channel_names.size()); }
 };
 
