@@ -16,3 +16,8 @@ find_package(CGAL REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 target_link_libraries(lensmap_lib PRIVATE CGAL::CGAL Eigen3::Eigen)
 target_compile_definitions(lensmap_lib PRIVATE CGAL_EIGEN3_ENABLED)
+
+# Embree 3 for reference/: the exact ray-traced reference. Only lib/reference/raytrace.cpp
+# includes it; no header does.
+find_package(embree 3 REQUIRED)
+target_link_libraries(lensmap_lib PRIVATE embree)

@@ -1,0 +1,665 @@
+#include "reference/raytrace.h"
+
+#include <embree3/rtcore.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <string>
+
+#include <glm/geometric.hpp>
+
+#include "optics/dispersion.h"
+#include "optics/interface.h"
+#include "reference/fresnel.h"
+#include "render/raster.h"
+
+namespace lensmap::reference {
+
+using render::CameraFrame;
+using render::Diffuse;
+using render::Emissive;
+using render::Glass;
+using render::Mirror;
+using render::Object;
+using render::SceneData;
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+// Rays continuing from a surface start this far off it (relative to the magnitude of the
+// coordinates involved), on the side they travel: ~70 float ulps, above Embree's error.
+constexpr double kRelativeOffset = 4e-6;
+constexpr int kMaxDepthLimit = 1024;
+constexpr int kStackSize = 16;
+
+float Finite(float v) {
+  return std::isfinite(v) ? v : 0.0f;
+}
+
+double MaxAbs(const glm::dvec3& v) {
+  return std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)});
+}
+
+// The glass objects a ray is inside, innermost last. Overflowing entries are ignored.
+struct MediumStack {
+  std::array<std::int32_t, kStackSize> object{};
+  int size = 0;
+
+  bool Contains(std::int32_t o) const {
+    for (int i = 0; i < size; ++i)
+      if (object[i] == o) return true;
+    return false;
+  }
+  std::int32_t Top() const { return size > 0 ? object[size - 1] : -1; }
+  void Push(std::int32_t o) {
+    if (size < kStackSize) object[size++] = o;
+  }
+  void Remove(std::int32_t o) {
+    int j = 0;
+    for (int i = 0; i < size; ++i)
+      if (object[i] != o) object[j++] = object[i];
+    size = j;
+  }
+};
+
+// A ray's nearest hit, refined in double precision.
+struct Hit {
+  bool hit = false;
+  std::int32_t object = -1;
+  double t = 0;
+  glm::dvec3 p{0};
+  glm::dvec3 ng{0};   // unit geometric normal, from the winding ((b - a) x (c - a)); may be 0
+  glm::dvec3 ns{0};   // unit smooth normal (= ng without normals); may be 0
+  double offset = 0;  // self-intersection offset at p
+};
+
+// Per-tile counters, summed at the end of each tile.
+struct Counters {
+  long long rays = 0, tir = 0, depth_exceeded = 0, shading_fallbacks = 0, split_cutoffs = 0,
+            glass_samples = 0;
+};
+
+}  // namespace
+
+struct Tracer::Impl {
+  const SceneData* scene = nullptr;
+  RTCDevice device = nullptr;
+  RTCScene rtc = nullptr;
+  std::vector<std::vector<std::uint32_t>> face_of_prim;  // per object: Embree primID -> face
+  // Per object: the index for channels R, G, B (optics::rgb_indices) and n_d; absorption.
+  std::vector<std::array<double, 4>> index;
+  std::vector<glm::dvec3> sigma;
+  std::vector<bool> absorbs;
+  bool any_dispersion = false;
+  long long triangles = 0, dropped = 0;
+  double build_seconds = 0;
+
+  ~Impl() {
+    if (rtc) rtcReleaseScene(rtc);
+    if (device) rtcReleaseDevice(device);
+  }
+
+  bool Intersect(const glm::dvec3& o, const glm::dvec3& d, double tnear, Hit& h) const;
+};
+
+namespace {
+
+std::string DeviceError(RTCDevice device) {
+  switch (rtcGetDeviceError(device)) {
+    case RTC_ERROR_NONE:
+      return "no error";
+    case RTC_ERROR_UNKNOWN:
+      return "unknown error";
+    case RTC_ERROR_INVALID_ARGUMENT:
+      return "invalid argument";
+    case RTC_ERROR_INVALID_OPERATION:
+      return "invalid operation";
+    case RTC_ERROR_OUT_OF_MEMORY:
+      return "out of memory";
+    case RTC_ERROR_UNSUPPORTED_CPU:
+      return "unsupported CPU";
+    case RTC_ERROR_CANCELLED:
+      return "cancelled";
+  }
+  return "unknown error";
+}
+
+}  // namespace
+
+bool Tracer::Impl::Intersect(const glm::dvec3& o, const glm::dvec3& d, double tnear, Hit& h) const {
+  h = Hit{};
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRayHit rh;
+  rh.ray.org_x = float(o.x);
+  rh.ray.org_y = float(o.y);
+  rh.ray.org_z = float(o.z);
+  rh.ray.dir_x = float(d.x);
+  rh.ray.dir_y = float(d.y);
+  rh.ray.dir_z = float(d.z);
+  rh.ray.tnear = float(tnear);
+  rh.ray.tfar = std::numeric_limits<float>::infinity();
+  rh.ray.time = 0;
+  rh.ray.mask = ~0u;
+  rh.ray.id = 0;
+  rh.ray.flags = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(rtc, &ctx, &rh);
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+
+  const Object& obj = scene->objects[rh.hit.geomID];
+  const auto& face = obj.mesh.faces[face_of_prim[rh.hit.geomID][rh.hit.primID]];
+  const glm::dvec3 a = obj.mesh.positions[face[0]], b = obj.mesh.positions[face[1]],
+                   c = obj.mesh.positions[face[2]];
+  // Refine in double: the ray against the triangle's plane, then barycentrics in the plane.
+  const glm::dvec3 e1 = b - a, e2 = c - a, n = glm::cross(e1, e2);
+  const double nn = glm::dot(n, n), dn = glm::dot(d, n);
+  double t = double(rh.ray.tfar), u = double(rh.hit.u), v = double(rh.hit.v);
+  if (nn > 0 && std::isfinite(nn) && std::abs(dn) > 1e-12 * std::sqrt(nn)) {
+    const double tr = glm::dot(a - o, n) / dn;
+    // Keep Embree's answer if the refinement disagrees (grazing rays).
+    if (std::isfinite(tr) && std::abs(tr - t) <= 1e-3 * (std::abs(t) + MaxAbs(a) + 1e-30)) {
+      const glm::dvec3 q = o + tr * d - a;
+      const double ur = glm::dot(glm::cross(q, e2), n) / nn;
+      const double vr = glm::dot(glm::cross(e1, q), n) / nn;
+      if (std::isfinite(ur) && std::isfinite(vr)) {
+        t = tr;
+        u = ur;
+        v = vr;
+      }
+    }
+  }
+  h.hit = true;
+  h.object = std::int32_t(rh.hit.geomID);
+  h.t = t;
+  h.p = a + u * e1 + v * e2;
+  if (!(std::isfinite(h.p.x) && std::isfinite(h.p.y) && std::isfinite(h.p.z))) h.p = o + t * d;
+  const double nl = std::sqrt(nn);
+  h.ng = nl > 0 && std::isfinite(nl) ? n / nl : glm::dvec3(0);
+  h.ns = h.ng;
+  if (obj.mesh.normals.size() == obj.mesh.positions.size()) {
+    const glm::dvec3 s = (1 - u - v) * obj.mesh.normals[face[0]] + u * obj.mesh.normals[face[1]] +
+                         v * obj.mesh.normals[face[2]];
+    const double sl = glm::length(s);
+    if (sl > 0 && std::isfinite(sl)) h.ns = s / sl;
+  }
+  h.offset = kRelativeOffset * std::max({MaxAbs(h.p), MaxAbs(a), MaxAbs(b), MaxAbs(c)});
+  return true;
+}
+
+namespace {
+
+glm::vec3 Env(const SceneData& scene, const glm::dvec3& d) {
+  return scene.environment ? scene.environment->Lookup(glm::vec3(d)) : glm::vec3(0);
+}
+
+// The rasterizer's ShadeSurface for Diffuse, Mirror and Emissive: `view` the unit ray
+// direction, `n` the unit shading normal facing the ray's origin side.
+glm::vec3 ShadeOpaque(const SceneData& scene, const render::Material& material,
+                      const glm::dvec3& view, const glm::dvec3& n) {
+  if (const auto* d = std::get_if<Diffuse>(&material)) {
+    const glm::vec3 e_over_pi =
+        scene.environment ? scene.environment->irradiance.Irradiance(glm::vec3(n)) / float(M_PI)
+                          : scene.ambient;
+    return d->color * glm::max(e_over_pi, glm::vec3(0));
+  }
+  if (const auto* m = std::get_if<Mirror>(&material)) {
+    const glm::dvec3 r = view - 2 * glm::dot(view, n) * n;  // Property 1, Eq. 3
+    return scene.environment ? m->tint * scene.environment->Lookup(glm::vec3(r)) : glm::vec3(0);
+  }
+  if (const auto* em = std::get_if<Emissive>(&material)) return em->color * em->strength;
+  return glm::vec3(0);
+}
+
+// The shading normal as the rasterizer orients it: the smooth normal (the geometric one when
+// zero, +z when both are), flipped when the triangle is seen from behind.
+glm::dvec3 FacingNormal(const Hit& h, const glm::dvec3& view) {
+  glm::dvec3 n = h.ns;
+  if (glm::dot(n, n) == 0) return {0, 0, 1};
+  if (glm::dot(h.ng, view) > 0) n = -n;
+  return n;
+}
+
+class PathTracer {
+ public:
+  PathTracer(const Tracer::Impl& impl, const RaytraceOptions& opt, int channel, Counters& c)
+      : impl_(impl), scene_(*impl.scene), opt_(opt), channel_(channel), counters_(c) {}
+
+  // Radiance arriving back along the ray (o, d), d unit, from inside the media `stack`, after
+  // `depth` interfaces. `known` is the ray's nearest hit when already computed (the camera
+  // ray, which also enables the first-entry Fresnel). `exit_dir`, when given, receives the
+  // direction of the last segment of the refracted path. `weight` is the path's weight in the
+  // pixel (for split_min_weight).
+  glm::vec3 Radiance(glm::dvec3 o, glm::dvec3 d, MediumStack stack, int depth, const Hit* known,
+                     glm::dvec3* exit_dir, float weight = 1) const {
+    glm::vec3 throughput(1), result(0);
+    bool camera_hit = known != nullptr;
+    Hit h;
+    for (;;) {
+      if (known) {
+        h = *known;
+        known = nullptr;
+      } else {
+        ++counters_.rays;
+        impl_.Intersect(o, d, 0.0, h);
+      }
+      if (stack.size > 0) throughput *= Transmittance(stack.Top(), h.hit ? h.t : kInf);
+      if (!h.hit) return Finish(result, throughput, Env(scene_, d), d, exit_dir);
+      const Object& obj = scene_.objects[h.object];
+      const Glass* glass = std::get_if<Glass>(&obj.material);
+      if (!glass)
+        return Finish(result, throughput, ShadeOpaque(scene_, obj.material, d, FacingNormal(h, d)),
+                      d, exit_dir);
+      if (depth >= opt_.max_depth) {
+        ++counters_.depth_exceeded;
+        return Finish(result, throughput, Env(scene_, d), d, exit_dir);
+      }
+      ++depth;
+
+      // Indices on both sides: leaving an object on the stack, or entering a new one.
+      MediumStack next = stack;
+      const bool leaving = stack.Contains(h.object);
+      if (leaving) {
+        next.Remove(h.object);
+      } else {
+        next.Push(h.object);
+      }
+      const double n1 = stack.size > 0 ? Index(stack.Top()) : 1.0;
+      const double n2 = next.size > 0 ? Index(next.Top()) : 1.0;
+
+      // The geometric normal along the ray, and the smooth normal oriented by the winding.
+      glm::dvec3 g = h.ng;
+      if (glm::dot(g, g) == 0) g = d;
+      const bool back = glm::dot(h.ng, d) > 0;  // seen from behind: the ray goes along ng
+      if (!back) g = -g;
+      glm::dvec3 on = back ? h.ns : -h.ns;
+      if (!(glm::dot(on, d) > 0)) on = g;
+
+      optics::Interaction<double> r = optics::refract(d * n1, on, n1, n2);
+      bool tir = r.status == optics::Status::total_internal_reflection;
+      double side = tir ? -1 : 1;  // +1: the new direction crosses to the far side
+      if (!(side * glm::dot(r.s, g) > 0) && on != g) {
+        ++counters_.shading_fallbacks;
+        on = g;
+        r = optics::refract(d * n1, on, n1, n2);
+        tir = r.status == optics::Status::total_internal_reflection;
+        side = tir ? -1 : 1;
+      }
+      const glm::dvec3 near_origin = h.p - h.offset * g;
+      if (tir) {
+        ++counters_.tir;
+        d = Normalized(r.s, d);
+        o = near_origin;
+        camera_hit = false;
+        continue;
+      }
+      // Fresnel: at the first entry of the camera ray, or everywhere when splitting.
+      if (glass->fresnel && (camera_hit || opt_.fresnel_split)) {
+        const double f = FresnelDielectric(glm::dot(on, d), n2 / n1);
+        const glm::dvec3 rd = Normalized(optics::reflect(d, on), d);
+        if (f > 0) {
+          const glm::vec3 w = throughput * float(f);
+          const float branch_weight = weight * std::max({w.r, w.g, w.b});
+          if (!opt_.fresnel_split) {
+            result += w * Env(scene_, rd);
+          } else if (branch_weight >= opt_.split_min_weight) {
+            result += w * Radiance(near_origin, rd, stack, depth, nullptr, nullptr, branch_weight);
+          } else {
+            ++counters_.split_cutoffs;
+            result += w * Env(scene_, rd);
+          }
+          throughput *= float(1 - f);
+        }
+      }
+      d = Normalized(r.s, d);
+      o = h.p + h.offset * g;
+      stack = next;
+      camera_hit = false;
+    }
+  }
+
+ private:
+  glm::vec3 Finish(const glm::vec3& result, const glm::vec3& throughput, const glm::vec3& end,
+                   const glm::dvec3& d, glm::dvec3* exit_dir) const {
+    if (exit_dir) *exit_dir = d;
+    return result + throughput * end;
+  }
+
+  static glm::dvec3 Normalized(const glm::dvec3& v, const glm::dvec3& fallback) {
+    const double l = glm::length(v);
+    return l > 0 && std::isfinite(l) ? v / l : fallback;
+  }
+
+  double Index(std::int32_t object) const { return impl_.index[object][channel_]; }
+
+  // Beer-Lambert over a length L inside `object`.
+  glm::vec3 Transmittance(std::int32_t object, double length) const {
+    if (!impl_.absorbs[object] || !(length > 0)) return glm::vec3(1);
+    const glm::dvec3& s = impl_.sigma[object];
+    glm::vec3 t;
+    for (int k = 0; k < 3; ++k) t[k] = s[k] > 0 ? float(std::exp(-s[k] * length)) : 1.0f;
+    return t;
+  }
+
+  const Tracer::Impl& impl_;
+  const SceneData& scene_;
+  const RaytraceOptions& opt_;
+  int channel_;  // 0, 1, 2: R, G, B indices; 3: n_d
+  Counters& counters_;
+};
+
+}  // namespace
+
+// ---- Tracer -------------------------------------------------------------------------------------
+
+Tracer::Tracer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Tracer::Tracer(Tracer&&) noexcept = default;
+Tracer& Tracer::operator=(Tracer&&) noexcept = default;
+Tracer::~Tracer() = default;
+
+long long Tracer::triangles() const {
+  return impl_->triangles;
+}
+long long Tracer::dropped_triangles() const {
+  return impl_->dropped;
+}
+double Tracer::build_seconds() const {
+  return impl_->build_seconds;
+}
+
+Expected<Tracer> Tracer::Create(const SceneData& scene) {
+  const auto t0 = std::chrono::steady_clock::now();
+  long long total = 0;
+  for (const Object& o : scene.objects) total += (long long)o.mesh.faces.size();
+  if (total > render::kMaxTriangles)
+    return Error{"the scene has " + std::to_string(total) + " triangles, more than " +
+                 std::to_string(render::kMaxTriangles)};
+  if (scene.objects.size() >= std::size_t(RTC_INVALID_GEOMETRY_ID))
+    return Error{"the scene has too many objects"};
+
+  auto impl = std::make_unique<Impl>();
+  impl->scene = &scene;
+  impl->device = rtcNewDevice(nullptr);
+  if (!impl->device) return Error{"reference: cannot create the Embree device"};
+  impl->rtc = rtcNewScene(impl->device);
+  if (!impl->rtc) return Error{"reference: Embree scene: " + DeviceError(impl->device)};
+  rtcSetSceneFlags(impl->rtc, RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneBuildQuality(impl->rtc, RTC_BUILD_QUALITY_MEDIUM);
+
+  const std::size_t n_obj = scene.objects.size();
+  impl->face_of_prim.resize(n_obj);
+  impl->index.resize(n_obj);
+  impl->sigma.assign(n_obj, glm::dvec3(0));
+  impl->absorbs.assign(n_obj, false);
+  for (std::size_t oi = 0; oi < n_obj; ++oi) {
+    const Object& obj = scene.objects[oi];
+    // Optical constants of glass objects.
+    if (const auto* g = std::get_if<Glass>(&obj.material)) {
+      const double nd = std::isfinite(g->ior) && g->ior > 0 ? double(g->ior) : 1.0;
+      impl->index[oi] = {nd, nd, nd, nd};
+      if (g->abbe > 0 && std::isfinite(g->abbe)) {
+        const std::array<double, 3> rgb = optics::rgb_indices(nd, g->abbe);
+        for (int k = 0; k < 3; ++k)
+          impl->index[oi][k] = std::isfinite(rgb[k]) && rgb[k] > 0 ? rgb[k] : nd;
+        impl->any_dispersion = true;
+      }
+      if (g->attenuation_distance > 0 && std::isfinite(g->attenuation_distance)) {
+        for (int k = 0; k < 3; ++k) {
+          const double c = std::clamp(double(g->attenuation_color[k]), 0.0, 1.0);
+          impl->sigma[oi][k] = c > 0 ? -std::log(c) / g->attenuation_distance : kInf;
+          if (!(c >= 0)) impl->sigma[oi][k] = 0;  // NaN colour: no absorption
+        }
+        impl->absorbs[oi] = impl->sigma[oi] != glm::dvec3(0);
+      }
+    } else {
+      impl->index[oi] = {1, 1, 1, 1};
+    }
+
+    // Triangles: valid indices and single-precision-finite vertices only.
+    const auto& m = obj.mesh;
+    std::vector<std::array<float, 3>> verts(m.positions.size());
+    std::vector<bool> finite(m.positions.size());
+    for (std::size_t i = 0; i < m.positions.size(); ++i) {
+      const glm::vec3 p(m.positions[i]);
+      finite[i] = std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
+      verts[i] = finite[i] ? std::array<float, 3>{p.x, p.y, p.z} : std::array<float, 3>{0, 0, 0};
+    }
+    auto& map = impl->face_of_prim[oi];
+    for (std::uint32_t f = 0; f < m.faces.size(); ++f) {
+      const auto& face = m.faces[f];
+      bool ok = true;
+      for (int k = 0; k < 3; ++k) ok = ok && face[k] < m.positions.size() && finite[face[k]];
+      if (ok) {
+        map.push_back(f);
+      } else {
+        ++impl->dropped;
+      }
+    }
+    if (map.empty()) continue;
+    RTCGeometry geom = rtcNewGeometry(impl->device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    if (!geom) return Error{"reference: Embree geometry: " + DeviceError(impl->device)};
+    auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
+        geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), verts.size()));
+    auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+        geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), map.size()));
+    if (!vb || !ib) {
+      rtcReleaseGeometry(geom);
+      return Error{"reference: Embree buffers: " + DeviceError(impl->device)};
+    }
+    for (std::size_t i = 0; i < verts.size(); ++i)
+      for (int k = 0; k < 3; ++k) vb[3 * i + k] = verts[i][k];
+    for (std::size_t i = 0; i < map.size(); ++i)
+      for (int k = 0; k < 3; ++k) ib[3 * i + k] = m.faces[map[i]][k];
+    rtcCommitGeometry(geom);
+    rtcAttachGeometryByID(impl->rtc, geom, unsigned(oi));
+    rtcReleaseGeometry(geom);
+    impl->triangles += (long long)map.size();
+  }
+  // One build thread: the BVH, hence tie-breaking between equally near triangles, does not
+  // depend on the caller's thread count.
+  tbb::task_arena(1).execute([&] { rtcCommitScene(impl->rtc); });
+  if (rtcGetDeviceError(impl->device) != RTC_ERROR_NONE)
+    return Error{"reference: Embree build: " + DeviceError(impl->device)};
+  impl->build_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return Tracer(std::move(impl));
+}
+
+Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
+                                       const RaytraceOptions& options, render::RenderStats* stats,
+                                       RaytraceStats* trace_stats) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  const SceneData& scene = *impl_->scene;
+  Expected<CameraFrame> cam_or = render::MakeCameraFrame(scene.camera);
+  if (!cam_or) return cam_or.error();
+  const CameraFrame& cam = *cam_or;
+  if (settings.spp < 1 || settings.spp > render::kMaxSpp)
+    return Error{"spp: must lie in 1.." + std::to_string(render::kMaxSpp)};
+  if (settings.tile < 1 || settings.tile > 4096) return Error{"tile: must lie in 1..4096"};
+  if (settings.threads < 0) return Error{"threads: must be >= 0"};
+  if (options.max_depth < 1 || options.max_depth > kMaxDepthLimit)
+    return Error{"max_depth: must lie in 1.." + std::to_string(kMaxDepthLimit)};
+  if (!(options.split_min_weight >= 0)) return Error{"split_min_weight: must be >= 0"};
+  const render::Region region =
+      settings.region.value_or(render::Region{0, 0, cam.width, cam.height});
+  if (region.x0 < 0 || region.y0 < 0 || region.x1 > cam.width || region.y1 > cam.height ||
+      region.width() <= 0 || region.height() <= 0)
+    return Error{"region: " + std::to_string(region.x0) + "," + std::to_string(region.y0) + "," +
+                 std::to_string(region.x1) + "," + std::to_string(region.y1) +
+                 " is empty or outside the image " + std::to_string(cam.width) + "x" +
+                 std::to_string(cam.height)};
+  if ((long long)region.width() * region.height() * settings.spp > render::kMaxSamples)
+    return Error{"width x height x spp exceeds " + std::to_string(render::kMaxSamples) +
+                 " samples"};
+
+  render::Frame frame;
+  frame.full_width = cam.width;
+  frame.full_height = cam.height;
+  frame.region = region;
+  frame.channel_names = {"R", "G", "B", "A"};
+  if (settings.aov_depth) frame.channel_names.push_back("Z");
+  if (settings.aov_normal)
+    frame.channel_names.insert(frame.channel_names.end(), {"N.X", "N.Y", "N.Z"});
+  if (settings.aov_id) frame.channel_names.push_back("id");
+  if (settings.aov_lens)  // the rasterizer's lens channels: no lens here, all zero
+    frame.channel_names.insert(frame.channel_names.end(),
+                               {"lens.d", "lens.rho1", "lens.rho2", "lens.status"});
+  const int nc = frame.channels();
+  const std::size_t pixel_count = std::size_t(region.width()) * region.height();
+  frame.pixels.assign(pixel_count * nc, 0.0f);
+  std::vector<glm::vec3> exit_direction;
+  if (trace_stats) exit_direction.assign(pixel_count, glm::vec3(0));
+
+  const bool dispersive = options.dispersion && impl_->any_dispersion;
+  tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
+  int threads_used = 0;
+  const int ts = settings.tile;
+  const int tiles_x = (region.width() + ts - 1) / ts, tiles_y = (region.height() + ts - 1) / ts;
+  const int tile_count = tiles_x * tiles_y;
+  std::atomic<long long> rays{0}, tir{0}, depth_exceeded{0}, fallbacks{0}, cutoffs{0},
+      glass_samples{0};
+
+  arena.execute([&] {
+    threads_used = tbb::this_task_arena::max_concurrency();
+    std::atomic<int> done{0};
+    const int spp = settings.spp;
+    const float inv_spp = 1.0f / float(spp);
+    tbb::parallel_for(0, tile_count, [&](int tile) {
+      Counters counters;
+      const PathTracer paths[4] = {{*impl_, options, 0, counters},
+                                   {*impl_, options, 1, counters},
+                                   {*impl_, options, 2, counters},
+                                   {*impl_, options, 3, counters}};
+      const int tx = tile % tiles_x, ty = tile / tiles_x;
+      const int px0 = region.x0 + tx * ts, py0 = region.y0 + ty * ts;
+      const int px1 = std::min(px0 + ts, region.x1), py1 = std::min(py0 + ts, region.y1);
+      for (int py = py0; py < py1; ++py)
+        for (int px = px0; px < px1; ++px) {
+          glm::vec3 color(0), normal(0);
+          glm::dvec3 exit_sum(0);
+          float coverage = 0, depth = 0;
+          int id = 0;
+          for (int s = 0; s < spp; ++s) {
+            // The rasterizer's sample position, snapped to its fixed-point grid.
+            const glm::dvec2 u = render::SamplePosition(px, py, s, spp);
+            const double sx = double(render::ToFixed(px + u.x)) / double(render::kSubpixel);
+            const double sy = double(render::ToFixed(py + u.y)) / double(render::kSubpixel);
+            const glm::dvec3 dir = cam.RayDirection(sx, sy);
+            const glm::dvec3 view = glm::normalize(dir);
+            // Surfaces nearer than `near` along the view axis are clipped by the rasterizer.
+            const double tnear = cam.near / glm::dot(view, cam.forward);
+            Hit h;
+            ++counters.rays;
+            if (!impl_->Intersect(cam.position, view, tnear, h)) {
+              if (scene.environment) color += scene.environment->Lookup(glm::vec3(view));
+              continue;
+            }
+            const Object& obj = scene.objects[h.object];
+            glm::vec3 c;
+            if (std::holds_alternative<Glass>(obj.material)) {
+              ++counters.glass_samples;
+              glm::dvec3 exit(0);
+              // A glass surface seen from behind first: the camera is inside that object.
+              MediumStack start;
+              if (glm::dot(h.ng, view) > 0) start.Push(h.object);
+              if (dispersive) {
+                for (int k = 0; k < 3; ++k)
+                  c[k] = paths[k].Radiance(cam.position, view, start, 0, &h,
+                                           k == 1 ? &exit : nullptr)[k];
+              } else {
+                c = paths[3].Radiance(cam.position, view, start, 0, &h, &exit);
+              }
+              exit_sum += exit;
+            } else {
+              c = ShadeOpaque(scene, obj.material, view, FacingNormal(h, view));
+            }
+            const glm::dvec3 n = FacingNormal(h, view);
+            const float sample_depth = float(glm::dot(h.p - cam.position, cam.forward));
+            color += c;
+            normal += glm::vec3(n);
+            coverage += 1;
+            if (depth == 0 || sample_depth < depth) {
+              depth = sample_depth;
+              id = h.object + 1;
+            }
+          }
+          const std::size_t pi = std::size_t(py - region.y0) * region.width() + (px - region.x0);
+          float* out = frame.pixels.data() + pi * nc;
+          int c = 0;
+          out[c++] = Finite(color.r * inv_spp);
+          out[c++] = Finite(color.g * inv_spp);
+          out[c++] = Finite(color.b * inv_spp);
+          out[c++] = coverage * inv_spp;
+          if (settings.aov_depth) out[c++] = Finite(depth);
+          if (settings.aov_normal) {
+            const glm::vec3 nm = coverage > 0 ? normal / coverage : glm::vec3(0);
+            out[c++] = Finite(nm.x);
+            out[c++] = Finite(nm.y);
+            out[c++] = Finite(nm.z);
+          }
+          if (settings.aov_id) out[c++] = float(id);
+          if (settings.aov_lens) c += 4;  // zeros
+          if (trace_stats) {
+            const double l = glm::length(exit_sum);
+            exit_direction[pi] = l > 0 && std::isfinite(l) ? glm::vec3(exit_sum / l) : glm::vec3(0);
+          }
+        }
+      rays += counters.rays;
+      tir += counters.tir;
+      depth_exceeded += counters.depth_exceeded;
+      fallbacks += counters.shading_fallbacks;
+      cutoffs += counters.split_cutoffs;
+      glass_samples += counters.glass_samples;
+      const int d = ++done;
+      if (settings.progress) settings.progress(d, tile_count);
+    });
+  });
+
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (stats) {
+    stats->seconds = seconds;
+    stats->triangles = impl_->triangles;
+    stats->rasterized = 0;
+    stats->threads = threads_used;
+    stats->tiles = tile_count;
+    stats->glass_samples = glass_samples;
+    stats->fallbacks = {};
+  }
+  if (trace_stats) {
+    trace_stats->seconds = seconds;
+    trace_stats->build_seconds = impl_->build_seconds;
+    trace_stats->rays = rays;
+    trace_stats->tir = tir;
+    trace_stats->depth_exceeded = depth_exceeded;
+    trace_stats->shading_fallbacks = fallbacks;
+    trace_stats->split_cutoffs = cutoffs;
+    trace_stats->glass_samples = glass_samples;
+    trace_stats->exit_direction = std::move(exit_direction);
+  }
+  return frame;
+}
+
+Expected<render::Frame> RenderRaytrace(const SceneData& scene,
+                                       const render::RenderSettings& settings,
+                                       const RaytraceOptions& options, render::RenderStats* stats,
+                                       RaytraceStats* trace_stats) {
+  const auto t0 = std::chrono::steady_clock::now();
+  Expected<Tracer> tracer = Tracer::Create(scene);
+  if (!tracer) return tracer.error();
+  Expected<render::Frame> frame = tracer->Render(settings, options, stats, trace_stats);
+  if (frame && stats)
+    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return frame;
+}
+
+}  // namespace lensmap::reference

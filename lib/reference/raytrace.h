@@ -1,0 +1,131 @@
+// lensmap reference — the exact reference: refraction through the actual triangle mesh.
+//
+// The cheap refraction models (lib/optics, lib/render) are measured against this tracer. It
+// renders a Frame with the conventions of render::Render, so the two compare pixel by pixel:
+// - the same image and region layout, channels (R, G, B, A, then Z, N.X/N.Y/N.Z, id as
+//   requested), sample positions (render::SamplePosition, snapped to the rasterizer's
+//   1/kSubpixel grid), camera rays (CameraFrame::RayDirection from the camera position; surfaces
+//   nearer than camera.near along the view axis are ignored, as the rasterizer clips them), the
+//   per-pixel mean of samples, alpha = covered fraction, and every value finite;
+// - the same shading of opaque surfaces (Diffuse, Mirror, Emissive: ShadeSurface's formulas,
+//   whether the surface is seen by the camera or at the end of a glass path; a mirror reflects
+//   into the environment, it does not trace further);
+// - bit-identical output for any thread count and tile size;
+// - RenderSettings::aov_lens adds the rasterizer's lens channels, all zero (no lens is used);
+//   RenderSettings::model is ignored (everything is traced); RenderStats::glass_samples counts
+//   the samples whose camera ray hits glass first, RenderStats::fallbacks stays zero.
+// Only glass differs: it is traced exactly (vector Snell, Property 1 of lens-model.md) through
+// the mesh with Embree 3, with interpolated smooth normals. Glass shading, exactly:
+// 1. Camera ray v (unit) hits glass at p; ns = interpolated smooth normal (normalised; the
+//    geometric normal when the mesh has none or it is zero), flipped when the triangle is seen
+//    from behind (as the rasterizer does). o = -ns is the normal into the glass; if v.o <= 0
+//    the geometric normal (pointing away from the camera) replaces o. A glass triangle seen
+//    from behind first means the camera is inside that object: the ray starts inside it (its
+//    absorption applies from the camera) and this first interface leaves it (index ior -> 1,
+//    Fresnel with eta = 1/ior), where the rasterizer looks straight through (Fallback::inside).
+// 2. F = FresnelDielectric(v.o, ior) (fresnel.h) when glass.fresnel, else 0.
+//    color = F * env(reflect(v, o)) + (1 - F) * transmitted.
+// 3. transmitted: s' = refract(v, o, 1, ior) (optics::refract, the stable Property 1 form), then
+//    the ray is traced inside. At every further interface it refracts (index n1 -> n2 from a
+//    stack of the glass objects the ray is inside: entering an object not on the stack pushes
+//    it, hitting one on the stack leaves it; outside = 1), with the smooth normal oriented along
+//    the ray; on total internal reflection it reflects and stays inside. No Fresnel at these
+//    interfaces (unless fresnel_split). When the smooth normal would send the new direction
+//    through the triangle the wrong way (silhouettes of coarse meshes), the geometric normal is
+//    used at that interface. Entering another glass object works the same way.
+// 4. Beer-Lambert absorption along every segment inside glass: T = exp(-sigma L) per channel,
+//    sigma = -ln(attenuation_color) / attenuation_distance when attenuation_distance > 0
+//    (colour clamped to [0, 1]; a zero channel absorbs all), L the world length of the segment.
+//    A ray that leaves an open mesh without meeting its other side travels L = infinity.
+// 5. When the ray leaves into the open (no hit): env(direction), black without an environment.
+//    When it hits an opaque surface: that surface's shading seen along the ray. After
+//    max_depth interfaces along one path, the next one is not crossed: RaytraceStats counts a
+//    depth_exceeded and the path ends with env(current direction).
+// 6. Dispersion (options.dispersion and some glass with abbe > 0): each sample whose camera ray
+//    hits glass is traced three times, with every glass object's index from
+//    optics::rgb_indices(ior, abbe)[c] for channel c = R, G, B, taking channel c from trace c.
+// With fresnel_split the reference is physically complete: at every interface of a glass with
+// fresnel = true (the first entry included) the path splits into the reflected ray (weight F,
+// traced, not looked up) and the refracted one (1 - F), recursively, up to max_depth interfaces
+// per path; branches whose throughput (largest channel) falls below split_min_weight end with
+// env(their direction) untraced.
+// Other materials' Fresnel, interreflections between opaque surfaces and shadows are outside
+// the model, as in the rasterizer.
+#pragma once
+
+#include <glm/vec3.hpp>
+
+#include <memory>
+#include <vector>
+
+#include "core/expected.h"
+#include "render/renderer.h"
+
+namespace lensmap::reference {
+
+struct RaytraceOptions {
+  int max_depth = 16;              // glass interfaces per path, the entry included: 1..1024
+  bool fresnel_split = false;      // split into reflected and refracted paths everywhere
+  bool dispersion = true;          // three traces per glass sample when some abbe > 0
+  double split_min_weight = 1e-4;  // fresnel_split: branches below this weight are not traced
+};
+
+struct RaytraceStats {
+  double seconds = 0;               // tracing and shading, excluding the scene build
+  double build_seconds = 0;         // the Embree scene (BVH) build
+  long long rays = 0;               // rays traced (rtcIntersect1 calls), camera rays included
+  long long tir = 0;                // total internal reflections, over every traced path
+  long long depth_exceeded = 0;     // paths stopped by max_depth
+  long long shading_fallbacks = 0;  // interfaces where the geometric normal replaced the smooth
+  long long split_cutoffs = 0;      // fresnel_split branches ended by split_min_weight
+  long long glass_samples = 0;      // samples whose camera ray hit glass first
+  // Per pixel of the region (row-major, region.width() * region.height()): the unit mean of the
+  // final world directions of the refracted path (the one that refracts at every interface
+  // and reflects only on total internal reflection; with dispersion the n_d = green trace) of
+  // the pixel's glass samples, i.e. the direction of its last segment, leaving the last glass.
+  // Zero where no sample's camera ray hit glass. Filled by every render given a RaytraceStats.
+  std::vector<glm::vec3> exit_direction;
+};
+
+// A scene prepared for ray tracing: the Embree scene, built once and reused by every render.
+// The SceneData must outlive the Tracer and stay unchanged. Triangles with an out-of-range
+// vertex index or a vertex that is not finite in single precision are left out (they are
+// counted); zero-area triangles are kept but never hit. Built single-threaded, so the
+// acceleration structure, hence every ray's nearest hit, is the same for any thread count.
+class Tracer {
+ public:
+  // Errors: more than render::kMaxTriangles triangles, an Embree device or build failure.
+  static Expected<Tracer> Create(const render::SceneData& scene);
+
+  Tracer(Tracer&&) noexcept;
+  Tracer& operator=(Tracer&&) noexcept;
+  ~Tracer();
+
+  // Renders as render::Render does (see the top of this file). Errors: those of render::Render
+  // (settings, region, limits, camera) and max_depth outside 1..1024 or a negative or NaN
+  // split_min_weight. `stats` and `trace_stats` may be null. Safe to call concurrently.
+  Expected<render::Frame> Render(const render::RenderSettings& settings,
+                                 const RaytraceOptions& options = {},
+                                 render::RenderStats* stats = nullptr,
+                                 RaytraceStats* trace_stats = nullptr) const;
+
+  long long triangles() const;          // in the Embree scene
+  long long dropped_triangles() const;  // left out (bad index or non-finite vertex)
+  double build_seconds() const;
+
+  struct Impl;  // opaque: the Embree scene (raytrace.cpp)
+
+ private:
+  explicit Tracer(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+// Tracer::Create then Tracer::Render. stats->seconds covers both; trace_stats->seconds only the
+// render.
+Expected<render::Frame> RenderRaytrace(const render::SceneData& scene,
+                                       const render::RenderSettings& settings,
+                                       const RaytraceOptions& options = {},
+                                       render::RenderStats* stats = nullptr,
+                                       RaytraceStats* trace_stats = nullptr);
+
+}  // namespace lensmap::reference
