@@ -433,8 +433,29 @@ TEST(FitRobustness, BoundariesAndTinyNeighbourhoods) {
   EXPECT_EQ(f.report.fit_failed, strip.vertex_count());
 }
 
-TEST(FitRobustness, WeldsDuplicatedPositions) {
-  // SphericalLens duplicates its rim vertices: welded for the fit, flagged "welded".
+TEST(FitRobustness, WeldsSeamsButKeepsCreases) {
+  // A triangle soup (every face with its own corners, as an unwelded STL): welded back into
+  // the sphere, with the same curvature.
+  const TriangleMesh sphere = *mesh::Sphere(1.0, 4);
+  TriangleMesh soup;
+  for (const auto& f : sphere.faces) {
+    const auto base = static_cast<std::uint32_t>(soup.vertex_count());
+    for (std::uint32_t v : f) soup.positions.push_back(sphere.positions[v]);
+    soup.faces.push_back({base, base + 1, base + 2});
+  }
+  const CurvatureField welded = Fit(soup), reference = Fit(sphere);
+  ExpectAllFinite(welded);
+  EXPECT_EQ(welded.report.welded_vertices, soup.vertex_count() - sphere.vertex_count());
+  EXPECT_EQ(welded.report.boundary_vertices, 0u);
+  EXPECT_EQ(welded.report.flagged_vertices, 0u);
+  for (std::size_t f = 0; f < sphere.face_count(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_TRUE(welded.vertices[3 * f + k].flags & kFlagWelded);
+      EXPECT_NEAR(welded.vertices[3 * f + k].H, reference.vertices[sphere.faces[f][k]].H, 1e-9);
+    }
+
+  // SphericalLens duplicates its rim vertices on a sharp crease: kept apart, each cap fitted
+  // on its own, flagged "crease" (not "boundary").
   mesh::LensShape shape;
   shape.rho1 = 0.5;
   shape.rho2 = -0.5;
@@ -443,8 +464,10 @@ TEST(FitRobustness, WeldsDuplicatedPositions) {
   const TriangleMesh m = *mesh::SphericalLens(shape);
   const CurvatureField f = Fit(m);
   ExpectAllFinite(f);
-  EXPECT_GT(f.report.welded_vertices, 0u);
+  EXPECT_EQ(f.report.welded_vertices, 0u);
+  EXPECT_GT(f.report.crease_vertices, 0u);
   EXPECT_EQ(f.report.boundary_vertices, 0u);
+  EXPECT_EQ(f.report.flagged_vertices, 0u);
   EXPECT_EQ(f.report.reoriented_faces, 0u);
   EXPECT_NEAR(f.vertices[0].H, 0.5, 0.005);  // vertex of surface 1
 }

@@ -11,6 +11,7 @@
 #include <cstring>
 #include <limits>
 #include <mutex>
+#include <numbers>
 #include <numeric>
 #include <string>
 #include <utility>
@@ -235,9 +236,13 @@ struct OrientVisitor : CGAL::Polygon_mesh_processing::Default_orientation_visito
   void polygon_orientation_reversed(std::size_t f) { log->reversed[f] ^= 1; }
 };
 
-// Welds bit-identical positions (+0 == -0): `rep[i]` is the welded index of vertex i;
-// welded indices follow the first occurrences' order. Returns the welded positions.
-std::vector<glm::dvec3> Weld(const std::vector<glm::dvec3>& p, std::vector<std::uint32_t>& rep) {
+// Welds bit-identical positions (+0 == -0) unless they sit on a sharp crease: coincident
+// vertices whose own (area-weighted) normals are more than kWeldCreaseDegrees apart stay
+// apart and get `crease[i] = 1`. `rep[i]` is the welded index of vertex i; welded indices
+// follow the first occurrences' order. Returns the welded positions.
+std::vector<glm::dvec3> Weld(const mesh::TriangleMesh& m, std::vector<std::uint32_t>& rep,
+                             std::vector<std::uint8_t>& crease) {
+  const std::vector<glm::dvec3>& p = m.positions;
   const std::size_t n = p.size();
   auto key = [&](std::uint32_t i) {
     const glm::dvec3 q = p[i] + glm::dvec3(0.0);  // -0 + 0 = +0
@@ -249,12 +254,49 @@ std::vector<glm::dvec3> Weld(const std::vector<glm::dvec3>& p, std::vector<std::
     const auto ka = key(a), kb = key(b);
     return ka != kb ? ka < kb : a < b;
   });
-  // first[i]: the smallest index with the same position as i.
+  // Own normals, needed only when some positions repeat.
+  bool repeats = false;
+  for (std::size_t k = 1; k < n && !repeats; ++k) repeats = key(order[k]) == key(order[k - 1]);
+  std::vector<glm::dvec3> own;
+  if (repeats) {
+    own.assign(n, glm::dvec3(0));
+    for (const auto& f : m.faces) {
+      const glm::dvec3 c = glm::cross(p[f[1]] - p[f[0]], p[f[2]] - p[f[0]]);
+      for (std::uint32_t v : f) own[v] += c;
+    }
+    for (glm::dvec3& v : own) {
+      const double l = glm::length(v);
+      v = l > 0 && std::isfinite(l) ? v / l : glm::dvec3(0);
+    }
+  }
+  const double min_cos = std::cos(kWeldCreaseDegrees * std::numbers::pi / 180.0);
+  // first[i]: the vertex that i is welded to (itself when it is the first of its cluster).
   std::vector<std::uint32_t> first(n);
+  crease.assign(n, 0);
+  std::vector<std::uint32_t> clusters;
   for (std::size_t k = 0; k < n;) {
     std::size_t e = k + 1;
     while (e < n && key(order[e]) == key(order[k])) ++e;
-    for (std::size_t j = k; j < e; ++j) first[order[j]] = order[k];
+    if (e == k + 1) {
+      first[order[k]] = order[k];
+    } else {
+      // Members in index order; each joins the first cluster with a close normal.
+      clusters.clear();
+      for (std::size_t j = k; j < e; ++j) {
+        const std::uint32_t i = order[j];
+        first[i] = i;
+        for (std::uint32_t c : clusters) {
+          const double d = glm::dot(own[i], own[c]);
+          if (d >= min_cos || own[i] == glm::dvec3(0) || own[c] == glm::dvec3(0)) {
+            first[i] = c;
+            break;
+          }
+        }
+        if (first[i] == i) clusters.push_back(i);
+      }
+      if (clusters.size() > 1)
+        for (std::size_t j = k; j < e; ++j) crease[order[j]] = 1;
+    }
     k = e;
   }
   rep.assign(n, 0);
@@ -315,6 +357,7 @@ const std::vector<std::pair<std::uint32_t, std::string>>& AllFlags() {
       {kFlagNormalMismatch, "normal_mismatch"},
       {kFlagReoriented, "reoriented"},
       {kFlagWelded, "welded"},
+      {kFlagCrease, "crease"},
   };
   return kFlags;
 }
@@ -352,7 +395,8 @@ Expected<CurvatureField> ComputeCurvature(const mesh::TriangleMesh& input,
 
   // Weld coincident vertices; drop degenerate faces.
   std::vector<std::uint32_t> rep;
-  std::vector<glm::dvec3> points = Weld(input.positions, rep);
+  std::vector<std::uint8_t> crease;
+  std::vector<glm::dvec3> points = Weld(input, rep, crease);
   const std::size_t welded_count = points.size();
   report.welded_vertices = input.vertex_count() - welded_count;
   std::vector<Face> faces;
@@ -726,8 +770,10 @@ Expected<CurvatureField> ComputeCurvature(const mesh::TriangleMesh& input,
   for (std::uint32_t w : rep) ++group[w];
   field.vertices.resize(input.vertex_count());
   for (std::size_t i = 0; i < input.vertex_count(); ++i) {
-    field.vertices[i] = result[rep[i]];
-    if (group[rep[i]] > 1) field.vertices[i].flags |= kFlagWelded;
+    VertexCurvature& v = field.vertices[i];
+    v = result[rep[i]];
+    if (group[rep[i]] > 1) v.flags |= kFlagWelded;
+    if (crease[i]) v.flags = (v.flags | kFlagCrease) & ~kFlagBoundary;  // a border by design
   }
 
   // Counts and warnings.
@@ -735,6 +781,7 @@ Expected<CurvatureField> ComputeCurvature(const mesh::TriangleMesh& input,
     const std::uint32_t f = v.flags;
     report.nonmanifold_vertices += (f & kFlagNonManifold) != 0;
     report.boundary_vertices += (f & kFlagBoundary) != 0;
+    report.crease_vertices += (f & kFlagCrease) != 0;
     report.isolated_vertices += (f & kFlagIsolated) != 0;
     report.widened_vertices += (f & kFlagWidened) != 0;
     report.too_few_points += (f & kFlagTooFewPoints) != 0;

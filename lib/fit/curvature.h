@@ -19,8 +19,8 @@
 //
 // Robustness: the mesh is never trusted. Before fitting, on a private copy:
 // - vertices with bit-identical positions are welded (topology only; every file vertex still
-//   gets its own row), degenerate faces (mesh::IsDegenerateFace, or a repeated index after
-//   welding) are dropped;
+//   gets its own row) unless they form a sharp crease (kWeldCreaseDegrees), degenerate faces
+//   (mesh::IsDegenerateFace, or a repeated index after welding) are dropped;
 // - when an edge is misoriented or non-manifold or a vertex is singular (its faces form
 //   several fans), CGAL's Polygon_mesh_processing::orient_polygon_soup makes the orientation
 //   consistent and splits singular vertices into one copy per fan; each vertex is then fitted
@@ -87,14 +87,20 @@ enum VertexFlag : std::uint32_t {
   kFlagNormalMismatch = 1u << 7,  // fitted normal more than 60 degrees off the vertex normal
   kFlagReoriented = 1u << 8,      // some of its faces had their orientation reversed
   kFlagWelded = 1u << 9,          // shares its position with another vertex (welded)
+  kFlagCrease = 1u << 10,         // on a sharp crease: coincident vertices kept apart
 };
 inline constexpr std::uint32_t kUnusableMask = kFlagIsolated | kFlagTooFewPoints | kFlagFitFailed;
-// Flags that mean "repaired or informational": the curvature is computed and usable.
-inline constexpr std::uint32_t kInformationalMask = kFlagWelded | kFlagReoriented;
+// Flags that mean "repaired or by design": the curvature is computed and usable.
+inline constexpr std::uint32_t kInformationalMask = kFlagWelded | kFlagReoriented | kFlagCrease;
+
+// Coincident vertices are welded unless their own normals are further apart than this: then
+// they are a crease by design (SphericalLens's rim, Box's edges) and each side is fitted on
+// its own faces.
+inline constexpr double kWeldCreaseDegrees = 30.0;
 
 // Flag names, in bit order: "isolated", "nonmanifold", "boundary", "widened",
 // "too_few_points", "fit_failed", "normal_fallback", "normal_mismatch", "reoriented",
-// "welded".
+// "welded", "crease".
 std::vector<std::string> FlagNames(std::uint32_t flags);
 // All flag names with their bit, in bit order.
 const std::vector<std::pair<std::uint32_t, std::string>>& AllFlags();
@@ -120,6 +126,7 @@ struct CurvatureReport {
   std::size_t reoriented_faces = 0;      // faces whose orientation was reversed
   std::size_t nonmanifold_vertices = 0;  // kFlagNonManifold
   std::size_t boundary_vertices = 0;     // kFlagBoundary
+  std::size_t crease_vertices = 0;       // kFlagCrease
   std::size_t isolated_vertices = 0;     // kFlagIsolated
   std::size_t widened_vertices = 0;      // kFlagWidened
   std::size_t too_few_points = 0;        // kFlagTooFewPoints

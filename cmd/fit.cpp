@@ -1,0 +1,262 @@
+// lensmap fit — curvature of a mesh file and the lens of the object, as JSON.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "common.h"
+#include "fit/cache.h"
+#include "fit/curvature.h"
+#include "fit/lens_fit.h"
+#include "fit/per_vertex.h"
+#include "mesh/mesh_io.h"
+
+namespace lensmap::cli {
+namespace {
+
+using nlohmann::ordered_json;
+
+// Meshes with at least this many vertices get a progress bar (on a terminal).
+constexpr std::size_t kProgressMinVertices = 50'000;
+
+struct FitOptions {
+  std::string mesh;
+  int rings = 3;
+  int degree = 2;
+  std::string axis = "auto";
+  std::vector<double> through;
+  double ior = 1.5;
+  std::string per_vertex;
+  std::string output;
+  bool json = false;
+  int threads = 0;
+  bool no_cache = false;
+  std::string cache_dir;
+  bool quiet = false;
+};
+
+// "auto" or "X,Y,Z" (finite, non-zero).
+bool ParseAxis(const std::string& s, std::optional<glm::dvec3>& axis) {
+  if (s == "auto") {
+    axis.reset();
+    return true;
+  }
+  std::istringstream in(s);
+  glm::dvec3 v;
+  char c1 = 0, c2 = 0;
+  if (!(in >> v.x >> c1 >> v.y >> c2 >> v.z) || c1 != ',' || c2 != ',') return false;
+  in >> std::ws;
+  if (!in.eof()) return false;
+  if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) return false;
+  if (v.x == 0 && v.y == 0 && v.z == 0) return false;
+  axis = v;
+  return true;
+}
+
+ordered_json Vec(const glm::dvec3& v) {
+  return ordered_json::array({v.x, v.y, v.z});
+}
+
+// A progress bar on stderr: vertices fitted, elapsed, remaining.
+class Progress {
+ public:
+  explicit Progress(bool enabled) : enabled_(enabled), start_(std::chrono::steady_clock::now()) {}
+  void Update(std::size_t done, std::size_t total) {
+    if (!enabled_) return;
+    const double t =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    if (done < total && t - last_ < 0.1) return;
+    last_ = t;
+    const int width = 30;
+    const int filled = total ? static_cast<int>(done * width / total) : width;
+    const double remaining = done ? t * static_cast<double>(total - done) / done : 0;
+    std::fprintf(stderr, "\r[%-*s] %zu/%zu vertices  %.1fs elapsed  %.1fs left ", width,
+                 std::string(filled, '#').c_str(), done, total, t, remaining);
+    if (done == total) std::fprintf(stderr, "\n");
+    std::fflush(stderr);
+  }
+
+ private:
+  bool enabled_;
+  std::chrono::steady_clock::time_point start_;
+  double last_ = -1;
+};
+
+}  // namespace
+
+Runner setup_fit(CLI::App& sub) {
+  auto opt = std::make_shared<FitOptions>();
+  sub.add_option("MESH", opt->mesh, "Mesh file (OBJ, OFF, PLY, STL)")->required();
+  sub.add_option("--rings", opt->rings, "Neighbourhood for the curvature fit, in edge rings")
+      ->check(CLI::Range(fit::kMinRings, fit::kMaxRings))
+      ->capture_default_str();
+  sub.add_option("--degree", opt->degree, "Degree of the fitted polynomial (jet)")
+      ->check(CLI::Range(fit::kMinDegree, fit::kMaxDegree))
+      ->capture_default_str();
+  sub.add_option("--axis", opt->axis,
+                 "Light direction X,Y,Z, or 'auto' (the object's thinnest principal axis)")
+      ->capture_default_str();
+  sub.add_option("--through", opt->through,
+                 "A point X,Y,Z on the optical axis (default: the surface's centroid)")
+      ->delimiter(',')
+      ->expected(3);
+  sub.add_option("--ior", opt->ior, "Index of refraction NU of the object")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  sub.add_option("--per-vertex", opt->per_vertex,
+                 "Write the per-vertex curvature: CSV, or PLY when the name ends in .ply");
+  sub.add_option("-o,--output", opt->output, "Write the JSON summary (with the lens) here");
+  sub.add_flag("--json", opt->json, "Print the JSON summary on stdout");
+  sub.add_option("--threads", opt->threads, "Worker threads (0 = all cores)")
+      ->check(CLI::Range(0, 1024));
+  sub.add_flag("--no-cache", opt->no_cache, "Neither read nor write the curvature cache");
+  sub.add_option("--cache-dir", opt->cache_dir,
+                 "Curvature cache folder (default $XDG_CACHE_HOME/lensmap or ~/.cache/lensmap)");
+  sub.add_flag("--quiet", opt->quiet, "No progress bar, no warnings on stderr");
+  sub.footer(
+      "Curvature: per vertex, k1 >= k2 and H = (k1 + k2)/2 by jet fitting (CGAL), H > 0 where\n"
+      "convex. Lens: the optical axis through the object, its entry and exit points (vertex1,\n"
+      "vertex2), rho1 and rho2 there (signed: > 0 when convex toward the incoming light), the\n"
+      "thickness d and the index nu; the `lens` object is what `lensmap trace --lens-file`\n"
+      "reads. Several entries and exits along the axis make a lens system (lens.elements).");
+
+  return [opt]() -> int {
+    const auto start = std::chrono::steady_clock::now();
+    std::optional<glm::dvec3> axis;
+    if (!ParseAxis(opt->axis, axis))
+      return fail("fit", "--axis " + opt->axis +
+                             ": expected 'auto' or three finite numbers X,Y,Z, not all zero");
+    std::vector<std::string> warnings;
+
+    // Read the mesh.
+    mesh::MeshReport mesh_report;
+    mesh::ReadLimits limits;
+    limits.compute_normals = false;
+    auto mesh_or = mesh::ReadMesh(opt->mesh, limits, &mesh_report);
+    if (!mesh_or) return fail("fit", mesh_or.error().message);
+    const mesh::TriangleMesh& m = *mesh_or;
+    for (const std::string& w : mesh_report.warnings) warnings.push_back(opt->mesh + ": " + w);
+
+    // Curvature, from the cache when it holds this file with these settings.
+    fit::CurvatureSettings settings;
+    settings.rings = opt->rings;
+    settings.degree = opt->degree;
+    settings.threads = opt->threads;
+    Progress progress(!opt->quiet && stderr_is_terminal() &&
+                      m.vertex_count() >= kProgressMinVertices);
+    settings.progress = [&progress](std::size_t done, std::size_t total) {
+      progress.Update(done, total);
+    };
+    const std::filesystem::path cache_dir = opt->no_cache ? std::filesystem::path()
+                                            : !opt->cache_dir.empty()
+                                                ? std::filesystem::path(opt->cache_dir)
+                                                : fit::DefaultCacheDir();
+    std::optional<fit::CacheKey> key;
+    std::optional<fit::CurvatureField> field;
+    bool cached = false;
+    if (!cache_dir.empty()) {
+      auto k = fit::MakeCacheKey(opt->mesh, settings);
+      if (k) {
+        key = *k;
+        field = fit::LoadCachedCurvature(cache_dir, *key, m.vertex_count());
+        cached = field.has_value();
+      }
+    }
+    if (!field) {
+      auto computed = fit::ComputeCurvature(m, settings, opt->mesh);
+      if (!computed) return fail("fit", computed.error().message);
+      field = std::move(*computed);
+      if (key) {
+        const Status st = fit::StoreCachedCurvature(cache_dir, *key, *field);
+        if (!st) warnings.push_back("curvature cache not written: " + st.error().message);
+      }
+    }
+    for (const std::string& w : field->report.warnings) warnings.push_back(w);
+
+    // Per-vertex file (written even if the lens cannot be fitted).
+    if (!opt->per_vertex.empty()) {
+      const Status st = fit::WritePerVertex(opt->per_vertex, m, *field);
+      if (!st) return fail("fit", st.error().message);
+    }
+
+    // The lens.
+    fit::LensFitSettings ls;
+    ls.axis = axis;
+    if (opt->through.size() == 3)
+      ls.through = glm::dvec3(opt->through[0], opt->through[1], opt->through[2]);
+    ls.nu = opt->ior;
+    auto lens_or = fit::FitLens(m, *field, ls, opt->mesh);
+    if (!lens_or) return fail("fit", lens_or.error().message);
+    const fit::FittedLens& lens = *lens_or;
+    for (const std::string& w : lens.warnings) warnings.push_back(w);
+
+    // Summary.
+    const fit::CurvatureStats hs = fit::MeanCurvatureStats(*field);
+    ordered_json flags = ordered_json::object();
+    for (const auto& [bit, name] : fit::AllFlags()) {
+      std::size_t n = 0;
+      for (const fit::VertexCurvature& v : field->vertices) n += (v.flags & bit) != 0;
+      flags[name] = n;
+    }
+    const fit::LensElement& front = lens.front();
+    ordered_json elements = ordered_json::array();
+    for (const fit::LensElement& e : lens.elements)
+      elements.push_back({{"vertex1", Vec(e.vertex1)},
+                          {"vertex2", Vec(e.vertex2)},
+                          {"rho1", e.rho1},
+                          {"rho2", e.rho2},
+                          {"d", e.d},
+                          {"gap", e.gap}});
+    ordered_json j;
+    j["mesh"] = opt->mesh;
+    j["vertices"] = m.vertex_count();
+    j["faces"] = m.face_count();
+    j["flagged_vertices"] = field->report.flagged_vertices;
+    j["curvature"] = {{"mean_H", {{"min", hs.min}, {"median", hs.median}, {"max", hs.max}}},
+                      {"rings", field->rings},
+                      {"degree", field->degree},
+                      {"cached", cached},
+                      {"flags", flags}};
+    j["lens"] = {{"axis", Vec(lens.axis)},
+                 {"vertex", Vec(front.vertex1)},
+                 {"vertex1", Vec(front.vertex1)},
+                 {"vertex2", Vec(front.vertex2)},
+                 {"rho1", front.rho1},
+                 {"rho2", front.rho2},
+                 {"d", front.d},
+                 {"nu", lens.nu},
+                 {"automatic_axis", lens.automatic_axis},
+                 {"elements", elements}};
+    j["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    j["warnings"] = warnings;
+
+    if (!opt->quiet)
+      for (const std::string& w : warnings) warn("fit", w);
+    const std::string text = j.dump(2) + "\n";
+    if (!opt->output.empty()) {
+      const Status st = fit::WriteFileAtomic(opt->output, text);
+      if (!st) return fail("fit", st.error().message);
+    }
+    if (opt->json) {
+      std::cout << j.dump() << std::endl;
+    } else if (opt->output.empty()) {
+      std::printf("%s: %zu vertices, %zu faces, %zu flagged; H median %.6g [%.6g, %.6g]\n",
+                  opt->mesh.c_str(), m.vertex_count(), m.face_count(),
+                  field->report.flagged_vertices, hs.median, hs.min, hs.max);
+      std::printf("lens: rho1 %.6g, rho2 %.6g, d %.6g, nu %g, axis (%g, %g, %g)%s\n", front.rho1,
+                  front.rho2, front.d, lens.nu, lens.axis.x, lens.axis.y, lens.axis.z,
+                  lens.elements.size() > 1 ? " (first of a system; see --json)" : "");
+    }
+    return kExitOk;
+  };
+}
+
+}  // namespace lensmap::cli
