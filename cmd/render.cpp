@@ -12,6 +12,7 @@
 
 #include "common.h"
 #include "io/image.h"
+#include "reference/raytrace.h"
 #include "render/renderer.h"
 #include "scene/scene.h"
 
@@ -102,7 +103,7 @@ Runner setup_render(CLI::App& sub) {
       ->check(CLI::IsMember({"half", "float"}));
   sub.add_option("--model", opt->model,
                  "Refraction model of glass objects (overrides the scene's)")
-      ->check(CLI::IsMember({"none", "plate", "thin", "paraxial", "exact", "mirror"}));
+      ->check(CLI::IsMember({"none", "plate", "thin", "paraxial", "exact", "mirror", "raytrace"}));
   sub.add_flag("--quiet", opt->quiet, "No progress bar");
   sub.add_flag("--progress", opt->progress, "Show the progress bar even when stderr is a pipe");
   sub.add_flag("--json", opt->json, "Print a JSON summary on stdout");
@@ -149,7 +150,10 @@ Runner setup_render(CLI::App& sub) {
     rs.progress = [&progress](int done, int total) { progress.Update(done, total); };
 
     render::RenderStats stats;
-    auto frame_or = render::Render(sc.data, rs, &stats);
+    // `raytrace`: the exact reference through the actual mesh (Embree), same conventions.
+    auto frame_or = rs.model == render::RenderModel::raytrace
+                        ? reference::RenderRaytrace(sc.data, rs, {}, &stats)
+                        : render::Render(sc.data, rs, &stats);
     if (!frame_or) return fail("render", opt->scene + ": " + frame_or.error().message);
     const render::Frame& frame = *frame_or;
 

@@ -296,3 +296,27 @@ TEST(CliRender, GlassErrorsAreLocated) {
 
 }  // namespace
 }  // namespace lensmap
+
+namespace lensmap {
+namespace {
+
+TEST(SceneFile, FittedLensRecoversTheProceduralLens) {
+  test::TempDir dir;
+  test::write_file(dir / "lens.json", R"({"camera": {"position": [0, 0, -5], "width": 16, "height": 16},
+    "objects": [{"name": "lens",
+      "mesh": {"lens": {"rho1": 0.5, "rho2": -0.4, "thickness": 0.6, "diameter": 1.6, "segments": 128, "rings": 32}},
+      "transform": {"translate": [0, 0, 0.3], "scale": 2},
+      "material": {"glass": {"lens": "fit", "model": "exact"}}}]})");
+  auto s = scene::LoadScene(dir / "lens.json");
+  ASSERT_TRUE(s) << s.error().message;
+  const auto& g = std::get<render::Glass>(s->data.objects[0].material);
+  // Scaled by 2: rho halves, d doubles. Light from the camera at z = -5 toward +z.
+  EXPECT_NEAR(g.object_lens.rho1, 0.25, 0.25 * 0.03);
+  EXPECT_NEAR(g.object_lens.rho2, -0.2, 0.2 * 0.03);
+  EXPECT_NEAR(g.object_lens.d, 1.2, 1.2 * 0.01);
+  EXPECT_GT(g.object_lens.axis.z, 0.999);
+  EXPECT_NEAR(g.object_lens.vertex.z, 0.3, 0.01);
+}
+
+}  // namespace
+}  // namespace lensmap

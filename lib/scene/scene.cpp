@@ -17,6 +17,7 @@
 #include "envmap/layout.h"
 #include "envmap/transform.h"
 #include "fit/curvature.h"
+#include "fit/lens_fit.h"
 #include "io/image.h"
 #include "mesh/mesh_io.h"
 #include "mesh/normals.h"
@@ -533,17 +534,31 @@ void TransformMesh(mesh::TriangleMesh& m, const glm::dmat4& t) {
 Status PrepareGlass(render::Glass& g, render::Object& obj, const ObjectSpec& spec,
                     const Scene& scene, render::RenderModel render_model) {
   const render::RenderModel model = g.model.value_or(render_model);
-  if (g.lens == render::LensSource::local && model != render::RenderModel::none &&
-      model != render::RenderModel::raytrace) {
-    auto field = fit::ComputeCurvature(obj.mesh, {}, "object \"" + obj.name + "\"");
+  const bool needs_lens = model != render::RenderModel::none &&
+                          model != render::RenderModel::raytrace;
+  const std::string what = "object \"" + obj.name + "\"";
+  if (g.lens == render::LensSource::local && needs_lens) {
+    auto field = fit::ComputeCurvature(obj.mesh, {}, what);
     if (!field) return field.error();
     obj.curvature.resize(field->vertices.size());
     for (std::size_t i = 0; i < field->vertices.size(); ++i)
       obj.curvature[i] = float(field->vertices[i].H);
   }
-  if (g.lens == render::LensSource::fit)
-    return Error{"lens \"fit\": per-object lenses from the mesh are not available in this "
-                 "build; use \"local\" or give {rho1, rho2, d, axis, vertex}"};
+  if (g.lens == render::LensSource::fit && needs_lens) {
+    // One lens for the object (as `lensmap fit`): the axis is the object's thinnest
+    // principal axis through its centroid, oriented along the light, from the camera.
+    auto field = fit::ComputeCurvature(obj.mesh, {}, what);
+    if (!field) return field.error();
+    const fit::PrincipalFrame pf = fit::SurfacePrincipalFrame(obj.mesh);
+    fit::LensFitSettings fs;
+    fs.axis = pf.axes[0];
+    if (glm::dot(*fs.axis, pf.centroid - scene.data.camera.position) < 0) fs.axis = -*fs.axis;
+    fs.nu = g.ior;
+    auto lens = fit::FitLens(obj.mesh, *field, fs, what);
+    if (!lens) return lens.error();
+    const fit::LensElement& e = lens->front();
+    g.object_lens = {e.rho1, e.rho2, e.d, lens->axis, e.vertex1};
+  }
   if (g.lens == render::LensSource::user) {
     // The lens is given in the object's space: carry it into world space.
     const glm::dmat3 l(spec.transform);
