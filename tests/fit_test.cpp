@@ -8,15 +8,24 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <numbers>
 #include <random>
+#include <sstream>
 #include <string>
 #include <vector>
 
+#include "fit/cache.h"
 #include "fit/curvature.h"
 #include "fit/lens_fit.h"
+#include "fit/per_vertex.h"
 #include "mesh/measure.h"
+#include "mesh/mesh_io.h"
 #include "mesh/primitives.h"
+#include "test_util.h"
 
 namespace lensmap::fit {
 namespace {
@@ -612,6 +621,156 @@ TEST(FitLens, ErrorsAndMisses) {
   CurvatureField wrong = field;
   wrong.vertices.pop_back();
   EXPECT_FALSE(FitLens(torus, wrong, ls).ok());
+}
+
+// --- The cache ---------------------------------------------------------------------------------
+
+void ExpectSameField(const CurvatureField& a, const CurvatureField& b) {
+  ASSERT_EQ(a.vertices.size(), b.vertices.size());
+  EXPECT_EQ(a.rings, b.rings);
+  EXPECT_EQ(a.degree, b.degree);
+  for (std::size_t i = 0; i < a.vertices.size(); ++i) {
+    const VertexCurvature &x = a.vertices[i], &y = b.vertices[i];
+    ASSERT_EQ(x.normal, y.normal);
+    ASSERT_EQ(x.d1, y.d1);
+    ASSERT_EQ(x.d2, y.d2);
+    ASSERT_EQ(x.k1, y.k1);
+    ASSERT_EQ(x.k2, y.k2);
+    ASSERT_EQ(x.H, y.H);
+    ASSERT_EQ(x.flags, y.flags);
+  }
+  EXPECT_EQ(a.report.flagged_vertices, b.report.flagged_vertices);
+  EXPECT_EQ(a.report.isolated_vertices, b.report.isolated_vertices);
+  EXPECT_EQ(a.report.crease_vertices, b.report.crease_vertices);
+  EXPECT_EQ(a.report.warnings, b.report.warnings);
+}
+
+TEST(FitCache, RoundTripsAndIgnoresCorruptOrForeignEntries) {
+  test::TempDir dir;
+  TriangleMesh m = *mesh::Sphere(1.0, 3);
+  m.positions.push_back({3, 3, 3});  // an isolated vertex: a warning and a flag to keep
+  m.normals.clear();
+  ASSERT_TRUE(mesh::WriteMesh(dir / "s.obj", m).ok());
+  const CurvatureField field = Fit(m);
+  const auto key = MakeCacheKey(dir / "s.obj", {});
+  ASSERT_TRUE(key.ok());
+  const auto cache = dir / "cache";
+  EXPECT_FALSE(LoadCachedCurvature(cache, *key, m.vertex_count()));  // empty
+  ASSERT_TRUE(StoreCachedCurvature(cache, *key, field).ok());
+  auto loaded = LoadCachedCurvature(cache, *key, m.vertex_count());
+  ASSERT_TRUE(loaded);
+  ExpectSameField(field, *loaded);
+  // Another vertex count, other settings, other content: misses.
+  EXPECT_FALSE(LoadCachedCurvature(cache, *key, m.vertex_count() + 1));
+  CacheKey other = *key;
+  other.rings = 2;
+  EXPECT_FALSE(LoadCachedCurvature(cache, other, m.vertex_count()));
+  other = *key;
+  other.content_hash ^= 1;
+  EXPECT_FALSE(LoadCachedCurvature(cache, other, m.vertex_count()));
+  // Corrupt entries are misses: a flipped byte anywhere, truncation at several lengths.
+  const auto path = CacheEntryPath(cache, *key);
+  const std::string good = test::read_file(path);
+  for (std::size_t at : {std::size_t{0}, std::size_t{9}, good.size() / 2, good.size() - 1}) {
+    std::string bad = good;
+    bad[at] = static_cast<char>(bad[at] ^ 0x5a);
+    test::write_file(path, bad);
+    EXPECT_FALSE(LoadCachedCurvature(cache, *key, m.vertex_count())) << at;
+  }
+  for (std::size_t len : {std::size_t{0}, std::size_t{7}, std::size_t{40}, good.size() - 9}) {
+    test::write_file(path, good.substr(0, len));
+    EXPECT_FALSE(LoadCachedCurvature(cache, *key, m.vertex_count())) << len;
+  }
+  // Rewritten over the corrupt one; no temporary file left behind.
+  ASSERT_TRUE(StoreCachedCurvature(cache, *key, field).ok());
+  EXPECT_TRUE(LoadCachedCurvature(cache, *key, m.vertex_count()));
+  std::size_t files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(cache)) {
+    (void)e;
+    ++files;
+  }
+  EXPECT_EQ(files, 1u);
+}
+
+TEST(FitCache, KeysFollowContentAndTheFolderFollowsXdg) {
+  EXPECT_NE(HashBytes("abc"), HashBytes("abd"));
+  EXPECT_NE(HashBytes(std::string(100, 'x')), HashBytes(std::string(101, 'x')));
+  EXPECT_EQ(HashBytes("same bytes"), HashBytes("same bytes"));
+  const char* old_xdg = std::getenv("XDG_CACHE_HOME");
+  const std::string saved = old_xdg ? old_xdg : "";
+  setenv("XDG_CACHE_HOME", "/tmp/xdg-test", 1);
+  EXPECT_EQ(DefaultCacheDir(), std::filesystem::path("/tmp/xdg-test/lensmap"));
+  setenv("XDG_CACHE_HOME", "relative/ignored", 1);
+  const char* home = std::getenv("HOME");
+  if (home && *home) EXPECT_EQ(DefaultCacheDir(), std::filesystem::path(home) / ".cache/lensmap");
+  if (old_xdg)
+    setenv("XDG_CACHE_HOME", saved.c_str(), 1);
+  else
+    unsetenv("XDG_CACHE_HOME");
+  EXPECT_FALSE(MakeCacheKey("/nonexistent/mesh.obj", {}).ok());
+}
+
+// --- Per-vertex files ---------------------------------------------------------------------------
+
+TEST(FitPerVertex, CsvRoundTripsEveryValue) {
+  test::TempDir dir;
+  const TriangleMesh m = *mesh::Ellipsoid({1, 2, 3}, 2);
+  const CurvatureField f = Fit(m);
+  const auto path = dir / "pv.csv";
+  ASSERT_TRUE(WritePerVertex(path, m, f).ok());
+  std::istringstream in(test::read_file(path));
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "x,y,z,nx,ny,nz,k1,k2,H,flag,d1x,d1y,d1z,d2x,d2y,d2z");
+  std::size_t row = 0;
+  while (std::getline(in, line)) {
+    ASSERT_LT(row, m.vertex_count());
+    std::vector<double> v;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) v.push_back(std::strtod(cell.c_str(), nullptr));
+    ASSERT_EQ(v.size(), 16u);
+    const VertexCurvature& c = f.vertices[row];
+    EXPECT_EQ(v[0], m.positions[row].x);
+    EXPECT_EQ(v[5], c.normal.z);
+    EXPECT_EQ(v[6], c.k1);
+    EXPECT_EQ(v[8], c.H);
+    EXPECT_EQ(v[9], c.flags);
+    EXPECT_EQ(v[15], c.d2.z);
+    ++row;
+  }
+  EXPECT_EQ(row, m.vertex_count());
+  // Mismatched sizes are an error; nothing is written.
+  CurvatureField wrong = f;
+  wrong.vertices.pop_back();
+  EXPECT_FALSE(WritePerVertex(dir / "no.csv", m, wrong).ok());
+  EXPECT_FALSE(std::filesystem::exists(dir / "no.csv"));
+}
+
+TEST(FitPerVertex, PlyHasTheVertexPropertiesAndReadsBack) {
+  test::TempDir dir;
+  const TriangleMesh m = *mesh::Sphere(2.0, 2);
+  const CurvatureField f = Fit(m);
+  const auto path = dir / "pv.PLY";
+  ASSERT_TRUE(WritePerVertex(path, m, f).ok());
+  const std::string bytes = test::read_file(path);
+  const std::size_t end = bytes.find("end_header\n");
+  ASSERT_NE(end, std::string::npos);
+  const std::string header = bytes.substr(0, end);
+  EXPECT_NE(header.find("format binary_little_endian 1.0"), std::string::npos);
+  EXPECT_NE(header.find("element vertex " + std::to_string(m.vertex_count())), std::string::npos);
+  for (const char* p : {"double x", "double nx", "double k1", "double k2", "double H", "uint flag",
+                        "double d1x", "double d2z"})
+    EXPECT_NE(header.find(std::string("property ") + p), std::string::npos) << p;
+  // H of vertex 0: after x y z nx ny nz k1 k2.
+  double h0;
+  std::memcpy(&h0, bytes.data() + end + 11 + 8 * 8, 8);
+  EXPECT_EQ(h0, f.vertices[0].H);
+  // The mesh reader takes it back (extra properties skipped).
+  auto back = mesh::ReadMesh(path);
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_EQ(back->positions, m.positions);
+  EXPECT_EQ(back->faces, m.faces);
 }
 
 }  // namespace

@@ -1,0 +1,281 @@
+// CLI tests of `lensmap fit`, on real mesh files written into a temporary folder.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "mesh/mesh_io.h"
+#include "mesh/primitives.h"
+#include "test_util.h"
+
+namespace lensmap {
+namespace {
+
+using nlohmann::json;
+using test::run_lensmap;
+using test::TempDir;
+
+std::string Q(const std::filesystem::path& p) {
+  return "'" + p.string() + "'";
+}
+
+// A biconvex lens in the lens frame, fine enough for the fit to recover it within 0.5%.
+std::filesystem::path WriteLens(const TempDir& dir, const std::string& name, double rho1 = 0.5,
+                                double rho2 = -0.4, double d = 1.0) {
+  mesh::LensShape shape;
+  shape.rho1 = rho1;
+  shape.rho2 = rho2;
+  shape.thickness = d;
+  shape.diameter = 2.0;
+  shape.segments = 96;
+  shape.rings = 24;
+  const auto path = dir / name;
+  EXPECT_TRUE(mesh::WriteMesh(path, *mesh::SphericalLens(shape)).ok());
+  return path;
+}
+
+TEST(CliFit, JsonSummaryHasEveryField) {
+  TempDir dir;
+  const auto lens = WriteLens(dir, "lens.ply");
+  const auto r = run_lensmap("fit " + Q(lens) + " --json --no-cache --ior 1.7");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["mesh"], lens.string());
+  EXPECT_EQ(j["vertices"].get<int>(), 96 * 24 * 2 + 2 + 2 * 96);  // caps and duplicated rim
+  EXPECT_GT(j["faces"].get<int>(), 0);
+  EXPECT_EQ(j["flagged_vertices"].get<int>(), 0);
+  const json& h = j["curvature"]["mean_H"];
+  EXPECT_LE(h["min"].get<double>(), h["median"].get<double>());
+  EXPECT_LE(h["median"].get<double>(), h["max"].get<double>());
+  EXPECT_EQ(j["curvature"]["cached"], false);
+  const json& l = j["lens"];
+  for (const char* key : {"axis", "vertex", "vertex1", "vertex2"}) {
+    ASSERT_TRUE(l[key].is_array()) << key;
+    ASSERT_EQ(l[key].size(), 3u) << key;
+  }
+  EXPECT_EQ(l["vertex"], l["vertex1"]);
+  EXPECT_NEAR(l["axis"][2].get<double>(), 1.0, 1e-9);
+  EXPECT_NEAR(l["vertex2"][2].get<double>(), 1.0, 1e-9);
+  EXPECT_NEAR(l["rho1"].get<double>(), 0.5, 0.0025);
+  EXPECT_NEAR(l["rho2"].get<double>(), -0.4, 0.002);
+  EXPECT_NEAR(l["d"].get<double>(), 1.0, 1e-9);
+  EXPECT_EQ(l["nu"].get<double>(), 1.7);
+  EXPECT_EQ(l["elements"].size(), 1u);
+  EXPECT_TRUE(j["seconds"].is_number());
+  EXPECT_TRUE(j["warnings"].is_array());
+}
+
+TEST(CliFit, OutputFileIsALensFileForTrace) {
+  TempDir dir;
+  const auto lens = WriteLens(dir, "lens.obj");
+  const auto out = dir / "lens.json";
+  auto r = run_lensmap("fit " + Q(lens) + " --no-cache --axis 0,0,2 -o " + Q(out));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(r.out.empty()) << r.out;  // -o without --json: nothing on stdout
+  const json j = json::parse(test::read_file(out));
+  const json& l = j["lens"];
+  const std::string rays = R"({"origin":[0.1,0.2,-1],"direction":[0.02,-0.01,1]})"
+                           "\n"
+                           R"({"origin":[-0.3,0.1,-2],"direction":[0,0,1]})"
+                           "\n";
+  const auto via_file = run_lensmap("trace --model exact --lens-file " + Q(out), rays);
+  ASSERT_EQ(via_file.exit_code, 0) << via_file.err;
+  std::ostringstream args;
+  args.precision(17);
+  args << "trace --model exact --lens " << l["rho1"].get<double>() << "," << l["rho2"].get<double>()
+       << "," << l["d"].get<double>() << "," << l["nu"].get<double>() << " --axis "
+       << l["axis"][0].get<double>() << "," << l["axis"][1].get<double>() << ","
+       << l["axis"][2].get<double>() << " --vertex " << l["vertex"][0].get<double>() << ","
+       << l["vertex"][1].get<double>() << "," << l["vertex"][2].get<double>();
+  const auto via_args = run_lensmap(args.str(), rays);
+  ASSERT_EQ(via_args.exit_code, 0) << via_args.err;
+  EXPECT_EQ(via_file.out, via_args.out);
+  std::istringstream lines(via_file.out);
+  std::string line;
+  int n = 0;
+  while (std::getline(lines, line)) {
+    EXPECT_EQ(json::parse(line)["status"], "ok");
+    ++n;
+  }
+  EXPECT_EQ(n, 2);
+}
+
+TEST(CliFit, PerVertexCsvAndPly) {
+  TempDir dir;
+  const auto sphere = dir / "ball.off";
+  ASSERT_TRUE(mesh::WriteMesh(sphere, *mesh::Sphere(2.0, 3)).ok());
+  const auto csv = dir / "pv.csv", ply = dir / "pv.ply";
+  auto r = run_lensmap("fit " + Q(sphere) + " --no-cache --axis 1,0,0 --per-vertex " + Q(csv));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("642 vertices"), std::string::npos) << r.out;  // the text summary
+  std::istringstream in(test::read_file(csv));
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line.rfind("x,y,z,nx,ny,nz,k1,k2,H,flag", 0), 0u) << line;
+  int rows = 0;
+  while (std::getline(in, line)) {
+    std::vector<double> v;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
+    ASSERT_GE(v.size(), 10u);
+    EXPECT_NEAR(v[8], 0.5, 0.5 * 0.065);  // H = 1/r within the coarse mesh's bias
+    ++rows;
+  }
+  EXPECT_EQ(rows, 642);
+  r = run_lensmap("fit " + Q(sphere) + " --no-cache --axis 1,0,0 --per-vertex " + Q(ply));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string bytes = test::read_file(ply);
+  EXPECT_EQ(bytes.rfind("ply\nformat binary_little_endian 1.0\n", 0), 0u);
+  EXPECT_NE(bytes.find("property double H\n"), std::string::npos);
+  EXPECT_NE(bytes.find("property uint flag\n"), std::string::npos);
+  auto back = mesh::ReadMesh(ply);
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_EQ(back->vertex_count(), 642u);
+}
+
+TEST(CliFit, AxisOptions) {
+  TempDir dir;
+  const auto lens = WriteLens(dir, "lens.stl");
+  // Light from the other side: surface 2 first, both signs flip.
+  auto r = run_lensmap("fit " + Q(lens) + " --json --no-cache --axis 0,0,-1");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  json j = json::parse(r.out);
+  EXPECT_NEAR(j["lens"]["rho1"].get<double>(), 0.4, 0.002);
+  EXPECT_NEAR(j["lens"]["rho2"].get<double>(), -0.5, 0.0025);
+  EXPECT_NEAR(j["lens"]["vertex1"][2].get<double>(), 1.0, 1e-6);  // STL: float coordinates
+  EXPECT_EQ(j["lens"]["automatic_axis"], false);
+  for (const char* bad : {"1,2", "0,0,0", "x,y,z", "1,2,3,4", "nan,0,1"}) {
+    r = run_lensmap("fit " + Q(lens) + " --no-cache --axis " + bad);
+    EXPECT_EQ(r.exit_code, 1) << bad;
+    EXPECT_NE(r.err.find("lensmap ERROR: fit : --axis"), std::string::npos) << r.err;
+  }
+  // An axis that misses the object (through the hole of a torus).
+  const auto torus = dir / "torus.obj";
+  ASSERT_TRUE(mesh::WriteMesh(torus, *mesh::Torus(2.0, 0.5, 48, 16)).ok());
+  r = run_lensmap("fit " + Q(torus) + " --no-cache --axis 0,0,1");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("misses"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(torus.string()), std::string::npos) << r.err;
+  // Across the ring: two lenses, a warning says so.
+  r = run_lensmap("fit " + Q(torus) + " --no-cache --json --axis 1,0,0");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  j = json::parse(r.out);
+  EXPECT_EQ(j["lens"]["elements"].size(), 2u);
+  EXPECT_NE(j["warnings"].dump().find("system of 2 lenses"), std::string::npos);
+}
+
+TEST(CliFit, BadInputFailsWithTheFileNamed) {
+  TempDir dir;
+  // Missing file.
+  auto r = run_lensmap("fit " + Q(dir / "nope.obj"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("lensmap ERROR: fit : "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("nope.obj"), std::string::npos) << r.err;
+  // Points only, no faces.
+  const auto points = dir / "points.obj";
+  test::write_file(points, "v 0 0 0\nv 1 0 0\nv 0 1 0\n");
+  r = run_lensmap("fit " + Q(points) + " --no-cache");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("points.obj"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("face"), std::string::npos) << r.err;
+  // Unreadable (garbage) and unknown extension.
+  const auto junk = dir / "junk.ply";
+  test::write_file(junk, "not a ply at all\n");
+  r = run_lensmap("fit " + Q(junk) + " --no-cache");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("junk.ply"), std::string::npos) << r.err;
+  const auto txt = dir / "mesh.txt";
+  test::write_file(txt, "hello\n");
+  r = run_lensmap("fit " + Q(txt) + " --no-cache");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("mesh.txt"), std::string::npos) << r.err;
+  // Settings out of range are usage errors.
+  const auto ball = dir / "ball.obj";
+  ASSERT_TRUE(mesh::WriteMesh(ball, *mesh::Sphere(1.0, 2)).ok());
+  EXPECT_EQ(run_lensmap("fit " + Q(ball) + " --rings 0").exit_code, 2);
+  EXPECT_EQ(run_lensmap("fit " + Q(ball) + " --degree 1").exit_code, 2);
+  EXPECT_EQ(run_lensmap("fit " + Q(ball) + " --ior -1").exit_code, 2);
+  EXPECT_EQ(run_lensmap("fit").exit_code, 2);
+  // Output into a folder that does not exist.
+  r = run_lensmap("fit " + Q(ball) + " --no-cache --axis 1,0,0 -o " + Q(dir / "no/such/x.json"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("x.json"), std::string::npos) << r.err;
+}
+
+TEST(CliFit, FlaggedVerticesAreCountedNotFatal) {
+  TempDir dir;
+  // A sphere with one isolated vertex and a quarter of its faces reversed.
+  mesh::TriangleMesh m = *mesh::Sphere(1.0, 3);
+  m.positions.push_back({4, 4, 4});
+  m.normals.clear();
+  for (std::size_t k = 0; k < m.face_count(); k += 4) std::swap(m.faces[k][1], m.faces[k][2]);
+  const auto path = dir / "messy.obj";
+  ASSERT_TRUE(mesh::WriteMesh(path, m).ok());
+  const auto r = run_lensmap("fit " + Q(path) + " --no-cache --json --axis 0,1,0");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["flagged_vertices"].get<int>(), 1);
+  EXPECT_EQ(j["curvature"]["flags"]["isolated"].get<int>(), 1);
+  EXPECT_GT(j["curvature"]["flags"]["reoriented"].get<int>(), 0);
+  EXPECT_GT(j["lens"]["rho1"].get<double>(), 0.9);
+  EXPECT_LT(j["lens"]["rho2"].get<double>(), -0.9);
+  EXPECT_NE(r.err.find("lensmap WARNING: fit : "), std::string::npos);
+}
+
+TEST(CliFit, CurvatureIsCachedPerFileAndSettings) {
+  TempDir dir;
+  const auto lens = WriteLens(dir, "lens.ply");
+  const auto cache = dir / "cache";
+  auto fit = [&](const std::string& extra) {
+    const auto r = run_lensmap("fit " + Q(lens) + " --json --cache-dir " + Q(cache) + extra);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return json::parse(r.out);
+  };
+  const json first = fit("");
+  const json second = fit("");
+  EXPECT_EQ(first["curvature"]["cached"], false);
+  EXPECT_EQ(second["curvature"]["cached"], true);
+  EXPECT_EQ(first["lens"], second["lens"]);
+  EXPECT_EQ(fit(" --rings 2")["curvature"]["cached"], false);  // other settings
+  EXPECT_EQ(fit(" --rings 2")["curvature"]["cached"], true);
+  // A corrupt entry is ignored and rewritten.
+  std::vector<std::filesystem::path> entries;
+  for (const auto& e : std::filesystem::directory_iterator(cache)) entries.push_back(e.path());
+  ASSERT_EQ(entries.size(), 2u);
+  for (const auto& e : entries) test::write_file(e, "garbage");
+  const json third = fit("");
+  EXPECT_EQ(third["curvature"]["cached"], false);
+  EXPECT_EQ(third["lens"], first["lens"]);
+  EXPECT_EQ(fit("")["curvature"]["cached"], true);
+  // Changed content: a miss.
+  WriteLens(dir, "lens.ply", 0.45, -0.4, 1.0);
+  const json changed = fit("");
+  EXPECT_EQ(changed["curvature"]["cached"], false);
+  EXPECT_NEAR(changed["lens"]["rho1"].get<double>(), 0.45, 0.003);
+  // --no-cache neither reads nor writes.
+  EXPECT_EQ(fit(" --no-cache")["curvature"]["cached"], false);
+
+  // The default folder follows XDG_CACHE_HOME.
+  const auto xdg = dir / "xdg";
+  const char* old = std::getenv("XDG_CACHE_HOME");
+  const std::string saved = old ? old : "";
+  setenv("XDG_CACHE_HOME", xdg.c_str(), 1);
+  const auto r = run_lensmap("fit " + Q(lens) + " --json");
+  if (old)
+    setenv("XDG_CACHE_HOME", saved.c_str(), 1);
+  else
+    unsetenv("XDG_CACHE_HOME");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(std::filesystem::exists(xdg / "lensmap"));
+  EXPECT_FALSE(std::filesystem::is_empty(xdg / "lensmap"));
+}
+
+}  // namespace
+}  // namespace lensmap
