@@ -59,16 +59,46 @@ const Bundle<T>& bundle() {
 
 // ---- Lens-frame core ------------------------------------------------------------------------
 
-template <class T>
-void BM_Core(benchmark::State& state, Model model) {
+// One model's function, called directly: the model is chosen per object, not per ray.
+template <class T, class F>
+void BM_CoreFn(benchmark::State& state, F&& fn) {
   const Bundle<T>& b = bundle<T>();
   for (auto _ : state) {
     for (int i = 0; i < kRays; ++i) {
-      PlaneRay<T> r = trace_model(b.lens, model, b.A[i], b.S[i], b.zeta[i]);
+      PlaneRay<T> r = fn(b, i);
       benchmark::DoNotOptimize(r);
     }
   }
   state.SetItemsProcessed(state.iterations() * kRays);
+}
+
+template <class T>
+void BM_Core(benchmark::State& state, Model model) {
+  switch (model) {
+    case Model::none:
+      return BM_CoreFn<T>(state, [](const Bundle<T>& b, int i) {
+        return trace_none(b.lens, b.A[i], b.S[i], b.zeta[i]);
+      });
+    case Model::plate:
+      return BM_CoreFn<T>(state, [](const Bundle<T>& b, int i) {
+        return trace_plate(b.lens, b.A[i], b.S[i], b.zeta[i]);
+      });
+    case Model::thin:
+      return BM_CoreFn<T>(state,
+                          [](const Bundle<T>& b, int i) { return trace_thin(b.lens, b.A[i], b.S[i]); });
+    case Model::paraxial:
+      return BM_CoreFn<T>(state, [](const Bundle<T>& b, int i) {
+        return trace_paraxial(b.lens, b.A[i], b.S[i]);
+      });
+    case Model::exact:
+      return BM_CoreFn<T>(state, [](const Bundle<T>& b, int i) {
+        return trace_exact(b.lens, b.A[i], b.S[i], b.zeta[i]);
+      });
+    case Model::mirror:
+      return BM_CoreFn<T>(state, [](const Bundle<T>& b, int i) {
+        return trace_mirror(b.lens, b.A[i], b.S[i]);
+      });
+  }
 }
 
 template <class T>

@@ -124,9 +124,14 @@ SurfaceHit<T> trace_surface(T rho, const Vec2<T>& A, const Vec2<T>& S, T zeta, T
     if (!(qp2 >= T(0))) {
       h.status = Status::total_internal_reflection;
       gamma = T(-2) * q;
-    } else {
+    } else if (T(4) * (k < T(0) ? -k : k) < q2) {
+      // q' ~ q (nearly equal indices): the stable form, no cancellation.
       const T sum = sqrt(qp2) + q;
       gamma = sum > T(0) ? k / sum : T(0);
+    } else {
+      // |q' - q| is at least a fraction of q: the direct difference loses at most a few
+      // bits ((q' + q)^2 / |k| < 25 ulps for |k| >= q^2 / 4) and saves a division.
+      gamma = sqrt(qp2) - q;
     }
   }
   // Step 5: inner normal o = (-rho P, 1 - rho z); Eq. 9 S' = S - rho Gamma P.
@@ -350,6 +355,15 @@ PlaneRay<T> trace_none(const Lens<T>& lens, const Vec2<T>& A, const Vec2<T>& S, 
   return {Status::ok, A + (lens.d / zeta) * S, S, zeta};
 }
 
+// Procedure 11 in the lens frame: the Eq. 14 reflection off the equivalent mirror
+// (Theorem 10), mirrored in the plane z = 0 (M_xy): the axial component changes sign back.
+template <class T>
+PlaneRay<T> trace_mirror(const Lens<T>& lens, const Vec2<T>& A, const Vec2<T>& S) {
+  PlaneRay<T> r = reflect_paraxial(mirror_curvature(lens), lens.nu_out, A, S);
+  r.zeta = -r.zeta;
+  return r;
+}
+
 // The model dispatcher, in the lens frame (zeta > 0). For `mirror` the lens-frame result is
 // M_xy applied to the Eq. 14 reflection off the equivalent mirror; the world-space form with
 // M_n is in frame.h.
@@ -364,11 +378,7 @@ PlaneRay<T> trace_model(const Lens<T>& lens, Model model, const Vec2<T>& A, cons
     case Model::exact:
       if (lens.rho1 == T(0) && lens.rho2 == T(0)) return trace_plate(lens, A, S, zeta);
       return trace_exact(lens, A, S, zeta);
-    case Model::mirror: {
-      PlaneRay<T> r = reflect_paraxial(mirror_curvature(lens), lens.nu_out, A, S);
-      r.zeta = -r.zeta;  // Theorem 10: M_xy
-      return r;
-    }
+    case Model::mirror: return trace_mirror(lens, A, S);
   }
   return {Status::outside_domain, A, S, zeta};
 }
