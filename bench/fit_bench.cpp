@@ -1,6 +1,8 @@
 // Benchmarks of lib/fit: per-vertex curvature (jet fitting) at the default settings (3 rings,
 // degree 2) on regular tori of about 10k, 100k and 1M vertices, with 1 and 2 threads
 // (tbb::global_control). Run: build/bench/fit_bench [--benchmark_filter=...]
+// "Time" is wall time, "CPU" the process's CPU time over all threads: on an idle machine
+// the wall time with 2 threads is about CPU / 2.
 #include <benchmark/benchmark.h>
 
 #include <map>
@@ -43,6 +45,7 @@ BENCHMARK(BM_Curvature)
     ->ArgsProduct({{50, 158, 500}, {1, 2}})
     ->ArgNames({"torus_rings", "threads"})
     ->Unit(benchmark::kMillisecond)
+    ->MeasureProcessCPUTime()  // CPU of all threads: wall time lies on a loaded machine
     ->UseRealTime()
     ->MinTime(0.5);
 

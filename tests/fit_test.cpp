@@ -442,6 +442,23 @@ TEST(FitRobustness, BoundariesAndTinyNeighbourhoods) {
   EXPECT_EQ(f.report.fit_failed, strip.vertex_count());
 }
 
+TEST(FitRobustness, HugeFansAreTruncatedNotQuadratic) {
+  // A disc of 10'000 triangles around one vertex, slightly domed: every rim vertex's 2-ring
+  // holds the whole rim.
+  TriangleMesh fan;
+  const int n = 10'000;
+  fan.positions.push_back({0, 0, 0.1});
+  for (int k = 0; k < n; ++k) {
+    const double a = 2 * std::numbers::pi * k / n;
+    fan.positions.push_back({std::cos(a), std::sin(a), 0});
+  }
+  for (std::uint32_t k = 0; k < n; ++k) fan.faces.push_back({0, k + 1, (k + 1) % n + 1});
+  const CurvatureField f = Fit(fan);
+  ExpectAllFinite(f);
+  EXPECT_GT(f.report.truncated_vertices, 0u);
+  EXPECT_TRUE(f.vertices[0].flags & kFlagTruncated);
+}
+
 TEST(FitRobustness, WeldsSeamsButKeepsCreases) {
   // A triangle soup (every face with its own corners, as an unwelded STL): welded back into
   // the sphere, with the same curvature.
@@ -702,7 +719,9 @@ TEST(FitCache, KeysFollowContentAndTheFolderFollowsXdg) {
   EXPECT_EQ(DefaultCacheDir(), std::filesystem::path("/tmp/xdg-test/lensmap"));
   setenv("XDG_CACHE_HOME", "relative/ignored", 1);
   const char* home = std::getenv("HOME");
-  if (home && *home) EXPECT_EQ(DefaultCacheDir(), std::filesystem::path(home) / ".cache/lensmap");
+  if (home && *home) {
+    EXPECT_EQ(DefaultCacheDir(), std::filesystem::path(home) / ".cache/lensmap");
+  }
   if (old_xdg)
     setenv("XDG_CACHE_HOME", saved.c_str(), 1);
   else

@@ -81,6 +81,7 @@ constexpr std::size_t CurvatureReport::*kCounters[] = {
     &CurvatureReport::nonmanifold_vertices,
     &CurvatureReport::boundary_vertices,
     &CurvatureReport::crease_vertices,
+    &CurvatureReport::truncated_vertices,
     &CurvatureReport::isolated_vertices,
     &CurvatureReport::widened_vertices,
     &CurvatureReport::too_few_points,

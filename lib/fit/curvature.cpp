@@ -170,10 +170,13 @@ struct EdgeUse {
   int total() const { return same + opposite; }
 };
 EdgeUse UseOfEdge(const Csr& vf, const std::vector<Face>& faces, std::uint32_t a, std::uint32_t b) {
+  // Scan the shorter of the two face lists (a fan's hub has thousands).
+  const std::uint32_t scan = vf.size(b) < vf.size(a) ? b : a;
   EdgeUse use;
-  for (const std::uint32_t* it = vf.begin(a); it != vf.end(a); ++it) {
+  for (const std::uint32_t* it = vf.begin(scan); it != vf.end(scan); ++it) {
     const Face& g = faces[*it];
     const int i = CornerOf(g, a);
+    if (i < 0) continue;
     if (g[(i + 1) % 3] == b) ++use.same;
     if (g[(i + 2) % 3] == b) ++use.opposite;
   }
@@ -358,6 +361,7 @@ const std::vector<std::pair<std::uint32_t, std::string>>& AllFlags() {
       {kFlagReoriented, "reoriented"},
       {kFlagWelded, "welded"},
       {kFlagCrease, "crease"},
+      {kFlagTruncated, "truncated"},
   };
   return kFlags;
 }
@@ -497,9 +501,11 @@ Expected<CurvatureField> ComputeCurvature(const mesh::TriangleMesh& input,
         const std::uint32_t a = faces[f][k], b = faces[f][(k + 1) % 3];
         std::uint32_t other = UINT32_MAX;
         int count = 0;
-        for (const std::uint32_t* it = vf.begin(a); it != vf.end(a); ++it) {
+        // Faces on the edge: scan the shorter list, check the other end.
+        const std::uint32_t scan = vf.size(b) < vf.size(a) ? b : a, end = scan == a ? b : a;
+        for (const std::uint32_t* it = vf.begin(scan); it != vf.end(scan); ++it) {
           if (*it == f) continue;
-          if (CornerOf(faces[*it], b) >= 0) {
+          if (CornerOf(faces[*it], end) >= 0) {
             other = *it;
             ++count;
           }
@@ -704,22 +710,29 @@ Expected<CurvatureField> ComputeCurvature(const mesh::TriangleMesh& input,
       s.stamp[w] = s.current;
       s.pts.emplace_back(points[w].x, points[w].y, points[w].z);
       int ring = 0;
+      bool truncated = false;
       while (!s.frontier.empty() && (ring < settings.rings || s.pts.size() < need) &&
-             ring < settings.rings + kMaxExtraRings) {
+             ring < settings.rings + kMaxExtraRings && !truncated) {
         s.next.clear();
         for (std::uint32_t v : s.frontier) {
           for (const std::uint32_t* it = nbrs.begin(v); it != nbrs.end(v); ++it) {
             if (s.stamp[*it] == s.current) continue;
+            if (s.pts.size() >= kMaxNeighbourhood) {
+              truncated = true;  // a huge fan: keep the first points in ring order
+              break;
+            }
             s.stamp[*it] = s.current;
             s.next.push_back(*it);
             const glm::dvec3& p = points[*it];
             s.pts.emplace_back(p.x, p.y, p.z);
           }
+          if (truncated) break;
         }
         s.frontier.swap(s.next);
         ++ring;
       }
       if (ring > settings.rings) flags |= kFlagWidened;
+      if (truncated) flags |= kFlagTruncated;
       if (s.pts.size() < need) {
         out.flags = flags | kFlagTooFewPoints;
         continue;
@@ -782,6 +795,7 @@ Expected<CurvatureField> ComputeCurvature(const mesh::TriangleMesh& input,
     report.nonmanifold_vertices += (f & kFlagNonManifold) != 0;
     report.boundary_vertices += (f & kFlagBoundary) != 0;
     report.crease_vertices += (f & kFlagCrease) != 0;
+    report.truncated_vertices += (f & kFlagTruncated) != 0;
     report.isolated_vertices += (f & kFlagIsolated) != 0;
     report.widened_vertices += (f & kFlagWidened) != 0;
     report.too_few_points += (f & kFlagTooFewPoints) != 0;
@@ -816,6 +830,10 @@ Expected<CurvatureField> ComputeCurvature(const mesh::TriangleMesh& input,
     warn.push_back(Plural(report.fit_failed, "vertex", "vertices") +
                    ": ill-conditioned fit (e.g. collinear neighbours): no curvature (flag "
                    "fit_failed)");
+  if (report.truncated_vertices)
+    warn.push_back(Plural(report.truncated_vertices, "vertex has", "vertices have") +
+                   " a neighbourhood of more than " + std::to_string(kMaxNeighbourhood) +
+                   " points (very high valence): cut to the first ones (flag truncated)");
   if (report.normal_fallbacks)
     warn.push_back(Plural(report.normal_fallbacks, "vertex has", "vertices have") +
                    " no usable normal: orientation arbitrary (flag normal_fallback)");

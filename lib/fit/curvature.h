@@ -56,6 +56,10 @@ inline constexpr int kMinDegree = 2, kMaxDegree = 4;
 // How many rings beyond `rings` a too-small neighbourhood may grow to reach
 // RequiredPoints(degree) points.
 inline constexpr int kMaxExtraRings = 3;
+// A neighbourhood holds at most this many points (the vertex and the first ones found, ring
+// by ring), so that a vertex of huge valence (a fan of thousands of faces) costs a bounded
+// fit (about 37 points for 3 rings on a regular mesh).
+inline constexpr std::size_t kMaxNeighbourhood = 512;
 
 struct CurvatureSettings {
   int rings = 3;    // neighbourhood: vertices within `rings` edges, in [kMinRings, kMaxRings]
@@ -88,6 +92,7 @@ enum VertexFlag : std::uint32_t {
   kFlagReoriented = 1u << 8,      // some of its faces had their orientation reversed
   kFlagWelded = 1u << 9,          // shares its position with another vertex (welded)
   kFlagCrease = 1u << 10,         // on a sharp crease: coincident vertices kept apart
+  kFlagTruncated = 1u << 11,      // neighbourhood cut at kMaxNeighbourhood points
 };
 inline constexpr std::uint32_t kUnusableMask = kFlagIsolated | kFlagTooFewPoints | kFlagFitFailed;
 // Flags that mean "repaired or by design": the curvature is computed and usable.
@@ -100,7 +105,7 @@ inline constexpr double kWeldCreaseDegrees = 30.0;
 
 // Flag names, in bit order: "isolated", "nonmanifold", "boundary", "widened",
 // "too_few_points", "fit_failed", "normal_fallback", "normal_mismatch", "reoriented",
-// "welded", "crease".
+// "welded", "crease", "truncated".
 std::vector<std::string> FlagNames(std::uint32_t flags);
 // All flag names with their bit, in bit order.
 const std::vector<std::pair<std::uint32_t, std::string>>& AllFlags();
@@ -127,6 +132,7 @@ struct CurvatureReport {
   std::size_t nonmanifold_vertices = 0;  // kFlagNonManifold
   std::size_t boundary_vertices = 0;     // kFlagBoundary
   std::size_t crease_vertices = 0;       // kFlagCrease
+  std::size_t truncated_vertices = 0;    // kFlagTruncated
   std::size_t isolated_vertices = 0;     // kFlagIsolated
   std::size_t widened_vertices = 0;      // kFlagWidened
   std::size_t too_few_points = 0;        // kFlagTooFewPoints
