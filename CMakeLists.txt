@@ -14,6 +14,8 @@ option(LENSMAP_BUILD_TESTS "Build the tests" ON)
 option(LENSMAP_BUILD_BENCHMARKS "Build the benchmarks (never run by the tests)" ON)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# Math functions never report through errno here (results are checked), so sqrt can stay inline.
+add_compile_options(-fno-math-errno)
 if(LENSMAP_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
