@@ -103,21 +103,26 @@ Vec3<T> reflect(const Vec3<T>& s, const Vec3<T>& o) {
   return s - T(2) * dot(o, s) * o;
 }
 
-// Unpolarised Fresnel reflectance of a dielectric interface (the mean of the s and p
-// reflectances): light arriving at cos_i = |cos(theta_i)| from index n1 onto index n2,
-// eta = n2 / n1. Returns 1 on total internal reflection.
+// Unpolarised Fresnel reflectance of a smooth dielectric interface (no absorption): the mean
+// of the s- and p-polarised reflectances,
+//   r_s = (cos_i - eta cos_t) / (cos_i + eta cos_t),  r_p = (eta cos_i - cos_t) / (eta cos_i + cos_t),
+//   F = (r_s^2 + r_p^2) / 2,  sin_t^2 = (1 - cos_i^2) / eta^2 (Snell),
+// for light arriving at |cos_i| (clamped to [0, 1]) from index n1 onto n2, eta = n2 / n1.
+// Returns 1 on total internal reflection and at grazing incidence, ((1 - eta)/(1 + eta))^2 at
+// normal incidence (0.04 for eta = 1.5); eta <= 0 or NaN gives 1. Always in [0, 1].
 template <class T>
 T fresnel_dielectric(T cos_i, T eta) {
   using std::abs;
   using std::sqrt;
-  cos_i = abs(cos_i);
-  if (cos_i > T(1)) cos_i = T(1);
-  const T sin2_t = (T(1) - cos_i * cos_i) / (eta * eta);
-  if (sin2_t >= T(1)) return T(1);
-  const T cos_t = sqrt(T(1) - sin2_t);
-  const T rs = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
-  const T rp = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
-  return T(0.5) * (rs * rs + rp * rp);
+  if (!(eta > T(0)) || !(abs(cos_i) == abs(cos_i))) return T(1);
+  const T ci = abs(cos_i) < T(1) ? abs(cos_i) : T(1);
+  const T sin2_t = (T(1) - ci) * (T(1) + ci) / (eta * eta);
+  if (!(sin2_t < T(1))) return T(1);
+  const T ct = sqrt(T(1) - sin2_t);
+  const T rs = (ci - eta * ct) / (ci + eta * ct);
+  const T rp = (eta * ci - ct) / (eta * ci + ct);
+  const T f = T(0.5) * (rs * rs + rp * rp);
+  return f == f ? (f < T(0) ? T(0) : (f > T(1) ? T(1) : f)) : T(1);
 }
 
 }  // namespace lensmap::optics

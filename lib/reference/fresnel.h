@@ -1,11 +1,10 @@
 // lensmap reference — the exact Fresnel reflectance of a smooth dielectric interface.
 //
-// Header-only and standard-library-only, so the rasterizer's glass and the reference tracer
-// use one formula. Used by lib/reference/raytrace.cpp.
+// The rasterizer's glass and the reference tracer use one formula, optics::fresnel_dielectric;
+// this name is kept for lib/reference/raytrace.cpp.
 #pragma once
 
-#include <algorithm>
-#include <cmath>
+#include "optics/interface.h"
 
 namespace lensmap::reference {
 
@@ -22,17 +21,7 @@ namespace lensmap::reference {
 // any input gives a value in [0, 1], never NaN. Reciprocal: F(cos_i, eta) = F(cos_t, 1/eta).
 template <class T>
 T FresnelDielectric(T cos_i, T eta) {
-  using std::abs;
-  using std::sqrt;
-  if (!(eta > T(0)) || !(abs(cos_i) == abs(cos_i))) return T(1);
-  const T ci = std::min(abs(cos_i), T(1));
-  const T sin2_t = (T(1) - ci) * (T(1) + ci) / (eta * eta);
-  if (!(sin2_t < T(1))) return T(1);
-  const T ct = sqrt((T(1) - sin2_t));
-  const T rs = (ci - eta * ct) / (ci + eta * ct);
-  const T rp = (eta * ci - ct) / (eta * ci + ct);
-  const T f = T(0.5) * (rs * rs + rp * rp);
-  return f == f ? std::clamp(f, T(0), T(1)) : T(1);
+  return optics::fresnel_dielectric(cos_i, eta);  // one formula for the rasterizer and here
 }
 
 }  // namespace lensmap::reference
