@@ -4,11 +4,19 @@
 // its N-ring neighbourhood (the vertex first) are fitted in the least-squares sense by a
 // bivariate polynomial of degree d over the PCA plane of the neighbourhood; the fit's second
 // fundamental form gives the principal curvatures and directions at the vertex. The linear
-// system is solved by a column-pivoting Householder QR (about 2x faster than CGAL's default
-// SVD, identical results).
+// system is solved by a column-pivoting Householder QR (measured about 2x faster than CGAL's
+// default SVD, same results), and the matrix is filled without std::pow.
+//
+// Accuracy (tests/fit_test.cpp): a degree-2 jet over a sphere cap overestimates H by a bias
+// that falls as h^2 with the edge length h and grows as rings^2: 6% / 1.6% / 0.4% (max over
+// the vertices) on icospheres of subdivision 3 / 4 / 5 with 3 rings, independent of the
+// radius; degree 4 cuts it to 0.03% at subdivision 4. With vertex noise of 2% of the edge
+// length (subdivision 5), 3 rings keep the rms error of H at 6% where 1 ring reaches 117%.
+// Coarse meshes need fewer rings or a higher degree: on a lens cap of only 3 rings of
+// faces, 3 rings span the whole cap.
 //
 // Conventions (this project):
-// - The normal is outward: aligned with the angle-weighted vertex normal of the (repaired)
+// - The normal is outward: aligned with the area-weighted vertex normal of the (repaired)
 //   mesh, whose faces are CCW seen from outside. The fit's own orientation is arbitrary and
 //   is flipped to agree.
 // - Curvature is positive where the surface is convex (bends away from its outward normal):
@@ -65,8 +73,8 @@ struct CurvatureSettings {
   int rings = 3;    // neighbourhood: vertices within `rings` edges, in [kMinRings, kMaxRings]
   int degree = 2;   // jet (polynomial) degree d, in [kMinDegree, kMaxDegree]
   int threads = 0;  // worker threads, 0 = TBB's default (all cores or a tbb::global_control)
-  // Called with (vertices done, total) from worker threads, never concurrently with itself
-  // (calls may be skipped, the last one is always (total, total)). May be empty.
+  // Called with (vertices fitted, vertices to fit) from worker threads, never concurrently
+  // with itself (calls may be skipped; the last is (total, total)). May be empty.
   std::function<void(std::size_t, std::size_t)> progress;
 };
 
