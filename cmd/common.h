@@ -22,6 +22,7 @@ Runner setup_trace(CLI::App& sub);
 Runner setup_stability(CLI::App& sub);
 Runner setup_cubemap(CLI::App& sub);
 Runner setup_render(CLI::App& sub);
+Runner setup_compare(CLI::App& sub);
 Runner setup_fit(CLI::App& sub);
 
 // Prints `lensmap ERROR: <command> : <message>` on stderr and returns kExitFailure.

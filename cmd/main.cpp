@@ -18,6 +18,8 @@ constexpr Entry kSubcommands[] = {
     {"stability", "Sweep stiff and extreme cases; check every model for NaN and error bounds",
      lensmap::cli::setup_stability},
     {"cubemap", "Convert, mirror and rotate environment maps", lensmap::cli::setup_cubemap},
+    {"compare", "Measure every refraction model against the ray-traced reference",
+     lensmap::cli::setup_compare},
     {"fit", "Fit per-vertex curvature and the object's lens from a mesh", lensmap::cli::setup_fit},
 };
 

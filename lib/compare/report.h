@@ -1,0 +1,73 @@
+// lensmap compare — the report of a comparison: JSON, CSV, the SVG plot and the table.
+//
+// Pure text formatting (no image I/O); WriteTextAtomic writes a file through a temporary in
+// the same folder and a rename, so it is never seen half written.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "core/expected.h"
+
+namespace lensmap::compare {
+
+// One model's row. Field names are the JSON / CSV column names.
+struct ModelRow {
+  std::string model;
+  double seconds_median = 0, seconds_min = 0, seconds_max = 0;  // render::Render only
+  double speedup_vs_reference = 0;  // reference seconds / seconds_median
+  double cost_vs_mirror = 0;        // seconds_median / the mirror-material render's median
+  double rmse = 0, psnr_db = 0, mae = 0;  // linear RGB over the reference's glass pixels
+  double angle_mean_deg = 0, angle_p95_deg = 0, angle_max_deg = 0;
+  long long angle_pixels = 0;  // pixels where both directions exist
+  long long nan_count = 0;     // non-finite values in the model's image (must be 0)
+  long long glass_samples = 0;
+  std::vector<std::pair<std::string, long long>> fallbacks;  // every Fallback name -> count
+};
+
+struct Report {
+  std::string scene;  // the scene file as given
+  int width = 0, height = 0, spp = 0, runs = 0, threads = 0;
+  // The reference.
+  std::string reference_model = "raytrace";
+  double reference_seconds = 0;        // tracing and shading (RaytraceStats::seconds)
+  double reference_build_seconds = 0;  // the Embree BVH build, not in reference_seconds
+  double reference_mray_per_s = 0;     // rays traced / reference_seconds / 1e6
+  long long reference_rays = 0;
+  long long glass_pixels = 0;  // pixels where the reference's exit direction is non-zero
+  double peak = 0;             // the PSNR peak: largest reference linear RGB value there
+  double mirror_seconds = 0;   // median of the mirror-material renders
+  double heatmap_scale_deg = 0;  // the angle at the top of the heat maps' colour ramp
+  std::vector<ModelRow> models;
+};
+
+// report.json: {"scene", "width", "height", "spp", "runs", "threads",
+// "reference": {"model", "seconds", "build_seconds", "mray_per_s", "rays"}, "glass_pixels",
+// "psnr_peak", "mirror_seconds", "heatmap_scale_deg", "models": [rows]}; a row's fields in the
+// order of ModelRow (angle_pixels and glass_samples included), "fallbacks" an object. A PSNR of
+// +infinity (identical images) is written as null. Indented by 2, ending in a newline.
+std::string ReportJson(const Report& report);
+
+// report.csv: a header line, then one line per model; fallbacks as "name=count;..." (non-zero
+// counts only).
+std::string ReportCsv(const Report& report);
+
+// plot.svg: angle_mean_deg (log) against seconds_median (log), one labelled <circle> per
+// model, the Pareto front as one <polyline>, the reference's time as a vertical line, decade
+// (and 2, 5) tick labels on both axes, and the heat maps' colour ramp as a legend bar from 0
+// to heatmap_scale_deg. Errors below 1e-4 degrees are drawn at 1e-4.
+std::string PlotSvg(const Report& report);
+
+// The table for a person (stderr): model, median s, speedup, cost vs mirror, RMSE, PSNR,
+// mean/p95/max angle, fallbacks (non-zero ones).
+std::string FormatTable(const Report& report);
+
+// A number rounded up to 1, 2 or 5 times a power of ten (0 stays 0).
+double NiceCeil(double x);
+
+// Writes `text` to `path` through `path`.tmp-<pid> and a rename. Error names the file.
+Status WriteTextAtomic(const std::filesystem::path& path, const std::string& text);
+
+}  // namespace lensmap::compare

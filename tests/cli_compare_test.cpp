@@ -1,0 +1,182 @@
+// `lensmap compare` on the bundled scenes: the report's files, its rows, the expected order of
+// the models, --json, and bad input leaving nothing behind.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "io/image.h"
+#include "test_util.h"
+
+namespace lensmap {
+namespace {
+
+using nlohmann::json;
+using test::run_lensmap;
+namespace fs = std::filesystem;
+
+std::string Q(const fs::path& p) { return "'" + p.string() + "'"; }
+std::string SceneFile(const std::string& name) {
+  return std::string(LENSMAP_SOURCE_DIR) + "/data/scenes/" + name;
+}
+
+// Well-formed enough: every element closes in order; returns the element names seen.
+bool WellFormedXml(const std::string& s, std::vector<std::string>* names, std::string* why) {
+  std::vector<std::string> stack;
+  std::size_t i = 0;
+  while ((i = s.find('<', i)) != std::string::npos) {
+    const std::size_t end = s.find('>', i);
+    if (end == std::string::npos) return *why = "unterminated tag", false;
+    const std::string tag = s.substr(i + 1, end - i - 1);
+    i = end + 1;
+    if (tag.empty()) return *why = "empty tag", false;
+    if (tag[0] == '?' || tag[0] == '!') continue;
+    if (tag[0] == '/') {
+      if (stack.empty() || stack.back() != tag.substr(1)) return *why = "bad close " + tag, false;
+      stack.pop_back();
+      continue;
+    }
+    const std::string name = tag.substr(0, tag.find_first_of(" \t\n/"));
+    names->push_back(name);
+    if (tag.back() != '/') stack.push_back(name);
+  }
+  if (!stack.empty()) return *why = "unclosed " + stack.back(), false;
+  return true;
+}
+
+const char* kRowFields[] = {"model",          "seconds_median", "seconds_min",
+                            "seconds_max",    "speedup_vs_reference", "cost_vs_mirror",
+                            "rmse",           "psnr_db",        "mae",
+                            "angle_mean_deg", "angle_p95_deg",  "angle_max_deg",
+                            "nan_count",      "fallbacks"};
+
+TEST(CliCompare, ReportOnSmoothLenses) {
+  for (const std::string scene : {"compare_thin_lens.json", "compare_sphere.json"}) {
+    SCOPED_TRACE(scene);
+    test::TempDir dir;
+    const fs::path out = dir / "out";
+    const auto r = run_lensmap("compare " + Q(SceneFile(scene)) +
+                               " --runs 1 --size 80x60 --threads 2 --json -o " + Q(out));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    // The table on stderr, report.json on stdout, byte for byte.
+    EXPECT_NE(r.err.find("PSNR"), std::string::npos) << r.err;
+    ASSERT_TRUE(fs::exists(out / "report.json"));
+    EXPECT_EQ(r.out, test::read_file(out / "report.json"));
+    const json j = json::parse(r.out);
+    EXPECT_EQ(j["reference"]["model"], "raytrace");
+    EXPECT_GT(j["reference"]["seconds"].get<double>(), 0);
+    EXPECT_TRUE(j["reference"].contains("mray_per_s"));
+    EXPECT_GT(j["mirror_seconds"].get<double>(), 0);
+    EXPECT_EQ(j["width"], 80);
+    const json& rows = j["models"];
+    ASSERT_EQ(rows.size(), 6u);
+    const std::vector<std::string> order = {"none", "plate", "thin", "paraxial", "exact", "mirror"};
+    double none_angle = 0, exact_angle = 0, worst = 0, best = 1e9;
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+      const json& row = rows[k];
+      for (const char* f : kRowFields) EXPECT_TRUE(row.contains(f)) << f;
+      EXPECT_EQ(row["model"], order[k]);
+      EXPECT_EQ(row["nan_count"], 0);
+      EXPECT_TRUE(row["fallbacks"].is_object());
+      EXPECT_TRUE(row["fallbacks"].contains("tir"));
+      EXPECT_LE(row["seconds_min"].get<double>(), row["seconds_median"].get<double>());
+      EXPECT_LE(row["seconds_median"].get<double>(), row["seconds_max"].get<double>());
+      const double a = row["angle_mean_deg"];
+      worst = std::max(worst, a);
+      best = std::min(best, a);
+      if (row["model"] == "none") none_angle = a;
+      if (row["model"] == "exact") exact_angle = a;
+      EXPECT_LE(row["angle_mean_deg"].get<double>(), row["angle_max_deg"].get<double>());
+    }
+    EXPECT_EQ(none_angle, worst);  // no refraction: the worst direction
+    EXPECT_EQ(exact_angle, best);  // exact refraction at the two spheres: the best
+    EXPECT_LT(exact_angle, 0.1 * none_angle);
+    EXPECT_GT(none_angle, 5.0);
+
+    // The CSV has the same rows.
+    const std::string csv = test::read_file(out / "report.csv");
+    EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 7);
+    // The plot: XML, one point per model, the Pareto front, the reference's time.
+    const std::string svg = test::read_file(out / "plot.svg");
+    EXPECT_EQ(svg.rfind("<svg", 0), 0u);
+    std::vector<std::string> names;
+    std::string why;
+    EXPECT_TRUE(WellFormedXml(svg, &names, &why)) << why;
+    EXPECT_EQ(std::count(names.begin(), names.end(), "circle"), 6);
+    EXPECT_EQ(std::count(names.begin(), names.end(), "polyline"), 1);
+    EXPECT_NE(svg.find("class=\"reference\""), std::string::npos);
+    // The images: every render and per-model heat maps.
+    auto ref = io::ReadImage((out / "reference.exr").string());
+    ASSERT_TRUE(ref) << ref.error().message;
+    EXPECT_EQ(ref->width, 80);
+    for (const std::string& m : order) {
+      EXPECT_TRUE(fs::exists(out / (m + ".exr"))) << m;
+      EXPECT_TRUE(fs::exists(out / (m + "_angle.png"))) << m;
+      auto heat = io::ReadImage((out / (m + "_angle.exr")).string());
+      ASSERT_TRUE(heat) << heat.error().message;
+      EXPECT_EQ(heat->channels, 1);
+      EXPECT_EQ(heat->channel_names, std::vector<std::string>{"angle_deg"});
+    }
+    // No temporary is left behind.
+    for (const auto& e : fs::directory_iterator(out))
+      EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
+  }
+}
+
+TEST(CliCompare, ModelsSubsetAndDefaultFolder) {
+  test::TempDir dir;
+  const auto r = run_lensmap("compare " + Q(SceneFile("compare_fit_mesh.json")) +
+                             " --models exact,mirror --runs 2 --size 40x30 --quiet -o " +
+                             Q(dir / "o"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(r.err.empty()) << r.err;
+  const json j = json::parse(test::read_file(dir / "o" / "report.json"));
+  ASSERT_EQ(j["models"].size(), 2u);
+  EXPECT_EQ(j["models"][0]["model"], "exact");
+  EXPECT_EQ(j["models"][1]["model"], "mirror");
+  EXPECT_EQ(j["runs"], 2);
+  // Default folder: ./compare-<scene stem>, relative to the working directory.
+  const std::string cmd = "cd " + Q(dir.path()) + " && '" + LENSMAP_EXE + "' compare " +
+                          Q(SceneFile("compare_sphere.json")) +
+                          " --models none --runs 1 --size 32x24 --quiet";
+  EXPECT_EQ(std::system(cmd.c_str()), 0);
+  EXPECT_TRUE(fs::exists(dir / "compare-compare_sphere" / "report.json"));
+}
+
+TEST(CliCompare, BadInputLeavesNothing) {
+  test::TempDir dir;
+  const fs::path out = dir / "out";
+  const std::string scene = Q(SceneFile("compare_thin_lens.json"));
+  test::write_file(dir / "broken.json", "{\"camera\": {,}}");
+  struct Case {
+    std::string args;
+    std::string expect;
+  };
+  const Case cases[] = {
+      {Q(dir / "missing.json"), "missing.json"},
+      {Q(dir / "broken.json"), "broken.json"},
+      {scene + " --models thin,fancy", "unknown model \"fancy\""},
+      {scene + " --models raytrace", "unknown model \"raytrace\""},
+      {scene + " --runs 0", "--runs"},
+      {scene + " --size 12by3", "--size"},
+      {scene + " --reference embree", "--reference"},
+  };
+  for (const Case& c : cases) {
+    const auto r = run_lensmap("compare " + c.args + " --json -o " + Q(out));
+    EXPECT_TRUE(r.exit_code == 1 || r.exit_code == 2) << c.args << " -> " << r.exit_code;
+    EXPECT_NE(r.err.find(c.expect), std::string::npos) << c.args << ": " << r.err;
+    EXPECT_TRUE(r.out.empty()) << c.args;
+    EXPECT_FALSE(fs::exists(out)) << c.args;
+  }
+  // A file where the folder should be.
+  test::write_file(out, "x");
+  const auto r = run_lensmap("compare " + scene + " --runs 1 -o " + Q(out));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(test::read_file(out), "x");
+}
+
+}  // namespace
+}  // namespace lensmap

@@ -1,0 +1,203 @@
+// lensmap compare's library: metrics against hand-computed values, the report's text formats.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "compare/metrics.h"
+#include "compare/report.h"
+
+namespace lensmap::compare {
+namespace {
+
+TEST(CompareMetrics, ImageErrorOverMask) {
+  // Three RGBA pixels; the third is outside the mask (its huge error and value do not count).
+  const std::vector<float> ref = {1, 1, 1, 1, 2, 2, 2, 1, 10, 10, 10, 1};
+  const std::vector<float> test = {1, 2, 1, 1, 2, 2, 0, 1, 0, 0, 0, 1};
+  const std::vector<std::uint8_t> mask = {1, 1, 0};
+  const ImageError e = ComputeImageError(test, 4, ref, 4, mask);
+  EXPECT_EQ(e.pixels, 2);
+  // Differences 0, 1, 0 and 0, 0, -2: squared sum 5 over 6 values, absolute sum 3.
+  EXPECT_DOUBLE_EQ(e.rmse, std::sqrt(5.0 / 6.0));
+  EXPECT_DOUBLE_EQ(e.mae, 0.5);
+  EXPECT_DOUBLE_EQ(e.peak, 2.0);
+  EXPECT_NEAR(e.psnr_db, 20 * std::log10(2.0 / std::sqrt(5.0 / 6.0)), 1e-12);
+  // Channel counts may differ (RGB test against RGBA reference).
+  const std::vector<float> rgb = {1, 2, 1, 2, 2, 0, 0, 0, 0};
+  EXPECT_DOUBLE_EQ(ComputeImageError(rgb, 3, ref, 4, mask).rmse, e.rmse);
+  // Identical: infinite PSNR; no pixel: all zero.
+  EXPECT_TRUE(std::isinf(ComputeImageError(ref, 4, ref, 4, mask).psnr_db));
+  const std::vector<std::uint8_t> none = {0, 0, 0};
+  EXPECT_EQ(ComputeImageError(test, 4, ref, 4, none).pixels, 0);
+  EXPECT_EQ(ComputeImageError(test, 4, ref, 4, none).psnr_db, 0);
+  // A NaN in the test image counts as 0 (never poisons the statistics).
+  std::vector<float> bad = ref;
+  bad[0] = std::numeric_limits<float>::quiet_NaN();
+  const ImageError eb = ComputeImageError(bad, 4, ref, 4, mask);
+  EXPECT_DOUBLE_EQ(eb.rmse, std::sqrt(1.0 / 6.0));
+  EXPECT_EQ(CountNonFinite(bad), 1);
+  bad[5] = std::numeric_limits<float>::infinity();
+  EXPECT_EQ(CountNonFinite(bad), 2);
+}
+
+TEST(CompareMetrics, Angles) {
+  EXPECT_NEAR(AngleDeg({1, 0, 0}, {0, 1, 0}), 90, 1e-12);
+  EXPECT_NEAR(AngleDeg({1, 0, 0}, {1, 1, 0}), 45, 1e-12);
+  EXPECT_NEAR(AngleDeg({1, 0, 0}, {-2, 0, 0}), 180, 1e-12);
+  EXPECT_EQ(AngleDeg({0, 0, 1}, {0, 0, 3}), 0);
+  // A tiny angle stays accurate (acos would lose it).
+  EXPECT_NEAR(AngleDeg({1, 0, 0}, {1, 1e-9, 0}), 1e-9 * 180 / M_PI, 1e-20);
+
+  const std::vector<glm::vec3> test = {{1, 0, 0}, {1, 0, 0}, {0, 0, 0}, {0, 0, 1}};
+  const std::vector<glm::vec3> ref = {{0, 1, 0}, {1, 1, 0}, {1, 0, 0}, {0, 0, 0}};
+  std::vector<float> map;
+  std::vector<std::uint8_t> valid;
+  const Stats s = AngleErrors(test, ref, &map, &valid);
+  EXPECT_EQ(s.count, 2);
+  EXPECT_NEAR(s.mean, 67.5, 1e-9);
+  EXPECT_NEAR(s.max, 90, 1e-9);
+  EXPECT_NEAR(s.p95, 90, 1e-9);  // ceil(0.95 * 2) = 2: the larger
+  ASSERT_EQ(map.size(), 4u);
+  EXPECT_NEAR(map[0], 90, 1e-4);
+  EXPECT_NEAR(map[1], 45, 1e-4);
+  EXPECT_EQ(map[2], 0);
+  EXPECT_EQ(map[3], 0);
+  EXPECT_EQ(valid, (std::vector<std::uint8_t>{1, 1, 0, 0}));
+}
+
+TEST(CompareMetrics, NearestRankPercentileAndStats) {
+  std::vector<double> v;
+  for (int i = 20; i >= 1; --i) v.push_back(i);  // unsorted on purpose
+  EXPECT_EQ(NearestRankPercentile(v, 95), 19);   // ceil(19) = 19
+  EXPECT_EQ(NearestRankPercentile(v, 100), 20);
+  EXPECT_EQ(NearestRankPercentile(v, 50), 10);
+  std::vector<double> ten;
+  for (int i = 1; i <= 10; ++i) ten.push_back(i);
+  EXPECT_EQ(NearestRankPercentile(ten, 95), 10);  // ceil(9.5) = 10
+  std::vector<double> hundred;
+  for (int i = 1; i <= 100; ++i) hundred.push_back(i);
+  EXPECT_EQ(NearestRankPercentile(hundred, 95), 95);
+  EXPECT_EQ(NearestRankPercentile({7}, 95), 7);
+  EXPECT_EQ(NearestRankPercentile({}, 95), 0);
+  const Stats s = ComputeStats(ten);
+  EXPECT_EQ(s.count, 10);
+  EXPECT_DOUBLE_EQ(s.mean, 5.5);
+  EXPECT_EQ(s.p95, 10);
+  EXPECT_EQ(s.max, 10);
+  EXPECT_EQ(ComputeStats({}).count, 0);
+  EXPECT_EQ(Median({3, 1, 2}), 2);
+  EXPECT_EQ(Median({4, 1, 2, 3}), 2.5);
+  EXPECT_EQ(Median({}), 0);
+}
+
+TEST(CompareMetrics, ParetoFront) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<CostError> pts = {{1, 10}, {2, 5}, {3, 7}, {4, 1}, {2, 5}, {5, 1}, {nan, 0}};
+  // (3, 7) is dominated by (2, 5); (5, 1) by (4, 1); the second (2, 5) repeats the first; the
+  // NaN point is never on the front.
+  EXPECT_EQ(ParetoFront(pts), (std::vector<int>{0, 1, 3}));
+  EXPECT_EQ(ParetoFront(std::vector<CostError>{}), std::vector<int>{});
+  // Same time, smaller error wins regardless of order.
+  EXPECT_EQ(ParetoFront(std::vector<CostError>{{1, 3}, {1, 2}}), std::vector<int>{1});
+}
+
+TEST(CompareMetrics, RampAndSrgb) {
+  const glm::vec3 lo = RampSrgb(0), hi = RampSrgb(1), over = RampSrgb(7);
+  EXPECT_NEAR(lo.r, 68 / 255.0, 1e-6);
+  EXPECT_NEAR(hi.g, 231 / 255.0, 1e-6);
+  EXPECT_EQ(hi, over);
+  // Lightness rises monotonically along the ramp (a perceptual ramp).
+  double last = -1;
+  for (int k = 0; k <= 32; ++k) {
+    const glm::vec3 c = RampSrgb(k / 32.0);
+    const double y = 0.2126 * SrgbToLinear(c.r) + 0.7152 * SrgbToLinear(c.g) +
+                     0.0722 * SrgbToLinear(c.b);
+    EXPECT_GT(y, last);
+    last = y;
+  }
+  EXPECT_NEAR(SrgbToLinear(1), 1, 1e-6);
+  EXPECT_NEAR(SrgbToLinear(0.5f), 0.214, 1e-3);
+  EXPECT_EQ(NiceCeil(0.7), 1);
+  EXPECT_EQ(NiceCeil(1.3), 2);
+  EXPECT_EQ(NiceCeil(3), 5);
+  EXPECT_NEAR(NiceCeil(0.031), 0.05, 1e-15);
+  EXPECT_EQ(NiceCeil(0), 0);
+}
+
+Report SampleReport() {
+  Report r;
+  r.scene = "s<&>.json";
+  r.width = 4;
+  r.height = 3;
+  r.spp = 1;
+  r.runs = 1;
+  r.reference_seconds = 0.5;
+  r.mirror_seconds = 0.01;
+  r.heatmap_scale_deg = 2;
+  const char* names[] = {"none", "thin", "exact"};
+  const double secs[] = {0.01, 0.02, 0.04}, err[] = {10, 1, 0};
+  for (int i = 0; i < 3; ++i) {
+    ModelRow m;
+    m.model = names[i];
+    m.seconds_median = m.seconds_min = m.seconds_max = secs[i];
+    m.angle_mean_deg = err[i];
+    m.psnr_db = i == 2 ? std::numeric_limits<double>::infinity() : 20;
+    m.fallbacks = {{"tir", i}, {"miss", 0}};
+    r.models.push_back(m);
+  }
+  return r;
+}
+
+TEST(CompareReport, JsonCsvAndTable) {
+  const Report r = SampleReport();
+  const auto j = nlohmann::json::parse(ReportJson(r));
+  EXPECT_EQ(j["scene"], "s<&>.json");
+  EXPECT_EQ(j["reference"]["model"], "raytrace");
+  EXPECT_EQ(j["mirror_seconds"], 0.01);
+  ASSERT_EQ(j["models"].size(), 3u);
+  for (const char* f :
+       {"model", "seconds_median", "seconds_min", "seconds_max", "speedup_vs_reference",
+        "cost_vs_mirror", "rmse", "psnr_db", "mae", "angle_mean_deg", "angle_p95_deg",
+        "angle_max_deg", "nan_count", "fallbacks"})
+    EXPECT_TRUE(j["models"][0].contains(f)) << f;
+  EXPECT_TRUE(j["models"][2]["psnr_db"].is_null());  // +infinity
+  EXPECT_EQ(j["models"][1]["fallbacks"]["tir"], 1);
+  const std::string csv = ReportCsv(r);
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 4);
+  EXPECT_EQ(csv.rfind("model,seconds_median,", 0), 0u);
+  EXPECT_NE(csv.find("\nexact,"), std::string::npos);
+  EXPECT_NE(csv.find(",inf,"), std::string::npos);
+  EXPECT_NE(csv.find("tir=2"), std::string::npos);
+  const std::string table = FormatTable(r);
+  EXPECT_NE(table.find("thin"), std::string::npos);
+  EXPECT_NE(table.find("tir=1"), std::string::npos);
+}
+
+int Count(const std::string& s, const std::string& what) {
+  int n = 0;
+  for (auto p = s.find(what); p != std::string::npos; p = s.find(what, p + 1)) ++n;
+  return n;
+}
+
+TEST(CompareReport, PlotSvg) {
+  const std::string svg = PlotSvg(SampleReport());
+  EXPECT_EQ(svg.rfind("<svg", 0), 0u);
+  EXPECT_EQ(Count(svg, "<circle"), 3);
+  EXPECT_EQ(Count(svg, "<polyline"), 1);
+  EXPECT_NE(svg.find("class=\"reference\""), std::string::npos);
+  EXPECT_NE(svg.find("s&lt;&amp;&gt;.json"), std::string::npos);
+  EXPECT_EQ(svg.find("s<&>"), std::string::npos);
+  // Every model on the front here (faster ones are worse): three points in the polyline.
+  const auto p = svg.find("points=\"");
+  const std::string pts = svg.substr(p + 8, svg.find('"', p + 8) - p - 8);
+  EXPECT_EQ(Count(pts, ","), 3);
+  EXPECT_NE(svg.find(">0.01<"), std::string::npos);  // a time tick label
+  EXPECT_NE(svg.find(">10<"), std::string::npos);    // an error tick label
+}
+
+}  // namespace
+}  // namespace lensmap::compare
