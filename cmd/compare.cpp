@@ -111,7 +111,7 @@ io::Image FrameImage(const render::Frame& f, const std::string& scene, const std
 }
 
 struct Timed {
-  render::Frame frame;  // of the first run
+  render::Frame frame;        // of the first run
   render::RenderStats stats;  // of the first run
   std::vector<double> seconds;
   long long nan_count = 0;  // the most over the runs
@@ -258,11 +258,10 @@ Runner setup_compare(CLI::App& sub) {
       row.seconds_max = *std::max_element(t->seconds.begin(), t->seconds.end());
       row.speedup_vs_reference =
           row.seconds_median > 0 ? report.reference_seconds / row.seconds_median : 0;
-      row.cost_vs_mirror = report.mirror_seconds > 0 ? row.seconds_median / report.mirror_seconds
-                                                      : 0;
-      const compare::ImageError ie =
-          compare::ComputeImageError(t->frame.pixels, t->frame.channels(), ref.pixels,
-                                     ref.channels(), mask);
+      row.cost_vs_mirror =
+          report.mirror_seconds > 0 ? row.seconds_median / report.mirror_seconds : 0;
+      const compare::ImageError ie = compare::ComputeImageError(
+          t->frame.pixels, t->frame.channels(), ref.pixels, ref.channels(), mask);
       report.peak = ie.peak;
       row.rmse = ie.rmse;
       row.psnr_db = ie.psnr_db;
@@ -307,8 +306,9 @@ Runner setup_compare(CLI::App& sub) {
       a.channel_names = {"angle_deg"};
       a.pixels = angle_maps[k];
       a.set_meta("lensmap:model", names[k]);
-      a.set_meta("ImageDescription", "angle in degrees between the model's refracted direction "
-                                     "and the reference's exit direction");
+      a.set_meta("ImageDescription",
+                 "angle in degrees between the model's refracted direction "
+                 "and the reference's exit direction");
       images.push_back(std::move(a));
       paths.push_back((dir / (names[k] + "_angle.exr")).string());
       io::Image p = io::MakeImage(iw, ih, 3);

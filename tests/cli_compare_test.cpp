@@ -18,7 +18,9 @@ using nlohmann::json;
 using test::run_lensmap;
 namespace fs = std::filesystem;
 
-std::string Q(const fs::path& p) { return "'" + p.string() + "'"; }
+std::string Q(const fs::path& p) {
+  return "'" + p.string() + "'";
+}
 std::string SceneFile(const std::string& name) {
   return std::string(LENSMAP_SOURCE_DIR) + "/data/scenes/" + name;
 }
@@ -47,11 +49,10 @@ bool WellFormedXml(const std::string& s, std::vector<std::string>* names, std::s
   return true;
 }
 
-const char* kRowFields[] = {"model",          "seconds_median", "seconds_min",
-                            "seconds_max",    "speedup_vs_reference", "cost_vs_mirror",
-                            "rmse",           "psnr_db",        "mae",
-                            "angle_mean_deg", "angle_p95_deg",  "angle_max_deg",
-                            "nan_count",      "fallbacks"};
+const char* kRowFields[] = {
+    "model",          "seconds_median", "seconds_min", "seconds_max", "speedup_vs_reference",
+    "cost_vs_mirror", "rmse",           "psnr_db",     "mae",         "angle_mean_deg",
+    "angle_p95_deg",  "angle_max_deg",  "nan_count",   "fallbacks"};
 
 TEST(CliCompare, ReportOnSmoothLenses) {
   for (const std::string scene : {"compare_thin_lens.json", "compare_sphere.json"}) {
@@ -128,9 +129,9 @@ TEST(CliCompare, ReportOnSmoothLenses) {
 
 TEST(CliCompare, ModelsSubsetAndDefaultFolder) {
   test::TempDir dir;
-  const auto r = run_lensmap("compare " + Q(SceneFile("compare_fit_mesh.json")) +
-                             " --models exact,mirror --runs 2 --size 40x30 --quiet -o " +
-                             Q(dir / "o"));
+  const auto r =
+      run_lensmap("compare " + Q(SceneFile("compare_fit_mesh.json")) +
+                  " --models exact,mirror --runs 2 --size 40x30 --quiet -o " + Q(dir / "o"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(r.err.empty()) << r.err;
   const json j = json::parse(test::read_file(dir / "o" / "report.json"));

@@ -114,8 +114,8 @@ TEST(CompareMetrics, RampAndSrgb) {
   double last = -1;
   for (int k = 0; k <= 32; ++k) {
     const glm::vec3 c = RampSrgb(k / 32.0);
-    const double y = 0.2126 * SrgbToLinear(c.r) + 0.7152 * SrgbToLinear(c.g) +
-                     0.0722 * SrgbToLinear(c.b);
+    const double y =
+        0.2126 * SrgbToLinear(c.r) + 0.7152 * SrgbToLinear(c.g) + 0.0722 * SrgbToLinear(c.b);
     EXPECT_GT(y, last);
     last = y;
   }

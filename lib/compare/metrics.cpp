@@ -32,8 +32,8 @@ ImageError ComputeImageError(std::span<const float> test, int test_channels,
   const double count = 3.0 * double(e.pixels);
   e.rmse = std::sqrt(sq / count);
   e.mae = ab / count;
-  e.psnr_db = e.rmse > 0 ? 20.0 * std::log10(e.peak / e.rmse)
-                         : std::numeric_limits<double>::infinity();
+  e.psnr_db =
+      e.rmse > 0 ? 20.0 * std::log10(e.peak / e.rmse) : std::numeric_limits<double>::infinity();
   return e;
 }
 
@@ -114,9 +114,9 @@ double Median(std::vector<double> values) {
 }
 
 glm::vec3 RampSrgb(double t) {
-  static const glm::vec3 kStops[9] = {
-      {68, 1, 84},    {72, 40, 120},  {62, 73, 137},  {49, 104, 142}, {38, 130, 142},
-      {31, 158, 137}, {53, 183, 121}, {110, 206, 88}, {253, 231, 37}};
+  static const glm::vec3 kStops[9] = {{68, 1, 84},    {72, 40, 120},  {62, 73, 137},
+                                      {49, 104, 142}, {38, 130, 142}, {31, 158, 137},
+                                      {53, 183, 121}, {110, 206, 88}, {253, 231, 37}};
   if (!std::isfinite(t)) t = 1;
   t = std::clamp(t, 0.0, 1.0) * 8.0;
   const int i = std::min(int(t), 7);

@@ -39,11 +39,20 @@ std::string XmlEscape(const std::string& s) {
   std::string out;
   for (char c : s) {
     switch (c) {
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '&': out += "&amp;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '&':
+        out += "&amp;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -140,9 +149,9 @@ std::string ReportCsv(const Report& r) {
        "glass_samples,fallbacks\n";
   for (const ModelRow& m : r.models) {
     s << m.model;
-    for (double v : {m.seconds_median, m.seconds_min, m.seconds_max, m.speedup_vs_reference,
-                     m.cost_vs_mirror, m.rmse, m.psnr_db, m.mae, m.angle_mean_deg,
-                     m.angle_p95_deg, m.angle_max_deg})
+    for (double v :
+         {m.seconds_median, m.seconds_min, m.seconds_max, m.speedup_vs_reference, m.cost_vs_mirror,
+          m.rmse, m.psnr_db, m.mae, m.angle_mean_deg, m.angle_p95_deg, m.angle_max_deg})
       s << ',' << CsvNumber(v);
     s << ',' << m.angle_pixels << ',' << m.nan_count << ',' << m.glass_samples << ','
       << FallbackSummary(m, ";") << '\n';
@@ -163,8 +172,8 @@ std::string PlotSvg(const Report& r) {
       tlo = std::min(tlo, m.seconds_median);
       thi = std::max(thi, m.seconds_median);
     }
-    const double e = std::isfinite(m.angle_mean_deg) ? std::max(m.angle_mean_deg, kMinError)
-                                                     : kMinError;
+    const double e =
+        std::isfinite(m.angle_mean_deg) ? std::max(m.angle_mean_deg, kMinError) : kMinError;
     elo = std::min(elo, e);
     ehi = std::max(ehi, e);
   }
@@ -186,12 +195,13 @@ std::string PlotSvg(const Report& r) {
   };
   auto Y = [&](double e) {
     e = std::isfinite(e) ? std::max(e, kMinError) : kMinError;
-    return kTop + ph * (1 - (std::log10(e) - std::log10(elo)) /
-                                (std::log10(ehi) - std::log10(elo)));
+    return kTop +
+           ph * (1 - (std::log10(e) - std::log10(elo)) / (std::log10(ehi) - std::log10(elo)));
   };
   std::ostringstream s;
   s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << kW << "\" height=\"" << kH
-    << "\" viewBox=\"0 0 " << kW << ' ' << kH << "\" font-family=\"sans-serif\" font-size=\"12\">\n";
+    << "\" viewBox=\"0 0 " << kW << ' ' << kH
+    << "\" font-family=\"sans-serif\" font-size=\"12\">\n";
   s << "<title>lensmap compare: " << XmlEscape(r.scene) << "</title>\n";
   s << "<rect x=\"0\" y=\"0\" width=\"" << kW << "\" height=\"" << kH << "\" fill=\"white\"/>\n";
   s << "<text x=\"" << kLeft << "\" y=\"24\" font-size=\"14\">" << XmlEscape(r.scene) << " ("
@@ -217,8 +227,7 @@ std::string PlotSvg(const Report& r) {
     << "\">run time, seconds (median, log scale)</text>\n";
   s << "</g>\n<g text-anchor=\"end\">\n";
   for (double e : yt)
-    s << "<text x=\"" << kLeft - 6 << "\" y=\"" << Y(e) + 4 << "\">" << TickLabel(e)
-      << "</text>\n";
+    s << "<text x=\"" << kLeft - 6 << "\" y=\"" << Y(e) + 4 << "\">" << TickLabel(e) << "</text>\n";
   s << "</g>\n";
   s << "<text transform=\"translate(18 " << kTop + ph / 2
     << ") rotate(-90)\" text-anchor=\"middle\">mean angular error, degrees (log scale)</text>\n";
@@ -227,16 +236,15 @@ std::string PlotSvg(const Report& r) {
     const double x = X(r.reference_seconds);
     s << "<line class=\"reference\" x1=\"" << x << "\" y1=\"" << kTop << "\" x2=\"" << x
       << "\" y2=\"" << kTop + ph << "\" stroke=\"#c00\" stroke-dasharray=\"6 4\"/>\n";
-    s << "<text x=\"" << x - 4 << "\" y=\"" << kTop + 14
-      << "\" text-anchor=\"end\" fill=\"#c00\">" << XmlEscape(r.reference_model)
-      << " reference</text>\n";
+    s << "<text x=\"" << x - 4 << "\" y=\"" << kTop + 14 << "\" text-anchor=\"end\" fill=\"#c00\">"
+      << XmlEscape(r.reference_model) << " reference</text>\n";
   }
   // The Pareto front.
   std::vector<CostError> pts;
   for (const ModelRow& m : r.models)
-    pts.push_back({time_ok(m.seconds_median) ? m.seconds_median
-                                             : std::numeric_limits<double>::quiet_NaN(),
-                   std::max(m.angle_mean_deg, kMinError)});
+    pts.push_back(
+        {time_ok(m.seconds_median) ? m.seconds_median : std::numeric_limits<double>::quiet_NaN(),
+         std::max(m.angle_mean_deg, kMinError)});
   const std::vector<int> front = ParetoFront(pts);
   s << "<polyline class=\"pareto\" fill=\"none\" stroke=\"#1f77b4\" stroke-width=\"1.5\" "
        "points=\"";

@@ -17,8 +17,8 @@ namespace lensmap::compare {
 struct ModelRow {
   std::string model;
   double seconds_median = 0, seconds_min = 0, seconds_max = 0;  // render::Render only
-  double speedup_vs_reference = 0;  // reference seconds / seconds_median
-  double cost_vs_mirror = 0;        // seconds_median / the mirror-material render's median
+  double speedup_vs_reference = 0;        // reference seconds / seconds_median
+  double cost_vs_mirror = 0;              // seconds_median / the mirror-material render's median
   double rmse = 0, psnr_db = 0, mae = 0;  // linear RGB over the reference's glass pixels
   double angle_mean_deg = 0, angle_p95_deg = 0, angle_max_deg = 0;
   long long angle_pixels = 0;  // pixels where both directions exist
@@ -36,9 +36,9 @@ struct Report {
   double reference_build_seconds = 0;  // the Embree BVH build, not in reference_seconds
   double reference_mray_per_s = 0;     // rays traced / reference_seconds / 1e6
   long long reference_rays = 0;
-  long long glass_pixels = 0;  // pixels where the reference's exit direction is non-zero
-  double peak = 0;             // the PSNR peak: largest reference linear RGB value there
-  double mirror_seconds = 0;   // median of the mirror-material renders
+  long long glass_pixels = 0;    // pixels where the reference's exit direction is non-zero
+  double peak = 0;               // the PSNR peak: largest reference linear RGB value there
+  double mirror_seconds = 0;     // median of the mirror-material renders
   double heatmap_scale_deg = 0;  // the angle at the top of the heat maps' colour ramp
   std::vector<ModelRow> models;
 };
