@@ -2,20 +2,29 @@
 # but included only by the module that needs them (OIIO/OCIO in io/, CGAL in fit/, Embree in
 # reference/). optics/ uses GLM and the standard library only.
 file(GLOB LENSMAP_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cpp)
-add_library(lensmap_lib STATIC ${LENSMAP_LIB_SOURCES})
+file(GLOB LENSMAP_FIT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fit/*.cpp)
+list(REMOVE_ITEM LENSMAP_LIB_SOURCES ${LENSMAP_FIT_SOURCES})
+
+# CGAL (header-only) and Eigen for fit/: curvature by jet fitting, mesh repairs. Only
+# lib/fit/*.cpp include them; no header does. They are compiled apart, as an object library,
+# because CGAL's usage requirements (-frounding-math among them) must not reach the optics,
+# the renderer or the rest.
+find_package(CGAL REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+add_library(lensmap_fit OBJECT ${LENSMAP_FIT_SOURCES})
+target_include_directories(lensmap_fit PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(lensmap_fit PUBLIC LENSMAP_VERSION="${PROJECT_VERSION}"
+  LENSMAP_DATA_DIR="${PROJECT_SOURCE_DIR}/data" PRIVATE CGAL_EIGEN3_ENABLED)
+target_link_libraries(lensmap_fit PUBLIC glm::glm TBB::tbb
+  PRIVATE CGAL::CGAL Eigen3::Eigen nlohmann_json::nlohmann_json)
+
+add_library(lensmap_lib STATIC ${LENSMAP_LIB_SOURCES} $<TARGET_OBJECTS:lensmap_fit>)
 set_target_properties(lensmap_lib PROPERTIES OUTPUT_NAME lensmap)
 target_include_directories(lensmap_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(lensmap_lib PUBLIC LENSMAP_VERSION="${PROJECT_VERSION}"
   LENSMAP_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 target_link_libraries(lensmap_lib PUBLIC glm::glm TBB::tbb Threads::Threads
   PRIVATE PkgConfig::OIIO PkgConfig::OCIO nlohmann_json::nlohmann_json)
-
-# CGAL (header-only) and Eigen for fit/: curvature by jet fitting, mesh repairs. Only
-# lib/fit/*.cpp include them; no header does.
-find_package(CGAL REQUIRED)
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-target_link_libraries(lensmap_lib PRIVATE CGAL::CGAL Eigen3::Eigen)
-target_compile_definitions(lensmap_lib PRIVATE CGAL_EIGEN3_ENABLED)
 
 # Embree 3 for reference/: the exact ray-traced reference. Only lib/reference/raytrace.cpp
 # includes it; no header does.

@@ -39,9 +39,6 @@ constexpr double kRelativeOffset = 4e-6;
 constexpr int kMaxDepthLimit = 1024;
 constexpr int kStackSize = 16;
 
-float Finite(float v) {
-  return std::isfinite(v) ? v : 0.0f;
-}
 
 double MaxAbs(const glm::dvec3& v) {
   return std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)});
@@ -505,14 +502,8 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
   frame.full_width = cam.width;
   frame.full_height = cam.height;
   frame.region = region;
-  frame.channel_names = {"R", "G", "B", "A"};
-  if (settings.aov_depth) frame.channel_names.push_back("Z");
-  if (settings.aov_normal)
-    frame.channel_names.insert(frame.channel_names.end(), {"N.X", "N.Y", "N.Z"});
-  if (settings.aov_id) frame.channel_names.push_back("id");
-  if (settings.aov_lens)  // the rasterizer's lens channels: no lens here, all zero
-    frame.channel_names.insert(frame.channel_names.end(),
-                               {"lens.d", "lens.rho1", "lens.rho2", "lens.status"});
+  // The rasterizer's channels; the lens channels stay zero (no lens here).
+  frame.channel_names = render::FrameChannels(settings);
   const int nc = frame.channels();
   const std::size_t pixel_count = std::size_t(region.width()) * region.height();
   frame.pixels.assign(pixel_count * nc, 0.0f);
@@ -532,7 +523,6 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
     threads_used = tbb::this_task_arena::max_concurrency();
     std::atomic<int> done{0};
     const int spp = settings.spp;
-    const float inv_spp = 1.0f / float(spp);
     tbb::parallel_for(0, tile_count, [&](int tile) {
       Counters counters;
       const PathTracer paths[4] = {{*impl_, options, 0, counters},
@@ -593,21 +583,13 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
             }
           }
           const std::size_t pi = std::size_t(py - region.y0) * region.width() + (px - region.x0);
-          float* out = frame.pixels.data() + pi * nc;
-          int c = 0;
-          out[c++] = Finite(color.r * inv_spp);
-          out[c++] = Finite(color.g * inv_spp);
-          out[c++] = Finite(color.b * inv_spp);
-          out[c++] = coverage * inv_spp;
-          if (settings.aov_depth) out[c++] = Finite(depth);
-          if (settings.aov_normal) {
-            const glm::vec3 nm = coverage > 0 ? normal / coverage : glm::vec3(0);
-            out[c++] = Finite(nm.x);
-            out[c++] = Finite(nm.y);
-            out[c++] = Finite(nm.z);
-          }
-          if (settings.aov_id) out[c++] = float(id);
-          if (settings.aov_lens) c += 4;  // zeros
+          render::PixelSums sums;
+          sums.color = color;
+          sums.coverage = coverage;
+          sums.depth = depth;
+          sums.normal = normal;
+          sums.id = id;
+          render::StorePixel(settings, sums, frame.pixels.data() + pi * nc);
           if (trace_stats) {
             const double l = glm::length(exit_sum);
             exit_direction[pi] = l > 0 && std::isfinite(l) ? glm::vec3(exit_sum / l) : glm::vec3(0);

@@ -526,6 +526,40 @@ Expected<std::shared_ptr<Environment>> MakeMirroredEnvironment(const Environment
   return out;
 }
 
+std::vector<std::string> FrameChannels(const RenderSettings& settings) {
+  std::vector<std::string> names = {"R", "G", "B", "A"};
+  if (settings.aov_depth) names.push_back("Z");
+  if (settings.aov_normal) names.insert(names.end(), {"N.X", "N.Y", "N.Z"});
+  if (settings.aov_id) names.push_back("id");
+  if (settings.aov_lens)
+    names.insert(names.end(), {"lens.d", "lens.rho1", "lens.rho2", "lens.status"});
+  return names;
+}
+
+void StorePixel(const RenderSettings& settings, const PixelSums& p, float* out) {
+  const float inv_spp = 1.0f / float(settings.spp);
+  int c = 0;
+  out[c++] = Finite(p.color.r * inv_spp);
+  out[c++] = Finite(p.color.g * inv_spp);
+  out[c++] = Finite(p.color.b * inv_spp);
+  out[c++] = p.coverage * inv_spp;
+  if (settings.aov_depth) out[c++] = Finite(p.depth);
+  if (settings.aov_normal) {
+    const glm::vec3 nm = p.coverage > 0 ? p.normal / p.coverage : glm::vec3(0);
+    out[c++] = Finite(nm.x);
+    out[c++] = Finite(nm.y);
+    out[c++] = Finite(nm.z);
+  }
+  if (settings.aov_id) out[c++] = float(p.id);
+  if (settings.aov_lens) {
+    const glm::vec3 l = p.glass > 0 ? p.lens / p.glass : glm::vec3(0);
+    out[c++] = Finite(l.x);
+    out[c++] = Finite(l.y);
+    out[c++] = Finite(l.z);
+    out[c++] = p.glass > 0 ? p.fell_back / p.glass : 0.0f;
+  }
+}
+
 Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
                        RenderStats* stats) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -569,14 +603,7 @@ Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
   frame.full_width = cam.width;
   frame.full_height = cam.height;
   frame.region = region;
-  frame.channel_names = {"R", "G", "B", "A"};
-  if (settings.aov_depth) frame.channel_names.push_back("Z");
-  if (settings.aov_normal)
-    frame.channel_names.insert(frame.channel_names.end(), {"N.X", "N.Y", "N.Z"});
-  if (settings.aov_id) frame.channel_names.push_back("id");
-  if (settings.aov_lens)
-    frame.channel_names.insert(frame.channel_names.end(),
-                               {"lens.d", "lens.rho1", "lens.rho2", "lens.status"});
+  frame.channel_names = FrameChannels(settings);
   const int nc = frame.channels();
   frame.pixels.assign(std::size_t(region.width()) * region.height() * nc, 0.0f);
   if (settings.record_directions)
@@ -676,19 +703,17 @@ Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
       }
       // Shade and resolve.
       GlassCounters* counters = any_glass ? &tile_counters[tile] : nullptr;
-      const float inv_spp = 1.0f / float(spp);
       for (int y = 0; y < th; ++y)
         for (int x = 0; x < tw; ++x) {
-          glm::vec3 color(0), normal(0), lens(0), direction(0);
-          float coverage = 0, depth = 0, glass_n = 0, fell_back = 0;
-          int id = 0;
+          PixelSums sums;
+          glm::vec3 direction(0);
           for (int s = 0; s < spp; ++s) {
             const std::size_t k = (std::size_t(y) * tw + x) * spp + s;
             const double sx = double(sxf[k]) / double(kSubpixel);
             const double sy = double(syf[k]) / double(kSubpixel);
             const glm::dvec3 view = glm::normalize(cam.RayDirection(sx, sy));
             if (hit[k] < 0) {
-              if (scene.environment) color += scene.environment->Lookup(glm::vec3(view));
+              if (scene.environment) sums.color += scene.environment->Lookup(glm::vec3(view));
               continue;
             }
             const ScreenTri& t = geo.tris[hit[k]];
@@ -716,47 +741,26 @@ Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
             } else {
               sh = ShadeOpaque(scene, obj, sp, view, t.back_facing);
             }
-            color += sh.color;
-            normal += sh.normal;
-            coverage += 1;
+            sums.color += sh.color;
+            sums.normal += sh.normal;
+            sums.coverage += 1;
             if (sh.glass) {
-              glass_n += 1;
-              lens += sh.lens;
+              sums.glass += 1;
+              sums.lens += sh.lens;
               direction += sh.direction;
-              fell_back += sh.fell_back ? 1.0f : 0.0f;
+              sums.fell_back += sh.fell_back ? 1.0f : 0.0f;
             }
-            if (depth == 0 || sh.depth < depth) {
-              depth = sh.depth;
-              id = int(t.object) + 1;
+            if (sums.depth == 0 || sh.depth < sums.depth) {
+              sums.depth = sh.depth;
+              sums.id = int(t.object) + 1;
             }
           }
-          float* out = frame.pixels.data() +
-                       ((std::size_t(py0 - region.y0 + y) * region.width()) + (px0 - region.x0 + x)) *
-                           nc;
-          int c = 0;
-          out[c++] = Finite(color.r * inv_spp);
-          out[c++] = Finite(color.g * inv_spp);
-          out[c++] = Finite(color.b * inv_spp);
-          out[c++] = coverage * inv_spp;
-          if (settings.aov_depth) out[c++] = Finite(depth);
-          if (settings.aov_normal) {
-            const glm::vec3 nm = coverage > 0 ? normal / coverage : glm::vec3(0);
-            out[c++] = Finite(nm.x);
-            out[c++] = Finite(nm.y);
-            out[c++] = Finite(nm.z);
-          }
-          if (settings.aov_id) out[c++] = float(id);
-          if (settings.record_directions && glass_n > 0) {
+          const std::size_t pi =
+              std::size_t(py0 - region.y0 + y) * region.width() + (px0 - region.x0 + x);
+          StorePixel(settings, sums, frame.pixels.data() + pi * nc);
+          if (settings.record_directions && sums.glass > 0) {
             const float len = glm::length(direction);
-            frame.directions[std::size_t(py0 - region.y0 + y) * region.width() + (px0 - region.x0 + x)] =
-                len > 0 && std::isfinite(len) ? direction / len : glm::vec3(0);
-          }
-          if (settings.aov_lens) {
-            const glm::vec3 l = glass_n > 0 ? lens / glass_n : glm::vec3(0);
-            out[c++] = Finite(l.x);
-            out[c++] = Finite(l.y);
-            out[c++] = Finite(l.z);
-            out[c++] = glass_n > 0 ? fell_back / glass_n : 0.0f;
+            frame.directions[pi] = len > 0 && std::isfinite(len) ? direction / len : glm::vec3(0);
           }
         }
       const int d = ++done;

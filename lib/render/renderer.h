@@ -233,6 +233,26 @@ struct Frame {
   int channels() const { return int(channel_names.size()); }
 };
 
+// What a pixel's samples add up to, for every renderer (the rasterizer and the reference).
+struct PixelSums {
+  glm::vec3 color{0};
+  float coverage = 0;  // samples that hit a surface
+  float depth = 0;     // nearest view depth among them (0: none)
+  glm::vec3 normal{0};
+  int id = 0;          // 1 + object index of the nearest, 0: none
+  glm::vec3 lens{0};   // glass samples: sums of (d, rho1, rho2)
+  float glass = 0;     // glass samples
+  float fell_back = 0; // glass samples that fell back
+};
+
+// The channel names for `settings`: R, G, B, A, then the requested AOVs in this order: Z;
+// N.X N.Y N.Z; id; lens.d lens.rho1 lens.rho2 lens.status.
+std::vector<std::string> FrameChannels(const RenderSettings& settings);
+
+// Writes one pixel in FrameChannels order: means over `spp` samples (the colour), over covered
+// samples (the normal) or over glass samples (the lens channels); non-finite values become 0.
+void StorePixel(const RenderSettings& settings, const PixelSums& sums, float* out);
+
 // Renders the scene. Errors: settings out of range (spp, tile, threads, region outside the
 // image or empty) or over the limits above, a bad camera. Every output value is finite.
 Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
