@@ -233,11 +233,15 @@ TEST(RenderGlass, MirrorEqualsThinUpToTheMapsResampling) {
   EXPECT_TRUE(exact);
   RenderSettings rs;
   rs.spp = 1;
+  rs.record_directions = true;
   const Frame a = *Render(thin.scene, rs), b = *Render(mirror.scene, rs);
   double worst = 0;
   for (std::size_t i = 0; i < a.pixels.size(); ++i)
     worst = std::max(worst, double(std::abs(a.pixels[i] - b.pixels[i])));
   EXPECT_LT(worst, 1e-5);
+  // The recorded refracted directions agree too (M_n r, not the looked-up r).
+  for (std::size_t i = 0; i < a.directions.size(); ++i)
+    ASSERT_LT(glm::length(a.directions[i] - b.directions[i]), 1e-5f) << i;
   // An oblique axis needs resampling: still close.
   ASSERT_TRUE(MakeMirroredEnvironment(*mirror.scene.environment, {0.3, 0.2, -1}, &exact));
   EXPECT_FALSE(exact);

@@ -427,7 +427,7 @@ Shaded ShadeGlass(const SceneData& scene, const Object& obj, const Glass& g,
   double thickness = out ? glm::length(out->position - in.position) : 0.0;
   std::optional<Fallback> failed;
   for (int ch = 0; ch < (dispersion ? 3 : 1); ++ch) {
-    glm::dvec3 dir = view;
+    glm::dvec3 dir = view, recorded = view;
     const std::shared_ptr<const Environment>* env_override = nullptr;
     if (model != RenderModel::none) {
       SampleLens sl;
@@ -458,6 +458,8 @@ Shaded ShadeGlass(const SceneData& scene, const Object& obj, const Glass& g,
         }
         if (t.status == optics::Status::ok) {
           dir = t.direction;
+          // Recorded: the refracted direction, s' = M_n r even when the lookup used r.
+          recorded = env_override ? optics::mirror_about_axis(sl.frame.n, dir) : dir;
           thickness = sl.lens.d;
           s.lens = glm::vec3(float(sl.lens.d), float(sl.lens.rho1), float(sl.lens.rho2));
         } else {
@@ -471,7 +473,7 @@ Shaded ShadeGlass(const SceneData& scene, const Object& obj, const Glass& g,
                                      : EnvLookup(scene, dir);
     if (dispersion) transmitted[ch] = L[ch];
     else transmitted = L;
-    if (!dispersion || ch == 1) s.direction = glm::vec3(dir);
+    if (!dispersion || ch == 1) s.direction = glm::vec3(recorded);
   }
   if (failed) {
     counters.Count(*failed);
