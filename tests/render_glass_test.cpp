@@ -373,3 +373,42 @@ TEST(RenderGlass, EveryModelIsFiniteAndDeterministic) {
 
 }  // namespace
 }  // namespace lensmap::render
+
+#include "reference/raytrace.h"
+
+namespace lensmap::render {
+namespace {
+
+TEST(RenderGlass, ExactAgreesWithTheReferenceWhereTheOsculatingSpheresAreExact) {
+  // A glass sphere: its osculating spheres are the sphere itself, so the exact two-sphere model
+  // and the exact trace through the mesh differ only by the tessellation.
+  SceneData s = BaseScene(96, 96);
+  Glass g;
+  g.model = RenderModel::exact;
+  s.objects.push_back(GlassSphere(1.0, 6, g));
+  RenderSettings rs;
+  rs.spp = 1;
+  rs.record_directions = true;
+  const Frame a = *Render(s, rs);
+  reference::RaytraceStats ts;
+  const Frame b = *reference::RenderRaytrace(s, rs, {}, nullptr, &ts);
+  const CameraFrame cam = *MakeCameraFrame(s.camera);
+  double sum = 0, angle = 0;
+  int n = 0;
+  for (int y = 0; y < 96; ++y)
+    for (int x = 0; x < 96; ++x) {
+      const glm::dvec3 d = glm::normalize(cam.RayDirection(x + 0.5, y + 0.5));
+      double cos_i;
+      if (!AnalyticSphere(cam.position, d, 1.0, 1.5, &cos_i) || cos_i < 0.3) continue;
+      for (int k = 0; k < 3; ++k) sum += std::abs(Px(a, x, y)[k] - Px(b, x, y)[k]);
+      const glm::vec3 da = a.directions[y * 96 + x], db = ts.exit_direction[y * 96 + x];
+      angle += std::acos(std::min(1.0, double(glm::dot(da, db))));
+      ++n;
+    }
+  ASSERT_GT(n, 2000);
+  EXPECT_LT(sum / (3 * n), 0.01);  // mean absolute difference, linear RGB (map range 0..3.5)
+  EXPECT_LT(angle / n, 2e-3);      // mean angle between the refracted rays, radians
+}
+
+}  // namespace
+}  // namespace lensmap::render
