@@ -2,7 +2,9 @@
 
 #include <unistd.h>
 
+#include <cstdio>
 #include <iostream>
+#include <string>
 
 namespace lensmap::cli {
 
@@ -16,5 +18,36 @@ void warn(std::string_view command, std::string_view message) {
 }
 
 bool stderr_is_terminal() { return isatty(STDERR_FILENO) == 1; }
+
+bool parse_size(const std::string& text, int& width, int& height) {
+  const auto x = text.find('x');
+  if (x == std::string::npos) return false;
+  try {
+    std::size_t a = 0, b = 0;
+    width = std::stoi(text.substr(0, x), &a);
+    height = std::stoi(text.substr(x + 1), &b);
+    return a == x && b == text.size() - x - 1 && width > 0 && height > 0;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+ProgressBar::ProgressBar(bool enabled, std::string unit)
+    : enabled_(enabled), unit_(std::move(unit)), start_(std::chrono::steady_clock::now()) {}
+
+void ProgressBar::Update(std::size_t done, std::size_t total) {
+  if (!enabled_) return;
+  std::lock_guard<std::mutex> lock(mu_);
+  const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  if (done < total && t - last_ < 0.1) return;
+  last_ = t;
+  const int width = 30;
+  const int filled = total ? static_cast<int>(done * width / total) : width;
+  const double remaining = done ? t * static_cast<double>(total - done) / double(done) : 0;
+  std::fprintf(stderr, "\r[%-*s] %zu/%zu %s  %.1fs elapsed  %.1fs left ", width,
+               std::string(filled, '#').c_str(), done, total, unit_.c_str(), t, remaining);
+  if (done == total) std::fprintf(stderr, "\n");
+  std::fflush(stderr);
+}
 
 }  // namespace lensmap::cli

@@ -3,7 +3,10 @@
 
 #include <CLI/CLI.hpp>
 
+#include <chrono>
+#include <cstddef>
 #include <functional>
+#include <mutex>
 #include <string>
 #include <string_view>
 
@@ -32,5 +35,23 @@ void warn(std::string_view command, std::string_view message);
 
 // True when stderr is a terminal (progress bars only then).
 bool stderr_is_terminal();
+
+// Parses "WxH" (positive whole numbers); false when malformed.
+bool parse_size(const std::string& text, int& width, int& height);
+
+// A progress bar on stderr: "[####   ] done/total <unit>  elapsed  left". Thread-safe, at most
+// ten redraws a second, a final newline at done == total. Does nothing when disabled.
+class ProgressBar {
+ public:
+  ProgressBar(bool enabled, std::string unit);
+  void Update(std::size_t done, std::size_t total);
+
+ private:
+  bool enabled_;
+  std::string unit_;
+  std::chrono::steady_clock::time_point start_;
+  std::mutex mu_;
+  double last_ = -1;
+};
 
 }  // namespace lensmap::cli

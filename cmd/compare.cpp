@@ -37,18 +37,6 @@ struct CompareOptions {
   bool quiet = false;
 };
 
-bool ParseSize(const std::string& s, int& w, int& h) {
-  const auto x = s.find('x');
-  if (x == std::string::npos) return false;
-  try {
-    std::size_t a = 0, b = 0;
-    w = std::stoi(s.substr(0, x), &a);
-    h = std::stoi(s.substr(x + 1), &b);
-    return a == x && b == s.size() - x - 1 && w > 0 && h > 0;
-  } catch (const std::exception&) {
-    return false;
-  }
-}
 
 // The scene's per-object preparation for every model, whatever model it was loaded for: the
 // curvature of the lattice of lenses, the fitted per-object lens, the mirrored environment of
@@ -175,7 +163,7 @@ Runner setup_compare(CLI::App& sub) {
       if (models.empty()) return fail(kCmd, "--models: no model given");
     }
     int w = 0, h = 0;
-    if (!opt->size.empty() && !ParseSize(opt->size, w, h))
+    if (!opt->size.empty() && !parse_size(opt->size, w, h))
       return fail(kCmd, "--size " + opt->size + ": expected WxH, e.g. 160x120");
     const fs::path dir = !opt->output.empty()
                              ? fs::path(opt->output)

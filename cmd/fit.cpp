@@ -65,30 +65,6 @@ ordered_json Vec(const glm::dvec3& v) {
   return ordered_json::array({v.x, v.y, v.z});
 }
 
-// A progress bar on stderr: vertices fitted, elapsed, remaining.
-class Progress {
- public:
-  explicit Progress(bool enabled) : enabled_(enabled), start_(std::chrono::steady_clock::now()) {}
-  void Update(std::size_t done, std::size_t total) {
-    if (!enabled_) return;
-    const double t =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-    if (done < total && t - last_ < 0.1) return;
-    last_ = t;
-    const int width = 30;
-    const int filled = total ? static_cast<int>(done * width / total) : width;
-    const double remaining = done ? t * static_cast<double>(total - done) / done : 0;
-    std::fprintf(stderr, "\r[%-*s] %zu/%zu vertices  %.1fs elapsed  %.1fs left ", width,
-                 std::string(filled, '#').c_str(), done, total, t, remaining);
-    if (done == total) std::fprintf(stderr, "\n");
-    std::fflush(stderr);
-  }
-
- private:
-  bool enabled_;
-  std::chrono::steady_clock::time_point start_;
-  double last_ = -1;
-};
 
 }  // namespace
 
@@ -150,8 +126,9 @@ Runner setup_fit(CLI::App& sub) {
     settings.rings = opt->rings;
     settings.degree = opt->degree;
     settings.threads = opt->threads;
-    Progress progress(!opt->quiet && stderr_is_terminal() &&
-                      m.vertex_count() >= kProgressMinVertices);
+    ProgressBar progress(
+        !opt->quiet && stderr_is_terminal() && m.vertex_count() >= kProgressMinVertices,
+        "vertices");
     settings.progress = [&progress](std::size_t done, std::size_t total) {
       progress.Update(done, total);
     };

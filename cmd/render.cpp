@@ -36,18 +36,6 @@ struct RenderOptions {
   bool json = false;
 };
 
-bool ParseSize(const std::string& s, int& w, int& h) {
-  const auto x = s.find('x');
-  if (x == std::string::npos) return false;
-  try {
-    std::size_t a = 0, b = 0;
-    w = std::stoi(s.substr(0, x), &a);
-    h = std::stoi(s.substr(x + 1), &b);
-    return a == x && b == s.size() - x - 1 && w > 0 && h > 0;
-  } catch (const std::exception&) {
-    return false;
-  }
-}
 
 bool SameFile(const std::string& a, const std::string& b) {
   std::error_code ec;
@@ -55,31 +43,6 @@ bool SameFile(const std::string& a, const std::string& b) {
          std::filesystem::equivalent(a, b, ec);
 }
 
-// A progress bar on stderr: tiles done, elapsed, remaining.
-class Progress {
- public:
-  explicit Progress(bool enabled) : enabled_(enabled), start_(std::chrono::steady_clock::now()) {}
-  void Update(int done, int total) {
-    if (!enabled_) return;
-    std::lock_guard<std::mutex> lock(mu_);
-    const double t =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-    if (done < total && t - last_ < 0.1) return;
-    last_ = t;
-    const int width = 30, filled = total ? done * width / total : width;
-    const double remaining = done ? t * (total - done) / done : 0;
-    std::fprintf(stderr, "\r[%-*s] %d/%d tiles  %.1fs elapsed  %.1fs left ", width,
-                 std::string(filled, '#').c_str(), done, total, t, remaining);
-    if (done == total) std::fprintf(stderr, "\n");
-    std::fflush(stderr);
-  }
-
- private:
-  bool enabled_;
-  std::chrono::steady_clock::time_point start_;
-  std::mutex mu_;
-  double last_ = -1;
-};
 
 }  // namespace
 
@@ -121,7 +84,7 @@ Runner setup_render(CLI::App& sub) {
       return fail("render", output + ": refusing to overwrite the scene file");
     if (!opt->size.empty()) {
       int w, h;
-      if (!ParseSize(opt->size, w, h))
+      if (!parse_size(opt->size, w, h))
         return fail("render", "--size " + opt->size + ": expected WxH, e.g. 1920x1080");
       sc.data.camera.width = w;
       sc.data.camera.height = h;
@@ -146,8 +109,10 @@ Runner setup_render(CLI::App& sub) {
       for (auto& o : sc.data.objects)
         if (auto* g = std::get_if<render::Glass>(&o.material)) g->model.reset();
     }
-    Progress progress(!opt->quiet && (opt->progress || stderr_is_terminal()));
-    rs.progress = [&progress](int done, int total) { progress.Update(done, total); };
+    ProgressBar progress(!opt->quiet && (opt->progress || stderr_is_terminal()), "tiles");
+    rs.progress = [&progress](int done, int total) {
+      progress.Update(std::size_t(done), std::size_t(total));
+    };
 
     render::RenderStats stats;
     // `raytrace`: the exact reference through the actual mesh (Embree), same conventions.
