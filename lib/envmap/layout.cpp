@@ -1,4 +1,5 @@
 // lensmap — environment maps: stored layouts of cube maps and lat-long maps.
+#include "core/text.h"
 #include "envmap/layout.h"
 
 #include <algorithm>
@@ -10,15 +11,6 @@ namespace lensmap::envmap {
 
 namespace {
 
-// 'text' (built by appending: GCC 12 warns falsely about "'" + std::string + "'").
-std::string Quote(std::string_view text) {
-  std::string out;
-  out.reserve(text.size() + 2);
-  out += '\'';
-  out.append(text);
-  out += '\'';
-  return out;
-}
 
 std::string SizeText(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
 

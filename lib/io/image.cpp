@@ -1,4 +1,5 @@
 // lensmap — image and colour I/O through OpenImageIO and OpenColorIO.
+#include "core/text.h"
 #include "io/image.h"
 
 #include <OpenColorIO/OpenColorIO.h>
@@ -23,15 +24,6 @@ namespace OCIO = OCIO_NAMESPACE;
 
 namespace {
 
-// 'text' (built by appending: GCC 12 warns falsely about "'" + std::string + "'").
-std::string Quote(std::string_view text) {
-  std::string out;
-  out.reserve(text.size() + 2);
-  out += '\'';
-  out.append(text);
-  out += '\'';
-  return out;
-}
 
 // OIIO messages may span lines and end with a newline: make them one clean line.
 std::string OneLine(std::string text) {
