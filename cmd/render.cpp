@@ -31,6 +31,8 @@ struct RenderOptions {
   std::string preview;
   std::string pixel_type;
   std::string model;
+  bool fresnel_split = false;
+  int max_depth = 16;
   bool quiet = false;
   bool progress = false;
   bool json = false;
@@ -67,6 +69,12 @@ Runner setup_render(CLI::App& sub) {
   sub.add_option("--model", opt->model,
                  "Refraction model of glass objects (overrides the scene's)")
       ->check(CLI::IsMember({"none", "plate", "thin", "paraxial", "exact", "mirror", "raytrace"}));
+  sub.add_flag("--fresnel-split", opt->fresnel_split,
+               "raytrace: split every interface into reflected and refracted paths (physically "
+               "complete reference)");
+  sub.add_option("--max-depth", opt->max_depth, "raytrace: interfaces followed per path")
+      ->check(CLI::Range(1, 1024))
+      ->capture_default_str();
   sub.add_flag("--quiet", opt->quiet, "No progress bar");
   sub.add_flag("--progress", opt->progress, "Show the progress bar even when stderr is a pipe");
   sub.add_flag("--json", opt->json, "Print a JSON summary on stdout");
@@ -116,8 +124,11 @@ Runner setup_render(CLI::App& sub) {
 
     render::RenderStats stats;
     // `raytrace`: the exact reference through the actual mesh (Embree), same conventions.
+    reference::RaytraceOptions ro;
+    ro.fresnel_split = opt->fresnel_split;
+    ro.max_depth = opt->max_depth;
     auto frame_or = rs.model == render::RenderModel::raytrace
-                        ? reference::RenderRaytrace(sc.data, rs, {}, &stats)
+                        ? reference::RenderRaytrace(sc.data, rs, ro, &stats)
                         : render::Render(sc.data, rs, &stats);
     if (!frame_or) return fail("render", opt->scene + ": " + frame_or.error().message);
     const render::Frame& frame = *frame_or;

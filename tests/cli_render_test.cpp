@@ -320,3 +320,30 @@ TEST(SceneFile, FittedLensRecoversTheProceduralLens) {
 
 }  // namespace
 }  // namespace lensmap
+
+namespace lensmap {
+namespace {
+
+TEST(CliRender, RaytraceReferenceAndItsOptions) {
+  test::TempDir dir;
+  const std::string scene = std::string(LENSMAP_SOURCE_DIR) + "/data/scenes/glass.json";
+  const std::string base = "render " + Q(scene) + " --size 64x36 --spp 1 --pixel-type float --json ";
+  const auto a = run_lensmap(base + "-o " + Q(dir / "a.exr") + " --model raytrace");
+  const auto b = run_lensmap(base + "-o " + Q(dir / "b.exr") + " --model raytrace --fresnel-split");
+  const auto c = run_lensmap(base + "-o " + Q(dir / "c.exr") + " --model raytrace --max-depth 1");
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  ASSERT_EQ(c.exit_code, 0) << c.err;
+  EXPECT_EQ(json::parse(a.out)["model"], "raytrace");
+  auto ia = *io::ReadImage((dir / "a.exr").string());
+  auto ib = *io::ReadImage((dir / "b.exr").string());
+  auto ic = *io::ReadImage((dir / "c.exr").string());
+  EXPECT_NE(std::memcmp(ia.pixels.data(), ib.pixels.data(), ia.pixels.size() * sizeof(float)), 0);
+  EXPECT_NE(std::memcmp(ia.pixels.data(), ic.pixels.data(), ia.pixels.size() * sizeof(float)), 0);
+  for (float v : ib.pixels) ASSERT_TRUE(std::isfinite(v));
+  EXPECT_EQ(ia.meta("lensmap:model"), "raytrace");
+  EXPECT_EQ(run_lensmap(base + "-o " + Q(dir / "d.exr") + " --model raytrace --max-depth 0").exit_code, 2);
+}
+
+}  // namespace
+}  // namespace lensmap
