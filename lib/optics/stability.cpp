@@ -44,7 +44,7 @@ std::vector<Ray<LD>> bundle(std::uint64_t seed, int n, LD h_max, LD theta_max) {
 
 std::string fmt(LD x) {
   char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", double(x));
+  std::snprintf(buf, sizeof buf, "%.10g", double(x));
   return buf;
 }
 
