@@ -15,6 +15,15 @@
 
 #include "optics/interface.h"
 
+// GCC's SLP vectorizer packs the 2D vectors of Procedure 4 into SSE registers and back, and
+// the round trips stall on store forwarding: measured 2.6x slower in double. The exact traces
+// are compiled without it.
+#if defined(__GNUC__) && !defined(__clang__)
+#define LENSMAP_NO_SLP __attribute__((optimize("no-tree-slp-vectorize")))
+#else
+#define LENSMAP_NO_SLP
+#endif
+
 namespace lensmap::optics {
 
 // A single lens: two spherical surfaces, a thickness and an index, in an outside medium.
@@ -87,7 +96,7 @@ struct SurfaceHit {
 // misses the sphere) or the near root does not exist; total_internal_reflection when
 // q'^2 < 0 (then S, zeta hold the reflected direction). P and z are always finite.
 template <class T>
-SurfaceHit<T> trace_surface(T rho, const Vec2<T>& A, const Vec2<T>& S, T zeta, T nu1, T nu2,
+LENSMAP_NO_SLP SurfaceHit<T> trace_surface(T rho, const Vec2<T>& A, const Vec2<T>& S, T zeta, T nu1, T nu2,
                             bool reflect_only = false) {
   using std::sqrt;
   SurfaceHit<T> h;
@@ -162,7 +171,7 @@ std::array<Surface<T>, 2> lens_surfaces(const Lens<T>& lens) {
 // the spheres cross) or that travels backward inside is a miss. On a non-ok status A, S, zeta
 // hold the last finite state.
 template <class T>
-PlaneRay<T> trace_exact(std::span<const Surface<T>> surfaces, T nu_in, Vec2<T> A, Vec2<T> S,
+LENSMAP_NO_SLP PlaneRay<T> trace_exact(std::span<const Surface<T>> surfaces, T nu_in, Vec2<T> A, Vec2<T> S,
                         T zeta) {
   PlaneRay<T> out{Status::ok, A, S, zeta};
   T nu = nu_in;
@@ -201,7 +210,7 @@ PlaneRay<T> trace_exact(std::span<const Surface<T>> surfaces, T nu_in, Vec2<T> A
 // (A2 = A1' + (d - z1) S1' / zeta1'), surface 2, the move back to that plane. The same
 // contract as the series form above, which it equals for two surfaces.
 template <class T>
-PlaneRay<T> trace_exact(const Lens<T>& lens, Vec2<T> A, Vec2<T> S, T zeta) {
+LENSMAP_NO_SLP PlaneRay<T> trace_exact(const Lens<T>& lens, Vec2<T> A, Vec2<T> S, T zeta) {
   const SurfaceHit<T> h1 = trace_surface(lens.rho1, A, S, zeta, lens.nu_out, lens.nu);
   if (h1.status != Status::ok) return {h1.status, A, S, zeta};
   if (!(h1.zeta > T(0))) return {Status::miss, A, S, zeta};
