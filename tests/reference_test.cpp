@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "env_test_util.h"
 #include "envmap/mapping.h"
 #include "mesh/primitives.h"
 #include "optics/interface.h"
@@ -87,19 +88,10 @@ glm::vec3 EnvFunction(const glm::dvec3& d) {
 }
 
 std::shared_ptr<const Environment> MakeEnv(bool constant) {
-  envmap::LatLongMap m;
-  m.width = 512;
-  m.height = 256;
-  m.channels = 3;
-  m.pixels.resize(std::size_t(m.width) * m.height * 3);
-  for (int r = 0; r < m.height; ++r)
-    for (int c = 0; c < m.width; ++c) {
-      const glm::dvec3 d = envmap::LatLongToDirection((c + 0.5) / m.width, (r + 0.5) / m.height);
-      const glm::vec3 v = constant ? glm::vec3(1) : EnvFunction(d);
-      float* p = m.texel(c, r);
-      p[0] = v.r, p[1] = v.g, p[2] = v.b;
-    }
-  return *render::MakeEnvironment(std::move(m), glm::dmat3(1.0), 1.0f);
+  if (constant) {
+    return test::LatLongEnvironment(512, 256, [](const glm::dvec3&) { return glm::vec3(1); });
+  }
+  return test::LatLongEnvironment(512, 256, EnvFunction);
 }
 
 std::shared_ptr<const Environment> SmoothEnvironment() {

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "env_test_util.h"
 #include "envmap/mapping.h"
 #include "mesh/primitives.h"
 #include "optics/optics.h"
@@ -21,19 +22,7 @@ glm::vec3 EnvFunction(const glm::dvec3& d) {
 }
 
 std::shared_ptr<const Environment> LatLongEnv() {
-  envmap::LatLongMap m;
-  m.width = 1024;
-  m.height = 512;
-  m.channels = 3;
-  m.pixels.resize(std::size_t(m.width) * m.height * 3);
-  for (int r = 0; r < m.height; ++r)
-    for (int c = 0; c < m.width; ++c) {
-      const glm::vec3 v =
-          EnvFunction(envmap::LatLongToDirection((c + 0.5) / m.width, (r + 0.5) / m.height));
-      float* p = m.texel(c, r);
-      p[0] = v.r, p[1] = v.g, p[2] = v.b;
-    }
-  return *MakeEnvironment(std::move(m), glm::dmat3(1.0), 1.0f);
+  return test::LatLongEnvironment(1024, 512, EnvFunction);
 }
 
 std::shared_ptr<const Environment> CubeEnv(int size) {
