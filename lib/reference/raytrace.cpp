@@ -75,6 +75,8 @@ struct Hit {
   glm::dvec3 ng{0};   // unit geometric normal, from the winding ((b - a) x (c - a)); may be 0
   glm::dvec3 ns{0};   // unit smooth normal (= ng without normals); may be 0
   double offset = 0;  // self-intersection offset at p
+  std::uint32_t face = 0;  // the object's mesh face
+  double u = 0, v = 0;     // barycentrics of the face's corners 1 and 2 at p
 };
 
 // Per-tile counters, summed at the end of each tile.
@@ -177,6 +179,9 @@ bool Tracer::Impl::Intersect(const glm::dvec3& o, const glm::dvec3& d, double tn
   }
   h.hit = true;
   h.object = std::int32_t(rh.hit.geomID);
+  h.face = face_of_prim[rh.hit.geomID][rh.hit.primID];
+  h.u = u;
+  h.v = v;
   h.t = t;
   h.p = a + u * e1 + v * e2;
   if (!(std::isfinite(h.p.x) && std::isfinite(h.p.y) && std::isfinite(h.p.z))) h.p = o + t * d;
@@ -199,22 +204,42 @@ glm::vec3 Env(const SceneData& scene, const glm::dvec3& d) {
   return scene.environment ? scene.environment->Lookup(glm::vec3(d)) : glm::vec3(0);
 }
 
-// The rasterizer's ShadeSurface for Diffuse, Mirror and Emissive: `view` the unit ray
-// direction, `n` the unit shading normal facing the ray's origin side.
-glm::vec3 ShadeOpaque(const SceneData& scene, const render::Material& material,
-                      const glm::dvec3& view, const glm::dvec3& n) {
-  if (const auto* d = std::get_if<Diffuse>(&material)) {
-    const glm::vec3 e_over_pi =
-        scene.environment ? scene.environment->irradiance.Irradiance(glm::vec3(n)) / float(M_PI)
-                          : scene.ambient;
-    return d->color * glm::max(e_over_pi, glm::vec3(0));
-  }
-  if (const auto* m = std::get_if<Mirror>(&material)) {
-    const glm::dvec3 r = view - 2 * glm::dot(view, n) * n;  // Property 1, Eq. 3
-    return scene.environment ? m->tint * scene.environment->Lookup(glm::vec3(r)) : glm::vec3(0);
-  }
-  if (const auto* em = std::get_if<Emissive>(&material)) return em->color * em->strength;
-  return glm::vec3(0);
+// The texture coordinates at a hit, with a zero footprint (the finest level: hits after a
+// refraction, whose ray differentials are not tracked).
+render::TexCoord TexCoordAt(const Object& obj, const Hit& h) {
+  render::TexCoord tc;
+  if (!obj.mesh.has_uvs()) return tc;
+  const auto& uf = obj.mesh.uv_faces[h.face];
+  const auto& uv = obj.mesh.uvs;
+  tc.uv = (1 - h.u - h.v) * uv[uf[0]] + h.u * uv[uf[1]] + h.v * uv[uf[2]];
+  return tc;
+}
+
+// The texture coordinates where the ray (o, d) meets the plane of the hit's face; the hit's own
+// when the ray is parallel to it.
+glm::dvec2 PlaneTexCoord(const Object& obj, const Hit& h, const glm::dvec3& o,
+                         const glm::dvec3& d) {
+  const auto& face = obj.mesh.faces[h.face];
+  const glm::dvec3 a = obj.mesh.positions[face[0]];
+  const glm::dvec3 e1 = obj.mesh.positions[face[1]] - a, e2 = obj.mesh.positions[face[2]] - a;
+  const glm::dvec3 n = glm::cross(e1, e2);
+  const double nn = glm::dot(n, n), dn = glm::dot(d, n);
+  const render::TexCoord at = TexCoordAt(obj, h);
+  if (!(nn > 0) || dn == 0) return at.uv;
+  const glm::dvec3 q = o + (glm::dot(a - o, n) / dn) * d - a;
+  const double u = glm::dot(glm::cross(q, e2), n) / nn, v = glm::dot(glm::cross(e1, q), n) / nn;
+  const auto& uf = obj.mesh.uv_faces[h.face];
+  const auto& uv = obj.mesh.uvs;
+  const glm::dvec2 r = (1 - u - v) * uv[uf[0]] + u * uv[uf[1]] + v * uv[uf[2]];
+  return std::isfinite(r.x) && std::isfinite(r.y) ? r : at.uv;
+}
+
+// The rasterizer's shading of Diffuse, Mirror and Emissive: `view` the unit ray direction, `n`
+// the unit shading normal facing the ray's origin side, `tc` the texture coordinates.
+glm::vec3 ShadeOpaque(const SceneData& scene, const Object& obj, const glm::dvec3& view,
+                      const glm::dvec3& n, const render::TexCoord& tc) {
+  return render::ShadeOpaqueColor(scene, obj.material, view, n,
+                                  obj.mesh.has_uvs() ? &tc : nullptr);
 }
 
 // The shading normal as the rasterizer orients it: the smooth normal (the geometric one when
@@ -254,7 +279,7 @@ class PathTracer {
       const Object& obj = scene_.objects[h.object];
       const Glass* glass = std::get_if<Glass>(&obj.material);
       if (!glass)
-        return Finish(result, throughput, ShadeOpaque(scene_, obj.material, d, FacingNormal(h, d)),
+        return Finish(result, throughput, ShadeOpaque(scene_, obj, d, FacingNormal(h, d), TexCoordAt(obj, h)),
                       d, exit_dir);
       if (depth >= opt_.max_depth) {
         ++counters_.depth_exceeded;
@@ -498,6 +523,11 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
     return Error{"width x height x spp exceeds " + std::to_string(render::kMaxSamples) +
                  " samples"};
 
+  for (const Object& o : scene.objects)
+    if (render::TextureOf(o.material) && !o.mesh.has_uvs())
+      return Error{"object \"" + o.name +
+                   "\": its material has a texture but its mesh has no texture coordinates"};
+
   render::Frame frame;
   frame.full_width = cam.width;
   frame.full_height = cam.height;
@@ -523,6 +553,7 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
     threads_used = tbb::this_task_arena::max_concurrency();
     std::atomic<int> done{0};
     const int spp = settings.spp;
+    const double spacing = 1.0 / std::sqrt(double(spp));  // as the rasterizer's footprints
     tbb::parallel_for(0, tile_count, [&](int tile) {
       Counters counters;
       const PathTracer paths[4] = {{*impl_, options, 0, counters},
@@ -570,7 +601,19 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
               }
               exit_sum += exit;
             } else {
-              c = ShadeOpaque(scene, obj.material, view, FacingNormal(h, view));
+              // The footprint from ray differentials: the rays through the sample moved by a
+              // small step along x and y, met with the face's plane, scaled to the sample
+              // spacing as the rasterizer's exact derivatives are.
+              render::TexCoord tc = TexCoordAt(obj, h);
+              if (render::TextureOf(obj.material) && obj.mesh.has_uvs()) {
+                constexpr double kStep = 1.0 / 1024;
+                const double scale = spacing / kStep;
+                tc.duv_dx = (PlaneTexCoord(obj, h, cam.position,
+                                           cam.RayDirection(sx + kStep, sy)) - tc.uv) * scale;
+                tc.duv_dy = (PlaneTexCoord(obj, h, cam.position,
+                                           cam.RayDirection(sx, sy + kStep)) - tc.uv) * scale;
+              }
+              c = ShadeOpaque(scene, obj, view, FacingNormal(h, view), tc);
             }
             const glm::dvec3 n = FacingNormal(h, view);
             const float sample_depth = float(glm::dot(h.p - cam.position, cam.forward));

@@ -263,17 +263,24 @@ struct SurfacePoint {
   glm::dvec3 normal;  // unit, outward (the mesh's side, not flipped toward the viewer)
   double curvature = 0;
   double depth = 0;  // view depth
+  TexCoord tex;      // with `textured` only
 };
 
+// Interpolates at edge values `e`. With `spacing` > 0 (a textured object) also the texture
+// coordinates and their derivatives: with lambda_k = w_k / sum(w), w_k = E_k / (2A w_k^clip)
+// the perspective-correct weights of the screen corners, d lambda_k / dx = (dw_k / dx -
+// lambda_k sum(dw_j / dx)) / sum(w), exactly (no finite differences), scaled by `spacing`
+// pixels.
 SurfacePoint Interpolate(const SceneData& scene, const ScreenTri& t,
-                         const std::array<std::int64_t, 3>& e) {
+                         const std::array<std::int64_t, 3>& e, double spacing = 0) {
   const double inv_area = 1.0 / double(t.edges.area2);
   double wsum = 0;
+  std::array<double, 3> lw;
   glm::dvec3 b(0);
   for (int k = 0; k < 3; ++k) {
-    const double lw = double(e[k]) * inv_area * t.inv_w[k];
-    wsum += lw;
-    b += lw * t.bary[k];
+    lw[k] = double(e[k]) * inv_area * t.inv_w[k];
+    wsum += lw[k];
+    b += lw[k] * t.bary[k];
   }
   b /= wsum;
   const Object& obj = scene.objects[t.object];
@@ -294,6 +301,33 @@ SurfacePoint Interpolate(const SceneData& scene, const ScreenTri& t,
     sp.curvature = b.x * obj.curvature[f[0]] + b.y * obj.curvature[f[1]] +
                    b.z * obj.curvature[f[2]];
   }
+  if (spacing > 0 && obj.mesh.has_uvs()) {
+    const auto& uf = obj.mesh.uv_faces[t.face];
+    const auto& UV = obj.mesh.uvs;
+    // The texture coordinates at the screen triangle's corners.
+    std::array<glm::dvec2, 3> corner;
+    for (int k = 0; k < 3; ++k)
+      corner[k] = t.bary[k].x * UV[uf[0]] + t.bary[k].y * UV[uf[1]] + t.bary[k].z * UV[uf[2]];
+    sp.tex.uv = b.x * UV[uf[0]] + b.y * UV[uf[1]] + b.z * UV[uf[2]];
+    // dE_k/dx = a_k and dE_k/dy = b_k per fixed-point unit: kSubpixel per pixel.
+    const double unit = double(kSubpixel) * inv_area;
+    std::array<double, 3> dx, dy;
+    double sx = 0, sy = 0;
+    for (int k = 0; k < 3; ++k) {
+      dx[k] = double(t.edges.a[k]) * unit * t.inv_w[k];
+      dy[k] = double(t.edges.b[k]) * unit * t.inv_w[k];
+      sx += dx[k];
+      sy += dy[k];
+    }
+    glm::dvec2 gx(0), gy(0);
+    for (int k = 0; k < 3; ++k) {
+      const double lambda = lw[k] / wsum;
+      gx += (dx[k] - lambda * sx) * corner[k];
+      gy += (dy[k] - lambda * sy) * corner[k];
+    }
+    sp.tex.duv_dx = gx * (spacing / wsum);
+    sp.tex.duv_dy = gy * (spacing / wsum);
+  }
   return sp;
 }
 
@@ -309,17 +343,8 @@ Shaded ShadeOpaque(const SceneData& scene, const Object& obj, const SurfacePoint
   Shaded s;
   s.depth = float(sp.depth);
   s.normal = glm::vec3(n);
-  if (const auto* d = std::get_if<Diffuse>(&obj.material)) {
-    const glm::vec3 e_over_pi =
-        scene.environment ? scene.environment->irradiance.Irradiance(glm::vec3(n)) / float(M_PI)
-                          : scene.ambient;
-    s.color = d->color * glm::max(e_over_pi, glm::vec3(0));
-  } else if (const auto* m = std::get_if<Mirror>(&obj.material)) {
-    const glm::dvec3 r = view - 2 * glm::dot(view, n) * n;  // Property 1, Eq. 3
-    s.color = m->tint * EnvLookup(scene, r);
-  } else if (const auto* em = std::get_if<Emissive>(&obj.material)) {
-    s.color = em->color * em->strength;
-  }
+  s.color = ShadeOpaqueColor(scene, obj.material, view, n,
+                             obj.mesh.has_uvs() ? &sp.tex : nullptr);
   return s;
 }
 
@@ -494,6 +519,33 @@ float Finite(float v) { return std::isfinite(v) ? v : 0.0f; }
 
 }  // namespace
 
+const MaterialTexture* TextureOf(const Material& material) {
+  if (const auto* d = std::get_if<Diffuse>(&material)) return d->texture ? &d->texture : nullptr;
+  if (const auto* e = std::get_if<Emissive>(&material)) return e->texture ? &e->texture : nullptr;
+  return nullptr;
+}
+
+glm::vec3 ShadeOpaqueColor(const SceneData& scene, const Material& material,
+                           const glm::dvec3& view, const glm::dvec3& n, const TexCoord* tc) {
+  auto textured = [&](const MaterialTexture& t) {
+    return t && tc ? t.texture->Sample(tc->uv, tc->duv_dx, tc->duv_dy, t.sampler)
+                   : glm::vec3(1.0f);
+  };
+  if (const auto* d = std::get_if<Diffuse>(&material)) {
+    const glm::vec3 e_over_pi =
+        scene.environment ? scene.environment->irradiance.Irradiance(glm::vec3(n)) / float(M_PI)
+                          : scene.ambient;
+    return d->color * textured(d->texture) * glm::max(e_over_pi, glm::vec3(0));
+  }
+  if (const auto* m = std::get_if<Mirror>(&material)) {
+    const glm::dvec3 r = view - 2 * glm::dot(view, n) * n;  // Property 1, Eq. 3
+    return m->tint * EnvLookup(scene, r);
+  }
+  if (const auto* em = std::get_if<Emissive>(&material))
+    return em->color * em->strength * textured(em->texture);
+  return glm::vec3(0);
+}
+
 std::string_view ToString(Fallback f) {
   static constexpr std::string_view kNames[kFallbackCount] = {
       "tir", "miss", "outside_domain", "flat", "concentric", "no_exit", "inside",
@@ -586,6 +638,10 @@ Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
   if (triangles > kMaxTriangles)
     return Error{"the scene has " + std::to_string(triangles) + " triangles, more than " +
                  std::to_string(kMaxTriangles)};
+  for (const Object& o : scene.objects)
+    if (TextureOf(o.material) && !o.mesh.has_uvs())
+      return Error{"object \"" + o.name +
+                   "\": its material has a texture but its mesh has no texture coordinates"};
   // Which objects are glass, and under which model.
   std::vector<const Glass*> glass(scene.objects.size(), nullptr);
   std::vector<RenderModel> models(scene.objects.size(), settings.model);
@@ -639,6 +695,12 @@ Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
 
     std::atomic<int> done{0};
     const int spp = settings.spp;
+    // Texture footprints span the sample spacing, 1 / sqrt(spp) pixels (pbrt's scaling of
+    // camera ray differentials).
+    const double spacing = 1.0 / std::sqrt(double(spp));
+    std::vector<char> textured(scene.objects.size());
+    for (std::size_t o = 0; o < scene.objects.size(); ++o)
+      textured[o] = TextureOf(scene.objects[o].material) != nullptr;
     tbb::parallel_for(0, tile_count, [&](int tile) {
       const int tx = tile % tiles_x, ty = tile / tiles_x;
       const int px0 = region.x0 + tx * ts, py0 = region.y0 + ty * ts;
@@ -720,7 +782,9 @@ Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
             }
             const ScreenTri& t = geo.tris[hit[k]];
             const Object& obj = scene.objects[t.object];
-            const SurfacePoint sp = Interpolate(scene, t, EdgeValues(t.edges, sxf[k], syf[k]));
+            const SurfacePoint sp =
+                Interpolate(scene, t, EdgeValues(t.edges, sxf[k], syf[k]),
+                            textured[t.object] ? spacing : 0.0);
             Shaded sh;
             if (const Glass* g = glass[t.object]) {
               if (t.back_facing) {

@@ -24,6 +24,7 @@
 #include "envmap/envmap.h"
 #include "envmap/mapping.h"
 #include "mesh/mesh.h"
+#include "render/texture.h"
 
 namespace lensmap::render {
 
@@ -82,15 +83,28 @@ Expected<std::shared_ptr<Environment>> MakeEnvironment(
     std::variant<envmap::LatLongMap, envmap::CubeMap> map, const glm::dmat3& rotation,
     float intensity, envmap::LatLongConvention convention = envmap::LatLongConvention::exr);
 
+// A texture as a material reads it (glTF's baseColorTexture and emissiveTexture: the texture
+// multiplies the material's factor). Null: none.
+struct MaterialTexture {
+  std::shared_ptr<const Texture> texture;
+  TextureSampler sampler;
+  explicit operator bool() const { return texture != nullptr; }
+};
+
+// Lambertian, lit by the environment's irradiance (or the scene's ambient term): albedo =
+// color * texture(uv).
 struct Diffuse {
   glm::vec3 color{0.8f};
+  MaterialTexture texture;
 };
 struct Mirror {
   glm::vec3 tint{1.0f};
 };
+// Radiance color * strength * texture(uv).
 struct Emissive {
   glm::vec3 color{1.0f};
   float strength = 1;
+  MaterialTexture texture;
 };
 // Where a glass object's lens comes from (the paper's Section 2).
 enum class LensSource : std::uint8_t {
@@ -124,6 +138,26 @@ struct Glass {
 };
 
 using Material = std::variant<Diffuse, Mirror, Emissive, Glass>;
+struct SceneData;
+
+// The material's texture (diffuse or emissive), or null.
+const MaterialTexture* TextureOf(const Material& material);
+
+// Texture coordinates at a surface point and their derivatives with respect to the sample's
+// screen position, in units of the sample spacing (1 / sqrt(spp) pixels): the footprint a
+// texture lookup filters over.
+struct TexCoord {
+  glm::dvec2 uv{0.0};
+  glm::dvec2 duv_dx{0.0};
+  glm::dvec2 duv_dy{0.0};
+};
+
+// The colour of an opaque surface (Diffuse, Mirror, Emissive; black for Glass) seen along the
+// unit direction `view`, with `n` the unit shading normal facing the viewer, and the texture
+// coordinates when the material has a texture (null: the texture is not applied). The
+// rasterizer and the reference renderer both shade with this.
+glm::vec3 ShadeOpaqueColor(const SceneData& scene, const Material& material,
+                           const glm::dvec3& view, const glm::dvec3& n, const TexCoord* tc);
 
 // An object ready to render: its mesh in world space with unit smooth normals.
 struct Object {
@@ -254,7 +288,8 @@ std::vector<std::string> FrameChannels(const RenderSettings& settings);
 void StorePixel(const RenderSettings& settings, const PixelSums& sums, float* out);
 
 // Renders the scene. Errors: settings out of range (spp, tile, threads, region outside the
-// image or empty) or over the limits above, a bad camera. Every output value is finite.
+// image or empty) or over the limits above, a bad camera, a textured material on a mesh
+// without texture coordinates. Every output value is finite.
 Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
                        RenderStats* stats = nullptr);
 

@@ -256,12 +256,20 @@ MeshSpec ParseMesh(const Node& n, const std::filesystem::path& base) {
 
 // ---- Objects ----------------------------------------------------------------------------------
 
+// A texture image a material names; loaded once per (file, colour space).
+struct TextureSpec {
+  std::filesystem::path file;
+  std::string colorspace = "auto";
+  std::vector<JsonStep> path;  // of the "texture" value
+};
+
 struct ObjectSpec {
   std::string name;
   MeshSpec mesh;
   glm::dmat4 transform{1.0};
   render::Material material;
   std::vector<JsonStep> material_path;
+  std::optional<TextureSpec> texture;
 };
 
 glm::dmat4 ParseTransform(const Node& n) {
@@ -289,24 +297,86 @@ render::RenderModel ParseModel(const Node& n) {
   return *m;
 }
 
-render::Material ParseMaterial(const Node& n) {
+// A material's "texture": a file name, or {"image", "colorspace", "wrap", "filter",
+// "max_anisotropy", "scale", "offset"}.
+TextureSpec ParseTexture(const Node& n, const std::filesystem::path& base,
+                         render::TextureSampler& sampler) {
+  TextureSpec t;
+  t.path = n.path();
+  const Node* image = &n;
+  std::optional<Node> image_node;
+  if (!n.raw().is_string()) {
+    n.Object({"image", "colorspace", "wrap", "filter", "max_anisotropy", "scale", "offset"});
+    if (!n.Has("image")) n.Fail("missing \"image\"");
+    image_node.emplace(n.Child("image"));
+    image = &*image_node;
+    if (n.Has("colorspace")) t.colorspace = n.Child("colorspace").String();
+    if (n.Has("wrap")) {
+      const Node w = n.Child("wrap");
+      auto parse = [](const Node& e) {
+        auto m = render::ParseTextureWrap(e.String());
+        if (!m) e.Fail(m.error().message);
+        return *m;
+      };
+      if (w.raw().is_array()) {
+        if (w.raw().size() != 2) w.Fail("expected a wrap mode or an array of two (u, v)");
+        sampler.wrap_u = parse(w.Element(0));
+        sampler.wrap_v = parse(w.Element(1));
+      } else {
+        sampler.wrap_u = sampler.wrap_v = parse(w);
+      }
+    }
+    if (n.Has("filter")) {
+      const Node f = n.Child("filter");
+      auto m = render::ParseTextureFilter(f.String());
+      if (!m) f.Fail(m.error().message);
+      sampler.filter = *m;
+    }
+    sampler.max_anisotropy = OptInt(n, "max_anisotropy", sampler.max_anisotropy, 1, 64);
+    if (n.Has("scale")) {
+      const Node sc = n.Child("scale");
+      const auto v = sc.Numbers(2);
+      if (v[0] == 0 || v[1] == 0) sc.Fail("scale factors must not be zero");
+      sampler.scale = {v[0], v[1]};
+    }
+    if (n.Has("offset")) {
+      const auto v = n.Child("offset").Numbers(2);
+      sampler.offset = {v[0], v[1]};
+    }
+  }
+  t.file = base / image->String();
+  if (!std::filesystem::is_regular_file(t.file))
+    image->Fail("texture image not found: " + t.file.string());
+  return t;
+}
+
+render::Material ParseMaterial(const Node& n, const std::filesystem::path& base,
+                               std::optional<TextureSpec>& texture) {
   n.Object({"diffuse", "mirror", "emissive", "glass"});
   if (n.raw().size() != 1)
     n.Fail("expected exactly one material kind (diffuse, mirror, emissive, glass)");
   const std::string kind = n.raw().begin().key();
   const Node p = n.Child(kind);
   if (kind == "diffuse") {
-    p.Object({"color"});
-    return render::Diffuse{OptColor(p, "color", glm::vec3(0.8f))};
+    p.Object({"color", "texture"});
+    render::Diffuse d;
+    d.color = OptColor(p, "color", glm::vec3(0.8f));
+    if (p.Has("texture")) texture = ParseTexture(p.Child("texture"), base, d.texture.sampler);
+    return d;
   }
   if (kind == "mirror") {
     p.Object({"tint"});
-    return render::Mirror{OptColor(p, "tint", glm::vec3(1.0f))};
+    render::Mirror m;
+    m.tint = OptColor(p, "tint", glm::vec3(1.0f));
+    return m;
   }
   if (kind == "emissive") {
-    p.Object({"color", "strength"});
-    return render::Emissive{OptColor(p, "color", glm::vec3(1.0f)),
-                            float(Opt(p, "strength", 1, 0, 1e30))};
+    p.Object({"color", "strength", "texture"});
+    render::Emissive e;
+    e.color = OptColor(p, "color", glm::vec3(1.0f));
+    e.strength = float(Opt(p, "strength", 1, 0, 1e30));
+    if (p.Has("texture")) texture = ParseTexture(p.Child("texture"), base, e.texture.sampler);
+    return e;
   }
   // Glass: names and meanings of glTF KHR_materials_ior, _volume and _dispersion.
   p.Object({"ior", "abbe", "attenuation_color", "attenuation_distance", "fresnel", "lens",
@@ -433,7 +503,7 @@ Parsed ParseRoot(const json& root, const std::filesystem::path& base, const Scen
       spec.mesh = ParseMesh(o.Child("mesh"), base);
       if (o.Has("transform")) spec.transform = ParseTransform(o.Child("transform"));
       if (!o.Has("material")) o.Fail("missing \"material\"");
-      spec.material = ParseMaterial(o.Child("material"));
+      spec.material = ParseMaterial(o.Child("material"), base, spec.texture);
       spec.material_path = o.Child("material").path();
       out.triangles += spec.mesh.triangles;
       if (out.triangles > limits.max_triangles)
@@ -523,8 +593,28 @@ void TransformMesh(mesh::TriangleMesh& m, const glm::dmat4& t) {
     const double len = glm::length(n);
     if (len > 0) n /= len;
   }
-  if (glm::determinant(l) < 0)
+  if (glm::determinant(l) < 0) {
     for (auto& f : m.faces) std::swap(f[1], f[2]);
+    for (auto& f : m.uv_faces) std::swap(f[1], f[2]);
+  }
+}
+
+// Reads a texture image: 8- and 16-bit files are sRGB-decoded and float files taken as
+// scene-linear ("auto", io::ReadImage's rule) unless a colour space is named, in which case
+// the stored values are converted from it to scene-linear through OCIO.
+Expected<std::shared_ptr<const render::Texture>> LoadTexture(const TextureSpec& t) {
+  const bool named = t.colorspace != "auto";
+  io::ReadOptions ro;
+  ro.decode_srgb = !named;
+  auto img = io::ReadImage(t.file.string(), ro);
+  if (!img) return img.error();
+  if (named && t.colorspace != "linear" && t.colorspace != "scene_linear") {
+    if (Status s = io::ConvertColor(*img, t.colorspace, "linear"); !s) return s.error();
+  }
+  auto tex = render::Texture::Make(img->width, img->height, img->channels, img->pixels,
+                                   img->alpha_channel);
+  if (!tex) return Error{t.file.string() + ": " + tex.error().message};
+  return tex;
 }
 
 // Everything a glass object needs before rendering: the per-vertex mean curvature for the
@@ -658,8 +748,10 @@ Expected<Scene> LoadScene(const std::filesystem::path& path, const SceneLimits& 
     scene.data.environment = *made;
   }
 
-  // Build meshes (a file named by several objects is read once).
+  // Build meshes (a file named by several objects is read once) and textures (likewise, per
+  // file and colour space).
   std::map<std::string, mesh::TriangleMesh> files;
+  std::map<std::pair<std::string, std::string>, std::shared_ptr<const render::Texture>> textures;
   for (ObjectSpec& spec : parsed.objects) {
     mesh::TriangleMesh m;
     if (!spec.mesh.file.empty()) {
@@ -686,6 +778,23 @@ Expected<Scene> LoadScene(const std::filesystem::path& path, const SceneLimits& 
     obj.name = spec.name;
     obj.mesh = std::move(m);
     obj.material = spec.material;
+    if (spec.texture) {
+      const TextureSpec& t = *spec.texture;
+      if (!obj.mesh.has_uvs())
+        return Error{Located(path, text, t.path,
+                             "the object's mesh has no texture coordinates (a file without "
+                             "them: add UVs, or drop the texture)")};
+      const auto key = std::make_pair(std::filesystem::weakly_canonical(t.file).string(),
+                                      t.colorspace);
+      auto it = textures.find(key);
+      if (it == textures.end()) {
+        auto tex = LoadTexture(t);
+        if (!tex) return Error{Located(path, text, t.path, tex.error().message)};
+        it = textures.emplace(key, *tex).first;
+      }
+      if (auto* d = std::get_if<render::Diffuse>(&obj.material)) d->texture.texture = it->second;
+      if (auto* e = std::get_if<render::Emissive>(&obj.material)) e->texture.texture = it->second;
+    }
     if (auto* g = std::get_if<render::Glass>(&obj.material)) {
       if (Status st = PrepareGlass(*g, obj, spec, scene, parsed.render.model); !st)
         return Error{Located(path, text, spec.material_path, st.error().message)};
