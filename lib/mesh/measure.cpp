@@ -27,6 +27,22 @@ bool InRange(const TriangleMesh& mesh, const std::array<std::uint32_t, 3>& f) {
   return f[0] < n && f[1] < n && f[2] < n;
 }
 
+// CheckMesh's index check, for faces (into positions) and uv_faces (into uvs): "mesh: face 3
+// uses vertex 99, out of range (8 vertices)".
+Status CheckIndices(const std::vector<std::array<std::uint32_t, 3>>& faces, std::size_t count,
+                    const std::string& what, const char* one, const char* many) {
+  for (std::size_t i = 0; i < faces.size(); ++i) {
+    for (std::uint32_t v : faces[i]) {
+      if (v >= count) {
+        return Error{what + ": face " + std::to_string(i) + " uses " + one + " " +
+                     std::to_string(v) + ", out of range (" + std::to_string(count) + " " + many +
+                     ")"};
+      }
+    }
+  }
+  return ok_status();
+}
+
 }  // namespace
 
 double SignedVolume(const TriangleMesh& mesh) {
@@ -110,10 +126,15 @@ TriangleMesh WeldByPosition(const TriangleMesh& mesh) {
     if (inserted) out.positions.push_back(mesh.positions[i] + 0.0);
     remap[i] = it->second;
   }
+  // Face-varying uvs are untouched by welding: the seams stay seams.
+  const bool uvs = mesh.uv_faces.size() == mesh.faces.size() && !mesh.uv_faces.empty();
+  if (uvs) out.uvs = mesh.uvs;
   out.faces.reserve(mesh.faces.size());
-  for (const auto& f : mesh.faces) {
+  for (std::size_t i = 0; i < mesh.faces.size(); ++i) {
+    const auto& f = mesh.faces[i];
     if (!InRange(mesh, f)) continue;
     out.faces.push_back({remap[f[0]], remap[f[1]], remap[f[2]]});
+    if (uvs) out.uv_faces.push_back(mesh.uv_faces[i]);
   }
   if (!mesh.normals.empty()) ComputeVertexNormals(out);
   return out;
@@ -132,12 +153,16 @@ bool IsDegenerateFace(const TriangleMesh& mesh, std::size_t face) {
 }
 
 std::size_t RemoveDegenerateFaces(TriangleMesh& mesh) {
+  const bool uvs = mesh.uv_faces.size() == mesh.faces.size();
   std::size_t kept = 0;
   for (std::size_t i = 0; i < mesh.faces.size(); ++i) {
-    if (!IsDegenerateFace(mesh, i)) mesh.faces[kept++] = mesh.faces[i];
+    if (IsDegenerateFace(mesh, i)) continue;
+    if (uvs) mesh.uv_faces[kept] = mesh.uv_faces[i];
+    mesh.faces[kept++] = mesh.faces[i];
   }
   const std::size_t removed = mesh.faces.size() - kept;
   mesh.faces.resize(kept);
+  if (uvs) mesh.uv_faces.resize(kept);
   return removed;
 }
 
@@ -174,15 +199,28 @@ Status CheckMesh(const TriangleMesh& mesh, const std::string& what) {
       }
     }
   }
-  for (std::size_t i = 0; i < mesh.faces.size(); ++i) {
-    for (std::uint32_t v : mesh.faces[i]) {
-      if (v >= n) {
-        return Error{what + ": face " + std::to_string(i) + " uses vertex " + std::to_string(v) +
-                     ", out of range (" + std::to_string(n) + " vertices)"};
-      }
+  if (Status s = CheckIndices(mesh.faces, n, what, "vertex", "vertices"); !s) return s;
+  // Texture coordinates: both empty, or one uv triple per face into finite uvs.
+  const std::size_t nt = mesh.uvs.size();
+  if (mesh.uv_faces.empty()) {
+    if (nt > 0) {
+      return Error{what + ": " + std::to_string(nt) + " uvs but no uv faces"};
+    }
+    return ok_status();
+  }
+  if (mesh.uv_faces.size() != mesh.faces.size()) {
+    return Error{what + ": " + std::to_string(mesh.uv_faces.size()) + " uv faces for " +
+                 std::to_string(mesh.faces.size()) + " faces"};
+  }
+  if (nt > std::numeric_limits<std::uint32_t>::max()) {
+    return Error{what + ": " + std::to_string(nt) + " uvs do not fit 32-bit indices"};
+  }
+  for (std::size_t i = 0; i < nt; ++i) {
+    if (!std::isfinite(mesh.uvs[i].x) || !std::isfinite(mesh.uvs[i].y)) {
+      return Error{what + ": uv " + std::to_string(i) + " is not finite"};
     }
   }
-  return ok_status();
+  return CheckIndices(mesh.uv_faces, nt, what, "uv", "uvs");
 }
 
 }  // namespace lensmap::mesh

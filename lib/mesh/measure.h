@@ -49,23 +49,27 @@ EdgeReport CheckEdges(const TriangleMesh& mesh);
 // Merges vertices with bit-identical positions (+0 and -0 count as equal), keeping the first
 // occurrence's index order, and remaps the faces. When the input has normals, the result's
 // normals are recomputed (ComputeVertexNormals, angle-weighted) since merged crease vertices
-// had different ones. Faces are kept as they are (a face may become degenerate).
+// had different ones. Faces are kept as they are (a face may become degenerate); `uvs` and
+// `uv_faces` are carried over unchanged (face-varying, they index no vertex), except that a
+// face with a vertex index out of range is dropped with its uv triple.
 TriangleMesh WeldByPosition(const TriangleMesh& mesh);
 
 // True when the face has a repeated index or (numerically) zero area: |(b-a) x (c-a)| <=
 // 1e-12 * (longest edge)^2, which also covers coincident positions. Indices must be in range.
 bool IsDegenerateFace(const TriangleMesh& mesh, std::size_t face);
 
-// Removes degenerate faces (IsDegenerateFace) in place, keeping the order of the others.
-// Vertices are not touched. Returns the number of faces removed.
+// Removes degenerate faces (IsDegenerateFace) in place, keeping the order of the others, and
+// their `uv_faces` entries with them (when uv_faces has one per face). Vertices and uvs are not
+// touched. Returns the number of faces removed.
 std::size_t RemoveDegenerateFaces(TriangleMesh& mesh);
 
 // Number of vertices that no face references.
 std::size_t CountUnreferencedVertices(const TriangleMesh& mesh);
 
 // Checks the invariants of TriangleMesh: every index < vertex_count(), every position finite,
-// `normals` empty or one per vertex and finite. The error names `what` (e.g. a file name or
-// "mesh") and the first offending face or vertex.
+// `normals` empty or one per vertex and finite; `uvs` and `uv_faces` both empty, or one uv
+// triple per face with every index < uvs.size() and every uv finite. The error names `what`
+// (e.g. a file name or "mesh") and the first offending face, vertex or uv.
 Status CheckMesh(const TriangleMesh& mesh, const std::string& what = "mesh");
 
 }  // namespace lensmap::mesh

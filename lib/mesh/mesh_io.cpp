@@ -108,18 +108,50 @@ Status MeshBuilder::AddVertex(const glm::dvec3& p, const std::string& place) {
 }
 
 Status MeshBuilder::AddPolygon(const std::uint32_t* indices, std::size_t n,
-                               const std::string& place) {
+                               const std::string& place, const std::uint32_t* uv_indices) {
   ++report_.polygons;
   const std::size_t triangles = n - 2;
   if (mesh_.faces.size() + triangles > limits_.max_faces) {
     return Fail(place, "more than " + std::to_string(limits_.max_faces) +
                            " triangles exceed the limit (ReadLimits::max_faces)");
   }
+  if (uv_indices) {
+    // The first polygon with uvs: the ones before it had none.
+    if (uv_polygons_ == 0) mesh_.uv_faces.assign(mesh_.faces.size(), {kNoUv, kNoUv, kNoUv});
+    ++uv_polygons_;
+  } else {
+    ++plain_polygons_;
+  }
   for (std::size_t i = 1; i + 1 < n; ++i) {
     mesh_.faces.push_back({indices[0], indices[i], indices[i + 1]});
+    if (uv_indices) {
+      mesh_.uv_faces.push_back({uv_indices[0], uv_indices[i], uv_indices[i + 1]});
+    } else if (uv_polygons_ > 0) {
+      mesh_.uv_faces.push_back({kNoUv, kNoUv, kNoUv});
+    }
   }
   report_.triangles += triangles;
   return ok_status();
+}
+
+void MeshBuilder::FinishUvs() {
+  if (uv_polygons_ == 0) {
+    mesh_.uvs.clear();
+    mesh_.uv_faces.clear();
+    return;
+  }
+  if (plain_polygons_ == 0) return;
+  // Keep the file's uvs rather than drop them all for some faces without: those sample the
+  // texture at its (0, 0) corner.
+  const std::uint32_t zero = static_cast<std::uint32_t>(mesh_.uvs.size());
+  mesh_.uvs.push_back({0.0, 0.0});
+  for (auto& t : mesh_.uv_faces) {
+    if (t[0] == kNoUv) t = {zero, zero, zero};
+  }
+  const std::size_t all = uv_polygons_ + plain_polygons_;
+  report_.warnings.push_back(std::to_string(plain_polygons_) + " of " + std::to_string(all) +
+                             (plain_polygons_ == 1 ? " faces has" : " faces have") +
+                             " no texture coordinates (given the uv (0, 0))");
 }
 
 void MeshBuilder::Reserve(std::size_t vertices, std::size_t faces, std::size_t cap) {
@@ -229,6 +261,7 @@ Expected<TriangleMesh> ParseMesh(std::string_view bytes, MeshFormat format, cons
       return Error{"cannot read " + Quote(name) + ": unknown mesh format"};
   }
   if (!parsed) return parsed.error();
+  builder.FinishUvs();
   TriangleMesh& mesh = builder.mesh();
   if (Status s = Finalize(mesh, name, limits, r); !s) return s.error();
   return std::move(mesh);
@@ -290,20 +323,35 @@ void AppendLittle(std::string& out, T value) {
 }
 
 std::string ObjText(const TriangleMesh& m, bool normals) {
+  const bool uvs = m.has_uvs();
   std::string out = "# lensmap mesh: " + std::to_string(m.vertex_count()) + " vertices, " +
                     std::to_string(m.face_count()) + " triangles\n";
   for (const glm::dvec3& p : m.positions) AppendXyz(out, "v ", p);
+  if (uvs) {
+    for (const glm::dvec2& t : m.uvs) {
+      out += "vt ";
+      AppendNumber(out, t.x);
+      out += ' ';
+      AppendNumber(out, t.y);
+      out += '\n';
+    }
+  }
   if (normals) {
     for (const glm::dvec3& n : m.normals) AppendXyz(out, "vn ", n);
   }
-  for (const auto& f : m.faces) {
+  for (std::size_t f = 0; f < m.faces.size(); ++f) {
     out += 'f';
-    for (std::uint32_t i : f) {
-      const std::string k = std::to_string(i + 1);
+    for (int c = 0; c < 3; ++c) {
+      // v, v/vt, v//vn or v/vt/vn; normals are per vertex, so vn = v.
+      const std::string k = std::to_string(m.faces[f][c] + 1);
       out += ' ';
       out += k;
+      if (uvs) {
+        out += '/';
+        out += std::to_string(m.uv_faces[f][c] + 1);
+      }
       if (normals) {
-        out += "//";
+        out += uvs ? "/" : "//";
         out += k;
       }
     }
@@ -323,42 +371,62 @@ std::string OffText(const TriangleMesh& m) {
   return out;
 }
 
+// Appends one PLY value, binary little-endian or as text after a space (`first`: no space).
+void AppendPlyValue(std::string& out, double v, bool binary, bool first = false) {
+  if (binary) {
+    AppendLittle(out, v);
+    return;
+  }
+  if (!first) out += ' ';
+  AppendNumber(out, v);
+}
+
 std::string PlyText(const TriangleMesh& m, bool normals, bool binary) {
+  // Texture coordinates per vertex (u v) when they are exactly one per vertex, indexed like
+  // the positions; face-varying ones as a `texcoord` list of u v per corner (MeshLab's form).
+  const bool vertex_uvs =
+      m.has_uvs() && m.uv_faces == m.faces && m.uvs.size() == m.positions.size();
+  const bool face_uvs = m.has_uvs() && !vertex_uvs;
   std::string out = std::string("ply\nformat ") + (binary ? "binary_little_endian" : "ascii") +
                     " 1.0\ncomment lensmap mesh\nelement vertex " +
                     std::to_string(m.vertex_count()) +
                     "\nproperty double x\nproperty double y\nproperty double z\n";
   if (normals) out += "property double nx\nproperty double ny\nproperty double nz\n";
+  if (vertex_uvs) out += "property double u\nproperty double v\n";
   out += "element face " + std::to_string(m.face_count()) +
-         "\nproperty list uchar int vertex_indices\nend_header\n";
+         "\nproperty list uchar int vertex_indices\n";
+  if (face_uvs) out += "property list uchar double texcoord\n";
+  out += "end_header\n";
   for (std::size_t i = 0; i < m.vertex_count(); ++i) {
-    if (binary) {
-      for (int k = 0; k < 3; ++k) AppendLittle(out, m.positions[i][k]);
-      if (normals) {
-        for (int k = 0; k < 3; ++k) AppendLittle(out, m.normals[i][k]);
-      }
-    } else {
-      for (int k = 0; k < 3; ++k) {
-        if (k > 0) out += ' ';
-        AppendNumber(out, m.positions[i][k]);
-      }
-      if (normals) {
-        for (int k = 0; k < 3; ++k) {
-          out += ' ';
-          AppendNumber(out, m.normals[i][k]);
-        }
-      }
-      out += '\n';
+    for (int k = 0; k < 3; ++k) AppendPlyValue(out, m.positions[i][k], binary, k == 0);
+    if (normals) {
+      for (int k = 0; k < 3; ++k) AppendPlyValue(out, m.normals[i][k], binary);
     }
+    if (vertex_uvs) {
+      for (int k = 0; k < 2; ++k) AppendPlyValue(out, m.uvs[i][k], binary);
+    }
+    if (!binary) out += '\n';
   }
-  for (const auto& f : m.faces) {
+  for (std::size_t f = 0; f < m.faces.size(); ++f) {
+    const auto& face = m.faces[f];
     if (binary) {
       AppendLittle(out, std::uint8_t{3});
-      for (std::uint32_t i : f) AppendLittle(out, static_cast<std::int32_t>(i));
+      for (std::uint32_t i : face) AppendLittle(out, static_cast<std::int32_t>(i));
     } else {
-      out += "3 " + std::to_string(f[0]) + " " + std::to_string(f[1]) + " " + std::to_string(f[2]) +
-             "\n";
+      out += "3 " + std::to_string(face[0]) + " " + std::to_string(face[1]) + " " +
+             std::to_string(face[2]);
     }
+    if (face_uvs) {
+      if (binary) {
+        AppendLittle(out, std::uint8_t{6});
+      } else {
+        out += " 6";
+      }
+      for (std::uint32_t t : m.uv_faces[f]) {
+        for (int k = 0; k < 2; ++k) AppendPlyValue(out, m.uvs[t][k], binary);
+      }
+    }
+    if (!binary) out += '\n';
   }
   return out;
 }

@@ -4,8 +4,12 @@
 // Reading:
 // - The format comes from the file's extension, case-insensitive: .obj, .off, .ply, .stl.
 // - Polygons are fan-triangulated (v0, vi, vi+1); the result is an indexed TriangleMesh with
-//   smooth vertex normals recomputed (ComputeVertexNormals, angle-weighted). Normals, texture
-//   coordinates, colours and materials in the file are ignored.
+//   smooth vertex normals recomputed (ComputeVertexNormals, angle-weighted). Normals, colours
+//   and materials in the file are ignored.
+// - Texture coordinates (OBJ vt, PLY u v or texcoord) become the face-varying `uvs` and
+//   `uv_faces`, triangulated with their faces; positions stay welded by their index (a UV seam
+//   splits no vertex). A file without them gives empty uvs and uv_faces. Values are kept as
+//   written (OBJ and PLY share the OpenGL convention, v up).
 // - Repairs, counted in MeshReport: degenerate faces (a repeated index or zero area, see
 //   IsDegenerateFace) are removed; unreferenced vertices are kept (indices stay as in the file)
 //   but counted; STL corners are welded by exact position into shared vertices.
@@ -19,22 +23,29 @@
 //   reader allocate much more than the file's size.
 //
 // Format notes:
-// - OBJ: `v x y z [w]` (w and vertex colours ignored); `f` corners `i`, `i/t`, `i//n`, `i/t/n`,
-//   negative indices relative to the vertices read so far, forward references allowed; a face
-//   with fewer than 3 corners is an error (polylines are `l`). `vt vn vp o g s usemtl mtllib l
-//   p` and other keywords are ignored (unknown ones give one warning each). Comments `#`,
-//   lines continued with a trailing `\`.
+// - OBJ: `v x y z [w]` (w and vertex colours ignored); `vt u [v [w]]` (v defaults to 0, w
+//   ignored); `f` corners `i`, `i/t`, `i//n`, `i/t/n`, all of a face with a `t` or none,
+//   negative indices relative to the vertices (texture coordinates) read so far, forward
+//   references allowed; a face with fewer than 3 corners is an error (polylines are `l`). When
+//   only some faces have texture coordinates, the others get one added uv (0, 0) and the
+//   report one warning counting them; `vt` lines that no face uses are dropped with a warning.
+//   `vn vp o g s usemtl mtllib l p` and other keywords are ignored (unknown ones give one
+//   warning each). Comments `#`, lines continued with a trailing `\`.
 // - OFF: header `OFF`, `COFF`, `NOFF`, `CNOFF`, `STOFF`... (or none, the counts first);
 //   counts `nv nf [ne]`; per vertex x y z then anything (normals, colours) ignored; per face
 //   n i1..in then anything (a colour) ignored. `#` comments. Faces with n < 3 are skipped
 //   with a warning (counted as degenerate). 4D/nD and binary OFF are refused.
 // - PLY: ascii, binary_little_endian, binary_big_endian 1.0. Element `vertex` with scalar
-//   properties x, y, z of any type (others skipped); element `face` with a list property
-//   `vertex_indices` or `vertex_index` (any count and index types; other properties
-//   skipped); other elements skipped with a warning. Faces with fewer than 3 indices are
-//   skipped with a warning (counted as degenerate).
+//   properties x, y, z of any type and optionally a texture coordinate pair, the first present
+//   of `u v`, `s t`, `texture_u texture_v`, `texture_s texture_t` (others skipped); element
+//   `face` with a list property `vertex_indices` or `vertex_index` (any count and index types)
+//   and optionally a list `texcoord` of u v per corner (MeshLab's and Assimp's face-varying
+//   form; its length must be twice the corner count; it wins over per-vertex pairs); other
+//   properties skipped; other elements skipped with a warning. Faces with fewer than 3 indices
+//   are skipped with a warning (counted as degenerate).
 // - STL: binary when the size is exactly 84 + 50 n (n the header's triangle count), ASCII when
-//   the file starts with `solid` and looks like text. Facet normals are ignored.
+//   the file starts with `solid` and looks like text. Facet normals are ignored. OFF and STL
+//   have no texture coordinates.
 #pragma once
 
 #include <cstddef>
@@ -93,10 +104,13 @@ struct WriteOptions {
 
 // Writes a mesh: OBJ, OFF (positions and faces only) or PLY (double coordinates, uchar/int
 // face lists) with coordinates in shortest round-trip form, so reading it back gives
-// bit-identical positions; STL binary (float coordinates: lossy; facet normals are the
-// geometric ones). Writes a temporary file in the same folder, then renames it over `path`,
-// so a failed write leaves no partial file. Errors: unknown extension, CheckMesh failures,
-// I/O errors.
+// bit-identical positions and uvs; STL binary (float coordinates: lossy; facet normals are the
+// geometric ones). UVs: OBJ `vt` lines and `v/vt` (`v/vt/vn`) corners, reading back as the same
+// uvs and uv_faces; PLY per-vertex `u v` doubles when uv_faces == faces with one uv per vertex,
+// else a face list `texcoord` (uchar double, u v per corner), reading back as one uv per corner
+// (the same values, unshared); OFF and STL drop them. Writes a temporary file in the same
+// folder, then renames it over `path`, so a failed write leaves no partial file. Errors:
+// unknown extension, CheckMesh failures, I/O errors.
 Status WriteMesh(const std::filesystem::path& path, const TriangleMesh& mesh,
                  const WriteOptions& options = {});
 

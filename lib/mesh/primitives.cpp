@@ -95,19 +95,97 @@ TriangleMesh UnitIcosphere(int subdivisions) {
   return m;
 }
 
+// The equirectangular uvs of an icosphere from its unit positions (see Sphere in the header):
+// u = atan2(y, x) / 2 pi in [0, 1), v = acos(-z) / pi. A face straddles the seam when it has
+// corners on both sides of u = 0.5 and taking u + 1 at those with u < 0.5 narrows its span in
+// u; it then does. (Not "span > 0.5": with subdivisions 0 some faces hold a pole on an edge and
+// span exactly 0.5, where a rounding would shift them wrongly.) A pole corner (x = y = 0,
+// where u is undefined) takes the mean u of the face's other two corners.
+void IcosphereUvs(TriangleMesh& m, const std::vector<glm::dvec3>& unit) {
+  constexpr std::uint32_t kNone = 0xFFFFFFFFu;
+  const std::size_t n = unit.size();
+  // Each vertex's uv by the formula.
+  std::vector<glm::dvec2> uv(n);
+  std::vector<bool> pole(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const glm::dvec3& p = unit[i];
+    pole[i] = p.x == 0.0 && p.y == 0.0;
+    double phi = std::atan2(p.y, p.x);
+    if (phi < 0.0) phi += 2.0 * kPi;
+    // + 0.0 turns atan2(-0, x) = -0 into +0; atan2(sqrt(x^2 + y^2), -z) is acos(-z), accurate
+    // near the poles too.
+    uv[i] = {phi / (2.0 * kPi) + 0.0, std::atan2(std::hypot(p.x, p.y), -p.z) / kPi};
+  }
+  // The index in m.uvs of each vertex's plain and shifted (u + 1) entry, made on first use.
+  std::vector<std::uint32_t> plain(n, kNone), shifted(n, kNone);
+  m.uv_faces.clear();
+  m.uv_faces.reserve(m.faces.size());
+  for (const auto& f : m.faces) {
+    double lo = 2.0, hi = -1.0, lo_shifted = 3.0, hi_shifted = -1.0;
+    for (std::uint32_t i : f) {
+      if (pole[i]) continue;
+      const double u = uv[i].x, shifted_u = u < 0.5 ? u + 1.0 : u;
+      lo = std::min(lo, u);
+      hi = std::max(hi, u);
+      lo_shifted = std::min(lo_shifted, shifted_u);
+      hi_shifted = std::max(hi_shifted, shifted_u);
+    }
+    const bool straddles = lo < 0.5 && hi >= 0.5 && hi_shifted - lo_shifted < hi - lo;
+    std::array<std::uint32_t, 3> t;
+    double u_sum = 0.0;
+    int pole_corner = -1;
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t i = f[k];
+      if (pole[i]) {
+        pole_corner = k;
+        continue;
+      }
+      const bool shift = straddles && uv[i].x < 0.5;
+      std::uint32_t& entry = shift ? shifted[i] : plain[i];
+      if (entry == kNone) {
+        entry = Index(m.uvs.size());
+        m.uvs.push_back({uv[i].x + (shift ? 1.0 : 0.0), uv[i].y});
+      }
+      t[k] = entry;
+      u_sum += m.uvs[entry].x;
+    }
+    if (pole_corner >= 0) {
+      t[pole_corner] = Index(m.uvs.size());
+      m.uvs.push_back({0.5 * u_sum, uv[f[pole_corner]].y});
+    }
+    m.uv_faces.push_back(t);
+  }
+}
+
 // --- Surfaces of revolution ---------------------------------------------------------------
 
-// A profile point with its outward unit normal, both in the (r, z) half-plane.
+// A profile point with its outward unit normal, both in the (r, z) half-plane, and the
+// texture v of its ring (cylindrical mapping).
 struct ProfileVertex {
   glm::dvec2 p;
   glm::dvec2 n;
+  double v = 0.0;
 };
 // A smooth run of profile points; consecutive strips meet at a crease (equal positions).
 using Strip = std::vector<ProfileVertex>;
 
+// How Revolve lays out a strip's uvs. Cylindrical (the default): u = j / segments at angle
+// 2 pi j / segments about z, the seam column duplicated at u = 1 (positions stay shared), v =
+// ProfileVertex::v; a pole gets one uv per face, u = the mean of the face's other two corners.
+// Planar (the lens caps): one uv per vertex, u = 0.5 + 0.5 u_sign x / radius, v = 0.5 + 0.5 y /
+// radius.
+struct StripUv {
+  bool planar = false;
+  double u_sign = 1.0;
+  double radius = 1.0;
+};
+
 // Sweeps strips about z in `segments` steps. A strip end with r == 0 becomes one pole vertex.
-// The outward side of each strip is to the right of its direction of travel.
-TriangleMesh Revolve(const std::vector<Strip>& strips, int segments) {
+// The outward side of each strip is to the right of its direction of travel; with v growing
+// along it, the cylindrical uvs then read unmirrored from outside. `mappings[i]` lays out
+// strip i's uvs (missing entries: cylindrical).
+TriangleMesh Revolve(const std::vector<Strip>& strips, int segments,
+                     const std::vector<StripUv>& mappings = {}) {
   TriangleMesh m;
   std::vector<double> cs(segments), sn(segments);
   for (int j = 0; j < segments; ++j) {
@@ -115,18 +193,33 @@ TriangleMesh Revolve(const std::vector<Strip>& strips, int segments) {
     cs[j] = j == 0 ? 1.0 : std::cos(phi);
     sn[j] = j == 0 ? 0.0 : std::sin(phi);
   }
-  for (const Strip& strip : strips) {
-    // Emit the vertices of each profile point: one at a pole, else a ring.
-    std::vector<std::uint32_t> first(strip.size());
+  for (std::size_t s = 0; s < strips.size(); ++s) {
+    const Strip& strip = strips[s];
+    const StripUv map = s < mappings.size() ? mappings[s] : StripUv{};
+    // Emit the vertices of each profile point: one at a pole, else a ring; then its uvs.
+    std::vector<std::uint32_t> first(strip.size()), uv_first(strip.size());
     std::vector<bool> pole(strip.size());
     for (std::size_t k = 0; k < strip.size(); ++k) {
       const ProfileVertex& v = strip[k];
       first[k] = Index(m.positions.size());
+      uv_first[k] = Index(m.uvs.size());
       pole[k] = v.p.x == 0.0;
       const int count = pole[k] ? 1 : segments;
       for (int j = 0; j < count; ++j) {
-        m.positions.push_back({v.p.x * cs[j], v.p.x * sn[j], v.p.y});
+        const glm::dvec3 p(v.p.x * cs[j], v.p.x * sn[j], v.p.y);
+        m.positions.push_back(p);
         m.normals.push_back(glm::normalize(glm::dvec3(v.n.x * cs[j], v.n.x * sn[j], v.n.y)));
+        // x / radius rather than x * (1 / radius): |x| <= radius keeps u, v within [0, 1].
+        if (map.planar) {
+          m.uvs.push_back(
+              {0.5 + 0.5 * map.u_sign * (p.x / map.radius), 0.5 + 0.5 * (p.y / map.radius)});
+        }
+      }
+      if (map.planar) continue;
+      const int columns = pole[k] ? segments : segments + 1;
+      for (int j = 0; j < columns; ++j) {
+        const double u = pole[k] ? (j + 0.5) / segments : static_cast<double>(j) / segments;
+        m.uvs.push_back({u, v.v});
       }
     }
     // Quads a b c d between consecutive points, triangles (a, b, c) and (a, c, d).
@@ -137,8 +230,28 @@ TriangleMesh Revolve(const std::vector<Strip>& strips, int segments) {
         const std::uint32_t b = pole[k] ? first[k] : first[k] + j1;
         const std::uint32_t c = pole[k + 1] ? first[k + 1] : first[k + 1] + j1;
         const std::uint32_t d = pole[k + 1] ? first[k + 1] : first[k + 1] + j;
-        if (!pole[k]) m.faces.push_back({a, b, c});
-        if (!pole[k + 1]) m.faces.push_back({a, c, d});
+        // Planar uvs are indexed like the vertices; cylindrical ones use column j + 1 (u = 1
+        // at the seam), and a pole's entry j for the face of column j.
+        std::uint32_t ta, tb, tc, td;
+        if (map.planar) {
+          ta = a - first[k] + uv_first[k];
+          tb = b - first[k] + uv_first[k];
+          tc = c - first[k + 1] + uv_first[k + 1];
+          td = d - first[k + 1] + uv_first[k + 1];
+        } else {
+          ta = uv_first[k] + j;
+          tb = uv_first[k] + (pole[k] ? j : j + 1);
+          tc = uv_first[k + 1] + (pole[k + 1] ? j : j + 1);
+          td = uv_first[k + 1] + j;
+        }
+        if (!pole[k]) {
+          m.faces.push_back({a, b, c});
+          m.uv_faces.push_back({ta, tb, tc});
+        }
+        if (!pole[k + 1]) {
+          m.faces.push_back({a, c, d});
+          m.uv_faces.push_back({ta, tc, td});
+        }
       }
     }
   }
@@ -153,14 +266,19 @@ double Cross2(const glm::dvec2& a, const glm::dvec2& b) {
 
 TriangleMesh BoxBetween(const glm::dvec3& lo, const glm::dvec3& hi) {
   TriangleMesh m;
-  // Each face: axis, side, and tangent axes u, v with u x v = outward normal.
+  // Each face: axis, side, and tangent axes u, v with u x v = outward normal; then the image's
+  // right and up axes (each +-1 along an axis) with right x up = outward normal too, so the
+  // image reads upright and unmirrored from outside (see Box in the header).
   struct Face {
     int axis;
     bool high;
     int u, v;
+    int right, up;           // axes
+    bool right_pos, up_pos;  // along +axis
   };
-  const Face faces[6] = {{0, true, 1, 2},  {0, false, 2, 1}, {1, true, 2, 0},
-                         {1, false, 0, 2}, {2, true, 0, 1},  {2, false, 1, 0}};
+  const Face faces[6] = {{0, true, 1, 2, 1, 2, true, true},  {0, false, 2, 1, 1, 2, false, true},
+                         {1, true, 2, 0, 0, 2, false, true}, {1, false, 0, 2, 0, 2, true, true},
+                         {2, true, 0, 1, 0, 1, true, true},  {2, false, 1, 0, 0, 1, false, true}};
   for (const Face& f : faces) {
     const std::uint32_t base = Index(m.positions.size());
     glm::dvec3 n(0.0);
@@ -174,10 +292,15 @@ TriangleMesh BoxBetween(const glm::dvec3& lo, const glm::dvec3& hi) {
       p[f.v] = sv[k] ? hi[f.v] : lo[f.v];
       m.positions.push_back(p);
       m.normals.push_back(n);
+      // The corner's texture coordinate is 1 where it lies on the high side of the image axis.
+      auto high = [&](int axis) { return (axis == f.u ? su[k] : sv[k]) != 0; };
+      m.uvs.push_back(
+          {high(f.right) == f.right_pos ? 1.0 : 0.0, high(f.up) == f.up_pos ? 1.0 : 0.0});
     }
     m.faces.push_back({base, base + 1, base + 2});
     m.faces.push_back({base, base + 2, base + 3});
   }
+  m.uv_faces = m.faces;  // one uv per (per-face) vertex
   return m;
 }
 
@@ -209,6 +332,7 @@ Expected<TriangleMesh> Sphere(double radius, int subdivisions) {
   if (Status s = CheckCount("Sphere", "subdivisions", subdivisions, 0, 9); !s) return s.error();
   TriangleMesh m = UnitIcosphere(subdivisions);
   m.normals = m.positions;
+  IcosphereUvs(m, m.positions);
   for (glm::dvec3& p : m.positions) p *= radius;
   return m;
 }
@@ -227,7 +351,7 @@ Expected<TriangleMesh> UvSphere(double radius, int segments, int rings) {
     glm::dvec2 n(std::sin(theta), -std::cos(theta));
     if (k == 0) n = {0.0, -1.0};
     if (k == rings) n = {0.0, 1.0};
-    strip.push_back({radius * n, n});
+    strip.push_back({radius * n, n, static_cast<double>(k) / rings});
   }
   return Revolve({strip}, segments);
 }
@@ -241,6 +365,7 @@ Expected<TriangleMesh> Ellipsoid(const glm::dvec3& radii, int subdivisions) {
     return s.error();
   }
   TriangleMesh m = UnitIcosphere(subdivisions);
+  IcosphereUvs(m, m.positions);  // of the unit sphere: the layout stretches with the radii
   m.normals.resize(m.positions.size());
   for (std::size_t i = 0; i < m.positions.size(); ++i) {
     const glm::dvec3 u = m.positions[i];
@@ -275,12 +400,23 @@ Expected<TriangleMesh> Torus(double major, double minor, int segments, int rings
       m.normals.push_back(n);
     }
   }
+  // The uv grid has the seam row and column duplicated (u = 1, v = 1), positions do not.
+  for (int i = 0; i <= segments; ++i) {
+    for (int j = 0; j <= rings; ++j) {
+      m.uvs.push_back({static_cast<double>(i) / segments, static_cast<double>(j) / rings});
+    }
+  }
   auto at = [&](int i, int j) { return Index((i % segments) * rings + (j % rings)); };
+  auto uv = [&](int i, int j) { return Index(i * (rings + 1) + j); };
   for (int i = 0; i < segments; ++i) {
     for (int j = 0; j < rings; ++j) {
       const std::uint32_t a = at(i, j), b = at(i + 1, j), c = at(i + 1, j + 1), d = at(i, j + 1);
+      const std::uint32_t ta = uv(i, j), tb = uv(i + 1, j), tc = uv(i + 1, j + 1),
+                          td = uv(i, j + 1);
       m.faces.push_back({a, b, c});
       m.faces.push_back({a, c, d});
+      m.uv_faces.push_back({ta, tb, tc});
+      m.uv_faces.push_back({ta, tc, td});
     }
   }
   return m;
@@ -361,16 +497,22 @@ Expected<TriangleMesh> SphericalLens(const LensShape& shape) {
   cap2.back().n = {0.0, 1.0};
   cap2.back().p = {0.0, d};
 
+  // Caps projected along the axis, the entry cap's u mirrored so that both read unmirrored
+  // from outside (surface 1 is seen from -z); the rim cylindrical, v from 0 to 1 upwards.
+  const StripUv entry{true, -1.0, h}, exit{true, 1.0, h};
   std::vector<Strip> strips;
+  std::vector<StripUv> mappings;
   if (*edge == 0.0) {
     // Sharp edge: the caps meet in one ring (bit-identical positions).
     cap2.front().p = cap1.back().p;
     strips = {cap1, cap2};
+    mappings = {entry, exit};
   } else {
-    const Strip rim = {{cap1.back().p, {1.0, 0.0}}, {cap2.front().p, {1.0, 0.0}}};
+    const Strip rim = {{cap1.back().p, {1.0, 0.0}, 0.0}, {cap2.front().p, {1.0, 0.0}, 1.0}};
     strips = {cap1, rim, cap2};
+    mappings = {entry, StripUv{}, exit};
   }
-  return Revolve(strips, shape.segments);
+  return Revolve(strips, shape.segments, mappings);
 }
 
 Expected<TriangleMesh> Revolution(const std::vector<glm::dvec2>& profile, int segments,
@@ -412,6 +554,14 @@ Expected<TriangleMesh> Revolution(const std::vector<glm::dvec2>& profile, int se
     if (area2 < 0.0) std::reverse(pts.begin(), pts.end());
   }
 
+  // Texture v: the arc length along the (oriented) profile, over its total length.
+  std::vector<double> arc(pts.size(), 0.0);
+  for (std::size_t i = 1; i < pts.size(); ++i) {
+    arc[i] = arc[i - 1] + glm::length(pts[i] - pts[i - 1]);
+  }
+  for (std::size_t i = 1; i + 1 < pts.size(); ++i) arc[i] /= arc.back();
+  arc.back() = 1.0;
+
   // Outward normals of the segments: right of the direction of travel.
   std::vector<glm::dvec2> seg(pts.size() - 1);
   for (std::size_t i = 0; i + 1 < pts.size(); ++i) {
@@ -426,17 +576,17 @@ Expected<TriangleMesh> Revolution(const std::vector<glm::dvec2>& profile, int se
     if (i == 0 || i + 1 == pts.size()) {
       glm::dvec2 n = seg[i == 0 ? 0 : i - 1];
       if (pts[i].x == 0.0) n = {0.0, n.y < 0.0 ? -1.0 : 1.0};  // pole
-      strips.back().push_back({pts[i], n});
+      strips.back().push_back({pts[i], n, arc[i]});
       continue;
     }
     const glm::dvec2 a = seg[i - 1], b = seg[i];
     const double turn = std::abs(std::atan2(Cross2(a, b), glm::dot(a, b)));
     const glm::dvec2 sum = a + b;
     if (turn > crease || glm::length(sum) < 1e-12) {
-      strips.back().push_back({pts[i], a});
-      strips.push_back({{pts[i], b}});
+      strips.back().push_back({pts[i], a, arc[i]});
+      strips.push_back({{pts[i], b, arc[i]}});
     } else {
-      strips.back().push_back({pts[i], glm::normalize(sum)});
+      strips.back().push_back({pts[i], glm::normalize(sum), arc[i]});
     }
   }
   return Revolve(strips, segments);

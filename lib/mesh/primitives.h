@@ -11,6 +11,12 @@
 //   Plate, SphericalLens, Revolution at sharp profile corners, WineGlass) duplicate the crease
 //   vertices so that shading stays sharp there; the duplicates have bit-identical positions,
 //   so CheckEdges(WeldByPosition(mesh)).watertight() holds (no cracks).
+// - Every primitive has texture coordinates (face-varying, see TriangleMesh; OpenGL convention,
+//   v up), mapped per primitive as documented below so that the image reads upright and
+//   unmirrored seen from outside: every face's uv triangle is counter-clockwise like the face.
+//   Seams duplicate uvs, never positions. Angles about z are measured from +x, counter-clockwise
+//   seen from +z (phi = atan2(y, x) in [0, 2 pi)). All uvs lie in [0, 1]^2, except on the
+//   icosphere's seam faces (Sphere, Ellipsoid).
 // - Parameters are validated; a bad one gives an Error naming the primitive and the parameter.
 // - Units are whatever the caller's lengths are.
 #pragma once
@@ -28,28 +34,50 @@ namespace lensmap::mesh {
 // Icosphere centred at the origin: an icosahedron whose triangles are split in four
 // `subdivisions` times, every vertex projected onto the sphere. 20 * 4^s faces,
 // 10 * 4^s + 2 vertices. radius > 0 and finite, 0 <= subdivisions <= 9.
+// UVs: equirectangular with the poles on z, u = phi / 2 pi, v = acos(-z / radius) / pi (0 at
+// the south pole z = -radius, 1 at the north pole). A face straddling the seam (the half-plane
+// y = 0, x > 0), one with corners on both sides of u = 0.5 whose span in u narrows when its
+// corners with u < 0.5 take u + 1, takes it, so that no face's uvs span more than half the
+// texture: u then exceeds 1 there (u < 1.5 always; by one face's width in practice) and
+// textures are sampled with u wrapping (repeat). The pole vertices (x = y = 0, from
+// subdivisions 1 on) take, per face, the mean u of the face's other two corners.
 Expected<TriangleMesh> Sphere(double radius, int subdivisions);
 
 // Latitude-longitude sphere centred at the origin, poles on the z axis (one vertex each):
 // `segments` around z (>= 3), `rings` from pole to pole (>= 2). radius > 0 and finite.
+// UVs: the equirectangular mapping of Sphere on the grid: column j (phi = 2 pi j / segments)
+// has u = j / segments, ring k from the south pole v = k / rings (= acos(-z / radius) / pi);
+// the seam column is duplicated at u = 1, and the pole vertices take, per face, u = (j + 0.5) /
+// segments (the mean of the face's other corners).
 Expected<TriangleMesh> UvSphere(double radius, int segments, int rings);
 
 // Axis-aligned ellipsoid x^2/a^2 + y^2/b^2 + z^2/c^2 = 1 with radii = (a, b, c), all > 0:
 // an icosphere (as Sphere) scaled per axis. Normals are the exact ellipsoid normals
-// normalize(p / radii^2).
+// normalize(p / radii^2). UVs: those of Sphere for the unit-sphere point p / radii, so u =
+// atan2(y / b, x / a) / 2 pi and v = acos(-z / c) / pi (the layout stretches with the radii).
 Expected<TriangleMesh> Ellipsoid(const glm::dvec3& radii, int subdivisions);
 
 // Torus around the z axis, centred at the origin: tube centre circle of radius `major` in the
 // xy plane, tube radius `minor`, 0 < minor < major. `segments` around z (>= 3), `rings` around
 // the tube (>= 3). Analytic volume 2 pi^2 major minor^2.
+// UVs: u = phi / 2 pi around z (segment i: i / segments), v = theta / 2 pi around the tube,
+// theta = atan2(z, sqrt(x^2 + y^2) - major) from the tube's outer equator, upwards first (ring
+// j: j / rings); the seam column and row are duplicated at u = 1 and v = 1.
 Expected<TriangleMesh> Torus(double major, double minor, int segments, int rings);
 
 // Axis-aligned box centred at the origin with edge lengths `size` (all > 0). 24 vertices (4
 // per face, flat normals), 12 faces.
+// UVs: each face the whole [0, 1]^2 square (one uv per vertex, uv_faces == faces), upright and
+// unmirrored seen from outside. Side faces have v up along +z and u to the right: +y on the +x
+// face, -x on +y, -y on -x, +x on -y (going round counter-clockwise seen from +z). The top
+// (+z, seen from above) has u along +x, v along +y; the bottom (-z, seen from below) has u
+// along -x, v along +y.
 Expected<TriangleMesh> Box(const glm::dvec3& size);
 
 // A parallel plate in the lens frame: x in [-width/2, width/2], y in [-height/2, height/2],
-// z in [0, thickness] (the rho1 = rho2 = 0 limit of SphericalLens). A Box otherwise.
+// z in [0, thickness] (the rho1 = rho2 = 0 limit of SphericalLens). A Box otherwise, UVs
+// included: the exit face (z = thickness) has u along +x, the entry face (z = 0) u along -x,
+// both v along +y, as SphericalLens's caps.
 Expected<TriangleMesh> Plate(double width, double height, double thickness);
 
 // A lens with two spherical surfaces, in the lens frame of docs/lens-model.md: optical axis +z,
@@ -79,6 +107,11 @@ Expected<double> LensEdgeThickness(const LensShape& shape);
 // thickness is (numerically) zero the caps meet in one shared ring and there is no rim band.
 // Analytic volume: pi h^2 d + S(rho2) - S(rho1), S(rho) = pi h^2 / rho - 2 pi (1 - (1 -
 // rho^2 h^2)^(3/2)) / (3 rho^3) (S(0) = 0). Errors as LensEdgeThickness.
+// UVs: the caps are projected along the axis onto the disc of the diameter D, one uv per
+// vertex: exit cap (surface 2, seen from +z) u = 0.5 + x / D, v = 0.5 + y / D; entry cap
+// (surface 1, seen from -z) u = 0.5 - x / D, v = 0.5 + y / D, mirrored in x so that it too reads
+// unmirrored from outside. Rim band: u = phi / 2 pi (seam duplicated at u = 1), v from 0 at its
+// entry edge to 1 at its exit edge, linear in z.
 Expected<TriangleMesh> SphericalLens(const LensShape& shape);
 
 // Surface of revolution about the z axis from a profile polyline of (r, z) points, r >= 0,
@@ -91,6 +124,10 @@ Expected<TriangleMesh> SphericalLens(const LensShape& shape);
 // `crease_degrees` get duplicated vertices (sharp shading); smoother ones share the bisector
 // normal. Errors: fewer than 2 points, a non-finite or negative r, an interior point on the
 // axis, two consecutive equal points.
+// UVs: u = phi / 2 pi (column j: j / segments, the seam duplicated at u = 1), v = the arc length
+// along the profile from its first point over the total length, so v grows in the direction of
+// travel (for a closed profile given clockwise, from its last point: the reversed profile's
+// first). A pole vertex takes, per face, u = (j + 0.5) / segments.
 Expected<TriangleMesh> Revolution(const std::vector<glm::dvec2>& profile, int segments,
                                   double crease_degrees = 30.0);
 
@@ -114,8 +151,9 @@ struct WineGlassShape {
   double bowl_centre_z() const;
 };
 
-// The WineGlassShape as a Revolution. Errors when the parts do not fit (the stem wider than
-// the bowl or foot, a wall too thin to close the bowl's bottom, ...).
+// The WineGlassShape as a Revolution (UVs included: v = 0 at the foot's centre, 1 at the
+// bowl's inner bottom). Errors when the parts do not fit (the stem wider than the bowl or
+// foot, a wall too thin to close the bowl's bottom, ...).
 Expected<TriangleMesh> WineGlass(const WineGlassShape& shape = {});
 
 // The wine glass's profile polyline (r, z), from (0, 0) round the outside to the inner bottom

@@ -1,4 +1,4 @@
-// lensmap — Wavefront OBJ reader (geometry only: v and f).
+// lensmap — Wavefront OBJ reader (geometry and texture coordinates: v, vt and f).
 #include <cmath>
 #include <set>
 #include <string>
@@ -14,15 +14,64 @@ namespace {
 // Keywords that carry nothing for a triangle mesh: ignored silently.
 bool IsIgnoredKeyword(std::string_view k) {
   static const char* const kIgnored[] = {
-      "vt",     "vn",       "vp",       "o",          "g",         "s",      "usemtl",
-      "mtllib", "l",        "p",        "mg",         "maplib",    "usemap", "lod",
-      "bevel",  "c_interp", "d_interp", "shadow_obj", "trace_obj", "cstype", "deg",
-      "bmat",   "step",     "curv",     "curv2",      "surf",      "parm",   "trim",
-      "hole",   "scrv",     "sp",       "end",        "con",       "call",   "csh"};
+      "vn",       "vp",       "o",          "g",         "s",      "usemtl", "mtllib",
+      "l",        "p",        "mg",         "maplib",    "usemap", "lod",    "bevel",
+      "c_interp", "d_interp", "shadow_obj", "trace_obj", "cstype", "deg",    "bmat",
+      "step",     "curv",     "curv2",      "surf",      "parm",   "trim",   "hole",
+      "scrv",     "sp",       "end",        "con",       "call",   "csh"};
   for (const char* i : kIgnored) {
     if (k == i) return true;
   }
   return false;
+}
+
+// Resolves a 1-based OBJ index (negative: relative to the `count` elements read so far) to a
+// 0-based one. A positive index beyond `count` is a forward reference, appended to `forward`
+// for the check at the end of the file. `what` names the index in messages ("face vertex").
+Status ResolveIndex(const MeshBuilder& b, const std::string& place, std::string_view token,
+                    long long count, const char* what, const char* elements, std::size_t line_no,
+                    std::vector<std::pair<std::size_t, long long>>& forward, std::uint32_t& out) {
+  long long index;
+  if (!ParseInt(token, index)) {
+    return b.Fail(place, std::string(what) + " index " + Quote(token) + " is not an integer");
+  }
+  if (index == 0) {
+    return b.Fail(place, std::string(what) + " index 0 is out of range (OBJ indices start at 1)");
+  }
+  long long zero_based;
+  if (index < 0) {
+    zero_based = count + index;
+    if (zero_based < 0) {
+      return b.Fail(place, std::string(what) + " index " + std::to_string(index) +
+                               " is out of range (only " + std::to_string(count) + " " + elements +
+                               " precede it)");
+    }
+  } else {
+    zero_based = index - 1;
+    if (zero_based >= count) forward.emplace_back(line_no, index);
+  }
+  // 0xFFFFFFFF stays free: MeshBuilder marks faces without uvs with it.
+  if (zero_based > 0xFFFFFFFELL) {
+    return b.Fail(place, std::string(what) + " index " + std::to_string(index) +
+                             " is out of range (beyond 32-bit indices)");
+  }
+  out = static_cast<std::uint32_t>(zero_based);
+  return ok_status();
+}
+
+// Forward references must exist by the end of the file.
+Status CheckForward(const MeshBuilder& b,
+                    const std::vector<std::pair<std::size_t, long long>>& forward,
+                    std::size_t total, const char* what, const char* elements) {
+  for (const auto& [line_no, index] : forward) {
+    if (index > static_cast<long long>(total)) {
+      return b.Fail("line " + std::to_string(line_no),
+                    std::string(what) + " index " + std::to_string(index) +
+                        " is out of range (the file has " + std::to_string(total) + " " + elements +
+                        ")");
+    }
+  }
+  return ok_status();
 }
 
 }  // namespace
@@ -31,13 +80,13 @@ Status ParseObj(std::string_view text, MeshBuilder& b) {
   b.report().encoding = "ascii";
   LineReader lines(text);
   std::vector<std::string_view> tokens;
-  std::vector<long long> corners;
-  std::vector<std::uint32_t> polygon;
+  std::vector<std::uint32_t> polygon, polygon_uvs;
   std::set<std::string> unknown;
-  // Forward references (index beyond the vertices read so far): checked at the end.
-  std::vector<std::pair<std::size_t, long long>> forward;  // (line, 1-based index)
+  // Forward references (index beyond the vertices or vt read so far): checked at the end.
+  std::vector<std::pair<std::size_t, long long>> forward, forward_uvs;  // (line, 1-based index)
   std::string joined;
   std::size_t lines_elements = 0;
+  std::size_t uv_polygons = 0;
 
   std::string_view raw;
   while (lines.Next(raw)) {
@@ -79,62 +128,86 @@ Status ParseObj(std::string_view text, MeshBuilder& b) {
         }
       }
       if (Status s = b.AddVertex(p, place); !s) return s;
+    } else if (key == "vt") {
+      // Texture coordinate: u [v [w]], v defaulting to 0 (1D textures), w ignored.
+      if (tokens.size() < 2) {
+        return b.Fail(place, "a texture coordinate needs at least 1 value (u), found 0");
+      }
+      glm::dvec2 t(0.0);
+      for (std::size_t i = 0; i < 2 && 1 + i < tokens.size(); ++i) {
+        if (!ParseDouble(tokens[1 + i], t[i])) {
+          return b.Fail(place, "texture coordinate " + Quote(tokens[1 + i]) + " is not a number");
+        }
+        if (!std::isfinite(t[i])) {
+          return b.Fail(place, "non-finite texture coordinate " + Quote(tokens[1 + i]));
+        }
+      }
+      b.mesh().uvs.push_back(t);
     } else if (key == "f" || key == "fo") {
-      // Face: corners v, v/vt, v//vn, v/vt/vn; negative indices count back from the last v.
+      // Face: corners v, v/vt, v//vn, v/vt/vn, all with or all without vt; negative indices
+      // count back from the last v (vt). The vn part is checked but unused (normals are
+      // recomputed).
       const std::size_t n = tokens.size() - 1;
       if (n < 3) {
         return b.Fail(place, "a face needs at least 3 corners, found " + std::to_string(n));
       }
       const long long count = static_cast<long long>(b.mesh().positions.size());
+      const long long uv_count = static_cast<long long>(b.mesh().uvs.size());
       polygon.clear();
+      polygon_uvs.clear();
+      bool face_has_uv = false;
       for (std::size_t i = 1; i < tokens.size(); ++i) {
         const std::string_view corner = tokens[i];
-        const std::size_t slash = corner.find('/');
-        const std::string_view vi = corner.substr(0, slash);
-        // The texture and normal parts must be integers or empty.
-        if (slash != std::string_view::npos) {
-          std::string_view rest = corner.substr(slash + 1);
-          int parts = 1;
-          while (true) {
-            const std::size_t s2 = rest.find('/');
-            const std::string_view part = rest.substr(0, s2);
-            long long ignored;
-            if (!part.empty() && !ParseInt(part, ignored)) parts = 99;
-            if (s2 == std::string_view::npos) break;
-            rest = rest.substr(s2 + 1);
-            ++parts;
+        // Up to three '/'-separated parts; the texture and normal parts integers or empty.
+        std::string_view parts[3];
+        std::size_t part_count = 0;
+        bool malformed = false;
+        for (std::string_view rest = corner;;) {
+          const std::size_t slash = rest.find('/');
+          if (part_count == 3) {
+            malformed = true;
+            break;
           }
-          if (parts > 2) {
-            return b.Fail(place, "malformed face corner " + Quote(corner) +
-                                     " (expected v, v/vt, v//vn or v/vt/vn)");
-          }
+          parts[part_count++] = rest.substr(0, slash);
+          if (slash == std::string_view::npos) break;
+          rest = rest.substr(slash + 1);
         }
-        long long index;
-        if (!ParseInt(vi, index)) {
-          return b.Fail(place, "face vertex index " + Quote(vi) + " is not an integer");
+        long long ignored;
+        for (std::size_t k = 1; k < part_count && !malformed; ++k) {
+          malformed = !parts[k].empty() && !ParseInt(parts[k], ignored);
         }
-        if (index == 0) {
-          return b.Fail(place, "face vertex index 0 is out of range (OBJ indices start at 1)");
+        if (malformed) {
+          return b.Fail(place, "malformed face corner " + Quote(corner) +
+                                   " (expected v, v/vt, v//vn or v/vt/vn)");
         }
-        long long zero_based;
-        if (index < 0) {
-          zero_based = count + index;
-          if (zero_based < 0) {
-            return b.Fail(place, "face vertex index " + std::to_string(index) +
-                                     " is out of range (only " + std::to_string(count) +
-                                     " vertices precede it)");
-          }
-        } else {
-          zero_based = index - 1;
-          if (zero_based >= count) forward.emplace_back(line_no, index);
+        std::uint32_t index;
+        if (Status s = ResolveIndex(b, place, parts[0], count, "face vertex", "vertices", line_no,
+                                    forward, index);
+            !s) {
+          return s;
         }
-        if (zero_based > 0xFFFFFFFELL) {
-          return b.Fail(place, "face vertex index " + std::to_string(index) +
-                                   " is out of range (beyond 32-bit indices)");
+        polygon.push_back(index);
+        const bool has_uv = part_count > 1 && !parts[1].empty();
+        if (i == 1) {
+          face_has_uv = has_uv;
+        } else if (has_uv != face_has_uv) {
+          return b.Fail(place, "face corners " + Quote(tokens[1]) + " and " + Quote(corner) +
+                                   " mix forms with and without a texture coordinate index");
         }
-        polygon.push_back(static_cast<std::uint32_t>(zero_based));
+        if (!has_uv) continue;
+        if (Status s = ResolveIndex(b, place, parts[1], uv_count, "face texture coordinate",
+                                    "texture coordinates", line_no, forward_uvs, index);
+            !s) {
+          return s;
+        }
+        polygon_uvs.push_back(index);
       }
-      if (Status s = b.AddPolygon(polygon.data(), polygon.size(), place); !s) return s;
+      uv_polygons += face_has_uv ? 1 : 0;
+      if (Status s = b.AddPolygon(polygon.data(), polygon.size(), place,
+                                  face_has_uv ? polygon_uvs.data() : nullptr);
+          !s) {
+        return s;
+      }
     } else if (IsIgnoredKeyword(key)) {
       if (key == "l" || key == "p") ++lines_elements;
     } else if (unknown.insert(std::string(key)).second) {
@@ -142,14 +215,18 @@ Status ParseObj(std::string_view text, MeshBuilder& b) {
     }
   }
 
-  // Forward references must exist by the end of the file.
-  const long long total = static_cast<long long>(b.mesh().positions.size());
-  for (const auto& [line_no, index] : forward) {
-    if (index > total) {
-      return b.Fail("line " + std::to_string(line_no),
-                    "face vertex index " + std::to_string(index) +
-                        " is out of range (the file has " + std::to_string(total) + " vertices)");
-    }
+  if (Status s = CheckForward(b, forward, b.mesh().positions.size(), "face vertex", "vertices");
+      !s) {
+    return s;
+  }
+  if (Status s = CheckForward(b, forward_uvs, b.mesh().uvs.size(), "face texture coordinate",
+                              "texture coordinates");
+      !s) {
+    return s;
+  }
+  if (uv_polygons == 0 && !b.mesh().uvs.empty()) {
+    b.report().warnings.push_back("ignored " + std::to_string(b.mesh().uvs.size()) +
+                                  " texture coordinates ('vt'): no face uses them");
   }
   if (lines_elements > 0) {
     b.report().warnings.push_back("ignored " + std::to_string(lines_elements) +

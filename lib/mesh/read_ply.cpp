@@ -255,15 +255,39 @@ Status ParsePly(std::string_view bytes, MeshBuilder& b) {
           std::string("bad header: the vertex element has no scalar property '") + "xyz"[c] + "'");
     }
   }
-  if (face_el < 0) return b.Fail(place(), "no faces: the header has no 'face' element");
-  const Element& fe = elements[face_el];
-  for (std::size_t k = 0; k < fe.properties.size(); ++k) {
-    const Property& p = fe.properties[k];
-    if (p.list && (p.name == "vertex_indices" || p.name == "vertex_index")) {
-      index_prop = static_cast<int>(k);
+  // Per-vertex texture coordinates: the first pair of scalar properties both present, in the
+  // order of the names the common writers use.
+  int uv_prop[2] = {-1, -1};
+  static const char* const kUvNames[][2] = {
+      {"u", "v"}, {"s", "t"}, {"texture_u", "texture_v"}, {"texture_s", "texture_t"}};
+  for (const auto& names : kUvNames) {
+    int found[2] = {-1, -1};
+    for (std::size_t k = 0; k < ve.properties.size(); ++k) {
+      for (int c = 0; c < 2; ++c) {
+        if (!ve.properties[k].list && ve.properties[k].name == names[c]) {
+          found[c] = static_cast<int>(k);
+        }
+      }
+    }
+    if (found[0] >= 0 && found[1] >= 0) {
+      uv_prop[0] = found[0];
+      uv_prop[1] = found[1];
       break;
     }
   }
+  if (face_el < 0) return b.Fail(place(), "no faces: the header has no 'face' element");
+  const Element& fe = elements[face_el];
+  // Face-varying texture coordinates (MeshLab, Assimp): a list `texcoord` of u v per corner.
+  int texcoord_prop = -1;
+  for (std::size_t k = 0; k < fe.properties.size(); ++k) {
+    const Property& p = fe.properties[k];
+    if (p.list && (p.name == "vertex_indices" || p.name == "vertex_index") && index_prop < 0) {
+      index_prop = static_cast<int>(k);
+    }
+    if (p.list && p.name == "texcoord" && texcoord_prop < 0) texcoord_prop = static_cast<int>(k);
+  }
+  // Both present: the face's list wins, it is the more specific (and MeshLab's wedge) mapping.
+  const bool vertex_uvs = uv_prop[0] >= 0 && texcoord_prop < 0;
   if (index_prop < 0) {
     return b.Fail("line " + std::to_string(fe.line),
                   "bad header: the face element has no list property 'vertex_indices' or "
@@ -279,10 +303,15 @@ Status ParsePly(std::string_view bytes, MeshBuilder& b) {
   }
   // Every vertex takes at least 3 bytes and every face at least 1 (text: more).
   b.Reserve(ve.count, fe.count, (bytes.size() - body_start) / 3);
+  if (vertex_uvs) {  // such a vertex takes at least 5 bytes
+    b.mesh().uvs.reserve(
+        std::min({ve.count, (bytes.size() - body_start) / 5, b.limits().max_vertices}));
+  }
 
   // --- Body ---
   Body body(bytes, body_start, encoding, header_end_line + 1);
-  std::vector<std::uint32_t> polygon;
+  std::vector<std::uint32_t> polygon, polygon_uvs;
+  std::vector<double> texcoords;
   std::size_t skipped_faces = 0;
   for (std::size_t e = 0; e < elements.size(); ++e) {
     const Element& el = elements[e];
@@ -304,7 +333,10 @@ Status ParsePly(std::string_view bytes, MeshBuilder& b) {
                       what + " " + Quote(body.token()) + " is not a number" + where());
       };
       glm::dvec3 p(0.0);
+      glm::dvec2 uv(0.0);
       polygon.clear();
+      texcoords.clear();
+      std::string texcoord_place;  // where the face's texcoord list is, for its length error
       bool short_face = false;
       for (std::size_t k = 0; k < el.properties.size(); ++k) {
         const Property& prop = el.properties[k];
@@ -320,6 +352,13 @@ Status ParsePly(std::string_view bytes, MeshBuilder& b) {
                 return b.Fail(body.place(), "non-finite vertex coordinate " + prop.name + where());
               }
               p[c] = v;
+            }
+            for (int c = 0; c < 2 && vertex_uvs; ++c) {
+              if (static_cast<int>(k) != uv_prop[c]) continue;
+              if (!std::isfinite(v)) {
+                return b.Fail(body.place(), "non-finite texture coordinate " + prop.name + where());
+              }
+              uv[c] = v;
             }
           }
           continue;
@@ -342,9 +381,17 @@ Status ParsePly(std::string_view bytes, MeshBuilder& b) {
         }
         const std::size_t count = static_cast<std::size_t>(count_value);
         const bool indices = is_face && static_cast<int>(k) == index_prop;
+        const bool uvs = is_face && static_cast<int>(k) == texcoord_prop;
+        if (uvs) texcoord_place = body.place();
         for (std::size_t j = 0; j < count; ++j) {
           if (Body::Result r = body.Read(prop.type, v); r != Body::Result::kOk) {
             return fail(r, "list item of '" + prop.name + "'");
+          }
+          if (uvs) {
+            if (!std::isfinite(v)) {
+              return b.Fail(body.place(), "non-finite texture coordinate in 'texcoord'" + where());
+            }
+            texcoords.push_back(v);
           }
           if (!indices) continue;
           if (v < 0 || v >= static_cast<double>(ve.count) || v != std::floor(v)) {
@@ -360,11 +407,33 @@ Status ParsePly(std::string_view bytes, MeshBuilder& b) {
       }
       if (is_vertex) {
         if (Status s = b.AddVertex(p, body.place()); !s) return s;
+        if (vertex_uvs) b.mesh().uvs.push_back(uv);
       } else if (is_face) {
+        // The texcoord list may come before the indices: its length is checked once both are in.
+        if (texcoord_prop >= 0 && texcoords.size() != 2 * polygon.size()) {
+          return b.Fail(texcoord_place, "the list 'texcoord' has " +
+                                            std::to_string(texcoords.size()) + " values for " +
+                                            std::to_string(polygon.size()) +
+                                            " corners (expected u v per corner)" + where());
+        }
         if (short_face) {
           ++skipped_faces;
           ++b.report().polygons;
-        } else if (Status s = b.AddPolygon(polygon.data(), polygon.size(), body.place()); !s) {
+          continue;
+        }
+        const std::uint32_t* uv_indices = nullptr;
+        if (vertex_uvs) {
+          uv_indices = polygon.data();  // one uv per vertex: uv_faces = faces
+        } else if (texcoord_prop >= 0) {
+          // One uv per corner, not merged: the file says nothing of sharing.
+          polygon_uvs.clear();
+          for (std::size_t j = 0; j < polygon.size(); ++j) {
+            polygon_uvs.push_back(static_cast<std::uint32_t>(b.mesh().uvs.size()));
+            b.mesh().uvs.push_back({texcoords[2 * j], texcoords[2 * j + 1]});
+          }
+          uv_indices = polygon_uvs.data();
+        }
+        if (Status s = b.AddPolygon(polygon.data(), polygon.size(), body.place(), uv_indices); !s) {
           return s;
         }
       }
