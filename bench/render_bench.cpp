@@ -2,8 +2,11 @@
 // 1M-triangle mesh, at two image sizes and two triangle counts, on 1 and 2 threads.
 #include <benchmark/benchmark.h>
 
+#include <glm/geometric.hpp>
+
 #include <memory>
 #include <string>
+#include <variant>
 
 #include "envmap/layout.h"
 #include "mesh/primitives.h"
@@ -63,9 +66,11 @@ void BM_Render(benchmark::State& state, int kind, int width, int height, long lo
   state.counters["triangles"] = double(tris);
 }
 
-// The same sphere rendered as a mirror and as glass under each model (lattice of lenses):
-// the cost ratios of the paper's claim. model < 0: the mirror material.
-void BM_Glass(benchmark::State& state, int model) {
+// The same sphere rendered as a mirror and as glass under each model: the cost ratios of the
+// paper's claim. model < 0: the mirror material. `per_object`: one lens for the sphere (the
+// paper's setting, given as a user lens: no exit layer), else the lattice of lenses (two
+// layers, a lens per sample). `fresnel`: the entry's Fresnel reflection, a second lookup.
+void BM_Glass(benchmark::State& state, int model, bool per_object, bool fresnel) {
   render::SceneData s = MakeScene(0, 960, 540, 0);
   render::Object o;
   o.name = "ball";
@@ -75,9 +80,19 @@ void BM_Glass(benchmark::State& state, int model) {
   } else {
     render::Glass g;
     g.model = render::RenderModel(model);
+    g.fresnel = fresnel;
+    if (per_object) {
+      g.lens = render::LensSource::user;
+      const glm::dvec3 axis = glm::normalize(glm::dvec3(0) - s.camera.position);
+      g.object_lens = {1 / 1.2, -1 / 1.2, 2.4, axis, -1.2 * axis};
+    } else {
+      o.curvature.assign(o.mesh.positions.size(), float(1 / 1.2));
+    }
     o.material = g;
-    o.curvature.assign(o.mesh.positions.size(), float(1 / 1.2));
   }
+  if (model == int(render::RenderModel::mirror) && per_object)
+    o.mirrored_environment = *render::MakeMirroredEnvironment(
+        *s.environment, std::get<render::Glass>(o.material).object_lens.axis);
   s.objects.push_back(o);
   render::RenderSettings rs;
   rs.spp = 4;
@@ -91,20 +106,27 @@ void BM_Glass(benchmark::State& state, int model) {
 }
 
 void Register() {
-  const std::pair<const char*, int> glass[] = {{"glass_sphere/mirror_material", -1},
-                                               {"glass_sphere/none", 0},
-                                               {"glass_sphere/plate", 1},
-                                               {"glass_sphere/thin", 2},
-                                               {"glass_sphere/paraxial", 3},
-                                               {"glass_sphere/exact", 4},
-                                               {"glass_sphere/mirror", 5}};
-  for (const auto& [name, model] : glass) {
-    const int m = model;
-    benchmark::RegisterBenchmark(name, [m](benchmark::State& st) { BM_Glass(st, m); })
-        ->ArgName("threads")
-        ->Arg(1)
-        ->Unit(benchmark::kMillisecond)
-        ->UseRealTime();
+  const std::pair<const char*, int> glass[] = {{"mirror_material", -1}, {"none", 0},
+                                               {"plate", 1}, {"thin", 2}, {"paraxial", 3},
+                                               {"exact", 4}, {"mirror", 5}};
+  const std::pair<const char*, std::pair<bool, bool>> groups[] = {
+      {"glass_sphere/", {false, true}},  // the lattice of lenses, Fresnel on
+      {"glass_sphere_lens/", {true, true}},  // one lens for the sphere, Fresnel on
+      {"glass_sphere_lens_nofresnel/", {true, false}}};  // the paper's comparison
+  for (const auto& [group, flags] : groups) {
+    for (const auto& [name, model] : glass) {
+      const int m = model;
+      const bool per_object = flags.first, fresnel = flags.second;
+      const std::string full = std::string(group) + name;
+      benchmark::RegisterBenchmark(full.c_str(),
+                                   [m, per_object, fresnel](benchmark::State& st) {
+                                     BM_Glass(st, m, per_object, fresnel);
+                                   })
+          ->ArgName("threads")
+          ->Arg(1)
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime();
+    }
   }
   struct Case {
     const char* name;

@@ -18,9 +18,7 @@ using nlohmann::json;
 using test::run_lensmap;
 namespace fs = std::filesystem;
 
-std::string Q(const fs::path& p) {
-  return "'" + p.string() + "'";
-}
+using test::Q;
 std::string SceneFile(const std::string& name) {
   return std::string(LENSMAP_SOURCE_DIR) + "/data/scenes/" + name;
 }

@@ -22,12 +22,7 @@ using test::run_lensmap;
 using test::TempDir;
 
 // The path in single quotes for the shell.
-std::string Q(const fs::path& p) {
-  std::string out = "'";
-  out += p.string();
-  out += '\'';
-  return out;
-}
+using test::Q;
 
 // A cube with a unique value per texel and channel, HDR values included.
 CubeMap NumberedCube(int n, int channels) {

@@ -21,9 +21,7 @@ using nlohmann::json;
 using test::run_lensmap;
 using test::TempDir;
 
-std::string Q(const std::filesystem::path& p) {
-  return "'" + p.string() + "'";
-}
+using test::Q;
 
 // A biconvex lens in the lens frame, fine enough for the fit to recover it within 0.5%.
 std::filesystem::path WriteLens(const TempDir& dir, const std::string& name, double rho1 = 0.5,

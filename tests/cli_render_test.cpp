@@ -23,7 +23,7 @@ namespace fs = std::filesystem;
 const std::string kDemo = std::string(LENSMAP_SOURCE_DIR) + "/data/scenes/demo.json";
 const std::string kGolden = std::string(LENSMAP_SOURCE_DIR) + "/data/golden/demo_160x90.exr";
 
-std::string Q(const fs::path& p) { return "'" + p.string() + "'"; }
+using test::Q;
 
 // A minimal valid scene around `objects` (a JSON array text), with an emissive backdrop.
 std::string SceneText(const std::string& objects, const std::string& extra = "") {
@@ -34,12 +34,8 @@ std::string SceneText(const std::string& objects, const std::string& extra = "")
 
 TEST(SceneFile, ErrorsNameFileLineColumnAndPath) {
   test::TempDir dir;
-  struct Case {
-    std::string text;
-    std::string expect;  // a substring of the message
-  };
   const std::string sphere = R"({"mesh": {"sphere": {}}, "material": {"mirror": {}}})";
-  const Case cases[] = {
+  test::ExpectRenderErrors(dir, {
       {"{\"camera\": {\n  \"width\": 10,,\n}}", ":2:15: not valid JSON"},
       {R"({"camera": {"width": 10, "heigth": 5}})", "camera.heigth: unknown field \"heigth\""},
       {R"({"objects": []})", "missing \"camera\""},
@@ -69,18 +65,7 @@ TEST(SceneFile, ErrorsNameFileLineColumnAndPath) {
        "objects[4].mesh: the scene would have more than 100000000 triangles"},
       {SceneText(R"([{"mesh": {"lens": {"rho1": 2, "rho2": -2, "diameter": 3}}, "material": {"mirror": {}}}])"),
        "objects[0].mesh.lens:"},
-  };
-  int k = 0;
-  for (const Case& c : cases) {
-    const fs::path scene = dir / ("s" + std::to_string(k++) + ".json");
-    test::write_file(scene, c.text);
-    const fs::path out = dir / "out.exr";
-    const auto r = run_lensmap("render " + Q(scene) + " -o " + Q(out));
-    EXPECT_EQ(r.exit_code, 1) << c.text;
-    EXPECT_NE(r.err.find(scene.string() + ":"), std::string::npos) << r.err;
-    EXPECT_NE(r.err.find(c.expect), std::string::npos) << c.text << "\n -> " << r.err;
-    EXPECT_FALSE(fs::exists(out)) << c.text;
-  }
+  });
 }
 
 TEST(SceneFile, LineAndColumnPointAtTheValue) {
@@ -282,16 +267,15 @@ TEST(CliRender, GlassErrorsAreLocated) {
       {R"({"glass": {"model": "magic"}})", "objects[0].material.glass.model: unknown model \"magic\""},
       {R"({"glass": {"attenuation_color": [0, 1, 1]}})", "attenuation_color: components must lie in (0, 1]"},
   };
-  int k = 0;
+  std::vector<test::SceneErrorCase> scenes;
   for (const auto& [material, expect] : cases) {
-    const fs::path scene = dir / ("g" + std::to_string(k++) + ".json");
-    test::write_file(scene, R"({"camera": {"width": 16, "height": 16},
-      "objects": [{"mesh": {"sphere": {}}, "material": )" + material + "}]}");
-    const auto r = run_lensmap("render " + Q(scene) + " -o " + Q(dir / "o.exr"));
-    EXPECT_EQ(r.exit_code, 1) << material;
-    EXPECT_NE(r.err.find(expect), std::string::npos) << material << " -> " << r.err;
+    std::string text = R"({"camera": {"width": 16, "height": 16},
+      "objects": [{"mesh": {"sphere": {}}, "material": )";
+    text += material;
+    text += "}]}";
+    scenes.push_back({text, expect});
   }
-  EXPECT_FALSE(fs::exists(dir / "o.exr"));
+  test::ExpectRenderErrors(dir, scenes, "g");
 }
 
 }  // namespace

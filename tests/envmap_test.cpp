@@ -12,6 +12,8 @@
 #include <set>
 #include <vector>
 
+#include "core/fastmath.h"
+
 #include <tbb/global_control.h>
 
 #include "envmap/envmap.h"
@@ -1176,3 +1178,38 @@ TEST(EnvmapResample, DeterministicForAnyThreadCount) {
 
 }  // namespace
 }  // namespace lensmap::envmap
+
+namespace lensmap {
+namespace {
+
+TEST(FastMath, Atan2WithinItsStatedError) {
+  // Against the library's atan2 in long double on the same float inputs: random directions,
+  // the octant boundaries, axes, tiny and huge magnitudes.
+  std::uint64_t s = 11;
+  auto rnd = [&] {
+    s = s * 6364136223846793005ull + 1442695040888963407ull;
+    return double(s >> 11) * 0x1.0p-53 * 2 - 1;
+  };
+  double worst = 0;
+  auto check = [&](float y, float x) {
+    const long double want = std::atan2((long double)y, (long double)x);
+    const double e = std::abs(double((long double)FastAtan2(y, x) - want));
+    worst = std::max(worst, e);
+  };
+  for (int i = 0; i < 2000000; ++i) check(float(rnd()), float(rnd()));
+  for (float m : {1e-30f, 1e-6f, 1.0f, 1e6f, 1e30f})
+    for (float a : {0.0f, 1.0f, -1.0f})
+      for (float b : {0.0f, 1.0f, -1.0f, 0.999999f, 1.000001f}) {
+        check(a * m, b * m);
+        check(b * m, a * m);
+      }
+  EXPECT_LT(worst, 3.5e-7);  // measured 2.97e-7: near pi, float spacing is 2.4e-7
+  EXPECT_EQ(FastAtan2(0.0f, 0.0f), 0.0f);
+  EXPECT_EQ(FastAtan2(0.0f, 1.0f), 0.0f);
+  EXPECT_FLOAT_EQ(FastAtan2(1.0f, 0.0f), float(M_PI / 2));
+  EXPECT_FLOAT_EQ(FastAtan2(0.0f, -1.0f), float(M_PI));
+  EXPECT_TRUE(std::isnan(FastAtan2(NAN, 1.0f)));
+}
+
+}  // namespace
+}  // namespace lensmap

@@ -130,7 +130,10 @@ TEST(MeshIo, ObjCornerFormsNegativeIndicesPolygonsCommentsAndIgnoredLines) {
   EXPECT_EQ(report.polygons, 5u);
   EXPECT_EQ(report.triangles, 6u);
   EXPECT_EQ(report.degenerate_faces, 0u);
-  EXPECT_TRUE(report.warnings.empty()) << report.warnings.front();
+  // Only the base and one side name a vt: the other three faces share an added uv (0, 0).
+  ASSERT_EQ(report.warnings.size(), 1u);
+  EXPECT_EQ(report.warnings[0], "3 of 5 faces have no texture coordinates (given the uv (0, 0))");
+  EXPECT_EQ(m.uvs, (std::vector<glm::dvec2>{{0, 0}, {0, 0}}));
   ASSERT_EQ(m.normals.size(), m.positions.size());
   EXPECT_TRUE(CheckEdges(m).watertight());
   EXPECT_NEAR(SignedVolume(m), 1.0 / 3.0, 1e-15);
@@ -215,8 +218,8 @@ TEST(MeshIo, DegenerateFacesRemovedUnreferencedVerticesCounted) {
   EXPECT_EQ(report.degenerate_faces, 4u);
   EXPECT_EQ(report.unreferenced_vertices, 2u);
   EXPECT_EQ(report.vertices, 7u);
-  EXPECT_EQ(m.vertex_count(), 7u);  // unreferenced vertices are kept
-  EXPECT_EQ(report.warnings.size(), 2u);
+  EXPECT_EQ(m.vertex_count(), 7u);        // unreferenced vertices are kept
+  EXPECT_EQ(report.warnings.size(), 3u);  // degenerate, unreferenced, faces without vt
   EXPECT_GE(report.normal_fallbacks, 2u);
   for (const glm::dvec3& n : m.normals) EXPECT_NEAR(glm::length(n), 1.0, 1e-12);
 }

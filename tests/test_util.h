@@ -6,7 +6,9 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
+#include <gtest/gtest.h>
 #include <unistd.h>
 #include <sys/wait.h>
 
@@ -66,6 +68,40 @@ inline RunResult run_lensmap(const std::string& args, const std::string& input =
   r.out = read_file(dir / "stdout");
   r.err = read_file(dir / "stderr");
   return r;
+}
+
+// A path in single quotes, for the shell command lines run_lensmap builds. (Appended: GCC 12
+// warns falsely on "'" + std::string, PR 105329.)
+inline std::string Q(const std::filesystem::path& p) {
+  std::string out = "'";
+  out += p.string();
+  out += '\'';
+  return out;
+}
+
+// A scene text and a substring its `lensmap render` error message must contain.
+struct SceneErrorCase {
+  std::string text;
+  std::string expect;
+};
+
+// Renders each case's scene (written into `dir`) and checks what a malformed scene must give:
+// exit code 1, a message starting with the scene's path and a place (file:line:column),
+// holding `expect`, and no output file.
+inline void ExpectRenderErrors(const TempDir& dir, const std::vector<SceneErrorCase>& cases,
+                               const std::string& prefix = "s") {
+  int k = 0;
+  for (const SceneErrorCase& c : cases) {
+    const std::filesystem::path scene = dir / (prefix + std::to_string(k++) + ".json");
+    write_file(scene, c.text);
+    const std::filesystem::path out = dir / "out.exr";
+    const RunResult r = run_lensmap("render " + Q(scene) + " -o " + Q(out));
+    EXPECT_EQ(r.exit_code, 1) << c.text;
+    EXPECT_NE(r.err.find(scene.string() + ":"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(c.expect), std::string::npos)
+        << "want: " << c.expect << "\ngot: " << r.err << "\nfor: " << c.text;
+    EXPECT_FALSE(std::filesystem::exists(out)) << c.text;
+  }
 }
 
 }  // namespace lensmap::test

@@ -7,6 +7,9 @@
 #include <cstdlib>
 #include <numbers>
 #include <string>
+#include <type_traits>
+
+#include "core/fastmath.h"
 
 namespace lensmap::envmap {
 
@@ -311,8 +314,16 @@ void SampleLatLongT(const LatLongMap& m, T dx, T dy, T dz, LatLongConvention con
       break;
   }
   const T inv_pi = std::numbers::inv_pi_v<T>;
-  const T lon = std::atan2(rt, fw);
-  const T lat = std::atan2(up, std::sqrt(fw * fw + rt * rt));
+  T lon, lat;
+  if constexpr (std::is_same_v<T, float>) {
+    // Float directions: the polynomial atan2 (within 3.5e-7 rad, 6e-5 of a texel of a
+    // 1024-wide map) instead of the library call, which dominated the renderer's lookups.
+    lon = FastAtan2(rt, fw);
+    lat = FastAtan2(up, std::sqrt(fw * fw + rt * rt));
+  } else {
+    lon = std::atan2(rt, fw);
+    lat = std::atan2(up, std::sqrt(fw * fw + rt * rt));
+  }
   const T u = T(0.5) - lon * (T(0.5) * inv_pi);
   const T v = T(0.5) - lat * inv_pi;
   const T x = ClampCoord(u * T(w) - T(0.5), T(-0.5), T(w) - T(0.5));

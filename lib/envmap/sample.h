@@ -74,6 +74,8 @@ const float* FetchFolded(const CubeMap& map, int face, int col, int row);
 // ---- Lat-long maps ------------------------------------------------------------------------------
 
 // Bilinear lookup of `map` in direction `dir`, wrapping in longitude, crossing over the poles.
+// The float overload (the renderer's) computes the angles with FastAtan2 (core/fastmath.h,
+// within 3.5e-7 rad); the double one with the library's atan2.
 void SampleBilinear(const LatLongMap& map, const glm::vec3& dir, float* out,
                     LatLongConvention convention = LatLongConvention::exr);
 void SampleBilinear(const LatLongMap& map, const glm::dvec3& dir, float* out,

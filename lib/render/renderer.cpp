@@ -73,7 +73,8 @@ glm::vec3 IrradianceSH::Irradiance(const glm::vec3& n) const {
 }
 
 glm::vec3 Environment::Lookup(const glm::vec3& dir) const {
-  const glm::dvec3 d = glm::transpose(rotation) * glm::dvec3(dir);
+  // The direction is float: the float lookup (its polynomial atan2) loses nothing more.
+  const glm::vec3 d(glm::transpose(rotation) * glm::dvec3(dir));
   float texel[64];
   int channels;
   if (const auto* ll = std::get_if<envmap::LatLongMap>(&map)) {
@@ -434,7 +435,8 @@ optics::Model ToOptics(RenderModel m) { return optics::Model(int(m)); }
 // counted.
 Shaded ShadeGlass(const SceneData& scene, const Object& obj, const Glass& g,
                   const SurfacePoint& in, const SurfacePoint* out, const glm::dvec3& view,
-                  const glm::dvec3& eye, RenderModel model, GlassCounters& counters) {
+                  const glm::dvec3& eye, RenderModel model,
+                  const optics::LensFrame<double>& object_frame, GlassCounters& counters) {
   Shaded s;
   s.glass = true;
   s.depth = float(in.depth);
@@ -449,7 +451,11 @@ Shaded ShadeGlass(const SceneData& scene, const Object& obj, const Glass& g,
       dispersion ? optics::rgb_indices(g.ior, g.abbe)
                  : std::array<double, 3>{double(g.ior), double(g.ior), double(g.ior)};
   glm::vec3 transmitted(0);
-  double thickness = out ? glm::length(out->position - in.position) : 0.0;
+  // Absorption's path length: the lens's d once traced; before that (and for fallbacks) the
+  // per-object lens's d, or the chord to the exit surface.
+  double thickness = g.lens != LensSource::local ? g.object_lens.d
+                     : out                       ? glm::length(out->position - in.position)
+                                                 : 0.0;
   std::optional<Fallback> failed;
   for (int ch = 0; ch < (dispersion ? 3 : 1); ++ch) {
     glm::dvec3 dir = view, recorded = view;
@@ -468,7 +474,7 @@ Shaded ShadeGlass(const SceneData& scene, const Object& obj, const Glass& g,
       } else {
         const ObjectLens& ol = g.object_lens;
         sl.lens = {ol.rho1, ol.rho2, ol.d, iors[ch], 1.0};
-        sl.frame = *optics::LensFrame<double>::make(ol.axis, ol.vertex);
+        sl.frame = object_frame;
       }
       if (!fb) {
         const optics::Ray<double> ray{eye, view};
@@ -645,12 +651,28 @@ Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
   // Which objects are glass, and under which model.
   std::vector<const Glass*> glass(scene.objects.size(), nullptr);
   std::vector<RenderModel> models(scene.objects.size(), settings.model);
-  bool any_glass = false;
+  // The second layer (the exit surface) only for what reads it: the lattice of lenses, and
+  // the straight-through models' absorption over the chord. A per-object lens carries its own
+  // thickness, so such objects cost one layer, as a mirror does.
+  std::vector<char> needs_exit(scene.objects.size(), 0);
+  // Per-object lenses: their frames, made once.
+  std::vector<optics::LensFrame<double>> object_frames(scene.objects.size());
+  bool any_glass = false, any_exit = false;
   for (std::size_t o = 0; o < scene.objects.size(); ++o) {
     glass[o] = std::get_if<Glass>(&scene.objects[o].material);
     if (!glass[o]) continue;
     any_glass = true;
     models[o] = glass[o]->model.value_or(settings.model);
+    needs_exit[o] = glass[o]->lens == LensSource::local ||
+                    (models[o] == RenderModel::none && glass[o]->attenuation_distance > 0);
+    any_exit = any_exit || needs_exit[o];
+    if (glass[o]->lens != LensSource::local) {
+      const ObjectLens& ol = glass[o]->object_lens;
+      auto frame = optics::LensFrame<double>::make(ol.axis, ol.vertex);
+      if (!frame)
+        return Error{"object \"" + scene.objects[o].name + "\": its lens axis is zero or not finite"};
+      object_frames[o] = *frame;
+    }
     if (models[o] == RenderModel::raytrace)
       return Error{"object \"" + scene.objects[o].name +
                    "\": the raytrace model is rendered by the reference renderer, not the "
@@ -748,12 +770,12 @@ Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
       // back face of the same object behind it (the exit).
       std::vector<double> exit_best;
       std::vector<std::int32_t> exit_hit;
-      if (any_glass) {
+      if (any_exit) {
         exit_best.assign(n, 0.0);
         exit_hit.assign(n, -1);
         for (const std::uint32_t ti : bins[tile]) {
           const ScreenTri& t = geo.tris[ti];
-          if (!t.back_facing || !glass[t.object]) continue;
+          if (!t.back_facing || !needs_exit[t.object]) continue;
           raster(t, [&](std::size_t k, double iw) {
             if (hit[k] < 0) return;
             const ScreenTri& h = geo.tris[hit[k]];
@@ -797,12 +819,12 @@ Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
                 sh.glass = sh.fell_back = true;
               } else {
                 std::optional<SurfacePoint> exit;
-                if (exit_hit[k] >= 0) {
+                if (needs_exit[t.object] && exit_hit[k] >= 0) {
                   const ScreenTri& et = geo.tris[exit_hit[k]];
                   exit = Interpolate(scene, et, EdgeValues(et.edges, sxf[k], syf[k]));
                 }
                 sh = ShadeGlass(scene, obj, *g, sp, exit ? &*exit : nullptr, view, cam.position,
-                                models[t.object], *counters);
+                                models[t.object], object_frames[t.object], *counters);
               }
             } else {
               sh = ShadeOpaque(scene, obj, sp, view, t.back_facing);

@@ -306,6 +306,9 @@ TextureSpec ParseTexture(const Node& n, const std::filesystem::path& base,
   const Node* image = &n;
   std::optional<Node> image_node;
   if (!n.raw().is_string()) {
+    if (!n.raw().is_object())
+      n.Fail("expected an image file name or an object {\"image\": ...}, got " +
+             std::string(n.raw().type_name()));
     n.Object({"image", "colorspace", "wrap", "filter", "max_anisotropy", "scale", "offset"});
     if (!n.Has("image")) n.Fail("missing \"image\"");
     image_node.emplace(n.Child("image"));

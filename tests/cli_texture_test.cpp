@@ -1,0 +1,149 @@
+// Textures in scene files and through `lensmap render`: located errors, one load per file and
+// colour space, colour spaces, a textured render from the command line.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <string>
+
+#include "io/image.h"
+#include "scene/scene.h"
+#include "test_util.h"
+
+namespace lensmap {
+namespace {
+
+using test::run_lensmap;
+namespace fs = std::filesystem;
+
+const fs::path kData = fs::path(LENSMAP_SOURCE_DIR) / "data";
+
+using test::Q;
+
+// A scene with one box whose material is `material` (JSON text), in `dir`.
+std::string BoxScene(const std::string& material, const std::string& mesh = R"({"box": {}})") {
+  return R"({"camera": {"position": [0, 2, 4], "look_at": [0, 0, 0], "width": 32, "height": 24},
+  "objects": [{"name": "box", "mesh": )" +
+         mesh + R"(, "material": )" + material + "}]}";
+}
+
+// A 2 x 1 8-bit PNG holding the code values 128 and 255 (written without encoding).
+fs::path WritePng(const test::TempDir& dir) {
+  io::Image img = io::MakeImage(2, 1, 3);
+  for (int c = 0; c < 3; ++c) {
+    img.pixel(0, 0)[c] = 128.0f / 255.0f;
+    img.pixel(1, 0)[c] = 1.0f;
+  }
+  img.source_type = io::PixelType::kUint8;
+  io::WriteOptions wo;
+  wo.encode_srgb = false;
+  const fs::path p = dir / "codes.png";
+  EXPECT_TRUE(io::WriteImage(p.string(), img, wo));
+  return p;
+}
+
+TEST(SceneTexture, ErrorsAreLocated) {
+  test::TempDir dir;
+  fs::copy_file(kData / "textures" / "checker.png", dir / "checker.png");
+  test::write_file(dir / "broken.png", "not an image");
+  fs::copy_file(kData / "meshes" / "icosphere.obj", dir / "plain.obj");  // no vt
+  test::ExpectRenderErrors(dir, {
+      {BoxScene(R"({"diffuse": {"texture": "missing.png"}})"),
+       "objects[0].material.diffuse.texture: texture image not found: "},
+      {BoxScene(R"({"diffuse": {"texture": {"image": "missing.png"}}})"),
+       "objects[0].material.diffuse.texture.image: texture image not found: "},
+      {BoxScene(R"({"diffuse": {"texture": {"wrap": "clamp"}}})"),
+       "objects[0].material.diffuse.texture: missing \"image\""},
+      {BoxScene(R"({"diffuse": {"texture": {"image": "checker.png", "wrap": "tile"}}})"),
+       "objects[0].material.diffuse.texture.wrap: unknown wrap mode \"tile\""},
+      {BoxScene(R"({"diffuse": {"texture": {"image": "checker.png", "wrap": ["clamp"]}}})"),
+       "objects[0].material.diffuse.texture.wrap: expected a wrap mode or an array of two"},
+      {BoxScene(R"({"diffuse": {"texture": {"image": "checker.png", "wrap": ["clamp", 3]}}})"),
+       "objects[0].material.diffuse.texture.wrap[1]: expected a string"},
+      {BoxScene(R"({"diffuse": {"texture": {"image": "checker.png", "filter": "ewa"}}})"),
+       "objects[0].material.diffuse.texture.filter: unknown texture filter \"ewa\""},
+      {BoxScene(R"({"diffuse": {"texture": {"image": "checker.png", "scale": [1, 0]}}})"),
+       "objects[0].material.diffuse.texture.scale: scale factors must not be zero"},
+      {BoxScene(R"({"diffuse": {"texture": {"image": "checker.png", "max_anisotropy": 0}}})"),
+       "objects[0].material.diffuse.texture.max_anisotropy: expected a whole number in [1, 64]"},
+      {BoxScene(R"({"diffuse": {"texture": {"image": "checker.png", "tiling": 2}}})"),
+       "objects[0].material.diffuse.texture.tiling: unknown field \"tiling\""},
+      {BoxScene(R"({"emissive": {"texture": 7}})"),
+       "objects[0].material.emissive.texture: expected an image file name or an object "
+       "{\"image\": ...}, got number"},
+      {BoxScene(R"({"mirror": {"texture": "checker.png"}})"),
+       "objects[0].material.mirror.texture: unknown field \"texture\""},
+      {BoxScene(R"({"diffuse": {"texture": "broken.png"}})"),
+       "objects[0].material.diffuse.texture: "},
+      {BoxScene(R"({"diffuse": {"texture": {"image": "checker.png", "colorspace": "nope"}}})"),
+       "objects[0].material.diffuse.texture: "},
+      {BoxScene(R"({"diffuse": {"texture": "checker.png"}})", R"({"file": "plain.obj"})"),
+       "objects[0].material.diffuse.texture: the object's mesh has no texture coordinates"},
+  });
+}
+
+TEST(SceneTexture, EachFileAndColourSpaceIsLoadedOnce) {
+  test::TempDir dir;
+  fs::create_directories(dir / "tex");
+  fs::copy_file(kData / "textures" / "checker.png", dir / "tex" / "checker.png");
+  test::write_file(dir / "s.json", R"({"camera": {"position": [0, 2, 4], "look_at": [0, 0, 0]},
+    "objects": [
+      {"name": "a", "mesh": {"box": {}}, "material": {"diffuse": {"texture": "tex/checker.png"}}},
+      {"name": "b", "mesh": {"sphere": {}}, "material": {"emissive": {"texture": {"image": "tex/../tex/checker.png", "wrap": "clamp"}}}},
+      {"name": "c", "mesh": {"box": {}}, "material": {"diffuse": {"texture": {"image": "tex/checker.png", "colorspace": "linear"}}}}
+    ]})");
+  auto s = scene::LoadScene(dir / "s.json");
+  ASSERT_TRUE(s) << s.error().message;
+  const auto& o = s->data.objects;
+  const auto* a = render::TextureOf(o[0].material);
+  const auto* b = render::TextureOf(o[1].material);
+  const auto* c = render::TextureOf(o[2].material);
+  ASSERT_TRUE(a && b && c);
+  EXPECT_EQ(a->texture, b->texture);  // the same file, the same colour space: one texture
+  EXPECT_NE(a->texture, c->texture);  // another colour space: another texture
+  EXPECT_EQ(b->sampler.wrap_u, render::TextureWrap::clamp);
+  EXPECT_EQ(a->texture->width(), 512);
+  EXPECT_EQ(a->texture->levels(), 10);
+}
+
+TEST(SceneTexture, ColourSpaces) {
+  // Code value 128: sRGB-decoded 0.21586 (auto and an explicit "sRGB", through OCIO), raw
+  // 0.50196 ("linear").
+  test::TempDir dir;
+  WritePng(dir);
+  auto texel = [&](const std::string& colorspace) {
+    const std::string tex = colorspace.empty()
+                                ? R"("codes.png")"
+                                : R"({"image": "codes.png", "colorspace": ")" + colorspace + "\"}";
+    test::write_file(dir / "s.json", BoxScene(R"({"diffuse": {"texture": )" + tex + "}}"));
+    auto s = scene::LoadScene(dir / "s.json");
+    EXPECT_TRUE(s) << s.error().message;
+    return s ? render::TextureOf(s->data.objects[0].material)->texture->Texel(0, 0, 0).r : -1.0f;
+  };
+  const double srgb = std::pow((128 / 255.0 + 0.055) / 1.055, 2.4);
+  EXPECT_NEAR(texel(""), srgb, 2e-4);
+  EXPECT_NEAR(texel("sRGB"), srgb, 2e-4);
+  EXPECT_NEAR(texel("linear"), 128 / 255.0, 1e-6);
+}
+
+TEST(CliTexture, TexturedDemoRendersFinite) {
+  test::TempDir dir;
+  const auto r = run_lensmap("render " + Q(kData / "scenes" / "demo.json") + " -o " +
+                             Q(dir / "d.exr") + " --size 96x54 --spp 2 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto img = io::ReadImage((dir / "d.exr").string());
+  ASSERT_TRUE(img) << img.error().message;
+  // The floor's checkerboard: light and dark squares in the lower rows.
+  float lo = 1e30f, hi = 0;
+  for (int y = img->height * 3 / 4; y < img->height; ++y)
+    for (int x = 0; x < img->width; ++x) {
+      const float v = img->pixel(x, y)[1];
+      ASSERT_TRUE(std::isfinite(v));
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+  EXPECT_GT(hi, 3 * lo);
+}
+
+}  // namespace
+}  // namespace lensmap
