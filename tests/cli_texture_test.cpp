@@ -147,3 +147,45 @@ TEST(CliTexture, TexturedDemoRendersFinite) {
 
 }  // namespace
 }  // namespace lensmap
+
+namespace lensmap {
+namespace {
+
+TEST(CliTexture, ObjTextureCoordinatesReadUprightEndToEnd) {
+  // A square facing the camera, its OBJ vt at the corners, a 2 x 2 texture with four colours:
+  // the rendered image must show the texture upright and unmirrored (v up: the image's top row
+  // at the square's top).
+  test::TempDir dir;
+  test::write_file(dir / "square.obj",
+                   "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\n"
+                   "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n"
+                   "f 1/1 2/2 3/3 4/4\n");
+  io::Image tex = io::MakeImage(2, 2, 3);
+  const float colours[2][2][3] = {{{1, 0, 0}, {0, 1, 0}},   // top row: red, green
+                                  {{0, 0, 1}, {1, 1, 1}}};  // bottom row: blue, white
+  for (int y = 0; y < 2; ++y)
+    for (int x = 0; x < 2; ++x)
+      for (int c = 0; c < 3; ++c) tex.pixel(x, y)[c] = colours[y][x][c];
+  tex.source_type = io::PixelType::kUint8;
+  ASSERT_TRUE(io::WriteImage((dir / "four.png").string(), tex));
+  test::write_file(dir / "s.json", R"({"camera": {"position": [0, 0, 3], "look_at": [0, 0, 0],
+      "width": 64, "height": 64, "vfov_deg": 60},
+    "objects": [{"mesh": {"file": "square.obj"},
+                 "material": {"emissive": {"texture": {"image": "four.png", "filter": "nearest"}}}}]})");
+  const auto r = run_lensmap("render " + Q(dir / "s.json") + " -o " + Q(dir / "o.exr") +
+                             " --spp 1 --pixel-type float");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto img = io::ReadImage((dir / "o.exr").string());
+  ASSERT_TRUE(img) << img.error().message;
+  // The square spans about pixels 9..55; sample each quadrant's middle.
+  const int lo = 20, hi = 44;
+  const int at[4][2] = {{lo, lo}, {hi, lo}, {lo, hi}, {hi, hi}};  // (x, y), y down
+  const float* want[4] = {colours[0][0], colours[0][1], colours[1][0], colours[1][1]};
+  for (int q = 0; q < 4; ++q) {
+    const float* px = img->pixel(at[q][0], at[q][1]);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(px[c], want[q][c], 1e-6) << "quadrant " << q;
+  }
+}
+
+}  // namespace
+}  // namespace lensmap
