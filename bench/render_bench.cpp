@@ -7,6 +7,7 @@
 #include <memory>
 #include <string>
 #include <variant>
+#include <vector>
 
 #include "envmap/layout.h"
 #include "mesh/primitives.h"
@@ -27,7 +28,7 @@ std::shared_ptr<const render::Environment> Courtyard() {
 }
 
 // kind: 0 environment only, 1 mirror sphere (81920 triangles), 2 mirror torus of `tris`
-// triangles.
+// triangles, 3 a textured diffuse floor.
 render::SceneData MakeScene(int kind, int width, int height, long long tris) {
   render::SceneData s;
   s.camera.position = {0, 0.5, 4};
@@ -39,6 +40,24 @@ render::SceneData MakeScene(int kind, int width, int height, long long tris) {
   if (kind == 1) {
     o.name = "ball";
     o.mesh = *mesh::Sphere(1.2, 6);
+    s.objects.push_back(o);
+  }
+  if (kind == 3) {
+    // A 40 x 40 floor under a 1024^2 checkerboard repeated 20 times each way: grazing
+    // footprints toward the horizon, the anisotropic filter's worst case.
+    const int n = 1024;
+    std::vector<float> px(std::size_t(n) * n * 3);
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i)
+        for (int c = 0; c < 3; ++c)
+          px[(std::size_t(j) * n + i) * 3 + c] = ((i / 64 + j / 64) % 2) ? 0.8f : 0.1f;
+    render::Diffuse d;
+    d.texture.texture = *render::Texture::Make(n, n, 3, px);
+    d.texture.sampler.scale = {20, 20};
+    o.name = "floor";
+    o.mesh = *mesh::Box({40, 0.05, 40});
+    for (auto& p : o.mesh.positions) p.y -= 1.2;
+    o.material = d;
     s.objects.push_back(o);
   }
   if (kind == 2) {
@@ -137,6 +156,7 @@ void Register() {
       {"env_only/960x540", 0, 960, 540, 0},       {"env_only/1920x1080", 0, 1920, 1080, 0},
       {"mirror_sphere/960x540", 1, 960, 540, 81920}, {"mirror_sphere/1920x1080", 1, 1920, 1080, 81920},
       {"mesh_250k/1920x1080", 2, 1920, 1080, 250000}, {"mesh_1M/1920x1080", 2, 1920, 1080, 1000000},
+      {"textured_floor/1920x1080", 3, 1920, 1080, 12},
   };
   for (const Case& c : cases) {
     benchmark::RegisterBenchmark(c.name, [c](benchmark::State& st) { BM_Render(st, c.kind, c.w, c.h, c.tris); })

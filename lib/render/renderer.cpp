@@ -517,7 +517,9 @@ Shaded ShadeGlass(const SceneData& scene, const Object& obj, const Glass& g,
       transmitted[ch] *= float(std::exp(std::log(c) / g.attenuation_distance * thickness));
     }
   }
-  s.color = float(F) * EnvLookup(scene, refl) + float(1 - F) * transmitted;
+  // The reflected lookup only when it carries weight (Fresnel off: one lookup, as a mirror).
+  s.color = F > 0 ? float(F) * EnvLookup(scene, refl) + float(1 - F) * transmitted
+                  : transmitted;
   return s;
 }
 

@@ -136,12 +136,29 @@ Expected<std::shared_ptr<const Texture>> Texture::Make(int width, int height, in
 
 glm::vec3 Texture::Bilinear(int level, glm::dvec2 uv, const TextureSampler& s) const {
   const Level& l = levels_[level];
+  // Repeat: into [0, 1) first, so that only the border texels need wrapping below.
+  if (s.wrap_u == TextureWrap::repeat) uv.x -= std::floor(uv.x);
+  if (s.wrap_v == TextureWrap::repeat) uv.y -= std::floor(uv.y);
   const double x = uv.x * l.width - 0.5, y = (1.0 - uv.y) * l.height - 0.5;
   const double fx0 = std::floor(x), fy0 = std::floor(y);
   const float ax = std::isfinite(x) ? float(x - fx0) : 0.0f;
   const float ay = std::isfinite(y) ? float(y - fy0) : 0.0f;
-  const int x0 = WrapIndex(fx0, l.width, s.wrap_u), x1 = WrapIndex(fx0 + 1, l.width, s.wrap_u);
-  const int y0 = WrapIndex(fy0, l.height, s.wrap_v), y1 = WrapIndex(fy0 + 1, l.height, s.wrap_v);
+  // Inside the level (the common case) no wrapping is needed: every mode agrees there.
+  int x0, x1, y0, y1;
+  if (fx0 >= 0 && fx0 + 1 < l.width) {
+    x0 = int(fx0);
+    x1 = x0 + 1;
+  } else {
+    x0 = WrapIndex(fx0, l.width, s.wrap_u);
+    x1 = WrapIndex(fx0 + 1, l.width, s.wrap_u);
+  }
+  if (fy0 >= 0 && fy0 + 1 < l.height) {
+    y0 = int(fy0);
+    y1 = y0 + 1;
+  } else {
+    y0 = WrapIndex(fy0, l.height, s.wrap_v);
+    y1 = WrapIndex(fy0 + 1, l.height, s.wrap_v);
+  }
   const glm::vec3* row0 = l.texels.data() + std::size_t(y0) * l.width;
   const glm::vec3* row1 = l.texels.data() + std::size_t(y1) * l.width;
   const glm::vec3 top = row0[x0] + ax * (row0[x1] - row0[x0]);
