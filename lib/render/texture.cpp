@@ -45,6 +45,18 @@ int WrapIndex(double i, int n, TextureWrap wrap) {
   return std::min(int(i - n * std::floor(i / n)), n - 1);
 }
 
+// The two texels a bilinear lookup reads along one axis from the floor `f0` of its position.
+// Inside the level (the common case) no wrapping is needed: every mode agrees there.
+void TexelPair(double f0, int n, TextureWrap wrap, int& a, int& b) {
+  if (f0 >= 0 && f0 + 1 < n) {
+    a = int(f0);
+    b = a + 1;
+  } else {
+    a = WrapIndex(f0, n, wrap);
+    b = WrapIndex(f0 + 1, n, wrap);
+  }
+}
+
 // The weights of an area-weighted reduction of n texels to m = max(1, n / 2): output texel i
 // covers input [i s, (i + 1) s) with s = n / m; input texel j contributes its overlap / s.
 struct Tap {
@@ -143,22 +155,9 @@ glm::vec3 Texture::Bilinear(int level, glm::dvec2 uv, const TextureSampler& s) c
   const double fx0 = std::floor(x), fy0 = std::floor(y);
   const float ax = std::isfinite(x) ? float(x - fx0) : 0.0f;
   const float ay = std::isfinite(y) ? float(y - fy0) : 0.0f;
-  // Inside the level (the common case) no wrapping is needed: every mode agrees there.
   int x0, x1, y0, y1;
-  if (fx0 >= 0 && fx0 + 1 < l.width) {
-    x0 = int(fx0);
-    x1 = x0 + 1;
-  } else {
-    x0 = WrapIndex(fx0, l.width, s.wrap_u);
-    x1 = WrapIndex(fx0 + 1, l.width, s.wrap_u);
-  }
-  if (fy0 >= 0 && fy0 + 1 < l.height) {
-    y0 = int(fy0);
-    y1 = y0 + 1;
-  } else {
-    y0 = WrapIndex(fy0, l.height, s.wrap_v);
-    y1 = WrapIndex(fy0 + 1, l.height, s.wrap_v);
-  }
+  TexelPair(fx0, l.width, s.wrap_u, x0, x1);
+  TexelPair(fy0, l.height, s.wrap_v, y0, y1);
   const glm::vec3* row0 = l.texels.data() + std::size_t(y0) * l.width;
   const glm::vec3* row1 = l.texels.data() + std::size_t(y1) * l.width;
   const glm::vec3 top = row0[x0] + ax * (row0[x1] - row0[x0]);
