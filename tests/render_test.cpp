@@ -75,13 +75,13 @@ TEST(RenderRaster, SharedEdgesCoverEverySampleExactlyOnce) {
         ++checked;
       }
     // Each triangle vertex (shared by up to six triangles) is covered exactly once too.
-    for (const EdgeSetup& s0 : setups)
+    for (const auto& t : tris)
       for (int k = 0; k < 3; ++k) {
-        if (s0.x[k] <= 0 || s0.y[k] <= 0 || s0.x[k] >= 16 * kSubpixel || s0.y[k] >= 16 * kSubpixel)
-          continue;
+        const std::int64_t vx = ToFixed(t[k].x), vy = ToFixed(t[k].y);
+        if (vx <= 0 || vy <= 0 || vx >= 16 * kSubpixel || vy >= 16 * kSubpixel) continue;
         int count = 0;
         std::array<std::int64_t, 3> e;
-        for (const EdgeSetup& s : setups) count += Covers(s, s0.x[k], s0.y[k], e) ? 1 : 0;
+        for (const EdgeSetup& s : setups) count += Covers(s, vx, vy, e) ? 1 : 0;
         ASSERT_EQ(count, 1);
       }
     EXPECT_GT(checked, 10000);

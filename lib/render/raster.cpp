@@ -68,14 +68,17 @@ ClipPolygon ClipTriangle(const std::array<glm::dvec4, 3>& clip, double near, dou
 }
 
 bool SetupTriangle(const std::array<glm::dvec2, 3>& screen, EdgeSetup& s, bool& back_facing) {
+  struct {
+    std::int64_t x[3], y[3];
+  } v;  // the fixed-point vertices (not kept: the edges say it all)
   for (int k = 0; k < 3; ++k) {
-    s.x[k] = ToFixed(screen[k].x);
-    s.y[k] = ToFixed(screen[k].y);
+    v.x[k] = ToFixed(screen[k].x);
+    v.y[k] = ToFixed(screen[k].y);
   }
   // Twice the signed area in y-down coordinates; a triangle counter-clockwise in the y-up view
   // is clockwise here, with a negative cross product.
   const std::int64_t cross =
-      (s.x[1] - s.x[0]) * (s.y[2] - s.y[0]) - (s.y[1] - s.y[0]) * (s.x[2] - s.x[0]);
+      (v.x[1] - v.x[0]) * (v.y[2] - v.y[0]) - (v.y[1] - v.y[0]) * (v.x[2] - v.x[0]);
   if (cross == 0) return false;
   back_facing = cross > 0;
   const std::int64_t sign = cross > 0 ? 1 : -1;
@@ -83,17 +86,17 @@ bool SetupTriangle(const std::array<glm::dvec2, 3>& screen, EdgeSetup& s, bool& 
   for (int k = 0; k < 3; ++k) {
     const int i = (k + 1) % 3, j = (k + 2) % 3;
     // E_k(p) = (x_j - x_i)(p_y - y_i) - (y_j - y_i)(p_x - x_i), E_k(v_k) = cross.
-    s.a[k] = -(s.y[j] - s.y[i]) * sign;
-    s.b[k] = (s.x[j] - s.x[i]) * sign;
-    s.c[k] = (-(s.x[j] - s.x[i]) * s.y[i] + (s.y[j] - s.y[i]) * s.x[i]) * sign;
+    s.a[k] = -(v.y[j] - v.y[i]) * sign;
+    s.b[k] = (v.x[j] - v.x[i]) * sign;
+    s.c[k] = (-(v.x[j] - v.x[i]) * v.y[i] + (v.y[j] - v.y[i]) * v.x[i]) * sign;
     // Inside is positive: a left edge has E growing with x, a top edge (horizontal, y down)
     // has E growing with y.
     s.top_left[k] = s.a[k] > 0 || (s.a[k] == 0 && s.b[k] > 0);
   }
-  const std::int64_t x0 = std::min({s.x[0], s.x[1], s.x[2]});
-  const std::int64_t x1 = std::max({s.x[0], s.x[1], s.x[2]});
-  const std::int64_t y0 = std::min({s.y[0], s.y[1], s.y[2]});
-  const std::int64_t y1 = std::max({s.y[0], s.y[1], s.y[2]});
+  const std::int64_t x0 = std::min({v.x[0], v.x[1], v.x[2]});
+  const std::int64_t x1 = std::max({v.x[0], v.x[1], v.x[2]});
+  const std::int64_t y0 = std::min({v.y[0], v.y[1], v.y[2]});
+  const std::int64_t y1 = std::max({v.y[0], v.y[1], v.y[2]});
   // Floor division by kSubpixel (arithmetic shift floors for negatives too).
   s.min_x = int(x0 >> kSubpixelBits);
   s.max_x = int(x1 >> kSubpixelBits);

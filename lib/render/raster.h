@@ -43,7 +43,6 @@ ClipPolygon ClipTriangle(const std::array<glm::dvec4, 3>& clip, double near, dou
 
 // A triangle set up for exact edge tests.
 struct EdgeSetup {
-  std::array<std::int64_t, 3> x{}, y{};  // fixed-point vertex positions
   std::array<std::int64_t, 3> a{}, b{}, c{};  // edge k: E_k(p) = a_k px + b_k py + c_k, opposite v_k
   std::array<bool, 3> top_left{};             // edge k is a top or left edge
   std::int64_t area2 = 0;                     // twice the signed area (> 0 after setup)

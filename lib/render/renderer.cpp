@@ -179,8 +179,11 @@ struct ScreenTri {
   bool back_facing = false;
 };
 
+// The screen triangles, built in parallel chunks and kept there (copying them into one array
+// was a serial pass over 264 bytes a triangle); `tris` indexes them in scene order.
 struct Geometry {
-  std::vector<ScreenTri> tris;
+  std::vector<std::vector<ScreenTri>> parts;
+  std::vector<const ScreenTri*> tris;
   long long scene_triangles = 0;
 };
 
@@ -195,10 +198,12 @@ Geometry BuildScreenTriangles(const SceneData& scene, const CameraFrame& cam) {
   g.scene_triangles = (long long)all.size();
   constexpr std::size_t kChunk = 4096;
   const std::size_t chunks = (all.size() + kChunk - 1) / kChunk;
-  std::vector<std::vector<ScreenTri>> parts(chunks);
+  std::vector<std::vector<ScreenTri>>& parts = g.parts;
+  parts.resize(chunks);
   const double guard = 2 * kGuardBand / std::max(cam.width, cam.height);
   tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
     std::vector<ScreenTri>& out = parts[c];
+    out.reserve(std::min(all.size(), (c + 1) * kChunk) - c * kChunk);
     const std::size_t end = std::min(all.size(), (c + 1) * kChunk);
     for (std::size_t i = c * kChunk; i < end; ++i) {
       const auto [o, f] = all[i];
@@ -233,10 +238,12 @@ Geometry BuildScreenTriangles(const SceneData& scene, const CameraFrame& cam) {
       }
     }
   });
-  std::size_t total = 0;
-  for (const auto& p : parts) total += p.size();
-  g.tris.reserve(total);
-  for (auto& p : parts) g.tris.insert(g.tris.end(), p.begin(), p.end());
+  std::vector<std::size_t> offset(chunks + 1, 0);
+  for (std::size_t c = 0; c < chunks; ++c) offset[c + 1] = offset[c] + parts[c].size();
+  g.tris.resize(offset[chunks]);
+  tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
+    for (std::size_t i = 0; i < parts[c].size(); ++i) g.tris[offset[c] + i] = &parts[c][i];
+  });
   return g;
 }
 
@@ -705,16 +712,47 @@ Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
     Geometry geo = BuildScreenTriangles(scene, cam);
     rasterized = (long long)geo.tris.size();
 
-    // Bin triangles to tiles, in scene order (tile-local order = global order).
+    // Bin triangles to tiles, in scene order (tile-local order = global order), in parallel:
+    // chunks of triangles count their entries per tile, prefix sums over the chunks give each
+    // chunk its slots in every bin, then the chunks fill them. (Counts are capped at 2^26
+    // entries: with very many tiles the chunks grow, down to one.)
     std::vector<std::vector<std::uint32_t>> bins(tile_count);
-    for (std::uint32_t i = 0; i < geo.tris.size(); ++i) {
-      const EdgeSetup& e = geo.tris[i].edges;
-      const int x0 = std::max(e.min_x, region.x0), x1 = std::min(e.max_x, region.x1 - 1);
-      const int y0 = std::max(e.min_y, region.y0), y1 = std::min(e.max_y, region.y1 - 1);
-      if (x0 > x1 || y0 > y1) continue;
-      for (int ty = (y0 - region.y0) / ts; ty <= (y1 - region.y0) / ts; ++ty)
-        for (int tx = (x0 - region.x0) / ts; tx <= (x1 - region.x0) / ts; ++tx)
-          bins[ty * tiles_x + tx].push_back(i);
+    {
+      const std::size_t nt = geo.tris.size();
+      std::size_t chunk = 16384;
+      while (chunk < nt && ((nt + chunk - 1) / chunk) * std::size_t(tile_count) > (1u << 26))
+        chunk *= 2;
+      const std::size_t chunks = std::max<std::size_t>(1, (nt + chunk - 1) / chunk);
+      std::vector<std::uint32_t> slot(chunks * std::size_t(tile_count), 0);
+      // Visits the tiles triangle i overlaps.
+      auto for_tiles = [&](std::size_t i, auto&& visit) {
+        const EdgeSetup& e = geo.tris[i]->edges;
+        const int x0 = std::max(e.min_x, region.x0), x1 = std::min(e.max_x, region.x1 - 1);
+        const int y0 = std::max(e.min_y, region.y0), y1 = std::min(e.max_y, region.y1 - 1);
+        if (x0 > x1 || y0 > y1) return;
+        for (int ty = (y0 - region.y0) / ts; ty <= (y1 - region.y0) / ts; ++ty)
+          for (int tx = (x0 - region.x0) / ts; tx <= (x1 - region.x0) / ts; ++tx)
+            visit(ty * tiles_x + tx);
+      };
+      tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
+        std::uint32_t* count = slot.data() + c * tile_count;
+        for (std::size_t i = c * chunk; i < std::min(nt, (c + 1) * chunk); ++i)
+          for_tiles(i, [&](int tile) { ++count[tile]; });
+      });
+      tbb::parallel_for(0, tile_count, [&](int tile) {
+        std::uint32_t total = 0;
+        for (std::size_t c = 0; c < chunks; ++c) {
+          const std::uint32_t n = slot[c * tile_count + tile];
+          slot[c * tile_count + tile] = total;  // the chunk's first slot in this bin
+          total += n;
+        }
+        bins[tile].resize(total);
+      });
+      tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
+        std::uint32_t* next = slot.data() + c * tile_count;
+        for (std::size_t i = c * chunk; i < std::min(nt, (c + 1) * chunk); ++i)
+          for_tiles(i, [&](int tile) { bins[tile][next[tile]++] = std::uint32_t(i); });
+      });
     }
 
     std::atomic<int> done{0};
@@ -761,7 +799,7 @@ Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
       };
       // Layer 1: the nearest surface (strictly nearer wins: ties keep the earlier triangle).
       for (const std::uint32_t ti : bins[tile]) {
-        raster(geo.tris[ti], [&](std::size_t k, double iw) {
+        raster(*geo.tris[ti], [&](std::size_t k, double iw) {
           if (iw > best[k]) {
             best[k] = iw;
             hit[k] = std::int32_t(ti);
@@ -776,11 +814,11 @@ Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
         exit_best.assign(n, 0.0);
         exit_hit.assign(n, -1);
         for (const std::uint32_t ti : bins[tile]) {
-          const ScreenTri& t = geo.tris[ti];
+          const ScreenTri& t = *geo.tris[ti];
           if (!t.back_facing || !needs_exit[t.object]) continue;
           raster(t, [&](std::size_t k, double iw) {
             if (hit[k] < 0) return;
-            const ScreenTri& h = geo.tris[hit[k]];
+            const ScreenTri& h = *geo.tris[hit[k]];
             if (h.object != t.object || h.back_facing) return;
             if (iw < best[k] && iw > exit_best[k]) {
               exit_best[k] = iw;
@@ -804,7 +842,7 @@ Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
               if (scene.environment) sums.color += scene.environment->Lookup(glm::vec3(view));
               continue;
             }
-            const ScreenTri& t = geo.tris[hit[k]];
+            const ScreenTri& t = *geo.tris[hit[k]];
             const Object& obj = scene.objects[t.object];
             const SurfacePoint sp =
                 Interpolate(scene, t, EdgeValues(t.edges, sxf[k], syf[k]),
@@ -822,7 +860,7 @@ Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
               } else {
                 std::optional<SurfacePoint> exit;
                 if (needs_exit[t.object] && exit_hit[k] >= 0) {
-                  const ScreenTri& et = geo.tris[exit_hit[k]];
+                  const ScreenTri& et = *geo.tris[exit_hit[k]];
                   exit = Interpolate(scene, et, EdgeValues(et.edges, sxf[k], syf[k]));
                 }
                 sh = ShadeGlass(scene, obj, *g, sp, exit ? &*exit : nullptr, view, cam.position,
