@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "common.h"
+#include "compare/legend.h"
 #include "compare/metrics.h"
 #include "compare/report.h"
 #include "fit/curvature.h"
@@ -299,22 +300,29 @@ Runner setup_compare(CLI::App& sub) {
                  "and the reference's exit direction");
       images.push_back(std::move(a));
       paths.push_back((dir / (names[k] + "_angle.exr")).string());
-      io::Image p = io::MakeImage(iw, ih, 3);
-      p.source_type = io::PixelType::kUint8;
+      // The heat map in sRGB-encoded values, its colour scale drawn below it.
+      compare::RgbCanvas heat;
+      heat.width = iw;
+      heat.height = ih;
+      heat.pixels.resize(std::size_t(iw) * ih);
       for (int y = 0; y < ih; ++y)
         for (int x = 0; x < iw; ++x) {
           const std::size_t i = std::size_t(y) * iw + x;
-          float* px = p.pixel(x, y);
           if (mask[i]) {
-            const glm::vec3 c = compare::RampSrgb(angle_maps[k][i] / report.heatmap_scale_deg);
-            for (int ch = 0; ch < 3; ++ch) px[ch] = compare::SrgbToLinear(c[ch]);
+            heat.at(x, y) = compare::RampSrgb(angle_maps[k][i] / report.heatmap_scale_deg);
           } else {
             const float* r = &ref.pixels[i * ref.channels()];
             const float lum = std::max(0.0f, 0.2126f * r[0] + 0.7152f * r[1] + 0.0722f * r[2]);
             const float g = std::isfinite(lum) ? 0.25f * lum / (1 + lum) : 0.0f;
-            px[0] = px[1] = px[2] = g;
+            heat.at(x, y) = glm::vec3(compare::LinearToSrgb(g));
           }
         }
+      const compare::RgbCanvas legend = compare::WithLegend(heat, report.heatmap_scale_deg);
+      io::Image p = io::MakeImage(legend.width, legend.height, 3);
+      p.source_type = io::PixelType::kUint8;
+      for (int y = 0; y < legend.height; ++y)
+        for (int x = 0; x < legend.width; ++x)
+          for (int ch = 0; ch < 3; ++ch) p.pixel(x, y)[ch] = compare::SrgbToLinear(legend.at(x, y)[ch]);
       p.set_meta("lensmap:heatmap_scale_deg", std::to_string(report.heatmap_scale_deg));
       images.push_back(std::move(p));
       paths.push_back((dir / (names[k] + "_angle.png")).string());

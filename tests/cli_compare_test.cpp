@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "compare/legend.h"
 #include "io/image.h"
 #include "test_util.h"
 
@@ -113,7 +114,11 @@ TEST(CliCompare, ReportOnSmoothLenses) {
     EXPECT_EQ(ref->width, 80);
     for (const std::string& m : order) {
       EXPECT_TRUE(fs::exists(out / (m + ".exr"))) << m;
-      EXPECT_TRUE(fs::exists(out / (m + "_angle.png"))) << m;
+      // The PNG carries its colour scale: the legend band under the image.
+      auto png = io::ReadImage((out / (m + "_angle.png")).string());
+      ASSERT_TRUE(png) << png.error().message;
+      EXPECT_EQ(png->width, ref->width) << m;
+      EXPECT_EQ(png->height, ref->height + compare::kLegendHeight) << m;
       auto heat = io::ReadImage((out / (m + "_angle.exr")).string());
       ASSERT_TRUE(heat) << heat.error().message;
       EXPECT_EQ(heat->channels, 1);

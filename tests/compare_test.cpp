@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "compare/legend.h"
 #include "compare/metrics.h"
 #include "compare/report.h"
 
@@ -197,6 +198,82 @@ TEST(CompareReport, PlotSvg) {
   EXPECT_EQ(Count(pts, ","), 3);
   EXPECT_NE(svg.find(">0.01<"), std::string::npos);  // a time tick label
   EXPECT_NE(svg.find(">10<"), std::string::npos);    // an error tick label
+}
+
+}  // namespace
+}  // namespace lensmap::compare
+
+namespace lensmap::compare {
+namespace {
+
+TEST(CompareLegend, GlyphsAndTextWidth) {
+  EXPECT_EQ(TextWidth("0"), 5);
+  EXPECT_EQ(TextWidth("0.25deg"), 5 * 6 - 1);  // 0 . 2 5 and the degree sign
+  EXPECT_EQ(TextWidth("1e-05deg"), 6 * 6 - 1);
+  EXPECT_EQ(TextWidth("x"), 0);  // no glyph
+  RgbCanvas c;
+  c.width = 12;
+  c.height = 9;
+  c.pixels.assign(12 * 9, glm::vec3(0));
+  EXPECT_FALSE(DrawText(c, 0, 0, "0x", glm::vec3(1)));
+  for (const glm::vec3& p : c.pixels) EXPECT_EQ(p, glm::vec3(0));  // nothing drawn
+  // "1": the flag and the stem's top (3), the stem (4) and the 3-pixel base: 10 pixels.
+  ASSERT_TRUE(DrawText(c, 1, 1, "1", glm::vec3(1)));
+  int lit = 0;
+  for (int y = 0; y < c.height; ++y)
+    for (int x = 0; x < c.width; ++x)
+      if (c.at(x, y) == glm::vec3(1)) {
+        ++lit;
+        EXPECT_TRUE(x >= 1 && x < 6 && y >= 1 && y < 8) << x << "," << y;
+      }
+  EXPECT_EQ(lit, 1 + 2 + 1 + 1 + 1 + 1 + 3);
+  EXPECT_EQ(c.at(3, 7), glm::vec3(1));  // the base's middle
+  // Clipped at the canvas's border, no out-of-range writes.
+  EXPECT_TRUE(DrawText(c, 9, 5, "88", glm::vec3(0.5f)));
+}
+
+TEST(CompareLegend, BandHoldsTheRampTicksAndLabels) {
+  RgbCanvas img;
+  img.width = 160;
+  img.height = 20;
+  img.pixels.assign(160 * 20, glm::vec3(0.3f, 0.2f, 0.1f));
+  const RgbCanvas out = WithLegend(img, 0.5);
+  ASSERT_EQ(out.width, 160);
+  ASSERT_EQ(out.height, 20 + kLegendHeight);
+  for (int y = 0; y < 20; ++y)
+    for (int x = 0; x < 160; ++x) ASSERT_EQ(out.at(x, y), img.at(x, y));
+  // The ramp: RampSrgb(0) at the left margin, RampSrgb(1) at the right, monotone between.
+  const int row = 20 + 7, x0 = 3, x1 = 156;
+  EXPECT_EQ(out.at(x0, row), RampSrgb(0));
+  EXPECT_EQ(out.at(x1, row), RampSrgb(1));
+  EXPECT_EQ(out.at((x0 + x1) / 2, row), RampSrgb(double((x0 + x1) / 2 - x0) / (x1 - x0)));
+  // Labels: ink in the text rows at the left ("0"), the middle ("0.25deg") and the right
+  // ("0.5deg"), and nowhere else.
+  auto ink_in = [&](int xa, int xb) {
+    int n = 0;
+    for (int y = 20 + 18; y < 20 + 25; ++y)
+      for (int x = xa; x < xb; ++x) n += out.at(x, y) == glm::vec3(0.9f) ? 1 : 0;
+    return n;
+  };
+  EXPECT_GT(ink_in(x0, x0 + 5), 5);
+  const int wh = TextWidth("0.25deg"), wf = TextWidth("0.5deg");
+  EXPECT_GT(ink_in(79 - wh / 2, 79 - wh / 2 + wh), 10);
+  EXPECT_GT(ink_in(x1 + 1 - wf, x1 + 1), 10);
+  EXPECT_EQ(ink_in(x0 + 6, 79 - wh / 2) + ink_in(79 - wh / 2 + wh, x1 + 1 - wf), 0);
+  // Narrow images keep the ramp and drop what does not fit.
+  img.width = 24;
+  img.pixels.assign(24 * 20, glm::vec3(0));
+  const RgbCanvas narrow = WithLegend(img, 0.125);
+  EXPECT_EQ(narrow.at(3, row), RampSrgb(0));
+  int ink = 0;
+  for (int y = 20 + 18; y < 20 + 25; ++y)
+    for (int x = 0; x < 24; ++x) ink += narrow.at(x, y) == glm::vec3(0.9f) ? 1 : 0;
+  EXPECT_EQ(ink, 0);
+  // One-pixel images do not crash.
+  img.width = 1;
+  img.height = 1;
+  img.pixels.assign(1, glm::vec3(0));
+  EXPECT_EQ(WithLegend(img, 1).height, 1 + kLegendHeight);
 }
 
 }  // namespace

@@ -80,5 +80,7 @@ double Median(std::vector<double> values);
 glm::vec3 RampSrgb(double t);
 // The sRGB transfer function's inverse: sRGB-encoded [0, 1] to linear.
 float SrgbToLinear(float v);
+// The sRGB transfer function: linear [0, 1] to sRGB-encoded.
+float LinearToSrgb(float v);
 
 }  // namespace lensmap::compare
