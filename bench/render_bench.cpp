@@ -4,6 +4,7 @@
 
 #include <glm/geometric.hpp>
 
+#include <chrono>
 #include <memory>
 #include <string>
 #include <variant>
@@ -113,15 +114,33 @@ void BM_Glass(benchmark::State& state, int model, bool per_object, bool fresnel)
     o.mirrored_environment = *render::MakeMirroredEnvironment(
         *s.environment, std::get<render::Glass>(o.material).object_lens.axis);
   s.objects.push_back(o);
+  // The mirror-material twin, rendered in the same iterations: the ratio of the two sums is
+  // the cost against the mirror, paired so that the machine's drift between benchmarks (10 to
+  // 20% here) does not enter it.
+  render::SceneData twin = s;
+  twin.objects[0].material = render::Mirror{};
+  twin.objects[0].curvature.clear();
+  twin.objects[0].mirrored_environment.reset();
   render::RenderSettings rs;
   rs.spp = 4;
   rs.threads = int(state.range(0));
+  double glass_seconds = 0, mirror_seconds = 0;
   for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
     auto f = render::Render(s, rs);
     benchmark::DoNotOptimize(f);
+    const auto t1 = std::chrono::steady_clock::now();
+    auto m = render::Render(twin, rs);
+    benchmark::DoNotOptimize(m);
+    const auto t2 = std::chrono::steady_clock::now();
+    const double g = std::chrono::duration<double>(t1 - t0).count();
+    glass_seconds += g;
+    mirror_seconds += std::chrono::duration<double>(t2 - t1).count();
+    state.SetIterationTime(g);
   }
   state.counters["Mpixel_samples_per_s"] = benchmark::Counter(
       960.0 * 540 * rs.spp * 1e-6 * double(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["cost_vs_mirror"] = glass_seconds / mirror_seconds;
 }
 
 void Register() {
@@ -144,7 +163,7 @@ void Register() {
           ->ArgName("threads")
           ->Arg(1)
           ->Unit(benchmark::kMillisecond)
-          ->UseRealTime();
+          ->UseManualTime();
     }
   }
   struct Case {
