@@ -46,6 +46,8 @@ TEST(SceneTexture, ErrorsAreLocated) {
   test::TempDir dir;
   fs::copy_file(kData / "textures" / "checker.png", dir / "checker.png");
   test::write_file(dir / "broken.png", "not an image");
+  // A header promising 20000 x 20000 texels and no pixels: refused from the header alone.
+  test::write_file(dir / "huge.ppm", "P6\n20000 20000\n255\n");
   fs::copy_file(kData / "meshes" / "icosphere.obj", dir / "plain.obj");  // no vt
   test::ExpectRenderErrors(dir, {
       {BoxScene(R"({"diffuse": {"texture": "missing.png"}})"),
@@ -73,6 +75,8 @@ TEST(SceneTexture, ErrorsAreLocated) {
        "{\"image\": ...}, got number"},
       {BoxScene(R"({"mirror": {"texture": "checker.png"}})"),
        "objects[0].material.mirror.texture: unknown field \"texture\""},
+      {BoxScene(R"({"diffuse": {"texture": "huge.ppm"}})"),
+       "the texture is 20000x20000, over the limit of 268435456 texels (32768 a side)"},
       {BoxScene(R"({"diffuse": {"texture": "broken.png"}})"),
        "objects[0].material.diffuse.texture: "},
       {BoxScene(R"({"diffuse": {"texture": {"image": "checker.png", "colorspace": "nope"}}})"),

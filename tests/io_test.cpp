@@ -393,3 +393,27 @@ TEST(IoColour, OcioEnvironmentVariableOverridesTheShippedConfig) {
 
 }  // namespace
 }  // namespace lensmap::io
+
+namespace lensmap::io {
+namespace {
+
+TEST(IoImage, ProbeReadsTheSizeFromTheHeaderAlone) {
+  lensmap::test::TempDir dir;
+  const std::string path = (dir.path() / "p.exr").string();
+  ASSERT_TRUE(WriteImage(path, MakeImage(7, 5, 4)));
+  auto size = lensmap::io::ProbeImage(path);
+  ASSERT_TRUE(size) << size.error().message;
+  EXPECT_EQ(size->width, 7);
+  EXPECT_EQ(size->height, 5);
+  EXPECT_EQ(size->channels, 4);
+  // A header without its pixels still probes (the limit is checked before reading them).
+  lensmap::test::write_file(dir.path() / "h.ppm", "P6\n3000 2000\n255\n");
+  auto big = lensmap::io::ProbeImage((dir.path() / "h.ppm").string());
+  ASSERT_TRUE(big) << big.error().message;
+  EXPECT_EQ(big->width, 3000);
+  EXPECT_EQ(big->height, 2000);
+  EXPECT_FALSE(lensmap::io::ProbeImage((dir.path() / "missing.png").string()));
+}
+
+}  // namespace
+}  // namespace lensmap::io

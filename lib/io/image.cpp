@@ -472,6 +472,13 @@ Expected<Image> ReadImage(const std::string& path, const ReadOptions& options) {
   return ReadCurrent(**in, path, options.subimage, options);
 }
 
+Expected<ImageSize> ProbeImage(const std::string& path) {
+  Expected<std::unique_ptr<OIIO::ImageInput>> in = OpenInput(path);
+  if (!in) return in.error();
+  const OIIO::ImageSpec& spec = (*in)->spec();
+  return ImageSize{spec.width, spec.height, spec.nchannels};
+}
+
 Expected<std::vector<Image>> ReadAllSubimages(const std::string& path,
                                               const ReadOptions& options) {
   Expected<std::unique_ptr<OIIO::ImageInput>> in = OpenInput(path);

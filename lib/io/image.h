@@ -92,6 +92,13 @@ struct ReadOptions {
 // is corrupt or truncated, is a deep image, or has no such subimage.
 Expected<Image> ReadImage(const std::string& path, const ReadOptions& options = {});
 
+// The size of a file's first subimage, from its header alone (no pixels are read): for
+// limits checked before the pixels are allocated. Errors as ReadImage's for opening.
+struct ImageSize {
+  int width = 0, height = 0, channels = 0;
+};
+Expected<ImageSize> ProbeImage(const std::string& path);
+
 // Reads every subimage of the file (MIP level 0 of each), in order.
 Expected<std::vector<Image>> ReadAllSubimages(const std::string& path,
                                               const ReadOptions& options = {});

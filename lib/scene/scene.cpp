@@ -602,10 +602,22 @@ void TransformMesh(mesh::TriangleMesh& m, const glm::dmat4& t) {
   }
 }
 
+// Texels in one texture: 2^28 (16384^2), 3 GiB as float RGB with its pyramid.
+constexpr long long kMaxTextureTexels = 1ll << 28;
+
 // Reads a texture image: 8- and 16-bit files are sRGB-decoded and float files taken as
 // scene-linear ("auto", io::ReadImage's rule) unless a colour space is named, in which case
 // the stored values are converted from it to scene-linear through OCIO.
 Expected<std::shared_ptr<const render::Texture>> LoadTexture(const TextureSpec& t) {
+  // The size first: the limit holds before the pixels are allocated.
+  auto size = io::ProbeImage(t.file.string());
+  if (!size) return size.error();
+  if (size->width > render::Texture::kMaxSide || size->height > render::Texture::kMaxSide ||
+      (long long)size->width * size->height > kMaxTextureTexels)
+    return Error{t.file.string() + ": the texture is " + std::to_string(size->width) + "x" +
+                 std::to_string(size->height) + ", over the limit of " +
+                 std::to_string(kMaxTextureTexels) + " texels (" +
+                 std::to_string(render::Texture::kMaxSide) + " a side)"};
   const bool named = t.colorspace != "auto";
   io::ReadOptions ro;
   ro.decode_srgb = !named;
