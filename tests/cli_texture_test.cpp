@@ -77,6 +77,9 @@ TEST(SceneTexture, ErrorsAreLocated) {
        "objects[0].material.mirror.texture: unknown field \"texture\""},
       {BoxScene(R"({"diffuse": {"texture": "huge.ppm"}})"),
        "the texture is 20000x20000, over the limit of 268435456 texels (32768 a side)"},
+      {R"({"camera": {"width": 8, "height": 8}, "environment": {"image": "huge.ppm"}})",
+       "environment: " + (dir / "huge.ppm").string() +
+           ": the image is 20000x20000, over the limit of 268435456 texels"},
       {BoxScene(R"({"diffuse": {"texture": "broken.png"}})"),
        "objects[0].material.diffuse.texture: "},
       {BoxScene(R"({"diffuse": {"texture": {"image": "checker.png", "colorspace": "nope"}}})"),

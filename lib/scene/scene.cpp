@@ -602,8 +602,9 @@ void TransformMesh(mesh::TriangleMesh& m, const glm::dmat4& t) {
   }
 }
 
-// Texels in one texture: 2^28 (16384^2), 3 GiB as float RGB with its pyramid.
-constexpr long long kMaxTextureTexels = 1ll << 28;
+// Texels in one texture or environment image: 2^28 (16384^2), 3 GiB as float RGB with a
+// texture's pyramid.
+constexpr long long kMaxImageTexels = 1ll << 28;
 
 // Reads a texture image: 8- and 16-bit files are sRGB-decoded and float files taken as
 // scene-linear ("auto", io::ReadImage's rule) unless a colour space is named, in which case
@@ -613,10 +614,10 @@ Expected<std::shared_ptr<const render::Texture>> LoadTexture(const TextureSpec& 
   auto size = io::ProbeImage(t.file.string());
   if (!size) return size.error();
   if (size->width > render::Texture::kMaxSide || size->height > render::Texture::kMaxSide ||
-      (long long)size->width * size->height > kMaxTextureTexels)
+      (long long)size->width * size->height > kMaxImageTexels)
     return Error{t.file.string() + ": the texture is " + std::to_string(size->width) + "x" +
                  std::to_string(size->height) + ", over the limit of " +
-                 std::to_string(kMaxTextureTexels) + " texels (" +
+                 std::to_string(kMaxImageTexels) + " texels (" +
                  std::to_string(render::Texture::kMaxSide) + " a side)"};
   const bool named = t.colorspace != "auto";
   io::ReadOptions ro;
@@ -725,6 +726,18 @@ Expected<Scene> LoadScene(const std::filesystem::path& path, const SceneLimits& 
 
   if (parsed.environment) {
     const EnvSpec& e = *parsed.environment;
+    // The size first (the first face of a six-file cube): the limit holds before the pixels
+    // are allocated.
+    const std::string first = envmap::HasFacePattern(e.image.string())
+                                  ? envmap::FacePath(e.image.string(), 0)
+                                  : e.image.string();
+    auto size = io::ProbeImage(first);
+    if (!size) return Error{Located(path, text, e.path, size.error().message)};
+    if ((long long)size->width * size->height > kMaxImageTexels)
+      return Error{Located(path, text, e.path,
+                           first + ": the image is " + std::to_string(size->width) + "x" +
+                               std::to_string(size->height) + ", over the limit of " +
+                               std::to_string(kMaxImageTexels) + " texels")};
     auto env = envmap::ReadEnvironment(e.image.string(), e.layout);
     if (!env) return Error{Located(path, text, e.path, env.error().message)};
     std::variant<envmap::LatLongMap, envmap::CubeMap> map;
