@@ -236,9 +236,13 @@ Runner setup_compare(CLI::App& sub) {
 
     std::vector<render::Frame> frames;
     std::vector<std::vector<float>> angle_maps;
+    // The models' renders also carry the lens channels: lens.status tells the pixels where a
+    // sample fell back, outside the model's domain.
+    render::RenderSettings model_rs = rs;
+    model_rs.aov_lens = true;
     for (std::size_t k = 0; k < models.size(); ++k) {
-      rs.model = models[k];
-      auto t = RenderRuns(sc.data, rs, opt->runs);
+      model_rs.model = models[k];
+      auto t = RenderRuns(sc.data, model_rs, opt->runs);
       if (!t) return fail(kCmd, opt->scene + ": " + names[k] + ": " + t.error().message);
       compare::ModelRow row;
       row.model = names[k];
@@ -256,12 +260,26 @@ Runner setup_compare(CLI::App& sub) {
       row.psnr_db = ie.psnr_db;
       row.mae = ie.mae;
       std::vector<float> angles;
+      std::vector<std::uint8_t> valid;
       const compare::Stats as =
-          compare::AngleErrors(t->frame.directions, ref_trace.exit_direction, &angles);
+          compare::AngleErrors(t->frame.directions, ref_trace.exit_direction, &angles, &valid);
       row.angle_mean_deg = as.mean;
       row.angle_p95_deg = as.p95;
       row.angle_max_deg = as.max;
       row.angle_pixels = as.count;
+      {
+        const auto& names_k = t->frame.channel_names;
+        const int status = int(std::find(names_k.begin(), names_k.end(), "lens.status") -
+                               names_k.begin());
+        std::vector<double> in_domain;
+        for (std::size_t i = 0; i < valid.size(); ++i)
+          if (valid[i] && t->frame.pixels[i * t->frame.channels() + status] == 0.0f)
+            in_domain.push_back(angles[i]);
+        const compare::Stats ds = compare::ComputeStats(in_domain);
+        row.domain_angle_mean_deg = ds.mean;
+        row.domain_angle_p95_deg = ds.p95;
+        row.domain_pixels = ds.count;
+      }
       row.nan_count = t->nan_count;
       row.glass_samples = t->stats.glass_samples;
       for (int f = 0; f < render::kFallbackCount; ++f)

@@ -51,7 +51,8 @@ bool WellFormedXml(const std::string& s, std::vector<std::string>* names, std::s
 const char* kRowFields[] = {
     "model",          "seconds_median", "seconds_min", "seconds_max", "speedup_vs_reference",
     "cost_vs_mirror", "rmse",           "psnr_db",     "mae",         "angle_mean_deg",
-    "angle_p95_deg",  "angle_max_deg",  "nan_count",   "fallbacks"};
+    "angle_p95_deg",  "angle_max_deg",  "nan_count",   "fallbacks",   "domain_angle_mean_deg",
+    "domain_angle_p95_deg", "domain_pixels"};
 
 TEST(CliCompare, ReportOnSmoothLenses) {
   for (const std::string scene : {"compare_thin_lens.json", "compare_sphere.json"}) {
@@ -90,6 +91,13 @@ TEST(CliCompare, ReportOnSmoothLenses) {
       if (row["model"] == "none") none_angle = a;
       if (row["model"] == "exact") exact_angle = a;
       EXPECT_LE(row["angle_mean_deg"].get<double>(), row["angle_max_deg"].get<double>());
+      // The model's domain: a subset of the pixels; all of them for `none`, which never falls
+      // back; where the exact model applies, its error is that of the tessellation alone.
+      const long long dp = row["domain_pixels"], ap = row["angle_pixels"];
+      EXPECT_LE(dp, ap);
+      EXPECT_GT(dp, ap / 2);
+      if (row["model"] == "none") EXPECT_EQ(dp, ap);
+      if (row["model"] == "exact") EXPECT_LT(row["domain_angle_mean_deg"].get<double>(), 0.2);
     }
     EXPECT_EQ(none_angle, worst);  // no refraction: the worst direction
     EXPECT_EQ(exact_angle, best);  // exact refraction at the two spheres: the best

@@ -131,6 +131,9 @@ std::string ReportJson(const Report& r) {
     row["angle_p95_deg"] = Number(m.angle_p95_deg);
     row["angle_max_deg"] = Number(m.angle_max_deg);
     row["angle_pixels"] = m.angle_pixels;
+    row["domain_angle_mean_deg"] = Number(m.domain_angle_mean_deg);
+    row["domain_angle_p95_deg"] = Number(m.domain_angle_p95_deg);
+    row["domain_pixels"] = m.domain_pixels;
     row["nan_count"] = m.nan_count;
     row["glass_samples"] = m.glass_samples;
     ordered_json fb = ordered_json::object();
@@ -145,16 +148,18 @@ std::string ReportJson(const Report& r) {
 std::string ReportCsv(const Report& r) {
   std::ostringstream s;
   s << "model,seconds_median,seconds_min,seconds_max,speedup_vs_reference,cost_vs_mirror,rmse,"
-       "psnr_db,mae,angle_mean_deg,angle_p95_deg,angle_max_deg,angle_pixels,nan_count,"
-       "glass_samples,fallbacks\n";
+       "psnr_db,mae,angle_mean_deg,angle_p95_deg,angle_max_deg,angle_pixels,"
+       "domain_angle_mean_deg,domain_angle_p95_deg,domain_pixels,nan_count,glass_samples,"
+       "fallbacks\n";
   for (const ModelRow& m : r.models) {
     s << m.model;
     for (double v :
          {m.seconds_median, m.seconds_min, m.seconds_max, m.speedup_vs_reference, m.cost_vs_mirror,
           m.rmse, m.psnr_db, m.mae, m.angle_mean_deg, m.angle_p95_deg, m.angle_max_deg})
       s << ',' << CsvNumber(v);
-    s << ',' << m.angle_pixels << ',' << m.nan_count << ',' << m.glass_samples << ','
-      << FallbackSummary(m, ";") << '\n';
+    s << ',' << m.angle_pixels << ',' << CsvNumber(m.domain_angle_mean_deg) << ','
+      << CsvNumber(m.domain_angle_p95_deg) << ',' << m.domain_pixels << ',' << m.nan_count << ','
+      << m.glass_samples << ',' << FallbackSummary(m, ";") << '\n';
   }
   return s.str();
 }
@@ -286,15 +291,16 @@ std::string PlotSvg(const Report& r) {
 std::string FormatTable(const Report& r) {
   std::ostringstream s;
   char line[512];
-  std::snprintf(line, sizeof line, "%-9s %10s %9s %8s %9s %8s %9s %9s %9s  %s\n", "model",
+  std::snprintf(line, sizeof line, "%-9s %10s %9s %8s %9s %8s %9s %9s %9s %9s  %s\n", "model",
                 "median s", "speedup", "vs mirr", "RMSE", "PSNR dB", "mean deg", "p95 deg",
-                "max deg", "fallbacks");
+                "max deg", "dom. mean", "fallbacks");
   s << line;
   for (const ModelRow& m : r.models) {
-    std::snprintf(line, sizeof line, "%-9s %10.5f %9.2f %8.2f %9.5f %8.2f %9.4f %9.4f %9.4f  %s\n",
+    std::snprintf(line, sizeof line,
+                  "%-9s %10.5f %9.2f %8.2f %9.5f %8.2f %9.4f %9.4f %9.4f %9.4f  %s\n",
                   m.model.c_str(), m.seconds_median, m.speedup_vs_reference, m.cost_vs_mirror,
                   m.rmse, m.psnr_db, m.angle_mean_deg, m.angle_p95_deg, m.angle_max_deg,
-                  FallbackSummary(m, " ").c_str());
+                  m.domain_angle_mean_deg, FallbackSummary(m, " ").c_str());
     s << line;
   }
   std::snprintf(line, sizeof line,

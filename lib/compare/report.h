@@ -22,6 +22,11 @@ struct ModelRow {
   double rmse = 0, psnr_db = 0, mae = 0;  // linear RGB over the reference's glass pixels
   double angle_mean_deg = 0, angle_p95_deg = 0, angle_max_deg = 0;
   long long angle_pixels = 0;  // pixels where both directions exist
+  // The same over the model's own domain: the pixels none of whose glass samples fell back
+  // (the rims and grazing entries where a lens does not exist are left out; `none` never
+  // falls back). What the model gets wrong where it applies, next to the whole picture.
+  double domain_angle_mean_deg = 0, domain_angle_p95_deg = 0;
+  long long domain_pixels = 0;
   long long nan_count = 0;     // non-finite values in the model's image (must be 0)
   long long glass_samples = 0;
   std::vector<std::pair<std::string, long long>> fallbacks;  // every Fallback name -> count
