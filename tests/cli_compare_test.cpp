@@ -96,8 +96,12 @@ TEST(CliCompare, ReportOnSmoothLenses) {
       const long long dp = row["domain_pixels"], ap = row["angle_pixels"];
       EXPECT_LE(dp, ap);
       EXPECT_GT(dp, ap / 2);
-      if (row["model"] == "none") EXPECT_EQ(dp, ap);
-      if (row["model"] == "exact") EXPECT_LT(row["domain_angle_mean_deg"].get<double>(), 0.2);
+      if (row["model"] == "none") {
+        EXPECT_EQ(dp, ap);
+      }
+      if (row["model"] == "exact") {
+        EXPECT_LT(row["domain_angle_mean_deg"].get<double>(), 0.2);
+      }
     }
     EXPECT_EQ(none_angle, worst);  // no refraction: the worst direction
     EXPECT_EQ(exact_angle, best);  // exact refraction at the two spheres: the best
