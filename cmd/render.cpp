@@ -60,7 +60,7 @@ Runner setup_render(CLI::App& sub) {
   sub.add_option("--region", opt->region, "Render only the pixel window X0,Y0,X1,Y1 (exclusive)")
       ->delimiter(',')
       ->expected(4);
-  sub.add_option("--aov", opt->aovs, "Extra channels: depth, normal, id")
+  sub.add_option("--aov", opt->aovs, "Extra channels: depth, normal, id, uv, lens")
       ->delimiter(',')
       ->check(CLI::IsMember(scene::kAovNames));
   sub.add_option("--preview", opt->preview, "Also write an 8-bit sRGB preview (PNG, JPEG, ...)");
@@ -108,6 +108,7 @@ Runner setup_render(CLI::App& sub) {
       rs.aov_depth |= a == "depth";
       rs.aov_normal |= a == "normal";
       rs.aov_id |= a == "id";
+      rs.aov_uv |= a == "uv";
       rs.aov_lens |= a == "lens";
     }
     rs.model = sc.render.model;

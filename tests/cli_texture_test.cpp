@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "io/image.h"
 #include "scene/scene.h"
@@ -180,7 +181,7 @@ TEST(CliTexture, ObjTextureCoordinatesReadUprightEndToEnd) {
     "objects": [{"mesh": {"file": "square.obj"},
                  "material": {"emissive": {"texture": {"image": "four.png", "filter": "nearest"}}}}]})");
   const auto r = run_lensmap("render " + Q(dir / "s.json") + " -o " + Q(dir / "o.exr") +
-                             " --spp 1 --pixel-type float");
+                             " --spp 1 --pixel-type float --aov uv");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   auto img = io::ReadImage((dir / "o.exr").string());
   ASSERT_TRUE(img) << img.error().message;
@@ -192,6 +193,22 @@ TEST(CliTexture, ObjTextureCoordinatesReadUprightEndToEnd) {
     const float* px = img->pixel(at[q][0], at[q][1]);
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(px[c], want[q][c], 1e-6) << "quadrant " << q;
   }
+  // The uv AOV at every pixel centre inside the square: the analytic mapping, u = (x + 1) / 2
+  // and v = (y + 1) / 2 of the point the pixel sees on z = 0.
+  ASSERT_EQ(img->channel_names,
+            (std::vector<std::string>{"R", "G", "B", "A", "uv.U", "uv.V"}));
+  const double half = 3 * std::tan(M_PI / 6);  // half the view's height on z = 0
+  int checked = 0;
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 64; ++x) {
+      const double wx = (2 * (x + 0.5) / 64 - 1) * half, wy = (1 - 2 * (y + 0.5) / 64) * half;
+      if (std::abs(wx) > 0.95 || std::abs(wy) > 0.95) continue;
+      const float* px = img->pixel(x, y);
+      EXPECT_NEAR(px[4], (wx + 1) / 2, 1e-4) << x << "," << y;
+      EXPECT_NEAR(px[5], (wy + 1) / 2, 1e-4) << x << "," << y;
+      ++checked;
+    }
+  EXPECT_GT(checked, 1000);
 }
 
 }  // namespace

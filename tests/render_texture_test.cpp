@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <string>
 #include <vector>
 
 #include "env_test_util.h"
@@ -69,9 +70,13 @@ TEST(RenderTexture, CoordinatesArePerspectiveCorrect) {
     scene.objects = {MakeObject("floor", FloorQuad(depth), TexturedEmissive(tex, filter))};
     RenderSettings rs;
     rs.spp = 1;  // the pixel centre
+    rs.aov_uv = true;
     const Frame f = *Render(scene, rs);
+    ASSERT_EQ(f.channel_names, (std::vector<std::string>{"R", "G", "B", "A", "uv.U", "uv.V"}));
+    // The reference's uv AOV, from its own ray-triangle barycentrics.
+    const Frame traced = *reference::RenderRaytrace(scene, rs);
     const CameraFrame cam = *MakeCameraFrame(scene.camera);
-    double worst = 0;
+    double worst = 0, worst_uv = 0, worst_traced_uv = 0;
     int checked = 0;
     double nonlinearity = 0;  // how far v is from linear in screen y: what an affine map misses
     for (int y = 0; y < cam.height; ++y)
@@ -93,6 +98,13 @@ TEST(RenderTexture, CoordinatesArePerspectiveCorrect) {
         const double bound = slope / 128 + 2e-6;
         const double e = std::max(std::abs(px[0] - Ramp(u, n)), std::abs(px[1] - Ramp(v, n)));
         worst = std::max(worst, e / bound);
+        // The uv AOV: the coordinates themselves, under the same snapping bound.
+        const double uv_slope = std::abs((q.x + 1) / 2 - u) + std::abs(-q.z / depth - v);
+        const double uv_bound = uv_slope / 128 + 1e-6;
+        worst_uv = std::max(worst_uv, std::max(std::abs(px[4] - u), std::abs(px[5] - v)) / uv_bound);
+        const float* tp = traced.pixels.data() + (std::size_t(y) * cam.width + x) * traced.channels();
+        worst_traced_uv = std::max(
+            worst_traced_uv, std::max(std::abs(tp[4] - u), std::abs(tp[5] - v)) / (1e-6 + 1e-6 * uv_slope));
         ++checked;
         if (x == cam.width / 2) {
           const glm::dvec3 d0 = cam.RayDirection(x + 0.5, y - 0.5),
@@ -106,6 +118,8 @@ TEST(RenderTexture, CoordinatesArePerspectiveCorrect) {
       }
     EXPECT_GT(checked, 1000);
     EXPECT_LT(worst, 1.0) << "filter " << int(filter);
+    EXPECT_LT(worst_uv, 1.0);
+    EXPECT_LT(worst_traced_uv, 1.0);  // no snapping in the ray tracer: float rounding only
     // The test can tell: v's second difference over one pixel, what an affine (screen-linear)
     // mapping would get wrong, is far above the bound.
     EXPECT_GT(nonlinearity, 1e-3);

@@ -569,6 +569,8 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
           glm::dvec3 exit_sum(0);
           float coverage = 0, depth = 0;
           int id = 0;
+          glm::dvec2 uv_sum(0);
+          float uv_samples = 0;
           for (int s = 0; s < spp; ++s) {
             // The rasterizer's sample position, snapped to its fixed-point grid.
             const glm::dvec2 u = render::SamplePosition(px, py, s, spp);
@@ -614,6 +616,10 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
                                            cam.RayDirection(sx, sy + kStep)) - tc.uv) * scale;
               }
               c = ShadeOpaque(scene, obj, view, FacingNormal(h, view), tc);
+              if (obj.mesh.has_uvs()) {
+                uv_sum += tc.uv;
+                uv_samples += 1;
+              }
             }
             const glm::dvec3 n = FacingNormal(h, view);
             const float sample_depth = float(glm::dot(h.p - cam.position, cam.forward));
@@ -632,6 +638,8 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
           sums.depth = depth;
           sums.normal = normal;
           sums.id = id;
+          sums.uv = uv_sum;
+          sums.uv_samples = uv_samples;
           render::StorePixel(settings, sums, frame.pixels.data() + pi * nc);
           if (trace_stats) {
             const double l = glm::length(exit_sum);

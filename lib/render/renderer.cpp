@@ -600,6 +600,7 @@ std::vector<std::string> FrameChannels(const RenderSettings& settings) {
   if (settings.aov_depth) names.push_back("Z");
   if (settings.aov_normal) names.insert(names.end(), {"N.X", "N.Y", "N.Z"});
   if (settings.aov_id) names.push_back("id");
+  if (settings.aov_uv) names.insert(names.end(), {"uv.U", "uv.V"});
   if (settings.aov_lens)
     names.insert(names.end(), {"lens.d", "lens.rho1", "lens.rho2", "lens.status"});
   return names;
@@ -620,6 +621,11 @@ void StorePixel(const RenderSettings& settings, const PixelSums& p, float* out) 
     out[c++] = Finite(nm.z);
   }
   if (settings.aov_id) out[c++] = float(p.id);
+  if (settings.aov_uv) {
+    const glm::dvec2 uv = p.uv_samples > 0 ? p.uv / double(p.uv_samples) : glm::dvec2(0);
+    out[c++] = Finite(float(uv.x));
+    out[c++] = Finite(float(uv.y));
+  }
   if (settings.aov_lens) {
     const glm::vec3 l = p.glass > 0 ? p.lens / p.glass : glm::vec3(0);
     out[c++] = Finite(l.x);
@@ -761,8 +767,10 @@ Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
     // camera ray differentials).
     const double spacing = 1.0 / std::sqrt(double(spp));
     std::vector<char> textured(scene.objects.size());
+    // (With the uv AOV every mesh with texture coordinates interpolates them.)
     for (std::size_t o = 0; o < scene.objects.size(); ++o)
-      textured[o] = TextureOf(scene.objects[o].material) != nullptr;
+      textured[o] = TextureOf(scene.objects[o].material) != nullptr ||
+                    (settings.aov_uv && scene.objects[o].mesh.has_uvs());
     tbb::parallel_for(0, tile_count, [&](int tile) {
       const int tx = tile % tiles_x, ty = tile / tiles_x;
       const int px0 = region.x0 + tx * ts, py0 = region.y0 + ty * ts;
@@ -847,6 +855,10 @@ Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
             const SurfacePoint sp =
                 Interpolate(scene, t, EdgeValues(t.edges, sxf[k], syf[k]),
                             textured[t.object] ? spacing : 0.0);
+            if (textured[t.object] && obj.mesh.has_uvs()) {
+              sums.uv += sp.tex.uv;
+              sums.uv_samples += 1;
+            }
             Shaded sh;
             if (const Glass* g = glass[t.object]) {
               if (t.back_facing) {

@@ -212,6 +212,9 @@ struct RenderSettings {
   bool aov_depth = false;   // channel "Z": nearest view depth in the pixel (0 if none)
   bool aov_normal = false;  // channels "N.X", "N.Y", "N.Z": mean world normal of covered samples
   bool aov_id = false;      // channel "id": 1 + index of the object nearest in the pixel, 0 if none
+  // Channels "uv.U", "uv.V": the mean texture coordinates of the pixel's samples on meshes
+  // that have them (before any material's scale and offset), 0 where none has.
+  bool aov_uv = false;
   // Glass channels "lens.d", "lens.rho1", "lens.rho2" (mean over the pixel's glass samples of
   // the lens each used) and "lens.status" (the share of glass samples that fell back).
   bool aov_lens = false;
@@ -274,13 +277,15 @@ struct PixelSums {
   float depth = 0;     // nearest view depth among them (0: none)
   glm::vec3 normal{0};
   int id = 0;          // 1 + object index of the nearest, 0: none
+  glm::dvec2 uv{0};    // samples on meshes with texture coordinates: sum of their uv
+  float uv_samples = 0;
   glm::vec3 lens{0};   // glass samples: sums of (d, rho1, rho2)
   float glass = 0;     // glass samples
   float fell_back = 0; // glass samples that fell back
 };
 
 // The channel names for `settings`: R, G, B, A, then the requested AOVs in this order: Z;
-// N.X N.Y N.Z; id; lens.d lens.rho1 lens.rho2 lens.status.
+// N.X N.Y N.Z; id; uv.U uv.V; lens.d lens.rho1 lens.rho2 lens.status.
 std::vector<std::string> FrameChannels(const RenderSettings& settings);
 
 // Writes one pixel in FrameChannels order: means over `spp` samples (the colour), over covered

@@ -525,12 +525,12 @@ Parsed ParseRoot(const json& root, const std::filesystem::path& base, const Scen
     if (r.Has("preview")) out.render.preview = (base / r.Child("preview").String()).string();
     if (r.Has("aov")) {
       const Node a = r.Child("aov");
-      if (!a.raw().is_array()) a.Fail("expected an array of AOV names (depth, normal, id, lens)");
+      if (!a.raw().is_array()) a.Fail("expected an array of AOV names (depth, normal, id, uv, lens)");
       for (std::size_t i = 0; i < a.raw().size(); ++i) {
         const Node e = a.Element(i);
         const std::string name = e.String();
         if (std::find(kAovNames.begin(), kAovNames.end(), name) == kAovNames.end())
-          e.Fail("unknown AOV \"" + name + "\" (expected depth, normal, id or lens)");
+          e.Fail("unknown AOV \"" + name + "\" (expected depth, normal, id, uv or lens)");
         out.render.aovs.push_back(name);
       }
     }

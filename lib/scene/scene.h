@@ -22,7 +22,7 @@ struct RenderBlock {
   int tile = 32;
   std::string output;             // resolved against the scene's folder; may be empty
   std::string preview;            // likewise
-  std::vector<std::string> aovs;  // "depth", "normal", "id"
+  std::vector<std::string> aovs;  // kAovNames
   std::string pixel_type = "half";  // "half" or "float"
   render::RenderModel model = render::RenderModel::paraxial;  // for glass without its own
 };
@@ -49,7 +49,7 @@ Status ValidateScene(const std::filesystem::path& path, const SceneLimits& limit
 Expected<Scene> LoadScene(const std::filesystem::path& path, const SceneLimits& limits = {});
 
 // The accepted AOV names.
-inline const std::vector<std::string> kAovNames = {"depth", "normal", "id", "lens"};
+inline const std::vector<std::string> kAovNames = {"depth", "normal", "id", "uv", "lens"};
 
 // The model names, for command lines: none, plate, thin, paraxial, exact, mirror, raytrace.
 Expected<render::RenderModel> ParseModelName(const std::string& name);
