@@ -84,7 +84,7 @@ TEST(SceneTexture, ErrorsAreLocated) {
       {BoxScene(R"({"diffuse": {"texture": "broken.png"}})"),
        "objects[0].material.diffuse.texture: "},
       {BoxScene(R"({"diffuse": {"texture": {"image": "checker.png", "colorspace": "nope"}}})"),
-       "objects[0].material.diffuse.texture: "},
+       "objects[0].material.diffuse.texture.colorspace: "},
       {BoxScene(R"({"diffuse": {"texture": "checker.png"}})", R"({"file": "plain.obj"})"),
        "objects[0].material.diffuse.texture: the object's mesh has no texture coordinates"},
   });

@@ -260,7 +260,8 @@ MeshSpec ParseMesh(const Node& n, const std::filesystem::path& base) {
 struct TextureSpec {
   std::filesystem::path file;
   std::string colorspace = "auto";
-  std::vector<JsonStep> path;  // of the "texture" value
+  std::vector<JsonStep> path;             // of the "texture" value
+  std::vector<JsonStep> colorspace_path;  // of its "colorspace", when given
 };
 
 struct ObjectSpec {
@@ -313,7 +314,11 @@ TextureSpec ParseTexture(const Node& n, const std::filesystem::path& base,
     if (!n.Has("image")) n.Fail("missing \"image\"");
     image_node.emplace(n.Child("image"));
     image = &*image_node;
-    if (n.Has("colorspace")) t.colorspace = n.Child("colorspace").String();
+    if (n.Has("colorspace")) {
+      const Node cs = n.Child("colorspace");
+      t.colorspace = cs.String();
+      t.colorspace_path = cs.path();
+    }
     if (n.Has("wrap")) {
       const Node w = n.Child("wrap");
       auto parse = [](const Node& e) {
@@ -609,7 +614,10 @@ constexpr long long kMaxImageTexels = 1ll << 28;
 // Reads a texture image: 8- and 16-bit files are sRGB-decoded and float files taken as
 // scene-linear ("auto", io::ReadImage's rule) unless a colour space is named, in which case
 // the stored values are converted from it to scene-linear through OCIO.
-Expected<std::shared_ptr<const render::Texture>> LoadTexture(const TextureSpec& t) {
+// `*where` receives the JSON place at fault: the texture, or its "colorspace".
+Expected<std::shared_ptr<const render::Texture>> LoadTexture(const TextureSpec& t,
+                                                             const std::vector<JsonStep>** where) {
+  *where = &t.path;
   // The size first: the limit holds before the pixels are allocated.
   auto size = io::ProbeImage(t.file.string());
   if (!size) return size.error();
@@ -625,7 +633,10 @@ Expected<std::shared_ptr<const render::Texture>> LoadTexture(const TextureSpec& 
   auto img = io::ReadImage(t.file.string(), ro);
   if (!img) return img.error();
   if (named && t.colorspace != "linear" && t.colorspace != "scene_linear") {
-    if (Status s = io::ConvertColor(*img, t.colorspace, "linear"); !s) return s.error();
+    if (Status s = io::ConvertColor(*img, t.colorspace, "linear"); !s) {
+      *where = &t.colorspace_path;
+      return s.error();
+    }
   }
   auto tex = render::Texture::Make(img->width, img->height, img->channels, img->pixels,
                                    img->alpha_channel);
@@ -816,8 +827,9 @@ Expected<Scene> LoadScene(const std::filesystem::path& path, const SceneLimits& 
                                       t.colorspace);
       auto it = textures.find(key);
       if (it == textures.end()) {
-        auto tex = LoadTexture(t);
-        if (!tex) return Error{Located(path, text, t.path, tex.error().message)};
+        const std::vector<JsonStep>* where = nullptr;
+        auto tex = LoadTexture(t, &where);
+        if (!tex) return Error{Located(path, text, *where, tex.error().message)};
         it = textures.emplace(key, *tex).first;
       }
       if (auto* d = std::get_if<render::Diffuse>(&obj.material)) d->texture.texture = it->second;
