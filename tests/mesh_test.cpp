@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "bytes_util.h"
 #include "mesh/measure.h"
 #include "mesh/primitives.h"
 #include "test_util.h"
@@ -65,19 +66,7 @@ const std::vector<glm::dvec3> kPyramid = {
 const std::vector<Face> kPyramidFaces = {{0, 3, 2}, {0, 2, 1}, {0, 1, 4},
                                          {1, 2, 4}, {2, 3, 4}, {3, 0, 4}};
 
-// Little- or big-endian binary writer for building PLY and STL files in tests.
-struct Bytes {
-  std::string data;
-  bool big = false;
-  template <class T>
-  Bytes& put(T v) {
-    unsigned char b[sizeof(T)];
-    std::memcpy(b, &v, sizeof(T));
-    if (big != (std::endian::native == std::endian::big)) std::reverse(b, b + sizeof(T));
-    data.append(reinterpret_cast<const char*>(b), sizeof(T));
-    return *this;
-  }
-};
+using test::Bytes;
 
 // The pyramid as a binary PLY with assorted types, extra properties and an extra element.
 std::string PyramidBinaryPly(bool big) {

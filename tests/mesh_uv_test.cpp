@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "bytes_util.h"
 #include "mesh/measure.h"
 #include "mesh/mesh_io.h"
 #include "mesh/primitives.h"
@@ -75,19 +76,7 @@ double Longitude(const glm::dvec3& p) {
   return phi / (2.0 * kPi);
 }
 
-// Little- or big-endian binary writer for PLY bodies.
-struct Bytes {
-  std::string data;
-  bool big = false;
-  template <class T>
-  Bytes& put(T v) {
-    unsigned char b[sizeof(T)];
-    std::memcpy(b, &v, sizeof(T));
-    if (big != (std::endian::native == std::endian::big)) std::reverse(b, b + sizeof(T));
-    data.append(reinterpret_cast<const char*>(b), sizeof(T));
-    return *this;
-  }
-};
+using test::Bytes;
 
 // --- OBJ -----------------------------------------------------------------------------------
 
