@@ -210,6 +210,10 @@ TEST(Texture, AnisotropicKeepsTheShortAxisSharp) {
   }
   EXPECT_LT(worst_aniso, 1e-5);
   EXPECT_GT(worst_tri, 0.3);
+  // No footprint: level 0, one bilinear lookup, bit for bit.
+  const glm::dvec2 at = Centre(40.3, 9.7, n, n);
+  EXPECT_EQ(t->Sample(at, {0, 0}, {0, 0}, aniso), t->Bilinear(0, at, aniso));
+  EXPECT_EQ(t->Sample(at, {NAN, 0}, {0, 0}, aniso), t->Bilinear(0, at, aniso));
   // Round footprints: anisotropic is trilinear.
   const glm::dvec2 uv = Centre(33.2, 71.9, n, n);
   EXPECT_EQ(t->Sample(uv, {3.0 / n, 0}, {0, 3.0 / n}, aniso),

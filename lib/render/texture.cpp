@@ -202,6 +202,7 @@ glm::vec3 Texture::Sample(glm::dvec2 uv, glm::dvec2 duv_dx, glm::dvec2 duv_dy,
   }
   const bool x_major = lx >= ly;
   const double major = x_major ? lx : ly, minor = x_major ? ly : lx;
+  if (!(major > 0)) return Bilinear(0, uv, s);  // no footprint (or a NaN one): level 0
   const glm::dvec2 axis = x_major ? duv_dx : duv_dy;
   // Probes: enough to cover the longer axis with footprints as wide as the shorter one.
   const double ratio = minor > 0 ? major / minor : double(s.max_anisotropy);
