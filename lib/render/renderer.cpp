@@ -855,7 +855,7 @@ Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
             const SurfacePoint sp =
                 Interpolate(scene, t, EdgeValues(t.edges, sxf[k], syf[k]),
                             textured[t.object] ? spacing : 0.0);
-            if (textured[t.object] && obj.mesh.has_uvs()) {
+            if (settings.aov_uv && textured[t.object]) {
               sums.uv += sp.tex.uv;
               sums.uv_samples += 1;
             }

@@ -611,6 +611,20 @@ void TransformMesh(mesh::TriangleMesh& m, const glm::dmat4& t) {
 // texture's pyramid.
 constexpr long long kMaxImageTexels = 1ll << 28;
 
+// The image's size from its header alone, against kMaxImageTexels and, when given, a limit per
+// side: "FILE: the NOUN is WxH, over the limit of N texels[ (S a side)]".
+Status CheckImageSize(const std::string& file, const char* noun, int max_side = 0) {
+  auto size = io::ProbeImage(file);
+  if (!size) return size.error();
+  const bool side_ok = max_side <= 0 || (size->width <= max_side && size->height <= max_side);
+  if (side_ok && (long long)size->width * size->height <= kMaxImageTexels) return ok_status();
+  std::string msg = file + ": the " + noun + " is " + std::to_string(size->width) + "x" +
+                    std::to_string(size->height) + ", over the limit of " +
+                    std::to_string(kMaxImageTexels) + " texels";
+  if (max_side > 0) msg += " (" + std::to_string(max_side) + " a side)";
+  return Error{msg};
+}
+
 // Reads a texture image: 8- and 16-bit files are sRGB-decoded and float files taken as
 // scene-linear ("auto", io::ReadImage's rule) unless a colour space is named, in which case
 // the stored values are converted from it to scene-linear through OCIO.
@@ -619,14 +633,8 @@ Expected<std::shared_ptr<const render::Texture>> LoadTexture(const TextureSpec& 
                                                              const std::vector<JsonStep>** where) {
   *where = &t.path;
   // The size first: the limit holds before the pixels are allocated.
-  auto size = io::ProbeImage(t.file.string());
-  if (!size) return size.error();
-  if (size->width > render::Texture::kMaxSide || size->height > render::Texture::kMaxSide ||
-      (long long)size->width * size->height > kMaxImageTexels)
-    return Error{t.file.string() + ": the texture is " + std::to_string(size->width) + "x" +
-                 std::to_string(size->height) + ", over the limit of " +
-                 std::to_string(kMaxImageTexels) + " texels (" +
-                 std::to_string(render::Texture::kMaxSide) + " a side)"};
+  if (Status st = CheckImageSize(t.file.string(), "texture", render::Texture::kMaxSide); !st)
+    return st.error();
   const bool named = t.colorspace != "auto";
   io::ReadOptions ro;
   ro.decode_srgb = !named;
@@ -742,13 +750,8 @@ Expected<Scene> LoadScene(const std::filesystem::path& path, const SceneLimits& 
     const std::string first = envmap::HasFacePattern(e.image.string())
                                   ? envmap::FacePath(e.image.string(), 0)
                                   : e.image.string();
-    auto size = io::ProbeImage(first);
-    if (!size) return Error{Located(path, text, e.path, size.error().message)};
-    if ((long long)size->width * size->height > kMaxImageTexels)
-      return Error{Located(path, text, e.path,
-                           first + ": the image is " + std::to_string(size->width) + "x" +
-                               std::to_string(size->height) + ", over the limit of " +
-                               std::to_string(kMaxImageTexels) + " texels")};
+    if (Status st = CheckImageSize(first, "image"); !st)
+      return Error{Located(path, text, e.path, st.error().message)};
     auto env = envmap::ReadEnvironment(e.image.string(), e.layout);
     if (!env) return Error{Located(path, text, e.path, env.error().message)};
     std::variant<envmap::LatLongMap, envmap::CubeMap> map;
