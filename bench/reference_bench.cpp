@@ -16,31 +16,31 @@ namespace {
 
 using namespace lensmap;
 
-std::shared_ptr<const render::Environment> Courtyard() {
-  static std::shared_ptr<const render::Environment> env = [] {
+std::shared_ptr<const scene::Environment> Courtyard() {
+  static std::shared_ptr<const scene::Environment> env = [] {
     auto e = envmap::ReadEnvironment(std::string(LENSMAP_DATA_DIR) + "/envmaps/courtyard_512.exr",
                                      envmap::Layout::latlong);
-    return std::shared_ptr<const render::Environment>(
-        *render::MakeEnvironment(std::move(e->latlong), glm::dmat3(1.0), 1.0f));
+    return std::shared_ptr<const scene::Environment>(
+        *scene::MakeEnvironment(std::move(e->latlong), glm::dmat3(1.0), 1.0f));
   }();
   return env;
 }
 
-render::SceneData GlassSphere(float abbe) {
-  render::SceneData s;
+scene::Scene GlassSphere(float abbe) {
+  scene::Scene s;
   s.camera.position = {0, 0.5, 4};
   s.camera.width = 640;
   s.camera.height = 480;
   s.environment = Courtyard();
-  render::Glass g;
+  scene::Glass g;
   g.ior = 1.5f;
   g.abbe = abbe;
-  s.objects.push_back(render::MakeObject("ball", *mesh::Sphere(1.2, 6), g));
+  s.objects.push_back(scene::MakeObject("ball", *mesh::Sphere(1.2, 6), g));
   return s;
 }
 
 void BM_Reference(benchmark::State& state, float abbe, bool split) {
-  const render::SceneData scene = GlassSphere(abbe);
+  const scene::Scene scene = GlassSphere(abbe);
   const reference::Tracer tracer = reference::Tracer::Create(scene).value();
   render::RenderSettings rs;
   rs.spp = 4;

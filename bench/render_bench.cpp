@@ -18,26 +18,26 @@ namespace {
 
 using namespace lensmap;
 
-std::shared_ptr<const render::Environment> Courtyard() {
-  static std::shared_ptr<const render::Environment> env = [] {
+std::shared_ptr<const scene::Environment> Courtyard() {
+  static std::shared_ptr<const scene::Environment> env = [] {
     auto e = envmap::ReadEnvironment(std::string(LENSMAP_DATA_DIR) + "/envmaps/courtyard_512.exr",
                                      envmap::Layout::latlong);
-    return std::shared_ptr<const render::Environment>(
-        *render::MakeEnvironment(std::move(e->latlong), glm::dmat3(1.0), 1.0f));
+    return std::shared_ptr<const scene::Environment>(
+        *scene::MakeEnvironment(std::move(e->latlong), glm::dmat3(1.0), 1.0f));
   }();
   return env;
 }
 
 // kind: 0 environment only, 1 mirror sphere (81920 triangles), 2 mirror torus of `tris`
 // triangles, 3 a textured diffuse floor.
-render::SceneData MakeScene(int kind, int width, int height, long long tris) {
-  render::SceneData s;
+scene::Scene MakeScene(int kind, int width, int height, long long tris) {
+  scene::Scene s;
   s.camera.position = {0, 0.5, 4};
   s.camera.width = width;
   s.camera.height = height;
   s.environment = Courtyard();
-  render::Object o;
-  o.material = render::Mirror{};
+  scene::Object o;
+  o.material = scene::Mirror{};
   if (kind == 1) {
     o.name = "ball";
     o.mesh = *mesh::Sphere(1.2, 6);
@@ -52,8 +52,8 @@ render::SceneData MakeScene(int kind, int width, int height, long long tris) {
       for (int i = 0; i < n; ++i)
         for (int c = 0; c < 3; ++c)
           px[(std::size_t(j) * n + i) * 3 + c] = ((i / 64 + j / 64) % 2) ? 0.8f : 0.1f;
-    render::Diffuse d;
-    d.texture.texture = *render::Texture::Make(n, n, 3, px);
+    scene::Diffuse d;
+    d.texture.texture = *scene::Texture::Make(n, n, 3, px);
     d.texture.sampler.scale = {20, 20};
     o.name = "floor";
     o.mesh = *mesh::Box({40, 0.05, 40});
@@ -72,7 +72,7 @@ render::SceneData MakeScene(int kind, int width, int height, long long tris) {
 }
 
 void BM_Render(benchmark::State& state, int kind, int width, int height, long long tris) {
-  const render::SceneData scene = MakeScene(kind, width, height, tris);
+  const scene::Scene scene = MakeScene(kind, width, height, tris);
   render::RenderSettings rs;
   rs.spp = 4;
   rs.threads = int(state.range(0));
@@ -91,18 +91,18 @@ void BM_Render(benchmark::State& state, int kind, int width, int height, long lo
 // paper's setting, given as a user lens: no exit layer), else the lattice of lenses (two
 // layers, a lens per sample). `fresnel`: the entry's Fresnel reflection, a second lookup.
 void BM_Glass(benchmark::State& state, int model, bool per_object, bool fresnel) {
-  render::SceneData s = MakeScene(0, 960, 540, 0);
-  render::Object o;
+  scene::Scene s = MakeScene(0, 960, 540, 0);
+  scene::Object o;
   o.name = "ball";
   o.mesh = *mesh::Sphere(1.2, 6);
   if (model < 0) {
-    o.material = render::Mirror{};
+    o.material = scene::Mirror{};
   } else {
-    render::Glass g;
-    g.model = render::RenderModel(model);
+    scene::Glass g;
+    g.model = scene::RenderModel(model);
     g.fresnel = fresnel;
     if (per_object) {
-      g.lens = render::LensSource::user;
+      g.lens = scene::LensSource::user;
       const glm::dvec3 axis = glm::normalize(glm::dvec3(0) - s.camera.position);
       g.object_lens = {1 / 1.2, -1 / 1.2, 2.4, axis, -1.2 * axis};
     } else {
@@ -110,15 +110,15 @@ void BM_Glass(benchmark::State& state, int model, bool per_object, bool fresnel)
     }
     o.material = g;
   }
-  if (model == int(render::RenderModel::mirror) && per_object)
-    o.mirrored_environment = *render::MakeMirroredEnvironment(
-        *s.environment, std::get<render::Glass>(o.material).object_lens.axis);
+  if (model == int(scene::RenderModel::mirror) && per_object)
+    o.mirrored_environment = *scene::MakeMirroredEnvironment(
+        *s.environment, std::get<scene::Glass>(o.material).object_lens.axis);
   s.objects.push_back(o);
   // The mirror-material twin, rendered in the same iterations: the ratio of the two sums is
   // the cost against the mirror, paired so that the machine's drift between benchmarks (10 to
   // 20% here) does not enter it.
-  render::SceneData twin = s;
-  twin.objects[0].material = render::Mirror{};
+  scene::Scene twin = s;
+  twin.objects[0].material = scene::Mirror{};
   twin.objects[0].curvature.clear();
   twin.objects[0].mirrored_environment.reset();
   render::RenderSettings rs;

@@ -17,7 +17,7 @@
 #include "io/image.h"
 #include "reference/raytrace.h"
 #include "render/renderer.h"
-#include "scene/scene.h"
+#include "scenefile/scene_file.h"
 
 namespace lensmap::cli {
 namespace {
@@ -42,21 +42,21 @@ struct CompareOptions {
 // The scene's per-object preparation for every model, whatever model it was loaded for: the
 // curvature of the lattice of lenses, the fitted per-object lens, the mirrored environment of
 // Procedure 11. Done once, before any timing.
-Status PrepareAllModels(render::SceneData& data, render::RenderModel loaded_model) {
-  for (render::Object& obj : data.objects) {
-    auto* g = std::get_if<render::Glass>(&obj.material);
+Status PrepareAllModels(scene::Scene& data, scene::RenderModel loaded_model) {
+  for (scene::Object& obj : data.objects) {
+    auto* g = std::get_if<scene::Glass>(&obj.material);
     if (!g) continue;
-    const render::RenderModel m = g->model.value_or(loaded_model);
-    const bool prepared = m != render::RenderModel::none && m != render::RenderModel::raytrace;
+    const scene::RenderModel m = g->model.value_or(loaded_model);
+    const bool prepared = m != scene::RenderModel::none && m != scene::RenderModel::raytrace;
     const std::string what = "object \"" + obj.name + "\"";
-    if (g->lens == render::LensSource::local && obj.curvature.empty()) {
+    if (g->lens == scene::LensSource::local && obj.curvature.empty()) {
       auto field = fit::ComputeCurvature(obj.mesh, {}, what);
       if (!field) return field.error();
       obj.curvature.resize(field->vertices.size());
       for (std::size_t i = 0; i < field->vertices.size(); ++i)
         obj.curvature[i] = float(field->vertices[i].H);
     }
-    if (g->lens == render::LensSource::fit && !prepared) {
+    if (g->lens == scene::LensSource::fit && !prepared) {
       // As the scene loader fits it: the thinnest principal axis, oriented from the camera.
       auto field = fit::ComputeCurvature(obj.mesh, {}, what);
       if (!field) return field.error();
@@ -70,8 +70,8 @@ Status PrepareAllModels(render::SceneData& data, render::RenderModel loaded_mode
       const fit::LensElement& e = lens->front();
       g->object_lens = {e.rho1, e.rho2, e.d, lens->axis, e.vertex1};
     }
-    if (g->lens != render::LensSource::local && !obj.mirrored_environment && data.environment) {
-      auto mirrored = render::MakeMirroredEnvironment(*data.environment, g->object_lens.axis);
+    if (g->lens != scene::LensSource::local && !obj.mirrored_environment && data.environment) {
+      auto mirrored = scene::MakeMirroredEnvironment(*data.environment, g->object_lens.axis);
       if (!mirrored) return mirrored.error();
       obj.mirrored_environment = *mirrored;
     }
@@ -106,7 +106,7 @@ struct Timed {
   long long nan_count = 0;  // the most over the runs
 };
 
-Expected<Timed> RenderRuns(const render::SceneData& data, const render::RenderSettings& rs,
+Expected<Timed> RenderRuns(const scene::Scene& data, const render::RenderSettings& rs,
                            int runs) {
   Timed t;
   for (int k = 0; k < runs; ++k) {
@@ -147,14 +147,14 @@ Runner setup_compare(CLI::App& sub) {
   return [opt]() -> int {
     // The command line first: nothing is loaded or written when it is wrong.
     std::vector<std::string> names;
-    std::vector<render::RenderModel> models;
+    std::vector<scene::RenderModel> models;
     {
       std::stringstream ss(opt->models);
       std::string name;
       while (std::getline(ss, name, ',')) {
         if (name.empty()) continue;
         auto m = scene::ParseModelName(name);
-        if (!m || *m == render::RenderModel::raytrace)
+        if (!m || *m == scene::RenderModel::raytrace)
           return fail(kCmd, "--models: unknown model \"" + name +
                                 "\" (expected none, plate, thin, paraxial, exact or mirror)");
         if (std::find(names.begin(), names.end(), name) != names.end()) continue;
@@ -173,18 +173,18 @@ Runner setup_compare(CLI::App& sub) {
     if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
       return fail(kCmd, dir.string() + ": exists and is not a folder");
 
-    auto loaded = scene::LoadScene(opt->scene);
+    auto loaded = scenefile::LoadScene(opt->scene);
     if (!loaded) return fail(kCmd, loaded.error().message);
-    scene::Scene& sc = *loaded;
+    scenefile::SceneFile& sc = *loaded;
     if (w > 0) {
-      sc.data.camera.width = w;
-      sc.data.camera.height = h;
+      sc.scene.camera.width = w;
+      sc.scene.camera.height = h;
     }
-    if (const Status st = PrepareAllModels(sc.data, sc.render.model); !st)
+    if (const Status st = PrepareAllModels(sc.scene, sc.render.model); !st)
       return fail(kCmd, opt->scene + ": " + st.error().message);
     bool has_glass = false;
-    for (const auto& o : sc.data.objects)
-      has_glass |= std::holds_alternative<render::Glass>(o.material);
+    for (const auto& o : sc.scene.objects)
+      has_glass |= std::holds_alternative<scene::Glass>(o.material);
     if (!has_glass) return fail(kCmd, opt->scene + ": the scene has no glass object to compare");
 
     render::RenderSettings rs;
@@ -196,7 +196,7 @@ Runner setup_compare(CLI::App& sub) {
     // The reference, once.
     render::RenderStats ref_stats;
     reference::RaytraceStats ref_trace;
-    auto ref_or = reference::RenderRaytrace(sc.data, rs, {}, &ref_stats, &ref_trace);
+    auto ref_or = reference::RenderRaytrace(sc.scene, rs, {}, &ref_stats, &ref_trace);
     if (!ref_or) return fail(kCmd, opt->scene + ": reference: " + ref_or.error().message);
     const render::Frame& ref = *ref_or;
     const std::size_t npix = std::size_t(ref.region.width()) * ref.region.height();
@@ -224,9 +224,9 @@ Runner setup_compare(CLI::App& sub) {
 
     // The mirror-material render of the same scene: the cost of a reflection lookup.
     {
-      render::SceneData mirror_scene = sc.data;
+      scene::Scene mirror_scene = sc.scene;
       for (auto& o : mirror_scene.objects)
-        if (std::holds_alternative<render::Glass>(o.material)) o.material = render::Mirror{};
+        if (std::holds_alternative<scene::Glass>(o.material)) o.material = scene::Mirror{};
       render::RenderSettings ms = rs;
       ms.record_directions = false;
       auto t = RenderRuns(mirror_scene, ms, opt->runs);
@@ -242,7 +242,7 @@ Runner setup_compare(CLI::App& sub) {
     model_rs.aov_lens = true;
     for (std::size_t k = 0; k < models.size(); ++k) {
       model_rs.model = models[k];
-      auto t = RenderRuns(sc.data, model_rs, opt->runs);
+      auto t = RenderRuns(sc.scene, model_rs, opt->runs);
       if (!t) return fail(kCmd, opt->scene + ": " + names[k] + ": " + t.error().message);
       compare::ModelRow row;
       row.model = names[k];

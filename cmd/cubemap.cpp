@@ -149,7 +149,7 @@ int run_cubemap(const CubemapOptions& opt) {
   }
 
   // Read.
-  Expected<envmap::Environment> env = envmap::ReadEnvironment(opt.input, in_layout);
+  Expected<envmap::EnvironmentImage> env = envmap::ReadEnvironment(opt.input, in_layout);
   if (!env) return fail(kCommand, env.error().message);
   const bool in_cube = envmap::IsCubeLayout(env->layout);
   Layout out = out_pattern ? Layout::faces : out_layout.value_or(env->layout);

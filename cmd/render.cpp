@@ -14,7 +14,7 @@
 #include "io/image.h"
 #include "reference/raytrace.h"
 #include "render/renderer.h"
-#include "scene/scene.h"
+#include "scenefile/scene_file.h"
 
 namespace lensmap::cli {
 namespace {
@@ -62,7 +62,7 @@ Runner setup_render(CLI::App& sub) {
       ->expected(4);
   sub.add_option("--aov", opt->aovs, "Extra channels: depth, normal, id, uv, lens")
       ->delimiter(',')
-      ->check(CLI::IsMember(scene::kAovNames));
+      ->check(CLI::IsMember(scenefile::kAovNames));
   sub.add_option("--preview", opt->preview, "Also write an 8-bit sRGB preview (PNG, JPEG, ...)");
   sub.add_option("--pixel-type", opt->pixel_type, "EXR pixel type (default half)")
       ->check(CLI::IsMember({"half", "float"}));
@@ -80,9 +80,9 @@ Runner setup_render(CLI::App& sub) {
   sub.add_flag("--json", opt->json, "Print a JSON summary on stdout");
 
   return [opt]() -> int {
-    auto loaded = scene::LoadScene(opt->scene);
+    auto loaded = scenefile::LoadScene(opt->scene);
     if (!loaded) return fail("render", loaded.error().message);
-    scene::Scene& sc = *loaded;
+    scenefile::SceneFile& sc = *loaded;
 
     // Command-line options override the scene's render block.
     std::string output = !opt->output.empty() ? opt->output : sc.render.output;
@@ -94,8 +94,8 @@ Runner setup_render(CLI::App& sub) {
       int w, h;
       if (!parse_size(opt->size, w, h))
         return fail("render", "--size " + opt->size + ": expected WxH, e.g. 1920x1080");
-      sc.data.camera.width = w;
-      sc.data.camera.height = h;
+      sc.scene.camera.width = w;
+      sc.scene.camera.height = h;
     }
     render::RenderSettings rs;
     rs.spp = opt->spp > 0 ? opt->spp : sc.render.spp;
@@ -115,8 +115,8 @@ Runner setup_render(CLI::App& sub) {
     if (!opt->model.empty()) {
       rs.model = *scene::ParseModelName(opt->model);
       // The command line overrides every object's own model too.
-      for (auto& o : sc.data.objects)
-        if (auto* g = std::get_if<render::Glass>(&o.material)) g->model.reset();
+      for (auto& o : sc.scene.objects)
+        if (auto* g = std::get_if<scene::Glass>(&o.material)) g->model.reset();
     }
     ProgressBar progress(!opt->quiet && (opt->progress || stderr_is_terminal()), "tiles");
     rs.progress = [&progress](int done, int total) {
@@ -128,9 +128,9 @@ Runner setup_render(CLI::App& sub) {
     reference::RaytraceOptions ro;
     ro.fresnel_split = opt->fresnel_split;
     ro.max_depth = opt->max_depth;
-    auto frame_or = rs.model == render::RenderModel::raytrace
-                        ? reference::RenderRaytrace(sc.data, rs, ro, &stats)
-                        : render::Render(sc.data, rs, &stats);
+    auto frame_or = rs.model == scene::RenderModel::raytrace
+                        ? reference::RenderRaytrace(sc.scene, rs, ro, &stats)
+                        : render::Render(sc.scene, rs, &stats);
     if (!frame_or) return fail("render", opt->scene + ": " + frame_or.error().message);
     const render::Frame& frame = *frame_or;
 

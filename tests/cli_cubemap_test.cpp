@@ -51,7 +51,7 @@ void WriteCubeFile(const fs::path& path, const CubeMap& cube, Layout layout) {
 }
 
 CubeMap ReadCube(const fs::path& path, std::optional<Layout> layout = std::nullopt) {
-  Expected<envmap::Environment> env = envmap::ReadEnvironment(path.string(), layout);
+  Expected<envmap::EnvironmentImage> env = envmap::ReadEnvironment(path.string(), layout);
   EXPECT_TRUE(env.ok()) << (env.ok() ? "" : env.error().message);
   return env.ok() ? env->cube : CubeMap{};
 }

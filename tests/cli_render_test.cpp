@@ -10,7 +10,7 @@
 #include <string>
 
 #include "io/image.h"
-#include "scene/scene.h"
+#include "scenefile/scene_file.h"
 #include "test_util.h"
 
 namespace lensmap {
@@ -73,7 +73,7 @@ TEST(SceneFile, LineAndColumnPointAtTheValue) {
   const fs::path scene = dir / "s.json";
   test::write_file(scene, "{\n  \"camera\": {\"width\": 32, \"height\": 24},\n  \"objects\": [\n    "
                           "{\"mesh\": {\"sphere\": {\"radius\": \"big\"}}, \"material\": {\"mirror\": {}}}\n  ]\n}\n");
-  auto s = scene::LoadScene(scene);
+  auto s = scenefile::LoadScene(scene);
   ASSERT_FALSE(s);
   EXPECT_NE(s.error().message.find(scene.string() + ":4:36: objects[0].mesh.sphere.radius: expected a number"),
             std::string::npos)
@@ -81,13 +81,13 @@ TEST(SceneFile, LineAndColumnPointAtTheValue) {
 }
 
 TEST(SceneFile, DemoSceneLoadsWithEveryPart) {
-  auto s = scene::LoadScene(kDemo);
+  auto s = scenefile::LoadScene(kDemo);
   ASSERT_TRUE(s) << s.error().message;
-  EXPECT_EQ(s->data.objects.size(), 3u);
-  EXPECT_TRUE(s->data.environment);
+  EXPECT_EQ(s->scene.objects.size(), 3u);
+  EXPECT_TRUE(s->scene.environment);
   EXPECT_EQ(s->render.spp, 4);
   EXPECT_GT(s->triangles, 50000);
-  for (const auto& o : s->data.objects) EXPECT_EQ(o.mesh.normals.size(), o.mesh.positions.size());
+  for (const auto& o : s->scene.objects) EXPECT_EQ(o.mesh.normals.size(), o.mesh.positions.size());
 }
 
 TEST(SceneFile, EveryPrimitiveAndAMeshFile) {
@@ -107,12 +107,12 @@ TEST(SceneFile, EveryPrimitiveAndAMeshFile) {
     {"name": "k", "mesh": {"file": {"path": "tri.obj"}}, "material": {"mirror": {}}}
   ])";
   test::write_file(dir / "all.json", SceneText(objects));
-  auto s = scene::LoadScene(dir / "all.json");
+  auto s = scenefile::LoadScene(dir / "all.json");
   ASSERT_TRUE(s) << s.error().message;
-  ASSERT_EQ(s->data.objects.size(), 11u);
+  ASSERT_EQ(s->scene.objects.size(), 11u);
   // The mirroring transform (scale y by -1) keeps faces outward: the normal stays on the side
   // the winding says.
-  const auto& tri = s->data.objects[9].mesh;
+  const auto& tri = s->scene.objects[9].mesh;
   const glm::dvec3 g = glm::cross(tri.positions[tri.faces[0][1]] - tri.positions[tri.faces[0][0]],
                                   tri.positions[tri.faces[0][2]] - tri.positions[tri.faces[0][0]]);
   EXPECT_GT(glm::dot(g, tri.normals[0]), 0.0);
@@ -291,9 +291,9 @@ TEST(SceneFile, FittedLensRecoversTheProceduralLens) {
       "mesh": {"lens": {"rho1": 0.5, "rho2": -0.4, "thickness": 0.6, "diameter": 1.6, "segments": 128, "rings": 32}},
       "transform": {"translate": [0, 0, 0.3], "scale": 2},
       "material": {"glass": {"lens": "fit", "model": "exact"}}}]})");
-  auto s = scene::LoadScene(dir / "lens.json");
+  auto s = scenefile::LoadScene(dir / "lens.json");
   ASSERT_TRUE(s) << s.error().message;
-  const auto& g = std::get<render::Glass>(s->data.objects[0].material);
+  const auto& g = std::get<scene::Glass>(s->scene.objects[0].material);
   // Scaled by 2: rho halves, d doubles. Light from the camera at z = -5 toward +z.
   EXPECT_NEAR(g.object_lens.rho1, 0.25, 0.25 * 0.03);
   EXPECT_NEAR(g.object_lens.rho2, -0.2, 0.2 * 0.03);

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "io/image.h"
-#include "scene/scene.h"
+#include "scenefile/scene_file.h"
 #include "test_util.h"
 
 namespace lensmap {
@@ -100,16 +100,16 @@ TEST(SceneTexture, EachFileAndColourSpaceIsLoadedOnce) {
       {"name": "b", "mesh": {"sphere": {}}, "material": {"emissive": {"texture": {"image": "tex/../tex/checker.png", "wrap": "clamp"}}}},
       {"name": "c", "mesh": {"box": {}}, "material": {"diffuse": {"texture": {"image": "tex/checker.png", "colorspace": "linear"}}}}
     ]})");
-  auto s = scene::LoadScene(dir / "s.json");
+  auto s = scenefile::LoadScene(dir / "s.json");
   ASSERT_TRUE(s) << s.error().message;
-  const auto& o = s->data.objects;
-  const auto* a = render::TextureOf(o[0].material);
-  const auto* b = render::TextureOf(o[1].material);
-  const auto* c = render::TextureOf(o[2].material);
+  const auto& o = s->scene.objects;
+  const auto* a = scene::TextureOf(o[0].material);
+  const auto* b = scene::TextureOf(o[1].material);
+  const auto* c = scene::TextureOf(o[2].material);
   ASSERT_TRUE(a && b && c);
   EXPECT_EQ(a->texture, b->texture);  // the same file, the same colour space: one texture
   EXPECT_NE(a->texture, c->texture);  // another colour space: another texture
-  EXPECT_EQ(b->sampler.wrap_u, render::TextureWrap::clamp);
+  EXPECT_EQ(b->sampler.wrap_u, scene::TextureWrap::clamp);
   EXPECT_EQ(a->texture->width(), 512);
   EXPECT_EQ(a->texture->levels(), 10);
 }
@@ -124,9 +124,9 @@ TEST(SceneTexture, ColourSpaces) {
                                 ? R"("codes.png")"
                                 : R"({"image": "codes.png", "colorspace": ")" + colorspace + "\"}";
     test::write_file(dir / "s.json", BoxScene(R"({"diffuse": {"texture": )" + tex + "}}"));
-    auto s = scene::LoadScene(dir / "s.json");
+    auto s = scenefile::LoadScene(dir / "s.json");
     EXPECT_TRUE(s) << s.error().message;
-    return s ? render::TextureOf(s->data.objects[0].material)->texture->Texel(0, 0, 0).r : -1.0f;
+    return s ? scene::TextureOf(s->scene.objects[0].material)->texture->Texel(0, 0, 0).r : -1.0f;
   };
   const double srgb = std::pow((128 / 255.0 + 0.055) / 1.055, 2.4);
   EXPECT_NEAR(texel(""), srgb, 2e-4);

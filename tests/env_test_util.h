@@ -13,7 +13,7 @@ namespace lensmap::test {
 // A width x height RGB lat-long environment (OpenEXR convention) whose texel centres hold
 // f(direction), unrotated, intensity 1.
 template <class F>
-std::shared_ptr<const render::Environment> LatLongEnvironment(int width, int height, F f) {
+std::shared_ptr<const scene::Environment> LatLongEnvironment(int width, int height, F f) {
   envmap::LatLongMap m;
   m.width = width;
   m.height = height;
@@ -25,7 +25,7 @@ std::shared_ptr<const render::Environment> LatLongEnvironment(int width, int hei
       float* p = m.texel(c, r);
       p[0] = v.r, p[1] = v.g, p[2] = v.b;
     }
-  return *render::MakeEnvironment(std::move(m), glm::dmat3(1.0), 1.0f);
+  return *scene::MakeEnvironment(std::move(m), glm::dmat3(1.0), 1.0f);
 }
 
 }  // namespace lensmap::test

@@ -284,7 +284,7 @@ TEST(LayoutFiles, EveryLayoutThroughRealFilesIsBitExact) {
     const std::string path = (dir / (std::string(ToString(l)) + ".exr")).string();
     ASSERT_TRUE(WriteCube(path, cube, l, info).ok()) << ToString(l);
     // Detected without help: from the envmap attribute (exr-cube) or lensmap:layout.
-    Expected<Environment> env = ReadEnvironment(path, std::nullopt);
+    Expected<EnvironmentImage> env = ReadEnvironment(path, std::nullopt);
     ASSERT_TRUE(env.ok()) << env.error().message;
     EXPECT_EQ(env->layout, l);
     EXPECT_TRUE(SameCube(env->cube, cube)) << ToString(l);
@@ -293,7 +293,7 @@ TEST(LayoutFiles, EveryLayoutThroughRealFilesIsBitExact) {
     EXPECT_EQ(env->info.meta("textureformat"), l == Layout::exr_cube ? "CubeFace Environment" : "")
         << ToString(l);
     // And with the layout forced.
-    Expected<Environment> forced = ReadEnvironment(path, l);
+    Expected<EnvironmentImage> forced = ReadEnvironment(path, l);
     ASSERT_TRUE(forced.ok());
     EXPECT_TRUE(SameCube(forced->cube, cube));
   }
@@ -301,7 +301,7 @@ TEST(LayoutFiles, EveryLayoutThroughRealFilesIsBitExact) {
   const std::string pattern = (dir / "face_{face}.exr").string();
   ASSERT_TRUE(WriteCube(pattern, cube, Layout::faces, info).ok());
   for (int f = 0; f < 6; ++f) EXPECT_TRUE(std::filesystem::exists(FacePath(pattern, f)));
-  Expected<Environment> faces = ReadEnvironment(pattern, std::nullopt);
+  Expected<EnvironmentImage> faces = ReadEnvironment(pattern, std::nullopt);
   ASSERT_TRUE(faces.ok()) << faces.error().message;
   EXPECT_EQ(faces->layout, Layout::faces);
   EXPECT_TRUE(SameCube(faces->cube, cube));
@@ -310,7 +310,7 @@ TEST(LayoutFiles, EveryLayoutThroughRealFilesIsBitExact) {
   for (std::size_t i = 0; i < ll.pixels.size(); ++i) ll.pixels[i] = 0.5f * i;
   const std::string llpath = (dir / "ll.exr").string();
   ASSERT_TRUE(WriteLatLong(llpath, ll, info).ok());
-  Expected<Environment> llenv = ReadEnvironment(llpath, std::nullopt);
+  Expected<EnvironmentImage> llenv = ReadEnvironment(llpath, std::nullopt);
   ASSERT_TRUE(llenv.ok());
   EXPECT_EQ(llenv->layout, Layout::latlong);
   EXPECT_EQ(llenv->latlong.pixels, ll.pixels);
@@ -324,19 +324,19 @@ TEST(LayoutFiles, FaceFileErrorsNameTheFile) {
   io::Image info;
   ASSERT_TRUE(WriteCube(pattern, cube, Layout::faces, info).ok());
   std::filesystem::remove(FacePath(pattern, 3));
-  Expected<Environment> missing = ReadEnvironment(pattern, std::nullopt);
+  Expected<EnvironmentImage> missing = ReadEnvironment(pattern, std::nullopt);
   ASSERT_FALSE(missing.ok());
   EXPECT_NE(missing.error().message.find(FacePath(pattern, 3)), std::string::npos)
       << missing.error().message;
   EXPECT_NE(missing.error().message.find("no such file"), std::string::npos);
   // A face of another size.
   ASSERT_TRUE(io::WriteImage(FacePath(pattern, 3), io::MakeImage(5, 5, 3)).ok());
-  Expected<Environment> unequal = ReadEnvironment(pattern, std::nullopt);
+  Expected<EnvironmentImage> unequal = ReadEnvironment(pattern, std::nullopt);
   ASSERT_FALSE(unequal.ok());
   EXPECT_NE(unequal.error().message.find(FacePath(pattern, 3)), std::string::npos);
   // {face} with another layout, faces without {face}.
   EXPECT_FALSE(ReadEnvironment(pattern, Layout::hcross).ok());
-  Expected<Environment> no_pattern = ReadEnvironment((dir / "a.exr").string(), Layout::faces);
+  Expected<EnvironmentImage> no_pattern = ReadEnvironment((dir / "a.exr").string(), Layout::faces);
   ASSERT_FALSE(no_pattern.ok());
   EXPECT_NE(no_pattern.error().message.find("{face}"), std::string::npos);
   EXPECT_FALSE(WriteCube((dir / "a.exr").string(), cube, Layout::faces, info).ok());
@@ -344,7 +344,7 @@ TEST(LayoutFiles, FaceFileErrorsNameTheFile) {
   // A size that does not fit the forced layout names the file.
   const std::string odd = (dir / "odd.exr").string();
   ASSERT_TRUE(io::WriteImage(odd, io::MakeImage(30, 20, 3)).ok());
-  Expected<Environment> bad = ReadEnvironment(odd, Layout::hcross);
+  Expected<EnvironmentImage> bad = ReadEnvironment(odd, Layout::hcross);
   ASSERT_FALSE(bad.ok());
   EXPECT_NE(bad.error().message.find(odd), std::string::npos);
   EXPECT_NE(bad.error().message.find("does not fit"), std::string::npos);

@@ -24,14 +24,14 @@
 namespace lensmap::reference {
 namespace {
 
-using render::Diffuse;
-using render::Emissive;
-using render::Environment;
+using scene::Diffuse;
+using scene::Emissive;
+using scene::Environment;
 using render::Frame;
-using render::Glass;
-using render::Mirror;
+using scene::Glass;
+using scene::Mirror;
 using render::RenderSettings;
-using render::SceneData;
+using scene::Scene;
 
 // ---- Fresnel ----------------------------------------------------------------------------------
 
@@ -99,8 +99,8 @@ std::shared_ptr<const Environment> SmoothEnvironment() {
   return env;
 }
 
-SceneData BaseScene(int width, int height) {
-  SceneData s;
+Scene BaseScene(int width, int height) {
+  Scene s;
   s.camera.position = {0, 0.3, 4};
   s.camera.look_at = {0, 0, 0};
   s.camera.width = width;
@@ -109,9 +109,9 @@ SceneData BaseScene(int width, int height) {
   return s;
 }
 
-SceneData GlassSphereScene(int width, int height, int subdivisions, Glass glass = {}) {
-  SceneData s = BaseScene(width, height);
-  s.objects.push_back(render::MakeObject("ball", *mesh::Sphere(1.0, subdivisions), glass));
+Scene GlassSphereScene(int width, int height, int subdivisions, Glass glass = {}) {
+  Scene s = BaseScene(width, height);
+  s.objects.push_back(scene::MakeObject("ball", *mesh::Sphere(1.0, subdivisions), glass));
   return s;
 }
 
@@ -131,7 +131,7 @@ bool AllFinite(const Frame& f) {
 // ---- Conventions: the renderer's ---------------------------------------------------------------
 
 TEST(ReferenceScene, BackgroundIsBitIdenticalToTheRenderer) {
-  SceneData s = BaseScene(64, 48);
+  Scene s = BaseScene(64, 48);
   RenderSettings rs;
   rs.spp = 4;
   rs.aov_depth = rs.aov_normal = rs.aov_id = true;
@@ -145,11 +145,11 @@ TEST(ReferenceScene, BackgroundIsBitIdenticalToTheRenderer) {
 }
 
 TEST(ReferenceScene, MirrorSphereAndDiffuseBoxMatchTheRenderer) {
-  SceneData s = BaseScene(128, 96);
-  s.objects.push_back(render::MakeObject("ball", *mesh::Sphere(1.0, 6), Mirror{}));
+  Scene s = BaseScene(128, 96);
+  s.objects.push_back(scene::MakeObject("ball", *mesh::Sphere(1.0, 6), Mirror{}));
   auto box = *mesh::Box({0.6, 0.6, 0.6});
   for (auto& p : box.positions) p += glm::dvec3(0.9, -0.6, 0.6);
-  s.objects.push_back(render::MakeObject("box", std::move(box), Diffuse{{0.8f, 0.3f, 0.2f}}));
+  s.objects.push_back(scene::MakeObject("box", std::move(box), Diffuse{{0.8f, 0.3f, 0.2f}}));
   RenderSettings rs;
   rs.spp = 4;
   rs.aov_depth = rs.aov_normal = rs.aov_id = true;
@@ -192,7 +192,7 @@ TEST(ReferenceScene, MirrorSphereAndDiffuseBoxMatchTheRenderer) {
 }
 
 TEST(ReferenceScene, SettingsAreChecked) {
-  const SceneData s = GlassSphereScene(16, 16, 2);
+  const Scene s = GlassSphereScene(16, 16, 2);
   RenderSettings rs;
   RaytraceOptions opt;
   opt.max_depth = 0;
@@ -211,7 +211,7 @@ TEST(ReferenceScene, SettingsAreChecked) {
   rs.region = render::Region{4, 4, 8, 12};
   const Frame f = *RenderRaytrace(s, rs, opt);
   EXPECT_EQ(f.pixels.size(), std::size_t(4 * 8 * 4));
-  SceneData bad = s;
+  Scene bad = s;
   bad.camera.look_at = bad.camera.position;
   EXPECT_FALSE(RenderRaytrace(bad, rs, opt));
 }
@@ -258,14 +258,14 @@ struct SphereError {
 // Reference render (spp 1, pixel centres) of a glass icosphere against the true sphere, on
 // pixels whose true cosine of incidence is at least 0.3 (the silhouette is left out).
 SphereError GlassSphereError(int subdivisions, const Glass& glass, RaytraceStats* stats_out) {
-  const SceneData s = GlassSphereScene(128, 128, subdivisions, glass);
+  const Scene s = GlassSphereScene(128, 128, subdivisions, glass);
   RenderSettings rs;
   rs.spp = 1;
   RaytraceOptions opt;
   opt.dispersion = false;
   RaytraceStats stats;
   const Frame f = *RenderRaytrace(s, rs, opt, nullptr, &stats);
-  const render::CameraFrame cam = *render::MakeCameraFrame(s.camera);
+  const scene::CameraFrame cam = *scene::MakeCameraFrame(s.camera);
   glm::dvec3 sigma(0);
   if (glass.attenuation_distance > 0)
     for (int k = 0; k < 3; ++k)
@@ -341,7 +341,7 @@ TEST(ReferenceGlass, AbsorptionFollowsBeerLambert) {
 }
 
 TEST(ReferenceGlass, IndexOneIsInvisible) {
-  SceneData s = GlassSphereScene(64, 48, 3, GlassOf(1.0f));
+  Scene s = GlassSphereScene(64, 48, 3, GlassOf(1.0f));
   RenderSettings rs;
   rs.spp = 2;
   const Frame f = *RenderRaytrace(s, rs);
@@ -359,7 +359,7 @@ TEST(ReferenceGlass, CameraInsideTheGlassLooksOutThroughIt) {
   Glass glass = GlassOf(1.0f);
   glass.attenuation_color = {0.5f, 0.25f, 1.0f};
   glass.attenuation_distance = 1.0f;
-  SceneData s = GlassSphereScene(48, 36, 6, glass);
+  Scene s = GlassSphereScene(48, 36, 6, glass);
   s.camera.position = {0, 0, 0};
   s.camera.look_at = {0.2, 0.1, -1};
   RenderSettings rs;
@@ -368,7 +368,7 @@ TEST(ReferenceGlass, CameraInsideTheGlassLooksOutThroughIt) {
   const Frame f = *RenderRaytrace(s, rs, {}, nullptr, &st);
   EXPECT_EQ(st.glass_samples, 48 * 36);
   EXPECT_EQ(st.tir, 0);
-  const render::CameraFrame cam = *render::MakeCameraFrame(s.camera);
+  const scene::CameraFrame cam = *scene::MakeCameraFrame(s.camera);
   double worst = 0;
   for (int y = 0; y < 36; ++y)
     for (int x = 0; x < 48; ++x) {
@@ -386,7 +386,7 @@ TEST(ReferenceGlass, DispersionSeparatesTheChannels) {
   Glass glass;
   glass.ior = 1.6f;
   glass.abbe = 20;
-  const SceneData s = GlassSphereScene(64, 64, 4, glass);
+  const Scene s = GlassSphereScene(64, 64, 4, glass);
   RenderSettings rs;
   rs.spp = 1;
   RaytraceOptions opt;
@@ -394,7 +394,7 @@ TEST(ReferenceGlass, DispersionSeparatesTheChannels) {
   const Frame a = *RenderRaytrace(s, rs, opt, nullptr, &with);
   opt.dispersion = false;
   const Frame b = *RenderRaytrace(s, rs, opt, nullptr, &without);
-  SceneData s0 = s;
+  Scene s0 = s;
   std::get<Glass>(s0.objects[0].material).abbe = 0;
   const Frame c = *RenderRaytrace(s0, rs);
   // Off: the same as no dispersion at all.
@@ -417,15 +417,15 @@ TEST(ReferenceGlass, DispersionSeparatesTheChannels) {
 
 // A glass cube turned so that the camera sees three faces: light entering one face meets the
 // adjacent faces beyond the critical angle (90 - 41.8 > 41.8 degrees for ior 1.5).
-SceneData GlassCubeScene(float ior) {
-  SceneData s = BaseScene(64, 64);
+Scene GlassCubeScene(float ior) {
+  Scene s = BaseScene(64, 64);
   auto box = *mesh::Box({1.2, 1.2, 1.2});
   const double a = 0.6, ca = std::cos(a), sa = std::sin(a);
   for (auto* v : {&box.positions, &box.normals})
     for (auto& p : *v) p = {ca * p.x + sa * p.z, p.y, -sa * p.x + ca * p.z};
   for (auto& p : box.positions) p = {p.x, ca * p.y - sa * p.z, sa * p.y + ca * p.z};
   for (auto& p : box.normals) p = {p.x, ca * p.y - sa * p.z, sa * p.y + ca * p.z};
-  s.objects.push_back(render::MakeObject("cube", std::move(box), GlassOf(ior)));
+  s.objects.push_back(scene::MakeObject("cube", std::move(box), GlassOf(ior)));
   return s;
 }
 
@@ -460,9 +460,9 @@ TEST(ReferenceGlass, MaxDepthStopsPathsAndIsCounted) {
 
 TEST(ReferenceGlass, FresnelSplitConservesEnergyUnderAUniformSky) {
   // Under a uniform white sky, without absorption, every path ends in radiance 1.
-  SceneData s = GlassCubeScene(1.5f);
+  Scene s = GlassCubeScene(1.5f);
   s.environment = MakeEnv(true);
-  s.objects.push_back(render::MakeObject("ball", *mesh::Sphere(0.5, 4), GlassOf(1.7f)));
+  s.objects.push_back(scene::MakeObject("ball", *mesh::Sphere(0.5, 4), GlassOf(1.7f)));
   for (auto& p : s.objects.back().mesh.positions) p += glm::dvec3(0.7, 0.4, 1.2);
   RenderSettings rs;
   rs.spp = 1;
@@ -483,7 +483,7 @@ TEST(ReferenceGlass, FresnelSplitConservesEnergyUnderAUniformSky) {
 }
 
 TEST(ReferenceGlass, FresnelSplitAddsInternalReflections) {
-  const SceneData s = GlassCubeScene(1.5f);
+  const Scene s = GlassCubeScene(1.5f);
   RenderSettings rs;
   rs.spp = 1;
   RaytraceOptions opt;
@@ -501,27 +501,27 @@ TEST(ReferenceGlass, FresnelSplitAddsInternalReflections) {
 
 // ---- Determinism, degenerate input --------------------------------------------------------------
 
-SceneData MixedScene() {
+Scene MixedScene() {
   Glass flint;
   flint.ior = 1.62f;
   flint.abbe = 36;
   flint.attenuation_color = {0.8f, 0.9f, 0.6f};
   flint.attenuation_distance = 2;
-  SceneData s = GlassSphereScene(80, 60, 4, flint);
-  SceneData cube = GlassCubeScene(1.45f);
+  Scene s = GlassSphereScene(80, 60, 4, flint);
+  Scene cube = GlassCubeScene(1.45f);
   auto box = cube.objects[0].mesh;
   for (auto& p : box.positions) p = 0.5 * p + glm::dvec3(0.6, 0.2, 0.6);
-  s.objects.push_back(render::MakeObject("cube", std::move(box), cube.objects[0].material));
+  s.objects.push_back(scene::MakeObject("cube", std::move(box), cube.objects[0].material));
   auto mirror = *mesh::Torus(1.4, 0.2, 48, 16);
-  s.objects.push_back(render::MakeObject("ring", std::move(mirror), Mirror{{0.9f, 0.8f, 0.7f}}));
+  s.objects.push_back(scene::MakeObject("ring", std::move(mirror), Mirror{{0.9f, 0.8f, 0.7f}}));
   auto floor = *mesh::Box({6, 0.1, 6});
   for (auto& p : floor.positions) p.y -= 1.3;
-  s.objects.push_back(render::MakeObject("floor", std::move(floor), Diffuse{{0.5f, 0.5f, 0.5f}}));
+  s.objects.push_back(scene::MakeObject("floor", std::move(floor), Diffuse{{0.5f, 0.5f, 0.5f}}));
   return s;
 }
 
 TEST(ReferenceScene, BitIdenticalForAnyThreadCountAndTileSize) {
-  const SceneData s = MixedScene();
+  const Scene s = MixedScene();
   const Tracer tracer = Tracer::Create(s).value();
   for (bool split : {false, true}) {
     RenderSettings rs;
@@ -556,7 +556,7 @@ TEST(ReferenceScene, BitIdenticalForAnyThreadCountAndTileSize) {
 }
 
 TEST(ReferenceScene, DegenerateInputGivesFiniteOutput) {
-  SceneData s = BaseScene(48, 40);
+  Scene s = BaseScene(48, 40);
   // An open hemisphere-like cap (the ray enters and never meets the other side), absorbing.
   auto sphere = *mesh::Sphere(1.0, 3);
   mesh::TriangleMesh open = sphere;
@@ -566,29 +566,29 @@ TEST(ReferenceScene, DegenerateInputGivesFiniteOutput) {
   Glass absorbing;
   absorbing.attenuation_color = {0.0f, 0.5f, 1.0f};
   absorbing.attenuation_distance = 1e-6f;
-  s.objects.push_back(render::MakeObject("open", open, absorbing));
+  s.objects.push_back(scene::MakeObject("open", open, absorbing));
   // Zero-area triangles, repeated vertices, zero normals, missing normals.
   mesh::TriangleMesh junk;
   junk.positions = {{-1, -1, 1.5}, {-1, -1, 1.5}, {-0.5, -0.5, 1.5},
                     {0, 0, 1.5},   {1, 1, 1.5},   {0.2, -1, 1.6}};
   junk.normals = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, {0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
   junk.faces = {{0, 1, 2}, {2, 3, 4}, {0, 0, 0}, {0, 4, 5}};
-  s.objects.push_back(render::MakeObject("junk", junk, GlassOf(2.4f)));
+  s.objects.push_back(scene::MakeObject("junk", junk, GlassOf(2.4f)));
   mesh::TriangleMesh bare = junk;
   bare.normals.clear();
   for (auto& p : bare.positions) p.z -= 2.5;
-  s.objects.push_back(render::MakeObject("bare", bare, Mirror{}));
+  s.objects.push_back(scene::MakeObject("bare", bare, Mirror{}));
   // Out-of-range indices and non-finite vertices are left out.
   mesh::TriangleMesh broken;
   broken.positions = {
       {0, 0, 0}, {1, 0, 0}, {std::numeric_limits<double>::quiet_NaN(), 0, 0}, {1e300, 0, 0}};
   broken.faces = {{0, 1, 7}, {0, 1, 2}, {0, 1, 3}};
-  s.objects.push_back(render::MakeObject("broken", broken, Diffuse{}));
-  s.objects.push_back(render::MakeObject("empty", mesh::TriangleMesh{}, Glass{}));
+  s.objects.push_back(scene::MakeObject("broken", broken, Diffuse{}));
+  s.objects.push_back(scene::MakeObject("empty", mesh::TriangleMesh{}, Glass{}));
   // Odd glass constants.
   auto tiny = *mesh::Sphere(0.3, 2);
   for (auto& p : tiny.positions) p += glm::dvec3(-0.8, 0.6, 0.5);
-  s.objects.push_back(render::MakeObject("odd", tiny, GlassOf(0.0f, -3.0f)));
+  s.objects.push_back(scene::MakeObject("odd", tiny, GlassOf(0.0f, -3.0f)));
   const Tracer tracer = Tracer::Create(s).value();
   EXPECT_EQ(tracer.dropped_triangles(), 3);
   RenderSettings rs;

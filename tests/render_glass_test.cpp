@@ -16,6 +16,8 @@
 namespace lensmap::render {
 namespace {
 
+using namespace scene;  // the scene description the tests build
+
 glm::vec3 EnvFunction(const glm::dvec3& d) {
   return glm::vec3(float(0.5 + 0.5 * d.x), float(0.5 + 0.4 * d.y * d.y + 0.1 * d.z),
                    float(1.0 + 2.0 * std::max(0.0, d.y) + 0.5 * d.z));
@@ -50,8 +52,8 @@ Object GlassSphere(double radius, int subdivisions, Glass g = {}) {
   return o;
 }
 
-SceneData BaseScene(int w, int h) {
-  SceneData s;
+Scene BaseScene(int w, int h) {
+  Scene s;
   s.camera.position = {0, 0.4, 4};
   s.camera.look_at = {0, 0, 0};
   s.camera.width = w;
@@ -83,7 +85,7 @@ std::optional<glm::dvec3> AnalyticSphere(const glm::dvec3& o, const glm::dvec3& 
 }
 
 TEST(RenderGlass, LocalExactSphereMatchesTheAnalyticTrace) {
-  SceneData s = BaseScene(96, 96);
+  Scene s = BaseScene(96, 96);
   Glass g;
   g.fresnel = false;
   g.model = RenderModel::exact;
@@ -121,7 +123,7 @@ TEST(RenderGlass, LocalExactSphereMatchesTheAnalyticTrace) {
 
 // A biconvex lens on the z axis facing the camera, as a mesh and as the optics core's lens.
 struct LensSetup {
-  SceneData scene;
+  Scene scene;
   optics::Lens<double> lens;
   optics::LensFrame<double> frame;
 };
@@ -237,7 +239,7 @@ TEST(RenderGlass, MirrorEqualsThinUpToTheMapsResampling) {
 }
 
 TEST(RenderGlass, NoneIsTheStraightThroughLookup) {
-  SceneData s = BaseScene(48, 48);
+  Scene s = BaseScene(48, 48);
   Glass g;
   g.fresnel = false;
   g.model = RenderModel::none;
@@ -255,7 +257,7 @@ TEST(RenderGlass, NoneIsTheStraightThroughLookup) {
 }
 
 TEST(RenderGlass, PlateOnASlabLeavesDirectionsUnchanged) {
-  SceneData s = BaseScene(48, 48);
+  Scene s = BaseScene(48, 48);
   s.camera.position = {1.5, 1.0, 3};
   Glass g;
   g.fresnel = false;
@@ -288,7 +290,7 @@ TEST(RenderGlass, FallbacksAreCounted) {
   RenderSettings rs;
   rs.spp = 1;
   {  // An open mesh: one glass triangle has no exit surface.
-    SceneData s = BaseScene(32, 32);
+    Scene s = BaseScene(32, 32);
     Object tri;
     tri.name = "sheet";
     tri.mesh.positions = {{-2, -2, 0}, {2, -2, 0}, {0, 2, 0}};
@@ -302,7 +304,7 @@ TEST(RenderGlass, FallbacksAreCounted) {
     EXPECT_GT(st.fallbacks[int(Fallback::no_exit)], 100);
   }
   {  // The camera inside a glass sphere.
-    SceneData s = BaseScene(32, 32);
+    Scene s = BaseScene(32, 32);
     s.camera.position = {0, 0, 0.2};
     s.objects.push_back(GlassSphere(1.0, 3));
     RenderStats st;
@@ -310,7 +312,7 @@ TEST(RenderGlass, FallbacksAreCounted) {
     EXPECT_EQ(st.fallbacks[int(Fallback::inside)], 32 * 32);
   }
   {  // A low-index sphere (nu < 1, a bubble): total internal reflection near its rim.
-    SceneData s = BaseScene(64, 64);
+    Scene s = BaseScene(64, 64);
     Glass g;
     g.ior = 0.7f;
     g.model = RenderModel::exact;
@@ -325,7 +327,7 @@ TEST(RenderGlass, FallbacksAreCounted) {
 TEST(RenderGlass, EveryModelIsFiniteAndDeterministic) {
   for (RenderModel m : {RenderModel::none, RenderModel::plate, RenderModel::thin,
                         RenderModel::paraxial, RenderModel::exact, RenderModel::mirror}) {
-    SceneData s = BaseScene(40, 30);
+    Scene s = BaseScene(40, 30);
     Glass g;
     g.abbe = 30;
     g.attenuation_color = {0.8f, 0.9f, 0.7f};
@@ -353,7 +355,7 @@ TEST(RenderGlass, EveryModelIsFiniteAndDeterministic) {
     EXPECT_EQ(std::memcmp(a.pixels.data(), c.pixels.data(), a.pixels.size() * sizeof(float)), 0)
         << int(m);
   }
-  SceneData s = BaseScene(8, 8);
+  Scene s = BaseScene(8, 8);
   s.objects.push_back(GlassSphere(1.0, 2));
   RenderSettings rs;
   rs.model = RenderModel::raytrace;
@@ -368,10 +370,12 @@ TEST(RenderGlass, EveryModelIsFiniteAndDeterministic) {
 namespace lensmap::render {
 namespace {
 
+using namespace scene;  // the scene description the tests build
+
 TEST(RenderGlass, ExactAgreesWithTheReferenceWhereTheOsculatingSpheresAreExact) {
   // A glass sphere: its osculating spheres are the sphere itself, so the exact two-sphere model
   // and the exact trace through the mesh differ only by the tessellation.
-  SceneData s = BaseScene(96, 96);
+  Scene s = BaseScene(96, 96);
   Glass g;
   g.model = RenderModel::exact;
   s.objects.push_back(GlassSphere(1.0, 6, g));

@@ -18,6 +18,8 @@
 namespace lensmap::render {
 namespace {
 
+using namespace scene;  // the scene description the tests build
+
 struct Rng {
   std::uint64_t s;
   double uniform(double lo, double hi) {
@@ -160,8 +162,8 @@ std::shared_ptr<const Environment> SmoothEnvironment() {
   return test::LatLongEnvironment(512, 256, EnvFunction);
 }
 
-SceneData MirrorSphereScene(int width, int height) {
-  SceneData s;
+Scene MirrorSphereScene(int width, int height) {
+  Scene s;
   s.camera.position = {0, 0.3, 4};
   s.camera.look_at = {0, 0, 0};
   s.camera.width = width;
@@ -176,7 +178,7 @@ SceneData MirrorSphereScene(int width, int height) {
 }
 
 TEST(RenderScene, BackgroundIsTheEnvironmentLookup) {
-  SceneData s;
+  Scene s;
   s.camera.width = 64;
   s.camera.height = 48;
   s.environment = SmoothEnvironment();
@@ -197,7 +199,7 @@ TEST(RenderScene, BackgroundIsTheEnvironmentLookup) {
 }
 
 TEST(RenderScene, MirrorSphereMatchesAnalyticReflection) {
-  SceneData s = MirrorSphereScene(96, 96);
+  Scene s = MirrorSphereScene(96, 96);
   s.objects.pop_back();  // the sphere alone
   RenderSettings rs;
   rs.spp = 1;
@@ -234,7 +236,7 @@ TEST(RenderScene, MirrorSphereMatchesAnalyticReflection) {
 }
 
 TEST(RenderScene, NearestSurfaceWinsWhateverTheOrder) {
-  SceneData s;
+  Scene s;
   s.camera.width = 32;
   s.camera.height = 32;
   auto near_box = *mesh::Box({1, 1, 1});
@@ -255,7 +257,7 @@ TEST(RenderScene, NearestSurfaceWinsWhateverTheOrder) {
 }
 
 TEST(RenderScene, FloorCrossingTheCameraPlaneIsClipped) {
-  SceneData s;
+  Scene s;
   s.camera.position = {0, 1, 0};
   s.camera.look_at = {0, 0.5, -5};
   s.camera.width = 64;
@@ -275,7 +277,7 @@ TEST(RenderScene, FloorCrossingTheCameraPlaneIsClipped) {
 }
 
 TEST(RenderScene, BitIdenticalForAnyThreadCountAndTileSize) {
-  const SceneData s = MirrorSphereScene(80, 60);
+  const Scene s = MirrorSphereScene(80, 60);
   RenderSettings rs;
   rs.spp = 4;
   rs.aov_depth = rs.aov_normal = rs.aov_id = true;
@@ -293,7 +295,7 @@ TEST(RenderScene, BitIdenticalForAnyThreadCountAndTileSize) {
 }
 
 TEST(RenderScene, RegionsPasteIntoTheFullImage) {
-  const SceneData s = MirrorSphereScene(70, 50);
+  const Scene s = MirrorSphereScene(70, 50);
   RenderSettings rs;
   rs.spp = 2;
   const Frame full = *Render(s, rs);
@@ -311,7 +313,7 @@ TEST(RenderScene, RegionsPasteIntoTheFullImage) {
 }
 
 TEST(RenderScene, SettingsAreChecked) {
-  const SceneData s = MirrorSphereScene(16, 16);
+  const Scene s = MirrorSphereScene(16, 16);
   RenderSettings rs;
   rs.spp = 0;
   EXPECT_FALSE(Render(s, rs));

@@ -13,10 +13,12 @@
 #include "env_test_util.h"
 #include "reference/raytrace.h"
 #include "render/renderer.h"
-#include "render/texture.h"
+#include "scene/texture.h"
 
 namespace lensmap::render {
 namespace {
+
+using namespace scene;  // the scene description the tests build
 
 // The floor quad x in [-1, 1], y = 0, z in [-depth, 0], facing +y, with u = (x + 1) / 2 and
 // v = -z / depth (v up the image = away from the camera).
@@ -59,7 +61,7 @@ Emissive TexturedEmissive(std::shared_ptr<const Texture> t, TextureFilter filter
 TEST(RenderTexture, CoordinatesArePerspectiveCorrect) {
   const int n = 64;
   const double depth = 6;
-  SceneData scene;
+  Scene scene;
   scene.camera.position = {0, 0.5, 1};
   scene.camera.look_at = {0, 0, -3};
   scene.camera.width = 96;
@@ -134,8 +136,8 @@ std::shared_ptr<const Texture> Checker(int n, int cells) {
   return *Texture::Make(n, n, 1, px);
 }
 
-SceneData GrazingChecker(TextureFilter filter) {
-  SceneData scene;
+Scene GrazingChecker(TextureFilter filter) {
+  Scene scene;
   scene.camera.position = {0, 0.15, 0.5};
   scene.camera.look_at = {0, 0, -4};
   scene.camera.width = 128;
@@ -153,7 +155,7 @@ TEST(RenderTexture, FootprintsMatchTheReferenceRayDifferentials) {
   // The rasterizer differentiates the perspective-correct interpolation exactly; the reference
   // renderer intersects offset rays with the face's plane. The same filter then reads the
   // same levels, so the images agree to the finite differences' error.
-  const SceneData scene = GrazingChecker(TextureFilter::anisotropic);
+  const Scene scene = GrazingChecker(TextureFilter::anisotropic);
   RenderSettings rs;
   rs.spp = 4;
   const Frame raster = *Render(scene, rs);
@@ -209,7 +211,7 @@ TEST(RenderTexture, GrazingCheckerboardDoesNotAlias) {
 }
 
 TEST(RenderTexture, DiffuseTextureMultipliesTheAlbedo) {
-  SceneData scene;
+  Scene scene;
   scene.camera.position = {0, 2, 1};
   scene.camera.look_at = {0, 0, -2};
   scene.camera.width = 32;
@@ -237,7 +239,7 @@ TEST(RenderTexture, DiffuseTextureMultipliesTheAlbedo) {
 }
 
 TEST(RenderTexture, BitIdenticalForAnyThreadCountAndTileSize) {
-  const SceneData scene = GrazingChecker(TextureFilter::anisotropic);
+  const Scene scene = GrazingChecker(TextureFilter::anisotropic);
   RenderSettings rs;
   rs.spp = 4;
   rs.threads = 1;
@@ -254,7 +256,7 @@ TEST(RenderTexture, BitIdenticalForAnyThreadCountAndTileSize) {
 }
 
 TEST(RenderTexture, TextureWithoutCoordinatesIsAnError) {
-  SceneData scene = GrazingChecker(TextureFilter::anisotropic);
+  Scene scene = GrazingChecker(TextureFilter::anisotropic);
   scene.objects[0].mesh.uvs.clear();
   scene.objects[0].mesh.uv_faces.clear();
   auto f = Render(scene, RenderSettings{});

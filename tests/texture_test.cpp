@@ -6,10 +6,12 @@
 #include <cstdint>
 #include <vector>
 
-#include "render/texture.h"
+#include "scene/texture.h"
 
 namespace lensmap::render {
 namespace {
+
+using namespace scene;  // the scene description the tests build
 
 std::shared_ptr<const Texture> MakeOrDie(int w, int h, int c, const std::vector<float>& px,
                                          int alpha = -1) {

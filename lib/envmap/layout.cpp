@@ -326,9 +326,9 @@ Expected<Layout> DetectLayout(const io::Image& image, std::string_view what) {
                LayoutNames() + ")"};
 }
 
-Expected<Environment> ReadEnvironment(const std::string& path, std::optional<Layout> layout,
+Expected<EnvironmentImage> ReadEnvironment(const std::string& path, std::optional<Layout> layout,
                                       const io::ReadOptions& options) {
-  Environment env;
+  EnvironmentImage env;
   const bool pattern = HasFacePattern(path);
   if (pattern && layout && *layout != Layout::faces) {
     return Error{Quote(path) + ": a path with {face} names six face files, but the layout is " +

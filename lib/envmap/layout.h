@@ -129,7 +129,7 @@ Expected<Layout> DetectLayout(const io::Image& image, std::string_view what);
 // ---- Files ------------------------------------------------------------------------------------
 
 // An environment map read from its file(s).
-struct Environment {
+struct EnvironmentImage {
   Layout layout = Layout::latlong;
   CubeMap cube;        // when IsCubeLayout(layout)
   LatLongMap latlong;  // when layout == latlong
@@ -143,7 +143,7 @@ struct Environment {
 // (DetectLayout). Errors: a missing, corrupt or unsupported file; {face} in the path with
 // another layout, or the faces layout without {face}; a size that does not fit the layout;
 // faces of unequal or non-square size.
-Expected<Environment> ReadEnvironment(const std::string& path, std::optional<Layout> layout,
+Expected<EnvironmentImage> ReadEnvironment(const std::string& path, std::optional<Layout> layout,
                                       const io::ReadOptions& options = {});
 
 // Writes a cube map in a cube layout (faces: the six files of the pattern, as one transaction)

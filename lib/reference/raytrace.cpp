@@ -22,13 +22,13 @@
 
 namespace lensmap::reference {
 
-using render::CameraFrame;
-using render::Diffuse;
-using render::Emissive;
-using render::Glass;
-using render::Mirror;
-using render::Object;
-using render::SceneData;
+using scene::CameraFrame;
+using scene::Diffuse;
+using scene::Emissive;
+using scene::Glass;
+using scene::Mirror;
+using scene::Object;
+using scene::Scene;
 
 namespace {
 
@@ -88,7 +88,7 @@ struct Counters {
 }  // namespace
 
 struct Tracer::Impl {
-  const SceneData* scene = nullptr;
+  const Scene* scene = nullptr;
   RTCDevice device = nullptr;
   RTCScene rtc = nullptr;
   std::vector<std::vector<std::uint32_t>> face_of_prim;  // per object: Embree primID -> face
@@ -200,14 +200,14 @@ bool Tracer::Impl::Intersect(const glm::dvec3& o, const glm::dvec3& d, double tn
 
 namespace {
 
-glm::vec3 Env(const SceneData& scene, const glm::dvec3& d) {
+glm::vec3 Env(const Scene& scene, const glm::dvec3& d) {
   return scene.environment ? scene.environment->Lookup(glm::vec3(d)) : glm::vec3(0);
 }
 
 // The texture coordinates at a hit, with a zero footprint (the finest level: hits after a
 // refraction, whose ray differentials are not tracked).
-render::TexCoord TexCoordAt(const Object& obj, const Hit& h) {
-  render::TexCoord tc;
+scene::TexCoord TexCoordAt(const Object& obj, const Hit& h) {
+  scene::TexCoord tc;
   if (!obj.mesh.has_uvs()) return tc;
   const auto& uf = obj.mesh.uv_faces[h.face];
   const auto& uv = obj.mesh.uvs;
@@ -224,7 +224,7 @@ glm::dvec2 PlaneTexCoord(const Object& obj, const Hit& h, const glm::dvec3& o,
   const glm::dvec3 e1 = obj.mesh.positions[face[1]] - a, e2 = obj.mesh.positions[face[2]] - a;
   const glm::dvec3 n = glm::cross(e1, e2);
   const double nn = glm::dot(n, n), dn = glm::dot(d, n);
-  const render::TexCoord at = TexCoordAt(obj, h);
+  const scene::TexCoord at = TexCoordAt(obj, h);
   if (!(nn > 0) || dn == 0) return at.uv;
   const glm::dvec3 q = o + (glm::dot(a - o, n) / dn) * d - a;
   const double u = glm::dot(glm::cross(q, e2), n) / nn, v = glm::dot(glm::cross(e1, q), n) / nn;
@@ -236,9 +236,9 @@ glm::dvec2 PlaneTexCoord(const Object& obj, const Hit& h, const glm::dvec3& o,
 
 // The rasterizer's shading of Diffuse, Mirror and Emissive: `view` the unit ray direction, `n`
 // the unit shading normal facing the ray's origin side, `tc` the texture coordinates.
-glm::vec3 ShadeOpaque(const SceneData& scene, const Object& obj, const glm::dvec3& view,
-                      const glm::dvec3& n, const render::TexCoord& tc) {
-  return render::ShadeOpaqueColor(scene, obj.material, view, n,
+glm::vec3 ShadeOpaque(const Scene& scene, const Object& obj, const glm::dvec3& view,
+                      const glm::dvec3& n, const scene::TexCoord& tc) {
+  return scene::ShadeOpaqueColor(scene, obj.material, view, n,
                                   obj.mesh.has_uvs() ? &tc : nullptr);
 }
 
@@ -373,7 +373,7 @@ class PathTracer {
   }
 
   const Tracer::Impl& impl_;
-  const SceneData& scene_;
+  const Scene& scene_;
   const RaytraceOptions& opt_;
   int channel_;  // 0, 1, 2: R, G, B indices; 3: n_d
   Counters& counters_;
@@ -398,7 +398,7 @@ double Tracer::build_seconds() const {
   return impl_->build_seconds;
 }
 
-Expected<Tracer> Tracer::Create(const SceneData& scene) {
+Expected<Tracer> Tracer::Create(const Scene& scene) {
   const auto t0 = std::chrono::steady_clock::now();
   long long total = 0;
   for (const Object& o : scene.objects) total += (long long)o.mesh.faces.size();
@@ -500,8 +500,8 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
                                        const RaytraceOptions& options, render::RenderStats* stats,
                                        RaytraceStats* trace_stats) const {
   const auto t0 = std::chrono::steady_clock::now();
-  const SceneData& scene = *impl_->scene;
-  Expected<CameraFrame> cam_or = render::MakeCameraFrame(scene.camera);
+  const Scene& scene = *impl_->scene;
+  Expected<CameraFrame> cam_or = scene::MakeCameraFrame(scene.camera);
   if (!cam_or) return cam_or.error();
   const CameraFrame& cam = *cam_or;
   if (settings.spp < 1 || settings.spp > render::kMaxSpp)
@@ -524,7 +524,7 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
                  " samples"};
 
   for (const Object& o : scene.objects)
-    if (render::TextureOf(o.material) && !o.mesh.has_uvs())
+    if (scene::TextureOf(o.material) && !o.mesh.has_uvs())
       return Error{"object \"" + o.name +
                    "\": its material has a texture but its mesh has no texture coordinates"};
 
@@ -606,8 +606,8 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
               // The footprint from ray differentials: the rays through the sample moved by a
               // small step along x and y, met with the face's plane, scaled to the sample
               // spacing as the rasterizer's exact derivatives are.
-              render::TexCoord tc = TexCoordAt(obj, h);
-              if (render::TextureOf(obj.material) && obj.mesh.has_uvs()) {
+              scene::TexCoord tc = TexCoordAt(obj, h);
+              if (scene::TextureOf(obj.material) && obj.mesh.has_uvs()) {
                 constexpr double kStep = 1.0 / 1024;
                 const double scale = spacing / kStep;
                 tc.duv_dx = (PlaneTexCoord(obj, h, cam.position,
@@ -682,7 +682,7 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
   return frame;
 }
 
-Expected<render::Frame> RenderRaytrace(const SceneData& scene,
+Expected<render::Frame> RenderRaytrace(const Scene& scene,
                                        const render::RenderSettings& settings,
                                        const RaytraceOptions& options, render::RenderStats* stats,
                                        RaytraceStats* trace_stats) {

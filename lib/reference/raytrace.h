@@ -59,7 +59,8 @@
 #include <vector>
 
 #include "core/expected.h"
-#include "render/renderer.h"
+#include "render/frame.h"
+#include "scene/scene.h"
 
 namespace lensmap::reference {
 
@@ -88,14 +89,14 @@ struct RaytraceStats {
 };
 
 // A scene prepared for ray tracing: the Embree scene, built once and reused by every render.
-// The SceneData must outlive the Tracer and stay unchanged. Triangles with an out-of-range
+// The Scene must outlive the Tracer and stay unchanged. Triangles with an out-of-range
 // vertex index or a vertex that is not finite in single precision are left out (they are
 // counted); zero-area triangles are kept but never hit. Built single-threaded, so the
 // acceleration structure, hence every ray's nearest hit, is the same for any thread count.
 class Tracer {
  public:
   // Errors: more than render::kMaxTriangles triangles, an Embree device or build failure.
-  static Expected<Tracer> Create(const render::SceneData& scene);
+  static Expected<Tracer> Create(const scene::Scene& scene);
 
   Tracer(Tracer&&) noexcept;
   Tracer& operator=(Tracer&&) noexcept;
@@ -122,7 +123,7 @@ class Tracer {
 
 // Tracer::Create then Tracer::Render. stats->seconds covers both; trace_stats->seconds only the
 // render.
-Expected<render::Frame> RenderRaytrace(const render::SceneData& scene,
+Expected<render::Frame> RenderRaytrace(const scene::Scene& scene,
                                        const render::RenderSettings& settings,
                                        const RaytraceOptions& options = {},
                                        render::RenderStats* stats = nullptr,

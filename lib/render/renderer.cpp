@@ -20,150 +20,15 @@
 
 namespace lensmap::render {
 
-// ---- Camera -----------------------------------------------------------------------------------
-
-Expected<CameraFrame> MakeCameraFrame(const Camera& c) {
-  const glm::dvec3 view = c.look_at - c.position;
-  const double len = glm::length(view);
-  if (!(len > 0) || !std::isfinite(len))
-    return Error{"camera: look_at must differ from position (finite numbers)"};
-  if (!(c.vfov_deg > 0 && c.vfov_deg < 180))
-    return Error{"camera.vfov_deg: must lie in (0, 180), got " + std::to_string(c.vfov_deg)};
-  if (c.width <= 0 || c.height <= 0 || c.width > kMaxImageSide || c.height > kMaxImageSide)
-    return Error{"camera: width and height must lie in 1.." + std::to_string(kMaxImageSide)};
-  if (!(c.near > 0) || !std::isfinite(c.near)) return Error{"camera.near: must be > 0"};
-  CameraFrame f;
-  f.position = c.position;
-  f.forward = view / len;
-  const glm::dvec3 r = glm::cross(f.forward, c.up);
-  const double rl = glm::length(r);
-  if (!(rl > 1e-12) || !std::isfinite(rl))
-    return Error{"camera.up: must not be zero or parallel to the view direction"};
-  f.right = r / rl;
-  f.up = glm::cross(f.right, f.forward);
-  f.width = c.width;
-  f.height = c.height;
-  f.tan_half_y = std::tan(0.5 * c.vfov_deg * M_PI / 180);
-  f.tan_half_x = f.tan_half_y * double(c.width) / double(c.height);
-  f.near = c.near;
-  return f;
-}
-
-glm::dvec4 CameraFrame::ToClip(const glm::dvec3& p) const {
-  const glm::dvec3 d = p - position;
-  return {glm::dot(d, right) / tan_half_x, glm::dot(d, up) / tan_half_y, 0.0,
-          glm::dot(d, forward)};
-}
-
-glm::dvec3 CameraFrame::RayDirection(double sx, double sy) const {
-  const double nx = 2 * sx / width - 1, ny = 1 - 2 * sy / height;
-  return forward + (nx * tan_half_x) * right + (ny * tan_half_y) * up;
-}
-
-// ---- Environment ------------------------------------------------------------------------------
-
-glm::vec3 IrradianceSH::Irradiance(const glm::vec3& n) const {
-  // Ramamoorthi & Hanrahan 2001, Eq. 13.
-  constexpr float c1 = 0.429043f, c2 = 0.511664f, c3 = 0.743125f, c4 = 0.886227f,
-                  c5 = 0.247708f;
-  const float x = n.x, y = n.y, z = n.z;
-  return c1 * c[8] * (x * x - y * y) + c3 * c[6] * z * z + c4 * c[0] - c5 * c[6] +
-         2.0f * c1 * (c[4] * x * y + c[7] * x * z + c[5] * y * z) +
-         2.0f * c2 * (c[3] * x + c[1] * y + c[2] * z);
-}
-
-glm::vec3 Environment::Lookup(const glm::vec3& dir) const {
-  // The direction is float: the float lookup (its polynomial atan2) loses nothing more.
-  const glm::vec3 d(glm::transpose(rotation) * glm::dvec3(dir));
-  float texel[64];
-  int channels;
-  if (const auto* ll = std::get_if<envmap::LatLongMap>(&map)) {
-    envmap::SampleBilinear(*ll, d, texel, convention);
-    channels = ll->channels;
-  } else {
-    const auto& cube = std::get<envmap::CubeMap>(map);
-    envmap::SampleBilinear(cube, d, texel);
-    channels = cube.channels;
-  }
-  const glm::vec3 rgb = channels >= 3 ? glm::vec3(texel[0], texel[1], texel[2])
-                                      : glm::vec3(texel[0]);
-  return intensity * rgb;
-}
-
-Expected<std::shared_ptr<Environment>> MakeEnvironment(
-    std::variant<envmap::LatLongMap, envmap::CubeMap> map, const glm::dmat3& rotation,
-    float intensity, envmap::LatLongConvention convention) {
-  int channels = 0;
-  if (const auto* ll = std::get_if<envmap::LatLongMap>(&map)) {
-    if (ll->width <= 0 || ll->height <= 0) return Error{"environment: empty lat-long map"};
-    channels = ll->channels;
-  } else {
-    const auto& cube = std::get<envmap::CubeMap>(map);
-    if (cube.size <= 0) return Error{"environment: empty cube map"};
-    channels = cube.channels;
-  }
-  if (channels < 1 || channels > 64)
-    return Error{"environment: the map must have 1 to 64 channels"};
-  auto env = std::make_shared<Environment>();
-  env->map = std::move(map);
-  env->rotation = rotation;
-  env->intensity = intensity;
-  env->convention = convention;
-  // Project onto the 9 real SH basis functions with a spherical Fibonacci set.
-  constexpr int kN = 16384;
-  std::array<glm::dvec3, 9> acc{};
-  const double golden = M_PI * (3 - std::sqrt(5.0));
-  for (int i = 0; i < kN; ++i) {
-    const double z = 1 - (2 * i + 1) / double(kN);
-    const double r = std::sqrt(std::max(0.0, 1 - z * z));
-    const double phi = golden * i;
-    const glm::dvec3 d(r * std::cos(phi), r * std::sin(phi), z);
-    const glm::dvec3 L(env->Lookup(glm::vec3(d)));
-    const double Y[9] = {0.282095,
-                         0.488603 * d.y,
-                         0.488603 * d.z,
-                         0.488603 * d.x,
-                         1.092548 * d.x * d.y,
-                         1.092548 * d.y * d.z,
-                         0.315392 * (3 * d.z * d.z - 1),
-                         1.092548 * d.x * d.z,
-                         0.546274 * (d.x * d.x - d.y * d.y)};
-    for (int k = 0; k < 9; ++k) acc[k] += Y[k] * L;
-  }
-  for (int k = 0; k < 9; ++k) env->irradiance.c[k] = glm::vec3(acc[k] * (4 * M_PI / kN));
-  return env;
-}
-
-// ---- Sampling ---------------------------------------------------------------------------------
-
-namespace {
-
-std::uint64_t Mix(std::uint64_t z) {
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-
-double ToUnit(std::uint64_t bits) { return double(bits >> 11) * 0x1.0p-53; }
-
-int GridColumns(int spp) {
-  int gx = 1;
-  for (int d = 1; d * d <= spp; ++d)
-    if (spp % d == 0) gx = d;
-  return gx;
-}
-
-}  // namespace
-
-glm::dvec2 SamplePosition(int px, int py, int s, int spp) {
-  if (spp <= 1) return {0.5, 0.5};
-  const int gx = GridColumns(spp), gy = spp / gx;
-  const std::uint64_t key = Mix((std::uint64_t(std::uint32_t(px)) << 32) ^ std::uint32_t(py)) ^
-                            Mix(0x9E3779B97F4A7C15ull * std::uint64_t(s + 1));
-  const std::uint64_t h1 = Mix(key), h2 = Mix(key ^ 0xD1B54A32D192ED03ull);
-  // Wider strata along x when gy > gx: the grid is gx columns by gy rows.
-  return {((s % gx) + ToUnit(h1)) / gx, ((s / gx) + ToUnit(h2)) / gy};
-}
+using scene::CameraFrame;
+using scene::Glass;
+using scene::LensSource;
+using scene::Object;
+using scene::Environment;
+using scene::ObjectLens;
+using scene::RenderModel;
+using scene::Scene;
+using scene::TexCoord;
 
 // ---- Rendering --------------------------------------------------------------------------------
 
@@ -187,7 +52,7 @@ struct Geometry {
   long long scene_triangles = 0;
 };
 
-Geometry BuildScreenTriangles(const SceneData& scene, const CameraFrame& cam) {
+Geometry BuildScreenTriangles(const Scene& scene, const CameraFrame& cam) {
   Geometry g;
   // Flatten (object, face) so chunks can be processed in parallel and concatenated in order.
   std::vector<std::pair<std::uint32_t, std::uint32_t>> all;
@@ -279,7 +144,7 @@ struct SurfacePoint {
 // the perspective-correct weights of the screen corners, d lambda_k / dx = (dw_k / dx -
 // lambda_k sum(dw_j / dx)) / sum(w), exactly (no finite differences), scaled by `spacing`
 // pixels.
-SurfacePoint Interpolate(const SceneData& scene, const ScreenTri& t,
+SurfacePoint Interpolate(const Scene& scene, const ScreenTri& t,
                          const std::array<std::int64_t, 3>& e, double spacing = 0) {
   const double inv_area = 1.0 / double(t.edges.area2);
   double wsum = 0;
@@ -339,12 +204,8 @@ SurfacePoint Interpolate(const SceneData& scene, const ScreenTri& t,
   return sp;
 }
 
-glm::vec3 EnvLookup(const SceneData& scene, const glm::dvec3& dir) {
-  return scene.environment ? scene.environment->Lookup(glm::vec3(dir)) : glm::vec3(0);
-}
-
 // Shades an opaque surface (diffuse, mirror, emissive) seen along unit `view`.
-Shaded ShadeOpaque(const SceneData& scene, const Object& obj, const SurfacePoint& sp,
+Shaded ShadeOpaque(const Scene& scene, const Object& obj, const SurfacePoint& sp,
                    const glm::dvec3& view, bool back_facing) {
   // Seen from behind: shade the side that faces the camera.
   const glm::dvec3 n = back_facing ? -sp.normal : sp.normal;
@@ -440,7 +301,7 @@ optics::Model ToOptics(RenderModel m) { return optics::Model(int(m)); }
 // lookup through the sample's lens (per channel with dispersion), Beer-Lambert over the lens
 // thickness. A sample whose lens or ray does not exist falls back to the straight ray and is
 // counted.
-Shaded ShadeGlass(const SceneData& scene, const Object& obj, const Glass& g,
+Shaded ShadeGlass(const Scene& scene, const Object& obj, const Glass& g,
                   const SurfacePoint& in, const SurfacePoint* out, const glm::dvec3& view,
                   const glm::dvec3& eye, RenderModel model,
                   const optics::LensFrame<double>& object_frame, GlassCounters& counters) {
@@ -508,7 +369,7 @@ Shaded ShadeGlass(const SceneData& scene, const Object& obj, const Glass& g,
       if (fb && *fb != Fallback::flat && *fb != Fallback::concentric) failed = fb;
     }
     const glm::vec3 L = env_override ? (*env_override)->Lookup(glm::vec3(dir))
-                                     : EnvLookup(scene, dir);
+                                     : scene::EnvironmentRadiance(scene, dir);
     if (dispersion) transmitted[ch] = L[ch];
     else transmitted = L;
     if (!dispersion || ch == 1) s.direction = glm::vec3(recorded);
@@ -525,7 +386,7 @@ Shaded ShadeGlass(const SceneData& scene, const Object& obj, const Glass& g,
     }
   }
   // The reflected lookup only when it carries weight (Fresnel off: one lookup, as a mirror).
-  s.color = F > 0 ? float(F) * EnvLookup(scene, refl) + float(1 - F) * transmitted
+  s.color = F > 0 ? float(F) * scene::EnvironmentRadiance(scene, refl) + float(1 - F) * transmitted
                   : transmitted;
   return s;
 }
@@ -534,108 +395,7 @@ float Finite(float v) { return std::isfinite(v) ? v : 0.0f; }
 
 }  // namespace
 
-const MaterialTexture* TextureOf(const Material& material) {
-  if (const auto* d = std::get_if<Diffuse>(&material)) return d->texture ? &d->texture : nullptr;
-  if (const auto* e = std::get_if<Emissive>(&material)) return e->texture ? &e->texture : nullptr;
-  return nullptr;
-}
-
-glm::vec3 ShadeOpaqueColor(const SceneData& scene, const Material& material,
-                           const glm::dvec3& view, const glm::dvec3& n, const TexCoord* tc) {
-  auto textured = [&](const MaterialTexture& t) {
-    return t && tc ? t.texture->Sample(tc->uv, tc->duv_dx, tc->duv_dy, t.sampler)
-                   : glm::vec3(1.0f);
-  };
-  if (const auto* d = std::get_if<Diffuse>(&material)) {
-    const glm::vec3 e_over_pi =
-        scene.environment ? scene.environment->irradiance.Irradiance(glm::vec3(n)) / float(M_PI)
-                          : scene.ambient;
-    return d->color * textured(d->texture) * glm::max(e_over_pi, glm::vec3(0));
-  }
-  if (const auto* m = std::get_if<Mirror>(&material)) {
-    const glm::dvec3 r = view - 2 * glm::dot(view, n) * n;  // Property 1, Eq. 3
-    return m->tint * EnvLookup(scene, r);
-  }
-  if (const auto* em = std::get_if<Emissive>(&material))
-    return em->color * em->strength * textured(em->texture);
-  return glm::vec3(0);
-}
-
-std::string_view ToString(Fallback f) {
-  static constexpr std::string_view kNames[kFallbackCount] = {
-      "tir", "miss", "outside_domain", "flat", "concentric", "no_exit", "inside",
-      "negative_thickness"};
-  return kNames[int(f)];
-}
-
-Expected<std::shared_ptr<Environment>> MakeMirroredEnvironment(const Environment& env,
-                                                              const glm::dvec3& axis,
-                                                              bool* exact) {
-  auto m_n = envmap::MirrorMatrix(axis);
-  if (!m_n) return m_n.error();
-  // Lookup'(r) = Lookup(M_n r) = map(R^T M_n r): the stored map is transformed by
-  // R^T M_n R and keeps the rotation R.
-  const glm::dmat3 m = glm::transpose(env.rotation) * *m_n * env.rotation;
-  std::variant<envmap::LatLongMap, envmap::CubeMap> map;
-  bool was_exact = false;
-  if (const auto* cube = std::get_if<envmap::CubeMap>(&env.map)) {
-    auto t = envmap::TransformCube(*cube, m, cube->size, envmap::Filter::bilinear, &was_exact);
-    if (!t) return t.error();
-    map = std::move(*t);
-  } else {
-    const auto& ll = std::get<envmap::LatLongMap>(env.map);
-    auto t = envmap::ResampleLatLong(ll, m, ll.width, ll.height, {}, env.convention,
-                                     env.convention);
-    if (!t) return t.error();
-    map = std::move(*t);
-  }
-  if (exact) *exact = was_exact;
-  auto out = std::make_shared<Environment>(env);
-  out->map = std::move(map);
-  return out;
-}
-
-std::vector<std::string> FrameChannels(const RenderSettings& settings) {
-  std::vector<std::string> names = {"R", "G", "B", "A"};
-  if (settings.aov_depth) names.push_back("Z");
-  if (settings.aov_normal) names.insert(names.end(), {"N.X", "N.Y", "N.Z"});
-  if (settings.aov_id) names.push_back("id");
-  if (settings.aov_uv) names.insert(names.end(), {"uv.U", "uv.V"});
-  if (settings.aov_lens)
-    names.insert(names.end(), {"lens.d", "lens.rho1", "lens.rho2", "lens.status"});
-  return names;
-}
-
-void StorePixel(const RenderSettings& settings, const PixelSums& p, float* out) {
-  const float inv_spp = 1.0f / float(settings.spp);
-  int c = 0;
-  out[c++] = Finite(p.color.r * inv_spp);
-  out[c++] = Finite(p.color.g * inv_spp);
-  out[c++] = Finite(p.color.b * inv_spp);
-  out[c++] = p.coverage * inv_spp;
-  if (settings.aov_depth) out[c++] = Finite(p.depth);
-  if (settings.aov_normal) {
-    const glm::vec3 nm = p.coverage > 0 ? p.normal / p.coverage : glm::vec3(0);
-    out[c++] = Finite(nm.x);
-    out[c++] = Finite(nm.y);
-    out[c++] = Finite(nm.z);
-  }
-  if (settings.aov_id) out[c++] = float(p.id);
-  if (settings.aov_uv) {
-    const glm::dvec2 uv = p.uv_samples > 0 ? p.uv / double(p.uv_samples) : glm::dvec2(0);
-    out[c++] = Finite(float(uv.x));
-    out[c++] = Finite(float(uv.y));
-  }
-  if (settings.aov_lens) {
-    const glm::vec3 l = p.glass > 0 ? p.lens / p.glass : glm::vec3(0);
-    out[c++] = Finite(l.x);
-    out[c++] = Finite(l.y);
-    out[c++] = Finite(l.z);
-    out[c++] = p.glass > 0 ? p.fell_back / p.glass : 0.0f;
-  }
-}
-
-Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
+Expected<Frame> Render(const Scene& scene, const RenderSettings& settings,
                        RenderStats* stats) {
   const auto t0 = std::chrono::steady_clock::now();
   Expected<CameraFrame> cam_or = MakeCameraFrame(scene.camera);
@@ -867,7 +627,7 @@ Expected<Frame> Render(const SceneData& scene, const RenderSettings& settings,
                 counters->samples++;
                 sh.depth = float(sp.depth);
                 sh.normal = glm::vec3(-sp.normal);
-                sh.color = EnvLookup(scene, view);
+                sh.color = scene::EnvironmentRadiance(scene, view);
                 sh.glass = sh.fell_back = true;
               } else {
                 std::optional<SurfacePoint> exit;

@@ -1,58 +1,54 @@
-// lensmap scene — scene files (JSON) to render-ready scenes.
+// lensmap scene — a scene ready to render: a camera, an environment and objects in world space.
 //
-// The format is documented in README.md and by the JSON Schema data/scene.schema.json. Paths in
-// a scene resolve relative to the scene file. Unknown fields are errors. Every error message
-// names the file, the line and column, the JSON path (objects[2].mesh.file) and what was
-// expected.
+// The description only: how it is built lives in lib/builder (and the file formats that call
+// it, lib/scenefile), how it is rendered in lib/render (the rasterizer) and lib/reference (the
+// exact ray tracer). Both renderers read the same Scene.
 #pragma once
 
-#include <filesystem>
-#include <optional>
+#include <glm/vec3.hpp>
+
+#include <memory>
 #include <string>
 #include <vector>
 
-#include "core/expected.h"
-#include "render/renderer.h"
+#include "mesh/mesh.h"
+#include "scene/camera.h"
+#include "scene/environment.h"
+#include "scene/material.h"
 
 namespace lensmap::scene {
 
-// The scene file's `render` block.
-struct RenderBlock {
-  int spp = 4;
-  int tile = 32;
-  std::string output;             // resolved against the scene's folder; may be empty
-  std::string preview;            // likewise
-  std::vector<std::string> aovs;  // kAovNames
-  std::string pixel_type = "half";  // "half" or "float"
-  render::RenderModel model = render::RenderModel::paraxial;  // for glass without its own
+// An object ready to render: its mesh in world space with unit smooth normals.
+struct Object {
+  std::string name;
+  mesh::TriangleMesh mesh;
+  Material material;
+  // Glass with lens = local: the mean curvature H per vertex (H > 0 convex with outward
+  // normals; the osculating sphere has radius 1/|H| and its centre on the normal), from the
+  // fitting module. Empty otherwise.
+  std::vector<float> curvature;
+  // Glass with a per-object lens under the mirror model: the environment mirrored once about
+  // the lens axis (Procedure 11), env'(r) = env(M_n r). Built by MakeMirroredEnvironment.
+  std::shared_ptr<const Environment> mirrored_environment;
 };
+
+// An object with no curvature or mirrored map (what opaque materials need).
+inline Object MakeObject(std::string name, mesh::TriangleMesh mesh, Material material) {
+  Object o;
+  o.name = std::move(name);
+  o.mesh = std::move(mesh);
+  o.material = std::move(material);
+  return o;
+}
 
 struct Scene {
-  std::filesystem::path path;
-  render::SceneData data;
-  RenderBlock render;
-  long long triangles = 0;
+  Camera camera;
+  std::shared_ptr<const Environment> environment;  // may be null: black background
+  glm::vec3 ambient{1.0f};  // irradiance / pi for diffuse surfaces when there is no environment
+  std::vector<Object> objects;
 };
 
-// Limits, checked before anything large is built.
-struct SceneLimits {
-  long long max_triangles = render::kMaxTriangles;
-  int max_image_side = render::kMaxImageSide;
-  int max_spp = render::kMaxSpp;
-};
-
-// Parses only (no mesh or map is loaded): returns an error for malformed scenes.
-Status ValidateScene(const std::filesystem::path& path, const SceneLimits& limits = {});
-
-// Parses, then builds meshes (procedural or read from files) and loads environment maps, each
-// map once however many times it is named.
-Expected<Scene> LoadScene(const std::filesystem::path& path, const SceneLimits& limits = {});
-
-// The accepted AOV names.
-inline const std::vector<std::string> kAovNames = {"depth", "normal", "id", "uv", "lens"};
-
-// The model names, for command lines: none, plate, thin, paraxial, exact, mirror, raytrace.
-Expected<render::RenderModel> ParseModelName(const std::string& name);
-std::string ModelName(render::RenderModel model);
+// The environment's radiance along `dir`, black without an environment.
+glm::vec3 EnvironmentRadiance(const Scene& scene, const glm::dvec3& dir);
 
 }  // namespace lensmap::scene

@@ -1,4 +1,4 @@
-#include "render/texture.h"
+#include "scene/texture.h"
 
 #include <glm/geometric.hpp>
 
@@ -6,7 +6,7 @@
 #include <cmath>
 #include <string>
 
-namespace lensmap::render {
+namespace lensmap::scene {
 
 Expected<TextureWrap> ParseTextureWrap(std::string_view name) {
   if (name == "repeat") return TextureWrap::repeat;
@@ -217,4 +217,4 @@ glm::vec3 Texture::Sample(glm::dvec2 uv, glm::dvec2 duv_dx, glm::dvec2 duv_dy,
   return sum / float(probes);
 }
 
-}  // namespace lensmap::render
+}  // namespace lensmap::scene

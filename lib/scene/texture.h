@@ -1,4 +1,4 @@
-// lensmap render — surface textures: a MIP pyramid and filtered lookups by texture coordinates.
+// lensmap scene — surface textures: a MIP pyramid and filtered lookups by texture coordinates.
 //
 // Conventions:
 // - Texture coordinates follow OpenGL and OBJ (mesh/mesh.h): u to the right, v up; (0, 0) is
@@ -32,7 +32,7 @@
 
 #include "core/expected.h"
 
-namespace lensmap::render {
+namespace lensmap::scene {
 
 // What happens outside [0, 1]: repeat (tile), clamp (to the edge texels), mirror (tile with
 // every other copy flipped, so the texture is continuous across its borders).
@@ -92,4 +92,4 @@ class Texture {
   std::vector<Level> levels_;
 };
 
-}  // namespace lensmap::render
+}  // namespace lensmap::scene

@@ -1,0 +1,125 @@
+// lensmap render — the film both renderers fill: settings, the frame and its channels, the
+// per-pixel sums, the sample positions and the statistics.
+//
+// The rasterizer (render/renderer.h) and the exact reference (reference/raytrace.h) take the same
+// RenderSettings, place samples at the same positions and write pixels the same way, so their
+// frames compare pixel by pixel.
+#pragma once
+
+#include <glm/vec2.hpp>
+#include <glm/vec3.hpp>
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "scene/camera.h"
+#include "scene/model.h"
+
+namespace lensmap::render {
+
+// A pixel window [x0, x1) x [y0, y1) of the full image.
+struct Region {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  int width() const { return x1 - x0; }
+  int height() const { return y1 - y0; }
+};
+
+struct RenderSettings {
+  int spp = 4;        // samples per pixel (1: the pixel centre)
+  int tile = 32;      // tile size in pixels
+  int threads = 0;    // 0: all cores
+  std::optional<Region> region;  // default: the whole image
+  bool aov_depth = false;   // channel "Z": nearest view depth in the pixel (0 if none)
+  bool aov_normal = false;  // channels "N.X", "N.Y", "N.Z": mean world normal of covered samples
+  bool aov_id = false;      // channel "id": 1 + index of the object nearest in the pixel, 0 if none
+  // Channels "uv.U", "uv.V": the mean texture coordinates of the pixel's samples on meshes
+  // that have them (before any material's scale and offset), 0 where none has.
+  bool aov_uv = false;
+  // Glass channels "lens.d", "lens.rho1", "lens.rho2" (mean over the pixel's glass samples of
+  // the lens each used) and "lens.status" (the share of glass samples that fell back).
+  bool aov_lens = false;
+  // The refraction model of glass objects that do not name their own. `raytrace` is not the
+  // rasterizer's: Render refuses it (the reference module renders it).
+  scene::RenderModel model = scene::RenderModel::paraxial;
+  // Fill Frame::directions: per pixel, the mean over its glass samples of the refracted
+  // (outgoing) world direction, unit length (the d line's with dispersion); 0 elsewhere.
+  bool record_directions = false;
+  // Called after each tile from worker threads (tiles done, tiles in all).
+  std::function<void(int, int)> progress;
+};
+
+// Limits checked before any allocation.
+inline constexpr int kMaxImageSide = scene::kMaxImageSide;
+inline constexpr long long kMaxSamples = 1ll << 32;  // width * height * spp
+inline constexpr int kMaxSpp = 65536;
+inline constexpr long long kMaxTriangles = 100'000'000;
+
+// Why a glass sample fell back to the straight-through ray (counted per sample).
+enum class Fallback : std::uint8_t {
+  tir,             // total internal reflection in the lens model
+  miss,            // the ray misses an osculating sphere, or meets it beyond the rim
+  outside_domain,  // the approximation has no real ray there
+  flat,            // a flat surface: its centre at infinity, the axis follows its normal (not a
+                   // fallback of the ray: counted as a degenerate lens that was handled)
+  concentric,      // concentric spheres: the axis is free, taken through the centre along the
+                   // ray (handled, counted)
+  no_exit,         // no exit surface behind the entry (an open mesh)
+  inside,          // the camera is inside the glass (a back face is nearest)
+  negative_thickness,  // the two vertices come in the wrong order along the axis
+};
+inline constexpr int kFallbackCount = 8;
+std::string_view ToString(Fallback f);
+
+struct RenderStats {
+  double seconds = 0;
+  long long triangles = 0;     // in the scene
+  long long rasterized = 0;    // screen triangles after clipping
+  int threads = 0;
+  int tiles = 0;
+  long long glass_samples = 0;
+  std::array<long long, kFallbackCount> fallbacks{};
+};
+
+// The rendered window: RGBA (alpha = coverage) then the requested AOVs, float, interleaved.
+struct Frame {
+  int full_width = 0, full_height = 0;
+  Region region;
+  std::vector<std::string> channel_names;
+  std::vector<float> pixels;  // region.width() * region.height() * channels
+  std::vector<glm::vec3> directions;  // with RenderSettings::record_directions, one per pixel
+  int channels() const { return int(channel_names.size()); }
+};
+
+// What a pixel's samples add up to, for every renderer (the rasterizer and the reference).
+struct PixelSums {
+  glm::vec3 color{0};
+  float coverage = 0;  // samples that hit a surface
+  float depth = 0;     // nearest view depth among them (0: none)
+  glm::vec3 normal{0};
+  int id = 0;          // 1 + object index of the nearest, 0: none
+  glm::dvec2 uv{0};    // samples on meshes with texture coordinates: sum of their uv
+  float uv_samples = 0;
+  glm::vec3 lens{0};   // glass samples: sums of (d, rho1, rho2)
+  float glass = 0;     // glass samples
+  float fell_back = 0; // glass samples that fell back
+};
+
+// The channel names for `settings`: R, G, B, A, then the requested AOVs in this order: Z;
+// N.X N.Y N.Z; id; uv.U uv.V; lens.d lens.rho1 lens.rho2 lens.status.
+std::vector<std::string> FrameChannels(const RenderSettings& settings);
+
+// Writes one pixel in FrameChannels order: means over `spp` samples (the colour), over covered
+// samples (the normal) or over glass samples (the lens channels); non-finite values become 0.
+void StorePixel(const RenderSettings& settings, const PixelSums& sums, float* out);
+
+// The position, in [0, 1)^2 within pixel (px, py), of sample `s` of `spp`: the pixel centre
+// for spp = 1, otherwise a jittered cell of a gx x gy grid (gx gy = spp, gx the largest
+// divisor of spp not above its square root), jittered by a hash of (px, py, s).
+glm::dvec2 SamplePosition(int px, int py, int s, int spp);
+
+}  // namespace lensmap::render

@@ -1,0 +1,56 @@
+// lensmap scenefile — scene files (JSON) to render-ready scenes.
+//
+// The format is documented in README.md and by the JSON Schema data/scene.schema.json. Paths in
+// a scene resolve relative to the scene file. Unknown fields are errors. Every error message
+// names the file, the line and column, the JSON path (objects[2].mesh.file) and what was
+// expected.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/expected.h"
+#include "render/frame.h"
+#include "scene/scene.h"
+
+namespace lensmap::scenefile {
+
+// The scene file's `render` block.
+struct RenderBlock {
+  int spp = 4;
+  int tile = 32;
+  std::string output;             // resolved against the scene's folder; may be empty
+  std::string preview;            // likewise
+  std::vector<std::string> aovs;  // kAovNames
+  std::string pixel_type = "half";  // "half" or "float"
+  scene::RenderModel model = scene::RenderModel::paraxial;  // for glass without its own
+};
+
+// A loaded scene file: the scene and the file's render block.
+struct SceneFile {
+  std::filesystem::path path;
+  scene::Scene scene;
+  RenderBlock render;
+  long long triangles = 0;
+};
+
+// Limits, checked before anything large is built.
+struct SceneLimits {
+  long long max_triangles = render::kMaxTriangles;
+  int max_image_side = render::kMaxImageSide;
+  int max_spp = render::kMaxSpp;
+};
+
+// Parses only (no mesh or map is loaded): returns an error for malformed scenes.
+Status ValidateScene(const std::filesystem::path& path, const SceneLimits& limits = {});
+
+// Parses, then builds meshes (procedural or read from files) and loads environment maps, each
+// map once however many times it is named.
+Expected<SceneFile> LoadScene(const std::filesystem::path& path, const SceneLimits& limits = {});
+
+// The accepted AOV names.
+inline const std::vector<std::string> kAovNames = {"depth", "normal", "id", "uv", "lens"};
+
+}  // namespace lensmap::scenefile
