@@ -17,3 +17,14 @@ add_test(NAME cli.unknown_subcommand COMMAND lensmap frobnicate)
 set_tests_properties(cli.unknown_subcommand PROPERTIES WILL_FAIL TRUE)
 add_test(NAME cli.version COMMAND lensmap --version)
 set_tests_properties(cli.version PROPERTIES PASS_REGULAR_EXPRESSION "lensmap ${PROJECT_VERSION}")
+
+# data/scene.schema.json against every bundled scene and the cases of scene_schema_cases.json
+# (the loader is held to the same cases by scene_schema_cases_test.cpp), with Debian's
+# python3-jsonschema (scripts/bootstrap.sh installs it).
+find_program(LENSMAP_SYSTEM_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(LENSMAP_SYSTEM_PYTHON3)
+  add_test(NAME scene.schema COMMAND ${LENSMAP_SYSTEM_PYTHON3}
+    ${CMAKE_CURRENT_SOURCE_DIR}/scene_schema_test.py ${PROJECT_SOURCE_DIR})
+else()
+  message(WARNING "/usr/bin/python3 not found: the scene.schema test is not registered")
+endif()
