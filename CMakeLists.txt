@@ -12,8 +12,12 @@ endif()
 option(LENSMAP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(LENSMAP_BUILD_TESTS "Build the tests" ON)
 option(LENSMAP_BUILD_BENCHMARKS "Build the benchmarks (never run by the tests)" ON)
+option(LENSMAP_WERROR "Treat compiler warnings as errors (scripts/bootstrap.sh turns it on)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+if(LENSMAP_WERROR)
+  add_compile_options(-Werror)
+endif()
 # Math functions never report through errno here (results are checked), so sqrt can stay inline.
 add_compile_options(-fno-math-errno)
 if(LENSMAP_SANITIZE)

@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # Installs what a fresh Debian 12 machine lacks (as root, or with sudo), then configures and
 # builds lensmap in ./build (Release, Ninja). Safe to run again: a warm tree rebuilds only
-# what changed. Environment: BUILD_DIR (default build), CMAKE_ARGS (extra configure flags).
+# what changed. Warnings are errors (-DLENSMAP_WERROR=ON; CMAKE_ARGS=-DLENSMAP_WERROR=OFF
+# undoes it). Environment: BUILD_DIR (default build), CMAKE_ARGS (extra configure flags).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 packages=(libopenimageio-dev openimageio-tools libopenexr-dev libopencolorio-dev libcgal-dev
   libeigen3-dev libglm-dev libcli11-dev libtbb-dev libembree-dev nlohmann-json3-dev
-  libgtest-dev libbenchmark-dev cmake ninja-build pkg-config g++)
+  libgtest-dev libbenchmark-dev cmake ninja-build pkg-config g++ python3 python3-jsonschema)
 
 missing=()
 for p in "${packages[@]}"; do
@@ -23,5 +24,5 @@ fi
 
 build=${BUILD_DIR:-build}
 # shellcheck disable=SC2086
-cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release ${CMAKE_ARGS:-} >&2
+cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DLENSMAP_WERROR=ON ${CMAKE_ARGS:-} >&2
 cmake --build "$build" >&2

@@ -149,7 +149,7 @@ TEST(ReferenceScene, MirrorSphereAndDiffuseBoxMatchTheRenderer) {
   s.objects.push_back(render::MakeObject("ball", *mesh::Sphere(1.0, 6), Mirror{}));
   auto box = *mesh::Box({0.6, 0.6, 0.6});
   for (auto& p : box.positions) p += glm::dvec3(0.9, -0.6, 0.6);
-  s.objects.push_back(render::MakeObject("box", std::move(box), Diffuse{{0.8f, 0.3f, 0.2f}}));
+  s.objects.push_back(render::MakeObject("box", std::move(box), Diffuse{{0.8f, 0.3f, 0.2f}, {}}));
   RenderSettings rs;
   rs.spp = 4;
   rs.aov_depth = rs.aov_normal = rs.aov_id = true;
@@ -516,7 +516,8 @@ SceneData MixedScene() {
   s.objects.push_back(render::MakeObject("ring", std::move(mirror), Mirror{{0.9f, 0.8f, 0.7f}}));
   auto floor = *mesh::Box({6, 0.1, 6});
   for (auto& p : floor.positions) p.y -= 1.3;
-  s.objects.push_back(render::MakeObject("floor", std::move(floor), Diffuse{{0.5f, 0.5f, 0.5f}}));
+  s.objects.push_back(
+      render::MakeObject("floor", std::move(floor), Diffuse{{0.5f, 0.5f, 0.5f}, {}}));
   return s;
 }
 
