@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 #include <vector>
@@ -199,6 +200,91 @@ TEST(CompareReport, PlotSvg) {
   EXPECT_EQ(Count(pts, ","), 3);
   EXPECT_NE(svg.find(">0.01<"), std::string::npos);  // a time tick label
   EXPECT_NE(svg.find(">10<"), std::string::npos);    // an error tick label
+}
+
+TEST(CompareReport, BoxesIntersect) {
+  const PlotBox a{0, 0, 10, 10};
+  EXPECT_TRUE(BoxesIntersect(a, {9, 9, 5, 5}));
+  EXPECT_TRUE(BoxesIntersect(a, {2, 2, 1, 1}));  // inside
+  EXPECT_FALSE(BoxesIntersect(a, {10, 0, 5, 5}));  // touching
+  EXPECT_FALSE(BoxesIntersect(a, {0, 11, 5, 5}));
+}
+
+// The labels in `svg` at the positions PlotLabels gives, and no two boxes (nor a box and a
+// marker) intersecting.
+void ExpectLabelsApart(const Report& r, const std::string& svg) {
+  const std::vector<PlotLabel> labels = PlotLabels(r);
+  ASSERT_EQ(labels.size(), r.models.size());
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    const PlotLabel& a = labels[i];
+    EXPECT_EQ(a.text, r.models[a.model].model);
+    EXPECT_GT(a.box.width, 6.0 * a.text.size());
+    EXPECT_GE(a.box.x, 0);
+    EXPECT_GE(a.box.y, 0);
+    EXPECT_LE(a.box.x + a.box.width, 720);
+    EXPECT_LE(a.box.y + a.box.height, 480);
+    for (std::size_t j = 0; j < labels.size(); ++j) {
+      const PlotLabel& b = labels[j];
+      if (j > i) {
+        EXPECT_FALSE(BoxesIntersect(a.box, b.box)) << a.text << " and " << b.text;
+      }
+      EXPECT_FALSE(BoxesIntersect(a.box, {b.point_x - 6, b.point_y - 6, 12, 12}))
+          << a.text << " over the point of " << b.text;
+    }
+    // Drawn where placed: <text class="label" x=".." y="..">name</text>, y the baseline.
+    const auto end = svg.find(">" + a.text + "</text>");
+    ASSERT_NE(end, std::string::npos) << a.text;
+    const auto start = svg.rfind("<text class=\"label\" x=\"", end);
+    ASSERT_NE(start, std::string::npos) << a.text;
+    double x = 0, y = 0;
+    const char* format = "<text class=\"label\" x=\"%lf\" y=\"%lf\"";
+    ASSERT_EQ(std::sscanf(svg.c_str() + start, format, &x, &y), 2);
+    EXPECT_NEAR(x, a.box.x, 0.01) << a.text;
+    EXPECT_GT(y, a.box.y);
+    EXPECT_LT(y, a.box.y + a.box.height);
+    if (a.leader) {
+      EXPECT_NE(svg.find("class=\"leader\""), std::string::npos);
+    }
+  }
+}
+
+TEST(CompareReport, PlotLabelsNeverOverlap) {
+  // Every model at nearly the same point, at the bottom of the plot (errors of 10 degrees
+  // start the decade), next to the reference's line.
+  Report r = SampleReport();
+  r.models.clear();
+  r.reference_seconds = 0.0501;
+  const char* names[] = {"none", "plate", "thin", "paraxial", "exact", "mirror"};
+  for (int i = 0; i < 6; ++i) {
+    ModelRow m;
+    m.model = names[i];
+    m.seconds_median = 0.05 * (1 + 1e-4 * i);
+    m.angle_mean_deg = 10 * (1 + 1e-4 * (i % 3));
+    r.models.push_back(m);
+  }
+  const std::string svg = PlotSvg(r);
+  ExpectLabelsApart(r, svg);
+  // With room in the frame, every label is inside it.
+  for (const PlotLabel& l : PlotLabels(r)) {
+    EXPECT_GE(l.box.x, 80) << l.text;
+    EXPECT_GE(l.box.y, 40) << l.text;
+    EXPECT_LE(l.box.x + l.box.width, 720 - 150) << l.text;
+    EXPECT_LE(l.box.y + l.box.height, 480 - 60) << l.text;
+  }
+  EXPECT_EQ(Count(svg, "<circle"), 6);
+
+  // Many long names in one spot and at the frame's corners (the range is a decade each way).
+  r.models.clear();
+  for (int i = 0; i < 16; ++i) {
+    ModelRow m;
+    m.model = "model_number_" + std::to_string(i);
+    const int corner = i % 4;
+    const bool cluster = i >= 4;
+    m.seconds_median = cluster ? 0.03 : (corner & 1 ? 0.1 : 0.01);
+    m.angle_mean_deg = cluster ? 3 + 1e-6 * i : (corner & 2 ? 10 : 1);
+    r.models.push_back(m);
+  }
+  ExpectLabelsApart(r, PlotSvg(r));
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -164,16 +165,39 @@ std::string ReportCsv(const Report& r) {
   return s.str();
 }
 
-std::string PlotSvg(const Report& r) {
-  constexpr double kW = 720, kH = 480, kLeft = 80, kRight = 150, kTop = 40, kBottom = 60;
-  constexpr double kMinError = 1e-4;
-  const double pw = kW - kLeft - kRight, ph = kH - kTop - kBottom;
+namespace {
+
+constexpr double kW = 720, kH = 480, kLeft = 80, kRight = 150, kTop = 40, kBottom = 60;
+constexpr double kPw = kW - kLeft - kRight, kPh = kH - kTop - kBottom;
+constexpr double kMinError = 1e-4;
+constexpr double kMarkerR = 5;
+// Labels: 12-unit sans-serif text, its box from the baseline up by kAscent, kLabelH in all.
+constexpr double kLabelH = 14, kAscent = 11;
+
+bool TimeOk(double t) { return std::isfinite(t) && t > 0; }
+
+// The plot's axes (whole decades around the data) and every model's point.
+struct PlotGeometry {
+  double tlo = 1, thi = 10, elo = 1, ehi = 10;
+  std::vector<CostError> pts;  // seconds NaN for a model without a time
+
+  double X(double t) const {
+    return kLeft + kPw * (std::log10(t) - std::log10(tlo)) / (std::log10(thi) - std::log10(tlo));
+  }
+  double Y(double e) const {
+    e = std::isfinite(e) ? std::max(e, kMinError) : kMinError;
+    return kTop +
+           kPh * (1 - (std::log10(e) - std::log10(elo)) / (std::log10(ehi) - std::log10(elo)));
+  }
+};
+
+PlotGeometry MakeGeometry(const Report& r) {
+  PlotGeometry g;
   // Ranges: every model's time and the reference's; every model's error.
   double tlo = std::numeric_limits<double>::infinity(), thi = 0;
   double elo = std::numeric_limits<double>::infinity(), ehi = 0;
-  auto time_ok = [](double t) { return std::isfinite(t) && t > 0; };
   for (const ModelRow& m : r.models) {
-    if (time_ok(m.seconds_median)) {
+    if (TimeOk(m.seconds_median)) {
       tlo = std::min(tlo, m.seconds_median);
       thi = std::max(thi, m.seconds_median);
     }
@@ -182,27 +206,166 @@ std::string PlotSvg(const Report& r) {
     elo = std::min(elo, e);
     ehi = std::max(ehi, e);
   }
-  if (time_ok(r.reference_seconds)) {
+  if (TimeOk(r.reference_seconds)) {
     tlo = std::min(tlo, r.reference_seconds);
     thi = std::max(thi, r.reference_seconds);
   }
   if (!(thi > 0)) tlo = thi = 1;
   if (!(ehi > 0)) elo = ehi = 1;
   // Whole decades around the data, at least one decade wide.
-  tlo = std::pow(10.0, std::floor(std::log10(tlo)));
-  thi = std::pow(10.0, std::ceil(std::log10(thi)));
-  if (thi <= tlo) thi = tlo * 10;
-  elo = std::pow(10.0, std::floor(std::log10(elo)));
-  ehi = std::pow(10.0, std::ceil(std::log10(ehi)));
-  if (ehi <= elo) ehi = elo * 10;
-  auto X = [&](double t) {
-    return kLeft + pw * (std::log10(t) - std::log10(tlo)) / (std::log10(thi) - std::log10(tlo));
-  };
-  auto Y = [&](double e) {
-    e = std::isfinite(e) ? std::max(e, kMinError) : kMinError;
-    return kTop +
-           ph * (1 - (std::log10(e) - std::log10(elo)) / (std::log10(ehi) - std::log10(elo)));
-  };
+  g.tlo = std::pow(10.0, std::floor(std::log10(tlo)));
+  g.thi = std::pow(10.0, std::ceil(std::log10(thi)));
+  if (g.thi <= g.tlo) g.thi = g.tlo * 10;
+  g.elo = std::pow(10.0, std::floor(std::log10(elo)));
+  g.ehi = std::pow(10.0, std::ceil(std::log10(ehi)));
+  if (g.ehi <= g.elo) g.ehi = g.elo * 10;
+  for (const ModelRow& m : r.models)
+    g.pts.push_back(
+        {TimeOk(m.seconds_median) ? m.seconds_median : std::numeric_limits<double>::quiet_NaN(),
+         std::max(m.angle_mean_deg, kMinError)});
+  return g;
+}
+
+// The width of `text` in a 12-unit sans-serif font, from above: per character the widest of
+// its class in DejaVu Sans (Debian's default sans-serif; Liberation Sans and Arial are narrower).
+double LabelWidth(const std::string& text) {
+  double em = 0;
+  for (unsigned char c : text) {
+    if (c >= 0x80 || std::strchr("mwMW%@", c)) em += 1.0;  // every UTF-8 byte as a wide glyph
+    else if (std::strchr("ijlI.,:;'!|", c)) em += 0.32;
+    else if (std::strchr("frt()[] -", c)) em += 0.45;
+    else if (c >= 'A' && c <= 'Z') em += 0.8;
+    else em += 0.64;
+  }
+  return 12 * em;
+}
+
+PlotBox MarkerBox(double x, double y) {
+  const double r = kMarkerR + 1;  // the stroke
+  return {x - r, y - r, 2 * r, 2 * r};
+}
+
+std::string ReferenceLabel(const Report& r) { return r.reference_model + " reference"; }
+
+// The reference line's label: beside the line at the top of the frame, left of it, else right
+// of it, else lower down, inside the frame and clear of every point's marker.
+PlotBox ReferenceLabelBox(const Report& r, const PlotGeometry& g) {
+  const double x = g.X(r.reference_seconds), w = LabelWidth(ReferenceLabel(r));
+  std::vector<PlotBox> markers;
+  for (const CostError& p : g.pts)
+    if (std::isfinite(p.seconds)) markers.push_back(MarkerBox(g.X(p.seconds), g.Y(p.error)));
+  PlotBox first{};
+  for (double y = kTop + 3; y + kLabelH <= kTop + kPh; y += kLabelH + 2)
+    for (const PlotBox& b : {PlotBox{x - 4 - w, y, w, kLabelH}, PlotBox{x + 4, y, w, kLabelH}}) {
+      if (y == kTop + 3 && b.x < x) first = b;
+      bool free = b.x >= kLeft && b.x + w <= kLeft + kPw;
+      for (const PlotBox& m : markers) free = free && !BoxesIntersect(b, m);
+      if (free) return b;
+    }
+  return first;
+}
+
+bool Inside(const PlotBox& b, const PlotBox& area) {
+  return b.x >= area.x && b.y >= area.y && b.x + b.width <= area.x + area.width &&
+         b.y + b.height <= area.y + area.height;
+}
+
+}  // namespace
+
+bool BoxesIntersect(const PlotBox& a, const PlotBox& b) {
+  return a.x < b.x + b.width && b.x < a.x + a.width && a.y < b.y + b.height &&
+         b.y < a.y + a.height;
+}
+
+std::vector<PlotLabel> PlotLabels(const Report& r) {
+  const PlotGeometry g = MakeGeometry(r);
+  std::vector<PlotLabel> labels;
+  std::vector<PlotBox> markers;  // one per label, in its order
+  std::vector<PlotBox> taken;    // the reference's label, labels placed so far
+  for (std::size_t i = 0; i < r.models.size(); ++i) {
+    if (!std::isfinite(g.pts[i].seconds)) continue;
+    PlotLabel l;
+    l.model = int(i);
+    l.text = r.models[i].model;
+    l.point_x = g.X(g.pts[i].seconds);
+    l.point_y = g.Y(g.pts[i].error);
+    l.box = {0, 0, LabelWidth(l.text), kLabelH};
+    labels.push_back(l);
+    markers.push_back(MarkerBox(l.point_x, l.point_y));
+  }
+  if (TimeOk(r.reference_seconds)) taken.push_back(ReferenceLabelBox(r, g));
+  // From the top point down (then left to right), so that stacked labels keep their order.
+  std::vector<std::size_t> order(labels.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    if (labels[a].point_y != labels[b].point_y) return labels[a].point_y < labels[b].point_y;
+    return labels[a].point_x < labels[b].point_x;
+  });
+  const PlotBox frame{kLeft, kTop, kPw, kPh};
+  const double step = kLabelH + 2;
+  // A label keeps kClearance away from other points, so that it reads as its own point's.
+  constexpr double kClearance = 10;
+  // Every obstacle is at most 2 * (kMarkerR + 1 + kClearance) high, so it blocks at most
+  // three of a column's slots `step` apart: this many slots up and down on one side always
+  // hold a free one.
+  const int far_steps = int(2 * (markers.size() + taken.size() + labels.size())) + 2;
+  for (std::size_t k : order) {
+    PlotLabel& l = labels[k];
+    const double w = l.box.width, px = l.point_x, py = l.point_y;
+    auto fits = [&](const PlotBox& b, bool in_frame) {
+      if (in_frame && !Inside(b, frame)) return false;
+      for (const PlotBox& t : taken)
+        if (BoxesIntersect(b, t)) return false;
+      for (std::size_t m = 0; m < markers.size(); ++m) {
+        PlotBox t = markers[m];
+        if (m != k) t = {t.x - kClearance, t.y - kClearance, t.width + 2 * kClearance,
+                         t.height + 2 * kClearance};
+        if (BoxesIntersect(b, t)) return false;
+      }
+      return true;
+    };
+    bool placed = false;
+    for (bool in_frame : {true, false}) {
+      // Beside the point: right and up (the usual place), right and down, left up, left down.
+      for (const PlotBox& b : {PlotBox{px + 8, py - 6 - kAscent, w, kLabelH},
+                               PlotBox{px + 8, py + 3, w, kLabelH},
+                               PlotBox{px - 8 - w, py - 6 - kAscent, w, kLabelH},
+                               PlotBox{px - 8 - w, py + 3, w, kLabelH}})
+        if (!placed && fits(b, in_frame)) {
+          l.box = b;
+          placed = true;
+        }
+      // Farther up and down, right then left, with a leader line.
+      for (int s = 1; s <= far_steps && !placed; ++s)
+        for (const PlotBox& b : {PlotBox{px + 18, py - 6 - kAscent - s * step, w, kLabelH},
+                                 PlotBox{px + 18, py + 3 + s * step, w, kLabelH},
+                                 PlotBox{px - 18 - w, py - 6 - kAscent - s * step, w, kLabelH},
+                                 PlotBox{px - 18 - w, py + 3 + s * step, w, kLabelH}})
+          if (!placed && fits(b, in_frame)) {
+            l.box = b;
+            l.leader = true;
+            placed = true;
+          }
+      if (placed) break;
+    }
+    if (!placed) {  // unreachable (see far_steps); below everything taken, to be safe
+      double bottom = py;
+      for (const PlotBox& t : taken) bottom = std::max(bottom, t.y + t.height);
+      for (const PlotBox& t : markers) bottom = std::max(bottom, t.y + t.height + kClearance);
+      l.box = {px + 18, bottom + 2, w, kLabelH};
+      l.leader = true;
+    }
+    taken.push_back(l.box);
+  }
+  return labels;
+}
+
+std::string PlotSvg(const Report& r) {
+  const PlotGeometry g = MakeGeometry(r);
+  const double pw = kPw, ph = kPh;
+  const auto& pts = g.pts;
+  auto X = [&](double t) { return g.X(t); };
+  auto Y = [&](double e) { return g.Y(e); };
   std::ostringstream s;
   s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << kW << "\" height=\"" << kH
     << "\" viewBox=\"0 0 " << kW << ' ' << kH
@@ -214,7 +377,7 @@ std::string PlotSvg(const Report& r) {
     << " runs)</text>\n";
   // Grid, ticks and labels.
   s << "<g stroke=\"#ddd\" stroke-width=\"1\">\n";
-  const std::vector<double> xt = LogTicks(tlo, thi), yt = LogTicks(elo, ehi);
+  const std::vector<double> xt = LogTicks(g.tlo, g.thi), yt = LogTicks(g.elo, g.ehi);
   for (double t : xt)
     s << "<line x1=\"" << X(t) << "\" y1=\"" << kTop << "\" x2=\"" << X(t) << "\" y2=\""
       << kTop + ph << "\"/>\n";
@@ -237,35 +400,40 @@ std::string PlotSvg(const Report& r) {
   s << "<text transform=\"translate(18 " << kTop + ph / 2
     << ") rotate(-90)\" text-anchor=\"middle\">mean angular error, degrees (log scale)</text>\n";
   // The reference's time.
-  if (time_ok(r.reference_seconds)) {
+  if (TimeOk(r.reference_seconds)) {
     const double x = X(r.reference_seconds);
     s << "<line class=\"reference\" x1=\"" << x << "\" y1=\"" << kTop << "\" x2=\"" << x
       << "\" y2=\"" << kTop + ph << "\" stroke=\"#c00\" stroke-dasharray=\"6 4\"/>\n";
-    s << "<text x=\"" << x - 4 << "\" y=\"" << kTop + 14 << "\" text-anchor=\"end\" fill=\"#c00\">"
-      << XmlEscape(r.reference_model) << " reference</text>\n";
+    const PlotBox b = ReferenceLabelBox(r, g);
+    s << "<text class=\"reference-label\" x=\"" << b.x << "\" y=\"" << b.y + kAscent
+      << "\" fill=\"#c00\">" << XmlEscape(ReferenceLabel(r)) << "</text>\n";
   }
   // The Pareto front.
-  std::vector<CostError> pts;
-  for (const ModelRow& m : r.models)
-    pts.push_back(
-        {time_ok(m.seconds_median) ? m.seconds_median : std::numeric_limits<double>::quiet_NaN(),
-         std::max(m.angle_mean_deg, kMinError)});
   const std::vector<int> front = ParetoFront(pts);
   s << "<polyline class=\"pareto\" fill=\"none\" stroke=\"#1f77b4\" stroke-width=\"1.5\" "
        "points=\"";
   for (std::size_t k = 0; k < front.size(); ++k)
     s << (k ? " " : "") << X(pts[front[k]].seconds) << ',' << Y(pts[front[k]].error);
   s << "\"/>\n";
-  // The points.
-  for (std::size_t i = 0; i < r.models.size(); ++i) {
-    if (!std::isfinite(pts[i].seconds)) continue;
-    const bool on_front = std::find(front.begin(), front.end(), int(i)) != front.end();
-    const double x = X(pts[i].seconds), y = Y(pts[i].error);
-    s << "<circle cx=\"" << x << "\" cy=\"" << y << "\" r=\"5\" fill=\""
-      << (on_front ? "#1f77b4" : "white") << "\" stroke=\"#1f77b4\" stroke-width=\"1.5\"/>\n";
-    s << "<text x=\"" << x + 8 << "\" y=\"" << y - 6 << "\">" << XmlEscape(r.models[i].model)
-      << "</text>\n";
+  // The points, leader lines under them, then the labels (placed by PlotLabels).
+  const std::vector<PlotLabel> labels = PlotLabels(r);
+  for (const PlotLabel& l : labels) {
+    if (!l.leader) continue;
+    // From the point to the box's nearest point.
+    const double lx = std::clamp(l.point_x, l.box.x, l.box.x + l.box.width);
+    const double ly = std::clamp(l.point_y, l.box.y, l.box.y + l.box.height);
+    s << "<line class=\"leader\" x1=\"" << l.point_x << "\" y1=\"" << l.point_y << "\" x2=\"" << lx
+      << "\" y2=\"" << ly << "\" stroke=\"#999\" stroke-width=\"0.75\"/>\n";
   }
+  for (const PlotLabel& l : labels) {
+    const bool on_front = std::find(front.begin(), front.end(), l.model) != front.end();
+    s << "<circle cx=\"" << l.point_x << "\" cy=\"" << l.point_y << "\" r=\"" << kMarkerR
+      << "\" fill=\"" << (on_front ? "#1f77b4" : "white")
+      << "\" stroke=\"#1f77b4\" stroke-width=\"1.5\"/>\n";
+  }
+  for (const PlotLabel& l : labels)
+    s << "<text class=\"label\" x=\"" << l.box.x << "\" y=\"" << l.box.y + kAscent << "\">"
+      << XmlEscape(l.text) << "</text>\n";
   // The heat maps' legend: the colour ramp from 0 (bottom) to heatmap_scale_deg (top).
   const double lx = kLeft + pw + 50, lw = 16;
   s << "<defs><linearGradient id=\"ramp\" x1=\"0\" y1=\"1\" x2=\"0\" y2=\"0\">\n";

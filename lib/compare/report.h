@@ -65,6 +65,32 @@ std::string ReportCsv(const Report& report);
 // to heatmap_scale_deg. Errors below 1e-4 degrees are drawn at 1e-4.
 std::string PlotSvg(const Report& report);
 
+// A box in plot.svg's user units (y down): left, top, width, height.
+struct PlotBox {
+  double x = 0, y = 0, width = 0, height = 0;
+};
+
+// Whether the boxes share interior area (boxes that only touch do not).
+bool BoxesIntersect(const PlotBox& a, const PlotBox& b);
+
+// One model's label in plot.svg: its text, drawn left-aligned in `box` (the text's extent in
+// the SVG's 12-unit sans-serif font, estimated from above), and the model's point.
+struct PlotLabel {
+  int model = 0;  // index into Report::models
+  std::string text;
+  PlotBox box;
+  double point_x = 0, point_y = 0;
+  bool leader = false;  // the box is away from the point: a line joins them
+};
+
+// The labels of plot.svg, one per model drawn (a model without a finite time has no point),
+// placed greedily from the top point down: beside the point (right and up, right and down,
+// then left), else farther up or down on either side with a leader line. No two boxes
+// intersect, nor a box and any point's marker or the reference's label, and a box keeps clear
+// of other points (so it reads as its own point's); boxes stay inside the plot frame when
+// there is room.
+std::vector<PlotLabel> PlotLabels(const Report& report);
+
 // The table for a person (stderr): model, median s, speedup, cost vs mirror, RMSE, PSNR,
 // mean/p95/max angle, fallbacks (non-zero ones).
 std::string FormatTable(const Report& report);
