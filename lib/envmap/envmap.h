@@ -1,6 +1,6 @@
 // lensmap — environment maps: cube maps and lat-long maps, their data layout.
 //
-// Conventions (see ../shared/docs/cubemaps.md):
+// Conventions (see docs/cubemaps.md):
 // - Cube faces in OpenGL order and orientation: +X 0, -X 1, +Y 2, -Y 3, +Z 4, -Z 5; texel
 //   centres at (i + 0.5)/N; row 0 is the top row of the stored face image.
 // - Lat-long default: OpenEXR's convention, dir = (sin(lon) cos(lat), sin(lat), cos(lon) cos(lat)),

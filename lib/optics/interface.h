@@ -2,7 +2,7 @@
 //
 // Depends on GLM and the standard library only. Every function is templated on the scalar
 // type T (float, double, long double) and reports a Status instead of returning NaN.
-// Conventions are those of ../shared/docs/lens-model.md: a direction vector is scaled by the
+// Conventions are those of docs/lens-model.md: a direction vector is scaled by the
 // index of the medium it travels in (|s| = nu, Property 1).
 #pragma once
 
