@@ -254,15 +254,13 @@ PlotBox ReferenceLabelBox(const Report& r, const PlotGeometry& g) {
   std::vector<PlotBox> markers;
   for (const CostError& p : g.pts)
     if (std::isfinite(p.seconds)) markers.push_back(MarkerBox(g.X(p.seconds), g.Y(p.error)));
-  PlotBox first{};
   for (double y = kTop + 3; y + kLabelH <= kTop + kPh; y += kLabelH + 2)
     for (const PlotBox& b : {PlotBox{x - 4 - w, y, w, kLabelH}, PlotBox{x + 4, y, w, kLabelH}}) {
-      if (y == kTop + 3 && b.x < x) first = b;
       bool free = b.x >= kLeft && b.x + w <= kLeft + kPw;
       for (const PlotBox& m : markers) free = free && !BoxesIntersect(b, m);
       if (free) return b;
     }
-  return first;
+  return {x - 4 - w, kTop + 3, w, kLabelH};  // no room: the usual place
 }
 
 bool Inside(const PlotBox& b, const PlotBox& area) {
