@@ -391,8 +391,6 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const Glass& g,
   return s;
 }
 
-float Finite(float v) { return std::isfinite(v) ? v : 0.0f; }
-
 }  // namespace
 
 Expected<Frame> Render(const Scene& scene, const RenderSettings& settings,
