@@ -1,4 +1,5 @@
 // lensmap stability — the built-in sweep of stiff and extreme cases, as a table or JSON.
+#include <cstdint>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -14,6 +15,8 @@ namespace {
 struct StabilityOptions {
   bool json = false;
   std::string filter;  // only cases whose name contains this
+  std::uint64_t seed = optics::kStabilitySeed;
+  int threads = 0;
 };
 
 nlohmann::json row_json(const optics::StabilityRow& r) {
@@ -43,41 +46,52 @@ nlohmann::json row_json(const optics::StabilityRow& r) {
 Runner setup_stability(CLI::App& sub) {
   auto opt = std::make_shared<StabilityOptions>();
   sub.add_flag("--json", opt->json, "Print the report as JSON on stdout");
-  sub.add_option("--case", opt->filter, "Run only the cases whose name contains this text");
+  sub.add_option("--case", opt->filter,
+                 "Run only the cases whose name contains this text (the random sweep: 'random')");
+  sub.add_option("--seed", opt->seed, "Seed of the random sweep")->capture_default_str();
+  sub.add_option("--threads", opt->threads, "Worker threads (0 = all cores); the report does not "
+                                            "depend on it")
+      ->check(CLI::NonNegativeNumber);
   sub.footer(
       "Every case runs under every model in float and double, against the same model in long\n"
       "double on the same inputs. Error = max(|dir - dir_ref|, |origin - origin_ref| / scale).\n"
       "Exit status 1 when any output is NaN/Inf or the exact model in double exceeds its bound.");
   return [opt]() -> int {
     std::vector<optics::StabilityCase> cases = optics::stability_cases();
+    for (optics::StabilityCase& c : optics::random_stability_cases(opt->seed))
+      cases.push_back(std::move(c));
     if (!opt->filter.empty()) {
       std::erase_if(cases, [&](const optics::StabilityCase& c) {
         return c.name.find(opt->filter) == std::string::npos;
       });
       if (cases.empty()) return fail("stability", "--case " + opt->filter + ": no such case");
     }
-    const optics::StabilityReport report = optics::run_stability(cases);
+    const optics::StabilityReport report = optics::run_stability(cases, opt->threads);
     if (opt->json) {
       nlohmann::json j;
       j["cases"] = nlohmann::json::array();
       for (const auto& r : report.rows) j["cases"].push_back(row_json(r));
+      j["rays"] = report.rays;
+      j["seed"] = opt->seed;
       j["non_finite"] = report.non_finite;
       j["exact_double_bound"] = optics::kExactDoubleBound;
       j["passed"] = report.passed;
       std::cout << j.dump(2) << std::endl;
     } else {
-      std::printf("%-24s %-8s %-6s %5s %5s %4s %5s %5s %5s %4s %10s %10s  %s\n", "case", "model",
+      std::printf("%-24s %-8s %-6s %6s %6s %6s %6s %6s %6s %4s %10s %10s  %s\n", "case", "model",
                   "prec", "rays", "ok", "tir", "miss", "outd", "mism", "nan", "max_err",
                   "median_err", "");
       for (const auto& r : report.rows) {
-        std::printf("%-24s %-8s %-6s %5d %5d %4d %5d %5d %5d %4d %10.3g %10.3g  %s\n",
+        std::printf("%-24s %-8s %-6s %6d %6d %6d %6d %6d %6d %4d %10.3g %10.3g  %s\n",
                     r.name.c_str(), std::string(optics::to_string(r.model)).c_str(),
                     r.precision.c_str(), r.rays, r.status_counts[0], r.status_counts[1],
                     r.status_counts[2], r.status_counts[3], r.status_mismatches, r.non_finite,
                     r.max_error, r.median_error,
                     !r.passed ? "FAILED" : (r.bound > 0 ? "bound ok" : ""));
       }
-      std::printf("\nnon-finite outputs: %d; exact model in double bound %.0e: %s\n",
+      std::printf("\nrays: %lld (seed %llu), each under every model in float and double\n",
+                  report.rays, static_cast<unsigned long long>(opt->seed));
+      std::printf("non-finite outputs: %d; exact model in double bound %.0e: %s\n",
                   report.non_finite, optics::kExactDoubleBound,
                   report.passed ? "passed" : "FAILED");
     }

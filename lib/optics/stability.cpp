@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <optional>
+#include <utility>
+#include <thread>
 
 namespace lensmap::optics {
 namespace {
@@ -20,7 +23,19 @@ struct Rng {
     return z ^ (z >> 31);
   }
   LD uniform(LD lo, LD hi) { return lo + (hi - lo) * LD(next() >> 11) * LD(0x1.0p-53); }
+  bool chance(LD p) { return uniform(0, 1) < p; }
+  LD sign() { return chance(0.5L) ? LD(-1) : LD(1); }
+  LD decades(LD lo, LD hi) { return std::pow(LD(10), uniform(lo, hi)); }  // 10^U(lo, hi)
+  int pick(int n) { return int(next() % std::uint64_t(n)); }
 };
+
+// The SplitMix64 finaliser, to give every random ray its own stream.
+std::uint64_t hash64(std::uint64_t z) {
+  z += 0x9E3779B97F4A7C15ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
 
 // A ray in the lens frame at height h in direction angle theta from the axis, azimuth phi,
 // starting on the plane z = 0 at azimuth psi.
@@ -40,6 +55,266 @@ std::vector<Ray<LD>> bundle(std::uint64_t seed, int n, LD h_max, LD theta_max) {
                              rng.uniform(0, 2 * LD(M_PI))));
   }
   return rays;
+}
+
+// ---- The random sweep -------------------------------------------------------------------------
+
+enum class Family { lens, near_one, grazing, critical_entry, critical_exit, world };
+
+// A curvature +-10^U(lo, hi) / L, exactly 0 one time in ten.
+LD random_curvature(Rng& rng, LD L) {
+  return rng.chance(0.1L) ? LD(0) : rng.sign() * rng.decades(-12, 12) / L;
+}
+LD random_thickness(Rng& rng, LD L) { return rng.chance(0.1L) ? LD(0) : rng.decades(-12, 12) * L; }
+LD random_outside_index(Rng& rng) {
+  const LD fixed[] = {1, 1, 1.333L, 1.5L};
+  const int k = rng.pick(5);
+  return k < 4 ? fixed[k] : rng.uniform(1, 2.5L);
+}
+LD near_one_ratio(Rng& rng) {
+  return rng.chance(0.05L) ? LD(1) : 1 + rng.sign() * rng.decades(-12, -1);
+}
+LD random_ratio(Rng& rng) {
+  switch (rng.pick(3)) {
+    case 0: return near_one_ratio(rng);
+    case 1: return rng.uniform(0.5L, 1);
+    default: return rng.uniform(1, 4);
+  }
+}
+// An angle to the axis (or to a normal): 0..90 degrees, near 0, grazing, or exactly 0.
+LD random_angle(Rng& rng) {
+  switch (rng.pick(8)) {
+    case 0: return rng.decades(-12, 0);
+    case 1: return LD(M_PI) / 2 - rng.decades(-12, -1);
+    case 2: return 0;
+    default: return rng.uniform(0, LD(M_PI) / 2);
+  }
+}
+
+// A random lens of scale L with relative index `ratio`.
+Lens<LD> random_lens(Rng& rng, LD L, LD ratio) {
+  Lens<LD> lens;
+  lens.rho1 = random_curvature(rng, L);
+  lens.rho2 = random_curvature(rng, L);
+  lens.d = random_thickness(rng, L);
+  lens.nu_out = random_outside_index(rng);
+  lens.nu = lens.nu_out * ratio;
+  return lens;
+}
+
+// A ray on the vertex plane at height h in (0, L] (0 one time in twenty).
+Ray<LD> random_plane_ray(Rng& rng, LD L) {
+  const LD h = rng.chance(0.05L) ? LD(0) : L * rng.uniform(0, 1);
+  return polar_ray(h, rng.uniform(0, 2 * LD(M_PI)), random_angle(rng),
+                   rng.uniform(0, 2 * LD(M_PI)));
+}
+
+// A point on the sphere of curvature rho through the origin (the near cap), at height up to
+// min(L, 1/|rho|), and the unit normal there pointing toward +z, o = (-rho P, 1 - rho z).
+void random_surface_point(Rng& rng, LD rho, LD L, V3& P, V3& o) {
+  const LD rim = rho == 0 ? L : std::min(L, 1 / std::abs(rho));
+  const LD r = rim * (rng.chance(0.2L) ? 1 - rng.decades(-12, 0) : rng.uniform(0, 1));
+  const LD psi = rng.uniform(0, 2 * LD(M_PI));
+  const LD rr = rho * r;
+  const LD z = rho * r * r / (1 + std::sqrt(std::max(LD(0), (1 - rr) * (1 + rr))));
+  P = V3(r * std::cos(psi), r * std::sin(psi), z);
+  o = V3(-rho * P.x, -rho * P.y, 1 - rho * z);
+  o /= length(o);
+}
+
+// A unit direction at angle a to the unit normal o, at a random azimuth, with a positive z
+// component (the tangent turned upward when needed); false when there is none.
+bool direction_at_angle(Rng& rng, const V3& o, LD a, V3& u) {
+  const auto basis = LensFrame<LD>::make(o, V3(0, 0, 0));
+  const LD beta = rng.uniform(0, 2 * LD(M_PI));
+  V3 t = std::cos(beta) * basis->u + std::sin(beta) * basis->v;
+  u = std::cos(a) * o + std::sin(a) * t;
+  if (!(u.z > 0)) u = std::cos(a) * o - std::sin(a) * t;
+  if (!(u.z > 0)) {
+    t = V3(0, 0, 1) - o.z * o;
+    if (!(length(t) > 0)) return false;
+    u = std::cos(a) * o + std::sin(a) * (t / length(t));
+  }
+  return u.z > 0;
+}
+
+// The ray through P along u, given by its point on the vertex plane z = 0.
+Ray<LD> ray_on_vertex_plane(const V3& P, const V3& u) {
+  V3 a = P - (P.z / u.z) * u;
+  a.z = 0;
+  return {a, u};
+}
+
+// The far side: the entry (on surface 1) of the ray that meets surface 2 of `lens` at Q going
+// along v inside, traced back in long double; false when it does not come from outside.
+bool trace_back(const Lens<LD>& lens, const V3& Q, const V3& v, Ray<LD>& ray) {
+  // X = Q - t v on rho1 |X|^2 - 2 X.z = 0, t > 0, on the near cap (1 - rho1 X.z > 0).
+  const V3 w = -v;
+  const LD a = lens.rho1, b = lens.rho1 * dot(Q, w) - w.z, c = lens.rho1 * dot(Q, Q) - 2 * Q.z;
+  LD t = -1;
+  if (a == 0) {
+    if (b != 0) t = -c / (2 * b);
+  } else {
+    const LD disc = b * b - a * c;
+    if (!(disc >= 0)) return false;
+    const LD qq = -b - std::copysign(std::sqrt(disc), b);
+    for (const LD root : {qq / a, qq != 0 ? c / qq : LD(-1)}) {
+      if (root > 0 && (t < 0 || root < t) && 1 - lens.rho1 * (Q + root * w).z > 0) t = root;
+    }
+  }
+  if (!(t > 0)) return false;
+  const V3 X = Q + t * w;
+  if (!(X.z <= Q.z)) return false;
+  const V3 o1(-lens.rho1 * X.x, -lens.rho1 * X.y, 1 - lens.rho1 * X.z);
+  const Interaction<LD> back = refract(lens.nu * w, o1 / length(o1), lens.nu, lens.nu_out);
+  if (back.status != Status::ok) return false;
+  const V3 u = -back.s / length(back.s);
+  if (!(u.z > 0)) return false;
+  ray = ray_on_vertex_plane(X, u);
+  return true;
+}
+
+// One attempt at drawing a ray of a family; false to draw again.
+bool try_sample(Family family, Rng& rng, StabilitySample& s) {
+  const LD L = rng.decades(-9, 9);
+  switch (family) {
+    case Family::lens:
+    case Family::near_one: {
+      s.lens = random_lens(rng, L, family == Family::lens ? random_ratio(rng) : near_one_ratio(rng));
+      s.ray = random_plane_ray(rng, L);
+      break;
+    }
+    case Family::grazing:
+    case Family::critical_entry: {
+      const bool grazing = family == Family::grazing;
+      const LD ratio = grazing ? random_ratio(rng)
+                               : (rng.chance(0.5L) ? rng.uniform(0.5L, 1) : 1 - rng.decades(-12, -1));
+      s.lens = random_lens(rng, L, ratio);
+      V3 P, o, u;
+      random_surface_point(rng, s.lens.rho1, L, P, o);
+      // Grazing: 90 degrees less 10^U(-12, -1) rad; critical: asin(nu / nu_out) (1 +- 10^U(-13, -2)).
+      LD a = LD(M_PI) / 2 - rng.decades(-12, -1);
+      if (!grazing) {
+        const LD theta_c = std::asin(ratio);
+        a = theta_c * (1 + rng.sign() * rng.decades(-13, -2));
+        if (!(a < LD(M_PI) / 2)) return false;
+      }
+      if (!direction_at_angle(rng, o, a, u)) return false;
+      s.ray = ray_on_vertex_plane(P, u);
+      break;
+    }
+    case Family::critical_exit: {
+      const LD ratio = rng.chance(0.5L) ? rng.uniform(1, 4) : 1 + rng.decades(-12, -1);
+      s.lens = random_lens(rng, L, ratio);
+      V3 P, o, v;
+      random_surface_point(rng, s.lens.rho2, L, P, o);
+      const LD theta_c = std::asin(1 / ratio);
+      const LD a = theta_c * (1 + rng.sign() * rng.decades(-13, -2));
+      if (!(a < LD(M_PI) / 2) || !direction_at_angle(rng, o, a, v)) return false;
+      if (!trace_back(s.lens, P + V3(0, 0, s.lens.d), v, s.ray)) return false;
+      break;
+    }
+    case Family::world: {
+      s.lens = random_lens(rng, L, random_ratio(rng));
+      switch (rng.pick(4)) {
+        case 0: s.axis = V3(rng.sign() * rng.decades(-12, -1), rng.sign() * rng.decades(-12, -1),
+                            rng.sign()); break;
+        case 1: {
+          const LD phi = rng.uniform(0, 2 * LD(M_PI));
+          s.axis = V3(std::cos(phi), std::sin(phi), rng.chance(0.5L) ? LD(0) : rng.sign() * rng.decades(-16, -6));
+          break;
+        }
+        default: s.axis = V3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+      }
+      if (!(length(s.axis) > 0)) return false;
+      s.vertex = L * V3(rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-5, 5));
+      const auto frame = LensFrame<LD>::make(s.axis, s.vertex);
+      // Within 1.5 rad of the axis: from world coordinates, the point where a ray crosses the
+      // vertex plane is known to eps / cos(theta) only.
+      const LD h = rng.chance(0.05L) ? LD(0) : L * rng.uniform(0, 1);
+      const LD theta = rng.chance(0.25L) ? rng.decades(-12, 0) : rng.uniform(0, 1.5L);
+      const Ray<LD> r = polar_ray(h, rng.uniform(0, 2 * LD(M_PI)), std::min(theta, LD(1.5)),
+                                  rng.uniform(0, 2 * LD(M_PI)));
+      s.ray = {frame->to_world_point(r.origin), frame->to_world_direction(r.direction)};
+      s.world = true;
+      s.scale = std::max({L, s.lens.d, length(s.vertex)});
+      return true;
+    }
+  }
+  s.scale = std::max({L, s.lens.d, length(s.ray.origin)});
+  return true;
+}
+
+// The incidence conditioning of a hit (Procedure 4, step 2): q^2 = b^2 - (nu1 rho |A|)^2
+// cancels toward grazing incidence on a curved surface, so for an O(eps) change of the
+// (rounded) incident ray q is off by eps b^2 / q: the hit t = rho |A|^2 / (q + b) by eps b / q
+// relative and the outgoing direction by eps b^2 / (q nu1) (~ eps / cos(theta_i) on a
+// sphere). On a plane (b = q) it is 1.
+LD incidence_condition(LD rho, const Vec2<LD>& A, const Vec2<LD>& S, LD zeta, LD nu1) {
+  const LD b = zeta - rho * dot(A, S);
+  const LD q2 = b * b - nu1 * nu1 * rho * rho * dot(A, A);
+  if (!(q2 > 0) || !(b > 0)) return LD(1e30);
+  return b / std::sqrt(q2) * std::max(LD(1), b / nu1);
+}
+
+// How far the exact trace of the ray (rounded to double) is conditioned beyond kappa: the max
+// over the surfaces it meets of its incidence conditioning and of its position conditioning
+// |rho| M, M the largest length the hit is computed from: the input origin and |A| on the
+// vertex plane (and the vertex for world rays), then the first hit and the transfer to the
+// second vertex plane per unit of direction error, max(d, |z1|) nu / zeta1'. The hit is known
+// to eps M only, so the outgoing direction is off by about eps |rho| M (a tiny sphere met far
+// from where the ray crosses its vertex plane, a strong surface far behind the first).
+LD extra_condition(const StabilitySample& s) {
+  Ray<LD> local{V3(Vec3<double>(s.ray.origin)), V3(Vec3<double>(s.ray.direction))};
+  LD M = length(local.origin);
+  if (s.world) {
+    const auto frame = LensFrame<LD>::make(s.axis, s.vertex);
+    local = {frame->to_lens_point(local.origin), frame->to_lens_direction(local.direction)};
+    M = std::max(M, length(s.vertex));
+  }
+  const detail::Incident<LD> in = detail::incident(local, s.lens.nu_out);
+  if (!in.valid) return 0;
+  const Lens<LD>& lens = s.lens;
+  const SurfaceHit<LD> h1 = trace_surface(lens.rho1, in.A, in.S, in.zeta, lens.nu_out, lens.nu);
+  if (h1.status == Status::miss) return 0;
+  M = std::max(M, length(in.A));
+  const LD c = std::max(std::abs(lens.rho1) * M,
+                        incidence_condition(lens.rho1, in.A, in.S, in.zeta, lens.nu_out));
+  if (h1.status != Status::ok || !(h1.zeta > 0)) return c;
+  const Vec2<LD> A2 = h1.P + ((lens.d - h1.z) / h1.zeta) * h1.S;
+  if (trace_surface(lens.rho2, A2, h1.S, h1.zeta, lens.nu, lens.nu_out).status == Status::miss) {
+    return c;
+  }
+  M = std::max({M, length(h1.P), std::max(lens.d, std::abs(h1.z)) * lens.nu / h1.zeta});
+  return std::max({c, std::abs(lens.rho2) * M,
+                   incidence_condition(lens.rho2, A2, h1.S, h1.zeta, lens.nu)});
+}
+
+// Rays are drawn again (from the same stream) while extra_condition exceeds this: the bound
+// eps * kappa does not hold for them, in any algorithm working in double from rounded
+// intermediates.
+constexpr LD kMaxExtraCondition = 64;
+
+// The lens and frame rounded to double, as the ray is to each precision: the double run and
+// its reference then see the same inputs.
+void round_to_double(StabilitySample& s) {
+  s.lens = s.lens.as<double>().as<LD>();
+  s.axis = V3(Vec3<double>(s.axis));
+  s.vertex = V3(Vec3<double>(s.vertex));
+}
+
+StabilitySample random_sample(Family family, std::uint64_t seed, std::size_t i) {
+  Rng rng{hash64(hash64(seed ^ (std::uint64_t(family) << 56)) + i)};
+  StabilitySample s;
+  for (int attempt = 0; attempt < 64; ++attempt) {
+    s = StabilitySample{};
+    if (!try_sample(family, rng, s)) continue;
+    round_to_double(s);
+    if (extra_condition(s) <= kMaxExtraCondition) return s;
+  }
+  s = StabilitySample{};  // (never in practice) a plain ray through a random lens
+  try_sample(Family::lens, rng, s);
+  return s;
 }
 
 std::string fmt(LD x) {
@@ -152,6 +427,25 @@ std::vector<StabilityCase> stability_cases() {
   return cases;
 }
 
+std::vector<StabilityCase> random_stability_cases(std::uint64_t seed, std::size_t rays_per_case) {
+  const std::pair<const char*, Family> families[] = {
+      {"random_lens", Family::lens},
+      {"random_near_one", Family::near_one},
+      {"random_grazing", Family::grazing},
+      {"random_critical_entry", Family::critical_entry},
+      {"random_critical_exit", Family::critical_exit},
+      {"random_world", Family::world}};
+  std::vector<StabilityCase> cases;
+  for (const auto& [name, family] : families) {
+    StabilityCase c;
+    c.name = name;
+    c.count = rays_per_case;
+    c.draw = [family = family, seed](std::size_t i) { return random_sample(family, seed, i); };
+    cases.push_back(std::move(c));
+  }
+  return cases;
+}
+
 namespace {
 
 template <class T>
@@ -160,10 +454,9 @@ bool finite3(const Vec3<T>& v) {
 }
 
 template <class T>
-Traced<T> run_one(const StabilityCase& c, Model model, const Ray<T>& ray) {
-  const Lens<T> lens = c.lens.as<T>();
-  if (!c.world) return trace(lens, model, ray);
-  const auto frame = LensFrame<T>::make(Vec3<T>(c.axis), Vec3<T>(c.vertex));
+Traced<T> run_one(const StabilitySample& s, const Lens<T>& lens, const LensFrame<T>* frame,
+                  Model model, const Ray<T>& ray) {
+  if (!s.world) return trace(lens, model, ray);
   return trace_world(lens, model, *frame, ray);
 }
 
@@ -172,7 +465,7 @@ Traced<T> run_one(const StabilityCase& c, Model model, const Ray<T>& ray) {
 // the critical angle the outgoing ray (and, inside, the transfer to the next vertex plane)
 // changes by O(kappa) for an O(1) relative change of an intermediate, so no algorithm in
 // precision eps can do better than about eps * kappa.
-LD exact_condition(const StabilityCase& c, const Ray<LD>& ray) {
+LD exact_condition(const StabilitySample& c, const Ray<LD>& ray) {
   Ray<LD> local = ray;
   if (c.world) {
     const auto frame = LensFrame<LD>::make(c.axis, c.vertex);
@@ -201,67 +494,132 @@ LD exact_condition(const StabilityCase& c, const Ray<LD>& ray) {
   return kappa;
 }
 
+// What one ray gave under one model in one precision.
+struct Outcome {
+  enum Kind : std::uint8_t { compared, non_finite, mismatch, not_ok };
+  Kind kind = not_ok;
+  Status status = Status::ok;
+  double error = 0;
+  double kappa = 1;  // exact model only
+};
+
+constexpr int kModels = int(kAllModels.size());
+constexpr int kRowsPerCase = 2 * kModels;  // row m * 2 + p: model m, precision p (float, double)
+
+// Every model in precision T on one sample (the same inputs for T and the reference: the ray
+// rounded to T; the lens and frame are the sample's own, rounded to T for T).
 template <class T>
-StabilityRow run_case(const StabilityCase& c, Model model, const char* precision) {
-  StabilityRow row;
-  row.name = c.name;
-  row.model = model;
-  row.precision = precision;
-  row.rays = int(c.rays.size());
-  std::vector<double> errors;
-  for (const Ray<LD>& r : c.rays) {
-    // The same inputs for both: the rays rounded to T.
-    const Ray<T> rt{Vec3<T>(r.origin), Vec3<T>(r.direction)};
-    const Ray<LD> rl{V3(rt.origin), V3(rt.direction)};
-    const Traced<T> t = run_one<T>(c, model, rt);
-    const Traced<LD> ref = run_one<LD>(c, model, rl);
-    row.status_counts[int(t.status)]++;
+void evaluate(const StabilitySample& s, int p, Outcome* out) {
+  const Ray<T> rt{Vec3<T>(s.ray.origin), Vec3<T>(s.ray.direction)};
+  const Ray<LD> rl{V3(rt.origin), V3(rt.direction)};
+  const Lens<T> lens = s.lens.as<T>();
+  std::optional<LensFrame<T>> frame;
+  std::optional<LensFrame<LD>> frame_ld;
+  if (s.world) {
+    frame = LensFrame<T>::make(Vec3<T>(s.axis), Vec3<T>(s.vertex));
+    frame_ld = LensFrame<LD>::make(s.axis, s.vertex);
+  }
+  for (int m = 0; m < kModels; ++m) {
+    Outcome& o = out[m * 2 + p];
+    const Model model = kAllModels[m];
+    const Traced<T> t = run_one<T>(s, lens, frame ? &*frame : nullptr, model, rt);
+    const Traced<LD> ref = run_one<LD>(s, s.lens, frame_ld ? &*frame_ld : nullptr, model, rl);
+    o.status = t.status;
     if (!finite3(t.origin) || !finite3(t.direction) || !finite3(ref.origin) ||
         !finite3(ref.direction)) {
-      row.non_finite++;
-      continue;
-    }
-    if (t.status != ref.status) {
-      row.status_mismatches++;
-      continue;
-    }
-    if (t.status != Status::ok) continue;
-    const LD dir_err = length(V3(t.direction) - ref.direction);
-    const LD scale = std::max(c.scale, length(ref.origin));
-    const LD org_err = length(V3(t.origin) - ref.origin) / scale;
-    const double err = double(std::max(dir_err, org_err));
-    errors.push_back(err);
-    if (model == Model::exact) {
-      const double kappa = double(exact_condition(c, rl));
-      row.max_condition = std::max(row.max_condition, kappa);
-      row.max_scaled_error = std::max(row.max_scaled_error, err / kappa);
+      o.kind = Outcome::non_finite;
+    } else if (t.status != ref.status) {
+      o.kind = Outcome::mismatch;
+    } else if (t.status != Status::ok) {
+      o.kind = Outcome::not_ok;
+    } else {
+      o.kind = Outcome::compared;
+      const LD dir_err = length(V3(t.direction) - ref.direction);
+      const LD scale = std::max(s.scale, length(ref.origin));
+      const LD org_err = length(V3(t.origin) - ref.origin) / scale;
+      o.error = double(std::max(dir_err, org_err));
+      if (model == Model::exact) o.kappa = double(exact_condition(s, rl));
     }
   }
+}
+
+void accumulate(const Outcome& o, long long index, StabilityRow& row, std::vector<double>& errors) {
+  row.rays++;
+  row.status_counts[int(o.status)]++;
+  if (o.kind == Outcome::non_finite) row.non_finite++;
+  if (o.kind == Outcome::mismatch) row.status_mismatches++;
+  if (o.kind != Outcome::compared) return;
+  if (row.model == Model::exact) {
+    row.max_condition = std::max(row.max_condition, o.kappa);
+    if (o.error / o.kappa > row.max_scaled_error || row.worst_ray < 0) {
+      row.max_scaled_error = o.error / o.kappa;
+      row.worst_ray = index;
+    }
+  } else if (errors.empty() || o.error > row.max_error) {
+    row.max_error = o.error;
+    row.worst_ray = index;
+  }
+  errors.push_back(o.error);
+}
+
+void finish(StabilityRow& row, std::vector<double>& errors) {
   if (!errors.empty()) {
     std::sort(errors.begin(), errors.end());
     row.max_error = errors.back();
     const std::size_t n = errors.size();
     row.median_error = n % 2 ? errors[n / 2] : 0.5 * (errors[n / 2 - 1] + errors[n / 2]);
   }
-  if (model == Model::exact && std::string(precision) == "double") row.bound = kExactDoubleBound;
+  if (row.model == Model::exact && row.precision == "double") row.bound = kExactDoubleBound;
   row.passed = row.non_finite == 0 && (row.bound == 0 || row.max_scaled_error <= row.bound);
-  return row;
+}
+
+// One case: its rays evaluated in blocks, each block split over `threads` threads, and reduced
+// in ray order (so the report is the same on any number of threads).
+void run_case(const StabilityCase& c, unsigned threads, StabilityReport& report) {
+  std::array<StabilityRow, kRowsPerCase> rows;
+  std::array<std::vector<double>, kRowsPerCase> errors;
+  for (int k = 0; k < kRowsPerCase; ++k) {
+    rows[k].name = c.name;
+    rows[k].model = kAllModels[k / 2];
+    rows[k].precision = k % 2 ? "double" : "float";
+  }
+  constexpr std::size_t kBlock = 1 << 14;
+  std::vector<Outcome> outcomes;
+  const std::size_t n = c.size();
+  for (std::size_t start = 0; start < n; start += kBlock) {
+    const std::size_t m = std::min(kBlock, n - start);
+    outcomes.assign(m * kRowsPerCase, Outcome{});
+    const auto work = [&](std::size_t lo, std::size_t hi) {
+      for (std::size_t i = lo; i < hi; ++i) {
+        const StabilitySample s = c.sample(start + i);
+        evaluate<float>(s, 0, &outcomes[i * kRowsPerCase]);
+        evaluate<double>(s, 1, &outcomes[i * kRowsPerCase]);
+      }
+    };
+    const std::size_t parts = std::min<std::size_t>(threads, (m + 255) / 256);
+    std::vector<std::thread> pool;
+    for (std::size_t k = 1; k < parts; ++k) pool.emplace_back(work, m * k / parts, m * (k + 1) / parts);
+    work(0, parts > 1 ? m / parts : m);
+    for (std::thread& t : pool) t.join();
+    for (std::size_t i = 0; i < m; ++i) {
+      for (int k = 0; k < kRowsPerCase; ++k) accumulate(outcomes[i * kRowsPerCase + k], (long long)(start + i), rows[k], errors[k]);
+    }
+  }
+  report.rays += (long long)n;
+  for (int k = 0; k < kRowsPerCase; ++k) {
+    finish(rows[k], errors[k]);
+    report.non_finite += rows[k].non_finite;
+    report.passed = report.passed && rows[k].passed;
+    report.rows.push_back(std::move(rows[k]));
+  }
 }
 
 }  // namespace
 
-StabilityReport run_stability(const std::vector<StabilityCase>& cases) {
+StabilityReport run_stability(const std::vector<StabilityCase>& cases, int threads) {
   StabilityReport report;
-  for (const StabilityCase& c : cases) {
-    for (Model m : kAllModels) {
-      for (int p = 0; p < 2; ++p) {
-        StabilityRow row = p == 0 ? run_case<float>(c, m, "float") : run_case<double>(c, m, "double");
-        report.non_finite += row.non_finite;
-        report.passed = report.passed && row.passed;
-        report.rows.push_back(std::move(row));
-      }
-    }
-  }
+  const unsigned n = threads > 0 ? unsigned(threads) : std::max(1u, std::thread::hardware_concurrency());
+  for (const StabilityCase& c : cases) run_case(c, n, report);
   return report;
 }
 
