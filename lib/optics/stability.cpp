@@ -257,13 +257,22 @@ LD incidence_condition(LD rho, const Vec2<LD>& A, const Vec2<LD>& S, LD zeta, LD
   return b / std::sqrt(q2) * std::max(LD(1), b / nu1);
 }
 
+// The lever of the move of a refracted ray back or on to a vertex plane, q' / zeta' (q' = o.s'):
+// a ray leaving nearly parallel to the plane meets it at a point known relatively to
+// eps nu / zeta' only. Where the normal is the axis (a plane) it is 1: kappa counts it.
+LD vertex_plane_lever(LD rho, const SurfaceHit<LD>& h) {
+  const LD qp = -rho * dot(h.P, h.S) + (1 - rho * h.z) * h.zeta;
+  return std::abs(qp) / h.zeta;
+}
+
 // How far the exact trace of the ray (rounded to double) is conditioned beyond kappa: the max
 // over the surfaces it meets of its incidence conditioning and of its position conditioning
 // |rho| M, M the largest length the hit is computed from: the input origin and |A| on the
 // vertex plane (and the vertex for world rays), then the first hit and the transfer to the
 // second vertex plane per unit of direction error, max(d, |z1|) nu / zeta1'. The hit is known
 // to eps M only, so the outgoing direction is off by about eps |rho| M (a tiny sphere met far
-// from where the ray crosses its vertex plane, a strong surface far behind the first).
+// from where the ray crosses its vertex plane, a strong surface far behind the first). And
+// the levers of the moves to the vertex planes after each surface.
 LD extra_condition(const StabilitySample& s) {
   Ray<LD> local{V3(Vec3<double>(s.ray.origin)), V3(Vec3<double>(s.ray.direction))};
   LD M = length(local.origin);
@@ -282,18 +291,20 @@ LD extra_condition(const StabilitySample& s) {
                         incidence_condition(lens.rho1, in.A, in.S, in.zeta, lens.nu_out));
   if (h1.status != Status::ok || !(h1.zeta > 0)) return c;
   const Vec2<LD> A2 = h1.P + ((lens.d - h1.z) / h1.zeta) * h1.S;
-  if (trace_surface(lens.rho2, A2, h1.S, h1.zeta, lens.nu, lens.nu_out).status == Status::miss) {
-    return c;
-  }
+  const SurfaceHit<LD> h2 = trace_surface(lens.rho2, A2, h1.S, h1.zeta, lens.nu, lens.nu_out);
+  if (h2.status == Status::miss) return c;
   M = std::max({M, length(h1.P), std::max(lens.d, std::abs(h1.z)) * lens.nu / h1.zeta});
-  return std::max({c, std::abs(lens.rho2) * M,
-                   incidence_condition(lens.rho2, A2, h1.S, h1.zeta, lens.nu)});
+  LD c2 = std::max({c, std::abs(lens.rho2) * M,
+                    incidence_condition(lens.rho2, A2, h1.S, h1.zeta, lens.nu),
+                    vertex_plane_lever(lens.rho1, h1)});
+  if (h2.status == Status::ok && h2.zeta > 0) c2 = std::max(c2, vertex_plane_lever(lens.rho2, h2));
+  return c2;
 }
 
 // Rays are drawn again (from the same stream) while extra_condition exceeds this: the bound
 // eps * kappa does not hold for them, in any algorithm working in double from rounded
 // intermediates.
-constexpr LD kMaxExtraCondition = 64;
+constexpr LD kMaxExtraCondition = 16;
 
 // The lens and frame rounded to double, as the ray is to each precision: the double run and
 // its reference then see the same inputs.
