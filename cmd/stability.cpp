@@ -17,6 +17,7 @@ struct StabilityOptions {
   std::string filter;  // only cases whose name contains this
   std::uint64_t seed = optics::kStabilitySeed;
   int threads = 0;
+  std::size_t random_rays = optics::kStabilityRandomRays;
 };
 
 nlohmann::json row_json(const optics::StabilityRow& r) {
@@ -49,6 +50,9 @@ Runner setup_stability(CLI::App& sub) {
   sub.add_option("--case", opt->filter,
                  "Run only the cases whose name contains this text (the random sweep: 'random')");
   sub.add_option("--seed", opt->seed, "Seed of the random sweep")->capture_default_str();
+  sub.add_option("--random-rays", opt->random_rays, "Rays in each case of the random sweep")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   sub.add_option("--threads", opt->threads, "Worker threads (0 = all cores); the report does not "
                                             "depend on it")
       ->check(CLI::NonNegativeNumber);
@@ -58,7 +62,7 @@ Runner setup_stability(CLI::App& sub) {
       "Exit status 1 when any output is NaN/Inf or the exact model in double exceeds its bound.");
   return [opt]() -> int {
     std::vector<optics::StabilityCase> cases = optics::stability_cases();
-    for (optics::StabilityCase& c : optics::random_stability_cases(opt->seed))
+    for (optics::StabilityCase& c : optics::random_stability_cases(opt->seed, opt->random_rays))
       cases.push_back(std::move(c));
     if (!opt->filter.empty()) {
       std::erase_if(cases, [&](const optics::StabilityCase& c) {

@@ -184,6 +184,8 @@ TEST(CliStability, JsonReportPassesAndHasTheContractFields) {
   const json j = json::parse(r.out);
   EXPECT_EQ(j["passed"], true);
   EXPECT_EQ(j["non_finite"], 0);
+  EXPECT_GE(j["rays"].get<long long>(), 1000000);  // built-in cases and the random sweep
+  EXPECT_EQ(j["seed"], 1);
   ASSERT_GT(j["cases"].size(), 400u);
   std::set<std::string> models, precisions;
   for (const json& c : j["cases"]) {
@@ -197,6 +199,26 @@ TEST(CliStability, JsonReportPassesAndHasTheContractFields) {
   }
   EXPECT_EQ(models.size(), 6u);
   EXPECT_EQ(precisions.size(), 2u);
+}
+
+TEST(CliStability, RandomSweepIsTheSameForASeedOnAnyNumberOfThreads) {
+  const std::string args = "stability --json --case random_critical --random-rays 20000 --seed 7";
+  const auto a = run_lensmap(args + " --threads 1");
+  const auto b = run_lensmap(args + " --threads 2");
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  EXPECT_EQ(a.out, b.out);  // no timing fields: the whole report is reproducible
+  const json j = json::parse(a.out);
+  EXPECT_EQ(j["cases"].size(), 24u);  // random_critical_entry and _exit, 6 models, 2 precisions
+  EXPECT_EQ(j["rays"], 2 * 20000);
+  EXPECT_EQ(j["non_finite"], 0);
+  EXPECT_EQ(j["passed"], true);
+  const auto other =
+      run_lensmap("stability --json --case random_critical_exit --random-rays 20000 --seed 8");
+  ASSERT_EQ(other.exit_code, 0) << other.err;
+  const json k = json::parse(other.out);
+  EXPECT_EQ(k["seed"], 8);
+  EXPECT_NE(k["cases"][0]["max_error"], j["cases"][12]["max_error"]);  // another sweep
 }
 
 TEST(CliStability, TableAndFilter) {

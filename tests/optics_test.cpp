@@ -557,5 +557,26 @@ TEST(OpticsStability, SweepHasNoNonFiniteAndMeetsTheExactBound) {
   EXPECT_GT(report.rows.size(), 400u);
 }
 
+TEST(OpticsStability, RandomSweepIsSeededAndMeetsTheExactBound) {
+  const std::vector<StabilityCase> cases = random_stability_cases(5, 2000);
+  ASSERT_EQ(cases.size(), 6u);
+  // The same ray for the same seed and index, another for another seed.
+  const StabilitySample a = cases[3].sample(17), b = random_stability_cases(5, 2000)[3].sample(17);
+  const StabilitySample c = random_stability_cases(6, 2000)[3].sample(17);
+  EXPECT_EQ(a.ray.direction, b.ray.direction);
+  EXPECT_EQ(a.lens.rho1, b.lens.rho1);
+  EXPECT_NE(a.ray.direction, c.ray.direction);
+  const StabilityReport one = run_stability(cases, 1);
+  const StabilityReport two = run_stability(cases, 2);
+  EXPECT_EQ(one.rays, 6 * 2000);
+  EXPECT_EQ(one.non_finite, 0);
+  EXPECT_TRUE(one.passed);
+  ASSERT_EQ(one.rows.size(), two.rows.size());
+  for (std::size_t i = 0; i < one.rows.size(); ++i) {
+    EXPECT_EQ(one.rows[i].max_error, two.rows[i].max_error) << one.rows[i].name;
+    EXPECT_EQ(one.rows[i].status_counts, two.rows[i].status_counts) << one.rows[i].name;
+  }
+}
+
 }  // namespace
 }  // namespace lensmap::optics
