@@ -33,6 +33,7 @@ nlohmann::json row_json(const optics::StabilityRow& r) {
                       {"status_counts", counts},
                       {"status_mismatches", r.status_mismatches},
                       {"non_finite", r.non_finite},
+                      {"worst_ray", r.worst_ray},
                       {"passed", r.passed}};
   if (r.model == optics::Model::exact) {
     j["max_condition"] = r.max_condition;
