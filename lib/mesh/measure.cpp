@@ -115,16 +115,27 @@ EdgeReport CheckEdges(const TriangleMesh& mesh) {
   return r;
 }
 
-TriangleMesh WeldByPosition(const TriangleMesh& mesh) {
-  TriangleMesh out;
+std::vector<std::uint32_t> CoincidentVertices(const TriangleMesh& mesh) {
   std::unordered_map<PositionKey, std::uint32_t, PositionKeyHash> index;
   index.reserve(mesh.positions.size());
+  std::vector<std::uint32_t> first(mesh.positions.size());
+  for (std::size_t i = 0; i < mesh.positions.size(); ++i)
+    first[i] = index.try_emplace(KeyOf(mesh.positions[i]), static_cast<std::uint32_t>(i))
+                   .first->second;
+  return first;
+}
+
+TriangleMesh WeldByPosition(const TriangleMesh& mesh) {
+  TriangleMesh out;
+  const std::vector<std::uint32_t> first = CoincidentVertices(mesh);
   std::vector<std::uint32_t> remap(mesh.positions.size());
   for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
-    auto [it, inserted] = index.try_emplace(KeyOf(mesh.positions[i]),
-                                            static_cast<std::uint32_t>(out.positions.size()));
-    if (inserted) out.positions.push_back(mesh.positions[i] + 0.0);
-    remap[i] = it->second;
+    if (first[i] == i) {
+      remap[i] = static_cast<std::uint32_t>(out.positions.size());
+      out.positions.push_back(mesh.positions[i] + 0.0);
+    } else {
+      remap[i] = remap[first[i]];
+    }
   }
   // Face-varying uvs are untouched by welding: the seams stay seams.
   const bool uvs = mesh.uv_faces.size() == mesh.faces.size() && !mesh.uv_faces.empty();
@@ -176,7 +187,7 @@ std::size_t CountUnreferencedVertices(const TriangleMesh& mesh) {
   return static_cast<std::size_t>(std::count(used.begin(), used.end(), 0));
 }
 
-Status CheckMesh(const TriangleMesh& mesh, const std::string& what) {
+Status CheckGeometry(const TriangleMesh& mesh, const std::string& what) {
   const std::size_t n = mesh.positions.size();
   if (n > std::numeric_limits<std::uint32_t>::max()) {
     return Error{what + ": " + std::to_string(n) + " vertices do not fit 32-bit indices"};
@@ -187,6 +198,12 @@ Status CheckMesh(const TriangleMesh& mesh, const std::string& what) {
       return Error{what + ": vertex " + std::to_string(i) + " has a non-finite coordinate"};
     }
   }
+  return CheckIndices(mesh.faces, n, what, "vertex", "vertices");
+}
+
+Status CheckMesh(const TriangleMesh& mesh, const std::string& what) {
+  if (Status s = CheckGeometry(mesh, what); !s) return s;
+  const std::size_t n = mesh.positions.size();
   if (!mesh.normals.empty()) {
     if (mesh.normals.size() != n) {
       return Error{what + ": " + std::to_string(mesh.normals.size()) + " normals for " +
@@ -199,7 +216,6 @@ Status CheckMesh(const TriangleMesh& mesh, const std::string& what) {
       }
     }
   }
-  if (Status s = CheckIndices(mesh.faces, n, what, "vertex", "vertices"); !s) return s;
   // Texture coordinates: both empty, or one uv triple per face into finite uvs.
   const std::size_t nt = mesh.uvs.size();
   if (mesh.uv_faces.empty()) {

@@ -5,7 +5,9 @@
 #include <glm/vec3.hpp>
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include "core/expected.h"
 #include "mesh/mesh.h"
@@ -54,6 +56,10 @@ EdgeReport CheckEdges(const TriangleMesh& mesh);
 // face with a vertex index out of range is dropped with its uv triple.
 TriangleMesh WeldByPosition(const TriangleMesh& mesh);
 
+// WeldByPosition's grouping: for each vertex, the first (lowest-index) vertex with a
+// bit-identical position (+0 == -0), itself when it is the first.
+std::vector<std::uint32_t> CoincidentVertices(const TriangleMesh& mesh);
+
 // True when the face has a repeated index or (numerically) zero area: |(b-a) x (c-a)| <=
 // 1e-12 * (longest edge)^2, which also covers coincident positions. Indices must be in range.
 bool IsDegenerateFace(const TriangleMesh& mesh, std::size_t face);
@@ -71,5 +77,9 @@ std::size_t CountUnreferencedVertices(const TriangleMesh& mesh);
 // triple per face with every index < uvs.size() and every uv finite. The error names `what`
 // (e.g. a file name or "mesh") and the first offending face, vertex or uv.
 Status CheckMesh(const TriangleMesh& mesh, const std::string& what = "mesh");
+
+// The part of CheckMesh about positions and faces (the vertex count, finite positions, indices
+// in range), for code that ignores normals and uvs.
+Status CheckGeometry(const TriangleMesh& mesh, const std::string& what = "mesh");
 
 }  // namespace lensmap::mesh

@@ -2,6 +2,8 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
+#include <vector>
 
 #include "mesh/mesh.h"
 
@@ -18,13 +20,21 @@ struct NormalReport {
   // Vertices that got the fallback normal (0, 0, 1): isolated vertices, vertices whose faces
   // all have zero area, and vertices whose weighted face normals cancel (a two-sided sheet).
   std::size_t fallback_vertices = 0;
+  std::vector<std::uint8_t> fallback;  // per vertex: 1 where the fallback was used
 };
 
+// The weighted normals around a vertex cancel when their sum is no longer than this fraction
+// of their total weight.
+inline constexpr double kNormalCancellation = 1e-9;
+
 // Replaces `mesh.normals` with one unit normal per vertex: the weighted average of the unit
-// geometric normals (b - a) x (c - a) of the faces around it. Never NaN: a vertex with nothing
-// to average (see NormalReport) gets (0, 0, 1) and is counted. Faces with an index out of
-// range are ignored (CheckMesh reports them). Cost O(V + F).
+// geometric normals (b - a) x (c - a) of the faces around it (for kArea: the normalised sum of
+// the cross products themselves). Never NaN: a vertex with nothing to average (see
+// NormalReport; `cancellation` as kNormalCancellation) gets (0, 0, 1) and is counted. Faces
+// with an index out of range, zero area or a non-finite cross product are ignored (CheckMesh
+// reports bad indices). Cost O(V + F).
 NormalReport ComputeVertexNormals(TriangleMesh& mesh,
-                                  NormalWeighting weighting = NormalWeighting::kAngle);
+                                  NormalWeighting weighting = NormalWeighting::kAngle,
+                                  double cancellation = kNormalCancellation);
 
 }  // namespace lensmap::mesh
