@@ -90,9 +90,26 @@ TEST(MeshNormals, FallbackNormalsAreCountedAndNeverNaN) {
   }
   EXPECT_EQ(m.normals[0], glm::dvec3(0, 0, 1));
   EXPECT_EQ(m.normals[3], glm::dvec3(0, 0, 1));  // the fallback
+  EXPECT_EQ(report.fallback, (std::vector<std::uint8_t>{0, 0, 0, 1, 1, 1, 1, 1, 1, 1, 1}));
   // Out-of-range faces are ignored rather than read.
   m.faces.push_back({0, 1, 99});
   EXPECT_EQ(ComputeVertexNormals(m).fallback_vertices, 8u);
+}
+
+TEST(MeshNormals, CancellationBoundIsAParameter) {
+  // Two faces folded onto each other, 1e-10 apart: at vertices 0 and 2 their normals nearly
+  // cancel (the sum is 5e-11 of the weight).
+  TriangleMesh m;
+  m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 0, 1e-10}};
+  m.faces = {{0, 1, 2}, {0, 2, 3}};
+  for (NormalWeighting w : {NormalWeighting::kArea, NormalWeighting::kAngle}) {
+    NormalReport r = ComputeVertexNormals(m, w);
+    EXPECT_EQ(r.fallback, (std::vector<std::uint8_t>{1, 0, 1, 0}));
+    EXPECT_EQ(m.normals[0], glm::dvec3(0, 0, 1));
+    r = ComputeVertexNormals(m, w, 1e-12);
+    EXPECT_EQ(r.fallback_vertices, 0u);
+    EXPECT_NEAR(glm::length(m.normals[0] - glm::dvec3(1, 0, 0)), 0.0, 1e-6);
+  }
 }
 
 TEST(MeshMeasure, CheckEdgesFindsBordersFlipsAndFins) {
@@ -131,6 +148,29 @@ TEST(MeshMeasure, WeldMergesSignedZerosAndKeepsOrder) {
   EXPECT_EQ(w.faces, (std::vector<std::array<std::uint32_t, 3>>{{0, 1, 2}, {0, 2, 1}}));
   EXPECT_TRUE(w.normals.empty());
   EXPECT_FALSE(std::signbit(w.positions[0].x));
+}
+
+TEST(MeshMeasure, CoincidentVerticesPointToTheFirstOne) {
+  TriangleMesh m;
+  m.positions = {{0, 0, 0}, {1, 0, 0}, {-0.0, 0, 0}, {0, 1, 0}, {1, 0, 0}, {0, 0, 0}};
+  EXPECT_EQ(CoincidentVertices(m), (std::vector<std::uint32_t>{0, 1, 0, 3, 1, 0}));
+  EXPECT_TRUE(CoincidentVertices(TriangleMesh{}).empty());
+}
+
+TEST(MeshMeasure, CheckGeometryIgnoresNormalsAndUvs) {
+  TriangleMesh m = *Sphere(1.0, 1);
+  m.normals[5].x = std::numeric_limits<double>::quiet_NaN();
+  m.uvs = {{0, 0}};  // uvs without uv faces
+  EXPECT_TRUE(CheckGeometry(m).ok());
+  EXPECT_FALSE(CheckMesh(m).ok());
+  m.faces[3][1] = 42;
+  Status s = CheckGeometry(m, "probe");
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.error().message, "probe: face 3 uses vertex 42, out of range (42 vertices)");
+  m.positions[7].z = std::numeric_limits<double>::infinity();
+  s = CheckGeometry(m, "probe");
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.error().message, "probe: vertex 7 has a non-finite coordinate");
 }
 
 TEST(MeshMeasure, DegenerateFacesAndCheckMesh) {
