@@ -2,6 +2,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -85,7 +86,15 @@ Runner setup_fit(CLI::App& sub) {
       ->delimiter(',')
       ->expected(3);
   sub.add_option("--ior", opt->ior, "Index of refraction NU of the object")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Validator(
+          [](const std::string& v) {
+            char* end = nullptr;
+            const double x = std::strtod(v.c_str(), &end);
+            return !v.empty() && *end == 0 && x > 0 && std::isfinite(x)
+                       ? std::string()
+                       : "expected a finite number > 0, got '" + v + "'";
+          },
+          "POSITIVE"))
       ->capture_default_str();
   sub.add_option("--per-vertex", opt->per_vertex,
                  "Write the per-vertex curvature: CSV, or PLY when the name ends in .ply");

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -205,6 +206,58 @@ TEST(CliFit, BadInputFailsWithTheFileNamed) {
   r = run_lensmap("fit " + Q(ball) + " --no-cache --axis 1,0,0 -o " + Q(dir / "no/such/x.json"));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("x.json"), std::string::npos) << r.err;
+}
+
+// No message shows a NaN or an infinity: it says what is wrong instead.
+void ExpectNoNanOrInf(const test::RunResult& r, const std::string& what) {
+  static const std::regex kBad(R"(\b-?(nan|inf)\b)", std::regex::icase);
+  EXPECT_FALSE(std::regex_search(r.err, kBad)) << what << ": " << r.err;
+  EXPECT_FALSE(std::regex_search(r.out, kBad)) << what << ": " << r.out;
+}
+
+TEST(CliFit, MessagesNeverShowNanOrInf) {
+  TempDir dir;
+  // Two unused vertices far away (a face between them was dropped as degenerate): the
+  // principal frame overflowed, "the optical axis ... along (-nan, -nan, -nan) misses".
+  mesh::TriangleMesh m = *mesh::Sphere(1.0, 2);
+  m.normals.clear();
+  m.positions.push_back({1e200, 0, 0});
+  m.positions.push_back({1e200, 1, 0});
+  const auto far = dir / "far.obj";
+  ASSERT_TRUE(mesh::WriteMesh(far, m).ok());
+  auto r = run_lensmap("fit " + Q(far) + " --no-cache --json");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  ExpectNoNanOrInf(r, "far");
+  // A mesh 1e100 times larger: its moments overflowed ("the axis point must be finite").
+  mesh::TriangleMesh big = *mesh::Sphere(1.0, 2);
+  big.normals.clear();
+  for (glm::dvec3& p : big.positions) p *= 1e100;
+  const auto huge = dir / "huge.obj";
+  ASSERT_TRUE(mesh::WriteMesh(huge, big).ok());
+  r = run_lensmap("fit " + Q(huge) + " --no-cache --json --axis 0,0,1");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ExpectNoNanOrInf(r, "huge");
+  EXPECT_NEAR(json::parse(r.out)["lens"]["d"].get<double>() / 1e100, 2.0, 1e-6);
+  // An axis whose square overflows is a direction, not "a finite non-zero vector" missing.
+  r = run_lensmap("fit " + Q(far) + " --no-cache --axis 1e200,1e200,0");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  ExpectNoNanOrInf(r, "axis");
+  // Too small to fit: says so.
+  for (glm::dvec3& p : big.positions) p = p * 1e-200 * 1e-200;  // 1e-300 in all
+  const auto speck = dir / "speck.obj";
+  ASSERT_TRUE(mesh::WriteMesh(speck, big).ok());
+  r = run_lensmap("fit " + Q(speck) + " --no-cache");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("too small"), std::string::npos) << r.err;
+  ExpectNoNanOrInf(r, "speck");
+  // --ior: the rule, not CLI11's range up to 1.79769e308 written out in full.
+  r = run_lensmap("fit " + Q(far) + " --no-cache --ior inf");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--ior: expected a finite number > 0, got 'inf'"), std::string::npos)
+      << r.err;
+  EXPECT_EQ(r.err.find("17976931348623157"), std::string::npos) << r.err;
+  r = run_lensmap("fit " + Q(far) + " --no-cache --ior nan");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
 }
 
 TEST(CliFit, FlaggedVerticesAreCountedNotFatal) {

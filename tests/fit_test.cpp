@@ -498,6 +498,33 @@ TEST(FitRobustness, WeldsSeamsButKeepsCreases) {
   EXPECT_NEAR(f.vertices[0].H, 0.5, 0.005);  // vertex of surface 1
 }
 
+TEST(FitRobustness, HugeAndTinyMeshesAreFittedToScale) {
+  // The fit squares areas (overflow near 1e77, underflow near 1e-77): far from unit size it
+  // runs on a copy scaled by a power of two, so curvature scales as 1/length exactly.
+  const TriangleMesh unit = *mesh::Sphere(1.0, 3);
+  const CurvatureField reference = Fit(unit);
+  for (double s : {1e100, 1e250, 1e-100, 1e-250}) {
+    TriangleMesh m = unit;
+    for (dvec3& p : m.positions) p *= s;
+    const CurvatureField f = Fit(m);
+    ASSERT_EQ(f.vertices.size(), unit.vertex_count()) << s;
+    EXPECT_EQ(f.report.flagged_vertices, 0u) << s;
+    for (std::size_t i = 0; i < m.vertex_count(); ++i) {
+      const VertexCurvature &v = f.vertices[i], &r = reference.vertices[i];
+      ASSERT_NEAR(v.H * s, r.H, 1e-9 * r.H) << s;
+      ASSERT_NEAR(v.k2 * s, r.k2, 1e-9 * r.H) << s;
+      ASSERT_NEAR(glm::length(v.normal - r.normal), 0.0, 1e-9) << s;
+    }
+  }
+  // Below 1e-270 the curvature itself would overflow: an error that says so.
+  TriangleMesh speck = unit;
+  for (dvec3& p : speck.positions) p *= 1e-300;
+  const auto r = ComputeCurvature(speck, {}, "speck.obj");
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("speck.obj: the mesh is too small to fit"), std::string::npos)
+      << r.error().message;
+}
+
 // --- The lens of an object -----------------------------------------------------------------
 
 struct LensCase {
@@ -638,6 +665,54 @@ TEST(FitLens, ErrorsAndMisses) {
   CurvatureField wrong = field;
   wrong.vertices.pop_back();
   EXPECT_FALSE(FitLens(torus, wrong, ls).ok());
+}
+
+TEST(FitLens, FarUnusedVerticesAndHugeMeshesGiveAFiniteAxis) {
+  // Unused vertices far away do not move the principal frame (they made it NaN: the axis
+  // "along (nan, nan, nan)" in the error).
+  mesh::LensShape shape;
+  shape.rho1 = 0.5;
+  shape.rho2 = -0.4;
+  shape.thickness = 1.0;
+  shape.diameter = 2.0;
+  const TriangleMesh lens_mesh = *mesh::SphericalLens(shape);
+  TriangleMesh m = lens_mesh;
+  m.normals.clear();
+  m.positions.push_back({1e200, 0, 0});
+  m.positions.push_back({1e200, 1, 0});
+  const PrincipalFrame clean = SurfacePrincipalFrame(lens_mesh), far = SurfacePrincipalFrame(m);
+  EXPECT_NEAR(glm::length(far.axes[0] - clean.axes[0]), 0.0, 1e-12);
+  EXPECT_NEAR(glm::length(far.centroid - clean.centroid), 0.0, 1e-12);
+  auto lens = FitLens(m, Fit(m), {}, "far.obj");
+  ASSERT_TRUE(lens.ok()) << lens.error().message;
+  EXPECT_NEAR(std::abs(lens->axis.z), 1.0, 1e-9);
+  // A lens 1e100 times larger: the same lens at that scale (its moments overflowed).
+  for (double s : {1e100, 1e-100}) {
+    TriangleMesh big = lens_mesh;
+    for (dvec3& p : big.positions) p *= s;
+    LensFitSettings ls;
+    ls.axis = dvec3(0, 0, 1);
+    for (int automatic = 0; automatic < 2; ++automatic) {
+      if (automatic) ls.axis.reset();
+      const auto l = FitLens(big, Fit(big), ls, "big.obj");
+      ASSERT_TRUE(l.ok()) << s << ": " << l.error().message;
+      const double sign = l->axis.z > 0 ? 1 : -1;  // the automatic axis may point either way
+      EXPECT_NEAR(l->front().rho1 * s, sign > 0 ? 0.5 : 0.4, 0.01) << s;
+      EXPECT_NEAR(l->front().d / s, 1.0, 1e-9) << s;
+      EXPECT_NEAR(l->front().vertex1.z / s, sign > 0 ? 0.0 : 1.0, 1e-9) << s;
+    }
+  }
+  // An axis whose square overflows or underflows is still a direction.
+  LensFitSettings ls;
+  const CurvatureField field = Fit(lens_mesh);
+  const dvec3 diagonal = dvec3(0, 1, 1) / std::sqrt(2.0);
+  for (const auto& [axis, unit] : {std::pair{dvec3(0, 1e200, 1e200), diagonal},
+                                   std::pair{dvec3(0, 0, 1e-200), dvec3(0, 0, 1)}}) {
+    ls.axis = axis;
+    const auto l = FitLens(lens_mesh, field, ls);
+    ASSERT_TRUE(l.ok()) << l.error().message;
+    EXPECT_NEAR(glm::length(l->axis - unit), 0.0, 1e-15);
+  }
 }
 
 // --- The cache ---------------------------------------------------------------------------------

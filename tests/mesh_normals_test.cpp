@@ -150,6 +150,17 @@ TEST(MeshMeasure, WeldMergesSignedZerosAndKeepsOrder) {
   EXPECT_FALSE(std::signbit(w.positions[0].x));
 }
 
+TEST(MeshMeasure, DegenerateFacesAtAnySize) {
+  // The squares of 1e-100 underflow and those of 1e200 overflow: judged as at unit size.
+  for (double s : {1e-200, 1e-100, 1.0, 1e100, 1e200}) {
+    TriangleMesh m;
+    m.positions = {{0, 0, 0}, {s, 0, 0}, {0, s, 0}, {2 * s, 0, 0}};
+    m.faces = {{0, 1, 2}, {0, 1, 3}};
+    EXPECT_FALSE(IsDegenerateFace(m, 0)) << s;
+    EXPECT_TRUE(IsDegenerateFace(m, 1)) << s;  // collinear
+  }
+}
+
 TEST(MeshMeasure, CoincidentVerticesPointToTheFirstOne) {
   TriangleMesh m;
   m.positions = {{0, 0, 0}, {1, 0, 0}, {-0.0, 0, 0}, {0, 1, 0}, {1, 0, 0}, {0, 0, 0}};

@@ -16,6 +16,7 @@
 #include <mutex>
 #include <numbers>
 #include <numeric>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -38,6 +39,7 @@
 #include <Eigen/QR>
 #pragma GCC diagnostic pop
 
+#include "fit/rescale.h"
 #include "mesh/measure.h"
 #include "mesh/normals.h"
 
@@ -289,9 +291,12 @@ struct Repaired {
   Csr vf;                                // faces around each point
 };
 
+// The smallest extent of the faces that the fit accepts.
+constexpr double kMinSpan = 1e-270;
+
 // The input errors: settings out of range, no faces, non-finite positions, indices out of
-// range (mesh::CheckGeometry; normals and uvs are ignored, so not checked), and more vertices
-// than the repair's copies can be numbered for.
+// range (mesh::CheckGeometry; normals and uvs are ignored, so not checked), more vertices
+// than the repair's copies can be numbered for, and a mesh smaller than kMinSpan.
 Status CheckInput(const mesh::TriangleMesh& input, const CurvatureSettings& settings,
                   const std::string& what) {
   if (Status st = ValidateSettings(settings); !st) return Error{what + ": " + st.error().message};
@@ -299,6 +304,15 @@ Status CheckInput(const mesh::TriangleMesh& input, const CurvatureSettings& sett
   if (Status st = mesh::CheckGeometry(input, what); !st) return st;
   if (input.vertex_count() >= std::numeric_limits<std::uint32_t>::max() / 2)
     return Error{what + ": too many vertices"};
+  // Below this, curvature (1/length) scaled back from a rescaled fit could overflow.
+  const mesh::Bounds b = FaceBounds(input);
+  const double span = std::max({b.hi.x - b.lo.x, b.hi.y - b.lo.y, b.hi.z - b.lo.z});
+  if (span > 0 && span < kMinSpan) {
+    std::ostringstream s;
+    s << what << ": the mesh is too small to fit: its faces span " << span << " (at least "
+      << kMinSpan << " needed; scale it up)";
+    return Error{s.str()};
+  }
   return ok_status();
 }
 
@@ -917,6 +931,17 @@ Expected<CurvatureField> ComputeCurvature(const mesh::TriangleMesh& input,
                                           const CurvatureSettings& settings,
                                           const std::string& what) {
   if (Status st = CheckInput(input, settings, what); !st) return st.error();
+  if (const int k = RescaleExponent(input); k != 0) {
+    // Fitted at 2^k times the size: curvature is 2^k times the true one.
+    Expected<CurvatureField> scaled = ComputeCurvature(Rescaled(input, k), settings, what);
+    if (scaled)
+      for (VertexCurvature& v : scaled->vertices) {
+        v.k1 = std::ldexp(v.k1, k);
+        v.k2 = std::ldexp(v.k2, k);
+        v.H = std::ldexp(v.H, k);
+      }
+    return scaled;
+  }
   CurvatureField field;
   field.rings = settings.rings;
   field.degree = settings.degree;

@@ -13,6 +13,7 @@
 #include <Eigen/Eigenvalues>
 #pragma GCC diagnostic pop
 
+#include "fit/rescale.h"
 #include "mesh/measure.h"
 
 namespace lensmap::fit {
@@ -51,13 +52,23 @@ struct Hit {
 }  // namespace
 
 PrincipalFrame SurfacePrincipalFrame(const mesh::TriangleMesh& m) {
+  if (const int k = RescaleExponent(m); k != 0) {
+    // The moments square areas: computed at 2^k times the size (the area and variances may
+    // still overflow or underflow when scaled back).
+    PrincipalFrame pf = SurfacePrincipalFrame(Rescaled(m, k));
+    pf.centroid = dvec3(std::ldexp(pf.centroid.x, -k), std::ldexp(pf.centroid.y, -k),
+                        std::ldexp(pf.centroid.z, -k));
+    for (double& v : pf.variances) v = std::ldexp(v, -2 * k);
+    pf.area = std::ldexp(pf.area, -2 * k);
+    return pf;
+  }
   PrincipalFrame pf;
   // First and second moments of each triangle (exact for a uniform density):
   // integral of p = A (a + b + c) / 3, of p p^T = A/12 (sum_i v_i v_i^T + s s^T), s = a + b + c.
   double area = 0;
   dvec3 first(0);
   Eigen::Matrix3d second = Eigen::Matrix3d::Zero();
-  const mesh::Bounds bounds = mesh::ComputeBounds(m);
+  const mesh::Bounds bounds = FaceBounds(m);
   const dvec3 o = bounds.empty() ? dvec3(0) : bounds.centre();  // for accuracy far away
   for (const auto& f : m.faces) {
     const dvec3 a = m.positions[f[0]] - o, b = m.positions[f[1]] - o, c = m.positions[f[2]] - o;
@@ -100,40 +111,70 @@ Expected<FittedLens> FitLens(const mesh::TriangleMesh& m, const CurvatureField& 
 
   FittedLens lens;
   lens.nu = settings.nu;
-  const PrincipalFrame pf = SurfacePrincipalFrame(m);
+  // A mesh too large or too small for the arithmetic (which squares areas) is measured at 2^shift
+  // times its size (g), and crossed from the point of the line nearest its centre.
+  const int shift = RescaleExponent(m);
+  const mesh::TriangleMesh scaled = shift ? Rescaled(m, shift) : mesh::TriangleMesh{};
+  const mesh::TriangleMesh& g = shift ? scaled : m;
+  const PrincipalFrame pf = SurfacePrincipalFrame(g);  // in g's units
   if (settings.axis) {
-    const dvec3 a = *settings.axis;
-    const double l = glm::length(a);
+    dvec3 a = *settings.axis;
+    double l = glm::length(a);
+    if (Finite(a) && (!(l > 0) || !std::isfinite(l))) {
+      // Its square overflows or underflows: scale it first.
+      a /= std::max({std::abs(a.x), std::abs(a.y), std::abs(a.z)});
+      l = glm::length(a);
+    }
     if (!Finite(a) || !(l > 0) || !std::isfinite(l))
       return Error{what + ": the axis must be a finite non-zero vector"};
     lens.axis = a / l;
   } else {
     lens.automatic_axis = true;
     lens.axis = pf.axes[0];
+    if (!Finite(lens.axis) || !Finite(pf.centroid) || !(pf.area > 0))
+      return Error{what + ": the mesh is degenerate: " +
+                   (pf.area > 0 ? std::string("its principal axes cannot be computed")
+                                : std::string("its faces have no area")) +
+                   "; give --axis"};
     if (pf.variances[1] - pf.variances[0] <= 0.01 * pf.variances[1])
       lens.warnings.push_back(
           "the object has no distinct thinnest axis (principal variances within 1%): the "
           "automatic axis " +
           Vec(lens.axis) + " is one of several; give --axis");
   }
-  lens.through = settings.through ? *settings.through : pf.centroid;
-  if (!Finite(lens.through)) return Error{what + ": the axis point must be finite"};
+  const dvec3 centroid(std::ldexp(pf.centroid.x, -shift), std::ldexp(pf.centroid.y, -shift),
+                       std::ldexp(pf.centroid.z, -shift));
+  lens.through = settings.through ? *settings.through : centroid;
+  if (!Finite(lens.through))
+    return Error{what + (settings.through ? ": the axis point must be finite"
+                                          : ": the mesh is degenerate: its centroid is not "
+                                            "finite; give --through")};
   const dvec3 a = lens.axis, o = lens.through;
 
-  // Every crossing of the line o + t a with a triangle (edges and corners included).
-  const mesh::Bounds bounds = mesh::ComputeBounds(m);
+  dvec3 origin = o, og = o;
+  if (shift) {
+    const mesh::Bounds b = FaceBounds(m);
+    const dvec3 c = 0.5 * b.lo + 0.5 * b.hi;  // no overflow
+    origin = o + glm::dot(c - o, a) * a;
+    og = dvec3(std::ldexp(origin.x, shift), std::ldexp(origin.y, shift),
+               std::ldexp(origin.z, shift));
+  }
+  auto length_of = [&](double t) { return std::ldexp(t, -shift); };  // t in g's units
+
+  // Every crossing of the line og + t a with a triangle (edges and corners included).
+  const mesh::Bounds bounds = FaceBounds(g);
   const double scale = std::max(glm::length(bounds.size()), 1e-300);
   constexpr double kEdge = 1e-9;
   std::vector<Hit> hits;
-  for (std::size_t f = 0; f < m.face_count(); ++f) {
-    const auto& tri = m.faces[f];
-    const dvec3 p0 = m.positions[tri[0]], p1 = m.positions[tri[1]], p2 = m.positions[tri[2]];
+  for (std::size_t f = 0; f < g.face_count(); ++f) {
+    const auto& tri = g.faces[f];
+    const dvec3 p0 = g.positions[tri[0]], p1 = g.positions[tri[1]], p2 = g.positions[tri[2]];
     // Moller-Trumbore for a line (t of any sign).
     const dvec3 e1 = p1 - p0, e2 = p2 - p0, q = glm::cross(a, e2);
     const double det = glm::dot(e1, q);
     const double area2 = glm::length(glm::cross(e1, e2));
     if (!(std::abs(det) > 1e-14 * area2)) continue;  // parallel to the triangle
-    const dvec3 s = o - p0;
+    const dvec3 s = og - p0;
     const double u = glm::dot(s, q) / det;
     const dvec3 r = glm::cross(s, e1);
     const double v = glm::dot(a, r) / det;
@@ -148,7 +189,7 @@ Expected<FittedLens> FitLens(const mesh::TriangleMesh& m, const CurvatureField& 
     // Outward normal: the fitted normals (consistently outward after the repairs), not the
     // file's winding, which may be inconsistent.
     dvec3 n(0);
-    for (int k = 0; k < 3; ++k) n += std::max(h.b[k], 0.0) * field.vertices[tri[k]].normal;
+    for (int j = 0; j < 3; ++j) n += std::max(h.b[j], 0.0) * field.vertices[tri[j]].normal;
     h.side = glm::dot(a, n);
     hits.push_back(h);
   }
@@ -216,9 +257,9 @@ Expected<FittedLens> FitLens(const mesh::TriangleMesh& m, const CurvatureField& 
     const Hit& in = crossings[k];
     const Hit& out = crossings[k + 1];
     LensElement el;
-    el.vertex1 = o + in.t * a;
-    el.vertex2 = o + out.t * a;
-    el.d = out.t - in.t;
+    el.vertex1 = origin + length_of(in.t) * a;
+    el.vertex2 = origin + length_of(out.t) * a;
+    el.d = length_of(out.t - in.t);
     el.face1 = in.face;
     el.face2 = out.face;
     bool ok1 = false, ok2 = false;
@@ -230,7 +271,7 @@ Expected<FittedLens> FitLens(const mesh::TriangleMesh& m, const CurvatureField& 
       lens.warnings.push_back("element " + std::to_string(lens.elements.size() + 1) +
                               ": no usable curvature at the " + (!ok1 ? "entry" : "exit") +
                               " point (flagged vertices): taken as flat");
-    el.gap = lens.elements.empty() ? 0.0 : in.t - previous_exit;
+    el.gap = lens.elements.empty() ? 0.0 : length_of(in.t - previous_exit);
     previous_exit = out.t;
     lens.elements.push_back(el);
     ++k;

@@ -157,7 +157,17 @@ bool IsDegenerateFace(const TriangleMesh& mesh, std::size_t face) {
   const glm::dvec3& a = mesh.positions[f[0]];
   const glm::dvec3& b = mesh.positions[f[1]];
   const glm::dvec3& c = mesh.positions[f[2]];
-  const glm::dvec3 ab = b - a, ac = c - a, bc = c - b;
+  glm::dvec3 ab = b - a, ac = c - a, bc = c - b;
+  // Far from unit size the squares below overflow or underflow: scale by a power of two
+  // (exact, so the answer is the one of unbounded exponents).
+  const double big = std::max({std::abs(ab.x), std::abs(ab.y), std::abs(ab.z), std::abs(ac.x),
+                               std::abs(ac.y), std::abs(ac.z), std::abs(bc.x), std::abs(bc.y),
+                               std::abs(bc.z)});
+  if (big > 0 && std::isfinite(big) && std::abs(std::ilogb(big)) > 60) {
+    const int k = -std::ilogb(big);
+    for (glm::dvec3* e : {&ab, &ac, &bc})
+      for (int i = 0; i < 3; ++i) (*e)[i] = std::ldexp((*e)[i], k);
+  }
   const double longest2 = std::max({glm::dot(ab, ab), glm::dot(ac, ac), glm::dot(bc, bc)});
   const double cross = glm::length(glm::cross(ab, ac));
   return !(cross > 1e-12 * longest2);

@@ -61,7 +61,8 @@ TriangleMesh WeldByPosition(const TriangleMesh& mesh);
 std::vector<std::uint32_t> CoincidentVertices(const TriangleMesh& mesh);
 
 // True when the face has a repeated index or (numerically) zero area: |(b-a) x (c-a)| <=
-// 1e-12 * (longest edge)^2, which also covers coincident positions. Indices must be in range.
+// 1e-12 * (longest edge)^2, which also covers coincident positions; at any size (no overflow or
+// underflow of the squares). Indices must be in range.
 bool IsDegenerateFace(const TriangleMesh& mesh, std::size_t face);
 
 // Removes degenerate faces (IsDegenerateFace) in place, keeping the order of the others, and
