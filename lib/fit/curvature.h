@@ -39,7 +39,8 @@
 // - vertices where the result cannot be trusted are flagged (VertexFlag) and, when the fit
 //   is impossible, get k1 = k2 = H = 0 and the vertex normal. The output never holds NaN.
 // An unusable mesh (no faces, an index out of range, a non-finite position, no face left
-// after the repairs) is an Error naming `what`.
+// after the repairs, faces spanning less than 1e-270) is an Error naming `what`. A mesh far
+// from unit size (beyond 2^+-60) is fitted scaled by a power of two, exactly: any size works.
 //
 // Threads: vertices are fitted in parallel with TBB, each independently from the same
 // read-only data, so the result is bit-identical for any number of threads.

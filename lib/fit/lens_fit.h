@@ -29,8 +29,9 @@
 namespace lensmap::fit {
 
 // The principal axes of a surface: centroid and covariance of the triangles (area-weighted,
-// exact second moments of each triangle), axes sorted by increasing variance, unit length,
-// each with its largest-magnitude component positive (so the result is deterministic).
+// exact second moments of each triangle; unused vertices play no part), axes sorted by
+// increasing variance, unit length, each with its largest-magnitude component positive (so the
+// result is deterministic).
 struct PrincipalFrame {
   glm::dvec3 centroid{0};
   glm::dvec3 axes[3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
@@ -75,8 +76,8 @@ struct FittedLens {
 
 // Fits the lens of `mesh` from its curvature (`field` from ComputeCurvature on the same
 // mesh: one entry per vertex). Errors (naming `what`): a field of another size, a zero or
-// non-finite axis or point, nu <= 0, and an axis that misses the object or never enters and
-// leaves it.
+// non-finite axis or point, nu <= 0, a mesh without area (no automatic axis), and an axis that
+// misses the object or never enters and leaves it. Messages never show a NaN or an infinity.
 Expected<FittedLens> FitLens(const mesh::TriangleMesh& mesh, const CurvatureField& field,
                              const LensFitSettings& settings = {},
                              const std::string& what = "mesh");
