@@ -91,6 +91,16 @@ void ExpectAllFinite(const CurvatureField& f) {
   }
 }
 
+// A SphericalLens of diameter 2 (the default resolution).
+TriangleMesh Lens(double rho1, double rho2, double thickness) {
+  mesh::LensShape shape;
+  shape.rho1 = rho1;
+  shape.rho2 = rho2;
+  shape.thickness = thickness;
+  shape.diameter = 2.0;
+  return *mesh::SphericalLens(shape);
+}
+
 // --- Spheres: H = 1/r, K = 1/r^2, outward normals ------------------------------------------
 
 TEST(FitCurvature, SpheresOfSeveralRadiiAndResolutions) {
@@ -482,12 +492,7 @@ TEST(FitRobustness, WeldsSeamsButKeepsCreases) {
 
   // SphericalLens duplicates its rim vertices on a sharp crease: kept apart, each cap fitted
   // on its own, flagged "crease" (not "boundary").
-  mesh::LensShape shape;
-  shape.rho1 = 0.5;
-  shape.rho2 = -0.5;
-  shape.thickness = 1.0;
-  shape.diameter = 2.0;
-  const TriangleMesh m = *mesh::SphericalLens(shape);
+  const TriangleMesh m = Lens(0.5, -0.5, 1.0);
   const CurvatureField f = Fit(m);
   ExpectAllFinite(f);
   EXPECT_EQ(f.report.welded_vertices, 0u);
@@ -670,12 +675,7 @@ TEST(FitLens, ErrorsAndMisses) {
 TEST(FitLens, FarUnusedVerticesAndHugeMeshesGiveAFiniteAxis) {
   // Unused vertices far away do not move the principal frame (they made it NaN: the axis
   // "along (nan, nan, nan)" in the error).
-  mesh::LensShape shape;
-  shape.rho1 = 0.5;
-  shape.rho2 = -0.4;
-  shape.thickness = 1.0;
-  shape.diameter = 2.0;
-  const TriangleMesh lens_mesh = *mesh::SphericalLens(shape);
+  const TriangleMesh lens_mesh = Lens(0.5, -0.4, 1.0);
   TriangleMesh m = lens_mesh;
   m.normals.clear();
   m.positions.push_back({1e200, 0, 0});
