@@ -1,6 +1,8 @@
 // lensmap render — a scene file to an EXR.
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -11,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common.h"
+#include "core/text.h"
 #include "io/image.h"
 #include "reference/raytrace.h"
 #include "render/renderer.h"
@@ -36,8 +39,20 @@ struct RenderOptions {
   bool quiet = false;
   bool progress = false;
   bool json = false;
+  std::string memory_limit;
 };
 
+
+// The memory budget of the frame: --memory-limit, else $LENSMAP_MEMORY_LIMIT, else the default;
+// 0 is none. nullopt (with `error`) when the variable is malformed.
+std::optional<std::uint64_t> MemoryBudget(const std::string& option, std::string& error) {
+  if (!option.empty()) return ParseByteSize(option);  // checked by the option's validator
+  const char* env = std::getenv("LENSMAP_MEMORY_LIMIT");
+  if (!env || !*env) return render::kDefaultMemoryBudget;
+  auto budget = ParseByteSize(env);
+  if (!budget) error = std::string("LENSMAP_MEMORY_LIMIT=") + env + ": expected a size such as 16G";
+  return budget;
+}
 
 bool SameFile(const std::string& a, const std::string& b) {
   std::error_code ec;
@@ -78,8 +93,20 @@ Runner setup_render(CLI::App& sub) {
   sub.add_flag("--quiet", opt->quiet, "No progress bar");
   sub.add_flag("--progress", opt->progress, "Show the progress bar even when stderr is a pipe");
   sub.add_flag("--json", opt->json, "Print a JSON summary on stdout");
+  sub.add_option("--memory-limit", opt->memory_limit,
+                 "Refuse a frame estimated over SIZE, e.g. 16G (default 8G, or "
+                 "$LENSMAP_MEMORY_LIMIT; 0 = no limit)")
+      ->check(CLI::Validator(
+          [](std::string& s) { return ParseByteSize(s) ? "" : "expected a size such as 16G"; },
+          "SIZE"));
 
   return [opt]() -> int {
+    std::string budget_error;
+    const std::optional<std::uint64_t> budget = MemoryBudget(opt->memory_limit, budget_error);
+    if (!budget) {
+      fail("render", budget_error);
+      return kExitUsage;
+    }
     auto loaded = scenefile::LoadScene(opt->scene);
     if (!loaded) return fail("render", loaded.error().message);
     scenefile::SceneFile& sc = *loaded;
@@ -118,6 +145,9 @@ Runner setup_render(CLI::App& sub) {
       for (auto& o : sc.scene.objects)
         if (auto* g = std::get_if<scene::Glass>(&o.material)) g->model.reset();
     }
+    if (Status st = render::CheckMemoryBudget(rs, sc.scene.camera, *budget); !st)
+      return fail("render", opt->scene + ": " + st.error().message +
+                                " (--memory-limit SIZE or LENSMAP_MEMORY_LIMIT raises it)");
     ProgressBar progress(!opt->quiet && (opt->progress || stderr_is_terminal()), "tiles");
     rs.progress = [&progress](int done, int total) {
       progress.Update(std::size_t(done), std::size_t(total));
@@ -132,7 +162,7 @@ Runner setup_render(CLI::App& sub) {
                         ? reference::RenderRaytrace(sc.scene, rs, ro, &stats)
                         : render::Render(sc.scene, rs, &stats);
     if (!frame_or) return fail("render", opt->scene + ": " + frame_or.error().message);
-    const render::Frame& frame = *frame_or;
+    render::Frame& frame = *frame_or;
 
     io::Image img;
     img.width = frame.region.width();
@@ -140,7 +170,7 @@ Runner setup_render(CLI::App& sub) {
     img.channels = frame.channels();
     img.channel_names = frame.channel_names;
     img.alpha_channel = 3;
-    img.pixels = frame.pixels;
+    img.pixels = std::move(frame.pixels);  // (not copied: the frame can be most of memory)
     img.x = frame.region.x0;
     img.y = frame.region.y0;
     img.full_width = frame.full_width;

@@ -10,6 +10,10 @@
 #include <nlohmann/json.hpp>
 
 #include "common.h"
+#include "core/files.h"
+#include "core/json_locate.h"
+#include "core/json_read.h"
+#include "core/text.h"
 #include "optics/optics.h"
 
 namespace lensmap::cli {
@@ -32,7 +36,36 @@ struct TraceOptions {
 struct LensSpec {
   double rho1 = 0, rho2 = 0, d = 0, nu = 1.5;
   std::vector<double> axis, vertex;
+  // Where the lens came from, for messages: "--lens", or the lens file, its text and path.
+  std::string file, text;
+  std::vector<JsonStep> path;
+  std::string axis_source = "--axis";  // or the lens file's place of lens.axis
 };
+
+// A JSON Lines line is at most this long (a pipe has no size to check beforehand).
+constexpr std::size_t kMaxRayLineBytes = std::size_t(1) << 20;
+
+// Where a lens parameter came from, for messages: "--lens RHO1,RHO2,D,NU", or the lens file's
+// field, "lens.json:1:40: lens.nu".
+std::string LensPlace(const LensSpec& spec, const char* key) {
+  if (spec.file.empty()) return "--lens RHO1,RHO2,D,NU";
+  std::vector<JsonStep> where = spec.path;
+  where.emplace_back(std::string(key));
+  std::ostringstream s;
+  s << spec.file;
+  if (const auto pos = LocateJsonValue(spec.text, where)) s << ':' << pos->line << ':' << pos->column;
+  s << ": " << JsonPathString(where);
+  return s.str();
+}
+std::string LensError(const LensSpec& spec, const char* key, const std::string& message) {
+  return LensPlace(spec, key) + ": " + message;
+}
+
+std::string Number(double x) {
+  std::ostringstream s;
+  s << x;
+  return s.str();
+}
 
 bool finite_all(const std::vector<double>& v) {
   for (double x : v)
@@ -42,22 +75,18 @@ bool finite_all(const std::vector<double>& v) {
 
 // Reads the lens from a `lensmap fit` summary ({"lens": {...}}) or a bare lens object.
 bool read_lens_file(const std::string& path, LensSpec& spec, std::string& error) {
-  std::ifstream in(path);
-  if (!in) {
-    error = path + ": cannot open the lens file";
+  Expected<json> read = ReadJsonFile(path, "lens file", &spec.text);
+  if (!read) {
+    error = read.error().message;
     return false;
   }
-  json j;
-  try {
-    j = json::parse(in);
-  } catch (const json::parse_error& e) {
-    error = path + ": not valid JSON: " + e.what();
-    return false;
-  }
-  const json* lens = j.contains("lens") ? &j["lens"] : &j;
+  const json& j = *read;
+  spec.file = path;
+  if (j.is_object() && j.contains("lens")) spec.path = {std::string("lens")};
+  const json* lens = j.is_object() && j.contains("lens") ? &j["lens"] : &j;
   auto num = [&](const char* key, double& out) {
     if (!lens->contains(key) || !(*lens)[key].is_number()) {
-      error = path + ": lens." + key + ": expected a number";
+      error = LensError(spec, key, "expected a number");
       return false;
     }
     out = (*lens)[key].get<double>();
@@ -73,17 +102,18 @@ bool read_lens_file(const std::string& path, LensSpec& spec, std::string& error)
     const json& a = (*lens)[key];
     std::vector<double>& dst = std::string(key) == "axis" ? spec.axis : spec.vertex;
     if (!a.is_array() || a.size() != 3) {
-      error = path + ": lens." + key + ": expected an array of 3 numbers";
+      error = LensError(spec, key, "expected an array of 3 numbers");
       return false;
     }
     for (const json& x : a) {
       if (!x.is_number()) {
-        error = path + ": lens." + key + ": expected an array of 3 numbers";
+        error = LensError(spec, key, "expected an array of 3 numbers");
         return false;
       }
       dst.push_back(x.get<double>());
     }
   }
+  if (!spec.axis.empty()) spec.axis_source = LensPlace(spec, "axis");
   return true;
 }
 
@@ -115,22 +145,22 @@ int run_trace(const TraceOptions& opt, const LensSpec& spec, Model model, std::i
     frame = optics::LensFrame<T>::make(
         optics::Vec3<T>(T(spec.axis[0]), T(spec.axis[1]), T(spec.axis[2])),
         vx.empty() ? optics::Vec3<T>(0) : optics::Vec3<T>(T(vx[0]), T(vx[1]), T(vx[2])));
-    if (!frame) return fail("trace", "--axis: the optical axis must be a non-zero vector");
+    if (!frame) return fail("trace", spec.axis_source + ": the optical axis must be a non-zero vector");
   }
   std::string line;
   long line_no = 0;
-  while (std::getline(in, line)) {
+  for (;;) {
+    const LineRead read = ReadBoundedLine(in, line, kMaxRayLineBytes);
+    if (read == LineRead::kEnd) break;
     ++line_no;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;  // blank line
     const std::string where = source + ":" + std::to_string(line_no) + ": ";
-    json j;
-    try {
-      j = json::parse(line);
-    } catch (const json::parse_error& e) {
-      return fail("trace", where + "not valid JSON (" + std::string(e.what()) + ")");
-    } catch (const json::out_of_range&) {
-      return fail("trace", where + "non-finite number (it overflows a double)");
-    }
+    if (read == LineRead::kTooLong)
+      return fail("trace", where + "the line is longer than " + ByteSizeText(kMaxRayLineBytes) +
+                               " (the limit)");
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;  // blank line
+    Expected<json> parsed = ParseJson(line, source, line_no);
+    if (!parsed) return fail("trace", parsed.error().message);
+    const json& j = *parsed;
     if (!j.is_object()) return fail("trace", where + "expected an object {origin, direction}");
     for (const auto& [key, value] : j.items()) {
       if (key != "origin" && key != "direction" && key != "id")
@@ -149,7 +179,7 @@ int run_trace(const TraceOptions& opt, const LensSpec& spec, Model model, std::i
     const optics::Traced<T> t =
         frame ? optics::trace_world(lens, model, *frame, ray) : optics::trace(lens, model, ray);
     nlohmann::ordered_json out;
-    if (j.contains("id")) out["id"] = j["id"];
+    if (j.contains("id")) out["id"] = j.at("id");
     out["origin"] = vec_json(double(t.origin.x), double(t.origin.y), double(t.origin.z));
     out["direction"] =
         vec_json(double(t.direction.x), double(t.direction.y), double(t.direction.z));
@@ -207,24 +237,38 @@ Runner setup_trace(CLI::App& sub) {
     } else {
       return fail("trace", "--lens RHO1,RHO2,D,NU or --lens-file FILE is required");
     }
-    if (!opt->axis.empty()) spec.axis = opt->axis;
+    if (!opt->axis.empty()) {
+      spec.axis = opt->axis;
+      spec.axis_source = "--axis";
+    }
     if (!opt->vertex.empty()) spec.vertex = opt->vertex;
     if (!spec.vertex.empty() && spec.axis.empty())
       return fail("trace", "--vertex needs --axis (world-frame rays)");
-    if (!finite_all({spec.rho1, spec.rho2, spec.d, spec.nu, opt->outside_index}) ||
-        !finite_all(spec.axis) || !finite_all(spec.vertex))
-      return fail("trace", "the lens parameters must be finite numbers");
-    if (!(spec.nu > 0)) return fail("trace", "the lens index NU must be > 0");
-    if (!(spec.d >= 0)) return fail("trace", "the thickness D must be >= 0");
-    if (!(opt->outside_index > 0)) return fail("trace", "--outside-index must be > 0");
+    // (Numbers from a lens file are finite: JSON has no others.)
+    if (!finite_all({spec.rho1, spec.rho2, spec.d, spec.nu}))
+      return fail("trace", "--lens RHO1,RHO2,D,NU: the lens parameters must be finite numbers");
+    if (!finite_all(opt->axis)) return fail("trace", "--axis: expected finite numbers");
+    if (!finite_all(opt->vertex)) return fail("trace", "--vertex: expected finite numbers");
+    if (!(spec.nu > 0))
+      return fail("trace",
+                  LensError(spec, "nu", "the lens index NU must be > 0, got " + Number(spec.nu)));
+    if (!(spec.d >= 0))
+      return fail("trace",
+                  LensError(spec, "d", "the thickness D must be >= 0, got " + Number(spec.d)));
+    if (!(opt->outside_index > 0) || !std::isfinite(opt->outside_index))
+      return fail("trace", "--outside-index: must be a finite number > 0, got " +
+                               Number(opt->outside_index));
     const Model model = *optics::model_from_string(opt->model);
 
     std::ifstream file;
     std::istream* in = &std::cin;
     std::string source = "<stdin>";
     if (opt->rays != "-") {
+      // A pipe is a fine source of rays (its lines are bounded); devices and folders are not.
+      if (Status st = CheckInputFile(opt->rays, "rays file", InputKind::kFileOrPipe); !st)
+        return fail("trace", "--rays: " + st.error().message);
       file.open(opt->rays);
-      if (!file) return fail("trace", opt->rays + ": cannot open the rays file");
+      if (!file) return fail("trace", "--rays: " + Quote(opt->rays) + ": cannot be opened");
       in = &file;
       source = opt->rays;
     }

@@ -169,7 +169,7 @@ TEST(MeshIo, MissingFileUnknownExtensionAndNoFaces) {
   Expected<TriangleMesh> missing = ReadMesh(dir / "nothing.obj");
   ASSERT_FALSE(missing.ok());
   EXPECT_TRUE(Contains(missing.error().message, "nothing.obj"));
-  EXPECT_TRUE(Contains(missing.error().message, "does not exist"));
+  EXPECT_TRUE(Contains(missing.error().message, "mesh file not found"));
 
   write_file(dir / "mesh.xyz", "v 0 0 0\n");
   Expected<TriangleMesh> unknown = ReadMesh(dir / "mesh.xyz");

@@ -1,4 +1,5 @@
 // lensmap — image and colour I/O through OpenImageIO and OpenColorIO.
+#include "core/files.h"
 #include "core/text.h"
 #include "io/image.h"
 
@@ -439,9 +440,8 @@ std::string FormatForExtension(std::string ext) {
 // Opens `path` for reading with lensmap's settings, or explains why it cannot be.
 Expected<std::unique_ptr<OIIO::ImageInput>> OpenInput(const std::string& path) {
   const std::string what = "cannot read " + Quote(path) + ": ";
+  if (Status st = CheckInputFile(path, "image file"); !st) return st.error();
   std::error_code ec;
-  if (!fs::exists(path, ec)) return Error{what + "no such file"};
-  if (fs::is_directory(path, ec)) return Error{what + "it is a folder, not an image file"};
   if (fs::file_size(path, ec) == 0) return Error{what + "the file is empty"};
   OIIO::ImageSpec config;
   config.attribute("oiio:UnassociatedAlpha", 1);  // keep alpha as stored, no premultiply

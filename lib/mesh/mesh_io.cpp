@@ -17,6 +17,7 @@
 
 #include <unistd.h>
 
+#include "core/files.h"
 #include "mesh/io_detail.h"
 #include "mesh/measure.h"
 #include "mesh/normals.h"
@@ -272,14 +273,8 @@ Expected<TriangleMesh> ReadMesh(const fs::path& path, const ReadLimits& limits,
   const std::string name = path.string();
   const MeshFormat format = MeshFormatFromPath(path);
   if (format == MeshFormat::kUnknown) return UnknownExtension("read", path);
+  if (Status st = CheckInputFile(path, "mesh file"); !st) return st.error();
   std::error_code ec;
-  const fs::file_status status = fs::status(path, ec);
-  if (!fs::exists(status)) {
-    return Error{"cannot read " + Quote(name) + ": the file does not exist"};
-  }
-  if (!fs::is_regular_file(status)) {
-    return Error{"cannot read " + Quote(name) + ": not a regular file"};
-  }
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     return Error{"cannot read " + Quote(name) + ": " + std::strerror(errno)};

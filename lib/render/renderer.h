@@ -6,6 +6,8 @@
 // bit-identical for any thread count, tile size or region split.
 #pragma once
 
+#include <cstdint>
+
 #include "core/expected.h"
 #include "render/frame.h"
 #include "scenefile/scene_file.h"
@@ -17,5 +19,17 @@ namespace lensmap::render {
 // without texture coordinates. Every output value is finite.
 Expected<Frame> Render(const scene::Scene& scene, const RenderSettings& settings,
                        RenderStats* stats = nullptr);
+
+// The memory a render of `camera` with `settings` allocates, estimated before anything is: the
+// frame (pixels x channels x 4 bytes, the directions when recorded) and the per-sample buffers
+// of the tiles in flight (one per thread). Meshes, maps and bins are not counted.
+std::uint64_t EstimateFrameBytes(const RenderSettings& settings, const scene::Camera& camera);
+
+// The default budget for EstimateFrameBytes, and the check against a budget (0: none):
+// "the frame needs about 16.0 GiB (32768x32768 pixels x 4 channels x 4 bytes, and tile
+// buffers), over the memory budget of 8 GiB".
+inline constexpr std::uint64_t kDefaultMemoryBudget = std::uint64_t(8) << 30;
+Status CheckMemoryBudget(const RenderSettings& settings, const scene::Camera& camera,
+                         std::uint64_t budget);
 
 }  // namespace lensmap::render

@@ -13,7 +13,9 @@
 #include <set>
 #include <sstream>
 
+#include "core/files.h"
 #include "core/json_locate.h"
+#include "core/json_read.h"
 #include "envmap/layout.h"
 #include "envmap/transform.h"
 #include "fit/curvature.h"
@@ -44,6 +46,7 @@ class Node {
   [[noreturn]] void Fail(const std::string& message) const { throw ParseFailure{path_, message}; }
 
   Node Child(const std::string& key) const {
+    if (!Has(key)) Fail("missing \"" + key + "\"");
     auto p = path_;
     p.emplace_back(key);
     return Node(j_.at(key), std::move(p));
@@ -116,6 +119,19 @@ class Node {
     const auto v = Numbers(3);
     return {v[0], v[1], v[2]};
   }
+  // A file name, resolved against `base`. A NUL (\u0000) would cut the name short.
+  std::filesystem::path File(const std::filesystem::path& base) const {
+    const std::string name = String();
+    if (name.find('\0') != std::string::npos)
+      Fail("a file name must not hold a NUL character (\\u0000)");
+    return base / name;
+  }
+  // The same, for a file that is read: it must exist and be a file (core/files.h).
+  std::filesystem::path InputFile(const std::filesystem::path& base, const char* what) const {
+    std::filesystem::path file = File(base);
+    if (Status st = CheckInputFile(file, what); !st) Fail(st.error().message);
+    return file;
+  }
 
  private:
   const json& j_;
@@ -166,8 +182,7 @@ MeshSpec ParseMesh(const Node& n, const std::filesystem::path& base) {
   s.path = p.path();
   if (kind == "file") {
     const Node& f = p.raw().is_string() ? p : p.Object({"path"}).Child("path");
-    s.file = base / f.String();
-    if (!std::filesystem::exists(s.file)) f.Fail("mesh file not found: " + s.file.string());
+    s.file = f.InputFile(base, "mesh file");
     const auto file = s.file;
     s.build = [file]() { return mesh::ReadMesh(file); };
     return s;
@@ -352,9 +367,7 @@ TextureSpec ParseTexture(const Node& n, const std::filesystem::path& base,
       sampler.offset = {v[0], v[1]};
     }
   }
-  t.file = base / image->String();
-  if (!std::filesystem::is_regular_file(t.file))
-    image->Fail("texture image not found: " + t.file.string());
+  t.file = image->InputFile(base, "texture image");
   return t;
 }
 
@@ -469,12 +482,13 @@ Parsed ParseRoot(const json& root, const std::filesystem::path& base, const Scen
     env.path = e.path();
     if (!e.Has("image")) e.Fail("missing \"image\"");
     const Node img = e.Child("image");
-    env.image = base / img.String();
-    if (envmap::HasFacePattern(img.String())) {
-      if (!std::filesystem::exists(envmap::FacePath(env.image.string(), 0)))
-        img.Fail("environment face image not found: " + envmap::FacePath(env.image.string(), 0));
-    } else if (!std::filesystem::exists(env.image)) {
-      img.Fail("environment image not found: " + env.image.string());
+    env.image = img.File(base);
+    if (envmap::HasFacePattern(env.image.string())) {
+      const std::string first = envmap::FacePath(env.image.string(), 0);
+      if (Status st = CheckInputFile(first, "environment face image"); !st)
+        img.Fail(st.error().message);
+    } else {
+      env.image = img.InputFile(base, "environment image");
     }
     if (e.Has("layout")) {
       const Node l = e.Child("layout");
@@ -526,8 +540,8 @@ Parsed ParseRoot(const json& root, const std::filesystem::path& base, const Scen
     if (r.Has("model")) out.render.model = ParseModel(r.Child("model"));
     out.render.spp = OptInt(r, "spp", out.render.spp, 1, limits.max_spp);
     out.render.tile = OptInt(r, "tile", out.render.tile, 1, 4096);
-    if (r.Has("output")) out.render.output = (base / r.Child("output").String()).string();
-    if (r.Has("preview")) out.render.preview = (base / r.Child("preview").String()).string();
+    if (r.Has("output")) out.render.output = r.Child("output").File(base).string();
+    if (r.Has("preview")) out.render.preview = r.Child("preview").File(base).string();
     if (r.Has("aov")) {
       const Node a = r.Child("aov");
       if (!a.raw().is_array()) a.Fail("expected an array of AOV names (depth, normal, id, uv, lens)");
@@ -564,25 +578,11 @@ std::string Located(const std::filesystem::path& path, const std::string& text,
 
 Expected<Parsed> ReadAndParse(const std::filesystem::path& path, const SceneLimits& limits,
                               std::string* text_out) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Error{path.string() + ": cannot open the scene file"};
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::string text = ss.str();
-  json root;
+  std::string text;
+  Expected<json> root = ReadJsonFile(path, "scene file", &text);
+  if (!root) return root.error();
   try {
-    root = json::parse(text);
-  } catch (const json::parse_error& e) {
-    const TextPosition p = PositionOfOffset(text, e.byte > 0 ? e.byte - 1 : 0);
-    std::string what = e.what();
-    if (auto k = what.find("syntax error"); k != std::string::npos) what = what.substr(k);
-    return Error{path.string() + ":" + std::to_string(p.line) + ":" + std::to_string(p.column) +
-                 ": not valid JSON: " + what};
-  } catch (const json::exception& e) {
-    return Error{path.string() + ": not valid JSON: " + e.what()};
-  }
-  try {
-    Parsed parsed = ParseRoot(root, path.parent_path(), limits);
+    Parsed parsed = ParseRoot(*root, path.parent_path(), limits);
     if (text_out) *text_out = std::move(text);
     return parsed;
   } catch (const ParseFailure& f) {
@@ -808,8 +808,9 @@ Expected<SceneFile> LoadScene(const std::filesystem::path& path, const SceneLimi
         return Error{Located(path, text, t.path,
                              "the object's mesh has no texture coordinates (a file without "
                              "them: add UVs, or drop the texture)")};
-      const auto key = std::make_pair(std::filesystem::weakly_canonical(t.file).string(),
-                                      t.colorspace);
+      std::error_code ec;
+      const std::filesystem::path canonical = std::filesystem::weakly_canonical(t.file, ec);
+      const auto key = std::make_pair((ec ? t.file : canonical).string(), t.colorspace);
       auto it = textures.find(key);
       if (it == textures.end()) {
         const std::vector<JsonStep>* where = nullptr;
