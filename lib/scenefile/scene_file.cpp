@@ -483,13 +483,11 @@ Parsed ParseRoot(const json& root, const std::filesystem::path& base, const Scen
     if (!e.Has("image")) e.Fail("missing \"image\"");
     const Node img = e.Child("image");
     env.image = img.File(base);
-    if (envmap::HasFacePattern(env.image.string())) {
-      const std::string first = envmap::FacePath(env.image.string(), 0);
-      if (Status st = CheckInputFile(first, "environment face image"); !st)
-        img.Fail(st.error().message);
-    } else {
-      env.image = img.InputFile(base, "environment image");
-    }
+    const bool faces = envmap::HasFacePattern(env.image.string());
+    const std::string first = faces ? envmap::FacePath(env.image.string(), 0) : env.image.string();
+    if (Status st = CheckInputFile(first, faces ? "environment face image" : "environment image");
+        !st)
+      img.Fail(st.error().message);
     if (e.Has("layout")) {
       const Node l = e.Child("layout");
       const std::string name = l.String();
