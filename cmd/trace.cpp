@@ -53,7 +53,8 @@ std::string LensPlace(const LensSpec& spec, const char* key) {
   where.emplace_back(std::string(key));
   std::ostringstream s;
   s << spec.file;
-  if (const auto pos = LocateJsonValue(spec.text, where)) s << ':' << pos->line << ':' << pos->column;
+  if (const auto pos = LocateJsonValue(spec.text, where))
+    s << ':' << pos->line << ':' << pos->column;
   s << ": " << JsonPathString(where);
   return s.str();
 }
@@ -145,7 +146,8 @@ int run_trace(const TraceOptions& opt, const LensSpec& spec, Model model, std::i
     frame = optics::LensFrame<T>::make(
         optics::Vec3<T>(T(spec.axis[0]), T(spec.axis[1]), T(spec.axis[2])),
         vx.empty() ? optics::Vec3<T>(0) : optics::Vec3<T>(T(vx[0]), T(vx[1]), T(vx[2])));
-    if (!frame) return fail("trace", spec.axis_source + ": the optical axis must be a non-zero vector");
+    if (!frame)
+      return fail("trace", spec.axis_source + ": the optical axis must be a non-zero vector");
   }
   std::string line;
   long line_no = 0;

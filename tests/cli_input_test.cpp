@@ -55,86 +55,89 @@ TEST(CliInput, TraceRefusesDeepAndRepeatedJson) {
   EXPECT_TRUE(r.out.empty());
 }
 
-TEST(CliInput, TraceBoundsLinesAndRefusesDevices) {
-  // A line without end (as /dev/zero on stdin would give) stops at 1 MiB.
-  auto r = run_lensmap("trace --lens 1,-1,2,1.5", kRay + "\n" + std::string(3 << 20, ' '));
-  EXPECT_EQ(r.exit_code, 1);
-  EXPECT_TRUE(Contains(r.err, "<stdin>:2: the line is longer than 1 MiB")) << r.err;
-  r = run_lensmap("trace --lens 1,-1,2,1.5 --rays /dev/zero");
-  EXPECT_EQ(r.exit_code, 1);
-  EXPECT_TRUE(Contains(r.err, "--rays: rays file '/dev/zero' is a device")) << r.err;
+TEST(CliInput, TraceBoundsLinesRefusesDevicesTakesPipes) {
+  {
+    // A line without end (as /dev/zero on stdin would give) stops at 1 MiB.
+    auto r = run_lensmap("trace --lens 1,-1,2,1.5", kRay + "\n" + std::string(3 << 20, ' '));
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_TRUE(Contains(r.err, "<stdin>:2: the line is longer than 1 MiB")) << r.err;
+    r = run_lensmap("trace --lens 1,-1,2,1.5 --rays /dev/zero");
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_TRUE(Contains(r.err, "--rays: rays file '/dev/zero' is a device")) << r.err;
+  }
+  {  // a named pipe is a fine source of rays
+    test::TempDir dir;
+    const fs::path fifo = dir / "rays";
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    // The writer blocks until lensmap opens the pipe; if it never does, the test unblocks it.
+    std::thread writer([&] { std::ofstream(fifo) << kRay << '\n' << kRay << '\n'; });
+    const auto r = run_lensmap("trace --lens 1,-1,2,1.5 --rays " + Q(fifo));
+    const int fd = ::open(fifo.c_str(), O_RDONLY | O_NONBLOCK);
+    writer.join();
+    if (fd >= 0) ::close(fd);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 2);
+  }
 }
 
-TEST(CliInput, TraceReadsRaysFromANamedPipe) {
-  test::TempDir dir;
-  const fs::path fifo = dir / "rays";
-  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
-  // The writer blocks until lensmap opens the pipe; if it never does, the test unblocks it.
-  std::thread writer([&] { std::ofstream(fifo) << kRay << '\n' << kRay << '\n'; });
-  const auto r = run_lensmap("trace --lens 1,-1,2,1.5 --rays " + Q(fifo));
-  const int fd = ::open(fifo.c_str(), O_RDONLY | O_NONBLOCK);
-  writer.join();
-  if (fd >= 0) ::close(fd);
-  EXPECT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 2);
-}
-
-TEST(CliInput, TraceMessagesNameTheirOption) {
-  test::TempDir dir;
-  auto r = run_lensmap("trace --lens 1,-1,2,0", kRay + "\n");
-  EXPECT_EQ(r.exit_code, 1);
-  EXPECT_TRUE(Contains(r.err, "--lens RHO1,RHO2,D,NU: the lens index NU must be > 0, got 0"))
-      << r.err;
-  // A lens file's values are located in it.
-  test::write_file(dir / "lens.json", R"({"lens": {"rho1": 1, "rho2": -1, "d": 2, "nu": -1}})");
-  r = run_lensmap("trace --lens-file " + Q(dir / "lens.json"), kRay + "\n");
-  EXPECT_EQ(r.exit_code, 1);
-  EXPECT_TRUE(Contains(r.err, (dir / "lens.json").string() +
-                                  ":1:48: lens.nu: the lens index NU must be > 0, got -1"))
-      << r.err;
-}
-
-TEST(CliInput, LensFileIsReadLikeEveryJsonInput) {
-  test::TempDir dir;
-  test::write_file(dir / "dup.json", R"({"lens": {"rho1": 1, "rho2": -1, "d": 2, "nu": 1.5,
+TEST(CliInput, TraceLensMessagesNameTheirSource) {
+  {
+    test::TempDir dir;
+    auto r = run_lensmap("trace --lens 1,-1,2,0", kRay + "\n");
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_TRUE(Contains(r.err, "--lens RHO1,RHO2,D,NU: the lens index NU must be > 0, got 0"))
+        << r.err;
+    // A lens file's values are located in it.
+    test::write_file(dir / "lens.json", R"({"lens": {"rho1": 1, "rho2": -1, "d": 2, "nu": -1}})");
+    r = run_lensmap("trace --lens-file " + Q(dir / "lens.json"), kRay + "\n");
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_TRUE(Contains(r.err, (dir / "lens.json").string() +
+                                    ":1:48: lens.nu: the lens index NU must be > 0, got -1"))
+        << r.err;
+  }
+  {  // the lens file is read like every JSON input
+    test::TempDir dir;
+    test::write_file(dir / "dup.json", R"({"lens": {"rho1": 1, "rho2": -1, "d": 2, "nu": 1.5,
   "nu": 0}})");
-  const auto r = run_lensmap("trace --lens-file " + Q(dir / "dup.json"), kRay + "\n");
-  EXPECT_EQ(r.exit_code, 1);
-  EXPECT_TRUE(Contains(r.err, "dup.json:2:3: lens.nu: duplicate key \"nu\" (first at 1:42)"))
-      << r.err;
+    const auto r = run_lensmap("trace --lens-file " + Q(dir / "dup.json"), kRay + "\n");
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_TRUE(Contains(r.err, "dup.json:2:3: lens.nu: duplicate key \"nu\" (first at 1:42)"))
+        << r.err;
+  }
 }
 
-TEST(CliInput, RenderRefusesADeviceAsItsScene) {
-  test::TempDir dir;
-  const auto r = run_lensmap("render /dev/zero -o " + Q(dir / "out.exr"));  // it grew to 6.5 GB
-  EXPECT_EQ(r.exit_code, 1);
-  EXPECT_TRUE(Contains(r.err, "scene file '/dev/zero' is a device, not a file")) << r.err;
-}
-
-TEST(CliInput, RenderChecksItsMemoryBudget) {
-  test::TempDir dir;
-  test::write_file(dir / "s.json", Scene(""));
-  const fs::path out = dir / "out.exr";
-  const std::string render = "render " + Q(dir / "s.json") + " -o " + Q(out) + " --quiet ";
-  auto r = run_lensmap(render + "--memory-limit 64K");
-  EXPECT_EQ(r.exit_code, 1);
-  EXPECT_TRUE(Contains(r.err, "the frame needs about 132 KiB (32x24 pixels x 4 channels x 4 "
-                              "bytes, and tile buffers), over the memory budget of 64 KiB"))
-      << r.err;
-  ::setenv("LENSMAP_MEMORY_LIMIT", "64K", 1);
-  r = run_lensmap(render);
-  EXPECT_EQ(r.exit_code, 1);
-  EXPECT_TRUE(Contains(r.err, "over the memory budget of 64 KiB")) << r.err;
-  EXPECT_FALSE(fs::exists(out));
-  ::setenv("LENSMAP_MEMORY_LIMIT", "lots", 1);
-  r = run_lensmap(render);
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_TRUE(Contains(r.err, "LENSMAP_MEMORY_LIMIT=lots: expected a size such as 16G")) << r.err;
-  ::unsetenv("LENSMAP_MEMORY_LIMIT");
-  // The default budget, 8 GiB, refuses the largest frame the size limits allow.
-  r = run_lensmap(render + "--size 32768x32768");
-  EXPECT_EQ(r.exit_code, 1);
-  EXPECT_TRUE(Contains(r.err, "needs about 16.0 GiB (32768x32768 pixels")) << r.err;
+TEST(CliInput, RenderRefusesADeviceSceneAndFramesOverBudget) {
+  {
+    test::TempDir dir;
+    const auto r = run_lensmap("render /dev/zero -o " + Q(dir / "out.exr"));  // it grew to 6.5 GB
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_TRUE(Contains(r.err, "scene file '/dev/zero' is a device, not a file")) << r.err;
+  }
+  {  // the memory budget
+    test::TempDir dir;
+    test::write_file(dir / "s.json", Scene(""));
+    const fs::path out = dir / "out.exr";
+    const std::string render = "render " + Q(dir / "s.json") + " -o " + Q(out) + " --quiet ";
+    auto r = run_lensmap(render + "--memory-limit 64K");
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_TRUE(Contains(r.err, "the frame needs about 132 KiB (32x24 pixels x 4 channels x 4 "
+                                "bytes, and tile buffers), over the memory budget of 64 KiB"))
+        << r.err;
+    ::setenv("LENSMAP_MEMORY_LIMIT", "64K", 1);
+    r = run_lensmap(render);
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_TRUE(Contains(r.err, "over the memory budget of 64 KiB")) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+    ::setenv("LENSMAP_MEMORY_LIMIT", "lots", 1);
+    r = run_lensmap(render);
+    EXPECT_EQ(r.exit_code, 2);
+    EXPECT_TRUE(Contains(r.err, "LENSMAP_MEMORY_LIMIT=lots: expected a size such as 16G")) << r.err;
+    ::unsetenv("LENSMAP_MEMORY_LIMIT");
+    // The default budget, 8 GiB, refuses the largest frame the size limits allow.
+    r = run_lensmap(render + "--size 32768x32768");
+    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_TRUE(Contains(r.err, "needs about 16.0 GiB (32768x32768 pixels")) << r.err;
+  }
 }
 
 }  // namespace

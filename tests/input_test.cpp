@@ -41,34 +41,42 @@ std::string JsonError(const std::string& text, long first_line = 1) {
   return j ? std::string() : j.error().message;
 }
 
-TEST(JsonRead, NestingIsBoundedAndLocated) {
-  EXPECT_EQ(JsonError(Nested(kMaxJsonDepth)), "");
-  // The object is level 1, so the 256th array is level 257: column 8 + 255.
-  const std::string deep = "{\"id\": " + Nested(100000) + "}";
-  const std::string e = JsonError(deep);
-  EXPECT_TRUE(Contains(e, "in.json:1:263: id[0][0][0][0][0][0][0]...: nested deeper than 256"))
-      << e.substr(0, 300);
-  EXPECT_TRUE(Contains(JsonError(Nested(kMaxJsonDepth + 1)), "in.json:1:257: "));
-}
-
-TEST(JsonRead, DuplicateKeysAreErrorsAtTheSecond) {
-  EXPECT_EQ(JsonError(R"({"a": 1,
+TEST(JsonRead, NestingDuplicatesSyntaxAndRangeAreLocated) {
+  {
+    EXPECT_EQ(JsonError(Nested(kMaxJsonDepth)), "");
+    // The object is level 1, so the 256th array is level 257: column 8 + 255.
+    const std::string deep = "{\"id\": " + Nested(100000) + "}";
+    const std::string e = JsonError(deep);
+    EXPECT_TRUE(Contains(e, "in.json:1:263: id[0][0][0][0][0][0][0]...: nested deeper than 256"))
+        << e.substr(0, 300);
+    EXPECT_TRUE(Contains(JsonError(Nested(kMaxJsonDepth + 1)), "in.json:1:257: "));
+  }
+  {  // duplicate keys: an error at the second
+    EXPECT_EQ(JsonError(R"({"a": 1,
  "b": {"c": 2, "c": 3}})"),
-            "in.json:2:16: b.c: duplicate key \"c\" (first at 2:8)");
-  // Keys compare as values: an escape spells the same key.
-  EXPECT_TRUE(Contains(JsonError(R"({"a": 1, "\u0061": 2})"), "duplicate key \"a\""));
-  EXPECT_TRUE(Contains(JsonError(R"([0, {"x": [{"k": 1, "k": 1}]}])"), "[1].x[0].k: duplicate"));
-  // The same key in different objects, or as a value, is fine.
-  EXPECT_EQ(JsonError(R"([{"a": 1}, {"a": {"a": "a"}}, "a"])"), "");
-}
-
-TEST(JsonRead, SyntaxAndRangeErrorsAreLocated) {
-  EXPECT_TRUE(Contains(JsonError("{\n  \"w\": 10,,\n}"), "in.json:2:11: not valid JSON: syntax"));
-  EXPECT_TRUE(Contains(JsonError("[1, 1e999]"), "in.json:1:5: [1]: non-finite number"));
-  // A JSON Lines line gives its own line number.
-  EXPECT_TRUE(Contains(JsonError("{\"a\": [1,", 7), "in.json:7:"));
-  EXPECT_TRUE(Contains(JsonError("{\"a\": 1, \"a\": 2}", 7), "in.json:7:10: a: duplicate key"));
-  EXPECT_TRUE(Contains(JsonError(""), "not valid JSON"));
+              "in.json:2:16: b.c: duplicate key \"c\" (first at 2:8)");
+    // Keys compare as values: an escape spells the same key.
+    EXPECT_TRUE(Contains(JsonError(R"({"a": 1, "\u0061": 2})"), "duplicate key \"a\""));
+    EXPECT_TRUE(Contains(JsonError(R"([0, {"x": [{"k": 1, "k": 1}]}])"), "[1].x[0].k: duplicate"));
+    // The same key in different objects, or as a value, is fine.
+    EXPECT_EQ(JsonError(R"([{"a": 1}, {"a": {"a": "a"}}, "a"])"), "");
+  }
+  {  // syntax and range errors
+    EXPECT_TRUE(Contains(JsonError("{\n  \"w\": 10,,\n}"), "in.json:2:11: not valid JSON: syntax"));
+    EXPECT_TRUE(Contains(JsonError("[1, 1e999]"), "in.json:1:5: [1]: non-finite number"));
+    // A JSON Lines line gives its own line number.
+    EXPECT_TRUE(Contains(JsonError("{\"a\": [1,", 7), "in.json:7:"));
+    EXPECT_TRUE(Contains(JsonError("{\"a\": 1, \"a\": 2}", 7), "in.json:7:10: a: duplicate key"));
+    EXPECT_TRUE(Contains(JsonError(""), "not valid JSON"));
+    // The parser would stop at a NUL byte and take the text before it.
+    const std::string nul = "not valid JSON: a NUL byte";
+    EXPECT_EQ(JsonError(std::string("{}\n\0{", 4)),
+              "in.json:2:1: " + nul + " (in a string, write \\u0000)");
+    EXPECT_TRUE(Contains(JsonError(std::string("[1,\0]", 5)), "in.json:1:4: " + nul));
+    EXPECT_TRUE(
+        Contains(JsonError(std::string("[1,,\0]", 6)), "in.json:1:4: not valid JSON: syntax"));
+    EXPECT_TRUE(Contains(JsonError(std::string("[\"a\0\"]", 6)), "in.json:1:4: " + nul));
+  }
 }
 
 TEST(InputFiles, WhatCannotBeReadIsNamed) {
@@ -96,42 +104,64 @@ TEST(InputFiles, WhatCannotBeReadIsNamed) {
                                        "': a symlink loop (too many levels of symbolic links)");
   fs::create_symlink(dir / "ok.txt", dir / "link");
   EXPECT_EQ(error(dir / "link"), "");
-  EXPECT_TRUE(Contains(error(std::string("ok.txt\0x", 8)), "'ok.txt\\u0000x': the name holds a NUL"));
+  EXPECT_TRUE(
+      Contains(error(std::string("ok.txt\0x", 8)), "'ok.txt\\u0000x': the name holds a NUL"));
 }
 
-TEST(InputFiles, ReadIsCappedBeforeReading) {
-  TempDir dir;
-  write_file(dir / "a.json", std::string(100, ' '));
-  Expected<std::string> ok = ReadInputFile(dir / "a.json", "scene file", 100);
-  ASSERT_TRUE(ok);
-  EXPECT_EQ(ok->size(), 100u);
-  Expected<std::string> big = ReadInputFile(dir / "a.json", "scene file", 99);
-  ASSERT_FALSE(big);
-  EXPECT_TRUE(Contains(big.error().message, "is 100 bytes, over the limit of 99 bytes"));
-  // A sparse file over the scene limit: refused from its size alone.
+TEST(InputFiles, ReadsAndLinesAreBounded) {
   {
-    std::ofstream(dir / "huge.json").put(' ');
+    TempDir dir;
+    write_file(dir / "a.json", std::string(100, ' '));
+    Expected<std::string> ok = ReadInputFile(dir / "a.json", "scene file", 100);
+    ASSERT_TRUE(ok);
+    EXPECT_EQ(ok->size(), 100u);
+    Expected<std::string> big = ReadInputFile(dir / "a.json", "scene file", 99);
+    ASSERT_FALSE(big);
+    EXPECT_TRUE(Contains(big.error().message, "is 100 bytes, over the limit of 99 bytes"));
+    // A sparse file over the scene limit: refused from its size alone.
+    {
+      std::ofstream(dir / "huge.json").put(' ');
+    }
+    fs::resize_file(dir / "huge.json", kMaxJsonFileBytes + 1);
+    Expected<nlohmann::json> huge = ReadJsonFile(dir / "huge.json", "scene file");
+    ASSERT_FALSE(huge);
+    EXPECT_TRUE(Contains(huge.error().message, "over the limit of 64 MiB")) << huge.error().message;
   }
-  fs::resize_file(dir / "huge.json", kMaxJsonFileBytes + 1);
-  Expected<nlohmann::json> huge = ReadJsonFile(dir / "huge.json", "scene file");
-  ASSERT_FALSE(huge);
-  EXPECT_TRUE(Contains(huge.error().message, "over the limit of 64 MiB")) << huge.error().message;
+  {  // lines
+    std::istringstream in("abc\n\n" + std::string(20, 'x') + "\nlast");
+    std::string line;
+    EXPECT_EQ(ReadBoundedLine(in, line, 10), LineRead::kLine);
+    EXPECT_EQ(line, "abc");
+    EXPECT_EQ(ReadBoundedLine(in, line, 10), LineRead::kLine);
+    EXPECT_EQ(line, "");
+    EXPECT_EQ(ReadBoundedLine(in, line, 10), LineRead::kTooLong);
+    EXPECT_EQ(line.size(), 10u);
+    std::istringstream tail("0123456789\nlast");
+    EXPECT_EQ(ReadBoundedLine(tail, line, 10), LineRead::kLine);  // exactly the bound
+    EXPECT_EQ(ReadBoundedLine(tail, line, 10), LineRead::kLine);
+    EXPECT_EQ(line, "last");
+    EXPECT_EQ(ReadBoundedLine(tail, line, 10), LineRead::kEnd);
+  }
 }
 
-TEST(InputFiles, LinesAreBounded) {
-  std::istringstream in("abc\n\n" + std::string(20, 'x') + "\nlast");
-  std::string line;
-  EXPECT_EQ(ReadBoundedLine(in, line, 10), LineRead::kLine);
-  EXPECT_EQ(line, "abc");
-  EXPECT_EQ(ReadBoundedLine(in, line, 10), LineRead::kLine);
-  EXPECT_EQ(line, "");
-  EXPECT_EQ(ReadBoundedLine(in, line, 10), LineRead::kTooLong);
-  EXPECT_EQ(line.size(), 10u);
-  std::istringstream tail("0123456789\nlast");
-  EXPECT_EQ(ReadBoundedLine(tail, line, 10), LineRead::kLine);  // exactly the bound
-  EXPECT_EQ(ReadBoundedLine(tail, line, 10), LineRead::kLine);
-  EXPECT_EQ(line, "last");
-  EXPECT_EQ(ReadBoundedLine(tail, line, 10), LineRead::kEnd);
+TEST(InputFiles, ReadersRefuseDevicesAndLoops) {
+  TempDir dir;
+  // An image reader given /dev/zero answers at once (it used to read forever).
+  for (const std::string& path : {std::string("/dev/zero"), dir.path().string()}) {
+    Expected<io::Image> img = io::ReadImage(path);
+    ASSERT_FALSE(img);
+    EXPECT_TRUE(Contains(img.error().message, "'" + path + "' is a")) << img.error().message;
+    EXPECT_FALSE(io::ProbeImage(path));
+  }
+  fs::create_symlink("/dev/zero", dir / "zero.obj");
+  Expected<mesh::TriangleMesh> m = mesh::ReadMesh(dir / "zero.obj");
+  ASSERT_FALSE(m);
+  EXPECT_TRUE(Contains(m.error().message, "zero.obj' is a device")) << m.error().message;
+  fs::create_symlink(dir / "b.obj", dir / "a.obj");
+  fs::create_symlink(dir / "a.obj", dir / "b.obj");
+  m = mesh::ReadMesh(dir / "a.obj");
+  ASSERT_FALSE(m);
+  EXPECT_TRUE(Contains(m.error().message, "a symlink loop")) << m.error().message;
 }
 
 TEST(ByteSizes, ParseAndPrint) {
@@ -195,100 +225,84 @@ void ExpectSceneErrors(const TempDir& dir, const std::vector<test::SceneErrorCas
   }
 }
 
-TEST(SceneInput, SceneJsonIsBoundedAndKeysAreUnique) {
-  TempDir dir;
-  ExpectSceneErrors(dir, {
-      {Scene(R"(, "comment": )" + Nested(100000)),
-       ": comment[0][0][0][0][0][0][0]...: nested deeper than 256 arrays and objects"},
-      {R"({"camera": {"width": 32, "height": 24, "width": 16}})",
-       ":1:40: camera.width: duplicate key \"width\" (first at 1:13)"},
-      {WithObject(R"({"sphere": {}})", R"({"mirror": {}, "mirror": {"tint": [1, 0, 0]}})"),
-       "objects[0].material.mirror: duplicate key \"mirror\""},
-      {Scene(R"(, "ambient": [1, 1, 1e400])"), "ambient[2]: non-finite number"},
-  });
-}
-
-TEST(SceneInput, ScenePathsWithNulAreErrors) {
-  TempDir dir;
-  fs::copy_file(kData / "envmaps" / "night.exr", dir / "env.exr");
-  fs::copy_file(kData / "meshes" / "icosphere.obj", dir / "ball.obj");
-  fs::copy_file(kData / "textures" / "checker.png", dir / "checker.png");
-  const std::string nul = "a file name must not hold a NUL character (\\u0000)";
-  ExpectSceneErrors(dir, {
-      {Scene(R"(, "environment": {"image": "env.exr\u0000x"})"), "environment.image: " + nul},
-      {WithObject(R"({"file": "ball.obj\u0000.ply"})", R"({"mirror": {}})"),
-       "objects[0].mesh.file: " + nul},
-      {WithObject(R"({"file": {"path": "ball.obj\u0000"}})", R"({"mirror": {}})"),
-       "objects[0].mesh.file.path: " + nul},
-      {WithObject(R"({"sphere": {}})", R"({"diffuse": {"texture": "checker.png\u0000"}})"),
-       "objects[0].material.diffuse.texture: " + nul},
-      {Scene(R"(, "render": {"output": "out.exr\u0000.png"})"), "render.output: " + nul},
-      {Scene(R"(, "render": {"preview": "p.png\u0000"})"), "render.preview: " + nul},
-  });
-}
-
-TEST(SceneInput, SceneInputsThatAreNotFilesAreNamed) {
-  TempDir dir;
-  fs::create_directory(dir / "folder.png");
-  fs::create_symlink(dir / "loop2.obj", dir / "loop.obj");
-  fs::create_symlink(dir / "loop.obj", dir / "loop2.obj");
-  ASSERT_EQ(::mkfifo((dir / "fifo.exr").c_str(), 0600), 0);
-  const std::string loop = "': a symlink loop (too many levels of symbolic links)";
-  ExpectSceneErrors(dir, {
-      {Scene(R"(, "environment": {"image": "/dev/zero"})"),
-       "environment.image: environment image '/dev/zero' is a device, not a file"},
-      {Scene(R"(, "environment": {"image": "fifo.exr"})"),
-       "environment.image: environment image '" + (dir / "fifo.exr").string() + "' is a FIFO"},
-      {Scene(R"(, "environment": {"image": "loop.obj"})"), "environment.image: environment image '" +
-                                                               (dir / "loop.obj").string() + loop},
-      {WithObject(R"({"file": "loop.obj"})", R"({"mirror": {}})"),
-       ":1:116: objects[0].mesh.file: mesh file '" + (dir / "loop.obj").string() + loop},
-      {WithObject(R"({"file": "/dev/zero"})", R"({"mirror": {}})"),
-       "objects[0].mesh.file: mesh file '/dev/zero' is a device, not a file"},
-      {WithObject(R"({"file": {}})", R"({"mirror": {}})"), "objects[0].mesh.file: missing \"path\""},
-      {WithObject(R"({"box": {}})", R"({"diffuse": {"texture": "/dev/zero"}})"),
-       "objects[0].material.diffuse.texture: texture image '/dev/zero' is a device, not a file"},
-      {WithObject(R"({"box": {}})", R"({"diffuse": {"texture": "folder.png"}})"),
-       "texture image '" + (dir / "folder.png").string() + "' is a folder, not a file"},
-      {WithObject(R"({"box": {}})", R"({"diffuse": {"texture": {"image": "loop.obj"}}})"),
-       "objects[0].material.diffuse.texture.image: texture image '" +
-           (dir / "loop.obj").string() + loop},
-  });
-}
-
-TEST(SceneInput, SceneFilesThatAreNotFilesOrTooLargeAreRefused) {
-  TempDir dir;
-  auto error = [](const fs::path& p) {
-    Expected<scenefile::SceneFile> s = scenefile::LoadScene(p);
-    return s ? std::string() : s.error().message;
-  };
-  EXPECT_EQ(error("/dev/zero"), "scene file '/dev/zero' is a device, not a file");
-  ASSERT_EQ(::mkfifo((dir / "scene.json").c_str(), 0600), 0);
-  EXPECT_TRUE(Contains(error(dir / "scene.json"), "is a FIFO (named pipe), not a file"));
-  // A sparse file one byte over the cap: refused from its size.
-  write_file(dir / "big.json", "{}");
-  fs::resize_file(dir / "big.json", kMaxJsonFileBytes + 1);
-  EXPECT_TRUE(Contains(error(dir / "big.json"), "big.json' is 64.0 MiB, over the limit of 64 MiB"));
-}
-
-TEST(InputFiles, ReadersRefuseDevicesAndLoops) {
-  TempDir dir;
-  // An image reader given /dev/zero answers at once (it used to read forever).
-  for (const std::string& path : {std::string("/dev/zero"), dir.path().string()}) {
-    Expected<io::Image> img = io::ReadImage(path);
-    ASSERT_FALSE(img);
-    EXPECT_TRUE(Contains(img.error().message, "'" + path + "' is a")) << img.error().message;
-    EXPECT_FALSE(io::ProbeImage(path));
+TEST(SceneInput, JsonIsBoundedKeysUniqueAndPathsWithoutNul) {
+  {
+    TempDir dir;
+    ExpectSceneErrors(dir, {
+        {Scene(R"(, "comment": )" + Nested(100000)),
+         ": comment[0][0][0][0][0][0][0]...: nested deeper than 256 arrays and objects"},
+        {R"({"camera": {"width": 32, "height": 24, "width": 16}})",
+         ":1:40: camera.width: duplicate key \"width\" (first at 1:13)"},
+        {WithObject(R"({"sphere": {}})", R"({"mirror": {}, "mirror": {"tint": [1, 0, 0]}})"),
+         "objects[0].material.mirror: duplicate key \"mirror\""},
+        {Scene(R"(, "ambient": [1, 1, 1e400])"), "ambient[2]: non-finite number"},
+    });
   }
-  fs::create_symlink("/dev/zero", dir / "zero.obj");
-  Expected<mesh::TriangleMesh> m = mesh::ReadMesh(dir / "zero.obj");
-  ASSERT_FALSE(m);
-  EXPECT_TRUE(Contains(m.error().message, "zero.obj' is a device")) << m.error().message;
-  fs::create_symlink(dir / "b.obj", dir / "a.obj");
-  fs::create_symlink(dir / "a.obj", dir / "b.obj");
-  m = mesh::ReadMesh(dir / "a.obj");
-  ASSERT_FALSE(m);
-  EXPECT_TRUE(Contains(m.error().message, "a symlink loop")) << m.error().message;
+  {  // a NUL in any file name
+    TempDir dir;
+    fs::copy_file(kData / "envmaps" / "night.exr", dir / "env.exr");
+    fs::copy_file(kData / "meshes" / "icosphere.obj", dir / "ball.obj");
+    fs::copy_file(kData / "textures" / "checker.png", dir / "checker.png");
+    const std::string nul = "a file name must not hold a NUL character (\\u0000)";
+    ExpectSceneErrors(dir, {
+        {Scene(R"(, "environment": {"image": "env.exr\u0000x"})"), "environment.image: " + nul},
+        {WithObject(R"({"file": "ball.obj\u0000.ply"})", R"({"mirror": {}})"),
+         "objects[0].mesh.file: " + nul},
+        {WithObject(R"({"file": {"path": "ball.obj\u0000"}})", R"({"mirror": {}})"),
+         "objects[0].mesh.file.path: " + nul},
+        {WithObject(R"({"sphere": {}})", R"({"diffuse": {"texture": "checker.png\u0000"}})"),
+         "objects[0].material.diffuse.texture: " + nul},
+        {Scene(R"(, "render": {"output": "out.exr\u0000.png"})"), "render.output: " + nul},
+        {Scene(R"(, "render": {"preview": "p.png\u0000"})"), "render.preview: " + nul},
+    });
+  }
+}
+
+TEST(SceneInput, InputsThatAreNotFilesAreNamed) {
+  {
+    TempDir dir;
+    fs::create_directory(dir / "folder.png");
+    fs::create_symlink(dir / "loop2.obj", dir / "loop.obj");
+    fs::create_symlink(dir / "loop.obj", dir / "loop2.obj");
+    ASSERT_EQ(::mkfifo((dir / "fifo.exr").c_str(), 0600), 0);
+    const std::string loop = "': a symlink loop (too many levels of symbolic links)";
+    ExpectSceneErrors(dir, {
+        {Scene(R"(, "environment": {"image": "/dev/zero"})"),
+         "environment.image: environment image '/dev/zero' is a device, not a file"},
+        {Scene(R"(, "environment": {"image": "fifo.exr"})"),
+         "environment.image: environment image '" + (dir / "fifo.exr").string() + "' is a FIFO"},
+        {Scene(R"(, "environment": {"image": "loop.obj"})"),
+         "environment.image: environment image '" + (dir / "loop.obj").string() + loop},
+        {WithObject(R"({"file": "loop.obj"})", R"({"mirror": {}})"),
+         ":1:116: objects[0].mesh.file: mesh file '" + (dir / "loop.obj").string() + loop},
+        {WithObject(R"({"file": "/dev/zero"})", R"({"mirror": {}})"),
+         "objects[0].mesh.file: mesh file '/dev/zero' is a device, not a file"},
+        {WithObject(R"({"file": {}})", R"({"mirror": {}})"),
+         "objects[0].mesh.file: missing \"path\""},
+        {WithObject(R"({"box": {}})", R"({"diffuse": {"texture": "/dev/zero"}})"),
+         "objects[0].material.diffuse.texture: texture image '/dev/zero' is a device, not a file"},
+        {WithObject(R"({"box": {}})", R"({"diffuse": {"texture": "folder.png"}})"),
+         "texture image '" + (dir / "folder.png").string() + "' is a folder, not a file"},
+        {WithObject(R"({"box": {}})", R"({"diffuse": {"texture": {"image": "loop.obj"}}})"),
+         "objects[0].material.diffuse.texture.image: texture image '" +
+             (dir / "loop.obj").string() + loop},
+    });
+  }
+  {  // the scene file itself
+    TempDir dir;
+    auto error = [](const fs::path& p) {
+      Expected<scenefile::SceneFile> s = scenefile::LoadScene(p);
+      return s ? std::string() : s.error().message;
+    };
+    EXPECT_EQ(error("/dev/zero"), "scene file '/dev/zero' is a device, not a file");
+    ASSERT_EQ(::mkfifo((dir / "scene.json").c_str(), 0600), 0);
+    EXPECT_TRUE(Contains(error(dir / "scene.json"), "is a FIFO (named pipe), not a file"));
+    // A sparse file one byte over the cap: refused from its size.
+    write_file(dir / "big.json", "{}");
+    fs::resize_file(dir / "big.json", kMaxJsonFileBytes + 1);
+    EXPECT_TRUE(
+        Contains(error(dir / "big.json"), "big.json' is 64.0 MiB, over the limit of 64 MiB"));
+  }
 }
 
 }  // namespace

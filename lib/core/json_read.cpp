@@ -187,15 +187,20 @@ Expected<json> ParseJson(std::string_view text, std::string_view name, long firs
       throw TooDeep{};
     return true;
   };
+  // The parser takes a NUL byte for the end of the input, and what follows for nothing.
+  const std::size_t nul = text.find('\0');
+  const std::string at_nul = "not valid JSON: a NUL byte (in a string, write \\u0000)";
   json root;
   bool stopped = false;
   try {
     root = json::parse(text.begin(), text.end(), bound);
   } catch (const json::parse_error& e) {
+    const std::size_t offset = e.byte > 0 ? e.byte - 1 : 0;
+    if (nul != std::string_view::npos && offset >= nul)
+      return Error{Where(text, name, first_line, nul) + at_nul};
     std::string what = e.what();
     if (auto k = what.find("syntax error"); k != std::string::npos) what = what.substr(k);
-    return Error{Where(text, name, first_line, e.byte > 0 ? e.byte - 1 : 0) +
-                 "not valid JSON: " + what};
+    return Error{Where(text, name, first_line, offset) + "not valid JSON: " + what};
   } catch (const TooDeep&) {
     stopped = true;
   } catch (const json::out_of_range&) {
@@ -205,6 +210,7 @@ Expected<json> ParseJson(std::string_view text, std::string_view name, long firs
   if (auto p = FindProblem(text, kMaxJsonDepth, first_line))
     return Error{Where(text, name, first_line, p->offset) + ShortPath(p->path) + ": " + p->what};
   if (stopped) return Error{std::string(name) + ": not valid JSON (too deep or out of range)"};
+  if (nul != std::string_view::npos) return Error{Where(text, name, first_line, nul) + at_nul};
   return root;
 }
 
