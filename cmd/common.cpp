@@ -2,7 +2,10 @@
 
 #include <unistd.h>
 
+#include <cctype>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <string>
 
@@ -30,6 +33,73 @@ bool parse_size(const std::string& text, int& width, int& height) {
   } catch (const std::exception&) {
     return false;
   }
+}
+
+bool parse_byte_size(const std::string& text, std::uint64_t& bytes) {
+  std::size_t end = 0;
+  while (end < text.size() && (std::isdigit(static_cast<unsigned char>(text[end])) ||
+                               text[end] == '.'))
+    ++end;
+  if (end == 0 || text.find('.') != text.rfind('.')) return false;
+  std::string suffix = text.substr(end);
+  for (char& c : suffix) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  if (suffix.size() == 3 && suffix.substr(1) == "IB") suffix.resize(1);
+  if (suffix.size() == 2 && suffix[1] == 'B' && suffix[0] != 'B') suffix.resize(1);
+  int shift = 0;
+  if (suffix == "K") shift = 10;
+  else if (suffix == "M") shift = 20;
+  else if (suffix == "G") shift = 30;
+  else if (suffix == "T") shift = 40;
+  else if (!suffix.empty() && suffix != "B") return false;
+  const std::string number = text.substr(0, end);
+  if (number == ".") return false;
+  const double value = std::ldexp(std::strtod(number.c_str(), nullptr), shift);
+  if (!(value >= 1) || value > 0x1p63) return false;
+  bytes = static_cast<std::uint64_t>(value);
+  return true;
+}
+
+std::string format_bytes(double bytes) {
+  static const char* kUnits[] = {"B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"};
+  int u = 0;
+  while (bytes >= 1024 && u < 6) {
+    bytes /= 1024;
+    ++u;
+  }
+  char buf[32];
+  std::snprintf(buf, sizeof buf, u == 0 || bytes >= 100 ? "%.0f %s" : "%.1f %s", bytes, kUnits[u]);
+  return buf;
+}
+
+bool memory_limit(const std::string& option, std::uint64_t& bytes, std::string* error) {
+  bytes = kDefaultMemoryLimit;
+  const char* env = std::getenv("LENSMAP_MEMORY_LIMIT");
+  const std::string text = !option.empty() ? option : env && *env ? env : "";
+  if (text.empty()) return true;
+  if (parse_byte_size(text, bytes)) return true;
+  *error = (!option.empty() ? "--memory-limit " : "LENSMAP_MEMORY_LIMIT=") + text +
+           ": expected a size such as 512M, 16G or 8589934592";
+  return false;
+}
+
+std::string describe_cleaned(const io::WriteCounts& counts) {
+  std::string text;
+  if (counts.non_finite > 0)
+    text = std::to_string(counts.non_finite) +
+           " NaN/Inf values replaced (NaN by 0, +-Inf by the largest finite value of the pixel "
+           "type)";
+  if (counts.out_of_range > 0) {
+    if (!text.empty()) text += "; ";
+    text += std::to_string(counts.out_of_range) +
+            " values beyond the half-float range clamped to +-65504";
+  }
+  if (!counts.channels.empty()) {
+    text += counts.channels.size() == 1 ? " (channel " : " (channels ";
+    for (std::size_t i = 0; i < counts.channels.size(); ++i)
+      text += (i ? ", " : "") + counts.channels[i];
+    text += ")";
+  }
+  return text;
 }
 
 ProgressBar::ProgressBar(bool enabled, std::string unit)

@@ -5,10 +5,13 @@
 
 #include <chrono>
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <mutex>
 #include <string>
 #include <string_view>
+
+#include "io/image.h"
 
 namespace lensmap::cli {
 
@@ -38,6 +41,23 @@ bool stderr_is_terminal();
 
 // Parses "WxH" (positive whole numbers); false when malformed.
 bool parse_size(const std::string& text, int& width, int& height);
+
+// Parses a byte count: a whole or decimal number with an optional binary suffix K, M, G or T
+// (KiB... also accepted, any case; "16G" = 16 GiB, "512M", "1.5G", "4096"); false when
+// malformed, zero or beyond 2^63.
+bool parse_byte_size(const std::string& text, std::uint64_t& bytes);
+// "6.0 GiB", "512 MiB", "100 B": a byte count for messages.
+std::string format_bytes(double bytes);
+
+// The memory budget of a command: `option` (--memory-limit) when given, else the
+// LENSMAP_MEMORY_LIMIT environment variable when set, else kDefaultMemoryLimit. False with a
+// message in *error when the one used is malformed.
+inline constexpr std::uint64_t kDefaultMemoryLimit = std::uint64_t{8} << 30;  // 8 GiB
+bool memory_limit(const std::string& option, std::uint64_t& bytes, std::string* error);
+
+// What the image writer replaced (io::WriteCounts), for a warning: "512 values beyond the
+// half-float range clamped to +-65504 (channel Z)".
+std::string describe_cleaned(const io::WriteCounts& counts);
 
 // A progress bar on stderr: "[####   ] done/total <unit>  elapsed  left". Thread-safe, at most
 // ten redraws a second, a final newline at done == total. Does nothing when disabled.

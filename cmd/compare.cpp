@@ -15,6 +15,7 @@
 #include "fit/curvature.h"
 #include "fit/lens_fit.h"
 #include "io/image.h"
+#include "io/output.h"
 #include "reference/raytrace.h"
 #include "render/renderer.h"
 #include "scene/scene.h"
@@ -186,6 +187,16 @@ Runner setup_compare(CLI::App& sub) {
     for (const auto& o : sc.data.objects)
       has_glass |= std::holds_alternative<render::Glass>(o.material);
     if (!has_glass) return fail(kCmd, opt->scene + ": the scene has no glass object to compare");
+    // The files DIR receives, none of them one of the scene's inputs.
+    std::vector<fs::path> outputs = {dir / "reference.exr"};
+    for (const std::string& name : names)
+      for (const char* suffix : {".exr", "_angle.exr", "_angle.png"})
+        outputs.push_back(dir / (name + suffix));
+    for (const char* name : {"report.csv", "plot.svg", "report.json"})
+      outputs.push_back(dir / name);
+    if (fs::is_directory(dir, ec))
+      if (const Status st = io::CheckOutputs(outputs, sc.inputs); !st)
+        return fail(kCmd, st.error().message);
 
     render::RenderSettings rs;
     rs.spp = opt->spp > 0 ? opt->spp : sc.render.spp;
@@ -345,28 +356,20 @@ Runner setup_compare(CLI::App& sub) {
       images.push_back(std::move(p));
       paths.push_back((dir / (names[k] + "_angle.png")).string());
     }
-    std::vector<std::pair<std::string, const io::Image*>> files;
-    for (std::size_t i = 0; i < images.size(); ++i) files.emplace_back(paths[i], &images[i]);
+    // Every file of DIR, one transaction.
+    io::OutputTransaction files;
+    for (std::size_t i = 0; i < images.size(); ++i) io::AddImage(files, paths[i], images[i]);
+    const std::string json = compare::ReportJson(report);
+    files.AddBytes(dir / "report.csv", compare::ReportCsv(report));
+    files.AddBytes(dir / "plot.svg", compare::PlotSvg(report));
+    files.AddBytes(dir / "report.json", json);
 
     const bool created = !fs::exists(dir, ec);
     fs::create_directories(dir, ec);
     if (ec) return fail(kCmd, dir.string() + ": cannot create the folder: " + ec.message());
-    auto undo = [&]() {
+    if (const Status st = files.Commit(); !st) {
       if (created) fs::remove_all(dir, ec);
-    };
-    if (const Status st = io::WriteImages(files); !st) {
-      undo();
       return fail(kCmd, st.error().message);
-    }
-    const std::string json = compare::ReportJson(report);
-    for (const auto& [name, text] :
-         {std::pair<std::string, std::string>{"report.csv", compare::ReportCsv(report)},
-          {"plot.svg", compare::PlotSvg(report)},
-          {"report.json", json}}) {
-      if (const Status st = compare::WriteTextAtomic(dir / name, text); !st) {
-        undo();
-        return fail(kCmd, st.error().message);
-      }
     }
     if (!opt->quiet) std::cerr << compare::FormatTable(report) << "wrote " << dir.string() << "\n";
     if (opt->json) std::cout << json << std::flush;

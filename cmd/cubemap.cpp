@@ -3,12 +3,13 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <optional>
-#include <set>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -16,6 +17,7 @@
 #include "common.h"
 #include "envmap/layout.h"
 #include "envmap/transform.h"
+#include "io/output.h"
 
 namespace lensmap::cli {
 namespace {
@@ -70,20 +72,43 @@ std::vector<std::string> FilesOf(const std::string& path) {
   return files;
 }
 
-std::string Normalised(const std::string& path) {
-  std::error_code ec;
-  fs::path p = fs::weakly_canonical(fs::absolute(path, ec), ec);
-  return ec ? path : p.lexically_normal().string();
+std::vector<fs::path> PathsOf(const std::string& path) {
+  std::vector<fs::path> out;
+  for (const std::string& f : FilesOf(path)) out.emplace_back(f);
+  return out;
 }
 
-// The input file the output would overwrite, or "".
-std::string OverwrittenInput(const std::string& input, const std::string& output) {
-  std::set<std::string> inputs;
-  for (const std::string& f : FilesOf(input)) inputs.insert(Normalised(f));
-  for (const std::string& f : FilesOf(output)) {
-    if (inputs.count(Normalised(f))) return f;
+// Peak memory, in bytes, estimated from the float values held (4 bytes each; measured on
+// OpenEXR files with OIIO 2.4: 1.2x to 1.7x the peak resident size). Reading holds
+// the decoded image, the map made from it and the reader's buffer (2 x the input); converting
+// and writing hold the input map, the output map, the image packed from it (a cross has empty
+// cells), the copy the writer cleans or encodes and the writer's own buffer (2.5 x the image).
+constexpr double kBytesPerValue = 4.0;
+double ReadBytes(double input_values) { return kBytesPerValue * 2.0 * input_values; }
+double ConvertBytes(double input_values, double map_values, double image_values) {
+  return kBytesPerValue * (input_values + map_values + 2.5 * image_values);
+}
+
+// The refusal when `bytes` exceed the budget, or "".
+std::string OverBudget(double bytes, std::uint64_t budget, const std::string& what) {
+  if (bytes <= static_cast<double>(budget)) return {};
+  return what + " needs about " + format_bytes(bytes) + " of memory (an estimate), more than " +
+         "the budget of " + format_bytes(static_cast<double>(budget)) +
+         "; raise it with --memory-limit SIZE or LENSMAP_MEMORY_LIMIT (e.g. 16G)";
+}
+
+// Replaces NaN by 0 and +-Inf by +-FLT_MAX (the writer then fits them to the output's pixel
+// type); returns how many.
+long long CleanNonFinite(std::vector<float>& values) {
+  long long n = 0;
+  for (float& v : values) {
+    if (std::isfinite(v)) continue;
+    v = std::isnan(v) ? 0.0f
+        : v > 0       ? std::numeric_limits<float>::max()
+                      : std::numeric_limits<float>::lowest();
+    ++n;
   }
-  return {};
+  return n;
 }
 
 // Rows of M as JSON: matrix[i][j] = M_ij (glm is column-major: M[j][i]).
@@ -142,15 +167,34 @@ int run_cubemap(const CubemapOptions& opt) {
                                                          "path holding {face}, e.g. "
                                                          "env_{face}.exr")));
   }
-  if (std::string same = OverwrittenInput(opt.input, opt.output); !same.empty()) {
-    return fail(kCommand, "-o '" + opt.output + "' would overwrite the input file '" + same +
-                              "'; choose another output path (lensmap never overwrites its "
-                              "input)");
+  if (Status st = io::CheckOutputs(PathsOf(opt.output), PathsOf(opt.input)); !st)
+    return fail(kCommand, st.error().message);
+  std::uint64_t budget = 0;
+  if (std::string error; !memory_limit(opt.memory_limit, budget, &error)) {
+    fail(kCommand, error);
+    return kExitUsage;
   }
 
-  // Read.
+  // Read, within the budget: the size from the header first.
+  double input_values = 0;
+  for (const fs::path& f : PathsOf(opt.input)) {
+    Expected<io::ImageSize> size = io::ProbeImage(f.string());
+    if (!size) break;  // ReadEnvironment reports it
+    input_values += double(size->width) * size->height * size->channels;
+  }
+  if (std::string over = OverBudget(ReadBytes(input_values), budget,
+                                    "reading '" + opt.input + "'");
+      !over.empty())
+    return fail(kCommand, over);
   Expected<envmap::Environment> env = envmap::ReadEnvironment(opt.input, in_layout);
   if (!env) return fail(kCommand, env.error().message);
+  // Never a NaN or Inf in an output: cleaned in the input, before any filter spreads them.
+  long long cleaned = 0;
+  if (envmap::IsCubeLayout(env->layout)) {
+    for (auto& face : env->cube.faces) cleaned += CleanNonFinite(face);
+  } else {
+    cleaned += CleanNonFinite(env->latlong.pixels);
+  }
   const bool in_cube = envmap::IsCubeLayout(env->layout);
   Layout out = out_pattern ? Layout::faces : out_layout.value_or(env->layout);
   if (out == Layout::faces && !out_pattern) {
@@ -161,34 +205,53 @@ int run_cubemap(const CubemapOptions& opt) {
   }
   const bool out_cube = envmap::IsCubeLayout(out);
 
-  // Transform.
-  envmap::ResampleOptions resample;
-  resample.filter = *filter;
-  bool exact = false;
-  int face_size = 0;
-  envmap::CubeMap cube_out;
-  envmap::LatLongMap latlong_out;
+  // The output's size, and the memory for it, before it is allocated.
+  const int channels = in_cube ? env->cube.channels : env->latlong.channels;
+  int face_size = 0, width = 0, height = 0;
   if (out_cube) {
     face_size = opt.face_size > 0 ? opt.face_size
                 : in_cube         ? env->cube.size
                                   : std::max(1, env->latlong.width / 4);
+  } else if (opt.face_size > 0) {
+    width = 4 * opt.face_size;
+    height = 2 * opt.face_size;
+  } else if (in_cube) {
+    width = 4 * env->cube.size;
+    height = 2 * env->cube.size;
+  } else {
+    width = env->latlong.width;
+    height = env->latlong.height;
+  }
+  const double output_values =
+      (out_cube ? 6.0 * face_size * face_size : double(width) * height) * channels;
+  double image_values = output_values;
+  if (Expected<envmap::LayoutGrid> grid = envmap::GridOf(out); grid)
+    image_values = double(grid->cols) * grid->rows * face_size * face_size * channels;
+  {
+    std::ostringstream what;
+    what << "the output (" << envmap::ToString(out) << ", ";
+    if (out_cube) what << "six " << face_size << "x" << face_size << " faces";
+    else what << width << "x" << height;
+    what << ", " << channels << " channels)";
+    if (std::string over = OverBudget(ConvertBytes(input_values, output_values, image_values),
+                                      budget, what.str());
+        !over.empty())
+      return fail(kCommand, over + ", or choose a smaller --face-size");
+  }
+
+  // Transform.
+  envmap::ResampleOptions resample;
+  resample.filter = *filter;
+  bool exact = false;
+  envmap::CubeMap cube_out;
+  envmap::LatLongMap latlong_out;
+  if (out_cube) {
     Expected<envmap::CubeMap> result =
         in_cube ? envmap::TransformCube(env->cube, m, face_size, resample, &exact)
                 : envmap::LatLongToCube(env->latlong, face_size, m, resample, *convention);
     if (!result) return fail(kCommand, "'" + opt.input + "': " + result.error().message);
     cube_out = std::move(*result);
   } else {
-    int width = 0, height = 0;
-    if (opt.face_size > 0) {
-      width = 4 * opt.face_size;
-      height = 2 * opt.face_size;
-    } else if (in_cube) {
-      width = 4 * env->cube.size;
-      height = 2 * env->cube.size;
-    } else {
-      width = env->latlong.width;
-      height = env->latlong.height;
-    }
     face_size = std::max(1, width / 4);
     if (!in_cube && IsIdentity(m) && width == env->latlong.width &&
         height == env->latlong.height) {
@@ -205,9 +268,19 @@ int run_cubemap(const CubemapOptions& opt) {
   }
 
   // Write.
-  Status written = out_cube ? envmap::WriteCube(opt.output, cube_out, out, env->info)
-                            : envmap::WriteLatLong(opt.output, latlong_out, env->info);
+  io::WriteCounts counts;
+  io::WriteOptions wo;
+  wo.counts = &counts;
+  wo.format = env->info.source_format.empty() ? "openexr" : env->info.source_format;
+  Status written = out_cube ? envmap::WriteCube(opt.output, cube_out, out, env->info, wo)
+                            : envmap::WriteLatLong(opt.output, latlong_out, env->info, wo);
   if (!written) return fail(kCommand, written.error().message);
+  if (cleaned > 0)
+    warn(kCommand, "'" + opt.input + "': " + std::to_string(cleaned) +
+                       " NaN/Inf values replaced before resampling (NaN by 0, +-Inf by the "
+                       "largest finite value)");
+  if (counts.non_finite + counts.out_of_range > 0)
+    warn(kCommand, "'" + opt.output + "': " + describe_cleaned(counts));
 
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -219,6 +292,8 @@ int run_cubemap(const CubemapOptions& opt) {
     j["out_layout"] = std::string(envmap::ToString(out));
     j["face_size"] = face_size;
     j["seconds"] = seconds;
+    j["non_finite_cleaned"] = cleaned + counts.non_finite;
+    j["out_of_range_clamped"] = counts.out_of_range;
     if (!out_cube) {
       j["width"] = latlong_out.width;
       j["height"] = latlong_out.height;
@@ -328,6 +403,17 @@ Runner setup_cubemap(CLI::App& sub) {
           },
           ""))
       ->capture_default_str();
+  sub.add_option("--memory-limit", opt->memory_limit,
+                 "Memory budget, e.g. 512M or 16G (default: LENSMAP_MEMORY_LIMIT, else 8G)")
+      ->type_name("SIZE")
+      ->check(CLI::Validator(
+          [](const std::string& v) {
+            std::uint64_t bytes = 0;
+            return parse_byte_size(v, bytes)
+                       ? std::string()
+                       : "expected a size such as 512M, 16G or 8589934592, got '" + v + "'";
+          },
+          ""));
   sub.add_flag("--json", opt->json, "Print a JSON summary on stdout");
   return [opt] { return run_cubemap(*opt); };
 }

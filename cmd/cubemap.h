@@ -2,7 +2,7 @@
 //
 //   lensmap cubemap INPUT -o OUTPUT [--in-layout L] [--out-layout L] [--mirror X,Y,Z]
 //       [--rotate X,Y,Z:DEGREES] [--lens-axis X,Y,Z] [--face-size N] [--filter NAME]
-//       [--latlong-convention NAME] [--json]
+//       [--latlong-convention NAME] [--memory-limit SIZE] [--json]
 //
 // Layouts (envmap/layout.h): faces (a path with {face}), hcross, vcross, hstrip, vstrip,
 // exr-cube, rman-3x2, latlong. The input layout is detected when not given; the output layout
@@ -26,8 +26,18 @@
 // --latlong-convention (exr, cmft, oiio-zup, blender; envmap/mapping.h) names the convention of
 // every lat-long map read or written; OpenEXR's by default.
 //
-// Output is written to a temporary file in the output's folder and renamed when complete; on
-// any error nothing is written. The output may not be the input.
+// Limits: the memory the read and the output need is estimated from the sizes (the input's
+// header, the output's size) before they are allocated and refused beyond --memory-limit
+// (default LENSMAP_MEMORY_LIMIT, else 8 GiB).
+//
+// Never a NaN or Inf in an output: NaN and Inf input values are replaced (NaN by 0, +-Inf by
+// +-FLT_MAX) before resampling, and the writer fits every value to the output's pixel type
+// (half: +-65504); both are counted in a warning and in --json (non_finite_cleaned,
+// out_of_range_clamped).
+//
+// Output is one io::OutputTransaction (io/output.h): files go to temporaries renamed when all
+// are complete, devices are written in place; on any error nothing is written. No output may
+// be an input file (compared by identity, not by name).
 #pragma once
 
 #include <string>
@@ -55,6 +65,7 @@ struct CubemapOptions {
   int face_size = 0;  // 0 = default (see above)
   std::string filter = "bilinear";
   std::string latlong_convention = "exr";
+  std::string memory_limit;  // "" = LENSMAP_MEMORY_LIMIT, else 8 GiB
   bool json = false;
 };
 

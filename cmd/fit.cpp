@@ -17,6 +17,7 @@
 #include "fit/curvature.h"
 #include "fit/lens_fit.h"
 #include "fit/per_vertex.h"
+#include "io/output.h"
 #include "mesh/mesh_io.h"
 
 namespace lensmap::cli {
@@ -111,6 +112,13 @@ Runner setup_fit(CLI::App& sub) {
       return fail("fit", "--axis " + opt->axis +
                              ": expected 'auto' or three finite numbers X,Y,Z, not all zero");
     std::vector<std::string> warnings;
+    // The outputs, one transaction written at the end: a failing fit leaves no file.
+    std::vector<std::filesystem::path> outputs;
+    for (const std::string* o : {&opt->per_vertex, &opt->output})
+      if (!o->empty()) outputs.emplace_back(*o);
+    if (const Status st = io::CheckOutputs(outputs, {opt->mesh}); !st)
+      return fail("fit", st.error().message);
+    io::OutputTransaction files;
 
     // Read the mesh.
     mesh::MeshReport mesh_report;
@@ -158,10 +166,10 @@ Runner setup_fit(CLI::App& sub) {
     }
     for (const std::string& w : field->report.warnings) warnings.push_back(w);
 
-    // Per-vertex file (written even if the lens cannot be fitted).
     if (!opt->per_vertex.empty()) {
-      const Status st = fit::WritePerVertex(opt->per_vertex, m, *field);
-      if (!st) return fail("fit", st.error().message);
+      auto bytes = fit::PerVertexFile(opt->per_vertex, m, *field);
+      if (!bytes) return fail("fit", bytes.error().message);
+      files.AddBytes(opt->per_vertex, std::move(*bytes));
     }
 
     // The lens.
@@ -217,11 +225,8 @@ Runner setup_fit(CLI::App& sub) {
 
     if (!opt->quiet)
       for (const std::string& w : warnings) warn("fit", w);
-    const std::string text = j.dump(2) + "\n";
-    if (!opt->output.empty()) {
-      const Status st = fit::WriteFileAtomic(opt->output, text);
-      if (!st) return fail("fit", st.error().message);
-    }
+    if (!opt->output.empty()) files.AddBytes(opt->output, j.dump(2) + "\n");
+    if (const Status st = files.Commit(); !st) return fail("fit", st.error().message);
     if (opt->json) {
       std::cout << j.dump() << std::endl;
     } else if (opt->output.empty()) {

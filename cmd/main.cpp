@@ -1,4 +1,7 @@
 // lensmap — one executable, one subcommand per file pair in cmd/. main only wires them.
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
 #include <iostream>
 #include <map>
 
@@ -49,7 +52,15 @@ int main(int argc, char** argv) {
   for (const auto& [sub, run] : runners) {
     if (sub->parsed()) {
       try {
-        return run();
+        const int code = run();
+        // Standard output is an output too: a failed write (a full disk, /dev/full) fails.
+        errno = 0;
+        std::cout.flush();
+        if (code == lensmap::cli::kExitOk && (!std::cout || std::fflush(stdout) != 0))
+          return lensmap::cli::fail(sub->get_name(),
+                                    std::string("cannot write the standard output: ") +
+                                        (errno ? std::strerror(errno) : "the write failed"));
+        return code;
       } catch (const std::exception& e) {
         return lensmap::cli::fail(sub->get_name(), std::string("internal error: ") + e.what());
       }

@@ -39,13 +39,6 @@ struct RenderOptions {
 };
 
 
-bool SameFile(const std::string& a, const std::string& b) {
-  std::error_code ec;
-  return std::filesystem::exists(a, ec) && std::filesystem::exists(b, ec) &&
-         std::filesystem::equivalent(a, b, ec);
-}
-
-
 }  // namespace
 
 Runner setup_render(CLI::App& sub) {
@@ -88,8 +81,10 @@ Runner setup_render(CLI::App& sub) {
     std::string output = !opt->output.empty() ? opt->output : sc.render.output;
     if (output.empty()) return fail("render", "no output: give -o OUT.exr or render.output");
     const std::string preview = !opt->preview.empty() ? opt->preview : sc.render.preview;
-    if (SameFile(output, opt->scene) || (!preview.empty() && SameFile(preview, opt->scene)))
-      return fail("render", output + ": refusing to overwrite the scene file");
+    std::vector<std::filesystem::path> outputs = {output};
+    if (!preview.empty()) outputs.emplace_back(preview);
+    if (const Status st = io::CheckOutputs(outputs, sc.inputs); !st)
+      return fail("render", st.error().message);
     if (!opt->size.empty()) {
       int w, h;
       if (!parse_size(opt->size, w, h))
@@ -153,7 +148,13 @@ Runner setup_render(CLI::App& sub) {
     img.set_meta("lensmap:render_seconds", std::to_string(stats.seconds));
     const std::string pt = !opt->pixel_type.empty() ? opt->pixel_type : sc.render.pixel_type;
     img.source_type = pt == "float" ? io::PixelType::kFloat : io::PixelType::kHalf;
-    std::vector<std::pair<std::string, const io::Image*>> files = {{output, &img}};
+    // One transaction: every file is written to a temporary first, then all are renamed.
+    io::OutputTransaction files;
+    io::WriteCounts counts;
+    io::WriteOptions wo;
+    wo.counts = &counts;
+    wo.format = "openexr";  // for a name without an extension, such as /dev/stdout
+    io::AddImage(files, output, img, wo);
     io::Image pv;
     if (!preview.empty()) {
       // The preview: RGB over black, encoded to 8-bit sRGB through OCIO by the writer.
@@ -167,11 +168,15 @@ Runner setup_render(CLI::App& sub) {
       for (int y = 0; y < img.height; ++y)
         for (int x = 0; x < img.width; ++x)
           for (int c = 0; c < 3; ++c) pv.pixel(x, y)[c] = std::max(0.0f, img.pixel(x, y)[c]);
-      files.emplace_back(preview, &pv);
+      wo.format = "png";
+      io::AddImage(files, preview, pv, wo);
     }
-    // One transaction: every file is written to a temporary first, then all are renamed.
-    const Status st = io::WriteImages(files);
-    if (!st) return fail("render", st.error().message);
+    if (const Status st = files.Commit(); !st) return fail("render", st.error().message);
+    if (counts.non_finite + counts.out_of_range > 0)
+      warn("render", output + ": " + describe_cleaned(counts) +
+                         (img.source_type == io::PixelType::kHalf
+                              ? " (--pixel-type float keeps values beyond half's range)"
+                              : ""));
 
     if (opt->json) {
       nlohmann::ordered_json j = {{"seconds", stats.seconds},
@@ -191,6 +196,8 @@ Runner setup_render(CLI::App& sub) {
       j["model"] = scene::ModelName(rs.model);
       j["glass_samples"] = stats.glass_samples;
       j["fallbacks"] = fb;
+      j["non_finite_cleaned"] = counts.non_finite;
+      j["out_of_range_clamped"] = counts.out_of_range;
       std::cout << j.dump() << std::endl;
     }
     return kExitOk;

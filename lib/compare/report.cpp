@@ -2,12 +2,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <limits>
 #include <sstream>
 
@@ -310,29 +307,6 @@ std::string FormatTable(const Report& r) {
                 r.reference_mray_per_s, r.mirror_seconds, r.peak, r.glass_pixels);
   s << line;
   return s.str();
-}
-
-Status WriteTextAtomic(const std::filesystem::path& path, const std::string& text) {
-  const std::filesystem::path tmp = path.string() + ".tmp-" + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) return Error{path.string() + ": cannot write"};
-    out << text;
-    out.flush();
-    if (!out) {
-      out.close();
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      return Error{path.string() + ": write failed"};
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    return Error{path.string() + ": cannot rename into place: " + ec.message()};
-  }
-  return ok_status();
 }
 
 }  // namespace lensmap::compare

@@ -1,7 +1,7 @@
 // lensmap compare — the report of a comparison: JSON, CSV, the SVG plot and the table.
 //
-// Pure text formatting (no image I/O); WriteTextAtomic writes a file through a temporary in
-// the same folder and a rename, so it is never seen half written.
+// Pure text formatting (no I/O); `lensmap compare` writes the texts with the images, as one
+// io::OutputTransaction.
 #pragma once
 
 #include <filesystem>
@@ -71,8 +71,5 @@ std::string FormatTable(const Report& report);
 
 // A number rounded up to 1, 2 or 5 times a power of ten (0 stays 0).
 double NiceCeil(double x);
-
-// Writes `text` to `path` through `path`.tmp-<pid> and a rename. Error names the file.
-Status WriteTextAtomic(const std::filesystem::path& path, const std::string& text);
 
 }  // namespace lensmap::compare

@@ -9,7 +9,7 @@
 #include <sstream>
 #include <string>
 
-#include "fit/per_vertex.h"
+#include "io/output.h"
 
 namespace lensmap::fit {
 namespace {
@@ -240,7 +240,7 @@ Status StoreCachedCurvature(const fs::path& dir, const CacheKey& key, const Curv
     w.Put(v.flags);
   }
   w.Put(HashBytes(w.bytes(), 1));
-  return WriteFileAtomic(CacheEntryPath(dir, key), w.bytes());
+  return io::WriteFileAtomic(CacheEntryPath(dir, key), w.bytes());
 }
 
 }  // namespace lensmap::fit

@@ -1,16 +1,13 @@
-// lensmap — per-vertex curvature files and atomic writes.
+// lensmap — per-vertex curvature files.
 #include "fit/per_vertex.h"
 
-#include <unistd.h>
-
 #include <algorithm>
-#include <atomic>
 #include <cctype>
-#include <cerrno>
 #include <charconv>
 #include <cstring>
-#include <fstream>
 #include <string>
+
+#include "io/output.h"
 
 namespace lensmap::fit {
 namespace {
@@ -39,41 +36,8 @@ bool EndsWithPly(const fs::path& p) {
 
 }  // namespace
 
-Status WriteFileAtomic(const fs::path& path, std::string_view bytes) {
-  static std::atomic<unsigned> counter{0};
-  const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
-  std::string name = ".";
-  name += path.filename().string();
-  name += ".lensmap-tmp-";
-  name += std::to_string(getpid());
-  name += '-';
-  name += std::to_string(counter++);
-  const fs::path temp = dir / name;
-  {
-    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
-    if (!out)
-      return Error{"cannot write \"" + path.string() + "\": cannot create a temporary file in \"" +
-                   dir.string() + "\": " + std::strerror(errno)};
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    out.close();
-    if (!out) {
-      std::error_code ec;
-      fs::remove(temp, ec);
-      return Error{"cannot write \"" + path.string() + "\": writing failed (disk full?)"};
-    }
-  }
-  std::error_code ec;
-  fs::rename(temp, path, ec);
-  if (ec) {
-    std::error_code ignored;
-    fs::remove(temp, ignored);
-    return Error{"cannot write \"" + path.string() + "\": " + ec.message()};
-  }
-  return ok_status();
-}
-
-Status WritePerVertex(const fs::path& path, const mesh::TriangleMesh& mesh,
-                      const CurvatureField& field) {
+Expected<std::string> PerVertexFile(const fs::path& path, const mesh::TriangleMesh& mesh,
+                                    const CurvatureField& field) {
   if (field.vertices.size() != mesh.vertex_count())
     return Error{"cannot write \"" + path.string() + "\": the curvature has " +
                  std::to_string(field.vertices.size()) + " vertices, the mesh " +
@@ -128,7 +92,14 @@ Status WritePerVertex(const fs::path& path, const mesh::TriangleMesh& mesh,
       out += '\n';
     }
   }
-  return WriteFileAtomic(path, out);
+  return out;
+}
+
+Status WritePerVertex(const fs::path& path, const mesh::TriangleMesh& mesh,
+                      const CurvatureField& field) {
+  Expected<std::string> bytes = PerVertexFile(path, mesh, field);
+  if (!bytes) return bytes.error();
+  return io::WriteFileAtomic(path, *bytes);
 }
 
 }  // namespace lensmap::fit

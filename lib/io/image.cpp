@@ -4,13 +4,13 @@
 
 #include <OpenColorIO/OpenColorIO.h>
 #include <OpenImageIO/imageio.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cctype>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -127,24 +127,75 @@ bool CopyableMetadata(std::string_view key) {
   return key.rfind("lensmap:", 0) == 0;
 }
 
-// A temporary file name in the folder of `path`, keeping its extension.
-std::string TempPathFor(const fs::path& path) {
-  static std::atomic<unsigned> counter{0};
-  fs::path dir = path.parent_path();
-  std::string name = "." + path.stem().string() + ".lensmap-tmp-" + std::to_string(getpid()) +
-                     "-" + std::to_string(counter++) + path.extension().string();
-  return (dir / name).string();
-}
-
 void RemoveQuietly(const std::string& path) {
   std::error_code ec;
   fs::remove(path, ec);
 }
 
-// Writes `image` (for final destination `path`) to a fresh temporary file; returns its name.
-Expected<std::string> WriteTemporary(const std::string& path, const Image& image,
-                                     const WriteOptions& options) {
-  const std::string what = "cannot write " + Quote(path) + ": ";
+bool IsIntegerType(PixelType type) {
+  return type == PixelType::kUint8 || type == PixelType::kUint16 || type == PixelType::kUint32;
+}
+
+// The largest finite value a file of pixel type `type` holds, in lensmap's float values (1 for
+// the integer types: their full scale).
+float LargestFinite(PixelType type) {
+  switch (type) {
+    case PixelType::kHalf:
+      return kHalfMax;
+    case PixelType::kUint8:
+    case PixelType::kUint16:
+    case PixelType::kUint32:
+      return 1.0f;
+    default:
+      return std::numeric_limits<float>::max();
+  }
+}
+
+// Replaces, in place, what a file of `type` cannot hold: NaN by 0, +-Inf by the type's largest
+// and lowest finite values, and (half) finite values beyond +-65504 by those; counts them.
+// Values outside [0, 1] in integer files are the writer's ordinary clamp, not counted.
+void CleanForType(std::vector<float>& pixels, int channels,
+                  const std::vector<std::string>& names, PixelType type, WriteCounts& counts) {
+  const float largest = LargestFinite(type);
+  const float lowest = IsIntegerType(type) ? 0.0f : -largest;
+  const bool range = type == PixelType::kHalf;
+  std::vector<bool> touched(channels, false);
+  for (std::size_t i = 0; i < pixels.size(); ++i) {
+    float& v = pixels[i];
+    if (std::isnan(v)) {
+      v = 0.0f;
+    } else if (std::isinf(v)) {
+      v = v > 0 ? largest : lowest;
+    } else if (range && (v > largest || v < -largest)) {
+      v = v > 0 ? largest : -largest;
+      ++counts.out_of_range;
+      touched[i % channels] = true;
+      continue;
+    } else {
+      continue;
+    }
+    ++counts.non_finite;
+    touched[i % channels] = true;
+  }
+  for (int c = 0; c < channels; ++c) {
+    if (!touched[c]) continue;
+    const bool named = c < static_cast<int>(names.size()) && !names[c].empty();
+    const std::string name = named ? names[c] : "c" + std::to_string(c);
+    if (std::find(counts.channels.begin(), counts.channels.end(), name) == counts.channels.end())
+      counts.channels.push_back(name);
+  }
+}
+
+bool NeedsCleaning(const std::vector<float>& pixels, PixelType type) {
+  const float largest = type == PixelType::kHalf ? kHalfMax : std::numeric_limits<float>::max();
+  return std::any_of(pixels.begin(), pixels.end(),
+                     [largest](float v) { return !(std::fabs(v) <= largest); });
+}
+
+// Encodes `image` into the new file `temp`, in the format of `destination` (named in errors).
+Status EncodeImage(const std::string& destination, const std::string& temp, const Image& image,
+                   const WriteOptions& options) {
+  const std::string what = "cannot write " + Quote(destination) + ": ";
   if (image.width <= 0 || image.height <= 0 || image.channels <= 0 ||
       image.pixels.size() !=
           static_cast<std::size_t>(image.width) * image.height * image.channels) {
@@ -152,15 +203,11 @@ Expected<std::string> WriteTemporary(const std::string& path, const Image& image
                  std::to_string(image.width) + "x" + std::to_string(image.height) + "x" +
                  std::to_string(image.channels)};
   }
-  fs::path p(path);
-  fs::path dir = p.parent_path().empty() ? fs::path(".") : p.parent_path();
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec)) {
-    return Error{what + "folder " + Quote(dir.string()) + " does not exist"};
-  }
-  if (fs::is_directory(p, ec)) return Error{what + "it is a folder"};
-
-  std::unique_ptr<OIIO::ImageOutput> out = OIIO::ImageOutput::create(path);
+  const fs::path p(destination);
+  // A name without an extension (/dev/stdout) takes options.format.
+  const std::string format_key =
+      p.extension().empty() && !options.format.empty() ? options.format : destination;
+  std::unique_ptr<OIIO::ImageOutput> out = OIIO::ImageOutput::create(format_key);
   if (!out) {
     OIIO::geterror();  // clear
     return Error{what + "no image format is known for the extension '" + p.extension().string() +
@@ -210,7 +257,6 @@ Expected<std::string> WriteTemporary(const std::string& path, const Image& image
   if (!options.compression.empty()) spec.attribute("compression", options.compression);
 
   // Open the temporary; the writer may change the pixel type to one its format supports.
-  const std::string temp = TempPathFor(p);
   if (!out->open(temp, spec)) {
     std::string msg = OneLine(out->geterror());
     out.reset();
@@ -222,15 +268,24 @@ Expected<std::string> WriteTemporary(const std::string& path, const Image& image
   const PixelType actual = FromTypeDesc(out->spec().format);
   const Image* data = &image;
   Image encoded;
-  if (IsSrgbEncodedType(actual) && options.encode_srgb) {
+  const bool clean = NeedsCleaning(image.pixels, actual);
+  const bool srgb = IsSrgbEncodedType(actual) && options.encode_srgb;
+  if (clean || srgb) {
     encoded = image;
+    data = &encoded;
+  }
+  if (clean) {
+    WriteCounts counts;
+    CleanForType(encoded.pixels, encoded.channels, encoded.channel_names, actual,
+                 options.counts ? *options.counts : counts);
+  }
+  if (srgb) {
     Status converted = ConvertColor(encoded, "linear", "sRGB", options.ocio_config);
     if (!converted) {
       out.reset();
       RemoveQuietly(temp);
       return Error{what + converted.error().message};
     }
-    data = &encoded;
   }
   bool ok = out->write_image(OIIO::TypeFloat, data->pixels.data());
   ok = out->close() && ok;
@@ -239,17 +294,6 @@ Expected<std::string> WriteTemporary(const std::string& path, const Image& image
   if (!ok) {
     RemoveQuietly(temp);
     return Error{what + msg};
-  }
-  return temp;
-}
-
-Status RenameInto(const std::string& temp, const std::string& path) {
-  std::error_code ec;
-  fs::rename(temp, path, ec);
-  if (ec) {
-    RemoveQuietly(temp);
-    return Error{"cannot write " + Quote(path) + ": renaming the temporary file failed: " +
-                 ec.message()};
   }
   return ok_status();
 }
@@ -492,31 +536,22 @@ Expected<std::vector<Image>> ReadAllSubimages(const std::string& path,
   return images;
 }
 
+void AddImage(OutputTransaction& transaction, const std::string& path, const Image& image,
+              const WriteOptions& options) {
+  transaction.AddFile(path, [path, &image, options](const std::string& temp) {
+    return EncodeImage(path, temp, image, options);
+  });
+}
+
 Status WriteImage(const std::string& path, const Image& image, const WriteOptions& options) {
-  Expected<std::string> temp = WriteTemporary(path, image, options);
-  if (!temp) return temp.error();
-  return RenameInto(*temp, path);
+  return WriteImages({{path, &image}}, options);
 }
 
 Status WriteImages(const std::vector<std::pair<std::string, const Image*>>& files,
                    const WriteOptions& options) {
-  std::vector<std::string> temps;
-  for (const auto& [path, image] : files) {
-    Expected<std::string> temp = WriteTemporary(path, *image, options);
-    if (!temp) {
-      for (const std::string& t : temps) RemoveQuietly(t);
-      return temp.error();
-    }
-    temps.push_back(*temp);
-  }
-  for (std::size_t i = 0; i < files.size(); ++i) {
-    Status renamed = RenameInto(temps[i], files[i].first);
-    if (!renamed) {
-      for (std::size_t j = i + 1; j < temps.size(); ++j) RemoveQuietly(temps[j]);
-      return renamed;
-    }
-  }
-  return ok_status();
+  OutputTransaction transaction;
+  for (const auto& [path, image] : files) AddImage(transaction, path, *image, options);
+  return transaction.Commit();
 }
 
 }  // namespace lensmap::io

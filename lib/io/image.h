@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "core/expected.h"
+#include "io/output.h"
 
 namespace lensmap::io {
 
@@ -103,6 +104,17 @@ Expected<ImageSize> ProbeImage(const std::string& path);
 Expected<std::vector<Image>> ReadAllSubimages(const std::string& path,
                                               const ReadOptions& options = {});
 
+// The largest finite half-float value.
+inline constexpr float kHalfMax = 65504.0f;
+
+// What the writer replaced because the file's pixel type cannot hold it (added to, so one
+// WriteCounts can gather several images).
+struct WriteCounts {
+  long long non_finite = 0;    // NaN -> 0, +-Inf -> the type's largest / lowest finite value
+  long long out_of_range = 0;  // finite values beyond half's +-65504, clamped to it
+  std::vector<std::string> channels;  // names of the channels where any of these were found
+};
+
 // What an output file is, for its metadata.
 enum class EnvmapKind { kNone, kLatLong, kCube };
 
@@ -118,11 +130,20 @@ struct WriteOptions {
   EnvmapKind envmap = EnvmapKind::kNone;
   std::string compression;  // e.g. "zip", "piz", "dwaa"; empty = the format's default
   std::string ocio_config;  // explicit OCIO config, see FindOcioConfig
+  // The format (an OIIO format name or extension: "openexr", "png") of a destination whose name
+  // has no extension, such as /dev/stdout; empty: such a name is an error.
+  std::string format;
+  // When set, receives the counts of values the writer replaced (see below).
+  WriteCounts* counts = nullptr;
 };
 
-// Writes an image to `path`, its format chosen from the extension. The data goes to a temporary
-// file in the same folder which is renamed to `path` only once complete: `path` is never left
-// half written, and on failure the temporary is removed and an existing `path` is untouched.
+// Writes an image to `path`, its format chosen from the extension, as an OutputTransaction of
+// one output (output.h): a file goes through a temporary beside it and a rename, so `path` is
+// never left half written, and on failure an existing `path` is untouched; a device is written
+// in place (the image is encoded to a temporary file first, then its bytes are copied).
+// Never a NaN or Inf in a file: NaN is written as 0, +-Inf as the largest / lowest finite value
+// of the file's pixel type (half: +-65504, float: +-FLT_MAX, integer types: 1 / 0), and finite
+// values beyond half's range as +-65504, every one counted in options.counts.
 // Keeps all channels and their names (error when the format cannot store them, e.g. alpha in
 // JPEG or 4 channels in HDR), values above 1 in float formats, and descriptive metadata
 // (Software, DateTime, Copyright, Artist, ImageDescription, textureformat, lensmap:*, ...);
@@ -133,5 +154,10 @@ Status WriteImage(const std::string& path, const Image& image, const WriteOption
 // When any write fails no file is renamed and every temporary is removed.
 Status WriteImages(const std::vector<std::pair<std::string, const Image*>>& files,
                    const WriteOptions& options = {});
+
+// Adds `image` to `transaction`, to be written to `path` as WriteImage does when it commits.
+// `image` (and options.counts) must live until then.
+void AddImage(OutputTransaction& transaction, const std::string& path, const Image& image,
+              const WriteOptions& options = {});
 
 }  // namespace lensmap::io

@@ -739,6 +739,7 @@ Expected<Scene> LoadScene(const std::filesystem::path& path, const SceneLimits& 
   Parsed& parsed = *parsed_or;
   Scene scene;
   scene.path = path;
+  scene.inputs.push_back(path);
   scene.render = parsed.render;
   scene.data.camera = parsed.camera;
   scene.data.ambient = parsed.ambient;
@@ -754,6 +755,9 @@ Expected<Scene> LoadScene(const std::filesystem::path& path, const SceneLimits& 
       return Error{Located(path, text, e.path, st.error().message)};
     auto env = envmap::ReadEnvironment(e.image.string(), e.layout);
     if (!env) return Error{Located(path, text, e.path, env.error().message)};
+    for (int f = 0; f < 6; ++f)
+      if (f == 0 || first != e.image.string())
+        scene.inputs.push_back(envmap::FacePath(e.image.string(), f));
     std::variant<envmap::LatLongMap, envmap::CubeMap> map;
     if (envmap::IsCubeLayout(env->layout)) map = std::move(env->cube);
     else map = std::move(env->latlong);
@@ -802,6 +806,7 @@ Expected<Scene> LoadScene(const std::filesystem::path& path, const SceneLimits& 
         auto read = spec.mesh.build();
         if (!read) return Error{Located(path, text, spec.mesh.path, read.error().message)};
         it = files.emplace(spec.mesh.file.string(), std::move(*read)).first;
+        scene.inputs.push_back(spec.mesh.file);
       }
       m = it->second;
     } else {
@@ -834,6 +839,7 @@ Expected<Scene> LoadScene(const std::filesystem::path& path, const SceneLimits& 
         auto tex = LoadTexture(t, &where);
         if (!tex) return Error{Located(path, text, *where, tex.error().message)};
         it = textures.emplace(key, *tex).first;
+        scene.inputs.push_back(t.file);
       }
       if (auto* d = std::get_if<render::Diffuse>(&obj.material)) d->texture.texture = it->second;
       if (auto* e = std::get_if<render::Emissive>(&obj.material)) e->texture.texture = it->second;

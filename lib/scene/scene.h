@@ -32,6 +32,9 @@ struct Scene {
   render::SceneData data;
   RenderBlock render;
   long long triangles = 0;
+  // Every file LoadScene read (the scene file, environment map files, meshes, textures), for
+  // refusing outputs that would overwrite one of them.
+  std::vector<std::filesystem::path> inputs;
 };
 
 // Limits, checked before anything large is built.
