@@ -2,10 +2,8 @@
 // input, no partial output on failure, cubemap's memory budget, never a NaN or Inf written.
 #include <gtest/gtest.h>
 
-#include <fcntl.h>
 #include <sys/stat.h>
 #include <sys/sysmacros.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -30,6 +28,7 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 using test::Q;
 using test::run_lensmap;
+using test::Fifo;
 using test::TempDir;
 
 // A device like /dev/full (every write fails with ENOSPC) of the test's own: a fresh node in
@@ -41,27 +40,6 @@ fs::path FullDevice(const TempDir& dir) {
   return "/dev/full";
 }
 
-// A FIFO in `dir` with its read end open (non-blocking): a writer does not wait, and what it
-// writes (up to the pipe's 64 KiB) is read back after the command.
-struct Fifo {
-  fs::path path;
-  int fd = -1;
-  explicit Fifo(const fs::path& p) : path(p) {
-    EXPECT_EQ(::mkfifo(p.c_str(), 0600), 0);
-    fd = ::open(p.c_str(), O_RDONLY | O_NONBLOCK);
-    EXPECT_GE(fd, 0);
-  }
-  ~Fifo() {
-    if (fd >= 0) ::close(fd);
-  }
-  std::string Drain() const {
-    std::string out;
-    char buf[4096];
-    ssize_t n;
-    while ((n = ::read(fd, buf, sizeof buf)) > 0) out.append(buf, static_cast<std::size_t>(n));
-    return out;
-  }
-};
 
 // A coarse sphere (42 vertices: its per-vertex CSV fits a pipe's buffer).
 fs::path WriteBall(const TempDir& dir, const std::string& name = "ball.obj") {

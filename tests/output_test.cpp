@@ -2,11 +2,6 @@
 // output over an input; the image writer's cleaning of what a pixel type cannot hold.
 #include <gtest/gtest.h>
 
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <sys/sysmacros.h>
-#include <unistd.h>
-
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -20,6 +15,7 @@ namespace lensmap {
 namespace {
 
 namespace fs = std::filesystem;
+using test::Fifo;
 using test::TempDir;
 
 int CountEntries(const fs::path& dir) {
@@ -28,27 +24,6 @@ int CountEntries(const fs::path& dir) {
   return n;
 }
 
-// A FIFO in `dir` with its read end open (non-blocking), so that a writer does not wait.
-struct Fifo {
-  fs::path path;
-  int fd = -1;
-  explicit Fifo(const fs::path& p) : path(p) {
-    EXPECT_EQ(::mkfifo(p.c_str(), 0600), 0);
-    fd = ::open(p.c_str(), O_RDONLY | O_NONBLOCK);
-    EXPECT_GE(fd, 0);
-  }
-  ~Fifo() {
-    if (fd >= 0) ::close(fd);
-  }
-  // Everything written so far (at most the pipe's buffer, 64 KiB).
-  std::string Drain() const {
-    std::string out;
-    char buf[4096];
-    ssize_t n;
-    while ((n = ::read(fd, buf, sizeof buf)) > 0) out.append(buf, static_cast<std::size_t>(n));
-    return out;
-  }
-};
 
 TEST(OutputTransaction, FailureLeavesNothingBehind) {
   TempDir dir;

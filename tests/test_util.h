@@ -8,9 +8,11 @@
 #include <string>
 #include <vector>
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
-#include <unistd.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 namespace lensmap::test {
 
@@ -48,6 +50,30 @@ inline void write_file(const std::filesystem::path& p, const std::string& text) 
   std::ofstream out(p, std::ios::binary);
   out << text;
 }
+
+// A FIFO at `p` with its read end open (non-blocking), so that a writer does not wait: what
+// it writes (up to the pipe's buffer, 64 KiB) is read back afterwards with Drain().
+struct Fifo {
+  std::filesystem::path path;
+  int fd = -1;
+  explicit Fifo(const std::filesystem::path& p) : path(p) {
+    EXPECT_EQ(::mkfifo(p.c_str(), 0600), 0);
+    fd = ::open(p.c_str(), O_RDONLY | O_NONBLOCK);
+    EXPECT_GE(fd, 0);
+  }
+  ~Fifo() {
+    if (fd >= 0) ::close(fd);
+  }
+  Fifo(const Fifo&) = delete;
+  Fifo& operator=(const Fifo&) = delete;
+  std::string Drain() const {
+    std::string out;
+    char buf[4096];
+    ssize_t n;
+    while ((n = ::read(fd, buf, sizeof buf)) > 0) out.append(buf, static_cast<std::size_t>(n));
+    return out;
+  }
+};
 
 struct RunResult {
   int exit_code = -1;
