@@ -1,8 +1,13 @@
 #include "common.h"
 
+#include "core/text.h"
+
 #include <unistd.h>
 
+#include <cctype>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <string>
 
@@ -30,6 +35,40 @@ bool parse_size(const std::string& text, int& width, int& height) {
   } catch (const std::exception&) {
     return false;
   }
+}
+
+bool memory_limit(const std::string& option, std::uint64_t& bytes, std::string* error) {
+  bytes = kDefaultMemoryLimit;
+  const char* env = std::getenv("LENSMAP_MEMORY_LIMIT");
+  const std::string text = !option.empty() ? option : env && *env ? env : "";
+  if (text.empty()) return true;
+  if (const auto parsed = ParseByteSize(text)) {
+    bytes = *parsed;
+    return true;
+  }
+  *error = (!option.empty() ? "--memory-limit " : "LENSMAP_MEMORY_LIMIT=") + text +
+           ": expected a size such as 512M, 16G or 8589934592 (0: no limit)";
+  return false;
+}
+
+std::string describe_cleaned(const io::WriteCounts& counts) {
+  std::string text;
+  if (counts.non_finite > 0)
+    text = std::to_string(counts.non_finite) +
+           " NaN/Inf values replaced (NaN by 0, +-Inf by the largest finite value of the pixel "
+           "type)";
+  if (counts.out_of_range > 0) {
+    if (!text.empty()) text += "; ";
+    text += std::to_string(counts.out_of_range) +
+            " values beyond the half-float range clamped to +-65504";
+  }
+  if (!counts.channels.empty()) {
+    text += counts.channels.size() == 1 ? " (channel " : " (channels ";
+    for (std::size_t i = 0; i < counts.channels.size(); ++i)
+      text += (i ? ", " : "") + counts.channels[i];
+    text += ")";
+  }
+  return text;
 }
 
 ProgressBar::ProgressBar(bool enabled, std::string unit)

@@ -5,10 +5,14 @@
 
 #include <chrono>
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <mutex>
 #include <string>
 #include <string_view>
+
+#include "io/image.h"
+#include "render/renderer.h"
 
 namespace lensmap::cli {
 
@@ -38,6 +42,16 @@ bool stderr_is_terminal();
 
 // Parses "WxH" (positive whole numbers); false when malformed.
 bool parse_size(const std::string& text, int& width, int& height);
+
+// The memory budget of a command: `option` (--memory-limit) when given, else the
+// LENSMAP_MEMORY_LIMIT environment variable when set, else kDefaultMemoryLimit. False with a
+// message in *error when the one used is malformed.
+inline constexpr std::uint64_t kDefaultMemoryLimit = render::kDefaultMemoryBudget;  // 8 GiB
+bool memory_limit(const std::string& option, std::uint64_t& bytes, std::string* error);
+
+// What the image writer replaced (io::WriteCounts), for a warning: "512 values beyond the
+// half-float range clamped to +-65504 (channel Z)".
+std::string describe_cleaned(const io::WriteCounts& counts);
 
 // A progress bar on stderr: "[####   ] done/total <unit>  elapsed  left". Thread-safe, at most
 // ten redraws a second, a final newline at done == total. Does nothing when disabled.

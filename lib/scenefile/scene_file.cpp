@@ -719,6 +719,7 @@ Expected<SceneFile> LoadScene(const std::filesystem::path& path, const SceneLimi
   Parsed& parsed = *parsed_or;
   SceneFile file;
   file.path = path;
+  file.inputs.push_back(path);
   file.render = parsed.render;
   file.scene.camera = parsed.camera;
   file.scene.ambient = parsed.ambient;
@@ -734,6 +735,9 @@ Expected<SceneFile> LoadScene(const std::filesystem::path& path, const SceneLimi
       return Error{Located(path, text, e.path, st.error().message)};
     auto env = envmap::ReadEnvironment(e.image.string(), e.layout);
     if (!env) return Error{Located(path, text, e.path, env.error().message)};
+    for (int f = 0; f < 6; ++f)
+      if (f == 0 || first != e.image.string())
+        file.inputs.push_back(envmap::FacePath(e.image.string(), f));
     std::variant<envmap::LatLongMap, envmap::CubeMap> map;
     if (envmap::IsCubeLayout(env->layout)) map = std::move(env->cube);
     else map = std::move(env->latlong);
@@ -782,6 +786,7 @@ Expected<SceneFile> LoadScene(const std::filesystem::path& path, const SceneLimi
         auto read = spec.mesh.build();
         if (!read) return Error{Located(path, text, spec.mesh.path, read.error().message)};
         it = files.emplace(spec.mesh.file.string(), std::move(*read)).first;
+        file.inputs.push_back(spec.mesh.file);
       }
       m = it->second;
     } else {
@@ -815,6 +820,7 @@ Expected<SceneFile> LoadScene(const std::filesystem::path& path, const SceneLimi
         auto tex = LoadTexture(t, &where);
         if (!tex) return Error{Located(path, text, *where, tex.error().message)};
         it = textures.emplace(key, *tex).first;
+        file.inputs.push_back(t.file);
       }
       if (auto* d = std::get_if<scene::Diffuse>(&obj.material)) d->texture.texture = it->second;
       if (auto* e = std::get_if<scene::Emissive>(&obj.material)) e->texture.texture = it->second;
