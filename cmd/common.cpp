@@ -2,9 +2,13 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <string>
+
+#include "scene/model.h"
 
 namespace lensmap::cli {
 
@@ -30,6 +34,46 @@ bool parse_size(const std::string& text, int& width, int& height) {
   } catch (const std::exception&) {
     return false;
   }
+}
+
+std::optional<glm::dvec3> parse_vec3(const std::string& text) {
+  glm::dvec3 v(0.0);
+  std::size_t pos = 0;
+  for (int i = 0; i < 3; ++i) {
+    const std::size_t end = i < 2 ? text.find(',', pos) : text.size();
+    if (end == std::string::npos) return std::nullopt;
+    const std::string part = text.substr(pos, end - pos);
+    char* stop = nullptr;
+    v[i] = std::strtod(part.c_str(), &stop);
+    if (part.empty() || stop != part.c_str() + part.size() || !std::isfinite(v[i]))
+      return std::nullopt;
+    pos = end + 1;
+  }
+  return v;
+}
+
+CLI::Validator vec3_check() {
+  return CLI::Validator(
+      [](const std::string& v) {
+        return parse_vec3(v) ? std::string()
+                             : "expected X,Y,Z (three numbers), got '" + v + "'";
+      },
+      "");
+}
+
+std::vector<std::string> model_names(bool with_raytrace) {
+  std::vector<std::string> names;
+  for (std::string_view n : scene::ModelNames())
+    if (with_raytrace || n != scene::ModelName(scene::RenderModel::raytrace))
+      names.emplace_back(n);
+  return names;
+}
+
+std::string name_list(const std::vector<std::string>& names) {
+  std::string s;
+  for (std::size_t i = 0; i < names.size(); ++i)
+    s += (i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + names[i];
+  return s;
 }
 
 ProgressBar::ProgressBar(bool enabled, std::string unit)

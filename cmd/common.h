@@ -2,13 +2,16 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <glm/vec3.hpp>
 
 #include <chrono>
 #include <cstddef>
 #include <functional>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace lensmap::cli {
 
@@ -38,6 +41,17 @@ bool stderr_is_terminal();
 
 // Parses "WxH" (positive whole numbers); false when malformed.
 bool parse_size(const std::string& text, int& width, int& height);
+
+// Parses "X,Y,Z" (three finite numbers); nullopt otherwise.
+std::optional<glm::dvec3> parse_vec3(const std::string& text);
+// The CLI11 check of an "X,Y,Z" option (parse_vec3).
+CLI::Validator vec3_check();
+
+// The model names, from the one table (scene::ModelNames), in its order; `raytrace` (the
+// reference, not a lens model of the optics core) only when asked for.
+std::vector<std::string> model_names(bool with_raytrace);
+// "a, b or c", for messages.
+std::string name_list(const std::vector<std::string>& names);
 
 // A progress bar on stderr: "[####   ] done/total <unit>  elapsed  left". Thread-safe, at most
 // ten redraws a second, a final newline at done == total. Does nothing when disabled.

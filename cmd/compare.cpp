@@ -8,15 +8,14 @@
 #include <string>
 #include <vector>
 
+#include "builder/prepare.h"
 #include "common.h"
 #include "compare/legend.h"
 #include "compare/metrics.h"
 #include "compare/report.h"
-#include "fit/curvature.h"
-#include "fit/lens_fit.h"
+#include "compare/run.h"
 #include "io/image.h"
-#include "reference/raytrace.h"
-#include "render/renderer.h"
+#include "render/frame_image.h"
 #include "scenefile/scene_file.h"
 
 namespace lensmap::cli {
@@ -27,7 +26,7 @@ constexpr const char* kCmd = "compare";
 
 struct CompareOptions {
   std::string scene;
-  std::string models = "none,plate,thin,paraxial,exact,mirror";
+  std::string models;  // default: every model but raytrace
   std::string reference = "raytrace";
   int runs = 5;
   int spp = 0;
@@ -38,99 +37,14 @@ struct CompareOptions {
   bool quiet = false;
 };
 
-
-// The scene's per-object preparation for every model, whatever model it was loaded for: the
-// curvature of the lattice of lenses, the fitted per-object lens, the mirrored environment of
-// Procedure 11. Done once, before any timing.
-Status PrepareAllModels(scene::Scene& data, scene::RenderModel loaded_model) {
-  for (scene::Object& obj : data.objects) {
-    auto* g = std::get_if<scene::Glass>(&obj.material);
-    if (!g) continue;
-    const scene::RenderModel m = g->model.value_or(loaded_model);
-    const bool prepared = m != scene::RenderModel::none && m != scene::RenderModel::raytrace;
-    const std::string what = "object \"" + obj.name + "\"";
-    if (g->lens == scene::LensSource::local && obj.curvature.empty()) {
-      auto field = fit::ComputeCurvature(obj.mesh, {}, what);
-      if (!field) return field.error();
-      obj.curvature.resize(field->vertices.size());
-      for (std::size_t i = 0; i < field->vertices.size(); ++i)
-        obj.curvature[i] = float(field->vertices[i].H);
-    }
-    if (g->lens == scene::LensSource::fit && !prepared) {
-      // As the scene loader fits it: the thinnest principal axis, oriented from the camera.
-      auto field = fit::ComputeCurvature(obj.mesh, {}, what);
-      if (!field) return field.error();
-      const fit::PrincipalFrame pf = fit::SurfacePrincipalFrame(obj.mesh);
-      fit::LensFitSettings fs;
-      fs.axis = pf.axes[0];
-      if (glm::dot(*fs.axis, pf.centroid - data.camera.position) < 0) fs.axis = -*fs.axis;
-      fs.nu = g->ior;
-      auto lens = fit::FitLens(obj.mesh, *field, fs, what);
-      if (!lens) return lens.error();
-      const fit::LensElement& e = lens->front();
-      g->object_lens = {e.rho1, e.rho2, e.d, lens->axis, e.vertex1};
-    }
-    if (g->lens != scene::LensSource::local && !obj.mirrored_environment && data.environment) {
-      auto mirrored = scene::MakeMirroredEnvironment(*data.environment, g->object_lens.axis);
-      if (!mirrored) return mirrored.error();
-      obj.mirrored_environment = *mirrored;
-    }
-    g->model.reset();  // every glass object uses the model under test
-  }
-  return ok_status();
-}
-
-io::Image FrameImage(const render::Frame& f, const std::string& scene, const std::string& model,
-                     int spp, double seconds) {
-  io::Image img;
-  img.width = f.region.width();
-  img.height = f.region.height();
-  img.channels = f.channels();
-  img.channel_names = f.channel_names;
-  img.alpha_channel = 3;
-  img.pixels = f.pixels;
-  img.source_type = io::PixelType::kFloat;
-  img.set_meta("Software", std::string("lensmap ") + LENSMAP_VERSION);
-  img.set_meta("lensmap:version", LENSMAP_VERSION);
-  img.set_meta("lensmap:scene", scene);
-  img.set_meta("lensmap:model", model);
-  img.set_meta("lensmap:spp", std::to_string(spp));
-  img.set_meta("lensmap:render_seconds", std::to_string(seconds));
-  return img;
-}
-
-struct Timed {
-  render::Frame frame;        // of the first run
-  render::RenderStats stats;  // of the first run
-  std::vector<double> seconds;
-  long long nan_count = 0;  // the most over the runs
-};
-
-Expected<Timed> RenderRuns(const scene::Scene& data, const render::RenderSettings& rs,
-                           int runs) {
-  Timed t;
-  for (int k = 0; k < runs; ++k) {
-    render::RenderStats st;
-    auto f = render::Render(data, rs, &st);
-    if (!f) return f.error();
-    t.seconds.push_back(st.seconds);
-    t.nan_count = std::max(t.nan_count, compare::CountNonFinite(f->pixels));
-    if (k == 0) {
-      t.frame = std::move(*f);
-      t.stats = st;
-    }
-  }
-  return t;
-}
-
 }  // namespace
 
 Runner setup_compare(CLI::App& sub) {
   auto opt = std::make_shared<CompareOptions>();
   sub.add_option("SCENE", opt->scene, "Scene file (JSON)")->required()->check(CLI::ExistingFile);
+  for (const std::string& m : model_names(false)) opt->models += (opt->models.empty() ? "" : ",") + m;
   sub.add_option("--models", opt->models,
-                 "Models to measure, comma-separated (default none,plate,thin,paraxial,exact,"
-                 "mirror)");
+                 "Models to measure, comma-separated (default " + opt->models + ")");
   sub.add_option("--reference", opt->reference, "The reference (raytrace)")
       ->check(CLI::IsMember({"raytrace"}));
   sub.add_option("--runs", opt->runs, "Timed renders per model (median, min, max)")
@@ -155,8 +69,8 @@ Runner setup_compare(CLI::App& sub) {
         if (name.empty()) continue;
         auto m = scene::ParseModelName(name);
         if (!m || *m == scene::RenderModel::raytrace)
-          return fail(kCmd, "--models: unknown model \"" + name +
-                                "\" (expected none, plate, thin, paraxial, exact or mirror)");
+          return fail(kCmd, "--models: unknown model \"" + name + "\" (expected " +
+                                name_list(model_names(false)) + ")");
         if (std::find(names.begin(), names.end(), name) != names.end()) continue;
         names.push_back(name);
         models.push_back(*m);
@@ -176,126 +90,33 @@ Runner setup_compare(CLI::App& sub) {
     auto loaded = scenefile::LoadScene(opt->scene);
     if (!loaded) return fail(kCmd, loaded.error().message);
     scenefile::SceneFile& sc = *loaded;
+    for (const std::string& warning : sc.warnings) warn(kCmd, warning);
     if (w > 0) {
       sc.scene.camera.width = w;
       sc.scene.camera.height = h;
     }
-    if (const Status st = PrepareAllModels(sc.scene, sc.render.model); !st)
-      return fail(kCmd, opt->scene + ": " + st.error().message);
-    bool has_glass = false;
-    for (const auto& o : sc.scene.objects)
-      has_glass |= std::holds_alternative<scene::Glass>(o.material);
-    if (!has_glass) return fail(kCmd, opt->scene + ": the scene has no glass object to compare");
+    // Every glass object prepared for every model under test, before any timing.
+    builder::OverrideObjectModels(sc.scene);
+    if (const Status st = scenefile::PrepareScene(sc, models); !st)
+      return fail(kCmd, st.error().message);
 
-    render::RenderSettings rs;
-    rs.spp = opt->spp > 0 ? opt->spp : sc.render.spp;
-    rs.tile = sc.render.tile;
-    rs.threads = opt->threads;
-    rs.record_directions = true;
-
-    // The reference, once.
-    render::RenderStats ref_stats;
-    reference::RaytraceStats ref_trace;
-    auto ref_or = reference::RenderRaytrace(sc.scene, rs, {}, &ref_stats, &ref_trace);
-    if (!ref_or) return fail(kCmd, opt->scene + ": reference: " + ref_or.error().message);
-    const render::Frame& ref = *ref_or;
-    const std::size_t npix = std::size_t(ref.region.width()) * ref.region.height();
-    std::vector<std::uint8_t> mask(npix, 0);
-    long long glass_pixels = 0;
-    for (std::size_t i = 0; i < npix && i < ref_trace.exit_direction.size(); ++i)
-      if (ref_trace.exit_direction[i] != glm::vec3(0.0f)) {
-        mask[i] = 1;
-        ++glass_pixels;
-      }
-
-    compare::Report report;
+    compare::RunOptions ro;
+    ro.models = models;
+    ro.runs = opt->runs;
+    ro.spp = opt->spp > 0 ? opt->spp : sc.render.spp;
+    ro.tile = sc.render.tile;
+    ro.threads = opt->threads;
+    ProgressBar bar(!opt->quiet && stderr_is_terminal(), "renders");
+    auto run = compare::RunComparison(sc.scene, ro, [&bar](int done, int total) {
+      bar.Update(std::size_t(done), std::size_t(total));
+    });
+    if (!run) return fail(kCmd, opt->scene + ": " + run.error().message);
+    compare::Report& report = run->report;
     report.scene = opt->scene;
-    report.width = ref.full_width;
-    report.height = ref.full_height;
-    report.spp = rs.spp;
-    report.runs = opt->runs;
-    report.threads = ref_stats.threads;
-    report.reference_seconds = ref_trace.seconds;
-    report.reference_build_seconds = ref_trace.build_seconds;
-    report.reference_rays = ref_trace.rays;
-    report.reference_mray_per_s =
-        ref_trace.seconds > 0 ? double(ref_trace.rays) / ref_trace.seconds / 1e6 : 0;
-    report.glass_pixels = glass_pixels;
-
-    // The mirror-material render of the same scene: the cost of a reflection lookup.
-    {
-      scene::Scene mirror_scene = sc.scene;
-      for (auto& o : mirror_scene.objects)
-        if (std::holds_alternative<scene::Glass>(o.material)) o.material = scene::Mirror{};
-      render::RenderSettings ms = rs;
-      ms.record_directions = false;
-      auto t = RenderRuns(mirror_scene, ms, opt->runs);
-      if (!t) return fail(kCmd, opt->scene + ": mirror material: " + t.error().message);
-      report.mirror_seconds = compare::Median(t->seconds);
-    }
-
-    std::vector<render::Frame> frames;
-    std::vector<std::vector<float>> angle_maps;
-    // The models' renders also carry the lens channels: lens.status tells the pixels where a
-    // sample fell back, outside the model's domain.
-    render::RenderSettings model_rs = rs;
-    model_rs.aov_lens = true;
-    for (std::size_t k = 0; k < models.size(); ++k) {
-      model_rs.model = models[k];
-      auto t = RenderRuns(sc.scene, model_rs, opt->runs);
-      if (!t) return fail(kCmd, opt->scene + ": " + names[k] + ": " + t.error().message);
-      compare::ModelRow row;
-      row.model = names[k];
-      row.seconds_median = compare::Median(t->seconds);
-      row.seconds_min = *std::min_element(t->seconds.begin(), t->seconds.end());
-      row.seconds_max = *std::max_element(t->seconds.begin(), t->seconds.end());
-      row.speedup_vs_reference =
-          row.seconds_median > 0 ? report.reference_seconds / row.seconds_median : 0;
-      row.cost_vs_mirror =
-          report.mirror_seconds > 0 ? row.seconds_median / report.mirror_seconds : 0;
-      const compare::ImageError ie = compare::ComputeImageError(
-          t->frame.pixels, t->frame.channels(), ref.pixels, ref.channels(), mask);
-      report.peak = ie.peak;
-      row.rmse = ie.rmse;
-      row.psnr_db = ie.psnr_db;
-      row.mae = ie.mae;
-      std::vector<float> angles;
-      std::vector<std::uint8_t> valid;
-      const compare::Stats as =
-          compare::AngleErrors(t->frame.directions, ref_trace.exit_direction, &angles, &valid);
-      row.angle_mean_deg = as.mean;
-      row.angle_p95_deg = as.p95;
-      row.angle_max_deg = as.max;
-      row.angle_pixels = as.count;
-      {
-        const auto& names_k = t->frame.channel_names;
-        const int status = int(std::find(names_k.begin(), names_k.end(), "lens.status") -
-                               names_k.begin());
-        std::vector<double> in_domain;
-        for (std::size_t i = 0; i < valid.size(); ++i)
-          if (valid[i] && t->frame.pixels[i * t->frame.channels() + status] == 0.0f)
-            in_domain.push_back(angles[i]);
-        const compare::Stats ds = compare::ComputeStats(in_domain);
-        row.domain_angle_mean_deg = ds.mean;
-        row.domain_angle_p95_deg = ds.p95;
-        row.domain_pixels = ds.count;
-      }
-      row.nan_count = t->nan_count;
-      row.glass_samples = t->stats.glass_samples;
-      for (int f = 0; f < render::kFallbackCount; ++f)
-        row.fallbacks.emplace_back(std::string(render::ToString(render::Fallback(f))),
-                                   t->stats.fallbacks[f]);
-      report.models.push_back(std::move(row));
-      frames.push_back(std::move(t->frame));
-      angle_maps.push_back(std::move(angles));
-    }
-    // One colour scale for every heat map: the largest p95 of the models other than `none`
-    // (which would flatten the others), rounded up.
-    double scale = 0;
-    for (const auto& row : report.models)
-      if (row.model != "none" || report.models.size() == 1)
-        scale = std::max(scale, row.angle_p95_deg);
-    report.heatmap_scale_deg = scale > 0 ? compare::NiceCeil(scale) : 1.0;
+    const render::Frame& ref = run->reference;
+    const std::vector<render::Frame>& frames = run->frames;
+    const std::vector<std::vector<float>>& angle_maps = run->angle_maps;
+    const std::vector<std::uint8_t>& mask = run->glass_mask;
 
     // The images: reference.exr, <model>.exr, <model>_angle.exr (channel angle_deg) and
     // <model>_angle.png (the colour ramp over the dimmed reference), one transaction.
@@ -303,11 +124,12 @@ Runner setup_compare(CLI::App& sub) {
     std::vector<io::Image> images;
     std::vector<std::string> paths;
     images.reserve(3 * models.size() + 1);
-    images.push_back(FrameImage(ref, opt->scene, "raytrace", rs.spp, ref_trace.seconds));
+    images.push_back(render::FrameToImage(
+        ref, {opt->scene, "raytrace", report.spp, report.reference_seconds}));
     paths.push_back((dir / "reference.exr").string());
     for (std::size_t k = 0; k < models.size(); ++k) {
-      images.push_back(
-          FrameImage(frames[k], opt->scene, names[k], rs.spp, report.models[k].seconds_median));
+      images.push_back(render::FrameToImage(
+          frames[k], {opt->scene, names[k], report.spp, report.models[k].seconds_median}));
       paths.push_back((dir / (names[k] + ".exr")).string());
       io::Image a = io::MakeImage(iw, ih, 1);
       a.channel_names = {"angle_deg"};

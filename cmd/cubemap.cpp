@@ -25,29 +25,11 @@ using envmap::Layout;
 
 constexpr const char* kCommand = "cubemap";
 
-// Parses "X,Y,Z" (three finite numbers); nullopt otherwise.
-std::optional<glm::dvec3> ParseVec3(const std::string& text) {
-  glm::dvec3 v(0.0);
-  std::size_t pos = 0;
-  for (int i = 0; i < 3; ++i) {
-    const std::size_t end = i < 2 ? text.find(',', pos) : text.size();
-    if (end == std::string::npos) return std::nullopt;
-    const std::string part = text.substr(pos, end - pos);
-    char* stop = nullptr;
-    v[i] = std::strtod(part.c_str(), &stop);
-    if (part.empty() || stop != part.c_str() + part.size() || !std::isfinite(v[i])) {
-      return std::nullopt;
-    }
-    pos = end + 1;
-  }
-  return v;
-}
-
 // Parses "X,Y,Z:DEGREES".
 std::optional<CubemapOp> ParseRotate(const std::string& text) {
   const std::size_t colon = text.rfind(':');
   if (colon == std::string::npos) return std::nullopt;
-  std::optional<glm::dvec3> axis = ParseVec3(text.substr(0, colon));
+  std::optional<glm::dvec3> axis = parse_vec3(text.substr(0, colon));
   const std::string deg = text.substr(colon + 1);
   char* stop = nullptr;
   const double degrees = std::strtod(deg.c_str(), &stop);
@@ -266,24 +248,20 @@ Runner setup_cubemap(CLI::App& sub) {
       ->check(CLI::Validator(layout_check, ""));
 
   // The transforms keep their command-line order: their callbacks run as they are parsed.
-  auto vec3_check = [](const std::string& v) {
-    return ParseVec3(v) ? std::string() : "expected X,Y,Z (three numbers), got '" + v + "'";
-  };
-  auto add_axis_op = [&sub, opt, vec3_check](const char* name, CubemapOp::Kind kind,
-                                             const char* help) {
+  auto add_axis_op = [&sub, opt](const char* name, CubemapOp::Kind kind, const char* help) {
     std::string flag = name;
     sub.add_option_function<std::string>(
            name,
            [opt, kind, flag](const std::string& v) {
              CubemapOp op;
              op.kind = kind;
-             op.axis = *ParseVec3(v);
+             op.axis = *parse_vec3(v);
              op.text = flag + " " + v;
              opt->ops.push_back(op);
            },
            help)
         ->type_name("X,Y,Z")
-        ->check(CLI::Validator(vec3_check, ""))
+        ->check(vec3_check())
         ->trigger_on_parse()
         ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   };

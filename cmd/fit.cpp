@@ -1,12 +1,10 @@
 // lensmap fit — curvature of a mesh file and the lens of the object, as JSON.
 #include <chrono>
-#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
 #include <optional>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -32,7 +30,7 @@ struct FitOptions {
   int rings = 3;
   int degree = 2;
   std::string axis = "auto";
-  std::vector<double> through;
+  std::string through;
   double ior = 1.5;
   std::string per_vertex;
   std::string output;
@@ -49,14 +47,8 @@ bool ParseAxis(const std::string& s, std::optional<glm::dvec3>& axis) {
     axis.reset();
     return true;
   }
-  std::istringstream in(s);
-  glm::dvec3 v;
-  char c1 = 0, c2 = 0;
-  if (!(in >> v.x >> c1 >> v.y >> c2 >> v.z) || c1 != ',' || c2 != ',') return false;
-  in >> std::ws;
-  if (!in.eof()) return false;
-  if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) return false;
-  if (v.x == 0 && v.y == 0 && v.z == 0) return false;
+  const std::optional<glm::dvec3> v = parse_vec3(s);
+  if (!v || (v->x == 0 && v->y == 0 && v->z == 0)) return false;
   axis = v;
   return true;
 }
@@ -82,8 +74,8 @@ Runner setup_fit(CLI::App& sub) {
       ->capture_default_str();
   sub.add_option("--through", opt->through,
                  "A point X,Y,Z on the optical axis (default: the surface's centroid)")
-      ->delimiter(',')
-      ->expected(3);
+      ->type_name("X,Y,Z")
+      ->check(vec3_check());
   sub.add_option("--ior", opt->ior, "Index of refraction NU of the object")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
@@ -167,8 +159,7 @@ Runner setup_fit(CLI::App& sub) {
     // The lens.
     fit::LensFitSettings ls;
     ls.axis = axis;
-    if (opt->through.size() == 3)
-      ls.through = glm::dvec3(opt->through[0], opt->through[1], opt->through[2]);
+    if (!opt->through.empty()) ls.through = *parse_vec3(opt->through);
     ls.nu = opt->ior;
     auto lens_or = fit::FitLens(m, *field, ls, opt->mesh);
     if (!lens_or) return fail("fit", lens_or.error().message);

@@ -10,9 +10,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include "builder/prepare.h"
 #include "common.h"
 #include "io/image.h"
 #include "reference/raytrace.h"
+#include "render/frame_image.h"
 #include "render/renderer.h"
 #include "scenefile/scene_file.h"
 
@@ -68,7 +70,7 @@ Runner setup_render(CLI::App& sub) {
       ->check(CLI::IsMember({"half", "float"}));
   sub.add_option("--model", opt->model,
                  "Refraction model of glass objects (overrides the scene's)")
-      ->check(CLI::IsMember({"none", "plate", "thin", "paraxial", "exact", "mirror", "raytrace"}));
+      ->check(CLI::IsMember(model_names(true)));
   sub.add_flag("--fresnel-split", opt->fresnel_split,
                "raytrace: split every interface into reflected and refracted paths (physically "
                "complete reference)");
@@ -83,6 +85,7 @@ Runner setup_render(CLI::App& sub) {
     auto loaded = scenefile::LoadScene(opt->scene);
     if (!loaded) return fail("render", loaded.error().message);
     scenefile::SceneFile& sc = *loaded;
+    for (const std::string& w : sc.warnings) warn("render", w);
 
     // Command-line options override the scene's render block.
     std::string output = !opt->output.empty() ? opt->output : sc.render.output;
@@ -115,9 +118,11 @@ Runner setup_render(CLI::App& sub) {
     if (!opt->model.empty()) {
       rs.model = *scene::ParseModelName(opt->model);
       // The command line overrides every object's own model too.
-      for (auto& o : sc.scene.objects)
-        if (auto* g = std::get_if<scene::Glass>(&o.material)) g->model.reset();
+      builder::OverrideObjectModels(sc.scene);
     }
+    // The glass prepared for the models it is rendered with, wherever they were chosen.
+    if (const Status st = scenefile::PrepareScene(sc, {&rs.model, 1}); !st)
+      return fail("render", st.error().message);
     ProgressBar progress(!opt->quiet && (opt->progress || stderr_is_terminal()), "tiles");
     rs.progress = [&progress](int done, int total) {
       progress.Update(std::size_t(done), std::size_t(total));
@@ -134,23 +139,9 @@ Runner setup_render(CLI::App& sub) {
     if (!frame_or) return fail("render", opt->scene + ": " + frame_or.error().message);
     const render::Frame& frame = *frame_or;
 
-    io::Image img;
-    img.width = frame.region.width();
-    img.height = frame.region.height();
-    img.channels = frame.channels();
-    img.channel_names = frame.channel_names;
-    img.alpha_channel = 3;
-    img.pixels = frame.pixels;
-    img.x = frame.region.x0;
-    img.y = frame.region.y0;
-    img.full_width = frame.full_width;
-    img.full_height = frame.full_height;
-    img.set_meta("Software", std::string("lensmap ") + LENSMAP_VERSION);
-    img.set_meta("lensmap:version", LENSMAP_VERSION);
-    img.set_meta("lensmap:scene", std::filesystem::absolute(opt->scene).string());
-    img.set_meta("lensmap:model", scene::ModelName(rs.model));
-    img.set_meta("lensmap:spp", std::to_string(rs.spp));
-    img.set_meta("lensmap:render_seconds", std::to_string(stats.seconds));
+    io::Image img = render::FrameToImage(
+        frame, {std::filesystem::absolute(opt->scene).string(),
+                std::string(scene::ModelName(rs.model)), rs.spp, stats.seconds});
     const std::string pt = !opt->pixel_type.empty() ? opt->pixel_type : sc.render.pixel_type;
     img.source_type = pt == "float" ? io::PixelType::kFloat : io::PixelType::kHalf;
     std::vector<std::pair<std::string, const io::Image*>> files = {{output, &img}};
@@ -189,6 +180,12 @@ Runner setup_render(CLI::App& sub) {
       for (int f = 0; f < render::kFallbackCount; ++f)
         fb[std::string(render::ToString(render::Fallback(f)))] = stats.fallbacks[f];
       j["model"] = scene::ModelName(rs.model);
+      // What every glass object was rendered with (its own model, or the render's).
+      nlohmann::ordered_json models = nlohmann::ordered_json::object();
+      for (const auto& o : sc.scene.objects)
+        if (const auto* g = std::get_if<scene::Glass>(&o.material))
+          models[o.name] = scene::ModelName(builder::ModelOf(*g, rs.model));
+      j["models"] = models;
       j["glass_samples"] = stats.glass_samples;
       j["fallbacks"] = fb;
       std::cout << j.dump() << std::endl;

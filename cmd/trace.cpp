@@ -24,8 +24,8 @@ struct TraceOptions {
   std::string model = "exact";
   std::string precision = "double";
   std::string rays = "-";
-  std::vector<double> axis;
-  std::vector<double> vertex;
+  std::string axis;    // X,Y,Z
+  std::string vertex;  // X,Y,Z
   double outside_index = 1.0;
 };
 
@@ -171,7 +171,7 @@ Runner setup_trace(CLI::App& sub) {
                  "Read the lens from JSON (a `lensmap fit` summary or {rho1,rho2,d,nu})")
       ->check(CLI::ExistingFile);
   sub.add_option("--model", opt->model, "Refraction model")
-      ->check(CLI::IsMember({"exact", "paraxial", "thin", "mirror", "plate", "none"}))
+      ->check(CLI::IsMember(model_names(false)))
       ->capture_default_str();
   sub.add_option("--precision", opt->precision, "Scalar type of the computation")
       ->check(CLI::IsMember({"float", "double"}))
@@ -179,11 +179,11 @@ Runner setup_trace(CLI::App& sub) {
   sub.add_option("--rays", opt->rays, "JSON Lines file of rays ('-' = standard input)")
       ->capture_default_str();
   sub.add_option("--axis", opt->axis, "World-frame input: the optical axis X,Y,Z")
-      ->delimiter(',')
-      ->expected(3);
+      ->type_name("X,Y,Z")
+      ->check(vec3_check());
   sub.add_option("--vertex", opt->vertex, "World-frame input: the first vertex X,Y,Z")
-      ->delimiter(',')
-      ->expected(3);
+      ->type_name("X,Y,Z")
+      ->check(vec3_check());
   sub.add_option("--outside-index", opt->outside_index,
                  "Index of the medium around the lens (1 = air)")
       ->capture_default_str();
@@ -207,8 +207,12 @@ Runner setup_trace(CLI::App& sub) {
     } else {
       return fail("trace", "--lens RHO1,RHO2,D,NU or --lens-file FILE is required");
     }
-    if (!opt->axis.empty()) spec.axis = opt->axis;
-    if (!opt->vertex.empty()) spec.vertex = opt->vertex;
+    auto vec = [](const std::string& text) {
+      const glm::dvec3 v = *parse_vec3(text);
+      return std::vector<double>{v.x, v.y, v.z};
+    };
+    if (!opt->axis.empty()) spec.axis = vec(opt->axis);
+    if (!opt->vertex.empty()) spec.vertex = vec(opt->vertex);
     if (!spec.vertex.empty() && spec.axis.empty())
       return fail("trace", "--vertex needs --axis (world-frame rays)");
     if (!finite_all({spec.rho1, spec.rho2, spec.d, spec.nu, opt->outside_index}) ||

@@ -293,6 +293,8 @@ TEST(SceneFile, FittedLensRecoversTheProceduralLens) {
       "material": {"glass": {"lens": "fit", "model": "exact"}}}]})");
   auto s = scenefile::LoadScene(dir / "lens.json");
   ASSERT_TRUE(s) << s.error().message;
+  const Status prepared = scenefile::PrepareScene(*s, {&s->render.model, 1});
+  ASSERT_TRUE(prepared) << prepared.error().message;
   const auto& g = std::get<scene::Glass>(s->scene.objects[0].material);
   // Scaled by 2: rho halves, d doubles. Light from the camera at z = -5 toward +z.
   EXPECT_NEAR(g.object_lens.rho1, 0.25, 0.25 * 0.03);

@@ -30,6 +30,9 @@ struct Object {
   // Glass with a per-object lens under the mirror model: the environment mirrored once about
   // the lens axis (Procedure 11), env'(r) = env(M_n r). Built by MakeMirroredEnvironment.
   std::shared_ptr<const Environment> mirrored_environment;
+  // Glass with lens = fit: Glass::object_lens holds the lens fitted to the mesh (by
+  // builder::Prepare).
+  bool lens_fitted = false;
 };
 
 // An object with no curvature or mirrored map (what opaque materials need).

@@ -8,19 +8,14 @@
 
 #include <cmath>
 #include <fstream>
-#include <functional>
-#include <map>
 #include <set>
 #include <sstream>
 
+#include "builder/builder.h"
+#include "builder/prepare.h"
 #include "core/json_locate.h"
 #include "envmap/layout.h"
 #include "envmap/transform.h"
-#include "fit/curvature.h"
-#include "fit/lens_fit.h"
-#include "io/image.h"
-#include "mesh/mesh_io.h"
-#include "mesh/normals.h"
 #include "mesh/primitives.h"
 
 namespace lensmap::scenefile {
@@ -148,9 +143,8 @@ glm::dmat3 Rotation(const Node& n) {
 // ---- Meshes -----------------------------------------------------------------------------------
 
 struct MeshSpec {
-  std::function<Expected<mesh::TriangleMesh>()> build;
-  long long triangles = 0;  // estimate, for the limit; 0 for files (checked by the reader)
-  std::filesystem::path file;
+  builder::MeshSource source;
+  long long triangles = 0;  // for the limit; 0 for files (checked by the reader)
   std::vector<JsonStep> path;
 };
 
@@ -166,47 +160,51 @@ MeshSpec ParseMesh(const Node& n, const std::filesystem::path& base) {
   s.path = p.path();
   if (kind == "file") {
     const Node& f = p.raw().is_string() ? p : p.Object({"path"}).Child("path");
-    s.file = base / f.String();
-    if (!std::filesystem::exists(s.file)) f.Fail("mesh file not found: " + s.file.string());
-    const auto file = s.file;
-    s.build = [file]() { return mesh::ReadMesh(file); };
+    const std::filesystem::path file = base / f.String();
+    if (!std::filesystem::exists(file)) f.Fail("mesh file not found: " + file.string());
+    s.source = builder::MeshFile{file};
     return s;
   }
+  builder::Primitive prim;
   if (kind == "sphere") {
     p.Object({"radius", "subdivisions"});
-    const double r = Opt(p, "radius", 1, 0, 1e12, true);
-    const int sub = OptInt(p, "subdivisions", 5, 0, 10);
-    s.triangles = 20ll << (2 * sub);
-    s.build = [=] { return mesh::Sphere(r, sub); };
+    builder::SphereSpec sp;
+    sp.radius = Opt(p, "radius", sp.radius, 0, 1e12, true);
+    sp.subdivisions = OptInt(p, "subdivisions", sp.subdivisions, 0, 10);
+    prim = sp;
   } else if (kind == "uv_sphere") {
     p.Object({"radius", "segments", "rings"});
-    const double r = Opt(p, "radius", 1, 0, 1e12, true);
-    const int seg = OptInt(p, "segments", 64, 3, 100000), rings = OptInt(p, "rings", 32, 2, 100000);
-    s.triangles = 2ll * seg * rings;
-    s.build = [=] { return mesh::UvSphere(r, seg, rings); };
+    builder::UvSphereSpec sp;
+    sp.radius = Opt(p, "radius", sp.radius, 0, 1e12, true);
+    sp.segments = OptInt(p, "segments", sp.segments, 3, 100000);
+    sp.rings = OptInt(p, "rings", sp.rings, 2, 100000);
+    prim = sp;
   } else if (kind == "ellipsoid") {
     p.Object({"radii", "subdivisions"});
-    const glm::dvec3 radii = p.Has("radii") ? p.Child("radii").Vec3() : glm::dvec3(1);
-    const int sub = OptInt(p, "subdivisions", 5, 0, 10);
-    s.triangles = 20ll << (2 * sub);
-    s.build = [=] { return mesh::Ellipsoid(radii, sub); };
+    builder::EllipsoidSpec e;
+    if (p.Has("radii")) e.radii = p.Child("radii").Vec3();
+    e.subdivisions = OptInt(p, "subdivisions", e.subdivisions, 0, 10);
+    prim = e;
   } else if (kind == "torus") {
     p.Object({"major", "minor", "segments", "rings"});
-    const double major = Opt(p, "major", 1, 0, 1e12, true), minor = Opt(p, "minor", 0.3, 0, 1e12, true);
-    const int seg = OptInt(p, "segments", 96, 3, 100000), rings = OptInt(p, "rings", 48, 3, 100000);
-    s.triangles = 2ll * seg * rings;
-    s.build = [=] { return mesh::Torus(major, minor, seg, rings); };
+    builder::TorusSpec t;
+    t.major = Opt(p, "major", t.major, 0, 1e12, true);
+    t.minor = Opt(p, "minor", t.minor, 0, 1e12, true);
+    t.segments = OptInt(p, "segments", t.segments, 3, 100000);
+    t.rings = OptInt(p, "rings", t.rings, 3, 100000);
+    prim = t;
   } else if (kind == "box") {
     p.Object({"size"});
-    const glm::dvec3 size = p.Has("size") ? p.Child("size").Vec3() : glm::dvec3(1);
-    s.triangles = 12;
-    s.build = [=] { return mesh::Box(size); };
+    builder::BoxSpec b;
+    if (p.Has("size")) b.size = p.Child("size").Vec3();
+    prim = b;
   } else if (kind == "plate") {
     p.Object({"width", "height", "thickness"});
-    const double w = Opt(p, "width", 1, 0, 1e12, true), h = Opt(p, "height", 1, 0, 1e12, true),
-                 t = Opt(p, "thickness", 0.1, 0, 1e12, true);
-    s.triangles = 12;
-    s.build = [=] { return mesh::Plate(w, h, t); };
+    builder::PlateSpec pl;
+    pl.width = Opt(p, "width", pl.width, 0, 1e12, true);
+    pl.height = Opt(p, "height", pl.height, 0, 1e12, true);
+    pl.thickness = Opt(p, "thickness", pl.thickness, 0, 1e12, true);
+    prim = pl;
   } else if (kind == "lens") {
     p.Object({"rho1", "rho2", "thickness", "diameter", "segments", "rings"});
     mesh::LensShape shape;
@@ -217,23 +215,21 @@ MeshSpec ParseMesh(const Node& n, const std::filesystem::path& base) {
     shape.segments = OptInt(p, "segments", 96, 3, 100000);
     shape.rings = OptInt(p, "rings", 24, 1, 100000);
     if (auto e = mesh::LensEdgeThickness(shape); !e) p.Fail(e.error().message);
-    s.triangles = 4ll * shape.segments * (shape.rings + 1);
-    s.build = [=] { return mesh::SphericalLens(shape); };
+    prim = shape;
   } else if (kind == "revolution") {
     p.Object({"profile", "segments", "crease_degrees"});
     if (!p.Has("profile")) p.Fail("missing \"profile\": an array of [r, z] points");
     const Node prof = p.Child("profile");
     if (!prof.raw().is_array()) prof.Fail("expected an array of [r, z] points");
-    std::vector<glm::dvec2> pts;
+    builder::RevolutionSpec r;
     for (std::size_t i = 0; i < prof.raw().size(); ++i) {
       const auto v = prof.Element(i).Numbers(2);
-      pts.emplace_back(v[0], v[1]);
+      r.profile.emplace_back(v[0], v[1]);
     }
-    const int seg = OptInt(p, "segments", 96, 3, 100000);
-    const double crease = Opt(p, "crease_degrees", 30, 0, 180);
-    if (auto m = mesh::Revolution(pts, 3, crease); !m) p.Fail(m.error().message);
-    s.triangles = 2ll * seg * (long long)(pts.size() + 1);
-    s.build = [=] { return mesh::Revolution(pts, seg, crease); };
+    r.segments = OptInt(p, "segments", r.segments, 3, 100000);
+    r.crease_degrees = Opt(p, "crease_degrees", r.crease_degrees, 0, 180);
+    if (auto m = mesh::Revolution(r.profile, 3, r.crease_degrees); !m) p.Fail(m.error().message);
+    prim = r;
   } else {  // wine_glass
     p.Object({"bowl_radius", "wall", "lip_degrees", "stem_radius", "stem_height", "foot_radius",
               "foot_thickness", "segments", "arc_points"});
@@ -248,29 +244,54 @@ MeshSpec ParseMesh(const Node& n, const std::filesystem::path& base) {
     g.segments = OptInt(p, "segments", g.segments, 3, 100000);
     g.arc_points = OptInt(p, "arc_points", g.arc_points, 2, 100000);
     if (auto prof = mesh::WineGlassProfile(g); !prof) p.Fail(prof.error().message);
-    s.triangles = 2ll * g.segments * (4ll * g.arc_points + 16);
-    s.build = [=] { return mesh::WineGlass(g); };
+    prim = g;
   }
+  s.triangles = builder::PrimitiveTriangles(prim);
+  s.source = std::move(prim);
   return s;
 }
 
 // ---- Objects ----------------------------------------------------------------------------------
 
-// A texture image a material names; loaded once per (file, colour space).
+// A texture image a material names, and where the file says so.
 struct TextureSpec {
-  std::filesystem::path file;
-  std::string colorspace = "auto";
+  builder::TextureSource source;
   std::vector<JsonStep> path;             // of the "texture" value
   std::vector<JsonStep> colorspace_path;  // of its "colorspace", when given
 };
 
 struct ObjectSpec {
-  std::string name;
+  builder::ObjectSource object;
   MeshSpec mesh;
-  glm::dmat4 transform{1.0};
-  scene::Material material;
+  std::vector<JsonStep> path;  // of the object
   std::vector<JsonStep> material_path;
   std::optional<TextureSpec> texture;
+
+  // The JSON place of what a builder error or warning is about.
+  std::vector<JsonStep> PathOf(builder::Part part) const {
+    switch (part) {
+      case builder::Part::mesh:
+        return mesh.path;
+      case builder::Part::material:
+        return material_path;
+      case builder::Part::texture:
+        if (texture) return texture->path;
+        break;
+      case builder::Part::texture_colorspace:
+        if (texture) return texture->colorspace_path.empty() ? texture->path
+                                                             : texture->colorspace_path;
+        break;
+      case builder::Part::transform: {
+        auto p = path;
+        p.emplace_back(std::string("transform"));
+        return p;
+      }
+      case builder::Part::environment:
+      case builder::Part::environment_colorspace:
+        break;
+    }
+    return path;
+  }
 };
 
 glm::dmat4 ParseTransform(const Node& n) {
@@ -284,12 +305,7 @@ glm::dmat4 ParseTransform(const Node& n) {
     s = sc.raw().is_number() ? glm::dvec3(sc.Number()) : sc.Vec3();
     if (s.x == 0 || s.y == 0 || s.z == 0) sc.Fail("scale factors must not be zero");
   }
-  glm::dmat4 m(1.0);
-  // translate * rotate * scale
-  for (int c = 0; c < 3; ++c)
-    for (int row = 0; row < 3; ++row) m[c][row] = r[c][row] * s[c];
-  m[3] = glm::dvec4(t, 1);
-  return m;
+  return builder::ComposeTransform(t, r, s);
 }
 
 scene::RenderModel ParseModel(const Node& n) {
@@ -316,7 +332,7 @@ TextureSpec ParseTexture(const Node& n, const std::filesystem::path& base,
     image = &*image_node;
     if (n.Has("colorspace")) {
       const Node cs = n.Child("colorspace");
-      t.colorspace = cs.String();
+      t.source.colorspace = cs.String();
       t.colorspace_path = cs.path();
     }
     if (n.Has("wrap")) {
@@ -352,9 +368,9 @@ TextureSpec ParseTexture(const Node& n, const std::filesystem::path& base,
       sampler.offset = {v[0], v[1]};
     }
   }
-  t.file = base / image->String();
-  if (!std::filesystem::is_regular_file(t.file))
-    image->Fail("texture image not found: " + t.file.string());
+  t.source.file = base / image->String();
+  if (!std::filesystem::is_regular_file(t.source.file))
+    image->Fail("texture image not found: " + t.source.file.string());
   return t;
 }
 
@@ -425,12 +441,7 @@ scene::Material ParseMaterial(const Node& n, const std::filesystem::path& base,
 // ---- The whole file ---------------------------------------------------------------------------
 
 struct EnvSpec {
-  std::filesystem::path image;
-  std::optional<envmap::Layout> layout;
-  glm::dmat3 rotation{1.0};
-  float intensity = 1;
-  std::string colorspace = "scene_linear";
-  envmap::LatLongConvention convention = envmap::LatLongConvention::exr;
+  builder::EnvironmentSource source;
   std::vector<JsonStep> path;
 };
 
@@ -465,8 +476,9 @@ Parsed ParseRoot(const json& root, const std::filesystem::path& base, const Scen
   if (n.Has("environment")) {
     const Node e = n.Child("environment");
     e.Object({"image", "layout", "rotate", "intensity", "colorspace", "convention"});
-    EnvSpec env;
-    env.path = e.path();
+    EnvSpec spec;
+    spec.path = e.path();
+    builder::EnvironmentSource& env = spec.source;
     if (!e.Has("image")) e.Fail("missing \"image\"");
     const Node img = e.Child("image");
     env.image = base / img.String();
@@ -494,7 +506,7 @@ Parsed ParseRoot(const json& root, const std::filesystem::path& base, const Scen
       if (!conv) cv.Fail(conv.error().message);
       env.convention = *conv;
     }
-    out.environment = env;
+    out.environment = spec;
   }
   if (n.Has("ambient")) out.ambient = OptColor(n, "ambient", out.ambient);
   if (n.Has("objects")) {
@@ -505,13 +517,17 @@ Parsed ParseRoot(const json& root, const std::filesystem::path& base, const Scen
       const Node o = objs.Element(i);
       o.Object({"name", "mesh", "transform", "material"});
       ObjectSpec spec;
-      spec.name = o.Has("name") ? o.Child("name").String() : "object" + std::to_string(i);
-      if (!names.insert(spec.name).second) o.Child("name").Fail("duplicate object name \"" + spec.name + "\"");
+      spec.path = o.path();
+      builder::ObjectSource& obj = spec.object;
+      obj.name = o.Has("name") ? o.Child("name").String() : "object" + std::to_string(i);
+      if (!names.insert(obj.name).second) o.Child("name").Fail("duplicate object name \"" + obj.name + "\"");
       if (!o.Has("mesh")) o.Fail("missing \"mesh\"");
       spec.mesh = ParseMesh(o.Child("mesh"), base);
-      if (o.Has("transform")) spec.transform = ParseTransform(o.Child("transform"));
+      obj.mesh = spec.mesh.source;
+      if (o.Has("transform")) obj.transform = ParseTransform(o.Child("transform"));
       if (!o.Has("material")) o.Fail("missing \"material\"");
-      spec.material = ParseMaterial(o.Child("material"), base, spec.texture);
+      obj.material = ParseMaterial(o.Child("material"), base, spec.texture);
+      if (spec.texture) obj.texture = spec.texture->source;
       spec.material_path = o.Child("material").path();
       out.triangles += spec.mesh.triangles;
       if (out.triangles > limits.max_triangles)
@@ -590,122 +606,6 @@ Expected<Parsed> ReadAndParse(const std::filesystem::path& path, const SceneLimi
   }
 }
 
-// Applies the object's transform to a mesh: positions by M, normals by the inverse transpose,
-// and the winding reversed for a mirroring transform so that faces stay outward.
-void TransformMesh(mesh::TriangleMesh& m, const glm::dmat4& t) {
-  const glm::dmat3 l(t);
-  const glm::dmat3 nm = glm::transpose(glm::inverse(l));
-  for (auto& p : m.positions) p = glm::dvec3(t * glm::dvec4(p, 1));
-  for (auto& n : m.normals) {
-    n = nm * n;
-    const double len = glm::length(n);
-    if (len > 0) n /= len;
-  }
-  if (glm::determinant(l) < 0) {
-    for (auto& f : m.faces) std::swap(f[1], f[2]);
-    for (auto& f : m.uv_faces) std::swap(f[1], f[2]);
-  }
-}
-
-// Texels in one texture or environment image: 2^28 (16384^2), 3 GiB as float RGB with a
-// texture's pyramid.
-constexpr long long kMaxImageTexels = 1ll << 28;
-
-// The image's size from its header alone, against kMaxImageTexels and, when given, a limit per
-// side: "FILE: the NOUN is WxH, over the limit of N texels[ (S a side)]".
-Status CheckImageSize(const std::string& file, const char* noun, int max_side = 0) {
-  auto size = io::ProbeImage(file);
-  if (!size) return size.error();
-  const bool side_ok = max_side <= 0 || (size->width <= max_side && size->height <= max_side);
-  if (side_ok && (long long)size->width * size->height <= kMaxImageTexels) return ok_status();
-  std::string msg = file + ": the " + noun + " is " + std::to_string(size->width) + "x" +
-                    std::to_string(size->height) + ", over the limit of " +
-                    std::to_string(kMaxImageTexels) + " texels";
-  if (max_side > 0) msg += " (" + std::to_string(max_side) + " a side)";
-  return Error{msg};
-}
-
-// Reads a texture image: 8- and 16-bit files are sRGB-decoded and float files taken as
-// scene-linear ("auto", io::ReadImage's rule) unless a colour space is named, in which case
-// the stored values are converted from it to scene-linear through OCIO.
-// `*where` receives the JSON place at fault: the texture, or its "colorspace".
-Expected<std::shared_ptr<const scene::Texture>> LoadTexture(const TextureSpec& t,
-                                                             const std::vector<JsonStep>** where) {
-  *where = &t.path;
-  // The size first: the limit holds before the pixels are allocated.
-  if (Status st = CheckImageSize(t.file.string(), "texture", scene::Texture::kMaxSide); !st)
-    return st.error();
-  const bool named = t.colorspace != "auto";
-  io::ReadOptions ro;
-  ro.decode_srgb = !named;
-  auto img = io::ReadImage(t.file.string(), ro);
-  if (!img) return img.error();
-  if (named && t.colorspace != "linear" && t.colorspace != "scene_linear") {
-    if (Status s = io::ConvertColor(*img, t.colorspace, "linear"); !s) {
-      *where = &t.colorspace_path;
-      return s.error();
-    }
-  }
-  auto tex = scene::Texture::Make(img->width, img->height, img->channels, img->pixels,
-                                   img->alpha_channel);
-  if (!tex) return Error{t.file.string() + ": " + tex.error().message};
-  return tex;
-}
-
-// Everything a glass object needs before rendering: the per-vertex mean curvature for the
-// lattice of lenses (fitted on the world-space mesh, so any transform is accounted for), the
-// per-object lens in world space, and for the mirror model the environment mirrored once
-// about that lens's axis (Procedure 11).
-Status PrepareGlass(scene::Glass& g, scene::Object& obj, const ObjectSpec& spec,
-                    const SceneFile& file, scene::RenderModel render_model) {
-  const scene::RenderModel model = g.model.value_or(render_model);
-  const bool needs_lens = model != scene::RenderModel::none &&
-                          model != scene::RenderModel::raytrace;
-  const std::string what = "object \"" + obj.name + "\"";
-  if (g.lens == scene::LensSource::local && needs_lens) {
-    auto field = fit::ComputeCurvature(obj.mesh, {}, what);
-    if (!field) return field.error();
-    obj.curvature.resize(field->vertices.size());
-    for (std::size_t i = 0; i < field->vertices.size(); ++i)
-      obj.curvature[i] = float(field->vertices[i].H);
-  }
-  if (g.lens == scene::LensSource::fit && needs_lens) {
-    // One lens for the object (as `lensmap fit`): the axis is the object's thinnest
-    // principal axis through its centroid, oriented along the light, from the camera.
-    auto field = fit::ComputeCurvature(obj.mesh, {}, what);
-    if (!field) return field.error();
-    const fit::PrincipalFrame pf = fit::SurfacePrincipalFrame(obj.mesh);
-    fit::LensFitSettings fs;
-    fs.axis = pf.axes[0];
-    if (glm::dot(*fs.axis, pf.centroid - file.scene.camera.position) < 0) fs.axis = -*fs.axis;
-    fs.nu = g.ior;
-    auto lens = fit::FitLens(obj.mesh, *field, fs, what);
-    if (!lens) return lens.error();
-    const fit::LensElement& e = lens->front();
-    g.object_lens = {e.rho1, e.rho2, e.d, lens->axis, e.vertex1};
-  }
-  if (g.lens == scene::LensSource::user) {
-    // The lens is given in the object's space: carry it into world space.
-    const glm::dmat3 l(spec.transform);
-    const double sx = glm::length(l[0]), sy = glm::length(l[1]), sz = glm::length(l[2]);
-    if (std::abs(sx - sy) > 1e-9 * sx || std::abs(sx - sz) > 1e-9 * sx)
-      return Error{"a lens given in the scene needs a uniform scale on its object"};
-    scene::ObjectLens& ol = g.object_lens;
-    ol.axis = glm::normalize(l * ol.axis);
-    ol.vertex = glm::dvec3(spec.transform * glm::dvec4(ol.vertex, 1));
-    ol.rho1 /= sx;
-    ol.rho2 /= sx;
-    ol.d *= sx;
-  }
-  if (g.lens != scene::LensSource::local && model == scene::RenderModel::mirror &&
-      file.scene.environment) {
-    auto mirrored = scene::MakeMirroredEnvironment(*file.scene.environment, g.object_lens.axis);
-    if (!mirrored) return mirrored.error();
-    obj.mirrored_environment = *mirrored;
-  }
-  return ok_status();
-}
-
 }  // namespace
 
 Status ValidateScene(const std::filesystem::path& path, const SceneLimits& limits) {
@@ -718,115 +618,45 @@ Expected<SceneFile> LoadScene(const std::filesystem::path& path, const SceneLimi
   std::string text;
   auto parsed_or = ReadAndParse(path, limits, &text);
   if (!parsed_or) return parsed_or.error();
-  Parsed& parsed = *parsed_or;
+  const Parsed& parsed = *parsed_or;
+  auto located = [&](const std::vector<JsonStep>& where, const Error& e) {
+    return Error{Located(path, text, where, e.message)};
+  };
+  builder::SceneBuilder b({limits.max_triangles});
+  if (Status st = b.SetCamera(parsed.camera); !st) return located({"camera"}, st.error());
+  b.SetAmbient(parsed.ambient);
+  if (parsed.environment) {
+    const EnvSpec& e = *parsed.environment;
+    builder::Part part;
+    if (Status st = b.SetEnvironment(e.source, &part); !st) {
+      auto where = e.path;
+      if (part == builder::Part::environment_colorspace)
+        where.emplace_back(std::string("colorspace"));
+      return located(where, st.error());
+    }
+  }
+  for (const ObjectSpec& spec : parsed.objects) {
+    builder::Part part;
+    if (auto added = b.AddObject(spec.object, &part); !added)
+      return located(spec.PathOf(part), added.error());
+  }
   SceneFile file;
   file.path = path;
   file.render = parsed.render;
-  file.scene.camera = parsed.camera;
-  file.scene.ambient = parsed.ambient;
-
-  if (parsed.environment) {
-    const EnvSpec& e = *parsed.environment;
-    // The size first (the first face of a six-file cube): the limit holds before the pixels
-    // are allocated.
-    const std::string first = envmap::HasFacePattern(e.image.string())
-                                  ? envmap::FacePath(e.image.string(), 0)
-                                  : e.image.string();
-    if (Status st = CheckImageSize(first, "image"); !st)
-      return Error{Located(path, text, e.path, st.error().message)};
-    auto env = envmap::ReadEnvironment(e.image.string(), e.layout);
-    if (!env) return Error{Located(path, text, e.path, env.error().message)};
-    std::variant<envmap::LatLongMap, envmap::CubeMap> map;
-    if (envmap::IsCubeLayout(env->layout)) map = std::move(env->cube);
-    else map = std::move(env->latlong);
-    if (e.colorspace != "scene_linear" && e.colorspace != "linear") {
-      // Convert every stored texel from the named colour space to scene-linear.
-      auto convert = [&](std::vector<float>& px, int channels) -> Status {
-        io::Image img;
-        img.width = int(px.size() / channels);
-        img.height = 1;
-        img.channels = channels;
-        img.pixels = std::move(px);
-        img.channel_names = env->info.channel_names;
-        img.alpha_channel = env->info.alpha_channel;
-        Status s = io::ConvertColor(img, e.colorspace, "linear");
-        px = std::move(img.pixels);
-        return s;
-      };
-      Status s = ok_status();
-      if (auto* ll = std::get_if<envmap::LatLongMap>(&map)) {
-        s = convert(ll->pixels, ll->channels);
-      } else {
-        auto& cube = std::get<envmap::CubeMap>(map);
-        for (auto& f : cube.faces)
-          if (s) s = convert(f, cube.channels);
-      }
-      if (!s) {
-        auto where = e.path;
-        where.emplace_back(std::string("colorspace"));
-        return Error{Located(path, text, where, s.error().message)};
-      }
-    }
-    auto made = scene::MakeEnvironment(std::move(map), e.rotation, e.intensity, e.convention);
-    if (!made) return Error{Located(path, text, e.path, made.error().message)};
-    file.scene.environment = *made;
-  }
-
-  // Build meshes (a file named by several objects is read once) and textures (likewise, per
-  // file and colour space).
-  std::map<std::string, mesh::TriangleMesh> files;
-  std::map<std::pair<std::string, std::string>, std::shared_ptr<const scene::Texture>> textures;
-  for (ObjectSpec& spec : parsed.objects) {
-    mesh::TriangleMesh m;
-    if (!spec.mesh.file.empty()) {
-      auto it = files.find(spec.mesh.file.string());
-      if (it == files.end()) {
-        auto read = spec.mesh.build();
-        if (!read) return Error{Located(path, text, spec.mesh.path, read.error().message)};
-        it = files.emplace(spec.mesh.file.string(), std::move(*read)).first;
-      }
-      m = it->second;
-    } else {
-      auto built = spec.mesh.build();
-      if (!built) return Error{Located(path, text, spec.mesh.path, built.error().message)};
-      m = std::move(*built);
-    }
-    if (m.normals.size() != m.positions.size()) mesh::ComputeVertexNormals(m);
-    TransformMesh(m, spec.transform);
-    file.triangles += (long long)m.faces.size();
-    if (file.triangles > limits.max_triangles)
-      return Error{Located(path, text, spec.mesh.path,
-                           "the scene has more than " + std::to_string(limits.max_triangles) +
-                               " triangles")};
-    scene::Object obj;
-    obj.name = spec.name;
-    obj.mesh = std::move(m);
-    obj.material = spec.material;
-    if (spec.texture) {
-      const TextureSpec& t = *spec.texture;
-      if (!obj.mesh.has_uvs())
-        return Error{Located(path, text, t.path,
-                             "the object's mesh has no texture coordinates (a file without "
-                             "them: add UVs, or drop the texture)")};
-      const auto key = std::make_pair(std::filesystem::weakly_canonical(t.file).string(),
-                                      t.colorspace);
-      auto it = textures.find(key);
-      if (it == textures.end()) {
-        const std::vector<JsonStep>* where = nullptr;
-        auto tex = LoadTexture(t, &where);
-        if (!tex) return Error{Located(path, text, *where, tex.error().message)};
-        it = textures.emplace(key, *tex).first;
-      }
-      if (auto* d = std::get_if<scene::Diffuse>(&obj.material)) d->texture.texture = it->second;
-      if (auto* e = std::get_if<scene::Emissive>(&obj.material)) e->texture.texture = it->second;
-    }
-    if (auto* g = std::get_if<scene::Glass>(&obj.material)) {
-      if (Status st = PrepareGlass(*g, obj, spec, file, parsed.render.model); !st)
-        return Error{Located(path, text, spec.material_path, st.error().message)};
-    }
-    file.scene.objects.push_back(std::move(obj));
-  }
+  file.triangles = b.triangles();
+  for (const builder::Warning& w : b.warnings())
+    file.warnings.push_back(Located(path, text, parsed.objects[w.object].PathOf(w.part), w.message));
+  file.scene = b.Take();
+  file.text = std::move(text);
   return file;
+}
+
+Status PrepareScene(SceneFile& file, std::span<const scene::RenderModel> models) {
+  std::size_t failed = 0;
+  Status st = builder::Prepare(file.scene, models, &failed);
+  if (st) return st;
+  const std::vector<JsonStep> where = {std::string("objects"), failed, std::string("material")};
+  return Error{Located(file.path, file.text, where, st.error().message)};
 }
 
 }  // namespace lensmap::scenefile

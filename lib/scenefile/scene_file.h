@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -28,12 +29,18 @@ struct RenderBlock {
   scene::RenderModel model = scene::RenderModel::paraxial;  // for glass without its own
 };
 
-// A loaded scene file: the scene and the file's render block.
+// A loaded scene file: the scene and the file's render block. Its glass is not prepared yet:
+// the models it will be rendered with are the command's to choose (render.model, or one given
+// on the command line); PrepareScene prepares it for them.
 struct SceneFile {
   std::filesystem::path path;
   scene::Scene scene;
   RenderBlock render;
   long long triangles = 0;
+  // Located like errors ("FILE:LINE:COL: objects[1].mesh.file: skipped 2 faces with fewer
+  // than 3 vertices"): what a mesh file's reader repaired, once per file.
+  std::vector<std::string> warnings;
+  std::string text;  // the file as read, to locate messages after loading
 };
 
 // Limits, checked before anything large is built.
@@ -46,9 +53,15 @@ struct SceneLimits {
 // Parses only (no mesh or map is loaded): returns an error for malformed scenes.
 Status ValidateScene(const std::filesystem::path& path, const SceneLimits& limits = {});
 
-// Parses, then builds meshes (procedural or read from files) and loads environment maps, each
-// map once however many times it is named.
+// Parses, then builds the scene through lib/builder: meshes (procedural, or read from files
+// once per file however many objects name them), textures and the environment map. Errors
+// are located at the JSON value they came from.
 Expected<SceneFile> LoadScene(const std::filesystem::path& path, const SceneLimits& limits = {});
+
+// The builder's glass preparation pass (builder::Prepare) for the models the scene will be
+// rendered with (after any override: builder::OverrideObjectModels); errors located at the
+// object's material.
+Status PrepareScene(SceneFile& file, std::span<const scene::RenderModel> models);
 
 // The accepted AOV names.
 inline const std::vector<std::string> kAovNames = {"depth", "normal", "id", "uv", "lens"};

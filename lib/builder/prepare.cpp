@@ -1,0 +1,85 @@
+#include "builder/prepare.h"
+
+#include <glm/geometric.hpp>
+
+#include <string>
+
+#include "fit/curvature.h"
+#include "fit/lens_fit.h"
+
+namespace lensmap::builder {
+namespace {
+
+using scene::LensSource;
+using scene::RenderModel;
+
+// Whether a model refracts through a lens (the lattice's or the object's).
+bool NeedsLens(RenderModel m) { return m != RenderModel::none && m != RenderModel::raytrace; }
+
+Status PrepareObject(scene::Object& obj, scene::Glass& g, const scene::Scene& scene,
+                     std::span<const RenderModel> models) {
+  bool lens = false, mirror = false;
+  for (RenderModel m : models) {
+    const RenderModel used = ModelOf(g, m);
+    lens = lens || NeedsLens(used);
+    mirror = mirror || used == RenderModel::mirror;
+  }
+  const std::string what = "object \"" + obj.name + "\"";
+  if (g.lens == LensSource::local && lens && obj.curvature.empty()) {
+    auto field = fit::ComputeCurvature(obj.mesh, {}, what);
+    if (!field) return field.error();
+    obj.curvature.resize(field->vertices.size());
+    for (std::size_t i = 0; i < field->vertices.size(); ++i)
+      obj.curvature[i] = float(field->vertices[i].H);
+  }
+  if (g.lens == LensSource::fit && lens && !obj.lens_fitted) {
+    // One lens for the object (as `lensmap fit`): the axis is the object's thinnest
+    // principal axis through its centroid, oriented along the light, from the camera.
+    auto field = fit::ComputeCurvature(obj.mesh, {}, what);
+    if (!field) return field.error();
+    const fit::PrincipalFrame pf = fit::SurfacePrincipalFrame(obj.mesh);
+    fit::LensFitSettings fs;
+    fs.axis = pf.axes[0];
+    if (glm::dot(*fs.axis, pf.centroid - scene.camera.position) < 0) fs.axis = -*fs.axis;
+    fs.nu = g.ior;
+    auto fitted = fit::FitLens(obj.mesh, *field, fs, what);
+    if (!fitted) return fitted.error();
+    const fit::LensElement& e = fitted->front();
+    g.object_lens = {e.rho1, e.rho2, e.d, fitted->axis, e.vertex1};
+    obj.lens_fitted = true;
+  }
+  if (g.lens != LensSource::local && mirror && scene.environment && !obj.mirrored_environment) {
+    auto mirrored = scene::MakeMirroredEnvironment(*scene.environment, g.object_lens.axis);
+    if (!mirrored) return mirrored.error();
+    obj.mirrored_environment = *mirrored;
+  }
+  return ok_status();
+}
+
+}  // namespace
+
+RenderModel ModelOf(const scene::Glass& glass, RenderModel render_model) {
+  if (render_model == RenderModel::raytrace) return render_model;
+  return glass.model.value_or(render_model);
+}
+
+void OverrideObjectModels(scene::Scene& scene) {
+  for (scene::Object& o : scene.objects)
+    if (auto* g = std::get_if<scene::Glass>(&o.material)) g->model.reset();
+}
+
+Status Prepare(scene::Scene& scene, std::span<const RenderModel> models,
+               std::size_t* failed_object) {
+  for (std::size_t i = 0; i < scene.objects.size(); ++i) {
+    scene::Object& obj = scene.objects[i];
+    auto* g = std::get_if<scene::Glass>(&obj.material);
+    if (!g) continue;
+    if (Status st = PrepareObject(obj, *g, scene, models); !st) {
+      if (failed_object) *failed_object = i;
+      return st;
+    }
+  }
+  return ok_status();
+}
+
+}  // namespace lensmap::builder

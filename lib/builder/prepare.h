@@ -1,0 +1,38 @@
+// lensmap builder — the glass preparation pass: what the models a scene will be rendered with
+// need, computed once every object is in the scene.
+//
+// Which models those are is the caller's choice (an object's own model, the render block's,
+// the command line's, every model a comparison measures), so the pass runs after loading, for
+// the models actually used: a scene file loads unprepared.
+#pragma once
+
+#include <cstddef>
+#include <span>
+
+#include "core/expected.h"
+#include "scene/model.h"
+#include "scene/scene.h"
+
+namespace lensmap::builder {
+
+// The model a glass object is rendered with when the render's model is `render_model`: its own
+// model if it names one, else the render's; `raytrace` renders the whole scene through the
+// reference, which follows the actual mesh whatever an object names.
+scene::RenderModel ModelOf(const scene::Glass& glass, scene::RenderModel render_model);
+
+// Every glass object to the render's model: drops the objects' own models (a model chosen on
+// the command line, or every model a comparison measures, overrides them).
+void OverrideObjectModels(scene::Scene& scene);
+
+// For every glass object and every render model in `models` (each object under ModelOf), what
+// that model needs: the per-vertex mean curvature for the lattice of lenses (fitted on the
+// world-space mesh, so any transform is accounted for), the lens fitted to the object for
+// "lens": "fit" (as `lensmap fit`: the thinnest principal axis through the centroid, oriented
+// from the camera along the light), and for the mirror model with a per-object lens the
+// environment mirrored once about its axis (Procedure 11). `none` and `raytrace` need nothing.
+// What is already there is kept, so running the pass again (for more models) adds only what
+// is missing. Errors name the object; `*failed_object` (when given) receives its index.
+Status Prepare(scene::Scene& scene, std::span<const scene::RenderModel> models,
+               std::size_t* failed_object = nullptr);
+
+}  // namespace lensmap::builder

@@ -1,0 +1,27 @@
+#include "render/frame_image.h"
+
+namespace lensmap::render {
+
+io::Image FrameToImage(const Frame& frame, const FrameInfo& info) {
+  io::Image img;
+  img.width = frame.region.width();
+  img.height = frame.region.height();
+  img.channels = frame.channels();
+  img.channel_names = frame.channel_names;
+  img.alpha_channel = 3;
+  img.pixels = frame.pixels;
+  img.x = frame.region.x0;
+  img.y = frame.region.y0;
+  img.full_width = frame.full_width;
+  img.full_height = frame.full_height;
+  img.source_type = io::PixelType::kFloat;
+  img.set_meta("Software", std::string("lensmap ") + LENSMAP_VERSION);
+  img.set_meta("lensmap:version", LENSMAP_VERSION);
+  img.set_meta("lensmap:scene", info.scene);
+  img.set_meta("lensmap:model", info.model);
+  img.set_meta("lensmap:spp", std::to_string(info.spp));
+  img.set_meta("lensmap:render_seconds", std::to_string(info.seconds));
+  return img;
+}
+
+}  // namespace lensmap::render
