@@ -42,7 +42,8 @@ struct CompareOptions {
 Runner setup_compare(CLI::App& sub) {
   auto opt = std::make_shared<CompareOptions>();
   sub.add_option("SCENE", opt->scene, "Scene file (JSON)")->required()->check(CLI::ExistingFile);
-  for (const std::string& m : model_names(false)) opt->models += (opt->models.empty() ? "" : ",") + m;
+  for (const std::string& m : model_names(false))
+    opt->models += (opt->models.empty() ? "" : ",") + m;
   sub.add_option("--models", opt->models,
                  "Models to measure, comma-separated (default " + opt->models + ")");
   sub.add_option("--reference", opt->reference, "The reference (raytrace)")

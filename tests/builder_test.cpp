@@ -120,8 +120,27 @@ TEST(CliRender, JsonReportsTheModelEveryGlassObjectUsed) {
   EXPECT_EQ(model, "thin");
   EXPECT_EQ(used, json({{"own", "exact"}, {"default", "thin"}}));
   // The command line overrides every object's own model.
-  EXPECT_EQ(models(" --model paraxial").second, json({{"own", "paraxial"}, {"default", "paraxial"}}));
-  EXPECT_EQ(models(" --model raytrace").second, json({{"own", "raytrace"}, {"default", "raytrace"}}));
+  for (const std::string m : {"paraxial", "raytrace"})
+    EXPECT_EQ(models(" --model " + m).second, json({{"own", m}, {"default", m}}));
+}
+
+TEST(CliRender, PreparationErrorsAreLocatedAtTheMaterial) {
+  // An open triangle has no lens to fit: nothing to prepare under `none`, an error under the
+  // model given on the command line, at the object's material.
+  test::TempDir dir;
+  test::write_file(dir / "tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  test::write_file(dir / "s.json", R"({"camera": {"width": 16, "height": 12},
+    "objects": [{"name": "tri", "mesh": {"file": "tri.obj"}, "material": {"glass": {"lens": "fit"}}}],
+    "render": {"model": "none", "spp": 1}})");
+  const std::string base = "render " + Q(dir / "s.json") + " -o " + Q(dir / "o.exr");
+  EXPECT_EQ(run_lensmap(base).exit_code, 0);
+  fs::remove(dir / "o.exr");
+  const auto r = run_lensmap(base + " --model exact");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find((dir / "s.json").string() + ":2:74: objects[0].material: object \"tri\": "),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(dir / "o.exr"));
 }
 
 TEST(SceneFile, MeshFileWarningsAreLocatedAndPrinted) {

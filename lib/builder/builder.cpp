@@ -72,7 +72,9 @@ long long PrimitiveTriangles(const Primitive& primitive) {
           [](const RevolutionSpec& s) {
             return 2ll * s.segments * (long long)(s.profile.size() + 1);
           },
-          [](const mesh::WineGlassShape& s) { return 2ll * s.segments * (4ll * s.arc_points + 16); },
+          [](const mesh::WineGlassShape& s) {
+            return 2ll * s.segments * (4ll * s.arc_points + 16);
+          },
       },
       primitive);
 }

@@ -520,7 +520,8 @@ Parsed ParseRoot(const json& root, const std::filesystem::path& base, const Scen
       spec.path = o.path();
       builder::ObjectSource& obj = spec.object;
       obj.name = o.Has("name") ? o.Child("name").String() : "object" + std::to_string(i);
-      if (!names.insert(obj.name).second) o.Child("name").Fail("duplicate object name \"" + obj.name + "\"");
+      if (!names.insert(obj.name).second)
+        o.Child("name").Fail("duplicate object name \"" + obj.name + "\"");
       if (!o.Has("mesh")) o.Fail("missing \"mesh\"");
       spec.mesh = ParseMesh(o.Child("mesh"), base);
       obj.mesh = spec.mesh.source;
@@ -645,7 +646,8 @@ Expected<SceneFile> LoadScene(const std::filesystem::path& path, const SceneLimi
   file.render = parsed.render;
   file.triangles = b.triangles();
   for (const builder::Warning& w : b.warnings())
-    file.warnings.push_back(Located(path, text, parsed.objects[w.object].PathOf(w.part), w.message));
+    file.warnings.push_back(
+        Located(path, text, parsed.objects[w.object].PathOf(w.part), w.message));
   file.scene = b.Take();
   file.text = std::move(text);
   return file;
