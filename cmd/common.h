@@ -2,14 +2,17 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <glm/vec3.hpp>
 
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "io/image.h"
 #include "render/renderer.h"
@@ -52,6 +55,17 @@ bool memory_limit(const std::string& option, std::uint64_t& bytes, std::string* 
 // What the image writer replaced (io::WriteCounts), for a warning: "512 values beyond the
 // half-float range clamped to +-65504 (channel Z)".
 std::string describe_cleaned(const io::WriteCounts& counts);
+
+// Parses "X,Y,Z" (three finite numbers); nullopt otherwise.
+std::optional<glm::dvec3> parse_vec3(const std::string& text);
+// The CLI11 check of an "X,Y,Z" option (parse_vec3).
+CLI::Validator vec3_check();
+
+// The model names, from the one table (scene::ModelNames), in its order; `raytrace` (the
+// reference, not a lens model of the optics core) only when asked for.
+std::vector<std::string> model_names(bool with_raytrace);
+// "a, b or c", for messages.
+std::string name_list(const std::vector<std::string>& names);
 
 // A progress bar on stderr: "[####   ] done/total <unit>  elapsed  left". Thread-safe, at most
 // ten redraws a second, a final newline at done == total. Does nothing when disabled.

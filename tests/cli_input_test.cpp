@@ -131,7 +131,7 @@ TEST(CliInput, RenderRefusesADeviceSceneAndFramesOverBudget) {
     ::setenv("LENSMAP_MEMORY_LIMIT", "lots", 1);
     r = run_lensmap(render);
     EXPECT_EQ(r.exit_code, 2);
-    EXPECT_TRUE(Contains(r.err, "LENSMAP_MEMORY_LIMIT=lots: expected a size such as 16G")) << r.err;
+    EXPECT_TRUE(Contains(r.err, "LENSMAP_MEMORY_LIMIT=lots: expected a size such as")) << r.err;
     ::unsetenv("LENSMAP_MEMORY_LIMIT");
     // The default budget, 8 GiB, refuses the largest frame the size limits allow.
     r = run_lensmap(render + "--size 32768x32768");

@@ -183,10 +183,11 @@ TEST(CliOutput, NoOutputOverAnInput) {
 TEST(CliOutput, AFailingFitLeavesNoFile) {
   TempDir dir;
   const fs::path ball = WriteBall(dir);
-  const auto r = run_lensmap("fit " + Q(ball) + " --no-cache --through nan,0,0 --per-vertex " +
-                             Q(dir / "pv.csv") + " -o " + Q(dir / "lens.json"));
+  // The fit fails after the per-vertex results exist: the axis misses the ball.
+  const auto r = run_lensmap("fit " + Q(ball) + " --no-cache --axis 0,0,1 --through 100,0,0 " +
+                             "--per-vertex " + Q(dir / "pv.csv") + " -o " + Q(dir / "lens.json"));
   EXPECT_EQ(r.exit_code, 1) << r.err;
-  EXPECT_NE(r.err.find("must be finite"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("misses the object"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "pv.csv"));
   EXPECT_FALSE(fs::exists(dir / "lens.json"));
 }
@@ -201,7 +202,7 @@ TEST(CliOutput, CubemapMemoryBudget) {
   auto r = run_lensmap("cubemap " + Q(in) + " -o " + Q(out) + " --face-size 16384");
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find("GiB of memory"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("budget of 8.0 GiB"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("budget of 8 GiB"), std::string::npos) << r.err;
   EXPECT_EQ(r.err.find("internal error"), std::string::npos) << r.err;
   r = run_lensmap("cubemap " + Q(in) + " -o " + Q(out) + " --out-layout latlong --face-size 8000");
   EXPECT_EQ(r.exit_code, 1) << r.err;
