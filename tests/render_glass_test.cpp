@@ -403,5 +403,40 @@ TEST(RenderGlass, ExactAgreesWithTheReferenceWhereTheOsculatingSpheresAreExact) 
   EXPECT_LT(angle / n, 2e-3);      // mean angle between the refracted rays, radians
 }
 
+TEST(RenderGlass, AbsorptionIsTheReferencesOutsideTheUnitRange) {
+  // attenuation_color (0, 1, 2) straight through a sphere (ior 1, no Fresnel) in a grey
+  // environment: red is absorbed completely, green passes, and blue (a colour above 1) is not
+  // amplified; the reference, tracing the same chords, agrees (scene::Absorption).
+  Scene s = BaseScene(48, 48);
+  s.environment =
+      test::LatLongEnvironment(64, 32, [](const glm::dvec3&) { return glm::vec3(0.5f); });
+  Glass g;
+  g.ior = 1.0f;
+  g.fresnel = false;
+  g.model = RenderModel::none;
+  g.attenuation_color = {0.0f, 1.0f, 2.0f};
+  g.attenuation_distance = 10.0f;  // chords of ~0.2 distances: 1e-30^0.2 is not a float 0
+  s.objects.push_back(GlassSphere(1.0, 4, g));
+  RenderSettings rs;
+  rs.spp = 1;
+  const Frame a = *Render(s, rs);
+  const Frame b = *reference::RenderRaytrace(s, rs);
+  const CameraFrame cam = *MakeCameraFrame(s.camera);
+  int n = 0;
+  for (int y = 0; y < 48; ++y)
+    for (int x = 0; x < 48; ++x) {
+      const glm::dvec3 d = glm::normalize(cam.RayDirection(x + 0.5, y + 0.5));
+      double cos_i;
+      if (!AnalyticSphere(cam.position, d, 1.0, 1.0, &cos_i) || cos_i < 0.3) continue;
+      ++n;
+      for (const Frame* f : {&a, &b}) {
+        ASSERT_EQ(Px(*f, x, y)[0], 0.0f) << x << "," << y;
+        ASSERT_NEAR(Px(*f, x, y)[1], 0.5f, 1e-6) << x << "," << y;
+        ASSERT_NEAR(Px(*f, x, y)[2], 0.5f, 1e-6) << x << "," << y;
+      }
+    }
+  EXPECT_GT(n, 200);
+}
+
 }  // namespace
 }  // namespace lensmap::render

@@ -1,7 +1,6 @@
 #include "reference/raytrace.h"
 
 #include <embree3/rtcore.h>
-#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
@@ -18,7 +17,7 @@
 #include "optics/dispersion.h"
 #include "optics/interface.h"
 #include "reference/fresnel.h"
-#include "render/raster.h"
+#include "render/pipeline.h"
 
 namespace lensmap::reference {
 
@@ -94,8 +93,7 @@ struct Tracer::Impl {
   std::vector<std::vector<std::uint32_t>> face_of_prim;  // per object: Embree primID -> face
   // Per object: the index for channels R, G, B (optics::rgb_indices) and n_d; absorption.
   std::vector<std::array<double, 4>> index;
-  std::vector<glm::dvec3> sigma;
-  std::vector<bool> absorbs;
+  std::vector<scene::Absorption> absorption;
   bool any_dispersion = false;
   long long triangles = 0, dropped = 0;
   double build_seconds = 0;
@@ -185,33 +183,19 @@ bool Tracer::Impl::Intersect(const glm::dvec3& o, const glm::dvec3& d, double tn
   h.t = t;
   h.p = a + u * e1 + v * e2;
   if (!(std::isfinite(h.p.x) && std::isfinite(h.p.y) && std::isfinite(h.p.z))) h.p = o + t * d;
-  const double nl = std::sqrt(nn);
-  h.ng = nl > 0 && std::isfinite(nl) ? n / nl : glm::dvec3(0);
-  h.ns = h.ng;
-  if (obj.mesh.normals.size() == obj.mesh.positions.size()) {
-    const glm::dvec3 s = (1 - u - v) * obj.mesh.normals[face[0]] + u * obj.mesh.normals[face[1]] +
-                         v * obj.mesh.normals[face[2]];
-    const double sl = glm::length(s);
-    if (sl > 0 && std::isfinite(sl)) h.ns = s / sl;
-  }
+  h.ng = render::UnitOrZero(n);
+  h.ns = render::FaceNormal(obj.mesh, h.face, {1 - u - v, u, v});
   h.offset = kRelativeOffset * std::max({MaxAbs(h.p), MaxAbs(a), MaxAbs(b), MaxAbs(c)});
   return true;
 }
 
 namespace {
 
-glm::vec3 Env(const Scene& scene, const glm::dvec3& d) {
-  return scene.environment ? scene.environment->Lookup(glm::vec3(d)) : glm::vec3(0);
-}
-
 // The texture coordinates at a hit, with a zero footprint (the finest level: hits after a
 // refraction, whose ray differentials are not tracked).
 scene::TexCoord TexCoordAt(const Object& obj, const Hit& h) {
   scene::TexCoord tc;
-  if (!obj.mesh.has_uvs()) return tc;
-  const auto& uf = obj.mesh.uv_faces[h.face];
-  const auto& uv = obj.mesh.uvs;
-  tc.uv = (1 - h.u - h.v) * uv[uf[0]] + h.u * uv[uf[1]] + h.v * uv[uf[2]];
+  if (obj.mesh.has_uvs()) tc.uv = render::FaceUv(obj.mesh, h.face, {1 - h.u - h.v, h.u, h.v});
   return tc;
 }
 
@@ -228,18 +212,8 @@ glm::dvec2 PlaneTexCoord(const Object& obj, const Hit& h, const glm::dvec3& o,
   if (!(nn > 0) || dn == 0) return at.uv;
   const glm::dvec3 q = o + (glm::dot(a - o, n) / dn) * d - a;
   const double u = glm::dot(glm::cross(q, e2), n) / nn, v = glm::dot(glm::cross(e1, q), n) / nn;
-  const auto& uf = obj.mesh.uv_faces[h.face];
-  const auto& uv = obj.mesh.uvs;
-  const glm::dvec2 r = (1 - u - v) * uv[uf[0]] + u * uv[uf[1]] + v * uv[uf[2]];
+  const glm::dvec2 r = render::FaceUv(obj.mesh, h.face, {1 - u - v, u, v});
   return std::isfinite(r.x) && std::isfinite(r.y) ? r : at.uv;
-}
-
-// The rasterizer's shading of Diffuse, Mirror and Emissive: `view` the unit ray direction, `n`
-// the unit shading normal facing the ray's origin side, `tc` the texture coordinates.
-glm::vec3 ShadeOpaque(const Scene& scene, const Object& obj, const glm::dvec3& view,
-                      const glm::dvec3& n, const scene::TexCoord& tc) {
-  return scene::ShadeOpaqueColor(scene, obj.material, view, n,
-                                  obj.mesh.has_uvs() ? &tc : nullptr);
 }
 
 // The shading normal as the rasterizer orients it: the smooth normal (the geometric one when
@@ -274,16 +248,17 @@ class PathTracer {
         ++counters_.rays;
         impl_.Intersect(o, d, 0.0, h);
       }
-      if (stack.size > 0) throughput *= Transmittance(stack.Top(), h.hit ? h.t : kInf);
-      if (!h.hit) return Finish(result, throughput, Env(scene_, d), d, exit_dir);
+      if (stack.size > 0)
+        throughput *= impl_.absorption[stack.Top()].Transmittance(h.hit ? h.t : kInf);
+      if (!h.hit) return Finish(result, throughput, scene::EnvironmentRadiance(scene_, d), d, exit_dir);
       const Object& obj = scene_.objects[h.object];
       const Glass* glass = std::get_if<Glass>(&obj.material);
       if (!glass)
-        return Finish(result, throughput, ShadeOpaque(scene_, obj, d, FacingNormal(h, d), TexCoordAt(obj, h)),
+        return Finish(result, throughput, render::ShadeOpaqueObject(scene_, obj, d, FacingNormal(h, d), TexCoordAt(obj, h)),
                       d, exit_dir);
       if (depth >= opt_.max_depth) {
         ++counters_.depth_exceeded;
-        return Finish(result, throughput, Env(scene_, d), d, exit_dir);
+        return Finish(result, throughput, scene::EnvironmentRadiance(scene_, d), d, exit_dir);
       }
       ++depth;
 
@@ -332,12 +307,12 @@ class PathTracer {
           const glm::vec3 w = throughput * float(f);
           const float branch_weight = weight * std::max({w.r, w.g, w.b});
           if (!opt_.fresnel_split) {
-            result += w * Env(scene_, rd);
+            result += w * scene::EnvironmentRadiance(scene_, rd);
           } else if (branch_weight >= opt_.split_min_weight) {
             result += w * Radiance(near_origin, rd, stack, depth, nullptr, nullptr, branch_weight);
           } else {
             ++counters_.split_cutoffs;
-            result += w * Env(scene_, rd);
+            result += w * scene::EnvironmentRadiance(scene_, rd);
           }
           throughput *= float(1 - f);
         }
@@ -362,15 +337,6 @@ class PathTracer {
   }
 
   double Index(std::int32_t object) const { return impl_.index[object][channel_]; }
-
-  // Beer-Lambert over a length L inside `object`.
-  glm::vec3 Transmittance(std::int32_t object, double length) const {
-    if (!impl_.absorbs[object] || !(length > 0)) return glm::vec3(1);
-    const glm::dvec3& s = impl_.sigma[object];
-    glm::vec3 t;
-    for (int k = 0; k < 3; ++k) t[k] = s[k] > 0 ? float(std::exp(-s[k] * length)) : 1.0f;
-    return t;
-  }
 
   const Tracer::Impl& impl_;
   const Scene& scene_;
@@ -400,11 +366,7 @@ double Tracer::build_seconds() const {
 
 Expected<Tracer> Tracer::Create(const Scene& scene) {
   const auto t0 = std::chrono::steady_clock::now();
-  long long total = 0;
-  for (const Object& o : scene.objects) total += (long long)o.mesh.faces.size();
-  if (total > render::kMaxTriangles)
-    return Error{"the scene has " + std::to_string(total) + " triangles, more than " +
-                 std::to_string(render::kMaxTriangles)};
+  if (Status st = render::CheckTriangles(scene); !st) return st.error();
   if (scene.objects.size() >= std::size_t(RTC_INVALID_GEOMETRY_ID))
     return Error{"the scene has too many objects"};
 
@@ -420,8 +382,7 @@ Expected<Tracer> Tracer::Create(const Scene& scene) {
   const std::size_t n_obj = scene.objects.size();
   impl->face_of_prim.resize(n_obj);
   impl->index.resize(n_obj);
-  impl->sigma.assign(n_obj, glm::dvec3(0));
-  impl->absorbs.assign(n_obj, false);
+  impl->absorption.resize(n_obj);
   for (std::size_t oi = 0; oi < n_obj; ++oi) {
     const Object& obj = scene.objects[oi];
     // Optical constants of glass objects.
@@ -434,14 +395,7 @@ Expected<Tracer> Tracer::Create(const Scene& scene) {
           impl->index[oi][k] = std::isfinite(rgb[k]) && rgb[k] > 0 ? rgb[k] : nd;
         impl->any_dispersion = true;
       }
-      if (g->attenuation_distance > 0 && std::isfinite(g->attenuation_distance)) {
-        for (int k = 0; k < 3; ++k) {
-          const double c = std::clamp(double(g->attenuation_color[k]), 0.0, 1.0);
-          impl->sigma[oi][k] = c > 0 ? -std::log(c) / g->attenuation_distance : kInf;
-          if (!(c >= 0)) impl->sigma[oi][k] = 0;  // NaN colour: no absorption
-        }
-        impl->absorbs[oi] = impl->sigma[oi] != glm::dvec3(0);
-      }
+      impl->absorption[oi] = scene::Absorption::Of(*g);
     } else {
       impl->index[oi] = {1, 1, 1, 1};
     }
@@ -501,172 +455,104 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
                                        RaytraceStats* trace_stats) const {
   const auto t0 = std::chrono::steady_clock::now();
   const Scene& scene = *impl_->scene;
-  Expected<CameraFrame> cam_or = scene::MakeCameraFrame(scene.camera);
-  if (!cam_or) return cam_or.error();
-  const CameraFrame& cam = *cam_or;
-  if (settings.spp < 1 || settings.spp > render::kMaxSpp)
-    return Error{"spp: must lie in 1.." + std::to_string(render::kMaxSpp)};
-  if (settings.tile < 1 || settings.tile > 4096) return Error{"tile: must lie in 1..4096"};
-  if (settings.threads < 0) return Error{"threads: must be >= 0"};
+  const Expected<render::View> checked = render::CheckSettings(scene, settings);
+  if (!checked) return checked.error();
   if (options.max_depth < 1 || options.max_depth > kMaxDepthLimit)
     return Error{"max_depth: must lie in 1.." + std::to_string(kMaxDepthLimit)};
   if (!(options.split_min_weight >= 0)) return Error{"split_min_weight: must be >= 0"};
-  const render::Region region =
-      settings.region.value_or(render::Region{0, 0, cam.width, cam.height});
-  if (region.x0 < 0 || region.y0 < 0 || region.x1 > cam.width || region.y1 > cam.height ||
-      region.width() <= 0 || region.height() <= 0)
-    return Error{"region: " + std::to_string(region.x0) + "," + std::to_string(region.y0) + "," +
-                 std::to_string(region.x1) + "," + std::to_string(region.y1) +
-                 " is empty or outside the image " + std::to_string(cam.width) + "x" +
-                 std::to_string(cam.height)};
-  if ((long long)region.width() * region.height() * settings.spp > render::kMaxSamples)
-    return Error{"width x height x spp exceeds " + std::to_string(render::kMaxSamples) +
-                 " samples"};
+  const CameraFrame& cam = checked->camera;
+  const render::Region& region = checked->region;
 
-  for (const Object& o : scene.objects)
-    if (scene::TextureOf(o.material) && !o.mesh.has_uvs())
-      return Error{"object \"" + o.name +
-                   "\": its material has a texture but its mesh has no texture coordinates"};
-
-  render::Frame frame;
-  frame.full_width = cam.width;
-  frame.full_height = cam.height;
-  frame.region = region;
   // The rasterizer's channels; the lens channels stay zero (no lens here).
-  frame.channel_names = render::FrameChannels(settings);
-  const int nc = frame.channels();
-  const std::size_t pixel_count = std::size_t(region.width()) * region.height();
-  frame.pixels.assign(pixel_count * nc, 0.0f);
+  render::Frame frame = render::MakeFrame(*checked, settings);
   std::vector<glm::vec3> exit_direction;
-  if (trace_stats) exit_direction.assign(pixel_count, glm::vec3(0));
+  if (trace_stats) exit_direction.assign(std::size_t(region.width()) * region.height(), glm::vec3(0));
 
   const bool dispersive = options.dispersion && impl_->any_dispersion;
-  tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
-  int threads_used = 0;
-  const int ts = settings.tile;
-  const int tiles_x = (region.width() + ts - 1) / ts, tiles_y = (region.height() + ts - 1) / ts;
-  const int tile_count = tiles_x * tiles_y;
+  const render::TileGrid grid(region, settings.tile);
   std::atomic<long long> rays{0}, tir{0}, depth_exceeded{0}, fallbacks{0}, cutoffs{0},
       glass_samples{0};
+  const int spp = settings.spp;
+  const double spacing = render::SampleSpacing(spp);  // as the rasterizer's footprints
 
-  arena.execute([&] {
-    threads_used = tbb::this_task_arena::max_concurrency();
-    std::atomic<int> done{0};
-    const int spp = settings.spp;
-    const double spacing = 1.0 / std::sqrt(double(spp));  // as the rasterizer's footprints
-    tbb::parallel_for(0, tile_count, [&](int tile) {
-      Counters counters;
-      const PathTracer paths[4] = {{*impl_, options, 0, counters},
-                                   {*impl_, options, 1, counters},
-                                   {*impl_, options, 2, counters},
-                                   {*impl_, options, 3, counters}};
-      const int tx = tile % tiles_x, ty = tile / tiles_x;
-      const int px0 = region.x0 + tx * ts, py0 = region.y0 + ty * ts;
-      const int px1 = std::min(px0 + ts, region.x1), py1 = std::min(py0 + ts, region.y1);
-      for (int py = py0; py < py1; ++py)
-        for (int px = px0; px < px1; ++px) {
-          glm::vec3 color(0), normal(0);
-          glm::dvec3 exit_sum(0);
-          float coverage = 0, depth = 0;
-          int id = 0;
-          glm::dvec2 uv_sum(0);
-          float uv_samples = 0;
-          for (int s = 0; s < spp; ++s) {
-            // The rasterizer's sample position, snapped to its fixed-point grid.
-            const glm::dvec2 u = render::SamplePosition(px, py, s, spp);
-            const double sx = double(render::ToFixed(px + u.x)) / double(render::kSubpixel);
-            const double sy = double(render::ToFixed(py + u.y)) / double(render::kSubpixel);
-            const glm::dvec3 dir = cam.RayDirection(sx, sy);
-            const glm::dvec3 view = glm::normalize(dir);
-            // Surfaces nearer than `near` along the view axis are clipped by the rasterizer.
-            const double tnear = cam.near / glm::dot(view, cam.forward);
-            Hit h;
-            ++counters.rays;
-            if (!impl_->Intersect(cam.position, view, tnear, h)) {
-              if (scene.environment) color += scene.environment->Lookup(glm::vec3(view));
-              continue;
-            }
-            const Object& obj = scene.objects[h.object];
-            glm::vec3 c;
-            if (std::holds_alternative<Glass>(obj.material)) {
-              ++counters.glass_samples;
-              glm::dvec3 exit(0);
-              // A glass surface seen from behind first: the camera is inside that object.
-              MediumStack start;
-              if (glm::dot(h.ng, view) > 0) start.Push(h.object);
-              if (dispersive) {
-                for (int k = 0; k < 3; ++k)
-                  c[k] = paths[k].Radiance(cam.position, view, start, 0, &h,
-                                           k == 1 ? &exit : nullptr)[k];
-              } else {
-                c = paths[3].Radiance(cam.position, view, start, 0, &h, &exit);
-              }
-              exit_sum += exit;
+  const int threads = render::RunTiles(settings, grid, nullptr, [&](int, const render::Region& b) {
+    Counters counters;
+    const PathTracer paths[4] = {{*impl_, options, 0, counters},
+                                 {*impl_, options, 1, counters},
+                                 {*impl_, options, 2, counters},
+                                 {*impl_, options, 3, counters}};
+    for (int py = b.y0; py < b.y1; ++py)
+      for (int px = b.x0; px < b.x1; ++px) {
+        render::PixelAccumulator pixel;
+        glm::dvec3 exit_sum(0);
+        for (int s = 0; s < spp; ++s) {
+          const render::CameraSample cs = render::SampleAt(px, py, s, spp);
+          const glm::dvec3 view = render::ViewRay(cam, cs.x, cs.y);
+          // Surfaces nearer than `near` along the view axis are clipped by the rasterizer.
+          const double tnear = cam.near / glm::dot(view, cam.forward);
+          Hit h;
+          ++counters.rays;
+          if (!impl_->Intersect(cam.position, view, tnear, h)) {
+            pixel.AddBackground(scene, view);
+            continue;
+          }
+          const Object& obj = scene.objects[h.object];
+          glm::vec3 c;
+          if (std::holds_alternative<Glass>(obj.material)) {
+            ++counters.glass_samples;
+            glm::dvec3 exit(0);
+            // A glass surface seen from behind first: the camera is inside that object.
+            MediumStack start;
+            if (glm::dot(h.ng, view) > 0) start.Push(h.object);
+            if (dispersive) {
+              for (int k = 0; k < 3; ++k)
+                c[k] = paths[k].Radiance(cam.position, view, start, 0, &h,
+                                         k == 1 ? &exit : nullptr)[k];
             } else {
-              // The footprint from ray differentials: the rays through the sample moved by a
-              // small step along x and y, met with the face's plane, scaled to the sample
-              // spacing as the rasterizer's exact derivatives are.
-              scene::TexCoord tc = TexCoordAt(obj, h);
-              if (scene::TextureOf(obj.material) && obj.mesh.has_uvs()) {
-                constexpr double kStep = 1.0 / 1024;
-                const double scale = spacing / kStep;
-                tc.duv_dx = (PlaneTexCoord(obj, h, cam.position,
-                                           cam.RayDirection(sx + kStep, sy)) - tc.uv) * scale;
-                tc.duv_dy = (PlaneTexCoord(obj, h, cam.position,
-                                           cam.RayDirection(sx, sy + kStep)) - tc.uv) * scale;
-              }
-              c = ShadeOpaque(scene, obj, view, FacingNormal(h, view), tc);
-              if (obj.mesh.has_uvs()) {
-                uv_sum += tc.uv;
-                uv_samples += 1;
-              }
+              c = paths[3].Radiance(cam.position, view, start, 0, &h, &exit);
             }
-            const glm::dvec3 n = FacingNormal(h, view);
-            const float sample_depth = float(glm::dot(h.p - cam.position, cam.forward));
-            color += c;
-            normal += glm::vec3(n);
-            coverage += 1;
-            if (depth == 0 || sample_depth < depth) {
-              depth = sample_depth;
-              id = h.object + 1;
+            exit_sum += exit;
+          } else {
+            // The footprint from ray differentials: the rays through the sample moved by a
+            // small step along x and y, met with the face's plane, scaled to the sample
+            // spacing as the rasterizer's exact derivatives are.
+            scene::TexCoord tc = TexCoordAt(obj, h);
+            if (scene::TextureOf(obj.material) && obj.mesh.has_uvs()) {
+              constexpr double kStep = 1.0 / 1024;
+              const double scale = spacing / kStep;
+              tc.duv_dx = (PlaneTexCoord(obj, h, cam.position,
+                                         cam.RayDirection(cs.x + kStep, cs.y)) - tc.uv) * scale;
+              tc.duv_dy = (PlaneTexCoord(obj, h, cam.position,
+                                         cam.RayDirection(cs.x, cs.y + kStep)) - tc.uv) * scale;
             }
+            c = render::ShadeOpaqueObject(scene, obj, view, FacingNormal(h, view), tc);
+            if (obj.mesh.has_uvs()) pixel.AddUv(tc.uv);
           }
-          const std::size_t pi = std::size_t(py - region.y0) * region.width() + (px - region.x0);
-          render::PixelSums sums;
-          sums.color = color;
-          sums.coverage = coverage;
-          sums.depth = depth;
-          sums.normal = normal;
-          sums.id = id;
-          sums.uv = uv_sum;
-          sums.uv_samples = uv_samples;
-          render::StorePixel(settings, sums, frame.pixels.data() + pi * nc);
-          if (trace_stats) {
-            const double l = glm::length(exit_sum);
-            exit_direction[pi] = l > 0 && std::isfinite(l) ? glm::vec3(exit_sum / l) : glm::vec3(0);
-          }
+          pixel.AddSurface({c, glm::vec3(FacingNormal(h, view)),
+                            float(glm::dot(h.p - cam.position, cam.forward)), h.object});
         }
-      rays += counters.rays;
-      tir += counters.tir;
-      depth_exceeded += counters.depth_exceeded;
-      fallbacks += counters.shading_fallbacks;
-      cutoffs += counters.split_cutoffs;
-      glass_samples += counters.glass_samples;
-      const int d = ++done;
-      if (settings.progress) settings.progress(d, tile_count);
-    });
+        pixel.Store(settings, frame, px, py);
+        if (trace_stats)
+          exit_direction[render::PixelIndex(region, px, py)] =
+              glm::vec3(render::UnitOrZero(exit_sum));
+      }
+    rays += counters.rays;
+    tir += counters.tir;
+    depth_exceeded += counters.depth_exceeded;
+    fallbacks += counters.shading_fallbacks;
+    cutoffs += counters.split_cutoffs;
+    glass_samples += counters.glass_samples;
   });
 
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (stats) {
+    *stats = {};
     stats->seconds = seconds;
     stats->triangles = impl_->triangles;
-    stats->rasterized = 0;
-    stats->threads = threads_used;
-    stats->tiles = tile_count;
+    stats->threads = threads;
+    stats->tiles = grid.count();
     stats->glass_samples = glass_samples;
-    stats->fallbacks = {};
   }
   if (trace_stats) {
     trace_stats->seconds = seconds;

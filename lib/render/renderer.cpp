@@ -2,7 +2,6 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <chrono>
@@ -16,6 +15,7 @@
 #include "envmap/transform.h"
 #include "optics/dispersion.h"
 #include "optics/frame.h"
+#include "render/pipeline.h"
 #include "render/raster.h"
 
 namespace lensmap::render {
@@ -112,10 +112,8 @@ Geometry BuildScreenTriangles(const Scene& scene, const CameraFrame& cam) {
   return g;
 }
 
-struct Shaded {
-  glm::vec3 color{0};
-  float depth = 0;
-  glm::vec3 normal{0};
+// A shaded sample: what every surface adds to its pixel, and a glass sample's lens.
+struct Shaded : SurfaceSample {
   // Glass samples only.
   bool glass = false;
   bool fell_back = false;
@@ -162,26 +160,17 @@ SurfacePoint Interpolate(const Scene& scene, const ScreenTri& t,
   SurfacePoint sp;
   sp.depth = 1.0 / wsum;
   sp.position = b.x * P[f[0]] + b.y * P[f[1]] + b.z * P[f[2]];
-  glm::dvec3 n = glm::cross(P[f[1]] - P[f[0]], P[f[2]] - P[f[0]]);
-  if (obj.mesh.normals.size() == P.size()) {
-    const auto& N = obj.mesh.normals;
-    const glm::dvec3 smooth = b.x * N[f[0]] + b.y * N[f[1]] + b.z * N[f[2]];
-    if (glm::length(smooth) > 0) n = smooth;
-  }
-  const double nl = glm::length(n);
-  sp.normal = nl > 0 ? n / nl : glm::dvec3(0, 0, 1);
+  sp.normal = FaceNormal(obj.mesh, t.face, b);
+  if (sp.normal == glm::dvec3(0)) sp.normal = {0, 0, 1};
   if (obj.curvature.size() == P.size()) {
     sp.curvature = b.x * obj.curvature[f[0]] + b.y * obj.curvature[f[1]] +
                    b.z * obj.curvature[f[2]];
   }
   if (spacing > 0 && obj.mesh.has_uvs()) {
-    const auto& uf = obj.mesh.uv_faces[t.face];
-    const auto& UV = obj.mesh.uvs;
     // The texture coordinates at the screen triangle's corners.
     std::array<glm::dvec2, 3> corner;
-    for (int k = 0; k < 3; ++k)
-      corner[k] = t.bary[k].x * UV[uf[0]] + t.bary[k].y * UV[uf[1]] + t.bary[k].z * UV[uf[2]];
-    sp.tex.uv = b.x * UV[uf[0]] + b.y * UV[uf[1]] + b.z * UV[uf[2]];
+    for (int k = 0; k < 3; ++k) corner[k] = FaceUv(obj.mesh, t.face, t.bary[k]);
+    sp.tex.uv = FaceUv(obj.mesh, t.face, b);
     // dE_k/dx = a_k and dE_k/dy = b_k per fixed-point unit: kSubpixel per pixel.
     const double unit = double(kSubpixel) * inv_area;
     std::array<double, 3> dx, dy;
@@ -212,8 +201,7 @@ Shaded ShadeOpaque(const Scene& scene, const Object& obj, const SurfacePoint& sp
   Shaded s;
   s.depth = float(sp.depth);
   s.normal = glm::vec3(n);
-  s.color = ShadeOpaqueColor(scene, obj.material, view, n,
-                             obj.mesh.has_uvs() ? &sp.tex : nullptr);
+  s.color = ShadeOpaqueObject(scene, obj, view, n, sp.tex);
   return s;
 }
 
@@ -297,14 +285,28 @@ Fallback FromStatus(optics::Status s) {
 
 optics::Model ToOptics(RenderModel m) { return optics::Model(int(m)); }
 
+// How the rasterizer treats an object, decided once per render.
+struct ObjectSetup {
+  const Glass* glass = nullptr;  // null: opaque
+  RenderModel model = RenderModel::paraxial;
+  // The second layer (the exit surface) only for what reads it: the lattice of lenses, and
+  // the straight-through models' absorption over the chord. A per-object lens carries its own
+  // thickness, so such objects cost one layer, as a mirror does.
+  bool needs_exit = false;
+  bool textured = false;                    // interpolates texture coordinates
+  optics::LensFrame<double> object_frame;   // a per-object lens's frame
+  scene::Absorption absorption;
+};
+
 // Shades a glass sample: Fresnel at the entry with the true normal, mixed with the refracted
 // lookup through the sample's lens (per channel with dispersion), Beer-Lambert over the lens
 // thickness. A sample whose lens or ray does not exist falls back to the straight ray and is
 // counted.
-Shaded ShadeGlass(const Scene& scene, const Object& obj, const Glass& g,
+Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setup,
                   const SurfacePoint& in, const SurfacePoint* out, const glm::dvec3& view,
-                  const glm::dvec3& eye, RenderModel model,
-                  const optics::LensFrame<double>& object_frame, GlassCounters& counters) {
+                  const glm::dvec3& eye, GlassCounters& counters) {
+  const Glass& g = *setup.glass;
+  const RenderModel model = setup.model;
   Shaded s;
   s.glass = true;
   s.depth = float(in.depth);
@@ -312,7 +314,7 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const Glass& g,
   counters.samples++;
   const double cos_i = -glm::dot(view, in.normal);
   const double F = g.fresnel ? optics::fresnel_dielectric(cos_i, double(g.ior)) : 0.0;
-  const glm::dvec3 refl = view - 2 * glm::dot(view, in.normal) * in.normal;
+  const glm::dvec3 refl = optics::reflect(view, in.normal);
 
   const bool dispersion = g.abbe > 0;
   const std::array<double, 3> iors =
@@ -342,7 +344,7 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const Glass& g,
       } else {
         const ObjectLens& ol = g.object_lens;
         sl.lens = {ol.rho1, ol.rho2, ol.d, iors[ch], 1.0};
-        sl.frame = object_frame;
+        sl.frame = setup.object_frame;
       }
       if (!fb) {
         const optics::Ray<double> ray{eye, view};
@@ -378,309 +380,271 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const Glass& g,
     counters.Count(*failed);
     s.fell_back = true;
   }
-  // Beer-Lambert (KHR_materials_volume): sigma = -ln(attenuation_color) / distance.
-  if (g.attenuation_distance > 0) {
-    for (int ch = 0; ch < 3; ++ch) {
-      const double c = std::max(double(g.attenuation_color[ch]), 1e-30);
-      transmitted[ch] *= float(std::exp(std::log(c) / g.attenuation_distance * thickness));
-    }
-  }
+  if (setup.absorption.absorbs) transmitted *= setup.absorption.Transmittance(thickness);
   // The reflected lookup only when it carries weight (Fresnel off: one lookup, as a mirror).
   s.color = F > 0 ? float(F) * scene::EnvironmentRadiance(scene, refl) + float(1 - F) * transmitted
                   : transmitted;
   return s;
 }
 
-float Finite(float v) { return std::isfinite(v) ? v : 0.0f; }
+// Triangles binned to tiles: per tile, the indices into Geometry::tris, in scene order.
+using Bins = std::vector<std::vector<std::uint32_t>>;
+
+// Bins in parallel (tile-local order = global order): chunks of triangles count their entries
+// per tile, prefix sums over the chunks give each chunk its slots in every bin, then the chunks
+// fill them. (Counts are capped at 2^26 entries: with very many tiles the chunks grow, down to
+// one.)
+Bins BinTriangles(const Geometry& geo, const TileGrid& grid) {
+  const int tile_count = grid.count(), ts = grid.size;
+  const Region& region = grid.region;
+  Bins bins(tile_count);
+  const std::size_t nt = geo.tris.size();
+  std::size_t chunk = 16384;
+  while (chunk < nt && ((nt + chunk - 1) / chunk) * std::size_t(tile_count) > (1u << 26))
+    chunk *= 2;
+  const std::size_t chunks = std::max<std::size_t>(1, (nt + chunk - 1) / chunk);
+  std::vector<std::uint32_t> slot(chunks * std::size_t(tile_count), 0);
+  // Visits the tiles triangle i overlaps.
+  auto for_tiles = [&](std::size_t i, auto&& visit) {
+    const EdgeSetup& e = geo.tris[i]->edges;
+    const int x0 = std::max(e.min_x, region.x0), x1 = std::min(e.max_x, region.x1 - 1);
+    const int y0 = std::max(e.min_y, region.y0), y1 = std::min(e.max_y, region.y1 - 1);
+    if (x0 > x1 || y0 > y1) return;
+    for (int ty = (y0 - region.y0) / ts; ty <= (y1 - region.y0) / ts; ++ty)
+      for (int tx = (x0 - region.x0) / ts; tx <= (x1 - region.x0) / ts; ++tx)
+        visit(ty * grid.columns + tx);
+  };
+  tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
+    std::uint32_t* count = slot.data() + c * tile_count;
+    for (std::size_t i = c * chunk; i < std::min(nt, (c + 1) * chunk); ++i)
+      for_tiles(i, [&](int tile) { ++count[tile]; });
+  });
+  tbb::parallel_for(0, tile_count, [&](int tile) {
+    std::uint32_t total = 0;
+    for (std::size_t c = 0; c < chunks; ++c) {
+      const std::uint32_t n = slot[c * tile_count + tile];
+      slot[c * tile_count + tile] = total;  // the chunk's first slot in this bin
+      total += n;
+    }
+    bins[tile].resize(total);
+  });
+  tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
+    std::uint32_t* next = slot.data() + c * tile_count;
+    for (std::size_t i = c * chunk; i < std::min(nt, (c + 1) * chunk); ++i)
+      for_tiles(i, [&](int tile) { bins[tile][next[tile]++] = std::uint32_t(i); });
+  });
+  return bins;
+}
+
+// Which objects are glass, under which model, with which lens. Errors: a per-object lens
+// whose axis is zero or not finite, the raytrace model (the reference's).
+Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
+                                                const RenderSettings& settings) {
+  std::vector<ObjectSetup> setup(scene.objects.size());
+  for (std::size_t o = 0; o < scene.objects.size(); ++o) {
+    const Object& obj = scene.objects[o];
+    ObjectSetup& os = setup[o];
+    os.model = settings.model;
+    // (With the uv AOV every mesh with texture coordinates interpolates them.)
+    os.textured = TextureOf(obj.material) != nullptr || (settings.aov_uv && obj.mesh.has_uvs());
+    const Glass* g = os.glass = std::get_if<Glass>(&obj.material);
+    if (!g) continue;
+    os.model = g->model.value_or(settings.model);
+    os.needs_exit = g->lens == LensSource::local ||
+                    (os.model == RenderModel::none && g->attenuation_distance > 0);
+    os.absorption = scene::Absorption::Of(*g);
+    if (g->lens != LensSource::local) {
+      const ObjectLens& ol = g->object_lens;
+      auto frame = optics::LensFrame<double>::make(ol.axis, ol.vertex);
+      if (!frame)
+        return Error{"object \"" + obj.name + "\": its lens axis is zero or not finite"};
+      os.object_frame = *frame;
+    }
+    if (os.model == RenderModel::raytrace)
+      return Error{"object \"" + obj.name +
+                   "\": the raytrace model is rendered by the reference renderer, not the "
+                   "rasterizer"};
+  }
+  return setup;
+}
+
+// One render's tiles: every sample keeps its nearest surface (and, behind glass, the exit),
+// then is shaded and summed into its pixel.
+struct TileRasterizer {
+  const Scene& scene;
+  const RenderSettings& settings;
+  const CameraFrame& cam;
+  const std::vector<ObjectSetup>& objects;
+  const Geometry& geo;
+  const Bins& bins;
+  bool any_exit = false;
+  Frame& frame;
+
+  void operator()(int tile, const Region& b, GlassCounters* counters) const;
+};
+
+void TileRasterizer::operator()(int tile, const Region& b, GlassCounters* counters) const {
+  const int spp = settings.spp;
+  const int px0 = b.x0, py0 = b.y0, px1 = b.x1, py1 = b.y1;
+  const int tw = b.width(), th = b.height();
+  const std::size_t n = std::size_t(tw) * th * spp;
+  // Per-sample fixed-point positions, nearest 1/w and triangle.
+  std::vector<std::int64_t> sxf(n), syf(n);
+  std::vector<double> best(n, 0.0);
+  std::vector<std::int32_t> hit(n, -1);
+  for (int y = 0; y < th; ++y)
+    for (int x = 0; x < tw; ++x)
+      for (int s = 0; s < spp; ++s) {
+        const CameraSample cs = SampleAt(px0 + x, py0 + y, s, spp);
+        const std::size_t k = (std::size_t(y) * tw + x) * spp + s;
+        sxf[k] = cs.fx;
+        syf[k] = cs.fy;
+      }
+  // Visits every covered sample of triangle t in this tile with its 1/w.
+  auto raster = [&](const ScreenTri& t, auto&& visit) {
+    const int x0 = std::max(t.edges.min_x, px0), x1 = std::min(t.edges.max_x, px1 - 1);
+    const int y0 = std::max(t.edges.min_y, py0), y1 = std::min(t.edges.max_y, py1 - 1);
+    const double inv_area = 1.0 / double(t.edges.area2);
+    std::array<std::int64_t, 3> e;
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x)
+        for (int s = 0; s < spp; ++s) {
+          const std::size_t k = (std::size_t(y - py0) * tw + (x - px0)) * spp + s;
+          if (!Covers(t.edges, sxf[k], syf[k], e)) continue;
+          visit(k, (double(e[0]) * t.inv_w[0] + double(e[1]) * t.inv_w[1] +
+                    double(e[2]) * t.inv_w[2]) *
+                       inv_area);
+        }
+  };
+  // Layer 1: the nearest surface (strictly nearer wins: ties keep the earlier triangle).
+  for (const std::uint32_t ti : bins[tile]) {
+    raster(*geo.tris[ti], [&](std::size_t k, double iw) {
+      if (iw > best[k]) {
+        best[k] = iw;
+        hit[k] = std::int32_t(ti);
+      }
+    });
+  }
+  // Layer 2, only with glass: where the nearest surface is a glass front face, the nearest
+  // back face of the same object behind it (the exit).
+  std::vector<double> exit_best;
+  std::vector<std::int32_t> exit_hit;
+  if (any_exit) {
+    exit_best.assign(n, 0.0);
+    exit_hit.assign(n, -1);
+    for (const std::uint32_t ti : bins[tile]) {
+      const ScreenTri& t = *geo.tris[ti];
+      if (!t.back_facing || !objects[t.object].needs_exit) continue;
+      raster(t, [&](std::size_t k, double iw) {
+        if (hit[k] < 0) return;
+        const ScreenTri& h = *geo.tris[hit[k]];
+        if (h.object != t.object || h.back_facing) return;
+        if (iw < best[k] && iw > exit_best[k]) {
+          exit_best[k] = iw;
+          exit_hit[k] = std::int32_t(ti);
+        }
+      });
+    }
+  }
+  // Shade and resolve.
+  const double spacing = SampleSpacing(spp);
+  for (int y = 0; y < th; ++y)
+    for (int x = 0; x < tw; ++x) {
+      PixelAccumulator pixel;
+      glm::vec3 direction(0);
+      for (int s = 0; s < spp; ++s) {
+        const std::size_t k = (std::size_t(y) * tw + x) * spp + s;
+        const glm::dvec3 view = ViewRay(cam, FromFixed(sxf[k]), FromFixed(syf[k]));
+        if (hit[k] < 0) {
+          pixel.AddBackground(scene, view);
+          continue;
+        }
+        const ScreenTri& t = *geo.tris[hit[k]];
+        const Object& obj = scene.objects[t.object];
+        const ObjectSetup& os = objects[t.object];
+        const SurfacePoint sp = Interpolate(scene, t, EdgeValues(t.edges, sxf[k], syf[k]),
+                                            os.textured ? spacing : 0.0);
+        if (settings.aov_uv && os.textured) pixel.AddUv(sp.tex.uv);
+        Shaded sh;
+        if (!os.glass) {
+          sh = ShadeOpaque(scene, obj, sp, view, t.back_facing);
+        } else if (t.back_facing) {
+          // The camera is inside the glass: look straight through, counted.
+          counters->Count(Fallback::inside);
+          counters->samples++;
+          sh.depth = float(sp.depth);
+          sh.normal = glm::vec3(-sp.normal);
+          sh.color = scene::EnvironmentRadiance(scene, view);
+          sh.glass = sh.fell_back = true;
+        } else {
+          std::optional<SurfacePoint> exit;
+          if (os.needs_exit && exit_hit[k] >= 0) {
+            const ScreenTri& et = *geo.tris[exit_hit[k]];
+            exit = Interpolate(scene, et, EdgeValues(et.edges, sxf[k], syf[k]));
+          }
+          sh = ShadeGlass(scene, obj, os, sp, exit ? &*exit : nullptr, view, cam.position,
+                          *counters);
+        }
+        sh.object = int(t.object);
+        pixel.AddSurface(sh);
+        if (sh.glass) {
+          pixel.AddGlass(sh.lens, sh.fell_back);
+          direction += sh.direction;
+        }
+      }
+      pixel.Store(settings, frame, px0 + x, py0 + y);
+      if (settings.record_directions && pixel.any_glass())
+        frame.directions[PixelIndex(frame.region, px0 + x, py0 + y)] = UnitOrZero(direction);
+    }
+}
 
 }  // namespace
 
 Expected<Frame> Render(const Scene& scene, const RenderSettings& settings,
                        RenderStats* stats) {
   const auto t0 = std::chrono::steady_clock::now();
-  Expected<CameraFrame> cam_or = MakeCameraFrame(scene.camera);
-  if (!cam_or) return cam_or.error();
-  const CameraFrame& cam = *cam_or;
-  if (settings.spp < 1 || settings.spp > kMaxSpp)
-    return Error{"spp: must lie in 1.." + std::to_string(kMaxSpp)};
-  if (settings.tile < 1 || settings.tile > 4096) return Error{"tile: must lie in 1..4096"};
-  if (settings.threads < 0) return Error{"threads: must be >= 0"};
-  const Region region = settings.region.value_or(Region{0, 0, cam.width, cam.height});
-  if (region.x0 < 0 || region.y0 < 0 || region.x1 > cam.width || region.y1 > cam.height ||
-      region.width() <= 0 || region.height() <= 0)
-    return Error{"region: " + std::to_string(region.x0) + "," + std::to_string(region.y0) + "," +
-                 std::to_string(region.x1) + "," + std::to_string(region.y1) +
-                 " is empty or outside the image " + std::to_string(cam.width) + "x" +
-                 std::to_string(cam.height)};
-  if ((long long)region.width() * region.height() * settings.spp > kMaxSamples)
-    return Error{"width x height x spp exceeds " + std::to_string(kMaxSamples) + " samples"};
-  long long triangles = 0;
-  for (const Object& o : scene.objects) triangles += (long long)o.mesh.faces.size();
-  if (triangles > kMaxTriangles)
-    return Error{"the scene has " + std::to_string(triangles) + " triangles, more than " +
-                 std::to_string(kMaxTriangles)};
-  for (const Object& o : scene.objects)
-    if (TextureOf(o.material) && !o.mesh.has_uvs())
-      return Error{"object \"" + o.name +
-                   "\": its material has a texture but its mesh has no texture coordinates"};
-  // Which objects are glass, and under which model.
-  std::vector<const Glass*> glass(scene.objects.size(), nullptr);
-  std::vector<RenderModel> models(scene.objects.size(), settings.model);
-  // The second layer (the exit surface) only for what reads it: the lattice of lenses, and
-  // the straight-through models' absorption over the chord. A per-object lens carries its own
-  // thickness, so such objects cost one layer, as a mirror does.
-  std::vector<char> needs_exit(scene.objects.size(), 0);
-  // Per-object lenses: their frames, made once.
-  std::vector<optics::LensFrame<double>> object_frames(scene.objects.size());
+  Expected<View> view = CheckSettings(scene, settings);
+  if (!view) return view.error();
+  Expected<std::vector<ObjectSetup>> objects = SetupObjects(scene, settings);
+  if (!objects) return objects.error();
   bool any_glass = false, any_exit = false;
-  for (std::size_t o = 0; o < scene.objects.size(); ++o) {
-    glass[o] = std::get_if<Glass>(&scene.objects[o].material);
-    if (!glass[o]) continue;
-    any_glass = true;
-    models[o] = glass[o]->model.value_or(settings.model);
-    needs_exit[o] = glass[o]->lens == LensSource::local ||
-                    (models[o] == RenderModel::none && glass[o]->attenuation_distance > 0);
-    any_exit = any_exit || needs_exit[o];
-    if (glass[o]->lens != LensSource::local) {
-      const ObjectLens& ol = glass[o]->object_lens;
-      auto frame = optics::LensFrame<double>::make(ol.axis, ol.vertex);
-      if (!frame)
-        return Error{"object \"" + scene.objects[o].name + "\": its lens axis is zero or not finite"};
-      object_frames[o] = *frame;
-    }
-    if (models[o] == RenderModel::raytrace)
-      return Error{"object \"" + scene.objects[o].name +
-                   "\": the raytrace model is rendered by the reference renderer, not the "
-                   "rasterizer"};
+  for (const ObjectSetup& os : *objects) {
+    any_glass = any_glass || os.glass;
+    any_exit = any_exit || os.needs_exit;
   }
 
-  Frame frame;
-  frame.full_width = cam.width;
-  frame.full_height = cam.height;
-  frame.region = region;
-  frame.channel_names = FrameChannels(settings);
-  const int nc = frame.channels();
-  frame.pixels.assign(std::size_t(region.width()) * region.height() * nc, 0.0f);
+  Frame frame = MakeFrame(*view, settings);
   if (settings.record_directions)
-    frame.directions.assign(std::size_t(region.width()) * region.height(), glm::vec3(0));
-
-  tbb::task_arena arena(settings.threads > 0 ? settings.threads
-                                             : tbb::task_arena::automatic);
-  int threads_used = 0;
-  long long rasterized = 0;
-  const int ts = settings.tile;
-  const int tiles_x = (region.width() + ts - 1) / ts, tiles_y = (region.height() + ts - 1) / ts;
-  const int tile_count = tiles_x * tiles_y;
-  std::vector<GlassCounters> tile_counters(any_glass ? tile_count : 0);
-
-  arena.execute([&] {
-    threads_used = tbb::this_task_arena::max_concurrency();
-    Geometry geo = BuildScreenTriangles(scene, cam);
-    rasterized = (long long)geo.tris.size();
-
-    // Bin triangles to tiles, in scene order (tile-local order = global order), in parallel:
-    // chunks of triangles count their entries per tile, prefix sums over the chunks give each
-    // chunk its slots in every bin, then the chunks fill them. (Counts are capped at 2^26
-    // entries: with very many tiles the chunks grow, down to one.)
-    std::vector<std::vector<std::uint32_t>> bins(tile_count);
-    {
-      const std::size_t nt = geo.tris.size();
-      std::size_t chunk = 16384;
-      while (chunk < nt && ((nt + chunk - 1) / chunk) * std::size_t(tile_count) > (1u << 26))
-        chunk *= 2;
-      const std::size_t chunks = std::max<std::size_t>(1, (nt + chunk - 1) / chunk);
-      std::vector<std::uint32_t> slot(chunks * std::size_t(tile_count), 0);
-      // Visits the tiles triangle i overlaps.
-      auto for_tiles = [&](std::size_t i, auto&& visit) {
-        const EdgeSetup& e = geo.tris[i]->edges;
-        const int x0 = std::max(e.min_x, region.x0), x1 = std::min(e.max_x, region.x1 - 1);
-        const int y0 = std::max(e.min_y, region.y0), y1 = std::min(e.max_y, region.y1 - 1);
-        if (x0 > x1 || y0 > y1) return;
-        for (int ty = (y0 - region.y0) / ts; ty <= (y1 - region.y0) / ts; ++ty)
-          for (int tx = (x0 - region.x0) / ts; tx <= (x1 - region.x0) / ts; ++tx)
-            visit(ty * tiles_x + tx);
-      };
-      tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
-        std::uint32_t* count = slot.data() + c * tile_count;
-        for (std::size_t i = c * chunk; i < std::min(nt, (c + 1) * chunk); ++i)
-          for_tiles(i, [&](int tile) { ++count[tile]; });
+    frame.directions.assign(std::size_t(view->region.width()) * view->region.height(),
+                            glm::vec3(0));
+  const TileGrid grid(view->region, settings.tile);
+  std::vector<GlassCounters> tile_counters(any_glass ? grid.count() : 0);
+  Geometry geo;
+  Bins bins;
+  const TileRasterizer rasterizer{scene, settings, view->camera, *objects, geo, bins, any_exit,
+                                  frame};
+  const int threads = RunTiles(
+      settings, grid,
+      [&] {
+        geo = BuildScreenTriangles(scene, view->camera);
+        bins = BinTriangles(geo, grid);
+      },
+      [&](int tile, const Region& b) {
+        rasterizer(tile, b, any_glass ? &tile_counters[tile] : nullptr);
       });
-      tbb::parallel_for(0, tile_count, [&](int tile) {
-        std::uint32_t total = 0;
-        for (std::size_t c = 0; c < chunks; ++c) {
-          const std::uint32_t n = slot[c * tile_count + tile];
-          slot[c * tile_count + tile] = total;  // the chunk's first slot in this bin
-          total += n;
-        }
-        bins[tile].resize(total);
-      });
-      tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
-        std::uint32_t* next = slot.data() + c * tile_count;
-        for (std::size_t i = c * chunk; i < std::min(nt, (c + 1) * chunk); ++i)
-          for_tiles(i, [&](int tile) { bins[tile][next[tile]++] = std::uint32_t(i); });
-      });
-    }
-
-    std::atomic<int> done{0};
-    const int spp = settings.spp;
-    // Texture footprints span the sample spacing, 1 / sqrt(spp) pixels (pbrt's scaling of
-    // camera ray differentials).
-    const double spacing = 1.0 / std::sqrt(double(spp));
-    std::vector<char> textured(scene.objects.size());
-    // (With the uv AOV every mesh with texture coordinates interpolates them.)
-    for (std::size_t o = 0; o < scene.objects.size(); ++o)
-      textured[o] = TextureOf(scene.objects[o].material) != nullptr ||
-                    (settings.aov_uv && scene.objects[o].mesh.has_uvs());
-    tbb::parallel_for(0, tile_count, [&](int tile) {
-      const int tx = tile % tiles_x, ty = tile / tiles_x;
-      const int px0 = region.x0 + tx * ts, py0 = region.y0 + ty * ts;
-      const int px1 = std::min(px0 + ts, region.x1), py1 = std::min(py0 + ts, region.y1);
-      const int tw = px1 - px0, th = py1 - py0;
-      const std::size_t n = std::size_t(tw) * th * spp;
-      // Per-sample fixed-point positions, nearest 1/w and triangle.
-      std::vector<std::int64_t> sxf(n), syf(n);
-      std::vector<double> best(n, 0.0);
-      std::vector<std::int32_t> hit(n, -1);
-      for (int y = 0; y < th; ++y)
-        for (int x = 0; x < tw; ++x)
-          for (int s = 0; s < spp; ++s) {
-            const glm::dvec2 u = SamplePosition(px0 + x, py0 + y, s, spp);
-            const std::size_t k = (std::size_t(y) * tw + x) * spp + s;
-            sxf[k] = ToFixed(px0 + x + u.x);
-            syf[k] = ToFixed(py0 + y + u.y);
-          }
-      // Visits every covered sample of triangle t in this tile with its 1/w.
-      auto raster = [&](const ScreenTri& t, auto&& visit) {
-        const int x0 = std::max(t.edges.min_x, px0), x1 = std::min(t.edges.max_x, px1 - 1);
-        const int y0 = std::max(t.edges.min_y, py0), y1 = std::min(t.edges.max_y, py1 - 1);
-        const double inv_area = 1.0 / double(t.edges.area2);
-        std::array<std::int64_t, 3> e;
-        for (int y = y0; y <= y1; ++y)
-          for (int x = x0; x <= x1; ++x)
-            for (int s = 0; s < spp; ++s) {
-              const std::size_t k = (std::size_t(y - py0) * tw + (x - px0)) * spp + s;
-              if (!Covers(t.edges, sxf[k], syf[k], e)) continue;
-              visit(k, (double(e[0]) * t.inv_w[0] + double(e[1]) * t.inv_w[1] +
-                        double(e[2]) * t.inv_w[2]) *
-                           inv_area);
-            }
-      };
-      // Layer 1: the nearest surface (strictly nearer wins: ties keep the earlier triangle).
-      for (const std::uint32_t ti : bins[tile]) {
-        raster(*geo.tris[ti], [&](std::size_t k, double iw) {
-          if (iw > best[k]) {
-            best[k] = iw;
-            hit[k] = std::int32_t(ti);
-          }
-        });
-      }
-      // Layer 2, only with glass: where the nearest surface is a glass front face, the nearest
-      // back face of the same object behind it (the exit).
-      std::vector<double> exit_best;
-      std::vector<std::int32_t> exit_hit;
-      if (any_exit) {
-        exit_best.assign(n, 0.0);
-        exit_hit.assign(n, -1);
-        for (const std::uint32_t ti : bins[tile]) {
-          const ScreenTri& t = *geo.tris[ti];
-          if (!t.back_facing || !needs_exit[t.object]) continue;
-          raster(t, [&](std::size_t k, double iw) {
-            if (hit[k] < 0) return;
-            const ScreenTri& h = *geo.tris[hit[k]];
-            if (h.object != t.object || h.back_facing) return;
-            if (iw < best[k] && iw > exit_best[k]) {
-              exit_best[k] = iw;
-              exit_hit[k] = std::int32_t(ti);
-            }
-          });
-        }
-      }
-      // Shade and resolve.
-      GlassCounters* counters = any_glass ? &tile_counters[tile] : nullptr;
-      for (int y = 0; y < th; ++y)
-        for (int x = 0; x < tw; ++x) {
-          PixelSums sums;
-          glm::vec3 direction(0);
-          for (int s = 0; s < spp; ++s) {
-            const std::size_t k = (std::size_t(y) * tw + x) * spp + s;
-            const double sx = double(sxf[k]) / double(kSubpixel);
-            const double sy = double(syf[k]) / double(kSubpixel);
-            const glm::dvec3 view = glm::normalize(cam.RayDirection(sx, sy));
-            if (hit[k] < 0) {
-              if (scene.environment) sums.color += scene.environment->Lookup(glm::vec3(view));
-              continue;
-            }
-            const ScreenTri& t = *geo.tris[hit[k]];
-            const Object& obj = scene.objects[t.object];
-            const SurfacePoint sp =
-                Interpolate(scene, t, EdgeValues(t.edges, sxf[k], syf[k]),
-                            textured[t.object] ? spacing : 0.0);
-            if (settings.aov_uv && textured[t.object]) {
-              sums.uv += sp.tex.uv;
-              sums.uv_samples += 1;
-            }
-            Shaded sh;
-            if (const Glass* g = glass[t.object]) {
-              if (t.back_facing) {
-                // The camera is inside the glass: look straight through, counted.
-                counters->Count(Fallback::inside);
-                counters->samples++;
-                sh.depth = float(sp.depth);
-                sh.normal = glm::vec3(-sp.normal);
-                sh.color = scene::EnvironmentRadiance(scene, view);
-                sh.glass = sh.fell_back = true;
-              } else {
-                std::optional<SurfacePoint> exit;
-                if (needs_exit[t.object] && exit_hit[k] >= 0) {
-                  const ScreenTri& et = *geo.tris[exit_hit[k]];
-                  exit = Interpolate(scene, et, EdgeValues(et.edges, sxf[k], syf[k]));
-                }
-                sh = ShadeGlass(scene, obj, *g, sp, exit ? &*exit : nullptr, view, cam.position,
-                                models[t.object], object_frames[t.object], *counters);
-              }
-            } else {
-              sh = ShadeOpaque(scene, obj, sp, view, t.back_facing);
-            }
-            sums.color += sh.color;
-            sums.normal += sh.normal;
-            sums.coverage += 1;
-            if (sh.glass) {
-              sums.glass += 1;
-              sums.lens += sh.lens;
-              direction += sh.direction;
-              sums.fell_back += sh.fell_back ? 1.0f : 0.0f;
-            }
-            if (sums.depth == 0 || sh.depth < sums.depth) {
-              sums.depth = sh.depth;
-              sums.id = int(t.object) + 1;
-            }
-          }
-          const std::size_t pi =
-              std::size_t(py0 - region.y0 + y) * region.width() + (px0 - region.x0 + x);
-          StorePixel(settings, sums, frame.pixels.data() + pi * nc);
-          if (settings.record_directions && sums.glass > 0) {
-            const float len = glm::length(direction);
-            frame.directions[pi] = len > 0 && std::isfinite(len) ? direction / len : glm::vec3(0);
-          }
-        }
-      const int d = ++done;
-      if (settings.progress) settings.progress(d, tile_count);
-    });
-  });
 
   if (stats) {
-    stats->seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    stats->triangles = triangles;
-    stats->rasterized = rasterized;
-    stats->threads = threads_used;
-    stats->tiles = tile_count;
-    stats->glass_samples = 0;
-    stats->fallbacks = {};
+    RenderStats st;
+    st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    for (const Object& o : scene.objects) st.triangles += (long long)o.mesh.faces.size();
+    st.rasterized = (long long)geo.tris.size();
+    st.threads = threads;
+    st.tiles = grid.count();
     for (const GlassCounters& c : tile_counters) {
-      stats->glass_samples += c.samples;
-      for (int f = 0; f < kFallbackCount; ++f) stats->fallbacks[f] += c.fallbacks[f];
+      st.glass_samples += c.samples;
+      for (int f = 0; f < kFallbackCount; ++f) st.fallbacks[f] += c.fallbacks[f];
     }
+    *stats = st;
   }
   return frame;
 }

@@ -1,0 +1,118 @@
+#include "render/pipeline.h"
+
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <atomic>
+#include <string>
+
+namespace lensmap::render {
+
+Status CheckTriangles(const scene::Scene& scene) {
+  long long triangles = 0;
+  for (const scene::Object& o : scene.objects) triangles += (long long)o.mesh.faces.size();
+  if (triangles > kMaxTriangles)
+    return Error{"the scene has " + std::to_string(triangles) + " triangles, more than " +
+                 std::to_string(kMaxTriangles)};
+  return ok_status();
+}
+
+Expected<View> CheckSettings(const scene::Scene& scene, const RenderSettings& settings) {
+  Expected<scene::CameraFrame> cam = scene::MakeCameraFrame(scene.camera);
+  if (!cam) return cam.error();
+  if (settings.spp < 1 || settings.spp > kMaxSpp)
+    return Error{"spp: must lie in 1.." + std::to_string(kMaxSpp)};
+  if (settings.tile < 1 || settings.tile > 4096) return Error{"tile: must lie in 1..4096"};
+  if (settings.threads < 0) return Error{"threads: must be >= 0"};
+  const Region region = settings.region.value_or(Region{0, 0, cam->width, cam->height});
+  if (region.x0 < 0 || region.y0 < 0 || region.x1 > cam->width || region.y1 > cam->height ||
+      region.width() <= 0 || region.height() <= 0)
+    return Error{"region: " + std::to_string(region.x0) + "," + std::to_string(region.y0) + "," +
+                 std::to_string(region.x1) + "," + std::to_string(region.y1) +
+                 " is empty or outside the image " + std::to_string(cam->width) + "x" +
+                 std::to_string(cam->height)};
+  if ((long long)region.width() * region.height() * settings.spp > kMaxSamples)
+    return Error{"width x height x spp exceeds " + std::to_string(kMaxSamples) + " samples"};
+  if (Status st = CheckTriangles(scene); !st) return st.error();
+  for (const scene::Object& o : scene.objects)
+    if (scene::TextureOf(o.material) && !o.mesh.has_uvs())
+      return Error{"object \"" + o.name +
+                   "\": its material has a texture but its mesh has no texture coordinates"};
+  return View{*cam, region};
+}
+
+Frame MakeFrame(const View& view, const RenderSettings& settings) {
+  Frame frame;
+  frame.full_width = view.camera.width;
+  frame.full_height = view.camera.height;
+  frame.region = view.region;
+  frame.channel_names = FrameChannels(settings);
+  frame.pixels.assign(std::size_t(view.region.width()) * view.region.height() * frame.channels(),
+                      0.0f);
+  return frame;
+}
+
+TileGrid::TileGrid(const Region& r, int tile_size)
+    : region(r),
+      size(tile_size),
+      columns((r.width() + tile_size - 1) / tile_size),
+      rows((r.height() + tile_size - 1) / tile_size) {}
+
+Region TileGrid::Bounds(int tile) const {
+  const int x0 = region.x0 + (tile % columns) * size, y0 = region.y0 + (tile / columns) * size;
+  return {x0, y0, std::min(x0 + size, region.x1), std::min(y0 + size, region.y1)};
+}
+
+int RunTiles(const RenderSettings& settings, const TileGrid& grid,
+             const std::function<void()>& prepare,
+             const std::function<void(int, const Region&)>& tile) {
+  tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
+  int threads = 0;
+  arena.execute([&] {
+    threads = tbb::this_task_arena::max_concurrency();
+    if (prepare) prepare();
+    std::atomic<int> done{0};
+    const int count = grid.count();
+    tbb::parallel_for(0, count, [&](int i) {
+      tile(i, grid.Bounds(i));
+      const int d = ++done;
+      if (settings.progress) settings.progress(d, count);
+    });
+  });
+  return threads;
+}
+
+CameraSample SampleAt(int px, int py, int s, int spp) {
+  const glm::dvec2 u = SamplePosition(px, py, s, spp);
+  CameraSample c;
+  c.fx = ToFixed(px + u.x);
+  c.fy = ToFixed(py + u.y);
+  c.x = FromFixed(c.fx);
+  c.y = FromFixed(c.fy);
+  return c;
+}
+
+glm::dvec3 GeometricNormal(const mesh::TriangleMesh& mesh, std::uint32_t face) {
+  const auto& f = mesh.faces[face];
+  const auto& P = mesh.positions;
+  return UnitOrZero(glm::cross(P[f[1]] - P[f[0]], P[f[2]] - P[f[0]]));
+}
+
+glm::dvec3 FaceNormal(const mesh::TriangleMesh& mesh, std::uint32_t face, const glm::dvec3& b) {
+  if (mesh.normals.size() == mesh.positions.size()) {
+    const auto& f = mesh.faces[face];
+    const auto& N = mesh.normals;
+    const glm::dvec3 smooth = UnitOrZero(b.x * N[f[0]] + b.y * N[f[1]] + b.z * N[f[2]]);
+    if (smooth != glm::dvec3(0)) return smooth;
+  }
+  return GeometricNormal(mesh, face);
+}
+
+glm::vec3 ShadeOpaqueObject(const scene::Scene& scene, const scene::Object& obj,
+                            const glm::dvec3& view, const glm::dvec3& n,
+                            const scene::TexCoord& tc) {
+  return scene::ShadeOpaqueColor(scene, obj.material, view, n, obj.mesh.has_uvs() ? &tc : nullptr);
+}
+
+}  // namespace lensmap::render
