@@ -149,7 +149,7 @@ TEST(ReferenceScene, MirrorSphereAndDiffuseBoxMatchTheRenderer) {
   s.objects.push_back(scene::MakeObject("ball", *mesh::Sphere(1.0, 6), Mirror{}));
   auto box = *mesh::Box({0.6, 0.6, 0.6});
   for (auto& p : box.positions) p += glm::dvec3(0.9, -0.6, 0.6);
-  s.objects.push_back(scene::MakeObject("box", std::move(box), Diffuse{{0.8f, 0.3f, 0.2f}}));
+  s.objects.push_back(scene::MakeObject("box", std::move(box), Diffuse{{0.8f, 0.3f, 0.2f}, {}}));
   RenderSettings rs;
   rs.spp = 4;
   rs.aov_depth = rs.aov_normal = rs.aov_id = true;
@@ -189,6 +189,32 @@ TEST(ReferenceScene, MirrorSphereAndDiffuseBoxMatchTheRenderer) {
   EXPECT_LT(depth_err, 1e-3);
   EXPECT_LT(normal_err, 2e-3);
   EXPECT_EQ(id_diff, 0);
+}
+
+TEST(ReferenceScene, UvOfGlassMatchesTheRenderer) {
+  // The uv AOV counts every sample on a mesh with texture coordinates, glass as opaque.
+  const Scene s = GlassSphereScene(48, 48, 4);
+  ASSERT_TRUE(s.objects[0].mesh.has_uvs());
+  RenderSettings rs;
+  rs.spp = 1;
+  rs.aov_uv = true;
+  const Frame want = *render::Render(s, rs);
+  const Frame got = *RenderRaytrace(s, rs);
+  ASSERT_EQ(got.channel_names, want.channel_names);
+  ASSERT_EQ(got.channel_names[4], "uv.U");
+  const int nc = got.channels();
+  int n = 0;
+  for (std::size_t i = 0; i < got.pixels.size() / nc; ++i) {
+    const float* a = &got.pixels[i * nc];
+    const float* b = &want.pixels[i * nc];
+    if (a[3] < 1 || b[3] < 1) continue;
+    // Away from the seam (u = 0 = 1) and the poles, where neighbouring faces' uvs jump.
+    if (b[4] < 0.05f || b[4] > 0.95f || b[5] < 0.05f || b[5] > 0.95f) continue;
+    ++n;
+    EXPECT_NEAR(a[4], b[4], 1e-3) << i;
+    EXPECT_NEAR(a[5], b[5], 1e-3) << i;
+  }
+  EXPECT_GT(n, 400);
 }
 
 TEST(ReferenceScene, SettingsAreChecked) {
@@ -516,7 +542,8 @@ Scene MixedScene() {
   s.objects.push_back(scene::MakeObject("ring", std::move(mirror), Mirror{{0.9f, 0.8f, 0.7f}}));
   auto floor = *mesh::Box({6, 0.1, 6});
   for (auto& p : floor.positions) p.y -= 1.3;
-  s.objects.push_back(scene::MakeObject("floor", std::move(floor), Diffuse{{0.5f, 0.5f, 0.5f}}));
+  s.objects.push_back(
+      scene::MakeObject("floor", std::move(floor), Diffuse{{0.5f, 0.5f, 0.5f}, {}}));
   return s;
 }
 

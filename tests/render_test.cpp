@@ -173,7 +173,7 @@ Scene MirrorSphereScene(int width, int height) {
   // A diffuse box partly in front, partly behind, for z-order and more triangles.
   auto box = *mesh::Box({0.6, 0.6, 0.6});
   for (auto& p : box.positions) p += glm::dvec3(0.9, -0.6, 0.6);
-  s.objects.push_back(MakeObject("box", std::move(box), Diffuse{{0.8f, 0.3f, 0.2f}}));
+  s.objects.push_back(MakeObject("box", std::move(box), Diffuse{{0.8f, 0.3f, 0.2f}, {}}));
   return s;
 }
 
@@ -242,8 +242,8 @@ TEST(RenderScene, NearestSurfaceWinsWhateverTheOrder) {
   auto near_box = *mesh::Box({1, 1, 1});
   auto far_box = *mesh::Box({1, 1, 1});
   for (auto& p : far_box.positions) p += glm::dvec3(0, 0, -2);
-  s.objects.push_back(MakeObject("far", far_box, Emissive{{0, 1, 0}, 1}));
-  s.objects.push_back(MakeObject("near", near_box, Emissive{{1, 0, 0}, 1}));
+  s.objects.push_back(MakeObject("far", far_box, Emissive{{0, 1, 0}, 1, {}}));
+  s.objects.push_back(MakeObject("near", near_box, Emissive{{1, 0, 0}, 1, {}}));
   RenderSettings rs;
   rs.spp = 1;
   const Frame a = *Render(s, rs);
@@ -265,7 +265,7 @@ TEST(RenderScene, FloorCrossingTheCameraPlaneIsClipped) {
   mesh::TriangleMesh floor;
   floor.positions = {{-100, 0, -100}, {100, 0, -100}, {100, 0, 100}, {-100, 0, 100}};
   floor.faces = {{0, 2, 1}, {0, 3, 2}};
-  s.objects.push_back(MakeObject("floor", floor, Emissive{{1, 1, 1}, 1}));
+  s.objects.push_back(MakeObject("floor", floor, Emissive{{1, 1, 1}, 1, {}}));
   RenderSettings rs;
   rs.spp = 4;
   const Frame f = *Render(s, rs);

@@ -497,6 +497,9 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
             continue;
           }
           const Object& obj = scene.objects[h.object];
+          scene::TexCoord tc = TexCoordAt(obj, h);
+          // The uv AOV: every sample on a mesh with texture coordinates, glass too.
+          if (settings.aov_uv && obj.mesh.has_uvs()) pixel.AddUv(tc.uv);
           glm::vec3 c;
           if (std::holds_alternative<Glass>(obj.material)) {
             ++counters.glass_samples;
@@ -516,7 +519,6 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
             // The footprint from ray differentials: the rays through the sample moved by a
             // small step along x and y, met with the face's plane, scaled to the sample
             // spacing as the rasterizer's exact derivatives are.
-            scene::TexCoord tc = TexCoordAt(obj, h);
             if (scene::TextureOf(obj.material) && obj.mesh.has_uvs()) {
               constexpr double kStep = 1.0 / 1024;
               const double scale = spacing / kStep;
@@ -526,7 +528,6 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
                                          cam.RayDirection(cs.x, cs.y + kStep)) - tc.uv) * scale;
             }
             c = render::ShadeOpaqueObject(scene, obj, view, FacingNormal(h, view), tc);
-            if (obj.mesh.has_uvs()) pixel.AddUv(tc.uv);
           }
           pixel.AddSurface({c, glm::vec3(FacingNormal(h, view)),
                             float(glm::dot(h.p - cam.position, cam.forward)), h.object});

@@ -1,13 +1,15 @@
 // lensmap reference — the exact reference: refraction through the actual triangle mesh.
 //
 // The cheap refraction models (lib/optics, lib/render) are measured against this tracer. It
-// renders a Frame with the conventions of render::Render, so the two compare pixel by pixel:
-// - the same image and region layout, channels (R, G, B, A, then Z, N.X/N.Y/N.Z, id as
-//   requested), sample positions (render::SamplePosition, snapped to the rasterizer's
-//   1/kSubpixel grid), camera rays (CameraFrame::RayDirection from the camera position; surfaces
-//   nearer than camera.near along the view axis are ignored, as the rasterizer clips them), the
-//   per-pixel mean of samples, alpha = covered fraction, and every value finite;
-// - the same shading of opaque surfaces (Diffuse, Mirror, Emissive: ShadeSurface's formulas,
+// renders a Frame with the conventions of render::Render, through the same pixel pipeline
+// (render/pipeline.h), so the two compare pixel by pixel:
+// - the same settings checks, image and region layout, channels (render::FrameChannels), tiles,
+//   sample positions (render::SampleAt: render::SamplePosition snapped to the rasterizer's
+//   1/kSubpixel grid), camera rays (render::ViewRay from the camera position; surfaces nearer
+//   than camera.near along the view axis are ignored, as the rasterizer clips them), normals and
+//   texture coordinates (render::FaceNormal, render::FaceUv), the per-pixel sums
+//   (render::PixelAccumulator: mean of samples, alpha = covered fraction, every value finite);
+// - the same shading of opaque surfaces (Diffuse, Mirror, Emissive: scene::ShadeOpaqueColor,
 //   whether the surface is seen by the camera or at the end of a glass path; a mirror reflects
 //   into the environment, it does not trace further);
 // - bit-identical output for any thread count and tile size;
@@ -33,10 +35,10 @@
 //    interfaces (unless fresnel_split). When the smooth normal would send the new direction
 //    through the triangle the wrong way (silhouettes of coarse meshes), the geometric normal is
 //    used at that interface. Entering another glass object works the same way.
-// 4. Beer-Lambert absorption along every segment inside glass: T = exp(-sigma L) per channel,
-//    sigma = -ln(attenuation_color) / attenuation_distance when attenuation_distance > 0
-//    (colour clamped to [0, 1]; a zero channel absorbs all), L the world length of the segment.
-//    A ray that leaves an open mesh without meeting its other side travels L = infinity.
+// 4. Beer-Lambert absorption along every segment inside glass (scene::Absorption, as the
+//    rasterizer's): T = exp(-sigma L) per channel, sigma = -ln(attenuation_color) /
+//    attenuation_distance, L the world length of the segment. A ray that leaves an open mesh
+//    without meeting its other side travels L = infinity.
 // 5. When the ray leaves into the open (no hit): env(direction), black without an environment.
 //    When it hits an opaque surface: that surface's shading seen along the ray. After
 //    max_depth interfaces along one path, the next one is not crossed: RaytraceStats counts a
@@ -102,8 +104,9 @@ class Tracer {
   Tracer& operator=(Tracer&&) noexcept;
   ~Tracer();
 
-  // Renders as render::Render does (see the top of this file). Errors: those of render::Render
-  // (settings, region, limits, camera) and max_depth outside 1..1024 or a negative or NaN
+  // Renders as render::Render does (see the top of this file). Errors: those of
+  // render::CheckSettings (settings, region, limits, camera, textures without texture
+  // coordinates) and max_depth outside 1..1024 or a negative or NaN
   // split_min_weight. `stats` and `trace_stats` may be null. Safe to call concurrently.
   Expected<render::Frame> Render(const render::RenderSettings& settings,
                                  const RaytraceOptions& options = {},

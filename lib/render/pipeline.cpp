@@ -83,32 +83,6 @@ int RunTiles(const RenderSettings& settings, const TileGrid& grid,
   return threads;
 }
 
-CameraSample SampleAt(int px, int py, int s, int spp) {
-  const glm::dvec2 u = SamplePosition(px, py, s, spp);
-  CameraSample c;
-  c.fx = ToFixed(px + u.x);
-  c.fy = ToFixed(py + u.y);
-  c.x = FromFixed(c.fx);
-  c.y = FromFixed(c.fy);
-  return c;
-}
-
-glm::dvec3 GeometricNormal(const mesh::TriangleMesh& mesh, std::uint32_t face) {
-  const auto& f = mesh.faces[face];
-  const auto& P = mesh.positions;
-  return UnitOrZero(glm::cross(P[f[1]] - P[f[0]], P[f[2]] - P[f[0]]));
-}
-
-glm::dvec3 FaceNormal(const mesh::TriangleMesh& mesh, std::uint32_t face, const glm::dvec3& b) {
-  if (mesh.normals.size() == mesh.positions.size()) {
-    const auto& f = mesh.faces[face];
-    const auto& N = mesh.normals;
-    const glm::dvec3 smooth = UnitOrZero(b.x * N[f[0]] + b.y * N[f[1]] + b.z * N[f[2]]);
-    if (smooth != glm::dvec3(0)) return smooth;
-  }
-  return GeometricNormal(mesh, face);
-}
-
 glm::vec3 ShadeOpaqueObject(const scene::Scene& scene, const scene::Object& obj,
                             const glm::dvec3& view, const glm::dvec3& n,
                             const scene::TexCoord& tc) {

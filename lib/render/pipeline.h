@@ -66,8 +66,16 @@ struct CameraSample {
   std::int64_t fx = 0, fy = 0;
   double x = 0, y = 0;
 };
-CameraSample SampleAt(int px, int py, int s, int spp);
 inline double FromFixed(std::int64_t v) { return double(v) / double(kSubpixel); }
+inline CameraSample SampleAt(int px, int py, int s, int spp) {
+  const glm::dvec2 u = SamplePosition(px, py, s, spp);
+  CameraSample c;
+  c.fx = ToFixed(px + u.x);
+  c.fy = ToFixed(py + u.y);
+  c.x = FromFixed(c.fx);
+  c.y = FromFixed(c.fy);
+  return c;
+}
 
 // The unit camera ray through screen position (x, y) pixels.
 inline glm::dvec3 ViewRay(const scene::CameraFrame& cam, double x, double y) {
@@ -86,11 +94,24 @@ V UnitOrZero(const V& v) {
 }
 
 // Attributes of face `face` of a mesh at barycentrics `b` (the weights of its corners 0, 1, 2).
+// The unit geometric normal (b - a) x (c - a), zero for a degenerate face.
+inline glm::dvec3 GeometricNormal(const mesh::TriangleMesh& mesh, std::uint32_t face) {
+  const auto& f = mesh.faces[face];
+  const auto& P = mesh.positions;
+  return UnitOrZero(glm::cross(P[f[1]] - P[f[0]], P[f[2]] - P[f[0]]));
+}
 // The unit normal: the interpolated vertex normals, or the geometric normal (by the winding)
 // when the mesh has none or they interpolate to zero; zero when both are.
-glm::dvec3 FaceNormal(const mesh::TriangleMesh& mesh, std::uint32_t face, const glm::dvec3& b);
-// The unit geometric normal (b - a) x (c - a), zero for a degenerate face.
-glm::dvec3 GeometricNormal(const mesh::TriangleMesh& mesh, std::uint32_t face);
+inline glm::dvec3 FaceNormal(const mesh::TriangleMesh& mesh, std::uint32_t face,
+                             const glm::dvec3& b) {
+  if (mesh.normals.size() == mesh.positions.size()) {
+    const auto& f = mesh.faces[face];
+    const auto& N = mesh.normals;
+    const glm::dvec3 smooth = UnitOrZero(b.x * N[f[0]] + b.y * N[f[1]] + b.z * N[f[2]]);
+    if (smooth != glm::dvec3(0)) return smooth;
+  }
+  return GeometricNormal(mesh, face);
+}
 // The texture coordinates; the mesh has them.
 inline glm::dvec2 FaceUv(const mesh::TriangleMesh& mesh, std::uint32_t face,
                          const glm::dvec3& b) {

@@ -12,9 +12,10 @@
 
 namespace lensmap::render {
 
-// Renders the scene. Errors: settings out of range (spp, tile, threads, region outside the
-// image or empty) or over the limits of render/frame.h, a bad camera, a textured material on a mesh
-// without texture coordinates. Every output value is finite.
+// Renders the scene. Errors: those of CheckSettings (render/pipeline.h: settings out of range,
+// over the limits of render/frame.h, a bad camera, a textured material on a mesh without texture
+// coordinates), a per-object lens axis that is zero or not finite, the raytrace model (the
+// reference's). Every output value is finite.
 Expected<Frame> Render(const scene::Scene& scene, const RenderSettings& settings,
                        RenderStats* stats = nullptr);
 
