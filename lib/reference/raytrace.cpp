@@ -497,11 +497,13 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
             continue;
           }
           const Object& obj = scene.objects[h.object];
-          scene::TexCoord tc = TexCoordAt(obj, h);
+          const bool glass = std::holds_alternative<Glass>(obj.material);
+          scene::TexCoord tc;
+          if (!glass || settings.aov_uv) tc = TexCoordAt(obj, h);
           // The uv AOV: every sample on a mesh with texture coordinates, glass too.
           if (settings.aov_uv && obj.mesh.has_uvs()) pixel.AddUv(tc.uv);
           glm::vec3 c;
-          if (std::holds_alternative<Glass>(obj.material)) {
+          if (glass) {
             ++counters.glass_samples;
             glm::dvec3 exit(0);
             // A glass surface seen from behind first: the camera is inside that object.

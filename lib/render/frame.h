@@ -2,8 +2,8 @@
 // per-pixel sums, the sample positions and the statistics.
 //
 // The rasterizer (render/renderer.h) and the exact reference (reference/raytrace.h) take the same
-// RenderSettings, place samples at the same positions and write pixels the same way, so their
-// frames compare pixel by pixel.
+// RenderSettings, place samples at the same positions and write pixels the same way (through
+// render/pipeline.h), so their frames compare pixel by pixel.
 #pragma once
 
 #include <glm/vec2.hpp>

@@ -380,6 +380,7 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
     counters.Count(*failed);
     s.fell_back = true;
   }
+  // Beer-Lambert over the thickness (scene::Absorption, as the reference's).
   if (setup.absorption.absorbs) transmitted *= setup.absorption.Transmittance(thickness);
   // The reflected lookup only when it carries weight (Fresnel off: one lookup, as a mirror).
   s.color = F > 0 ? float(F) * scene::EnvironmentRadiance(scene, refl) + float(1 - F) * transmitted
@@ -450,9 +451,9 @@ Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
     const Glass* g = os.glass = std::get_if<Glass>(&obj.material);
     if (!g) continue;
     os.model = g->model.value_or(settings.model);
-    os.needs_exit = g->lens == LensSource::local ||
-                    (os.model == RenderModel::none && g->attenuation_distance > 0);
     os.absorption = scene::Absorption::Of(*g);
+    os.needs_exit = g->lens == LensSource::local ||
+                    (os.model == RenderModel::none && os.absorption.absorbs);
     if (g->lens != LensSource::local) {
       const ObjectLens& ol = g->object_lens;
       auto frame = optics::LensFrame<double>::make(ol.axis, ol.vertex);
