@@ -191,6 +191,32 @@ TEST(ReferenceScene, MirrorSphereAndDiffuseBoxMatchTheRenderer) {
   EXPECT_EQ(id_diff, 0);
 }
 
+TEST(ReferenceScene, UvOfGlassMatchesTheRenderer) {
+  // The uv AOV counts every sample on a mesh with texture coordinates, glass as opaque.
+  const Scene s = GlassSphereScene(48, 48, 4);
+  ASSERT_TRUE(s.objects[0].mesh.has_uvs());
+  RenderSettings rs;
+  rs.spp = 1;
+  rs.aov_uv = true;
+  const Frame want = *render::Render(s, rs);
+  const Frame got = *RenderRaytrace(s, rs);
+  ASSERT_EQ(got.channel_names, want.channel_names);
+  ASSERT_EQ(got.channel_names[4], "uv.U");
+  const int nc = got.channels();
+  int n = 0;
+  for (std::size_t i = 0; i < got.pixels.size() / nc; ++i) {
+    const float* a = &got.pixels[i * nc];
+    const float* b = &want.pixels[i * nc];
+    if (a[3] < 1 || b[3] < 1) continue;
+    // Away from the seam (u = 0 = 1) and the poles, where neighbouring faces' uvs jump.
+    if (b[4] < 0.05f || b[4] > 0.95f || b[5] < 0.05f || b[5] > 0.95f) continue;
+    ++n;
+    EXPECT_NEAR(a[4], b[4], 1e-3) << i;
+    EXPECT_NEAR(a[5], b[5], 1e-3) << i;
+  }
+  EXPECT_GT(n, 400);
+}
+
 TEST(ReferenceScene, SettingsAreChecked) {
   const Scene s = GlassSphereScene(16, 16, 2);
   RenderSettings rs;
