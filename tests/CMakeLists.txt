@@ -28,3 +28,10 @@ if(LENSMAP_SYSTEM_PYTHON3)
 else()
   message(WARNING "/usr/bin/python3 not found: the scene.schema test is not registered")
 endif()
+
+# A smoke run of the seeded mutation campaign on the release build (the full campaign, 1500+
+# cases, runs under the sanitizer build: README's Contributing section).
+add_test(NAME mutation.smoke
+  COMMAND ${LENSMAP_SYSTEM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/mutation_campaign.py
+          --exe $<TARGET_FILE:lensmap> --cases 120 --seed 11 --jobs 1 --timeout 120)
+set_tests_properties(mutation.smoke PROPERTIES TIMEOUT 1200)

@@ -99,7 +99,7 @@ EXTREME_NUMBERS = [0, -0.0, -1, 1e-300, -1e-300, 1e300, -1e300, 1e308, 2**31, 2*
                    1.0000001]
 EXTREME_VALUES = EXTREME_NUMBERS + ["", "x", "NaN", "Infinity", None, True, False, [], {}, [1],
                                     [1, 2], [1, 2, 3, 4], [None, 1, 2], {"a": 1}, "\u0000",
-                                    "../../../../etc/passwd", "/dev/zero", "/dev/null", "/",
+                                    "../../../../etc/passwd", "zerodev", "nulldev", "fulldev", "/",
                                     "a" * 5000]
 
 
@@ -343,6 +343,8 @@ def make_cases(rng, n, work):
         os.makedirs(cdir)
         for sub in ["envmaps", "meshes", "textures"]:
             os.symlink(os.path.join(work, sub), os.path.join(cdir, sub))
+        for name in ["full", "null", "zero"]:
+            device(cdir, name)
         kind = rng.choices(["scene", "scene_text", "mesh", "image", "cli"],
                            weights=[35, 20, 15, 10, 20])[0]
         case = {"id": i, "kind": kind, "cwd": cdir, "must_fail": False}
@@ -413,22 +415,37 @@ def make_cases(rng, n, work):
     return cases
 
 
+def device(cdir, name):
+    """A device node of the case's own ("full": every write fails with ENOSPC, "null"), so that
+    a bug cannot replace the system's /dev/full or /dev/null; the system's when not root."""
+    numbers = {"full": 7, "null": 3, "zero": 5}
+    path = os.path.join(cdir, name + "dev")
+    if os.path.exists(path):
+        return path
+    try:
+        os.mknod(path, 0o666 | stat.S_IFCHR, os.makedev(1, numbers[name]))
+        return path
+    except (PermissionError, AttributeError):
+        return "/dev/" + name
+
+
 def cli_case(rng, cdir):
     """A command line with extreme or conflicting options on an unmutated scene."""
+    full, null = device(cdir, "full"), device(cdir, "null")
     sub = rng.choice(["render", "render", "cubemap", "trace", "fit", "compare", "stability"])
     devices = []
     outputs = []
     must_fail = False
     if sub == "render":
         args = ["render", "s.json"]
-        out = rng.choice(["out.exr", "out.exr", "/dev/full", "/dev/null", ".", "s.json",
+        out = rng.choice(["out.exr", "out.exr", full, null, ".", "s.json",
                           "envmaps/studio.exr", "textures/checker.png", "nodir/out.exr",
                           "out.png", "out.jpg", "out.tif"])
         args += ["-o", out]
-        if out in ("/dev/full", ".", "s.json", "envmaps/studio.exr", "textures/checker.png",
+        if out in (full, ".", "s.json", "envmaps/studio.exr", "textures/checker.png",
                    "nodir/out.exr"):
             must_fail = True
-        if out.startswith("/dev/"):
+        if out in (full, null):
             devices.append(out)
         elif not must_fail:
             outputs.append(out)
@@ -448,7 +465,7 @@ def cli_case(rng, cdir):
         args.append("--quiet")
         return args, outputs if not must_fail else [], must_fail, devices
     if sub == "cubemap":
-        out = rng.choice(["c.exr", "c_{face}.exr", "/dev/full", "envmaps/studio.exr", "."])
+        out = rng.choice(["c.exr", "c_{face}.exr", full, "envmaps/studio.exr", "."])
         args = ["cubemap", "envmaps/studio.exr", "-o", out,
                 "--out-layout", rng.choice(["hcross", "vcross", "latlong", "faces", "rman-3x2",
                                             "exr-cube", "hstrip", "vstrip", "bogus"]),
@@ -460,9 +477,9 @@ def cli_case(rng, cdir):
             args += ["--mirror", rng.choice(["0,1,0", "0,0,0", "1e-320,0,0", "inf,0,0"])]
         if rng.random() < 0.3:
             args += ["--filter", rng.choice(["catmull-rom", "lanczos3", "bspline", "nope"])]
-        if out in ("/dev/full", "envmaps/studio.exr", "."):
+        if out in (full, "envmaps/studio.exr", "."):
             must_fail = True
-        if out.startswith("/dev/"):
+        if out in (full, null):
             devices.append(out)
         return args, [], must_fail, devices
     if sub == "trace":
@@ -489,8 +506,8 @@ def cli_case(rng, cdir):
         args += ["--rays", "rays.jsonl"]
         return args, [], False, devices
     if sub == "fit":
-        out = rng.choice(["f.json", "/dev/full", "meshes/icosphere.obj", ".", "/dev/null"])
-        pv = rng.choice(["pv.csv", "pv.ply", "/dev/full", "meshes/icosphere.obj", None])
+        out = rng.choice(["f.json", full, "meshes/icosphere.obj", ".", null])
+        pv = rng.choice(["pv.csv", "pv.ply", full, "meshes/icosphere.obj", None])
         args = ["fit", "meshes/icosphere.obj", "-o", out, "--no-cache", "--quiet"]
         if pv:
             args += ["--per-vertex", pv]
@@ -501,17 +518,17 @@ def cli_case(rng, cdir):
                                                        "1e308,1e308,0"])],
                                 ["--through", rng.choice(["0,0,0", "inf,0,0", "x"])],
                                 ["--ior", rng.choice(["1.5", "0", "-1", "nan"])]])
-        bad = {"/dev/full", "meshes/icosphere.obj", "."}
+        bad = {full, "meshes/icosphere.obj", "."}
         must_fail = out in bad or pv in bad
         for d in (out, pv):
-            if d and d.startswith("/dev/"):
+            if d and d in (full, null):
                 devices.append(d)
         return args, [], must_fail, devices
     if sub == "compare":
         args = ["compare", "s.json", "--size", rng.choice(["8x6", "0x0", "x"]), "--spp", "1",
                 "--runs", "1", "--models", rng.choice(["none,exact", "thin", "raytrace", "bogus",
                                                        ","]),
-                "-o", rng.choice(["cmp", "s.json", "/dev/null", "."]), "--quiet"]
+                "-o", rng.choice(["cmp", "s.json", null, "."]), "--quiet"]
         return args, [], False, devices
     args = ["stability", "--case", rng.choice(["grazing", "critical", "nomatch", ""])]
     return args, [], False, devices
