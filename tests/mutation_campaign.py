@@ -432,7 +432,8 @@ def device(cdir, name):
 def cli_case(rng, cdir):
     """A command line with extreme or conflicting options on an unmutated scene."""
     full, null = device(cdir, "full"), device(cdir, "null")
-    sub = rng.choice(["render", "render", "cubemap", "trace", "fit", "compare", "stability"])
+    sub = rng.choice(["render", "render", "render", "cubemap", "cubemap", "trace", "trace", "fit",
+                      "fit", "compare", "stability"])
     devices = []
     outputs = []
     must_fail = False
@@ -530,7 +531,8 @@ def cli_case(rng, cdir):
                                                        ","]),
                 "-o", rng.choice(["cmp", "s.json", null, "."]), "--quiet"]
         return args, [], False, devices
-    args = ["stability", "--case", rng.choice(["grazing", "critical", "nomatch", ""])]
+    args = ["stability", "--case", rng.choice(["grazing", "critical", "nomatch", ""]),
+            "--random-rays", rng.choice(["0", "100", "1000", "-1", "x"])]
     return args, [], False, devices
 
 
