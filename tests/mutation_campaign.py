@@ -401,6 +401,8 @@ def make_cases(rng, n, work):
         open(os.path.join(cdir, "s.json"), "w", encoding="utf-8",
              errors="surrogatepass").write(text)
         if kind == "cli":
+            # The scene with an environment and a texture: outputs onto them must be refused.
+            open(os.path.join(cdir, "s.json"), "w").write(json.dumps(seeds[0]))
             case["args"], case["outputs"], case["must_fail"], case["devices"] = cli_case(rng, cdir)
         else:
             args = ["render", "s.json", "-o", "out.exr", "--quiet"]
