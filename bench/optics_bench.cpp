@@ -34,7 +34,7 @@ struct Bundle {
       s = s * 6364136223846793005ull + 1442695040888963407ull;
       return lo + (hi - lo) * double(s >> 11) * 0x1.0p-53;
     };
-    frame = *LensFrame<T>::make(Vec3<T>(T(0.2), T(0.9), T(-0.3)), Vec3<T>(T(1), T(2), T(3)));
+    frame = *LensFrame<T>::Make(Vec3<T>(T(0.2), T(0.9), T(-0.3)), Vec3<T>(T(1), T(2), T(3)));
     for (int i = 0; i < kRays; ++i) {
       const double h = 0.8 * std::sqrt(uni(0, 1)), psi = uni(0, 6.283), th = uni(0, 0.3),
                    ph = uni(0, 6.283);
@@ -44,7 +44,7 @@ struct Bundle {
       A.push_back({o.x, o.y});
       S.push_back({d.x, d.y});
       zeta.push_back(d.z);
-      world.push_back({frame.to_world_point(o), frame.to_world_direction(d)});
+      world.push_back({frame.ToWorldPoint(o), frame.ToWorldDirection(d)});
       Vec3<T> n(T(uni(-1, 1)), T(uni(-1, 1)), T(uni(-1, 1)));
       normals.push_back(n / length(n));
     }
@@ -52,7 +52,7 @@ struct Bundle {
 };
 
 template <class T>
-const Bundle<T>& bundle() {
+const Bundle<T>& SharedBundle() {
   static const Bundle<T> b;
   return b;
 }
@@ -62,7 +62,7 @@ const Bundle<T>& bundle() {
 // One model's function, called directly: the model is chosen per object, not per ray.
 template <class T, class F>
 void BM_CoreFn(benchmark::State& state, F&& fn) {
-  const Bundle<T>& b = bundle<T>();
+  const Bundle<T>& b = SharedBundle<T>();
   for (auto _ : state) {
     for (int i = 0; i < kRays; ++i) {
       PlaneRay<T> r = fn(b, i);
@@ -77,36 +77,36 @@ void BM_Core(benchmark::State& state, Model model) {
   switch (model) {
     case Model::none:
       return BM_CoreFn<T>(state, [](const Bundle<T>& b, int i) {
-        return trace_none(b.lens, b.A[i], b.S[i], b.zeta[i]);
+        return TraceNone(b.lens, b.A[i], b.S[i], b.zeta[i]);
       });
     case Model::plate:
       return BM_CoreFn<T>(state, [](const Bundle<T>& b, int i) {
-        return trace_plate(b.lens, b.A[i], b.S[i], b.zeta[i]);
+        return TracePlate(b.lens, b.A[i], b.S[i], b.zeta[i]);
       });
     case Model::thin:
       return BM_CoreFn<T>(state,
-                          [](const Bundle<T>& b, int i) { return trace_thin(b.lens, b.A[i], b.S[i]); });
+                          [](const Bundle<T>& b, int i) { return TraceThin(b.lens, b.A[i], b.S[i]); });
     case Model::paraxial:
       return BM_CoreFn<T>(state, [](const Bundle<T>& b, int i) {
-        return trace_paraxial(b.lens, b.A[i], b.S[i]);
+        return TraceParaxial(b.lens, b.A[i], b.S[i]);
       });
     case Model::exact:
       return BM_CoreFn<T>(state, [](const Bundle<T>& b, int i) {
-        return trace_exact(b.lens, b.A[i], b.S[i], b.zeta[i]);
+        return TraceExact(b.lens, b.A[i], b.S[i], b.zeta[i]);
       });
     case Model::mirror:
       return BM_CoreFn<T>(state, [](const Bundle<T>& b, int i) {
-        return trace_mirror(b.lens, b.A[i], b.S[i]);
+        return TraceMirror(b.lens, b.A[i], b.S[i]);
       });
   }
 }
 
 template <class T>
 void BM_CoreReflectSphere(benchmark::State& state) {
-  const Bundle<T>& b = bundle<T>();
+  const Bundle<T>& b = SharedBundle<T>();
   for (auto _ : state) {
     for (int i = 0; i < kRays; ++i) {
-      PlaneRay<T> r = reflect_exact(b.lens.rho1, b.lens.nu_out, b.A[i], b.S[i], b.zeta[i]);
+      PlaneRay<T> r = ReflectExact(b.lens.rho1, b.lens.nu_out, b.A[i], b.S[i], b.zeta[i]);
       benchmark::DoNotOptimize(r);
     }
   }
@@ -115,10 +115,10 @@ void BM_CoreReflectSphere(benchmark::State& state) {
 
 template <class T>
 void BM_CoreReflectEq14(benchmark::State& state) {
-  const Bundle<T>& b = bundle<T>();
+  const Bundle<T>& b = SharedBundle<T>();
   for (auto _ : state) {
     for (int i = 0; i < kRays; ++i) {
-      PlaneRay<T> r = reflect_paraxial(b.lens.rho1, b.lens.nu_out, b.A[i], b.S[i]);
+      PlaneRay<T> r = ReflectParaxial(b.lens.rho1, b.lens.nu_out, b.A[i], b.S[i]);
       benchmark::DoNotOptimize(r);
     }
   }
@@ -129,10 +129,10 @@ void BM_CoreReflectEq14(benchmark::State& state) {
 
 template <class T>
 void BM_World(benchmark::State& state, Model model) {
-  const Bundle<T>& b = bundle<T>();
+  const Bundle<T>& b = SharedBundle<T>();
   for (auto _ : state) {
     for (int i = 0; i < kRays; ++i) {
-      Traced<T> t = trace_world(b.lens, model, b.frame, b.world[i]);
+      Traced<T> t = TraceWorld(b.lens, model, b.frame, b.world[i]);
       benchmark::DoNotOptimize(t);
     }
   }
@@ -141,10 +141,10 @@ void BM_World(benchmark::State& state, Model model) {
 
 template <class T>
 void BM_WorldReflectVector(benchmark::State& state) {
-  const Bundle<T>& b = bundle<T>();
+  const Bundle<T>& b = SharedBundle<T>();
   for (auto _ : state) {
     for (int i = 0; i < kRays; ++i) {
-      Vec3<T> r = reflect(b.world[i].direction, b.normals[i]);
+      Vec3<T> r = Reflect(b.world[i].direction, b.normals[i]);
       benchmark::DoNotOptimize(r);
     }
   }
@@ -152,16 +152,16 @@ void BM_WorldReflectVector(benchmark::State& state) {
 }
 
 template <class T>
-void register_all(const char* precision) {
+void RegisterAll(const char* precision) {
   const std::string p = precision;
   for (Model m : kAllModels) {
-    benchmark::RegisterBenchmark(("core/" + std::string(to_string(m)) + "/" + p).c_str(),
+    benchmark::RegisterBenchmark(("core/" + std::string(ToString(m)) + "/" + p).c_str(),
                                  [m](benchmark::State& st) { BM_Core<T>(st, m); });
   }
   benchmark::RegisterBenchmark(("core/reflect_sphere/" + p).c_str(), BM_CoreReflectSphere<T>);
   benchmark::RegisterBenchmark(("core/reflect_eq14/" + p).c_str(), BM_CoreReflectEq14<T>);
   for (Model m : kAllModels) {
-    benchmark::RegisterBenchmark(("world/" + std::string(to_string(m)) + "/" + p).c_str(),
+    benchmark::RegisterBenchmark(("world/" + std::string(ToString(m)) + "/" + p).c_str(),
                                  [m](benchmark::State& st) { BM_World<T>(st, m); });
   }
   benchmark::RegisterBenchmark(("world/reflect_vector/" + p).c_str(), BM_WorldReflectVector<T>);
@@ -170,8 +170,8 @@ void register_all(const char* precision) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  register_all<float>("float");
-  register_all<double>("double");
+  RegisterAll<float>("float");
+  RegisterAll<double>("double");
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

@@ -15,18 +15,18 @@
 
 namespace lensmap::cli {
 
-int fail(std::string_view command, std::string_view message) {
+int Fail(std::string_view command, std::string_view message) {
   std::cerr << "lensmap ERROR: " << command << " : " << message << std::endl;
   return kExitFailure;
 }
 
-void warn(std::string_view command, std::string_view message) {
+void Warn(std::string_view command, std::string_view message) {
   std::cerr << "lensmap WARNING: " << command << " : " << message << std::endl;
 }
 
-bool stderr_is_terminal() { return isatty(STDERR_FILENO) == 1; }
+bool StderrIsTerminal() { return isatty(STDERR_FILENO) == 1; }
 
-bool parse_size(const std::string& text, int& width, int& height) {
+bool ParseSize(const std::string& text, int& width, int& height) {
   const auto x = text.find('x');
   if (x == std::string::npos) return false;
   try {
@@ -39,7 +39,7 @@ bool parse_size(const std::string& text, int& width, int& height) {
   }
 }
 
-bool memory_limit(const std::string& option, std::uint64_t& bytes, std::string* error) {
+bool MemoryLimit(const std::string& option, std::uint64_t& bytes, std::string* error) {
   bytes = kDefaultMemoryLimit;
   const char* env = std::getenv("LENSMAP_MEMORY_LIMIT");
   const std::string text = !option.empty() ? option : env && *env ? env : "";
@@ -53,7 +53,7 @@ bool memory_limit(const std::string& option, std::uint64_t& bytes, std::string* 
   return false;
 }
 
-std::string describe_cleaned(const io::WriteCounts& counts) {
+std::string DescribeCleaned(const io::WriteCounts& counts) {
   std::string text;
   if (counts.non_finite > 0)
     text = std::to_string(counts.non_finite) +
@@ -73,7 +73,7 @@ std::string describe_cleaned(const io::WriteCounts& counts) {
   return text;
 }
 
-std::optional<glm::dvec3> parse_vec3(const std::string& text) {
+std::optional<glm::dvec3> ParseVec3(const std::string& text) {
   glm::dvec3 v(0.0);
   std::size_t pos = 0;
   for (int i = 0; i < 3; ++i) {
@@ -89,16 +89,16 @@ std::optional<glm::dvec3> parse_vec3(const std::string& text) {
   return v;
 }
 
-CLI::Validator vec3_check() {
+CLI::Validator Vec3Check() {
   return CLI::Validator(
       [](const std::string& v) {
-        return parse_vec3(v) ? std::string()
+        return ParseVec3(v) ? std::string()
                              : "expected X,Y,Z (three numbers), got '" + v + "'";
       },
       "");
 }
 
-std::vector<std::string> model_names(bool with_raytrace) {
+std::vector<std::string> CliModelNames(bool with_raytrace) {
   std::vector<std::string> names;
   for (std::string_view n : scene::ModelNames())
     if (with_raytrace || n != scene::ModelName(scene::RenderModel::raytrace))
@@ -106,7 +106,7 @@ std::vector<std::string> model_names(bool with_raytrace) {
   return names;
 }
 
-std::string name_list(const std::vector<std::string>& names) {
+std::string NameList(const std::vector<std::string>& names) {
   std::string s;
   for (std::size_t i = 0; i < names.size(); ++i)
     s += (i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + names[i];

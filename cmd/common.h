@@ -28,44 +28,44 @@ inline constexpr int kExitUsage = 2;    // bad command line
 // function that runs it once the command line is parsed; that function returns the exit code.
 using Runner = std::function<int()>;
 
-Runner setup_trace(CLI::App& sub);
-Runner setup_stability(CLI::App& sub);
-Runner setup_cubemap(CLI::App& sub);
-Runner setup_render(CLI::App& sub);
-Runner setup_compare(CLI::App& sub);
-Runner setup_fit(CLI::App& sub);
+Runner SetupTrace(CLI::App& sub);
+Runner SetupStability(CLI::App& sub);
+Runner SetupCubemap(CLI::App& sub);
+Runner SetupRender(CLI::App& sub);
+Runner SetupCompare(CLI::App& sub);
+Runner SetupFit(CLI::App& sub);
 
 // Prints `lensmap ERROR: <command> : <message>` on stderr and returns kExitFailure.
-int fail(std::string_view command, std::string_view message);
+int Fail(std::string_view command, std::string_view message);
 // Prints `lensmap WARNING: <command> : <message>` on stderr.
-void warn(std::string_view command, std::string_view message);
+void Warn(std::string_view command, std::string_view message);
 
 // True when stderr is a terminal (progress bars only then).
-bool stderr_is_terminal();
+bool StderrIsTerminal();
 
 // Parses "WxH" (positive whole numbers); false when malformed.
-bool parse_size(const std::string& text, int& width, int& height);
+bool ParseSize(const std::string& text, int& width, int& height);
 
 // The memory budget of a command: `option` (--memory-limit) when given, else the
 // LENSMAP_MEMORY_LIMIT environment variable when set, else kDefaultMemoryLimit. False with a
 // message in *error when the one used is malformed.
 inline constexpr std::uint64_t kDefaultMemoryLimit = render::kDefaultMemoryBudget;  // 8 GiB
-bool memory_limit(const std::string& option, std::uint64_t& bytes, std::string* error);
+bool MemoryLimit(const std::string& option, std::uint64_t& bytes, std::string* error);
 
 // What the image writer replaced (io::WriteCounts), for a warning: "512 values beyond the
 // half-float range clamped to +-65504 (channel Z)".
-std::string describe_cleaned(const io::WriteCounts& counts);
+std::string DescribeCleaned(const io::WriteCounts& counts);
 
 // Parses "X,Y,Z" (three finite numbers); nullopt otherwise.
-std::optional<glm::dvec3> parse_vec3(const std::string& text);
-// The CLI11 check of an "X,Y,Z" option (parse_vec3).
-CLI::Validator vec3_check();
+std::optional<glm::dvec3> ParseVec3(const std::string& text);
+// The CLI11 check of an "X,Y,Z" option (ParseVec3).
+CLI::Validator Vec3Check();
 
 // The model names, from the one table (scene::ModelNames), in its order; `raytrace` (the
 // reference, not a lens model of the optics core) only when asked for.
-std::vector<std::string> model_names(bool with_raytrace);
+std::vector<std::string> CliModelNames(bool with_raytrace);
 // "a, b or c", for messages.
-std::string name_list(const std::vector<std::string>& names);
+std::string NameList(const std::vector<std::string>& names);
 
 // A progress bar on stderr: "[####   ] done/total <unit>  elapsed  left". Thread-safe, at most
 // ten redraws a second, a final newline at done == total. Does nothing when disabled.

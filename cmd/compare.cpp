@@ -40,10 +40,10 @@ struct CompareOptions {
 
 }  // namespace
 
-Runner setup_compare(CLI::App& sub) {
+Runner SetupCompare(CLI::App& sub) {
   auto opt = std::make_shared<CompareOptions>();
   sub.add_option("SCENE", opt->scene, "Scene file (JSON)")->required()->check(CLI::ExistingFile);
-  for (const std::string& m : model_names(false))
+  for (const std::string& m : CliModelNames(false))
     opt->models += (opt->models.empty() ? "" : ",") + m;
   sub.add_option("--models", opt->models,
                  "Models to measure, comma-separated (default " + opt->models + ")");
@@ -71,28 +71,28 @@ Runner setup_compare(CLI::App& sub) {
         if (name.empty()) continue;
         auto m = scene::ParseModelName(name);
         if (!m || *m == scene::RenderModel::raytrace)
-          return fail(kCmd, "--models: unknown model \"" + name + "\" (expected " +
-                                name_list(model_names(false)) + ")");
+          return Fail(kCmd, "--models: unknown model \"" + name + "\" (expected " +
+                                NameList(CliModelNames(false)) + ")");
         if (std::find(names.begin(), names.end(), name) != names.end()) continue;
         names.push_back(name);
         models.push_back(*m);
       }
-      if (models.empty()) return fail(kCmd, "--models: no model given");
+      if (models.empty()) return Fail(kCmd, "--models: no model given");
     }
     int w = 0, h = 0;
-    if (!opt->size.empty() && !parse_size(opt->size, w, h))
-      return fail(kCmd, "--size " + opt->size + ": expected WxH, e.g. 160x120");
+    if (!opt->size.empty() && !ParseSize(opt->size, w, h))
+      return Fail(kCmd, "--size " + opt->size + ": expected WxH, e.g. 160x120");
     const fs::path dir = !opt->output.empty()
                              ? fs::path(opt->output)
                              : fs::path("compare-" + fs::path(opt->scene).stem().string());
     std::error_code ec;
     if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
-      return fail(kCmd, dir.string() + ": exists and is not a folder");
+      return Fail(kCmd, dir.string() + ": exists and is not a folder");
 
     auto loaded = scenefile::LoadScene(opt->scene);
-    if (!loaded) return fail(kCmd, loaded.error().message);
+    if (!loaded) return Fail(kCmd, loaded.error().message);
     scenefile::SceneFile& sc = *loaded;
-    for (const std::string& warning : sc.warnings) warn(kCmd, warning);
+    for (const std::string& warning : sc.warnings) Warn(kCmd, warning);
     if (w > 0) {
       sc.scene.camera.width = w;
       sc.scene.camera.height = h;
@@ -100,7 +100,7 @@ Runner setup_compare(CLI::App& sub) {
     // Every glass object prepared for every model under test, before any timing.
     builder::OverrideObjectModels(sc.scene);
     if (const Status st = scenefile::PrepareScene(sc, models); !st)
-      return fail(kCmd, st.error().message);
+      return Fail(kCmd, st.error().message);
     // The files DIR receives, none of them one of the scene's inputs.
     std::vector<fs::path> outputs = {dir / "reference.exr"};
     for (const std::string& name : names)
@@ -110,7 +110,7 @@ Runner setup_compare(CLI::App& sub) {
       outputs.push_back(dir / name);
     if (fs::is_directory(dir, ec))
       if (const Status st = io::CheckOutputs(outputs, sc.inputs); !st)
-        return fail(kCmd, st.error().message);
+        return Fail(kCmd, st.error().message);
 
     compare::RunOptions ro;
     ro.models = models;
@@ -118,11 +118,11 @@ Runner setup_compare(CLI::App& sub) {
     ro.spp = opt->spp > 0 ? opt->spp : sc.render.spp;
     ro.tile = sc.render.tile;
     ro.threads = opt->threads;
-    ProgressBar bar(!opt->quiet && stderr_is_terminal(), "renders");
+    ProgressBar bar(!opt->quiet && StderrIsTerminal(), "renders");
     auto run = compare::RunComparison(sc.scene, ro, [&bar](int done, int total) {
       bar.Update(std::size_t(done), std::size_t(total));
     });
-    if (!run) return fail(kCmd, opt->scene + ": " + run.error().message);
+    if (!run) return Fail(kCmd, opt->scene + ": " + run.error().message);
     compare::Report& report = run->report;
     report.scene = opt->scene;
     const render::Frame& ref = run->reference;
@@ -146,10 +146,10 @@ Runner setup_compare(CLI::App& sub) {
       io::Image a = io::MakeImage(iw, ih, 1);
       a.channel_names = {"angle_deg"};
       a.pixels = angle_maps[k];
-      a.set_meta("lensmap:model", names[k]);
-      a.set_meta("ImageDescription",
-                 "angle in degrees between the model's refracted direction "
-                 "and the reference's exit direction");
+      a.SetMeta("lensmap:model", names[k]);
+      a.SetMeta("ImageDescription",
+                "angle in degrees between the model's refracted direction "
+                "and the reference's exit direction");
       images.push_back(std::move(a));
       paths.push_back((dir / (names[k] + "_angle.exr")).string());
       // The heat map in sRGB-encoded values, its colour scale drawn below it.
@@ -171,11 +171,11 @@ Runner setup_compare(CLI::App& sub) {
         }
       const compare::RgbCanvas legend = compare::WithLegend(heat, report.heatmap_scale_deg);
       io::Image p = io::MakeImage(legend.width, legend.height, 3);
-      p.source_type = io::PixelType::kUint8;
+      p.source_type = io::PixelType::uint8;
       for (int y = 0; y < legend.height; ++y)
         for (int x = 0; x < legend.width; ++x)
           for (int ch = 0; ch < 3; ++ch) p.pixel(x, y)[ch] = compare::SrgbToLinear(legend.at(x, y)[ch]);
-      p.set_meta("lensmap:heatmap_scale_deg", std::to_string(report.heatmap_scale_deg));
+      p.SetMeta("lensmap:heatmap_scale_deg", std::to_string(report.heatmap_scale_deg));
       images.push_back(std::move(p));
       paths.push_back((dir / (names[k] + "_angle.png")).string());
     }
@@ -189,10 +189,10 @@ Runner setup_compare(CLI::App& sub) {
 
     const bool created = !fs::exists(dir, ec);
     fs::create_directories(dir, ec);
-    if (ec) return fail(kCmd, dir.string() + ": cannot create the folder: " + ec.message());
+    if (ec) return Fail(kCmd, dir.string() + ": cannot create the folder: " + ec.message());
     if (const Status st = files.Commit(); !st) {
       if (created) fs::remove_all(dir, ec);
-      return fail(kCmd, st.error().message);
+      return Fail(kCmd, st.error().message);
     }
     if (!opt->quiet) std::cerr << compare::FormatTable(report) << "wrote " << dir.string() << "\n";
     if (opt->json) std::cout << json << std::flush;

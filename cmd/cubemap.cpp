@@ -32,7 +32,7 @@ constexpr const char* kCommand = "cubemap";
 std::optional<CubemapOp> ParseRotate(const std::string& text) {
   const std::size_t colon = text.rfind(':');
   if (colon == std::string::npos) return std::nullopt;
-  std::optional<glm::dvec3> axis = parse_vec3(text.substr(0, colon));
+  std::optional<glm::dvec3> axis = ParseVec3(text.substr(0, colon));
   const std::string deg = text.substr(colon + 1);
   char* stop = nullptr;
   const double degrees = std::strtod(deg.c_str(), &stop);
@@ -109,26 +109,26 @@ bool IsIdentity(const glm::dmat3& m) { return m == glm::dmat3(1.0); }
 
 }  // namespace
 
-int run_cubemap(const CubemapOptions& opt) {
+int RunCubemap(const CubemapOptions& opt) {
   const auto start = std::chrono::steady_clock::now();
 
   // Options that need no file.
   std::optional<Layout> in_layout, out_layout;
   if (!opt.in_layout.empty()) {
     Expected<Layout> l = envmap::ParseLayout(opt.in_layout);
-    if (!l) return fail(kCommand, "--in-layout: " + l.error().message);
+    if (!l) return Fail(kCommand, "--in-layout: " + l.error().message);
     in_layout = *l;
   }
   if (!opt.out_layout.empty()) {
     Expected<Layout> l = envmap::ParseLayout(opt.out_layout);
-    if (!l) return fail(kCommand, "--out-layout: " + l.error().message);
+    if (!l) return Fail(kCommand, "--out-layout: " + l.error().message);
     out_layout = *l;
   }
   Expected<envmap::Filter> filter = envmap::ParseFilter(opt.filter);
-  if (!filter) return fail(kCommand, "--filter: " + filter.error().message);
+  if (!filter) return Fail(kCommand, "--filter: " + filter.error().message);
   Expected<envmap::LatLongConvention> convention =
       envmap::ParseLatLongConvention(opt.latlong_convention);
-  if (!convention) return fail(kCommand, "--latlong-convention: " + convention.error().message);
+  if (!convention) return Fail(kCommand, "--latlong-convention: " + convention.error().message);
 
   // The lookup matrix: M = M_1 M_2 ... M_k.
   glm::dmat3 m(1.0);
@@ -136,14 +136,14 @@ int run_cubemap(const CubemapOptions& opt) {
     Expected<glm::dmat3> mi = op.kind == CubemapOp::Kind::rotate
                                   ? envmap::RotationMatrix(op.axis, op.degrees)
                                   : envmap::MirrorMatrix(op.axis);
-    if (!mi) return fail(kCommand, op.text + ": " + mi.error().message);
+    if (!mi) return Fail(kCommand, op.text + ": " + mi.error().message);
     m = m * (op.kind == CubemapOp::Kind::rotate ? glm::transpose(*mi) : *mi);
   }
 
   // Output layout and path checks, before any work.
   const bool out_pattern = envmap::HasFacePattern(opt.output);
   if (out_layout && (*out_layout == Layout::faces) != out_pattern) {
-    return fail(kCommand, "-o '" + opt.output + "': " +
+    return Fail(kCommand, "-o '" + opt.output + "': " +
                               (out_pattern ? "a path with {face} is for --out-layout faces, not " +
                                                  std::string(envmap::ToString(*out_layout))
                                            : std::string("--out-layout faces needs an output "
@@ -151,10 +151,10 @@ int run_cubemap(const CubemapOptions& opt) {
                                                          "env_{face}.exr")));
   }
   if (Status st = io::CheckOutputs(PathsOf(opt.output), PathsOf(opt.input)); !st)
-    return fail(kCommand, st.error().message);
+    return Fail(kCommand, st.error().message);
   std::uint64_t budget = 0;
-  if (std::string error; !memory_limit(opt.memory_limit, budget, &error)) {
-    fail(kCommand, error);
+  if (std::string error; !MemoryLimit(opt.memory_limit, budget, &error)) {
+    Fail(kCommand, error);
     return kExitUsage;
   }
 
@@ -168,9 +168,9 @@ int run_cubemap(const CubemapOptions& opt) {
   if (std::string over = OverBudget(ReadBytes(input_values), budget,
                                     "reading '" + opt.input + "'");
       !over.empty())
-    return fail(kCommand, over);
+    return Fail(kCommand, over);
   Expected<envmap::EnvironmentImage> env = envmap::ReadEnvironment(opt.input, in_layout);
-  if (!env) return fail(kCommand, env.error().message);
+  if (!env) return Fail(kCommand, env.error().message);
   // Never a NaN or Inf in an output: cleaned in the input, before any filter spreads them.
   long long cleaned = 0;
   if (envmap::IsCubeLayout(env->layout)) {
@@ -181,7 +181,7 @@ int run_cubemap(const CubemapOptions& opt) {
   const bool in_cube = envmap::IsCubeLayout(env->layout);
   Layout out = out_pattern ? Layout::faces : out_layout.value_or(env->layout);
   if (out == Layout::faces && !out_pattern) {
-    return fail(kCommand, "-o '" + opt.output +
+    return Fail(kCommand, "-o '" + opt.output +
                               "': the input is six face files; give an output path holding "
                               "{face} or pass --out-layout (" +
                               envmap::LayoutNames() + ")");
@@ -219,7 +219,7 @@ int run_cubemap(const CubemapOptions& opt) {
     if (std::string over = OverBudget(ConvertBytes(input_values, output_values, image_values),
                                       budget, what.str());
         !over.empty())
-      return fail(kCommand, over + ", or choose a smaller --face-size");
+      return Fail(kCommand, over + ", or choose a smaller --face-size");
   }
 
   // Transform.
@@ -232,7 +232,7 @@ int run_cubemap(const CubemapOptions& opt) {
     Expected<envmap::CubeMap> result =
         in_cube ? envmap::TransformCube(env->cube, m, face_size, resample, &exact)
                 : envmap::LatLongToCube(env->latlong, face_size, m, resample, *convention);
-    if (!result) return fail(kCommand, "'" + opt.input + "': " + result.error().message);
+    if (!result) return Fail(kCommand, "'" + opt.input + "': " + result.error().message);
     cube_out = std::move(*result);
   } else {
     face_size = std::max(1, width / 4);
@@ -245,7 +245,7 @@ int run_cubemap(const CubemapOptions& opt) {
           in_cube ? envmap::CubeToLatLong(env->cube, width, height, m, resample, *convention)
                   : envmap::ResampleLatLong(env->latlong, m, width, height, resample,
                                             *convention, *convention);
-      if (!result) return fail(kCommand, "'" + opt.input + "': " + result.error().message);
+      if (!result) return Fail(kCommand, "'" + opt.input + "': " + result.error().message);
       latlong_out = std::move(*result);
     }
   }
@@ -257,13 +257,13 @@ int run_cubemap(const CubemapOptions& opt) {
   wo.format = env->info.source_format.empty() ? "openexr" : env->info.source_format;
   Status written = out_cube ? envmap::WriteCube(opt.output, cube_out, out, env->info, wo)
                             : envmap::WriteLatLong(opt.output, latlong_out, env->info, wo);
-  if (!written) return fail(kCommand, written.error().message);
+  if (!written) return Fail(kCommand, written.error().message);
   if (cleaned > 0)
-    warn(kCommand, "'" + opt.input + "': " + std::to_string(cleaned) +
+    Warn(kCommand, "'" + opt.input + "': " + std::to_string(cleaned) +
                        " NaN/Inf values replaced before resampling (NaN by 0, +-Inf by the "
                        "largest finite value)");
   if (counts.non_finite + counts.out_of_range > 0)
-    warn(kCommand, "'" + opt.output + "': " + describe_cleaned(counts));
+    Warn(kCommand, "'" + opt.output + "': " + DescribeCleaned(counts));
 
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -298,7 +298,7 @@ int run_cubemap(const CubemapOptions& opt) {
   return kExitOk;
 }
 
-Runner setup_cubemap(CLI::App& sub) {
+Runner SetupCubemap(CLI::App& sub) {
   auto opt = std::make_shared<CubemapOptions>();
   sub.footer(
       "Transforms compose in command-line order: env'(r) = env(M_1 M_2 ... M_k r).\n"
@@ -331,13 +331,13 @@ Runner setup_cubemap(CLI::App& sub) {
            [opt, kind, flag](const std::string& v) {
              CubemapOp op;
              op.kind = kind;
-             op.axis = *parse_vec3(v);
+             op.axis = *ParseVec3(v);
              op.text = flag + " " + v;
              opt->ops.push_back(op);
            },
            help)
         ->type_name("X,Y,Z")
-        ->check(vec3_check())
+        ->check(Vec3Check())
         ->trigger_on_parse()
         ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   };
@@ -393,7 +393,7 @@ Runner setup_cubemap(CLI::App& sub) {
           },
           ""));
   sub.add_flag("--json", opt->json, "Print a JSON summary on stdout");
-  return [opt] { return run_cubemap(*opt); };
+  return [opt] { return RunCubemap(*opt); };
 }
 
 }  // namespace lensmap::cli

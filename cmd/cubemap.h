@@ -71,6 +71,6 @@ struct CubemapOptions {
 
 // Runs the command; returns the exit code. Errors go to stderr as
 // `lensmap ERROR: cubemap : <message>`; the --json summary or a one-line report to stdout.
-int run_cubemap(const CubemapOptions& options);
+int RunCubemap(const CubemapOptions& options);
 
 }  // namespace lensmap::cli

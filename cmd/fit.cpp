@@ -49,7 +49,7 @@ bool ParseAxis(const std::string& s, std::optional<glm::dvec3>& axis) {
     axis.reset();
     return true;
   }
-  const std::optional<glm::dvec3> v = parse_vec3(s);
+  const std::optional<glm::dvec3> v = ParseVec3(s);
   if (!v || (v->x == 0 && v->y == 0 && v->z == 0)) return false;
   axis = v;
   return true;
@@ -62,7 +62,7 @@ ordered_json Vec(const glm::dvec3& v) {
 
 }  // namespace
 
-Runner setup_fit(CLI::App& sub) {
+Runner SetupFit(CLI::App& sub) {
   auto opt = std::make_shared<FitOptions>();
   sub.add_option("MESH", opt->mesh, "Mesh file (OBJ, OFF, PLY, STL)")->required();
   sub.add_option("--rings", opt->rings, "Neighbourhood for the curvature fit, in edge rings")
@@ -77,7 +77,7 @@ Runner setup_fit(CLI::App& sub) {
   sub.add_option("--through", opt->through,
                  "A point X,Y,Z on the optical axis (default: the surface's centroid)")
       ->type_name("X,Y,Z")
-      ->check(vec3_check());
+      ->check(Vec3Check());
   sub.add_option("--ior", opt->ior, "Index of refraction NU of the object")
       ->check(CLI::Validator(
           [](const std::string& v) {
@@ -110,7 +110,7 @@ Runner setup_fit(CLI::App& sub) {
     const auto start = std::chrono::steady_clock::now();
     std::optional<glm::dvec3> axis;
     if (!ParseAxis(opt->axis, axis))
-      return fail("fit", "--axis " + opt->axis +
+      return Fail("fit", "--axis " + opt->axis +
                              ": expected 'auto' or three finite numbers X,Y,Z, not all zero");
     std::vector<std::string> warnings;
     // The outputs, one transaction written at the end: a failing fit leaves no file.
@@ -118,7 +118,7 @@ Runner setup_fit(CLI::App& sub) {
     for (const std::string* o : {&opt->per_vertex, &opt->output})
       if (!o->empty()) outputs.emplace_back(*o);
     if (const Status st = io::CheckOutputs(outputs, {opt->mesh}); !st)
-      return fail("fit", st.error().message);
+      return Fail("fit", st.error().message);
     io::OutputTransaction files;
 
     // Read the mesh.
@@ -126,7 +126,7 @@ Runner setup_fit(CLI::App& sub) {
     mesh::ReadLimits limits;
     limits.compute_normals = false;
     auto mesh_or = mesh::ReadMesh(opt->mesh, limits, &mesh_report);
-    if (!mesh_or) return fail("fit", mesh_or.error().message);
+    if (!mesh_or) return Fail("fit", mesh_or.error().message);
     const mesh::TriangleMesh& m = *mesh_or;
     for (const std::string& w : mesh_report.warnings) warnings.push_back(opt->mesh + ": " + w);
 
@@ -136,7 +136,7 @@ Runner setup_fit(CLI::App& sub) {
     settings.degree = opt->degree;
     settings.threads = opt->threads;
     ProgressBar progress(
-        !opt->quiet && stderr_is_terminal() && m.vertex_count() >= kProgressMinVertices,
+        !opt->quiet && StderrIsTerminal() && m.vertex_count() >= kProgressMinVertices,
         "vertices");
     settings.progress = [&progress](std::size_t done, std::size_t total) {
       progress.Update(done, total);
@@ -158,7 +158,7 @@ Runner setup_fit(CLI::App& sub) {
     }
     if (!field) {
       auto computed = fit::ComputeCurvature(m, settings, opt->mesh);
-      if (!computed) return fail("fit", computed.error().message);
+      if (!computed) return Fail("fit", computed.error().message);
       field = std::move(*computed);
       if (key) {
         const Status st = fit::StoreCachedCurvature(cache_dir, *key, *field);
@@ -169,17 +169,17 @@ Runner setup_fit(CLI::App& sub) {
 
     if (!opt->per_vertex.empty()) {
       auto bytes = fit::PerVertexFile(opt->per_vertex, m, *field);
-      if (!bytes) return fail("fit", bytes.error().message);
+      if (!bytes) return Fail("fit", bytes.error().message);
       files.AddBytes(opt->per_vertex, std::move(*bytes));
     }
 
     // The lens.
     fit::LensFitSettings ls;
     ls.axis = axis;
-    if (!opt->through.empty()) ls.through = *parse_vec3(opt->through);
+    if (!opt->through.empty()) ls.through = *ParseVec3(opt->through);
     ls.nu = opt->ior;
     auto lens_or = fit::FitLens(m, *field, ls, opt->mesh);
-    if (!lens_or) return fail("fit", lens_or.error().message);
+    if (!lens_or) return Fail("fit", lens_or.error().message);
     const fit::FittedLens& lens = *lens_or;
     for (const std::string& w : lens.warnings) warnings.push_back(w);
 
@@ -224,9 +224,9 @@ Runner setup_fit(CLI::App& sub) {
     j["warnings"] = warnings;
 
     if (!opt->quiet)
-      for (const std::string& w : warnings) warn("fit", w);
+      for (const std::string& w : warnings) Warn("fit", w);
     if (!opt->output.empty()) files.AddBytes(opt->output, j.dump(2) + "\n");
-    if (const Status st = files.Commit(); !st) return fail("fit", st.error().message);
+    if (const Status st = files.Commit(); !st) return Fail("fit", st.error().message);
     if (opt->json) {
       std::cout << j.dump() << std::endl;
     } else if (opt->output.empty()) {

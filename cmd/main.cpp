@@ -16,14 +16,14 @@ struct Entry {
 };
 
 constexpr Entry kSubcommands[] = {
-    {"render", "Render a scene file to an EXR", lensmap::cli::setup_render},
-    {"trace", "Trace raw rays (JSON Lines) through a lens with any model", lensmap::cli::setup_trace},
+    {"render", "Render a scene file to an EXR", lensmap::cli::SetupRender},
+    {"trace", "Trace raw rays (JSON Lines) through a lens with any model", lensmap::cli::SetupTrace},
     {"stability", "Sweep stiff and extreme cases; check every model for NaN and error bounds",
-     lensmap::cli::setup_stability},
-    {"cubemap", "Convert, mirror and rotate environment maps", lensmap::cli::setup_cubemap},
+     lensmap::cli::SetupStability},
+    {"cubemap", "Convert, mirror and rotate environment maps", lensmap::cli::SetupCubemap},
     {"compare", "Measure every refraction model against the ray-traced reference",
-     lensmap::cli::setup_compare},
-    {"fit", "Fit per-vertex curvature and the object's lens from a mesh", lensmap::cli::setup_fit},
+     lensmap::cli::SetupCompare},
+    {"fit", "Fit per-vertex curvature and the object's lens from a mesh", lensmap::cli::SetupFit},
 };
 
 }  // namespace
@@ -57,12 +57,12 @@ int main(int argc, char** argv) {
         errno = 0;
         std::cout.flush();
         if (code == lensmap::cli::kExitOk && (!std::cout || std::fflush(stdout) != 0))
-          return lensmap::cli::fail(sub->get_name(),
+          return lensmap::cli::Fail(sub->get_name(),
                                     std::string("cannot write the standard output: ") +
                                         (errno ? std::strerror(errno) : "the write failed"));
         return code;
       } catch (const std::exception& e) {
-        return lensmap::cli::fail(sub->get_name(), std::string("internal error: ") + e.what());
+        return lensmap::cli::Fail(sub->get_name(), std::string("internal error: ") + e.what());
       }
     }
   }

@@ -47,7 +47,7 @@ struct RenderOptions {
 
 }  // namespace
 
-Runner setup_render(CLI::App& sub) {
+Runner SetupRender(CLI::App& sub) {
   auto opt = std::make_shared<RenderOptions>();
   sub.add_option("SCENE", opt->scene, "Scene file (JSON)")->required()->check(CLI::ExistingFile);
   sub.add_option("-o,--output", opt->output, "Output EXR (default: the scene's render.output)");
@@ -67,7 +67,7 @@ Runner setup_render(CLI::App& sub) {
       ->check(CLI::IsMember({"half", "float"}));
   sub.add_option("--model", opt->model,
                  "Refraction model of glass objects (overrides the scene's)")
-      ->check(CLI::IsMember(model_names(true)));
+      ->check(CLI::IsMember(CliModelNames(true)));
   sub.add_flag("--fresnel-split", opt->fresnel_split,
                "raytrace: split every interface into reflected and refracted paths (physically "
                "complete reference)");
@@ -87,27 +87,27 @@ Runner setup_render(CLI::App& sub) {
   return [opt]() -> int {
     std::string budget_error;
     std::uint64_t budget = 0;
-    if (!memory_limit(opt->memory_limit, budget, &budget_error)) {
-      fail("render", budget_error);
+    if (!MemoryLimit(opt->memory_limit, budget, &budget_error)) {
+      Fail("render", budget_error);
       return kExitUsage;
     }
     auto loaded = scenefile::LoadScene(opt->scene);
-    if (!loaded) return fail("render", loaded.error().message);
+    if (!loaded) return Fail("render", loaded.error().message);
     scenefile::SceneFile& sc = *loaded;
-    for (const std::string& w : sc.warnings) warn("render", w);
+    for (const std::string& w : sc.warnings) Warn("render", w);
 
     // Command-line options override the scene's render block.
     std::string output = !opt->output.empty() ? opt->output : sc.render.output;
-    if (output.empty()) return fail("render", "no output: give -o OUT.exr or render.output");
+    if (output.empty()) return Fail("render", "no output: give -o OUT.exr or render.output");
     const std::string preview = !opt->preview.empty() ? opt->preview : sc.render.preview;
     std::vector<std::filesystem::path> outputs = {output};
     if (!preview.empty()) outputs.emplace_back(preview);
     if (const Status st = io::CheckOutputs(outputs, sc.inputs); !st)
-      return fail("render", st.error().message);
+      return Fail("render", st.error().message);
     if (!opt->size.empty()) {
       int w, h;
-      if (!parse_size(opt->size, w, h))
-        return fail("render", "--size " + opt->size + ": expected WxH, e.g. 1920x1080");
+      if (!ParseSize(opt->size, w, h))
+        return Fail("render", "--size " + opt->size + ": expected WxH, e.g. 1920x1080");
       sc.scene.camera.width = w;
       sc.scene.camera.height = h;
     }
@@ -132,12 +132,12 @@ Runner setup_render(CLI::App& sub) {
       builder::OverrideObjectModels(sc.scene);
     }
     if (Status st = render::CheckMemoryBudget(rs, sc.scene.camera, budget); !st)
-      return fail("render", opt->scene + ": " + st.error().message +
+      return Fail("render", opt->scene + ": " + st.error().message +
                                 " (--memory-limit SIZE or LENSMAP_MEMORY_LIMIT raises it)");
     // The glass prepared for the models it is rendered with, wherever they were chosen.
     if (const Status st = scenefile::PrepareScene(sc, {&rs.model, 1}); !st)
-      return fail("render", st.error().message);
-    ProgressBar progress(!opt->quiet && (opt->progress || stderr_is_terminal()), "tiles");
+      return Fail("render", st.error().message);
+    ProgressBar progress(!opt->quiet && (opt->progress || StderrIsTerminal()), "tiles");
     rs.progress = [&progress](int done, int total) {
       progress.Update(std::size_t(done), std::size_t(total));
     };
@@ -150,7 +150,7 @@ Runner setup_render(CLI::App& sub) {
     auto frame_or = rs.model == scene::RenderModel::raytrace
                         ? reference::RenderRaytrace(sc.scene, rs, ro, &stats)
                         : render::Render(sc.scene, rs, &stats);
-    if (!frame_or) return fail("render", opt->scene + ": " + frame_or.error().message);
+    if (!frame_or) return Fail("render", opt->scene + ": " + frame_or.error().message);
     render::Frame& frame = *frame_or;
 
     // (The pixels move into the image, not copied: the frame can be most of memory. The
@@ -159,7 +159,7 @@ Runner setup_render(CLI::App& sub) {
         std::move(frame), {std::filesystem::absolute(opt->scene).string(),
                            std::string(scene::ModelName(rs.model)), rs.spp, stats.seconds});
     const std::string pt = !opt->pixel_type.empty() ? opt->pixel_type : sc.render.pixel_type;
-    img.source_type = pt == "float" ? io::PixelType::kFloat : io::PixelType::kHalf;
+    img.source_type = pt == "float" ? io::PixelType::float32 : io::PixelType::half;
     // One transaction: every file is written to a temporary first, then all are renamed.
     io::OutputTransaction files;
     io::WriteCounts counts;
@@ -175,7 +175,7 @@ Runner setup_render(CLI::App& sub) {
       pv.y = img.y;
       pv.full_width = img.full_width;
       pv.full_height = img.full_height;
-      pv.source_type = io::PixelType::kUint8;
+      pv.source_type = io::PixelType::uint8;
       pv.metadata = img.metadata;
       for (int y = 0; y < img.height; ++y)
         for (int x = 0; x < img.width; ++x)
@@ -183,10 +183,10 @@ Runner setup_render(CLI::App& sub) {
       wo.format = "png";
       io::AddImage(files, preview, pv, wo);
     }
-    if (const Status st = files.Commit(); !st) return fail("render", st.error().message);
+    if (const Status st = files.Commit(); !st) return Fail("render", st.error().message);
     if (counts.non_finite + counts.out_of_range > 0)
-      warn("render", output + ": " + describe_cleaned(counts) +
-                         (img.source_type == io::PixelType::kHalf
+      Warn("render", output + ": " + DescribeCleaned(counts) +
+                         (img.source_type == io::PixelType::half
                               ? " (--pixel-type float keeps values beyond half's range)"
                               : ""));
 

@@ -20,12 +20,12 @@ struct StabilityOptions {
   std::size_t random_rays = optics::kStabilityRandomRays;
 };
 
-nlohmann::json row_json(const optics::StabilityRow& r) {
+nlohmann::json RowJson(const optics::StabilityRow& r) {
   nlohmann::json counts = nlohmann::json::object();
   for (int s = 0; s < optics::kStatusCount; ++s)
-    counts[std::string(optics::to_string(optics::Status(s)))] = r.status_counts[s];
+    counts[std::string(optics::ToString(optics::Status(s)))] = r.status_counts[s];
   nlohmann::json j = {{"name", r.name},
-                      {"model", std::string(optics::to_string(r.model))},
+                      {"model", std::string(optics::ToString(r.model))},
                       {"precision", r.precision},
                       {"rays", r.rays},
                       {"max_error", r.max_error},
@@ -45,7 +45,7 @@ nlohmann::json row_json(const optics::StabilityRow& r) {
 
 }  // namespace
 
-Runner setup_stability(CLI::App& sub) {
+Runner SetupStability(CLI::App& sub) {
   auto opt = std::make_shared<StabilityOptions>();
   sub.add_flag("--json", opt->json, "Print the report as JSON on stdout");
   sub.add_option("--case", opt->filter,
@@ -62,20 +62,20 @@ Runner setup_stability(CLI::App& sub) {
       "double on the same inputs. Error = max(|dir - dir_ref|, |origin - origin_ref| / scale).\n"
       "Exit status 1 when any output is NaN/Inf or the exact model in double exceeds its bound.");
   return [opt]() -> int {
-    std::vector<optics::StabilityCase> cases = optics::stability_cases();
-    for (optics::StabilityCase& c : optics::random_stability_cases(opt->seed, opt->random_rays))
+    std::vector<optics::StabilityCase> cases = optics::StabilityCases();
+    for (optics::StabilityCase& c : optics::RandomStabilityCases(opt->seed, opt->random_rays))
       cases.push_back(std::move(c));
     if (!opt->filter.empty()) {
       std::erase_if(cases, [&](const optics::StabilityCase& c) {
         return c.name.find(opt->filter) == std::string::npos;
       });
-      if (cases.empty()) return fail("stability", "--case " + opt->filter + ": no such case");
+      if (cases.empty()) return Fail("stability", "--case " + opt->filter + ": no such case");
     }
-    const optics::StabilityReport report = optics::run_stability(cases, opt->threads);
+    const optics::StabilityReport report = optics::RunStability(cases, opt->threads);
     if (opt->json) {
       nlohmann::json j;
       j["cases"] = nlohmann::json::array();
-      for (const auto& r : report.rows) j["cases"].push_back(row_json(r));
+      for (const auto& r : report.rows) j["cases"].push_back(RowJson(r));
       j["rays"] = report.rays;
       j["seed"] = opt->seed;
       j["non_finite"] = report.non_finite;
@@ -88,7 +88,7 @@ Runner setup_stability(CLI::App& sub) {
                   "median_err", "");
       for (const auto& r : report.rows) {
         std::printf("%-24s %-8s %-6s %6d %6d %6d %6d %6d %6d %4d %10.3g %10.3g  %s\n",
-                    r.name.c_str(), std::string(optics::to_string(r.model)).c_str(),
+                    r.name.c_str(), std::string(optics::ToString(r.model)).c_str(),
                     r.precision.c_str(), r.rays, r.status_counts[0], r.status_counts[1],
                     r.status_counts[2], r.status_counts[3], r.status_mismatches, r.non_finite,
                     r.max_error, r.median_error,

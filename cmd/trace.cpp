@@ -68,14 +68,14 @@ std::string Number(double x) {
   return s.str();
 }
 
-bool finite_all(const std::vector<double>& v) {
+bool FiniteAll(const std::vector<double>& v) {
   for (double x : v)
     if (!std::isfinite(x)) return false;
   return true;
 }
 
 // Reads the lens from a `lensmap fit` summary ({"lens": {...}}) or a bare lens object.
-bool read_lens_file(const std::string& path, LensSpec& spec, std::string& error) {
+bool ReadLensFile(const std::string& path, LensSpec& spec, std::string& error) {
   Expected<json> read = ReadJsonFile(path, "lens file", &spec.text);
   if (!read) {
     error = read.error().message;
@@ -119,7 +119,7 @@ bool read_lens_file(const std::string& path, LensSpec& spec, std::string& error)
 }
 
 // Reads one numeric 3-vector field of a ray line; an empty string when fine.
-std::string read_vec3(const json& j, const char* key, double out[3]) {
+std::string ReadVec3(const json& j, const char* key, double out[3]) {
   if (!j.contains(key)) return std::string("missing \"") + key + "\"";
   const json& a = j[key];
   if (!a.is_array() || a.size() != 3) return std::string("\"") + key + "\": expected [x, y, z]";
@@ -131,61 +131,61 @@ std::string read_vec3(const json& j, const char* key, double out[3]) {
   return {};
 }
 
-nlohmann::ordered_json vec_json(double x, double y, double z) {
+nlohmann::ordered_json VecJson(double x, double y, double z) {
   return nlohmann::ordered_json::array({x, y, z});
 }
 
 template <class T>
-int run_trace(const TraceOptions& opt, const LensSpec& spec, Model model, std::istream& in,
-              const std::string& source) {
+int RunTrace(const TraceOptions& opt, const LensSpec& spec, Model model, std::istream& in,
+             const std::string& source) {
   const optics::Lens<T> lens{T(spec.rho1), T(spec.rho2), T(spec.d), T(spec.nu),
                              T(opt.outside_index)};
   std::optional<optics::LensFrame<T>> frame;
   if (!spec.axis.empty()) {
     const std::vector<double>& vx = spec.vertex;
-    frame = optics::LensFrame<T>::make(
+    frame = optics::LensFrame<T>::Make(
         optics::Vec3<T>(T(spec.axis[0]), T(spec.axis[1]), T(spec.axis[2])),
         vx.empty() ? optics::Vec3<T>(0) : optics::Vec3<T>(T(vx[0]), T(vx[1]), T(vx[2])));
     if (!frame)
-      return fail("trace", spec.axis_source + ": the optical axis must be a non-zero vector");
+      return Fail("trace", spec.axis_source + ": the optical axis must be a non-zero vector");
   }
   std::string line;
   long line_no = 0;
   for (;;) {
     const LineRead read = ReadBoundedLine(in, line, kMaxRayLineBytes);
-    if (read == LineRead::kEnd) break;
+    if (read == LineRead::end) break;
     ++line_no;
     const std::string where = source + ":" + std::to_string(line_no) + ": ";
-    if (read == LineRead::kTooLong)
-      return fail("trace", where + "the line is longer than " + ByteSizeText(kMaxRayLineBytes) +
+    if (read == LineRead::too_long)
+      return Fail("trace", where + "the line is longer than " + ByteSizeText(kMaxRayLineBytes) +
                                " (the limit)");
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;  // blank line
     Expected<json> parsed = ParseJson(line, source, line_no);
-    if (!parsed) return fail("trace", parsed.error().message);
+    if (!parsed) return Fail("trace", parsed.error().message);
     const json& j = *parsed;
-    if (!j.is_object()) return fail("trace", where + "expected an object {origin, direction}");
+    if (!j.is_object()) return Fail("trace", where + "expected an object {origin, direction}");
     for (const auto& [key, value] : j.items()) {
       if (key != "origin" && key != "direction" && key != "id")
-        return fail("trace", where + "unknown field \"" + key +
+        return Fail("trace", where + "unknown field \"" + key +
                                  "\" (expected origin, direction and optionally id)");
     }
     double o[3], d[3];
-    if (std::string e = read_vec3(j, "origin", o); !e.empty()) return fail("trace", where + e);
-    if (std::string e = read_vec3(j, "direction", d); !e.empty())
-      return fail("trace", where + e);
+    if (std::string e = ReadVec3(j, "origin", o); !e.empty()) return Fail("trace", where + e);
+    if (std::string e = ReadVec3(j, "direction", d); !e.empty())
+      return Fail("trace", where + e);
     if (d[0] == 0 && d[1] == 0 && d[2] == 0)
-      return fail("trace", where + "\"direction\": must not be the zero vector");
+      return Fail("trace", where + "\"direction\": must not be the zero vector");
 
     const optics::Ray<T> ray{optics::Vec3<T>(T(o[0]), T(o[1]), T(o[2])),
                              optics::Vec3<T>(T(d[0]), T(d[1]), T(d[2]))};
     const optics::Traced<T> t =
-        frame ? optics::trace_world(lens, model, *frame, ray) : optics::trace(lens, model, ray);
+        frame ? optics::TraceWorld(lens, model, *frame, ray) : optics::Trace(lens, model, ray);
     nlohmann::ordered_json out;
     if (j.contains("id")) out["id"] = j.at("id");
-    out["origin"] = vec_json(double(t.origin.x), double(t.origin.y), double(t.origin.z));
+    out["origin"] = VecJson(double(t.origin.x), double(t.origin.y), double(t.origin.z));
     out["direction"] =
-        vec_json(double(t.direction.x), double(t.direction.y), double(t.direction.z));
-    out["status"] = std::string(optics::to_string(t.status));
+        VecJson(double(t.direction.x), double(t.direction.y), double(t.direction.z));
+    out["status"] = std::string(optics::ToString(t.status));
     std::cout << out.dump() << '\n';
   }
   std::cout.flush();
@@ -194,7 +194,7 @@ int run_trace(const TraceOptions& opt, const LensSpec& spec, Model model, std::i
 
 }  // namespace
 
-Runner setup_trace(CLI::App& sub) {
+Runner SetupTrace(CLI::App& sub) {
   auto opt = std::make_shared<TraceOptions>();
   sub.add_option("--lens", opt->lens, "The lens: RHO1,RHO2,D,NU (curvatures 1/length, signed)")
       ->delimiter(',')
@@ -203,7 +203,7 @@ Runner setup_trace(CLI::App& sub) {
                  "Read the lens from JSON (a `lensmap fit` summary or {rho1,rho2,d,nu})")
       ->check(CLI::ExistingFile);
   sub.add_option("--model", opt->model, "Refraction model")
-      ->check(CLI::IsMember(model_names(false)))
+      ->check(CLI::IsMember(CliModelNames(false)))
       ->capture_default_str();
   sub.add_option("--precision", opt->precision, "Scalar type of the computation")
       ->check(CLI::IsMember({"float", "double"}))
@@ -212,10 +212,10 @@ Runner setup_trace(CLI::App& sub) {
       ->capture_default_str();
   sub.add_option("--axis", opt->axis, "World-frame input: the optical axis X,Y,Z")
       ->type_name("X,Y,Z")
-      ->check(vec3_check());
+      ->check(Vec3Check());
   sub.add_option("--vertex", opt->vertex, "World-frame input: the first vertex X,Y,Z")
       ->type_name("X,Y,Z")
-      ->check(vec3_check());
+      ->check(Vec3Check());
   sub.add_option("--outside-index", opt->outside_index,
                  "Index of the medium around the lens (1 = air)")
       ->capture_default_str();
@@ -228,19 +228,19 @@ Runner setup_trace(CLI::App& sub) {
   return [opt]() -> int {
     LensSpec spec;
     if (!opt->lens_file.empty()) {
-      if (!opt->lens.empty()) return fail("trace", "give either --lens or --lens-file, not both");
+      if (!opt->lens.empty()) return Fail("trace", "give either --lens or --lens-file, not both");
       std::string error;
-      if (!read_lens_file(opt->lens_file, spec, error)) return fail("trace", error);
+      if (!ReadLensFile(opt->lens_file, spec, error)) return Fail("trace", error);
     } else if (opt->lens.size() == 4) {
       spec.rho1 = opt->lens[0];
       spec.rho2 = opt->lens[1];
       spec.d = opt->lens[2];
       spec.nu = opt->lens[3];
     } else {
-      return fail("trace", "--lens RHO1,RHO2,D,NU or --lens-file FILE is required");
+      return Fail("trace", "--lens RHO1,RHO2,D,NU or --lens-file FILE is required");
     }
     auto vec = [](const std::string& text) {
-      const glm::dvec3 v = *parse_vec3(text);
+      const glm::dvec3 v = *ParseVec3(text);
       return std::vector<double>{v.x, v.y, v.z};
     };
     if (!opt->axis.empty()) {
@@ -249,36 +249,36 @@ Runner setup_trace(CLI::App& sub) {
     }
     if (!opt->vertex.empty()) spec.vertex = vec(opt->vertex);
     if (!spec.vertex.empty() && spec.axis.empty())
-      return fail("trace", "--vertex needs --axis (world-frame rays)");
+      return Fail("trace", "--vertex needs --axis (world-frame rays)");
     // (Numbers from a lens file are finite: JSON has no others.)
-    if (!finite_all({spec.rho1, spec.rho2, spec.d, spec.nu}))
-      return fail("trace", "--lens RHO1,RHO2,D,NU: the lens parameters must be finite numbers");
+    if (!FiniteAll({spec.rho1, spec.rho2, spec.d, spec.nu}))
+      return Fail("trace", "--lens RHO1,RHO2,D,NU: the lens parameters must be finite numbers");
     if (!(spec.nu > 0))
-      return fail("trace",
+      return Fail("trace",
                   LensError(spec, "nu", "the lens index NU must be > 0, got " + Number(spec.nu)));
     if (!(spec.d >= 0))
-      return fail("trace",
+      return Fail("trace",
                   LensError(spec, "d", "the thickness D must be >= 0, got " + Number(spec.d)));
     if (!(opt->outside_index > 0) || !std::isfinite(opt->outside_index))
-      return fail("trace", "--outside-index: must be a finite number > 0, got " +
+      return Fail("trace", "--outside-index: must be a finite number > 0, got " +
                                Number(opt->outside_index));
-    const Model model = *optics::model_from_string(opt->model);
+    const Model model = *optics::ModelFromString(opt->model);
 
     std::ifstream file;
     std::istream* in = &std::cin;
     std::string source = "<stdin>";
     if (opt->rays != "-") {
       // A pipe is a fine source of rays (its lines are bounded); devices and folders are not.
-      if (Status st = CheckInputFile(opt->rays, "rays file", InputKind::kFileOrPipe); !st)
-        return fail("trace", "--rays: " + st.error().message);
+      if (Status st = CheckInputFile(opt->rays, "rays file", InputKind::file_or_pipe); !st)
+        return Fail("trace", "--rays: " + st.error().message);
       file.open(opt->rays);
-      if (!file) return fail("trace", "--rays: " + Quote(opt->rays) + ": cannot be opened");
+      if (!file) return Fail("trace", "--rays: " + Quote(opt->rays) + ": cannot be opened");
       in = &file;
       source = opt->rays;
     }
     std::ios::sync_with_stdio(false);
-    return opt->precision == "float" ? run_trace<float>(*opt, spec, model, *in, source)
-                                     : run_trace<double>(*opt, spec, model, *in, source);
+    return opt->precision == "float" ? RunTrace<float>(*opt, spec, model, *in, source)
+                                     : RunTrace<double>(*opt, spec, model, *in, source);
   };
 }
 

@@ -22,7 +22,7 @@ namespace {
 using nlohmann::json;
 using scene::RenderModel;
 using test::Q;
-using test::run_lensmap;
+using test::RunLensmap;
 namespace fs = std::filesystem;
 
 // A small lat-long environment with a smooth gradient in every direction, so that any change
@@ -77,16 +77,16 @@ TEST(CliRender, ModelOnTheCommandLineIsPreparedAsTheFilesModel) {
   // of lenses, the fitted lens, the mirrored environment).
   test::TempDir dir;
   WriteEnvironment(dir / "env.exr");
-  test::write_file(dir / "none.json", GlassScene(R"("model": "none", "spp": 1)"));
+  test::WriteFile(dir / "none.json", GlassScene(R"("model": "none", "spp": 1)"));
   for (const std::string_view model : scene::ModelNames()) {
     const std::string m(model);
     SCOPED_TRACE(m);
-    test::write_file(dir / (m + ".json"), GlassScene(R"("model": ")" + m + R"(", "spp": 1)"));
+    test::WriteFile(dir / (m + ".json"), GlassScene(R"("model": ")" + m + R"(", "spp": 1)"));
     const std::string common = " --pixel-type float --quiet --json -o ";
-    const auto by_file = run_lensmap("render " + Q(dir / (m + ".json")) + common +
-                                     Q(dir / (m + "_file.exr")));
-    const auto by_option = run_lensmap("render " + Q(dir / "none.json") + " --model " + m +
-                                       common + Q(dir / (m + "_option.exr")));
+    const auto by_file = RunLensmap("render " + Q(dir / (m + ".json")) + common +
+                                    Q(dir / (m + "_file.exr")));
+    const auto by_option = RunLensmap("render " + Q(dir / "none.json") + " --model " + m +
+                                      common + Q(dir / (m + "_option.exr")));
     ASSERT_EQ(by_file.exit_code, 0) << by_file.err;
     ASSERT_EQ(by_option.exit_code, 0) << by_option.err;
     const std::vector<float> a = Pixels(dir / (m + "_file.exr"));
@@ -100,7 +100,7 @@ TEST(CliRender, ModelOnTheCommandLineIsPreparedAsTheFilesModel) {
 
 TEST(CliRender, JsonReportsTheModelEveryGlassObjectUsed) {
   test::TempDir dir;
-  test::write_file(dir / "s.json", R"({"camera": {"width": 16, "height": 12},
+  test::WriteFile(dir / "s.json", R"({"camera": {"width": 16, "height": 12},
     "objects": [
       {"name": "own", "mesh": {"sphere": {"subdivisions": 1}},
        "material": {"glass": {"model": "exact"}}},
@@ -111,7 +111,7 @@ TEST(CliRender, JsonReportsTheModelEveryGlassObjectUsed) {
     "render": {"model": "thin", "spp": 1}})");
   auto models = [&](const std::string& args) {
     const auto r =
-        run_lensmap("render " + Q(dir / "s.json") + " -o " + Q(dir / "o.exr") + " --json" + args);
+        RunLensmap("render " + Q(dir / "s.json") + " -o " + Q(dir / "o.exr") + " --json" + args);
     EXPECT_EQ(r.exit_code, 0) << r.err;
     const json j = json::parse(r.out);
     return std::make_pair(j["model"], j["models"]);
@@ -128,14 +128,14 @@ TEST(CliRender, PreparationErrorsAreLocatedAtTheMaterial) {
   // An open triangle has no lens to fit: nothing to prepare under `none`, an error under the
   // model given on the command line, at the object's material.
   test::TempDir dir;
-  test::write_file(dir / "tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
-  test::write_file(dir / "s.json", R"({"camera": {"width": 16, "height": 12},
+  test::WriteFile(dir / "tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  test::WriteFile(dir / "s.json", R"({"camera": {"width": 16, "height": 12},
     "objects": [{"name": "tri", "mesh": {"file": "tri.obj"}, "material": {"glass": {"lens": "fit"}}}],
     "render": {"model": "none", "spp": 1}})");
   const std::string base = "render " + Q(dir / "s.json") + " -o " + Q(dir / "o.exr");
-  EXPECT_EQ(run_lensmap(base).exit_code, 0);
+  EXPECT_EQ(RunLensmap(base).exit_code, 0);
   fs::remove(dir / "o.exr");
-  const auto r = run_lensmap(base + " --model exact");
+  const auto r = RunLensmap(base + " --model exact");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find((dir / "s.json").string() + ":2:74: objects[0].material: object \"tri\": "),
             std::string::npos)
@@ -147,10 +147,10 @@ TEST(SceneFile, MeshFileWarningsAreLocatedAndPrinted) {
   // Faces with fewer than 3 vertices are dropped by the reader: the load says so, at the
   // object's mesh file, once however many objects name the file.
   test::TempDir dir;
-  test::write_file(dir / "short.off",
-                   "OFF\n4 5 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n2 0 1\n1 2\n"
-                   "3 0 3 2\n");
-  test::write_file(dir / "s.json", R"({"camera": {"width": 16, "height": 12},
+  test::WriteFile(dir / "short.off",
+                  "OFF\n4 5 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n2 0 1\n1 2\n"
+                  "3 0 3 2\n");
+  test::WriteFile(dir / "s.json", R"({"camera": {"width": 16, "height": 12},
     "objects": [
       {"name": "a", "mesh": {"box": {}}, "material": {"diffuse": {}}},
       {"name": "b", "mesh": {"file": "short.off"}, "material": {"diffuse": {}}},
@@ -161,7 +161,7 @@ TEST(SceneFile, MeshFileWarningsAreLocatedAndPrinted) {
   ASSERT_EQ(s->warnings.size(), 1u);
   const std::string where = (dir / "s.json").string() + ":4:38: objects[1].mesh.file: ";
   EXPECT_EQ(s->warnings[0], where + "skipped 2 faces with fewer than 3 vertices");
-  const auto r = run_lensmap("render " + Q(dir / "s.json") + " -o " + Q(dir / "o.exr"));
+  const auto r = RunLensmap("render " + Q(dir / "s.json") + " -o " + Q(dir / "o.exr"));
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("lensmap WARNING: render : " + s->warnings[0]), std::string::npos) << r.err;
 }

@@ -13,7 +13,7 @@ struct Bytes {
   std::string data;
   bool big = false;
   template <class T>
-  Bytes& put(T v) {
+  Bytes& Put(T v) {
     unsigned char b[sizeof(T)];
     std::memcpy(b, &v, sizeof(T));
     if (big != (std::endian::native == std::endian::big)) std::reverse(b, b + sizeof(T));

@@ -16,7 +16,7 @@ namespace lensmap {
 namespace {
 
 using nlohmann::json;
-using test::run_lensmap;
+using test::RunLensmap;
 namespace fs = std::filesystem;
 
 using test::Q;
@@ -59,13 +59,13 @@ TEST(CliCompare, ReportOnSmoothLenses) {
     SCOPED_TRACE(scene);
     test::TempDir dir;
     const fs::path out = dir / "out";
-    const auto r = run_lensmap("compare " + Q(SceneFile(scene)) +
-                               " --runs 1 --size 80x60 --threads 2 --json -o " + Q(out));
+    const auto r = RunLensmap("compare " + Q(SceneFile(scene)) +
+                              " --runs 1 --size 80x60 --threads 2 --json -o " + Q(out));
     ASSERT_EQ(r.exit_code, 0) << r.err;
     // The table on stderr, report.json on stdout, byte for byte.
     EXPECT_NE(r.err.find("PSNR"), std::string::npos) << r.err;
     ASSERT_TRUE(fs::exists(out / "report.json"));
-    EXPECT_EQ(r.out, test::read_file(out / "report.json"));
+    EXPECT_EQ(r.out, test::ReadFile(out / "report.json"));
     const json j = json::parse(r.out);
     EXPECT_EQ(j["reference"]["model"], "raytrace");
     EXPECT_GT(j["reference"]["seconds"].get<double>(), 0);
@@ -109,10 +109,10 @@ TEST(CliCompare, ReportOnSmoothLenses) {
     EXPECT_GT(none_angle, 5.0);
 
     // The CSV has the same rows.
-    const std::string csv = test::read_file(out / "report.csv");
+    const std::string csv = test::ReadFile(out / "report.csv");
     EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 7);
     // The plot: XML, one point per model, the Pareto front, the reference's time.
-    const std::string svg = test::read_file(out / "plot.svg");
+    const std::string svg = test::ReadFile(out / "plot.svg");
     EXPECT_EQ(svg.rfind("<svg", 0), 0u);
     std::vector<std::string> names;
     std::string why;
@@ -145,11 +145,11 @@ TEST(CliCompare, ReportOnSmoothLenses) {
 TEST(CliCompare, ModelsSubsetAndDefaultFolder) {
   test::TempDir dir;
   const auto r =
-      run_lensmap("compare " + Q(SceneFile("compare_fit_mesh.json")) +
-                  " --models exact,mirror --runs 2 --size 40x30 --quiet -o " + Q(dir / "o"));
+      RunLensmap("compare " + Q(SceneFile("compare_fit_mesh.json")) +
+                 " --models exact,mirror --runs 2 --size 40x30 --quiet -o " + Q(dir / "o"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(r.err.empty()) << r.err;
-  const json j = json::parse(test::read_file(dir / "o" / "report.json"));
+  const json j = json::parse(test::ReadFile(dir / "o" / "report.json"));
   ASSERT_EQ(j["models"].size(), 2u);
   EXPECT_EQ(j["models"][0]["model"], "exact");
   EXPECT_EQ(j["models"][1]["model"], "mirror");
@@ -166,7 +166,7 @@ TEST(CliCompare, BadInputLeavesNothing) {
   test::TempDir dir;
   const fs::path out = dir / "out";
   const std::string scene = Q(SceneFile("compare_thin_lens.json"));
-  test::write_file(dir / "broken.json", "{\"camera\": {,}}");
+  test::WriteFile(dir / "broken.json", "{\"camera\": {,}}");
   struct Case {
     std::string args;
     std::string expect;
@@ -181,17 +181,17 @@ TEST(CliCompare, BadInputLeavesNothing) {
       {scene + " --reference embree", "--reference"},
   };
   for (const Case& c : cases) {
-    const auto r = run_lensmap("compare " + c.args + " --json -o " + Q(out));
+    const auto r = RunLensmap("compare " + c.args + " --json -o " + Q(out));
     EXPECT_TRUE(r.exit_code == 1 || r.exit_code == 2) << c.args << " -> " << r.exit_code;
     EXPECT_NE(r.err.find(c.expect), std::string::npos) << c.args << ": " << r.err;
     EXPECT_TRUE(r.out.empty()) << c.args;
     EXPECT_FALSE(fs::exists(out)) << c.args;
   }
   // A file where the folder should be.
-  test::write_file(out, "x");
-  const auto r = run_lensmap("compare " + scene + " --runs 1 -o " + Q(out));
+  test::WriteFile(out, "x");
+  const auto r = RunLensmap("compare " + scene + " --runs 1 -o " + Q(out));
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_EQ(test::read_file(out), "x");
+  EXPECT_EQ(test::ReadFile(out), "x");
 }
 
 }  // namespace

@@ -18,7 +18,7 @@ namespace fs = std::filesystem;
 using envmap::CubeMap;
 using envmap::Layout;
 using nlohmann::json;
-using test::run_lensmap;
+using test::RunLensmap;
 using test::TempDir;
 
 // The path in single quotes for the shell.
@@ -92,7 +92,7 @@ class CliCubemap : public ::testing::Test {
   // and no new file in the folder.
   void ExpectFailure(const std::string& args, std::vector<std::string> needles) {
     const int before = CountFiles(dir_.path());
-    test::RunResult r = run_lensmap("cubemap " + args);
+    test::RunResult r = RunLensmap("cubemap " + args);
     EXPECT_NE(r.exit_code, 0) << args;
     EXPECT_NE(r.err.find("lensmap ERROR: cubemap : "), std::string::npos) << r.err;
     for (const std::string& n : needles) EXPECT_NE(r.err.find(n), std::string::npos) << r.err;
@@ -108,8 +108,8 @@ TEST_F(CliCubemap, JsonFieldsForLatLongToCube) {
   envmap::LatLongMap ll = envmap::MakeLatLongMap(64, 32, 3);
   for (std::size_t i = 0; i < ll.pixels.size(); ++i) ll.pixels[i] = 0.01f * (i % 300);
   ASSERT_TRUE(envmap::WriteLatLong((dir_ / "ll.exr").string(), ll, Info(3)).ok());
-  test::RunResult r = run_lensmap("cubemap " + Q(dir_ / "ll.exr") + " -o " +
-                                  Q(dir_ / "out_{face}.exr") + " --json");
+  test::RunResult r = RunLensmap("cubemap " + Q(dir_ / "ll.exr") + " -o " +
+                                 Q(dir_ / "out_{face}.exr") + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   json j = ParseJson(r.out);
   EXPECT_EQ(j["exact"], false);
@@ -123,8 +123,8 @@ TEST_F(CliCubemap, JsonFieldsForLatLongToCube) {
     EXPECT_TRUE(fs::exists(envmap::FacePath((dir_ / "out_{face}.exr").string(), f)));
   }
   // And back to lat-long: 4N x 2N by default, and --face-size sets N.
-  r = run_lensmap("cubemap " + Q(dir_ / "out_{face}.exr") + " -o " + Q(dir_ / "back.exr") +
-                  " --out-layout latlong --json");
+  r = RunLensmap("cubemap " + Q(dir_ / "out_{face}.exr") + " -o " + Q(dir_ / "back.exr") +
+                 " --out-layout latlong --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   j = ParseJson(r.out);
   EXPECT_EQ(j["in_layout"], "faces");
@@ -133,9 +133,9 @@ TEST_F(CliCubemap, JsonFieldsForLatLongToCube) {
   ASSERT_TRUE(back.ok()) << back.error().message;
   EXPECT_EQ(back->width, 64);
   EXPECT_EQ(back->height, 32);
-  EXPECT_EQ(back->meta("textureformat"), "LatLong Environment");
-  r = run_lensmap("cubemap " + Q(dir_ / "ll.exr") + " -o " + Q(dir_ / "c.exr") +
-                  " --out-layout vcross --face-size 5 --filter catmull-rom --json");
+  EXPECT_EQ(back->Meta("textureformat"), "LatLong Environment");
+  r = RunLensmap("cubemap " + Q(dir_ / "ll.exr") + " -o " + Q(dir_ / "c.exr") +
+                 " --out-layout vcross --face-size 5 --filter catmull-rom --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(ParseJson(r.out)["face_size"], 5);
   Expected<io::Image> c = io::ReadImage((dir_ / "c.exr").string());
@@ -146,15 +146,15 @@ TEST_F(CliCubemap, JsonFieldsForLatLongToCube) {
 
 TEST_F(CliCubemap, ShippedHdrMapConvertsWithHdrValuesKept) {
   const fs::path map = fs::path(LENSMAP_SOURCE_DIR) / "data" / "envmaps" / "courtyard_512.exr";
-  test::RunResult r = run_lensmap("cubemap " + Q(map) + " -o " + Q(dir_ / "c.exr") +
-                                  " --out-layout exr-cube --face-size 32 --json");
+  test::RunResult r = RunLensmap("cubemap " + Q(map) + " -o " + Q(dir_ / "c.exr") +
+                                 " --out-layout exr-cube --face-size 32 --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(ParseJson(r.out)["in_layout"], "latlong");  // from the EXR envmap attribute
   Expected<io::Image> in = io::ReadImage(map.string());
   Expected<io::Image> out = io::ReadImage((dir_ / "c.exr").string());
   ASSERT_TRUE(in.ok() && out.ok());
-  EXPECT_EQ(out->meta("textureformat"), "CubeFace Environment");
-  EXPECT_EQ(out->source_type, io::PixelType::kHalf);  // the input's pixel type
+  EXPECT_EQ(out->Meta("textureformat"), "CubeFace Environment");
+  EXPECT_EQ(out->source_type, io::PixelType::half);  // the input's pixel type
   float in_max = 0, out_max = 0;
   for (float v : in->pixels) in_max = std::max(in_max, v);
   for (float v : out->pixels) out_max = std::max(out_max, v);
@@ -165,8 +165,8 @@ TEST_F(CliCubemap, ShippedHdrMapConvertsWithHdrValuesKept) {
 TEST_F(CliCubemap, ExactPathBetweenLayoutsIsBitExact) {
   for (const char* layout : {"vstrip", "exr-cube", "rman-3x2", "hstrip", "vcross"}) {
     const fs::path out = dir_ / (std::string("o_") + layout + ".exr");
-    test::RunResult r = run_lensmap("cubemap " + Q(dir_ / "cross.exr") + " -o " + Q(out) +
-                                    " --out-layout " + layout + " --json");
+    test::RunResult r = RunLensmap("cubemap " + Q(dir_ / "cross.exr") + " -o " + Q(out) +
+                                   " --out-layout " + layout + " --json");
     ASSERT_EQ(r.exit_code, 0) << r.err;
     json j = ParseJson(r.out);
     EXPECT_EQ(j["exact"], true);
@@ -177,17 +177,17 @@ TEST_F(CliCubemap, ExactPathBetweenLayoutsIsBitExact) {
     EXPECT_EQ(back.faces, cube_.faces) << layout;
   }
   // A different face size resamples.
-  test::RunResult r = run_lensmap("cubemap " + Q(dir_ / "cross.exr") + " -o " +
-                                  Q(dir_ / "small.exr") + " --face-size 4 --json");
+  test::RunResult r = RunLensmap("cubemap " + Q(dir_ / "cross.exr") + " -o " +
+                                 Q(dir_ / "small.exr") + " --face-size 4 --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(ParseJson(r.out)["exact"], false);
 }
 
 TEST_F(CliCubemap, LensAxisEqualsMirrorAndIsExact) {
-  test::RunResult a = run_lensmap("cubemap " + Q(dir_ / "cross.exr") + " -o " +
-                                  Q(dir_ / "lens.exr") + " --lens-axis 0,1,0 --json");
-  test::RunResult b = run_lensmap("cubemap " + Q(dir_ / "cross.exr") + " -o " +
-                                  Q(dir_ / "mirror.exr") + " --mirror 0,1,0 --json");
+  test::RunResult a = RunLensmap("cubemap " + Q(dir_ / "cross.exr") + " -o " +
+                                 Q(dir_ / "lens.exr") + " --lens-axis 0,1,0 --json");
+  test::RunResult b = RunLensmap("cubemap " + Q(dir_ / "cross.exr") + " -o " +
+                                 Q(dir_ / "mirror.exr") + " --mirror 0,1,0 --json");
   ASSERT_EQ(a.exit_code, 0) << a.err;
   ASSERT_EQ(b.exit_code, 0) << b.err;
   json ja = ParseJson(a.out), jb = ParseJson(b.out);
@@ -207,18 +207,18 @@ TEST_F(CliCubemap, LensAxisEqualsMirrorAndIsExact) {
     }
   }
   // A lens axis that is not a cube symmetry's mirror needs resampling.
-  test::RunResult c = run_lensmap("cubemap " + Q(dir_ / "cross.exr") + " -o " +
-                                  Q(dir_ / "tilted.exr") + " --lens-axis 1,2,3 --json");
+  test::RunResult c = RunLensmap("cubemap " + Q(dir_ / "cross.exr") + " -o " +
+                                 Q(dir_ / "tilted.exr") + " --lens-axis 1,2,3 --json");
   ASSERT_EQ(c.exit_code, 0) << c.err;
   EXPECT_EQ(ParseJson(c.out)["exact"], false);
 }
 
 TEST_F(CliCubemap, CompositionFollowsTheCommandLineOrder) {
   const std::string in = Q(dir_ / "cross.exr");
-  test::RunResult rm = run_lensmap("cubemap " + in + " -o " + Q(dir_ / "rm.exr") +
-                                   " --rotate 0,1,0:90 --mirror 1,0,0 --json");
-  test::RunResult mr = run_lensmap("cubemap " + in + " -o " + Q(dir_ / "mr.exr") +
-                                   " --mirror 1,0,0 --rotate 0,1,0:90 --json");
+  test::RunResult rm = RunLensmap("cubemap " + in + " -o " + Q(dir_ / "rm.exr") +
+                                  " --rotate 0,1,0:90 --mirror 1,0,0 --json");
+  test::RunResult mr = RunLensmap("cubemap " + in + " -o " + Q(dir_ / "mr.exr") +
+                                  " --mirror 1,0,0 --rotate 0,1,0:90 --json");
   ASSERT_EQ(rm.exit_code, 0) << rm.err;
   ASSERT_EQ(mr.exit_code, 0) << mr.err;
   // Expected: M = M_1 M_2 with M_rotate = R^T, M_mirror = I - 2 n n^T.
@@ -232,11 +232,11 @@ TEST_F(CliCubemap, CompositionFollowsTheCommandLineOrder) {
   CubeMap a = ReadCube(dir_ / "rm.exr"), b = ReadCube(dir_ / "mr.exr");
   EXPECT_NE(a.faces, b.faces);
   // One run with two operations equals two runs with one each, in the same order.
-  test::RunResult step1 = run_lensmap("cubemap " + in + " -o " + Q(dir_ / "s1.exr") +
-                                      " --rotate 0,1,0:90");
+  test::RunResult step1 = RunLensmap("cubemap " + in + " -o " + Q(dir_ / "s1.exr") +
+                                     " --rotate 0,1,0:90");
   ASSERT_EQ(step1.exit_code, 0) << step1.err;
-  test::RunResult step2 = run_lensmap("cubemap " + Q(dir_ / "s1.exr") + " -o " +
-                                      Q(dir_ / "s2.exr") + " --mirror 1,0,0");
+  test::RunResult step2 = RunLensmap("cubemap " + Q(dir_ / "s1.exr") + " -o " +
+                                     Q(dir_ / "s2.exr") + " --mirror 1,0,0");
   ASSERT_EQ(step2.exit_code, 0) << step2.err;
   EXPECT_EQ(ReadCube(dir_ / "s2.exr").faces, a.faces);
   // The rotation moves content: what the input shows at +X is shown at R(+X) = -Z.
@@ -249,8 +249,8 @@ TEST_F(CliCubemap, CompositionFollowsTheCommandLineOrder) {
   envmap::Sample(rot, glm::dvec3(1, 0, 0), envmap::Filter::bilinear, centre_out);  // R(+Z) = +X
   EXPECT_FLOAT_EQ(centre_in[0], centre_out[0]);
   // Repeated options accumulate: two quarter turns are a half turn.
-  test::RunResult twice = run_lensmap("cubemap " + in + " -o " + Q(dir_ / "t.exr") +
-                                      " --rotate 0,1,0:90 --rotate 0,1,0:90 --json");
+  test::RunResult twice = RunLensmap("cubemap " + in + " -o " + Q(dir_ / "t.exr") +
+                                     " --rotate 0,1,0:90 --rotate 0,1,0:90 --json");
   ASSERT_EQ(twice.exit_code, 0) << twice.err;
   ExpectMatrixNear(MatrixOf(ParseJson(twice.out)), glm::transpose(r * r));
 }
@@ -258,8 +258,8 @@ TEST_F(CliCubemap, CompositionFollowsTheCommandLineOrder) {
 TEST_F(CliCubemap, AlphaAndChannelsAreKept) {
   CubeMap rgba = NumberedCube(4, 4);
   WriteCubeFile(dir_ / "rgba.exr", rgba, Layout::hstrip);
-  test::RunResult r = run_lensmap("cubemap " + Q(dir_ / "rgba.exr") + " -o " +
-                                  Q(dir_ / "o.exr") + " --mirror 0,0,1 --out-layout hcross");
+  test::RunResult r = RunLensmap("cubemap " + Q(dir_ / "rgba.exr") + " -o " +
+                                 Q(dir_ / "o.exr") + " --mirror 0,0,1 --out-layout hcross");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   Expected<io::Image> out = io::ReadImage((dir_ / "o.exr").string());
   ASSERT_TRUE(out.ok());
@@ -274,10 +274,10 @@ TEST_F(CliCubemap, LatLongConventionIsABasisChange) {
   envmap::LatLongMap ll = envmap::MakeLatLongMap(32, 16, 3);
   for (std::size_t i = 0; i < ll.pixels.size(); ++i) ll.pixels[i] = 0.1f * (i % 97);
   ASSERT_TRUE(envmap::WriteLatLong((dir_ / "ll.exr").string(), ll, Info(3)).ok());
-  test::RunResult a = run_lensmap("cubemap " + Q(dir_ / "ll.exr") + " -o " + Q(dir_ / "a.exr") +
-                                  " --out-layout hcross --latlong-convention cmft");
-  test::RunResult b = run_lensmap("cubemap " + Q(dir_ / "ll.exr") + " -o " + Q(dir_ / "b.exr") +
-                                  " --out-layout hcross --mirror 1,0,0");
+  test::RunResult a = RunLensmap("cubemap " + Q(dir_ / "ll.exr") + " -o " + Q(dir_ / "a.exr") +
+                                 " --out-layout hcross --latlong-convention cmft");
+  test::RunResult b = RunLensmap("cubemap " + Q(dir_ / "ll.exr") + " -o " + Q(dir_ / "b.exr") +
+                                 " --out-layout hcross --mirror 1,0,0");
   ASSERT_EQ(a.exit_code, 0) << a.err;
   ASSERT_EQ(b.exit_code, 0) << b.err;
   CubeMap ca = ReadCube(dir_ / "a.exr"), cb = ReadCube(dir_ / "b.exr");
@@ -294,22 +294,22 @@ TEST_F(CliCubemap, EightBitPngCubeStaysWithinOneCode) {
   io::Image png = io::MakeImage(32, 24, 3);
   for (std::size_t i = 0; i < png.pixels.size(); ++i) png.pixels[i] = (i * 37 % 256) / 255.0f;
   io::WriteOptions raw;
-  raw.pixel_type = io::PixelType::kUint8;
+  raw.pixel_type = io::PixelType::uint8;
   raw.encode_srgb = false;  // store the codes as they are
   ASSERT_TRUE(io::WriteImage((dir_ / "in.png").string(), png, raw).ok());
-  test::RunResult r = run_lensmap("cubemap " + Q(dir_ / "in.png") + " -o " +
-                                  Q(dir_ / "mid.exr") + " --mirror 0,0,1 --json");
+  test::RunResult r = RunLensmap("cubemap " + Q(dir_ / "in.png") + " -o " +
+                                 Q(dir_ / "mid.exr") + " --mirror 0,0,1 --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(ParseJson(r.out)["in_layout"], "hcross");
-  r = run_lensmap("cubemap " + Q(dir_ / "mid.exr") + " -o " + Q(dir_ / "out.png") +
-                  " --mirror 0,0,1 --json");
+  r = RunLensmap("cubemap " + Q(dir_ / "mid.exr") + " -o " + Q(dir_ / "out.png") +
+                 " --mirror 0,0,1 --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(ParseJson(r.out)["exact"], true);
   io::ReadOptions codes;
   codes.decode_srgb = false;
   Expected<io::Image> out = io::ReadImage((dir_ / "out.png").string(), codes);
   ASSERT_TRUE(out.ok()) << out.error().message;
-  EXPECT_EQ(out->source_type, io::PixelType::kUint8);
+  EXPECT_EQ(out->source_type, io::PixelType::uint8);
   // The crosses' unused cells are written as 0; compare the face cells.
   Expected<CubeMap> a = envmap::UnpackCube(png, Layout::hcross, "in");
   Expected<CubeMap> b = envmap::UnpackCube(*out, Layout::hcross, "out");
@@ -327,12 +327,12 @@ TEST_F(CliCubemap, BadInputIsRefusedAndWritesNothing) {
   // Unknown layouts, bad axes (usage errors also exit non-zero and write nothing).
   for (const char* args : {" --in-layout octahedral", " --out-layout sphere",
                            " --mirror 1,2", " --rotate 0,1,0", " --filter box"}) {
-    test::RunResult r = run_lensmap("cubemap " + in + out + args);
+    test::RunResult r = RunLensmap("cubemap " + in + out + args);
     EXPECT_NE(r.exit_code, 0) << args;
     EXPECT_FALSE(r.err.empty()) << args;
     EXPECT_FALSE(fs::exists(dir_ / "out.exr")) << args;
   }
-  test::RunResult unknown = run_lensmap("cubemap " + in + out + " --in-layout octahedral");
+  test::RunResult unknown = RunLensmap("cubemap " + in + out + " --in-layout octahedral");
   EXPECT_NE(unknown.err.find("octahedral"), std::string::npos) << unknown.err;
   EXPECT_NE(unknown.err.find("hcross"), std::string::npos) << unknown.err;
 
@@ -342,10 +342,10 @@ TEST_F(CliCubemap, BadInputIsRefusedAndWritesNothing) {
   ExpectFailure(in + out + " --rotate 0,0,0:45", {"--rotate 0,0,0:45"});
   // Missing and corrupt files.
   ExpectFailure(Q(dir_ / "missing.exr") + out, {"missing.exr", "no such file"});
-  test::write_file(dir_ / "corrupt.exr", std::string(300, 'z'));
+  test::WriteFile(dir_ / "corrupt.exr", std::string(300, 'z'));
   ExpectFailure(Q(dir_ / "corrupt.exr") + out, {"corrupt.exr", "corrupt"});
-  const std::string bytes = test::read_file(dir_ / "cross.exr");
-  test::write_file(dir_ / "truncated.exr", bytes.substr(0, bytes.size() / 2));
+  const std::string bytes = test::ReadFile(dir_ / "cross.exr");
+  test::WriteFile(dir_ / "truncated.exr", bytes.substr(0, bytes.size() / 2));
   ExpectFailure(Q(dir_ / "truncated.exr") + out, {"truncated.exr", "corrupt"});
   // A size that does not fit the layout.
   ASSERT_TRUE(io::WriteImage((dir_ / "odd.exr").string(), io::MakeImage(30, 21, 3)).ok());
@@ -362,10 +362,10 @@ TEST_F(CliCubemap, BadInputIsRefusedAndWritesNothing) {
   ASSERT_TRUE(io::WriteImage((dir_ / "f_pz.exr").string(), io::MakeImage(8, 6, 3)).ok());
   ExpectFailure(Q(dir_ / "f_{face}.exr") + out, {"f_pz.exr", "not square"});
   // The output may not be the input, and its layout must match its path.
-  const std::string before = test::read_file(dir_ / "cross.exr");
+  const std::string before = test::ReadFile(dir_ / "cross.exr");
   ExpectFailure(in + " -o " + in + " --mirror 1,0,0", {"overwrite the input"});
   ExpectFailure(in + " -o " + Q(dir_ / "." / "cross.exr"), {"overwrite the input"});
-  EXPECT_EQ(test::read_file(dir_ / "cross.exr"), before);
+  EXPECT_EQ(test::ReadFile(dir_ / "cross.exr"), before);
   ExpectFailure(in + out + " --out-layout faces", {"{face}"});
   ExpectFailure(in + " -o " + Q(dir_ / "o_{face}.exr") + " --out-layout hcross", {"{face}"});
   // An output the writer cannot make.

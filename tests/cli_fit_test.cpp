@@ -19,7 +19,7 @@ namespace lensmap {
 namespace {
 
 using nlohmann::json;
-using test::run_lensmap;
+using test::RunLensmap;
 using test::TempDir;
 
 using test::Q;
@@ -42,7 +42,7 @@ std::filesystem::path WriteLens(const TempDir& dir, const std::string& name, dou
 TEST(CliFit, JsonSummaryHasEveryField) {
   TempDir dir;
   const auto lens = WriteLens(dir, "lens.ply");
-  const auto r = run_lensmap("fit " + Q(lens) + " --json --no-cache --ior 1.7");
+  const auto r = RunLensmap("fit " + Q(lens) + " --json --no-cache --ior 1.7");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json j = json::parse(r.out);
   EXPECT_EQ(j["mesh"], lens.string());
@@ -74,16 +74,16 @@ TEST(CliFit, OutputFileIsALensFileForTrace) {
   TempDir dir;
   const auto lens = WriteLens(dir, "lens.obj");
   const auto out = dir / "lens.json";
-  auto r = run_lensmap("fit " + Q(lens) + " --no-cache --axis 0,0,2 -o " + Q(out));
+  auto r = RunLensmap("fit " + Q(lens) + " --no-cache --axis 0,0,2 -o " + Q(out));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(r.out.empty()) << r.out;  // -o without --json: nothing on stdout
-  const json j = json::parse(test::read_file(out));
+  const json j = json::parse(test::ReadFile(out));
   const json& l = j["lens"];
   const std::string rays = R"({"origin":[0.1,0.2,-1],"direction":[0.02,-0.01,1]})"
                            "\n"
                            R"({"origin":[-0.3,0.1,-2],"direction":[0,0,1]})"
                            "\n";
-  const auto via_file = run_lensmap("trace --model exact --lens-file " + Q(out), rays);
+  const auto via_file = RunLensmap("trace --model exact --lens-file " + Q(out), rays);
   ASSERT_EQ(via_file.exit_code, 0) << via_file.err;
   std::ostringstream args;
   args.precision(17);
@@ -92,7 +92,7 @@ TEST(CliFit, OutputFileIsALensFileForTrace) {
        << l["axis"][0].get<double>() << "," << l["axis"][1].get<double>() << ","
        << l["axis"][2].get<double>() << " --vertex " << l["vertex"][0].get<double>() << ","
        << l["vertex"][1].get<double>() << "," << l["vertex"][2].get<double>();
-  const auto via_args = run_lensmap(args.str(), rays);
+  const auto via_args = RunLensmap(args.str(), rays);
   ASSERT_EQ(via_args.exit_code, 0) << via_args.err;
   EXPECT_EQ(via_file.out, via_args.out);
   std::istringstream lines(via_file.out);
@@ -110,10 +110,10 @@ TEST(CliFit, PerVertexCsvAndPly) {
   const auto sphere = dir / "ball.off";
   ASSERT_TRUE(mesh::WriteMesh(sphere, *mesh::Sphere(2.0, 3)).ok());
   const auto csv = dir / "pv.csv", ply = dir / "pv.ply";
-  auto r = run_lensmap("fit " + Q(sphere) + " --no-cache --axis 1,0,0 --per-vertex " + Q(csv));
+  auto r = RunLensmap("fit " + Q(sphere) + " --no-cache --axis 1,0,0 --per-vertex " + Q(csv));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("642 vertices"), std::string::npos) << r.out;  // the text summary
-  std::istringstream in(test::read_file(csv));
+  std::istringstream in(test::ReadFile(csv));
   std::string line;
   std::getline(in, line);
   EXPECT_EQ(line.rfind("x,y,z,nx,ny,nz,k1,k2,H,flag", 0), 0u) << line;
@@ -128,9 +128,9 @@ TEST(CliFit, PerVertexCsvAndPly) {
     ++rows;
   }
   EXPECT_EQ(rows, 642);
-  r = run_lensmap("fit " + Q(sphere) + " --no-cache --axis 1,0,0 --per-vertex " + Q(ply));
+  r = RunLensmap("fit " + Q(sphere) + " --no-cache --axis 1,0,0 --per-vertex " + Q(ply));
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const std::string bytes = test::read_file(ply);
+  const std::string bytes = test::ReadFile(ply);
   EXPECT_EQ(bytes.rfind("ply\nformat binary_little_endian 1.0\n", 0), 0u);
   EXPECT_NE(bytes.find("property double H\n"), std::string::npos);
   EXPECT_NE(bytes.find("property uint flag\n"), std::string::npos);
@@ -143,7 +143,7 @@ TEST(CliFit, AxisOptions) {
   TempDir dir;
   const auto lens = WriteLens(dir, "lens.stl");
   // Light from the other side: surface 2 first, both signs flip.
-  auto r = run_lensmap("fit " + Q(lens) + " --json --no-cache --axis 0,0,-1");
+  auto r = RunLensmap("fit " + Q(lens) + " --json --no-cache --axis 0,0,-1");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   json j = json::parse(r.out);
   EXPECT_NEAR(j["lens"]["rho1"].get<double>(), 0.4, 0.002);
@@ -151,19 +151,19 @@ TEST(CliFit, AxisOptions) {
   EXPECT_NEAR(j["lens"]["vertex1"][2].get<double>(), 1.0, 1e-6);  // STL: float coordinates
   EXPECT_EQ(j["lens"]["automatic_axis"], false);
   for (const char* bad : {"1,2", "0,0,0", "x,y,z", "1,2,3,4", "nan,0,1"}) {
-    r = run_lensmap("fit " + Q(lens) + " --no-cache --axis " + bad);
+    r = RunLensmap("fit " + Q(lens) + " --no-cache --axis " + bad);
     EXPECT_EQ(r.exit_code, 1) << bad;
     EXPECT_NE(r.err.find("lensmap ERROR: fit : --axis"), std::string::npos) << r.err;
   }
   // An axis that misses the object (through the hole of a torus).
   const auto torus = dir / "torus.obj";
   ASSERT_TRUE(mesh::WriteMesh(torus, *mesh::Torus(2.0, 0.5, 48, 16)).ok());
-  r = run_lensmap("fit " + Q(torus) + " --no-cache --axis 0,0,1");
+  r = RunLensmap("fit " + Q(torus) + " --no-cache --axis 0,0,1");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("misses"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find(torus.string()), std::string::npos) << r.err;
   // Across the ring: two lenses, a warning says so.
-  r = run_lensmap("fit " + Q(torus) + " --no-cache --json --axis 1,0,0");
+  r = RunLensmap("fit " + Q(torus) + " --no-cache --json --axis 1,0,0");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   j = json::parse(r.out);
   EXPECT_EQ(j["lens"]["elements"].size(), 2u);
@@ -173,37 +173,37 @@ TEST(CliFit, AxisOptions) {
 TEST(CliFit, BadInputFailsWithTheFileNamed) {
   TempDir dir;
   // Missing file.
-  auto r = run_lensmap("fit " + Q(dir / "nope.obj"));
+  auto r = RunLensmap("fit " + Q(dir / "nope.obj"));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("lensmap ERROR: fit : "), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("nope.obj"), std::string::npos) << r.err;
   // Points only, no faces.
   const auto points = dir / "points.obj";
-  test::write_file(points, "v 0 0 0\nv 1 0 0\nv 0 1 0\n");
-  r = run_lensmap("fit " + Q(points) + " --no-cache");
+  test::WriteFile(points, "v 0 0 0\nv 1 0 0\nv 0 1 0\n");
+  r = RunLensmap("fit " + Q(points) + " --no-cache");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("points.obj"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("face"), std::string::npos) << r.err;
   // Unreadable (garbage) and unknown extension.
   const auto junk = dir / "junk.ply";
-  test::write_file(junk, "not a ply at all\n");
-  r = run_lensmap("fit " + Q(junk) + " --no-cache");
+  test::WriteFile(junk, "not a ply at all\n");
+  r = RunLensmap("fit " + Q(junk) + " --no-cache");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("junk.ply"), std::string::npos) << r.err;
   const auto txt = dir / "mesh.txt";
-  test::write_file(txt, "hello\n");
-  r = run_lensmap("fit " + Q(txt) + " --no-cache");
+  test::WriteFile(txt, "hello\n");
+  r = RunLensmap("fit " + Q(txt) + " --no-cache");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("mesh.txt"), std::string::npos) << r.err;
   // Settings out of range are usage errors.
   const auto ball = dir / "ball.obj";
   ASSERT_TRUE(mesh::WriteMesh(ball, *mesh::Sphere(1.0, 2)).ok());
-  EXPECT_EQ(run_lensmap("fit " + Q(ball) + " --rings 0").exit_code, 2);
-  EXPECT_EQ(run_lensmap("fit " + Q(ball) + " --degree 1").exit_code, 2);
-  EXPECT_EQ(run_lensmap("fit " + Q(ball) + " --ior -1").exit_code, 2);
-  EXPECT_EQ(run_lensmap("fit").exit_code, 2);
+  EXPECT_EQ(RunLensmap("fit " + Q(ball) + " --rings 0").exit_code, 2);
+  EXPECT_EQ(RunLensmap("fit " + Q(ball) + " --degree 1").exit_code, 2);
+  EXPECT_EQ(RunLensmap("fit " + Q(ball) + " --ior -1").exit_code, 2);
+  EXPECT_EQ(RunLensmap("fit").exit_code, 2);
   // Output into a folder that does not exist.
-  r = run_lensmap("fit " + Q(ball) + " --no-cache --axis 1,0,0 -o " + Q(dir / "no/such/x.json"));
+  r = RunLensmap("fit " + Q(ball) + " --no-cache --axis 1,0,0 -o " + Q(dir / "no/such/x.json"));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("x.json"), std::string::npos) << r.err;
 }
@@ -225,7 +225,7 @@ TEST(CliFit, MessagesNeverShowNanOrInf) {
   m.positions.push_back({1e200, 1, 0});
   const auto far = dir / "far.obj";
   ASSERT_TRUE(mesh::WriteMesh(far, m).ok());
-  auto r = run_lensmap("fit " + Q(far) + " --no-cache --json");
+  auto r = RunLensmap("fit " + Q(far) + " --no-cache --json");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   ExpectNoNanOrInf(r, "far");
   // A mesh 1e100 times larger: its moments overflowed ("the axis point must be finite").
@@ -234,29 +234,29 @@ TEST(CliFit, MessagesNeverShowNanOrInf) {
   for (glm::dvec3& p : big.positions) p *= 1e100;
   const auto huge = dir / "huge.obj";
   ASSERT_TRUE(mesh::WriteMesh(huge, big).ok());
-  r = run_lensmap("fit " + Q(huge) + " --no-cache --json --axis 0,0,1");
+  r = RunLensmap("fit " + Q(huge) + " --no-cache --json --axis 0,0,1");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   ExpectNoNanOrInf(r, "huge");
   EXPECT_NEAR(json::parse(r.out)["lens"]["d"].get<double>() / 1e100, 2.0, 1e-6);
   // An axis whose square overflows is a direction, not "a finite non-zero vector" missing.
-  r = run_lensmap("fit " + Q(far) + " --no-cache --axis 1e200,1e200,0");
+  r = RunLensmap("fit " + Q(far) + " --no-cache --axis 1e200,1e200,0");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   ExpectNoNanOrInf(r, "axis");
   // Too small to fit: says so.
   for (glm::dvec3& p : big.positions) p = p * 1e-200 * 1e-200;  // 1e-300 in all
   const auto speck = dir / "speck.obj";
   ASSERT_TRUE(mesh::WriteMesh(speck, big).ok());
-  r = run_lensmap("fit " + Q(speck) + " --no-cache");
+  r = RunLensmap("fit " + Q(speck) + " --no-cache");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("too small"), std::string::npos) << r.err;
   ExpectNoNanOrInf(r, "speck");
   // --ior: the rule, not CLI11's range up to 1.79769e308 written out in full.
-  r = run_lensmap("fit " + Q(far) + " --no-cache --ior inf");
+  r = RunLensmap("fit " + Q(far) + " --no-cache --ior inf");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--ior: expected a finite number > 0, got 'inf'"), std::string::npos)
       << r.err;
   EXPECT_EQ(r.err.find("17976931348623157"), std::string::npos) << r.err;
-  r = run_lensmap("fit " + Q(far) + " --no-cache --ior nan");
+  r = RunLensmap("fit " + Q(far) + " --no-cache --ior nan");
   EXPECT_EQ(r.exit_code, 2) << r.err;
 }
 
@@ -269,7 +269,7 @@ TEST(CliFit, FlaggedVerticesAreCountedNotFatal) {
   for (std::size_t k = 0; k < m.face_count(); k += 4) std::swap(m.faces[k][1], m.faces[k][2]);
   const auto path = dir / "messy.obj";
   ASSERT_TRUE(mesh::WriteMesh(path, m).ok());
-  const auto r = run_lensmap("fit " + Q(path) + " --no-cache --json --axis 0,1,0");
+  const auto r = RunLensmap("fit " + Q(path) + " --no-cache --json --axis 0,1,0");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json j = json::parse(r.out);
   EXPECT_EQ(j["flagged_vertices"].get<int>(), 1);
@@ -285,7 +285,7 @@ TEST(CliFit, CurvatureIsCachedPerFileAndSettings) {
   const auto lens = WriteLens(dir, "lens.ply");
   const auto cache = dir / "cache";
   auto fit = [&](const std::string& extra) {
-    const auto r = run_lensmap("fit " + Q(lens) + " --json --cache-dir " + Q(cache) + extra);
+    const auto r = RunLensmap("fit " + Q(lens) + " --json --cache-dir " + Q(cache) + extra);
     EXPECT_EQ(r.exit_code, 0) << r.err;
     return json::parse(r.out);
   };
@@ -300,7 +300,7 @@ TEST(CliFit, CurvatureIsCachedPerFileAndSettings) {
   std::vector<std::filesystem::path> entries;
   for (const auto& e : std::filesystem::directory_iterator(cache)) entries.push_back(e.path());
   ASSERT_EQ(entries.size(), 2u);
-  for (const auto& e : entries) test::write_file(e, "garbage");
+  for (const auto& e : entries) test::WriteFile(e, "garbage");
   const json third = fit("");
   EXPECT_EQ(third["curvature"]["cached"], false);
   EXPECT_EQ(third["lens"], first["lens"]);
@@ -318,7 +318,7 @@ TEST(CliFit, CurvatureIsCachedPerFileAndSettings) {
   const char* old = std::getenv("XDG_CACHE_HOME");
   const std::string saved = old ? old : "";
   setenv("XDG_CACHE_HOME", xdg.c_str(), 1);
-  const auto r = run_lensmap("fit " + Q(lens) + " --json");
+  const auto r = RunLensmap("fit " + Q(lens) + " --json");
   if (old)
     setenv("XDG_CACHE_HOME", saved.c_str(), 1);
   else

@@ -27,7 +27,7 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 using test::Q;
-using test::run_lensmap;
+using test::RunLensmap;
 using test::Fifo;
 using test::TempDir;
 
@@ -56,10 +56,10 @@ fs::path WriteScene(const TempDir& dir, const std::string& extra_objects = "") {
   EXPECT_TRUE(io::WriteImage((dir / "env.exr").string(), env).ok());
   io::Image tex = io::MakeImage(2, 2, 3);
   for (float& v : tex.pixels) v = 0.25f;
-  tex.source_type = io::PixelType::kUint8;
+  tex.source_type = io::PixelType::uint8;
   EXPECT_TRUE(io::WriteImage((dir / "tex.png").string(), tex).ok());
   const fs::path scene = dir / "scene.json";
-  test::write_file(scene, R"({"camera": {"position": [0, 0, 4], "look_at": [0, 0, 0],
+  test::WriteFile(scene, R"({"camera": {"position": [0, 0, 4], "look_at": [0, 0, 0],
     "width": 32, "height": 24},
   "environment": {"image": "env.exr", "layout": "latlong"},
   "objects": [
@@ -76,7 +76,7 @@ TEST(CliOutput, FitToAFullDeviceFailsAndKeepsTheDevice) {
   const fs::path ball = WriteBall(dir);
   const fs::path full = FullDevice(dir);
   for (const std::string option : {"-o ", "--per-vertex "}) {
-    const auto r = run_lensmap("fit " + Q(ball) + " --no-cache --axis 1,0,0 " + option + Q(full));
+    const auto r = RunLensmap("fit " + Q(ball) + " --no-cache --axis 1,0,0 " + option + Q(full));
     EXPECT_EQ(r.exit_code, 1) << option << r.err;
     EXPECT_NE(r.err.find("No space left on device"), std::string::npos) << r.err;
     EXPECT_TRUE(fs::is_character_file(full)) << option;
@@ -93,8 +93,8 @@ TEST(CliOutput, DevicesAndFifosAreWrittenInPlace) {
   const fs::path ball = WriteBall(dir);
   {
     Fifo fifo(dir / "pv.pipe");
-    const auto r = run_lensmap("fit " + Q(ball) + " --no-cache --axis 1,0,0 --per-vertex " +
-                               Q(fifo.path) + " -o " + Q(dir / "lens.json"));
+    const auto r = RunLensmap("fit " + Q(ball) + " --no-cache --axis 1,0,0 --per-vertex " +
+                              Q(fifo.path) + " -o " + Q(dir / "lens.json"));
     ASSERT_EQ(r.exit_code, 0) << r.err;
     EXPECT_TRUE(fs::is_fifo(fifo.path));
     EXPECT_EQ(fifo.Drain().rfind("x,y,z,nx,ny,nz,k1,k2,H,flag", 0), 0u);
@@ -113,7 +113,7 @@ TEST(CliOutput, DevicesAndFifosAreWrittenInPlace) {
   EXPECT_EQ(img->width, 32);
   // A folder is refused.
   fs::create_directory(dir / "folder.exr");
-  const auto r = run_lensmap("render " + Q(scene) + " -o " + Q(dir / "folder.exr"));
+  const auto r = RunLensmap("render " + Q(scene) + " -o " + Q(dir / "folder.exr"));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("it is a folder"), std::string::npos) << r.err;
   EXPECT_TRUE(fs::is_directory(dir / "folder.exr"));
@@ -122,34 +122,34 @@ TEST(CliOutput, DevicesAndFifosAreWrittenInPlace) {
 TEST(CliOutput, NoOutputOverAnInput) {
   TempDir dir;
   const fs::path scene = WriteScene(dir);
-  const std::string env_before = test::read_file(dir / "env.exr");
-  const std::string tex_before = test::read_file(dir / "tex.png");
+  const std::string env_before = test::ReadFile(dir / "env.exr");
+  const std::string tex_before = test::ReadFile(dir / "tex.png");
   fs::create_hard_link(dir / "env.exr", dir / "env_link.exr");
   fs::create_symlink("tex.png", dir / "tex_link.png");
   for (const std::string& args :
        {" -o " + Q(dir / "env.exr"), " -o " + Q(dir / "env_link.exr"),
         " -o " + Q(dir / "out.exr") + " --preview " + Q(dir / "tex_link.png")}) {
-    const auto r = run_lensmap("render " + Q(scene) + args);
+    const auto r = RunLensmap("render " + Q(scene) + args);
     EXPECT_EQ(r.exit_code, 1) << args;
     EXPECT_NE(r.err.find("refusing to overwrite the input file"), std::string::npos) << r.err;
   }
-  EXPECT_EQ(test::read_file(dir / "env.exr"), env_before);
-  EXPECT_EQ(test::read_file(dir / "tex.png"), tex_before);
+  EXPECT_EQ(test::ReadFile(dir / "env.exr"), env_before);
+  EXPECT_EQ(test::ReadFile(dir / "tex.png"), tex_before);
   EXPECT_FALSE(fs::exists(dir / "out.exr"));
 
   // fit: the mesh, by any name.
   const fs::path ball = WriteBall(dir);
-  const std::string mesh_before = test::read_file(ball);
+  const std::string mesh_before = test::ReadFile(ball);
   fs::create_hard_link(ball, dir / "ball_link.obj");
   for (const std::string& args : {" -o " + Q(ball), " --per-vertex " + Q(dir / "ball_link.obj")}) {
-    const auto r = run_lensmap("fit " + Q(ball) + " --no-cache" + args);
+    const auto r = RunLensmap("fit " + Q(ball) + " --no-cache" + args);
     EXPECT_EQ(r.exit_code, 1) << args;
     EXPECT_NE(r.err.find("refusing to overwrite the input file"), std::string::npos) << r.err;
   }
-  EXPECT_EQ(test::read_file(ball), mesh_before);
+  EXPECT_EQ(test::ReadFile(ball), mesh_before);
 
   // cubemap: a hard link to the input, and a face of a six-file input.
-  auto r = run_lensmap("cubemap " + Q(dir / "env.exr") + " -o " + Q(dir / "env_link.exr"));
+  auto r = RunLensmap("cubemap " + Q(dir / "env.exr") + " -o " + Q(dir / "env_link.exr"));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("overwrite the input"), std::string::npos) << r.err;
   io::Image info = io::MakeImage(1, 1, 3);
@@ -158,34 +158,34 @@ TEST(CliOutput, NoOutputOverAnInput) {
                                 envmap::Layout::faces, info)
                   .ok());
   fs::create_hard_link(dir / "f_nz.exr", dir / "nz_copy.exr");
-  const std::string nz_before = test::read_file(dir / "f_nz.exr");
-  r = run_lensmap("cubemap " + Q(dir / "f_{face}.exr") + " -o " + Q(dir / "nz_copy.exr") +
-                  " --out-layout vstrip");
+  const std::string nz_before = test::ReadFile(dir / "f_nz.exr");
+  r = RunLensmap("cubemap " + Q(dir / "f_{face}.exr") + " -o " + Q(dir / "nz_copy.exr") +
+                 " --out-layout vstrip");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_EQ(test::read_file(dir / "f_nz.exr"), nz_before);
+  EXPECT_EQ(test::ReadFile(dir / "f_nz.exr"), nz_before);
 
   // compare: its folder holds an input under one of its output names.
   const fs::path cdir = dir / "cmp";
   fs::create_directory(cdir);
   const fs::path glass = dir / "glass.json";
-  test::write_file(glass, R"({"camera": {"position": [0, 0, 4], "look_at": [0, 0, 0],
+  test::WriteFile(glass, R"({"camera": {"position": [0, 0, 4], "look_at": [0, 0, 0],
     "width": 16, "height": 12},
   "environment": {"image": "cmp/reference.exr", "layout": "latlong"},
   "objects": [{"mesh": {"sphere": {"radius": 0.8, "subdivisions": 2}},
                "material": {"glass": {"ior": 1.5}}}]})");
   fs::copy_file(dir / "env.exr", cdir / "reference.exr");
-  r = run_lensmap("compare " + Q(glass) + " --runs 1 --models none -o " + Q(cdir) + " --quiet");
+  r = RunLensmap("compare " + Q(glass) + " --runs 1 --models none -o " + Q(cdir) + " --quiet");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("refusing to overwrite the input file"), std::string::npos) << r.err;
-  EXPECT_EQ(test::read_file(cdir / "reference.exr"), env_before);
+  EXPECT_EQ(test::ReadFile(cdir / "reference.exr"), env_before);
 }
 
 TEST(CliOutput, AFailingFitLeavesNoFile) {
   TempDir dir;
   const fs::path ball = WriteBall(dir);
   // The fit fails after the per-vertex results exist: the axis misses the ball.
-  const auto r = run_lensmap("fit " + Q(ball) + " --no-cache --axis 0,0,1 --through 100,0,0 " +
-                             "--per-vertex " + Q(dir / "pv.csv") + " -o " + Q(dir / "lens.json"));
+  const auto r = RunLensmap("fit " + Q(ball) + " --no-cache --axis 0,0,1 --through 100,0,0 " +
+                            "--per-vertex " + Q(dir / "pv.csv") + " -o " + Q(dir / "lens.json"));
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find("misses the object"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "pv.csv"));
@@ -199,21 +199,21 @@ TEST(CliOutput, CubemapMemoryBudget) {
   ASSERT_TRUE(io::WriteImage(in.string(), env).ok());
   const fs::path out = dir / "out.exr";
   // Refused before anything is allocated, naming the estimate and the budget.
-  auto r = run_lensmap("cubemap " + Q(in) + " -o " + Q(out) + " --face-size 16384");
+  auto r = RunLensmap("cubemap " + Q(in) + " -o " + Q(out) + " --face-size 16384");
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find("GiB of memory"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("budget of 8 GiB"), std::string::npos) << r.err;
   EXPECT_EQ(r.err.find("internal error"), std::string::npos) << r.err;
-  r = run_lensmap("cubemap " + Q(in) + " -o " + Q(out) + " --out-layout latlong --face-size 8000");
+  r = RunLensmap("cubemap " + Q(in) + " -o " + Q(out) + " --out-layout latlong --face-size 8000");
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find("32000x16000"), std::string::npos) << r.err;
   // The budget from the command line, then from the environment.
-  r = run_lensmap("cubemap " + Q(in) + " -o " + Q(out) + " --face-size 64 --memory-limit 256K");
+  r = RunLensmap("cubemap " + Q(in) + " -o " + Q(out) + " --face-size 64 --memory-limit 256K");
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find("budget of 256 KiB"), std::string::npos) << r.err;
-  r = run_lensmap("cubemap " + Q(in) + " -o " + Q(out) + " --face-size 64 --memory-limit 2M");
+  r = RunLensmap("cubemap " + Q(in) + " -o " + Q(out) + " --face-size 64 --memory-limit 2M");
   EXPECT_EQ(r.exit_code, 0) << r.err;
-  r = run_lensmap("cubemap " + Q(in) + " -o " + Q(out) + " --face-size 64 --memory-limit lots");
+  r = RunLensmap("cubemap " + Q(in) + " -o " + Q(out) + " --face-size 64 --memory-limit lots");
   EXPECT_EQ(r.exit_code, 2) << r.err;
   // LENSMAP_MEMORY_LIMIT when --memory-limit is not given.
   auto with_env = [&](const std::string& limit, const fs::path& output) {
@@ -247,7 +247,7 @@ TEST(CliOutput, CubemapNeverWritesNanOrInf) {
     for (int i = 0; i < bright; ++i) env.pixel(5 + 3 * i, 7)[0] = kInf;
     const fs::path in = dir / (name + ".exr"), out = dir / (name + "_out.exr");
     WriteRawExr(in, env);
-    const auto r = run_lensmap("cubemap " + Q(in) + " -o " + Q(out) + " --json " + options);
+    const auto r = RunLensmap("cubemap " + Q(in) + " -o " + Q(out) + " --json " + options);
     EXPECT_EQ(r.exit_code, 0) << r.err;
     auto back = io::ReadImage(out.string());
     EXPECT_TRUE(back.ok());
@@ -275,12 +275,12 @@ TEST(CliOutput, RenderClampsDepthToTheHalfRange) {
   TempDir dir;
   // Inside a sphere of radius 2^32: every depth is beyond half's 65504.
   const fs::path scene = dir / "huge.json";
-  test::write_file(scene, R"({"camera": {"position": [0, 0, 4], "look_at": [0, 0, 0],
+  test::WriteFile(scene, R"({"camera": {"position": [0, 0, 4], "look_at": [0, 0, 0],
     "width": 32, "height": 16},
   "objects": [{"mesh": {"sphere": {"radius": 4294967296, "subdivisions": 1}},
                "material": {"emissive": {"color": [1, 1, 1]}}}]})");
   const fs::path out = dir / "huge.exr";
-  const auto r = run_lensmap("render " + Q(scene) + " -o " + Q(out) + " --aov depth --json");
+  const auto r = RunLensmap("render " + Q(scene) + " -o " + Q(out) + " --aov depth --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(json::parse(r.out)["out_of_range_clamped"], 32 * 16);
   EXPECT_NE(r.err.find("clamped to +-65504 (channel Z)"), std::string::npos) << r.err;

@@ -17,7 +17,7 @@ namespace lensmap {
 namespace {
 
 using nlohmann::json;
-using test::run_lensmap;
+using test::RunLensmap;
 namespace fs = std::filesystem;
 
 const std::string kDemo = std::string(LENSMAP_SOURCE_DIR) + "/data/scenes/demo.json";
@@ -71,7 +71,7 @@ TEST(SceneFile, ErrorsNameFileLineColumnAndPath) {
 TEST(SceneFile, LineAndColumnPointAtTheValue) {
   test::TempDir dir;
   const fs::path scene = dir / "s.json";
-  test::write_file(scene, "{\n  \"camera\": {\"width\": 32, \"height\": 24},\n  \"objects\": [\n    "
+  test::WriteFile(scene, "{\n  \"camera\": {\"width\": 32, \"height\": 24},\n  \"objects\": [\n    "
                           "{\"mesh\": {\"sphere\": {\"radius\": \"big\"}}, \"material\": {\"mirror\": {}}}\n  ]\n}\n");
   auto s = scenefile::LoadScene(scene);
   ASSERT_FALSE(s);
@@ -92,7 +92,7 @@ TEST(SceneFile, DemoSceneLoadsWithEveryPart) {
 
 TEST(SceneFile, EveryPrimitiveAndAMeshFile) {
   test::TempDir dir;
-  test::write_file(dir / "tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  test::WriteFile(dir / "tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
   const std::string objects = R"([
     {"name": "a", "mesh": {"sphere": {"radius": 0.3, "subdivisions": 2}}, "material": {"diffuse": {}}},
     {"name": "b", "mesh": {"uv_sphere": {"radius": 0.3}}, "material": {"mirror": {}}},
@@ -106,7 +106,7 @@ TEST(SceneFile, EveryPrimitiveAndAMeshFile) {
     {"name": "j", "mesh": {"file": "tri.obj"}, "transform": {"translate": [0, 0, -1], "rotate": [0, 1, 0, 30], "scale": [1, -1, 1]}, "material": {"mirror": {}}},
     {"name": "k", "mesh": {"file": {"path": "tri.obj"}}, "material": {"mirror": {}}}
   ])";
-  test::write_file(dir / "all.json", SceneText(objects));
+  test::WriteFile(dir / "all.json", SceneText(objects));
   auto s = scenefile::LoadScene(dir / "all.json");
   ASSERT_TRUE(s) << s.error().message;
   ASSERT_EQ(s->scene.objects.size(), 11u);
@@ -116,8 +116,8 @@ TEST(SceneFile, EveryPrimitiveAndAMeshFile) {
   const glm::dvec3 g = glm::cross(tri.positions[tri.faces[0][1]] - tri.positions[tri.faces[0][0]],
                                   tri.positions[tri.faces[0][2]] - tri.positions[tri.faces[0][0]]);
   EXPECT_GT(glm::dot(g, tri.normals[0]), 0.0);
-  const auto r = run_lensmap("render " + Q(dir / "all.json") + " -o " + Q(dir / "all.exr") +
-                             " --spp 1 --quiet");
+  const auto r = RunLensmap("render " + Q(dir / "all.json") + " -o " + Q(dir / "all.exr") +
+                            " --spp 1 --quiet");
   EXPECT_EQ(r.exit_code, 0) << r.err;
 }
 
@@ -127,8 +127,8 @@ TEST(CliRender, GoldenDemoWithinTolerance) {
   // channel: the renderer is deterministic, so only compiler-level floating-point differences
   // may show.
   test::TempDir dir;
-  const auto r = run_lensmap("render " + Q(kDemo) + " -o " + Q(dir / "demo.exr") +
-                             " --size 160x90 --spp 4 --pixel-type float --json");
+  const auto r = RunLensmap("render " + Q(kDemo) + " -o " + Q(dir / "demo.exr") +
+                            " --size 160x90 --spp 4 --pixel-type float --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json j = json::parse(r.out);
   EXPECT_EQ(j["width"], 160);
@@ -150,17 +150,17 @@ TEST(CliRender, GoldenDemoWithinTolerance) {
     if (std::abs(a - b) > 1e-4f * std::abs(b) + 1e-5f) ++bad;
   }
   EXPECT_EQ(bad, 0);
-  EXPECT_EQ(got->meta("lensmap:spp"), "4");
-  EXPECT_FALSE(got->meta("lensmap:version").empty());
-  EXPECT_NE(got->meta("lensmap:scene").find("demo.json"), std::string::npos);
+  EXPECT_EQ(got->Meta("lensmap:spp"), "4");
+  EXPECT_FALSE(got->Meta("lensmap:version").empty());
+  EXPECT_NE(got->Meta("lensmap:scene").find("demo.json"), std::string::npos);
 }
 
 TEST(CliRender, RegionsPasteIntoTheFullFrame) {
   test::TempDir dir;
   const std::string base = "render " + Q(kDemo) + " --size 96x54 --spp 2 --pixel-type float --quiet ";
-  ASSERT_EQ(run_lensmap(base + "-o " + Q(dir / "full.exr")).exit_code, 0);
-  ASSERT_EQ(run_lensmap(base + "-o " + Q(dir / "top.exr") + " --region 0,0,96,30").exit_code, 0);
-  ASSERT_EQ(run_lensmap(base + "-o " + Q(dir / "bottom.exr") + " --region 0,30,96,54").exit_code, 0);
+  ASSERT_EQ(RunLensmap(base + "-o " + Q(dir / "full.exr")).exit_code, 0);
+  ASSERT_EQ(RunLensmap(base + "-o " + Q(dir / "top.exr") + " --region 0,0,96,30").exit_code, 0);
+  ASSERT_EQ(RunLensmap(base + "-o " + Q(dir / "bottom.exr") + " --region 0,30,96,54").exit_code, 0);
   auto full = *io::ReadImage((dir / "full.exr").string());
   auto top = *io::ReadImage((dir / "top.exr").string());
   auto bottom = *io::ReadImage((dir / "bottom.exr").string());
@@ -172,7 +172,7 @@ TEST(CliRender, RegionsPasteIntoTheFullFrame) {
   EXPECT_EQ(std::memcmp(full.pixels.data(), top.pixels.data(), 30 * row * sizeof(float)), 0);
   EXPECT_EQ(std::memcmp(full.pixels.data() + 30 * row, bottom.pixels.data(), 24 * row * sizeof(float)), 0);
   // A region outside the image is refused and writes nothing.
-  const auto r = run_lensmap(base + "-o " + Q(dir / "bad.exr") + " --region 0,0,97,54");
+  const auto r = RunLensmap(base + "-o " + Q(dir / "bad.exr") + " --region 0,0,97,54");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("region"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "bad.exr"));
@@ -181,8 +181,8 @@ TEST(CliRender, RegionsPasteIntoTheFullFrame) {
 TEST(CliRender, ThreadsAndTilesGiveTheSameBytes) {
   test::TempDir dir;
   const std::string base = "render " + Q(kDemo) + " --size 80x45 --spp 3 --pixel-type float --quiet ";
-  ASSERT_EQ(run_lensmap(base + "-o " + Q(dir / "a.exr") + " --threads 1 --tile 32").exit_code, 0);
-  ASSERT_EQ(run_lensmap(base + "-o " + Q(dir / "b.exr") + " --threads 2 --tile 5").exit_code, 0);
+  ASSERT_EQ(RunLensmap(base + "-o " + Q(dir / "a.exr") + " --threads 1 --tile 32").exit_code, 0);
+  ASSERT_EQ(RunLensmap(base + "-o " + Q(dir / "b.exr") + " --threads 2 --tile 5").exit_code, 0);
   auto a = *io::ReadImage((dir / "a.exr").string());
   auto b = *io::ReadImage((dir / "b.exr").string());
   ASSERT_EQ(a.pixels.size(), b.pixels.size());
@@ -191,14 +191,14 @@ TEST(CliRender, ThreadsAndTilesGiveTheSameBytes) {
 
 TEST(CliRender, AovsAndPreview) {
   test::TempDir dir;
-  const auto r = run_lensmap("render " + Q(kDemo) + " -o " + Q(dir / "aov.exr") +
-                             " --size 64x36 --spp 1 --aov depth,normal,id --preview " +
-                             Q(dir / "preview.png"));
+  const auto r = RunLensmap("render " + Q(kDemo) + " -o " + Q(dir / "aov.exr") +
+                            " --size 64x36 --spp 1 --aov depth,normal,id --preview " +
+                            Q(dir / "preview.png"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(r.err.empty()) << "nothing on stderr when it is not a terminal: " << r.err;
   auto img = *io::ReadImage((dir / "aov.exr").string());
   EXPECT_EQ(img.channels, 9);
-  EXPECT_EQ(img.source_type, io::PixelType::kHalf);  // half by default
+  EXPECT_EQ(img.source_type, io::PixelType::half);  // half by default
   int id = -1, z = -1;
   for (int c = 0; c < img.channels; ++c) {
     if (img.channel_names[c] == "id") id = c;
@@ -212,18 +212,18 @@ TEST(CliRender, AovsAndPreview) {
   EXPECT_GT(img.pixel(22, 14)[z], 3.0f);
   auto pv = io::ReadImage((dir / "preview.png").string());
   ASSERT_TRUE(pv) << pv.error().message;
-  EXPECT_EQ(pv->source_type, io::PixelType::kUint8);
+  EXPECT_EQ(pv->source_type, io::PixelType::uint8);
   EXPECT_EQ(pv->width, 64);
 }
 
 TEST(CliRender, BadCommandLines) {
   test::TempDir dir;
-  auto r = run_lensmap("render " + Q(kDemo) + " -o " + Q(dir / "x.exr") + " --size 64by36");
+  auto r = RunLensmap("render " + Q(kDemo) + " -o " + Q(dir / "x.exr") + " --size 64by36");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("expected WxH"), std::string::npos);
-  EXPECT_EQ(run_lensmap("render " + Q(kDemo) + " --spp 0").exit_code, 2);
-  EXPECT_EQ(run_lensmap("render /no/such/scene.json -o x.exr").exit_code, 2);
-  r = run_lensmap("render " + Q(kDemo) + " -o " + Q(kDemo));
+  EXPECT_EQ(RunLensmap("render " + Q(kDemo) + " --spp 0").exit_code, 2);
+  EXPECT_EQ(RunLensmap("render /no/such/scene.json -o x.exr").exit_code, 2);
+  r = RunLensmap("render " + Q(kDemo) + " -o " + Q(kDemo));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("refusing to overwrite"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "x.exr"));
@@ -243,8 +243,8 @@ TEST(CliRender, EverySceneWithEveryModelIsFinite) {
     ++scenes;
     for (const char* model : {"none", "plate", "thin", "paraxial", "exact", "mirror"}) {
       const fs::path out = dir / (entry.path().stem().string() + "_" + model + ".exr");
-      const auto r = run_lensmap("render " + Q(entry.path()) + " -o " + Q(out) +
-                                 " --size 96x54 --spp 2 --pixel-type float --aov lens --json --model " + model);
+      const auto r = RunLensmap("render " + Q(entry.path()) + " -o " + Q(out) +
+                                " --size 96x54 --spp 2 --pixel-type float --aov lens --json --model " + model);
       ASSERT_EQ(r.exit_code, 0) << entry.path() << " " << model << ": " << r.err;
       const json j = json::parse(r.out);
       EXPECT_EQ(j["model"], model);
@@ -286,7 +286,7 @@ namespace {
 
 TEST(SceneFile, FittedLensRecoversTheProceduralLens) {
   test::TempDir dir;
-  test::write_file(dir / "lens.json", R"({"camera": {"position": [0, 0, -5], "width": 16, "height": 16},
+  test::WriteFile(dir / "lens.json", R"({"camera": {"position": [0, 0, -5], "width": 16, "height": 16},
     "objects": [{"name": "lens",
       "mesh": {"lens": {"rho1": 0.5, "rho2": -0.4, "thickness": 0.6, "diameter": 1.6, "segments": 128, "rings": 32}},
       "transform": {"translate": [0, 0, 0.3], "scale": 2},
@@ -314,9 +314,9 @@ TEST(CliRender, RaytraceReferenceAndItsOptions) {
   test::TempDir dir;
   const std::string scene = std::string(LENSMAP_SOURCE_DIR) + "/data/scenes/glass.json";
   const std::string base = "render " + Q(scene) + " --size 64x36 --spp 1 --pixel-type float --json ";
-  const auto a = run_lensmap(base + "-o " + Q(dir / "a.exr") + " --model raytrace");
-  const auto b = run_lensmap(base + "-o " + Q(dir / "b.exr") + " --model raytrace --fresnel-split");
-  const auto c = run_lensmap(base + "-o " + Q(dir / "c.exr") + " --model raytrace --max-depth 1");
+  const auto a = RunLensmap(base + "-o " + Q(dir / "a.exr") + " --model raytrace");
+  const auto b = RunLensmap(base + "-o " + Q(dir / "b.exr") + " --model raytrace --fresnel-split");
+  const auto c = RunLensmap(base + "-o " + Q(dir / "c.exr") + " --model raytrace --max-depth 1");
   ASSERT_EQ(a.exit_code, 0) << a.err;
   ASSERT_EQ(b.exit_code, 0) << b.err;
   ASSERT_EQ(c.exit_code, 0) << c.err;
@@ -327,8 +327,8 @@ TEST(CliRender, RaytraceReferenceAndItsOptions) {
   EXPECT_NE(std::memcmp(ia.pixels.data(), ib.pixels.data(), ia.pixels.size() * sizeof(float)), 0);
   EXPECT_NE(std::memcmp(ia.pixels.data(), ic.pixels.data(), ia.pixels.size() * sizeof(float)), 0);
   for (float v : ib.pixels) ASSERT_TRUE(std::isfinite(v));
-  EXPECT_EQ(ia.meta("lensmap:model"), "raytrace");
-  EXPECT_EQ(run_lensmap(base + "-o " + Q(dir / "d.exr") + " --model raytrace --max-depth 0").exit_code, 2);
+  EXPECT_EQ(ia.Meta("lensmap:model"), "raytrace");
+  EXPECT_EQ(RunLensmap(base + "-o " + Q(dir / "d.exr") + " --model raytrace --max-depth 0").exit_code, 2);
 }
 
 }  // namespace

@@ -14,7 +14,7 @@
 namespace lensmap {
 namespace {
 
-using test::run_lensmap;
+using test::RunLensmap;
 namespace fs = std::filesystem;
 
 const fs::path kData = fs::path(LENSMAP_SOURCE_DIR) / "data";
@@ -35,7 +35,7 @@ fs::path WritePng(const test::TempDir& dir) {
     img.pixel(0, 0)[c] = 128.0f / 255.0f;
     img.pixel(1, 0)[c] = 1.0f;
   }
-  img.source_type = io::PixelType::kUint8;
+  img.source_type = io::PixelType::uint8;
   io::WriteOptions wo;
   wo.encode_srgb = false;
   const fs::path p = dir / "codes.png";
@@ -46,9 +46,9 @@ fs::path WritePng(const test::TempDir& dir) {
 TEST(SceneTexture, ErrorsAreLocated) {
   test::TempDir dir;
   fs::copy_file(kData / "textures" / "checker.png", dir / "checker.png");
-  test::write_file(dir / "broken.png", "not an image");
+  test::WriteFile(dir / "broken.png", "not an image");
   // A header promising 20000 x 20000 texels and no pixels: refused from the header alone.
-  test::write_file(dir / "huge.ppm", "P6\n20000 20000\n255\n");
+  test::WriteFile(dir / "huge.ppm", "P6\n20000 20000\n255\n");
   fs::copy_file(kData / "meshes" / "icosphere.obj", dir / "plain.obj");  // no vt
   test::ExpectRenderErrors(dir, {
       {BoxScene(R"({"diffuse": {"texture": "missing.png"}})"),
@@ -94,7 +94,7 @@ TEST(SceneTexture, EachFileAndColourSpaceIsLoadedOnce) {
   test::TempDir dir;
   fs::create_directories(dir / "tex");
   fs::copy_file(kData / "textures" / "checker.png", dir / "tex" / "checker.png");
-  test::write_file(dir / "s.json", R"({"camera": {"position": [0, 2, 4], "look_at": [0, 0, 0]},
+  test::WriteFile(dir / "s.json", R"({"camera": {"position": [0, 2, 4], "look_at": [0, 0, 0]},
     "objects": [
       {"name": "a", "mesh": {"box": {}}, "material": {"diffuse": {"texture": "tex/checker.png"}}},
       {"name": "b", "mesh": {"sphere": {}}, "material": {"emissive": {"texture": {"image": "tex/../tex/checker.png", "wrap": "clamp"}}}},
@@ -123,7 +123,7 @@ TEST(SceneTexture, ColourSpaces) {
     const std::string tex = colorspace.empty()
                                 ? R"("codes.png")"
                                 : R"({"image": "codes.png", "colorspace": ")" + colorspace + "\"}";
-    test::write_file(dir / "s.json", BoxScene(R"({"diffuse": {"texture": )" + tex + "}}"));
+    test::WriteFile(dir / "s.json", BoxScene(R"({"diffuse": {"texture": )" + tex + "}}"));
     auto s = scenefile::LoadScene(dir / "s.json");
     EXPECT_TRUE(s) << s.error().message;
     return s ? scene::TextureOf(s->scene.objects[0].material)->texture->Texel(0, 0, 0).r : -1.0f;
@@ -136,8 +136,8 @@ TEST(SceneTexture, ColourSpaces) {
 
 TEST(CliTexture, TexturedDemoRendersFinite) {
   test::TempDir dir;
-  const auto r = run_lensmap("render " + Q(kData / "scenes" / "demo.json") + " -o " +
-                             Q(dir / "d.exr") + " --size 96x54 --spp 2 --json");
+  const auto r = RunLensmap("render " + Q(kData / "scenes" / "demo.json") + " -o " +
+                            Q(dir / "d.exr") + " --size 96x54 --spp 2 --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   auto img = io::ReadImage((dir / "d.exr").string());
   ASSERT_TRUE(img) << img.error().message;
@@ -164,24 +164,24 @@ TEST(CliTexture, ObjTextureCoordinatesReadUprightEndToEnd) {
   // the rendered image must show the texture upright and unmirrored (v up: the image's top row
   // at the square's top).
   test::TempDir dir;
-  test::write_file(dir / "square.obj",
-                   "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\n"
-                   "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n"
-                   "f 1/1 2/2 3/3 4/4\n");
+  test::WriteFile(dir / "square.obj",
+                  "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\n"
+                  "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n"
+                  "f 1/1 2/2 3/3 4/4\n");
   io::Image tex = io::MakeImage(2, 2, 3);
   const float colours[2][2][3] = {{{1, 0, 0}, {0, 1, 0}},   // top row: red, green
                                   {{0, 0, 1}, {1, 1, 1}}};  // bottom row: blue, white
   for (int y = 0; y < 2; ++y)
     for (int x = 0; x < 2; ++x)
       for (int c = 0; c < 3; ++c) tex.pixel(x, y)[c] = colours[y][x][c];
-  tex.source_type = io::PixelType::kUint8;
+  tex.source_type = io::PixelType::uint8;
   ASSERT_TRUE(io::WriteImage((dir / "four.png").string(), tex));
-  test::write_file(dir / "s.json", R"({"camera": {"position": [0, 0, 3], "look_at": [0, 0, 0],
+  test::WriteFile(dir / "s.json", R"({"camera": {"position": [0, 0, 3], "look_at": [0, 0, 0],
       "width": 64, "height": 64, "vfov_deg": 60},
     "objects": [{"mesh": {"file": "square.obj"},
                  "material": {"emissive": {"texture": {"image": "four.png", "filter": "nearest"}}}}]})");
-  const auto r = run_lensmap("render " + Q(dir / "s.json") + " -o " + Q(dir / "o.exr") +
-                             " --spp 1 --pixel-type float --aov uv");
+  const auto r = RunLensmap("render " + Q(dir / "s.json") + " -o " + Q(dir / "o.exr") +
+                            " --spp 1 --pixel-type float --aov uv");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   auto img = io::ReadImage((dir / "o.exr").string());
   ASSERT_TRUE(img) << img.error().message;

@@ -16,9 +16,9 @@ namespace lensmap {
 namespace {
 
 using nlohmann::json;
-using test::run_lensmap;
+using test::RunLensmap;
 
-std::vector<json> parse_lines(const std::string& text) {
+std::vector<json> ParseLines(const std::string& text) {
   std::vector<json> out;
   std::istringstream in(text);
   std::string line;
@@ -35,13 +35,13 @@ const char* kRays =
     "\n";
 
 TEST(CliTrace, TracesEveryLineInOrderAndMatchesTheLibrary) {
-  const auto r = run_lensmap("trace --lens 1,-1,2,1.5 --model exact", kRays);
+  const auto r = RunLensmap("trace --lens 1,-1,2,1.5 --model exact", kRays);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const auto lines = parse_lines(r.out);
+  const auto lines = ParseLines(r.out);
   ASSERT_EQ(lines.size(), 3u);
   // Line 1 against the library in double.
   const optics::Lens<double> lens{1, -1, 2, 1.5, 1};
-  const auto t = optics::trace(lens, optics::Model::exact,
+  const auto t = optics::Trace(lens, optics::Model::exact,
                                optics::Ray<double>{{0.1, 0.2, 0}, {0.05, -0.02, 1}});
   EXPECT_EQ(lines[0]["status"], "ok");
   for (int i = 0; i < 3; ++i) {
@@ -61,21 +61,21 @@ TEST(CliTrace, TracesEveryLineInOrderAndMatchesTheLibrary) {
 TEST(CliTrace, EveryModelAndPrecisionRuns) {
   for (const char* model : {"exact", "paraxial", "thin", "mirror", "plate", "none"}) {
     for (const char* prec : {"float", "double"}) {
-      const auto r = run_lensmap(std::string("trace --lens 0.5,-0.5,0.3,1.5 --model ") + model +
+      const auto r = RunLensmap(std::string("trace --lens 0.5,-0.5,0.3,1.5 --model ") + model +
                                      " --precision " + prec,
-                                 kRays);
+                                kRays);
       ASSERT_EQ(r.exit_code, 0) << model << " " << prec << ": " << r.err;
-      EXPECT_EQ(parse_lines(r.out).size(), 3u);
+      EXPECT_EQ(ParseLines(r.out).size(), 3u);
     }
   }
 }
 
 TEST(CliTrace, MirrorEqualsThin) {
-  const auto thin = run_lensmap("trace --lens 0.5,-0.3,0,1.5 --model thin", kRays);
-  const auto mirror = run_lensmap("trace --lens 0.5,-0.3,0,1.5 --model mirror", kRays);
+  const auto thin = RunLensmap("trace --lens 0.5,-0.3,0,1.5 --model thin", kRays);
+  const auto mirror = RunLensmap("trace --lens 0.5,-0.3,0,1.5 --model mirror", kRays);
   ASSERT_EQ(thin.exit_code, 0);
   ASSERT_EQ(mirror.exit_code, 0);
-  const auto a = parse_lines(thin.out), b = parse_lines(mirror.out);
+  const auto a = ParseLines(thin.out), b = ParseLines(mirror.out);
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t k = 0; k < a.size(); ++k) {
     for (int i = 0; i < 3; ++i) {
@@ -87,11 +87,11 @@ TEST(CliTrace, MirrorEqualsThin) {
 TEST(CliTrace, WorldFrameInput) {
   // The lens on the world x axis with its vertex at (1, 0, 0): a world ray along +x through
   // (0, 0.1, 0) is the lens-frame ray at height 0.1 along the axis.
-  const auto r = run_lensmap("trace --lens 1,-1,2,1.5 --axis 1,0,0 --vertex 1,0,0",
-                             R"({"origin":[0,0.1,0],"direction":[1,0,0]})"
-                             "\n");
+  const auto r = RunLensmap("trace --lens 1,-1,2,1.5 --axis 1,0,0 --vertex 1,0,0",
+                            R"({"origin":[0,0.1,0],"direction":[1,0,0]})"
+                            "\n");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const auto lines = parse_lines(r.out);
+  const auto lines = ParseLines(r.out);
   ASSERT_EQ(lines.size(), 1u);
   EXPECT_EQ(lines[0]["status"], "ok");
   EXPECT_NEAR(lines[0]["origin"][0].get<double>(), 3.0, 1e-12);  // the plane of the 2nd vertex
@@ -101,13 +101,13 @@ TEST(CliTrace, WorldFrameInput) {
 
 TEST(CliTrace, LensFile) {
   test::TempDir dir;
-  test::write_file(dir / "lens.json", R"({"lens": {"rho1": 1, "rho2": -1, "d": 2, "nu": 1.5}})");
-  const auto a = run_lensmap("trace --lens-file '" + (dir / "lens.json").string() + "'", kRays);
-  const auto b = run_lensmap("trace --lens 1,-1,2,1.5", kRays);
+  test::WriteFile(dir / "lens.json", R"({"lens": {"rho1": 1, "rho2": -1, "d": 2, "nu": 1.5}})");
+  const auto a = RunLensmap("trace --lens-file '" + (dir / "lens.json").string() + "'", kRays);
+  const auto b = RunLensmap("trace --lens 1,-1,2,1.5", kRays);
   ASSERT_EQ(a.exit_code, 0) << a.err;
   EXPECT_EQ(a.out, b.out);
-  test::write_file(dir / "bad.json", R"({"lens": {"rho1": 1, "d": 2, "nu": 1.5}})");
-  const auto c = run_lensmap("trace --lens-file '" + (dir / "bad.json").string() + "'", kRays);
+  test::WriteFile(dir / "bad.json", R"({"lens": {"rho1": 1, "d": 2, "nu": 1.5}})");
+  const auto c = RunLensmap("trace --lens-file '" + (dir / "bad.json").string() + "'", kRays);
   EXPECT_NE(c.exit_code, 0);
   EXPECT_NE(c.err.find("lens.rho2"), std::string::npos) << c.err;
 }
@@ -117,11 +117,11 @@ TEST(CliTrace, MalformedLineStopsWithItsLineNumberAndNoGarbage) {
                             R"({"origin":[0.1,0,0],"direction":[0,0,1]})" + "\n" +
                             R"({"origin":[0,0,0],"direction":[0,0,)" + "\n" +
                             R"({"origin":[0,0,0],"direction":[0,0,1]})" + "\n";
-  const auto r = run_lensmap("trace --lens 1,-1,2,1.5", input);
+  const auto r = RunLensmap("trace --lens 1,-1,2,1.5", input);
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("<stdin>:3:"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("not valid JSON"), std::string::npos) << r.err;
-  EXPECT_EQ(parse_lines(r.out).size(), 2u);  // the two good lines, nothing after
+  EXPECT_EQ(ParseLines(r.out).size(), 2u);  // the two good lines, nothing after
 }
 
 TEST(CliTrace, BadValuesAreNamed) {
@@ -139,7 +139,7 @@ TEST(CliTrace, BadValuesAreNamed) {
       {R"([1,2,3])", "expected an object"},
   };
   for (const Case& c : cases) {
-    const auto r = run_lensmap("trace --lens 1,-1,2,1.5", c.line + "\n");
+    const auto r = RunLensmap("trace --lens 1,-1,2,1.5", c.line + "\n");
     EXPECT_NE(r.exit_code, 0) << c.line;
     EXPECT_NE(r.err.find("<stdin>:1:"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find(c.message), std::string::npos) << c.line << " -> " << r.err;
@@ -157,29 +157,29 @@ TEST(CliTrace, BadLensIsRefused) {
       {"--model exact", "--lens"},
   };
   for (const auto& [args, message] : cases) {
-    const auto r = run_lensmap("trace " + args, kRays);
+    const auto r = RunLensmap("trace " + args, kRays);
     EXPECT_NE(r.exit_code, 0) << args;
     EXPECT_NE(r.err.find(message), std::string::npos) << args << " -> " << r.err;
     EXPECT_TRUE(r.out.empty()) << args;
   }
   // Bad usage is exit code 2.
-  EXPECT_EQ(run_lensmap("trace --lens 1,2,3", kRays).exit_code, 2);
-  EXPECT_EQ(run_lensmap("trace --lens 1,-1,2,1.5 --model fancy", kRays).exit_code, 2);
+  EXPECT_EQ(RunLensmap("trace --lens 1,2,3", kRays).exit_code, 2);
+  EXPECT_EQ(RunLensmap("trace --lens 1,-1,2,1.5 --model fancy", kRays).exit_code, 2);
 }
 
 TEST(CliTrace, RaysFromAFile) {
   test::TempDir dir;
-  test::write_file(dir / "rays.jsonl", kRays);
-  const auto r = run_lensmap("trace --lens 1,-1,2,1.5 --rays '" + (dir / "rays.jsonl").string() + "'");
+  test::WriteFile(dir / "rays.jsonl", kRays);
+  const auto r = RunLensmap("trace --lens 1,-1,2,1.5 --rays '" + (dir / "rays.jsonl").string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(parse_lines(r.out).size(), 3u);
-  const auto missing = run_lensmap("trace --lens 1,-1,2,1.5 --rays /nonexistent/rays.jsonl");
+  EXPECT_EQ(ParseLines(r.out).size(), 3u);
+  const auto missing = RunLensmap("trace --lens 1,-1,2,1.5 --rays /nonexistent/rays.jsonl");
   EXPECT_NE(missing.exit_code, 0);
   EXPECT_NE(missing.err.find("/nonexistent/rays.jsonl"), std::string::npos) << missing.err;
 }
 
 TEST(CliStability, JsonReportPassesAndHasTheContractFields) {
-  const auto r = run_lensmap("stability --json");
+  const auto r = RunLensmap("stability --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json j = json::parse(r.out);
   EXPECT_EQ(j["passed"], true);
@@ -203,8 +203,8 @@ TEST(CliStability, JsonReportPassesAndHasTheContractFields) {
 
 TEST(CliStability, RandomSweepIsTheSameForASeedOnAnyNumberOfThreads) {
   const std::string args = "stability --json --case random_critical --random-rays 20000 --seed 7";
-  const auto a = run_lensmap(args + " --threads 1");
-  const auto b = run_lensmap(args + " --threads 2");
+  const auto a = RunLensmap(args + " --threads 1");
+  const auto b = RunLensmap(args + " --threads 2");
   ASSERT_EQ(a.exit_code, 0) << a.err;
   ASSERT_EQ(b.exit_code, 0) << b.err;
   EXPECT_EQ(a.out, b.out);  // no timing fields: the whole report is reproducible
@@ -214,7 +214,7 @@ TEST(CliStability, RandomSweepIsTheSameForASeedOnAnyNumberOfThreads) {
   EXPECT_EQ(j["non_finite"], 0);
   EXPECT_EQ(j["passed"], true);
   const auto other =
-      run_lensmap("stability --json --case random_critical_exit --random-rays 20000 --seed 8");
+      RunLensmap("stability --json --case random_critical_exit --random-rays 20000 --seed 8");
   ASSERT_EQ(other.exit_code, 0) << other.err;
   const json k = json::parse(other.out);
   EXPECT_EQ(k["seed"], 8);
@@ -222,12 +222,12 @@ TEST(CliStability, RandomSweepIsTheSameForASeedOnAnyNumberOfThreads) {
 }
 
 TEST(CliStability, TableAndFilter) {
-  const auto r = run_lensmap("stability --case critical_angle");
+  const auto r = RunLensmap("stability --case critical_angle");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("critical_angle_plate"), std::string::npos);
   EXPECT_EQ(r.out.find("grazing_plate"), std::string::npos);
   EXPECT_NE(r.out.find("passed"), std::string::npos);
-  const auto none = run_lensmap("stability --case no-such-case");
+  const auto none = RunLensmap("stability --case no-such-case");
   EXPECT_NE(none.exit_code, 0);
   EXPECT_NE(none.err.find("no such case"), std::string::npos);
 }

@@ -762,15 +762,15 @@ TEST(FitCache, RoundTripsAndIgnoresCorruptOrForeignEntries) {
   EXPECT_FALSE(LoadCachedCurvature(cache, other, m.vertex_count()));
   // Corrupt entries are misses: a flipped byte anywhere, truncation at several lengths.
   const auto path = CacheEntryPath(cache, *key);
-  const std::string good = test::read_file(path);
+  const std::string good = test::ReadFile(path);
   for (std::size_t at : {std::size_t{0}, std::size_t{9}, good.size() / 2, good.size() - 1}) {
     std::string bad = good;
     bad[at] = static_cast<char>(bad[at] ^ 0x5a);
-    test::write_file(path, bad);
+    test::WriteFile(path, bad);
     EXPECT_FALSE(LoadCachedCurvature(cache, *key, m.vertex_count())) << at;
   }
   for (std::size_t len : {std::size_t{0}, std::size_t{7}, std::size_t{40}, good.size() - 9}) {
-    test::write_file(path, good.substr(0, len));
+    test::WriteFile(path, good.substr(0, len));
     EXPECT_FALSE(LoadCachedCurvature(cache, *key, m.vertex_count())) << len;
   }
   // Rewritten over the corrupt one; no temporary file left behind.
@@ -812,7 +812,7 @@ TEST(FitPerVertex, CsvRoundTripsEveryValue) {
   const CurvatureField f = Fit(m);
   const auto path = dir / "pv.csv";
   ASSERT_TRUE(WritePerVertex(path, m, f).ok());
-  std::istringstream in(test::read_file(path));
+  std::istringstream in(test::ReadFile(path));
   std::string line;
   std::getline(in, line);
   EXPECT_EQ(line, "x,y,z,nx,ny,nz,k1,k2,H,flag,d1x,d1y,d1z,d2x,d2y,d2z");
@@ -847,7 +847,7 @@ TEST(FitPerVertex, PlyHasTheVertexPropertiesAndReadsBack) {
   const CurvatureField f = Fit(m);
   const auto path = dir / "pv.PLY";
   ASSERT_TRUE(WritePerVertex(path, m, f).ok());
-  const std::string bytes = test::read_file(path);
+  const std::string bytes = test::ReadFile(path);
   const std::size_t end = bytes.find("end_header\n");
   ASSERT_NE(end, std::string::npos);
   const std::string header = bytes.substr(0, end);

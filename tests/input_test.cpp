@@ -27,7 +27,7 @@ namespace {
 namespace fs = std::filesystem;
 const fs::path kData = fs::path(LENSMAP_SOURCE_DIR) / "data";
 using test::TempDir;
-using test::write_file;
+using test::WriteFile;
 
 bool Contains(const std::string& s, const std::string& part) {
   return s.find(part) != std::string::npos;
@@ -81,9 +81,9 @@ TEST(JsonRead, NestingDuplicatesSyntaxAndRangeAreLocated) {
 
 TEST(InputFiles, WhatCannotBeReadIsNamed) {
   TempDir dir;
-  write_file(dir / "ok.txt", "x");
+  WriteFile(dir / "ok.txt", "x");
   EXPECT_TRUE(CheckInputFile(dir / "ok.txt", "scene file"));
-  auto error = [](const fs::path& p, InputKind kind = InputKind::kFile) {
+  auto error = [](const fs::path& p, InputKind kind = InputKind::file) {
     Status st = CheckInputFile(p, "scene file", kind);
     return st ? std::string() : st.error().message;
   };
@@ -96,8 +96,8 @@ TEST(InputFiles, WhatCannotBeReadIsNamed) {
   EXPECT_EQ(error("/dev/zero"), "scene file '/dev/zero' is a device, not a file");
   ASSERT_EQ(::mkfifo((dir / "fifo").c_str(), 0600), 0);
   EXPECT_TRUE(Contains(error(dir / "fifo"), "is a FIFO (named pipe), not a file"));
-  EXPECT_EQ(error(dir / "fifo", InputKind::kFileOrPipe), "");
-  EXPECT_TRUE(Contains(error("/dev/zero", InputKind::kFileOrPipe), "is a device"));
+  EXPECT_EQ(error(dir / "fifo", InputKind::file_or_pipe), "");
+  EXPECT_TRUE(Contains(error("/dev/zero", InputKind::file_or_pipe), "is a device"));
   fs::create_symlink(dir / "loop_b", dir / "loop_a");
   fs::create_symlink(dir / "loop_a", dir / "loop_b");
   EXPECT_EQ(error(dir / "loop_a"), "scene file '" + (dir / "loop_a").string() +
@@ -111,7 +111,7 @@ TEST(InputFiles, WhatCannotBeReadIsNamed) {
 TEST(InputFiles, ReadsAndLinesAreBounded) {
   {
     TempDir dir;
-    write_file(dir / "a.json", std::string(100, ' '));
+    WriteFile(dir / "a.json", std::string(100, ' '));
     Expected<std::string> ok = ReadInputFile(dir / "a.json", "scene file", 100);
     ASSERT_TRUE(ok);
     EXPECT_EQ(ok->size(), 100u);
@@ -130,17 +130,17 @@ TEST(InputFiles, ReadsAndLinesAreBounded) {
   {  // lines
     std::istringstream in("abc\n\n" + std::string(20, 'x') + "\nlast");
     std::string line;
-    EXPECT_EQ(ReadBoundedLine(in, line, 10), LineRead::kLine);
+    EXPECT_EQ(ReadBoundedLine(in, line, 10), LineRead::line);
     EXPECT_EQ(line, "abc");
-    EXPECT_EQ(ReadBoundedLine(in, line, 10), LineRead::kLine);
+    EXPECT_EQ(ReadBoundedLine(in, line, 10), LineRead::line);
     EXPECT_EQ(line, "");
-    EXPECT_EQ(ReadBoundedLine(in, line, 10), LineRead::kTooLong);
+    EXPECT_EQ(ReadBoundedLine(in, line, 10), LineRead::too_long);
     EXPECT_EQ(line.size(), 10u);
     std::istringstream tail("0123456789\nlast");
-    EXPECT_EQ(ReadBoundedLine(tail, line, 10), LineRead::kLine);  // exactly the bound
-    EXPECT_EQ(ReadBoundedLine(tail, line, 10), LineRead::kLine);
+    EXPECT_EQ(ReadBoundedLine(tail, line, 10), LineRead::line);  // exactly the bound
+    EXPECT_EQ(ReadBoundedLine(tail, line, 10), LineRead::line);
     EXPECT_EQ(line, "last");
-    EXPECT_EQ(ReadBoundedLine(tail, line, 10), LineRead::kEnd);
+    EXPECT_EQ(ReadBoundedLine(tail, line, 10), LineRead::end);
   }
 }
 
@@ -216,7 +216,7 @@ void ExpectSceneErrors(const TempDir& dir, const std::vector<test::SceneErrorCas
     std::string name = "s";  // (appended: GCC 12 warns falsely on "s" + std::string)
     name += std::to_string(k++);
     const fs::path path = dir / (name + ".json");
-    write_file(path, c.text);
+    WriteFile(path, c.text);
     Expected<scenefile::SceneFile> s = scenefile::LoadScene(path);
     ASSERT_FALSE(s) << c.text.substr(0, 300);
     EXPECT_TRUE(Contains(s.error().message, path.string() + ":")) << s.error().message;
@@ -298,7 +298,7 @@ TEST(SceneInput, InputsThatAreNotFilesAreNamed) {
     ASSERT_EQ(::mkfifo((dir / "scene.json").c_str(), 0600), 0);
     EXPECT_TRUE(Contains(error(dir / "scene.json"), "is a FIFO (named pipe), not a file"));
     // A sparse file one byte over the cap: refused from its size.
-    write_file(dir / "big.json", "{}");
+    WriteFile(dir / "big.json", "{}");
     fs::resize_file(dir / "big.json", kMaxJsonFileBytes + 1);
     EXPECT_TRUE(
         Contains(error(dir / "big.json"), "big.json' is 64.0 MiB, over the limit of 64 MiB"));

@@ -17,9 +17,9 @@ namespace lensmap::io {
 namespace {
 
 namespace fs = std::filesystem;
-using lensmap::test::read_file;
+using lensmap::test::ReadFile;
 using lensmap::test::TempDir;
-using lensmap::test::write_file;
+using lensmap::test::WriteFile;
 
 double SrgbEncode(double linear) {
   return linear <= 0.0031308 ? 12.92 * linear : 1.055 * std::pow(linear, 1.0 / 2.4) - 0.055;
@@ -47,7 +47,7 @@ TEST(IoImage, ExrFloatRoundTripIsBitExactWithHdrAndAlpha) {
   TempDir dir;
   Image image = Ramp(7, 5, 4, -2.0f, 5000.0f);
   image.pixels[0] = 65504.0f * 4.0f;  // beyond half range: only float keeps it
-  image.set_meta("Copyright", "CC0 test");
+  image.SetMeta("Copyright", "CC0 test");
   const std::string path = (dir / "a.exr").string();
   ASSERT_TRUE(WriteImage(path, image).ok());
   Expected<Image> back = ReadImage(path);
@@ -57,11 +57,11 @@ TEST(IoImage, ExrFloatRoundTripIsBitExactWithHdrAndAlpha) {
   EXPECT_EQ(back->channels, 4);
   EXPECT_EQ(back->alpha_channel, 3);
   EXPECT_EQ(back->channel_names, (std::vector<std::string>{"R", "G", "B", "A"}));
-  EXPECT_EQ(back->source_type, PixelType::kFloat);
+  EXPECT_EQ(back->source_type, PixelType::float32);
   EXPECT_EQ(back->source_format, "openexr");
   EXPECT_EQ(back->pixels, image.pixels);
-  EXPECT_EQ(back->meta("Copyright"), "CC0 test");
-  EXPECT_EQ(back->meta("Software").rfind("lensmap", 0), 0u);
+  EXPECT_EQ(back->Meta("Copyright"), "CC0 test");
+  EXPECT_EQ(back->Meta("Software").rfind("lensmap", 0), 0u);
 }
 
 TEST(IoImage, ExrHalfKeepsHalfTypeAndHdrValues) {
@@ -69,11 +69,11 @@ TEST(IoImage, ExrHalfKeepsHalfTypeAndHdrValues) {
   Image image = Ramp(8, 4, 3, 0.0f, 300.0f);
   const std::string path = (dir / "h.exr").string();
   WriteOptions options;
-  options.pixel_type = PixelType::kHalf;
+  options.pixel_type = PixelType::half;
   ASSERT_TRUE(WriteImage(path, image, options).ok());
   Expected<Image> back = ReadImage(path);
   ASSERT_TRUE(back.ok()) << back.error().message;
-  EXPECT_EQ(back->source_type, PixelType::kHalf);
+  EXPECT_EQ(back->source_type, PixelType::half);
   for (std::size_t i = 0; i < image.pixels.size(); ++i) {
     EXPECT_NEAR(back->pixels[i], image.pixels[i], image.pixels[i] * 1e-3 + 1e-6);
   }
@@ -82,7 +82,7 @@ TEST(IoImage, ExrHalfKeepsHalfTypeAndHdrValues) {
   ASSERT_TRUE(WriteImage(again, *back).ok());
   Expected<Image> back2 = ReadImage(again);
   ASSERT_TRUE(back2.ok());
-  EXPECT_EQ(back2->source_type, PixelType::kHalf);
+  EXPECT_EQ(back2->source_type, PixelType::half);
   EXPECT_EQ(back2->pixels, back->pixels);
 }
 
@@ -116,7 +116,7 @@ TEST(IoImage, Png8BitSrgbRoundTripThroughOcio) {
   }
   const std::string path = (dir / "s.png").string();
   WriteOptions options;
-  options.pixel_type = PixelType::kUint8;
+  options.pixel_type = PixelType::uint8;
   ASSERT_TRUE(WriteImage(path, image, options).ok());
 
   // Stored codes: the sRGB encoding of the linear values, within 1/255 (here exactly k).
@@ -124,7 +124,7 @@ TEST(IoImage, Png8BitSrgbRoundTripThroughOcio) {
   raw.decode_srgb = false;
   Expected<Image> codes = ReadImage(path, raw);
   ASSERT_TRUE(codes.ok()) << codes.error().message;
-  EXPECT_EQ(codes->source_type, PixelType::kUint8);
+  EXPECT_EQ(codes->source_type, PixelType::uint8);
   for (int k = 0; k < 256; ++k) {
     for (int c = 0; c < 3; ++c) {
       EXPECT_NEAR(codes->pixel(k, 0)[c], ((k + 17 * c) % 256) / 255.0, 0.5 / 255.0);
@@ -150,11 +150,11 @@ TEST(IoImage, Png16BitRoundTripAndAlphaIsNotColourConverted) {
   Image image = Ramp(9, 4, 4, 0.0f, 1.0f);
   const std::string path = (dir / "a16.png").string();
   WriteOptions options;
-  options.pixel_type = PixelType::kUint16;
+  options.pixel_type = PixelType::uint16;
   ASSERT_TRUE(WriteImage(path, image, options).ok());
   Expected<Image> back = ReadImage(path);
   ASSERT_TRUE(back.ok()) << back.error().message;
-  EXPECT_EQ(back->source_type, PixelType::kUint16);
+  EXPECT_EQ(back->source_type, PixelType::uint16);
   ASSERT_EQ(back->channels, 4);
   EXPECT_EQ(back->alpha_channel, 3);
   for (std::size_t i = 0; i < image.pixels.size(); ++i) {
@@ -174,7 +174,7 @@ TEST(IoImage, Png16BitRoundTripAndAlphaIsNotColourConverted) {
     p[3] = x / 3.0f;
   }
   const std::string p8 = (dir / "a8.png").string();
-  options.pixel_type = PixelType::kUint8;
+  options.pixel_type = PixelType::uint8;
   ASSERT_TRUE(WriteImage(p8, rgba, options).ok());
   Expected<Image> b8 = ReadImage(p8);
   ASSERT_TRUE(b8.ok()) << b8.error().message;
@@ -191,7 +191,7 @@ TEST(IoImage, FloatImageToPngBecomesEightBitSrgb) {
   ASSERT_TRUE(WriteImage(path, image).ok());
   Expected<Image> back = ReadImage(path);
   ASSERT_TRUE(back.ok()) << back.error().message;
-  EXPECT_EQ(back->source_type, PixelType::kUint8);
+  EXPECT_EQ(back->source_type, PixelType::uint8);
   for (std::size_t i = 0; i < image.pixels.size(); ++i) {
     EXPECT_NEAR(SrgbEncode(back->pixels[i]), SrgbEncode(image.pixels[i]), 0.5 / 255.0 + 1e-6);
   }
@@ -202,41 +202,41 @@ TEST(IoImage, EnvmapKindBecomesTheExrEnvmapAttribute) {
   Image image = Ramp(4, 24, 3, 0.0f, 2.0f);
   const std::string cube = (dir / "cube.exr").string();
   WriteOptions options;
-  options.envmap = EnvmapKind::kCube;
+  options.envmap = EnvmapKind::cube;
   ASSERT_TRUE(WriteImage(cube, image, options).ok());
   // The OpenEXR header holds an attribute named "envmap" of type "envmap" (value 1 = cube).
-  const std::string bytes = read_file(cube);
+  const std::string bytes = ReadFile(cube);
   const std::string attr = std::string("envmap\0envmap\0", 14);
   std::size_t at = bytes.find(attr);
   ASSERT_NE(at, std::string::npos);
   EXPECT_EQ(bytes[at + 14 + 4], 1);  // int size, then the one-byte value
   Expected<Image> back = ReadImage(cube);
   ASSERT_TRUE(back.ok());
-  EXPECT_EQ(back->meta("textureformat"), "CubeFace Environment");
-  EXPECT_EQ(back->meta("oiio:sampleborder"), "1");  // set by OIIO only for real EXR envmaps
+  EXPECT_EQ(back->Meta("textureformat"), "CubeFace Environment");
+  EXPECT_EQ(back->Meta("oiio:sampleborder"), "1");  // set by OIIO only for real EXR envmaps
 
   Image ll = Ramp(8, 4, 3, 0.0f, 2.0f);
   const std::string latlong = (dir / "ll.exr").string();
-  options.envmap = EnvmapKind::kLatLong;
+  options.envmap = EnvmapKind::latlong;
   ASSERT_TRUE(WriteImage(latlong, ll, options).ok());
-  const std::string llbytes = read_file(latlong);
+  const std::string llbytes = ReadFile(latlong);
   at = llbytes.find(attr);
   ASSERT_NE(at, std::string::npos);
   EXPECT_EQ(llbytes[at + 14 + 4], 0);
   Expected<Image> llback = ReadImage(latlong);
   ASSERT_TRUE(llback.ok());
-  EXPECT_EQ(llback->meta("textureformat"), "LatLong Environment");
+  EXPECT_EQ(llback->Meta("textureformat"), "LatLong Environment");
 
   // Without an envmap kind the textureformat read from the file is carried over.
   const std::string copy = (dir / "copy.exr").string();
   ASSERT_TRUE(WriteImage(copy, *llback).ok());
   Expected<Image> copied = ReadImage(copy);
   ASSERT_TRUE(copied.ok());
-  EXPECT_EQ(copied->meta("textureformat"), "LatLong Environment");
+  EXPECT_EQ(copied->Meta("textureformat"), "LatLong Environment");
   // A plain image has no envmap attribute.
   const std::string plain = (dir / "plain.exr").string();
   ASSERT_TRUE(WriteImage(plain, Ramp(4, 4, 3, 0.0f, 1.0f)).ok());
-  EXPECT_EQ(read_file(plain).find(attr), std::string::npos);
+  EXPECT_EQ(ReadFile(plain).find(attr), std::string::npos);
 }
 
 TEST(IoImage, ReadsAllSubimages) {
@@ -283,11 +283,11 @@ TEST(IoErrors, ReadNamesTheFileAndTheProblem) {
     EXPECT_NE(r.error().message.find(needle), std::string::npos) << r.error().message;
   };
   expect_error((dir / "missing.exr").string(), "no such file");
-  write_file(dir / "empty.png", "");
+  WriteFile(dir / "empty.png", "");
   expect_error((dir / "empty.png").string(), "empty");
-  write_file(dir / "garbage.exr", std::string(200, 'x'));
+  WriteFile(dir / "garbage.exr", std::string(200, 'x'));
   expect_error((dir / "garbage.exr").string(), "corrupt");
-  write_file(dir / "notes.xyz", "just some text, not an image\n");
+  WriteFile(dir / "notes.xyz", "just some text, not an image\n");
   expect_error((dir / "notes.xyz").string(), "unsupported");
   expect_error(dir.path().string(), "folder");
 
@@ -296,11 +296,11 @@ TEST(IoErrors, ReadNamesTheFileAndTheProblem) {
   for (const char* ext : {".exr", ".png", ".tif"}) {
     const std::string full = (dir / (std::string("full") + ext)).string();
     ASSERT_TRUE(WriteImage(full, image).ok());
-    const std::string bytes = read_file(full);
+    const std::string bytes = ReadFile(full);
     for (double frac : {0.1, 0.5, 0.9}) {
       const std::string cut =
           (dir / ("cut" + std::to_string(static_cast<int>(frac * 10)) + ext)).string();
-      write_file(cut, bytes.substr(0, static_cast<std::size_t>(bytes.size() * frac)));
+      WriteFile(cut, bytes.substr(0, static_cast<std::size_t>(bytes.size() * frac)));
       Expected<Image> r = ReadImage(cut);
       ASSERT_FALSE(r.ok()) << cut;
       EXPECT_NE(r.error().message.find("'" + cut + "'"), std::string::npos) << r.error().message;
@@ -330,9 +330,9 @@ TEST(IoErrors, FailedWritesLeaveNoFileAndKeepTheOldOne) {
   // An existing file survives a failed overwrite; a good overwrite replaces it.
   const std::string keep = (dir / "keep.hdr").string();
   ASSERT_TRUE(WriteImage(keep, Ramp(4, 4, 3, 0.0f, 1.0f)).ok());
-  const std::string before = read_file(keep);
+  const std::string before = ReadFile(keep);
   ASSERT_FALSE(WriteImage(keep, rgba).ok());
-  EXPECT_EQ(read_file(keep), before);
+  EXPECT_EQ(ReadFile(keep), before);
   EXPECT_EQ(CountFiles(dir.path()), 1);
 }
 
@@ -407,7 +407,7 @@ TEST(IoImage, ProbeReadsTheSizeFromTheHeaderAlone) {
   EXPECT_EQ(size->height, 5);
   EXPECT_EQ(size->channels, 4);
   // A header without its pixels still probes (the limit is checked before reading them).
-  lensmap::test::write_file(dir.path() / "h.ppm", "P6\n3000 2000\n255\n");
+  lensmap::test::WriteFile(dir.path() / "h.ppm", "P6\n3000 2000\n255\n");
   auto big = lensmap::io::ProbeImage((dir.path() / "h.ppm").string());
   ASSERT_TRUE(big) << big.error().message;
   EXPECT_EQ(big->width, 3000);

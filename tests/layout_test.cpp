@@ -42,7 +42,7 @@ bool SameCube(const CubeMap& a, const CubeMap& b) {
 io::Image SizedImage(int w, int h, const std::string& textureformat = "",
                      const std::string& format = "") {
   io::Image image = io::MakeImage(w, h, 3);
-  if (!textureformat.empty()) image.set_meta("textureformat", textureformat);
+  if (!textureformat.empty()) image.SetMeta("textureformat", textureformat);
   image.source_format = format;
   return image;
 }
@@ -218,9 +218,9 @@ TEST(LayoutDetect, MetadataFirstThenAspectRatio) {
   EXPECT_EQ(*DetectLayout(SizedImage(100, 40, "LatLong Environment", "openexr"), "f"),
             Layout::latlong);
   io::Image marked = SizedImage(16, 96);
-  marked.set_meta("lensmap:layout", "vstrip");
+  marked.SetMeta("lensmap:layout", "vstrip");
   EXPECT_EQ(*DetectLayout(marked, "f"), Layout::vstrip);
-  marked.set_meta("lensmap:layout", "hstrip");  // does not fit: falls back to the aspect ratio
+  marked.SetMeta("lensmap:layout", "hstrip");  // does not fit: falls back to the aspect ratio
   EXPECT_FALSE(DetectLayout(marked, "f").ok());
 }
 
@@ -279,7 +279,7 @@ TEST(LayoutFiles, EveryLayoutThroughRealFilesIsBitExact) {
   const CubeMap cube = NumberedCube(8, 4);  // with alpha
   io::Image info = io::MakeImage(1, 1, 4);
   info.pixels.clear();
-  info.set_meta("Copyright", "test");
+  info.SetMeta("Copyright", "test");
   for (Layout l : kSingleImageCubeLayouts) {
     const std::string path = (dir / (std::string(ToString(l)) + ".exr")).string();
     ASSERT_TRUE(WriteCube(path, cube, l, info).ok()) << ToString(l);
@@ -289,8 +289,8 @@ TEST(LayoutFiles, EveryLayoutThroughRealFilesIsBitExact) {
     EXPECT_EQ(env->layout, l);
     EXPECT_TRUE(SameCube(env->cube, cube)) << ToString(l);
     EXPECT_EQ(env->info.alpha_channel, 3);
-    EXPECT_EQ(env->info.meta("Copyright"), "test");
-    EXPECT_EQ(env->info.meta("textureformat"), l == Layout::exr_cube ? "CubeFace Environment" : "")
+    EXPECT_EQ(env->info.Meta("Copyright"), "test");
+    EXPECT_EQ(env->info.Meta("textureformat"), l == Layout::exr_cube ? "CubeFace Environment" : "")
         << ToString(l);
     // And with the layout forced.
     Expected<EnvironmentImage> forced = ReadEnvironment(path, l);
@@ -314,7 +314,7 @@ TEST(LayoutFiles, EveryLayoutThroughRealFilesIsBitExact) {
   ASSERT_TRUE(llenv.ok());
   EXPECT_EQ(llenv->layout, Layout::latlong);
   EXPECT_EQ(llenv->latlong.pixels, ll.pixels);
-  EXPECT_EQ(llenv->info.meta("textureformat"), "LatLong Environment");
+  EXPECT_EQ(llenv->info.Meta("textureformat"), "LatLong Environment");
 }
 
 TEST(LayoutFiles, FaceFileErrorsNameTheFile) {

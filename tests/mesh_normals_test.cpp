@@ -37,16 +37,16 @@ double MaxSphereNormalError(int subdivisions, NormalWeighting weighting) {
 TEST(MeshNormals, IcosphereNormalsAreWithinAStatedAngleOfTheAnalyticNormals) {
   // Stated bounds (degrees): angle-weighted 0.65 at s = 2, 0.16 at s = 4; area-weighted 1.4
   // and 0.35. The error halves with every subdivision (edge length halves).
-  EXPECT_LT(MaxSphereNormalError(2, NormalWeighting::kAngle), 0.65);
-  EXPECT_LT(MaxSphereNormalError(4, NormalWeighting::kAngle), 0.16);
-  EXPECT_LT(MaxSphereNormalError(2, NormalWeighting::kArea), 1.4);
-  EXPECT_LT(MaxSphereNormalError(4, NormalWeighting::kArea), 0.35);
+  EXPECT_LT(MaxSphereNormalError(2, NormalWeighting::angle), 0.65);
+  EXPECT_LT(MaxSphereNormalError(4, NormalWeighting::angle), 0.16);
+  EXPECT_LT(MaxSphereNormalError(2, NormalWeighting::area), 1.4);
+  EXPECT_LT(MaxSphereNormalError(4, NormalWeighting::area), 0.35);
   for (int s = 2; s < 5; ++s) {
-    EXPECT_LT(MaxSphereNormalError(s + 1, NormalWeighting::kAngle),
-              0.55 * MaxSphereNormalError(s, NormalWeighting::kAngle));
+    EXPECT_LT(MaxSphereNormalError(s + 1, NormalWeighting::angle),
+              0.55 * MaxSphereNormalError(s, NormalWeighting::angle));
   }
   // The icosahedron and its first subdivision are symmetric enough to be exact.
-  EXPECT_LT(MaxSphereNormalError(0, NormalWeighting::kAngle), 1e-12);
+  EXPECT_LT(MaxSphereNormalError(0, NormalWeighting::angle), 1e-12);
 }
 
 TEST(MeshNormals, AngleWeightingIgnoresHowFacesAreSplit) {
@@ -54,12 +54,12 @@ TEST(MeshNormals, AngleWeightingIgnoresHowFacesAreSplit) {
   // face. Angle weighting gives each face 90 degrees at every corner: exact diagonals.
   TriangleMesh box = WeldByPosition(*Box({1.0, 2.0, 3.0}));
   ASSERT_EQ(box.vertex_count(), 8u);
-  ComputeVertexNormals(box, NormalWeighting::kAngle);
+  ComputeVertexNormals(box, NormalWeighting::angle);
   for (std::size_t i = 0; i < 8; ++i) {
     const glm::dvec3 diagonal = glm::sign(box.positions[i]) / std::sqrt(3.0);
     EXPECT_NEAR(glm::length(box.normals[i] - diagonal), 0.0, 1e-15);
   }
-  ComputeVertexNormals(box, NormalWeighting::kArea);
+  ComputeVertexNormals(box, NormalWeighting::area);
   double worst = 0.0;
   for (std::size_t i = 0; i < 8; ++i) {
     worst = std::max(worst, AngleDegrees(box.normals[i], glm::sign(box.positions[i])));
@@ -102,7 +102,7 @@ TEST(MeshNormals, CancellationBoundIsAParameter) {
   TriangleMesh m;
   m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 0, 1e-10}};
   m.faces = {{0, 1, 2}, {0, 2, 3}};
-  for (NormalWeighting w : {NormalWeighting::kArea, NormalWeighting::kAngle}) {
+  for (NormalWeighting w : {NormalWeighting::area, NormalWeighting::angle}) {
     NormalReport r = ComputeVertexNormals(m, w);
     EXPECT_EQ(r.fallback, (std::vector<std::uint8_t>{1, 0, 1, 0}));
     EXPECT_EQ(m.normals[0], glm::dvec3(0, 0, 1));

@@ -425,7 +425,7 @@ TEST(MeshPrimitives, WineGlassIsAClosedSolidThatARayCrossesFourTimes) {
   EXPECT_EQ(b.lo.z, 0.0);
   EXPECT_NEAR(b.hi.x, std::max(shape.foot_radius, shape.bowl_radius), 5e-3);
   // A horizontal ray through the bowl (off the axis and off any vertex): in, out, in, out.
-  const double zc = shape.bowl_centre_z();
+  const double zc = shape.BowlCentreZ();
   EXPECT_EQ(Crossings(*m, {-20.0, 0.0123, zc + 0.0071}, {1.0, 0.0, 0.0}),
             (std::vector<int>{-1, 1, -1, 1}));
   // A vertical ray down through the bowl's middle: bowl bottom, stem and foot are one solid.

@@ -25,9 +25,9 @@ namespace lensmap::mesh {
 namespace {
 
 namespace fs = std::filesystem;
-using lensmap::test::read_file;
+using lensmap::test::ReadFile;
 using lensmap::test::TempDir;
-using lensmap::test::write_file;
+using lensmap::test::WriteFile;
 
 using Face = std::array<std::uint32_t, 3>;
 
@@ -40,7 +40,7 @@ glm::dvec3 RoundToFloat(const glm::dvec3& p) {
 // Reads `text` written to `dir/name`; fails the test on error.
 TriangleMesh ReadOk(const TempDir& dir, const std::string& name, const std::string& text,
                     MeshReport* report = nullptr) {
-  write_file(dir / name, text);
+  WriteFile(dir / name, text);
   Expected<TriangleMesh> m = ReadMesh(dir / name, {}, report);
   EXPECT_TRUE(m.ok()) << m.error().message;
   return m.ok() ? *m : TriangleMesh{};
@@ -49,7 +49,7 @@ TriangleMesh ReadOk(const TempDir& dir, const std::string& name, const std::stri
 // Reads `text` written to `dir/name`, expects an error; returns its message.
 std::string ReadError(const TempDir& dir, const std::string& name, const std::string& text,
                       const ReadLimits& limits = {}) {
-  write_file(dir / name, text);
+  WriteFile(dir / name, text);
   Expected<TriangleMesh> m = ReadMesh(dir / name, limits);
   EXPECT_FALSE(m.ok()) << name << " was read without error";
   return m.ok() ? std::string() : m.error().message;
@@ -80,16 +80,16 @@ std::string PyramidBinaryPly(bool big) {
            "element face 5\nproperty ushort flags\nproperty list uint ushort vertex_index\n"
            "end_header\n";
   for (const glm::dvec3& p : kPyramid) {
-    b.put(static_cast<float>(p.x)).put(std::uint8_t{200}).put(p.y);
-    b.put(std::uint8_t{2}).put(std::int16_t{-7}).put(std::int16_t{9});
-    b.put(static_cast<float>(p.z));
+    b.Put(static_cast<float>(p.x)).Put(std::uint8_t{200}).Put(p.y);
+    b.Put(std::uint8_t{2}).Put(std::int16_t{-7}).Put(std::int16_t{9});
+    b.Put(static_cast<float>(p.z));
   }
-  b.put(std::int32_t{0}).put(std::int32_t{1});
+  b.Put(std::int32_t{0}).Put(std::int32_t{1});
   const std::vector<std::vector<std::uint16_t>> faces = {
       {0, 3, 2, 1}, {0, 1, 4}, {1, 2, 4}, {2, 3, 4}, {3, 0, 4}};
   for (const auto& f : faces) {
-    b.put(std::uint16_t{1}).put(static_cast<std::uint32_t>(f.size()));
-    for (std::uint16_t i : f) b.put(i);
+    b.Put(std::uint16_t{1}).Put(static_cast<std::uint32_t>(f.size()));
+    for (std::uint16_t i : f) b.Put(i);
   }
   return b.data;
 }
@@ -115,7 +115,7 @@ TEST(MeshIo, ObjCornerFormsNegativeIndicesPolygonsCommentsAndIgnoredLines) {
   const TriangleMesh m = ReadOk(dir, "pyramid.obj", kPyramidObj, &report);
   EXPECT_EQ(m.positions, kPyramid);
   EXPECT_EQ(m.faces, kPyramidFaces);
-  EXPECT_EQ(report.format, MeshFormat::kObj);
+  EXPECT_EQ(report.format, MeshFormat::obj);
   EXPECT_EQ(report.polygons, 5u);
   EXPECT_EQ(report.triangles, 6u);
   EXPECT_EQ(report.degenerate_faces, 0u);
@@ -171,7 +171,7 @@ TEST(MeshIo, MissingFileUnknownExtensionAndNoFaces) {
   EXPECT_TRUE(Contains(missing.error().message, "nothing.obj"));
   EXPECT_TRUE(Contains(missing.error().message, "mesh file not found"));
 
-  write_file(dir / "mesh.xyz", "v 0 0 0\n");
+  WriteFile(dir / "mesh.xyz", "v 0 0 0\n");
   Expected<TriangleMesh> unknown = ReadMesh(dir / "mesh.xyz");
   ASSERT_FALSE(unknown.ok());
   EXPECT_TRUE(Contains(unknown.error().message, "unknown mesh file extension '.xyz'"));
@@ -185,10 +185,10 @@ TEST(MeshIo, MissingFileUnknownExtensionAndNoFaces) {
 TEST(MeshIo, ExtensionIsCaseInsensitive) {
   TempDir dir;
   EXPECT_EQ(ReadOk(dir, "PYRAMID.OBJ", kPyramidObj).face_count(), 6u);
-  EXPECT_EQ(MeshFormatFromPath("a/b.Ply"), MeshFormat::kPly);
-  EXPECT_EQ(MeshFormatFromPath("a/b.sTl"), MeshFormat::kStl);
-  EXPECT_EQ(MeshFormatFromPath("a/b.off"), MeshFormat::kOff);
-  EXPECT_EQ(MeshFormatFromPath("a/obj"), MeshFormat::kUnknown);
+  EXPECT_EQ(MeshFormatFromPath("a/b.Ply"), MeshFormat::ply);
+  EXPECT_EQ(MeshFormatFromPath("a/b.sTl"), MeshFormat::stl);
+  EXPECT_EQ(MeshFormatFromPath("a/b.off"), MeshFormat::off);
+  EXPECT_EQ(MeshFormatFromPath("a/obj"), MeshFormat::unknown);
 }
 
 TEST(MeshIo, DegenerateFacesRemovedUnreferencedVerticesCounted) {
@@ -274,11 +274,11 @@ TEST(MeshIo, OffTruncatedAtEveryLengthFailsWithFileAndLine) {
   const std::string text = kPyramidOff;
   // Every prefix that cuts into the data is an error (the last "\n" alone is optional).
   for (std::size_t n = 0; n + 1 < text.size(); ++n) {
-    Expected<TriangleMesh> m = ParseMesh(text.substr(0, n), MeshFormat::kOff, "cut.off");
+    Expected<TriangleMesh> m = ParseMesh(text.substr(0, n), MeshFormat::off, "cut.off");
     ASSERT_FALSE(m.ok()) << "prefix of " << n << " bytes was accepted";
     EXPECT_TRUE(Contains(m.error().message, "'cut.off' line ")) << m.error().message;
   }
-  EXPECT_TRUE(ParseMesh(text.substr(0, text.size() - 1), MeshFormat::kOff, "cut.off").ok());
+  EXPECT_TRUE(ParseMesh(text.substr(0, text.size() - 1), MeshFormat::off, "cut.off").ok());
 }
 
 const char kPyramidPlyAscii[] =
@@ -356,7 +356,7 @@ TEST(MeshIo, PlyBinaryErrorsNameTheByteOffset) {
   std::string nan = good;
   const float bad = std::numeric_limits<float>::quiet_NaN();
   std::memcpy(nan.data() + body + 2 * vertex_bytes, &bad, 4);
-  Expected<TriangleMesh> m = ParseMesh(nan, MeshFormat::kPly, "nan.ply");
+  Expected<TriangleMesh> m = ParseMesh(nan, MeshFormat::ply, "nan.ply");
   ASSERT_FALSE(m.ok());
   EXPECT_TRUE(Contains(m.error().message,
                        "'nan.ply' byte " + std::to_string(body + 2 * vertex_bytes) + ":"))
@@ -365,7 +365,7 @@ TEST(MeshIo, PlyBinaryErrorsNameTheByteOffset) {
   // An out-of-range index: the last index of the last face is 4 (ushort) -> 9.
   std::string range = good;
   range[range.size() - 2] = 9;
-  m = ParseMesh(range, MeshFormat::kPly, "range.ply");
+  m = ParseMesh(range, MeshFormat::ply, "range.ply");
   ASSERT_FALSE(m.ok());
   EXPECT_TRUE(Contains(m.error().message, "byte " + std::to_string(good.size() - 2) + ":"))
       << m.error().message;
@@ -377,7 +377,7 @@ TEST(MeshIo, PlyTruncatedAtEveryLengthFails) {
     const std::string good = PyramidBinaryPly(big);
     const std::size_t body = good.find("end_header\n") + 11;
     for (std::size_t n = 0; n < good.size(); ++n) {
-      Expected<TriangleMesh> m = ParseMesh(good.substr(0, n), MeshFormat::kPly, "cut.ply");
+      Expected<TriangleMesh> m = ParseMesh(good.substr(0, n), MeshFormat::ply, "cut.ply");
       ASSERT_FALSE(m.ok()) << "prefix of " << n << " bytes was accepted";
       // "end_header" without its newline ends the header too: the body is then empty.
       const std::string where = n + 1 < body ? "'cut.ply' line " : "'cut.ply' byte ";
@@ -389,7 +389,7 @@ TEST(MeshIo, PlyTruncatedAtEveryLengthFails) {
   }
   const std::string text = kPyramidPlyAscii;
   for (std::size_t n = 0; n + 3 < text.size(); ++n) {  // "0\r\n" ends the last element
-    Expected<TriangleMesh> m = ParseMesh(text.substr(0, n), MeshFormat::kPly, "cut.ply");
+    Expected<TriangleMesh> m = ParseMesh(text.substr(0, n), MeshFormat::ply, "cut.ply");
     ASSERT_FALSE(m.ok()) << "prefix of " << n << " bytes was accepted";
     EXPECT_TRUE(Contains(m.error().message, "'cut.ply' line ")) << m.error().message;
   }
@@ -405,11 +405,11 @@ std::string TetraBinaryStl(const std::string& header = "binary") {
   Bytes b;
   b.data = header;
   b.data.resize(80, ' ');
-  b.put(static_cast<std::uint32_t>(kTetra.size()));
+  b.Put(static_cast<std::uint32_t>(kTetra.size()));
   for (const auto& t : kTetra) {
-    for (int k = 0; k < 3; ++k) b.put(0.0f);
-    for (const glm::vec3& p : t) b.put(p.x).put(p.y).put(p.z);
-    b.put(std::uint16_t{0});
+    for (int k = 0; k < 3; ++k) b.Put(0.0f);
+    for (const glm::vec3& p : t) b.Put(p.x).Put(p.y).Put(p.z);
+    b.Put(std::uint16_t{0});
   }
   return b.data;
 }
@@ -454,13 +454,13 @@ TEST(MeshIo, StlBinaryAndAsciiAreWeldedIntoIndexedMeshes) {
 TEST(MeshIo, StlTruncatedAndMalformed) {
   const std::string bin = TetraBinaryStl();
   for (std::size_t n = 0; n < bin.size(); ++n) {
-    Expected<TriangleMesh> m = ParseMesh(bin.substr(0, n), MeshFormat::kStl, "cut.stl");
+    Expected<TriangleMesh> m = ParseMesh(bin.substr(0, n), MeshFormat::stl, "cut.stl");
     ASSERT_FALSE(m.ok()) << n;
     EXPECT_TRUE(Contains(m.error().message, "'cut.stl' byte ")) << m.error().message;
     EXPECT_TRUE(Contains(m.error().message, "truncated")) << m.error().message;
   }
   // Truncated inside a triangle: the offset is that of the incomplete triangle.
-  Expected<TriangleMesh> m = ParseMesh(bin.substr(0, 84 + 50 + 20), MeshFormat::kStl, "c.stl");
+  Expected<TriangleMesh> m = ParseMesh(bin.substr(0, 84 + 50 + 20), MeshFormat::stl, "c.stl");
   ASSERT_FALSE(m.ok());
   EXPECT_TRUE(Contains(m.error().message, "byte 134:")) << m.error().message;
   EXPECT_TRUE(Contains(m.error().message, "triangle 1 is incomplete")) << m.error().message;
@@ -468,25 +468,25 @@ TEST(MeshIo, StlTruncatedAndMalformed) {
   const std::string text = TetraAsciiStl();
   const std::size_t end = text.rfind("endsolid") + 8;
   for (std::size_t n = 0; n < end; ++n) {
-    Expected<TriangleMesh> cut = ParseMesh(text.substr(0, n), MeshFormat::kStl, "cut.stl");
+    Expected<TriangleMesh> cut = ParseMesh(text.substr(0, n), MeshFormat::stl, "cut.stl");
     ASSERT_FALSE(cut.ok()) << n;
     EXPECT_TRUE(Contains(cut.error().message, "'cut.stl' ")) << cut.error().message;
   }
   m = ParseMesh(
       "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n"
       "vertex 0 1 nan\nendloop\nendfacet\nendsolid\n",
-      MeshFormat::kStl, "nan.stl");
+      MeshFormat::stl, "nan.stl");
   ASSERT_FALSE(m.ok());
   EXPECT_TRUE(Contains(m.error().message, "'nan.stl' line 6: non-finite")) << m.error().message;
   m = ParseMesh("solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nendloop\n",
-                MeshFormat::kStl, "short.stl");
+                MeshFormat::stl, "short.stl");
   ASSERT_FALSE(m.ok());
   EXPECT_TRUE(Contains(m.error().message, "line 5: facet 0 has 1 vertices")) << m.error().message;
   // An empty binary STL has no faces.
   Bytes empty;
   empty.data.assign(80, ' ');
-  empty.put(std::uint32_t{0});
-  m = ParseMesh(empty.data, MeshFormat::kStl, "empty.stl");
+  empty.Put(std::uint32_t{0});
+  m = ParseMesh(empty.data, MeshFormat::stl, "empty.stl");
   ASSERT_FALSE(m.ok());
   EXPECT_TRUE(Contains(m.error().message, "no faces")) << m.error().message;
 }
@@ -516,8 +516,8 @@ TEST(MeshIo, LimitsAreCheckedBeforeAllocating) {
       "ply\nformat binary_little_endian 1.0\nelement vertex 0\nproperty float x\n"
       "property float y\nproperty float z\nelement face 1\n"
       "property list uint int vertex_indices\nend_header\n";
-  lie.put(std::uint32_t{0xFFFFFFFF});
-  Expected<TriangleMesh> m = ParseMesh(lie.data, MeshFormat::kPly, "list.ply");
+  lie.Put(std::uint32_t{0xFFFFFFFF});
+  Expected<TriangleMesh> m = ParseMesh(lie.data, MeshFormat::ply, "list.ply");
   ASSERT_FALSE(m.ok());
   EXPECT_TRUE(Contains(m.error().message, "runs past the end")) << m.error().message;
   // Tight limits on small files.
@@ -608,13 +608,13 @@ TEST(MeshIo, WriteErrors) {
 // Seeded random corruption of valid files: every result is an error or a valid mesh.
 TEST(MeshIo, CorruptedFilesNeverCrash) {
   std::mt19937 rng(12345);
-  const std::pair<std::string, MeshFormat> inputs[] = {{kPyramidObj, MeshFormat::kObj},
-                                                       {kPyramidOff, MeshFormat::kOff},
-                                                       {kPyramidPlyAscii, MeshFormat::kPly},
-                                                       {PyramidBinaryPly(false), MeshFormat::kPly},
-                                                       {PyramidBinaryPly(true), MeshFormat::kPly},
-                                                       {TetraBinaryStl(), MeshFormat::kStl},
-                                                       {TetraAsciiStl(), MeshFormat::kStl}};
+  const std::pair<std::string, MeshFormat> inputs[] = {{kPyramidObj, MeshFormat::obj},
+                                                       {kPyramidOff, MeshFormat::off},
+                                                       {kPyramidPlyAscii, MeshFormat::ply},
+                                                       {PyramidBinaryPly(false), MeshFormat::ply},
+                                                       {PyramidBinaryPly(true), MeshFormat::ply},
+                                                       {TetraBinaryStl(), MeshFormat::stl},
+                                                       {TetraAsciiStl(), MeshFormat::stl}};
   const char kNasty[] = {'\0', '\n', ' ', '-', '9', '/', '#', '\xff', 'e', '.'};
   for (const auto& [text, format] : inputs) {
     for (int trial = 0; trial < 400; ++trial) {
@@ -639,7 +639,7 @@ TEST(MeshIo, SampleMeshesInDataLoad) {
   const fs::path data = fs::path(LENSMAP_SOURCE_DIR) / "data" / "meshes";
   int count = 0;
   for (const auto& entry : fs::directory_iterator(data)) {
-    if (MeshFormatFromPath(entry.path()) == MeshFormat::kUnknown) continue;
+    if (MeshFormatFromPath(entry.path()) == MeshFormat::unknown) continue;
     MeshReport report;
     Expected<TriangleMesh> m = ReadMesh(entry.path(), {}, &report);
     ASSERT_TRUE(m.ok()) << m.error().message;

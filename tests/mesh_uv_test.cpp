@@ -26,7 +26,7 @@
 namespace lensmap::mesh {
 namespace {
 
-using lensmap::test::read_file;
+using lensmap::test::ReadFile;
 using lensmap::test::TempDir;
 
 using Face = std::array<std::uint32_t, 3>;
@@ -92,7 +92,7 @@ const char kSquareObj[] =
 
 TEST(MeshUvObj, QuadsAndTrianglesGetTheirUvTriples) {
   MeshReport report;
-  const TriangleMesh m = ParseOk(kSquareObj, MeshFormat::kObj, &report);
+  const TriangleMesh m = ParseOk(kSquareObj, MeshFormat::obj, &report);
   EXPECT_EQ(m.positions.size(), 5u);  // welded by v index: the seam at vertex 3 splits nothing
   EXPECT_EQ(m.faces, (Faces{{0, 1, 2}, {0, 2, 3}, {3, 2, 4}}));
   EXPECT_EQ(m.uvs, (Uvs{{0, 0}, {1, 0}, {1, 1}, {0, 1}, {0.25, 0}, {0.75, 0.5}}));
@@ -107,13 +107,13 @@ TEST(MeshUvObj, NegativeAndForwardTextureIndices) {
   const TriangleMesh neg = ParseOk(
       "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf -3/-3 -2/-2 -1/-1\n"
       "vt 0.5 0.5\nf 1/-1 2/-3 3/-4\n",
-      MeshFormat::kObj);
+      MeshFormat::obj);
   EXPECT_EQ(neg.uv_faces, (Faces{{0, 1, 2}, {3, 1, 0}}));
   // Forward: a face before the vt (and v) it names.
   MeshReport report;
   const TriangleMesh fwd =
       ParseOk("f 1/3 2/2 3/1\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n",
-              MeshFormat::kObj, &report);
+              MeshFormat::obj, &report);
   EXPECT_EQ(fwd.faces, (Faces{{0, 1, 2}}));
   EXPECT_EQ(fwd.uv_faces, (Faces{{2, 1, 0}}));
   EXPECT_EQ(fwd.uvs, (Uvs{{0, 0}, {1, 0}, {0, 1}}));
@@ -153,7 +153,7 @@ TEST(MeshUvObj, ErrorsNameFileLineAndProblemExactly) {
        "'t.obj' line 5: malformed face corner '1/1/1/1' (expected v, v/vt, v//vn or v/vt/vn)"},
   };
   for (const Case& c : cases) {
-    EXPECT_EQ(ParseError(c.text, MeshFormat::kObj, "t.obj"), c.message) << c.text;
+    EXPECT_EQ(ParseError(c.text, MeshFormat::obj, "t.obj"), c.message) << c.text;
   }
 }
 
@@ -163,7 +163,7 @@ TEST(MeshUvObj, FacesWithoutUvsAmongOthersGetOneZeroUvAndOneWarning) {
   const TriangleMesh m = ParseOk(
       "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0\nv 2 1 0\nvt 0.5 0.5\nvt 1 0\nvt 1 1\n"
       "f 2 5 6\nf 1/1 2/2 3/3 4/3\nf 2//1 6//1 3//1\n",
-      MeshFormat::kObj, &report);
+      MeshFormat::obj, &report);
   EXPECT_EQ(m.faces, (Faces{{1, 4, 5}, {0, 1, 2}, {0, 2, 3}, {1, 5, 2}}));
   EXPECT_EQ(m.uvs, (Uvs{{0.5, 0.5}, {1, 0}, {1, 1}, {0, 0}}));
   EXPECT_EQ(m.uv_faces, (Faces{{3, 3, 3}, {0, 1, 2}, {0, 2, 2}, {3, 3, 3}}));
@@ -171,7 +171,7 @@ TEST(MeshUvObj, FacesWithoutUvsAmongOthersGetOneZeroUvAndOneWarning) {
   ASSERT_EQ(report.warnings.size(), 1u);
   EXPECT_EQ(report.warnings[0], "2 of 3 faces have no texture coordinates (given the uv (0, 0))");
   // One face of two.
-  ParseOk("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\nf 1 3 2\n", MeshFormat::kObj, &report);
+  ParseOk("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\nf 1 3 2\n", MeshFormat::obj, &report);
   ASSERT_EQ(report.warnings.size(), 1u);
   EXPECT_EQ(report.warnings[0], "1 of 2 faces has no texture coordinates (given the uv (0, 0))");
 }
@@ -179,14 +179,14 @@ TEST(MeshUvObj, FacesWithoutUvsAmongOthersGetOneZeroUvAndOneWarning) {
 TEST(MeshUvObj, VtThatNoFaceUsesAreDroppedWithAWarning) {
   MeshReport report;
   const TriangleMesh m =
-      ParseOk("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nf 1 2 3\n", MeshFormat::kObj, &report);
+      ParseOk("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nf 1 2 3\n", MeshFormat::obj, &report);
   EXPECT_FALSE(m.has_uvs());
   EXPECT_TRUE(m.uvs.empty());
   EXPECT_TRUE(m.uv_faces.empty());
   ASSERT_EQ(report.warnings.size(), 1u);
   EXPECT_EQ(report.warnings[0], "ignored 2 texture coordinates ('vt'): no face uses them");
   // No vt at all: no uvs, no warning.
-  ParseOk("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", MeshFormat::kObj, &report);
+  ParseOk("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", MeshFormat::obj, &report);
   EXPECT_TRUE(report.warnings.empty());
 }
 
@@ -195,7 +195,7 @@ TEST(MeshUvObj, DegenerateFacesAreRemovedWithTheirUvs) {
   const TriangleMesh m = ParseOk(
       "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\nvt 0 0\nvt 1 0\nvt 0 1\nvt 9 9\n"
       "f 1/1 2/2 3/3\nf 1/4 2/4 4/4\nf 1/1 1/2 3/3\nf 2/2 4/4 3/3\n",
-      MeshFormat::kObj, &report);
+      MeshFormat::obj, &report);
   EXPECT_EQ(report.degenerate_faces, 2u);
   EXPECT_EQ(m.faces, (Faces{{0, 1, 2}, {1, 3, 2}}));
   EXPECT_EQ(m.uv_faces, (Faces{{0, 1, 2}, {1, 3, 2}}));
@@ -222,7 +222,7 @@ TEST(MeshUvPly, PerVertexPairsByEveryNameAsciiAndBinary) {
               std::to_string(kSquare[i].y) + " 0 " + std::to_string(kSquareUvs[i].x) + "\n";
     }
     text += "4 0 1 2 3\n";
-    const TriangleMesh m = ParseOk(text, MeshFormat::kPly);
+    const TriangleMesh m = ParseOk(text, MeshFormat::ply);
     EXPECT_EQ(m.uvs, kSquareUvs);
     EXPECT_EQ(m.uv_faces, m.faces);
     EXPECT_EQ(m.faces, (Faces{{0, 1, 2}, {0, 2, 3}}));
@@ -236,12 +236,12 @@ TEST(MeshUvPly, PerVertexPairsByEveryNameAsciiAndBinary) {
              "property ushort u\nproperty double v\nelement face 1\n"
              "property list uchar uint vertex_indices\nend_header\n";
     for (std::size_t i = 0; i < 4; ++i) {
-      b.put(kSquare[i].x).put(kSquare[i].y).put(kSquare[i].z);
-      b.put(static_cast<std::uint16_t>(i * 100)).put(kSquareUvs[i].y);
+      b.Put(kSquare[i].x).Put(kSquare[i].y).Put(kSquare[i].z);
+      b.Put(static_cast<std::uint16_t>(i * 100)).Put(kSquareUvs[i].y);
     }
-    b.put(std::uint8_t{4});
-    for (std::uint32_t i : {0u, 1u, 2u, 3u}) b.put(i);
-    const TriangleMesh m = ParseOk(b.data, MeshFormat::kPly);
+    b.Put(std::uint8_t{4});
+    for (std::uint32_t i : {0u, 1u, 2u, 3u}) b.Put(i);
+    const TriangleMesh m = ParseOk(b.data, MeshFormat::ply);
     EXPECT_EQ(m.uvs, (Uvs{{0, 0.25}, {100, 0.25}, {200, 0.75}, {300, 0.75}}));
     EXPECT_EQ(m.uv_faces, m.faces);
   }
@@ -250,7 +250,7 @@ TEST(MeshUvPly, PerVertexPairsByEveryNameAsciiAndBinary) {
       "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
       "property float z\nproperty float u\nelement face 1\nproperty list uchar int "
       "vertex_indices\nend_header\n0 0 0 1\n1 0 0 1\n0 1 0 1\n3 0 1 2\n",
-      MeshFormat::kPly);
+      MeshFormat::ply);
   EXPECT_FALSE(lone.has_uvs());
   EXPECT_TRUE(lone.uvs.empty());
 }
@@ -264,7 +264,7 @@ TEST(MeshUvPly, FaceTexcoordListsAsciiAndBinary) {
       "end_header\n0 0 0 9 9\n1 0 0 9 9\n1 1 0 9 9\n0 1 0 9 9\n"
       "8 0.125 0.25 0.875 0.25 0.875 0.75 0.125 0.75 4 0 1 2 3\n"
       "6 0 0 1 0 1 1 3 0 1 2\n";
-  const TriangleMesh a = ParseOk(ascii, MeshFormat::kPly);
+  const TriangleMesh a = ParseOk(ascii, MeshFormat::ply);
   EXPECT_EQ(a.faces, (Faces{{0, 1, 2}, {0, 2, 3}, {0, 1, 2}}));
   EXPECT_EQ(
       a.uvs,
@@ -279,13 +279,13 @@ TEST(MeshUvPly, FaceTexcoordListsAsciiAndBinary) {
              "element face 1\nproperty list uchar int vertex_indices\nproperty uchar flags\n"
              "property list int double texcoord\nend_header\n";
     for (const glm::dvec3& p : kSquare) {
-      b.put(static_cast<float>(p.x)).put(static_cast<float>(p.y)).put(static_cast<float>(p.z));
+      b.Put(static_cast<float>(p.x)).Put(static_cast<float>(p.y)).Put(static_cast<float>(p.z));
     }
-    b.put(std::uint8_t{4});
-    for (std::int32_t i : {0, 1, 2, 3}) b.put(i);
-    b.put(std::uint8_t{7}).put(std::int32_t{8});
-    for (const glm::dvec2& t : kSquareUvs) b.put(t.x).put(t.y);
-    const TriangleMesh m = ParseOk(b.data, MeshFormat::kPly);
+    b.Put(std::uint8_t{4});
+    for (std::int32_t i : {0, 1, 2, 3}) b.Put(i);
+    b.Put(std::uint8_t{7}).Put(std::int32_t{8});
+    for (const glm::dvec2& t : kSquareUvs) b.Put(t.x).Put(t.y);
+    const TriangleMesh m = ParseOk(b.data, MeshFormat::ply);
     EXPECT_EQ(m.uvs, kSquareUvs);
     EXPECT_EQ(m.uv_faces, (Faces{{0, 1, 2}, {0, 2, 3}}));
   }
@@ -314,32 +314,32 @@ TEST(MeshUvPly, ErrorsAreLocated) {
        "'t.ply' line 14: property 'v' 'x' is not a number in vertex 2 of 3"},
   };
   for (const Case& c : cases) {
-    EXPECT_EQ(ParseError(c.text, MeshFormat::kPly, "t.ply"), c.message) << c.text;
+    EXPECT_EQ(ParseError(c.text, MeshFormat::ply, "t.ply"), c.message) << c.text;
   }
   // Binary: the byte offset of the bad value (the list count for a bad length).
   Bytes b;
   b.data = "ply\nformat binary_little_endian 1.0\n" + v + f + tc + "end_header\n";
   for (const glm::dvec3& p : kSquare) {
     if (p.x + p.y < 2) {
-      b.put(static_cast<float>(p.x)).put(static_cast<float>(p.y)).put(static_cast<float>(p.z));
+      b.Put(static_cast<float>(p.x)).Put(static_cast<float>(p.y)).Put(static_cast<float>(p.z));
     }
   }
-  b.put(std::uint8_t{3}).put(std::int32_t{0}).put(std::int32_t{1}).put(std::int32_t{2});
+  b.Put(std::uint8_t{3}).Put(std::int32_t{0}).Put(std::int32_t{1}).Put(std::int32_t{2});
   const std::size_t list = b.data.size();
   std::string bad_length = b.data, bad_value = b.data;
   Bytes tail;
-  tail.put(std::uint8_t{2}).put(0.0f).put(0.0f);
+  tail.Put(std::uint8_t{2}).Put(0.0f).Put(0.0f);
   bad_length += tail.data;
   EXPECT_EQ(
-      ParseError(bad_length, MeshFormat::kPly, "b.ply"),
+      ParseError(bad_length, MeshFormat::ply, "b.ply"),
       "'b.ply' byte " + std::to_string(list) +
           ": the list 'texcoord' has 2 values for 3 corners (expected u v per corner) in face "
           "0 of 1");
   tail.data.clear();
-  tail.put(std::uint8_t{6}).put(0.0f).put(0.0f).put(1.0f).put(0.0f);
-  tail.put(std::numeric_limits<float>::infinity()).put(1.0f);
+  tail.Put(std::uint8_t{6}).Put(0.0f).Put(0.0f).Put(1.0f).Put(0.0f);
+  tail.Put(std::numeric_limits<float>::infinity()).Put(1.0f);
   bad_value += tail.data;
-  EXPECT_EQ(ParseError(bad_value, MeshFormat::kPly, "b.ply"),
+  EXPECT_EQ(ParseError(bad_value, MeshFormat::ply, "b.ply"),
             "'b.ply' byte " + std::to_string(list + 1 + 4 * 4) +
                 ": non-finite texture coordinate in 'texcoord' in face 0 of 1");
 }
@@ -382,7 +382,7 @@ TEST(MeshUvIo, WriteThenReadGivesBitIdenticalUvs) {
     for (const Case& c : cases) {
       SCOPED_TRACE(c.name + " mesh " + std::to_string(i));
       ASSERT_TRUE(WriteMesh(dir / c.name, mesh, c.options).ok());
-      const std::string text = read_file(dir / c.name);
+      const std::string text = ReadFile(dir / c.name);
       MeshReport report;
       Expected<TriangleMesh> back = ReadMesh(dir / c.name, {}, &report);
       ASSERT_TRUE(back.ok()) << back.error().message;
@@ -434,15 +434,15 @@ TEST(MeshUvIo, ObjCornerFormsFollowTheUvsAndNormals) {
   m.uv_faces = {{2, 0, 1}};
   m.normals = {{0, 0, 1}, {0, 0, 1}, {0, 0, 1}};
   ASSERT_TRUE(WriteMesh(dir / "n.obj", m).ok());
-  EXPECT_TRUE(Contains(read_file(dir / "n.obj"), "\nvt 0.5 0.25\nvt 1 0\nvt 0 1\n"));
-  EXPECT_TRUE(Contains(read_file(dir / "n.obj"), "\nf 1/3/1 2/1/2 3/2/3\n"));
+  EXPECT_TRUE(Contains(ReadFile(dir / "n.obj"), "\nvt 0.5 0.25\nvt 1 0\nvt 0 1\n"));
+  EXPECT_TRUE(Contains(ReadFile(dir / "n.obj"), "\nf 1/3/1 2/1/2 3/2/3\n"));
   ASSERT_TRUE(WriteMesh(dir / "p.obj", m, {false, false}).ok());
-  EXPECT_TRUE(Contains(read_file(dir / "p.obj"), "\nf 1/3 2/1 3/2\n"));
+  EXPECT_TRUE(Contains(ReadFile(dir / "p.obj"), "\nf 1/3 2/1 3/2\n"));
   m.uvs.clear();
   m.uv_faces.clear();
   ASSERT_TRUE(WriteMesh(dir / "q.obj", m).ok());
-  EXPECT_TRUE(Contains(read_file(dir / "q.obj"), "\nf 1//1 2//2 3//3\n"));
-  EXPECT_FALSE(Contains(read_file(dir / "q.obj"), "vt"));
+  EXPECT_TRUE(Contains(ReadFile(dir / "q.obj"), "\nf 1//1 2//2 3//3\n"));
+  EXPECT_FALSE(Contains(ReadFile(dir / "q.obj"), "vt"));
 }
 
 // --- Repairs and checks --------------------------------------------------------------------
@@ -520,9 +520,9 @@ const LensShape kLens{
 
 // How a primitive's uvs are laid out, for the checks that differ.
 enum class Layout {
-  kWrapped,  // u wraps around z, seams duplicated at u = 1: no face spans more than half in u
-  kShifted,  // the icosphere: as kWrapped, but u exceeds 1 on the faces straddling the seam
-  kSquares,  // Box, Plate: every face spans its own [0, 1]^2 square
+  wrapped,  // u wraps around z, seams duplicated at u = 1: no face spans more than half in u
+  shifted,  // the icosphere: as wrapped, but u exceeds 1 on the faces straddling the seam
+  squares,  // Box, Plate: every face spans its own [0, 1]^2 square
 };
 
 struct Named {
@@ -534,19 +534,19 @@ struct Named {
 std::vector<Named> AllPrimitives() {
   std::vector<Named> out;
   auto add = [&](const std::string& name, Expected<TriangleMesh> m,
-                 Layout layout = Layout::kWrapped) {
+                 Layout layout = Layout::wrapped) {
     EXPECT_TRUE(m.ok()) << name << ": " << m.error().message;
     if (m.ok()) out.push_back({name, std::move(*m), layout});
   };
   for (int s = 0; s <= 4; ++s) {
-    add("Sphere s" + std::to_string(s), Sphere(2.0, s), Layout::kShifted);
+    add("Sphere s" + std::to_string(s), Sphere(2.0, s), Layout::shifted);
   }
-  add("Ellipsoid", Ellipsoid({1.0, 2.0, 0.5}, 3), Layout::kShifted);
+  add("Ellipsoid", Ellipsoid({1.0, 2.0, 0.5}, 3), Layout::shifted);
   add("UvSphere", UvSphere(1.0, 16, 9));
   add("UvSphere 3x2", UvSphere(1.0, 3, 2));
   add("Torus", Torus(2.0, 0.6, 20, 11));
-  add("Box", Box({1.0, 2.0, 3.0}), Layout::kSquares);
-  add("Plate", Plate(4.0, 3.0, 0.5), Layout::kSquares);
+  add("Box", Box({1.0, 2.0, 3.0}), Layout::squares);
+  add("Plate", Plate(4.0, 3.0, 0.5), Layout::squares);
   add("SphericalLens biconvex", SphericalLens(kLens));
   LensShape concave = kLens;
   concave.rho1 = -0.3;
@@ -570,7 +570,7 @@ TEST(MeshUvPrimitives, EveryPrimitiveHasValidUnmirroredUvsWithTheSeamHandled) {
     const TriangleMesh& m = p.mesh;
     ASSERT_TRUE(m.has_uvs());
     ASSERT_TRUE(CheckMesh(m).ok()) << CheckMesh(m).error().message;
-    const bool shifted = p.layout == Layout::kShifted;
+    const bool shifted = p.layout == Layout::shifted;
     for (const glm::dvec2& t : m.uvs) {
       ASSERT_TRUE(t.x >= 0.0 && (shifted ? t.x < 1.5 : t.x <= 1.0)) << t.x;
       ASSERT_TRUE(t.y >= 0.0 && t.y <= 1.0) << t.y;
@@ -582,7 +582,7 @@ TEST(MeshUvPrimitives, EveryPrimitiveHasValidUnmirroredUvsWithTheSeamHandled) {
         lo = std::min(lo, CornerUv(m, f, k).x);
         hi = std::max(hi, CornerUv(m, f, k).x);
       }
-      if (p.layout != Layout::kSquares) {
+      if (p.layout != Layout::squares) {
         ASSERT_LE(hi - lo, 0.5 + 1e-12) << "face " << f;
       }
       shifted_faces += hi > 1.0 ? 1 : 0;

@@ -27,7 +27,7 @@ struct RefRay {
 
 // Intersects the ray with the surface whose vertex is at z = zv and curvature rho, taking the
 // hit on the cap nearest the vertex; refracts from n1 into n2 with the naive Snell formula.
-RefRay ref_surface(const RefRay& in, LD rho, LD zv, LD n1, LD n2) {
+RefRay RefSurface(const RefRay& in, LD rho, LD zv, LD n1, LD n2) {
   RefRay out;
   LD t;
   Vec3<LD> normal;  // unit, facing against the incident direction
@@ -64,11 +64,11 @@ RefRay ref_surface(const RefRay& in, LD rho, LD zv, LD n1, LD n2) {
 }
 
 // The whole lens; the result is placed on the plane z = d.
-RefRay ref_lens(const Lens<LD>& lens, const Vec3<LD>& origin, const Vec3<LD>& dir) {
+RefRay RefLens(const Lens<LD>& lens, const Vec3<LD>& origin, const Vec3<LD>& dir) {
   RefRay r{true, origin, dir / length(dir)};
-  r = ref_surface(r, lens.rho1, 0, lens.nu_out, lens.nu);
+  r = RefSurface(r, lens.rho1, 0, lens.nu_out, lens.nu);
   if (!r.ok) return r;
-  r = ref_surface(r, lens.rho2, lens.d, lens.nu, lens.nu_out);
+  r = RefSurface(r, lens.rho2, lens.d, lens.nu, lens.nu_out);
   if (!r.ok) return r;
   r.p = r.p + ((lens.d - r.p.z) / r.d.z) * r.d;
   return r;
@@ -78,22 +78,22 @@ RefRay ref_lens(const Lens<LD>& lens, const Vec3<LD>& origin, const Vec3<LD>& di
 
 struct Rng {
   std::uint64_t s;
-  double uniform(double lo, double hi) {
+  double Uniform(double lo, double hi) {
     s = s * 6364136223846793005ull + 1442695040888963407ull;
     return lo + (hi - lo) * double(s >> 11) * 0x1.0p-53;
   }
 };
 
 template <class T>
-Ray<T> random_ray(Rng& rng, double h_max, double theta_max) {
-  const double h = h_max * std::sqrt(rng.uniform(0, 1)), psi = rng.uniform(0, 2 * M_PI);
-  const double th = rng.uniform(0, theta_max), ph = rng.uniform(0, 2 * M_PI);
+Ray<T> RandomRay(Rng& rng, double h_max, double theta_max) {
+  const double h = h_max * std::sqrt(rng.Uniform(0, 1)), psi = rng.Uniform(0, 2 * M_PI);
+  const double th = rng.Uniform(0, theta_max), ph = rng.Uniform(0, 2 * M_PI);
   return {Vec3<T>(T(h * std::cos(psi)), T(h * std::sin(psi)), T(0)),
           Vec3<T>(T(std::sin(th) * std::cos(ph)), T(std::sin(th) * std::sin(ph)), T(std::cos(th)))};
 }
 
 template <class A, class B>
-double dist(const Vec3<A>& a, const Vec3<B>& b) {
+double Dist(const Vec3<A>& a, const Vec3<B>& b) {
   return double(length(Vec3<LD>(a) - Vec3<LD>(b)));
 }
 
@@ -109,16 +109,16 @@ const Lens<double> kLenses[] = {
 // ---- Property 1 -----------------------------------------------------------------------------
 
 template <class T>
-void check_snell(double tol) {
+void CheckSnell(double tol) {
   Rng rng{7};
   int tir = 0;
   for (int i = 0; i < 2000; ++i) {
-    const T nu1 = T(rng.uniform(0.8, 2.5)), nu2 = T(rng.uniform(0.8, 2.5));
-    Vec3<T> o(T(rng.uniform(-1, 1)), T(rng.uniform(-1, 1)), T(rng.uniform(-1, 1)));
+    const T nu1 = T(rng.Uniform(0.8, 2.5)), nu2 = T(rng.Uniform(0.8, 2.5));
+    Vec3<T> o(T(rng.Uniform(-1, 1)), T(rng.Uniform(-1, 1)), T(rng.Uniform(-1, 1)));
     o /= length(o);
-    Vec3<T> s(T(rng.uniform(-1, 1)), T(rng.uniform(-1, 1)), T(rng.uniform(-1, 1)));
+    Vec3<T> s(T(rng.Uniform(-1, 1)), T(rng.Uniform(-1, 1)), T(rng.Uniform(-1, 1)));
     s *= nu1 / length(s);
-    const Interaction<T> r = refract(s, o, nu1, nu2);
+    const Interaction<T> r = Refract(s, o, nu1, nu2);
     const auto tangential = [&](const Vec3<T>& v) { return v - dot(v, o) * o; };
     if (r.status == Status::total_internal_reflection) {
       ++tir;
@@ -130,20 +130,20 @@ void check_snell(double tol) {
     }
     ASSERT_EQ(r.status, Status::ok);
     EXPECT_NEAR(double(length(r.s)), double(nu2), tol * 4) << i;               // |s'| = nu2
-    EXPECT_LT(dist(tangential(r.s), tangential(s)), tol * 4) << i;             // nu1 sin = nu2 sin
+    EXPECT_LT(Dist(tangential(r.s), tangential(s)), tol * 4) << i;             // nu1 sin = nu2 sin
     EXPECT_GE(double(dot(r.s, o) * dot(s, o)), 0.0) << i;                      // same side
   }
   EXPECT_GT(tir, 50);  // the sample does exercise total internal reflection
 }
 
-TEST(OpticsInterface, SnellInvariantsHoldToRoundingFloat) { check_snell<float>(1e-6); }
-TEST(OpticsInterface, SnellInvariantsHoldToRoundingDouble) { check_snell<double>(1e-14); }
+TEST(OpticsInterface, SnellInvariantsHoldToRoundingFloat) { CheckSnell<float>(1e-6); }
+TEST(OpticsInterface, SnellInvariantsHoldToRoundingDouble) { CheckSnell<double>(1e-14); }
 
 TEST(OpticsInterface, StableFormNearEqualIndices) {
   // nu2 = nu1 (1 + 1e-12) at normal incidence: the naive form cancels, the stable one does not.
   const double nu1 = 1.5, nu2 = 1.5 * (1 + 1e-12);
   const Vec3<double> s(0, 0, nu1), o(0, 0, 1);
-  const Interaction<double> r = refract(s, o, nu1, nu2);
+  const Interaction<double> r = Refract(s, o, nu1, nu2);
   ASSERT_EQ(r.status, Status::ok);
   const LD exact = std::sqrt(LD(nu2) * nu2 - LD(nu1) * nu1 + LD(nu1) * nu1) - LD(nu1);
   EXPECT_NEAR(double((LD(r.s.z) - nu1) / exact), 1.0, 1e-3);
@@ -152,29 +152,29 @@ TEST(OpticsInterface, StableFormNearEqualIndices) {
 TEST(OpticsInterface, ReflectionLaw) {
   Rng rng{9};
   for (int i = 0; i < 500; ++i) {
-    Vec3<double> o(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+    Vec3<double> o(rng.Uniform(-1, 1), rng.Uniform(-1, 1), rng.Uniform(-1, 1));
     o /= length(o);
-    const Vec3<double> s(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
-    const Vec3<double> r = reflect(s, o);
+    const Vec3<double> s(rng.Uniform(-1, 1), rng.Uniform(-1, 1), rng.Uniform(-1, 1));
+    const Vec3<double> r = Reflect(s, o);
     EXPECT_NEAR(length(r), length(s), 1e-14);
     EXPECT_NEAR(dot(r, o), -dot(s, o), 1e-14);
-    EXPECT_LT(dist(r - dot(r, o) * o, s - dot(s, o) * o), 1e-14);
+    EXPECT_LT(Dist(r - dot(r, o) * o, s - dot(s, o) * o), 1e-14);
   }
 }
 
 // ---- Procedure 4 against the independent tracer ---------------------------------------------
 
 template <class T>
-void check_exact_against_reference(double tol) {
+void CheckExactAgainstReference(double tol) {
   for (const Lens<double>& lens_d : kLenses) {
-    const Lens<T> lens = lens_d.as<T>();
-    const Lens<LD> lens_ld = lens_d.as<LD>();
+    const Lens<T> lens = lens_d.As<T>();
+    const Lens<LD> lens_ld = lens_d.As<LD>();
     Rng rng{11};
     int ok = 0;
     for (int i = 0; i < 400; ++i) {
-      const Ray<T> ray = random_ray<T>(rng, 1.0, 0.4);
-      const Traced<T> t = trace(lens, Model::exact, ray);
-      const RefRay ref = ref_lens(lens_ld, Vec3<LD>(ray.origin), Vec3<LD>(ray.direction));
+      const Ray<T> ray = RandomRay<T>(rng, 1.0, 0.4);
+      const Traced<T> t = Trace(lens, Model::exact, ray);
+      const RefRay ref = RefLens(lens_ld, Vec3<LD>(ray.origin), Vec3<LD>(ray.direction));
       if (!ref.ok) {
         EXPECT_NE(t.status, Status::ok) << "ray " << i;
         continue;
@@ -183,31 +183,31 @@ void check_exact_against_reference(double tol) {
       if (t.status == Status::miss) continue;
       ASSERT_EQ(t.status, Status::ok) << "ray " << i;
       ++ok;
-      EXPECT_LT(dist(t.direction, ref.d), tol) << "ray " << i;
-      EXPECT_LT(dist(t.origin, ref.p), tol * 10) << "ray " << i;
+      EXPECT_LT(Dist(t.direction, ref.d), tol) << "ray " << i;
+      EXPECT_LT(Dist(t.origin, ref.p), tol * 10) << "ray " << i;
     }
     EXPECT_GT(ok, 300) << "rho1 " << lens_d.rho1;
   }
 }
 
-TEST(OpticsExact, MatchesIndependentTracerDouble) { check_exact_against_reference<double>(1e-12); }
-TEST(OpticsExact, MatchesIndependentTracerFloat) { check_exact_against_reference<float>(2e-5); }
+TEST(OpticsExact, MatchesIndependentTracerDouble) { CheckExactAgainstReference<double>(1e-12); }
+TEST(OpticsExact, MatchesIndependentTracerFloat) { CheckExactAgainstReference<float>(2e-5); }
 TEST(OpticsExact, MatchesIndependentTracerLongDouble) {
-  check_exact_against_reference<LD>(1e-15);
+  CheckExactAgainstReference<LD>(1e-15);
 }
 
 TEST(OpticsExact, FloatAgreesWithDouble) {
   Rng rng{13};
   const Lens<double> lens = kLenses[0];
   for (int i = 0; i < 1000; ++i) {
-    const Ray<double> rd = random_ray<double>(rng, 0.9, 0.3);
+    const Ray<double> rd = RandomRay<double>(rng, 0.9, 0.3);
     const Ray<float> rf{Vec3<float>(rd.origin), Vec3<float>(rd.direction)};
-    const Traced<double> td = trace(lens, Model::exact, rd);
-    const Traced<float> tf = trace(lens.as<float>(), Model::exact, rf);
+    const Traced<double> td = Trace(lens, Model::exact, rd);
+    const Traced<float> tf = Trace(lens.As<float>(), Model::exact, rf);
     ASSERT_EQ(td.status, tf.status);
     if (td.status != Status::ok) continue;
-    EXPECT_LT(dist(tf.direction, td.direction), 1e-5);
-    EXPECT_LT(dist(tf.origin, td.origin), 1e-5);
+    EXPECT_LT(Dist(tf.direction, td.direction), 1e-5);
+    EXPECT_LT(Dist(tf.origin, td.origin), 1e-5);
   }
 }
 
@@ -218,15 +218,15 @@ TEST(OpticsExact, ReversibleBackwardTrace) {
     const Lens<double> rev{-lens.rho2, -lens.rho1, lens.d, lens.nu, lens.nu_out};
     Rng rng{17};
     for (int i = 0; i < 300; ++i) {
-      const Ray<double> ray = random_ray<double>(rng, 0.8, 0.3);
-      const Traced<double> t = trace(lens, Model::exact, ray);
+      const Ray<double> ray = RandomRay<double>(rng, 0.8, 0.3);
+      const Traced<double> t = Trace(lens, Model::exact, ray);
       if (t.status != Status::ok) continue;
       const Ray<double> back{Vec3<double>(t.origin.x, t.origin.y, 0),
                              Vec3<double>(-t.direction.x, -t.direction.y, t.direction.z)};
-      const Traced<double> b = trace(rev, Model::exact, back);
+      const Traced<double> b = Trace(rev, Model::exact, back);
       ASSERT_EQ(b.status, Status::ok) << i;
       const Vec3<double> u = ray.direction / length(ray.direction);
-      EXPECT_LT(dist(b.direction, Vec3<double>(-u.x, -u.y, u.z)), 1e-12) << i;
+      EXPECT_LT(Dist(b.direction, Vec3<double>(-u.x, -u.y, u.z)), 1e-12) << i;
       EXPECT_NEAR(b.origin.x, ray.origin.x, 1e-12);
       EXPECT_NEAR(b.origin.y, ray.origin.y, 1e-12);
     }
@@ -239,14 +239,14 @@ TEST(OpticsExact, IndexOneLeavesEveryRayUnchanged) {
     const Lens<double> lens{0.7, -0.3, 0.5, 1.0, 1.0};
     Rng rng{19};
     for (int i = 0; i < 200; ++i) {
-      const Ray<double> ray = random_ray<double>(rng, 0.8, 0.4);
-      const Traced<double> t = trace(lens, m, ray);
+      const Ray<double> ray = RandomRay<double>(rng, 0.8, 0.4);
+      const Traced<double> t = Trace(lens, m, ray);
       ASSERT_EQ(t.status, Status::ok);
-      EXPECT_LT(dist(t.direction, ray.direction), 1e-15) << to_string(m);
+      EXPECT_LT(Dist(t.direction, ray.direction), 1e-15) << ToString(m);
       if (m == Model::thin || m == Model::mirror) continue;  // thin: A' = A by definition
       if (m == Model::paraxial) continue;  // paraxial transfer: A' = A + d S (sin, not tan)
       const Vec3<double> straight = ray.origin + (lens.d / ray.direction.z) * ray.direction;
-      EXPECT_LT(dist(t.origin, straight), 1e-14) << to_string(m);
+      EXPECT_LT(Dist(t.origin, straight), 1e-14) << ToString(m);
     }
   }
 }
@@ -258,9 +258,9 @@ TEST(OpticsExact, PlateGivesUndeviatedRayWithLateralShift) {
     for (int k = 0; k < 89; ++k) {
       const double theta = k * M_PI / 180;
       const Ray<double> ray{{0.2, -0.1, 0}, {std::sin(theta), 0, std::cos(theta)}};
-      const Traced<double> t = trace(plate, m, ray);
+      const Traced<double> t = Trace(plate, m, ray);
       ASSERT_EQ(t.status, Status::ok);
-      EXPECT_LT(dist(t.direction, ray.direction), 1e-15);  // closed form: unchanged
+      EXPECT_LT(Dist(t.direction, ray.direction), 1e-15);  // closed form: unchanged
       // Snell: sin(theta_t) = sin(theta) / nu; the ray crosses the plate at theta_t.
       const double theta_t = std::asin(std::sin(theta) / nu);
       EXPECT_NEAR(t.origin.x, 0.2 + d * std::tan(theta_t), 1e-14) << k;
@@ -273,20 +273,20 @@ TEST(OpticsExact, PlateGivesUndeviatedRayWithLateralShift) {
 TEST(OpticsExact, StatusesAreReportedNeverNaN) {
   // Beyond the rim of a sphere of radius 1: a miss.
   const Lens<double> ball{1, -1, 2, 1.5, 1};
-  Traced<double> t = trace(ball, Model::exact, Ray<double>{{1.5, 0, 0}, {0, 0, 1}});
+  Traced<double> t = Trace(ball, Model::exact, Ray<double>{{1.5, 0, 0}, {0, 0, 1}});
   EXPECT_EQ(t.status, Status::miss);
   EXPECT_TRUE(std::isfinite(t.origin.x) && std::isfinite(t.direction.z));
   // An air bubble in water-like glass: past the critical angle at entry, no refracted ray.
   const Lens<double> bubble{0, 0, 0.5, 1.0, 1.5};
   const double theta = std::asin(1 / 1.5) + 1e-3;
-  t = trace(bubble, Model::exact, Ray<double>{{0, 0, 0}, {std::sin(theta), 0, std::cos(theta)}});
+  t = Trace(bubble, Model::exact, Ray<double>{{0, 0, 0}, {std::sin(theta), 0, std::cos(theta)}});
   EXPECT_EQ(t.status, Status::total_internal_reflection);
   // A paraxial model pushed outside its domain.
   const Lens<double> strong{50, -50, 0.01, 1.5, 1};
-  t = trace(strong, Model::paraxial, Ray<double>{{0.5, 0, 0}, {0, 0, 1}});
+  t = Trace(strong, Model::paraxial, Ray<double>{{0.5, 0, 0}, {0, 0, 1}});
   EXPECT_EQ(t.status, Status::outside_domain);
   // A direction parallel to the vertex plane cannot be placed on it.
-  t = trace(ball, Model::exact, Ray<double>{{0, 0, 0}, {1, 0, 0}});
+  t = Trace(ball, Model::exact, Ray<double>{{0, 0, 0}, {1, 0, 0}});
   EXPECT_EQ(t.status, Status::outside_domain);
   EXPECT_TRUE(std::isfinite(t.direction.x));
 }
@@ -296,10 +296,10 @@ TEST(OpticsExact, NegativeAxialComponentFollowsProcedure3) {
   const Lens<double> lens = kLenses[0];
   Rng rng{23};
   for (int i = 0; i < 100; ++i) {
-    const Ray<double> ray = random_ray<double>(rng, 0.8, 0.3);
+    const Ray<double> ray = RandomRay<double>(rng, 0.8, 0.3);
     const Ray<double> flipped{ray.origin, {ray.direction.x, ray.direction.y, -ray.direction.z}};
-    const Traced<double> a = trace(lens, Model::exact, ray);
-    const Traced<double> b = trace(lens, Model::exact, flipped);
+    const Traced<double> a = Trace(lens, Model::exact, ray);
+    const Traced<double> b = Trace(lens, Model::exact, flipped);
     ASSERT_EQ(a.status, b.status);
     EXPECT_EQ(b.direction.z, -a.direction.z);
     EXPECT_EQ(b.direction.x, a.direction.x);
@@ -311,10 +311,10 @@ TEST(OpticsExact, NegativeAxialComponentFollowsProcedure3) {
 
 TEST(OpticsParaxial, Eq12EqualsMatrixComposition) {
   for (const Lens<double>& lens : kLenses) {
-    const RayMatrix<double> eq12 = paraxial_matrix(lens);
-    const auto surfaces = lens_surfaces(lens);
+    const RayMatrix<double> eq12 = ParaxialMatrix(lens);
+    const auto surfaces = LensSurfaces(lens);
     const RayMatrix<double> comp =
-        paraxial_matrix<double>(std::span<const Surface<double>>(surfaces), lens.nu_out);
+        ParaxialMatrix<double>(std::span<const Surface<double>>(surfaces), lens.nu_out);
     EXPECT_NEAR(eq12.a, comp.a, 1e-15);
     EXPECT_NEAR(eq12.b, comp.b, 1e-15);
     EXPECT_NEAR(eq12.c, comp.c, 1e-15);
@@ -332,7 +332,7 @@ TEST(OpticsParaxial, Eq12EqualsMatrixComposition) {
 }
 
 // Least-squares slope of log(err) against log(x).
-double log_slope(const std::vector<double>& x, const std::vector<double>& err) {
+double LogSlope(const std::vector<double>& x, const std::vector<double>& err) {
   double sx = 0, sy = 0, sxx = 0, sxy = 0;
   const double n = double(x.size());
   for (std::size_t i = 0; i < x.size(); ++i) {
@@ -353,16 +353,16 @@ TEST(OpticsParaxial, ErrorAgainstExactFallsAsHCubed) {
         const double psi = k * 0.7, slope = 0.3 * h * std::cos(k * 1.3);
         Ray<LD> ray{{LD(h * std::cos(psi)), LD(h * std::sin(psi)), 0},
                     {LD(slope * std::cos(k * 2.1)), LD(slope * std::sin(k * 2.1)), 1}};
-        const Traced<LD> ex = trace(lens.as<LD>(), Model::exact, ray);
-        const Traced<LD> px = trace(lens.as<LD>(), Model::paraxial, ray);
+        const Traced<LD> ex = Trace(lens.As<LD>(), Model::exact, ray);
+        const Traced<LD> px = Trace(lens.As<LD>(), Model::paraxial, ray);
         ASSERT_EQ(ex.status, Status::ok);
         ASSERT_EQ(px.status, Status::ok);
-        worst = std::max({worst, dist(ex.direction, px.direction), dist(ex.origin, px.origin)});
+        worst = std::max({worst, Dist(ex.direction, px.direction), Dist(ex.origin, px.origin)});
       }
       hs.push_back(h);
       errs.push_back(worst);
     }
-    const double slope = log_slope(hs, errs);
+    const double slope = LogSlope(hs, errs);
     EXPECT_NEAR(slope, 3.0, 0.15) << "rho1 " << lens.rho1 << " rho2 " << lens.rho2;
   }
 }
@@ -371,23 +371,23 @@ TEST(OpticsThin, ErrorAgainstParaxialFallsAsThicknessVanishes) {
   const Lens<double> base{0.5, -0.4, 0, 1.5, 1};
   Rng rng{29};
   std::vector<Ray<double>> rays;
-  for (int i = 0; i < 50; ++i) rays.push_back(random_ray<double>(rng, 0.2, 0.05));
+  for (int i = 0; i < 50; ++i) rays.push_back(RandomRay<double>(rng, 0.2, 0.05));
   std::vector<double> ds, errs;
   for (double d = 0.5; d > 1e-4; d /= 3) {
     Lens<double> lens = base;
     lens.d = d;
     double worst = 0;
     for (const Ray<double>& r : rays) {
-      const Traced<double> th = trace(lens, Model::thin, r), px = trace(lens, Model::paraxial, r);
-      worst = std::max(worst, dist(th.direction, px.direction));
+      const Traced<double> th = Trace(lens, Model::thin, r), px = Trace(lens, Model::paraxial, r);
+      worst = std::max(worst, Dist(th.direction, px.direction));
     }
     ds.push_back(d);
     errs.push_back(worst);
   }
-  EXPECT_NEAR(log_slope(ds, errs), 1.0, 0.05);  // linear in d
+  EXPECT_NEAR(LogSlope(ds, errs), 1.0, 0.05);  // linear in d
   Lens<double> zero = base;
   for (const Ray<double>& r : rays) {  // d = 0: thin and paraxial agree to rounding
-    EXPECT_LT(dist(trace(zero, Model::thin, r).direction, trace(zero, Model::paraxial, r).direction),
+    EXPECT_LT(Dist(Trace(zero, Model::thin, r).direction, Trace(zero, Model::paraxial, r).direction),
               1e-15);
   }
 }
@@ -397,7 +397,7 @@ TEST(OpticsThin, LensmakerPower) {
   // axis at the focal distance 1/P.
   const Lens<double> lens{0.5, -0.5, 0, 1.5, 1};
   const double P = (lens.nu - 1) * (lens.rho1 - lens.rho2);
-  const Traced<double> t = trace(lens, Model::thin, Ray<double>{{0.01, 0, 0}, {0, 0, 1}});
+  const Traced<double> t = Trace(lens, Model::thin, Ray<double>{{0.01, 0, 0}, {0, 0, 1}});
   const double focal = -t.origin.x / (t.direction.x / t.direction.z);
   EXPECT_NEAR(focal, 1 / P, 1e-4 / P);
 }
@@ -407,11 +407,11 @@ TEST(OpticsThin, LensmakerPower) {
 TEST(OpticsMirror, MirroredReflectionEqualsThinLensInWorldSpace) {
   Rng rng{31};
   for (int f = 0; f < 20; ++f) {
-    const Vec3<double> axis(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
-    const Vec3<double> vertex(rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-3, 3));
-    const auto frame = LensFrame<double>::make(axis, vertex);
+    const Vec3<double> axis(rng.Uniform(-1, 1), rng.Uniform(-1, 1), rng.Uniform(-1, 1));
+    const Vec3<double> vertex(rng.Uniform(-3, 3), rng.Uniform(-3, 3), rng.Uniform(-3, 3));
+    const auto frame = LensFrame<double>::Make(axis, vertex);
     ASSERT_TRUE(frame);
-    const Lens<double> lens{rng.uniform(-1, 1), rng.uniform(-1, 1), 0.2, rng.uniform(1.1, 2), 1};
+    const Lens<double> lens{rng.Uniform(-1, 1), rng.Uniform(-1, 1), 0.2, rng.Uniform(1.1, 2), 1};
     // M_n = I - 2 n n^T as a matrix, built here independently of the library.
     const Vec3<double> n = frame->n;
     glm::dmat3 M(1.0);
@@ -421,21 +421,21 @@ TEST(OpticsMirror, MirroredReflectionEqualsThinLensInWorldSpace) {
     // The equivalent mirror: 2 rho_m = (1 - nu)(rho1 - rho2).
     const double rho_m = 0.5 * (1 - lens.nu) * (lens.rho1 - lens.rho2);
     for (int i = 0; i < 50; ++i) {
-      const Ray<double> local = random_ray<double>(rng, 0.5, 0.3);
-      const Ray<double> world{frame->to_world_point(local.origin),
-                              frame->to_world_direction(local.direction)};
+      const Ray<double> local = RandomRay<double>(rng, 0.5, 0.3);
+      const Ray<double> world{frame->ToWorldPoint(local.origin),
+                              frame->ToWorldDirection(local.direction)};
       // Eq. 14 reflection in the lens frame, taken to world space: r.
       const Vec2<double> A(local.origin.x, local.origin.y), S(local.direction.x, local.direction.y);
       const Vec2<double> Sr = 2 * rho_m * A + S;
       const Vec3<double> r_local(Sr.x, Sr.y, -std::sqrt(1 - dot(Sr, Sr)));
-      const Vec3<double> r = frame->to_world_direction(r_local);
+      const Vec3<double> r = frame->ToWorldDirection(r_local);
       const Vec3<double> mirrored = M * r;
-      const Traced<double> thin = trace_world(lens, Model::thin, *frame, world);
-      const Traced<double> mirror = trace_world(lens, Model::mirror, *frame, world);
+      const Traced<double> thin = TraceWorld(lens, Model::thin, *frame, world);
+      const Traced<double> mirror = TraceWorld(lens, Model::mirror, *frame, world);
       ASSERT_EQ(thin.status, Status::ok);
       ASSERT_EQ(mirror.status, Status::ok);
-      EXPECT_LT(dist(mirrored, thin.direction), 1e-13);
-      EXPECT_LT(dist(mirror.direction, thin.direction), 1e-13);
+      EXPECT_LT(Dist(mirrored, thin.direction), 1e-13);
+      EXPECT_LT(Dist(mirror.direction, thin.direction), 1e-13);
     }
   }
 }
@@ -444,7 +444,7 @@ TEST(OpticsMirror, Eq15MirrorOnTheFirstSurface) {
   // With rho2 = rho1 (nu + 1)/(nu - 1) the equivalent mirror is surface 1 itself.
   const double nu = 1.5, rho1 = 0.3;
   const Lens<double> lens{rho1, rho1 * (nu + 1) / (nu - 1), 0, nu, 1};
-  EXPECT_NEAR(mirror_curvature(lens), rho1, 1e-15);
+  EXPECT_NEAR(MirrorCurvature(lens), rho1, 1e-15);
 }
 
 // ---- Procedure 3: frames ----------------------------------------------------------------------
@@ -452,9 +452,9 @@ TEST(OpticsMirror, Eq15MirrorOnTheFirstSurface) {
 TEST(OpticsFrame, OrthonormalRightHandedAndRoundTrips) {
   Rng rng{37};
   for (int i = 0; i < 1000; ++i) {
-    Vec3<double> axis(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+    Vec3<double> axis(rng.Uniform(-1, 1), rng.Uniform(-1, 1), rng.Uniform(-1, 1));
     if (i < 6) axis = Vec3<double>(0, 0, 0), axis[i % 3] = (i < 3 ? 1 : -1);  // the axes
-    const auto f = LensFrame<double>::make(axis, {1, 2, 3});
+    const auto f = LensFrame<double>::Make(axis, {1, 2, 3});
     ASSERT_TRUE(f);
     EXPECT_NEAR(length(f->u), 1, 1e-15);
     EXPECT_NEAR(length(f->v), 1, 1e-15);
@@ -462,26 +462,26 @@ TEST(OpticsFrame, OrthonormalRightHandedAndRoundTrips) {
     EXPECT_NEAR(dot(f->u, f->n), 0, 1e-15);
     const Vec3<double> c(f->u.y * f->v.z - f->u.z * f->v.y, f->u.z * f->v.x - f->u.x * f->v.z,
                          f->u.x * f->v.y - f->u.y * f->v.x);
-    EXPECT_LT(dist(c, f->n), 1e-15);  // u x v = n
-    const Vec3<double> p(rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-5, 5));
-    EXPECT_LT(dist(f->to_world_point(f->to_lens_point(p)), p), 1e-14);
+    EXPECT_LT(Dist(c, f->n), 1e-15);  // u x v = n
+    const Vec3<double> p(rng.Uniform(-5, 5), rng.Uniform(-5, 5), rng.Uniform(-5, 5));
+    EXPECT_LT(Dist(f->ToWorldPoint(f->ToLensPoint(p)), p), 1e-14);
   }
-  EXPECT_FALSE(LensFrame<double>::make({0, 0, 0}, {0, 0, 0}));
+  EXPECT_FALSE(LensFrame<double>::Make({0, 0, 0}, {0, 0, 0}));
 }
 
 TEST(OpticsFrame, WorldTraceEqualsLensFrameTrace) {
   Rng rng{41};
   const Lens<double> lens = kLenses[2];
-  const auto f = LensFrame<double>::make({0.3, -0.8, 0.5}, {2, -1, 4});
+  const auto f = LensFrame<double>::Make({0.3, -0.8, 0.5}, {2, -1, 4});
   for (Model m : kAllModels) {
     for (int i = 0; i < 50; ++i) {
-      const Ray<double> local = random_ray<double>(rng, 0.5, 0.3);
-      const Traced<double> a = trace(lens, m, local);
-      const Traced<double> b = trace_world(
-          lens, m, *f, {f->to_world_point(local.origin), f->to_world_direction(local.direction)});
+      const Ray<double> local = RandomRay<double>(rng, 0.5, 0.3);
+      const Traced<double> a = Trace(lens, m, local);
+      const Traced<double> b = TraceWorld(
+          lens, m, *f, {f->ToWorldPoint(local.origin), f->ToWorldDirection(local.direction)});
       ASSERT_EQ(a.status, b.status);
-      EXPECT_LT(dist(f->to_world_direction(a.direction), b.direction), 1e-14) << to_string(m);
-      EXPECT_LT(dist(f->to_world_point(a.origin), b.origin), 1e-13) << to_string(m);
+      EXPECT_LT(Dist(f->ToWorldDirection(a.direction), b.direction), 1e-14) << ToString(m);
+      EXPECT_LT(Dist(f->ToWorldPoint(a.origin), b.origin), 1e-13) << ToString(m);
     }
   }
 }
@@ -493,25 +493,25 @@ TEST(OpticsSystem, TwoLensesInSeriesEqualChainedSingleTraces) {
   const double gap = 0.8;
   const Surface<double> system[] = {
       {l1.rho1, l1.nu, l1.d}, {l1.rho2, 1, gap}, {l2.rho1, l2.nu, l2.d}, {l2.rho2, 1, 0}};
-  const RayMatrix<double> m_sys = paraxial_matrix<double>(system, 1.0);
-  const RayMatrix<double> m_chain = paraxial_matrix(l2) * transfer_matrix(gap, 1.0) *
-                                    paraxial_matrix(l1);
+  const RayMatrix<double> m_sys = ParaxialMatrix<double>(system, 1.0);
+  const RayMatrix<double> m_chain = ParaxialMatrix(l2) * TransferMatrix(gap, 1.0) *
+                                    ParaxialMatrix(l1);
   EXPECT_NEAR(m_sys.a, m_chain.a, 1e-14);
   EXPECT_NEAR(m_sys.b, m_chain.b, 1e-14);
   EXPECT_NEAR(m_sys.c, m_chain.c, 1e-14);
   EXPECT_NEAR(m_sys.d, m_chain.d, 1e-14);
   Rng rng{43};
   for (int i = 0; i < 200; ++i) {
-    const Ray<double> r = random_ray<double>(rng, 0.3, 0.1);
+    const Ray<double> r = RandomRay<double>(rng, 0.3, 0.1);
     const Vec3<double> u = r.direction / length(r.direction);
-    const PlaneRay<double> s = trace_exact<double>(system, 1.0, {r.origin.x, r.origin.y},
-                                                   {u.x, u.y}, u.z);
-    const Traced<double> t1 = trace(l1, Model::exact, r);
+    const PlaneRay<double> s = TraceExact<double>(system, 1.0, {r.origin.x, r.origin.y},
+                                                  {u.x, u.y}, u.z);
+    const Traced<double> t1 = Trace(l1, Model::exact, r);
     ASSERT_EQ(s.status, Status::ok);
     ASSERT_EQ(t1.status, Status::ok);
     // Carry the first lens's output across the gap onto the second lens's vertex plane.
     const Ray<double> mid{{t1.origin.x, t1.origin.y, -gap}, t1.direction};
-    const Traced<double> t2 = trace(l2, Model::exact, mid);
+    const Traced<double> t2 = Trace(l2, Model::exact, mid);
     ASSERT_EQ(t2.status, Status::ok);
     EXPECT_NEAR(s.A.x, t2.origin.x, 1e-13);
     EXPECT_NEAR(s.A.y, t2.origin.y, 1e-13);
@@ -525,21 +525,21 @@ TEST(OpticsSystem, TwoLensesInSeriesEqualChainedSingleTraces) {
 TEST(OpticsDispersion, CauchyFitMatchesGltfClosedForm) {
   for (const double nd : {1.33, 1.5, 1.7, 2.42}) {
     for (const double V : {20.0, 35.0, 58.0, 90.0}) {
-      const CauchyFit fit = cauchy_from_abbe(nd, V);
-      EXPECT_NEAR(fit.index(kLambdad), nd, 1e-12);
-      EXPECT_NEAR(fit.index(kLambdaF) - fit.index(kLambdaC), (nd - 1) / V, 1e-12);
+      const CauchyFit fit = CauchyFromAbbe(nd, V);
+      EXPECT_NEAR(fit.Index(kLambdad), nd, 1e-12);
+      EXPECT_NEAR(fit.Index(kLambdaF) - fit.Index(kLambdaC), (nd - 1) / V, 1e-12);
       for (double lambda = 400; lambda <= 700; lambda += 25) {
         // KHR_materials_dispersion: max(nd + (nd - 1)/V (523655/lambda^2 - 1.5168), 1).
         const double gltf = std::max(nd + (nd - 1) / V * (523655 / (lambda * lambda) - 1.5168), 1.0);
-        EXPECT_NEAR(fit.index(lambda), gltf, 2e-5 * (nd - 1) / V * 100);
+        EXPECT_NEAR(fit.Index(lambda), gltf, 2e-5 * (nd - 1) / V * 100);
       }
     }
   }
-  const auto rgb = rgb_indices(1.5, 58);
+  const auto rgb = RgbIndices(1.5, 58);
   EXPECT_LT(rgb[0], rgb[1]);
   EXPECT_LT(rgb[1], rgb[2]);
-  EXPECT_EQ(rgb_indices(1.5, 0)[0], 1.5);  // no dispersion
-  const auto spec = spectral_indices(1.5, 40, 16);
+  EXPECT_EQ(RgbIndices(1.5, 0)[0], 1.5);  // no dispersion
+  const auto spec = SpectralIndices(1.5, 40, 16);
   ASSERT_EQ(spec.size(), 16u);
   for (std::size_t i = 1; i < spec.size(); ++i) EXPECT_LT(spec[i].index, spec[i - 1].index);
 }
@@ -547,10 +547,10 @@ TEST(OpticsDispersion, CauchyFitMatchesGltfClosedForm) {
 // ---- The stability sweep ----------------------------------------------------------------------
 
 TEST(OpticsStability, SweepHasNoNonFiniteAndMeetsTheExactBound) {
-  const StabilityReport report = run_stability(stability_cases());
+  const StabilityReport report = RunStability(StabilityCases());
   EXPECT_EQ(report.non_finite, 0);
   for (const StabilityRow& r : report.rows) {
-    EXPECT_TRUE(r.passed) << r.name << " " << to_string(r.model) << " " << r.precision
+    EXPECT_TRUE(r.passed) << r.name << " " << ToString(r.model) << " " << r.precision
                           << " max_error " << r.max_error;
   }
   EXPECT_TRUE(report.passed);
@@ -558,16 +558,16 @@ TEST(OpticsStability, SweepHasNoNonFiniteAndMeetsTheExactBound) {
 }
 
 TEST(OpticsStability, RandomSweepIsSeededAndMeetsTheExactBound) {
-  const std::vector<StabilityCase> cases = random_stability_cases(5, 2000);
+  const std::vector<StabilityCase> cases = RandomStabilityCases(5, 2000);
   ASSERT_EQ(cases.size(), 6u);
   // The same ray for the same seed and index, another for another seed.
-  const StabilitySample a = cases[3].sample(17), b = random_stability_cases(5, 2000)[3].sample(17);
-  const StabilitySample c = random_stability_cases(6, 2000)[3].sample(17);
+  const StabilitySample a = cases[3].Sample(17), b = RandomStabilityCases(5, 2000)[3].Sample(17);
+  const StabilitySample c = RandomStabilityCases(6, 2000)[3].Sample(17);
   EXPECT_EQ(a.ray.direction, b.ray.direction);
   EXPECT_EQ(a.lens.rho1, b.lens.rho1);
   EXPECT_NE(a.ray.direction, c.ray.direction);
-  const StabilityReport one = run_stability(cases, 1);
-  const StabilityReport two = run_stability(cases, 2);
+  const StabilityReport one = RunStability(cases, 1);
+  const StabilityReport two = RunStability(cases, 2);
   EXPECT_EQ(one.rays, 6 * 2000);
   EXPECT_EQ(one.non_finite, 0);
   EXPECT_TRUE(one.passed);

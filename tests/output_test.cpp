@@ -27,19 +27,19 @@ int CountEntries(const fs::path& dir) {
 
 TEST(OutputTransaction, FailureLeavesNothingBehind) {
   TempDir dir;
-  test::write_file(dir / "b.txt", "old");
+  test::WriteFile(dir / "b.txt", "old");
   io::OutputTransaction tx;
   tx.AddBytes(dir / "a.txt", "new a");
   tx.AddBytes(dir / "b.txt", "new b");
   tx.AddFile(dir / "c.txt", [](const std::string& temp) -> Status {
-    test::write_file(temp, "half");
+    test::WriteFile(temp, "half");
     return Error{"c.txt: the writer failed"};
   });
   const Status st = tx.Commit();
   ASSERT_FALSE(st.ok());
   EXPECT_NE(st.error().message.find("the writer failed"), std::string::npos);
   EXPECT_EQ(CountEntries(dir.path()), 1);  // b.txt alone, no temporaries
-  EXPECT_EQ(test::read_file(dir / "b.txt"), "old");
+  EXPECT_EQ(test::ReadFile(dir / "b.txt"), "old");
 }
 
 TEST(OutputTransaction, RefusesFoldersDuplicatesAndMissingFolders) {
@@ -63,13 +63,13 @@ TEST(OutputTransaction, RefusesFoldersDuplicatesAndMissingFolders) {
 
 TEST(OutputTransaction, ReplacesSymlinkTargetsAndKeepsTheMode) {
   TempDir dir;
-  test::write_file(dir / "target.txt", "old");
+  test::WriteFile(dir / "target.txt", "old");
   fs::permissions(dir / "target.txt", fs::perms::owner_read | fs::perms::owner_write |
                                           fs::perms::group_read);
   fs::create_symlink("target.txt", dir / "link.txt");
   ASSERT_TRUE(io::WriteFileAtomic(dir / "link.txt", "new").ok());
   EXPECT_TRUE(fs::is_symlink(dir / "link.txt"));
-  EXPECT_EQ(test::read_file(dir / "target.txt"), "new");
+  EXPECT_EQ(test::ReadFile(dir / "target.txt"), "new");
   EXPECT_EQ(fs::status(dir / "target.txt").permissions(),
             fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read);
   EXPECT_EQ(CountEntries(dir.path()), 2);
@@ -84,7 +84,7 @@ TEST(OutputTransaction, WritesDevicesInPlaceWithCheckedWrites) {
   ASSERT_TRUE(tx.Commit().ok());
   EXPECT_TRUE(fs::is_fifo(fifo.path));
   EXPECT_EQ(fifo.Drain(), "through the pipe");
-  EXPECT_EQ(test::read_file(dir / "file.txt"), "a file");
+  EXPECT_EQ(test::ReadFile(dir / "file.txt"), "a file");
 
   // A full device: the error names it, it stays a device, and the file beside is not written.
   const Status st = io::WriteFileAtomic("/dev/full", "x");
@@ -102,7 +102,7 @@ TEST(OutputTransaction, WritesDevicesInPlaceWithCheckedWrites) {
 TEST(CheckOutputs, ComparesFilesByIdentity) {
   TempDir dir;
   const fs::path in = dir / "in.obj";
-  test::write_file(in, "v 0 0 0\n");
+  test::WriteFile(in, "v 0 0 0\n");
   fs::create_symlink("in.obj", dir / "sym.obj");
   fs::create_hard_link(in, dir / "hard.obj");
   for (const fs::path& out : {in, dir / "sym.obj", dir / "hard.obj", dir / "." / "in.obj"}) {
@@ -115,7 +115,7 @@ TEST(CheckOutputs, ComparesFilesByIdentity) {
   EXPECT_FALSE(io::CheckOutputs({in}, {dir / "sym.obj"}).ok());
   EXPECT_TRUE(io::CheckOutputs({dir / "out.json"}, {in}).ok());
   EXPECT_TRUE(io::CheckOutputs({"/dev/null"}, {"/dev/null"}).ok());  // devices are exempt
-  EXPECT_EQ(test::read_file(in), "v 0 0 0\n");
+  EXPECT_EQ(test::ReadFile(in), "v 0 0 0\n");
 }
 
 TEST(ImageWriter, NeverWritesNanOrInfAndClampsHalf) {
@@ -125,7 +125,7 @@ TEST(ImageWriter, NeverWritesNanOrInfAndClampsHalf) {
   img.channel_names = {"Y", "Z"};
   img.alpha_channel = -1;
   img.pixels = {1.0f, 1e9f, std::nanf(""), -kInf, kInf, -70000.0f};
-  for (const auto type : {io::PixelType::kHalf, io::PixelType::kFloat}) {
+  for (const auto type : {io::PixelType::half, io::PixelType::float32}) {
     io::WriteCounts counts;
     io::WriteOptions wo;
     wo.pixel_type = type;
@@ -134,7 +134,7 @@ TEST(ImageWriter, NeverWritesNanOrInfAndClampsHalf) {
     ASSERT_TRUE(io::WriteImage(p.string(), img, wo).ok());
     auto back = io::ReadImage(p.string());
     ASSERT_TRUE(back.ok()) << back.error().message;
-    const bool half = type == io::PixelType::kHalf;
+    const bool half = type == io::PixelType::half;
     const float big = half ? io::kHalfMax : std::numeric_limits<float>::max();
     const std::vector<float> want = {1.0f, half ? io::kHalfMax : 1e9f, 0.0f, -big, big,
                                      half ? -io::kHalfMax : -70000.0f};

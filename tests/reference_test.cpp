@@ -17,7 +17,6 @@
 #include "envmap/mapping.h"
 #include "mesh/primitives.h"
 #include "optics/interface.h"
-#include "reference/fresnel.h"
 #include "reference/raytrace.h"
 #include "render/renderer.h"
 
@@ -25,6 +24,7 @@ namespace lensmap::reference {
 namespace {
 
 using scene::Diffuse;
+using optics::FresnelDielectric;
 using scene::Emissive;
 using scene::Environment;
 using render::Frame;
@@ -55,13 +55,6 @@ TEST(ReferenceFresnel, KnownValues) {
   EXPECT_EQ(FresnelDielectric(0.5, std::nan("")), 1.0);
   EXPECT_EQ(FresnelDielectric(2.0, 1.5), FresnelDielectric(1.0, 1.5));  // clamped
   EXPECT_NEAR(FresnelDielectric(0.7f, 1.5f), float(FresnelDielectric(0.7, 1.5)), 1e-6f);
-}
-
-TEST(ReferenceFresnel, SameAsTheOpticsCoreFormula) {
-  for (double eta : {0.5, 1 / 1.5, 1.0, 1.33, 1.5, 2.4})
-    for (int i = 0; i <= 100; ++i)
-      EXPECT_NEAR(FresnelDielectric(i / 100.0, eta), optics::fresnel_dielectric(i / 100.0, eta),
-                  1e-15);
 }
 
 TEST(ReferenceFresnel, ReciprocalAndMonotonic) {
@@ -264,10 +257,10 @@ TrueSphere TraceTrueSphere(const Environment& env, const glm::dvec3& o, const gl
   r.cos_i = -glm::dot(d, n);
   const double f = fresnel ? FresnelDielectric(r.cos_i, ior) : 0.0;
   const glm::dvec3 refl = d - 2 * glm::dot(d, n) * n;
-  const glm::dvec3 in = glm::normalize(optics::refract(d, -n, 1.0, ior).s);
+  const glm::dvec3 in = glm::normalize(optics::Refract(d, -n, 1.0, ior).s);
   const double chord = -2 * glm::dot(p, in);
   const glm::dvec3 q = p + chord * in;
-  const auto out = optics::refract(in * ior, glm::normalize(q), ior, 1.0);
+  const auto out = optics::Refract(in * ior, glm::normalize(q), ior, 1.0);
   r.exit = glm::normalize(out.s);
   glm::vec3 t;
   for (int k = 0; k < 3; ++k) t[k] = float(std::exp(-sigma[k] * chord));

@@ -74,12 +74,12 @@ std::optional<glm::dvec3> AnalyticSphere(const glm::dvec3& o, const glm::dvec3& 
   const glm::dvec3 p1 = o + (-b - std::sqrt(disc)) * d;
   const glm::dvec3 n1 = p1 / R;
   *cos_entry = -glm::dot(d, n1);
-  const auto in = optics::refract(d, n1, 1.0, ior);  // |d| = 1 = nu_out
+  const auto in = optics::Refract(d, n1, 1.0, ior);  // |d| = 1 = nu_out
   if (in.status != optics::Status::ok) return std::nullopt;
   const glm::dvec3 t = in.s / ior;
   const double tb = glm::dot(p1, t);
   const glm::dvec3 p2 = p1 + (-2 * tb) * t;  // the chord of a sphere through the origin
-  const auto out = optics::refract(in.s, -p2 / R, ior, 1.0);
+  const auto out = optics::Refract(in.s, -p2 / R, ior, 1.0);
   if (out.status != optics::Status::ok) return std::nullopt;
   return glm::normalize(out.s);
 }
@@ -163,7 +163,7 @@ LensSetup BiconvexScene(RenderModel model, LensSource source, bool cube_env = fa
     o.mirrored_environment = *MakeMirroredEnvironment(*ls.scene.environment, {0, 0, -1});
   ls.scene.objects.push_back(std::move(o));
   ls.lens = {shape.rho1, shape.rho2, shape.thickness, 1.5, 1.0};
-  ls.frame = *optics::LensFrame<double>::make({0, 0, -1}, {0, 0, 0.25});
+  ls.frame = *optics::LensFrame<double>::Make({0, 0, -1}, {0, 0, 0.25});
   return ls;
 }
 
@@ -181,8 +181,8 @@ TEST(RenderGlass, UserLensEqualsTheOpticsCorePerPixel) {
       for (int x = 0; x < 80; ++x) {
         if (Px(f, x, y)[3] == 0) continue;
         const glm::dvec3 d = glm::normalize(cam.RayDirection(x + 0.5, y + 0.5));
-        const auto t = optics::trace_world(ls.lens, optics::Model(int(m)), ls.frame,
-                                           optics::Ray<double>{cam.position, d});
+        const auto t = optics::TraceWorld(ls.lens, optics::Model(int(m)), ls.frame,
+                                          optics::Ray<double>{cam.position, d});
         if (t.status != optics::Status::ok) continue;
         const glm::vec3 want = ls.scene.environment->Lookup(glm::vec3(t.direction));
         for (int k = 0; k < 3; ++k) ASSERT_EQ(Px(f, x, y)[k], want[k]) << x << "," << y;

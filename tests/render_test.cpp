@@ -22,7 +22,7 @@ using namespace scene;  // the scene description the tests build
 
 struct Rng {
   std::uint64_t s;
-  double uniform(double lo, double hi) {
+  double Uniform(double lo, double hi) {
     s = s * 6364136223846793005ull + 1442695040888963407ull;
     return lo + (hi - lo) * double(s >> 11) * 0x1.0p-53;
   }
@@ -37,8 +37,8 @@ std::vector<std::array<glm::dvec2, 3>> JitteredGrid(int n, Rng& rng, bool mixed_
   for (int j = 0; j <= n; ++j)
     for (int i = 0; i <= n; ++i) {
       const bool border = i == 0 || j == 0 || i == n || j == n;
-      v[j * (n + 1) + i] = {i * step + (border ? 0 : rng.uniform(-0.3, 0.3) * step),
-                            j * step + (border ? 0 : rng.uniform(-0.3, 0.3) * step)};
+      v[j * (n + 1) + i] = {i * step + (border ? 0 : rng.Uniform(-0.3, 0.3) * step),
+                            j * step + (border ? 0 : rng.Uniform(-0.3, 0.3) * step)};
     }
   std::vector<std::array<glm::dvec2, 3>> tris;
   for (int j = 0; j < n; ++j)

@@ -31,7 +31,7 @@ json Substitute(const json& j, const std::string& data) {
 
 TEST(SceneSchemaCases, TheLoaderAcceptsAndRejectsAsTheSchema) {
   const std::filesystem::path src = LENSMAP_SOURCE_DIR;
-  const json cases = json::parse(test::read_file(src / "tests" / "scene_schema_cases.json"));
+  const json cases = json::parse(test::ReadFile(src / "tests" / "scene_schema_cases.json"));
   ASSERT_GT(cases.at("cases").size(), 20u);
   test::TempDir dir;
   int index = 0;
@@ -45,7 +45,7 @@ TEST(SceneSchemaCases, TheLoaderAcceptsAndRejectsAsTheSchema) {
       scene[p.parent_pointer()].erase(p.back());
     }
     const auto path = dir / ("case" + std::to_string(index++) + ".json");
-    test::write_file(path, Substitute(scene, (src / "data").string()).dump(2));
+    test::WriteFile(path, Substitute(scene, (src / "data").string()).dump(2));
     const Status st = ValidateScene(path);
     if (c.at("valid").get<bool>()) {
       EXPECT_TRUE(st) << name << ": " << (st ? "" : st.error().message);

@@ -39,14 +39,14 @@ class TempDir {
   std::filesystem::path path_;
 };
 
-inline std::string read_file(const std::filesystem::path& p) {
+inline std::string ReadFile(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);
   std::ostringstream ss;
   ss << in.rdbuf();
   return ss.str();
 }
 
-inline void write_file(const std::filesystem::path& p, const std::string& text) {
+inline void WriteFile(const std::filesystem::path& p, const std::string& text) {
   std::ofstream out(p, std::ios::binary);
   out << text;
 }
@@ -82,21 +82,21 @@ struct RunResult {
 };
 
 // Runs `lensmap ARGS` through the shell with `input` on stdin; captures stdout and stderr.
-inline RunResult run_lensmap(const std::string& args, const std::string& input = "") {
+inline RunResult RunLensmap(const std::string& args, const std::string& input = "") {
   TempDir dir;
-  write_file(dir / "stdin", input);
+  WriteFile(dir / "stdin", input);
   const std::string cmd = std::string("'") + LENSMAP_EXE + "' " + args + " < '" +
                           (dir / "stdin").string() + "' > '" + (dir / "stdout").string() +
                           "' 2> '" + (dir / "stderr").string() + "'";
   const int status = std::system(cmd.c_str());
   RunResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = read_file(dir / "stdout");
-  r.err = read_file(dir / "stderr");
+  r.out = ReadFile(dir / "stdout");
+  r.err = ReadFile(dir / "stderr");
   return r;
 }
 
-// A path in single quotes, for the shell command lines run_lensmap builds. (Appended: GCC 12
+// A path in single quotes, for the shell command lines RunLensmap builds. (Appended: GCC 12
 // warns falsely on "'" + std::string, PR 105329.)
 inline std::string Q(const std::filesystem::path& p) {
   std::string out = "'";
@@ -119,9 +119,9 @@ inline void ExpectRenderErrors(const TempDir& dir, const std::vector<SceneErrorC
   int k = 0;
   for (const SceneErrorCase& c : cases) {
     const std::filesystem::path scene = dir / (prefix + std::to_string(k++) + ".json");
-    write_file(scene, c.text);
+    WriteFile(scene, c.text);
     const std::filesystem::path out = dir / "out.exr";
-    const RunResult r = run_lensmap("render " + Q(scene) + " -o " + Q(out));
+    const RunResult r = RunLensmap("render " + Q(scene) + " -o " + Q(out));
     EXPECT_EQ(r.exit_code, 1) << c.text;
     EXPECT_NE(r.err.find(scene.string() + ":"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find(c.expect), std::string::npos)

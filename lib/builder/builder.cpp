@@ -54,7 +54,7 @@ Status LensToWorld(scene::ObjectLens& ol, const glm::dmat4& transform) {
   ol.rho1 /= sx;
   ol.rho2 /= sx;
   ol.d *= sx;
-  return ok_status();
+  return OkStatus();
 }
 
 }  // namespace
@@ -125,7 +125,7 @@ Status CheckImageSize(const std::string& file, const char* noun, int max_side) {
   auto size = io::ProbeImage(file);
   if (!size) return size.error();
   const bool side_ok = max_side <= 0 || (size->width <= max_side && size->height <= max_side);
-  if (side_ok && (long long)size->width * size->height <= kMaxImageTexels) return ok_status();
+  if (side_ok && (long long)size->width * size->height <= kMaxImageTexels) return OkStatus();
   std::string msg = file + ": the " + noun + " is " + std::to_string(size->width) + "x" +
                     std::to_string(size->height) + ", over the limit of " +
                     std::to_string(kMaxImageTexels) + " texels";
@@ -136,7 +136,7 @@ Status CheckImageSize(const std::string& file, const char* noun, int max_side) {
 Status SceneBuilder::SetCamera(const scene::Camera& camera) {
   if (auto f = scene::MakeCameraFrame(camera); !f) return f.error();
   scene_.camera = camera;
-  return ok_status();
+  return OkStatus();
 }
 
 Status SceneBuilder::SetEnvironment(const EnvironmentSource& e, Part* failed) {
@@ -170,7 +170,7 @@ Status SceneBuilder::SetEnvironment(const EnvironmentSource& e, Part* failed) {
       px = std::move(img.pixels);
       return s;
     };
-    Status s = ok_status();
+    Status s = OkStatus();
     if (auto* ll = std::get_if<envmap::LatLongMap>(&map)) {
       s = convert(ll->pixels, ll->channels);
     } else {
@@ -186,7 +186,7 @@ Status SceneBuilder::SetEnvironment(const EnvironmentSource& e, Part* failed) {
   auto made = scene::MakeEnvironment(std::move(map), e.rotation, e.intensity, e.convention);
   if (!made) return made.error();
   scene_.environment = *made;
-  return ok_status();
+  return OkStatus();
 }
 
 Expected<std::size_t> SceneBuilder::AddObject(const ObjectSource& source, Part* failed) {

@@ -53,7 +53,7 @@ Status PrepareObject(scene::Object& obj, scene::Glass& g, const scene::Scene& sc
     if (!mirrored) return mirrored.error();
     obj.mirrored_environment = *mirrored;
   }
-  return ok_status();
+  return OkStatus();
 }
 
 }  // namespace
@@ -79,7 +79,7 @@ Status Prepare(scene::Scene& scene, std::span<const RenderModel> models,
       return st;
     }
   }
-  return ok_status();
+  return OkStatus();
 }
 
 }  // namespace lensmap::builder

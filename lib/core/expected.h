@@ -40,6 +40,6 @@ class [[nodiscard]] Expected {
 // For operations with no value.
 struct Ok {};
 using Status = Expected<Ok>;
-inline Status ok_status() { return Ok{}; }
+inline Status OkStatus() { return Ok{}; }
 
 }  // namespace lensmap

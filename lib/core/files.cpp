@@ -59,7 +59,7 @@ Status CheckInputFile(const fs::path& path, std::string_view what, InputKind kin
       is = "a device";
       break;
     case fs::file_type::fifo:
-      if (kind != InputKind::kFileOrPipe) is = "a FIFO (named pipe)";
+      if (kind != InputKind::file_or_pipe) is = "a FIFO (named pipe)";
       break;
     case fs::file_type::socket:
       is = "a socket";
@@ -75,7 +75,7 @@ Status CheckInputFile(const fs::path& path, std::string_view what, InputKind kin
   }
   if (::access(path.c_str(), R_OK) != 0 && errno == EACCES)
     return Error{Named(what, path) + ": permission denied"};
-  return ok_status();
+  return OkStatus();
 }
 
 Expected<std::string> ReadInputFile(const fs::path& path, std::string_view what,
@@ -108,14 +108,14 @@ LineRead ReadBoundedLine(std::istream& in, std::string& line, std::size_t max_by
     const traits::int_type c = buf->sbumpc();
     if (traits::eq_int_type(c, traits::eof())) {
       in.setstate(std::ios::eofbit);
-      return any ? LineRead::kLine : LineRead::kEnd;
+      return any ? LineRead::line : LineRead::end;
     }
     any = true;
     if (c == '\n') break;
-    if (line.size() >= max_bytes) return LineRead::kTooLong;
+    if (line.size() >= max_bytes) return LineRead::too_long;
     line.push_back(traits::to_char_type(c));
   }
-  return LineRead::kLine;
+  return LineRead::line;
 }
 
 }  // namespace lensmap

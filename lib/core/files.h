@@ -14,7 +14,7 @@
 namespace lensmap {
 
 // What a reader accepts: regular files only, or pipes too (a stream read line by line).
-enum class InputKind { kFile, kFileOrPipe };
+enum class InputKind { file, file_or_pipe };
 
 // Checks that `path`, followed through symlinks, is something a reader of `what` (a noun for
 // messages: "scene file", "mesh file", "image file") may open. Errors, each naming the path:
@@ -23,7 +23,7 @@ enum class InputKind { kFile, kFileOrPipe };
 //   "WHAT 'PATH': a symlink loop (too many levels of symbolic links)"
 //   "WHAT 'PATH': permission denied", and a NUL character in the name.
 Status CheckInputFile(const std::filesystem::path& path, std::string_view what,
-                      InputKind kind = InputKind::kFile);
+                      InputKind kind = InputKind::file);
 
 // Reads a whole regular file (CheckInputFile first) of at most `max_bytes`; a larger one is
 // refused before it is read: "WHAT 'PATH' is N bytes, over the limit of 64 MiB".
@@ -31,8 +31,8 @@ Expected<std::string> ReadInputFile(const std::filesystem::path& path, std::stri
                                     std::uintmax_t max_bytes);
 
 // One line of `in` without its '\n', never holding more than
-// `max_bytes`: kTooLong stops there (the rest of the line is not read).
-enum class LineRead { kLine, kEnd, kTooLong };
+// `max_bytes`: too_long stops there (the rest of the line is not read).
+enum class LineRead { line, end, too_long };
 LineRead ReadBoundedLine(std::istream& in, std::string& line, std::size_t max_bytes);
 
 }  // namespace lensmap

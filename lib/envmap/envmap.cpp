@@ -34,7 +34,7 @@ Status Validate(const CubeMap& map, const std::string& what) {
                    std::to_string(map.face_floats())};
     }
   }
-  return ok_status();
+  return OkStatus();
 }
 
 Status Validate(const LatLongMap& map, const std::string& what) {
@@ -48,7 +48,7 @@ Status Validate(const LatLongMap& map, const std::string& what) {
     return Error{what + ": holds " + std::to_string(map.pixels.size()) + " floats, expected " +
                  std::to_string(want)};
   }
-  return ok_status();
+  return OkStatus();
 }
 
 }  // namespace lensmap::envmap

@@ -63,7 +63,7 @@ io::Image WithInfo(io::Image image, const io::Image& info, Layout layout) {
       image.metadata.push_back(kv);
     }
   }
-  if (layout != Layout::faces) image.set_meta("lensmap:layout", ToString(layout));
+  if (layout != Layout::faces) image.SetMeta("lensmap:layout", ToString(layout));
   return image;
 }
 
@@ -286,7 +286,7 @@ Expected<LatLongMap> ImageToLatLong(const io::Image& image, std::string_view wha
 Expected<Layout> DetectLayout(const io::Image& image, std::string_view what) {
   const int w = image.width, h = image.height;
   const std::string size = SizeText(w, h);
-  const std::string tf = image.meta("textureformat");
+  const std::string tf = image.Meta("textureformat");
   if (tf == "LatLong Environment") return Layout::latlong;
   if (tf == "CubeFace Environment") {
     if (w > 0 && h == 6 * w) {
@@ -299,7 +299,7 @@ Expected<Layout> DetectLayout(const io::Image& image, std::string_view what) {
                  LayoutNames() + ")"};
   }
   // Written by lensmap: trusted when the size fits.
-  if (Expected<Layout> mark = ParseLayout(image.meta("lensmap:layout"));
+  if (Expected<Layout> mark = ParseLayout(image.Meta("lensmap:layout"));
       mark && *mark != Layout::faces) {
     if (*mark == Layout::latlong) return *mark;
     if (Expected<LayoutGrid> g = GridOf(*mark);
@@ -395,7 +395,7 @@ Status WriteCube(const std::string& path, const CubeMap& cube, Layout layout,
   if (layout == Layout::faces) {
     Expected<std::array<io::Image, 6>> faces = PackFaces(cube);
     if (!faces) return Error{"cannot write " + Quote(path) + ": " + faces.error().message};
-    options.envmap = io::EnvmapKind::kNone;
+    options.envmap = io::EnvmapKind::none;
     std::array<io::Image, 6> images;
     std::vector<std::pair<std::string, const io::Image*>> files;
     for (int f = 0; f < 6; ++f) {
@@ -408,7 +408,7 @@ Status WriteCube(const std::string& path, const CubeMap& cube, Layout layout,
   if (!packed) return Error{"cannot write " + Quote(path) + ": " + packed.error().message};
   const bool cube_mark =
       layout == Layout::exr_cube || (layout == Layout::rman_3x2 && !IsExrPath(path));
-  options.envmap = cube_mark ? io::EnvmapKind::kCube : io::EnvmapKind::kNone;
+  options.envmap = cube_mark ? io::EnvmapKind::cube : io::EnvmapKind::none;
   return io::WriteImage(path, WithInfo(std::move(*packed), info, layout), options);
 }
 
@@ -420,7 +420,7 @@ Status WriteLatLong(const std::string& path, const LatLongMap& map, const io::Im
   if (HasFacePattern(path)) {
     return Error{"cannot write " + Quote(path) + ": a path with {face} is for the faces layout"};
   }
-  options.envmap = io::EnvmapKind::kLatLong;
+  options.envmap = io::EnvmapKind::latlong;
   return io::WriteImage(path, WithInfo(LatLongToImage(map), info, Layout::latlong), options);
 }
 

@@ -342,7 +342,7 @@ Status CheckMatrix(const glm::dmat3& m) {
     return Error{"transform: the matrix is singular (determinant " +
                  std::to_string(glm::determinant(m)) + ")"};
   }
-  return ok_status();
+  return OkStatus();
 }
 
 Status CheckOptions(const ResampleOptions& o) {
@@ -350,7 +350,7 @@ Status CheckOptions(const ResampleOptions& o) {
     return Error{"resample: supersample " + std::to_string(o.supersample) +
                  " is outside [0, 64] (0 = automatic)"};
   }
-  return ok_status();
+  return OkStatus();
 }
 
 // Texels per radian at the densest-sampled parametrisation centre, for the automatic

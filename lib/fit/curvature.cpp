@@ -250,7 +250,7 @@ std::vector<glm::dvec3> OwnNormals(const mesh::TriangleMesh& input) {
   mesh::TriangleMesh copy;
   copy.positions = input.positions;
   copy.faces = input.faces;
-  const mesh::NormalReport nr = mesh::ComputeVertexNormals(copy, mesh::NormalWeighting::kArea, 0);
+  const mesh::NormalReport nr = mesh::ComputeVertexNormals(copy, mesh::NormalWeighting::area, 0);
   for (std::size_t v = 0; v < copy.normals.size(); ++v)
     if (nr.fallback[v]) copy.normals[v] = glm::dvec3(0);
   return copy.normals;
@@ -287,7 +287,7 @@ struct Repaired {
   std::vector<std::uint8_t> crease;      // input vertex: kept apart on a sharp crease
   std::vector<std::uint32_t> parent_of;  // point -> the welded vertex it copies
   std::vector<std::uint8_t> reversed;    // face: its orientation was reversed
-  std::vector<std::uint32_t> flags;      // welded vertex: VertexFlag bits found on the way
+  std::vector<std::uint32_t> flags;      // welded vertex: kFlag* bits found on the way
   Csr vf;                                // faces around each point
 };
 
@@ -313,7 +313,7 @@ Status CheckInput(const mesh::TriangleMesh& input, const CurvatureSettings& sett
       << kMinSpan << " needed; scale it up)";
     return Error{s.str()};
   }
-  return ok_status();
+  return OkStatus();
 }
 
 // Welds bit-identical positions (mesh::CoincidentVertices, as mesh::WeldByPosition) unless they
@@ -438,7 +438,7 @@ Status OrientWithCgal(Repaired& r, const std::string& what) {
     points[copy] = points[r.parent_of[copy]];
   }
   for (std::uint32_t v : log.nonmanifold) r.flags[r.parent_of[v]] |= kFlagNonManifold;
-  return ok_status();
+  return OkStatus();
 }
 
 // The connected components of the faces, joined across edges with exactly two faces: the root
@@ -639,7 +639,7 @@ constexpr double kNormalCancellation = 1e-12;
 // (then it is isolated).
 std::vector<std::uint8_t> VertexNormals(Repaired& r) {
   mesh::NormalReport nr =
-      mesh::ComputeVertexNormals(r.mesh, mesh::NormalWeighting::kArea, kNormalCancellation);
+      mesh::ComputeVertexNormals(r.mesh, mesh::NormalWeighting::area, kNormalCancellation);
   for (std::size_t v = 0; v < nr.fallback.size(); ++v)
     if (nr.fallback[v] && r.vf.size(v) > 0) r.flags[r.parent_of[v]] |= kFlagNormalFallback;
   return std::move(nr.fallback);
@@ -899,7 +899,7 @@ Status ValidateSettings(const CurvatureSettings& s) {
     return Error{"degree: " + std::to_string(s.degree) + " is out of range [" +
                  std::to_string(kMinDegree) + ", " + std::to_string(kMaxDegree) + "]"};
   if (s.threads < 0) return Error{"threads: must be >= 0"};
-  return ok_status();
+  return OkStatus();
 }
 
 const std::vector<std::pair<std::uint32_t, std::string>>& AllFlags() {

@@ -36,7 +36,7 @@
 //   that its signed volume is positive, or negative when it lies inside an odd number of
 //   other closed components (a cavity: a hollow sphere's inner wall faces the hollow); an
 //   open one to agree with most of its input faces (by area);
-// - vertices where the result cannot be trusted are flagged (VertexFlag) and, when the fit
+// - vertices where the result cannot be trusted are flagged (kFlag* bits) and, when the fit
 //   is impossible, get k1 = k2 = H = 0 and the vertex normal. The output never holds NaN.
 // An unusable mesh (no faces, an index out of range, a non-finite position, no face left
 // after the repairs, faces spanning less than 1e-270) is an Error naming `what`. A mesh far
@@ -88,21 +88,31 @@ constexpr std::size_t RequiredPoints(int degree) {
 Status ValidateSettings(const CurvatureSettings& settings);
 
 // Per-vertex flags, OR-ed. kUnusableMask marks results that are placeholders (0 curvature).
-enum VertexFlag : std::uint32_t {
-  kFlagNone = 0,
-  kFlagIsolated = 1u << 0,        // no face uses the vertex
-  kFlagNonManifold = 1u << 1,     // on a non-manifold edge, or singular (several fans)
-  kFlagBoundary = 1u << 2,        // on a border edge: the fit is one-sided (less accurate)
-  kFlagWidened = 1u << 3,         // neighbourhood grown beyond `rings` to get enough points
-  kFlagTooFewPoints = 1u << 4,    // fewer than RequiredPoints(degree) points even widened
-  kFlagFitFailed = 1u << 5,       // ill-conditioned or non-finite fit (e.g. collinear points)
-  kFlagNormalFallback = 1u << 6,  // no usable vertex normal: the orientation is arbitrary
-  kFlagNormalMismatch = 1u << 7,  // fitted normal more than 60 degrees off the vertex normal
-  kFlagReoriented = 1u << 8,      // some of its faces had their orientation reversed
-  kFlagWelded = 1u << 9,          // shares its position with another vertex (welded)
-  kFlagCrease = 1u << 10,         // on a sharp crease: coincident vertices kept apart
-  kFlagTruncated = 1u << 11,      // neighbourhood cut at kMaxNeighbourhood points
-};
+inline constexpr std::uint32_t kFlagNone = 0;
+// no face uses the vertex
+inline constexpr std::uint32_t kFlagIsolated = 1u << 0;
+// on a non-manifold edge, or singular (several fans)
+inline constexpr std::uint32_t kFlagNonManifold = 1u << 1;
+// on a border edge: the fit is one-sided (less accurate)
+inline constexpr std::uint32_t kFlagBoundary = 1u << 2;
+// neighbourhood grown beyond `rings` to get enough points
+inline constexpr std::uint32_t kFlagWidened = 1u << 3;
+// fewer than RequiredPoints(degree) points even widened
+inline constexpr std::uint32_t kFlagTooFewPoints = 1u << 4;
+// ill-conditioned or non-finite fit (e.g. collinear points)
+inline constexpr std::uint32_t kFlagFitFailed = 1u << 5;
+// no usable vertex normal: the orientation is arbitrary
+inline constexpr std::uint32_t kFlagNormalFallback = 1u << 6;
+// fitted normal more than 60 degrees off the vertex normal
+inline constexpr std::uint32_t kFlagNormalMismatch = 1u << 7;
+// some of its faces had their orientation reversed
+inline constexpr std::uint32_t kFlagReoriented = 1u << 8;
+// shares its position with another vertex (welded)
+inline constexpr std::uint32_t kFlagWelded = 1u << 9;
+// on a sharp crease: coincident vertices kept apart
+inline constexpr std::uint32_t kFlagCrease = 1u << 10;
+// neighbourhood cut at kMaxNeighbourhood points
+inline constexpr std::uint32_t kFlagTruncated = 1u << 11;
 inline constexpr std::uint32_t kUnusableMask = kFlagIsolated | kFlagTooFewPoints | kFlagFitFailed;
 // Flags that mean "repaired or by design": the curvature is computed and usable.
 inline constexpr std::uint32_t kInformationalMask = kFlagWelded | kFlagReoriented | kFlagCrease;
@@ -127,7 +137,7 @@ struct VertexCurvature {
   glm::dvec3 d2{0, 1, 0};      // principal direction of k2
   double k1 = 0, k2 = 0;       // principal curvatures, k1 >= k2, 1/length
   double H = 0;                // mean curvature (k1 + k2) / 2
-  std::uint32_t flags = 0;     // VertexFlag bits
+  std::uint32_t flags = 0;     // kFlag* bits
 };
 
 // What the repairs and the fit did, per kind (vertices counted in the file's numbering).

@@ -11,7 +11,7 @@
 namespace lensmap::fit {
 
 // The per-vertex columns, in order: position, outward normal, principal curvatures, mean
-// curvature, VertexFlag bits, then the principal directions of k1 and k2.
+// curvature, kFlag* bits, then the principal directions of k1 and k2.
 inline constexpr const char* kPerVertexColumns[] = {"x",   "y",   "z",   "nx",   "ny",  "nz",
                                                     "k1",  "k2",  "H",   "flag", "d1x", "d1y",
                                                     "d1z", "d2x", "d2y", "d2z"};

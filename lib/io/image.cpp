@@ -36,36 +36,36 @@ std::string OneLine(std::string text) {
 PixelType FromTypeDesc(OIIO::TypeDesc type) {
   switch (type.basetype) {
     case OIIO::TypeDesc::UINT8:
-      return PixelType::kUint8;
+      return PixelType::uint8;
     case OIIO::TypeDesc::UINT16:
-      return PixelType::kUint16;
+      return PixelType::uint16;
     case OIIO::TypeDesc::UINT32:
-      return PixelType::kUint32;
+      return PixelType::uint32;
     case OIIO::TypeDesc::HALF:
-      return PixelType::kHalf;
+      return PixelType::half;
     case OIIO::TypeDesc::FLOAT:
-      return PixelType::kFloat;
+      return PixelType::float32;
     case OIIO::TypeDesc::DOUBLE:
-      return PixelType::kDouble;
+      return PixelType::float64;
     default:
-      return PixelType::kUnknown;
+      return PixelType::unknown;
   }
 }
 
 OIIO::TypeDesc ToTypeDesc(PixelType type) {
   switch (type) {
-    case PixelType::kUint8:
+    case PixelType::uint8:
       return OIIO::TypeDesc::UINT8;
-    case PixelType::kUint16:
+    case PixelType::uint16:
       return OIIO::TypeDesc::UINT16;
-    case PixelType::kUint32:
+    case PixelType::uint32:
       return OIIO::TypeDesc::UINT32;
-    case PixelType::kHalf:
+    case PixelType::half:
       return OIIO::TypeDesc::HALF;
-    case PixelType::kDouble:
+    case PixelType::float64:
       return OIIO::TypeDesc::DOUBLE;
-    case PixelType::kFloat:
-    case PixelType::kUnknown:
+    case PixelType::float32:
+    case PixelType::unknown:
       break;
   }
   return OIIO::TypeDesc::FLOAT;
@@ -134,18 +134,18 @@ void RemoveQuietly(const std::string& path) {
 }
 
 bool IsIntegerType(PixelType type) {
-  return type == PixelType::kUint8 || type == PixelType::kUint16 || type == PixelType::kUint32;
+  return type == PixelType::uint8 || type == PixelType::uint16 || type == PixelType::uint32;
 }
 
 // The largest finite value a file of pixel type `type` holds, in lensmap's float values (1 for
 // the integer types: their full scale).
 float LargestFinite(PixelType type) {
   switch (type) {
-    case PixelType::kHalf:
+    case PixelType::half:
       return kHalfMax;
-    case PixelType::kUint8:
-    case PixelType::kUint16:
-    case PixelType::kUint32:
+    case PixelType::uint8:
+    case PixelType::uint16:
+    case PixelType::uint32:
       return 1.0f;
     default:
       return std::numeric_limits<float>::max();
@@ -159,7 +159,7 @@ void CleanForType(std::vector<float>& pixels, int channels,
                   const std::vector<std::string>& names, PixelType type, WriteCounts& counts) {
   const float largest = LargestFinite(type);
   const float lowest = IsIntegerType(type) ? 0.0f : -largest;
-  const bool range = type == PixelType::kHalf;
+  const bool range = type == PixelType::half;
   std::vector<bool> touched(channels, false);
   for (std::size_t i = 0; i < pixels.size(); ++i) {
     float& v = pixels[i];
@@ -188,7 +188,7 @@ void CleanForType(std::vector<float>& pixels, int channels,
 }
 
 bool NeedsCleaning(const std::vector<float>& pixels, PixelType type) {
-  const float largest = type == PixelType::kHalf ? kHalfMax : std::numeric_limits<float>::max();
+  const float largest = type == PixelType::half ? kHalfMax : std::numeric_limits<float>::max();
   return std::any_of(pixels.begin(), pixels.end(),
                      [largest](float v) { return !(std::fabs(v) <= largest); });
 }
@@ -227,8 +227,8 @@ Status EncodeImage(const std::string& destination, const std::string& temp, cons
 
   // Describe the file.
   PixelType wanted =
-      options.pixel_type == PixelType::kUnknown ? image.source_type : options.pixel_type;
-  if (wanted == PixelType::kUnknown) wanted = PixelType::kFloat;
+      options.pixel_type == PixelType::unknown ? image.source_type : options.pixel_type;
+  if (wanted == PixelType::unknown) wanted = PixelType::float32;
   OIIO::ImageSpec spec(image.width, image.height, image.channels, ToTypeDesc(wanted));
   if (static_cast<int>(image.channel_names.size()) == image.channels) {
     spec.channelnames = image.channel_names;
@@ -246,12 +246,12 @@ Status EncodeImage(const std::string& destination, const std::string& temp, cons
   }
   spec.attribute("Software", std::string("lensmap ") + LENSMAP_VERSION);
   std::string texture_format;
-  if (options.envmap == EnvmapKind::kLatLong) {
+  if (options.envmap == EnvmapKind::latlong) {
     texture_format = "LatLong Environment";
-  } else if (options.envmap == EnvmapKind::kCube) {
+  } else if (options.envmap == EnvmapKind::cube) {
     texture_format = "CubeFace Environment";
   } else {
-    std::string tf = image.meta("textureformat");
+    std::string tf = image.Meta("textureformat");
     if (tf == "LatLong Environment" || tf == "CubeFace Environment") texture_format = tf;
   }
   if (!texture_format.empty()) spec.attribute("textureformat", texture_format);
@@ -296,43 +296,43 @@ Status EncodeImage(const std::string& destination, const std::string& temp, cons
     RemoveQuietly(temp);
     return Error{what + msg};
   }
-  return ok_status();
+  return OkStatus();
 }
 
 }  // namespace
 
 std::string_view PixelTypeName(PixelType type) {
   switch (type) {
-    case PixelType::kUint8:
+    case PixelType::uint8:
       return "uint8";
-    case PixelType::kUint16:
+    case PixelType::uint16:
       return "uint16";
-    case PixelType::kUint32:
+    case PixelType::uint32:
       return "uint32";
-    case PixelType::kHalf:
+    case PixelType::half:
       return "half";
-    case PixelType::kFloat:
+    case PixelType::float32:
       return "float";
-    case PixelType::kDouble:
+    case PixelType::float64:
       return "double";
-    case PixelType::kUnknown:
+    case PixelType::unknown:
       break;
   }
   return "unknown";
 }
 
 bool IsSrgbEncodedType(PixelType type) {
-  return type == PixelType::kUint8 || type == PixelType::kUint16;
+  return type == PixelType::uint8 || type == PixelType::uint16;
 }
 
-std::string Image::meta(std::string_view key) const {
+std::string Image::Meta(std::string_view key) const {
   for (const auto& [k, v] : metadata) {
     if (k == key) return v;
   }
   return {};
 }
 
-void Image::set_meta(std::string_view key, std::string_view value) {
+void Image::SetMeta(std::string_view key, std::string_view value) {
   for (auto& [k, v] : metadata) {
     if (k == key) {
       v = value;
@@ -393,7 +393,7 @@ Status ConvertColor(Image& image, std::string_view from, std::string_view to,
   Expected<OCIO::ConstCPUProcessorRcPtr> processor = GetProcessor(*config, from, to);
   if (!processor) return processor.error();
   const std::vector<int> color = ColorChannels(image);
-  if (color.empty()) return ok_status();
+  if (color.empty()) return OkStatus();
   const std::size_t n = static_cast<std::size_t>(image.width) * image.height;
   const std::size_t nc = static_cast<std::size_t>(image.channels);
   // Gather the colour channels into packed RGB (grey as R = G = B), convert, scatter back.
@@ -413,7 +413,7 @@ Status ConvertColor(Image& image, std::string_view from, std::string_view to,
     float* px = image.pixels.data() + i * nc;
     for (std::size_t k = 0; k < color.size(); ++k) px[color[k]] = rgb[i * 3 + k];
   }
-  return ok_status();
+  return OkStatus();
 }
 
 namespace {
@@ -450,10 +450,10 @@ Expected<Image> ReadCurrent(OIIO::ImageInput& in, const std::string& path, int s
     return Error{what + "corrupt or truncated image data (" + OneLine(in.geterror()) + ")"};
   }
   if (options.decode_srgb && IsSrgbEncodedType(image.source_type) &&
-      !SaysLinear(image.meta("oiio:ColorSpace"))) {
+      !SaysLinear(image.Meta("oiio:ColorSpace"))) {
     Status decoded = ConvertColor(image, "sRGB", "linear", options.ocio_config);
     if (!decoded) return Error{what + decoded.error().message};
-    image.set_meta("oiio:ColorSpace", "Linear");
+    image.SetMeta("oiio:ColorSpace", "Linear");
   }
   return image;
 }

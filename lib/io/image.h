@@ -23,7 +23,7 @@
 namespace lensmap::io {
 
 // Pixel data type of a file (what the file stores, not the in-memory type, always float).
-enum class PixelType { kUnknown, kUint8, kUint16, kUint32, kHalf, kFloat, kDouble };
+enum class PixelType { unknown, uint8, uint16, uint32, half, float32, float64 };
 
 // "uint8", "uint16", "uint32", "half", "float", "double" or "unknown".
 std::string_view PixelTypeName(PixelType type);
@@ -38,7 +38,7 @@ struct Image {
   std::vector<float> pixels;
   std::vector<std::string> channel_names;  // one per channel ("R", "G", "B", "A", ...)
   int alpha_channel = -1;                  // index of the alpha channel, -1 if none
-  PixelType source_type = PixelType::kFloat;  // pixel type of the file it was read from
+  PixelType source_type = PixelType::float32;  // pixel type of the file it was read from
   std::string source_format;  // OIIO format name of that file ("openexr", "png", ...), or ""
   // Metadata as text: every attribute the reader reported (e.g. "textureformat" =
   // "LatLong Environment", "oiio:ColorSpace", "Software", "DateTime").
@@ -59,9 +59,9 @@ struct Image {
   }
 
   // Value of a metadata key, or "" when absent.
-  std::string meta(std::string_view key) const;
+  std::string Meta(std::string_view key) const;
   // Sets (replaces) a metadata key.
-  void set_meta(std::string_view key, std::string_view value);
+  void SetMeta(std::string_view key, std::string_view value);
 };
 
 // Makes a zero-filled image with default channel names: 1 "Y", 2 "Y,A", 3 "R,G,B",
@@ -116,18 +116,18 @@ struct WriteCounts {
 };
 
 // What an output file is, for its metadata.
-enum class EnvmapKind { kNone, kLatLong, kCube };
+enum class EnvmapKind { none, latlong, cube };
 
 struct WriteOptions {
-  // Pixel type in the file. kUnknown (auto): the image's source_type; the writer then picks the
+  // Pixel type in the file. unknown (auto): the image's source_type; the writer then picks the
   // nearest type its format supports (an 8/16-bit image written as EXR becomes half; a float
   // image written as PNG or JPEG becomes uint8).
-  PixelType pixel_type = PixelType::kUnknown;
+  PixelType pixel_type = PixelType::unknown;
   bool encode_srgb = true;  // encode to sRGB when the file's pixel type is uint8/uint16
-  // EnvmapKind::kLatLong / kCube set the "textureformat" metadata to "LatLong Environment" /
+  // EnvmapKind::latlong / cube set the "textureformat" metadata to "LatLong Environment" /
   // "CubeFace Environment", which OIIO 2.4 writes as OpenEXR's `envmap` attribute (latlong /
-  // cube) in EXR files. kNone keeps whatever textureformat the image's metadata has.
-  EnvmapKind envmap = EnvmapKind::kNone;
+  // cube) in EXR files. none keeps whatever textureformat the image's metadata has.
+  EnvmapKind envmap = EnvmapKind::none;
   std::string compression;  // e.g. "zip", "piz", "dwaa"; empty = the format's default
   std::string ocio_config;  // explicit OCIO config, see FindOcioConfig
   // The format (an OIIO format name or extension: "openexr", "png") of a destination whose name

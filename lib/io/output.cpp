@@ -27,7 +27,7 @@ std::string ErrnoText() { return std::strerror(errno); }
 
 // What a destination is, with symlinks followed.
 struct Target {
-  enum class Kind { kAbsent, kRegular, kDevice } kind = Kind::kAbsent;
+  enum class Kind { absent, regular, device } kind = Kind::absent;
   fs::path path;  // where a file is renamed to: the symlink's target for an existing file
   mode_t mode = 0;
   dev_t dev = 0;
@@ -53,11 +53,11 @@ Expected<Target> Classify(const fs::path& destination) {
   t.ino = st.st_ino;
   if (S_ISDIR(st.st_mode)) return Error{what + "it is a folder"};
   if (S_ISCHR(st.st_mode) || S_ISBLK(st.st_mode) || S_ISFIFO(st.st_mode)) {
-    t.kind = Target::Kind::kDevice;
+    t.kind = Target::Kind::device;
     return t;
   }
   if (!S_ISREG(st.st_mode)) return Error{what + "it is neither a file nor a device"};
-  t.kind = Target::Kind::kRegular;
+  t.kind = Target::Kind::regular;
   std::error_code ec;
   fs::path canonical = fs::canonical(destination, ec);
   if (!ec) t.path = std::move(canonical);
@@ -66,7 +66,7 @@ Expected<Target> Classify(const fs::path& destination) {
 
 // Identifies a destination among others: device and inode when it exists, else its path.
 std::string Identity(const Target& t) {
-  if (t.kind != Target::Kind::kAbsent)
+  if (t.kind != Target::Kind::absent)
     return std::to_string(t.dev) + ":" + std::to_string(t.ino);
   std::error_code ec;
   const fs::path p = fs::weakly_canonical(fs::absolute(t.path, ec), ec);
@@ -121,7 +121,7 @@ Status WriteNewFile(const fs::path& temp, std::string_view bytes, const fs::path
     RemoveQuietly(temp);
     return Error{CannotWrite(destination) + error};
   }
-  return ok_status();
+  return OkStatus();
 }
 
 // Writes `bytes`, or the bytes of the file `source`, into the existing device `destination`.
@@ -162,7 +162,7 @@ Status WriteToDevice(const fs::path& destination, std::string_view bytes,
     error = ErrnoText();
   }
   if (!ok) return Error{what + error};
-  return ok_status();
+  return OkStatus();
 }
 
 }  // namespace
@@ -189,7 +189,7 @@ Status OutputTransaction::Commit() {
   for (const Entry& e : entries) {
     Expected<Target> t = Classify(e.destination);
     if (!t) return t.error();
-    if (t->kind != Target::Kind::kDevice) {
+    if (t->kind != Target::Kind::device) {
       const std::string id = Identity(*t);
       for (std::size_t k = 0; k < ids.size(); ++k)
         if (ids[k] == id)
@@ -211,7 +211,7 @@ Status OutputTransaction::Commit() {
   for (std::size_t i = 0; i < entries.size(); ++i) {
     const Entry& e = entries[i];
     const Target& t = targets[i];
-    const bool device = t.kind == Target::Kind::kDevice;
+    const bool device = t.kind == Target::Kind::device;
     if (device && !e.writer) continue;
     fs::path dir;
     if (device) {
@@ -229,12 +229,12 @@ Status OutputTransaction::Commit() {
       remove_temps();
       return st;
     }
-    if (t.kind == Target::Kind::kRegular) ::chmod(temp.c_str(), t.mode & 07777);
+    if (t.kind == Target::Kind::regular) ::chmod(temp.c_str(), t.mode & 07777);
   }
 
   // Devices in place, then the renames.
   for (std::size_t i = 0; i < entries.size(); ++i) {
-    if (targets[i].kind != Target::Kind::kDevice) continue;
+    if (targets[i].kind != Target::Kind::device) continue;
     const Status st = WriteToDevice(entries[i].destination, entries[i].bytes, temps[i]);
     if (temps[i]) {
       RemoveQuietly(*temps[i]);
@@ -256,7 +256,7 @@ Status OutputTransaction::Commit() {
     }
     temps[i].reset();
   }
-  return ok_status();
+  return OkStatus();
 }
 
 Status CheckOutputs(const std::vector<fs::path>& outputs, const std::vector<fs::path>& inputs) {
@@ -264,12 +264,12 @@ Status CheckOutputs(const std::vector<fs::path>& outputs, const std::vector<fs::
   for (std::size_t i = 0; i < outputs.size(); ++i) {
     Expected<Target> t = Classify(outputs[i]);
     if (!t) return t.error();
-    ids.push_back(t->kind == Target::Kind::kDevice ? std::string() : Identity(*t));
+    ids.push_back(t->kind == Target::Kind::device ? std::string() : Identity(*t));
     for (std::size_t k = 0; k < i && !ids[i].empty(); ++k)
       if (ids[k] == ids[i])
         return Error{CannotWrite(outputs[i]) + "it is also the output " +
                      Quote(outputs[k].string())};
-    if (t->kind != Target::Kind::kRegular) continue;
+    if (t->kind != Target::Kind::regular) continue;
     for (const fs::path& input : inputs) {
       struct stat st {};
       if (::stat(input.c_str(), &st) == 0 && st.st_dev == t->dev && st.st_ino == t->ino)
@@ -278,7 +278,7 @@ Status CheckOutputs(const std::vector<fs::path>& outputs, const std::vector<fs::
                      " (the same file); choose another output path"};
     }
   }
-  return ok_status();
+  return OkStatus();
 }
 
 Status WriteFileAtomic(const fs::path& path, std::string_view bytes) {

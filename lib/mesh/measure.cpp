@@ -40,7 +40,7 @@ Status CheckIndices(const std::vector<std::array<std::uint32_t, 3>>& faces, std:
       }
     }
   }
-  return ok_status();
+  return OkStatus();
 }
 
 }  // namespace
@@ -232,7 +232,7 @@ Status CheckMesh(const TriangleMesh& mesh, const std::string& what) {
     if (nt > 0) {
       return Error{what + ": " + std::to_string(nt) + " uvs but no uv faces"};
     }
-    return ok_status();
+    return OkStatus();
   }
   if (mesh.uv_faces.size() != mesh.faces.size()) {
     return Error{what + ": " + std::to_string(mesh.uv_faces.size()) + " uv faces for " +

@@ -105,7 +105,7 @@ Status MeshBuilder::AddVertex(const glm::dvec3& p, const std::string& place) {
                            " vertices exceed the limit (ReadLimits::max_vertices)");
   }
   mesh_.positions.push_back(p);
-  return ok_status();
+  return OkStatus();
 }
 
 Status MeshBuilder::AddPolygon(const std::uint32_t* indices, std::size_t n,
@@ -132,7 +132,7 @@ Status MeshBuilder::AddPolygon(const std::uint32_t* indices, std::size_t n,
     }
   }
   report_.triangles += triangles;
-  return ok_status();
+  return OkStatus();
 }
 
 void MeshBuilder::FinishUvs() {
@@ -166,15 +166,15 @@ using detail::Quote;
 
 std::string_view MeshFormatName(MeshFormat format) {
   switch (format) {
-    case MeshFormat::kObj:
+    case MeshFormat::obj:
       return "obj";
-    case MeshFormat::kOff:
+    case MeshFormat::off:
       return "off";
-    case MeshFormat::kPly:
+    case MeshFormat::ply:
       return "ply";
-    case MeshFormat::kStl:
+    case MeshFormat::stl:
       return "stl";
-    case MeshFormat::kUnknown:
+    case MeshFormat::unknown:
       break;
   }
   return "unknown";
@@ -184,11 +184,11 @@ MeshFormat MeshFormatFromPath(const fs::path& path) {
   std::string ext = path.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  if (ext == ".obj") return MeshFormat::kObj;
-  if (ext == ".off") return MeshFormat::kOff;
-  if (ext == ".ply") return MeshFormat::kPly;
-  if (ext == ".stl") return MeshFormat::kStl;
-  return MeshFormat::kUnknown;
+  if (ext == ".obj") return MeshFormat::obj;
+  if (ext == ".off") return MeshFormat::off;
+  if (ext == ".ply") return MeshFormat::ply;
+  if (ext == ".stl") return MeshFormat::stl;
+  return MeshFormat::unknown;
 }
 
 namespace {
@@ -232,7 +232,7 @@ Status Finalize(TriangleMesh& mesh, const std::string& name, const ReadLimits& l
   if (limits.compute_normals) {
     report.normal_fallbacks = ComputeVertexNormals(mesh).fallback_vertices;
   }
-  return ok_status();
+  return OkStatus();
 }
 
 }  // namespace
@@ -244,21 +244,21 @@ Expected<TriangleMesh> ParseMesh(std::string_view bytes, MeshFormat format, cons
   r = MeshReport{};
   r.format = format;
   detail::MeshBuilder builder(name, limits, r);
-  Status parsed = ok_status();
+  Status parsed = OkStatus();
   switch (format) {
-    case MeshFormat::kObj:
+    case MeshFormat::obj:
       parsed = detail::ParseObj(bytes, builder);
       break;
-    case MeshFormat::kOff:
+    case MeshFormat::off:
       parsed = detail::ParseOff(bytes, builder);
       break;
-    case MeshFormat::kPly:
+    case MeshFormat::ply:
       parsed = detail::ParsePly(bytes, builder);
       break;
-    case MeshFormat::kStl:
+    case MeshFormat::stl:
       parsed = detail::ParseStl(bytes, builder);
       break;
-    case MeshFormat::kUnknown:
+    case MeshFormat::unknown:
       return Error{"cannot read " + Quote(name) + ": unknown mesh format"};
   }
   if (!parsed) return parsed.error();
@@ -272,7 +272,7 @@ Expected<TriangleMesh> ReadMesh(const fs::path& path, const ReadLimits& limits,
                                 MeshReport* report) {
   const std::string name = path.string();
   const MeshFormat format = MeshFormatFromPath(path);
-  if (format == MeshFormat::kUnknown) return UnknownExtension("read", path);
+  if (format == MeshFormat::unknown) return UnknownExtension("read", path);
   if (Status st = CheckInputFile(path, "mesh file"); !st) return st.error();
   std::error_code ec;
   std::ifstream in(path, std::ios::binary);
@@ -449,27 +449,27 @@ std::string StlBytes(const TriangleMesh& m) {
 Status WriteMesh(const fs::path& path, const TriangleMesh& mesh, const WriteOptions& options) {
   const std::string name = path.string();
   const MeshFormat format = MeshFormatFromPath(path);
-  if (format == MeshFormat::kUnknown) return UnknownExtension("write", path);
+  if (format == MeshFormat::unknown) return UnknownExtension("write", path);
   if (Status s = CheckMesh(mesh, "cannot write " + Quote(name)); !s) return s;
-  if (format == MeshFormat::kStl && mesh.face_count() > 0xFFFFFFFFull) {
+  if (format == MeshFormat::stl && mesh.face_count() > 0xFFFFFFFFull) {
     return Error{"cannot write " + Quote(name) + ": too many faces for STL"};
   }
   const bool normals = options.normals && !mesh.normals.empty();
   std::string bytes;
   switch (format) {
-    case MeshFormat::kObj:
+    case MeshFormat::obj:
       bytes = ObjText(mesh, normals);
       break;
-    case MeshFormat::kOff:
+    case MeshFormat::off:
       bytes = OffText(mesh);
       break;
-    case MeshFormat::kPly:
+    case MeshFormat::ply:
       bytes = PlyText(mesh, normals, options.binary);
       break;
-    case MeshFormat::kStl:
+    case MeshFormat::stl:
       bytes = StlBytes(mesh);
       break;
-    case MeshFormat::kUnknown:
+    case MeshFormat::unknown:
       break;
   }
 
@@ -500,7 +500,7 @@ Status WriteMesh(const fs::path& path, const TriangleMesh& mesh, const WriteOpti
     return Error{"cannot write " + Quote(name) +
                  ": renaming the temporary file failed: " + ec.message()};
   }
-  return ok_status();
+  return OkStatus();
 }
 
 }  // namespace lensmap::mesh

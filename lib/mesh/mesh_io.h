@@ -59,12 +59,12 @@
 
 namespace lensmap::mesh {
 
-enum class MeshFormat { kUnknown, kObj, kOff, kPly, kStl };
+enum class MeshFormat { unknown, obj, off, ply, stl };
 
 // "obj", "off", "ply", "stl" or "unknown".
 std::string_view MeshFormatName(MeshFormat format);
 
-// The format named by a path's extension (case-insensitive), kUnknown otherwise.
+// The format named by a path's extension (case-insensitive), unknown otherwise.
 MeshFormat MeshFormatFromPath(const std::filesystem::path& path);
 
 struct ReadLimits {
@@ -75,7 +75,7 @@ struct ReadLimits {
 
 // What a reader found and repaired.
 struct MeshReport {
-  MeshFormat format = MeshFormat::kUnknown;
+  MeshFormat format = MeshFormat::unknown;
   std::string encoding;              // "ascii", "binary", "binary_little_endian", ...
   std::size_t vertices = 0;          // vertices in the result
   std::size_t polygons = 0;          // faces as written in the file (any corner count)

@@ -20,7 +20,7 @@ NormalReport ComputeVertexNormals(TriangleMesh& mesh, NormalWeighting weighting,
     const glm::dvec3 cross = glm::cross(p[1] - p[0], p[2] - p[0]);
     const double len = glm::length(cross);
     if (!(len > 0.0) || !std::isfinite(len)) continue;  // zero-area or broken face
-    if (weighting == NormalWeighting::kArea) {
+    if (weighting == NormalWeighting::area) {
       // The cross product is the unit normal times twice the area (one rounding fewer).
       for (int k = 0; k < 3; ++k) {
         sum[f[k]] += cross;

@@ -11,8 +11,8 @@ namespace lensmap::mesh {
 
 // How the face normals around a vertex are weighted when they are averaged.
 enum class NormalWeighting {
-  kArea,   // by the face's area: simple, biased toward large faces
-  kAngle,  // by the face's corner angle at the vertex: independent of how a face is split
+  area,   // by the face's area: simple, biased toward large faces
+  angle,  // by the face's corner angle at the vertex: independent of how a face is split
 };
 
 // What ComputeVertexNormals did.
@@ -28,13 +28,13 @@ struct NormalReport {
 inline constexpr double kNormalCancellation = 1e-9;
 
 // Replaces `mesh.normals` with one unit normal per vertex: the weighted average of the unit
-// geometric normals (b - a) x (c - a) of the faces around it (for kArea: the normalised sum of
+// geometric normals (b - a) x (c - a) of the faces around it (for area: the normalised sum of
 // the cross products themselves). Never NaN: a vertex with nothing to average (see
 // NormalReport; `cancellation` as kNormalCancellation) gets (0, 0, 1) and is counted. Faces
 // with an index out of range, zero area or a non-finite cross product are ignored (CheckMesh
 // reports bad indices). Cost O(V + F).
 NormalReport ComputeVertexNormals(TriangleMesh& mesh,
-                                  NormalWeighting weighting = NormalWeighting::kAngle,
+                                  NormalWeighting weighting = NormalWeighting::angle,
                                   double cancellation = kNormalCancellation);
 
 }  // namespace lensmap::mesh

@@ -37,14 +37,14 @@ Status CheckCount(const std::string& primitive, const std::string& name, int val
     return Error{primitive + ": " + name + " must be in [" + std::to_string(lo) + ", " +
                  std::to_string(hi) + "] (got " + std::to_string(value) + ")"};
   }
-  return ok_status();
+  return OkStatus();
 }
 
 Status CheckPositive(const std::string& primitive, const std::string& name, double value) {
   if (!(Finite(value) && value > 0.0)) {
     return BadParameter(primitive, name + " must be finite and > 0", value);
   }
-  return ok_status();
+  return OkStatus();
 }
 
 std::uint32_t Index(std::size_t i) {
@@ -592,7 +592,7 @@ Expected<TriangleMesh> Revolution(const std::vector<glm::dvec2>& profile, int se
   return Revolve(strips, segments);
 }
 
-double WineGlassShape::bowl_centre_z() const {
+double WineGlassShape::BowlCentreZ() const {
   return foot_thickness + stem_height +
          std::sqrt(std::max(0.0, bowl_radius * bowl_radius - stem_radius * stem_radius));
 }
@@ -618,7 +618,7 @@ Expected<std::vector<glm::dvec2>> WineGlassProfile(const WineGlassShape& g) {
   }
   const double R = g.bowl_radius, Ri = R - g.wall;
   const double stem_top = g.foot_thickness + g.stem_height;
-  const double zc = g.bowl_centre_z();
+  const double zc = g.BowlCentreZ();
   if (!(zc - Ri > stem_top)) {
     return BadParameter(name,
                         "wall must exceed bowl_radius - sqrt(bowl_radius^2 - stem_radius^2) = " +

@@ -133,7 +133,7 @@ Expected<TriangleMesh> Revolution(const std::vector<glm::dvec2>& profile, int se
 
 // A stemmed wine glass standing on z = 0, as a closed solid (foot, stem and a bowl with a
 // wall of constant thickness). The bowl's outer surface is a sphere of radius bowl_radius
-// centred on the axis at bowl_centre_z() and cut by the lip; the inner surface is the
+// centred on the axis at BowlCentreZ() and cut by the lip; the inner surface is the
 // concentric sphere of radius bowl_radius - wall. A horizontal ray through the bowl at the
 // height of its centre crosses the glass four times (enters, leaves, enters, leaves).
 struct WineGlassShape {
@@ -148,7 +148,7 @@ struct WineGlassShape {
   int arc_points = 32;          // profile points along each bowl arc, >= 2
 
   // Height of the bowl sphere's centre above z = 0.
-  double bowl_centre_z() const;
+  double BowlCentreZ() const;
 };
 
 // The WineGlassShape as a Revolution (UVs included: v = 0 at the foot's centre, 1 at the

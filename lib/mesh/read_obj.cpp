@@ -56,7 +56,7 @@ Status ResolveIndex(const MeshBuilder& b, const std::string& place, std::string_
                              " is out of range (beyond 32-bit indices)");
   }
   out = static_cast<std::uint32_t>(zero_based);
-  return ok_status();
+  return OkStatus();
 }
 
 // Forward references must exist by the end of the file.
@@ -71,7 +71,7 @@ Status CheckForward(const MeshBuilder& b,
                         ")");
     }
   }
-  return ok_status();
+  return OkStatus();
 }
 
 }  // namespace
@@ -232,7 +232,7 @@ Status ParseObj(std::string_view text, MeshBuilder& b) {
     b.report().warnings.push_back("ignored " + std::to_string(lines_elements) +
                                   " point and line elements ('p', 'l')");
   }
-  return ok_status();
+  return OkStatus();
 }
 
 }  // namespace lensmap::mesh::detail

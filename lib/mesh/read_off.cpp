@@ -167,7 +167,7 @@ Status ParseOff(std::string_view text, MeshBuilder& b) {
     b.report().warnings.push_back("skipped " + std::to_string(skipped) +
                                   " faces with fewer than 3 vertices");
   }
-  return ok_status();
+  return OkStatus();
 }
 
 }  // namespace lensmap::mesh::detail

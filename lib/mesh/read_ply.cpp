@@ -12,7 +12,7 @@ namespace lensmap::mesh::detail {
 
 namespace {
 
-enum class Type { kInt8, kUint8, kInt16, kUint16, kInt32, kUint32, kFloat32, kFloat64 };
+enum class Type { int8, uint8, int16, uint16, int32, uint32, float32, float64 };
 
 bool TypeFromName(std::string_view name, Type& t) {
   struct Entry {
@@ -20,12 +20,12 @@ bool TypeFromName(std::string_view name, Type& t) {
     Type type;
   };
   static const Entry kTypes[] = {
-      {"char", Type::kInt8},      {"int8", Type::kInt8},       {"uchar", Type::kUint8},
-      {"uint8", Type::kUint8},    {"short", Type::kInt16},     {"int16", Type::kInt16},
-      {"ushort", Type::kUint16},  {"uint16", Type::kUint16},   {"int", Type::kInt32},
-      {"int32", Type::kInt32},    {"uint", Type::kUint32},     {"uint32", Type::kUint32},
-      {"float", Type::kFloat32},  {"float32", Type::kFloat32}, {"double", Type::kFloat64},
-      {"float64", Type::kFloat64}};
+      {"char", Type::int8},      {"int8", Type::int8},       {"uchar", Type::uint8},
+      {"uint8", Type::uint8},    {"short", Type::int16},     {"int16", Type::int16},
+      {"ushort", Type::uint16},  {"uint16", Type::uint16},   {"int", Type::int32},
+      {"int32", Type::int32},    {"uint", Type::uint32},     {"uint32", Type::uint32},
+      {"float", Type::float32},  {"float32", Type::float32}, {"double", Type::float64},
+      {"float64", Type::float64}};
   for (const Entry& e : kTypes) {
     if (name == e.name) {
       t = e.type;
@@ -37,31 +37,31 @@ bool TypeFromName(std::string_view name, Type& t) {
 
 std::size_t TypeSize(Type t) {
   switch (t) {
-    case Type::kInt8:
-    case Type::kUint8:
+    case Type::int8:
+    case Type::uint8:
       return 1;
-    case Type::kInt16:
-    case Type::kUint16:
+    case Type::int16:
+    case Type::uint16:
       return 2;
-    case Type::kInt32:
-    case Type::kUint32:
-    case Type::kFloat32:
+    case Type::int32:
+    case Type::uint32:
+    case Type::float32:
       return 4;
-    case Type::kFloat64:
+    case Type::float64:
       return 8;
   }
   return 1;
 }
 
 bool IsIntegral(Type t) {
-  return t != Type::kFloat32 && t != Type::kFloat64;
+  return t != Type::float32 && t != Type::float64;
 }
 
 struct Property {
   std::string name;
   bool list = false;
-  Type type = Type::kFloat32;      // the value type (list items for a list)
-  Type count_type = Type::kUint8;  // for a list
+  Type type = Type::float32;      // the value type (list items for a list)
+  Type count_type = Type::uint8;  // for a list
 };
 
 struct Element {
@@ -71,7 +71,7 @@ struct Element {
   std::vector<Property> properties;
 };
 
-enum class Encoding { kAscii, kLittle, kBig };
+enum class Encoding { ascii, little, big };
 
 // Reads the body's values one by one, as text tokens or as binary numbers.
 class Body {
@@ -79,54 +79,54 @@ class Body {
   Body(std::string_view bytes, std::size_t start, Encoding encoding, std::size_t body_line)
       : bytes_(bytes), pos_(start), encoding_(encoding), tokens_(bytes.substr(start), body_line) {}
 
-  enum class Result { kOk, kEnd, kBad };
+  enum class Result { ok, end, bad };
 
-  // Reads one value of type `t`. kEnd at the end of the file, kBad for a malformed token.
+  // Reads one value of type `t`. end at the end of the file, bad for a malformed token.
   Result Read(Type t, double& out) {
-    if (encoding_ == Encoding::kAscii) {
-      if (!tokens_.Next(token_)) return Result::kEnd;
-      return ParseDouble(token_, out) ? Result::kOk : Result::kBad;
+    if (encoding_ == Encoding::ascii) {
+      if (!tokens_.Next(token_)) return Result::end;
+      return ParseDouble(token_, out) ? Result::ok : Result::bad;
     }
     value_offset_ = pos_;
     const std::size_t size = TypeSize(t);
-    if (bytes_.size() - pos_ < size) return Result::kEnd;
+    if (bytes_.size() - pos_ < size) return Result::end;
     unsigned char b[8];
     std::memcpy(b, bytes_.data() + pos_, size);
     pos_ += size;
-    const bool big = encoding_ == Encoding::kBig;
+    const bool big = encoding_ == Encoding::big;
     if (big != (std::endian::native == std::endian::big)) std::reverse(b, b + size);
     switch (t) {
-      case Type::kInt8:
+      case Type::int8:
         return Get<std::int8_t>(b, out);
-      case Type::kUint8:
+      case Type::uint8:
         return Get<std::uint8_t>(b, out);
-      case Type::kInt16:
+      case Type::int16:
         return Get<std::int16_t>(b, out);
-      case Type::kUint16:
+      case Type::uint16:
         return Get<std::uint16_t>(b, out);
-      case Type::kInt32:
+      case Type::int32:
         return Get<std::int32_t>(b, out);
-      case Type::kUint32:
+      case Type::uint32:
         return Get<std::uint32_t>(b, out);
-      case Type::kFloat32:
+      case Type::float32:
         return Get<float>(b, out);
-      case Type::kFloat64:
+      case Type::float64:
         return Get<double>(b, out);
     }
-    return Result::kBad;
+    return Result::bad;
   }
 
   // Bytes (binary) left after the current position; for ascii, a generous bound on tokens.
   std::size_t remaining() const { return bytes_.size() - std::min(pos_, bytes_.size()); }
-  bool binary() const { return encoding_ != Encoding::kAscii; }
+  bool binary() const { return encoding_ != Encoding::ascii; }
 
   // Where the last value was: "line N" or "byte N".
-  std::string place() const {
+  std::string Place() const {
     return binary() ? "byte " + std::to_string(value_offset_)
                     : "line " + std::to_string(tokens_.line());
   }
   // Where the file ended.
-  std::string end_place() const {
+  std::string EndPlace() const {
     return binary() ? "byte " + std::to_string(bytes_.size())
                     : "line " + std::to_string(tokens_.line());
   }
@@ -138,7 +138,7 @@ class Body {
     T v;
     std::memcpy(&v, b, sizeof v);
     out = static_cast<double>(v);
-    return Result::kOk;
+    return Result::ok;
   }
 
   std::string_view bytes_;
@@ -164,7 +164,7 @@ Status ParsePly(std::string_view bytes, MeshBuilder& b) {
     return b.Fail(place(), "bad header: not a PLY file (the first line must be 'ply')");
   }
   bool have_format = false, ended = false;
-  Encoding encoding = Encoding::kAscii;
+  Encoding encoding = Encoding::ascii;
   std::vector<Element> elements;
   while (!ended && lines.Next(line)) {
     SplitTokens(line, tokens);
@@ -176,11 +176,11 @@ Status ParsePly(std::string_view bytes, MeshBuilder& b) {
     } else if (key == "format") {
       if (tokens.size() != 3) return b.Fail(place(), "bad header: malformed 'format' line");
       if (tokens[1] == "ascii") {
-        encoding = Encoding::kAscii;
+        encoding = Encoding::ascii;
       } else if (tokens[1] == "binary_little_endian") {
-        encoding = Encoding::kLittle;
+        encoding = Encoding::little;
       } else if (tokens[1] == "binary_big_endian") {
-        encoding = Encoding::kBig;
+        encoding = Encoding::big;
       } else {
         return b.Fail(place(), "bad header: unknown format " + Quote(tokens[1]));
       }
@@ -326,10 +326,10 @@ Status ParsePly(std::string_view bytes, MeshBuilder& b) {
         return " in " + el.name + " " + std::to_string(i) + " of " + std::to_string(el.count);
       };
       auto fail = [&](Body::Result r, const std::string& what) {
-        if (r == Body::Result::kEnd) {
-          return b.Fail(body.end_place(), "truncated: the file ends" + where());
+        if (r == Body::Result::end) {
+          return b.Fail(body.EndPlace(), "truncated: the file ends" + where());
         }
-        return b.Fail(body.place(),
+        return b.Fail(body.Place(),
                       what + " " + Quote(body.token()) + " is not a number" + where());
       };
       glm::dvec3 p(0.0);
@@ -342,21 +342,21 @@ Status ParsePly(std::string_view bytes, MeshBuilder& b) {
         const Property& prop = el.properties[k];
         double v;
         if (!prop.list) {
-          if (Body::Result r = body.Read(prop.type, v); r != Body::Result::kOk) {
+          if (Body::Result r = body.Read(prop.type, v); r != Body::Result::ok) {
             return fail(r, "property '" + prop.name + "'");
           }
           if (is_vertex) {
             for (int c = 0; c < 3; ++c) {
               if (static_cast<int>(k) != xyz[c]) continue;
               if (!std::isfinite(v)) {
-                return b.Fail(body.place(), "non-finite vertex coordinate " + prop.name + where());
+                return b.Fail(body.Place(), "non-finite vertex coordinate " + prop.name + where());
               }
               p[c] = v;
             }
             for (int c = 0; c < 2 && vertex_uvs; ++c) {
               if (static_cast<int>(k) != uv_prop[c]) continue;
               if (!std::isfinite(v)) {
-                return b.Fail(body.place(), "non-finite texture coordinate " + prop.name + where());
+                return b.Fail(body.Place(), "non-finite texture coordinate " + prop.name + where());
               }
               uv[c] = v;
             }
@@ -365,31 +365,31 @@ Status ParsePly(std::string_view bytes, MeshBuilder& b) {
         }
         // A list: its count, then the items.
         double count_value;
-        if (Body::Result r = body.Read(prop.count_type, count_value); r != Body::Result::kOk) {
+        if (Body::Result r = body.Read(prop.count_type, count_value); r != Body::Result::ok) {
           return fail(r, "list count of '" + prop.name + "'");
         }
         if (count_value < 0 || count_value != std::floor(count_value)) {
-          return b.Fail(body.place(), "list count of '" + prop.name + "' is " +
+          return b.Fail(body.Place(), "list count of '" + prop.name + "' is " +
                                           std::to_string(count_value) +
                                           ", not a non-negative integer" + where());
         }
         const std::size_t min_bytes = body.binary() ? TypeSize(prop.type) : 1;
         if (count_value * static_cast<double>(min_bytes) > static_cast<double>(body.remaining())) {
-          return b.Fail(body.end_place(), "truncated: a list of " +
-                                              std::to_string(static_cast<long long>(count_value)) +
-                                              " items runs past the end of the file" + where());
+          return b.Fail(body.EndPlace(), "truncated: a list of " +
+                                             std::to_string(static_cast<long long>(count_value)) +
+                                             " items runs past the end of the file" + where());
         }
         const std::size_t count = static_cast<std::size_t>(count_value);
         const bool indices = is_face && static_cast<int>(k) == index_prop;
         const bool uvs = is_face && static_cast<int>(k) == texcoord_prop;
-        if (uvs) texcoord_place = body.place();
+        if (uvs) texcoord_place = body.Place();
         for (std::size_t j = 0; j < count; ++j) {
-          if (Body::Result r = body.Read(prop.type, v); r != Body::Result::kOk) {
+          if (Body::Result r = body.Read(prop.type, v); r != Body::Result::ok) {
             return fail(r, "list item of '" + prop.name + "'");
           }
           if (uvs) {
             if (!std::isfinite(v)) {
-              return b.Fail(body.place(), "non-finite texture coordinate in 'texcoord'" + where());
+              return b.Fail(body.Place(), "non-finite texture coordinate in 'texcoord'" + where());
             }
             texcoords.push_back(v);
           }
@@ -397,7 +397,7 @@ Status ParsePly(std::string_view bytes, MeshBuilder& b) {
           if (v < 0 || v >= static_cast<double>(ve.count) || v != std::floor(v)) {
             char text[32];
             std::snprintf(text, sizeof text, "%.17g", v);
-            return b.Fail(body.place(), std::string("face vertex index ") + text +
+            return b.Fail(body.Place(), std::string("face vertex index ") + text +
                                             " is out of range (the file has " +
                                             std::to_string(ve.count) + " vertices)" + where());
           }
@@ -406,7 +406,7 @@ Status ParsePly(std::string_view bytes, MeshBuilder& b) {
         if (indices) short_face = count < 3;
       }
       if (is_vertex) {
-        if (Status s = b.AddVertex(p, body.place()); !s) return s;
+        if (Status s = b.AddVertex(p, body.Place()); !s) return s;
         if (vertex_uvs) b.mesh().uvs.push_back(uv);
       } else if (is_face) {
         // The texcoord list may come before the indices: its length is checked once both are in.
@@ -433,7 +433,7 @@ Status ParsePly(std::string_view bytes, MeshBuilder& b) {
           }
           uv_indices = polygon_uvs.data();
         }
-        if (Status s = b.AddPolygon(polygon.data(), polygon.size(), body.place(), uv_indices); !s) {
+        if (Status s = b.AddPolygon(polygon.data(), polygon.size(), body.Place(), uv_indices); !s) {
           return s;
         }
       }
@@ -444,7 +444,7 @@ Status ParsePly(std::string_view bytes, MeshBuilder& b) {
     b.report().warnings.push_back("skipped " + std::to_string(skipped_faces) +
                                   " faces with fewer than 3 vertices");
   }
-  return ok_status();
+  return OkStatus();
 }
 
 }  // namespace lensmap::mesh::detail

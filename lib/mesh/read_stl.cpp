@@ -23,12 +23,12 @@ class Welder {
     if (it != index_.end()) {
       ++b_.report().welded_corners;
       index = it->second;
-      return ok_status();
+      return OkStatus();
     }
     index = static_cast<std::uint32_t>(b_.mesh().positions.size());
     if (Status s = b_.AddVertex(p + 0.0, place); !s) return s;
     index_.emplace(KeyOf(p), index);
-    return ok_status();
+    return OkStatus();
   }
   void Reserve(std::size_t n) { index_.reserve(n); }
 
@@ -96,7 +96,7 @@ Status ParseBinary(std::string_view bytes, MeshBuilder& b, std::size_t n) {
     }
     if (Status s = b.AddPolygon(corner, 3, "byte " + std::to_string(base)); !s) return s;
   }
-  return ok_status();
+  return OkStatus();
 }
 
 Status ParseAscii(std::string_view text, MeshBuilder& b) {
@@ -116,7 +116,7 @@ Status ParseAscii(std::string_view text, MeshBuilder& b) {
     if (!EqualsNoCase(tok, word)) {
       return b.Fail(place(), std::string("expected '") + word + "', found " + Quote(tok));
     }
-    return ok_status();
+    return OkStatus();
   };
   auto numbers = [&](glm::dvec3& p, const char* what) -> Status {
     for (int k = 0; k < 3; ++k) {
@@ -126,7 +126,7 @@ Status ParseAscii(std::string_view text, MeshBuilder& b) {
                       std::string(what) + " coordinate " + Quote(tok) + " is not a number");
       }
     }
-    return ok_status();
+    return OkStatus();
   };
 
   // One or more solids: solid [name] { facet } endsolid [name].
@@ -178,7 +178,7 @@ Status ParseAscii(std::string_view text, MeshBuilder& b) {
     }
   }
   if (!any_solid) return b.Fail("line 1", "bad header: expected 'solid'");
-  return ok_status();
+  return OkStatus();
 }
 
 }  // namespace

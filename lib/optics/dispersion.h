@@ -19,16 +19,16 @@ struct CauchyFit {
   double a = 1.5;  // A
   double b = 0;    // B, in nm^2
   // The index at a wavelength in nanometres, never below 1.
-  double index(double lambda_nm) const;
+  double Index(double lambda_nm) const;
 };
 
 // The fit through n_d with Abbe number V_d > 0. V_d = +inf (or 0 meaning "none", as glTF's
 // dispersion = 0) gives a constant index.
-CauchyFit cauchy_from_abbe(double n_d, double abbe);
+CauchyFit CauchyFromAbbe(double n_d, double abbe);
 
 // Indices for the red, green and blue channels at the C, d and F lines, so that
 // n_F - n_C = (n_d - 1)/V_d exactly and green is n_d.
-std::array<double, 3> rgb_indices(double n_d, double abbe);
+std::array<double, 3> RgbIndices(double n_d, double abbe);
 inline constexpr std::array<double, 3> kRgbWavelengths = {kLambdaC, kLambdad, kLambdaF};
 
 // N spectral samples at the centres of N equal bins over [lambda_min, lambda_max] nm.
@@ -36,8 +36,8 @@ struct SpectralSample {
   double lambda_nm;
   double index;
 };
-std::vector<SpectralSample> spectral_indices(double n_d, double abbe, int count,
-                                             double lambda_min = 380.0,
-                                             double lambda_max = 780.0);
+std::vector<SpectralSample> SpectralIndices(double n_d, double abbe, int count,
+                                            double lambda_min = 380.0,
+                                            double lambda_max = 780.0);
 
 }  // namespace lensmap::optics

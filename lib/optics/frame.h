@@ -34,7 +34,7 @@ struct LensFrame {
 
   // A frame for any non-zero, finite axis; nullopt otherwise. The basis is the branch-free
   // construction of Duff et al. 2017, continuous except across n.z = 0.
-  static std::optional<LensFrame> make(const Vec3<T>& axis, const Vec3<T>& vertex) {
+  static std::optional<LensFrame> Make(const Vec3<T>& axis, const Vec3<T>& vertex) {
     using std::copysign;
     const T len = length(axis);
     if (!(len > T(0)) || !std::isfinite(static_cast<double>(len))) return std::nullopt;
@@ -49,15 +49,15 @@ struct LensFrame {
     return f;
   }
 
-  Vec3<T> to_lens_direction(const Vec3<T>& w) const { return {dot(w, u), dot(w, v), dot(w, n)}; }
-  Vec3<T> to_lens_point(const Vec3<T>& p) const { return to_lens_direction(p - vertex); }
-  Vec3<T> to_world_direction(const Vec3<T>& l) const { return l.x * u + l.y * v + l.z * n; }
-  Vec3<T> to_world_point(const Vec3<T>& l) const { return vertex + to_world_direction(l); }
+  Vec3<T> ToLensDirection(const Vec3<T>& w) const { return {dot(w, u), dot(w, v), dot(w, n)}; }
+  Vec3<T> ToLensPoint(const Vec3<T>& p) const { return ToLensDirection(p - vertex); }
+  Vec3<T> ToWorldDirection(const Vec3<T>& l) const { return l.x * u + l.y * v + l.z * n; }
+  Vec3<T> ToWorldPoint(const Vec3<T>& l) const { return vertex + ToWorldDirection(l); }
 };
 
 // The mirror matrix of Procedure 11 applied to a vector: M_n r = r - 2 (n.r) n, n unit.
 template <class T>
-Vec3<T> mirror_about_axis(const Vec3<T>& n, const Vec3<T>& r) {
+Vec3<T> MirrorAboutAxis(const Vec3<T>& n, const Vec3<T>& r) {
   return r - T(2) * dot(n, r) * n;
 }
 
@@ -78,7 +78,7 @@ struct Incident {
 };
 
 template <class T>
-Incident<T> incident(const Ray<T>& ray, T nu_out) {
+Incident<T> MakeIncident(const Ray<T>& ray, T nu_out) {
   using std::abs;
   Incident<T> in;
   in.point = ray.origin;
@@ -103,14 +103,14 @@ Incident<T> incident(const Ray<T>& ray, T nu_out) {
 // rebuilds the 3D outgoing ray (Procedure 3). `ray` is in the lens frame; its direction need
 // not be unit length; a ray parallel to the vertex plane is outside_domain.
 template <class T>
-Traced<T> trace(const Lens<T>& lens, Model model, const Ray<T>& ray) {
-  const detail::Incident<T> in = detail::incident(ray, lens.nu_out);
+Traced<T> Trace(const Lens<T>& lens, Model model, const Ray<T>& ray) {
+  const detail::Incident<T> in = detail::MakeIncident(ray, lens.nu_out);
   if (!in.valid) {
     const T len = length(ray.direction);
     return {Status::outside_domain, ray.origin,
             len > T(0) ? ray.direction / len : Vec3<T>(T(0), T(0), T(1))};
   }
-  const PlaneRay<T> r = trace_model(lens, model, in.A, in.S, in.zeta);
+  const PlaneRay<T> r = TraceModel(lens, model, in.A, in.S, in.zeta);
   if (r.status != Status::ok) return {r.status, in.point, in.unit};
   const T inv = T(1) / lens.nu_out;
   Vec3<T> dir(r.S.x * inv, r.S.y * inv, in.sign * r.zeta * inv);
@@ -125,44 +125,44 @@ Traced<T> trace(const Lens<T>& lens, Model model, const Ray<T>& ray) {
 // turns the refraction lookup into this reflection lookup. `origin` is the point of the
 // incident ray on the vertex plane (world space).
 template <class T>
-Traced<T> reflect_equivalent_mirror(const Lens<T>& lens, const LensFrame<T>& frame,
-                                    const Ray<T>& world_ray) {
-  const Ray<T> local{frame.to_lens_point(world_ray.origin),
-                     frame.to_lens_direction(world_ray.direction)};
-  const detail::Incident<T> in = detail::incident(local, lens.nu_out);
+Traced<T> ReflectEquivalentMirror(const Lens<T>& lens, const LensFrame<T>& frame,
+                                  const Ray<T>& world_ray) {
+  const Ray<T> local{frame.ToLensPoint(world_ray.origin),
+                     frame.ToLensDirection(world_ray.direction)};
+  const detail::Incident<T> in = detail::MakeIncident(local, lens.nu_out);
   if (!in.valid) {
     const T len = length(world_ray.direction);
     return {Status::outside_domain, world_ray.origin,
             len > T(0) ? world_ray.direction / len : frame.n};
   }
-  const PlaneRay<T> r = reflect_paraxial(mirror_curvature(lens), lens.nu_out, in.A, in.S);
+  const PlaneRay<T> r = ReflectParaxial(MirrorCurvature(lens), lens.nu_out, in.A, in.S);
   if (r.status != Status::ok) {
-    return {r.status, frame.to_world_point(in.point), frame.to_world_direction(in.unit)};
+    return {r.status, frame.ToWorldPoint(in.point), frame.ToWorldDirection(in.unit)};
   }
   const T inv = T(1) / lens.nu_out;
-  return {Status::ok, frame.to_world_point(in.point),
-          frame.to_world_direction(Vec3<T>(r.S.x * inv, r.S.y * inv, in.sign * r.zeta * inv))};
+  return {Status::ok, frame.ToWorldPoint(in.point),
+          frame.ToWorldDirection(Vec3<T>(r.S.x * inv, r.S.y * inv, in.sign * r.zeta * inv))};
 }
 
 // The same in world space: the ray is taken into the frame, traced, and brought back. For
 // `mirror`, the refracted direction is obtained with reflection machinery as in Procedure 11:
 // the reflected world direction r off the equivalent mirror, then s' = M_n r (Theorem 10).
 template <class T>
-Traced<T> trace_world(const Lens<T>& lens, Model model, const LensFrame<T>& frame,
-                      const Ray<T>& world_ray) {
+Traced<T> TraceWorld(const Lens<T>& lens, Model model, const LensFrame<T>& frame,
+                     const Ray<T>& world_ray) {
   if (model == Model::mirror) {
-    const Traced<T> r = reflect_equivalent_mirror(lens, frame, world_ray);
+    const Traced<T> r = ReflectEquivalentMirror(lens, frame, world_ray);
     if (r.status != Status::ok) return r;
-    Vec3<T> dir = mirror_about_axis(frame.n, r.direction);
+    Vec3<T> dir = MirrorAboutAxis(frame.n, r.direction);
     dir /= length(dir);
     // The thin lens neglects the thickness: the outgoing point is A on the plane z = d.
-    const Vec3<T> a = frame.to_lens_point(r.origin);
-    return {Status::ok, frame.to_world_point(Vec3<T>(a.x, a.y, lens.d)), dir};
+    const Vec3<T> a = frame.ToLensPoint(r.origin);
+    return {Status::ok, frame.ToWorldPoint(Vec3<T>(a.x, a.y, lens.d)), dir};
   }
-  const Ray<T> local{frame.to_lens_point(world_ray.origin),
-                     frame.to_lens_direction(world_ray.direction)};
-  const Traced<T> t = trace(lens, model, local);
-  return {t.status, frame.to_world_point(t.origin), frame.to_world_direction(t.direction)};
+  const Ray<T> local{frame.ToLensPoint(world_ray.origin),
+                     frame.ToLensDirection(world_ray.direction)};
+  const Traced<T> t = Trace(lens, model, local);
+  return {t.status, frame.ToWorldPoint(t.origin), frame.ToWorldDirection(t.direction)};
 }
 
 }  // namespace lensmap::optics

@@ -32,7 +32,7 @@ enum class Status : std::uint8_t {
 };
 inline constexpr int kStatusCount = 4;
 
-constexpr std::string_view to_string(Status s) {
+constexpr std::string_view ToString(Status s) {
   switch (s) {
     case Status::ok: return "ok";
     case Status::total_internal_reflection: return "total_internal_reflection";
@@ -64,7 +64,7 @@ T length(const Vec2<T>& a) {
 
 // (a - b)(a + b), the form of a^2 - b^2 that does not cancel catastrophically.
 template <class T>
-constexpr T diff_of_squares(T a, T b) {
+constexpr T DiffOfSquares(T a, T b) {
   return (a - b) * (a + b);
 }
 
@@ -82,14 +82,14 @@ struct Interaction {
 // accurate when nu2 ~ nu1 and at normal incidence. On total internal reflection the status
 // says so and `s` holds the reflected direction (Eq. 3), |s| = nu1.
 template <class T>
-Interaction<T> refract(const Vec3<T>& s, Vec3<T> o, T nu1, T nu2) {
+Interaction<T> Refract(const Vec3<T>& s, Vec3<T> o, T nu1, T nu2) {
   using std::sqrt;
   T c = dot(o, s);
   if (c < T(0)) {
     o = -o;
     c = -c;
   }
-  const T k = diff_of_squares(nu2, nu1);
+  const T k = DiffOfSquares(nu2, nu1);
   const T radicand = k + c * c;
   if (!(radicand >= T(0))) return {Status::total_internal_reflection, s - T(2) * c * o};
   const T denom = sqrt(radicand) + c;
@@ -99,7 +99,7 @@ Interaction<T> refract(const Vec3<T>& s, Vec3<T> o, T nu1, T nu2) {
 
 // Property 1, Eq. 3: reflection s' = s - 2 (o.s) o; o a unit normal (either side).
 template <class T>
-Vec3<T> reflect(const Vec3<T>& s, const Vec3<T>& o) {
+Vec3<T> Reflect(const Vec3<T>& s, const Vec3<T>& o) {
   return s - T(2) * dot(o, s) * o;
 }
 
@@ -109,9 +109,10 @@ Vec3<T> reflect(const Vec3<T>& s, const Vec3<T>& o) {
 //   F = (r_s^2 + r_p^2) / 2,  sin_t^2 = (1 - cos_i^2) / eta^2 (Snell),
 // for light arriving at |cos_i| (clamped to [0, 1]) from index n1 onto n2, eta = n2 / n1.
 // Returns 1 on total internal reflection and at grazing incidence, ((1 - eta)/(1 + eta))^2 at
-// normal incidence (0.04 for eta = 1.5); eta <= 0 or NaN gives 1. Always in [0, 1].
+// normal incidence (0.04 for eta = 1.5); eta <= 0 or NaN gives 1. Always in [0, 1]. Reciprocal:
+// F(cos_i, eta) = F(cos_t, 1 / eta).
 template <class T>
-T fresnel_dielectric(T cos_i, T eta) {
+T FresnelDielectric(T cos_i, T eta) {
   using std::abs;
   using std::sqrt;
   if (!(eta > T(0)) || !(abs(cos_i) == abs(cos_i))) return T(1);

@@ -36,7 +36,7 @@ struct Lens {
   T nu_out = 1;  // index of the medium around it (1 for air)
 
   template <class U>
-  Lens<U> as() const {
+  Lens<U> As() const {
     return {U(rho1), U(rho2), U(d), U(nu), U(nu_out)};
   }
 };
@@ -53,7 +53,7 @@ enum class Model : std::uint8_t {
 inline constexpr std::array<Model, 6> kAllModels = {Model::none,     Model::plate, Model::thin,
                                                     Model::paraxial, Model::exact, Model::mirror};
 
-constexpr std::string_view to_string(Model m) {
+constexpr std::string_view ToString(Model m) {
   switch (m) {
     case Model::none: return "none";
     case Model::plate: return "plate";
@@ -64,7 +64,7 @@ constexpr std::string_view to_string(Model m) {
   }
   return "none";
 }
-std::optional<Model> model_from_string(std::string_view name);
+std::optional<Model> ModelFromString(std::string_view name);
 
 // A transverse ray in the lens frame: A on a vertex plane, s = (S, zeta) scaled by the index.
 template <class T>
@@ -96,7 +96,7 @@ struct SurfaceHit {
 // misses the sphere) or the near root does not exist; total_internal_reflection when
 // q'^2 < 0 (then S, zeta hold the reflected direction). P and z are always finite.
 template <class T>
-LENSMAP_NO_SLP SurfaceHit<T> trace_surface(T rho, const Vec2<T>& A, const Vec2<T>& S, T zeta, T nu1, T nu2,
+LENSMAP_NO_SLP SurfaceHit<T> TraceSurface(T rho, const Vec2<T>& A, const Vec2<T>& S, T zeta, T nu1, T nu2,
                             bool reflect_only = false) {
   using std::sqrt;
   SurfaceHit<T> h;
@@ -128,7 +128,7 @@ LENSMAP_NO_SLP SurfaceHit<T> trace_surface(T rho, const Vec2<T>& A, const Vec2<T
   if (reflect_only) {
     gamma = T(-2) * q;
   } else {
-    const T k = diff_of_squares(nu2, nu1);
+    const T k = DiffOfSquares(nu2, nu1);
     const T qp2 = k + q2;
     if (!(qp2 >= T(0))) {
       h.status = Status::total_internal_reflection;
@@ -160,7 +160,7 @@ struct Surface {
 
 // Builds the two-surface system of a lens.
 template <class T>
-std::array<Surface<T>, 2> lens_surfaces(const Lens<T>& lens) {
+std::array<Surface<T>, 2> LensSurfaces(const Lens<T>& lens) {
   return {Surface<T>{lens.rho1, lens.nu, lens.d}, Surface<T>{lens.rho2, lens.nu_out, T(0)}};
 }
 
@@ -171,7 +171,7 @@ std::array<Surface<T>, 2> lens_surfaces(const Lens<T>& lens) {
 // the spheres cross) or that travels backward inside is a miss. On a non-ok status A, S, zeta
 // hold the last finite state.
 template <class T>
-LENSMAP_NO_SLP PlaneRay<T> trace_exact(std::span<const Surface<T>> surfaces, T nu_in, Vec2<T> A, Vec2<T> S,
+LENSMAP_NO_SLP PlaneRay<T> TraceExact(std::span<const Surface<T>> surfaces, T nu_in, Vec2<T> A, Vec2<T> S,
                         T zeta) {
   PlaneRay<T> out{Status::ok, A, S, zeta};
   T nu = nu_in;
@@ -179,7 +179,7 @@ LENSMAP_NO_SLP PlaneRay<T> trace_exact(std::span<const Surface<T>> surfaces, T n
   bool first = true;
   for (std::size_t i = 0; i < surfaces.size(); ++i) {
     const Surface<T>& surf = surfaces[i];
-    const SurfaceHit<T> h = trace_surface(surf.rho, out.A, out.S, out.zeta, nu, surf.nu_after);
+    const SurfaceHit<T> h = TraceSurface(surf.rho, out.A, out.S, out.zeta, nu, surf.nu_after);
     if (h.status != Status::ok) {
       out.status = h.status;
       return out;
@@ -210,12 +210,12 @@ LENSMAP_NO_SLP PlaneRay<T> trace_exact(std::span<const Surface<T>> surfaces, T n
 // (A2 = A1' + (d - z1) S1' / zeta1'), surface 2, the move back to that plane. The same
 // contract as the series form above, which it equals for two surfaces.
 template <class T>
-LENSMAP_NO_SLP PlaneRay<T> trace_exact(const Lens<T>& lens, Vec2<T> A, Vec2<T> S, T zeta) {
-  const SurfaceHit<T> h1 = trace_surface(lens.rho1, A, S, zeta, lens.nu_out, lens.nu);
+LENSMAP_NO_SLP PlaneRay<T> TraceExact(const Lens<T>& lens, Vec2<T> A, Vec2<T> S, T zeta) {
+  const SurfaceHit<T> h1 = TraceSurface(lens.rho1, A, S, zeta, lens.nu_out, lens.nu);
   if (h1.status != Status::ok) return {h1.status, A, S, zeta};
   if (!(h1.zeta > T(0))) return {Status::miss, A, S, zeta};
   const Vec2<T> A2 = h1.P + ((lens.d - h1.z) / h1.zeta) * h1.S;
-  const SurfaceHit<T> h2 = trace_surface(lens.rho2, A2, h1.S, h1.zeta, lens.nu, lens.nu_out);
+  const SurfaceHit<T> h2 = TraceSurface(lens.rho2, A2, h1.S, h1.zeta, lens.nu, lens.nu_out);
   if (h2.status != Status::ok) return {h2.status, A2, h1.S, h1.zeta};
   // The exit hit must not lie before the entry hit along the ray (beyond the rim).
   if (h2.z < h1.z - lens.d) return {Status::miss, A2, h1.S, h1.zeta};
@@ -240,13 +240,13 @@ struct RayMatrix {
 // Paraxial refraction at one surface of curvature rho from index n1 into n2: S' = S + (n1 - n2)
 // rho A (the gamma_i of Theorem 5).
 template <class T>
-RayMatrix<T> refraction_matrix(T rho, T n1, T n2) {
+RayMatrix<T> RefractionMatrix(T rho, T n1, T n2) {
   return {T(1), T(0), (n1 - n2) * rho, T(1)};
 }
 
 // Transfer over a gap in a medium of index n: A' = A + (gap/n) S (the beta of Theorem 5).
 template <class T>
-RayMatrix<T> transfer_matrix(T gap, T n) {
+RayMatrix<T> TransferMatrix(T gap, T n) {
   return {T(1), gap / n, T(0), T(1)};
 }
 
@@ -255,7 +255,7 @@ RayMatrix<T> transfer_matrix(T gap, T n) {
 // gamma = gamma1 beta1 gamma2 + gamma1 + gamma2, delta = beta1 gamma2 + 1 (alpha delta - beta
 // gamma = 1). With nu_out = 1 this is Eq. 12 as written in the paper.
 template <class T>
-RayMatrix<T> paraxial_matrix(const Lens<T>& lens) {
+RayMatrix<T> ParaxialMatrix(const Lens<T>& lens) {
   const T beta1 = lens.d / lens.nu;
   const T gamma1 = (lens.nu_out - lens.nu) * lens.rho1;
   const T gamma2 = (lens.nu - lens.nu_out) * lens.rho2;
@@ -266,13 +266,13 @@ RayMatrix<T> paraxial_matrix(const Lens<T>& lens) {
 // The paraxial matrix of a series of surfaces (Fig. 9): refraction and transfer matrices
 // multiplied in order.
 template <class T>
-RayMatrix<T> paraxial_matrix(std::span<const Surface<T>> surfaces, T nu_in) {
+RayMatrix<T> ParaxialMatrix(std::span<const Surface<T>> surfaces, T nu_in) {
   RayMatrix<T> m;
   T nu = nu_in;
   for (std::size_t i = 0; i < surfaces.size(); ++i) {
-    m = refraction_matrix(surfaces[i].rho, nu, surfaces[i].nu_after) * m;
+    m = RefractionMatrix(surfaces[i].rho, nu, surfaces[i].nu_after) * m;
     nu = surfaces[i].nu_after;
-    if (i + 1 < surfaces.size()) m = transfer_matrix(surfaces[i].gap_after, nu) * m;
+    if (i + 1 < surfaces.size()) m = TransferMatrix(surfaces[i].gap_after, nu) * m;
   }
   return m;
 }
@@ -280,7 +280,7 @@ RayMatrix<T> paraxial_matrix(std::span<const Surface<T>> surfaces, T nu_in) {
 // Eq. 8: the axial component of a direction of length nu from its transverse part,
 // zeta = +sqrt(nu^2 - |S|^2). outside_domain (zeta = 0) when |S| > nu.
 template <class T>
-Status axial_from_transverse(const Vec2<T>& S, T nu, T& zeta) {
+Status AxialFromTransverse(const Vec2<T>& S, T nu, T& zeta) {
   using std::sqrt;
   const T r = nu * nu - dot(S, S);
   if (!(r >= T(0))) {
@@ -293,46 +293,46 @@ Status axial_from_transverse(const Vec2<T>& S, T nu, T& zeta) {
 
 // Applies a ray-transfer matrix and completes the direction with Eq. 8.
 template <class T>
-PlaneRay<T> apply_matrix(const RayMatrix<T>& m, T nu_out, const Vec2<T>& A, const Vec2<T>& S) {
+PlaneRay<T> ApplyMatrix(const RayMatrix<T>& m, T nu_out, const Vec2<T>& A, const Vec2<T>& S) {
   PlaneRay<T> out;
   out.A = m.a * A + m.b * S;
   out.S = m.c * A + m.d * S;
-  out.status = axial_from_transverse(out.S, nu_out, out.zeta);
+  out.status = AxialFromTransverse(out.S, nu_out, out.zeta);
   return out;
 }
 
 // Eq. 12, paraxial thick lens.
 template <class T>
-PlaneRay<T> trace_paraxial(const Lens<T>& lens, const Vec2<T>& A, const Vec2<T>& S) {
-  return apply_matrix(paraxial_matrix(lens), lens.nu_out, A, S);
+PlaneRay<T> TraceParaxial(const Lens<T>& lens, const Vec2<T>& A, const Vec2<T>& S) {
+  return ApplyMatrix(ParaxialMatrix(lens), lens.nu_out, A, S);
 }
 
 // Eq. 13, thin lens: S' = (nu_out - nu)(rho1 - rho2) A + S, i.e. S' = S - P A with the
 // lensmaker's power P = (nu - nu_out)(rho1 - rho2). The thickness is neglected: A' = A.
 template <class T>
-PlaneRay<T> trace_thin(const Lens<T>& lens, const Vec2<T>& A, const Vec2<T>& S) {
+PlaneRay<T> TraceThin(const Lens<T>& lens, const Vec2<T>& A, const Vec2<T>& S) {
   PlaneRay<T> out;
   out.A = A;
   out.S = S + (lens.nu_out - lens.nu) * (lens.rho1 - lens.rho2) * A;
-  out.status = axial_from_transverse(out.S, lens.nu_out, out.zeta);
+  out.status = AxialFromTransverse(out.S, lens.nu_out, out.zeta);
   return out;
 }
 
 // Theorem 10: the curvature of the mirror equivalent to the thin lens,
 // 2 rho_m = (nu_out - nu)(rho1 - rho2) (Eq. 15 when rho_m = rho1).
 template <class T>
-T mirror_curvature(const Lens<T>& lens) {
+T MirrorCurvature(const Lens<T>& lens) {
   return T(0.5) * (lens.nu_out - lens.nu) * (lens.rho1 - lens.rho2);
 }
 
 // Theorem 9, Eq. 14: paraxial reflection off one sphere of curvature rho,
 // S_r' = 2 rho A + S, with its axial component negative (Eq. 8 with the minus sign).
 template <class T>
-PlaneRay<T> reflect_paraxial(T rho, T nu, const Vec2<T>& A, const Vec2<T>& S) {
+PlaneRay<T> ReflectParaxial(T rho, T nu, const Vec2<T>& A, const Vec2<T>& S) {
   PlaneRay<T> out;
   out.A = A;
   out.S = T(2) * rho * A + S;
-  out.status = axial_from_transverse(out.S, nu, out.zeta);
+  out.status = AxialFromTransverse(out.S, nu, out.zeta);
   out.zeta = -out.zeta;
   return out;
 }
@@ -340,8 +340,8 @@ PlaneRay<T> reflect_paraxial(T rho, T nu, const Vec2<T>& A, const Vec2<T>& S) {
 // Exact reflection off one sphere (Procedure 4 with q' = -q), the per-ray cost of a plain
 // reflection-map lookup that the refraction models are measured against.
 template <class T>
-PlaneRay<T> reflect_exact(T rho, T nu, const Vec2<T>& A, const Vec2<T>& S, T zeta) {
-  const SurfaceHit<T> h = trace_surface(rho, A, S, zeta, nu, nu, /*reflect_only=*/true);
+PlaneRay<T> ReflectExact(T rho, T nu, const Vec2<T>& A, const Vec2<T>& S, T zeta) {
+  const SurfaceHit<T> h = TraceSurface(rho, A, S, zeta, nu, nu, /*reflect_only=*/true);
   return {h.status, h.P, h.S, h.zeta};
 }
 
@@ -351,24 +351,24 @@ PlaneRay<T> reflect_exact(T rho, T nu, const Vec2<T>& A, const Vec2<T>& S, T zet
 // component inside. Written in closed form so that a grazing ray, whose inside path lies at the
 // critical angle, keeps its exact outgoing direction.
 template <class T>
-PlaneRay<T> trace_plate(const Lens<T>& lens, const Vec2<T>& A, const Vec2<T>& S, T zeta) {
+PlaneRay<T> TracePlate(const Lens<T>& lens, const Vec2<T>& A, const Vec2<T>& S, T zeta) {
   using std::sqrt;
-  const T radicand = diff_of_squares(lens.nu, lens.nu_out) + zeta * zeta;
+  const T radicand = DiffOfSquares(lens.nu, lens.nu_out) + zeta * zeta;
   if (!(radicand > T(0))) return {Status::total_internal_reflection, A, S, zeta};
   return {Status::ok, A + (lens.d / sqrt(radicand)) * S, S, zeta};
 }
 
 // No refraction: the ray carried straight to the plane z = d.
 template <class T>
-PlaneRay<T> trace_none(const Lens<T>& lens, const Vec2<T>& A, const Vec2<T>& S, T zeta) {
+PlaneRay<T> TraceNone(const Lens<T>& lens, const Vec2<T>& A, const Vec2<T>& S, T zeta) {
   return {Status::ok, A + (lens.d / zeta) * S, S, zeta};
 }
 
 // Procedure 11 in the lens frame: the Eq. 14 reflection off the equivalent mirror
 // (Theorem 10), mirrored in the plane z = 0 (M_xy): the axial component changes sign back.
 template <class T>
-PlaneRay<T> trace_mirror(const Lens<T>& lens, const Vec2<T>& A, const Vec2<T>& S) {
-  PlaneRay<T> r = reflect_paraxial(mirror_curvature(lens), lens.nu_out, A, S);
+PlaneRay<T> TraceMirror(const Lens<T>& lens, const Vec2<T>& A, const Vec2<T>& S) {
+  PlaneRay<T> r = ReflectParaxial(MirrorCurvature(lens), lens.nu_out, A, S);
   r.zeta = -r.zeta;
   return r;
 }
@@ -377,17 +377,17 @@ PlaneRay<T> trace_mirror(const Lens<T>& lens, const Vec2<T>& A, const Vec2<T>& S
 // M_xy applied to the Eq. 14 reflection off the equivalent mirror; the world-space form with
 // M_n is in frame.h.
 template <class T>
-PlaneRay<T> trace_model(const Lens<T>& lens, Model model, const Vec2<T>& A, const Vec2<T>& S,
-                        T zeta) {
+PlaneRay<T> TraceModel(const Lens<T>& lens, Model model, const Vec2<T>& A, const Vec2<T>& S,
+                       T zeta) {
   switch (model) {
-    case Model::none: return trace_none(lens, A, S, zeta);
-    case Model::plate: return trace_plate(lens, A, S, zeta);
-    case Model::thin: return trace_thin(lens, A, S);
-    case Model::paraxial: return trace_paraxial(lens, A, S);
+    case Model::none: return TraceNone(lens, A, S, zeta);
+    case Model::plate: return TracePlate(lens, A, S, zeta);
+    case Model::thin: return TraceThin(lens, A, S);
+    case Model::paraxial: return TraceParaxial(lens, A, S);
     case Model::exact:
-      if (lens.rho1 == T(0) && lens.rho2 == T(0)) return trace_plate(lens, A, S, zeta);
-      return trace_exact(lens, A, S, zeta);
-    case Model::mirror: return trace_mirror(lens, A, S);
+      if (lens.rho1 == T(0) && lens.rho2 == T(0)) return TracePlate(lens, A, S, zeta);
+      return TraceExact(lens, A, S, zeta);
+    case Model::mirror: return TraceMirror(lens, A, S);
   }
   return {Status::outside_domain, A, S, zeta};
 }

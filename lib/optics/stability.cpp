@@ -16,21 +16,21 @@ using V3 = Vec3<LD>;
 // SplitMix64: a small, portable, seeded generator (the sweep must be the same everywhere).
 struct Rng {
   std::uint64_t state;
-  std::uint64_t next() {
+  std::uint64_t Next() {
     std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
     z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
     z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
     return z ^ (z >> 31);
   }
-  LD uniform(LD lo, LD hi) { return lo + (hi - lo) * LD(next() >> 11) * LD(0x1.0p-53); }
-  bool chance(LD p) { return uniform(0, 1) < p; }
-  LD sign() { return chance(0.5L) ? LD(-1) : LD(1); }
-  LD decades(LD lo, LD hi) { return std::pow(LD(10), uniform(lo, hi)); }  // 10^U(lo, hi)
-  int pick(int n) { return int(next() % std::uint64_t(n)); }
+  LD Uniform(LD lo, LD hi) { return lo + (hi - lo) * LD(Next() >> 11) * LD(0x1.0p-53); }
+  bool Chance(LD p) { return Uniform(0, 1) < p; }
+  LD Sign() { return Chance(0.5L) ? LD(-1) : LD(1); }
+  LD Decades(LD lo, LD hi) { return std::pow(LD(10), Uniform(lo, hi)); }  // 10^U(lo, hi)
+  int Pick(int n) { return int(Next() % std::uint64_t(n)); }
 };
 
 // The SplitMix64 finaliser, to give every random ray its own stream.
-std::uint64_t hash64(std::uint64_t z) {
+std::uint64_t Hash64(std::uint64_t z) {
   z += 0x9E3779B97F4A7C15ull;
   z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
   z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
@@ -39,20 +39,20 @@ std::uint64_t hash64(std::uint64_t z) {
 
 // A ray in the lens frame at height h in direction angle theta from the axis, azimuth phi,
 // starting on the plane z = 0 at azimuth psi.
-Ray<LD> polar_ray(LD h, LD psi, LD theta, LD phi) {
+Ray<LD> PolarRay(LD h, LD psi, LD theta, LD phi) {
   return {V3(h * std::cos(psi), h * std::sin(psi), 0),
           V3(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta))};
 }
 
 // A bundle of random rays within height h_max and angle theta_max of the axis.
-std::vector<Ray<LD>> bundle(std::uint64_t seed, int n, LD h_max, LD theta_max) {
+std::vector<Ray<LD>> Bundle(std::uint64_t seed, int n, LD h_max, LD theta_max) {
   Rng rng{seed};
   std::vector<Ray<LD>> rays;
   rays.reserve(n);
   for (int i = 0; i < n; ++i) {
-    const LD h = h_max * std::sqrt(rng.uniform(0, 1));
-    rays.push_back(polar_ray(h, rng.uniform(0, 2 * LD(M_PI)), rng.uniform(0, theta_max),
-                             rng.uniform(0, 2 * LD(M_PI))));
+    const LD h = h_max * std::sqrt(rng.Uniform(0, 1));
+    rays.push_back(PolarRay(h, rng.Uniform(0, 2 * LD(M_PI)), rng.Uniform(0, theta_max),
+                            rng.Uniform(0, 2 * LD(M_PI))));
   }
   return rays;
 }
@@ -62,59 +62,59 @@ std::vector<Ray<LD>> bundle(std::uint64_t seed, int n, LD h_max, LD theta_max) {
 enum class Family { lens, near_one, grazing, critical_entry, critical_exit, world };
 
 // A curvature +-10^U(lo, hi) / L, exactly 0 one time in ten.
-LD random_curvature(Rng& rng, LD L) {
-  return rng.chance(0.1L) ? LD(0) : rng.sign() * rng.decades(-12, 12) / L;
+LD RandomCurvature(Rng& rng, LD L) {
+  return rng.Chance(0.1L) ? LD(0) : rng.Sign() * rng.Decades(-12, 12) / L;
 }
-LD random_thickness(Rng& rng, LD L) { return rng.chance(0.1L) ? LD(0) : rng.decades(-12, 12) * L; }
-LD random_outside_index(Rng& rng) {
+LD RandomThickness(Rng& rng, LD L) { return rng.Chance(0.1L) ? LD(0) : rng.Decades(-12, 12) * L; }
+LD RandomOutsideIndex(Rng& rng) {
   const LD fixed[] = {1, 1, 1.333L, 1.5L};
-  const int k = rng.pick(5);
-  return k < 4 ? fixed[k] : rng.uniform(1, 2.5L);
+  const int k = rng.Pick(5);
+  return k < 4 ? fixed[k] : rng.Uniform(1, 2.5L);
 }
-LD near_one_ratio(Rng& rng) {
-  return rng.chance(0.05L) ? LD(1) : 1 + rng.sign() * rng.decades(-12, -1);
+LD NearOneRatio(Rng& rng) {
+  return rng.Chance(0.05L) ? LD(1) : 1 + rng.Sign() * rng.Decades(-12, -1);
 }
-LD random_ratio(Rng& rng) {
-  switch (rng.pick(3)) {
-    case 0: return near_one_ratio(rng);
-    case 1: return rng.uniform(0.5L, 1);
-    default: return rng.uniform(1, 4);
+LD RandomRatio(Rng& rng) {
+  switch (rng.Pick(3)) {
+    case 0: return NearOneRatio(rng);
+    case 1: return rng.Uniform(0.5L, 1);
+    default: return rng.Uniform(1, 4);
   }
 }
 // An angle to the axis (or to a normal): 0..90 degrees, near 0, grazing, or exactly 0.
-LD random_angle(Rng& rng) {
-  switch (rng.pick(8)) {
-    case 0: return rng.decades(-12, 0);
-    case 1: return LD(M_PI) / 2 - rng.decades(-12, -1);
+LD RandomAngle(Rng& rng) {
+  switch (rng.Pick(8)) {
+    case 0: return rng.Decades(-12, 0);
+    case 1: return LD(M_PI) / 2 - rng.Decades(-12, -1);
     case 2: return 0;
-    default: return rng.uniform(0, LD(M_PI) / 2);
+    default: return rng.Uniform(0, LD(M_PI) / 2);
   }
 }
 
 // A random lens of scale L with relative index `ratio`.
-Lens<LD> random_lens(Rng& rng, LD L, LD ratio) {
+Lens<LD> RandomLens(Rng& rng, LD L, LD ratio) {
   Lens<LD> lens;
-  lens.rho1 = random_curvature(rng, L);
-  lens.rho2 = random_curvature(rng, L);
-  lens.d = random_thickness(rng, L);
-  lens.nu_out = random_outside_index(rng);
+  lens.rho1 = RandomCurvature(rng, L);
+  lens.rho2 = RandomCurvature(rng, L);
+  lens.d = RandomThickness(rng, L);
+  lens.nu_out = RandomOutsideIndex(rng);
   lens.nu = lens.nu_out * ratio;
   return lens;
 }
 
 // A ray on the vertex plane at height h in (0, L] (0 one time in twenty).
-Ray<LD> random_plane_ray(Rng& rng, LD L) {
-  const LD h = rng.chance(0.05L) ? LD(0) : L * rng.uniform(0, 1);
-  return polar_ray(h, rng.uniform(0, 2 * LD(M_PI)), random_angle(rng),
-                   rng.uniform(0, 2 * LD(M_PI)));
+Ray<LD> RandomPlaneRay(Rng& rng, LD L) {
+  const LD h = rng.Chance(0.05L) ? LD(0) : L * rng.Uniform(0, 1);
+  return PolarRay(h, rng.Uniform(0, 2 * LD(M_PI)), RandomAngle(rng),
+                  rng.Uniform(0, 2 * LD(M_PI)));
 }
 
 // A point on the sphere of curvature rho through the origin (the near cap), at height up to
 // min(L, 1/|rho|), and the unit normal there pointing toward +z, o = (-rho P, 1 - rho z).
-void random_surface_point(Rng& rng, LD rho, LD L, V3& P, V3& o) {
+void RandomSurfacePoint(Rng& rng, LD rho, LD L, V3& P, V3& o) {
   const LD rim = rho == 0 ? L : std::min(L, 1 / std::abs(rho));
-  const LD r = rim * (rng.chance(0.2L) ? 1 - rng.decades(-12, 0) : rng.uniform(0, 1));
-  const LD psi = rng.uniform(0, 2 * LD(M_PI));
+  const LD r = rim * (rng.Chance(0.2L) ? 1 - rng.Decades(-12, 0) : rng.Uniform(0, 1));
+  const LD psi = rng.Uniform(0, 2 * LD(M_PI));
   const LD rr = rho * r;
   const LD z = rho * r * r / (1 + std::sqrt(std::max(LD(0), (1 - rr) * (1 + rr))));
   P = V3(r * std::cos(psi), r * std::sin(psi), z);
@@ -124,9 +124,9 @@ void random_surface_point(Rng& rng, LD rho, LD L, V3& P, V3& o) {
 
 // A unit direction at angle a to the unit normal o, at a random azimuth, with a positive z
 // component (the tangent turned upward when needed); false when there is none.
-bool direction_at_angle(Rng& rng, const V3& o, LD a, V3& u) {
-  const auto basis = LensFrame<LD>::make(o, V3(0, 0, 0));
-  const LD beta = rng.uniform(0, 2 * LD(M_PI));
+bool DirectionAtAngle(Rng& rng, const V3& o, LD a, V3& u) {
+  const auto basis = LensFrame<LD>::Make(o, V3(0, 0, 0));
+  const LD beta = rng.Uniform(0, 2 * LD(M_PI));
   V3 t = std::cos(beta) * basis->u + std::sin(beta) * basis->v;
   u = std::cos(a) * o + std::sin(a) * t;
   if (!(u.z > 0)) u = std::cos(a) * o - std::sin(a) * t;
@@ -139,7 +139,7 @@ bool direction_at_angle(Rng& rng, const V3& o, LD a, V3& u) {
 }
 
 // The ray through P along u, given by its point on the vertex plane z = 0.
-Ray<LD> ray_on_vertex_plane(const V3& P, const V3& u) {
+Ray<LD> RayOnVertexPlane(const V3& P, const V3& u) {
   V3 a = P - (P.z / u.z) * u;
   a.z = 0;
   return {a, u};
@@ -147,7 +147,7 @@ Ray<LD> ray_on_vertex_plane(const V3& P, const V3& u) {
 
 // The far side: the entry (on surface 1) of the ray that meets surface 2 of `lens` at Q going
 // along v inside, traced back in long double; false when it does not come from outside.
-bool trace_back(const Lens<LD>& lens, const V3& Q, const V3& v, Ray<LD>& ray) {
+bool TraceBack(const Lens<LD>& lens, const V3& Q, const V3& v, Ray<LD>& ray) {
   // X = Q - t v on rho1 |X|^2 - 2 X.z = 0, t > 0, on the near cap (1 - rho1 X.z > 0).
   const V3 w = -v;
   const LD a = lens.rho1, b = lens.rho1 * dot(Q, w) - w.z, c = lens.rho1 * dot(Q, Q) - 2 * Q.z;
@@ -166,76 +166,76 @@ bool trace_back(const Lens<LD>& lens, const V3& Q, const V3& v, Ray<LD>& ray) {
   const V3 X = Q + t * w;
   if (!(X.z <= Q.z)) return false;
   const V3 o1(-lens.rho1 * X.x, -lens.rho1 * X.y, 1 - lens.rho1 * X.z);
-  const Interaction<LD> back = refract(lens.nu * w, o1 / length(o1), lens.nu, lens.nu_out);
+  const Interaction<LD> back = Refract(lens.nu * w, o1 / length(o1), lens.nu, lens.nu_out);
   if (back.status != Status::ok) return false;
   const V3 u = -back.s / length(back.s);
   if (!(u.z > 0)) return false;
-  ray = ray_on_vertex_plane(X, u);
+  ray = RayOnVertexPlane(X, u);
   return true;
 }
 
 // One attempt at drawing a ray of a family; false to draw again.
-bool try_sample(Family family, Rng& rng, StabilitySample& s) {
-  const LD L = rng.decades(-9, 9);
+bool TrySample(Family family, Rng& rng, StabilitySample& s) {
+  const LD L = rng.Decades(-9, 9);
   switch (family) {
     case Family::lens:
     case Family::near_one: {
-      s.lens = random_lens(rng, L, family == Family::lens ? random_ratio(rng) : near_one_ratio(rng));
-      s.ray = random_plane_ray(rng, L);
+      s.lens = RandomLens(rng, L, family == Family::lens ? RandomRatio(rng) : NearOneRatio(rng));
+      s.ray = RandomPlaneRay(rng, L);
       break;
     }
     case Family::grazing:
     case Family::critical_entry: {
       const bool grazing = family == Family::grazing;
-      const LD ratio = grazing ? random_ratio(rng)
-                               : (rng.chance(0.5L) ? rng.uniform(0.5L, 1) : 1 - rng.decades(-12, -1));
-      s.lens = random_lens(rng, L, ratio);
+      const LD ratio = grazing ? RandomRatio(rng)
+                               : (rng.Chance(0.5L) ? rng.Uniform(0.5L, 1) : 1 - rng.Decades(-12, -1));
+      s.lens = RandomLens(rng, L, ratio);
       V3 P, o, u;
-      random_surface_point(rng, s.lens.rho1, L, P, o);
+      RandomSurfacePoint(rng, s.lens.rho1, L, P, o);
       // Grazing: 90 degrees less 10^U(-12, -1) rad; critical: asin(nu / nu_out) (1 +- 10^U(-13, -2)).
-      LD a = LD(M_PI) / 2 - rng.decades(-12, -1);
+      LD a = LD(M_PI) / 2 - rng.Decades(-12, -1);
       if (!grazing) {
         const LD theta_c = std::asin(ratio);
-        a = theta_c * (1 + rng.sign() * rng.decades(-13, -2));
+        a = theta_c * (1 + rng.Sign() * rng.Decades(-13, -2));
         if (!(a < LD(M_PI) / 2)) return false;
       }
-      if (!direction_at_angle(rng, o, a, u)) return false;
-      s.ray = ray_on_vertex_plane(P, u);
+      if (!DirectionAtAngle(rng, o, a, u)) return false;
+      s.ray = RayOnVertexPlane(P, u);
       break;
     }
     case Family::critical_exit: {
-      const LD ratio = rng.chance(0.5L) ? rng.uniform(1, 4) : 1 + rng.decades(-12, -1);
-      s.lens = random_lens(rng, L, ratio);
+      const LD ratio = rng.Chance(0.5L) ? rng.Uniform(1, 4) : 1 + rng.Decades(-12, -1);
+      s.lens = RandomLens(rng, L, ratio);
       V3 P, o, v;
-      random_surface_point(rng, s.lens.rho2, L, P, o);
+      RandomSurfacePoint(rng, s.lens.rho2, L, P, o);
       const LD theta_c = std::asin(1 / ratio);
-      const LD a = theta_c * (1 + rng.sign() * rng.decades(-13, -2));
-      if (!(a < LD(M_PI) / 2) || !direction_at_angle(rng, o, a, v)) return false;
-      if (!trace_back(s.lens, P + V3(0, 0, s.lens.d), v, s.ray)) return false;
+      const LD a = theta_c * (1 + rng.Sign() * rng.Decades(-13, -2));
+      if (!(a < LD(M_PI) / 2) || !DirectionAtAngle(rng, o, a, v)) return false;
+      if (!TraceBack(s.lens, P + V3(0, 0, s.lens.d), v, s.ray)) return false;
       break;
     }
     case Family::world: {
-      s.lens = random_lens(rng, L, random_ratio(rng));
-      switch (rng.pick(4)) {
-        case 0: s.axis = V3(rng.sign() * rng.decades(-12, -1), rng.sign() * rng.decades(-12, -1),
-                            rng.sign()); break;
+      s.lens = RandomLens(rng, L, RandomRatio(rng));
+      switch (rng.Pick(4)) {
+        case 0: s.axis = V3(rng.Sign() * rng.Decades(-12, -1), rng.Sign() * rng.Decades(-12, -1),
+                            rng.Sign()); break;
         case 1: {
-          const LD phi = rng.uniform(0, 2 * LD(M_PI));
-          s.axis = V3(std::cos(phi), std::sin(phi), rng.chance(0.5L) ? LD(0) : rng.sign() * rng.decades(-16, -6));
+          const LD phi = rng.Uniform(0, 2 * LD(M_PI));
+          s.axis = V3(std::cos(phi), std::sin(phi), rng.Chance(0.5L) ? LD(0) : rng.Sign() * rng.Decades(-16, -6));
           break;
         }
-        default: s.axis = V3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+        default: s.axis = V3(rng.Uniform(-1, 1), rng.Uniform(-1, 1), rng.Uniform(-1, 1));
       }
       if (!(length(s.axis) > 0)) return false;
-      s.vertex = L * V3(rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-5, 5));
-      const auto frame = LensFrame<LD>::make(s.axis, s.vertex);
+      s.vertex = L * V3(rng.Uniform(-5, 5), rng.Uniform(-5, 5), rng.Uniform(-5, 5));
+      const auto frame = LensFrame<LD>::Make(s.axis, s.vertex);
       // Within 1.5 rad of the axis: from world coordinates, the point where a ray crosses the
       // vertex plane is known to eps / cos(theta) only.
-      const LD h = rng.chance(0.05L) ? LD(0) : L * rng.uniform(0, 1);
-      const LD theta = rng.chance(0.25L) ? rng.decades(-12, 0) : rng.uniform(0, 1.5L);
-      const Ray<LD> r = polar_ray(h, rng.uniform(0, 2 * LD(M_PI)), std::min(theta, LD(1.5)),
-                                  rng.uniform(0, 2 * LD(M_PI)));
-      s.ray = {frame->to_world_point(r.origin), frame->to_world_direction(r.direction)};
+      const LD h = rng.Chance(0.05L) ? LD(0) : L * rng.Uniform(0, 1);
+      const LD theta = rng.Chance(0.25L) ? rng.Decades(-12, 0) : rng.Uniform(0, 1.5L);
+      const Ray<LD> r = PolarRay(h, rng.Uniform(0, 2 * LD(M_PI)), std::min(theta, LD(1.5)),
+                                 rng.Uniform(0, 2 * LD(M_PI)));
+      s.ray = {frame->ToWorldPoint(r.origin), frame->ToWorldDirection(r.direction)};
       s.world = true;
       s.scale = std::max({L, s.lens.d, length(s.vertex)});
       return true;
@@ -250,7 +250,7 @@ bool try_sample(Family family, Rng& rng, StabilitySample& s) {
 // (rounded) incident ray q is off by eps b^2 / q: the hit t = rho |A|^2 / (q + b) by eps b / q
 // relative and the outgoing direction by eps b^2 / (q nu1) (~ eps / cos(theta_i) on a
 // sphere). On a plane (b = q) it is 1.
-LD incidence_condition(LD rho, const Vec2<LD>& A, const Vec2<LD>& S, LD zeta, LD nu1) {
+LD IncidenceCondition(LD rho, const Vec2<LD>& A, const Vec2<LD>& S, LD zeta, LD nu1) {
   const LD b = zeta - rho * dot(A, S);
   const LD q2 = b * b - nu1 * nu1 * rho * rho * dot(A, A);
   if (!(q2 > 0) || !(b > 0)) return LD(1e30);
@@ -260,7 +260,7 @@ LD incidence_condition(LD rho, const Vec2<LD>& A, const Vec2<LD>& S, LD zeta, LD
 // The lever of the move of a refracted ray back or on to a vertex plane, q' / zeta' (q' = o.s'):
 // a ray leaving nearly parallel to the plane meets it at a point known relatively to
 // eps nu / zeta' only. Where the normal is the axis (a plane) it is 1: kappa counts it.
-LD vertex_plane_lever(LD rho, const SurfaceHit<LD>& h) {
+LD VertexPlaneLever(LD rho, const SurfaceHit<LD>& h) {
   const LD qp = -rho * dot(h.P, h.S) + (1 - rho * h.z) * h.zeta;
   return std::abs(qp) / h.zeta;
 }
@@ -273,62 +273,62 @@ LD vertex_plane_lever(LD rho, const SurfaceHit<LD>& h) {
 // to eps M only, so the outgoing direction is off by about eps |rho| M (a tiny sphere met far
 // from where the ray crosses its vertex plane, a strong surface far behind the first). And
 // the levers of the moves to the vertex planes after each surface.
-LD extra_condition(const StabilitySample& s) {
+LD ExtraCondition(const StabilitySample& s) {
   Ray<LD> local{V3(Vec3<double>(s.ray.origin)), V3(Vec3<double>(s.ray.direction))};
   LD M = length(local.origin);
   if (s.world) {
-    const auto frame = LensFrame<LD>::make(s.axis, s.vertex);
-    local = {frame->to_lens_point(local.origin), frame->to_lens_direction(local.direction)};
+    const auto frame = LensFrame<LD>::Make(s.axis, s.vertex);
+    local = {frame->ToLensPoint(local.origin), frame->ToLensDirection(local.direction)};
     M = std::max(M, length(s.vertex));
   }
-  const detail::Incident<LD> in = detail::incident(local, s.lens.nu_out);
+  const detail::Incident<LD> in = detail::MakeIncident(local, s.lens.nu_out);
   if (!in.valid) return 0;
   const Lens<LD>& lens = s.lens;
-  const SurfaceHit<LD> h1 = trace_surface(lens.rho1, in.A, in.S, in.zeta, lens.nu_out, lens.nu);
+  const SurfaceHit<LD> h1 = TraceSurface(lens.rho1, in.A, in.S, in.zeta, lens.nu_out, lens.nu);
   if (h1.status == Status::miss) return 0;
   M = std::max(M, length(in.A));
   const LD c = std::max(std::abs(lens.rho1) * M,
-                        incidence_condition(lens.rho1, in.A, in.S, in.zeta, lens.nu_out));
+                        IncidenceCondition(lens.rho1, in.A, in.S, in.zeta, lens.nu_out));
   if (h1.status != Status::ok || !(h1.zeta > 0)) return c;
   const Vec2<LD> A2 = h1.P + ((lens.d - h1.z) / h1.zeta) * h1.S;
-  const SurfaceHit<LD> h2 = trace_surface(lens.rho2, A2, h1.S, h1.zeta, lens.nu, lens.nu_out);
+  const SurfaceHit<LD> h2 = TraceSurface(lens.rho2, A2, h1.S, h1.zeta, lens.nu, lens.nu_out);
   if (h2.status == Status::miss) return c;
   M = std::max({M, length(h1.P), std::max(lens.d, std::abs(h1.z)) * lens.nu / h1.zeta});
   LD c2 = std::max({c, std::abs(lens.rho2) * M,
-                    incidence_condition(lens.rho2, A2, h1.S, h1.zeta, lens.nu),
-                    vertex_plane_lever(lens.rho1, h1)});
-  if (h2.status == Status::ok && h2.zeta > 0) c2 = std::max(c2, vertex_plane_lever(lens.rho2, h2));
+                    IncidenceCondition(lens.rho2, A2, h1.S, h1.zeta, lens.nu),
+                    VertexPlaneLever(lens.rho1, h1)});
+  if (h2.status == Status::ok && h2.zeta > 0) c2 = std::max(c2, VertexPlaneLever(lens.rho2, h2));
   return c2;
 }
 
-// Rays are drawn again (from the same stream) while extra_condition exceeds this: the bound
+// Rays are drawn again (from the same stream) while ExtraCondition exceeds this: the bound
 // eps * kappa does not hold for them, in any algorithm working in double from rounded
 // intermediates.
 constexpr LD kMaxExtraCondition = 16;
 
 // The lens and frame rounded to double, as the ray is to each precision: the double run and
 // its reference then see the same inputs.
-void round_to_double(StabilitySample& s) {
-  s.lens = s.lens.as<double>().as<LD>();
+void RoundToDouble(StabilitySample& s) {
+  s.lens = s.lens.As<double>().As<LD>();
   s.axis = V3(Vec3<double>(s.axis));
   s.vertex = V3(Vec3<double>(s.vertex));
 }
 
-StabilitySample random_sample(Family family, std::uint64_t seed, std::size_t i) {
-  Rng rng{hash64(hash64(seed ^ (std::uint64_t(family) << 56)) + i)};
+StabilitySample RandomSample(Family family, std::uint64_t seed, std::size_t i) {
+  Rng rng{Hash64(Hash64(seed ^ (std::uint64_t(family) << 56)) + i)};
   StabilitySample s;
   for (int attempt = 0; attempt < 64; ++attempt) {
     s = StabilitySample{};
-    if (!try_sample(family, rng, s)) continue;
-    round_to_double(s);
-    if (extra_condition(s) <= kMaxExtraCondition) return s;
+    if (!TrySample(family, rng, s)) continue;
+    RoundToDouble(s);
+    if (ExtraCondition(s) <= kMaxExtraCondition) return s;
   }
   s = StabilitySample{};  // (never in practice) a plain ray through a random lens
-  try_sample(Family::lens, rng, s);
+  TrySample(Family::lens, rng, s);
   return s;
 }
 
-std::string fmt(LD x) {
+std::string Fmt(LD x) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.10g", double(x));
   return buf;
@@ -336,7 +336,7 @@ std::string fmt(LD x) {
 
 }  // namespace
 
-std::vector<StabilityCase> stability_cases() {
+std::vector<StabilityCase> StabilityCases() {
   std::vector<StabilityCase> cases;
   const LD pi = LD(M_PI);
   const Lens<LD> biconvex{LD(0.5), LD(-0.5), LD(0.4), LD(1.5), LD(1)};
@@ -346,9 +346,9 @@ std::vector<StabilityCase> stability_cases() {
     StabilityCase c{"grazing_plate", {0, 0, 1, 1.5, 1}, {}, 1};
     for (int i = 0; i <= 180; ++i) {
       const LD theta = (pi / 2) * LD(i) / 180;
-      c.rays.push_back(polar_ray(0.3L, 0, theta, 0));
+      c.rays.push_back(PolarRay(0.3L, 0, theta, 0));
     }
-    for (int k = 1; k <= 12; ++k) c.rays.push_back(polar_ray(0.3L, 0, pi / 2 - std::pow(10.0L, -k), 0));
+    for (int k = 1; k <= 12; ++k) c.rays.push_back(PolarRay(0.3L, 0, pi / 2 - std::pow(10.0L, -k), 0));
     cases.push_back(std::move(c));
   }
   // Grazing incidence on a sphere: axis-parallel rays approaching the rim (incidence -> 90).
@@ -356,8 +356,8 @@ std::vector<StabilityCase> stability_cases() {
     StabilityCase c{"grazing_sphere", {1, -1, 1.5, 1.5, 1}, {}, 1};
     for (int k = 0; k <= 14; ++k) {
       const LD h = 1 - std::pow(10.0L, -k) * 0.5L;
-      c.rays.push_back(polar_ray(h, 0.3L, 0, 0));
-      c.rays.push_back(polar_ray(h, 1.1L, 1e-3L, 0.2L));
+      c.rays.push_back(PolarRay(h, 0.3L, 0, 0));
+      c.rays.push_back(PolarRay(h, 1.1L, 1e-3L, 0.2L));
     }
     cases.push_back(std::move(c));
   }
@@ -369,55 +369,55 @@ std::vector<StabilityCase> stability_cases() {
     const LD theta_c = std::asin(LD(1) / LD(1.5));
     for (int k = 4; k <= 13; ++k) {
       for (const LD sgn : {LD(-1), LD(1)}) {
-        c.rays.push_back(polar_ray(0, 0, theta_c * (1 + sgn * std::pow(10.0L, -k)), 0.4L));
+        c.rays.push_back(PolarRay(0, 0, theta_c * (1 + sgn * std::pow(10.0L, -k)), 0.4L));
       }
     }
-    c.rays.push_back(polar_ray(0, 0, theta_c, 0.4L));
+    c.rays.push_back(PolarRay(0, 0, theta_c, 0.4L));
     cases.push_back(std::move(c));
   }
   // Indices, including nu = 1 (no interface) and just above it, and below 1.
   for (const LD nu : {LD(1), LD(1) + LD(1e-9), LD(1.0001), LD(1.5), LD(2.42), LD(4), LD(0.75)}) {
     Lens<LD> lens = biconvex;
     lens.nu = nu;
-    cases.push_back({"index_" + fmt(nu), lens, bundle(11, 200, 0.8L, 0.35L), 1});
+    cases.push_back({"index_" + Fmt(nu), lens, Bundle(11, 200, 0.8L, 0.35L), 1});
   }
   // Curvature relative to the ray height h = 1: rho h from 0 and +-1e-12 to +-1e6.
   for (const LD rh : {LD(0), LD(1e-12), LD(1e-6), LD(1e-3), LD(0.5), LD(1), LD(1e3), LD(1e6)}) {
     for (const LD sgn : {LD(1), LD(-1)}) {
       if (rh == 0 && sgn < 0) continue;
       const LD rho = sgn * rh;
-      cases.push_back({"curvature_" + fmt(rho), {rho, -rho, 0.2, 1.5, 1},
-                       bundle(23, 120, 1, 0.2L), 1});
+      cases.push_back({"curvature_" + Fmt(rho), {rho, -rho, 0.2, 1.5, 1},
+                       Bundle(23, 120, 1, 0.2L), 1});
     }
   }
   // Thickness from 0 to 1e6 (h ~ 1).
   for (const LD d : {LD(0), LD(1e-6), LD(1), LD(1e3), LD(1e6)}) {
-    cases.push_back({"thickness_" + fmt(d), {0.1, -0.05, d, 1.5, 1},
-                     bundle(37, 120, 1, 0.1L), std::max(LD(1), d)});
+    cases.push_back({"thickness_" + Fmt(d), {0.1, -0.05, d, 1.5, 1},
+                     Bundle(37, 120, 1, 0.1L), std::max(LD(1), d)});
   }
   // Rays tangent to the first sphere (R = 1) and beyond its rim.
   {
     StabilityCase c{"tangent_and_rim", {1, -1, 2, 1.5, 1}, {}, 1};
     for (const LD h : {LD(1) - LD(1e-12), LD(1), LD(1) + LD(1e-12), LD(1.5), LD(10)}) {
-      c.rays.push_back(polar_ray(h, 0.7L, 0, 0));
+      c.rays.push_back(PolarRay(h, 0.7L, 0, 0));
     }
     // Oblique rays grazing the sphere's silhouette.
-    for (int k = 0; k <= 10; ++k) c.rays.push_back(polar_ray(0.9L, 0, 0.3L + 0.05L * k, pi));
+    for (int k = 0; k <= 10; ++k) c.rays.push_back(PolarRay(0.9L, 0, 0.3L + 0.05L * k, pi));
     cases.push_back(std::move(c));
   }
   // Concentric surfaces: a ball lens (both centres at z = 1) and a concentric meniscus.
-  cases.push_back({"concentric_ball", {1, -1, 2, 1.5, 1}, bundle(41, 200, 0.9L, 0.3L), 1});
+  cases.push_back({"concentric_ball", {1, -1, 2, 1.5, 1}, Bundle(41, 200, 0.9L, 0.3L), 1});
   cases.push_back({"concentric_meniscus", {1, LD(1) / LD(0.8), 0.2, 1.5, 1},
-                   bundle(43, 200, 0.6L, 0.2L), 1});
+                   Bundle(43, 200, 0.6L, 0.2L), 1});
   // Every length scaled by 1e-6 and by 1e6.
   for (const LD s : {LD(1e-6), LD(1e6)}) {
     Lens<LD> lens = biconvex;
     lens.rho1 /= s;
     lens.rho2 /= s;
     lens.d *= s;
-    std::vector<Ray<LD>> rays = bundle(53, 200, 0.8L, 0.35L);
+    std::vector<Ray<LD>> rays = Bundle(53, 200, 0.8L, 0.35L);
     for (Ray<LD>& r : rays) r.origin *= s;
-    cases.push_back({"scaled_" + fmt(s), lens, std::move(rays), s});
+    cases.push_back({"scaled_" + Fmt(s), lens, std::move(rays), s});
   }
   // World-frame rays about random axes and vertices (Procedure 3 round trips).
   {
@@ -425,11 +425,11 @@ std::vector<StabilityCase> stability_cases() {
     for (int k = 0; k < 3; ++k) {
       StabilityCase c{"world_frame_" + std::to_string(k), biconvex, {}, 1};
       c.world = true;
-      c.axis = V3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
-      c.vertex = V3(rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-5, 5));
-      const auto frame = LensFrame<LD>::make(c.axis, c.vertex);
-      for (const Ray<LD>& r : bundle(71 + k, 100, 0.8L, 0.35L)) {
-        c.rays.push_back({frame->to_world_point(r.origin), frame->to_world_direction(r.direction)});
+      c.axis = V3(rng.Uniform(-1, 1), rng.Uniform(-1, 1), rng.Uniform(-1, 1));
+      c.vertex = V3(rng.Uniform(-5, 5), rng.Uniform(-5, 5), rng.Uniform(-5, 5));
+      const auto frame = LensFrame<LD>::Make(c.axis, c.vertex);
+      for (const Ray<LD>& r : Bundle(71 + k, 100, 0.8L, 0.35L)) {
+        c.rays.push_back({frame->ToWorldPoint(r.origin), frame->ToWorldDirection(r.direction)});
       }
       c.scale = 5;
       cases.push_back(std::move(c));
@@ -438,9 +438,9 @@ std::vector<StabilityCase> stability_cases() {
   return cases;
 }
 
-std::vector<StabilityCase> random_stability_cases(std::uint64_t seed, std::size_t rays_per_case) {
+std::vector<StabilityCase> RandomStabilityCases(std::uint64_t seed, std::size_t rays_per_case) {
   const std::pair<const char*, Family> families[] = {
-      {"random_lens", Family::lens},
+      {"RandomLens", Family::lens},
       {"random_near_one", Family::near_one},
       {"random_grazing", Family::grazing},
       {"random_critical_entry", Family::critical_entry},
@@ -451,7 +451,7 @@ std::vector<StabilityCase> random_stability_cases(std::uint64_t seed, std::size_
     StabilityCase c;
     c.name = name;
     c.count = rays_per_case;
-    c.draw = [family = family, seed](std::size_t i) { return random_sample(family, seed, i); };
+    c.draw = [family = family, seed](std::size_t i) { return RandomSample(family, seed, i); };
     cases.push_back(std::move(c));
   }
   return cases;
@@ -460,15 +460,15 @@ std::vector<StabilityCase> random_stability_cases(std::uint64_t seed, std::size_
 namespace {
 
 template <class T>
-bool finite3(const Vec3<T>& v) {
+bool Finite3(const Vec3<T>& v) {
   return std::isfinite(double(v.x)) && std::isfinite(double(v.y)) && std::isfinite(double(v.z));
 }
 
 template <class T>
-Traced<T> run_one(const StabilitySample& s, const Lens<T>& lens, const LensFrame<T>* frame,
-                  Model model, const Ray<T>& ray) {
-  if (!s.world) return trace(lens, model, ray);
-  return trace_world(lens, model, *frame, ray);
+Traced<T> RunOne(const StabilitySample& s, const Lens<T>& lens, const LensFrame<T>* frame,
+                 Model model, const Ray<T>& ray) {
+  if (!s.world) return Trace(lens, model, ray);
+  return TraceWorld(lens, model, *frame, ray);
 }
 
 // The conditioning of an exact trace of this ray: kappa = max(1, max over the two
@@ -476,20 +476,20 @@ Traced<T> run_one(const StabilitySample& s, const Lens<T>& lens, const LensFrame
 // the critical angle the outgoing ray (and, inside, the transfer to the next vertex plane)
 // changes by O(kappa) for an O(1) relative change of an intermediate, so no algorithm in
 // precision eps can do better than about eps * kappa.
-LD exact_condition(const StabilitySample& c, const Ray<LD>& ray) {
+LD ExactCondition(const StabilitySample& c, const Ray<LD>& ray) {
   Ray<LD> local = ray;
   if (c.world) {
-    const auto frame = LensFrame<LD>::make(c.axis, c.vertex);
-    local = {frame->to_lens_point(ray.origin), frame->to_lens_direction(ray.direction)};
+    const auto frame = LensFrame<LD>::Make(c.axis, c.vertex);
+    local = {frame->ToLensPoint(ray.origin), frame->ToLensDirection(ray.direction)};
   }
-  const detail::Incident<LD> in = detail::incident(local, c.lens.nu_out);
+  const detail::Incident<LD> in = detail::MakeIncident(local, c.lens.nu_out);
   if (!in.valid) return 1;
   LD kappa = 1;
-  const auto surfaces = lens_surfaces(c.lens);
+  const auto surfaces = LensSurfaces(c.lens);
   Vec2<LD> A = in.A, S = in.S;
   LD zeta = in.zeta, nu = c.lens.nu_out;
   for (std::size_t i = 0; i < surfaces.size(); ++i) {
-    const SurfaceHit<LD> h = trace_surface(surfaces[i].rho, A, S, zeta, nu, surfaces[i].nu_after);
+    const SurfaceHit<LD> h = TraceSurface(surfaces[i].rho, A, S, zeta, nu, surfaces[i].nu_after);
     if (h.status != Status::ok) break;
     // q' = o.s' with the inner normal o = (-rho P, 1 - rho z).
     const LD rho = surfaces[i].rho;
@@ -520,24 +520,24 @@ constexpr int kRowsPerCase = 2 * kModels;  // row m * 2 + p: model m, precision 
 // Every model in precision T on one sample (the same inputs for T and the reference: the ray
 // rounded to T; the lens and frame are the sample's own, rounded to T for T).
 template <class T>
-void evaluate(const StabilitySample& s, int p, Outcome* out) {
+void Evaluate(const StabilitySample& s, int p, Outcome* out) {
   const Ray<T> rt{Vec3<T>(s.ray.origin), Vec3<T>(s.ray.direction)};
   const Ray<LD> rl{V3(rt.origin), V3(rt.direction)};
-  const Lens<T> lens = s.lens.as<T>();
+  const Lens<T> lens = s.lens.As<T>();
   std::optional<LensFrame<T>> frame;
   std::optional<LensFrame<LD>> frame_ld;
   if (s.world) {
-    frame = LensFrame<T>::make(Vec3<T>(s.axis), Vec3<T>(s.vertex));
-    frame_ld = LensFrame<LD>::make(s.axis, s.vertex);
+    frame = LensFrame<T>::Make(Vec3<T>(s.axis), Vec3<T>(s.vertex));
+    frame_ld = LensFrame<LD>::Make(s.axis, s.vertex);
   }
   for (int m = 0; m < kModels; ++m) {
     Outcome& o = out[m * 2 + p];
     const Model model = kAllModels[m];
-    const Traced<T> t = run_one<T>(s, lens, frame ? &*frame : nullptr, model, rt);
-    const Traced<LD> ref = run_one<LD>(s, s.lens, frame_ld ? &*frame_ld : nullptr, model, rl);
+    const Traced<T> t = RunOne<T>(s, lens, frame ? &*frame : nullptr, model, rt);
+    const Traced<LD> ref = RunOne<LD>(s, s.lens, frame_ld ? &*frame_ld : nullptr, model, rl);
     o.status = t.status;
-    if (!finite3(t.origin) || !finite3(t.direction) || !finite3(ref.origin) ||
-        !finite3(ref.direction)) {
+    if (!Finite3(t.origin) || !Finite3(t.direction) || !Finite3(ref.origin) ||
+        !Finite3(ref.direction)) {
       o.kind = Outcome::non_finite;
     } else if (t.status != ref.status) {
       o.kind = Outcome::mismatch;
@@ -549,12 +549,12 @@ void evaluate(const StabilitySample& s, int p, Outcome* out) {
       const LD scale = std::max(s.scale, length(ref.origin));
       const LD org_err = length(V3(t.origin) - ref.origin) / scale;
       o.error = double(std::max(dir_err, org_err));
-      if (model == Model::exact) o.kappa = double(exact_condition(s, rl));
+      if (model == Model::exact) o.kappa = double(ExactCondition(s, rl));
     }
   }
 }
 
-void accumulate(const Outcome& o, long long index, StabilityRow& row, std::vector<double>& errors) {
+void Accumulate(const Outcome& o, long long index, StabilityRow& row, std::vector<double>& errors) {
   row.rays++;
   row.status_counts[int(o.status)]++;
   if (o.kind == Outcome::non_finite) row.non_finite++;
@@ -573,7 +573,7 @@ void accumulate(const Outcome& o, long long index, StabilityRow& row, std::vecto
   errors.push_back(o.error);
 }
 
-void finish(StabilityRow& row, std::vector<double>& errors) {
+void Finish(StabilityRow& row, std::vector<double>& errors) {
   if (!errors.empty()) {
     std::sort(errors.begin(), errors.end());
     row.max_error = errors.back();
@@ -586,7 +586,7 @@ void finish(StabilityRow& row, std::vector<double>& errors) {
 
 // One case: its rays evaluated in blocks, each block split over `threads` threads, and reduced
 // in ray order (so the report is the same on any number of threads).
-void run_case(const StabilityCase& c, unsigned threads, StabilityReport& report) {
+void RunCase(const StabilityCase& c, unsigned threads, StabilityReport& report) {
   std::array<StabilityRow, kRowsPerCase> rows;
   std::array<std::vector<double>, kRowsPerCase> errors;
   for (int k = 0; k < kRowsPerCase; ++k) {
@@ -602,9 +602,9 @@ void run_case(const StabilityCase& c, unsigned threads, StabilityReport& report)
     outcomes.assign(m * kRowsPerCase, Outcome{});
     const auto work = [&](std::size_t lo, std::size_t hi) {
       for (std::size_t i = lo; i < hi; ++i) {
-        const StabilitySample s = c.sample(start + i);
-        evaluate<float>(s, 0, &outcomes[i * kRowsPerCase]);
-        evaluate<double>(s, 1, &outcomes[i * kRowsPerCase]);
+        const StabilitySample s = c.Sample(start + i);
+        Evaluate<float>(s, 0, &outcomes[i * kRowsPerCase]);
+        Evaluate<double>(s, 1, &outcomes[i * kRowsPerCase]);
       }
     };
     const std::size_t parts = std::min<std::size_t>(threads, (m + 255) / 256);
@@ -613,12 +613,12 @@ void run_case(const StabilityCase& c, unsigned threads, StabilityReport& report)
     work(0, parts > 1 ? m / parts : m);
     for (std::thread& t : pool) t.join();
     for (std::size_t i = 0; i < m; ++i) {
-      for (int k = 0; k < kRowsPerCase; ++k) accumulate(outcomes[i * kRowsPerCase + k], (long long)(start + i), rows[k], errors[k]);
+      for (int k = 0; k < kRowsPerCase; ++k) Accumulate(outcomes[i * kRowsPerCase + k], (long long)(start + i), rows[k], errors[k]);
     }
   }
   report.rays += (long long)n;
   for (int k = 0; k < kRowsPerCase; ++k) {
-    finish(rows[k], errors[k]);
+    Finish(rows[k], errors[k]);
     report.non_finite += rows[k].non_finite;
     report.passed = report.passed && rows[k].passed;
     report.rows.push_back(std::move(rows[k]));
@@ -627,10 +627,10 @@ void run_case(const StabilityCase& c, unsigned threads, StabilityReport& report)
 
 }  // namespace
 
-StabilityReport run_stability(const std::vector<StabilityCase>& cases, int threads) {
+StabilityReport RunStability(const std::vector<StabilityCase>& cases, int threads) {
   StabilityReport report;
   const unsigned n = threads > 0 ? unsigned(threads) : std::max(1u, std::thread::hardware_concurrency());
-  for (const StabilityCase& c : cases) run_case(c, n, report);
+  for (const StabilityCase& c : cases) RunCase(c, n, report);
   return report;
 }
 

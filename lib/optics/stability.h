@@ -38,7 +38,7 @@ struct StabilityCase {
   std::function<StabilitySample(std::size_t)> draw{};
 
   std::size_t size() const { return draw ? count : rays.size(); }
-  StabilitySample sample(std::size_t i) const {
+  StabilitySample Sample(std::size_t i) const {
     return draw ? draw(i) : StabilitySample{lens, rays[i], scale, world, axis, vertex};
   }
 };
@@ -48,14 +48,14 @@ struct StabilityCase {
 // from 0 and +-1e-12 to +-1e6 relative to the ray height, thickness from 0 to 1e6, rays
 // tangent to a sphere and beyond its rim, concentric surfaces, lengths scaled by 1e-6 and 1e6,
 // and world-frame rays about random axes.
-std::vector<StabilityCase> stability_cases();
+std::vector<StabilityCase> StabilityCases();
 
 // The random sweep: seeded, the same on every run and machine for a seed. Each family below
 // draws `rays_per_case` rays, each with its own lens: overall length scale L = 10^U(-9, 9); ray
 // height h in (0, L], sometimes 0; curvatures +-10^U(-12, 12) / L and thickness 10^U(-12, 12) L,
 // each exactly 0 sometimes; relative index nu / nu_out near 1 (1 +- 10^U(-12, -1)), below 1
 // (0.5..1) and above (1..4), nu_out 1, 1.333, 1.5 or 1..2.5. The cases:
-//   random_lens            all of the above, angles 0..90 degrees to the axis;
+//   RandomLens            all of the above, angles 0..90 degrees to the axis;
 //   random_near_one        nu / nu_out = 1 +- 10^U(-12, -1) or exactly 1;
 //   random_grazing         rays at pi/2 - 10^U(-12, -1) rad to the normal at their entry
 //                          point on surface 1;
@@ -63,12 +63,12 @@ std::vector<StabilityCase> stability_cases();
 //                          1 +- 10^U(-13, -2) (or exactly);
 //   random_critical_exit   nu > nu_out, rays whose inside path meets the exit surface at the
 //                          critical angle times 1 +- 10^U(-13, -2) (traced back in long double);
-//   random_world           the random_lens rays about random world axes (uniform, near +-z,
+//   random_world           the RandomLens rays about random world axes (uniform, near +-z,
 //                          in the plane z = 0) and vertices.
 inline constexpr std::uint64_t kStabilitySeed = 1;
 inline constexpr std::size_t kStabilityRandomRays = 170000;
-std::vector<StabilityCase> random_stability_cases(std::uint64_t seed = kStabilitySeed,
-                                                  std::size_t rays_per_case = kStabilityRandomRays);
+std::vector<StabilityCase> RandomStabilityCases(std::uint64_t seed = kStabilitySeed,
+                                                std::size_t rays_per_case = kStabilityRandomRays);
 
 // The result of one case under one model in one precision.
 struct StabilityRow {
@@ -108,6 +108,6 @@ inline constexpr double kExactDoubleBound = 1e-13;
 // Runs every case under every model in float and double, on `threads` threads (0 = all cores;
 // the report does not depend on it). The report fails when any output is non-finite or the
 // exact model in double exceeds kExactDoubleBound.
-StabilityReport run_stability(const std::vector<StabilityCase>& cases, int threads = 0);
+StabilityReport RunStability(const std::vector<StabilityCase>& cases, int threads = 0);
 
 }  // namespace lensmap::optics

@@ -16,7 +16,6 @@
 
 #include "optics/dispersion.h"
 #include "optics/interface.h"
-#include "reference/fresnel.h"
 #include "render/pipeline.h"
 
 namespace lensmap::reference {
@@ -91,7 +90,7 @@ struct Tracer::Impl {
   RTCDevice device = nullptr;
   RTCScene rtc = nullptr;
   std::vector<std::vector<std::uint32_t>> face_of_prim;  // per object: Embree primID -> face
-  // Per object: the index for channels R, G, B (optics::rgb_indices) and n_d; absorption.
+  // Per object: the index for channels R, G, B (optics::RgbIndices) and n_d; absorption.
   std::vector<std::array<double, 4>> index;
   std::vector<scene::Absorption> absorption;
   bool any_dispersion = false;
@@ -281,13 +280,13 @@ class PathTracer {
       glm::dvec3 on = back ? h.ns : -h.ns;
       if (!(glm::dot(on, d) > 0)) on = g;
 
-      optics::Interaction<double> r = optics::refract(d * n1, on, n1, n2);
+      optics::Interaction<double> r = optics::Refract(d * n1, on, n1, n2);
       bool tir = r.status == optics::Status::total_internal_reflection;
       double side = tir ? -1 : 1;  // +1: the new direction crosses to the far side
       if (!(side * glm::dot(r.s, g) > 0) && on != g) {
         ++counters_.shading_fallbacks;
         on = g;
-        r = optics::refract(d * n1, on, n1, n2);
+        r = optics::Refract(d * n1, on, n1, n2);
         tir = r.status == optics::Status::total_internal_reflection;
         side = tir ? -1 : 1;
       }
@@ -301,8 +300,8 @@ class PathTracer {
       }
       // Fresnel: at the first entry of the camera ray, or everywhere when splitting.
       if (glass->fresnel && (camera_hit || opt_.fresnel_split)) {
-        const double f = FresnelDielectric(glm::dot(on, d), n2 / n1);
-        const glm::dvec3 rd = Normalized(optics::reflect(d, on), d);
+        const double f = optics::FresnelDielectric(glm::dot(on, d), n2 / n1);
+        const glm::dvec3 rd = Normalized(optics::Reflect(d, on), d);
         if (f > 0) {
           const glm::vec3 w = throughput * float(f);
           const float branch_weight = weight * std::max({w.r, w.g, w.b});
@@ -390,7 +389,7 @@ Expected<Tracer> Tracer::Create(const Scene& scene) {
       const double nd = std::isfinite(g->ior) && g->ior > 0 ? double(g->ior) : 1.0;
       impl->index[oi] = {nd, nd, nd, nd};
       if (g->abbe > 0 && std::isfinite(g->abbe)) {
-        const std::array<double, 3> rgb = optics::rgb_indices(nd, g->abbe);
+        const std::array<double, 3> rgb = optics::RgbIndices(nd, g->abbe);
         for (int k = 0; k < 3; ++k)
           impl->index[oi][k] = std::isfinite(rgb[k]) && rgb[k] > 0 ? rgb[k] : nd;
         impl->any_dispersion = true;

@@ -25,9 +25,9 @@
 //    from behind first means the camera is inside that object: the ray starts inside it (its
 //    absorption applies from the camera) and this first interface leaves it (index ior -> 1,
 //    Fresnel with eta = 1/ior), where the rasterizer looks straight through (Fallback::inside).
-// 2. F = FresnelDielectric(v.o, ior) (fresnel.h) when glass.fresnel, else 0.
-//    color = F * env(reflect(v, o)) + (1 - F) * transmitted.
-// 3. transmitted: s' = refract(v, o, 1, ior) (optics::refract, the stable Property 1 form), then
+// 2. F = optics::FresnelDielectric(v.o, ior) when glass.fresnel, else 0.
+//    color = F * env(Reflect(v, o)) + (1 - F) * transmitted.
+// 3. transmitted: s' = Refract(v, o, 1, ior) (optics::Refract, the stable Property 1 form), then
 //    the ray is traced inside. At every further interface it refracts (index n1 -> n2 from a
 //    stack of the glass objects the ray is inside: entering an object not on the stack pushes
 //    it, hitting one on the stack leaves it; outside = 1), with the smooth normal oriented along
@@ -45,7 +45,7 @@
 //    depth_exceeded and the path ends with env(current direction).
 // 6. Dispersion (options.dispersion and some glass with abbe > 0): each sample whose camera ray
 //    hits glass is traced three times, with every glass object's index from
-//    optics::rgb_indices(ior, abbe)[c] for channel c = R, G, B, taking channel c from trace c.
+//    optics::RgbIndices(ior, abbe)[c] for channel c = R, G, B, taking channel c from trace c.
 // With fresnel_split the reference is physically complete: at every interface of a glass with
 // fresnel = true (the first entry included) the path splits into the reflected ray (weight F,
 // traced, not looked up) and the refracted one (1 - F), recursively, up to max_depth interfaces

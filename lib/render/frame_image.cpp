@@ -16,13 +16,13 @@ io::Image FrameToImage(Frame frame, const FrameInfo& info) {
   img.y = frame.region.y0;
   img.full_width = frame.full_width;
   img.full_height = frame.full_height;
-  img.source_type = io::PixelType::kFloat;
-  img.set_meta("Software", std::string("lensmap ") + LENSMAP_VERSION);
-  img.set_meta("lensmap:version", LENSMAP_VERSION);
-  img.set_meta("lensmap:scene", info.scene);
-  img.set_meta("lensmap:model", info.model);
-  img.set_meta("lensmap:spp", std::to_string(info.spp));
-  img.set_meta("lensmap:render_seconds", std::to_string(info.seconds));
+  img.source_type = io::PixelType::float32;
+  img.SetMeta("Software", std::string("lensmap ") + LENSMAP_VERSION);
+  img.SetMeta("lensmap:version", LENSMAP_VERSION);
+  img.SetMeta("lensmap:scene", info.scene);
+  img.SetMeta("lensmap:model", info.model);
+  img.SetMeta("lensmap:spp", std::to_string(info.spp));
+  img.SetMeta("lensmap:render_seconds", std::to_string(info.seconds));
   return img;
 }
 

@@ -15,7 +15,7 @@ Status CheckTriangles(const scene::Scene& scene) {
   if (triangles > kMaxTriangles)
     return Error{"the scene has " + std::to_string(triangles) + " triangles, more than " +
                  std::to_string(kMaxTriangles)};
-  return ok_status();
+  return OkStatus();
 }
 
 Expected<View> CheckSettings(const scene::Scene& scene, const RenderSettings& settings) {

@@ -270,7 +270,7 @@ std::optional<Fallback> LocalLens(const SurfacePoint& in, const SurfacePoint& ou
   // Signed curvature: rho > 0 when the centre lies on the +axis side of the vertex.
   const double rho1 = flat1 ? 0 : (glm::dot(c1 - v1, a) > 0 ? 1 : -1) / r1;
   const double rho2 = flat2 ? 0 : (glm::dot(c2 - v2, a) > 0 ? 1 : -1) / r2;
-  const auto frame = optics::LensFrame<double>::make(a, v1);
+  const auto frame = optics::LensFrame<double>::Make(a, v1);
   if (!frame) return Fallback::outside_domain;
   result.lens = {rho1, rho2, d, ior, 1.0};
   result.frame = *frame;
@@ -315,12 +315,12 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
   s.normal = glm::vec3(in.normal);
   counters.samples++;
   const double cos_i = -glm::dot(view, in.normal);
-  const double F = g.fresnel ? optics::fresnel_dielectric(cos_i, double(g.ior)) : 0.0;
-  const glm::dvec3 refl = optics::reflect(view, in.normal);
+  const double F = g.fresnel ? optics::FresnelDielectric(cos_i, double(g.ior)) : 0.0;
+  const glm::dvec3 refl = optics::Reflect(view, in.normal);
 
   const bool dispersion = g.abbe > 0;
   const std::array<double, 3> iors =
-      dispersion ? optics::rgb_indices(g.ior, g.abbe)
+      dispersion ? optics::RgbIndices(g.ior, g.abbe)
                  : std::array<double, 3>{double(g.ior), double(g.ior), double(g.ior)};
   glm::vec3 transmitted(0);
   // Absorption's path length: the lens's d once traced; before that (and for fallbacks) the
@@ -354,15 +354,15 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
         if (model == RenderModel::mirror && g.lens != LensSource::local &&
             obj.mirrored_environment) {
           // Procedure 11: the reflected ray looked up in the pre-mirrored map.
-          t = optics::reflect_equivalent_mirror(sl.lens, sl.frame, ray);
+          t = optics::ReflectEquivalentMirror(sl.lens, sl.frame, ray);
           env_override = &obj.mirrored_environment;
         } else {
-          t = optics::trace_world(sl.lens, ToOptics(model), sl.frame, ray);
+          t = optics::TraceWorld(sl.lens, ToOptics(model), sl.frame, ray);
         }
         if (t.status == optics::Status::ok) {
           dir = t.direction;
           // Recorded: the refracted direction, s' = M_n r even when the lookup used r.
-          recorded = env_override ? optics::mirror_about_axis(sl.frame.n, dir) : dir;
+          recorded = env_override ? optics::MirrorAboutAxis(sl.frame.n, dir) : dir;
           thickness = sl.lens.d;
           s.lens = glm::vec3(float(sl.lens.d), float(sl.lens.rho1), float(sl.lens.rho2));
         } else {
@@ -458,7 +458,7 @@ Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
                     (os.model == RenderModel::none && os.absorption.absorbs);
     if (g->lens != LensSource::local) {
       const ObjectLens& ol = g->object_lens;
-      auto frame = optics::LensFrame<double>::make(ol.axis, ol.vertex);
+      auto frame = optics::LensFrame<double>::Make(ol.axis, ol.vertex);
       if (!frame)
         return Error{"object \"" + obj.name + "\": its lens axis is zero or not finite"};
       os.object_frame = *frame;
@@ -627,7 +627,7 @@ std::uint64_t EstimateFrameBytes(const RenderSettings& settings, const scene::Ca
 Status CheckMemoryBudget(const RenderSettings& settings, const scene::Camera& camera,
                          std::uint64_t budget) {
   const std::uint64_t need = EstimateFrameBytes(settings, camera);
-  if (budget == 0 || need <= budget) return ok_status();
+  if (budget == 0 || need <= budget) return OkStatus();
   const Region region = settings.region.value_or(Region{0, 0, camera.width, camera.height});
   return Error{"the frame needs about " + ByteSizeText(need) + " (" +
                std::to_string(region.width()) + "x" + std::to_string(region.height()) +

@@ -50,7 +50,7 @@ glm::vec3 ShadeOpaqueColor(const Scene& scene, const Material& material, const g
     return d->color * textured(d->texture) * glm::max(e_over_pi, glm::vec3(0));
   }
   if (const auto* m = std::get_if<Mirror>(&material)) {
-    return m->tint * EnvironmentRadiance(scene, optics::reflect(view, n));  // Property 1, Eq. 3
+    return m->tint * EnvironmentRadiance(scene, optics::Reflect(view, n));  // Property 1, Eq. 3
   }
   if (const auto* em = std::get_if<Emissive>(&material))
     return em->color * em->strength * textured(em->texture);

@@ -610,7 +610,7 @@ Expected<Parsed> ReadAndParse(const std::filesystem::path& path, const SceneLimi
 Status ValidateScene(const std::filesystem::path& path, const SceneLimits& limits) {
   auto p = ReadAndParse(path, limits, nullptr);
   if (!p) return p.error();
-  return ok_status();
+  return OkStatus();
 }
 
 Expected<SceneFile> LoadScene(const std::filesystem::path& path, const SceneLimits& limits) {
