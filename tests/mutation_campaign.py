@@ -289,7 +289,7 @@ def run_case(exe, case, timeout):
         p = subprocess.run([exe] + case["args"], cwd=cwd, capture_output=True, timeout=timeout,
                            env=env, stdin=subprocess.DEVNULL)
     except subprocess.TimeoutExpired:
-        return ["hang"], "timeout"
+        return ["hang"], "timeout", None
     err = p.stderr.decode("utf-8", "replace")
     findings = []
     if p.returncode < 0 or p.returncode not in (0, 1, 2) or "Sanitizer" in err or \
@@ -324,7 +324,7 @@ def run_case(exe, case, timeout):
             findings.append("partial_output")
         if not err.strip():
             findings.append("crash")  # a failure must say why
-    return sorted(set(findings)), err[-600:]
+    return sorted(set(findings)), err[-600:], p.returncode
 
 
 # ---- Case generation -----------------------------------------------------------------------------
@@ -564,14 +564,16 @@ def main():
         return case, run_case(exe, case, a.timeout)
 
     with futures.ThreadPoolExecutor(a.jobs) as pool:
-        for case, (findings, err) in pool.map(one, cases):
+        for case, (findings, err, code) in pool.map(one, cases):
             by_kind[case["kind"]] = by_kind.get(case["kind"], 0) + 1
+            exits[str(code)] = exits.get(str(code), 0) + 1
             for f in findings:
                 counts[f] += 1
             if findings and len(examples) < 40:
                 examples.append({"id": case["id"], "kind": case["kind"], "args": case["args"],
                                  "findings": findings, "stderr": err})
-    report = {"cases": len(cases), "seed": a.seed, "by_kind": by_kind, "findings": counts,
+    report = {"cases": len(cases), "seed": a.seed, "by_kind": by_kind, "exit_codes": exits,
+              "findings": counts,
               "examples": examples}
     if not a.keep:
         shutil.rmtree(work, ignore_errors=True)
@@ -580,6 +582,7 @@ def main():
     else:
         print("cases %d (seed %d): %s" % (len(cases), a.seed,
                                            ", ".join("%s %d" % kv for kv in by_kind.items())))
+        print("exit codes: " + ", ".join("%s %d" % kv for kv in sorted(exits.items())))
         print("findings: " + ", ".join("%s %d" % kv for kv in counts.items()))
         for e in examples:
             print("  case %d [%s] %s: %s\n    %s" % (e["id"], e["kind"], " ".join(e["args"]),
