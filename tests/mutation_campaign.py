@@ -555,6 +555,16 @@ def main():
         shutil.rmtree(work, ignore_errors=True)
         os.makedirs(work)
     cases = make_cases(rng, a.cases, work)
+    # The seeds themselves must render: a campaign whose every case fails for one reason tests
+    # nothing.
+    for i, doc in enumerate(seed_scenes()):
+        seed_file = os.path.join(work, "seed%d.json" % i)
+        open(seed_file, "w").write(json.dumps(doc))
+        r = subprocess.run([exe, "render", seed_file, "-o", os.path.join(work, "seed%d.exr" % i),
+                            "--quiet"], capture_output=True, text=True, timeout=a.timeout)
+        if r.returncode != 0:
+            print("seed scene %d does not render: %s" % (i, r.stderr.strip()), file=sys.stderr)
+            return 1
     counts = {k: 0 for k in KINDS}
     by_kind = {}
     exits = {}

@@ -308,7 +308,7 @@ constexpr LD kMaxExtraCondition = 16;
 
 // The lens and frame rounded to double, as the ray is to each precision: the double run and
 // its reference then see the same inputs.
-void RoundToDouble(StabilitySample& s) {
+void RoundInputsToBinary64(StabilitySample& s) {
   s.lens = s.lens.As<double>().As<LD>();
   s.axis = V3(Vec3<double>(s.axis));
   s.vertex = V3(Vec3<double>(s.vertex));
@@ -320,7 +320,7 @@ StabilitySample RandomSample(Family family, std::uint64_t seed, std::size_t i) {
   for (int attempt = 0; attempt < 64; ++attempt) {
     s = StabilitySample{};
     if (!TrySample(family, rng, s)) continue;
-    RoundToDouble(s);
+    RoundInputsToBinary64(s);
     if (ExtraCondition(s) <= kMaxExtraCondition) return s;
   }
   s = StabilitySample{};  // (never in practice) a plain ray through a random lens
