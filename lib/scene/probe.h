@@ -1,0 +1,66 @@
+// lensmap scene — the near field: a distance probe (a Z-buffered environment map, the paper's
+// Procedure 7 step iv) and the lookup of a ray from a point along a direction in it.
+//
+// A probe is a cube map baked from a point o near an object (lib/nearfield bakes it with the
+// rasterizer): per texel the radiance of the surface visible from o in that direction and its
+// radial distance |x - o| (+inf where the environment at infinity was seen). A ray p + t s is
+// looked up by the method of distance impostors (Szirmay-Kalos, Aszodi, Lazanyi, Premecz,
+// "Approximate Ray-Tracing on the GPU with Distance Impostors", CGF 24(3), 2005; Umenhoffer,
+// Patow, Szirmay-Kalos, "Robust Multiple Specular Reflections and Refractions", GPU Gems 3,
+// ch. 17, 2007): a bounded linear search along the ray, then secant refinement against the
+// stored distance.
+#pragma once
+
+#include <glm/vec3.hpp>
+
+#include <cstdint>
+#include <optional>
+
+#include "envmap/envmap.h"
+
+namespace lensmap::scene {
+
+// How an object (or the render, for every object) asks for a probe.
+enum class NearFieldMode : std::uint8_t {
+  automatic,  // "auto": a probe for a glass or mirror object when the scene has other objects
+  off,        // no probe: the environment at infinity
+};
+
+// An object's near-field request: the mode, and the probe's face size and point when given.
+struct NearFieldSpec {
+  NearFieldMode mode = NearFieldMode::automatic;
+  int face_size = 0;                  // 0: the render's default (kDefaultProbeFaceSize)
+  std::optional<glm::dvec3> probe;    // default: the centre of the object's bounding box
+};
+
+inline constexpr int kDefaultProbeFaceSize = 256;
+inline constexpr int kMaxProbeFaceSize = 8192;
+
+// A baked probe: the cube map `map` has 4 channels per texel, R, G, B and the radial distance Z
+// (+inf where nothing was hit), lib/envmap's face conventions (OpenGL faces, texel centres).
+struct DistanceProbe {
+  glm::dvec3 center{0};
+  envmap::CubeMap map;  // channels == 4: R, G, B, Z
+};
+
+// What one lookup did.
+enum class ProbeHit : std::uint8_t {
+  surface,      // the ray meets the stored surface: `radiance` is the probe's there
+  environment,  // the ray meets no stored surface: the caller looks up the environment along s
+  unconverged,  // a crossing was bracketed but the secant search did not converge within its
+                // bound (a depth discontinuity, or a disocclusion): `radiance` is the probe's at
+                // the last estimate
+};
+
+struct ProbeLookup {
+  ProbeHit hit = ProbeHit::environment;
+  glm::vec3 radiance{0};    // with surface and unconverged; finite
+  glm::dvec3 point{0};      // the estimated hit point (world), with surface and unconverged
+};
+
+// Looks up the ray p + t s, t > 0 (s need not be unit; p and s finite, s non-zero; anything
+// else returns `environment`). Bounded iterations; never a NaN. A ray from the probe point
+// itself (p = center) is a plain lookup of the cube in direction s.
+ProbeLookup TraceProbe(const DistanceProbe& probe, const glm::dvec3& p, const glm::dvec3& s);
+
+}  // namespace lensmap::scene
