@@ -16,6 +16,7 @@
 #include "common.h"
 #include "core/text.h"
 #include "io/image.h"
+#include "nearfield/bake.h"
 #include "reference/raytrace.h"
 #include "render/frame_image.h"
 #include "render/renderer.h"
@@ -42,6 +43,7 @@ struct RenderOptions {
   bool progress = false;
   bool json = false;
   std::string memory_limit;
+  std::string near_field;
 };
 
 
@@ -74,6 +76,10 @@ Runner SetupRender(CLI::App& sub) {
   sub.add_option("--max-depth", opt->max_depth, "raytrace: interfaces followed per path")
       ->check(CLI::Range(1, 1024))
       ->capture_default_str();
+  sub.add_option("--near-field", opt->near_field,
+                 "Near-field probes for glass and mirrors: auto (each that has other objects "
+                 "around it) or off (the environment at infinity); overrides the scene's")
+      ->check(CLI::IsMember({"auto", "off"}));
   sub.add_flag("--quiet", opt->quiet, "No progress bar");
   sub.add_flag("--progress", opt->progress, "Show the progress bar even when stderr is a pipe");
   sub.add_flag("--json", opt->json, "Print a JSON summary on stdout");
@@ -137,6 +143,20 @@ Runner SetupRender(CLI::App& sub) {
     // The glass prepared for the models it is rendered with, wherever they were chosen.
     if (const Status st = scenefile::PrepareScene(sc, {&rs.model, 1}); !st)
       return Fail("render", st.error().message);
+    // The near field (the rasterizer's; the reference traces the scene itself).
+    nearfield::BakeReport bake;
+    if (rs.model != scene::RenderModel::raytrace) {
+      nearfield::NearFieldRequest request;
+      request.defaults = sc.render.near_field;
+      if (!opt->near_field.empty())
+        request.force = opt->near_field == "off" ? scene::NearFieldMode::off
+                                                 : scene::NearFieldMode::automatic;
+      else if (sc.render.near_field.mode == scene::NearFieldMode::off)
+        request.force = scene::NearFieldMode::off;
+      auto baked = nearfield::BakeProbes(sc.scene, request, {rs.model, rs.threads});
+      if (!baked) return Fail("render", opt->scene + ": " + baked.error().message);
+      bake = std::move(*baked);
+    }
     ProgressBar progress(!opt->quiet && (opt->progress || StderrIsTerminal()), "tiles");
     rs.progress = [&progress](int done, int total) {
       progress.Update(std::size_t(done), std::size_t(total));
@@ -213,6 +233,16 @@ Runner SetupRender(CLI::App& sub) {
           models[o.name] = scene::ModelName(builder::ModelOf(*g, rs.model));
       j["models"] = models;
       j["glass_samples"] = stats.glass_samples;
+      nlohmann::ordered_json probes = nlohmann::ordered_json::array();
+      for (const nearfield::ProbePlan& p : bake.probes)
+        probes.push_back({{"object", sc.scene.objects[p.object].name},
+                          {"face_size", p.face_size},
+                          {"probe", {p.center.x, p.center.y, p.center.z}}});
+      j["near_field"] = {{"probes", probes},
+                         {"bake_seconds", bake.seconds},
+                         {"lookups", stats.probe_lookups},
+                         {"hits", stats.probe_hits},
+                         {"unconverged", stats.probe_unconverged}};
       j["fallbacks"] = fb;
       j["non_finite_cleaned"] = counts.non_finite;
       j["out_of_range_clamped"] = counts.out_of_range;

@@ -123,12 +123,12 @@ TEST(SceneFile, EveryPrimitiveAndAMeshFile) {
 
 TEST(CliRender, GoldenDemoWithinTolerance) {
   // Golden: data/golden/demo_160x90.exr, rendered by `lensmap render data/scenes/demo.json
-  // --size 160x90 --spp 4 --pixel-type float`. Tolerance: 1e-4 relative (+1e-5 absolute) per
-  // channel: the renderer is deterministic, so only compiler-level floating-point differences
-  // may show.
+  // --size 160x90 --spp 4 --pixel-type float --near-field off` (the renderer before the near
+  // field, unchanged). Tolerance: 1e-4 relative (+1e-5 absolute) per channel: the renderer is
+  // deterministic, so only compiler-level floating-point differences may show.
   test::TempDir dir;
   const auto r = RunLensmap("render " + Q(kDemo) + " -o " + Q(dir / "demo.exr") +
-                            " --size 160x90 --spp 4 --pixel-type float --json");
+                            " --size 160x90 --spp 4 --pixel-type float --near-field off --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json j = json::parse(r.out);
   EXPECT_EQ(j["width"], 160);

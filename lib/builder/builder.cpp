@@ -225,6 +225,7 @@ Expected<std::size_t> SceneBuilder::AddObject(const ObjectSource& source, Part* 
   TransformMesh(m, source.transform);
 
   scene::Object obj = scene::MakeObject(source.name, std::move(m), source.material);
+  obj.near_field = source.near_field;
   if (source.texture) {
     part = Part::texture;
     const TextureSource& t = *source.texture;

@@ -137,6 +137,7 @@ struct ObjectSource {
   glm::dmat4 transform{1.0};
   scene::Material material;
   std::optional<TextureSource> texture;  // for a Diffuse or Emissive material
+  scene::NearFieldSpec near_field;        // the probe point in world space
 };
 
 // A warning about an object: which one (its index in the scene), what it is about, the text.

@@ -456,6 +456,10 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
   const Scene& scene = *impl_->scene;
   const Expected<render::View> checked = render::CheckSettings(scene, settings);
   if (!checked) return checked.error();
+  for (std::size_t o = 0; o < scene.objects.size(); ++o)
+    if (settings.Hidden(o))
+      return Error{"object \"" + scene.objects[o].name +
+                   "\": the reference renders every object (hidden objects are the rasterizer's)"};
   if (options.max_depth < 1 || options.max_depth > kMaxDepthLimit)
     return Error{"max_depth: must lie in 1.." + std::to_string(kMaxDepthLimit)};
   if (!(options.split_min_weight >= 0)) return Error{"split_min_weight: must be >= 0"};

@@ -51,6 +51,12 @@ struct RenderSettings {
   bool record_directions = false;
   // Called after each tile from worker threads (tiles done, tiles in all).
   std::function<void(int, int)> progress;
+  // A view other than the scene's camera (a near-field probe's faces), and objects left out
+  // of the render by index (a probe leaves out its own object); the rasterizer's only (the
+  // reference refuses `hidden`).
+  std::optional<scene::Camera> camera;
+  std::vector<bool> hidden;
+  bool Hidden(std::size_t object) const { return object < hidden.size() && hidden[object]; }
 };
 
 // Limits checked before any allocation.
@@ -83,6 +89,11 @@ struct RenderStats {
   int tiles = 0;
   long long glass_samples = 0;
   std::array<long long, kFallbackCount> fallbacks{};
+  // Near-field probe lookups (scene/probe.h): all of them, those that met the stored surface,
+  // and those whose secant search did not converge (a depth discontinuity or disocclusion).
+  long long probe_lookups = 0;
+  long long probe_hits = 0;
+  long long probe_unconverged = 0;
 };
 
 // The rendered window: RGBA (alpha = coverage) then the requested AOVs, float, interleaved.

@@ -19,7 +19,7 @@ Status CheckTriangles(const scene::Scene& scene) {
 }
 
 Expected<View> CheckSettings(const scene::Scene& scene, const RenderSettings& settings) {
-  Expected<scene::CameraFrame> cam = scene::MakeCameraFrame(scene.camera);
+  Expected<scene::CameraFrame> cam = scene::MakeCameraFrame(settings.camera.value_or(scene.camera));
   if (!cam) return cam.error();
   if (settings.spp < 1 || settings.spp > kMaxSpp)
     return Error{"spp: must lie in 1.." + std::to_string(kMaxSpp)};

@@ -54,11 +54,13 @@ struct Geometry {
   long long scene_triangles = 0;
 };
 
-Geometry BuildScreenTriangles(const Scene& scene, const CameraFrame& cam) {
+Geometry BuildScreenTriangles(const Scene& scene, const RenderSettings& settings,
+                              const CameraFrame& cam) {
   Geometry g;
   // Flatten (object, face) so chunks can be processed in parallel and concatenated in order.
   std::vector<std::pair<std::uint32_t, std::uint32_t>> all;
   for (std::uint32_t o = 0; o < scene.objects.size(); ++o) {
+    if (settings.Hidden(o)) continue;
     const auto& m = scene.objects[o].mesh;
     for (std::uint32_t f = 0; f < m.faces.size(); ++f) all.emplace_back(o, f);
   }
@@ -124,11 +126,27 @@ struct Shaded : SurfaceSample {
 };
 
 // Per-tile counters, summed after the tiles (integers: the sum does not depend on the order).
-struct GlassCounters {
+struct TileCounters {
   long long samples = 0;
   std::array<long long, kFallbackCount> fallbacks{};
+  long long probe_lookups = 0, probe_hits = 0, probe_unconverged = 0;
   void Count(Fallback f) { fallbacks[int(f)]++; }
 };
+
+// The radiance arriving along the ray from `p` in direction `dir` (need not be unit): the
+// object's near-field probe when it has one (counted), else the environment at infinity.
+glm::vec3 NearFieldRadiance(const Scene& scene, const Object& obj, const glm::dvec3& p,
+                            const glm::dvec3& dir, TileCounters& counters) {
+  if (!obj.probe) return scene::EnvironmentRadiance(scene, dir);
+  counters.probe_lookups++;
+  const scene::ProbeLookup l = scene::TraceProbe(*obj.probe, p, dir);
+  switch (l.hit) {
+    case scene::ProbeHit::surface: counters.probe_hits++; return l.radiance;
+    case scene::ProbeHit::unconverged: counters.probe_unconverged++; return l.radiance;
+    case scene::ProbeHit::environment: break;
+  }
+  return scene::EnvironmentRadiance(scene, dir);
+}
 
 // A point on a surface: the scene triangle's attributes at the sample, perspective-correct.
 struct SurfacePoint {
@@ -197,13 +215,20 @@ SurfacePoint Interpolate(const Scene& scene, const ScreenTri& t,
 
 // Shades an opaque surface (diffuse, mirror, emissive) seen along unit `view`.
 Shaded ShadeOpaque(const Scene& scene, const Object& obj, const SurfacePoint& sp,
-                   const glm::dvec3& view, bool back_facing) {
+                   const glm::dvec3& view, bool back_facing, TileCounters& counters) {
   // Seen from behind: shade the side that faces the camera.
   const glm::dvec3 n = back_facing ? -sp.normal : sp.normal;
   Shaded s;
   s.depth = float(sp.depth);
   s.normal = glm::vec3(n);
-  s.color = ShadeOpaqueObject(scene, obj, view, n, sp.tex);
+  const auto* mirror = std::get_if<scene::Mirror>(&obj.material);
+  if (mirror && obj.probe) {
+    // Property 1 (Eq. 3), looked up from the surface point in the near field.
+    s.color = mirror->tint *
+              NearFieldRadiance(scene, obj, sp.position, optics::Reflect(view, n), counters);
+  } else {
+    s.color = ShadeOpaqueObject(scene, obj, view, n, sp.tex);
+  }
   return s;
 }
 
@@ -219,7 +244,7 @@ struct SampleLens {
 // free (then: through the centre, along the ray). Returns the fallback when no lens exists.
 std::optional<Fallback> LocalLens(const SurfacePoint& in, const SurfacePoint& out,
                                   const glm::dvec3& view, double ior, SampleLens& result,
-                                  GlassCounters& counters) {
+                                  TileCounters& counters) {
   const double chord = glm::length(out.position - in.position);
   const double scale = std::max(chord, 1e-12);
   const bool flat1 = std::abs(in.curvature) * scale < 1e-6;
@@ -300,13 +325,34 @@ struct ObjectSetup {
   scene::Absorption absorption;
 };
 
+// The exact model's exit point A' on the second sphere (Procedure 4), from the outgoing ray
+// that TraceWorld places on the exit vertex plane: the line's crossing of the sphere nearest that
+// plane. A flat second surface, or a line that misses the sphere by rounding, keeps the plane's
+// point.
+glm::dvec3 ExitOnSecondSphere(const SampleLens& sl, const optics::Traced<double>& t) {
+  if (sl.lens.rho2 == 0) return t.origin;
+  const double r = 1 / sl.lens.rho2;  // signed: the centre at z = d + r on the axis
+  const glm::dvec3 c = sl.frame.ToWorldPoint({0, 0, sl.lens.d + r});
+  const glm::dvec3 oc = t.origin - c;
+  const double b = glm::dot(oc, t.direction);
+  const double disc = b * b - (glm::dot(oc, oc) - r * r);
+  if (!(disc >= 0)) return t.origin;
+  const double root = std::sqrt(disc);
+  const double u0 = -b - root, u1 = -b + root;
+  const double u = std::abs(u0) < std::abs(u1) ? u0 : u1;
+  return std::isfinite(u) ? t.origin + u * t.direction : t.origin;
+}
+
 // Shades a glass sample: Fresnel at the entry with the true normal, mixed with the refracted
 // lookup through the sample's lens (per channel with dispersion), Beer-Lambert over the lens
 // thickness. A sample whose lens or ray does not exist falls back to the straight ray and is
-// counted.
+// counted. With a near-field probe both lookups start from a point: the reflected one from the
+// entry, the refracted one from the exit point A' of the model (exact: on the second sphere;
+// paraxial: Eq. 12's A' on the exit vertex plane; thin and mirror: A on that plane; none and
+// fallbacks: the exit surface point, or the entry without one).
 Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setup,
                   const SurfacePoint& in, const SurfacePoint* out, const glm::dvec3& view,
-                  const glm::dvec3& eye, GlassCounters& counters) {
+                  const glm::dvec3& eye, TileCounters& counters) {
   const Glass& g = *setup.glass;
   const RenderModel model = setup.model;
   Shaded s;
@@ -329,8 +375,9 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
                      : out                       ? glm::length(out->position - in.position)
                                                  : 0.0;
   std::optional<Fallback> failed;
+  const glm::dvec3 straight_from = out ? out->position : in.position;
   for (int ch = 0; ch < (dispersion ? 3 : 1); ++ch) {
-    glm::dvec3 dir = view, recorded = view;
+    glm::dvec3 dir = view, recorded = view, from = straight_from;
     const std::shared_ptr<const Environment>* env_override = nullptr;
     if (model != RenderModel::none) {
       SampleLens sl;
@@ -340,7 +387,7 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
           fb = Fallback::no_exit;
         } else {
           // The lens's degenerate cases are counted once per sample, not per wavelength.
-          GlassCounters scratch;
+          TileCounters scratch;
           fb = LocalLens(in, *out, view, iors[ch], sl, ch == 0 ? counters : scratch);
         }
       } else {
@@ -352,7 +399,7 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
         const optics::Ray<double> ray{eye, view};
         optics::Traced<double> t;
         if (model == RenderModel::mirror && g.lens != LensSource::local &&
-            obj.mirrored_environment) {
+            obj.mirrored_environment && !obj.probe) {
           // Procedure 11: the reflected ray looked up in the pre-mirrored map.
           t = optics::ReflectEquivalentMirror(sl.lens, sl.frame, ray);
           env_override = &obj.mirrored_environment;
@@ -361,6 +408,7 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
         }
         if (t.status == optics::Status::ok) {
           dir = t.direction;
+          from = model == RenderModel::exact ? ExitOnSecondSphere(sl, t) : t.origin;
           // Recorded: the refracted direction, s' = M_n r even when the lookup used r.
           recorded = env_override ? optics::MirrorAboutAxis(sl.frame.n, dir) : dir;
           thickness = sl.lens.d;
@@ -373,7 +421,7 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
       if (fb && *fb != Fallback::flat && *fb != Fallback::concentric) failed = fb;
     }
     const glm::vec3 L = env_override ? (*env_override)->Lookup(glm::vec3(dir))
-                                     : scene::EnvironmentRadiance(scene, dir);
+                                     : NearFieldRadiance(scene, obj, from, dir, counters);
     if (dispersion) transmitted[ch] = L[ch];
     else transmitted = L;
     if (!dispersion || ch == 1) s.direction = glm::vec3(recorded);
@@ -385,7 +433,8 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
   // Beer-Lambert over the thickness (scene::Absorption, as the reference's).
   if (setup.absorption.absorbs) transmitted *= setup.absorption.Transmittance(thickness);
   // The reflected lookup only when it carries weight (Fresnel off: one lookup, as a mirror).
-  s.color = F > 0 ? float(F) * scene::EnvironmentRadiance(scene, refl) + float(1 - F) * transmitted
+  s.color = F > 0 ? float(F) * NearFieldRadiance(scene, obj, in.position, refl, counters) +
+                        float(1 - F) * transmitted
                   : transmitted;
   return s;
 }
@@ -454,8 +503,9 @@ Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
     if (!g) continue;
     os.model = g->model.value_or(settings.model);
     os.absorption = scene::Absorption::Of(*g);
+    // (With a probe, `none` starts its lookup from the exit point.)
     os.needs_exit = g->lens == LensSource::local ||
-                    (os.model == RenderModel::none && os.absorption.absorbs);
+                    (os.model == RenderModel::none && (os.absorption.absorbs || obj.probe));
     if (g->lens != LensSource::local) {
       const ObjectLens& ol = g->object_lens;
       auto frame = optics::LensFrame<double>::Make(ol.axis, ol.vertex);
@@ -483,10 +533,12 @@ struct TileRasterizer {
   bool any_exit = false;
   Frame& frame;
 
-  void operator()(int tile, const Region& b, GlassCounters* counters) const;
+  void operator()(int tile, const Region& b, TileCounters* counters) const;
 };
 
-void TileRasterizer::operator()(int tile, const Region& b, GlassCounters* counters) const {
+void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_counters) const {
+  TileCounters unused;  // (null: nothing in this render counts)
+  TileCounters* counters = tile_counters ? tile_counters : &unused;
   const int spp = settings.spp;
   const int px0 = b.x0, py0 = b.y0, px1 = b.x1, py1 = b.y1;
   const int tw = b.width(), th = b.height();
@@ -570,7 +622,7 @@ void TileRasterizer::operator()(int tile, const Region& b, GlassCounters* counte
         if (settings.aov_uv && os.textured) pixel.AddUv(sp.tex.uv);
         Shaded sh;
         if (!os.glass) {
-          sh = ShadeOpaque(scene, obj, sp, view, t.back_facing);
+          sh = ShadeOpaque(scene, obj, sp, view, t.back_facing, *counters);
         } else if (t.back_facing) {
           // The camera is inside the glass: look straight through, counted.
           counters->Count(Fallback::inside);
@@ -643,10 +695,10 @@ Expected<Frame> Render(const Scene& scene, const RenderSettings& settings,
   if (!view) return view.error();
   Expected<std::vector<ObjectSetup>> objects = SetupObjects(scene, settings);
   if (!objects) return objects.error();
-  bool any_glass = false, any_exit = false;
-  for (const ObjectSetup& os : *objects) {
-    any_glass = any_glass || os.glass;
-    any_exit = any_exit || os.needs_exit;
+  bool counted = false, any_exit = false;  // counted: some object counts glass or probe work
+  for (std::size_t o = 0; o < objects->size(); ++o) {
+    counted = counted || (*objects)[o].glass || scene.objects[o].probe;
+    any_exit = any_exit || (*objects)[o].needs_exit;
   }
 
   Frame frame = MakeFrame(*view, settings);
@@ -654,7 +706,7 @@ Expected<Frame> Render(const Scene& scene, const RenderSettings& settings,
     frame.directions.assign(std::size_t(view->region.width()) * view->region.height(),
                             glm::vec3(0));
   const TileGrid grid(view->region, settings.tile);
-  std::vector<GlassCounters> tile_counters(any_glass ? grid.count() : 0);
+  std::vector<TileCounters> tile_counters(counted ? grid.count() : 0);
   Geometry geo;
   Bins bins;
   const TileRasterizer rasterizer{scene, settings, view->camera, *objects, geo, bins, any_exit,
@@ -662,23 +714,26 @@ Expected<Frame> Render(const Scene& scene, const RenderSettings& settings,
   const int threads = RunTiles(
       settings, grid,
       [&] {
-        geo = BuildScreenTriangles(scene, view->camera);
+        geo = BuildScreenTriangles(scene, settings, view->camera);
         bins = BinTriangles(geo, grid);
       },
       [&](int tile, const Region& b) {
-        rasterizer(tile, b, any_glass ? &tile_counters[tile] : nullptr);
+        rasterizer(tile, b, counted ? &tile_counters[tile] : nullptr);
       });
 
   if (stats) {
     RenderStats st;
     st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    for (const Object& o : scene.objects) st.triangles += (long long)o.mesh.faces.size();
+    st.triangles = geo.scene_triangles;
     st.rasterized = (long long)geo.tris.size();
     st.threads = threads;
     st.tiles = grid.count();
-    for (const GlassCounters& c : tile_counters) {
+    for (const TileCounters& c : tile_counters) {
       st.glass_samples += c.samples;
       for (int f = 0; f < kFallbackCount; ++f) st.fallbacks[f] += c.fallbacks[f];
+      st.probe_lookups += c.probe_lookups;
+      st.probe_hits += c.probe_hits;
+      st.probe_unconverged += c.probe_unconverged;
     }
     *stats = st;
   }

@@ -15,6 +15,7 @@
 #include "scene/camera.h"
 #include "scene/environment.h"
 #include "scene/material.h"
+#include "scene/probe.h"
 
 namespace lensmap::scene {
 
@@ -33,6 +34,10 @@ struct Object {
   // Glass with lens = fit: Glass::object_lens holds the lens fitted to the mesh (by
   // builder::Prepare).
   bool lens_fitted = false;
+  // The near field: what the object asks for, and its baked probe (lib/nearfield) when it has
+  // one; glass and mirrors with a probe look their rays up in it (scene/probe.h).
+  NearFieldSpec near_field;
+  std::shared_ptr<const DistanceProbe> probe;
 };
 
 // An object with no curvature or mirrored map (what opaque materials need).

@@ -451,6 +451,26 @@ scene::Material ParseMaterial(const Node& n, const std::filesystem::path& base,
   return g;
 }
 
+// "near_field": "auto", "off", or {"face_size": N, "probe": [x, y, z]} (an object means auto
+// with those settings; the probe point only on an object).
+scene::NearFieldSpec ParseNearField(const Node& n, bool object) {
+  scene::NearFieldSpec spec;
+  if (n.raw().is_string()) {
+    const std::string mode = n.String();
+    if (mode == "auto") spec.mode = scene::NearFieldMode::automatic;
+    else if (mode == "off") spec.mode = scene::NearFieldMode::off;
+    else n.Fail("expected \"auto\", \"off\" or an object {face_size" +
+                std::string(object ? ", probe}" : "}"));
+    return spec;
+  }
+  if (object) n.Object({"face_size", "probe"});
+  else n.Object({"face_size"});
+  spec.face_size = OptInt(n, "face_size", 0, 1,
+                          scene::kMaxProbeFaceSize);
+  if (n.Has("probe")) spec.probe = n.Child("probe").Vec3();
+  return spec;
+}
+
 // ---- The whole file ---------------------------------------------------------------------------
 
 struct EnvSpec {
@@ -527,7 +547,7 @@ Parsed ParseRoot(const json& root, const std::filesystem::path& base, const Scen
     std::set<std::string> names;
     for (std::size_t i = 0; i < objs.raw().size(); ++i) {
       const Node o = objs.Element(i);
-      o.Object({"name", "mesh", "transform", "material"});
+      o.Object({"name", "mesh", "transform", "material", "near_field"});
       ObjectSpec spec;
       spec.path = o.path();
       builder::ObjectSource& obj = spec.object;
@@ -541,6 +561,7 @@ Parsed ParseRoot(const json& root, const std::filesystem::path& base, const Scen
       if (!o.Has("material")) o.Fail("missing \"material\"");
       obj.material = ParseMaterial(o.Child("material"), base, spec.texture);
       if (spec.texture) obj.texture = spec.texture->source;
+      if (o.Has("near_field")) obj.near_field = ParseNearField(o.Child("near_field"), true);
       spec.material_path = o.Child("material").path();
       out.triangles += spec.mesh.triangles;
       if (out.triangles > limits.max_triangles)
@@ -551,7 +572,8 @@ Parsed ParseRoot(const json& root, const std::filesystem::path& base, const Scen
   }
   if (n.Has("render")) {
     const Node r = n.Child("render");
-    r.Object({"spp", "tile", "output", "preview", "aov", "pixel_type", "model"});
+    r.Object({"spp", "tile", "output", "preview", "aov", "pixel_type", "model", "near_field"});
+    if (r.Has("near_field")) out.render.near_field = ParseNearField(r.Child("near_field"), false);
     if (r.Has("model")) out.render.model = ParseModel(r.Child("model"));
     out.render.spp = OptInt(r, "spp", out.render.spp, 1, limits.max_spp);
     out.render.tile = OptInt(r, "tile", out.render.tile, 1, 4096);

@@ -27,6 +27,7 @@ struct RenderBlock {
   std::vector<std::string> aovs;  // kAovNames
   std::string pixel_type = "half";  // "half" or "float"
   scene::RenderModel model = scene::RenderModel::paraxial;  // for glass without its own
+  scene::NearFieldSpec near_field;  // the default of objects that do not name their own
 };
 
 // A loaded scene file: the scene and the file's render block. Its glass is not prepared yet:

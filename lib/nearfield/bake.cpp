@@ -1,0 +1,291 @@
+#include "nearfield/bake.h"
+
+#include <glm/geometric.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <type_traits>
+#include <variant>
+
+#include "envmap/mapping.h"
+#include "render/renderer.h"
+
+namespace lensmap::nearfield {
+
+using scene::NearFieldMode;
+using scene::Object;
+using scene::Scene;
+
+namespace {
+
+bool WantsProbe(const scene::Material& m) {
+  return std::holds_alternative<scene::Glass>(m) || std::holds_alternative<scene::Mirror>(m);
+}
+
+glm::dvec3 BoundsCentre(const mesh::TriangleMesh& mesh) {
+  if (mesh.positions.empty()) return glm::dvec3(0);
+  glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-lo);
+  for (const glm::dvec3& p : mesh.positions) {
+    lo = glm::min(lo, p);
+    hi = glm::max(hi, p);
+  }
+  return 0.5 * (lo + hi);
+}
+
+// The diagonal of the whole scene's bounding box (1 when empty or degenerate).
+double SceneDiagonal(const Scene& scene) {
+  glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-lo);
+  for (const Object& o : scene.objects)
+    for (const glm::dvec3& p : o.mesh.positions) {
+      lo = glm::min(lo, p);
+      hi = glm::max(hi, p);
+    }
+  const double d = glm::length(hi - lo);
+  return std::isfinite(d) && d > 0 ? d : 1.0;
+}
+
+std::string FaceSizeError(int n) {
+  return "near_field.face_size: " + std::to_string(n) + " is outside 1.." +
+         std::to_string(scene::kMaxProbeFaceSize);
+}
+
+}  // namespace
+
+Expected<std::vector<ProbePlan>> PlanProbes(const Scene& scene, const NearFieldRequest& request) {
+  std::vector<ProbePlan> plans;
+  if (scene.objects.size() < 2) return plans;
+  for (std::size_t o = 0; o < scene.objects.size(); ++o) {
+    const Object& obj = scene.objects[o];
+    if (!WantsProbe(obj.material)) continue;
+    const NearFieldMode mode = request.force.value_or(obj.near_field.mode);
+    if (mode == NearFieldMode::off) continue;
+    ProbePlan plan;
+    plan.object = o;
+    plan.face_size = request.face_size > 0          ? request.face_size
+                     : obj.near_field.face_size > 0 ? obj.near_field.face_size
+                     : request.defaults.face_size > 0 ? request.defaults.face_size
+                                                      : scene::kDefaultProbeFaceSize;
+    if (plan.face_size < 1 || plan.face_size > scene::kMaxProbeFaceSize)
+      return Error{"object \"" + obj.name + "\": " + FaceSizeError(plan.face_size)};
+    plan.center = obj.near_field.probe.value_or(BoundsCentre(obj.mesh));
+    if (!std::isfinite(plan.center.x) || !std::isfinite(plan.center.y) ||
+        !std::isfinite(plan.center.z))
+      return Error{"object \"" + obj.name + "\": near_field.probe: the point is not finite"};
+    plans.push_back(plan);
+  }
+  return plans;
+}
+
+FaceCamera ProbeFaceCamera(int face, int size, const glm::dvec3& center, double near) {
+  const envmap::FaceFrame& f = envmap::FaceFrames()[face];
+  auto vec = [](const std::array<int, 3>& a) { return glm::dvec3(a[0], a[1], a[2]); };
+  const glm::dvec3 forward = vec(f.normal), u = vec(f.u_axis), v = vec(f.v_axis);
+  FaceCamera fc;
+  fc.camera.position = center;
+  fc.camera.look_at = center + forward;
+  fc.camera.up = -v;  // rows go along +v_axis, down the image
+  fc.camera.vfov_deg = 90;
+  fc.camera.width = fc.camera.height = size;
+  fc.camera.near = near;
+  // A right-handed camera's right is forward x up; the face's columns go along u_axis.
+  fc.flip_columns = glm::dot(glm::cross(forward, fc.camera.up), u) < 0;
+  return fc;
+}
+
+Expected<scene::DistanceProbe> BakeProbe(const Scene& scene, const ProbePlan& plan,
+                                         const BakeSettings& settings) {
+  if (plan.face_size < 1 || plan.face_size > scene::kMaxProbeFaceSize)
+    return Error{FaceSizeError(plan.face_size)};
+  const int n = plan.face_size;
+  scene::DistanceProbe probe;
+  probe.center = plan.center;
+  probe.map = envmap::MakeCubeMap(n, 4);
+  render::RenderSettings rs;
+  rs.spp = 1;  // the texel centre
+  rs.tile = 32;
+  rs.threads = settings.threads;
+  rs.model = settings.model;
+  rs.aov_depth = true;
+  rs.hidden.assign(scene.objects.size(), false);
+  if (plan.object < rs.hidden.size()) rs.hidden[plan.object] = true;
+  const double near = 1e-6 * SceneDiagonal(scene);
+  for (int face = 0; face < 6; ++face) {
+    const FaceCamera fc = ProbeFaceCamera(face, n, plan.center, near);
+    rs.camera = fc.camera;
+    Expected<render::Frame> frame = render::Render(scene, rs);
+    if (!frame) return frame.error();
+    Expected<scene::CameraFrame> cam = scene::MakeCameraFrame(fc.camera);
+    if (!cam) return cam.error();
+    const int ch = frame->channels();  // R G B A Z
+    for (int row = 0; row < n; ++row)
+      for (int col = 0; col < n; ++col) {
+        const float* px = frame->pixels.data() + (std::size_t(row) * n + col) * ch;
+        float* t = probe.map.texel(face, fc.flip_columns ? n - 1 - col : col, row);
+        t[0] = px[0];
+        t[1] = px[1];
+        t[2] = px[2];
+        // The view depth along the face's axis to the radial distance: the ray through the
+        // texel centre has unit forward component.
+        const double depth = px[4];
+        const double radial = depth * glm::length(cam->RayDirection(col + 0.5, row + 0.5));
+        t[3] = px[3] > 0 && depth > 0 && std::isfinite(radial)
+                   ? float(radial)
+                   : std::numeric_limits<float>::infinity();
+      }
+  }
+  return probe;
+}
+
+Expected<BakeReport> BakeProbes(Scene& scene, const NearFieldRequest& request,
+                                const BakeSettings& settings) {
+  const auto t0 = std::chrono::steady_clock::now();
+  BakeReport report;
+  Expected<std::vector<ProbePlan>> plans = PlanProbes(scene, request);
+  if (!plans) return plans.error();
+  report.probes = *plans;
+  // Every probe is baked from the scene without probes (one level deep), then attached.
+  std::vector<std::shared_ptr<const scene::DistanceProbe>> baked;
+  for (const ProbePlan& plan : report.probes) {
+    Expected<scene::DistanceProbe> p = BakeProbe(scene, plan, settings);
+    if (!p)
+      return Error{"object \"" + scene.objects[plan.object].name + "\": its near-field probe: " +
+                   p.error().message};
+    baked.push_back(std::make_shared<const scene::DistanceProbe>(std::move(*p)));
+  }
+  for (std::size_t i = 0; i < baked.size(); ++i)
+    scene.objects[report.probes[i].object].probe = baked[i];
+  report.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return report;
+}
+
+// ---- The hash ---------------------------------------------------------------------------------
+
+namespace {
+
+// FNV-1a, 64 bits, over the little-endian bytes of each value.
+class Hasher {
+ public:
+  void Bytes(const void* data, std::size_t n) {
+    const auto* b = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < n; ++i) {
+      h_ ^= b[i];
+      h_ *= 0x100000001b3ull;
+    }
+  }
+  template <class T>
+  void Value(const T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    Bytes(&v, sizeof v);
+  }
+  template <class T>
+  void Array(const std::vector<T>& v) {
+    Value(std::uint64_t(v.size()));
+    if (!v.empty()) Bytes(v.data(), v.size() * sizeof(T));
+  }
+  void String(const std::string& s) {
+    Value(std::uint64_t(s.size()));
+    Bytes(s.data(), s.size());
+  }
+  std::uint64_t value() const { return h_; }
+
+ private:
+  std::uint64_t h_ = 0xcbf29ce484222325ull;
+};
+
+void HashTexture(Hasher& h, const scene::MaterialTexture& t) {
+  h.Value(bool(t));
+  if (!t) return;
+  const scene::Texture& tex = *t.texture;
+  h.Value(tex.width());
+  h.Value(tex.height());
+  for (int y = 0; y < tex.height(); ++y)
+    for (int x = 0; x < tex.width(); ++x) h.Value(tex.Texel(0, x, y));
+  const scene::TextureSampler& s = t.sampler;
+  h.Value(s.wrap_u);
+  h.Value(s.wrap_v);
+  h.Value(s.filter);
+  h.Value(s.max_anisotropy);
+  h.Value(s.scale);
+  h.Value(s.offset);
+}
+
+void HashMaterial(Hasher& h, const scene::Material& m) {
+  h.Value(std::uint64_t(m.index()));
+  if (const auto* d = std::get_if<scene::Diffuse>(&m)) {
+    h.Value(d->color);
+    HashTexture(h, d->texture);
+  } else if (const auto* mi = std::get_if<scene::Mirror>(&m)) {
+    h.Value(mi->tint);
+  } else if (const auto* e = std::get_if<scene::Emissive>(&m)) {
+    h.Value(e->color);
+    h.Value(e->strength);
+    HashTexture(h, e->texture);
+  } else if (const auto* g = std::get_if<scene::Glass>(&m)) {
+    h.Value(g->ior);
+    h.Value(g->abbe);
+    h.Value(g->attenuation_color);
+    h.Value(g->attenuation_distance);
+    h.Value(g->fresnel);
+    h.Value(g->lens);
+    const scene::ObjectLens& l = g->object_lens;
+    h.Value(l.rho1);
+    h.Value(l.rho2);
+    h.Value(l.d);
+    h.Value(l.axis);
+    h.Value(l.vertex);
+    h.Value(g->model.has_value());
+    if (g->model) h.Value(*g->model);
+  }
+}
+
+void HashEnvironment(Hasher& h, const scene::Environment* env) {
+  h.Value(env != nullptr);
+  if (!env) return;
+  h.Value(std::uint64_t(env->map.index()));
+  if (const auto* ll = std::get_if<envmap::LatLongMap>(&env->map)) {
+    h.Value(ll->width);
+    h.Value(ll->height);
+    h.Value(ll->channels);
+    h.Array(ll->pixels);
+  } else if (const auto* cube = std::get_if<envmap::CubeMap>(&env->map)) {
+    h.Value(cube->size);
+    h.Value(cube->channels);
+    for (const auto& f : cube->faces) h.Array(f);
+  }
+  h.Value(env->convention);
+  h.Value(env->rotation);
+  h.Value(env->intensity);
+}
+
+}  // namespace
+
+std::uint64_t ProbeHash(const Scene& scene, const ProbePlan& plan, scene::RenderModel model) {
+  Hasher h;
+  h.String("lensmap probe 1");
+  h.Value(std::uint64_t(plan.object));
+  h.Value(plan.center);
+  h.Value(plan.face_size);
+  h.Value(model);
+  h.Value(scene.ambient);
+  HashEnvironment(h, scene.environment.get());
+  h.Value(std::uint64_t(scene.objects.size()));
+  for (std::size_t o = 0; o < scene.objects.size(); ++o) {
+    const Object& obj = scene.objects[o];
+    h.String(obj.name);
+    if (o == plan.object) continue;  // left out of its own probe: only its name and place
+    HashMaterial(h, obj.material);
+    h.Array(obj.mesh.positions);
+    h.Array(obj.mesh.normals);
+    h.Array(obj.mesh.faces);
+    h.Array(obj.mesh.uvs);
+    h.Array(obj.mesh.uv_faces);
+    h.Array(obj.curvature);
+  }
+  return h.value();
+}
+
+}  // namespace lensmap::nearfield
