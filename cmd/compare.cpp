@@ -16,6 +16,7 @@
 #include "compare/run.h"
 #include "io/image.h"
 #include "io/output.h"
+#include "nearfield/bake.h"
 #include "render/frame_image.h"
 #include "scenefile/scene_file.h"
 
@@ -34,6 +35,7 @@ struct CompareOptions {
   int threads = 0;
   std::string size;
   std::string output;
+  std::string near_field;
   bool json = false;
   bool quiet = false;
 };
@@ -57,6 +59,10 @@ Runner SetupCompare(CLI::App& sub) {
       ->check(CLI::Range(0, 1024));
   sub.add_option("--size", opt->size, "Image size WxH (overrides the camera's)");
   sub.add_option("-o,--output", opt->output, "Output folder (default ./compare-<scene stem>)");
+  sub.add_option("--near-field", opt->near_field,
+                 "Near-field probes: auto (rows with and without them where the scene has any) "
+                 "or off (no probes); overrides the scene's")
+      ->check(CLI::IsMember({"auto", "off"}));
   sub.add_flag("--json", opt->json, "Print report.json on stdout");
   sub.add_flag("--quiet", opt->quiet, "No table on stderr");
 
@@ -99,13 +105,31 @@ Runner SetupCompare(CLI::App& sub) {
     }
     // Every glass object prepared for every model under test, before any timing.
     builder::OverrideObjectModels(sc.scene);
-    if (const Status st = scenefile::PrepareScene(sc, models); !st)
+    // The near field as `lensmap render` asks for it; glass seen in a probe is shaded with the
+    // scene's model.
+    nearfield::NearFieldRequest request;
+    request.defaults = sc.render.near_field;
+    if (!opt->near_field.empty())
+      request.force =
+          opt->near_field == "off" ? scene::NearFieldMode::off : scene::NearFieldMode::automatic;
+    else if (sc.render.near_field.mode == scene::NearFieldMode::off)
+      request.force = scene::NearFieldMode::off;
+    const scene::RenderModel bake_model = sc.render.model == scene::RenderModel::raytrace
+                                              ? scene::RenderModel::paraxial
+                                              : sc.render.model;
+    auto plans = nearfield::PlanProbes(sc.scene, request);
+    if (!plans) return Fail(kCmd, opt->scene + ": " + plans.error().message);
+    std::vector<scene::RenderModel> prepared = models;
+    if (!plans->empty()) prepared.push_back(bake_model);
+    if (const Status st = scenefile::PrepareScene(sc, prepared); !st)
       return Fail(kCmd, st.error().message);
     // The files DIR receives, none of them one of the scene's inputs.
     std::vector<fs::path> outputs = {dir / "reference.exr"};
-    for (const std::string& name : names)
+    for (const std::string& name : names) {
       for (const char* suffix : {".exr", "_angle.exr", "_angle.png"})
         outputs.push_back(dir / (name + suffix));
+      if (!plans->empty()) outputs.push_back(dir / (name + "_nf.exr"));
+    }
     for (const char* name : {"report.csv", "plot.svg", "report.json"})
       outputs.push_back(dir / name);
     if (fs::is_directory(dir, ec))
@@ -118,6 +142,8 @@ Runner SetupCompare(CLI::App& sub) {
     ro.spp = opt->spp > 0 ? opt->spp : sc.render.spp;
     ro.tile = sc.render.tile;
     ro.threads = opt->threads;
+    ro.near_field = request;
+    ro.bake_model = bake_model;
     ProgressBar bar(!opt->quiet && StderrIsTerminal(), "renders");
     auto run = compare::RunComparison(sc.scene, ro, [&bar](int done, int total) {
       bar.Update(std::size_t(done), std::size_t(total));
@@ -130,28 +156,32 @@ Runner SetupCompare(CLI::App& sub) {
     const std::vector<std::vector<float>>& angle_maps = run->angle_maps;
     const std::vector<std::uint8_t>& mask = run->glass_mask;
 
-    // The images: reference.exr, <model>.exr, <model>_angle.exr (channel angle_deg) and
-    // <model>_angle.png (the colour ramp over the dimmed reference), one transaction.
+    // The images: reference.exr, <row>.exr, and per model <model>_angle.exr (channel angle_deg)
+    // and <model>_angle.png (the colour ramp over the dimmed reference), one transaction. A
+    // near-field row has the directions of its model: no heat maps of its own.
     const int iw = ref.region.width(), ih = ref.region.height();
     std::vector<io::Image> images;
     std::vector<std::string> paths;
-    images.reserve(3 * models.size() + 1);
+    images.reserve(3 * frames.size() + 1);
     images.push_back(render::FrameToImage(
         ref, {opt->scene, "raytrace", report.spp, report.reference_seconds}));
     paths.push_back((dir / "reference.exr").string());
-    for (std::size_t k = 0; k < models.size(); ++k) {
+    for (std::size_t k = 0; k < frames.size(); ++k) {
+      const compare::ModelRow& row = report.models[k];
+      const std::string& name = row.model;
       images.push_back(render::FrameToImage(
-          frames[k], {opt->scene, names[k], report.spp, report.models[k].seconds_median}));
-      paths.push_back((dir / (names[k] + ".exr")).string());
+          frames[k], {opt->scene, compare::RowLabel(row), report.spp, row.seconds_median}));
+      paths.push_back((dir / (compare::RowFileStem(row) + ".exr")).string());
+      if (row.near_field) continue;
       io::Image a = io::MakeImage(iw, ih, 1);
       a.channel_names = {"angle_deg"};
       a.pixels = angle_maps[k];
-      a.SetMeta("lensmap:model", names[k]);
+      a.SetMeta("lensmap:model", name);
       a.SetMeta("ImageDescription",
                 "angle in degrees between the model's refracted direction "
                 "and the reference's exit direction");
       images.push_back(std::move(a));
-      paths.push_back((dir / (names[k] + "_angle.exr")).string());
+      paths.push_back((dir / (name + "_angle.exr")).string());
       // The heat map in sRGB-encoded values, its colour scale drawn below it.
       compare::RgbCanvas heat;
       heat.width = iw;
@@ -177,7 +207,7 @@ Runner SetupCompare(CLI::App& sub) {
           for (int ch = 0; ch < 3; ++ch) p.pixel(x, y)[ch] = compare::SrgbToLinear(legend.at(x, y)[ch]);
       p.SetMeta("lensmap:heatmap_scale_deg", std::to_string(report.heatmap_scale_deg));
       images.push_back(std::move(p));
-      paths.push_back((dir / (names[k] + "_angle.png")).string());
+      paths.push_back((dir / (name + "_angle.png")).string());
     }
     // Every file of DIR, one transaction.
     io::OutputTransaction files;

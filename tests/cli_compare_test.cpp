@@ -194,5 +194,173 @@ TEST(CliCompare, BadInputLeavesNothing) {
   EXPECT_EQ(test::ReadFile(out), "x");
 }
 
+// The row fields and the CSV header of a scene without probes, exactly as they have always been.
+const std::vector<std::string> kPlainRowKeys = {
+    "model",         "seconds_median",        "seconds_min",          "seconds_max",
+    "speedup_vs_reference", "cost_vs_mirror", "rmse",                 "psnr_db",
+    "mae",           "angle_mean_deg",        "angle_p95_deg",        "angle_max_deg",
+    "angle_pixels",  "domain_angle_mean_deg", "domain_angle_p95_deg", "domain_pixels",
+    "nan_count",     "glass_samples",         "fallbacks"};
+const char* kPlainCsvHeader =
+    "model,seconds_median,seconds_min,seconds_max,speedup_vs_reference,cost_vs_mirror,rmse,"
+    "psnr_db,mae,angle_mean_deg,angle_p95_deg,angle_max_deg,angle_pixels,"
+    "domain_angle_mean_deg,domain_angle_p95_deg,domain_pixels,nan_count,glass_samples,"
+    "fallbacks\n";
+
+// The keys of an object in the order written.
+using ordered = nlohmann::ordered_json;
+std::vector<std::string> Keys(const ordered& j) {
+  std::vector<std::string> k;
+  for (auto it = j.begin(); it != j.end(); ++it) k.push_back(it.key());
+  return k;
+}
+
+std::string FirstLine(const std::string& s) { return s.substr(0, s.find('\n') + 1); }
+
+// A glass ball and a mirror ball on a checkered floor, small probes: the near field's rows.
+std::string NearFieldScene(bool with_glass) {
+  const std::string data = std::string(LENSMAP_SOURCE_DIR) + "/data";
+  std::string glass =
+      R"({"name": "glass", "mesh": {"sphere": {"radius": 0.5, "subdivisions": 3}},
+          "transform": {"translate": [-0.6, 0.5, 0]},
+          "material": {"glass": {"ior": 1.5}}},)";
+  return R"({"camera": {"position": [0, 1, 4], "look_at": [0, 0.5, 0], "vfov_deg": 30,
+                        "width": 40, "height": 30},
+             "environment": {"image": ")" + data + R"(/envmaps/courtyard_512.exr"},
+             "objects": [)" + (with_glass ? glass : std::string()) + R"(
+               {"name": "mirror", "mesh": {"sphere": {"radius": 0.5, "subdivisions": 3}},
+                "transform": {"translate": [0.6, 0.5, 0]}, "material": {"mirror": {}}},
+               {"name": "floor", "mesh": {"box": {"size": [4, 0.05, 4]}},
+                "transform": {"translate": [0, -0.025, 0]},
+                "material": {"diffuse": {"texture": ")" + data + R"(/textures/checker.png"}}}],
+             "render": {"spp": 1, "near_field": {"face_size": 16}}})";
+}
+
+TEST(CliCompare, NearFieldRowsAndMirrorPixels) {
+  test::TempDir dir;
+  test::WriteFile(dir / "nf.json", NearFieldScene(true));
+  const fs::path out = dir / "out";
+  const auto r = RunLensmap("compare " + Q(dir / "nf.json") +
+                            " --models exact,paraxial --runs 1 --threads 2 --json -o " + Q(out));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("exact+nf"), std::string::npos) << r.err;
+  const json j = json::parse(r.out);
+  // The bake, reported apart from the renders.
+  ASSERT_TRUE(j.contains("near_field"));
+  const json& nf = j["near_field"];
+  ASSERT_EQ(nf["probes"].size(), 2u);
+  EXPECT_EQ(nf["probes"][0]["object"], "glass");
+  EXPECT_EQ(nf["probes"][1]["object"], "mirror");
+  EXPECT_EQ(nf["probes"][0]["face_size"], 16);
+  EXPECT_GE(nf["bake_seconds"].get<double>(), 0);
+  EXPECT_EQ(nf["bake_model"], "paraxial");
+  // The mirror pixels: those whose nearest object in the reference is the mirror (id 2).
+  auto ref = io::ReadImage((out / "reference.exr").string());
+  ASSERT_TRUE(ref) << ref.error().message;
+  const auto& names = ref->channel_names;
+  const auto id = std::find(names.begin(), names.end(), "id") - names.begin();
+  ASSERT_LT(std::size_t(id), names.size());
+  long long mirror_pixels = 0;
+  for (int y = 0; y < ref->height; ++y)
+    for (int x = 0; x < ref->width; ++x) mirror_pixels += ref->pixel(x, y)[id] == 2.0f;
+  EXPECT_GT(mirror_pixels, 50);
+  EXPECT_EQ(j["mirror_pixels"], mirror_pixels);
+  EXPECT_GT(j["glass_pixels"].get<long long>(), 50);
+  EXPECT_GT(j["mirror_psnr_peak"].get<double>(), 0);
+  // Two rows per model, off then on; the near field changes the colours, not the directions.
+  const json& rows = j["models"];
+  ASSERT_EQ(rows.size(), 4u);
+  const std::vector<std::pair<std::string, bool>> order = {
+      {"exact", false}, {"exact", true}, {"paraxial", false}, {"paraxial", true}};
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const json& row = rows[k];
+    SCOPED_TRACE(k);
+    EXPECT_EQ(row["model"], order[k].first);
+    EXPECT_EQ(row["near_field"], order[k].second);
+    for (const char* f : {"mirror_rmse", "mirror_psnr_db", "mirror_mae", "probe_lookups",
+                          "probe_hits", "probe_unconverged"})
+      EXPECT_TRUE(row.contains(f)) << f;
+    EXPECT_EQ(row["nan_count"], 0);
+    EXPECT_GT(row["mirror_psnr_db"].get<double>(), 0);
+    if (order[k].second) {
+      EXPECT_GT(row["probe_lookups"].get<long long>(), mirror_pixels);
+      EXPECT_EQ(row["angle_mean_deg"], rows[k - 1]["angle_mean_deg"]);
+      EXPECT_EQ(row["glass_samples"], rows[k - 1]["glass_samples"]);
+      EXPECT_NE(row["mirror_rmse"], rows[k - 1]["mirror_rmse"]);
+    } else {
+      EXPECT_EQ(row["probe_lookups"], 0);
+    }
+  }
+  // The CSV: the same columns as the JSON rows, in order.
+  const std::string csv = test::ReadFile(out / "report.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 5);
+  std::string header = FirstLine(csv);
+  header.pop_back();
+  std::string keys;
+  for (const std::string& k : Keys(ordered::parse(r.out)["models"][0])) keys += (keys.empty() ? "" : ",") + k;
+  EXPECT_EQ(header, keys);
+  EXPECT_NE(csv.find("\nexact,false,"), std::string::npos);
+  EXPECT_NE(csv.find("\nexact,true,"), std::string::npos);
+  // A near-field row's image; its heat maps are its model's.
+  EXPECT_TRUE(fs::exists(out / "exact_nf.exr"));
+  EXPECT_TRUE(fs::exists(out / "exact_angle.png"));
+  EXPECT_FALSE(fs::exists(out / "exact_nf_angle.exr"));
+  // The plot labels the near-field points.
+  EXPECT_NE(test::ReadFile(out / "plot.svg").find(">paraxial+nf<"), std::string::npos);
+
+  // --near-field off: no probes, the rows as they have always been.
+  const fs::path off = dir / "off";
+  const auto o = RunLensmap("compare " + Q(dir / "nf.json") +
+                            " --models exact --runs 1 --near-field off --quiet -o " + Q(off));
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  const ordered jo = ordered::parse(test::ReadFile(off / "report.json"));
+  EXPECT_FALSE(jo.contains("near_field"));
+  EXPECT_FALSE(jo.contains("mirror_pixels"));
+  ASSERT_EQ(jo["models"].size(), 1u);
+  EXPECT_EQ(Keys(jo["models"][0]), kPlainRowKeys);
+  EXPECT_EQ(FirstLine(test::ReadFile(off / "report.csv")), kPlainCsvHeader);
+  EXPECT_FALSE(fs::exists(off / "exact_nf.exr"));
+}
+
+TEST(CliCompare, MirrorWithoutGlass) {
+  // No glass, a mirror with a probe: the mirror pixels are what is compared.
+  test::TempDir dir;
+  test::WriteFile(dir / "m.json", NearFieldScene(false));
+  const auto r = RunLensmap("compare " + Q(dir / "m.json") +
+                            " --models none --runs 1 --json --quiet -o " + Q(dir / "out"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["glass_pixels"], 0);
+  EXPECT_GT(j["mirror_pixels"].get<long long>(), 50);
+  ASSERT_EQ(j["models"].size(), 2u);
+  EXPECT_EQ(j["models"][1]["near_field"], true);
+  // Without the near field there is nothing to compare.
+  const auto o = RunLensmap("compare " + Q(dir / "m.json") + " --runs 1 --near-field off -o " +
+                            Q(dir / "off"));
+  EXPECT_EQ(o.exit_code, 1);
+  EXPECT_NE(o.err.find("no glass object"), std::string::npos) << o.err;
+  EXPECT_FALSE(fs::exists(dir / "off"));
+}
+
+TEST(CliCompare, NoProbesKeepsTheRows) {
+  // A lone glass object bakes nothing: exactly the rows and columns of a plain comparison.
+  test::TempDir dir;
+  const auto r = RunLensmap("compare " + Q(SceneFile("compare_sphere.json")) +
+                            " --models none,exact --runs 1 --size 32x24 --json --quiet -o " +
+                            Q(dir / "out"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const ordered j = ordered::parse(r.out);
+  EXPECT_EQ(Keys(j), (std::vector<std::string>{"scene", "width", "height", "spp", "runs",
+                                                "threads", "reference", "glass_pixels",
+                                                "psnr_peak", "mirror_seconds",
+                                                "heatmap_scale_deg", "models"}));
+  ASSERT_EQ(j["models"].size(), 2u);
+  for (const ordered& row : j["models"]) EXPECT_EQ(Keys(row), kPlainRowKeys);
+  EXPECT_EQ(FirstLine(test::ReadFile(dir / "out" / "report.csv")), kPlainCsvHeader);
+  auto ref = io::ReadImage((dir / "out" / "reference.exr").string());
+  ASSERT_TRUE(ref) << ref.error().message;
+  EXPECT_EQ(ref->channels, 4);  // no id channel
+}
+
 }  // namespace
 }  // namespace lensmap

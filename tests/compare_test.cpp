@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -178,6 +179,63 @@ TEST(CompareReport, JsonCsvAndTable) {
   const std::string table = FormatTable(r);
   EXPECT_NE(table.find("thin"), std::string::npos);
   EXPECT_NE(table.find("tir=1"), std::string::npos);
+}
+
+TEST(CompareReport, NearFieldColumns) {
+  Report r = SampleReport();
+  // Without probes: no near-field field anywhere.
+  EXPECT_EQ(ReportJson(r).find("near_field"), std::string::npos);
+  EXPECT_EQ(ReportCsv(r).find("mirror_psnr_db"), std::string::npos);
+  EXPECT_EQ(FormatTable(r).find("mirr PSNR"), std::string::npos);
+  // With probes: each row twice, off then on.
+  r.near_field = true;
+  r.probes = {{"ball", 64, {0, 0.5, 0}}};
+  r.bake_seconds = 0.25;
+  r.bake_model = "paraxial";
+  r.mirror_pixels = 7;
+  r.mirror_peak = 3;
+  std::vector<ModelRow> rows;
+  for (const ModelRow& m : r.models)
+    for (const bool nf : {false, true}) {
+      ModelRow row = m;
+      row.near_field = nf;
+      row.mirror_psnr_db = nf ? 40 : 20;
+      row.probe_lookups = nf ? 12 : 0;
+      rows.push_back(row);
+    }
+  r.models = rows;
+  EXPECT_EQ(RowLabel(r.models[0]), "none");
+  EXPECT_EQ(RowLabel(r.models[1]), "none+nf");
+  EXPECT_EQ(RowFileStem(r.models[1]), "none_nf");
+  const auto j = nlohmann::json::parse(ReportJson(r));
+  EXPECT_EQ(j["mirror_pixels"], 7);
+  EXPECT_EQ(j["mirror_psnr_peak"], 3);
+  EXPECT_EQ(j["near_field"]["probes"][0]["object"], "ball");
+  EXPECT_EQ(j["near_field"]["probes"][0]["probe"][1], 0.5);
+  EXPECT_EQ(j["near_field"]["bake_seconds"], 0.25);
+  ASSERT_EQ(j["models"].size(), 6u);
+  EXPECT_EQ(j["models"][3]["near_field"], true);
+  EXPECT_EQ(j["models"][3]["mirror_psnr_db"], 40);
+  EXPECT_EQ(j["models"][3]["probe_lookups"], 12);
+  // Every CSV line has the header's columns.
+  std::istringstream csv(ReportCsv(r));
+  std::string line;
+  std::getline(csv, line);
+  const auto columns = std::count(line.begin(), line.end(), ',');
+  EXPECT_EQ(line.rfind("model,near_field,seconds_median,", 0), 0u);
+  int lines = 0;
+  while (std::getline(csv, line)) {
+    ++lines;
+    EXPECT_EQ(std::count(line.begin(), line.end(), ','), columns) << line;
+  }
+  EXPECT_EQ(lines, 6);
+  EXPECT_NE(ReportCsv(r).find("\nthin,true,"), std::string::npos);
+  const std::string table = FormatTable(r);
+  EXPECT_NE(table.find("exact+nf"), std::string::npos);
+  EXPECT_NE(table.find("mirr PSNR"), std::string::npos);
+  EXPECT_NE(table.find("over 7 mirror pixels"), std::string::npos);
+  // The plot labels name the near-field points.
+  EXPECT_NE(PlotSvg(r).find(">thin+nf<"), std::string::npos);
 }
 
 int Count(const std::string& s, const std::string& what) {

@@ -88,6 +88,9 @@ std::string FallbackSummary(const ModelRow& r, const char* sep) {
 
 }  // namespace
 
+std::string RowLabel(const ModelRow& row) { return row.model + (row.near_field ? "+nf" : ""); }
+std::string RowFileStem(const ModelRow& row) { return row.model + (row.near_field ? "_nf" : ""); }
+
 double NiceCeil(double x) {
   if (!(x > 0) || !std::isfinite(x)) return 0;
   const double p = std::pow(10.0, std::floor(std::log10(x)));
@@ -110,6 +113,18 @@ std::string ReportJson(const Report& r) {
                     {"mray_per_s", Number(r.reference_mray_per_s)},
                     {"rays", r.reference_rays}};
   j["glass_pixels"] = r.glass_pixels;
+  if (r.near_field) {
+    j["mirror_pixels"] = r.mirror_pixels;
+    j["mirror_psnr_peak"] = Number(r.mirror_peak);
+    ordered_json probes = ordered_json::array();
+    for (const ProbeRow& p : r.probes)
+      probes.push_back({{"object", p.object},
+                        {"face_size", p.face_size},
+                        {"probe", {p.center[0], p.center[1], p.center[2]}}});
+    j["near_field"] = {{"probes", probes},
+                       {"bake_seconds", Number(r.bake_seconds)},
+                       {"bake_model", r.bake_model}};
+  }
   j["psnr_peak"] = Number(r.peak);
   j["mirror_seconds"] = Number(r.mirror_seconds);
   j["heatmap_scale_deg"] = Number(r.heatmap_scale_deg);
@@ -117,6 +132,7 @@ std::string ReportJson(const Report& r) {
   for (const ModelRow& m : r.models) {
     ordered_json row;
     row["model"] = m.model;
+    if (r.near_field) row["near_field"] = m.near_field;
     row["seconds_median"] = Number(m.seconds_median);
     row["seconds_min"] = Number(m.seconds_min);
     row["seconds_max"] = Number(m.seconds_max);
@@ -125,6 +141,11 @@ std::string ReportJson(const Report& r) {
     row["rmse"] = Number(m.rmse);
     row["psnr_db"] = Number(m.psnr_db);
     row["mae"] = Number(m.mae);
+    if (r.near_field) {
+      row["mirror_rmse"] = Number(m.mirror_rmse);
+      row["mirror_psnr_db"] = Number(m.mirror_psnr_db);
+      row["mirror_mae"] = Number(m.mirror_mae);
+    }
     row["angle_mean_deg"] = Number(m.angle_mean_deg);
     row["angle_p95_deg"] = Number(m.angle_p95_deg);
     row["angle_max_deg"] = Number(m.angle_max_deg);
@@ -134,6 +155,11 @@ std::string ReportJson(const Report& r) {
     row["domain_pixels"] = m.domain_pixels;
     row["nan_count"] = m.nan_count;
     row["glass_samples"] = m.glass_samples;
+    if (r.near_field) {
+      row["probe_lookups"] = m.probe_lookups;
+      row["probe_hits"] = m.probe_hits;
+      row["probe_unconverged"] = m.probe_unconverged;
+    }
     ordered_json fb = ordered_json::object();
     for (const auto& [name, n] : m.fallbacks) fb[name] = n;
     row["fallbacks"] = fb;
@@ -144,20 +170,29 @@ std::string ReportJson(const Report& r) {
 }
 
 std::string ReportCsv(const Report& r) {
+  const bool nf = r.near_field;
   std::ostringstream s;
-  s << "model,seconds_median,seconds_min,seconds_max,speedup_vs_reference,cost_vs_mirror,rmse,"
-       "psnr_db,mae,angle_mean_deg,angle_p95_deg,angle_max_deg,angle_pixels,"
+  s << "model," << (nf ? "near_field," : "")
+    << "seconds_median,seconds_min,seconds_max,speedup_vs_reference,cost_vs_mirror,rmse,"
+       "psnr_db,mae,"
+    << (nf ? "mirror_rmse,mirror_psnr_db,mirror_mae," : "")
+    << "angle_mean_deg,angle_p95_deg,angle_max_deg,angle_pixels,"
        "domain_angle_mean_deg,domain_angle_p95_deg,domain_pixels,nan_count,glass_samples,"
-       "fallbacks\n";
+    << (nf ? "probe_lookups,probe_hits,probe_unconverged," : "") << "fallbacks\n";
   for (const ModelRow& m : r.models) {
     s << m.model;
-    for (double v :
-         {m.seconds_median, m.seconds_min, m.seconds_max, m.speedup_vs_reference, m.cost_vs_mirror,
-          m.rmse, m.psnr_db, m.mae, m.angle_mean_deg, m.angle_p95_deg, m.angle_max_deg})
+    if (nf) s << ',' << (m.near_field ? "true" : "false");
+    for (double v : {m.seconds_median, m.seconds_min, m.seconds_max, m.speedup_vs_reference,
+                     m.cost_vs_mirror, m.rmse, m.psnr_db, m.mae})
       s << ',' << CsvNumber(v);
+    if (nf)
+      for (double v : {m.mirror_rmse, m.mirror_psnr_db, m.mirror_mae}) s << ',' << CsvNumber(v);
+    for (double v : {m.angle_mean_deg, m.angle_p95_deg, m.angle_max_deg}) s << ',' << CsvNumber(v);
     s << ',' << m.angle_pixels << ',' << CsvNumber(m.domain_angle_mean_deg) << ','
       << CsvNumber(m.domain_angle_p95_deg) << ',' << m.domain_pixels << ',' << m.nan_count << ','
-      << m.glass_samples << ',' << FallbackSummary(m, ";") << '\n';
+      << m.glass_samples << ',';
+    if (nf) s << m.probe_lookups << ',' << m.probe_hits << ',' << m.probe_unconverged << ',';
+    s << FallbackSummary(m, ";") << '\n';
   }
   return s.str();
 }
@@ -281,7 +316,7 @@ std::vector<PlotLabel> PlotLabels(const Report& r) {
     if (!std::isfinite(g.pts[i].seconds)) continue;
     PlotLabel l;
     l.model = int(i);
-    l.text = r.models[i].model;
+    l.text = RowLabel(r.models[i]);
     l.point_x = g.X(g.pts[i].seconds);
     l.point_y = g.Y(g.pts[i].error);
     l.box = {0, 0, LabelWidth(l.text), kLabelH};
@@ -454,16 +489,21 @@ std::string PlotSvg(const Report& r) {
 std::string FormatTable(const Report& r) {
   std::ostringstream s;
   char line[512];
-  std::snprintf(line, sizeof line, "%-9s %10s %9s %8s %9s %8s %9s %9s %9s %9s  %s\n", "model",
-                "median s", "speedup", "vs mirr", "RMSE", "PSNR dB", "mean deg", "p95 deg",
-                "max deg", "dom. mean", "fallbacks");
+  const bool nf = r.near_field;
+  const int label_width = nf ? 11 : 9;  // "paraxial+nf"
+  std::snprintf(line, sizeof line, "%-*s %10s %9s %8s %9s %8s %s%9s %9s %9s %9s  %s\n",
+                label_width, "model",
+                "median s", "speedup", "vs mirr", "RMSE", "PSNR dB", nf ? "mirr PSNR " : "",
+                "mean deg", "p95 deg", "max deg", "dom. mean", "fallbacks");
   s << line;
   for (const ModelRow& m : r.models) {
+    char mirror[32] = "";
+    if (nf) std::snprintf(mirror, sizeof mirror, "%9.2f ", m.mirror_psnr_db);
     std::snprintf(line, sizeof line,
-                  "%-9s %10.5f %9.2f %8.2f %9.5f %8.2f %9.4f %9.4f %9.4f %9.4f  %s\n",
-                  m.model.c_str(), m.seconds_median, m.speedup_vs_reference, m.cost_vs_mirror,
-                  m.rmse, m.psnr_db, m.angle_mean_deg, m.angle_p95_deg, m.angle_max_deg,
-                  m.domain_angle_mean_deg, FallbackSummary(m, " ").c_str());
+                  "%-*s %10.5f %9.2f %8.2f %9.5f %8.2f %s%9.4f %9.4f %9.4f %9.4f  %s\n",
+                  label_width, RowLabel(m).c_str(), m.seconds_median, m.speedup_vs_reference,
+                  m.cost_vs_mirror, m.rmse, m.psnr_db, mirror, m.angle_mean_deg, m.angle_p95_deg,
+                  m.angle_max_deg, m.domain_angle_mean_deg, FallbackSummary(m, " ").c_str());
     s << line;
   }
   std::snprintf(line, sizeof line,
@@ -472,6 +512,14 @@ std::string FormatTable(const Report& r) {
                 r.reference_model.c_str(), r.reference_seconds, r.reference_build_seconds,
                 r.reference_mray_per_s, r.mirror_seconds, r.peak, r.glass_pixels);
   s << line;
+  if (nf) {
+    std::snprintf(line, sizeof line,
+                  "near field: %zu probe(s) baked in %.5f s (glass in them: %s), not in the "
+                  "renders' times; mirror PSNR peak %.4g over %lld mirror pixels\n",
+                  r.probes.size(), r.bake_seconds, r.bake_model.c_str(), r.mirror_peak,
+                  r.mirror_pixels);
+    s << line;
+  }
   return s.str();
 }
 

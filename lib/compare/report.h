@@ -16,10 +16,15 @@ namespace lensmap::compare {
 // One model's row. Field names are the JSON / CSV column names.
 struct ModelRow {
   std::string model;
+  // The render looked glass and mirrors up in their near-field probes. Written (JSON, CSV) only
+  // in a report with probes (Report::near_field), as are the mirror and probe fields below.
+  bool near_field = false;
   double seconds_median = 0, seconds_min = 0, seconds_max = 0;  // render::Render only
   double speedup_vs_reference = 0;        // reference seconds / seconds_median
   double cost_vs_mirror = 0;              // seconds_median / the mirror-material render's median
   double rmse = 0, psnr_db = 0, mae = 0;  // linear RGB over the reference's glass pixels
+  // The same over the mirror pixels (Report::mirror_pixels); with probes only.
+  double mirror_rmse = 0, mirror_psnr_db = 0, mirror_mae = 0;
   double angle_mean_deg = 0, angle_p95_deg = 0, angle_max_deg = 0;
   long long angle_pixels = 0;  // pixels where both directions exist
   // The same over the model's own domain: the pixels none of whose glass samples fell back
@@ -29,7 +34,21 @@ struct ModelRow {
   long long domain_pixels = 0;
   long long nan_count = 0;     // non-finite values in the model's image (must be 0)
   long long glass_samples = 0;
+  // Near-field lookups of the first run (render::RenderStats); with probes only.
+  long long probe_lookups = 0, probe_hits = 0, probe_unconverged = 0;
   std::vector<std::pair<std::string, long long>> fallbacks;  // every Fallback name -> count
+};
+
+// How a row is named in the table and the plot, and its images' file stem: the model, with
+// "+nf" (table, plot) or "_nf" (files) for a near-field row.
+std::string RowLabel(const ModelRow& row);
+std::string RowFileStem(const ModelRow& row);
+
+// One baked probe.
+struct ProbeRow {
+  std::string object;
+  int face_size = 0;
+  double center[3] = {0, 0, 0};
 };
 
 struct Report {
@@ -45,6 +64,15 @@ struct Report {
   double peak = 0;               // the PSNR peak: largest reference linear RGB value there
   double mirror_seconds = 0;     // median of the mirror-material renders
   double heatmap_scale_deg = 0;  // the angle at the top of the heat maps' colour ramp
+  // The near field: whether the scene has probes (then every model has two rows, off then on),
+  // the probes, the bake's time (apart from every render's) and the model of glass seen in
+  // them; the mirror pixels (the reference's nearest object is a mirror) and their PSNR peak.
+  bool near_field = false;
+  std::vector<ProbeRow> probes;
+  double bake_seconds = 0;
+  std::string bake_model;
+  long long mirror_pixels = 0;
+  double mirror_peak = 0;
   std::vector<ModelRow> models;
 };
 
@@ -52,11 +80,17 @@ struct Report {
 // "reference": {"model", "seconds", "build_seconds", "mray_per_s", "rays"}, "glass_pixels",
 // "psnr_peak", "mirror_seconds", "heatmap_scale_deg", "models": [rows]}; a row's fields in the
 // order of ModelRow (angle_pixels and glass_samples included), "fallbacks" an object. A PSNR of
-// +infinity (identical images) is written as null. Indented by 2, ending in a newline.
+// +infinity (identical images) is written as null. With probes (near_field) also, after
+// "glass_pixels": "mirror_pixels", "mirror_psnr_peak", "near_field": {"probes": [{"object",
+// "face_size", "probe": [x, y, z]}], "bake_seconds", "bake_model"}; and in every row
+// "near_field" (a boolean, after "model"), "mirror_rmse", "mirror_psnr_db", "mirror_mae" (after
+// "mae"), "probe_lookups", "probe_hits", "probe_unconverged" (before "fallbacks"). Without
+// probes the report is as it has always been. Indented by 2, ending in a newline.
 std::string ReportJson(const Report& report);
 
-// report.csv: a header line, then one line per model; fallbacks as "name=count;..." (non-zero
-// counts only).
+// report.csv: a header line, then one line per row; fallbacks as "name=count;..." (non-zero
+// counts only). With probes, the columns of ReportJson's rows in its order (near_field as
+// true / false).
 std::string ReportCsv(const Report& report);
 
 // plot.svg: angle_mean_deg (log) against seconds_median (log), one labelled <circle> per
@@ -91,8 +125,9 @@ struct PlotLabel {
 // there is room.
 std::vector<PlotLabel> PlotLabels(const Report& report);
 
-// The table for a person (stderr): model, median s, speedup, cost vs mirror, RMSE, PSNR,
-// mean/p95/max angle, fallbacks (non-zero ones).
+// The table for a person (stderr): model (RowLabel), median s, speedup, cost vs mirror, RMSE,
+// PSNR, mean/p95/max angle, fallbacks (non-zero ones); with probes also the mirror pixels' PSNR
+// and a line on the bake.
 std::string FormatTable(const Report& report);
 
 // A number rounded up to 1, 2 or 5 times a power of ten (0 stays 0).

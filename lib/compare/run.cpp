@@ -1,7 +1,9 @@
 #include "compare/run.h"
 
 #include <algorithm>
+#include <memory>
 #include <string>
+#include <variant>
 
 #include "builder/prepare.h"
 #include "compare/metrics.h"
@@ -37,14 +39,14 @@ Expected<Timed> RenderRuns(const scene::Scene& scene, const render::RenderSettin
   return t;
 }
 
-// One model's row from its renders and the reference; `*angles` the per-pixel angles, `*peak`
-// the PSNR's peak.
-ModelRow Row(scene::RenderModel model, const Timed& t, const Comparison& c,
-             const std::vector<glm::vec3>& ref_exit, std::vector<float>* angles, double* peak) {
+// One row from its renders and the reference; `*angles` the per-pixel angles.
+ModelRow Row(scene::RenderModel model, bool near_field, const Timed& t, const Comparison& c,
+             const std::vector<glm::vec3>& ref_exit, std::vector<float>* angles) {
   const Report& report = c.report;
   const render::Frame& ref = c.reference;
   ModelRow row;
   row.model = std::string(scene::ModelName(model));
+  row.near_field = near_field;
   row.seconds_median = Median(t.seconds);
   row.seconds_min = *std::min_element(t.seconds.begin(), t.seconds.end());
   row.seconds_max = *std::max_element(t.seconds.begin(), t.seconds.end());
@@ -53,10 +55,19 @@ ModelRow Row(scene::RenderModel model, const Timed& t, const Comparison& c,
   row.cost_vs_mirror = report.mirror_seconds > 0 ? row.seconds_median / report.mirror_seconds : 0;
   const ImageError ie = ComputeImageError(t.frame.pixels, t.frame.channels(), ref.pixels,
                                           ref.channels(), c.glass_mask);
-  *peak = ie.peak;
   row.rmse = ie.rmse;
   row.psnr_db = ie.psnr_db;
   row.mae = ie.mae;
+  if (report.near_field) {
+    const ImageError me = ComputeImageError(t.frame.pixels, t.frame.channels(), ref.pixels,
+                                            ref.channels(), c.mirror_mask);
+    row.mirror_rmse = me.rmse;
+    row.mirror_psnr_db = me.psnr_db;
+    row.mirror_mae = me.mae;
+    row.probe_lookups = t.stats.probe_lookups;
+    row.probe_hits = t.stats.probe_hits;
+    row.probe_unconverged = t.stats.probe_unconverged;
+  }
   std::vector<std::uint8_t> valid;
   const Stats as = AngleErrors(t.frame.directions, ref_exit, angles, &valid);
   row.angle_mean_deg = as.mean;
@@ -82,18 +93,90 @@ ModelRow Row(scene::RenderModel model, const Timed& t, const Comparison& c,
   return row;
 }
 
+// The probes attached to the scene's objects, one entry per object (null: none).
+using Probes = std::vector<std::shared_ptr<const scene::DistanceProbe>>;
+
+Probes ProbesOf(const scene::Scene& scene) {
+  Probes p;
+  for (const auto& o : scene.objects) p.push_back(o.probe);
+  return p;
+}
+
+void Attach(scene::Scene& scene, const Probes& probes) {
+  for (std::size_t i = 0; i < scene.objects.size(); ++i)
+    scene.objects[i].probe = i < probes.size() ? probes[i] : nullptr;
+}
+
+// Per pixel of `ref`: 1 where its id channel names a mirror object.
+std::vector<std::uint8_t> MirrorMask(const scene::Scene& scene, const render::Frame& ref,
+                                     long long* count) {
+  const std::size_t npix = std::size_t(ref.region.width()) * ref.region.height();
+  std::vector<std::uint8_t> mask(npix, 0);
+  *count = 0;
+  const auto& names = ref.channel_names;
+  const auto id = std::size_t(std::find(names.begin(), names.end(), "id") - names.begin());
+  if (id == names.size()) return mask;
+  for (std::size_t i = 0; i < npix; ++i) {
+    const float v = ref.pixels[i * names.size() + id];
+    const std::size_t object = v >= 1 ? std::size_t(v) - 1 : scene.objects.size();
+    if (object < scene.objects.size() &&
+        std::holds_alternative<scene::Mirror>(scene.objects[object].material)) {
+      mask[i] = 1;
+      ++*count;
+    }
+  }
+  return mask;
+}
+
 }  // namespace
 
 Expected<Comparison> RunComparison(scene::Scene& scene, const RunOptions& options,
                                    const RunProgress& progress) {
-  bool has_glass = false;
-  for (const auto& o : scene.objects)
-    has_glass |= std::holds_alternative<scene::Glass>(o.material);
-  if (!has_glass) return Error{"the scene has no glass object to compare"};
+  // The objects that will have a probe: those the request plans, and any the scene has.
+  std::vector<bool> probed(scene.objects.size(), false);
+  if (options.near_field) {
+    if (options.bake_model == scene::RenderModel::raytrace)
+      return Error{"near field: the bake model is the rasterizer's, not raytrace"};
+    auto plans = nearfield::PlanProbes(scene, *options.near_field);
+    if (!plans) return Error{"near field: " + plans.error().message};
+    for (const nearfield::ProbePlan& p : *plans) probed[p.object] = true;
+  }
+  bool has_glass = false, mirror_probe = false;
+  for (std::size_t i = 0; i < scene.objects.size(); ++i) {
+    const auto& m = scene.objects[i].material;
+    has_glass |= std::holds_alternative<scene::Glass>(m);
+    mirror_probe |= std::holds_alternative<scene::Mirror>(m) &&
+                    (probed[i] || scene.objects[i].probe != nullptr);
+  }
+  if (!has_glass && !mirror_probe)
+    return Error{"the scene has no glass object to compare (nor a mirror with a near-field probe)"};
   builder::OverrideObjectModels(scene);
-  if (Status st = builder::Prepare(scene, options.models); !st) return st.error();
+  std::vector<scene::RenderModel> prepared = options.models;
+  if (std::find(probed.begin(), probed.end(), true) != probed.end())
+    prepared.push_back(options.bake_model);
+  if (Status st = builder::Prepare(scene, prepared); !st) return st.error();
 
-  const int total = 1 + options.runs * int(1 + options.models.size());
+  // The near field, baked once, apart from every render's time.
+  Comparison c;
+  Report& report = c.report;
+  if (options.near_field) {
+    auto baked = nearfield::BakeProbes(scene, *options.near_field,
+                                       {options.bake_model, options.threads});
+    if (!baked) return Error{"near field: " + baked.error().message};
+    report.bake_seconds = baked->seconds;
+    report.bake_model = std::string(scene::ModelName(options.bake_model));
+  }
+  const Probes probes = ProbesOf(scene);
+  for (std::size_t i = 0; i < probes.size(); ++i) {
+    if (!probes[i]) continue;
+    report.near_field = true;
+    const glm::dvec3 p = probes[i]->center;
+    report.probes.push_back({scene.objects[i].name, probes[i]->map.size, {p.x, p.y, p.z}});
+  }
+  Attach(scene, {});
+
+  const int rows = int(options.models.size()) * (report.near_field ? 2 : 1);
+  const int total = 1 + options.runs * (1 + rows);
   int done = 0;
   auto tick = [&]() {
     if (progress) progress(++done, total);
@@ -105,11 +188,12 @@ Expected<Comparison> RunComparison(scene::Scene& scene, const RunOptions& option
   rs.threads = options.threads;
   rs.record_directions = true;
 
-  // The reference, once.
-  Comparison c;
+  // The reference, once; with probes, its id channel tells the mirror pixels.
   render::RenderStats ref_stats;
   reference::RaytraceStats ref_trace;
-  auto ref_or = reference::RenderRaytrace(scene, rs, {}, &ref_stats, &ref_trace);
+  render::RenderSettings ref_rs = rs;
+  ref_rs.aov_id = report.near_field;
+  auto ref_or = reference::RenderRaytrace(scene, ref_rs, {}, &ref_stats, &ref_trace);
   if (!ref_or) return Error{"reference: " + ref_or.error().message};
   tick();
   c.reference = std::move(*ref_or);
@@ -122,8 +206,16 @@ Expected<Comparison> RunComparison(scene::Scene& scene, const RunOptions& option
       c.glass_mask[i] = 1;
       ++glass_pixels;
     }
+  // The PSNR peaks: the reference's largest value over each set of pixels.
+  report.peak =
+      ComputeImageError(ref.pixels, ref.channels(), ref.pixels, ref.channels(), c.glass_mask).peak;
+  if (report.near_field) {
+    c.mirror_mask = MirrorMask(scene, ref, &report.mirror_pixels);
+    report.mirror_peak =
+        ComputeImageError(ref.pixels, ref.channels(), ref.pixels, ref.channels(), c.mirror_mask)
+            .peak;
+  }
 
-  Report& report = c.report;
   report.width = ref.full_width;
   report.height = ref.full_height;
   report.spp = rs.spp;
@@ -136,7 +228,8 @@ Expected<Comparison> RunComparison(scene::Scene& scene, const RunOptions& option
       ref_trace.seconds > 0 ? double(ref_trace.rays) / ref_trace.seconds / 1e6 : 0;
   report.glass_pixels = glass_pixels;
 
-  // The mirror-material render of the same scene: the cost of a reflection lookup.
+  // The mirror-material render of the same scene, without probes: the cost of a reflection
+  // lookup.
   {
     scene::Scene mirror_scene = scene;
     for (auto& o : mirror_scene.objects)
@@ -149,19 +242,27 @@ Expected<Comparison> RunComparison(scene::Scene& scene, const RunOptions& option
   }
 
   // The models' renders also carry the lens channels: lens.status tells the pixels where a
-  // sample fell back, outside the model's domain.
+  // sample fell back, outside the model's domain. With probes, each model twice: without them,
+  // then with them.
   render::RenderSettings model_rs = rs;
   model_rs.aov_lens = true;
   for (const scene::RenderModel model : options.models) {
     model_rs.model = model;
-    auto t = RenderRuns(scene, model_rs, options.runs, tick);
-    if (!t) return Error{std::string(scene::ModelName(model)) + ": " + t.error().message};
-    std::vector<float> angles;
-    report.models.push_back(
-        Row(model, *t, c, ref_trace.exit_direction, &angles, &report.peak));
-    c.frames.push_back(std::move(t->frame));
-    c.angle_maps.push_back(std::move(angles));
+    for (const bool near_field : {false, true}) {
+      if (near_field && !report.near_field) break;
+      Attach(scene, near_field ? probes : Probes{});
+      auto t = RenderRuns(scene, model_rs, options.runs, tick);
+      if (!t)
+        return Error{std::string(scene::ModelName(model)) + (near_field ? "+nf: " : ": ") +
+                     t.error().message};
+      std::vector<float> angles;
+      report.models.push_back(
+          Row(model, near_field, *t, c, ref_trace.exit_direction, &angles));
+      c.frames.push_back(std::move(t->frame));
+      c.angle_maps.push_back(std::move(angles));
+    }
   }
+  Attach(scene, probes);
   // One colour scale for every heat map: the largest p95 of the models other than `none`
   // (which would flatten the others), rounded up.
   double scale = 0;

@@ -7,10 +7,12 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <vector>
 
 #include "compare/report.h"
 #include "core/expected.h"
+#include "nearfield/bake.h"
 #include "render/frame.h"
 #include "scene/model.h"
 #include "scene/scene.h"
@@ -23,6 +25,10 @@ struct RunOptions {
   int spp = 4;
   int tile = 32;
   int threads = 0;  // 0: all cores
+  // The near field: the probes the scene needs under this request (nearfield::PlanProbes),
+  // baked once with `bake_model` for glass seen in them. None when unset.
+  std::optional<nearfield::NearFieldRequest> near_field;
+  scene::RenderModel bake_model = scene::RenderModel::paraxial;
 };
 
 // Called after each render: (renders done, renders in all).
@@ -31,20 +37,29 @@ using RunProgress = std::function<void(int, int)>;
 struct Comparison {
   Report report;                  // every field but `scene`, the caller's name for it
   render::Frame reference;        // the reference's frame (raytrace)
-  std::vector<render::Frame> frames;  // per model: its first run, with the lens channels
-  // Per model, per pixel: the angle in degrees between its refracted direction and the
+  // Per row of the report: its first run, with the lens channels.
+  std::vector<render::Frame> frames;
+  // Per row, per pixel: the angle in degrees between its refracted direction and the
   // reference's exit direction (0 where either has none).
   std::vector<std::vector<float>> angle_maps;
   std::vector<std::uint8_t> glass_mask;  // per pixel: 1 where the reference's exit direction exists
+  // Per pixel, with probes (Report::near_field): 1 where the reference's nearest object (its id
+  // channel) is a mirror.
+  std::vector<std::uint8_t> mirror_mask;
 };
 
 // Every glass object is rendered with each model under test: its own model is dropped
-// (builder::OverrideObjectModels) and the scene prepared for the models (builder::Prepare; a
-// scene already prepared for them, as `lensmap compare` prepares it for located messages, is
-// kept as it is). Then, before anything is compared: the reference once; the scene with every
-// glass material replaced by a mirror `runs` times (the cost of one reflection lookup); each
-// model `runs` times. Errors: no glass object; a render's error, prefixed by what was rendered
-// ("reference: ", "mirror material: ", "<model>: ").
+// (builder::OverrideObjectModels) and the scene prepared for the models and the bake model
+// (builder::Prepare; a scene already prepared for them, as `lensmap compare` prepares it for
+// located messages, is kept as it is). Then, before anything is compared: the reference once
+// (it traces the scene itself, with an id channel when there are probes); the probes, once
+// (Report::bake_seconds, apart from every render's time), when the request plans any; the scene
+// with every glass material replaced by a mirror `runs` times, without probes (the cost of one
+// reflection lookup); each model `runs` times without probes, then, with probes, `runs` times
+// with them (the row after it, near_field = true). The scene keeps its probes afterwards.
+// Errors: no glass object (nor a mirror with a probe); the bake's error ("near field: ...");
+// a render's error, prefixed by what was rendered ("reference: ", "mirror material: ",
+// "<model>: ", "<model>+nf: ").
 Expected<Comparison> RunComparison(scene::Scene& scene, const RunOptions& options,
                                    const RunProgress& progress = {});
 
