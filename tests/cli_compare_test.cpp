@@ -196,11 +196,10 @@ TEST(CliCompare, BadInputLeavesNothing) {
 
 // The row fields and the CSV header of a scene without probes, exactly as they have always been.
 const std::vector<std::string> kPlainRowKeys = {
-    "model",         "seconds_median",        "seconds_min",          "seconds_max",
-    "speedup_vs_reference", "cost_vs_mirror", "rmse",                 "psnr_db",
-    "mae",           "angle_mean_deg",        "angle_p95_deg",        "angle_max_deg",
-    "angle_pixels",  "domain_angle_mean_deg", "domain_angle_p95_deg", "domain_pixels",
-    "nan_count",     "glass_samples",         "fallbacks"};
+    "model",          "seconds_median", "seconds_min",  "seconds_max", "speedup_vs_reference",
+    "cost_vs_mirror", "rmse",           "psnr_db",      "mae",         "angle_mean_deg",
+    "angle_p95_deg",  "angle_max_deg",  "angle_pixels", "domain_angle_mean_deg",
+    "domain_angle_p95_deg", "domain_pixels", "nan_count", "glass_samples", "fallbacks"};
 const char* kPlainCsvHeader =
     "model,seconds_median,seconds_min,seconds_max,speedup_vs_reference,cost_vs_mirror,rmse,"
     "psnr_db,mae,angle_mean_deg,angle_p95_deg,angle_max_deg,angle_pixels,"
