@@ -10,6 +10,7 @@
 #include <cstring>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -137,11 +138,40 @@ TEST(ReferenceScene, BackgroundIsBitIdenticalToTheRenderer) {
             0);
 }
 
+// Where the ray (o, d) enters the box [lo, hi]: the unit normal of the face it enters by and
+// whether the entry point is at least `margin` inside that face's edges (false when the ray
+// starts inside); nullopt on a miss.
+struct BoxEntry {
+  glm::dvec3 normal{0};
+  bool inside_face = false;
+};
+std::optional<BoxEntry> EnterBox(const glm::dvec3& o, const glm::dvec3& d, const glm::dvec3& lo,
+                                 const glm::dvec3& hi, double margin) {
+  double t0 = 0, t1 = std::numeric_limits<double>::infinity();
+  int axis = -1;
+  for (int k = 0; k < 3; ++k) {
+    double a = (lo[k] - o[k]) / d[k], b = (hi[k] - o[k]) / d[k];
+    if (a > b) std::swap(a, b);
+    if (a > t0) t0 = a, axis = k;
+    t1 = std::min(t1, b);
+  }
+  if (!(t0 <= t1)) return std::nullopt;
+  BoxEntry e;
+  if (axis < 0) return e;  // starts inside
+  e.normal[axis] = d[axis] > 0 ? -1 : 1;
+  const glm::dvec3 q = o + t0 * d;
+  e.inside_face = true;
+  for (int k = 0; k < 3; ++k)
+    if (k != axis) e.inside_face = e.inside_face && q[k] > lo[k] + margin && q[k] < hi[k] - margin;
+  return e;
+}
+
 TEST(ReferenceScene, MirrorSphereAndDiffuseBoxMatchTheRenderer) {
   Scene s = BaseScene(128, 96);
   s.objects.push_back(scene::MakeObject("ball", *mesh::Sphere(1.0, 6), Mirror{}));
   auto box = *mesh::Box({0.6, 0.6, 0.6});
-  for (auto& p : box.positions) p += glm::dvec3(0.9, -0.6, 0.6);
+  const glm::dvec3 box_centre(0.9, -0.6, 0.6);
+  for (auto& p : box.positions) p += box_centre;
   s.objects.push_back(scene::MakeObject("box", std::move(box), Diffuse{{0.8f, 0.3f, 0.2f}, {}}));
   RenderSettings rs;
   rs.spp = 4;
@@ -150,14 +180,53 @@ TEST(ReferenceScene, MirrorSphereAndDiffuseBoxMatchTheRenderer) {
   const Frame got = *RenderRaytrace(s, rs);
   ASSERT_EQ(got.channel_names, want.channel_names);
   ASSERT_EQ(got.pixels.size(), want.pixels.size());
-  const int nc = got.channels();
+  const scene::CameraFrame cam = *scene::MakeCameraFrame(s.camera);
+  const int nc = got.channels(), w = 128, h = 96;
+  // The reference traces the mirror's reflection, the rasterizer looks it up in the
+  // environment: they differ where the reflected ray (from the pixel centre, with the pixel's
+  // mean normal) may meet the box, grown by 0.1 for the spread of the pixel's samples, and
+  // next to such pixels (mixed ones: the box's id, some samples on the ball). There the
+  // reference shows the box's face (checked away from its edges).
+  const glm::dvec3 half(0.3);
+  std::vector<bool> sees_box(std::size_t(w) * h, false);
+  int on_face = 0;
+  double box_err = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const float* a = &got.pixels[(std::size_t(y) * w + x) * nc];
+      if (a[3] < 1 || a[8] != 1) continue;  // full pixels of the ball (ids count from 1)
+      const glm::dvec3 v = glm::normalize(cam.RayDirection(x + 0.5, y + 0.5));
+      const glm::dvec3 p = cam.position + v * (double(a[4]) / glm::dot(v, cam.forward));
+      const glm::dvec3 r = optics::Reflect(v, glm::normalize(glm::dvec3(a[5], a[6], a[7])));
+      if (!EnterBox(p, r, box_centre - half - 0.1, box_centre + half + 0.1, 0)) continue;
+      sees_box[std::size_t(y) * w + x] = true;
+      const auto e = EnterBox(p, r, box_centre - half, box_centre + half, 0.05);
+      if (!e || !e->inside_face) continue;
+      ++on_face;
+      const glm::vec3 face =
+          scene::ShadeOpaqueColor(s, s.objects[1].material, r, e->normal, nullptr);
+      for (int k = 0; k < 3; ++k) box_err = std::max(box_err, double(std::abs(a[k] - face[k])));
+    }
   double sum = 0, depth_err = 0, normal_err = 0;
-  int n = 0, partial = 0, id_diff = 0, worse = 0;
+  int n = 0, partial = 0, id_diff = 0, worse = 0, excluded = 0;
   for (std::size_t i = 0; i < got.pixels.size() / nc; ++i) {
     const float* a = &got.pixels[i * nc];
     const float* b = &want.pixels[i * nc];
     if (a[3] != b[3] || a[3] < 1) {  // silhouette pixels: coverage may differ by a sample
       partial += a[3] != b[3];
+      continue;
+    }
+    depth_err = std::max(depth_err, double(std::abs(a[4] - b[4])));
+    for (int k = 5; k < 8; ++k) normal_err = std::max(normal_err, double(std::abs(a[k] - b[k])));
+    id_diff += a[8] != b[8];
+    const int x = int(i % w), y = int(i / w);
+    bool near_box = false;
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx)
+        near_box = near_box || (x + dx >= 0 && x + dx < w && y + dy >= 0 && y + dy < h &&
+                                sees_box[std::size_t(y + dy) * w + x + dx]);
+    if (near_box) {
+      ++excluded;
       continue;
     }
     for (int k = 0; k < 3; ++k) {
@@ -166,15 +235,13 @@ TEST(ReferenceScene, MirrorSphereAndDiffuseBoxMatchTheRenderer) {
       worse += e > 1e-3;
       ++n;
     }
-    depth_err = std::max(depth_err, double(std::abs(a[4] - b[4])));
-    for (int k = 5; k < 8; ++k) normal_err = std::max(normal_err, double(std::abs(a[k] - b[k])));
-    id_diff += a[8] != b[8];
   }
-  ASSERT_GT(n, 3 * 4000);
+  ASSERT_GT(n + 3 * excluded, 3 * 4000);
   std::printf(
       "mirror/diffuse vs render::Render: mean %.3g, share > 1e-3 %.3g, partial %d, depth "
-      "%.3g, normal %.3g\n",
-      sum / n, double(worse) / n, partial, depth_err, normal_err);
+      "%.3g, normal %.3g; %d pixels where the mirror may show the box left out (%d on a face: "
+      "error %.3g)\n",
+      sum / n, double(worse) / n, partial, depth_err, normal_err, excluded, on_face, box_err);
   // Same triangles, same normals: only the rasterizer's 1/256-pixel vertex snapping differs.
   EXPECT_LT(sum / n, 2e-5);
   EXPECT_LT(double(worse) / n, 0.01);
@@ -182,6 +249,8 @@ TEST(ReferenceScene, MirrorSphereAndDiffuseBoxMatchTheRenderer) {
   EXPECT_LT(depth_err, 1e-3);
   EXPECT_LT(normal_err, 2e-3);
   EXPECT_EQ(id_diff, 0);
+  EXPECT_GT(on_face, 50);
+  EXPECT_LT(box_err, 1e-5);  // every sample on one face: that face's constant colour
 }
 
 TEST(ReferenceScene, UvOfGlassMatchesTheRenderer) {

@@ -191,7 +191,7 @@ bool Tracer::Impl::Intersect(const glm::dvec3& o, const glm::dvec3& d, double tn
 namespace {
 
 // The texture coordinates at a hit, with a zero footprint (the finest level: hits after a
-// refraction, whose ray differentials are not tracked).
+// refraction or a reflection, whose ray differentials are not tracked).
 scene::TexCoord TexCoordAt(const Object& obj, const Hit& h) {
   scene::TexCoord tc;
   if (obj.mesh.has_uvs()) tc.uv = render::FaceUv(obj.mesh, h.face, {1 - h.u - h.v, h.u, h.v});
@@ -238,6 +238,7 @@ class PathTracer {
                      glm::dvec3* exit_dir, float weight = 1) const {
     glm::vec3 throughput(1), result(0);
     bool camera_hit = known != nullptr;
+    glm::dvec3 glass_dir = d;  // the direction after the last glass interface
     Hit h;
     for (;;) {
       if (known) {
@@ -249,17 +250,47 @@ class PathTracer {
       }
       if (stack.size > 0)
         throughput *= impl_.absorption[stack.Top()].Transmittance(h.hit ? h.t : kInf);
-      if (!h.hit) return Finish(result, throughput, scene::EnvironmentRadiance(scene_, d), d, exit_dir);
+      if (!h.hit)
+        return Finish(result, throughput, scene::EnvironmentRadiance(scene_, d), glass_dir,
+                      exit_dir);
       const Object& obj = scene_.objects[h.object];
       const Glass* glass = std::get_if<Glass>(&obj.material);
-      if (!glass)
-        return Finish(result, throughput, render::ShadeOpaqueObject(scene_, obj, d, FacingNormal(h, d), TexCoordAt(obj, h)),
-                      d, exit_dir);
+      const Mirror* mirror = std::get_if<Mirror>(&obj.material);
+      auto opaque = [&] {
+        return render::ShadeOpaqueObject(scene_, obj, d, FacingNormal(h, d), TexCoordAt(obj, h));
+      };
+      if (!glass && !mirror) return Finish(result, throughput, opaque(), glass_dir, exit_dir);
       if (depth >= opt_.max_depth) {
+        // Glass: the interface is not crossed. A mirror: shaded as the rasterizer shades it,
+        // tint * env(reflected direction), the reflected ray not traced.
         ++counters_.depth_exceeded;
-        return Finish(result, throughput, scene::EnvironmentRadiance(scene_, d), d, exit_dir);
+        return Finish(result, throughput,
+                      mirror ? opaque() : scene::EnvironmentRadiance(scene_, d), glass_dir,
+                      exit_dir);
       }
       ++depth;
+
+      // The geometric normal along the ray (pointing to the surface's far side).
+      glm::dvec3 g = h.ng;
+      if (glm::dot(g, g) == 0) g = d;
+      const bool back = glm::dot(h.ng, d) > 0;  // seen from behind: the ray goes along ng
+      if (!back) g = -g;
+      const glm::dvec3 near_origin = h.p - h.offset * g;
+
+      if (mirror) {
+        // Property 1, Eq. 3 about the normal facing the ray (either side reflects); the
+        // geometric normal where the smooth one would send the ray through the surface.
+        glm::dvec3 r = optics::Reflect(d, FacingNormal(h, d));
+        if (!(glm::dot(r, g) < 0)) {
+          ++counters_.shading_fallbacks;
+          r = optics::Reflect(d, g);
+        }
+        throughput *= mirror->tint;
+        d = r;  // unit up to rounding; not renormalised, so an escaping ray sees env(r) exactly
+        o = near_origin;
+        camera_hit = false;
+        continue;
+      }
 
       // Indices on both sides: leaving an object on the stack, or entering a new one.
       MediumStack next = stack;
@@ -272,11 +303,7 @@ class PathTracer {
       const double n1 = stack.size > 0 ? Index(stack.Top()) : 1.0;
       const double n2 = next.size > 0 ? Index(next.Top()) : 1.0;
 
-      // The geometric normal along the ray, and the smooth normal oriented by the winding.
-      glm::dvec3 g = h.ng;
-      if (glm::dot(g, g) == 0) g = d;
-      const bool back = glm::dot(h.ng, d) > 0;  // seen from behind: the ray goes along ng
-      if (!back) g = -g;
+      // The smooth normal oriented by the winding.
       glm::dvec3 on = back ? h.ns : -h.ns;
       if (!(glm::dot(on, d) > 0)) on = g;
 
@@ -290,10 +317,10 @@ class PathTracer {
         tir = r.status == optics::Status::total_internal_reflection;
         side = tir ? -1 : 1;
       }
-      const glm::dvec3 near_origin = h.p - h.offset * g;
       if (tir) {
         ++counters_.tir;
         d = Normalized(r.s, d);
+        glass_dir = d;
         o = near_origin;
         camera_hit = false;
         continue;
@@ -317,6 +344,7 @@ class PathTracer {
         }
       }
       d = Normalized(r.s, d);
+      glass_dir = d;
       o = h.p + h.offset * g;
       stack = next;
       camera_hit = false;
@@ -497,10 +525,20 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
           }
           const Object& obj = scene.objects[h.object];
           const bool glass = std::holds_alternative<Glass>(obj.material);
+          const bool mirror = std::holds_alternative<Mirror>(obj.material);
           scene::TexCoord tc;
           if (!glass || settings.aov_uv) tc = TexCoordAt(obj, h);
           // The uv AOV: every sample on a mesh with texture coordinates, glass too.
           if (settings.aov_uv && obj.mesh.has_uvs()) pixel.AddUv(tc.uv);
+          // Glass and mirrors are traced from the camera (per channel with dispersion).
+          auto trace = [&](const MediumStack& start, glm::dvec3* exit) {
+            if (!dispersive) return paths[3].Radiance(cam.position, view, start, 0, &h, exit);
+            glm::vec3 rgb;
+            for (int k = 0; k < 3; ++k)
+              rgb[k] =
+                  paths[k].Radiance(cam.position, view, start, 0, &h, k == 1 ? exit : nullptr)[k];
+            return rgb;
+          };
           glm::vec3 c;
           if (glass) {
             ++counters.glass_samples;
@@ -508,14 +546,10 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
             // A glass surface seen from behind first: the camera is inside that object.
             MediumStack start;
             if (glm::dot(h.ng, view) > 0) start.Push(h.object);
-            if (dispersive) {
-              for (int k = 0; k < 3; ++k)
-                c[k] = paths[k].Radiance(cam.position, view, start, 0, &h,
-                                         k == 1 ? &exit : nullptr)[k];
-            } else {
-              c = paths[3].Radiance(cam.position, view, start, 0, &h, &exit);
-            }
+            c = trace(start, &exit);
             exit_sum += exit;
+          } else if (mirror) {
+            c = trace({}, nullptr);
           } else {
             // The footprint from ray differentials: the rays through the sample moved by a
             // small step along x and y, met with the face's plane, scaled to the sample

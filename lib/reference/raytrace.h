@@ -9,14 +9,23 @@
 //   than camera.near along the view axis are ignored, as the rasterizer clips them), normals and
 //   texture coordinates (render::FaceNormal, render::FaceUv), the per-pixel sums
 //   (render::PixelAccumulator: mean of samples, alpha = covered fraction, every value finite);
-// - the same shading of opaque surfaces (Diffuse, Mirror, Emissive: scene::ShadeOpaqueColor,
-//   whether the surface is seen by the camera or at the end of a glass path; a mirror reflects
-//   into the environment, it does not trace further);
+// - the same shading of diffuse and emissive surfaces (scene::ShadeOpaqueColor), whether the
+//   surface is seen by the camera or at the end of a glass or mirror path;
 // - bit-identical output for any thread count and tile size;
 // - RenderSettings::aov_lens adds the rasterizer's lens channels, all zero (no lens is used);
 //   RenderSettings::model is ignored (everything is traced); RenderStats::glass_samples counts
 //   the samples whose camera ray hits glass first, RenderStats::fallbacks stays zero.
-// Only glass differs: it is traced exactly (vector Snell, Property 1 of lens-model.md) through
+// Glass and mirrors differ. Mirrors are traced: the ray reflects (Property 1, Eq. 3) about the
+// smooth normal facing it, so both sides of a mirror reflect, as in the rasterizer (the
+// geometric normal where the smooth one would send the ray through the surface, counted in
+// shading_fallbacks); the reflected ray, tinted, starts just off the surface on the side it
+// came from and is traced on (diffuse and emissive surfaces shaded as above, glass as below,
+// mirrors again), inside the same media when the mirror is inside glass. A reflected ray that
+// meets nothing sees env(reflected direction): a mirror alone in the environment is exactly
+// tint * env(Reflect(v, n)), the rasterizer's shading. Each mirror bounce counts as one
+// interface against max_depth (step 5); a mirror met after max_depth interfaces is shaded as
+// the rasterizer shades it (tint * env(reflected direction), not traced) and counted as a
+// depth_exceeded. Glass is traced exactly (vector Snell, Property 1 of lens-model.md) through
 // the mesh with Embree 3, with interpolated smooth normals. Glass shading, exactly:
 // 1. Camera ray v (unit) hits glass at p; ns = interpolated smooth normal (normalised; the
 //    geometric normal when the mesh has none or it is zero), flipped when the triangle is seen
@@ -41,18 +50,20 @@
 //    without meeting its other side travels L = infinity.
 // 5. When the ray leaves into the open (no hit): env(direction), black without an environment.
 //    When it hits an opaque surface: that surface's shading seen along the ray. After
-//    max_depth interfaces along one path, the next one is not crossed: RaytraceStats counts a
-//    depth_exceeded and the path ends with env(current direction).
+//    max_depth interfaces along one path (glass crossings, total internal reflections and
+//    mirror bounces, the first included), the next glass interface is not crossed:
+//    RaytraceStats counts a depth_exceeded and the path ends with env(current direction).
 // 6. Dispersion (options.dispersion and some glass with abbe > 0): each sample whose camera ray
-//    hits glass is traced three times, with every glass object's index from
+//    hits glass or a mirror is traced three times, with every glass object's index from
 //    optics::RgbIndices(ior, abbe)[c] for channel c = R, G, B, taking channel c from trace c.
 // With fresnel_split the reference is physically complete: at every interface of a glass with
 // fresnel = true (the first entry included) the path splits into the reflected ray (weight F,
 // traced, not looked up) and the refracted one (1 - F), recursively, up to max_depth interfaces
 // per path; branches whose throughput (largest channel) falls below split_min_weight end with
 // env(their direction) untraced.
-// Other materials' Fresnel, interreflections between opaque surfaces and shadows are outside
-// the model, as in the rasterizer.
+// Without fresnel_split the glass's Fresnel reflection is looked up in the environment, not
+// traced. Other materials' Fresnel, interreflections between diffuse surfaces and shadows are
+// outside the model, as in the rasterizer.
 #pragma once
 
 #include <glm/vec3.hpp>
@@ -67,7 +78,7 @@
 namespace lensmap::reference {
 
 struct RaytraceOptions {
-  int max_depth = 16;              // glass interfaces per path, the entry included: 1..1024
+  int max_depth = 16;              // interfaces (glass, mirrors) per path, the first too: 1..1024
   bool fresnel_split = false;      // split into reflected and refracted paths everywhere
   bool dispersion = true;          // three traces per glass sample when some abbe > 0
   double split_min_weight = 1e-4;  // fresnel_split: branches below this weight are not traced
@@ -85,7 +96,8 @@ struct RaytraceStats {
   // Per pixel of the region (row-major, region.width() * region.height()): the unit mean of the
   // final world directions of the refracted path (the one that refracts at every interface
   // and reflects only on total internal reflection; with dispersion the n_d = green trace) of
-  // the pixel's glass samples, i.e. the direction of its last segment, leaving the last glass.
+  // the pixel's glass samples, i.e. the direction in which it leaves the last glass (mirror
+  // bounces after that are not applied).
   // Zero where no sample's camera ray hit glass. Filled by every render given a RaytraceStats.
   std::vector<glm::vec3> exit_direction;
 };
