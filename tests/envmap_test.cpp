@@ -659,6 +659,43 @@ TEST(EnvmapSample, BilinearIsContinuousAcrossEveryEdgeAndCorner) {
   EXPECT_LT(worst, 1.0);
 }
 
+// LocateBilinear's taps and weights, blended, are SampleBilinear: bit for bit inside faces and
+// across edges, to float rounding at the corners (renormalised weights there); weights sum to 1.
+TEST(EnvmapSample, LocateBilinearIsTheBilinearFootprint) {
+  const int n = 8;
+  const CubeMap m = SmoothCube(n, 3);
+  std::mt19937 rng(21);
+  std::vector<glm::dvec3> dirs = {{1, 1, 1}, {-1, 1, -1}, {1, 0, 1}, {0, -1, 0}, {1, 1e-9, 1}};
+  for (int k = 0; k < 5000; ++k) dirs.push_back(RandomDirection(rng));
+  int corners = 0;
+  for (const glm::dvec3& d : dirs) {
+    float ref[3];
+    SampleBilinear(m, d, ref);
+    const BilinearFootprint f = LocateBilinear(m, d);
+    float out[3] = {0, 0, 0}, sum = 0;
+    bool hole = false;
+    for (int k = 0; k < 4; ++k) {
+      sum += f.weight[k];
+      if (!f.texel[k]) {
+        hole = true;
+        EXPECT_EQ(f.weight[k], 0.0f);
+        continue;
+      }
+      for (int c = 0; c < 3; ++c) out[c] += f.weight[k] * f.texel[k][c];
+    }
+    corners += hole;
+    EXPECT_NEAR(sum, 1.0f, 1e-6f);
+    for (int c = 0; c < 3; ++c) {
+      if (hole) {
+        EXPECT_NEAR(out[c], ref[c], 1e-6f * std::abs(ref[c]));
+      } else {
+        EXPECT_EQ(out[c], ref[c]);
+      }
+    }
+  }
+  EXPECT_GT(corners, 0);
+}
+
 TEST(EnvmapSample, LatLongWrapsAndCrossesThePoles) {
   const int w = 32, h = 16;
   const LatLongMap m = SmoothLatLong(w, h, 2, LatLongConvention::exr);

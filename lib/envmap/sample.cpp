@@ -415,6 +415,43 @@ const float* FetchFolded(const CubeMap& map, int face, int col, int row) {
   return FetchFoldedImpl(map, face, col, row);
 }
 
+BilinearFootprint LocateBilinear(const CubeMap& map, const glm::dvec3& dir) {
+  const int n = map.size;
+  double x, y;
+  const int face = Locate(dir.x, dir.y, dir.z, n, &x, &y);
+  const int ix = FastFloor(x), iy = FastFloor(y);
+  double wx[2], wy[2];
+  Weights<Filter::bilinear>(x - ix, wx);
+  Weights<Filter::bilinear>(y - iy, wy);
+  BilinearFootprint f;
+  for (int k = 0; k < 4; ++k) f.weight[k] = static_cast<float>(wx[k & 1] * wy[k >> 1]);
+  if (ix >= 0 && iy >= 0 && ix + 1 < n && iy + 1 < n) {
+    f.texel[0] = map.texel(face, ix, iy);
+    f.texel[1] = f.texel[0] + map.channels;
+    f.texel[2] = map.texel(face, ix, iy + 1);
+    f.texel[3] = f.texel[2] + map.channels;
+    return f;
+  }
+  // Across an edge: folded; beyond a corner, the other taps renormalised (as SampleCubeT).
+  double sum = 0.0;
+  bool hole = false;
+  for (int k = 0; k < 4; ++k) {
+    f.texel[k] = FetchFoldedImpl(map, face, ix + (k & 1), iy + (k >> 1));
+    if (f.texel[k]) {
+      sum += wx[k & 1] * wy[k >> 1];
+    } else {
+      hole = true;
+      f.weight[k] = 0.0f;
+    }
+  }
+  if (hole && sum > 1e-6) {
+    for (int k = 0; k < 4; ++k) {
+      if (f.texel[k]) f.weight[k] = static_cast<float>(wx[k & 1] * wy[k >> 1] / sum);
+    }
+  }
+  return f;
+}
+
 void SampleBilinear(const CubeMap& map, const glm::vec3& dir, float* out) {
   SampleCubeC<Filter::bilinear, float>(map, dir.x, dir.y, dir.z, out);
 }

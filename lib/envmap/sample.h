@@ -66,6 +66,16 @@ void SampleBilinear(const CubeMap& map, const glm::dvec3& dir, float* out);
 // Seamless lookup with any filter (the same as SampleBilinear for Filter::bilinear).
 void Sample(const CubeMap& map, const glm::dvec3& dir, Filter filter, float* out);
 
+// The seamless bilinear footprint of `dir`: the 4 texels SampleBilinear blends, (col, row),
+// (col + 1, row), (col, row + 1), (col + 1, row + 1) in that order, and their weights (summing
+// to 1). Beyond a three-face corner a tap is nullptr with weight 0, the others renormalised.
+// For lookups that combine the channels themselves (the near field's inverse distances).
+struct BilinearFootprint {
+  const float* texel[4];
+  float weight[4];
+};
+BilinearFootprint LocateBilinear(const CubeMap& map, const glm::dvec3& dir);
+
 // The texel (col, row) of `face`, where col and row may lie up to any distance outside
 // [0, size): beyond an edge the grid is folded onto the adjacent face (see above). Returns
 // nullptr when the position lies beyond two edges of a corner (no texel there).

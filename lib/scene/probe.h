@@ -49,7 +49,8 @@ enum class ProbeHit : std::uint8_t {
   environment,  // the ray meets no stored surface: the caller looks up the environment along s
   unconverged,  // a crossing was bracketed but the secant search did not converge within its
                 // bound (a depth discontinuity, or a disocclusion): `radiance` is the probe's at
-                // the last estimate
+                // the last estimate. Also when p lies behind the stored surface as seen from the
+                // probe point (no crossing to look for): the radiance in the direction of p.
 };
 
 struct ProbeLookup {
@@ -60,7 +61,10 @@ struct ProbeLookup {
 
 // Looks up the ray p + t s, t > 0 (s need not be unit; p and s finite, s non-zero; anything
 // else returns `environment`). Bounded iterations; never a NaN. A ray from the probe point
-// itself (p = center) is a plain lookup of the cube in direction s.
+// itself (p = center) is a plain lookup of the cube in direction s (envmap::SampleBilinear's
+// RGB). With `surface`, `point` lies on the ray, its distance from the probe point within a
+// relative 1e-5 of the stored distance (1/Z bilinear) in its direction. Bounded work: at most 16
+// search steps and 8 secant steps (probe.cpp says how the steps were chosen).
 ProbeLookup TraceProbe(const DistanceProbe& probe, const glm::dvec3& p, const glm::dvec3& s);
 
 }  // namespace lensmap::scene

@@ -1,0 +1,150 @@
+// ns per near-field lookup (scene::TraceProbe) on a 256 face-size probe of a floor and a box,
+// for random rays from points near the probe point (as from the surface of a glass object
+// around it), against one plain bilinear lookup of the same cube. Counters: the share of
+// lookups that hit the stored surface, met the environment, or did not converge.
+#include <benchmark/benchmark.h>
+
+#include <glm/geometric.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "envmap/mapping.h"
+#include "envmap/sample.h"
+#include "scene/probe.h"
+
+namespace {
+
+using namespace lensmap;
+
+constexpr int kFaceSize = 256;
+constexpr int kRays = 1 << 14;
+
+// The floor y = -1 and the box [0.6, 1.6] x [-1, 0.2] x [-0.5, 0.5] standing on it: the
+// distance from x along the unit d to the first of them (+inf: none).
+double Scene(const glm::dvec3& x, const glm::dvec3& d) {
+  double t = d.y < 0.0 ? (-1.0 - x.y) / d.y : std::numeric_limits<double>::infinity();
+  const glm::dvec3 lo(0.6, -1.0, -0.5), hi(1.6, 0.2, 0.5);
+  double t0 = 0.0, t1 = t;
+  for (int k = 0; k < 3 && t0 <= t1; ++k) {
+    const double a = (lo[k] - x[k]) / d[k], b = (hi[k] - x[k]) / d[k];
+    t0 = std::max(t0, std::min(a, b));
+    t1 = std::min(t1, std::max(a, b));
+  }
+  return t0 <= t1 ? t0 : t;
+}
+
+const scene::DistanceProbe& Probe() {
+  static const scene::DistanceProbe probe = [] {
+    scene::DistanceProbe pr;
+    pr.map = envmap::MakeCubeMap(kFaceSize, 4);
+    for (int f = 0; f < 6; ++f) {
+      for (int j = 0; j < kFaceSize; ++j) {
+        for (int i = 0; i < kFaceSize; ++i) {
+          const glm::dvec3 d = glm::normalize(envmap::CubeTexelToDirection(f, i, j, kFaceSize));
+          const double t = Scene(pr.center, d);
+          float* px = pr.map.texel(f, i, j);
+          const bool checker = std::isfinite(t) &&
+                               (int(std::floor(4 * (t * d.x)) + std::floor(4 * (t * d.z))) & 1);
+          px[0] = px[1] = px[2] = checker ? 0.8f : 0.2f;
+          px[3] = float(t);
+        }
+      }
+    }
+    return pr;
+  }();
+  return probe;
+}
+
+struct Rays {
+  std::vector<glm::dvec3> p, s;
+};
+
+// Origins in the ball of radius 0.4 around the probe point, directions uniform.
+const Rays& RandomRays() {
+  static const Rays rays = [] {
+    Rays r;
+    std::mt19937_64 rng(7);
+    std::normal_distribution<double> g;
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    auto unit = [&] {
+      for (;;) {
+        const glm::dvec3 v(g(rng), g(rng), g(rng));
+        if (glm::length(v) > 1e-3) return glm::normalize(v);
+      }
+    };
+    for (int k = 0; k < kRays; ++k) {
+      r.p.push_back(unit() * (0.4 * std::cbrt(u(rng))));
+      r.s.push_back(unit());
+    }
+    return r;
+  }();
+  return rays;
+}
+
+// Coherent rays, as a renderer sends them: a 128 x 128 raster of camera rays from (0, 0.5, 4)
+// reflected off the sphere of radius 0.4 around the probe point, in scanline order.
+const Rays& CoherentRays() {
+  static const Rays rays = [] {
+    Rays r;
+    const glm::dvec3 eye(0, 0.5, 4);
+    const glm::dvec3 fwd = glm::normalize(-eye), right = glm::normalize(glm::cross(fwd, {0, 1, 0}));
+    const glm::dvec3 up = glm::cross(right, fwd);
+    for (int j = 0; int(r.p.size()) < kRays; j = (j + 1) % 128) {
+      for (int i = 0; i < 128; ++i) {
+        const double a = 0.12 * ((i + 0.5) / 64 - 1), b = 0.12 * ((j + 0.5) / 64 - 1);
+        const glm::dvec3 d = glm::normalize(fwd + a * right - b * up);
+        const double h = glm::dot(eye, d), c = glm::dot(eye, eye) - 0.16, disc = h * h - c;
+        if (disc <= 0) continue;
+        const glm::dvec3 x = eye + (-h - std::sqrt(disc)) * d, n = x / 0.4;
+        r.p.push_back(x);
+        r.s.push_back(d - 2 * glm::dot(d, n) * n);
+      }
+    }
+    r.p.resize(kRays);
+    r.s.resize(kRays);
+    return r;
+  }();
+  return rays;
+}
+
+void BM_TraceProbe(benchmark::State& state, bool coherent) {
+  const scene::DistanceProbe& probe = Probe();
+  const Rays& rays = coherent ? CoherentRays() : RandomRays();
+  int k = 0;
+  long long counts[3] = {0, 0, 0};
+  for (auto _ : state) {
+    const scene::ProbeLookup r = scene::TraceProbe(probe, rays.p[k], rays.s[k]);
+    benchmark::DoNotOptimize(r);
+    ++counts[int(r.hit)];
+    k = (k + 1) & (kRays - 1);
+  }
+  const double n = double(state.iterations());
+  state.counters["surface"] = double(counts[int(scene::ProbeHit::surface)]) / n;
+  state.counters["environment"] = double(counts[int(scene::ProbeHit::environment)]) / n;
+  state.counters["unconverged"] = double(counts[int(scene::ProbeHit::unconverged)]) / n;
+}
+
+// Baseline: one seamless bilinear lookup of the same 4-channel cube along s.
+void BM_PlainLookup(benchmark::State& state) {
+  const scene::DistanceProbe& probe = Probe();
+  const Rays& rays = RandomRays();
+  int k = 0;
+  float out[4];
+  for (auto _ : state) {
+    envmap::SampleBilinear(probe.map, rays.s[k], out);
+    benchmark::DoNotOptimize(out);
+    k = (k + 1) & (kRays - 1);
+  }
+}
+
+BENCHMARK_CAPTURE(BM_TraceProbe, random, false)->Unit(benchmark::kNanosecond);
+BENCHMARK_CAPTURE(BM_TraceProbe, coherent, true)->Unit(benchmark::kNanosecond);
+BENCHMARK(BM_PlainLookup)->Unit(benchmark::kNanosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
