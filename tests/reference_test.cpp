@@ -498,7 +498,8 @@ TEST(ReferenceGlass, DispersionSeparatesTheChannels) {
   EXPECT_GT(db, 1.0);
   EXPECT_EQ(dg, 0.0);
   EXPECT_EQ(with.exit_direction, without.exit_direction);
-  EXPECT_EQ(with.rays - with.glass_samples * 2 * 2, without.rays);  // two more traces of 2 rays
+  // Two more traces of 3 rays: inside, out, and the entry's reflection.
+  EXPECT_EQ(with.rays - with.glass_samples * 2 * 3, without.rays);
 }
 
 // ---- Total internal reflection, depth, split ---------------------------------------------------

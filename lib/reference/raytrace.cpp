@@ -328,12 +328,20 @@ class PathTracer {
       // Fresnel: at the first entry of the camera ray, or everywhere when splitting.
       if (glass->fresnel && (camera_hit || opt_.fresnel_split)) {
         const double f = optics::FresnelDielectric(glm::dot(on, d), n2 / n1);
-        const glm::dvec3 rd = Normalized(optics::Reflect(d, on), d);
+        glm::dvec3 rd = Normalized(optics::Reflect(d, on), d);
+        // (The geometric normal where the smooth one reflects through the surface, as for a
+        // mirror: a traced reflection must leave on the near side.)
+        if (!opt_.fresnel_split && !(glm::dot(rd, g) < 0)) {
+          ++counters_.shading_fallbacks;
+          rd = Normalized(optics::Reflect(d, g), d);
+        }
         if (f > 0) {
           const glm::vec3 w = throughput * float(f);
           const float branch_weight = weight * std::max({w.r, w.g, w.b});
           if (!opt_.fresnel_split) {
-            result += w * scene::EnvironmentRadiance(scene_, rd);
+            // The entry's reflection traced into the scene (as a mirror's ray is), with no
+            // further splits: what the rasterizer's near-field probe approximates.
+            result += w * Radiance(near_origin, rd, stack, depth, nullptr, nullptr, branch_weight);
           } else if (branch_weight >= opt_.split_min_weight) {
             result += w * Radiance(near_origin, rd, stack, depth, nullptr, nullptr, branch_weight);
           } else {

@@ -35,7 +35,8 @@
 //    absorption applies from the camera) and this first interface leaves it (index ior -> 1,
 //    Fresnel with eta = 1/ior), where the rasterizer looks straight through (Fallback::inside).
 // 2. F = optics::FresnelDielectric(v.o, ior) when glass.fresnel, else 0.
-//    color = F * env(Reflect(v, o)) + (1 - F) * transmitted.
+//    color = F * reflected + (1 - F) * transmitted, the reflected ray Reflect(v, o) traced into
+//    the scene (what it meets is shaded as here; it splits no further without fresnel_split).
 // 3. transmitted: s' = Refract(v, o, 1, ior) (optics::Refract, the stable Property 1 form), then
 //    the ray is traced inside. At every further interface it refracts (index n1 -> n2 from a
 //    stack of the glass objects the ray is inside: entering an object not on the stack pushes
@@ -61,8 +62,9 @@
 // traced, not looked up) and the refracted one (1 - F), recursively, up to max_depth interfaces
 // per path; branches whose throughput (largest channel) falls below split_min_weight end with
 // env(their direction) untraced.
-// Without fresnel_split the glass's Fresnel reflection is looked up in the environment, not
-// traced. Other materials' Fresnel, interreflections between diffuse surfaces and shadows are
+// Without fresnel_split only the camera ray's entry reflects (traced into the scene, where the
+// rasterizer's near-field probe looks it up; the environment when the reflected ray escapes).
+// Other materials' Fresnel, interreflections between diffuse surfaces and shadows are
 // outside the model, as in the rasterizer.
 #pragma once
 
