@@ -137,7 +137,9 @@ Runner SetupRender(CLI::App& sub) {
       // The command line overrides every object's own model too.
       builder::OverrideObjectModels(sc.scene);
     }
-    if (Status st = render::CheckMemoryBudget(rs, sc.scene.camera, budget); !st)
+    if (Status st = render::CheckMemoryBudget(rs, sc.scene.camera, budget,
+                                                       render::PeelsGlass(sc.scene));
+        !st)
       return Fail("render", opt->scene + ": " + st.error().message +
                                 " (--memory-limit SIZE or LENSMAP_MEMORY_LIMIT raises it)");
     // The glass prepared for the models it is rendered with, wherever they were chosen.

@@ -165,4 +165,49 @@ Traced<T> TraceWorld(const Lens<T>& lens, Model model, const LensFrame<T>& frame
   return {t.status, frame.ToWorldPoint(t.origin), frame.ToWorldDirection(t.direction)};
 }
 
+// One element of a series of lenses (Fig. 9) between two media: surface 1 (curvature rho1,
+// from nu_before into nu), surface 2 at distance d (rho2, from nu into nu_after), in the frame
+// `frame`. With nu_after == nu_before this is TraceWorld of the lens {rho1, rho2, d, nu,
+// nu_before}, exactly. Otherwise the models on the two-surface system: exact (Procedure 4
+// surface after surface), paraxial (the product of the Eq. 12 refraction and transfer
+// matrices), thin (the same with d = 0: A' = A), mirror (no equivalent mirror joins two media:
+// as thin), plate (two planes, exactly), none (straight to the plane z = d).
+template <class T>
+Traced<T> TraceElementWorld(T rho1, T rho2, T d, T nu_before, T nu, T nu_after, Model model,
+                            const LensFrame<T>& frame, const Ray<T>& world_ray) {
+  if (nu_after == nu_before) return TraceWorld(Lens<T>{rho1, rho2, d, nu, nu_before}, model,
+                                               frame, world_ray);
+  const Ray<T> local{frame.ToLensPoint(world_ray.origin),
+                     frame.ToLensDirection(world_ray.direction)};
+  const detail::Incident<T> in = detail::MakeIncident(local, nu_before);
+  if (!in.valid) {
+    const T len = length(world_ray.direction);
+    return {Status::outside_domain, world_ray.origin,
+            len > T(0) ? world_ray.direction / len : frame.n};
+  }
+  const bool flat = model == Model::plate || model == Model::none;
+  const std::array<Surface<T>, 2> surfaces = {
+      Surface<T>{flat ? T(0) : rho1, nu, model == Model::thin || model == Model::mirror ? T(0) : d},
+      Surface<T>{flat ? T(0) : rho2, nu_after, T(0)}};
+  PlaneRay<T> r;
+  switch (model) {
+    case Model::exact:
+    case Model::plate:
+      r = TraceExact(std::span<const Surface<T>>(surfaces), nu_before, in.A, in.S, in.zeta);
+      break;
+    case Model::none:
+      r = {Status::ok, in.A + (d / in.zeta) * in.S, in.S, in.zeta};
+      break;
+    default:
+      r = ApplyMatrix(ParaxialMatrix(std::span<const Surface<T>>(surfaces), nu_before), nu_after,
+                      in.A, in.S);
+  }
+  if (r.status != Status::ok)
+    return {r.status, frame.ToWorldPoint(in.point), frame.ToWorldDirection(in.unit)};
+  const T out_nu = model == Model::none ? nu_before : nu_after;
+  Vec3<T> dir(r.S.x / out_nu, r.S.y / out_nu, in.sign * r.zeta / out_nu);
+  dir /= length(dir);
+  return {Status::ok, frame.ToWorldPoint(Vec3<T>(r.A.x, r.A.y, d)), frame.ToWorldDirection(dir)};
+}
+
 }  // namespace lensmap::optics

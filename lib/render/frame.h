@@ -51,6 +51,10 @@ struct RenderSettings {
   bool record_directions = false;
   // Called after each tile from worker threads (tiles done, tiles in all).
   std::function<void(int, int)> progress;
+  // Glass surfaces kept per sample along the view ray (depth peeling, for the series of lenses
+  // of hollow, nested and stacked glass with the lattice of lenses): 0 = as many as the glass
+  // has, up to kMaxLayers; 2 = one lens per object (the entry and its exit).
+  int layers = 0;
   // A view other than the scene's camera (a near-field probe's faces), and objects left out
   // of the render by index (a probe leaves out its own object); the rasterizer's only (the
   // reference refuses `hidden`).
@@ -58,6 +62,8 @@ struct RenderSettings {
   std::vector<bool> hidden;
   bool Hidden(std::size_t object) const { return object < hidden.size() && hidden[object]; }
 };
+
+inline constexpr int kMaxLayers = 8;
 
 // Limits checked before any allocation.
 inline constexpr int kMaxImageSide = scene::kMaxImageSide;
@@ -94,6 +100,10 @@ struct RenderStats {
   long long probe_lookups = 0;
   long long probe_hits = 0;
   long long probe_unconverged = 0;
+  // Glass samples traced through a series of lenses (more than one object, or more than two
+  // surfaces, along the view ray), and those whose series was cut at the layer limit.
+  long long series_samples = 0;
+  long long series_cut = 0;
 };
 
 // The rendered window: RGBA (alpha = coverage) then the requested AOVs, float, interleaved.

@@ -25,6 +25,9 @@ Expected<View> CheckSettings(const scene::Scene& scene, const RenderSettings& se
     return Error{"spp: must lie in 1.." + std::to_string(kMaxSpp)};
   if (settings.tile < 1 || settings.tile > 4096) return Error{"tile: must lie in 1..4096"};
   if (settings.threads < 0) return Error{"threads: must be >= 0"};
+  if (settings.layers < 0 || settings.layers > kMaxLayers)
+    return Error{"layers: must lie in 0.." + std::to_string(kMaxLayers) + " (0: as needed)"};
+  if (settings.layers == 1) return Error{"layers: 1 keeps no exit surface; use 2 or more"};
   const Region region = settings.region.value_or(Region{0, 0, cam->width, cam->height});
   if (region.x0 < 0 || region.y0 < 0 || region.x1 > cam->width || region.y1 > cam->height ||
       region.width() <= 0 || region.height() <= 0)

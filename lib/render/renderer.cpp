@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numeric>
+#include <span>
 #include <thread>
 
 #include <glm/geometric.hpp>
@@ -130,6 +131,7 @@ struct TileCounters {
   long long samples = 0;
   std::array<long long, kFallbackCount> fallbacks{};
   long long probe_lookups = 0, probe_hits = 0, probe_unconverged = 0;
+  long long series_samples = 0, series_cut = 0;
   void Count(Fallback f) { fallbacks[int(f)]++; }
 };
 
@@ -439,6 +441,141 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
   return s;
 }
 
+// A peeled glass surface along the view ray: its point, its object, and whether the ray leaves
+// the object there (a back face).
+struct Layer {
+  SurfacePoint sp;
+  std::uint32_t object = 0;
+  bool back = false;
+};
+
+// The glass objects a ray is inside, innermost last (the reference's medium stack): a front
+// face enters its object, a back face leaves it.
+struct Media {
+  std::array<std::uint32_t, kMaxLayers> object{};
+  int size = 0;
+  void Cross(const Layer& l) {
+    int at = size - 1;
+    while (at >= 0 && object[at] != l.object) --at;
+    if (l.back && at >= 0) {
+      for (int j = at; j + 1 < size; ++j) object[j] = object[j + 1];
+      --size;
+    } else if (!l.back && at < 0 && size < kMaxLayers) {
+      object[size++] = l.object;
+    }
+  }
+  // The index around the ray: the innermost object's (channel ch of `iors`), 1 outside.
+  double Index(const std::vector<ObjectSetup>& setup, int ch) const {
+    if (size == 0) return 1.0;
+    const Glass& g = *setup[object[size - 1]].glass;
+    return g.abbe > 0 ? optics::RgbIndices(g.ior, g.abbe)[ch] : double(g.ior);
+  }
+  const scene::Absorption* Absorbing(const std::vector<ObjectSetup>& setup) const {
+    if (size == 0) return nullptr;
+    const scene::Absorption& a = setup[object[size - 1]].absorption;
+    return a.absorbs ? &a : nullptr;
+  }
+};
+
+// Shades a glass sample whose view ray crosses a series of glass surfaces (hollow, nested or
+// stacked glass; Fig. 9, "approximation as a series of lenses"): the surfaces taken two by two
+// as lenses (the lattice of lenses' osculating spheres at the peeled points, the axis through
+// their centres, d between the vertices along it), each between the media on its two sides,
+// traced with its object's model (TraceElementWorld), the outgoing ray of one the incident ray
+// of the next; an odd last surface refracts on its own (Snell at the peeled point). Fresnel at
+// the entry, as for one lens; Beer-Lambert over each lens's d and the chords of the gaps; the
+// last exit point is where the near-field lookup starts. A lens that does not exist or does
+// not trace falls the whole sample back to the straight ray, counted.
+Shaded ShadeSeries(const Scene& scene, const std::vector<ObjectSetup>& setup,
+                   std::span<const Layer> layers, const glm::dvec3& view, const glm::dvec3& eye,
+                   TileCounters& counters) {
+  const Layer& entry = layers[0];
+  const Object& obj = scene.objects[entry.object];
+  const Glass& g = *setup[entry.object].glass;
+  Shaded s;
+  s.glass = true;
+  s.depth = float(entry.sp.depth);
+  s.normal = glm::vec3(entry.sp.normal);
+  counters.samples++;
+  const double F = g.fresnel ? optics::FresnelDielectric(-glm::dot(view, entry.sp.normal),
+                                                         double(g.ior))
+                             : 0.0;
+  bool dispersion = false;
+  for (const Layer& l : layers) dispersion = dispersion || setup[l.object].glass->abbe > 0;
+  glm::vec3 transmitted(0);
+  std::optional<Fallback> failed;
+  for (int ch = 0; ch < (dispersion ? 3 : 1); ++ch) {
+    const int index_ch = dispersion ? ch : 1;
+    glm::dvec3 o = eye, dir = view;
+    glm::vec3 T(1.0f);
+    Media media;
+    std::optional<Fallback> fb;
+    for (std::size_t i = 0; i < layers.size() && !fb;) {
+      const Layer& a = layers[i];
+      const double n_before = media.Index(setup, index_ch);
+      media.Cross(a);
+      const double n_in = media.Index(setup, index_ch);
+      const scene::Absorption* inside = media.Absorbing(setup);
+      if (i + 1 == layers.size()) {
+        // A surface on its own: Snell at the peeled point with its normal facing the ray.
+        const glm::dvec3 nf = glm::dot(a.sp.normal, dir) < 0 ? a.sp.normal : -a.sp.normal;
+        const optics::Interaction<double> r = optics::Refract(dir * n_before, nf, n_before, n_in);
+        if (r.status != optics::Status::ok) {
+          fb = FromStatus(r.status);
+          break;
+        }
+        o = a.sp.position;
+        dir = glm::normalize(r.s);
+        ++i;
+        continue;
+      }
+      const Layer& b = layers[i + 1];
+      media.Cross(b);
+      const double n_after = media.Index(setup, index_ch);
+      SampleLens sl;
+      TileCounters scratch;
+      fb = LocalLens(a.sp, b.sp, dir, n_in, sl, ch == 0 ? counters : scratch);
+      if (fb) break;
+      const RenderModel model = setup[a.object].model;
+      const optics::Traced<double> t = optics::TraceElementWorld(
+          sl.lens.rho1, sl.lens.rho2, sl.lens.d, n_before, n_in, n_after, ToOptics(model),
+          sl.frame, optics::Ray<double>{o, dir});
+      if (t.status != optics::Status::ok) {
+        fb = FromStatus(t.status);
+        break;
+      }
+      if (i == 0) s.lens = glm::vec3(float(sl.lens.d), float(sl.lens.rho1), float(sl.lens.rho2));
+      if (inside) T *= inside->Transmittance(sl.lens.d);
+      o = model == RenderModel::exact ? ExitOnSecondSphere(sl, t) : t.origin;
+      dir = t.direction;
+      i += 2;
+      // The gap to the next lens, in the medium between (a chord of the view ray).
+      if (i < layers.size())
+        if (const scene::Absorption* gap = media.Absorbing(setup))
+          T *= gap->Transmittance(glm::length(layers[i].sp.position - b.sp.position));
+    }
+    if (fb) {
+      if (*fb != Fallback::flat && *fb != Fallback::concentric) failed = fb;
+      o = eye;
+      dir = view;
+      T = glm::vec3(1.0f);
+    }
+    const glm::vec3 L = T * NearFieldRadiance(scene, obj, o, dir, counters);
+    if (dispersion) transmitted[ch] = L[ch];
+    else transmitted = L;
+    if (!dispersion || ch == 1) s.direction = glm::vec3(dir);
+  }
+  if (failed) {
+    counters.Count(*failed);
+    s.fell_back = true;
+  }
+  const glm::dvec3 refl = optics::Reflect(view, entry.sp.normal);
+  s.color = F > 0 ? float(F) * NearFieldRadiance(scene, obj, entry.sp.position, refl, counters) +
+                        float(1 - F) * transmitted
+                  : transmitted;
+  return s;
+}
+
 // Triangles binned to tiles: per tile, the indices into Geometry::tris, in scene order.
 using Bins = std::vector<std::vector<std::uint32_t>>;
 
@@ -531,6 +668,7 @@ struct TileRasterizer {
   const Geometry& geo;
   const Bins& bins;
   bool any_exit = false;
+  int layers = 2;  // peeled glass surfaces kept per sample (with any_exit)
   Frame& frame;
 
   void operator()(int tile, const Region& b, TileCounters* counters) const;
@@ -580,24 +718,50 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
       }
     });
   }
-  // Layer 2, only with glass: where the nearest surface is a glass front face, the nearest
-  // back face of the same object behind it (the exit).
-  std::vector<double> exit_best;
-  std::vector<std::int32_t> exit_hit;
+  // Further layers, only with glass that reads them: where the nearest surface is the front
+  // face of such a glass, the glass surfaces behind it along the view ray (depth peeling: the
+  // `layers` nearest, the entry first, in depth order; ties keep the earlier triangle). The
+  // entry's exit is the first back face of the same object among them.
+  const int K = layers;
+  std::vector<double> peel_iw;
+  std::vector<std::int32_t> peel_tri;
+  std::vector<std::uint8_t> peel_count, peel_cut;
   if (any_exit) {
-    exit_best.assign(n, 0.0);
-    exit_hit.assign(n, -1);
+    peel_iw.assign(n * K, 0.0);
+    peel_tri.assign(n * K, -1);
+    peel_count.assign(n, 0);
+    peel_cut.assign(n, 0);
+    for (std::size_t k = 0; k < n; ++k) {
+      if (hit[k] < 0) continue;
+      const ScreenTri& h = *geo.tris[hit[k]];
+      if (h.back_facing || !objects[h.object].needs_exit) continue;
+      peel_iw[k * K] = best[k];
+      peel_tri[k * K] = hit[k];
+      peel_count[k] = 1;
+    }
     for (const std::uint32_t ti : bins[tile]) {
       const ScreenTri& t = *geo.tris[ti];
-      if (!t.back_facing || !objects[t.object].needs_exit) continue;
+      if (!objects[t.object].needs_exit) continue;
       raster(t, [&](std::size_t k, double iw) {
-        if (hit[k] < 0) return;
-        const ScreenTri& h = *geo.tris[hit[k]];
-        if (h.object != t.object || h.back_facing) return;
-        if (iw < best[k] && iw > exit_best[k]) {
-          exit_best[k] = iw;
-          exit_hit[k] = std::int32_t(ti);
+        const int c = peel_count[k];
+        if (c == 0 || !(iw < best[k])) return;
+        double* ws = &peel_iw[k * K];
+        std::int32_t* ts = &peel_tri[k * K];
+        // Insert after every entry at least as near (ties: the earlier triangle first).
+        int at = c;
+        while (at > 1 && ws[at - 1] < iw) --at;
+        if (at == K) {
+          peel_cut[k] = 1;
+          return;
         }
+        if (c == K) peel_cut[k] = 1;
+        for (int j = std::min(c, K - 1); j > at; --j) {
+          ws[j] = ws[j - 1];
+          ts[j] = ts[j - 1];
+        }
+        ws[at] = iw;
+        ts[at] = std::int32_t(ti);
+        peel_count[k] = std::uint8_t(std::min(c + 1, K));
       });
     }
   }
@@ -632,13 +796,36 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
           sh.color = scene::EnvironmentRadiance(scene, view);
           sh.glass = sh.fell_back = true;
         } else {
-          std::optional<SurfacePoint> exit;
-          if (os.needs_exit && exit_hit[k] >= 0) {
-            const ScreenTri& et = *geo.tris[exit_hit[k]];
-            exit = Interpolate(scene, et, EdgeValues(et.edges, sxf[k], syf[k]));
+          const int c = os.needs_exit ? peel_count[k] : 0;
+          const std::int32_t* layer = c ? &peel_tri[k * K] : nullptr;
+          // One lens (the entry and the first back face of its object after it, nothing
+          // between), or a series.
+          bool single = c <= 1;
+          if (c == 2) {
+            const ScreenTri& et = *geo.tris[layer[1]];
+            single = et.back_facing && et.object == t.object;
           }
-          sh = ShadeGlass(scene, obj, os, sp, exit ? &*exit : nullptr, view, cam.position,
-                          *counters);
+          if (single) {
+            std::optional<SurfacePoint> exit;
+            if (c == 2) {
+              const ScreenTri& et = *geo.tris[layer[1]];
+              exit = Interpolate(scene, et, EdgeValues(et.edges, sxf[k], syf[k]));
+            }
+            sh = ShadeGlass(scene, obj, os, sp, exit ? &*exit : nullptr, view, cam.position,
+                            *counters);
+          } else {
+            std::array<Layer, kMaxLayers> peeled;
+            peeled[0] = {sp, t.object, false};
+            for (int j = 1; j < c; ++j) {
+              const ScreenTri& lt = *geo.tris[layer[j]];
+              peeled[j] = {Interpolate(scene, lt, EdgeValues(lt.edges, sxf[k], syf[k])),
+                           lt.object, lt.back_facing};
+            }
+            counters->series_samples++;
+            if (peel_cut[k]) counters->series_cut++;
+            sh = ShadeSeries(scene, objects, {peeled.data(), std::size_t(c)}, view, cam.position,
+                             *counters);
+          }
         }
         sh.object = int(t.object);
         pixel.AddSurface(sh);
@@ -655,16 +842,27 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
 
 }  // namespace
 
-std::uint64_t EstimateFrameBytes(const RenderSettings& settings, const scene::Camera& camera) {
+bool PeelsGlass(const Scene& scene) {
+  for (const Object& o : scene.objects)
+    if (const auto* g = std::get_if<Glass>(&o.material); g && g->lens == LensSource::local)
+      return true;
+  return false;
+}
+
+std::uint64_t EstimateFrameBytes(const RenderSettings& settings, const scene::Camera& camera,
+                                 bool peels) {
   const Region region = settings.region.value_or(Region{0, 0, camera.width, camera.height});
   const std::uint64_t w = std::uint64_t(std::max(0, region.width()));
   const std::uint64_t h = std::uint64_t(std::max(0, region.height()));
   const std::uint64_t pixels = w * h;
   std::uint64_t bytes = pixels * FrameChannels(settings).size() * sizeof(float);
   if (settings.record_directions) bytes += pixels * sizeof(glm::vec3);
-  // Per sample of a tile: fixed-point x and y, the nearest 1/w and triangle, the same for the
-  // exit layer (TileRasterizer's buffers).
-  constexpr std::uint64_t kSampleBytes = 2 * sizeof(std::int64_t) + 2 * (sizeof(double) + 4);
+  // Per sample of a tile: fixed-point x and y, the nearest 1/w and triangle, the same for each
+  // peeled glass layer and its counts (TileRasterizer's buffers).
+  const std::uint64_t layers =
+      peels ? std::uint64_t(settings.layers > 0 ? settings.layers : kMaxLayers) : 1;
+  const std::uint64_t kSampleBytes =
+      2 * sizeof(std::int64_t) + (1 + layers) * (sizeof(double) + 4) + (peels ? 2 : 0);
   const std::uint64_t ts = std::uint64_t(std::clamp(settings.tile, 1, 4096));
   const std::uint64_t tiles = ((w + ts - 1) / ts) * ((h + ts - 1) / ts);
   const std::uint64_t threads =
@@ -677,8 +875,8 @@ std::uint64_t EstimateFrameBytes(const RenderSettings& settings, const scene::Ca
 }
 
 Status CheckMemoryBudget(const RenderSettings& settings, const scene::Camera& camera,
-                         std::uint64_t budget) {
-  const std::uint64_t need = EstimateFrameBytes(settings, camera);
+                         std::uint64_t budget, bool peels) {
+  const std::uint64_t need = EstimateFrameBytes(settings, camera, peels);
   if (budget == 0 || need <= budget) return OkStatus();
   const Region region = settings.region.value_or(Region{0, 0, camera.width, camera.height});
   return Error{"the frame needs about " + ByteSizeText(need) + " (" +
@@ -709,7 +907,9 @@ Expected<Frame> Render(const Scene& scene, const RenderSettings& settings,
   std::vector<TileCounters> tile_counters(counted ? grid.count() : 0);
   Geometry geo;
   Bins bins;
-  const TileRasterizer rasterizer{scene, settings, view->camera, *objects, geo, bins, any_exit,
+  const TileRasterizer rasterizer{scene,    settings, view->camera,
+                                  *objects, geo,      bins,
+                                  any_exit, settings.layers > 0 ? settings.layers : kMaxLayers,
                                   frame};
   const int threads = RunTiles(
       settings, grid,
@@ -734,6 +934,8 @@ Expected<Frame> Render(const Scene& scene, const RenderSettings& settings,
       st.probe_lookups += c.probe_lookups;
       st.probe_hits += c.probe_hits;
       st.probe_unconverged += c.probe_unconverged;
+      st.series_samples += c.series_samples;
+      st.series_cut += c.series_cut;
     }
     *stats = st;
   }

@@ -21,16 +21,21 @@ namespace lensmap::render {
 Expected<Frame> Render(const scene::Scene& scene, const RenderSettings& settings,
                        RenderStats* stats = nullptr);
 
+// Whether the scene has glass with the lattice of lenses: its samples peel glass layers.
+bool PeelsGlass(const scene::Scene& scene);
+
 // The memory a render of `camera` with `settings` allocates, estimated before anything is: the
 // frame (pixels x channels x 4 bytes, the directions when recorded) and the per-sample buffers
-// of the tiles in flight (one per thread). Meshes, maps and bins are not counted.
-std::uint64_t EstimateFrameBytes(const RenderSettings& settings, const scene::Camera& camera);
+// of the tiles in flight (one per thread; with `peels`, the glass layers too). Meshes, maps and
+// bins are not counted.
+std::uint64_t EstimateFrameBytes(const RenderSettings& settings, const scene::Camera& camera,
+                                 bool peels = false);
 
 // The default budget for EstimateFrameBytes, and the check against a budget (0: none):
 // "the frame needs about 16.0 GiB (32768x32768 pixels x 4 channels x 4 bytes, and tile
 // buffers), over the memory budget of 8 GiB".
 inline constexpr std::uint64_t kDefaultMemoryBudget = std::uint64_t(8) << 30;
 Status CheckMemoryBudget(const RenderSettings& settings, const scene::Camera& camera,
-                         std::uint64_t budget);
+                         std::uint64_t budget, bool peels = false);
 
 }  // namespace lensmap::render
