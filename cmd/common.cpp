@@ -98,6 +98,17 @@ CLI::Validator Vec3Check() {
       "");
 }
 
+nearfield::NearFieldRequest NearFieldRequestOf(const scene::NearFieldSpec& block,
+                                               const std::string& option) {
+  nearfield::NearFieldRequest request;
+  request.defaults = block;
+  if (!option.empty())
+    request.force = option == "off" ? scene::NearFieldMode::off : scene::NearFieldMode::automatic;
+  else if (block.mode == scene::NearFieldMode::off)
+    request.force = scene::NearFieldMode::off;
+  return request;
+}
+
 std::vector<std::string> CliModelNames(bool with_raytrace) {
   std::vector<std::string> names;
   for (std::string_view n : scene::ModelNames())

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "io/image.h"
+#include "nearfield/bake.h"
 #include "render/renderer.h"
 
 namespace lensmap::cli {
@@ -34,6 +35,7 @@ Runner SetupCubemap(CLI::App& sub);
 Runner SetupRender(CLI::App& sub);
 Runner SetupCompare(CLI::App& sub);
 Runner SetupFit(CLI::App& sub);
+Runner SetupBake(CLI::App& sub);
 
 // Prints `lensmap ERROR: <command> : <message>` on stderr and returns kExitFailure.
 int Fail(std::string_view command, std::string_view message);
@@ -60,6 +62,12 @@ std::string DescribeCleaned(const io::WriteCounts& counts);
 std::optional<glm::dvec3> ParseVec3(const std::string& text);
 // The CLI11 check of an "X,Y,Z" option (ParseVec3).
 CLI::Validator Vec3Check();
+
+// The near-field request of a scene's render block (`block`: its near_field) and of a
+// --near-field option ("auto", "off", or "" when not given): the option overrides every
+// object's mode; without it, the render block's "off" does.
+nearfield::NearFieldRequest NearFieldRequestOf(const scene::NearFieldSpec& block,
+                                               const std::string& option);
 
 // The model names, from the one table (scene::ModelNames), in its order; `raytrace` (the
 // reference, not a lens model of the optics core) only when asked for.

@@ -17,6 +17,8 @@ struct Entry {
 
 constexpr Entry kSubcommands[] = {
     {"render", "Render a scene file to an EXR", lensmap::cli::SetupRender},
+    {"bake", "Bake the near field's distance probes of a scene into a folder",
+     lensmap::cli::SetupBake},
     {"trace", "Trace raw rays (JSON Lines) through a lens with any model", lensmap::cli::SetupTrace},
     {"stability", "Sweep stiff and extreme cases; check every model for NaN and error bounds",
      lensmap::cli::SetupStability},

@@ -17,6 +17,7 @@
 #include "core/text.h"
 #include "io/image.h"
 #include "nearfield/bake.h"
+#include "nearfield/bake_file.h"
 #include "reference/raytrace.h"
 #include "render/frame_image.h"
 #include "render/renderer.h"
@@ -44,6 +45,7 @@ struct RenderOptions {
   bool json = false;
   std::string memory_limit;
   std::string near_field;
+  std::string bake;
 };
 
 
@@ -80,6 +82,10 @@ Runner SetupRender(CLI::App& sub) {
                  "Near-field probes for glass and mirrors: auto (each that has other objects "
                  "around it) or off (the environment at infinity); overrides the scene's")
       ->check(CLI::IsMember({"auto", "off"}));
+  sub.add_option("--bake", opt->bake,
+                 "Read the near-field probes from this folder of lensmap bake instead of baking "
+                 "them (overrides the scene's render.bake)")
+      ->type_name("DIR");
   sub.add_flag("--quiet", opt->quiet, "No progress bar");
   sub.add_flag("--progress", opt->progress, "Show the progress bar even when stderr is a pipe");
   sub.add_flag("--json", opt->json, "Print a JSON summary on stdout");
@@ -145,17 +151,30 @@ Runner SetupRender(CLI::App& sub) {
       return Fail("render", st.error().message);
     // The near field (the rasterizer's; the reference traces the scene itself).
     nearfield::BakeReport bake;
+    const std::string bake_dir = !opt->bake.empty() ? opt->bake : sc.render.bake;
+    bool bake_read = false;
+    if (rs.model == scene::RenderModel::raytrace && !opt->bake.empty())
+      Warn("render", "--bake: raytrace traces the scene itself; the bake is not read");
     if (rs.model != scene::RenderModel::raytrace) {
-      nearfield::NearFieldRequest request;
-      request.defaults = sc.render.near_field;
-      if (!opt->near_field.empty())
-        request.force = opt->near_field == "off" ? scene::NearFieldMode::off
-                                                 : scene::NearFieldMode::automatic;
-      else if (sc.render.near_field.mode == scene::NearFieldMode::off)
-        request.force = scene::NearFieldMode::off;
-      auto baked = nearfield::BakeProbes(sc.scene, request, {rs.model, rs.threads});
-      if (!baked) return Fail("render", opt->scene + ": " + baked.error().message);
-      bake = std::move(*baked);
+      const nearfield::NearFieldRequest request =
+          NearFieldRequestOf(sc.render.near_field, opt->near_field);
+      if (!bake_dir.empty()) {
+        // Read back (lensmap bake) instead of baking: a probe does not depend on the camera.
+        auto plans = nearfield::PlanProbes(sc.scene, request);
+        if (!plans) return Fail("render", opt->scene + ": " + plans.error().message);
+        auto read = nearfield::ReadBake(bake_dir, sc.scene, *plans, rs.model);
+        if (!read) return Fail("render", read.error().message);
+        if (const Status st = io::CheckOutputs(outputs, read->files); !st)
+          return Fail("render", st.error().message);
+        nearfield::AttachProbes(sc.scene, *read);
+        bake.probes = read->probes;
+        bake.seconds = read->seconds;
+        bake_read = true;
+      } else {
+        auto baked = nearfield::BakeProbes(sc.scene, request, {rs.model, rs.threads});
+        if (!baked) return Fail("render", opt->scene + ": " + baked.error().message);
+        bake = std::move(*baked);
+      }
     }
     ProgressBar progress(!opt->quiet && (opt->progress || StderrIsTerminal()), "tiles");
     rs.progress = [&progress](int done, int total) {
@@ -238,11 +257,15 @@ Runner SetupRender(CLI::App& sub) {
         probes.push_back({{"object", sc.scene.objects[p.object].name},
                           {"face_size", p.face_size},
                           {"probe", {p.center.x, p.center.y, p.center.z}}});
-      j["near_field"] = {{"probes", probes},
+      j["near_field"] = {{"source", bake_read              ? "read"
+                                    : bake.probes.empty() ? "none"
+                                                          : "baked"},
+                         {"probes", probes},
                          {"bake_seconds", bake.seconds},
                          {"lookups", stats.probe_lookups},
                          {"hits", stats.probe_hits},
                          {"unconverged", stats.probe_unconverged}};
+      if (bake_read) j["near_field"]["bake"] = bake_dir;
       j["fallbacks"] = fb;
       j["non_finite_cleaned"] = counts.non_finite;
       j["out_of_range_clamped"] = counts.out_of_range;

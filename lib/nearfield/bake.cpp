@@ -288,4 +288,13 @@ std::uint64_t ProbeHash(const Scene& scene, const ProbePlan& plan, scene::Render
   return h.value();
 }
 
+std::uint64_t TexelHash(const envmap::CubeMap& map) {
+  Hasher h;
+  h.String("lensmap texels 1");
+  h.Value(map.size);
+  h.Value(map.channels);
+  for (const auto& f : map.faces) h.Array(f);
+  return h.value();
+}
+
 }  // namespace lensmap::nearfield

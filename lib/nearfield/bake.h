@@ -85,4 +85,8 @@ Expected<BakeReport> BakeProbes(scene::Scene& scene, const NearFieldRequest& req
 std::uint64_t ProbeHash(const scene::Scene& scene, const ProbePlan& plan,
                         scene::RenderModel model);
 
+// A 64-bit hash of a cube map's texels (size, channels, every float's bits, faces in order), as
+// ProbeHash: a bake's manifest holds it to tell a probe file changed after the bake.
+std::uint64_t TexelHash(const envmap::CubeMap& map);
+
 }  // namespace lensmap::nearfield

@@ -572,13 +572,15 @@ Parsed ParseRoot(const json& root, const std::filesystem::path& base, const Scen
   }
   if (n.Has("render")) {
     const Node r = n.Child("render");
-    r.Object({"spp", "tile", "output", "preview", "aov", "pixel_type", "model", "near_field"});
+    r.Object({"spp", "tile", "output", "preview", "aov", "pixel_type", "model", "near_field",
+              "bake"});
     if (r.Has("near_field")) out.render.near_field = ParseNearField(r.Child("near_field"), false);
     if (r.Has("model")) out.render.model = ParseModel(r.Child("model"));
     out.render.spp = OptInt(r, "spp", out.render.spp, 1, limits.max_spp);
     out.render.tile = OptInt(r, "tile", out.render.tile, 1, 4096);
     if (r.Has("output")) out.render.output = r.Child("output").File(base).string();
     if (r.Has("preview")) out.render.preview = r.Child("preview").File(base).string();
+    if (r.Has("bake")) out.render.bake = r.Child("bake").File(base).string();
     if (r.Has("aov")) {
       const Node a = r.Child("aov");
       if (!a.raw().is_array()) a.Fail("expected an array of AOV names (depth, normal, id, uv, lens)");
