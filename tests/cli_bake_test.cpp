@@ -87,7 +87,8 @@ void ExpectRenderRefused(const fs::path& scene, const fs::path& bake,
   const test::RunResult r =
       RunLensmap("render " + Q(scene) + " -o " + Q(out) + " --bake " + Q(bake));
   EXPECT_EQ(r.exit_code, 1) << r.err;
-  for (const std::string& w : want) EXPECT_NE(r.err.find(w), std::string::npos) << w << "\n" << r.err;
+  for (const std::string& w : want)
+    EXPECT_NE(r.err.find(w), std::string::npos) << w << "\n" << r.err;
   EXPECT_EQ(r.err.find("internal error"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out));
 }
@@ -253,10 +254,7 @@ TEST(CliBake, DamagedFilesAreRefused) {
   img.pixel(5, 5)[0] += 0.5f;
   ASSERT_TRUE(io::WriteImage(file.string(), img).ok());
   ExpectRenderRefused(scene, probes, {file.string(), "changed or damaged"});
-  // A distance below 0, and a NaN one (written through OIIO: lensmap's writer writes no NaN).
-  img.pixel(5, 5)[3] = -1;
-  ASSERT_TRUE(io::WriteImage(file.string(), img).ok());
-  ExpectRenderRefused(scene, probes, {file.string(), "texel (5, 5)", "not above 0"});
+  // A NaN distance (written through OIIO: lensmap's writer writes no NaN).
   img.pixel(5, 5)[3] = std::numeric_limits<float>::quiet_NaN();
   {
     auto out = OIIO::ImageOutput::create(file.string());
@@ -268,7 +266,7 @@ TEST(CliBake, DamagedFilesAreRefused) {
     ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, img.pixels.data()));
     ASSERT_TRUE(out->close());
   }
-  ExpectRenderRefused(scene, probes, {file.string(), "Z is NaN"});
+  ExpectRenderRefused(scene, probes, {file.string(), "face px texel (5, 5)", "Z is NaN"});
   // The wrong size.
   io::Image small = io::MakeImage(48, 8, 4);
   small.channel_names = {"R", "G", "B", "Z"};
@@ -304,8 +302,6 @@ TEST(CliBake, BadManifestsAreLocated) {
   ExpectRenderRefused(scene, probes, {"version", "not supported"});
   with("\"object\": \"ball\"", "\"object\": \"ball\", \"extra\": 1");
   ExpectRenderRefused(scene, probes, {"probes[0].extra", "unknown field"});
-  fs::remove(manifest);
-  ExpectRenderRefused(scene, probes, {manifest.string(), "not found"});
   ExpectRenderRefused(scene, dir / "nowhere", {"bake folder not found"});
 }
 

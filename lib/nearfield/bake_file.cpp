@@ -11,9 +11,9 @@
 #include <system_error>
 
 #include "core/files.h"
-#include "core/text.h"
 #include "core/json_locate.h"
 #include "core/json_read.h"
+#include "core/text.h"
 #include "envmap/layout.h"
 #include "io/image.h"
 #include "io/output.h"
@@ -116,13 +116,6 @@ std::string ManifestJson(const BakeManifest& m) {
   return j.dump(2) + "\n";
 }
 
-std::vector<fs::path> BakeFiles(const fs::path& dir, const BakeManifest& manifest) {
-  std::vector<fs::path> files;
-  for (const BakeEntry& e : manifest.probes) files.push_back(dir / e.file);
-  files.push_back(dir / kManifestName);
-  return files;
-}
-
 Status WriteBake(const fs::path& dir, const BakeManifest& manifest,
                  std::span<const scene::DistanceProbe> probes) {
   if (probes.size() != manifest.probes.size())
@@ -197,16 +190,8 @@ class Field {
       if (!known) Key(item.key()).Fail("unknown field");
     }
   }
-  Field Key(const std::string& k) const {
-    auto w = where_;
-    w.emplace_back(k);
-    return Field(j_.at(k), std::move(w));
-  }
-  Field At(std::size_t i) const {
-    auto w = where_;
-    w.emplace_back(i);
-    return Field(j_.at(i), std::move(w));
-  }
+  Field Key(const std::string& k) const { return Step(k, j_.at(k)); }
+  Field At(std::size_t i) const { return Step(i, j_.at(i)); }
   std::string String() const {
     if (!j_.is_string()) Fail("expected a string, got " + std::string(j_.type_name()));
     return j_.get<std::string>();
@@ -247,7 +232,8 @@ class Field {
     if (!j_.is_array() || j_.size() != 3) Fail("expected an array of 3 numbers");
     glm::dvec3 v;
     for (std::size_t i = 0; i < 3; ++i) {
-      if (!j_[i].is_number()) At(i).Fail("expected a number, got " + std::string(j_[i].type_name()));
+      if (!j_[i].is_number())
+        At(i).Fail("expected a number, got " + std::string(j_[i].type_name()));
       v[int(i)] = j_[i].get<double>();
       if (!std::isfinite(v[int(i)])) At(i).Fail("expected a finite number");
     }
@@ -255,6 +241,12 @@ class Field {
   }
 
  private:
+  Field Step(JsonStep step, const json& value) const {
+    std::vector<JsonStep> where = where_;
+    where.push_back(std::move(step));
+    return Field(value, std::move(where));
+  }
+
   const json& j_;
   std::vector<JsonStep> where_;
 };
@@ -274,7 +266,8 @@ BakeManifest ParseManifest(const json& root) {
   BakeManifest m;
   m.scene = r.Key("scene").String();
   const Field ov = r.Key("overrides");
-  if (!ov.raw().is_object()) ov.Fail("expected an object, got " + std::string(ov.raw().type_name()));
+  if (!ov.raw().is_object())
+    ov.Fail("expected an object, got " + std::string(ov.raw().type_name()));
   for (const auto& item : ov.raw().items()) {
     const Field f = ov.Key(item.key());
     if (item.key() == "face_size")
@@ -449,15 +442,17 @@ Expected<BakeRead> ReadBake(const fs::path& dir, const scene::Scene& scene,
     const std::uint64_t now = ProbeHash(scene, baked, e.model);
     if (now != e.hash)
       return at(i, "hash",
-                stale + "the scene or its inputs (meshes, materials, textures, the environment) "
-                        "changed since the bake (hash " + HashHex(e.hash) + ", now " + HashHex(now) + ")" +
+                stale +
+                    "the scene or its inputs (meshes, materials, textures, the environment) "
+                    "changed since the bake (hash " + HashHex(e.hash) + ", now " + HashHex(now) +
+                    ")" +
                     (m.model ? " (or the render lacks the bake's --model " +
                                    std::string(scene::ModelName(*m.model)) +
                                    ", which overrides the objects' own models)"
                              : "") +
                     again);
     Expected<scene::DistanceProbe> probe = ReadProbeFile(dir / e.file, e);
-    if (!probe) return Error{probe.error().message};
+    if (!probe) return probe.error();
     read.files.push_back(dir / e.file);
     read.probes.push_back(baked);
     read.maps.push_back(std::make_shared<const scene::DistanceProbe>(std::move(*probe)));

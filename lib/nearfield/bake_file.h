@@ -70,10 +70,6 @@ std::string HashHex(std::uint64_t hash);
 // The manifest's text (JSON, ending in a newline).
 std::string ManifestJson(const BakeManifest& manifest);
 
-// The files a bake writes into `dir`: every probe's file, then the manifest.
-std::vector<std::filesystem::path> BakeFiles(const std::filesystem::path& dir,
-                                             const BakeManifest& manifest);
-
 // Writes the bake into the existing folder `dir` as one transaction (io/output.h: every file to
 // a temporary, all renamed once all are complete; on an error nothing is written). probes[i] is
 // manifest.probes[i]'s. Errors: a probe that is not a 4-channel cube of its entry's face size or
