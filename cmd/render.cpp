@@ -45,6 +45,7 @@ struct RenderOptions {
   bool json = false;
   std::string memory_limit;
   std::string near_field;
+  int layers = -1;
   std::string bake;
 };
 
@@ -86,6 +87,10 @@ Runner SetupRender(CLI::App& sub) {
                  "Read the near-field probes from this folder of lensmap bake instead of baking "
                  "them (overrides the scene's render.bake)")
       ->type_name("DIR");
+  sub.add_option("--layers", opt->layers,
+                 "Glass surfaces peeled per sample for series of lenses (2..8; default as many "
+                 "as the glass has, up to 8)")
+      ->check(CLI::Range(2, render::kMaxLayers));
   sub.add_flag("--quiet", opt->quiet, "No progress bar");
   sub.add_flag("--progress", opt->progress, "Show the progress bar even when stderr is a pipe");
   sub.add_flag("--json", opt->json, "Print a JSON summary on stdout");
@@ -127,6 +132,7 @@ Runner SetupRender(CLI::App& sub) {
     rs.spp = opt->spp > 0 ? opt->spp : sc.render.spp;
     rs.tile = opt->tile > 0 ? opt->tile : sc.render.tile;
     rs.threads = opt->threads;
+    rs.layers = opt->layers > 0 ? opt->layers : sc.render.layers;
     if (opt->region.size() == 4)
       rs.region = render::Region{opt->region[0], opt->region[1], opt->region[2], opt->region[3]};
     std::vector<std::string> aovs = !opt->aovs.empty() ? opt->aovs : sc.render.aovs;
@@ -254,6 +260,8 @@ Runner SetupRender(CLI::App& sub) {
           models[o.name] = scene::ModelName(builder::ModelOf(*g, rs.model));
       j["models"] = models;
       j["glass_samples"] = stats.glass_samples;
+      j["series_samples"] = stats.series_samples;
+      j["series_cut"] = stats.series_cut;
       nlohmann::ordered_json probes = nlohmann::ordered_json::array();
       for (const nearfield::ProbePlan& p : bake.probes)
         probes.push_back({{"object", sc.scene.objects[p.object].name},

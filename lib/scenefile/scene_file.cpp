@@ -573,11 +573,12 @@ Parsed ParseRoot(const json& root, const std::filesystem::path& base, const Scen
   if (n.Has("render")) {
     const Node r = n.Child("render");
     r.Object({"spp", "tile", "output", "preview", "aov", "pixel_type", "model", "near_field",
-              "bake"});
+              "bake", "layers"});
     if (r.Has("near_field")) out.render.near_field = ParseNearField(r.Child("near_field"), false);
     if (r.Has("model")) out.render.model = ParseModel(r.Child("model"));
     out.render.spp = OptInt(r, "spp", out.render.spp, 1, limits.max_spp);
     out.render.tile = OptInt(r, "tile", out.render.tile, 1, 4096);
+    out.render.layers = OptInt(r, "layers", 0, 2, render::kMaxLayers);
     if (r.Has("output")) out.render.output = r.Child("output").File(base).string();
     if (r.Has("preview")) out.render.preview = r.Child("preview").File(base).string();
     if (r.Has("bake")) out.render.bake = r.Child("bake").File(base).string();

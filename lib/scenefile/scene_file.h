@@ -28,6 +28,7 @@ struct RenderBlock {
   std::string pixel_type = "half";  // "half" or "float"
   scene::RenderModel model = scene::RenderModel::paraxial;  // for glass without its own
   scene::NearFieldSpec near_field;  // the default of objects that do not name their own
+  int layers = 0;    // glass layers peeled per sample (render::RenderSettings::layers)
   std::string bake;  // a folder of lensmap bake, resolved against the scene's; may be empty
 };
 
