@@ -125,6 +125,7 @@ std::string ReportJson(const Report& r) {
                        {"bake_seconds", Number(r.bake_seconds)},
                        {"bake_model", r.bake_model}};
   }
+  if (r.series_pixels > 0) j["series_pixels"] = r.series_pixels;
   j["psnr_peak"] = Number(r.peak);
   j["mirror_seconds"] = Number(r.mirror_seconds);
   j["heatmap_scale_deg"] = Number(r.heatmap_scale_deg);
@@ -153,6 +154,11 @@ std::string ReportJson(const Report& r) {
     row["domain_angle_mean_deg"] = Number(m.domain_angle_mean_deg);
     row["domain_angle_p95_deg"] = Number(m.domain_angle_p95_deg);
     row["domain_pixels"] = m.domain_pixels;
+    if (r.series_pixels > 0) {
+      row["series_psnr_db"] = Number(m.series_psnr_db);
+      row["series_angle_mean_deg"] = Number(m.series_angle_mean_deg);
+      row["series_angle_p95_deg"] = Number(m.series_angle_p95_deg);
+    }
     row["nan_count"] = m.nan_count;
     row["glass_samples"] = m.glass_samples;
     if (r.near_field) {
@@ -171,13 +177,16 @@ std::string ReportJson(const Report& r) {
 
 std::string ReportCsv(const Report& r) {
   const bool nf = r.near_field;
+  const bool series = r.series_pixels > 0;
   std::ostringstream s;
   s << "model," << (nf ? "near_field," : "")
     << "seconds_median,seconds_min,seconds_max,speedup_vs_reference,cost_vs_mirror,rmse,"
        "psnr_db,mae,"
     << (nf ? "mirror_rmse,mirror_psnr_db,mirror_mae," : "")
     << "angle_mean_deg,angle_p95_deg,angle_max_deg,angle_pixels,"
-       "domain_angle_mean_deg,domain_angle_p95_deg,domain_pixels,nan_count,glass_samples,"
+       "domain_angle_mean_deg,domain_angle_p95_deg,domain_pixels,"
+    << (series ? "series_psnr_db,series_angle_mean_deg,series_angle_p95_deg," : "")
+    << "nan_count,glass_samples,"
     << (nf ? "probe_lookups,probe_hits,probe_unconverged," : "") << "fallbacks\n";
   for (const ModelRow& m : r.models) {
     s << m.model;
@@ -189,8 +198,11 @@ std::string ReportCsv(const Report& r) {
       for (double v : {m.mirror_rmse, m.mirror_psnr_db, m.mirror_mae}) s << ',' << CsvNumber(v);
     for (double v : {m.angle_mean_deg, m.angle_p95_deg, m.angle_max_deg}) s << ',' << CsvNumber(v);
     s << ',' << m.angle_pixels << ',' << CsvNumber(m.domain_angle_mean_deg) << ','
-      << CsvNumber(m.domain_angle_p95_deg) << ',' << m.domain_pixels << ',' << m.nan_count << ','
-      << m.glass_samples << ',';
+      << CsvNumber(m.domain_angle_p95_deg) << ',' << m.domain_pixels << ',';
+    if (series)
+      for (double v : {m.series_psnr_db, m.series_angle_mean_deg, m.series_angle_p95_deg})
+        s << CsvNumber(v) << ',';
+    s << m.nan_count << ',' << m.glass_samples << ',';
     if (nf) s << m.probe_lookups << ',' << m.probe_hits << ',' << m.probe_unconverged << ',';
     s << FallbackSummary(m, ";") << '\n';
   }
@@ -519,6 +531,16 @@ std::string FormatTable(const Report& r) {
                   r.probes.size(), r.bake_seconds, r.bake_model.c_str(), r.mirror_peak,
                   r.mirror_pixels);
     s << line;
+  }
+  if (r.series_pixels > 0) {
+    s << "series of lenses, over the " << r.series_pixels
+      << " pixels crossing 4+ glass surfaces (mean deg / PSNR dB):";
+    for (const ModelRow& m : r.models) {
+      std::snprintf(line, sizeof line, " %s %.3f/%.2f", RowLabel(m).c_str(),
+                    m.series_angle_mean_deg, m.series_psnr_db);
+      s << line;
+    }
+    s << '\n';
   }
   return s.str();
 }

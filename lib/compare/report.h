@@ -34,6 +34,9 @@ struct ModelRow {
   long long domain_pixels = 0;
   long long nan_count = 0;     // non-finite values in the model's image (must be 0)
   long long glass_samples = 0;
+  // The same as rmse, psnr_db and the angles over the series pixels (Report::series_pixels);
+  // written only in a report that has them.
+  double series_psnr_db = 0, series_angle_mean_deg = 0, series_angle_p95_deg = 0;
   // Near-field lookups of the first run (render::RenderStats); with probes only.
   long long probe_lookups = 0, probe_hits = 0, probe_unconverged = 0;
   std::vector<std::pair<std::string, long long>> fallbacks;  // every Fallback name -> count
@@ -67,6 +70,10 @@ struct Report {
   // The near field: whether the scene has probes (then every model has two rows, off then on),
   // the probes, the bake's time (apart from every render's) and the model of glass seen in
   // them; the mirror pixels (the reference's nearest object is a mirror) and their PSNR peak.
+  // Pixels whose every glass sample crossed four or more glass surfaces (a wine glass's
+  // walls, a glass of water, two balls in a row: the series of lenses), from the models' lens
+  // AOV; 0: none, and the series fields are not written.
+  long long series_pixels = 0;
   bool near_field = false;
   std::vector<ProbeRow> probes;
   double bake_seconds = 0;

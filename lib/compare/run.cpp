@@ -85,6 +85,17 @@ ModelRow Row(scene::RenderModel model, bool near_field, const Timed& t, const Co
   row.domain_angle_mean_deg = ds.mean;
   row.domain_angle_p95_deg = ds.p95;
   row.domain_pixels = ds.count;
+  if (report.series_pixels > 0) {
+    row.series_psnr_db = ComputeImageError(t.frame.pixels, t.frame.channels(), ref.pixels,
+                                           ref.channels(), c.series_mask)
+                             .psnr_db;
+    std::vector<double> series;
+    for (std::size_t i = 0; i < valid.size() && i < c.series_mask.size(); ++i)
+      if (valid[i] && c.series_mask[i]) series.push_back((*angles)[i]);
+    const Stats ss = ComputeStats(series);
+    row.series_angle_mean_deg = ss.mean;
+    row.series_angle_p95_deg = ss.p95;
+  }
   row.nan_count = t.nan_count;
   row.glass_samples = t.stats.glass_samples;
   for (int f = 0; f < render::kFallbackCount; ++f)
@@ -125,6 +136,23 @@ std::vector<std::uint8_t> MirrorMask(const scene::Scene& scene, const render::Fr
       ++*count;
     }
   }
+  return mask;
+}
+
+// Per pixel: 1 where the frame's lens.layers says every glass sample crossed 4 or more glass
+// surfaces (the same for every model: the peeling does not depend on it), among `glass`.
+std::vector<std::uint8_t> SeriesMask(const render::Frame& f, const std::vector<std::uint8_t>& glass,
+                                     long long* count) {
+  const auto& names = f.channel_names;
+  const auto ch = std::size_t(std::find(names.begin(), names.end(), "lens.layers") - names.begin());
+  std::vector<std::uint8_t> mask(glass.size(), 0);
+  *count = 0;
+  if (ch == names.size()) return mask;
+  for (std::size_t i = 0; i < glass.size(); ++i)
+    if (glass[i] && f.pixels[i * names.size() + ch] >= 4.0f - 1e-4f) {
+      mask[i] = 1;
+      ++*count;
+    }
   return mask;
 }
 
@@ -255,6 +283,7 @@ Expected<Comparison> RunComparison(scene::Scene& scene, const RunOptions& option
       if (!t)
         return Error{std::string(scene::ModelName(model)) + (near_field ? "+nf: " : ": ") +
                      t.error().message};
+      if (c.frames.empty()) c.series_mask = SeriesMask(t->frame, c.glass_mask, &report.series_pixels);
       std::vector<float> angles;
       report.models.push_back(
           Row(model, near_field, *t, c, ref_trace.exit_direction, &angles));

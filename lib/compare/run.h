@@ -46,6 +46,7 @@ struct Comparison {
   // Per pixel, with probes (Report::near_field): 1 where the reference's nearest object (its id
   // channel) is a mirror.
   std::vector<std::uint8_t> mirror_mask;
+  std::vector<std::uint8_t> series_mask;  // glass pixels crossing 4+ surfaces (Report)
 };
 
 // Every glass object is rendered with each model under test: its own model is dropped

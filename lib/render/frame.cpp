@@ -53,7 +53,8 @@ std::vector<std::string> FrameChannels(const RenderSettings& settings) {
   if (settings.aov_id) names.push_back("id");
   if (settings.aov_uv) names.insert(names.end(), {"uv.U", "uv.V"});
   if (settings.aov_lens)
-    names.insert(names.end(), {"lens.d", "lens.rho1", "lens.rho2", "lens.status"});
+    names.insert(names.end(),
+                 {"lens.d", "lens.rho1", "lens.rho2", "lens.status", "lens.layers"});
   return names;
 }
 
@@ -83,6 +84,7 @@ void StorePixel(const RenderSettings& settings, const PixelSums& p, float* out) 
     out[c++] = Finite(l.y);
     out[c++] = Finite(l.z);
     out[c++] = p.glass > 0 ? p.fell_back / p.glass : 0.0f;
+    out[c++] = p.glass > 0 ? p.layers / p.glass : 0.0f;
   }
 }
 

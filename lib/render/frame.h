@@ -41,7 +41,9 @@ struct RenderSettings {
   // that have them (before any material's scale and offset), 0 where none has.
   bool aov_uv = false;
   // Glass channels "lens.d", "lens.rho1", "lens.rho2" (mean over the pixel's glass samples of
-  // the lens each used) and "lens.status" (the share of glass samples that fell back).
+  // the lens each used), "lens.status" (the share of glass samples that fell back) and
+  // "lens.layers" (the mean number of glass surfaces peeled along their view rays: 2 for one
+  // lens, 4 through a wine glass's walls; 1 without an exit).
   bool aov_lens = false;
   // The refraction model of glass objects that do not name their own. `raytrace` is not the
   // rasterizer's: Render refuses it (the reference module renders it).
@@ -128,10 +130,11 @@ struct PixelSums {
   glm::vec3 lens{0};   // glass samples: sums of (d, rho1, rho2)
   float glass = 0;     // glass samples
   float fell_back = 0; // glass samples that fell back
+  float layers = 0;    // glass samples: sum of the glass surfaces each crossed
 };
 
 // The channel names for `settings`: R, G, B, A, then the requested AOVs in this order: Z;
-// N.X N.Y N.Z; id; uv.U uv.V; lens.d lens.rho1 lens.rho2 lens.status.
+// N.X N.Y N.Z; id; uv.U uv.V; lens.d lens.rho1 lens.rho2 lens.status lens.layers.
 std::vector<std::string> FrameChannels(const RenderSettings& settings);
 
 // Writes one pixel in FrameChannels order: means over `spp` samples (the colour), over covered

@@ -156,7 +156,8 @@ class PixelAccumulator {
     sums_.uv_samples += 1;
   }
   // A glass sample: the lens it used (d, rho1, rho2), whether it fell back.
-  void AddGlass(const glm::vec3& lens, bool fell_back) {
+  void AddGlass(const glm::vec3& lens, bool fell_back, int layers) {
+    sums_.layers += float(layers);
     sums_.glass += 1;
     sums_.lens += lens;
     sums_.fell_back += fell_back ? 1.0f : 0.0f;

@@ -124,6 +124,7 @@ struct Shaded : SurfaceSample {
   bool fell_back = false;
   glm::vec3 lens{0};  // d, rho1, rho2 of the lens used
   glm::vec3 direction{0};  // the refracted direction (the d line's with dispersion)
+  int layers = 1;          // glass surfaces along the view ray (the lens.layers AOV)
 };
 
 // Per-tile counters, summed after the tiles (integers: the sum does not depend on the order).
@@ -359,6 +360,7 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
   const RenderModel model = setup.model;
   Shaded s;
   s.glass = true;
+  s.layers = out ? 2 : 1;
   s.depth = float(in.depth);
   s.normal = glm::vec3(in.normal);
   counters.samples++;
@@ -494,6 +496,7 @@ Shaded ShadeSeries(const Scene& scene, const std::vector<ObjectSetup>& setup,
   const Glass& g = *setup[entry.object].glass;
   Shaded s;
   s.glass = true;
+  s.layers = int(layers.size());
   s.depth = float(entry.sp.depth);
   s.normal = glm::vec3(entry.sp.normal);
   counters.samples++;
@@ -830,7 +833,7 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
         sh.object = int(t.object);
         pixel.AddSurface(sh);
         if (sh.glass) {
-          pixel.AddGlass(sh.lens, sh.fell_back);
+          pixel.AddGlass(sh.lens, sh.fell_back, sh.layers);
           direction += sh.direction;
         }
       }
