@@ -247,7 +247,7 @@ struct SampleLens {
 // free (then: through the centre, along the ray). Returns the fallback when no lens exists.
 std::optional<Fallback> LocalLens(const SurfacePoint& in, const SurfacePoint& out,
                                   const glm::dvec3& view, double ior, SampleLens& result,
-                                  TileCounters& counters) {
+                                  TileCounters& counters, bool concentric_radial = false) {
   const double chord = glm::length(out.position - in.position);
   const double scale = std::max(chord, 1e-12);
   const bool flat1 = std::abs(in.curvature) * scale < 1e-6;
@@ -273,8 +273,12 @@ std::optional<Fallback> LocalLens(const SurfacePoint& in, const SurfacePoint& ou
     // (a tessellated sphere puts its two fitted centres about 1e-3 R apart).
     if (len < 1e-2 * std::min(r1, r2)) {
       counters.Count(Fallback::concentric);
-      a = view;
-      through = 0.5 * (c1 + c2);
+      // (In a series, for the thick models: the radius through the entry point, so that a wall
+      // of a hollow sphere, met anywhere, has its vertices in order; exact tracing does not
+      // depend on the choice. The thin lens neglects the thickness: on that axis the ray would
+      // meet it at A = 0 and not bend, so it keeps the axis along the ray.)
+      a = concentric_radial ? oriented(in.normal) : view;
+      through = concentric_radial ? c1 : 0.5 * (c1 + c2);
     } else {
       a = oriented(between / len);
       through = c1;
@@ -537,9 +541,10 @@ Shaded ShadeSeries(const Scene& scene, const std::vector<ObjectSetup>& setup,
       const double n_after = media.Index(setup, index_ch);
       SampleLens sl;
       TileCounters scratch;
-      fb = LocalLens(a.sp, b.sp, dir, n_in, sl, ch == 0 ? counters : scratch);
-      if (fb) break;
       const RenderModel model = setup[a.object].model;
+      fb = LocalLens(a.sp, b.sp, dir, n_in, sl, ch == 0 ? counters : scratch,
+                     model == RenderModel::exact || model == RenderModel::paraxial);
+      if (fb) break;
       const optics::Traced<double> t = optics::TraceElementWorld(
           sl.lens.rho1, sl.lens.rho2, sl.lens.d, n_before, n_in, n_after, ToOptics(model),
           sl.frame, optics::Ray<double>{o, dir});
