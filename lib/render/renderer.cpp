@@ -666,6 +666,21 @@ Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
   return setup;
 }
 
+// How many of a sample's peeled layers form one series: up to where the ray is back in the
+// open and the next surface belongs to another object. Glass standing apart (two balls in a
+// row) is not a series: the bent ray leaving the first need not meet the second where the
+// straight view ray does, so what lies beyond the first is the near field's (its probe).
+int ContiguousLayers(const Geometry& geo, const std::int32_t* layer, int count) {
+  Media media;
+  for (int j = 0; j < count; ++j) {
+    const ScreenTri& t = *geo.tris[layer[j]];
+    media.Cross({SurfacePoint{}, t.object, t.back_facing});
+    if (media.size == 0 && j + 1 < count && geo.tris[layer[j + 1]]->object != t.object)
+      return j + 1;
+  }
+  return count;
+}
+
 // One render's tiles: every sample keeps its nearest surface (and, behind glass, the exit),
 // then is shaded and summed into its pixel.
 struct TileRasterizer {
@@ -804,8 +819,9 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
           sh.color = scene::EnvironmentRadiance(scene, view);
           sh.glass = sh.fell_back = true;
         } else {
-          const int c = os.needs_exit ? peel_count[k] : 0;
+          int c = os.needs_exit ? peel_count[k] : 0;
           const std::int32_t* layer = c ? &peel_tri[k * K] : nullptr;
+          c = ContiguousLayers(geo, layer, c);
           // One lens (the entry and the first back face of its object after it, nothing
           // between), or a series.
           bool single = c <= 1;
