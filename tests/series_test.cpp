@@ -1,5 +1,5 @@
 // Tests of the series of lenses (depth-peeled glass): a thick-walled hollow sphere against an
-// analytic four-interface trace, two balls in a row, the layer limit, single objects unchanged.
+// analytic four-interface trace, glass standing apart, the layer limit, single objects unchanged.
 #include <gtest/gtest.h>
 
 #include <glm/geometric.hpp>
@@ -123,7 +123,8 @@ TEST(Series, SingleConvexObjectsAreUnchangedByTheLayerLimit) {
   EXPECT_EQ(0, std::memcmp(fa.pixels.data(), fb.pixels.data(), fa.pixels.size() * 4));
 }
 
-TEST(Series, TwoBallsInARowAndTheLayerLimit) {
+TEST(Series, GlassStandingApartIsNotASeries) {
+  // Two balls in a row: each its own lens (what lies beyond the first is the near field's).
   Scene s;
   s.environment = Sky();
   s.camera.position = {0, 0, 6};
@@ -137,16 +138,33 @@ TEST(Series, TwoBallsInARowAndTheLayerLimit) {
   }
   RenderSettings rs;
   rs.model = RenderModel::exact;
-  RenderStats all, cut;
-  const Frame f = *Render(s, rs, &all);
-  EXPECT_GT(all.series_samples, 0);
-  EXPECT_EQ(all.series_cut, 0);
-  rs.layers = 3;
-  const Frame g = *Render(s, rs, &cut);
-  EXPECT_GT(cut.series_cut, 0);
-  EXPECT_EQ(cut.series_cut, cut.series_samples);  // every sample through both balls has 4
+  RenderStats st;
+  const Frame f = *Render(s, rs, &st);
+  EXPECT_GT(st.glass_samples, 0);
+  EXPECT_EQ(st.series_samples, 0);
   for (float v : f.pixels) ASSERT_TRUE(std::isfinite(v));
-  for (float v : g.pixels) ASSERT_TRUE(std::isfinite(v));
+}
+
+TEST(Series, TheLayerLimitCutsAndCounts) {
+  Scene s;
+  s.environment = Sky();
+  s.camera.position = {0, 0, 4};
+  s.camera.width = s.camera.height = 32;
+  s.camera.vfov_deg = 35;
+  s.objects.push_back(HollowSphere(0.8, 4));
+  RenderSettings rs;
+  rs.model = RenderModel::exact;
+  rs.layers = 3;
+  RenderStats st;
+  const Frame f = *Render(s, rs, &st);
+  EXPECT_GT(st.series_cut, 0);
+  EXPECT_LE(st.series_cut, st.series_samples);
+  for (float v : f.pixels) ASSERT_TRUE(std::isfinite(v));
+  rs.layers = 0;
+  RenderStats all;
+  ASSERT_TRUE(Render(s, rs, &all));
+  EXPECT_EQ(all.series_cut, 0);
+  EXPECT_EQ(all.series_samples, st.series_samples);
 }
 
 }  // namespace

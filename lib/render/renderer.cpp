@@ -330,6 +330,7 @@ struct ObjectSetup {
   bool textured = false;                    // interpolates texture coordinates
   optics::LensFrame<double> object_frame;   // a per-object lens's frame
   scene::Absorption absorption;
+  glm::dvec3 lo{0}, hi{0};                  // glass: the bounding box (series of lenses)
 };
 
 // The exact model's exit point A' on the second sphere (Procedure 4), from the outgoing ray
@@ -648,6 +649,13 @@ Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
     if (!g) continue;
     os.model = g->model.value_or(settings.model);
     os.absorption = scene::Absorption::Of(*g);
+    if (!obj.mesh.positions.empty()) {
+      os.lo = os.hi = obj.mesh.positions[0];
+      for (const glm::dvec3& p : obj.mesh.positions) {
+        os.lo = glm::min(os.lo, p);
+        os.hi = glm::max(os.hi, p);
+      }
+    }
     // (With a probe, `none` starts its lookup from the exit point.)
     os.needs_exit = g->lens == LensSource::local ||
                     (os.model == RenderModel::none && (os.absorption.absorbs || obj.probe));
@@ -667,16 +675,21 @@ Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
 }
 
 // How many of a sample's peeled layers form one series: up to where the ray is back in the
-// open and the next surface belongs to another object. Glass standing apart (two balls in a
-// row) is not a series: the bent ray leaving the first need not meet the second where the
-// straight view ray does, so what lies beyond the first is the near field's (its probe).
-int ContiguousLayers(const Geometry& geo, const std::int32_t* layer, int count) {
+// open and the next surface belongs to another object whose bounding box does not meet the
+// last one's. Glass standing apart (two balls in a row) is not a series: the bent ray leaving
+// the first need not meet the second where the straight view ray does, so what lies beyond the
+// first is the near field's (its probe). Nested glass (water in a glass) stays one series.
+int ContiguousLayers(const Geometry& geo, const std::vector<ObjectSetup>& setup,
+                     const std::int32_t* layer, int count) {
   Media media;
-  for (int j = 0; j < count; ++j) {
+  for (int j = 0; j + 1 < count; ++j) {
     const ScreenTri& t = *geo.tris[layer[j]];
     media.Cross({SurfacePoint{}, t.object, t.back_facing});
-    if (media.size == 0 && j + 1 < count && geo.tris[layer[j + 1]]->object != t.object)
-      return j + 1;
+    const std::uint32_t next = geo.tris[layer[j + 1]]->object;
+    if (media.size > 0 || next == t.object) continue;
+    const ObjectSetup &a = setup[t.object], &b = setup[next];
+    const bool apart = glm::any(glm::lessThan(a.hi, b.lo)) || glm::any(glm::lessThan(b.hi, a.lo));
+    if (apart) return j + 1;
   }
   return count;
 }
@@ -821,7 +834,7 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
         } else {
           int c = os.needs_exit ? peel_count[k] : 0;
           const std::int32_t* layer = c ? &peel_tri[k * K] : nullptr;
-          c = ContiguousLayers(geo, layer, c);
+          c = ContiguousLayers(geo, objects, layer, c);
           // One lens (the entry and the first back face of its object after it, nothing
           // between), or a series.
           bool single = c <= 1;
