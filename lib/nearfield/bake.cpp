@@ -47,6 +47,39 @@ double SceneDiagonal(const Scene& scene) {
   return std::isfinite(d) && d > 0 ? d : 1.0;
 }
 
+struct Box {
+  glm::dvec3 lo{0}, hi{0};
+};
+Box BoundsOf(const mesh::TriangleMesh& mesh) {
+  Box b;
+  if (mesh.positions.empty()) return b;
+  b.lo = b.hi = mesh.positions[0];
+  for (const glm::dvec3& p : mesh.positions) {
+    b.lo = glm::min(b.lo, p);
+    b.hi = glm::max(b.hi, p);
+  }
+  return b;
+}
+
+// Glass nested in (or around, or through) glass: both glass, their bounding boxes meet. The
+// renderer traces such objects as one series of lenses, so a probe of one leaves the other out
+// too (the probe point sits inside both).
+bool NestedGlass(const Object& a, const Object& b) {
+  if (!std::holds_alternative<scene::Glass>(a.material) ||
+      !std::holds_alternative<scene::Glass>(b.material))
+    return false;
+  const Box p = BoundsOf(a.mesh), q = BoundsOf(b.mesh);
+  return !glm::any(glm::lessThan(p.hi, q.lo)) && !glm::any(glm::lessThan(q.hi, p.lo));
+}
+
+// Whether object `o`'s probe would see anything: another object that is not glass nested with
+// it.
+bool HasSurroundings(const Scene& scene, std::size_t o) {
+  for (std::size_t j = 0; j < scene.objects.size(); ++j)
+    if (j != o && !NestedGlass(scene.objects[o], scene.objects[j])) return true;
+  return false;
+}
+
 std::string FaceSizeError(int n) {
   return "near_field.face_size: " + std::to_string(n) + " is outside 1.." +
          std::to_string(scene::kMaxProbeFaceSize);
@@ -59,7 +92,7 @@ Expected<std::vector<ProbePlan>> PlanProbes(const Scene& scene, const NearFieldR
   if (scene.objects.size() < 2) return plans;
   for (std::size_t o = 0; o < scene.objects.size(); ++o) {
     const Object& obj = scene.objects[o];
-    if (!WantsProbe(obj.material)) continue;
+    if (!WantsProbe(obj.material) || !HasSurroundings(scene, o)) continue;
     const NearFieldMode mode = request.force.value_or(obj.near_field.mode);
     if (mode == NearFieldMode::off) continue;
     ProbePlan plan;
@@ -110,7 +143,11 @@ Expected<scene::DistanceProbe> BakeProbe(const Scene& scene, const ProbePlan& pl
   rs.model = settings.model;
   rs.aov_depth = true;
   rs.hidden.assign(scene.objects.size(), false);
-  if (plan.object < rs.hidden.size()) rs.hidden[plan.object] = true;
+  if (plan.object < rs.hidden.size()) {
+    rs.hidden[plan.object] = true;
+    for (std::size_t j = 0; j < scene.objects.size(); ++j)
+      if (NestedGlass(scene.objects[plan.object], scene.objects[j])) rs.hidden[j] = true;
+  }
   const double near = 1e-6 * SceneDiagonal(scene);
   for (int face = 0; face < 6; ++face) {
     const FaceCamera fc = ProbeFaceCamera(face, n, plan.center, near);

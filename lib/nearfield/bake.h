@@ -3,7 +3,8 @@
 // A probe of object k is the rest of the scene rendered from its probe point into six 90-degree
 // faces (lib/envmap's conventions: OpenGL faces, texel centres, one sample per texel) holding the
 // rasterizer's radiance and the radial distance to the visible surface (+inf where the
-// environment at infinity was seen). Object k is left out of its own probe. Other glass and
+// environment at infinity was seen). Object k is left out of its own probe, and so is glass
+// nested with it (PlanProbes). Other glass and
 // mirrors in a probe are shaded as the rasterizer shades them without probes: one level deep
 // (in a probe, a mirror or glass sees the environment at infinity, not the near field). A probe
 // does not depend on the camera (the paper, Section 7: the preprocessing "is invariant with
@@ -41,7 +42,9 @@ struct ProbePlan {
 };
 
 // The probes `scene` needs under `request`: every glass or mirror object whose mode is
-// automatic, when the scene has another object; none otherwise (a scene whose glass and mirrors
+// automatic, when the scene has another object (other than glass nested with it: both glass,
+// their bounding boxes meeting, which the renderer traces as one series and a probe leaves
+// out with its object); none otherwise (a scene whose glass and mirrors
 // stand alone in the environment bakes nothing). The probe point defaults to the centre of the
 // object's bounding box. Errors: a face size outside 1..kMaxProbeFaceSize, a probe point that is
 // not finite.
