@@ -155,6 +155,36 @@ TEST(CliRender, GoldenDemoWithinTolerance) {
   EXPECT_NE(got->Meta("lensmap:scene").find("demo.json"), std::string::npos);
 }
 
+TEST(CliRender, GoldenDemoWithTheNearFieldWithinTolerance) {
+  // Golden: data/golden/demo_nearfield_160x90.exr, rendered by `lensmap render
+  // data/scenes/demo.json --size 160x90 --spp 4 --pixel-type float` (the near field on: the
+  // mirrors show the checkered floor and each other). Tolerance as above. The ball's lower
+  // half differs from the golden without the near field by far more than it.
+  test::TempDir dir;
+  const auto r = RunLensmap("render " + Q(kDemo) + " -o " + Q(dir / "demo.exr") +
+                            " --size 160x90 --spp 4 --pixel-type float --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["near_field"]["probes"].size(), 2u);  // the ball and the ring
+  EXPECT_GT(j["near_field"]["hits"].get<long long>(), 0);
+  auto got = io::ReadImage((dir / "demo.exr").string());
+  auto want = io::ReadImage(std::string(LENSMAP_SOURCE_DIR) +
+                            "/data/golden/demo_nearfield_160x90.exr");
+  auto far = io::ReadImage(kGolden);
+  ASSERT_TRUE(got && want && far);
+  ASSERT_EQ(got->pixels.size(), want->pixels.size());
+  ASSERT_EQ(got->pixels.size(), far->pixels.size());
+  int bad = 0, changed = 0;
+  for (std::size_t i = 0; i < got->pixels.size(); ++i) {
+    const float a = got->pixels[i], b = want->pixels[i];
+    ASSERT_TRUE(std::isfinite(a));
+    if (std::abs(a - b) > 1e-4f * std::abs(b) + 1e-5f) ++bad;
+    if (std::abs(a - far->pixels[i]) > 0.05f) ++changed;
+  }
+  EXPECT_EQ(bad, 0);
+  EXPECT_GT(changed, 500);
+}
+
 TEST(CliRender, RegionsPasteIntoTheFullFrame) {
   test::TempDir dir;
   const std::string base = "render " + Q(kDemo) + " --size 96x54 --spp 2 --pixel-type float --quiet ";
