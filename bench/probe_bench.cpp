@@ -1,6 +1,7 @@
 // ns per near-field lookup (scene::TraceProbe) on a 256 face-size probe of a floor and a box,
 // for random rays from points near the probe point (as from the surface of a glass object
-// around it), against one plain bilinear lookup of the same cube. Counters: the share of
+// around it), with the probe's acceleration data and without ("bare"), against one plain
+// bilinear lookup of the same cube; the time to build the acceleration data. Counters: the share of
 // lookups that hit the stored surface, met the environment, or did not converge.
 #include <benchmark/benchmark.h>
 
@@ -37,16 +38,16 @@ double Scene(const glm::dvec3& x, const glm::dvec3& d) {
   return t0 <= t1 ? t0 : t;
 }
 
-const scene::DistanceProbe& Probe() {
-  static const scene::DistanceProbe probe = [] {
-    scene::DistanceProbe pr;
-    pr.map = envmap::MakeCubeMap(kFaceSize, 4);
+// The probe at the origin, its texels from Scene: a checkerboard floor and a grey box.
+const envmap::CubeMap& ProbeMap() {
+  static const envmap::CubeMap map = [] {
+    envmap::CubeMap m = envmap::MakeCubeMap(kFaceSize, 4);
     for (int f = 0; f < 6; ++f) {
       for (int j = 0; j < kFaceSize; ++j) {
         for (int i = 0; i < kFaceSize; ++i) {
           const glm::dvec3 d = glm::normalize(envmap::CubeTexelToDirection(f, i, j, kFaceSize));
-          const double t = Scene(pr.center, d);
-          float* px = pr.map.texel(f, i, j);
+          const double t = Scene(glm::dvec3(0), d);
+          float* px = m.texel(f, i, j);
           const bool checker = std::isfinite(t) &&
                                (int(std::floor(4 * (t * d.x)) + std::floor(4 * (t * d.z))) & 1);
           px[0] = px[1] = px[2] = checker ? 0.8f : 0.2f;
@@ -54,9 +55,20 @@ const scene::DistanceProbe& Probe() {
         }
       }
     }
+    return m;
+  }();
+  return map;
+}
+
+// As baked (scene::MakeDistanceProbe, with the acceleration data), or the bare map.
+const scene::DistanceProbe& Probe(bool accelerated = true) {
+  static const scene::DistanceProbe fast = scene::MakeDistanceProbe(glm::dvec3(0), ProbeMap());
+  static const scene::DistanceProbe bare = [] {
+    scene::DistanceProbe pr;
+    pr.map = ProbeMap();
     return pr;
   }();
-  return probe;
+  return accelerated ? fast : bare;
 }
 
 struct Rays {
@@ -111,8 +123,8 @@ const Rays& CoherentRays() {
   return rays;
 }
 
-void BM_TraceProbe(benchmark::State& state, bool coherent) {
-  const scene::DistanceProbe& probe = Probe();
+void BM_TraceProbe(benchmark::State& state, bool coherent, bool accelerated) {
+  const scene::DistanceProbe& probe = Probe(accelerated);
   const Rays& rays = coherent ? CoherentRays() : RandomRays();
   int k = 0;
   long long counts[3] = {0, 0, 0};
@@ -128,6 +140,23 @@ void BM_TraceProbe(benchmark::State& state, bool coherent) {
   state.counters["unconverged"] = double(counts[int(scene::ProbeHit::unconverged)]) / n;
 }
 
+void BM_Split(benchmark::State& state, int want, bool accelerated) {
+  const scene::DistanceProbe& probe = Probe(accelerated);
+  const Rays& all = RandomRays();
+  Rays rays;
+  for (int i = 0; i < kRays; ++i) if (int(scene::TraceProbe(probe, all.p[i], all.s[i]).hit) == want) { rays.p.push_back(all.p[i]); rays.s.push_back(all.s[i]); }
+  const int m = int(rays.p.size());
+  int k = 0;
+  for (auto _ : state) {
+    const scene::ProbeLookup r = scene::TraceProbe(probe, rays.p[k], rays.s[k]);
+    benchmark::DoNotOptimize(r);
+    if (++k == m) k = 0;
+  }
+}
+BENCHMARK_CAPTURE(BM_Split, surf, 0, true);
+BENCHMARK_CAPTURE(BM_Split, env, 1, true);
+BENCHMARK_CAPTURE(BM_Split, surf_bare, 0, false);
+BENCHMARK_CAPTURE(BM_Split, env_bare, 1, false);
 // Baseline: one seamless bilinear lookup of the same 4-channel cube along s.
 void BM_PlainLookup(benchmark::State& state) {
   const scene::DistanceProbe& probe = Probe();
@@ -141,9 +170,21 @@ void BM_PlainLookup(benchmark::State& state) {
   }
 }
 
-BENCHMARK_CAPTURE(BM_TraceProbe, random, false)->Unit(benchmark::kNanosecond);
-BENCHMARK_CAPTURE(BM_TraceProbe, coherent, true)->Unit(benchmark::kNanosecond);
+// Building the acceleration data of the probe (what a bake or a loader adds).
+void BM_MakeDistanceProbe(benchmark::State& state) {
+  const envmap::CubeMap& map = ProbeMap();
+  for (auto _ : state) {
+    scene::DistanceProbe probe = scene::MakeDistanceProbe(glm::dvec3(0), map);
+    benchmark::DoNotOptimize(probe);
+  }
+}
+
+BENCHMARK_CAPTURE(BM_TraceProbe, random, false, true)->Unit(benchmark::kNanosecond);
+BENCHMARK_CAPTURE(BM_TraceProbe, coherent, true, true)->Unit(benchmark::kNanosecond);
+BENCHMARK_CAPTURE(BM_TraceProbe, random_bare, false, false)->Unit(benchmark::kNanosecond);
+BENCHMARK_CAPTURE(BM_TraceProbe, coherent_bare, true, false)->Unit(benchmark::kNanosecond);
 BENCHMARK(BM_PlainLookup)->Unit(benchmark::kNanosecond);
+BENCHMARK(BM_MakeDistanceProbe)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

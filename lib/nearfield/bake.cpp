@@ -8,6 +8,7 @@
 #include <cstring>
 #include <limits>
 #include <type_traits>
+#include <utility>
 #include <variant>
 
 #include "envmap/mapping.h"
@@ -100,9 +101,7 @@ Expected<scene::DistanceProbe> BakeProbe(const Scene& scene, const ProbePlan& pl
   if (plan.face_size < 1 || plan.face_size > scene::kMaxProbeFaceSize)
     return Error{FaceSizeError(plan.face_size)};
   const int n = plan.face_size;
-  scene::DistanceProbe probe;
-  probe.center = plan.center;
-  probe.map = envmap::MakeCubeMap(n, 4);
+  envmap::CubeMap map = envmap::MakeCubeMap(n, 4);
   render::RenderSettings rs;
   rs.spp = 1;  // the texel centre
   rs.tile = 32;
@@ -123,7 +122,7 @@ Expected<scene::DistanceProbe> BakeProbe(const Scene& scene, const ProbePlan& pl
     for (int row = 0; row < n; ++row)
       for (int col = 0; col < n; ++col) {
         const float* px = frame->pixels.data() + (std::size_t(row) * n + col) * ch;
-        float* t = probe.map.texel(face, fc.flip_columns ? n - 1 - col : col, row);
+        float* t = map.texel(face, fc.flip_columns ? n - 1 - col : col, row);
         t[0] = px[0];
         t[1] = px[1];
         t[2] = px[2];
@@ -136,7 +135,7 @@ Expected<scene::DistanceProbe> BakeProbe(const Scene& scene, const ProbePlan& pl
                    : std::numeric_limits<float>::infinity();
       }
   }
-  return probe;
+  return scene::MakeDistanceProbe(plan.center, std::move(map));
 }
 
 Expected<BakeReport> BakeProbes(Scene& scene, const NearFieldRequest& request,

@@ -63,8 +63,8 @@ struct BakeSettings {
   int threads = 0;                                          // 0: all cores
 };
 
-// Bakes one probe (the scene's own probes, if any, are not used: one level deep). Errors: those
-// of render::Render.
+// Bakes one probe (the scene's own probes, if any, are not used: one level deep), with its
+// acceleration data (scene::MakeDistanceProbe). Errors: those of render::Render.
 Expected<scene::DistanceProbe> BakeProbe(const scene::Scene& scene, const ProbePlan& plan,
                                          const BakeSettings& settings);
 

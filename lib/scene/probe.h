@@ -15,6 +15,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <vector>
 
 #include "envmap/envmap.h"
 
@@ -36,12 +37,37 @@ struct NearFieldSpec {
 inline constexpr int kDefaultProbeFaceSize = 256;
 inline constexpr int kMaxProbeFaceSize = 8192;
 
+// Texels per side of a block of a probe's coarse level.
+inline constexpr int kProbeBlock = 8;
+
+// What TraceProbe reads instead of the map where it can, built from the map by
+// MakeDistanceProbe. Per face: the distances Z alone, one float a texel (the search's reads,
+// 4x denser than the map's R, G, B, Z), and the coarse level: per block of kProbeBlock^2
+// texels an upper bound of 1/Z over the block dilated by one texel (across face edges the
+// folded texels, as the bilinear lookup takes them), so of every nearest and bilinear 1/D a
+// direction in the block can return (0 where the dilated block sees only the environment).
+struct ProbeAcceleration {
+  int size = 0;         // the face size it was built for; 0: none
+  int block_shift = 0;  // 2^block_shift >= ceil(size / kProbeBlock), the least such
+  std::vector<float> z;            // 6 faces of size^2 texels, each row-major
+  std::vector<float> max_inverse;  // 6 faces of 2^block_shift rows of 2^block_shift blocks
+};
+
 // A baked probe: the cube map `map` has 4 channels per texel, R, G, B and the radial distance Z
 // (+inf where nothing was hit), lib/envmap's face conventions (OpenGL faces, texel centres).
+// Make it with MakeDistanceProbe: a probe whose `acceleration` is missing (or does not match
+// the map's size) is looked up without it, with the same results, about 2-3x slower.
 struct DistanceProbe {
   glm::dvec3 center{0};
-  envmap::CubeMap map;  // channels == 4: R, G, B, Z
+  envmap::CubeMap map;                // channels == 4: R, G, B, Z
+  ProbeAcceleration acceleration;     // of `map`: rebuild it when the map changes
 };
+
+// The probe at `center` with `map` and its acceleration data: what a bake, or a loader of probe
+// files, calls once per probe. Any map (not a valid 4-channel cube: no acceleration data, and
+// TraceProbe returns `environment` as for any such map). Linear in the map's texels (about 3 ms
+// at face size 256).
+DistanceProbe MakeDistanceProbe(const glm::dvec3& center, envmap::CubeMap map);
 
 // What one lookup did.
 enum class ProbeHit : std::uint8_t {
