@@ -60,15 +60,14 @@ constexpr double kMaxScaledInverse = 1e300;
 // Stored distances below this (but positive) count as this: 1/Z stays finite.
 constexpr float kMinDistance = 1e-30f;
 
-// The coarse level: kProbeBlock = 2^kBlockShift; a block's bound covers the texels up to
-// kBlockRing beyond it (the bilinear taps reach one texel beyond the cell a direction is in, and
-// the search locates its samples in float, which may put a direction in the next cell: within
-// 2e-3 of a texel at N = 8192). Bounds are raised by a relative kBoundMargin: a bilinear 1/D is
-// a convex combination of its taps' 1/Z, over float weights whose sum may exceed 1 by a few
-// float roundings (renormalised at cube corners).
-constexpr int kBlockShift = 3;
-static_assert(kProbeBlock == 1 << kBlockShift);
-constexpr int kBlockRing = 2;
+// The coarse level (probe.h): its blocks' bounds cover the texels one beyond them (the bilinear
+// taps reach one texel beyond the cell a direction is in); a block marks the grid cells within
+// kGridSlack of its directions (the search's directions in float are within 1e-6 of the exact
+// ones). Bounds are raised by a relative kBoundMargin: a bilinear 1/D is a convex combination
+// of its taps' 1/Z, but over float weights whose sum may exceed 1 by a few float roundings
+// (renormalised at cube corners).
+constexpr int kBlockRing = 1;
+constexpr double kGridSlack = 1e-5;
 constexpr double kBoundMargin = 1e-6;
 
 inline float Finite(float v) { return std::isfinite(v) ? v : 0.0f; }
@@ -83,12 +82,15 @@ inline double InverseDistance(float z) {
   return Seen(z) ? 1.0 / static_cast<double>(std::max(z, kMinDistance)) : 0.0;
 }
 
+// The distance as the lookups use it: max(Z, kMinDistance) where seen, else 0.
+inline float UsableDistance(float z) { return Seen(z) ? std::max(z, kMinDistance) : 0.0f; }
+
 // The tap beyond a cube corner (no texel there): weight 0, nothing seen.
 constexpr float kNoTexel[4] = {0.0f, 0.0f, 0.0f, std::numeric_limits<float>::infinity()};
 
 // The seamless bilinear footprint of a direction: the texels and weights of
 // envmap::SampleBilinear (envmap::LocateBilinear's), the tap beyond a cube corner replaced by
-// kNoTexel, and the 4 texels' Z (read from the map, or from the acceleration data's copy).
+// kNoTexel, and the 4 texels' UsableDistance (of the map's Z, or the acceleration data's).
 struct Footprint : envmap::BilinearFootprint {
   float z[4];
 
@@ -97,20 +99,19 @@ struct Footprint : envmap::BilinearFootprint {
     static_cast<envmap::BilinearFootprint&>(*this) = envmap::LocateBilinear(map, dir);
     for (int k = 0; k < 4; ++k) {
       if (!texel[k]) texel[k] = kNoTexel;
-      z[k] = texel[k][3];
+      z[k] = UsableDistance(texel[k][3]);
     }
   }
 
   // 1/D, bilinear in the inverse distance (never in Z, which is +inf at the environment), over
-  // a common denominator (one division). A Z that is not a positive number (NaN, 0, negative)
-  // counts as nothing seen, as +inf does; a positive Z below kMinDistance as kMinDistance, so
-  // 1/D stays finite. In double: the product of 4 floats in [1e-30, 3.4e38] is in range.
+  // a common denominator (one division). What was not seen (Z +inf, NaN, 0, negative) has
+  // weight 0; a positive Z below kMinDistance counts as kMinDistance, so 1/D stays finite. In
+  // double: the product of 4 floats in [1e-30, 3.4e38] is in range.
   double Inverse() const {
     double zs[4], w[4];
     for (int k = 0; k < 4; ++k) {
-      const float zk = z[k];
-      const bool seen = Seen(zk);
-      zs[k] = !seen ? 1.0 : (zk < kMinDistance ? kMinDistance : zk);
+      const bool seen = z[k] > 0.0f;
+      zs[k] = seen ? z[k] : 1.0;
       w[k] = seen ? weight[k] : 0.0;
     }
     const double z01 = zs[0] * zs[1], z23 = zs[2] * zs[3];
@@ -128,32 +129,30 @@ struct Footprint : envmap::BilinearFootprint {
   }
 };
 
-// A direction's place on the cube: its face and x = s N, y = t N (s, t of envmap/mapping.h).
-// In double: the face choice (ties: X before Y before Z) and the roundings of
+// A direction's place on the cube: its face and x = s N, y = t N (s, t of envmap/mapping.h),
+// with the face choice (ties: X before Y before Z) and the roundings of
 // envmap::DirectionToCubeTexel and of envmap's bilinear lookup, so the same texels and weights
-// bit for bit. In float (the coarse level's): within 2e-7 N of that.
-template <class T>
+// bit for bit.
 struct CubePosition {
   int face;
-  T x, y;
+  double x, y;
 };
 
-template <class T>
-inline CubePosition<T> Position(T dx, T dy, T dz, int n) {
-  const T ax = std::abs(dx), ay = std::abs(dy), az = std::abs(dz);
+inline CubePosition Position(const glm::dvec3& d, int n) {
+  const double ax = std::abs(d.x), ay = std::abs(d.y), az = std::abs(d.z);
   int face;
-  T sc, tc, ma;
+  double sc, tc, ma;
   if (ax >= ay && ax >= az) {
-    ma = ax, face = dx >= 0 ? 0 : 1, sc = dx >= 0 ? -dz : dz, tc = -dy;
+    ma = ax, face = d.x >= 0 ? 0 : 1, sc = d.x >= 0 ? -d.z : d.z, tc = -d.y;
   } else if (ay >= az) {
-    ma = ay, face = dy >= 0 ? 2 : 3, sc = dx, tc = dy >= 0 ? dz : -dz;
+    ma = ay, face = d.y >= 0 ? 2 : 3, sc = d.x, tc = d.y >= 0 ? d.z : -d.z;
   } else {
-    ma = az, face = dz >= 0 ? 4 : 5, sc = dz >= 0 ? dx : -dx, tc = -dy;
+    ma = az, face = d.z >= 0 ? 4 : 5, sc = d.z >= 0 ? d.x : -d.x, tc = -d.y;
   }
-  const T half_n = T(0.5) * T(n);
-  if (!(ma > T(0))) return {0, half_n, half_n};
-  const T inv = T(1) / ma;
-  return {face, (sc * inv + T(1)) * half_n, (tc * inv + T(1)) * half_n};
+  const double half_n = 0.5 * n;
+  if (!(ma > 0.0)) return {0, half_n, half_n};
+  const double inv = 1.0 / ma;
+  return {face, (sc * inv + 1.0) * half_n, (tc * inv + 1.0) * half_n};
 }
 
 // The cell (column or row) a position lies in: x >= 0 up to rounding, so truncation is floor.
@@ -175,17 +174,6 @@ inline Float4 ToFloat4(const double* p, double scale = 1.0) {
   std::memcpy(&v, p, sizeof v);
   return __builtin_convertvector(v * scale, Float4);
 }
-inline Int4 Bits(Float4 v) {
-  Int4 bits;
-  std::memcpy(&bits, &v, sizeof v);
-  return bits;
-}
-inline Float4 FromBits(Int4 bits) {
-  Float4 v;
-  std::memcpy(&v, &bits, sizeof v);
-  return v;
-}
-
 // The linear search's samples 0..kSlots - 1: sample k at the rotation (ca[k], sa[k]) = R(k) of
 // the ray's plane (k steps from e0 toward s), i = inv[k] there. Computed whole, whatever the
 // count of steps (loops of a fixed length, which the compiler vectorises); the samples the
@@ -202,52 +190,64 @@ class Texels {
  public:
   explicit Texels(const DistanceProbe& probe) : map_(probe.map) {
     const ProbeAcceleration& a = probe.acceleration;
-    const std::size_t n = static_cast<std::size_t>(map_.size);
-    if (a.size == map_.size && a.size > 0 && a.block_shift == BlockShift(a.size) &&
-        a.z.size() == 6 * n * n && a.max_inverse.size() == std::size_t{6} << 2 * a.block_shift) {
+    const std::size_t n = static_cast<std::size_t>(map_.size), g = a.grid;
+    if (a.size == map_.size && a.size > 0 && a.grid == GridSize(a.size) &&
+        a.z.size() == 6 * n * n && a.max_inverse.size() == g * g * g) {
       acc_ = &a;
     }
   }
 
-  // The coarse level's rows and faces are 2^BlockShift(n) blocks apart: the smallest power of
-  // 2 no less than its ceil(n / kProbeBlock) blocks per side.
-  static int BlockShift(int n) {
+  // The coarse level's cells per axis for face size n: about as wide as a block (kProbeBlock
+  // texels; 3.6 degrees at n = 256), at least 16, at most 64 (1 MB); a power of 2.
+  static int GridSize(int n) {
     const unsigned blocks = static_cast<unsigned>(n + kProbeBlock - 1) / kProbeBlock;
-    return std::bit_width(blocks - 1);
+    return static_cast<int>(std::clamp(std::bit_ceil(blocks), 16u, 64u));
   }
 
   bool accelerated() const { return acc_ != nullptr; }
 
+  // The coarse level's cells: coordinate v in [-1 - 1e-6, 1 + 1e-6] lies in cell
+  // floor((v + 1) CellScale(g)), in [0, g - 1] (the scale is a little under g / 2 for that).
+  static double CellScale(int g) { return 0.5 * g * (1.0 - 2e-6); }
+
+  // The coarse level's bound in direction d: its cell's (the bound of every 1/D read in a
+  // direction within kGridSlack of d).
+  float Bound(const glm::vec3& d) const {
+    const int shift = std::countr_zero(static_cast<unsigned>(acc_->grid));
+    const auto scale = static_cast<float>(CellScale(acc_->grid));
+    auto cell = [&](float v) { return static_cast<int>((v + 1.0f) * scale); };
+    return acc_->max_inverse[(cell(d.x) << 2 * shift) | (cell(d.y) << shift) | cell(d.z)];
+  }
+
   // With the acceleration data: bit k for each sample k = 0..steps the texels must decide; the
   // others are cleared by the coarse level. Sample k < steps is cleared where i > |q0| bound
   // (then neither its nearest nor its bilinear g can be <= 0), sample `steps` (s, i = 0) where
-  // the bound is 0 (only the environment around s). The directions are located in float
-  // (within 5e-7 rad of the exact ones, so within 5e-7 N texels, which the blocks' ring
-  // covers), four at a time.
+  // the bound is 0 (only the environment around s). Four samples at a time, their directions
+  // in float (within 1e-6 of the exact ones).
   std::uint32_t OpenSamples(const Samples& smp, const glm::dvec3& e0, const glm::dvec3& e1,
                             const glm::dvec3& s, int steps, double r0) const {
+    const int shift = std::countr_zero(static_cast<unsigned>(acc_->grid));
+    const Float4 one = Broadcast(1.0f), scale = Broadcast(static_cast<float>(CellScale(acc_->grid)));
     const Float4 e0x = Broadcast(static_cast<float>(e0.x)), e1x = Broadcast(static_cast<float>(e1.x));
     const Float4 e0y = Broadcast(static_cast<float>(e0.y)), e1y = Broadcast(static_cast<float>(e1.y));
     const Float4 e0z = Broadcast(static_cast<float>(e0.z)), e1z = Broadcast(static_cast<float>(e1.z));
+    auto cell = [&](Float4 v) { return __builtin_convertvector((v + one) * scale, Int4); };
     // Cleared where the bound is below inv / |q0|, lowered by a relative 1e-6 (more than the
     // roundings of the limit and of |q0| bound: then i > |q0| bound in double as well).
-    const double scale = (1.0 - 1e-6) / r0;
+    const double limit = (1.0 - 1e-6) / r0;
+    const float* bound = acc_->max_inverse.data();
     Int4 cleared = Broadcast(0);  // bit k in lane k % 4
     for (int k = 0; k < kSlots; k += 4) {
       const Float4 c = ToFloat4(smp.ca + k), sn = ToFloat4(smp.sa + k);
-      const Float4 limit = ToFloat4(smp.inv + k, scale);
-      int index[4];
-      const Int4 block = BlockIndex(c * e0x + sn * e1x, c * e0y + sn * e1y, c * e0z + sn * e1z);
-      std::memcpy(index, &block, sizeof index);
-      const float* bound = acc_->max_inverse.data();
-      const Float4 b = {bound[index[0]], bound[index[1]], bound[index[2]], bound[index[3]]};
-      cleared |= (b < limit) & (Int4{1, 2, 4, 8} << k);
+      const Int4 index = cell(c * e0x + sn * e1x) << 2 * shift | cell(c * e0y + sn * e1y) << shift |
+                         cell(c * e0z + sn * e1z);
+      int at[4];
+      std::memcpy(at, &index, sizeof at);
+      const Float4 b = {bound[at[0]], bound[at[1]], bound[at[2]], bound[at[3]]};
+      cleared |= (b < ToFloat4(smp.inv + k, limit)) & (Int4{1, 2, 4, 8} << k);
     }
-    const CubePosition<float> end = Position(static_cast<float>(s.x), static_cast<float>(s.y),
-                                             static_cast<float>(s.z), map_.size);
-    const bool end_open = acc_->max_inverse[Index(end.face, Cell(end.y, map_.size),
-                                                  Cell(end.x, map_.size))] > 0.0f;
     const auto bits = static_cast<std::uint32_t>(cleared[0] | cleared[1] | cleared[2] | cleared[3]);
+    const bool end_open = Bound(glm::vec3(s)) > 0.0f;
     return (~bits & ((1u << steps) - 1)) | static_cast<std::uint32_t>(end_open) << steps;
   }
 
@@ -258,7 +258,7 @@ class Texels {
       const envmap::CubeCoord c = envmap::DirectionToCubeTexel(d);
       return map_.texel(c.face, Cell(c.s * n, n), Cell(c.t * n, n))[3];
     }
-    const CubePosition<double> p = Position(d.x, d.y, d.z, n);
+    const CubePosition p = Position(d, n);
     return acc_->z[(static_cast<std::size_t>(p.face) * n + Cell(p.y, n)) * n + Cell(p.x, n)];
   }
 
@@ -269,7 +269,7 @@ class Texels {
     const int n = map_.size;
     if (acc_) {
       // envmap's bilinear lookup inside a face: x = s N - 0.5, clamped to [-0.5, N - 0.5].
-      const CubePosition<double> p = Position(d.x, d.y, d.z, n);
+      const CubePosition p = Position(d, n);
       const double x = Clamp(p.x - 0.5, n), y = Clamp(p.y - 0.5, n);
       const int ix = Floor(x), iy = Floor(y);
       if (ix >= 0 && iy >= 0 && ix + 1 < n && iy + 1 < n) {
@@ -294,35 +294,6 @@ class Texels {
   }
 
  private:
-  // The coarse level's index of the block holding texel (col, row) of `face`.
-  int Index(int face, int row, int col) const {
-    const int shift = acc_->block_shift;
-    return (face << 2 * shift) | (row >> kBlockShift) << shift | col >> kBlockShift;
-  }
-
-  // Index() of four float directions, as Position<float> locates them: the major axis (ties to
-  // X before Y before Z), its face and (sc, tc) from the table of envmap/mapping.h (+X: -z, -y;
-  // -X: z, -y; +Y: x, z; -Y: x, -z; +Z: x, -y; -Z: -x, -y), the signs as bits.
-  Int4 BlockIndex(Float4 fx, Float4 fy, Float4 fz) const {
-    const int n = map_.size, shift = acc_->block_shift;
-    const Int4 sign = Broadcast(std::numeric_limits<int>::min()), last = Broadcast(n - 1);
-    const Float4 one = Broadcast(1.0f), half_n = Broadcast(0.5f * static_cast<float>(n));
-    const Int4 x = Bits(fx), y = Bits(fy), z = Bits(fz);
-    const Int4 sx = x & sign, sy = y & sign, sz = z & sign;
-    const Float4 ax = FromBits(x ^ sx), ay = FromBits(y ^ sy), az = FromBits(z ^ sz);
-    const Int4 on_x = (ax >= ay) & (ax >= az), on_y = ~on_x & (ay >= az);
-    const Float4 inv = one / (on_x ? ax : on_y ? ay : az);
-    const Float4 sc = FromBits(on_x ? z ^ sx ^ sign : on_y ? x : x ^ sz);
-    const Float4 tc = FromBits(on_y ? z ^ sy : y ^ sign);
-    const Int4 negative = (on_x ? sx : on_y ? sy : sz) >> 31;  // -1 on the axis' - face
-    const Int4 face = (on_x ? Broadcast(0) : on_y ? Broadcast(2) : Broadcast(4)) - negative;
-    Int4 col = __builtin_convertvector((sc * inv + one) * half_n, Int4);
-    Int4 row = __builtin_convertvector((tc * inv + one) * half_n, Int4);
-    col = col < last ? col : last;
-    row = row < last ? row : last;
-    return face << 2 * shift | (row >> kBlockShift) << shift | col >> kBlockShift;
-  }
-
   static double Clamp(double x, int n) {
     if (!(x >= -0.5)) x = -0.5;
     if (!(x <= n - 0.5)) x = n - 0.5;
@@ -492,11 +463,19 @@ ProbeLookup TraceProbe(const DistanceProbe& probe, const glm::dvec3& p, const gl
   double sin_step, cos_step;
   SinCos(theta / steps, &sin_step, &cos_step);
   MakeSamples(cos_step, sin_step, cot_t, &smp);
-  const double* ca = smp.ca;
-  const double* sa = smp.sa;
   smp.inv[0] = 1.0;
   auto inv = [&](int k) { return k == steps ? 0.0 : smp.inv[k]; };
-  auto dir = [&](int k) { return k == 0 ? e0 : k == steps ? sd : ca[k] * e0 + sa[k] * e1; };
+  // Sample k's direction (unit up to rounding), computed on demand.
+  glm::dvec3 dirs[kMaxLinearSteps + 1];
+  dirs[0] = e0, dirs[steps] = sd;
+  std::uint32_t have_dir = 1u | 1u << steps;
+  auto dir = [&](int k) -> const glm::dvec3& {
+    if (!(have_dir >> k & 1u)) {
+      dirs[k] = smp.ca[k] * e0 + smp.sa[k] * e1;
+      have_dir |= 1u << k;
+    }
+    return dirs[k];
+  };
   auto g_of = [&](double w, double i) { return i - std::min(r0 * w, kMaxScaledInverse); };
   // The bilinear 1/D and g at sample j, located on demand.
   double wb[kMaxLinearSteps + 1], gb[kMaxLinearSteps + 1];
@@ -591,6 +570,50 @@ float FloatAtLeast(double x) {
                                      : std::nextafter(f, std::numeric_limits<float>::infinity());
 }
 
+// The largest 1/Z over the texels [col0, col1) x [row0, row1) of `face` (beyond its edges the
+// folded texels; none beyond a corner), raised to a float bound; 0 where none was seen.
+float MaxInverse(const envmap::CubeMap& map, int face, int col0, int col1, int row0, int row1) {
+  const int n = map.size;
+  float nearest = std::numeric_limits<float>::infinity();  // the smallest Z seen
+  bool seen = false;
+  for (int row = row0; row < row1; ++row) {
+    const bool inside = row >= 0 && row < n;
+    for (int col = col0; col < col1; ++col) {
+      const float* t = inside && col >= 0 && col < n ? map.texel(face, col, row)
+                                                     : envmap::FetchFolded(map, face, col, row);
+      if (t && Seen(t[3])) {
+        nearest = std::min(nearest, t[3]);
+        seen = true;
+      }
+    }
+  }
+  return seen ? FloatAtLeast(InverseDistance(nearest) * (1.0 + kBoundMargin)) : 0.0f;
+}
+
+// The unit directions through the rectangle [a0, a1] x [b0, b1] (a = 2s - 1, b = 2t - 1) of
+// `face`: per axis an interval holding their coordinate. They are (n + a u + b v) / |.|, with
+// |.|^2 = 1 + a^2 + b^2: each coordinate is linear in (a, b) over the rectangle, divided by a
+// length between its least and its greatest.
+void DirectionBox(int face, double a0, double a1, double b0, double b1, double lo[3],
+                  double hi[3]) {
+  const envmap::FaceFrame& fr = envmap::FaceFrames()[face];
+  const double ac = std::clamp(0.0, a0, a1), bc = std::clamp(0.0, b0, b1);
+  const double am = std::max(std::abs(a0), std::abs(a1)), bm = std::max(std::abs(b0), std::abs(b1));
+  const double shortest = std::sqrt(1.0 + ac * ac + bc * bc);
+  const double longest = std::sqrt(1.0 + am * am + bm * bm);
+  for (int j = 0; j < 3; ++j) {
+    double l = std::numeric_limits<double>::infinity(), h = -l;
+    for (const double a : {a0, a1}) {
+      for (const double b : {b0, b1}) {
+        const double q = fr.normal[j] + a * fr.u_axis[j] + b * fr.v_axis[j];
+        l = std::min(l, q), h = std::max(h, q);
+      }
+    }
+    lo[j] = l / (l >= 0.0 ? longest : shortest);
+    hi[j] = h / (h >= 0.0 ? shortest : longest);
+  }
+}
+
 ProbeAcceleration MakeAcceleration(const envmap::CubeMap& map) {
   ProbeAcceleration a;
   const int n = map.size;
@@ -599,37 +622,41 @@ ProbeAcceleration MakeAcceleration(const envmap::CubeMap& map) {
     if (face.size() != map.face_floats()) return a;
   }
   a.size = n;
-  a.block_shift = Texels::BlockShift(n);
-  const int blocks = (n + kProbeBlock - 1) / kProbeBlock, stride = 1 << a.block_shift;
   const std::size_t texels = static_cast<std::size_t>(n) * n;
   a.z.resize(6 * texels);
   for (int f = 0; f < 6; ++f) {
-    for (std::size_t k = 0; k < texels; ++k) a.z[f * texels + k] = map.faces[f][4 * k + 3];
+    for (std::size_t k = 0; k < texels; ++k) {
+      a.z[f * texels + k] = UsableDistance(map.faces[f][4 * k + 3]);
+    }
   }
-  // Per block the largest 1/Z, i.e. 1/Z of the nearest texel seen, over the block and
-  // kBlockRing texels beyond it (folded across face edges; none beyond a corner).
-  a.max_inverse.assign(std::size_t{6} << 2 * a.block_shift, 0.0f);
+  // Each block's bound (kBlockRing texels around it included) goes to every cell that its
+  // directions, widened by kGridSlack, meet (the cells of Texels::Bound).
+  const int g = a.grid = Texels::GridSize(n);
+  a.max_inverse.assign(static_cast<std::size_t>(g) * g * g, 0.0f);
+  const double scale = Texels::CellScale(g);
+  auto cell = [&](double v) {
+    return std::clamp(static_cast<int>(std::floor((v + 1.0) * scale)), 0, g - 1);
+  };
+  const int blocks = (n + kProbeBlock - 1) / kProbeBlock;
   for (int f = 0; f < 6; ++f) {
     for (int bj = 0; bj < blocks; ++bj) {
       for (int bi = 0; bi < blocks; ++bi) {
-        const int row0 = bj * kProbeBlock - kBlockRing, col0 = bi * kProbeBlock - kBlockRing;
-        const int row1 = std::min((bj + 1) * kProbeBlock, n) + kBlockRing;
-        const int col1 = std::min((bi + 1) * kProbeBlock, n) + kBlockRing;
-        float nearest = std::numeric_limits<float>::infinity();  // the smallest Z seen
-        bool seen = false;
-        for (int row = row0; row < row1; ++row) {
-          const bool inside = row >= 0 && row < n;
-          for (int col = col0; col < col1; ++col) {
-            const float* t = inside && col >= 0 && col < n ? map.texel(f, col, row)
-                                                           : envmap::FetchFolded(map, f, col, row);
-            if (t && Seen(t[3])) {
-              nearest = std::min(nearest, t[3]);
-              seen = true;
+        const int col0 = bi * kProbeBlock, col1 = std::min(col0 + kProbeBlock, n);
+        const int row0 = bj * kProbeBlock, row1 = std::min(row0 + kProbeBlock, n);
+        const float bound =
+            MaxInverse(map, f, col0 - kBlockRing, col1 + kBlockRing, row0 - kBlockRing, row1 + kBlockRing);
+        if (bound == 0.0f) continue;
+        double lo[3], hi[3];
+        DirectionBox(f, 2.0 * col0 / n - 1.0, 2.0 * col1 / n - 1.0, 2.0 * row0 / n - 1.0,
+                     2.0 * row1 / n - 1.0, lo, hi);
+        for (int i = cell(lo[0] - kGridSlack); i <= cell(hi[0] + kGridSlack); ++i) {
+          for (int j = cell(lo[1] - kGridSlack); j <= cell(hi[1] + kGridSlack); ++j) {
+            for (int k = cell(lo[2] - kGridSlack); k <= cell(hi[2] + kGridSlack); ++k) {
+              float& c = a.max_inverse[(static_cast<std::size_t>(i) * g + j) * g + k];
+              c = std::max(c, bound);
             }
           }
         }
-        a.max_inverse[(static_cast<std::size_t>(f) * stride + bj) * stride + bi] =
-            FloatAtLeast((seen ? InverseDistance(nearest) : 0.0) * (1.0 + kBoundMargin));
       }
     }
   }
@@ -637,6 +664,11 @@ ProbeAcceleration MakeAcceleration(const envmap::CubeMap& map) {
 }
 
 }  // namespace
+
+float ProbeCoarseBound(const DistanceProbe& probe, const glm::vec3& d) {
+  const Texels texels(probe);
+  return texels.accelerated() ? texels.Bound(d) : std::numeric_limits<float>::infinity();
+}
 
 DistanceProbe MakeDistanceProbe(const glm::dvec3& center, envmap::CubeMap map) {
   DistanceProbe probe;

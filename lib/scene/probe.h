@@ -37,20 +37,24 @@ struct NearFieldSpec {
 inline constexpr int kDefaultProbeFaceSize = 256;
 inline constexpr int kMaxProbeFaceSize = 8192;
 
-// Texels per side of a block of a probe's coarse level.
+// Texels per side of the blocks a probe's coarse level is built from.
 inline constexpr int kProbeBlock = 8;
 
 // What TraceProbe reads instead of the map where it can, built from the map by
-// MakeDistanceProbe. Per face: the distances Z alone, one float a texel (the search's reads,
-// 4x denser than the map's R, G, B, Z), and the coarse level: per block of kProbeBlock^2
-// texels an upper bound of 1/Z over the block dilated by one texel (across face edges the
-// folded texels, as the bilinear lookup takes them), so of every nearest and bilinear 1/D a
-// direction in the block can return (0 where the dilated block sees only the environment).
+// MakeDistanceProbe:
+// - z: the distances alone, one float a texel (the lookups' reads, 4x denser than the map's
+//   R, G, B, Z): max(Z, 1e-30) where a surface was seen, else 0;
+// - the coarse level: a grid of grid^3 cells over the cube [-1, 1]^3 of directions (cell
+//   (i, j, k) holds the directions d with floor((d + 1) grid / 2) = (i, j, k)), each an upper
+//   bound of every 1/D, nearest texel or bilinear, that a unit direction within 1e-5 of the
+//   cell can return: the largest 1/Z over the blocks of kProbeBlock^2 texels whose directions
+//   meet the cell, each block with the texels one beyond it (the bilinear taps; across face
+//   edges the folded texels), raised by a relative 1e-6; 0 where only the environment was seen.
 struct ProbeAcceleration {
-  int size = 0;         // the face size it was built for; 0: none
-  int block_shift = 0;  // 2^block_shift >= ceil(size / kProbeBlock), the least such
+  int size = 0;  // the face size it was built for; 0: none
+  int grid = 0;  // the coarse level's cells per axis: 16 to 64, a power of 2
   std::vector<float> z;            // 6 faces of size^2 texels, each row-major
-  std::vector<float> max_inverse;  // 6 faces of 2^block_shift rows of 2^block_shift blocks
+  std::vector<float> max_inverse;  // grid^3 cells, (i grid + j) grid + k
 };
 
 // A baked probe: the cube map `map` has 4 channels per texel, R, G, B and the radial distance Z
@@ -92,5 +96,11 @@ struct ProbeLookup {
 // relative 1e-5 of the stored distance (1/Z bilinear) in its direction. Bounded work: at most 16
 // search steps and 8 secant steps (probe.cpp says how the steps were chosen).
 ProbeLookup TraceProbe(const DistanceProbe& probe, const glm::dvec3& p, const glm::dvec3& s);
+
+// The coarse level's bound in direction d (float, of unit length to within 1e-6): an upper
+// bound of every 1/D (nearest texel or bilinear) TraceProbe reads in a unit direction within
+// 1e-5 of d; +inf without acceleration data. TraceProbe computes it four directions at a time;
+// this is the same, for tests.
+float ProbeCoarseBound(const DistanceProbe& probe, const glm::vec3& d);
 
 }  // namespace lensmap::scene
