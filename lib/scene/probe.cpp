@@ -161,19 +161,12 @@ inline int Cell(T x, int n) {
   return std::min(static_cast<int>(x), n - 1);
 }
 
-// Four floats, ints or doubles (GCC's vector extensions: SSE2 on x86-64), for the coarse
+// Four floats or ints (GCC's vector extensions: SSE2 on x86-64), for the coarse
 // level's lookups of the search's samples.
 typedef float Float4 __attribute__((vector_size(16)));
 typedef int Int4 __attribute__((vector_size(16)));
-typedef double Double4 __attribute__((vector_size(32)));
 inline Float4 Broadcast(float v) { return Float4{v, v, v, v}; }
 inline Int4 Broadcast(int v) { return Int4{v, v, v, v}; }
-// p[0..3] * scale in float.
-inline Float4 ToFloat4(const double* p, double scale = 1.0) {
-  Double4 v;
-  std::memcpy(&v, p, sizeof v);
-  return __builtin_convertvector(v * scale, Float4);
-}
 // The linear search's samples 0..kSlots - 1: sample k at the rotation (ca[k], sa[k]) = R(k) of
 // the ray's plane (k steps from e0 toward s), i = inv[k] there. Computed whole, whatever the
 // count of steps (loops of a fixed length, which the compiler vectorises); the samples the
@@ -222,33 +215,46 @@ class Texels {
   // With the acceleration data: bit k for each sample k = 0..steps the texels must decide; the
   // others are cleared by the coarse level. Sample k < steps is cleared where i > |q0| bound
   // (then neither its nearest nor its bilinear g can be <= 0), sample `steps` (s, i = 0) where
-  // the bound is 0 (only the environment around s). Four samples at a time, their directions
-  // in float (within 1e-6 of the exact ones).
-  std::uint32_t OpenSamples(const Samples& smp, const glm::dvec3& e0, const glm::dvec3& e1,
-                            const glm::dvec3& s, int steps, double r0) const {
+  // the bound is 0 (only the environment around s). Four samples at a time, in float: the
+  // rotations R(k) from R(1) = (c1, s1) as in MakeSamples, within 3e-6 of the double ones, so
+  // the directions within 5e-6 (the grid's slack covers it) and i within
+  // 4e-6 (1 + |cot(theta)|), by which the limit is lowered.
+  std::uint32_t OpenSamples(double c1, double s1, double cot_t, const glm::dvec3& e0,
+                            const glm::dvec3& e1, const glm::dvec3& s, int steps,
+                            double r0) const {
+    const std::uint32_t end_open = Bound(glm::vec3(s)) > 0.0f;
+    // Below this |q0| the limit inv / |q0| leaves float range: no sample is cleared.
+    if (!(r0 > 1e-30)) return ((1u << steps) - 1) | end_open << steps;
     const int shift = std::countr_zero(static_cast<unsigned>(acc_->grid));
     const Float4 one = Broadcast(1.0f), scale = Broadcast(static_cast<float>(CellScale(acc_->grid)));
     const Float4 e0x = Broadcast(static_cast<float>(e0.x)), e1x = Broadcast(static_cast<float>(e1.x));
     const Float4 e0y = Broadcast(static_cast<float>(e0.y)), e1y = Broadcast(static_cast<float>(e1.y));
     const Float4 e0z = Broadcast(static_cast<float>(e0.z)), e1z = Broadcast(static_cast<float>(e1.z));
     auto cell = [&](Float4 v) { return __builtin_convertvector((v + one) * scale, Int4); };
-    // Cleared where the bound is below inv / |q0|, lowered by a relative 1e-6 (more than the
-    // roundings of the limit and of |q0| bound: then i > |q0| bound in double as well).
-    const double limit = (1.0 - 1e-6) / r0;
+    // Cleared where the bound is below (i - margin) / |q0|, that lowered by a relative 3e-6
+    // (more than the roundings of the limit and of |q0| bound): then i > |q0| bound in double.
+    const Float4 cot = Broadcast(static_cast<float>(cot_t));
+    const Float4 margin = Broadcast(static_cast<float>(4e-6 * (1.0 + std::abs(cot_t))));
+    const Float4 per_r0 = Broadcast(static_cast<float>((1.0 - 3e-6) / r0));
+    const auto fc1 = static_cast<float>(c1), fs1 = static_cast<float>(s1);
+    const float fc2 = fc1 * fc1 - fs1 * fs1, fs2 = fs1 * fc1 + fc1 * fs1;
+    const Float4 c4 = Broadcast(fc2 * fc2 - fs2 * fs2), s4 = Broadcast(fs2 * fc2 + fc2 * fs2);
+    Float4 c = {1.0f, fc1, fc2, fc2 * fc1 - fs2 * fs1}, sn = {0.0f, fs1, fs2, fs2 * fc1 + fc2 * fs1};
     const float* bound = acc_->max_inverse.data();
     Int4 cleared = Broadcast(0);  // bit k in lane k % 4
     for (int k = 0; k < kSlots; k += 4) {
-      const Float4 c = ToFloat4(smp.ca + k), sn = ToFloat4(smp.sa + k);
       const Int4 index = cell(c * e0x + sn * e1x) << 2 * shift | cell(c * e0y + sn * e1y) << shift |
                          cell(c * e0z + sn * e1z);
       int at[4];
       std::memcpy(at, &index, sizeof at);
       const Float4 b = {bound[at[0]], bound[at[1]], bound[at[2]], bound[at[3]]};
-      cleared |= (b < ToFloat4(smp.inv + k, limit)) & (Int4{1, 2, 4, 8} << k);
+      cleared |= (b < (c - cot * sn - margin) * per_r0) & (Int4{1, 2, 4, 8} << k);
+      const Float4 next_c = c * c4 - sn * s4;
+      sn = sn * c4 + c * s4;
+      c = next_c;
     }
     const auto bits = static_cast<std::uint32_t>(cleared[0] | cleared[1] | cleared[2] | cleared[3]);
-    const bool end_open = Bound(glm::vec3(s)) > 0.0f;
-    return (~bits & ((1u << steps) - 1)) | static_cast<std::uint32_t>(end_open) << steps;
+    return (~bits & ((1u << steps) - 1)) | end_open << steps;
   }
 
   // The Z of the texel whose cell contains direction d (envmap::DirectionToCubeTexel's).
@@ -459,19 +465,23 @@ ProbeLookup TraceProbe(const DistanceProbe& probe, const glm::dvec3& p, const gl
 
   // The linear search's points, uniform in alpha from e0 (alpha = 0, i = 1) to s (alpha =
   // theta, i = 0).
-  Samples smp;
   double sin_step, cos_step;
   SinCos(theta / steps, &sin_step, &cos_step);
-  MakeSamples(cos_step, sin_step, cot_t, &smp);
-  smp.inv[0] = 1.0;
-  auto inv = [&](int k) { return k == steps ? 0.0 : smp.inv[k]; };
-  // Sample k's direction (unit up to rounding), computed on demand.
+  // The samples 1..steps - 1 and their directions, computed when first needed (rays the coarse
+  // level clears whole never need them).
+  Samples smp;
+  bool have_samples = false;
+  auto sample = [&]() -> const Samples& {
+    if (!have_samples) MakeSamples(cos_step, sin_step, cot_t, &smp), have_samples = true;
+    return smp;
+  };
+  auto inv = [&](int k) { return k == 0 ? 1.0 : k == steps ? 0.0 : sample().inv[k]; };
   glm::dvec3 dirs[kMaxLinearSteps + 1];
   dirs[0] = e0, dirs[steps] = sd;
   std::uint32_t have_dir = 1u | 1u << steps;
   auto dir = [&](int k) -> const glm::dvec3& {
     if (!(have_dir >> k & 1u)) {
-      dirs[k] = smp.ca[k] * e0 + smp.sa[k] * e1;
+      dirs[k] = sample().ca[k] * e0 + sample().sa[k] * e1;
       have_dir |= 1u << k;
     }
     return dirs[k];
@@ -496,8 +506,9 @@ ProbeLookup TraceProbe(const DistanceProbe& probe, const glm::dvec3& p, const gl
   // the sample is cleared without reading its texel (most samples of most rays; every sample
   // of a ray whose surroundings see only the environment).
   // Bit k: sample k's texels must decide (all of them without the acceleration data).
-  const std::uint32_t open = texels.accelerated() ? texels.OpenSamples(smp, e0, e1, sd, steps, r0)
-                                                  : (2u << steps) - 1;
+  const std::uint32_t open =
+      texels.accelerated() ? texels.OpenSamples(cos_step, sin_step, cot_t, e0, e1, sd, steps, r0)
+                           : (2u << steps) - 1;
   // g(0) = 1 - |q0| / D(e0).
   if ((open & 1u) && bilinear(0) <= 0.0) return behind(texels.Bilinear(e0), wb[0]);
   int hit = -1;
@@ -531,10 +542,10 @@ ProbeLookup TraceProbe(const DistanceProbe& probe, const glm::dvec3& p, const gl
     const double inv_den = 1.0 / (a.g - b.g);
     const double wa = -b.g * inv_den, wb = a.g * inv_den;
     const glm::dvec3 d = wa * a.dir + wb * b.dir;
+    f = texels.Bilinear(d);  // d's direction (the lookup need not wait for |d|)
     const double inv_len = 1.0 / glm::length(d);
     x.dir = d * inv_len;
     x.i = (wa * a.i + wb * b.i) * inv_len;
-    f = texels.Bilinear(x.dir);
     x.g = g_of(f.Inverse(), x.i);
     if (std::abs(x.g) <= kTolerance * x.i) {
       converged = true;
