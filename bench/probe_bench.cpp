@@ -1,8 +1,8 @@
 // ns per near-field lookup (scene::TraceProbe) on a 256 face-size probe of a floor and a box,
 // for random rays from points near the probe point (as from the surface of a glass object
 // around it), with the probe's acceleration data and without ("bare"), against one plain
-// bilinear lookup of the same cube; the time to build the acceleration data. Counters: the share of
-// lookups that hit the stored surface, met the environment, or did not converge.
+// bilinear lookup of the same cube; the time to build the acceleration data. Counters: the
+// share of lookups that hit the stored surface, met the environment, or did not converge.
 #include <benchmark/benchmark.h>
 
 #include <glm/geometric.hpp>
@@ -140,23 +140,6 @@ void BM_TraceProbe(benchmark::State& state, bool coherent, bool accelerated) {
   state.counters["unconverged"] = double(counts[int(scene::ProbeHit::unconverged)]) / n;
 }
 
-void BM_Split(benchmark::State& state, int want, bool accelerated) {
-  const scene::DistanceProbe& probe = Probe(accelerated);
-  const Rays& all = RandomRays();
-  Rays rays;
-  for (int i = 0; i < kRays; ++i) if (int(scene::TraceProbe(probe, all.p[i], all.s[i]).hit) == want) { rays.p.push_back(all.p[i]); rays.s.push_back(all.s[i]); }
-  const int m = int(rays.p.size());
-  int k = 0;
-  for (auto _ : state) {
-    const scene::ProbeLookup r = scene::TraceProbe(probe, rays.p[k], rays.s[k]);
-    benchmark::DoNotOptimize(r);
-    if (++k == m) k = 0;
-  }
-}
-BENCHMARK_CAPTURE(BM_Split, surf, 0, true);
-BENCHMARK_CAPTURE(BM_Split, env, 1, true);
-BENCHMARK_CAPTURE(BM_Split, surf_bare, 0, false);
-BENCHMARK_CAPTURE(BM_Split, env_bare, 1, false);
 // Baseline: one seamless bilinear lookup of the same 4-channel cube along s.
 void BM_PlainLookup(benchmark::State& state) {
   const scene::DistanceProbe& probe = Probe();

@@ -128,6 +128,37 @@ TEST(NearFieldBake, TexelsThatSeeTheEnvironmentAreInfinitelyFar) {
   EXPECT_NEAR(probe->map.texel(face, col, row)[3], 0.95, 0.95 * 1e-3);
 }
 
+// A baked probe carries its acceleration data (scene::MakeDistanceProbe), and lookups with it
+// are those without it.
+TEST(NearFieldBake, BakedProbesCarryTheirAccelerationData) {
+  Scene s;
+  s.environment = SkyEnvironment();
+  s.objects.push_back(scene::MakeObject("ball", *mesh::Sphere(0.5, 3), scene::Mirror{}));
+  s.objects.push_back(scene::MakeObject("floor", Translated(*mesh::Box({40, 0.1, 40}), {0, -1, 0}),
+                                        scene::Diffuse{}));
+  ProbePlan plan;
+  plan.face_size = 24;
+  auto probe = BakeProbe(s, plan, {});
+  ASSERT_TRUE(probe);
+  EXPECT_EQ(probe->acceleration.size, 24);
+  scene::DistanceProbe bare;
+  bare.center = probe->center;
+  bare.map = probe->map;
+  int hits = 0;
+  for (int k = 0; k < 500; ++k) {
+    const double a = 0.37 * k, b = 0.11 * k;
+    const glm::dvec3 p(0.4 * std::cos(a), 0.4 * std::sin(b), 0.4 * std::sin(a));
+    const glm::dvec3 dir(std::cos(b) * std::cos(a), -std::abs(std::sin(0.7 * k)), std::sin(b));
+    const scene::ProbeLookup x = scene::TraceProbe(*probe, p, dir);
+    const scene::ProbeLookup y = scene::TraceProbe(bare, p, dir);
+    hits += x.hit == scene::ProbeHit::surface;
+    ASSERT_EQ(x.hit, y.hit) << k;
+    ASSERT_EQ(std::memcmp(&x.point, &y.point, sizeof x.point), 0) << k;
+    ASSERT_EQ(std::memcmp(&x.radiance, &y.radiance, sizeof x.radiance), 0) << k;
+  }
+  EXPECT_GT(hits, 250);
+}
+
 TEST(NearFieldPlan, GlassAndMirrorsAloneBakeNothing) {
   Scene s;
   s.environment = SkyEnvironment();

@@ -9,10 +9,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <functional>
 #include <limits>
 #include <numbers>
 #include <random>
+#include <vector>
 
 #include "envmap/mapping.h"
 #include "envmap/sample.h"
@@ -419,6 +421,194 @@ TEST(ProbeTest, PropertyAlwaysFiniteAndValid) {
   DistanceProbe torn = MakeProbe(4, glm::dvec3(0), Floor);
   torn.map.faces[3].pop_back();
   EXPECT_EQ(TraceProbe(torn, {0.1, 0, 0}, {0, -1, 0}).hit, ProbeHit::environment);
+}
+
+// ---- The acceleration data (MakeDistanceProbe) ---------------------------------------------
+
+// The probes of the tests above, and maps with random and special distances.
+std::vector<DistanceProbe> TestProbes() {
+  std::vector<DistanceProbe> probes;
+  probes.push_back(MakeProbe(64, glm::dvec3(0), Floor));
+  const glm::dvec3 lo(-1.0, -1.2, -0.9), hi(1.3, 1.1, 1.4), o(0.1, -0.05, 0.2);
+  probes.push_back(MakeProbe(
+      64, o, [&](const glm::dvec3& x, const glm::dvec3& d) { return InsideBox(lo, hi, x, d); }));
+  probes.push_back(MixedProbe(32, {0.5, -0.25, 2.0}));
+  probes.push_back(MakeProbe(16, {0.3, -0.2, 0.1}, [](const glm::dvec3& x, const glm::dvec3& d) {
+    return InsideSphere({0.3, -0.2, 0.1}, 2.0, x, d);
+  }));
+  // A face size that is not a multiple of the blocks', and the floor and box at N = 256.
+  probes.push_back(MakeProbe(37, glm::dvec3(0), [](const glm::dvec3& x, const glm::dvec3& d) {
+    return std::min(Floor(x, d), SolidBox({0.6, -1.0, -0.5}, {1.6, 0.2, 0.5}, x, d));
+  }));
+  probes.push_back(MakeProbe(256, glm::dvec3(0), [](const glm::dvec3& x, const glm::dvec3& d) {
+    return std::min(Floor(x, d), SolidBox({0.6, -1.0, -0.5}, {1.6, 0.2, 0.5}, x, d));
+  }));
+  std::mt19937_64 rng(8);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const float specials[] = {std::numeric_limits<float>::infinity(),
+                            -std::numeric_limits<float>::infinity(),
+                            std::numeric_limits<float>::quiet_NaN(),
+                            0.0f,
+                            -1.0f,
+                            1e-40f,
+                            1e-30f,
+                            3e38f};
+  for (int n : {1, 2, 3, 5, 8, 9, 17}) {
+    DistanceProbe probe;
+    probe.center = RandomUnit(rng) * 3.0;
+    probe.map = envmap::MakeCubeMap(n, 4);
+    for (auto& face : probe.map.faces) {
+      for (std::size_t k = 0; k < face.size(); ++k) {
+        face[k] = k % 4 != 3          ? float(u(rng))
+                  : u(rng) < 0.2      ? specials[rng() % std::size(specials)]
+                                      : float(std::exp(6 * u(rng) - 3));
+      }
+    }
+    probes.push_back(probe);
+  }
+  return probes;
+}
+
+// What the lookups read in unit direction d: the bilinear 1/D (envmap::LocateBilinear's taps,
+// 1/Z over what was seen) and the 1/Z of the texel whose cell holds d.
+double BilinearInverse(const envmap::CubeMap& map, const glm::dvec3& d) {
+  const envmap::BilinearFootprint f = envmap::LocateBilinear(map, d);
+  double w = 0;
+  for (int k = 0; k < 4; ++k) {
+    const float z = f.texel[k] ? f.texel[k][3] : 0.0f;
+    if (z > 0 && std::isfinite(z)) w += f.weight[k] / double(std::max(z, 1e-30f));
+  }
+  return w;
+}
+
+double NearestInverse(const envmap::CubeMap& map, const glm::dvec3& d) {
+  int face, col, row;
+  envmap::DirectionToCubeTexel(d, map.size, &face, &col, &row);
+  const float z = map.texel(face, col, row)[3];
+  return z > 0 && std::isfinite(z) ? 1.0 / double(std::max(z, 1e-30f)) : 0.0;
+}
+
+// The coarse level bounds every 1/D the lookups can read: for random directions, directions on
+// and next to cube edges and corners, and each perturbed by up to 1e-5 (the search locates its
+// samples in float), the bound is at least the bilinear and the nearest 1/D there. And it is
+// tight enough to clear the sky: above the floor it is 0.
+TEST(ProbeTest, CoarseBoundIsConservative) {
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (const DistanceProbe& bare : TestProbes()) {
+    const DistanceProbe probe = MakeDistanceProbe(bare.center, bare.map);
+    ASSERT_EQ(probe.acceleration.size, bare.map.size);
+    int checked = 0, low = 0;
+    for (int k = 0; k < 20000; ++k) {
+      glm::dvec3 d = RandomUnit(rng);
+      const double major = std::max({std::abs(d.x), std::abs(d.y), std::abs(d.z)});
+      auto sign = [&] { return u(rng) > 0 ? 1.0 : -1.0; };
+      if (k % 3 == 1) d[rng() % 3] = sign() * major;            // two major components: an edge
+      if (k % 3 == 2) d = glm::dvec3(sign(), sign(), sign());  // a corner
+      d = glm::normalize(d + 1e-7 * u(rng) * RandomUnit(rng));  // on or next to them
+      const double w = std::max(BilinearInverse(probe.map, d), NearestInverse(probe.map, d));
+      for (int j = 0; j < 3; ++j) {
+        const glm::vec3 near(d + 1e-5 * std::abs(u(rng)) * RandomUnit(rng));
+        const double bound = ProbeCoarseBound(probe, near);
+        ++checked;
+        if (!(bound >= w)) ++low;
+      }
+    }
+    EXPECT_EQ(low, 0) << "face size " << probe.map.size << ", " << checked << " directions";
+  }
+  // The floor seen from o = 0 at N = 256: every direction 0.15 above the horizon sees only the
+  // environment all around (blocks of 2.8 degrees, cells of about 3.6).
+  const DistanceProbe floor =
+      MakeDistanceProbe(glm::dvec3(0), MakeProbe(256, glm::dvec3(0), Floor).map);
+  for (int k = 0; k < 2000; ++k) {
+    const glm::dvec3 d = RandomUnit(rng);
+    if (d.y > 0.15) {
+      EXPECT_EQ(ProbeCoarseBound(floor, glm::vec3(d)), 0.0f);
+    }
+  }
+  // Without acceleration data: no bound; any direction is a valid query.
+  EXPECT_EQ(ProbeCoarseBound(DistanceProbe{}, {0, 1, 0}), std::numeric_limits<float>::infinity());
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (const glm::vec3 d : {glm::vec3(1e30f, -1e30f, 0), glm::vec3(nan, 0, 1), glm::vec3(0)}) {
+    EXPECT_GE(ProbeCoarseBound(floor, d), 0.0f);
+  }
+}
+
+// Random rays against a probe: from points near its centre, at it, far away, behind its
+// surface; random, axis-aligned, radial, nearly radial, tiny and huge directions.
+struct Ray {
+  glm::dvec3 p, s;
+};
+std::vector<Ray> TestRays(const DistanceProbe& probe, std::mt19937_64& rng, int count) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Ray> rays;
+  for (int k = 0; k < count; ++k) {
+    const glm::dvec3 o = probe.center;
+    glm::dvec3 p = o + RandomInBall(rng, 1.5);
+    if (k % 7 == 1) p = o;
+    if (k % 7 == 2) p = o + RandomUnit(rng) * 1e-12;
+    if (k % 7 == 3) p = o + RandomUnit(rng) * std::exp(8 * u(rng) - 4);
+    if (k % 7 == 4) p = RandomUnit(rng) * (k % 2 ? 1e6 : 1e300);
+    glm::dvec3 s = RandomUnit(rng);
+    if (k % 11 == 1) s = glm::dvec3(0), s[rng() % 3] = u(rng) < 0.5 ? -1 : 1;
+    if (k % 11 == 2) s = p - o;
+    if (k % 11 == 3) s = o - p;
+    if (k % 11 == 4) s = (o - p) + 1e-9 * RandomUnit(rng);
+    if (k % 11 == 5) s *= k % 2 ? 1e-200 : 1e200;
+    // Ties between the major components (cube edges and corners), from p and from o.
+    if (k % 11 == 6) s = glm::dvec3(rng() % 3 - 1.0, rng() % 3 - 1.0, u(rng) < 0.5 ? -1 : 1);
+    if (k % 11 == 7) p = o, s = glm::dvec3(u(rng) < 0.5 ? -1 : 1, u(rng) < 0.5 ? -1 : 1, u(rng));
+    rays.push_back({p, s});
+  }
+  return rays;
+}
+
+// The acceleration data changes what is read, not what is returned: on the probes above,
+// lookups with and without it are the same bit for bit (hit, radiance, point).
+TEST(ProbeTest, AccelerationChangesNoResult) {
+  std::mt19937_64 rng(10);
+  for (const DistanceProbe& bare : TestProbes()) {
+    const DistanceProbe fast = MakeDistanceProbe(bare.center, bare.map);
+    int differ = 0, hits = 0;
+    const std::vector<Ray> rays = TestRays(bare, rng, bare.map.size >= 256 ? 20000 : 6000);
+    for (const Ray& r : rays) {
+      const ProbeLookup a = TraceProbe(fast, r.p, r.s), b = TraceProbe(bare, r.p, r.s);
+      hits += a.hit == ProbeHit::surface;
+      differ += a.hit != b.hit || std::memcmp(&a.radiance, &b.radiance, sizeof a.radiance) != 0 ||
+                std::memcmp(&a.point, &b.point, sizeof a.point) != 0;
+    }
+    EXPECT_EQ(differ, 0) << "face size " << bare.map.size;
+    if (bare.map.size >= 16) {
+      EXPECT_GT(hits, int(rays.size()) / 10) << "face size " << bare.map.size;
+    }
+  }
+}
+
+// Acceleration data that does not match the map (another size, torn arrays) is not used: the
+// lookup reads the map, as without it.
+TEST(ProbeTest, MismatchedAccelerationIsIgnored) {
+  const DistanceProbe bare = MakeProbe(32, glm::dvec3(0), Floor);
+  DistanceProbe other = bare;
+  other.acceleration =
+      MakeDistanceProbe(glm::dvec3(0), MakeProbe(16, glm::dvec3(0), Floor).map).acceleration;
+  DistanceProbe torn = MakeDistanceProbe(bare.center, bare.map);
+  torn.acceleration.max_inverse.pop_back();
+  DistanceProbe torn_z = MakeDistanceProbe(bare.center, bare.map);
+  torn_z.acceleration.z.resize(7);
+  std::mt19937_64 rng(11);
+  for (const Ray& r : TestRays(bare, rng, 2000)) {
+    const ProbeLookup want = TraceProbe(bare, r.p, r.s);
+    for (const DistanceProbe* probe : {&other, &torn, &torn_z}) {
+      const ProbeLookup got = TraceProbe(*probe, r.p, r.s);
+      ASSERT_EQ(got.hit, want.hit);
+      ASSERT_EQ(std::memcmp(&got.point, &want.point, sizeof got.point), 0);
+    }
+  }
+  // Maps that are not probes get none, and look up as before: the environment.
+  EXPECT_EQ(MakeDistanceProbe({0, 0, 0}, envmap::MakeCubeMap(4, 3)).acceleration.size, 0);
+  EXPECT_EQ(MakeDistanceProbe({0, 0, 0}, envmap::CubeMap{}).acceleration.size, 0);
+  const DistanceProbe rgb = MakeDistanceProbe({0, 0, 0}, envmap::MakeCubeMap(4, 3));
+  EXPECT_EQ(TraceProbe(rgb, {0.1, 0, 0}, {1, 0, 0}).hit, ProbeHit::environment);
 }
 
 }  // namespace

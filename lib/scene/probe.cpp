@@ -62,12 +62,12 @@ constexpr float kMinDistance = 1e-30f;
 
 // The coarse level (probe.h): its blocks' bounds cover the texels one beyond them (the bilinear
 // taps reach one texel beyond the cell a direction is in); a block marks the grid cells within
-// kGridSlack of its directions (the search's directions in float are within 1e-6 of the exact
-// ones). Bounds are raised by a relative kBoundMargin: a bilinear 1/D is a convex combination
-// of its taps' 1/Z, but over float weights whose sum may exceed 1 by a few float roundings
-// (renormalised at cube corners).
+// kGridSlack of its directions (the search locates its samples in float, within 1e-5 of the
+// exact directions). Bounds are raised by a relative kBoundMargin: a bilinear 1/D is a convex
+// combination of its taps' 1/Z, but over float weights whose sum may exceed 1 by a few float
+// roundings (renormalised at cube corners).
 constexpr int kBlockRing = 1;
-constexpr double kGridSlack = 1e-5;
+constexpr double kGridSlack = 3e-5;
 constexpr double kBoundMargin = 1e-6;
 
 inline float Finite(float v) { return std::isfinite(v) ? v : 0.0f; }
@@ -156,10 +156,7 @@ inline CubePosition Position(const glm::dvec3& d, int n) {
 }
 
 // The cell (column or row) a position lies in: x >= 0 up to rounding, so truncation is floor.
-template <class T>
-inline int Cell(T x, int n) {
-  return std::min(static_cast<int>(x), n - 1);
-}
+inline int Cell(double x, int n) { return std::min(static_cast<int>(x), n - 1); }
 
 // Four floats or ints (GCC's vector extensions: SSE2 on x86-64), for the coarse
 // level's lookups of the search's samples.
@@ -167,12 +164,14 @@ typedef float Float4 __attribute__((vector_size(16)));
 typedef int Int4 __attribute__((vector_size(16)));
 inline Float4 Broadcast(float v) { return Float4{v, v, v, v}; }
 inline Int4 Broadcast(int v) { return Int4{v, v, v, v}; }
+
 // The linear search's samples 0..kSlots - 1: sample k at the rotation (ca[k], sa[k]) = R(k) of
 // the ray's plane (k steps from e0 toward s), i = inv[k] there. Computed whole, whatever the
 // count of steps (loops of a fixed length, which the compiler vectorises); the samples the
 // search does not use are not read. Sample `steps` is s itself (i = 0), outside the arrays when
-// steps = kMaxLinearSteps.
+// steps = kMaxLinearSteps. The samples' bits (OpenSamples) fit a 32-bit word.
 constexpr int kSlots = kMaxLinearSteps;
+static_assert(kSlots % 4 == 0 && kSlots < 31);
 struct Samples {
   double ca[kSlots], sa[kSlots], inv[kSlots];
 };
@@ -199,16 +198,21 @@ class Texels {
 
   bool accelerated() const { return acc_ != nullptr; }
 
-  // The coarse level's cells: coordinate v in [-1 - 1e-6, 1 + 1e-6] lies in cell
-  // floor((v + 1) CellScale(g)), in [0, g - 1] (the scale is a little under g / 2 for that).
-  static double CellScale(int g) { return 0.5 * g * (1.0 - 2e-6); }
+  // The coarse level's cells: a coordinate v of a direction lies in cell
+  // floor((v + 1) CellScale(g)); the scale is a little under g / 2, so that the cells of
+  // |v| <= 1 + 5e-5 are in [0, g - 1] (the search's float directions are within 1e-5 of unit
+  // length, and it does not clamp).
+  static double CellScale(int g) { return 0.5 * g * (1.0 - 1e-4); }
 
   // The coarse level's bound in direction d: its cell's (the bound of every 1/D read in a
-  // direction within kGridSlack of d).
+  // direction within kGridSlack of d). Any d: the cells are clamped.
   float Bound(const glm::vec3& d) const {
-    const int shift = std::countr_zero(static_cast<unsigned>(acc_->grid));
-    const auto scale = static_cast<float>(CellScale(acc_->grid));
-    auto cell = [&](float v) { return static_cast<int>((v + 1.0f) * scale); };
+    const int g = acc_->grid, shift = std::countr_zero(static_cast<unsigned>(g));
+    const auto scale = static_cast<float>(CellScale(g));
+    auto cell = [&](float v) {
+      const float x = (v + 1.0f) * scale;  // NaN: cell 0
+      return x >= 0.0f ? std::min(static_cast<int>(std::min(x, 1e6f)), g - 1) : 0;
+    };
     return acc_->max_inverse[(cell(d.x) << 2 * shift) | (cell(d.y) << shift) | cell(d.z)];
   }
 
@@ -216,9 +220,10 @@ class Texels {
   // others are cleared by the coarse level. Sample k < steps is cleared where i > |q0| bound
   // (then neither its nearest nor its bilinear g can be <= 0), sample `steps` (s, i = 0) where
   // the bound is 0 (only the environment around s). Four samples at a time, in float: the
-  // rotations R(k) from R(1) = (c1, s1) as in MakeSamples, within 3e-6 of the double ones, so
-  // the directions within 5e-6 (the grid's slack covers it) and i within
-  // 4e-6 (1 + |cot(theta)|), by which the limit is lowered.
+  // rotations R(k) from R(1) = (c1, s1) as in MakeSamples, within 3e-6 of the double ones (R(4)
+  // then three products of it; 1.0e-6 measured), so the directions within 7e-6 of the exact
+  // ones and of unit length (the grid's slack covers it) and i within 3.2e-6 (1 + |cot(theta)|),
+  // less than the 1e-5 (1 + |cot(theta)|) the limit is lowered by.
   std::uint32_t OpenSamples(double c1, double s1, double cot_t, const glm::dvec3& e0,
                             const glm::dvec3& e1, const glm::dvec3& s, int steps,
                             double r0) const {
@@ -226,25 +231,28 @@ class Texels {
     // Below this |q0| the limit inv / |q0| leaves float range: no sample is cleared.
     if (!(r0 > 1e-30)) return ((1u << steps) - 1) | end_open << steps;
     const int shift = std::countr_zero(static_cast<unsigned>(acc_->grid));
-    const Float4 one = Broadcast(1.0f), scale = Broadcast(static_cast<float>(CellScale(acc_->grid)));
-    const Float4 e0x = Broadcast(static_cast<float>(e0.x)), e1x = Broadcast(static_cast<float>(e1.x));
-    const Float4 e0y = Broadcast(static_cast<float>(e0.y)), e1y = Broadcast(static_cast<float>(e1.y));
-    const Float4 e0z = Broadcast(static_cast<float>(e0.z)), e1z = Broadcast(static_cast<float>(e1.z));
+    const Float4 one = Broadcast(1.0f);
+    const Float4 scale = Broadcast(static_cast<float>(CellScale(acc_->grid)));
+    const glm::vec3 f0(e0), f1(e1);
+    const Float4 e0x = Broadcast(f0.x), e0y = Broadcast(f0.y), e0z = Broadcast(f0.z);
+    const Float4 e1x = Broadcast(f1.x), e1y = Broadcast(f1.y), e1z = Broadcast(f1.z);
     auto cell = [&](Float4 v) { return __builtin_convertvector((v + one) * scale, Int4); };
     // Cleared where the bound is below (i - margin) / |q0|, that lowered by a relative 3e-6
-    // (more than the roundings of the limit and of |q0| bound): then i > |q0| bound in double.
+    // (more than the float roundings of the limit and the double one of |q0| bound): then
+    // i > |q0| bound in double.
     const Float4 cot = Broadcast(static_cast<float>(cot_t));
-    const Float4 margin = Broadcast(static_cast<float>(4e-6 * (1.0 + std::abs(cot_t))));
+    const Float4 margin = Broadcast(static_cast<float>(1e-5 * (1.0 + std::abs(cot_t))));
     const Float4 per_r0 = Broadcast(static_cast<float>((1.0 - 3e-6) / r0));
     const auto fc1 = static_cast<float>(c1), fs1 = static_cast<float>(s1);
     const float fc2 = fc1 * fc1 - fs1 * fs1, fs2 = fs1 * fc1 + fc1 * fs1;
     const Float4 c4 = Broadcast(fc2 * fc2 - fs2 * fs2), s4 = Broadcast(fs2 * fc2 + fc2 * fs2);
-    Float4 c = {1.0f, fc1, fc2, fc2 * fc1 - fs2 * fs1}, sn = {0.0f, fs1, fs2, fs2 * fc1 + fc2 * fs1};
+    Float4 c = {1.0f, fc1, fc2, fc2 * fc1 - fs2 * fs1};  // R(k), R(k + 1), ...
+    Float4 sn = {0.0f, fs1, fs2, fs2 * fc1 + fc2 * fs1};
     const float* bound = acc_->max_inverse.data();
     Int4 cleared = Broadcast(0);  // bit k in lane k % 4
     for (int k = 0; k < kSlots; k += 4) {
-      const Int4 index = cell(c * e0x + sn * e1x) << 2 * shift | cell(c * e0y + sn * e1y) << shift |
-                         cell(c * e0z + sn * e1z);
+      const Int4 index = cell(c * e0x + sn * e1x) << 2 * shift |
+                         cell(c * e0y + sn * e1y) << shift | cell(c * e0z + sn * e1z);
       int at[4];
       std::memcpy(at, &index, sizeof at);
       const Float4 b = {bound[at[0]], bound[at[1]], bound[at[2]], bound[at[3]]};
@@ -380,7 +388,9 @@ inline void SinCos(double x, double* s, double* c) {
   *c = cs;
 }
 
-// R(1) = (c1, s1); i = cos - cot(theta) sin (the file's comment).
+// From R(1) = (c1, s1): R(2) = R(1)^2, R(3) = R(2) R(1), R(4) = R(2)^2, then R(k) = R(k - 4) R(4)
+// (four short chains of products rather than one long one); i = cos - cot(theta) sin (the
+// file's comment). Not inlined: on its own the compiler vectorises it.
 [[gnu::noinline]] void MakeSamples(double c1, double s1, double cot_t, Samples* out) {
   Samples& p = *out;
   p.ca[0] = 1.0, p.sa[0] = 0.0, p.ca[1] = c1, p.sa[1] = s1;
@@ -409,15 +419,16 @@ struct RayPoint {
 // (under 11.25 degrees). A part of the stored surface narrower than a step, as swept along the
 // ray from o, can be stepped over (the search then finds a later crossing, or none); a surface
 // further from o than |q0| / sin(theta / 16) is found whatever its extent, since all of it lies
-// in the last step. Measured on a floor and a box 0.6 from o at N = 256, rays from points
-// within 0.4 of o (tests/probe_test.cpp, bench/probe_bench.cpp): of the hits visible from o,
-// 8 steps miss 0.72% (near the box's corners), 12 steps 0.42%, 16 steps 0.32%, 32 steps 0.15%,
-// for 0.70, 0.85, 1 and 1.6 times the instructions of 16 steps (before the coarse level). With
-// the acceleration data a sample costs a float cube location and one read of the coarse level
-// (24 KB at N = 256), and only the samples it does not clear read a texel: on those rays 0.4
-// texels, 1.9 bilinear footprints and 0.8 secant steps per lookup (without it: 14.4 texels,
-// 3.3 footprints). A lookup reads at most 15 single texels, 17 bilinear footprints and 8 more
-// in the refinement.
+// in the last step. Measured on a floor and a box 0.6 from o at N = 256, 200000 rays from
+// points within 0.4 of o (as tests/probe_test.cpp): of the hits visible from o, 8 steps miss
+// 0.75% (near the box's corners), 12 steps 0.50%, 16 steps 0.37%, 28 steps 0.24%; without the
+// acceleration data 8, 12 and 32 steps cost 0.70, 0.85 and 1.6 times the instructions of 16.
+// With it a sample costs a float location in the coarse grid (four at a time) and one read of
+// it (128 KB at N = 256); only the samples it does not clear read texels. On the glass render
+// of bench/nearfield_bench (210000 lookups, 38% hits) a lookup toward the environment reads
+// 0.3 texels and 0.1 footprints (without: 15 texels, 2 footprints), a hit 1.9 texels and 3.9
+// footprints, 1.85 of them secant steps (without: 10 texels, 4.9 footprints). A lookup reads
+// at most 15 single texels, 17 bilinear footprints and 8 more in the refinement.
 ProbeLookup TraceProbe(const DistanceProbe& probe, const glm::dvec3& p, const glm::dvec3& s) {
   const envmap::CubeMap& map = probe.map;
   if (map.size < 1 || map.channels != 4) return {};
@@ -525,9 +536,13 @@ ProbeLookup TraceProbe(const DistanceProbe& probe, const glm::dvec3& p, const gl
     if (!(wb[steps] > 0.0)) return {};
     hit = steps;
   }
-  // The last sample in front (bilinear); g(0) > 0 ends the walk.
+  // The last sample in front (bilinear); g(0) > 0 ends the walk (g(0) <= 0, which the checks
+  // above rule out, would be p behind the stored surface).
   int before = hit - 1;
-  while (bilinear(before) <= 0.0) hit = before--;
+  while (bilinear(before) <= 0.0) {
+    if (before == 0) return behind(texels.Bilinear(e0), wb[0]);
+    hit = before--;
+  }
   RayPoint a{dir(before), inv(before), gb[before]}, b{dir(hit), inv(hit), gb[hit]};
 
   // Illinois (regula falsi, the retained end's g halved when the same end is kept twice) in the
@@ -654,8 +669,8 @@ ProbeAcceleration MakeAcceleration(const envmap::CubeMap& map) {
       for (int bi = 0; bi < blocks; ++bi) {
         const int col0 = bi * kProbeBlock, col1 = std::min(col0 + kProbeBlock, n);
         const int row0 = bj * kProbeBlock, row1 = std::min(row0 + kProbeBlock, n);
-        const float bound =
-            MaxInverse(map, f, col0 - kBlockRing, col1 + kBlockRing, row0 - kBlockRing, row1 + kBlockRing);
+        const float bound = MaxInverse(map, f, col0 - kBlockRing, col1 + kBlockRing,
+                                       row0 - kBlockRing, row1 + kBlockRing);
         if (bound == 0.0f) continue;
         double lo[3], hi[3];
         DirectionBox(f, 2.0 * col0 / n - 1.0, 2.0 * col1 / n - 1.0, 2.0 * row0 / n - 1.0,

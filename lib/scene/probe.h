@@ -45,11 +45,13 @@ inline constexpr int kProbeBlock = 8;
 // - z: the distances alone, one float a texel (the lookups' reads, 4x denser than the map's
 //   R, G, B, Z): max(Z, 1e-30) where a surface was seen, else 0;
 // - the coarse level: a grid of grid^3 cells over the cube [-1, 1]^3 of directions (cell
-//   (i, j, k) holds the directions d with floor((d + 1) grid / 2) = (i, j, k)), each an upper
-//   bound of every 1/D, nearest texel or bilinear, that a unit direction within 1e-5 of the
-//   cell can return: the largest 1/Z over the blocks of kProbeBlock^2 texels whose directions
-//   meet the cell, each block with the texels one beyond it (the bilinear taps; across face
-//   edges the folded texels), raised by a relative 1e-6; 0 where only the environment was seen.
+//   (i, j, k) holds the directions d with floor((d + 1) (1 - 1e-4) grid / 2) = (i, j, k)), each
+//   an upper bound of every 1/D, nearest texel or bilinear, that a unit direction within 3e-5
+//   of the cell can return: the largest 1/Z over the blocks of kProbeBlock^2 texels whose
+//   directions meet the cell, each block with the texels one beyond it (the bilinear taps;
+//   across face edges the folded texels), raised by a relative 1e-6; 0 where only the
+//   environment was seen. A direction costs no face selection, only a float scale per axis.
+// Memory: a quarter of the map's, and 16 KB to 1 MB (128 KB at face size 256).
 struct ProbeAcceleration {
   int size = 0;  // the face size it was built for; 0: none
   int grid = 0;  // the coarse level's cells per axis: 16 to 64, a power of 2
@@ -60,17 +62,18 @@ struct ProbeAcceleration {
 // A baked probe: the cube map `map` has 4 channels per texel, R, G, B and the radial distance Z
 // (+inf where nothing was hit), lib/envmap's face conventions (OpenGL faces, texel centres).
 // Make it with MakeDistanceProbe: a probe whose `acceleration` is missing (or does not match
-// the map's size) is looked up without it, with the same results, about 2-3x slower.
+// the map's size) is looked up without it, with the same results bit for bit, about 1.8x
+// slower.
 struct DistanceProbe {
   glm::dvec3 center{0};
-  envmap::CubeMap map;                // channels == 4: R, G, B, Z
-  ProbeAcceleration acceleration;     // of `map`: rebuild it when the map changes
+  envmap::CubeMap map;  // channels == 4: R, G, B, Z
+  ProbeAcceleration acceleration;  // of `map`: rebuild it when the map changes
 };
 
 // The probe at `center` with `map` and its acceleration data: what a bake, or a loader of probe
 // files, calls once per probe. Any map (not a valid 4-channel cube: no acceleration data, and
-// TraceProbe returns `environment` as for any such map). Linear in the map's texels (about 3 ms
-// at face size 256).
+// TraceProbe returns `environment` as for any such map). Linear in the map's texels (about 5 ms
+// at face size 256, one thread).
 DistanceProbe MakeDistanceProbe(const glm::dvec3& center, envmap::CubeMap map);
 
 // What one lookup did.
@@ -97,10 +100,10 @@ struct ProbeLookup {
 // search steps and 8 secant steps (probe.cpp says how the steps were chosen).
 ProbeLookup TraceProbe(const DistanceProbe& probe, const glm::dvec3& p, const glm::dvec3& s);
 
-// The coarse level's bound in direction d (float, of unit length to within 1e-6): an upper
-// bound of every 1/D (nearest texel or bilinear) TraceProbe reads in a unit direction within
-// 1e-5 of d; +inf without acceleration data. TraceProbe computes it four directions at a time;
-// this is the same, for tests.
+// The coarse level's bound in direction d (float; any, the cells are clamped): an upper bound
+// of every 1/D (nearest texel or bilinear) TraceProbe reads in a unit direction within 3e-5 of
+// d; +inf without acceleration data. TraceProbe computes it four directions at a time; this
+// is the same, for tests.
 float ProbeCoarseBound(const DistanceProbe& probe, const glm::vec3& d);
 
 }  // namespace lensmap::scene
