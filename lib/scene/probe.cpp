@@ -15,14 +15,24 @@
 // combination of two such pairs of the same ray is again a point of the ray between them, so the
 // secant refinement combines the bracket's ends with the secant weights (no trigonometry, and
 // exact next to the point at infinity, where 1 - lambda would cancel).
+//
+// The acceleration data (probe.h) changes which texels are read, never what is computed from
+// them: a sample the coarse level clears is one whose texel test would have passed, and the
+// inline lookups reproduce envmap's texels and weights bit for bit, so a lookup returns the same
+// with and without it (tests/probe_test.cpp checks it).
 #include "scene/probe.h"
 
 #include <glm/geometric.hpp>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <numbers>
+#include <utility>
 
 #include "core/fastmath.h"
 #include "envmap/mapping.h"
@@ -50,44 +60,63 @@ constexpr double kMaxScaledInverse = 1e300;
 // Stored distances below this (but positive) count as this: 1/Z stays finite.
 constexpr float kMinDistance = 1e-30f;
 
+// The coarse level (probe.h): its blocks' bounds cover the texels one beyond them (the bilinear
+// taps reach one texel beyond the cell a direction is in); a block marks the grid cells within
+// kGridSlack of its directions (the search locates its samples in float, within 1e-5 of the
+// exact directions). Bounds are raised by a relative kBoundMargin: a bilinear 1/D is a convex
+// combination of its taps' 1/Z, but over float weights whose sum may exceed 1 by a few float
+// roundings (renormalised at cube corners).
+constexpr int kBlockRing = 1;
+constexpr double kGridSlack = 3e-5;
+constexpr double kBoundMargin = 1e-6;
+
 inline float Finite(float v) { return std::isfinite(v) ? v : 0.0f; }
 
-// 1/Z of a stored distance: 0 for +inf (the environment) and for what is not a positive number
-// (NaN, 0, negative: nothing seen); a positive Z below kMinDistance counts as kMinDistance, so
-// 1/Z stays finite.
+// A stored distance that saw a surface: a positive number below +inf (+inf is the environment;
+// NaN, 0 and negatives count as nothing seen).
+inline bool Seen(float z) { return z > 0.0f && z < std::numeric_limits<float>::infinity(); }
+
+// 1/Z of a stored distance: 0 where nothing was seen; a positive Z below kMinDistance counts as
+// kMinDistance, so 1/Z stays finite.
 inline double InverseDistance(float z) {
-  return z > 0.0f && z < std::numeric_limits<float>::infinity()
-             ? 1.0 / static_cast<double>(std::max(z, kMinDistance))
-             : 0.0;
+  return Seen(z) ? 1.0 / static_cast<double>(std::max(z, kMinDistance)) : 0.0;
 }
+
+// The distance as the lookups use it: max(Z, kMinDistance) where seen, else 0.
+inline float UsableDistance(float z) { return Seen(z) ? std::max(z, kMinDistance) : 0.0f; }
 
 // The tap beyond a cube corner (no texel there): weight 0, nothing seen.
 constexpr float kNoTexel[4] = {0.0f, 0.0f, 0.0f, std::numeric_limits<float>::infinity()};
 
-// The seamless bilinear footprint of a direction (envmap::LocateBilinear: the texels and
-// weights of envmap::SampleBilinear), the tap beyond a cube corner replaced by kNoTexel.
+// The seamless bilinear footprint of a direction: the texels and weights of
+// envmap::SampleBilinear (envmap::LocateBilinear's), the tap beyond a cube corner replaced by
+// kNoTexel, and the 4 texels' UsableDistance (of the map's Z, or the acceleration data's).
 struct Footprint : envmap::BilinearFootprint {
+  float z[4];
+
+  // From envmap::LocateBilinear, Z from the texels.
   void Locate(const envmap::CubeMap& map, const glm::dvec3& dir) {
     static_cast<envmap::BilinearFootprint&>(*this) = envmap::LocateBilinear(map, dir);
-    for (const float*& t : texel) {
-      if (!t) t = kNoTexel;
+    for (int k = 0; k < 4; ++k) {
+      if (!texel[k]) texel[k] = kNoTexel;
+      z[k] = UsableDistance(texel[k][3]);
     }
   }
 
   // 1/D, bilinear in the inverse distance (never in Z, which is +inf at the environment), over
-  // a common denominator (one division). A Z that is not a positive number (NaN, 0, negative)
-  // counts as nothing seen, as +inf does; a positive Z below kMinDistance as kMinDistance, so
-  // 1/D stays finite. In double: the product of 4 floats in [1e-30, 3.4e38] is in range.
+  // a common denominator (one division). What was not seen (Z +inf, NaN, 0, negative) has
+  // weight 0; a positive Z below kMinDistance counts as kMinDistance, so 1/D stays finite. In
+  // double: the product of 4 floats in [1e-30, 3.4e38] is in range.
   double Inverse() const {
-    double z[4], w[4];
+    double zs[4], w[4];
     for (int k = 0; k < 4; ++k) {
-      const float zk = texel[k][3];
-      const bool seen = zk > 0.0f && zk < std::numeric_limits<float>::infinity();
-      z[k] = !seen ? 1.0 : (zk < kMinDistance ? kMinDistance : zk);
+      const bool seen = z[k] > 0.0f;
+      zs[k] = seen ? z[k] : 1.0;
       w[k] = seen ? weight[k] : 0.0;
     }
-    const double z01 = z[0] * z[1], z23 = z[2] * z[3];
-    return ((w[0] * z[1] + w[1] * z[0]) * z23 + (w[2] * z[3] + w[3] * z[2]) * z01) / (z01 * z23);
+    const double z01 = zs[0] * zs[1], z23 = zs[2] * zs[3];
+    return ((w[0] * zs[1] + w[1] * zs[0]) * z23 + (w[2] * zs[3] + w[3] * zs[2]) * z01) /
+           (z01 * z23);
   }
 
   // Non-finite texel values count as 0.
@@ -100,8 +129,208 @@ struct Footprint : envmap::BilinearFootprint {
   }
 };
 
+// A direction's place on the cube: its face and x = s N, y = t N (s, t of envmap/mapping.h),
+// with the face choice (ties: X before Y before Z) and the roundings of
+// envmap::DirectionToCubeTexel and of envmap's bilinear lookup, so the same texels and weights
+// bit for bit.
+struct CubePosition {
+  int face;
+  double x, y;
+};
+
+inline CubePosition Position(const glm::dvec3& d, int n) {
+  const double ax = std::abs(d.x), ay = std::abs(d.y), az = std::abs(d.z);
+  int face;
+  double sc, tc, ma;
+  if (ax >= ay && ax >= az) {
+    ma = ax, face = d.x >= 0 ? 0 : 1, sc = d.x >= 0 ? -d.z : d.z, tc = -d.y;
+  } else if (ay >= az) {
+    ma = ay, face = d.y >= 0 ? 2 : 3, sc = d.x, tc = d.y >= 0 ? d.z : -d.z;
+  } else {
+    ma = az, face = d.z >= 0 ? 4 : 5, sc = d.z >= 0 ? d.x : -d.x, tc = -d.y;
+  }
+  const double half_n = 0.5 * n;
+  if (!(ma > 0.0)) return {0, half_n, half_n};
+  const double inv = 1.0 / ma;
+  return {face, (sc * inv + 1.0) * half_n, (tc * inv + 1.0) * half_n};
+}
+
+// The cell (column or row) a position lies in: x >= 0 up to rounding, so truncation is floor.
+inline int Cell(double x, int n) { return std::min(static_cast<int>(x), n - 1); }
+
+// Four floats or ints (GCC's vector extensions: SSE2 on x86-64), for the coarse
+// level's lookups of the search's samples.
+typedef float Float4 __attribute__((vector_size(16)));
+typedef int Int4 __attribute__((vector_size(16)));
+inline Float4 Broadcast(float v) { return Float4{v, v, v, v}; }
+inline Int4 Broadcast(int v) { return Int4{v, v, v, v}; }
+
+// The linear search's samples 0..kSlots - 1: sample k at the rotation (ca[k], sa[k]) = R(k) of
+// the ray's plane (k steps from e0 toward s), i = inv[k] there. Computed whole, whatever the
+// count of steps (loops of a fixed length, which the compiler vectorises); the samples the
+// search does not use are not read. Sample `steps` is s itself (i = 0), outside the arrays when
+// steps = kMaxLinearSteps. The samples' bits (OpenSamples) fit a 32-bit word.
+constexpr int kSlots = kMaxLinearSteps;
+static_assert(kSlots % 4 == 0 && kSlots < 31);
+struct Samples {
+  double ca[kSlots], sa[kSlots], inv[kSlots];
+};
+
+// The texel reads of a lookup: through envmap's functions from the map alone, or inline from
+// the acceleration data when the probe has data of its map's size (the same values).
+class Texels {
+ public:
+  explicit Texels(const DistanceProbe& probe) : map_(probe.map) {
+    const ProbeAcceleration& a = probe.acceleration;
+    const std::size_t n = static_cast<std::size_t>(map_.size), g = a.grid;
+    if (a.size == map_.size && a.size > 0 && a.grid == GridSize(a.size) &&
+        a.z.size() == 6 * n * n && a.max_inverse.size() == g * g * g) {
+      acc_ = &a;
+    }
+  }
+
+  // The coarse level's cells per axis for face size n: about as wide as a block (kProbeBlock
+  // texels; 3.6 degrees at n = 256), at least 16, at most 64 (1 MB); a power of 2.
+  static int GridSize(int n) {
+    const unsigned blocks = static_cast<unsigned>(n + kProbeBlock - 1) / kProbeBlock;
+    return static_cast<int>(std::clamp(std::bit_ceil(blocks), 16u, 64u));
+  }
+
+  bool accelerated() const { return acc_ != nullptr; }
+
+  // The coarse level's cells: a coordinate v of a direction lies in cell
+  // floor((v + 1) CellScale(g)); the scale is a little under g / 2, so that the cells of
+  // |v| <= 1 + 5e-5 are in [0, g - 1] (the search's float directions are within 1e-5 of unit
+  // length, and it does not clamp).
+  static double CellScale(int g) { return 0.5 * g * (1.0 - 1e-4); }
+
+  // The coarse level's bound in direction d: its cell's (the bound of every 1/D read in a
+  // direction within kGridSlack of d). Any d: the cells are clamped.
+  float Bound(const glm::vec3& d) const {
+    const int g = acc_->grid, shift = std::countr_zero(static_cast<unsigned>(g));
+    const auto scale = static_cast<float>(CellScale(g));
+    auto cell = [&](float v) {
+      const float x = (v + 1.0f) * scale;  // NaN: cell 0
+      return x >= 0.0f ? std::min(static_cast<int>(std::min(x, 1e6f)), g - 1) : 0;
+    };
+    return acc_->max_inverse[(cell(d.x) << 2 * shift) | (cell(d.y) << shift) | cell(d.z)];
+  }
+
+  // With the acceleration data: bit k for each sample k = 0..steps the texels must decide; the
+  // others are cleared by the coarse level. Sample k < steps is cleared where i > |q0| bound
+  // (then neither its nearest nor its bilinear g can be <= 0), sample `steps` (s, i = 0) where
+  // the bound is 0 (only the environment around s). Four samples at a time, in float: the
+  // rotations R(k) from R(1) = (c1, s1) as in MakeSamples, within 3e-6 of the double ones (R(4)
+  // then three products of it; 1.0e-6 measured), so the directions within 7e-6 of the exact
+  // ones and of unit length (the grid's slack covers it) and i within 3.2e-6 (1 + |cot(theta)|),
+  // less than the 1e-5 (1 + |cot(theta)|) the limit is lowered by.
+  std::uint32_t OpenSamples(double c1, double s1, double cot_t, const glm::dvec3& e0,
+                            const glm::dvec3& e1, const glm::dvec3& s, int steps,
+                            double r0) const {
+    const std::uint32_t end_open = Bound(glm::vec3(s)) > 0.0f;
+    // Below this |q0| the limit inv / |q0| leaves float range: no sample is cleared.
+    if (!(r0 > 1e-30)) return ((1u << steps) - 1) | end_open << steps;
+    const int shift = std::countr_zero(static_cast<unsigned>(acc_->grid));
+    const Float4 one = Broadcast(1.0f);
+    const Float4 scale = Broadcast(static_cast<float>(CellScale(acc_->grid)));
+    const glm::vec3 f0(e0), f1(e1);
+    const Float4 e0x = Broadcast(f0.x), e0y = Broadcast(f0.y), e0z = Broadcast(f0.z);
+    const Float4 e1x = Broadcast(f1.x), e1y = Broadcast(f1.y), e1z = Broadcast(f1.z);
+    auto cell = [&](Float4 v) { return __builtin_convertvector((v + one) * scale, Int4); };
+    // Cleared where the bound is below (i - margin) / |q0|, that lowered by a relative 3e-6
+    // (more than the float roundings of the limit and the double one of |q0| bound): then
+    // i > |q0| bound in double.
+    const Float4 cot = Broadcast(static_cast<float>(cot_t));
+    const Float4 margin = Broadcast(static_cast<float>(1e-5 * (1.0 + std::abs(cot_t))));
+    const Float4 per_r0 = Broadcast(static_cast<float>((1.0 - 3e-6) / r0));
+    const auto fc1 = static_cast<float>(c1), fs1 = static_cast<float>(s1);
+    const float fc2 = fc1 * fc1 - fs1 * fs1, fs2 = fs1 * fc1 + fc1 * fs1;
+    const Float4 c4 = Broadcast(fc2 * fc2 - fs2 * fs2), s4 = Broadcast(fs2 * fc2 + fc2 * fs2);
+    Float4 c = {1.0f, fc1, fc2, fc2 * fc1 - fs2 * fs1};  // R(k), R(k + 1), ...
+    Float4 sn = {0.0f, fs1, fs2, fs2 * fc1 + fc2 * fs1};
+    const float* bound = acc_->max_inverse.data();
+    Int4 cleared = Broadcast(0);  // bit k in lane k % 4
+    for (int k = 0; k < kSlots; k += 4) {
+      const Int4 index = cell(c * e0x + sn * e1x) << 2 * shift |
+                         cell(c * e0y + sn * e1y) << shift | cell(c * e0z + sn * e1z);
+      int at[4];
+      std::memcpy(at, &index, sizeof at);
+      const Float4 b = {bound[at[0]], bound[at[1]], bound[at[2]], bound[at[3]]};
+      cleared |= (b < (c - cot * sn - margin) * per_r0) & (Int4{1, 2, 4, 8} << k);
+      const Float4 next_c = c * c4 - sn * s4;
+      sn = sn * c4 + c * s4;
+      c = next_c;
+    }
+    const auto bits = static_cast<std::uint32_t>(cleared[0] | cleared[1] | cleared[2] | cleared[3]);
+    return (~bits & ((1u << steps) - 1)) | end_open << steps;
+  }
+
+  // The Z of the texel whose cell contains direction d (envmap::DirectionToCubeTexel's).
+  float NearestZ(const glm::dvec3& d) const {
+    const int n = map_.size;
+    if (!acc_) {
+      const envmap::CubeCoord c = envmap::DirectionToCubeTexel(d);
+      return map_.texel(c.face, Cell(c.s * n, n), Cell(c.t * n, n))[3];
+    }
+    const CubePosition p = Position(d, n);
+    return acc_->z[(static_cast<std::size_t>(p.face) * n + Cell(p.y, n)) * n + Cell(p.x, n)];
+  }
+
+  // The bilinear footprint of direction d (envmap::LocateBilinear's), its texels prefetched
+  // (the lookup's radiance reads them).
+  Footprint Bilinear(const glm::dvec3& d) const {
+    Footprint f;
+    const int n = map_.size;
+    if (acc_) {
+      // envmap's bilinear lookup inside a face: x = s N - 0.5, clamped to [-0.5, N - 0.5].
+      const CubePosition p = Position(d, n);
+      const double x = Clamp(p.x - 0.5, n), y = Clamp(p.y - 0.5, n);
+      const int ix = Floor(x), iy = Floor(y);
+      if (ix >= 0 && iy >= 0 && ix + 1 < n && iy + 1 < n) {
+        const double fx = x - ix, fy = y - iy;
+        const double wx[2] = {1.0 - fx, fx}, wy[2] = {1.0 - fy, fy};
+        const std::size_t first = static_cast<std::size_t>(iy) * n + ix;
+        const float* z = acc_->z.data() + static_cast<std::size_t>(p.face) * n * n + first;
+        const float* t = map_.faces[p.face].data() + 4 * first;
+        for (int k = 0; k < 4; ++k) {
+          const int dx = k & 1, dy = k >> 1;
+          f.weight[k] = static_cast<float>(wx[dx] * wy[dy]);
+          f.texel[k] = t + 4 * (dy * n + dx);
+          f.z[k] = z[dy * n + dx];
+        }
+        __builtin_prefetch(f.texel[0]);
+        __builtin_prefetch(f.texel[2]);
+        return f;
+      }
+    }
+    f.Locate(map_, d);  // across an edge: folded
+    return f;
+  }
+
+ private:
+  static double Clamp(double x, int n) {
+    if (!(x >= -0.5)) x = -0.5;
+    if (!(x <= n - 0.5)) x = n - 0.5;
+    return x;
+  }
+  static int Floor(double x) {
+    const int i = static_cast<int>(x);
+    return i - (x < static_cast<double>(i));
+  }
+
+  const envmap::CubeMap& map_;
+  const ProbeAcceleration* acc_ = nullptr;
+};
+
 // v / |v| and |v| without overflow or underflow; false for a zero vector.
 inline bool Normalize(const glm::dvec3& v, glm::dvec3* unit, double* length) {
+  const double d2 = glm::dot(v, v);
+  if (d2 > 1e-280 && d2 < 1e280) {  // the squares neither overflow nor matter below 1e-300
+    const double l = std::sqrt(d2);
+    *unit = v * (1.0 / l);
+    *length = l;
+    return true;
+  }
   const double m = std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)});
   if (!(m > 0.0)) return false;
   const glm::dvec3 u = v * (1.0 / m);
@@ -131,16 +360,16 @@ glm::dvec3 StoredPoint(const glm::dvec3& o, const glm::dvec3& dir, double w) {
 }
 
 // The plain lookup in direction dir (unit), as from o itself.
-ProbeLookup Plain(const DistanceProbe& probe, const glm::dvec3& dir) {
-  Footprint f;
-  f.Locate(probe.map, dir);
+ProbeLookup Plain(const Texels& texels, const glm::dvec3& o, const glm::dvec3& dir) {
+  const Footprint f = texels.Bilinear(dir);
   const double w = f.Inverse();
   if (!(w > 0.0)) return {};
-  return Surface(ProbeHit::surface, f, StoredPoint(probe.center, dir, w));
+  return Surface(ProbeHit::surface, f, StoredPoint(o, dir, w));
 }
 
-// sin and cos of x in [0, pi/2] (Taylor to x^13 / x^12: within 1e-8, then renormalised so the
-// pair is a rotation; the step's exact size does not matter, only that it is one).
+// sin and cos of x in [0, pi/2] (Taylor to x^13 / x^12: within 1e-8; for x <= 0.2, the search's
+// steps but on maps under 8 texels a side, within 1e-22, else renormalised so the pair is a
+// rotation; the step's exact size does not matter, only that it is one).
 inline void SinCos(double x, double* s, double* c) {
   const double m = -x * x;
   double sn = 1.0 / 6227020800.0, cs = 1.0 / 479001600.0;
@@ -150,19 +379,30 @@ inline void SinCos(double x, double* s, double* c) {
     cs = cs * m + k;
   sn = (sn * m + 1.0) * x;
   cs = cs * m + 1.0;
-  const double r = 1.0 / std::sqrt(sn * sn + cs * cs);
-  *s = sn * r;
-  *c = cs * r;
+  if (x > 0.2) {
+    const double r = 1.0 / std::sqrt(sn * sn + cs * cs);
+    sn *= r;
+    cs *= r;
+  }
+  *s = sn;
+  *c = cs;
 }
 
-// The stored Z of the texel whose cell contains direction d (envmap::DirectionToCubeTexel's
-// texel; s, t >= 0, so truncation is floor).
-inline const float* NearestZ(const envmap::CubeMap& map, const glm::dvec3& d) {
-  const envmap::CubeCoord c = envmap::DirectionToCubeTexel(d);
-  const int n = map.size;
-  const int col = std::min(static_cast<int>(c.s * n), n - 1);
-  const int row = std::min(static_cast<int>(c.t * n), n - 1);
-  return map.texel(c.face, col, row) + 3;
+// From R(1) = (c1, s1): R(2) = R(1)^2, R(3) = R(2) R(1), R(4) = R(2)^2, then R(k) = R(k - 4) R(4)
+// (four short chains of products rather than one long one); i = cos - cot(theta) sin (the
+// file's comment). Not inlined: on its own the compiler vectorises it.
+[[gnu::noinline]] void MakeSamples(double c1, double s1, double cot_t, Samples* out) {
+  Samples& p = *out;
+  p.ca[0] = 1.0, p.sa[0] = 0.0, p.ca[1] = c1, p.sa[1] = s1;
+  auto rotate = [&](int k, int a, int b) {
+    p.ca[k] = p.ca[a] * p.ca[b] - p.sa[a] * p.sa[b];
+    p.sa[k] = p.sa[a] * p.ca[b] + p.ca[a] * p.sa[b];
+  };
+  rotate(2, 1, 1);
+  rotate(3, 2, 1);
+  rotate(4, 2, 2);
+  for (int k = 5; k < kSlots; ++k) rotate(k, k - 4, 4);
+  for (int k = 0; k < kSlots; ++k) p.inv[k] = p.ca[k] - cot_t * p.sa[k];
 }
 
 // A ray point (dir unit, i = |q0| / |q|) and g there.
@@ -179,17 +419,23 @@ struct RayPoint {
 // (under 11.25 degrees). A part of the stored surface narrower than a step, as swept along the
 // ray from o, can be stepped over (the search then finds a later crossing, or none); a surface
 // further from o than |q0| / sin(theta / 16) is found whatever its extent, since all of it lies
-// in the last step. Measured on a floor and a box 0.6 from o at N = 256, rays from points
-// within 0.4 of o (tests/probe_test.cpp, bench/probe_bench.cpp): of the hits visible from o,
-// 8 steps miss 0.72% (near the box's corners), 12 steps 0.42%, 16 steps 0.32%, 32 steps 0.15%,
-// for 0.70, 0.85, 1 and 1.6 times the instructions of 16 steps. A lookup reads at most 15
-// single texels, 17 bilinear footprints (typically 3) and 8 more in the refinement.
+// in the last step. Measured on a floor and a box 0.6 from o at N = 256, 200000 rays from
+// points within 0.4 of o (as tests/probe_test.cpp): of the hits visible from o, 8 steps miss
+// 0.75% (near the box's corners), 12 steps 0.50%, 16 steps 0.37%, 28 steps 0.24%; without the
+// acceleration data 8, 12 and 32 steps cost 0.70, 0.85 and 1.6 times the instructions of 16.
+// With it a sample costs a float location in the coarse grid (four at a time) and one read of
+// it (128 KB at N = 256); only the samples it does not clear read texels. On the glass render
+// of bench/nearfield_bench (210000 lookups, 38% hits) a lookup toward the environment reads
+// 0.3 texels and 0.1 footprints (without: 15 texels, 2 footprints), a hit 1.9 texels and 3.9
+// footprints, 1.85 of them secant steps (without: 10 texels, 4.9 footprints). A lookup reads
+// at most 15 single texels, 17 bilinear footprints and 8 more in the refinement.
 ProbeLookup TraceProbe(const DistanceProbe& probe, const glm::dvec3& p, const glm::dvec3& s) {
   const envmap::CubeMap& map = probe.map;
   if (map.size < 1 || map.channels != 4) return {};
   for (const auto& face : map.faces) {
     if (face.size() != map.face_floats()) return {};
   }
+  const Texels texels(probe);
   const glm::dvec3& o = probe.center;
   if (!Finite(p) || !Finite(s) || !Finite(o)) return {};
   glm::dvec3 sd, e0;
@@ -197,7 +443,7 @@ ProbeLookup TraceProbe(const DistanceProbe& probe, const glm::dvec3& p, const gl
   if (!Normalize(s, &sd, &s_len)) return {};
   const glm::dvec3 q0 = p - o;
   if (!Finite(q0)) return {};
-  if (!Normalize(q0, &e0, &r0) || r0 < 1e-300) return Plain(probe, sd);
+  if (!Normalize(q0, &e0, &r0) || r0 < 1e-300) return Plain(texels, o, sd);
   if (!std::isfinite(r0)) return {};
 
   const double cos_t = std::clamp(glm::dot(sd, e0), -1.0, 1.0);
@@ -211,11 +457,10 @@ ProbeLookup TraceProbe(const DistanceProbe& probe, const glm::dvec3& p, const gl
   if (sin_t <= kRadialSine) {
     // Radially away from o: the stored surface in direction e0 = s, if beyond p. Through o:
     // nothing in front of p along e0 (if nothing is behind it), then the plain lookup along s.
-    Footprint f0;
-    f0.Locate(map, e0);
+    const Footprint f0 = texels.Bilinear(e0);
     const double w0 = f0.Inverse();
     if (r0 * w0 >= 1.0) return behind(f0, w0);
-    if (cos_t < 0.0) return Plain(probe, sd);
+    if (cos_t < 0.0) return Plain(texels, o, sd);
     if (!(w0 > 0.0)) return {};
     return Surface(ProbeHit::surface, f0, StoredPoint(o, e0, w0));
   }
@@ -225,83 +470,98 @@ ProbeLookup TraceProbe(const DistanceProbe& probe, const glm::dvec3& p, const gl
   // theta within 4e-7 rad (FastAtan2 in float) is enough: the samples need only lie in
   // [0, theta), i(alpha) and dir(alpha) are exact for whatever alpha they are at.
   const double theta = FastAtan2(static_cast<float>(sin_t), static_cast<float>(cos_t));
-  const double texels = theta * (map.size * (2.0 / std::numbers::pi));
+  const double swept = theta * (map.size * (2.0 / std::numbers::pi));  // in texel angles
   const int steps =
-      texels < kMaxLinearSteps ? std::max(1, static_cast<int>(texels) + 1) : kMaxLinearSteps;
+      swept < kMaxLinearSteps ? std::max(1, static_cast<int>(swept) + 1) : kMaxLinearSteps;
 
   // The linear search's points, uniform in alpha from e0 (alpha = 0, i = 1) to s (alpha =
-  // theta, i = 0), by rotations of one step.
-  glm::dvec3 dirs[kMaxLinearSteps + 1];
-  double inv[kMaxLinearSteps + 1];
-  dirs[0] = e0, inv[0] = 1.0;
-  dirs[steps] = sd, inv[steps] = 0.0;
+  // theta, i = 0).
   double sin_step, cos_step;
   SinCos(theta / steps, &sin_step, &cos_step);
-  double ca = 1.0, sa = 0.0;
-  for (int k = 1; k < steps; ++k) {
-    const double c = ca * cos_step - sa * sin_step;
-    sa = sa * cos_step + ca * sin_step;
-    ca = c;
-    dirs[k] = ca * e0 + sa * e1;
-    inv[k] = ca - cot_t * sa;
-  }
-  auto g_of = [&](const Footprint& f, double i) {
-    return i - std::min(r0 * f.Inverse(), kMaxScaledInverse);
+  // The samples 1..steps - 1 and their directions, computed when first needed (rays the coarse
+  // level clears whole never need them).
+  Samples smp;
+  bool have_samples = false;
+  auto sample = [&]() -> const Samples& {
+    if (!have_samples) MakeSamples(cos_step, sin_step, cot_t, &smp), have_samples = true;
+    return smp;
   };
-  // The search proper reads one texel per sample (the nearest, prefetched: the reads overlap);
-  // where it finds g <= 0 the bilinear g decides, and the bracket's ends are bilinear, so the
-  // refinement runs on the bilinear surface (a sample's nearest and bilinear g differ only
-  // within a texel of the crossing or of a jump of the stored distance).
-  const float* nearest[kMaxLinearSteps + 1];
-  for (int k = 1; k < steps; ++k) {
-    nearest[k] = NearestZ(map, dirs[k]);
-    __builtin_prefetch(nearest[k]);
-  }
-  // The bilinear g at sample j, located on demand.
-  Footprint fp[kMaxLinearSteps + 1];
-  double gb[kMaxLinearSteps + 1];
-  bool have[kMaxLinearSteps + 1] = {};
+  auto inv = [&](int k) { return k == 0 ? 1.0 : k == steps ? 0.0 : sample().inv[k]; };
+  glm::dvec3 dirs[kMaxLinearSteps + 1];
+  dirs[0] = e0, dirs[steps] = sd;
+  std::uint32_t have_dir = 1u | 1u << steps;
+  auto dir = [&](int k) -> const glm::dvec3& {
+    if (!(have_dir >> k & 1u)) {
+      dirs[k] = sample().ca[k] * e0 + sample().sa[k] * e1;
+      have_dir |= 1u << k;
+    }
+    return dirs[k];
+  };
+  auto g_of = [&](double w, double i) { return i - std::min(r0 * w, kMaxScaledInverse); };
+  // The bilinear 1/D and g at sample j, located on demand.
+  double wb[kMaxLinearSteps + 1], gb[kMaxLinearSteps + 1];
+  std::uint32_t have = 0;
   auto bilinear = [&](int j) {
-    if (!have[j]) {
-      fp[j].Locate(map, dirs[j]);
-      gb[j] = g_of(fp[j], inv[j]);
-      have[j] = true;
+    if (!(have >> j & 1u)) {
+      wb[j] = texels.Bilinear(dir(j)).Inverse();
+      gb[j] = g_of(wb[j], inv(j));
+      have |= 1u << j;
     }
     return gb[j];
   };
-  if (bilinear(0) <= 0.0) return behind(fp[0], fp[0].Inverse());
+  // The search proper reads one texel per sample (the nearest); where it finds g <= 0 the
+  // bilinear g decides, and the bracket's ends are bilinear, so the refinement runs on the
+  // bilinear surface (a sample's nearest and bilinear g differ only within a texel of the
+  // crossing or of a jump of the stored distance). With the acceleration data the coarse level
+  // comes first: where i > |q0| bound, neither the nearest nor the bilinear g can be <= 0, and
+  // the sample is cleared without reading its texel (most samples of most rays; every sample
+  // of a ray whose surroundings see only the environment).
+  // Bit k: sample k's texels must decide (all of them without the acceleration data).
+  const std::uint32_t open =
+      texels.accelerated() ? texels.OpenSamples(cos_step, sin_step, cot_t, e0, e1, sd, steps, r0)
+                           : (2u << steps) - 1;
+  // g(0) = 1 - |q0| / D(e0).
+  if ((open & 1u) && bilinear(0) <= 0.0) return behind(texels.Bilinear(e0), wb[0]);
   int hit = -1;
-  for (int k = 1; k < steps && hit < 0; ++k) {
-    const double w = InverseDistance(*nearest[k]);
-    if (inv[k] - std::min(r0 * w, kMaxScaledInverse) <= 0.0 && bilinear(k) <= 0.0) hit = k;
+  for (std::uint32_t rest = open & ((1u << steps) - 2); rest && hit < 0; rest &= rest - 1) {
+    const int k = std::countr_zero(rest);  // the next open sample
+    if (g_of(InverseDistance(texels.NearestZ(dir(k))), inv(k)) <= 0.0 && bilinear(k) <= 0.0) {
+      hit = k;
+    }
   }
   if (hit < 0) {
     // At alpha = theta, g = -|q0| / D(s): 0 (no crossing) where s sees the environment.
+    if (!(open >> steps & 1u)) return {};
     bilinear(steps);
-    if (!(fp[steps].Inverse() > 0.0)) return {};
+    if (!(wb[steps] > 0.0)) return {};
     hit = steps;
   }
-  // The last sample in front (bilinear); g(0) > 0 ends the walk.
+  // The last sample in front (bilinear); g(0) > 0 ends the walk (g(0) <= 0, which the checks
+  // above rule out, would be p behind the stored surface).
   int before = hit - 1;
-  while (bilinear(before) <= 0.0) hit = before--;
-  RayPoint a{dirs[before], inv[before], gb[before]}, b{dirs[hit], inv[hit], gb[hit]};
+  while (bilinear(before) <= 0.0) {
+    if (before == 0) return behind(texels.Bilinear(e0), wb[0]);
+    hit = before--;
+  }
+  RayPoint a{dir(before), inv(before), gb[before]}, b{dir(hit), inv(hit), gb[hit]};
 
   // Illinois (regula falsi, the retained end's g halved when the same end is kept twice) in the
   // bracket g(a) > 0 >= g(b), on the homogeneous ray points.
-  Footprint f = fp[hit];
   RayPoint x = b;
   bool converged = b.g == 0.0;
+  Footprint f;  // x's
+  if (converged) f = texels.Bilinear(x.dir);
   int side = 0;
   const double min_bracket = kMinBracketTexels * 0.5 * std::numbers::pi / map.size;
   for (int it = 0; it < kMaxSecantSteps && !converged; ++it) {
     const double inv_den = 1.0 / (a.g - b.g);
     const double wa = -b.g * inv_den, wb = a.g * inv_den;
     const glm::dvec3 d = wa * a.dir + wb * b.dir;
+    f = texels.Bilinear(d);  // d's direction (the lookup need not wait for |d|)
     const double inv_len = 1.0 / glm::length(d);
     x.dir = d * inv_len;
     x.i = (wa * a.i + wb * b.i) * inv_len;
-    f.Locate(map, x.dir);
-    x.g = g_of(f, x.i);
+    x.g = g_of(f.Inverse(), x.i);
     if (std::abs(x.g) <= kTolerance * x.i) {
       converged = true;
       break;
@@ -325,6 +585,123 @@ ProbeLookup TraceProbe(const DistanceProbe& probe, const glm::dvec3& p, const gl
     point = w > 0.0 ? StoredPoint(o, x.dir, w) : o;
   }
   return Surface(converged ? ProbeHit::surface : ProbeHit::unconverged, f, point);
+}
+
+namespace {
+
+// The smallest float >= x (x >= 0, at most 1 / kMinDistance).
+float FloatAtLeast(double x) {
+  const float f = static_cast<float>(x);
+  return static_cast<double>(f) >= x ? f
+                                     : std::nextafter(f, std::numeric_limits<float>::infinity());
+}
+
+// The largest 1/Z over the texels [col0, col1) x [row0, row1) of `face` (beyond its edges the
+// folded texels; none beyond a corner), raised to a float bound; 0 where none was seen.
+float MaxInverse(const envmap::CubeMap& map, int face, int col0, int col1, int row0, int row1) {
+  const int n = map.size;
+  float nearest = std::numeric_limits<float>::infinity();  // the smallest Z seen
+  bool seen = false;
+  for (int row = row0; row < row1; ++row) {
+    const bool inside = row >= 0 && row < n;
+    for (int col = col0; col < col1; ++col) {
+      const float* t = inside && col >= 0 && col < n ? map.texel(face, col, row)
+                                                     : envmap::FetchFolded(map, face, col, row);
+      if (t && Seen(t[3])) {
+        nearest = std::min(nearest, t[3]);
+        seen = true;
+      }
+    }
+  }
+  return seen ? FloatAtLeast(InverseDistance(nearest) * (1.0 + kBoundMargin)) : 0.0f;
+}
+
+// The unit directions through the rectangle [a0, a1] x [b0, b1] (a = 2s - 1, b = 2t - 1) of
+// `face`: per axis an interval holding their coordinate. They are (n + a u + b v) / |.|, with
+// |.|^2 = 1 + a^2 + b^2: each coordinate is linear in (a, b) over the rectangle, divided by a
+// length between its least and its greatest.
+void DirectionBox(int face, double a0, double a1, double b0, double b1, double lo[3],
+                  double hi[3]) {
+  const envmap::FaceFrame& fr = envmap::FaceFrames()[face];
+  const double ac = std::clamp(0.0, a0, a1), bc = std::clamp(0.0, b0, b1);
+  const double am = std::max(std::abs(a0), std::abs(a1)), bm = std::max(std::abs(b0), std::abs(b1));
+  const double shortest = std::sqrt(1.0 + ac * ac + bc * bc);
+  const double longest = std::sqrt(1.0 + am * am + bm * bm);
+  for (int j = 0; j < 3; ++j) {
+    double l = std::numeric_limits<double>::infinity(), h = -l;
+    for (const double a : {a0, a1}) {
+      for (const double b : {b0, b1}) {
+        const double q = fr.normal[j] + a * fr.u_axis[j] + b * fr.v_axis[j];
+        l = std::min(l, q), h = std::max(h, q);
+      }
+    }
+    lo[j] = l / (l >= 0.0 ? longest : shortest);
+    hi[j] = h / (h >= 0.0 ? shortest : longest);
+  }
+}
+
+ProbeAcceleration MakeAcceleration(const envmap::CubeMap& map) {
+  ProbeAcceleration a;
+  const int n = map.size;
+  if (n < 1 || map.channels != 4) return a;
+  for (const auto& face : map.faces) {
+    if (face.size() != map.face_floats()) return a;
+  }
+  a.size = n;
+  const std::size_t texels = static_cast<std::size_t>(n) * n;
+  a.z.resize(6 * texels);
+  for (int f = 0; f < 6; ++f) {
+    for (std::size_t k = 0; k < texels; ++k) {
+      a.z[f * texels + k] = UsableDistance(map.faces[f][4 * k + 3]);
+    }
+  }
+  // Each block's bound (kBlockRing texels around it included) goes to every cell that its
+  // directions, widened by kGridSlack, meet (the cells of Texels::Bound).
+  const int g = a.grid = Texels::GridSize(n);
+  a.max_inverse.assign(static_cast<std::size_t>(g) * g * g, 0.0f);
+  const double scale = Texels::CellScale(g);
+  auto cell = [&](double v) {
+    return std::clamp(static_cast<int>(std::floor((v + 1.0) * scale)), 0, g - 1);
+  };
+  const int blocks = (n + kProbeBlock - 1) / kProbeBlock;
+  for (int f = 0; f < 6; ++f) {
+    for (int bj = 0; bj < blocks; ++bj) {
+      for (int bi = 0; bi < blocks; ++bi) {
+        const int col0 = bi * kProbeBlock, col1 = std::min(col0 + kProbeBlock, n);
+        const int row0 = bj * kProbeBlock, row1 = std::min(row0 + kProbeBlock, n);
+        const float bound = MaxInverse(map, f, col0 - kBlockRing, col1 + kBlockRing,
+                                       row0 - kBlockRing, row1 + kBlockRing);
+        if (bound == 0.0f) continue;
+        double lo[3], hi[3];
+        DirectionBox(f, 2.0 * col0 / n - 1.0, 2.0 * col1 / n - 1.0, 2.0 * row0 / n - 1.0,
+                     2.0 * row1 / n - 1.0, lo, hi);
+        for (int i = cell(lo[0] - kGridSlack); i <= cell(hi[0] + kGridSlack); ++i) {
+          for (int j = cell(lo[1] - kGridSlack); j <= cell(hi[1] + kGridSlack); ++j) {
+            for (int k = cell(lo[2] - kGridSlack); k <= cell(hi[2] + kGridSlack); ++k) {
+              float& c = a.max_inverse[(static_cast<std::size_t>(i) * g + j) * g + k];
+              c = std::max(c, bound);
+            }
+          }
+        }
+      }
+    }
+  }
+  return a;
+}
+
+}  // namespace
+
+float ProbeCoarseBound(const DistanceProbe& probe, const glm::vec3& d) {
+  const Texels texels(probe);
+  return texels.accelerated() ? texels.Bound(d) : std::numeric_limits<float>::infinity();
+}
+
+DistanceProbe MakeDistanceProbe(const glm::dvec3& center, envmap::CubeMap map) {
+  DistanceProbe probe;
+  probe.center = center;
+  probe.acceleration = MakeAcceleration(map);
+  probe.map = std::move(map);
+  return probe;
 }
 
 }  // namespace lensmap::scene
