@@ -360,7 +360,8 @@ Expected<scene::DistanceProbe> ReadProbeFile(const fs::path& path, const BakeEnt
     return Error{what + ": its texels are not those the bake wrote (texels " +
                  HashHex(TexelHash(probe.map)) + ", the manifest says " + HashHex(entry.texels) +
                  "): the file was changed or damaged after the bake; bake again"};
-  return probe;
+  // (With the lookup's acceleration data, as a baked probe has.)
+  return scene::MakeDistanceProbe(probe.center, std::move(probe.map));
 }
 
 }  // namespace
