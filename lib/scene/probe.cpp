@@ -119,9 +119,12 @@ struct Footprint : envmap::BilinearFootprint {
            (z01 * z23);
   }
 
-  // Non-finite texel values count as 0.
+  // Non-finite texel values count as 0 (a sum that is finite had only finite terms).
   glm::vec3 Radiance() const {
     glm::vec3 rgb(0.0f);
+    for (int k = 0; k < 4; ++k) rgb += weight[k] * glm::vec3(texel[k][0], texel[k][1], texel[k][2]);
+    if (std::isfinite(rgb.x + rgb.y + rgb.z)) return rgb;
+    rgb = glm::vec3(0.0f);
     for (int k = 0; k < 4; ++k) {
       rgb += weight[k] * glm::vec3(Finite(texel[k][0]), Finite(texel[k][1]), Finite(texel[k][2]));
     }
@@ -165,16 +168,19 @@ typedef int Int4 __attribute__((vector_size(16)));
 inline Float4 Broadcast(float v) { return Float4{v, v, v, v}; }
 inline Int4 Broadcast(int v) { return Int4{v, v, v, v}; }
 
-// The linear search's samples 0..kSlots - 1: sample k at the rotation (ca[k], sa[k]) = R(k) of
-// the ray's plane (k steps from e0 toward s), i = inv[k] there. Computed whole, whatever the
-// count of steps (loops of a fixed length, which the compiler vectorises); the samples the
-// search does not use are not read. Sample `steps` is s itself (i = 0), outside the arrays when
-// steps = kMaxLinearSteps. The samples' bits (OpenSamples) fit a 32-bit word.
+// The linear search's samples 0..steps: sample k at the rotation R(k) of the ray's plane by k
+// steps from e0 toward s. The coarse stage takes them four at a time in kSlots slots; their
+// bits fit a 32-bit word.
 constexpr int kSlots = kMaxLinearSteps;
 static_assert(kSlots % 4 == 0 && kSlots < 31);
-struct Samples {
-  double ca[kSlots], sa[kSlots], inv[kSlots];
+
+// A rotation of the ray's plane: (cos, sin) of its angle.
+struct Rotation {
+  double c, s;
 };
+inline Rotation operator*(Rotation a, Rotation b) {
+  return {a.c * b.c - a.s * b.s, a.s * b.c + a.c * b.s};
+}
 
 // The texel reads of a lookup: through envmap's functions from the map alone, or inline from
 // the acceleration data when the probe has data of its map's size (the same values).
@@ -220,11 +226,11 @@ class Texels {
   // others are cleared by the coarse level. Sample k < steps is cleared where i > |q0| bound
   // (then neither its nearest nor its bilinear g can be <= 0), sample `steps` (s, i = 0) where
   // the bound is 0 (only the environment around s). Four samples at a time, in float: the
-  // rotations R(k) from R(1) = (c1, s1) as in MakeSamples, within 3e-6 of the double ones (R(4)
-  // then three products of it; 1.0e-6 measured), so the directions within 7e-6 of the exact
+  // rotations R(k) from R(1) = (fc1, fs1), R(2) = R(1)^2, R(3), R(4) = R(2)^2, then
+  // R(k) = R(k - 4) R(4); within 3e-6 of the double ones (1.0e-6 measured), so the directions within 7e-6 of the exact
   // ones and of unit length (the grid's slack covers it) and i within 3.2e-6 (1 + |cot(theta)|),
   // less than the 1e-5 (1 + |cot(theta)|) the limit is lowered by.
-  std::uint32_t OpenSamples(double c1, double s1, double cot_t, const glm::dvec3& e0,
+  std::uint32_t OpenSamples(float fc1, float fs1, double cot_t, const glm::dvec3& e0,
                             const glm::dvec3& e1, const glm::dvec3& s, int steps,
                             double r0) const {
     const std::uint32_t end_open = Bound(glm::vec3(s)) > 0.0f;
@@ -243,7 +249,6 @@ class Texels {
     const Float4 cot = Broadcast(static_cast<float>(cot_t));
     const Float4 margin = Broadcast(static_cast<float>(1e-5 * (1.0 + std::abs(cot_t))));
     const Float4 per_r0 = Broadcast(static_cast<float>((1.0 - 3e-6) / r0));
-    const auto fc1 = static_cast<float>(c1), fs1 = static_cast<float>(s1);
     const float fc2 = fc1 * fc1 - fs1 * fs1, fs2 = fs1 * fc1 + fc1 * fs1;
     const Float4 c4 = Broadcast(fc2 * fc2 - fs2 * fs2), s4 = Broadcast(fs2 * fc2 + fc2 * fs2);
     Float4 c = {1.0f, fc1, fc2, fc2 * fc1 - fs2 * fs1};  // R(k), R(k + 1), ...
@@ -265,15 +270,16 @@ class Texels {
     return (~bits & ((1u << steps) - 1)) | end_open << steps;
   }
 
-  // The Z of the texel whose cell contains direction d (envmap::DirectionToCubeTexel's).
-  float NearestZ(const glm::dvec3& d) const {
+  // The Z of the texel whose cell contains direction d (envmap::DirectionToCubeTexel's): in
+  // the acceleration data, or in the map.
+  const float* NearestZ(const glm::dvec3& d) const {
     const int n = map_.size;
     if (!acc_) {
       const envmap::CubeCoord c = envmap::DirectionToCubeTexel(d);
-      return map_.texel(c.face, Cell(c.s * n, n), Cell(c.t * n, n))[3];
+      return map_.texel(c.face, Cell(c.s * n, n), Cell(c.t * n, n)) + 3;
     }
     const CubePosition p = Position(d, n);
-    return acc_->z[(static_cast<std::size_t>(p.face) * n + Cell(p.y, n)) * n + Cell(p.x, n)];
+    return &acc_->z[(static_cast<std::size_t>(p.face) * n + Cell(p.y, n)) * n + Cell(p.x, n)];
   }
 
   // The bilinear footprint of direction d (envmap::LocateBilinear's), its texels prefetched
@@ -388,23 +394,6 @@ inline void SinCos(double x, double* s, double* c) {
   *c = cs;
 }
 
-// From R(1) = (c1, s1): R(2) = R(1)^2, R(3) = R(2) R(1), R(4) = R(2)^2, then R(k) = R(k - 4) R(4)
-// (four short chains of products rather than one long one); i = cos - cot(theta) sin (the
-// file's comment). Not inlined: on its own the compiler vectorises it.
-[[gnu::noinline]] void MakeSamples(double c1, double s1, double cot_t, Samples* out) {
-  Samples& p = *out;
-  p.ca[0] = 1.0, p.sa[0] = 0.0, p.ca[1] = c1, p.sa[1] = s1;
-  auto rotate = [&](int k, int a, int b) {
-    p.ca[k] = p.ca[a] * p.ca[b] - p.sa[a] * p.sa[b];
-    p.sa[k] = p.sa[a] * p.ca[b] + p.ca[a] * p.sa[b];
-  };
-  rotate(2, 1, 1);
-  rotate(3, 2, 1);
-  rotate(4, 2, 2);
-  for (int k = 5; k < kSlots; ++k) rotate(k, k - 4, 4);
-  for (int k = 0; k < kSlots; ++k) p.inv[k] = p.ca[k] - cot_t * p.sa[k];
-}
-
 // A ray point (dir unit, i = |q0| / |q|) and g there.
 struct RayPoint {
   glm::dvec3 dir;
@@ -476,27 +465,32 @@ ProbeLookup TraceProbe(const DistanceProbe& probe, const glm::dvec3& p, const gl
 
   // The linear search's points, uniform in alpha from e0 (alpha = 0, i = 1) to s (alpha =
   // theta, i = 0).
-  double sin_step, cos_step;
-  SinCos(theta / steps, &sin_step, &cos_step);
-  // The samples 1..steps - 1 and their directions, computed when first needed (rays the coarse
-  // level clears whole never need them).
-  Samples smp;
-  bool have_samples = false;
-  auto sample = [&]() -> const Samples& {
-    if (!have_samples) MakeSamples(cos_step, sin_step, cot_t, &smp), have_samples = true;
-    return smp;
-  };
-  auto inv = [&](int k) { return k == 0 ? 1.0 : k == steps ? 0.0 : sample().inv[k]; };
+  const double step = theta / steps;
+  // Sample k: i and direction, computed when the texels must decide it (rays the coarse level
+  // clears whole need none). R(k) is the product of R(1), R(2), R(4), R(8) over k's bits.
+  Rotation powers[4];  // R(1), R(2), R(4), R(8)
+  double invs[kMaxLinearSteps + 1];
   glm::dvec3 dirs[kMaxLinearSteps + 1];
-  dirs[0] = e0, dirs[steps] = sd;
-  std::uint32_t have_dir = 1u | 1u << steps;
-  auto dir = [&](int k) -> const glm::dvec3& {
-    if (!(have_dir >> k & 1u)) {
-      dirs[k] = sample().ca[k] * e0 + sample().sa[k] * e1;
-      have_dir |= 1u << k;
+  invs[0] = 1.0, dirs[0] = e0, invs[steps] = 0.0, dirs[steps] = sd;
+  std::uint32_t have_sample = 1u | 1u << steps;
+  auto sample = [&](int k) {
+    if (!(have_sample >> k & 1u)) {
+      if (!(have_sample >> 31)) {
+        SinCos(step, &powers[0].s, &powers[0].c);
+        for (int j = 1; j < 4; ++j) powers[j] = powers[j - 1] * powers[j - 1];
+        have_sample |= 1u << 31;
+      }
+      Rotation r{1.0, 0.0};  // times a rotation: exactly that rotation
+      for (int j = 0; j < 4; ++j) {
+        if (k >> j & 1) r = r * powers[j];
+      }
+      invs[k] = r.c - cot_t * r.s;
+      dirs[k] = r.c * e0 + r.s * e1;
+      have_sample |= 1u << k;
     }
-    return dirs[k];
   };
+  auto inv = [&](int k) { return sample(k), invs[k]; };
+  auto dir = [&](int k) -> const glm::dvec3& { return sample(k), dirs[k]; };
   auto g_of = [&](double w, double i) { return i - std::min(r0 * w, kMaxScaledInverse); };
   // The bilinear 1/D and g at sample j, located on demand.
   double wb[kMaxLinearSteps + 1], gb[kMaxLinearSteps + 1];
@@ -517,17 +511,39 @@ ProbeLookup TraceProbe(const DistanceProbe& probe, const glm::dvec3& p, const gl
   // the sample is cleared without reading its texel (most samples of most rays; every sample
   // of a ray whose surroundings see only the environment).
   // Bit k: sample k's texels must decide (all of them without the acceleration data).
-  const std::uint32_t open =
-      texels.accelerated() ? texels.OpenSamples(cos_step, sin_step, cot_t, e0, e1, sd, steps, r0)
-                           : (2u << steps) - 1;
+  std::uint32_t open = (2u << steps) - 1;
+  if (texels.accelerated()) {
+    // R(1) in float for it: up to 0.2 rad (at least 8 texels a side) Taylor to x^7 / x^8,
+    // within 1e-12 before the float rounding.
+    float fs1, fc1;
+    if (step <= 0.2) {
+      const auto x = static_cast<float>(step), m = -x * x;
+      fs1 = x * (1.0f + m * (1.0f / 6 + m * (1.0f / 120 + m * (1.0f / 5040))));
+      fc1 = 1.0f + m * (0.5f + m * (1.0f / 24 + m * (1.0f / 720 + m * (1.0f / 40320))));
+    } else {
+      double s1, c1;
+      SinCos(step, &s1, &c1);
+      fs1 = static_cast<float>(s1), fc1 = static_cast<float>(c1);
+    }
+    open = texels.OpenSamples(fc1, fs1, cot_t, e0, e1, sd, steps, r0);
+  }
   // g(0) = 1 - |q0| / D(e0).
   if ((open & 1u) && bilinear(0) <= 0.0) return behind(texels.Bilinear(e0), wb[0]);
-  int hit = -1;
-  for (std::uint32_t rest = open & ((1u << steps) - 2); rest && hit < 0; rest &= rest - 1) {
-    const int k = std::countr_zero(rest);  // the next open sample
-    if (g_of(InverseDistance(texels.NearestZ(dir(k))), inv(k)) <= 0.0 && bilinear(k) <= 0.0) {
-      hit = k;
+  const std::uint32_t tested = open & ((1u << steps) - 2);
+  // Without the acceleration data every sample is open: their texels are located first and
+  // prefetched, so that the reads overlap.
+  const float* nearest[kMaxLinearSteps];
+  if (!texels.accelerated()) {
+    for (std::uint32_t rest = tested; rest; rest &= rest - 1) {
+      const int k = std::countr_zero(rest);
+      __builtin_prefetch(nearest[k] = texels.NearestZ(dir(k)));
     }
+  }
+  int hit = -1;
+  for (std::uint32_t rest = tested; rest && hit < 0; rest &= rest - 1) {
+    const int k = std::countr_zero(rest);  // the next open sample
+    const float z = *(texels.accelerated() ? texels.NearestZ(dir(k)) : nearest[k]);
+    if (g_of(InverseDistance(z), inv(k)) <= 0.0 && bilinear(k) <= 0.0) hit = k;
   }
   if (hit < 0) {
     // At alpha = theta, g = -|q0| / D(s): 0 (no crossing) where s sees the environment.
