@@ -141,7 +141,7 @@ struct CubePosition {
   double x, y;
 };
 
-inline CubePosition Position(const glm::dvec3& d, int n) {
+inline CubePosition Position(const glm::dvec3& d, double half_n) {  // half_n = N / 2
   const double ax = std::abs(d.x), ay = std::abs(d.y), az = std::abs(d.z);
   int face;
   double sc, tc, ma;
@@ -152,7 +152,6 @@ inline CubePosition Position(const glm::dvec3& d, int n) {
   } else {
     ma = az, face = d.z >= 0 ? 4 : 5, sc = d.z >= 0 ? d.x : -d.x, tc = -d.y;
   }
-  const double half_n = 0.5 * n;
   if (!(ma > 0.0)) return {0, half_n, half_n};
   const double inv = 1.0 / ma;
   return {face, (sc * inv + 1.0) * half_n, (tc * inv + 1.0) * half_n};
@@ -225,11 +224,11 @@ class Texels {
   // With the acceleration data: bit k for each sample k = 0..steps the texels must decide; the
   // others are cleared by the coarse level. Sample k < steps is cleared where i > |q0| bound
   // (then neither its nearest nor its bilinear g can be <= 0), sample `steps` (s, i = 0) where
-  // the bound is 0 (only the environment around s). Four samples at a time, in float: the
-  // rotations R(k) from R(1) = (fc1, fs1), R(2) = R(1)^2, R(3), R(4) = R(2)^2, then
-  // R(k) = R(k - 4) R(4); within 3e-6 of the double ones (1.0e-6 measured), so the directions within 7e-6 of the exact
-  // ones and of unit length (the grid's slack covers it) and i within 3.2e-6 (1 + |cot(theta)|),
-  // less than the 1e-5 (1 + |cot(theta)|) the limit is lowered by.
+  // the bound is 0 (only the environment around s). Four samples at a time, in float: R(k)
+  // from R(1) = (fc1, fs1), R(2) = R(1)^2, R(3), R(4) = R(2)^2, then R(k) = R(k - 4) R(4),
+  // within 3e-6 of TraceProbe's double R(k) (1.05e-6 measured), so the directions within 7e-6
+  // of the exact ones and of unit length (the grid's slack covers it) and i within
+  // 3.2e-6 (1 + |cot(theta)|), less than the 1e-5 (1 + |cot(theta)|) the limit is lowered by.
   std::uint32_t OpenSamples(float fc1, float fs1, double cot_t, const glm::dvec3& e0,
                             const glm::dvec3& e1, const glm::dvec3& s, int steps,
                             double r0) const {
@@ -278,7 +277,7 @@ class Texels {
       const envmap::CubeCoord c = envmap::DirectionToCubeTexel(d);
       return map_.texel(c.face, Cell(c.s * n, n), Cell(c.t * n, n)) + 3;
     }
-    const CubePosition p = Position(d, n);
+    const CubePosition p = Position(d, half_n_);
     return &acc_->z[(static_cast<std::size_t>(p.face) * n + Cell(p.y, n)) * n + Cell(p.x, n)];
   }
 
@@ -289,8 +288,8 @@ class Texels {
     const int n = map_.size;
     if (acc_) {
       // envmap's bilinear lookup inside a face: x = s N - 0.5, clamped to [-0.5, N - 0.5].
-      const CubePosition p = Position(d, n);
-      const double x = Clamp(p.x - 0.5, n), y = Clamp(p.y - 0.5, n);
+      const CubePosition p = Position(d, half_n_);
+      const double x = Clamp(p.x - 0.5, last_), y = Clamp(p.y - 0.5, last_);
       const int ix = Floor(x), iy = Floor(y);
       if (ix >= 0 && iy >= 0 && ix + 1 < n && iy + 1 < n) {
         const double fx = x - ix, fy = y - iy;
@@ -314,9 +313,9 @@ class Texels {
   }
 
  private:
-  static double Clamp(double x, int n) {
+  static double Clamp(double x, double last) {
     if (!(x >= -0.5)) x = -0.5;
-    if (!(x <= n - 0.5)) x = n - 0.5;
+    if (!(x <= last)) x = last;
     return x;
   }
   static int Floor(double x) {
@@ -325,6 +324,7 @@ class Texels {
   }
 
   const envmap::CubeMap& map_;
+  const double half_n_ = 0.5 * map_.size, last_ = map_.size - 0.5;  // N / 2, N - 1/2
   const ProbeAcceleration* acc_ = nullptr;
 };
 
@@ -493,15 +493,15 @@ ProbeLookup TraceProbe(const DistanceProbe& probe, const glm::dvec3& p, const gl
   auto dir = [&](int k) -> const glm::dvec3& { return sample(k), dirs[k]; };
   auto g_of = [&](double w, double i) { return i - std::min(r0 * w, kMaxScaledInverse); };
   // The bilinear 1/D and g at sample j, located on demand.
-  double wb[kMaxLinearSteps + 1], gb[kMaxLinearSteps + 1];
+  double w_at[kMaxLinearSteps + 1], g_at[kMaxLinearSteps + 1];
   std::uint32_t have = 0;
   auto bilinear = [&](int j) {
     if (!(have >> j & 1u)) {
-      wb[j] = texels.Bilinear(dir(j)).Inverse();
-      gb[j] = g_of(wb[j], inv(j));
+      w_at[j] = texels.Bilinear(dir(j)).Inverse();
+      g_at[j] = g_of(w_at[j], inv(j));
       have |= 1u << j;
     }
-    return gb[j];
+    return g_at[j];
   };
   // The search proper reads one texel per sample (the nearest); where it finds g <= 0 the
   // bilinear g decides, and the bracket's ends are bilinear, so the refinement runs on the
@@ -528,7 +528,7 @@ ProbeLookup TraceProbe(const DistanceProbe& probe, const glm::dvec3& p, const gl
     open = texels.OpenSamples(fc1, fs1, cot_t, e0, e1, sd, steps, r0);
   }
   // g(0) = 1 - |q0| / D(e0).
-  if ((open & 1u) && bilinear(0) <= 0.0) return behind(texels.Bilinear(e0), wb[0]);
+  if ((open & 1u) && bilinear(0) <= 0.0) return behind(texels.Bilinear(e0), w_at[0]);
   const std::uint32_t tested = open & ((1u << steps) - 2);
   // Without the acceleration data every sample is open: their texels are located first and
   // prefetched, so that the reads overlap.
@@ -549,17 +549,17 @@ ProbeLookup TraceProbe(const DistanceProbe& probe, const glm::dvec3& p, const gl
     // At alpha = theta, g = -|q0| / D(s): 0 (no crossing) where s sees the environment.
     if (!(open >> steps & 1u)) return {};
     bilinear(steps);
-    if (!(wb[steps] > 0.0)) return {};
+    if (!(w_at[steps] > 0.0)) return {};
     hit = steps;
   }
   // The last sample in front (bilinear); g(0) > 0 ends the walk (g(0) <= 0, which the checks
   // above rule out, would be p behind the stored surface).
   int before = hit - 1;
   while (bilinear(before) <= 0.0) {
-    if (before == 0) return behind(texels.Bilinear(e0), wb[0]);
+    if (before == 0) return behind(texels.Bilinear(e0), w_at[0]);
     hit = before--;
   }
-  RayPoint a{dir(before), inv(before), gb[before]}, b{dir(hit), inv(hit), gb[hit]};
+  RayPoint a{dir(before), inv(before), g_at[before]}, b{dir(hit), inv(hit), g_at[hit]};
 
   // Illinois (regula falsi, the retained end's g halved when the same end is kept twice) in the
   // bracket g(a) > 0 >= g(b), on the homogeneous ray points.
