@@ -7,6 +7,7 @@
 #include <memory>
 #include <string>
 
+#include "bench_util.h"
 #include "envmap/layout.h"
 #include "mesh/primitives.h"
 #include "reference/raytrace.h"
@@ -16,15 +17,7 @@ namespace {
 
 using namespace lensmap;
 
-std::shared_ptr<const scene::Environment> Courtyard() {
-  static std::shared_ptr<const scene::Environment> env = [] {
-    auto e = envmap::ReadEnvironment(std::string(LENSMAP_DATA_DIR) + "/envmaps/courtyard_512.exr",
-                                     envmap::Layout::latlong);
-    return std::shared_ptr<const scene::Environment>(
-        *scene::MakeEnvironment(std::move(e->latlong), glm::dmat3(1.0), 1.0f));
-  }();
-  return env;
-}
+using bench::Courtyard;
 
 scene::Scene GlassSphere(float abbe) {
   scene::Scene s;

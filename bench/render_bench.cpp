@@ -10,6 +10,7 @@
 #include <variant>
 #include <vector>
 
+#include "bench_util.h"
 #include "envmap/layout.h"
 #include "mesh/primitives.h"
 #include "render/renderer.h"
@@ -18,15 +19,7 @@ namespace {
 
 using namespace lensmap;
 
-std::shared_ptr<const scene::Environment> Courtyard() {
-  static std::shared_ptr<const scene::Environment> env = [] {
-    auto e = envmap::ReadEnvironment(std::string(LENSMAP_DATA_DIR) + "/envmaps/courtyard_512.exr",
-                                     envmap::Layout::latlong);
-    return std::shared_ptr<const scene::Environment>(
-        *scene::MakeEnvironment(std::move(e->latlong), glm::dmat3(1.0), 1.0f));
-  }();
-  return env;
-}
+using bench::Courtyard;
 
 // kind: 0 environment only, 1 mirror sphere (81920 triangles), 2 mirror torus of `tris`
 // triangles, 3 a textured diffuse floor.
