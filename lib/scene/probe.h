@@ -62,7 +62,7 @@ struct ProbeAcceleration {
 // A baked probe: the cube map `map` has 4 channels per texel, R, G, B and the radial distance Z
 // (+inf where nothing was hit), lib/envmap's face conventions (OpenGL faces, texel centres).
 // Make it with MakeDistanceProbe: a probe whose `acceleration` is missing (or does not match
-// the map's size) is looked up without it, with the same results bit for bit, about 1.8x
+// the map's size) is looked up without it, with the same results bit for bit, about 2x
 // slower.
 struct DistanceProbe {
   glm::dvec3 center{0};
