@@ -107,13 +107,8 @@ Runner SetupCompare(CLI::App& sub) {
     builder::OverrideObjectModels(sc.scene);
     // The near field as `lensmap render` asks for it; glass seen in a probe is shaded with the
     // scene's model.
-    nearfield::NearFieldRequest request;
-    request.defaults = sc.render.near_field;
-    if (!opt->near_field.empty())
-      request.force =
-          opt->near_field == "off" ? scene::NearFieldMode::off : scene::NearFieldMode::automatic;
-    else if (sc.render.near_field.mode == scene::NearFieldMode::off)
-      request.force = scene::NearFieldMode::off;
+    const nearfield::NearFieldRequest request =
+        NearFieldRequestOf(sc.render.near_field, opt->near_field);
     const scene::RenderModel bake_model = sc.render.model == scene::RenderModel::raytrace
                                               ? scene::RenderModel::paraxial
                                               : sc.render.model;

@@ -39,6 +39,11 @@ Expected<Timed> RenderRuns(const scene::Scene& scene, const render::RenderSettin
   return t;
 }
 
+// The index of channel `name` in `names`, names.size() when absent.
+std::size_t ChannelIndex(const std::vector<std::string>& names, const std::string& name) {
+  return std::size_t(std::find(names.begin(), names.end(), name) - names.begin());
+}
+
 // One row from its renders and the reference; `*angles` the per-pixel angles.
 ModelRow Row(scene::RenderModel model, bool near_field, const Timed& t, const Comparison& c,
              const std::vector<glm::vec3>& ref_exit, std::vector<float>* angles) {
@@ -76,7 +81,7 @@ ModelRow Row(scene::RenderModel model, bool near_field, const Timed& t, const Co
   row.angle_pixels = as.count;
   // The model's domain: lens.status tells the pixels where a sample fell back.
   const auto& names = t.frame.channel_names;
-  const int status = int(std::find(names.begin(), names.end(), "lens.status") - names.begin());
+  const int status = int(ChannelIndex(names, "lens.status"));
   std::vector<double> in_domain;
   for (std::size_t i = 0; i < valid.size(); ++i)
     if (valid[i] && t.frame.pixels[i * t.frame.channels() + status] == 0.0f)
@@ -125,7 +130,7 @@ std::vector<std::uint8_t> MirrorMask(const scene::Scene& scene, const render::Fr
   std::vector<std::uint8_t> mask(npix, 0);
   *count = 0;
   const auto& names = ref.channel_names;
-  const auto id = std::size_t(std::find(names.begin(), names.end(), "id") - names.begin());
+  const std::size_t id = ChannelIndex(names, "id");
   if (id == names.size()) return mask;
   for (std::size_t i = 0; i < npix; ++i) {
     const float v = ref.pixels[i * names.size() + id];
@@ -144,7 +149,7 @@ std::vector<std::uint8_t> MirrorMask(const scene::Scene& scene, const render::Fr
 std::vector<std::uint8_t> SeriesMask(const render::Frame& f, const std::vector<std::uint8_t>& glass,
                                      long long* count) {
   const auto& names = f.channel_names;
-  const auto ch = std::size_t(std::find(names.begin(), names.end(), "lens.layers") - names.begin());
+  const std::size_t ch = ChannelIndex(names, "lens.layers");
   std::vector<std::uint8_t> mask(glass.size(), 0);
   *count = 0;
   if (ch == names.size()) return mask;

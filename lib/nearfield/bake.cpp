@@ -12,6 +12,7 @@
 #include <variant>
 
 #include "envmap/mapping.h"
+#include "mesh/measure.h"
 #include "render/renderer.h"
 
 namespace lensmap::nearfield {
@@ -27,13 +28,8 @@ bool WantsProbe(const scene::Material& m) {
 }
 
 glm::dvec3 BoundsCentre(const mesh::TriangleMesh& mesh) {
-  if (mesh.positions.empty()) return glm::dvec3(0);
-  glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-lo);
-  for (const glm::dvec3& p : mesh.positions) {
-    lo = glm::min(lo, p);
-    hi = glm::max(hi, p);
-  }
-  return 0.5 * (lo + hi);
+  const mesh::Bounds b = mesh::ComputeBounds(mesh);
+  return b.empty() ? glm::dvec3(0) : b.centre();
 }
 
 // The diagonal of the whole scene's bounding box (1 when empty or degenerate).
@@ -48,20 +44,6 @@ double SceneDiagonal(const Scene& scene) {
   return std::isfinite(d) && d > 0 ? d : 1.0;
 }
 
-struct Box {
-  glm::dvec3 lo{0}, hi{0};
-};
-Box BoundsOf(const mesh::TriangleMesh& mesh) {
-  Box b;
-  if (mesh.positions.empty()) return b;
-  b.lo = b.hi = mesh.positions[0];
-  for (const glm::dvec3& p : mesh.positions) {
-    b.lo = glm::min(b.lo, p);
-    b.hi = glm::max(b.hi, p);
-  }
-  return b;
-}
-
 // Glass nested in (or around, or through) glass: both glass, their bounding boxes meet. The
 // renderer traces such objects as one series of lenses, so a probe of one leaves the other out
 // too (the probe point sits inside both).
@@ -69,8 +51,9 @@ bool NestedGlass(const Object& a, const Object& b) {
   if (!std::holds_alternative<scene::Glass>(a.material) ||
       !std::holds_alternative<scene::Glass>(b.material))
     return false;
-  const Box p = BoundsOf(a.mesh), q = BoundsOf(b.mesh);
-  return !glm::any(glm::lessThan(p.hi, q.lo)) && !glm::any(glm::lessThan(q.hi, p.lo));
+  const mesh::Bounds p = mesh::ComputeBounds(a.mesh), q = mesh::ComputeBounds(b.mesh);
+  return !p.empty() && !q.empty() && !glm::any(glm::lessThan(p.hi, q.lo)) &&
+         !glm::any(glm::lessThan(q.hi, p.lo));
 }
 
 // Whether object `o`'s probe would see anything: another object that is not glass nested with

@@ -16,6 +16,7 @@
 #include "core/text.h"
 #include "envmap/sample.h"
 #include "envmap/transform.h"
+#include "mesh/measure.h"
 #include "optics/dispersion.h"
 #include "optics/frame.h"
 #include "render/pipeline.h"
@@ -417,7 +418,8 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
         }
         if (t.status == optics::Status::ok) {
           dir = t.direction;
-          from = model == RenderModel::exact ? ExitOnSecondSphere(sl, t) : t.origin;
+          // (The exit point only where a probe reads it.)
+          if (obj.probe) from = model == RenderModel::exact ? ExitOnSecondSphere(sl, t) : t.origin;
           // Recorded: the refracted direction, s' = M_n r even when the lookup used r.
           recorded = env_override ? optics::MirrorAboutAxis(sl.frame.n, dir) : dir;
           thickness = sl.lens.d;
@@ -461,14 +463,14 @@ struct Layer {
 struct Media {
   std::array<std::uint32_t, kMaxLayers> object{};
   int size = 0;
-  void Cross(const Layer& l) {
+  void Cross(std::uint32_t o, bool back) {
     int at = size - 1;
-    while (at >= 0 && object[at] != l.object) --at;
-    if (l.back && at >= 0) {
+    while (at >= 0 && object[at] != o) --at;
+    if (back && at >= 0) {
       for (int j = at; j + 1 < size; ++j) object[j] = object[j + 1];
       --size;
-    } else if (!l.back && at < 0 && size < kMaxLayers) {
-      object[size++] = l.object;
+    } else if (!back && at < 0 && size < kMaxLayers) {
+      object[size++] = o;
     }
   }
   // The index around the ray: the innermost object's (channel ch of `iors`), 1 outside.
@@ -521,7 +523,7 @@ Shaded ShadeSeries(const Scene& scene, const std::vector<ObjectSetup>& setup,
     for (std::size_t i = 0; i < layers.size() && !fb;) {
       const Layer& a = layers[i];
       const double n_before = media.Index(setup, index_ch);
-      media.Cross(a);
+      media.Cross(a.object, a.back);
       const double n_in = media.Index(setup, index_ch);
       const scene::Absorption* inside = media.Absorbing(setup);
       if (i + 1 == layers.size()) {
@@ -538,7 +540,7 @@ Shaded ShadeSeries(const Scene& scene, const std::vector<ObjectSetup>& setup,
         continue;
       }
       const Layer& b = layers[i + 1];
-      media.Cross(b);
+      media.Cross(b.object, b.back);
       const double n_after = media.Index(setup, index_ch);
       SampleLens sl;
       TileCounters scratch;
@@ -649,12 +651,9 @@ Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
     if (!g) continue;
     os.model = g->model.value_or(settings.model);
     os.absorption = scene::Absorption::Of(*g);
-    if (!obj.mesh.positions.empty()) {
-      os.lo = os.hi = obj.mesh.positions[0];
-      for (const glm::dvec3& p : obj.mesh.positions) {
-        os.lo = glm::min(os.lo, p);
-        os.hi = glm::max(os.hi, p);
-      }
+    if (const mesh::Bounds b = mesh::ComputeBounds(obj.mesh); !b.empty()) {
+      os.lo = b.lo;
+      os.hi = b.hi;
     }
     // (With a probe, `none` starts its lookup from the exit point.)
     os.needs_exit = g->lens == LensSource::local ||
@@ -684,7 +683,7 @@ int ContiguousLayers(const Geometry& geo, const std::vector<ObjectSetup>& setup,
   Media media;
   for (int j = 0; j + 1 < count; ++j) {
     const ScreenTri& t = *geo.tris[layer[j]];
-    media.Cross({SurfacePoint{}, t.object, t.back_facing});
+    media.Cross(t.object, t.back_facing);
     const std::uint32_t next = geo.tris[layer[j + 1]]->object;
     if (media.size > 0 || next == t.object) continue;
     const ObjectSetup &a = setup[t.object], &b = setup[next];
