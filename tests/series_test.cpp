@@ -1,5 +1,6 @@
 // Tests of the series of lenses (depth-peeled glass): a thick-walled hollow sphere against an
-// analytic four-interface trace, glass standing apart, the layer limit, single objects unchanged.
+// analytic four-interface trace, glass standing apart, the layer limit, single objects unchanged,
+// thin shells at a hollow object's silhouette, the object lens's paraxial fallback.
 #include <gtest/gtest.h>
 
 #include <glm/geometric.hpp>
@@ -70,31 +71,48 @@ bool TraceConcentric(glm::dvec3 o, glm::dvec3 d, const std::vector<double>& radi
   return true;
 }
 
-TEST(Series, HollowSphereMatchesTheAnalyticFourInterfaceTrace) {
-  Scene s;
-  s.environment = Sky();
-  s.camera.position = {0, 0, 4};
-  s.camera.width = s.camera.height = 64;
-  s.camera.vfov_deg = 35;
-  s.objects.push_back(HollowSphere(0.8, 6));
-  RenderSettings rs;
-  rs.spp = 1;
-  rs.model = RenderModel::exact;
-  rs.record_directions = true;
+// The shell (radii 1 and 0.8, subdivisions 6) from (0, 0, 4), size x size pixels, exact, one
+// sample per pixel, directions recorded; Offset(x, y): the pixel ray's distance from the centre.
+struct ShellRender {
+  Scene scene;
+  Frame frame;
   RenderStats stats;
-  const Frame f = *Render(s, rs, &stats);
+  CameraFrame cam;
+
+  explicit ShellRender(int size) {
+    scene.environment = Sky();
+    scene.camera.position = {0, 0, 4};
+    scene.camera.width = scene.camera.height = size;
+    scene.camera.vfov_deg = 35;
+    scene.objects.push_back(HollowSphere(0.8, 6));
+    RenderSettings rs;
+    rs.spp = 1;
+    rs.model = RenderModel::exact;
+    rs.record_directions = true;
+    frame = *Render(scene, rs, &stats);
+    cam = *MakeCameraFrame(scene.camera);
+  }
+  glm::dvec3 View(int x, int y) const { return glm::normalize(cam.RayDirection(x + 0.5, y + 0.5)); }
+  double Offset(int x, int y) const {
+    const double b = glm::dot(cam.position, View(x, y));
+    return std::sqrt(std::max(0.0, glm::dot(cam.position, cam.position) - b * b));
+  }
+};
+
+TEST(Series, HollowSphereMatchesTheAnalyticFourInterfaceTrace) {
+  const ShellRender r(64);
+  const Frame& f = r.frame;
+  const RenderStats& stats = r.stats;
   EXPECT_GT(stats.series_samples, 500);
   EXPECT_EQ(stats.series_cut, 0);
-  const CameraFrame cam = *MakeCameraFrame(s.camera);
+  const CameraFrame& cam = r.cam;
   double sum = 0;
   int n = 0;
   for (int y = 0; y < 64; ++y)
     for (int x = 0; x < 64; ++x) {
-      const glm::dvec3 v = glm::normalize(cam.RayDirection(x + 0.5, y + 0.5));
+      const glm::dvec3 v = r.View(x, y);
       // Rays that cross all four walls, away from the inner sphere's rim (tessellation).
-      const double b = glm::dot(cam.position, v);
-      const double offset = std::sqrt(std::max(0.0, glm::dot(cam.position, cam.position) - b * b));
-      if (offset > 0.7) continue;
+      if (r.Offset(x, y) > 0.7) continue;
       glm::dvec3 want;
       if (!TraceConcentric(cam.position, v, {1, 0.8, 0.8, 1}, {1.5, 1, 1.5, 1}, &want)) continue;
       const glm::dvec3 got(f.directions[std::size_t(y) * 64 + x]);
@@ -165,6 +183,143 @@ TEST(Series, TheLayerLimitCutsAndCounts) {
   ASSERT_TRUE(Render(s, rs, &all));
   EXPECT_EQ(all.series_cut, 0);
   EXPECT_EQ(all.series_samples, st.series_samples);
+}
+
+// The angle in degrees between two directions.
+double AngleDeg(const glm::dvec3& a, const glm::dvec3& b) {
+  return std::acos(std::clamp(glm::dot(glm::normalize(a), glm::normalize(b)), -1.0, 1.0)) * 180 /
+         M_PI;
+}
+
+// The exact path through a glass shell between concentric spheres (outer radius 1, inner
+// `inner`, index nu): refraction, and total internal reflection where Snell has no ray, up to
+// 16 interfaces (the reference's default depth), until the ray leaves the outer sphere.
+bool TraceShell(glm::dvec3 o, glm::dvec3 d, double inner, double nu, glm::dvec3* out) {
+  for (int k = 0; k < 16; ++k) {
+    double best = 1e300, radius = 0;
+    for (double r : {1.0, inner}) {
+      const double b = glm::dot(o, d), c = glm::dot(o, o) - r * r, disc = b * b - c;
+      if (disc < 0) continue;
+      for (double t : {-b - std::sqrt(disc), -b + std::sqrt(disc)})
+        if (t > 1e-9 && t < best) best = t, radius = r;
+    }
+    if (radius == 0) {
+      if (k == 0) return false;
+      *out = d;
+      return true;
+    }
+    const double mid = glm::length(o + 0.5 * best * d);  // where the segment runs
+    o += best * d;
+    glm::dvec3 normal = o / radius;
+    const bool outward = glm::dot(normal, d) > 0;
+    if (outward) normal = -normal;
+    const bool in_glass = mid > inner && mid < 1;
+    const double n1 = in_glass ? nu : 1, n2 = in_glass ? 1 : nu;
+    const double eta = n1 / n2, cos_i = -glm::dot(normal, d);
+    const double q = 1 - eta * eta * (1 - cos_i * cos_i);
+    d = q < 0 ? d + 2 * cos_i * normal
+              : glm::normalize(eta * d + (eta * cos_i - std::sqrt(q)) * normal);
+  }
+  return false;
+}
+
+TEST(Series, AHollowObjectsWallNearItsSilhouetteIsAThinShell) {
+  // View rays that cross only the outer sphere of a shell (offset 0.82..0.97): two spheres
+  // make a solid ball of that chord; the true ray bends into the cavity and crosses the wall
+  // beyond. Kept straight, they are closer to the analytic trace than the ball lens is.
+  const ShellRender r(96);
+  const Frame& f = r.frame;
+  const RenderStats& stats = r.stats;
+  EXPECT_GT(stats.fallbacks[int(Fallback::thin_shell)], 100);
+  const CameraFrame& cam = r.cam;
+  double shell = 0, ball = 0;
+  int n = 0;
+  for (int y = 0; y < 96; ++y)
+    for (int x = 0; x < 96; ++x) {
+      const glm::dvec3 v = r.View(x, y);
+      const double offset = r.Offset(x, y);
+      if (offset < 0.82 || offset > 0.97) continue;
+      glm::dvec3 want, solid;
+      if (!TraceShell(cam.position, v, 0.8, 1.5, &want)) continue;
+      ASSERT_TRUE(TraceConcentric(cam.position, v, {1, 1}, {1.5, 1}, &solid));
+      const glm::dvec3 got(f.directions[std::size_t(y) * 96 + x]);
+      EXPECT_LT(AngleDeg(got, v), 1e-4);  // the direction kept
+      shell += AngleDeg(got, want);
+      ball += AngleDeg(solid, want);
+      ++n;
+    }
+  ASSERT_GT(n, 100);
+  // (Measured: 27.6 degrees kept straight, 83.0 through the solid ball, over 1352 pixels.)
+  EXPECT_LT(shell / n, 0.5 * ball / n) << n << " pixels";
+}
+
+TEST(Series, ConcaveLensesAndSolidBallsAreNotHollow) {
+  Scene s;
+  s.environment = Sky();
+  s.camera.position = {0, 0, 4};
+  s.camera.width = s.camera.height = 48;
+  mesh::LensShape shape;
+  shape.rho1 = -0.6;
+  shape.rho2 = 0.6;
+  shape.thickness = 0.2;
+  shape.diameter = 1.6;
+  Object lens = MakeObject("biconcave", *mesh::SphericalLens(shape), Glass{});
+  // Caps concave (H = -0.6), the rim a cylinder (H = 1 / diameter).
+  for (const glm::dvec3& n : lens.mesh.normals)
+    lens.curvature.push_back(std::abs(n.z) > 0.5 ? -0.6f : float(1 / shape.diameter));
+  s.objects.push_back(lens);
+  Object ball = MakeObject("ball", *mesh::Sphere(0.5, 4), Glass{});
+  for (auto& p : ball.mesh.positions) p.x += 1.4;
+  ball.curvature.assign(ball.mesh.positions.size(), 2.0f);
+  s.objects.push_back(ball);
+  RenderSettings rs;
+  rs.model = RenderModel::exact;
+  RenderStats stats;
+  ASSERT_TRUE(Render(s, rs, &stats));
+  EXPECT_GT(stats.glass_samples, 500);
+  EXPECT_EQ(stats.fallbacks[int(Fallback::thin_shell)], 0);
+}
+
+TEST(Series, AnObjectLensFallsBackToItsParaxialMatrix) {
+  // One lens for a whole flattened ball: the rays near the rim miss its spheres under exact;
+  // they take the paraxial model's ray of the same lens, counted, not the straight one.
+  Scene s;
+  s.environment = Sky();
+  s.camera.position = {0, 0, 5};
+  s.camera.width = s.camera.height = 48;
+  s.camera.vfov_deg = 25;
+  Glass g;
+  g.lens = LensSource::user;
+  g.object_lens = {2.0, -2.0, 0.6, {0, 0, -1}, {0, 0, 0.3}};
+  g.fresnel = false;
+  mesh::TriangleMesh m = *mesh::Sphere(1, 4);
+  for (auto& p : m.positions) p.z *= 0.3;
+  s.objects.push_back(MakeObject("flat", m, g));
+  RenderSettings rs;
+  rs.spp = 1;
+  rs.record_directions = true;
+  rs.model = RenderModel::exact;
+  RenderStats exact;
+  const Frame fe = *Render(s, rs, &exact);
+  rs.model = RenderModel::paraxial;
+  const Frame fp = *Render(s, rs);
+  const long long failed =
+      exact.fallbacks[int(Fallback::miss)] + exact.fallbacks[int(Fallback::tir)];
+  ASSERT_GT(failed, 20);
+  // The pixels whose exact ray failed carry the paraxial direction (the straight one only
+  // where the paraxial ray fails too: its outgoing transverse component beyond the index).
+  const CameraFrame cam = *MakeCameraFrame(s.camera);
+  int paraxial = 0, straight = 0;
+  for (int y = 0; y < 48; ++y)
+    for (int x = 0; x < 48; ++x) {
+      const std::size_t i = std::size_t(y) * 48 + x;
+      if (fe.directions[i] == glm::vec3(0)) continue;
+      const glm::dvec3 v = glm::normalize(cam.RayDirection(x + 0.5, y + 0.5));
+      if (AngleDeg(glm::dvec3(fe.directions[i]), v) < 1e-3) ++straight;
+      else paraxial += fe.directions[i] == fp.directions[i];
+    }
+  EXPECT_EQ(paraxial + straight, failed);
+  EXPECT_GT(paraxial, failed / 3);  // (measured 592 of 1296)
 }
 
 }  // namespace

@@ -85,8 +85,10 @@ enum class Fallback : std::uint8_t {
   no_exit,         // no exit surface behind the entry (an open mesh)
   inside,          // the camera is inside the glass (a back face is nearest)
   negative_thickness,  // the two vertices come in the wrong order along the axis
+  thin_shell,  // a hollow object's wall met near its silhouette, the two points on one sphere:
+               // crossed as a thin shell (the direction kept; handled, counted)
 };
-inline constexpr int kFallbackCount = 8;
+inline constexpr int kFallbackCount = 9;
 std::string_view ToString(Fallback f);
 
 struct RenderStats {

@@ -332,6 +332,8 @@ struct ObjectSetup {
   optics::LensFrame<double> object_frame;   // a per-object lens's frame
   scene::Absorption absorption;
   glm::dvec3 lo{0}, hi{0};                  // glass: the bounding box (series of lenses)
+  // Glass with local curvature around a cavity (HasCavity: a wine glass's bowl, a tumbler).
+  bool hollow = false;
 };
 
 // The exact model's exit point A' on the second sphere (Procedure 4), from the outgoing ray
@@ -389,6 +391,7 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
   for (int ch = 0; ch < (dispersion ? 3 : 1); ++ch) {
     glm::dvec3 dir = view, recorded = view, from = straight_from;
     const std::shared_ptr<const Environment>* env_override = nullptr;
+    bool continue_straight = false;
     if (model != RenderModel::none) {
       SampleLens sl;
       std::optional<Fallback> fb;
@@ -398,14 +401,24 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
         } else {
           // The lens's degenerate cases are counted once per sample, not per wavelength.
           TileCounters scratch;
-          fb = LocalLens(in, *out, view, iors[ch], sl, ch == 0 ? counters : scratch);
+          if (setup.hollow && in.curvature >= 0 && out->curvature >= 0) {
+            // A hollow object met by the view ray twice, through convex (or flat) surfaces: a
+            // wall near a silhouette, or a solid part (stem, foot). Two spheres would make of it
+            // a solid ball; a thin wall refracts the ray into the cavity instead, to cross it
+            // and the wall beyond: a thin shell, direction kept.
+            if (ch == 0) counters.Count(Fallback::thin_shell);
+            from = out->position;
+            continue_straight = true;
+          } else {
+            fb = LocalLens(in, *out, view, iors[ch], sl, ch == 0 ? counters : scratch);
+          }
         }
       } else {
         const ObjectLens& ol = g.object_lens;
         sl.lens = {ol.rho1, ol.rho2, ol.d, iors[ch], 1.0};
         sl.frame = setup.object_frame;
       }
-      if (!fb) {
+      if (!fb && !continue_straight) {
         const optics::Ray<double> ray{eye, view};
         optics::Traced<double> t;
         if (model == RenderModel::mirror && g.lens != LensSource::local &&
@@ -415,6 +428,17 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
           env_override = &obj.mirrored_environment;
         } else {
           t = optics::TraceWorld(sl.lens, ToOptics(model), sl.frame, ray);
+          if (t.status != optics::Status::ok && model == RenderModel::exact &&
+              g.lens != LensSource::local) {
+            // An object's one lens: where the ray misses its spheres or reflects totally, the
+            // paraxial matrix of the same lens (Eq. 12) still has a ray; counted.
+            const optics::Traced<double> p =
+                optics::TraceWorld(sl.lens, optics::Model::paraxial, sl.frame, ray);
+            if (p.status == optics::Status::ok) {
+              counters.Count(FromStatus(t.status));
+              t = p;
+            }
+          }
         }
         if (t.status == optics::Status::ok) {
           dir = t.direction;
@@ -493,8 +517,11 @@ struct Media {
 // traced with its object's model (TraceElementWorld), the outgoing ray of one the incident ray
 // of the next; an odd last surface refracts on its own (Snell at the peeled point). Fresnel at
 // the entry, as for one lens; Beer-Lambert over each lens's d and the chords of the gaps; the
-// last exit point is where the near-field lookup starts. A lens that does not exist or does
-// not trace falls the whole sample back to the straight ray, counted.
+// last exit point is where the near-field lookup starts. A lens after the first whose
+// object the bent ray misses altogether is passed by. A lens that does not exist or does not
+// trace falls the whole sample back to the straight ray, counted (measured better than
+// falling back lens by lens: on the glass of water, the straight ray per failed lens gave a
+// mean angle of 15.3 degrees, the wedge of its tangent planes 16.7, the whole sample 13.7).
 Shaded ShadeSeries(const Scene& scene, const std::vector<ObjectSetup>& setup,
                    std::span<const Layer> layers, const glm::dvec3& view, const glm::dvec3& eye,
                    TileCounters& counters) {
@@ -545,14 +572,24 @@ Shaded ShadeSeries(const Scene& scene, const std::vector<ObjectSetup>& setup,
       SampleLens sl;
       TileCounters scratch;
       const RenderModel model = setup[a.object].model;
-      fb = LocalLens(a.sp, b.sp, dir, n_in, sl, ch == 0 ? counters : scratch,
-                     model == RenderModel::exact || model == RenderModel::paraxial);
-      if (fb) break;
-      const optics::Traced<double> t = optics::TraceElementWorld(
-          sl.lens.rho1, sl.lens.rho2, sl.lens.d, n_before, n_in, n_after, ToOptics(model),
-          sl.frame, optics::Ray<double>{o, dir});
-      if (t.status != optics::Status::ok) {
-        fb = FromStatus(t.status);
+      std::optional<Fallback> element =
+          LocalLens(a.sp, b.sp, dir, n_in, sl, ch == 0 ? counters : scratch,
+                    model == RenderModel::exact || model == RenderModel::paraxial);
+      optics::Traced<double> t;
+      if (!element) {
+        t = optics::TraceElementWorld(sl.lens.rho1, sl.lens.rho2, sl.lens.d, n_before, n_in,
+                                      n_after, ToOptics(model), sl.frame,
+                                      optics::Ray<double>{o, dir});
+        if (t.status != optics::Status::ok) element = FromStatus(t.status);
+      }
+      if (element) {
+        if (*element == Fallback::miss && i > 0 && a.object == b.object && !a.back && b.back) {
+          // The bent ray passes by a whole object the straight view ray met (its entry and
+          // exit crossed on the media stack: as before it).
+          i += 2;
+          continue;
+        }
+        fb = element;
         break;
       }
       if (i == 0) s.lens = glm::vec3(float(sl.lens.d), float(sl.lens.rho1), float(sl.lens.rho2));
@@ -636,6 +673,45 @@ Bins BinTriangles(const Geometry& geo, const TileGrid& grid) {
   return bins;
 }
 
+// Whether a mesh wraps a cavity, open or closed: at least a tenth of its vertices concave
+// (mean curvature below -1 / the bounding box's diagonal) and, of up to 64 of those spread over
+// the mesh, at least a quarter whose normal ray (leaving the surface, into the air) meets the
+// mesh again, across the cavity. (A concave lens, or a solid with a concave waist, faces the
+// open: not hollow.) Cost: 64 rays against every triangle, once per render.
+bool HasCavity(const Object& obj, double diag) {
+  const auto& P = obj.mesh.positions;
+  if (obj.curvature.size() != P.size() || obj.mesh.normals.size() != P.size() || !(diag > 0))
+    return false;
+  std::vector<std::uint32_t> concave;
+  for (std::uint32_t v = 0; v < P.size(); ++v)
+    if (obj.curvature[v] * diag < -1.0) concave.push_back(v);
+  if (concave.empty() || concave.size() * 10 < P.size()) return false;
+  const std::size_t probes = std::min<std::size_t>(64, concave.size());
+  std::size_t across = 0;
+  for (std::size_t k = 0; k < probes; ++k) {
+    const std::uint32_t v = concave[k * concave.size() / probes];
+    const glm::dvec3 n = obj.mesh.normals[v], o = P[v] + 1e-6 * diag * n;
+    for (const auto& f : obj.mesh.faces) {
+      // Moller-Trumbore, hits in front of the origin only.
+      const glm::dvec3 e1 = P[f[1]] - P[f[0]], e2 = P[f[2]] - P[f[0]];
+      const glm::dvec3 q = glm::cross(n, e2);
+      const double det = glm::dot(e1, q);
+      if (std::abs(det) < 1e-300) continue;
+      const glm::dvec3 t = o - P[f[0]];
+      const double u = glm::dot(t, q) / det;
+      if (u < 0 || u > 1) continue;
+      const glm::dvec3 r = glm::cross(t, e1);
+      const double w = glm::dot(n, r) / det;
+      if (w < 0 || u + w > 1) continue;
+      if (glm::dot(e2, r) / det > 1e-6 * diag) {
+        ++across;
+        break;
+      }
+    }
+  }
+  return across * 4 >= probes;
+}
+
 // Which objects are glass, under which model, with which lens. Errors: a per-object lens
 // whose axis is zero or not finite, the raytrace model (the reference's).
 Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
@@ -658,6 +734,7 @@ Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
     // (With a probe, `none` starts its lookup from the exit point.)
     os.needs_exit = g->lens == LensSource::local ||
                     (os.model == RenderModel::none && (os.absorption.absorbs || obj.probe));
+    os.hollow = g->lens == LensSource::local && HasCavity(obj, glm::length(os.hi - os.lo));
     if (g->lens != LensSource::local) {
       const ObjectLens& ol = g->object_lens;
       auto frame = optics::LensFrame<double>::Make(ol.axis, ol.vertex);
