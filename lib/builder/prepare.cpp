@@ -29,8 +29,12 @@ Status PrepareObject(scene::Object& obj, scene::Glass& g, const scene::Scene& sc
     auto field = fit::ComputeCurvature(obj.mesh, {}, what);
     if (!field) return field.error();
     obj.curvature.resize(field->vertices.size());
-    for (std::size_t i = 0; i < field->vertices.size(); ++i)
-      obj.curvature[i] = float(field->vertices[i].H);
+    obj.principal.resize(field->vertices.size());
+    for (std::size_t i = 0; i < field->vertices.size(); ++i) {
+      const fit::VertexCurvature& v = field->vertices[i];
+      obj.curvature[i] = float(v.H);
+      obj.principal[i] = {float(v.k1), float(v.k2), glm::vec3(v.d1)};
+    }
   }
   if (g.lens == LensSource::fit && lens && !obj.lens_fitted) {
     // One lens for the object (as `lensmap fit`): the axis is the object's thinnest

@@ -303,6 +303,7 @@ std::uint64_t ProbeHash(const Scene& scene, const ProbePlan& plan, scene::Render
     h.Array(obj.mesh.uvs);
     h.Array(obj.mesh.uv_faces);
     h.Array(obj.curvature);
+    h.Array(obj.principal);
   }
   return h.value();
 }

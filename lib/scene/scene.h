@@ -19,6 +19,13 @@
 
 namespace lensmap::scene {
 
+// The principal curvatures at a vertex, k1 >= k2 (1/length, > 0 where convex with outward
+// normals; H = (k1 + k2) / 2), and the unit tangent direction of k1 (any, at an umbilic).
+struct PrincipalCurvature {
+  float k1 = 0, k2 = 0;
+  glm::vec3 d1{1, 0, 0};
+};
+
 // An object ready to render: its mesh in world space with unit smooth normals.
 struct Object {
   std::string name;
@@ -28,6 +35,9 @@ struct Object {
   // normals; the osculating sphere has radius 1/|H| and its centre on the normal), from the
   // fitting module. Empty otherwise.
   std::vector<float> curvature;
+  // With `curvature`, when known: the principal curvatures per vertex (the osculating quadrics
+  // of the exact model, which bend a cylinder one way only). Empty otherwise.
+  std::vector<PrincipalCurvature> principal;
   // Glass with a per-object lens under the mirror model: the environment mirrored once about
   // the lens axis (Procedure 11), env'(r) = env(M_n r). Built by MakeMirroredEnvironment.
   std::shared_ptr<const Environment> mirrored_environment;
