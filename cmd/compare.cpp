@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -38,7 +39,23 @@ struct CompareOptions {
   std::string near_field;
   bool json = false;
   bool quiet = false;
+  std::vector<std::string> parts;  // --part NAME=X0,Y0,Z0,X1,Y1,Z1
 };
+
+// A --part value: NAME=X0,Y0,Z0,X1,Y1,Z1 (the box's min then max corner); nullopt when
+// malformed (the name and the box are checked with the scene's parts: compare::CheckParts).
+std::optional<compare::Part> ParsePartOption(const std::string& text) {
+  const std::size_t eq = text.find('=');
+  if (eq == std::string::npos) return std::nullopt;
+  const std::string box = text.substr(eq + 1);
+  std::size_t third = 0;
+  for (int k = 0; k < 3 && third != std::string::npos; ++k)
+    third = box.find(',', k ? third + 1 : 0);
+  if (third == std::string::npos) return std::nullopt;
+  const auto lo = ParseVec3(box.substr(0, third)), hi = ParseVec3(box.substr(third + 1));
+  if (!lo || !hi) return std::nullopt;
+  return compare::Part{text.substr(0, eq), *lo, *hi, {}};
+}
 
 }  // namespace
 
@@ -63,6 +80,16 @@ Runner SetupCompare(CLI::App& sub) {
                  "Near-field probes: auto (rows with and without them where the scene has any) "
                  "or off (no probes); overrides the scene's")
       ->check(CLI::IsMember({"auto", "off"}));
+  sub.add_option("--part", opt->parts,
+                 "A part of the image reported apart, after the scene's (compare.parts): the "
+                 "glass pixels whose first glass hit lies in the world box; repeatable")
+      ->type_name("NAME=X0,Y0,Z0,X1,Y1,Z1")
+      ->check(CLI::Validator(
+          [](const std::string& v) {
+            return ParsePartOption(v) ? std::string()
+                                      : "expected NAME=X0,Y0,Z0,X1,Y1,Z1, got '" + v + "'";
+          },
+          ""));
   sub.add_flag("--json", opt->json, "Print report.json on stdout");
   sub.add_flag("--quiet", opt->quiet, "No table on stderr");
 
@@ -99,6 +126,15 @@ Runner SetupCompare(CLI::App& sub) {
     if (!loaded) return Fail(kCmd, loaded.error().message);
     scenefile::SceneFile& sc = *loaded;
     for (const std::string& warning : sc.warnings) Warn(kCmd, warning);
+    // The parts: the scene's, then the command line's.
+    std::vector<compare::Part> parts;
+    for (const scenefile::ComparePart& p : sc.compare.parts)
+      parts.push_back({p.name, p.min, p.max, p.objects});
+    for (const std::string& text : opt->parts) parts.push_back(*ParsePartOption(text));
+    if (const Status st = compare::CheckParts(parts); !st) {
+      Fail(kCmd, "--part: " + st.error().message);
+      return kExitUsage;
+    }
     if (w > 0) {
       sc.scene.camera.width = w;
       sc.scene.camera.height = h;
@@ -127,6 +163,7 @@ Runner SetupCompare(CLI::App& sub) {
     }
     for (const char* name : {"report.csv", "plot.svg", "report.json"})
       outputs.push_back(dir / name);
+    if (!parts.empty()) outputs.push_back(dir / "parts.exr");
     if (fs::is_directory(dir, ec))
       if (const Status st = io::CheckOutputs(outputs, sc.inputs); !st)
         return Fail(kCmd, st.error().message);
@@ -139,6 +176,7 @@ Runner SetupCompare(CLI::App& sub) {
     ro.threads = opt->threads;
     ro.near_field = request;
     ro.bake_model = bake_model;
+    ro.parts = parts;
     ProgressBar bar(!opt->quiet && StderrIsTerminal(), "renders");
     auto run = compare::RunComparison(sc.scene, ro, [&bar](int done, int total) {
       bar.Update(std::size_t(done), std::size_t(total));
@@ -203,6 +241,20 @@ Runner SetupCompare(CLI::App& sub) {
       p.SetMeta("lensmap:heatmap_scale_deg", std::to_string(report.heatmap_scale_deg));
       images.push_back(std::move(p));
       paths.push_back((dir / (name + "_angle.png")).string());
+    }
+    // parts.exr: per pixel 1 + the index of its part, 0 elsewhere (glass in no part included).
+    if (!parts.empty()) {
+      io::Image labels = io::MakeImage(iw, ih, 1);
+      labels.channel_names = {"part"};
+      for (std::size_t i = 0; i < run->part_of.size(); ++i)
+        labels.pixels[i] = float(run->part_of[i] + 1);
+      std::string names;
+      for (const compare::Part& p : parts) names += (names.empty() ? "" : ",") + p.name;
+      labels.SetMeta("lensmap:parts", names);
+      labels.SetMeta("ImageDescription",
+                     "1 + the index of the part holding the pixel's first glass hit, 0: none");
+      images.push_back(std::move(labels));
+      paths.push_back((dir / "parts.exr").string());
     }
     // Every file of DIR, one transaction.
     io::OutputTransaction files;

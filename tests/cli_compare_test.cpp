@@ -4,6 +4,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -359,6 +361,131 @@ TEST(CliCompare, NoProbesKeepsTheRows) {
   auto ref = io::ReadImage((dir / "out" / "reference.exr").string());
   ASSERT_TRUE(ref) << ref.error().message;
   EXPECT_EQ(ref->channels, 4);  // no id channel
+}
+
+// Two glass balls, left and right of the view axis at eye height, seen at one sample per
+// pixel (the pixel centre): a part of the left ball (by object, any box), one of the upper half
+// (by box), and from the command line one of the lower half.
+std::string PartsScene() {
+  const std::string data = std::string(LENSMAP_SOURCE_DIR) + "/data";
+  return R"({"camera": {"position": [0, 0, 6], "look_at": [0, 0, 0], "vfov_deg": 40,
+                        "width": 96, "height": 64},
+             "environment": {"image": ")" + data + R"(/envmaps/courtyard_512.exr"},
+             "objects": [
+               {"name": "left", "mesh": {"sphere": {"radius": 0.8, "subdivisions": 3}},
+                "transform": {"translate": [-1.2, 0, 0]}, "material": {"glass": {"ior": 1.5}}},
+               {"name": "right", "mesh": {"sphere": {"radius": 0.8, "subdivisions": 3}},
+                "transform": {"translate": [1.2, 0, 0]}, "material": {"glass": {"ior": 1.5}}}],
+             "render": {"spp": 1, "near_field": "off"},
+             "compare": {"parts": [
+               {"name": "left_ball", "box": {"min": [-9, -9, -9], "max": [9, 9, 9]},
+                "objects": ["left"]},
+               {"name": "upper", "box": {"min": [-9, 0, -9], "max": [9, 9, 9]}}]}})";
+}
+
+TEST(CliCompare, PartsSplitTheGlassPixels) {
+  test::TempDir dir;
+  test::WriteFile(dir / "parts.json", PartsScene());
+  const fs::path out = dir / "out";
+  const auto r = RunLensmap("compare " + Q(dir / "parts.json") +
+                            " --models none,exact --runs 1 --threads 2 --json"
+                            " --part lower=-9,-9,-9,9,0,9 -o " + Q(out));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const ordered j = ordered::parse(r.out);
+  const std::vector<std::string> names = {"left_ball", "upper", "lower"};
+  ASSERT_EQ(j["parts"].size(), 3u);
+  // parts.exr: 1 + the part of every glass pixel; told apart here from the geometry alone (the
+  // camera at eye height: a first hit above y = 0 is a pixel in the upper half).
+  auto labels = io::ReadImage((out / "parts.exr").string());
+  ASSERT_TRUE(labels) << labels.error().message;
+  ASSERT_EQ(labels->channels, 1);
+  const int w = labels->width, h = labels->height;
+  std::vector<long long> count(3, 0);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const float v = labels->pixel(x, y)[0];
+      if (v == 0) continue;
+      const int want = x < w / 2 ? 1 : y < h / 2 ? 2 : 3;
+      EXPECT_EQ(v, float(want)) << x << "," << y;
+      ++count[int(v) - 1];
+    }
+  // Every glass pixel is in one part: the counts add up.
+  long long sum = 0;
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_EQ(j["parts"][k]["name"], names[k]);
+    EXPECT_EQ(j["parts"][k]["pixels"], count[k]) << k;
+    EXPECT_GT(count[k], 100) << k;
+    sum += count[k];
+  }
+  EXPECT_EQ(sum, j["glass_pixels"].get<long long>());
+  // Per model and part: the mean and p95 of the model's angle map over the part's pixels (where
+  // an angle was taken, > 0).
+  ASSERT_EQ(j["models"].size(), 2u);
+  for (const ordered& row : j["models"]) {
+    const std::string model = row["model"];
+    SCOPED_TRACE(model);
+    ASSERT_EQ(row["parts"].size(), 3u);
+    auto angle = io::ReadImage((out / (model + "_angle.exr")).string());
+    ASSERT_TRUE(angle) << angle.error().message;
+    for (std::size_t k = 0; k < 3; ++k) {
+      const ordered& p = row["parts"][k];
+      EXPECT_EQ(Keys(p), (std::vector<std::string>{"name", "pixels", "angle_mean_deg",
+                                                   "angle_p95_deg", "psnr_db"}));
+      EXPECT_EQ(p["name"], names[k]);
+      EXPECT_EQ(p["pixels"], count[k]);
+      std::vector<double> a;
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+          if (labels->pixel(x, y)[0] == float(k + 1) && angle->pixel(x, y)[0] > 0)
+            a.push_back(angle->pixel(x, y)[0]);
+      ASSERT_GT(a.size(), count[k] * 9 / 10);
+      double mean = 0;
+      for (double v : a) mean += v / double(a.size());
+      std::sort(a.begin(), a.end());
+      const double p95 = a[std::size_t(std::ceil(0.95 * double(a.size()))) - 1];
+      EXPECT_NEAR(p["angle_mean_deg"].get<double>(), mean, 1e-5 * std::max(1.0, mean)) << k;
+      EXPECT_NEAR(p["angle_p95_deg"].get<double>(), p95, 1e-5 * std::max(1.0, p95)) << k;
+      EXPECT_GT(p["psnr_db"].get<double>(), 0) << k;
+    }
+    // No refraction is far off on every part, exact refraction much less so (the rims aside).
+    for (std::size_t k = 0; k < 3; ++k) {
+      const double a = row["parts"][k]["angle_mean_deg"];
+      if (model == "none") {
+        EXPECT_GT(a, 5.0) << k;
+      } else {
+        EXPECT_LT(a, 0.5 * j["models"][0]["parts"][k]["angle_mean_deg"].get<double>()) << k;
+      }
+    }
+  }
+  // The CSV's columns per part, the table's line per part.
+  const std::string header = FirstLine(test::ReadFile(out / "report.csv"));
+  EXPECT_NE(header.find(",part_left_ball_pixels,part_left_ball_angle_mean_deg,"
+                        "part_left_ball_angle_p95_deg,part_left_ball_psnr_db,part_upper_pixels,"),
+            std::string::npos)
+      << header;
+  EXPECT_NE(header.find("part_lower_psnr_db,nan_count,"), std::string::npos) << header;
+  EXPECT_NE(r.err.find("part upper, over its " + std::to_string(count[1]) + " glass pixels"),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("parts: 0 of the " + std::to_string(sum)), std::string::npos) << r.err;
+
+  // Without the command line's part, the lower half is in no part.
+  const auto o = RunLensmap("compare " + Q(dir / "parts.json") +
+                            " --models none --runs 1 --json --quiet -o " + Q(dir / "o2"));
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  const json jo = json::parse(o.out);
+  ASSERT_EQ(jo["parts"].size(), 2u);
+  EXPECT_EQ(jo["parts"][1]["pixels"], count[1]);
+  // Bad parts on the command line: a usage error, nothing written.
+  for (const std::string bad : {"--part lower=0,0,0,1,1", "--part =0,0,0,1,1,1",
+                                 "--part upper=0,0,0,1,1,1", "--part a=0,2,0,1,1,1",
+                                 "--part a,b=0,0,0,1,1,1"}) {
+    const auto b = RunLensmap("compare " + Q(dir / "parts.json") + " --runs 1 " + bad + " -o " +
+                              Q(dir / "bad"));
+    EXPECT_EQ(b.exit_code, 2) << bad << ": " << b.err;
+    EXPECT_NE(b.err.find("part"), std::string::npos) << bad << ": " << b.err;
+    EXPECT_FALSE(fs::exists(dir / "bad")) << bad;
+  }
 }
 
 }  // namespace

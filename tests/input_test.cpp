@@ -305,5 +305,71 @@ TEST(SceneInput, InputsThatAreNotFilesAreNamed) {
   }
 }
 
+// A scene with a glass ball and a diffuse floor, then `compare` (a JSON value) on line 4.
+std::string CompareScene(const std::string& compare) {
+  return Scene(R"(, "objects": [
+  {"name": "ball", "mesh": {"sphere": {}}, "material": {"glass": {}}},
+  {"name": "floor", "mesh": {"box": {}}, "material": {"diffuse": {}}}],
+"compare": )" + compare);
+}
+std::string Part(const std::string& name, const std::string& rest = "") {
+  return R"({"name": ")" + name + R"(", "box": {"min": [0, 0, 0], "max": [1, 1, 1]})" + rest +
+         "}";
+}
+
+TEST(SceneInput, CompareParts) {
+  TempDir dir;
+  {  // parts in file order, the objects resolved to indices
+    WriteFile(dir / "ok.json",
+              CompareScene(R"({"parts": [{"name": "a-1", "box": {"min": [-1, -2, -3],
+                                          "max": [1, 2, 3]}, "objects": ["ball"]}, )" +
+                           Part("B_2") + "]}"));
+    Expected<scenefile::SceneFile> s = scenefile::LoadScene(dir / "ok.json");
+    ASSERT_TRUE(s) << s.error().message;
+    ASSERT_EQ(s->compare.parts.size(), 2u);
+    const scenefile::ComparePart& a = s->compare.parts[0];
+    EXPECT_EQ(a.name, "a-1");
+    EXPECT_EQ(a.min, glm::dvec3(-1, -2, -3));
+    EXPECT_EQ(a.max, glm::dvec3(1, 2, 3));
+    EXPECT_EQ(a.objects, std::vector<std::size_t>{0});
+    EXPECT_EQ(s->compare.parts[1].name, "B_2");
+    EXPECT_TRUE(s->compare.parts[1].objects.empty());
+    // No block, or no parts: none.
+    WriteFile(dir / "none.json", CompareScene("{}"));
+    s = scenefile::LoadScene(dir / "none.json");
+    ASSERT_TRUE(s) << s.error().message;
+    EXPECT_TRUE(s->compare.parts.empty());
+  }
+  ExpectSceneErrors(
+      dir,
+      {
+          {CompareScene(R"({"masks": []})"),
+           ":4:22: compare.masks: unknown field \"masks\" (expected one of: parts)"},
+          {CompareScene(R"({"parts": {}})"), ":4:22: compare.parts: expected an array of parts"},
+          {CompareScene("{\"parts\": [" + Part("a", R"(, "colour": 1)") + "]}"),
+           ":4:92: compare.parts[0].colour: unknown field \"colour\" (expected one of: name, "
+           "box, objects)"},
+          {CompareScene(R"({"parts": [{"name": "a"}]})"),
+           ":4:23: compare.parts[0]: missing \"box\""},
+          {CompareScene("{\"parts\": [" + Part("") + "]}"),
+           ":4:32: compare.parts[0].name: a part's name must not be empty"},
+          {CompareScene("{\"parts\": [" + Part("a b") + "]}"),
+           "compare.parts[0].name: a part's name holds letters, digits, '_' and '-' only, got "
+           "\"a b\""},
+          {CompareScene("{\"parts\": [" + Part("a") + ", " + Part("a") + "]}"),
+           ":4:92: compare.parts[1].name: duplicate part name \"a\""},
+          {CompareScene(R"({"parts": [{"name": "a", "box": {"min": [0, 2, 0], "max": [1, 1, 1]}}]})"),
+           ":4:74: compare.parts[0].box.max[1]: min.y 2 exceeds max.y 1"},
+          {CompareScene(R"({"parts": [{"name": "a", "box": {"min": [0, 0], "max": [1, 1, 1]}}]})"),
+           "compare.parts[0].box.min: expected an array of 3 numbers"},
+          {CompareScene("{\"parts\": [" + Part("a", R"(, "objects": ["cup"])") + "]}"),
+           ":4:94: compare.parts[0].objects[0]: unknown object \"cup\""},
+          {CompareScene("{\"parts\": [" + Part("a", R"(, "objects": ["floor"])") + "]}"),
+           "compare.parts[0].objects[0]: object \"floor\" is not glass"},
+          {CompareScene("{\"parts\": [" + Part("a", R"(, "objects": [])") + "]}"),
+           "compare.parts[0].objects: expected an array of object names"},
+      });
+}
+
 }  // namespace
 }  // namespace lensmap

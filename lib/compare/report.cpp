@@ -126,6 +126,11 @@ std::string ReportJson(const Report& r) {
                        {"bake_model", r.bake_model}};
   }
   if (r.series_pixels > 0) j["series_pixels"] = r.series_pixels;
+  if (!r.parts.empty()) {
+    ordered_json parts = ordered_json::array();
+    for (const auto& [name, pixels] : r.parts) parts.push_back({{"name", name}, {"pixels", pixels}});
+    j["parts"] = parts;
+  }
   j["psnr_peak"] = Number(r.peak);
   j["mirror_seconds"] = Number(r.mirror_seconds);
   j["heatmap_scale_deg"] = Number(r.heatmap_scale_deg);
@@ -159,6 +164,16 @@ std::string ReportJson(const Report& r) {
       row["series_angle_mean_deg"] = Number(m.series_angle_mean_deg);
       row["series_angle_p95_deg"] = Number(m.series_angle_p95_deg);
     }
+    if (!r.parts.empty()) {
+      ordered_json parts = ordered_json::array();
+      for (const PartRow& p : m.parts)
+        parts.push_back({{"name", p.name},
+                         {"pixels", p.pixels},
+                         {"angle_mean_deg", Number(p.angle_mean_deg)},
+                         {"angle_p95_deg", Number(p.angle_p95_deg)},
+                         {"psnr_db", Number(p.psnr_db)}});
+      row["parts"] = parts;
+    }
     row["nan_count"] = m.nan_count;
     row["glass_samples"] = m.glass_samples;
     if (r.near_field) {
@@ -185,8 +200,11 @@ std::string ReportCsv(const Report& r) {
     << (nf ? "mirror_rmse,mirror_psnr_db,mirror_mae," : "")
     << "angle_mean_deg,angle_p95_deg,angle_max_deg,angle_pixels,"
        "domain_angle_mean_deg,domain_angle_p95_deg,domain_pixels,"
-    << (series ? "series_psnr_db,series_angle_mean_deg,series_angle_p95_deg," : "")
-    << "nan_count,glass_samples,"
+    << (series ? "series_psnr_db,series_angle_mean_deg,series_angle_p95_deg," : "");
+  for (const auto& part : r.parts)
+    for (const char* f : {"pixels", "angle_mean_deg", "angle_p95_deg", "psnr_db"})
+      s << "part_" << part.first << '_' << f << ',';
+  s << "nan_count,glass_samples,"
     << (nf ? "probe_lookups,probe_hits,probe_unconverged," : "") << "fallbacks\n";
   for (const ModelRow& m : r.models) {
     s << m.model;
@@ -202,6 +220,9 @@ std::string ReportCsv(const Report& r) {
     if (series)
       for (double v : {m.series_psnr_db, m.series_angle_mean_deg, m.series_angle_p95_deg})
         s << CsvNumber(v) << ',';
+    for (const PartRow& p : m.parts)
+      s << p.pixels << ',' << CsvNumber(p.angle_mean_deg) << ',' << CsvNumber(p.angle_p95_deg)
+        << ',' << CsvNumber(p.psnr_db) << ',';
     s << m.nan_count << ',' << m.glass_samples << ',';
     if (nf) s << m.probe_lookups << ',' << m.probe_hits << ',' << m.probe_unconverged << ',';
     s << FallbackSummary(m, ";") << '\n';
@@ -541,6 +562,24 @@ std::string FormatTable(const Report& r) {
       s << line;
     }
     s << '\n';
+  }
+  for (std::size_t k = 0; k < r.parts.size(); ++k) {
+    s << "part " << r.parts[k].first << ", over its " << r.parts[k].second
+      << " glass pixels (mean deg / p95 deg / PSNR dB):";
+    for (const ModelRow& m : r.models) {
+      if (k >= m.parts.size()) continue;
+      const PartRow& p = m.parts[k];
+      std::snprintf(line, sizeof line, " %s %.3f/%.3f/%.2f", RowLabel(m).c_str(),
+                    p.angle_mean_deg, p.angle_p95_deg, p.psnr_db);
+      s << line;
+    }
+    s << '\n';
+  }
+  if (!r.parts.empty()) {
+    long long in_parts = 0;
+    for (const auto& part : r.parts) in_parts += part.second;
+    s << "parts: " << r.glass_pixels - in_parts << " of the " << r.glass_pixels
+      << " glass pixels are in no part\n";
   }
   return s.str();
 }

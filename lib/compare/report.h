@@ -13,6 +13,13 @@
 
 namespace lensmap::compare {
 
+// One model's figures over one part of the image (RunOptions::parts), as the series fields.
+struct PartRow {
+  std::string name;
+  long long pixels = 0;  // the part's glass pixels
+  double angle_mean_deg = 0, angle_p95_deg = 0, psnr_db = 0;
+};
+
 // One model's row. Field names are the JSON / CSV column names.
 struct ModelRow {
   std::string model;
@@ -37,6 +44,7 @@ struct ModelRow {
   // The same as rmse, psnr_db and the angles over the series pixels (Report::series_pixels);
   // written only in a report that has them.
   double series_psnr_db = 0, series_angle_mean_deg = 0, series_angle_p95_deg = 0;
+  std::vector<PartRow> parts;  // per part, in Report::parts order; written only with parts
   // Near-field lookups of the first run (render::RenderStats); with probes only.
   long long probe_lookups = 0, probe_hits = 0, probe_unconverged = 0;
   std::vector<std::pair<std::string, long long>> fallbacks;  // every Fallback name -> count
@@ -67,6 +75,9 @@ struct Report {
   double peak = 0;               // the PSNR peak: largest reference linear RGB value there
   double mirror_seconds = 0;     // median of the mirror-material renders
   double heatmap_scale_deg = 0;  // the angle at the top of the heat maps' colour ramp
+  // The parts of the image reported apart (RunOptions::parts): name and glass pixels each; the
+  // rest of the glass pixels are in no part. None: no part fields are written.
+  std::vector<std::pair<std::string, long long>> parts;
   // The near field: whether the scene has probes (then every model has two rows, off then on),
   // the probes, the bake's time (apart from every render's) and the model of glass seen in
   // them; the mirror pixels (the reference's nearest object is a mirror) and their PSNR peak.
@@ -92,12 +103,16 @@ struct Report {
 // "face_size", "probe": [x, y, z]}], "bake_seconds", "bake_model"}; and in every row
 // "near_field" (a boolean, after "model"), "mirror_rmse", "mirror_psnr_db", "mirror_mae" (after
 // "mae"), "probe_lookups", "probe_hits", "probe_unconverged" (before "fallbacks"). Without
-// probes the report is as it has always been. Indented by 2, ending in a newline.
+// probes the report is as it has always been. With parts also "parts": [{"name", "pixels"}]
+// after "glass_pixels" (and "series_pixels"), and in every row "parts": [{"name", "pixels",
+// "angle_mean_deg", "angle_p95_deg", "psnr_db"}] before "nan_count". Indented by 2, ending in
+// a newline.
 std::string ReportJson(const Report& report);
 
 // report.csv: a header line, then one line per row; fallbacks as "name=count;..." (non-zero
 // counts only). With probes, the columns of ReportJson's rows in its order (near_field as
-// true / false).
+// true / false); with parts, per part "part_<name>_pixels", "part_<name>_angle_mean_deg",
+// "part_<name>_angle_p95_deg", "part_<name>_psnr_db" where the JSON has "parts".
 std::string ReportCsv(const Report& report);
 
 // plot.svg: angle_mean_deg (log) against seconds_median (log), one labelled <circle> per
@@ -134,7 +149,7 @@ std::vector<PlotLabel> PlotLabels(const Report& report);
 
 // The table for a person (stderr): model (RowLabel), median s, speedup, cost vs mirror, RMSE,
 // PSNR, mean/p95/max angle, fallbacks (non-zero ones); with probes also the mirror pixels' PSNR
-// and a line on the bake.
+// and a line on the bake; a line on the series pixels, and one per part.
 std::string FormatTable(const Report& report);
 
 // A number rounded up to 1, 2 or 5 times a power of ten (0 stays 0).

@@ -1,6 +1,9 @@
 #include "compare/run.h"
 
+#include <glm/vector_relational.hpp>
+
 #include <algorithm>
+#include <cmath>
 #include <memory>
 #include <string>
 #include <variant>
@@ -44,9 +47,29 @@ std::size_t ChannelIndex(const std::vector<std::string>& names, const std::strin
   return std::size_t(std::find(names.begin(), names.end(), name) - names.begin());
 }
 
-// One row from its renders and the reference; `*angles` the per-pixel angles.
+// A model's PSNR and angles over the masked pixels (the angles where `valid`).
+struct MaskedFigures {
+  double psnr_db = 0;
+  Stats angles;
+};
+MaskedFigures OverMask(const render::Frame& f, const render::Frame& ref,
+                       const std::vector<std::uint8_t>& valid, const std::vector<float>& angles,
+                       const std::vector<std::uint8_t>& mask) {
+  MaskedFigures m;
+  m.psnr_db = ComputeImageError(f.pixels, f.channels(), ref.pixels, ref.channels(), mask).psnr_db;
+  std::vector<double> in;
+  for (std::size_t i = 0; i < valid.size() && i < mask.size(); ++i)
+    if (valid[i] && mask[i]) in.push_back(angles[i]);
+  m.angles = ComputeStats(in);
+  return m;
+}
+
+// One row from its renders and the reference; `*angles` the per-pixel angles; `part_masks`
+// one per Report::parts.
 ModelRow Row(scene::RenderModel model, bool near_field, const Timed& t, const Comparison& c,
-             const std::vector<glm::vec3>& ref_exit, std::vector<float>* angles) {
+             const std::vector<glm::vec3>& ref_exit,
+             const std::vector<std::vector<std::uint8_t>>& part_masks,
+             std::vector<float>* angles) {
   const Report& report = c.report;
   const render::Frame& ref = c.reference;
   ModelRow row;
@@ -91,15 +114,15 @@ ModelRow Row(scene::RenderModel model, bool near_field, const Timed& t, const Co
   row.domain_angle_p95_deg = ds.p95;
   row.domain_pixels = ds.count;
   if (report.series_pixels > 0) {
-    row.series_psnr_db = ComputeImageError(t.frame.pixels, t.frame.channels(), ref.pixels,
-                                           ref.channels(), c.series_mask)
-                             .psnr_db;
-    std::vector<double> series;
-    for (std::size_t i = 0; i < valid.size() && i < c.series_mask.size(); ++i)
-      if (valid[i] && c.series_mask[i]) series.push_back((*angles)[i]);
-    const Stats ss = ComputeStats(series);
-    row.series_angle_mean_deg = ss.mean;
-    row.series_angle_p95_deg = ss.p95;
+    const MaskedFigures ss = OverMask(t.frame, ref, valid, *angles, c.series_mask);
+    row.series_psnr_db = ss.psnr_db;
+    row.series_angle_mean_deg = ss.angles.mean;
+    row.series_angle_p95_deg = ss.angles.p95;
+  }
+  for (std::size_t k = 0; k < part_masks.size(); ++k) {
+    const MaskedFigures ps = OverMask(t.frame, ref, valid, *angles, part_masks[k]);
+    row.parts.push_back({report.parts[k].first, report.parts[k].second, ps.angles.mean,
+                         ps.angles.p95, ps.psnr_db});
   }
   row.nan_count = t.nan_count;
   row.glass_samples = t.stats.glass_samples;
@@ -163,6 +186,47 @@ std::vector<std::uint8_t> SeriesMask(const render::Frame& f, const std::vector<s
 
 }  // namespace
 
+Status CheckParts(const std::vector<Part>& parts) {
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    const Part& p = parts[k];
+    const std::string what = "part \"" + p.name + "\": ";
+    if (p.name.empty()) return Error{"part " + std::to_string(k + 1) + ": an empty name"};
+    for (const char c : p.name)
+      if (!(c >= 'a' && c <= 'z') && !(c >= 'A' && c <= 'Z') && !(c >= '0' && c <= '9') &&
+          c != '_' && c != '-')
+        return Error{what + "a name holds letters, digits, '_' and '-' only"};
+    for (std::size_t j = 0; j < k; ++j)
+      if (parts[j].name == p.name) return Error{what + "named twice"};
+    for (int a = 0; a < 3; ++a) {
+      if (!std::isfinite(p.min[a]) || !std::isfinite(p.max[a]))
+        return Error{what + "the box's corners must be finite"};
+      if (p.min[a] > p.max[a])
+        return Error{what + "min." + "xyz"[a] + " exceeds max." + "xyz"[a]};
+    }
+  }
+  return OkStatus();
+}
+
+std::vector<int> AssignParts(const std::vector<Part>& parts, std::span<const glm::vec3> hits,
+                             std::span<const int> objects, std::span<const std::uint8_t> glass) {
+  std::vector<int> part_of(glass.size(), -1);
+  for (std::size_t i = 0; i < glass.size() && i < hits.size() && i < objects.size(); ++i) {
+    if (!glass[i] || objects[i] < 0) continue;
+    const glm::dvec3 p(hits[i]);
+    for (std::size_t k = 0; k < parts.size(); ++k) {
+      const Part& part = parts[k];
+      if (!part.objects.empty() && std::find(part.objects.begin(), part.objects.end(),
+                                             std::size_t(objects[i])) == part.objects.end())
+        continue;
+      if (glm::all(glm::greaterThanEqual(p, part.min)) && glm::all(glm::lessThanEqual(p, part.max))) {
+        part_of[i] = int(k);
+        break;
+      }
+    }
+  }
+  return part_of;
+}
+
 Expected<Comparison> RunComparison(scene::Scene& scene, const RunOptions& options,
                                    const RunProgress& progress) {
   // The objects that will have a probe: those the request plans, and any the scene has.
@@ -181,6 +245,11 @@ Expected<Comparison> RunComparison(scene::Scene& scene, const RunOptions& option
     mirror_probe |= std::holds_alternative<scene::Mirror>(m) &&
                     (probed[i] || scene.objects[i].probe != nullptr);
   }
+  if (Status st = CheckParts(options.parts); !st) return st.error();
+  for (const Part& p : options.parts)
+    for (const std::size_t o : p.objects)
+      if (o >= scene.objects.size())
+        return Error{"part \"" + p.name + "\": object " + std::to_string(o) + " out of range"};
   if (!has_glass && !mirror_probe)
     return Error{"the scene has no glass object to compare (nor a mirror with a near-field probe)"};
   builder::OverrideObjectModels(scene);
@@ -260,6 +329,22 @@ Expected<Comparison> RunComparison(scene::Scene& scene, const RunOptions& option
   report.reference_mray_per_s =
       ref_trace.seconds > 0 ? double(ref_trace.rays) / ref_trace.seconds / 1e6 : 0;
   report.glass_pixels = glass_pixels;
+  // The parts: from the reference's first glass hits, the same for every model.
+  std::vector<std::vector<std::uint8_t>> part_masks;
+  if (!options.parts.empty()) {
+    c.part_of = AssignParts(options.parts, ref_trace.first_glass_hit,
+                            ref_trace.first_glass_object, c.glass_mask);
+    for (std::size_t k = 0; k < options.parts.size(); ++k) {
+      std::vector<std::uint8_t>& mask = part_masks.emplace_back(npix, 0);
+      long long n = 0;
+      for (std::size_t i = 0; i < npix; ++i)
+        if (c.part_of[i] == int(k)) {
+          mask[i] = 1;
+          ++n;
+        }
+      report.parts.emplace_back(options.parts[k].name, n);
+    }
+  }
 
   // The mirror-material render of the same scene, without probes: the cost of a reflection
   // lookup.
@@ -291,7 +376,7 @@ Expected<Comparison> RunComparison(scene::Scene& scene, const RunOptions& option
       if (c.frames.empty()) c.series_mask = SeriesMask(t->frame, c.glass_mask, &report.series_pixels);
       std::vector<float> angles;
       report.models.push_back(
-          Row(model, near_field, *t, c, ref_trace.exit_direction, &angles));
+          Row(model, near_field, *t, c, ref_trace.exit_direction, part_masks, &angles));
       c.frames.push_back(std::move(t->frame));
       c.angle_maps.push_back(std::move(angles));
     }

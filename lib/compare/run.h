@@ -5,9 +5,13 @@
 // files is the caller's (lensmap compare).
 #pragma once
 
+#include <glm/vec3.hpp>
+
 #include <cstdint>
 #include <functional>
 #include <optional>
+#include <span>
+#include <string>
 #include <vector>
 
 #include "compare/report.h"
@@ -19,6 +23,24 @@
 
 namespace lensmap::compare {
 
+// A part of the image, reported apart (Report::parts): the glass pixels whose first glass hit
+// (reference::RaytraceStats::first_glass_hit: the same for every model) lies in the box
+// [min, max], world space, faces included, on one of `objects` when given.
+struct Part {
+  std::string name;  // letters, digits, '_' and '-' (a CSV column's name is made of it)
+  glm::dvec3 min{0}, max{0};
+  std::vector<std::size_t> objects;  // indices into the scene's objects; empty: any
+};
+
+// Errors: an empty name or one with other characters, a name twice, a non-finite corner or
+// min > max on an axis; each names the part.
+Status CheckParts(const std::vector<Part>& parts);
+
+// Per pixel: the index of the first part holding the pixel's first glass hit (`hits`, on object
+// `objects`), -1 where none does or `glass` is 0.
+std::vector<int> AssignParts(const std::vector<Part>& parts, std::span<const glm::vec3> hits,
+                             std::span<const int> objects, std::span<const std::uint8_t> glass);
+
 struct RunOptions {
   std::vector<scene::RenderModel> models;  // under test, in report order; not raytrace
   int runs = 5;                            // timed renders per model (and of the mirror scene)
@@ -29,6 +51,7 @@ struct RunOptions {
   // baked once with `bake_model` for glass seen in them. None when unset.
   std::optional<nearfield::NearFieldRequest> near_field;
   scene::RenderModel bake_model = scene::RenderModel::paraxial;
+  std::vector<Part> parts;  // none: no Report::parts
 };
 
 // Called after each render: (renders done, renders in all).
@@ -47,6 +70,7 @@ struct Comparison {
   // channel) is a mirror.
   std::vector<std::uint8_t> mirror_mask;
   std::vector<std::uint8_t> series_mask;  // glass pixels crossing 4+ surfaces (Report)
+  std::vector<int> part_of;  // with parts, per pixel: AssignParts over the glass pixels
 };
 
 // Every glass object is rendered with each model under test: its own model is dropped
@@ -58,7 +82,8 @@ struct Comparison {
 // with every glass material replaced by a mirror `runs` times, without probes (the cost of one
 // reflection lookup); each model `runs` times without probes, then, with probes, `runs` times
 // with them (the row after it, near_field = true). The scene keeps its probes afterwards.
-// Errors: no glass object (nor a mirror with a probe); the bake's error ("near field: ...");
+// With parts, each row also reports them (ModelRow::parts). Errors: CheckParts's, a part's
+// object index out of range; no glass object (nor a mirror with a probe); the bake's error ("near field: ...");
 // a render's error, prefixed by what was rendered ("reference: ", "mirror material: ",
 // "<model>: ", "<model>+nf: ").
 Expected<Comparison> RunComparison(scene::Scene& scene, const RunOptions& options,

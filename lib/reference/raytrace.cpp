@@ -504,8 +504,14 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
 
   // The rasterizer's channels; the lens channels stay zero (no lens here).
   render::Frame frame = render::MakeFrame(*checked, settings);
-  std::vector<glm::vec3> exit_direction;
-  if (trace_stats) exit_direction.assign(std::size_t(region.width()) * region.height(), glm::vec3(0));
+  const std::size_t npix = std::size_t(region.width()) * region.height();
+  std::vector<glm::vec3> exit_direction, first_glass_hit;
+  std::vector<int> first_glass_object;
+  if (trace_stats) {
+    exit_direction.assign(npix, glm::vec3(0));
+    first_glass_hit.assign(npix, glm::vec3(0));
+    first_glass_object.assign(npix, -1);
+  }
 
   const bool dispersive = options.dispersion && impl_->any_dispersion;
   const render::TileGrid grid(region, settings.tile);
@@ -524,6 +530,8 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
       for (int px = b.x0; px < b.x1; ++px) {
         render::PixelAccumulator pixel;
         glm::dvec3 exit_sum(0);
+        const std::size_t pi = render::PixelIndex(region, px, py);
+        double nearest_glass = std::numeric_limits<double>::infinity();  // to the centre, px^2
         for (int s = 0; s < spp; ++s) {
           const render::CameraSample cs = render::SampleAt(px, py, s, spp);
           const glm::dvec3 view = render::ViewRay(cam, cs.x, cs.y);
@@ -560,6 +568,13 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
             if (glm::dot(h.ng, view) > 0) start.Push(h.object);
             c = trace(start, &exit);
             exit_sum += exit;
+            const double d2 = (cs.x - px - 0.5) * (cs.x - px - 0.5) +
+                              (cs.y - py - 0.5) * (cs.y - py - 0.5);
+            if (trace_stats && d2 < nearest_glass) {
+              nearest_glass = d2;
+              first_glass_hit[pi] = glm::vec3(h.p);
+              first_glass_object[pi] = int(h.object);
+            }
           } else if (mirror) {
             c = trace({}, nullptr);
           } else {
@@ -580,9 +595,7 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
                             float(glm::dot(h.p - cam.position, cam.forward)), h.object});
         }
         pixel.Store(settings, frame, px, py);
-        if (trace_stats)
-          exit_direction[render::PixelIndex(region, px, py)] =
-              glm::vec3(render::UnitOrZero(exit_sum));
+        if (trace_stats) exit_direction[pi] = glm::vec3(render::UnitOrZero(exit_sum));
       }
     rays += counters.rays;
     tir += counters.tir;
@@ -612,6 +625,8 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
     trace_stats->split_cutoffs = cutoffs;
     trace_stats->glass_samples = glass_samples;
     trace_stats->exit_direction = std::move(exit_direction);
+    trace_stats->first_glass_hit = std::move(first_glass_hit);
+    trace_stats->first_glass_object = std::move(first_glass_object);
   }
   return frame;
 }

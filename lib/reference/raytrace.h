@@ -102,6 +102,12 @@ struct RaytraceStats {
   // bounces after that are not applied).
   // Zero where no sample's camera ray hit glass. Filled by every render given a RaytraceStats.
   std::vector<glm::vec3> exit_direction;
+  // Per pixel, likewise: where the camera ray of the pixel's glass sample nearest its centre
+  // (the first of them at equal distance) first meets glass, in world space, and that glass
+  // object's index; -1 and (0, 0, 0) where no sample's camera ray hit glass. The same for every
+  // refraction model: lensmap compare's parts are told from it.
+  std::vector<glm::vec3> first_glass_hit;
+  std::vector<int> first_glass_object;
 };
 
 // A scene prepared for ray tracing: the Embree scene, built once and reused by every render.

@@ -484,13 +484,67 @@ struct Parsed {
   glm::vec3 ambient{1.0f};
   std::vector<ObjectSpec> objects;
   RenderBlock render;
+  CompareBlock compare;
   long long triangles = 0;
 };
+
+// The `compare` block; object names resolve against `objects`.
+CompareBlock ParseCompare(const Node& n, const std::vector<ObjectSpec>& objects) {
+  CompareBlock out;
+  n.Object({"parts"});
+  if (!n.Has("parts")) return out;
+  const Node parts = n.Child("parts");
+  if (!parts.raw().is_array()) parts.Fail("expected an array of parts");
+  std::set<std::string> names;
+  for (std::size_t i = 0; i < parts.raw().size(); ++i) {
+    const Node p = parts.Element(i);
+    p.Object({"name", "box", "objects"});
+    ComparePart part;
+    const Node name = p.Child("name");
+    part.name = name.String();
+    if (part.name.empty()) name.Fail("a part's name must not be empty");
+    for (const char c : part.name)
+      if (!(c >= 'a' && c <= 'z') && !(c >= 'A' && c <= 'Z') && !(c >= '0' && c <= '9') &&
+          c != '_' && c != '-')
+        name.Fail("a part's name holds letters, digits, '_' and '-' only, got \"" + part.name +
+                  "\"");
+    if (!names.insert(part.name).second) name.Fail("duplicate part name \"" + part.name + "\"");
+    const Node box = p.Child("box");
+    box.Object({"min", "max"});
+    part.min = box.Child("min").Vec3();
+    part.max = box.Child("max").Vec3();
+    for (int k = 0; k < 3; ++k)
+      if (part.min[k] > part.max[k]) {
+        std::ostringstream s;
+        s << "min." << "xyz"[k] << " " << part.min[k] << " exceeds max." << "xyz"[k] << " "
+          << part.max[k];
+        box.Child("max").Element(std::size_t(k)).Fail(s.str());
+      }
+    if (p.Has("objects")) {
+      const Node list = p.Child("objects");
+      if (!list.raw().is_array() || list.raw().empty())
+        list.Fail("expected an array of object names (leave it out for every glass object)");
+      for (std::size_t k = 0; k < list.raw().size(); ++k) {
+        const Node e = list.Element(k);
+        const std::string object = e.String();
+        std::size_t o = 0;
+        while (o < objects.size() && objects[o].object.name != object) ++o;
+        if (o == objects.size()) e.Fail("unknown object \"" + object + "\"");
+        if (!std::holds_alternative<scene::Glass>(objects[o].object.material))
+          e.Fail("object \"" + object + "\" is not glass");
+        part.objects.push_back(o);
+      }
+    }
+    out.parts.push_back(std::move(part));
+  }
+  return out;
+}
 
 Parsed ParseRoot(const json& root, const std::filesystem::path& base, const SceneLimits& limits) {
   Parsed out;
   const Node n(root, {});
-  n.Object({"camera", "environment", "ambient", "objects", "render", "$schema", "comment"});
+  n.Object({"camera", "environment", "ambient", "objects", "render", "compare", "$schema",
+            "comment"});
   if (!n.Has("camera")) n.Fail("missing \"camera\"");
   {
     const Node c = n.Child("camera");
@@ -600,6 +654,7 @@ Parsed ParseRoot(const json& root, const std::filesystem::path& base, const Scen
         pt.Fail("expected \"half\" or \"float\"");
     }
   }
+  if (n.Has("compare")) out.compare = ParseCompare(n.Child("compare"), out.objects);
   const long long pixels = (long long)out.camera.width * out.camera.height;
   if (pixels * out.render.spp > render::kMaxSamples)
     n.Fail("width x height x spp exceeds " + std::to_string(render::kMaxSamples) + " samples");
@@ -668,6 +723,7 @@ Expected<SceneFile> LoadScene(const std::filesystem::path& path, const SceneLimi
   file.path = path;
   file.inputs.push_back(path);
   file.render = parsed.render;
+  file.compare = parsed.compare;
   file.triangles = b.triangles();
   file.inputs.insert(file.inputs.end(), b.inputs().begin(), b.inputs().end());
   for (const builder::Warning& w : b.warnings())

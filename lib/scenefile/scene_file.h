@@ -32,6 +32,20 @@ struct RenderBlock {
   std::string bake;  // a folder of lensmap bake, resolved against the scene's; may be empty
 };
 
+// One part of the scene file's `compare` block: the glass pixels whose first glass hit lies
+// in the world-space box [min, max] (on one of `objects`, when given) are reported apart by
+// lensmap compare.
+struct ComparePart {
+  std::string name;  // letters, digits, '_' and '-'; unique in the block
+  glm::dvec3 min{0}, max{0};
+  std::vector<std::size_t> objects;  // indices into the scene's objects; empty: any glass
+};
+
+// The scene file's `compare` block (lensmap compare's settings for the scene).
+struct CompareBlock {
+  std::vector<ComparePart> parts;  // in file order: a pixel is the first part's that holds it
+};
+
 // A loaded scene file: the scene and the file's render block. Its glass is not prepared yet:
 // the models it will be rendered with are the command's to choose (render.model, or one given
 // on the command line); PrepareScene prepares it for them.
@@ -39,6 +53,7 @@ struct SceneFile {
   std::filesystem::path path;
   scene::Scene scene;
   RenderBlock render;
+  CompareBlock compare;
   long long triangles = 0;
   // Every file LoadScene read (the scene file, environment map files, meshes, textures), for
   // refusing outputs that would overwrite one of them.
