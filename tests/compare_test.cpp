@@ -13,6 +13,7 @@
 #include "compare/legend.h"
 #include "compare/metrics.h"
 #include "compare/report.h"
+#include "compare/run.h"
 
 namespace lensmap::compare {
 namespace {
@@ -179,6 +180,34 @@ TEST(CompareReport, JsonCsvAndTable) {
   const std::string table = FormatTable(r);
   EXPECT_NE(table.find("thin"), std::string::npos);
   EXPECT_NE(table.find("tir=1"), std::string::npos);
+}
+
+TEST(CompareParts, CheckAndAssign) {
+  const std::vector<Part> parts = {{"ball", {-9, -9, -9}, {9, 9, 9}, {1}},
+                                   {"low", {-1, -1, -1}, {1, 0, 1}, {}},
+                                   {"all", {-1, -1, -1}, {1, 1, 1}, {}}};
+  EXPECT_TRUE(CheckParts(parts));
+  EXPECT_TRUE(CheckParts({}));
+  auto error = [](std::vector<Part> p) {
+    const Status st = CheckParts(p);
+    return st ? std::string() : st.error().message;
+  };
+  EXPECT_EQ(error({{"", {0, 0, 0}, {1, 1, 1}, {}}}), "part 1: an empty name");
+  EXPECT_EQ(error({{"a b", {0, 0, 0}, {1, 1, 1}, {}}}),
+            "part \"a b\": a name holds letters, digits, '_' and '-' only");
+  EXPECT_EQ(error({parts[1], parts[1]}), "part \"low\": named twice");
+  EXPECT_EQ(error({{"a", {0, 0, 2}, {1, 1, 1}, {}}}), "part \"a\": min.z exceeds max.z");
+  EXPECT_EQ(error({{"a", {0, 0, 0}, {1, NAN, 1}, {}}}),
+            "part \"a\": the box's corners must be finite");
+  // The first part holding the hit, faces included; object 1 is always "ball"; not glass, or
+  // no hit: none.
+  const std::vector<glm::vec3> hits = {{0, -0.5f, 0}, {0, 0, 0}, {0, 1, 1}, {0, 0.5f, 0},
+                                       {5, 5, 5},     {5, 5, 5}, {0, 0, 0}, {0, 0, 0}};
+  const std::vector<int> objects = {0, 0, 0, 0, 0, 1, -1, 0};
+  const std::vector<std::uint8_t> glass = {1, 1, 1, 1, 1, 1, 1, 0};
+  EXPECT_EQ(AssignParts(parts, hits, objects, glass),
+            (std::vector<int>{1, 1, 2, 2, -1, 0, -1, -1}));
+  EXPECT_EQ(AssignParts({}, hits, objects, glass), std::vector<int>(8, -1));
 }
 
 TEST(CompareReport, NearFieldColumns) {
