@@ -358,7 +358,8 @@ TEST(SceneInput, CompareParts) {
            "\"a b\""},
           {CompareScene("{\"parts\": [" + Part("a") + ", " + Part("a") + "]}"),
            ":4:92: compare.parts[1].name: duplicate part name \"a\""},
-          {CompareScene(R"({"parts": [{"name": "a", "box": {"min": [0, 2, 0], "max": [1, 1, 1]}}]})"),
+          {CompareScene(
+               R"({"parts": [{"name": "a", "box": {"min": [0, 2, 0], "max": [1, 1, 1]}}]})"),
            ":4:74: compare.parts[0].box.max[1]: min.y 2 exceeds max.y 1"},
           {CompareScene(R"({"parts": [{"name": "a", "box": {"min": [0, 0], "max": [1, 1, 1]}}]})"),
            "compare.parts[0].box.min: expected an array of 3 numbers"},

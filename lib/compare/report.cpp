@@ -128,7 +128,8 @@ std::string ReportJson(const Report& r) {
   if (r.series_pixels > 0) j["series_pixels"] = r.series_pixels;
   if (!r.parts.empty()) {
     ordered_json parts = ordered_json::array();
-    for (const auto& [name, pixels] : r.parts) parts.push_back({{"name", name}, {"pixels", pixels}});
+    for (const auto& [name, pixels] : r.parts)
+      parts.push_back({{"name", name}, {"pixels", pixels}});
     j["parts"] = parts;
   }
   j["psnr_peak"] = Number(r.peak);

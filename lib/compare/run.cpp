@@ -218,7 +218,8 @@ std::vector<int> AssignParts(const std::vector<Part>& parts, std::span<const glm
       if (!part.objects.empty() && std::find(part.objects.begin(), part.objects.end(),
                                              std::size_t(objects[i])) == part.objects.end())
         continue;
-      if (glm::all(glm::greaterThanEqual(p, part.min)) && glm::all(glm::lessThanEqual(p, part.max))) {
+      if (glm::all(glm::greaterThanEqual(p, part.min)) &&
+          glm::all(glm::lessThanEqual(p, part.max))) {
         part_of[i] = int(k);
         break;
       }

@@ -83,9 +83,9 @@ struct Comparison {
 // reflection lookup); each model `runs` times without probes, then, with probes, `runs` times
 // with them (the row after it, near_field = true). The scene keeps its probes afterwards.
 // With parts, each row also reports them (ModelRow::parts). Errors: CheckParts's, a part's
-// object index out of range; no glass object (nor a mirror with a probe); the bake's error ("near field: ...");
-// a render's error, prefixed by what was rendered ("reference: ", "mirror material: ",
-// "<model>: ", "<model>+nf: ").
+// object index out of range; no glass object (nor a mirror with a probe); the bake's error
+// ("near field: ..."); a render's error, prefixed by what was rendered ("reference: ",
+// "mirror material: ", "<model>: ", "<model>+nf: ").
 Expected<Comparison> RunComparison(scene::Scene& scene, const RunOptions& options,
                                    const RunProgress& progress = {});
 
