@@ -10,6 +10,7 @@
 
 #include "env_test_util.h"
 #include "mesh/primitives.h"
+#include "optics/interface.h"
 #include "render/renderer.h"
 
 namespace lensmap::render {
@@ -320,6 +321,84 @@ TEST(Series, AnObjectLensFallsBackToItsParaxialMatrix) {
     }
   EXPECT_EQ(paraxial + straight, failed);
   EXPECT_GT(paraxial, failed / 3);  // (measured 592 of 1296)
+}
+
+TEST(Series, AGlassRodRefractsAtItsOsculatingQuadrics) {
+  // A rod (radius 0.3, axis y) under exact: with its principal curvatures (1/r around, 0 along)
+  // the rays through its side match an analytic trace through the cylinder; with the mean
+  // curvature's spheres alone they do not.
+  mesh::TriangleMesh m = *mesh::Revolution({{0, -1.5}, {0.3, -1.5}, {0.3, 1.5}, {0, 1.5}}, 128, 30);
+  for (auto* v : {&m.positions, &m.normals})
+    for (glm::dvec3& p : *v) p = {p.x, p.z, -p.y};
+  Glass g;
+  g.fresnel = false;
+  Object rod = MakeObject("rod", m, g);
+  for (const glm::dvec3& n : rod.mesh.normals) {
+    const bool side = std::abs(n.y) < 0.5;
+    rod.curvature.push_back(side ? float(1 / 0.6) : 0.0f);
+    rod.principal.push_back({side ? float(1 / 0.3) : 0.0f, 0.0f,
+                             glm::vec3(glm::cross(glm::dvec3(0, 1, 0), n))});
+  }
+  Scene s;
+  s.environment = Sky();
+  s.camera.position = {0, 0.2, 4};
+  s.camera.width = s.camera.height = 64;
+  s.camera.vfov_deg = 20;
+  RenderSettings rs;
+  rs.spp = 1;
+  rs.model = RenderModel::exact;
+  rs.record_directions = true;
+  auto mean_angle = [&](const Object& o, long long* quadric) {
+    s.objects = {o};
+    RenderStats st;
+    const Frame f = *Render(s, rs, &st);
+    *quadric = st.fallbacks[int(Fallback::quadric)];
+    const CameraFrame cam = *MakeCameraFrame(s.camera);
+    double sum = 0;
+    int n = 0;
+    for (int y = 0; y < 64; ++y)
+      for (int x = 0; x < 64; ++x) {
+        const glm::dvec3 v = glm::normalize(cam.RayDirection(x + 0.5, y + 0.5));
+        // The straight ray's crossings of the infinite cylinder, both on the side (|y| < 1.2).
+        const double a = v.x * v.x + v.z * v.z, b = cam.position.x * v.x + cam.position.z * v.z;
+        const double c = glm::dot(glm::dvec2(cam.position.x, cam.position.z),
+                                  glm::dvec2(cam.position.x, cam.position.z)) - 0.09;
+        if (b * b - a * c <= 0) continue;
+        const double root = std::sqrt(b * b - a * c);
+        const double t1 = (-b - root) / a, t2 = (-b + root) / a;
+        if (std::abs(cam.position.y + t1 * v.y) > 1.2 || std::abs(cam.position.y + t2 * v.y) > 1.2)
+          continue;
+        // Analytic: Snell at the two crossings of the cylinder, in double.
+        glm::dvec3 o2 = cam.position, d = v;
+        bool ok = true;
+        for (int i = 0; i < 2 && ok; ++i) {
+          const double aa = d.x * d.x + d.z * d.z, bb = o2.x * d.x + o2.z * d.z;
+          const double cc = o2.x * o2.x + o2.z * o2.z - 0.09, disc = bb * bb - aa * cc;
+          if (disc < 0) { ok = false; break; }
+          o2 += ((i == 0 ? -1 : 1) * std::sqrt(disc) - bb) / aa * d;
+          glm::dvec3 nn = glm::normalize(glm::dvec3(o2.x, 0, o2.z));
+          const optics::Interaction<double> r =
+              optics::Refract(d * (i == 0 ? 1.0 : 1.5), nn, i == 0 ? 1.0 : 1.5, i == 0 ? 1.5 : 1.0);
+          ok = r.status == optics::Status::ok;
+          d = glm::normalize(r.s);
+        }
+        if (!ok) continue;
+        const glm::dvec3 got(f.directions[std::size_t(y) * 64 + x]);
+        sum += AngleDeg(got, d);
+        ++n;
+      }
+    EXPECT_GT(n, 300);
+    return sum / std::max(n, 1);
+  };
+  long long with_quadrics = 0, without = 0;
+  const double quadric = mean_angle(rod, &with_quadrics);
+  rod.principal.clear();
+  const double spheres = mean_angle(rod, &without);
+  EXPECT_GT(with_quadrics, 300);
+  EXPECT_EQ(without, 0);
+  // (Measured 0.024 degrees at the quadrics, 21.9 with the spheres.)
+  EXPECT_LT(quadric, 0.05);
+  EXPECT_GT(spheres, 1.0);
 }
 
 }  // namespace

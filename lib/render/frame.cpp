@@ -36,7 +36,7 @@ glm::dvec2 SamplePosition(int px, int py, int s, int spp) {
 std::string_view ToString(Fallback f) {
   static constexpr std::string_view kNames[kFallbackCount] = {
       "tir", "miss", "outside_domain", "flat", "concentric", "no_exit", "inside",
-      "negative_thickness", "thin_shell"};
+      "negative_thickness", "thin_shell", "quadric"};
   return kNames[int(f)];
 }
 

@@ -85,10 +85,12 @@ enum class Fallback : std::uint8_t {
   no_exit,         // no exit surface behind the entry (an open mesh)
   inside,          // the camera is inside the glass (a back face is nearest)
   negative_thickness,  // the two vertices come in the wrong order along the axis
-  thin_shell,  // a hollow object's wall met near its silhouette, the two points on one sphere:
-               // crossed as a thin shell (the direction kept; handled, counted)
+  thin_shell,  // a hollow object crossed twice through convex surfaces: a thin shell (the
+               // direction kept; handled, counted)
+  quadric,     // exact: refracted at the two points' osculating quadrics (astigmatic
+               // surfaces, a hollow object's solid parts; handled, counted)
 };
-inline constexpr int kFallbackCount = 9;
+inline constexpr int kFallbackCount = 10;
 std::string_view ToString(Fallback f);
 
 struct RenderStats {

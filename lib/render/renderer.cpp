@@ -19,6 +19,7 @@
 #include "mesh/measure.h"
 #include "optics/dispersion.h"
 #include "optics/frame.h"
+#include "optics/quadric.h"
 #include "render/pipeline.h"
 #include "render/raster.h"
 
@@ -157,6 +158,10 @@ struct SurfacePoint {
   glm::dvec3 position;
   glm::dvec3 normal;  // unit, outward (the mesh's side, not flipped toward the viewer)
   double curvature = 0;
+  // With principal curvatures (scene::Object::principal): k1 >= k2, the unit tangent of k1.
+  bool principal = false;
+  double k1 = 0, k2 = 0;
+  glm::dvec3 d1{0};
   double depth = 0;  // view depth
   TexCoord tex;      // with `textured` only
 };
@@ -189,6 +194,18 @@ SurfacePoint Interpolate(const Scene& scene, const ScreenTri& t,
   if (obj.curvature.size() == P.size()) {
     sp.curvature = b.x * obj.curvature[f[0]] + b.y * obj.curvature[f[1]] +
                    b.z * obj.curvature[f[2]];
+  }
+  if (obj.principal.size() == P.size()) {
+    // Directions are lines (d1 ~ -d1): the corners' turned to agree with the first's.
+    const scene::PrincipalCurvature& c0 = obj.principal[f[0]];
+    sp.principal = true;
+    for (int k = 0; k < 3; ++k) {
+      const scene::PrincipalCurvature& c = obj.principal[f[k]];
+      sp.k1 += b[k] * c.k1;
+      sp.k2 += b[k] * c.k2;
+      const glm::dvec3 d(c.d1);
+      sp.d1 += (glm::dot(d, glm::dvec3(c0.d1)) < 0 ? -b[k] : b[k]) * d;
+    }
   }
   if (spacing > 0 && obj.mesh.has_uvs()) {
     // The texture coordinates at the screen triangle's corners.
@@ -320,6 +337,88 @@ Fallback FromStatus(optics::Status s) {
 
 optics::Model ToOptics(RenderModel m) { return optics::Model(int(m)); }
 
+// A surface point whose principal curvatures differ by more than a quarter of the larger
+// magnitude: one sphere misrepresents it (a cylinder's mean-curvature sphere bends too little
+// around it and too much along it), so the exact model refracts at its osculating quadric.
+bool Astigmatic(const SurfacePoint& sp) {
+  return sp.principal &&
+         std::abs(sp.k1 - sp.k2) > 0.25 * std::max(std::abs(sp.k1), std::abs(sp.k2));
+}
+
+optics::OsculatingQuadric<double> QuadricAt(const SurfacePoint& sp) {
+  return optics::OsculatingQuadric<double>::Make(sp.position, sp.normal, sp.k1, sp.k2, sp.d1);
+}
+
+// Total internal reflections followed inside one lens under the exact model at quadrics (a
+// thin wall guides light; measured on the wine glass's stem: 25.8 degrees from the reference
+// without, 19.1 with 3). Not in a series: there the guided ray's way out is unknown (on the glass
+// of water, 7.6 degrees without, 8.1 with one).
+constexpr int kGuidedBounces = 3;
+
+// The exact model at the two peeled points' osculating quadrics (optics/quadric.h), where
+// either is astigmatic; nullopt where the spheres' lens applies.
+std::optional<optics::QuadricTraced<double>> TraceAstigmatic(
+    const SurfacePoint& in, const SurfacePoint& out, RenderModel model, double nu_before,
+    double nu, double nu_after, const glm::dvec3& o, const glm::dvec3& dir) {
+  if (model != RenderModel::exact || !in.principal || !out.principal ||
+      !(Astigmatic(in) || Astigmatic(out)))
+    return std::nullopt;
+  return optics::TraceQuadrics(QuadricAt(in), QuadricAt(out), nu_before, nu, nu_after, o, dir);
+}
+
+// Points in a uniform grid (about 4 a cell), for whether any lies within a distance of a
+// point: a hollow object's concave vertices, its cavity's surface.
+class PointGrid {
+ public:
+  PointGrid() = default;
+  explicit PointGrid(std::vector<glm::dvec3> points) {
+    if (points.empty()) return;
+    lo_ = hi_ = points[0];
+    for (const glm::dvec3& p : points) lo_ = glm::min(lo_, p), hi_ = glm::max(hi_, p);
+    const glm::dvec3 ext = glm::max(hi_ - lo_, glm::dvec3(1e-12));
+    const double volume = ext.x * ext.y * ext.z;
+    cell_ = std::max(std::cbrt(volume * 4 / double(points.size())),
+                     std::max({ext.x, ext.y, ext.z}) / 256);
+    for (int k = 0; k < 3; ++k) n_[k] = std::max(1, int(std::ceil(ext[k] / cell_)));
+    start_.assign(std::size_t(n_[0]) * n_[1] * n_[2] + 1, 0);
+    for (const glm::dvec3& p : points) ++start_[Cell(p) + 1];
+    std::partial_sum(start_.begin(), start_.end(), start_.begin());
+    points_.resize(points.size());
+    std::vector<std::uint32_t> next(start_.begin(), start_.end() - 1);
+    for (const glm::dvec3& p : points) points_[next[Cell(p)]++] = p;
+  }
+  // Whether some point lies within `r` of `p`.
+  bool Within(const glm::dvec3& p, double r) const {
+    if (points_.empty() || !(r > 0)) return false;
+    glm::ivec3 a, b;
+    for (int k = 0; k < 3; ++k) {
+      a[k] = std::max(0, int(std::floor((p[k] - r - lo_[k]) / cell_)));
+      b[k] = std::min(n_[k] - 1, int(std::floor((p[k] + r - lo_[k]) / cell_)));
+      if (a[k] > b[k]) return false;
+    }
+    for (int z = a.z; z <= b.z; ++z)
+      for (int y = a.y; y <= b.y; ++y)
+        for (int x = a.x; x <= b.x; ++x) {
+          const std::size_t c = (std::size_t(z) * n_[1] + y) * n_[0] + x;
+          for (std::uint32_t i = start_[c]; i < start_[c + 1]; ++i)
+            if (glm::dot(points_[i] - p, points_[i] - p) < r * r) return true;
+        }
+    return false;
+  }
+
+ private:
+  std::size_t Cell(const glm::dvec3& p) const {
+    int c[3];
+    for (int k = 0; k < 3; ++k) c[k] = std::clamp(int((p[k] - lo_[k]) / cell_), 0, n_[k] - 1);
+    return (std::size_t(c[2]) * n_[1] + c[1]) * n_[0] + c[0];
+  }
+  glm::dvec3 lo_{0}, hi_{0};
+  double cell_ = 1;
+  int n_[3] = {0, 0, 0};
+  std::vector<std::uint32_t> start_;
+  std::vector<glm::dvec3> points_;
+};
+
 // How the rasterizer treats an object, decided once per render.
 struct ObjectSetup {
   const Glass* glass = nullptr;  // null: opaque
@@ -332,8 +431,10 @@ struct ObjectSetup {
   optics::LensFrame<double> object_frame;   // a per-object lens's frame
   scene::Absorption absorption;
   glm::dvec3 lo{0}, hi{0};                  // glass: the bounding box (series of lenses)
-  // Glass with local curvature around a cavity (HasCavity: a wine glass's bowl, a tumbler).
+  // Glass with local curvature around a cavity (CavityOf: a wine glass's bowl, a tumbler),
+  // and the cavity's surface: the object's concave vertices.
   bool hollow = false;
+  PointGrid cavity;
 };
 
 // The exact model's exit point A' on the second sphere (Procedure 4), from the outgoing ray
@@ -401,13 +502,33 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
         } else {
           // The lens's degenerate cases are counted once per sample, not per wavelength.
           TileCounters scratch;
-          if (setup.hollow && in.curvature >= 0 && out->curvature >= 0) {
-            // A hollow object met by the view ray twice, through convex (or flat) surfaces: a
-            // wall near a silhouette, or a solid part (stem, foot). Two spheres would make of it
-            // a solid ball; a thin wall refracts the ray into the cavity instead, to cross it
-            // and the wall beyond: a thin shell, direction kept.
+          // A hollow object crossed twice through convex (or flat) surfaces: a solid part
+          // (a stem, a foot), or a wall met near its silhouette, where two spheres would make a
+          // solid ball of it while a thin wall refracts the ray into the cavity, to cross it
+          // and the wall beyond. Under exact, the quadrics' path tells them apart: one whose
+          // middle is nearer the cavity's surface than half its length crosses the cavity.
+          const bool shell = setup.hollow && in.curvature >= 0 && out->curvature >= 0;
+          std::optional<optics::QuadricTraced<double>> q;
+          if (model == RenderModel::exact && in.principal && out->principal &&
+              (shell || Astigmatic(in) || Astigmatic(*out)))
+            q = optics::TraceQuadrics(QuadricAt(in), QuadricAt(*out), 1.0, double(iors[ch]), 1.0,
+                                      eye, view, kGuidedBounces);
+          const bool ok = q && q->status == optics::Status::ok;
+          if (shell && (!ok || setup.cavity.Within(0.5 * (q->entry + q->origin),
+                                                   0.5 * glm::length(q->origin - q->entry)))) {
             if (ch == 0) counters.Count(Fallback::thin_shell);
             from = out->position;
+            continue_straight = true;
+          } else if (q) {
+            if (ch == 0) counters.Count(Fallback::quadric);
+            if (ok) {
+              dir = recorded = q->direction;
+              from = q->origin;
+              thickness = q->path;
+              s.lens = glm::vec3(float(thickness), float(in.curvature), float(-out->curvature));
+            } else {
+              fb = FromStatus(q->status);
+            }
             continue_straight = true;
           } else {
             fb = LocalLens(in, *out, view, iors[ch], sl, ch == 0 ? counters : scratch);
@@ -572,6 +693,32 @@ Shaded ShadeSeries(const Scene& scene, const std::vector<ObjectSetup>& setup,
       SampleLens sl;
       TileCounters scratch;
       const RenderModel model = setup[a.object].model;
+      if (const auto q = TraceAstigmatic(a.sp, b.sp, model, n_before, n_in, n_after, o, dir)) {
+        if (ch == 0) counters.Count(Fallback::quadric);
+        if (q->status == optics::Status::ok) {
+          if (i == 0)
+            s.lens = glm::vec3(float(glm::length(q->origin - q->entry)), float(a.sp.curvature),
+                               float(-b.sp.curvature));
+          if (inside) T *= inside->Transmittance(q->path);
+          o = q->origin;
+          dir = q->direction;
+          // Guided back out through the entry surface: what the view ray met beyond is not
+          // on this ray's way.
+          if (q->back) break;
+          i += 2;
+          if (i < layers.size())
+            if (const scene::Absorption* gap = media.Absorbing(setup))
+              T *= gap->Transmittance(glm::length(layers[i].sp.position - b.sp.position));
+          continue;
+        }
+        if (q->status == optics::Status::miss && i > 0 && a.object == b.object && !a.back &&
+            b.back) {
+          i += 2;  // passed by (as below)
+          continue;
+        }
+        fb = FromStatus(q->status);
+        break;
+      }
       std::optional<Fallback> element =
           LocalLens(a.sp, b.sp, dir, n_in, sl, ch == 0 ? counters : scratch,
                     model == RenderModel::exact || model == RenderModel::paraxial);
@@ -677,15 +824,16 @@ Bins BinTriangles(const Geometry& geo, const TileGrid& grid) {
 // (mean curvature below -1 / the bounding box's diagonal) and, of up to 64 of those spread over
 // the mesh, at least a quarter whose normal ray (leaving the surface, into the air) meets the
 // mesh again, across the cavity. (A concave lens, or a solid with a concave waist, faces the
-// open: not hollow.) Cost: 64 rays against every triangle, once per render.
-bool HasCavity(const Object& obj, double diag) {
+// open: not hollow.) Cost: 64 rays against every triangle, once per render. Returns the
+// concave vertices' positions (the cavity's surface) when it does, nothing otherwise.
+std::vector<glm::dvec3> CavityOf(const Object& obj, double diag) {
   const auto& P = obj.mesh.positions;
   if (obj.curvature.size() != P.size() || obj.mesh.normals.size() != P.size() || !(diag > 0))
-    return false;
+    return {};
   std::vector<std::uint32_t> concave;
   for (std::uint32_t v = 0; v < P.size(); ++v)
     if (obj.curvature[v] * diag < -1.0) concave.push_back(v);
-  if (concave.empty() || concave.size() * 10 < P.size()) return false;
+  if (concave.empty() || concave.size() * 10 < P.size()) return {};
   const std::size_t probes = std::min<std::size_t>(64, concave.size());
   std::size_t across = 0;
   for (std::size_t k = 0; k < probes; ++k) {
@@ -709,7 +857,10 @@ bool HasCavity(const Object& obj, double diag) {
       }
     }
   }
-  return across * 4 >= probes;
+  if (across * 4 < probes) return {};
+  std::vector<glm::dvec3> points;
+  for (std::uint32_t v : concave) points.push_back(P[v]);
+  return points;
 }
 
 // Which objects are glass, under which model, with which lens. Errors: a per-object lens
@@ -734,7 +885,11 @@ Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
     // (With a probe, `none` starts its lookup from the exit point.)
     os.needs_exit = g->lens == LensSource::local ||
                     (os.model == RenderModel::none && (os.absorption.absorbs || obj.probe));
-    os.hollow = g->lens == LensSource::local && HasCavity(obj, glm::length(os.hi - os.lo));
+    if (g->lens == LensSource::local) {
+      std::vector<glm::dvec3> cavity = CavityOf(obj, glm::length(os.hi - os.lo));
+      os.hollow = !cavity.empty();
+      os.cavity = PointGrid(std::move(cavity));
+    }
     if (g->lens != LensSource::local) {
       const ObjectLens& ol = g->object_lens;
       auto frame = optics::LensFrame<double>::Make(ol.axis, ol.vertex);
