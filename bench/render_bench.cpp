@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "bench_util.h"
+#include "builder/prepare.h"
 #include "envmap/layout.h"
 #include "mesh/primitives.h"
 #include "render/renderer.h"
@@ -136,7 +137,42 @@ void BM_Glass(benchmark::State& state, int model, bool per_object, bool fresnel)
   state.counters["cost_vs_mirror"] = glass_seconds / mirror_seconds;
 }
 
+// compare_sphere.json's glass ball (lattice of lenses, Fresnel, paraxial, the curvature fitted
+// by the preparation pass) at 640x480, 4 spp: single convex glass, which the series of lenses
+// must leave as fast as it was.
+void BM_RenderGlassSphere(benchmark::State& state) {
+  scene::Scene s = MakeScene(0, 640, 480, 0);
+  s.camera.position = {0, 0, 9};
+  s.camera.vfov_deg = 12;
+  scene::Object o;
+  o.name = "ball";
+  o.mesh = *mesh::Sphere(0.6, 5);
+  o.material = scene::Glass{};
+  s.objects.push_back(o);
+  const scene::RenderModel models[] = {scene::RenderModel::paraxial};
+  if (!builder::Prepare(s, models).ok()) {
+    state.SkipWithError("prepare failed");
+    return;
+  }
+  render::RenderSettings rs;
+  rs.spp = 4;
+  rs.threads = int(state.range(0));
+  rs.model = scene::RenderModel::paraxial;
+  for (auto _ : state) {
+    auto f = render::Render(s, rs);
+    benchmark::DoNotOptimize(f);
+  }
+  state.counters["seconds_per_sample"] = benchmark::Counter(
+      640.0 * 480 * rs.spp * double(state.iterations()),
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
 void Register() {
+  benchmark::RegisterBenchmark("glass_sphere_640x480", BM_RenderGlassSphere)
+      ->ArgName("threads")
+      ->Arg(1)
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
   const std::pair<const char*, int> glass[] = {{"mirror_material", -1}, {"none", 0},
                                                {"plate", 1}, {"thin", 2}, {"paraxial", 3},
                                                {"exact", 4}, {"mirror", 5}};

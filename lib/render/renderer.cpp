@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <numeric>
 #include <span>
 #include <thread>
@@ -166,8 +167,10 @@ struct SurfacePoint {
 // the perspective-correct weights of the screen corners, d lambda_k / dx = (dw_k / dx -
 // lambda_k sum(dw_j / dx)) / sum(w), exactly (no finite differences), scaled by `spacing`
 // pixels.
-SurfacePoint Interpolate(const Scene& scene, const ScreenTri& t,
-                         const std::array<std::int64_t, 3>& e, double spacing = 0) {
+// (Inlined: a call per sample, and the series path's calls would keep it out of line.)
+[[gnu::always_inline]] inline SurfacePoint Interpolate(const Scene& scene, const ScreenTri& t,
+                                                       const std::array<std::int64_t, 3>& e,
+                                                       double spacing = 0) {
   const double inv_area = 1.0 / double(t.edges.area2);
   double wsum = 0;
   std::array<double, 3> lw;
@@ -246,9 +249,10 @@ struct SampleLens {
 // axis through both centres, the vertices where it meets them, d between the vertices. Flat
 // surfaces (centre at infinity) make the axis follow their normal; concentric spheres leave it
 // free (then: through the centre, along the ray). Returns the fallback when no lens exists.
-std::optional<Fallback> LocalLens(const SurfacePoint& in, const SurfacePoint& out,
-                                  const glm::dvec3& view, double ior, SampleLens& result,
-                                  TileCounters& counters, bool concentric_radial = false) {
+// (Inlined, as Interpolate.)
+[[gnu::always_inline]] inline std::optional<Fallback> LocalLens(
+    const SurfacePoint& in, const SurfacePoint& out, const glm::dvec3& view, double ior,
+    SampleLens& result, TileCounters& counters, bool concentric_radial = false) {
   const double chord = glm::length(out.position - in.position);
   const double scale = std::max(chord, 1e-12);
   const bool flat1 = std::abs(in.curvature) * scale < 1e-6;
@@ -744,12 +748,24 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
                        inv_area);
         }
   };
-  // Layer 1: the nearest surface (strictly nearer wins: ties keep the earlier triangle).
-  for (const std::uint32_t ti : bins[tile]) {
+  // Layer 1: the nearest surface (strictly nearer wins: ties keep the earlier triangle). With
+  // glass that peels, also which of the tile's triangles lie behind another somewhere: the
+  // others are the nearest wherever they cover, so peeling them would add nothing.
+  const std::vector<std::uint32_t>& tris = bins[tile];
+  std::vector<std::uint8_t> behind(any_exit ? tris.size() : 0);
+  std::vector<std::uint32_t> hit_at(any_exit ? n : 0);  // hit's index in `tris`
+  for (std::size_t i = 0; i < tris.size(); ++i) {
+    const std::uint32_t ti = tris[i];
     raster(*geo.tris[ti], [&](std::size_t k, double iw) {
       if (iw > best[k]) {
+        if (any_exit) {
+          if (hit[k] >= 0) behind[hit_at[k]] = 1;
+          hit_at[k] = std::uint32_t(i);
+        }
         best[k] = iw;
         hit[k] = std::int32_t(ti);
+      } else if (any_exit) {
+        behind[i] = 1;
       }
     });
   }
@@ -758,12 +774,13 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
   // `layers` nearest, the entry first, in depth order; ties keep the earlier triangle). The
   // entry's exit is the first back face of the same object among them.
   const int K = layers;
-  std::vector<double> peel_iw;
-  std::vector<std::int32_t> peel_tri;
+  // (Entries past peel_count are never read: left uninitialised, not cleared per tile.)
+  std::unique_ptr<double[]> peel_iw;
+  std::unique_ptr<std::int32_t[]> peel_tri;
   std::vector<std::uint8_t> peel_count, peel_cut;
   if (any_exit) {
-    peel_iw.assign(n * K, 0.0);
-    peel_tri.assign(n * K, -1);
+    peel_iw = std::make_unique_for_overwrite<double[]>(n * K);
+    peel_tri = std::make_unique_for_overwrite<std::int32_t[]>(n * K);
     peel_count.assign(n, 0);
     peel_cut.assign(n, 0);
     for (std::size_t k = 0; k < n; ++k) {
@@ -774,9 +791,10 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
       peel_tri[k * K] = hit[k];
       peel_count[k] = 1;
     }
-    for (const std::uint32_t ti : bins[tile]) {
+    for (std::size_t i = 0; i < tris.size(); ++i) {
+      const std::uint32_t ti = tris[i];
       const ScreenTri& t = *geo.tris[ti];
-      if (!objects[t.object].needs_exit) continue;
+      if (!behind[i] || !objects[t.object].needs_exit) continue;
       raster(t, [&](std::size_t k, double iw) {
         const int c = peel_count[k];
         if (c == 0 || !(iw < best[k])) return;
