@@ -171,11 +171,12 @@ struct SurfacePoint {
 // coordinates and their derivatives: with lambda_k = w_k / sum(w), w_k = E_k / (2A w_k^clip)
 // the perspective-correct weights of the screen corners, d lambda_k / dx = (dw_k / dx -
 // lambda_k sum(dw_j / dx)) / sum(w), exactly (no finite differences), scaled by `spacing`
-// pixels.
+// pixels. With `principal`, the principal curvatures (the object's, when it has them).
 // (Inlined: a call per sample, and the series path's calls would keep it out of line.)
 [[gnu::always_inline]] inline SurfacePoint Interpolate(const Scene& scene, const ScreenTri& t,
                                                        const std::array<std::int64_t, 3>& e,
-                                                       double spacing = 0) {
+                                                       double spacing = 0,
+                                                       bool principal = false) {
   const double inv_area = 1.0 / double(t.edges.area2);
   double wsum = 0;
   std::array<double, 3> lw;
@@ -198,7 +199,7 @@ struct SurfacePoint {
     sp.curvature = b.x * obj.curvature[f[0]] + b.y * obj.curvature[f[1]] +
                    b.z * obj.curvature[f[2]];
   }
-  if (obj.principal.size() == P.size()) {
+  if (principal && obj.principal.size() == P.size()) {
     // Directions are lines (d1 ~ -d1): the corners' turned to agree with the first's.
     const scene::PrincipalCurvature& c0 = obj.principal[f[0]];
     sp.principal = true;
@@ -265,11 +266,11 @@ struct SampleLens {
 // The lattice of lenses (Section 2): the osculating spheres at the entry and the exit, the
 // axis through both centres, the vertices where it meets them, d between the vertices. Flat
 // surfaces (centre at infinity) make the axis follow their normal; concentric spheres leave it
-// free (then: through the centre, along the ray). Returns the fallback when no lens exists.
-// (Inlined, as Interpolate.)
+// free (then: through the centre, along the ray). Returns the fallback when no lens exists;
+// counts the degenerate cases in `counters` unless null. (Inlined, as Interpolate.)
 [[gnu::always_inline]] inline std::optional<Fallback> LocalLens(
     const SurfacePoint& in, const SurfacePoint& out, const glm::dvec3& view, double ior,
-    SampleLens& result, TileCounters& counters, bool concentric_radial = false) {
+    SampleLens& result, TileCounters* counters, bool concentric_radial = false) {
   const double chord = glm::length(out.position - in.position);
   const double scale = std::max(chord, 1e-12);
   const bool flat1 = std::abs(in.curvature) * scale < 1e-6;
@@ -281,11 +282,11 @@ struct SampleLens {
   auto oriented = [&](glm::dvec3 a) { return glm::dot(a, view) < 0 ? -a : a; };
   glm::dvec3 a, through;
   if (flat1 && flat2) {
-    counters.Count(Fallback::flat);
+    if (counters) counters->Count(Fallback::flat);
     a = oriented(in.normal);
     through = in.position;
   } else if (flat1 || flat2) {
-    counters.Count(Fallback::flat);
+    if (counters) counters->Count(Fallback::flat);
     a = oriented(flat1 ? in.normal : out.normal);
     through = flat1 ? c2 : c1;
   } else {
@@ -294,7 +295,7 @@ struct SampleLens {
     // Centres closer than 1% of the smaller radius: the axis through them is ill-defined
     // (a tessellated sphere puts its two fitted centres about 1e-3 R apart).
     if (len < 1e-2 * std::min(r1, r2)) {
-      counters.Count(Fallback::concentric);
+      if (counters) counters->Count(Fallback::concentric);
       // (In a series, for the thick models: the radius through the entry point, so that a wall
       // of a hollow sphere, met anywhere, has its vertices in order; exact tracing does not
       // depend on the choice. The thin lens neglects the thickness: on that axis the ray would
@@ -439,6 +440,8 @@ struct ObjectSetup {
   // and the cavity's surface: the object's concave vertices.
   bool hollow = false;
   PointGrid cavity;
+  // Exact, with principal curvatures: the samples interpolate them (the quadrics).
+  bool principal = false;
 };
 
 // The exact model's exit point A' on the second sphere (Procedure 4), from the outgoing ray
@@ -505,7 +508,6 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
           fb = Fallback::no_exit;
         } else {
           // The lens's degenerate cases are counted once per sample, not per wavelength.
-          TileCounters scratch;
           // A hollow object crossed twice through convex (or flat) surfaces: a solid part
           // (a stem, a foot), or a wall met near its silhouette, where two spheres would make a
           // solid ball of it while a thin wall refracts the ray into the cavity, to cross it
@@ -535,7 +537,7 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
             }
             continue_straight = true;
           } else {
-            fb = LocalLens(in, *out, view, iors[ch], sl, ch == 0 ? counters : scratch);
+            fb = LocalLens(in, *out, view, iors[ch], sl, ch == 0 ? &counters : nullptr);
           }
         }
       } else {
@@ -695,7 +697,6 @@ Shaded ShadeSeries(const Scene& scene, const std::vector<ObjectSetup>& setup,
       media.Cross(b.object, b.back);
       const double n_after = media.Index(setup, index_ch);
       SampleLens sl;
-      TileCounters scratch;
       const RenderModel model = setup[a.object].model;
       if (const auto q = TraceAstigmatic(a.sp, b.sp, model, n_before, n_in, n_after, o, dir)) {
         if (ch == 0) counters.Count(Fallback::quadric);
@@ -724,7 +725,7 @@ Shaded ShadeSeries(const Scene& scene, const std::vector<ObjectSetup>& setup,
         break;
       }
       std::optional<Fallback> element =
-          LocalLens(a.sp, b.sp, dir, n_in, sl, ch == 0 ? counters : scratch,
+          LocalLens(a.sp, b.sp, dir, n_in, sl, ch == 0 ? &counters : nullptr,
                     model == RenderModel::exact || model == RenderModel::paraxial);
       optics::Traced<double> t;
       if (!element) {
@@ -889,6 +890,8 @@ Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
     // (With a probe, `none` starts its lookup from the exit point.)
     os.needs_exit = g->lens == LensSource::local ||
                     (os.model == RenderModel::none && (os.absorption.absorbs || obj.probe));
+    os.principal = os.model == RenderModel::exact && g->lens == LensSource::local &&
+                   obj.principal.size() == obj.mesh.positions.size();
     if (g->lens == LensSource::local) {
       std::vector<glm::dvec3> cavity = CavityOf(obj, glm::length(os.hi - os.lo));
       os.hollow = !cavity.empty();
@@ -1067,7 +1070,7 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
         const Object& obj = scene.objects[t.object];
         const ObjectSetup& os = objects[t.object];
         const SurfacePoint sp = Interpolate(scene, t, EdgeValues(t.edges, sxf[k], syf[k]),
-                                            os.textured ? spacing : 0.0);
+                                            os.textured ? spacing : 0.0, os.principal);
         if (settings.aov_uv && os.textured) pixel.AddUv(sp.tex.uv);
         Shaded sh;
         if (!os.glass) {
@@ -1095,7 +1098,8 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
             std::optional<SurfacePoint> exit;
             if (c == 2) {
               const ScreenTri& et = *geo.tris[layer[1]];
-              exit = Interpolate(scene, et, EdgeValues(et.edges, sxf[k], syf[k]));
+              exit = Interpolate(scene, et, EdgeValues(et.edges, sxf[k], syf[k]), 0.0,
+                                 os.principal);
             }
             sh = ShadeGlass(scene, obj, os, sp, exit ? &*exit : nullptr, view, cam.position,
                             *counters);
@@ -1104,7 +1108,8 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
             peeled[0] = {sp, t.object, false};
             for (int j = 1; j < c; ++j) {
               const ScreenTri& lt = *geo.tris[layer[j]];
-              peeled[j] = {Interpolate(scene, lt, EdgeValues(lt.edges, sxf[k], syf[k])),
+              peeled[j] = {Interpolate(scene, lt, EdgeValues(lt.edges, sxf[k], syf[k]), 0.0,
+                                       objects[lt.object].principal),
                            lt.object, lt.back_facing};
             }
             counters->series_samples++;
