@@ -100,6 +100,12 @@ struct ShellRender {
   }
 };
 
+// The angle in degrees between two directions.
+double AngleDeg(const glm::dvec3& a, const glm::dvec3& b) {
+  return std::acos(std::clamp(glm::dot(glm::normalize(a), glm::normalize(b)), -1.0, 1.0)) * 180 /
+         M_PI;
+}
+
 TEST(Series, HollowSphereMatchesTheAnalyticFourInterfaceTrace) {
   const ShellRender r(64);
   const Frame& f = r.frame;
@@ -164,6 +170,73 @@ TEST(Series, GlassStandingApartIsNotASeries) {
   for (float v : f.pixels) ASSERT_TRUE(std::isfinite(v));
 }
 
+TEST(Series, GlassBehindGlassAtQuadricsIsOneSeries) {
+  // The same two balls with their principal curvatures (exact at quadrics): one series, and
+  // the bent ray meets the second ball wherever it does, as an analytic trace through both.
+  Scene s;
+  s.environment = Sky();
+  s.camera.position = {0.2, 0.1, 6};
+  s.camera.width = s.camera.height = 48;
+  s.camera.vfov_deg = 20;
+  const std::array<glm::dvec3, 2> centre = {glm::dvec3(0), glm::dvec3(-0.2, 0, -2.5)};
+  const std::array<double, 2> radius = {0.6, 0.8};
+  for (int b = 0; b < 2; ++b) {
+    Glass g;
+    g.fresnel = false;
+    Object ball = MakeObject(b == 0 ? "front" : "back", *mesh::Sphere(radius[b], 5), g);
+    for (auto& p : ball.mesh.positions) p += centre[b];
+    ball.curvature.assign(ball.mesh.positions.size(), float(1 / radius[b]));
+    for (const glm::dvec3& n : ball.mesh.normals)
+      ball.principal.push_back({float(1 / radius[b]), float(1 / radius[b]),
+                                glm::vec3(glm::cross(n, glm::dvec3(0, 1, 0)))});
+    s.objects.push_back(ball);
+  }
+  RenderSettings rs;
+  rs.spp = 1;
+  rs.model = RenderModel::exact;
+  rs.record_directions = true;
+  RenderStats st;
+  const Frame f = *Render(s, rs, &st);
+  EXPECT_GT(st.series_samples, 200);
+  const CameraFrame cam = *MakeCameraFrame(s.camera);
+  double sum = 0;
+  int n = 0;
+  for (int y = 0; y < 48; ++y)
+    for (int x = 0; x < 48; ++x) {
+      const glm::dvec3 v = glm::normalize(cam.RayDirection(x + 0.5, y + 0.5));
+      // Analytic: each ball in turn, where the (bent) ray meets it, Snell in and out.
+      glm::dvec3 o = cam.position, d = v;
+      bool front_hit = false, ok = true;
+      for (int b = 0; b < 2 && ok; ++b) {
+        glm::dvec3 rel = o - centre[b];
+        double bb = glm::dot(rel, d), cc = glm::dot(rel, rel) - radius[b] * radius[b];
+        if (bb * bb - cc <= 0 || -bb - std::sqrt(bb * bb - cc) <= 0) continue;
+        front_hit = front_hit || b == 0;
+        for (int side = 0; side < 2 && ok; ++side) {
+          rel = o - centre[b];
+          bb = glm::dot(rel, d);
+          cc = glm::dot(rel, rel) - radius[b] * radius[b];
+          o += (side == 0 ? -bb - std::sqrt(bb * bb - cc) : -bb + std::sqrt(bb * bb - cc)) * d;
+          const optics::Interaction<double> r = optics::Refract(
+              d * (side == 0 ? 1.0 : 1.5), (o - centre[b]) / radius[b], side == 0 ? 1.0 : 1.5,
+              side == 0 ? 1.5 : 1.0);
+          ok = r.status == optics::Status::ok;
+          d = glm::normalize(r.s);
+        }
+      }
+      // Rays through the front ball, away from its rim (tessellation).
+      const glm::dvec3 to = centre[0] - cam.position;
+      const double off = glm::length(to - glm::dot(to, v) * v);
+      if (!ok || !front_hit || off > 0.5) continue;
+      sum += AngleDeg(glm::dvec3(f.directions[std::size_t(y) * 48 + x]), d);
+      ++n;
+    }
+  ASSERT_GT(n, 200);
+  // (Measured 0.025 degrees over 400 pixels; ending the series at the first ball, 13.0
+  // against the reference on data/scenes/compare_series_two_balls.json.)
+  EXPECT_LT(sum / n, 0.05) << n << " pixels";
+}
+
 TEST(Series, TheLayerLimitCutsAndCounts) {
   Scene s;
   s.environment = Sky();
@@ -186,11 +259,6 @@ TEST(Series, TheLayerLimitCutsAndCounts) {
   EXPECT_EQ(all.series_samples, st.series_samples);
 }
 
-// The angle in degrees between two directions.
-double AngleDeg(const glm::dvec3& a, const glm::dvec3& b) {
-  return std::acos(std::clamp(glm::dot(glm::normalize(a), glm::normalize(b)), -1.0, 1.0)) * 180 /
-         M_PI;
-}
 
 // The exact path through a glass shell between concentric spheres (outer radius 1, inner
 // `inner`, index nu): refraction, and total internal reflection where Snell has no ray, up to

@@ -360,14 +360,16 @@ optics::OsculatingQuadric<double> QuadricAt(const SurfacePoint& sp) {
 // of water, 7.6 degrees without, 8.1 with one).
 constexpr int kGuidedBounces = 3;
 
-// The exact model at the two peeled points' osculating quadrics (optics/quadric.h), where
-// either is astigmatic; nullopt where the spheres' lens applies.
-std::optional<optics::QuadricTraced<double>> TraceAstigmatic(
+// A series element under the exact model, where both peeled points have principal
+// curvatures: at their osculating quadrics (optics/quadric.h), each met anywhere in the right
+// sense (the bent ray meets glass behind glass away from where the straight view ray did),
+// where the lens of two spheres is traced near its vertices. nullopt: the spheres' lens.
+// (Measured on two balls in a row, exact: 40.5 dB with quadrics, 23.5 with the spheres'
+// lenses; on the wine glass's four walls 2.46 degrees against 2.35.)
+std::optional<optics::QuadricTraced<double>> TraceSeriesQuadrics(
     const SurfacePoint& in, const SurfacePoint& out, RenderModel model, double nu_before,
     double nu, double nu_after, const glm::dvec3& o, const glm::dvec3& dir) {
-  if (model != RenderModel::exact || !in.principal || !out.principal ||
-      !(Astigmatic(in) || Astigmatic(out)))
-    return std::nullopt;
+  if (model != RenderModel::exact || !in.principal || !out.principal) return std::nullopt;
   return optics::TraceQuadrics(QuadricAt(in), QuadricAt(out), nu_before, nu, nu_after, o, dir);
 }
 
@@ -674,6 +676,7 @@ Shaded ShadeSeries(const Scene& scene, const std::vector<ObjectSetup>& setup,
     glm::vec3 T(1.0f);
     Media media;
     std::optional<Fallback> fb;
+    std::uint32_t last = entry.object;  // the object the ray left last: its probe looks it up
     for (std::size_t i = 0; i < layers.size() && !fb;) {
       const Layer& a = layers[i];
       const double n_before = media.Index(setup, index_ch);
@@ -690,6 +693,7 @@ Shaded ShadeSeries(const Scene& scene, const std::vector<ObjectSetup>& setup,
         }
         o = a.sp.position;
         dir = glm::normalize(r.s);
+        last = a.object;
         ++i;
         continue;
       }
@@ -698,7 +702,7 @@ Shaded ShadeSeries(const Scene& scene, const std::vector<ObjectSetup>& setup,
       const double n_after = media.Index(setup, index_ch);
       SampleLens sl;
       const RenderModel model = setup[a.object].model;
-      if (const auto q = TraceAstigmatic(a.sp, b.sp, model, n_before, n_in, n_after, o, dir)) {
+      if (const auto q = TraceSeriesQuadrics(a.sp, b.sp, model, n_before, n_in, n_after, o, dir)) {
         if (ch == 0) counters.Count(Fallback::quadric);
         if (q->status == optics::Status::ok) {
           if (i == 0)
@@ -707,6 +711,7 @@ Shaded ShadeSeries(const Scene& scene, const std::vector<ObjectSetup>& setup,
           if (inside) T *= inside->Transmittance(q->path);
           o = q->origin;
           dir = q->direction;
+          last = b.object;
           // Guided back out through the entry surface: what the view ray met beyond is not
           // on this ray's way.
           if (q->back) break;
@@ -748,6 +753,7 @@ Shaded ShadeSeries(const Scene& scene, const std::vector<ObjectSetup>& setup,
       if (inside) T *= inside->Transmittance(sl.lens.d);
       o = model == RenderModel::exact ? ExitOnSecondSphere(sl, t) : t.origin;
       dir = t.direction;
+      last = b.object;
       i += 2;
       // The gap to the next lens, in the medium between (a chord of the view ray).
       if (i < layers.size())
@@ -760,7 +766,8 @@ Shaded ShadeSeries(const Scene& scene, const std::vector<ObjectSetup>& setup,
       dir = view;
       T = glm::vec3(1.0f);
     }
-    const glm::vec3 L = T * NearFieldRadiance(scene, obj, o, dir, counters);
+    const glm::vec3 L = T * NearFieldRadiance(scene, scene.objects[fb ? entry.object : last], o,
+                                              dir, counters);
     if (dispersion) transmitted[ch] = L[ch];
     else transmitted = L;
     if (!dispersion || ch == 1) s.direction = glm::vec3(dir);
@@ -914,9 +921,12 @@ Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
 
 // How many of a sample's peeled layers form one series: up to where the ray is back in the
 // open and the next surface belongs to another object whose bounding box does not meet the
-// last one's. Glass standing apart (two balls in a row) is not a series: the bent ray leaving
-// the first need not meet the second where the straight view ray does, so what lies beyond the
-// first is the near field's (its probe). Nested glass (water in a glass) stays one series.
+// last one's, unless both are exact at quadrics (ObjectSetup::principal). Glass standing apart
+// (two balls in a row) is otherwise not a series: the bent ray leaving the first need not meet
+// the second where the straight view ray does, the lens of the second's spheres is traced
+// near its vertices, and what lies beyond the first is the near field's (its probe); measured
+// on two balls in a row, the series is worse there for paraxial (27.9 degrees against 22.4)
+// and exact at spheres (19.5 against 13.0). Nested glass (water in a glass) stays one series.
 int ContiguousLayers(const Geometry& geo, const std::vector<ObjectSetup>& setup,
                      const std::int32_t* layer, int count) {
   Media media;
@@ -927,7 +937,7 @@ int ContiguousLayers(const Geometry& geo, const std::vector<ObjectSetup>& setup,
     if (media.size > 0 || next == t.object) continue;
     const ObjectSetup &a = setup[t.object], &b = setup[next];
     const bool apart = glm::any(glm::lessThan(a.hi, b.lo)) || glm::any(glm::lessThan(b.hi, a.lo));
-    if (apart) return j + 1;
+    if (apart && !(a.principal && b.principal)) return j + 1;
   }
   return count;
 }
