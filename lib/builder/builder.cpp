@@ -79,20 +79,25 @@ long long PrimitiveTriangles(const Primitive& primitive) {
       primitive);
 }
 
-Expected<mesh::TriangleMesh> BuildPrimitive(const Primitive& primitive) {
+Expected<mesh::TriangleMesh> BuildPrimitive(const Primitive& primitive,
+                                            mesh::Curvatures* k) {
   return std::visit(
       Overloaded{
-          [](const SphereSpec& s) { return mesh::Sphere(s.radius, s.subdivisions); },
-          [](const UvSphereSpec& s) { return mesh::UvSphere(s.radius, s.segments, s.rings); },
-          [](const EllipsoidSpec& s) { return mesh::Ellipsoid(s.radii, s.subdivisions); },
-          [](const TorusSpec& s) { return mesh::Torus(s.major, s.minor, s.segments, s.rings); },
-          [](const BoxSpec& s) { return mesh::Box(s.size); },
-          [](const PlateSpec& s) { return mesh::Plate(s.width, s.height, s.thickness); },
-          [](const mesh::LensShape& s) { return mesh::SphericalLens(s); },
-          [](const RevolutionSpec& s) {
-            return mesh::Revolution(s.profile, s.segments, s.crease_degrees);
+          [k](const SphereSpec& s) { return mesh::Sphere(s.radius, s.subdivisions, k); },
+          [k](const UvSphereSpec& s) {
+            return mesh::UvSphere(s.radius, s.segments, s.rings, k);
           },
-          [](const mesh::WineGlassShape& s) { return mesh::WineGlass(s); },
+          [k](const EllipsoidSpec& s) { return mesh::Ellipsoid(s.radii, s.subdivisions, k); },
+          [k](const TorusSpec& s) {
+            return mesh::Torus(s.major, s.minor, s.segments, s.rings, k);
+          },
+          [k](const BoxSpec& s) { return mesh::Box(s.size, k); },
+          [k](const PlateSpec& s) { return mesh::Plate(s.width, s.height, s.thickness, k); },
+          [k](const mesh::LensShape& s) { return mesh::SphericalLens(s, k); },
+          [k](const RevolutionSpec& s) {
+            return mesh::Revolution(s.profile, s.segments, s.crease_degrees, k);
+          },
+          [k](const mesh::WineGlassShape& s) { return mesh::WineGlass(s, k); },
       },
       primitive);
 }
@@ -119,6 +124,24 @@ void TransformMesh(mesh::TriangleMesh& m, const glm::dmat4& t) {
     for (auto& f : m.faces) std::swap(f[1], f[2]);
     for (auto& f : m.uv_faces) std::swap(f[1], f[2]);
   }
+}
+
+bool TransformCurvature(mesh::Curvatures& curvature, const glm::dmat4& t) {
+  const glm::dmat3 l(t);
+  // L^T L = s^2 I, to rounding.
+  const glm::dmat3 gram = glm::transpose(l) * l;
+  const double s2 = (gram[0][0] + gram[1][1] + gram[2][2]) / 3;
+  for (int c = 0; c < 3; ++c)
+    for (int r = 0; r < 3; ++r)
+      if (std::abs(gram[c][r] - (c == r ? s2 : 0.0)) > 1e-9 * s2) return false;
+  const double s = std::sqrt(s2);
+  const glm::dmat3 q = l / s;
+  for (mesh::PrincipalCurvature& k : curvature) {
+    k.k1 /= s;
+    k.k2 /= s;
+    k.d1 = glm::normalize(q * k.d1);
+  }
+  return true;
 }
 
 Status CheckImageSize(const std::string& file, const char* noun, int max_side) {
@@ -195,6 +218,10 @@ Expected<std::size_t> SceneBuilder::AddObject(const ObjectSource& source, Part* 
   part = Part::mesh;
   const std::size_t index = scene_.objects.size();
   mesh::TriangleMesh m;
+  // Glass with lens = local takes a primitive's curvature in closed form (Prepare).
+  const auto* glass = std::get_if<scene::Glass>(&source.material);
+  const bool local = glass && glass->lens == scene::LensSource::local;
+  mesh::Curvatures analytic;
   if (const auto* file = std::get_if<MeshFile>(&source.mesh)) {
     // A file named by several objects is read once.
     std::error_code ec;  // (a path that cannot be resolved is its own key)
@@ -211,7 +238,7 @@ Expected<std::size_t> SceneBuilder::AddObject(const ObjectSource& source, Part* 
     }
     m = it->second;
   } else {
-    auto built = BuildPrimitive(std::get<Primitive>(source.mesh));
+    auto built = BuildPrimitive(std::get<Primitive>(source.mesh), local ? &analytic : nullptr);
     if (!built) return built.error();
     m = std::move(*built);
   }
@@ -223,8 +250,13 @@ Expected<std::size_t> SceneBuilder::AddObject(const ObjectSource& source, Part* 
   const double det = glm::determinant(glm::dmat3(source.transform));
   if (!std::isfinite(det) || det == 0) return Error{"the transform is singular or not finite"};
   TransformMesh(m, source.transform);
+  if (analytic.size() != m.positions.size() || !TransformCurvature(analytic, source.transform))
+    analytic.clear();
 
   scene::Object obj = scene::MakeObject(source.name, std::move(m), source.material);
+  obj.analytic_principal.reserve(analytic.size());
+  for (const mesh::PrincipalCurvature& k : analytic)
+    obj.analytic_principal.push_back({float(k.k1), float(k.k2), glm::vec3(k.d1)});
   obj.near_field = source.near_field;
   if (source.texture) {
     part = Part::texture;

@@ -74,8 +74,10 @@ using MeshSource = std::variant<Primitive, MeshFile>;
 // The triangles the primitive will have, computed from its parameters alone: for a limit
 // checked before anything is built.
 long long PrimitiveTriangles(const Primitive& primitive);
-// Builds the primitive (in its own space, unit normals). Errors: parameters out of range.
-Expected<mesh::TriangleMesh> BuildPrimitive(const Primitive& primitive);
+// Builds the primitive (in its own space, unit normals) and, when `curvature` is given, its
+// principal curvatures per vertex (mesh/primitives.h). Errors: parameters out of range.
+Expected<mesh::TriangleMesh> BuildPrimitive(const Primitive& primitive,
+                                            mesh::Curvatures* curvature = nullptr);
 
 // ---- Transforms -------------------------------------------------------------------------------
 
@@ -87,6 +89,13 @@ glm::dmat4 ComposeTransform(const glm::dvec3& translate, const glm::dmat3& rotat
 // (renormalized), and the winding reversed for a mirroring transform (negative determinant)
 // so that faces stay outward.
 void TransformMesh(mesh::TriangleMesh& mesh, const glm::dmat4& transform);
+
+// Carries principal curvatures through the transform TransformMesh applies, when it is a
+// similarity x -> s Q x + t (Q orthogonal): k -> k / s, d1 -> Q d1. A mirror (det Q = -1)
+// keeps the signs, as TransformMesh keeps the normals outward. False, leaving `curvature` as
+// it was, for any other transform (a non-uniform scale, a shear), where they do not carry
+// over.
+bool TransformCurvature(mesh::Curvatures& curvature, const glm::dmat4& transform);
 
 // ---- Images -----------------------------------------------------------------------------------
 

@@ -25,6 +25,15 @@ Status PrepareObject(scene::Object& obj, scene::Glass& g, const scene::Scene& sc
     mirror = mirror || used == RenderModel::mirror;
   }
   const std::string what = "object \"" + obj.name + "\"";
+  if (g.lens == LensSource::local && lens && obj.curvature.empty() &&
+      obj.analytic_principal.size() == obj.mesh.positions.size()) {
+    // A primitive's curvature in closed form (builder): no fit.
+    obj.principal = std::move(obj.analytic_principal);
+    obj.analytic_principal.clear();
+    obj.curvature.resize(obj.principal.size());
+    for (std::size_t i = 0; i < obj.principal.size(); ++i)
+      obj.curvature[i] = 0.5f * (obj.principal[i].k1 + obj.principal[i].k2);
+  }
   if (g.lens == LensSource::local && lens && obj.curvature.empty()) {
     auto field = fit::ComputeCurvature(obj.mesh, {}, what);
     if (!field) return field.error();

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <limits>
 #include <numbers>
 #include <string>
 #include <unordered_map>
@@ -49,6 +50,19 @@ Status CheckPositive(const std::string& primitive, const std::string& name, doub
 
 std::uint32_t Index(std::size_t i) {
   return static_cast<std::uint32_t>(i);
+}
+
+// A unit tangent at a point with unit normal n (a principal direction at an umbilic).
+glm::dvec3 AnyTangent(const glm::dvec3& n) {
+  const glm::dvec3 axis = std::abs(n.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(1, 0, 0);
+  return glm::normalize(glm::cross(axis, n));
+}
+
+// The same curvature k at every vertex (sphere, plane), d1 any tangent.
+Curvatures Umbilic(const TriangleMesh& m, double k) {
+  Curvatures c(m.normals.size());
+  for (std::size_t i = 0; i < c.size(); ++i) c[i] = {k, k, AnyTangent(m.normals[i])};
+  return c;
 }
 
 // --- Icosphere --------------------------------------------------------------------------
@@ -165,6 +179,9 @@ struct ProfileVertex {
   glm::dvec2 p;
   glm::dvec2 n;
   double v = 0.0;
+  // The curvature along the meridian when the profile samples a known curve (> 0 convex);
+  // NaN: from the strip's polyline (MeridionalCurvature).
+  double meridional = std::numeric_limits<double>::quiet_NaN();
 };
 // A smooth run of profile points; consecutive strips meet at a crease (equal positions).
 using Strip = std::vector<ProfileVertex>;
@@ -180,12 +197,40 @@ struct StripUv {
   double radius = 1.0;
 };
 
+double Cross2(const glm::dvec2& a, const glm::dvec2& b) {
+  return a.x * b.y - a.y * b.x;
+}
+
+// Signed curvature of the circle through a, b, c in travel order: > 0 when the path turns
+// left (counter-clockwise), away from an outward normal on its right; 0 when degenerate.
+double CircleCurvature(const glm::dvec2& a, const glm::dvec2& b, const glm::dvec2& c) {
+  const double lengths = glm::length(b - a) * glm::length(c - b) * glm::length(c - a);
+  return lengths > 0.0 ? 2.0 * Cross2(b - a, c - b) / lengths : 0.0;
+}
+
+// The meridian's curvature at point k of a strip (see Revolution in the header): the given
+// one, else the circle through the point and its strip neighbours, that of the nearest
+// interior point at a strip end, mirrored about the axis at a pole, 0 on a 2-point strip.
+double MeridionalCurvature(const Strip& strip, std::size_t k) {
+  if (std::isfinite(strip[k].meridional)) return strip[k].meridional;
+  const std::size_t n = strip.size();
+  if (n < 3) return 0.0;
+  if (strip[k].p.x == 0.0) {
+    const glm::dvec2 q = strip[k == 0 ? 1 : n - 2].p, mirrored(-q.x, q.y);
+    return k == 0 ? CircleCurvature(mirrored, strip[k].p, q)
+                  : CircleCurvature(q, strip[k].p, mirrored);
+  }
+  const std::size_t c = std::clamp<std::size_t>(k, 1, n - 2);
+  return CircleCurvature(strip[c - 1].p, strip[c].p, strip[c + 1].p);
+}
+
 // Sweeps strips about z in `segments` steps. A strip end with r == 0 becomes one pole vertex.
 // The outward side of each strip is to the right of its direction of travel; with v growing
 // along it, the cylindrical uvs then read unmirrored from outside. `mappings[i]` lays out
-// strip i's uvs (missing entries: cylindrical).
+// strip i's uvs (missing entries: cylindrical). `curvature`, when given, receives each
+// vertex's principal curvatures: the meridian's and the parallel's n_r / r.
 TriangleMesh Revolve(const std::vector<Strip>& strips, int segments,
-                     const std::vector<StripUv>& mappings = {}) {
+                     const std::vector<StripUv>& mappings = {}, Curvatures* curvature = nullptr) {
   TriangleMesh m;
   std::vector<double> cs(segments), sn(segments);
   for (int j = 0; j < segments; ++j) {
@@ -205,10 +250,20 @@ TriangleMesh Revolve(const std::vector<Strip>& strips, int segments,
       uv_first[k] = Index(m.uvs.size());
       pole[k] = v.p.x == 0.0;
       const int count = pole[k] ? 1 : segments;
+      const glm::dvec2 n = glm::normalize(v.n);
+      const double k_meridian = curvature ? MeridionalCurvature(strip, k) : 0.0;
+      const double k_parallel = pole[k] ? k_meridian : n.x / v.p.x;
       for (int j = 0; j < count; ++j) {
         const glm::dvec3 p(v.p.x * cs[j], v.p.x * sn[j], v.p.y);
         m.positions.push_back(p);
         m.normals.push_back(glm::normalize(glm::dvec3(v.n.x * cs[j], v.n.x * sn[j], v.n.y)));
+        if (curvature) {
+          // The meridian's tangent (-n_z, n_r) in (r, z), the parallel's about z.
+          const glm::dvec3 meridian(-n.y * cs[j], -n.y * sn[j], n.x), parallel(-sn[j], cs[j], 0);
+          curvature->push_back(k_meridian >= k_parallel
+                                   ? PrincipalCurvature{k_meridian, k_parallel, meridian}
+                                   : PrincipalCurvature{k_parallel, k_meridian, parallel});
+        }
         // x / radius rather than x * (1 / radius): |x| <= radius keeps u, v within [0, 1].
         if (map.planar) {
           m.uvs.push_back(
@@ -256,10 +311,6 @@ TriangleMesh Revolve(const std::vector<Strip>& strips, int segments,
     }
   }
   return m;
-}
-
-double Cross2(const glm::dvec2& a, const glm::dvec2& b) {
-  return a.x * b.y - a.y * b.x;
 }
 
 // --- Boxes ------------------------------------------------------------------------------
@@ -327,17 +378,19 @@ std::vector<double> CapRadii(double rho, double h, int rings) {
 
 }  // namespace
 
-Expected<TriangleMesh> Sphere(double radius, int subdivisions) {
+Expected<TriangleMesh> Sphere(double radius, int subdivisions, Curvatures* curvature) {
   if (Status s = CheckPositive("Sphere", "radius", radius); !s) return s.error();
   if (Status s = CheckCount("Sphere", "subdivisions", subdivisions, 0, 9); !s) return s.error();
   TriangleMesh m = UnitIcosphere(subdivisions);
   m.normals = m.positions;
   IcosphereUvs(m, m.positions);
   for (glm::dvec3& p : m.positions) p *= radius;
+  if (curvature) *curvature = Umbilic(m, 1.0 / radius);
   return m;
 }
 
-Expected<TriangleMesh> UvSphere(double radius, int segments, int rings) {
+Expected<TriangleMesh> UvSphere(double radius, int segments, int rings,
+                                Curvatures* curvature) {
   if (Status s = CheckPositive("UvSphere", "radius", radius); !s) return s.error();
   if (Status s = CheckCount("UvSphere", "segments", segments, 3, 1 << 16); !s) return s.error();
   if (Status s = CheckCount("UvSphere", "rings", rings, 2, 1 << 16); !s) return s.error();
@@ -351,12 +404,14 @@ Expected<TriangleMesh> UvSphere(double radius, int segments, int rings) {
     glm::dvec2 n(std::sin(theta), -std::cos(theta));
     if (k == 0) n = {0.0, -1.0};
     if (k == rings) n = {0.0, 1.0};
-    strip.push_back({radius * n, n, static_cast<double>(k) / rings});
+    strip.push_back({radius * n, n, static_cast<double>(k) / rings, 1.0 / radius});
   }
-  return Revolve({strip}, segments);
+  if (curvature) curvature->clear();
+  return Revolve({strip}, segments, {}, curvature);
 }
 
-Expected<TriangleMesh> Ellipsoid(const glm::dvec3& radii, int subdivisions) {
+Expected<TriangleMesh> Ellipsoid(const glm::dvec3& radii, int subdivisions,
+                                 Curvatures* curvature) {
   for (int i = 0; i < 3; ++i) {
     const std::string name = std::string("radii.") + "xyz"[i];
     if (Status s = CheckPositive("Ellipsoid", name, radii[i]); !s) return s.error();
@@ -372,10 +427,28 @@ Expected<TriangleMesh> Ellipsoid(const glm::dvec3& radii, int subdivisions) {
     m.positions[i] = u * radii;
     m.normals[i] = glm::normalize(u / radii);  // gradient p / radii^2 = u / radii
   }
+  if (curvature) {
+    // The shape operator of the level set F = sum p_i^2 / radii_i^2: the Hessian diag(1 /
+    // radii^2) over |grad F| / 2 = |u / radii|, on a tangent basis (e1, e2), diagonalized.
+    curvature->resize(m.positions.size());
+    const glm::dvec3 hessian = 1.0 / (radii * radii);
+    for (std::size_t i = 0; i < m.positions.size(); ++i) {
+      const glm::dvec3 n = m.normals[i];
+      const glm::dvec3 e1 = AnyTangent(n), e2 = glm::cross(n, e1);
+      const double g = glm::length(m.positions[i] * hessian);
+      const double a = glm::dot(e1 * hessian, e1) / g, b = glm::dot(e1 * hessian, e2) / g,
+                   c = glm::dot(e2 * hessian, e2) / g;
+      const double mean = 0.5 * (a + c), half = std::hypot(0.5 * (a - c), b);
+      const double angle = 0.5 * std::atan2(2.0 * b, a - c);
+      (*curvature)[i] = {mean + half, mean - half,
+                         glm::normalize(std::cos(angle) * e1 + std::sin(angle) * e2)};
+    }
+  }
   return m;
 }
 
-Expected<TriangleMesh> Torus(double major, double minor, int segments, int rings) {
+Expected<TriangleMesh> Torus(double major, double minor, int segments, int rings,
+                             Curvatures* curvature) {
   if (Status s = CheckPositive("Torus", "major radius", major); !s) return s.error();
   if (Status s = CheckPositive("Torus", "minor radius", minor); !s) return s.error();
   if (!(minor < major)) {
@@ -388,6 +461,7 @@ Expected<TriangleMesh> Torus(double major, double minor, int segments, int rings
     return Error{"Torus: segments * rings is too large"};
   }
   TriangleMesh m;
+  if (curvature) curvature->clear();
   // Vertex (i, j): angle phi_i about z, angle theta_j about the tube's centre circle.
   for (int i = 0; i < segments; ++i) {
     const double phi = 2.0 * kPi * i / segments;
@@ -398,6 +472,10 @@ Expected<TriangleMesh> Torus(double major, double minor, int segments, int rings
       const glm::dvec3 n(ct * cp, ct * sp, st);
       m.positions.push_back(glm::dvec3(major * cp, major * sp, 0.0) + minor * n);
       m.normals.push_back(n);
+      // Round the tube 1 / minor (the larger), along the parallel n_r / r.
+      if (curvature) {
+        curvature->push_back({1.0 / minor, ct / (major + minor * ct), {-st * cp, -st * sp, ct}});
+      }
     }
   }
   // The uv grid has the seam row and column duplicated (u = 1, v = 1), positions do not.
@@ -422,19 +500,25 @@ Expected<TriangleMesh> Torus(double major, double minor, int segments, int rings
   return m;
 }
 
-Expected<TriangleMesh> Box(const glm::dvec3& size) {
+Expected<TriangleMesh> Box(const glm::dvec3& size, Curvatures* curvature) {
   for (int i = 0; i < 3; ++i) {
     const std::string name = std::string("size.") + "xyz"[i];
     if (Status s = CheckPositive("Box", name, size[i]); !s) return s.error();
   }
-  return BoxBetween(-0.5 * size, 0.5 * size);
+  TriangleMesh m = BoxBetween(-0.5 * size, 0.5 * size);
+  if (curvature) *curvature = Umbilic(m, 0.0);
+  return m;
 }
 
-Expected<TriangleMesh> Plate(double width, double height, double thickness) {
+Expected<TriangleMesh> Plate(double width, double height, double thickness,
+                             Curvatures* curvature) {
   if (Status s = CheckPositive("Plate", "width", width); !s) return s.error();
   if (Status s = CheckPositive("Plate", "height", height); !s) return s.error();
   if (Status s = CheckPositive("Plate", "thickness", thickness); !s) return s.error();
-  return BoxBetween({-0.5 * width, -0.5 * height, 0.0}, {0.5 * width, 0.5 * height, thickness});
+  TriangleMesh m =
+      BoxBetween({-0.5 * width, -0.5 * height, 0.0}, {0.5 * width, 0.5 * height, thickness});
+  if (curvature) *curvature = Umbilic(m, 0.0);
+  return m;
 }
 
 Expected<double> LensEdgeThickness(const LensShape& shape) {
@@ -474,7 +558,7 @@ Expected<double> LensEdgeThickness(const LensShape& shape) {
   return std::max(edge, 0.0) <= tolerance ? 0.0 : edge;
 }
 
-Expected<TriangleMesh> SphericalLens(const LensShape& shape) {
+Expected<TriangleMesh> SphericalLens(const LensShape& shape, Curvatures* curvature) {
   Expected<double> edge = LensEdgeThickness(shape);
   if (!edge) return edge.error();
   const double h = 0.5 * shape.diameter, d = shape.thickness;
@@ -484,7 +568,7 @@ Expected<TriangleMesh> SphericalLens(const LensShape& shape) {
   Strip cap1;
   for (double r : CapRadii(rho1, h, shape.rings)) {
     const double z = Sag(rho1, r);
-    cap1.push_back({{r, z}, glm::normalize(glm::dvec2(rho1 * r, rho1 * z - 1.0))});
+    cap1.push_back({{r, z}, glm::normalize(glm::dvec2(rho1 * r, rho1 * z - 1.0)), 0.0, rho1});
   }
   cap1.front().n = {0.0, -1.0};
   // Cap 2, from the rim in to the axis: outward normal (-rho r, 1 - rho (z - d)).
@@ -492,7 +576,8 @@ Expected<TriangleMesh> SphericalLens(const LensShape& shape) {
   const std::vector<double> radii2 = CapRadii(rho2, h, shape.rings);
   for (auto it = radii2.rbegin(); it != radii2.rend(); ++it) {
     const double r = *it, sag = Sag(rho2, r);
-    cap2.push_back({{r, d + sag}, glm::normalize(glm::dvec2(-rho2 * r, 1.0 - rho2 * sag))});
+    cap2.push_back(
+        {{r, d + sag}, glm::normalize(glm::dvec2(-rho2 * r, 1.0 - rho2 * sag)), 0.0, -rho2});
   }
   cap2.back().n = {0.0, 1.0};
   cap2.back().p = {0.0, d};
@@ -508,15 +593,16 @@ Expected<TriangleMesh> SphericalLens(const LensShape& shape) {
     strips = {cap1, cap2};
     mappings = {entry, exit};
   } else {
-    const Strip rim = {{cap1.back().p, {1.0, 0.0}, 0.0}, {cap2.front().p, {1.0, 0.0}, 1.0}};
+    const Strip rim = {{cap1.back().p, {1.0, 0.0}, 0.0, 0.0}, {cap2.front().p, {1.0, 0.0}, 1.0, 0.0}};
     strips = {cap1, rim, cap2};
     mappings = {entry, StripUv{}, exit};
   }
-  return Revolve(strips, shape.segments, mappings);
+  if (curvature) curvature->clear();
+  return Revolve(strips, shape.segments, mappings, curvature);
 }
 
 Expected<TriangleMesh> Revolution(const std::vector<glm::dvec2>& profile, int segments,
-                                  double crease_degrees) {
+                                  double crease_degrees, Curvatures* curvature) {
   const std::string name = "Revolution";
   if (Status s = CheckCount(name, "segments", segments, 3, 1 << 16); !s) return s.error();
   if (!(crease_degrees >= 0.0 && crease_degrees <= 180.0)) {
@@ -589,7 +675,8 @@ Expected<TriangleMesh> Revolution(const std::vector<glm::dvec2>& profile, int se
       strips.back().push_back({pts[i], glm::normalize(sum), arc[i]});
     }
   }
-  return Revolve(strips, segments);
+  if (curvature) curvature->clear();
+  return Revolve(strips, segments, {}, curvature);
 }
 
 double WineGlassShape::BowlCentreZ() const {
@@ -648,10 +735,10 @@ Expected<std::vector<glm::dvec2>> WineGlassProfile(const WineGlassShape& g) {
   return p;
 }
 
-Expected<TriangleMesh> WineGlass(const WineGlassShape& shape) {
+Expected<TriangleMesh> WineGlass(const WineGlassShape& shape, Curvatures* curvature) {
   Expected<std::vector<glm::dvec2>> profile = WineGlassProfile(shape);
   if (!profile) return profile.error();
-  return Revolution(*profile, shape.segments);
+  return Revolution(*profile, shape.segments, 30.0, curvature);
 }
 
 }  // namespace lensmap::mesh

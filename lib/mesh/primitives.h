@@ -19,6 +19,10 @@
 //   icosphere's seam faces (Sphere, Ellipsoid).
 // - Parameters are validated; a bad one gives an Error naming the primitive and the parameter.
 // - Units are whatever the caller's lengths are.
+// - Every primitive can also give its principal curvatures per vertex (`curvature`, when not
+//   null), from the surface it samples rather than from the mesh: exact for the analytic
+//   surfaces, from the profile polyline for Revolution (see there). A crease vertex's copies
+//   each get the curvature of their own smooth side.
 #pragma once
 
 #include <glm/vec2.hpp>
@@ -31,6 +35,15 @@
 
 namespace lensmap::mesh {
 
+// The principal curvatures at a vertex, k1 >= k2 (1/length; > 0 where the surface bends away
+// from its outward normal: a sphere of radius r has k1 = k2 = 1/r, a cavity < 0), and the
+// unit tangent direction of k1 (any tangent at an umbilic). The convention of fit/curvature.h.
+struct PrincipalCurvature {
+  double k1 = 0.0, k2 = 0.0;
+  glm::dvec3 d1{1.0, 0.0, 0.0};
+};
+using Curvatures = std::vector<PrincipalCurvature>;  // one per vertex
+
 // Icosphere centred at the origin: an icosahedron whose triangles are split in four
 // `subdivisions` times, every vertex projected onto the sphere. 20 * 4^s faces,
 // 10 * 4^s + 2 vertices. radius > 0 and finite, 0 <= subdivisions <= 9.
@@ -41,7 +54,7 @@ namespace lensmap::mesh {
 // texture: u then exceeds 1 there (u < 1.5 always; by one face's width in practice) and
 // textures are sampled with u wrapping (repeat). The pole vertices (x = y = 0, from
 // subdivisions 1 on) take, per face, the mean u of the face's other two corners.
-Expected<TriangleMesh> Sphere(double radius, int subdivisions);
+Expected<TriangleMesh> Sphere(double radius, int subdivisions, Curvatures* curvature = nullptr);
 
 // Latitude-longitude sphere centred at the origin, poles on the z axis (one vertex each):
 // `segments` around z (>= 3), `rings` from pole to pole (>= 2). radius > 0 and finite.
@@ -49,13 +62,15 @@ Expected<TriangleMesh> Sphere(double radius, int subdivisions);
 // has u = j / segments, ring k from the south pole v = k / rings (= acos(-z / radius) / pi);
 // the seam column is duplicated at u = 1, and the pole vertices take, per face, u = (j + 0.5) /
 // segments (the mean of the face's other corners).
-Expected<TriangleMesh> UvSphere(double radius, int segments, int rings);
+Expected<TriangleMesh> UvSphere(double radius, int segments, int rings,
+                                Curvatures* curvature = nullptr);
 
 // Axis-aligned ellipsoid x^2/a^2 + y^2/b^2 + z^2/c^2 = 1 with radii = (a, b, c), all > 0:
 // an icosphere (as Sphere) scaled per axis. Normals are the exact ellipsoid normals
 // normalize(p / radii^2). UVs: those of Sphere for the unit-sphere point p / radii, so u =
 // atan2(y / b, x / a) / 2 pi and v = acos(-z / c) / pi (the layout stretches with the radii).
-Expected<TriangleMesh> Ellipsoid(const glm::dvec3& radii, int subdivisions);
+Expected<TriangleMesh> Ellipsoid(const glm::dvec3& radii, int subdivisions,
+                                 Curvatures* curvature = nullptr);
 
 // Torus around the z axis, centred at the origin: tube centre circle of radius `major` in the
 // xy plane, tube radius `minor`, 0 < minor < major. `segments` around z (>= 3), `rings` around
@@ -63,7 +78,8 @@ Expected<TriangleMesh> Ellipsoid(const glm::dvec3& radii, int subdivisions);
 // UVs: u = phi / 2 pi around z (segment i: i / segments), v = theta / 2 pi around the tube,
 // theta = atan2(z, sqrt(x^2 + y^2) - major) from the tube's outer equator, upwards first (ring
 // j: j / rings); the seam column and row are duplicated at u = 1 and v = 1.
-Expected<TriangleMesh> Torus(double major, double minor, int segments, int rings);
+Expected<TriangleMesh> Torus(double major, double minor, int segments, int rings,
+                             Curvatures* curvature = nullptr);
 
 // Axis-aligned box centred at the origin with edge lengths `size` (all > 0). 24 vertices (4
 // per face, flat normals), 12 faces.
@@ -72,13 +88,14 @@ Expected<TriangleMesh> Torus(double major, double minor, int segments, int rings
 // face, -x on +y, -y on -x, +x on -y (going round counter-clockwise seen from +z). The top
 // (+z, seen from above) has u along +x, v along +y; the bottom (-z, seen from below) has u
 // along -x, v along +y.
-Expected<TriangleMesh> Box(const glm::dvec3& size);
+Expected<TriangleMesh> Box(const glm::dvec3& size, Curvatures* curvature = nullptr);
 
 // A parallel plate in the lens frame: x in [-width/2, width/2], y in [-height/2, height/2],
 // z in [0, thickness] (the rho1 = rho2 = 0 limit of SphericalLens). A Box otherwise, UVs
 // included: the exit face (z = thickness) has u along +x, the entry face (z = 0) u along -x,
 // both v along +y, as SphericalLens's caps.
-Expected<TriangleMesh> Plate(double width, double height, double thickness);
+Expected<TriangleMesh> Plate(double width, double height, double thickness,
+                             Curvatures* curvature = nullptr);
 
 // A lens with two spherical surfaces, in the lens frame of docs/lens-model.md: optical axis +z,
 // surface 1 with its vertex at the origin and centre (0, 0, 1/rho1), surface 2 with its vertex
@@ -112,7 +129,7 @@ Expected<double> LensEdgeThickness(const LensShape& shape);
 // (surface 1, seen from -z) u = 0.5 - x / D, v = 0.5 + y / D, mirrored in x so that it too reads
 // unmirrored from outside. Rim band: u = phi / 2 pi (seam duplicated at u = 1), v from 0 at its
 // entry edge to 1 at its exit edge, linear in z.
-Expected<TriangleMesh> SphericalLens(const LensShape& shape);
+Expected<TriangleMesh> SphericalLens(const LensShape& shape, Curvatures* curvature = nullptr);
 
 // Surface of revolution about the z axis from a profile polyline of (r, z) points, r >= 0,
 // swept in `segments` steps (>= 3). The outward side is to the right of the direction of
@@ -124,12 +141,16 @@ Expected<TriangleMesh> SphericalLens(const LensShape& shape);
 // `crease_degrees` get duplicated vertices (sharp shading); smoother ones share the bisector
 // normal. Errors: fewer than 2 points, a non-finite or negative r, an interior point on the
 // axis, two consecutive equal points.
+// Curvature: along the meridian, that of the circle through a point and its two neighbours in
+// its smooth strip (one-sided at a strip's ends: the circle of the end's neighbour; mirrored
+// about the axis at a pole; 0 on a strip of 2 points: a cone or cylinder band); along the
+// parallel, n_r / r from the normal's radial component n_r (at a pole, the meridian's).
 // UVs: u = phi / 2 pi (column j: j / segments, the seam duplicated at u = 1), v = the arc length
 // along the profile from its first point over the total length, so v grows in the direction of
 // travel (for a closed profile given clockwise, from its last point: the reversed profile's
 // first). A pole vertex takes, per face, u = (j + 0.5) / segments.
 Expected<TriangleMesh> Revolution(const std::vector<glm::dvec2>& profile, int segments,
-                                  double crease_degrees = 30.0);
+                                  double crease_degrees = 30.0, Curvatures* curvature = nullptr);
 
 // A stemmed wine glass standing on z = 0, as a closed solid (foot, stem and a bowl with a
 // wall of constant thickness). The bowl's outer surface is a sphere of radius bowl_radius
@@ -154,7 +175,8 @@ struct WineGlassShape {
 // The WineGlassShape as a Revolution (UVs included: v = 0 at the foot's centre, 1 at the
 // bowl's inner bottom). Errors when the parts do not fit (the stem wider than the bowl or
 // foot, a wall too thin to close the bowl's bottom, ...).
-Expected<TriangleMesh> WineGlass(const WineGlassShape& shape = {});
+Expected<TriangleMesh> WineGlass(const WineGlassShape& shape = {},
+                                 Curvatures* curvature = nullptr);
 
 // The wine glass's profile polyline (r, z), from (0, 0) round the outside to the inner bottom
 // of the bowl on the axis, as given to Revolution.

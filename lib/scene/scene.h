@@ -38,6 +38,10 @@ struct Object {
   // With `curvature`, when known: the principal curvatures per vertex (the osculating quadrics
   // of the exact model, which bend a cylinder one way only). Empty otherwise.
   std::vector<PrincipalCurvature> principal;
+  // Glass with lens = local on a procedural primitive under a similarity transform: the
+  // principal curvatures per vertex in closed form (lib/builder), which Prepare moves into
+  // `curvature` and `principal` instead of fitting. Empty otherwise.
+  std::vector<PrincipalCurvature> analytic_principal;
   // Glass with a per-object lens under the mirror model: the environment mirrored once about
   // the lens axis (Procedure 11), env'(r) = env(M_n r). Built by MakeMirroredEnvironment.
   std::shared_ptr<const Environment> mirrored_environment;
