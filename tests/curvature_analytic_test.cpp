@@ -319,22 +319,24 @@ builder::ObjectSource LocalGlass(const builder::Primitive& primitive, const glm:
 
 TEST(AnalyticCurvature, FollowsSimilarityTransformsOnly) {
   const builder::Primitive torus = builder::TorusSpec{1.0, 0.3, 96, 48};
-  const glm::dmat3 rotation(glm::rotate(glm::dmat4(1.0), 0.7, glm::normalize(glm::dvec3(1, 2, 3))));
+  const glm::dmat3 rotation(
+      glm::rotate(glm::dmat4(1.0), 0.7, glm::normalize(glm::dvec3(1, 2, 3))));
   builder::SceneBuilder b;
   ASSERT_TRUE(b.SetCamera({}));
-  // Uniform scale, rotated and moved; the same mirrored; a non-uniform scale; opaque.
+  // Uniform scale, rotated and moved; the same mirrored; a non-uniform scale; opaque; a mesh
+  // file (fitted, as before).
   const glm::dvec3 t(0.5, -2, 3);
-  ASSERT_TRUE(b.AddObject(LocalGlass(torus, builder::ComposeTransform(t, rotation, glm::dvec3(2)))));
-  ASSERT_TRUE(
-      b.AddObject(LocalGlass(torus, builder::ComposeTransform(t, rotation, {2, -2, 2}))));
-  ASSERT_TRUE(b.AddObject(LocalGlass(torus, builder::ComposeTransform(t, rotation, {1, 1, 2}))));
+  for (const glm::dvec3& scale : {glm::dvec3(2), glm::dvec3(2, -2, 2), glm::dvec3(1, 1, 2)})
+    ASSERT_TRUE(b.AddObject(LocalGlass(torus, builder::ComposeTransform(t, rotation, scale))));
   builder::ObjectSource opaque = LocalGlass(torus, glm::dmat4(1.0));
   opaque.material = scene::Diffuse{};
   ASSERT_TRUE(b.AddObject(opaque));
+  builder::ObjectSource file = LocalGlass(torus, glm::dmat4(1.0));
+  file.mesh = builder::MeshFile{std::string(LENSMAP_SOURCE_DIR) + "/data/meshes/icosphere.obj"};
+  ASSERT_TRUE(b.AddObject(file));
   scene::Scene s = b.Take();
   auto& o = s.objects;
-  EXPECT_TRUE(o[2].analytic_principal.empty());
-  EXPECT_TRUE(o[3].analytic_principal.empty());
+  for (int i : {2, 3, 4}) EXPECT_TRUE(o[i].analytic_principal.empty()) << i;
   for (int i : {0, 1}) {
     SCOPED_TRACE(i);
     const auto& k = o[i].analytic_principal;
@@ -356,7 +358,7 @@ TEST(AnalyticCurvature, FollowsSimilarityTransformsOnly) {
   // Prepare moves them in; the non-uniform one is fitted.
   const scene::RenderModel paraxial = scene::RenderModel::paraxial;
   ASSERT_TRUE(builder::Prepare(s, {&paraxial, 1}));
-  for (int i : {0, 1, 2}) {
+  for (int i : {0, 1, 2, 4}) {
     ASSERT_EQ(o[i].curvature.size(), o[i].mesh.positions.size());
     ASSERT_EQ(o[i].principal.size(), o[i].mesh.positions.size());
     EXPECT_TRUE(o[i].analytic_principal.empty());

@@ -25,8 +25,10 @@ scene::RenderModel ModelOf(const scene::Glass& glass, scene::RenderModel render_
 void OverrideObjectModels(scene::Scene& scene);
 
 // For every glass object and every render model in `models` (each object under ModelOf), what
-// that model needs: the per-vertex mean curvature for the lattice of lenses (fitted on the
-// world-space mesh, so any transform is accounted for), the lens fitted to the object for
+// that model needs: the per-vertex mean and principal curvatures for the lattice of lenses
+// (the builder's closed-form values of a primitive when it has them, Object::
+// analytic_principal; else fitted on the world-space mesh, so any transform is accounted
+// for), the lens fitted to the object for
 // "lens": "fit" (as `lensmap fit`: the thinnest principal axis through the centroid, oriented
 // from the camera along the light), and for the mirror model with a per-object lens the
 // environment mirrored once about its axis (Procedure 11). `none` and `raytrace` need nothing.

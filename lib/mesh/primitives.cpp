@@ -593,7 +593,8 @@ Expected<TriangleMesh> SphericalLens(const LensShape& shape, Curvatures* curvatu
     strips = {cap1, cap2};
     mappings = {entry, exit};
   } else {
-    const Strip rim = {{cap1.back().p, {1.0, 0.0}, 0.0, 0.0}, {cap2.front().p, {1.0, 0.0}, 1.0, 0.0}};
+    const Strip rim = {{cap1.back().p, {1.0, 0.0}, 0.0, 0.0},
+                       {cap2.front().p, {1.0, 0.0}, 1.0, 0.0}};
     strips = {cap1, rim, cap2};
     mappings = {entry, StripUv{}, exit};
   }
