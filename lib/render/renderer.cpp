@@ -355,9 +355,9 @@ optics::OsculatingQuadric<double> QuadricAt(const SurfacePoint& sp) {
 }
 
 // Total internal reflections followed inside one lens under the exact model at quadrics (a
-// thin wall guides light; measured on the wine glass's stem: 25.8 degrees from the reference
-// without, 19.1 with 3). Not in a series: there the guided ray's way out is unknown (on the glass
-// of water, 7.6 degrees without, 8.1 with one).
+// thin wall guides light). Measured with analytic curvature, over the pixels crossing 4+
+// surfaces: the wine glass 2.08 degrees without, 1.96 with 1 or 3; the glass of water 3.08 and
+// 1.58.
 constexpr int kGuidedBounces = 3;
 
 // A series element under the exact model, where both peeled points have principal
@@ -370,7 +370,7 @@ std::optional<optics::QuadricTraced<double>> TraceSeriesQuadrics(
     const SurfacePoint& in, const SurfacePoint& out, RenderModel model, double nu_before,
     double nu, double nu_after, const glm::dvec3& o, const glm::dvec3& dir) {
   if (model != RenderModel::exact || !in.principal || !out.principal) return std::nullopt;
-  return optics::TraceQuadrics(QuadricAt(in), QuadricAt(out), nu_before, nu, nu_after, o, dir);
+  return optics::TraceQuadrics(QuadricAt(in), QuadricAt(out), nu_before, nu, nu_after, o, dir, kGuidedBounces);
 }
 
 // Points in a uniform grid (about 4 a cell), for whether any lies within a distance of a
@@ -704,7 +704,7 @@ Shaded ShadeSeries(const Scene& scene, const std::vector<ObjectSetup>& setup,
       const RenderModel model = setup[a.object].model;
       if (const auto q = TraceSeriesQuadrics(a.sp, b.sp, model, n_before, n_in, n_after, o, dir)) {
         if (ch == 0) counters.Count(Fallback::quadric);
-        if (q->status == optics::Status::ok) {
+          if (q->status == optics::Status::ok) {
           if (i == 0)
             s.lens = glm::vec3(float(glm::length(q->origin - q->entry)), float(a.sp.curvature),
                                float(-b.sp.curvature));
