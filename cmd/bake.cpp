@@ -32,6 +32,7 @@ struct BakeOptions {
   std::string model;
   int threads = 0;
   bool json = false;
+  CacheOptions cache;
 };
 
 double SecondsSince(std::chrono::steady_clock::time_point t0) {
@@ -82,8 +83,12 @@ int RunBake(const BakeOptions& opt) {
   if (model == scene::RenderModel::raytrace)
     return Fail(kCommand, opt.scene + ": render.model is raytrace, which traces the scene itself "
                                       "and reads no probe; give --model for glass in the probes");
-  if (const Status st = scenefile::PrepareScene(sc, {&model, 1}); !st)
+  builder::PrepareStats prepared;
+  if (const Status st =
+          scenefile::PrepareScene(sc, {&model, 1}, {CacheDirOf(opt.cache)}, &prepared);
+      !st)
     return Fail(kCommand, st.error().message);
+  for (const std::string& w : prepared.warnings) Warn(kCommand, opt.scene + ": " + w);
   nearfield::NearFieldRequest request = NearFieldRequestOf(sc.render.near_field, opt.near_field);
   request.face_size = opt.face_size;
   auto plans = nearfield::PlanProbes(sc.scene, request);
@@ -170,6 +175,7 @@ Runner SetupBake(CLI::App& sub) {
                  "Refraction model of glass seen in the probes (default the scene's render.model; "
                  "render with the same --model)")
       ->check(CLI::IsMember(CliModelNames(false)));
+  AddCacheOptions(sub, &opt->cache);
   sub.add_option("--threads", opt->threads, "Worker threads (0 = all cores)")
       ->check(CLI::Range(0, 1024));
   sub.add_flag("--json", opt->json, "Print a JSON summary on stdout");

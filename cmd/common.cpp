@@ -11,6 +11,7 @@
 #include <iostream>
 #include <string>
 
+#include "fit/cache.h"
 #include "scene/model.h"
 
 namespace lensmap::cli {
@@ -140,6 +141,17 @@ void ProgressBar::Update(std::size_t done, std::size_t total) {
                std::string(filled, '#').c_str(), done, total, unit_.c_str(), t, remaining);
   if (done == total) std::fprintf(stderr, "\n");
   std::fflush(stderr);
+}
+
+void AddCacheOptions(CLI::App& sub, CacheOptions* opt) {
+  sub.add_flag("--no-cache", opt->no_cache, "Neither read nor write the curvature cache");
+  sub.add_option("--cache-dir", opt->cache_dir,
+                 "Curvature cache folder (default $XDG_CACHE_HOME/lensmap or ~/.cache/lensmap)");
+}
+
+std::filesystem::path CacheDirOf(const CacheOptions& opt) {
+  if (opt.no_cache) return {};
+  return !opt.cache_dir.empty() ? std::filesystem::path(opt.cache_dir) : fit::DefaultCacheDir();
 }
 
 }  // namespace lensmap::cli

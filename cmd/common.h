@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <mutex>
 #include <optional>
@@ -68,6 +69,15 @@ CLI::Validator Vec3Check();
 // object's mode; without it, the render block's "off" does.
 nearfield::NearFieldRequest NearFieldRequestOf(const scene::NearFieldSpec& block,
                                                const std::string& option);
+
+// The curvature cache's options (--no-cache, --cache-dir), as `lensmap fit` has them, and the
+// folder they select: none with --no-cache, else --cache-dir, else fit::DefaultCacheDir().
+struct CacheOptions {
+  bool no_cache = false;
+  std::string cache_dir;
+};
+void AddCacheOptions(CLI::App& sub, CacheOptions* opt);
+std::filesystem::path CacheDirOf(const CacheOptions& opt);
 
 // The model names, from the one table (scene::ModelNames), in its order; `raytrace` (the
 // reference, not a lens model of the optics core) only when asked for.

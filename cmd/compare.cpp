@@ -40,6 +40,7 @@ struct CompareOptions {
   bool json = false;
   bool quiet = false;
   std::vector<std::string> parts;  // --part NAME=X0,Y0,Z0,X1,Y1,Z1
+  CacheOptions cache;
 };
 
 // A --part value: NAME=X0,Y0,Z0,X1,Y1,Z1 (the box's min then max corner); nullopt when
@@ -72,6 +73,7 @@ Runner SetupCompare(CLI::App& sub) {
       ->check(CLI::Range(1, 1000));
   sub.add_option("--spp", opt->spp, "Samples per pixel (default: the scene's)")
       ->check(CLI::Range(1, render::kMaxSpp));
+  AddCacheOptions(sub, &opt->cache);
   sub.add_option("--threads", opt->threads, "Worker threads (0 = all cores)")
       ->check(CLI::Range(0, 1024));
   sub.add_option("--size", opt->size, "Image size WxH (overrides the camera's)");
@@ -152,8 +154,11 @@ Runner SetupCompare(CLI::App& sub) {
     if (!plans) return Fail(kCmd, opt->scene + ": " + plans.error().message);
     std::vector<scene::RenderModel> prepared = models;
     if (!plans->empty()) prepared.push_back(bake_model);
-    if (const Status st = scenefile::PrepareScene(sc, prepared); !st)
+    builder::PrepareStats prep;
+    if (const Status st = scenefile::PrepareScene(sc, prepared, {CacheDirOf(opt->cache)}, &prep);
+        !st)
       return Fail(kCmd, st.error().message);
+    for (const std::string& w : prep.warnings) Warn(kCmd, opt->scene + ": " + w);
     // The files DIR receives, none of them one of the scene's inputs.
     std::vector<fs::path> outputs = {dir / "reference.exr"};
     for (const std::string& name : names) {

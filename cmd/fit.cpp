@@ -38,8 +38,7 @@ struct FitOptions {
   std::string output;
   bool json = false;
   int threads = 0;
-  bool no_cache = false;
-  std::string cache_dir;
+  CacheOptions cache;
   bool quiet = false;
 };
 
@@ -95,9 +94,7 @@ Runner SetupFit(CLI::App& sub) {
   sub.add_flag("--json", opt->json, "Print the JSON summary on stdout");
   sub.add_option("--threads", opt->threads, "Worker threads (0 = all cores)")
       ->check(CLI::Range(0, 1024));
-  sub.add_flag("--no-cache", opt->no_cache, "Neither read nor write the curvature cache");
-  sub.add_option("--cache-dir", opt->cache_dir,
-                 "Curvature cache folder (default $XDG_CACHE_HOME/lensmap or ~/.cache/lensmap)");
+  AddCacheOptions(sub, &opt->cache);
   sub.add_flag("--quiet", opt->quiet, "No progress bar, no warnings on stderr");
   sub.footer(
       "Curvature: per vertex, k1 >= k2 and H = (k1 + k2)/2 by jet fitting (CGAL), H > 0 where\n"
@@ -141,10 +138,7 @@ Runner SetupFit(CLI::App& sub) {
     settings.progress = [&progress](std::size_t done, std::size_t total) {
       progress.Update(done, total);
     };
-    const std::filesystem::path cache_dir = opt->no_cache ? std::filesystem::path()
-                                            : !opt->cache_dir.empty()
-                                                ? std::filesystem::path(opt->cache_dir)
-                                                : fit::DefaultCacheDir();
+    const std::filesystem::path cache_dir = CacheDirOf(opt->cache);
     std::optional<fit::CacheKey> key;
     std::optional<fit::CurvatureField> field;
     bool cached = false;

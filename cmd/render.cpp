@@ -47,6 +47,7 @@ struct RenderOptions {
   std::string near_field;
   int layers = -1;
   std::string bake;
+  CacheOptions cache;
 };
 
 
@@ -94,6 +95,7 @@ Runner SetupRender(CLI::App& sub) {
   sub.add_flag("--quiet", opt->quiet, "No progress bar");
   sub.add_flag("--progress", opt->progress, "Show the progress bar even when stderr is a pipe");
   sub.add_flag("--json", opt->json, "Print a JSON summary on stdout");
+  AddCacheOptions(sub, &opt->cache);
   sub.add_option("--memory-limit", opt->memory_limit,
                  "Refuse a frame estimated over SIZE, e.g. 16G (default 8G, or "
                  "$LENSMAP_MEMORY_LIMIT; 0 = no limit)")
@@ -155,8 +157,12 @@ Runner SetupRender(CLI::App& sub) {
       return Fail("render", opt->scene + ": " + st.error().message +
                                 " (--memory-limit SIZE or LENSMAP_MEMORY_LIMIT raises it)");
     // The glass prepared for the models it is rendered with, wherever they were chosen.
-    if (const Status st = scenefile::PrepareScene(sc, {&rs.model, 1}); !st)
+    builder::PrepareStats prepared;
+    if (const Status st = scenefile::PrepareScene(sc, {&rs.model, 1}, {CacheDirOf(opt->cache)},
+                                                  &prepared);
+        !st)
       return Fail("render", st.error().message);
+    for (const std::string& w : prepared.warnings) Warn("render", opt->scene + ": " + w);
     // The near field (the rasterizer's; the reference traces the scene itself).
     nearfield::BakeReport bake;
     const std::string bake_dir = !opt->bake.empty() ? opt->bake : sc.render.bake;
@@ -277,6 +283,9 @@ Runner SetupRender(CLI::App& sub) {
                          {"unconverged", stats.probe_unconverged}};
       if (bake_read) j["near_field"]["bake"] = bake_dir;
       j["fallbacks"] = fb;
+      j["curvature"] = {{"fitted", prepared.fitted},
+                        {"cached", prepared.cached},
+                        {"closed_form", prepared.closed_form}};
       j["non_finite_cleaned"] = counts.non_finite;
       j["out_of_range_clamped"] = counts.out_of_range;
       std::cout << j.dump() << std::endl;

@@ -121,6 +121,48 @@ TEST(SceneFile, EveryPrimitiveAndAMeshFile) {
   EXPECT_EQ(r.exit_code, 0) << r.err;
 }
 
+TEST(CliRender, FittedCurvatureIsCachedByMeshContent) {
+  // A glass mesh file with the lattice of lenses: fitted once, then read from the cache by
+  // the world-space mesh's content; the render is the same bytes either way.
+  test::TempDir dir;
+  const std::string mesh = std::string(LENSMAP_SOURCE_DIR) + "/data/meshes/icosphere.obj";
+  test::WriteFile(dir / "s.json",
+                  SceneText(R"([{"name": "ball", "mesh": {"file": ")" + mesh +
+                            R"("}, "transform": {"scale": 0.8},
+                   "material": {"glass": {"lens": "local", "model": "exact"}}}])"));
+  const std::string base = "render " + Q(dir / "s.json") + " --spp 1 --pixel-type float --quiet " +
+                           "--json --cache-dir " + Q(dir / "cache") + " ";
+  auto run = [&](const std::string& out, const std::string& extra) {
+    const auto r = RunLensmap(base + "-o " + Q(dir / out) + extra);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return json::parse(r.out)["curvature"];
+  };
+  const json first = run("a.exr", ""), second = run("b.exr", "");
+  EXPECT_EQ(first["fitted"], 1);
+  EXPECT_EQ(first["cached"], 0);
+  EXPECT_EQ(second["fitted"], 0);
+  EXPECT_EQ(second["cached"], 1);
+  ASSERT_EQ(std::distance(fs::directory_iterator(dir / "cache"), fs::directory_iterator()), 1);
+  // Another place is another world-space mesh: fitted again.
+  const json moved = [&] {
+    test::WriteFile(dir / "s.json", test::ReadFile(dir / "s.json").replace(
+                                        test::ReadFile(dir / "s.json").find("0.8"), 3, "0.7"));
+    return run("c.exr", "");
+  }();
+  EXPECT_EQ(moved["fitted"], 1);
+  EXPECT_EQ(run("d.exr", " --no-cache")["fitted"], 1);
+  // A corrupt entry is a miss: fitted again, the same image.
+  for (const auto& e : fs::directory_iterator(dir / "cache")) test::WriteFile(e.path(), "junk");
+  EXPECT_EQ(run("e.exr", "")["fitted"], 1);
+  for (const char* other : {"b.exr", "d.exr", "e.exr"}) {
+    const auto x = *io::ReadImage((dir / (other[0] == 'b' ? "a.exr" : "c.exr")).string());
+    const auto y = *io::ReadImage((dir / other).string());
+    ASSERT_EQ(x.pixels.size(), y.pixels.size());
+    EXPECT_EQ(std::memcmp(x.pixels.data(), y.pixels.data(), x.pixels.size() * sizeof(float)), 0)
+        << other;
+  }
+}
+
 TEST(CliRender, GoldenDemoWithinTolerance) {
   // Golden: data/golden/demo_160x90.exr, rendered by `lensmap render data/scenes/demo.json
   // --size 160x90 --spp 4 --pixel-type float --near-field off` (the renderer before the near

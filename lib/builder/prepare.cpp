@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "fit/cache.h"
 #include "fit/curvature.h"
 #include "fit/lens_fit.h"
 
@@ -16,8 +17,31 @@ using scene::RenderModel;
 // Whether a model refracts through a lens (the lattice's or the object's).
 bool NeedsLens(RenderModel m) { return m != RenderModel::none && m != RenderModel::raytrace; }
 
+// The object's curvature field: from the cache when it holds this mesh, else fitted (and
+// stored).
+Expected<fit::CurvatureField> FitCurvature(const scene::Object& obj, const std::string& what,
+                                           const PrepareOptions& options, PrepareStats& stats) {
+  const fit::CurvatureSettings settings;
+  std::optional<fit::CacheKey> key;
+  if (!options.cache_dir.empty()) {
+    key = fit::MakeCacheKey(obj.mesh, settings);
+    if (auto cached = fit::LoadCachedCurvature(options.cache_dir, *key, obj.mesh.vertex_count())) {
+      ++stats.cached;
+      return *std::move(cached);
+    }
+  }
+  auto field = fit::ComputeCurvature(obj.mesh, settings, what);
+  if (!field) return field.error();
+  ++stats.fitted;
+  if (key)
+    if (Status st = fit::StoreCachedCurvature(options.cache_dir, *key, *field); !st)
+      stats.warnings.push_back(what + ": curvature cache not written: " + st.error().message);
+  return field;
+}
+
 Status PrepareObject(scene::Object& obj, scene::Glass& g, const scene::Scene& scene,
-                     std::span<const RenderModel> models) {
+                     std::span<const RenderModel> models, const PrepareOptions& options,
+                     PrepareStats& stats) {
   bool lens = false, mirror = false;
   for (RenderModel m : models) {
     const RenderModel used = ModelOf(g, m);
@@ -28,6 +52,7 @@ Status PrepareObject(scene::Object& obj, scene::Glass& g, const scene::Scene& sc
   if (g.lens == LensSource::local && lens && obj.curvature.empty() &&
       obj.analytic_principal.size() == obj.mesh.positions.size()) {
     // A primitive's curvature in closed form (builder): no fit.
+    ++stats.closed_form;
     obj.principal = std::move(obj.analytic_principal);
     obj.analytic_principal.clear();
     obj.curvature.resize(obj.principal.size());
@@ -35,7 +60,7 @@ Status PrepareObject(scene::Object& obj, scene::Glass& g, const scene::Scene& sc
       obj.curvature[i] = 0.5f * (obj.principal[i].k1 + obj.principal[i].k2);
   }
   if (g.lens == LensSource::local && lens && obj.curvature.empty()) {
-    auto field = fit::ComputeCurvature(obj.mesh, {}, what);
+    auto field = FitCurvature(obj, what, options, stats);
     if (!field) return field.error();
     obj.curvature.resize(field->vertices.size());
     obj.principal.resize(field->vertices.size());
@@ -48,7 +73,7 @@ Status PrepareObject(scene::Object& obj, scene::Glass& g, const scene::Scene& sc
   if (g.lens == LensSource::fit && lens && !obj.lens_fitted) {
     // One lens for the object (as `lensmap fit`): the axis is the object's thinnest
     // principal axis through its centroid, oriented along the light, from the camera.
-    auto field = fit::ComputeCurvature(obj.mesh, {}, what);
+    auto field = FitCurvature(obj, what, options, stats);
     if (!field) return field.error();
     const fit::PrincipalFrame pf = fit::SurfacePrincipalFrame(obj.mesh);
     fit::LensFitSettings fs;
@@ -82,12 +107,14 @@ void OverrideObjectModels(scene::Scene& scene) {
 }
 
 Status Prepare(scene::Scene& scene, std::span<const RenderModel> models,
-               std::size_t* failed_object) {
+               std::size_t* failed_object, const PrepareOptions& options, PrepareStats* stats) {
+  PrepareStats scratch;
+  PrepareStats& counted = stats ? *stats : scratch;
   for (std::size_t i = 0; i < scene.objects.size(); ++i) {
     scene::Object& obj = scene.objects[i];
     auto* g = std::get_if<scene::Glass>(&obj.material);
     if (!g) continue;
-    if (Status st = PrepareObject(obj, *g, scene, models); !st) {
+    if (Status st = PrepareObject(obj, *g, scene, models, options, counted); !st) {
       if (failed_object) *failed_object = i;
       return st;
     }

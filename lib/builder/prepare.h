@@ -7,7 +7,10 @@
 #pragma once
 
 #include <cstddef>
+#include <filesystem>
 #include <span>
+#include <string>
+#include <vector>
 
 #include "core/expected.h"
 #include "scene/model.h"
@@ -34,7 +37,20 @@ void OverrideObjectModels(scene::Scene& scene);
 // environment mirrored once about its axis (Procedure 11). `none` and `raytrace` need nothing.
 // What is already there is kept, so running the pass again (for more models) adds only what
 // is missing. Errors name the object; `*failed_object` (when given) receives its index.
+//
+// Fitted curvature is cached in `options.cache_dir` when it is not empty (fit/cache.h: keyed
+// by the world-space mesh's positions and faces and the fit settings, so an entry serves any
+// scene that places the same mesh the same way); `stats`, when given, counts what was fitted,
+// read from the cache or taken in closed form, and collects warnings (an entry not written).
+struct PrepareOptions {
+  std::filesystem::path cache_dir;
+};
+struct PrepareStats {
+  int fitted = 0, cached = 0, closed_form = 0;
+  std::vector<std::string> warnings;
+};
 Status Prepare(scene::Scene& scene, std::span<const scene::RenderModel> models,
-               std::size_t* failed_object = nullptr);
+               std::size_t* failed_object = nullptr, const PrepareOptions& options = {},
+               PrepareStats* stats = nullptr);
 
 }  // namespace lensmap::builder

@@ -141,6 +141,19 @@ Expected<CacheKey> MakeCacheKey(const fs::path& mesh_file, const CurvatureSettin
   return key;
 }
 
+CacheKey MakeCacheKey(const mesh::TriangleMesh& mesh, const CurvatureSettings& settings) {
+  const auto bytes = [](const auto& v) {
+    return std::string_view(reinterpret_cast<const char*>(v.data()),
+                            v.size() * sizeof(v.front()));
+  };
+  CacheKey key;
+  key.content_hash = HashBytes(bytes(mesh.faces), HashBytes(bytes(mesh.positions), 0x6d657368));
+  key.size = mesh.positions.size();
+  key.rings = settings.rings;
+  key.degree = settings.degree;
+  return key;
+}
+
 fs::path DefaultCacheDir() {
   const char* xdg = std::getenv("XDG_CACHE_HOME");
   if (xdg && *xdg && fs::path(xdg).is_absolute()) return fs::path(xdg) / "lensmap";

@@ -33,6 +33,11 @@ std::uint64_t HashBytes(std::string_view bytes, std::uint64_t seed = 0);
 Expected<CacheKey> MakeCacheKey(const std::filesystem::path& mesh_file,
                                 const CurvatureSettings& settings);
 
+// The key of a mesh in memory (what the renderer fits: the world-space mesh, wherever it came
+// from): its positions and faces, bit for bit (normals and texture coordinates do not enter
+// the fit). `size` holds the vertex count; the hash is seeded apart from file keys'.
+CacheKey MakeCacheKey(const mesh::TriangleMesh& mesh, const CurvatureSettings& settings);
+
 // $XDG_CACHE_HOME/lensmap when XDG_CACHE_HOME is an absolute path, else $HOME/.cache/lensmap,
 // else empty (no cache).
 std::filesystem::path DefaultCacheDir();

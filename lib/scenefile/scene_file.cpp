@@ -734,9 +734,10 @@ Expected<SceneFile> LoadScene(const std::filesystem::path& path, const SceneLimi
   return file;
 }
 
-Status PrepareScene(SceneFile& file, std::span<const scene::RenderModel> models) {
+Status PrepareScene(SceneFile& file, std::span<const scene::RenderModel> models,
+                    const builder::PrepareOptions& options, builder::PrepareStats* stats) {
   std::size_t failed = 0;
-  Status st = builder::Prepare(file.scene, models, &failed);
+  Status st = builder::Prepare(file.scene, models, &failed, options, stats);
   if (st) return st;
   const std::vector<JsonStep> where = {std::string("objects"), failed, std::string("material")};
   return Error{Located(file.path, file.text, where, st.error().message)};

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "builder/prepare.h"
 #include "core/expected.h"
 #include "render/frame.h"
 #include "scene/scene.h"
@@ -82,7 +83,10 @@ Expected<SceneFile> LoadScene(const std::filesystem::path& path, const SceneLimi
 // The builder's glass preparation pass (builder::Prepare) for the models the scene will be
 // rendered with (after any override: builder::OverrideObjectModels); errors located at the
 // object's material.
-Status PrepareScene(SceneFile& file, std::span<const scene::RenderModel> models);
+// (options and stats as builder::Prepare's.)
+Status PrepareScene(SceneFile& file, std::span<const scene::RenderModel> models,
+                    const builder::PrepareOptions& options = {},
+                    builder::PrepareStats* stats = nullptr);
 
 // The accepted AOV names.
 inline const std::vector<std::string> kAovNames = {"depth", "normal", "id", "uv", "lens"};
