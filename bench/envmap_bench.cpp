@@ -15,6 +15,7 @@
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
+#include "envmap/layout.h"
 #include "envmap/mapping.h"
 #include "envmap/sample.h"
 #include "envmap/transform.h"
@@ -163,6 +164,38 @@ void BM_SampleBilinear(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_SampleBilinear)->Arg(0)->Arg(1);
+
+// `lensmap cubemap`'s conversions on a real map: data/envmaps/studio.exr (1024 x 512 lat-long)
+// to a 256 cube and back, bilinear, the automatic 4 x 4 sub-samples (the command's defaults).
+// Texels/s count output texels.
+const LatLongMap& Studio() {
+  static const LatLongMap m =
+      ReadEnvironment(std::string(LENSMAP_DATA_DIR) + "/envmaps/studio.exr", Layout::latlong)
+          ->latlong;
+  return m;
+}
+
+void BM_LatLongToCube(benchmark::State& state) {
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, state.range(0));
+  const LatLongMap& src = Studio();
+  for (auto _ : state) {
+    auto out = LatLongToCube(src, 256);
+    benchmark::DoNotOptimize(out->faces[0].data());
+  }
+  state.SetItemsProcessed(state.iterations() * 6 * 256 * 256);
+}
+BENCHMARK(BM_LatLongToCube)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+void BM_CubeToLatLong(benchmark::State& state) {
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, state.range(0));
+  static const CubeMap cube = *LatLongToCube(Studio(), 256);
+  for (auto _ : state) {
+    auto out = CubeToLatLong(cube, 1024, 512);
+    benchmark::DoNotOptimize(out->pixels.data());
+  }
+  state.SetItemsProcessed(state.iterations() * 1024 * 512);
+}
+BENCHMARK(BM_CubeToLatLong)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
