@@ -258,16 +258,19 @@ void SampleCubeT(const CubeMap& m, T dx, T dy, T dz, float* out) {
   const int i0 = ix - (K / 2 - 1), j0 = iy - (K / 2 - 1);
   for (int c = 0; c < channels; ++c) out[c] = 0.0f;
 
-  // Footprint inside the face.
+  // Footprint inside the face, summed in registers (out may alias the map for the compiler).
   if (i0 >= 0 && j0 >= 0 && i0 + K <= n && j0 + K <= n) {
+    float local[C > 0 ? C : 1] = {};
+    float* acc = C > 0 ? local : out;
     const float* base = m.faces[face].data();
     for (int bj = 0; bj < K; ++bj) {
       const float* p = base + (static_cast<std::size_t>(j0 + bj) * n + i0) * channels;
       for (int ai = 0; ai < K; ++ai) {
-        Madd<C>(out, p + static_cast<std::size_t>(ai) * channels,
+        Madd<C>(acc, p + static_cast<std::size_t>(ai) * channels,
                 static_cast<float>(wx[ai] * wy[bj]), channels);
       }
     }
+    if constexpr (C > 0) std::copy(local, local + C, out);
     return;
   }
 
@@ -336,13 +339,16 @@ void SampleLatLongT(const LatLongMap& m, T dx, T dy, T dz, LatLongConvention con
   for (int c = 0; c < channels; ++c) out[c] = 0.0f;
 
   if (i0 >= 0 && j0 >= 0 && i0 + K <= w && j0 + K <= h) {
+    float local[C > 0 ? C : 1] = {};  // in registers, as for cube maps
+    float* acc = C > 0 ? local : out;
     for (int bj = 0; bj < K; ++bj) {
       const float* p = m.texel(i0, j0 + bj);
       for (int ai = 0; ai < K; ++ai) {
-        Madd<C>(out, p + static_cast<std::size_t>(ai) * channels,
+        Madd<C>(acc, p + static_cast<std::size_t>(ai) * channels,
                 static_cast<float>(wx[ai] * wy[bj]), channels);
       }
     }
+    if constexpr (C > 0) std::copy(local, local + C, out);
     return;
   }
 
@@ -409,7 +415,84 @@ void SampleLatLongC(const LatLongMap& m, T dx, T dy, T dz, LatLongConvention con
   }
 }
 
+template <Filter F, int C>
+void SampleManyCubeT(const CubeMap& m, const glm::vec3* dirs, int count, float* out) {
+  const int ch = C > 0 ? C : m.channels;
+  for (int i = 0; i < count; ++i, out += ch) {
+    SampleCubeT<F, C, float>(m, dirs[i].x, dirs[i].y, dirs[i].z, out);
+  }
+}
+
+template <Filter F, int C>
+void SampleManyLatLongT(const LatLongMap& m, const glm::vec3* dirs, int count,
+                        LatLongConvention conv, float* out) {
+  const int ch = C > 0 ? C : m.channels;
+  for (int i = 0; i < count; ++i, out += ch) {
+    SampleLatLongT<F, C, float>(m, dirs[i].x, dirs[i].y, dirs[i].z, conv, out);
+  }
+}
+
+template <Filter F>
+void SampleManyCubeC(const CubeMap& m, const glm::vec3* dirs, int count, float* out) {
+  switch (m.channels) {
+    case 1:
+      return SampleManyCubeT<F, 1>(m, dirs, count, out);
+    case 2:
+      return SampleManyCubeT<F, 2>(m, dirs, count, out);
+    case 3:
+      return SampleManyCubeT<F, 3>(m, dirs, count, out);
+    case 4:
+      return SampleManyCubeT<F, 4>(m, dirs, count, out);
+    default:
+      return SampleManyCubeT<F, 0>(m, dirs, count, out);
+  }
+}
+
+template <Filter F>
+void SampleManyLatLongC(const LatLongMap& m, const glm::vec3* dirs, int count,
+                        LatLongConvention conv, float* out) {
+  switch (m.channels) {
+    case 1:
+      return SampleManyLatLongT<F, 1>(m, dirs, count, conv, out);
+    case 2:
+      return SampleManyLatLongT<F, 2>(m, dirs, count, conv, out);
+    case 3:
+      return SampleManyLatLongT<F, 3>(m, dirs, count, conv, out);
+    case 4:
+      return SampleManyLatLongT<F, 4>(m, dirs, count, conv, out);
+    default:
+      return SampleManyLatLongT<F, 0>(m, dirs, count, conv, out);
+  }
+}
+
 }  // namespace
+
+void SampleMany(const CubeMap& map, const glm::vec3* dirs, int count, Filter filter, float* out) {
+  switch (filter) {
+    case Filter::bilinear:
+      return SampleManyCubeC<Filter::bilinear>(map, dirs, count, out);
+    case Filter::catmull_rom:
+      return SampleManyCubeC<Filter::catmull_rom>(map, dirs, count, out);
+    case Filter::bspline:
+      return SampleManyCubeC<Filter::bspline>(map, dirs, count, out);
+    case Filter::lanczos3:
+      return SampleManyCubeC<Filter::lanczos3>(map, dirs, count, out);
+  }
+}
+
+void SampleMany(const LatLongMap& map, const glm::vec3* dirs, int count, Filter filter, float* out,
+                LatLongConvention convention) {
+  switch (filter) {
+    case Filter::bilinear:
+      return SampleManyLatLongC<Filter::bilinear>(map, dirs, count, convention, out);
+    case Filter::catmull_rom:
+      return SampleManyLatLongC<Filter::catmull_rom>(map, dirs, count, convention, out);
+    case Filter::bspline:
+      return SampleManyLatLongC<Filter::bspline>(map, dirs, count, convention, out);
+    case Filter::lanczos3:
+      return SampleManyLatLongC<Filter::lanczos3>(map, dirs, count, convention, out);
+  }
+}
 
 const float* FetchFolded(const CubeMap& map, int face, int col, int row) {
   return FetchFoldedImpl(map, face, col, row);

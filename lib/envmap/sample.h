@@ -66,6 +66,11 @@ void SampleBilinear(const CubeMap& map, const glm::dvec3& dir, float* out);
 // Seamless lookup with any filter (the same as SampleBilinear for Filter::bilinear).
 void Sample(const CubeMap& map, const glm::dvec3& dir, Filter filter, float* out);
 
+// Float lookups of `count` directions with any filter (the resampler's call: the filter and
+// channel dispatch happen once): out + i * map.channels gets dirs[i]'s value. Float texel
+// coordinates: within ~1e-7 N texels of Sample's.
+void SampleMany(const CubeMap& map, const glm::vec3* dirs, int count, Filter filter, float* out);
+
 // The seamless bilinear footprint of `dir`: the 4 texels SampleBilinear blends, (col, row),
 // (col + 1, row), (col, row + 1), (col + 1, row + 1) in that order, and their weights (summing
 // to 1). Beyond a three-face corner a tap is nullptr with weight 0, the others renormalised.
@@ -94,5 +99,10 @@ void SampleBilinear(const LatLongMap& map, const glm::dvec3& dir, float* out,
 // Lookup with any filter.
 void Sample(const LatLongMap& map, const glm::dvec3& dir, Filter filter, float* out,
             LatLongConvention convention = LatLongConvention::exr);
+
+// Float lookups of `count` directions with any filter, as SampleMany for cube maps; the angles
+// with FastAtan2 (as the float SampleBilinear).
+void SampleMany(const LatLongMap& map, const glm::vec3* dirs, int count, Filter filter, float* out,
+                LatLongConvention convention = LatLongConvention::exr);
 
 }  // namespace lensmap::envmap

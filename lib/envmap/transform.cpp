@@ -365,30 +365,33 @@ double LatLongDensity(int w, int h) {
 int SupersampleFactor(const ResampleOptions& o, double src_density, double dst_density) {
   if (o.supersample > 0) return o.supersample;
   const int k = static_cast<int>(std::ceil(2.0 * src_density / dst_density - 1e-9));
-  return std::clamp(k, 4, 16);
+  return std::clamp(k, 2, 16);
 }
 
-// Output parametrisations: rows() x cols() texels; Sub() gives M r for the sub-sample (pu, pv)
-// of k x k within texel (row, col), and its solid-angle weight. M is folded into the frames
-// (M r = M n + a M u + b M v on a cube face), and the trigonometry of lat-long rows and columns
-// is tabulated once.
+// Output parametrisations: rows() x cols() texels; Block() gives M r for the k x k sub-samples
+// of texel (row, col) (sub-row pv, sub-column pu at pv k + pu) and their solid-angle weights.
+// M is folded into the frames (M r = M n + a M u + b M v on a cube face), and the trigonometry
+// of lat-long rows and columns is tabulated once. Directions and weights are float: a relative
+// error ~1e-7, 1e-7 N texels of the source (the lookups' float coordinates see as much).
 struct CubeTarget {
   CubeMap* map;
   int k;
-  std::array<glm::dvec3, 6> mn, mu, mv;  // M normal, M u_axis, M v_axis per face
-  std::vector<double> coord;             // a (or b) of sub-sample p of texel i: coord[i k + p]
+  std::array<glm::vec3, 6> mn, mu, mv;  // M normal, M u_axis, M v_axis per face
+  std::vector<float> coord;             // a (or b) of sub-sample p of texel i: coord[i k + p]
   CubeTarget(CubeMap* m, int k_, const glm::dmat3& mat) : map(m), k(k_) {
     const auto& frames = FaceFrames();
     auto vec = [](const std::array<int, 3>& a) { return glm::dvec3(a[0], a[1], a[2]); };
     for (int f = 0; f < 6; ++f) {
-      mn[f] = mat * vec(frames[f].normal);
-      mu[f] = mat * vec(frames[f].u_axis);
-      mv[f] = mat * vec(frames[f].v_axis);
+      mn[f] = glm::vec3(mat * vec(frames[f].normal));
+      mu[f] = glm::vec3(mat * vec(frames[f].u_axis));
+      mv[f] = glm::vec3(mat * vec(frames[f].v_axis));
     }
     const int n = m->size;
     coord.resize(static_cast<std::size_t>(n) * k);
     for (int i = 0; i < n; ++i) {
-      for (int p = 0; p < k; ++p) coord[i * k + p] = 2.0 * (i + (p + 0.5) / k) / n - 1.0;
+      for (int p = 0; p < k; ++p) {
+        coord[i * k + p] = static_cast<float>(2.0 * (i + (p + 0.5) / k) / n - 1.0);
+      }
     }
   }
   int rows() const { return 6 * map->size; }
@@ -397,36 +400,42 @@ struct CubeTarget {
     const int n = map->size;
     return map->faces[row / n].data() + static_cast<std::size_t>(row % n) * n * map->channels;
   }
-  void Sub(int row, int col, int pu, int pv, glm::dvec3* q, double* w) const {
+  void Block(int row, int col, glm::vec3* q, float* w) const {
     const int n = map->size, f = row / n;
-    const double a = coord[static_cast<std::size_t>(col) * k + pu];
-    const double b = coord[static_cast<std::size_t>(row - f * n) * k + pv];
-    *q = mn[f] + a * mu[f] + b * mv[f];
-    const double r2 = 1.0 + a * a + b * b;
-    *w = 1.0 / (r2 * std::sqrt(r2));  // d(omega) = dA / (1 + a^2 + b^2)^(3/2)
+    const float* as = &coord[static_cast<std::size_t>(col) * k];
+    const float* bs = &coord[static_cast<std::size_t>(row - f * n) * k];
+    for (int pv = 0; pv < k; ++pv) {
+      const glm::vec3 base = mn[f] + bs[pv] * mv[f];
+      const float b2 = 1.0f + bs[pv] * bs[pv];
+      for (int pu = 0; pu < k; ++pu, ++q, ++w) {
+        *q = base + as[pu] * mu[f];
+        const float r2 = b2 + as[pu] * as[pu];
+        *w = 1.0f / (r2 * std::sqrt(r2));  // d(omega) = dA / (1 + a^2 + b^2)^(3/2)
+      }
+    }
   }
 };
 
 struct LatLongTarget {
   LatLongMap* map;
   int k;
-  glm::dvec3 mf, mr, mup;                // M forward, M right, M up
-  std::vector<double> cos_lon, sin_lon;  // per (col, sub-column)
-  std::vector<double> cos_lat, sin_lat;  // per (row, sub-row)
+  glm::vec3 mf, mr, mup;                // M forward, M right, M up
+  std::vector<float> cos_lon, sin_lon;  // per (col, sub-column)
+  std::vector<float> cos_lat, sin_lat;  // per (row, sub-row)
   LatLongTarget(LatLongMap* m, LatLongConvention conv, int k_, const glm::dmat3& mat)
       : map(m), k(k_) {
     const LatLongAxes axes = AxesOf(conv);
-    mf = mat * axes.forward;
-    mr = mat * axes.right;
-    mup = mat * axes.up;
+    mf = glm::vec3(mat * axes.forward);
+    mr = glm::vec3(mat * axes.right);
+    mup = glm::vec3(mat * axes.up);
     const int w = m->width, h = m->height;
     cos_lon.resize(static_cast<std::size_t>(w) * k);
     sin_lon.resize(cos_lon.size());
     for (int c = 0; c < w; ++c) {
       for (int p = 0; p < k; ++p) {
         const double lon = -2.0 * std::numbers::pi * ((c + (p + 0.5) / k) / w - 0.5);
-        cos_lon[c * k + p] = std::cos(lon);
-        sin_lon[c * k + p] = std::sin(lon);
+        cos_lon[c * k + p] = static_cast<float>(std::cos(lon));
+        sin_lon[c * k + p] = static_cast<float>(std::sin(lon));
       }
     }
     cos_lat.resize(static_cast<std::size_t>(h) * k);
@@ -434,52 +443,64 @@ struct LatLongTarget {
     for (int r = 0; r < h; ++r) {
       for (int p = 0; p < k; ++p) {
         const double lat = std::numbers::pi * (0.5 - (r + (p + 0.5) / k) / h);
-        cos_lat[r * k + p] = std::cos(lat);
-        sin_lat[r * k + p] = std::sin(lat);
+        cos_lat[r * k + p] = static_cast<float>(std::cos(lat));
+        sin_lat[r * k + p] = static_cast<float>(std::sin(lat));
       }
     }
   }
   int rows() const { return map->height; }
   int cols() const { return map->width; }
   float* Row(int row) { return map->texel(0, row); }
-  void Sub(int row, int col, int pu, int pv, glm::dvec3* q, double* w) const {
-    const std::size_t iu = static_cast<std::size_t>(col) * k + pu;
-    const std::size_t iv = static_cast<std::size_t>(row) * k + pv;
-    const double cl = cos_lat[iv];
-    *q = cl * (cos_lon[iu] * mf + sin_lon[iu] * mr) + sin_lat[iv] * mup;
-    *w = cl;  // d(omega) = cos(lat) d(lat) d(lon)
+  void Block(int row, int col, glm::vec3* q, float* w) const {
+    const std::size_t iu = static_cast<std::size_t>(col) * k;
+    for (int pv = 0; pv < k; ++pv) {
+      const std::size_t iv = static_cast<std::size_t>(row) * k + pv;
+      const float cl = cos_lat[iv];
+      const glm::vec3 up = sin_lat[iv] * mup;
+      for (int pu = 0; pu < k; ++pu, ++q, ++w) {
+        *q = cl * (cos_lon[iu + pu] * mf + sin_lon[iu + pu] * mr) + up;
+        *w = cl;  // d(omega) = cos(lat) d(lat) d(lon)
+      }
+    }
   }
 };
 
-// The resampling loop over output rows, in parallel; `sample(q, out)` reconstructs the source
-// at q = M r. Every texel sums its k x k sub-samples in a fixed order.
+// The resampling loop over output rows, in parallel; `sample(q, count, values)` reconstructs
+// the source at the count directions q = M r. Every texel sums its k x k sub-samples in a fixed
+// order: each sub-row in float (k <= 64 terms: relative error <= 64 x 2^-24 = 4e-6), the
+// sub-rows in double.
 template <class Target, class SampleFn>
 void ResampleInto(Target& tg, int channels, int k, bool clamp_negative, const SampleFn& sample) {
-  const int rows = tg.rows(), cols = tg.cols();
+  const int rows = tg.rows(), cols = tg.cols(), kk = k * k;
   tbb::parallel_for(tbb::blocked_range<int>(0, rows), [&](const tbb::blocked_range<int>& range) {
+    std::vector<glm::vec3> q(kk);
+    std::vector<float> w(kk), values(static_cast<std::size_t>(kk) * channels), sub(channels);
     std::vector<double> acc(channels);
-    std::vector<float> tmp(channels);
     for (int row = range.begin(); row != range.end(); ++row) {
       float* out = tg.Row(row);
       for (int col = 0; col < cols; ++col) {
+        tg.Block(row, col, q.data(), w.data());
+        sample(q.data(), kk, values.data());
         std::fill(acc.begin(), acc.end(), 0.0);
         double wsum = 0.0;
+        const float* v = values.data();
         for (int pv = 0; pv < k; ++pv) {
-          for (int pu = 0; pu < k; ++pu) {
-            glm::dvec3 q;
-            double w;
-            tg.Sub(row, col, pu, pv, &q, &w);
-            sample(q, tmp.data());
-            for (int c = 0; c < channels; ++c) acc[c] += w * tmp[c];
-            wsum += w;
+          std::fill(sub.begin(), sub.end(), 0.0f);
+          float sub_w = 0.0f;
+          for (int pu = 0; pu < k; ++pu, v += channels) {
+            const float wi = w[pv * k + pu];
+            for (int c = 0; c < channels; ++c) sub[c] += wi * v[c];
+            sub_w += wi;
           }
+          for (int c = 0; c < channels; ++c) acc[c] += sub[c];
+          wsum += sub_w;
         }
         const double inv = 1.0 / wsum;
         float* o = out + static_cast<std::size_t>(col) * channels;
         for (int c = 0; c < channels; ++c) {
-          float v = static_cast<float>(acc[c] * inv);
-          if (clamp_negative && v < 0.0f) v = 0.0f;
-          o[c] = v;
+          float val = static_cast<float>(acc[c] * inv);
+          if (clamp_negative && val < 0.0f) val = 0.0f;
+          o[c] = val;
         }
       }
     }
@@ -499,7 +520,9 @@ Expected<CubeMap> ResampleCube(const CubeMap& src, const glm::dmat3& m, int out_
   CubeTarget tg(&out, k, m);
   const bool clamp = options.clamp_negative && HasNegativeLobes(options.filter);
   ResampleInto(tg, src.channels, k, clamp,
-               [&](const glm::dvec3& q, float* o) { Sample(src, q, options.filter, o); });
+               [&](const glm::vec3* q, int count, float* o) {
+    SampleMany(src, q, count, options.filter, o);
+  });
   return out;
 }
 
@@ -514,8 +537,8 @@ Expected<CubeMap> LatLongToCube(const LatLongMap& src, int out_size, const glm::
       SupersampleFactor(options, LatLongDensity(src.width, src.height), CubeDensity(out_size));
   CubeTarget tg(&out, k, m);
   const bool clamp = options.clamp_negative && HasNegativeLobes(options.filter);
-  ResampleInto(tg, src.channels, k, clamp, [&](const glm::dvec3& q, float* o) {
-    Sample(src, q, options.filter, o, convention);
+  ResampleInto(tg, src.channels, k, clamp, [&](const glm::vec3* q, int count, float* o) {
+    SampleMany(src, q, count, options.filter, o, convention);
   });
   return out;
 }
@@ -534,7 +557,9 @@ Expected<LatLongMap> CubeToLatLong(const CubeMap& src, int width, int height, co
   LatLongTarget tg(&out, convention, k, m);
   const bool clamp = options.clamp_negative && HasNegativeLobes(options.filter);
   ResampleInto(tg, src.channels, k, clamp,
-               [&](const glm::dvec3& q, float* o) { Sample(src, q, options.filter, o); });
+               [&](const glm::vec3* q, int count, float* o) {
+    SampleMany(src, q, count, options.filter, o);
+  });
   return out;
 }
 
@@ -554,8 +579,8 @@ Expected<LatLongMap> ResampleLatLong(const LatLongMap& src, const glm::dmat3& m,
                                   LatLongDensity(width, height));
   LatLongTarget tg(&out, dst_convention, k, m);
   const bool clamp = options.clamp_negative && HasNegativeLobes(options.filter);
-  ResampleInto(tg, src.channels, k, clamp, [&](const glm::dvec3& q, float* o) {
-    Sample(src, q, options.filter, o, src_convention);
+  ResampleInto(tg, src.channels, k, clamp, [&](const glm::vec3* q, int count, float* o) {
+    SampleMany(src, q, count, options.filter, o, src_convention);
   });
   return out;
 }

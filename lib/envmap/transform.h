@@ -91,8 +91,9 @@ CubeMap ApplySymmetry(const CubeMap& src, const SignedPermutation& p);
 
 struct ResampleOptions {
   Filter filter = Filter::bilinear;
-  // Sub-samples per axis per output texel; 0 picks max(4, ceil(2 x input/output texel density)),
-  // at most 16. 1 samples texel centres only (a point-sampled reconstruction). At most 64.
+  // Sub-samples per axis per output texel; 0 picks max(2, ceil(2 x input/output texel density)),
+  // at most 16: two sub-samples per input texel spacing (e.g. lat-long 1024 x 512 -> cube 256:
+  // 3; back: 2). 1 samples texel centres only (a point-sampled reconstruction). At most 64.
   int supersample = 0;
   // Set negative results of negative-lobed kernels to 0 (see above). Off for signed data.
   bool clamp_negative = true;
