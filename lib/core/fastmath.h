@@ -15,8 +15,7 @@ namespace lensmap {
 inline float FastAtan2(float y, float x) {
   const float ax = std::fabs(x), ay = std::fabs(y);
   const float hi = ax > ay ? ax : ay, lo = ax > ay ? ay : ax;
-  if (hi == 0.0f) return 0.0f;
-  const float a = lo / hi, s = a * a;
+  const float a = lo / (hi == 0.0f ? 1.0f : hi), s = a * a;  // 0 / 1: atan2(0, 0) = 0, branch-free
   float p = 0.0028662257f;
   p = p * s - 0.0161657367f;
   p = p * s + 0.0429096138f;

@@ -295,10 +295,10 @@ void SampleCubeT(const CubeMap& m, T dx, T dy, T dz, float* out) {
   }
 }
 
-template <Filter F, int C, class T>
-void SampleLatLongT(const LatLongMap& m, T dx, T dy, T dz, LatLongConvention conv, float* out) {
-  constexpr int K = Taps(F);
-  const int w = m.width, h = m.height, channels = m.channels;
+// Continuous texel coordinates x = u W - 0.5, y = v H - 0.5 of a direction (branch-free for
+// floats, so SampleMany's loop over them vectorises).
+template <class T>
+inline void LatLongCoords(T dx, T dy, T dz, LatLongConvention conv, int w, int h, T* px, T* py) {
   // Components along the convention's forward, right and up axes.
   T fw, rt, up;
   switch (conv) {
@@ -329,8 +329,15 @@ void SampleLatLongT(const LatLongMap& m, T dx, T dy, T dz, LatLongConvention con
   }
   const T u = T(0.5) - lon * (T(0.5) * inv_pi);
   const T v = T(0.5) - lat * inv_pi;
-  const T x = ClampCoord(u * T(w) - T(0.5), T(-0.5), T(w) - T(0.5));
-  const T y = ClampCoord(v * T(h) - T(0.5), T(-0.5), T(h) - T(0.5));
+  *px = ClampCoord(u * T(w) - T(0.5), T(-0.5), T(w) - T(0.5));
+  *py = ClampCoord(v * T(h) - T(0.5), T(-0.5), T(h) - T(0.5));
+}
+
+// The filtered value at continuous texel coordinates (x, y) (from LatLongCoords).
+template <Filter F, int C, class T>
+void FilterLatLongAt(const LatLongMap& m, T x, T y, float* out) {
+  constexpr int K = Taps(F);
+  const int w = m.width, h = m.height, channels = m.channels;
   const int ix = FastFloor(x), iy = FastFloor(y);
   T wx[K], wy[K];
   Weights<F>(x - T(ix), wx);
@@ -382,6 +389,13 @@ void SampleLatLongT(const LatLongMap& m, T dx, T dy, T dz, LatLongConvention con
   }
 }
 
+template <Filter F, int C, class T>
+void SampleLatLongT(const LatLongMap& m, T dx, T dy, T dz, LatLongConvention conv, float* out) {
+  T x, y;
+  LatLongCoords(dx, dy, dz, conv, m.width, m.height, &x, &y);
+  FilterLatLongAt<F, C>(m, x, y, out);
+}
+
 // Dispatch on the channel count (1-4 unrolled, others generic).
 template <Filter F, class T>
 void SampleCubeC(const CubeMap& m, T dx, T dy, T dz, float* out) {
@@ -427,8 +441,15 @@ template <Filter F, int C>
 void SampleManyLatLongT(const LatLongMap& m, const glm::vec3* dirs, int count,
                         LatLongConvention conv, float* out) {
   const int ch = C > 0 ? C : m.channels;
-  for (int i = 0; i < count; ++i, out += ch) {
-    SampleLatLongT<F, C, float>(m, dirs[i].x, dirs[i].y, dirs[i].z, conv, out);
+  constexpr int kChunk = 64;  // coordinates first (a vectorised loop), then the taps
+  float xs[kChunk], ys[kChunk];
+  for (int i0 = 0; i0 < count; i0 += kChunk) {
+    const int n = std::min(kChunk, count - i0);
+    for (int i = 0; i < n; ++i) {
+      const glm::vec3& d = dirs[i0 + i];
+      LatLongCoords(d.x, d.y, d.z, conv, m.width, m.height, &xs[i], &ys[i]);
+    }
+    for (int i = 0; i < n; ++i, out += ch) FilterLatLongAt<F, C>(m, xs[i], ys[i], out);
   }
 }
 
