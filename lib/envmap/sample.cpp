@@ -258,16 +258,19 @@ void SampleCubeT(const CubeMap& m, T dx, T dy, T dz, float* out) {
   const int i0 = ix - (K / 2 - 1), j0 = iy - (K / 2 - 1);
   for (int c = 0; c < channels; ++c) out[c] = 0.0f;
 
-  // Footprint inside the face.
+  // Footprint inside the face, summed in registers (out may alias the map for the compiler).
   if (i0 >= 0 && j0 >= 0 && i0 + K <= n && j0 + K <= n) {
+    float local[C > 0 ? C : 1] = {};
+    float* acc = C > 0 ? local : out;
     const float* base = m.faces[face].data();
     for (int bj = 0; bj < K; ++bj) {
       const float* p = base + (static_cast<std::size_t>(j0 + bj) * n + i0) * channels;
       for (int ai = 0; ai < K; ++ai) {
-        Madd<C>(out, p + static_cast<std::size_t>(ai) * channels,
+        Madd<C>(acc, p + static_cast<std::size_t>(ai) * channels,
                 static_cast<float>(wx[ai] * wy[bj]), channels);
       }
     }
+    if constexpr (C > 0) std::copy(local, local + C, out);
     return;
   }
 
@@ -292,10 +295,10 @@ void SampleCubeT(const CubeMap& m, T dx, T dy, T dz, float* out) {
   }
 }
 
-template <Filter F, int C, class T>
-void SampleLatLongT(const LatLongMap& m, T dx, T dy, T dz, LatLongConvention conv, float* out) {
-  constexpr int K = Taps(F);
-  const int w = m.width, h = m.height, channels = m.channels;
+// Continuous texel coordinates x = u W - 0.5, y = v H - 0.5 of a direction (branch-free for
+// floats, so SampleMany's loop over them vectorises).
+template <class T>
+inline void LatLongCoords(T dx, T dy, T dz, LatLongConvention conv, int w, int h, T* px, T* py) {
   // Components along the convention's forward, right and up axes.
   T fw, rt, up;
   switch (conv) {
@@ -326,8 +329,15 @@ void SampleLatLongT(const LatLongMap& m, T dx, T dy, T dz, LatLongConvention con
   }
   const T u = T(0.5) - lon * (T(0.5) * inv_pi);
   const T v = T(0.5) - lat * inv_pi;
-  const T x = ClampCoord(u * T(w) - T(0.5), T(-0.5), T(w) - T(0.5));
-  const T y = ClampCoord(v * T(h) - T(0.5), T(-0.5), T(h) - T(0.5));
+  *px = ClampCoord(u * T(w) - T(0.5), T(-0.5), T(w) - T(0.5));
+  *py = ClampCoord(v * T(h) - T(0.5), T(-0.5), T(h) - T(0.5));
+}
+
+// The filtered value at continuous texel coordinates (x, y) (from LatLongCoords).
+template <Filter F, int C, class T>
+void FilterLatLongAt(const LatLongMap& m, T x, T y, float* out) {
+  constexpr int K = Taps(F);
+  const int w = m.width, h = m.height, channels = m.channels;
   const int ix = FastFloor(x), iy = FastFloor(y);
   T wx[K], wy[K];
   Weights<F>(x - T(ix), wx);
@@ -336,13 +346,16 @@ void SampleLatLongT(const LatLongMap& m, T dx, T dy, T dz, LatLongConvention con
   for (int c = 0; c < channels; ++c) out[c] = 0.0f;
 
   if (i0 >= 0 && j0 >= 0 && i0 + K <= w && j0 + K <= h) {
+    float local[C > 0 ? C : 1] = {};  // in registers, as for cube maps
+    float* acc = C > 0 ? local : out;
     for (int bj = 0; bj < K; ++bj) {
       const float* p = m.texel(i0, j0 + bj);
       for (int ai = 0; ai < K; ++ai) {
-        Madd<C>(out, p + static_cast<std::size_t>(ai) * channels,
+        Madd<C>(acc, p + static_cast<std::size_t>(ai) * channels,
                 static_cast<float>(wx[ai] * wy[bj]), channels);
       }
     }
+    if constexpr (C > 0) std::copy(local, local + C, out);
     return;
   }
 
@@ -374,6 +387,13 @@ void SampleLatLongT(const LatLongMap& m, T dx, T dy, T dz, LatLongConvention con
       }
     }
   }
+}
+
+template <Filter F, int C, class T>
+void SampleLatLongT(const LatLongMap& m, T dx, T dy, T dz, LatLongConvention conv, float* out) {
+  T x, y;
+  LatLongCoords(dx, dy, dz, conv, m.width, m.height, &x, &y);
+  FilterLatLongAt<F, C>(m, x, y, out);
 }
 
 // Dispatch on the channel count (1-4 unrolled, others generic).
@@ -409,7 +429,91 @@ void SampleLatLongC(const LatLongMap& m, T dx, T dy, T dz, LatLongConvention con
   }
 }
 
+template <Filter F, int C>
+void SampleManyCubeT(const CubeMap& m, const glm::vec3* dirs, int count, float* out) {
+  const int ch = C > 0 ? C : m.channels;
+  for (int i = 0; i < count; ++i, out += ch) {
+    SampleCubeT<F, C, float>(m, dirs[i].x, dirs[i].y, dirs[i].z, out);
+  }
+}
+
+template <Filter F, int C>
+void SampleManyLatLongT(const LatLongMap& m, const glm::vec3* dirs, int count,
+                        LatLongConvention conv, float* out) {
+  const int ch = C > 0 ? C : m.channels;
+  constexpr int kChunk = 64;  // coordinates first (a vectorised loop), then the taps
+  float xs[kChunk], ys[kChunk];
+  for (int i0 = 0; i0 < count; i0 += kChunk) {
+    const int n = std::min(kChunk, count - i0);
+    for (int i = 0; i < n; ++i) {
+      const glm::vec3& d = dirs[i0 + i];
+      LatLongCoords(d.x, d.y, d.z, conv, m.width, m.height, &xs[i], &ys[i]);
+    }
+    for (int i = 0; i < n; ++i, out += ch) FilterLatLongAt<F, C>(m, xs[i], ys[i], out);
+  }
+}
+
+template <Filter F>
+void SampleManyCubeC(const CubeMap& m, const glm::vec3* dirs, int count, float* out) {
+  switch (m.channels) {
+    case 1:
+      return SampleManyCubeT<F, 1>(m, dirs, count, out);
+    case 2:
+      return SampleManyCubeT<F, 2>(m, dirs, count, out);
+    case 3:
+      return SampleManyCubeT<F, 3>(m, dirs, count, out);
+    case 4:
+      return SampleManyCubeT<F, 4>(m, dirs, count, out);
+    default:
+      return SampleManyCubeT<F, 0>(m, dirs, count, out);
+  }
+}
+
+template <Filter F>
+void SampleManyLatLongC(const LatLongMap& m, const glm::vec3* dirs, int count,
+                        LatLongConvention conv, float* out) {
+  switch (m.channels) {
+    case 1:
+      return SampleManyLatLongT<F, 1>(m, dirs, count, conv, out);
+    case 2:
+      return SampleManyLatLongT<F, 2>(m, dirs, count, conv, out);
+    case 3:
+      return SampleManyLatLongT<F, 3>(m, dirs, count, conv, out);
+    case 4:
+      return SampleManyLatLongT<F, 4>(m, dirs, count, conv, out);
+    default:
+      return SampleManyLatLongT<F, 0>(m, dirs, count, conv, out);
+  }
+}
+
 }  // namespace
+
+void SampleMany(const CubeMap& map, const glm::vec3* dirs, int count, Filter filter, float* out) {
+  switch (filter) {
+    case Filter::bilinear:
+      return SampleManyCubeC<Filter::bilinear>(map, dirs, count, out);
+    case Filter::catmull_rom:
+      return SampleManyCubeC<Filter::catmull_rom>(map, dirs, count, out);
+    case Filter::bspline:
+      return SampleManyCubeC<Filter::bspline>(map, dirs, count, out);
+    case Filter::lanczos3:
+      return SampleManyCubeC<Filter::lanczos3>(map, dirs, count, out);
+  }
+}
+
+void SampleMany(const LatLongMap& map, const glm::vec3* dirs, int count, Filter filter, float* out,
+                LatLongConvention convention) {
+  switch (filter) {
+    case Filter::bilinear:
+      return SampleManyLatLongC<Filter::bilinear>(map, dirs, count, convention, out);
+    case Filter::catmull_rom:
+      return SampleManyLatLongC<Filter::catmull_rom>(map, dirs, count, convention, out);
+    case Filter::bspline:
+      return SampleManyLatLongC<Filter::bspline>(map, dirs, count, convention, out);
+    case Filter::lanczos3:
+      return SampleManyLatLongC<Filter::lanczos3>(map, dirs, count, convention, out);
+  }
+}
 
 const float* FetchFolded(const CubeMap& map, int face, int col, int row) {
   return FetchFoldedImpl(map, face, col, row);
