@@ -929,6 +929,7 @@ Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
 // and exact at spheres (19.5 against 13.0). Nested glass (water in a glass) stays one series.
 int ContiguousLayers(const Geometry& geo, const std::vector<ObjectSetup>& setup,
                      const std::int32_t* layer, int count) {
+  if (count <= 2) return count;  // (an entry, then at most one surface: nothing to cut)
   Media media;
   for (int j = 0; j + 1 < count; ++j) {
     const ScreenTri& t = *geo.tris[layer[j]];
@@ -1028,23 +1029,24 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
     peel_tri = std::make_unique_for_overwrite<std::int32_t[]>(n * K);
     peel_count.assign(n, 0);
     peel_cut.assign(n, 0);
-    for (std::size_t k = 0; k < n; ++k) {
-      if (hit[k] < 0) continue;
-      const ScreenTri& h = *geo.tris[hit[k]];
-      if (h.back_facing || !objects[h.object].needs_exit) continue;
-      peel_iw[k * K] = best[k];
-      peel_tri[k * K] = hit[k];
-      peel_count[k] = 1;
-    }
     for (std::size_t i = 0; i < tris.size(); ++i) {
       const std::uint32_t ti = tris[i];
       const ScreenTri& t = *geo.tris[ti];
       if (!behind[i] || !objects[t.object].needs_exit) continue;
       raster(t, [&](std::size_t k, double iw) {
-        const int c = peel_count[k];
-        if (c == 0 || !(iw < best[k])) return;
+        int c = peel_count[k];
+        if (hit[k] < 0 || !(iw < best[k])) return;
         double* ws = &peel_iw[k * K];
         std::int32_t* ts = &peel_tri[k * K];
+        if (c == 0) {
+          // The entry, at the first surface behind it (a sample without one shades as a
+          // lone entry, as with a count of 1): the nearest, a front face of such glass.
+          const ScreenTri& h = *geo.tris[hit[k]];
+          if (h.back_facing || !objects[h.object].needs_exit) return;
+          ws[0] = best[k];
+          ts[0] = hit[k];
+          c = 1;
+        }
         // Insert after every entry at least as near (ties: the earlier triangle first).
         int at = c;
         while (at > 1 && ws[at - 1] < iw) --at;
@@ -1105,13 +1107,12 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
             single = et.back_facing && et.object == t.object;
           }
           if (single) {
-            std::optional<SurfacePoint> exit;
-            if (c == 2) {
-              const ScreenTri& et = *geo.tris[layer[1]];
-              exit = Interpolate(scene, et, EdgeValues(et.edges, sxf[k], syf[k]), 0.0,
-                                 os.principal);
-            }
-            sh = ShadeGlass(scene, obj, os, sp, exit ? &*exit : nullptr, view, cam.position,
+            const ScreenTri* et = c == 2 ? geo.tris[layer[1]] : nullptr;
+            const SurfacePoint exit =
+                et ? Interpolate(scene, *et, EdgeValues(et->edges, sxf[k], syf[k]), 0.0,
+                                 os.principal)
+                   : SurfacePoint{};
+            sh = ShadeGlass(scene, obj, os, sp, et ? &exit : nullptr, view, cam.position,
                             *counters);
           } else {
             std::array<Layer, kMaxLayers> peeled;
