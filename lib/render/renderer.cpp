@@ -639,6 +639,56 @@ struct Media {
   }
 };
 
+// One lens of a series, from the ray (o, dir) between the media nu_before | nu | nu_after: at
+// the quadrics (TraceSeriesQuadrics) or through the spheres' lens with the object's model.
+// `failed` when the lens does not exist or does not trace; else the outgoing ray, the length
+// inside (the lens's d for the spheres), whether it left back through the entry, and the lens
+// AOV's (d, rho1, rho2). Degenerate cases counted in `counters` unless null.
+struct SeriesElement {
+  std::optional<Fallback> failed;
+  glm::dvec3 origin{0}, direction{0};
+  double path = 0;
+  bool back = false;
+  glm::vec3 lens{0};
+};
+
+SeriesElement TraceSeriesElement(const SurfacePoint& a, const SurfacePoint& b, RenderModel model,
+                                 double nu_before, double nu, double nu_after,
+                                 const glm::dvec3& o, const glm::dvec3& dir,
+                                 TileCounters* counters) {
+  SeriesElement e;
+  if (const auto q = TraceSeriesQuadrics(a, b, model, nu_before, nu, nu_after, o, dir)) {
+    if (counters) counters->Count(Fallback::quadric);
+    if (q->status != optics::Status::ok) {
+      e.failed = FromStatus(q->status);
+      return e;
+    }
+    e.origin = q->origin;
+    e.direction = q->direction;
+    e.path = q->path;
+    e.back = q->back;
+    e.lens = glm::vec3(float(glm::length(q->origin - q->entry)), float(a.curvature),
+                       float(-b.curvature));
+    return e;
+  }
+  SampleLens sl;
+  e.failed = LocalLens(a, b, dir, nu, sl, counters,
+                       model == RenderModel::exact || model == RenderModel::paraxial);
+  if (e.failed) return e;
+  const optics::Traced<double> t =
+      optics::TraceElementWorld(sl.lens.rho1, sl.lens.rho2, sl.lens.d, nu_before, nu, nu_after,
+                                ToOptics(model), sl.frame, optics::Ray<double>{o, dir});
+  if (t.status != optics::Status::ok) {
+    e.failed = FromStatus(t.status);
+    return e;
+  }
+  e.origin = model == RenderModel::exact ? ExitOnSecondSphere(sl, t) : t.origin;
+  e.direction = t.direction;
+  e.path = sl.lens.d;
+  e.lens = glm::vec3(float(sl.lens.d), float(sl.lens.rho1), float(sl.lens.rho2));
+  return e;
+}
+
 // Shades a glass sample whose view ray crosses a series of glass surfaces (hollow, nested or
 // stacked glass; Fig. 9, "approximation as a series of lenses"): the surfaces taken two by two
 // as lenses (the lattice of lenses' osculating spheres at the peeled points, the axis through
@@ -700,60 +750,27 @@ Shaded ShadeSeries(const Scene& scene, const std::vector<ObjectSetup>& setup,
       const Layer& b = layers[i + 1];
       media.Cross(b.object, b.back);
       const double n_after = media.Index(setup, index_ch);
-      SampleLens sl;
-      const RenderModel model = setup[a.object].model;
-      if (const auto q = TraceSeriesQuadrics(a.sp, b.sp, model, n_before, n_in, n_after, o, dir)) {
-        if (ch == 0) counters.Count(Fallback::quadric);
-          if (q->status == optics::Status::ok) {
-          if (i == 0)
-            s.lens = glm::vec3(float(glm::length(q->origin - q->entry)), float(a.sp.curvature),
-                               float(-b.sp.curvature));
-          if (inside) T *= inside->Transmittance(q->path);
-          o = q->origin;
-          dir = q->direction;
-          last = b.object;
-          // Guided back out through the entry surface: what the view ray met beyond is not
-          // on this ray's way.
-          if (q->back) break;
-          i += 2;
-          if (i < layers.size())
-            if (const scene::Absorption* gap = media.Absorbing(setup))
-              T *= gap->Transmittance(glm::length(layers[i].sp.position - b.sp.position));
-          continue;
-        }
-        if (q->status == optics::Status::miss && i > 0 && a.object == b.object && !a.back &&
-            b.back) {
-          i += 2;  // passed by (as below)
-          continue;
-        }
-        fb = FromStatus(q->status);
-        break;
-      }
-      std::optional<Fallback> element =
-          LocalLens(a.sp, b.sp, dir, n_in, sl, ch == 0 ? &counters : nullptr,
-                    model == RenderModel::exact || model == RenderModel::paraxial);
-      optics::Traced<double> t;
-      if (!element) {
-        t = optics::TraceElementWorld(sl.lens.rho1, sl.lens.rho2, sl.lens.d, n_before, n_in,
-                                      n_after, ToOptics(model), sl.frame,
-                                      optics::Ray<double>{o, dir});
-        if (t.status != optics::Status::ok) element = FromStatus(t.status);
-      }
-      if (element) {
-        if (*element == Fallback::miss && i > 0 && a.object == b.object && !a.back && b.back) {
+      const SeriesElement e = TraceSeriesElement(a.sp, b.sp, setup[a.object].model, n_before,
+                                                 n_in, n_after, o, dir,
+                                                 ch == 0 ? &counters : nullptr);
+      if (e.failed) {
+        if (*e.failed == Fallback::miss && i > 0 && a.object == b.object && !a.back && b.back) {
           // The bent ray passes by a whole object the straight view ray met (its entry and
           // exit crossed on the media stack: as before it).
           i += 2;
           continue;
         }
-        fb = element;
+        fb = e.failed;
         break;
       }
-      if (i == 0) s.lens = glm::vec3(float(sl.lens.d), float(sl.lens.rho1), float(sl.lens.rho2));
-      if (inside) T *= inside->Transmittance(sl.lens.d);
-      o = model == RenderModel::exact ? ExitOnSecondSphere(sl, t) : t.origin;
-      dir = t.direction;
+      if (i == 0) s.lens = e.lens;
+      if (inside) T *= inside->Transmittance(e.path);
+      o = e.origin;
+      dir = e.direction;
       last = b.object;
+      // Guided back out through the entry surface: what the view ray met beyond is not on this
+      // ray's way.
+      if (e.back) break;
       i += 2;
       // The gap to the next lens, in the medium between (a chord of the view ray).
       if (i < layers.size())
