@@ -501,7 +501,7 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
   for (int ch = 0; ch < (dispersion ? 3 : 1); ++ch) {
     glm::dvec3 dir = view, recorded = view, from = straight_from;
     const std::shared_ptr<const Environment>* env_override = nullptr;
-    bool continue_straight = false;
+    bool decided = false;  // by a thin shell or the quadrics: no lens of spheres to trace
     if (model != RenderModel::none) {
       SampleLens sl;
       std::optional<Fallback> fb;
@@ -509,7 +509,6 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
         if (!out) {
           fb = Fallback::no_exit;
         } else {
-          // The lens's degenerate cases are counted once per sample, not per wavelength.
           // A hollow object crossed twice through convex (or flat) surfaces: a solid part
           // (a stem, a foot), or a wall met near its silhouette, where two spheres would make a
           // solid ball of it while a thin wall refracts the ray into the cavity, to cross it
@@ -526,7 +525,7 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
                                                    0.5 * glm::length(q->origin - q->entry)))) {
             if (ch == 0) counters.Count(Fallback::thin_shell);
             from = out->position;
-            continue_straight = true;
+            decided = true;
           } else if (q) {
             if (ch == 0) counters.Count(Fallback::quadric);
             if (ok) {
@@ -537,8 +536,9 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
             } else {
               fb = FromStatus(q->status);
             }
-            continue_straight = true;
+            decided = true;
           } else {
+            // (The lens's degenerate cases counted once per sample, not per wavelength.)
             fb = LocalLens(in, *out, view, iors[ch], sl, ch == 0 ? &counters : nullptr);
           }
         }
@@ -547,7 +547,7 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
         sl.lens = {ol.rho1, ol.rho2, ol.d, iors[ch], 1.0};
         sl.frame = setup.object_frame;
       }
-      if (!fb && !continue_straight) {
+      if (!fb && !decided) {
         const optics::Ray<double> ray{eye, view};
         optics::Traced<double> t;
         if (model == RenderModel::mirror && g.lens != LensSource::local &&
