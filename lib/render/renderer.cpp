@@ -853,8 +853,10 @@ Bins BinTriangles(const Geometry& geo, const TileGrid& grid) {
 // (mean curvature below -1 / the bounding box's diagonal) and, of up to 64 of those spread over
 // the mesh, at least a quarter whose normal ray (leaving the surface, into the air) meets the
 // mesh again, across the cavity. (A concave lens, or a solid with a concave waist, faces the
-// open: not hollow.) Cost: 64 rays against every triangle, once per render. Returns the
-// concave vertices' positions (the cavity's surface) when it does, nothing otherwise.
+// open: not hollow.) Cost: 64 rays against every triangle, once per render. Returns points
+// on the cavity's surface when it does (over its concave triangles, those with a concave
+// corner, about diag / 256 apart, at most 64 per edge and 2^21 in all: a long band of a
+// revolution has vertices only at its ends), nothing otherwise.
 std::vector<glm::dvec3> CavityOf(const Object& obj, double diag) {
   const auto& P = obj.mesh.positions;
   if (obj.curvature.size() != P.size() || obj.mesh.normals.size() != P.size() || !(diag > 0))
@@ -887,8 +889,21 @@ std::vector<glm::dvec3> CavityOf(const Object& obj, double diag) {
     }
   }
   if (across * 4 < probes) return {};
+  std::vector<bool> is_concave(P.size(), false);
+  for (std::uint32_t v : concave) is_concave[v] = true;
   std::vector<glm::dvec3> points;
-  for (std::uint32_t v : concave) points.push_back(P[v]);
+  const double spacing = diag / 256;
+  constexpr std::size_t kMaxPoints = std::size_t(1) << 21;
+  for (const auto& f : obj.mesh.faces) {
+    if (!(is_concave[f[0]] || is_concave[f[1]] || is_concave[f[2]])) continue;
+    const double edge = std::max({glm::length(P[f[1]] - P[f[0]]), glm::length(P[f[2]] - P[f[1]]),
+                                  glm::length(P[f[0]] - P[f[2]])});
+    const int n = std::clamp(int(std::ceil(edge / spacing)), 1, 64);
+    for (int i = 0; i <= n && points.size() < kMaxPoints; ++i)
+      for (int j = 0; i + j <= n; ++j)
+        points.push_back(P[f[0]] + (double(i) / n) * (P[f[1]] - P[f[0]]) +
+                         (double(j) / n) * (P[f[2]] - P[f[0]]));
+  }
   return points;
 }
 
