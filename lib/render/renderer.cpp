@@ -365,7 +365,7 @@ constexpr int kGuidedBounces = 3;
 // sense (the bent ray meets glass behind glass away from where the straight view ray did),
 // where the lens of two spheres is traced near its vertices. nullopt: the spheres' lens.
 // (Measured on two balls in a row, exact: 40.5 dB with quadrics, 23.5 with the spheres'
-// lenses; on the wine glass's four walls 2.46 degrees against 2.35.)
+// lenses; on the wine glass's four walls, with fitted curvature, 2.46 degrees against 2.35.)
 std::optional<optics::QuadricTraced<double>> TraceSeriesQuadrics(
     const SurfacePoint& in, const SurfacePoint& out, RenderModel model, double nu_before,
     double nu, double nu_after, const glm::dvec3& o, const glm::dvec3& dir) {
@@ -374,7 +374,7 @@ std::optional<optics::QuadricTraced<double>> TraceSeriesQuadrics(
 }
 
 // Points in a uniform grid (about 4 a cell), for whether any lies within a distance of a
-// point: a hollow object's concave vertices, its cavity's surface.
+// point: a hollow object's cavity's surface.
 class PointGrid {
  public:
   PointGrid() = default;
@@ -439,7 +439,7 @@ struct ObjectSetup {
   scene::Absorption absorption;
   glm::dvec3 lo{0}, hi{0};                  // glass: the bounding box (series of lenses)
   // Glass with local curvature around a cavity (CavityOf: a wine glass's bowl, a tumbler),
-  // and the cavity's surface: the object's concave vertices.
+  // and the cavity's surface: points over its concave triangles.
   bool hollow = false;
   PointGrid cavity;
   // Exact, with principal curvatures: the samples interpolate them (the quadrics).
