@@ -41,6 +41,7 @@ struct CompareOptions {
   bool quiet = false;
   std::vector<std::string> parts;  // --part NAME=X0,Y0,Z0,X1,Y1,Z1
   CacheOptions cache;
+  int max_depth = 256;
 };
 
 // A --part value: NAME=X0,Y0,Z0,X1,Y1,Z1 (the box's min then max corner); nullopt when
@@ -69,6 +70,10 @@ Runner SetupCompare(CLI::App& sub) {
                  "Models to measure, comma-separated (default " + opt->models + ")");
   sub.add_option("--reference", opt->reference, "The reference (raytrace)")
       ->check(CLI::IsMember({"raytrace"}));
+  sub.add_option("--max-depth", opt->max_depth,
+                 "The reference's interfaces followed per path (default 256: paths trapped by "
+                 "total internal reflection finish)")
+      ->check(CLI::Range(1, 1024));
   sub.add_option("--runs", opt->runs, "Timed renders per model (median, min, max)")
       ->check(CLI::Range(1, 1000));
   sub.add_option("--spp", opt->spp, "Samples per pixel (default: the scene's)")
@@ -182,6 +187,7 @@ Runner SetupCompare(CLI::App& sub) {
     ro.near_field = request;
     ro.bake_model = bake_model;
     ro.parts = parts;
+    ro.reference_max_depth = opt->max_depth;
     ProgressBar bar(!opt->quiet && StderrIsTerminal(), "renders");
     auto run = compare::RunComparison(sc.scene, ro, [&bar](int done, int total) {
       bar.Update(std::size_t(done), std::size_t(total));

@@ -111,7 +111,9 @@ std::string ReportJson(const Report& r) {
                     {"seconds", Number(r.reference_seconds)},
                     {"build_seconds", Number(r.reference_build_seconds)},
                     {"mray_per_s", Number(r.reference_mray_per_s)},
-                    {"rays", r.reference_rays}};
+                    {"rays", r.reference_rays},
+                    {"max_depth", r.reference_max_depth},
+                    {"depth_exceeded", r.reference_depth_exceeded}};
   j["glass_pixels"] = r.glass_pixels;
   if (r.near_field) {
     j["mirror_pixels"] = r.mirror_pixels;
@@ -546,6 +548,13 @@ std::string FormatTable(const Report& r) {
                 r.reference_model.c_str(), r.reference_seconds, r.reference_build_seconds,
                 r.reference_mray_per_s, r.mirror_seconds, r.peak, r.glass_pixels);
   s << line;
+  if (r.reference_depth_exceeded > 0) {
+    std::snprintf(line, sizeof line,
+                  "reference: %lld path(s) stopped at its depth %d, unfinished (trapped by total "
+                  "internal reflection; --max-depth raises it)\n",
+                  r.reference_depth_exceeded, r.reference_max_depth);
+    s << line;
+  }
   if (nf) {
     std::snprintf(line, sizeof line,
                   "near field: %zu probe(s) baked in %.5f s (glass in them: %s), not in the "

@@ -71,6 +71,10 @@ struct Report {
   double reference_build_seconds = 0;  // the Embree BVH build, not in reference_seconds
   double reference_mray_per_s = 0;     // rays traced / reference_seconds / 1e6
   long long reference_rays = 0;
+  // Its depth (interfaces per path) and the paths it stopped there, unfinished (light trapped
+  // by total internal reflection: those pixels' reference is the trapped ray's direction).
+  int reference_max_depth = 16;
+  long long reference_depth_exceeded = 0;
   long long glass_pixels = 0;    // pixels where the reference's exit direction is non-zero
   double peak = 0;               // the PSNR peak: largest reference linear RGB value there
   double mirror_seconds = 0;     // median of the mirror-material renders
@@ -95,7 +99,8 @@ struct Report {
 };
 
 // report.json: {"scene", "width", "height", "spp", "runs", "threads",
-// "reference": {"model", "seconds", "build_seconds", "mray_per_s", "rays"}, "glass_pixels",
+// "reference": {"model", "seconds", "build_seconds", "mray_per_s", "rays", "max_depth",
+// "depth_exceeded"}, "glass_pixels",
 // "psnr_peak", "mirror_seconds", "heatmap_scale_deg", "models": [rows]}; a row's fields in the
 // order of ModelRow (angle_pixels and glass_samples included), "fallbacks" an object. A PSNR of
 // +infinity (identical images) is written as null. With probes (near_field) also, after

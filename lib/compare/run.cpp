@@ -296,7 +296,9 @@ Expected<Comparison> RunComparison(scene::Scene& scene, const RunOptions& option
   reference::RaytraceStats ref_trace;
   render::RenderSettings ref_rs = rs;
   ref_rs.aov_id = report.near_field;
-  auto ref_or = reference::RenderRaytrace(scene, ref_rs, {}, &ref_stats, &ref_trace);
+  reference::RaytraceOptions ref_options;
+  ref_options.max_depth = options.reference_max_depth;
+  auto ref_or = reference::RenderRaytrace(scene, ref_rs, ref_options, &ref_stats, &ref_trace);
   if (!ref_or) return Error{"reference: " + ref_or.error().message};
   tick();
   c.reference = std::move(*ref_or);
@@ -327,6 +329,8 @@ Expected<Comparison> RunComparison(scene::Scene& scene, const RunOptions& option
   report.reference_seconds = ref_trace.seconds;
   report.reference_build_seconds = ref_trace.build_seconds;
   report.reference_rays = ref_trace.rays;
+  report.reference_max_depth = options.reference_max_depth;
+  report.reference_depth_exceeded = ref_trace.depth_exceeded;
   report.reference_mray_per_s =
       ref_trace.seconds > 0 ? double(ref_trace.rays) / ref_trace.seconds / 1e6 : 0;
   report.glass_pixels = glass_pixels;

@@ -52,6 +52,10 @@ struct RunOptions {
   std::optional<nearfield::NearFieldRequest> near_field;
   scene::RenderModel bake_model = scene::RenderModel::paraxial;
   std::vector<Part> parts;  // none: no Report::parts
+  // The reference's interfaces followed per path (reference::RaytraceOptions::max_depth; the
+  // command's default is 256, render's 16: a path trapped by total internal reflection in a
+  // wine glass's lip takes 177).
+  int reference_max_depth = 16;
 };
 
 // Called after each render: (renders done, renders in all).
