@@ -56,6 +56,27 @@ const char* kRowFields[] = {
     "angle_p95_deg",  "angle_max_deg",  "nan_count",   "fallbacks",   "domain_angle_mean_deg",
     "domain_angle_p95_deg", "domain_pixels"};
 
+TEST(CliCompare, TheReferenceFinishesTrappedPathsAndCountsTheRest) {
+  // The wine glass's lip traps light by total internal reflection: at depth 16 some paths
+  // stop unfinished (counted and said); compare's default depth, 256, finishes them.
+  test::TempDir dir;
+  auto run = [&](const std::string& extra) {
+    const auto r = RunLensmap("compare " + Q(SceneFile("compare_wine_glass.json")) +
+                              " --models exact --runs 1 --threads 2 --json --quiet -o " +
+                              Q(dir / "out") + extra);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return json::parse(r.out)["reference"];
+  };
+  const json shallow = run(" --max-depth 16"), deep = run("");
+  EXPECT_EQ(shallow["max_depth"], 16);
+  EXPECT_GT(shallow["depth_exceeded"].get<long long>(), 20);
+  EXPECT_EQ(deep["max_depth"], 256);
+  EXPECT_LT(deep["depth_exceeded"].get<long long>(), 10);  // (measured 6 of the 68)
+  EXPECT_EQ(RunLensmap("compare " + Q(SceneFile("compare_wine_glass.json")) + " --max-depth 0")
+                .exit_code,
+            2);
+}
+
 TEST(CliCompare, ReportOnSmoothLenses) {
   for (const std::string scene : {"compare_thin_lens.json", "compare_sphere.json"}) {
     SCOPED_TRACE(scene);
