@@ -1,5 +1,6 @@
 // Mpixel-samples/s of the renderer: an environment-only scene, a mirror sphere and a
-// 1M-triangle mesh, at two image sizes and two triangle counts, on 1 and 2 threads.
+// 1M-triangle mesh, at two image sizes and two triangle counts, on 1 and 2 threads; the cost
+// per triangle of a 1.3M-triangle mirror sphere, its triangles smaller than a pixel.
 #include <benchmark/benchmark.h>
 
 #include <glm/geometric.hpp>
@@ -78,6 +79,28 @@ void BM_Render(benchmark::State& state, int kind, int width, int height, long lo
       double(width) * height * rs.spp * 1e-6 * double(state.iterations()),
       benchmark::Counter::kIsRate);
   state.counters["triangles"] = double(tris);
+}
+
+// A mirror icosphere of 20 * 4^8 = 1.31M triangles at 320x240, spp 1: nearly all smaller
+// than a pixel, so the time is the per-triangle work (transform, clip, setup, bin, raster).
+void BM_RenderTriangles(benchmark::State& state) {
+  scene::Scene s = MakeScene(0, 320, 240, 0);
+  scene::Object o;
+  o.name = "ball";
+  o.material = scene::Mirror{};
+  o.mesh = *mesh::Sphere(1.2, 8);
+  const double tris = double(o.mesh.faces.size());
+  s.objects.push_back(std::move(o));
+  render::RenderSettings rs;
+  rs.spp = 1;
+  rs.threads = int(state.range(0));
+  for (auto _ : state) {
+    auto f = render::Render(s, rs);
+    benchmark::DoNotOptimize(f);
+  }
+  state.counters["triangles"] = tris;
+  state.counters["ns_per_triangle"] = benchmark::Counter(
+      tris * 1e-9, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
 // The same sphere rendered as a mirror and as glass under each model: the cost ratios of the
@@ -168,6 +191,12 @@ void BM_RenderGlassSphere(benchmark::State& state) {
 }
 
 void Register() {
+  benchmark::RegisterBenchmark("sphere_1.3M_triangles/320x240", BM_RenderTriangles)
+      ->ArgName("threads")
+      ->Arg(1)
+      ->Arg(2)
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
   benchmark::RegisterBenchmark("glass_sphere_640x480", BM_RenderGlassSphere)
       ->ArgName("threads")
       ->Arg(1)

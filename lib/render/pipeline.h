@@ -77,6 +77,14 @@ inline CameraSample SampleAt(int px, int py, int s, int spp) {
   return c;
 }
 
+// Where SampleAt puts the samples of `region`'s pixels: spp 1 at the centres, more anywhere in
+// the pixel (jittered; rounding may reach its far corner).
+inline SampleWindow SamplesOf(const Region& region, int spp) {
+  const std::int64_t centre = ToFixed(0.5);
+  return {region.x0, region.y0, region.x1, region.y1, spp <= 1 ? centre : 0,
+          spp <= 1 ? centre : kSubpixel};
+}
+
 // The unit camera ray through screen position (x, y) pixels.
 inline glm::dvec3 ViewRay(const scene::CameraFrame& cam, double x, double y) {
   return glm::normalize(cam.RayDirection(x, y));

@@ -37,6 +37,12 @@ ClipVertex Intersect(const ClipVertex& p, double dp, const ClipVertex& q, double
 
 }  // namespace
 
+bool InsideClip(const glm::dvec4& clip, double near, double guard) {
+  for (int plane = 0; plane < 5; ++plane)
+    if (PlaneDistance(clip, plane, near, guard) < 0) return false;
+  return true;
+}
+
 ClipPolygon ClipTriangle(const std::array<glm::dvec4, 3>& clip, double near, double guard) {
   ClipPolygon poly;
   poly.count = 3;
@@ -45,11 +51,9 @@ ClipPolygon ClipTriangle(const std::array<glm::dvec4, 3>& clip, double near, dou
     poly.v[k].bary = glm::dvec3(k == 0, k == 1, k == 2);
   }
   // Trivial accept: every vertex inside every plane.
-  bool all_inside = true;
-  for (int plane = 0; plane < 5 && all_inside; ++plane)
-    for (int k = 0; k < 3; ++k)
-      if (PlaneDistance(clip[k], plane, near, guard) < 0) all_inside = false;
-  if (all_inside) return poly;
+  if (InsideClip(clip[0], near, guard) && InsideClip(clip[1], near, guard) &&
+      InsideClip(clip[2], near, guard))
+    return poly;
 
   for (int plane = 0; plane < 5 && poly.count > 0; ++plane) {
     ClipPolygon out;
@@ -67,41 +71,45 @@ ClipPolygon ClipTriangle(const std::array<glm::dvec4, 3>& clip, double near, dou
   return poly;
 }
 
-bool SetupTriangle(const std::array<glm::dvec2, 3>& screen, EdgeSetup& s, bool& back_facing) {
-  struct {
-    std::int64_t x[3], y[3];
-  } v;  // the fixed-point vertices (not kept: the edges say it all)
-  for (int k = 0; k < 3; ++k) {
-    v.x[k] = ToFixed(screen[k].x);
-    v.y[k] = ToFixed(screen[k].y);
-  }
+bool SetupTriangle(const std::array<FixedPoint, 3>& v, const SampleWindow& w, EdgeSetup& s,
+                   bool& back_facing) {
+  const std::int64_t x0 = std::min({v[0].x, v[1].x, v[2].x});
+  const std::int64_t x1 = std::max({v[0].x, v[1].x, v[2].x});
+  const std::int64_t y0 = std::min({v[0].y, v[1].y, v[2].y});
+  const std::int64_t y1 = std::max({v[0].y, v[1].y, v[2].y});
+  // The pixels whose samples (at offsets lo..hi) can fall in [x0, x1] x [y0, y1], and those of
+  // the box itself (floor division: an arithmetic shift floors for negatives too).
+  auto first = [&](std::int64_t lo_edge, int pixel0) {
+    return int(std::max({lo_edge >> kSubpixelBits, (lo_edge - w.hi + kSubpixel - 1) >> kSubpixelBits,
+                         std::int64_t(pixel0)}));
+  };
+  auto last = [&](std::int64_t hi_edge, int pixel1) {
+    return int(std::min({hi_edge >> kSubpixelBits, (hi_edge - w.lo) >> kSubpixelBits,
+                         std::int64_t(pixel1) - 1}));
+  };
+  s.min_x = first(x0, w.x0);
+  s.max_x = last(x1, w.x1);
+  s.min_y = first(y0, w.y0);
+  s.max_y = last(y1, w.y1);
+  if (s.min_x > s.max_x || s.min_y > s.max_y) return false;
   // Twice the signed area in y-down coordinates; a triangle counter-clockwise in the y-up view
   // is clockwise here, with a negative cross product.
   const std::int64_t cross =
-      (v.x[1] - v.x[0]) * (v.y[2] - v.y[0]) - (v.y[1] - v.y[0]) * (v.x[2] - v.x[0]);
+      (v[1].x - v[0].x) * (v[2].y - v[0].y) - (v[1].y - v[0].y) * (v[2].x - v[0].x);
   if (cross == 0) return false;
   back_facing = cross > 0;
   const std::int64_t sign = cross > 0 ? 1 : -1;
   s.area2 = cross * sign;
   for (int k = 0; k < 3; ++k) {
-    const int i = (k + 1) % 3, j = (k + 2) % 3;
+    const FixedPoint &p = v[(k + 1) % 3], &q = v[(k + 2) % 3];
     // E_k(p) = (x_j - x_i)(p_y - y_i) - (y_j - y_i)(p_x - x_i), E_k(v_k) = cross.
-    s.a[k] = -(v.y[j] - v.y[i]) * sign;
-    s.b[k] = (v.x[j] - v.x[i]) * sign;
-    s.c[k] = (-(v.x[j] - v.x[i]) * v.y[i] + (v.y[j] - v.y[i]) * v.x[i]) * sign;
+    s.a[k] = -(q.y - p.y) * sign;
+    s.b[k] = (q.x - p.x) * sign;
+    s.c[k] = (-(q.x - p.x) * p.y + (q.y - p.y) * p.x) * sign;
     // Inside is positive: a left edge has E growing with x, a top edge (horizontal, y down)
     // has E growing with y.
     s.top_left[k] = s.a[k] > 0 || (s.a[k] == 0 && s.b[k] > 0);
   }
-  const std::int64_t x0 = std::min({v.x[0], v.x[1], v.x[2]});
-  const std::int64_t x1 = std::max({v.x[0], v.x[1], v.x[2]});
-  const std::int64_t y0 = std::min({v.y[0], v.y[1], v.y[2]});
-  const std::int64_t y1 = std::max({v.y[0], v.y[1], v.y[2]});
-  // Floor division by kSubpixel (arithmetic shift floors for negatives too).
-  s.min_x = int(x0 >> kSubpixelBits);
-  s.max_x = int(x1 >> kSubpixelBits);
-  s.min_y = int(y0 >> kSubpixelBits);
-  s.max_y = int(y1 >> kSubpixelBits);
   return true;
 }
 

@@ -35,6 +35,9 @@ struct ClipPolygon {
   int count = 0;
 };
 
+// Whether a clip-space point lies inside every plane ClipTriangle clips against.
+bool InsideClip(const glm::dvec4& clip, double near, double guard);
+
 // Clips a triangle against the near plane w >= near and the guard band |x|, |y| <= g w (g in
 // clip units), with Sutherland-Hodgman. Intersection points are computed from the edge's two
 // endpoints in a canonical order, so an edge shared by two triangles is cut at bit-identical
@@ -49,14 +52,38 @@ struct EdgeSetup {
   int min_x = 0, min_y = 0, max_x = -1, max_y = -1;  // covered pixel bounding box (inclusive)
 };
 
-// Sets up a screen triangle given in pixels (x right, y down). Returns false for degenerate
-// (zero-area after snapping) triangles. Either winding is accepted; `back_facing` tells which
-// one it was (counter-clockwise in a y-up view is front-facing).
-bool SetupTriangle(const std::array<glm::dvec2, 3>& screen, EdgeSetup& setup, bool& back_facing);
-
 // Snaps a pixel coordinate to fixed point.
 inline std::int64_t ToFixed(double pixels) {
   return static_cast<std::int64_t>(pixels * double(kSubpixel) + (pixels >= 0 ? 0.5 : -0.5));
+}
+
+// A vertex snapped to fixed point.
+struct FixedPoint {
+  std::int64_t x = 0, y = 0;
+};
+inline FixedPoint ToFixed(const glm::dvec2& pixels) {
+  return {ToFixed(pixels.x), ToFixed(pixels.y)};
+}
+
+// Where samples can lie: the pixels [x0, x1) x [y0, y1), each pixel's samples at fixed-point
+// offsets in [lo, hi] from its corner on both axes (the default: anywhere, every pixel).
+struct SampleWindow {
+  int x0 = -(1 << 30), y0 = -(1 << 30), x1 = 1 << 30, y1 = 1 << 30;
+  std::int64_t lo = 0, hi = kSubpixel;
+};
+
+// Sets up a screen triangle of fixed-point vertices (x right, y down in pixels). Returns false
+// for degenerate (zero-area) triangles and for those whose bounding box holds no sample of
+// `window` (culled before the edge setup); the pixel box is that of the pixels whose samples
+// can lie in the triangle's bounding box. Either winding is accepted; `back_facing` tells which
+// one it was (counter-clockwise in a y-up view is front-facing).
+bool SetupTriangle(const std::array<FixedPoint, 3>& v, const SampleWindow& window, EdgeSetup& s,
+                   bool& back_facing);
+// The same for a triangle given in pixels, samples anywhere.
+inline bool SetupTriangle(const std::array<glm::dvec2, 3>& screen, EdgeSetup& s,
+                          bool& back_facing) {
+  return SetupTriangle({ToFixed(screen[0]), ToFixed(screen[1]), ToFixed(screen[2])},
+                       SampleWindow{}, s, back_facing);
 }
 
 // Exact coverage test of a fixed-point sample position; on success writes the three edge

@@ -58,57 +58,89 @@ struct Geometry {
   long long scene_triangles = 0;
 };
 
+// A mesh vertex seen by the camera: inside every clip plane, snapped to the screen with its 1/w
+// (the triangles at a vertex outside are clipped).
+struct ScreenVertex {
+  FixedPoint p;
+  double inv_w = 0;
+  bool inside = false;
+};
+
+// Pixel coordinates and 1/w of a clip-space point in front of the camera.
+glm::dvec2 ToScreen(const CameraFrame& cam, const glm::dvec4& p, double& inv_w) {
+  inv_w = 1 / p.w;
+  return {(p.x * inv_w * 0.5 + 0.5) * cam.width, (0.5 - p.y * inv_w * 0.5) * cam.height};
+}
+
+// Projects every vertex once, then sets up the triangles in parallel chunks kept in scene
+// order; those with no sample of `region` in their bounding box are dropped there.
 Geometry BuildScreenTriangles(const Scene& scene, const RenderSettings& settings,
-                              const CameraFrame& cam) {
+                              const CameraFrame& cam, const Region& region) {
   Geometry g;
-  // Flatten (object, face) so chunks can be processed in parallel and concatenated in order.
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> all;
+  const double guard = 2 * kGuardBand / std::max(cam.width, cam.height);
+  const SampleWindow window = SamplesOf(region, settings.spp);
+  // The visible objects; their faces numbered in scene order, objects[j]'s from first[j].
+  std::vector<std::uint32_t> objects;
+  std::vector<std::size_t> first = {0};
+  std::vector<std::vector<ScreenVertex>> vertices(scene.objects.size());
   for (std::uint32_t o = 0; o < scene.objects.size(); ++o) {
     if (settings.Hidden(o)) continue;
-    const auto& m = scene.objects[o].mesh;
-    for (std::uint32_t f = 0; f < m.faces.size(); ++f) all.emplace_back(o, f);
+    const mesh::TriangleMesh& m = scene.objects[o].mesh;
+    objects.push_back(o);
+    first.push_back(first.back() + m.faces.size());
+    std::vector<ScreenVertex>& sv = vertices[o];
+    sv.resize(m.positions.size());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, sv.size(), 4096), [&](const auto& r) {
+      for (std::size_t i = r.begin(); i < r.end(); ++i) {
+        const glm::dvec4 c = cam.ToClip(m.positions[i]);
+        sv[i].inside = InsideClip(c, cam.near, guard);
+        if (sv[i].inside) sv[i].p = ToFixed(ToScreen(cam, c, sv[i].inv_w));
+      }
+    });
   }
-  g.scene_triangles = (long long)all.size();
+  const std::size_t total = first.back();
+  g.scene_triangles = (long long)total;
   constexpr std::size_t kChunk = 4096;
-  const std::size_t chunks = (all.size() + kChunk - 1) / kChunk;
+  const std::size_t chunks = (total + kChunk - 1) / kChunk;
   std::vector<std::vector<ScreenTri>>& parts = g.parts;
   parts.resize(chunks);
-  const double guard = 2 * kGuardBand / std::max(cam.width, cam.height);
   tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
     std::vector<ScreenTri>& out = parts[c];
-    out.reserve(std::min(all.size(), (c + 1) * kChunk) - c * kChunk);
-    const std::size_t end = std::min(all.size(), (c + 1) * kChunk);
-    for (std::size_t i = c * kChunk; i < end; ++i) {
-      const auto [o, f] = all[i];
+    const std::size_t begin = c * kChunk, end = std::min(total, begin + kChunk);
+    std::size_t j = std::size_t(std::upper_bound(first.begin(), first.end(), begin) -
+                                first.begin()) - 1;
+    for (std::size_t i = begin; i < end; ++i) {
+      while (i >= first[j + 1]) ++j;
+      const std::uint32_t o = objects[j], f = std::uint32_t(i - first[j]);
       const mesh::TriangleMesh& m = scene.objects[o].mesh;
       const auto& face = m.faces[f];
-      const std::array<glm::dvec4, 3> clip = {cam.ToClip(m.positions[face[0]]),
-                                              cam.ToClip(m.positions[face[1]]),
-                                              cam.ToClip(m.positions[face[2]])};
-      const ClipPolygon poly = ClipTriangle(clip, cam.near, guard);
-      if (poly.count < 3) continue;
-      std::array<glm::dvec2, 9> screen;
-      std::array<double, 9> inv_w;
-      for (int k = 0; k < poly.count; ++k) {
-        const glm::dvec4& p = poly.v[k].clip;
-        inv_w[k] = 1 / p.w;
-        screen[k] = {(p.x * inv_w[k] * 0.5 + 0.5) * cam.width,
-                     (0.5 - p.y * inv_w[k] * 0.5) * cam.height};
-      }
-      for (int k = 1; k + 1 < poly.count; ++k) {
+      auto emit = [&](const std::array<FixedPoint, 3>& p, const std::array<double, 3>& inv_w,
+                      const std::array<glm::dvec3, 3>& bary) {
         ScreenTri t;
-        const int idx[3] = {0, k, k + 1};
-        if (!SetupTriangle({screen[idx[0]], screen[idx[1]], screen[idx[2]]}, t.edges,
-                           t.back_facing))
-          continue;
-        for (int j = 0; j < 3; ++j) {
-          t.inv_w[j] = inv_w[idx[j]];
-          t.bary[j] = poly.v[idx[j]].bary;
-        }
+        if (!SetupTriangle(p, window, t.edges, t.back_facing)) return;
+        t.inv_w = inv_w;
+        t.bary = bary;
         t.object = o;
         t.face = f;
         out.push_back(t);
+      };
+      const ScreenVertex &v0 = vertices[o][face[0]], &v1 = vertices[o][face[1]],
+                         &v2 = vertices[o][face[2]];
+      if (v0.inside && v1.inside && v2.inside) {
+        emit({v0.p, v1.p, v2.p}, {v0.inv_w, v1.inv_w, v2.inv_w},
+             {glm::dvec3(1, 0, 0), glm::dvec3(0, 1, 0), glm::dvec3(0, 0, 1)});
+        continue;
       }
+      const ClipPolygon poly = ClipTriangle(
+          {cam.ToClip(m.positions[face[0]]), cam.ToClip(m.positions[face[1]]),
+           cam.ToClip(m.positions[face[2]])},
+          cam.near, guard);
+      std::array<FixedPoint, 9> screen;
+      std::array<double, 9> inv_w;
+      for (int k = 0; k < poly.count; ++k) screen[k] = ToFixed(ToScreen(cam, poly.v[k].clip, inv_w[k]));
+      for (int k = 1; k + 1 < poly.count; ++k)
+        emit({screen[0], screen[k], screen[k + 1]}, {inv_w[0], inv_w[k], inv_w[k + 1]},
+             {poly.v[0].bary, poly.v[k].bary, poly.v[k + 1].bary});
     }
   });
   std::vector<std::size_t> offset(chunks + 1, 0);
@@ -1248,7 +1280,7 @@ Expected<Frame> Render(const Scene& scene, const RenderSettings& settings,
   const int threads = RunTiles(
       settings, grid,
       [&] {
-        geo = BuildScreenTriangles(scene, settings, view->camera);
+        geo = BuildScreenTriangles(scene, settings, view->camera, view->region);
         bins = BinTriangles(geo, grid);
       },
       [&](int tile, const Region& b) {
