@@ -96,7 +96,7 @@ std::string_view ToString(Fallback f);
 struct RenderStats {
   double seconds = 0;
   long long triangles = 0;     // in the scene
-  long long rasterized = 0;    // screen triangles after clipping
+  long long rasterized = 0;    // screen triangles kept (clipped, culled)
   int threads = 0;
   int tiles = 0;
   long long glass_samples = 0;

@@ -80,8 +80,8 @@ bool SetupTriangle(const std::array<FixedPoint, 3>& v, const SampleWindow& w, Ed
   // The pixels whose samples (at offsets lo..hi) can fall in [x0, x1] x [y0, y1], and those of
   // the box itself (floor division: an arithmetic shift floors for negatives too).
   auto first = [&](std::int64_t lo_edge, int pixel0) {
-    return int(std::max({lo_edge >> kSubpixelBits, (lo_edge - w.hi + kSubpixel - 1) >> kSubpixelBits,
-                         std::int64_t(pixel0)}));
+    return int(std::max({lo_edge >> kSubpixelBits,
+                         (lo_edge - w.hi + kSubpixel - 1) >> kSubpixelBits, std::int64_t(pixel0)}));
   };
   auto last = [&](std::int64_t hi_edge, int pixel1) {
     return int(std::min({hi_edge >> kSubpixelBits, (hi_edge - w.lo) >> kSubpixelBits,
@@ -109,6 +109,12 @@ bool SetupTriangle(const std::array<FixedPoint, 3>& v, const SampleWindow& w, Ed
     // Inside is positive: a left edge has E growing with x, a top edge (horizontal, y down)
     // has E growing with y.
     s.top_left[k] = s.a[k] > 0 || (s.a[k] == 0 && s.b[k] > 0);
+  }
+  // A box around one sample at a known place: kept only if the triangle covers it.
+  if (w.lo == w.hi && s.min_x == s.max_x && s.min_y == s.max_y) {
+    std::array<std::int64_t, 3> e;
+    return Covers(s, std::int64_t(s.min_x) * kSubpixel + w.lo,
+                  std::int64_t(s.min_y) * kSubpixel + w.lo, e);
   }
   return true;
 }

@@ -73,10 +73,11 @@ struct SampleWindow {
 };
 
 // Sets up a screen triangle of fixed-point vertices (x right, y down in pixels). Returns false
-// for degenerate (zero-area) triangles and for those whose bounding box holds no sample of
-// `window` (culled before the edge setup); the pixel box is that of the pixels whose samples
-// can lie in the triangle's bounding box. Either winding is accepted; `back_facing` tells which
-// one it was (counter-clockwise in a y-up view is front-facing).
+// for degenerate (zero-area) triangles, for those whose bounding box holds no sample of
+// `window` (culled before the edge setup) and for those whose box holds a single sample at a
+// known place (lo = hi) that they do not cover. The pixel box is that of the pixels whose
+// samples can lie in the triangle's bounding box. Either winding is accepted; `back_facing`
+// tells which one it was (counter-clockwise in a y-up view is front-facing).
 bool SetupTriangle(const std::array<FixedPoint, 3>& v, const SampleWindow& window, EdgeSetup& s,
                    bool& back_facing);
 // The same for a triangle given in pixels, samples anywhere.

@@ -50,20 +50,31 @@ struct ScreenTri {
   bool back_facing = false;
 };
 
+// A screen triangle's pixel box (EdgeSetup's), kept apart for binning.
+struct PixelBox {
+  int min_x = 0, min_y = 0, max_x = -1, max_y = -1;
+};
+
 // The screen triangles, built in parallel chunks and kept there (copying them into one array
-// was a serial pass over 264 bytes a triangle); `tris` indexes them in scene order.
+// was a serial pass over 264 bytes a triangle); `tris` indexes them in scene order, `boxes`
+// holds their pixel boxes in the same order.
 struct Geometry {
-  std::vector<std::vector<ScreenTri>> parts;
+  struct Part {
+    std::vector<ScreenTri> tris;
+    std::vector<PixelBox> boxes;
+  };
+  std::vector<Part> parts;
   std::vector<const ScreenTri*> tris;
+  std::vector<PixelBox> boxes;
   long long scene_triangles = 0;
 };
 
-// A mesh vertex seen by the camera: inside every clip plane, snapped to the screen with its 1/w
-// (the triangles at a vertex outside are clipped).
+// A mesh vertex seen by the camera: inside every clip plane, snapped to the screen (the guard
+// band keeps it within 32 bits), or not (the triangles at it are clipped).
 struct ScreenVertex {
-  FixedPoint p;
-  double inv_w = 0;
+  std::int32_t x = 0, y = 0;
   bool inside = false;
+  FixedPoint Fixed() const { return {x, y}; }
 };
 
 // Pixel coordinates and 1/w of a clip-space point in front of the camera.
@@ -83,18 +94,24 @@ Geometry BuildScreenTriangles(const Scene& scene, const RenderSettings& settings
   std::vector<std::uint32_t> objects;
   std::vector<std::size_t> first = {0};
   std::vector<std::vector<ScreenVertex>> vertices(scene.objects.size());
+  std::vector<std::vector<double>> inv_ws(scene.objects.size());  // 1/w of the inside ones
   for (std::uint32_t o = 0; o < scene.objects.size(); ++o) {
     if (settings.Hidden(o)) continue;
     const mesh::TriangleMesh& m = scene.objects[o].mesh;
     objects.push_back(o);
     first.push_back(first.back() + m.faces.size());
     std::vector<ScreenVertex>& sv = vertices[o];
+    std::vector<double>& iw = inv_ws[o];
     sv.resize(m.positions.size());
+    iw.resize(m.positions.size());
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, sv.size(), 4096), [&](const auto& r) {
       for (std::size_t i = r.begin(); i < r.end(); ++i) {
         const glm::dvec4 c = cam.ToClip(m.positions[i]);
         sv[i].inside = InsideClip(c, cam.near, guard);
-        if (sv[i].inside) sv[i].p = ToFixed(ToScreen(cam, c, sv[i].inv_w));
+        if (!sv[i].inside) continue;
+        const FixedPoint p = ToFixed(ToScreen(cam, c, iw[i]));
+        sv[i].x = std::int32_t(p.x);
+        sv[i].y = std::int32_t(p.y);
       }
     });
   }
@@ -102,10 +119,10 @@ Geometry BuildScreenTriangles(const Scene& scene, const RenderSettings& settings
   g.scene_triangles = (long long)total;
   constexpr std::size_t kChunk = 4096;
   const std::size_t chunks = (total + kChunk - 1) / kChunk;
-  std::vector<std::vector<ScreenTri>>& parts = g.parts;
+  std::vector<Geometry::Part>& parts = g.parts;
   parts.resize(chunks);
   tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
-    std::vector<ScreenTri>& out = parts[c];
+    Geometry::Part& out = parts[c];
     const std::size_t begin = c * kChunk, end = std::min(total, begin + kChunk);
     std::size_t j = std::size_t(std::upper_bound(first.begin(), first.end(), begin) -
                                 first.begin()) - 1;
@@ -122,12 +139,14 @@ Geometry BuildScreenTriangles(const Scene& scene, const RenderSettings& settings
         t.bary = bary;
         t.object = o;
         t.face = f;
-        out.push_back(t);
+        out.tris.push_back(t);
+        out.boxes.push_back({t.edges.min_x, t.edges.min_y, t.edges.max_x, t.edges.max_y});
       };
       const ScreenVertex &v0 = vertices[o][face[0]], &v1 = vertices[o][face[1]],
                          &v2 = vertices[o][face[2]];
       if (v0.inside && v1.inside && v2.inside) {
-        emit({v0.p, v1.p, v2.p}, {v0.inv_w, v1.inv_w, v2.inv_w},
+        const std::vector<double>& iw = inv_ws[o];
+        emit({v0.Fixed(), v1.Fixed(), v2.Fixed()}, {iw[face[0]], iw[face[1]], iw[face[2]]},
              {glm::dvec3(1, 0, 0), glm::dvec3(0, 1, 0), glm::dvec3(0, 0, 1)});
         continue;
       }
@@ -137,17 +156,21 @@ Geometry BuildScreenTriangles(const Scene& scene, const RenderSettings& settings
           cam.near, guard);
       std::array<FixedPoint, 9> screen;
       std::array<double, 9> inv_w;
-      for (int k = 0; k < poly.count; ++k) screen[k] = ToFixed(ToScreen(cam, poly.v[k].clip, inv_w[k]));
+      for (int k = 0; k < poly.count; ++k)
+        screen[k] = ToFixed(ToScreen(cam, poly.v[k].clip, inv_w[k]));
       for (int k = 1; k + 1 < poly.count; ++k)
         emit({screen[0], screen[k], screen[k + 1]}, {inv_w[0], inv_w[k], inv_w[k + 1]},
              {poly.v[0].bary, poly.v[k].bary, poly.v[k + 1].bary});
     }
   });
   std::vector<std::size_t> offset(chunks + 1, 0);
-  for (std::size_t c = 0; c < chunks; ++c) offset[c + 1] = offset[c] + parts[c].size();
+  for (std::size_t c = 0; c < chunks; ++c) offset[c + 1] = offset[c] + parts[c].tris.size();
   g.tris.resize(offset[chunks]);
+  g.boxes.resize(offset[chunks]);
   tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
-    for (std::size_t i = 0; i < parts[c].size(); ++i) g.tris[offset[c] + i] = &parts[c][i];
+    for (std::size_t i = 0; i < parts[c].tris.size(); ++i)
+      g.tris[offset[c] + i] = &parts[c].tris[i];
+    std::copy(parts[c].boxes.begin(), parts[c].boxes.end(), g.boxes.begin() + offset[c]);
   });
   return g;
 }
@@ -851,7 +874,7 @@ Bins BinTriangles(const Geometry& geo, const TileGrid& grid) {
   std::vector<std::uint32_t> slot(chunks * std::size_t(tile_count), 0);
   // Visits the tiles triangle i overlaps.
   auto for_tiles = [&](std::size_t i, auto&& visit) {
-    const EdgeSetup& e = geo.tris[i]->edges;
+    const PixelBox& e = geo.boxes[i];
     const int x0 = std::max(e.min_x, region.x0), x1 = std::min(e.max_x, region.x1 - 1);
     const int y0 = std::max(e.min_y, region.y0), y1 = std::min(e.max_y, region.y1 - 1);
     if (x0 > x1 || y0 > y1) return;
