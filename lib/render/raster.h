@@ -11,6 +11,7 @@
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 
@@ -35,8 +36,23 @@ struct ClipPolygon {
   int count = 0;
 };
 
+// Signed distance of a clip vertex to plane p: p = 0 near (w - near), 1..4 the guard band.
+inline double PlaneDistance(const glm::dvec4& c, int plane, double near, double guard) {
+  switch (plane) {
+    case 0: return c.w - near;
+    case 1: return guard * c.w - c.x;
+    case 2: return guard * c.w + c.x;
+    case 3: return guard * c.w - c.y;
+    default: return guard * c.w + c.y;
+  }
+}
+
 // Whether a clip-space point lies inside every plane ClipTriangle clips against.
-bool InsideClip(const glm::dvec4& clip, double near, double guard);
+inline bool InsideClip(const glm::dvec4& clip, double near, double guard) {
+  for (int plane = 0; plane < 5; ++plane)
+    if (PlaneDistance(clip, plane, near, guard) < 0) return false;
+  return true;
+}
 
 // Clips a triangle against the near plane w >= near and the guard band |x|, |y| <= g w (g in
 // clip units), with Sutherland-Hodgman. Intersection points are computed from the edge's two
@@ -44,9 +60,10 @@ bool InsideClip(const glm::dvec4& clip, double near, double guard);
 // points in both.
 ClipPolygon ClipTriangle(const std::array<glm::dvec4, 3>& clip, double near, double guard);
 
-// A triangle set up for exact edge tests.
+// A triangle set up for exact edge tests. (The edges are left unset until SetupTriangle: it
+// culls most triangles before their edges, and clearing them cost as much as the cull.)
 struct EdgeSetup {
-  std::array<std::int64_t, 3> a{}, b{}, c{};  // edge k: E_k(p) = a_k px + b_k py + c_k, opposite v_k
+  std::array<std::int64_t, 3> a, b, c;  // edge k: E_k(p) = a_k px + b_k py + c_k, opposite v_k
   std::array<bool, 3> top_left{};             // edge k is a top or left edge
   std::int64_t area2 = 0;                     // twice the signed area (> 0 after setup)
   int min_x = 0, min_y = 0, max_x = -1, max_y = -1;  // covered pixel bounding box (inclusive)
@@ -72,21 +89,6 @@ struct SampleWindow {
   std::int64_t lo = 0, hi = kSubpixel;
 };
 
-// Sets up a screen triangle of fixed-point vertices (x right, y down in pixels). Returns false
-// for degenerate (zero-area) triangles, for those whose bounding box holds no sample of
-// `window` (culled before the edge setup) and for those whose box holds a single sample at a
-// known place (lo = hi) that they do not cover. The pixel box is that of the pixels whose
-// samples can lie in the triangle's bounding box. Either winding is accepted; `back_facing`
-// tells which one it was (counter-clockwise in a y-up view is front-facing).
-bool SetupTriangle(const std::array<FixedPoint, 3>& v, const SampleWindow& window, EdgeSetup& s,
-                   bool& back_facing);
-// The same for a triangle given in pixels, samples anywhere.
-inline bool SetupTriangle(const std::array<glm::dvec2, 3>& screen, EdgeSetup& s,
-                          bool& back_facing) {
-  return SetupTriangle({ToFixed(screen[0]), ToFixed(screen[1]), ToFixed(screen[2])},
-                       SampleWindow{}, s, back_facing);
-}
-
 // Exact coverage test of a fixed-point sample position; on success writes the three edge
 // values (E_k is the weight of vertex k, sum = area2).
 inline bool Covers(const EdgeSetup& s, std::int64_t px, std::int64_t py,
@@ -103,6 +105,67 @@ inline std::array<std::int64_t, 3> EdgeValues(const EdgeSetup& s, std::int64_t p
                                               std::int64_t py) {
   return {s.a[0] * px + s.b[0] * py + s.c[0], s.a[1] * px + s.b[1] * py + s.c[1],
           s.a[2] * px + s.b[2] * py + s.c[2]};
+}
+
+// Sets up a screen triangle of fixed-point vertices (x right, y down in pixels). Returns false
+// for degenerate (zero-area) triangles, for those whose bounding box holds no sample of
+// `window` (culled before the edge setup) and for those whose box holds a single sample at a
+// known place (lo = hi) that they do not cover. The pixel box is that of the pixels whose
+// samples can lie in the triangle's bounding box. Either winding is accepted; `back_facing`
+// tells which one it was (counter-clockwise in a y-up view is front-facing).
+inline bool SetupTriangle(const std::array<FixedPoint, 3>& v, const SampleWindow& w,
+                          EdgeSetup& s, bool& back_facing) {
+  const std::int64_t x0 = std::min({v[0].x, v[1].x, v[2].x});
+  const std::int64_t x1 = std::max({v[0].x, v[1].x, v[2].x});
+  const std::int64_t y0 = std::min({v[0].y, v[1].y, v[2].y});
+  const std::int64_t y1 = std::max({v[0].y, v[1].y, v[2].y});
+  // The pixels whose samples (at offsets lo..hi) can fall in [x0, x1] x [y0, y1], and those of
+  // the box itself (floor division: an arithmetic shift floors for negatives too).
+  auto first = [&](std::int64_t lo_edge, int pixel0) {
+    return int(std::max({lo_edge >> kSubpixelBits,
+                         (lo_edge - w.hi + kSubpixel - 1) >> kSubpixelBits, std::int64_t(pixel0)}));
+  };
+  auto last = [&](std::int64_t hi_edge, int pixel1) {
+    return int(std::min({hi_edge >> kSubpixelBits, (hi_edge - w.lo) >> kSubpixelBits,
+                         std::int64_t(pixel1) - 1}));
+  };
+  s.min_x = first(x0, w.x0);
+  s.max_x = last(x1, w.x1);
+  s.min_y = first(y0, w.y0);
+  s.max_y = last(y1, w.y1);
+  if (s.min_x > s.max_x || s.min_y > s.max_y) return false;
+  // Twice the signed area in y-down coordinates; a triangle counter-clockwise in the y-up view
+  // is clockwise here, with a negative cross product.
+  const std::int64_t cross =
+      (v[1].x - v[0].x) * (v[2].y - v[0].y) - (v[1].y - v[0].y) * (v[2].x - v[0].x);
+  if (cross == 0) return false;
+  back_facing = cross > 0;
+  const std::int64_t sign = cross > 0 ? 1 : -1;
+  s.area2 = cross * sign;
+  for (int k = 0; k < 3; ++k) {
+    const FixedPoint &p = v[(k + 1) % 3], &q = v[(k + 2) % 3];
+    // E_k(p) = (x_j - x_i)(p_y - y_i) - (y_j - y_i)(p_x - x_i), E_k(v_k) = cross.
+    s.a[k] = -(q.y - p.y) * sign;
+    s.b[k] = (q.x - p.x) * sign;
+    s.c[k] = (-(q.x - p.x) * p.y + (q.y - p.y) * p.x) * sign;
+    // Inside is positive: a left edge has E growing with x, a top edge (horizontal, y down)
+    // has E growing with y.
+    s.top_left[k] = s.a[k] > 0 || (s.a[k] == 0 && s.b[k] > 0);
+  }
+  // A box around one sample at a known place: kept only if the triangle covers it.
+  if (w.lo == w.hi && s.min_x == s.max_x && s.min_y == s.max_y) {
+    std::array<std::int64_t, 3> e;
+    return Covers(s, std::int64_t(s.min_x) * kSubpixel + w.lo,
+                  std::int64_t(s.min_y) * kSubpixel + w.lo, e);
+  }
+  return true;
+}
+
+// The same for a triangle given in pixels, samples anywhere.
+inline bool SetupTriangle(const std::array<glm::dvec2, 3>& screen, EdgeSetup& s,
+                          bool& back_facing) {
+  return SetupTriangle({ToFixed(screen[0]), ToFixed(screen[1]), ToFixed(screen[2])},
+                       SampleWindow{}, s, back_facing);
 }
 
 }  // namespace lensmap::render

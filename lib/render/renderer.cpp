@@ -70,10 +70,11 @@ struct Geometry {
 };
 
 // A mesh vertex seen by the camera: inside every clip plane, snapped to the screen (the guard
-// band keeps it within 32 bits), or not (the triangles at it are clipped).
+// band keeps it within 30 bits), or outside (x = kOutside: the triangles at it are clipped).
 struct ScreenVertex {
-  std::int32_t x = 0, y = 0;
-  bool inside = false;
+  static constexpr std::int32_t kOutside = INT32_MIN;
+  std::int32_t x = kOutside, y = 0;
+  bool inside() const { return x != kOutside; }
   FixedPoint Fixed() const { return {x, y}; }
 };
 
@@ -107,8 +108,7 @@ Geometry BuildScreenTriangles(const Scene& scene, const RenderSettings& settings
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, sv.size(), 4096), [&](const auto& r) {
       for (std::size_t i = r.begin(); i < r.end(); ++i) {
         const glm::dvec4 c = cam.ToClip(m.positions[i]);
-        sv[i].inside = InsideClip(c, cam.near, guard);
-        if (!sv[i].inside) continue;
+        if (!InsideClip(c, cam.near, guard)) continue;
         const FixedPoint p = ToFixed(ToScreen(cam, c, iw[i]));
         sv[i].x = std::int32_t(p.x);
         sv[i].y = std::int32_t(p.y);
@@ -131,23 +131,23 @@ Geometry BuildScreenTriangles(const Scene& scene, const RenderSettings& settings
       const std::uint32_t o = objects[j], f = std::uint32_t(i - first[j]);
       const mesh::TriangleMesh& m = scene.objects[o].mesh;
       const auto& face = m.faces[f];
-      auto emit = [&](const std::array<FixedPoint, 3>& p, const std::array<double, 3>& inv_w,
-                      const std::array<glm::dvec3, 3>& bary) {
-        ScreenTri t;
-        if (!SetupTriangle(p, window, t.edges, t.back_facing)) return;
-        t.inv_w = inv_w;
-        t.bary = bary;
-        t.object = o;
-        t.face = f;
-        out.tris.push_back(t);
-        out.boxes.push_back({t.edges.min_x, t.edges.min_y, t.edges.max_x, t.edges.max_y});
+      // Sets up a triangle; if it is kept, `corners(t)` gives its corners' 1/w and barycentrics.
+      auto emit = [&](const std::array<FixedPoint, 3>& p, auto&& corners) {
+        EdgeSetup e;
+        bool back_facing = false;
+        if (!SetupTriangle(p, window, e, back_facing)) return;
+        corners(out.tris.emplace_back(ScreenTri{e, {}, {}, o, f, back_facing}));
+        out.boxes.push_back({e.min_x, e.min_y, e.max_x, e.max_y});
       };
       const ScreenVertex &v0 = vertices[o][face[0]], &v1 = vertices[o][face[1]],
                          &v2 = vertices[o][face[2]];
-      if (v0.inside && v1.inside && v2.inside) {
-        const std::vector<double>& iw = inv_ws[o];
-        emit({v0.Fixed(), v1.Fixed(), v2.Fixed()}, {iw[face[0]], iw[face[1]], iw[face[2]]},
-             {glm::dvec3(1, 0, 0), glm::dvec3(0, 1, 0), glm::dvec3(0, 0, 1)});
+      if (v0.inside() && v1.inside() && v2.inside()) {
+        emit({v0.Fixed(), v1.Fixed(), v2.Fixed()}, [&](ScreenTri& t) {
+          for (int k = 0; k < 3; ++k) {
+            t.inv_w[k] = inv_ws[o][face[k]];
+            t.bary[k] = glm::dvec3(k == 0, k == 1, k == 2);
+          }
+        });
         continue;
       }
       const ClipPolygon poly = ClipTriangle(
@@ -159,8 +159,13 @@ Geometry BuildScreenTriangles(const Scene& scene, const RenderSettings& settings
       for (int k = 0; k < poly.count; ++k)
         screen[k] = ToFixed(ToScreen(cam, poly.v[k].clip, inv_w[k]));
       for (int k = 1; k + 1 < poly.count; ++k)
-        emit({screen[0], screen[k], screen[k + 1]}, {inv_w[0], inv_w[k], inv_w[k + 1]},
-             {poly.v[0].bary, poly.v[k].bary, poly.v[k + 1].bary});
+        emit({screen[0], screen[k], screen[k + 1]}, [&](ScreenTri& t) {
+          const int idx[3] = {0, k, k + 1};
+          for (int j = 0; j < 3; ++j) {
+            t.inv_w[j] = inv_w[idx[j]];
+            t.bary[j] = poly.v[idx[j]].bary;
+          }
+        });
     }
   });
   std::vector<std::size_t> offset(chunks + 1, 0);
