@@ -12,6 +12,7 @@
 #include "env_test_util.h"
 #include "envmap/mapping.h"
 #include "mesh/primitives.h"
+#include "render/pipeline.h"
 #include "render/raster.h"
 #include "render/renderer.h"
 
@@ -122,6 +123,42 @@ TEST(RenderRaster, WindingTellsFacing) {
   ASSERT_TRUE(SetupTriangle({{{0, 4}, {0, 0}, {4, 4}}}, s, back));
   EXPECT_TRUE(back);
   EXPECT_FALSE(SetupTriangle({{{0, 0}, {1, 1}, {2, 2}}}, s, back));  // degenerate
+}
+
+TEST(RenderRaster, CullsTrianglesThatMissEverySample) {
+  // At spp 1 the samples sit at pixel centres: a triangle is kept only if its box holds one,
+  // and, when it holds exactly one, only if it covers it.
+  const SampleWindow centres = SamplesOf(Region{0, 0, 8, 8}, 1);
+  auto kept = [](const SampleWindow& w, std::array<glm::dvec2, 3> t) {
+    EdgeSetup s;
+    bool back = false;
+    return SetupTriangle({ToFixed(t[0]), ToFixed(t[1]), ToFixed(t[2])}, w, s, back);
+  };
+  const std::array<glm::dvec2, 3> between = {{{2.6, 2.6}, {2.9, 2.6}, {2.6, 2.9}}};
+  const std::array<glm::dvec2, 3> covering = {{{2.4, 2.4}, {2.7, 2.4}, {2.4, 2.7}}};
+  const std::array<glm::dvec2, 3> beside = {{{2.3, 2.3}, {2.6, 2.3}, {2.3, 2.6}}};
+  const std::array<glm::dvec2, 3> outside = {{{10.4, 2.4}, {10.7, 2.4}, {10.4, 2.7}}};
+  EXPECT_FALSE(kept(centres, between));
+  EXPECT_TRUE(kept(centres, covering));
+  EXPECT_FALSE(kept(centres, beside));  // its box holds (2.5, 2.5), the triangle does not
+  EXPECT_FALSE(kept(centres, outside));
+  // Samples anywhere in the pixel (spp > 1, or no window): all but the one outside are kept.
+  const SampleWindow jittered = SamplesOf(Region{0, 0, 8, 8}, 4);
+  for (const auto& t : {between, covering, beside}) {
+    EXPECT_TRUE(kept(jittered, t));
+    EXPECT_TRUE(kept(SampleWindow{}, t));
+  }
+  EXPECT_FALSE(kept(jittered, outside));
+  // A kept triangle's pixel box holds only pixels whose samples can lie in its box.
+  EdgeSetup s;
+  bool back = false;
+  ASSERT_TRUE(SetupTriangle({ToFixed(glm::dvec2(1.6, 1.2)), ToFixed(glm::dvec2(3.4, 1.2)),
+                             ToFixed(glm::dvec2(1.6, 3.4))},
+                            centres, s, back));
+  EXPECT_EQ(s.min_x, 2);
+  EXPECT_EQ(s.max_x, 2);
+  EXPECT_EQ(s.min_y, 1);
+  EXPECT_EQ(s.max_y, 2);
 }
 
 TEST(RenderRaster, NearPlaneClippingKeepsTheVisiblePart) {
