@@ -24,7 +24,7 @@ using namespace lensmap;
 using bench::Courtyard;
 
 // kind: 0 environment only, 1 mirror sphere (81920 triangles), 2 mirror torus of `tris`
-// triangles, 3 a textured diffuse floor.
+// triangles, 3 a textured diffuse floor, 4 mirror sphere of 20 * 4^8 = 1.31M triangles.
 scene::Scene MakeScene(int kind, int width, int height, long long tris) {
   scene::Scene s;
   s.camera.position = {0, 0.5, 4};
@@ -33,9 +33,9 @@ scene::Scene MakeScene(int kind, int width, int height, long long tris) {
   s.environment = Courtyard();
   scene::Object o;
   o.material = scene::Mirror{};
-  if (kind == 1) {
+  if (kind == 1 || kind == 4) {
     o.name = "ball";
-    o.mesh = *mesh::Sphere(1.2, 6);
+    o.mesh = *mesh::Sphere(1.2, kind == 1 ? 6 : 8);
     s.objects.push_back(o);
   }
   if (kind == 3) {
@@ -66,10 +66,11 @@ scene::Scene MakeScene(int kind, int width, int height, long long tris) {
   return s;
 }
 
-void BM_Render(benchmark::State& state, int kind, int width, int height, long long tris) {
+void BM_Render(benchmark::State& state, int kind, int width, int height, long long tris,
+               int spp) {
   const scene::Scene scene = MakeScene(kind, width, height, tris);
   render::RenderSettings rs;
-  rs.spp = 4;
+  rs.spp = spp;
   rs.threads = int(state.range(0));
   for (auto _ : state) {
     auto f = render::Render(scene, rs);
@@ -79,28 +80,10 @@ void BM_Render(benchmark::State& state, int kind, int width, int height, long lo
       double(width) * height * rs.spp * 1e-6 * double(state.iterations()),
       benchmark::Counter::kIsRate);
   state.counters["triangles"] = double(tris);
-}
-
-// A mirror icosphere of 20 * 4^8 = 1.31M triangles at 320x240, spp 1: nearly all smaller
-// than a pixel, so the time is the per-triangle work (transform, clip, setup, bin, raster).
-void BM_RenderTriangles(benchmark::State& state) {
-  scene::Scene s = MakeScene(0, 320, 240, 0);
-  scene::Object o;
-  o.name = "ball";
-  o.material = scene::Mirror{};
-  o.mesh = *mesh::Sphere(1.2, 8);
-  const double tris = double(o.mesh.faces.size());
-  s.objects.push_back(std::move(o));
-  render::RenderSettings rs;
-  rs.spp = 1;
-  rs.threads = int(state.range(0));
-  for (auto _ : state) {
-    auto f = render::Render(s, rs);
-    benchmark::DoNotOptimize(f);
-  }
-  state.counters["triangles"] = tris;
-  state.counters["ns_per_triangle"] = benchmark::Counter(
-      tris * 1e-9, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  if (tris > 0)
+    state.counters["ns_per_triangle"] = benchmark::Counter(
+        double(tris) * 1e-9,
+        benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
 // The same sphere rendered as a mirror and as glass under each model: the cost ratios of the
@@ -191,12 +174,6 @@ void BM_RenderGlassSphere(benchmark::State& state) {
 }
 
 void Register() {
-  benchmark::RegisterBenchmark("sphere_1.3M_triangles/320x240", BM_RenderTriangles)
-      ->ArgName("threads")
-      ->Arg(1)
-      ->Arg(2)
-      ->Unit(benchmark::kMillisecond)
-      ->UseRealTime();
   benchmark::RegisterBenchmark("glass_sphere_640x480", BM_RenderGlassSphere)
       ->ArgName("threads")
       ->Arg(1)
@@ -228,15 +205,20 @@ void Register() {
     const char* name;
     int kind, w, h;
     long long tris;
+    int spp = 4;
   };
   const Case cases[] = {
       {"env_only/960x540", 0, 960, 540, 0},       {"env_only/1920x1080", 0, 1920, 1080, 0},
       {"mirror_sphere/960x540", 1, 960, 540, 81920}, {"mirror_sphere/1920x1080", 1, 1920, 1080, 81920},
       {"mesh_250k/1920x1080", 2, 1920, 1080, 250000}, {"mesh_1M/1920x1080", 2, 1920, 1080, 1000000},
       {"textured_floor/1920x1080", 3, 1920, 1080, 12},
+      // Sub-pixel triangles: the time is the per-triangle work (transform, clip, setup, bin).
+      {"sphere_1.3M_triangles/320x240_spp1", 4, 320, 240, 1310720, 1},
   };
   for (const Case& c : cases) {
-    benchmark::RegisterBenchmark(c.name, [c](benchmark::State& st) { BM_Render(st, c.kind, c.w, c.h, c.tris); })
+    benchmark::RegisterBenchmark(c.name, [c](benchmark::State& st) {
+      BM_Render(st, c.kind, c.w, c.h, c.tris, c.spp);
+    })
         ->ArgName("threads")
         ->Arg(1)
         ->Arg(2)
