@@ -1,5 +1,6 @@
 // Mpixel-samples/s of the renderer: an environment-only scene, a mirror sphere and a
-// 1M-triangle mesh, at two image sizes and two triangle counts, on 1 and 2 threads.
+// 1M-triangle mesh, at two image sizes and two triangle counts, on 1 and 2 threads; the cost
+// per triangle of a 1.3M-triangle mirror sphere, its triangles smaller than a pixel.
 #include <benchmark/benchmark.h>
 
 #include <glm/geometric.hpp>
@@ -23,7 +24,7 @@ using namespace lensmap;
 using bench::Courtyard;
 
 // kind: 0 environment only, 1 mirror sphere (81920 triangles), 2 mirror torus of `tris`
-// triangles, 3 a textured diffuse floor.
+// triangles, 3 a textured diffuse floor, 4 mirror sphere of 20 * 4^8 = 1.31M triangles.
 scene::Scene MakeScene(int kind, int width, int height, long long tris) {
   scene::Scene s;
   s.camera.position = {0, 0.5, 4};
@@ -32,9 +33,9 @@ scene::Scene MakeScene(int kind, int width, int height, long long tris) {
   s.environment = Courtyard();
   scene::Object o;
   o.material = scene::Mirror{};
-  if (kind == 1) {
+  if (kind == 1 || kind == 4) {
     o.name = "ball";
-    o.mesh = *mesh::Sphere(1.2, 6);
+    o.mesh = *mesh::Sphere(1.2, kind == 1 ? 6 : 8);
     s.objects.push_back(o);
   }
   if (kind == 3) {
@@ -65,10 +66,11 @@ scene::Scene MakeScene(int kind, int width, int height, long long tris) {
   return s;
 }
 
-void BM_Render(benchmark::State& state, int kind, int width, int height, long long tris) {
+void BM_Render(benchmark::State& state, int kind, int width, int height, long long tris,
+               int spp) {
   const scene::Scene scene = MakeScene(kind, width, height, tris);
   render::RenderSettings rs;
-  rs.spp = 4;
+  rs.spp = spp;
   rs.threads = int(state.range(0));
   for (auto _ : state) {
     auto f = render::Render(scene, rs);
@@ -78,6 +80,10 @@ void BM_Render(benchmark::State& state, int kind, int width, int height, long lo
       double(width) * height * rs.spp * 1e-6 * double(state.iterations()),
       benchmark::Counter::kIsRate);
   state.counters["triangles"] = double(tris);
+  if (tris > 0)
+    state.counters["ns_per_triangle"] = benchmark::Counter(
+        double(tris) * 1e-9,
+        benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
 // The same sphere rendered as a mirror and as glass under each model: the cost ratios of the
@@ -199,15 +205,20 @@ void Register() {
     const char* name;
     int kind, w, h;
     long long tris;
+    int spp = 4;
   };
   const Case cases[] = {
       {"env_only/960x540", 0, 960, 540, 0},       {"env_only/1920x1080", 0, 1920, 1080, 0},
       {"mirror_sphere/960x540", 1, 960, 540, 81920}, {"mirror_sphere/1920x1080", 1, 1920, 1080, 81920},
       {"mesh_250k/1920x1080", 2, 1920, 1080, 250000}, {"mesh_1M/1920x1080", 2, 1920, 1080, 1000000},
       {"textured_floor/1920x1080", 3, 1920, 1080, 12},
+      // Sub-pixel triangles: the time is the per-triangle work (transform, clip, setup, bin).
+      {"sphere_1.3M_triangles/320x240_spp1", 4, 320, 240, 1310720, 1},
   };
   for (const Case& c : cases) {
-    benchmark::RegisterBenchmark(c.name, [c](benchmark::State& st) { BM_Render(st, c.kind, c.w, c.h, c.tris); })
+    benchmark::RegisterBenchmark(c.name, [c](benchmark::State& st) {
+      BM_Render(st, c.kind, c.w, c.h, c.tris, c.spp);
+    })
         ->ArgName("threads")
         ->Arg(1)
         ->Arg(2)

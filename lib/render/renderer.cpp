@@ -50,72 +50,132 @@ struct ScreenTri {
   bool back_facing = false;
 };
 
+// A screen triangle's pixel box (EdgeSetup's), kept apart for binning.
+struct PixelBox {
+  int min_x = 0, min_y = 0, max_x = -1, max_y = -1;
+};
+
 // The screen triangles, built in parallel chunks and kept there (copying them into one array
-// was a serial pass over 264 bytes a triangle); `tris` indexes them in scene order.
+// was a serial pass over 264 bytes a triangle); `tris` indexes them in scene order, `boxes`
+// holds their pixel boxes in the same order.
 struct Geometry {
-  std::vector<std::vector<ScreenTri>> parts;
+  struct Part {
+    std::vector<ScreenTri> tris;
+    std::vector<PixelBox> boxes;
+  };
+  std::vector<Part> parts;
   std::vector<const ScreenTri*> tris;
+  std::vector<PixelBox> boxes;
   long long scene_triangles = 0;
 };
 
+// A mesh vertex seen by the camera: inside every clip plane, snapped to the screen (the guard
+// band keeps it within 30 bits), or outside (x = kOutside: the triangles at it are clipped).
+struct ScreenVertex {
+  static constexpr std::int32_t kOutside = INT32_MIN;
+  std::int32_t x = kOutside, y = 0;
+  bool inside() const { return x != kOutside; }
+  FixedPoint Fixed() const { return {x, y}; }
+};
+
+// Pixel coordinates and 1/w of a clip-space point in front of the camera.
+glm::dvec2 ToScreen(const CameraFrame& cam, const glm::dvec4& p, double& inv_w) {
+  inv_w = 1 / p.w;
+  return {(p.x * inv_w * 0.5 + 0.5) * cam.width, (0.5 - p.y * inv_w * 0.5) * cam.height};
+}
+
+// Projects every vertex once, then sets up the triangles in parallel chunks kept in scene
+// order; those with no sample of `region` in their bounding box are dropped there.
 Geometry BuildScreenTriangles(const Scene& scene, const RenderSettings& settings,
-                              const CameraFrame& cam) {
+                              const CameraFrame& cam, const Region& region) {
   Geometry g;
-  // Flatten (object, face) so chunks can be processed in parallel and concatenated in order.
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> all;
+  const double guard = 2 * kGuardBand / std::max(cam.width, cam.height);
+  const SampleWindow window = SamplesOf(region, settings.spp);
+  // The visible objects; their faces numbered in scene order, objects[j]'s from first[j].
+  std::vector<std::uint32_t> objects;
+  std::vector<std::size_t> first = {0};
+  std::vector<std::vector<ScreenVertex>> vertices(scene.objects.size());
+  std::vector<std::vector<double>> inv_ws(scene.objects.size());  // 1/w of the inside ones
   for (std::uint32_t o = 0; o < scene.objects.size(); ++o) {
     if (settings.Hidden(o)) continue;
-    const auto& m = scene.objects[o].mesh;
-    for (std::uint32_t f = 0; f < m.faces.size(); ++f) all.emplace_back(o, f);
+    const mesh::TriangleMesh& m = scene.objects[o].mesh;
+    objects.push_back(o);
+    first.push_back(first.back() + m.faces.size());
+    std::vector<ScreenVertex>& sv = vertices[o];
+    std::vector<double>& iw = inv_ws[o];
+    sv.resize(m.positions.size());
+    iw.resize(m.positions.size());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, sv.size(), 4096), [&](const auto& r) {
+      for (std::size_t i = r.begin(); i < r.end(); ++i) {
+        const glm::dvec4 c = cam.ToClip(m.positions[i]);
+        if (!InsideClip(c, cam.near, guard)) continue;
+        const FixedPoint p = ToFixed(ToScreen(cam, c, iw[i]));
+        sv[i].x = std::int32_t(p.x);
+        sv[i].y = std::int32_t(p.y);
+      }
+    });
   }
-  g.scene_triangles = (long long)all.size();
+  const std::size_t total = first.back();
+  g.scene_triangles = (long long)total;
   constexpr std::size_t kChunk = 4096;
-  const std::size_t chunks = (all.size() + kChunk - 1) / kChunk;
-  std::vector<std::vector<ScreenTri>>& parts = g.parts;
+  const std::size_t chunks = (total + kChunk - 1) / kChunk;
+  std::vector<Geometry::Part>& parts = g.parts;
   parts.resize(chunks);
-  const double guard = 2 * kGuardBand / std::max(cam.width, cam.height);
   tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
-    std::vector<ScreenTri>& out = parts[c];
-    out.reserve(std::min(all.size(), (c + 1) * kChunk) - c * kChunk);
-    const std::size_t end = std::min(all.size(), (c + 1) * kChunk);
-    for (std::size_t i = c * kChunk; i < end; ++i) {
-      const auto [o, f] = all[i];
+    Geometry::Part& out = parts[c];
+    const std::size_t begin = c * kChunk, end = std::min(total, begin + kChunk);
+    std::size_t j = std::size_t(std::upper_bound(first.begin(), first.end(), begin) -
+                                first.begin()) - 1;
+    for (std::size_t i = begin; i < end; ++i) {
+      while (i >= first[j + 1]) ++j;
+      const std::uint32_t o = objects[j], f = std::uint32_t(i - first[j]);
       const mesh::TriangleMesh& m = scene.objects[o].mesh;
       const auto& face = m.faces[f];
-      const std::array<glm::dvec4, 3> clip = {cam.ToClip(m.positions[face[0]]),
-                                              cam.ToClip(m.positions[face[1]]),
-                                              cam.ToClip(m.positions[face[2]])};
-      const ClipPolygon poly = ClipTriangle(clip, cam.near, guard);
-      if (poly.count < 3) continue;
-      std::array<glm::dvec2, 9> screen;
+      // Sets up a triangle; if it is kept, `corners(t)` gives its corners' 1/w and barycentrics.
+      auto emit = [&](const std::array<FixedPoint, 3>& p, auto&& corners) {
+        EdgeSetup e;
+        bool back_facing = false;
+        if (!SetupTriangle(p, window, e, back_facing)) return;
+        corners(out.tris.emplace_back(ScreenTri{e, {}, {}, o, f, back_facing}));
+        out.boxes.push_back({e.min_x, e.min_y, e.max_x, e.max_y});
+      };
+      const ScreenVertex &v0 = vertices[o][face[0]], &v1 = vertices[o][face[1]],
+                         &v2 = vertices[o][face[2]];
+      if (v0.inside() && v1.inside() && v2.inside()) {
+        emit({v0.Fixed(), v1.Fixed(), v2.Fixed()}, [&](ScreenTri& t) {
+          for (int k = 0; k < 3; ++k) {
+            t.inv_w[k] = inv_ws[o][face[k]];
+            t.bary[k] = glm::dvec3(k == 0, k == 1, k == 2);
+          }
+        });
+        continue;
+      }
+      const ClipPolygon poly = ClipTriangle(
+          {cam.ToClip(m.positions[face[0]]), cam.ToClip(m.positions[face[1]]),
+           cam.ToClip(m.positions[face[2]])},
+          cam.near, guard);
+      std::array<FixedPoint, 9> screen;
       std::array<double, 9> inv_w;
-      for (int k = 0; k < poly.count; ++k) {
-        const glm::dvec4& p = poly.v[k].clip;
-        inv_w[k] = 1 / p.w;
-        screen[k] = {(p.x * inv_w[k] * 0.5 + 0.5) * cam.width,
-                     (0.5 - p.y * inv_w[k] * 0.5) * cam.height};
-      }
-      for (int k = 1; k + 1 < poly.count; ++k) {
-        ScreenTri t;
-        const int idx[3] = {0, k, k + 1};
-        if (!SetupTriangle({screen[idx[0]], screen[idx[1]], screen[idx[2]]}, t.edges,
-                           t.back_facing))
-          continue;
-        for (int j = 0; j < 3; ++j) {
-          t.inv_w[j] = inv_w[idx[j]];
-          t.bary[j] = poly.v[idx[j]].bary;
-        }
-        t.object = o;
-        t.face = f;
-        out.push_back(t);
-      }
+      for (int k = 0; k < poly.count; ++k)
+        screen[k] = ToFixed(ToScreen(cam, poly.v[k].clip, inv_w[k]));
+      for (int k = 1; k + 1 < poly.count; ++k)
+        emit({screen[0], screen[k], screen[k + 1]}, [&](ScreenTri& t) {
+          const int idx[3] = {0, k, k + 1};
+          for (int j = 0; j < 3; ++j) {
+            t.inv_w[j] = inv_w[idx[j]];
+            t.bary[j] = poly.v[idx[j]].bary;
+          }
+        });
     }
   });
   std::vector<std::size_t> offset(chunks + 1, 0);
-  for (std::size_t c = 0; c < chunks; ++c) offset[c + 1] = offset[c] + parts[c].size();
+  for (std::size_t c = 0; c < chunks; ++c) offset[c + 1] = offset[c] + parts[c].tris.size();
   g.tris.resize(offset[chunks]);
+  g.boxes.resize(offset[chunks]);
   tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
-    for (std::size_t i = 0; i < parts[c].size(); ++i) g.tris[offset[c] + i] = &parts[c][i];
+    for (std::size_t i = 0; i < parts[c].tris.size(); ++i)
+      g.tris[offset[c] + i] = &parts[c].tris[i];
+    std::copy(parts[c].boxes.begin(), parts[c].boxes.end(), g.boxes.begin() + offset[c]);
   });
   return g;
 }
@@ -819,7 +879,7 @@ Bins BinTriangles(const Geometry& geo, const TileGrid& grid) {
   std::vector<std::uint32_t> slot(chunks * std::size_t(tile_count), 0);
   // Visits the tiles triangle i overlaps.
   auto for_tiles = [&](std::size_t i, auto&& visit) {
-    const EdgeSetup& e = geo.tris[i]->edges;
+    const PixelBox& e = geo.boxes[i];
     const int x0 = std::max(e.min_x, region.x0), x1 = std::min(e.max_x, region.x1 - 1);
     const int y0 = std::max(e.min_y, region.y0), y1 = std::min(e.max_y, region.y1 - 1);
     if (x0 > x1 || y0 > y1) return;
@@ -1248,7 +1308,7 @@ Expected<Frame> Render(const Scene& scene, const RenderSettings& settings,
   const int threads = RunTiles(
       settings, grid,
       [&] {
-        geo = BuildScreenTriangles(scene, settings, view->camera);
+        geo = BuildScreenTriangles(scene, settings, view->camera, view->region);
         bins = BinTriangles(geo, grid);
       },
       [&](int tile, const Region& b) {
