@@ -151,6 +151,15 @@ TEST(CliRender, FittedCurvatureIsCachedByMeshContent) {
   }();
   EXPECT_EQ(moved["fitted"], 1);
   EXPECT_EQ(run("d.exr", " --no-cache")["fitted"], 1);
+  // A cache folder that cannot be made (a file stands there): a warning naming it, the render
+  // done.
+  test::WriteFile(dir / "blocked", "a file");
+  const auto blocked = RunLensmap("render " + Q(dir / "s.json") + " --spp 1 --quiet -o " +
+                                  Q(dir / "f.exr") + " --cache-dir " + Q(dir / "blocked"));
+  EXPECT_EQ(blocked.exit_code, 0) << blocked.err;
+  EXPECT_NE(blocked.err.find("curvature cache not written"), std::string::npos) << blocked.err;
+  EXPECT_NE(blocked.err.find("object \"ball\""), std::string::npos) << blocked.err;
+  EXPECT_TRUE(fs::exists(dir / "f.exr"));
   // A corrupt entry is a miss: fitted again, the same image.
   for (const auto& e : fs::directory_iterator(dir / "cache")) test::WriteFile(e.path(), "junk");
   EXPECT_EQ(run("e.exr", "")["fitted"], 1);
