@@ -245,6 +245,7 @@ Runner SetupRender(CLI::App& sub) {
 
     if (opt->json) {
       nlohmann::ordered_json j = {{"seconds", stats.seconds},
+                                  {"cpu_seconds", stats.cpu_seconds},
                                   {"width", frame.full_width},
                                   {"height", frame.full_height},
                                   {"region", {frame.region.x0, frame.region.y0, frame.region.x1,

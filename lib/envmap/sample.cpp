@@ -437,19 +437,88 @@ void SampleManyCubeT(const CubeMap& m, const glm::vec3* dirs, int count, float* 
   }
 }
 
+// LatLongCoords<float> of n directions given as the convention's forward, right and up
+// components (structure of arrays): the same values, in a loop the compiler vectorises (no
+// branch, no call: FastAtan2's conditions become selects).
+void LatLongCoordsSoA(const float* fw, const float* rt, const float* up, int n, int w, int h,
+                      float* px, float* py) {
+  const float inv_pi = std::numbers::inv_pi_v<float>;
+  const float fwidth = float(w), fheight = float(h);
+  for (int i = 0; i < n; ++i) {
+    const float lon = FastAtan2(rt[i], fw[i]);
+    const float lat = FastAtan2(up[i], std::sqrt(fw[i] * fw[i] + rt[i] * rt[i]));
+    const float u = 0.5f - lon * (0.5f * inv_pi);
+    const float v = 0.5f - lat * inv_pi;
+    px[i] = ClampCoord(u * fwidth - 0.5f, -0.5f, fwidth - 0.5f);
+    py[i] = ClampCoord(v * fheight - 0.5f, -0.5f, fheight - 0.5f);
+  }
+}
+
+// The convention's (forward, right, up) components of n directions, as LatLongCoords takes them.
+void ConventionComponents(const glm::vec3* d, int n, LatLongConvention conv, float* fw, float* rt,
+                          float* up) {
+  switch (conv) {
+    case LatLongConvention::cmft:
+      for (int i = 0; i < n; ++i) fw[i] = d[i].z, rt[i] = -d[i].x, up[i] = d[i].y;
+      break;
+    case LatLongConvention::oiio_zup:
+      for (int i = 0; i < n; ++i) fw[i] = d[i].x, rt[i] = -d[i].y, up[i] = d[i].z;
+      break;
+    case LatLongConvention::blender:
+      for (int i = 0; i < n; ++i) fw[i] = d[i].x, rt[i] = d[i].y, up[i] = d[i].z;
+      break;
+    case LatLongConvention::exr:
+    default:
+      for (int i = 0; i < n; ++i) fw[i] = d[i].z, rt[i] = d[i].x, up[i] = d[i].y;
+      break;
+  }
+}
+
 template <Filter F, int C>
 void SampleManyLatLongT(const LatLongMap& m, const glm::vec3* dirs, int count,
                         LatLongConvention conv, float* out) {
   const int ch = C > 0 ? C : m.channels;
   constexpr int kChunk = 64;  // coordinates first (a vectorised loop), then the taps
-  float xs[kChunk], ys[kChunk];
+  float fw[kChunk], rt[kChunk], up[kChunk], xs[kChunk], ys[kChunk];
   for (int i0 = 0; i0 < count; i0 += kChunk) {
     const int n = std::min(kChunk, count - i0);
-    for (int i = 0; i < n; ++i) {
-      const glm::vec3& d = dirs[i0 + i];
-      LatLongCoords(d.x, d.y, d.z, conv, m.width, m.height, &xs[i], &ys[i]);
+    ConventionComponents(dirs + i0, n, conv, fw, rt, up);
+    LatLongCoordsSoA(fw, rt, up, n, m.width, m.height, xs, ys);
+    if constexpr (F == Filter::bilinear && C > 0) {
+      // FilterLatLongAt's floors and weights in one vectorised loop, then the four taps of
+      // each lookup inside the map (the same sums in the same order), the others wrapped by
+      // FilterLatLongAt itself.
+      int ix[kChunk], iy[kChunk];
+      float w00[kChunk], w10[kChunk], w01[kChunk], w11[kChunk];
+      for (int i = 0; i < n; ++i) {
+        ix[i] = FastFloor(xs[i]);
+        iy[i] = FastFloor(ys[i]);
+        const float fx = xs[i] - float(ix[i]), fy = ys[i] - float(iy[i]);
+        const float wx0 = 1.0f - fx, wy0 = 1.0f - fy;
+        w00[i] = wx0 * wy0;
+        w10[i] = fx * wy0;
+        w01[i] = wx0 * fy;
+        w11[i] = fx * fy;
+      }
+      for (int i = 0; i < n; ++i, out += ch) {
+        if (ix[i] < 0 || iy[i] < 0 || ix[i] + 2 > m.width || iy[i] + 2 > m.height) {
+          FilterLatLongAt<F, C>(m, xs[i], ys[i], out);
+          continue;
+        }
+        const float* p = m.texel(ix[i], iy[i]);
+        const float* q = m.texel(ix[i], iy[i] + 1);
+        for (int c = 0; c < C; ++c) {
+          float acc = 0.0f;
+          acc += w00[i] * p[c];
+          acc += w10[i] * p[C + c];
+          acc += w01[i] * q[c];
+          acc += w11[i] * q[C + c];
+          out[c] = acc;
+        }
+      }
+    } else {
+      for (int i = 0; i < n; ++i, out += ch) FilterLatLongAt<F, C>(m, xs[i], ys[i], out);
     }
-    for (int i = 0; i < n; ++i, out += ch) FilterLatLongAt<F, C>(m, xs[i], ys[i], out);
   }
 }
 

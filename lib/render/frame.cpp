@@ -1,6 +1,9 @@
 #include "render/frame.h"
 
 #include <cmath>
+#include <vector>
+
+#include "render/raster.h"
 
 namespace lensmap::render {
 
@@ -31,6 +34,33 @@ glm::dvec2 SamplePosition(int px, int py, int s, int spp) {
   const std::uint64_t h1 = Mix(key), h2 = Mix(key ^ 0xD1B54A32D192ED03ull);
   // Wider strata along x when gy > gx: the grid is gx columns by gy rows.
   return {((s % gx) + ToUnit(h1)) / gx, ((s / gx) + ToUnit(h2)) / gy};
+}
+
+void SamplePositions(int x0, int y0, int x1, int y1, int spp, std::int64_t* fx,
+                     std::int64_t* fy) {
+  std::size_t k = 0;
+  if (spp <= 1) {
+    for (int py = y0; py < y1; ++py)
+      for (int px = x0; px < x1; ++px, ++k) {
+        fx[k] = ToFixed(px + 0.5);
+        fy[k] = ToFixed(py + 0.5);
+      }
+    return;
+  }
+  const int gx = GridColumns(spp), gy = spp / gx;
+  std::vector<std::uint64_t> of_s(static_cast<std::size_t>(spp));
+  for (int s = 0; s < spp; ++s) of_s[s] = Mix(0x9E3779B97F4A7C15ull * std::uint64_t(s + 1));
+  for (int py = y0; py < y1; ++py)
+    for (int px = x0; px < x1; ++px) {
+      const std::uint64_t of_pixel =
+          Mix((std::uint64_t(std::uint32_t(px)) << 32) ^ std::uint32_t(py));
+      for (int s = 0; s < spp; ++s, ++k) {
+        const std::uint64_t key = of_pixel ^ of_s[s];
+        const std::uint64_t h1 = Mix(key), h2 = Mix(key ^ 0xD1B54A32D192ED03ull);
+        fx[k] = ToFixed(px + ((s % gx) + ToUnit(h1)) / gx);
+        fy[k] = ToFixed(py + ((s / gx) + ToUnit(h2)) / gy);
+      }
+    }
 }
 
 std::string_view ToString(Fallback f) {

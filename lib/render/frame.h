@@ -95,6 +95,7 @@ std::string_view ToString(Fallback f);
 
 struct RenderStats {
   double seconds = 0;
+  double cpu_seconds = 0;  // the process's CPU time over the same span (all its threads)
   long long triangles = 0;     // in the scene
   long long rasterized = 0;    // screen triangles kept (clipped, culled)
   int threads = 0;
@@ -149,5 +150,12 @@ void StorePixel(const RenderSettings& settings, const PixelSums& sums, float* ou
 // for spp = 1, otherwise a jittered cell of a gx x gy grid (gx gy = spp, gx the largest
 // divisor of spp not above its square root), jittered by a hash of (px, py, s).
 glm::dvec2 SamplePosition(int px, int py, int s, int spp);
+
+// SampleAt's fixed-point positions (render/pipeline.h) of every sample of the pixels
+// [x0, x1) x [y0, y1), row by row, a pixel's samples together: fx[k], fy[k] for sample s of
+// pixel (x, y) at k = ((y - y0) (x1 - x0) + x - x0) spp + s. The same values, with the hashes
+// that depend on s alone or on the pixel alone computed once.
+void SamplePositions(int x0, int y0, int x1, int y1, int spp, std::int64_t* fx,
+                     std::int64_t* fy);
 
 }  // namespace lensmap::render

@@ -14,6 +14,7 @@
 
 #include <glm/geometric.hpp>
 
+#include "core/clock.h"
 #include "core/text.h"
 #include "envmap/sample.h"
 #include "envmap/transform.h"
@@ -1062,14 +1063,7 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
   std::vector<std::int64_t> sxf(n), syf(n);
   std::vector<double> best(n, 0.0);
   std::vector<std::int32_t> hit(n, -1);
-  for (int y = 0; y < th; ++y)
-    for (int x = 0; x < tw; ++x)
-      for (int s = 0; s < spp; ++s) {
-        const CameraSample cs = SampleAt(px0 + x, py0 + y, s, spp);
-        const std::size_t k = (std::size_t(y) * tw + x) * spp + s;
-        sxf[k] = cs.fx;
-        syf[k] = cs.fy;
-      }
+  SamplePositions(px0, py0, px1, py1, spp, sxf.data(), syf.data());
   // Visits every covered sample of triangle t in this tile with its 1/w.
   auto raster = [&](const ScreenTri& t, auto&& visit) {
     const int x0 = std::max(t.edges.min_x, px0), x1 = std::min(t.edges.max_x, px1 - 1);
@@ -1157,6 +1151,21 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
       });
     }
   }
+  // The unit view rays of every sample.
+  std::unique_ptr<double[]> vx = std::make_unique_for_overwrite<double[]>(n),
+                            vy = std::make_unique_for_overwrite<double[]>(n),
+                            vz = std::make_unique_for_overwrite<double[]>(n);
+  ViewRays(cam, sxf.data(), syf.data(), n, vx.get(), vy.get(), vz.get());
+  // The environment behind the samples that met nothing, in sample order: one batch of
+  // lookups (the same values as one by one, PixelAccumulator::AddBackground's).
+  std::vector<glm::vec3> background;
+  if (scene.environment) {
+    for (std::size_t k = 0; k < n; ++k)
+      if (hit[k] < 0)
+        background.push_back(glm::vec3(glm::dvec3(vx[k], vy[k], vz[k])));
+    scene.environment->LookupMany(background.data(), int(background.size()), background.data());
+  }
+  std::size_t next_background = 0;
   // Shade and resolve.
   const double spacing = SampleSpacing(spp);
   for (int y = 0; y < th; ++y)
@@ -1165,11 +1174,11 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
       glm::vec3 direction(0);
       for (int s = 0; s < spp; ++s) {
         const std::size_t k = (std::size_t(y) * tw + x) * spp + s;
-        const glm::dvec3 view = ViewRay(cam, FromFixed(sxf[k]), FromFixed(syf[k]));
         if (hit[k] < 0) {
-          pixel.AddBackground(scene, view);
+          if (scene.environment) pixel.AddRadiance(background[next_background++]);
           continue;
         }
+        const glm::dvec3 view(vx[k], vy[k], vz[k]);
         const ScreenTri& t = *geo.tris[hit[k]];
         const Object& obj = scene.objects[t.object];
         const ObjectSetup& os = objects[t.object];
@@ -1283,6 +1292,7 @@ Status CheckMemoryBudget(const RenderSettings& settings, const scene::Camera& ca
 Expected<Frame> Render(const Scene& scene, const RenderSettings& settings,
                        RenderStats* stats) {
   const auto t0 = std::chrono::steady_clock::now();
+  const double cpu0 = ProcessCpuSeconds();
   Expected<View> view = CheckSettings(scene, settings);
   if (!view) return view.error();
   Expected<std::vector<ObjectSetup>> objects = SetupObjects(scene, settings);
@@ -1318,6 +1328,7 @@ Expected<Frame> Render(const Scene& scene, const RenderSettings& settings,
   if (stats) {
     RenderStats st;
     st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    st.cpu_seconds = ProcessCpuSeconds() - cpu0;
     st.triangles = geo.scene_triangles;
     st.rasterized = (long long)geo.tris.size();
     st.threads = threads;

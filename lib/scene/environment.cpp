@@ -38,6 +38,27 @@ glm::vec3 Environment::Lookup(const glm::vec3& dir) const {
   return intensity * rgb;
 }
 
+void Environment::LookupMany(const glm::vec3* dirs, int count, glm::vec3* out) const {
+  constexpr int kChunk = 64;
+  const bool identity = rotation == glm::dmat3(1.0);  // (then R^T d is d: exact)
+  const int channels = std::visit([](const auto& m) { return m.channels; }, map);
+  glm::vec3 d[kChunk];
+  float texel[kChunk * 64];
+  for (int i0 = 0; i0 < count; i0 += kChunk) {
+    const int n = std::min(kChunk, count - i0);
+    for (int i = 0; i < n; ++i)
+      d[i] = identity ? dirs[i0 + i] : glm::vec3(glm::transpose(rotation) * glm::dvec3(dirs[i0 + i]));
+    if (const auto* ll = std::get_if<envmap::LatLongMap>(&map))
+      envmap::SampleMany(*ll, d, n, envmap::Filter::bilinear, texel, convention);
+    else
+      envmap::SampleMany(std::get<envmap::CubeMap>(map), d, n, envmap::Filter::bilinear, texel);
+    for (int i = 0; i < n; ++i) {
+      const float* t = texel + std::size_t(i) * channels;
+      out[i0 + i] = intensity * (channels >= 3 ? glm::vec3(t[0], t[1], t[2]) : glm::vec3(t[0]));
+    }
+  }
+}
+
 Expected<std::shared_ptr<Environment>> MakeEnvironment(
     std::variant<envmap::LatLongMap, envmap::CubeMap> map, const glm::dmat3& rotation,
     float intensity, envmap::LatLongConvention convention) {

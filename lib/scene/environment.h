@@ -33,6 +33,10 @@ struct Environment {
   // RGB radiance arriving from world direction `dir` (need not be unit). Channels beyond the
   // map's are repeated from the first (a grey map) and alpha is ignored.
   glm::vec3 Lookup(const glm::vec3& dir) const;
+  // Lookup of `count` directions at once, the same values bit for bit: out[i] for dirs[i]. The
+  // texel coordinates of a batch are computed in one vectorised loop (envmap::SampleMany).
+  // `out` may be `dirs`.
+  void LookupMany(const glm::vec3* dirs, int count, glm::vec3* out) const;
 };
 
 // Builds an Environment; computes its irradiance by integrating the map over 16384 directions
