@@ -490,6 +490,7 @@ class PointGrid {
 // How the rasterizer treats an object, decided once per render.
 struct ObjectSetup {
   const Glass* glass = nullptr;  // null: opaque
+  const scene::Mirror* mirror = nullptr;
   RenderModel model = RenderModel::paraxial;
   // The second layer (the exit surface) only for what reads it: the lattice of lenses, and
   // the straight-through models' absorption over the chord. A per-object lens carries its own
@@ -979,6 +980,7 @@ Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
     os.model = settings.model;
     // (With the uv AOV every mesh with texture coordinates interpolates them.)
     os.textured = TextureOf(obj.material) != nullptr || (settings.aov_uv && obj.mesh.has_uvs());
+    os.mirror = std::get_if<scene::Mirror>(&obj.material);
     const Glass* g = os.glass = std::get_if<Glass>(&obj.material);
     if (!g) continue;
     os.model = g->model.value_or(settings.model);
@@ -1156,91 +1158,135 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
                             vy = std::make_unique_for_overwrite<double[]>(n),
                             vz = std::make_unique_for_overwrite<double[]>(n);
   ViewRays(cam, sxf.data(), syf.data(), n, vx.get(), vy.get(), vz.get());
-  // The environment behind the samples that met nothing, in sample order: one batch of
-  // lookups (the same values as one by one, PixelAccumulator::AddBackground's).
-  std::vector<glm::vec3> background;
-  if (scene.environment) {
-    for (std::size_t k = 0; k < n; ++k)
-      if (hit[k] < 0)
-        background.push_back(glm::vec3(glm::dvec3(vx[k], vy[k], vz[k])));
-    scene.environment->LookupMany(background.data(), int(background.size()), background.data());
-  }
-  std::size_t next_background = 0;
-  // Shade and resolve.
+  // Shade and resolve, a pixel row at a time: the row's samples are shaded in order, the
+  // lookups in the environment at infinity that their colours wait for (the background, a
+  // mirror's reflection) made in one batch (Environment::LookupMany: the same values as one by
+  // one), then the row's pixels summed in sample order.
   const double spacing = SampleSpacing(spp);
-  for (int y = 0; y < th; ++y)
+  const std::size_t row = std::size_t(tw) * spp;
+  struct RowSample {
+    Shaded sh;
+    glm::dvec2 uv{0};
+    bool background = false, has_uv = false;
+  };
+  std::vector<RowSample> samples(row);
+  std::vector<glm::vec3> lookups;        // the directions, then the radiance along them
+  std::vector<std::uint32_t> lookup_at;  // the row sample whose colour each multiplies
+  lookups.reserve(row);
+  lookup_at.reserve(row);
+  const Environment* env = scene.environment.get();
+  for (int y = 0; y < th; ++y) {
+    lookups.clear();
+    lookup_at.clear();
+    for (std::size_t j = 0; j < row; ++j) {
+      const std::size_t k = std::size_t(y) * row + j;
+      RowSample& rs = samples[j];
+      const glm::dvec3 view(vx[k], vy[k], vz[k]);
+      rs.background = hit[k] < 0;
+      rs.has_uv = false;
+      if (rs.background) {
+        if (env) {
+          rs.sh.color = glm::vec3(1);
+          lookups.push_back(glm::vec3(view));
+          lookup_at.push_back(std::uint32_t(j));
+        }
+        continue;
+      }
+      const ScreenTri& t = *geo.tris[hit[k]];
+      const Object& obj = scene.objects[t.object];
+      const ObjectSetup& os = objects[t.object];
+      const SurfacePoint sp = Interpolate(scene, t, EdgeValues(t.edges, sxf[k], syf[k]),
+                                          os.textured ? spacing : 0.0, os.principal);
+      if (settings.aov_uv && os.textured) {
+        rs.has_uv = true;
+        rs.uv = sp.tex.uv;
+      }
+      Shaded& sh = rs.sh;
+      if (!os.glass) {
+        if (os.mirror && env && !obj.probe) {
+          // Property 1 (Eq. 3): tint times the environment along the reflection, looked up
+          // with the row's (ShadeOpaque's value).
+          const glm::dvec3 nrm = t.back_facing ? -sp.normal : sp.normal;
+          sh = Shaded{};
+          sh.depth = float(sp.depth);
+          sh.normal = glm::vec3(nrm);
+          sh.color = os.mirror->tint;
+          lookups.push_back(glm::vec3(optics::Reflect(view, nrm)));
+          lookup_at.push_back(std::uint32_t(j));
+        } else {
+          sh = ShadeOpaque(scene, obj, sp, view, t.back_facing, *counters);
+        }
+      } else if (t.back_facing) {
+        // The camera is inside the glass: look straight through, counted.
+        counters->Count(Fallback::inside);
+        counters->samples++;
+        sh = Shaded{};
+        sh.depth = float(sp.depth);
+        sh.normal = glm::vec3(-sp.normal);
+        sh.color = scene::EnvironmentRadiance(scene, view);
+        sh.glass = sh.fell_back = true;
+      } else {
+        int c = os.needs_exit ? peel_count[k] : 0;
+        const std::int32_t* layer = c ? &peel_tri[k * K] : nullptr;
+        c = ContiguousLayers(geo, objects, layer, c);
+        // One lens (the entry and the first back face of its object after it, nothing
+        // between), or a series.
+        bool single = c <= 1;
+        if (c == 2) {
+          const ScreenTri& et = *geo.tris[layer[1]];
+          single = et.back_facing && et.object == t.object;
+        }
+        if (single) {
+          const ScreenTri* et = c == 2 ? geo.tris[layer[1]] : nullptr;
+          const SurfacePoint exit =
+              et ? Interpolate(scene, *et, EdgeValues(et->edges, sxf[k], syf[k]), 0.0,
+                               os.principal)
+                 : SurfacePoint{};
+          sh = ShadeGlass(scene, obj, os, sp, et ? &exit : nullptr, view, cam.position,
+                          *counters);
+        } else {
+          std::array<Layer, kMaxLayers> peeled;
+          peeled[0] = {sp, t.object, false};
+          for (int i = 1; i < c; ++i) {
+            const ScreenTri& lt = *geo.tris[layer[i]];
+            peeled[i] = {Interpolate(scene, lt, EdgeValues(lt.edges, sxf[k], syf[k]), 0.0,
+                                     objects[lt.object].principal),
+                         lt.object, lt.back_facing};
+          }
+          counters->series_samples++;
+          if (peel_cut[k]) counters->series_cut++;
+          sh = ShadeSeries(scene, objects, {peeled.data(), std::size_t(c)}, view, cam.position,
+                           *counters);
+        }
+      }
+      sh.object = int(t.object);
+    }
+    if (!lookups.empty()) {
+      env->LookupMany(lookups.data(), int(lookups.size()), lookups.data());
+      for (std::size_t i = 0; i < lookups.size(); ++i)
+        samples[lookup_at[i]].sh.color *= lookups[i];
+    }
     for (int x = 0; x < tw; ++x) {
       PixelAccumulator pixel;
       glm::vec3 direction(0);
       for (int s = 0; s < spp; ++s) {
-        const std::size_t k = (std::size_t(y) * tw + x) * spp + s;
-        if (hit[k] < 0) {
-          if (scene.environment) pixel.AddRadiance(background[next_background++]);
+        const RowSample& rs = samples[std::size_t(x) * spp + s];
+        if (rs.background) {
+          if (env) pixel.AddRadiance(rs.sh.color);
           continue;
         }
-        const glm::dvec3 view(vx[k], vy[k], vz[k]);
-        const ScreenTri& t = *geo.tris[hit[k]];
-        const Object& obj = scene.objects[t.object];
-        const ObjectSetup& os = objects[t.object];
-        const SurfacePoint sp = Interpolate(scene, t, EdgeValues(t.edges, sxf[k], syf[k]),
-                                            os.textured ? spacing : 0.0, os.principal);
-        if (settings.aov_uv && os.textured) pixel.AddUv(sp.tex.uv);
-        Shaded sh;
-        if (!os.glass) {
-          sh = ShadeOpaque(scene, obj, sp, view, t.back_facing, *counters);
-        } else if (t.back_facing) {
-          // The camera is inside the glass: look straight through, counted.
-          counters->Count(Fallback::inside);
-          counters->samples++;
-          sh.depth = float(sp.depth);
-          sh.normal = glm::vec3(-sp.normal);
-          sh.color = scene::EnvironmentRadiance(scene, view);
-          sh.glass = sh.fell_back = true;
-        } else {
-          int c = os.needs_exit ? peel_count[k] : 0;
-          const std::int32_t* layer = c ? &peel_tri[k * K] : nullptr;
-          c = ContiguousLayers(geo, objects, layer, c);
-          // One lens (the entry and the first back face of its object after it, nothing
-          // between), or a series.
-          bool single = c <= 1;
-          if (c == 2) {
-            const ScreenTri& et = *geo.tris[layer[1]];
-            single = et.back_facing && et.object == t.object;
-          }
-          if (single) {
-            const ScreenTri* et = c == 2 ? geo.tris[layer[1]] : nullptr;
-            const SurfacePoint exit =
-                et ? Interpolate(scene, *et, EdgeValues(et->edges, sxf[k], syf[k]), 0.0,
-                                 os.principal)
-                   : SurfacePoint{};
-            sh = ShadeGlass(scene, obj, os, sp, et ? &exit : nullptr, view, cam.position,
-                            *counters);
-          } else {
-            std::array<Layer, kMaxLayers> peeled;
-            peeled[0] = {sp, t.object, false};
-            for (int j = 1; j < c; ++j) {
-              const ScreenTri& lt = *geo.tris[layer[j]];
-              peeled[j] = {Interpolate(scene, lt, EdgeValues(lt.edges, sxf[k], syf[k]), 0.0,
-                                       objects[lt.object].principal),
-                           lt.object, lt.back_facing};
-            }
-            counters->series_samples++;
-            if (peel_cut[k]) counters->series_cut++;
-            sh = ShadeSeries(scene, objects, {peeled.data(), std::size_t(c)}, view, cam.position,
-                             *counters);
-          }
-        }
-        sh.object = int(t.object);
-        pixel.AddSurface(sh);
-        if (sh.glass) {
-          pixel.AddGlass(sh.lens, sh.fell_back, sh.layers);
-          direction += sh.direction;
+        if (rs.has_uv) pixel.AddUv(rs.uv);
+        pixel.AddSurface(rs.sh);
+        if (rs.sh.glass) {
+          pixel.AddGlass(rs.sh.lens, rs.sh.fell_back, rs.sh.layers);
+          direction += rs.sh.direction;
         }
       }
       pixel.Store(settings, frame, px0 + x, py0 + y);
       if (settings.record_directions && pixel.any_glass())
         frame.directions[PixelIndex(frame.region, px0 + x, py0 + y)] = UnitOrZero(direction);
     }
+  }
 }
 
 }  // namespace
