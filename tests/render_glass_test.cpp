@@ -193,6 +193,30 @@ TEST(RenderGlass, UserLensEqualsTheOpticsCorePerPixel) {
   }
 }
 
+TEST(RenderGlass, MirrorModelIsThePreMirroredMapsLookupPerPixel) {
+  // Procedure 11 for a user lens: the reflection of the view ray about the lens, looked up in
+  // the pre-mirrored map, bit for bit (the renderer makes its lookups in batches per map).
+  LensSetup ls = BiconvexScene(RenderModel::mirror, LensSource::user);
+  RenderSettings rs;
+  rs.spp = 1;
+  const Frame f = *Render(ls.scene, rs);
+  const CameraFrame cam = *MakeCameraFrame(ls.scene.camera);
+  const Environment& mirrored = *ls.scene.objects.back().mirrored_environment;
+  int n = 0;
+  for (int y = 0; y < 80; ++y)
+    for (int x = 0; x < 80; ++x) {
+      if (Px(f, x, y)[3] == 0) continue;
+      const glm::dvec3 d = glm::normalize(cam.RayDirection(x + 0.5, y + 0.5));
+      const auto t = optics::ReflectEquivalentMirror(ls.lens, ls.frame,
+                                                     optics::Ray<double>{cam.position, d});
+      if (t.status != optics::Status::ok) continue;
+      const glm::vec3 want = mirrored.Lookup(glm::vec3(t.direction));
+      for (int k = 0; k < 3; ++k) ASSERT_EQ(Px(f, x, y)[k], want[k]) << x << "," << y;
+      ++n;
+    }
+  EXPECT_GT(n, 1000);
+}
+
 TEST(RenderGlass, LocalLensOnTheProceduralLensAgreesWithItsTrueLens) {
   // The lattice of lenses, from the caps' analytic curvature, against the lens itself.
   LensSetup local = BiconvexScene(RenderModel::exact, LensSource::local);

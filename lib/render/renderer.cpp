@@ -533,9 +533,38 @@ glm::dvec3 ExitOnSecondSphere(const SampleLens& sl, const optics::Traced<double>
 // entry, the refracted one from the exit point A' of the model (exact: on the second sphere;
 // paraxial: Eq. 12's A' on the exit vertex plane; thin and mirror: A on that plane; none and
 // fallbacks: the exit surface point, or the entry without one).
+// The lookups of a glass sample in the environment at infinity, left to the caller to make
+// (in a batch): the transmitted directions (one per channel with dispersion), the reflected
+// one when F > 0, and how they combine (DeferredGlass::Resolve, ShadeGlass's own sum).
+struct DeferredGlass {
+  std::array<glm::vec3, 3> transmitted;
+  std::array<const Environment*, 3> transmitted_in{};  // the scene's map, or a pre-mirrored one
+  glm::vec3 reflected{0};
+  int channels = 1;  // transmitted lookups: 3 with dispersion
+  double F = 0;
+  bool absorbs = false;
+  glm::vec3 transmittance{1};
+  // The lookups in order: the transmitted ones, then the reflected one when F > 0.
+  int count() const { return channels + (F > 0 ? 1 : 0); }
+  glm::vec3 Direction(int i) const { return i < channels ? transmitted[i] : reflected; }
+  const Environment* Map(int i, const Environment* scene_map) const {
+    return i < channels ? transmitted_in[i] : scene_map;
+  }
+  // The colour from the radiance L[i] along Direction(i).
+  glm::vec3 Resolve(const glm::vec3* L) const {
+    glm::vec3 t = channels == 3 ? glm::vec3(L[0].r, L[1].g, L[2].b) : L[0];
+    if (absorbs) t *= transmittance;
+    return F > 0 ? float(F) * L[channels] + float(1 - F) * t : t;
+  }
+};
+
+// With `defer` (the scene has an environment): where every lookup is in a map at infinity
+// (no probe), fills it and returns the sample without its colour, defer->channels > 0;
+// otherwise looks up itself and sets defer->channels = 0.
 Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setup,
                   const SurfacePoint& in, const SurfacePoint* out, const glm::dvec3& view,
-                  const glm::dvec3& eye, TileCounters& counters) {
+                  const glm::dvec3& eye, TileCounters& counters,
+                  DeferredGlass* defer = nullptr) {
   const Glass& g = *setup.glass;
   const RenderModel model = setup.model;
   Shaded s;
@@ -560,6 +589,9 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
                                                  : 0.0;
   std::optional<Fallback> failed;
   const glm::dvec3 straight_from = out ? out->position : in.position;
+  // Each channel's lookup: from where, along which direction, in which map.
+  std::array<glm::dvec3, 3> look_from, look_dir;
+  std::array<const std::shared_ptr<const Environment>*, 3> look_env{};
   for (int ch = 0; ch < (dispersion ? 3 : 1); ++ch) {
     glm::dvec3 dir = view, recorded = view, from = straight_from;
     const std::shared_ptr<const Environment>* env_override = nullptr;
@@ -646,15 +678,34 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
       }
       if (fb && *fb != Fallback::flat && *fb != Fallback::concentric) failed = fb;
     }
-    const glm::vec3 L = env_override ? (*env_override)->Lookup(glm::vec3(dir))
-                                     : NearFieldRadiance(scene, obj, from, dir, counters);
-    if (dispersion) transmitted[ch] = L[ch];
-    else transmitted = L;
+    look_from[ch] = from;
+    look_dir[ch] = dir;
+    look_env[ch] = env_override;
     if (!dispersion || ch == 1) s.direction = glm::vec3(recorded);
   }
   if (failed) {
     counters.Count(*failed);
     s.fell_back = true;
+  }
+  if (defer && !obj.probe) {
+    defer->channels = dispersion ? 3 : 1;
+    for (int ch = 0; ch < defer->channels; ++ch) {
+      defer->transmitted[ch] = glm::vec3(look_dir[ch]);
+      defer->transmitted_in[ch] = look_env[ch] ? look_env[ch]->get() : scene.environment.get();
+    }
+    defer->reflected = glm::vec3(refl);
+    defer->F = F;
+    defer->absorbs = setup.absorption.absorbs;
+    if (defer->absorbs) defer->transmittance = setup.absorption.Transmittance(thickness);
+    return s;
+  }
+  if (defer) defer->channels = 0;
+  for (int ch = 0; ch < (dispersion ? 3 : 1); ++ch) {
+    const glm::vec3 L = look_env[ch]
+                            ? (*look_env[ch])->Lookup(glm::vec3(look_dir[ch]))
+                            : NearFieldRadiance(scene, obj, look_from[ch], look_dir[ch], counters);
+    if (dispersion) transmitted[ch] = L[ch];
+    else transmitted = L;
   }
   // Beer-Lambert over the thickness (scene::Absorption, as the reference's).
   if (setup.absorption.absorbs) transmitted *= setup.absorption.Transmittance(thickness);
@@ -1038,6 +1089,45 @@ int ContiguousLayers(const Geometry& geo, const std::vector<ObjectSetup>& setup,
   return count;
 }
 
+// Lookups in maps at infinity queued by a pixel row's samples, then made in one batch per map
+// (Environment::LookupMany: the same values as one by one). A row has few maps: the scene's,
+// and the pre-mirrored maps of Procedure 11.
+class RowLookups {
+ public:
+  // Queues a lookup of `dir` in `map`; the handle reads its radiance after Run.
+  std::uint64_t Add(const Environment* map, const glm::vec3& dir) {
+    std::size_t b = 0;
+    while (b < used_ && batches_[b].map != map) ++b;
+    if (b == used_) {
+      if (used_ == batches_.size()) batches_.emplace_back();
+      batches_[used_].map = map;
+      batches_[used_].values.clear();
+      ++used_;
+    }
+    std::vector<glm::vec3>& v = batches_[b].values;
+    v.push_back(dir);
+    return std::uint64_t(b) << 32 | std::uint64_t(v.size() - 1);
+  }
+  void Run() {
+    for (std::size_t b = 0; b < used_; ++b) {
+      std::vector<glm::vec3>& v = batches_[b].values;
+      batches_[b].map->LookupMany(v.data(), int(v.size()), v.data());
+    }
+  }
+  const glm::vec3& Radiance(std::uint64_t handle) const {
+    return batches_[handle >> 32].values[handle & 0xFFFFFFFFu];
+  }
+  void Clear() { used_ = 0; }
+
+ private:
+  struct Batch {
+    const Environment* map = nullptr;
+    std::vector<glm::vec3> values;  // the directions, then the radiance along them
+  };
+  std::vector<Batch> batches_;
+  std::size_t used_ = 0;
+};
+
 // One render's tiles: every sample keeps its nearest surface (and, behind glass, the exit),
 // then is shaded and summed into its pixel.
 struct TileRasterizer {
@@ -1159,36 +1249,37 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
                             vz = std::make_unique_for_overwrite<double[]>(n);
   ViewRays(cam, sxf.data(), syf.data(), n, vx.get(), vy.get(), vz.get());
   // Shade and resolve, a pixel row at a time: the row's samples are shaded in order, the
-  // lookups in the environment at infinity that their colours wait for (the background, a
-  // mirror's reflection) made in one batch (Environment::LookupMany: the same values as one by
-  // one), then the row's pixels summed in sample order.
+  // lookups in maps at infinity that their colours wait for (the background, a mirror's
+  // reflection, glass without a probe) made in one batch per map (RowLookups), then the row's
+  // pixels summed in sample order.
   const double spacing = SampleSpacing(spp);
   const std::size_t row = std::size_t(tw) * spp;
   struct RowSample {
     Shaded sh;
     glm::dvec2 uv{0};
     bool background = false, has_uv = false;
+    // Its colour waits for: one lookup it multiplies (`tinted`), or a glass's (`glass`).
+    bool tinted = false;
+    std::array<std::uint64_t, 4> lookup{};
+    DeferredGlass glass;
   };
   std::vector<RowSample> samples(row);
-  std::vector<glm::vec3> lookups;        // the directions, then the radiance along them
-  std::vector<std::uint32_t> lookup_at;  // the row sample whose colour each multiplies
-  lookups.reserve(row);
-  lookup_at.reserve(row);
+  RowLookups lookups;
   const Environment* env = scene.environment.get();
   for (int y = 0; y < th; ++y) {
-    lookups.clear();
-    lookup_at.clear();
+    lookups.Clear();
     for (std::size_t j = 0; j < row; ++j) {
       const std::size_t k = std::size_t(y) * row + j;
       RowSample& rs = samples[j];
       const glm::dvec3 view(vx[k], vy[k], vz[k]);
       rs.background = hit[k] < 0;
-      rs.has_uv = false;
+      rs.has_uv = rs.tinted = false;
+      rs.glass.channels = 0;
       if (rs.background) {
         if (env) {
           rs.sh.color = glm::vec3(1);
-          lookups.push_back(glm::vec3(view));
-          lookup_at.push_back(std::uint32_t(j));
+          rs.tinted = true;
+          rs.lookup[0] = lookups.Add(env, glm::vec3(view));
         }
         continue;
       }
@@ -1211,8 +1302,8 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
           sh.depth = float(sp.depth);
           sh.normal = glm::vec3(nrm);
           sh.color = os.mirror->tint;
-          lookups.push_back(glm::vec3(optics::Reflect(view, nrm)));
-          lookup_at.push_back(std::uint32_t(j));
+          rs.tinted = true;
+          rs.lookup[0] = lookups.Add(env, glm::vec3(optics::Reflect(view, nrm)));
         } else {
           sh = ShadeOpaque(scene, obj, sp, view, t.back_facing, *counters);
         }
@@ -1243,7 +1334,9 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
                                os.principal)
                  : SurfacePoint{};
           sh = ShadeGlass(scene, obj, os, sp, et ? &exit : nullptr, view, cam.position,
-                          *counters);
+                          *counters, env ? &rs.glass : nullptr);
+          for (int i = 0; i < (env ? rs.glass.count() : 0) && rs.glass.channels > 0; ++i)
+            rs.lookup[i] = lookups.Add(rs.glass.Map(i, env), rs.glass.Direction(i));
         } else {
           std::array<Layer, kMaxLayers> peeled;
           peeled[0] = {sp, t.object, false};
@@ -1261,10 +1354,15 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
       }
       sh.object = int(t.object);
     }
-    if (!lookups.empty()) {
-      env->LookupMany(lookups.data(), int(lookups.size()), lookups.data());
-      for (std::size_t i = 0; i < lookups.size(); ++i)
-        samples[lookup_at[i]].sh.color *= lookups[i];
+    lookups.Run();
+    for (RowSample& rs : samples) {
+      if (rs.tinted) {
+        rs.sh.color *= lookups.Radiance(rs.lookup[0]);
+      } else if (rs.glass.channels > 0) {
+        glm::vec3 L[4];
+        for (int i = 0; i < rs.glass.count(); ++i) L[i] = lookups.Radiance(rs.lookup[i]);
+        rs.sh.color = rs.glass.Resolve(L);
+      }
     }
     for (int x = 0; x < tw; ++x) {
       PixelAccumulator pixel;
