@@ -173,7 +173,38 @@ void BM_RenderGlassSphere(benchmark::State& state) {
       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
+// Issue 14's per-sample figures: 1280 x 960 at 4 spp on 1 thread, the time of a render over
+// all its samples (covered or not), by the thread's CPU time (steady on a loaded machine).
+// kind: "env" environment only, "mirror" the mirror ball, else a glass ball (the lattice of
+// lenses, Fresnel on) under that model.
+void BM_PerSample(benchmark::State& state, const std::string& kind) {
+  scene::Scene s = MakeScene(kind == "env" ? 0 : 1, 1280, 960, 81920);
+  if (kind != "env" && kind != "mirror") {
+    scene::Object& o = s.objects[0];
+    scene::Glass g;
+    g.model = *scene::ParseModelName(kind);
+    o.material = g;
+    o.curvature.assign(o.mesh.positions.size(), float(1 / 1.2));
+  }
+  render::RenderSettings rs;
+  rs.spp = 4;
+  rs.threads = 1;
+  for (auto _ : state) {
+    auto f = render::Render(s, rs);
+    benchmark::DoNotOptimize(f);
+  }
+  state.counters["ns_per_sample"] = benchmark::Counter(
+      1280.0 * 960 * 4 * 1e-9,
+      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+
 void Register() {
+  for (const char* kind : {"env", "mirror", "paraxial", "exact", "thin", "plate", "none"})
+    benchmark::RegisterBenchmark((std::string("per_sample/") + kind).c_str(),
+                                 [k = std::string(kind)](benchmark::State& st) {
+                                   BM_PerSample(st, k);
+                                 })
+        ->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark("glass_sphere_640x480", BM_RenderGlassSphere)
       ->ArgName("threads")
       ->Arg(1)
