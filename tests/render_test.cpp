@@ -235,6 +235,39 @@ TEST(RenderScene, BackgroundIsTheEnvironmentLookup) {
     }
 }
 
+TEST(RenderScene, BackgroundSumsEverySamplesLookup) {
+  // 4 samples a pixel, a turned environment, a sphere covering some tiles and not others (the
+  // renderer's empty-tile path and its row path): a pixel that met nothing is the mean of the
+  // environment along its samples' view rays, summed in sample order, bit for bit.
+  Scene s = MirrorSphereScene(96, 72);
+  auto env = std::make_shared<Environment>(*s.environment);
+  env->rotation = glm::dmat3(glm::dvec3(0.36, 0.48, -0.8), glm::dvec3(-0.8, 0.6, 0),
+                             glm::dvec3(0.48, 0.64, 0.6));
+  s.environment = env;
+  RenderSettings rs;
+  rs.spp = 4;
+  rs.tile = 16;
+  const Frame f = *Render(s, rs);
+  const CameraFrame cam = *MakeCameraFrame(s.camera);
+  int background = 0;
+  for (int y = 0; y < 72; ++y)
+    for (int x = 0; x < 96; ++x) {
+      const float* p = &f.pixels[(std::size_t(y) * 96 + x) * 4];
+      if (p[3] != 0) continue;
+      glm::vec3 sum(0);
+      for (int k = 0; k < 4; ++k) {
+        const CameraSample c = SampleAt(x, y, k, 4);
+        sum += env->Lookup(glm::vec3(ViewRay(cam, c.x, c.y)));
+      }
+      ASSERT_EQ(p[0], sum.r * 0.25f) << x << "," << y;
+      ASSERT_EQ(p[1], sum.g * 0.25f) << x << "," << y;
+      ASSERT_EQ(p[2], sum.b * 0.25f) << x << "," << y;
+      ++background;
+    }
+  EXPECT_GT(background, 96 * 72 / 3);
+  EXPECT_LT(background, 96 * 72);
+}
+
 TEST(RenderScene, MirrorSphereMatchesAnalyticReflection) {
   Scene s = MirrorSphereScene(96, 96);
   s.objects.pop_back();  // the sphere alone

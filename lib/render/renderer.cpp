@@ -1248,6 +1248,27 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
                             vy = std::make_unique_for_overwrite<double[]>(n),
                             vz = std::make_unique_for_overwrite<double[]>(n);
   ViewRays(cam, sxf.data(), syf.data(), n, vx.get(), vy.get(), vz.get());
+  const Environment* env = scene.environment.get();
+  if (tris.empty()) {
+    // Nothing in the tile: every sample sees the environment (a batch of lookups a row).
+    const std::size_t row = std::size_t(tw) * spp;
+    std::vector<glm::vec3> L(env ? row : 0);
+    for (int y = 0; y < th; ++y) {
+      if (env) {
+        for (std::size_t j = 0; j < row; ++j) {
+          const std::size_t k = std::size_t(y) * row + j;
+          L[j] = glm::vec3(glm::dvec3(vx[k], vy[k], vz[k]));
+        }
+        env->LookupMany(L.data(), int(row), L.data());
+      }
+      for (int x = 0; x < tw; ++x) {
+        PixelAccumulator pixel;
+        for (int s = 0; env && s < spp; ++s) pixel.AddRadiance(L[std::size_t(x) * spp + s]);
+        pixel.Store(settings, frame, px0 + x, py0 + y);
+      }
+    }
+    return;
+  }
   // Shade and resolve, a pixel row at a time: the row's samples are shaded in order, the
   // lookups in maps at infinity that their colours wait for (the background, a mirror's
   // reflection, glass without a probe) made in one batch per map (RowLookups), then the row's
@@ -1265,7 +1286,6 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
   };
   std::vector<RowSample> samples(row);
   RowLookups lookups;
-  const Environment* env = scene.environment.get();
   for (int y = 0; y < th; ++y) {
     lookups.Clear();
     for (std::size_t j = 0; j < row; ++j) {
