@@ -48,17 +48,23 @@ void SamplePositions(int x0, int y0, int x1, int y1, int spp, std::int64_t* fx,
     return;
   }
   const int gx = GridColumns(spp), gy = spp / gx;
-  std::vector<std::uint64_t> of_s(static_cast<std::size_t>(spp));
-  for (int s = 0; s < spp; ++s) of_s[s] = Mix(0x9E3779B97F4A7C15ull * std::uint64_t(s + 1));
+  const double dgx = gx, dgy = gy;
+  struct PerSample {
+    std::uint64_t hash;
+    double column, row;  // s % gx, s / gx
+  };
+  std::vector<PerSample> of_s(static_cast<std::size_t>(spp));
+  for (int s = 0; s < spp; ++s)
+    of_s[s] = {Mix(0x9E3779B97F4A7C15ull * std::uint64_t(s + 1)), double(s % gx), double(s / gx)};
   for (int py = y0; py < y1; ++py)
     for (int px = x0; px < x1; ++px) {
       const std::uint64_t of_pixel =
           Mix((std::uint64_t(std::uint32_t(px)) << 32) ^ std::uint32_t(py));
       for (int s = 0; s < spp; ++s, ++k) {
-        const std::uint64_t key = of_pixel ^ of_s[s];
+        const std::uint64_t key = of_pixel ^ of_s[s].hash;
         const std::uint64_t h1 = Mix(key), h2 = Mix(key ^ 0xD1B54A32D192ED03ull);
-        fx[k] = ToFixed(px + ((s % gx) + ToUnit(h1)) / gx);
-        fy[k] = ToFixed(py + ((s / gx) + ToUnit(h2)) / gy);
+        fx[k] = ToFixed(px + (of_s[s].column + ToUnit(h1)) / dgx);
+        fy[k] = ToFixed(py + (of_s[s].row + ToUnit(h2)) / dgy);
       }
     }
 }

@@ -93,25 +93,8 @@ inline glm::dvec3 ViewRay(const scene::CameraFrame& cam, double x, double y) {
 // ViewRay at `n` screen positions in fixed point (SampleAt's), into x, y and z: the same
 // values bit for bit (CameraFrame::RayDirection, then glm::normalize's v * (1 / sqrt(v . v))),
 // in one loop the compiler vectorises.
-inline void ViewRays(const scene::CameraFrame& cam, const std::int64_t* fx,
-                     const std::int64_t* fy, std::size_t n, double* x, double* y, double* z) {
-  const glm::dvec3 f = cam.forward, r = cam.right, u = cam.up;
-  const double w = cam.width, h = cam.height, tx = cam.tan_half_x, ty = cam.tan_half_y;
-  for (std::size_t k = 0; k < n; ++k) {
-    // (Sample positions are inside the image, below 2^23 in fixed point: through int32, whose
-    // conversion to double has a packed instruction, where int64's has none before AVX-512.)
-    const double sx = double(std::int32_t(fx[k])) / double(kSubpixel),
-                 sy = double(std::int32_t(fy[k])) / double(kSubpixel);
-    const double nx = 2 * sx / w - 1, ny = 1 - 2 * sy / h;
-    const double a = nx * tx, b = ny * ty;
-    const double vx = f.x + a * r.x + b * u.x, vy = f.y + a * r.y + b * u.y,
-                 vz = f.z + a * r.z + b * u.z;
-    const double inv = 1.0 / std::sqrt(vx * vx + vy * vy + vz * vz);
-    x[k] = vx * inv;
-    y[k] = vy * inv;
-    z[k] = vz * inv;
-  }
-}
+void ViewRays(const scene::CameraFrame& cam, const std::int64_t* fx, const std::int64_t* fy,
+              std::size_t n, double* x, double* y, double* z);
 
 // Texture footprints span the sample spacing, 1 / sqrt(spp) pixels (pbrt's scaling of camera
 // ray differentials).
