@@ -209,6 +209,9 @@ TEST(Builder, PrepareGivesEachModelWhatItNeeds) {
   const RenderModel paraxial = RenderModel::paraxial, mirror = RenderModel::mirror;
   ASSERT_TRUE(builder::Prepare(s, {&paraxial, 1}));
   EXPECT_EQ(o[0].curvature.size(), o[0].mesh.positions.size());
+  EXPECT_TRUE(o[0].cavity_searched);  // (a solid: none found)
+  EXPECT_FALSE(o[0].cavity);
+  EXPECT_FALSE(o[1].cavity_searched);  // (one lens: no lattice, no thin shells)
   EXPECT_TRUE(o[1].lens_fitted);
   EXPECT_GT(std::get<scene::Glass>(o[1].material).object_lens.d, 0.5);
   EXPECT_FALSE(o[1].mirrored_environment);
@@ -218,6 +221,26 @@ TEST(Builder, PrepareGivesEachModelWhatItNeeds) {
   EXPECT_EQ(o[0].curvature.data(), curvature);
   EXPECT_TRUE(o[1].mirrored_environment);
   EXPECT_FALSE(o[0].mirrored_environment);  // the lattice of lenses mirrors per pixel
+}
+
+TEST(Builder, PrepareFindsAHollowObjectsCavityOnce) {
+  builder::SceneBuilder b;
+  ASSERT_TRUE(b.SetCamera({}));
+  builder::ObjectSource spec;
+  spec.name = "wine";
+  spec.mesh = builder::Primitive(mesh::WineGlassShape{});
+  scene::Glass g;
+  g.lens = scene::LensSource::local;
+  spec.material = g;
+  ASSERT_TRUE(b.AddObject(spec));
+  scene::Scene s = b.Take();
+  const RenderModel exact = RenderModel::exact;
+  ASSERT_TRUE(builder::Prepare(s, {&exact, 1}));
+  ASSERT_TRUE(s.objects[0].cavity_searched);
+  ASSERT_TRUE(s.objects[0].cavity);
+  const auto* found = s.objects[0].cavity.get();
+  ASSERT_TRUE(builder::Prepare(s, {&exact, 1}));
+  EXPECT_EQ(s.objects[0].cavity.get(), found);  // not searched again
 }
 
 TEST(Builder, ObjectsAndTheirErrors) {

@@ -9,6 +9,7 @@
 #include <cstring>
 
 #include "env_test_util.h"
+#include "mesh/cavity.h"
 #include "mesh/primitives.h"
 #include "optics/interface.h"
 #include "render/renderer.h"
@@ -290,6 +291,56 @@ bool TraceShell(glm::dvec3 o, glm::dvec3 d, double inner, double nu, glm::dvec3*
               : glm::normalize(eta * d + (eta * cos_i - std::sqrt(q)) * normal);
   }
   return false;
+}
+
+TEST(Series, TheCavityIsFoundOnHollowMeshesOnly) {
+  // The hollow sphere's cavity: points on its inner sphere (r = 0.8) only.
+  const Object hollow = HollowSphere(0.8, 5);
+  const std::vector<glm::dvec3> points = mesh::CavitySurface(hollow.mesh, hollow.curvature);
+  ASSERT_GT(points.size(), 1000u);
+  for (const glm::dvec3& p : points) ASSERT_NEAR(glm::length(p), 0.8, 0.01);
+  const mesh::PointGrid grid(points);
+  EXPECT_TRUE(grid.Within({0, 0.79, 0}, 0.02));
+  EXPECT_FALSE(grid.Within({0, 0.9, 0}, 0.05));
+  EXPECT_FALSE(grid.Within({0, 0, 0}, 0.7));
+  // A solid ball and a biconcave lens (concave caps facing the open) wrap none.
+  const mesh::TriangleMesh ball = *mesh::Sphere(1, 4);
+  EXPECT_TRUE(mesh::CavitySurface(ball, std::vector<float>(ball.positions.size(), 1.0f)).empty());
+  mesh::LensShape shape;
+  shape.rho1 = -0.6;
+  shape.rho2 = 0.6;
+  shape.thickness = 0.2;
+  shape.diameter = 1.6;
+  const mesh::TriangleMesh lens = *mesh::SphericalLens(shape);
+  std::vector<float> k;
+  for (const glm::dvec3& n : lens.normals) k.push_back(std::abs(n.z) > 0.5 ? -0.6f : 0.625f);
+  EXPECT_TRUE(mesh::CavitySurface(lens, k).empty());
+}
+
+TEST(Series, TheRendererUsesTheCavityFoundBeforehand) {
+  // Found by the preparation (scene::Object::cavity): the same frame as when the renderer
+  // searches itself; marked searched with none found, no wall is a thin shell.
+  Scene s;
+  s.environment = Sky();
+  s.camera.position = {0, 0, 4};
+  s.camera.width = s.camera.height = 48;
+  s.camera.vfov_deg = 35;
+  s.objects.push_back(HollowSphere(0.8, 5));
+  RenderSettings rs;
+  rs.spp = 1;
+  rs.model = RenderModel::exact;
+  RenderStats searched_here, none;
+  const Frame a = *Render(s, rs, &searched_here);
+  Object& o = s.objects[0];
+  o.cavity = std::make_shared<mesh::PointGrid>(mesh::CavitySurface(o.mesh, o.curvature));
+  o.cavity_searched = true;
+  const Frame b = *Render(s, rs);
+  ASSERT_EQ(a.pixels.size(), b.pixels.size());
+  EXPECT_EQ(std::memcmp(a.pixels.data(), b.pixels.data(), a.pixels.size() * sizeof(float)), 0);
+  EXPECT_GT(searched_here.fallbacks[int(Fallback::thin_shell)], 10);
+  o.cavity.reset();
+  ASSERT_TRUE(Render(s, rs, &none));
+  EXPECT_EQ(none.fallbacks[int(Fallback::thin_shell)], 0);
 }
 
 TEST(Series, AHollowObjectsWallNearItsSilhouetteIsAThinShell) {

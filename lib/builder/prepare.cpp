@@ -7,6 +7,7 @@
 #include "fit/cache.h"
 #include "fit/curvature.h"
 #include "fit/lens_fit.h"
+#include "mesh/cavity.h"
 
 namespace lensmap::builder {
 namespace {
@@ -69,6 +70,12 @@ Status PrepareObject(scene::Object& obj, scene::Glass& g, const scene::Scene& sc
       obj.curvature[i] = float(v.H);
       obj.principal[i] = {float(v.k1), float(v.k2), glm::vec3(v.d1)};
     }
+  }
+  if (g.lens == LensSource::local && lens && !obj.cavity_searched) {
+    // (View-independent, so found once for every frame a scene renders.)
+    std::vector<glm::dvec3> cavity = mesh::CavitySurface(obj.mesh, obj.curvature);
+    if (!cavity.empty()) obj.cavity = std::make_shared<mesh::PointGrid>(std::move(cavity));
+    obj.cavity_searched = true;
   }
   if (g.lens == LensSource::fit && lens && !obj.lens_fitted) {
     // One lens for the object (as `lensmap fit`): the axis is the object's thinnest

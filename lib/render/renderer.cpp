@@ -18,6 +18,7 @@
 #include "core/text.h"
 #include "envmap/sample.h"
 #include "envmap/transform.h"
+#include "mesh/cavity.h"
 #include "mesh/measure.h"
 #include "optics/dispersion.h"
 #include "optics/frame.h"
@@ -434,58 +435,6 @@ std::optional<optics::QuadricTraced<double>> TraceSeriesQuadrics(
   return optics::TraceQuadrics(QuadricAt(in), QuadricAt(out), nu_before, nu, nu_after, o, dir, kGuidedBounces);
 }
 
-// Points in a uniform grid (about 4 a cell), for whether any lies within a distance of a
-// point: a hollow object's cavity's surface.
-class PointGrid {
- public:
-  PointGrid() = default;
-  explicit PointGrid(std::vector<glm::dvec3> points) {
-    if (points.empty()) return;
-    lo_ = hi_ = points[0];
-    for (const glm::dvec3& p : points) lo_ = glm::min(lo_, p), hi_ = glm::max(hi_, p);
-    const glm::dvec3 ext = glm::max(hi_ - lo_, glm::dvec3(1e-12));
-    const double volume = ext.x * ext.y * ext.z;
-    cell_ = std::max(std::cbrt(volume * 4 / double(points.size())),
-                     std::max({ext.x, ext.y, ext.z}) / 256);
-    for (int k = 0; k < 3; ++k) n_[k] = std::max(1, int(std::ceil(ext[k] / cell_)));
-    start_.assign(std::size_t(n_[0]) * n_[1] * n_[2] + 1, 0);
-    for (const glm::dvec3& p : points) ++start_[Cell(p) + 1];
-    std::partial_sum(start_.begin(), start_.end(), start_.begin());
-    points_.resize(points.size());
-    std::vector<std::uint32_t> next(start_.begin(), start_.end() - 1);
-    for (const glm::dvec3& p : points) points_[next[Cell(p)]++] = p;
-  }
-  // Whether some point lies within `r` of `p`.
-  bool Within(const glm::dvec3& p, double r) const {
-    if (points_.empty() || !(r > 0)) return false;
-    glm::ivec3 a, b;
-    for (int k = 0; k < 3; ++k) {
-      a[k] = std::max(0, int(std::floor((p[k] - r - lo_[k]) / cell_)));
-      b[k] = std::min(n_[k] - 1, int(std::floor((p[k] + r - lo_[k]) / cell_)));
-      if (a[k] > b[k]) return false;
-    }
-    for (int z = a.z; z <= b.z; ++z)
-      for (int y = a.y; y <= b.y; ++y)
-        for (int x = a.x; x <= b.x; ++x) {
-          const std::size_t c = (std::size_t(z) * n_[1] + y) * n_[0] + x;
-          for (std::uint32_t i = start_[c]; i < start_[c + 1]; ++i)
-            if (glm::dot(points_[i] - p, points_[i] - p) < r * r) return true;
-        }
-    return false;
-  }
-
- private:
-  std::size_t Cell(const glm::dvec3& p) const {
-    int c[3];
-    for (int k = 0; k < 3; ++k) c[k] = std::clamp(int((p[k] - lo_[k]) / cell_), 0, n_[k] - 1);
-    return (std::size_t(c[2]) * n_[1] + c[1]) * n_[0] + c[0];
-  }
-  glm::dvec3 lo_{0}, hi_{0};
-  double cell_ = 1;
-  int n_[3] = {0, 0, 0};
-  std::vector<std::uint32_t> start_;
-  std::vector<glm::dvec3> points_;
-};
 
 // How the rasterizer treats an object, decided once per render.
 struct ObjectSetup {
@@ -500,10 +449,10 @@ struct ObjectSetup {
   optics::LensFrame<double> object_frame;   // a per-object lens's frame
   scene::Absorption absorption;
   glm::dvec3 lo{0}, hi{0};                  // glass: the bounding box (series of lenses)
-  // Glass with local curvature around a cavity (CavityOf: a wine glass's bowl, a tumbler),
-  // and the cavity's surface: points over its concave triangles.
+  // Glass with local curvature around a cavity (mesh::CavitySurface: a wine glass's bowl, a
+  // tumbler), and the cavity's surface (scene::Object::cavity).
   bool hollow = false;
-  PointGrid cavity;
+  std::shared_ptr<const mesh::PointGrid> cavity;
   // Exact, with principal curvatures: the samples interpolate them (the quadrics).
   bool principal = false;
 };
@@ -615,7 +564,7 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
             q = optics::TraceQuadrics(QuadricAt(in), QuadricAt(*out), 1.0, double(iors[ch]), 1.0,
                                       eye, view, kGuidedBounces);
           const bool ok = q && q->status == optics::Status::ok;
-          if (shell && (!ok || setup.cavity.Within(0.5 * (q->entry + q->origin),
+          if (shell && (!ok || setup.cavity->Within(0.5 * (q->entry + q->origin),
                                                    0.5 * glm::length(q->origin - q->entry)))) {
             if (ch == 0) counters.Count(Fallback::thin_shell);
             from = out->position;
@@ -962,63 +911,6 @@ Bins BinTriangles(const Geometry& geo, const TileGrid& grid) {
   return bins;
 }
 
-// Whether a mesh wraps a cavity, open or closed: at least a tenth of its vertices concave
-// (mean curvature below -1 / the bounding box's diagonal) and, of up to 64 of those spread over
-// the mesh, at least a quarter whose normal ray (leaving the surface, into the air) meets the
-// mesh again, across the cavity. (A concave lens, or a solid with a concave waist, faces the
-// open: not hollow.) Cost: 64 rays against every triangle, once per render. Returns points
-// on the cavity's surface when it does (over its concave triangles, those with a concave
-// corner, about diag / 256 apart, at most 64 per edge and 2^21 in all: a long band of a
-// revolution has vertices only at its ends), nothing otherwise.
-std::vector<glm::dvec3> CavityOf(const Object& obj, double diag) {
-  const auto& P = obj.mesh.positions;
-  if (obj.curvature.size() != P.size() || obj.mesh.normals.size() != P.size() || !(diag > 0))
-    return {};
-  std::vector<std::uint32_t> concave;
-  for (std::uint32_t v = 0; v < P.size(); ++v)
-    if (obj.curvature[v] * diag < -1.0) concave.push_back(v);
-  if (concave.empty() || concave.size() * 10 < P.size()) return {};
-  const std::size_t probes = std::min<std::size_t>(64, concave.size());
-  std::size_t across = 0;
-  for (std::size_t k = 0; k < probes; ++k) {
-    const std::uint32_t v = concave[k * concave.size() / probes];
-    const glm::dvec3 n = obj.mesh.normals[v], o = P[v] + 1e-6 * diag * n;
-    for (const auto& f : obj.mesh.faces) {
-      // Moller-Trumbore, hits in front of the origin only.
-      const glm::dvec3 e1 = P[f[1]] - P[f[0]], e2 = P[f[2]] - P[f[0]];
-      const glm::dvec3 q = glm::cross(n, e2);
-      const double det = glm::dot(e1, q);
-      if (std::abs(det) < 1e-300) continue;
-      const glm::dvec3 t = o - P[f[0]];
-      const double u = glm::dot(t, q) / det;
-      if (u < 0 || u > 1) continue;
-      const glm::dvec3 r = glm::cross(t, e1);
-      const double w = glm::dot(n, r) / det;
-      if (w < 0 || u + w > 1) continue;
-      if (glm::dot(e2, r) / det > 1e-6 * diag) {
-        ++across;
-        break;
-      }
-    }
-  }
-  if (across * 4 < probes) return {};
-  std::vector<bool> is_concave(P.size(), false);
-  for (std::uint32_t v : concave) is_concave[v] = true;
-  std::vector<glm::dvec3> points;
-  const double spacing = diag / 256;
-  constexpr std::size_t kMaxPoints = std::size_t(1) << 21;
-  for (const auto& f : obj.mesh.faces) {
-    if (!(is_concave[f[0]] || is_concave[f[1]] || is_concave[f[2]])) continue;
-    const double edge = std::max({glm::length(P[f[1]] - P[f[0]]), glm::length(P[f[2]] - P[f[1]]),
-                                  glm::length(P[f[0]] - P[f[2]])});
-    const int n = std::clamp(int(std::ceil(edge / spacing)), 1, 64);
-    for (int i = 0; i <= n && points.size() < kMaxPoints; ++i)
-      for (int j = 0; i + j <= n; ++j)
-        points.push_back(P[f[0]] + (double(i) / n) * (P[f[1]] - P[f[0]]) +
-                         (double(j) / n) * (P[f[2]] - P[f[0]]));
-  }
-  return points;
-}
 
 // Which objects are glass, under which model, with which lens. Errors: a per-object lens
 // whose axis is zero or not finite, the raytrace model (the reference's).
@@ -1046,9 +938,13 @@ Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
     os.principal = os.model == RenderModel::exact && g->lens == LensSource::local &&
                    obj.principal.size() == obj.mesh.positions.size();
     if (g->lens == LensSource::local) {
-      std::vector<glm::dvec3> cavity = CavityOf(obj, glm::length(os.hi - os.lo));
-      os.hollow = !cavity.empty();
-      os.cavity = PointGrid(std::move(cavity));
+      if (obj.cavity_searched) {
+        os.cavity = obj.cavity;
+      } else if (std::vector<glm::dvec3> c = mesh::CavitySurface(obj.mesh, obj.curvature);
+                 !c.empty()) {
+        os.cavity = std::make_shared<mesh::PointGrid>(std::move(c));
+      }
+      os.hollow = os.cavity != nullptr;
     }
     if (g->lens != LensSource::local) {
       const ObjectLens& ol = g->object_lens;

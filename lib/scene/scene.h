@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "mesh/cavity.h"
 #include "mesh/mesh.h"
 #include "scene/camera.h"
 #include "scene/environment.h"
@@ -42,6 +43,11 @@ struct Object {
   // principal curvatures per vertex in closed form (lib/builder), which Prepare moves into
   // `curvature` and `principal` instead of fitting. Empty otherwise.
   std::vector<PrincipalCurvature> analytic_principal;
+  // Glass with lens = local and `curvature`: the surface of the cavity its mesh wraps (a wine
+  // glass's bowl, a tumbler; mesh::CavitySurface), null when it wraps none. Found once by
+  // builder::Prepare (`cavity_searched`); the renderer searches itself when it was not.
+  std::shared_ptr<const mesh::PointGrid> cavity;
+  bool cavity_searched = false;
   // Glass with a per-object lens under the mirror model: the environment mirrored once about
   // the lens axis (Procedure 11), env'(r) = env(M_n r). Built by MakeMirroredEnvironment.
   std::shared_ptr<const Environment> mirrored_environment;
