@@ -75,6 +75,17 @@ bool TraceConcentric(glm::dvec3 o, glm::dvec3 d, const std::vector<double>& radi
 
 // The shell (radii 1 and 0.8, subdivisions 6) from (0, 0, 4), size x size pixels, exact, one
 // sample per pixel, directions recorded; Offset(x, y): the pixel ray's distance from the centre.
+// The hollow sphere (inner radius 0.8) under the sky, seen from 4 units away in a square image.
+Scene HollowSphereScene(int size, int subdivisions) {
+  Scene s;
+  s.environment = Sky();
+  s.camera.position = {0, 0, 4};
+  s.camera.width = s.camera.height = size;
+  s.camera.vfov_deg = 35;
+  s.objects.push_back(HollowSphere(0.8, subdivisions));
+  return s;
+}
+
 struct ShellRender {
   Scene scene;
   Frame frame;
@@ -82,11 +93,7 @@ struct ShellRender {
   CameraFrame cam;
 
   explicit ShellRender(int size) {
-    scene.environment = Sky();
-    scene.camera.position = {0, 0, 4};
-    scene.camera.width = scene.camera.height = size;
-    scene.camera.vfov_deg = 35;
-    scene.objects.push_back(HollowSphere(0.8, 6));
+    scene = HollowSphereScene(size, 6);
     RenderSettings rs;
     rs.spp = 1;
     rs.model = RenderModel::exact;
@@ -239,12 +246,7 @@ TEST(Series, GlassBehindGlassAtQuadricsIsOneSeries) {
 }
 
 TEST(Series, TheLayerLimitCutsAndCounts) {
-  Scene s;
-  s.environment = Sky();
-  s.camera.position = {0, 0, 4};
-  s.camera.width = s.camera.height = 32;
-  s.camera.vfov_deg = 35;
-  s.objects.push_back(HollowSphere(0.8, 4));
+  Scene s = HollowSphereScene(32, 4);
   RenderSettings rs;
   rs.model = RenderModel::exact;
   rs.layers = 3;
@@ -320,12 +322,7 @@ TEST(Series, TheCavityIsFoundOnHollowMeshesOnly) {
 TEST(Series, TheRendererUsesTheCavityFoundBeforehand) {
   // Found by the preparation (scene::Object::cavity): the same frame as when the renderer
   // searches itself; marked searched with none found, no wall is a thin shell.
-  Scene s;
-  s.environment = Sky();
-  s.camera.position = {0, 0, 4};
-  s.camera.width = s.camera.height = 48;
-  s.camera.vfov_deg = 35;
-  s.objects.push_back(HollowSphere(0.8, 5));
+  Scene s = HollowSphereScene(48, 5);
   RenderSettings rs;
   rs.spp = 1;
   rs.model = RenderModel::exact;
