@@ -8,7 +8,8 @@ cd "$(dirname "$0")/.."
 
 packages=(libopenimageio-dev openimageio-tools libopenexr-dev libopencolorio-dev libcgal-dev
   libeigen3-dev libglm-dev libcli11-dev libtbb-dev libembree-dev nlohmann-json3-dev
-  libgtest-dev libbenchmark-dev cmake ninja-build pkg-config g++ python3 python3-jsonschema)
+  libgtest-dev libbenchmark-dev cmake ninja-build pkg-config g++ python3 python3-jsonschema
+  slurm-wlm munge)
 
 missing=()
 for p in "${packages[@]}"; do
