@@ -16,6 +16,30 @@
 
 namespace lensmap::cli {
 
+bool ExpandFrames(const std::string& pattern, const FrameRange& range,
+                  std::vector<std::string>& names, std::string* error) {
+  names.clear();
+  if (range.count() > 1 && !HasFrameField(pattern)) {
+    *error = Quote(pattern) + ": " + std::to_string(range.count()) +
+             " frames need a frame field in the name (# for four digits, @ for one, or %04d)";
+    return false;
+  }
+  for (long i = 0; i < range.count(); ++i) names.push_back(ExpandFramePattern(pattern, range.at(i)));
+  return true;
+}
+
+bool IsCompleteExr(const std::string& path, int full_width, int full_height,
+                   const render::Region& region) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) return false;
+  auto img = io::ReadImage(path);
+  if (!img || img->source_format != "openexr") return false;
+  const int fw = img->full_width ? img->full_width : img->width;
+  const int fh = img->full_height ? img->full_height : img->height;
+  return fw == full_width && fh == full_height && img->x == region.x0 && img->y == region.y0 &&
+         img->width == region.width() && img->height == region.height();
+}
+
 int Fail(std::string_view command, std::string_view message) {
   std::cerr << "lensmap ERROR: " << command << " : " << message << std::endl;
   return kExitFailure;

@@ -15,6 +15,7 @@
 #include <string_view>
 #include <vector>
 
+#include "core/sequence.h"
 #include "io/image.h"
 #include "nearfield/bake.h"
 #include "render/renderer.h"
@@ -37,6 +38,8 @@ Runner SetupRender(CLI::App& sub);
 Runner SetupCompare(CLI::App& sub);
 Runner SetupFit(CLI::App& sub);
 Runner SetupBake(CLI::App& sub);
+Runner SetupMerge(CLI::App& sub);
+Runner SetupFarm(CLI::App& sub);
 
 // Prints `lensmap ERROR: <command> : <message>` on stderr and returns kExitFailure.
 int Fail(std::string_view command, std::string_view message);
@@ -78,6 +81,17 @@ struct CacheOptions {
 };
 void AddCacheOptions(CLI::App& sub, CacheOptions* opt);
 std::filesystem::path CacheDirOf(const CacheOptions& opt);
+
+// Frame sequences (render --frames, merge --frames). The names `pattern` gives the frames of
+// `range` (ExpandFramePattern), in order; false with a message in *error when several frames
+// would share one name (a pattern without a frame field).
+bool ExpandFrames(const std::string& pattern, const FrameRange& range,
+                  std::vector<std::string>& names, std::string* error);
+// Whether `path` is a complete output of a render of `full_width` x `full_height` pixels
+// covering `region`: a regular file, an EXR read to its end, of that full size and window
+// (--skip-existing; a temporary file of the output transaction is never at its name).
+bool IsCompleteExr(const std::string& path, int full_width, int full_height,
+                   const render::Region& region);
 
 // The model names, from the one table (scene::ModelNames), in its order; `raytrace` (the
 // reference, not a lens model of the optics core) only when asked for.

@@ -26,6 +26,8 @@ constexpr Entry kSubcommands[] = {
     {"compare", "Measure every refraction model against the ray-traced reference",
      lensmap::cli::SetupCompare},
     {"fit", "Fit per-vertex curvature and the object's lens from a mesh", lensmap::cli::SetupFit},
+    {"merge", "Paste render --region crops into whole frames", lensmap::cli::SetupMerge},
+    {"farm", "Render frame sequences on a cluster's scheduler (slurm)", lensmap::cli::SetupFarm},
 };
 
 }  // namespace

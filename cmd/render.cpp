@@ -1,11 +1,16 @@
 // lensmap render — a scene file to an EXR.
+#include <signal.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <sstream>
@@ -14,6 +19,7 @@
 
 #include "builder/prepare.h"
 #include "common.h"
+#include "core/sequence.h"
 #include "core/text.h"
 #include "io/image.h"
 #include "nearfield/bake.h"
@@ -48,8 +54,221 @@ struct RenderOptions {
   int layers = -1;
   std::string bake;
   CacheOptions cache;
+  std::string frames;  // --frames A-B[xSTEP]
+  long frame = -1;     // --frame N
+  bool skip_existing = false;
 };
 
+// SIGTERM and SIGINT (scancel, Ctrl-C): exit at once, unless outputs are being committed;
+// then once they are. A frame's outputs are thus whole or absent (io/output.h writes them to
+// temporaries first; an exit while rendering leaves none).
+std::atomic<int> g_commit_state{0};  // 0 rendering, 1 committing, 2 a signal came while so
+constexpr int kDying = 3;
+
+extern "C" void OnTerminate(int sig) {
+  int idle = 0;
+  if (g_commit_state.compare_exchange_strong(idle, kDying)) _exit(128 + sig);
+  g_commit_state.store(2);
+}
+
+void InstallTerminationHandlers() {
+  struct sigaction sa {};
+  sa.sa_handler = OnTerminate;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGTERM, &sa, nullptr);
+  sigaction(SIGINT, &sa, nullptr);
+}
+
+// Commits `files` with the signals deferred as above.
+Status CommitDeferringSignals(io::OutputTransaction& files) {
+  int idle = 0;
+  while (!g_commit_state.compare_exchange_weak(idle, 1)) {
+    if (idle == kDying) pause();  // the handler is exiting
+    idle = 0;
+  }
+  Status st = files.Commit();
+  if (g_commit_state.exchange(0) == 2) _exit(128 + SIGTERM);
+  return st;
+}
+
+// The frames of --frames / --frame (nullopt: neither, one render of the scene's camera).
+std::optional<FrameRange> FramesOf(const RenderOptions& opt, std::string* error) {
+  if (opt.frame >= 0) return FrameRange{opt.frame, opt.frame, 1};
+  if (opt.frames.empty()) return std::nullopt;
+  auto r = ParseFrameRange(opt.frames);
+  if (!r) {
+    *error = "--frames " + r.error().message;
+    return std::nullopt;
+  }
+  return *r;
+}
+
+// What every frame shares: the scene prepared for the render's model and its near field.
+// A camera path whose cameras need differently prepared glass (builder::CameraSides) has one
+// of these per set of sides.
+struct Prepared {
+  scenefile::SceneFile file;
+  builder::PrepareStats prepared;
+  nearfield::BakeReport bake;
+  bool bake_read = false;
+};
+
+// Prepares `p.file.scene` (its camera set) for `rs.model`: the glass pass, then the near
+// field, read from `bake_dir` when `read_bake` (it was baked for this glass), else baked.
+// Returns the exit code, 0 when done.
+int PrepareForRender(const RenderOptions& opt, const render::RenderSettings& rs,
+                     const std::string& bake_dir, bool read_bake,
+                     const std::vector<std::filesystem::path>& outputs, Prepared& p) {
+  scenefile::SceneFile& sc = p.file;
+  // The glass prepared for the models it is rendered with, wherever they were chosen.
+  if (const Status st = scenefile::PrepareScene(sc, {&rs.model, 1}, {CacheDirOf(opt.cache)},
+                                                &p.prepared);
+      !st)
+    return Fail("render", st.error().message);
+  for (const std::string& w : p.prepared.warnings) Warn("render", opt.scene + ": " + w);
+  // The near field (the rasterizer's; the reference traces the scene itself).
+  if (rs.model == scene::RenderModel::raytrace) return kExitOk;
+  const nearfield::NearFieldRequest request =
+      NearFieldRequestOf(sc.render.near_field, opt.near_field);
+  if (read_bake) {
+    // Read back (lensmap bake) instead of baking: a probe does not depend on the camera.
+    auto plans = nearfield::PlanProbes(sc.scene, request);
+    if (!plans) return Fail("render", opt.scene + ": " + plans.error().message);
+    auto read = nearfield::ReadBake(bake_dir, sc.scene, *plans, rs.model);
+    if (!read) return Fail("render", read.error().message);
+    if (const Status st = io::CheckOutputs(outputs, read->files); !st)
+      return Fail("render", st.error().message);
+    nearfield::AttachProbes(sc.scene, *read);
+    p.bake.probes = read->probes;
+    p.bake.seconds = read->seconds;
+    p.bake_read = true;
+  } else {
+    auto baked = nearfield::BakeProbes(sc.scene, request, {rs.model, rs.threads});
+    if (!baked) return Fail("render", opt.scene + ": " + baked.error().message);
+    p.bake = std::move(*baked);
+  }
+  return kExitOk;
+}
+
+// One frame's job: its camera (set in the scene), its outputs.
+struct FrameJob {
+  std::optional<long> frame;  // none: a render without --frames / --frame
+  std::string output, preview;
+};
+
+// Renders one frame of `p`'s scene and writes its outputs (and its JSON line with --json).
+// Returns the exit code.
+int RenderFrame(const RenderOptions& opt, render::RenderSettings rs, const Prepared& p,
+                const std::string& bake_dir, const FrameJob& job) {
+  const scenefile::SceneFile& sc = p.file;
+  const std::string where =
+      opt.scene + (job.frame ? ": frame " + std::to_string(*job.frame) : std::string());
+  ProgressBar progress(!opt.quiet && (opt.progress || StderrIsTerminal()), "tiles");
+  rs.progress = [&progress](int done, int total) {
+    progress.Update(std::size_t(done), std::size_t(total));
+  };
+
+  render::RenderStats stats;
+  // `raytrace`: the exact reference through the actual mesh (Embree), same conventions.
+  reference::RaytraceOptions ro;
+  ro.fresnel_split = opt.fresnel_split;
+  ro.max_depth = opt.max_depth;
+  auto frame_or = rs.model == scene::RenderModel::raytrace
+                      ? reference::RenderRaytrace(sc.scene, rs, ro, &stats)
+                      : render::Render(sc.scene, rs, &stats);
+  if (!frame_or) return Fail("render", where + ": " + frame_or.error().message);
+  render::Frame& frame = *frame_or;
+
+  // (The pixels move into the image, not copied: the frame can be most of memory. The
+  // frame's sizes and region stay.)
+  io::Image img = render::FrameToImage(
+      std::move(frame), {std::filesystem::absolute(opt.scene).string(),
+                         std::string(scene::ModelName(rs.model)), rs.spp, stats.seconds});
+  const std::string pt = !opt.pixel_type.empty() ? opt.pixel_type : sc.render.pixel_type;
+  img.source_type = pt == "float" ? io::PixelType::float32 : io::PixelType::half;
+  const std::string& output = job.output;
+  const std::string& preview = job.preview;
+  // One transaction: every file is written to a temporary first, then all are renamed.
+  io::OutputTransaction files;
+  io::WriteCounts counts;
+  io::WriteOptions wo;
+  wo.counts = &counts;
+  wo.format = "openexr";  // for a name without an extension, such as /dev/stdout
+  io::AddImage(files, output, img, wo);
+  io::Image pv;
+  if (!preview.empty()) {
+    // The preview: RGB over black, encoded to 8-bit sRGB through OCIO by the writer.
+    pv = io::MakeImage(img.width, img.height, 3);
+    pv.x = img.x;
+    pv.y = img.y;
+    pv.full_width = img.full_width;
+    pv.full_height = img.full_height;
+    pv.source_type = io::PixelType::uint8;
+    pv.metadata = img.metadata;
+    for (int y = 0; y < img.height; ++y)
+      for (int x = 0; x < img.width; ++x)
+        for (int c = 0; c < 3; ++c) pv.pixel(x, y)[c] = std::max(0.0f, img.pixel(x, y)[c]);
+    wo.format = "png";
+    io::AddImage(files, preview, pv, wo);
+  }
+  if (const Status st = CommitDeferringSignals(files); !st)
+    return Fail("render", st.error().message);
+  if (counts.non_finite + counts.out_of_range > 0)
+    Warn("render", output + ": " + DescribeCleaned(counts) +
+                       (img.source_type == io::PixelType::half
+                            ? " (--pixel-type float keeps values beyond half's range)"
+                            : ""));
+
+  if (opt.json) {
+    nlohmann::ordered_json j;
+    if (job.frame) j["frame"] = *job.frame;
+    j["seconds"] = stats.seconds;
+    j["width"] = frame.full_width;
+    j["height"] = frame.full_height;
+    j["region"] = {frame.region.x0, frame.region.y0, frame.region.x1, frame.region.y1};
+    j["spp"] = rs.spp;
+    j["triangles"] = stats.triangles;
+    j["threads"] = stats.threads;
+    j["tiles"] = stats.tiles;
+    j["output"] = output;
+    if (!preview.empty()) j["preview"] = preview;
+    nlohmann::ordered_json fb = nlohmann::ordered_json::object();
+    for (int f = 0; f < render::kFallbackCount; ++f)
+      fb[std::string(render::ToString(render::Fallback(f)))] = stats.fallbacks[f];
+    j["model"] = scene::ModelName(rs.model);
+    // What every glass object was rendered with (its own model, or the render's).
+    nlohmann::ordered_json models = nlohmann::ordered_json::object();
+    for (const auto& o : sc.scene.objects)
+      if (const auto* g = std::get_if<scene::Glass>(&o.material))
+        models[o.name] = scene::ModelName(builder::ModelOf(*g, rs.model));
+    j["models"] = models;
+    j["glass_samples"] = stats.glass_samples;
+    j["series_samples"] = stats.series_samples;
+    j["series_cut"] = stats.series_cut;
+    nlohmann::ordered_json probes = nlohmann::ordered_json::array();
+    for (const nearfield::ProbePlan& pp : p.bake.probes)
+      probes.push_back({{"object", sc.scene.objects[pp.object].name},
+                        {"face_size", pp.face_size},
+                        {"probe", {pp.center.x, pp.center.y, pp.center.z}}});
+    j["near_field"] = {{"source", p.bake_read              ? "read"
+                                  : p.bake.probes.empty() ? "none"
+                                                          : "baked"},
+                       {"probes", probes},
+                       {"bake_seconds", p.bake.seconds},
+                       {"lookups", stats.probe_lookups},
+                       {"hits", stats.probe_hits},
+                       {"unconverged", stats.probe_unconverged}};
+    if (p.bake_read) j["near_field"]["bake"] = bake_dir;
+    j["fallbacks"] = fb;
+    j["curvature"] = {{"fitted", p.prepared.fitted},
+                      {"cached", p.prepared.cached},
+                      {"closed_form", p.prepared.closed_form}};
+    j["non_finite_cleaned"] = counts.non_finite;
+    j["out_of_range_clamped"] = counts.out_of_range;
+    std::cout << j.dump() << std::endl;
+  }
+  return kExitOk;
+}
 
 }  // namespace
 
@@ -96,6 +315,16 @@ Runner SetupRender(CLI::App& sub) {
   sub.add_flag("--progress", opt->progress, "Show the progress bar even when stderr is a pipe");
   sub.add_flag("--json", opt->json, "Print a JSON summary on stdout");
   AddCacheOptions(sub, &opt->cache);
+  auto* frames = sub.add_option("--frames", opt->frames,
+                                "Render the frames A-B[xSTEP] of the camera path, one output each "
+                                "(-o with a frame field: # four digits, @ one, %04d)")
+                     ->type_name("RANGE");
+  sub.add_option("--frame", opt->frame, "Render frame N of the camera path")
+      ->check(CLI::Range(0l, kMaxFrame))
+      ->excludes(frames);
+  sub.add_flag("--skip-existing", opt->skip_existing,
+               "Leave out a frame whose output is already a complete image of this render's "
+               "window (and whose preview exists)");
   sub.add_option("--memory-limit", opt->memory_limit,
                  "Refuse a frame estimated over SIZE, e.g. 16G (default 8G, or "
                  "$LENSMAP_MEMORY_LIMIT; 0 = no limit)")
@@ -104,10 +333,18 @@ Runner SetupRender(CLI::App& sub) {
           "SIZE"));
 
   return [opt]() -> int {
+    const auto t0 = std::chrono::steady_clock::now();
+    InstallTerminationHandlers();
     std::string budget_error;
     std::uint64_t budget = 0;
     if (!MemoryLimit(opt->memory_limit, budget, &budget_error)) {
       Fail("render", budget_error);
+      return kExitUsage;
+    }
+    std::string frames_error;
+    const std::optional<FrameRange> range = FramesOf(*opt, &frames_error);
+    if (!frames_error.empty()) {
+      Fail("render", frames_error);
       return kExitUsage;
     }
     auto loaded = scenefile::LoadScene(opt->scene);
@@ -119,8 +356,29 @@ Runner SetupRender(CLI::App& sub) {
     std::string output = !opt->output.empty() ? opt->output : sc.render.output;
     if (output.empty()) return Fail("render", "no output: give -o OUT.exr or render.output");
     const std::string preview = !opt->preview.empty() ? opt->preview : sc.render.preview;
-    std::vector<std::filesystem::path> outputs = {output};
-    if (!preview.empty()) outputs.emplace_back(preview);
+    // The frames and their outputs: the patterns expanded (a render without --frames or
+    // --frame writes to the names as given).
+    std::vector<FrameJob> jobs;
+    if (!range) jobs.push_back({std::nullopt, output, preview});
+    if (range) {
+      std::vector<std::string> names, previews;
+      std::string error;
+      if (!ExpandFrames(output, *range, names, &error) ||
+          (!preview.empty() && !ExpandFrames(preview, *range, previews, &error))) {
+        Fail("render", error);
+        // (A name from the command line is a bad command line; the scene's, bad input.)
+        const bool given = names.empty() ? !opt->output.empty() : !opt->preview.empty();
+        return given ? kExitUsage : kExitFailure;
+      }
+      for (long i = 0; i < range->count(); ++i)
+        jobs.push_back({range->at(i), names[std::size_t(i)],
+                        previews.empty() ? "" : previews[std::size_t(i)]});
+    }
+    std::vector<std::filesystem::path> outputs;
+    for (const FrameJob& job : jobs) {
+      outputs.emplace_back(job.output);
+      if (!job.preview.empty()) outputs.emplace_back(job.preview);
+    }
     if (const Status st = io::CheckOutputs(outputs, sc.inputs); !st)
       return Fail("render", st.error().message);
     if (!opt->size.empty()) {
@@ -156,140 +414,83 @@ Runner SetupRender(CLI::App& sub) {
         !st)
       return Fail("render", opt->scene + ": " + st.error().message +
                                 " (--memory-limit SIZE or LENSMAP_MEMORY_LIMIT raises it)");
-    // The glass prepared for the models it is rendered with, wherever they were chosen.
-    builder::PrepareStats prepared;
-    if (const Status st = scenefile::PrepareScene(sc, {&rs.model, 1}, {CacheDirOf(opt->cache)},
-                                                  &prepared);
-        !st)
-      return Fail("render", st.error().message);
-    for (const std::string& w : prepared.warnings) Warn("render", opt->scene + ": " + w);
-    // The near field (the rasterizer's; the reference traces the scene itself).
-    nearfield::BakeReport bake;
     const std::string bake_dir = !opt->bake.empty() ? opt->bake : sc.render.bake;
-    bool bake_read = false;
     if (rs.model == scene::RenderModel::raytrace && !opt->bake.empty())
       Warn("render", "--bake: raytrace traces the scene itself; the bake is not read");
-    if (rs.model != scene::RenderModel::raytrace) {
-      const nearfield::NearFieldRequest request =
-          NearFieldRequestOf(sc.render.near_field, opt->near_field);
-      if (!bake_dir.empty()) {
-        // Read back (lensmap bake) instead of baking: a probe does not depend on the camera.
-        auto plans = nearfield::PlanProbes(sc.scene, request);
-        if (!plans) return Fail("render", opt->scene + ": " + plans.error().message);
-        auto read = nearfield::ReadBake(bake_dir, sc.scene, *plans, rs.model);
-        if (!read) return Fail("render", read.error().message);
-        if (const Status st = io::CheckOutputs(outputs, read->files); !st)
-          return Fail("render", st.error().message);
-        nearfield::AttachProbes(sc.scene, *read);
-        bake.probes = read->probes;
-        bake.seconds = read->seconds;
-        bake_read = true;
-      } else {
-        auto baked = nearfield::BakeProbes(sc.scene, request, {rs.model, rs.threads});
-        if (!baked) return Fail("render", opt->scene + ": " + baked.error().message);
-        bake = std::move(*baked);
+
+    // Each frame's camera, and the frames whose outputs are there already.
+    const scene::Camera base = sc.scene.camera;
+    std::vector<scene::Camera> cameras;
+    std::vector<glm::dvec3> positions = {base.position};  // the scene's camera first
+    std::vector<bool> skip;
+    for (const FrameJob& job : jobs) {
+      cameras.push_back(job.frame ? scene::CameraAt(sc.camera_path, base, double(*job.frame))
+                                  : base);
+      positions.push_back(cameras.back().position);
+      const render::Region region =
+          rs.region.value_or(render::Region{0, 0, base.width, base.height});
+      skip.push_back(opt->skip_existing &&
+                     IsCompleteExr(job.output, base.width, base.height, region) &&
+                     (job.preview.empty() || std::filesystem::exists(job.preview)));
+    }
+    // The view-independent work, once per set of camera sides (builder::CameraSides; one for
+    // nearly every path): the glass pass and the near field. The bake folder was baked with
+    // the scene's own camera: read for the frames on its sides.
+    const std::vector<std::vector<int>> sides = builder::CameraSides(sc.scene, positions);
+    std::optional<scenefile::SceneFile> pristine;  // the scene unprepared, when needed again
+    const std::vector<int>* first_sides = nullptr;
+    for (std::size_t i = 0; i < jobs.size() && !pristine; ++i) {
+      if (skip[i]) continue;
+      if (!first_sides) first_sides = &sides[i + 1];
+      if (sides[i + 1] != *first_sides) pristine = sc;
+    }
+    std::map<std::vector<int>, Prepared> prepared;
+    double preprocess_seconds = 0;
+    int rendered = 0, skipped = 0;
+    for (std::size_t i = 0; i < jobs.size(); ++i) {
+      if (skip[i]) {
+        ++skipped;
+        if (opt->json) {
+          nlohmann::ordered_json j;
+          if (jobs[i].frame) j["frame"] = *jobs[i].frame;
+          j["output"] = jobs[i].output;
+          j["skipped"] = true;
+          std::cout << j.dump() << std::endl;
+        }
+        continue;
       }
+      auto it = prepared.find(sides[i + 1]);
+      if (it == prepared.end()) {
+        const auto p0 = std::chrono::steady_clock::now();
+        Prepared p{prepared.empty() ? std::move(sc) : *pristine, {}, {}, false};
+        p.file.scene.camera = cameras[i];
+        const bool read_bake = !bake_dir.empty() && sides[i + 1] == sides[0];
+        if (int code = PrepareForRender(*opt, rs, bake_dir, read_bake, outputs, p); code != 0)
+          return code;
+        if (!bake_dir.empty() && !read_bake)
+          Warn("render", opt->scene + ": frame " + std::to_string(*jobs[i].frame) +
+                             ": the camera is on the other side of a fitted lens than the "
+                             "scene's camera; its near field is baked, not read");
+        preprocess_seconds += std::chrono::duration<double>(
+                                  std::chrono::steady_clock::now() - (prepared.empty() ? t0 : p0))
+                                  .count();
+        it = prepared.emplace(sides[i + 1], std::move(p)).first;
+      }
+      Prepared& p = it->second;
+      p.file.scene.camera = cameras[i];
+      if (int code = RenderFrame(*opt, rs, p, bake_dir, jobs[i]); code != 0) return code;
+      ++rendered;
     }
-    ProgressBar progress(!opt->quiet && (opt->progress || StderrIsTerminal()), "tiles");
-    rs.progress = [&progress](int done, int total) {
-      progress.Update(std::size_t(done), std::size_t(total));
-    };
-
-    render::RenderStats stats;
-    // `raytrace`: the exact reference through the actual mesh (Embree), same conventions.
-    reference::RaytraceOptions ro;
-    ro.fresnel_split = opt->fresnel_split;
-    ro.max_depth = opt->max_depth;
-    auto frame_or = rs.model == scene::RenderModel::raytrace
-                        ? reference::RenderRaytrace(sc.scene, rs, ro, &stats)
-                        : render::Render(sc.scene, rs, &stats);
-    if (!frame_or) return Fail("render", opt->scene + ": " + frame_or.error().message);
-    render::Frame& frame = *frame_or;
-
-    // (The pixels move into the image, not copied: the frame can be most of memory. The
-    // frame's sizes and region stay.)
-    io::Image img = render::FrameToImage(
-        std::move(frame), {std::filesystem::absolute(opt->scene).string(),
-                           std::string(scene::ModelName(rs.model)), rs.spp, stats.seconds});
-    const std::string pt = !opt->pixel_type.empty() ? opt->pixel_type : sc.render.pixel_type;
-    img.source_type = pt == "float" ? io::PixelType::float32 : io::PixelType::half;
-    // One transaction: every file is written to a temporary first, then all are renamed.
-    io::OutputTransaction files;
-    io::WriteCounts counts;
-    io::WriteOptions wo;
-    wo.counts = &counts;
-    wo.format = "openexr";  // for a name without an extension, such as /dev/stdout
-    io::AddImage(files, output, img, wo);
-    io::Image pv;
-    if (!preview.empty()) {
-      // The preview: RGB over black, encoded to 8-bit sRGB through OCIO by the writer.
-      pv = io::MakeImage(img.width, img.height, 3);
-      pv.x = img.x;
-      pv.y = img.y;
-      pv.full_width = img.full_width;
-      pv.full_height = img.full_height;
-      pv.source_type = io::PixelType::uint8;
-      pv.metadata = img.metadata;
-      for (int y = 0; y < img.height; ++y)
-        for (int x = 0; x < img.width; ++x)
-          for (int c = 0; c < 3; ++c) pv.pixel(x, y)[c] = std::max(0.0f, img.pixel(x, y)[c]);
-      wo.format = "png";
-      io::AddImage(files, preview, pv, wo);
-    }
-    if (const Status st = files.Commit(); !st) return Fail("render", st.error().message);
-    if (counts.non_finite + counts.out_of_range > 0)
-      Warn("render", output + ": " + DescribeCleaned(counts) +
-                         (img.source_type == io::PixelType::half
-                              ? " (--pixel-type float keeps values beyond half's range)"
-                              : ""));
-
-    if (opt->json) {
-      nlohmann::ordered_json j = {{"seconds", stats.seconds},
-                                  {"width", frame.full_width},
-                                  {"height", frame.full_height},
-                                  {"region", {frame.region.x0, frame.region.y0, frame.region.x1,
-                                              frame.region.y1}},
-                                  {"spp", rs.spp},
-                                  {"triangles", stats.triangles},
-                                  {"threads", stats.threads},
-                                  {"tiles", stats.tiles},
-                                  {"output", output}};
-      if (!preview.empty()) j["preview"] = preview;
-      nlohmann::ordered_json fb = nlohmann::ordered_json::object();
-      for (int f = 0; f < render::kFallbackCount; ++f)
-        fb[std::string(render::ToString(render::Fallback(f)))] = stats.fallbacks[f];
-      j["model"] = scene::ModelName(rs.model);
-      // What every glass object was rendered with (its own model, or the render's).
-      nlohmann::ordered_json models = nlohmann::ordered_json::object();
-      for (const auto& o : sc.scene.objects)
-        if (const auto* g = std::get_if<scene::Glass>(&o.material))
-          models[o.name] = scene::ModelName(builder::ModelOf(*g, rs.model));
-      j["models"] = models;
-      j["glass_samples"] = stats.glass_samples;
-      j["series_samples"] = stats.series_samples;
-      j["series_cut"] = stats.series_cut;
-      nlohmann::ordered_json probes = nlohmann::ordered_json::array();
-      for (const nearfield::ProbePlan& p : bake.probes)
-        probes.push_back({{"object", sc.scene.objects[p.object].name},
-                          {"face_size", p.face_size},
-                          {"probe", {p.center.x, p.center.y, p.center.z}}});
-      j["near_field"] = {{"source", bake_read              ? "read"
-                                    : bake.probes.empty() ? "none"
-                                                          : "baked"},
-                         {"probes", probes},
-                         {"bake_seconds", bake.seconds},
-                         {"lookups", stats.probe_lookups},
-                         {"hits", stats.probe_hits},
-                         {"unconverged", stats.probe_unconverged}};
-      if (bake_read) j["near_field"]["bake"] = bake_dir;
-      j["fallbacks"] = fb;
-      j["curvature"] = {{"fitted", prepared.fitted},
-                        {"cached", prepared.cached},
-                        {"closed_form", prepared.closed_form}};
-      j["non_finite_cleaned"] = counts.non_finite;
-      j["out_of_range_clamped"] = counts.out_of_range;
-      std::cout << j.dump() << std::endl;
-    }
+    if (opt->json && range)
+      std::cout << nlohmann::ordered_json{
+                       {"frames", rendered},
+                       {"skipped", skipped},
+                       {"preprocess_seconds", preprocess_seconds},
+                       {"seconds", std::chrono::duration<double>(
+                                       std::chrono::steady_clock::now() - t0)
+                                       .count()}}
+                       .dump()
+                << std::endl;
     return kExitOk;
   };
 }

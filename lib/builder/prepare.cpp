@@ -78,6 +78,7 @@ Status PrepareObject(scene::Object& obj, scene::Glass& g, const scene::Scene& sc
     const fit::PrincipalFrame pf = fit::SurfacePrincipalFrame(obj.mesh);
     fit::LensFitSettings fs;
     fs.axis = pf.axes[0];
+    // (CameraSides: the same test.)
     if (glm::dot(*fs.axis, pf.centroid - scene.camera.position) < 0) fs.axis = -*fs.axis;
     fs.nu = g.ior;
     auto fitted = fit::FitLens(obj.mesh, *field, fs, what);
@@ -104,6 +105,19 @@ RenderModel ModelOf(const scene::Glass& glass, RenderModel render_model) {
 void OverrideObjectModels(scene::Scene& scene) {
   for (scene::Object& o : scene.objects)
     if (auto* g = std::get_if<scene::Glass>(&o.material)) g->model.reset();
+}
+
+std::vector<std::vector<int>> CameraSides(const scene::Scene& scene,
+                                          std::span<const glm::dvec3> cameras) {
+  std::vector<std::vector<int>> sides(cameras.size(), std::vector<int>(scene.objects.size(), 0));
+  for (std::size_t i = 0; i < scene.objects.size(); ++i) {
+    const auto* g = std::get_if<scene::Glass>(&scene.objects[i].material);
+    if (!g || g->lens != LensSource::fit) continue;
+    const fit::PrincipalFrame pf = fit::SurfacePrincipalFrame(scene.objects[i].mesh);
+    for (std::size_t c = 0; c < cameras.size(); ++c)
+      sides[c][i] = glm::dot(pf.axes[0], pf.centroid - cameras[c]) < 0 ? -1 : 1;
+  }
+  return sides;
 }
 
 Status Prepare(scene::Scene& scene, std::span<const RenderModel> models,

@@ -49,6 +49,13 @@ struct PrepareStats {
   int fitted = 0, cached = 0, closed_form = 0;
   std::vector<std::string> warnings;
 };
+// What of a prepared scene depends on the camera, for each camera position of `cameras`: per
+// object, the side of the camera from a glass object whose lens the pass fits ("lens": "fit",
+// its axis oriented from the camera), +1 or -1; 0 for the other objects. A scene prepared
+// with one camera is the scene prepared with any other camera of the same sides, bit for bit.
+std::vector<std::vector<int>> CameraSides(const scene::Scene& scene,
+                                          std::span<const glm::dvec3> cameras);
+
 Status Prepare(scene::Scene& scene, std::span<const scene::RenderModel> models,
                std::size_t* failed_object = nullptr, const PrepareOptions& options = {},
                PrepareStats* stats = nullptr);

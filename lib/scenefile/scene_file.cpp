@@ -16,9 +16,11 @@
 #include "builder/prepare.h"
 #include "core/json_locate.h"
 #include "core/json_read.h"
+#include "core/sequence.h"
 #include "envmap/layout.h"
 #include "envmap/transform.h"
 #include "mesh/primitives.h"
+#include "scene/camera_path.h"
 
 namespace lensmap::scenefile {
 namespace {
@@ -480,6 +482,7 @@ struct EnvSpec {
 
 struct Parsed {
   scene::Camera camera;
+  scene::CameraPath camera_path;
   std::optional<EnvSpec> environment;
   glm::vec3 ambient{1.0f};
   std::vector<ObjectSpec> objects;
@@ -487,6 +490,46 @@ struct Parsed {
   CompareBlock compare;
   long long triangles = 0;
 };
+
+// The camera's `path` (and `interpolation`): keys in increasing frame order, each a valid
+// camera with the fields it leaves out taken from `base`.
+scene::CameraPath ParseCameraPath(const Node& c, const scene::Camera& base) {
+  scene::CameraPath path;
+  if (c.Has("interpolation")) {
+    const Node in = c.Child("interpolation");
+    const std::string name = in.String();
+    if (name == "linear")
+      path.interpolation = scene::PathInterpolation::linear;
+    else if (name == "catmull-rom")
+      path.interpolation = scene::PathInterpolation::catmull_rom;
+    else
+      in.Fail("expected \"linear\" or \"catmull-rom\", got \"" + name + "\"");
+    if (!c.Has("path")) in.Fail("an interpolation needs a \"path\" of keys");
+  }
+  if (!c.Has("path")) return path;
+  const Node keys = c.Child("path");
+  if (!keys.raw().is_array() || keys.raw().empty())
+    keys.Fail("expected a non-empty array of keys {\"frame\": N, \"position\": [..], ...}");
+  for (std::size_t i = 0; i < keys.raw().size(); ++i) {
+    const Node k = keys.Element(i);
+    k.Object({"frame", "position", "look_at", "up", "vfov_deg"});
+    scene::CameraKey key{0, base.position, base.look_at, base.up, base.vfov_deg};
+    const Node frame = k.Child("frame");
+    key.frame = frame.Integer(0, kMaxFrame);
+    if (!path.keys.empty() && key.frame <= path.keys.back().frame)
+      frame.Fail("frames must increase from key to key: " + std::to_string(long(key.frame)) +
+                 " follows " + std::to_string(long(path.keys.back().frame)));
+    if (k.Has("position")) key.position = k.Child("position").Vec3();
+    if (k.Has("look_at")) key.look_at = k.Child("look_at").Vec3();
+    if (k.Has("up")) key.up = k.Child("up").Vec3();
+    key.vfov_deg = Opt(k, "vfov_deg", key.vfov_deg, 0, 180, true);
+    if (key.vfov_deg >= 180) k.Child("vfov_deg").Fail("expected a number in (0, 180)");
+    path.keys.push_back(key);
+    if (auto f = scene::MakeCameraFrame(scene::CameraAt(path, base, key.frame)); !f)
+      k.Fail(f.error().message);
+  }
+  return path;
+}
 
 // The `compare` block; object names resolve against `objects`.
 CompareBlock ParseCompare(const Node& n, const std::vector<ObjectSpec>& objects) {
@@ -548,7 +591,8 @@ Parsed ParseRoot(const json& root, const std::filesystem::path& base, const Scen
   if (!n.Has("camera")) n.Fail("missing \"camera\"");
   {
     const Node c = n.Child("camera");
-    c.Object({"position", "look_at", "up", "vfov_deg", "width", "height", "near"});
+    c.Object({"position", "look_at", "up", "vfov_deg", "width", "height", "near", "path",
+              "interpolation"});
     scene::Camera& cam = out.camera;
     if (c.Has("position")) cam.position = c.Child("position").Vec3();
     if (c.Has("look_at")) cam.look_at = c.Child("look_at").Vec3();
@@ -559,6 +603,7 @@ Parsed ParseRoot(const json& root, const std::filesystem::path& base, const Scen
     cam.height = OptInt(c, "height", cam.height, 1, limits.max_image_side);
     cam.near = Opt(c, "near", cam.near, 0, 1e12, true);
     if (auto f = scene::MakeCameraFrame(cam); !f) c.Fail(f.error().message);
+    out.camera_path = ParseCameraPath(c, cam);
   }
   if (n.Has("environment")) {
     const Node e = n.Child("environment");
@@ -724,6 +769,7 @@ Expected<SceneFile> LoadScene(const std::filesystem::path& path, const SceneLimi
   file.inputs.push_back(path);
   file.render = parsed.render;
   file.compare = parsed.compare;
+  file.camera_path = parsed.camera_path;
   file.triangles = b.triangles();
   file.inputs.insert(file.inputs.end(), b.inputs().begin(), b.inputs().end());
   for (const builder::Warning& w : b.warnings())

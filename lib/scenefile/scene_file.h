@@ -15,6 +15,7 @@
 #include "builder/prepare.h"
 #include "core/expected.h"
 #include "render/frame.h"
+#include "scene/camera_path.h"
 #include "scene/scene.h"
 
 namespace lensmap::scenefile {
@@ -55,6 +56,9 @@ struct SceneFile {
   scene::Scene scene;
   RenderBlock render;
   CompareBlock compare;
+  // The camera's path (camera.path), resolved against scene.camera: scene::CameraAt gives the
+  // camera of a frame. Empty for a static camera.
+  scene::CameraPath camera_path;
   long long triangles = 0;
   // Every file LoadScene read (the scene file, environment map files, meshes, textures), for
   // refusing outputs that would overwrite one of them.
