@@ -54,6 +54,8 @@ MpiDefault=none
 MailProg=/bin/true
 SwitchType=switch/none
 SchedulerType=sched/backfill
+# (Start jobs as soon as they can: the default batch_sched_delay is 3 s.)
+SchedulerParameters=batch_sched_delay=0,sched_min_interval=0,bf_interval=1
 SelectType=select/cons_tres
 SelectTypeParameters=CR_Core
 ReturnToService=2
@@ -84,7 +86,7 @@ start() {
   fi
   mkdir -p "$dir"/{munge,state,spool,log}
   chmod 755 "$dir" "$dir/munge"  # (munged: its socket folder executable for all)
-  [ -f "$conf" ] || write_conf
+  write_conf  # (anew: a daemon is down, so the configuration may change)
   if ! alive "$dir/munged.pid"; then
     [ -s "$dir/munge/munge.key" ] || mungekey -c -f -k "$dir/munge/munge.key" >&2
     chmod 600 "$dir/munge/munge.key"

@@ -163,9 +163,9 @@ TEST(Slurm, ArrayOfSixFramesInChunksOfTwoIsBitIdenticalToOneProcess) {
 TEST(Slurm, ACancelledTaskResubmittedFinishesTheSetWithNoFrameLostOrRenderedTwice) {
   REQUIRE_CLUSTER();
   TempDir dir;
-  // Frames slow enough (about a second each) to cancel a task between two of them.
+  // Frames slow enough (about half a second each) to cancel a task between two of them.
   const fs::path scene = dir / "path.json";
-  test::WriteFile(scene, test::FramesSceneText(test::kFramesPath, 160, 120, 48));
+  test::WriteFile(scene, test::FramesSceneText(test::kFramesPath, 160, 120, 24));
   const fs::path out = dir / "out";
   fs::create_directories(out);
   const std::string args = Q(scene) + " --frames 1-6 --chunk 3 -o " + Q(out / "f.#.exr") +
