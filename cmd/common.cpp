@@ -24,7 +24,8 @@ bool ExpandFrames(const std::string& pattern, const FrameRange& range,
              " frames need a frame field in the name (# for four digits, @ for one, or %04d)";
     return false;
   }
-  for (long i = 0; i < range.count(); ++i) names.push_back(ExpandFramePattern(pattern, range.at(i)));
+  for (long i = 0; i < range.count(); ++i)
+    names.push_back(ExpandFramePattern(pattern, range.at(i)));
   return true;
 }
 

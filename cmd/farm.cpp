@@ -265,7 +265,9 @@ Runner SetupFarm(CLI::App& sub) {
   CLI::App* slurm = sub.add_subcommand(
       "slurm", "Write (or submit) an sbatch script rendering a frame sequence on Slurm");
   slurm->add_option("SCENE", opt->scene, "Scene file (JSON)")->required()->check(CLI::ExistingFile);
-  slurm->add_option("--frames", opt->frames, "The frames A-B[xSTEP]")->required()->type_name("RANGE");
+  slurm->add_option("--frames", opt->frames, "The frames A-B[xSTEP]")
+      ->required()
+      ->type_name("RANGE");
   slurm->add_option("--chunk", opt->chunk, "Frames per array task")
       ->check(CLI::Range(1, 1'000'000))
       ->capture_default_str();

@@ -100,7 +100,8 @@ Runner SetupMerge(CLI::App& sub) {
     }
     std::vector<std::filesystem::path> outs(outputs.begin(), outputs.end()), ins;
     for (const auto& p : parts) ins.insert(ins.end(), p.begin(), p.end());
-    if (const Status st = io::CheckOutputs(outs, ins); !st) return Fail(kCommand, st.error().message);
+    if (const Status st = io::CheckOutputs(outs, ins); !st)
+      return Fail(kCommand, st.error().message);
     for (std::size_t f = 0; f < outputs.size(); ++f) {
       const std::optional<long> frame =
           range ? std::optional<long>(range->at(long(f))) : std::nullopt;

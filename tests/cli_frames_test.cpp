@@ -38,7 +38,8 @@ TEST(CliFrames, ASequenceIsTheFramesRenderedOneByOne) {
   ASSERT_EQ(lines.size(), 4u) << r.out;
   for (int i = 0; i < 3; ++i) {
     EXPECT_EQ(lines[std::size_t(i)]["frame"], 2 + 3 * i);
-    EXPECT_EQ(lines[std::size_t(i)]["output"], (dir / ("a.000" + std::to_string(2 + 3 * i) + ".exr")).string());
+    EXPECT_EQ(lines[std::size_t(i)]["output"],
+              (dir / ("a.000" + std::to_string(2 + 3 * i) + ".exr")).string());
     EXPECT_TRUE(lines[std::size_t(i)]["seconds"].is_number());
     EXPECT_EQ(lines[std::size_t(i)]["near_field"]["source"], "baked");
   }
@@ -101,7 +102,8 @@ TEST(CliFrames, PathErrorsAreLocated) {
        {test::FramesSceneText(R"([{"frame": 1, "zoom": 2}])"),
         "camera.path[0].zoom: unknown field \"zoom\""},
        {test::FramesSceneText(R"([{"position": [1, 1, 1]}])"), "camera.path[0]: missing \"frame\""},
-       {test::FramesSceneText(R"([{"frame": 1.5}])"), "camera.path[0].frame: expected a whole number"},
+       {test::FramesSceneText(R"([{"frame": 1.5}])"),
+        "camera.path[0].frame: expected a whole number"},
        {test::FramesSceneText(R"([])"), "camera.path: expected a non-empty array"},
        {test::FramesSceneText(R"([{"frame": 1, "position": [0, 0.4, 0]}])"),
         "camera.path[0]: camera: look_at must differ"},
@@ -122,7 +124,8 @@ TEST(CliFrames, SkipExistingRendersOnlyWhatIsMissingOrIncomplete) {
   test::WriteFile(dir / "f.02.exr", bytes.substr(0, bytes.size() / 2));
   fs::remove(dir / "f.03.exr");
   test::WriteFile(dir / "f.03.lensmap-tmp-1-0.exr", bytes);
-  ASSERT_EQ(RunLensmap("render " + Q(scene) + " --frame 4 --region 0,0,8,8 -o " + out).exit_code, 0);
+  ASSERT_EQ(RunLensmap("render " + Q(scene) + " --frame 4 --region 0,0,8,8 -o " + out).exit_code,
+            0);
   const test::RunResult r =
       RunLensmap("render " + Q(scene) + " --frames 1-4 -o " + out + " --skip-existing --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -149,8 +152,8 @@ TEST(CliFrames, SkipExistingRendersOnlyWhatIsMissingOrIncomplete) {
 TEST(CliMerge, RegionCropsMergeIntoTheUnsplitFrameBitForBit) {
   TempDir dir;
   const fs::path scene = WriteFramesScene(dir);
-  ASSERT_EQ(RunLensmap("render " + Q(scene) + " --frames 3-4 -o " + Q(dir / "full.#.exr")).exit_code,
-            0);
+  ASSERT_EQ(
+      RunLensmap("render " + Q(scene) + " --frames 3-4 -o " + Q(dir / "full.#.exr")).exit_code, 0);
   // Three uneven windows of the 32x24 image.
   const std::vector<std::string> windows = {"0,0,13,24", "13,0,32,10", "13,10,32,24"};
   std::string parts;
@@ -213,8 +216,8 @@ TEST(CliFarm, SlurmScriptHasThePreprocessingTheArrayAndItsDependency) {
   // Bad command lines.
   EXPECT_EQ(RunLensmap("farm slurm " + Q(scene) + " --frames 1-6 -o " + Q(dir / "x.exr")).exit_code,
             2);
-  EXPECT_EQ(RunLensmap("farm slurm " + Q(scene) + " --frames 6-1 -o " + Q(dir / "x.#.exr")).exit_code,
-            2);
+  EXPECT_EQ(
+      RunLensmap("farm slurm " + Q(scene) + " --frames 6-1 -o " + Q(dir / "x.#.exr")).exit_code, 2);
   EXPECT_EQ(RunLensmap("farm slurm " + Q(scene) + " --frames 1-2 --regions 2 -o " +
                        Q(dir / "x.#.exr"))
                 .exit_code,

@@ -204,7 +204,8 @@ TEST(Slurm, ACancelledTaskResubmittedFinishesTheSetWithNoFrameLostOrRenderedTwic
   }
   // Frames of the first run were skipped by the second.
   EXPECT_EQ(int(c.skipped.size()), 6 - missing);
-  ASSERT_EQ(RunLensmap("render " + Q(scene) + " --frame 3 -o " + Q(dir / "three.exr")).exit_code, 0);
+  ASSERT_EQ(RunLensmap("render " + Q(scene) + " --frame 3 -o " + Q(dir / "three.exr")).exit_code,
+            0);
   EXPECT_TRUE(test::Pixels(out / "f.0003.exr") == test::Pixels(dir / "three.exr"));
 }
 

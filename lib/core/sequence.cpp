@@ -77,7 +77,8 @@ Expected<FrameRange> ParseFrameRange(std::string_view text) {
   FrameRange r;
   const std::size_t dash = text.find('-');
   if (dash == std::string_view::npos) {
-    if (!ParseFrame(text, r.first)) return bad("not a frame number 0.." + std::to_string(kMaxFrame));
+    if (!ParseFrame(text, r.first))
+      return bad("not a frame number 0.." + std::to_string(kMaxFrame));
     r.last = r.first;
     return r;
   }

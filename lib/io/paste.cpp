@@ -68,7 +68,8 @@ Expected<Image> PasteImages(std::span<const Image> parts, std::span<const std::s
     return Error{std::to_string(std::count(owner.begin(), owner.end(), -1)) + " of the " +
                  std::to_string(w) + "x" + std::to_string(h) +
                  " image's pixels are in no part's window (the first at " +
-                 std::to_string(k % std::size_t(w)) + "," + std::to_string(k / std::size_t(w)) + ")"};
+                 std::to_string(k % std::size_t(w)) + "," +
+                 std::to_string(k / std::size_t(w)) + ")"};
   }
   return out;
 }
