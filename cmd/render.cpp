@@ -223,6 +223,7 @@ int RenderFrame(const RenderOptions& opt, render::RenderSettings rs, const Prepa
     nlohmann::ordered_json j;
     if (job.frame) j["frame"] = *job.frame;
     j["seconds"] = stats.seconds;
+    j["cpu_seconds"] = stats.cpu_seconds;
     j["width"] = frame.full_width;
     j["height"] = frame.full_height;
     j["region"] = {frame.region.x0, frame.region.y0, frame.region.x1, frame.region.y1};
