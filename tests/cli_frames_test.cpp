@@ -67,6 +67,32 @@ TEST(CliFrames, ASequenceIsTheFramesRenderedOneByOne) {
   EXPECT_TRUE(Pixels(dir / "d.012.exr") == Pixels(dir / "c.exr"));
 }
 
+// "lens": "fit" orients the fitted lens's axis from the camera: a path around it prepares the
+// object again on the other side, so every frame is still the frame rendered alone.
+TEST(CliFrames, AFittedLensSeenFromBothSidesIsPreparedForEach) {
+  TempDir dir;
+  const fs::path scene = dir / "fit.json";
+  test::WriteFile(scene, R"({"camera": {"position": [0, 0.3, 4], "look_at": [0, 0, 0],
+    "width": 24, "height": 16, "path": [{"frame": 1}, {"frame": 2, "position": [4, 0.3, 0.5]},
+                                        {"frame": 3, "position": [0.5, 0.3, -4]}]},
+  "environment": {"image": ")" + std::string(LENSMAP_SOURCE_DIR) +
+                             R"(/data/envmaps/courtyard_512.exr", "layout": "latlong"},
+  "objects": [{"name": "lens", "mesh": {"lens": {"rho1": 0.8, "rho2": -0.3, "thickness": 0.5,
+                                                 "diameter": 1.6, "segments": 32, "rings": 8}},
+               "material": {"glass": {"ior": 1.5, "lens": "fit"}}}],
+  "render": {"spp": 1}})");
+  ASSERT_EQ(RunLensmap("render " + Q(scene) + " --frames 1-3 -o " + Q(dir / "s.#.exr")).exit_code,
+            0);
+  for (int f = 1; f <= 3; ++f) {
+    ASSERT_EQ(RunLensmap("render " + Q(scene) + " --frame " + std::to_string(f) + " -o " +
+                         Q(dir / "one.exr"))
+                  .exit_code,
+              0);
+    EXPECT_TRUE(Pixels(dir / ("s.000" + std::to_string(f) + ".exr")) == Pixels(dir / "one.exr"))
+        << "frame " << f;
+  }
+}
+
 TEST(CliFrames, BadFramesAndPatternsAreCommandLineErrors) {
   TempDir dir;
   const fs::path scene = WriteFramesScene(dir);

@@ -36,7 +36,7 @@ inline std::string FramesSceneText(const std::string& path, int width = 32, int 
     {"name": "floor", "mesh": {"box": {"size": [4, 0.05, 4]}},
      "transform": {"translate": [0, -0.025, 0]},
      "material": {"diffuse": {"color": [0.6, 0.6, 0.55]}}}],
-  "render": {"spp": )" + std::to_string(spp) + R"(, "tile": 16}})";
+  "render": {"spp": )" + std::to_string(spp) + R"(, "tile": 16, "near_field": {"face_size": 32}}})";
 }
 
 // A path around the objects: keys at frames 1, 4 and 8.
