@@ -63,12 +63,15 @@ struct RenderOptions {
 // then once they are. A frame's outputs are thus whole or absent (io/output.h writes them to
 // temporaries first; an exit while rendering leaves none).
 std::atomic<int> g_commit_state{0};  // 0 rendering, 1 committing, 2 a signal came while so
+std::atomic<int> g_signal{SIGTERM};  // the signal that came
 constexpr int kDying = 3;
 
 extern "C" void OnTerminate(int sig) {
   int idle = 0;
   if (g_commit_state.compare_exchange_strong(idle, kDying)) _exit(128 + sig);
-  g_commit_state.store(2);
+  g_signal.store(sig);
+  int committing = 1;
+  g_commit_state.compare_exchange_strong(committing, 2);
 }
 
 void InstallTerminationHandlers() {
@@ -87,7 +90,7 @@ Status CommitDeferringSignals(io::OutputTransaction& files) {
     idle = 0;
   }
   Status st = files.Commit();
-  if (g_commit_state.exchange(0) == 2) _exit(128 + SIGTERM);
+  if (g_commit_state.exchange(0) == 2) _exit(128 + g_signal.load());
   return st;
 }
 

@@ -175,6 +175,32 @@ TEST(CliFrames, SkipExistingRendersOnlyWhatIsMissingOrIncomplete) {
   EXPECT_EQ(all[4]["preprocess_seconds"], 0.0);
 }
 
+TEST(CliFrames, ATerminatedRunLeavesWholeFramesOnly) {
+  TempDir dir;
+  const fs::path scene = dir / "slow.json";
+  test::WriteFile(scene, test::FramesSceneText(test::kFramesPath, 96, 64, 16));
+  // SIGTERM once the first frame is there (as scancel sends it), then what the run left.
+  const std::string script =
+      "'" + std::string(LENSMAP_EXE) + "' render " + Q(scene) + " --frames 1-8 -o " +
+      Q(dir / "f.#.exr") + " --threads 1 --quiet & pid=$!; while [ ! -e " +
+      Q(dir / "f.0001.exr") + " ]; do sleep 0.01; done; kill -TERM $pid; wait $pid; echo $? > " +
+      Q(dir / "code");
+  test::WriteFile(dir / "run.sh", script);
+  ASSERT_EQ(std::system(("sh " + Q(dir / "run.sh") + " 2>/dev/null").c_str()), 0);
+  EXPECT_EQ(test::ReadFile(dir / "code"), "143\n");
+  int frames = 0;
+  for (const auto& e : fs::directory_iterator(dir.path())) {
+    const std::string name = e.path().filename().string();
+    EXPECT_EQ(name.find("lensmap-tmp"), std::string::npos) << name;
+    if (name.rfind("f.", 0) == 0 && name.size() == 10) {
+      ++frames;
+      EXPECT_FALSE(Pixels(e.path()).empty()) << name;
+    }
+  }
+  EXPECT_GE(frames, 1);
+  EXPECT_LT(frames, 8);
+}
+
 TEST(CliMerge, RegionCropsMergeIntoTheUnsplitFrameBitForBit) {
   TempDir dir;
   const fs::path scene = WriteFramesScene(dir);
