@@ -32,6 +32,7 @@ struct FarmOptions {
   std::string frames;
   int chunk = 1;
   std::string output;
+  std::string preview;
   std::string work_dir;
   bool submit = false;
   std::string partition;
@@ -75,7 +76,7 @@ bool OnPath(const std::string& tool) {
 
 // What the script needs, resolved.
 struct Plan {
-  std::string lensmap, scene, output, work;
+  std::string lensmap, scene, output, preview, work;
   FrameRange range;
   long chunks = 1;
   int columns = 1, rows = 1;  // regions
@@ -146,6 +147,7 @@ std::string Script(const FarmOptions& opt, const Plan& p) {
     s << "mkdir -p " << ShellQuote(p.work + "/tiles/r") << "\"$region\"\n";
   } else {
     region_args = " -o " + ShellQuote(p.output);
+    if (!p.preview.empty()) region_args += " --preview " + ShellQuote(p.preview);
   }
   s << lensmap << " render " << scene << " --frames \"$first-${last}x" << p.range.step << "\""
     << region_args << " --skip-existing";
@@ -215,6 +217,22 @@ int RunFarm(const FarmOptions& opt) {
     Fail(kCommand, error);
     return opt.output.empty() ? kExitFailure : kExitUsage;
   }
+  // The previews: --preview's, else the scene's (which every task would write). A region's
+  // crop has none (merge pastes the EXRs only).
+  const std::string preview = !opt.preview.empty() ? opt.preview : sc.render.preview;
+  if (!preview.empty()) {
+    if (p.regions() > 1) {
+      Fail(kCommand, (!opt.preview.empty() ? "--preview" : "the scene's render.preview " +
+                                                               Quote(preview)) +
+                         std::string(": no previews with --regions (merge pastes the EXRs)"));
+      return opt.preview.empty() ? kExitFailure : kExitUsage;
+    }
+    p.preview = fs::absolute(preview, ec).lexically_normal().string();
+    if (!ExpandFrames(p.preview, p.range, names, &error)) {
+      Fail(kCommand, error);
+      return opt.preview.empty() ? kExitFailure : kExitUsage;
+    }
+  }
   p.work = fs::absolute(!opt.work_dir.empty() ? fs::path(opt.work_dir)
                                               : fs::path(p.output).parent_path() / "lensmap-farm",
                         ec)
@@ -274,6 +292,9 @@ Runner SetupFarm(CLI::App& sub) {
   slurm->add_option("-o,--output", opt->output,
                     "Output pattern (# four digits, @ one, %04d; default the scene's "
                     "render.output)");
+  slurm->add_option("--preview", opt->preview,
+                    "Preview pattern (PNG, JPEG, ...) every task writes beside its frames "
+                    "(default the scene's render.preview)");
   slurm->add_option("--work-dir", opt->work_dir,
                     "Folder of the bake, the fits, the tiles and the job logs (default "
                     "lensmap-farm beside the outputs); on storage every node sees")

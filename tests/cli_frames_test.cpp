@@ -265,6 +265,15 @@ TEST(CliFarm, SlurmScriptHasThePreprocessingTheArrayAndItsDependency) {
                            " merge --frames 1-6x2", "--dependency=afterok:\"$render\""})
     EXPECT_NE(script.find(want), std::string::npos) << want << "\n" << script;
   EXPECT_EQ(std::system(("bash -n " + Q(dir / "r.sh")).c_str()), 0);
+  // Previews: passed to the tasks; not with regions.
+  r = RunLensmap("farm slurm " + Q(scene) + " --frames 1-6 -o " + Q(dir / "out.#.exr") +
+                 " --preview " + Q(dir / "out.#.png"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("--preview " + Q(dir / "out.#.png")), std::string::npos) << r.out;
+  r = RunLensmap("farm slurm " + Q(scene) + " --frames 1-6 --regions 2x1 -o " +
+                 Q(dir / "out.#.exr") + " --preview " + Q(dir / "out.#.png"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("no previews with --regions"), std::string::npos) << r.err;
   // Bad command lines.
   EXPECT_EQ(RunLensmap("farm slurm " + Q(scene) + " --frames 1-6 -o " + Q(dir / "x.exr")).exit_code,
             2);
