@@ -31,20 +31,37 @@ int Shell(const std::string& command, std::string* out = nullptr) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-// Whether a cluster answers and has a node up; when not, the reason.
-bool ClusterUp(std::string* why) {
+// Whether a cluster answers and has a node up; when not, the reason. (Looked at once: a
+// client without a configuration retries for a minute, so that is checked first.)
+bool AskCluster(std::string* why) {
   std::string out;
-  if (Shell("scontrol ping", &out) != 0 || out.find("UP") == std::string::npos) {
+  if (Shell("command -v scontrol") != 0) {
+    *why = "scontrol is not on PATH (Debian: slurm-client)";
+    return false;
+  }
+  const char* conf = std::getenv("SLURM_CONF");
+  const std::string file = conf && *conf ? conf : "/etc/slurm/slurm.conf";
+  if (!fs::exists(file)) {
+    *why = "no Slurm configuration " + file + " (SLURM_CONF)";
+    return false;
+  }
+  if (Shell("timeout 20 scontrol ping", &out) != 0 || out.find("UP") == std::string::npos) {
     *why = "scontrol ping: " + out;
     return false;
   }
-  if (Shell("sinfo -h -o %T", &out) != 0 ||
+  if (Shell("timeout 20 sinfo -h -o %T", &out) != 0 ||
       (out.find("idle") == std::string::npos && out.find("mixed") == std::string::npos &&
        out.find("allocated") == std::string::npos)) {
     *why = "no node up: sinfo says " + out;
     return false;
   }
   return true;
+}
+bool ClusterUp(std::string* why) {
+  static std::string reason;
+  static const bool up = AskCluster(&reason);
+  *why = reason;
+  return up;
 }
 
 #define REQUIRE_CLUSTER()                                                                    \
