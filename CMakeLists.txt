@@ -31,6 +31,10 @@ find_package(CLI11 REQUIRED CONFIG)
 find_package(nlohmann_json 3 REQUIRED CONFIG)
 find_package(TBB REQUIRED CONFIG)
 find_package(Threads REQUIRED)
+# glTF (lib/gltf): tinygltf is header-only (compiled in lib/gltf/gltf.cpp); Draco and
+# meshoptimizer decompress its meshes.
+find_package(draco REQUIRED CONFIG)
+find_package(meshoptimizer REQUIRED CONFIG)
 find_package(PkgConfig REQUIRED)
 # OpenImageIO's CMake config names /usr/include/opencv4 and fails without OpenCV: use pkg-config.
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)

@@ -26,6 +26,7 @@ constexpr const char* kCommand = "bake";
 
 struct BakeOptions {
   std::string scene;
+  scenefile::GltfOptions gltf;  // for a glTF SCENE
   std::string output;
   int face_size = 0;
   std::string near_field;
@@ -59,7 +60,7 @@ void RemoveFolders(const std::vector<fs::path>& folders) {
 
 int RunBake(const BakeOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
-  auto loaded = scenefile::LoadScene(opt.scene);
+  auto loaded = scenefile::LoadAnyScene(opt.scene, opt.gltf);
   if (!loaded) return Fail(kCommand, loaded.error().message);
   scenefile::SceneFile& sc = *loaded;
   for (const std::string& w : sc.warnings) Warn(kCommand, w);
@@ -160,7 +161,8 @@ int RunBake(const BakeOptions& opt) {
 
 Runner SetupBake(CLI::App& sub) {
   auto opt = std::make_shared<BakeOptions>();
-  sub.add_option("SCENE", opt->scene, "Scene file (JSON)")->required()->check(CLI::ExistingFile);
+  sub.add_option("SCENE", opt->scene, kSceneHelp)->required()->check(CLI::ExistingFile);
+  AddGltfOptions(sub, &opt->gltf);
   sub.add_option("-o,--output", opt->output,
                  "Output folder, made if missing (default: the scene's render.bake)")
       ->type_name("DIR");

@@ -149,6 +149,18 @@ void AddCacheOptions(CLI::App& sub, CacheOptions* opt) {
                  "Curvature cache folder (default $XDG_CACHE_HOME/lensmap or ~/.cache/lensmap)");
 }
 
+void AddGltfOptions(CLI::App& sub, scenefile::GltfOptions* opt) {
+  sub.add_option("--gltf-scene", opt->scene, "glTF: the scene to render (default the file's)")
+      ->check(CLI::Range(0, 1 << 30));
+  sub.add_option("--camera", opt->camera,
+                 "glTF: the camera, by index into cameras or by name (default the first camera "
+                 "node; none: a camera framing the scene)")
+      ->type_name("NAME|N");
+  sub.add_option("--environment", opt->environment,
+                 "The environment map (glTF has none; for a scene file, replaces its own)")
+      ->type_name("FILE");
+}
+
 std::filesystem::path CacheDirOf(const CacheOptions& opt) {
   if (opt.no_cache) return {};
   return !opt.cache_dir.empty() ? std::filesystem::path(opt.cache_dir) : fit::DefaultCacheDir();

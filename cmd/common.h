@@ -18,6 +18,7 @@
 #include "io/image.h"
 #include "nearfield/bake.h"
 #include "render/renderer.h"
+#include "scenefile/scene_file.h"
 
 namespace lensmap::cli {
 
@@ -78,6 +79,11 @@ struct CacheOptions {
 };
 void AddCacheOptions(CLI::App& sub, CacheOptions* opt);
 std::filesystem::path CacheDirOf(const CacheOptions& opt);
+
+// A SCENE that may be glTF: --gltf-scene N, --camera NAME|N, --environment FILE
+// (scenefile::LoadAnyScene).
+void AddGltfOptions(CLI::App& sub, scenefile::GltfOptions* opt);
+inline constexpr const char* kSceneHelp = "Scene file (JSON) or glTF 2.0 asset (.gltf, .glb)";
 
 // The model names, from the one table (scene::ModelNames), in its order; `raytrace` (the
 // reference, not a lens model of the optics core) only when asked for.

@@ -29,6 +29,7 @@ constexpr const char* kCmd = "compare";
 
 struct CompareOptions {
   std::string scene;
+  scenefile::GltfOptions gltf;  // for a glTF SCENE
   std::string models;  // default: every model but raytrace
   std::string reference = "raytrace";
   int runs = 5;
@@ -63,7 +64,8 @@ std::optional<compare::Part> ParsePartOption(const std::string& text) {
 
 Runner SetupCompare(CLI::App& sub) {
   auto opt = std::make_shared<CompareOptions>();
-  sub.add_option("SCENE", opt->scene, "Scene file (JSON)")->required()->check(CLI::ExistingFile);
+  sub.add_option("SCENE", opt->scene, kSceneHelp)->required()->check(CLI::ExistingFile);
+  AddGltfOptions(sub, &opt->gltf);
   for (const std::string& m : CliModelNames(false))
     opt->models += (opt->models.empty() ? "" : ",") + m;
   sub.add_option("--models", opt->models,
@@ -129,7 +131,7 @@ Runner SetupCompare(CLI::App& sub) {
     if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
       return Fail(kCmd, dir.string() + ": exists and is not a folder");
 
-    auto loaded = scenefile::LoadScene(opt->scene);
+    auto loaded = scenefile::LoadAnyScene(opt->scene, opt->gltf);
     if (!loaded) return Fail(kCmd, loaded.error().message);
     scenefile::SceneFile& sc = *loaded;
     for (const std::string& warning : sc.warnings) Warn(kCmd, warning);

@@ -28,6 +28,7 @@ namespace {
 
 struct RenderOptions {
   std::string scene;
+  scenefile::GltfOptions gltf;  // for a glTF SCENE
   std::string output;
   int spp = 0;
   int threads = 0;
@@ -55,7 +56,8 @@ struct RenderOptions {
 
 Runner SetupRender(CLI::App& sub) {
   auto opt = std::make_shared<RenderOptions>();
-  sub.add_option("SCENE", opt->scene, "Scene file (JSON)")->required()->check(CLI::ExistingFile);
+  sub.add_option("SCENE", opt->scene, kSceneHelp)->required()->check(CLI::ExistingFile);
+  AddGltfOptions(sub, &opt->gltf);
   sub.add_option("-o,--output", opt->output, "Output EXR (default: the scene's render.output)");
   sub.add_option("--spp", opt->spp, "Samples per pixel")->check(CLI::Range(1, render::kMaxSpp));
   sub.add_option("--threads", opt->threads, "Worker threads (0 = all cores)")
@@ -110,7 +112,7 @@ Runner SetupRender(CLI::App& sub) {
       Fail("render", budget_error);
       return kExitUsage;
     }
-    auto loaded = scenefile::LoadScene(opt->scene);
+    auto loaded = scenefile::LoadAnyScene(opt->scene, opt->gltf);
     if (!loaded) return Fail("render", loaded.error().message);
     scenefile::SceneFile& sc = *loaded;
     for (const std::string& w : sc.warnings) Warn("render", w);

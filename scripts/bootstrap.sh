@@ -8,6 +8,7 @@ cd "$(dirname "$0")/.."
 
 packages=(libopenimageio-dev openimageio-tools libopenexr-dev libopencolorio-dev libcgal-dev
   libeigen3-dev libglm-dev libcli11-dev libtbb-dev libembree-dev nlohmann-json3-dev
+  libtinygltf-dev libdraco-dev libmeshoptimizer-dev
   libgtest-dev libbenchmark-dev cmake ninja-build pkg-config g++ python3 python3-jsonschema)
 
 missing=()

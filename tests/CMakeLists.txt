@@ -2,7 +2,7 @@
 file(GLOB LENSMAP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(lensmap_tests ${LENSMAP_TEST_SOURCES})
 target_link_libraries(lensmap_tests PRIVATE lensmap_lib GTest::gtest GTest::gtest_main
-  nlohmann_json::nlohmann_json PkgConfig::OIIO)
+  nlohmann_json::nlohmann_json PkgConfig::OIIO draco::draco meshoptimizer::meshoptimizer)
 target_compile_definitions(lensmap_tests PRIVATE LENSMAP_EXE="$<TARGET_FILE:lensmap>"
   LENSMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(lensmap_tests lensmap)

@@ -237,6 +237,9 @@ Expected<std::size_t> SceneBuilder::AddObject(const ObjectSource& source, Part* 
       inputs_.push_back(file->path);
     }
     m = it->second;
+  } else if (const auto* data = std::get_if<MeshData>(&source.mesh)) {
+    if (!data->mesh) return Error{"the object has no mesh"};
+    m = *data->mesh;
   } else {
     auto built = BuildPrimitive(std::get<Primitive>(source.mesh), local ? &analytic : nullptr);
     if (!built) return built.error();

@@ -69,7 +69,13 @@ struct MeshFile {
   std::filesystem::path path;
 };
 
-using MeshSource = std::variant<Primitive, MeshFile>;
+// A mesh already in memory (a glTF primitive, decoded by lib/gltf), in the object's space;
+// shared by every object that instances it.
+struct MeshData {
+  std::shared_ptr<const mesh::TriangleMesh> mesh;
+};
+
+using MeshSource = std::variant<Primitive, MeshFile, MeshData>;
 
 // The triangles the primitive will have, computed from its parameters alone: for a limit
 // checked before anything is built.

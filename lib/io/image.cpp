@@ -4,6 +4,7 @@
 #include "io/image.h"
 
 #include <OpenColorIO/OpenColorIO.h>
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
@@ -521,6 +522,31 @@ Expected<ImageSize> ProbeImage(const std::string& path) {
   if (!in) return in.error();
   const OIIO::ImageSpec& spec = (*in)->spec();
   return ImageSize{spec.width, spec.height, spec.nchannels};
+}
+
+Expected<Image> ReadImageMemory(const std::string& name, const std::string& extension,
+                                const unsigned char* data, std::size_t size, int max_side,
+                                long long max_texels, const ReadOptions& options) {
+  const std::string what = "cannot read " + Quote(name) + ": ";
+  if (size == 0) return Error{what + "the image is empty"};
+  OIIO::Filesystem::IOMemReader proxy(data, size);
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);  // keep alpha as stored, no premultiply
+  std::unique_ptr<OIIO::ImageInput> in =
+      OIIO::ImageInput::open("embedded" + extension, &config, &proxy);
+  if (!in) {
+    const std::string format = FormatForExtension(extension);
+    return Error{what + "corrupt or not a valid " + (format.empty() ? "image" : format) +
+                 " (" + OneLine(OIIO::geterror()) + ")"};
+  }
+  const OIIO::ImageSpec& spec = in->spec();
+  if (spec.width > max_side || spec.height > max_side ||
+      (long long)spec.width * spec.height > max_texels)
+    return Error{name + ": the image is " + std::to_string(spec.width) + "x" +
+                 std::to_string(spec.height) + ", over the limit of " +
+                 std::to_string(max_texels) + " texels (" + std::to_string(max_side) +
+                 " a side)"};
+  return ReadCurrent(*in, name, 0, options);
 }
 
 Expected<std::vector<Image>> ReadAllSubimages(const std::string& path,

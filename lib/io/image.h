@@ -12,6 +12,7 @@
 // - Errors come back as lensmap::Error whose message names the file and the problem.
 #pragma once
 
+#include <cstddef>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -99,6 +100,14 @@ struct ImageSize {
   int width = 0, height = 0, channels = 0;
 };
 Expected<ImageSize> ProbeImage(const std::string& path);
+
+// Reads an image held in memory (one embedded in another file: a glTF data URI or buffer view),
+// as ReadImage reads a file. `name` names it in messages; `extension` (".png", ".jpg") picks
+// the format. The size is checked from the header, before the pixels are allocated: at most
+// `max_side` a side and `max_texels` in all ("NAME: the image is WxH, over the limit of ...").
+Expected<Image> ReadImageMemory(const std::string& name, const std::string& extension,
+                                const unsigned char* data, std::size_t size, int max_side,
+                                long long max_texels, const ReadOptions& options = {});
 
 // Reads every subimage of the file (MIP level 0 of each), in order.
 Expected<std::vector<Image>> ReadAllSubimages(const std::string& path,

@@ -18,6 +18,7 @@
 #include "core/json_read.h"
 #include "envmap/layout.h"
 #include "envmap/transform.h"
+#include "gltf/gltf.h"
 #include "mesh/primitives.h"
 
 namespace lensmap::scenefile {
@@ -478,7 +479,18 @@ struct EnvSpec {
   std::vector<JsonStep> path;
 };
 
+// One entry of the `gltf` block: a glTF asset placed in the scene (its objects, materials and
+// node transforms; its cameras are not used).
+struct GltfSpec {
+  std::filesystem::path file;
+  glm::dmat4 transform{1.0};
+  int scene = -1;
+  std::string name;  // the prefix of its objects' names ("NAME/node")
+  std::vector<JsonStep> path;
+};
+
 struct Parsed {
+  std::vector<GltfSpec> gltf;
   scene::Camera camera;
   std::optional<EnvSpec> environment;
   glm::vec3 ambient{1.0f};
@@ -487,6 +499,26 @@ struct Parsed {
   CompareBlock compare;
   long long triangles = 0;
 };
+
+// The `gltf` block: [{"file", "transform", "scene", "name"}].
+std::vector<GltfSpec> ParseGltfBlock(const Node& n, const std::filesystem::path& base) {
+  if (!n.raw().is_array()) n.Fail("expected an array of {\"file\": \"x.glb\", ...}");
+  std::vector<GltfSpec> out;
+  for (std::size_t i = 0; i < n.raw().size(); ++i) {
+    const Node e = n.Element(i);
+    e.Object({"file", "transform", "scene", "name"});
+    GltfSpec spec;
+    spec.path = e.path();
+    const Node file = e.Child("file");
+    spec.file = file.InputFile(base, "glTF file");
+    if (!gltf::IsGltfPath(spec.file)) file.Fail("expected a .gltf or .glb file");
+    if (e.Has("transform")) spec.transform = ParseTransform(e.Child("transform"));
+    spec.scene = OptInt(e, "scene", -1, 0, 1 << 30);
+    spec.name = e.Has("name") ? e.Child("name").String() : spec.file.stem().string();
+    out.push_back(std::move(spec));
+  }
+  return out;
+}
 
 // The `compare` block; object names resolve against `objects`.
 CompareBlock ParseCompare(const Node& n, const std::vector<ObjectSpec>& objects) {
@@ -543,8 +575,8 @@ CompareBlock ParseCompare(const Node& n, const std::vector<ObjectSpec>& objects)
 Parsed ParseRoot(const json& root, const std::filesystem::path& base, const SceneLimits& limits) {
   Parsed out;
   const Node n(root, {});
-  n.Object({"camera", "environment", "ambient", "objects", "render", "compare", "$schema",
-            "comment"});
+  n.Object({"camera", "environment", "ambient", "objects", "gltf", "render", "compare",
+            "$schema", "comment"});
   if (!n.Has("camera")) n.Fail("missing \"camera\"");
   {
     const Node c = n.Child("camera");
@@ -624,6 +656,7 @@ Parsed ParseRoot(const json& root, const std::filesystem::path& base, const Scen
       out.objects.push_back(std::move(spec));
     }
   }
+  if (n.Has("gltf")) out.gltf = ParseGltfBlock(n.Child("gltf"), base);
   if (n.Has("render")) {
     const Node r = n.Child("render");
     r.Object({"spp", "tile", "output", "preview", "aov", "pixel_type", "model", "near_field",
@@ -720,6 +753,22 @@ Expected<SceneFile> LoadScene(const std::filesystem::path& path, const SceneLimi
       return located(spec.PathOf(part), added.error());
   }
   SceneFile file;
+  for (const GltfSpec& g : parsed.gltf) {
+    auto where = g.path;
+    where.emplace_back(std::string("file"));
+    auto asset = gltf::ReadAsset(g.file, {g.scene, limits.max_triangles - b.triangles()});
+    if (!asset) return located(where, asset.error());
+    file.places.resize(b.scene().objects.size());
+    for (gltf::Object& o : asset->objects) {
+      o.source.name = g.name + "/" + o.source.name;
+      o.source.transform = g.transform * o.source.transform;
+      if (auto added = b.AddObject(o.source); !added)
+        return located(where, Error{o.place + ": " + added.error().message});
+      file.places.push_back(o.place);
+    }
+    file.warnings.insert(file.warnings.end(), asset->warnings.begin(), asset->warnings.end());
+    file.inputs.insert(file.inputs.end(), asset->inputs.begin(), asset->inputs.end());
+  }
   file.path = path;
   file.inputs.push_back(path);
   file.render = parsed.render;
@@ -728,7 +777,9 @@ Expected<SceneFile> LoadScene(const std::filesystem::path& path, const SceneLimi
   file.inputs.insert(file.inputs.end(), b.inputs().begin(), b.inputs().end());
   for (const builder::Warning& w : b.warnings())
     file.warnings.push_back(
-        Located(path, text, parsed.objects[w.object].PathOf(w.part), w.message));
+        w.object < parsed.objects.size()
+            ? Located(path, text, parsed.objects[w.object].PathOf(w.part), w.message)
+            : file.places[w.object] + ": " + w.message);
   file.scene = b.Take();
   file.text = std::move(text);
   return file;
@@ -739,8 +790,75 @@ Status PrepareScene(SceneFile& file, std::span<const scene::RenderModel> models,
   std::size_t failed = 0;
   Status st = builder::Prepare(file.scene, models, &failed, options, stats);
   if (st) return st;
+  if (failed < file.places.size() && !file.places[failed].empty())
+    return Error{file.places[failed] + ": " + st.error().message};
   const std::vector<JsonStep> where = {std::string("objects"), failed, std::string("material")};
   return Error{Located(file.path, file.text, where, st.error().message)};
+}
+
+namespace {
+
+// `options.environment` into the builder: "--environment FILE: what".
+Status SetEnvironmentOption(builder::SceneBuilder& b, const std::string& image) {
+  builder::EnvironmentSource env;
+  env.image = image;
+  const bool faces = envmap::HasFacePattern(image);
+  if (Status st = CheckInputFile(faces ? envmap::FacePath(image, 0) : image,
+                                 faces ? "environment face image" : "environment image");
+      !st)
+    return Error{"--environment " + image + ": " + st.error().message};
+  if (Status st = b.SetEnvironment(env); !st)
+    return Error{"--environment " + image + ": " + st.error().message};
+  return OkStatus();
+}
+
+Expected<SceneFile> LoadGltfScene(const std::filesystem::path& path, const GltfOptions& options,
+                                  const SceneLimits& limits) {
+  auto asset = gltf::ReadAsset(path, {options.scene, limits.max_triangles});
+  if (!asset) return asset.error();
+  builder::SceneBuilder b({limits.max_triangles});
+  auto camera = gltf::ChooseCamera(*asset, options.camera);
+  if (!camera) return camera.error();
+  camera->width = std::min(camera->width, limits.max_image_side);
+  camera->height = std::min(camera->height, limits.max_image_side);
+  if (Status st = b.SetCamera(*camera); !st)
+    return Error{path.string() + ": the camera: " + st.error().message};
+  SceneFile file;
+  file.path = path;
+  if (!options.environment.empty()) {
+    if (Status st = SetEnvironmentOption(b, options.environment); !st) return st.error();
+  } else {
+    file.warnings.push_back(path.string() +
+                            ": no environment (glTF has none): a black background, diffuse "
+                            "surfaces lit by the ambient term 1; give --environment FILE");
+  }
+  for (const gltf::Object& o : asset->objects) {
+    if (auto added = b.AddObject(o.source); !added)
+      return Error{o.place + ": " + added.error().message};
+    file.places.push_back(o.place);
+  }
+  file.warnings.insert(file.warnings.end(), asset->warnings.begin(), asset->warnings.end());
+  file.inputs = asset->inputs;
+  file.inputs.insert(file.inputs.end(), b.inputs().begin(), b.inputs().end());
+  file.triangles = b.triangles();
+  file.scene = b.Take();
+  return file;
+}
+
+}  // namespace
+
+Expected<SceneFile> LoadAnyScene(const std::filesystem::path& path, const GltfOptions& options,
+                                 const SceneLimits& limits) {
+  if (gltf::IsGltfPath(path)) return LoadGltfScene(path, options, limits);
+  if (options.scene >= 0 || !options.camera.empty())
+    return Error{path.string() + ": --gltf-scene and --camera are for glTF scenes (.gltf, .glb)"};
+  auto file = LoadScene(path, limits);
+  if (!file || options.environment.empty()) return file;
+  builder::SceneBuilder b;
+  if (Status st = SetEnvironmentOption(b, options.environment); !st) return st.error();
+  file->scene.environment = b.scene().environment;
+  file->inputs.insert(file->inputs.end(), b.inputs().begin(), b.inputs().end());
+  return file;
 }
 
 }  // namespace lensmap::scenefile

@@ -63,6 +63,10 @@ struct SceneFile {
   // than 3 vertices"): what a mesh file's reader repaired, once per file.
   std::vector<std::string> warnings;
   std::string text;  // the file as read, to locate messages after loading
+  // Per object, where a message about it points when that is not the file's objects[i]: a
+  // glTF primitive's node ("FILE:L:C: nodes[3] (meshes[0].primitives[1])"); empty entries
+  // (and objects past the end) are the scene file's own.
+  std::vector<std::string> places;
 };
 
 // Limits, checked before anything large is built.
@@ -79,6 +83,19 @@ Status ValidateScene(const std::filesystem::path& path, const SceneLimits& limit
 // once per file however many objects name them), textures and the environment map. Errors
 // are located at the JSON value they came from.
 Expected<SceneFile> LoadScene(const std::filesystem::path& path, const SceneLimits& limits = {});
+
+// A command's SCENE: a scene file, or a glTF 2.0 asset (.gltf, .glb, lib/gltf) rendered as it
+// is: its objects, its camera (`camera`: a camera index or name, gltf::ChooseCamera), the
+// environment from `environment` (none: no environment, as a scene file without one, and a
+// warning). `environment` given for a scene file replaces the file's; `scene` and `camera` are
+// for glTF only (an error for a scene file).
+struct GltfOptions {
+  int scene = -1;            // the glTF scene (--gltf-scene); -1: the file's default
+  std::string camera;        // --camera NAME|N
+  std::string environment;   // --environment FILE
+};
+Expected<SceneFile> LoadAnyScene(const std::filesystem::path& path, const GltfOptions& options = {},
+                                 const SceneLimits& limits = {});
 
 // The builder's glass preparation pass (builder::Prepare) for the models the scene will be
 // rendered with (after any override: builder::OverrideObjectModels); errors located at the
