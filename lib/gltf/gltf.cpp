@@ -556,6 +556,13 @@ class Reader {
       doc["buffers"][i]["uri"] = kBufferScheme + std::to_string(i);
       doc["buffers"][i]["byteLength"] = buffers_[i].size();
     }
+    // Indices are read from the JSON here (tinygltf refuses a Draco primitive's indices
+    // accessor, which has no bufferView, and an index out of range without saying where).
+    if (doc.contains("meshes") && doc["meshes"].is_array())
+      for (json& m : doc["meshes"])
+        if (m.is_object() && m.contains("primitives") && m["primitives"].is_array())
+          for (json& p : m["primitives"])
+            if (p.is_object()) p.erase("indices");
     const std::string text = doc.dump();
     Served served{&buffers_};
     tinygltf::TinyGLTF loader;
@@ -824,9 +831,12 @@ class Reader {
           Fail(At(At(where, "attributes"), name),
                "count " + std::to_string(k) + " differs from POSITION's " + std::to_string(n));
       }
-      if (prim.indices >= 0) {
+      const json& indices = Member(pj, "indices");
+      if (!indices.is_null()) {
+        if (!indices.is_number_integer() || indices.get<long long>() < 0)
+          Fail(At(where, "indices"), "expected an accessor index");
         has_indices = true;
-        idx = ReadIndices(std::size_t(prim.indices), At(where, "indices"), n);
+        idx = ReadIndices(indices.get<std::size_t>(), At(where, "indices"), n);
       }
     }
     const std::size_t n = pos.size() / 3;
@@ -1046,10 +1056,12 @@ class Reader {
       out.material = e;
       return out;
     }
-    if (metallic > 0)
-      Warn(At(pbr_path, "metallicFactor"),
-           "metallic " + json(metallic).dump() + ", roughness " + json(roughness).dump() +
-               ": rendered as diffuse baseColor (only metallic 1, roughness 0 is a mirror)");
+    if (metallic > 0) {
+      std::ostringstream w;
+      w << "metallic " << metallic << ", roughness " << roughness
+        << ": rendered as diffuse baseColor (only metallic 1, roughness 0 is a mirror)";
+      Warn(At(pbr_path, "metallicFactor"), w.str());
+    }
     scene::Diffuse d;
     d.color = base_rgb;
     if (!Member(pbr, "baseColorTexture").is_null())

@@ -532,8 +532,9 @@ Expected<Image> ReadImageMemory(const std::string& name, const std::string& exte
   OIIO::Filesystem::IOMemReader proxy(data, size);
   OIIO::ImageSpec config;
   config.attribute("oiio:UnassociatedAlpha", 1);  // keep alpha as stored, no premultiply
-  std::unique_ptr<OIIO::ImageInput> in =
-      OIIO::ImageInput::open("embedded" + extension, &config, &proxy);
+  OIIO::Filesystem::IOProxy* proxy_ptr = &proxy;
+  config.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &proxy_ptr);
+  std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::open("embedded" + extension, &config);
   if (!in) {
     const std::string format = FormatForExtension(extension);
     return Error{what + "corrupt or not a valid " + (format.empty() ? "image" : format) +
