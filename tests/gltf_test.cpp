@@ -468,6 +468,12 @@ TEST(GltfRead, BadInputIsLocated) {
        "meshes[0].primitives[0].attributes.POSITION: accessor 0 is VEC2, expected VEC3"},
       {"not whole triangles", [](GltfDoc& d) { d.j["accessors"][2]["count"] = 2; },
        "meshes[0].primitives[0].indices: 2 indices do not make whole triangles"},
+      {"camera without znear", [](GltfDoc& d) {
+         d.j["cameras"] = {{{"type", "perspective"}, {"perspective", {{"yfov", 1}}}}};
+       },
+       "cameras[0].perspective: missing \"znear\""},
+      {"accessor without a type", [](GltfDoc& d) { d.j["accessors"][1].erase("type"); },
+       "accessors[1]: missing \"type\""},
       {"matrix and TRS",
        [](GltfDoc& d) {
          d.j["nodes"][0]["matrix"] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};

@@ -301,6 +301,7 @@ class Reader {
     LoadBuffers();
     CheckBufferViews();
     CheckImages();
+    CheckStructure();
     Parse();
     Traverse();
     Bounds();
@@ -548,6 +549,68 @@ class Reader {
     }
   }
   json& images_json_(std::size_t i) { return root_["images"][i]; }
+
+  // -- What tinygltf requires of accessors, meshes and cameras, checked first so that the
+  // message says where.
+  void CheckStructure() {
+    auto each = [&](const char* key, auto&& check) {
+      const json& a = Array(key);
+      if (a.is_null()) return;
+      if (!a.is_array()) Fail({std::string(key)}, "expected an array");
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        if (!a[i].is_object()) Fail(Root(key, i), "expected an object");
+        check(a[i], Root(key, i));
+      }
+    };
+    each("accessors", [&](const json& a, const Path& where) {
+      const auto c = Unsigned(a, "componentType", 0, where, true);
+      if (c != 5120 && c != 5121 && c != 5122 && c != 5123 && c != 5125 && c != 5126)
+        Fail(At(where, "componentType"), "componentType " + std::to_string(c) +
+                                             " (expected 5120, 5121, 5122, 5123, 5125 or 5126)");
+      if (Unsigned(a, "count", 0, where, true) == 0) Fail(At(where, "count"), "count must be at least 1");
+      const json& type = Member(a, "type");
+      static const std::set<std::string> kTypes = {"SCALAR", "VEC2", "VEC3", "VEC4",
+                                                   "MAT2",   "MAT3", "MAT4"};
+      if (!type.is_string() || !kTypes.count(type.get<std::string>()))
+        Fail(type.is_null() ? where : At(where, "type"),
+             type.is_null() ? "missing \"type\"" : "expected SCALAR, VEC2, VEC3, VEC4, MAT2, MAT3 or MAT4");
+      if (!Member(a, "bufferView").is_null()) Index(a, "bufferView", where, Count("bufferViews"), "bufferView");
+      Unsigned(a, "byteOffset", 0, where);
+    });
+    each("meshes", [&](const json& m, const Path& where) {
+      const json& prims = Member(m, "primitives");
+      if (!prims.is_array() || prims.empty())
+        Fail(prims.is_null() ? where : At(where, "primitives"),
+             prims.is_null() ? "missing \"primitives\"" : "expected a non-empty array of primitives");
+      for (std::size_t p = 0; p < prims.size(); ++p) {
+        const Path pw = At(At(where, "primitives"), p);
+        const json& attributes = Member(prims[p], "attributes");
+        if (!attributes.is_object()) Fail(pw, "missing \"attributes\"");
+        for (const auto& [name, index] : attributes.items())
+          if (!index.is_number_integer() || index.get<long long>() < 0)
+            Fail(At(At(pw, "attributes"), name), "expected an accessor index");
+      }
+    });
+    each("cameras", [&](const json& c, const Path& where) {
+      const json& type = Member(c, "type");
+      if (type != json("perspective") && type != json("orthographic"))
+        Fail(type.is_null() ? where : At(where, "type"),
+             type.is_null() ? "missing \"type\"" : "expected \"perspective\" or \"orthographic\"");
+      const std::string kind = type.get<std::string>();
+      const Path kw = At(where, kind);
+      const json& k = Member(c, kind.c_str());
+      if (!k.is_object()) Fail(where, "missing \"" + kind + "\"");
+      for (const char* key : kind == "perspective" ? std::vector<const char*>{"yfov", "znear"}
+                                                   : std::vector<const char*>{"xmag", "ymag", "zfar", "znear"}) {
+        if (Member(k, key).is_null()) Fail(kw, std::string("missing \"") + key + "\"");
+        Number(k, key, 0, kw, -1e30, 1e30);
+      }
+      if (kind == "perspective") {
+        if (Number(k, "yfov", 0, kw, 0, 1e30) <= 0) Fail(At(kw, "yfov"), "expected a number > 0");
+        if (Number(k, "znear", 0, kw, 0, 1e30) <= 0) Fail(At(kw, "znear"), "expected a number > 0");
+      }
+    });
+  }
 
   // -- tinygltf: the structure, with buffers served from buffers_.
   void Parse() {
