@@ -442,6 +442,15 @@ TEST(GltfRead, BadInputIsLocated) {
        "bufferView 0 length 36"},
       {"accessor offset overrun", [](GltfDoc& d) { d.j["accessors"][0]["byteOffset"] = 4; },
        "accessor 0 count 3 x stride 12 from byteOffset 4 exceeds bufferView 0 length 36"},
+      {"accessor offset that would wrap a sum",
+       [](GltfDoc& d) { d.j["accessors"][0]["byteOffset"] = (std::uint64_t(1) << 63) - 1; },
+       "accessor 0 count 3 x stride 12 from byteOffset 92233720368547758"},
+      {"view offset that would wrap a sum",
+       [](GltfDoc& d) { d.j["bufferViews"][1]["byteOffset"] = (std::uint64_t(1) << 63) - 1; },
+       "bufferViews[1]: byteOffset 9223372036854775807 + byteLength 36 exceeds buffer 0 length"},
+      {"offset past 2^63",
+       [](GltfDoc& d) { d.j["bufferViews"][1]["byteOffset"] = ~std::uint64_t(0); },
+       "bufferViews[1].byteOffset: expected a whole number in [0, 2^63), got 18446744073709551615"},
       {"index out of range",
        [](GltfDoc& d) {
          const std::uint32_t bad = 7;

@@ -134,7 +134,7 @@ std::uint64_t Unsigned(const json& o, const char* key, std::uint64_t def, const 
     return def;
   }
   if (!v.is_number_integer() || v.get<long long>() < 0)
-    Fail(At(where, key), "expected a whole number >= 0, got " + v.dump());
+    Fail(At(where, key), "expected a whole number in [0, 2^63), got " + v.dump());
   return v.get<std::uint64_t>();
 }
 std::vector<double> Numbers(const json& o, const char* key, std::vector<double> def,
@@ -501,7 +501,7 @@ class Reader {
         if (fallback_[source]) Fail(At(mw, "buffer"), "buffer " + std::to_string(source) + " is a fallback buffer with no data");
         const std::uint64_t mo_offset = Unsigned(mo, "byteOffset", 0, mw);
         const std::uint64_t mo_length = Unsigned(mo, "byteLength", 0, mw, true);
-        if (mo_offset + mo_length > lengths_[source])
+        if (mo_offset > lengths_[source] || mo_length > lengths_[source] - mo_offset)
           Fail(mw, "byteOffset " + std::to_string(mo_offset) + " + byteLength " +
                        std::to_string(mo_length) + " exceeds buffer " + std::to_string(source) +
                        " length " + std::to_string(lengths_[source]));
@@ -510,7 +510,7 @@ class Reader {
       if (fallback_[buffer])
         Fail(At(where, "buffer"), "buffer " + std::to_string(buffer) +
                                       " is a fallback buffer with no data (EXT_meshopt_compression)");
-      if (offset + length > lengths_[buffer])
+      if (offset > lengths_[buffer] || length > lengths_[buffer] - offset)
         Fail(where, "byteOffset " + std::to_string(offset) + " + byteLength " +
                         std::to_string(length) + " exceeds buffer " + std::to_string(buffer) +
                         " length " + std::to_string(lengths_[buffer]));
@@ -562,6 +562,9 @@ class Reader {
         check(a[i], Root(key, i));
       }
     };
+    for (const char* key : {"materials", "nodes", "scenes", "textures", "samplers", "skins",
+                            "animations"})
+      each(key, [](const json&, const Path&) {});
     each("accessors", [&](const json& a, const Path& where) {
       const auto c = Unsigned(a, "componentType", 0, where, true);
       if (c != 5120 && c != 5121 && c != 5122 && c != 5123 && c != 5125 && c != 5126)
@@ -676,7 +679,7 @@ class Reader {
       Fail(At(where, "byteStride"), "byteStride " + std::to_string(stride) + " is not valid for mode " + mode);
     if (mode == "TRIANGLES" && count % 3 != 0)
       Fail(At(where, "count"), "TRIANGLES count " + std::to_string(count) + " is not a multiple of 3");
-    if (count * stride > kMaxDecodedBytes || count * stride > model_.bufferViews[v].byteLength)
+    if (count > kMaxDecodedBytes / stride || count * stride > model_.bufferViews[v].byteLength)
       Fail(where, "count " + std::to_string(count) + " x byteStride " + std::to_string(stride) +
                       " exceeds the bufferView's byteLength " +
                       std::to_string(model_.bufferViews[v].byteLength));
@@ -744,8 +747,9 @@ class Reader {
       Fail(where, name + ": bufferView " + std::to_string(v) + " byteStride " +
                       std::to_string(stride) + " is smaller than, or misaligned with, its " +
                       std::to_string(elem) + "-byte elements");
-    const std::uint64_t needed = acc.byteOffset + stride * (count - 1) + elem;
-    if (count > bytes.size / stride + 1 || needed > bytes.size) {
+    // (Each term bounded first: no sum can wrap.)
+    if (acc.byteOffset > bytes.size || count > bytes.size / stride + 1 ||
+        stride * (count - 1) + elem > bytes.size - acc.byteOffset) {
       std::string m = name + " count " + std::to_string(count) + " x stride " +
                       std::to_string(stride);
       if (acc.byteOffset) m += " from byteOffset " + std::to_string(acc.byteOffset);
@@ -818,7 +822,8 @@ class Reader {
       Fail(where, name + ": bufferView " + std::to_string(v) + " has byteStride " +
                       std::to_string(bytes.stride) + " (an index view is tightly packed)");
     const std::size_t count = acc.count;
-    if (count > bytes.size / size || acc.byteOffset + size * count > bytes.size) {
+    if (acc.byteOffset > bytes.size || count > bytes.size / size ||
+        size * count > bytes.size - acc.byteOffset) {
       std::string m = name + " count " + std::to_string(count) + " x stride " + std::to_string(size);
       if (acc.byteOffset) m += " from byteOffset " + std::to_string(acc.byteOffset);
       Fail(where, m + " exceeds bufferView " + std::to_string(v) + " length " +
@@ -1233,7 +1238,7 @@ class Reader {
       return m;
     }
     const auto t = Numbers(n, "translation", {0, 0, 0}, where, -1e300, 1e300);
-    const auto r = Numbers(n, "rotation", {0, 0, 0, 1}, where, -1, 1);
+    const auto r = Numbers(n, "rotation", {0, 0, 0, 1}, where, -1e300, 1e300);
     const auto s = Numbers(n, "scale", {1, 1, 1}, where, -1e300, 1e300);
     glm::dquat q(r[3], r[0], r[1], r[2]);
     const double len = glm::length(q);
@@ -1404,6 +1409,8 @@ class Reader {
           root_paths.push_back(Root("nodes", i));
         }
     }
+    for (const char* key : {"animations", "skins"})
+      if (Count(key) > 0) Warn({std::string(key)}, "not rendered: the nodes' own transforms are");
     std::vector<std::size_t> stack;
     for (std::size_t k = 0; k < roots.size(); ++k) Visit(roots[k], glm::dmat4(1.0), root_paths[k], stack);
     asset_.camera_count = model_.cameras.size();
