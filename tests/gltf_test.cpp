@@ -264,6 +264,35 @@ TEST(GltfRead, MissingNormalsAreFlat) {
   EXPECT_EQ(Triangles(m), Triangles(sphere));
 }
 
+// Non-indexed triangles read as they come; points, lines and strips are skipped, one warning
+// each.
+TEST(GltfRead, NonIndexedTrianglesAndOtherModes) {
+  TempDir dir;
+  GltfDoc doc;
+  const std::vector<glm::vec3> p = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {0, 1, 1}};
+  const std::vector<glm::vec3> n(6, glm::vec3(0, 0, 1));
+  const int pa = doc.AddVec3(p), na = doc.AddVec3(n);
+  json prims = json::array();
+  for (int mode : {4, 1, 5, 4})
+    prims.push_back({{"attributes", {{"POSITION", pa}, {"NORMAL", na}}}, {"mode", mode}});
+  doc.j["meshes"] = {{{"primitives", prims}}};
+  doc.SetScene({doc.AddNode({{"mesh", 0}, {"name", "n"}})});
+  doc.WriteGlb(dir / "m.glb");
+  auto a = ReadAsset(dir / "m.glb");
+  ASSERT_TRUE(a) << a.error().message;
+  ASSERT_EQ(a->objects.size(), 2u);
+  EXPECT_EQ(a->objects[0].source.name, "n/0");
+  EXPECT_EQ(a->objects[1].source.name, "n/3");
+  const mesh::TriangleMesh& m = MeshOf(a->objects[0]);
+  EXPECT_EQ(m.faces, (std::vector<std::array<std::uint32_t, 3>>{{0, 1, 2}, {3, 4, 5}}));
+  ASSERT_EQ(a->warnings.size(), 2u);
+  EXPECT_NE(a->warnings[0].find("meshes[0].primitives[1].mode: mode 1 (LINES) is not rendered: "
+                                "the primitive is skipped"),
+            std::string::npos)
+      << a->warnings[0];
+  EXPECT_NE(a->warnings[1].find("primitives[2].mode: mode 5 (TRIANGLE_STRIP)"), std::string::npos);
+}
+
 // ---- Compressed meshes ------------------------------------------------------------------------
 
 // The sphere written plainly, with Draco, with meshopt and with quantized (KHR_mesh_quantization)
@@ -630,6 +659,49 @@ TEST(GltfRender, RendersLikeTheEquivalentSceneFile) {
   }
   EXPECT_LE(worst, 1e-4);
   EXPECT_GT(sum, 0);
+}
+
+// The camera's orientation in the image: a red square at +X and a blue one at -X seen by a
+// camera behind them turned 180 degrees about +Y (looking down +Z): red on the image's left,
+// blue on its right; and from the front, the other way round. Not mirrored, not upside down
+// (a green square at +Y is in the top half).
+TEST(GltfRender, CameraOrientationInTheImage) {
+  TempDir dir;
+  GltfDoc doc;
+  const mesh::TriangleMesh square = AsFloats(*mesh::Box({0.8, 0.8, 0.8}));
+  auto emissive = [&](double r, double g, double b) {
+    return doc.AddMaterial({{"emissiveFactor", {r, g, b}}});
+  };
+  const int red = doc.AddMesh(square, emissive(1, 0, 0));
+  const int blue = doc.AddMesh(square, emissive(0, 0, 1));
+  const int green = doc.AddMesh(square, emissive(0, 1, 0));
+  doc.j["cameras"] = {{{"type", "perspective"}, {"perspective", {{"yfov", 1.0}, {"znear", 0.1}}}}};
+  doc.SetScene({doc.AddNode({{"mesh", red}, {"translation", {1, 0, 0}}}),
+                doc.AddNode({{"mesh", blue}, {"translation", {-1, 0, 0}}}),
+                doc.AddNode({{"mesh", green}, {"translation", {0, 1, 0}}}),
+                doc.AddNode({{"camera", 0}, {"name", "back"}, {"translation", {0, 0, -4}},
+                             {"rotation", {0, 1, 0, 0}}}),
+                doc.AddNode({{"camera", 0}, {"name", "front"}, {"translation", {0, 0, 4}},
+                             {"rotation", {0, 0, 0, 1}}})});
+  doc.WriteGlb(dir / "o.glb");
+  for (const char* camera : {"back", "front"}) {
+    auto sc = scenefile::LoadAnyScene(dir / "o.glb", {-1, camera, ""});
+    ASSERT_TRUE(sc) << sc.error().message;
+    const render::Frame f = RenderFile(*sc, 40, 40);
+    ASSERT_EQ(f.pixels.size(), 40u * 40 * 4);
+    auto sum = [&](int x0, int x1, int y0, int y1, int c) {
+      double t = 0;
+      for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x) t += f.pixels[(std::size_t(y) * 40 + x) * 4 + c];
+      return t;
+    };
+    const bool back = std::string(camera) == "back";
+    EXPECT_GT(sum(0, 20, 0, 40, back ? 0 : 2), 10) << camera;  // left half
+    EXPECT_EQ(sum(0, 20, 0, 40, back ? 2 : 0), 0) << camera;
+    EXPECT_GT(sum(20, 40, 0, 40, back ? 2 : 0), 10) << camera;  // right half
+    EXPECT_GT(sum(0, 40, 0, 20, 1), 10) << camera;               // green: top half
+    EXPECT_EQ(sum(0, 40, 20, 40, 1), 0) << camera;
+  }
 }
 
 // A scene file's `gltf` block places the asset with its own transform, beside its objects.
