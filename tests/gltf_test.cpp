@@ -262,6 +262,19 @@ TEST(GltfRead, MissingNormalsAreFlat) {
     for (int k = 0; k < 3; ++k) EXPECT_NEAR(glm::length(m.normals[f[k]] - n), 0, 1e-12);
   }
   EXPECT_EQ(Triangles(m), Triangles(sphere));
+  EXPECT_TRUE(a->warnings.empty());
+  // On glass, a warning: its lenses come from single triangles.
+  doc.j["materials"] = {{{"extensions", {{"KHR_materials_transmission", {{"transmissionFactor", 1}}},
+                                         {"KHR_materials_volume", {{"thicknessFactor", 1}}}}},
+                         {"pbrMetallicRoughness", {{"roughnessFactor", 0}}}}};
+  doc.j["meshes"][0]["primitives"][0]["material"] = 0;
+  doc.WriteGlb(dir / "g.glb");
+  auto g = ReadAsset(dir / "g.glb");
+  ASSERT_TRUE(g) << g.error().message;
+  ASSERT_EQ(g->warnings.size(), 1u);
+  EXPECT_NE(g->warnings[0].find("meshes[0].primitives[0].attributes: no NORMAL: flat normals"),
+            std::string::npos)
+      << g->warnings[0];
 }
 
 // Non-indexed triangles read as they come; points, lines and strips are skipped, one warning

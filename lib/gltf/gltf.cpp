@@ -940,6 +940,7 @@ class Reader {
       }
     } else {
       // Flat normals (glTF: a primitive without normals is flat shaded): three vertices a face.
+      flat_.insert({m, p});
       tm.positions.resize(3 * faces);
       tm.normals.resize(3 * faces);
       tm.faces.resize(faces);
@@ -1287,6 +1288,10 @@ class Reader {
           Fail(At(prim_path, "material"), "material " + std::to_string(mat) + " does not exist");
         const MappedMaterial& mm = MaterialOf(mat);
         obj.source.material = mm.material;
+        if (flat_.count({m, p}) && std::holds_alternative<scene::Glass>(mm.material))
+          Warn(At(prim_path, "attributes"),
+               "no NORMAL: flat normals (glTF's rule), so the glass is faceted and its lenses "
+               "come from single triangles; export the mesh with normals for smooth glass");
         if (mm.texture >= 0) {
           if (!mesh->has_uvs()) {
             Warn(prim_path, "the material's texture needs TEXCOORD_0, which the primitive lacks: "
@@ -1447,6 +1452,7 @@ class Reader {
   std::map<int, MappedMaterial> materials_;
   std::map<std::size_t, std::shared_ptr<const scene::Texture>> images_;
   std::set<std::string> warned_, names_;
+  std::set<std::pair<std::size_t, std::size_t>> flat_;  // primitives given flat normals
   long long instances_ = 0;
 };
 
