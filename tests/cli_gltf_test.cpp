@@ -22,7 +22,9 @@ GltfDoc Quad() {
   m.normals.assign(4, glm::dvec3(0, 0, 1));
   m.faces = {{0, 1, 2}, {0, 2, 3}};
   const int mat = doc.AddMaterial({{"emissiveFactor", {1, 0.5, 0.25}}});
-  doc.j["cameras"] = {{{"type", "perspective"}, {"name", "front"}, {"perspective", {{"yfov", 1.0}, {"znear", 0.1}}}}};
+  doc.j["cameras"] = {{{"type", "perspective"},
+                       {"name", "front"},
+                       {"perspective", {{"yfov", 1.0}, {"znear", 0.1}}}}};
   doc.SetScene({doc.AddNode({{"mesh", doc.AddMesh(m, mat)}}),
                 doc.AddNode({{"camera", 0}, {"translation", {0, 0, 3}}})});
   return doc;
@@ -49,8 +51,8 @@ TEST(CliGltf, CameraSceneAndEnvironmentOptions) {
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("no environment (glTF has none)"), std::string::npos) << r.err;
   for (const char* camera : {"0", "front"}) {
-    r = RunLensmap("render " + Q(dir / "q.glb") + out + " --camera " + camera +
-                   " --environment " + Q(kEnv));
+    r = RunLensmap("render " + Q(dir / "q.glb") + out + " --camera " + camera + " --environment " +
+                   Q(kEnv));
     EXPECT_EQ(r.exit_code, 0) << camera << ": " << r.err;
     EXPECT_EQ(r.err, "");
   }

@@ -94,7 +94,9 @@ TEST(GltfRead, MaterialsMapAsTheReadmeTableSays) {
          {"KHR_materials_ior", {{"ior", 1.7}}},
          {"KHR_materials_dispersion", {{"dispersion", 0.4}}},
          {"KHR_materials_volume",
-          {{"thicknessFactor", 1}, {"attenuationColor", {0.5, 0.8, 1}}, {"attenuationDistance", 2}}}}},
+          {{"thicknessFactor", 1},
+           {"attenuationColor", {0.5, 0.8, 1}},
+           {"attenuationDistance", 2}}}}},
        {"pbrMetallicRoughness", {{"roughnessFactor", 0}}}},
       // 1: thin-walled glass
       {{"extensions", {{"KHR_materials_transmission", {{"transmissionFactor", 1}}}}},
@@ -174,8 +176,9 @@ TEST(GltfRead, MaterialsMapAsTheReadmeTableSays) {
       if (w.find(s) != std::string::npos) return true;
     return false;
   };
-  EXPECT_TRUE(warned("materials[5].pbrMetallicRoughness.metallicFactor: metallic 1, roughness "
-                     "0.5: rendered as diffuse"));
+  EXPECT_TRUE(
+      warned("materials[5].pbrMetallicRoughness.metallicFactor: metallic 1, roughness "
+             "0.5: rendered as diffuse"));
   EXPECT_TRUE(warned("materials[6].extensions.KHR_materials_clearcoat: not rendered"));
   EXPECT_TRUE(warned("extensionsUsed[1]: extension \"KHR_materials_clearcoat\" is not supported"));
   EXPECT_FALSE(warned("extensionsUsed[0]"));
@@ -189,8 +192,8 @@ TEST(GltfRead, NodeTransformsComposeAsHandComputed) {
   const int m = doc.AddMesh(AsFloats(*mesh::Box({1, 1, 1})));
   const double h = std::sqrt(0.5);
   // Child: scale x by 3, then translate (0, 1, 0), as a column-major matrix.
-  const int child = doc.AddNode(
-      {{"mesh", m}, {"matrix", {3, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 1, 0, 1}}});
+  const int child =
+      doc.AddNode({{"mesh", m}, {"matrix", {3, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 1, 0, 1}}});
   // Parent: T(1, 2, 3) R_z(90 degrees) S(2).
   const int parent = doc.AddNode({{"translation", {1, 2, 3}},
                                   {"rotation", {0, 0, h, h}},
@@ -264,8 +267,9 @@ TEST(GltfRead, MissingNormalsAreFlat) {
   EXPECT_EQ(Triangles(m), Triangles(sphere));
   EXPECT_TRUE(a->warnings.empty());
   // On glass, a warning: its lenses come from single triangles.
-  doc.j["materials"] = {{{"extensions", {{"KHR_materials_transmission", {{"transmissionFactor", 1}}},
-                                         {"KHR_materials_volume", {{"thicknessFactor", 1}}}}},
+  doc.j["materials"] = {{{"extensions",
+                          {{"KHR_materials_transmission", {{"transmissionFactor", 1}}},
+                           {"KHR_materials_volume", {{"thicknessFactor", 1}}}}},
                          {"pbrMetallicRoughness", {{"roughnessFactor", 0}}}}};
   doc.j["meshes"][0]["primitives"][0]["material"] = 0;
   doc.WriteGlb(dir / "g.glb");
@@ -282,7 +286,8 @@ TEST(GltfRead, MissingNormalsAreFlat) {
 TEST(GltfRead, NonIndexedTrianglesAndOtherModes) {
   TempDir dir;
   GltfDoc doc;
-  const std::vector<glm::vec3> p = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {0, 1, 1}};
+  const std::vector<glm::vec3> p = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0},
+                                    {0, 0, 1}, {1, 0, 1}, {0, 1, 1}};
   const std::vector<glm::vec3> n(6, glm::vec3(0, 0, 1));
   const int pa = doc.AddVec3(p), na = doc.AddVec3(n);
   json prims = json::array();
@@ -377,10 +382,16 @@ TEST(GltfRead, CompressedMeshesDecodeToTheUncompressedMesh) {
     auto stream = [&](const std::vector<unsigned char>& bytes, std::size_t count,
                       std::size_t stride, const char* mode, std::size_t fallback_offset) {
       while (compressed.size() % 4) compressed.push_back('\0');
-      json ext = {{"buffer", 0}, {"byteOffset", compressed.size()}, {"byteLength", bytes.size()},
-                  {"byteStride", stride}, {"count", count}, {"mode", mode}};
+      json ext = {{"buffer", 0},
+                  {"byteOffset", compressed.size()},
+                  {"byteLength", bytes.size()},
+                  {"byteStride", stride},
+                  {"count", count},
+                  {"mode", mode}};
       compressed.append(bytes.begin(), bytes.end());
-      json v = {{"buffer", 1}, {"byteOffset", fallback_offset}, {"byteLength", count * stride},
+      json v = {{"buffer", 1},
+                {"byteOffset", fallback_offset},
+                {"byteLength", count * stride},
                 {"extensions", {{"EXT_meshopt_compression", ext}}}};
       if (std::string(mode) == "ATTRIBUTES") v["byteStride"] = stride;
       views.push_back(v);
@@ -519,7 +530,8 @@ TEST(GltfRead, BadInputIsLocated) {
        "meshes[0].primitives[0].attributes.POSITION: accessor 0 is VEC2, expected VEC3"},
       {"not whole triangles", [](GltfDoc& d) { d.j["accessors"][2]["count"] = 2; },
        "meshes[0].primitives[0].indices: 2 indices do not make whole triangles"},
-      {"camera without znear", [](GltfDoc& d) {
+      {"camera without znear",
+       [](GltfDoc& d) {
          d.j["cameras"] = {{{"type", "perspective"}, {"perspective", {{"yfov", 1}}}}};
        },
        "cameras[0].perspective: missing \"znear\""},
@@ -554,8 +566,9 @@ TEST(GltfRead, BadInputIsLocated) {
   std::string text = test::ReadFile(dir / "uri.gltf");
   text.replace(text.find("base64,") + 7, 2, "*!");
   test::WriteFile(dir / "uri.gltf", text);
-  EXPECT_NE(ReadError(dir / "uri.gltf").find("buffers[0].uri: bad data URI: character 0 of the "
-                                             "base64 data is not base64 ('*')"),
+  EXPECT_NE(ReadError(dir / "uri.gltf")
+                .find("buffers[0].uri: bad data URI: character 0 of the "
+                      "base64 data is not base64 ('*')"),
             std::string::npos)
       << ReadError(dir / "uri.gltf");
   d.WriteGltf(dir / "short.gltf", "short.bin");
@@ -566,8 +579,8 @@ TEST(GltfRead, BadInputIsLocated) {
 
   // GLB framing: truncated anywhere, a wrong magic, a BIN chunk shorter than the buffer.
   const std::string glb = d.Glb();
-  for (std::size_t cut : {std::size_t(0), std::size_t(7), std::size_t(16), glb.size() / 2,
-                          glb.size() - 1}) {
+  for (std::size_t cut :
+       {std::size_t(0), std::size_t(7), std::size_t(16), glb.size() / 2, glb.size() - 1}) {
     test::WriteFile(dir / "cut.glb", glb.substr(0, cut));
     const std::string e = ReadError(dir / "cut.glb");
     EXPECT_NE(e.find("truncated GLB"), std::string::npos) << cut << ": " << e;
@@ -606,20 +619,20 @@ TwoForms WriteGlassOnFloor(const TempDir& dir) {
   EXPECT_TRUE(mesh::WriteMesh(dir / "ball.obj", ball));
   EXPECT_TRUE(mesh::WriteMesh(dir / "floor.obj", floor));
   GltfDoc doc;
-  const int glass = doc.AddMaterial(
-      {{"extensions",
-        {{"KHR_materials_transmission", {{"transmissionFactor", 1}}},
-         {"KHR_materials_volume", {{"thicknessFactor", 1}}}}},
-       {"pbrMetallicRoughness", {{"roughnessFactor", 0}}}});
+  const int glass = doc.AddMaterial({{"extensions",
+                                      {{"KHR_materials_transmission", {{"transmissionFactor", 1}}},
+                                       {"KHR_materials_volume", {{"thicknessFactor", 1}}}}},
+                                     {"pbrMetallicRoughness", {{"roughnessFactor", 0}}}});
   const int diffuse = doc.AddMaterial({{"pbrMetallicRoughness",
                                         {{"baseColorFactor", {0.8, 0.8, 0.8, 1}},
                                          {"metallicFactor", 0},
                                          {"baseColorTexture", {{"index", 0}}}}}});
   const std::string png = test::ReadFile(kChecker);
-  doc.j["images"] = {{{"bufferView", doc.AddView(png.data(), png.size())}, {"mimeType", "image/png"}}};
+  doc.j["images"] = {
+      {{"bufferView", doc.AddView(png.data(), png.size())}, {"mimeType", "image/png"}}};
   doc.j["textures"] = {{{"source", 0}}};
-  doc.j["cameras"] = {{{"type", "perspective"},
-                       {"perspective", {{"yfov", glm::radians(40.0)}, {"znear", 0.01}}}}};
+  doc.j["cameras"] = {
+      {{"type", "perspective"}, {"perspective", {{"yfov", glm::radians(40.0)}, {"znear", 0.01}}}}};
   doc.SetScene({doc.AddNode({{"name", "ball"}, {"mesh", doc.AddMesh(ball, glass)}}),
                 doc.AddNode({{"name", "floor"},
                              {"mesh", doc.AddMesh(floor, diffuse)},
@@ -631,11 +644,13 @@ TwoForms WriteGlassOnFloor(const TempDir& dir) {
   test::WriteFile(f.json, R"({
     "camera": {"position": [0, 0.5, 4], "look_at": [0, 0.5, 0], "up": [0, 1, 0],
                "vfov_deg": 40, "width": 64, "height": 48, "near": 0.01},
-    "environment": {"image": ")" + kEnv + R"("},
+    "environment": {"image": ")" +
+                              kEnv + R"("},
     "objects": [
       {"name": "ball", "mesh": {"file": "ball.obj"}, "material": {"glass": {}}},
       {"name": "floor", "mesh": {"file": "floor.obj"}, "transform": {"translate": [0, -0.85, 0]},
-       "material": {"diffuse": {"color": [0.8, 0.8, 0.8], "texture": ")" + kChecker + R"("}}}
+       "material": {"diffuse": {"color": [0.8, 0.8, 0.8], "texture": ")" +
+                              kChecker + R"("}}}
     ]})");
   return f;
 }
@@ -692,9 +707,13 @@ TEST(GltfRender, CameraOrientationInTheImage) {
   doc.SetScene({doc.AddNode({{"mesh", red}, {"translation", {1, 0, 0}}}),
                 doc.AddNode({{"mesh", blue}, {"translation", {-1, 0, 0}}}),
                 doc.AddNode({{"mesh", green}, {"translation", {0, 1, 0}}}),
-                doc.AddNode({{"camera", 0}, {"name", "back"}, {"translation", {0, 0, -4}},
+                doc.AddNode({{"camera", 0},
+                             {"name", "back"},
+                             {"translation", {0, 0, -4}},
                              {"rotation", {0, 1, 0, 0}}}),
-                doc.AddNode({{"camera", 0}, {"name", "front"}, {"translation", {0, 0, 4}},
+                doc.AddNode({{"camera", 0},
+                             {"name", "front"},
+                             {"translation", {0, 0, 4}},
                              {"rotation", {0, 0, 0, 1}}})});
   doc.WriteGlb(dir / "o.glb");
   for (const char* camera : {"back", "front"}) {
@@ -712,7 +731,7 @@ TEST(GltfRender, CameraOrientationInTheImage) {
     EXPECT_GT(sum(0, 20, 0, 40, back ? 0 : 2), 10) << camera;  // left half
     EXPECT_EQ(sum(0, 20, 0, 40, back ? 2 : 0), 0) << camera;
     EXPECT_GT(sum(20, 40, 0, 40, back ? 2 : 0), 10) << camera;  // right half
-    EXPECT_GT(sum(0, 40, 0, 20, 1), 10) << camera;               // green: top half
+    EXPECT_GT(sum(0, 40, 0, 20, 1), 10) << camera;              // green: top half
     EXPECT_EQ(sum(0, 40, 20, 40, 1), 0) << camera;
   }
 }

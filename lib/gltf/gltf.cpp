@@ -8,8 +8,8 @@
 #define TINYGLTF_NO_STB_IMAGE_WRITE
 #define TINYGLTF_NO_EXTERNAL_IMAGE
 #define TINYGLTF_NO_FS
-#include <fstream>  // (tiny_gltf.h uses it without including it when TINYGLTF_NO_FS is set)
 #include <tiny_gltf.h>
+#include <fstream>  // (tiny_gltf.h uses it without including it when TINYGLTF_NO_FS is set)
 
 #include <draco/compression/decode.h>
 #include <draco/core/decoder_buffer.h>
@@ -57,11 +57,15 @@ constexpr std::uint32_t kChunkBin = 0x004E4942;
 constexpr const char* kBufferScheme = "lensmap-buffer:";
 
 // Extensions read (README: "glTF scenes").
-const std::set<std::string> kSupported = {
-    "KHR_materials_transmission", "KHR_materials_volume",       "KHR_materials_ior",
-    "KHR_materials_dispersion",   "KHR_materials_emissive_strength",
-    "KHR_draco_mesh_compression", "EXT_meshopt_compression",    "KHR_mesh_quantization",
-    "KHR_texture_transform"};
+const std::set<std::string> kSupported = {"KHR_materials_transmission",
+                                          "KHR_materials_volume",
+                                          "KHR_materials_ior",
+                                          "KHR_materials_dispersion",
+                                          "KHR_materials_emissive_strength",
+                                          "KHR_draco_mesh_compression",
+                                          "EXT_meshopt_compression",
+                                          "KHR_mesh_quantization",
+                                          "KHR_texture_transform"};
 
 // Thrown inside the reader only; ReadAsset turns it into an Error.
 struct Failure {
@@ -84,7 +88,9 @@ Path At(Path p, std::size_t i) {
   p.emplace_back(i);
   return p;
 }
-Path Root(const char* key, std::size_t i) { return At(At(Path{}, key), i); }
+Path Root(const char* key, std::size_t i) {
+  return At(At(Path{}, key), i);
+}
 
 std::uint32_t U32(const std::string& b, std::size_t at) {
   std::uint32_t v;
@@ -98,8 +104,7 @@ const json& Member(const json& o, const char* key) {
   static const json kNull;
   return o.is_object() && o.contains(key) ? o.at(key) : kNull;
 }
-double Number(const json& o, const char* key, double def, const Path& where, double lo,
-              double hi) {
+double Number(const json& o, const char* key, double def, const Path& where, double lo, double hi) {
   const json& v = Member(o, key);
   if (v.is_null()) return def;
   if (!v.is_number()) Fail(At(where, key), "expected a number, got " + std::string(v.type_name()));
@@ -122,8 +127,8 @@ long long Index(const json& o, const char* key, const Path& where, std::size_t c
     Fail(At(where, key), "expected an index, got " + v.dump());
   const long long i = v.get<long long>();
   if (std::uint64_t(i) >= count)
-    Fail(At(where, key), std::string(what) + " " + std::to_string(i) + " does not exist (the file has " +
-                             std::to_string(count) + ")");
+    Fail(At(where, key), std::string(what) + " " + std::to_string(i) +
+                             " does not exist (the file has " + std::to_string(count) + ")");
   return i;
 }
 std::uint64_t Unsigned(const json& o, const char* key, std::uint64_t def, const Path& where,
@@ -168,7 +173,9 @@ int Base64Value(unsigned char c) {
   return -1;
 }
 
-bool IsDataUri(const std::string& uri) { return uri.rfind("data:", 0) == 0; }
+bool IsDataUri(const std::string& uri) {
+  return uri.rfind("data:", 0) == 0;
+}
 
 // "data:[MIME][;base64],PAYLOAD", base64 only: the bytes and the MIME type, or why not.
 std::vector<unsigned char> DecodeDataUri(const std::string& uri, std::string& mime,
@@ -222,7 +229,8 @@ std::string DecodeUriPath(const std::string& uri, const Path& where) {
     }
   }
   if (out.find('\0') != std::string::npos) Fail(where, "bad URI: it holds a NUL character");
-  if (out.find("://") != std::string::npos) Fail(where, "only files beside the glTF are read, not " + uri);
+  if (out.find("://") != std::string::npos)
+    Fail(where, "only files beside the glTF are read, not " + uri);
   return out;
 }
 
@@ -242,7 +250,9 @@ bool FileExists(const std::string& name, void* user) {
   std::size_t i;
   return ServedIndex(name, i) && i < static_cast<Served*>(user)->buffers->size();
 }
-std::string ExpandFilePath(const std::string& name, void*) { return name; }
+std::string ExpandFilePath(const std::string& name, void*) {
+  return name;
+}
 bool ReadWholeFile(std::vector<unsigned char>* out, std::string* err, const std::string& name,
                    void* user) {
   std::size_t i;
@@ -278,13 +288,20 @@ struct MappedMaterial {
 
 const char* TypeName(int type) {
   switch (type) {
-    case TINYGLTF_TYPE_SCALAR: return "SCALAR";
-    case TINYGLTF_TYPE_VEC2: return "VEC2";
-    case TINYGLTF_TYPE_VEC3: return "VEC3";
-    case TINYGLTF_TYPE_VEC4: return "VEC4";
-    case TINYGLTF_TYPE_MAT2: return "MAT2";
-    case TINYGLTF_TYPE_MAT3: return "MAT3";
-    case TINYGLTF_TYPE_MAT4: return "MAT4";
+    case TINYGLTF_TYPE_SCALAR:
+      return "SCALAR";
+    case TINYGLTF_TYPE_VEC2:
+      return "VEC2";
+    case TINYGLTF_TYPE_VEC3:
+      return "VEC3";
+    case TINYGLTF_TYPE_VEC4:
+      return "VEC4";
+    case TINYGLTF_TYPE_MAT2:
+      return "MAT2";
+    case TINYGLTF_TYPE_MAT3:
+      return "MAT3";
+    case TINYGLTF_TYPE_MAT4:
+      return "MAT4";
   }
   return "an unknown type";
 }
@@ -312,7 +329,8 @@ class Reader {
     std::ostringstream s;
     s << path_.string();
     if (!binary_)
-      if (const auto pos = LocateJsonValue(text_, where)) s << ':' << pos->line << ':' << pos->column;
+      if (const auto pos = LocateJsonValue(text_, where))
+        s << ':' << pos->line << ':' << pos->column;
     if (!where.empty()) s << ": " << JsonPathString(where);
     s << ": " << message;
     return s.str();
@@ -348,7 +366,8 @@ class Reader {
     root_ = std::move(*parsed);
     if (!root_.is_object()) Fail({}, "expected a JSON object (a glTF asset)");
     const json& version = Member(Member(root_, "asset"), "version");
-    if (!version.is_string()) Fail({std::string("asset")}, "missing \"version\" (a glTF 2.0 asset)");
+    if (!version.is_string())
+      Fail({std::string("asset")}, "missing \"version\" (a glTF 2.0 asset)");
     if (version.get<std::string>().rfind("2.", 0) != 0)
       Fail(At(Path{std::string("asset")}, "version"),
            "glTF " + version.get<std::string>() + " is not read (glTF 2.0 only)");
@@ -359,7 +378,8 @@ class Reader {
       throw Error{path_.string() + ": byte " + std::to_string(byte) + ": " + m};
     };
     if (b.size() < 12)
-      at(0, "truncated GLB: " + std::to_string(b.size()) + " bytes, shorter than the 12-byte header");
+      at(0,
+         "truncated GLB: " + std::to_string(b.size()) + " bytes, shorter than the 12-byte header");
     if (U32(b, 0) != kGlbMagic) at(0, "not a GLB file (it does not start with \"glTF\")");
     if (U32(b, 4) != 2) at(4, "GLB version " + std::to_string(U32(b, 4)) + " (expected 2)");
     const std::uint64_t length = U32(b, 8);
@@ -403,8 +423,8 @@ class Reader {
         const std::string name = list[i].get<std::string>();
         if (kSupported.count(name)) continue;
         if (std::string(key) == "extensionsRequired")
-          Fail(where, "extension \"" + name +
-                          "\" is required by the asset and not supported by lensmap");
+          Fail(where,
+               "extension \"" + name + "\" is required by the asset and not supported by lensmap");
         Warn(where, "extension \"" + name + "\" is not supported: ignored");
       }
     }
@@ -428,8 +448,8 @@ class Reader {
       if (length == 0) Fail(At(where, "byteLength"), "a buffer's byteLength must be at least 1");
       total += length;
       if (total > kMaxBufferBytes)
-        Fail(At(where, "byteLength"), "the buffers add up to more than " +
-                                          std::to_string(kMaxBufferBytes) + " bytes");
+        Fail(At(where, "byteLength"),
+             "the buffers add up to more than " + std::to_string(kMaxBufferBytes) + " bytes");
       lengths_[i] = length;
       const json& uri = Member(b, "uri");
       const bool fallback = Member(Member(Member(b, "extensions"), "EXT_meshopt_compression"),
@@ -489,7 +509,8 @@ class Reader {
       const auto buffer = std::size_t(Index(v, "buffer", where, buffers_.size(), "buffer"));
       const std::uint64_t offset = Unsigned(v, "byteOffset", 0, where);
       const std::uint64_t length = Unsigned(v, "byteLength", 0, where, true);
-      if (length == 0) Fail(At(where, "byteLength"), "a bufferView's byteLength must be at least 1");
+      if (length == 0)
+        Fail(At(where, "byteLength"), "a bufferView's byteLength must be at least 1");
       const std::uint64_t stride = Unsigned(v, "byteStride", 0, where);
       if (!Member(v, "byteStride").is_null() && (stride < 4 || stride > 252 || stride % 4 != 0))
         Fail(At(where, "byteStride"),
@@ -498,7 +519,9 @@ class Reader {
       if (mo.is_object()) {
         const Path mw = At(At(where, "extensions"), "EXT_meshopt_compression");
         const auto source = std::size_t(Index(mo, "buffer", mw, buffers_.size(), "buffer"));
-        if (fallback_[source]) Fail(At(mw, "buffer"), "buffer " + std::to_string(source) + " is a fallback buffer with no data");
+        if (fallback_[source])
+          Fail(At(mw, "buffer"),
+               "buffer " + std::to_string(source) + " is a fallback buffer with no data");
         const std::uint64_t mo_offset = Unsigned(mo, "byteOffset", 0, mw);
         const std::uint64_t mo_length = Unsigned(mo, "byteLength", 0, mw, true);
         if (mo_offset > lengths_[source] || mo_length > lengths_[source] - mo_offset)
@@ -508,8 +531,9 @@ class Reader {
         continue;  // the view's own range is the decompressed data's, on a fallback buffer
       }
       if (fallback_[buffer])
-        Fail(At(where, "buffer"), "buffer " + std::to_string(buffer) +
-                                      " is a fallback buffer with no data (EXT_meshopt_compression)");
+        Fail(At(where, "buffer"),
+             "buffer " + std::to_string(buffer) +
+                 " is a fallback buffer with no data (EXT_meshopt_compression)");
       if (offset > lengths_[buffer] || length > lengths_[buffer] - offset)
         Fail(where, "byteOffset " + std::to_string(offset) + " + byteLength " +
                         std::to_string(length) + " exceeds buffer " + std::to_string(buffer) +
@@ -534,8 +558,11 @@ class Reader {
       if (!Member(img, "bufferView").is_null()) {
         const auto view = Index(img, "bufferView", where, Count("bufferViews"), "bufferView");
         if (Member(Member(Member(Array("bufferViews")[std::size_t(view)], "extensions"),
-                          "EXT_meshopt_compression"), "buffer").is_number())
-          Fail(At(where, "bufferView"), "an image in a compressed (EXT_meshopt_compression) bufferView");
+                          "EXT_meshopt_compression"),
+                   "buffer")
+                .is_number())
+          Fail(At(where, "bufferView"),
+               "an image in a compressed (EXT_meshopt_compression) bufferView");
         continue;
       }
       if (!uri.is_string()) Fail(At(where, "uri"), "expected a string");
@@ -562,29 +589,33 @@ class Reader {
         check(a[i], Root(key, i));
       }
     };
-    for (const char* key : {"materials", "nodes", "scenes", "textures", "samplers", "skins",
-                            "animations"})
+    for (const char* key :
+         {"materials", "nodes", "scenes", "textures", "samplers", "skins", "animations"})
       each(key, [](const json&, const Path&) {});
     each("accessors", [&](const json& a, const Path& where) {
       const auto c = Unsigned(a, "componentType", 0, where, true);
       if (c != 5120 && c != 5121 && c != 5122 && c != 5123 && c != 5125 && c != 5126)
         Fail(At(where, "componentType"), "componentType " + std::to_string(c) +
                                              " (expected 5120, 5121, 5122, 5123, 5125 or 5126)");
-      if (Unsigned(a, "count", 0, where, true) == 0) Fail(At(where, "count"), "count must be at least 1");
+      if (Unsigned(a, "count", 0, where, true) == 0)
+        Fail(At(where, "count"), "count must be at least 1");
       const json& type = Member(a, "type");
       static const std::set<std::string> kTypes = {"SCALAR", "VEC2", "VEC3", "VEC4",
                                                    "MAT2",   "MAT3", "MAT4"};
       if (!type.is_string() || !kTypes.count(type.get<std::string>()))
         Fail(type.is_null() ? where : At(where, "type"),
-             type.is_null() ? "missing \"type\"" : "expected SCALAR, VEC2, VEC3, VEC4, MAT2, MAT3 or MAT4");
-      if (!Member(a, "bufferView").is_null()) Index(a, "bufferView", where, Count("bufferViews"), "bufferView");
+             type.is_null() ? "missing \"type\""
+                            : "expected SCALAR, VEC2, VEC3, VEC4, MAT2, MAT3 or MAT4");
+      if (!Member(a, "bufferView").is_null())
+        Index(a, "bufferView", where, Count("bufferViews"), "bufferView");
       Unsigned(a, "byteOffset", 0, where);
     });
     each("meshes", [&](const json& m, const Path& where) {
       const json& prims = Member(m, "primitives");
       if (!prims.is_array() || prims.empty())
         Fail(prims.is_null() ? where : At(where, "primitives"),
-             prims.is_null() ? "missing \"primitives\"" : "expected a non-empty array of primitives");
+             prims.is_null() ? "missing \"primitives\""
+                             : "expected a non-empty array of primitives");
       for (std::size_t p = 0; p < prims.size(); ++p) {
         const Path pw = At(At(where, "primitives"), p);
         const json& attributes = Member(prims[p], "attributes");
@@ -603,8 +634,9 @@ class Reader {
       const Path kw = At(where, kind);
       const json& k = Member(c, kind.c_str());
       if (!k.is_object()) Fail(where, "missing \"" + kind + "\"");
-      for (const char* key : kind == "perspective" ? std::vector<const char*>{"yfov", "znear"}
-                                                   : std::vector<const char*>{"xmag", "ymag", "zfar", "znear"}) {
+      for (const char* key : kind == "perspective"
+                                 ? std::vector<const char*>{"yfov", "znear"}
+                                 : std::vector<const char*>{"xmag", "ymag", "zfar", "znear"}) {
         if (Member(k, key).is_null()) Fail(kw, std::string("missing \"") + key + "\"");
         Number(k, key, 0, kw, -1e30, 1e30);
       }
@@ -676,9 +708,11 @@ class Reader {
       Fail(At(where, "mode"), "expected \"ATTRIBUTES\", \"TRIANGLES\" or \"INDICES\"");
     if (mode == "ATTRIBUTES" ? (stride == 0 || stride % 4 != 0 || stride > 256)
                              : (stride != 2 && stride != 4))
-      Fail(At(where, "byteStride"), "byteStride " + std::to_string(stride) + " is not valid for mode " + mode);
+      Fail(At(where, "byteStride"),
+           "byteStride " + std::to_string(stride) + " is not valid for mode " + mode);
     if (mode == "TRIANGLES" && count % 3 != 0)
-      Fail(At(where, "count"), "TRIANGLES count " + std::to_string(count) + " is not a multiple of 3");
+      Fail(At(where, "count"),
+           "TRIANGLES count " + std::to_string(count) + " is not a multiple of 3");
     if (count > kMaxDecodedBytes / stride || count * stride > model_.bufferViews[v].byteLength)
       Fail(where, "count " + std::to_string(count) + " x byteStride " + std::to_string(stride) +
                       " exceeds the bufferView's byteLength " +
@@ -689,12 +723,15 @@ class Reader {
     const unsigned char* src = model_.buffers[source].data.data() + offset;
     std::vector<unsigned char> out(count * stride);
     int rc = 0;
-    if (mode == "ATTRIBUTES") rc = meshopt_decodeVertexBuffer(out.data(), count, stride, src, length);
-    else if (mode == "TRIANGLES") rc = meshopt_decodeIndexBuffer(out.data(), count, stride, src, length);
-    else rc = meshopt_decodeIndexSequence(out.data(), count, stride, src, length);
+    if (mode == "ATTRIBUTES")
+      rc = meshopt_decodeVertexBuffer(out.data(), count, stride, src, length);
+    else if (mode == "TRIANGLES")
+      rc = meshopt_decodeIndexBuffer(out.data(), count, stride, src, length);
+    else
+      rc = meshopt_decodeIndexSequence(out.data(), count, stride, src, length);
     if (rc != 0)
-      Fail(where, "the compressed data is not valid (meshoptimizer " + mode + " decoding: " +
-                      std::to_string(rc) + ")");
+      Fail(where, "the compressed data is not valid (meshoptimizer " + mode +
+                      " decoding: " + std::to_string(rc) + ")");
     if (filter == "OCTAHEDRAL" && mode == "ATTRIBUTES" && (stride == 4 || stride == 8))
       meshopt_decodeFilterOct(out.data(), count, stride);
     else if (filter == "QUATERNION" && mode == "ATTRIBUTES" && stride == 8)
@@ -713,16 +750,15 @@ class Reader {
                                    bool normalized_only, std::size_t* count_out) {
     const std::string name = "accessor " + std::to_string(a);
     if (a >= model_.accessors.size())
-      Fail(where, name + " does not exist (the file has " +
-                      std::to_string(model_.accessors.size()) + ")");
+      Fail(where,
+           name + " does not exist (the file has " + std::to_string(model_.accessors.size()) + ")");
     const tinygltf::Accessor& acc = model_.accessors[a];
     if (acc.type != type)
       Fail(where, name + " is " + TypeName(acc.type) + ", expected " + TypeName(type));
     const int comp = acc.componentType;
     const int comp_size = tinygltf::GetComponentSizeInBytes(std::uint32_t(comp));
     const bool is_float = comp == TINYGLTF_COMPONENT_TYPE_FLOAT;
-    if (comp_size <= 0 || comp == TINYGLTF_COMPONENT_TYPE_DOUBLE ||
-        (!is_float && !integers) ||
+    if (comp_size <= 0 || comp == TINYGLTF_COMPONENT_TYPE_DOUBLE || (!is_float && !integers) ||
         (!is_float && normalized_only && !acc.normalized) ||
         (comp == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT))
       Fail(where, name + " has componentType " + std::to_string(comp) +
@@ -735,12 +771,14 @@ class Reader {
     if (count == 0) return out;
     const std::uint64_t elem = std::uint64_t(comp_size) * std::uint64_t(n);
     if (acc.bufferView < 0) {  // all zeros
-      if (count > kMaxDecodedBytes / elem) Fail(where, name + " count " + std::to_string(count) + " is too large");
+      if (count > kMaxDecodedBytes / elem)
+        Fail(where, name + " count " + std::to_string(count) + " is too large");
       out.assign(count * std::size_t(n), 0.0);
       return out;
     }
     const std::size_t v = std::size_t(acc.bufferView);
-    if (v >= model_.bufferViews.size()) Fail(where, name + ": bufferView " + std::to_string(v) + " does not exist");
+    if (v >= model_.bufferViews.size())
+      Fail(where, name + ": bufferView " + std::to_string(v) + " does not exist");
     const Bytes bytes = ViewBytes(v);
     const std::uint64_t stride = bytes.stride ? bytes.stride : elem;
     if (stride < elem || stride % std::uint64_t(comp_size) != 0)
@@ -750,8 +788,8 @@ class Reader {
     // (Each term bounded first: no sum can wrap.)
     if (acc.byteOffset > bytes.size || count > bytes.size / stride + 1 ||
         stride * (count - 1) + elem > bytes.size - acc.byteOffset) {
-      std::string m = name + " count " + std::to_string(count) + " x stride " +
-                      std::to_string(stride);
+      std::string m =
+          name + " count " + std::to_string(count) + " x stride " + std::to_string(stride);
       if (acc.byteOffset) m += " from byteOffset " + std::to_string(acc.byteOffset);
       Fail(where, m + " exceeds bufferView " + std::to_string(v) + " length " +
                       std::to_string(bytes.size));
@@ -801,8 +839,8 @@ class Reader {
   std::vector<std::uint32_t> ReadIndices(std::size_t a, const Path& where, std::size_t vertices) {
     const std::string name = "accessor " + std::to_string(a);
     if (a >= model_.accessors.size())
-      Fail(where, name + " does not exist (the file has " +
-                      std::to_string(model_.accessors.size()) + ")");
+      Fail(where,
+           name + " does not exist (the file has " + std::to_string(model_.accessors.size()) + ")");
     const tinygltf::Accessor& acc = model_.accessors[a];
     const int comp = acc.componentType;
     if (acc.type != TINYGLTF_TYPE_SCALAR)
@@ -817,14 +855,16 @@ class Reader {
       Fail(where, name + " has no bufferView");
     const std::size_t v = std::size_t(acc.bufferView);
     const Bytes bytes = ViewBytes(v);
-    const std::uint64_t size = std::uint64_t(tinygltf::GetComponentSizeInBytes(std::uint32_t(comp)));
+    const std::uint64_t size =
+        std::uint64_t(tinygltf::GetComponentSizeInBytes(std::uint32_t(comp)));
     if (bytes.stride != 0 && bytes.stride != size)
       Fail(where, name + ": bufferView " + std::to_string(v) + " has byteStride " +
                       std::to_string(bytes.stride) + " (an index view is tightly packed)");
     const std::size_t count = acc.count;
     if (acc.byteOffset > bytes.size || count > bytes.size / size ||
         size * count > bytes.size - acc.byteOffset) {
-      std::string m = name + " count " + std::to_string(count) + " x stride " + std::to_string(size);
+      std::string m =
+          name + " count " + std::to_string(count) + " x stride " + std::to_string(size);
       if (acc.byteOffset) m += " from byteOffset " + std::to_string(acc.byteOffset);
       Fail(where, m + " exceeds bufferView " + std::to_string(v) + " length " +
                       std::to_string(bytes.size));
@@ -833,7 +873,8 @@ class Reader {
     for (std::size_t i = 0; i < count; ++i) {
       const unsigned char* q = bytes.data + acc.byteOffset + i * size;
       std::uint32_t x = 0;
-      if (size == 1) x = *q;
+      if (size == 1)
+        x = *q;
       else if (size == 2) {
         std::uint16_t t;
         std::memcpy(&t, q, 2);
@@ -842,9 +883,9 @@ class Reader {
         std::memcpy(&x, q, 4);
       }
       if (x >= vertices)
-        Fail(where, "index " + std::to_string(x) + " at element " + std::to_string(i) +
-                        " of " + name + " is out of range (the primitive has " +
-                        std::to_string(vertices) + " vertices)");
+        Fail(where, "index " + std::to_string(x) + " at element " + std::to_string(i) + " of " +
+                        name + " is out of range (the primitive has " + std::to_string(vertices) +
+                        " vertices)");
       out[i] = x;
     }
     return out;
@@ -864,7 +905,7 @@ class Reader {
     const tinygltf::Primitive& prim = model_.meshes[m].primitives[p];
     const int mode = prim.mode < 0 ? TINYGLTF_MODE_TRIANGLES : prim.mode;
     if (mode != TINYGLTF_MODE_TRIANGLES) {
-      static const char* kModes[] = {"POINTS", "LINES", "LINE_LOOP", "LINE_STRIP",
+      static const char* kModes[] = {"POINTS",    "LINES",          "LINE_LOOP",   "LINE_STRIP",
                                      "TRIANGLES", "TRIANGLE_STRIP", "TRIANGLE_FAN"};
       Warn(At(where, "mode"), "mode " + std::to_string(mode) + " (" +
                                   (mode >= 0 && mode <= 6 ? kModes[mode] : "unknown") +
@@ -877,7 +918,8 @@ class Reader {
     const json& pj = Array("meshes")[m]["primitives"][p];
     const json& draco = Member(Member(pj, "extensions"), "KHR_draco_mesh_compression");
     if (draco.is_object()) {
-      DecodeDraco(draco, At(At(where, "extensions"), "KHR_draco_mesh_compression"), pos, nrm, uv, idx);
+      DecodeDraco(draco, At(At(where, "extensions"), "KHR_draco_mesh_compression"), pos, nrm, uv,
+                  idx);
       has_indices = true;
     } else {
       auto attribute = [&](const char* name, int type, bool integers, bool normalized_only,
@@ -892,9 +934,9 @@ class Reader {
       if (!prim.attributes.count("POSITION")) Fail(At(where, "attributes"), "missing \"POSITION\"");
       const std::size_t n = attribute("POSITION", TINYGLTF_TYPE_VEC3, true, false, pos);
       for (auto [name, out] : {std::pair{"NORMAL", &nrm}, std::pair{"TEXCOORD_0", &uv}}) {
-        const std::size_t k = attribute(name, std::string(name) == "NORMAL" ? TINYGLTF_TYPE_VEC3
-                                                                            : TINYGLTF_TYPE_VEC2,
-                                        true, std::string(name) == "NORMAL", *out);
+        const std::size_t k =
+            attribute(name, std::string(name) == "NORMAL" ? TINYGLTF_TYPE_VEC3 : TINYGLTF_TYPE_VEC2,
+                      true, std::string(name) == "NORMAL", *out);
         if (k != 0 && k != n)
           Fail(At(At(where, "attributes"), name),
                "count " + std::to_string(k) + " differs from POSITION's " + std::to_string(n));
@@ -970,7 +1012,8 @@ class Reader {
   void DecodeDraco(const json& ext, const Path& where, std::vector<double>& pos,
                    std::vector<double>& nrm, std::vector<double>& uv,
                    std::vector<std::uint32_t>& idx) {
-    const auto v = std::size_t(Index(ext, "bufferView", where, model_.bufferViews.size(), "bufferView"));
+    const auto v =
+        std::size_t(Index(ext, "bufferView", where, model_.bufferViews.size(), "bufferView"));
     const Bytes bytes = ViewBytes(v);
     draco::DecoderBuffer buffer;
     buffer.Init(reinterpret_cast<const char*>(bytes.data), bytes.size);
@@ -1001,7 +1044,8 @@ class Reader {
                                       std::int8_t(n), value))
           Fail(aw, "the Draco attribute does not convert to floats");
         for (int c = 0; c < n; ++c) {
-          if (!std::isfinite(value[c])) Fail(aw, "a non-finite value at point " + std::to_string(i));
+          if (!std::isfinite(value[c]))
+            Fail(aw, "a non-finite value at point " + std::to_string(i));
           out[i * std::size_t(n) + std::size_t(c)] = value[c];
         }
       }
@@ -1042,11 +1086,10 @@ class Reader {
     const json& ext = Member(m, "extensions");
     auto ext_of = [&](const char* name) -> const json& { return Member(ext, name); };
     auto ext_at = [&](const char* name) { return At(ext_path, name); };
-    const double transmission =
-        Number(ext_of("KHR_materials_transmission"), "transmissionFactor", 0,
-               ext_at("KHR_materials_transmission"), 0, 1);
-    const double strength = Number(ext_of("KHR_materials_emissive_strength"), "emissiveStrength",
-                                   1, ext_at("KHR_materials_emissive_strength"), 0, 1e30);
+    const double transmission = Number(ext_of("KHR_materials_transmission"), "transmissionFactor",
+                                       0, ext_at("KHR_materials_transmission"), 0, 1);
+    const double strength = Number(ext_of("KHR_materials_emissive_strength"), "emissiveStrength", 1,
+                                   ext_at("KHR_materials_emissive_strength"), 0, 1e30);
     const glm::vec3 base_rgb{float(base[0]), float(base[1]), float(base[2])};
     const glm::vec3 emission{float(emissive[0]), float(emissive[1]), float(emissive[2])};
     const bool emits = strength > 0 && (emissive[0] > 0 || emissive[1] > 0 || emissive[2] > 0);
@@ -1064,14 +1107,13 @@ class Reader {
       Warn(At(where, "alphaMode"), "not rendered: the surface is opaque");
     if (ext.is_object())
       for (const auto& [name, value] : ext.items())
-        if (!kSupported.count(name))
-          Warn(At(ext_path, name), "not rendered: ignored");
+        if (!kSupported.count(name)) Warn(At(ext_path, name), "not rendered: ignored");
     if (transmission > 0) {
       scene::Glass g;
       const Path vol_path = ext_at("KHR_materials_volume");
       const json& vol = ext_of("KHR_materials_volume");
-      g.ior = float(Number(ext_of("KHR_materials_ior"), "ior", 1.5, ext_at("KHR_materials_ior"),
-                           1, 100));
+      g.ior = float(
+          Number(ext_of("KHR_materials_ior"), "ior", 1.5, ext_at("KHR_materials_ior"), 1, 100));
       const double thickness = Number(vol, "thicknessFactor", 0, vol_path, 0, 1e30);
       const double dispersion = Number(ext_of("KHR_materials_dispersion"), "dispersion", 0,
                                        ext_at("KHR_materials_dispersion"), 0, 1e6);
@@ -1099,7 +1141,8 @@ class Reader {
         Warn(At(ext_at("KHR_materials_transmission"), "transmissionFactor"),
              "rendered as 1 (glass transmits all it does not reflect)");
       if (!Member(ext_of("KHR_materials_transmission"), "transmissionTexture").is_null())
-        Warn(At(ext_at("KHR_materials_transmission"), "transmissionTexture"), "not rendered: ignored");
+        Warn(At(ext_at("KHR_materials_transmission"), "transmissionTexture"),
+             "not rendered: ignored");
       if (roughness > 0)
         Warn(At(pbr_path, "roughnessFactor"), "rough transmission is rendered as smooth glass");
       if (base[0] < 1 || base[1] < 1 || base[2] < 1 || !Member(pbr, "baseColorTexture").is_null())
@@ -1174,7 +1217,8 @@ class Reader {
       // v' = v * s_t + (1 - s_t - o_t).
       const auto offset = Numbers(tt, "offset", {0, 0}, tt_path, -1e30, 1e30);
       const auto scale = Numbers(tt, "scale", {1, 1}, tt_path, -1e30, 1e30);
-      if (scale[0] == 0 || scale[1] == 0) Fail(At(tt_path, "scale"), "scale factors must not be zero");
+      if (scale[0] == 0 || scale[1] == 0)
+        Fail(At(tt_path, "scale"), "scale factors must not be zero");
       if (Number(tt, "rotation", 0, tt_path, -1e30, 1e30) != 0)
         Warn(At(tt_path, "rotation"), "not rendered: the texture is not rotated");
       if (!Member(tt, "texCoord").is_null() && Member(tt, "texCoord") != json(0))
@@ -1198,7 +1242,8 @@ class Reader {
       if (img.mimeType == "image/png" ||
           (bytes.size() > 4 && bytes[0] == 0x89 && bytes[1] == 'P' && bytes[2] == 'N'))
         ext = ".png";
-      else if (img.mimeType == "image/jpeg" || (bytes.size() > 2 && bytes[0] == 0xFF && bytes[1] == 0xD8))
+      else if (img.mimeType == "image/jpeg" ||
+               (bytes.size() > 2 && bytes[0] == 0xFF && bytes[1] == 0xD8))
         ext = ".jpg";
       else
         Fail(where, "unsupported image type \"" + img.mimeType + "\" (PNG or JPEG)");
@@ -1206,8 +1251,10 @@ class Reader {
                                  builder::kMaxImageTexels);
     } else {
       const fs::path file = path_.parent_path() / DecodeUriPath(img.uri, At(where, "uri"));
-      if (Status st = CheckInputFile(file, "image file"); !st) Fail(At(where, "uri"), st.error().message);
-      if (Status st = builder::CheckImageSize(file.string(), "texture", scene::Texture::kMaxSide); !st)
+      if (Status st = CheckInputFile(file, "image file"); !st)
+        Fail(At(where, "uri"), st.error().message);
+      if (Status st = builder::CheckImageSize(file.string(), "texture", scene::Texture::kMaxSide);
+          !st)
         Fail(At(where, "uri"), st.error().message);
       read = io::ReadImage(file.string());
       asset_.inputs.push_back(file);
@@ -1280,7 +1327,8 @@ class Reader {
         Object obj;
         std::string name = node_name + (prims.size() > 1 ? "/" + std::to_string(p) : "");
         for (int k = 2; !names_.insert(name).second; ++k)
-          name = node_name + (prims.size() > 1 ? "/" + std::to_string(p) : "") + "#" + std::to_string(k);
+          name = node_name + (prims.size() > 1 ? "/" + std::to_string(p) : "") + "#" +
+                 std::to_string(k);
         obj.source.name = name;
         obj.source.transform = world;
         const int mat = prims[p].material;
@@ -1294,8 +1342,9 @@ class Reader {
                "come from single triangles; export the mesh with normals for smooth glass");
         if (mm.texture >= 0) {
           if (!mesh->has_uvs()) {
-            Warn(prim_path, "the material's texture needs TEXCOORD_0, which the primitive lacks: "
-                            "the texture is not used");
+            Warn(prim_path,
+                 "the material's texture needs TEXCOORD_0, which the primitive lacks: "
+                 "the texture is not used");
           } else {
             scene::MaterialTexture mt = TextureOf(mm);
             if (auto* d = std::get_if<scene::Diffuse>(&obj.source.material)) d->texture = mt;
@@ -1303,7 +1352,7 @@ class Reader {
           }
         }
         obj.source.mesh = builder::MeshData{mesh};
-        obj.place = Locate(where, "") ;
+        obj.place = Locate(where, "");
         obj.place.resize(obj.place.size() - 2);  // (without the ": " of an empty message)
         obj.place += " (" + JsonPathString(prim_path) + ")";
         asset_.triangles += (long long)mesh->faces.size();
@@ -1351,7 +1400,7 @@ class Reader {
   // that closes it.
   void CheckNodeGraph() {
     const std::size_t count = model_.nodes.size();
-    std::vector<int> state(count, 0);  // 0 unseen, 1 on the path, 2 done
+    std::vector<int> state(count, 0);                       // 0 unseen, 1 on the path, 2 done
     std::vector<std::pair<std::size_t, std::size_t>> path;  // (node, next child)
     for (std::size_t start = 0; start < count; ++start) {
       if (state[start]) continue;
@@ -1388,10 +1437,9 @@ class Reader {
     std::vector<Path> root_paths;
     long long chosen = options_.scene;
     if (chosen >= 0 && std::size_t(chosen) >= scenes)
-      throw Error{path_.string() + ": --gltf-scene " + std::to_string(chosen) +
-                  ": the file has " + std::to_string(scenes) + " scenes"};
-    if (chosen < 0 && root_.contains("scene"))
-      chosen = Index(root_, "scene", {}, scenes, "scene");
+      throw Error{path_.string() + ": --gltf-scene " + std::to_string(chosen) + ": the file has " +
+                  std::to_string(scenes) + " scenes"};
+    if (chosen < 0 && root_.contains("scene")) chosen = Index(root_, "scene", {}, scenes, "scene");
     if (chosen < 0 && scenes > 0) chosen = 0;
     if (chosen >= 0) {
       const Path sp = Root("scenes", std::size_t(chosen));
@@ -1417,7 +1465,8 @@ class Reader {
     for (const char* key : {"animations", "skins"})
       if (Count(key) > 0) Warn({std::string(key)}, "not rendered: the nodes' own transforms are");
     std::vector<std::size_t> stack;
-    for (std::size_t k = 0; k < roots.size(); ++k) Visit(roots[k], glm::dmat4(1.0), root_paths[k], stack);
+    for (std::size_t k = 0; k < roots.size(); ++k)
+      Visit(roots[k], glm::dmat4(1.0), root_paths[k], stack);
     asset_.camera_count = model_.cameras.size();
   }
 
@@ -1480,12 +1529,11 @@ Expected<scene::Camera> ChooseCamera(const Asset& asset, const std::string& sele
   scene::Camera cam;
   const CameraNode* chosen = nullptr;
   if (!select.empty()) {
-    const bool number = std::all_of(select.begin(), select.end(),
-                                    [](unsigned char c) { return std::isdigit(c); });
+    const bool number =
+        std::all_of(select.begin(), select.end(), [](unsigned char c) { return std::isdigit(c); });
     for (std::size_t k = 0; k < asset.cameras.size() && !chosen; ++k) {
       const CameraNode& c = asset.cameras[k];
-      if (number ? std::to_string(c.camera) == select
-                 : c.name == select || c.camera_name == select)
+      if (number ? std::to_string(c.camera) == select : c.name == select || c.camera_name == select)
         chosen = &c;
     }
     if (!chosen) {
@@ -1504,7 +1552,9 @@ Expected<scene::Camera> ChooseCamera(const Asset& asset, const std::string& sele
     const glm::dmat3 l(chosen->world);
     cam.position = glm::dvec3(chosen->world[3]);
     const glm::dvec3 forward = l * glm::dvec3(0, 0, -1);
-    if (!(glm::length(forward) > 0)) return Error{asset.path.string() + ": " + JsonPathString(chosen->node) + ": the camera's transform is singular"};
+    if (!(glm::length(forward) > 0))
+      return Error{asset.path.string() + ": " + JsonPathString(chosen->node) +
+                   ": the camera's transform is singular"};
     cam.look_at = cam.position + glm::normalize(forward);
     cam.up = l * glm::dvec3(0, 1, 0);
     cam.vfov_deg = glm::degrees(chosen->yfov);

@@ -54,7 +54,7 @@ struct Asset {
   std::filesystem::path path;
   std::vector<Object> objects;
   std::vector<CameraNode> cameras;
-  std::size_t camera_count = 0;  // the file's cameras, instanced or not
+  std::size_t camera_count = 0;               // the file's cameras, instanced or not
   std::vector<std::string> warnings;          // located, each once
   std::vector<std::filesystem::path> inputs;  // the file, its external buffers and images
   glm::dvec3 min{0}, max{0};                  // world bounds of every object (empty: zeros)
