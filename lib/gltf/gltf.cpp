@@ -1,5 +1,7 @@
 #include "gltf/gltf.h"
 
+#include <fstream>  // (tiny_gltf.h uses it without including it when TINYGLTF_NO_FS is set)
+
 // tinygltf: the implementation here and nowhere else; no file system access of its own (every
 // buffer is served by the reader below, checked first), no stb image loader or writer (images
 // go through io/), external images left to the reader.
@@ -9,7 +11,6 @@
 #define TINYGLTF_NO_EXTERNAL_IMAGE
 #define TINYGLTF_NO_FS
 #include <tiny_gltf.h>
-#include <fstream>  // (tiny_gltf.h uses it without including it when TINYGLTF_NO_FS is set)
 
 #include <draco/compression/decode.h>
 #include <draco/core/decoder_buffer.h>
