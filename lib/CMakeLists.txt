@@ -20,18 +20,7 @@ target_compile_definitions(lensmap_fit PUBLIC LENSMAP_VERSION="${PROJECT_VERSION
 target_link_libraries(lensmap_fit PUBLIC glm::glm TBB::tbb
   PRIVATE CGAL::CGAL Eigen3::Eigen nlohmann_json::nlohmann_json)
 
-# tinygltf (header-only: TINYGLTF_IMPLEMENTATION in lib/gltf/gltf.cpp alone, without its stb
-# image loader and writer: images go through io/), Draco and meshoptimizer for gltf/. Only
-# lib/gltf/*.cpp include them; no header does.
-add_library(lensmap_gltf OBJECT ${LENSMAP_GLTF_SOURCES})
-target_include_directories(lensmap_gltf PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(lensmap_gltf PUBLIC LENSMAP_VERSION="${PROJECT_VERSION}"
-  LENSMAP_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
-target_link_libraries(lensmap_gltf PUBLIC glm::glm TBB::tbb
-  PRIVATE draco::draco meshoptimizer::meshoptimizer nlohmann_json::nlohmann_json)
-
-add_library(lensmap_lib STATIC ${LENSMAP_LIB_SOURCES} $<TARGET_OBJECTS:lensmap_fit>
-  $<TARGET_OBJECTS:lensmap_gltf>)
+add_library(lensmap_lib STATIC ${LENSMAP_LIB_SOURCES} $<TARGET_OBJECTS:lensmap_fit>)
 set_target_properties(lensmap_lib PROPERTIES OUTPUT_NAME lensmap)
 target_include_directories(lensmap_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(lensmap_lib PUBLIC LENSMAP_VERSION="${PROJECT_VERSION}"
@@ -42,4 +31,16 @@ target_link_libraries(lensmap_lib PUBLIC glm::glm TBB::tbb Threads::Threads
 # Embree 3 for reference/: the exact ray-traced reference. Only lib/reference/raytrace.cpp
 # includes it; no header does.
 find_package(embree 3 REQUIRED)
-target_link_libraries(lensmap_lib PRIVATE embree draco::draco meshoptimizer::meshoptimizer)
+target_link_libraries(lensmap_lib PRIVATE embree)
+
+# tinygltf (header-only: TINYGLTF_IMPLEMENTATION in lib/gltf/gltf.cpp alone, without its stb
+# image loader and writer: images go through io/), Draco and meshoptimizer for gltf/. Only
+# lib/gltf/*.cpp include them; no header does.
+add_library(lensmap_gltf OBJECT ${LENSMAP_GLTF_SOURCES})
+target_include_directories(lensmap_gltf PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(lensmap_gltf PUBLIC LENSMAP_VERSION="${PROJECT_VERSION}"
+  LENSMAP_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+target_link_libraries(lensmap_gltf PUBLIC glm::glm TBB::tbb
+  PRIVATE draco::draco meshoptimizer::meshoptimizer nlohmann_json::nlohmann_json)
+target_sources(lensmap_lib PRIVATE $<TARGET_OBJECTS:lensmap_gltf>)
+target_link_libraries(lensmap_lib PRIVATE draco::draco meshoptimizer::meshoptimizer)
