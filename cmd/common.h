@@ -19,6 +19,7 @@
 #include "io/image.h"
 #include "nearfield/bake.h"
 #include "render/renderer.h"
+#include "scenefile/scene_file.h"
 
 namespace lensmap::cli {
 
@@ -92,6 +93,10 @@ bool ExpandFrames(const std::string& pattern, const FrameRange& range,
 // (--skip-existing; a temporary file of the output transaction is never at its name).
 bool IsCompleteExr(const std::string& path, int full_width, int full_height,
                    const render::Region& region);
+// A SCENE that may be glTF: --gltf-scene N, --camera NAME|N, --environment FILE
+// (scenefile::LoadAnyScene).
+void AddGltfOptions(CLI::App& sub, scenefile::GltfOptions* opt);
+inline constexpr const char* kSceneHelp = "Scene file (JSON) or glTF 2.0 asset (.gltf, .glb)";
 
 // The model names, from the one table (scene::ModelNames), in its order; `raytrace` (the
 // reference, not a lens model of the optics core) only when asked for.

@@ -195,7 +195,7 @@ int RunFarm(const FarmOptions& opt) {
   if (opt.submit && !OnPath("sbatch"))
     return Fail(kCommand, "--submit needs Slurm: sbatch is not on PATH (install slurm-client, "
                           "or leave out --submit to write the script)");
-  auto loaded = scenefile::LoadScene(opt.scene);
+  auto loaded = scenefile::LoadAnyScene(opt.scene);
   if (!loaded) return Fail(kCommand, loaded.error().message);
   const scenefile::SceneFile& sc = *loaded;
   p.width = sc.scene.camera.width;
