@@ -391,10 +391,9 @@ TEST(Series, AnObjectLensFallsBackToItsParaxialMatrix) {
   EXPECT_GT(paraxial, failed / 3);  // (measured 592 of 1296)
 }
 
-TEST(Series, AGlassRodRefractsAtItsOsculatingQuadrics) {
-  // A rod (radius 0.3, axis y) under exact: with its principal curvatures (1/r around, 0 along)
-  // the rays through its side match an analytic trace through the cylinder; with the mean
-  // curvature's spheres alone they do not.
+// A rod (radius 0.3, axis y, ends at y = +-1.5) with its principal curvatures (1/r around, 0
+// along) on its side and the mean curvature's H = 1/(2r).
+Object GlassRod() {
   mesh::TriangleMesh m = *mesh::Revolution({{0, -1.5}, {0.3, -1.5}, {0.3, 1.5}, {0, 1.5}}, 128, 30);
   for (auto* v : {&m.positions, &m.normals})
     for (glm::dvec3& p : *v) p = {p.x, p.z, -p.y};
@@ -407,6 +406,20 @@ TEST(Series, AGlassRodRefractsAtItsOsculatingQuadrics) {
     rod.principal.push_back({side ? float(1 / 0.3) : 0.0f, 0.0f,
                              glm::vec3(glm::cross(glm::dvec3(0, 1, 0), n))});
   }
+  return rod;
+}
+
+// The rod from (0, 0.2, 4), 64x64 pixels, one sample per pixel: over the pixels whose straight
+// ray crosses the side twice (|y| < 1.2), the mean angle to an analytic trace through the
+// cylinder (Snell at its two crossings, in double), the largest change of the direction's y
+// component (0 through a cylinder about y) and the samples counted `quadric`.
+struct RodMeasure {
+  double mean_deg = 0, max_dy = 0;
+  long long quadric = 0;
+  int pixels = 0;
+};
+
+RodMeasure MeasureRod(const Object& rod, RenderModel model) {
   Scene s;
   s.environment = Sky();
   s.camera.position = {0, 0.2, 4};
@@ -414,59 +427,85 @@ TEST(Series, AGlassRodRefractsAtItsOsculatingQuadrics) {
   s.camera.vfov_deg = 20;
   RenderSettings rs;
   rs.spp = 1;
-  rs.model = RenderModel::exact;
+  rs.model = model;
   rs.record_directions = true;
-  auto mean_angle = [&](const Object& o, long long* quadric) {
-    s.objects = {o};
-    RenderStats st;
-    const Frame f = *Render(s, rs, &st);
-    *quadric = st.fallbacks[int(Fallback::quadric)];
-    const CameraFrame cam = *MakeCameraFrame(s.camera);
-    double sum = 0;
-    int n = 0;
-    for (int y = 0; y < 64; ++y)
-      for (int x = 0; x < 64; ++x) {
-        const glm::dvec3 v = glm::normalize(cam.RayDirection(x + 0.5, y + 0.5));
-        // The straight ray's crossings of the infinite cylinder, both on the side (|y| < 1.2).
-        const double a = v.x * v.x + v.z * v.z, b = cam.position.x * v.x + cam.position.z * v.z;
-        const double c = glm::dot(glm::dvec2(cam.position.x, cam.position.z),
-                                  glm::dvec2(cam.position.x, cam.position.z)) - 0.09;
-        if (b * b - a * c <= 0) continue;
-        const double root = std::sqrt(b * b - a * c);
-        const double t1 = (-b - root) / a, t2 = (-b + root) / a;
-        if (std::abs(cam.position.y + t1 * v.y) > 1.2 || std::abs(cam.position.y + t2 * v.y) > 1.2)
-          continue;
-        // Analytic: Snell at the two crossings of the cylinder, in double.
-        glm::dvec3 o2 = cam.position, d = v;
-        bool ok = true;
-        for (int i = 0; i < 2 && ok; ++i) {
-          const double aa = d.x * d.x + d.z * d.z, bb = o2.x * d.x + o2.z * d.z;
-          const double cc = o2.x * o2.x + o2.z * o2.z - 0.09, disc = bb * bb - aa * cc;
-          if (disc < 0) { ok = false; break; }
-          o2 += ((i == 0 ? -1 : 1) * std::sqrt(disc) - bb) / aa * d;
-          glm::dvec3 nn = glm::normalize(glm::dvec3(o2.x, 0, o2.z));
-          const optics::Interaction<double> r =
-              optics::Refract(d * (i == 0 ? 1.0 : 1.5), nn, i == 0 ? 1.0 : 1.5, i == 0 ? 1.5 : 1.0);
-          ok = r.status == optics::Status::ok;
-          d = glm::normalize(r.s);
-        }
-        if (!ok) continue;
-        const glm::dvec3 got(f.directions[std::size_t(y) * 64 + x]);
-        sum += AngleDeg(got, d);
-        ++n;
+  s.objects = {rod};
+  RenderStats st;
+  const Frame f = *Render(s, rs, &st);
+  RodMeasure r;
+  r.quadric = st.fallbacks[int(Fallback::quadric)];
+  const CameraFrame cam = *MakeCameraFrame(s.camera);
+  double sum = 0;
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 64; ++x) {
+      const glm::dvec3 v = glm::normalize(cam.RayDirection(x + 0.5, y + 0.5));
+      // The straight ray's crossings of the infinite cylinder, both on the side (|y| < 1.2).
+      const double a = v.x * v.x + v.z * v.z, b = cam.position.x * v.x + cam.position.z * v.z;
+      const double c = glm::dot(glm::dvec2(cam.position.x, cam.position.z),
+                                glm::dvec2(cam.position.x, cam.position.z)) - 0.09;
+      if (b * b - a * c <= 0) continue;
+      const double root = std::sqrt(b * b - a * c);
+      const double t1 = (-b - root) / a, t2 = (-b + root) / a;
+      if (std::abs(cam.position.y + t1 * v.y) > 1.2 || std::abs(cam.position.y + t2 * v.y) > 1.2)
+        continue;
+      // Analytic: Snell at the two crossings of the cylinder, in double.
+      glm::dvec3 o2 = cam.position, d = v;
+      bool ok = true;
+      for (int i = 0; i < 2 && ok; ++i) {
+        const double aa = d.x * d.x + d.z * d.z, bb = o2.x * d.x + o2.z * d.z;
+        const double cc = o2.x * o2.x + o2.z * o2.z - 0.09, disc = bb * bb - aa * cc;
+        if (disc < 0) { ok = false; break; }
+        o2 += ((i == 0 ? -1 : 1) * std::sqrt(disc) - bb) / aa * d;
+        glm::dvec3 nn = glm::normalize(glm::dvec3(o2.x, 0, o2.z));
+        const optics::Interaction<double> r =
+            optics::Refract(d * (i == 0 ? 1.0 : 1.5), nn, i == 0 ? 1.0 : 1.5, i == 0 ? 1.5 : 1.0);
+        ok = r.status == optics::Status::ok;
+        d = glm::normalize(r.s);
       }
-    EXPECT_GT(n, 300);
-    return sum / std::max(n, 1);
-  };
-  long long with_quadrics = 0, without = 0;
-  const double quadric = mean_angle(rod, &with_quadrics);
+      if (!ok) continue;
+      const glm::dvec3 got(f.directions[std::size_t(y) * 64 + x]);
+      sum += AngleDeg(got, d);
+      r.max_dy = std::max(r.max_dy, std::abs(got.y - v.y));
+      ++r.pixels;
+    }
+  r.mean_deg = sum / std::max(r.pixels, 1);
+  return r;
+}
+
+TEST(Series, AGlassRodRefractsAtItsOsculatingQuadrics) {
+  // Under exact, with its principal curvatures the rays through its side match an analytic trace
+  // through the cylinder; with the mean curvature's spheres alone they do not.
+  Object rod = GlassRod();
+  const RodMeasure quadric = MeasureRod(rod, RenderModel::exact);
   rod.principal.clear();
-  const double spheres = mean_angle(rod, &without);
-  EXPECT_GT(with_quadrics, 300);
-  EXPECT_EQ(without, 0);
+  const RodMeasure spheres = MeasureRod(rod, RenderModel::exact);
+  EXPECT_GT(quadric.pixels, 300);
+  EXPECT_GT(spheres.pixels, 300);
+  EXPECT_GT(quadric.quadric, 300);
+  EXPECT_EQ(spheres.quadric, 0);
   // (Measured 0.024 degrees at the quadrics, 21.9 with the spheres.)
-  EXPECT_LT(quadric, 0.05);
-  EXPECT_GT(spheres, 1.0);
+  EXPECT_LT(quadric.mean_deg, 0.05);
+  EXPECT_GT(spheres.mean_deg, 1.0);
+}
+
+TEST(Series, ParaxialAndThinAtAGlassRodBendOneWayOnly) {
+  // Paraxial and thin with the rod's principal curvatures: the astigmatic lens (a 4x4 matrix)
+  // bends the rays across the rod only, as the cylinder does (the direction's y component kept);
+  // the lens of the mean curvature's spheres bends them along it too.
+  for (const RenderModel model : {RenderModel::paraxial, RenderModel::thin}) {
+    SCOPED_TRACE(int(model));
+    Object rod = GlassRod();
+    const RodMeasure astigmatic = MeasureRod(rod, model);
+    rod.principal.clear();
+    const RodMeasure spheres = MeasureRod(rod, model);
+    EXPECT_GT(astigmatic.quadric, 300);
+    EXPECT_EQ(spheres.quadric, 0);
+    EXPECT_LT(astigmatic.max_dy, 1e-6);
+    EXPECT_GT(spheres.max_dy, 0.01);
+    // (Measured: paraxial 3.17 degrees against 6.49 with the spheres, thin 9.06 against 17.7;
+    // the y component kept to 2e-8 against changes of 0.12 and 0.44.)
+    EXPECT_LT(astigmatic.mean_deg, spheres.mean_deg);
+  }
 }
 
 }  // namespace

@@ -18,6 +18,7 @@
 #include "envmap/sample.h"
 #include "envmap/transform.h"
 #include "mesh/measure.h"
+#include "optics/astigmatic.h"
 #include "optics/dispersion.h"
 #include "optics/frame.h"
 #include "optics/quadric.h"
@@ -410,6 +411,13 @@ bool Astigmatic(const SurfacePoint& sp) {
          std::abs(sp.k1 - sp.k2) > 0.25 * std::max(std::abs(sp.k1), std::abs(sp.k2));
 }
 
+// Whether any vertex of the object is astigmatic (decided once per render).
+bool AnyAstigmatic(const Object& obj) {
+  for (const scene::PrincipalCurvature& c : obj.principal)
+    if (std::abs(c.k1 - c.k2) > 0.25f * std::max(std::abs(c.k1), std::abs(c.k2))) return true;
+  return false;
+}
+
 optics::OsculatingQuadric<double> QuadricAt(const SurfacePoint& sp) {
   return optics::OsculatingQuadric<double>::Make(sp.position, sp.normal, sp.k1, sp.k2, sp.d1);
 }
@@ -431,6 +439,107 @@ std::optional<optics::QuadricTraced<double>> TraceSeriesQuadrics(
     double nu, double nu_after, const glm::dvec3& o, const glm::dvec3& dir) {
   if (model != RenderModel::exact || !in.principal || !out.principal) return std::nullopt;
   return optics::TraceQuadrics(QuadricAt(in), QuadricAt(out), nu_before, nu, nu_after, o, dir, kGuidedBounces);
+}
+
+// The paraxial and thin models where a surface is astigmatic: the lens of the two points'
+// osculating quadrics, each one's curvature tensor in the lens frame's transverse axes, traced
+// with the 4x4 matrix (optics/astigmatic.h; the counter `quadric`). Its axis generalises the
+// lattice of lenses' line through the two centres to a common normal of the quadrics: from a
+// first line (the view ray, or with `radial` the entry's normal line, as LocalLens's
+// concentric cases), kAxisSteps times the line along the mean of the quadrics' normals where it
+// meets them, through the middle of those normal lines' closest points (for two spheres their
+// centres' line after one step; for a cylinder, a line across its axis). The vertices: where
+// the last line meets the quadrics. `lens`: the AOV's d and the tensors' mean curvatures.
+constexpr int kAxisSteps = 3;
+
+struct AstigmaticTraced {
+  std::optional<Fallback> failed;
+  optics::Traced<double> t;
+  double d = 0;
+  glm::vec3 lens{0};
+};
+
+AstigmaticTraced TraceAstigmatic(const SurfacePoint& in, const SurfacePoint& out,
+                                 RenderModel model, double nu_before, double nu, double nu_after,
+                                 const glm::dvec3& o, const glm::dvec3& dir,
+                                 bool radial) {
+  AstigmaticTraced r;
+  const optics::OsculatingQuadric<double> q1 = QuadricAt(in), q2 = QuadricAt(out);
+  // The line's crossings of the quadrics: into the first, out of the second (as TraceQuadrics).
+  const double chord = glm::length(out.position - in.position);
+  optics::QuadricHit<double> h1, h2;
+  auto meet = [&](const glm::dvec3& through, const glm::dvec3& a) {
+    const double reach = 2 * (chord + glm::length(through - in.position)) + 1e-9;
+    h1 = optics::Intersect(q1, through - reach * a, a, false);
+    if (h1.status != optics::Status::ok) return false;
+    h2 = optics::Intersect(q2, h1.point, a, true);
+    return h2.status == optics::Status::ok;
+  };
+  glm::dvec3 axis = glm::normalize(dir);
+  if (radial) axis = glm::dot(in.normal, axis) < 0 ? -in.normal : in.normal;
+  if (!meet(in.position, axis)) {
+    r.failed = Fallback::miss;
+    return r;
+  }
+  for (int k = 0; k < kAxisSteps; ++k) {
+    // The normal lines at the crossings; the next line: their mean direction, through the
+    // middle of their closest points (of the crossings where they are parallel).
+    const glm::dvec3 m1 = glm::dot(h1.normal, axis) < 0 ? -h1.normal : h1.normal;
+    const glm::dvec3 m2 = glm::dot(h2.normal, axis) < 0 ? -h2.normal : h2.normal;
+    const glm::dvec3 w = h1.point - h2.point;
+    const double b = glm::dot(m1, m2), den = 1 - b * b;
+    glm::dvec3 mid = 0.5 * (h1.point + h2.point);
+    if (den > 1e-12) {
+      const double e = glm::dot(m1, w), f = glm::dot(m2, w);
+      const double s = (b * f - e) / den, t = (f - b * e) / den;
+      mid = 0.5 * (h1.point + s * m1 + h2.point + t * m2);
+    }
+    const glm::dvec3 next = glm::normalize(m1 + m2);
+    const optics::QuadricHit<double> keep1 = h1, keep2 = h2;
+    if (!meet(mid, next)) {
+      h1 = keep1;
+      h2 = keep2;
+      break;
+    }
+    axis = next;
+  }
+  const glm::dvec3 v1 = h1.point, v2 = h2.point;
+  const auto frame = optics::LensFrame<double>::Make(axis, v1);
+  if (!frame) {
+    r.failed = Fallback::outside_domain;
+    return r;
+  }
+  const double d = glm::dot(v2 - v1, axis);
+  if (!(d >= 0)) {
+    r.failed = Fallback::negative_thickness;
+    return r;
+  }
+  // K = R diag(k1, k2) R^T, signed as rho: convex toward the incoming light is positive (the
+  // entry's outward normal faces the light, the exit's looks away from it).
+  auto tensor = [&](const optics::OsculatingQuadric<double>& q, double sign) {
+    double c = glm::dot(q.d1, frame->u), s = glm::dot(q.d1, frame->v);
+    const double len = std::hypot(c, s);
+    c = len > 1e-12 ? c / len : 1.0;
+    s = len > 1e-12 ? s / len : 0.0;
+    return sign * optics::CurvatureTensor(q.k1, q.k2, c, s);
+  };
+  const optics::AstigmaticLens<double> lens{tensor(q1, 1.0), tensor(q2, -1.0), d, nu, nu_before,
+                                            nu_after};
+  r.t = optics::TraceAstigmaticWorld(lens, ToOptics(model), *frame, optics::Ray<double>{o, dir});
+  if (r.t.status != optics::Status::ok) {
+    r.failed = FromStatus(r.t.status);
+    return r;
+  }
+  r.d = d;
+  r.lens = glm::vec3(float(d), float(0.5 * (lens.K1.xx + lens.K1.yy)),
+                     float(0.5 * (lens.K2.xx + lens.K2.yy)));
+  return r;
+}
+
+// Whether the paraxial or thin model takes the astigmatic lens for these two points.
+bool UsesAstigmaticLens(RenderModel model, const SurfacePoint& a, const SurfacePoint& b) {
+  return (model == RenderModel::paraxial || model == RenderModel::thin) && a.principal &&
+         b.principal && (Astigmatic(a) || Astigmatic(b));
 }
 
 // Points in a uniform grid (about 4 a cell), for whether any lies within a distance of a
@@ -502,8 +611,10 @@ struct ObjectSetup {
   // and the cavity's surface: points over its concave triangles.
   bool hollow = false;
   PointGrid cavity;
-  // Exact, with principal curvatures: the samples interpolate them (the quadrics).
+  // With principal curvatures, the samples interpolate them: exact (the quadrics: `quadrics`),
+  // and paraxial and thin on an object with an astigmatic vertex (the astigmatic lens).
   bool principal = false;
+  bool quadrics = false;
 };
 
 // The exact model's exit point A' on the second sphere (Procedure 4), from the outgoing ray
@@ -581,8 +692,14 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
             q = optics::TraceQuadrics(QuadricAt(in), QuadricAt(*out), 1.0, double(iors[ch]), 1.0,
                                       eye, view, kGuidedBounces);
           const bool ok = q && q->status == optics::Status::ok;
-          if (shell && (!ok || setup.cavity.Within(0.5 * (q->entry + q->origin),
-                                                   0.5 * glm::length(q->origin - q->entry)))) {
+          // (Paraxial and thin at an astigmatic pair: the view ray's chord tells them apart.)
+          const bool astigmatic = UsesAstigmaticLens(model, in, *out);
+          auto crosses_cavity = [&](const glm::dvec3& a, const glm::dvec3& b) {
+            return setup.cavity.Within(0.5 * (a + b), 0.5 * glm::length(b - a));
+          };
+          if (shell && (q            ? !ok || crosses_cavity(q->entry, q->origin)
+                        : astigmatic ? crosses_cavity(in.position, out->position)
+                                     : true)) {
             if (ch == 0) counters.Count(Fallback::thin_shell);
             from = out->position;
             decided = true;
@@ -595,6 +712,20 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
               s.lens = glm::vec3(float(thickness), float(in.curvature), float(-out->curvature));
             } else {
               fb = FromStatus(q->status);
+            }
+            decided = true;
+          } else if (astigmatic) {
+            if (ch == 0) counters.Count(Fallback::quadric);
+            const AstigmaticTraced a =
+                TraceAstigmatic(in, *out, model, 1.0, iors[ch], 1.0, eye, view,
+                                model == RenderModel::paraxial);
+            if (!a.failed) {
+              dir = recorded = a.t.direction;
+              from = a.t.origin;
+              thickness = a.d;
+              s.lens = a.lens;
+            } else {
+              fb = a.failed;
             }
             decided = true;
           } else {
@@ -729,6 +860,17 @@ SeriesElement TraceSeriesElement(const SurfacePoint& a, const SurfacePoint& b, R
     e.back = q->back;
     e.lens = glm::vec3(float(glm::length(q->origin - q->entry)), float(a.curvature),
                        float(-b.curvature));
+    return e;
+  }
+  if (UsesAstigmaticLens(model, a, b)) {
+    if (counters) counters->Count(Fallback::quadric);
+    const AstigmaticTraced t = TraceAstigmatic(a, b, model, nu_before, nu, nu_after, o, dir,
+                                               model == RenderModel::paraxial);
+    e.failed = t.failed;
+    e.origin = t.t.origin;
+    e.direction = t.t.direction;
+    e.path = t.d;
+    e.lens = t.lens;
     return e;
   }
   SampleLens sl;
@@ -989,8 +1131,12 @@ Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
     // (With a probe, `none` starts its lookup from the exit point.)
     os.needs_exit = g->lens == LensSource::local ||
                     (os.model == RenderModel::none && (os.absorption.absorbs || obj.probe));
-    os.principal = os.model == RenderModel::exact && g->lens == LensSource::local &&
-                   obj.principal.size() == obj.mesh.positions.size();
+    const bool principal = g->lens == LensSource::local &&
+                           obj.principal.size() == obj.mesh.positions.size();
+    os.quadrics = os.model == RenderModel::exact && principal;
+    os.principal = os.quadrics || ((os.model == RenderModel::paraxial ||
+                                    os.model == RenderModel::thin) &&
+                                   principal && AnyAstigmatic(obj));
     if (g->lens == LensSource::local) {
       std::vector<glm::dvec3> cavity = CavityOf(obj, glm::length(os.hi - os.lo));
       os.hollow = !cavity.empty();
@@ -1013,7 +1159,7 @@ Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
 
 // How many of a sample's peeled layers form one series: up to where the ray is back in the
 // open and the next surface belongs to another object whose bounding box does not meet the
-// last one's, unless both are exact at quadrics (ObjectSetup::principal). Glass standing apart
+// last one's, unless both are exact at quadrics (ObjectSetup::quadrics). Glass standing apart
 // (two balls in a row) is otherwise not a series: the bent ray leaving the first need not meet
 // the second where the straight view ray does, the lens of the second's spheres is traced
 // near its vertices, and what lies beyond the first is the near field's (its probe); measured
@@ -1030,7 +1176,7 @@ int ContiguousLayers(const Geometry& geo, const std::vector<ObjectSetup>& setup,
     if (media.size > 0 || next == t.object) continue;
     const ObjectSetup &a = setup[t.object], &b = setup[next];
     const bool apart = glm::any(glm::lessThan(a.hi, b.lo)) || glm::any(glm::lessThan(b.hi, a.lo));
-    if (apart && !(a.principal && b.principal)) return j + 1;
+    if (apart && !(a.quadrics && b.quadrics)) return j + 1;
   }
   return count;
 }
