@@ -451,6 +451,7 @@ std::optional<optics::QuadricTraced<double>> TraceSeriesQuadrics(
 // centres' line after one step; for a cylinder, a line across its axis). The vertices: where
 // the last line meets the quadrics. `lens`: the AOV's d and the tensors' mean curvatures.
 constexpr int kAxisSteps = 3;
+const double kAxisNormals = std::getenv("AXN") ? std::atof(std::getenv("AXN")) : 0.99;
 
 struct AstigmaticTraced {
   std::optional<Fallback> failed;
@@ -459,7 +460,7 @@ struct AstigmaticTraced {
   glm::vec3 lens{0};
 };
 
-AstigmaticTraced TraceAstigmatic(const SurfacePoint& in, const SurfacePoint& out,
+std::optional<AstigmaticTraced> TraceAstigmatic(const SurfacePoint& in, const SurfacePoint& out,
                                  RenderModel model, double nu_before, double nu, double nu_after,
                                  const glm::dvec3& o, const glm::dvec3& dir,
                                  bool radial) {
@@ -503,6 +504,7 @@ AstigmaticTraced TraceAstigmatic(const SurfacePoint& in, const SurfacePoint& out
     }
     axis = next;
   }
+  if (glm::dot(h1.normal, h2.normal) > -kAxisNormals) return std::nullopt;
   const glm::dvec3 v1 = h1.point, v2 = h2.point;
   const auto frame = optics::LensFrame<double>::Make(axis, v1);
   if (!frame) {
@@ -692,14 +694,18 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
             q = optics::TraceQuadrics(QuadricAt(in), QuadricAt(*out), 1.0, double(iors[ch]), 1.0,
                                       eye, view, kGuidedBounces);
           const bool ok = q && q->status == optics::Status::ok;
-          // (Paraxial and thin at an astigmatic pair: the view ray's chord tells them apart.)
-          const bool astigmatic = UsesAstigmaticLens(model, in, *out);
-          auto crosses_cavity = [&](const glm::dvec3& a, const glm::dvec3& b) {
-            return setup.cavity.Within(0.5 * (a + b), 0.5 * glm::length(b - a));
-          };
-          if (shell && (q            ? !ok || crosses_cavity(q->entry, q->origin)
-                        : astigmatic ? crosses_cavity(in.position, out->position)
-                                     : true)) {
+          // Paraxial and thin at an astigmatic pair: the astigmatic lens where the quadrics
+          // have a common normal (else as without principal curvatures), the view ray's chord
+          // telling a thin shell apart.
+          std::optional<AstigmaticTraced> a;
+          if (UsesAstigmaticLens(model, in, *out) &&
+              !(shell && setup.cavity.Within(0.5 * (in.position + out->position),
+                                             0.5 * glm::length(out->position - in.position))))
+            a = TraceAstigmatic(in, *out, model, 1.0, iors[ch], 1.0, eye, view,
+                                model == RenderModel::paraxial);
+          if (shell && (q ? !ok || setup.cavity.Within(0.5 * (q->entry + q->origin),
+                                                       0.5 * glm::length(q->origin - q->entry))
+                          : !a)) {
             if (ch == 0) counters.Count(Fallback::thin_shell);
             from = out->position;
             decided = true;
@@ -714,18 +720,15 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
               fb = FromStatus(q->status);
             }
             decided = true;
-          } else if (astigmatic) {
+          } else if (a) {
             if (ch == 0) counters.Count(Fallback::quadric);
-            const AstigmaticTraced a =
-                TraceAstigmatic(in, *out, model, 1.0, iors[ch], 1.0, eye, view,
-                                model == RenderModel::paraxial);
-            if (!a.failed) {
-              dir = recorded = a.t.direction;
-              from = a.t.origin;
-              thickness = a.d;
-              s.lens = a.lens;
+            if (!a->failed) {
+              dir = recorded = a->t.direction;
+              from = a->t.origin;
+              thickness = a->d;
+              s.lens = a->lens;
             } else {
-              fb = a.failed;
+              fb = a->failed;
             }
             decided = true;
           } else {
@@ -862,15 +865,16 @@ SeriesElement TraceSeriesElement(const SurfacePoint& a, const SurfacePoint& b, R
                        float(-b.curvature));
     return e;
   }
-  if (UsesAstigmaticLens(model, a, b)) {
+  if (const auto t = UsesAstigmaticLens(model, a, b)
+                         ? TraceAstigmatic(a, b, model, nu_before, nu, nu_after, o, dir,
+                                           model == RenderModel::paraxial)
+                         : std::nullopt) {
     if (counters) counters->Count(Fallback::quadric);
-    const AstigmaticTraced t = TraceAstigmatic(a, b, model, nu_before, nu, nu_after, o, dir,
-                                               model == RenderModel::paraxial);
-    e.failed = t.failed;
-    e.origin = t.t.origin;
-    e.direction = t.t.direction;
-    e.path = t.d;
-    e.lens = t.lens;
+    e.failed = t->failed;
+    e.origin = t->t.origin;
+    e.direction = t->t.direction;
+    e.path = t->d;
+    e.lens = t->lens;
     return e;
   }
   SampleLens sl;
