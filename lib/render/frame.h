@@ -88,7 +88,8 @@ enum class Fallback : std::uint8_t {
   thin_shell,  // a hollow object crossed twice through convex surfaces: a thin shell (the
                // direction kept; handled, counted)
   quadric,     // exact: refracted at the two points' osculating quadrics (astigmatic
-               // surfaces, a hollow object's solid parts; handled, counted)
+               // surfaces, a hollow object's solid parts); paraxial and thin: the astigmatic
+               // lens of their curvature tensors (handled, counted)
 };
 inline constexpr int kFallbackCount = 10;
 std::string_view ToString(Fallback f);

@@ -443,15 +443,19 @@ std::optional<optics::QuadricTraced<double>> TraceSeriesQuadrics(
 
 // The paraxial and thin models where a surface is astigmatic: the lens of the two points'
 // osculating quadrics, each one's curvature tensor in the lens frame's transverse axes, traced
-// with the 4x4 matrix (optics/astigmatic.h; the counter `quadric`). Its axis generalises the
+// with the 4x4 matrix (optics/astigmatic.h; counted `quadric`). Its axis generalises the
 // lattice of lenses' line through the two centres to a common normal of the quadrics: from a
-// first line (the view ray, or with `radial` the entry's normal line, as LocalLens's
-// concentric cases), kAxisSteps times the line along the mean of the quadrics' normals where it
-// meets them, through the middle of those normal lines' closest points (for two spheres their
-// centres' line after one step; for a cylinder, a line across its axis). The vertices: where
-// the last line meets the quadrics. `lens`: the AOV's d and the tensors' mean curvatures.
+// first line, kAxisSteps times the line along the mean of the quadrics' normals where it meets
+// them, through the middle of those normal lines' closest points (for two spheres, their
+// centres' line after one step; for a cylinder, a line across its axis). The first line: the
+// ray; with `radial`, the first quadric's normal line where the ray meets it (the ray enters at
+// the vertex; measured better for paraxial at a cylinder, 3.17 degrees against 6.76 on a glass
+// rod, and at a hollow object's walls in a series). The vertices: where the last line meets the
+// quadrics. nullopt where the normals there still differ by more than about 8 degrees (no
+// common normal near: a lens's flat face and its cylindrical rim), for the spheres' lens.
+// `lens`: the lens AOV's d and the tensors' mean curvatures.
 constexpr int kAxisSteps = 3;
-const double kAxisNormals = std::getenv("AXN") ? std::atof(std::getenv("AXN")) : 0.99;
+constexpr double kAxisNormals = 0.99;
 
 struct AstigmaticTraced {
   std::optional<Fallback> failed;
@@ -461,9 +465,9 @@ struct AstigmaticTraced {
 };
 
 std::optional<AstigmaticTraced> TraceAstigmatic(const SurfacePoint& in, const SurfacePoint& out,
-                                 RenderModel model, double nu_before, double nu, double nu_after,
-                                 const glm::dvec3& o, const glm::dvec3& dir,
-                                 bool radial) {
+                                                RenderModel model, double nu_before, double nu,
+                                                double nu_after, const glm::dvec3& o,
+                                                const glm::dvec3& dir, bool radial) {
   AstigmaticTraced r;
   const optics::OsculatingQuadric<double> q1 = QuadricAt(in), q2 = QuadricAt(out);
   // The line's crossings of the quadrics: into the first, out of the second (as TraceQuadrics).
@@ -476,9 +480,17 @@ std::optional<AstigmaticTraced> TraceAstigmatic(const SurfacePoint& in, const Su
     h2 = optics::Intersect(q2, h1.point, a, true);
     return h2.status == optics::Status::ok;
   };
-  glm::dvec3 axis = glm::normalize(dir);
-  if (radial) axis = glm::dot(in.normal, axis) < 0 ? -in.normal : in.normal;
-  if (!meet(in.position, axis)) {
+  glm::dvec3 axis = glm::normalize(dir), through = o;
+  if (radial) {
+    // The normal line where the ray's line meets the first quadric (the peeled point's if
+    // not). (From behind: a paraxial ray's point lies on a vertex plane, maybe past it.)
+    const double back = 2 * (chord + glm::length(o - in.position));
+    const optics::QuadricHit<double> h = optics::Intersect(q1, o - back * axis, axis, false);
+    const bool hit = h.status == optics::Status::ok;
+    through = hit ? h.point : in.position;
+    axis = hit ? -h.normal : (glm::dot(in.normal, axis) < 0 ? -in.normal : in.normal);
+  }
+  if (!meet(through, axis)) {
     r.failed = Fallback::miss;
     return r;
   }
@@ -688,28 +700,31 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
           // and the wall beyond. Under exact, the quadrics' path tells them apart: one whose
           // middle is nearer the cavity's surface than half its length crosses the cavity.
           const bool shell = setup.hollow && in.curvature >= 0 && out->curvature >= 0;
+          // Paraxial and thin at an astigmatic pair: the astigmatic lens where the quadrics
+          // have a common normal, else as without principal curvatures; a thin shell told
+          // apart as under exact, by the quadrics' path.
+          const bool astigmatic = UsesAstigmaticLens(model, in, *out);
           std::optional<optics::QuadricTraced<double>> q;
-          if (model == RenderModel::exact && in.principal && out->principal &&
-              (shell || Astigmatic(in) || Astigmatic(*out)))
+          if ((model == RenderModel::exact && in.principal && out->principal &&
+               (shell || Astigmatic(in) || Astigmatic(*out))) ||
+              (astigmatic && shell))
             q = optics::TraceQuadrics(QuadricAt(in), QuadricAt(*out), 1.0, double(iors[ch]), 1.0,
                                       eye, view, kGuidedBounces);
           const bool ok = q && q->status == optics::Status::ok;
-          // Paraxial and thin at an astigmatic pair: the astigmatic lens where the quadrics
-          // have a common normal (else as without principal curvatures), the view ray's chord
-          // telling a thin shell apart.
+          bool thin_shell =
+              shell && (!ok || setup.cavity.Within(0.5 * (q->entry + q->origin),
+                                                   0.5 * glm::length(q->origin - q->entry)));
           std::optional<AstigmaticTraced> a;
-          if (UsesAstigmaticLens(model, in, *out) &&
-              !(shell && setup.cavity.Within(0.5 * (in.position + out->position),
-                                             0.5 * glm::length(out->position - in.position))))
+          if (astigmatic && !thin_shell) {
             a = TraceAstigmatic(in, *out, model, 1.0, iors[ch], 1.0, eye, view,
                                 model == RenderModel::paraxial);
-          if (shell && (q ? !ok || setup.cavity.Within(0.5 * (q->entry + q->origin),
-                                                       0.5 * glm::length(q->origin - q->entry))
-                          : !a)) {
+            thin_shell = shell && !a;
+          }
+          if (thin_shell) {
             if (ch == 0) counters.Count(Fallback::thin_shell);
             from = out->position;
             decided = true;
-          } else if (q) {
+          } else if (q && model == RenderModel::exact) {
             if (ch == 0) counters.Count(Fallback::quadric);
             if (ok) {
               dir = recorded = q->direction;
@@ -849,7 +864,7 @@ struct SeriesElement {
 SeriesElement TraceSeriesElement(const SurfacePoint& a, const SurfacePoint& b, RenderModel model,
                                  double nu_before, double nu, double nu_after,
                                  const glm::dvec3& o, const glm::dvec3& dir,
-                                 TileCounters* counters) {
+                                 TileCounters* counters, bool hollow) {
   SeriesElement e;
   if (const auto q = TraceSeriesQuadrics(a, b, model, nu_before, nu, nu_after, o, dir)) {
     if (counters) counters->Count(Fallback::quadric);
@@ -865,9 +880,12 @@ SeriesElement TraceSeriesElement(const SurfacePoint& a, const SurfacePoint& b, R
                        float(-b.curvature));
     return e;
   }
+  // (Paraxial: radial at a hollow object's walls; along the ray through a solid, whose far
+  // vertex plane can lie beyond the next surface: on the glass of water 11.3 degrees against
+  // 12.8 radial.)
   if (const auto t = UsesAstigmaticLens(model, a, b)
                          ? TraceAstigmatic(a, b, model, nu_before, nu, nu_after, o, dir,
-                                           model == RenderModel::paraxial)
+                                           model == RenderModel::paraxial && hollow)
                          : std::nullopt) {
     if (counters) counters->Count(Fallback::quadric);
     e.failed = t->failed;
@@ -958,7 +976,8 @@ Shaded ShadeSeries(const Scene& scene, const std::vector<ObjectSetup>& setup,
       const double n_after = media.Index(setup, index_ch);
       const SeriesElement e = TraceSeriesElement(a.sp, b.sp, setup[a.object].model, n_before,
                                                  n_in, n_after, o, dir,
-                                                 ch == 0 ? &counters : nullptr);
+                                                 ch == 0 ? &counters : nullptr,
+                                                 setup[a.object].hollow);
       if (e.failed) {
         if (*e.failed == Fallback::miss && i > 0 && a.object == b.object && !a.back && b.back) {
           // The bent ray passes by a whole object the straight view ray met (its entry and
