@@ -409,8 +409,8 @@ Object GlassRod() {
   return rod;
 }
 
-// The rod from (0, 0.2, 4), 64x64 pixels, one sample per pixel: over the pixels whose straight
-// ray crosses the side twice (|y| < 1.2), the mean angle to an analytic trace through the
+// The rod from (0, camera_y, 4) toward (0, look_y, 0), 64x64 pixels, one sample per pixel: over the pixels whose
+// straight ray crosses the side twice between y_lo and y_hi, the mean angle to an analytic trace through the
 // cylinder (Snell at its two crossings, in double), the largest change of the direction's y
 // component (0 through a cylinder about y) and the samples counted `quadric`.
 struct RodMeasure {
@@ -419,10 +419,12 @@ struct RodMeasure {
   int pixels = 0;
 };
 
-RodMeasure MeasureRod(const Object& rod, RenderModel model) {
+RodMeasure MeasureRod(const Object& rod, RenderModel model, double camera_y = 0.2,
+                      double look_y = 0, double y_lo = -1.2, double y_hi = 1.2) {
   Scene s;
   s.environment = Sky();
-  s.camera.position = {0, 0.2, 4};
+  s.camera.position = {0, camera_y, 4};
+  s.camera.look_at = {0, look_y, 0};
   s.camera.width = s.camera.height = 64;
   s.camera.vfov_deg = 20;
   RenderSettings rs;
@@ -446,8 +448,8 @@ RodMeasure MeasureRod(const Object& rod, RenderModel model) {
       if (b * b - a * c <= 0) continue;
       const double root = std::sqrt(b * b - a * c);
       const double t1 = (-b - root) / a, t2 = (-b + root) / a;
-      if (std::abs(cam.position.y + t1 * v.y) > 1.2 || std::abs(cam.position.y + t2 * v.y) > 1.2)
-        continue;
+      const double y1 = cam.position.y + t1 * v.y, y2 = cam.position.y + t2 * v.y;
+      if (!(y1 > y_lo && y1 < y_hi && y2 > y_lo && y2 < y_hi)) continue;
       // Analytic: Snell at the two crossings of the cylinder, in double.
       glm::dvec3 o2 = cam.position, d = v;
       bool ok = true;
@@ -506,6 +508,34 @@ TEST(Series, ParaxialAndThinAtAGlassRodBendOneWayOnly) {
     // the y component kept to 2e-8 against changes of 0.12 and 0.44.)
     EXPECT_LT(astigmatic.mean_deg, spheres.mean_deg);
   }
+}
+
+TEST(Series, AHollowObjectsSolidBaseIsNotAThinShell) {
+  // A cup: the rod's side (radius 0.3) around a cavity of radius 0.25 over a solid base 0.3
+  // thick (y from -1.5 to -1.2). Seen from the base's height, the rays through its side cross
+  // solid glass, a cylinder, whose exact trace they match; a thin shell (the test before: the
+  // path's middle nearer the cavity than half its length) would keep them straight.
+  mesh::TriangleMesh m = *mesh::Revolution(
+      {{0, -1.5}, {0.3, -1.5}, {0.3, 1.5}, {0.25, 1.5}, {0.25, -1.2}, {0, -1.2}}, 128, 30);
+  for (auto* v : {&m.positions, &m.normals})
+    for (glm::dvec3& p : *v) p = {p.x, p.z, -p.y};
+  Glass g;
+  g.fresnel = false;
+  Object cup = MakeObject("cup", m, g);
+  for (std::size_t i = 0; i < cup.mesh.positions.size(); ++i) {
+    const glm::dvec3 n = cup.mesh.normals[i], p = cup.mesh.positions[i];
+    const double r = std::hypot(p.x, p.z);
+    const bool side = std::abs(n.y) < 0.5;
+    // Outside the side bends away from its normal (convex), inside toward it (concave).
+    const double k = side ? (glm::dot(n, glm::dvec3(p.x, 0, p.z)) > 0 ? 1 / r : -1 / r) : 0;
+    cup.curvature.push_back(float(k / 2));
+    cup.principal.push_back({float(std::max(k, 0.0)), float(std::min(k, 0.0)),
+                             glm::vec3(glm::cross(glm::dvec3(0, 1, 0), n))});
+  }
+  const RodMeasure base = MeasureRod(cup, RenderModel::exact, -1.35, -1.35, -1.45, -1.25);
+  EXPECT_GT(base.pixels, 200);
+  // (Measured 0.029 degrees; 26.4 as thin shells.)
+  EXPECT_LT(base.mean_deg, 0.1);
 }
 
 }  // namespace
