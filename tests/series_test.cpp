@@ -80,12 +80,22 @@ struct ShellRender {
   RenderStats stats;
   CameraFrame cam;
 
-  explicit ShellRender(int size) {
+  // With `principal`, the shell's principal curvatures (k1 = k2 = H, any tangent).
+  explicit ShellRender(int size, bool principal = false) {
     scene.environment = Sky();
     scene.camera.position = {0, 0, 4};
     scene.camera.width = scene.camera.height = size;
     scene.camera.vfov_deg = 35;
     scene.objects.push_back(HollowSphere(0.8, 6));
+    if (principal) {
+      Object& o = scene.objects.back();
+      for (std::size_t i = 0; i < o.curvature.size(); ++i) {
+        const glm::dvec3 n = o.mesh.normals[i];
+        const glm::dvec3 t = glm::cross(n, std::abs(n.x) < 0.9 ? glm::dvec3(1, 0, 0)
+                                                                : glm::dvec3(0, 1, 0));
+        o.principal.push_back({o.curvature[i], o.curvature[i], glm::vec3(glm::normalize(t))});
+      }
+    }
     RenderSettings rs;
     rs.spp = 1;
     rs.model = RenderModel::exact;
@@ -320,6 +330,27 @@ TEST(Series, AHollowObjectsWallNearItsSilhouetteIsAThinShell) {
   ASSERT_GT(n, 100);
   // (Measured: 27.6 degrees kept straight, 83.0 through the solid ball, over 1352 pixels.)
   EXPECT_LT(shell / n, 0.5 * ball / n) << n << " pixels";
+}
+
+TEST(Series, AThinShellsInnerSurfaceReflectsTotallyAtItsSilhouette) {
+  // The same chords under exact with principal curvatures: the refracted ray meets the inner
+  // sphere beyond its critical angle (offset > 0.8) and leaves through the outer one again. The
+  // wall's inner surface, parallel to the outer at the distance to the cavity, reflects it.
+  const ShellRender r(96, /*principal=*/true);
+  double sum = 0;
+  int n = 0;
+  for (int y = 0; y < 96; ++y)
+    for (int x = 0; x < 96; ++x) {
+      const double offset = r.Offset(x, y);
+      if (offset < 0.82 || offset > 0.97) continue;
+      glm::dvec3 want;
+      if (!TraceShell(r.cam.position, r.View(x, y), 0.8, 1.5, &want)) continue;
+      sum += AngleDeg(glm::dvec3(r.frame.directions[std::size_t(y) * 96 + x]), want);
+      ++n;
+    }
+  ASSERT_GT(n, 100);
+  // (Measured 0.014 degrees over 1352 pixels; 27.6 kept straight.)
+  EXPECT_LT(sum / n, 0.1);
 }
 
 TEST(Series, ConcaveLensesAndSolidBallsAreNotHollow) {

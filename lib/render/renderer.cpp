@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <numeric>
 #include <span>
@@ -577,6 +578,30 @@ class PointGrid {
     std::vector<std::uint32_t> next(start_.begin(), start_.end() - 1);
     for (const glm::dvec3& p : points) points_[next[Cell(p)]++] = p;
   }
+  // Of the points within `r` of `around`, the nearest to `p`, if any.
+  std::optional<glm::dvec3> Nearest(const glm::dvec3& p, const glm::dvec3& around,
+                                    double r) const {
+    if (points_.empty() || !(r > 0)) return std::nullopt;
+    glm::ivec3 a, b;
+    for (int k = 0; k < 3; ++k) {
+      a[k] = std::max(0, int(std::floor((around[k] - r - lo_[k]) / cell_)));
+      b[k] = std::min(n_[k] - 1, int(std::floor((around[k] + r - lo_[k]) / cell_)));
+      if (a[k] > b[k]) return std::nullopt;
+    }
+    double best2 = std::numeric_limits<double>::infinity();
+    std::optional<glm::dvec3> best;
+    for (int z = a.z; z <= b.z; ++z)
+      for (int y = a.y; y <= b.y; ++y)
+        for (int x = a.x; x <= b.x; ++x) {
+          const std::size_t c = (std::size_t(z) * n_[1] + y) * n_[0] + x;
+          for (std::uint32_t i = start_[c]; i < start_[c + 1]; ++i) {
+            const glm::dvec3& q = points_[i];
+            const double d2 = glm::dot(q - p, q - p);
+            if (d2 < best2 && glm::dot(q - around, q - around) < r * r) best2 = d2, best = q;
+          }
+        }
+    return best;
+  }
   // Whether some point lies within `r` of the segment from `a` to `b`.
   bool NearSegment(const glm::dvec3& a, const glm::dvec3& b, double r) const {
     if (points_.empty() || !(r > 0)) return false;
@@ -615,6 +640,17 @@ class PointGrid {
   std::vector<std::uint32_t> start_;
   std::vector<glm::dvec3> points_;
 };
+
+// The osculating quadric of a wall's inner surface, parallel to the outer surface at `sp` at
+// the depth w (principal radii shortened by w, seen from the glass: concave), its outward normal
+// into the cavity. nullopt where w is not finite or reaches a centre of curvature.
+std::optional<optics::OsculatingQuadric<double>> InnerWall(const SurfacePoint& sp, double w) {
+  if (!std::isfinite(w) || !sp.principal || !(sp.k1 * w < 0.9) || !(sp.k2 * w < 0.9))
+    return std::nullopt;
+  return optics::OsculatingQuadric<double>::Make(sp.position - w * sp.normal, -sp.normal,
+                                                 -sp.k1 / (1 - sp.k1 * w),
+                                                 -sp.k2 / (1 - sp.k2 * w), sp.d1);
+}
 
 // How the rasterizer treats an object, decided once per render.
 struct ObjectSetup {
@@ -733,6 +769,32 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
             if (ch == 0) counters.Count(Fallback::thin_shell);
             from = out->position;
             decided = true;
+            if (ok && model == RenderModel::exact) {
+              // The wall's inner surface: parallel to the entry's quadric at the wall's
+              // thickness there (the distance to the cavity's surface). Where it reflects
+              // totally (a wall met near its silhouette), the ray is guided back out.
+              // (Marched inward along the normal to where cavity points are near; the nearest
+              // of those. Measured on the glass of water, exact: 2.34 degrees and 26.0 dB,
+              // from 5.12 and 24.4; the wine glass 2.18 and 26.0 from 3.65 and 24.1.)
+              double w = std::numeric_limits<double>::infinity();
+              const double step = setup.cavity_spacing, reach = 3 * step;
+              for (double t = reach; t < q->path && step > 0; t += reach) {
+                const auto c = setup.cavity.Nearest(in.position, in.position - t * in.normal, reach);
+                if (!c) continue;
+                w = glm::length(*c - in.position);
+                break;
+              }
+              if (const auto inner = InnerWall(in, w)) {
+                const optics::QuadricTraced<double> t =
+                    optics::TraceQuadrics(QuadricAt(in), *inner, 1.0, double(iors[ch]), 1.0, eye,
+                                          view, kGuidedBounces);
+                if (t.status == optics::Status::ok && t.back) {
+                  dir = recorded = t.direction;
+                  from = t.origin;
+                  thickness = t.path;
+                }
+              }
+            }
           } else if (q && model == RenderModel::exact) {
             if (ch == 0) counters.Count(Fallback::quadric);
             if (ok) {
