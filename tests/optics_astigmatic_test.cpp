@@ -64,23 +64,18 @@ TEST(Astigmatic, SpheresReduceToEq12) {
     const M4 thin = Plain(ThinMatrix4(al));
     const double c = (lens.nu_out - lens.nu) * (lens.rho1 - lens.rho2);
     EXPECT_LT(MaxDiff(thin, {{{1, 0, 0, 0}, {0, 1, 0, 0}, {c, 0, 1, 0}, {0, c, 0, 1}}}), 1e-12);
-    // The series form, between two media, against the 2x2 series.
+    // Between two media, against the 2x2 series of the same surfaces.
     const double nu_after = i % 3 ? 1.0 : 1.2;
     const std::array<Surface<double>, 2> s2 = {Surface<double>{lens.rho1, lens.nu, lens.d},
                                                Surface<double>{lens.rho2, nu_after, 0}};
-    const std::array<AstigmaticSurface<double>, 2> s4 = {
-        AstigmaticSurface<double>{al.K1, lens.nu, lens.d},
-        AstigmaticSurface<double>{al.K2, nu_after, 0}};
     const RayMatrix<double> ms = ParaxialMatrix(std::span<const Surface<double>>(s2), 1.0);
-    const M4 ms4 = Plain(ParaxialMatrix4(std::span<const AstigmaticSurface<double>>(s4), 1.0));
-    EXPECT_LT(MaxDiff(ms4, {{{ms.a, 0, ms.b, 0}, {0, ms.a, 0, ms.b}, {ms.c, 0, ms.d, 0},
-                             {0, ms.c, 0, ms.d}}}),
-              1e-12);
-    // The closed form equals the series product.
     AstigmaticLens<double> between = al;
     between.nu_before = 1.0;
     between.nu_after = nu_after;
-    EXPECT_LT(MaxDiff(Plain(ParaxialMatrix4(between)), ms4), 1e-12);
+    EXPECT_LT(MaxDiff(Plain(ParaxialMatrix4(between)),
+                      {{{ms.a, 0, ms.b, 0}, {0, ms.a, 0, ms.b}, {ms.c, 0, ms.d, 0},
+                        {0, ms.c, 0, ms.d}}}),
+              1e-12);
   }
 }
 

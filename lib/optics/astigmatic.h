@@ -13,8 +13,6 @@
 // multiples are Eq. 12's alpha, beta, gamma, delta.
 #pragma once
 
-#include <span>
-
 #include "optics/frame.h"
 #include "optics/lens.h"
 
@@ -110,27 +108,6 @@ RayMatrix4<T> ParaxialMatrix4(const AstigmaticLens<T>& lens) {
   const Mat2<T> G2 = (lens.nu - lens.nu_after) * lens.K2;
   const Mat2<T> I{};
   return {I + beta1 * G1, Mat2<T>::Scalar(beta1), G1 + G2 + beta1 * (G2 * G1), I + beta1 * G2};
-}
-
-// One surface of an astigmatic series: its tensor, the index behind it, the gap to the next.
-template <class T>
-struct AstigmaticSurface {
-  Mat2<T> K{};
-  T nu_after = 1;
-  T gap_after = 0;
-};
-
-// The product of the refraction and transfer matrices of a series (Fig. 9), in order.
-template <class T>
-RayMatrix4<T> ParaxialMatrix4(std::span<const AstigmaticSurface<T>> surfaces, T nu_in) {
-  RayMatrix4<T> m;
-  T nu = nu_in;
-  for (std::size_t i = 0; i < surfaces.size(); ++i) {
-    m = RefractionMatrix4(surfaces[i].K, nu, surfaces[i].nu_after) * m;
-    nu = surfaces[i].nu_after;
-    if (i + 1 < surfaces.size()) m = TransferMatrix4(surfaces[i].gap_after, nu) * m;
-  }
-  return m;
 }
 
 // Eq. 13 with tensors, the thin lens (d -> 0): A' = A, S' = S - P A with the power tensor

@@ -602,29 +602,37 @@ class PointGrid {
         }
     return best;
   }
-  // Whether some point lies within `r` of the segment from `a` to `b`.
+  // Whether some point lies within `r` of the segment from `a` to `b`. (Visited in steps of a
+  // cell along the segment, the cells within r and half a step of each: a long diagonal
+  // segment's bounding box holds far more cells.)
   bool NearSegment(const glm::dvec3& a, const glm::dvec3& b, double r) const {
     if (points_.empty() || !(r > 0)) return false;
-    const glm::dvec3 lo = glm::min(a, b) - r, hi = glm::max(a, b) + r;
-    glm::ivec3 c0, c1;
-    for (int k = 0; k < 3; ++k) {
-      c0[k] = std::max(0, int(std::floor((lo[k] - lo_[k]) / cell_)));
-      c1[k] = std::min(n_[k] - 1, int(std::floor((hi[k] - lo_[k]) / cell_)));
-      if (c0[k] > c1[k]) return false;
-    }
     const glm::dvec3 ab = b - a;
     const double len2 = glm::dot(ab, ab);
-    for (int z = c0.z; z <= c1.z; ++z)
-      for (int y = c0.y; y <= c1.y; ++y)
-        for (int x = c0.x; x <= c1.x; ++x) {
-          const std::size_t c = (std::size_t(z) * n_[1] + y) * n_[0] + x;
-          for (std::uint32_t i = start_[c]; i < start_[c + 1]; ++i) {
-            const glm::dvec3 ap = points_[i] - a;
-            const double t = len2 > 0 ? std::clamp(glm::dot(ap, ab) / len2, 0.0, 1.0) : 0.0;
-            const glm::dvec3 d = ap - t * ab;
-            if (glm::dot(d, d) < r * r) return true;
+    const int steps = std::max(1, int(std::ceil(std::sqrt(len2) / cell_)));
+    const double reach = r + 0.5 * std::sqrt(len2) / steps;
+    for (int k = 0; k <= steps; ++k) {
+      const glm::dvec3 at = a + (double(k) / steps) * ab;
+      glm::ivec3 c0, c1;
+      bool empty = false;
+      for (int d = 0; d < 3; ++d) {
+        c0[d] = std::max(0, int(std::floor((at[d] - reach - lo_[d]) / cell_)));
+        c1[d] = std::min(n_[d] - 1, int(std::floor((at[d] + reach - lo_[d]) / cell_)));
+        empty = empty || c0[d] > c1[d];
+      }
+      if (empty) continue;
+      for (int z = c0.z; z <= c1.z; ++z)
+        for (int y = c0.y; y <= c1.y; ++y)
+          for (int x = c0.x; x <= c1.x; ++x) {
+            const std::size_t c = (std::size_t(z) * n_[1] + y) * n_[0] + x;
+            for (std::uint32_t i = start_[c]; i < start_[c + 1]; ++i) {
+              const glm::dvec3 ap = points_[i] - a;
+              const double t = len2 > 0 ? std::clamp(glm::dot(ap, ab) / len2, 0.0, 1.0) : 0.0;
+              const glm::dvec3 d = ap - t * ab;
+              if (glm::dot(d, d) < r * r) return true;
+            }
           }
-        }
+    }
     return false;
   }
 
