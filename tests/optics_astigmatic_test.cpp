@@ -102,7 +102,7 @@ TEST(Astigmatic, MatrixIsTheProductOfRefractionsAndTransfer) {
   // The cylinder in its own frame bends in x only: a ray in the y-z plane keeps S.x = 0.
   const AstigmaticLens<double> cyl{Mat2<double>{2.0, 0, 0, 0}, Mat2<double>{-2.0, 0, 0, 0}, 0.5,
                                    1.5, 1.0, 1.0};
-  const PlaneRay<double> r = ApplyMatrix4(ParaxialMatrix4(cyl), 1.0, {0, 0.1}, {0, 0.05});
+  const PlaneRay<double> r = ApplyMatrix(ParaxialMatrix4(cyl), 1.0, {0, 0.1}, {0, 0.05});
   EXPECT_EQ(r.S.x, 0.0);
   EXPECT_EQ(r.S.y, 0.05);
   // ... and in x it is Eq. 12 of the circle's lens.
@@ -167,7 +167,7 @@ TEST(Astigmatic, ExactRefractionAtQuadricsConvergesToTheMatrix) {
     const Vec2<double> S_exact(t.direction.x, t.direction.y);
     const Vec2<double> A_exact = Vec2<double>(t.origin.x, t.origin.y) +
                                  ((d - t.origin.z) / t.direction.z) * S_exact;
-    const PlaneRay<double> p = ApplyMatrix4(m, 1.0, A, S);
+    const PlaneRay<double> p = ApplyMatrix(m, 1.0, A, S);
     ASSERT_EQ(p.status, Status::ok);
     const double err = length(p.S - S_exact) + length(p.A - A_exact);
     EXPECT_LT(err, 2 * h * h * h);
@@ -176,7 +176,7 @@ TEST(Astigmatic, ExactRefractionAtQuadricsConvergesToTheMatrix) {
     }
     prev = err;
     // The spheres of the mean curvatures: an error of first order.
-    const PlaneRay<double> q = ApplyMatrix4(ms, 1.0, A, S);
+    const PlaneRay<double> q = ApplyMatrix(ms, 1.0, A, S);
     EXPECT_GT(length(q.S - S_exact), 0.1 * h);
   }
 }

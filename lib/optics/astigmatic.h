@@ -119,16 +119,6 @@ RayMatrix4<T> ThinMatrix4(const AstigmaticLens<T>& lens) {
   return m;
 }
 
-// Applies a 4x4 matrix and completes the direction with Eq. 8 (|s'| = nu_out).
-template <class T>
-PlaneRay<T> ApplyMatrix4(const RayMatrix4<T>& m, T nu_out, const Vec2<T>& A, const Vec2<T>& S) {
-  PlaneRay<T> out;
-  out.A = m.a * A + m.b * S;
-  out.S = m.c * A + m.d * S;
-  out.status = AxialFromTransverse(out.S, nu_out, out.zeta);
-  return out;
-}
-
 // The astigmatic lens in world space (Procedure 7 with the 4x4 matrix): `paraxial` (Eq. 12) or
 // `thin` (Eq. 13, A' = A); the outgoing ray on the plane z = d, its direction unit. Other
 // models are outside_domain. Statuses and failure values as TraceElementWorld's.
@@ -143,7 +133,7 @@ Traced<T> TraceAstigmaticWorld(const AstigmaticLens<T>& lens, Model model,
     return {Status::outside_domain, world_ray.origin,
             len > T(0) ? world_ray.direction / len : frame.n};
   }
-  const PlaneRay<T> r = ApplyMatrix4(
+  const PlaneRay<T> r = ApplyMatrix(
       model == Model::thin ? ThinMatrix4(lens) : ParaxialMatrix4(lens), lens.nu_after, in.A, in.S);
   if (r.status != Status::ok)
     return {r.status, frame.ToWorldPoint(in.point), frame.ToWorldDirection(in.unit)};

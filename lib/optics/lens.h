@@ -291,9 +291,10 @@ Status AxialFromTransverse(const Vec2<T>& S, T nu, T& zeta) {
   return Status::ok;
 }
 
-// Applies a ray-transfer matrix and completes the direction with Eq. 8.
-template <class T>
-PlaneRay<T> ApplyMatrix(const RayMatrix<T>& m, T nu_out, const Vec2<T>& A, const Vec2<T>& S) {
+// Applies a ray-transfer matrix and completes the direction with Eq. 8. (Any matrix of
+// A' = a A + b S, S' = c A + d S: RayMatrix, or astigmatic.h's 4x4 of 2x2 blocks.)
+template <class T, class Matrix>
+PlaneRay<T> ApplyMatrix(const Matrix& m, T nu_out, const Vec2<T>& A, const Vec2<T>& S) {
   PlaneRay<T> out;
   out.A = m.a * A + m.b * S;
   out.S = m.c * A + m.d * S;
