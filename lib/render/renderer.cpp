@@ -649,17 +649,6 @@ class PointGrid {
   std::vector<glm::dvec3> points_;
 };
 
-// The osculating quadric of a wall's inner surface, parallel to the outer surface at `sp` at
-// the depth w (principal radii shortened by w, seen from the glass: concave), its outward normal
-// into the cavity. nullopt where w is not finite or reaches a centre of curvature.
-std::optional<optics::OsculatingQuadric<double>> InnerWall(const SurfacePoint& sp, double w) {
-  if (!std::isfinite(w) || !sp.principal || !(sp.k1 * w < 0.9) || !(sp.k2 * w < 0.9))
-    return std::nullopt;
-  return optics::OsculatingQuadric<double>::Make(sp.position - w * sp.normal, -sp.normal,
-                                                 -sp.k1 / (1 - sp.k1 * w),
-                                                 -sp.k2 / (1 - sp.k2 * w), sp.d1);
-}
-
 // How the rasterizer treats an object, decided once per render.
 struct ObjectSetup {
   const Glass* glass = nullptr;  // null: opaque
@@ -682,6 +671,44 @@ struct ObjectSetup {
   bool principal = false;
   bool quadrics = false;
 };
+
+// The osculating quadric of a wall's inner surface, parallel to the outer surface at `sp` at
+// the depth w (principal radii shortened by w, seen from the glass: concave), its outward normal
+// into the cavity. nullopt where w is not finite or reaches a centre of curvature.
+std::optional<optics::OsculatingQuadric<double>> InnerWall(const SurfacePoint& sp, double w) {
+  if (!std::isfinite(w) || !sp.principal || !(sp.k1 * w < 0.9) || !(sp.k2 * w < 0.9))
+    return std::nullopt;
+  return optics::OsculatingQuadric<double>::Make(sp.position - w * sp.normal, -sp.normal,
+                                                 -sp.k1 / (1 - sp.k1 * w),
+                                                 -sp.k2 / (1 - sp.k2 * w), sp.d1);
+}
+
+// A thin shell's chord under exact (a hollow object's wall met near its silhouette): the wall's
+// inner surface taken parallel to the entry's quadric at the wall's thickness there (the
+// distance to the cavity's surface, marched inward along the normal to where cavity points
+// are near, up to `path`). Where it reflects the refracted ray totally, the ray leaves
+// through the outer surface again: that ray; nullopt where the ray enters the cavity (a thin
+// shell indeed) or no inner surface is found. (Measured on the glass of water, exact: 2.34
+// degrees and 26.0 dB, from 5.12 and 24.4; the wine glass 2.18 and 26.0 from 3.65 and 24.1.)
+// (Out of line: rare, and kept off the single lens's path.)
+[[gnu::noinline]] std::optional<optics::QuadricTraced<double>> GuidedThroughWall(
+    const ObjectSetup& setup, const SurfacePoint& in, double path, double nu,
+    const glm::dvec3& eye, const glm::dvec3& view) {
+  double w = std::numeric_limits<double>::infinity();
+  const double step = setup.cavity_spacing, reach = 3 * step;
+  for (double t = reach; t < path && step > 0; t += reach) {
+    const auto c = setup.cavity.Nearest(in.position, in.position - t * in.normal, reach);
+    if (!c) continue;
+    w = glm::length(*c - in.position);
+    break;
+  }
+  const auto inner = InnerWall(in, w);
+  if (!inner) return std::nullopt;
+  const optics::QuadricTraced<double> t =
+      optics::TraceQuadrics(QuadricAt(in), *inner, 1.0, nu, 1.0, eye, view, kGuidedBounces);
+  if (t.status != optics::Status::ok || !t.back) return std::nullopt;
+  return t;
+}
 
 // The exact model's exit point A' on the second sphere (Procedure 4), from the outgoing ray
 // that TraceWorld places on the exit vertex plane: the line's crossing of the sphere nearest that
@@ -778,29 +805,11 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
             from = out->position;
             decided = true;
             if (ok && model == RenderModel::exact) {
-              // The wall's inner surface: parallel to the entry's quadric at the wall's
-              // thickness there (the distance to the cavity's surface). Where it reflects
-              // totally (a wall met near its silhouette), the ray is guided back out.
-              // (Marched inward along the normal to where cavity points are near; the nearest
-              // of those. Measured on the glass of water, exact: 2.34 degrees and 26.0 dB,
-              // from 5.12 and 24.4; the wine glass 2.18 and 26.0 from 3.65 and 24.1.)
-              double w = std::numeric_limits<double>::infinity();
-              const double step = setup.cavity_spacing, reach = 3 * step;
-              for (double t = reach; t < q->path && step > 0; t += reach) {
-                const auto c = setup.cavity.Nearest(in.position, in.position - t * in.normal, reach);
-                if (!c) continue;
-                w = glm::length(*c - in.position);
-                break;
-              }
-              if (const auto inner = InnerWall(in, w)) {
-                const optics::QuadricTraced<double> t =
-                    optics::TraceQuadrics(QuadricAt(in), *inner, 1.0, double(iors[ch]), 1.0, eye,
-                                          view, kGuidedBounces);
-                if (t.status == optics::Status::ok && t.back) {
-                  dir = recorded = t.direction;
-                  from = t.origin;
-                  thickness = t.path;
-                }
+              if (const auto t = GuidedThroughWall(setup, in, q->path, double(iors[ch]), eye,
+                                                   view)) {
+                dir = recorded = t->direction;
+                from = t->origin;
+                thickness = t->path;
               }
             }
           } else if (q && model == RenderModel::exact) {
