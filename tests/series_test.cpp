@@ -92,8 +92,18 @@ struct ShellRender {
   RenderStats stats;
   CameraFrame cam;
 
-  explicit ShellRender(int size) {
+  // With `principal`, the shell's principal curvatures (k1 = k2 = H, any tangent).
+  explicit ShellRender(int size, bool principal = false) {
     scene = HollowSphereScene(size, 6);
+    if (principal) {
+      Object& o = scene.objects.back();
+      for (std::size_t i = 0; i < o.curvature.size(); ++i) {
+        const glm::dvec3 n = o.mesh.normals[i];
+        const glm::dvec3 t = glm::cross(n, std::abs(n.x) < 0.9 ? glm::dvec3(1, 0, 0)
+                                                                : glm::dvec3(0, 1, 0));
+        o.principal.push_back({o.curvature[i], o.curvature[i], glm::vec3(glm::normalize(t))});
+      }
+    }
     RenderSettings rs;
     rs.spp = 1;
     rs.model = RenderModel::exact;
@@ -302,9 +312,12 @@ TEST(Series, TheCavityIsFoundOnHollowMeshesOnly) {
   ASSERT_GT(points.size(), 1000u);
   for (const glm::dvec3& p : points) ASSERT_NEAR(glm::length(p), 0.8, 0.01);
   const mesh::PointGrid grid(points);
-  EXPECT_TRUE(grid.Within({0, 0.79, 0}, 0.02));
-  EXPECT_FALSE(grid.Within({0, 0.9, 0}, 0.05));
-  EXPECT_FALSE(grid.Within({0, 0, 0}, 0.7));
+  EXPECT_TRUE(grid.NearSegment({0, 0.79, 0}, {0, 0.79, 0}, 0.02));
+  EXPECT_FALSE(grid.NearSegment({0, 0.9, 0}, {0, 0.9, 0}, 0.05));
+  EXPECT_FALSE(grid.NearSegment({0, 0, 0}, {0, 0, 0}, 0.7));
+  EXPECT_TRUE(grid.NearSegment({0, 0.9, 0}, {0, 0.7, 0}, 0.01));  // crosses the surface
+  ASSERT_TRUE(grid.Nearest({0, 0.9, 0}, {0, 0.8, 0}, 0.05));
+  EXPECT_NEAR(glm::length(*grid.Nearest({0, 0.9, 0}, {0, 0.8, 0}, 0.05)), 0.8, 0.01);
   // A solid ball and a biconcave lens (concave caps facing the open) wrap none.
   const mesh::TriangleMesh ball = *mesh::Sphere(1, 4);
   EXPECT_TRUE(mesh::CavitySurface(ball, std::vector<float>(ball.positions.size(), 1.0f)).empty());
@@ -368,6 +381,27 @@ TEST(Series, AHollowObjectsWallNearItsSilhouetteIsAThinShell) {
   ASSERT_GT(n, 100);
   // (Measured: 27.6 degrees kept straight, 83.0 through the solid ball, over 1352 pixels.)
   EXPECT_LT(shell / n, 0.5 * ball / n) << n << " pixels";
+}
+
+TEST(Series, AThinShellsInnerSurfaceReflectsTotallyAtItsSilhouette) {
+  // The same chords under exact with principal curvatures: the refracted ray meets the inner
+  // sphere beyond its critical angle (offset > 0.8) and leaves through the outer one again. The
+  // wall's inner surface, parallel to the outer at the distance to the cavity, reflects it.
+  const ShellRender r(96, /*principal=*/true);
+  double sum = 0;
+  int n = 0;
+  for (int y = 0; y < 96; ++y)
+    for (int x = 0; x < 96; ++x) {
+      const double offset = r.Offset(x, y);
+      if (offset < 0.82 || offset > 0.97) continue;
+      glm::dvec3 want;
+      if (!TraceShell(r.cam.position, r.View(x, y), 0.8, 1.5, &want)) continue;
+      sum += AngleDeg(glm::dvec3(r.frame.directions[std::size_t(y) * 96 + x]), want);
+      ++n;
+    }
+  ASSERT_GT(n, 100);
+  // (Measured 0.014 degrees over 1352 pixels; 27.6 kept straight.)
+  EXPECT_LT(sum / n, 0.1);
 }
 
 TEST(Series, ConcaveLensesAndSolidBallsAreNotHollow) {
@@ -439,10 +473,9 @@ TEST(Series, AnObjectLensFallsBackToItsParaxialMatrix) {
   EXPECT_GT(paraxial, failed / 3);  // (measured 592 of 1296)
 }
 
-TEST(Series, AGlassRodRefractsAtItsOsculatingQuadrics) {
-  // A rod (radius 0.3, axis y) under exact: with its principal curvatures (1/r around, 0 along)
-  // the rays through its side match an analytic trace through the cylinder; with the mean
-  // curvature's spheres alone they do not.
+// A rod (radius 0.3, axis y, ends at y = +-1.5) with its principal curvatures (1/r around, 0
+// along) on its side and the mean curvature's H = 1/(2r).
+Object GlassRod() {
   mesh::TriangleMesh m = *mesh::Revolution({{0, -1.5}, {0.3, -1.5}, {0.3, 1.5}, {0, 1.5}}, 128, 30);
   for (auto* v : {&m.positions, &m.normals})
     for (glm::dvec3& p : *v) p = {p.x, p.z, -p.y};
@@ -455,66 +488,136 @@ TEST(Series, AGlassRodRefractsAtItsOsculatingQuadrics) {
     rod.principal.push_back({side ? float(1 / 0.3) : 0.0f, 0.0f,
                              glm::vec3(glm::cross(glm::dvec3(0, 1, 0), n))});
   }
+  return rod;
+}
+
+// The rod from (0, camera_y, 4) toward (0, look_y, 0), 64x64 pixels, one sample per pixel: over the pixels whose
+// straight ray crosses the side twice between y_lo and y_hi, the mean angle to an analytic trace through the
+// cylinder (Snell at its two crossings, in double), the largest change of the direction's y
+// component (0 through a cylinder about y) and the samples counted `quadric`.
+struct RodMeasure {
+  double mean_deg = 0, max_dy = 0;
+  long long quadric = 0;
+  int pixels = 0;
+};
+
+RodMeasure MeasureRod(const Object& rod, RenderModel model, double camera_y = 0.2,
+                      double look_y = 0, double y_lo = -1.2, double y_hi = 1.2) {
   Scene s;
   s.environment = Sky();
-  s.camera.position = {0, 0.2, 4};
+  s.camera.position = {0, camera_y, 4};
+  s.camera.look_at = {0, look_y, 0};
   s.camera.width = s.camera.height = 64;
   s.camera.vfov_deg = 20;
   RenderSettings rs;
   rs.spp = 1;
-  rs.model = RenderModel::exact;
+  rs.model = model;
   rs.record_directions = true;
-  auto mean_angle = [&](const Object& o, long long* quadric) {
-    s.objects = {o};
-    RenderStats st;
-    const Frame f = *Render(s, rs, &st);
-    *quadric = st.fallbacks[int(Fallback::quadric)];
-    const CameraFrame cam = *MakeCameraFrame(s.camera);
-    double sum = 0;
-    int n = 0;
-    for (int y = 0; y < 64; ++y)
-      for (int x = 0; x < 64; ++x) {
-        const glm::dvec3 v = glm::normalize(cam.RayDirection(x + 0.5, y + 0.5));
-        // The straight ray's crossings of the infinite cylinder, both on the side (|y| < 1.2).
-        const double a = v.x * v.x + v.z * v.z, b = cam.position.x * v.x + cam.position.z * v.z;
-        const double c = glm::dot(glm::dvec2(cam.position.x, cam.position.z),
-                                  glm::dvec2(cam.position.x, cam.position.z)) - 0.09;
-        if (b * b - a * c <= 0) continue;
-        const double root = std::sqrt(b * b - a * c);
-        const double t1 = (-b - root) / a, t2 = (-b + root) / a;
-        if (std::abs(cam.position.y + t1 * v.y) > 1.2 || std::abs(cam.position.y + t2 * v.y) > 1.2)
-          continue;
-        // Analytic: Snell at the two crossings of the cylinder, in double.
-        glm::dvec3 o2 = cam.position, d = v;
-        bool ok = true;
-        for (int i = 0; i < 2 && ok; ++i) {
-          const double aa = d.x * d.x + d.z * d.z, bb = o2.x * d.x + o2.z * d.z;
-          const double cc = o2.x * o2.x + o2.z * o2.z - 0.09, disc = bb * bb - aa * cc;
-          if (disc < 0) { ok = false; break; }
-          o2 += ((i == 0 ? -1 : 1) * std::sqrt(disc) - bb) / aa * d;
-          glm::dvec3 nn = glm::normalize(glm::dvec3(o2.x, 0, o2.z));
-          const optics::Interaction<double> r =
-              optics::Refract(d * (i == 0 ? 1.0 : 1.5), nn, i == 0 ? 1.0 : 1.5, i == 0 ? 1.5 : 1.0);
-          ok = r.status == optics::Status::ok;
-          d = glm::normalize(r.s);
-        }
-        if (!ok) continue;
-        const glm::dvec3 got(f.directions[std::size_t(y) * 64 + x]);
-        sum += AngleDeg(got, d);
-        ++n;
+  s.objects = {rod};
+  RenderStats st;
+  const Frame f = *Render(s, rs, &st);
+  RodMeasure r;
+  r.quadric = st.fallbacks[int(Fallback::quadric)];
+  const CameraFrame cam = *MakeCameraFrame(s.camera);
+  double sum = 0;
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 64; ++x) {
+      const glm::dvec3 v = glm::normalize(cam.RayDirection(x + 0.5, y + 0.5));
+      // The straight ray's crossings of the infinite cylinder, both on the side (|y| < 1.2).
+      const double a = v.x * v.x + v.z * v.z, b = cam.position.x * v.x + cam.position.z * v.z;
+      const double c = glm::dot(glm::dvec2(cam.position.x, cam.position.z),
+                                glm::dvec2(cam.position.x, cam.position.z)) - 0.09;
+      if (b * b - a * c <= 0) continue;
+      const double root = std::sqrt(b * b - a * c);
+      const double t1 = (-b - root) / a, t2 = (-b + root) / a;
+      const double y1 = cam.position.y + t1 * v.y, y2 = cam.position.y + t2 * v.y;
+      if (!(y1 > y_lo && y1 < y_hi && y2 > y_lo && y2 < y_hi)) continue;
+      // Analytic: Snell at the two crossings of the cylinder, in double.
+      glm::dvec3 o2 = cam.position, d = v;
+      bool ok = true;
+      for (int i = 0; i < 2 && ok; ++i) {
+        const double aa = d.x * d.x + d.z * d.z, bb = o2.x * d.x + o2.z * d.z;
+        const double cc = o2.x * o2.x + o2.z * o2.z - 0.09, disc = bb * bb - aa * cc;
+        if (disc < 0) { ok = false; break; }
+        o2 += ((i == 0 ? -1 : 1) * std::sqrt(disc) - bb) / aa * d;
+        glm::dvec3 nn = glm::normalize(glm::dvec3(o2.x, 0, o2.z));
+        const optics::Interaction<double> r =
+            optics::Refract(d * (i == 0 ? 1.0 : 1.5), nn, i == 0 ? 1.0 : 1.5, i == 0 ? 1.5 : 1.0);
+        ok = r.status == optics::Status::ok;
+        d = glm::normalize(r.s);
       }
-    EXPECT_GT(n, 300);
-    return sum / std::max(n, 1);
-  };
-  long long with_quadrics = 0, without = 0;
-  const double quadric = mean_angle(rod, &with_quadrics);
+      if (!ok) continue;
+      const glm::dvec3 got(f.directions[std::size_t(y) * 64 + x]);
+      sum += AngleDeg(got, d);
+      r.max_dy = std::max(r.max_dy, std::abs(got.y - v.y));
+      ++r.pixels;
+    }
+  r.mean_deg = sum / std::max(r.pixels, 1);
+  return r;
+}
+
+TEST(Series, AGlassRodRefractsAtItsOsculatingQuadrics) {
+  // Under exact, with its principal curvatures the rays through its side match an analytic trace
+  // through the cylinder; with the mean curvature's spheres alone they do not.
+  Object rod = GlassRod();
+  const RodMeasure quadric = MeasureRod(rod, RenderModel::exact);
   rod.principal.clear();
-  const double spheres = mean_angle(rod, &without);
-  EXPECT_GT(with_quadrics, 300);
-  EXPECT_EQ(without, 0);
+  const RodMeasure spheres = MeasureRod(rod, RenderModel::exact);
+  EXPECT_GT(quadric.pixels, 300);
+  EXPECT_GT(spheres.pixels, 300);
+  EXPECT_GT(quadric.quadric, 300);
+  EXPECT_EQ(spheres.quadric, 0);
   // (Measured 0.024 degrees at the quadrics, 21.9 with the spheres.)
-  EXPECT_LT(quadric, 0.05);
-  EXPECT_GT(spheres, 1.0);
+  EXPECT_LT(quadric.mean_deg, 0.05);
+  EXPECT_GT(spheres.mean_deg, 1.0);
+}
+
+TEST(Series, ParaxialAndThinAtAGlassRodBendOneWayOnly) {
+  // Paraxial and thin with the rod's principal curvatures: the astigmatic lens (a 4x4 matrix)
+  // bends the rays across the rod only, as the cylinder does (the direction's y component kept);
+  // the lens of the mean curvature's spheres bends them along it too.
+  for (const RenderModel model : {RenderModel::paraxial, RenderModel::thin}) {
+    SCOPED_TRACE(int(model));
+    Object rod = GlassRod();
+    const RodMeasure astigmatic = MeasureRod(rod, model);
+    rod.principal.clear();
+    const RodMeasure spheres = MeasureRod(rod, model);
+    EXPECT_GT(astigmatic.quadric, 300);
+    EXPECT_EQ(spheres.quadric, 0);
+    EXPECT_LT(astigmatic.max_dy, 1e-6);
+    EXPECT_GT(spheres.max_dy, 0.01);
+    // (Measured: paraxial 3.17 degrees against 6.49 with the spheres, thin 9.06 against 17.7;
+    // the y component kept to 2e-8 against changes of 0.12 and 0.44.)
+    EXPECT_LT(astigmatic.mean_deg, spheres.mean_deg);
+  }
+}
+
+TEST(Series, AHollowObjectsSolidBaseIsNotAThinShell) {
+  // A cup: the rod's side (radius 0.3) around a cavity of radius 0.25 over a solid base 0.3
+  // thick (y from -1.5 to -1.2). Seen from the base's height, the rays through its side cross
+  // solid glass, a cylinder, whose exact trace they match; a thin shell (the test before: the
+  // path's middle nearer the cavity than half its length) would keep them straight.
+  mesh::TriangleMesh m = *mesh::Revolution(
+      {{0, -1.5}, {0.3, -1.5}, {0.3, 1.5}, {0.25, 1.5}, {0.25, -1.2}, {0, -1.2}}, 128, 30);
+  for (auto* v : {&m.positions, &m.normals})
+    for (glm::dvec3& p : *v) p = {p.x, p.z, -p.y};
+  Glass g;
+  g.fresnel = false;
+  Object cup = MakeObject("cup", m, g);
+  for (std::size_t i = 0; i < cup.mesh.positions.size(); ++i) {
+    const glm::dvec3 n = cup.mesh.normals[i], p = cup.mesh.positions[i];
+    const double r = std::hypot(p.x, p.z);
+    const bool side = std::abs(n.y) < 0.5;
+    // Outside the side bends away from its normal (convex), inside toward it (concave).
+    const double k = side ? (glm::dot(n, glm::dvec3(p.x, 0, p.z)) > 0 ? 1 / r : -1 / r) : 0;
+    cup.curvature.push_back(float(k / 2));
+    cup.principal.push_back({float(std::max(k, 0.0)), float(std::min(k, 0.0)),
+                             glm::vec3(glm::cross(glm::dvec3(0, 1, 0), n))});
+  }
+  const RodMeasure base = MeasureRod(cup, RenderModel::exact, -1.35, -1.35, -1.45, -1.25);
+  EXPECT_GT(base.pixels, 200);
+  // (Measured 0.029 degrees; 26.4 as thin shells.)
+  EXPECT_LT(base.mean_deg, 0.1);
 }
 
 }  // namespace

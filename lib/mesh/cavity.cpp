@@ -41,7 +41,7 @@ std::vector<glm::dvec3> CavitySurface(const TriangleMesh& mesh, std::span<const 
   std::vector<bool> is_concave(P.size(), false);
   for (std::uint32_t v : concave) is_concave[v] = true;
   std::vector<glm::dvec3> points;
-  const double spacing = diag / 256;
+  const double spacing = CavitySpacing(diag);
   constexpr std::size_t kMaxPoints = std::size_t(1) << 21;
   for (const auto& f : mesh.faces) {
     if (!(is_concave[f[0]] || is_concave[f[1]] || is_concave[f[2]])) continue;

@@ -9,7 +9,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <numeric>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -38,22 +40,61 @@ class PointGrid {
     std::vector<std::uint32_t> next(start_.begin(), start_.end() - 1);
     for (const glm::dvec3& p : points) points_[next[Cell(p)]++] = p;
   }
-  // Whether some point lies within `r` of `p`.
-  bool Within(const glm::dvec3& p, double r) const {
-    if (points_.empty() || !(r > 0)) return false;
+  // Of the points within `r` of `around`, the nearest to `p`, if any.
+  std::optional<glm::dvec3> Nearest(const glm::dvec3& p, const glm::dvec3& around,
+                                    double r) const {
+    if (points_.empty() || !(r > 0)) return std::nullopt;
     glm::ivec3 a, b;
     for (int k = 0; k < 3; ++k) {
-      a[k] = std::max(0, int(std::floor((p[k] - r - lo_[k]) / cell_)));
-      b[k] = std::min(n_[k] - 1, int(std::floor((p[k] + r - lo_[k]) / cell_)));
-      if (a[k] > b[k]) return false;
+      a[k] = std::max(0, int(std::floor((around[k] - r - lo_[k]) / cell_)));
+      b[k] = std::min(n_[k] - 1, int(std::floor((around[k] + r - lo_[k]) / cell_)));
+      if (a[k] > b[k]) return std::nullopt;
     }
+    double best2 = std::numeric_limits<double>::infinity();
+    std::optional<glm::dvec3> best;
     for (int z = a.z; z <= b.z; ++z)
       for (int y = a.y; y <= b.y; ++y)
         for (int x = a.x; x <= b.x; ++x) {
           const std::size_t c = (std::size_t(z) * n_[1] + y) * n_[0] + x;
-          for (std::uint32_t i = start_[c]; i < start_[c + 1]; ++i)
-            if (glm::dot(points_[i] - p, points_[i] - p) < r * r) return true;
+          for (std::uint32_t i = start_[c]; i < start_[c + 1]; ++i) {
+            const glm::dvec3& q = points_[i];
+            const double d2 = glm::dot(q - p, q - p);
+            if (d2 < best2 && glm::dot(q - around, q - around) < r * r) best2 = d2, best = q;
+          }
         }
+    return best;
+  }
+  // Whether some point lies within `r` of the segment from `a` to `b`. (Visited in steps of a
+  // cell along the segment, the cells within r and half a step of each: a long diagonal
+  // segment's bounding box holds far more cells.)
+  bool NearSegment(const glm::dvec3& a, const glm::dvec3& b, double r) const {
+    if (points_.empty() || !(r > 0)) return false;
+    const glm::dvec3 ab = b - a;
+    const double len2 = glm::dot(ab, ab);
+    const int steps = std::max(1, int(std::ceil(std::sqrt(len2) / cell_)));
+    const double reach = r + 0.5 * std::sqrt(len2) / steps;
+    for (int k = 0; k <= steps; ++k) {
+      const glm::dvec3 at = a + (double(k) / steps) * ab;
+      glm::ivec3 c0, c1;
+      bool empty = false;
+      for (int d = 0; d < 3; ++d) {
+        c0[d] = std::max(0, int(std::floor((at[d] - reach - lo_[d]) / cell_)));
+        c1[d] = std::min(n_[d] - 1, int(std::floor((at[d] + reach - lo_[d]) / cell_)));
+        empty = empty || c0[d] > c1[d];
+      }
+      if (empty) continue;
+      for (int z = c0.z; z <= c1.z; ++z)
+        for (int y = c0.y; y <= c1.y; ++y)
+          for (int x = c0.x; x <= c1.x; ++x) {
+            const std::size_t c = (std::size_t(z) * n_[1] + y) * n_[0] + x;
+            for (std::uint32_t i = start_[c]; i < start_[c + 1]; ++i) {
+              const glm::dvec3 ap = points_[i] - a;
+              const double t = len2 > 0 ? std::clamp(glm::dot(ap, ab) / len2, 0.0, 1.0) : 0.0;
+              const glm::dvec3 d = ap - t * ab;
+              if (glm::dot(d, d) < r * r) return true;
+            }
+          }
+    }
     return false;
   }
 
@@ -79,5 +120,7 @@ class PointGrid {
 // corner, about diag / 256 apart, at most 64 per edge and 2^21 in all: a long band of a
 // revolution has vertices only at its ends), nothing otherwise.
 std::vector<glm::dvec3> CavitySurface(const TriangleMesh& mesh, std::span<const float> curvature);
+// The spacing of those points for a mesh whose bounding box has diagonal `diag`.
+inline double CavitySpacing(double diag) { return diag / 256; }
 
 }  // namespace lensmap::mesh

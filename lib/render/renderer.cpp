@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <numeric>
 #include <span>
@@ -20,6 +21,7 @@
 #include "envmap/transform.h"
 #include "mesh/cavity.h"
 #include "mesh/measure.h"
+#include "optics/astigmatic.h"
 #include "optics/dispersion.h"
 #include "optics/frame.h"
 #include "optics/quadric.h"
@@ -412,6 +414,13 @@ bool Astigmatic(const SurfacePoint& sp) {
          std::abs(sp.k1 - sp.k2) > 0.25 * std::max(std::abs(sp.k1), std::abs(sp.k2));
 }
 
+// Whether any vertex of the object is astigmatic (decided once per render).
+bool AnyAstigmatic(const Object& obj) {
+  for (const scene::PrincipalCurvature& c : obj.principal)
+    if (std::abs(c.k1 - c.k2) > 0.25f * std::max(std::abs(c.k1), std::abs(c.k2))) return true;
+  return false;
+}
+
 optics::OsculatingQuadric<double> QuadricAt(const SurfacePoint& sp) {
   return optics::OsculatingQuadric<double>::Make(sp.position, sp.normal, sp.k1, sp.k2, sp.d1);
 }
@@ -435,6 +444,121 @@ std::optional<optics::QuadricTraced<double>> TraceSeriesQuadrics(
   return optics::TraceQuadrics(QuadricAt(in), QuadricAt(out), nu_before, nu, nu_after, o, dir, kGuidedBounces);
 }
 
+// The paraxial and thin models where a surface is astigmatic: the lens of the two points'
+// osculating quadrics, each one's curvature tensor in the lens frame's transverse axes, traced
+// with the 4x4 matrix (optics/astigmatic.h; counted `quadric`). Its axis generalises the
+// lattice of lenses' line through the two centres to a common normal of the quadrics: from a
+// first line, kAxisSteps times the line along the mean of the quadrics' normals where it meets
+// them, through the middle of those normal lines' closest points (for two spheres, their
+// centres' line after one step; for a cylinder, a line across its axis). The first line: the
+// ray; with `radial`, the first quadric's normal line where the ray meets it (the ray enters at
+// the vertex; measured better for paraxial at a cylinder, 3.17 degrees against 6.76 on a glass
+// rod, and at a hollow object's walls in a series). The vertices: where the last line meets the
+// quadrics. nullopt where the normals there still differ by more than about 8 degrees (no
+// common normal near: a lens's flat face and its cylindrical rim), for the spheres' lens.
+// `lens`: the lens AOV's d and the tensors' mean curvatures.
+constexpr int kAxisSteps = 3;
+constexpr double kAxisNormals = 0.99;
+
+struct AstigmaticTraced {
+  std::optional<Fallback> failed;
+  optics::Traced<double> t;
+  double d = 0;
+  glm::vec3 lens{0};
+};
+
+std::optional<AstigmaticTraced> TraceAstigmatic(const SurfacePoint& in, const SurfacePoint& out,
+                                                RenderModel model, double nu_before, double nu,
+                                                double nu_after, const glm::dvec3& o,
+                                                const glm::dvec3& dir, bool radial) {
+  AstigmaticTraced r;
+  const optics::OsculatingQuadric<double> q1 = QuadricAt(in), q2 = QuadricAt(out);
+  // The line's crossings of the quadrics: into the first, out of the second (as TraceQuadrics).
+  const double chord = glm::length(out.position - in.position);
+  optics::QuadricHit<double> h1, h2;
+  auto meet = [&](const glm::dvec3& through, const glm::dvec3& a) {
+    const double reach = 2 * (chord + glm::length(through - in.position)) + 1e-9;
+    h1 = optics::Intersect(q1, through - reach * a, a, false);
+    if (h1.status != optics::Status::ok) return false;
+    h2 = optics::Intersect(q2, h1.point, a, true);
+    return h2.status == optics::Status::ok;
+  };
+  glm::dvec3 axis = glm::normalize(dir), through = o;
+  if (radial) {
+    // The normal line where the ray's line meets the first quadric (the peeled point's if
+    // not). (From behind: a paraxial ray's point lies on a vertex plane, maybe past it.)
+    const double back = 2 * (chord + glm::length(o - in.position));
+    const optics::QuadricHit<double> h = optics::Intersect(q1, o - back * axis, axis, false);
+    const bool hit = h.status == optics::Status::ok;
+    through = hit ? h.point : in.position;
+    axis = hit ? -h.normal : (glm::dot(in.normal, axis) < 0 ? -in.normal : in.normal);
+  }
+  if (!meet(through, axis)) {
+    r.failed = Fallback::miss;
+    return r;
+  }
+  for (int k = 0; k < kAxisSteps; ++k) {
+    // The normal lines at the crossings; the next line: their mean direction, through the
+    // middle of their closest points (of the crossings where they are parallel).
+    const glm::dvec3 m1 = glm::dot(h1.normal, axis) < 0 ? -h1.normal : h1.normal;
+    const glm::dvec3 m2 = glm::dot(h2.normal, axis) < 0 ? -h2.normal : h2.normal;
+    const glm::dvec3 w = h1.point - h2.point;
+    const double b = glm::dot(m1, m2), den = 1 - b * b;
+    glm::dvec3 mid = 0.5 * (h1.point + h2.point);
+    if (den > 1e-12) {
+      const double e = glm::dot(m1, w), f = glm::dot(m2, w);
+      const double s = (b * f - e) / den, t = (f - b * e) / den;
+      mid = 0.5 * (h1.point + s * m1 + h2.point + t * m2);
+    }
+    const glm::dvec3 next = glm::normalize(m1 + m2);
+    const optics::QuadricHit<double> keep1 = h1, keep2 = h2;
+    if (!meet(mid, next)) {
+      h1 = keep1;
+      h2 = keep2;
+      break;
+    }
+    axis = next;
+  }
+  if (glm::dot(h1.normal, h2.normal) > -kAxisNormals) return std::nullopt;
+  const glm::dvec3 v1 = h1.point, v2 = h2.point;
+  const auto frame = optics::LensFrame<double>::Make(axis, v1);
+  if (!frame) {
+    r.failed = Fallback::outside_domain;
+    return r;
+  }
+  const double d = glm::dot(v2 - v1, axis);
+  if (!(d >= 0)) {
+    r.failed = Fallback::negative_thickness;
+    return r;
+  }
+  // K = R diag(k1, k2) R^T, signed as rho: convex toward the incoming light is positive (the
+  // entry's outward normal faces the light, the exit's looks away from it).
+  auto tensor = [&](const optics::OsculatingQuadric<double>& q, double sign) {
+    double c = glm::dot(q.d1, frame->u), s = glm::dot(q.d1, frame->v);
+    const double len = std::hypot(c, s);
+    c = len > 1e-12 ? c / len : 1.0;
+    s = len > 1e-12 ? s / len : 0.0;
+    return sign * optics::CurvatureTensor(q.k1, q.k2, c, s);
+  };
+  const optics::AstigmaticLens<double> lens{tensor(q1, 1.0), tensor(q2, -1.0), d, nu, nu_before,
+                                            nu_after};
+  r.t = optics::TraceAstigmaticWorld(lens, ToOptics(model), *frame, optics::Ray<double>{o, dir});
+  if (r.t.status != optics::Status::ok) {
+    r.failed = FromStatus(r.t.status);
+    return r;
+  }
+  r.d = d;
+  r.lens = glm::vec3(float(d), float(0.5 * (lens.K1.xx + lens.K1.yy)),
+                     float(0.5 * (lens.K2.xx + lens.K2.yy)));
+  return r;
+}
+
+// Whether the paraxial or thin model takes the astigmatic lens for these two points.
+bool UsesAstigmaticLens(RenderModel model, const SurfacePoint& a, const SurfacePoint& b) {
+  return (model == RenderModel::paraxial || model == RenderModel::thin) && a.principal &&
+         b.principal && (Astigmatic(a) || Astigmatic(b));
+}
+
 
 // How the rasterizer treats an object, decided once per render.
 struct ObjectSetup {
@@ -453,9 +577,50 @@ struct ObjectSetup {
   // tumbler), and the cavity's surface (scene::Object::cavity).
   bool hollow = false;
   std::shared_ptr<const mesh::PointGrid> cavity;
-  // Exact, with principal curvatures: the samples interpolate them (the quadrics).
+  double cavity_spacing = 0;  // between the cavity's points (mesh::CavitySpacing)
+  // With principal curvatures, the samples interpolate them: exact (the quadrics: `quadrics`),
+  // and paraxial and thin on an object with an astigmatic vertex (the astigmatic lens).
   bool principal = false;
+  bool quadrics = false;
 };
+
+// The osculating quadric of a wall's inner surface, parallel to the outer surface at `sp` at
+// the depth w (principal radii shortened by w, seen from the glass: concave), its outward normal
+// into the cavity. nullopt where w is not finite or reaches a centre of curvature.
+std::optional<optics::OsculatingQuadric<double>> InnerWall(const SurfacePoint& sp, double w) {
+  if (!std::isfinite(w) || !sp.principal || !(sp.k1 * w < 0.9) || !(sp.k2 * w < 0.9))
+    return std::nullopt;
+  return optics::OsculatingQuadric<double>::Make(sp.position - w * sp.normal, -sp.normal,
+                                                 -sp.k1 / (1 - sp.k1 * w),
+                                                 -sp.k2 / (1 - sp.k2 * w), sp.d1);
+}
+
+// A thin shell's chord under exact (a hollow object's wall met near its silhouette): the wall's
+// inner surface taken parallel to the entry's quadric at the wall's thickness there (the
+// distance to the cavity's surface, marched inward along the normal to where cavity points
+// are near, up to `path`). Where it reflects the refracted ray totally, the ray leaves
+// through the outer surface again: that ray; nullopt where the ray enters the cavity (a thin
+// shell indeed) or no inner surface is found. (Measured on the glass of water, exact: 2.34
+// degrees and 26.0 dB, from 5.12 and 24.4; the wine glass 2.18 and 26.0 from 3.65 and 24.1.)
+// (Out of line: rare, and kept off the single lens's path.)
+[[gnu::noinline]] std::optional<optics::QuadricTraced<double>> GuidedThroughWall(
+    const ObjectSetup& setup, const SurfacePoint& in, double path, double nu,
+    const glm::dvec3& eye, const glm::dvec3& view) {
+  double w = std::numeric_limits<double>::infinity();
+  const double step = setup.cavity_spacing, reach = 3 * step;
+  for (double t = reach; t < path && step > 0; t += reach) {
+    const auto c = setup.cavity->Nearest(in.position, in.position - t * in.normal, reach);
+    if (!c) continue;
+    w = glm::length(*c - in.position);
+    break;
+  }
+  const auto inner = InnerWall(in, w);
+  if (!inner) return std::nullopt;
+  const optics::QuadricTraced<double> t =
+      optics::TraceQuadrics(QuadricAt(in), *inner, 1.0, nu, 1.0, eye, view, kGuidedBounces);
+  if (t.status != optics::Status::ok || !t.back) return std::nullopt;
+  return t;
+}
 
 // The exact model's exit point A' on the second sphere (Procedure 4), from the outgoing ray
 // that TraceWorld places on the exit vertex plane: the line's crossing of the sphere nearest that
@@ -555,21 +720,44 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
           // A hollow object crossed twice through convex (or flat) surfaces: a solid part
           // (a stem, a foot), or a wall met near its silhouette, where two spheres would make a
           // solid ball of it while a thin wall refracts the ray into the cavity, to cross it
-          // and the wall beyond. Under exact, the quadrics' path tells them apart: one whose
-          // middle is nearer the cavity's surface than half its length crosses the cavity.
+          // and the wall beyond. Under exact, the quadrics' path tells them apart: one that
+          // passes within the cavity points' spacing of the cavity's surface crosses the cavity
+          // (measured on the glass of water: 5.12 degrees, 24.4 dB; with a path whose middle is
+          // nearer the cavity than half its length, 7.25 and 21.9: the tumbler's solid base).
           const bool shell = setup.hollow && in.curvature >= 0 && out->curvature >= 0;
+          // Paraxial and thin at an astigmatic pair: the astigmatic lens where the quadrics
+          // have a common normal, else as without principal curvatures; a thin shell told
+          // apart as under exact, by the quadrics' path.
+          const bool astigmatic = UsesAstigmaticLens(model, in, *out);
           std::optional<optics::QuadricTraced<double>> q;
-          if (model == RenderModel::exact && in.principal && out->principal &&
-              (shell || Astigmatic(in) || Astigmatic(*out)))
+          if ((model == RenderModel::exact && in.principal && out->principal &&
+               (shell || Astigmatic(in) || Astigmatic(*out))) ||
+              (astigmatic && shell))
             q = optics::TraceQuadrics(QuadricAt(in), QuadricAt(*out), 1.0, double(iors[ch]), 1.0,
                                       eye, view, kGuidedBounces);
           const bool ok = q && q->status == optics::Status::ok;
-          if (shell && (!ok || setup.cavity->Within(0.5 * (q->entry + q->origin),
-                                                   0.5 * glm::length(q->origin - q->entry)))) {
+          bool thin_shell =
+              shell && (!ok || setup.cavity->NearSegment(q->entry, q->origin,
+                                                           setup.cavity_spacing));
+          std::optional<AstigmaticTraced> a;
+          if (astigmatic && !thin_shell) {
+            a = TraceAstigmatic(in, *out, model, 1.0, iors[ch], 1.0, eye, view,
+                                model == RenderModel::paraxial);
+            thin_shell = shell && !a;
+          }
+          if (thin_shell) {
             if (ch == 0) counters.Count(Fallback::thin_shell);
             from = out->position;
             decided = true;
-          } else if (q) {
+            if (ok && model == RenderModel::exact) {
+              if (const auto t = GuidedThroughWall(setup, in, q->path, double(iors[ch]), eye,
+                                                   view)) {
+                dir = recorded = t->direction;
+                from = t->origin;
+                thickness = t->path;
+              }
+            }
+          } else if (q && model == RenderModel::exact) {
             if (ch == 0) counters.Count(Fallback::quadric);
             if (ok) {
               dir = recorded = q->direction;
@@ -578,6 +766,17 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
               s.lens = glm::vec3(float(thickness), float(in.curvature), float(-out->curvature));
             } else {
               fb = FromStatus(q->status);
+            }
+            decided = true;
+          } else if (a) {
+            if (ch == 0) counters.Count(Fallback::quadric);
+            if (!a->failed) {
+              dir = recorded = a->t.direction;
+              from = a->t.origin;
+              thickness = a->d;
+              s.lens = a->lens;
+            } else {
+              fb = a->failed;
             }
             decided = true;
           } else {
@@ -717,7 +916,7 @@ struct SeriesElement {
 SeriesElement TraceSeriesElement(const SurfacePoint& a, const SurfacePoint& b, RenderModel model,
                                  double nu_before, double nu, double nu_after,
                                  const glm::dvec3& o, const glm::dvec3& dir,
-                                 TileCounters* counters) {
+                                 TileCounters* counters, bool hollow) {
   SeriesElement e;
   if (const auto q = TraceSeriesQuadrics(a, b, model, nu_before, nu, nu_after, o, dir)) {
     if (counters) counters->Count(Fallback::quadric);
@@ -731,6 +930,21 @@ SeriesElement TraceSeriesElement(const SurfacePoint& a, const SurfacePoint& b, R
     e.back = q->back;
     e.lens = glm::vec3(float(glm::length(q->origin - q->entry)), float(a.curvature),
                        float(-b.curvature));
+    return e;
+  }
+  // (Paraxial: radial at a hollow object's walls; along the ray through a solid, whose far
+  // vertex plane can lie beyond the next surface: on the glass of water 11.3 degrees against
+  // 12.8 radial.)
+  if (const auto t = UsesAstigmaticLens(model, a, b)
+                         ? TraceAstigmatic(a, b, model, nu_before, nu, nu_after, o, dir,
+                                           model == RenderModel::paraxial && hollow)
+                         : std::nullopt) {
+    if (counters) counters->Count(Fallback::quadric);
+    e.failed = t->failed;
+    e.origin = t->t.origin;
+    e.direction = t->t.direction;
+    e.path = t->d;
+    e.lens = t->lens;
     return e;
   }
   SampleLens sl;
@@ -814,7 +1028,8 @@ Shaded ShadeSeries(const Scene& scene, const std::vector<ObjectSetup>& setup,
       const double n_after = media.Index(setup, index_ch);
       const SeriesElement e = TraceSeriesElement(a.sp, b.sp, setup[a.object].model, n_before,
                                                  n_in, n_after, o, dir,
-                                                 ch == 0 ? &counters : nullptr);
+                                                 ch == 0 ? &counters : nullptr,
+                                                 setup[a.object].hollow);
       if (e.failed) {
         if (*e.failed == Fallback::miss && i > 0 && a.object == b.object && !a.back && b.back) {
           // The bent ray passes by a whole object the straight view ray met (its entry and
@@ -935,8 +1150,12 @@ Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
     // (With a probe, `none` starts its lookup from the exit point.)
     os.needs_exit = g->lens == LensSource::local ||
                     (os.model == RenderModel::none && (os.absorption.absorbs || obj.probe));
-    os.principal = os.model == RenderModel::exact && g->lens == LensSource::local &&
-                   obj.principal.size() == obj.mesh.positions.size();
+    const bool principal = g->lens == LensSource::local &&
+                           obj.principal.size() == obj.mesh.positions.size();
+    os.quadrics = os.model == RenderModel::exact && principal;
+    os.principal = os.quadrics || ((os.model == RenderModel::paraxial ||
+                                    os.model == RenderModel::thin) &&
+                                   principal && AnyAstigmatic(obj));
     if (g->lens == LensSource::local) {
       if (obj.cavity_searched) {
         os.cavity = obj.cavity;
@@ -945,6 +1164,7 @@ Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
         os.cavity = std::make_shared<mesh::PointGrid>(std::move(c));
       }
       os.hollow = os.cavity != nullptr;
+      os.cavity_spacing = mesh::CavitySpacing(glm::length(os.hi - os.lo));
     }
     if (g->lens != LensSource::local) {
       const ObjectLens& ol = g->object_lens;
@@ -963,7 +1183,7 @@ Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
 
 // How many of a sample's peeled layers form one series: up to where the ray is back in the
 // open and the next surface belongs to another object whose bounding box does not meet the
-// last one's, unless both are exact at quadrics (ObjectSetup::principal). Glass standing apart
+// last one's, unless both are exact at quadrics (ObjectSetup::quadrics). Glass standing apart
 // (two balls in a row) is otherwise not a series: the bent ray leaving the first need not meet
 // the second where the straight view ray does, the lens of the second's spheres is traced
 // near its vertices, and what lies beyond the first is the near field's (its probe); measured
@@ -980,7 +1200,7 @@ int ContiguousLayers(const Geometry& geo, const std::vector<ObjectSetup>& setup,
     if (media.size > 0 || next == t.object) continue;
     const ObjectSetup &a = setup[t.object], &b = setup[next];
     const bool apart = glm::any(glm::lessThan(a.hi, b.lo)) || glm::any(glm::lessThan(b.hi, a.lo));
-    if (apart && !(a.principal && b.principal)) return j + 1;
+    if (apart && !(a.quadrics && b.quadrics)) return j + 1;
   }
   return count;
 }
