@@ -325,6 +325,10 @@ Runner SetupRender(CLI::App& sub) {
                                 "Render the frames A-B[xSTEP] of the camera path, one output each "
                                 "(-o with a frame field: # four digits, @ one, %04d)")
                      ->type_name("RANGE");
+  sub.add_option("--fps", opt->gltf.fps,
+                 "glTF: frames per second of the camera's animation, frame N at N / FPS seconds "
+                 "(default 24)")
+      ->check(CLI::Range(1e-3, 1e6));
   sub.add_option("--frame", opt->frame, "Render frame N of the camera path")
       ->check(CLI::Range(0l, kMaxFrame))
       ->excludes(frames);

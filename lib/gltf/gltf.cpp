@@ -22,6 +22,7 @@
 #include <glm/mat3x3.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cmath>
 #include <cstring>
@@ -32,6 +33,7 @@
 
 #include "core/files.h"
 #include "core/json_read.h"
+#include "core/sequence.h"
 #include "io/image.h"
 #include "scene/material.h"
 #include "scene/texture.h"
@@ -54,6 +56,7 @@ constexpr long long kMaxNodeInstances = 1'000'000;
 constexpr std::uint32_t kGlbMagic = 0x46546C67;  // "glTF"
 constexpr std::uint32_t kChunkJson = 0x4E4F534A;
 constexpr std::uint32_t kChunkBin = 0x004E4942;
+constexpr const char* kAnimationPointer = "KHR_animation_pointer";
 // The names the reader serves buffers under (tinygltf asks its file callbacks for them).
 constexpr const char* kBufferScheme = "lensmap-buffer:";
 
@@ -321,6 +324,7 @@ class Reader {
     CheckImages();
     CheckStructure();
     Parse();
+    ReadAnimations();
     Traverse();
     Bounds();
     return std::move(asset_);
@@ -426,6 +430,10 @@ class Reader {
         if (std::string(key) == "extensionsRequired")
           Fail(where,
                "extension \"" + name + "\" is required by the asset and not supported by lensmap");
+        if (name == kAnimationPointer) {
+          WarnAnimationPointer(where);
+          continue;
+        }
         Warn(where, "extension \"" + name + "\" is not supported: ignored");
       }
     }
@@ -590,9 +598,9 @@ class Reader {
         check(a[i], Root(key, i));
       }
     };
-    for (const char* key :
-         {"materials", "nodes", "scenes", "textures", "samplers", "skins", "animations"})
+    for (const char* key : {"materials", "nodes", "scenes", "textures", "samplers", "skins"})
       each(key, [](const json&, const Path&) {});
+    each("animations", [&](const json& an, const Path& where) { CheckAnimation(an, where); });
     each("accessors", [&](const json& a, const Path& where) {
       const auto c = Unsigned(a, "componentType", 0, where, true);
       if (c != 5120 && c != 5121 && c != 5122 && c != 5123 && c != 5125 && c != 5126)
@@ -646,6 +654,147 @@ class Reader {
         if (Number(k, "znear", 0, kw, 0, 1e30) <= 0) Fail(At(kw, "znear"), "expected a number > 0");
       }
     });
+  }
+
+  // An animation's samplers and channels: indices in range, known paths, a target once.
+  void CheckAnimation(const json& an, const Path& where) {
+    const json& samplers = Member(an, "samplers");
+    const json& channels = Member(an, "channels");
+    for (const char* key : {"samplers", "channels"}) {
+      const json& list = Member(an, key);
+      if (list.is_null()) Fail(where, std::string("missing \"") + key + "\"");
+      if (!list.is_array() || list.empty()) Fail(At(where, key), "expected a non-empty array");
+    }
+    for (std::size_t s = 0; s < samplers.size(); ++s) {
+      const Path sw = At(At(where, "samplers"), s);
+      const json& sj = samplers[s];
+      if (!sj.is_object()) Fail(sw, "expected an object");
+      Index(sj, "input", sw, Count("accessors"), "accessor");
+      Index(sj, "output", sw, Count("accessors"), "accessor");
+      const json& in = Member(sj, "interpolation");
+      if (!in.is_null() && in != "LINEAR" && in != "STEP" && in != "CUBICSPLINE")
+        Fail(At(sw, "interpolation"),
+             "expected \"LINEAR\", \"STEP\" or \"CUBICSPLINE\", got " + in.dump());
+    }
+    std::set<std::pair<long long, std::string>> targets;
+    for (std::size_t c = 0; c < channels.size(); ++c) {
+      const Path cw = At(At(where, "channels"), c);
+      const json& cj = channels[c];
+      if (!cj.is_object()) Fail(cw, "expected an object");
+      const json& sampler = Member(cj, "sampler");
+      if (sampler.is_null()) Fail(cw, "missing \"sampler\"");
+      if (!sampler.is_number_integer() || sampler.get<long long>() < 0 ||
+          sampler.get<std::uint64_t>() >= samplers.size())
+        Fail(At(cw, "sampler"), "sampler " + sampler.dump() + " does not exist (the animation has " +
+                                    std::to_string(samplers.size()) + ")");
+      const Path tw = At(cw, "target");
+      const json& target = Member(cj, "target");
+      if (!target.is_object())
+        Fail(target.is_null() ? cw : tw, target.is_null() ? "missing \"target\"" : "expected an object");
+      const json& path = Member(target, "path");
+      static const std::set<std::string> kPaths = {"translation", "rotation", "scale", "weights",
+                                                   "pointer"};
+      if (!path.is_string() || !kPaths.count(path.get<std::string>()))
+        Fail(path.is_null() ? tw : At(tw, "path"),
+             path.is_null() ? "missing \"path\""
+                            : "expected \"translation\", \"rotation\", \"scale\" or \"weights\", got " +
+                                  path.dump());
+      if (path == "pointer") continue;
+      const long long node = Index(target, "node", tw, Count("nodes"), "node", false);
+      if (node >= 0 && !targets.insert({node, path.get<std::string>()}).second)
+        Fail(tw, "node " + std::to_string(node) + "'s " + path.get<std::string>() +
+                     " is the target of an earlier channel of the animation too (glTF allows one)");
+    }
+  }
+
+  void WarnAnimationPointer(const Path& where) {
+    if (pointer_warned_) return;
+    pointer_warned_ = true;
+    Warn(where, "KHR_animation_pointer is not supported: what it animates (a camera's yfov, "
+                "materials, lights) stays as the file gives it");
+  }
+
+  // -- Animations: every channel of a node's translation, rotation or scale read and checked
+  // (each sampler once), the targets kept for the traversal; morph target weights and other
+  // properties are not rendered.
+  void ReadAnimations() {
+    const json& animations = Array("animations");
+    targets_.resize(animations.size());
+    for (std::size_t a = 0; a < animations.size(); ++a) {
+      const json& channels = animations[a].at("channels");
+      std::map<std::pair<std::size_t, bool>, int> read;  // (sampler, rotation): its index
+      for (std::size_t c = 0; c < channels.size(); ++c) {
+        const Path tw = At(At(At(Root("animations", a), "channels"), c), "target");
+        const json& target = channels[c].at("target");
+        const std::string path = target.at("path").get<std::string>();
+        if (path == "pointer") {
+          WarnAnimationPointer(tw);
+          continue;
+        }
+        if (!target.contains("node")) continue;  // (glTF: such a channel is ignored)
+        const auto node = target.at("node").get<std::size_t>();
+        animated_.insert(node);
+        if (path == "weights") continue;
+        if (Member(Array("nodes")[node], "matrix").is_array())
+          Fail(At(tw, "node"), "node " + std::to_string(node) +
+                                   " has a \"matrix\": an animated node has translation, rotation "
+                                   "and scale instead (glTF)");
+        const bool rotation = path == "rotation";
+        const auto s = channels[c].at("sampler").get<std::size_t>();
+        auto it = read.find({s, rotation});
+        if (it == read.end()) {
+          asset_.samplers.push_back(ReadSampler(a, s, rotation));
+          it = read.emplace(std::pair{s, rotation}, int(asset_.samplers.size()) - 1).first;
+        }
+        auto& slots = targets_[a].emplace(node, std::array<int, 3>{-1, -1, -1}).first->second;
+        slots[path == "translation" ? 0 : rotation ? 1 : 2] = it->second;
+      }
+    }
+  }
+
+  Sampler ReadSampler(std::size_t a, std::size_t s, bool rotation) {
+    const Path where = At(At(Root("animations", a), "samplers"), s);
+    const json& sj = Array("animations")[a]["samplers"][s];
+    Sampler out;
+    out.rotation = rotation;
+    const json& in = Member(sj, "interpolation");
+    out.interpolation = in == "STEP"          ? Interpolation::step
+                        : in == "CUBICSPLINE" ? Interpolation::cubic_spline
+                                              : Interpolation::linear;
+    const auto input = std::size_t(sj.at("input").get<long long>());
+    const auto output = std::size_t(sj.at("output").get<long long>());
+    std::size_t n = 0, m = 0;
+    out.times = ReadAccessor(input, At(where, "input"), TINYGLTF_TYPE_SCALAR, false, false, &n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double t = out.times[i];
+      std::ostringstream e;
+      e << "accessor " << input << " element " << i << ": time " << t;
+      if (i == 0 && t < 0) Fail(At(where, "input"), e.str() + " (times are seconds, >= 0)");
+      if (i > 0 && !(t > out.times[i - 1]))
+        Fail(At(where, "input"), e.str() + " does not follow " + [&] {
+          std::ostringstream p;
+          p << out.times[i - 1];
+          return p.str();
+        }() + " (the times must increase strictly)");
+    }
+    const int type = rotation ? TINYGLTF_TYPE_VEC4 : TINYGLTF_TYPE_VEC3;
+    const std::vector<double> v = ReadAccessor(output, At(where, "output"), type, rotation, true, &m);
+    const bool cubic = out.interpolation == Interpolation::cubic_spline;
+    if (m != n * (cubic ? 3 : 1))
+      Fail(At(where, "output"),
+           "accessor " + std::to_string(output) + " has " + std::to_string(m) +
+               " elements, expected " + std::to_string(n * (cubic ? 3 : 1)) + " (" +
+               (cubic ? "CUBICSPLINE: an in-tangent, a value and an out-tangent" : "one") +
+               " for each of input accessor " + std::to_string(input) + "'s " +
+               std::to_string(n) + " times)");
+    for (std::size_t k = 0; k < m; ++k) {
+      const double* e = v.data() + k * (rotation ? 4 : 3);
+      out.values.emplace_back(e[0], e[1], e[2], rotation ? e[3] : 0.0);
+      if (rotation && (!cubic || k % 3 == 1) && glm::length(out.values.back()) < 1e-6)
+        Fail(At(where, "output"), "accessor " + std::to_string(output) + " element " +
+                                      std::to_string(k) + ": the quaternion is zero");
+    }
+    return out;
   }
 
   // -- tinygltf: the structure, with buffers served from buffers_.
@@ -1269,7 +1418,9 @@ class Reader {
   }
 
   // -- The scene's nodes, depth first.
-  glm::dmat4 LocalMatrix(std::size_t i) {
+  NodeTransform LocalTransform(std::size_t i) {
+    NodeTransform nt;
+    nt.node = i;
     const Path where = Root("nodes", i);
     const json& n = Array("nodes")[i];
     const bool has_matrix = n.contains("matrix");
@@ -1284,23 +1435,23 @@ class Reader {
         for (int r = 0; r < 4; ++r) m[c][r] = v[std::size_t(4 * c + r)];
       if (m[0][3] != 0 || m[1][3] != 0 || m[2][3] != 0 || m[3][3] != 1)
         Fail(At(where, "matrix"), "not an affine transform (its last row must be 0, 0, 0, 1)");
-      return m;
+      nt.local = m;
+      return nt;
     }
     const auto t = Numbers(n, "translation", {0, 0, 0}, where, -1e300, 1e300);
     const auto r = Numbers(n, "rotation", {0, 0, 0, 1}, where, -1e300, 1e300);
     const auto s = Numbers(n, "scale", {1, 1, 1}, where, -1e300, 1e300);
-    glm::dquat q(r[3], r[0], r[1], r[2]);
-    const double len = glm::length(q);
-    if (len < 1e-6) Fail(At(where, "rotation"), "the quaternion is zero");
-    q = q / len;
-    glm::dmat4 m = glm::mat4_cast(q);
-    for (int c = 0; c < 3; ++c) m[c] *= s[std::size_t(c)];
-    m[3] = glm::dvec4(t[0], t[1], t[2], 1);
-    return m;
+    nt.translation = {t[0], t[1], t[2]};
+    nt.rotation = {r[0], r[1], r[2], r[3]};
+    nt.scale = {s[0], s[1], s[2]};
+    if (glm::length(nt.rotation) < 1e-6) Fail(At(where, "rotation"), "the quaternion is zero");
+    nt.local = TrsMatrix(nt.translation, nt.rotation, nt.scale);
+    return nt;
   }
 
+  // `moving`: an ancestor is animated.
   void Visit(std::size_t node, const glm::dmat4& parent, const Path& from,
-             std::vector<std::size_t>& stack) {
+             std::vector<std::size_t>& stack, bool moving) {
     const std::size_t count = Count("nodes");
     if (node >= count)
       Fail(from, "node " + std::to_string(node) + " does not exist (the file has " +
@@ -1315,7 +1466,9 @@ class Reader {
     const Path where = Root("nodes", node);
     const json& nj = Array("nodes")[node];
     if (!nj.is_object()) Fail(where, "expected an object");
-    const glm::dmat4 world = parent * LocalMatrix(node);
+    const NodeTransform local = LocalTransform(node);
+    const glm::dmat4 world = parent * local.local;
+    moving = moving || animated_.count(node);
     const tinygltf::Node& n = model_.nodes[node];
     const std::string node_name = n.name.empty() ? JsonPathString(where) : n.name;
     if (nj.contains("mesh")) {
@@ -1360,6 +1513,7 @@ class Reader {
         if (asset_.triangles > options_.max_triangles)
           Fail(prim_path, "the scene would have more than " +
                               std::to_string(options_.max_triangles) + " triangles");
+        if (moving) moving_.push_back(name);
         asset_.objects.push_back(std::move(obj));
       }
     }
@@ -1380,6 +1534,9 @@ class Reader {
         cn.aspect = Number(pj, "aspectRatio", 0, persp, 0, 1e6);
         cn.znear = Number(pj, "znear", 1e-3, persp, 0, 1e30);
         cn.camera_name = cam.name;
+        cn.chain = chain_;
+        cn.chain.push_back(local);
+        AnimateCamera(cn);
         asset_.cameras.push_back(cn);
       }
     }
@@ -1387,13 +1544,36 @@ class Reader {
       const json& ch = nj.at("children");
       if (!ch.is_array()) Fail(At(where, "children"), "expected an array of node indices");
       stack.push_back(node);
+      chain_.push_back(local);
       for (std::size_t k = 0; k < ch.size(); ++k) {
         const Path cp = At(At(where, "children"), k);
         if (!ch[k].is_number_integer() || ch[k].get<long long>() < 0)
           Fail(cp, "expected a node index");
-        Visit(ch[k].get<std::size_t>(), world, cp, stack);
+        Visit(ch[k].get<std::size_t>(), world, cp, stack, moving);
       }
+      chain_.pop_back();
       stack.pop_back();
+    }
+  }
+
+  // The first animation that moves one of the camera's nodes drives them; any other that moves
+  // one is not rendered (a warning).
+  void AnimateCamera(CameraNode& cn) {
+    for (std::size_t a = 0; a < targets_.size(); ++a) {
+      bool moves = false;
+      for (NodeTransform& nt : cn.chain) {
+        const auto it = targets_[a].find(nt.node);
+        if (it == targets_[a].end()) continue;
+        moves = true;
+        if (cn.animation < 0) nt.samplers = it->second;
+      }
+      if (!moves) continue;
+      if (cn.animation < 0)
+        cn.animation = int(a);
+      else
+        Warn(Root("animations", a),
+             "moves the camera \"" + cn.name + "\" too: not rendered (" +
+                 JsonPathString(Root("animations", std::size_t(cn.animation))) + ", the first, is)");
     }
   }
 
@@ -1463,11 +1643,21 @@ class Reader {
           root_paths.push_back(Root("nodes", i));
         }
     }
-    for (const char* key : {"animations", "skins"})
-      if (Count(key) > 0) Warn({std::string(key)}, "not rendered: the nodes' own transforms are");
+    if (Count("skins") > 0) Warn({std::string("skins")}, "not rendered: the nodes' own transforms are");
     std::vector<std::size_t> stack;
     for (std::size_t k = 0; k < roots.size(); ++k)
-      Visit(roots[k], glm::dmat4(1.0), root_paths[k], stack);
+      Visit(roots[k], glm::dmat4(1.0), root_paths[k], stack, false);
+    if (!moving_.empty()) {
+      std::string names;
+      for (std::size_t k = 0; k < moving_.size() && k < 3; ++k)
+        names += (k ? ", " : "") + moving_[k];
+      if (moving_.size() > 3) names += ", ...";
+      Warn({std::string("animations")},
+           "object animation is not rendered: the " + std::to_string(moving_.size()) +
+               (moving_.size() == 1 ? " object" : " objects") + " it moves (" + names +
+               ") stay where the nodes' own transforms put them (a camera's animation is "
+               "rendered: render --frames)");
+    }
     asset_.camera_count = model_.cameras.size();
   }
 
@@ -1504,6 +1694,12 @@ class Reader {
   std::set<std::string> warned_, names_;
   std::set<std::pair<std::size_t, std::size_t>> flat_;  // primitives given flat normals
   long long instances_ = 0;
+  // Per animation, the nodes whose translation, rotation, scale it animates: their samplers.
+  std::vector<std::map<std::size_t, std::array<int, 3>>> targets_;
+  std::set<std::size_t> animated_;  // every node a channel targets
+  std::vector<NodeTransform> chain_;  // the ancestors of the node visited
+  std::vector<std::string> moving_;   // the objects under an animated node
+  bool pointer_warned_ = false;
 };
 
 }  // namespace
@@ -1526,47 +1722,56 @@ Expected<Asset> ReadAsset(const std::filesystem::path& path, const ReadOptions& 
   }
 }
 
-Expected<scene::Camera> ChooseCamera(const Asset& asset, const std::string& select) {
+namespace {
+
+// The camera node `select` names (ChooseCamera); nullptr: none (the framing camera).
+Expected<const CameraNode*> FindCamera(const Asset& asset, const std::string& select) {
+  if (select.empty()) return asset.cameras.empty() ? nullptr : &asset.cameras[0];
+  const bool number =
+      std::all_of(select.begin(), select.end(), [](unsigned char c) { return std::isdigit(c); });
+  for (const CameraNode& c : asset.cameras)
+    if (number ? std::to_string(c.camera) == select : c.name == select || c.camera_name == select)
+      return &c;
+  std::string names;
+  for (const CameraNode& c : asset.cameras)
+    names += (names.empty() ? "" : ", ") + std::to_string(c.camera) + " \"" + c.name + "\"";
+  return Error{asset.path.string() + ": --camera " + select + ": no camera " +
+               (number ? "index" : "named") + " " + select + " in the scene (" +
+               std::to_string(asset.camera_count) + " in the file" +
+               (names.empty() ? "" : "; instanced: " + names) + ")"};
+}
+
+// The camera of a camera node whose world matrix is `world`; the error is located at the node.
+Expected<scene::Camera> CameraOf(const CameraNode& node, const glm::dmat4& world) {
   scene::Camera cam;
-  const CameraNode* chosen = nullptr;
-  if (!select.empty()) {
-    const bool number =
-        std::all_of(select.begin(), select.end(), [](unsigned char c) { return std::isdigit(c); });
-    for (std::size_t k = 0; k < asset.cameras.size() && !chosen; ++k) {
-      const CameraNode& c = asset.cameras[k];
-      if (number ? std::to_string(c.camera) == select : c.name == select || c.camera_name == select)
-        chosen = &c;
-    }
-    if (!chosen) {
-      std::string names;
-      for (const CameraNode& c : asset.cameras)
-        names += (names.empty() ? "" : ", ") + std::to_string(c.camera) + " \"" + c.name + "\"";
-      return Error{asset.path.string() + ": --camera " + select + ": no camera " +
-                   (number ? "index" : "named") + " " + select + " in the scene (" +
-                   std::to_string(asset.camera_count) + " in the file" +
-                   (names.empty() ? "" : "; instanced: " + names) + ")"};
-    }
-  } else if (!asset.cameras.empty()) {
-    chosen = &asset.cameras[0];
-  }
-  if (chosen) {
-    const glm::dmat3 l(chosen->world);
-    cam.position = glm::dvec3(chosen->world[3]);
-    const glm::dvec3 forward = l * glm::dvec3(0, 0, -1);
-    if (!(glm::length(forward) > 0))
-      return Error{asset.path.string() + ": " + JsonPathString(chosen->node) +
-                   ": the camera's transform is singular"};
-    cam.look_at = cam.position + glm::normalize(forward);
-    cam.up = l * glm::dvec3(0, 1, 0);
-    cam.vfov_deg = glm::degrees(chosen->yfov);
-    cam.height = 480;
-    cam.width = chosen->aspect > 0
-                    ? std::clamp(int(std::lround(480 * chosen->aspect)), 1, scene::kMaxImageSide)
-                    : 640;
-    if (chosen->znear > 0) cam.near = chosen->znear;
+  const glm::dmat3 l(world);
+  cam.position = glm::dvec3(world[3]);
+  const glm::dvec3 forward = l * glm::dvec3(0, 0, -1);
+  if (!(glm::length(forward) > 0))
+    return Error{JsonPathString(node.node) + ": the camera's transform is singular"};
+  cam.look_at = cam.position + glm::normalize(forward);
+  cam.up = l * glm::dvec3(0, 1, 0);
+  cam.vfov_deg = glm::degrees(node.yfov);
+  cam.height = 480;
+  cam.width = node.aspect > 0
+                  ? std::clamp(int(std::lround(480 * node.aspect)), 1, scene::kMaxImageSide)
+                  : 640;
+  if (node.znear > 0) cam.near = node.znear;
+  return cam;
+}
+
+}  // namespace
+
+Expected<scene::Camera> ChooseCamera(const Asset& asset, const std::string& select) {
+  auto chosen = FindCamera(asset, select);
+  if (!chosen) return chosen.error();
+  if (*chosen) {
+    auto cam = CameraOf(**chosen, (*chosen)->world);
+    if (!cam) return Error{asset.path.string() + ": " + cam.error().message};
     return cam;
   }
   // The framing camera.
+  scene::Camera cam;
   const glm::dvec3 center = 0.5 * (asset.min + asset.max);
   double radius = 0.5 * glm::length(asset.max - asset.min);
   if (!(radius > 0)) radius = 1;
@@ -1578,6 +1783,51 @@ Expected<scene::Camera> ChooseCamera(const Asset& asset, const std::string& sele
   cam.up = {0, 1, 0};
   cam.near = 1e-3 * distance;
   return cam;
+}
+
+Expected<scene::CameraPath> CameraAnimation(const Asset& asset, const std::string& select,
+                                            double fps) {
+  auto chosen = FindCamera(asset, select);
+  if (!chosen) return chosen.error();
+  scene::CameraPath path;
+  if (!*chosen || (*chosen)->animation < 0) return path;
+  const CameraNode& node = **chosen;
+  const std::string where =
+      asset.path.string() + ": animations[" + std::to_string(node.animation) + "]: ";
+  double first = 0, last = 0;
+  bool any = false;
+  for (const NodeTransform& nt : node.chain)
+    for (const int k : nt.samplers) {
+      if (k < 0) continue;
+      const std::vector<double>& t = asset.samplers[std::size_t(k)].times;
+      first = any ? std::min(first, t.front()) : t.front();
+      last = any ? std::max(last, t.back()) : t.back();
+      any = true;
+    }
+  const double from = std::floor(first * fps), to = std::ceil(last * fps);
+  std::ostringstream span;
+  span << "the camera's animation runs from " << first << " to " << last << " s: at " << fps
+       << " frames a second, frames " << from << " to " << to;
+  if (!(to <= double(kMaxFrame)))
+    return Error{where + span.str() + ", past frame " + std::to_string(kMaxFrame)};
+  if (to - from + 1 > double(kMaxAnimationFrames))
+    return Error{where + span.str() + ", more than " + std::to_string(kMaxAnimationFrames) +
+                 " (a lower --fps samples fewer)"};
+  for (double frame = from; frame <= to; ++frame) {
+    const double time = frame / fps;
+    glm::dmat4 world(1.0);
+    for (const NodeTransform& nt : node.chain) world = world * LocalAt(nt, asset.samplers, time);
+    auto cam = CameraOf(node, world);
+    if (cam)
+      if (auto f = scene::MakeCameraFrame(*cam); !f) cam = f.error();
+    if (!cam) {
+      std::ostringstream at;
+      at << "frame " << frame << " (" << time << " s): ";
+      return Error{where + at.str() + cam.error().message};
+    }
+    path.keys.push_back({frame, cam->position, cam->look_at, cam->up, cam->vfov_deg});
+  }
+  return path;
 }
 
 }  // namespace lensmap::gltf

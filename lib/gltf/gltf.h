@@ -6,7 +6,9 @@
 // matrices. tinygltf parses the JSON; Draco (KHR_draco_mesh_compression) and meshoptimizer
 // (EXT_meshopt_compression) decompress; images are read through io/ from memory or files.
 // Every error and warning is located: "FILE[:LINE:COL]: JSON.PATH: what" (the line and column
-// for a .gltf; a .glb's JSON chunk has only the path), sizes checked before allocation.
+// for a .gltf; a .glb's JSON chunk has only the path), sizes checked before allocation. The
+// animation of a camera node (or of its ancestors) becomes a camera path; the animation of
+// other nodes is not rendered (one warning).
 #pragma once
 
 #include <glm/mat4x4.hpp>
@@ -20,7 +22,9 @@
 #include "builder/builder.h"
 #include "core/expected.h"
 #include "core/json_locate.h"
+#include "gltf/animation.h"
 #include "scene/camera.h"
+#include "scene/camera_path.h"
 
 namespace lensmap::gltf {
 
@@ -48,6 +52,10 @@ struct CameraNode {
   double yfov = 0;    // radians
   double aspect = 0;  // 0: not given
   double znear = 0;
+  // Its node and the node's ancestors, the scene's root first, and the animation (an index
+  // into the file's animations) that moves one of them: the first that does; -1: none.
+  std::vector<NodeTransform> chain;
+  int animation = -1;
 };
 
 struct Asset {
@@ -55,6 +63,7 @@ struct Asset {
   std::vector<Object> objects;
   std::vector<CameraNode> cameras;
   std::size_t camera_count = 0;               // the file's cameras, instanced or not
+  std::vector<Sampler> samplers;              // of the cameras' chains (NodeTransform::samplers)
   std::vector<std::string> warnings;          // located, each once
   std::vector<std::filesystem::path> inputs;  // the file, its external buffers and images
   glm::dvec3 min{0}, max{0};                  // world bounds of every object (empty: zeros)
@@ -72,5 +81,21 @@ Expected<Asset> ReadAsset(const std::filesystem::path& path, const ReadOptions& 
 // degrees looking at the centre of the bounds along -Z from the +Z side, raised 20 degrees, far
 // enough that the bounding sphere fits the height. Errors: `select` names no camera.
 Expected<scene::Camera> ChooseCamera(const Asset& asset, const std::string& select);
+
+// Frames per second of a glTF animation when none is given: frame N is at N / 24 seconds.
+inline constexpr double kDefaultFps = 24;
+// The most frames a camera animation is sampled at.
+inline constexpr long kMaxAnimationFrames = 1'000'000;
+
+// The camera path of ChooseCamera's camera when its node or an ancestor is animated: a key at
+// every whole frame N from floor(fps t_first) to ceil(fps t_last), the camera at time N / fps
+// seconds (ChooseCamera's camera of the animated node's world matrix), t_first and t_last the
+// first and last key times of the animation's samplers on the camera's nodes; linear, so each
+// frame is its key and frames outside the keys hold the end keys as glTF's samplers hold their
+// end values. Empty when nothing moves the camera. Errors: ChooseCamera's; a frame where the
+// camera's transform is singular; more than kMaxAnimationFrames frames, or a frame past
+// kMaxFrame.
+Expected<scene::CameraPath> CameraAnimation(const Asset& asset, const std::string& select,
+                                            double fps);
 
 }  // namespace lensmap::gltf

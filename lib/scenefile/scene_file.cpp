@@ -865,12 +865,16 @@ Expected<SceneFile> LoadGltfScene(const std::filesystem::path& path, const GltfO
   builder::SceneBuilder b({limits.max_triangles});
   auto camera = gltf::ChooseCamera(*asset, options.camera);
   if (!camera) return camera.error();
+  auto animation = gltf::CameraAnimation(*asset, options.camera,
+                                         options.fps > 0 ? options.fps : gltf::kDefaultFps);
+  if (!animation) return animation.error();
   camera->width = std::min(camera->width, limits.max_image_side);
   camera->height = std::min(camera->height, limits.max_image_side);
   if (Status st = b.SetCamera(*camera); !st)
     return Error{path.string() + ": the camera: " + st.error().message};
   SceneFile file;
   file.path = path;
+  file.camera_path = std::move(*animation);
   if (!options.environment.empty()) {
     if (Status st = SetEnvironmentOption(b, options.environment); !st) return st.error();
   } else {
@@ -898,6 +902,9 @@ Expected<SceneFile> LoadAnyScene(const std::filesystem::path& path, const GltfOp
   if (gltf::IsGltfPath(path)) return LoadGltfScene(path, options, limits);
   if (options.scene >= 0 || !options.camera.empty())
     return Error{path.string() + ": --gltf-scene and --camera are for glTF scenes (.gltf, .glb)"};
+  if (options.fps > 0)
+    return Error{path.string() +
+                 ": --fps is for glTF animations (a scene file's camera path is keyed by frame)"};
   auto file = LoadScene(path, limits);
   if (!file || options.environment.empty()) return file;
   builder::SceneBuilder b;

@@ -56,8 +56,8 @@ struct SceneFile {
   scene::Scene scene;
   RenderBlock render;
   CompareBlock compare;
-  // The camera's path (camera.path), resolved against scene.camera: scene::CameraAt gives the
-  // camera of a frame. Empty for a static camera.
+  // The camera's path (camera.path, or a glTF camera's animation), resolved against
+  // scene.camera: scene::CameraAt gives the camera of a frame. Empty for a static camera.
   scene::CameraPath camera_path;
   long long triangles = 0;
   // Every file LoadScene read (the scene file, environment map files, meshes, textures), for
@@ -91,12 +91,15 @@ Expected<SceneFile> LoadScene(const std::filesystem::path& path, const SceneLimi
 // A command's SCENE: a scene file, or a glTF 2.0 asset (.gltf, .glb, lib/gltf) rendered as it
 // is: its objects, its camera (`camera`: a camera index or name, gltf::ChooseCamera), the
 // environment from `environment` (none: no environment, as a scene file without one, and a
-// warning). `environment` given for a scene file replaces the file's; `scene` and `camera` are
-// for glTF only (an error for a scene file).
+// warning). A camera whose node (or an ancestor) is animated moves along the animation: the
+// file's camera_path (gltf::CameraAnimation, frame N at N / fps seconds). `environment` given
+// for a scene file replaces the file's; `scene`, `camera` and `fps` are for glTF only (an error
+// for a scene file).
 struct GltfOptions {
   int scene = -1;            // the glTF scene (--gltf-scene); -1: the file's default
   std::string camera;        // --camera NAME|N
   std::string environment;   // --environment FILE
+  double fps = 0;            // --fps; 0: gltf::kDefaultFps
 };
 Expected<SceneFile> LoadAnyScene(const std::filesystem::path& path, const GltfOptions& options = {},
                                  const SceneLimits& limits = {});
