@@ -42,6 +42,27 @@ struct GltfDoc {
   int AddVec2(const std::vector<glm::vec2>& v) {
     return AddAccessor(AddView(v.data(), v.size() * 8), 5126, v.size(), "VEC2");
   }
+  // Floats as an accessor of `type` ("SCALAR", "VEC3", "VEC4"); its index.
+  int AddFloats(const std::vector<float>& v, const char* type) {
+    const std::size_t n = std::string(type) == "SCALAR" ? 1 : std::size_t(type[3] - '0');
+    return AddAccessor(AddView(v.data(), v.size() * 4), 5126, v.size() / n, type);
+  }
+  // A channel of animation `animation` (appended when it is the next one) animating `path` of
+  // `node` over `times` (seconds) with `values` (CUBICSPLINE: in-tangent, value, out-tangent a
+  // key), by a sampler of its own.
+  void AddChannel(std::size_t animation, int node, const std::string& path,
+                  const std::vector<float>& times, const std::vector<float>& values,
+                  const std::string& interpolation = "LINEAR") {
+    if (j["animations"].size() <= animation)
+      j["animations"].push_back(
+          {{"channels", nlohmann::json::array()}, {"samplers", nlohmann::json::array()}});
+    nlohmann::json& a = j["animations"][animation];
+    a["samplers"].push_back({{"input", AddFloats(times, "SCALAR")},
+                             {"output", AddFloats(values, path == "rotation" ? "VEC4" : "VEC3")},
+                             {"interpolation", interpolation}});
+    a["channels"].push_back(
+        {{"sampler", a["samplers"].size() - 1}, {"target", {{"node", node}, {"path", path}}}});
+  }
   int AddIndices(const std::vector<std::uint32_t>& v) {
     return AddAccessor(AddView(v.data(), v.size() * 4), 5125, v.size(), "SCALAR");
   }

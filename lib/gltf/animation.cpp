@@ -33,7 +33,8 @@ glm::dvec4 Sample(const Sampler& s, double time) {
   if (time == t[k] || s.interpolation == Interpolation::step) return value(k);
   const double dt = t[k + 1] - t[k], u = (time - t[k]) / dt;
   const glm::dvec4 a = value(k), b = value(k + 1);
-  if (s.interpolation == Interpolation::linear) return s.rotation ? Slerp(a, b, u) : a + u * (b - a);
+  if (s.interpolation == Interpolation::linear)
+    return s.rotation ? Slerp(a, b, u) : a + u * (b - a);
   // The cubic Hermite basis (Appendix C): out-tangent of k, in-tangent of k + 1.
   const double u2 = u * u, u3 = u2 * u;
   const glm::dvec4 p = (2 * u3 - 3 * u2 + 1) * a + (dt * (u3 - 2 * u2 + u)) * s.values[3 * k + 2] +

@@ -685,20 +685,23 @@ class Reader {
       if (sampler.is_null()) Fail(cw, "missing \"sampler\"");
       if (!sampler.is_number_integer() || sampler.get<long long>() < 0 ||
           sampler.get<std::uint64_t>() >= samplers.size())
-        Fail(At(cw, "sampler"), "sampler " + sampler.dump() + " does not exist (the animation has " +
+        Fail(At(cw, "sampler"), "sampler " + sampler.dump() +
+                                    " does not exist (the animation has " +
                                     std::to_string(samplers.size()) + ")");
       const Path tw = At(cw, "target");
       const json& target = Member(cj, "target");
       if (!target.is_object())
-        Fail(target.is_null() ? cw : tw, target.is_null() ? "missing \"target\"" : "expected an object");
+        Fail(target.is_null() ? cw : tw,
+             target.is_null() ? "missing \"target\"" : "expected an object");
       const json& path = Member(target, "path");
       static const std::set<std::string> kPaths = {"translation", "rotation", "scale", "weights",
                                                    "pointer"};
       if (!path.is_string() || !kPaths.count(path.get<std::string>()))
         Fail(path.is_null() ? tw : At(tw, "path"),
-             path.is_null() ? "missing \"path\""
-                            : "expected \"translation\", \"rotation\", \"scale\" or \"weights\", got " +
-                                  path.dump());
+             path.is_null()
+                 ? "missing \"path\""
+                 : "expected \"translation\", \"rotation\", \"scale\" or \"weights\", got " +
+                       path.dump());
       if (path == "pointer") continue;
       const long long node = Index(target, "node", tw, Count("nodes"), "node", false);
       if (node >= 0 && !targets.insert({node, path.get<std::string>()}).second)
@@ -710,8 +713,9 @@ class Reader {
   void WarnAnimationPointer(const Path& where) {
     if (pointer_warned_) return;
     pointer_warned_ = true;
-    Warn(where, "KHR_animation_pointer is not supported: what it animates (a camera's yfov, "
-                "materials, lights) stays as the file gives it");
+    Warn(where,
+         "KHR_animation_pointer is not supported: what it animates (a camera's yfov, "
+         "materials, lights) stays as the file gives it");
   }
 
   // -- Animations: every channel of a node's translation, rotation or scale read and checked
@@ -767,26 +771,26 @@ class Reader {
     out.times = ReadAccessor(input, At(where, "input"), TINYGLTF_TYPE_SCALAR, false, false, &n);
     for (std::size_t i = 0; i < n; ++i) {
       const double t = out.times[i];
+      if ((i == 0 && t >= 0) || (i > 0 && t > out.times[i - 1])) continue;
       std::ostringstream e;
       e << "accessor " << input << " element " << i << ": time " << t;
-      if (i == 0 && t < 0) Fail(At(where, "input"), e.str() + " (times are seconds, >= 0)");
-      if (i > 0 && !(t > out.times[i - 1]))
-        Fail(At(where, "input"), e.str() + " does not follow " + [&] {
-          std::ostringstream p;
-          p << out.times[i - 1];
-          return p.str();
-        }() + " (the times must increase strictly)");
+      if (i == 0)
+        e << " (times are seconds, >= 0)";
+      else
+        e << " does not follow " << out.times[i - 1] << " (the times must increase strictly)";
+      Fail(At(where, "input"), e.str());
     }
     const int type = rotation ? TINYGLTF_TYPE_VEC4 : TINYGLTF_TYPE_VEC3;
-    const std::vector<double> v = ReadAccessor(output, At(where, "output"), type, rotation, true, &m);
+    const std::vector<double> v =
+        ReadAccessor(output, At(where, "output"), type, rotation, true, &m);
     const bool cubic = out.interpolation == Interpolation::cubic_spline;
     if (m != n * (cubic ? 3 : 1))
       Fail(At(where, "output"),
            "accessor " + std::to_string(output) + " has " + std::to_string(m) +
                " elements, expected " + std::to_string(n * (cubic ? 3 : 1)) + " (" +
                (cubic ? "CUBICSPLINE: an in-tangent, a value and an out-tangent" : "one") +
-               " for each of input accessor " + std::to_string(input) + "'s " +
-               std::to_string(n) + " times)");
+               " for each of input accessor " + std::to_string(input) + "'s " + std::to_string(n) +
+               " times)");
     for (std::size_t k = 0; k < m; ++k) {
       const double* e = v.data() + k * (rotation ? 4 : 3);
       out.values.emplace_back(e[0], e[1], e[2], rotation ? e[3] : 0.0);
@@ -1573,7 +1577,8 @@ class Reader {
       else
         Warn(Root("animations", a),
              "moves the camera \"" + cn.name + "\" too: not rendered (" +
-                 JsonPathString(Root("animations", std::size_t(cn.animation))) + ", the first, is)");
+                 JsonPathString(Root("animations", std::size_t(cn.animation))) +
+                 ", the first, is)");
     }
   }
 
@@ -1643,7 +1648,8 @@ class Reader {
           root_paths.push_back(Root("nodes", i));
         }
     }
-    if (Count("skins") > 0) Warn({std::string("skins")}, "not rendered: the nodes' own transforms are");
+    if (Count("skins") > 0)
+      Warn({std::string("skins")}, "not rendered: the nodes' own transforms are");
     std::vector<std::size_t> stack;
     for (std::size_t k = 0; k < roots.size(); ++k)
       Visit(roots[k], glm::dmat4(1.0), root_paths[k], stack, false);
@@ -1696,7 +1702,7 @@ class Reader {
   long long instances_ = 0;
   // Per animation, the nodes whose translation, rotation, scale it animates: their samplers.
   std::vector<std::map<std::size_t, std::array<int, 3>>> targets_;
-  std::set<std::size_t> animated_;  // every node a channel targets
+  std::set<std::size_t> animated_;    // every node a channel targets
   std::vector<NodeTransform> chain_;  // the ancestors of the node visited
   std::vector<std::string> moving_;   // the objects under an animated node
   bool pointer_warned_ = false;
