@@ -1,13 +1,18 @@
 #!/usr/bin/env python3
 """Writes data/gltf/glass_on_floor.glb: the bundled glTF 2.0 demo scene.
 
-Usage: scripts/make_gltf_demo.py OUT.glb [CHECKER.png]
+Usage: scripts/make_gltf_demo.py [--orbit] OUT.glb [CHECKER.png]
 
 A glass ball (KHR_materials_transmission + _volume + _ior) on a checkered diffuse floor (the
 checker texture embedded in the GLB's buffer, tiled by KHR_texture_transform), a red cube on
 the left and a blue cube on the right behind it, a mirror ball, and a camera (a node turned
 down 13.4 degrees about +X, the image 1.5:1). Python's standard library only, deterministic;
 no third-party content (public domain, CC0; the checker texture is data/textures/checker.png).
+
+--orbit (data/gltf/glass_on_floor_orbit.glb): the same scene with the camera under a rig node at
+the origin that an animation turns about +Y, 0 to -60 degrees over 2 seconds (LINEAR: slerp, keys
+at 0, 1 and 2 s), while the camera's own translation rises 0.6 to 1.2 (CUBICSPLINE, flat ends):
+frames 0 to 48 at 24 frames a second.
 """
 
 import json
@@ -127,9 +132,12 @@ class Glb:
 
 
 def main():
-    if len(sys.argv) not in (2, 3):
+    args = sys.argv[1:]
+    orbit = "--orbit" in args
+    args = [a for a in args if a != "--orbit"]
+    if len(args) not in (1, 2):
         sys.exit(__doc__)
-    checker = sys.argv[2] if len(sys.argv) == 3 else "data/textures/checker.png"
+    checker = args[1] if len(args) == 2 else "data/textures/checker.png"
     g = Glb()
     glass = g.material({"name": "glass", "pbrMetallicRoughness": {"roughnessFactor": 0},
                         "extensions": {"KHR_materials_transmission": {"transmissionFactor": 1},
@@ -175,11 +183,27 @@ def main():
          "rotation": [math.sin(pitch / 2), 0, 0, math.cos(pitch / 2)]},
     ]
     roots = [0, 1, 2, 5, 6]
+    if orbit:
+        # The camera under a rig at the origin, the rig turned, the camera raised.
+        g.j["nodes"].append({"name": "camera_rig", "children": [6]})
+        roots = [0, 1, 2, 5, 7]
+        times = g.accessor([(0.0,), (1.0,), (2.0,)], 5126, "SCALAR", "f", True)
+        turns = [(0, math.sin(math.radians(a) / 2), 0, math.cos(math.radians(a) / 2))
+                 for a in (0, -30, -60)]
+        lifts = [(0, 0, 0), (0, 0.6, 4.2), (0, 0, 0),  # in-tangent, value, out-tangent
+                 (0, 0.3, 0), (0, 0.9, 4.2), (0, 0.3, 0),
+                 (0, 0, 0), (0, 1.2, 4.2), (0, 0, 0)]
+        g.j["animations"] = [{"name": "orbit", "samplers": [
+            {"input": times, "output": g.accessor(turns, 5126, "VEC4", "f")},
+            {"input": times, "output": g.accessor(lifts, 5126, "VEC3", "f"),
+             "interpolation": "CUBICSPLINE"}], "channels": [
+            {"sampler": 0, "target": {"node": 7, "path": "rotation"}},
+            {"sampler": 1, "target": {"node": 6, "path": "translation"}}]}]
     g.j["scenes"] = [{"name": "demo", "nodes": roots}]
     g.j["scene"] = 0
     g.j["extensionsUsed"] = ["KHR_materials_transmission", "KHR_materials_volume",
                              "KHR_materials_ior", "KHR_texture_transform"]
-    g.write(sys.argv[1])
+    g.write(args[0])
 
 
 if __name__ == "__main__":
