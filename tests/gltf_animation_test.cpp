@@ -317,6 +317,23 @@ TEST(GltfAnimation, BadInputIsLocated) {
       << file.error().message;
 }
 
+TEST(GltfAnimation, TheBundledOrbit) {
+  auto file = scenefile::LoadAnyScene(std::string(LENSMAP_SOURCE_DIR) +
+                                      "/data/gltf/glass_on_floor_orbit.glb");
+  ASSERT_TRUE(file) << file.error().message;
+  EXPECT_EQ(file->warnings.size(), 1u) << "only the one about the environment";
+  const scene::CameraPath& path = file->camera_path;
+  ASSERT_EQ(path.keys.size(), 49u);
+  EXPECT_EQ(path.keys.front().frame, 0);
+  // Frame 0 is the static demo's camera; frame 48 (2 s) turned -60 degrees about +Y, raised to
+  // 1.2.
+  const scene::Camera& base = file->scene.camera;
+  ExpectNear(scene::CameraAt(path, base, 0).position, {0, 0.6, 4.2}, 1e-6, "frame 0");
+  const double a = glm::radians(-60.0);
+  ExpectNear(scene::CameraAt(path, base, 48).position, {4.2 * std::sin(a), 1.2, 4.2 * std::cos(a)},
+             1e-6, "frame 48");
+}
+
 // ---- lensmap render ---------------------------------------------------------------------------
 
 // The Rig's camera turning about its own +Y and rising: keys at t = 0, 0.25, 0.5, so at 4
