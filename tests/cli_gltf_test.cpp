@@ -17,16 +17,12 @@ const std::string kDemo = kSource + "/data/gltf/glass_on_floor.glb";
 
 GltfDoc Quad() {
   GltfDoc doc;
-  mesh::TriangleMesh m;
-  m.positions = {{-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}};
-  m.normals.assign(4, glm::dvec3(0, 0, 1));
-  m.faces = {{0, 1, 2}, {0, 2, 3}};
-  const int mat = doc.AddMaterial({{"emissiveFactor", {1, 0.5, 0.25}}});
+  const int quad = doc.AddEmissiveQuad();
   doc.j["cameras"] = {{{"type", "perspective"},
                        {"name", "front"},
                        {"perspective", {{"yfov", 1.0}, {"znear", 0.1}}}}};
-  doc.SetScene({doc.AddNode({{"mesh", doc.AddMesh(m, mat)}}),
-                doc.AddNode({{"camera", 0}, {"translation", {0, 0, 3}}})});
+  doc.SetScene(
+      {doc.AddNode({{"mesh", quad}}), doc.AddNode({{"camera", 0}, {"translation", {0, 0, 3}}})});
   return doc;
 }
 

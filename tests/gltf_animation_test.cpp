@@ -97,15 +97,11 @@ TEST(GltfAnimation, SamplersMatchHandComputedValues) {
 // A glTF document: an emissive quad, and a camera (node 2) under a rig node (node 1).
 GltfDoc Rig() {
   GltfDoc doc;
-  mesh::TriangleMesh m;
-  m.positions = {{-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}};
-  m.normals.assign(4, glm::dvec3(0, 0, 1));
-  m.faces = {{0, 1, 2}, {0, 2, 3}};
-  const int mat = doc.AddMaterial({{"emissiveFactor", {1, 0.5, 0.25}}});
+  const int mesh = doc.AddEmissiveQuad();
   doc.j["cameras"] = {{{"type", "perspective"},
                        {"name", "cam"},
                        {"perspective", {{"yfov", 0.9}, {"aspectRatio", 1.5}, {"znear", 0.1}}}}};
-  const int quad = doc.AddNode({{"mesh", doc.AddMesh(m, mat)}, {"name", "quad"}});
+  const int quad = doc.AddNode({{"mesh", mesh}, {"name", "quad"}});
   const int camera = 2;
   const int rig = doc.AddNode({{"name", "rig"}, {"children", {camera}}});
   doc.AddNode({{"camera", 0}, {"name", "cam"}, {"translation", {0, 0, 4}}});

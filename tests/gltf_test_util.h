@@ -87,6 +87,14 @@ struct GltfDoc {
     j["meshes"].push_back({{"primitives", {prim}}});
     return int(j["meshes"].size()) - 1;
   }
+  // A 2 x 2 quad at z = 0 facing +Z, emissive (1, 0.5, 0.25); the mesh's index.
+  int AddEmissiveQuad() {
+    mesh::TriangleMesh m;
+    m.positions = {{-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}};
+    m.normals.assign(4, glm::dvec3(0, 0, 1));
+    m.faces = {{0, 1, 2}, {0, 2, 3}};
+    return AddMesh(m, AddMaterial({{"emissiveFactor", {1, 0.5, 0.25}}}));
+  }
   int AddNode(nlohmann::json node) {
     j["nodes"].push_back(std::move(node));
     return int(j["nodes"].size()) - 1;
