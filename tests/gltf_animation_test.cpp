@@ -216,8 +216,8 @@ TEST(GltfAnimation, WarningsForWhatIsNotRendered) {
                           "(animations[0], the first, is)"),
             std::string::npos)
       << found[1];
-  EXPECT_NE(found[2].find("animations: object animation is not rendered: the 1 object it moves "
-                          "(quad) stay where"),
+  EXPECT_NE(found[2].find("animations: object animation is not rendered: 1 moving object "
+                          "(quad) is drawn where its node's own transform puts it"),
             std::string::npos)
       << found[2];
 }

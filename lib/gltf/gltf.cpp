@@ -1658,11 +1658,13 @@ class Reader {
       for (std::size_t k = 0; k < moving_.size() && k < 3; ++k)
         names += (k ? ", " : "") + moving_[k];
       if (moving_.size() > 3) names += ", ...";
+      const bool one = moving_.size() == 1;
       Warn({std::string("animations")},
-           "object animation is not rendered: the " + std::to_string(moving_.size()) +
-               (moving_.size() == 1 ? " object" : " objects") + " it moves (" + names +
-               ") stay where the nodes' own transforms put them (a camera's animation is "
-               "rendered: render --frames)");
+           "object animation is not rendered: " + std::to_string(moving_.size()) +
+               (one ? " moving object (" : " moving objects (") + names +
+               (one ? ") is drawn where its node's own transform puts it"
+                    : ") are drawn where their nodes' own transforms put them") +
+               " (a camera's animation is rendered: render --frames)");
     }
     asset_.camera_count = model_.cameras.size();
   }
