@@ -42,6 +42,7 @@ struct FarmOptions {
   std::string script;
   std::string job_name = "lensmap";
   bool json = false;
+  scenefile::GltfOptions gltf;  // for a glTF SCENE (and --environment for any), passed on
 };
 
 // `text` for a POSIX shell, in single quotes.
@@ -77,6 +78,8 @@ bool OnPath(const std::string& tool) {
 // What the script needs, resolved.
 struct Plan {
   std::string lensmap, scene, output, preview, work;
+  std::string scene_args;   // the glTF options and --environment, for bake
+  std::string render_args;  // the same and --fps, for render
   FrameRange range;
   long chunks = 1;
   int columns = 1, rows = 1;  // regions
@@ -118,8 +121,8 @@ std::string Script(const FarmOptions& opt, const Plan& p) {
     << "pre=$(submit" << JobOptions(opt, "pre") << " --output=" << ShellQuote(logs + "/pre-%j.out")
     << " <<'LENSMAP_JOB'\n#!/bin/bash\nset -euo pipefail\n";
   if (p.bake)
-    s << lensmap << " bake " << scene << " -o " << ShellQuote(bake) << " --cache-dir "
-      << ShellQuote(fits) << threads << " --json\n";
+    s << lensmap << " bake " << scene << p.scene_args << " -o " << ShellQuote(bake)
+      << " --cache-dir " << ShellQuote(fits) << threads << " --json\n";
   else
     s << "# (raytrace: no probe to bake, no curvature to fit)\ntrue\n";
   s << "LENSMAP_JOB\n)\necho \"preprocess $pre\"\n\n";
@@ -149,7 +152,8 @@ std::string Script(const FarmOptions& opt, const Plan& p) {
     region_args = " -o " + ShellQuote(p.output);
     if (!p.preview.empty()) region_args += " --preview " + ShellQuote(p.preview);
   }
-  s << lensmap << " render " << scene << " --frames \"$first-${last}x" << p.range.step << "\""
+  s << lensmap << " render " << scene << p.render_args << " --frames \"$first-${last}x"
+    << p.range.step << "\""
     << region_args << " --skip-existing";
   if (p.bake) s << " --bake " << ShellQuote(bake) << " --cache-dir " << ShellQuote(fits);
   s << threads << " --quiet --json\nLENSMAP_JOB\n)\necho \"render $render\"\n";
@@ -195,7 +199,7 @@ int RunFarm(const FarmOptions& opt) {
   if (opt.submit && !OnPath("sbatch"))
     return Fail(kCommand, "--submit needs Slurm: sbatch is not on PATH (install slurm-client, "
                           "or leave out --submit to write the script)");
-  auto loaded = scenefile::LoadAnyScene(opt.scene);
+  auto loaded = scenefile::LoadAnyScene(opt.scene, opt.gltf);
   if (!loaded) return Fail(kCommand, loaded.error().message);
   const scenefile::SceneFile& sc = *loaded;
   p.width = sc.scene.camera.width;
@@ -208,6 +212,22 @@ int RunFarm(const FarmOptions& opt) {
   std::error_code ec;
   p.lensmap = SelfPath();
   p.scene = fs::absolute(opt.scene, ec).lexically_normal().string();
+  // (The render tasks get the fps too; bake's probes do not depend on the camera.)
+  const scenefile::GltfOptions& g = opt.gltf;
+  std::string common, fps;
+  if (g.scene >= 0) common += " --gltf-scene " + std::to_string(g.scene);
+  if (!g.camera.empty()) common += " --camera " + ShellQuote(g.camera);
+  if (!g.environment.empty())
+    common += " --environment " +
+              ShellQuote(fs::absolute(g.environment, ec).lexically_normal().string());
+  if (g.fps > 0) {
+    std::ostringstream f;
+    f.precision(17);
+    f << g.fps;
+    fps = " --fps " + f.str();
+  }
+  p.scene_args = common;
+  p.render_args = common + fps;
   const std::string output = !opt.output.empty() ? opt.output : sc.render.output;
   if (output.empty()) return Fail(kCommand, "no output: give -o PATTERN or render.output");
   p.output = fs::absolute(output, ec).lexically_normal().string();
@@ -282,7 +302,11 @@ Runner SetupFarm(CLI::App& sub) {
   sub.require_subcommand(1);
   CLI::App* slurm = sub.add_subcommand(
       "slurm", "Write (or submit) an sbatch script rendering a frame sequence on Slurm");
-  slurm->add_option("SCENE", opt->scene, "Scene file (JSON)")->required()->check(CLI::ExistingFile);
+  slurm->add_option("SCENE", opt->scene, kSceneHelp)->required()->check(CLI::ExistingFile);
+  AddGltfOptions(*slurm, &opt->gltf);
+  slurm->add_option("--fps", opt->gltf.fps,
+                    "glTF: frames per second of the camera's animation (passed to the tasks)")
+      ->check(CLI::Range(1e-3, 1e6));
   slurm->add_option("--frames", opt->frames, "The frames A-B[xSTEP]")
       ->required()
       ->type_name("RANGE");

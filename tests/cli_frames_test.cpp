@@ -285,6 +285,33 @@ TEST(CliFarm, SlurmScriptHasThePreprocessingTheArrayAndItsDependency) {
             2);
 }
 
+TEST(CliFarm, AGltfSceneGivesItsOptionsToTheTasks) {
+  // The bundled animated glTF: --environment (absolute), --camera and --fps reach the render
+  // tasks, the same but --fps the bake; a scene file refuses the glTF-only options.
+  TempDir dir;
+  const std::string glb = std::string(LENSMAP_SOURCE_DIR) + "/data/gltf/glass_on_floor_orbit.glb";
+  const std::string env = std::string(LENSMAP_SOURCE_DIR) + "/data/envmaps/courtyard_512.exr";
+  const test::RunResult r =
+      RunLensmap("farm slurm " + Q(glb) + " --frames 0-3 --chunk 2 -o " + Q(dir / "o.#.exr") +
+                 " --environment " + Q(env) + " --camera 0 --fps 12");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string args = " --camera '0' --environment '" + env + "'";
+  const std::size_t bake = r.out.find(" bake "), render = r.out.find(" render ");
+  ASSERT_NE(bake, std::string::npos) << r.out;
+  ASSERT_NE(render, std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(" bake '" + glb + "'" + args + " -o "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(" render '" + glb + "'" + args + " --fps 12 --frames"), std::string::npos)
+      << r.out;
+  EXPECT_EQ(r.out.substr(bake, render - bake).find("--fps"), std::string::npos) << r.out;
+  test::WriteFile(dir / "s.sh", r.out);
+  EXPECT_EQ(std::system(("bash -n " + Q(dir / "s.sh")).c_str()), 0);
+  const fs::path scene = WriteFramesScene(dir);
+  EXPECT_NE(RunLensmap("farm slurm " + Q(scene) + " --frames 1-2 -o " + Q(dir / "o.#.exr") +
+                       " --camera 0")
+                .exit_code,
+            0);
+}
+
 TEST(CliFarm, SubmitWithoutSlurmSaysSo) {
   TempDir dir;
   const fs::path scene = WriteFramesScene(dir);
