@@ -575,8 +575,8 @@ struct ObjectSetup {
   glm::dvec3 lo{0}, hi{0};                  // glass: the bounding box (series of lenses)
   // Glass with local curvature around a cavity (mesh::CavitySurface: a wine glass's bowl, a
   // tumbler), and the cavity's surface (scene::Object::cavity).
-  bool hollow = false;
-  std::shared_ptr<const mesh::PointGrid> cavity;
+  std::shared_ptr<const mesh::PointGrid> cavity;  // null: not hollow
+  bool hollow() const { return cavity != nullptr; }
   double cavity_spacing = 0;  // between the cavity's points (mesh::CavitySpacing)
   // With principal curvatures, the samples interpolate them: exact (the quadrics: `quadrics`),
   // and paraxial and thin on an object with an astigmatic vertex (the astigmatic lens).
@@ -649,7 +649,8 @@ glm::dvec3 ExitOnSecondSphere(const SampleLens& sl, const optics::Traced<double>
 // fallbacks: the exit surface point, or the entry without one).
 // The lookups of a glass sample in the environment at infinity, left to the caller to make
 // (in a batch): the transmitted directions (one per channel with dispersion), the reflected
-// one when F > 0, and how they combine (DeferredGlass::Resolve, ShadeGlass's own sum).
+// one when F > 0, and how they combine (Resolve: ShadeGlass's sum, made there too when it
+// looks up itself).
 struct DeferredGlass {
   std::array<glm::vec3, 3> transmitted;
   std::array<const Environment*, 3> transmitted_in{};  // the scene's map, or a pre-mirrored one
@@ -695,7 +696,6 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
   const std::array<double, 3> iors =
       dispersion ? optics::RgbIndices(g.ior, g.abbe)
                  : std::array<double, 3>{double(g.ior), double(g.ior), double(g.ior)};
-  glm::vec3 transmitted(0);
   // Absorption's path length: the lens's d once traced; before that (and for fallbacks) the
   // per-object lens's d, or the chord to the exit surface.
   double thickness = g.lens != LensSource::local ? g.object_lens.d
@@ -724,7 +724,7 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
           // passes within the cavity points' spacing of the cavity's surface crosses the cavity
           // (measured on the glass of water: 5.12 degrees, 24.4 dB; with a path whose middle is
           // nearer the cavity than half its length, 7.25 and 21.9: the tumbler's solid base).
-          const bool shell = setup.hollow && in.curvature >= 0 && out->curvature >= 0;
+          const bool shell = setup.hollow() && in.curvature >= 0 && out->curvature >= 0;
           // Paraxial and thin at an astigmatic pair: the astigmatic lens where the quadrics
           // have a common normal, else as without principal curvatures; a thin shell told
           // apart as under exact, by the quadrics' path.
@@ -835,32 +835,31 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
     counters.Count(*failed);
     s.fell_back = true;
   }
+  // The lookups and how they combine, made here or left to the caller.
+  DeferredGlass dg;
+  dg.channels = dispersion ? 3 : 1;
+  for (int ch = 0; ch < dg.channels; ++ch) {
+    dg.transmitted[ch] = glm::vec3(look_dir[ch]);
+    dg.transmitted_in[ch] = look_env[ch] ? look_env[ch]->get() : scene.environment.get();
+  }
+  dg.reflected = glm::vec3(refl);
+  dg.F = F;
+  // Beer-Lambert over the thickness (scene::Absorption, as the reference's).
+  dg.absorbs = setup.absorption.absorbs;
+  if (dg.absorbs) dg.transmittance = setup.absorption.Transmittance(thickness);
   if (defer && !obj.probe) {
-    defer->channels = dispersion ? 3 : 1;
-    for (int ch = 0; ch < defer->channels; ++ch) {
-      defer->transmitted[ch] = glm::vec3(look_dir[ch]);
-      defer->transmitted_in[ch] = look_env[ch] ? look_env[ch]->get() : scene.environment.get();
-    }
-    defer->reflected = glm::vec3(refl);
-    defer->F = F;
-    defer->absorbs = setup.absorption.absorbs;
-    if (defer->absorbs) defer->transmittance = setup.absorption.Transmittance(thickness);
+    *defer = dg;
     return s;
   }
   if (defer) defer->channels = 0;
-  for (int ch = 0; ch < (dispersion ? 3 : 1); ++ch) {
-    const glm::vec3 L = look_env[ch]
-                            ? (*look_env[ch])->Lookup(glm::vec3(look_dir[ch]))
-                            : NearFieldRadiance(scene, obj, look_from[ch], look_dir[ch], counters);
-    if (dispersion) transmitted[ch] = L[ch];
-    else transmitted = L;
-  }
-  // Beer-Lambert over the thickness (scene::Absorption, as the reference's).
-  if (setup.absorption.absorbs) transmitted *= setup.absorption.Transmittance(thickness);
-  // The reflected lookup only when it carries weight (Fresnel off: one lookup, as a mirror).
-  s.color = F > 0 ? float(F) * NearFieldRadiance(scene, obj, in.position, refl, counters) +
-                        float(1 - F) * transmitted
-                  : transmitted;
+  // (The near field traces the double directions.) The reflected lookup only when it carries
+  // weight (Fresnel off: one lookup, as a mirror).
+  glm::vec3 L[4];
+  for (int ch = 0; ch < dg.channels; ++ch)
+    L[ch] = look_env[ch] ? (*look_env[ch])->Lookup(glm::vec3(look_dir[ch]))
+                         : NearFieldRadiance(scene, obj, look_from[ch], look_dir[ch], counters);
+  if (F > 0) L[dg.channels] = NearFieldRadiance(scene, obj, in.position, refl, counters);
+  s.color = dg.Resolve(L);
   return s;
 }
 
@@ -1029,7 +1028,7 @@ Shaded ShadeSeries(const Scene& scene, const std::vector<ObjectSetup>& setup,
       const SeriesElement e = TraceSeriesElement(a.sp, b.sp, setup[a.object].model, n_before,
                                                  n_in, n_after, o, dir,
                                                  ch == 0 ? &counters : nullptr,
-                                                 setup[a.object].hollow);
+                                                 setup[a.object].hollow());
       if (e.failed) {
         if (*e.failed == Fallback::miss && i > 0 && a.object == b.object && !a.back && b.back) {
           // The bent ray passes by a whole object the straight view ray met (its entry and
@@ -1163,7 +1162,6 @@ Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
                  !c.empty()) {
         os.cavity = std::make_shared<mesh::PointGrid>(std::move(c));
       }
-      os.hollow = os.cavity != nullptr;
       os.cavity_spacing = mesh::CavitySpacing(glm::length(os.hi - os.lo));
     }
     if (g->lens != LensSource::local) {
