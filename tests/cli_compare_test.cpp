@@ -77,6 +77,40 @@ TEST(CliCompare, TheReferenceFinishesTrappedPathsAndCountsTheRest) {
             2);
 }
 
+// Issue 13's measures on the bundled series scenes, against the reference (the figures as
+// measured: the glass of water exact 30.36 dB; two balls in a row 40.5; the wine glass over
+// the pixels crossing 4+ surfaces exact 1.04 degrees, paraxial 2.88).
+TEST(CliCompare, TheSeriesScenesMeetTheirMeasures) {
+  auto run = [](const std::string& scene) {
+    test::TempDir dir;
+    const auto r = RunLensmap("compare " + Q(SceneFile(scene)) +
+                              " --runs 1 --threads 2 --json --quiet -o " + Q(dir / "out"));
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return json::parse(r.out);
+  };
+  auto row = [](const json& j, const std::string& model) {
+    for (const json& m : j["models"])
+      if (m["model"] == model && !m.value("near_field", false)) return m;
+    ADD_FAILURE() << "no row " << model;
+    return json();
+  };
+  const json water = run("compare_series_water.json");
+  EXPECT_GE(row(water, "exact")["psnr_db"].get<double>(), 30.0);
+  const json balls = run("compare_series_two_balls.json");
+  EXPECT_GE(row(balls, "exact")["psnr_db"].get<double>(), 30.0);
+  const json wine = run("compare_wine_glass.json");
+  EXPECT_LE(row(wine, "exact")["series_angle_mean_deg"].get<double>(), 1.5);
+  EXPECT_LE(row(wine, "paraxial")["series_angle_mean_deg"].get<double>(), 3.0);
+  // No model worse than none on the whole glass.
+  for (const json* j : {&water, &balls, &wine}) {
+    const double none = row(*j, "none")["angle_mean_deg"].get<double>();
+    for (const json& m : (*j)["models"]) {
+      SCOPED_TRACE((*j)["scene"].get<std::string>() + " " + m["model"].get<std::string>());
+      EXPECT_LE(m["angle_mean_deg"].get<double>(), none);
+    }
+  }
+}
+
 TEST(CliCompare, ReportOnSmoothLenses) {
   for (const std::string scene : {"compare_thin_lens.json", "compare_sphere.json"}) {
     SCOPED_TRACE(scene);

@@ -150,5 +150,72 @@ TEST(Quadric, TotalInternalReflectionIsFollowedBackOutThroughTheEntry) {
   EXPECT_NEAR(got.path, glm::length(at - entry) + glm::length(exit - at), 1e-12);
 }
 
+TEST(Quadric, AnExtentEndsAFlatFloorAtTheFarWall) {
+  // A glass cylinder (radius 1 about the y axis, y from 0 to 1). A ray enters its side at
+  // y = 0.2 heading down; the straight view ray left through the bottom, so the pair is the
+  // side's quadric (the cylinder) and the bottom's (the plane y = 0). The bent ray meets that
+  // plane only behind the far wall (z < -1): within the bounding box it leaves through the
+  // cylinder's far side, as the solid's exact trace.
+  const double nu = 1.5;
+  const V d = glm::normalize(V(0, -0.05, -1)), o = V(0.3, 0.2, 0) - 5.0 * d;
+  // The entry on the cylinder, by hand.
+  const double a = d.x * d.x + d.z * d.z, b = o.x * d.x + o.z * d.z, c = o.x * o.x + o.z * o.z - 1;
+  const V entry = o + ((-b - std::sqrt(b * b - a * c)) / a) * d;
+  const auto q1 =
+      OsculatingQuadric<double>::Make(entry, glm::normalize(V(entry.x, 0, entry.z)), 1.0, 0.0,
+                                      V(-entry.z, 0, entry.x));
+  const auto q2 = OsculatingQuadric<double>::Make(V(0.3, 0, -0.5), V(0, -1, 0), 0.0, 0.0,
+                                                  V(1, 0, 0));
+  V want;
+  ASSERT_TRUE(TraceCylinder(o, d, 1, nu, &want));
+  // Without it: the plane, met behind the far wall at grazing incidence, reflects totally.
+  const QuadricTraced<double> plane = TraceQuadrics(q1, q2, 1.0, nu, 1.0, o, d);
+  EXPECT_EQ(plane.status, Status::total_internal_reflection);
+  const Extent<double> box{V(-1, 0, -1), V(1, 1, 1), nullptr};
+  const QuadricTraced<double> got = TraceQuadrics(q1, q2, 1.0, nu, 1.0, o, d, 0, &box);
+  ASSERT_EQ(got.status, Status::ok);
+  EXPECT_TRUE(got.back);
+  EXPECT_NEAR(got.origin.x * got.origin.x + got.origin.z * got.origin.z, 1, 1e-12);
+  EXPECT_GT(got.origin.y, 0);
+  EXPECT_LT(AngleDeg(got.direction, want), 1e-9);
+}
+
+TEST(Quadric, AnExtentsSurfaceStandsInFarFromAQuadricsPoint) {
+  // A glass ball of radius 1, whose exit the pair gives wrongly: the tangent plane at a point
+  // on the ball far from where the bent ray leaves. The extent's surface (the ball's own
+  // quadric, wherever asked) moves the crossing onto the ball: the ball's exact trace. Asked
+  // only far from the plane's point, and never for the entry (met at its point).
+  const double nu = 1.5;
+  const V d = glm::normalize(V(0.1, 0, -1)), o = V(0.4, 0.1, 0) - 5.0 * d;
+  const double b = glm::dot(o, d), c = glm::dot(o, o) - 1;
+  const V entry = o + (-b - std::sqrt(b * b - c)) * d;
+  const auto ball_at = [](const V& p) {
+    const V n = glm::normalize(p);
+    return OsculatingQuadric<double>::Make(n, n, 1.0, 1.0, V(0, 1, 0));
+  };
+  const auto q1 = ball_at(entry);
+  const V far_point = glm::normalize(V(0, -0.6, -0.8));
+  const auto q2 = OsculatingQuadric<double>::Make(far_point, far_point, 0.0, 0.0, V(1, 0, 0));
+  int asked = 0;
+  Extent<double> box{V(-1), V(1), nullptr};
+  box.surface = [&](const OsculatingQuadric<double>& met, const V& at, const V& normal)
+      -> std::optional<OsculatingQuadric<double>> {
+    EXPECT_GT(glm::dot(normal, met.n), -1.0);
+    if (glm::length(at - met.p) < 0.05) return std::nullopt;
+    ++asked;
+    return ball_at(at);
+  };
+  V want;
+  ASSERT_TRUE(TraceBall(o, d, 1, nu, &want));
+  const QuadricTraced<double> plain = TraceQuadrics(q1, q2, 1.0, nu, 1.0, o, d);
+  ASSERT_EQ(plain.status, Status::ok);
+  EXPECT_GT(AngleDeg(plain.direction, want), 1.0);
+  const QuadricTraced<double> got = TraceQuadrics(q1, q2, 1.0, nu, 1.0, o, d, 0, &box);
+  ASSERT_EQ(got.status, Status::ok);
+  EXPECT_GT(asked, 0);
+  EXPECT_NEAR(glm::length(got.origin), 1, 1e-12);
+  EXPECT_LT(AngleDeg(got.direction, want), 1e-9);
+}
+
 }  // namespace
 }  // namespace lensmap::optics

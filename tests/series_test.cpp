@@ -308,16 +308,34 @@ bool TraceShell(glm::dvec3 o, glm::dvec3 d, double inner, double nu, glm::dvec3*
 TEST(Series, TheCavityIsFoundOnHollowMeshesOnly) {
   // The hollow sphere's cavity: points on its inner sphere (r = 0.8) only.
   const Object hollow = HollowSphere(0.8, 5);
-  const std::vector<glm::dvec3> points = mesh::CavitySurface(hollow.mesh, hollow.curvature);
+  const mesh::SurfaceSamples samples = mesh::CavitySurface(hollow.mesh, hollow.curvature);
+  const std::vector<glm::dvec3>& points = samples.points;
   ASSERT_GT(points.size(), 1000u);
-  for (const glm::dvec3& p : points) ASSERT_NEAR(glm::length(p), 0.8, 0.01);
-  const mesh::PointGrid grid(points);
-  EXPECT_TRUE(grid.NearSegment({0, 0.79, 0}, {0, 0.79, 0}, 0.02));
-  EXPECT_FALSE(grid.NearSegment({0, 0.9, 0}, {0, 0.9, 0}, 0.05));
-  EXPECT_FALSE(grid.NearSegment({0, 0, 0}, {0, 0, 0}, 0.7));
-  EXPECT_TRUE(grid.NearSegment({0, 0.9, 0}, {0, 0.7, 0}, 0.01));  // crosses the surface
+  ASSERT_EQ(samples.normals.size(), points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    ASSERT_NEAR(glm::length(points[i]), 0.8, 0.01);
+    // The glass's outward normal: into the cavity, toward the centre.
+    ASSERT_GT(glm::dot(samples.normals[i], -glm::normalize(points[i])), 0.99);
+  }
+  const mesh::PointGrid grid(samples);
+  EXPECT_TRUE(grid.Enters({0, 0.79, 0}, {0, 0.79, 0}, 0.02));
+  EXPECT_FALSE(grid.Enters({0, 0.9, 0}, {0, 0.9, 0}, 0.05));
+  EXPECT_FALSE(grid.Enters({0, 0, 0}, {0, 0, 0}, 0.7));  // (no point near: deep inside)
+  int within = 0;
+  grid.Within({0, 0.8, 0}, 0.05, [&](std::uint32_t i, const glm::dvec3& p) {
+    EXPECT_EQ(p, points[i]);
+    EXPECT_LT(glm::length(p - glm::dvec3(0, 0.8, 0)), 0.05);
+    ++within;
+  });
+  EXPECT_GT(within, 10);
   ASSERT_TRUE(grid.Nearest({0, 0.9, 0}, {0, 0.8, 0}, 0.05));
   EXPECT_NEAR(glm::length(*grid.Nearest({0, 0.9, 0}, {0, 0.8, 0}, 0.05)), 0.8, 0.01);
+  // Entering the cavity, not only passing near its surface: into it from the glass, or along
+  // it just inside; a chord of the glass just outside it stays out.
+  EXPECT_TRUE(grid.Enters({0, 0.9, 0}, {0, 0.7, 0}, 0.02));
+  EXPECT_TRUE(grid.Enters({-0.1, 0.78, 0}, {0.1, 0.78, 0}, 0.02));
+  EXPECT_FALSE(grid.Enters({-0.1, 0.81, 0}, {0.1, 0.81, 0}, 0.02));
+  EXPECT_FALSE(mesh::PointGrid(points).Enters({0, 0.9, 0}, {0, 0.7, 0}, 0.02));  // no normals
   // A solid ball and a biconcave lens (concave caps facing the open) wrap none.
   const mesh::TriangleMesh ball = *mesh::Sphere(1, 4);
   EXPECT_TRUE(mesh::CavitySurface(ball, std::vector<float>(ball.positions.size(), 1.0f)).empty());
@@ -330,6 +348,42 @@ TEST(Series, TheCavityIsFoundOnHollowMeshesOnly) {
   std::vector<float> k;
   for (const glm::dvec3& n : lens.normals) k.push_back(std::abs(n.z) > 0.5 ? -0.6f : 0.625f);
   EXPECT_TRUE(mesh::CavitySurface(lens, k).empty());
+}
+
+TEST(Series, ATumblersCavityHoldsItsFlatFloorNotItsRim) {
+  // A tumbler (outer radius 0.45 to 0.5, a cavity of radius 0.39 to 0.44 over a solid base
+  // 0.1 thick, a flat rim at the top), with its analytic curvature: the cavity's surface is
+  // its inner wall and its flat floor, all of it, and none of the rim or the outside.
+  mesh::Curvatures k;
+  const mesh::TriangleMesh m = *mesh::Revolution(
+      {{0, 0}, {0.45, 0}, {0.5, 1.2}, {0.44, 1.2}, {0.39, 0.1}, {0, 0.1}}, 64, 30, &k);
+  std::vector<float> mean;
+  for (const auto& c : k) mean.push_back(0.5f * (c.k1 + c.k2));
+  const mesh::SurfaceSamples cavity = mesh::CavitySurface(m, mean);
+  ASSERT_FALSE(cavity.empty());
+  int floor = 0, centre = 0;
+  for (std::size_t i = 0; i < cavity.points.size(); ++i) {
+    const glm::dvec3& p = cavity.points[i];
+    const double r = std::hypot(p.x, p.y), h = p.z;  // (the profile's axis is z)
+    ASSERT_GT(h, 0.1 - 1e-9) << "below the floor";
+    ASSERT_LT(r, 0.44 + 1e-9) << "outside, or on the rim";
+    if (h > 1.1) {
+      ASSERT_LT(cavity.normals[i].z, 0.99) << "a face of the rim";
+    }
+    if (std::abs(h - 0.1) < 1e-9 && r < 0.38) {  // (not the wall's lower edge)
+      ++floor;
+      EXPECT_GT(cavity.normals[i].z, 0.99);  // up, into the cavity
+      if (r < 0.1) ++centre;
+    }
+  }
+  EXPECT_GT(floor, 500);
+  EXPECT_GT(centre, 20);
+  // A path beneath the floor up to its corner stays in the glass; one up through it enters.
+  const mesh::PointGrid grid(cavity);
+  const double spacing = 2 * mesh::CavitySpacing(std::sqrt(1.0 + 1.0 + 1.44));
+  EXPECT_FALSE(grid.Enters({0, -0.3, 0.095}, {0, -0.435, 0.095}, spacing));
+  EXPECT_TRUE(grid.Nearest({0, -0.3, 0.095}, {0, -0.3, 0.095}, spacing));  // (near it)
+  EXPECT_TRUE(grid.Enters({0, -0.2, 0.05}, {0, -0.2, 0.15}, spacing));
 }
 
 TEST(Series, TheRendererUsesTheCavityFoundBeforehand) {

@@ -73,7 +73,7 @@ Status PrepareObject(scene::Object& obj, scene::Glass& g, const scene::Scene& sc
   }
   if (g.lens == LensSource::local && lens && !obj.cavity_searched) {
     // (View-independent, so found once for every frame a scene renders.)
-    std::vector<glm::dvec3> cavity = mesh::CavitySurface(obj.mesh, obj.curvature);
+    mesh::SurfaceSamples cavity = mesh::CavitySurface(obj.mesh, obj.curvature);
     if (!cavity.empty()) obj.cavity = std::make_shared<mesh::PointGrid>(std::move(cavity));
     obj.cavity_searched = true;
   }

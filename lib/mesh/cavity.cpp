@@ -2,9 +2,13 @@
 
 #include "mesh/measure.h"
 
+#include <algorithm>
+#include <numeric>
+#include <tuple>
+
 namespace lensmap::mesh {
 
-std::vector<glm::dvec3> CavitySurface(const TriangleMesh& mesh, std::span<const float> curvature) {
+SurfaceSamples CavitySurface(const TriangleMesh& mesh, std::span<const float> curvature) {
   const auto& P = mesh.positions;
   const Bounds bounds = ComputeBounds(mesh);
   const double diag = bounds.empty() ? 0.0 : glm::length(bounds.hi - bounds.lo);
@@ -40,20 +44,81 @@ std::vector<glm::dvec3> CavitySurface(const TriangleMesh& mesh, std::span<const 
   if (across * 4 < probes) return {};
   std::vector<bool> is_concave(P.size(), false);
   for (std::uint32_t v : concave) is_concave[v] = true;
-  std::vector<glm::dvec3> points;
+  // The cavity's triangles: those with a concave corner, and the ones joined to them whose
+  // corners are neither convex nor shared with a convex vertex (a tumbler's flat floor, not
+  // its rim, which meets the convex outside), met across shared positions (a crease's split
+  // vertices).
+  std::vector<std::uint32_t> weld(P.size());
+  {
+    std::vector<std::uint32_t> order(P.size());
+    std::iota(order.begin(), order.end(), 0u);
+    auto less = [&](std::uint32_t a, std::uint32_t b) {
+      return std::tie(P[a].x, P[a].y, P[a].z) < std::tie(P[b].x, P[b].y, P[b].z);
+    };
+    std::sort(order.begin(), order.end(), less);
+    for (std::size_t i = 0; i < order.size(); ++i)
+      weld[order[i]] = i > 0 && P[order[i]] == P[order[i - 1]] ? weld[order[i - 1]] : order[i];
+  }
+  std::vector<std::uint32_t> first(P.size() + 1, 0), incident;
+  for (const auto& f : mesh.faces)
+    for (std::uint32_t v : f) ++first[weld[v] + 1];
+  std::partial_sum(first.begin(), first.end(), first.begin());
+  incident.resize(first.back());
+  {
+    std::vector<std::uint32_t> next(first.begin(), first.end() - 1);
+    for (std::uint32_t fi = 0; fi < mesh.faces.size(); ++fi)
+      for (std::uint32_t v : mesh.faces[fi]) incident[next[weld[v]]++] = fi;
+  }
+  std::vector<bool> convex_at(P.size(), false);  // by welded vertex
+  for (std::uint32_t v = 0; v < P.size(); ++v)
+    if (curvature[v] * diag > 1.0) convex_at[weld[v]] = true;
+  auto convex = [&](std::uint32_t v) { return bool(convex_at[weld[v]]); };
+  std::vector<bool> in_cavity(mesh.faces.size(), false);
+  std::vector<std::uint32_t> queue;
+  for (std::uint32_t fi = 0; fi < mesh.faces.size(); ++fi) {
+    const auto& f = mesh.faces[fi];
+    if (is_concave[f[0]] || is_concave[f[1]] || is_concave[f[2]]) {
+      in_cavity[fi] = true;
+      queue.push_back(fi);
+    }
+  }
+  while (!queue.empty()) {
+    const std::uint32_t fi = queue.back();
+    queue.pop_back();
+    for (std::uint32_t v : mesh.faces[fi])
+      for (std::uint32_t k = first[weld[v]]; k < first[weld[v] + 1]; ++k) {
+        const std::uint32_t g = incident[k];
+        const auto& f = mesh.faces[g];
+        if (in_cavity[g] || convex(f[0]) || convex(f[1]) || convex(f[2])) continue;
+        in_cavity[g] = true;
+        queue.push_back(g);
+      }
+  }
+  SurfaceSamples samples;
+  std::vector<glm::dvec3>& points = samples.points;
   const double spacing = CavitySpacing(diag);
   constexpr std::size_t kMaxPoints = std::size_t(1) << 21;
-  for (const auto& f : mesh.faces) {
-    if (!(is_concave[f[0]] || is_concave[f[1]] || is_concave[f[2]])) continue;
+  for (std::uint32_t fi = 0; fi < mesh.faces.size(); ++fi) {
+    const auto& f = mesh.faces[fi];
+    if (!in_cavity[fi]) continue;
     const double edge = std::max({glm::length(P[f[1]] - P[f[0]]), glm::length(P[f[2]] - P[f[1]]),
                                   glm::length(P[f[0]] - P[f[2]])});
     const int n = std::clamp(int(std::ceil(edge / spacing)), 1, 64);
+    // The triangle's normal, turned to the side of its vertex normals (outward).
+    glm::dvec3 normal = glm::cross(P[f[1]] - P[f[0]], P[f[2]] - P[f[0]]);
+    const double len = glm::length(normal);
+    if (!(len > 0)) continue;
+    normal /= len;
+    const glm::dvec3 shading = mesh.normals[f[0]] + mesh.normals[f[1]] + mesh.normals[f[2]];
+    if (glm::dot(normal, shading) < 0) normal = -normal;
     for (int i = 0; i <= n && points.size() < kMaxPoints; ++i)
-      for (int j = 0; i + j <= n; ++j)
+      for (int j = 0; i + j <= n; ++j) {
         points.push_back(P[f[0]] + (double(i) / n) * (P[f[1]] - P[f[0]]) +
                          (double(j) / n) * (P[f[2]] - P[f[0]]));
+        samples.normals.push_back(normal);
+      }
   }
-  return points;
+  return samples;
 }
 
 }  // namespace lensmap::mesh

@@ -15,6 +15,8 @@
 #pragma once
 
 #include <cmath>
+#include <functional>
+#include <optional>
 
 #include "optics/interface.h"
 
@@ -115,9 +117,17 @@ QuadricHit<T> Intersect(const OsculatingQuadric<T>& q, const Vec3<T>& o, const V
 // nu_before into nu at the first, from nu into nu_after at the second. `s` need not be unit;
 // the result's direction is unit. Where the second reflects totally, the ray is followed
 // inside (a thin wall guides light that way): reflected, to the first quadric, out through it
-// into nu_before (`back`), or reflected again, up to `bounces` reflections. Statuses: miss (a
-// quadric not met ahead), total internal reflection (beyond the bounces); on failure the
-// input origin and unit direction.
+// into nu_before (`back`), or reflected again, up to `bounces` reflections.
+// An osculating quadric stands for its surface only near its point; the bent ray meets the
+// glass's surfaces elsewhere. With an `extent` (the object's bounding box and its surface):
+// - inside, the ray leaves through whichever quadric it meets first within the box, the far
+//   one of the two preferred unless the other comes clearly (0.1%) sooner: a flat floor's
+//   plane runs on past the object's far wall, where the first quadric closes around the ray
+//   (a ball's far side, a solid of revolution's far wall; `back` when it leaves there);
+// - every crossing far from its quadric's point is moved to the surface's own quadric there
+//   (Extent::surface, twice: the entry too, for a wall's far side).
+// Statuses: miss (a quadric not met ahead), total internal reflection (beyond the bounces); on
+// failure the input origin and unit direction.
 template <class T>
 struct QuadricTraced {
   Status status = Status::ok;
@@ -128,21 +138,64 @@ struct QuadricTraced {
   bool back = false;    // left through the first surface, after total internal reflection
 };
 
+// An object's extent: its bounding box and, where known, its surface's osculating quadric near
+// a point (`surface(met, at, normal)`: the quadric `met`, crossed at `at` with the outward
+// normal `normal` there, far from its point, is replaced by the surface's own there; nullopt
+// keeps it).
+template <class T>
+struct Extent {
+  Vec3<T> lo{}, hi{};
+  std::function<std::optional<OsculatingQuadric<T>>(const OsculatingQuadric<T>&, const Vec3<T>&,
+                                                    const Vec3<T>&)>
+      surface;
+  bool Contains(const Vec3<T>& p) const {
+    const T tol = T(1e-6) * length(hi - lo);
+    return p.x >= lo.x - tol && p.y >= lo.y - tol && p.z >= lo.z - tol && p.x <= hi.x + tol &&
+           p.y <= hi.y + tol && p.z <= hi.z + tol;
+  }
+};
+
 template <class T>
 QuadricTraced<T> TraceQuadrics(const OsculatingQuadric<T>& q1, const OsculatingQuadric<T>& q2,
                                T nu_before, T nu, T nu_after, const Vec3<T>& o,
-                               const Vec3<T>& s, int bounces = 0) {
+                               const Vec3<T>& s, int bounces = 0,
+                               const Extent<T>* extent = nullptr) {
   const Vec3<T> unit = s / length(s);
-  const QuadricHit<T> h1 = Intersect(q1, o, unit, false);
+  QuadricHit<T> h1 = Intersect(q1, o, unit, false);
   if (h1.status != Status::ok) return {Status::miss, o, unit, o};
+  for (int refine = 0; refine < 2 && extent && extent->surface; ++refine) {
+    const auto q = extent->surface(q1, h1.point, h1.normal);
+    if (!q) break;
+    const QuadricHit<T> r = Intersect(*q, o, unit, false);
+    if (r.status != Status::ok) break;
+    h1 = r;
+  }
   const Interaction<T> r1 = Refract(unit * nu_before, h1.normal, nu_before, nu);
   if (r1.status != Status::ok) return {r1.status, o, unit, o};
   Vec3<T> p = h1.point, d = r1.s;  // |d| = nu inside
   T path = 0;
   for (int k = 0;; ++k) {
-    // To the far surface (even k: the second; odd: back to the first).
-    const bool far = k % 2 == 0;
-    const QuadricHit<T> h = Intersect(far ? q2 : q1, p, d, true);
+    // To the far surface (even k: the second; odd: back to the first), or with an extent the
+    // nearer.
+    bool far = k % 2 == 0;
+    QuadricHit<T> h = Intersect(far ? q2 : q1, p, d, true);
+    if (extent) {
+      const bool valid = h.status == Status::ok && extent->Contains(h.point);
+      const QuadricHit<T> other = Intersect(far ? q1 : q2, p, d, true);
+      const bool other_valid = other.status == Status::ok && extent->Contains(other.point);
+      if (other_valid && (!valid || length(other.point - p) < T(0.999) * length(h.point - p))) {
+        h = other;
+        far = !far;
+      }
+      // Where the crossing lies far from its quadric's point, the surface's own quadric there.
+      for (int refine = 0; refine < 2 && extent->surface && h.status == Status::ok; ++refine) {
+        const auto q = extent->surface(far ? q2 : q1, h.point, h.normal);
+        if (!q) break;
+        const QuadricHit<T> r = Intersect(*q, p, d, true);
+        if (r.status != Status::ok) break;
+        h = r;
+      }
+    }
     if (h.status != Status::ok) return {Status::miss, o, unit, o};
     path += length(h.point - p);
     const T nu_out = far ? nu_after : nu_before;

@@ -439,9 +439,11 @@ constexpr int kGuidedBounces = 3;
 // lenses; on the wine glass's four walls, with fitted curvature, 2.46 degrees against 2.35.)
 std::optional<optics::QuadricTraced<double>> TraceSeriesQuadrics(
     const SurfacePoint& in, const SurfacePoint& out, RenderModel model, double nu_before,
-    double nu, double nu_after, const glm::dvec3& o, const glm::dvec3& dir) {
+    double nu, double nu_after, const glm::dvec3& o, const glm::dvec3& dir,
+    const optics::Extent<double>* extent) {
   if (model != RenderModel::exact || !in.principal || !out.principal) return std::nullopt;
-  return optics::TraceQuadrics(QuadricAt(in), QuadricAt(out), nu_before, nu, nu_after, o, dir, kGuidedBounces);
+  return optics::TraceQuadrics(QuadricAt(in), QuadricAt(out), nu_before, nu, nu_after, o, dir,
+                               kGuidedBounces, extent);
 }
 
 // The paraxial and thin models where a surface is astigmatic: the lens of the two points'
@@ -582,7 +584,72 @@ struct ObjectSetup {
   // and paraxial and thin on an object with an astigmatic vertex (the astigmatic lens).
   bool principal = false;
   bool quadrics = false;
+  const Object* object = nullptr;  // glass: the object
+  // With `quadrics`, unless a lone convex solid: the object's vertices in a grid, for the
+  // surface where a bent ray crosses an osculating quadric far from its point (SurfaceAt).
+  std::shared_ptr<const mesh::PointGrid> vertices;
+  double edge = 0;   // the mean of the triangles' shortest edges
+  double reach = 0;  // 1.5 times the mean of their longest edges
 };
+
+// cos 1 degree. (Measured, exact: at 0.5, 1 and 2 degrees the glass of water 30.08, 30.36 and
+// 30.34 dB, the wine glass's bowl 1.02, 1.03 and 1.15 degrees; replacing every crossing far
+// from met's point, 30.56 dB and 1.04 degrees, 36.8 dB on the bowl against 38.7.)
+constexpr double kSurfaceAgrees = 0.99984769515639;
+
+// The osculating quadric of the surface of `os`'s object (or `other`'s) at a crossing `at`, with
+// outward normal `normal`, of the quadric `met`, where `at` lies more than two short edges
+// (ObjectSetup::edge) from met's point: that of the vertex nearest `at` whose normal is within
+// about 45 degrees of the crossing's (of a crease's split vertices, the face's side met),
+// within a ball of twice, 4, 8... times that edge, up to ObjectSetup::reach. nullopt near
+// met's point, with no such vertex, or where met's normal agrees with that quadric's within a
+// degree.
+std::optional<optics::OsculatingQuadric<double>> SurfaceAt(
+    const ObjectSetup& os, const ObjectSetup* other, const optics::OsculatingQuadric<double>& met,
+    const glm::dvec3& at, const glm::dvec3& normal) {
+  if (!os.vertices || !(glm::length(at - met.p) > 2 * os.edge)) return std::nullopt;
+  double best2 = std::numeric_limits<double>::infinity();
+  const ObjectSetup* from = nullptr;
+  std::uint32_t best = 0;
+  // (In growing balls: a long band's vertices lie only at its ends.)
+  for (double r = 2 * os.edge; !from; r *= 2) {
+    const bool last = r >= std::max(os.reach, other ? other->reach : 0.0);
+    for (const ObjectSetup* s : {&os, other}) {
+      if (!s || !s->vertices) continue;
+      const Object& obj = *s->object;
+      s->vertices->Within(at, std::min(r, s->reach), [&](std::uint32_t v, const glm::dvec3& p) {
+        const double d2 = glm::dot(p - at, p - at);
+        if (d2 < best2 && glm::dot(obj.mesh.normals[v], normal) > 0.7)
+          best2 = d2, best = v, from = s;
+      });
+    }
+    if (last) break;
+  }
+  if (!from) return std::nullopt;
+  const Object& obj = *from->object;
+  const scene::PrincipalCurvature& c = obj.principal[best];
+  const auto q = optics::OsculatingQuadric<double>::Make(
+      obj.mesh.positions[best], obj.mesh.normals[best], double(c.k1), double(c.k2),
+      glm::dvec3(c.d1));
+  // Where the vertex's quadric's normal at `at` (its gradient there) agrees with met's, met
+  // stands for the surface there too (a sphere's every vertex has the same): kept.
+  const glm::dvec3 l = q.Local(at - q.p);
+  const glm::dvec3 g = q.World(glm::dvec3(q.k1 * l.x, q.k2 * l.y, q.k3 * l.z + 1));
+  if (glm::dot(g, normal) > kSurfaceAgrees * glm::length(g)) return std::nullopt;
+  return q;
+}
+
+// The extent of a lens between surfaces of `a`'s and `b`'s objects: their bounding boxes'
+// union, and their surfaces (SurfaceAt).
+optics::Extent<double> ExtentOf(const ObjectSetup& a, const ObjectSetup& b) {
+  optics::Extent<double> e{glm::min(a.lo, b.lo), glm::max(a.hi, b.hi), nullptr};
+  if (a.vertices || b.vertices)
+    e.surface = [pa = &a, pb = &b](const optics::OsculatingQuadric<double>& met,
+                                   const glm::dvec3& at, const glm::dvec3& normal) {
+      return SurfaceAt(*pa, pa == pb ? nullptr : pb, met, at, normal);
+    };
+  return e;
+}
 
 // The osculating quadric of a wall's inner surface, parallel to the outer surface at `sp` at
 // the depth w (principal radii shortened by w, seen from the glass: concave), its outward normal
@@ -721,9 +788,11 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
           // (a stem, a foot), or a wall met near its silhouette, where two spheres would make a
           // solid ball of it while a thin wall refracts the ray into the cavity, to cross it
           // and the wall beyond. Under exact, the quadrics' path tells them apart: one that
-          // passes within the cavity points' spacing of the cavity's surface crosses the cavity
-          // (measured on the glass of water: 5.12 degrees, 24.4 dB; with a path whose middle is
-          // nearer the cavity than half its length, 7.25 and 21.9: the tumbler's solid base).
+          // reaches the cavity's side of its surface crosses the cavity (PointGrid::Enters;
+          // measured on the glass of water: 28.0 dB, from 27.4 with a path passing within the
+          // cavity points' spacing of it, which took a path beneath the floor up to its corner
+          // for a shell; 24.4 from 21.9 with a path whose middle is nearer the cavity than half
+          // its length: the tumbler's solid base).
           const bool shell = setup.hollow() && in.curvature >= 0 && out->curvature >= 0;
           // Paraxial and thin at an astigmatic pair: the astigmatic lens where the quadrics
           // have a common normal, else as without principal curvatures; a thin shell told
@@ -732,13 +801,15 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
           std::optional<optics::QuadricTraced<double>> q;
           if ((model == RenderModel::exact && in.principal && out->principal &&
                (shell || Astigmatic(in) || Astigmatic(*out))) ||
-              (astigmatic && shell))
+              (astigmatic && shell)) {
+            const optics::Extent<double> box = ExtentOf(setup, setup);
             q = optics::TraceQuadrics(QuadricAt(in), QuadricAt(*out), 1.0, double(iors[ch]), 1.0,
-                                      eye, view, kGuidedBounces);
+                                      eye, view, kGuidedBounces, &box);
+          }
           const bool ok = q && q->status == optics::Status::ok;
           bool thin_shell =
-              shell && (!ok || setup.cavity->NearSegment(q->entry, q->origin,
-                                                           setup.cavity_spacing));
+              shell &&
+              (!ok || setup.cavity->Enters(q->entry, q->origin, 2 * setup.cavity_spacing));
           std::optional<AstigmaticTraced> a;
           if (astigmatic && !thin_shell) {
             a = TraceAstigmatic(in, *out, model, 1.0, iors[ch], 1.0, eye, view,
@@ -915,9 +986,10 @@ struct SeriesElement {
 SeriesElement TraceSeriesElement(const SurfacePoint& a, const SurfacePoint& b, RenderModel model,
                                  double nu_before, double nu, double nu_after,
                                  const glm::dvec3& o, const glm::dvec3& dir,
-                                 TileCounters* counters, bool hollow) {
+                                 TileCounters* counters, bool hollow,
+                                 const optics::Extent<double>& extent) {
   SeriesElement e;
-  if (const auto q = TraceSeriesQuadrics(a, b, model, nu_before, nu, nu_after, o, dir)) {
+  if (const auto q = TraceSeriesQuadrics(a, b, model, nu_before, nu, nu_after, o, dir, &extent)) {
     if (counters) counters->Count(Fallback::quadric);
     if (q->status != optics::Status::ok) {
       e.failed = FromStatus(q->status);
@@ -1002,6 +1074,14 @@ Shaded ShadeSeries(const Scene& scene, const std::vector<ObjectSetup>& setup,
     Media media;
     std::optional<Fallback> fb;
     std::uint32_t last = entry.object;  // the object the ray left last: its probe looks it up
+    // The walls crossed so far into a cavity (a front face, then the same object's back face),
+    // with the indices outside, inside and in the cavity.
+    struct Wall {
+      std::size_t at;
+      double outside, glass, cavity;
+    };
+    std::array<Wall, kMaxLayers / 2> walls;
+    int wall_count = 0;
     for (std::size_t i = 0; i < layers.size() && !fb;) {
       const Layer& a = layers[i];
       const double n_before = media.Index(setup, index_ch);
@@ -1028,7 +1108,8 @@ Shaded ShadeSeries(const Scene& scene, const std::vector<ObjectSetup>& setup,
       const SeriesElement e = TraceSeriesElement(a.sp, b.sp, setup[a.object].model, n_before,
                                                  n_in, n_after, o, dir,
                                                  ch == 0 ? &counters : nullptr,
-                                                 setup[a.object].hollow());
+                                                 setup[a.object].hollow(),
+                                                 ExtentOf(setup[a.object], setup[b.object]));
       if (e.failed) {
         if (*e.failed == Fallback::miss && i > 0 && a.object == b.object && !a.back && b.back) {
           // The bent ray passes by a whole object the straight view ray met (its entry and
@@ -1045,8 +1126,34 @@ Shaded ShadeSeries(const Scene& scene, const std::vector<ObjectSetup>& setup,
       dir = e.direction;
       last = b.object;
       // Guided back out through the entry surface: what the view ray met beyond is not on this
-      // ray's way.
-      if (e.back) break;
+      // ray's way. What is: the far side of the walls around it, those crossed into their
+      // cavity before it whose bounding box holds where it left (a tumbler around its water),
+      // innermost first, each through its quadrics' far sides (the inner one into the glass,
+      // the outer one out of it). A wall the ray does not meet so is passed by.
+      if (e.back) {
+        for (int w = wall_count - 1; w >= 0; --w) {
+          const Wall& wall = walls[w];
+          const Layer& outer = layers[wall.at];
+          const Layer& inner = layers[wall.at + 1];
+          const ObjectSetup& os = setup[outer.object];
+          if (os.model != RenderModel::exact || !outer.sp.principal || !inner.sp.principal ||
+              glm::any(glm::lessThan(o, os.lo)) || glm::any(glm::greaterThan(o, os.hi)))
+            continue;
+          const optics::Extent<double> box = ExtentOf(os, os);
+          const optics::QuadricTraced<double> q =
+              optics::TraceQuadrics(QuadricAt(inner.sp), QuadricAt(outer.sp), wall.cavity,
+                                    wall.glass, wall.outside, o, dir, 0, &box);
+          if (q.status != optics::Status::ok || q.back) continue;
+          if (const scene::Absorption& ab = os.absorption; ab.absorbs)
+            T *= ab.Transmittance(q.path);
+          o = q.origin;
+          dir = q.direction;
+          last = outer.object;
+        }
+        break;
+      }
+      if (a.object == b.object && !a.back && b.back && wall_count < int(walls.size()))
+        walls[wall_count++] = {i, n_before, n_in, n_after};
       i += 2;
       // The gap to the next lens, in the medium between (a chord of the view ray).
       if (i < layers.size())
@@ -1152,13 +1259,14 @@ Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
     const bool principal = g->lens == LensSource::local &&
                            obj.principal.size() == obj.mesh.positions.size();
     os.quadrics = os.model == RenderModel::exact && principal;
+    os.object = &obj;
     os.principal = os.quadrics || ((os.model == RenderModel::paraxial ||
                                     os.model == RenderModel::thin) &&
                                    principal && AnyAstigmatic(obj));
     if (g->lens == LensSource::local) {
       if (obj.cavity_searched) {
         os.cavity = obj.cavity;
-      } else if (std::vector<glm::dvec3> c = mesh::CavitySurface(obj.mesh, obj.curvature);
+      } else if (mesh::SurfaceSamples c = mesh::CavitySurface(obj.mesh, obj.curvature);
                  !c.empty()) {
         os.cavity = std::make_shared<mesh::PointGrid>(std::move(c));
       }
@@ -1175,6 +1283,31 @@ Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
       return Error{"object \"" + obj.name +
                    "\": the raytrace model is rendered by the reference renderer, not the "
                    "rasterizer"};
+  }
+  // The vertex grids, for the objects at quadrics whose bent rays meet surfaces away from the
+  // view ray's: hollow, astigmatic, or with other glass (a series), not a lone convex solid.
+  int glass_objects = 0;
+  for (const ObjectSetup& os : setup) glass_objects += os.glass != nullptr;
+  for (ObjectSetup& os : setup) {
+    if (!os.quadrics) continue;
+    const Object& obj = *os.object;
+    if (!os.hollow() && glass_objects < 2 && !AnyAstigmatic(obj)) continue;
+    os.vertices = std::make_shared<mesh::PointGrid>(obj.mesh.positions);
+    double shortest = 0, longest = 0;
+    for (const auto& f : obj.mesh.faces) {
+      double lo = std::numeric_limits<double>::infinity(), hi = 0;
+      for (int k = 0; k < 3; ++k) {
+        const double e =
+            glm::length(obj.mesh.positions[f[(k + 1) % 3]] - obj.mesh.positions[f[k]]);
+        lo = std::min(lo, e);
+        hi = std::max(hi, e);
+      }
+      shortest += lo;
+      longest += hi;
+    }
+    const double nf = std::max<double>(1, double(obj.mesh.faces.size()));
+    os.edge = shortest / nf;
+    os.reach = 1.5 * longest / nf;
   }
   return setup;
 }
