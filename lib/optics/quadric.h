@@ -125,7 +125,8 @@ QuadricHit<T> Intersect(const OsculatingQuadric<T>& q, const Vec3<T>& o, const V
 //   plane runs on past the object's far wall, where the first quadric closes around the ray
 //   (a ball's far side, a solid of revolution's far wall; `back` when it leaves there);
 // - every crossing far from its quadric's point is moved to the surface's own quadric there
-//   (Extent::surface, twice: the entry too, for a wall's far side).
+//   (Extent::surface; the entry too, for a wall's far side). (Once: moving it again where it
+//   lands changed no figure of the bundled scenes, at twice the searches.)
 // Statuses: miss (a quadric not met ahead), total internal reflection (beyond the bounces); on
 // failure the input origin and unit direction.
 template <class T>
@@ -163,13 +164,9 @@ QuadricTraced<T> TraceQuadrics(const OsculatingQuadric<T>& q1, const OsculatingQ
   const Vec3<T> unit = s / length(s);
   QuadricHit<T> h1 = Intersect(q1, o, unit, false);
   if (h1.status != Status::ok) return {Status::miss, o, unit, o};
-  for (int refine = 0; refine < 2 && extent && extent->surface; ++refine) {
-    const auto q = extent->surface(q1, h1.point, h1.normal);
-    if (!q) break;
-    const QuadricHit<T> r = Intersect(*q, o, unit, false);
-    if (r.status != Status::ok) break;
-    h1 = r;
-  }
+  if (extent && extent->surface)
+    if (const auto q = extent->surface(q1, h1.point, h1.normal))
+      if (const QuadricHit<T> r = Intersect(*q, o, unit, false); r.status == Status::ok) h1 = r;
   const Interaction<T> r1 = Refract(unit * nu_before, h1.normal, nu_before, nu);
   if (r1.status != Status::ok) return {r1.status, o, unit, o};
   Vec3<T> p = h1.point, d = r1.s;  // |d| = nu inside
@@ -188,13 +185,9 @@ QuadricTraced<T> TraceQuadrics(const OsculatingQuadric<T>& q1, const OsculatingQ
         far = !far;
       }
       // Where the crossing lies far from its quadric's point, the surface's own quadric there.
-      for (int refine = 0; refine < 2 && extent->surface && h.status == Status::ok; ++refine) {
-        const auto q = extent->surface(far ? q2 : q1, h.point, h.normal);
-        if (!q) break;
-        const QuadricHit<T> r = Intersect(*q, p, d, true);
-        if (r.status != Status::ok) break;
-        h = r;
-      }
+      if (extent->surface && h.status == Status::ok)
+        if (const auto q = extent->surface(far ? q2 : q1, h.point, h.normal))
+          if (const QuadricHit<T> r = Intersect(*q, p, d, true); r.status == Status::ok) h = r;
     }
     if (h.status != Status::ok) return {Status::miss, o, unit, o};
     path += length(h.point - p);
