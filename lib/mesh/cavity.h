@@ -86,11 +86,13 @@ class PointGrid {
   // (a hollow object's cavity, past its inner wall), rather than only passing near it: some
   // point along it, in steps of at most r, within `r` of the points and on the normals' side
   // of each point within its nearest's distance plus r / 2 (near an edge, of both faces': a
-  // path beneath a cavity's floor, up to its corner, stays out). False without normals.
+  // path beneath a cavity's floor, up to its corner, stays out). False without normals, and
+  // for a segment not finite or over 2^24 steps long.
   bool Enters(const glm::dvec3& a, const glm::dvec3& b, double r) const {
-    if (normals_.empty() || !(r > 0)) return false;
     const glm::dvec3 ab = b - a;
-    const int steps = std::max(1, int(std::ceil(glm::length(ab) / r)));
+    const double len = glm::length(ab);
+    if (normals_.empty() || !(r > 0) || !(len < r * double(1 << 24))) return false;
+    const int steps = std::max(1, int(std::ceil(len / r)));
     // The points within r of a step: their squared distance and whether the step is on their
     // normal's side (the first kKept; the rest visited again).
     struct Near {

@@ -607,13 +607,16 @@ constexpr double kSurfaceAgrees = 0.99984769515639;
 std::optional<optics::OsculatingQuadric<double>> SurfaceAt(
     const ObjectSetup& os, const ObjectSetup* other, const optics::OsculatingQuadric<double>& met,
     const glm::dvec3& at, const glm::dvec3& normal) {
-  if (!os.vertices || !(glm::length(at - met.p) > 2 * os.edge)) return std::nullopt;
+  const double reach = std::max(os.reach, other ? other->reach : 0.0);
+  if (!os.vertices || !(os.edge > 0) || !(reach < std::numeric_limits<double>::infinity()) ||
+      !(glm::length(at - met.p) > 2 * os.edge))
+    return std::nullopt;
   double best2 = std::numeric_limits<double>::infinity();
   const ObjectSetup* from = nullptr;
   std::uint32_t best = 0;
   // (In growing balls: a long band's vertices lie only at its ends.)
   for (double r = 2 * os.edge; !from; r *= 2) {
-    const bool last = r >= std::max(os.reach, other ? other->reach : 0.0);
+    const bool last = !(r < reach);
     for (const ObjectSetup* s : {&os, other}) {
       if (!s || !s->vertices) continue;
       const Object& obj = *s->object;
