@@ -33,6 +33,7 @@ scene::Scene MakeScene(int kind, int width, int height, long long tris) {
   s.environment = Courtyard();
   scene::Object o;
   o.material = scene::Mirror{};
+  o.solid = true;  // (a sphere or a box, as a scene file's primitive: builder::PrimitiveIsSolid)
   if (kind == 1 || kind == 4) {
     o.name = "ball";
     o.mesh = *mesh::Sphere(1.2, kind == 1 ? 6 : 8);

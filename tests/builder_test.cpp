@@ -13,6 +13,7 @@
 #include "builder/prepare.h"
 #include "compare/run.h"
 #include "io/image.h"
+#include "mesh/measure.h"
 #include "scenefile/scene_file.h"
 #include "test_util.h"
 
@@ -273,6 +274,44 @@ TEST(Builder, ObjectsAndTheirErrors) {
   EXPECT_EQ(part, builder::Part::mesh);
   EXPECT_NE(r.error().message.find("more than 10 triangles"), std::string::npos);
   EXPECT_EQ(b.scene().objects.size(), 1u);
+}
+
+TEST(Builder, SolidPrimitivesAreWatertightAndMarkedSo) {
+  // Each primitive the builder calls solid is watertight once welded (the renderer drops an
+  // opaque solid's back faces on that word); a revolution open at an end is neither, and a
+  // mesh file is not known to be.
+  const builder::Primitive solids[] = {
+      builder::SphereSpec{1, 3},
+      builder::UvSphereSpec{1, 24, 12},
+      builder::EllipsoidSpec{{1, 0.5, 0.7}, 3},
+      builder::TorusSpec{1, 0.3, 32, 16},
+      builder::BoxSpec{{1, 2, 3}},
+      builder::PlateSpec{1, 1, 0.1},
+      mesh::LensShape{},
+      builder::RevolutionSpec{{{0, 0}, {0.45, 0}, {0.5, 1.2}, {0.44, 1.2}, {0.39, 0.1}, {0, 0.1}},
+                              32, 30},
+      mesh::WineGlassShape{}};
+  for (const builder::Primitive& p : solids) {
+    SCOPED_TRACE(p.index());
+    EXPECT_TRUE(builder::PrimitiveIsSolid(p));
+    const mesh::TriangleMesh m = *builder::BuildPrimitive(p);
+    EXPECT_TRUE(mesh::CheckEdges(mesh::WeldByPosition(m)).watertight());
+    EXPECT_GT(mesh::SignedVolume(m), 0);  // faces outward
+  }
+  const builder::Primitive open = builder::RevolutionSpec{{{0.3, 0}, {0.5, 1}, {0, 1.2}}, 32, 30};
+  EXPECT_FALSE(builder::PrimitiveIsSolid(open));
+  EXPECT_FALSE(mesh::CheckEdges(mesh::WeldByPosition(*builder::BuildPrimitive(open))).watertight());
+  builder::SceneBuilder b;
+  builder::ObjectSource ball;
+  ball.mesh = builder::SphereSpec{1, 2};
+  ball.material = scene::Mirror{};
+  ASSERT_TRUE(b.AddObject(ball));
+  builder::ObjectSource file;
+  file.mesh = builder::MeshFile{std::string(LENSMAP_SOURCE_DIR) + "/data/meshes/icosphere.obj"};
+  file.material = scene::Mirror{};
+  ASSERT_TRUE(b.AddObject(file));
+  EXPECT_TRUE(b.scene().objects[0].solid);
+  EXPECT_FALSE(b.scene().objects[1].solid);
 }
 
 TEST(Builder, ComparisonNeedsGlass) {

@@ -346,6 +346,59 @@ TEST(RenderScene, FloorCrossingTheCameraPlaneIsClipped) {
   }
 }
 
+TEST(RenderScene, AnOpaqueSolidSeenFromOutsideDropsItsBackFaces) {
+  // A mirror sphere, a diffuse torus and an emissive box, solids, over the environment: marked
+  // solid they rasterize about half their triangles and render bit for bit the same, AOVs
+  // included; seen from inside the sphere's box, or as glass, nothing is dropped.
+  Scene s;
+  s.camera.position = {0.3, 0.8, 5};
+  s.camera.width = 96;
+  s.camera.height = 72;
+  s.environment = test::LatLongEnvironment(64, 32, [](const glm::dvec3& d) {
+    return glm::vec3(0.5f + 0.4f * float(d.y), 0.4f + 0.3f * float(d.x), 0.3f);
+  });
+  s.objects.push_back(MakeObject("ball", *mesh::Sphere(1, 4), Mirror{}));
+  mesh::TriangleMesh torus = *mesh::Torus(0.8, 0.25, 48, 24);
+  for (auto& p : torus.positions) p += glm::dvec3(1.6, -0.4, -1);
+  s.objects.push_back(MakeObject("torus", torus, Diffuse{}));
+  mesh::TriangleMesh box = *mesh::Box({0.8, 0.8, 0.8});
+  for (auto& p : box.positions) p += glm::dvec3(-1.7, 0.2, -0.5);
+  s.objects.push_back(MakeObject("box", box, Emissive{{1, 0.5, 0.2}, 1, {}}));
+  RenderSettings rs;
+  rs.spp = 4;
+  rs.aov_depth = rs.aov_normal = rs.aov_id = true;
+  auto render = [&](const Scene& scene, RenderStats* stats) { return *Render(scene, rs, stats); };
+  RenderStats all, culled;
+  const Frame ref = render(s, &all);
+  Scene solid = s;
+  for (Object& o : solid.objects) o.solid = true;
+  const Frame f = render(solid, &culled);
+  ASSERT_EQ(f.pixels.size(), ref.pixels.size());
+  EXPECT_EQ(std::memcmp(f.pixels.data(), ref.pixels.data(), f.pixels.size() * sizeof(float)), 0);
+  EXPECT_LT(double(culled.rasterized), 0.6 * double(all.rasterized));
+  EXPECT_GT(double(culled.rasterized), 0.3 * double(all.rasterized));
+  // From inside the ball: its inside is what the camera sees.
+  solid.camera.position = s.camera.position = {0, 0, 0.5};
+  solid.camera.look_at = s.camera.look_at = {0, 0, -1};
+  RenderStats inside_all, inside_solid;
+  const Frame g = render(s, &inside_all), h = render(solid, &inside_solid);
+  EXPECT_EQ(std::memcmp(g.pixels.data(), h.pixels.data(), g.pixels.size() * sizeof(float)), 0);
+  EXPECT_GT(inside_solid.rasterized, 0);
+  // Glass keeps its back faces (its exit layer).
+  Scene glass = solid;
+  glass.camera = Scene{}.camera;
+  glass.camera.position = {0.3, 0.8, 5};
+  glass.camera.width = 96;
+  glass.camera.height = 72;
+  for (Object& o : glass.objects) o.material = Glass{};
+  RenderStats glass_solid;
+  render(glass, &glass_solid);
+  for (Object& o : glass.objects) o.solid = false;
+  RenderStats glass_all;
+  render(glass, &glass_all);
+  EXPECT_EQ(glass_solid.rasterized, glass_all.rasterized);
+}
+
 TEST(RenderScene, BitIdenticalForAnyThreadCountAndTileSize) {
   const Scene s = MirrorSphereScene(80, 60);
   RenderSettings rs;

@@ -79,6 +79,12 @@ long long PrimitiveTriangles(const Primitive& primitive) {
       primitive);
 }
 
+bool PrimitiveIsSolid(const Primitive& primitive) {
+  if (const auto* r = std::get_if<RevolutionSpec>(&primitive))
+    return r->profile.size() >= 2 && r->profile.front().x == 0 && r->profile.back().x == 0;
+  return true;
+}
+
 Expected<mesh::TriangleMesh> BuildPrimitive(const Primitive& primitive,
                                             mesh::Curvatures* k) {
   return std::visit(
@@ -222,6 +228,7 @@ Expected<std::size_t> SceneBuilder::AddObject(const ObjectSource& source, Part* 
   const auto* glass = std::get_if<scene::Glass>(&source.material);
   const bool local = glass && glass->lens == scene::LensSource::local;
   mesh::Curvatures analytic;
+  bool solid = false;  // known only for primitives
   if (const auto* file = std::get_if<MeshFile>(&source.mesh)) {
     // A file named by several objects is read once.
     std::error_code ec;  // (a path that cannot be resolved is its own key)
@@ -244,6 +251,7 @@ Expected<std::size_t> SceneBuilder::AddObject(const ObjectSource& source, Part* 
     auto built = BuildPrimitive(std::get<Primitive>(source.mesh), local ? &analytic : nullptr);
     if (!built) return built.error();
     m = std::move(*built);
+    solid = PrimitiveIsSolid(std::get<Primitive>(source.mesh));
   }
   if (m.normals.size() != m.positions.size()) mesh::ComputeVertexNormals(m);
   if (triangles_ + (long long)m.faces.size() > limits_.max_triangles)
@@ -261,6 +269,7 @@ Expected<std::size_t> SceneBuilder::AddObject(const ObjectSource& source, Part* 
   for (const mesh::PrincipalCurvature& k : analytic)
     obj.analytic_principal.push_back({float(k.k1), float(k.k2), glm::vec3(k.d1)});
   obj.near_field = source.near_field;
+  obj.solid = solid;
   if (source.texture) {
     part = Part::texture;
     const TextureSource& t = *source.texture;

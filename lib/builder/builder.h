@@ -80,6 +80,9 @@ using MeshSource = std::variant<Primitive, MeshFile, MeshData>;
 // The triangles the primitive will have, computed from its parameters alone: for a limit
 // checked before anything is built.
 long long PrimitiveTriangles(const Primitive& primitive);
+// Whether the primitive's mesh bounds a solid (watertight once welded by position, faces
+// outward): all but a revolution whose profile leaves the axis at an end (an open surface).
+bool PrimitiveIsSolid(const Primitive& primitive);
 // Builds the primitive (in its own space, unit normals) and, when `curvature` is given, its
 // principal curvatures per vertex (mesh/primitives.h). Errors: parameters out of range.
 Expected<mesh::TriangleMesh> BuildPrimitive(const Primitive& primitive,

@@ -100,6 +100,22 @@ Geometry BuildScreenTriangles(const Scene& scene, const RenderSettings& settings
   std::vector<std::size_t> first = {0};
   std::vector<std::vector<ScreenVertex>> vertices(scene.objects.size());
   std::vector<std::vector<double>> inv_ws(scene.objects.size());  // 1/w of the inside ones
+  // Opaque solids seen from outside lose their back faces: every sample a back face covers,
+  // a front face nearer covers too (a closed surface's front and back faces cover each
+  // sample equally often under the fill rule, and the first met from outside is a front
+  // face). Outside: beyond the near plane's farthest corner from the bounding box, so that no
+  // clipping opens the solid.
+  std::vector<std::uint8_t> cull_back(scene.objects.size(), 0);
+  const double near_reach =
+      cam.near * std::sqrt(1 + cam.tan_half_x * cam.tan_half_x + cam.tan_half_y * cam.tan_half_y);
+  for (std::uint32_t o = 0; o < scene.objects.size(); ++o) {
+    const scene::Object& obj = scene.objects[o];
+    if (!obj.solid || std::holds_alternative<scene::Glass>(obj.material)) continue;
+    const mesh::Bounds b = mesh::ComputeBounds(obj.mesh);
+    if (b.empty()) continue;
+    const glm::dvec3 gap = glm::max(glm::max(b.lo - cam.position, cam.position - b.hi), 0.0);
+    cull_back[o] = glm::length(gap) > 2 * near_reach;
+  }
   for (std::uint32_t o = 0; o < scene.objects.size(); ++o) {
     if (settings.Hidden(o)) continue;
     const mesh::TriangleMesh& m = scene.objects[o].mesh;
@@ -139,7 +155,7 @@ Geometry BuildScreenTriangles(const Scene& scene, const RenderSettings& settings
       auto emit = [&](const std::array<FixedPoint, 3>& p, auto&& corners) {
         EdgeSetup e;
         bool back_facing = false;
-        if (!SetupTriangle(p, window, e, back_facing)) return;
+        if (!SetupTriangle(p, window, e, back_facing) || (back_facing && cull_back[o])) return;
         corners(out.tris.emplace_back(ScreenTri{e, {}, {}, o, f, back_facing}));
         out.boxes.push_back({e.min_x, e.min_y, e.max_x, e.max_y});
       };

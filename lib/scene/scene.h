@@ -58,6 +58,10 @@ struct Object {
   // one; glass and mirrors with a probe look their rays up in it (scene/probe.h).
   NearFieldSpec near_field;
   std::shared_ptr<const DistanceProbe> probe;
+  // The mesh bounds a solid: watertight once welded by position, faces outward (a procedural
+  // primitive, builder::PrimitiveIsSolid). Seen from outside, its back faces lie behind its
+  // front faces everywhere, and an opaque one is rasterized without them. False: not known.
+  bool solid = false;
 };
 
 // An object with no curvature or mirrored map (what opaque materials need).
