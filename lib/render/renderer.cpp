@@ -1093,8 +1093,8 @@ Shaded ShadeSeries(const Scene& scene, const std::vector<ObjectSetup>& setup,
     Media media;
     std::optional<Fallback> fb;
     std::uint32_t last = entry.object;  // the object the ray left last: its probe looks it up
-    // The walls crossed so far into a cavity (a front face, then the same object's back face),
-    // with the indices outside, inside and in the cavity.
+    // The walls crossed so far into a cavity (a hollow object's front face, then its back
+    // face), with the indices outside, inside and in the cavity.
     struct Wall {
       std::size_t at;
       double outside, glass, cavity;
@@ -1171,7 +1171,8 @@ Shaded ShadeSeries(const Scene& scene, const std::vector<ObjectSetup>& setup,
         }
         break;
       }
-      if (a.object == b.object && !a.back && b.back && wall_count < int(walls.size()))
+      if (a.object == b.object && !a.back && b.back && setup[a.object].hollow() &&
+          wall_count < int(walls.size()))
         walls[wall_count++] = {i, n_before, n_in, n_after};
       i += 2;
       // The gap to the next lens, in the medium between (a chord of the view ray).
