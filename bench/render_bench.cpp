@@ -96,6 +96,7 @@ void BM_Glass(benchmark::State& state, int model, bool per_object, bool fresnel)
   scene::Object o;
   o.name = "ball";
   o.mesh = *mesh::Sphere(1.2, 6);
+  o.solid = true;  // (as a scene file's sphere: builder::PrimitiveIsSolid)
   if (model < 0) {
     o.material = scene::Mirror{};
   } else {

@@ -346,10 +346,11 @@ TEST(RenderScene, FloorCrossingTheCameraPlaneIsClipped) {
   }
 }
 
-TEST(RenderScene, AnOpaqueSolidSeenFromOutsideDropsItsBackFaces) {
+TEST(RenderScene, SolidsSeenFromOutsideDropTheirBackFaces) {
   // A mirror sphere, a diffuse torus and an emissive box, solids, over the environment: marked
   // solid they rasterize about half their triangles and render bit for bit the same, AOVs
-  // included; seen from inside the sphere's box, or as glass, nothing is dropped.
+  // included; seen from inside the sphere's box, or as glass that reads its exit layer,
+  // nothing is dropped.
   Scene s;
   s.camera.position = {0.3, 0.8, 5};
   s.camera.width = 96;
@@ -384,7 +385,26 @@ TEST(RenderScene, AnOpaqueSolidSeenFromOutsideDropsItsBackFaces) {
   const Frame g = render(s, &inside_all), h = render(solid, &inside_solid);
   EXPECT_EQ(std::memcmp(g.pixels.data(), h.pixels.data(), g.pixels.size() * sizeof(float)), 0);
   EXPECT_GT(inside_solid.rasterized, 0);
-  // Glass keeps its back faces (its exit layer).
+  // Glass with its own lens reads no exit layer: it drops them too, bit for bit the same.
+  Scene lens = solid;
+  lens.camera = Scene{}.camera;
+  lens.camera.position = {0.3, 0.8, 5};
+  lens.camera.width = 96;
+  lens.camera.height = 72;
+  {
+    Glass g;
+    g.lens = LensSource::user;
+    g.model = RenderModel::thin;
+    g.object_lens = {1.0, -1.0, 2.0, glm::dvec3(0, 0, -1), glm::dvec3(0, 0, 1)};
+    lens.objects[0].material = g;
+  }
+  RenderStats lens_solid, lens_all;
+  const Frame ls = render(lens, &lens_solid);
+  lens.objects[0].solid = false;
+  const Frame la = render(lens, &lens_all);
+  EXPECT_EQ(std::memcmp(ls.pixels.data(), la.pixels.data(), ls.pixels.size() * sizeof(float)), 0);
+  EXPECT_LT(lens_solid.rasterized, lens_all.rasterized);
+  // Glass with the lattice of lenses keeps its back faces (its exit layer).
   Scene glass = solid;
   glass.camera = Scene{}.camera;
   glass.camera.position = {0.3, 0.8, 5};

@@ -89,9 +89,11 @@ glm::dvec2 ToScreen(const CameraFrame& cam, const glm::dvec4& p, double& inv_w) 
 }
 
 // Projects every vertex once, then sets up the triangles in parallel chunks kept in scene
-// order; those with no sample of `region` in their bounding box are dropped there.
+// order; those with no sample of `region` in their bounding box are dropped there, and the
+// back faces of the objects `cull_back` marks (CullBackFaces).
 Geometry BuildScreenTriangles(const Scene& scene, const RenderSettings& settings,
-                              const CameraFrame& cam, const Region& region) {
+                              const CameraFrame& cam, const Region& region,
+                              const std::vector<std::uint8_t>& cull_back) {
   Geometry g;
   const double guard = 2 * kGuardBand / std::max(cam.width, cam.height);
   const SampleWindow window = SamplesOf(region, settings.spp);
@@ -100,22 +102,6 @@ Geometry BuildScreenTriangles(const Scene& scene, const RenderSettings& settings
   std::vector<std::size_t> first = {0};
   std::vector<std::vector<ScreenVertex>> vertices(scene.objects.size());
   std::vector<std::vector<double>> inv_ws(scene.objects.size());  // 1/w of the inside ones
-  // Opaque solids seen from outside lose their back faces: every sample a back face covers,
-  // a front face nearer covers too (a closed surface's front and back faces cover each
-  // sample equally often under the fill rule, and the first met from outside is a front
-  // face). Outside: beyond the near plane's farthest corner from the bounding box, so that no
-  // clipping opens the solid.
-  std::vector<std::uint8_t> cull_back(scene.objects.size(), 0);
-  const double near_reach =
-      cam.near * std::sqrt(1 + cam.tan_half_x * cam.tan_half_x + cam.tan_half_y * cam.tan_half_y);
-  for (std::uint32_t o = 0; o < scene.objects.size(); ++o) {
-    const scene::Object& obj = scene.objects[o];
-    if (!obj.solid || std::holds_alternative<scene::Glass>(obj.material)) continue;
-    const mesh::Bounds b = mesh::ComputeBounds(obj.mesh);
-    if (b.empty()) continue;
-    const glm::dvec3 gap = glm::max(glm::max(b.lo - cam.position, cam.position - b.hi), 0.0);
-    cull_back[o] = glm::length(gap) > 2 * near_reach;
-  }
   for (std::uint32_t o = 0; o < scene.objects.size(); ++o) {
     if (settings.Hidden(o)) continue;
     const mesh::TriangleMesh& m = scene.objects[o].mesh;
@@ -1332,6 +1318,29 @@ Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
   return setup;
 }
 
+// Which objects are rasterized without their back faces: solids (scene::Object::solid) that
+// read no exit layer (opaque, or glass with its own lens), seen from outside. Every sample a
+// solid's back face covers, a nearer front face covers too: under the fill rule a closed
+// surface's front and back faces cover each sample equally often, and the first met from
+// outside is a front face. Outside: farther from the bounding box than twice the near plane's
+// farthest corner, so that no clipping opens the solid.
+std::vector<std::uint8_t> CullBackFaces(const Scene& scene,
+                                        const std::vector<ObjectSetup>& objects,
+                                        const CameraFrame& cam) {
+  std::vector<std::uint8_t> cull(scene.objects.size(), 0);
+  const double near_reach =
+      cam.near * std::sqrt(1 + cam.tan_half_x * cam.tan_half_x + cam.tan_half_y * cam.tan_half_y);
+  for (std::size_t o = 0; o < scene.objects.size(); ++o) {
+    const Object& obj = scene.objects[o];
+    if (!obj.solid || objects[o].needs_exit) continue;
+    const mesh::Bounds b = mesh::ComputeBounds(obj.mesh);
+    if (b.empty()) continue;
+    const glm::dvec3 gap = glm::max(glm::max(b.lo - cam.position, cam.position - b.hi), 0.0);
+    cull[o] = glm::length(gap) > 2 * near_reach;
+  }
+  return cull;
+}
+
 // How many of a sample's peeled layers form one series: up to where the ray is back in the
 // open and the next surface belongs to another object whose bounding box does not meet the
 // last one's, unless both are exact at quadrics (ObjectSetup::quadrics). Glass standing apart
@@ -1749,7 +1758,8 @@ Expected<Frame> Render(const Scene& scene, const RenderSettings& settings,
   const int threads = RunTiles(
       settings, grid,
       [&] {
-        geo = BuildScreenTriangles(scene, settings, view->camera, view->region);
+        geo = BuildScreenTriangles(scene, settings, view->camera, view->region,
+                                   CullBackFaces(scene, *objects, view->camera));
         bins = BinTriangles(geo, grid);
       },
       [&](int tile, const Region& b) {
