@@ -912,7 +912,8 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
     s.fell_back = true;
   }
   // The lookups and how they combine, made here or left to the caller.
-  DeferredGlass dg;
+  DeferredGlass own;
+  DeferredGlass& dg = defer ? *defer : own;  // (filled in place: a copy a sample showed)
   dg.channels = dispersion ? 3 : 1;
   for (int ch = 0; ch < dg.channels; ++ch) {
     dg.transmitted[ch] = glm::vec3(look_dir[ch]);
@@ -923,19 +924,16 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
   // Beer-Lambert over the thickness (scene::Absorption, as the reference's).
   dg.absorbs = setup.absorption.absorbs;
   if (dg.absorbs) dg.transmittance = setup.absorption.Transmittance(thickness);
-  if (defer && !obj.probe) {
-    *defer = dg;
-    return s;
-  }
-  if (defer) defer->channels = 0;
+  if (defer && !obj.probe) return s;
   // (The near field traces the double directions.) The reflected lookup only when it carries
   // weight (Fresnel off: one lookup, as a mirror).
-  glm::vec3 L[4];
+  glm::vec3 L[4] = {};
   for (int ch = 0; ch < dg.channels; ++ch)
     L[ch] = look_env[ch] ? (*look_env[ch])->Lookup(glm::vec3(look_dir[ch]))
                          : NearFieldRadiance(scene, obj, look_from[ch], look_dir[ch], counters);
   if (F > 0) L[dg.channels] = NearFieldRadiance(scene, obj, in.position, refl, counters);
   s.color = dg.Resolve(L);
+  if (defer) defer->channels = 0;  // (looked up here)
   return s;
 }
 
