@@ -6,6 +6,7 @@
 #include <glm/geometric.hpp>
 
 #include <cmath>
+#include <limits>
 #include <cstring>
 
 #include "env_test_util.h"
@@ -336,6 +337,11 @@ TEST(Series, TheCavityIsFoundOnHollowMeshesOnly) {
   EXPECT_TRUE(grid.Enters({-0.1, 0.78, 0}, {0.1, 0.78, 0}, 0.02));
   EXPECT_FALSE(grid.Enters({-0.1, 0.81, 0}, {0.1, 0.81, 0}, 0.02));
   EXPECT_FALSE(mesh::PointGrid(points).Enters({0, 0.9, 0}, {0, 0.7, 0}, 0.02));  // no normals
+  // A segment not finite, or absurdly long for the step, is refused, not walked.
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(grid.Enters({0, 0.9, 0}, {0, nan, 0}, 0.02));
+  EXPECT_FALSE(grid.Enters({0, 0.9, 0}, {0, -1e300, 0}, 0.02));
+  EXPECT_FALSE(grid.Enters({0, 0.9, 0}, {0, 0.7, 0}, nan));
   // A solid ball and a biconcave lens (concave caps facing the open) wrap none.
   const mesh::TriangleMesh ball = *mesh::Sphere(1, 4);
   EXPECT_TRUE(mesh::CavitySurface(ball, std::vector<float>(ball.positions.size(), 1.0f)).empty());

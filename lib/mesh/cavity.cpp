@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <numeric>
-#include <tuple>
 
 namespace lensmap::mesh {
 
@@ -48,17 +47,7 @@ SurfaceSamples CavitySurface(const TriangleMesh& mesh, std::span<const float> cu
   // corners are neither convex nor shared with a convex vertex (a tumbler's flat floor, not
   // its rim, which meets the convex outside), met across shared positions (a crease's split
   // vertices).
-  std::vector<std::uint32_t> weld(P.size());
-  {
-    std::vector<std::uint32_t> order(P.size());
-    std::iota(order.begin(), order.end(), 0u);
-    auto less = [&](std::uint32_t a, std::uint32_t b) {
-      return std::tie(P[a].x, P[a].y, P[a].z) < std::tie(P[b].x, P[b].y, P[b].z);
-    };
-    std::sort(order.begin(), order.end(), less);
-    for (std::size_t i = 0; i < order.size(); ++i)
-      weld[order[i]] = i > 0 && P[order[i]] == P[order[i - 1]] ? weld[order[i - 1]] : order[i];
-  }
+  const std::vector<std::uint32_t> weld = CoincidentVertices(mesh);
   std::vector<std::uint32_t> first(P.size() + 1, 0), incident;
   for (const auto& f : mesh.faces)
     for (std::uint32_t v : f) ++first[weld[v] + 1];

@@ -59,7 +59,6 @@ class PointGrid {
       if (normals) normals_[at] = samples.normals[i];
     }
   }
-  bool has_normals() const { return !normals_.empty(); }
   // Calls f(index in the order given, point) for the points within `r` of `p`.
   template <class F>
   void Within(const glm::dvec3& p, double r, F&& f) const {

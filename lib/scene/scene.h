@@ -60,7 +60,8 @@ struct Object {
   std::shared_ptr<const DistanceProbe> probe;
   // The mesh bounds a solid: watertight once welded by position, faces outward (a procedural
   // primitive, builder::PrimitiveIsSolid). Seen from outside, its back faces lie behind its
-  // front faces everywhere, and an opaque one is rasterized without them. False: not known.
+  // front faces everywhere, and one that reads no exit layer (opaque, or glass with its own
+  // lens) is rasterized without them (CullBackFaces). False: not known.
   bool solid = false;
 };
 
