@@ -486,6 +486,50 @@ TEST(OpticsFrame, WorldTraceEqualsLensFrameTrace) {
   }
 }
 
+// The renderer's direction-only trace is TraceWorld's direction to the bit, for every model and
+// every lens, rays that miss or fail included (the same status), and for `mirror` with the
+// equivalent mirror it is ReflectEquivalentMirror's r; a failed trace leaves `out` untouched.
+TEST(OpticsFrame, DirectionOnlyTraceIsTraceWorldsDirectionBitForBit) {
+  Rng rng{43};
+  const auto f = LensFrame<double>::Make({-0.4, 0.7, 0.6}, {1, 3, -2});
+  int ok = 0, failed = 0;
+  for (const Lens<double>& lens : kLenses) {
+    for (Model m : kAllModels) {
+      for (int i = 0; i < 200; ++i) {
+        // Wide apertures and angles: some rays miss or leave no real ray.
+        const Ray<double> local = RandomRay<double>(rng, 1.5, 0.9);
+        const Ray<double> world{f->ToWorldPoint(local.origin),
+                                f->ToWorldDirection(local.direction)};
+        const Traced<double> t = TraceWorld(lens, m, *f, world);
+        const Vec3<double> untouched(7, 8, 9);
+        Vec3<double> d = untouched;
+        const Status s =
+            TraceWorldDirection(lens, m, *f, f->ToLensPoint(world.origin), world.direction, d);
+        ASSERT_EQ(s, t.status) << ToString(m);
+        if (s != Status::ok) {
+          EXPECT_EQ(d, untouched);
+          ++failed;
+          continue;
+        }
+        ++ok;
+        EXPECT_EQ(d.x, t.direction.x) << ToString(m);
+        EXPECT_EQ(d.y, t.direction.y) << ToString(m);
+        EXPECT_EQ(d.z, t.direction.z) << ToString(m);
+        if (m == Model::mirror) {
+          const Traced<double> r = ReflectEquivalentMirror(lens, *f, world);
+          Vec3<double> e;
+          ASSERT_EQ(TraceWorldDirection(lens, m, *f, f->ToLensPoint(world.origin),
+                                        world.direction, e, /*equivalent_mirror=*/true),
+                    r.status);
+          EXPECT_EQ(e, r.direction);
+        }
+      }
+    }
+  }
+  EXPECT_GT(ok, 1000);
+  EXPECT_GT(failed, 10);  // (the failing paths are exercised)
+}
+
 // ---- Lens systems (Fig. 9) --------------------------------------------------------------------
 
 TEST(OpticsSystem, TwoLensesInSeriesEqualChainedSingleTraces) {

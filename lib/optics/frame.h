@@ -78,7 +78,7 @@ struct Incident {
 };
 
 template <class T>
-Incident<T> MakeIncident(const Ray<T>& ray, T nu_out) {
+LENSMAP_OPTICS_INLINE Incident<T> MakeIncident(const Ray<T>& ray, T nu_out) {
   using std::abs;
   Incident<T> in;
   in.point = ray.origin;
@@ -163,6 +163,44 @@ Traced<T> TraceWorld(const Lens<T>& lens, Model model, const LensFrame<T>& frame
                      frame.ToLensDirection(world_ray.direction)};
   const Traced<T> t = Trace(lens, model, local);
   return {t.status, frame.ToWorldPoint(t.origin), frame.ToWorldDirection(t.direction)};
+}
+
+// TraceWorld's outgoing direction alone, for a renderer that looks it up at infinity: the ray's
+// origin given in the lens frame (`local_origin` = frame.ToLensPoint(origin), which a renderer
+// forms once per lens for its eye), the outgoing point not formed. The same operations in the
+// same order as TraceWorld, so the same bits (tested). For `mirror` with `equivalent_mirror`,
+// ReflectEquivalentMirror's r instead of s' = M_n r: the direction to look up in the map
+// mirrored about the axis (Procedure 11). On a non-ok status `out` is left as it was.
+template <class T>
+LENSMAP_OPTICS_INLINE Status TraceWorldDirection(const Lens<T>& lens, Model model,
+                                                 const LensFrame<T>& frame,
+                                                 const Vec3<T>& local_origin,
+                                                 const Vec3<T>& world_direction, Vec3<T>& out,
+                                                 bool equivalent_mirror = false) {
+  const detail::Incident<T> in = detail::MakeIncident(
+      Ray<T>{local_origin, frame.ToLensDirection(world_direction)}, lens.nu_out);
+  if (!in.valid) return Status::outside_domain;
+  const T inv = T(1) / lens.nu_out;
+  if (model == Model::mirror) {
+    // Procedure 11, steps (i)-(ii), then s' = M_n r (Theorem 10), as TraceWorld.
+    const PlaneRay<T> r = ReflectParaxial(MirrorCurvature(lens), lens.nu_out, in.A, in.S);
+    if (r.status != Status::ok) return r.status;
+    const Vec3<T> reflected =
+        frame.ToWorldDirection(Vec3<T>(r.S.x * inv, r.S.y * inv, in.sign * r.zeta * inv));
+    if (equivalent_mirror) {
+      out = reflected;
+    } else {
+      out = MirrorAboutAxis(frame.n, reflected);
+      out /= length(out);
+    }
+    return Status::ok;
+  }
+  const PlaneRay<T> r = TraceModel(lens, model, in.A, in.S, in.zeta);
+  if (r.status != Status::ok) return r.status;
+  Vec3<T> dir(r.S.x * inv, r.S.y * inv, in.sign * r.zeta * inv);
+  dir /= length(dir);
+  out = frame.ToWorldDirection(dir);
+  return Status::ok;
 }
 
 // One element of a series of lenses (Fig. 9) between two media: surface 1 (curvature rho1,

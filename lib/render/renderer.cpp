@@ -724,6 +724,26 @@ glm::dvec3 ExitOnSecondSphere(const SampleLens& sl, const optics::Traced<double>
 // one when F > 0, and how they combine (Resolve: ShadeGlass's sum, made there too when it
 // looks up itself).
 struct DeferredGlass {
+  // A lens of spheres left to trace with the rest of the row (`traced_later`): the square roots
+  // and divisions of one sample's model form a chain longer than the core's window over the
+  // shading code around it, so that traced there the core waits on it; one loop over the row's
+  // lenses overlaps consecutive samples' chains (per_sample, 1280x960 at 4 spp: exact 9%,
+  // paraxial 7%, thin 8% less time, the same bits). Its inputs, and what the outcome decides
+  // (TraceLater, FinishTrace).
+  struct Later {
+    optics::Lens<double> lens;
+    optics::LensFrame<double> frame;
+    glm::dvec3 local_eye{0}, view{0};
+    optics::Model model = optics::Model::none;
+    bool mirrored = false;     // looks up r in the object's mirrored map (Procedure 11)
+    bool exact_retry = false;  // an object's lens under exact: paraxial where exact fails
+    double fallback_thickness = 0;  // Beer-Lambert's path where no ray traces
+    // The outcome (TraceRow).
+    optics::Status status = optics::Status::ok, exact_status = optics::Status::ok;
+    glm::dvec3 direction{0};
+  };
+  Later* later = nullptr;  // where ShadeGlass may leave its lens (the caller's slot), or none
+  bool traced_later = false;  // it did
   std::array<glm::vec3, 3> transmitted;
   std::array<const Environment*, 3> transmitted_in{};  // the scene's map, or a pre-mirrored one
   glm::vec3 reflected{0};
@@ -760,6 +780,7 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
   s.depth = float(in.depth);
   s.normal = glm::vec3(in.normal);
   counters.samples++;
+  if (defer) defer->traced_later = false;
   const double cos_i = -glm::dot(view, in.normal);
   const double F = g.fresnel ? optics::FresnelDielectric(cos_i, double(g.ior)) : 0.0;
   const glm::dvec3 refl = optics::Reflect(view, in.normal);
@@ -866,38 +887,59 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
         sl.frame = setup.object_frame;
       }
       if (!fb && !decided) {
-        const optics::Ray<double> ray{eye, view};
-        optics::Traced<double> t;
-        if (model == RenderModel::mirror && g.lens != LensSource::local &&
-            obj.mirrored_environment && !obj.probe) {
-          // Procedure 11: the reflected ray looked up in the pre-mirrored map.
-          t = optics::ReflectEquivalentMirror(sl.lens, sl.frame, ray);
-          env_override = &obj.mirrored_environment;
+        // Procedure 11 for an object's lens: the reflected ray looked up in the pre-mirrored
+        // map.
+        const bool mirrored = model == RenderModel::mirror && g.lens != LensSource::local &&
+                              obj.mirrored_environment && !obj.probe;
+        if (mirrored) env_override = &obj.mirrored_environment;
+        if (defer && defer->later && !obj.probe && !dispersion) {
+          // Traced with the rest of the row (DeferredGlass::Later).
+          defer->traced_later = true;
+          *defer->later = {sl.lens,
+                          sl.frame,
+                          sl.frame.ToLensPoint(eye),
+                          view,
+                          ToOptics(model),
+                          mirrored,
+                          model == RenderModel::exact && g.lens != LensSource::local,
+                          thickness};
         } else {
-          t = optics::TraceWorld(sl.lens, ToOptics(model), sl.frame, ray);
+          // The outgoing direction alone (TraceWorldDirection, the same bits as TraceWorld's),
+          // the exit point too where a probe reads it.
+          optics::Traced<double> t;
+          auto trace = [&](optics::Model m) {
+            if (obj.probe) {
+              t = optics::TraceWorld(sl.lens, m, sl.frame, optics::Ray<double>{eye, view});
+            } else {
+              t.status = optics::TraceWorldDirection(sl.lens, m, sl.frame,
+                                                     sl.frame.ToLensPoint(eye), view,
+                                                     t.direction, mirrored);
+            }
+          };
+          trace(ToOptics(model));
           if (t.status != optics::Status::ok && model == RenderModel::exact &&
               g.lens != LensSource::local) {
             // An object's one lens: where the ray misses its spheres or reflects totally, the
             // paraxial matrix of the same lens (Eq. 12) still has a ray; counted.
-            const optics::Traced<double> p =
-                optics::TraceWorld(sl.lens, optics::Model::paraxial, sl.frame, ray);
-            if (p.status == optics::Status::ok) {
-              counters.Count(FromStatus(t.status));
-              t = p;
-            }
+            const optics::Status exact = t.status;
+            trace(optics::Model::paraxial);
+            if (t.status == optics::Status::ok)
+              counters.Count(FromStatus(exact));
+            else
+              t.status = exact;
           }
-        }
-        if (t.status == optics::Status::ok) {
-          dir = t.direction;
-          // (The exit point only where a probe reads it.)
-          if (obj.probe) from = model == RenderModel::exact ? ExitOnSecondSphere(sl, t) : t.origin;
-          // Recorded: the refracted direction, s' = M_n r even when the lookup used r.
-          recorded = env_override ? optics::MirrorAboutAxis(sl.frame.n, dir) : dir;
-          thickness = sl.lens.d;
-          s.lens = glm::vec3(float(sl.lens.d), float(sl.lens.rho1), float(sl.lens.rho2));
-        } else {
-          fb = FromStatus(t.status);
-          env_override = nullptr;
+          if (t.status == optics::Status::ok) {
+            dir = t.direction;
+            // (The exit point only where a probe reads it.)
+            if (obj.probe) from = model == RenderModel::exact ? ExitOnSecondSphere(sl, t) : t.origin;
+            // Recorded: the refracted direction, s' = M_n r even when the lookup used r.
+            recorded = env_override ? optics::MirrorAboutAxis(sl.frame.n, dir) : dir;
+            thickness = sl.lens.d;
+            s.lens = glm::vec3(float(sl.lens.d), float(sl.lens.rho1), float(sl.lens.rho2));
+          } else {
+            fb = FromStatus(t.status);
+            env_override = nullptr;
+          }
         }
       }
       if (fb && *fb != Fallback::flat && *fb != Fallback::concentric) failed = fb;
@@ -923,7 +965,7 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
   dg.F = F;
   // Beer-Lambert over the thickness (scene::Absorption, as the reference's).
   dg.absorbs = setup.absorption.absorbs;
-  if (dg.absorbs) dg.transmittance = setup.absorption.Transmittance(thickness);
+  if (dg.absorbs && !dg.traced_later) dg.transmittance = setup.absorption.Transmittance(thickness);
   if (defer && !obj.probe) return s;
   // (The near field traces the double directions.) The reflected lookup only when it carries
   // weight (Fresnel off: one lookup, as a mirror).
@@ -935,6 +977,43 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
   s.color = dg.Resolve(L);
   if (defer) defer->channels = 0;  // (looked up here)
   return s;
+}
+
+// Traces a lens ShadeGlass left to the row (DeferredGlass::Later): the object's model, and for
+// an object's lens under exact the paraxial matrix where exact has no ray (as ShadeGlass).
+void TraceLater(DeferredGlass::Later& l) {
+  l.status = optics::TraceWorldDirection(l.lens, l.model, l.frame, l.local_eye, l.view,
+                                         l.direction, l.mirrored);
+  l.exact_status = l.status;
+  if (l.status != optics::Status::ok && l.exact_retry) {
+    l.status = optics::TraceWorldDirection(l.lens, optics::Model::paraxial, l.frame, l.local_eye,
+                                           l.view, l.direction);
+    if (l.status != optics::Status::ok) l.status = l.exact_status;
+  }
+}
+
+// What the traced lens decides of its sample, as ShadeGlass would have: the transmitted
+// direction (the straight ray where none traced, counted), the recorded direction, the lens AOV
+// and Beer-Lambert's path.
+void FinishTrace(const DeferredGlass::Later& l, DeferredGlass& dg, Shaded& s,
+                 const Environment* scene_map, const ObjectSetup& setup,
+                 TileCounters& counters) {
+  double thickness = l.fallback_thickness;
+  if (l.status == optics::Status::ok) {
+    if (l.exact_status != optics::Status::ok) counters.Count(FromStatus(l.exact_status));
+    dg.transmitted[0] = glm::vec3(l.direction);
+    // Recorded: the refracted direction, s' = M_n r even when the lookup used r.
+    s.direction =
+        glm::vec3(l.mirrored ? optics::MirrorAboutAxis(l.frame.n, l.direction) : l.direction);
+    thickness = l.lens.d;
+    s.lens = glm::vec3(float(l.lens.d), float(l.lens.rho1), float(l.lens.rho2));
+  } else {
+    // (ShadeGlass left the straight ray in transmitted and direction.)
+    counters.Count(FromStatus(l.status));
+    s.fell_back = true;
+    dg.transmitted_in[0] = scene_map;
+  }
+  if (dg.absorbs) dg.transmittance = setup.absorption.Transmittance(thickness);
 }
 
 // A peeled glass surface along the view ray: its point, its object, and whether the ray leaves
@@ -1559,9 +1638,13 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
     DeferredGlass glass;
   };
   std::vector<RowSample> samples(row);
+  // The row's lenses left to trace (DeferredGlass::Later) and their samples.
+  std::vector<DeferredGlass::Later> later(row);
+  std::vector<std::uint32_t> later_of(row);
   RowLookups lookups;
   for (int y = 0; y < th; ++y) {
     lookups.Clear();
+    std::size_t n_later = 0;
     for (std::size_t j = 0; j < row; ++j) {
       const std::size_t k = std::size_t(y) * row + j;
       RowSample& rs = samples[j];
@@ -1569,6 +1652,8 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
       rs.background = hit[k] < 0;
       rs.has_uv = rs.tinted = false;
       rs.glass.channels = 0;
+      rs.glass.traced_later = false;
+      rs.glass.later = &later[n_later];
       if (rs.background) {
         if (env) {
           rs.sh.color = glm::vec3(1);
@@ -1629,7 +1714,10 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
                  : SurfacePoint{};
           sh = ShadeGlass(scene, obj, os, sp, et ? &exit : nullptr, view, cam.position,
                           *counters, env ? &rs.glass : nullptr);
-          for (int i = 0; i < (env ? rs.glass.count() : 0) && rs.glass.channels > 0; ++i)
+          if (rs.glass.traced_later) later_of[n_later++] = std::uint32_t(j);
+          for (int i = 0; i < (env && !rs.glass.traced_later ? rs.glass.count() : 0) &&
+                          rs.glass.channels > 0;
+               ++i)
             rs.lookup[i] = lookups.Add(rs.glass.Map(i, env), rs.glass.Direction(i));
         } else {
           std::array<Layer, kMaxLayers> peeled;
@@ -1647,6 +1735,15 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
         }
       }
       sh.object = int(t.object);
+    }
+    // The lenses left to the row, traced in one loop (DeferredGlass::Later), then what each
+    // decides and its lookups.
+    for (std::size_t i = 0; i < n_later; ++i) TraceLater(later[i]);
+    for (std::size_t i = 0; i < n_later; ++i) {
+      RowSample& rs = samples[later_of[i]];
+      FinishTrace(later[i], rs.glass, rs.sh, env, objects[rs.sh.object], *counters);
+      for (int c = 0; c < rs.glass.count(); ++c)
+        rs.lookup[c] = lookups.Add(rs.glass.Map(c, env), rs.glass.Direction(c));
     }
     lookups.Run();
     for (RowSample& rs : samples) {
