@@ -15,7 +15,8 @@ std::uint64_t Mix(std::uint64_t z) {
   return z ^ (z >> 31);
 }
 
-double ToUnit(std::uint64_t bits) { return double(bits >> 11) * 0x1.0p-53; }
+// (Through int64: bits >> 11 < 2^53, exactly; its conversion has a packed instruction.)
+double ToUnit(std::uint64_t bits) { return double(std::int64_t(bits >> 11)) * 0x1.0p-53; }
 
 int GridColumns(int spp) {
   int gx = 1;
@@ -36,8 +37,12 @@ glm::dvec2 SamplePosition(int px, int py, int s, int spp) {
   return {((s % gx) + ToUnit(h1)) / gx, ((s / gx) + ToUnit(h2)) / gy};
 }
 
-void SamplePositions(int x0, int y0, int x1, int y1, int spp, std::int64_t* fx,
-                     std::int64_t* fy) {
+// (Eight lanes wide where the CPU has AVX-512, whose 64-bit multiplies and conversions the
+// hashes and fixed-point positions need. The same positions on every machine: the integer
+// hashes are exact, and the only products in floating point are by powers of two, exact, so
+// that a fused multiply-add rounds as the separate operations do.)
+__attribute__((target_clones("arch=x86-64-v4", "default"))) void SamplePositions(
+    int x0, int y0, int x1, int y1, int spp, std::int64_t* fx, std::int64_t* fy) {
   std::size_t k = 0;
   if (spp <= 1) {
     for (int py = y0; py < y1; ++py)
@@ -49,24 +54,30 @@ void SamplePositions(int x0, int y0, int x1, int y1, int spp, std::int64_t* fx,
   }
   const int gx = GridColumns(spp), gy = spp / gx;
   const double dgx = gx, dgy = gy;
-  struct PerSample {
-    std::uint64_t hash;
-    double column, row;  // s % gx, s / gx
-  };
-  std::vector<PerSample> of_s(static_cast<std::size_t>(spp));
-  for (int s = 0; s < spp; ++s)
-    of_s[s] = {Mix(0x9E3779B97F4A7C15ull * std::uint64_t(s + 1)), double(s % gx), double(s / gx)};
-  for (int py = y0; py < y1; ++py)
-    for (int px = x0; px < x1; ++px) {
-      const std::uint64_t of_pixel =
-          Mix((std::uint64_t(std::uint32_t(px)) << 32) ^ std::uint32_t(py));
-      for (int s = 0; s < spp; ++s, ++k) {
-        const std::uint64_t key = of_pixel ^ of_s[s].hash;
+  const int w = std::max(0, x1 - x0);
+  // A row at a time: every pixel's hash, then one sample index across the row (loops the
+  // vectoriser takes), then the row's positions interleaved in sample order.
+  std::vector<std::uint64_t> of_pixel(static_cast<std::size_t>(w));
+  std::vector<std::int64_t> rx(static_cast<std::size_t>(w)), ry(static_cast<std::size_t>(w));
+  for (int py = y0; py < y1; ++py) {
+    for (int i = 0; i < w; ++i)
+      of_pixel[i] = Mix((std::uint64_t(std::uint32_t(x0 + i)) << 32) ^ std::uint32_t(py));
+    for (int s = 0; s < spp; ++s) {
+      const std::uint64_t of_s = Mix(0x9E3779B97F4A7C15ull * std::uint64_t(s + 1));
+      const double column = double(s % gx), row = double(s / gx);
+      for (int i = 0; i < w; ++i) {
+        const std::uint64_t key = of_pixel[i] ^ of_s;
         const std::uint64_t h1 = Mix(key), h2 = Mix(key ^ 0xD1B54A32D192ED03ull);
-        fx[k] = ToFixed(px + (of_s[s].column + ToUnit(h1)) / dgx);
-        fy[k] = ToFixed(py + (of_s[s].row + ToUnit(h2)) / dgy);
+        rx[i] = ToFixed(double(x0 + i) + (column + ToUnit(h1)) / dgx);
+        ry[i] = ToFixed(py + (row + ToUnit(h2)) / dgy);
+      }
+      for (int i = 0; i < w; ++i) {
+        fx[k + std::size_t(i) * spp + s] = rx[i];
+        fy[k + std::size_t(i) * spp + s] = ry[i];
       }
     }
+    k += std::size_t(w) * spp;
+  }
 }
 
 std::string_view ToString(Fallback f) {
