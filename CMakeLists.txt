@@ -20,6 +20,10 @@ if(LENSMAP_WERROR)
 endif()
 # Math functions never report through errno here (results are checked), so sqrt can stay inline.
 add_compile_options(-fno-math-errno)
+# No fused multiply-adds formed from separate products and sums: a function cloned for a wider
+# instruction set (target_clones) then rounds as its default clone does, so every machine renders
+# the same bits. (The default x86-64 target has no FMA: this changes nothing there.)
+add_compile_options(-ffp-contract=off)
 if(LENSMAP_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

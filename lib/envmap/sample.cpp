@@ -439,9 +439,10 @@ void SampleManyCubeT(const CubeMap& m, const glm::vec3* dirs, int count, float* 
 
 // LatLongCoords<float> of n directions given as the convention's forward, right and up
 // components (structure of arrays): the same values, in a loop the compiler vectorises (no
-// branch, no call: FastAtan2's conditions become selects), 8 lanes wide where the CPU has AVX2
-// (without FMA: the same operations, rounded the same).
-__attribute__((target_clones("avx2", "default"))) void LatLongCoordsSoA(const float* fw, const float* rt, const float* up, int n, int w, int h,
+// branch, no call: FastAtan2's conditions become selects), 16 lanes wide where the CPU has
+// AVX-512, 8 with AVX2 (no fused multiply-adds, as everywhere here: -ffp-contract=off; the same
+// operations, rounded the same).
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void LatLongCoordsSoA(const float* fw, const float* rt, const float* up, int n, int w, int h,
                       float* px, float* py) {
   const float inv_pi = std::numbers::inv_pi_v<float>;
   const float fwidth = float(w), fheight = float(h);

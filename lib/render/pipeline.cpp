@@ -86,8 +86,9 @@ int RunTiles(const RenderSettings& settings, const TileGrid& grid,
   return threads;
 }
 
-// (4 lanes wide where the CPU has AVX2; without FMA: the same operations, rounded the same.)
-__attribute__((target_clones("avx2", "default"))) void ViewRays(
+// (8 lanes wide where the CPU has AVX-512, 4 with AVX2; no fused multiply-adds, as everywhere
+// here (-ffp-contract=off): the same operations, rounded the same.)
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void ViewRays(
     const scene::CameraFrame& cam, const std::int64_t* fx, const std::int64_t* fy, std::size_t n,
     double* x, double* y, double* z) {
   const glm::dvec3 f = cam.forward, r = cam.right, u = cam.up;
