@@ -20,10 +20,12 @@ target_compile_definitions(lensmap_fit PUBLIC LENSMAP_VERSION="${PROJECT_VERSION
 target_link_libraries(lensmap_fit PUBLIC glm::glm TBB::tbb
   PRIVATE CGAL::CGAL Eigen3::Eigen nlohmann_json::nlohmann_json)
 
-# The per-sample batch loops (the environment lookups' texel coordinates) vectorise only when
-# their conditions may become selects: nothing here reads floating-point exception flags, and
-# the values are the same (tests/batch_lookup_test.cpp).
+# The per-sample batch loops (the environment lookups' texel coordinates, the row's lens
+# directions) vectorise only when their conditions may become selects: nothing here reads
+# floating-point exception flags, and the values are the same (tests/batch_lookup_test.cpp,
+# tests/optics_test.cpp).
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/envmap/sample.cpp
+                            ${CMAKE_CURRENT_SOURCE_DIR}/optics/batch.cpp
                             PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 add_library(lensmap_lib STATIC ${LENSMAP_LIB_SOURCES} $<TARGET_OBJECTS:lensmap_fit>)
 set_target_properties(lensmap_lib PROPERTIES OUTPUT_NAME lensmap)

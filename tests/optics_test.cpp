@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "optics/batch.h"
 #include "optics/optics.h"
 #include "optics/stability.h"
 
@@ -528,6 +529,76 @@ TEST(OpticsFrame, DirectionOnlyTraceIsTraceWorldsDirectionBitForBit) {
   }
   EXPECT_GT(ok, 1000);
   EXPECT_GT(failed, 10);  // (the failing paths are exercised)
+}
+
+// The batched trace (columns, several lanes wide) is TraceWorldDirection, to the bit: every
+// batched model, each ray through its own lens and frame, failing rays included (the same
+// status), at lengths that leave vector tails and cross the chunks.
+TEST(OpticsBatch, ColumnsTraceAsTraceWorldDirectionBitForBit) {
+  Rng rng{47};
+  for (std::size_t n : {std::size_t(1), std::size_t(7), std::size_t(64), std::size_t(203)}) {
+    for (Model m : kAllModels) {
+      if (!BatchesDirections(m)) continue;
+      for (bool eq : {false, true}) {
+        if (eq && m != Model::mirror) continue;
+        std::vector<Lens<double>> lenses(n);
+        std::vector<LensFrame<double>> frames(n);
+        std::vector<Vec3<double>> origins(n), dirs(n);
+        std::vector<double> col[20];
+        for (auto& v : col) v.resize(n);
+        for (std::size_t i = 0; i < n; ++i) {
+          Lens<double> l = kLenses[i % std::size(kLenses)];
+          l.rho1 *= rng.Uniform(0.5, 2);  // (every lens its own)
+          if (i % 9 == 4) l.nu_out = 1.8;  // denser outside: a plate reflects totally
+          lenses[i] = l;
+          frames[i] = *LensFrame<double>::Make(
+              {rng.Uniform(-1, 1), rng.Uniform(-1, 1), rng.Uniform(0.1, 1)},
+              {rng.Uniform(-2, 2), rng.Uniform(-2, 2), rng.Uniform(-2, 2)});
+          const Ray<double> local = RandomRay<double>(rng, 1.5, 1.0);
+          origins[i] = local.origin + Vec3<double>(0, 0, rng.Uniform(-3, -0.5));
+          dirs[i] = frames[i].ToWorldDirection(local.direction) * rng.Uniform(0.5, 2);
+          if (i % 17 == 5) dirs[i] = Vec3<double>(0);                // no direction
+          if (i % 23 == 7) dirs[i] = frames[i].u + 0.0 * frames[i].n;  // along the vertex plane
+          const double v[20] = {l.rho1, l.rho2, l.d, l.nu, l.nu_out,
+                                frames[i].u.x, frames[i].u.y, frames[i].u.z,
+                                frames[i].v.x, frames[i].v.y, frames[i].v.z,
+                                frames[i].n.x, frames[i].n.y, frames[i].n.z,
+                                origins[i].x, origins[i].y, origins[i].z,
+                                dirs[i].x, dirs[i].y, dirs[i].z};
+          for (int k = 0; k < 20; ++k) col[k][i] = v[k];
+        }
+        std::vector<double> ox(n), oy(n), oz(n);
+        std::vector<std::int64_t> st(n);
+        DirectionColumns c;
+        const double** in[20] = {&c.rho1, &c.rho2, &c.d, &c.nu, &c.nu_out, &c.ux, &c.uy,
+                                 &c.uz,   &c.vx,   &c.vy, &c.vz, &c.nx,    &c.ny, &c.nz,
+                                 &c.ox,   &c.oy,   &c.oz, &c.wx, &c.wy,    &c.wz};
+        for (int k = 0; k < 20; ++k) *in[k] = col[k].data();
+        c.out_x = ox.data();
+        c.out_y = oy.data();
+        c.out_z = oz.data();
+        c.status = st.data();
+        TraceDirections(m, eq, n, c);
+        int failed = 0;
+        for (std::size_t i = 0; i < n; ++i) {
+          Vec3<double> e(0);
+          const Status s =
+              TraceWorldDirection(lenses[i], m, frames[i], origins[i], dirs[i], e, eq);
+          ASSERT_EQ(std::int64_t(s), st[i]) << ToString(m) << " " << i;
+          if (s != Status::ok) {
+            ++failed;
+            continue;
+          }
+          EXPECT_EQ(ox[i], e.x) << ToString(m) << " " << i;
+          EXPECT_EQ(oy[i], e.y) << ToString(m) << " " << i;
+          EXPECT_EQ(oz[i], e.z) << ToString(m) << " " << i;
+        }
+        if (n == 203) {
+          EXPECT_GT(failed, 0) << ToString(m);
+        }
+      }
+    }
+  }
 }
 
 // ---- Lens systems (Fig. 9) --------------------------------------------------------------------

@@ -22,6 +22,7 @@
 #include "mesh/cavity.h"
 #include "mesh/measure.h"
 #include "optics/astigmatic.h"
+#include "optics/batch.h"
 #include "optics/dispersion.h"
 #include "optics/frame.h"
 #include "optics/quadric.h"
@@ -992,6 +993,67 @@ void TraceLater(DeferredGlass::Later& l) {
   }
 }
 
+// A row's lenses traced: runs of one model at a time, those of the paraxial family (and none and
+// plate) as columns several lanes wide (optics::TraceDirections: TraceLater's bits), exact ones
+// by TraceLater. (Per-sample columns of one tile, reused row after row.)
+class RowTracer {
+ public:
+  // (The columns made on the first lens of the paraxial family: most tiles have none.)
+  explicit RowTracer(std::size_t capacity) : capacity_(capacity) {}
+
+  [[gnu::noinline]] void Trace(DeferredGlass::Later* later, std::size_t n) {
+    for (std::size_t a = 0; a < n;) {
+      const optics::Model model = later[a].model;
+      const bool mirrored = later[a].mirrored;
+      std::size_t b = a + 1;
+      while (b < n && later[b].model == model && later[b].mirrored == mirrored) ++b;
+      if (!optics::BatchesDirections(model)) {
+        for (std::size_t i = a; i < b; ++i) TraceLater(later[i]);
+      } else {
+        if (!columns_) Allocate();
+        for (std::size_t i = a; i < b; ++i) {
+          const DeferredGlass::Later& l = later[i];
+          const double v[20] = {l.lens.rho1,  l.lens.rho2,  l.lens.d,     l.lens.nu,
+                                l.lens.nu_out, l.frame.u.x, l.frame.u.y,  l.frame.u.z,
+                                l.frame.v.x,  l.frame.v.y,  l.frame.v.z,  l.frame.n.x,
+                                l.frame.n.y,  l.frame.n.z,  l.local_eye.x, l.local_eye.y,
+                                l.local_eye.z, l.view.x,    l.view.y,     l.view.z};
+          for (int k = 0; k < 20; ++k) in_[k][i - a] = v[k];
+        }
+        optics::TraceDirections(model, mirrored, b - a, c_);
+        for (std::size_t i = a; i < b; ++i) {
+          DeferredGlass::Later& l = later[i];
+          l.status = l.exact_status = optics::Status(c_.status[i - a]);
+          if (l.status == optics::Status::ok)
+            l.direction = {c_.out_x[i - a], c_.out_y[i - a], c_.out_z[i - a]};
+        }
+      }
+      a = b;
+    }
+  }
+
+ private:
+  void Allocate() {
+    columns_ = std::make_unique_for_overwrite<double[]>(23 * capacity_);
+    status_ = std::make_unique_for_overwrite<std::int64_t[]>(capacity_);
+    for (int k = 0; k < 20; ++k) in_[k] = columns_.get() + k * capacity_;
+    const double** in[20] = {&c_.rho1, &c_.rho2, &c_.d,  &c_.nu, &c_.nu_out, &c_.ux, &c_.uy,
+                             &c_.uz,   &c_.vx,   &c_.vy, &c_.vz, &c_.nx,     &c_.ny, &c_.nz,
+                             &c_.ox,   &c_.oy,   &c_.oz, &c_.wx, &c_.wy,     &c_.wz};
+    for (int k = 0; k < 20; ++k) *in[k] = in_[k];
+    c_.out_x = columns_.get() + 20 * capacity_;
+    c_.out_y = columns_.get() + 21 * capacity_;
+    c_.out_z = columns_.get() + 22 * capacity_;
+    c_.status = status_.get();
+  }
+
+  std::size_t capacity_;
+  std::unique_ptr<double[]> columns_;  // 20 input columns, then the 3 outputs
+  std::unique_ptr<std::int64_t[]> status_;
+  std::array<double*, 20> in_{};
+  optics::DirectionColumns c_;
+};
+
 // What the traced lens decides of its sample, as ShadeGlass would have: the transmitted
 // direction (the straight ray where none traced, counted), the recorded direction, the lens AOV
 // and Beer-Lambert's path.
@@ -1641,6 +1703,7 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
   // The row's lenses left to trace (DeferredGlass::Later) and their samples.
   std::vector<DeferredGlass::Later> later(row);
   std::vector<std::uint32_t> later_of(row);
+  RowTracer tracer(row);
   RowLookups lookups;
   for (int y = 0; y < th; ++y) {
     lookups.Clear();
@@ -1738,7 +1801,7 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
     }
     // The lenses left to the row, traced in one loop (DeferredGlass::Later), then what each
     // decides and its lookups.
-    for (std::size_t i = 0; i < n_later; ++i) TraceLater(later[i]);
+    tracer.Trace(later.data(), n_later);
     for (std::size_t i = 0; i < n_later; ++i) {
       RowSample& rs = samples[later_of[i]];
       FinishTrace(later[i], rs.glass, rs.sh, env, objects[rs.sh.object], *counters);
