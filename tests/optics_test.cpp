@@ -532,13 +532,12 @@ TEST(OpticsFrame, DirectionOnlyTraceIsTraceWorldsDirectionBitForBit) {
 }
 
 // The batched trace (columns, several lanes wide) is TraceWorldDirection, to the bit: every
-// batched model, each ray through its own lens and frame, failing rays included (the same
+// model (exact's plates, misses beyond the rim and total internal reflections included), each ray through its own lens and frame, failing rays included (the same
 // status), at lengths that leave vector tails and cross the chunks.
 TEST(OpticsBatch, ColumnsTraceAsTraceWorldDirectionBitForBit) {
   Rng rng{47};
   for (std::size_t n : {std::size_t(1), std::size_t(7), std::size_t(64), std::size_t(203)}) {
     for (Model m : kAllModels) {
-      if (!BatchesDirections(m)) continue;
       for (bool eq : {false, true}) {
         if (eq && m != Model::mirror) continue;
         std::vector<Lens<double>> lenses(n);

@@ -6,6 +6,40 @@
 namespace lensmap::optics {
 namespace {
 
+// Procedure 4 at one surface (TraceSurface, lens.h) on scalars, its statuses as flags: `miss`
+// (the line misses the sphere, or no near root), `tir`.
+struct Hit {
+  double px, py, z, sx, sy, zeta;
+  bool miss, tir;
+};
+[[gnu::always_inline]] inline Hit SurfaceHitAt(double rho, double ax, double ay, double sx,
+                                               double sy, double zeta, double nu1, double nu2) {
+  Hit h;
+  const double as = ax * sx + ay * sy, aa = ax * ax + ay * ay;
+  const double b = zeta - rho * as;
+  const double nr = nu1 * rho;
+  const double q2 = b * b - nr * nr * aa;
+  const double q = std::sqrt(q2);
+  const double denom = q + b;
+  h.miss = !(q2 >= 0) | !(denom > 0);
+  const double t = rho * aa / denom;
+  h.px = ax + t * sx;
+  h.py = ay + t * sy;
+  h.z = t * zeta;
+  const double k = (nu2 - nu1) * (nu2 + nu1);  // DiffOfSquares(nu2, nu1)
+  const double qp2 = k + q2;
+  h.tir = !(qp2 >= 0);
+  const double root = std::sqrt(qp2);
+  const double sum = root + q;
+  const double stable = sum > 0 ? k / sum : 0.0;
+  const double gamma = 4.0 * (k < 0 ? -k : k) < q2 ? stable : root - q;
+  const double rg = rho * gamma;
+  h.sx = sx - rg * h.px;
+  h.sy = sy - rg * h.py;
+  h.zeta = zeta + gamma * (1.0 - rho * h.z);
+  return h;
+}
+
 // One model's loop. Every step is TraceWorldDirection's (frame.h), written out on scalars in its
 // order, the conditions as selects: no branch, so the compiler runs it several lanes wide.
 template <Model M, bool kEquivalentMirror = false>
@@ -61,6 +95,32 @@ template <Model M, bool kEquivalentMirror = false>
       const double radicand = (nu[i] - no) * (nu[i] + no) + zeta * zeta;
       ok = radicand > 0;
       fail = std::int64_t(Status::total_internal_reflection);
+    } else if constexpr (M == Model::exact) {
+      // TraceModel's exact: two planes as the plate (TracePlate), else TraceExact of the lens
+      // (Procedure 4 twice), its first failure the status.
+      const bool plate = (rho1[i] == 0) & (rho2[i] == 0);
+      const double radicand = (nu[i] - no) * (nu[i] + no) + zeta * zeta;
+      const Hit h1 = SurfaceHitAt(rho1[i], ax, ay, sx, sy, zeta, no, nu[i]);
+      const double move = (d[i] - h1.z) / h1.zeta;
+      const double a2x = h1.px + move * h1.sx, a2y = h1.py + move * h1.sy;
+      const Hit h2 = SurfaceHitAt(rho2[i], a2x, a2y, h1.sx, h1.sy, h1.zeta, nu[i], no);
+      const std::int64_t kMiss = std::int64_t(Status::miss),
+                         kTir = std::int64_t(Status::total_internal_reflection),
+                         kOutside = std::int64_t(Status::outside_domain);
+      std::int64_t lens_fail = 0;  // (ok: 0)
+      lens_fail = !(h2.zeta > 0) ? kOutside : lens_fail;
+      lens_fail = h2.z < h1.z - d[i] ? kMiss : lens_fail;
+      lens_fail = h2.tir ? kTir : lens_fail;
+      lens_fail = h2.miss ? kMiss : lens_fail;
+      lens_fail = !(h1.zeta > 0) ? kMiss : lens_fail;
+      lens_fail = h1.tir ? kTir : lens_fail;
+      lens_fail = h1.miss ? kMiss : lens_fail;
+      const std::int64_t plate_fail = radicand > 0 ? 0 : kTir;
+      fail = plate ? plate_fail : lens_fail;
+      ok = fail == 0;
+      tx = plate ? sx : h2.sx;
+      ty = plate ? sy : h2.sy;
+      tz = plate ? zeta : h2.zeta;
     } else if constexpr (M == Model::thin || M == Model::paraxial || M == Model::mirror) {
       if constexpr (M == Model::thin) {
         // Eq. 13.
@@ -138,7 +198,7 @@ __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void TraceDi
     case Model::mirror:
       return equivalent_mirror ? Kernel<Model::mirror, true>(n, c)
                                : Kernel<Model::mirror>(n, c);
-    case Model::exact: break;  // (not batched: BatchesDirections)
+    case Model::exact: return Kernel<Model::exact>(n, c);
   }
 }
 

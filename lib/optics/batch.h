@@ -1,6 +1,6 @@
 // lensmap optics — many rays at once: TraceWorldDirection over columns of inputs (structure of
-// arrays), for the models whose trace has no branch to take per ray (none, plate, thin,
-// paraxial, mirror), in a loop the compiler vectorises. The renderer traces a row of glass
+// arrays), for every model, each written without a branch per ray (exact's cases and statuses
+// as selects), in a loop the compiler vectorises. The renderer traces a row of glass
 // samples' lenses with it; one sample's model alone is a chain of square roots and divisions
 // the core waits on, where eight lanes side by side overlap.
 #pragma once
@@ -30,12 +30,10 @@ struct DirectionColumns {
   std::int64_t* status = nullptr;
 };
 
-// Whether TraceDirections takes the model (exact does not: its spheres' caps branch per ray).
-constexpr bool BatchesDirections(Model m) { return m != Model::exact; }
 
 // For i < n: TraceWorldDirection(lens_i, model, frame_i, origin_i, direction_i, out_i,
 // equivalent_mirror), to the bit (the same operations in the same order; no fused multiply-adds
-// are formed, -ffp-contract=off). `model` must be one BatchesDirections takes.
+// are formed, -ffp-contract=off).
 void TraceDirections(Model model, bool equivalent_mirror, std::size_t n,
                      const DirectionColumns& c);
 

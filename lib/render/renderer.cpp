@@ -728,9 +728,10 @@ struct DeferredGlass {
   // A lens of spheres left to trace with the rest of the row (`traced_later`): the square roots
   // and divisions of one sample's model form a chain longer than the core's window over the
   // shading code around it, so that traced there the core waits on it; one loop over the row's
-  // lenses overlaps consecutive samples' chains (per_sample, 1280x960 at 4 spp: exact 9%,
-  // paraxial 7%, thin 8% less time, the same bits). Its inputs, and what the outcome decides
-  // (TraceLater, FinishTrace).
+  // lenses overlaps consecutive samples' chains, and runs them as columns several lanes wide
+  // (per_sample, 1280x960 at 4 spp: paraxial and thin 17%, exact 28% less time than one lens
+  // at a time, the same bits). Its inputs, and what the outcome decides (RowTracer,
+  // FinishTrace).
   struct Later {
     optics::Lens<double> lens;
     optics::LensFrame<double> frame;
@@ -980,25 +981,12 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
   return s;
 }
 
-// Traces a lens ShadeGlass left to the row (DeferredGlass::Later): the object's model, and for
-// an object's lens under exact the paraxial matrix where exact has no ray (as ShadeGlass).
-void TraceLater(DeferredGlass::Later& l) {
-  l.status = optics::TraceWorldDirection(l.lens, l.model, l.frame, l.local_eye, l.view,
-                                         l.direction, l.mirrored);
-  l.exact_status = l.status;
-  if (l.status != optics::Status::ok && l.exact_retry) {
-    l.status = optics::TraceWorldDirection(l.lens, optics::Model::paraxial, l.frame, l.local_eye,
-                                           l.view, l.direction);
-    if (l.status != optics::Status::ok) l.status = l.exact_status;
-  }
-}
-
-// A row's lenses traced: runs of one model at a time, those of the paraxial family (and none and
-// plate) as columns several lanes wide (optics::TraceDirections: TraceLater's bits), exact ones
-// by TraceLater. (Per-sample columns of one tile, reused row after row.)
+// A row's lenses traced: runs of one model at a time, as columns several lanes wide
+// (optics::TraceDirections: TraceWorldDirection's bits). (Columns of one tile, reused row after
+// row.)
 class RowTracer {
  public:
-  // (The columns made on the first lens of the paraxial family: most tiles have none.)
+  // (The columns made on the first lens: most tiles have none.)
   explicit RowTracer(std::size_t capacity) : capacity_(capacity) {}
 
   [[gnu::noinline]] void Trace(DeferredGlass::Later* later, std::size_t n) {
@@ -1007,25 +995,28 @@ class RowTracer {
       const bool mirrored = later[a].mirrored;
       std::size_t b = a + 1;
       while (b < n && later[b].model == model && later[b].mirrored == mirrored) ++b;
-      if (!optics::BatchesDirections(model)) {
-        for (std::size_t i = a; i < b; ++i) TraceLater(later[i]);
-      } else {
-        if (!columns_) Allocate();
-        for (std::size_t i = a; i < b; ++i) {
-          const DeferredGlass::Later& l = later[i];
-          const double v[20] = {l.lens.rho1,  l.lens.rho2,  l.lens.d,     l.lens.nu,
-                                l.lens.nu_out, l.frame.u.x, l.frame.u.y,  l.frame.u.z,
-                                l.frame.v.x,  l.frame.v.y,  l.frame.v.z,  l.frame.n.x,
-                                l.frame.n.y,  l.frame.n.z,  l.local_eye.x, l.local_eye.y,
-                                l.local_eye.z, l.view.x,    l.view.y,     l.view.z};
-          for (int k = 0; k < 20; ++k) in_[k][i - a] = v[k];
-        }
-        optics::TraceDirections(model, mirrored, b - a, c_);
-        for (std::size_t i = a; i < b; ++i) {
-          DeferredGlass::Later& l = later[i];
-          l.status = l.exact_status = optics::Status(c_.status[i - a]);
-          if (l.status == optics::Status::ok)
-            l.direction = {c_.out_x[i - a], c_.out_y[i - a], c_.out_z[i - a]};
+      if (!columns_) Allocate();
+      for (std::size_t i = a; i < b; ++i) {
+        const DeferredGlass::Later& l = later[i];
+        const double v[20] = {l.lens.rho1,  l.lens.rho2,  l.lens.d,     l.lens.nu,
+                              l.lens.nu_out, l.frame.u.x, l.frame.u.y,  l.frame.u.z,
+                              l.frame.v.x,  l.frame.v.y,  l.frame.v.z,  l.frame.n.x,
+                              l.frame.n.y,  l.frame.n.z,  l.local_eye.x, l.local_eye.y,
+                              l.local_eye.z, l.view.x,    l.view.y,     l.view.z};
+        for (int k = 0; k < 20; ++k) in_[k][i - a] = v[k];
+      }
+      optics::TraceDirections(model, mirrored, b - a, c_);
+      for (std::size_t i = a; i < b; ++i) {
+        DeferredGlass::Later& l = later[i];
+        l.status = l.exact_status = optics::Status(c_.status[i - a]);
+        if (l.status == optics::Status::ok) {
+          l.direction = {c_.out_x[i - a], c_.out_y[i - a], c_.out_z[i - a]};
+        } else if (l.exact_retry) {
+          // An object's lens under exact: the paraxial matrix where exact has no ray (as
+          // ShadeGlass).
+          l.status = optics::TraceWorldDirection(l.lens, optics::Model::paraxial, l.frame,
+                                                 l.local_eye, l.view, l.direction);
+          if (l.status != optics::Status::ok) l.status = l.exact_status;
         }
       }
       a = b;
