@@ -193,6 +193,47 @@ TEST(RenderGlass, UserLensEqualsTheOpticsCorePerPixel) {
   }
 }
 
+// An object's one lens under exact, where the ray misses its spheres: the paraxial matrix of the
+// same lens (Eq. 12) gives the pixel, and exact's failure is counted, once per sample, whether
+// the paraxial ray exists or not (the row's traces, RowTracer, and ShadeGlass's agree).
+TEST(RenderGlass, AnObjectsLensUnderExactTakesItsParaxialMatrixWhereExactHasNoRay) {
+  LensSetup ls = BiconvexScene(RenderModel::exact, LensSource::user);
+  // A lens more curved than the mesh it stands for: its spheres end inside the mesh's rim.
+  auto& g = std::get<Glass>(ls.scene.objects[0].material);
+  g.object_lens.rho1 = ls.lens.rho1 = 1.6;
+  g.object_lens.rho2 = ls.lens.rho2 = -1.6;
+  RenderSettings rs;
+  rs.spp = 1;
+  rs.record_directions = true;
+  RenderStats st;
+  const Frame f = *Render(ls.scene, rs, &st);
+  const CameraFrame cam = *MakeCameraFrame(ls.scene.camera);
+  long long exact_ok = 0, retried = 0, exact_failed = 0;
+  for (int y = 0; y < 80; ++y)
+    for (int x = 0; x < 80; ++x) {
+      if (Px(f, x, y)[3] == 0) continue;
+      const optics::Ray<double> ray{cam.position,
+                                    glm::normalize(cam.RayDirection(x + 0.5, y + 0.5))};
+      optics::Traced<double> t = optics::TraceWorld(ls.lens, optics::Model::exact, ls.frame, ray);
+      if (t.status == optics::Status::ok) {
+        ++exact_ok;
+      } else {
+        ++exact_failed;
+        t = optics::TraceWorld(ls.lens, optics::Model::paraxial, ls.frame, ray);
+        if (t.status != optics::Status::ok) continue;
+        ++retried;
+      }
+      const glm::vec3 want = ls.scene.environment->Lookup(glm::vec3(t.direction));
+      for (int k = 0; k < 3; ++k) ASSERT_EQ(Px(f, x, y)[k], want[k]) << x << "," << y;
+      ASSERT_LT(glm::length(glm::dvec3(f.directions[y * 80 + x]) - t.direction), 1e-6);
+    }
+  EXPECT_GT(exact_ok, 100);
+  EXPECT_GT(retried, 50);
+  EXPECT_EQ(st.fallbacks[int(Fallback::miss)] + st.fallbacks[int(Fallback::tir)] +
+                st.fallbacks[int(Fallback::outside_domain)],
+            exact_failed);
+}
+
 TEST(RenderGlass, MirrorModelIsThePreMirroredMapsLookupPerPixel) {
   // Procedure 11 for a user lens: the reflection of the view ray about the lens, looked up in
   // the pre-mirrored map, bit for bit (the renderer makes its lookups in batches per map).

@@ -78,7 +78,7 @@ struct Incident {
 };
 
 template <class T>
-LENSMAP_OPTICS_INLINE Incident<T> MakeIncident(const Ray<T>& ray, T nu_out) {
+Incident<T> MakeIncident(const Ray<T>& ray, T nu_out) {
   using std::abs;
   Incident<T> in;
   in.point = ray.origin;
@@ -172,11 +172,9 @@ Traced<T> TraceWorld(const Lens<T>& lens, Model model, const LensFrame<T>& frame
 // ReflectEquivalentMirror's r instead of s' = M_n r: the direction to look up in the map
 // mirrored about the axis (Procedure 11). On a non-ok status `out` is left as it was.
 template <class T>
-LENSMAP_OPTICS_INLINE Status TraceWorldDirection(const Lens<T>& lens, Model model,
-                                                 const LensFrame<T>& frame,
-                                                 const Vec3<T>& local_origin,
-                                                 const Vec3<T>& world_direction, Vec3<T>& out,
-                                                 bool equivalent_mirror = false) {
+Status TraceWorldDirection(const Lens<T>& lens, Model model, const LensFrame<T>& frame,
+                           const Vec3<T>& local_origin, const Vec3<T>& world_direction,
+                           Vec3<T>& out, bool equivalent_mirror = false) {
   const detail::Incident<T> in = detail::MakeIncident(
       Ray<T>{local_origin, frame.ToLensDirection(world_direction)}, lens.nu_out);
   if (!in.valid) return Status::outside_domain;

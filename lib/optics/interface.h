@@ -16,10 +16,6 @@
 
 namespace lensmap::optics {
 
-// On the small functions of a renderer's per-sample path: inlined there even where GCC's size
-// heuristics would not (the call and its struct copies cost more than the arithmetic).
-#define LENSMAP_OPTICS_INLINE [[gnu::always_inline]] inline
-
 template <class T>
 using Vec2 = glm::vec<2, T, glm::defaultp>;
 template <class T>

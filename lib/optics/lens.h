@@ -378,7 +378,7 @@ PlaneRay<T> TraceMirror(const Lens<T>& lens, const Vec2<T>& A, const Vec2<T>& S)
 // M_xy applied to the Eq. 14 reflection off the equivalent mirror; the world-space form with
 // M_n is in frame.h.
 template <class T>
-LENSMAP_OPTICS_INLINE PlaneRay<T> TraceModel(const Lens<T>& lens, Model model, const Vec2<T>& A, const Vec2<T>& S,
+PlaneRay<T> TraceModel(const Lens<T>& lens, Model model, const Vec2<T>& A, const Vec2<T>& S,
                        T zeta) {
   switch (model) {
     case Model::none: return TraceNone(lens, A, S, zeta);

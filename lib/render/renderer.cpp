@@ -729,9 +729,9 @@ struct DeferredGlass {
   // and divisions of one sample's model form a chain longer than the core's window over the
   // shading code around it, so that traced there the core waits on it; one loop over the row's
   // lenses overlaps consecutive samples' chains, and runs them as columns several lanes wide
-  // (per_sample, 1280x960 at 4 spp: paraxial and thin 17%, exact 28% less time than one lens
-  // at a time, the same bits). Its inputs, and what the outcome decides (RowTracer,
-  // FinishTrace).
+  // (per_sample, 1280x960 at 4 spp, measured step by step: paraxial and thin about 17%, exact
+  // about 24% less time than one lens at a time inside the shading, the same bits). Its inputs,
+  // and what the outcome decides (RowTracer, FinishTrace).
   struct Later {
     optics::Lens<double> lens;
     optics::LensFrame<double> frame;
@@ -740,7 +740,7 @@ struct DeferredGlass {
     bool mirrored = false;     // looks up r in the object's mirrored map (Procedure 11)
     bool exact_retry = false;  // an object's lens under exact: paraxial where exact fails
     double fallback_thickness = 0;  // Beer-Lambert's path where no ray traces
-    // The outcome (TraceRow).
+    // The outcome (RowTracer).
     optics::Status status = optics::Status::ok, exact_status = optics::Status::ok;
     glm::dvec3 direction{0};
   };
@@ -1706,8 +1706,6 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
       rs.background = hit[k] < 0;
       rs.has_uv = rs.tinted = false;
       rs.glass.channels = 0;
-      rs.glass.traced_later = false;
-      rs.glass.later = &later[n_later];
       if (rs.background) {
         if (env) {
           rs.sh.color = glm::vec3(1);
@@ -1766,9 +1764,10 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
               et ? Interpolate(scene, *et, EdgeValues(et->edges, sxf[k], syf[k]), 0.0,
                                os.principal)
                  : SurfacePoint{};
+          rs.glass.later = &later[n_later];  // (ShadeGlass sets traced_later)
           sh = ShadeGlass(scene, obj, os, sp, et ? &exit : nullptr, view, cam.position,
                           *counters, env ? &rs.glass : nullptr);
-          if (rs.glass.traced_later) later_of[n_later++] = std::uint32_t(j);
+          if (env && rs.glass.traced_later) later_of[n_later++] = std::uint32_t(j);
           for (int i = 0; i < (env && !rs.glass.traced_later ? rs.glass.count() : 0) &&
                           rs.glass.channels > 0;
                ++i)
