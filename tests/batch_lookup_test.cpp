@@ -1,5 +1,6 @@
 // The batched per-tile paths of the renderer give the one-by-one values bit for bit: the sample
-// positions of a tile (SamplePositions against SampleAt), the view rays (ViewRays against
+// positions of a tile (SamplePositions against SampleAt), the coverage of runs of samples
+// (CoverageMask against Covers), the view rays (ViewRays against
 // ViewRay) and the environment lookups (Environment::LookupMany against Lookup), for lat-long
 // maps in every convention and cube maps, rotated or not, with 1, 3 and 4 channels.
 #include <gtest/gtest.h>
@@ -13,6 +14,7 @@
 #include "envmap/layout.h"
 #include "render/frame.h"
 #include "render/pipeline.h"
+#include "render/raster.h"
 #include "scene/environment.h"
 
 namespace lensmap {
@@ -32,6 +34,41 @@ TEST(BatchPaths, SamplePositionsAreSampleAts) {
           ASSERT_EQ(fy[k], c.fy) << spp << " " << x << " " << y << " " << s;
         }
   }
+}
+
+// Triangles of both windings with vertices on a coarse fixed-point lattice, and samples on the
+// same lattice: many lie exactly on an edge or a vertex, where the top-left rule decides.
+TEST(BatchPaths, CoverageMaskIsCovers) {
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<std::int64_t> V(0, 40), S(-4, 44);
+  const std::int64_t step = render::kSubpixel / 4;
+  int covered = 0, on_edge = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    std::array<render::FixedPoint, 3> v;
+    for (auto& p : v) p = {V(rng) * step, V(rng) * step};
+    render::EdgeSetup s;
+    bool back = false;
+    if (!render::SetupTriangle(v, render::SampleWindow{}, s, back)) continue;
+    for (int n : {1, 5, 8, 31, 63, 64}) {
+      std::vector<std::int64_t> x(static_cast<std::size_t>(n)), y(x.size());
+      for (int i = 0; i < n; ++i) x[i] = S(rng) * step, y[i] = S(rng) * step;
+      const std::uint64_t mask = render::CoverageMask(s, x.data(), y.data(), n);
+      for (int i = 0; i < n; ++i) {
+        std::array<std::int64_t, 3> e;
+        const bool c = render::Covers(s, x[i], y[i], e);
+        ASSERT_EQ(bool(mask >> i & 1), c) << trial << " " << n << " " << i;
+        covered += c;
+        const auto ev = render::EdgeValues(s, x[i], y[i]);
+        on_edge += ev[0] == 0 || ev[1] == 0 || ev[2] == 0;
+      }
+      if (n < 64) {
+        EXPECT_EQ(mask >> n, 0u);  // nothing past the run
+      }
+    }
+  }
+  // The cases the test is for occur: covered samples, and samples on an edge.
+  EXPECT_GT(covered, 1000);
+  EXPECT_GT(on_edge, 200);
 }
 
 TEST(BatchPaths, ViewRaysAreViewRays) {

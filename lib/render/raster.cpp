@@ -4,6 +4,23 @@
 #include <cmath>
 
 namespace lensmap::render {
+
+// (With AVX-512's 64-bit multiplies, eight samples a step; AVX2 emulates them.)
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) std::uint64_t CoverageMask(
+    const EdgeSetup& s, const std::int64_t* x, const std::int64_t* y, int n) {
+  const std::int64_t a0 = s.a[0], a1 = s.a[1], a2 = s.a[2];
+  const std::int64_t b0 = s.b[0], b1 = s.b[1], b2 = s.b[2];
+  const std::int64_t c0 = s.c[0] - !s.top_left[0], c1 = s.c[1] - !s.top_left[1],
+                     c2 = s.c[2] - !s.top_left[2];
+  std::uint64_t mask = 0;
+  for (int i = 0; i < n; ++i) {
+    const std::int64_t e = (a0 * x[i] + b0 * y[i] + c0) | (a1 * x[i] + b1 * y[i] + c1) |
+                           (a2 * x[i] + b2 * y[i] + c2);
+    mask |= std::uint64_t(e >= 0) << i;
+  }
+  return mask;
+}
+
 namespace {
 
 bool LexLess(const glm::dvec4& a, const glm::dvec4& b) {

@@ -100,6 +100,13 @@ inline bool Covers(const EdgeSetup& s, std::int64_t px, std::int64_t py,
   return true;
 }
 
+// Covers at n <= 64 consecutive sample positions (x[i], y[i]): bit i set where sample i is
+// covered. The test of each sample is Covers's, without its branches: E_k >= 0 on a top or
+// left edge, E_k >= 1 elsewhere (exact integers), so that several samples are tested side by
+// side.
+std::uint64_t CoverageMask(const EdgeSetup& s, const std::int64_t* x, const std::int64_t* y,
+                           int n);
+
 // The three edge values at a fixed-point position, inside or not.
 inline std::array<std::int64_t, 3> EdgeValues(const EdgeSetup& s, std::int64_t px,
                                               std::int64_t py) {

@@ -4,6 +4,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -234,39 +235,111 @@ struct SurfacePoint {
   TexCoord tex;      // with `textured` only
 };
 
-// Interpolates at edge values `e`. With `spacing` > 0 (a textured object) also the texture
-// coordinates and their derivatives: with lambda_k = w_k / sum(w), w_k = E_k / (2A w_k^clip)
-// the perspective-correct weights of the screen corners, d lambda_k / dx = (dw_k / dx -
-// lambda_k sum(dw_j / dx)) / sum(w), exactly (no finite differences), scaled by `spacing`
-// pixels. With `principal`, the principal curvatures (the object's, when it has them).
+// A screen triangle's perspective-correct interpolation, set up once: with E_k a sample's edge
+// values, sum_k E_k w[k] is 1/w there, and sum_k E_k a[k] is A/w for each attribute A linear in
+// the scene triangle's barycentrics (position, normal, curvature), so a sample pays a dot
+// product per attribute and one division for all of them, where it paid a division per
+// barycentric and per normal component (per_sample mirror -4%, glass -3%). (w[k] is corner k's
+// 1/w over twice the area, a[k] is w[k] times A at corner k.) The same values as weighting
+// the vertices by the barycentrics to within rounding (a few ulps of double): the bundled
+// scenes' renders keep every bit of their float pixels.
+struct TrianglePlanes {
+  std::array<double, 3> w;
+  std::array<glm::dvec3, 3> position, normal;
+  std::array<double, 3> curvature;
+  bool smooth = false;  // the mesh has vertex normals (else the geometric one alone)
+};
+void SetupPlanes(const Scene& scene, const ScreenTri& t, TrianglePlanes& p) {
+  const Object& obj = scene.objects[t.object];
+  const auto& f = obj.mesh.faces[t.face];
+  const auto& P = obj.mesh.positions;
+  const auto& N = obj.mesh.normals;
+  const auto& C = obj.curvature;
+  p.smooth = N.size() == P.size();
+  const bool curved = C.size() == P.size();
+  const double inv_area = 1.0 / double(t.edges.area2);
+  for (int k = 0; k < 3; ++k) {
+    const glm::dvec3& b = t.bary[k];
+    const double w = inv_area * t.inv_w[k];
+    p.w[k] = w;
+    p.position[k] = w * (b.x * P[f[0]] + b.y * P[f[1]] + b.z * P[f[2]]);
+    p.normal[k] = p.smooth ? w * (b.x * N[f[0]] + b.y * N[f[1]] + b.z * N[f[2]]) : glm::dvec3(0);
+    p.curvature[k] = curved ? w * (b.x * C[f[0]] + b.y * C[f[1]] + b.z * C[f[2]]) : 0.0;
+  }
+}
+
+// The planes of the triangles a tile's rows shade, kept for the last ones met (direct mapped
+// by index: a row meets the same few triangles sample after sample, the next row most of them
+// again).
+class PlaneCache {
+ public:
+  PlaneCache() { key_.fill(UINT32_MAX); }
+  const TrianglePlanes& Get(const Scene& scene, const Geometry& geo, std::uint32_t ti) {
+    const std::size_t slot = ti % kSlots;
+    if (key_[slot] != ti) {
+      key_[slot] = ti;
+      SetupPlanes(scene, *geo.tris[ti], planes_[slot]);
+    }
+    return planes_[slot];
+  }
+
+ private:
+  static constexpr std::size_t kSlots = 64;
+  std::array<std::uint32_t, kSlots> key_;
+  std::array<TrianglePlanes, kSlots> planes_;
+};
+
+// Interpolates triangle `t` (its planes `p`) at edge values `e`. With `spacing` > 0 (a
+// textured object) also the texture coordinates and their derivatives: with lambda_k = w_k /
+// sum(w), w_k = E_k / (2A w_k^clip) the perspective-correct weights of the screen corners,
+// d lambda_k / dx = (dw_k / dx - lambda_k sum(dw_j / dx)) / sum(w), exactly (no finite
+// differences), scaled by `spacing` pixels. With `principal`, the principal curvatures (the
+// object's, when it has them). The normal: the interpolated vertex normals, or the geometric
+// normal where they interpolate to zero or the mesh has none (FaceNormal), +z if both are zero.
 // (Inlined: a call per sample, and the series path's calls would keep it out of line.)
 [[gnu::always_inline]] inline SurfacePoint Interpolate(const Scene& scene, const ScreenTri& t,
+                                                       const TrianglePlanes& p,
                                                        const std::array<std::int64_t, 3>& e,
                                                        double spacing = 0,
                                                        bool principal = false) {
+  double wsum = 0, cw = 0;
+  glm::dvec3 pw(0), nw(0);
+  for (int k = 0; k < 3; ++k) {
+    const double ek = double(e[k]);
+    wsum += ek * p.w[k];
+    pw += ek * p.position[k];
+    nw += ek * p.normal[k];
+    cw += ek * p.curvature[k];
+  }
+  const double depth = 1.0 / wsum;
+  SurfacePoint sp;
+  sp.depth = depth;
+  sp.position = pw * depth;
+  sp.curvature = cw * depth;
+  sp.normal = p.smooth ? UnitOrZero(nw) : glm::dvec3(0);
+  if (sp.normal == glm::dvec3(0)) {
+    sp.normal = GeometricNormal(scene.objects[t.object].mesh, t.face);
+    if (sp.normal == glm::dvec3(0)) sp.normal = {0, 0, 1};
+  }
+  const bool want_principal = principal && !scene.objects[t.object].principal.empty();
+  const bool want_uv = spacing > 0 && scene.objects[t.object].mesh.has_uvs();
+  if (!want_principal && !want_uv) return sp;
+  // The barycentrics, as the per-sample weights of the corners (the texture's footprint takes
+  // them apart): the sampler's anisotropic probe count is a step of the footprint, and last-bit
+  // changes of it moved 0.12% of the glTF demo's floor pixels by up to 2%.
+  const Object& obj = scene.objects[t.object];
+  const auto& f = obj.mesh.faces[t.face];
   const double inv_area = 1.0 / double(t.edges.area2);
-  double wsum = 0;
+  double wsum_b = 0;
   std::array<double, 3> lw;
   glm::dvec3 b(0);
   for (int k = 0; k < 3; ++k) {
     lw[k] = double(e[k]) * inv_area * t.inv_w[k];
-    wsum += lw[k];
+    wsum_b += lw[k];
     b += lw[k] * t.bary[k];
   }
-  b /= wsum;
-  const Object& obj = scene.objects[t.object];
-  const auto& f = obj.mesh.faces[t.face];
-  const auto& P = obj.mesh.positions;
-  SurfacePoint sp;
-  sp.depth = 1.0 / wsum;
-  sp.position = b.x * P[f[0]] + b.y * P[f[1]] + b.z * P[f[2]];
-  sp.normal = FaceNormal(obj.mesh, t.face, b);
-  if (sp.normal == glm::dvec3(0)) sp.normal = {0, 0, 1};
-  if (obj.curvature.size() == P.size()) {
-    sp.curvature = b.x * obj.curvature[f[0]] + b.y * obj.curvature[f[1]] +
-                   b.z * obj.curvature[f[2]];
-  }
-  if (principal && obj.principal.size() == P.size()) {
+  b /= wsum_b;
+  if (want_principal && obj.principal.size() == obj.mesh.positions.size()) {
     // Directions are lines (d1 ~ -d1): the corners' turned to agree with the first's.
     const scene::PrincipalCurvature& c0 = obj.principal[f[0]];
     sp.principal = true;
@@ -278,12 +351,11 @@ struct SurfacePoint {
       sp.d1 += (glm::dot(d, glm::dvec3(c0.d1)) < 0 ? -b[k] : b[k]) * d;
     }
   }
-  if (spacing > 0 && obj.mesh.has_uvs()) {
+  if (want_uv) {
     // The texture coordinates at the screen triangle's corners.
     std::array<glm::dvec2, 3> corner;
     for (int k = 0; k < 3; ++k) corner[k] = FaceUv(obj.mesh, t.face, t.bary[k]);
     sp.tex.uv = FaceUv(obj.mesh, t.face, b);
-    // dE_k/dx = a_k and dE_k/dy = b_k per fixed-point unit: kSubpixel per pixel.
     const double unit = double(kSubpixel) * inv_area;
     std::array<double, 3> dx, dy;
     double sx = 0, sy = 0;
@@ -295,12 +367,12 @@ struct SurfacePoint {
     }
     glm::dvec2 gx(0), gy(0);
     for (int k = 0; k < 3; ++k) {
-      const double lambda = lw[k] / wsum;
+      const double lambda = lw[k] / wsum_b;
       gx += (dx[k] - lambda * sx) * corner[k];
       gy += (dy[k] - lambda * sy) * corner[k];
     }
-    sp.tex.duv_dx = gx * (spacing / wsum);
-    sp.tex.duv_dy = gy * (spacing / wsum);
+    sp.tex.duv_dx = gx * (spacing / wsum_b);
+    sp.tex.duv_dy = gy * (spacing / wsum_b);
   }
   return sp;
 }
@@ -720,31 +792,132 @@ glm::dvec3 ExitOnSecondSphere(const SampleLens& sl, const optics::Traced<double>
 // entry, the refracted one from the exit point A' of the model (exact: on the second sphere;
 // paraxial: Eq. 12's A' on the exit vertex plane; thin and mirror: A on that plane; none and
 // fallbacks: the exit surface point, or the entry without one).
+// The lenses of spheres a row's glass samples leave to trace after the row is shaded: the
+// square roots and divisions of one sample's model form a chain longer than the core's window
+// over the shading code around it, so that traced there the core waits on it; one loop over the
+// row's lenses overlaps consecutive samples' chains, and runs them as columns several lanes wide
+// (optics::TraceDirections: TraceWorldDirection's bits). Measured step by step on per_sample
+// (1280x960 at 4 spp): paraxial and thin about 17%, exact about 24% less time than one lens at
+// a time inside the shading, the same bits. A lens's inputs go straight into the columns
+// (Put); a transpose from one record per lens cost 3% of a glass render. Columns of one tile,
+// made on its first lens (most tiles have none) and reused row after row.
+class RowTracer {
+ public:
+  // What a lens decides besides its columns, and the outcome (Trace).
+  struct Lens {
+    optics::Model model = optics::Model::none;
+    bool mirrored = false;     // looks up r in the object's mirrored map (Procedure 11)
+    bool exact_retry = false;  // an object's lens under exact: paraxial where exact fails
+    double fallback_thickness = 0;  // Beer-Lambert's path where no ray traces
+    optics::Status status = optics::Status::ok, exact_status = optics::Status::ok;
+  };
+
+  explicit RowTracer(std::size_t capacity) : capacity_(capacity) {}
+
+  void Clear() { n_ = 0; }
+  std::size_t size() const { return n_; }
+
+  // Leaves lens `lens` in `frame` to trace for the ray from `local_eye` (in the lens frame)
+  // along world `view`; returns its index.
+  std::size_t Put(const optics::Lens<double>& lens, const optics::LensFrame<double>& frame,
+                  const glm::dvec3& local_eye, const glm::dvec3& view, const Lens& what) {
+    if (!columns_) Allocate();
+    const std::size_t i = n_++;
+    const double v[kInputs] = {lens.rho1,   lens.rho2,   lens.d,      lens.nu,     lens.nu_out,
+                               frame.u.x,   frame.u.y,   frame.u.z,   frame.v.x,   frame.v.y,
+                               frame.v.z,   frame.n.x,   frame.n.y,   frame.n.z,   local_eye.x,
+                               local_eye.y, local_eye.z, view.x,      view.y,      view.z};
+    double* at = columns_.get() + i;
+#pragma GCC unroll 20
+    for (int k = 0; k < kInputs; ++k) at[k * capacity_] = v[k];
+    lenses_[i] = what;
+    return i;
+  }
+
+  // Traces every lens put since Clear: runs of one model at a time as columns, then, for an
+  // object's lens under exact, the paraxial matrix where exact has no ray (as ShadeGlass).
+  [[gnu::noinline]] void Trace() {
+    for (std::size_t a = 0; a < n_;) {
+      const optics::Model model = lenses_[a].model;
+      const bool mirrored = lenses_[a].mirrored;
+      std::size_t b = a + 1;
+      while (b < n_ && lenses_[b].model == model && lenses_[b].mirrored == mirrored) ++b;
+      optics::TraceDirections(model, mirrored, b - a, ColumnsFrom(a));
+      for (std::size_t i = a; i < b; ++i) {
+        Lens& l = lenses_[i];
+        l.status = l.exact_status = optics::Status(status_[i]);
+        if (l.status != optics::Status::ok && l.exact_retry) {
+          glm::dvec3 d;
+          l.status = optics::TraceWorldDirection(lens(i), optics::Model::paraxial, frame(i),
+                                                 Column3(14, i), Column3(17, i), d);
+          if (l.status == optics::Status::ok) {
+            Out(0)[i] = d.x;
+            Out(1)[i] = d.y;
+            Out(2)[i] = d.z;
+          } else {
+            l.status = l.exact_status;
+          }
+        }
+      }
+      a = b;
+    }
+  }
+
+  // Lens i: what was put, its outcome, its outgoing world direction (where the status is ok).
+  const Lens& at(std::size_t i) const { return lenses_[i]; }
+  glm::dvec3 direction(std::size_t i) const { return {Out(0)[i], Out(1)[i], Out(2)[i]}; }
+  optics::Lens<double> lens(std::size_t i) const {
+    return {Column(0)[i], Column(1)[i], Column(2)[i], Column(3)[i], Column(4)[i]};
+  }
+  optics::LensFrame<double> frame(std::size_t i) const {
+    optics::LensFrame<double> f;
+    f.u = Column3(5, i);
+    f.v = Column3(8, i);
+    f.n = Column3(11, i);
+    return f;
+  }
+
+ private:
+  static constexpr int kInputs = 20;
+  void Allocate() {
+    columns_ = std::make_unique_for_overwrite<double[]>((kInputs + 3) * capacity_);
+    status_ = std::make_unique_for_overwrite<std::int64_t[]>(capacity_);
+    lenses_ = std::make_unique<Lens[]>(capacity_);
+  }
+  const double* Column(int k) const { return columns_.get() + k * capacity_; }
+  glm::dvec3 Column3(int k, std::size_t i) const {
+    return {Column(k)[i], Column(k + 1)[i], Column(k + 2)[i]};
+  }
+  double* Out(int k) const { return columns_.get() + (kInputs + k) * capacity_; }
+  // The columns from lens a on.
+  optics::DirectionColumns ColumnsFrom(std::size_t a) const {
+    optics::DirectionColumns c;
+    const double** in[kInputs] = {&c.rho1, &c.rho2, &c.d,  &c.nu, &c.nu_out, &c.ux, &c.uy,
+                                  &c.uz,   &c.vx,   &c.vy, &c.vz, &c.nx,     &c.ny, &c.nz,
+                                  &c.ox,   &c.oy,   &c.oz, &c.wx, &c.wy,     &c.wz};
+    for (int k = 0; k < kInputs; ++k) *in[k] = Column(k) + a;
+    c.out_x = Out(0) + a;
+    c.out_y = Out(1) + a;
+    c.out_z = Out(2) + a;
+    c.status = status_.get() + a;
+    return c;
+  }
+
+  std::size_t capacity_, n_ = 0;
+  std::unique_ptr<double[]> columns_;  // the 20 input columns, then the 3 outputs
+  std::unique_ptr<std::int64_t[]> status_;
+  std::unique_ptr<Lens[]> lenses_;
+};
+
 // The lookups of a glass sample in the environment at infinity, left to the caller to make
 // (in a batch): the transmitted directions (one per channel with dispersion), the reflected
 // one when F > 0, and how they combine (Resolve: ShadeGlass's sum, made there too when it
 // looks up itself).
 struct DeferredGlass {
-  // A lens of spheres left to trace with the rest of the row (`traced_later`): the square roots
-  // and divisions of one sample's model form a chain longer than the core's window over the
-  // shading code around it, so that traced there the core waits on it; one loop over the row's
-  // lenses overlaps consecutive samples' chains, and runs them as columns several lanes wide
-  // (per_sample, 1280x960 at 4 spp, measured step by step: paraxial and thin about 17%, exact
-  // about 24% less time than one lens at a time inside the shading, the same bits). Its inputs,
-  // and what the outcome decides (RowTracer, FinishTrace).
-  struct Later {
-    optics::Lens<double> lens;
-    optics::LensFrame<double> frame;
-    glm::dvec3 local_eye{0}, view{0};
-    optics::Model model = optics::Model::none;
-    bool mirrored = false;     // looks up r in the object's mirrored map (Procedure 11)
-    bool exact_retry = false;  // an object's lens under exact: paraxial where exact fails
-    double fallback_thickness = 0;  // Beer-Lambert's path where no ray traces
-    // The outcome (RowTracer).
-    optics::Status status = optics::Status::ok, exact_status = optics::Status::ok;
-    glm::dvec3 direction{0};
-  };
-  Later* later = nullptr;  // where ShadeGlass may leave its lens (the caller's slot), or none
+  // Where ShadeGlass may leave its lens of spheres to trace with the rest of the row (the
+  // caller's RowTracer), or none; whether it did, and its index there.
+  RowTracer* tracer = nullptr;
+  std::size_t traced_as = 0;
   bool traced_later = false;  // it did
   std::array<glm::vec3, 3> transmitted;
   std::array<const Environment*, 3> transmitted_in{};  // the scene's map, or a pre-mirrored one
@@ -894,17 +1067,13 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
         const bool mirrored = model == RenderModel::mirror && g.lens != LensSource::local &&
                               obj.mirrored_environment && !obj.probe;
         if (mirrored) env_override = &obj.mirrored_environment;
-        if (defer && defer->later && !obj.probe && !dispersion) {
-          // Traced with the rest of the row (DeferredGlass::Later).
+        if (defer && defer->tracer && !obj.probe && !dispersion) {
+          // Traced with the rest of the row (RowTracer).
           defer->traced_later = true;
-          *defer->later = {sl.lens,
-                          sl.frame,
-                          sl.frame.ToLensPoint(eye),
-                          view,
-                          ToOptics(model),
-                          mirrored,
-                          model == RenderModel::exact && g.lens != LensSource::local,
-                          thickness};
+          defer->traced_as = defer->tracer->Put(
+              sl.lens, sl.frame, sl.frame.ToLensPoint(eye), view,
+              {ToOptics(model), mirrored, model == RenderModel::exact && g.lens != LensSource::local,
+               thickness});
         } else {
           // The outgoing direction alone (TraceWorldDirection, the same bits as TraceWorld's),
           // the exit point too where a probe reads it.
@@ -981,85 +1150,24 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
   return s;
 }
 
-// A row's lenses traced: runs of one model at a time, as columns several lanes wide
-// (optics::TraceDirections: TraceWorldDirection's bits). (Columns of one tile, reused row after
-// row.)
-class RowTracer {
- public:
-  // (The columns made on the first lens: most tiles have none.)
-  explicit RowTracer(std::size_t capacity) : capacity_(capacity) {}
-
-  [[gnu::noinline]] void Trace(DeferredGlass::Later* later, std::size_t n) {
-    for (std::size_t a = 0; a < n;) {
-      const optics::Model model = later[a].model;
-      const bool mirrored = later[a].mirrored;
-      std::size_t b = a + 1;
-      while (b < n && later[b].model == model && later[b].mirrored == mirrored) ++b;
-      if (!columns_) Allocate();
-      for (std::size_t i = a; i < b; ++i) {
-        const DeferredGlass::Later& l = later[i];
-        const double v[20] = {l.lens.rho1,  l.lens.rho2,  l.lens.d,     l.lens.nu,
-                              l.lens.nu_out, l.frame.u.x, l.frame.u.y,  l.frame.u.z,
-                              l.frame.v.x,  l.frame.v.y,  l.frame.v.z,  l.frame.n.x,
-                              l.frame.n.y,  l.frame.n.z,  l.local_eye.x, l.local_eye.y,
-                              l.local_eye.z, l.view.x,    l.view.y,     l.view.z};
-        for (int k = 0; k < 20; ++k) in_[k][i - a] = v[k];
-      }
-      optics::TraceDirections(model, mirrored, b - a, c_);
-      for (std::size_t i = a; i < b; ++i) {
-        DeferredGlass::Later& l = later[i];
-        l.status = l.exact_status = optics::Status(c_.status[i - a]);
-        if (l.status == optics::Status::ok) {
-          l.direction = {c_.out_x[i - a], c_.out_y[i - a], c_.out_z[i - a]};
-        } else if (l.exact_retry) {
-          // An object's lens under exact: the paraxial matrix where exact has no ray (as
-          // ShadeGlass).
-          l.status = optics::TraceWorldDirection(l.lens, optics::Model::paraxial, l.frame,
-                                                 l.local_eye, l.view, l.direction);
-          if (l.status != optics::Status::ok) l.status = l.exact_status;
-        }
-      }
-      a = b;
-    }
-  }
-
- private:
-  void Allocate() {
-    columns_ = std::make_unique_for_overwrite<double[]>(23 * capacity_);
-    status_ = std::make_unique_for_overwrite<std::int64_t[]>(capacity_);
-    for (int k = 0; k < 20; ++k) in_[k] = columns_.get() + k * capacity_;
-    const double** in[20] = {&c_.rho1, &c_.rho2, &c_.d,  &c_.nu, &c_.nu_out, &c_.ux, &c_.uy,
-                             &c_.uz,   &c_.vx,   &c_.vy, &c_.vz, &c_.nx,     &c_.ny, &c_.nz,
-                             &c_.ox,   &c_.oy,   &c_.oz, &c_.wx, &c_.wy,     &c_.wz};
-    for (int k = 0; k < 20; ++k) *in[k] = in_[k];
-    c_.out_x = columns_.get() + 20 * capacity_;
-    c_.out_y = columns_.get() + 21 * capacity_;
-    c_.out_z = columns_.get() + 22 * capacity_;
-    c_.status = status_.get();
-  }
-
-  std::size_t capacity_;
-  std::unique_ptr<double[]> columns_;  // 20 input columns, then the 3 outputs
-  std::unique_ptr<std::int64_t[]> status_;
-  std::array<double*, 20> in_{};
-  optics::DirectionColumns c_;
-};
-
 // What the traced lens decides of its sample, as ShadeGlass would have: the transmitted
 // direction (the straight ray where none traced, counted), the recorded direction, the lens AOV
 // and Beer-Lambert's path.
-void FinishTrace(const DeferredGlass::Later& l, DeferredGlass& dg, Shaded& s,
+void FinishTrace(const RowTracer& tracer, std::size_t i, DeferredGlass& dg, Shaded& s,
                  const Environment* scene_map, const ObjectSetup& setup,
                  TileCounters& counters) {
+  const RowTracer::Lens& l = tracer.at(i);
   double thickness = l.fallback_thickness;
   if (l.status == optics::Status::ok) {
     if (l.exact_status != optics::Status::ok) counters.Count(FromStatus(l.exact_status));
-    dg.transmitted[0] = glm::vec3(l.direction);
+    const glm::dvec3 direction = tracer.direction(i);
+    const optics::Lens<double> lens = tracer.lens(i);
+    dg.transmitted[0] = glm::vec3(direction);
     // Recorded: the refracted direction, s' = M_n r even when the lookup used r.
-    s.direction =
-        glm::vec3(l.mirrored ? optics::MirrorAboutAxis(l.frame.n, l.direction) : l.direction);
-    thickness = l.lens.d;
-    s.lens = glm::vec3(float(l.lens.d), float(l.lens.rho1), float(l.lens.rho2));
+    s.direction = glm::vec3(
+        l.mirrored ? optics::MirrorAboutAxis(tracer.frame(i).n, direction) : direction);
+    thickness = lens.d;
+    s.lens = glm::vec3(float(lens.d), float(lens.rho1), float(lens.rho2));
   } else {
     // (ShadeGlass left the straight ray in transmitted and direction.)
     counters.Count(FromStatus(l.status));
@@ -1567,16 +1675,24 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
     const int x0 = std::max(t.edges.min_x, px0), x1 = std::min(t.edges.max_x, px1 - 1);
     const int y0 = std::max(t.edges.min_y, py0), y1 = std::min(t.edges.max_y, py1 - 1);
     const double inv_area = 1.0 / double(t.edges.area2);
-    std::array<std::int64_t, 3> e;
-    for (int y = y0; y <= y1; ++y)
-      for (int x = x0; x <= x1; ++x)
-        for (int s = 0; s < spp; ++s) {
-          const std::size_t k = (std::size_t(y - py0) * tw + (x - px0)) * spp + s;
-          if (!Covers(t.edges, sxf[k], syf[k], e)) continue;
+    // A row of the box at a time: its samples are consecutive, tested up to 64 at once
+    // (CoverageMask), the covered ones visited in order.
+    const std::size_t span = std::size_t(x1 - x0 + 1) * spp;
+    for (int y = y0; y <= y1 && x0 <= x1; ++y) {
+      const std::size_t row_k = (std::size_t(y - py0) * tw + (x0 - px0)) * spp;
+      for (std::size_t c = 0; c < span; c += 64) {
+        const int len = int(std::min<std::size_t>(64, span - c));
+        std::uint64_t mask = CoverageMask(t.edges, &sxf[row_k + c], &syf[row_k + c], len);
+        while (mask) {
+          const std::size_t k = row_k + c + std::size_t(std::countr_zero(mask));
+          mask &= mask - 1;
+          const std::array<std::int64_t, 3> e = EdgeValues(t.edges, sxf[k], syf[k]);
           visit(k, (double(e[0]) * t.inv_w[0] + double(e[1]) * t.inv_w[1] +
                     double(e[2]) * t.inv_w[2]) *
                        inv_area);
         }
+      }
+    }
   };
   // Layer 1: the nearest surface (strictly nearer wins: ties keep the earlier triangle). With
   // glass that peels, also which of the tile's triangles lie behind another somewhere: the
@@ -1691,14 +1807,14 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
     DeferredGlass glass;
   };
   std::vector<RowSample> samples(row);
-  // The row's lenses left to trace (DeferredGlass::Later) and their samples.
-  std::vector<DeferredGlass::Later> later(row);
+  // The row's lenses left to trace (RowTracer) and their samples.
   std::vector<std::uint32_t> later_of(row);
   RowTracer tracer(row);
   RowLookups lookups;
+  PlaneCache plane_cache;
   for (int y = 0; y < th; ++y) {
     lookups.Clear();
-    std::size_t n_later = 0;
+    tracer.Clear();
     for (std::size_t j = 0; j < row; ++j) {
       const std::size_t k = std::size_t(y) * row + j;
       RowSample& rs = samples[j];
@@ -1717,7 +1833,8 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
       const ScreenTri& t = *geo.tris[hit[k]];
       const Object& obj = scene.objects[t.object];
       const ObjectSetup& os = objects[t.object];
-      const SurfacePoint sp = Interpolate(scene, t, EdgeValues(t.edges, sxf[k], syf[k]),
+      const SurfacePoint sp = Interpolate(scene, t, plane_cache.Get(scene, geo, std::uint32_t(hit[k])),
+                                          EdgeValues(t.edges, sxf[k], syf[k]),
                                           os.textured ? spacing : 0.0, os.principal);
       if (settings.aov_uv && os.textured) {
         rs.has_uv = true;
@@ -1761,13 +1878,14 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
         if (single) {
           const ScreenTri* et = c == 2 ? geo.tris[layer[1]] : nullptr;
           const SurfacePoint exit =
-              et ? Interpolate(scene, *et, EdgeValues(et->edges, sxf[k], syf[k]), 0.0,
+              et ? Interpolate(scene, *et, plane_cache.Get(scene, geo, std::uint32_t(layer[1])),
+                               EdgeValues(et->edges, sxf[k], syf[k]), 0.0,
                                os.principal)
                  : SurfacePoint{};
-          rs.glass.later = &later[n_later];  // (ShadeGlass sets traced_later)
+          rs.glass.tracer = &tracer;  // (ShadeGlass sets traced_later)
           sh = ShadeGlass(scene, obj, os, sp, et ? &exit : nullptr, view, cam.position,
                           *counters, env ? &rs.glass : nullptr);
-          if (env && rs.glass.traced_later) later_of[n_later++] = std::uint32_t(j);
+          if (env && rs.glass.traced_later) later_of[rs.glass.traced_as] = std::uint32_t(j);
           for (int i = 0; i < (env && !rs.glass.traced_later ? rs.glass.count() : 0) &&
                           rs.glass.channels > 0;
                ++i)
@@ -1777,7 +1895,8 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
           peeled[0] = {sp, t.object, false};
           for (int i = 1; i < c; ++i) {
             const ScreenTri& lt = *geo.tris[layer[i]];
-            peeled[i] = {Interpolate(scene, lt, EdgeValues(lt.edges, sxf[k], syf[k]), 0.0,
+            peeled[i] = {Interpolate(scene, lt, plane_cache.Get(scene, geo, std::uint32_t(layer[i])),
+                                     EdgeValues(lt.edges, sxf[k], syf[k]), 0.0,
                                      objects[lt.object].principal),
                          lt.object, lt.back_facing};
           }
@@ -1789,12 +1908,12 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
       }
       sh.object = int(t.object);
     }
-    // The lenses left to the row, traced in one loop (DeferredGlass::Later), then what each
-    // decides and its lookups.
-    tracer.Trace(later.data(), n_later);
-    for (std::size_t i = 0; i < n_later; ++i) {
+    // The lenses left to the row, traced in one loop (RowTracer), then what each decides and
+    // its lookups.
+    tracer.Trace();
+    for (std::size_t i = 0; i < tracer.size(); ++i) {
       RowSample& rs = samples[later_of[i]];
-      FinishTrace(later[i], rs.glass, rs.sh, env, objects[rs.sh.object], *counters);
+      FinishTrace(tracer, i, rs.glass, rs.sh, env, objects[rs.sh.object], *counters);
       for (int c = 0; c < rs.glass.count(); ++c)
         rs.lookup[c] = lookups.Add(rs.glass.Map(c, env), rs.glass.Direction(c));
     }
