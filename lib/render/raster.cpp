@@ -1,24 +1,75 @@
 #include "render/raster.h"
 
+#include <immintrin.h>
+
 #include <algorithm>
 #include <cmath>
 
 namespace lensmap::render {
 
-// (With AVX-512's 64-bit multiplies, eight samples a step; AVX2 emulates them.)
-__attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) std::uint64_t CoverageMask(
-    const EdgeSetup& s, const std::int64_t* x, const std::int64_t* y, int n) {
-  const std::int64_t a0 = s.a[0], a1 = s.a[1], a2 = s.a[2];
-  const std::int64_t b0 = s.b[0], b1 = s.b[1], b2 = s.b[2];
+namespace {
+
+// The portable form, a sample at a time (GCC does not vectorise the packing of the bits).
+std::uint64_t CoverageMaskScalar(const EdgeSetup& s, const std::int64_t* x,
+                                 const std::int64_t* y, int n) {
   const std::int64_t c0 = s.c[0] - !s.top_left[0], c1 = s.c[1] - !s.top_left[1],
                      c2 = s.c[2] - !s.top_left[2];
   std::uint64_t mask = 0;
   for (int i = 0; i < n; ++i) {
-    const std::int64_t e = (a0 * x[i] + b0 * y[i] + c0) | (a1 * x[i] + b1 * y[i] + c1) |
-                           (a2 * x[i] + b2 * y[i] + c2);
+    const std::int64_t e = (s.a[0] * x[i] + s.b[0] * y[i] + c0) |
+                           (s.a[1] * x[i] + s.b[1] * y[i] + c1) |
+                           (s.a[2] * x[i] + s.b[2] * y[i] + c2);
     mask |= std::uint64_t(e >= 0) << i;
   }
   return mask;
+}
+
+// Eight samples a step with AVX-512's 64-bit multiplies (vpmullq), the tail masked: the same
+// integers, so the same bits.
+__attribute__((target("avx512f,avx512dq"))) std::uint64_t CoverageMaskAvx512(
+    const EdgeSetup& s, const std::int64_t* x, const std::int64_t* y, int n) {
+  __m512i a[3], b[3], c[3];
+  for (int k = 0; k < 3; ++k) {
+    a[k] = _mm512_set1_epi64(s.a[k]);
+    b[k] = _mm512_set1_epi64(s.b[k]);
+    c[k] = _mm512_set1_epi64(s.c[k] - !s.top_left[k]);
+  }
+  std::uint64_t mask = 0;
+  for (int i = 0; i < n; i += 8) {
+    const __mmask8 lanes = n - i >= 8 ? __mmask8(0xFF) : __mmask8((1u << (n - i)) - 1);
+    const __m512i X = _mm512_maskz_loadu_epi64(lanes, x + i);
+    const __m512i Y = _mm512_maskz_loadu_epi64(lanes, y + i);
+    __m512i e = _mm512_setzero_si512();
+    for (int k = 0; k < 3; ++k)
+      e = _mm512_or_si512(
+          e, _mm512_add_epi64(_mm512_add_epi64(_mm512_mullo_epi64(a[k], X),
+                                               _mm512_mullo_epi64(b[k], Y)),
+                              c[k]));
+    mask |= std::uint64_t(_mm512_mask_cmpge_epi64_mask(lanes, e, _mm512_setzero_si512())) << i;
+  }
+  return mask;
+}
+
+using CoverageFn = std::uint64_t (*)(const EdgeSetup&, const std::int64_t*, const std::int64_t*,
+                                     int);
+CoverageFn PickCoverage() {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq")
+             ? CoverageMaskAvx512
+             : CoverageMaskScalar;
+}
+
+}  // namespace
+
+std::uint64_t CoverageMask(const EdgeSetup& s, const std::int64_t* x, const std::int64_t* y,
+                           int n) {
+  static const CoverageFn fn = PickCoverage();
+  return fn(s, x, y, n);
+}
+
+std::uint64_t CoverageMaskPortable(const EdgeSetup& s, const std::int64_t* x,
+                                   const std::int64_t* y, int n) {
+  return CoverageMaskScalar(s, x, y, n);
 }
 
 namespace {

@@ -103,9 +103,12 @@ inline bool Covers(const EdgeSetup& s, std::int64_t px, std::int64_t py,
 // Covers at n <= 64 consecutive sample positions (x[i], y[i]): bit i set where sample i is
 // covered. The test of each sample is Covers's, without its branches: E_k >= 0 on a top or
 // left edge, E_k >= 1 elsewhere (exact integers), so that several samples are tested side by
-// side.
+// side (eight at a time with AVX-512, chosen at run time).
 std::uint64_t CoverageMask(const EdgeSetup& s, const std::int64_t* x, const std::int64_t* y,
                            int n);
+// The same, a sample at a time on any machine (what CoverageMask runs without AVX-512).
+std::uint64_t CoverageMaskPortable(const EdgeSetup& s, const std::int64_t* x,
+                                   const std::int64_t* y, int n);
 
 // The three edge values at a fixed-point position, inside or not.
 inline std::array<std::int64_t, 3> EdgeValues(const EdgeSetup& s, std::int64_t px,
