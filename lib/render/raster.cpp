@@ -9,21 +9,6 @@ namespace lensmap::render {
 
 namespace {
 
-// The portable form, a sample at a time (GCC does not vectorise the packing of the bits).
-std::uint64_t CoverageMaskScalar(const EdgeSetup& s, const std::int64_t* x,
-                                 const std::int64_t* y, int n) {
-  const std::int64_t c0 = s.c[0] - !s.top_left[0], c1 = s.c[1] - !s.top_left[1],
-                     c2 = s.c[2] - !s.top_left[2];
-  std::uint64_t mask = 0;
-  for (int i = 0; i < n; ++i) {
-    const std::int64_t e = (s.a[0] * x[i] + s.b[0] * y[i] + c0) |
-                           (s.a[1] * x[i] + s.b[1] * y[i] + c1) |
-                           (s.a[2] * x[i] + s.b[2] * y[i] + c2);
-    mask |= std::uint64_t(e >= 0) << i;
-  }
-  return mask;
-}
-
 // Eight samples a step with AVX-512's 64-bit multiplies (vpmullq), the tail masked: the same
 // integers, so the same bits.
 __attribute__((target("avx512f,avx512dq"))) std::uint64_t CoverageMaskAvx512(
@@ -56,7 +41,7 @@ CoverageFn PickCoverage() {
   __builtin_cpu_init();
   return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq")
              ? CoverageMaskAvx512
-             : CoverageMaskScalar;
+             : CoverageMaskPortable;
 }
 
 }  // namespace
@@ -67,10 +52,6 @@ std::uint64_t CoverageMask(const EdgeSetup& s, const std::int64_t* x, const std:
   return fn(s, x, y, n);
 }
 
-std::uint64_t CoverageMaskPortable(const EdgeSetup& s, const std::int64_t* x,
-                                   const std::int64_t* y, int n) {
-  return CoverageMaskScalar(s, x, y, n);
-}
 
 namespace {
 

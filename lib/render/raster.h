@@ -106,9 +106,22 @@ inline bool Covers(const EdgeSetup& s, std::int64_t px, std::int64_t py,
 // side (eight at a time with AVX-512, chosen at run time).
 std::uint64_t CoverageMask(const EdgeSetup& s, const std::int64_t* x, const std::int64_t* y,
                            int n);
-// The same, a sample at a time on any machine (what CoverageMask runs without AVX-512).
-std::uint64_t CoverageMaskPortable(const EdgeSetup& s, const std::int64_t* x,
-                                   const std::int64_t* y, int n);
+// The same, a sample at a time on any machine: what CoverageMask runs without AVX-512, and
+// the renderer's choice for a few samples, where the call would cost more than the lanes save
+// (sub-pixel triangles).
+inline std::uint64_t CoverageMaskPortable(const EdgeSetup& s, const std::int64_t* x,
+                                          const std::int64_t* y, int n) {
+  const std::int64_t c0 = s.c[0] - !s.top_left[0], c1 = s.c[1] - !s.top_left[1],
+                     c2 = s.c[2] - !s.top_left[2];
+  std::uint64_t mask = 0;
+  for (int i = 0; i < n; ++i) {
+    const std::int64_t e = (s.a[0] * x[i] + s.b[0] * y[i] + c0) |
+                           (s.a[1] * x[i] + s.b[1] * y[i] + c1) |
+                           (s.a[2] * x[i] + s.b[2] * y[i] + c2);
+    mask |= std::uint64_t(e >= 0) << i;
+  }
+  return mask;
+}
 
 // The three edge values at a fixed-point position, inside or not.
 inline std::array<std::int64_t, 3> EdgeValues(const EdgeSetup& s, std::int64_t px,

@@ -1676,13 +1676,15 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
     const int y0 = std::max(t.edges.min_y, py0), y1 = std::min(t.edges.max_y, py1 - 1);
     const double inv_area = 1.0 / double(t.edges.area2);
     // A row of the box at a time: its samples are consecutive, tested up to 64 at once
-    // (CoverageMask), the covered ones visited in order.
+    // (CoverageMask; a run of 8 or fewer inline), the covered ones visited in order.
     const std::size_t span = std::size_t(x1 - x0 + 1) * spp;
     for (int y = y0; y <= y1 && x0 <= x1; ++y) {
       const std::size_t row_k = (std::size_t(y - py0) * tw + (x0 - px0)) * spp;
       for (std::size_t c = 0; c < span; c += 64) {
         const int len = int(std::min<std::size_t>(64, span - c));
-        std::uint64_t mask = CoverageMask(t.edges, &sxf[row_k + c], &syf[row_k + c], len);
+        std::uint64_t mask =
+            len <= 8 ? CoverageMaskPortable(t.edges, &sxf[row_k + c], &syf[row_k + c], len)
+                     : CoverageMask(t.edges, &sxf[row_k + c], &syf[row_k + c], len);
         while (mask) {
           const std::size_t k = row_k + c + std::size_t(std::countr_zero(mask));
           mask &= mask - 1;
