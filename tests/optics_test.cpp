@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 #include "optics/batch.h"
@@ -598,6 +599,37 @@ TEST(OpticsBatch, ColumnsTraceAsTraceWorldDirectionBitForBit) {
       }
     }
   }
+}
+
+// The batched Fresnel factor is FresnelDielectric's, to the bit: grazing to normal incidence
+// from either side, into denser and rarer media (total internal reflection), and the cases it
+// returns 1 for (cos_i beyond 1, NaN, eta <= 0), at lengths that leave vector tails.
+TEST(OpticsBatch, FresnelColumnsAreFresnelDielectricBitForBit) {
+  Rng rng{5};
+  std::vector<double> cos_i, eta;
+  for (int i = 0; i < 997; ++i) {
+    cos_i.push_back(rng.Uniform(-1.2, 1.2));
+    eta.push_back(i % 3 == 0 ? 1 / rng.Uniform(1.0, 2.5) : rng.Uniform(1.0, 2.5));
+  }
+  const double specials[][2] = {{1, 1.5},  {0, 1.5},   {-1, 1.5}, {1, 1},    {0.3, 1},
+                                {2, 1.5},  {NAN, 1.5}, {0.5, 0},  {0.5, -1}, {0.5, NAN},
+                                {0.1, 0.5}, {0.9, 0.5}, {INFINITY, 1.5}};
+  for (const auto& sp : specials) {
+    cos_i.push_back(sp[0]);
+    eta.push_back(sp[1]);
+  }
+  int total = 0;
+  for (std::size_t n : {std::size_t(1), std::size_t(7), cos_i.size()}) {
+    std::vector<double> out(n, -1);
+    FresnelColumns(n, cos_i.data(), eta.data(), out.data());
+    for (std::size_t i = 0; i < n; ++i) {
+      const double want = FresnelDielectric(cos_i[i], eta[i]);
+      ASSERT_EQ(std::memcmp(&out[i], &want, sizeof want), 0)
+          << n << " " << i << ": " << cos_i[i] << " " << eta[i] << " " << out[i] << " " << want;
+      total += n == cos_i.size() && want == 1.0;
+    }
+  }
+  EXPECT_GT(total, 50);  // (the cases returning 1, total reflection among them, occur)
 }
 
 // ---- Lens systems (Fig. 9) --------------------------------------------------------------------

@@ -187,6 +187,26 @@ template <Model M, bool kEquivalentMirror = false>
 
 }  // namespace
 
+// FresnelDielectric's steps (interface.h) in its order, its early returns as selects (the
+// square root of a negative where it returns 1 is computed and dropped: no trap, this file
+// is compiled with -fno-trapping-math).
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void FresnelColumns(
+    std::size_t n, const double* cos_i, const double* eta, double* out) {
+  for (std::size_t i = 0; i < n; ++i) {
+    const double e = eta[i], a = std::abs(cos_i[i]);
+    const bool invalid = !(e > 0.0) | !(a == a);
+    const double ci = a < 1.0 ? a : 1.0;
+    const double sin2_t = (1.0 - ci) * (1.0 + ci) / (e * e);
+    const bool total = !(sin2_t < 1.0);
+    const double ct = std::sqrt(1.0 - sin2_t);
+    const double rs = (ci - e * ct) / (ci + e * ct);
+    const double rp = (e * ci - ct) / (e * ci + ct);
+    const double f = 0.5 * (rs * rs + rp * rp);
+    const double clamped = f == f ? (f < 0.0 ? 0.0 : (f > 1.0 ? 1.0 : f)) : 1.0;
+    out[i] = invalid | total ? 1.0 : clamped;
+  }
+}
+
 // (8 lanes wide where the CPU has AVX-512, 4 with AVX2, 2 otherwise.)
 __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void TraceDirections(
     Model model, bool equivalent_mirror, std::size_t n, const DirectionColumns& c) {

@@ -37,4 +37,7 @@ struct DirectionColumns {
 void TraceDirections(Model model, bool equivalent_mirror, std::size_t n,
                      const DirectionColumns& c);
 
+// For i < n: out[i] = FresnelDielectric(cos_i[i], eta[i]), to the bit, several lanes wide.
+void FresnelColumns(std::size_t n, const double* cos_i, const double* eta, double* out);
+
 }  // namespace lensmap::optics

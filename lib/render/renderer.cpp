@@ -809,6 +809,7 @@ class RowTracer {
     bool mirrored = false;     // looks up r in the object's mirrored map (Procedure 11)
     bool exact_retry = false;  // an object's lens under exact: paraxial where exact fails
     double fallback_thickness = 0;  // Beer-Lambert's path where no ray traces
+    bool fresnel = false;           // Fresnel's factor F wanted (RowTracer::F)
     optics::Status status = optics::Status::ok, exact_status = optics::Status::ok;
   };
 
@@ -818,18 +819,21 @@ class RowTracer {
   std::size_t size() const { return n_; }
 
   // Leaves lens `lens` in `frame` to trace for the ray from `local_eye` (in the lens frame)
-  // along world `view`; returns its index.
+  // along world `view`, and Fresnel's factor at the entry (cos_i, eta) when what.fresnel;
+  // returns its index.
   std::size_t Put(const optics::Lens<double>& lens, const optics::LensFrame<double>& frame,
-                  const glm::dvec3& local_eye, const glm::dvec3& view, const Lens& what) {
+                  const glm::dvec3& local_eye, const glm::dvec3& view, const Lens& what,
+                  double cos_i, double eta) {
     if (!columns_) Allocate();
     const std::size_t i = n_++;
-    const double v[kInputs] = {lens.rho1,   lens.rho2,   lens.d,      lens.nu,     lens.nu_out,
+    const double v[kInputs + 2] = {lens.rho1,   lens.rho2,   lens.d,      lens.nu,     lens.nu_out,
                                frame.u.x,   frame.u.y,   frame.u.z,   frame.v.x,   frame.v.y,
                                frame.v.z,   frame.n.x,   frame.n.y,   frame.n.z,   local_eye.x,
-                               local_eye.y, local_eye.z, view.x,      view.y,      view.z};
+                               local_eye.y, local_eye.z, view.x,      view.y,      view.z,
+                               cos_i,       what.fresnel ? eta : 0.0};
     double* at = columns_.get() + i;
-#pragma GCC unroll 20
-    for (int k = 0; k < kInputs; ++k) at[k * capacity_] = v[k];
+#pragma GCC unroll 22
+    for (int k = 0; k < kInputs + 2; ++k) at[k * capacity_] = v[k];
     lenses_[i] = what;
     return i;
   }
@@ -861,11 +865,15 @@ class RowTracer {
       }
       a = b;
     }
+    // Fresnel's factors (eta 0 where none is wanted: FresnelDielectric's 1, dropped by F).
+    optics::FresnelColumns(n_, Column(kInputs), Column(kInputs + 1), Out(3));
   }
 
   // Lens i: what was put, its outcome, its outgoing world direction (where the status is ok).
   const Lens& at(std::size_t i) const { return lenses_[i]; }
   glm::dvec3 direction(std::size_t i) const { return {Out(0)[i], Out(1)[i], Out(2)[i]}; }
+  // Fresnel's factor at its entry (ShadeGlass's), 0 where not wanted.
+  double F(std::size_t i) const { return lenses_[i].fresnel ? Out(3)[i] : 0.0; }
   optics::Lens<double> lens(std::size_t i) const {
     return {Column(0)[i], Column(1)[i], Column(2)[i], Column(3)[i], Column(4)[i]};
   }
@@ -880,7 +888,7 @@ class RowTracer {
  private:
   static constexpr int kInputs = 20;
   void Allocate() {
-    columns_ = std::make_unique_for_overwrite<double[]>((kInputs + 3) * capacity_);
+    columns_ = std::make_unique_for_overwrite<double[]>((kInputs + 6) * capacity_);
     status_ = std::make_unique_for_overwrite<std::int64_t[]>(capacity_);
     lenses_ = std::make_unique<Lens[]>(capacity_);
   }
@@ -888,7 +896,7 @@ class RowTracer {
   glm::dvec3 Column3(int k, std::size_t i) const {
     return {Column(k)[i], Column(k + 1)[i], Column(k + 2)[i]};
   }
-  double* Out(int k) const { return columns_.get() + (kInputs + k) * capacity_; }
+  double* Out(int k) const { return columns_.get() + (kInputs + 2 + k) * capacity_; }
   // The columns from lens a on.
   optics::DirectionColumns ColumnsFrom(std::size_t a) const {
     optics::DirectionColumns c;
@@ -904,7 +912,8 @@ class RowTracer {
   }
 
   std::size_t capacity_, n_ = 0;
-  std::unique_ptr<double[]> columns_;  // the 20 input columns, then the 3 outputs
+  // The 20 input columns, Fresnel's cos_i and eta, then the 3 outputs and F.
+  std::unique_ptr<double[]> columns_;
   std::unique_ptr<std::int64_t[]> status_;
   std::unique_ptr<Lens[]> lenses_;
 };
@@ -957,7 +966,8 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
   counters.samples++;
   if (defer) defer->traced_later = false;
   const double cos_i = -glm::dot(view, in.normal);
-  const double F = g.fresnel ? optics::FresnelDielectric(cos_i, double(g.ior)) : 0.0;
+  // (Fresnel's factor is left to the row with the lens, when the lens is.)
+  auto fresnel = [&] { return g.fresnel ? optics::FresnelDielectric(cos_i, double(g.ior)) : 0.0; };
   const glm::dvec3 refl = optics::Reflect(view, in.normal);
 
   const bool dispersion = g.abbe > 0;
@@ -1073,7 +1083,8 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
           defer->traced_as = defer->tracer->Put(
               sl.lens, sl.frame, sl.frame.ToLensPoint(eye), view,
               {ToOptics(model), mirrored, model == RenderModel::exact && g.lens != LensSource::local,
-               thickness});
+               thickness, g.fresnel},
+              cos_i, double(g.ior));
         } else {
           // The outgoing direction alone (TraceWorldDirection, the same bits as TraceWorld's),
           // the exit point too where a probe reads it.
@@ -1133,6 +1144,7 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
     dg.transmitted_in[ch] = look_env[ch] ? look_env[ch]->get() : scene.environment.get();
   }
   dg.reflected = glm::vec3(refl);
+  const double F = dg.traced_later ? 0.0 : fresnel();  // (RowTracer's F for a traced lens)
   dg.F = F;
   // Beer-Lambert over the thickness (scene::Absorption, as the reference's).
   dg.absorbs = setup.absorption.absorbs;
@@ -1157,6 +1169,7 @@ void FinishTrace(const RowTracer& tracer, std::size_t i, DeferredGlass& dg, Shad
                  const Environment* scene_map, const ObjectSetup& setup,
                  TileCounters& counters) {
   const RowTracer::Lens& l = tracer.at(i);
+  dg.F = tracer.F(i);
   double thickness = l.fallback_thickness;
   if (l.status == optics::Status::ok) {
     if (l.exact_status != optics::Status::ok) counters.Count(FromStatus(l.exact_status));
