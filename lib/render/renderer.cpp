@@ -356,6 +356,7 @@ class PlaneCache {
     std::array<glm::dvec2, 3> corner;
     for (int k = 0; k < 3; ++k) corner[k] = FaceUv(obj.mesh, t.face, t.bary[k]);
     sp.tex.uv = FaceUv(obj.mesh, t.face, b);
+    // dE_k/dx = a_k and dE_k/dy = b_k per fixed-point unit: kSubpixel per pixel.
     const double unit = double(kSubpixel) * inv_area;
     std::array<double, 3> dx, dy;
     double sx = 0, sy = 0;
@@ -785,13 +786,6 @@ glm::dvec3 ExitOnSecondSphere(const SampleLens& sl, const optics::Traced<double>
   return std::isfinite(u) ? t.origin + u * t.direction : t.origin;
 }
 
-// Shades a glass sample: Fresnel at the entry with the true normal, mixed with the refracted
-// lookup through the sample's lens (per channel with dispersion), Beer-Lambert over the lens
-// thickness. A sample whose lens or ray does not exist falls back to the straight ray and is
-// counted. With a near-field probe both lookups start from a point: the reflected one from the
-// entry, the refracted one from the exit point A' of the model (exact: on the second sphere;
-// paraxial: Eq. 12's A' on the exit vertex plane; thin and mirror: A on that plane; none and
-// fallbacks: the exit surface point, or the entry without one).
 // The lenses of spheres a row's glass samples leave to trace after the row is shaded: the
 // square roots and divisions of one sample's model form a chain longer than the core's window
 // over the shading code around it, so that traced there the core waits on it; one loop over the
@@ -949,6 +943,13 @@ struct DeferredGlass {
   }
 };
 
+// Shades a glass sample: Fresnel at the entry with the true normal, mixed with the refracted
+// lookup through the sample's lens (per channel with dispersion), Beer-Lambert over the lens
+// thickness. A sample whose lens or ray does not exist falls back to the straight ray and is
+// counted. With a near-field probe both lookups start from a point: the reflected one from the
+// entry, the refracted one from the exit point A' of the model (exact: on the second sphere;
+// paraxial: Eq. 12's A' on the exit vertex plane; thin and mirror: A on that plane; none and
+// fallbacks: the exit surface point, or the entry without one).
 // With `defer` (the scene has an environment): where every lookup is in a map at infinity
 // (no probe), fills it and returns the sample without its colour, defer->channels > 0;
 // otherwise looks up itself and sets defer->channels = 0.
