@@ -820,11 +820,11 @@ class RowTracer {
                   double cos_i, double eta) {
     if (!columns_) Allocate();
     const std::size_t i = n_++;
-    const double v[kInputs + 2] = {lens.rho1,   lens.rho2,   lens.d,      lens.nu,     lens.nu_out,
-                               frame.u.x,   frame.u.y,   frame.u.z,   frame.v.x,   frame.v.y,
-                               frame.v.z,   frame.n.x,   frame.n.y,   frame.n.z,   local_eye.x,
-                               local_eye.y, local_eye.z, view.x,      view.y,      view.z,
-                               cos_i,       what.fresnel ? eta : 0.0};
+    const double v[kInputs + 2] = {
+        lens.rho1,   lens.rho2,   lens.d,    lens.nu,   lens.nu_out, frame.u.x,   frame.u.y,
+        frame.u.z,   frame.v.x,   frame.v.y, frame.v.z, frame.n.x,   frame.n.y,   frame.n.z,
+        local_eye.x, local_eye.y, local_eye.z, view.x,  view.y,      view.z,      cos_i,
+        what.fresnel ? eta : 0.0};
     double* at = columns_.get() + i;
 #pragma GCC unroll 22
     for (int k = 0; k < kInputs + 2; ++k) at[k * capacity_] = v[k];
@@ -1083,8 +1083,8 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
           defer->traced_later = true;
           defer->traced_as = defer->tracer->Put(
               sl.lens, sl.frame, sl.frame.ToLensPoint(eye), view,
-              {ToOptics(model), mirrored, model == RenderModel::exact && g.lens != LensSource::local,
-               thickness, g.fresnel},
+              {ToOptics(model), mirrored,
+               model == RenderModel::exact && g.lens != LensSource::local, thickness, g.fresnel},
               cos_i, double(g.ior));
         } else {
           // The outgoing direction alone (TraceWorldDirection, the same bits as TraceWorld's),
@@ -1849,7 +1849,8 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
       const ScreenTri& t = *geo.tris[hit[k]];
       const Object& obj = scene.objects[t.object];
       const ObjectSetup& os = objects[t.object];
-      const SurfacePoint sp = Interpolate(scene, t, plane_cache.Get(scene, geo, std::uint32_t(hit[k])),
+      const SurfacePoint sp = Interpolate(scene, t,
+                                          plane_cache.Get(scene, geo, std::uint32_t(hit[k])),
                                           EdgeValues(t.edges, sxf[k], syf[k]),
                                           os.textured ? spacing : 0.0, os.principal);
       if (settings.aov_uv && os.textured) {
@@ -1911,7 +1912,8 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
           peeled[0] = {sp, t.object, false};
           for (int i = 1; i < c; ++i) {
             const ScreenTri& lt = *geo.tris[layer[i]];
-            peeled[i] = {Interpolate(scene, lt, plane_cache.Get(scene, geo, std::uint32_t(layer[i])),
+            peeled[i] = {Interpolate(scene, lt,
+                                     plane_cache.Get(scene, geo, std::uint32_t(layer[i])),
                                      EdgeValues(lt.edges, sxf[k], syf[k]), 0.0,
                                      objects[lt.object].principal),
                          lt.object, lt.back_facing};
