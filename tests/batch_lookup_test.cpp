@@ -53,8 +53,9 @@ TEST(BatchPaths, CoverageMaskIsCovers) {
       std::vector<std::int64_t> x(static_cast<std::size_t>(n)), y(x.size());
       for (int i = 0; i < n; ++i) x[i] = S(rng) * step, y[i] = S(rng) * step;
       const std::uint64_t mask = render::CoverageMask(s, x.data(), y.data(), n);
-      // (The portable form as well: CoverageMask is AVX-512 where the machine has it.)
+      // (Each form at every length: the wide one is AVX-512 where the machine has it.)
       ASSERT_EQ(render::CoverageMaskPortable(s, x.data(), y.data(), n), mask);
+      ASSERT_EQ(render::CoverageMaskWide(s, x.data(), y.data(), n), mask);
       for (int i = 0; i < n; ++i) {
         std::array<std::int64_t, 3> e;
         const bool c = render::Covers(s, x[i], y[i], e);

@@ -46,12 +46,11 @@ CoverageFn PickCoverage() {
 
 }  // namespace
 
-std::uint64_t CoverageMask(const EdgeSetup& s, const std::int64_t* x, const std::int64_t* y,
-                           int n) {
+std::uint64_t CoverageMaskWide(const EdgeSetup& s, const std::int64_t* x, const std::int64_t* y,
+                               int n) {
   static const CoverageFn fn = PickCoverage();
   return fn(s, x, y, n);
 }
-
 
 namespace {
 

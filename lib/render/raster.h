@@ -103,12 +103,7 @@ inline bool Covers(const EdgeSetup& s, std::int64_t px, std::int64_t py,
 // Covers at n <= 64 consecutive sample positions (x[i], y[i]): bit i set where sample i is
 // covered. The test of each sample is Covers's, without its branches: E_k >= 0 on a top or
 // left edge, E_k >= 1 elsewhere (exact integers), so that several samples are tested side by
-// side (eight at a time with AVX-512, chosen at run time).
-std::uint64_t CoverageMask(const EdgeSetup& s, const std::int64_t* x, const std::int64_t* y,
-                           int n);
-// The same, a sample at a time on any machine: what CoverageMask runs without AVX-512, and
-// the renderer's choice for a few samples, where the call would cost more than the lanes save
-// (sub-pixel triangles).
+// side. This form takes them a sample at a time, on any machine.
 inline std::uint64_t CoverageMaskPortable(const EdgeSetup& s, const std::int64_t* x,
                                           const std::int64_t* y, int n) {
   const std::int64_t c0 = s.c[0] - !s.top_left[0], c1 = s.c[1] - !s.top_left[1],
@@ -121,6 +116,16 @@ inline std::uint64_t CoverageMaskPortable(const EdgeSetup& s, const std::int64_t
     mask |= std::uint64_t(e >= 0) << i;
   }
   return mask;
+}
+// The same, eight samples a step with AVX-512 where the machine has it (chosen at run time),
+// else CoverageMaskPortable.
+std::uint64_t CoverageMaskWide(const EdgeSetup& s, const std::int64_t* x, const std::int64_t* y,
+                               int n);
+// The same, in whichever form pays: a run of 8 or fewer inline, where the call would cost more
+// than the lanes save (sub-pixel triangles), longer runs wide.
+inline std::uint64_t CoverageMask(const EdgeSetup& s, const std::int64_t* x,
+                                  const std::int64_t* y, int n) {
+  return n <= 8 ? CoverageMaskPortable(s, x, y, n) : CoverageMaskWide(s, x, y, n);
 }
 
 // The three edge values at a fixed-point position, inside or not.

@@ -268,27 +268,6 @@ void SetupPlanes(const Scene& scene, const ScreenTri& t, TrianglePlanes& p) {
   }
 }
 
-// The planes of the triangles a tile's rows shade, kept for the last ones met (direct mapped
-// by index: a row meets the same few triangles sample after sample, the next row most of them
-// again).
-class PlaneCache {
- public:
-  PlaneCache() { key_.fill(UINT32_MAX); }
-  const TrianglePlanes& Get(const Scene& scene, const Geometry& geo, std::uint32_t ti) {
-    const std::size_t slot = ti % kSlots;
-    if (key_[slot] != ti) {
-      key_[slot] = ti;
-      SetupPlanes(scene, *geo.tris[ti], planes_[slot]);
-    }
-    return planes_[slot];
-  }
-
- private:
-  static constexpr std::size_t kSlots = 64;
-  std::array<std::uint32_t, kSlots> key_;
-  std::array<TrianglePlanes, kSlots> planes_;
-};
-
 // Interpolates triangle `t` (its planes `p`) at edge values `e`. With `spacing` > 0 (a
 // textured object) also the texture coordinates and their derivatives: with lambda_k = w_k /
 // sum(w), w_k = E_k / (2A w_k^clip) the perspective-correct weights of the screen corners,
@@ -377,6 +356,36 @@ class PlaneCache {
   }
   return sp;
 }
+
+// The planes of the triangles a tile's rows shade, kept for the last ones met (direct mapped
+// by index: a row meets the same few triangles sample after sample, the next row most of them
+// again).
+class PlaneCache {
+ public:
+  PlaneCache() { key_.fill(UINT32_MAX); }
+  const TrianglePlanes& Get(const Scene& scene, const Geometry& geo, std::uint32_t ti) {
+    const std::size_t slot = ti % kSlots;
+    if (key_[slot] != ti) {
+      key_[slot] = ti;
+      SetupPlanes(scene, *geo.tris[ti], planes_[slot]);
+    }
+    return planes_[slot];
+  }
+  // The surface point of triangle `ti` at fixed-point sample position (x, y) (Interpolate, with
+  // the triangle's planes).
+  [[gnu::always_inline]] SurfacePoint Surface(const Scene& scene, const Geometry& geo,
+                                              std::uint32_t ti, std::int64_t x, std::int64_t y,
+                                              double spacing, bool principal) {
+    const ScreenTri& t = *geo.tris[ti];
+    return Interpolate(scene, t, Get(scene, geo, ti), EdgeValues(t.edges, x, y), spacing,
+                       principal);
+  }
+
+ private:
+  static constexpr std::size_t kSlots = 64;
+  std::array<std::uint32_t, kSlots> key_;
+  std::array<TrianglePlanes, kSlots> planes_;
+};
 
 // Shades an opaque surface (diffuse, mirror, emissive) seen along unit `view`.
 Shaded ShadeOpaque(const Scene& scene, const Object& obj, const SurfacePoint& sp,
@@ -798,7 +807,7 @@ glm::dvec3 ExitOnSecondSphere(const SampleLens& sl, const optics::Traced<double>
 class RowTracer {
  public:
   // What a lens decides besides its columns, and the outcome (Trace).
-  struct Lens {
+  struct Slot {
     optics::Model model = optics::Model::none;
     bool mirrored = false;     // looks up r in the object's mirrored map (Procedure 11)
     bool exact_retry = false;  // an object's lens under exact: paraxial where exact fails
@@ -813,11 +822,11 @@ class RowTracer {
   std::size_t size() const { return n_; }
 
   // Leaves lens `lens` in `frame` to trace for the ray from `local_eye` (in the lens frame)
-  // along world `view`, and Fresnel's factor at the entry (cos_i, eta) when what.fresnel;
-  // returns its index.
-  std::size_t Put(const optics::Lens<double>& lens, const optics::LensFrame<double>& frame,
-                  const glm::dvec3& local_eye, const glm::dvec3& view, const Lens& what,
-                  double cos_i, double eta) {
+  // along world `view`, and Fresnel's factor at the entry (cos_i, eta) when what.fresnel, as
+  // lens size() - 1.
+  void Put(const optics::Lens<double>& lens, const optics::LensFrame<double>& frame,
+           const glm::dvec3& local_eye, const glm::dvec3& view, const Slot& what, double cos_i,
+           double eta) {
     if (!columns_) Allocate();
     const std::size_t i = n_++;
     const double v[kInputs + 2] = {
@@ -828,21 +837,20 @@ class RowTracer {
     double* at = columns_.get() + i;
 #pragma GCC unroll 22
     for (int k = 0; k < kInputs + 2; ++k) at[k * capacity_] = v[k];
-    lenses_[i] = what;
-    return i;
+    slots_[i] = what;
   }
 
   // Traces every lens put since Clear: runs of one model at a time as columns, then, for an
   // object's lens under exact, the paraxial matrix where exact has no ray (as ShadeGlass).
   [[gnu::noinline]] void Trace() {
     for (std::size_t a = 0; a < n_;) {
-      const optics::Model model = lenses_[a].model;
-      const bool mirrored = lenses_[a].mirrored;
+      const optics::Model model = slots_[a].model;
+      const bool mirrored = slots_[a].mirrored;
       std::size_t b = a + 1;
-      while (b < n_ && lenses_[b].model == model && lenses_[b].mirrored == mirrored) ++b;
+      while (b < n_ && slots_[b].model == model && slots_[b].mirrored == mirrored) ++b;
       optics::TraceDirections(model, mirrored, b - a, ColumnsFrom(a));
       for (std::size_t i = a; i < b; ++i) {
-        Lens& l = lenses_[i];
+        Slot& l = slots_[i];
         l.status = l.exact_status = optics::Status(status_[i]);
         if (l.status != optics::Status::ok && l.exact_retry) {
           glm::dvec3 d;
@@ -864,10 +872,10 @@ class RowTracer {
   }
 
   // Lens i: what was put, its outcome, its outgoing world direction (where the status is ok).
-  const Lens& at(std::size_t i) const { return lenses_[i]; }
+  const Slot& at(std::size_t i) const { return slots_[i]; }
   glm::dvec3 direction(std::size_t i) const { return {Out(0)[i], Out(1)[i], Out(2)[i]}; }
   // Fresnel's factor at its entry (ShadeGlass's), 0 where not wanted.
-  double F(std::size_t i) const { return lenses_[i].fresnel ? Out(3)[i] : 0.0; }
+  double F(std::size_t i) const { return slots_[i].fresnel ? Out(3)[i] : 0.0; }
   optics::Lens<double> lens(std::size_t i) const {
     return {Column(0)[i], Column(1)[i], Column(2)[i], Column(3)[i], Column(4)[i]};
   }
@@ -884,7 +892,7 @@ class RowTracer {
   void Allocate() {
     columns_ = std::make_unique_for_overwrite<double[]>((kInputs + 6) * capacity_);
     status_ = std::make_unique_for_overwrite<std::int64_t[]>(capacity_);
-    lenses_ = std::make_unique<Lens[]>(capacity_);
+    slots_ = std::make_unique<Slot[]>(capacity_);
   }
   const double* Column(int k) const { return columns_.get() + k * capacity_; }
   glm::dvec3 Column3(int k, std::size_t i) const {
@@ -909,7 +917,7 @@ class RowTracer {
   // The 20 input columns, Fresnel's cos_i and eta, then the 3 outputs and F.
   std::unique_ptr<double[]> columns_;
   std::unique_ptr<std::int64_t[]> status_;
-  std::unique_ptr<Lens[]> lenses_;
+  std::unique_ptr<Slot[]> slots_;
 };
 
 // The lookups of a glass sample in the environment at infinity, left to the caller to make
@@ -918,10 +926,9 @@ class RowTracer {
 // looks up itself).
 struct DeferredGlass {
   // Where ShadeGlass may leave its lens of spheres to trace with the rest of the row (the
-  // caller's RowTracer), or none; whether it did, and its index there.
+  // caller's RowTracer, as its last lens), or none; whether it did.
   RowTracer* tracer = nullptr;
-  std::size_t traced_as = 0;
-  bool traced_later = false;  // it did
+  bool traced_later = false;
   std::array<glm::vec3, 3> transmitted;
   std::array<const Environment*, 3> transmitted_in{};  // the scene's map, or a pre-mirrored one
   glm::vec3 reflected{0};
@@ -967,8 +974,6 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
   counters.samples++;
   if (defer) defer->traced_later = false;
   const double cos_i = -glm::dot(view, in.normal);
-  // (Fresnel's factor is left to the row with the lens, when the lens is.)
-  auto fresnel = [&] { return g.fresnel ? optics::FresnelDielectric(cos_i, double(g.ior)) : 0.0; };
   const glm::dvec3 refl = optics::Reflect(view, in.normal);
 
   const bool dispersion = g.abbe > 0;
@@ -1081,7 +1086,7 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
         if (defer && defer->tracer && !obj.probe && !dispersion) {
           // Traced with the rest of the row (RowTracer).
           defer->traced_later = true;
-          defer->traced_as = defer->tracer->Put(
+          defer->tracer->Put(
               sl.lens, sl.frame, sl.frame.ToLensPoint(eye), view,
               {ToOptics(model), mirrored,
                model == RenderModel::exact && g.lens != LensSource::local, thickness, g.fresnel},
@@ -1145,7 +1150,10 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
     dg.transmitted_in[ch] = look_env[ch] ? look_env[ch]->get() : scene.environment.get();
   }
   dg.reflected = glm::vec3(refl);
-  const double F = dg.traced_later ? 0.0 : fresnel();  // (RowTracer's F for a traced lens)
+  // Fresnel's factor, here or with the row's lenses for a lens it traces (RowTracer::F).
+  const double F = g.fresnel && !dg.traced_later
+                       ? optics::FresnelDielectric(cos_i, double(g.ior))
+                       : 0.0;
   dg.F = F;
   // Beer-Lambert over the thickness (scene::Absorption, as the reference's).
   dg.absorbs = setup.absorption.absorbs;
@@ -1169,7 +1177,7 @@ Shaded ShadeGlass(const Scene& scene, const Object& obj, const ObjectSetup& setu
 void FinishTrace(const RowTracer& tracer, std::size_t i, DeferredGlass& dg, Shaded& s,
                  const Environment* scene_map, const ObjectSetup& setup,
                  TileCounters& counters) {
-  const RowTracer::Lens& l = tracer.at(i);
+  const RowTracer::Slot& l = tracer.at(i);
   dg.F = tracer.F(i);
   double thickness = l.fallback_thickness;
   if (l.status == optics::Status::ok) {
@@ -1690,15 +1698,13 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
     const int y0 = std::max(t.edges.min_y, py0), y1 = std::min(t.edges.max_y, py1 - 1);
     const double inv_area = 1.0 / double(t.edges.area2);
     // A row of the box at a time: its samples are consecutive, tested up to 64 at once
-    // (CoverageMask; a run of 8 or fewer inline), the covered ones visited in order.
+    // (CoverageMask), the covered ones visited in order.
     const std::size_t span = std::size_t(x1 - x0 + 1) * spp;
     for (int y = y0; y <= y1 && x0 <= x1; ++y) {
       const std::size_t row_k = (std::size_t(y - py0) * tw + (x0 - px0)) * spp;
       for (std::size_t c = 0; c < span; c += 64) {
         const int len = int(std::min<std::size_t>(64, span - c));
-        std::uint64_t mask =
-            len <= 8 ? CoverageMaskPortable(t.edges, &sxf[row_k + c], &syf[row_k + c], len)
-                     : CoverageMask(t.edges, &sxf[row_k + c], &syf[row_k + c], len);
+        std::uint64_t mask = CoverageMask(t.edges, &sxf[row_k + c], &syf[row_k + c], len);
         while (mask) {
           const std::size_t k = row_k + c + std::size_t(std::countr_zero(mask));
           mask &= mask - 1;
@@ -1822,10 +1828,11 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
     std::array<std::uint64_t, 4> lookup{};
     DeferredGlass glass;
   };
-  std::vector<RowSample> samples(row);
   // The row's lenses left to trace (RowTracer) and their samples.
-  std::vector<std::uint32_t> later_of(row);
   RowTracer tracer(row);
+  std::vector<std::uint32_t> later_of(row);
+  std::vector<RowSample> samples(row);
+  for (RowSample& rs : samples) rs.glass.tracer = &tracer;
   RowLookups lookups;
   PlaneCache plane_cache;
   for (int y = 0; y < th; ++y) {
@@ -1849,10 +1856,9 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
       const ScreenTri& t = *geo.tris[hit[k]];
       const Object& obj = scene.objects[t.object];
       const ObjectSetup& os = objects[t.object];
-      const SurfacePoint sp = Interpolate(scene, t,
-                                          plane_cache.Get(scene, geo, std::uint32_t(hit[k])),
-                                          EdgeValues(t.edges, sxf[k], syf[k]),
-                                          os.textured ? spacing : 0.0, os.principal);
+      const SurfacePoint sp = plane_cache.Surface(scene, geo, std::uint32_t(hit[k]), sxf[k],
+                                                  syf[k], os.textured ? spacing : 0.0,
+                                                  os.principal);
       if (settings.aov_uv && os.textured) {
         rs.has_uv = true;
         rs.uv = sp.tex.uv;
@@ -1895,14 +1901,12 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
         if (single) {
           const ScreenTri* et = c == 2 ? geo.tris[layer[1]] : nullptr;
           const SurfacePoint exit =
-              et ? Interpolate(scene, *et, plane_cache.Get(scene, geo, std::uint32_t(layer[1])),
-                               EdgeValues(et->edges, sxf[k], syf[k]), 0.0,
-                               os.principal)
+              et ? plane_cache.Surface(scene, geo, std::uint32_t(layer[1]), sxf[k], syf[k], 0.0,
+                                       os.principal)
                  : SurfacePoint{};
-          rs.glass.tracer = &tracer;  // (ShadeGlass sets traced_later)
           sh = ShadeGlass(scene, obj, os, sp, et ? &exit : nullptr, view, cam.position,
                           *counters, env ? &rs.glass : nullptr);
-          if (env && rs.glass.traced_later) later_of[rs.glass.traced_as] = std::uint32_t(j);
+          if (env && rs.glass.traced_later) later_of[tracer.size() - 1] = std::uint32_t(j);
           for (int i = 0; i < (env && !rs.glass.traced_later ? rs.glass.count() : 0) &&
                           rs.glass.channels > 0;
                ++i)
@@ -1912,10 +1916,8 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
           peeled[0] = {sp, t.object, false};
           for (int i = 1; i < c; ++i) {
             const ScreenTri& lt = *geo.tris[layer[i]];
-            peeled[i] = {Interpolate(scene, lt,
-                                     plane_cache.Get(scene, geo, std::uint32_t(layer[i])),
-                                     EdgeValues(lt.edges, sxf[k], syf[k]), 0.0,
-                                     objects[lt.object].principal),
+            peeled[i] = {plane_cache.Surface(scene, geo, std::uint32_t(layer[i]), sxf[k],
+                                             syf[k], 0.0, objects[lt.object].principal),
                          lt.object, lt.back_facing};
           }
           counters->series_samples++;
