@@ -16,7 +16,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 add_library(lensmap_fit OBJECT ${LENSMAP_FIT_SOURCES})
 target_include_directories(lensmap_fit PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(lensmap_fit PUBLIC LENSMAP_VERSION="${PROJECT_VERSION}"
-  LENSMAP_DATA_DIR="${PROJECT_SOURCE_DIR}/data" PRIVATE CGAL_EIGEN3_ENABLED)
+  PRIVATE CGAL_EIGEN3_ENABLED)
 target_link_libraries(lensmap_fit PUBLIC glm::glm TBB::tbb
   PRIVATE CGAL::CGAL Eigen3::Eigen nlohmann_json::nlohmann_json)
 
@@ -30,8 +30,10 @@ set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/envmap/sample.cpp
 add_library(lensmap_lib STATIC ${LENSMAP_LIB_SOURCES} $<TARGET_OBJECTS:lensmap_fit>)
 set_target_properties(lensmap_lib PROPERTIES OUTPUT_NAME lensmap)
 target_include_directories(lensmap_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(lensmap_lib PUBLIC LENSMAP_VERSION="${PROJECT_VERSION}"
-  LENSMAP_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+target_compile_definitions(lensmap_lib PUBLIC LENSMAP_VERSION="${PROJECT_VERSION}")
+# The bundled data's folder (the OCIO config's fallback) reaches the file that reads it alone.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/io/image.cpp PROPERTIES
+  COMPILE_DEFINITIONS LENSMAP_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 target_link_libraries(lensmap_lib PUBLIC glm::glm TBB::tbb Threads::Threads
   PRIVATE PkgConfig::OIIO PkgConfig::OCIO nlohmann_json::nlohmann_json)
 
@@ -45,8 +47,7 @@ target_link_libraries(lensmap_lib PRIVATE embree)
 # lib/gltf/*.cpp include them; no header does.
 add_library(lensmap_gltf OBJECT ${LENSMAP_GLTF_SOURCES})
 target_include_directories(lensmap_gltf PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(lensmap_gltf PUBLIC LENSMAP_VERSION="${PROJECT_VERSION}"
-  LENSMAP_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+target_compile_definitions(lensmap_gltf PUBLIC LENSMAP_VERSION="${PROJECT_VERSION}")
 target_link_libraries(lensmap_gltf PUBLIC glm::glm TBB::tbb
   PRIVATE draco::draco meshoptimizer::meshoptimizer nlohmann_json::nlohmann_json)
 target_sources(lensmap_lib PRIVATE $<TARGET_OBJECTS:lensmap_gltf>)

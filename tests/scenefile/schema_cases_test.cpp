@@ -1,5 +1,5 @@
-// The scene loader against tests/scene_schema_cases.json: it must accept the valid cases and
-// reject the others, as data/scene.schema.json must (tests/scene_schema_test.py, CTest
+// The scene loader against tests/scenefile/schema_cases.json: it must accept the valid cases and
+// reject the others, as data/scene.schema.json must (tests/scenefile/schema_test.py, CTest
 // scene.schema), so the schema and the loader stay in step.
 #include <gtest/gtest.h>
 
@@ -9,6 +9,7 @@
 
 #include "scenefile/scene_file.h"
 #include "test_util.h"
+#include "test_paths.h"
 
 namespace lensmap::scenefile {
 namespace {
@@ -31,7 +32,7 @@ json Substitute(const json& j, const std::string& data) {
 
 TEST(SceneSchemaCases, TheLoaderAcceptsAndRejectsAsTheSchema) {
   const std::filesystem::path src = LENSMAP_SOURCE_DIR;
-  const json cases = json::parse(test::ReadFile(src / "tests" / "scene_schema_cases.json"));
+  const json cases = json::parse(test::ReadFile(src / "tests" / "scenefile" / "schema_cases.json"));
   ASSERT_GT(cases.at("cases").size(), 20u);
   test::TempDir dir;
   int index = 0;

@@ -14,6 +14,7 @@
 #include "fit/curvature.h"
 #include "mesh/mesh_io.h"
 #include "mesh/primitives.h"
+#include "test_paths.h"
 
 namespace lensmap::fit {
 namespace {

@@ -1,7 +1,5 @@
-// Tests of reading input: lib/core/json_read (nesting bound, duplicate keys, located errors),
-// lib/core/files (what may be read, size caps, bounded lines), byte sizes, the frame's memory
-// estimate, and the readers that use them (scene files, images, meshes). No case is a crash or
-// an exception (the CLI's "internal error").
+// Tests of reading scene files as input: bounded JSON, unique keys, paths, inputs that are not
+// files, compare parts; every error located (file:line:column).
 #include <gtest/gtest.h>
 
 #include <sys/stat.h>
@@ -12,13 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "core/files.h"
-#include "core/json_read.h"
-#include "core/text.h"
-#include "io/image.h"
-#include "mesh/mesh_io.h"
-#include "render/renderer.h"
 #include "scenefile/scene_file.h"
+
+#include "test_paths.h"
 #include "test_util.h"
 
 namespace lensmap {
@@ -33,171 +27,6 @@ bool Contains(const std::string& s, const std::string& part) {
   return s.find(part) != std::string::npos;
 }
 
-std::string Nested(int depth) { return std::string(depth, '[') + std::string(depth, ']'); }
-
-// The error message of parsing `text` (empty when it parses).
-std::string JsonError(const std::string& text, long first_line = 1) {
-  Expected<nlohmann::json> j = ParseJson(text, "in.json", first_line);
-  return j ? std::string() : j.error().message;
-}
-
-TEST(JsonRead, NestingDuplicatesSyntaxAndRangeAreLocated) {
-  {
-    EXPECT_EQ(JsonError(Nested(kMaxJsonDepth)), "");
-    // The object is level 1, so the 256th array is level 257: column 8 + 255.
-    const std::string deep = "{\"id\": " + Nested(100000) + "}";
-    const std::string e = JsonError(deep);
-    EXPECT_TRUE(Contains(e, "in.json:1:263: id[0][0][0][0][0][0][0]...: nested deeper than 256"))
-        << e.substr(0, 300);
-    EXPECT_TRUE(Contains(JsonError(Nested(kMaxJsonDepth + 1)), "in.json:1:257: "));
-  }
-  {  // duplicate keys: an error at the second
-    EXPECT_EQ(JsonError(R"({"a": 1,
- "b": {"c": 2, "c": 3}})"),
-              "in.json:2:16: b.c: duplicate key \"c\" (first at 2:8)");
-    // Keys compare as values: an escape spells the same key.
-    EXPECT_TRUE(Contains(JsonError(R"({"a": 1, "\u0061": 2})"), "duplicate key \"a\""));
-    EXPECT_TRUE(Contains(JsonError(R"([0, {"x": [{"k": 1, "k": 1}]}])"), "[1].x[0].k: duplicate"));
-    // The same key in different objects, or as a value, is fine.
-    EXPECT_EQ(JsonError(R"([{"a": 1}, {"a": {"a": "a"}}, "a"])"), "");
-  }
-  {  // syntax and range errors
-    EXPECT_TRUE(Contains(JsonError("{\n  \"w\": 10,,\n}"), "in.json:2:11: not valid JSON: syntax"));
-    EXPECT_TRUE(Contains(JsonError("[1, 1e999]"), "in.json:1:5: [1]: non-finite number"));
-    // A JSON Lines line gives its own line number.
-    EXPECT_TRUE(Contains(JsonError("{\"a\": [1,", 7), "in.json:7:"));
-    EXPECT_TRUE(Contains(JsonError("{\"a\": 1, \"a\": 2}", 7), "in.json:7:10: a: duplicate key"));
-    EXPECT_TRUE(Contains(JsonError(""), "not valid JSON"));
-    // The parser would stop at a NUL byte and take the text before it.
-    const std::string nul = "not valid JSON: a NUL byte";
-    EXPECT_EQ(JsonError(std::string("{}\n\0{", 4)),
-              "in.json:2:1: " + nul + " (in a string, write \\u0000)");
-    EXPECT_TRUE(Contains(JsonError(std::string("[1,\0]", 5)), "in.json:1:4: " + nul));
-    EXPECT_TRUE(
-        Contains(JsonError(std::string("[1,,\0]", 6)), "in.json:1:4: not valid JSON: syntax"));
-    EXPECT_TRUE(Contains(JsonError(std::string("[\"a\0\"]", 6)), "in.json:1:4: " + nul));
-  }
-}
-
-TEST(InputFiles, WhatCannotBeReadIsNamed) {
-  TempDir dir;
-  WriteFile(dir / "ok.txt", "x");
-  EXPECT_TRUE(CheckInputFile(dir / "ok.txt", "scene file"));
-  auto error = [](const fs::path& p, InputKind kind = InputKind::file) {
-    Status st = CheckInputFile(p, "scene file", kind);
-    return st ? std::string() : st.error().message;
-  };
-  EXPECT_EQ(error(dir / "missing.json"),
-            "scene file not found: '" + (dir / "missing.json").string() + "' (no such file)");
-  EXPECT_EQ(error(dir / "ok.txt" / "sub"), "scene file not found: '" +
-                                               (dir / "ok.txt" / "sub").string() +
-                                               "' (no such file)");
-  EXPECT_EQ(error(dir.path()), "scene file '" + dir.path().string() + "' is a folder, not a file");
-  EXPECT_EQ(error("/dev/zero"), "scene file '/dev/zero' is a device, not a file");
-  ASSERT_EQ(::mkfifo((dir / "fifo").c_str(), 0600), 0);
-  EXPECT_TRUE(Contains(error(dir / "fifo"), "is a FIFO (named pipe), not a file"));
-  EXPECT_EQ(error(dir / "fifo", InputKind::file_or_pipe), "");
-  EXPECT_TRUE(Contains(error("/dev/zero", InputKind::file_or_pipe), "is a device"));
-  fs::create_symlink(dir / "loop_b", dir / "loop_a");
-  fs::create_symlink(dir / "loop_a", dir / "loop_b");
-  EXPECT_EQ(error(dir / "loop_a"), "scene file '" + (dir / "loop_a").string() +
-                                       "': a symlink loop (too many levels of symbolic links)");
-  fs::create_symlink(dir / "ok.txt", dir / "link");
-  EXPECT_EQ(error(dir / "link"), "");
-  EXPECT_TRUE(
-      Contains(error(std::string("ok.txt\0x", 8)), "'ok.txt\\u0000x': the name holds a NUL"));
-}
-
-TEST(InputFiles, ReadsAndLinesAreBounded) {
-  {
-    TempDir dir;
-    WriteFile(dir / "a.json", std::string(100, ' '));
-    Expected<std::string> ok = ReadInputFile(dir / "a.json", "scene file", 100);
-    ASSERT_TRUE(ok);
-    EXPECT_EQ(ok->size(), 100u);
-    Expected<std::string> big = ReadInputFile(dir / "a.json", "scene file", 99);
-    ASSERT_FALSE(big);
-    EXPECT_TRUE(Contains(big.error().message, "is 100 bytes, over the limit of 99 bytes"));
-    // A sparse file over the scene limit: refused from its size alone.
-    {
-      std::ofstream(dir / "huge.json").put(' ');
-    }
-    fs::resize_file(dir / "huge.json", kMaxJsonFileBytes + 1);
-    Expected<nlohmann::json> huge = ReadJsonFile(dir / "huge.json", "scene file");
-    ASSERT_FALSE(huge);
-    EXPECT_TRUE(Contains(huge.error().message, "over the limit of 64 MiB")) << huge.error().message;
-  }
-  {  // lines
-    std::istringstream in("abc\n\n" + std::string(20, 'x') + "\nlast");
-    std::string line;
-    EXPECT_EQ(ReadBoundedLine(in, line, 10), LineRead::line);
-    EXPECT_EQ(line, "abc");
-    EXPECT_EQ(ReadBoundedLine(in, line, 10), LineRead::line);
-    EXPECT_EQ(line, "");
-    EXPECT_EQ(ReadBoundedLine(in, line, 10), LineRead::too_long);
-    EXPECT_EQ(line.size(), 10u);
-    std::istringstream tail("0123456789\nlast");
-    EXPECT_EQ(ReadBoundedLine(tail, line, 10), LineRead::line);  // exactly the bound
-    EXPECT_EQ(ReadBoundedLine(tail, line, 10), LineRead::line);
-    EXPECT_EQ(line, "last");
-    EXPECT_EQ(ReadBoundedLine(tail, line, 10), LineRead::end);
-  }
-}
-
-TEST(InputFiles, ReadersRefuseDevicesAndLoops) {
-  TempDir dir;
-  // An image reader given /dev/zero answers at once (it used to read forever).
-  for (const std::string& path : {std::string("/dev/zero"), dir.path().string()}) {
-    Expected<io::Image> img = io::ReadImage(path);
-    ASSERT_FALSE(img);
-    EXPECT_TRUE(Contains(img.error().message, "'" + path + "' is a")) << img.error().message;
-    EXPECT_FALSE(io::ProbeImage(path));
-  }
-  fs::create_symlink("/dev/zero", dir / "zero.obj");
-  Expected<mesh::TriangleMesh> m = mesh::ReadMesh(dir / "zero.obj");
-  ASSERT_FALSE(m);
-  EXPECT_TRUE(Contains(m.error().message, "zero.obj' is a device")) << m.error().message;
-  fs::create_symlink(dir / "b.obj", dir / "a.obj");
-  fs::create_symlink(dir / "a.obj", dir / "b.obj");
-  m = mesh::ReadMesh(dir / "a.obj");
-  ASSERT_FALSE(m);
-  EXPECT_TRUE(Contains(m.error().message, "a symlink loop")) << m.error().message;
-}
-
-TEST(ByteSizes, ParseAndPrint) {
-  EXPECT_EQ(ParseByteSize("16G"), std::uint64_t(16) << 30);
-  EXPECT_EQ(ParseByteSize("512MiB"), std::uint64_t(512) << 20);
-  EXPECT_EQ(ParseByteSize("1.5k"), 1536u);
-  EXPECT_EQ(ParseByteSize("4096"), 4096u);
-  EXPECT_EQ(ParseByteSize("0"), 0u);
-  for (const char* bad : {"", "G", "16X", "-1G", "1..5G", "99999999999T"})
-    EXPECT_FALSE(ParseByteSize(bad)) << bad;
-  EXPECT_EQ(ByteSizeText(512), "512 bytes");
-  EXPECT_EQ(ByteSizeText(std::uint64_t(64) << 20), "64 MiB");
-  EXPECT_EQ(ByteSizeText((std::uint64_t(33) << 29)), "16.5 GiB");
-}
-
-TEST(MemoryBudget, TheLargestFrameIsRefusedBeforeAllocation) {
-  scene::Camera cam;
-  cam.width = cam.height = render::kMaxImageSide;  // within the side and sample limits
-  render::RenderSettings rs;
-  rs.spp = 4;
-  EXPECT_GE(render::EstimateFrameBytes(rs, cam), std::uint64_t(16) << 30);
-  Status st = render::CheckMemoryBudget(rs, cam, render::kDefaultMemoryBudget);
-  ASSERT_FALSE(st);
-  EXPECT_TRUE(Contains(st.error().message, "32768x32768 pixels x 4 channels"));
-  EXPECT_TRUE(Contains(st.error().message, "over the memory budget of 8 GiB"));
-  EXPECT_TRUE(render::CheckMemoryBudget(rs, cam, std::uint64_t(32) << 30));
-  EXPECT_TRUE(render::CheckMemoryBudget(rs, cam, 0));  // no budget
-  // A region is what is allocated; AOVs add channels.
-  rs.region = render::Region{0, 0, 64, 64};
-  EXPECT_LT(render::EstimateFrameBytes(rs, cam), std::uint64_t(64) << 20);
-  rs.region.reset();
-  cam.width = cam.height = 1000;
-  const std::uint64_t rgba = render::EstimateFrameBytes(rs, cam);
-  rs.aov_normal = true;
-  EXPECT_EQ(render::EstimateFrameBytes(rs, cam) - rgba, 1000u * 1000u * 3u * 4u);
-}
 
 // A small valid scene with `rest` (JSON members) after its camera.
 std::string Scene(const std::string& rest) {

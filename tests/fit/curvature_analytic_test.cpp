@@ -16,6 +16,7 @@
 #include "builder/prepare.h"
 #include "fit/curvature.h"
 #include "mesh/primitives.h"
+#include "test_paths.h"
 
 namespace lensmap {
 namespace {

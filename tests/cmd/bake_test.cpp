@@ -15,6 +15,7 @@
 
 #include "io/image.h"
 #include "test_util.h"
+#include "test_paths.h"
 
 namespace lensmap {
 namespace {

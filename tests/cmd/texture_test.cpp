@@ -10,6 +10,7 @@
 #include "io/image.h"
 #include "scenefile/scene_file.h"
 #include "test_util.h"
+#include "test_paths.h"
 
 namespace lensmap {
 namespace {

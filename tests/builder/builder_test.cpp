@@ -16,6 +16,7 @@
 #include "mesh/measure.h"
 #include "scenefile/scene_file.h"
 #include "test_util.h"
+#include "test_paths.h"
 
 namespace lensmap {
 namespace {

@@ -13,6 +13,7 @@
 #include "compare/legend.h"
 #include "io/image.h"
 #include "test_util.h"
+#include "test_paths.h"
 
 namespace lensmap {
 namespace {

@@ -9,6 +9,7 @@
 
 #include "frames_test_util.h"
 #include "test_util.h"
+#include "test_paths.h"
 
 namespace lensmap {
 namespace {

@@ -1,11 +1,11 @@
 #!/usr/bin/python3
-"""data/scene.schema.json against every bundled scene and against tests/scene_schema_cases.json.
+"""data/scene.schema.json against every bundled scene and against tests/scenefile/schema_cases.json.
 
 Usage: scene_schema_test.py SOURCE_DIR
 
 Checks that the schema is a valid draft 2020-12 schema, that every data/scenes/*.json
 validates, and that each case of scene_schema_cases.json is accepted or rejected as the case
-says. The scene loader is held to the same cases by tests/scene_schema_cases_test.cpp, so the
+says. The scene loader is held to the same cases by tests/scenefile/schema_cases_test.cpp, so the
 schema and the loader cannot drift apart unnoticed. Needs Debian's python3-jsonschema.
 """
 
@@ -73,7 +73,7 @@ def main():
         for e in validator.iter_errors(scene):
             failures.append(f"{os.path.relpath(path, src)}: {e.json_path}: {e.message}")
 
-    with open(os.path.join(src, "tests", "scene_schema_cases.json")) as f:
+    with open(os.path.join(src, "tests", "scenefile", "schema_cases.json")) as f:
         cases = json.load(f)
     valid_count = 0
     for case in cases["cases"]:

@@ -10,6 +10,7 @@
 #include "envmap/transform.h"
 #include "io/image.h"
 #include "test_util.h"
+#include "test_paths.h"
 
 namespace lensmap {
 namespace {

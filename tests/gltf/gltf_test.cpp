@@ -27,6 +27,7 @@
 #include "render/renderer.h"
 #include "scenefile/scene_file.h"
 #include "test_util.h"
+#include "test_paths.h"
 
 namespace lensmap::gltf {
 namespace {

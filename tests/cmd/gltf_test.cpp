@@ -7,6 +7,7 @@
 
 #include "gltf_test_util.h"
 #include "test_util.h"
+#include "test_paths.h"
 
 namespace lensmap::test {
 namespace {

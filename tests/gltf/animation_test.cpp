@@ -17,6 +17,7 @@
 #include "scene/camera_path.h"
 #include "scenefile/scene_file.h"
 #include "test_util.h"
+#include "test_paths.h"
 
 namespace lensmap::gltf {
 namespace {

@@ -20,6 +20,7 @@
 #include "mesh/measure.h"
 #include "mesh/primitives.h"
 #include "test_util.h"
+#include "test_paths.h"
 
 namespace lensmap::mesh {
 namespace {
