@@ -1,4 +1,7 @@
-// lensmap — one executable, one subcommand per file pair in cmd/. main only wires them.
+// lensmap — one executable; each subcommand is one file in cmd/ (render.cpp, bake.cpp, ...)
+// whose Setup function, declared in common.h, adds its options and returns its runner. main
+// registers them, runs the one parsed, and turns a failed write of the standard output or an
+// uncaught exception into an error.
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
