@@ -240,6 +240,9 @@ int RenderFrame(const RenderOptions& opt, render::RenderSettings rs, const Prepa
     nlohmann::ordered_json fb = nlohmann::ordered_json::object();
     for (int f = 0; f < render::kFallbackCount; ++f)
       fb[std::string(render::ToString(render::Fallback(f)))] = stats.fallbacks[f];
+    nlohmann::ordered_json lens_paths = nlohmann::ordered_json::object();
+    for (int p = 0; p < render::kLensPathCount; ++p)
+      lens_paths[std::string(render::ToString(render::LensPath(p)))] = stats.lens_paths[p];
     j["model"] = scene::ModelName(rs.model);
     // What every glass object was rendered with (its own model, or the render's).
     nlohmann::ordered_json models = nlohmann::ordered_json::object();
@@ -265,6 +268,7 @@ int RenderFrame(const RenderOptions& opt, render::RenderSettings rs, const Prepa
                        {"unconverged", stats.probe_unconverged}};
     if (p.bake_read) j["near_field"]["bake"] = bake_dir;
     j["fallbacks"] = fb;
+    j["lens_paths"] = lens_paths;
     j["curvature"] = {{"fitted", p.prepared.fitted},
                       {"cached", p.prepared.cached},
                       {"closed_form", p.prepared.closed_form}};

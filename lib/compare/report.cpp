@@ -76,9 +76,11 @@ std::string TickLabel(double v) {
   return s;
 }
 
-std::string FallbackSummary(const ModelRow& r, const char* sep) {
+// The non-zero counts of `counts` as "name=count", joined by `sep`.
+std::string CountSummary(const std::vector<std::pair<std::string, long long>>& counts,
+                         const char* sep) {
   std::string s;
-  for (const auto& [name, n] : r.fallbacks) {
+  for (const auto& [name, n] : counts) {
     if (n == 0) continue;
     if (!s.empty()) s += sep;
     s += name + "=" + std::to_string(n);
@@ -187,6 +189,9 @@ std::string ReportJson(const Report& r) {
     ordered_json fb = ordered_json::object();
     for (const auto& [name, n] : m.fallbacks) fb[name] = n;
     row["fallbacks"] = fb;
+    ordered_json lp = ordered_json::object();
+    for (const auto& [name, n] : m.lens_paths) lp[name] = n;
+    row["lens_paths"] = lp;
     rows.push_back(row);
   }
   j["models"] = rows;
@@ -208,7 +213,7 @@ std::string ReportCsv(const Report& r) {
     for (const char* f : {"pixels", "angle_mean_deg", "angle_p95_deg", "psnr_db"})
       s << "part_" << part.first << '_' << f << ',';
   s << "nan_count,glass_samples,"
-    << (nf ? "probe_lookups,probe_hits,probe_unconverged," : "") << "fallbacks\n";
+    << (nf ? "probe_lookups,probe_hits,probe_unconverged," : "") << "fallbacks,lens_paths\n";
   for (const ModelRow& m : r.models) {
     s << m.model;
     if (nf) s << ',' << (m.near_field ? "true" : "false");
@@ -228,7 +233,7 @@ std::string ReportCsv(const Report& r) {
         << ',' << CsvNumber(p.psnr_db) << ',';
     s << m.nan_count << ',' << m.glass_samples << ',';
     if (nf) s << m.probe_lookups << ',' << m.probe_hits << ',' << m.probe_unconverged << ',';
-    s << FallbackSummary(m, ";") << '\n';
+    s << CountSummary(m.fallbacks, ";") << ',' << CountSummary(m.lens_paths, ";") << '\n';
   }
   return s.str();
 }
@@ -527,19 +532,20 @@ std::string FormatTable(const Report& r) {
   char line[512];
   const bool nf = r.near_field;
   const int label_width = nf ? 11 : 9;  // "paraxial+nf"
-  std::snprintf(line, sizeof line, "%-*s %10s %9s %8s %9s %8s %s%9s %9s %9s %9s  %s\n",
+  std::snprintf(line, sizeof line, "%-*s %10s %9s %8s %9s %8s %s%9s %9s %9s %9s  %s | %s\n",
                 label_width, "model",
                 "median s", "speedup", "vs mirr", "RMSE", "PSNR dB", nf ? "mirr PSNR " : "",
-                "mean deg", "p95 deg", "max deg", "dom. mean", "fallbacks");
+                "mean deg", "p95 deg", "max deg", "dom. mean", "fallbacks", "lens paths");
   s << line;
   for (const ModelRow& m : r.models) {
     char mirror[32] = "";
     if (nf) std::snprintf(mirror, sizeof mirror, "%9.2f ", m.mirror_psnr_db);
     std::snprintf(line, sizeof line,
-                  "%-*s %10.5f %9.2f %8.2f %9.5f %8.2f %s%9.4f %9.4f %9.4f %9.4f  %s\n",
+                  "%-*s %10.5f %9.2f %8.2f %9.5f %8.2f %s%9.4f %9.4f %9.4f %9.4f  %s | %s\n",
                   label_width, RowLabel(m).c_str(), m.seconds_median, m.speedup_vs_reference,
                   m.cost_vs_mirror, m.rmse, m.psnr_db, mirror, m.angle_mean_deg, m.angle_p95_deg,
-                  m.angle_max_deg, m.domain_angle_mean_deg, FallbackSummary(m, " ").c_str());
+                  m.angle_max_deg, m.domain_angle_mean_deg, CountSummary(m.fallbacks, " ").c_str(),
+                  CountSummary(m.lens_paths, " ").c_str());
     s << line;
   }
   std::snprintf(line, sizeof line,

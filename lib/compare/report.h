@@ -47,7 +47,8 @@ struct ModelRow {
   std::vector<PartRow> parts;  // per part, in Report::parts order; written only with parts
   // Near-field lookups of the first run (render::RenderStats); with probes only.
   long long probe_lookups = 0, probe_hits = 0, probe_unconverged = 0;
-  std::vector<std::pair<std::string, long long>> fallbacks;  // every Fallback name -> count
+  std::vector<std::pair<std::string, long long>> fallbacks;   // every Fallback name -> count
+  std::vector<std::pair<std::string, long long>> lens_paths;  // every LensPath name -> count
 };
 
 // How a row is named in the table and the plot, and its images' file stem: the model, with
@@ -102,7 +103,8 @@ struct Report {
 // "reference": {"model", "seconds", "build_seconds", "mray_per_s", "rays", "max_depth",
 // "depth_exceeded"}, "glass_pixels",
 // "psnr_peak", "mirror_seconds", "heatmap_scale_deg", "models": [rows]}; a row's fields in the
-// order of ModelRow (angle_pixels and glass_samples included), "fallbacks" an object. A PSNR of
+// order of ModelRow (angle_pixels and glass_samples included), "fallbacks" and "lens_paths"
+// objects. A PSNR of
 // +infinity (identical images) is written as null. With probes (near_field) also, after
 // "glass_pixels": "mirror_pixels", "mirror_psnr_peak", "near_field": {"probes": [{"object",
 // "face_size", "probe": [x, y, z]}], "bake_seconds", "bake_model"}; and in every row
@@ -114,8 +116,8 @@ struct Report {
 // a newline.
 std::string ReportJson(const Report& report);
 
-// report.csv: a header line, then one line per row; fallbacks as "name=count;..." (non-zero
-// counts only). With probes, the columns of ReportJson's rows in its order (near_field as
+// report.csv: a header line, then one line per row; fallbacks and lens_paths as
+// "name=count;..." (non-zero counts only). With probes, the columns of ReportJson's rows in its order (near_field as
 // true / false); with parts, per part "part_<name>_pixels", "part_<name>_angle_mean_deg",
 // "part_<name>_angle_p95_deg", "part_<name>_psnr_db" where the JSON has "parts".
 std::string ReportCsv(const Report& report);

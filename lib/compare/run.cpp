@@ -129,6 +129,9 @@ ModelRow Row(scene::RenderModel model, bool near_field, const Timed& t, const Co
   for (int f = 0; f < render::kFallbackCount; ++f)
     row.fallbacks.emplace_back(std::string(render::ToString(render::Fallback(f))),
                                t.stats.fallbacks[f]);
+  for (int p = 0; p < render::kLensPathCount; ++p)
+    row.lens_paths.emplace_back(std::string(render::ToString(render::LensPath(p))),
+                                t.stats.lens_paths[p]);
   return row;
 }
 

@@ -16,6 +16,7 @@
 
 #include "optics/dispersion.h"
 #include "optics/interface.h"
+#include "render/medium_stack.h"
 #include "render/pipeline.h"
 
 namespace lensmap::reference {
@@ -42,27 +43,8 @@ double MaxAbs(const glm::dvec3& v) {
   return std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)});
 }
 
-// The glass objects a ray is inside, innermost last. Overflowing entries are ignored.
-struct MediumStack {
-  std::array<std::int32_t, kStackSize> object{};
-  int size = 0;
-
-  bool Contains(std::int32_t o) const {
-    for (int i = 0; i < size; ++i)
-      if (object[i] == o) return true;
-    return false;
-  }
-  std::int32_t Top() const { return size > 0 ? object[size - 1] : -1; }
-  void Push(std::int32_t o) {
-    if (size < kStackSize) object[size++] = o;
-  }
-  void Remove(std::int32_t o) {
-    int j = 0;
-    for (int i = 0; i < size; ++i)
-      if (object[i] != o) object[j++] = object[i];
-    size = j;
-  }
-};
+// The glass objects the ray is inside, innermost last (render/medium_stack.h).
+using MediumStack = render::MediumStack<kStackSize>;
 
 // A ray's nearest hit, refined in double precision.
 struct Hit {
@@ -248,7 +230,7 @@ class PathTracer {
         ++counters_.rays;
         impl_.Intersect(o, d, 0.0, h);
       }
-      if (stack.size > 0)
+      if (!stack.empty())
         throughput *= impl_.absorption[stack.Top()].Transmittance(h.hit ? h.t : kInf);
       if (!h.hit)
         return Finish(result, throughput, scene::EnvironmentRadiance(scene_, d), glass_dir,
@@ -300,8 +282,8 @@ class PathTracer {
       } else {
         next.Push(h.object);
       }
-      const double n1 = stack.size > 0 ? Index(stack.Top()) : 1.0;
-      const double n2 = next.size > 0 ? Index(next.Top()) : 1.0;
+      const double n1 = !stack.empty() ? Index(stack.Top()) : 1.0;
+      const double n2 = !next.empty() ? Index(next.Top()) : 1.0;
 
       // The smooth normal oriented by the winding.
       glm::dvec3 on = back ? h.ns : -h.ns;

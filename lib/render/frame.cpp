@@ -16,7 +16,9 @@ std::uint64_t Mix(std::uint64_t z) {
 }
 
 // (Through int64: bits >> 11 < 2^53, exactly; its conversion has a packed instruction.)
-double ToUnit(std::uint64_t bits) { return double(std::int64_t(bits >> 11)) * 0x1.0p-53; }
+double ToUnit(std::uint64_t bits) {
+  return double(std::int64_t(bits >> 11)) * 0x1.0p-53;
+}
 
 int GridColumns(int spp) {
   int gx = 1;
@@ -38,8 +40,8 @@ glm::dvec2 SamplePosition(int px, int py, int s, int spp) {
 }
 
 // (Eight lanes wide where the CPU has AVX-512, whose 64-bit multiplies and conversions the
-// hashes and fixed-point positions need; the AVX2 build keeps the scalar version's count of
-// instructions, which the default build exceeds by 14% in this form. The same positions on
+// hashes and fixed-point positions need; an AVX2 clone and the default beside it. The same
+// positions on
 // every machine: the integer hashes are exact, and the only products in floating point are by
 // powers of two, exact, so that a fused multiply-add rounds as the separate operations do.)
 __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void SamplePositions(
@@ -83,14 +85,21 @@ __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void SampleP
 
 std::string_view ToString(Fallback f) {
   static constexpr std::string_view kNames[kFallbackCount] = {
-      "tir", "miss", "outside_domain", "flat", "concentric", "no_exit", "inside",
-      "negative_thickness", "thin_shell", "quadric"};
+      "tir", "miss", "outside_domain", "no_exit", "inside", "negative_thickness"};
   return kNames[int(f)];
+}
+
+std::string_view ToString(LensPath p) {
+  static constexpr std::string_view kNames[kLensPathCount] = {"flat", "concentric", "thin_shell",
+                                                              "quadric"};
+  return kNames[int(p)];
 }
 
 namespace {
 
-float Finite(float v) { return std::isfinite(v) ? v : 0.0f; }
+float Finite(float v) {
+  return std::isfinite(v) ? v : 0.0f;
+}
 
 }  // namespace
 
@@ -101,8 +110,7 @@ std::vector<std::string> FrameChannels(const RenderSettings& settings) {
   if (settings.aov_id) names.push_back("id");
   if (settings.aov_uv) names.insert(names.end(), {"uv.U", "uv.V"});
   if (settings.aov_lens)
-    names.insert(names.end(),
-                 {"lens.d", "lens.rho1", "lens.rho2", "lens.status", "lens.layers"});
+    names.insert(names.end(), {"lens.d", "lens.rho1", "lens.rho2", "lens.status", "lens.layers"});
   return names;
 }
 

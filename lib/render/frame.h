@@ -30,11 +30,11 @@ struct Region {
 };
 
 struct RenderSettings {
-  int spp = 4;        // samples per pixel (1: the pixel centre)
-  int tile = 32;      // tile size in pixels
-  int threads = 0;    // 0: all cores
+  int spp = 4;                   // samples per pixel (1: the pixel centre)
+  int tile = 32;                 // tile size in pixels
+  int threads = 0;               // 0: all cores
   std::optional<Region> region;  // default: the whole image
-  bool aov_depth = false;   // channel "Z": nearest view depth in the pixel (0 if none)
+  bool aov_depth = false;        // channel "Z": nearest view depth in the pixel (0 if none)
   bool aov_normal = false;  // channels "N.X", "N.Y", "N.Z": mean world normal of covered samples
   bool aov_id = false;      // channel "id": 1 + index of the object nearest in the pixel, 0 if none
   // Channels "uv.U", "uv.V": the mean texture coordinates of the pixel's samples on meshes
@@ -75,34 +75,40 @@ inline constexpr long long kMaxTriangles = 100'000'000;
 
 // Why a glass sample fell back to the straight-through ray (counted per sample).
 enum class Fallback : std::uint8_t {
-  tir,             // total internal reflection in the lens model
-  miss,            // the ray misses an osculating sphere, or meets it beyond the rim
-  outside_domain,  // the approximation has no real ray there
-  flat,            // a flat surface: its centre at infinity, the axis follows its normal (not a
-                   // fallback of the ray: counted as a degenerate lens that was handled)
-  concentric,      // concentric spheres: the axis is free, taken through the centre along the
-                   // ray (handled, counted)
-  no_exit,         // no exit surface behind the entry (an open mesh)
-  inside,          // the camera is inside the glass (a back face is nearest)
+  tir,                 // total internal reflection in the lens model
+  miss,                // the ray misses an osculating sphere, or meets it beyond the rim
+  outside_domain,      // the approximation has no real ray there
+  no_exit,             // no exit surface behind the entry (an open mesh)
+  inside,              // the camera is inside the glass (a back face is nearest)
   negative_thickness,  // the two vertices come in the wrong order along the axis
+};
+inline constexpr int kFallbackCount = 6;
+std::string_view ToString(Fallback f);
+
+// The lens paths that handle a case the lattice of lenses' two spheres would get wrong or not
+// define (counted per sample; not fallbacks: the ray is refracted).
+enum class LensPath : std::uint8_t {
+  flat,        // a flat surface: its centre at infinity, the axis follows its normal
+  concentric,  // concentric spheres: the axis is free, taken through the centre along the ray
   thin_shell,  // a hollow object crossed twice through convex surfaces: a thin shell (the
-               // direction kept; handled, counted)
+               // direction kept, or guided through the wall under exact)
   quadric,     // exact: refracted at the two points' osculating quadrics (astigmatic
                // surfaces, a hollow object's solid parts); paraxial and thin: the astigmatic
-               // lens of their curvature tensors (handled, counted)
+               // lens of their curvature tensors
 };
-inline constexpr int kFallbackCount = 10;
-std::string_view ToString(Fallback f);
+inline constexpr int kLensPathCount = 4;
+std::string_view ToString(LensPath p);
 
 struct RenderStats {
   double seconds = 0;
-  double cpu_seconds = 0;  // the process's CPU time over the same span (all its threads)
-  long long triangles = 0;     // in the scene
-  long long rasterized = 0;    // screen triangles kept (clipped, culled)
+  double cpu_seconds = 0;    // the process's CPU time over the same span (all its threads)
+  long long triangles = 0;   // in the scene
+  long long rasterized = 0;  // screen triangles kept (clipped, culled)
   int threads = 0;
   int tiles = 0;
   long long glass_samples = 0;
   std::array<long long, kFallbackCount> fallbacks{};
+  std::array<long long, kLensPathCount> lens_paths{};
   // Near-field probe lookups (scene/probe.h): all of them, those that met the stored surface,
   // and those whose secant search did not converge (a depth discontinuity or disocclusion).
   long long probe_lookups = 0;
@@ -119,7 +125,7 @@ struct Frame {
   int full_width = 0, full_height = 0;
   Region region;
   std::vector<std::string> channel_names;
-  std::vector<float> pixels;  // region.width() * region.height() * channels
+  std::vector<float> pixels;          // region.width() * region.height() * channels
   std::vector<glm::vec3> directions;  // with RenderSettings::record_directions, one per pixel
   int channels() const { return int(channel_names.size()); }
 };
@@ -130,13 +136,13 @@ struct PixelSums {
   float coverage = 0;  // samples that hit a surface
   float depth = 0;     // nearest view depth among them (0: none)
   glm::vec3 normal{0};
-  int id = 0;          // 1 + object index of the nearest, 0: none
-  glm::dvec2 uv{0};    // samples on meshes with texture coordinates: sum of their uv
+  int id = 0;        // 1 + object index of the nearest, 0: none
+  glm::dvec2 uv{0};  // samples on meshes with texture coordinates: sum of their uv
   float uv_samples = 0;
-  glm::vec3 lens{0};   // glass samples: sums of (d, rho1, rho2)
-  float glass = 0;     // glass samples
-  float fell_back = 0; // glass samples that fell back
-  float layers = 0;    // glass samples: sum of the glass surfaces each crossed
+  glm::vec3 lens{0};    // glass samples: sums of (d, rho1, rho2)
+  float glass = 0;      // glass samples
+  float fell_back = 0;  // glass samples that fell back
+  float layers = 0;     // glass samples: sum of the glass surfaces each crossed
 };
 
 // The channel names for `settings`: R, G, B, A, then the requested AOVs in this order: Z;
@@ -156,7 +162,6 @@ glm::dvec2 SamplePosition(int px, int py, int s, int spp);
 // [x0, x1) x [y0, y1), row by row, a pixel's samples together: fx[k], fy[k] for sample s of
 // pixel (x, y) at k = ((y - y0) (x1 - x0) + x - x0) spp + s. The same values, with the hashes
 // that depend on s alone or on the pixel alone computed once.
-void SamplePositions(int x0, int y0, int x1, int y1, int spp, std::int64_t* fx,
-                     std::int64_t* fy);
+void SamplePositions(int x0, int y0, int x1, int y1, int spp, std::int64_t* fx, std::int64_t* fy);
 
 }  // namespace lensmap::render

@@ -11,9 +11,9 @@ namespace lensmap::render {
 
 // What the image's metadata says about the render.
 struct FrameInfo {
-  std::string scene;  // the scene file (lensmap:scene)
-  std::string model;  // the render's model (lensmap:model)
-  int spp = 0;        // lensmap:spp
+  std::string scene;   // the scene file (lensmap:scene)
+  std::string model;   // the render's model (lensmap:model)
+  int spp = 0;         // lensmap:spp
   double seconds = 0;  // lensmap:render_seconds
 };
 

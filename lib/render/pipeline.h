@@ -66,7 +66,9 @@ struct CameraSample {
   std::int64_t fx = 0, fy = 0;
   double x = 0, y = 0;
 };
-inline double FromFixed(std::int64_t v) { return double(v) / double(kSubpixel); }
+inline double FromFixed(std::int64_t v) {
+  return double(v) / double(kSubpixel);
+}
 inline CameraSample SampleAt(int px, int py, int s, int spp) {
   const glm::dvec2 u = SamplePosition(px, py, s, spp);
   CameraSample c;
@@ -81,7 +83,11 @@ inline CameraSample SampleAt(int px, int py, int s, int spp) {
 // the pixel (jittered; rounding may reach its far corner).
 inline SampleWindow SamplesOf(const Region& region, int spp) {
   const std::int64_t centre = ToFixed(0.5);
-  return {region.x0, region.y0, region.x1, region.y1, spp <= 1 ? centre : 0,
+  return {region.x0,
+          region.y0,
+          region.x1,
+          region.y1,
+          spp <= 1 ? centre : 0,
           spp <= 1 ? centre : kSubpixel};
 }
 
@@ -98,7 +104,9 @@ void ViewRays(const scene::CameraFrame& cam, const std::int64_t* fx, const std::
 
 // Texture footprints span the sample spacing, 1 / sqrt(spp) pixels (pbrt's scaling of camera
 // ray differentials).
-inline double SampleSpacing(int spp) { return 1.0 / std::sqrt(double(spp)); }
+inline double SampleSpacing(int spp) {
+  return 1.0 / std::sqrt(double(spp));
+}
 
 // v / |v|, or zero when |v| is zero or not finite.
 template <class V>
@@ -127,8 +135,7 @@ inline glm::dvec3 FaceNormal(const mesh::TriangleMesh& mesh, std::uint32_t face,
   return GeometricNormal(mesh, face);
 }
 // The texture coordinates; the mesh has them.
-inline glm::dvec2 FaceUv(const mesh::TriangleMesh& mesh, std::uint32_t face,
-                         const glm::dvec3& b) {
+inline glm::dvec2 FaceUv(const mesh::TriangleMesh& mesh, std::uint32_t face, const glm::dvec3& b) {
   const auto& f = mesh.uv_faces[face];
   return b.x * mesh.uvs[f[0]] + b.y * mesh.uvs[f[1]] + b.z * mesh.uvs[f[2]];
 }
@@ -136,8 +143,7 @@ inline glm::dvec2 FaceUv(const mesh::TriangleMesh& mesh, std::uint32_t face,
 // The colour of an opaque object seen along unit `view` with the unit normal `n` facing the
 // viewer (scene::ShadeOpaqueColor, with `tc` when the mesh has texture coordinates).
 glm::vec3 ShadeOpaqueObject(const scene::Scene& scene, const scene::Object& obj,
-                            const glm::dvec3& view, const glm::dvec3& n,
-                            const scene::TexCoord& tc);
+                            const glm::dvec3& view, const glm::dvec3& n, const scene::TexCoord& tc);
 
 // What a sample that met a surface adds to its pixel.
 struct SurfaceSample {

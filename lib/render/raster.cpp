@@ -11,8 +11,10 @@ namespace {
 
 // Eight samples a step with AVX-512's 64-bit multiplies (vpmullq), the tail masked: the same
 // integers, so the same bits.
-__attribute__((target("avx512f,avx512dq"))) std::uint64_t CoverageMaskAvx512(
-    const EdgeSetup& s, const std::int64_t* x, const std::int64_t* y, int n) {
+__attribute__((target("avx512f,avx512dq"))) std::uint64_t CoverageMaskAvx512(const EdgeSetup& s,
+                                                                             const std::int64_t* x,
+                                                                             const std::int64_t* y,
+                                                                             int n) {
   __m512i a[3], b[3], c[3];
   for (int k = 0; k < 3; ++k) {
     a[k] = _mm512_set1_epi64(s.a[k]);
@@ -27,9 +29,8 @@ __attribute__((target("avx512f,avx512dq"))) std::uint64_t CoverageMaskAvx512(
     __m512i e = _mm512_setzero_si512();
     for (int k = 0; k < 3; ++k)
       e = _mm512_or_si512(
-          e, _mm512_add_epi64(_mm512_add_epi64(_mm512_mullo_epi64(a[k], X),
-                                               _mm512_mullo_epi64(b[k], Y)),
-                              c[k]));
+          e, _mm512_add_epi64(
+                 _mm512_add_epi64(_mm512_mullo_epi64(a[k], X), _mm512_mullo_epi64(b[k], Y)), c[k]));
     mask |= std::uint64_t(_mm512_mask_cmpge_epi64_mask(lanes, e, _mm512_setzero_si512())) << i;
   }
   return mask;

@@ -26,8 +26,8 @@ inline constexpr double kGuardBand = 1 << 21;
 // A clip-space vertex with the index of the mesh vertex (or the blend of two) it came from:
 // attributes are interpolated from the original triangle's corners with `bary`.
 struct ClipVertex {
-  glm::dvec4 clip;   // homogeneous clip coordinates (x, y, z, w), w = view depth > 0 in front
-  glm::dvec3 bary;   // barycentric coordinates in the original triangle
+  glm::dvec4 clip;  // homogeneous clip coordinates (x, y, z, w), w = view depth > 0 in front
+  glm::dvec3 bary;  // barycentric coordinates in the original triangle
 };
 
 // A clipped polygon: at most 3 + number of planes vertices.
@@ -39,11 +39,16 @@ struct ClipPolygon {
 // Signed distance of a clip vertex to plane p: p = 0 near (w - near), 1..4 the guard band.
 inline double PlaneDistance(const glm::dvec4& c, int plane, double near, double guard) {
   switch (plane) {
-    case 0: return c.w - near;
-    case 1: return guard * c.w - c.x;
-    case 2: return guard * c.w + c.x;
-    case 3: return guard * c.w - c.y;
-    default: return guard * c.w + c.y;
+    case 0:
+      return c.w - near;
+    case 1:
+      return guard * c.w - c.x;
+    case 2:
+      return guard * c.w + c.x;
+    case 3:
+      return guard * c.w - c.y;
+    default:
+      return guard * c.w + c.y;
   }
 }
 
@@ -60,12 +65,12 @@ inline bool InsideClip(const glm::dvec4& clip, double near, double guard) {
 // points in both.
 ClipPolygon ClipTriangle(const std::array<glm::dvec4, 3>& clip, double near, double guard);
 
-// A triangle set up for exact edge tests. (The edges are left unset until SetupTriangle: it
-// culls most triangles before their edges, and clearing them cost as much as the cull.)
+// A triangle set up for exact edge tests. (The edges are left unset until SetupTriangle, which
+// culls most triangles before it computes them.)
 struct EdgeSetup {
   std::array<std::int64_t, 3> a, b, c;  // edge k: E_k(p) = a_k px + b_k py + c_k, opposite v_k
-  std::array<bool, 3> top_left{};             // edge k is a top or left edge
-  std::int64_t area2 = 0;                     // twice the signed area (> 0 after setup)
+  std::array<bool, 3> top_left{};       // edge k is a top or left edge
+  std::int64_t area2 = 0;               // twice the signed area (> 0 after setup)
   int min_x = 0, min_y = 0, max_x = -1, max_y = -1;  // covered pixel bounding box (inclusive)
 };
 
@@ -121,10 +126,10 @@ inline std::uint64_t CoverageMaskPortable(const EdgeSetup& s, const std::int64_t
 // else CoverageMaskPortable.
 std::uint64_t CoverageMaskWide(const EdgeSetup& s, const std::int64_t* x, const std::int64_t* y,
                                int n);
-// The same, in whichever form pays: a run of 8 or fewer inline, where the call would cost more
-// than the lanes save (sub-pixel triangles), longer runs wide.
-inline std::uint64_t CoverageMask(const EdgeSetup& s, const std::int64_t* x,
-                                  const std::int64_t* y, int n) {
+// The same: a run of 8 or fewer inline (sub-pixel triangles, where the dispatched call
+// outweighs its lanes), longer runs wide.
+inline std::uint64_t CoverageMask(const EdgeSetup& s, const std::int64_t* x, const std::int64_t* y,
+                                  int n) {
   return n <= 8 ? CoverageMaskPortable(s, x, y, n) : CoverageMaskWide(s, x, y, n);
 }
 
@@ -141,8 +146,8 @@ inline std::array<std::int64_t, 3> EdgeValues(const EdgeSetup& s, std::int64_t p
 // known place (lo = hi) that they do not cover. The pixel box is that of the pixels whose
 // samples can lie in the triangle's bounding box. Either winding is accepted; `back_facing`
 // tells which one it was (counter-clockwise in a y-up view is front-facing).
-inline bool SetupTriangle(const std::array<FixedPoint, 3>& v, const SampleWindow& w,
-                          EdgeSetup& s, bool& back_facing) {
+inline bool SetupTriangle(const std::array<FixedPoint, 3>& v, const SampleWindow& w, EdgeSetup& s,
+                          bool& back_facing) {
   const std::int64_t x0 = std::min({v[0].x, v[1].x, v[2].x});
   const std::int64_t x1 = std::max({v[0].x, v[1].x, v[2].x});
   const std::int64_t y0 = std::min({v[0].y, v[1].y, v[2].y});
@@ -154,8 +159,8 @@ inline bool SetupTriangle(const std::array<FixedPoint, 3>& v, const SampleWindow
                          (lo_edge - w.hi + kSubpixel - 1) >> kSubpixelBits, std::int64_t(pixel0)}));
   };
   auto last = [&](std::int64_t hi_edge, int pixel1) {
-    return int(std::min({hi_edge >> kSubpixelBits, (hi_edge - w.lo) >> kSubpixelBits,
-                         std::int64_t(pixel1) - 1}));
+    return int(std::min(
+        {hi_edge >> kSubpixelBits, (hi_edge - w.lo) >> kSubpixelBits, std::int64_t(pixel1) - 1}));
   };
   s.min_x = first(x0, w.x0);
   s.max_x = last(x1, w.x1);
@@ -192,8 +197,8 @@ inline bool SetupTriangle(const std::array<FixedPoint, 3>& v, const SampleWindow
 // The same for a triangle given in pixels, samples anywhere.
 inline bool SetupTriangle(const std::array<glm::dvec2, 3>& screen, EdgeSetup& s,
                           bool& back_facing) {
-  return SetupTriangle({ToFixed(screen[0]), ToFixed(screen[1]), ToFixed(screen[2])},
-                       SampleWindow{}, s, back_facing);
+  return SetupTriangle({ToFixed(screen[0]), ToFixed(screen[1]), ToFixed(screen[2])}, SampleWindow{},
+                       s, back_facing);
 }
 
 }  // namespace lensmap::render

@@ -141,6 +141,8 @@ TEST(CliCompare, ReportOnSmoothLenses) {
       EXPECT_EQ(row["nan_count"], 0);
       EXPECT_TRUE(row["fallbacks"].is_object());
       EXPECT_TRUE(row["fallbacks"].contains("tir"));
+      EXPECT_FALSE(row["fallbacks"].contains("flat"));  // a lens path, not a fallback
+      EXPECT_TRUE(row["lens_paths"].contains("flat"));
       EXPECT_LE(row["seconds_min"].get<double>(), row["seconds_median"].get<double>());
       EXPECT_LE(row["seconds_median"].get<double>(), row["seconds_max"].get<double>());
       const double a = row["angle_mean_deg"];
@@ -252,17 +254,18 @@ TEST(CliCompare, BadInputLeavesNothing) {
   EXPECT_EQ(test::ReadFile(out), "x");
 }
 
-// The row fields and the CSV header of a scene without probes, exactly as they have always been.
+// The row fields and the CSV header of a scene without probes.
 const std::vector<std::string> kPlainRowKeys = {
     "model",          "seconds_median", "seconds_min",  "seconds_max", "speedup_vs_reference",
     "cost_vs_mirror", "rmse",           "psnr_db",      "mae",         "angle_mean_deg",
     "angle_p95_deg",  "angle_max_deg",  "angle_pixels", "domain_angle_mean_deg",
-    "domain_angle_p95_deg", "domain_pixels", "nan_count", "glass_samples", "fallbacks"};
+    "domain_angle_p95_deg", "domain_pixels", "nan_count", "glass_samples", "fallbacks",
+    "lens_paths"};
 const char* kPlainCsvHeader =
     "model,seconds_median,seconds_min,seconds_max,speedup_vs_reference,cost_vs_mirror,rmse,"
     "psnr_db,mae,angle_mean_deg,angle_p95_deg,angle_max_deg,angle_pixels,"
     "domain_angle_mean_deg,domain_angle_p95_deg,domain_pixels,nan_count,glass_samples,"
-    "fallbacks\n";
+    "fallbacks,lens_paths\n";
 
 // The keys of an object in the order written.
 using ordered = nlohmann::ordered_json;

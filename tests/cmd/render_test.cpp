@@ -331,6 +331,9 @@ TEST(CliRender, EverySceneWithEveryModelIsFinite) {
       const json j = json::parse(r.out);
       EXPECT_EQ(j["model"], model);
       ASSERT_TRUE(j.contains("fallbacks"));
+      ASSERT_TRUE(j.contains("lens_paths"));
+      EXPECT_EQ(j["fallbacks"].size(), std::size_t(render::kFallbackCount));
+      EXPECT_EQ(j["lens_paths"].size(), std::size_t(render::kLensPathCount));
       auto img = io::ReadImage(out.string());
       ASSERT_TRUE(img) << img.error().message;
       for (float v : img->pixels) ASSERT_TRUE(std::isfinite(v)) << entry.path() << " " << model;

@@ -167,7 +167,7 @@ TEST(CompareReport, JsonCsvAndTable) {
        {"model", "seconds_median", "seconds_min", "seconds_max", "speedup_vs_reference",
         "cost_vs_mirror", "rmse", "psnr_db", "mae", "angle_mean_deg", "angle_p95_deg",
         "angle_max_deg", "angle_pixels", "domain_angle_mean_deg", "domain_angle_p95_deg",
-        "domain_pixels", "nan_count", "fallbacks"})
+        "domain_pixels", "nan_count", "fallbacks", "lens_paths"})
     EXPECT_TRUE(j["models"][0].contains(f)) << f;
   EXPECT_TRUE(j["models"][2]["psnr_db"].is_null());  // +infinity
   EXPECT_EQ(j["models"][1]["fallbacks"]["tir"], 1);

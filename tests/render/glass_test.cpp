@@ -117,7 +117,7 @@ TEST(RenderGlass, LocalExactSphereMatchesTheAnalyticTrace) {
   EXPECT_LT(sum / n, 0.01);
   EXPECT_LT(worst, 0.08);
   EXPECT_GT(stats.glass_samples, 2000);
-  EXPECT_GT(stats.fallbacks[int(Fallback::concentric)], 0);
+  EXPECT_GT(stats.lens_paths[int(LensPath::concentric)], 0);
   EXPECT_EQ(stats.fallbacks[int(Fallback::no_exit)], 0);
 }
 
@@ -348,7 +348,7 @@ TEST(RenderGlass, PlateOnASlabLeavesDirectionsUnchanged) {
       ++n;
     }
   EXPECT_GT(n, 300);
-  EXPECT_GT(stats.fallbacks[int(Fallback::flat)], 0);  // flat faces, handled and counted
+  EXPECT_GT(stats.lens_paths[int(LensPath::flat)], 0);  // flat faces, handled and counted
 }
 
 TEST(RenderGlass, FallbacksAreCounted) {

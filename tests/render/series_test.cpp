@@ -407,10 +407,10 @@ TEST(Series, TheRendererUsesTheCavityFoundBeforehand) {
   const Frame b = *Render(s, rs);
   ASSERT_EQ(a.pixels.size(), b.pixels.size());
   EXPECT_EQ(std::memcmp(a.pixels.data(), b.pixels.data(), a.pixels.size() * sizeof(float)), 0);
-  EXPECT_GT(searched_here.fallbacks[int(Fallback::thin_shell)], 10);
+  EXPECT_GT(searched_here.lens_paths[int(LensPath::thin_shell)], 10);
   o.cavity.reset();
   ASSERT_TRUE(Render(s, rs, &none));
-  EXPECT_EQ(none.fallbacks[int(Fallback::thin_shell)], 0);
+  EXPECT_EQ(none.lens_paths[int(LensPath::thin_shell)], 0);
 }
 
 TEST(Series, AHollowObjectsWallNearItsSilhouetteIsAThinShell) {
@@ -420,7 +420,7 @@ TEST(Series, AHollowObjectsWallNearItsSilhouetteIsAThinShell) {
   const ShellRender r(96);
   const Frame& f = r.frame;
   const RenderStats& stats = r.stats;
-  EXPECT_GT(stats.fallbacks[int(Fallback::thin_shell)], 100);
+  EXPECT_GT(stats.lens_paths[int(LensPath::thin_shell)], 100);
   const CameraFrame& cam = r.cam;
   double shell = 0, ball = 0;
   int n = 0;
@@ -488,7 +488,7 @@ TEST(Series, ConcaveLensesAndSolidBallsAreNotHollow) {
   RenderStats stats;
   ASSERT_TRUE(Render(s, rs, &stats));
   EXPECT_GT(stats.glass_samples, 500);
-  EXPECT_EQ(stats.fallbacks[int(Fallback::thin_shell)], 0);
+  EXPECT_EQ(stats.lens_paths[int(LensPath::thin_shell)], 0);
 }
 
 TEST(Series, AnObjectLensFallsBackToItsParaxialMatrix) {
@@ -577,7 +577,7 @@ RodMeasure MeasureRod(const Object& rod, RenderModel model, double camera_y = 0.
   RenderStats st;
   const Frame f = *Render(s, rs, &st);
   RodMeasure r;
-  r.quadric = st.fallbacks[int(Fallback::quadric)];
+  r.quadric = st.lens_paths[int(LensPath::quadric)];
   const CameraFrame cam = *MakeCameraFrame(s.camera);
   double sum = 0;
   for (int y = 0; y < 64; ++y)

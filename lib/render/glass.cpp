@@ -1,0 +1,293 @@
+#include "render/glass.h"
+
+#include <array>
+#include <memory>
+#include <optional>
+
+#include <glm/geometric.hpp>
+
+#include "optics/dispersion.h"
+#include "optics/frame.h"
+#include "optics/interface.h"
+#include "optics/quadric.h"
+#include "render/lattice_lens.h"
+#include "render/quadric_lenses.h"
+
+namespace lensmap::render {
+
+using scene::Environment;
+using scene::Glass;
+using scene::LensSource;
+using scene::ObjectLens;
+using scene::RenderModel;
+
+namespace {
+
+// A channel's ray through the glass: where its lookup starts and along which direction, the
+// direction recorded for the sample (the refracted s', even where the lookup uses r: Procedure
+// 11), and the object's pre-mirrored map when the lookup is in it.
+struct ChannelRay {
+  glm::dvec3 from{0}, dir{0}, recorded{0};
+  const std::shared_ptr<const Environment>* mirrored = nullptr;
+};
+
+// A traced lens of spheres: its statuses (LensStatus), the outgoing world direction, and the
+// exit point where a probe reads it.
+struct LensOutcome {
+  LensStatus status;
+  glm::dvec3 direction{0};
+  glm::dvec3 exit{0};
+};
+
+// Traces a lens of spheres now: the outgoing direction alone (TraceWorldDirection, TraceWorld's
+// bits), with `exit` the exit point too (exact: on the second sphere, ExitOnSecondSphere).
+LensOutcome TraceLensNow(const SampleLens& sl, optics::Model model, bool mirrored, bool retry,
+                         const glm::dvec3& eye, const glm::dvec3& view, bool exit) {
+  optics::Traced<double> t;
+  auto trace = [&](optics::Model m) {
+    if (exit) {
+      t = optics::TraceWorld(sl.lens, m, sl.frame, optics::Ray<double>{eye, view});
+    } else {
+      t.status = optics::TraceWorldDirection(sl.lens, m, sl.frame, sl.frame.ToLensPoint(eye), view,
+                                             t.direction, mirrored);
+    }
+    return t.status;
+  };
+  LensOutcome o;
+  o.status = TraceWithRetry(trace(model), retry, trace);
+  if (o.status.status == optics::Status::ok) {
+    o.direction = t.direction;
+    if (exit) o.exit = model == optics::Model::exact ? ExitOnSecondSphere(sl, t) : t.origin;
+  }
+  return o;
+}
+
+// Applies a traced lens to its channel, in both paths (ShadeGlass's, FinishRowLens): the retry
+// that found a ray counted; the direction, the exit point (`exit`), the recorded direction, the
+// thickness and the lens AOV; or, where no ray traced, the fallback (the straight ray kept, in
+// the scene's map).
+std::optional<Fallback> ApplyLensOutcome(const LensOutcome& o, const optics::Lens<double>& lens,
+                                         const glm::dvec3& axis, bool exit, ChannelRay& ray,
+                                         double& thickness, Shaded& s, TileCounters& counters) {
+  if (o.status.status != optics::Status::ok) {
+    ray.mirrored = nullptr;
+    return FromStatus(o.status.status);
+  }
+  if (o.status.model_status != optics::Status::ok)
+    counters.Count(FromStatus(o.status.model_status));
+  ray.dir = o.direction;
+  if (exit) ray.from = o.exit;
+  ray.recorded = ray.mirrored ? optics::MirrorAboutAxis(axis, ray.dir) : ray.dir;
+  thickness = lens.d;
+  s.lens = glm::vec3(float(lens.d), float(lens.rho1), float(lens.rho2));
+  return std::nullopt;
+}
+
+// What a sample's channels leave for its lookups, in both paths: the fallback counted, the
+// transmitted directions and their maps, the recorded direction (the d line's with
+// dispersion), Fresnel's factor and Beer-Lambert over `thickness` (scene::Absorption, as the
+// reference's).
+void SettleGlass(const std::array<ChannelRay, 3>& rays, int channels,
+                 std::optional<Fallback> failed, double thickness, double F,
+                 const ObjectSetup& setup, const Environment* scene_map, DeferredGlass& dg,
+                 Shaded& s, TileCounters& counters) {
+  if (failed) {
+    counters.Count(*failed);
+    s.fell_back = true;
+  }
+  dg.channels = channels;
+  for (int ch = 0; ch < channels; ++ch) {
+    dg.transmitted[ch] = glm::vec3(rays[ch].dir);
+    dg.transmitted_in[ch] = rays[ch].mirrored ? rays[ch].mirrored->get() : scene_map;
+  }
+  s.direction = glm::vec3(rays[channels == 3 ? 1 : 0].recorded);
+  dg.F = F;
+  dg.absorbs = setup.absorption.absorbs;
+  if (dg.absorbs) dg.transmittance = setup.absorption.Transmittance(thickness);
+}
+
+// How a channel of a sample with the lattice of lenses goes on.
+enum class LocalChoice {
+  spheres,  // through the lens of spheres `sl`
+  decided,  // by a thin shell, the quadrics or the astigmatic lens: `ray` is final
+  failed,   // no lens: `fb`
+};
+
+// The lens of channel `ch` (index nu) of a sample with the lattice of lenses, entry `in` and
+// exit `out`. A hollow object crossed twice through convex (or flat) surfaces is a solid part
+// (a stem, a foot), or a wall met near its silhouette, where two spheres would make a solid
+// ball of it while a thin wall refracts the ray into the cavity, to cross it and the wall
+// beyond. Under exact, the quadrics' path tells them apart: one that reaches the cavity's side
+// of its surface crosses the cavity (PointGrid::Enters; docs/design-measurements.md). Paraxial and
+// thin at an astigmatic pair: the astigmatic lens where the quadrics have a common normal, else as
+// without principal curvatures; a thin shell told apart as under exact, by the quadrics' path. (The
+// lens paths and the lens's degenerate cases counted once per sample, on channel 0.)
+LocalChoice ChooseLocalLens(const ObjectSetup& setup, const SurfacePoint& in,
+                            const SurfacePoint& out, const glm::dvec3& view, const glm::dvec3& eye,
+                            double nu, int ch, ChannelRay& ray, double& thickness, Shaded& s,
+                            SampleLens& sl, std::optional<Fallback>& fb, TileCounters& counters) {
+  const RenderModel model = setup.model;
+  const bool shell = setup.hollow() && in.curvature >= 0 && out.curvature >= 0;
+  const bool astigmatic = UsesAstigmaticLens(model, in, out);
+  std::optional<optics::QuadricTraced<double>> q;
+  if ((model == RenderModel::exact && in.principal && out.principal &&
+       (shell || Astigmatic(in) || Astigmatic(out))) ||
+      (astigmatic && shell)) {
+    const optics::Extent<double> box = ExtentOf(setup, setup);
+    q = optics::TraceQuadrics(QuadricAt(in), QuadricAt(out), 1.0, nu, 1.0, eye, view,
+                              kGuidedBounces, &box);
+  }
+  const bool ok = q && q->status == optics::Status::ok;
+  bool thin_shell =
+      shell && (!ok || setup.cavity->Enters(q->entry, q->origin, 2 * setup.cavity_spacing));
+  std::optional<AstigmaticTraced> a;
+  if (astigmatic && !thin_shell) {
+    a = TraceAstigmatic(in, out, model, 1.0, nu, 1.0, eye, view, model == RenderModel::paraxial);
+    thin_shell = shell && !a;
+  }
+  if (thin_shell) {
+    if (ch == 0) counters.Count(LensPath::thin_shell);
+    ray.from = out.position;
+    if (ok && model == RenderModel::exact) {
+      if (const auto t = GuidedThroughWall(setup, in, q->path, nu, eye, view)) {
+        ray.dir = ray.recorded = t->direction;
+        ray.from = t->origin;
+        thickness = t->path;
+      }
+    }
+    return LocalChoice::decided;
+  }
+  if (q && model == RenderModel::exact) {
+    if (ch == 0) counters.Count(LensPath::quadric);
+    if (!ok) {
+      fb = FromStatus(q->status);
+      return LocalChoice::failed;
+    }
+    ray.dir = ray.recorded = q->direction;
+    ray.from = q->origin;
+    thickness = q->path;
+    s.lens = glm::vec3(float(thickness), float(in.curvature), float(-out.curvature));
+    return LocalChoice::decided;
+  }
+  if (a) {
+    if (ch == 0) counters.Count(LensPath::quadric);
+    if (a->failed) {
+      fb = a->failed;
+      return LocalChoice::failed;
+    }
+    ray.dir = ray.recorded = a->t.direction;
+    ray.from = a->t.origin;
+    thickness = a->d;
+    s.lens = a->lens;
+    return LocalChoice::decided;
+  }
+  fb = LocalLens(in, out, view, nu, sl, ch == 0 ? &counters : nullptr);
+  return fb ? LocalChoice::failed : LocalChoice::spheres;
+}
+
+}  // namespace
+
+GlassPending ShadeGlass(const scene::Scene& scene, const scene::Object& obj,
+                        const ObjectSetup& setup, const SurfacePoint& in, const SurfacePoint* out,
+                        const glm::dvec3& view, const glm::dvec3& eye, TileCounters& counters,
+                        Shaded& s, const RowGlass* row) {
+  const Glass& g = *setup.glass;
+  const RenderModel model = setup.model;
+  s = Shaded{};
+  s.glass = true;
+  s.layers = out ? 2 : 1;
+  s.depth = float(in.depth);
+  s.normal = glm::vec3(in.normal);
+  counters.samples++;
+  const double cos_i = -glm::dot(view, in.normal);
+  const glm::dvec3 refl = optics::Reflect(view, in.normal);
+
+  const bool dispersion = g.abbe > 0;
+  const int channels = dispersion ? 3 : 1;
+  const std::array<double, 3> iors =
+      dispersion ? optics::RgbIndices(g.ior, g.abbe)
+                 : std::array<double, 3>{double(g.ior), double(g.ior), double(g.ior)};
+  // Absorption's path length: the lens's d once traced; before that (and for fallbacks) the
+  // per-object lens's d, or the chord to the exit surface.
+  double thickness = g.lens != LensSource::local ? g.object_lens.d
+                     : out                       ? glm::length(out->position - in.position)
+                                                 : 0.0;
+  // The row traces the lens of spheres of a sample whose every lookup is at infinity.
+  const bool row_traces = row && !obj.probe && !dispersion;
+  std::optional<Fallback> failed;
+  const glm::dvec3 straight_from = out ? out->position : in.position;
+  std::array<ChannelRay, 3> rays;
+  for (int ch = 0; ch < channels; ++ch) {
+    ChannelRay& ray = rays[ch];
+    ray = {straight_from, view, view, nullptr};
+    if (model == RenderModel::none) continue;
+    SampleLens sl;
+    std::optional<Fallback> fb;
+    bool spheres = true;
+    if (g.lens == LensSource::local) {
+      if (!out) {
+        fb = Fallback::no_exit;
+        spheres = false;
+      } else {
+        spheres = ChooseLocalLens(setup, in, *out, view, eye, iors[ch], ch, ray, thickness, s, sl,
+                                  fb, counters) == LocalChoice::spheres;
+      }
+    } else {
+      const ObjectLens& ol = g.object_lens;
+      sl.lens = {ol.rho1, ol.rho2, ol.d, iors[ch], 1.0};
+      sl.frame = setup.object_frame;
+    }
+    if (spheres) {
+      // Procedure 11 for an object's lens: the reflected ray looked up in the pre-mirrored map.
+      const bool mirrored = model == RenderModel::mirror && g.lens != LensSource::local &&
+                            obj.mirrored_environment && !obj.probe;
+      if (mirrored) ray.mirrored = &obj.mirrored_environment;
+      const bool retry = model == RenderModel::exact && g.lens != LensSource::local;
+      if (row_traces) {
+        row->tracer.Put(sl.lens, sl.frame, sl.frame.ToLensPoint(eye), view,
+                        {row->sample, OpticsModel(model), mirrored, retry, thickness, g.fresnel},
+                        cos_i, double(g.ior));
+        row->lookups.reflected = glm::vec3(refl);
+        return GlassPending::trace;
+      }
+      fb = ApplyLensOutcome(
+          TraceLensNow(sl, OpticsModel(model), mirrored, retry, eye, view, obj.probe != nullptr),
+          sl.lens, sl.frame.n, obj.probe != nullptr, ray, thickness, s, counters);
+    }
+    if (fb) failed = fb;
+  }
+  DeferredGlass own;
+  DeferredGlass& dg = row ? row->lookups : own;
+  dg.reflected = glm::vec3(refl);
+  const double F = g.fresnel ? optics::FresnelDielectric(cos_i, double(g.ior)) : 0.0;
+  SettleGlass(rays, channels, failed, thickness, F, setup, scene.environment.get(), dg, s,
+              counters);
+  if (row && !obj.probe) return GlassPending::lookups;
+  // Looked up here (the near field traces the double directions). The reflected lookup only
+  // when it carries weight (Fresnel off: one lookup, as a mirror).
+  glm::vec3 L[4] = {};
+  for (int ch = 0; ch < channels; ++ch)
+    L[ch] = rays[ch].mirrored
+                ? (*rays[ch].mirrored)->Lookup(glm::vec3(rays[ch].dir))
+                : NearFieldRadiance(scene, obj, rays[ch].from, rays[ch].dir, counters);
+  if (F > 0) L[channels] = NearFieldRadiance(scene, obj, in.position, refl, counters);
+  s.color = dg.Resolve(L);
+  return GlassPending::none;
+}
+
+void FinishRowLens(const RowTracer& tracer, std::size_t i, const scene::Scene& scene,
+                   const ObjectSetup& setup, DeferredGlass& dg, Shaded& s, TileCounters& counters) {
+  const RowTracer::Slot& l = tracer.at(i);
+  const glm::dvec3 view = tracer.view(i);
+  std::array<ChannelRay, 3> rays;
+  rays[0] = {glm::dvec3(0), view, view, l.mirrored ? &setup.object->mirrored_environment : nullptr};
+  double thickness = l.fallback_thickness;
+  const LensOutcome o{{l.status, l.model_status}, tracer.direction(i), glm::dvec3(0)};
+  const optics::Lens<double> lens = tracer.lens(i);
+  const std::optional<Fallback> failed =
+      ApplyLensOutcome(o, lens, tracer.frame(i).n, false, rays[0], thickness, s, counters);
+  SettleGlass(rays, 1, failed, thickness, tracer.F(i), setup, scene.environment.get(), dg, s,
+              counters);
+}
+
+}  // namespace lensmap::render

@@ -1,0 +1,65 @@
+#include "render/row_batch.h"
+
+#include "render/lattice_lens.h"
+
+namespace lensmap::render {
+
+optics::DirectionColumns RowTracer::ColumnsFrom(std::size_t a) const {
+  optics::DirectionColumns c;
+  c.rho1 = Col(kRho1) + a;
+  c.rho2 = Col(kRho2) + a;
+  c.d = Col(kD) + a;
+  c.nu = Col(kNu) + a;
+  c.nu_out = Col(kNuOut) + a;
+  c.ux = Col(kUx) + a;
+  c.uy = Col(kUy) + a;
+  c.uz = Col(kUz) + a;
+  c.vx = Col(kVx) + a;
+  c.vy = Col(kVy) + a;
+  c.vz = Col(kVz) + a;
+  c.nx = Col(kNx) + a;
+  c.ny = Col(kNy) + a;
+  c.nz = Col(kNz) + a;
+  c.ox = Col(kOx) + a;
+  c.oy = Col(kOy) + a;
+  c.oz = Col(kOz) + a;
+  c.wx = Col(kWx) + a;
+  c.wy = Col(kWy) + a;
+  c.wz = Col(kWz) + a;
+  c.out_x = Col(kOutX) + a;
+  c.out_y = Col(kOutY) + a;
+  c.out_z = Col(kOutZ) + a;
+  c.status = status_.get() + a;
+  return c;
+}
+
+void RowTracer::Trace() {
+  for (std::size_t a = 0; a < n_;) {
+    const optics::Model model = slots_[a].model;
+    const bool mirrored = slots_[a].mirrored;
+    std::size_t b = a + 1;
+    while (b < n_ && slots_[b].model == model && slots_[b].mirrored == mirrored) ++b;
+    optics::TraceDirections(model, mirrored, b - a, ColumnsFrom(a));
+    for (std::size_t i = a; i < b; ++i) {
+      Slot& l = slots_[i];
+      l.status = l.model_status = optics::Status(status_[i]);
+      if (l.status == optics::Status::ok || !l.exact_retry) continue;
+      // The columns' model failed: the paraxial retry, as one lens.
+      glm::dvec3 d;
+      const LensStatus s = TraceWithRetry(l.model_status, true, [&](optics::Model m) {
+        return optics::TraceWorldDirection(lens(i), m, frame(i), Vec3(kOx, i), Vec3(kWx, i), d);
+      });
+      l.status = s.status;
+      if (l.status == optics::Status::ok) {
+        Col(kOutX)[i] = d.x;
+        Col(kOutY)[i] = d.y;
+        Col(kOutZ)[i] = d.z;
+      }
+    }
+    a = b;
+  }
+  // Fresnel's factors (eta 0 where none is wanted: FresnelDielectric's 1, dropped by F).
+  optics::FresnelColumns(n_, Col(kCosI), Col(kEta), Col(kF));
+}
+
+}  // namespace lensmap::render

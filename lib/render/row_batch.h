@@ -1,0 +1,217 @@
+// lensmap render — a pixel row's batches: the lenses of spheres its glass samples leave to trace
+// (RowTracer), the lookups in maps at infinity its colours wait for (RowLookups), and a glass
+// sample's lookups and how they combine (DeferredGlass).
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "optics/batch.h"
+#include "optics/frame.h"
+#include "optics/lens.h"
+#include "scene/environment.h"
+
+namespace lensmap::render {
+
+// The lenses of spheres a row's glass samples leave to trace after the row is shaded: one loop
+// over the row's lenses overlaps consecutive samples' chains of square roots and divisions
+// (traced inside the shading, the core waits on each), and runs them as columns several lanes
+// wide (optics::TraceDirections: TraceWorldDirection's bits). A lens's inputs go straight into
+// the columns (Put). Columns of one tile, made on its first lens (most tiles have none) and
+// reused row after row. (bench/render_bench per_sample measures it.)
+class RowTracer {
+ public:
+  // What a lens decides besides its columns, and its outcome (Trace).
+  struct Slot {
+    std::uint32_t sample = 0;  // the row's sample whose lens it is
+    optics::Model model = optics::Model::none;
+    bool mirrored = false;          // looks up r in the object's mirrored map (Procedure 11)
+    bool exact_retry = false;       // an object's lens under exact: paraxial where exact fails
+    double fallback_thickness = 0;  // Beer-Lambert's path where no ray traces
+    bool fresnel = false;           // Fresnel's factor F wanted (RowTracer::F)
+    // The outcome, and the model's own status (not ok where the paraxial retry found a ray).
+    optics::Status status = optics::Status::ok, model_status = optics::Status::ok;
+  };
+
+  explicit RowTracer(std::size_t capacity) : capacity_(capacity) {}
+
+  void Clear() { n_ = 0; }
+  std::size_t size() const { return n_; }
+
+  // Leaves lens `lens` in `frame` to trace for the ray from `local_eye` (in the lens frame)
+  // along world `view`, and Fresnel's factor at the entry (cos_i, eta) when what.fresnel.
+  void Put(const optics::Lens<double>& lens, const optics::LensFrame<double>& frame,
+           const glm::dvec3& local_eye, const glm::dvec3& view, const Slot& what, double cos_i,
+           double eta) {
+    if (!columns_) Allocate();
+    const std::size_t i = n_++;
+    double* at = columns_.get() + i;
+    auto set = [&](Column c, double v) { at[std::size_t(c) * capacity_] = v; };
+    set(kRho1, lens.rho1);
+    set(kRho2, lens.rho2);
+    set(kD, lens.d);
+    set(kNu, lens.nu);
+    set(kNuOut, lens.nu_out);
+    set(kUx, frame.u.x);
+    set(kUy, frame.u.y);
+    set(kUz, frame.u.z);
+    set(kVx, frame.v.x);
+    set(kVy, frame.v.y);
+    set(kVz, frame.v.z);
+    set(kNx, frame.n.x);
+    set(kNy, frame.n.y);
+    set(kNz, frame.n.z);
+    set(kOx, local_eye.x);
+    set(kOy, local_eye.y);
+    set(kOz, local_eye.z);
+    set(kWx, view.x);
+    set(kWy, view.y);
+    set(kWz, view.z);
+    set(kCosI, cos_i);
+    set(kEta, what.fresnel ? eta : 0.0);
+    slots_[i] = what;
+  }
+
+  // Traces every lens put since Clear: runs of one model at a time as columns, then, for an
+  // object's lens under exact, the paraxial matrix where exact has no ray (TraceWithRetry).
+  [[gnu::noinline]] void Trace();
+
+  // Lens i: what was put, its outcome, its outgoing world direction (where the status is ok).
+  const Slot& at(std::size_t i) const { return slots_[i]; }
+  glm::dvec3 direction(std::size_t i) const { return Vec3(kOutX, i); }
+  // The world view direction it was put with.
+  glm::dvec3 view(std::size_t i) const { return Vec3(kWx, i); }
+  // Fresnel's factor at its entry (ShadeGlass's), 0 where not wanted.
+  double F(std::size_t i) const { return slots_[i].fresnel ? Col(kF)[i] : 0.0; }
+  optics::Lens<double> lens(std::size_t i) const {
+    return {Col(kRho1)[i], Col(kRho2)[i], Col(kD)[i], Col(kNu)[i], Col(kNuOut)[i]};
+  }
+  optics::LensFrame<double> frame(std::size_t i) const {
+    optics::LensFrame<double> f;
+    f.u = Vec3(kUx, i);
+    f.v = Vec3(kVx, i);
+    f.n = Vec3(kNx, i);
+    return f;
+  }
+
+ private:
+  // The columns: the lens, its frame, the ray (the eye in the lens frame, the world view),
+  // Fresnel's cos_i and eta; then the outputs: the direction and F.
+  enum Column : int {
+    kRho1,
+    kRho2,
+    kD,
+    kNu,
+    kNuOut,
+    kUx,
+    kUy,
+    kUz,
+    kVx,
+    kVy,
+    kVz,
+    kNx,
+    kNy,
+    kNz,
+    kOx,
+    kOy,
+    kOz,
+    kWx,
+    kWy,
+    kWz,
+    kCosI,
+    kEta,
+    kOutX,
+    kOutY,
+    kOutZ,
+    kF,
+    kColumns
+  };
+  void Allocate() {
+    columns_ = std::make_unique_for_overwrite<double[]>(std::size_t(kColumns) * capacity_);
+    status_ = std::make_unique_for_overwrite<std::int64_t[]>(capacity_);
+    slots_ = std::make_unique<Slot[]>(capacity_);
+  }
+  double* Col(Column c) const { return columns_.get() + std::size_t(c) * capacity_; }
+  glm::dvec3 Vec3(Column c, std::size_t i) const {
+    return {Col(c)[i], Col(Column(c + 1))[i], Col(Column(c + 2))[i]};
+  }
+  // The columns from lens a on.
+  optics::DirectionColumns ColumnsFrom(std::size_t a) const;
+
+  std::size_t capacity_, n_ = 0;
+  std::unique_ptr<double[]> columns_;
+  std::unique_ptr<std::int64_t[]> status_;
+  std::unique_ptr<Slot[]> slots_;
+};
+
+// Lookups in maps at infinity queued by a pixel row's samples, then made in one batch per map
+// (Environment::LookupMany: the same values as one by one). A row has few maps: the scene's,
+// and the pre-mirrored maps of Procedure 11.
+class RowLookups {
+ public:
+  // Queues a lookup of `dir` in `map`; the handle reads its radiance after Run.
+  std::uint64_t Add(const scene::Environment* map, const glm::vec3& dir) {
+    std::size_t b = 0;
+    while (b < used_ && batches_[b].map != map) ++b;
+    if (b == used_) {
+      if (used_ == batches_.size()) batches_.emplace_back();
+      batches_[used_].map = map;
+      batches_[used_].values.clear();
+      ++used_;
+    }
+    std::vector<glm::vec3>& v = batches_[b].values;
+    v.push_back(dir);
+    return std::uint64_t(b) << 32 | std::uint64_t(v.size() - 1);
+  }
+  void Run() {
+    for (std::size_t b = 0; b < used_; ++b) {
+      std::vector<glm::vec3>& v = batches_[b].values;
+      batches_[b].map->LookupMany(v.data(), int(v.size()), v.data());
+    }
+  }
+  const glm::vec3& Radiance(std::uint64_t handle) const {
+    return batches_[handle >> 32].values[handle & 0xFFFFFFFFu];
+  }
+  void Clear() { used_ = 0; }
+
+ private:
+  struct Batch {
+    const scene::Environment* map = nullptr;
+    std::vector<glm::vec3> values;  // the directions, then the radiance along them
+  };
+  std::vector<Batch> batches_;
+  std::size_t used_ = 0;
+};
+
+// A glass sample's lookups in the environment at infinity, made by the row in its batch or by
+// ShadeGlass itself: the transmitted directions (one per channel with dispersion) and their
+// maps (the scene's, or a pre-mirrored one), the reflected one when F > 0, and how they combine
+// (Resolve).
+struct DeferredGlass {
+  std::array<glm::vec3, 3> transmitted;
+  std::array<const scene::Environment*, 3> transmitted_in{};
+  glm::vec3 reflected{0};
+  int channels = 1;  // transmitted lookups: 3 with dispersion
+  double F = 0;
+  bool absorbs = false;
+  glm::vec3 transmittance{1};
+  // The lookups in order: the transmitted ones, then the reflected one when F > 0.
+  int count() const { return channels + (F > 0 ? 1 : 0); }
+  glm::vec3 Direction(int i) const { return i < channels ? transmitted[i] : reflected; }
+  const scene::Environment* Map(int i, const scene::Environment* scene_map) const {
+    return i < channels ? transmitted_in[i] : scene_map;
+  }
+  // The colour from the radiance L[i] along Direction(i).
+  glm::vec3 Resolve(const glm::vec3* L) const {
+    glm::vec3 t = channels == 3 ? glm::vec3(L[0].r, L[1].g, L[2].b) : L[0];
+    if (absorbs) t *= transmittance;
+    return F > 0 ? float(F) * L[channels] + float(1 - F) * t : t;
+  }
+};
+
+}  // namespace lensmap::render
