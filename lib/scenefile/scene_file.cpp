@@ -11,468 +11,29 @@
 #include <set>
 #include <sstream>
 
-#include "core/files.h"
 #include "builder/builder.h"
 #include "builder/prepare.h"
+#include "core/files.h"
 #include "core/json_locate.h"
 #include "core/json_read.h"
 #include "core/sequence.h"
 #include "envmap/layout.h"
 #include "envmap/transform.h"
 #include "gltf/gltf.h"
-#include "mesh/primitives.h"
+#include "scenefile/objects.h"
 #include "scene/camera_path.h"
 
 namespace lensmap::scenefile {
 namespace {
 
+using detail::Node;
+using detail::ObjectSpec;
+using detail::Opt;
+using detail::OptColor;
+using detail::OptInt;
+using detail::ParseFailure;
+using detail::Rotation;
 using nlohmann::json;
-
-// Thrown inside the parser only; LoadScene turns it into an Error.
-struct ParseFailure {
-  std::vector<JsonStep> path;
-  std::string message;
-};
-
-// A view of one JSON value with its path, for located messages.
-class Node {
- public:
-  Node(const json& j, std::vector<JsonStep> path) : j_(j), path_(std::move(path)) {}
-
-  const json& raw() const { return j_; }
-  const std::vector<JsonStep>& path() const { return path_; }
-  [[noreturn]] void Fail(const std::string& message) const { throw ParseFailure{path_, message}; }
-
-  Node Child(const std::string& key) const {
-    if (!Has(key)) Fail("missing \"" + key + "\"");
-    auto p = path_;
-    p.emplace_back(key);
-    return Node(j_.at(key), std::move(p));
-  }
-  Node Element(std::size_t i) const {
-    auto p = path_;
-    p.emplace_back(i);
-    return Node(j_.at(i), std::move(p));
-  }
-  bool Has(const std::string& key) const { return j_.is_object() && j_.contains(key); }
-
-  // An object whose keys are all in `allowed`.
-  const Node& Object(std::initializer_list<const char*> allowed) const {
-    if (!j_.is_object()) Fail("expected an object, got " + std::string(j_.type_name()));
-    for (const auto& [key, value] : j_.items()) {
-      bool ok = false;
-      for (const char* a : allowed) ok = ok || key == a;
-      if (!ok) {
-        std::string names;
-        for (const char* a : allowed) names += std::string(names.empty() ? "" : ", ") + a;
-        auto p = path_;
-        p.emplace_back(key);
-        throw ParseFailure{p, "unknown field \"" + key + "\" (expected one of: " + names + ")"};
-      }
-    }
-    return *this;
-  }
-
-  double Number() const {
-    if (!j_.is_number()) Fail("expected a number, got " + std::string(j_.type_name()));
-    const double v = j_.get<double>();
-    if (!std::isfinite(v)) Fail("expected a finite number");
-    return v;
-  }
-  double Number(double lo, double hi, bool lo_open = false) const {
-    const double v = Number();
-    if (v < lo || v > hi || (lo_open && v == lo)) {
-      std::ostringstream s;
-      s << "expected a number in " << (lo_open ? "(" : "[") << lo << ", " << hi << "], got "
-        << v;
-      Fail(s.str());
-    }
-    return v;
-  }
-  int Integer(long long lo, long long hi) const {
-    if (!j_.is_number_integer() && !(j_.is_number() && std::floor(j_.get<double>()) == j_.get<double>()))
-      Fail("expected a whole number, got " + j_.dump());
-    const double v = j_.get<double>();
-    if (v < double(lo) || v > double(hi))
-      Fail("expected a whole number in [" + std::to_string(lo) + ", " + std::to_string(hi) +
-           "], got " + j_.dump());
-    return int(v);
-  }
-  std::string String() const {
-    if (!j_.is_string()) Fail("expected a string, got " + std::string(j_.type_name()));
-    return j_.get<std::string>();
-  }
-  bool Bool() const {
-    if (!j_.is_boolean()) Fail("expected true or false");
-    return j_.get<bool>();
-  }
-  std::vector<double> Numbers(std::size_t n) const {
-    if (!j_.is_array() || j_.size() != n)
-      Fail("expected an array of " + std::to_string(n) + " numbers");
-    std::vector<double> v;
-    for (std::size_t i = 0; i < n; ++i) v.push_back(Element(i).Number());
-    return v;
-  }
-  glm::dvec3 Vec3() const {
-    const auto v = Numbers(3);
-    return {v[0], v[1], v[2]};
-  }
-  // A file name, resolved against `base`. A NUL (\u0000) would cut the name short.
-  std::filesystem::path File(const std::filesystem::path& base) const {
-    const std::string name = String();
-    if (name.find('\0') != std::string::npos)
-      Fail("a file name must not hold a NUL character (\\u0000)");
-    return base / name;
-  }
-  // The same, for a file that is read: it must exist and be a file (core/files.h).
-  std::filesystem::path InputFile(const std::filesystem::path& base, const char* what) const {
-    std::filesystem::path file = File(base);
-    if (Status st = CheckInputFile(file, what); !st) Fail(st.error().message);
-    return file;
-  }
-
- private:
-  const json& j_;
-  std::vector<JsonStep> path_;
-};
-
-double Opt(const Node& n, const char* key, double def, double lo, double hi, bool lo_open = false) {
-  return n.Has(key) ? n.Child(key).Number(lo, hi, lo_open) : def;
-}
-int OptInt(const Node& n, const char* key, int def, long long lo, long long hi) {
-  return n.Has(key) ? n.Child(key).Integer(lo, hi) : def;
-}
-glm::vec3 OptColor(const Node& n, const char* key, glm::vec3 def) {
-  if (!n.Has(key)) return def;
-  const Node c = n.Child(key);
-  const auto v = c.Numbers(3);
-  for (double x : v)
-    if (x < 0) c.Fail("colour components must be >= 0");
-  return glm::vec3(float(v[0]), float(v[1]), float(v[2]));
-}
-
-// A rotation [x, y, z, degrees].
-glm::dmat3 Rotation(const Node& n) {
-  const auto v = n.Numbers(4);
-  auto m = envmap::RotationMatrix({v[0], v[1], v[2]}, v[3]);
-  if (!m) n.Fail("the rotation axis must not be zero");
-  return *m;
-}
-
-// ---- Meshes -----------------------------------------------------------------------------------
-
-struct MeshSpec {
-  builder::MeshSource source;
-  long long triangles = 0;  // for the limit; 0 for files (checked by the reader)
-  std::vector<JsonStep> path;
-};
-
-MeshSpec ParseMesh(const Node& n, const std::filesystem::path& base) {
-  n.Object({"sphere", "uv_sphere", "ellipsoid", "torus", "box", "plate", "lens", "revolution",
-            "wine_glass", "file"});
-  if (n.raw().size() != 1)
-    n.Fail("expected exactly one mesh kind (sphere, uv_sphere, ellipsoid, torus, box, plate, "
-           "lens, revolution, wine_glass or file)");
-  const std::string kind = n.raw().begin().key();
-  const Node p = n.Child(kind);
-  MeshSpec s;
-  s.path = p.path();
-  if (kind == "file") {
-    const Node& f = p.raw().is_string() ? p : p.Object({"path"}).Child("path");
-    const std::filesystem::path file = f.InputFile(base, "mesh file");
-    s.source = builder::MeshFile{file};
-    return s;
-  }
-  builder::Primitive prim;
-  if (kind == "sphere") {
-    p.Object({"radius", "subdivisions"});
-    builder::SphereSpec sp;
-    sp.radius = Opt(p, "radius", sp.radius, 0, 1e12, true);
-    sp.subdivisions = OptInt(p, "subdivisions", sp.subdivisions, 0, 10);
-    prim = sp;
-  } else if (kind == "uv_sphere") {
-    p.Object({"radius", "segments", "rings"});
-    builder::UvSphereSpec sp;
-    sp.radius = Opt(p, "radius", sp.radius, 0, 1e12, true);
-    sp.segments = OptInt(p, "segments", sp.segments, 3, 100000);
-    sp.rings = OptInt(p, "rings", sp.rings, 2, 100000);
-    prim = sp;
-  } else if (kind == "ellipsoid") {
-    p.Object({"radii", "subdivisions"});
-    builder::EllipsoidSpec e;
-    if (p.Has("radii")) e.radii = p.Child("radii").Vec3();
-    e.subdivisions = OptInt(p, "subdivisions", e.subdivisions, 0, 10);
-    prim = e;
-  } else if (kind == "torus") {
-    p.Object({"major", "minor", "segments", "rings"});
-    builder::TorusSpec t;
-    t.major = Opt(p, "major", t.major, 0, 1e12, true);
-    t.minor = Opt(p, "minor", t.minor, 0, 1e12, true);
-    t.segments = OptInt(p, "segments", t.segments, 3, 100000);
-    t.rings = OptInt(p, "rings", t.rings, 3, 100000);
-    prim = t;
-  } else if (kind == "box") {
-    p.Object({"size"});
-    builder::BoxSpec b;
-    if (p.Has("size")) b.size = p.Child("size").Vec3();
-    prim = b;
-  } else if (kind == "plate") {
-    p.Object({"width", "height", "thickness"});
-    builder::PlateSpec pl;
-    pl.width = Opt(p, "width", pl.width, 0, 1e12, true);
-    pl.height = Opt(p, "height", pl.height, 0, 1e12, true);
-    pl.thickness = Opt(p, "thickness", pl.thickness, 0, 1e12, true);
-    prim = pl;
-  } else if (kind == "lens") {
-    p.Object({"rho1", "rho2", "thickness", "diameter", "segments", "rings"});
-    mesh::LensShape shape;
-    shape.rho1 = Opt(p, "rho1", 0.5, -1e12, 1e12);
-    shape.rho2 = Opt(p, "rho2", -0.5, -1e12, 1e12);
-    shape.thickness = Opt(p, "thickness", 0.5, 0, 1e12, true);
-    shape.diameter = Opt(p, "diameter", 1.5, 0, 1e12, true);
-    shape.segments = OptInt(p, "segments", 96, 3, 100000);
-    shape.rings = OptInt(p, "rings", 24, 1, 100000);
-    if (auto e = mesh::LensEdgeThickness(shape); !e) p.Fail(e.error().message);
-    prim = shape;
-  } else if (kind == "revolution") {
-    p.Object({"profile", "segments", "crease_degrees"});
-    if (!p.Has("profile")) p.Fail("missing \"profile\": an array of [r, z] points");
-    const Node prof = p.Child("profile");
-    if (!prof.raw().is_array()) prof.Fail("expected an array of [r, z] points");
-    builder::RevolutionSpec r;
-    for (std::size_t i = 0; i < prof.raw().size(); ++i) {
-      const auto v = prof.Element(i).Numbers(2);
-      r.profile.emplace_back(v[0], v[1]);
-    }
-    r.segments = OptInt(p, "segments", r.segments, 3, 100000);
-    r.crease_degrees = Opt(p, "crease_degrees", r.crease_degrees, 0, 180);
-    if (auto m = mesh::Revolution(r.profile, 3, r.crease_degrees); !m) p.Fail(m.error().message);
-    prim = r;
-  } else {  // wine_glass
-    p.Object({"bowl_radius", "wall", "lip_degrees", "stem_radius", "stem_height", "foot_radius",
-              "foot_thickness", "segments", "arc_points"});
-    mesh::WineGlassShape g;
-    g.bowl_radius = Opt(p, "bowl_radius", g.bowl_radius, 0, 1e12, true);
-    g.wall = Opt(p, "wall", g.wall, 0, 1e12, true);
-    g.lip_degrees = Opt(p, "lip_degrees", g.lip_degrees, 0, 80);
-    g.stem_radius = Opt(p, "stem_radius", g.stem_radius, 0, 1e12, true);
-    g.stem_height = Opt(p, "stem_height", g.stem_height, 0, 1e12, true);
-    g.foot_radius = Opt(p, "foot_radius", g.foot_radius, 0, 1e12, true);
-    g.foot_thickness = Opt(p, "foot_thickness", g.foot_thickness, 0, 1e12, true);
-    g.segments = OptInt(p, "segments", g.segments, 3, 100000);
-    g.arc_points = OptInt(p, "arc_points", g.arc_points, 2, 100000);
-    if (auto prof = mesh::WineGlassProfile(g); !prof) p.Fail(prof.error().message);
-    prim = g;
-  }
-  s.triangles = builder::PrimitiveTriangles(prim);
-  s.source = std::move(prim);
-  return s;
-}
-
-// ---- Objects ----------------------------------------------------------------------------------
-
-// A texture image a material names, and where the file says so.
-struct TextureSpec {
-  builder::TextureSource source;
-  std::vector<JsonStep> path;             // of the "texture" value
-  std::vector<JsonStep> colorspace_path;  // of its "colorspace", when given
-};
-
-struct ObjectSpec {
-  builder::ObjectSource object;
-  MeshSpec mesh;
-  std::vector<JsonStep> path;  // of the object
-  std::vector<JsonStep> material_path;
-  std::optional<TextureSpec> texture;
-
-  // The JSON place of what a builder error or warning is about.
-  std::vector<JsonStep> PathOf(builder::Part part) const {
-    switch (part) {
-      case builder::Part::mesh:
-        return mesh.path;
-      case builder::Part::material:
-        return material_path;
-      case builder::Part::texture:
-        if (texture) return texture->path;
-        break;
-      case builder::Part::texture_colorspace:
-        if (texture) return texture->colorspace_path.empty() ? texture->path
-                                                             : texture->colorspace_path;
-        break;
-      case builder::Part::transform: {
-        auto p = path;
-        p.emplace_back(std::string("transform"));
-        return p;
-      }
-      case builder::Part::environment:
-      case builder::Part::environment_colorspace:
-        break;
-    }
-    return path;
-  }
-};
-
-glm::dmat4 ParseTransform(const Node& n) {
-  n.Object({"translate", "rotate", "scale"});
-  glm::dvec3 t(0), s(1);
-  glm::dmat3 r(1.0);
-  if (n.Has("translate")) t = n.Child("translate").Vec3();
-  if (n.Has("rotate")) r = Rotation(n.Child("rotate"));
-  if (n.Has("scale")) {
-    const Node sc = n.Child("scale");
-    s = sc.raw().is_number() ? glm::dvec3(sc.Number()) : sc.Vec3();
-    if (s.x == 0 || s.y == 0 || s.z == 0) sc.Fail("scale factors must not be zero");
-  }
-  return builder::ComposeTransform(t, r, s);
-}
-
-scene::RenderModel ParseModel(const Node& n) {
-  auto m = scene::ParseModelName(n.String());
-  if (!m) n.Fail(m.error().message);
-  return *m;
-}
-
-// A material's "texture": a file name, or {"image", "colorspace", "wrap", "filter",
-// "max_anisotropy", "scale", "offset"}.
-TextureSpec ParseTexture(const Node& n, const std::filesystem::path& base,
-                         scene::TextureSampler& sampler) {
-  TextureSpec t;
-  t.path = n.path();
-  const Node* image = &n;
-  std::optional<Node> image_node;
-  if (!n.raw().is_string()) {
-    if (!n.raw().is_object())
-      n.Fail("expected an image file name or an object {\"image\": ...}, got " +
-             std::string(n.raw().type_name()));
-    n.Object({"image", "colorspace", "wrap", "filter", "max_anisotropy", "scale", "offset"});
-    if (!n.Has("image")) n.Fail("missing \"image\"");
-    image_node.emplace(n.Child("image"));
-    image = &*image_node;
-    if (n.Has("colorspace")) {
-      const Node cs = n.Child("colorspace");
-      t.source.colorspace = cs.String();
-      t.colorspace_path = cs.path();
-    }
-    if (n.Has("wrap")) {
-      const Node w = n.Child("wrap");
-      auto parse = [](const Node& e) {
-        auto m = scene::ParseTextureWrap(e.String());
-        if (!m) e.Fail(m.error().message);
-        return *m;
-      };
-      if (w.raw().is_array()) {
-        if (w.raw().size() != 2) w.Fail("expected a wrap mode or an array of two (u, v)");
-        sampler.wrap_u = parse(w.Element(0));
-        sampler.wrap_v = parse(w.Element(1));
-      } else {
-        sampler.wrap_u = sampler.wrap_v = parse(w);
-      }
-    }
-    if (n.Has("filter")) {
-      const Node f = n.Child("filter");
-      auto m = scene::ParseTextureFilter(f.String());
-      if (!m) f.Fail(m.error().message);
-      sampler.filter = *m;
-    }
-    sampler.max_anisotropy = OptInt(n, "max_anisotropy", sampler.max_anisotropy, 1, 64);
-    if (n.Has("scale")) {
-      const Node sc = n.Child("scale");
-      const auto v = sc.Numbers(2);
-      if (v[0] == 0 || v[1] == 0) sc.Fail("scale factors must not be zero");
-      sampler.scale = {v[0], v[1]};
-    }
-    if (n.Has("offset")) {
-      const auto v = n.Child("offset").Numbers(2);
-      sampler.offset = {v[0], v[1]};
-    }
-  }
-  t.source.file = image->InputFile(base, "texture image");
-  return t;
-}
-
-scene::Material ParseMaterial(const Node& n, const std::filesystem::path& base,
-                               std::optional<TextureSpec>& texture) {
-  n.Object({"diffuse", "mirror", "emissive", "glass"});
-  if (n.raw().size() != 1)
-    n.Fail("expected exactly one material kind (diffuse, mirror, emissive, glass)");
-  const std::string kind = n.raw().begin().key();
-  const Node p = n.Child(kind);
-  if (kind == "diffuse") {
-    p.Object({"color", "texture"});
-    scene::Diffuse d;
-    d.color = OptColor(p, "color", glm::vec3(0.8f));
-    if (p.Has("texture")) texture = ParseTexture(p.Child("texture"), base, d.texture.sampler);
-    return d;
-  }
-  if (kind == "mirror") {
-    p.Object({"tint"});
-    scene::Mirror m;
-    m.tint = OptColor(p, "tint", glm::vec3(1.0f));
-    return m;
-  }
-  if (kind == "emissive") {
-    p.Object({"color", "strength", "texture"});
-    scene::Emissive e;
-    e.color = OptColor(p, "color", glm::vec3(1.0f));
-    e.strength = float(Opt(p, "strength", 1, 0, 1e30));
-    if (p.Has("texture")) texture = ParseTexture(p.Child("texture"), base, e.texture.sampler);
-    return e;
-  }
-  // Glass: names and meanings of glTF KHR_materials_ior, _volume and _dispersion.
-  p.Object({"ior", "abbe", "attenuation_color", "attenuation_distance", "fresnel", "lens",
-            "model"});
-  scene::Glass g;
-  g.ior = float(Opt(p, "ior", 1.5, 0, 100, true));
-  g.abbe = float(Opt(p, "abbe", 0, 0, 1e6));
-  g.attenuation_color = OptColor(p, "attenuation_color", glm::vec3(1.0f));
-  for (int c = 0; c < 3; ++c)
-    if (g.attenuation_color[c] > 1 || g.attenuation_color[c] <= 0)
-      p.Child("attenuation_color").Fail("components must lie in (0, 1]");
-  g.attenuation_distance = float(Opt(p, "attenuation_distance", 0, 0, 1e30, true));
-  if (p.Has("fresnel")) g.fresnel = p.Child("fresnel").Bool();
-  if (p.Has("model")) g.model = ParseModel(p.Child("model"));
-  if (p.Has("lens")) {
-    const Node l = p.Child("lens");
-    if (l.raw().is_string()) {
-      const std::string src = l.String();
-      if (src == "local") g.lens = scene::LensSource::local;
-      else if (src == "fit") g.lens = scene::LensSource::fit;
-      else l.Fail("expected \"local\", \"fit\" or an object {rho1, rho2, d, axis, vertex}");
-    } else {
-      l.Object({"rho1", "rho2", "d", "axis", "vertex"});
-      for (const char* key : {"rho1", "rho2", "d", "axis", "vertex"})
-        if (!l.Has(key)) l.Fail(std::string("missing \"") + key + "\"");
-      g.lens = scene::LensSource::user;
-      g.object_lens.rho1 = l.Child("rho1").Number();
-      g.object_lens.rho2 = l.Child("rho2").Number();
-      g.object_lens.d = l.Child("d").Number(0, 1e30);
-      g.object_lens.axis = l.Child("axis").Vec3();
-      if (glm::length(g.object_lens.axis) == 0) l.Child("axis").Fail("must not be zero");
-      g.object_lens.vertex = l.Child("vertex").Vec3();
-    }
-  }
-  return g;
-}
-
-// "near_field": "auto", "off", or {"face_size": N, "probe": [x, y, z]} (an object means auto
-// with those settings; the probe point only on an object).
-scene::NearFieldSpec ParseNearField(const Node& n, bool object) {
-  scene::NearFieldSpec spec;
-  if (n.raw().is_string()) {
-    const std::string mode = n.String();
-    if (mode == "auto") spec.mode = scene::NearFieldMode::automatic;
-    else if (mode == "off") spec.mode = scene::NearFieldMode::off;
-    else n.Fail("expected \"auto\", \"off\" or an object {face_size" +
-                std::string(object ? ", probe}" : "}"));
-    return spec;
-  }
-  if (object) n.Object({"face_size", "probe"});
-  else n.Object({"face_size"});
-  spec.face_size = OptInt(n, "face_size", 0, 1,
-                          scene::kMaxProbeFaceSize);
-  if (n.Has("probe")) spec.probe = n.Child("probe").Vec3();
-  return spec;
-}
 
 // ---- The whole file ---------------------------------------------------------------------------
 
@@ -591,8 +152,9 @@ CompareBlock ParseCompare(const Node& n, const std::vector<ObjectSpec>& objects)
     for (int k = 0; k < 3; ++k)
       if (part.min[k] > part.max[k]) {
         std::ostringstream s;
-        s << "min." << "xyz"[k] << " " << part.min[k] << " exceeds max." << "xyz"[k] << " "
-          << part.max[k];
+        s << "min."
+          << "xyz"[k] << " " << part.min[k] << " exceeds max."
+          << "xyz"[k] << " " << part.max[k];
         box.Child("max").Element(std::size_t(k)).Fail(s.str());
       }
     if (p.Has("objects")) {
@@ -618,8 +180,8 @@ CompareBlock ParseCompare(const Node& n, const std::vector<ObjectSpec>& objects)
 Parsed ParseRoot(const json& root, const std::filesystem::path& base, const SceneLimits& limits) {
   Parsed out;
   const Node n(root, {});
-  n.Object({"camera", "environment", "ambient", "objects", "gltf", "render", "compare",
-            "$schema", "comment"});
+  n.Object({"camera", "environment", "ambient", "objects", "gltf", "render", "compare", "$schema",
+            "comment"});
   if (!n.Has("camera")) n.Fail("missing \"camera\"");
   {
     const Node c = n.Child("camera");
@@ -716,7 +278,8 @@ Parsed ParseRoot(const json& root, const std::filesystem::path& base, const Scen
     if (r.Has("bake")) out.render.bake = r.Child("bake").File(base).string();
     if (r.Has("aov")) {
       const Node a = r.Child("aov");
-      if (!a.raw().is_array()) a.Fail("expected an array of AOV names (depth, normal, id, uv, lens)");
+      if (!a.raw().is_array())
+        a.Fail("expected an array of AOV names (depth, normal, id, uv, lens)");
       for (std::size_t i = 0; i < a.raw().size(); ++i) {
         const Node e = a.Element(i);
         const std::string name = e.String();
