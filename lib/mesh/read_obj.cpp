@@ -74,36 +74,157 @@ Status CheckForward(const MeshBuilder& b,
   return OkStatus();
 }
 
+// A line continued with trailing backslashes, joined into `joined` with the lines it takes
+// from `lines` (each backslash becomes a space); a line without one as it is.
+std::string_view JoinContinued(LineReader& lines, std::string_view raw, std::string& joined) {
+  std::string_view line = raw;
+  if (!line.empty() && line.back() == '\\') {
+    joined.assign(line.substr(0, line.size() - 1));
+    std::string_view more;
+    while (lines.Next(more)) {
+      const bool again = !more.empty() && more.back() == '\\';
+      joined += ' ';
+      joined.append(more.substr(0, again ? more.size() - 1 : more.size()));
+      if (!again) break;
+    }
+    line = joined;
+  }
+  return line;
+}
+
+// "v": x y z, then an optional w or colour, ignored.
+Status ParseVertex(const std::vector<std::string_view>& tokens, const std::string& place,
+                   MeshBuilder& b) {
+  if (tokens.size() < 4) {
+    return b.Fail(place,
+                  "a vertex needs 3 coordinates, found " + std::to_string(tokens.size() - 1));
+  }
+  glm::dvec3 p;
+  for (int i = 0; i < 3; ++i) {
+    if (!ParseDouble(tokens[1 + i], p[i])) {
+      return b.Fail(place, "vertex coordinate " + Quote(tokens[1 + i]) + " is not a number");
+    }
+    if (!std::isfinite(p[i])) {
+      return b.Fail(place, "non-finite vertex coordinate " + Quote(tokens[1 + i]));
+    }
+  }
+  return b.AddVertex(p, place);
+}
+
+// "vt": u [v [w]], v defaulting to 0 (1D textures), w ignored.
+Status ParseTexCoord(const std::vector<std::string_view>& tokens, const std::string& place,
+                     MeshBuilder& b) {
+  if (tokens.size() < 2) {
+    return b.Fail(place, "a texture coordinate needs at least 1 value (u), found 0");
+  }
+  glm::dvec2 t(0.0);
+  for (std::size_t i = 0; i < 2 && 1 + i < tokens.size(); ++i) {
+    if (!ParseDouble(tokens[1 + i], t[i])) {
+      return b.Fail(place, "texture coordinate " + Quote(tokens[1 + i]) + " is not a number");
+    }
+    if (!std::isfinite(t[i])) {
+      return b.Fail(place, "non-finite texture coordinate " + Quote(tokens[1 + i]));
+    }
+  }
+  b.mesh().uvs.push_back(t);
+  return OkStatus();
+}
+
+// A face corner's up to three '/'-separated parts into `parts`; false when it is malformed
+// (more parts, or texture and normal parts not integers or empty).
+bool SplitCorner(std::string_view corner, std::string_view (&parts)[3], std::size_t& part_count) {
+  part_count = 0;
+  bool malformed = false;
+  for (std::string_view rest = corner;;) {
+    const std::size_t slash = rest.find('/');
+    if (part_count == 3) {
+      malformed = true;
+      break;
+    }
+    parts[part_count++] = rest.substr(0, slash);
+    if (slash == std::string_view::npos) break;
+    rest = rest.substr(slash + 1);
+  }
+  long long ignored;
+  for (std::size_t k = 1; k < part_count && !malformed; ++k) {
+    malformed = !parts[k].empty() && !ParseInt(parts[k], ignored);
+  }
+  return !malformed;
+}
+
+// What the faces of a file share: their buffers, the forward references (index beyond the
+// vertices or vt read so far: checked at the end, as (line, 1-based index)), the faces with
+// texture coordinates.
+struct FaceState {
+  std::vector<std::uint32_t> polygon, polygon_uvs;
+  std::vector<std::pair<std::size_t, long long>> forward, forward_uvs;
+  std::size_t uv_polygons = 0;
+};
+
+// "f" or "fo": corners v, v/vt, v//vn, v/vt/vn, all with or all without vt; negative indices
+// count back from the last v (vt). The vn part is checked but unused (normals are
+// recomputed).
+Status ParseFace(const std::vector<std::string_view>& tokens, const std::string& place,
+                 std::size_t line_no, MeshBuilder& b, FaceState& st) {
+  const std::size_t n = tokens.size() - 1;
+  if (n < 3) {
+    return b.Fail(place, "a face needs at least 3 corners, found " + std::to_string(n));
+  }
+  const long long count = static_cast<long long>(b.mesh().positions.size());
+  const long long uv_count = static_cast<long long>(b.mesh().uvs.size());
+  st.polygon.clear();
+  st.polygon_uvs.clear();
+  bool face_has_uv = false;
+  for (std::size_t i = 1; i < tokens.size(); ++i) {
+    const std::string_view corner = tokens[i];
+    std::string_view parts[3];
+    std::size_t part_count = 0;
+    if (!SplitCorner(corner, parts, part_count)) {
+      return b.Fail(place, "malformed face corner " + Quote(corner) +
+                               " (expected v, v/vt, v//vn or v/vt/vn)");
+    }
+    std::uint32_t index;
+    if (Status s = ResolveIndex(b, place, parts[0], count, "face vertex", "vertices", line_no,
+                                st.forward, index);
+        !s) {
+      return s;
+    }
+    st.polygon.push_back(index);
+    const bool has_uv = part_count > 1 && !parts[1].empty();
+    if (i == 1) {
+      face_has_uv = has_uv;
+    } else if (has_uv != face_has_uv) {
+      return b.Fail(place, "face corners " + Quote(tokens[1]) + " and " + Quote(corner) +
+                               " mix forms with and without a texture coordinate index");
+    }
+    if (!has_uv) continue;
+    if (Status s = ResolveIndex(b, place, parts[1], uv_count, "face texture coordinate",
+                                "texture coordinates", line_no, st.forward_uvs, index);
+        !s) {
+      return s;
+    }
+    st.polygon_uvs.push_back(index);
+  }
+  st.uv_polygons += face_has_uv ? 1 : 0;
+  return b.AddPolygon(st.polygon.data(), st.polygon.size(), place,
+                      face_has_uv ? st.polygon_uvs.data() : nullptr);
+}
+
 }  // namespace
 
 Status ParseObj(std::string_view text, MeshBuilder& b) {
   b.report().encoding = "ascii";
   LineReader lines(text);
   std::vector<std::string_view> tokens;
-  std::vector<std::uint32_t> polygon, polygon_uvs;
   std::set<std::string> unknown;
-  // Forward references (index beyond the vertices or vt read so far): checked at the end.
-  std::vector<std::pair<std::size_t, long long>> forward, forward_uvs;  // (line, 1-based index)
+  FaceState faces;
   std::string joined;
   std::size_t lines_elements = 0;
-  std::size_t uv_polygons = 0;
 
   std::string_view raw;
   while (lines.Next(raw)) {
     const std::size_t line_no = lines.line();
-    // Join lines continued with a trailing backslash.
-    std::string_view line = raw;
-    if (!line.empty() && line.back() == '\\') {
-      joined.assign(line.substr(0, line.size() - 1));
-      std::string_view more;
-      while (lines.Next(more)) {
-        const bool again = !more.empty() && more.back() == '\\';
-        joined += ' ';
-        joined.append(more.substr(0, again ? more.size() - 1 : more.size()));
-        if (!again) break;
-      }
-      line = joined;
-    }
+    std::string_view line = JoinContinued(lines, raw, joined);
     if (const std::size_t hash = line.find('#'); hash != std::string_view::npos) {
       line = line.substr(0, hash);
     }
@@ -113,101 +234,11 @@ Status ParseObj(std::string_view text, MeshBuilder& b) {
     const std::string_view key = tokens[0];
 
     if (key == "v") {
-      // Vertex: x y z, then an optional w or colour, ignored.
-      if (tokens.size() < 4) {
-        return b.Fail(place,
-                      "a vertex needs 3 coordinates, found " + std::to_string(tokens.size() - 1));
-      }
-      glm::dvec3 p;
-      for (int i = 0; i < 3; ++i) {
-        if (!ParseDouble(tokens[1 + i], p[i])) {
-          return b.Fail(place, "vertex coordinate " + Quote(tokens[1 + i]) + " is not a number");
-        }
-        if (!std::isfinite(p[i])) {
-          return b.Fail(place, "non-finite vertex coordinate " + Quote(tokens[1 + i]));
-        }
-      }
-      if (Status s = b.AddVertex(p, place); !s) return s;
+      if (Status s = ParseVertex(tokens, place, b); !s) return s;
     } else if (key == "vt") {
-      // Texture coordinate: u [v [w]], v defaulting to 0 (1D textures), w ignored.
-      if (tokens.size() < 2) {
-        return b.Fail(place, "a texture coordinate needs at least 1 value (u), found 0");
-      }
-      glm::dvec2 t(0.0);
-      for (std::size_t i = 0; i < 2 && 1 + i < tokens.size(); ++i) {
-        if (!ParseDouble(tokens[1 + i], t[i])) {
-          return b.Fail(place, "texture coordinate " + Quote(tokens[1 + i]) + " is not a number");
-        }
-        if (!std::isfinite(t[i])) {
-          return b.Fail(place, "non-finite texture coordinate " + Quote(tokens[1 + i]));
-        }
-      }
-      b.mesh().uvs.push_back(t);
+      if (Status s = ParseTexCoord(tokens, place, b); !s) return s;
     } else if (key == "f" || key == "fo") {
-      // Face: corners v, v/vt, v//vn, v/vt/vn, all with or all without vt; negative indices
-      // count back from the last v (vt). The vn part is checked but unused (normals are
-      // recomputed).
-      const std::size_t n = tokens.size() - 1;
-      if (n < 3) {
-        return b.Fail(place, "a face needs at least 3 corners, found " + std::to_string(n));
-      }
-      const long long count = static_cast<long long>(b.mesh().positions.size());
-      const long long uv_count = static_cast<long long>(b.mesh().uvs.size());
-      polygon.clear();
-      polygon_uvs.clear();
-      bool face_has_uv = false;
-      for (std::size_t i = 1; i < tokens.size(); ++i) {
-        const std::string_view corner = tokens[i];
-        // Up to three '/'-separated parts; the texture and normal parts integers or empty.
-        std::string_view parts[3];
-        std::size_t part_count = 0;
-        bool malformed = false;
-        for (std::string_view rest = corner;;) {
-          const std::size_t slash = rest.find('/');
-          if (part_count == 3) {
-            malformed = true;
-            break;
-          }
-          parts[part_count++] = rest.substr(0, slash);
-          if (slash == std::string_view::npos) break;
-          rest = rest.substr(slash + 1);
-        }
-        long long ignored;
-        for (std::size_t k = 1; k < part_count && !malformed; ++k) {
-          malformed = !parts[k].empty() && !ParseInt(parts[k], ignored);
-        }
-        if (malformed) {
-          return b.Fail(place, "malformed face corner " + Quote(corner) +
-                                   " (expected v, v/vt, v//vn or v/vt/vn)");
-        }
-        std::uint32_t index;
-        if (Status s = ResolveIndex(b, place, parts[0], count, "face vertex", "vertices", line_no,
-                                    forward, index);
-            !s) {
-          return s;
-        }
-        polygon.push_back(index);
-        const bool has_uv = part_count > 1 && !parts[1].empty();
-        if (i == 1) {
-          face_has_uv = has_uv;
-        } else if (has_uv != face_has_uv) {
-          return b.Fail(place, "face corners " + Quote(tokens[1]) + " and " + Quote(corner) +
-                                   " mix forms with and without a texture coordinate index");
-        }
-        if (!has_uv) continue;
-        if (Status s = ResolveIndex(b, place, parts[1], uv_count, "face texture coordinate",
-                                    "texture coordinates", line_no, forward_uvs, index);
-            !s) {
-          return s;
-        }
-        polygon_uvs.push_back(index);
-      }
-      uv_polygons += face_has_uv ? 1 : 0;
-      if (Status s = b.AddPolygon(polygon.data(), polygon.size(), place,
-                                  face_has_uv ? polygon_uvs.data() : nullptr);
-          !s) {
-        return s;
-      }
+      if (Status s = ParseFace(tokens, place, line_no, b, faces); !s) return s;
     } else if (IsIgnoredKeyword(key)) {
       if (key == "l" || key == "p") ++lines_elements;
     } else if (unknown.insert(std::string(key)).second) {
@@ -215,16 +246,17 @@ Status ParseObj(std::string_view text, MeshBuilder& b) {
     }
   }
 
-  if (Status s = CheckForward(b, forward, b.mesh().positions.size(), "face vertex", "vertices");
+  if (Status s =
+          CheckForward(b, faces.forward, b.mesh().positions.size(), "face vertex", "vertices");
       !s) {
     return s;
   }
-  if (Status s = CheckForward(b, forward_uvs, b.mesh().uvs.size(), "face texture coordinate",
+  if (Status s = CheckForward(b, faces.forward_uvs, b.mesh().uvs.size(), "face texture coordinate",
                               "texture coordinates");
       !s) {
     return s;
   }
-  if (uv_polygons == 0 && !b.mesh().uvs.empty()) {
+  if (faces.uv_polygons == 0 && !b.mesh().uvs.empty()) {
     b.report().warnings.push_back("ignored " + std::to_string(b.mesh().uvs.size()) +
                                   " texture coordinates ('vt'): no face uses them");
   }
