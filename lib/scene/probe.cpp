@@ -401,6 +401,135 @@ struct RayPoint {
   double g;
 };
 
+// g at a ray point of inverse distance i (scaled by |q0| = r0) where the stored surface's
+// inverse distance is w.
+inline double GOf(double r0, double w, double i) {
+  return i - std::min(r0 * w, kMaxScaledInverse);
+}
+
+// The linear search's points, uniform in alpha from e0 (sample 0: alpha = 0, i = 1) to s (sample
+// `steps`: alpha = theta, i = 0). Sample k: i and direction, computed when the texels must
+// decide it (rays the coarse level clears whole need none). R(k) is the product of R(1), R(2),
+// R(4), R(8) over k's bits. The bilinear 1/D and g at sample j are located on demand.
+class Samples {
+ public:
+  Samples(const Texels& texels, const glm::dvec3& e0, const glm::dvec3& e1, const glm::dvec3& sd,
+          double cot_t, double r0, double step, int steps)
+      : texels_(texels), e0_(e0), e1_(e1), cot_t_(cot_t), r0_(r0), step_(step) {
+    invs_[0] = 1.0, dirs_[0] = e0, invs_[steps] = 0.0, dirs_[steps] = sd;
+    have_sample_ = 1u | 1u << steps;
+  }
+
+  double inv(int k) { return Sample(k), invs_[k]; }
+  const glm::dvec3& dir(int k) { return Sample(k), dirs_[k]; }
+  double g_of(double w, double i) const { return GOf(r0_, w, i); }
+  // g at sample j on the bilinear surface.
+  double bilinear(int j) {
+    if (!(have_ >> j & 1u)) {
+      w_at_[j] = texels_.Bilinear(dir(j)).Inverse();
+      g_at_[j] = g_of(w_at_[j], inv(j));
+      have_ |= 1u << j;
+    }
+    return g_at_[j];
+  }
+  // The bilinear 1/D and g at sample j, once bilinear(j) has located them.
+  double w_at(int j) const { return w_at_[j]; }
+  double g_at(int j) const { return g_at_[j]; }
+
+ private:
+  void Sample(int k) {
+    if (!(have_sample_ >> k & 1u)) {
+      if (!(have_sample_ >> 31)) {
+        SinCos(step_, &powers_[0].s, &powers_[0].c);
+        for (int j = 1; j < 4; ++j) powers_[j] = powers_[j - 1] * powers_[j - 1];
+        have_sample_ |= 1u << 31;
+      }
+      Rotation r{1.0, 0.0};  // times a rotation: exactly that rotation
+      for (int j = 0; j < 4; ++j) {
+        if (k >> j & 1) r = r * powers_[j];
+      }
+      invs_[k] = r.c - cot_t_ * r.s;
+      dirs_[k] = r.c * e0_ + r.s * e1_;
+      have_sample_ |= 1u << k;
+    }
+  }
+
+  const Texels& texels_;
+  const glm::dvec3& e0_;
+  const glm::dvec3& e1_;
+  const double cot_t_, r0_, step_;
+  Rotation powers_[4];  // R(1), R(2), R(4), R(8)
+  double invs_[kMaxLinearSteps + 1];
+  glm::dvec3 dirs_[kMaxLinearSteps + 1];
+  std::uint32_t have_sample_;
+  double w_at_[kMaxLinearSteps + 1], g_at_[kMaxLinearSteps + 1];
+  std::uint32_t have_ = 0;
+};
+
+// The samples whose texels must decide (bit k for sample k), from the coarse level: R(1) in
+// float for it: up to 0.2 rad (at least 8 texels a side) Taylor to x^7 / x^8, within 1e-12
+// before the float rounding.
+inline std::uint32_t CoarseOpenSamples(const Texels& texels, double step, double cot_t,
+                                       const glm::dvec3& e0, const glm::dvec3& e1,
+                                       const glm::dvec3& sd, int steps, double r0) {
+  float fs1, fc1;
+  if (step <= 0.2) {
+    const auto x = static_cast<float>(step), m = -x * x;
+    fs1 = x * (1.0f + m * (1.0f / 6 + m * (1.0f / 120 + m * (1.0f / 5040))));
+    fc1 = 1.0f + m * (0.5f + m * (1.0f / 24 + m * (1.0f / 720 + m * (1.0f / 40320))));
+  } else {
+    double s1, c1;
+    SinCos(step, &s1, &c1);
+    fs1 = static_cast<float>(s1), fc1 = static_cast<float>(c1);
+  }
+  return texels.OpenSamples(fc1, fs1, cot_t, e0, e1, sd, steps, r0);
+}
+
+// Illinois (regula falsi, the retained end's g halved when the same end is kept twice) in the
+// bracket g(a) > 0 >= g(b), on the homogeneous ray points; then the ray point found, or the
+// stored point where it is not finite.
+inline ProbeLookup Refine(const Texels& texels, const glm::dvec3& o, double r0, int map_size,
+                          RayPoint a, RayPoint b) {
+  RayPoint x = b;
+  bool converged = b.g == 0.0;
+  Footprint f;  // x's
+  if (converged) f = texels.Bilinear(x.dir);
+  int side = 0;
+  const double min_bracket = kMinBracketTexels * 0.5 * std::numbers::pi / map_size;
+  for (int it = 0; it < kMaxSecantSteps && !converged; ++it) {
+    const double inv_den = 1.0 / (a.g - b.g);
+    const double wa = -b.g * inv_den, wb = a.g * inv_den;
+    const glm::dvec3 d = wa * a.dir + wb * b.dir;
+    f = texels.Bilinear(d);  // d's direction (the lookup need not wait for |d|)
+    const double inv_len = 1.0 / glm::length(d);
+    x.dir = d * inv_len;
+    x.i = (wa * a.i + wb * b.i) * inv_len;
+    x.g = GOf(r0, f.Inverse(), x.i);
+    if (std::abs(x.g) <= kTolerance * x.i) {
+      converged = true;
+      break;
+    }
+    if (x.g < 0.0) {
+      b = x;
+      if (side < 0) a.g *= 0.5;
+      side = -1;
+    } else {
+      a = x;
+      if (side > 0) b.g *= 0.5;
+      side = 1;
+    }
+    if (glm::length(a.dir - b.dir) < min_bracket) break;
+  }
+  // The ray point o + |q0| dir / i; at i = 0 (r0 / D below double range, only for p at o to
+  // within 1e-300 of the scene's scale) the stored point.
+  glm::dvec3 point = x.i > 0.0 ? o + x.dir * (r0 / x.i) : o;
+  if (!(x.i > 0.0) || !Finite(point)) {
+    const double w = f.Inverse();
+    point = w > 0.0 ? StoredPoint(o, x.dir, w) : o;
+  }
+  return Surface(converged ? ProbeHit::surface : ProbeHit::unconverged, f, point);
+}
+
 }  // namespace
 
 // The linear search takes one step per texel angle (pi/2)/N swept where theta is small (a ray
@@ -463,46 +592,8 @@ ProbeLookup TraceProbe(const DistanceProbe& probe, const glm::dvec3& p, const gl
   const int steps =
       swept < kMaxLinearSteps ? std::max(1, static_cast<int>(swept) + 1) : kMaxLinearSteps;
 
-  // The linear search's points, uniform in alpha from e0 (alpha = 0, i = 1) to s (alpha =
-  // theta, i = 0).
   const double step = theta / steps;
-  // Sample k: i and direction, computed when the texels must decide it (rays the coarse level
-  // clears whole need none). R(k) is the product of R(1), R(2), R(4), R(8) over k's bits.
-  Rotation powers[4];  // R(1), R(2), R(4), R(8)
-  double invs[kMaxLinearSteps + 1];
-  glm::dvec3 dirs[kMaxLinearSteps + 1];
-  invs[0] = 1.0, dirs[0] = e0, invs[steps] = 0.0, dirs[steps] = sd;
-  std::uint32_t have_sample = 1u | 1u << steps;
-  auto sample = [&](int k) {
-    if (!(have_sample >> k & 1u)) {
-      if (!(have_sample >> 31)) {
-        SinCos(step, &powers[0].s, &powers[0].c);
-        for (int j = 1; j < 4; ++j) powers[j] = powers[j - 1] * powers[j - 1];
-        have_sample |= 1u << 31;
-      }
-      Rotation r{1.0, 0.0};  // times a rotation: exactly that rotation
-      for (int j = 0; j < 4; ++j) {
-        if (k >> j & 1) r = r * powers[j];
-      }
-      invs[k] = r.c - cot_t * r.s;
-      dirs[k] = r.c * e0 + r.s * e1;
-      have_sample |= 1u << k;
-    }
-  };
-  auto inv = [&](int k) { return sample(k), invs[k]; };
-  auto dir = [&](int k) -> const glm::dvec3& { return sample(k), dirs[k]; };
-  auto g_of = [&](double w, double i) { return i - std::min(r0 * w, kMaxScaledInverse); };
-  // The bilinear 1/D and g at sample j, located on demand.
-  double w_at[kMaxLinearSteps + 1], g_at[kMaxLinearSteps + 1];
-  std::uint32_t have = 0;
-  auto bilinear = [&](int j) {
-    if (!(have >> j & 1u)) {
-      w_at[j] = texels.Bilinear(dir(j)).Inverse();
-      g_at[j] = g_of(w_at[j], inv(j));
-      have |= 1u << j;
-    }
-    return g_at[j];
-  };
+  Samples smp(texels, e0, e1, sd, cot_t, r0, step, steps);
   // The search proper reads one texel per sample (the nearest); where it finds g <= 0 the
   // bilinear g decides, and the bracket's ends are bilinear, so the refinement runs on the
   // bilinear surface (a sample's nearest and bilinear g differ only within a texel of the
@@ -512,23 +603,9 @@ ProbeLookup TraceProbe(const DistanceProbe& probe, const glm::dvec3& p, const gl
   // of a ray whose surroundings see only the environment).
   // Bit k: sample k's texels must decide (all of them without the acceleration data).
   std::uint32_t open = (2u << steps) - 1;
-  if (texels.accelerated()) {
-    // R(1) in float for it: up to 0.2 rad (at least 8 texels a side) Taylor to x^7 / x^8,
-    // within 1e-12 before the float rounding.
-    float fs1, fc1;
-    if (step <= 0.2) {
-      const auto x = static_cast<float>(step), m = -x * x;
-      fs1 = x * (1.0f + m * (1.0f / 6 + m * (1.0f / 120 + m * (1.0f / 5040))));
-      fc1 = 1.0f + m * (0.5f + m * (1.0f / 24 + m * (1.0f / 720 + m * (1.0f / 40320))));
-    } else {
-      double s1, c1;
-      SinCos(step, &s1, &c1);
-      fs1 = static_cast<float>(s1), fc1 = static_cast<float>(c1);
-    }
-    open = texels.OpenSamples(fc1, fs1, cot_t, e0, e1, sd, steps, r0);
-  }
+  if (texels.accelerated()) open = CoarseOpenSamples(texels, step, cot_t, e0, e1, sd, steps, r0);
   // g(0) = 1 - |q0| / D(e0).
-  if ((open & 1u) && bilinear(0) <= 0.0) return behind(texels.Bilinear(e0), w_at[0]);
+  if ((open & 1u) && smp.bilinear(0) <= 0.0) return behind(texels.Bilinear(e0), smp.w_at(0));
   const std::uint32_t tested = open & ((1u << steps) - 2);
   // Without the acceleration data every sample is open: their texels are located first and
   // prefetched, so that the reads overlap.
@@ -536,71 +613,32 @@ ProbeLookup TraceProbe(const DistanceProbe& probe, const glm::dvec3& p, const gl
   if (!texels.accelerated()) {
     for (std::uint32_t rest = tested; rest; rest &= rest - 1) {
       const int k = std::countr_zero(rest);
-      __builtin_prefetch(nearest[k] = texels.NearestZ(dir(k)));
+      __builtin_prefetch(nearest[k] = texels.NearestZ(smp.dir(k)));
     }
   }
   int hit = -1;
   for (std::uint32_t rest = tested; rest && hit < 0; rest &= rest - 1) {
     const int k = std::countr_zero(rest);  // the next open sample
-    const float z = *(texels.accelerated() ? texels.NearestZ(dir(k)) : nearest[k]);
-    if (g_of(InverseDistance(z), inv(k)) <= 0.0 && bilinear(k) <= 0.0) hit = k;
+    const float z = *(texels.accelerated() ? texels.NearestZ(smp.dir(k)) : nearest[k]);
+    if (smp.g_of(InverseDistance(z), smp.inv(k)) <= 0.0 && smp.bilinear(k) <= 0.0) hit = k;
   }
   if (hit < 0) {
     // At alpha = theta, g = -|q0| / D(s): 0 (no crossing) where s sees the environment.
     if (!(open >> steps & 1u)) return {};
-    bilinear(steps);
-    if (!(w_at[steps] > 0.0)) return {};
+    smp.bilinear(steps);
+    if (!(smp.w_at(steps) > 0.0)) return {};
     hit = steps;
   }
   // The last sample in front (bilinear); g(0) > 0 ends the walk (g(0) <= 0, which the checks
   // above rule out, would be p behind the stored surface).
   int before = hit - 1;
-  while (bilinear(before) <= 0.0) {
-    if (before == 0) return behind(texels.Bilinear(e0), w_at[0]);
+  while (smp.bilinear(before) <= 0.0) {
+    if (before == 0) return behind(texels.Bilinear(e0), smp.w_at(0));
     hit = before--;
   }
-  RayPoint a{dir(before), inv(before), g_at[before]}, b{dir(hit), inv(hit), g_at[hit]};
-
-  // Illinois (regula falsi, the retained end's g halved when the same end is kept twice) in the
-  // bracket g(a) > 0 >= g(b), on the homogeneous ray points.
-  RayPoint x = b;
-  bool converged = b.g == 0.0;
-  Footprint f;  // x's
-  if (converged) f = texels.Bilinear(x.dir);
-  int side = 0;
-  const double min_bracket = kMinBracketTexels * 0.5 * std::numbers::pi / map.size;
-  for (int it = 0; it < kMaxSecantSteps && !converged; ++it) {
-    const double inv_den = 1.0 / (a.g - b.g);
-    const double wa = -b.g * inv_den, wb = a.g * inv_den;
-    const glm::dvec3 d = wa * a.dir + wb * b.dir;
-    f = texels.Bilinear(d);  // d's direction (the lookup need not wait for |d|)
-    const double inv_len = 1.0 / glm::length(d);
-    x.dir = d * inv_len;
-    x.i = (wa * a.i + wb * b.i) * inv_len;
-    x.g = g_of(f.Inverse(), x.i);
-    if (std::abs(x.g) <= kTolerance * x.i) {
-      converged = true;
-      break;
-    }
-    if (x.g < 0.0) {
-      b = x;
-      if (side < 0) a.g *= 0.5;
-      side = -1;
-    } else {
-      a = x;
-      if (side > 0) b.g *= 0.5;
-      side = 1;
-    }
-    if (glm::length(a.dir - b.dir) < min_bracket) break;
-  }
-  // The ray point o + |q0| dir / i; at i = 0 (r0 / D below double range, only for p at o to
-  // within 1e-300 of the scene's scale) the stored point.
-  glm::dvec3 point = x.i > 0.0 ? o + x.dir * (r0 / x.i) : o;
-  if (!(x.i > 0.0) || !Finite(point)) {
-    const double w = f.Inverse();
-    point = w > 0.0 ? StoredPoint(o, x.dir, w) : o;
-  }
-  return Surface(converged ? ProbeHit::surface : ProbeHit::unconverged, f, point);
+  const RayPoint a{smp.dir(before), smp.inv(before), smp.g_at(before)};
+  const RayPoint b{smp.dir(hit), smp.inv(hit), smp.g_at(hit)};
+  return Refine(texels, o, r0, map.size, a, b);
 }
 
 namespace {
