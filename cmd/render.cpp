@@ -275,10 +275,8 @@ int RenderFrame(const RenderOptions& opt, render::RenderSettings rs, const Prepa
   return kExitOk;
 }
 
-}  // namespace
-
-Runner SetupRender(CLI::App& sub) {
-  auto opt = std::make_shared<RenderOptions>();
+// The options of lensmap render, into opt.
+void AddRenderOptions(CLI::App& sub, RenderOptions* opt) {
   sub.add_option("SCENE", opt->scene, kSceneHelp)->required()->check(CLI::ExistingFile);
   AddGltfOptions(sub, &opt->gltf);
   sub.add_option("-o,--output", opt->output, "Output EXR (default: the scene's render.output)");
@@ -296,8 +294,7 @@ Runner SetupRender(CLI::App& sub) {
   sub.add_option("--preview", opt->preview, "Also write an 8-bit sRGB preview (PNG, JPEG, ...)");
   sub.add_option("--pixel-type", opt->pixel_type, "EXR pixel type (default half)")
       ->check(CLI::IsMember({"half", "float"}));
-  sub.add_option("--model", opt->model,
-                 "Refraction model of glass objects (overrides the scene's)")
+  sub.add_option("--model", opt->model, "Refraction model of glass objects (overrides the scene's)")
       ->check(CLI::IsMember(CliModelNames(true)));
   sub.add_flag("--fresnel-split", opt->fresnel_split,
                "raytrace: split every interface into reflected and refracted paths (physically "
@@ -341,168 +338,199 @@ Runner SetupRender(CLI::App& sub) {
       ->check(CLI::Validator(
           [](std::string& s) { return ParseByteSize(s) ? "" : "expected a size such as 16G"; },
           "SIZE"));
+}
 
-  return [opt]() -> int {
-    const auto t0 = std::chrono::steady_clock::now();
-    InstallTerminationHandlers();
-    std::string budget_error;
-    std::uint64_t budget = 0;
-    if (!MemoryLimit(opt->memory_limit, budget, &budget_error)) {
-      Fail("render", budget_error);
-      return kExitUsage;
+// The frames to render and their outputs (the command line's over the scene's). Returns the
+// exit code, 0 when done.
+int FrameJobsOf(const RenderOptions& opt, const scenefile::SceneFile& sc,
+                const std::optional<FrameRange>& range, std::vector<FrameJob>& jobs) {
+  // Command-line options override the scene's render block.
+  std::string output = !opt.output.empty() ? opt.output : sc.render.output;
+  if (output.empty()) return Fail("render", "no output: give -o OUT.exr or render.output");
+  const std::string preview = !opt.preview.empty() ? opt.preview : sc.render.preview;
+  // The frames and their outputs: the patterns expanded (a render without --frames or
+  // --frame writes to the names as given).
+  if (!range) jobs.push_back({std::nullopt, output, preview});
+  if (range) {
+    std::vector<std::string> names, previews;
+    std::string error;
+    if (!ExpandFrames(output, *range, names, &error) ||
+        (!preview.empty() && !ExpandFrames(preview, *range, previews, &error))) {
+      Fail("render", error);
+      // (A name from the command line is a bad command line; the scene's, bad input.)
+      const bool given = names.empty() ? !opt.output.empty() : !opt.preview.empty();
+      return given ? kExitUsage : kExitFailure;
     }
-    std::string frames_error;
-    const std::optional<FrameRange> range = FramesOf(*opt, &frames_error);
-    if (!frames_error.empty()) {
-      Fail("render", frames_error);
-      return kExitUsage;
-    }
-    auto loaded = scenefile::LoadAnyScene(opt->scene, opt->gltf);
-    if (!loaded) return Fail("render", loaded.error().message);
-    scenefile::SceneFile& sc = *loaded;
-    for (const std::string& w : sc.warnings) Warn("render", w);
+    for (long i = 0; i < range->count(); ++i)
+      jobs.push_back(
+          {range->at(i), names[std::size_t(i)], previews.empty() ? "" : previews[std::size_t(i)]});
+  }
+  return kExitOk;
+}
 
-    // Command-line options override the scene's render block.
-    std::string output = !opt->output.empty() ? opt->output : sc.render.output;
-    if (output.empty()) return Fail("render", "no output: give -o OUT.exr or render.output");
-    const std::string preview = !opt->preview.empty() ? opt->preview : sc.render.preview;
-    // The frames and their outputs: the patterns expanded (a render without --frames or
-    // --frame writes to the names as given).
-    std::vector<FrameJob> jobs;
-    if (!range) jobs.push_back({std::nullopt, output, preview});
-    if (range) {
-      std::vector<std::string> names, previews;
-      std::string error;
-      if (!ExpandFrames(output, *range, names, &error) ||
-          (!preview.empty() && !ExpandFrames(preview, *range, previews, &error))) {
-        Fail("render", error);
-        // (A name from the command line is a bad command line; the scene's, bad input.)
-        const bool given = names.empty() ? !opt->output.empty() : !opt->preview.empty();
-        return given ? kExitUsage : kExitFailure;
-      }
-      for (long i = 0; i < range->count(); ++i)
-        jobs.push_back({range->at(i), names[std::size_t(i)],
-                        previews.empty() ? "" : previews[std::size_t(i)]});
-    }
-    std::vector<std::filesystem::path> outputs;
-    for (const FrameJob& job : jobs) {
-      outputs.emplace_back(job.output);
-      if (!job.preview.empty()) outputs.emplace_back(job.preview);
-    }
-    if (const Status st = io::CheckOutputs(outputs, sc.inputs); !st)
-      return Fail("render", st.error().message);
-    if (!opt->size.empty()) {
-      int w, h;
-      if (!ParseSize(opt->size, w, h))
-        return Fail("render", "--size " + opt->size + ": expected WxH, e.g. 1920x1080");
-      sc.scene.camera.width = w;
-      sc.scene.camera.height = h;
-    }
-    render::RenderSettings rs;
-    rs.spp = opt->spp > 0 ? opt->spp : sc.render.spp;
-    rs.tile = opt->tile > 0 ? opt->tile : sc.render.tile;
-    rs.threads = opt->threads;
-    rs.layers = opt->layers > 0 ? opt->layers : sc.render.layers;
-    if (opt->region.size() == 4)
-      rs.region = render::Region{opt->region[0], opt->region[1], opt->region[2], opt->region[3]};
-    std::vector<std::string> aovs = !opt->aovs.empty() ? opt->aovs : sc.render.aovs;
-    for (const std::string& a : aovs) {
-      rs.aov_depth |= a == "depth";
-      rs.aov_normal |= a == "normal";
-      rs.aov_id |= a == "id";
-      rs.aov_uv |= a == "uv";
-      rs.aov_lens |= a == "lens";
-    }
-    rs.model = sc.render.model;
-    if (!opt->model.empty()) {
-      rs.model = *scene::ParseModelName(opt->model);
-      // The command line overrides every object's own model too.
-      builder::OverrideObjectModels(sc.scene);
-    }
-    if (Status st = render::CheckMemoryBudget(rs, sc.scene.camera, budget,
-                                                       render::PeelsGlass(sc.scene));
-        !st)
-      return Fail("render", opt->scene + ": " + st.error().message +
-                                " (--memory-limit SIZE or LENSMAP_MEMORY_LIMIT raises it)");
-    const std::string bake_dir = !opt->bake.empty() ? opt->bake : sc.render.bake;
-    if (rs.model == scene::RenderModel::raytrace && !opt->bake.empty())
-      Warn("render", "--bake: raytrace traces the scene itself; the bake is not read");
+// The render settings: the command line's options over the scene's render block (--size
+// sets the scene's camera, --model overrides the objects' own models), within the memory
+// budget. Returns the exit code, 0 when done.
+int RenderSettingsOf(const RenderOptions& opt, std::uint64_t budget, scenefile::SceneFile& sc,
+                     render::RenderSettings& rs) {
+  if (!opt.size.empty()) {
+    int w, h;
+    if (!ParseSize(opt.size, w, h))
+      return Fail("render", "--size " + opt.size + ": expected WxH, e.g. 1920x1080");
+    sc.scene.camera.width = w;
+    sc.scene.camera.height = h;
+  }
+  rs.spp = opt.spp > 0 ? opt.spp : sc.render.spp;
+  rs.tile = opt.tile > 0 ? opt.tile : sc.render.tile;
+  rs.threads = opt.threads;
+  rs.layers = opt.layers > 0 ? opt.layers : sc.render.layers;
+  if (opt.region.size() == 4)
+    rs.region = render::Region{opt.region[0], opt.region[1], opt.region[2], opt.region[3]};
+  std::vector<std::string> aovs = !opt.aovs.empty() ? opt.aovs : sc.render.aovs;
+  for (const std::string& a : aovs) {
+    rs.aov_depth |= a == "depth";
+    rs.aov_normal |= a == "normal";
+    rs.aov_id |= a == "id";
+    rs.aov_uv |= a == "uv";
+    rs.aov_lens |= a == "lens";
+  }
+  rs.model = sc.render.model;
+  if (!opt.model.empty()) {
+    rs.model = *scene::ParseModelName(opt.model);
+    // The command line overrides every object's own model too.
+    builder::OverrideObjectModels(sc.scene);
+  }
+  if (Status st =
+          render::CheckMemoryBudget(rs, sc.scene.camera, budget, render::PeelsGlass(sc.scene));
+      !st)
+    return Fail("render", opt.scene + ": " + st.error().message +
+                              " (--memory-limit SIZE or LENSMAP_MEMORY_LIMIT raises it)");
+  return kExitOk;
+}
 
-    // Each frame's camera, and the frames whose outputs are there already.
-    const scene::Camera base = sc.scene.camera;
-    std::vector<scene::Camera> cameras;
-    std::vector<glm::dvec3> positions = {base.position};  // the scene's camera first
-    std::vector<bool> skip;
-    for (const FrameJob& job : jobs) {
-      cameras.push_back(job.frame ? scene::CameraAt(sc.camera_path, base, double(*job.frame))
-                                  : base);
-      positions.push_back(cameras.back().position);
-      const render::Region region =
-          rs.region.value_or(render::Region{0, 0, base.width, base.height});
-      skip.push_back(opt->skip_existing &&
-                     IsCompleteExr(job.output, base.width, base.height, region) &&
-                     (job.preview.empty() || std::filesystem::exists(job.preview)));
-    }
-    // The view-independent work, once per set of camera sides (builder::CameraSides; one for
-    // nearly every path): the glass pass and the near field. The bake folder was baked with
-    // the scene's own camera: read for the frames on its sides.
-    const std::vector<std::vector<int>> sides = builder::CameraSides(sc.scene, positions);
-    std::optional<scenefile::SceneFile> pristine;  // the scene unprepared, when needed again
-    const std::vector<int>* first_sides = nullptr;
-    for (std::size_t i = 0; i < jobs.size() && !pristine; ++i) {
-      if (skip[i]) continue;
-      if (!first_sides) first_sides = &sides[i + 1];
-      if (sides[i + 1] != *first_sides) pristine = sc;
-    }
-    std::map<std::vector<int>, Prepared> prepared;
-    double preprocess_seconds = 0;
-    int rendered = 0, skipped = 0;
-    for (std::size_t i = 0; i < jobs.size(); ++i) {
-      if (skip[i]) {
-        ++skipped;
-        if (opt->json) {
-          nlohmann::ordered_json j;
-          if (jobs[i].frame) j["frame"] = *jobs[i].frame;
-          j["output"] = jobs[i].output;
-          j["skipped"] = true;
-          std::cout << j.dump() << std::endl;
-        }
-        continue;
+// Prepares and renders the frames of `jobs` (the ones whose outputs are there already left out
+// with --skip-existing). `sc` is moved from. Returns the exit code.
+int RenderJobs(const RenderOptions& opt, const render::RenderSettings& rs, scenefile::SceneFile& sc,
+               const std::vector<FrameJob>& jobs, const std::vector<std::filesystem::path>& outputs,
+               bool frames, std::chrono::steady_clock::time_point t0) {
+  const std::string bake_dir = !opt.bake.empty() ? opt.bake : sc.render.bake;
+  if (rs.model == scene::RenderModel::raytrace && !opt.bake.empty())
+    Warn("render", "--bake: raytrace traces the scene itself; the bake is not read");
+
+  // Each frame's camera, and the frames whose outputs are there already.
+  const scene::Camera base = sc.scene.camera;
+  std::vector<scene::Camera> cameras;
+  std::vector<glm::dvec3> positions = {base.position};  // the scene's camera first
+  std::vector<bool> skip;
+  for (const FrameJob& job : jobs) {
+    cameras.push_back(job.frame ? scene::CameraAt(sc.camera_path, base, double(*job.frame)) : base);
+    positions.push_back(cameras.back().position);
+    const render::Region region = rs.region.value_or(render::Region{0, 0, base.width, base.height});
+    skip.push_back(opt.skip_existing &&
+                   IsCompleteExr(job.output, base.width, base.height, region) &&
+                   (job.preview.empty() || std::filesystem::exists(job.preview)));
+  }
+  // The view-independent work, once per set of camera sides (builder::CameraSides; one for
+  // nearly every path): the glass pass and the near field. The bake folder was baked with
+  // the scene's own camera: read for the frames on its sides.
+  const std::vector<std::vector<int>> sides = builder::CameraSides(sc.scene, positions);
+  std::optional<scenefile::SceneFile> pristine;  // the scene unprepared, when needed again
+  const std::vector<int>* first_sides = nullptr;
+  for (std::size_t i = 0; i < jobs.size() && !pristine; ++i) {
+    if (skip[i]) continue;
+    if (!first_sides) first_sides = &sides[i + 1];
+    if (sides[i + 1] != *first_sides) pristine = sc;
+  }
+  std::map<std::vector<int>, Prepared> prepared;
+  double preprocess_seconds = 0;
+  int rendered = 0, skipped = 0;
+  for (std::size_t i = 0; i < jobs.size(); ++i) {
+    if (skip[i]) {
+      ++skipped;
+      if (opt.json) {
+        nlohmann::ordered_json j;
+        if (jobs[i].frame) j["frame"] = *jobs[i].frame;
+        j["output"] = jobs[i].output;
+        j["skipped"] = true;
+        std::cout << j.dump() << std::endl;
       }
-      auto it = prepared.find(sides[i + 1]);
-      if (it == prepared.end()) {
-        const auto p0 = std::chrono::steady_clock::now();
-        Prepared p{prepared.empty() ? std::move(sc) : *pristine, {}, {}, false};
-        p.file.scene.camera = cameras[i];
-        const bool read_bake = !bake_dir.empty() && sides[i + 1] == sides[0];
-        if (int code = PrepareForRender(*opt, rs, bake_dir, read_bake, outputs, p); code != 0)
-          return code;
-        if (!bake_dir.empty() && !read_bake)
-          Warn("render", opt->scene + ": frame " + std::to_string(*jobs[i].frame) +
-                             ": the camera is on the other side of a fitted lens than the "
-                             "scene's camera; its near field is baked, not read");
-        preprocess_seconds += std::chrono::duration<double>(
-                                  std::chrono::steady_clock::now() - (prepared.empty() ? t0 : p0))
-                                  .count();
-        it = prepared.emplace(sides[i + 1], std::move(p)).first;
-      }
-      Prepared& p = it->second;
+      continue;
+    }
+    auto it = prepared.find(sides[i + 1]);
+    if (it == prepared.end()) {
+      const auto p0 = std::chrono::steady_clock::now();
+      Prepared p{prepared.empty() ? std::move(sc) : *pristine, {}, {}, false};
       p.file.scene.camera = cameras[i];
-      if (int code = RenderFrame(*opt, rs, p, bake_dir, jobs[i]); code != 0) return code;
-      ++rendered;
+      const bool read_bake = !bake_dir.empty() && sides[i + 1] == sides[0];
+      if (int code = PrepareForRender(opt, rs, bake_dir, read_bake, outputs, p); code != 0)
+        return code;
+      if (!bake_dir.empty() && !read_bake)
+        Warn("render", opt.scene + ": frame " + std::to_string(*jobs[i].frame) +
+                           ": the camera is on the other side of a fitted lens than the "
+                           "scene's camera; its near field is baked, not read");
+      preprocess_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() -
+                                                          (prepared.empty() ? t0 : p0))
+                                .count();
+      it = prepared.emplace(sides[i + 1], std::move(p)).first;
     }
-    if (opt->json && range)
-      std::cout << nlohmann::ordered_json{
-                       {"frames", rendered},
-                       {"skipped", skipped},
-                       {"preprocess_seconds", preprocess_seconds},
-                       {"seconds", std::chrono::duration<double>(
-                                       std::chrono::steady_clock::now() - t0)
-                                       .count()}}
-                       .dump()
-                << std::endl;
-    return kExitOk;
-  };
+    Prepared& p = it->second;
+    p.file.scene.camera = cameras[i];
+    if (int code = RenderFrame(opt, rs, p, bake_dir, jobs[i]); code != 0) return code;
+    ++rendered;
+  }
+  if (opt.json && frames)
+    std::cout << nlohmann::ordered_json{{"frames", rendered},
+                                        {"skipped", skipped},
+                                        {"preprocess_seconds", preprocess_seconds},
+                                        {"seconds", std::chrono::duration<double>(
+                                                        std::chrono::steady_clock::now() - t0)
+                                                        .count()}}
+                     .dump()
+              << std::endl;
+  return kExitOk;
+}
+
+// lensmap render: the scene, its frames and their outputs, the settings, then the frames.
+int RunRender(const RenderOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  InstallTerminationHandlers();
+  std::string budget_error;
+  std::uint64_t budget = 0;
+  if (!MemoryLimit(opt.memory_limit, budget, &budget_error)) {
+    Fail("render", budget_error);
+    return kExitUsage;
+  }
+  std::string frames_error;
+  const std::optional<FrameRange> range = FramesOf(opt, &frames_error);
+  if (!frames_error.empty()) {
+    Fail("render", frames_error);
+    return kExitUsage;
+  }
+  auto loaded = scenefile::LoadAnyScene(opt.scene, opt.gltf);
+  if (!loaded) return Fail("render", loaded.error().message);
+  scenefile::SceneFile& sc = *loaded;
+  for (const std::string& w : sc.warnings) Warn("render", w);
+
+  std::vector<FrameJob> jobs;
+  if (const int code = FrameJobsOf(opt, sc, range, jobs); code != kExitOk) return code;
+  std::vector<std::filesystem::path> outputs;
+  for (const FrameJob& job : jobs) {
+    outputs.emplace_back(job.output);
+    if (!job.preview.empty()) outputs.emplace_back(job.preview);
+  }
+  if (const Status st = io::CheckOutputs(outputs, sc.inputs); !st)
+    return Fail("render", st.error().message);
+  render::RenderSettings rs;
+  if (const int code = RenderSettingsOf(opt, budget, sc, rs); code != kExitOk) return code;
+  return RenderJobs(opt, rs, sc, jobs, outputs, range.has_value(), t0);
+}
+
+}  // namespace
+
+Runner SetupRender(CLI::App& sub) {
+  auto opt = std::make_shared<RenderOptions>();
+  AddRenderOptions(sub, opt.get());
+  return [opt]() -> int { return RunRender(*opt); };
 }
 
 }  // namespace lensmap::cli
