@@ -30,7 +30,7 @@ constexpr const char* kCmd = "compare";
 struct CompareOptions {
   std::string scene;
   scenefile::GltfOptions gltf;  // for a glTF SCENE
-  std::string models;  // default: every model but raytrace
+  std::string models;           // default: every model but raytrace
   std::string reference = "raytrace";
   int runs = 5;
   int spp = 0;
@@ -60,10 +60,8 @@ std::optional<compare::Part> ParsePartOption(const std::string& text) {
   return compare::Part{text.substr(0, eq), *lo, *hi, {}};
 }
 
-}  // namespace
-
-Runner SetupCompare(CLI::App& sub) {
-  auto opt = std::make_shared<CompareOptions>();
+// The options of lensmap compare, into opt.
+void AddCompareOptions(CLI::App& sub, CompareOptions* opt) {
   sub.add_option("SCENE", opt->scene, kSceneHelp)->required()->check(CLI::ExistingFile);
   AddGltfOptions(sub, &opt->gltf);
   for (const std::string& m : CliModelNames(false))
@@ -101,193 +99,228 @@ Runner SetupCompare(CLI::App& sub) {
           ""));
   sub.add_flag("--json", opt->json, "Print report.json on stdout");
   sub.add_flag("--quiet", opt->quiet, "No table on stderr");
+}
 
-  return [opt]() -> int {
-    // The command line first: nothing is loaded or written when it is wrong.
-    std::vector<std::string> names;
-    std::vector<scene::RenderModel> models;
-    {
-      std::stringstream ss(opt->models);
-      std::string name;
-      while (std::getline(ss, name, ',')) {
-        if (name.empty()) continue;
-        auto m = scene::ParseModelName(name);
-        if (!m || *m == scene::RenderModel::raytrace)
-          return Fail(kCmd, "--models: unknown model \"" + name + "\" (expected " +
-                                NameList(CliModelNames(false)) + ")");
-        if (std::find(names.begin(), names.end(), name) != names.end()) continue;
-        names.push_back(name);
-        models.push_back(*m);
+// --models into the models under test and their names, raytrace refused and repeats dropped.
+// Returns kExitOk, or the exit code of the error it printed.
+int ParseModelsOption(const CompareOptions& opt, std::vector<std::string>& names,
+                      std::vector<scene::RenderModel>& models) {
+  std::stringstream ss(opt.models);
+  std::string name;
+  while (std::getline(ss, name, ',')) {
+    if (name.empty()) continue;
+    auto m = scene::ParseModelName(name);
+    if (!m || *m == scene::RenderModel::raytrace)
+      return Fail(kCmd, "--models: unknown model \"" + name + "\" (expected " +
+                            NameList(CliModelNames(false)) + ")");
+    if (std::find(names.begin(), names.end(), name) != names.end()) continue;
+    names.push_back(name);
+    models.push_back(*m);
+  }
+  if (models.empty()) return Fail(kCmd, "--models: no model given");
+  return kExitOk;
+}
+
+// A model's heat map (<model>_angle.png): its angles in sRGB-encoded values over the dimmed
+// reference elsewhere, its colour scale drawn below it.
+io::Image HeatMapImage(const render::Frame& ref, const std::vector<float>& angles,
+                       const std::vector<std::uint8_t>& mask, const compare::Report& report) {
+  const int iw = ref.region.width(), ih = ref.region.height();
+  compare::RgbCanvas heat;
+  heat.width = iw;
+  heat.height = ih;
+  heat.pixels.resize(std::size_t(iw) * ih);
+  for (int y = 0; y < ih; ++y)
+    for (int x = 0; x < iw; ++x) {
+      const std::size_t i = std::size_t(y) * iw + x;
+      if (mask[i]) {
+        heat.at(x, y) = compare::RampSrgb(angles[i] / report.heatmap_scale_deg);
+      } else {
+        const float* r = &ref.pixels[i * ref.channels()];
+        const float lum = std::max(0.0f, 0.2126f * r[0] + 0.7152f * r[1] + 0.0722f * r[2]);
+        const float g = std::isfinite(lum) ? 0.25f * lum / (1 + lum) : 0.0f;
+        heat.at(x, y) = glm::vec3(compare::LinearToSrgb(g));
       }
-      if (models.empty()) return Fail(kCmd, "--models: no model given");
     }
-    int w = 0, h = 0;
-    if (!opt->size.empty() && !ParseSize(opt->size, w, h))
-      return Fail(kCmd, "--size " + opt->size + ": expected WxH, e.g. 160x120");
-    const fs::path dir = !opt->output.empty()
-                             ? fs::path(opt->output)
-                             : fs::path("compare-" + fs::path(opt->scene).stem().string());
-    std::error_code ec;
-    if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
-      return Fail(kCmd, dir.string() + ": exists and is not a folder");
+  const compare::RgbCanvas legend = compare::WithLegend(heat, report.heatmap_scale_deg);
+  io::Image p = io::MakeImage(legend.width, legend.height, 3);
+  p.source_type = io::PixelType::uint8;
+  for (int y = 0; y < legend.height; ++y)
+    for (int x = 0; x < legend.width; ++x)
+      for (int ch = 0; ch < 3; ++ch) p.pixel(x, y)[ch] = compare::SrgbToLinear(legend.at(x, y)[ch]);
+  p.SetMeta("lensmap:heatmap_scale_deg", std::to_string(report.heatmap_scale_deg));
+  return p;
+}
 
-    auto loaded = scenefile::LoadAnyScene(opt->scene, opt->gltf);
-    if (!loaded) return Fail(kCmd, loaded.error().message);
-    scenefile::SceneFile& sc = *loaded;
-    for (const std::string& warning : sc.warnings) Warn(kCmd, warning);
-    // The parts: the scene's, then the command line's.
-    std::vector<compare::Part> parts;
-    for (const scenefile::ComparePart& p : sc.compare.parts)
-      parts.push_back({p.name, p.min, p.max, p.objects});
-    for (const std::string& text : opt->parts) parts.push_back(*ParsePartOption(text));
-    if (const Status st = compare::CheckParts(parts); !st) {
-      Fail(kCmd, "--part: " + st.error().message);
-      return kExitUsage;
-    }
-    if (w > 0) {
-      sc.scene.camera.width = w;
-      sc.scene.camera.height = h;
-    }
-    // Every glass object prepared for every model under test, before any timing.
-    builder::OverrideObjectModels(sc.scene);
-    // The near field as `lensmap render` asks for it; glass seen in a probe is shaded with the
-    // scene's model.
-    const nearfield::NearFieldRequest request =
-        NearFieldRequestOf(sc.render.near_field, opt->near_field);
-    const scene::RenderModel bake_model = sc.render.model == scene::RenderModel::raytrace
-                                              ? scene::RenderModel::paraxial
-                                              : sc.render.model;
-    auto plans = nearfield::PlanProbes(sc.scene, request);
-    if (!plans) return Fail(kCmd, opt->scene + ": " + plans.error().message);
-    std::vector<scene::RenderModel> prepared = models;
-    if (!plans->empty()) prepared.push_back(bake_model);
-    builder::PrepareStats prep;
-    if (const Status st = scenefile::PrepareScene(sc, prepared, {CacheDirOf(opt->cache)}, &prep);
-        !st)
-      return Fail(kCmd, st.error().message);
-    for (const std::string& w : prep.warnings) Warn(kCmd, opt->scene + ": " + w);
-    // The files DIR receives, none of them one of the scene's inputs.
-    std::vector<fs::path> outputs = {dir / "reference.exr"};
-    for (const std::string& name : names) {
-      for (const char* suffix : {".exr", "_angle.exr", "_angle.png"})
-        outputs.push_back(dir / (name + suffix));
-      if (!plans->empty()) outputs.push_back(dir / (name + "_nf.exr"));
-    }
-    for (const char* name : {"report.csv", "plot.svg", "report.json"})
-      outputs.push_back(dir / name);
-    if (!parts.empty()) outputs.push_back(dir / "parts.exr");
-    if (fs::is_directory(dir, ec))
-      if (const Status st = io::CheckOutputs(outputs, sc.inputs); !st)
-        return Fail(kCmd, st.error().message);
-
-    compare::RunOptions ro;
-    ro.models = models;
-    ro.runs = opt->runs;
-    ro.spp = opt->spp > 0 ? opt->spp : sc.render.spp;
-    ro.tile = sc.render.tile;
-    ro.threads = opt->threads;
-    ro.near_field = request;
-    ro.bake_model = bake_model;
-    ro.parts = parts;
-    ro.reference_max_depth = opt->max_depth;
-    ProgressBar bar(!opt->quiet && StderrIsTerminal(), "renders");
-    auto run = compare::RunComparison(sc.scene, ro, [&bar](int done, int total) {
-      bar.Update(std::size_t(done), std::size_t(total));
-    });
-    if (!run) return Fail(kCmd, opt->scene + ": " + run.error().message);
-    compare::Report& report = run->report;
-    report.scene = opt->scene;
-    const render::Frame& ref = run->reference;
-    const std::vector<render::Frame>& frames = run->frames;
-    const std::vector<std::vector<float>>& angle_maps = run->angle_maps;
-    const std::vector<std::uint8_t>& mask = run->glass_mask;
-
-    // The images: reference.exr, <row>.exr, and per model <model>_angle.exr (channel angle_deg)
-    // and <model>_angle.png (the colour ramp over the dimmed reference), one transaction. A
-    // near-field row has the directions of its model: no heat maps of its own.
-    const int iw = ref.region.width(), ih = ref.region.height();
-    std::vector<io::Image> images;
-    std::vector<std::string> paths;
-    images.reserve(3 * frames.size() + 1);
+// The images of DIR and their paths: reference.exr, <row>.exr, and per model <model>_angle.exr
+// (channel angle_deg) and <model>_angle.png (the colour ramp over the dimmed reference),
+// parts.exr when there are parts. A near-field row has the directions of its model: no heat
+// maps of its own.
+void CollectImages(const std::string& scene, const fs::path& dir, const compare::Comparison& run,
+                   const std::vector<compare::Part>& parts, std::vector<io::Image>& images,
+                   std::vector<std::string>& paths) {
+  const compare::Report& report = run.report;
+  const render::Frame& ref = run.reference;
+  const std::vector<render::Frame>& frames = run.frames;
+  const std::vector<std::vector<float>>& angle_maps = run.angle_maps;
+  const std::vector<std::uint8_t>& mask = run.glass_mask;
+  const int iw = ref.region.width(), ih = ref.region.height();
+  images.reserve(3 * frames.size() + 1);
+  images.push_back(
+      render::FrameToImage(ref, {scene, "raytrace", report.spp, report.reference_seconds}));
+  paths.push_back((dir / "reference.exr").string());
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    const compare::ModelRow& row = report.models[k];
+    const std::string& name = row.model;
     images.push_back(render::FrameToImage(
-        ref, {opt->scene, "raytrace", report.spp, report.reference_seconds}));
-    paths.push_back((dir / "reference.exr").string());
-    for (std::size_t k = 0; k < frames.size(); ++k) {
-      const compare::ModelRow& row = report.models[k];
-      const std::string& name = row.model;
-      images.push_back(render::FrameToImage(
-          frames[k], {opt->scene, compare::RowLabel(row), report.spp, row.seconds_median}));
-      paths.push_back((dir / (compare::RowFileStem(row) + ".exr")).string());
-      if (row.near_field) continue;
-      io::Image a = io::MakeImage(iw, ih, 1);
-      a.channel_names = {"angle_deg"};
-      a.pixels = angle_maps[k];
-      a.SetMeta("lensmap:model", name);
-      a.SetMeta("ImageDescription",
-                "angle in degrees between the model's refracted direction "
-                "and the reference's exit direction");
-      images.push_back(std::move(a));
-      paths.push_back((dir / (name + "_angle.exr")).string());
-      // The heat map in sRGB-encoded values, its colour scale drawn below it.
-      compare::RgbCanvas heat;
-      heat.width = iw;
-      heat.height = ih;
-      heat.pixels.resize(std::size_t(iw) * ih);
-      for (int y = 0; y < ih; ++y)
-        for (int x = 0; x < iw; ++x) {
-          const std::size_t i = std::size_t(y) * iw + x;
-          if (mask[i]) {
-            heat.at(x, y) = compare::RampSrgb(angle_maps[k][i] / report.heatmap_scale_deg);
-          } else {
-            const float* r = &ref.pixels[i * ref.channels()];
-            const float lum = std::max(0.0f, 0.2126f * r[0] + 0.7152f * r[1] + 0.0722f * r[2]);
-            const float g = std::isfinite(lum) ? 0.25f * lum / (1 + lum) : 0.0f;
-            heat.at(x, y) = glm::vec3(compare::LinearToSrgb(g));
-          }
-        }
-      const compare::RgbCanvas legend = compare::WithLegend(heat, report.heatmap_scale_deg);
-      io::Image p = io::MakeImage(legend.width, legend.height, 3);
-      p.source_type = io::PixelType::uint8;
-      for (int y = 0; y < legend.height; ++y)
-        for (int x = 0; x < legend.width; ++x)
-          for (int ch = 0; ch < 3; ++ch) p.pixel(x, y)[ch] = compare::SrgbToLinear(legend.at(x, y)[ch]);
-      p.SetMeta("lensmap:heatmap_scale_deg", std::to_string(report.heatmap_scale_deg));
-      images.push_back(std::move(p));
-      paths.push_back((dir / (name + "_angle.png")).string());
-    }
-    // parts.exr: per pixel 1 + the index of its part, 0 elsewhere (glass in no part included).
-    if (!parts.empty()) {
-      io::Image labels = io::MakeImage(iw, ih, 1);
-      labels.channel_names = {"part"};
-      for (std::size_t i = 0; i < run->part_of.size(); ++i)
-        labels.pixels[i] = float(run->part_of[i] + 1);
-      std::string names;
-      for (const compare::Part& p : parts) names += (names.empty() ? "" : ",") + p.name;
-      labels.SetMeta("lensmap:parts", names);
-      labels.SetMeta("ImageDescription",
-                     "1 + the index of the part holding the pixel's first glass hit, 0: none");
-      images.push_back(std::move(labels));
-      paths.push_back((dir / "parts.exr").string());
-    }
-    // Every file of DIR, one transaction.
-    io::OutputTransaction files;
-    for (std::size_t i = 0; i < images.size(); ++i) io::AddImage(files, paths[i], images[i]);
-    const std::string json = compare::ReportJson(report);
-    files.AddBytes(dir / "report.csv", compare::ReportCsv(report));
-    files.AddBytes(dir / "plot.svg", compare::PlotSvg(report));
-    files.AddBytes(dir / "report.json", json);
+        frames[k], {scene, compare::RowLabel(row), report.spp, row.seconds_median}));
+    paths.push_back((dir / (compare::RowFileStem(row) + ".exr")).string());
+    if (row.near_field) continue;
+    io::Image a = io::MakeImage(iw, ih, 1);
+    a.channel_names = {"angle_deg"};
+    a.pixels = angle_maps[k];
+    a.SetMeta("lensmap:model", name);
+    a.SetMeta("ImageDescription",
+              "angle in degrees between the model's refracted direction "
+              "and the reference's exit direction");
+    images.push_back(std::move(a));
+    paths.push_back((dir / (name + "_angle.exr")).string());
+    images.push_back(HeatMapImage(ref, angle_maps[k], mask, report));
+    paths.push_back((dir / (name + "_angle.png")).string());
+  }
+  // parts.exr: per pixel 1 + the index of its part, 0 elsewhere (glass in no part included).
+  if (!parts.empty()) {
+    io::Image labels = io::MakeImage(iw, ih, 1);
+    labels.channel_names = {"part"};
+    for (std::size_t i = 0; i < run.part_of.size(); ++i)
+      labels.pixels[i] = float(run.part_of[i] + 1);
+    std::string names;
+    for (const compare::Part& p : parts) names += (names.empty() ? "" : ",") + p.name;
+    labels.SetMeta("lensmap:parts", names);
+    labels.SetMeta("ImageDescription",
+                   "1 + the index of the part holding the pixel's first glass hit, 0: none");
+    images.push_back(std::move(labels));
+    paths.push_back((dir / "parts.exr").string());
+  }
+}
 
-    const bool created = !fs::exists(dir, ec);
-    fs::create_directories(dir, ec);
-    if (ec) return Fail(kCmd, dir.string() + ": cannot create the folder: " + ec.message());
-    if (const Status st = files.Commit(); !st) {
-      if (created) fs::remove_all(dir, ec);
+// Writes DIR: the images and the reports, one transaction (the folder created for it is
+// removed again when it fails); then the table on stderr and report.json on stdout.
+int WriteFolder(const CompareOptions& opt, const fs::path& dir, const compare::Report& report,
+                const std::vector<io::Image>& images, const std::vector<std::string>& paths) {
+  std::error_code ec;
+  io::OutputTransaction files;
+  for (std::size_t i = 0; i < images.size(); ++i) io::AddImage(files, paths[i], images[i]);
+  const std::string json = compare::ReportJson(report);
+  files.AddBytes(dir / "report.csv", compare::ReportCsv(report));
+  files.AddBytes(dir / "plot.svg", compare::PlotSvg(report));
+  files.AddBytes(dir / "report.json", json);
+
+  const bool created = !fs::exists(dir, ec);
+  fs::create_directories(dir, ec);
+  if (ec) return Fail(kCmd, dir.string() + ": cannot create the folder: " + ec.message());
+  if (const Status st = files.Commit(); !st) {
+    if (created) fs::remove_all(dir, ec);
+    return Fail(kCmd, st.error().message);
+  }
+  if (!opt.quiet) std::cerr << compare::FormatTable(report) << "wrote " << dir.string() << "\n";
+  if (opt.json) std::cout << json << std::flush;
+  return kExitOk;
+}
+
+// lensmap compare: the command line, the scene prepared for every model, the renders, DIR.
+int RunCompare(const CompareOptions& opt) {
+  // The command line first: nothing is loaded or written when it is wrong.
+  std::vector<std::string> names;
+  std::vector<scene::RenderModel> models;
+  if (const int code = ParseModelsOption(opt, names, models); code != kExitOk) return code;
+  int w = 0, h = 0;
+  if (!opt.size.empty() && !ParseSize(opt.size, w, h))
+    return Fail(kCmd, "--size " + opt.size + ": expected WxH, e.g. 160x120");
+  const fs::path dir = !opt.output.empty()
+                           ? fs::path(opt.output)
+                           : fs::path("compare-" + fs::path(opt.scene).stem().string());
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+    return Fail(kCmd, dir.string() + ": exists and is not a folder");
+
+  auto loaded = scenefile::LoadAnyScene(opt.scene, opt.gltf);
+  if (!loaded) return Fail(kCmd, loaded.error().message);
+  scenefile::SceneFile& sc = *loaded;
+  for (const std::string& warning : sc.warnings) Warn(kCmd, warning);
+  // The parts: the scene's, then the command line's.
+  std::vector<compare::Part> parts;
+  for (const scenefile::ComparePart& p : sc.compare.parts)
+    parts.push_back({p.name, p.min, p.max, p.objects});
+  for (const std::string& text : opt.parts) parts.push_back(*ParsePartOption(text));
+  if (const Status st = compare::CheckParts(parts); !st) {
+    Fail(kCmd, "--part: " + st.error().message);
+    return kExitUsage;
+  }
+  if (w > 0) {
+    sc.scene.camera.width = w;
+    sc.scene.camera.height = h;
+  }
+  // Every glass object prepared for every model under test, before any timing.
+  builder::OverrideObjectModels(sc.scene);
+  // The near field as `lensmap render` asks for it; glass seen in a probe is shaded with the
+  // scene's model.
+  const nearfield::NearFieldRequest request =
+      NearFieldRequestOf(sc.render.near_field, opt.near_field);
+  const scene::RenderModel bake_model = sc.render.model == scene::RenderModel::raytrace
+                                            ? scene::RenderModel::paraxial
+                                            : sc.render.model;
+  auto plans = nearfield::PlanProbes(sc.scene, request);
+  if (!plans) return Fail(kCmd, opt.scene + ": " + plans.error().message);
+  std::vector<scene::RenderModel> prepared = models;
+  if (!plans->empty()) prepared.push_back(bake_model);
+  builder::PrepareStats prep;
+  if (const Status st = scenefile::PrepareScene(sc, prepared, {CacheDirOf(opt.cache)}, &prep); !st)
+    return Fail(kCmd, st.error().message);
+  for (const std::string& w : prep.warnings) Warn(kCmd, opt.scene + ": " + w);
+  // The files DIR receives, none of them one of the scene's inputs.
+  std::vector<fs::path> outputs = {dir / "reference.exr"};
+  for (const std::string& name : names) {
+    for (const char* suffix : {".exr", "_angle.exr", "_angle.png"})
+      outputs.push_back(dir / (name + suffix));
+    if (!plans->empty()) outputs.push_back(dir / (name + "_nf.exr"));
+  }
+  for (const char* name : {"report.csv", "plot.svg", "report.json"}) outputs.push_back(dir / name);
+  if (!parts.empty()) outputs.push_back(dir / "parts.exr");
+  if (fs::is_directory(dir, ec))
+    if (const Status st = io::CheckOutputs(outputs, sc.inputs); !st)
       return Fail(kCmd, st.error().message);
-    }
-    if (!opt->quiet) std::cerr << compare::FormatTable(report) << "wrote " << dir.string() << "\n";
-    if (opt->json) std::cout << json << std::flush;
-    return kExitOk;
-  };
+
+  compare::RunOptions ro;
+  ro.models = models;
+  ro.runs = opt.runs;
+  ro.spp = opt.spp > 0 ? opt.spp : sc.render.spp;
+  ro.tile = sc.render.tile;
+  ro.threads = opt.threads;
+  ro.near_field = request;
+  ro.bake_model = bake_model;
+  ro.parts = parts;
+  ro.reference_max_depth = opt.max_depth;
+  ProgressBar bar(!opt.quiet && StderrIsTerminal(), "renders");
+  auto run = compare::RunComparison(sc.scene, ro, [&bar](int done, int total) {
+    bar.Update(std::size_t(done), std::size_t(total));
+  });
+  if (!run) return Fail(kCmd, opt.scene + ": " + run.error().message);
+  compare::Report& report = run->report;
+  report.scene = opt.scene;
+
+  std::vector<io::Image> images;
+  std::vector<std::string> paths;
+  CollectImages(opt.scene, dir, *run, parts, images, paths);
+  return WriteFolder(opt, dir, report, images, paths);
+}
+
+}  // namespace
+
+Runner SetupCompare(CLI::App& sub) {
+  auto opt = std::make_shared<CompareOptions>();
+  AddCompareOptions(sub, opt.get());
+  return [opt]() -> int { return RunCompare(*opt); };
 }
 
 }  // namespace lensmap::cli
