@@ -107,31 +107,40 @@ nlohmann::json MatrixJson(const glm::dmat3& m) {
 
 bool IsIdentity(const glm::dmat3& m) { return m == glm::dmat3(1.0); }
 
-}  // namespace
-
-int RunCubemap(const CubemapOptions& opt) {
-  const auto start = std::chrono::steady_clock::now();
-
-  // Options that need no file.
+// What the command line asks for, checked before any file is read.
+struct Request {
   std::optional<Layout> in_layout, out_layout;
+  envmap::Filter filter = envmap::Filter::bilinear;
+  envmap::LatLongConvention convention = envmap::LatLongConvention::exr;
+  glm::dmat3 m{1.0};         // the lookup matrix
+  bool out_pattern = false;  // the output path holds {face}
+  std::uint64_t budget = 0;  // bytes
+};
+
+// The options that need no file, the lookup matrix, and the output layout and path checks.
+// Returns the exit code, 0 when done.
+int ParseRequest(const CubemapOptions& opt, Request& r) {
+  // Options that need no file.
   if (!opt.in_layout.empty()) {
     Expected<Layout> l = envmap::ParseLayout(opt.in_layout);
     if (!l) return Fail(kCommand, "--in-layout: " + l.error().message);
-    in_layout = *l;
+    r.in_layout = *l;
   }
   if (!opt.out_layout.empty()) {
     Expected<Layout> l = envmap::ParseLayout(opt.out_layout);
     if (!l) return Fail(kCommand, "--out-layout: " + l.error().message);
-    out_layout = *l;
+    r.out_layout = *l;
   }
   Expected<envmap::Filter> filter = envmap::ParseFilter(opt.filter);
   if (!filter) return Fail(kCommand, "--filter: " + filter.error().message);
+  r.filter = *filter;
   Expected<envmap::LatLongConvention> convention =
       envmap::ParseLatLongConvention(opt.latlong_convention);
   if (!convention) return Fail(kCommand, "--latlong-convention: " + convention.error().message);
+  r.convention = *convention;
 
   // The lookup matrix: M = M_1 M_2 ... M_k.
-  glm::dmat3 m(1.0);
+  glm::dmat3& m = r.m;
   for (const CubemapOp& op : opt.ops) {
     Expected<glm::dmat3> mi = op.kind == CubemapOp::Kind::rotate
                                   ? envmap::RotationMatrix(op.axis, op.degrees)
@@ -141,7 +150,8 @@ int RunCubemap(const CubemapOptions& opt) {
   }
 
   // Output layout and path checks, before any work.
-  const bool out_pattern = envmap::HasFacePattern(opt.output);
+  const std::optional<Layout>& out_layout = r.out_layout;
+  const bool out_pattern = r.out_pattern = envmap::HasFacePattern(opt.output);
   if (out_layout && (*out_layout == Layout::faces) != out_pattern) {
     return Fail(kCommand, "-o '" + opt.output + "': " +
                               (out_pattern ? "a path with {face} is for --out-layout faces, not " +
@@ -152,111 +162,165 @@ int RunCubemap(const CubemapOptions& opt) {
   }
   if (Status st = io::CheckOutputs(PathsOf(opt.output), PathsOf(opt.input)); !st)
     return Fail(kCommand, st.error().message);
-  std::uint64_t budget = 0;
-  if (std::string error; !MemoryLimit(opt.memory_limit, budget, &error)) {
+  if (std::string error; !MemoryLimit(opt.memory_limit, r.budget, &error)) {
     Fail(kCommand, error);
     return kExitUsage;
   }
+  return kExitOk;
+}
 
-  // Read, within the budget: the size from the header first.
-  double input_values = 0;
+// The input, read within the budget (the size from the header first), its NaN and Inf
+// cleaned (counted in `cleaned`); `input_values` its values. Returns the exit code, 0 when
+// done.
+int ReadInput(const CubemapOptions& opt, const Request& r, envmap::EnvironmentImage& image,
+              long long& cleaned, double& input_values) {
+  input_values = 0;
   for (const fs::path& f : PathsOf(opt.input)) {
     Expected<io::ImageSize> size = io::ProbeImage(f.string());
     if (!size) break;  // ReadEnvironment reports it
     input_values += double(size->width) * size->height * size->channels;
   }
-  if (std::string over = OverBudget(ReadBytes(input_values), budget,
-                                    "reading '" + opt.input + "'");
+  if (std::string over =
+          OverBudget(ReadBytes(input_values), r.budget, "reading '" + opt.input + "'");
       !over.empty())
     return Fail(kCommand, over);
-  Expected<envmap::EnvironmentImage> env = envmap::ReadEnvironment(opt.input, in_layout);
+  Expected<envmap::EnvironmentImage> env = envmap::ReadEnvironment(opt.input, r.in_layout);
   if (!env) return Fail(kCommand, env.error().message);
   // Never a NaN or Inf in an output: cleaned in the input, before any filter spreads them.
-  long long cleaned = 0;
+  cleaned = 0;
   if (envmap::IsCubeLayout(env->layout)) {
     for (auto& face : env->cube.faces) cleaned += CleanNonFinite(face);
   } else {
     cleaned += CleanNonFinite(env->latlong.pixels);
   }
-  const bool in_cube = envmap::IsCubeLayout(env->layout);
-  Layout out = out_pattern ? Layout::faces : out_layout.value_or(env->layout);
-  if (out == Layout::faces && !out_pattern) {
+  image = std::move(*env);
+  return kExitOk;
+}
+
+// The output's layout and size.
+struct OutputShape {
+  Layout out = Layout::faces;
+  bool out_cube = false;
+  int channels = 0, face_size = 0, width = 0, height = 0;
+};
+
+// The output's layout and size, and the memory for it, before it is allocated. Returns the
+// exit code, 0 when done.
+int PlanOutput(const CubemapOptions& opt, const Request& r, const envmap::EnvironmentImage& env,
+               double input_values, OutputShape& shape) {
+  const bool in_cube = envmap::IsCubeLayout(env.layout);
+  Layout& out = shape.out;
+  out = r.out_pattern ? Layout::faces : r.out_layout.value_or(env.layout);
+  if (out == Layout::faces && !r.out_pattern) {
     return Fail(kCommand, "-o '" + opt.output +
                               "': the input is six face files; give an output path holding "
                               "{face} or pass --out-layout (" +
                               envmap::LayoutNames() + ")");
   }
-  const bool out_cube = envmap::IsCubeLayout(out);
+  const bool out_cube = shape.out_cube = envmap::IsCubeLayout(out);
 
   // The output's size, and the memory for it, before it is allocated.
-  const int channels = in_cube ? env->cube.channels : env->latlong.channels;
-  int face_size = 0, width = 0, height = 0;
+  const int channels = shape.channels = in_cube ? env.cube.channels : env.latlong.channels;
+  int &face_size = shape.face_size, &width = shape.width, &height = shape.height;
   if (out_cube) {
     face_size = opt.face_size > 0 ? opt.face_size
-                : in_cube         ? env->cube.size
-                                  : std::max(1, env->latlong.width / 4);
+                : in_cube         ? env.cube.size
+                                  : std::max(1, env.latlong.width / 4);
   } else if (opt.face_size > 0) {
     width = 4 * opt.face_size;
     height = 2 * opt.face_size;
   } else if (in_cube) {
-    width = 4 * env->cube.size;
-    height = 2 * env->cube.size;
+    width = 4 * env.cube.size;
+    height = 2 * env.cube.size;
   } else {
-    width = env->latlong.width;
-    height = env->latlong.height;
+    width = env.latlong.width;
+    height = env.latlong.height;
   }
   const double output_values =
       (out_cube ? 6.0 * face_size * face_size : double(width) * height) * channels;
   double image_values = output_values;
   if (Expected<envmap::LayoutGrid> grid = envmap::GridOf(out); grid)
     image_values = double(grid->cols) * grid->rows * face_size * face_size * channels;
-  {
-    std::ostringstream what;
-    what << "the output (" << envmap::ToString(out) << ", ";
-    if (out_cube) what << "six " << face_size << "x" << face_size << " faces";
-    else what << width << "x" << height;
-    what << ", " << channels << " channels)";
-    if (std::string over = OverBudget(ConvertBytes(input_values, output_values, image_values),
-                                      budget, what.str());
-        !over.empty())
-      return Fail(kCommand, over + ", or choose a smaller --face-size");
-  }
+  std::ostringstream what;
+  what << "the output (" << envmap::ToString(out) << ", ";
+  if (out_cube)
+    what << "six " << face_size << "x" << face_size << " faces";
+  else
+    what << width << "x" << height;
+  what << ", " << channels << " channels)";
+  if (std::string over =
+          OverBudget(ConvertBytes(input_values, output_values, image_values), r.budget, what.str());
+      !over.empty())
+    return Fail(kCommand, over + ", or choose a smaller --face-size");
+  return kExitOk;
+}
 
-  // Transform.
+// The transformed map: cube_out or latlong_out by the shape (a latlong's face_size set from
+// its width); `exact` when no resampling was needed. Returns the exit code, 0 when done.
+int Transform(const CubemapOptions& opt, const Request& r, const envmap::EnvironmentImage& env,
+              OutputShape& shape, envmap::CubeMap& cube_out, envmap::LatLongMap& latlong_out,
+              bool& exact) {
+  const bool in_cube = envmap::IsCubeLayout(env.layout);
+  const glm::dmat3& m = r.m;
+  const int width = shape.width, height = shape.height;
   envmap::ResampleOptions resample;
-  resample.filter = *filter;
-  bool exact = false;
-  envmap::CubeMap cube_out;
-  envmap::LatLongMap latlong_out;
-  if (out_cube) {
+  resample.filter = r.filter;
+  exact = false;
+  if (shape.out_cube) {
     Expected<envmap::CubeMap> result =
-        in_cube ? envmap::TransformCube(env->cube, m, face_size, resample, &exact)
-                : envmap::LatLongToCube(env->latlong, face_size, m, resample, *convention);
+        in_cube ? envmap::TransformCube(env.cube, m, shape.face_size, resample, &exact)
+                : envmap::LatLongToCube(env.latlong, shape.face_size, m, resample, r.convention);
     if (!result) return Fail(kCommand, "'" + opt.input + "': " + result.error().message);
     cube_out = std::move(*result);
   } else {
-    face_size = std::max(1, width / 4);
-    if (!in_cube && IsIdentity(m) && width == env->latlong.width &&
-        height == env->latlong.height) {
-      latlong_out = env->latlong;  // nothing to do: a plain copy
+    shape.face_size = std::max(1, width / 4);
+    if (!in_cube && IsIdentity(m) && width == env.latlong.width && height == env.latlong.height) {
+      latlong_out = env.latlong;  // nothing to do: a plain copy
       exact = true;
     } else {
       Expected<envmap::LatLongMap> result =
-          in_cube ? envmap::CubeToLatLong(env->cube, width, height, m, resample, *convention)
-                  : envmap::ResampleLatLong(env->latlong, m, width, height, resample,
-                                            *convention, *convention);
+          in_cube ? envmap::CubeToLatLong(env.cube, width, height, m, resample, r.convention)
+                  : envmap::ResampleLatLong(env.latlong, m, width, height, resample, r.convention,
+                                            r.convention);
       if (!result) return Fail(kCommand, "'" + opt.input + "': " + result.error().message);
       latlong_out = std::move(*result);
     }
   }
+  return kExitOk;
+}
+
+}  // namespace
+
+int RunCubemap(const CubemapOptions& opt) {
+  const auto start = std::chrono::steady_clock::now();
+  Request r;
+  if (const int code = ParseRequest(opt, r); code != kExitOk) return code;
+  const glm::dmat3& m = r.m;
+
+  envmap::EnvironmentImage env;
+  long long cleaned = 0;
+  double input_values = 0;
+  if (const int code = ReadInput(opt, r, env, cleaned, input_values); code != kExitOk) return code;
+  OutputShape shape;
+  if (const int code = PlanOutput(opt, r, env, input_values, shape); code != kExitOk) return code;
+  const Layout out = shape.out;
+  const bool out_cube = shape.out_cube;
+
+  // Transform.
+  bool exact = false;
+  envmap::CubeMap cube_out;
+  envmap::LatLongMap latlong_out;
+  if (const int code = Transform(opt, r, env, shape, cube_out, latlong_out, exact); code != kExitOk)
+    return code;
+  const int face_size = shape.face_size;
 
   // Write.
   io::WriteCounts counts;
   io::WriteOptions wo;
   wo.counts = &counts;
-  wo.format = env->info.source_format.empty() ? "openexr" : env->info.source_format;
-  Status written = out_cube ? envmap::WriteCube(opt.output, cube_out, out, env->info, wo)
-                            : envmap::WriteLatLong(opt.output, latlong_out, env->info, wo);
+  wo.format = env.info.source_format.empty() ? "openexr" : env.info.source_format;
+  Status written = out_cube ? envmap::WriteCube(opt.output, cube_out, out, env.info, wo)
+                            : envmap::WriteLatLong(opt.output, latlong_out, env.info, wo);
   if (!written) return Fail(kCommand, written.error().message);
   if (cleaned > 0)
     Warn(kCommand, "'" + opt.input + "': " + std::to_string(cleaned) +
@@ -271,7 +335,7 @@ int RunCubemap(const CubemapOptions& opt) {
     nlohmann::json j;
     j["exact"] = exact;
     j["matrix"] = MatrixJson(m);
-    j["in_layout"] = std::string(envmap::ToString(env->layout));
+    j["in_layout"] = std::string(envmap::ToString(env.layout));
     j["out_layout"] = std::string(envmap::ToString(out));
     j["face_size"] = face_size;
     j["seconds"] = seconds;
@@ -284,14 +348,14 @@ int RunCubemap(const CubemapOptions& opt) {
     std::cout << j.dump() << std::endl;
   } else {
     std::ostringstream line;
-    line << "lensmap cubemap: " << opt.input << " (" << envmap::ToString(env->layout) << ") -> "
+    line << "lensmap cubemap: " << opt.input << " (" << envmap::ToString(env.layout) << ") -> "
          << opt.output << " (" << envmap::ToString(out);
     if (out_cube) {
       line << ", faces " << face_size << "x" << face_size;
     } else {
       line << ", " << latlong_out.width << "x" << latlong_out.height;
     }
-    line << "), " << (exact ? "exact" : "resampled with " + std::string(envmap::ToString(*filter)))
+    line << "), " << (exact ? "exact" : "resampled with " + std::string(envmap::ToString(r.filter)))
          << ", " << seconds << " s";
     std::cout << line.str() << std::endl;
   }
@@ -389,7 +453,8 @@ Runner SetupCubemap(CLI::App& sub) {
           [](const std::string& v) {
             return ParseByteSize(v) ? std::string()
                                     : "expected a size such as 512M, 16G or 8589934592 (0: no "
-                                      "limit), got '" + v + "'";
+                                      "limit), got '" +
+                                          v + "'";
           },
           ""));
   sub.add_flag("--json", opt->json, "Print a JSON summary on stdout");
