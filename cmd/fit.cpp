@@ -58,11 +58,8 @@ ordered_json Vec(const glm::dvec3& v) {
   return ordered_json::array({v.x, v.y, v.z});
 }
 
-
-}  // namespace
-
-Runner SetupFit(CLI::App& sub) {
-  auto opt = std::make_shared<FitOptions>();
+// The options of lensmap fit, into opt.
+void AddFitOptions(CLI::App& sub, FitOptions* opt) {
   sub.add_option("MESH", opt->mesh, "Mesh file (OBJ, OFF, PLY, STL)")->required();
   sub.add_option("--rings", opt->rings, "Neighbourhood for the curvature fit, in edge rings")
       ->check(CLI::Range(fit::kMinRings, fit::kMaxRings))
@@ -102,137 +99,164 @@ Runner SetupFit(CLI::App& sub) {
       "vertex2), rho1 and rho2 there (signed: > 0 when convex toward the incoming light), the\n"
       "thickness d and the index nu; the `lens` object is what `lensmap trace --lens-file`\n"
       "reads. Several entries and exits along the axis make a lens system (lens.elements).");
+}
 
-  return [opt]() -> int {
-    const auto start = std::chrono::steady_clock::now();
-    std::optional<glm::dvec3> axis;
-    if (!ParseAxis(opt->axis, axis))
-      return Fail("fit", "--axis " + opt->axis +
-                             ": expected 'auto' or three finite numbers X,Y,Z, not all zero");
-    std::vector<std::string> warnings;
-    // The outputs, one transaction written at the end: a failing fit leaves no file.
-    std::vector<std::filesystem::path> outputs;
-    for (const std::string* o : {&opt->per_vertex, &opt->output})
-      if (!o->empty()) outputs.emplace_back(*o);
-    if (const Status st = io::CheckOutputs(outputs, {opt->mesh}); !st)
-      return Fail("fit", st.error().message);
-    io::OutputTransaction files;
-
-    // Read the mesh.
-    mesh::MeshReport mesh_report;
-    mesh::ReadLimits limits;
-    limits.compute_normals = false;
-    auto mesh_or = mesh::ReadMesh(opt->mesh, limits, &mesh_report);
-    if (!mesh_or) return Fail("fit", mesh_or.error().message);
-    const mesh::TriangleMesh& m = *mesh_or;
-    for (const std::string& w : mesh_report.warnings) warnings.push_back(opt->mesh + ": " + w);
-
-    // Curvature, from the cache when it holds this file with these settings.
-    fit::CurvatureSettings settings;
-    settings.rings = opt->rings;
-    settings.degree = opt->degree;
-    settings.threads = opt->threads;
-    ProgressBar progress(
-        !opt->quiet && StderrIsTerminal() && m.vertex_count() >= kProgressMinVertices,
-        "vertices");
-    settings.progress = [&progress](std::size_t done, std::size_t total) {
-      progress.Update(done, total);
-    };
-    const std::filesystem::path cache_dir = CacheDirOf(opt->cache);
-    std::optional<fit::CacheKey> key;
-    std::optional<fit::CurvatureField> field;
-    bool cached = false;
-    if (!cache_dir.empty()) {
-      auto k = fit::MakeCacheKey(opt->mesh, settings);
-      if (k) {
-        key = *k;
-        field = fit::LoadCachedCurvature(cache_dir, *key, m.vertex_count());
-        cached = field.has_value();
-      }
-    }
-    if (!field) {
-      auto computed = fit::ComputeCurvature(m, settings, opt->mesh);
-      if (!computed) return Fail("fit", computed.error().message);
-      field = std::move(*computed);
-      if (key) {
-        const Status st = fit::StoreCachedCurvature(cache_dir, *key, *field);
-        if (!st) warnings.push_back("curvature cache not written: " + st.error().message);
-      }
-    }
-    for (const std::string& w : field->report.warnings) warnings.push_back(w);
-
-    if (!opt->per_vertex.empty()) {
-      auto bytes = fit::PerVertexFile(opt->per_vertex, m, *field);
-      if (!bytes) return Fail("fit", bytes.error().message);
-      files.AddBytes(opt->per_vertex, std::move(*bytes));
-    }
-
-    // The lens.
-    fit::LensFitSettings ls;
-    ls.axis = axis;
-    if (!opt->through.empty()) ls.through = *ParseVec3(opt->through);
-    ls.nu = opt->ior;
-    auto lens_or = fit::FitLens(m, *field, ls, opt->mesh);
-    if (!lens_or) return Fail("fit", lens_or.error().message);
-    const fit::FittedLens& lens = *lens_or;
-    for (const std::string& w : lens.warnings) warnings.push_back(w);
-
-    // Summary.
-    const fit::CurvatureStats hs = fit::MeanCurvatureStats(*field);
-    ordered_json flags = ordered_json::object();
-    for (const auto& [bit, name] : fit::AllFlags()) {
-      std::size_t n = 0;
-      for (const fit::VertexCurvature& v : field->vertices) n += (v.flags & bit) != 0;
-      flags[name] = n;
-    }
-    const fit::LensElement& front = lens.front();
-    ordered_json elements = ordered_json::array();
-    for (const fit::LensElement& e : lens.elements)
-      elements.push_back({{"vertex1", Vec(e.vertex1)},
-                          {"vertex2", Vec(e.vertex2)},
-                          {"rho1", e.rho1},
-                          {"rho2", e.rho2},
-                          {"d", e.d},
-                          {"gap", e.gap}});
-    ordered_json j;
-    j["mesh"] = opt->mesh;
-    j["vertices"] = m.vertex_count();
-    j["faces"] = m.face_count();
-    j["flagged_vertices"] = field->report.flagged_vertices;
-    j["curvature"] = {{"mean_H", {{"min", hs.min}, {"median", hs.median}, {"max", hs.max}}},
-                      {"rings", field->rings},
-                      {"degree", field->degree},
-                      {"cached", cached},
-                      {"flags", flags}};
-    j["lens"] = {{"axis", Vec(lens.axis)},
-                 {"vertex", Vec(front.vertex1)},
-                 {"vertex1", Vec(front.vertex1)},
-                 {"vertex2", Vec(front.vertex2)},
-                 {"rho1", front.rho1},
-                 {"rho2", front.rho2},
-                 {"d", front.d},
-                 {"nu", lens.nu},
-                 {"automatic_axis", lens.automatic_axis},
-                 {"elements", elements}};
-    j["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    j["warnings"] = warnings;
-
-    if (!opt->quiet)
-      for (const std::string& w : warnings) Warn("fit", w);
-    if (!opt->output.empty()) files.AddBytes(opt->output, j.dump(2) + "\n");
-    if (const Status st = files.Commit(); !st) return Fail("fit", st.error().message);
-    if (opt->json) {
-      std::cout << j.dump() << std::endl;
-    } else if (opt->output.empty()) {
-      std::printf("%s: %zu vertices, %zu faces, %zu flagged; H median %.6g [%.6g, %.6g]\n",
-                  opt->mesh.c_str(), m.vertex_count(), m.face_count(),
-                  field->report.flagged_vertices, hs.median, hs.min, hs.max);
-      std::printf("lens: rho1 %.6g, rho2 %.6g, d %.6g, nu %g, axis (%g, %g, %g)%s\n", front.rho1,
-                  front.rho2, front.d, lens.nu, lens.axis.x, lens.axis.y, lens.axis.z,
-                  lens.elements.size() > 1 ? " (first of a system; see --json)" : "");
-    }
-    return kExitOk;
+// The curvature of `m`, from the cache when it holds this file with these settings (`cached`),
+// else fitted (and stored). Returns the exit code, 0 when done.
+int CurvatureOf(const FitOptions& opt, const mesh::TriangleMesh& m,
+                std::optional<fit::CurvatureField>& field, bool& cached,
+                std::vector<std::string>& warnings) {
+  fit::CurvatureSettings settings;
+  settings.rings = opt.rings;
+  settings.degree = opt.degree;
+  settings.threads = opt.threads;
+  ProgressBar progress(!opt.quiet && StderrIsTerminal() && m.vertex_count() >= kProgressMinVertices,
+                       "vertices");
+  settings.progress = [&progress](std::size_t done, std::size_t total) {
+    progress.Update(done, total);
   };
+  const std::filesystem::path cache_dir = CacheDirOf(opt.cache);
+  std::optional<fit::CacheKey> key;
+  if (!cache_dir.empty()) {
+    auto k = fit::MakeCacheKey(opt.mesh, settings);
+    if (k) {
+      key = *k;
+      field = fit::LoadCachedCurvature(cache_dir, *key, m.vertex_count());
+      cached = field.has_value();
+    }
+  }
+  if (!field) {
+    auto computed = fit::ComputeCurvature(m, settings, opt.mesh);
+    if (!computed) return Fail("fit", computed.error().message);
+    field = std::move(*computed);
+    if (key) {
+      const Status st = fit::StoreCachedCurvature(cache_dir, *key, *field);
+      if (!st) warnings.push_back("curvature cache not written: " + st.error().message);
+    }
+  }
+  for (const std::string& w : field->report.warnings) warnings.push_back(w);
+  return kExitOk;
+}
+
+// The JSON summary: the mesh, the curvature (H's statistics `hs`, the flags) and the lens.
+ordered_json Summary(const FitOptions& opt, const mesh::TriangleMesh& m,
+                     const fit::CurvatureField& field, bool cached, const fit::FittedLens& lens,
+                     const fit::CurvatureStats& hs, const std::vector<std::string>& warnings,
+                     std::chrono::steady_clock::time_point start) {
+  ordered_json flags = ordered_json::object();
+  for (const auto& [bit, name] : fit::AllFlags()) {
+    std::size_t n = 0;
+    for (const fit::VertexCurvature& v : field.vertices) n += (v.flags & bit) != 0;
+    flags[name] = n;
+  }
+  const fit::LensElement& front = lens.front();
+  ordered_json elements = ordered_json::array();
+  for (const fit::LensElement& e : lens.elements)
+    elements.push_back({{"vertex1", Vec(e.vertex1)},
+                        {"vertex2", Vec(e.vertex2)},
+                        {"rho1", e.rho1},
+                        {"rho2", e.rho2},
+                        {"d", e.d},
+                        {"gap", e.gap}});
+  ordered_json j;
+  j["mesh"] = opt.mesh;
+  j["vertices"] = m.vertex_count();
+  j["faces"] = m.face_count();
+  j["flagged_vertices"] = field.report.flagged_vertices;
+  j["curvature"] = {{"mean_H", {{"min", hs.min}, {"median", hs.median}, {"max", hs.max}}},
+                    {"rings", field.rings},
+                    {"degree", field.degree},
+                    {"cached", cached},
+                    {"flags", flags}};
+  j["lens"] = {{"axis", Vec(lens.axis)},
+               {"vertex", Vec(front.vertex1)},
+               {"vertex1", Vec(front.vertex1)},
+               {"vertex2", Vec(front.vertex2)},
+               {"rho1", front.rho1},
+               {"rho2", front.rho2},
+               {"d", front.d},
+               {"nu", lens.nu},
+               {"automatic_axis", lens.automatic_axis},
+               {"elements", elements}};
+  j["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  j["warnings"] = warnings;
+  return j;
+}
+
+// lensmap fit: the mesh, its curvature, the lens, the summary and the files.
+int RunFit(const FitOptions& opt) {
+  const auto start = std::chrono::steady_clock::now();
+  std::optional<glm::dvec3> axis;
+  if (!ParseAxis(opt.axis, axis))
+    return Fail("fit", "--axis " + opt.axis +
+                           ": expected 'auto' or three finite numbers X,Y,Z, not all zero");
+  std::vector<std::string> warnings;
+  // The outputs, one transaction written at the end: a failing fit leaves no file.
+  std::vector<std::filesystem::path> outputs;
+  for (const std::string* o : {&opt.per_vertex, &opt.output})
+    if (!o->empty()) outputs.emplace_back(*o);
+  if (const Status st = io::CheckOutputs(outputs, {opt.mesh}); !st)
+    return Fail("fit", st.error().message);
+  io::OutputTransaction files;
+
+  // Read the mesh.
+  mesh::MeshReport mesh_report;
+  mesh::ReadLimits limits;
+  limits.compute_normals = false;
+  auto mesh_or = mesh::ReadMesh(opt.mesh, limits, &mesh_report);
+  if (!mesh_or) return Fail("fit", mesh_or.error().message);
+  const mesh::TriangleMesh& m = *mesh_or;
+  for (const std::string& w : mesh_report.warnings) warnings.push_back(opt.mesh + ": " + w);
+
+  // Curvature, from the cache when it holds this file with these settings.
+  std::optional<fit::CurvatureField> field;
+  bool cached = false;
+  if (const int code = CurvatureOf(opt, m, field, cached, warnings); code != kExitOk) return code;
+
+  if (!opt.per_vertex.empty()) {
+    auto bytes = fit::PerVertexFile(opt.per_vertex, m, *field);
+    if (!bytes) return Fail("fit", bytes.error().message);
+    files.AddBytes(opt.per_vertex, std::move(*bytes));
+  }
+
+  // The lens.
+  fit::LensFitSettings ls;
+  ls.axis = axis;
+  if (!opt.through.empty()) ls.through = *ParseVec3(opt.through);
+  ls.nu = opt.ior;
+  auto lens_or = fit::FitLens(m, *field, ls, opt.mesh);
+  if (!lens_or) return Fail("fit", lens_or.error().message);
+  const fit::FittedLens& lens = *lens_or;
+  for (const std::string& w : lens.warnings) warnings.push_back(w);
+
+  // Summary.
+  const fit::CurvatureStats hs = fit::MeanCurvatureStats(*field);
+  const ordered_json j = Summary(opt, m, *field, cached, lens, hs, warnings, start);
+  const fit::LensElement& front = lens.front();
+
+  if (!opt.quiet)
+    for (const std::string& w : warnings) Warn("fit", w);
+  if (!opt.output.empty()) files.AddBytes(opt.output, j.dump(2) + "\n");
+  if (const Status st = files.Commit(); !st) return Fail("fit", st.error().message);
+  if (opt.json) {
+    std::cout << j.dump() << std::endl;
+  } else if (opt.output.empty()) {
+    std::printf("%s: %zu vertices, %zu faces, %zu flagged; H median %.6g [%.6g, %.6g]\n",
+                opt.mesh.c_str(), m.vertex_count(), m.face_count(), field->report.flagged_vertices,
+                hs.median, hs.min, hs.max);
+    std::printf("lens: rho1 %.6g, rho2 %.6g, d %.6g, nu %g, axis (%g, %g, %g)%s\n", front.rho1,
+                front.rho2, front.d, lens.nu, lens.axis.x, lens.axis.y, lens.axis.z,
+                lens.elements.size() > 1 ? " (first of a system; see --json)" : "");
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+Runner SetupFit(CLI::App& sub) {
+  auto opt = std::make_shared<FitOptions>();
+  AddFitOptions(sub, opt.get());
+  return [opt]() -> int { return RunFit(*opt); };
 }
 
 }  // namespace lensmap::cli
