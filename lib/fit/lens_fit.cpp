@@ -100,23 +100,12 @@ PrincipalFrame SurfacePrincipalFrame(const mesh::TriangleMesh& m) {
   return pf;
 }
 
-Expected<FittedLens> FitLens(const mesh::TriangleMesh& m, const CurvatureField& field,
-                             const LensFitSettings& settings, const std::string& what) {
-  if (m.faces.empty()) return Error{what + ": the mesh has no faces"};
-  if (field.vertices.size() != m.vertex_count())
-    return Error{what + ": the curvature has " + std::to_string(field.vertices.size()) +
-                 " vertices, the mesh " + std::to_string(m.vertex_count())};
-  if (!(settings.nu > 0) || !std::isfinite(settings.nu))
-    return Error{what + ": the index of refraction must be a finite number > 0"};
+namespace {
 
-  FittedLens lens;
-  lens.nu = settings.nu;
-  // A mesh too large or too small for the arithmetic (which squares areas) is measured at 2^shift
-  // times its size (g), and crossed from the point of the line nearest its centre.
-  const int shift = RescaleExponent(m);
-  const mesh::TriangleMesh scaled = shift ? Rescaled(m, shift) : mesh::TriangleMesh{};
-  const mesh::TriangleMesh& g = shift ? scaled : m;
-  const PrincipalFrame pf = SurfacePrincipalFrame(g);  // in g's units
+// The unit optical axis into lens.axis: the given one, or the thinnest principal axis of the
+// surface (`pf`, lens.automatic_axis set; a warning when it is not distinct).
+Status ChooseAxis(const LensFitSettings& settings, const PrincipalFrame& pf,
+                  const std::string& what, FittedLens& lens) {
   if (settings.axis) {
     dvec3 a = *settings.axis;
     double l = glm::length(a);
@@ -142,28 +131,13 @@ Expected<FittedLens> FitLens(const mesh::TriangleMesh& m, const CurvatureField& 
           "automatic axis " +
           Vec(lens.axis) + " is one of several; give --axis");
   }
-  const dvec3 centroid(std::ldexp(pf.centroid.x, -shift), std::ldexp(pf.centroid.y, -shift),
-                       std::ldexp(pf.centroid.z, -shift));
-  lens.through = settings.through ? *settings.through : centroid;
-  if (!Finite(lens.through))
-    return Error{what + (settings.through ? ": the axis point must be finite"
-                                          : ": the mesh is degenerate: its centroid is not "
-                                            "finite; give --through")};
-  const dvec3 a = lens.axis, o = lens.through;
+  return OkStatus();
+}
 
-  dvec3 origin = o, og = o;
-  if (shift) {
-    const mesh::Bounds b = FaceBounds(m);
-    const dvec3 c = 0.5 * b.lo + 0.5 * b.hi;  // no overflow
-    origin = o + glm::dot(c - o, a) * a;
-    og = dvec3(std::ldexp(origin.x, shift), std::ldexp(origin.y, shift),
-               std::ldexp(origin.z, shift));
-  }
-  auto length_of = [&](double t) { return std::ldexp(t, -shift); };  // t in g's units
-
-  // Every crossing of the line og + t a with a triangle (edges and corners included).
-  const mesh::Bounds bounds = FaceBounds(g);
-  const double scale = std::max(glm::length(bounds.size()), 1e-300);
+// Every crossing of the line og + t a with a triangle of g (edges and corners included), in
+// order along the line.
+std::vector<Hit> AxisHits(const mesh::TriangleMesh& g, const CurvatureField& field, const dvec3& og,
+                          const dvec3& a) {
   constexpr double kEdge = 1e-9;
   std::vector<Hit> hits;
   for (std::size_t f = 0; f < g.face_count(); ++f) {
@@ -195,10 +169,15 @@ Expected<FittedLens> FitLens(const mesh::TriangleMesh& m, const CurvatureField& 
   }
   std::sort(hits.begin(), hits.end(),
             [](const Hit& x, const Hit& y) { return x.t != y.t ? x.t < y.t : x.face < y.face; });
+  return hits;
+}
 
-  // Merge the hits of one crossing (a shared edge or corner is hit by several triangles).
+// The hits of one crossing merged (a shared edge or corner is hit by several triangles), within
+// 1e-9 of `scale` along the line; crossings that touch the surface and turn back counted in
+// `grazing` and left out.
+std::vector<Hit> MergeCrossings(const std::vector<Hit>& hits, double scale, std::size_t& grazing) {
   std::vector<Hit> crossings;
-  std::size_t grazing = 0;
+  grazing = 0;
   for (std::size_t k = 0; k < hits.size();) {
     std::size_t e = k + 1;
     while (e < hits.size() && hits[e].t - hits[k].t <= 1e-9 * scale) ++e;
@@ -218,31 +197,33 @@ Expected<FittedLens> FitLens(const mesh::TriangleMesh& m, const CurvatureField& 
     }
     k = e;
   }
-  lens.crossings = crossings.size();
-  if (crossings.empty())
-    return Error{what + ": the optical axis through " + Vec(o) + " along " + Vec(a) +
-                 " misses the object"};
-  if (grazing)
-    lens.warnings.push_back("the axis grazes the surface at " + std::to_string(grazing) +
-                            " point(s); ignored");
+  return crossings;
+}
 
-  // Curvature at a crossing: barycentric mean of H over the usable corners.
-  auto curvature_at = [&](const Hit& h, std::uint32_t& flags, bool& usable) {
-    double sum = 0, w = 0;
-    flags = 0;
-    for (int k = 0; k < 3; ++k) {
-      const VertexCurvature& v = field.vertices[m.faces[h.face][k]];
-      flags |= v.flags;
-      if (v.flags & kUnusableMask) continue;
-      const double b = std::max(h.b[k], 0.0) + 1e-12;
-      sum += b * v.H;
-      w += b;
-    }
-    usable = w > 0;
-    return usable ? sum / w : 0.0;
-  };
+// Curvature at a crossing: barycentric mean of H over the usable corners (`usable` false when
+// none is); `flags` the corners' flags.
+double CurvatureAt(const Hit& h, const mesh::TriangleMesh& m, const CurvatureField& field,
+                   std::uint32_t& flags, bool& usable) {
+  double sum = 0, w = 0;
+  flags = 0;
+  for (int k = 0; k < 3; ++k) {
+    const VertexCurvature& v = field.vertices[m.faces[h.face][k]];
+    flags |= v.flags;
+    if (v.flags & kUnusableMask) continue;
+    const double b = std::max(h.b[k], 0.0) + 1e-12;
+    sum += b * v.H;
+    w += b;
+  }
+  usable = w > 0;
+  return usable ? sum / w : 0.0;
+}
 
-  // Pair each entry with the next exit.
+// Pairs each entry with the next exit into lens.elements: the line is origin + t a, t in units
+// of 2^-shift. Returns the crossings left without a partner.
+std::size_t PairCrossings(const std::vector<Hit>& crossings, const mesh::TriangleMesh& m,
+                          const CurvatureField& field, const dvec3& origin, const dvec3& a,
+                          int shift, FittedLens& lens) {
+  auto length_of = [&](double t) { return std::ldexp(t, -shift); };  // t in g's units
   std::size_t unpaired = 0;
   double previous_exit = 0;
   for (std::size_t k = 0; k < crossings.size(); ++k) {
@@ -263,8 +244,8 @@ Expected<FittedLens> FitLens(const mesh::TriangleMesh& m, const CurvatureField& 
     el.face1 = in.face;
     el.face2 = out.face;
     bool ok1 = false, ok2 = false;
-    const double h1 = curvature_at(in, el.flags1, ok1);
-    const double h2 = curvature_at(out, el.flags2, ok2);
+    const double h1 = CurvatureAt(in, m, field, el.flags1, ok1);
+    const double h2 = CurvatureAt(out, m, field, el.flags2, ok2);
     el.rho1 = h1;   // convex at the entry (H > 0): centre on the +axis side
     el.rho2 = -h2;  // convex at the exit: centre on the -axis side
     if (!ok1 || !ok2)
@@ -276,6 +257,61 @@ Expected<FittedLens> FitLens(const mesh::TriangleMesh& m, const CurvatureField& 
     lens.elements.push_back(el);
     ++k;
   }
+  return unpaired;
+}
+
+}  // namespace
+
+Expected<FittedLens> FitLens(const mesh::TriangleMesh& m, const CurvatureField& field,
+                             const LensFitSettings& settings, const std::string& what) {
+  if (m.faces.empty()) return Error{what + ": the mesh has no faces"};
+  if (field.vertices.size() != m.vertex_count())
+    return Error{what + ": the curvature has " + std::to_string(field.vertices.size()) +
+                 " vertices, the mesh " + std::to_string(m.vertex_count())};
+  if (!(settings.nu > 0) || !std::isfinite(settings.nu))
+    return Error{what + ": the index of refraction must be a finite number > 0"};
+
+  FittedLens lens;
+  lens.nu = settings.nu;
+  // A mesh too large or too small for the arithmetic (which squares areas) is measured at 2^shift
+  // times its size (g), and crossed from the point of the line nearest its centre.
+  const int shift = RescaleExponent(m);
+  const mesh::TriangleMesh scaled = shift ? Rescaled(m, shift) : mesh::TriangleMesh{};
+  const mesh::TriangleMesh& g = shift ? scaled : m;
+  const PrincipalFrame pf = SurfacePrincipalFrame(g);  // in g's units
+  if (Status st = ChooseAxis(settings, pf, what, lens); !st) return st.error();
+  const dvec3 centroid(std::ldexp(pf.centroid.x, -shift), std::ldexp(pf.centroid.y, -shift),
+                       std::ldexp(pf.centroid.z, -shift));
+  lens.through = settings.through ? *settings.through : centroid;
+  if (!Finite(lens.through))
+    return Error{what + (settings.through ? ": the axis point must be finite"
+                                          : ": the mesh is degenerate: its centroid is not "
+                                            "finite; give --through")};
+  const dvec3 a = lens.axis, o = lens.through;
+
+  dvec3 origin = o, og = o;
+  if (shift) {
+    const mesh::Bounds b = FaceBounds(m);
+    const dvec3 c = 0.5 * b.lo + 0.5 * b.hi;  // no overflow
+    origin = o + glm::dot(c - o, a) * a;
+    og = dvec3(std::ldexp(origin.x, shift), std::ldexp(origin.y, shift),
+               std::ldexp(origin.z, shift));
+  }
+
+  const mesh::Bounds bounds = FaceBounds(g);
+  const double scale = std::max(glm::length(bounds.size()), 1e-300);
+  const std::vector<Hit> hits = AxisHits(g, field, og, a);
+  std::size_t grazing = 0;
+  const std::vector<Hit> crossings = MergeCrossings(hits, scale, grazing);
+  lens.crossings = crossings.size();
+  if (crossings.empty())
+    return Error{what + ": the optical axis through " + Vec(o) + " along " + Vec(a) +
+                 " misses the object"};
+  if (grazing)
+    lens.warnings.push_back("the axis grazes the surface at " + std::to_string(grazing) +
+                            " point(s); ignored");
+
+  const std::size_t unpaired = PairCrossings(crossings, m, field, origin, a, shift, lens);
   if (lens.elements.empty())
     return Error{what + ": the optical axis along " + Vec(a) + " crosses the surface " +
                  std::to_string(crossings.size()) +
