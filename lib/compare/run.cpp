@@ -228,8 +228,11 @@ std::vector<int> AssignParts(const std::vector<Part>& parts, std::span<const glm
   return part_of;
 }
 
-Expected<Comparison> RunComparison(scene::Scene& scene, const RunOptions& options,
-                                   const RunProgress& progress) {
+namespace {
+
+// Checks the scene and the options (some glass, or a mirror with a probe; the parts), then
+// prepares the glass for every model under test (and the bake's model when there are probes).
+Status PrepareComparedScene(scene::Scene& scene, const RunOptions& options) {
   // The objects that will have a probe: those the request plans, and any the scene has.
   std::vector<bool> probed(scene.objects.size(), false);
   if (options.near_field) {
@@ -258,18 +261,20 @@ Expected<Comparison> RunComparison(scene::Scene& scene, const RunOptions& option
   if (std::find(probed.begin(), probed.end(), true) != probed.end())
     prepared.push_back(options.bake_model);
   if (Status st = builder::Prepare(scene, prepared); !st) return st.error();
+  return OkStatus();
+}
 
-  // The near field, baked once, apart from every render's time.
-  Comparison c;
-  Report& report = c.report;
+// The near field, baked once, apart from every render's time: the probes (the scene's own
+// ones too), detached from the scene, and their description in the report.
+Expected<Probes> BakeNearField(scene::Scene& scene, const RunOptions& options, Report& report) {
   if (options.near_field) {
-    auto baked = nearfield::BakeProbes(scene, *options.near_field,
-                                       {options.bake_model, options.threads});
+    auto baked =
+        nearfield::BakeProbes(scene, *options.near_field, {options.bake_model, options.threads});
     if (!baked) return Error{"near field: " + baked.error().message};
     report.bake_seconds = baked->seconds;
     report.bake_model = std::string(scene::ModelName(options.bake_model));
   }
-  const Probes probes = ProbesOf(scene);
+  Probes probes = ProbesOf(scene);
   for (std::size_t i = 0; i < probes.size(); ++i) {
     if (!probes[i]) continue;
     report.near_field = true;
@@ -277,23 +282,16 @@ Expected<Comparison> RunComparison(scene::Scene& scene, const RunOptions& option
     report.probes.push_back({scene.objects[i].name, probes[i]->map.size, {p.x, p.y, p.z}});
   }
   Attach(scene, {});
+  return probes;
+}
 
-  const int rows = int(options.models.size()) * (report.near_field ? 2 : 1);
-  const int total = 1 + options.runs * (1 + rows);
-  int done = 0;
-  auto tick = [&]() {
-    if (progress) progress(++done, total);
-  };
-
-  render::RenderSettings rs;
-  rs.spp = options.spp;
-  rs.tile = options.tile;
-  rs.threads = options.threads;
-  rs.record_directions = true;
-
-  // The reference, once; with probes, its id channel tells the mirror pixels.
+// The reference, once, into c.reference, with the glass mask (its traced pixels), the mirror
+// mask with probes (from its id channel), the PSNR peaks and its figures in the report.
+Status RenderReference(const scene::Scene& scene, const RunOptions& options,
+                       const render::RenderSettings& rs, const std::function<void()>& tick,
+                       Comparison& c, reference::RaytraceStats& ref_trace) {
+  Report& report = c.report;
   render::RenderStats ref_stats;
-  reference::RaytraceStats ref_trace;
   render::RenderSettings ref_rs = rs;
   ref_rs.aov_id = report.near_field;
   reference::RaytraceOptions ref_options;
@@ -334,22 +332,92 @@ Expected<Comparison> RunComparison(scene::Scene& scene, const RunOptions& option
   report.reference_mray_per_s =
       ref_trace.seconds > 0 ? double(ref_trace.rays) / ref_trace.seconds / 1e6 : 0;
   report.glass_pixels = glass_pixels;
-  // The parts: from the reference's first glass hits, the same for every model.
+  return OkStatus();
+}
+
+// The parts: from the reference's first glass hits, the same for every model; c.part_of, the
+// parts' pixel counts in the report, and a mask per part.
+std::vector<std::vector<std::uint8_t>> PartMasks(const RunOptions& options,
+                                                 const reference::RaytraceStats& ref_trace,
+                                                 Comparison& c) {
   std::vector<std::vector<std::uint8_t>> part_masks;
-  if (!options.parts.empty()) {
-    c.part_of = AssignParts(options.parts, ref_trace.first_glass_hit,
-                            ref_trace.first_glass_object, c.glass_mask);
-    for (std::size_t k = 0; k < options.parts.size(); ++k) {
-      std::vector<std::uint8_t>& mask = part_masks.emplace_back(npix, 0);
-      long long n = 0;
-      for (std::size_t i = 0; i < npix; ++i)
-        if (c.part_of[i] == int(k)) {
-          mask[i] = 1;
-          ++n;
-        }
-      report.parts.emplace_back(options.parts[k].name, n);
+  if (options.parts.empty()) return part_masks;
+  const std::size_t npix = c.glass_mask.size();
+  c.part_of = AssignParts(options.parts, ref_trace.first_glass_hit, ref_trace.first_glass_object,
+                          c.glass_mask);
+  for (std::size_t k = 0; k < options.parts.size(); ++k) {
+    std::vector<std::uint8_t>& mask = part_masks.emplace_back(npix, 0);
+    long long n = 0;
+    for (std::size_t i = 0; i < npix; ++i)
+      if (c.part_of[i] == int(k)) {
+        mask[i] = 1;
+        ++n;
+      }
+    c.report.parts.emplace_back(options.parts[k].name, n);
+  }
+  return part_masks;
+}
+
+// The models' renders, each a row of the report with its angle map. They also carry the lens
+// channels: lens.status tells the pixels where a sample fell back, outside the model's domain.
+// With probes, each model twice: without them, then with them.
+Status RenderModels(scene::Scene& scene, const RunOptions& options,
+                    const render::RenderSettings& rs, const Probes& probes,
+                    const reference::RaytraceStats& ref_trace,
+                    const std::vector<std::vector<std::uint8_t>>& part_masks,
+                    const std::function<void()>& tick, Comparison& c) {
+  Report& report = c.report;
+  render::RenderSettings model_rs = rs;
+  model_rs.aov_lens = true;
+  for (const scene::RenderModel model : options.models) {
+    model_rs.model = model;
+    for (const bool near_field : {false, true}) {
+      if (near_field && !report.near_field) break;
+      Attach(scene, near_field ? probes : Probes{});
+      auto t = RenderRuns(scene, model_rs, options.runs, tick);
+      if (!t)
+        return Error{std::string(scene::ModelName(model)) + (near_field ? "+nf: " : ": ") +
+                     t.error().message};
+      if (c.frames.empty())
+        c.series_mask = SeriesMask(t->frame, c.glass_mask, &report.series_pixels);
+      std::vector<float> angles;
+      report.models.push_back(
+          Row(model, near_field, *t, c, ref_trace.exit_direction, part_masks, &angles));
+      c.frames.push_back(std::move(t->frame));
+      c.angle_maps.push_back(std::move(angles));
     }
   }
+  return OkStatus();
+}
+
+}  // namespace
+
+Expected<Comparison> RunComparison(scene::Scene& scene, const RunOptions& options,
+                                   const RunProgress& progress) {
+  if (Status st = PrepareComparedScene(scene, options); !st) return st.error();
+  Comparison c;
+  Report& report = c.report;
+  Expected<Probes> baked = BakeNearField(scene, options, report);
+  if (!baked) return baked.error();
+  const Probes probes = std::move(*baked);
+
+  const int rows = int(options.models.size()) * (report.near_field ? 2 : 1);
+  const int total = 1 + options.runs * (1 + rows);
+  int done = 0;
+  const std::function<void()> tick = [&]() {
+    if (progress) progress(++done, total);
+  };
+
+  render::RenderSettings rs;
+  rs.spp = options.spp;
+  rs.tile = options.tile;
+  rs.threads = options.threads;
+  rs.record_directions = true;
+
+  // The reference, once; with probes, its id channel tells the mirror pixels.
+  reference::RaytraceStats ref_trace;
+  if (Status st = RenderReference(scene, options, rs, tick, c, ref_trace); !st) return st.error();
+  const std::vector<std::vector<std::uint8_t>> part_masks = PartMasks(options, ref_trace, c);
 
   // The mirror-material render of the same scene, without probes: the cost of a reflection
   // lookup.
@@ -364,28 +432,8 @@ Expected<Comparison> RunComparison(scene::Scene& scene, const RunOptions& option
     report.mirror_seconds = Median(t->seconds);
   }
 
-  // The models' renders also carry the lens channels: lens.status tells the pixels where a
-  // sample fell back, outside the model's domain. With probes, each model twice: without them,
-  // then with them.
-  render::RenderSettings model_rs = rs;
-  model_rs.aov_lens = true;
-  for (const scene::RenderModel model : options.models) {
-    model_rs.model = model;
-    for (const bool near_field : {false, true}) {
-      if (near_field && !report.near_field) break;
-      Attach(scene, near_field ? probes : Probes{});
-      auto t = RenderRuns(scene, model_rs, options.runs, tick);
-      if (!t)
-        return Error{std::string(scene::ModelName(model)) + (near_field ? "+nf: " : ": ") +
-                     t.error().message};
-      if (c.frames.empty()) c.series_mask = SeriesMask(t->frame, c.glass_mask, &report.series_pixels);
-      std::vector<float> angles;
-      report.models.push_back(
-          Row(model, near_field, *t, c, ref_trace.exit_direction, part_masks, &angles));
-      c.frames.push_back(std::move(t->frame));
-      c.angle_maps.push_back(std::move(angles));
-    }
-  }
+  if (Status st = RenderModels(scene, options, rs, probes, ref_trace, part_masks, tick, c); !st)
+    return st.error();
   Attach(scene, probes);
   // One colour scale for every heat map: the largest p95 of the models other than `none`
   // (which would flatten the others), rounded up.
