@@ -42,12 +42,15 @@ target_link_libraries(lensmap_lib PUBLIC glm::glm TBB::tbb Threads::Threads
 find_package(embree 3 REQUIRED)
 target_link_libraries(lensmap_lib PRIVATE embree)
 
-# tinygltf (header-only: TINYGLTF_IMPLEMENTATION in lib/gltf/gltf.cpp alone, without its stb
-# image loader and writer: images go through io/), Draco and meshoptimizer for gltf/. Only
-# lib/gltf/*.cpp include them; no header does.
+# tinygltf (header-only: TINYGLTF_IMPLEMENTATION in lib/gltf/gltf.cpp alone, configured alike
+# in every gltf/ file that includes it: no file system access of its own, no stb image loader or
+# writer, images go through io/), Draco and meshoptimizer for gltf/. Only lib/gltf/*.cpp
+# include them; no header does.
 add_library(lensmap_gltf OBJECT ${LENSMAP_GLTF_SOURCES})
 target_include_directories(lensmap_gltf PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(lensmap_gltf PUBLIC LENSMAP_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(lensmap_gltf PUBLIC LENSMAP_VERSION="${PROJECT_VERSION}"
+  PRIVATE TINYGLTF_NO_STB_IMAGE TINYGLTF_NO_STB_IMAGE_WRITE TINYGLTF_NO_EXTERNAL_IMAGE
+  TINYGLTF_NO_FS)
 target_link_libraries(lensmap_gltf PUBLIC glm::glm TBB::tbb
   PRIVATE draco::draco meshoptimizer::meshoptimizer nlohmann_json::nlohmann_json)
 target_sources(lensmap_lib PRIVATE $<TARGET_OBJECTS:lensmap_gltf>)

@@ -3,8 +3,9 @@
 // The node hierarchy of one scene is flattened into one object per primitive instanced (its
 // mesh in the object's space, the node's world matrix as its transform), the materials mapped
 // to lensmap's (README, "glTF scenes": the table), the cameras listed with their world
-// matrices. tinygltf parses the JSON; Draco (KHR_draco_mesh_compression) and meshoptimizer
-// (EXT_meshopt_compression) decompress; images are read through io/ from memory or files.
+// matrices. The JSON is parsed once (core/json_read), tinygltf's model built from that tree;
+// Draco (KHR_draco_mesh_compression) and meshoptimizer (EXT_meshopt_compression) decompress;
+// images are read through io/ from memory or files.
 // Every error and warning is located: "FILE[:LINE:COL]: JSON.PATH: what" (the line and column
 // for a .gltf; a .glb's JSON chunk has only the path), sizes checked before allocation. The
 // animation of a camera node (or of its ancestors) becomes a camera path; the animation of
