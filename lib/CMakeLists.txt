@@ -22,8 +22,8 @@ target_link_libraries(lensmap_fit PUBLIC glm::glm TBB::tbb
 
 # The per-sample batch loops (the environment lookups' texel coordinates, the row's lens
 # directions) vectorise only when their conditions may become selects: nothing here reads
-# floating-point exception flags, and the values are the same (tests/batch_lookup_test.cpp,
-# tests/optics_test.cpp).
+# floating-point exception flags, and the values are the same (tests/render/batch_paths_test.cpp,
+# tests/optics/optics_test.cpp).
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/envmap/sample.cpp
                             ${CMAKE_CURRENT_SOURCE_DIR}/optics/batch.cpp
                             PROPERTIES COMPILE_OPTIONS -fno-trapping-math)

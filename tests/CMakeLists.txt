@@ -34,7 +34,7 @@ else()
 endif()
 
 # A smoke run of the seeded mutation campaign on the release build (the full campaign, 1500+
-# cases, runs under the sanitizer build: README's Contributing section).
+# cases, runs under the sanitizer build: CONTRIBUTING.md).
 add_test(NAME mutation.smoke
   COMMAND ${LENSMAP_SYSTEM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/cmd/mutation_campaign.py
           --exe $<TARGET_FILE:lensmap> --cases 120 --seed 11 --jobs 1 --timeout 120)

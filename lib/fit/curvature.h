@@ -4,10 +4,10 @@
 // its N-ring neighbourhood (the vertex first) are fitted in the least-squares sense by a
 // bivariate polynomial of degree d over the PCA plane of the neighbourhood; the fit's second
 // fundamental form gives the principal curvatures and directions at the vertex. The linear
-// system is solved by a column-pivoting Householder QR (measured about 2x faster than CGAL's
-// default SVD, same results), and the matrix is filled without std::pow.
+// system is solved by a column-pivoting Householder QR (the same results as CGAL's default SVD,
+// faster: bench/fit_bench), and the matrix is filled without std::pow.
 //
-// Accuracy (tests/fit_test.cpp): a degree-2 jet over a sphere cap overestimates H by a bias
+// Accuracy (tests/fit/fit_test.cpp): a degree-2 jet over a sphere cap overestimates H by a bias
 // that falls as h^2 with the edge length h and grows as rings^2: 6% / 1.6% / 0.4% (max over
 // the vertices) on icospheres of subdivision 3 / 4 / 5 with 3 rings, independent of the
 // radius; degree 4 cuts it to 0.03% at subdivision 4. With vertex noise of 2% of the edge

@@ -2,7 +2,7 @@
 //
 // The node hierarchy of one scene is flattened into one object per primitive instanced (its
 // mesh in the object's space, the node's world matrix as its transform), the materials mapped
-// to lensmap's (README, "glTF scenes": the table), the cameras listed with their world
+// to lensmap's (docs/gltf.md: the table), the cameras listed with their world
 // matrices. The JSON is parsed once (core/json_read), tinygltf's model built from that tree;
 // Draco (KHR_draco_mesh_compression) and meshoptimizer (EXT_meshopt_compression) decompress;
 // images are read through io/ from memory or files.

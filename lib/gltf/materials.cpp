@@ -1,4 +1,4 @@
-// lensmap gltf — materials mapped to lensmap's (README, "glTF scenes": the table), their
+// lensmap gltf — materials mapped to lensmap's (docs/gltf.md: the table), their
 // textures (sampler, KHR_texture_transform) and images (embedded or beside the glTF, read
 // through io/), each once.
 #include <tiny_gltf.h>
@@ -15,7 +15,7 @@
 
 namespace lensmap::gltf::detail {
 
-// -- Materials (README's table), once each; -1 is glTF's default material.
+// -- Materials (docs/gltf.md's table), once each; -1 is glTF's default material.
 const MappedMaterial& Reader::MaterialOf(int index) {
   if (auto it = materials_.find(index); it != materials_.end()) return it->second;
   MappedMaterial mm = index < 0 ? MappedMaterial{scene::Diffuse{glm::vec3(1.0f), {}}, -1, {}, {}}

@@ -43,7 +43,7 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 using Path = std::vector<JsonStep>;
 
-// Extensions read (README: "glTF scenes").
+// Extensions read (docs/gltf.md).
 inline const std::set<std::string> kSupported = {"KHR_materials_transmission",
                                                  "KHR_materials_volume",
                                                  "KHR_materials_ior",

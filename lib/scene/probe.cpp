@@ -19,7 +19,7 @@
 // The acceleration data (probe.h) changes which texels are read, never what is computed from
 // them: a sample the coarse level clears is one whose texel test would have passed, and the
 // inline lookups reproduce envmap's texels and weights bit for bit, so a lookup returns the same
-// with and without it (tests/probe_test.cpp checks it).
+// with and without it (tests/scene/probe_test.cpp checks it).
 #include "scene/probe.h"
 
 #include <glm/geometric.hpp>
@@ -538,7 +538,7 @@ inline ProbeLookup Refine(const Texels& texels, const glm::dvec3& o, double r0, 
 // ray from o, can be stepped over (the search then finds a later crossing, or none); a surface
 // further from o than |q0| / sin(theta / 16) is found whatever its extent, since all of it lies
 // in the last step. Measured on a floor and a box 0.6 from o at N = 256, 200000 rays from
-// points within 0.4 of o (as tests/probe_test.cpp): of the hits visible from o, 8 steps miss
+// points within 0.4 of o (as tests/scene/probe_test.cpp): of the hits visible from o, 8 steps miss
 // 0.75% (near the box's corners), 12 steps 0.50%, 16 steps 0.37%, 28 steps 0.24%; without the
 // acceleration data 8, 12 and 32 steps cost 0.70, 0.85 and 1.6 times the instructions of 16.
 // With it a sample costs a float location in the coarse grid (four at a time) and one read of

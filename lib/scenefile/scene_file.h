@@ -1,6 +1,6 @@
 // lensmap scenefile — scene files (JSON) to render-ready scenes.
 //
-// The format is documented in README.md and by the JSON Schema data/scene.schema.json. Paths in
+// The format is documented in docs/scene-files.md and by the JSON Schema data/scene.schema.json. Paths in
 // a scene resolve relative to the scene file. Unknown fields are errors. Every error message
 // names the file, the line and column, the JSON path (objects[2].mesh.file) and what was
 // expected.

@@ -1,5 +1,5 @@
 // `lensmap render --frames / --frame` along camera paths, --skip-existing, `lensmap merge` of
-// region crops, and `lensmap farm slurm`'s script (no cluster needed; tests/slurm_test.cpp
+// region crops, and `lensmap farm slurm`'s script (no cluster needed; tests/cmd/farm_slurm_test.cpp
 // runs it on one).
 #include <gtest/gtest.h>
 
