@@ -26,17 +26,18 @@ namespace {
 // A channel's ray through the glass: where its lookup starts and along which direction, the
 // direction recorded for the sample (the refracted s', even where the lookup uses r: Procedure
 // 11), and the object's pre-mirrored map when the lookup is in it.
+// (Left uninitialised: every use assigns all four.)
 struct ChannelRay {
-  glm::dvec3 from{0}, dir{0}, recorded{0};
-  const std::shared_ptr<const Environment>* mirrored = nullptr;
+  glm::dvec3 from, dir, recorded;
+  const std::shared_ptr<const Environment>* mirrored;
 };
 
 // A traced lens of spheres: its statuses (LensStatus), the outgoing world direction, and the
 // exit point where a probe reads it.
 struct LensOutcome {
   LensStatus status;
-  glm::dvec3 direction{0};
-  glm::dvec3 exit{0};
+  glm::dvec3 direction;  // (set where the status is ok)
+  glm::dvec3 exit;       // (set where the status is ok and the exit point is wanted)
 };
 
 // Traces a lens of spheres now: the outgoing direction alone (TraceWorldDirection, TraceWorld's
@@ -66,9 +67,9 @@ LensOutcome TraceLensNow(const SampleLens& sl, optics::Model model, bool mirrore
 // that found a ray counted; the direction, the exit point (`exit`), the recorded direction, the
 // thickness and the lens AOV; or, where no ray traced, the fallback (the straight ray kept, in
 // the scene's map).
-std::optional<Fallback> ApplyLensOutcome(const LensOutcome& o, const optics::Lens<double>& lens,
-                                         const glm::dvec3& axis, bool exit, ChannelRay& ray,
-                                         double& thickness, Shaded& s, TileCounters& counters) {
+[[gnu::always_inline]] inline std::optional<Fallback> ApplyLensOutcome(
+    const LensOutcome& o, const optics::Lens<double>& lens, const glm::dvec3& axis, bool exit,
+    ChannelRay& ray, double& thickness, Shaded& s, TileCounters& counters) {
   if (o.status.status != optics::Status::ok) {
     ray.mirrored = nullptr;
     return FromStatus(o.status.status);
@@ -87,10 +88,11 @@ std::optional<Fallback> ApplyLensOutcome(const LensOutcome& o, const optics::Len
 // transmitted directions and their maps, the recorded direction (the d line's with
 // dispersion), Fresnel's factor and Beer-Lambert over `thickness` (scene::Absorption, as the
 // reference's).
-void SettleGlass(const std::array<ChannelRay, 3>& rays, int channels,
-                 std::optional<Fallback> failed, double thickness, double F,
-                 const ObjectSetup& setup, const Environment* scene_map, DeferredGlass& dg,
-                 Shaded& s, TileCounters& counters) {
+[[gnu::always_inline]] inline void SettleGlass(const ChannelRay* rays, int channels,
+                                               std::optional<Fallback> failed, double thickness,
+                                               double F, const ObjectSetup& setup,
+                                               const Environment* scene_map, DeferredGlass& dg,
+                                               Shaded& s, TileCounters& counters) {
   if (failed) {
     counters.Count(*failed);
     s.fell_back = true;
@@ -260,7 +262,7 @@ GlassPending ShadeGlass(const scene::Scene& scene, const scene::Object& obj,
   DeferredGlass& dg = row ? row->lookups : own;
   dg.reflected = glm::vec3(refl);
   const double F = g.fresnel ? optics::FresnelDielectric(cos_i, double(g.ior)) : 0.0;
-  SettleGlass(rays, channels, failed, thickness, F, setup, scene.environment.get(), dg, s,
+  SettleGlass(rays.data(), channels, failed, thickness, F, setup, scene.environment.get(), dg, s,
               counters);
   if (row && !obj.probe) return GlassPending::lookups;
   // Looked up here (the near field traces the double directions). The reflected lookup only
@@ -279,14 +281,14 @@ void FinishRowLens(const RowTracer& tracer, std::size_t i, const scene::Scene& s
                    const ObjectSetup& setup, DeferredGlass& dg, Shaded& s, TileCounters& counters) {
   const RowTracer::Slot& l = tracer.at(i);
   const glm::dvec3 view = tracer.view(i);
-  std::array<ChannelRay, 3> rays;
-  rays[0] = {glm::dvec3(0), view, view, l.mirrored ? &setup.object->mirrored_environment : nullptr};
+  ChannelRay ray{view, view, view, l.mirrored ? &setup.object->mirrored_environment : nullptr};
   double thickness = l.fallback_thickness;
-  const LensOutcome o{{l.status, l.model_status}, tracer.direction(i), glm::dvec3(0)};
-  const optics::Lens<double> lens = tracer.lens(i);
+  LensOutcome o;
+  o.status = {l.status, l.model_status};
+  if (l.status == optics::Status::ok) o.direction = tracer.direction(i);
   const std::optional<Fallback> failed =
-      ApplyLensOutcome(o, lens, tracer.frame(i).n, false, rays[0], thickness, s, counters);
-  SettleGlass(rays, 1, failed, thickness, tracer.F(i), setup, scene.environment.get(), dg, s,
+      ApplyLensOutcome(o, tracer.lens(i), tracer.axis(i), false, ray, thickness, s, counters);
+  SettleGlass(&ray, 1, failed, thickness, tracer.F(i), setup, scene.environment.get(), dg, s,
               counters);
 }
 

@@ -91,6 +91,7 @@ class RowTracer {
   optics::Lens<double> lens(std::size_t i) const {
     return {Col(kRho1)[i], Col(kRho2)[i], Col(kD)[i], Col(kNu)[i], Col(kNuOut)[i]};
   }
+  glm::dvec3 axis(std::size_t i) const { return Vec3(kNx, i); }  // frame(i).n
   optics::LensFrame<double> frame(std::size_t i) const {
     optics::LensFrame<double> f;
     f.u = Vec3(kUx, i);
