@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/files.h"
+#include "core/json_read.h"
 #include "io/image.h"
 #include "mesh/mesh_io.h"
 #include "scenefile/scene_file.h"

@@ -19,6 +19,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
+bool Contains(const std::string& s, const std::string& part) {
+  return s.find(part) != std::string::npos;
+}
+
 std::string Nested(int depth) { return std::string(depth, '[') + std::string(depth, ']'); }
 
 // The error message of parsing `text` (empty when it parses).

@@ -19,6 +19,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
+bool Contains(const std::string& s, const std::string& part) {
+  return s.find(part) != std::string::npos;
+}
+
 TEST(MemoryBudget, TheLargestFrameIsRefusedBeforeAllocation) {
   scene::Camera cam;
   cam.width = cam.height = render::kMaxImageSide;  // within the side and sample limits

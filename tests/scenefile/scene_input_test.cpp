@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "core/json_read.h"
 #include "scenefile/scene_file.h"
 
 #include "test_paths.h"
@@ -26,6 +27,8 @@ using test::WriteFile;
 bool Contains(const std::string& s, const std::string& part) {
   return s.find(part) != std::string::npos;
 }
+
+std::string Nested(int depth) { return std::string(depth, '[') + std::string(depth, ']'); }
 
 
 // A small valid scene with `rest` (JSON members) after its camera.
