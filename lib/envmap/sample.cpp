@@ -260,7 +260,7 @@ void SampleCubeT(const CubeMap& m, T dx, T dy, T dz, float* out) {
 
   // Footprint inside the face, summed in registers (out may alias the map for the compiler).
   if (i0 >= 0 && j0 >= 0 && i0 + K <= n && j0 + K <= n) {
-    float local[C > 0 ? C : 1] = {};
+    float local[std::max(C, 1)] = {};
     float* acc = C > 0 ? local : out;
     const float* base = m.faces[face].data();
     for (int bj = 0; bj < K; ++bj) {
@@ -346,7 +346,7 @@ void FilterLatLongAt(const LatLongMap& m, T x, T y, float* out) {
   for (int c = 0; c < channels; ++c) out[c] = 0.0f;
 
   if (i0 >= 0 && j0 >= 0 && i0 + K <= w && j0 + K <= h) {
-    float local[C > 0 ? C : 1] = {};  // in registers, as for cube maps
+    float local[std::max(C, 1)] = {};  // in registers, as for cube maps
     float* acc = C > 0 ? local : out;
     for (int bj = 0; bj < K; ++bj) {
       const float* p = m.texel(i0, j0 + bj);

@@ -107,7 +107,7 @@ std::uint64_t HashBytes(std::string_view bytes, std::uint64_t seed) {
   while (n >= 32) {
     for (int k = 0; k < 4; ++k) {
       std::uint64_t w;
-      std::memcpy(&w, p + 8 * k, 8);
+      std::memcpy(&w, p + 8 * std::size_t(k), 8);
       lane[k] = (lane[k] ^ (w * 0x87C37B91114253D5ULL)) * 0x4CF5AD432745937FULL;
       lane[k] = (lane[k] << 31) | (lane[k] >> 33);
     }

@@ -34,7 +34,7 @@ std::string OneLine(std::string text) {
   return text;
 }
 
-PixelType FromTypeDesc(OIIO::TypeDesc type) {
+PixelType FromTypeDesc(const OIIO::TypeDesc& type) {
   switch (type.basetype) {
     case OIIO::TypeDesc::UINT8:
       return PixelType::uint8;

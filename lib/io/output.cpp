@@ -223,8 +223,7 @@ Status OutputTransaction::Commit() {
     }
     const fs::path temp = TempPath(dir, t.path);
     temps[i] = temp;
-    const Status st =
-        e.writer ? e.writer(temp.string()) : WriteNewFile(temp, e.bytes, e.destination);
+    Status st = e.writer ? e.writer(temp.string()) : WriteNewFile(temp, e.bytes, e.destination);
     if (!st) {
       remove_temps();
       return st;
@@ -235,7 +234,7 @@ Status OutputTransaction::Commit() {
   // Devices in place, then the renames.
   for (std::size_t i = 0; i < entries.size(); ++i) {
     if (targets[i].kind != Target::Kind::device) continue;
-    const Status st = WriteToDevice(entries[i].destination, entries[i].bytes, temps[i]);
+    Status st = WriteToDevice(entries[i].destination, entries[i].bytes, temps[i]);
     if (temps[i]) {
       RemoveQuietly(*temps[i]);
       temps[i].reset();

@@ -83,12 +83,13 @@ Status ParseBinary(std::string_view bytes, MeshBuilder& b, std::size_t n) {
     const std::size_t base = 84 + 50 * t;
     std::uint32_t corner[3];
     for (int c = 0; c < 3; ++c) {
-      const std::size_t at = base + 12 + 12 * c;  // after the facet normal
+      const std::size_t at = base + 12 + 12 * std::size_t(c);  // after the facet normal
       glm::dvec3 p;
       for (int k = 0; k < 3; ++k) {
-        p[k] = LittleFloat(bytes.data() + at + 4 * k);
+        const std::size_t at_k = at + 4 * std::size_t(k);
+        p[k] = LittleFloat(bytes.data() + at_k);
         if (!std::isfinite(p[k])) {
-          return b.Fail("byte " + std::to_string(at + 4 * k),
+          return b.Fail("byte " + std::to_string(at_k),
                         "non-finite vertex coordinate in triangle " + std::to_string(t));
         }
       }

@@ -203,7 +203,7 @@ __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void Fresnel
     const double rp = (e * ci - ct) / (e * ci + ct);
     const double f = 0.5 * (rs * rs + rp * rp);
     const double clamped = f == f ? (f < 0.0 ? 0.0 : (f > 1.0 ? 1.0 : f)) : 1.0;
-    out[i] = invalid | total ? 1.0 : clamped;
+    out[i] = (invalid | total) ? 1.0 : clamped;
   }
 }
 

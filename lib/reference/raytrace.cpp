@@ -248,8 +248,10 @@ class PathTracer {
         ++counters_.rays;
         impl_.Intersect(o, d, 0.0, h);
       }
-      if (stack.size > 0)
+      if (stack.size > 0) {
+        // NOLINTNEXTLINE(bugprone-narrowing-conversions): clang-tidy 14 misreads kInf in ?:
         throughput *= impl_.absorption[stack.Top()].Transmittance(h.hit ? h.t : kInf);
+      }
       if (!h.hit)
         return Finish(result, throughput, scene::EnvironmentRadiance(scene_, d), glass_dir,
                       exit_dir);
@@ -338,11 +340,10 @@ class PathTracer {
         if (f > 0) {
           const glm::vec3 w = throughput * float(f);
           const float branch_weight = weight * std::max({w.r, w.g, w.b});
-          if (!opt_.fresnel_split) {
-            // The entry's reflection traced into the scene (as a mirror's ray is), with no
-            // further splits: what the rasterizer's near-field probe approximates.
-            result += w * Radiance(near_origin, rd, stack, depth, nullptr, nullptr, branch_weight);
-          } else if (branch_weight >= opt_.split_min_weight) {
+          if (!opt_.fresnel_split || branch_weight >= opt_.split_min_weight) {
+            // Without splitting, the entry's reflection traced into the scene (as a mirror's
+            // ray is), with no further splits: what the rasterizer's near-field probe
+            // approximates. With splitting, a branch above the weight cut-off.
             result += w * Radiance(near_origin, rd, stack, depth, nullptr, nullptr, branch_weight);
           } else {
             ++counters_.split_cutoffs;
