@@ -117,8 +117,8 @@ void BM_Glass(benchmark::State& state, int model, bool per_object, bool fresnel)
         *s.environment, std::get<scene::Glass>(o.material).object_lens.axis);
   s.objects.push_back(o);
   // The mirror-material twin, rendered in the same iterations: the ratio of the two sums is
-  // the cost against the mirror, paired so that the machine's drift between benchmarks (10 to
-  // 20% here) does not enter it.
+  // the cost against the mirror, paired so that the machine's drift between benchmarks (on a
+  // shared machine larger than the differences measured) does not enter it.
   scene::Scene twin = s;
   twin.objects[0].material = scene::Mirror{};
   twin.objects[0].curvature.clear();
@@ -146,8 +146,8 @@ void BM_Glass(benchmark::State& state, int model, bool per_object, bool fresnel)
 }
 
 // compare_sphere.json's glass ball (lattice of lenses, Fresnel, paraxial, the curvature fitted
-// by the preparation pass) at 640x480, 4 spp: single convex glass, which the series of lenses
-// must leave as fast as it was.
+// by the preparation pass) at 640x480, 4 spp: a single convex glass, the common case, which the
+// series of lenses (glass seen through glass) must not slow down.
 void BM_RenderGlassSphere(benchmark::State& state) {
   scene::Scene s = MakeScene(0, 640, 480, 0);
   s.camera.position = {0, 0, 9};
@@ -175,10 +175,10 @@ void BM_RenderGlassSphere(benchmark::State& state) {
       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
-// Issue 14's per-sample figures: 1280 x 960 at 4 spp on 1 thread, the time of a render over
-// all its samples (covered or not), by the thread's CPU time (steady on a loaded machine).
-// kind: "env" environment only, "mirror" the mirror ball, else a glass ball (the lattice of
-// lenses, Fresnel on) under that model.
+// The per-sample figures (README's performance table, per_sample/*): 1280 x 960 at 4 spp on 1
+// thread, the time of a render over all its samples (covered or not), by the thread's CPU time
+// (steady on a loaded machine). kind: "env" environment only, "mirror" the mirror ball, else a
+// glass ball (the lattice of lenses, Fresnel on) under that model.
 void BM_PerSample(benchmark::State& state, const std::string& kind) {
   scene::Scene s = MakeScene(kind == "env" ? 0 : 1, 1280, 960, 81920);
   if (kind != "env" && kind != "mirror") {

@@ -1,8 +1,8 @@
 // lensmap builder — scenes built from parts: a camera, an environment, objects (a mesh source,
 // a transform, a material, a texture), then the glass preparation pass (builder/prepare.h).
 //
-// The interface every scene front end calls (the JSON scene files of lib/scenefile; a glTF
-// reader would call the same): no file format's types. Meshes read from a file are read once
+// The interface every scene front end calls (the JSON scene files of lib/scenefile, the glTF
+// assets of lib/gltf): no file format's types. Meshes read from a file are read once
 // per file however many objects name them; textures once per file and colour space. Errors
 // come back with the Part of the input they are about, so that a front end can point at its
 // own place for it (a JSON path, a glTF node).

@@ -53,8 +53,9 @@ struct RunOptions {
   scene::RenderModel bake_model = scene::RenderModel::paraxial;
   std::vector<Part> parts;  // none: no Report::parts
   // The reference's interfaces followed per path (reference::RaytraceOptions::max_depth; the
-  // command's default is 256, render's 16: a path trapped by total internal reflection in a
-  // wine glass's lip takes 177).
+  // command's default is 256, render's 16: paths trapped by total internal reflection in a
+  // wine glass's lip need more than 16, as
+  // CliCompare.TheReferenceFinishesTrappedPathsAndCountsTheRest checks).
   int reference_max_depth = 16;
 };
 

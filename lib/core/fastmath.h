@@ -9,7 +9,7 @@ namespace lensmap {
 // atan2(y, x) in float without a library call: the octant reduction to a = min / max in
 // [0, 1] and Abramowitz & Stegun's 4.4.49 polynomial for atan(a) / a (absolute error 2e-8 on
 // [0, 1]), then the octant's symmetries. Error against the exact atan2 of the float inputs:
-// at most 3.5e-7 rad (tests/envmap_test.cpp measures 3.0e-7), under 1.5 float steps at
+// at most 3.5e-7 rad (FastMath.Atan2WithinItsStatedError measures 3.0e-7), under 1.5 float steps at
 // pi. atan2(0, 0) = 0 and NaN inputs give NaN. Signed zeros: y = -0 counts as
 // +0 (atan2(-0, -1) = +pi, where the library gives -pi).
 inline float FastAtan2(float y, float x) {

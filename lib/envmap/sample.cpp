@@ -320,7 +320,8 @@ inline void LatLongCoords(T dx, T dy, T dz, LatLongConvention conv, int w, int h
   T lon, lat;
   if constexpr (std::is_same_v<T, float>) {
     // Float directions: the polynomial atan2 (within 3.5e-7 rad, 6e-5 of a texel of a
-    // 1024-wide map) instead of the library call, which dominated the renderer's lookups.
+    // 1024-wide map: FastAtan2) inline, instead of two library calls in every lookup the
+    // renderer makes (render_bench's per_sample/env measures them).
     lon = FastAtan2(rt, fw);
     lat = FastAtan2(up, std::sqrt(fw * fw + rt * rt));
   } else {

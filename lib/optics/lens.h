@@ -16,8 +16,8 @@
 #include "optics/interface.h"
 
 // GCC's SLP vectorizer packs the 2D vectors of Procedure 4 into SSE registers and back, and
-// the round trips stall on store forwarding: measured 2.6x slower in double. The exact traces
-// are compiled without it.
+// the round trips stall on store forwarding (bench/optics_bench's core/exact/double, built with
+// and without this attribute, shows it). The exact traces are compiled without it.
 #if defined(__GNUC__) && !defined(__clang__)
 #define LENSMAP_NO_SLP __attribute__((optimize("no-tree-slp-vectorize")))
 #else
