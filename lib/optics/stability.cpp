@@ -613,7 +613,9 @@ void RunCase(const StabilityCase& c, unsigned threads, StabilityReport& report) 
     work(0, parts > 1 ? m / parts : m);
     for (std::thread& t : pool) t.join();
     for (std::size_t i = 0; i < m; ++i) {
-      for (int k = 0; k < kRowsPerCase; ++k) Accumulate(outcomes[i * kRowsPerCase + k], (long long)start + (long long)i, rows[k], errors[k]);
+      for (int k = 0; k < kRowsPerCase; ++k)
+        Accumulate(outcomes[i * kRowsPerCase + k], (long long)start + (long long)i, rows[k],
+                   errors[k]);
     }
   }
   report.rays += (long long)n;
