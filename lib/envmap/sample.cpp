@@ -260,7 +260,7 @@ void SampleCubeT(const CubeMap& m, T dx, T dy, T dz, float* out) {
 
   // Footprint inside the face, summed in registers (out may alias the map for the compiler).
   if (i0 >= 0 && j0 >= 0 && i0 + K <= n && j0 + K <= n) {
-    float local[C > 0 ? C : 1] = {};
+    float local[std::max(C, 1)] = {};
     float* acc = C > 0 ? local : out;
     const float* base = m.faces[face].data();
     for (int bj = 0; bj < K; ++bj) {
@@ -320,7 +320,8 @@ inline void LatLongCoords(T dx, T dy, T dz, LatLongConvention conv, int w, int h
   T lon, lat;
   if constexpr (std::is_same_v<T, float>) {
     // Float directions: the polynomial atan2 (within 3.5e-7 rad, 6e-5 of a texel of a
-    // 1024-wide map) instead of the library call, which dominated the renderer's lookups.
+    // 1024-wide map: FastAtan2) inline, instead of two library calls in every lookup the
+    // renderer makes (render_bench's per_sample/env measures them).
     lon = FastAtan2(rt, fw);
     lat = FastAtan2(up, std::sqrt(fw * fw + rt * rt));
   } else {
@@ -346,7 +347,7 @@ void FilterLatLongAt(const LatLongMap& m, T x, T y, float* out) {
   for (int c = 0; c < channels; ++c) out[c] = 0.0f;
 
   if (i0 >= 0 && j0 >= 0 && i0 + K <= w && j0 + K <= h) {
-    float local[C > 0 ? C : 1] = {};  // in registers, as for cube maps
+    float local[std::max(C, 1)] = {};  // in registers, as for cube maps
     float* acc = C > 0 ? local : out;
     for (int bj = 0; bj < K; ++bj) {
       const float* p = m.texel(i0, j0 + bj);
