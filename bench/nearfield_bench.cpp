@@ -35,8 +35,8 @@ scene::Scene MakeScene(const scene::Material& material) {
       scene::MakeObject("ball", Moved(*mesh::Sphere(1, 4), {-0.8, 1, 0}), material));
   s.objects.push_back(scene::MakeObject(
       "ring", Moved(*mesh::Torus(0.6, 0.2, 400, 120), {1.3, 0.75, 0.6}), scene::Diffuse{}));
-  s.objects.push_back(scene::MakeObject(
-      "floor", Moved(*mesh::Box({8, 0.05, 8}), {0, -0.025, 0}), scene::Diffuse{}));
+  s.objects.push_back(scene::MakeObject("floor", Moved(*mesh::Box({8, 0.05, 8}), {0, -0.025, 0}),
+                                        scene::Diffuse{}));
   return s;
 }
 
@@ -54,14 +54,19 @@ void BM_BakeProbe(benchmark::State& state) {
   }
   state.counters["triangles"] = 101120;
 }
-BENCHMARK(BM_BakeProbe)->Args({1, 256})->Args({2, 256})->Args({2, 64})->Args({2, 1024})
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_BakeProbe)
+    ->Args({1, 256})
+    ->Args({2, 256})
+    ->Args({2, 64})
+    ->Args({2, 1024})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 // range(0): 0 glass exact, 1 glass paraxial, 2 mirror; range(1): near field on.
 void BM_RenderNearField(benchmark::State& state) {
   scene::Glass glass;
-  scene::Scene s = MakeScene(state.range(0) == 2 ? scene::Material(scene::Mirror{})
-                                                 : scene::Material(glass));
+  scene::Scene s =
+      MakeScene(state.range(0) == 2 ? scene::Material(scene::Mirror{}) : scene::Material(glass));
   if (std::holds_alternative<scene::Glass>(s.objects[0].material)) {
     // The lattice of lenses needs curvature: the sphere's, 1 / radius.
     s.objects[0].curvature.assign(s.objects[0].mesh.positions.size(), 1.0f);
@@ -85,7 +90,8 @@ void BM_RenderNearField(benchmark::State& state) {
 }
 BENCHMARK(BM_RenderNearField)
     ->ArgsProduct({{0, 1, 2}, {0, 1}})
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 

@@ -84,20 +84,18 @@ void BM_Core(benchmark::State& state, Model model) {
         return TracePlate(b.lens, b.A[i], b.S[i], b.zeta[i]);
       });
     case Model::thin:
-      return BM_CoreFn<T>(state,
-                          [](const Bundle<T>& b, int i) { return TraceThin(b.lens, b.A[i], b.S[i]); });
+      return BM_CoreFn<T>(
+          state, [](const Bundle<T>& b, int i) { return TraceThin(b.lens, b.A[i], b.S[i]); });
     case Model::paraxial:
-      return BM_CoreFn<T>(state, [](const Bundle<T>& b, int i) {
-        return TraceParaxial(b.lens, b.A[i], b.S[i]);
-      });
+      return BM_CoreFn<T>(
+          state, [](const Bundle<T>& b, int i) { return TraceParaxial(b.lens, b.A[i], b.S[i]); });
     case Model::exact:
       return BM_CoreFn<T>(state, [](const Bundle<T>& b, int i) {
         return TraceExact(b.lens, b.A[i], b.S[i], b.zeta[i]);
       });
     case Model::mirror:
-      return BM_CoreFn<T>(state, [](const Bundle<T>& b, int i) {
-        return TraceMirror(b.lens, b.A[i], b.S[i]);
-      });
+      return BM_CoreFn<T>(
+          state, [](const Bundle<T>& b, int i) { return TraceMirror(b.lens, b.A[i], b.S[i]); });
   }
 }
 

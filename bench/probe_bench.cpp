@@ -48,8 +48,8 @@ const envmap::CubeMap& ProbeMap() {
           const glm::dvec3 d = glm::normalize(envmap::CubeTexelToDirection(f, i, j, kFaceSize));
           const double t = Scene(glm::dvec3(0), d);
           float* px = m.texel(f, i, j);
-          const bool checker = std::isfinite(t) &&
-                               (int(std::floor(4 * (t * d.x)) + std::floor(4 * (t * d.z))) & 1);
+          const bool checker =
+              std::isfinite(t) && (int(std::floor(4 * (t * d.x)) + std::floor(4 * (t * d.z))) & 1);
           px[0] = px[1] = px[2] = checker ? 0.8f : 0.2f;
           px[3] = float(t);
         }

@@ -67,8 +67,7 @@ scene::Scene MakeScene(int kind, int width, int height, long long tris) {
   return s;
 }
 
-void BM_Render(benchmark::State& state, int kind, int width, int height, long long tris,
-               int spp) {
+void BM_Render(benchmark::State& state, int kind, int width, int height, long long tris, int spp) {
   const scene::Scene scene = MakeScene(kind, width, height, tris);
   render::RenderSettings rs;
   rs.spp = spp;
@@ -77,14 +76,14 @@ void BM_Render(benchmark::State& state, int kind, int width, int height, long lo
     auto f = render::Render(scene, rs);
     benchmark::DoNotOptimize(f);
   }
-  state.counters["Mpixel_samples_per_s"] = benchmark::Counter(
-      double(width) * height * rs.spp * 1e-6 * double(state.iterations()),
-      benchmark::Counter::kIsRate);
+  state.counters["Mpixel_samples_per_s"] =
+      benchmark::Counter(double(width) * height * rs.spp * 1e-6 * double(state.iterations()),
+                         benchmark::Counter::kIsRate);
   state.counters["triangles"] = double(tris);
   if (tris > 0)
-    state.counters["ns_per_triangle"] = benchmark::Counter(
-        double(tris) * 1e-9,
-        benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+    state.counters["ns_per_triangle"] =
+        benchmark::Counter(double(tris) * 1e-9, benchmark::Counter::kIsIterationInvariantRate |
+                                                    benchmark::Counter::kInvert);
 }
 
 // The same sphere rendered as a mirror and as glass under each model: the cost ratios of the
@@ -170,9 +169,9 @@ void BM_RenderGlassSphere(benchmark::State& state) {
     auto f = render::Render(s, rs);
     benchmark::DoNotOptimize(f);
   }
-  state.counters["seconds_per_sample"] = benchmark::Counter(
-      640.0 * 480 * rs.spp * double(state.iterations()),
-      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["seconds_per_sample"] =
+      benchmark::Counter(640.0 * 480 * rs.spp * double(state.iterations()),
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
 // The per-sample figures (README's performance table, per_sample/*): 1280 x 960 at 4 spp on 1
@@ -195,39 +194,37 @@ void BM_PerSample(benchmark::State& state, const std::string& kind) {
     auto f = render::Render(s, rs);
     benchmark::DoNotOptimize(f);
   }
-  state.counters["ns_per_sample"] = benchmark::Counter(
-      1280.0 * 960 * 4 * 1e-9,
-      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["ns_per_sample"] =
+      benchmark::Counter(1280.0 * 960 * 4 * 1e-9, benchmark::Counter::kIsIterationInvariantRate |
+                                                      benchmark::Counter::kInvert);
 }
 
 void Register() {
   for (const char* kind : {"env", "mirror", "paraxial", "exact", "thin", "plate", "none"})
-    benchmark::RegisterBenchmark((std::string("per_sample/") + kind).c_str(),
-                                 [k = std::string(kind)](benchmark::State& st) {
-                                   BM_PerSample(st, k);
-                                 })
+    benchmark::RegisterBenchmark(
+        (std::string("per_sample/") + kind).c_str(),
+        [k = std::string(kind)](benchmark::State& st) { BM_PerSample(st, k); })
         ->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark("glass_sphere_640x480", BM_RenderGlassSphere)
       ->ArgName("threads")
       ->Arg(1)
       ->Unit(benchmark::kMillisecond)
       ->UseRealTime();
-  const std::pair<const char*, int> glass[] = {{"mirror_material", -1}, {"none", 0},
-                                               {"plate", 1}, {"thin", 2}, {"paraxial", 3},
-                                               {"exact", 4}, {"mirror", 5}};
+  const std::pair<const char*, int> glass[] = {
+      {"mirror_material", -1}, {"none", 0},  {"plate", 1}, {"thin", 2},
+      {"paraxial", 3},         {"exact", 4}, {"mirror", 5}};
   const std::pair<const char*, std::pair<bool, bool>> groups[] = {
-      {"glass_sphere/", {false, true}},  // the lattice of lenses, Fresnel on
-      {"glass_sphere_lens/", {true, true}},  // one lens for the sphere, Fresnel on
+      {"glass_sphere/", {false, true}},                  // the lattice of lenses, Fresnel on
+      {"glass_sphere_lens/", {true, true}},              // one lens for the sphere, Fresnel on
       {"glass_sphere_lens_nofresnel/", {true, false}}};  // the paper's comparison
   for (const auto& [group, flags] : groups) {
     for (const auto& [name, model] : glass) {
       const int m = model;
       const bool per_object = flags.first, fresnel = flags.second;
       const std::string full = std::string(group) + name;
-      benchmark::RegisterBenchmark(full.c_str(),
-                                   [m, per_object, fresnel](benchmark::State& st) {
-                                     BM_Glass(st, m, per_object, fresnel);
-                                   })
+      benchmark::RegisterBenchmark(
+          full.c_str(),
+          [m, per_object, fresnel](benchmark::State& st) { BM_Glass(st, m, per_object, fresnel); })
           ->ArgName("threads")
           ->Arg(1)
           ->Unit(benchmark::kMillisecond)
@@ -241,17 +238,19 @@ void Register() {
     int spp = 4;
   };
   const Case cases[] = {
-      {"env_only/960x540", 0, 960, 540, 0},       {"env_only/1920x1080", 0, 1920, 1080, 0},
-      {"mirror_sphere/960x540", 1, 960, 540, 81920}, {"mirror_sphere/1920x1080", 1, 1920, 1080, 81920},
-      {"mesh_250k/1920x1080", 2, 1920, 1080, 250000}, {"mesh_1M/1920x1080", 2, 1920, 1080, 1000000},
+      {"env_only/960x540", 0, 960, 540, 0},
+      {"env_only/1920x1080", 0, 1920, 1080, 0},
+      {"mirror_sphere/960x540", 1, 960, 540, 81920},
+      {"mirror_sphere/1920x1080", 1, 1920, 1080, 81920},
+      {"mesh_250k/1920x1080", 2, 1920, 1080, 250000},
+      {"mesh_1M/1920x1080", 2, 1920, 1080, 1000000},
       {"textured_floor/1920x1080", 3, 1920, 1080, 12},
       // Sub-pixel triangles: the time is the per-triangle work (transform, clip, setup, bin).
       {"sphere_1.3M_triangles/320x240_spp1", 4, 320, 240, 1310720, 1},
   };
   for (const Case& c : cases) {
-    benchmark::RegisterBenchmark(c.name, [c](benchmark::State& st) {
-      BM_Render(st, c.kind, c.w, c.h, c.tris, c.spp);
-    })
+    benchmark::RegisterBenchmark(
+        c.name, [c](benchmark::State& st) { BM_Render(st, c.kind, c.w, c.h, c.tris, c.spp); })
         ->ArgName("threads")
         ->Arg(1)
         ->Arg(2)

@@ -71,8 +71,9 @@ int RunBake(const BakeOptions& opt) {
   const fs::file_status status = fs::status(dir, ec);
   const bool exists = fs::exists(status);
   if (exists && !fs::is_directory(status))
-    return Fail(kCommand, Quote(dir.string()) + " exists and is not a folder (a bake is a folder "
-                                               "of probe files and manifest.json)");
+    return Fail(kCommand, Quote(dir.string()) +
+                              " exists and is not a folder (a bake is a folder "
+                              "of probe files and manifest.json)");
 
   // The model of glass seen in the probes: the render's (the scene's, or --model, which
   // overrides every object's own as render's does).
@@ -82,8 +83,9 @@ int RunBake(const BakeOptions& opt) {
     builder::OverrideObjectModels(sc.scene);
   }
   if (model == scene::RenderModel::raytrace)
-    return Fail(kCommand, opt.scene + ": render.model is raytrace, which traces the scene itself "
-                                      "and reads no probe; give --model for glass in the probes");
+    return Fail(kCommand, opt.scene +
+                              ": render.model is raytrace, which traces the scene itself "
+                              "and reads no probe; give --model for glass in the probes");
   builder::PrepareStats prepared;
   if (const Status st =
           scenefile::PrepareScene(sc, {&model, 1}, {CacheDirOf(opt.cache)}, &prepared);
@@ -132,8 +134,9 @@ int RunBake(const BakeOptions& opt) {
     return Fail(kCommand, st.error().message);
   }
   if (plans->empty())
-    Warn(kCommand, opt.scene + ": no object needs a probe (no glass or mirror with other objects "
-                               "around it, or the near field is off): " +
+    Warn(kCommand, opt.scene +
+                       ": no object needs a probe (no glass or mirror with other objects "
+                       "around it, or the near field is off): " +
                        Quote((dir / nearfield::kManifestName).string()) + " lists none");
 
   if (opt.json) {

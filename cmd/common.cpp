@@ -50,7 +50,9 @@ void Warn(std::string_view command, std::string_view message) {
   std::cerr << "lensmap WARNING: " << command << " : " << message << std::endl;
 }
 
-bool StderrIsTerminal() { return isatty(STDERR_FILENO) == 1; }
+bool StderrIsTerminal() {
+  return isatty(STDERR_FILENO) == 1;
+}
 
 bool ParseSize(const std::string& text, int& width, int& height) {
   const auto x = text.find('x');
@@ -118,8 +120,7 @@ std::optional<glm::dvec3> ParseVec3(const std::string& text) {
 CLI::Validator Vec3Check() {
   return CLI::Validator(
       [](const std::string& v) {
-        return ParseVec3(v) ? std::string()
-                             : "expected X,Y,Z (three numbers), got '" + v + "'";
+        return ParseVec3(v) ? std::string() : "expected X,Y,Z (three numbers), got '" + v + "'";
       },
       "");
 }
@@ -138,8 +139,7 @@ nearfield::NearFieldRequest NearFieldRequestOf(const scene::NearFieldSpec& block
 std::vector<std::string> CliModelNames(bool with_raytrace) {
   std::vector<std::string> names;
   for (std::string_view n : scene::ModelNames())
-    if (with_raytrace || n != scene::ModelName(scene::RenderModel::raytrace))
-      names.emplace_back(n);
+    if (with_raytrace || n != scene::ModelName(scene::RenderModel::raytrace)) names.emplace_back(n);
   return names;
 }
 

@@ -67,7 +67,9 @@ std::vector<fs::path> PathsOf(const std::string& path) {
 // and writing hold the input map, the output map, the image packed from it (a cross has empty
 // cells), the copy the writer cleans or encodes and the writer's own buffer (2.5 x the image).
 constexpr double kBytesPerValue = 4.0;
-double ReadBytes(double input_values) { return kBytesPerValue * 2.0 * input_values; }
+double ReadBytes(double input_values) {
+  return kBytesPerValue * 2.0 * input_values;
+}
 double ConvertBytes(double input_values, double map_values, double image_values) {
   return kBytesPerValue * (input_values + map_values + 2.5 * image_values);
 }
@@ -105,7 +107,9 @@ nlohmann::json MatrixJson(const glm::dmat3& m) {
   return rows;
 }
 
-bool IsIdentity(const glm::dmat3& m) { return m == glm::dmat3(1.0); }
+bool IsIdentity(const glm::dmat3& m) {
+  return m == glm::dmat3(1.0);
+}
 
 // What the command line asks for, checked before any file is read.
 struct Request {

@@ -153,8 +153,7 @@ std::string Script(const FarmOptions& opt, const Plan& p) {
     if (!p.preview.empty()) region_args += " --preview " + ShellQuote(p.preview);
   }
   s << lensmap << " render " << scene << p.render_args << " --frames \"$first-${last}x"
-    << p.range.step << "\""
-    << region_args << " --skip-existing";
+    << p.range.step << "\"" << region_args << " --skip-existing";
   if (p.bake) s << " --bake " << ShellQuote(bake) << " --cache-dir " << ShellQuote(fits);
   s << threads << " --quiet --json\nLENSMAP_JOB\n)\necho \"render $render\"\n";
   // The merge.
@@ -197,8 +196,9 @@ int RunFarm(const FarmOptions& opt) {
     return kExitUsage;
   }
   if (opt.submit && !OnPath("sbatch"))
-    return Fail(kCommand, "--submit needs Slurm: sbatch is not on PATH (install slurm-client, "
-                          "or leave out --submit to write the script)");
+    return Fail(kCommand,
+                "--submit needs Slurm: sbatch is not on PATH (install slurm-client, "
+                "or leave out --submit to write the script)");
   auto loaded = scenefile::LoadAnyScene(opt.scene, opt.gltf);
   if (!loaded) return Fail(kCommand, loaded.error().message);
   const scenefile::SceneFile& sc = *loaded;
@@ -218,8 +218,8 @@ int RunFarm(const FarmOptions& opt) {
   if (g.scene >= 0) common += " --gltf-scene " + std::to_string(g.scene);
   if (!g.camera.empty()) common += " --camera " + ShellQuote(g.camera);
   if (!g.environment.empty())
-    common += " --environment " +
-              ShellQuote(fs::absolute(g.environment, ec).lexically_normal().string());
+    common +=
+        " --environment " + ShellQuote(fs::absolute(g.environment, ec).lexically_normal().string());
   if (g.fps > 0) {
     std::ostringstream f;
     f.precision(17);
@@ -242,9 +242,9 @@ int RunFarm(const FarmOptions& opt) {
   const std::string preview = !opt.preview.empty() ? opt.preview : sc.render.preview;
   if (!preview.empty()) {
     if (p.regions() > 1) {
-      Fail(kCommand, (!opt.preview.empty() ? "--preview" : "the scene's render.preview " +
-                                                               Quote(preview)) +
-                         std::string(": no previews with --regions (merge pastes the EXRs)"));
+      Fail(kCommand,
+           (!opt.preview.empty() ? "--preview" : "the scene's render.preview " + Quote(preview)) +
+               std::string(": no previews with --regions (merge pastes the EXRs)"));
       return opt.preview.empty() ? kExitFailure : kExitUsage;
     }
     p.preview = fs::absolute(preview, ec).lexically_normal().string();
@@ -304,8 +304,9 @@ Runner SetupFarm(CLI::App& sub) {
       "slurm", "Write (or submit) an sbatch script rendering a frame sequence on Slurm");
   slurm->add_option("SCENE", opt->scene, kSceneHelp)->required()->check(CLI::ExistingFile);
   AddGltfOptions(*slurm, &opt->gltf);
-  slurm->add_option("--fps", opt->gltf.fps,
-                    "glTF: frames per second of the camera's animation (passed to the tasks)")
+  slurm
+      ->add_option("--fps", opt->gltf.fps,
+                   "glTF: frames per second of the camera's animation (passed to the tasks)")
       ->check(CLI::Range(1e-3, 1e6));
   slurm->add_option("--frames", opt->frames, "The frames A-B[xSTEP]")
       ->required()
@@ -319,18 +320,20 @@ Runner SetupFarm(CLI::App& sub) {
   slurm->add_option("--preview", opt->preview,
                     "Preview pattern (PNG, JPEG, ...) every task writes beside its frames "
                     "(default the scene's render.preview)");
-  slurm->add_option("--work-dir", opt->work_dir,
-                    "Folder of the bake, the fits, the tiles and the job logs (default "
-                    "lensmap-farm beside the outputs); on storage every node sees")
+  slurm
+      ->add_option("--work-dir", opt->work_dir,
+                   "Folder of the bake, the fits, the tiles and the job logs (default "
+                   "lensmap-farm beside the outputs); on storage every node sees")
       ->type_name("DIR");
   slurm->add_flag("--submit", opt->submit, "Submit the jobs with sbatch and print their ids");
   slurm->add_option("--partition", opt->partition, "Slurm partition of every job");
   slurm->add_option("--time", opt->time, "Slurm time limit of every job (e.g. 1:00:00)");
   slurm->add_option("--cpus-per-task", opt->cpus_per_task, "CPUs of every job (its threads)")
       ->check(CLI::Range(1, 4096));
-  slurm->add_option("--regions", opt->regions,
-                    "Split every frame into COLUMNSxROWS regions, one array task each, and "
-                    "merge them in a final job")
+  slurm
+      ->add_option("--regions", opt->regions,
+                   "Split every frame into COLUMNSxROWS regions, one array task each, and "
+                   "merge them in a final job")
       ->type_name("CxR");
   slurm->add_option("--script", opt->script, "Write the script to FILE (default: stdout)")
       ->type_name("FILE");

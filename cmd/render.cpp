@@ -6,8 +6,8 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -125,8 +125,8 @@ int PrepareForRender(const RenderOptions& opt, const render::RenderSettings& rs,
                      const std::vector<std::filesystem::path>& outputs, Prepared& p) {
   scenefile::SceneFile& sc = p.file;
   // The glass prepared for the models it is rendered with, wherever they were chosen.
-  if (const Status st = scenefile::PrepareScene(sc, {&rs.model, 1}, {CacheDirOf(opt.cache)},
-                                                &p.prepared);
+  if (const Status st =
+          scenefile::PrepareScene(sc, {&rs.model, 1}, {CacheDirOf(opt.cache)}, &p.prepared);
       !st)
     return Fail("render", st.error().message);
   for (const std::string& w : p.prepared.warnings) Warn("render", opt.scene + ": " + w);
@@ -258,7 +258,7 @@ int RenderFrame(const RenderOptions& opt, render::RenderSettings rs, const Prepa
       probes.push_back({{"object", sc.scene.objects[pp.object].name},
                         {"face_size", pp.face_size},
                         {"probe", {pp.center.x, pp.center.y, pp.center.z}}});
-    j["near_field"] = {{"source", p.bake_read              ? "read"
+    j["near_field"] = {{"source", p.bake_read             ? "read"
                                   : p.bake.probes.empty() ? "none"
                                                           : "baked"},
                        {"probes", probes},

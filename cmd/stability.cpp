@@ -54,8 +54,9 @@ Runner SetupStability(CLI::App& sub) {
   sub.add_option("--random-rays", opt->random_rays, "Rays in each case of the random sweep")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  sub.add_option("--threads", opt->threads, "Worker threads (0 = all cores); the report does not "
-                                            "depend on it")
+  sub.add_option("--threads", opt->threads,
+                 "Worker threads (0 = all cores); the report does not "
+                 "depend on it")
       ->check(CLI::NonNegativeNumber);
   sub.footer(
       "Every case runs under every model in float and double, against the same model in long\n"

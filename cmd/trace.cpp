@@ -171,8 +171,7 @@ int RunTrace(const TraceOptions& opt, const LensSpec& spec, Model model, std::is
     }
     double o[3], d[3];
     if (std::string e = ReadVec3(j, "origin", o); !e.empty()) return Fail("trace", where + e);
-    if (std::string e = ReadVec3(j, "direction", d); !e.empty())
-      return Fail("trace", where + e);
+    if (std::string e = ReadVec3(j, "direction", d); !e.empty()) return Fail("trace", where + e);
     if (d[0] == 0 && d[1] == 0 && d[2] == 0)
       return Fail("trace", where + "\"direction\": must not be the zero vector");
 
@@ -183,8 +182,7 @@ int RunTrace(const TraceOptions& opt, const LensSpec& spec, Model model, std::is
     nlohmann::ordered_json out;
     if (j.contains("id")) out["id"] = j.at("id");
     out["origin"] = VecJson(double(t.origin.x), double(t.origin.y), double(t.origin.z));
-    out["direction"] =
-        VecJson(double(t.direction.x), double(t.direction.y), double(t.direction.z));
+    out["direction"] = VecJson(double(t.direction.x), double(t.direction.y), double(t.direction.z));
     out["status"] = std::string(optics::ToString(t.status));
     std::cout << out.dump() << '\n';
   }
@@ -222,7 +220,8 @@ Runner SetupTrace(CLI::App& sub) {
   sub.footer(
       "Rays: one JSON object per line, {\"origin\":[x,y,z],\"direction\":[dx,dy,dz]} in the lens\n"
       "frame (optical axis +z, first vertex at the origin, light toward +z), or in world space\n"
-      "with --axis/--vertex. Output: one line per ray, {\"origin\":..,\"direction\":..,\"status\":..},\n"
+      "with --axis/--vertex. Output: one line per ray, "
+      "{\"origin\":..,\"direction\":..,\"status\":..},\n"
       "origin on the second vertex plane z = d, direction unit length.");
 
   return [opt]() -> int {

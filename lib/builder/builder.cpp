@@ -20,8 +20,7 @@ template <class... F>
 Overloaded(F...) -> Overloaded<F...>;
 
 // Reads a texture image (TextureSource's rules); `*failed` receives the Part at fault.
-Expected<std::shared_ptr<const scene::Texture>> LoadTexture(const TextureSource& t,
-                                                             Part* failed) {
+Expected<std::shared_ptr<const scene::Texture>> LoadTexture(const TextureSource& t, Part* failed) {
   *failed = Part::texture;
   // The size first: the limit holds before the pixels are allocated.
   if (Status st = CheckImageSize(t.file.string(), "texture", scene::Texture::kMaxSide); !st)
@@ -37,8 +36,8 @@ Expected<std::shared_ptr<const scene::Texture>> LoadTexture(const TextureSource&
       return s.error();
     }
   }
-  auto tex = scene::Texture::Make(img->width, img->height, img->channels, img->pixels,
-                                   img->alpha_channel);
+  auto tex =
+      scene::Texture::Make(img->width, img->height, img->channels, img->pixels, img->alpha_channel);
   if (!tex) return Error{t.file.string() + ": " + tex.error().message};
   return tex;
 }
@@ -60,23 +59,22 @@ Status LensToWorld(scene::ObjectLens& ol, const glm::dmat4& transform) {
 }  // namespace
 
 long long PrimitiveTriangles(const Primitive& primitive) {
-  return std::visit(
-      Overloaded{
-          [](const SphereSpec& s) { return 20ll << (2 * s.subdivisions); },
-          [](const UvSphereSpec& s) { return 2ll * s.segments * s.rings; },
-          [](const EllipsoidSpec& s) { return 20ll << (2 * s.subdivisions); },
-          [](const TorusSpec& s) { return 2ll * s.segments * s.rings; },
-          [](const BoxSpec&) { return 12ll; },
-          [](const PlateSpec&) { return 12ll; },
-          [](const mesh::LensShape& s) { return 4ll * s.segments * (s.rings + 1); },
-          [](const RevolutionSpec& s) {
-            return 2ll * s.segments * (long long)(s.profile.size() + 1);
-          },
-          [](const mesh::WineGlassShape& s) {
-            return 2ll * s.segments * (4ll * s.arc_points + 16);
-          },
-      },
-      primitive);
+  return std::visit(Overloaded{
+                        [](const SphereSpec& s) { return 20ll << (2 * s.subdivisions); },
+                        [](const UvSphereSpec& s) { return 2ll * s.segments * s.rings; },
+                        [](const EllipsoidSpec& s) { return 20ll << (2 * s.subdivisions); },
+                        [](const TorusSpec& s) { return 2ll * s.segments * s.rings; },
+                        [](const BoxSpec&) { return 12ll; },
+                        [](const PlateSpec&) { return 12ll; },
+                        [](const mesh::LensShape& s) { return 4ll * s.segments * (s.rings + 1); },
+                        [](const RevolutionSpec& s) {
+                          return 2ll * s.segments * (long long)(s.profile.size() + 1);
+                        },
+                        [](const mesh::WineGlassShape& s) {
+                          return 2ll * s.segments * (4ll * s.arc_points + 16);
+                        },
+                    },
+                    primitive);
 }
 
 bool PrimitiveIsSolid(const Primitive& primitive) {
@@ -85,18 +83,13 @@ bool PrimitiveIsSolid(const Primitive& primitive) {
   return true;
 }
 
-Expected<mesh::TriangleMesh> BuildPrimitive(const Primitive& primitive,
-                                            mesh::Curvatures* k) {
+Expected<mesh::TriangleMesh> BuildPrimitive(const Primitive& primitive, mesh::Curvatures* k) {
   return std::visit(
       Overloaded{
           [k](const SphereSpec& s) { return mesh::Sphere(s.radius, s.subdivisions, k); },
-          [k](const UvSphereSpec& s) {
-            return mesh::UvSphere(s.radius, s.segments, s.rings, k);
-          },
+          [k](const UvSphereSpec& s) { return mesh::UvSphere(s.radius, s.segments, s.rings, k); },
           [k](const EllipsoidSpec& s) { return mesh::Ellipsoid(s.radii, s.subdivisions, k); },
-          [k](const TorusSpec& s) {
-            return mesh::Torus(s.major, s.minor, s.segments, s.rings, k);
-          },
+          [k](const TorusSpec& s) { return mesh::Torus(s.major, s.minor, s.segments, s.rings, k); },
           [k](const BoxSpec& s) { return mesh::Box(s.size, k); },
           [k](const PlateSpec& s) { return mesh::Plate(s.width, s.height, s.thickness, k); },
           [k](const mesh::LensShape& s) { return mesh::SphericalLens(s, k); },
@@ -175,16 +168,17 @@ Status SceneBuilder::SetEnvironment(const EnvironmentSource& e, Part* failed) {
   // The size first (the first face of a six-file cube): the limit holds before the pixels are
   // allocated.
   const std::string image = e.image.string();
-  const std::string first =
-      envmap::HasFacePattern(image) ? envmap::FacePath(image, 0) : image;
+  const std::string first = envmap::HasFacePattern(image) ? envmap::FacePath(image, 0) : image;
   if (Status st = CheckImageSize(first, "image"); !st) return st;
   auto env = envmap::ReadEnvironment(image, e.layout);
   if (!env) return env.error();
   for (int f = 0; f < 6; ++f)
     if (f == 0 || first != image) inputs_.push_back(envmap::FacePath(image, f));
   std::variant<envmap::LatLongMap, envmap::CubeMap> map;
-  if (envmap::IsCubeLayout(env->layout)) map = std::move(env->cube);
-  else map = std::move(env->latlong);
+  if (envmap::IsCubeLayout(env->layout))
+    map = std::move(env->cube);
+  else
+    map = std::move(env->latlong);
   if (e.colorspace != "scene_linear" && e.colorspace != "linear") {
     // Convert every stored texel from the named colour space to scene-linear.
     auto convert = [&](std::vector<float>& px, int channels) -> Status {
@@ -255,8 +249,7 @@ Expected<std::size_t> SceneBuilder::AddObject(const ObjectSource& source, Part* 
   }
   if (m.normals.size() != m.positions.size()) mesh::ComputeVertexNormals(m);
   if (triangles_ + (long long)m.faces.size() > limits_.max_triangles)
-    return Error{"the scene has more than " + std::to_string(limits_.max_triangles) +
-                 " triangles"};
+    return Error{"the scene has more than " + std::to_string(limits_.max_triangles) + " triangles"};
   part = Part::transform;
   const double det = glm::determinant(glm::dmat3(source.transform));
   if (!std::isfinite(det) || det == 0) return Error{"the transform is singular or not finite"};
@@ -274,8 +267,9 @@ Expected<std::size_t> SceneBuilder::AddObject(const ObjectSource& source, Part* 
     part = Part::texture;
     const TextureSource& t = *source.texture;
     if (!obj.mesh.has_uvs())
-      return Error{"the object's mesh has no texture coordinates (a file without them: add "
-                   "UVs, or drop the texture)"};
+      return Error{
+          "the object's mesh has no texture coordinates (a file without them: add "
+          "UVs, or drop the texture)"};
     // Loaded once per file and colour space.
     std::error_code ec;
     const std::filesystem::path canonical = std::filesystem::weakly_canonical(t.file, ec);

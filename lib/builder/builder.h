@@ -155,7 +155,7 @@ struct ObjectSource {
   glm::dmat4 transform{1.0};
   scene::Material material;
   std::optional<TextureSource> texture;  // for a Diffuse or Emissive material
-  scene::NearFieldSpec near_field;        // the probe point in world space
+  scene::NearFieldSpec near_field;       // the probe point in world space
 };
 
 // A warning about an object: which one (its index in the scene), what it is about, the text.
@@ -206,8 +206,7 @@ class SceneBuilder {
   std::vector<Warning> warnings_;
   std::vector<std::filesystem::path> inputs_;
   std::map<std::string, mesh::TriangleMesh> mesh_files_;
-  std::map<std::pair<std::string, std::string>, std::shared_ptr<const scene::Texture>>
-      textures_;
+  std::map<std::pair<std::string, std::string>, std::shared_ptr<const scene::Texture>> textures_;
 };
 
 }  // namespace lensmap::builder

@@ -16,7 +16,9 @@ using scene::LensSource;
 using scene::RenderModel;
 
 // Whether a model refracts through a lens (the lattice's or the object's).
-bool NeedsLens(RenderModel m) { return m != RenderModel::none && m != RenderModel::raytrace; }
+bool NeedsLens(RenderModel m) {
+  return m != RenderModel::none && m != RenderModel::raytrace;
+}
 
 // The object's curvature field: from the cache when it holds this mesh, else fitted (and
 // stored).
@@ -127,8 +129,8 @@ std::vector<std::vector<int>> CameraSides(const scene::Scene& scene,
   return sides;
 }
 
-Status Prepare(scene::Scene& scene, std::span<const RenderModel> models,
-               std::size_t* failed_object, const PrepareOptions& options, PrepareStats* stats) {
+Status Prepare(scene::Scene& scene, std::span<const RenderModel> models, std::size_t* failed_object,
+               const PrepareOptions& options, PrepareStats* stats) {
   PrepareStats scratch;
   PrepareStats& counted = stats ? *stats : scratch;
   for (std::size_t i = 0; i < scene.objects.size(); ++i) {

@@ -117,7 +117,8 @@ RgbCanvas WithLegend(const RgbCanvas& image, double scale_deg) {
   const int xm = (x0 + x1) / 2;
   const int w0 = TextWidth("0"), wf = TextWidth(full), wh = TextWidth(half);
   const bool show_ends = x0 + w0 + 4 + wf <= x1 + 1;
-  const bool show_half = show_ends && x0 + w0 + 4 <= xm - wh / 2 && xm - wh / 2 + wh + 4 <= x1 + 1 - wf;
+  const bool show_half =
+      show_ends && x0 + w0 + 4 <= xm - wh / 2 && xm - wh / 2 + wh + 4 <= x1 + 1 - wf;
   for (int x : {x0, xm, x1})
     for (int y = top + 13; y < top + 16; ++y) out.at(x, y) = ink;
   if (show_ends) {

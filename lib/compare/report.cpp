@@ -90,8 +90,12 @@ std::string CountSummary(const std::vector<std::pair<std::string, long long>>& c
 
 }  // namespace
 
-std::string RowLabel(const ModelRow& row) { return row.model + (row.near_field ? "+nf" : ""); }
-std::string RowFileStem(const ModelRow& row) { return row.model + (row.near_field ? "_nf" : ""); }
+std::string RowLabel(const ModelRow& row) {
+  return row.model + (row.near_field ? "+nf" : "");
+}
+std::string RowFileStem(const ModelRow& row) {
+  return row.model + (row.near_field ? "_nf" : "");
+}
 
 double NiceCeil(double x) {
   if (!(x > 0) || !std::isfinite(x)) return 0;
@@ -125,9 +129,8 @@ std::string ReportJson(const Report& r) {
       probes.push_back({{"object", p.object},
                         {"face_size", p.face_size},
                         {"probe", {p.center[0], p.center[1], p.center[2]}}});
-    j["near_field"] = {{"probes", probes},
-                       {"bake_seconds", Number(r.bake_seconds)},
-                       {"bake_model", r.bake_model}};
+    j["near_field"] = {
+        {"probes", probes}, {"bake_seconds", Number(r.bake_seconds)}, {"bake_model", r.bake_model}};
   }
   if (r.series_pixels > 0) j["series_pixels"] = r.series_pixels;
   if (!r.parts.empty()) {
@@ -212,8 +215,8 @@ std::string ReportCsv(const Report& r) {
   for (const auto& part : r.parts)
     for (const char* f : {"pixels", "angle_mean_deg", "angle_p95_deg", "psnr_db"})
       s << "part_" << part.first << '_' << f << ',';
-  s << "nan_count,glass_samples,"
-    << (nf ? "probe_lookups,probe_hits,probe_unconverged," : "") << "fallbacks,lens_paths\n";
+  s << "nan_count,glass_samples," << (nf ? "probe_lookups,probe_hits,probe_unconverged," : "")
+    << "fallbacks,lens_paths\n";
   for (const ModelRow& m : r.models) {
     s << m.model;
     if (nf) s << ',' << (m.near_field ? "true" : "false");
@@ -247,7 +250,9 @@ constexpr double kMarkerR = 5;
 // Labels: 12-unit sans-serif text, its box from the baseline up by kAscent, kLabelH in all.
 constexpr double kLabelH = 14, kAscent = 11;
 
-bool TimeOk(double t) { return std::isfinite(t) && t > 0; }
+bool TimeOk(double t) {
+  return std::isfinite(t) && t > 0;
+}
 
 // The plot's axes (whole decades around the data) and every model's point.
 struct PlotGeometry {
@@ -304,11 +309,16 @@ PlotGeometry MakeGeometry(const Report& r) {
 double LabelWidth(const std::string& text) {
   double em = 0;
   for (unsigned char c : text) {
-    if (c >= 0x80 || std::strchr("mwMW%@", c)) em += 1.0;  // every UTF-8 byte as a wide glyph
-    else if (std::strchr("ijlI.,:;'!|", c)) em += 0.32;
-    else if (std::strchr("frt()[] -", c)) em += 0.45;
-    else if (c >= 'A' && c <= 'Z') em += 0.8;
-    else em += 0.64;
+    if (c >= 0x80 || std::strchr("mwMW%@", c))
+      em += 1.0;  // every UTF-8 byte as a wide glyph
+    else if (std::strchr("ijlI.,:;'!|", c))
+      em += 0.32;
+    else if (std::strchr("frt()[] -", c))
+      em += 0.45;
+    else if (c >= 'A' && c <= 'Z')
+      em += 0.8;
+    else
+      em += 0.64;
   }
   return 12 * em;
 }
@@ -318,7 +328,9 @@ PlotBox MarkerBox(double x, double y) {
   return {x - r, y - r, 2 * r, 2 * r};
 }
 
-std::string ReferenceLabel(const Report& r) { return r.reference_model + " reference"; }
+std::string ReferenceLabel(const Report& r) {
+  return r.reference_model + " reference";
+}
 
 // The reference line's label: beside the line at the top of the frame, left of it, else right
 // of it, else lower down, inside the frame and clear of every point's marker.
@@ -344,8 +356,7 @@ bool Inside(const PlotBox& b, const PlotBox& area) {
 }  // namespace
 
 bool BoxesIntersect(const PlotBox& a, const PlotBox& b) {
-  return a.x < b.x + b.width && b.x < a.x + a.width && a.y < b.y + b.height &&
-         b.y < a.y + a.height;
+  return a.x < b.x + b.width && b.x < a.x + a.width && a.y < b.y + b.height && b.y < a.y + a.height;
 }
 
 std::vector<PlotLabel> PlotLabels(const Report& r) {
@@ -389,8 +400,9 @@ std::vector<PlotLabel> PlotLabels(const Report& r) {
         if (BoxesIntersect(b, t)) return false;
       for (std::size_t m = 0; m < markers.size(); ++m) {
         PlotBox t = markers[m];
-        if (m != k) t = {t.x - kClearance, t.y - kClearance, t.width + 2 * kClearance,
-                         t.height + 2 * kClearance};
+        if (m != k)
+          t = {t.x - kClearance, t.y - kClearance, t.width + 2 * kClearance,
+               t.height + 2 * kClearance};
         if (BoxesIntersect(b, t)) return false;
       }
       return true;
@@ -398,10 +410,10 @@ std::vector<PlotLabel> PlotLabels(const Report& r) {
     bool placed = false;
     for (bool in_frame : {true, false}) {
       // Beside the point: right and up (the usual place), right and down, left up, left down.
-      for (const PlotBox& b : {PlotBox{px + 8, py - 6 - kAscent, w, kLabelH},
-                               PlotBox{px + 8, py + 3, w, kLabelH},
-                               PlotBox{px - 8 - w, py - 6 - kAscent, w, kLabelH},
-                               PlotBox{px - 8 - w, py + 3, w, kLabelH}})
+      for (const PlotBox& b :
+           {PlotBox{px + 8, py - 6 - kAscent, w, kLabelH}, PlotBox{px + 8, py + 3, w, kLabelH},
+            PlotBox{px - 8 - w, py - 6 - kAscent, w, kLabelH},
+            PlotBox{px - 8 - w, py + 3, w, kLabelH}})
         if (!placed && fits(b, in_frame)) {
           l.box = b;
           placed = true;
@@ -533,9 +545,9 @@ std::string FormatTable(const Report& r) {
   const bool nf = r.near_field;
   const int label_width = nf ? 11 : 9;  // "paraxial+nf"
   std::snprintf(line, sizeof line, "%-*s %10s %9s %8s %9s %8s %s%9s %9s %9s %9s  %s | %s\n",
-                label_width, "model",
-                "median s", "speedup", "vs mirr", "RMSE", "PSNR dB", nf ? "mirr PSNR " : "",
-                "mean deg", "p95 deg", "max deg", "dom. mean", "fallbacks", "lens paths");
+                label_width, "model", "median s", "speedup", "vs mirr", "RMSE", "PSNR dB",
+                nf ? "mirr PSNR " : "", "mean deg", "p95 deg", "max deg", "dom. mean", "fallbacks",
+                "lens paths");
   s << line;
   for (const ModelRow& m : r.models) {
     char mirror[32] = "";
@@ -585,8 +597,8 @@ std::string FormatTable(const Report& r) {
     for (const ModelRow& m : r.models) {
       if (k >= m.parts.size()) continue;
       const PartRow& p = m.parts[k];
-      std::snprintf(line, sizeof line, " %s %.3f/%.3f/%.2f", RowLabel(m).c_str(),
-                    p.angle_mean_deg, p.angle_p95_deg, p.psnr_db);
+      std::snprintf(line, sizeof line, " %s %.3f/%.3f/%.2f", RowLabel(m).c_str(), p.angle_mean_deg,
+                    p.angle_p95_deg, p.psnr_db);
       s << line;
     }
     s << '\n';

@@ -39,7 +39,7 @@ struct ModelRow {
   // falls back). What the model gets wrong where it applies, next to the whole picture.
   double domain_angle_mean_deg = 0, domain_angle_p95_deg = 0;
   long long domain_pixels = 0;
-  long long nan_count = 0;     // non-finite values in the model's image (must be 0)
+  long long nan_count = 0;  // non-finite values in the model's image (must be 0)
   long long glass_samples = 0;
   // The same as rmse, psnr_db and the angles over the series pixels (Report::series_pixels);
   // written only in a report that has them.
@@ -117,9 +117,10 @@ struct Report {
 std::string ReportJson(const Report& report);
 
 // report.csv: a header line, then one line per row; fallbacks and lens_paths as
-// "name=count;..." (non-zero counts only). With probes, the columns of ReportJson's rows in its order (near_field as
-// true / false); with parts, per part "part_<name>_pixels", "part_<name>_angle_mean_deg",
-// "part_<name>_angle_p95_deg", "part_<name>_psnr_db" where the JSON has "parts".
+// "name=count;..." (non-zero counts only). With probes, the columns of ReportJson's rows in its
+// order (near_field as true / false); with parts, per part "part_<name>_pixels",
+// "part_<name>_angle_mean_deg", "part_<name>_angle_p95_deg", "part_<name>_psnr_db" where the JSON
+// has "parts".
 std::string ReportCsv(const Report& report);
 
 // plot.svg: angle_mean_deg (log) against seconds_median (log), one labelled <circle> per

@@ -68,8 +68,7 @@ MaskedFigures OverMask(const render::Frame& f, const render::Frame& ref,
 // one per Report::parts.
 ModelRow Row(scene::RenderModel model, bool near_field, const Timed& t, const Comparison& c,
              const std::vector<glm::vec3>& ref_exit,
-             const std::vector<std::vector<std::uint8_t>>& part_masks,
-             std::vector<float>* angles) {
+             const std::vector<std::vector<std::uint8_t>>& part_masks, std::vector<float>* angles) {
   const Report& report = c.report;
   const render::Frame& ref = c.reference;
   ModelRow row;
@@ -121,8 +120,8 @@ ModelRow Row(scene::RenderModel model, bool near_field, const Timed& t, const Co
   }
   for (std::size_t k = 0; k < part_masks.size(); ++k) {
     const MaskedFigures ps = OverMask(t.frame, ref, valid, *angles, part_masks[k]);
-    row.parts.push_back({report.parts[k].first, report.parts[k].second, ps.angles.mean,
-                         ps.angles.p95, ps.psnr_db});
+    row.parts.push_back(
+        {report.parts[k].first, report.parts[k].second, ps.angles.mean, ps.angles.p95, ps.psnr_db});
   }
   row.nan_count = t.nan_count;
   row.glass_samples = t.stats.glass_samples;
@@ -203,8 +202,7 @@ Status CheckParts(const std::vector<Part>& parts) {
     for (int a = 0; a < 3; ++a) {
       if (!std::isfinite(p.min[a]) || !std::isfinite(p.max[a]))
         return Error{what + "the box's corners must be finite"};
-      if (p.min[a] > p.max[a])
-        return Error{what + "min." + "xyz"[a] + " exceeds max." + "xyz"[a]};
+      if (p.min[a] > p.max[a]) return Error{what + "min." + "xyz"[a] + " exceeds max." + "xyz"[a]};
     }
   }
   return OkStatus();

@@ -63,8 +63,8 @@ struct RunOptions {
 using RunProgress = std::function<void(int, int)>;
 
 struct Comparison {
-  Report report;                  // every field but `scene`, the caller's name for it
-  render::Frame reference;        // the reference's frame (raytrace)
+  Report report;            // every field but `scene`, the caller's name for it
+  render::Frame reference;  // the reference's frame (raytrace)
   // Per row of the report: its first run, with the lens channels.
   std::vector<render::Frame> frames;
   // Per row, per pixel: the angle in degrees between its refracted direction and the

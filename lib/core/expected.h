@@ -40,6 +40,8 @@ class [[nodiscard]] Expected {
 // For operations with no value.
 struct Ok {};
 using Status = Expected<Ok>;
-inline Status OkStatus() { return Ok{}; }
+inline Status OkStatus() {
+  return Ok{};
+}
 
 }  // namespace lensmap

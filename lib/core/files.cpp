@@ -19,8 +19,10 @@ namespace {
 std::string Shown(const fs::path& path) {
   std::string s;
   for (char c : path.string()) {
-    if (c == '\0') s += "\\u0000";
-    else s += c;
+    if (c == '\0')
+      s += "\\u0000";
+    else
+      s += c;
   }
   return Quote(s);
 }
@@ -84,8 +86,9 @@ Expected<std::string> ReadInputFile(const fs::path& path, std::string_view what,
   std::error_code ec;
   const std::uintmax_t size = fs::file_size(path, ec);
   if (ec) return Error{Named(what, path) + ": " + ec.message()};
-  if (size > max_bytes) return Error{Named(what, path) + " is " + ByteSizeText(size) +
-                                     ", over the limit of " + ByteSizeText(max_bytes)};
+  if (size > max_bytes)
+    return Error{Named(what, path) + " is " + ByteSizeText(size) + ", over the limit of " +
+                 ByteSizeText(max_bytes)};
   std::ifstream in(path, std::ios::binary);
   if (!in) return Error{Named(what, path) + ": cannot be opened"};
   std::string text(static_cast<std::size_t>(size), '\0');

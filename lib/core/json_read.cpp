@@ -69,11 +69,21 @@ bool ReadString(std::string_view t, std::size_t& i, std::string& out) {
     }
     const char e = t[++i];
     switch (e) {
-      case 'b': out += '\b'; break;
-      case 'f': out += '\f'; break;
-      case 'n': out += '\n'; break;
-      case 'r': out += '\r'; break;
-      case 't': out += '\t'; break;
+      case 'b':
+        out += '\b';
+        break;
+      case 'f':
+        out += '\f';
+        break;
+      case 'n':
+        out += '\n';
+        break;
+      case 'r':
+        out += '\r';
+        break;
+      case 't':
+        out += '\t';
+        break;
       case 'u': {
         unsigned cp = Hex4(t, i + 1);
         i += 4;
@@ -85,7 +95,8 @@ bool ReadString(std::string_view t, std::size_t& i, std::string& out) {
         AppendUtf8(out, cp);
         break;
       }
-      default: out += e;  // " \ /
+      default:
+        out += e;  // " \ /
     }
   }
   return false;
@@ -96,7 +107,7 @@ bool ReadString(std::string_view t, std::size_t& i, std::string& out) {
 std::optional<Problem> FindProblem(std::string_view t, int max_depth, long first_line) {
   struct Level {
     bool object = false;
-    bool expect_key = true;                       // objects: the next string is a key
+    bool expect_key = true;                   // objects: the next string is a key
     std::map<std::string, std::size_t> keys;  // key -> offset of its first occurrence
     JsonStep step = std::size_t(0);           // the current element's place
   };
@@ -112,9 +123,9 @@ std::optional<Problem> FindProblem(std::string_view t, int max_depth, long first
     const char c = t[i];
     if (c == '{' || c == '[') {
       if (int(stack.size()) >= max_depth)
-        return Problem{i, path(),
-                       "nested deeper than " + std::to_string(max_depth) +
-                           " arrays and objects (the limit)"};
+        return Problem{
+            i, path(),
+            "nested deeper than " + std::to_string(max_depth) + " arrays and objects (the limit)"};
       Level l;
       l.object = c == '{';
       stack.push_back(std::move(l));
@@ -125,8 +136,10 @@ std::optional<Problem> FindProblem(std::string_view t, int max_depth, long first
     } else if (c == ',') {
       if (!stack.empty()) {
         Level& l = stack.back();
-        if (l.object) l.expect_key = true;
-        else l.step = std::get<std::size_t>(l.step) + 1;
+        if (l.object)
+          l.expect_key = true;
+        else
+          l.step = std::get<std::size_t>(l.step) + 1;
       }
       ++i;
     } else if (c == '"') {
@@ -181,8 +194,7 @@ std::string ShortPath(std::vector<JsonStep> path) {
 
 Expected<json> ParseJson(std::string_view text, std::string_view name, long first_line) {
   const json::parser_callback_t bound = [](int depth, json::parse_event_t event, json&) {
-    if ((event == json::parse_event_t::object_start ||
-         event == json::parse_event_t::array_start) &&
+    if ((event == json::parse_event_t::object_start || event == json::parse_event_t::array_start) &&
         depth >= kMaxJsonDepth)
       throw TooDeep{};
     return true;

@@ -98,7 +98,8 @@ Expected<FrameRange> ParseFrameRange(std::string_view text) {
 
 bool HasFrameField(std::string_view pattern) {
   bool any = false;
-  ScanPattern(pattern, [&](int) { any = true; }, [](char) {});
+  ScanPattern(
+      pattern, [&](int) { any = true; }, [](char) {});
   return any;
 }
 

@@ -61,8 +61,8 @@ inline std::optional<std::uint64_t> ParseByteSize(std::string_view text) {
   std::string unit;
   for (; i < text.size(); ++i) unit += char(std::toupper(static_cast<unsigned char>(text[i])));
   static const std::pair<const char*, int> kUnits[] = {
-      {"", 0},    {"B", 0},    {"K", 1},   {"KB", 1},  {"KIB", 1}, {"M", 2},   {"MB", 2},
-      {"MIB", 2}, {"G", 3},    {"GB", 3},  {"GIB", 3}, {"T", 4},   {"TB", 4},  {"TIB", 4}};
+      {"", 0},    {"B", 0}, {"K", 1},  {"KB", 1},  {"KIB", 1}, {"M", 2},  {"MB", 2},
+      {"MIB", 2}, {"G", 3}, {"GB", 3}, {"GIB", 3}, {"T", 4},   {"TB", 4}, {"TIB", 4}};
   for (const auto& [name, power] : kUnits) {
     if (unit != name) continue;
     double v = mantissa * scale;

@@ -1,6 +1,6 @@
 // lensmap — environment maps: stored layouts of cube maps and lat-long maps.
-#include "core/text.h"
 #include "envmap/layout.h"
+#include "core/text.h"
 
 #include <algorithm>
 #include <cctype>
@@ -11,11 +11,12 @@ namespace lensmap::envmap {
 
 namespace {
 
+std::string SizeText(int w, int h) {
+  return std::to_string(w) + "x" + std::to_string(h);
+}
 
-std::string SizeText(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
-
-constexpr Layout kAllLayouts[] = {Layout::faces,    Layout::hcross,   Layout::vcross,
-                                  Layout::hstrip,   Layout::vstrip,   Layout::exr_cube,
+constexpr Layout kAllLayouts[] = {Layout::faces,    Layout::hcross, Layout::vcross,
+                                  Layout::hstrip,   Layout::vstrip, Layout::exr_cube,
                                   Layout::rman_3x2, Layout::latlong};
 
 // Copies face `f` between the cube and an image holding it in `cell` (face size n).
@@ -132,18 +133,21 @@ Expected<Layout> ParseLayout(std::string_view name) {
   if (s == "lat-long" || s == "equirect" || s == "equirectangular") return Layout::latlong;
   if (s == "exrcube") return Layout::exr_cube;
   if (s == "rman" || s == "3x2" || s == "rman3x2") return Layout::rman_3x2;
-  return Error{"unknown layout '" + std::string(name) + "' (choose one of " + LayoutNames() +
-               ")"};
+  return Error{"unknown layout '" + std::string(name) + "' (choose one of " + LayoutNames() + ")"};
 }
 
-bool IsCubeLayout(Layout layout) { return layout != Layout::latlong; }
+bool IsCubeLayout(Layout layout) {
+  return layout != Layout::latlong;
+}
 
 std::string_view FaceName(int face) {
   static constexpr std::string_view kNames[6] = {"px", "nx", "py", "ny", "pz", "nz"};
   return kNames[face];
 }
 
-bool HasFacePattern(std::string_view path) { return path.find("{face}") != std::string::npos; }
+bool HasFacePattern(std::string_view path) {
+  return path.find("{face}") != std::string::npos;
+}
 
 std::string FacePath(std::string_view pattern, int face) {
   std::string out(pattern);
@@ -327,7 +331,7 @@ Expected<Layout> DetectLayout(const io::Image& image, std::string_view what) {
 }
 
 Expected<EnvironmentImage> ReadEnvironment(const std::string& path, std::optional<Layout> layout,
-                                      const io::ReadOptions& options) {
+                                           const io::ReadOptions& options) {
   EnvironmentImage env;
   const bool pattern = HasFacePattern(path);
   if (pattern && layout && *layout != Layout::faces) {
@@ -378,8 +382,8 @@ Expected<EnvironmentImage> ReadEnvironment(const std::string& path, std::optiona
   return env;
 }
 
-Status WriteCube(const std::string& path, const CubeMap& cube, Layout layout,
-                 const io::Image& info, io::WriteOptions options) {
+Status WriteCube(const std::string& path, const CubeMap& cube, Layout layout, const io::Image& info,
+                 io::WriteOptions options) {
   if (layout == Layout::latlong) {
     return Error{"cannot write " + Quote(path) + ": latlong is not a cube layout"};
   }

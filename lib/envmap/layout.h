@@ -144,7 +144,7 @@ struct EnvironmentImage {
 // another layout, or the faces layout without {face}; a size that does not fit the layout;
 // faces of unequal or non-square size.
 Expected<EnvironmentImage> ReadEnvironment(const std::string& path, std::optional<Layout> layout,
-                                      const io::ReadOptions& options = {});
+                                           const io::ReadOptions& options = {});
 
 // Writes a cube map in a cube layout (faces: the six files of the pattern, as one transaction)
 // atomically. `info` gives the channel names, the pixel type (when options.pixel_type is auto)
@@ -153,8 +153,8 @@ Expected<EnvironmentImage> ReadEnvironment(const std::string& path, std::optiona
 // carry none; single images also get "lensmap:layout" = the layout name (see DetectLayout).
 // Errors: latlong, the faces layout without {face} in `path` or a {face} path for another
 // layout, and every io::WriteImage error.
-Status WriteCube(const std::string& path, const CubeMap& cube, Layout layout,
-                 const io::Image& info, io::WriteOptions options = {});
+Status WriteCube(const std::string& path, const CubeMap& cube, Layout layout, const io::Image& info,
+                 io::WriteOptions options = {});
 
 // Writes a lat-long map atomically, marked "LatLong Environment" (the EXR envmap attribute) and
 // "lensmap:layout" = "latlong".

@@ -443,8 +443,8 @@ void SampleManyCubeT(const CubeMap& m, const glm::vec3* dirs, int count, float* 
 // branch, no call: FastAtan2's conditions become selects), 16 lanes wide where the CPU has
 // AVX-512, 8 with AVX2 (no fused multiply-adds, as everywhere here: -ffp-contract=off; the same
 // operations, rounded the same).
-__attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void LatLongCoordsSoA(const float* fw, const float* rt, const float* up, int n, int w, int h,
-                      float* px, float* py) {
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void LatLongCoordsSoA(
+    const float* fw, const float* rt, const float* up, int n, int w, int h, float* px, float* py) {
   const float inv_pi = std::numbers::inv_pi_v<float>;
   const float fwidth = float(w), fheight = float(h);
   for (int i = 0; i < n; ++i) {

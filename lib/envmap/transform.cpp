@@ -519,8 +519,7 @@ Expected<CubeMap> ResampleCube(const CubeMap& src, const glm::dmat3& m, int out_
   const int k = SupersampleFactor(options, CubeDensity(src.size), CubeDensity(out_size));
   CubeTarget tg(&out, k, m);
   const bool clamp = options.clamp_negative && HasNegativeLobes(options.filter);
-  ResampleInto(tg, src.channels, k, clamp,
-               [&](const glm::vec3* q, int count, float* o) {
+  ResampleInto(tg, src.channels, k, clamp, [&](const glm::vec3* q, int count, float* o) {
     SampleMany(src, q, count, options.filter, o);
   });
   return out;
@@ -556,8 +555,7 @@ Expected<LatLongMap> CubeToLatLong(const CubeMap& src, int width, int height, co
   const int k = SupersampleFactor(options, CubeDensity(src.size), LatLongDensity(width, height));
   LatLongTarget tg(&out, convention, k, m);
   const bool clamp = options.clamp_negative && HasNegativeLobes(options.filter);
-  ResampleInto(tg, src.channels, k, clamp,
-               [&](const glm::vec3* q, int count, float* o) {
+  ResampleInto(tg, src.channels, k, clamp, [&](const glm::vec3* q, int count, float* o) {
     SampleMany(src, q, count, options.filter, o);
   });
   return out;

@@ -143,8 +143,7 @@ Expected<CacheKey> MakeCacheKey(const fs::path& mesh_file, const CurvatureSettin
 
 CacheKey MakeCacheKey(const mesh::TriangleMesh& mesh, const CurvatureSettings& settings) {
   const auto bytes = [](const auto& v) {
-    return std::string_view(reinterpret_cast<const char*>(v.data()),
-                            v.size() * sizeof(v.front()));
+    return std::string_view(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(v.front()));
   };
   CacheKey key;
   key.content_hash = HashBytes(bytes(mesh.faces), HashBytes(bytes(mesh.positions), 0x6d657368));

@@ -1,7 +1,7 @@
 // lensmap — image and colour I/O through OpenImageIO and OpenColorIO.
+#include "io/image.h"
 #include "core/files.h"
 #include "core/text.h"
-#include "io/image.h"
 
 #include <OpenColorIO/OpenColorIO.h>
 #include <OpenImageIO/filesystem.h>
@@ -25,7 +25,6 @@ namespace fs = std::filesystem;
 namespace OCIO = OCIO_NAMESPACE;
 
 namespace {
-
 
 // OIIO messages may span lines and end with a newline: make them one clean line.
 std::string OneLine(std::string text) {
@@ -103,8 +102,7 @@ Expected<OCIO::ConstCPUProcessorRcPtr> GetProcessor(const std::string& config_pa
     cache[key] = cpu;
     return cpu;
   } catch (const std::exception& e) {
-    return Error{"cannot load OpenColorIO config " + Quote(config_path) + ": " +
-                 OneLine(e.what())};
+    return Error{"cannot load OpenColorIO config " + Quote(config_path) + ": " + OneLine(e.what())};
   }
 }
 
@@ -120,8 +118,8 @@ std::vector<int> ColorChannels(const Image& image) {
 
 bool CopyableMetadata(std::string_view key) {
   static constexpr std::string_view kKeys[] = {
-      "Artist",  "Copyright", "DocumentName", "ImageDescription", "Keywords",
-      "owner",   "comments",  "HostComputer", "DateTime",
+      "Artist", "Copyright", "DocumentName", "ImageDescription", "Keywords",
+      "owner",  "comments",  "HostComputer", "DateTime",
   };
   for (std::string_view k : kKeys) {
     if (key == k) return true;
@@ -156,8 +154,8 @@ float LargestFinite(PixelType type) {
 // Replaces, in place, what a file of `type` cannot hold: NaN by 0, +-Inf by the type's largest
 // and lowest finite values, and (half) finite values beyond +-65504 by those; counts them.
 // Values outside [0, 1] in integer files are the writer's ordinary clamp, not counted.
-void CleanForType(std::vector<float>& pixels, int channels,
-                  const std::vector<std::string>& names, PixelType type, WriteCounts& counts) {
+void CleanForType(std::vector<float>& pixels, int channels, const std::vector<std::string>& names,
+                  PixelType type, WriteCounts& counts) {
   const float largest = LargestFinite(type);
   const float lowest = IsIntegerType(type) ? 0.0f : -largest;
   const bool range = type == PixelType::half;
@@ -222,8 +220,8 @@ Status EncodeImage(const std::string& destination, const std::string& temp, cons
                  std::to_string(image.channels) + "-channel image (use .exr, .png or .tif)"};
   }
   if (image.channels > 4 && !out->supports("nchannels")) {
-    return Error{what + "the " + format + " format cannot store " +
-                 std::to_string(image.channels) + " channels (use .exr or .tif)"};
+    return Error{what + "the " + format + " format cannot store " + std::to_string(image.channels) +
+                 " channels (use .exr or .tif)"};
   }
 
   // Describe the file.
@@ -407,8 +405,8 @@ Status ConvertColor(Image& image, std::string_view from, std::string_view to,
     OCIO::PackedImageDesc desc(rgb.data(), static_cast<long>(n), 1, 3);
     (*processor)->apply(desc);
   } catch (const std::exception& e) {
-    return Error{"OpenColorIO conversion from '" + std::string(from) + "' to '" +
-                 std::string(to) + "' failed: " + OneLine(e.what())};
+    return Error{"OpenColorIO conversion from '" + std::string(from) + "' to '" + std::string(to) +
+                 "' failed: " + OneLine(e.what())};
   }
   for (std::size_t i = 0; i < n; ++i) {
     float* px = image.pixels.data() + i * nc;
@@ -537,21 +535,19 @@ Expected<Image> ReadImageMemory(const std::string& name, const std::string& exte
   std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::open("embedded" + extension, &config);
   if (!in) {
     const std::string format = FormatForExtension(extension);
-    return Error{what + "corrupt or not a valid " + (format.empty() ? "image" : format) +
-                 " (" + OneLine(OIIO::geterror()) + ")"};
+    return Error{what + "corrupt or not a valid " + (format.empty() ? "image" : format) + " (" +
+                 OneLine(OIIO::geterror()) + ")"};
   }
   const OIIO::ImageSpec& spec = in->spec();
   if (spec.width > max_side || spec.height > max_side ||
       (long long)spec.width * spec.height > max_texels)
     return Error{name + ": the image is " + std::to_string(spec.width) + "x" +
-                 std::to_string(spec.height) + ", over the limit of " +
-                 std::to_string(max_texels) + " texels (" + std::to_string(max_side) +
-                 " a side)"};
+                 std::to_string(spec.height) + ", over the limit of " + std::to_string(max_texels) +
+                 " texels (" + std::to_string(max_side) + " a side)"};
   return ReadCurrent(*in, name, 0, options);
 }
 
-Expected<std::vector<Image>> ReadAllSubimages(const std::string& path,
-                                              const ReadOptions& options) {
+Expected<std::vector<Image>> ReadAllSubimages(const std::string& path, const ReadOptions& options) {
   Expected<std::unique_ptr<OIIO::ImageInput>> in = OpenInput(path);
   if (!in) return in.error();
   std::vector<Image> images;

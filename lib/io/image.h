@@ -37,8 +37,8 @@ struct Image {
   int height = 0;
   int channels = 0;
   std::vector<float> pixels;
-  std::vector<std::string> channel_names;  // one per channel ("R", "G", "B", "A", ...)
-  int alpha_channel = -1;                  // index of the alpha channel, -1 if none
+  std::vector<std::string> channel_names;      // one per channel ("R", "G", "B", "A", ...)
+  int alpha_channel = -1;                      // index of the alpha channel, -1 if none
   PixelType source_type = PixelType::float32;  // pixel type of the file it was read from
   std::string source_format;  // OIIO format name of that file ("openexr", "png", ...), or ""
   // Metadata as text: every attribute the reader reported (e.g. "textureformat" =
@@ -83,9 +83,9 @@ Status ConvertColor(Image& image, std::string_view from, std::string_view to,
                     std::string_view ocio_config = {});
 
 struct ReadOptions {
-  int subimage = 0;           // which subimage (EXR part, TIFF directory...) to read
-  bool decode_srgb = true;    // decode 8/16-bit integer files from sRGB to scene-linear
-  std::string ocio_config;    // explicit OCIO config, see FindOcioConfig
+  int subimage = 0;         // which subimage (EXR part, TIFF directory...) to read
+  bool decode_srgb = true;  // decode 8/16-bit integer files from sRGB to scene-linear
+  std::string ocio_config;  // explicit OCIO config, see FindOcioConfig
 };
 
 // Reads one subimage (MIP level 0) of any format OpenImageIO reads. Integer files are decoded
@@ -119,8 +119,8 @@ inline constexpr float kHalfMax = 65504.0f;
 // What the writer replaced because the file's pixel type cannot hold it (added to, so one
 // WriteCounts can gather several images).
 struct WriteCounts {
-  long long non_finite = 0;    // NaN -> 0, +-Inf -> the type's largest / lowest finite value
-  long long out_of_range = 0;  // finite values beyond half's +-65504, clamped to it
+  long long non_finite = 0;           // NaN -> 0, +-Inf -> the type's largest / lowest finite value
+  long long out_of_range = 0;         // finite values beyond half's +-65504, clamped to it
   std::vector<std::string> channels;  // names of the channels where any of these were found
 };
 

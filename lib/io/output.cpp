@@ -23,7 +23,9 @@ std::string CannotWrite(const fs::path& destination) {
   return "cannot write " + Quote(destination.string()) + ": ";
 }
 
-std::string ErrnoText() { return std::strerror(errno); }
+std::string ErrnoText() {
+  return std::strerror(errno);
+}
 
 // What a destination is, with symlinks followed.
 struct Target {
@@ -66,8 +68,7 @@ Expected<Target> Classify(const fs::path& destination) {
 
 // Identifies a destination among others: device and inode when it exists, else its path.
 std::string Identity(const Target& t) {
-  if (t.kind != Target::Kind::absent)
-    return std::to_string(t.dev) + ":" + std::to_string(t.ino);
+  if (t.kind != Target::Kind::absent) return std::to_string(t.dev) + ":" + std::to_string(t.ino);
   std::error_code ec;
   const fs::path p = fs::weakly_canonical(fs::absolute(t.path, ec), ec);
   return "path:" + (ec ? t.path : p).lexically_normal().string();
@@ -103,7 +104,9 @@ bool WriteAll(int fd, const char* data, std::size_t size) {
 }
 
 // Closes `fd`; false (errno set) when the close reports a failure.
-bool CloseChecked(int fd) { return ::close(fd) == 0 || errno == EINTR; }
+bool CloseChecked(int fd) {
+  return ::close(fd) == 0 || errno == EINTR;
+}
 
 // Creates `temp` holding `bytes`. The error names `destination`.
 Status WriteNewFile(const fs::path& temp, std::string_view bytes, const fs::path& destination) {
@@ -273,8 +276,7 @@ Status CheckOutputs(const std::vector<fs::path>& outputs, const std::vector<fs::
       struct stat st {};
       if (::stat(input.c_str(), &st) == 0 && st.st_dev == t->dev && st.st_ino == t->ino)
         return Error{CannotWrite(outputs[i]) + "refusing to overwrite the input file " +
-                     Quote(input.string()) +
-                     " (the same file); choose another output path"};
+                     Quote(input.string()) + " (the same file); choose another output path"};
     }
   }
   return OkStatus();

@@ -8,8 +8,12 @@
 namespace lensmap::io {
 namespace {
 
-int FullWidth(const Image& im) { return im.full_width ? im.full_width : im.width; }
-int FullHeight(const Image& im) { return im.full_height ? im.full_height : im.height; }
+int FullWidth(const Image& im) {
+  return im.full_width ? im.full_width : im.width;
+}
+int FullHeight(const Image& im) {
+  return im.full_height ? im.full_height : im.height;
+}
 
 std::string WindowText(const Image& im) {
   return std::to_string(im.x) + "," + std::to_string(im.y) + "," + std::to_string(im.x + im.width) +
@@ -27,8 +31,8 @@ Expected<Image> PasteImages(std::span<const Image> parts, std::span<const std::s
     const std::string name = Quote(names[i]);
     if (FullWidth(p) != w || FullHeight(p) != h)
       return Error{name + ": a part of a " + std::to_string(FullWidth(p)) + "x" +
-                   std::to_string(FullHeight(p)) + " image, the first is of " +
-                   std::to_string(w) + "x" + std::to_string(h)};
+                   std::to_string(FullHeight(p)) + " image, the first is of " + std::to_string(w) +
+                   "x" + std::to_string(h)};
     if (p.channel_names != first.channel_names)
       return Error{name + ": other channels than " + Quote(names[0]) + "'s"};
     if (p.source_type != first.source_type)
@@ -68,8 +72,8 @@ Expected<Image> PasteImages(std::span<const Image> parts, std::span<const std::s
     return Error{std::to_string(std::count(owner.begin(), owner.end(), -1)) + " of the " +
                  std::to_string(w) + "x" + std::to_string(h) +
                  " image's pixels are in no part's window (the first at " +
-                 std::to_string(k % std::size_t(w)) + "," +
-                 std::to_string(k / std::size_t(w)) + ")"};
+                 std::to_string(k % std::size_t(w)) + "," + std::to_string(k / std::size_t(w)) +
+                 ")"};
   }
   return out;
 }

@@ -11,8 +11,7 @@ SurfaceSamples CavitySurface(const TriangleMesh& mesh, std::span<const float> cu
   const auto& P = mesh.positions;
   const Bounds bounds = ComputeBounds(mesh);
   const double diag = bounds.empty() ? 0.0 : glm::length(bounds.hi - bounds.lo);
-  if (curvature.size() != P.size() || mesh.normals.size() != P.size() || !(diag > 0))
-    return {};
+  if (curvature.size() != P.size() || mesh.normals.size() != P.size() || !(diag > 0)) return {};
   std::vector<std::uint32_t> concave;
   for (std::uint32_t v = 0; v < P.size(); ++v)
     if (curvature[v] * diag < -1.0) concave.push_back(v);

@@ -69,8 +69,7 @@ class PointGrid {
     });
   }
   // Of the points within `r` of `around`, the nearest to `p`, if any.
-  std::optional<glm::dvec3> Nearest(const glm::dvec3& p, const glm::dvec3& around,
-                                    double r) const {
+  std::optional<glm::dvec3> Nearest(const glm::dvec3& p, const glm::dvec3& around, double r) const {
     double best2 = std::numeric_limits<double>::infinity();
     std::optional<glm::dvec3> best;
     Cells(around, r, [&](std::uint32_t i) {
@@ -175,6 +174,8 @@ class PointGrid {
 // into the cavity).
 SurfaceSamples CavitySurface(const TriangleMesh& mesh, std::span<const float> curvature);
 // The spacing of those points for a mesh whose bounding box has diagonal `diag`.
-inline double CavitySpacing(double diag) { return diag / 256; }
+inline double CavitySpacing(double diag) {
+  return diag / 256;
+}
 
 }  // namespace lensmap::mesh

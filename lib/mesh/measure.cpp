@@ -120,8 +120,8 @@ std::vector<std::uint32_t> CoincidentVertices(const TriangleMesh& mesh) {
   index.reserve(mesh.positions.size());
   std::vector<std::uint32_t> first(mesh.positions.size());
   for (std::size_t i = 0; i < mesh.positions.size(); ++i)
-    first[i] = index.try_emplace(KeyOf(mesh.positions[i]), static_cast<std::uint32_t>(i))
-                   .first->second;
+    first[i] =
+        index.try_emplace(KeyOf(mesh.positions[i]), static_cast<std::uint32_t>(i)).first->second;
   return first;
 }
 
@@ -160,9 +160,9 @@ bool IsDegenerateFace(const TriangleMesh& mesh, std::size_t face) {
   glm::dvec3 ab = b - a, ac = c - a, bc = c - b;
   // Far from unit size the squares below overflow or underflow: scale by a power of two
   // (exact, so the answer is the one of unbounded exponents).
-  const double big = std::max({std::abs(ab.x), std::abs(ab.y), std::abs(ab.z), std::abs(ac.x),
-                               std::abs(ac.y), std::abs(ac.z), std::abs(bc.x), std::abs(bc.y),
-                               std::abs(bc.z)});
+  const double big =
+      std::max({std::abs(ab.x), std::abs(ab.y), std::abs(ab.z), std::abs(ac.x), std::abs(ac.y),
+                std::abs(ac.z), std::abs(bc.x), std::abs(bc.y), std::abs(bc.z)});
   if (big > 0 && std::isfinite(big) && std::abs(std::ilogb(big)) > 60) {
     const int k = -std::ilogb(big);
     for (glm::dvec3* e : {&ab, &ac, &bc})

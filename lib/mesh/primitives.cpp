@@ -389,8 +389,7 @@ Expected<TriangleMesh> Sphere(double radius, int subdivisions, Curvatures* curva
   return m;
 }
 
-Expected<TriangleMesh> UvSphere(double radius, int segments, int rings,
-                                Curvatures* curvature) {
+Expected<TriangleMesh> UvSphere(double radius, int segments, int rings, Curvatures* curvature) {
   if (Status s = CheckPositive("UvSphere", "radius", radius); !s) return s.error();
   if (Status s = CheckCount("UvSphere", "segments", segments, 3, 1 << 16); !s) return s.error();
   if (Status s = CheckCount("UvSphere", "rings", rings, 2, 1 << 16); !s) return s.error();
@@ -410,8 +409,7 @@ Expected<TriangleMesh> UvSphere(double radius, int segments, int rings,
   return Revolve({strip}, segments, {}, curvature);
 }
 
-Expected<TriangleMesh> Ellipsoid(const glm::dvec3& radii, int subdivisions,
-                                 Curvatures* curvature) {
+Expected<TriangleMesh> Ellipsoid(const glm::dvec3& radii, int subdivisions, Curvatures* curvature) {
   for (int i = 0; i < 3; ++i) {
     const std::string name = std::string("radii.") + "xyz"[i];
     if (Status s = CheckPositive("Ellipsoid", name, radii[i]); !s) return s.error();
@@ -510,8 +508,7 @@ Expected<TriangleMesh> Box(const glm::dvec3& size, Curvatures* curvature) {
   return m;
 }
 
-Expected<TriangleMesh> Plate(double width, double height, double thickness,
-                             Curvatures* curvature) {
+Expected<TriangleMesh> Plate(double width, double height, double thickness, Curvatures* curvature) {
   if (Status s = CheckPositive("Plate", "width", width); !s) return s.error();
   if (Status s = CheckPositive("Plate", "height", height); !s) return s.error();
   if (Status s = CheckPositive("Plate", "thickness", thickness); !s) return s.error();

@@ -175,8 +175,7 @@ struct WineGlassShape {
 // The WineGlassShape as a Revolution (UVs included: v = 0 at the foot's centre, 1 at the
 // bowl's inner bottom). Errors when the parts do not fit (the stem wider than the bowl or
 // foot, a wall too thin to close the bowl's bottom, ...).
-Expected<TriangleMesh> WineGlass(const WineGlassShape& shape = {},
-                                 Curvatures* curvature = nullptr);
+Expected<TriangleMesh> WineGlass(const WineGlassShape& shape = {}, Curvatures* curvature = nullptr);
 
 // The wine glass's profile polyline (r, z), from (0, 0) round the outside to the inner bottom
 // of the bowl on the axis, as given to Revolution.

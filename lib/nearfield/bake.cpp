@@ -81,8 +81,8 @@ Expected<std::vector<ProbePlan>> PlanProbes(const Scene& scene, const NearFieldR
     if (mode == NearFieldMode::off) continue;
     ProbePlan plan;
     plan.object = o;
-    plan.face_size = request.face_size > 0          ? request.face_size
-                     : obj.near_field.face_size > 0 ? obj.near_field.face_size
+    plan.face_size = request.face_size > 0            ? request.face_size
+                     : obj.near_field.face_size > 0   ? obj.near_field.face_size
                      : request.defaults.face_size > 0 ? request.defaults.face_size
                                                       : scene::kDefaultProbeFaceSize;
     if (plan.face_size < 1 || plan.face_size > scene::kMaxProbeFaceSize)
@@ -170,14 +170,13 @@ Expected<BakeReport> BakeProbes(Scene& scene, const NearFieldRequest& request,
   for (const ProbePlan& plan : report.probes) {
     Expected<scene::DistanceProbe> p = BakeProbe(scene, plan, settings);
     if (!p)
-      return Error{"object \"" + scene.objects[plan.object].name + "\": its near-field probe: " +
-                   p.error().message};
+      return Error{"object \"" + scene.objects[plan.object].name +
+                   "\": its near-field probe: " + p.error().message};
     baked.push_back(std::make_shared<const scene::DistanceProbe>(std::move(*p)));
   }
   for (std::size_t i = 0; i < baked.size(); ++i)
     scene.objects[report.probes[i].object].probe = baked[i];
-  report.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return report;
 }
 

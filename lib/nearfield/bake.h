@@ -85,8 +85,7 @@ Expected<BakeReport> BakeProbes(scene::Scene& scene, const NearFieldRequest& req
 // textures' texels), the environment (texels, rotation, intensity), the ambient term, the probe
 // point and face size, the object left out and the model its glass is shaded with. Not the
 // camera. Stable across runs and machines (FNV-1a over little-endian bytes).
-std::uint64_t ProbeHash(const scene::Scene& scene, const ProbePlan& plan,
-                        scene::RenderModel model);
+std::uint64_t ProbeHash(const scene::Scene& scene, const ProbePlan& plan, scene::RenderModel model);
 
 // A 64-bit hash of a cube map's texels (size, channels, every float's bits, faces in order), as
 // ProbeHash: a bake's manifest holds it to tell a probe file changed after the bake.

@@ -29,7 +29,9 @@ constexpr envmap::Layout kLayout = envmap::Layout::hstrip;
 constexpr float kFarZ = std::numeric_limits<float>::max();  // +inf in a file
 const std::vector<std::string> kChannels = {"R", "G", "B", "Z"};
 
-std::string Quoted(const fs::path& p) { return Quote(p.string()); }
+std::string Quoted(const fs::path& p) {
+  return Quote(p.string());
+}
 
 std::string Point(const glm::dvec3& p) {
   std::ostringstream s;
@@ -81,8 +83,8 @@ std::string ProbeFileName(std::size_t index, const std::string& object) {
   return "probe-" + std::to_string(index) + "-" + name + ".exr";
 }
 
-BakeEntry MakeBakeEntry(const scene::Scene& scene, const ProbePlan& plan,
-                        scene::RenderModel model, const scene::DistanceProbe& probe) {
+BakeEntry MakeBakeEntry(const scene::Scene& scene, const ProbePlan& plan, scene::RenderModel model,
+                        const scene::DistanceProbe& probe) {
   BakeEntry e;
   e.plan = plan;
   e.object = plan.object < scene.objects.size() ? scene.objects[plan.object].name : "";
@@ -107,12 +109,9 @@ std::string ManifestJson(const BakeManifest& m) {
                       {"hash", HashHex(e.hash)},
                       {"texels", HashHex(e.texels)},
                       {"file", e.file}});
-  const nlohmann::ordered_json j = {{"format", kBakeFormat},
-                                    {"version", kBakeVersion},
-                                    {"scene", m.scene},
-                                    {"layout", envmap::ToString(kLayout)},
-                                    {"overrides", overrides},
-                                    {"probes", probes}};
+  const nlohmann::ordered_json j = {{"format", kBakeFormat},  {"version", kBakeVersion},
+                                    {"scene", m.scene},       {"layout", envmap::ToString(kLayout)},
+                                    {"overrides", overrides}, {"probes", probes}};
   return j.dump(2) + "\n";
 }
 
@@ -161,8 +160,8 @@ struct ManifestFailure {
   std::string what;
 };
 
-std::string Located(const fs::path& file, std::string_view text,
-                    const std::vector<JsonStep>& where, const std::string& what) {
+std::string Located(const fs::path& file, std::string_view text, const std::vector<JsonStep>& where,
+                    const std::string& what) {
   std::ostringstream s;
   s << file.string();
   if (const auto pos = LocateJsonValue(text, where)) s << ':' << pos->line << ':' << pos->column;
@@ -197,8 +196,8 @@ class Field {
     return j_.get<std::string>();
   }
   long long Whole(long long lo, long long hi) const {
-    if (!j_.is_number_integer() || (j_.is_number_unsigned() && j_.get<std::uint64_t>() >
-                                                                   std::uint64_t(hi)))
+    if (!j_.is_number_integer() ||
+        (j_.is_number_unsigned() && j_.get<std::uint64_t>() > std::uint64_t(hi)))
       Fail("expected a whole number in " + std::to_string(lo) + ".." + std::to_string(hi) +
            ", got " + j_.dump());
     const long long v = j_.get<long long>();
@@ -405,8 +404,7 @@ Expected<BakeRead> ReadBake(const fs::path& dir, const scene::Scene& scene,
   if (!plans.empty() && !m.probes.empty() && !any_known)
     return Error{manifest_path.string() + ": a bake of another scene (\"" + m.scene +
                  "\"): its probes are for objects " + NameList(baked_names) +
-                 ", none of which is in this scene, whose probes are for " +
-                 NameList(scene_names)};
+                 ", none of which is in this scene, whose probes are for " + NameList(scene_names)};
   for (const ProbePlan& plan : plans) {
     const std::string& name = scene.objects[plan.object].name;
     const std::string obj = "object \"" + name + "\": ";
@@ -426,8 +424,7 @@ Expected<BakeRead> ReadBake(const fs::path& dir, const scene::Scene& scene,
     if (e.plan.center != plan.center)
       return at(i, "probe",
                 stale + "its probe point is " + Point(plan.center) + " in the scene, " +
-                    Point(e.plan.center) + " in the bake (the object or its probe moved)" +
-                    again);
+                    Point(e.plan.center) + " in the bake (the object or its probe moved)" + again);
     if (!m.face_size && e.plan.face_size != plan.face_size)
       return at(i, "face_size",
                 stale + "its face size is " + std::to_string(plan.face_size) + " in the scene, " +
@@ -445,8 +442,8 @@ Expected<BakeRead> ReadBake(const fs::path& dir, const scene::Scene& scene,
       return at(i, "hash",
                 stale +
                     "the scene or its inputs (meshes, materials, textures, the environment) "
-                    "changed since the bake (hash " + HashHex(e.hash) + ", now " + HashHex(now) +
-                    ")" +
+                    "changed since the bake (hash " +
+                    HashHex(e.hash) + ", now " + HashHex(now) + ")" +
                     (m.model ? " (or the render lacks the bake's --model " +
                                    std::string(scene::ModelName(*m.model)) +
                                    ", which overrides the objects' own models)"

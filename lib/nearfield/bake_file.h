@@ -61,8 +61,8 @@ struct BakeManifest {
 std::string ProbeFileName(std::size_t index, const std::string& object);
 
 // The entry of `probe`, baked from `scene` for `plan` with `model`, in file ProbeFileName.
-BakeEntry MakeBakeEntry(const scene::Scene& scene, const ProbePlan& plan,
-                        scene::RenderModel model, const scene::DistanceProbe& probe);
+BakeEntry MakeBakeEntry(const scene::Scene& scene, const ProbePlan& plan, scene::RenderModel model,
+                        const scene::DistanceProbe& probe);
 
 // A hash as the manifest writes it: 16 lower-case hexadecimal digits.
 std::string HashHex(std::uint64_t hash);

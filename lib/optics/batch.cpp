@@ -71,111 +71,113 @@ template <Model M, bool kEquivalentMirror = false>
     const double* wx = c.wx + i0;
     const double* wy = c.wy + i0;
     const double* wz = c.wz + i0;
-  for (std::size_t i = 0; i < m; ++i) {
-    // LensFrame::ToLensDirection, then MakeIncident (Procedure 3, Eq. 4).
-    const double lx = wx[i] * ux[i] + wy[i] * uy[i] + wz[i] * uz[i];
-    const double ly = wx[i] * vx[i] + wy[i] * vy[i] + wz[i] * vz[i];
-    const double lz = wx[i] * nx[i] + wy[i] * ny[i] + wz[i] * nz[i];
-    const double len = std::sqrt(lx * lx + ly * ly + lz * lz);
-    const double ex = lx / len, ey = ly / len, ez = lz / len;
-    const bool valid = (len > 0) & (ez != 0);
-    const double sign = ez < 0 ? -1.0 : 1.0;
-    const double t = oz[i] / ez;
-    const double ax = ox[i] - t * ex, ay = oy[i] - t * ey;
-    const double no = nu_out[i];
-    const double sx = no * ex, sy = no * ey;
-    const double zeta = no * std::abs(ez);
-    const double inv = 1.0 / no;
-    // The model (lens.h): the outgoing S' and zeta'.
-    double tx = sx, ty = sy, tz = zeta;
-    std::int64_t fail = 0;
-    bool ok = true;
-    if constexpr (M == Model::plate) {
-      // TracePlate: only its status (S' = S, zeta' = zeta).
-      const double radicand = (nu[i] - no) * (nu[i] + no) + zeta * zeta;
-      ok = radicand > 0;
-      fail = std::int64_t(Status::total_internal_reflection);
-    } else if constexpr (M == Model::exact) {
-      // TraceModel's exact: two planes as the plate (TracePlate), else TraceExact of the lens
-      // (Procedure 4 twice), its first failure the status.
-      const bool plate = (rho1[i] == 0) & (rho2[i] == 0);
-      const double radicand = (nu[i] - no) * (nu[i] + no) + zeta * zeta;
-      const Hit h1 = SurfaceHitAt(rho1[i], ax, ay, sx, sy, zeta, no, nu[i]);
-      const double move = (d[i] - h1.z) / h1.zeta;
-      const double a2x = h1.px + move * h1.sx, a2y = h1.py + move * h1.sy;
-      const Hit h2 = SurfaceHitAt(rho2[i], a2x, a2y, h1.sx, h1.sy, h1.zeta, nu[i], no);
-      const std::int64_t kMiss = std::int64_t(Status::miss),
-                         kTir = std::int64_t(Status::total_internal_reflection),
-                         kOutside = std::int64_t(Status::outside_domain);
-      std::int64_t lens_fail = 0;  // (ok: 0)
-      lens_fail = !(h2.zeta > 0) ? kOutside : lens_fail;
-      lens_fail = h2.z < h1.z - d[i] ? kMiss : lens_fail;
-      lens_fail = h2.tir ? kTir : lens_fail;
-      lens_fail = h2.miss ? kMiss : lens_fail;
-      lens_fail = !(h1.zeta > 0) ? kMiss : lens_fail;
-      lens_fail = h1.tir ? kTir : lens_fail;
-      lens_fail = h1.miss ? kMiss : lens_fail;
-      const std::int64_t plate_fail = radicand > 0 ? 0 : kTir;
-      fail = plate ? plate_fail : lens_fail;
-      ok = fail == 0;
-      tx = plate ? sx : h2.sx;
-      ty = plate ? sy : h2.sy;
-      tz = plate ? zeta : h2.zeta;
-    } else if constexpr (M == Model::thin || M == Model::paraxial || M == Model::mirror) {
-      if constexpr (M == Model::thin) {
-        // Eq. 13.
-        const double k = (no - nu[i]) * (rho1[i] - rho2[i]);
-        tx = sx + k * ax;
-        ty = sy + k * ay;
-      } else if constexpr (M == Model::paraxial) {
-        // Eq. 11-12: S' = gamma A + delta S.
-        const double beta1 = d[i] / nu[i];
-        const double gamma1 = (no - nu[i]) * rho1[i];
-        const double gamma2 = (nu[i] - no) * rho2[i];
-        const double gamma = gamma1 * beta1 * gamma2 + gamma1 + gamma2;
-        const double delta = beta1 * gamma2 + 1.0;
-        tx = gamma * ax + delta * sx;
-        ty = gamma * ay + delta * sy;
-      } else {
-        // Theorem 10 and Eq. 14: the equivalent mirror's reflection.
-        const double rho_m = 0.5 * (no - nu[i]) * (rho1[i] - rho2[i]);
-        tx = 2.0 * rho_m * ax + sx;
-        ty = 2.0 * rho_m * ay + sy;
+    for (std::size_t i = 0; i < m; ++i) {
+      // LensFrame::ToLensDirection, then MakeIncident (Procedure 3, Eq. 4).
+      const double lx = wx[i] * ux[i] + wy[i] * uy[i] + wz[i] * uz[i];
+      const double ly = wx[i] * vx[i] + wy[i] * vy[i] + wz[i] * vz[i];
+      const double lz = wx[i] * nx[i] + wy[i] * ny[i] + wz[i] * nz[i];
+      const double len = std::sqrt(lx * lx + ly * ly + lz * lz);
+      const double ex = lx / len, ey = ly / len, ez = lz / len;
+      const bool valid = (len > 0) & (ez != 0);
+      const double sign = ez < 0 ? -1.0 : 1.0;
+      const double t = oz[i] / ez;
+      const double ax = ox[i] - t * ex, ay = oy[i] - t * ey;
+      const double no = nu_out[i];
+      const double sx = no * ex, sy = no * ey;
+      const double zeta = no * std::abs(ez);
+      const double inv = 1.0 / no;
+      // The model (lens.h): the outgoing S' and zeta'.
+      double tx = sx, ty = sy, tz = zeta;
+      std::int64_t fail = 0;
+      bool ok = true;
+      if constexpr (M == Model::plate) {
+        // TracePlate: only its status (S' = S, zeta' = zeta).
+        const double radicand = (nu[i] - no) * (nu[i] + no) + zeta * zeta;
+        ok = radicand > 0;
+        fail = std::int64_t(Status::total_internal_reflection);
+      } else if constexpr (M == Model::exact) {
+        // TraceModel's exact: two planes as the plate (TracePlate), else TraceExact of the lens
+        // (Procedure 4 twice), its first failure the status.
+        const bool plate = (rho1[i] == 0) & (rho2[i] == 0);
+        const double radicand = (nu[i] - no) * (nu[i] + no) + zeta * zeta;
+        const Hit h1 = SurfaceHitAt(rho1[i], ax, ay, sx, sy, zeta, no, nu[i]);
+        const double move = (d[i] - h1.z) / h1.zeta;
+        const double a2x = h1.px + move * h1.sx, a2y = h1.py + move * h1.sy;
+        const Hit h2 = SurfaceHitAt(rho2[i], a2x, a2y, h1.sx, h1.sy, h1.zeta, nu[i], no);
+        const std::int64_t kMiss = std::int64_t(Status::miss),
+                           kTir = std::int64_t(Status::total_internal_reflection),
+                           kOutside = std::int64_t(Status::outside_domain);
+        std::int64_t lens_fail = 0;  // (ok: 0)
+        lens_fail = !(h2.zeta > 0) ? kOutside : lens_fail;
+        lens_fail = h2.z < h1.z - d[i] ? kMiss : lens_fail;
+        lens_fail = h2.tir ? kTir : lens_fail;
+        lens_fail = h2.miss ? kMiss : lens_fail;
+        lens_fail = !(h1.zeta > 0) ? kMiss : lens_fail;
+        lens_fail = h1.tir ? kTir : lens_fail;
+        lens_fail = h1.miss ? kMiss : lens_fail;
+        const std::int64_t plate_fail = radicand > 0 ? 0 : kTir;
+        fail = plate ? plate_fail : lens_fail;
+        ok = fail == 0;
+        tx = plate ? sx : h2.sx;
+        ty = plate ? sy : h2.sy;
+        tz = plate ? zeta : h2.zeta;
+      } else if constexpr (M == Model::thin || M == Model::paraxial || M == Model::mirror) {
+        if constexpr (M == Model::thin) {
+          // Eq. 13.
+          const double k = (no - nu[i]) * (rho1[i] - rho2[i]);
+          tx = sx + k * ax;
+          ty = sy + k * ay;
+        } else if constexpr (M == Model::paraxial) {
+          // Eq. 11-12: S' = gamma A + delta S.
+          const double beta1 = d[i] / nu[i];
+          const double gamma1 = (no - nu[i]) * rho1[i];
+          const double gamma2 = (nu[i] - no) * rho2[i];
+          const double gamma = gamma1 * beta1 * gamma2 + gamma1 + gamma2;
+          const double delta = beta1 * gamma2 + 1.0;
+          tx = gamma * ax + delta * sx;
+          ty = gamma * ay + delta * sy;
+        } else {
+          // Theorem 10 and Eq. 14: the equivalent mirror's reflection.
+          const double rho_m = 0.5 * (no - nu[i]) * (rho1[i] - rho2[i]);
+          tx = 2.0 * rho_m * ax + sx;
+          ty = 2.0 * rho_m * ay + sy;
+        }
+        // Eq. 8 (AxialFromTransverse).
+        const double r = no * no - (tx * tx + ty * ty);
+        ok = r >= 0;
+        fail = std::int64_t(Status::outside_domain);
+        tz = std::sqrt(r);
+        if constexpr (M == Model::mirror) tz = -tz;
       }
-      // Eq. 8 (AxialFromTransverse).
-      const double r = no * no - (tx * tx + ty * ty);
-      ok = r >= 0;
-      fail = std::int64_t(Status::outside_domain);
-      tz = std::sqrt(r);
-      if constexpr (M == Model::mirror) tz = -tz;
+      double px, py, pz;
+      if constexpr (M == Model::mirror) {
+        // r in world space; s' = M_n r unit (Procedure 11), unless r itself is wanted.
+        const double qx = tx * inv, qy = ty * inv, qz = sign * tz * inv;
+        const double rx = qx * ux[i] + qy * vx[i] + qz * nx[i];
+        const double ry = qx * uy[i] + qy * vy[i] + qz * ny[i];
+        const double rz = qx * uz[i] + qy * vz[i] + qz * nz[i];
+        const double dn = 2.0 * (nx[i] * rx + ny[i] * ry + nz[i] * rz);
+        const double mx = rx - dn * nx[i], my = ry - dn * ny[i], mz = rz - dn * nz[i];
+        const double ml = std::sqrt(mx * mx + my * my + mz * mz);
+        px = kEquivalentMirror ? rx : mx / ml;
+        py = kEquivalentMirror ? ry : my / ml;
+        pz = kEquivalentMirror ? rz : mz / ml;
+      } else {
+        // Trace's unit s' / |s'|, then LensFrame::ToWorldDirection.
+        const double qx = tx * inv, qy = ty * inv, qz = sign * tz * inv;
+        const double ql = std::sqrt(qx * qx + qy * qy + qz * qz);
+        const double gx = qx / ql, gy = qy / ql, gz = qz / ql;
+        px = gx * ux[i] + gy * vx[i] + gz * nx[i];
+        py = gx * uy[i] + gy * vy[i] + gz * ny[i];
+        pz = gx * uz[i] + gy * vz[i] + gz * nz[i];
+      }
+      out_x[i] = px;
+      out_y[i] = py;
+      out_z[i] = pz;
+      status[i] = !valid ? std::int64_t(Status::outside_domain)
+                  : ok   ? std::int64_t(Status::ok)
+                         : fail;
     }
-    double px, py, pz;
-    if constexpr (M == Model::mirror) {
-      // r in world space; s' = M_n r unit (Procedure 11), unless r itself is wanted.
-      const double qx = tx * inv, qy = ty * inv, qz = sign * tz * inv;
-      const double rx = qx * ux[i] + qy * vx[i] + qz * nx[i];
-      const double ry = qx * uy[i] + qy * vy[i] + qz * ny[i];
-      const double rz = qx * uz[i] + qy * vz[i] + qz * nz[i];
-      const double dn = 2.0 * (nx[i] * rx + ny[i] * ry + nz[i] * rz);
-      const double mx = rx - dn * nx[i], my = ry - dn * ny[i], mz = rz - dn * nz[i];
-      const double ml = std::sqrt(mx * mx + my * my + mz * mz);
-      px = kEquivalentMirror ? rx : mx / ml;
-      py = kEquivalentMirror ? ry : my / ml;
-      pz = kEquivalentMirror ? rz : mz / ml;
-    } else {
-      // Trace's unit s' / |s'|, then LensFrame::ToWorldDirection.
-      const double qx = tx * inv, qy = ty * inv, qz = sign * tz * inv;
-      const double ql = std::sqrt(qx * qx + qy * qy + qz * qz);
-      const double gx = qx / ql, gy = qy / ql, gz = qz / ql;
-      px = gx * ux[i] + gy * vx[i] + gz * nx[i];
-      py = gx * uy[i] + gy * vy[i] + gz * ny[i];
-      pz = gx * uz[i] + gy * vz[i] + gz * nz[i];
-    }
-    out_x[i] = px;
-    out_y[i] = py;
-    out_z[i] = pz;
-    status[i] = !valid ? std::int64_t(Status::outside_domain) : ok ? std::int64_t(Status::ok) : fail;
-  }
     for (std::size_t i = 0; i < m; ++i) {
       c.out_x[i0 + i] = out_x[i];
       c.out_y[i0 + i] = out_y[i];
@@ -211,14 +213,18 @@ __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void Fresnel
 __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void TraceDirections(
     Model model, bool equivalent_mirror, std::size_t n, const DirectionColumns& c) {
   switch (model) {
-    case Model::none: return Kernel<Model::none>(n, c);
-    case Model::plate: return Kernel<Model::plate>(n, c);
-    case Model::thin: return Kernel<Model::thin>(n, c);
-    case Model::paraxial: return Kernel<Model::paraxial>(n, c);
+    case Model::none:
+      return Kernel<Model::none>(n, c);
+    case Model::plate:
+      return Kernel<Model::plate>(n, c);
+    case Model::thin:
+      return Kernel<Model::thin>(n, c);
+    case Model::paraxial:
+      return Kernel<Model::paraxial>(n, c);
     case Model::mirror:
-      return equivalent_mirror ? Kernel<Model::mirror, true>(n, c)
-                               : Kernel<Model::mirror>(n, c);
-    case Model::exact: return Kernel<Model::exact>(n, c);
+      return equivalent_mirror ? Kernel<Model::mirror, true>(n, c) : Kernel<Model::mirror>(n, c);
+    case Model::exact:
+      return Kernel<Model::exact>(n, c);
   }
 }
 

@@ -15,8 +15,7 @@ namespace lensmap::optics {
 // n rays in double precision, each through its own lens and frame: columns of n entries each.
 struct DirectionColumns {
   // The lens (Lens<double>'s fields).
-  const double *rho1 = nullptr, *rho2 = nullptr, *d = nullptr, *nu = nullptr,
-               *nu_out = nullptr;
+  const double *rho1 = nullptr, *rho2 = nullptr, *d = nullptr, *nu = nullptr, *nu_out = nullptr;
   // Its frame's unit vectors u, v, n (LensFrame<double>'s).
   const double *ux = nullptr, *uy = nullptr, *uz = nullptr, *vx = nullptr, *vy = nullptr,
                *vz = nullptr, *nx = nullptr, *ny = nullptr, *nz = nullptr;
@@ -30,12 +29,10 @@ struct DirectionColumns {
   std::int64_t* status = nullptr;
 };
 
-
 // For i < n: TraceWorldDirection(lens_i, model, frame_i, origin_i, direction_i, out_i,
 // equivalent_mirror), to the bit (the same operations in the same order; no fused multiply-adds
 // are formed, -ffp-contract=off).
-void TraceDirections(Model model, bool equivalent_mirror, std::size_t n,
-                     const DirectionColumns& c);
+void TraceDirections(Model model, bool equivalent_mirror, std::size_t n, const DirectionColumns& c);
 
 // For i < n: out[i] = FresnelDielectric(cos_i[i], eta[i]), to the bit, several lanes wide.
 void FresnelColumns(std::size_t n, const double* cos_i, const double* eta, double* out);

@@ -37,7 +37,6 @@ struct SpectralSample {
   double index;
 };
 std::vector<SpectralSample> SpectralIndices(double n_d, double abbe, int count,
-                                            double lambda_min = 380.0,
-                                            double lambda_max = 780.0);
+                                            double lambda_min = 380.0, double lambda_max = 780.0);
 
 }  // namespace lensmap::optics

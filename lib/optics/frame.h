@@ -211,8 +211,8 @@ Status TraceWorldDirection(const Lens<T>& lens, Model model, const LensFrame<T>&
 template <class T>
 Traced<T> TraceElementWorld(T rho1, T rho2, T d, T nu_before, T nu, T nu_after, Model model,
                             const LensFrame<T>& frame, const Ray<T>& world_ray) {
-  if (nu_after == nu_before) return TraceWorld(Lens<T>{rho1, rho2, d, nu, nu_before}, model,
-                                               frame, world_ray);
+  if (nu_after == nu_before)
+    return TraceWorld(Lens<T>{rho1, rho2, d, nu, nu_before}, model, frame, world_ray);
   const Ray<T> local{frame.ToLensPoint(world_ray.origin),
                      frame.ToLensDirection(world_ray.direction)};
   const detail::Incident<T> in = detail::MakeIncident(local, nu_before);

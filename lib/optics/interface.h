@@ -34,10 +34,14 @@ inline constexpr int kStatusCount = 4;
 
 constexpr std::string_view ToString(Status s) {
   switch (s) {
-    case Status::ok: return "ok";
-    case Status::total_internal_reflection: return "total_internal_reflection";
-    case Status::miss: return "miss";
-    case Status::outside_domain: return "outside_domain";
+    case Status::ok:
+      return "ok";
+    case Status::total_internal_reflection:
+      return "total_internal_reflection";
+    case Status::miss:
+      return "miss";
+    case Status::outside_domain:
+      return "outside_domain";
   }
   return "outside_domain";
 }
@@ -105,8 +109,8 @@ Vec3<T> Reflect(const Vec3<T>& s, const Vec3<T>& o) {
 
 // Unpolarised Fresnel reflectance of a smooth dielectric interface (no absorption): the mean
 // of the s- and p-polarised reflectances,
-//   r_s = (cos_i - eta cos_t) / (cos_i + eta cos_t),  r_p = (eta cos_i - cos_t) / (eta cos_i + cos_t),
-//   F = (r_s^2 + r_p^2) / 2,  sin_t^2 = (1 - cos_i^2) / eta^2 (Snell),
+//   r_s = (cos_i - eta cos_t) / (cos_i + eta cos_t),  r_p = (eta cos_i - cos_t) / (eta cos_i +
+//   cos_t), F = (r_s^2 + r_p^2) / 2,  sin_t^2 = (1 - cos_i^2) / eta^2 (Snell),
 // for light arriving at |cos_i| (clamped to [0, 1]) from index n1 onto n2, eta = n2 / n1.
 // Returns 1 on total internal reflection and at grazing incidence, ((1 - eta)/(1 + eta))^2 at
 // normal incidence (0.04 for eta = 1.5); eta <= 0 or NaN gives 1. Always in [0, 1]. Reciprocal:

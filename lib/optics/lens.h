@@ -55,12 +55,18 @@ inline constexpr std::array<Model, 6> kAllModels = {Model::none,     Model::plat
 
 constexpr std::string_view ToString(Model m) {
   switch (m) {
-    case Model::none: return "none";
-    case Model::plate: return "plate";
-    case Model::thin: return "thin";
-    case Model::paraxial: return "paraxial";
-    case Model::exact: return "exact";
-    case Model::mirror: return "mirror";
+    case Model::none:
+      return "none";
+    case Model::plate:
+      return "plate";
+    case Model::thin:
+      return "thin";
+    case Model::paraxial:
+      return "paraxial";
+    case Model::exact:
+      return "exact";
+    case Model::mirror:
+      return "mirror";
   }
   return "none";
 }
@@ -96,8 +102,8 @@ struct SurfaceHit {
 // misses the sphere) or the near root does not exist; total_internal_reflection when
 // q'^2 < 0 (then S, zeta hold the reflected direction). P and z are always finite.
 template <class T>
-LENSMAP_NO_SLP SurfaceHit<T> TraceSurface(T rho, const Vec2<T>& A, const Vec2<T>& S, T zeta, T nu1, T nu2,
-                            bool reflect_only = false) {
+LENSMAP_NO_SLP SurfaceHit<T> TraceSurface(T rho, const Vec2<T>& A, const Vec2<T>& S, T zeta, T nu1,
+                                          T nu2, bool reflect_only = false) {
   using std::sqrt;
   SurfaceHit<T> h;
   // Step 2: q^2 = (zeta - rho A.S)^2 - (nu1 rho |A|)^2; q = o.s at the hit.
@@ -171,8 +177,8 @@ std::array<Surface<T>, 2> LensSurfaces(const Lens<T>& lens) {
 // the spheres cross) or that travels backward inside is a miss. On a non-ok status A, S, zeta
 // hold the last finite state.
 template <class T>
-LENSMAP_NO_SLP PlaneRay<T> TraceExact(std::span<const Surface<T>> surfaces, T nu_in, Vec2<T> A, Vec2<T> S,
-                        T zeta) {
+LENSMAP_NO_SLP PlaneRay<T> TraceExact(std::span<const Surface<T>> surfaces, T nu_in, Vec2<T> A,
+                                      Vec2<T> S, T zeta) {
   PlaneRay<T> out{Status::ok, A, S, zeta};
   T nu = nu_in;
   T prev_z = T(0);  // axial position of the previous hit, relative to the current vertex
@@ -381,14 +387,19 @@ template <class T>
 PlaneRay<T> TraceModel(const Lens<T>& lens, Model model, const Vec2<T>& A, const Vec2<T>& S,
                        T zeta) {
   switch (model) {
-    case Model::none: return TraceNone(lens, A, S, zeta);
-    case Model::plate: return TracePlate(lens, A, S, zeta);
-    case Model::thin: return TraceThin(lens, A, S);
-    case Model::paraxial: return TraceParaxial(lens, A, S);
+    case Model::none:
+      return TraceNone(lens, A, S, zeta);
+    case Model::plate:
+      return TracePlate(lens, A, S, zeta);
+    case Model::thin:
+      return TraceThin(lens, A, S);
+    case Model::paraxial:
+      return TraceParaxial(lens, A, S);
     case Model::exact:
       if (lens.rho1 == T(0) && lens.rho2 == T(0)) return TracePlate(lens, A, S, zeta);
       return TraceExact(lens, A, S, zeta);
-    case Model::mirror: return TraceMirror(lens, A, S);
+    case Model::mirror:
+      return TraceMirror(lens, A, S);
   }
   return {Status::outside_domain, A, S, zeta};
 }

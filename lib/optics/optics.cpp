@@ -30,8 +30,8 @@ std::array<double, 3> RgbIndices(double n_d, double abbe) {
           fit.Index(kRgbWavelengths[2])};
 }
 
-std::vector<SpectralSample> SpectralIndices(double n_d, double abbe, int count,
-                                            double lambda_min, double lambda_max) {
+std::vector<SpectralSample> SpectralIndices(double n_d, double abbe, int count, double lambda_min,
+                                            double lambda_max) {
   std::vector<SpectralSample> out;
   if (count <= 0) return out;
   const CauchyFit fit = CauchyFromAbbe(n_d, abbe);

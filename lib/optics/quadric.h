@@ -34,8 +34,7 @@ struct OsculatingQuadric {
 
   // From a point, its outward normal (unit), k1 >= k2 and a tangent direction of k1 (any
   // length; projected on the tangent plane; any tangent when it has none).
-  static OsculatingQuadric Make(const Vec3<T>& p, const Vec3<T>& n, T k1, T k2,
-                                const Vec3<T>& d1) {
+  static OsculatingQuadric Make(const Vec3<T>& p, const Vec3<T>& n, T k1, T k2, const Vec3<T>& d1) {
     using std::abs;
     OsculatingQuadric q;
     q.p = p;
@@ -158,9 +157,8 @@ struct Extent {
 
 template <class T>
 QuadricTraced<T> TraceQuadrics(const OsculatingQuadric<T>& q1, const OsculatingQuadric<T>& q2,
-                               T nu_before, T nu, T nu_after, const Vec3<T>& o,
-                               const Vec3<T>& s, int bounces = 0,
-                               const Extent<T>* extent = nullptr) {
+                               T nu_before, T nu, T nu_after, const Vec3<T>& o, const Vec3<T>& s,
+                               int bounces = 0, const Extent<T>* extent = nullptr) {
   const Vec3<T> unit = s / length(s);
   QuadricHit<T> h1 = Intersect(q1, o, unit, false);
   if (h1.status != Status::ok) return {Status::miss, o, unit, o};

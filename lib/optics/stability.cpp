@@ -4,8 +4,8 @@
 #include <cmath>
 #include <cstdint>
 #include <optional>
-#include <utility>
 #include <thread>
+#include <utility>
 
 namespace lensmap::optics {
 namespace {
@@ -65,7 +65,9 @@ enum class Family { lens, near_one, grazing, critical_entry, critical_exit, worl
 LD RandomCurvature(Rng& rng, LD L) {
   return rng.Chance(0.1L) ? LD(0) : rng.Sign() * rng.Decades(-12, 12) / L;
 }
-LD RandomThickness(Rng& rng, LD L) { return rng.Chance(0.1L) ? LD(0) : rng.Decades(-12, 12) * L; }
+LD RandomThickness(Rng& rng, LD L) {
+  return rng.Chance(0.1L) ? LD(0) : rng.Decades(-12, 12) * L;
+}
 LD RandomOutsideIndex(Rng& rng) {
   const LD fixed[] = {1, 1, 1.333L, 1.5L};
   const int k = rng.Pick(5);
@@ -76,18 +78,25 @@ LD NearOneRatio(Rng& rng) {
 }
 LD RandomRatio(Rng& rng) {
   switch (rng.Pick(3)) {
-    case 0: return NearOneRatio(rng);
-    case 1: return rng.Uniform(0.5L, 1);
-    default: return rng.Uniform(1, 4);
+    case 0:
+      return NearOneRatio(rng);
+    case 1:
+      return rng.Uniform(0.5L, 1);
+    default:
+      return rng.Uniform(1, 4);
   }
 }
 // An angle to the axis (or to a normal): 0..90 degrees, near 0, grazing, or exactly 0.
 LD RandomAngle(Rng& rng) {
   switch (rng.Pick(8)) {
-    case 0: return rng.Decades(-12, 0);
-    case 1: return LD(M_PI) / 2 - rng.Decades(-12, -1);
-    case 2: return 0;
-    default: return rng.Uniform(0, LD(M_PI) / 2);
+    case 0:
+      return rng.Decades(-12, 0);
+    case 1:
+      return LD(M_PI) / 2 - rng.Decades(-12, -1);
+    case 2:
+      return 0;
+    default:
+      return rng.Uniform(0, LD(M_PI) / 2);
   }
 }
 
@@ -105,8 +114,7 @@ Lens<LD> RandomLens(Rng& rng, LD L, LD ratio) {
 // A ray on the vertex plane at height h in (0, L] (0 one time in twenty).
 Ray<LD> RandomPlaneRay(Rng& rng, LD L) {
   const LD h = rng.Chance(0.05L) ? LD(0) : L * rng.Uniform(0, 1);
-  return PolarRay(h, rng.Uniform(0, 2 * LD(M_PI)), RandomAngle(rng),
-                  rng.Uniform(0, 2 * LD(M_PI)));
+  return PolarRay(h, rng.Uniform(0, 2 * LD(M_PI)), RandomAngle(rng), rng.Uniform(0, 2 * LD(M_PI)));
 }
 
 // A point on the sphere of curvature rho through the origin (the near cap), at height up to
@@ -187,12 +195,14 @@ bool TrySample(Family family, Rng& rng, StabilitySample& s) {
     case Family::grazing:
     case Family::critical_entry: {
       const bool grazing = family == Family::grazing;
-      const LD ratio = grazing ? RandomRatio(rng)
-                               : (rng.Chance(0.5L) ? rng.Uniform(0.5L, 1) : 1 - rng.Decades(-12, -1));
+      const LD ratio = grazing
+                           ? RandomRatio(rng)
+                           : (rng.Chance(0.5L) ? rng.Uniform(0.5L, 1) : 1 - rng.Decades(-12, -1));
       s.lens = RandomLens(rng, L, ratio);
       V3 P, o, u;
       RandomSurfacePoint(rng, s.lens.rho1, L, P, o);
-      // Grazing: 90 degrees less 10^U(-12, -1) rad; critical: asin(nu / nu_out) (1 +- 10^U(-13, -2)).
+      // Grazing: 90 degrees less 10^U(-12, -1) rad; critical: asin(nu / nu_out) (1 +- 10^U(-13,
+      // -2)).
       LD a = LD(M_PI) / 2 - rng.Decades(-12, -1);
       if (!grazing) {
         const LD theta_c = std::asin(ratio);
@@ -217,14 +227,18 @@ bool TrySample(Family family, Rng& rng, StabilitySample& s) {
     case Family::world: {
       s.lens = RandomLens(rng, L, RandomRatio(rng));
       switch (rng.Pick(4)) {
-        case 0: s.axis = V3(rng.Sign() * rng.Decades(-12, -1), rng.Sign() * rng.Decades(-12, -1),
-                            rng.Sign()); break;
+        case 0:
+          s.axis =
+              V3(rng.Sign() * rng.Decades(-12, -1), rng.Sign() * rng.Decades(-12, -1), rng.Sign());
+          break;
         case 1: {
           const LD phi = rng.Uniform(0, 2 * LD(M_PI));
-          s.axis = V3(std::cos(phi), std::sin(phi), rng.Chance(0.5L) ? LD(0) : rng.Sign() * rng.Decades(-16, -6));
+          s.axis = V3(std::cos(phi), std::sin(phi),
+                      rng.Chance(0.5L) ? LD(0) : rng.Sign() * rng.Decades(-16, -6));
           break;
         }
-        default: s.axis = V3(rng.Uniform(-1, 1), rng.Uniform(-1, 1), rng.Uniform(-1, 1));
+        default:
+          s.axis = V3(rng.Uniform(-1, 1), rng.Uniform(-1, 1), rng.Uniform(-1, 1));
       }
       if (!(length(s.axis) > 0)) return false;
       s.vertex = L * V3(rng.Uniform(-5, 5), rng.Uniform(-5, 5), rng.Uniform(-5, 5));
@@ -348,7 +362,8 @@ std::vector<StabilityCase> StabilityCases() {
       const LD theta = (pi / 2) * LD(i) / 180;
       c.rays.push_back(PolarRay(0.3L, 0, theta, 0));
     }
-    for (int k = 1; k <= 12; ++k) c.rays.push_back(PolarRay(0.3L, 0, pi / 2 - std::pow(10.0L, -k), 0));
+    for (int k = 1; k <= 12; ++k)
+      c.rays.push_back(PolarRay(0.3L, 0, pi / 2 - std::pow(10.0L, -k), 0));
     cases.push_back(std::move(c));
   }
   // Grazing incidence on a sphere: axis-parallel rays approaching the rim (incidence -> 90).
@@ -365,7 +380,9 @@ std::vector<StabilityCase> StabilityCases() {
   // 1, the outside 1.5): rays at and within 1e-12 (relative) of the critical angle.
   for (const LD rho : {LD(0), LD(0.2)}) {
     StabilityCase c{"critical_angle_" + std::string(rho == 0 ? "plate" : "sphere"),
-                    {rho, -rho, 0.5, 1, 1.5}, {}, 1};
+                    {rho, -rho, 0.5, 1, 1.5},
+                    {},
+                    1};
     const LD theta_c = std::asin(LD(1) / LD(1.5));
     for (int k = 4; k <= 13; ++k) {
       for (const LD sgn : {LD(-1), LD(1)}) {
@@ -386,14 +403,16 @@ std::vector<StabilityCase> StabilityCases() {
     for (const LD sgn : {LD(1), LD(-1)}) {
       if (rh == 0 && sgn < 0) continue;
       const LD rho = sgn * rh;
-      cases.push_back({"curvature_" + Fmt(rho), {rho, -rho, 0.2, 1.5, 1},
-                       Bundle(23, 120, 1, 0.2L), 1});
+      cases.push_back(
+          {"curvature_" + Fmt(rho), {rho, -rho, 0.2, 1.5, 1}, Bundle(23, 120, 1, 0.2L), 1});
     }
   }
   // Thickness from 0 to 1e6 (h ~ 1).
   for (const LD d : {LD(0), LD(1e-6), LD(1), LD(1e3), LD(1e6)}) {
-    cases.push_back({"thickness_" + Fmt(d), {0.1, -0.05, d, 1.5, 1},
-                     Bundle(37, 120, 1, 0.1L), std::max(LD(1), d)});
+    cases.push_back({"thickness_" + Fmt(d),
+                     {0.1, -0.05, d, 1.5, 1},
+                     Bundle(37, 120, 1, 0.1L),
+                     std::max(LD(1), d)});
   }
   // Rays tangent to the first sphere (R = 1) and beyond its rim.
   {
@@ -407,8 +426,8 @@ std::vector<StabilityCase> StabilityCases() {
   }
   // Concentric surfaces: a ball lens (both centres at z = 1) and a concentric meniscus.
   cases.push_back({"concentric_ball", {1, -1, 2, 1.5, 1}, Bundle(41, 200, 0.9L, 0.3L), 1});
-  cases.push_back({"concentric_meniscus", {1, LD(1) / LD(0.8), 0.2, 1.5, 1},
-                   Bundle(43, 200, 0.6L, 0.2L), 1});
+  cases.push_back(
+      {"concentric_meniscus", {1, LD(1) / LD(0.8), 0.2, 1.5, 1}, Bundle(43, 200, 0.6L, 0.2L), 1});
   // Every length scaled by 1e-6 and by 1e6.
   for (const LD s : {LD(1e-6), LD(1e6)}) {
     Lens<LD> lens = biconvex;
@@ -609,7 +628,8 @@ void RunCase(const StabilityCase& c, unsigned threads, StabilityReport& report) 
     };
     const std::size_t parts = std::min<std::size_t>(threads, (m + 255) / 256);
     std::vector<std::thread> pool;
-    for (std::size_t k = 1; k < parts; ++k) pool.emplace_back(work, m * k / parts, m * (k + 1) / parts);
+    for (std::size_t k = 1; k < parts; ++k)
+      pool.emplace_back(work, m * k / parts, m * (k + 1) / parts);
     work(0, parts > 1 ? m / parts : m);
     for (std::thread& t : pool) t.join();
     for (std::size_t i = 0; i < m; ++i) {
@@ -631,7 +651,8 @@ void RunCase(const StabilityCase& c, unsigned threads, StabilityReport& report) 
 
 StabilityReport RunStability(const std::vector<StabilityCase>& cases, int threads) {
   StabilityReport report;
-  const unsigned n = threads > 0 ? unsigned(threads) : std::max(1u, std::thread::hardware_concurrency());
+  const unsigned n =
+      threads > 0 ? unsigned(threads) : std::max(1u, std::thread::hardware_concurrency());
   for (const StabilityCase& c : cases) RunCase(c, n, report);
   return report;
 }

@@ -76,17 +76,17 @@ struct StabilityRow {
   Model model;
   std::string precision;  // "float" or "double"
   int rays = 0;
-  double max_error = 0;     // max over rays where both statuses are ok
-  double median_error = 0;  // median of the same
+  double max_error = 0;                           // max over rays where both statuses are ok
+  double median_error = 0;                        // median of the same
   std::array<int, kStatusCount> status_counts{};  // statuses of the tested precision
-  int status_mismatches = 0;  // rays whose status differs from the reference's
-  int non_finite = 0;         // NaN or Inf in any output, tested precision or reference
+  int status_mismatches = 0;                      // rays whose status differs from the reference's
+  int non_finite = 0;  // NaN or Inf in any output, tested precision or reference
   // Exact model only: the largest conditioning kappa of a ray in the case (see
   // kExactDoubleBound) and the largest error / kappa.
   double max_condition = 0;
   double max_scaled_error = 0;
   long long worst_ray = -1;  // index in the case of the ray with the largest (scaled) error
-  double bound = 0;  // the bound max_scaled_error must meet; 0 = reported only
+  double bound = 0;          // the bound max_scaled_error must meet; 0 = reported only
   bool passed = true;
 };
 

@@ -38,7 +38,6 @@ constexpr double kRelativeOffset = 4e-6;
 constexpr int kMaxDepthLimit = 1024;
 constexpr int kStackSize = 16;
 
-
 double MaxAbs(const glm::dvec3& v) {
   return std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)});
 }
@@ -52,9 +51,9 @@ struct Hit {
   std::int32_t object = -1;
   double t = 0;
   glm::dvec3 p{0};
-  glm::dvec3 ng{0};   // unit geometric normal, from the winding ((b - a) x (c - a)); may be 0
-  glm::dvec3 ns{0};   // unit smooth normal (= ng without normals); may be 0
-  double offset = 0;  // self-intersection offset at p
+  glm::dvec3 ng{0};        // unit geometric normal, from the winding ((b - a) x (c - a)); may be 0
+  glm::dvec3 ns{0};        // unit smooth normal (= ng without normals); may be 0
+  double offset = 0;       // self-intersection offset at p
   std::uint32_t face = 0;  // the object's mesh face
   double u = 0, v = 0;     // barycentrics of the face's corners 1 and 2 at p
 };
@@ -248,9 +247,8 @@ class PathTracer {
         // Glass: the interface is not crossed. A mirror: shaded as the rasterizer shades it,
         // tint * env(reflected direction), the reflected ray not traced.
         ++counters_.depth_exceeded;
-        return Finish(result, throughput,
-                      mirror ? opaque() : scene::EnvironmentRadiance(scene_, d), glass_dir,
-                      exit_dir);
+        return Finish(result, throughput, mirror ? opaque() : scene::EnvironmentRadiance(scene_, d),
+                      glass_dir, exit_dir);
       }
       ++depth;
 
@@ -551,8 +549,8 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
             if (glm::dot(h.ng, view) > 0) start.Push(h.object);
             c = trace(start, &exit);
             exit_sum += exit;
-            const double d2 = (cs.x - px - 0.5) * (cs.x - px - 0.5) +
-                              (cs.y - py - 0.5) * (cs.y - py - 0.5);
+            const double d2 =
+                (cs.x - px - 0.5) * (cs.x - px - 0.5) + (cs.y - py - 0.5) * (cs.y - py - 0.5);
             if (trace_stats && d2 < nearest_glass) {
               nearest_glass = d2;
               first_glass_hit[pi] = glm::vec3(h.p);
@@ -567,10 +565,14 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
             if (scene::TextureOf(obj.material) && obj.mesh.has_uvs()) {
               constexpr double kStep = 1.0 / 1024;
               const double scale = spacing / kStep;
-              tc.duv_dx = (PlaneTexCoord(obj, h, cam.position,
-                                         cam.RayDirection(cs.x + kStep, cs.y)) - tc.uv) * scale;
-              tc.duv_dy = (PlaneTexCoord(obj, h, cam.position,
-                                         cam.RayDirection(cs.x, cs.y + kStep)) - tc.uv) * scale;
+              tc.duv_dx =
+                  (PlaneTexCoord(obj, h, cam.position, cam.RayDirection(cs.x + kStep, cs.y)) -
+                   tc.uv) *
+                  scale;
+              tc.duv_dy =
+                  (PlaneTexCoord(obj, h, cam.position, cam.RayDirection(cs.x, cs.y + kStep)) -
+                   tc.uv) *
+                  scale;
             }
             c = render::ShadeOpaqueObject(scene, obj, view, FacingNormal(h, view), tc);
           }
@@ -614,8 +616,7 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
   return frame;
 }
 
-Expected<render::Frame> RenderRaytrace(const Scene& scene,
-                                       const render::RenderSettings& settings,
+Expected<render::Frame> RenderRaytrace(const Scene& scene, const render::RenderSettings& settings,
                                        const RaytraceOptions& options, render::RenderStats* stats,
                                        RaytraceStats* trace_stats) {
   const auto t0 = std::chrono::steady_clock::now();

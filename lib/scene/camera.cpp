@@ -36,8 +36,7 @@ Expected<CameraFrame> MakeCameraFrame(const Camera& c) {
 
 glm::dvec4 CameraFrame::ToClip(const glm::dvec3& p) const {
   const glm::dvec3 d = p - position;
-  return {glm::dot(d, right) / tan_half_x, glm::dot(d, up) / tan_half_y, 0.0,
-          glm::dot(d, forward)};
+  return {glm::dot(d, right) / tan_half_x, glm::dot(d, up) / tan_half_y, 0.0, glm::dot(d, forward)};
 }
 
 glm::dvec3 CameraFrame::RayDirection(double sx, double sy) const {

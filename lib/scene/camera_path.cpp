@@ -10,15 +10,21 @@ struct Values {
   double vfov = 0;
 };
 
-Values Of(const CameraKey& k) { return {k.position, k.look_at, k.up, k.vfov_deg}; }
+Values Of(const CameraKey& k) {
+  return {k.position, k.look_at, k.up, k.vfov_deg};
+}
 
 // a + s b, every field.
 Values Axpy(const Values& a, double s, const Values& b) {
   return {a.position + s * b.position, a.look_at + s * b.look_at, a.up + s * b.up,
           a.vfov + s * b.vfov};
 }
-Values Scaled(double s, const Values& a) { return Axpy(Values{}, s, a); }
-Values Difference(const Values& a, const Values& b) { return Axpy(a, -1, b); }
+Values Scaled(double s, const Values& a) {
+  return Axpy(Values{}, s, a);
+}
+Values Difference(const Values& a, const Values& b) {
+  return Axpy(a, -1, b);
+}
 
 // The Catmull-Rom tangent at key k, per frame.
 Values Tangent(const std::vector<CameraKey>& keys, std::size_t k) {

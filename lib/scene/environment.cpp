@@ -12,8 +12,7 @@ namespace lensmap::scene {
 
 glm::vec3 IrradianceSH::Irradiance(const glm::vec3& n) const {
   // Ramamoorthi & Hanrahan 2001, Eq. 13.
-  constexpr float c1 = 0.429043f, c2 = 0.511664f, c3 = 0.743125f, c4 = 0.886227f,
-                  c5 = 0.247708f;
+  constexpr float c1 = 0.429043f, c2 = 0.511664f, c3 = 0.743125f, c4 = 0.886227f, c5 = 0.247708f;
   const float x = n.x, y = n.y, z = n.z;
   return c1 * c[8] * (x * x - y * y) + c3 * c[6] * z * z + c4 * c[0] - c5 * c[6] +
          2.0f * c1 * (c[4] * x * y + c[7] * x * z + c[5] * y * z) +
@@ -33,8 +32,8 @@ glm::vec3 Environment::Lookup(const glm::vec3& dir) const {
     envmap::SampleBilinear(cube, d, texel);
     channels = cube.channels;
   }
-  const glm::vec3 rgb = channels >= 3 ? glm::vec3(texel[0], texel[1], texel[2])
-                                      : glm::vec3(texel[0]);
+  const glm::vec3 rgb =
+      channels >= 3 ? glm::vec3(texel[0], texel[1], texel[2]) : glm::vec3(texel[0]);
   return intensity * rgb;
 }
 
@@ -47,7 +46,8 @@ void Environment::LookupMany(const glm::vec3* dirs, int count, glm::vec3* out) c
   for (int i0 = 0; i0 < count; i0 += kChunk) {
     const int n = std::min(kChunk, count - i0);
     for (int i = 0; i < n; ++i)
-      d[i] = identity ? dirs[i0 + i] : glm::vec3(glm::transpose(rotation) * glm::dvec3(dirs[i0 + i]));
+      d[i] =
+          identity ? dirs[i0 + i] : glm::vec3(glm::transpose(rotation) * glm::dvec3(dirs[i0 + i]));
     if (const auto* ll = std::get_if<envmap::LatLongMap>(&map))
       envmap::SampleMany(*ll, d, n, envmap::Filter::bilinear, texel, convention);
     else
@@ -104,8 +104,8 @@ Expected<std::shared_ptr<Environment>> MakeEnvironment(
 }
 
 Expected<std::shared_ptr<Environment>> MakeMirroredEnvironment(const Environment& env,
-                                                              const glm::dvec3& axis,
-                                                              bool* exact) {
+                                                               const glm::dvec3& axis,
+                                                               bool* exact) {
   auto m_n = envmap::MirrorMatrix(axis);
   if (!m_n) return m_n.error();
   // Lookup'(r) = Lookup(M_n r) = map(R^T M_n r): the stored map is transformed by
@@ -119,8 +119,8 @@ Expected<std::shared_ptr<Environment>> MakeMirroredEnvironment(const Environment
     map = std::move(*t);
   } else {
     const auto& ll = std::get<envmap::LatLongMap>(env.map);
-    auto t = envmap::ResampleLatLong(ll, m, ll.width, ll.height, {}, env.convention,
-                                     env.convention);
+    auto t =
+        envmap::ResampleLatLong(ll, m, ll.width, ll.height, {}, env.convention, env.convention);
     if (!t) return t.error();
     map = std::move(*t);
   }

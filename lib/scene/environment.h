@@ -50,7 +50,7 @@ Expected<std::shared_ptr<Environment>> MakeEnvironment(
 // a world axis or at 45 degrees between two, taking the environment's rotation into account)
 // is permuted exactly; anything else is resampled (bilinear, supersampled). `*exact` tells.
 Expected<std::shared_ptr<Environment>> MakeMirroredEnvironment(const Environment& env,
-                                                              const glm::dvec3& axis,
-                                                              bool* exact = nullptr);
+                                                               const glm::dvec3& axis,
+                                                               bool* exact = nullptr);
 
 }  // namespace lensmap::scene

@@ -40,8 +40,7 @@ const MaterialTexture* TextureOf(const Material& material) {
 glm::vec3 ShadeOpaqueColor(const Scene& scene, const Material& material, const glm::dvec3& view,
                            const glm::dvec3& n, const TexCoord* tc) {
   auto textured = [&](const MaterialTexture& t) {
-    return t && tc ? t.texture->Sample(tc->uv, tc->duv_dx, tc->duv_dy, t.sampler)
-                   : glm::vec3(1.0f);
+    return t && tc ? t.texture->Sample(tc->uv, tc->duv_dx, tc->duv_dy, t.sampler) : glm::vec3(1.0f);
   };
   if (const auto* d = std::get_if<Diffuse>(&material)) {
     const glm::vec3 e_over_pi =

@@ -79,7 +79,7 @@ using Material = std::variant<Diffuse, Mirror, Emissive, Glass>;
 // L > 0; a NaN channel absorbs nothing. attenuation_distance <= 0 or not finite (glTF: +inf)
 // means no absorption. L <= 0 (or NaN) transmits everything; L = +inf nothing that absorbs.
 struct Absorption {
-  glm::dvec3 sigma{0};  // per channel, >= 0, +inf for a zero channel
+  glm::dvec3 sigma{0};   // per channel, >= 0, +inf for a zero channel
   bool absorbs = false;  // some channel has sigma > 0
 
   static Absorption Of(const Glass& glass);

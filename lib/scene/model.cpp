@@ -10,7 +10,9 @@ std::span<const std::string_view> ModelNames() {
   return kNames;
 }
 
-std::string_view ModelName(RenderModel model) { return ModelNames()[int(model)]; }
+std::string_view ModelName(RenderModel model) {
+  return ModelNames()[int(model)];
+}
 
 Expected<RenderModel> ParseModelName(std::string_view name) {
   const auto names = ModelNames();

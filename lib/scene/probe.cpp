@@ -70,11 +70,15 @@ constexpr int kBlockRing = 1;
 constexpr double kGridSlack = 3e-5;
 constexpr double kBoundMargin = 1e-6;
 
-inline float Finite(float v) { return std::isfinite(v) ? v : 0.0f; }
+inline float Finite(float v) {
+  return std::isfinite(v) ? v : 0.0f;
+}
 
 // A stored distance that saw a surface: a positive number below +inf (+inf is the environment;
 // NaN, 0 and negatives count as nothing seen).
-inline bool Seen(float z) { return z > 0.0f && z < std::numeric_limits<float>::infinity(); }
+inline bool Seen(float z) {
+  return z > 0.0f && z < std::numeric_limits<float>::infinity();
+}
 
 // 1/Z of a stored distance: 0 where nothing was seen; a positive Z below kMinDistance counts as
 // kMinDistance, so 1/Z stays finite.
@@ -83,7 +87,9 @@ inline double InverseDistance(float z) {
 }
 
 // The distance as the lookups use it: max(Z, kMinDistance) where seen, else 0.
-inline float UsableDistance(float z) { return Seen(z) ? std::max(z, kMinDistance) : 0.0f; }
+inline float UsableDistance(float z) {
+  return Seen(z) ? std::max(z, kMinDistance) : 0.0f;
+}
 
 // The tap beyond a cube corner (no texel there): weight 0, nothing seen.
 constexpr float kNoTexel[4] = {0.0f, 0.0f, 0.0f, std::numeric_limits<float>::infinity()};
@@ -158,14 +164,20 @@ inline CubePosition Position(const glm::dvec3& d, double half_n) {  // half_n = 
 }
 
 // The cell (column or row) a position lies in: x >= 0 up to rounding, so truncation is floor.
-inline int Cell(double x, int n) { return std::min(static_cast<int>(x), n - 1); }
+inline int Cell(double x, int n) {
+  return std::min(static_cast<int>(x), n - 1);
+}
 
 // Four floats or ints (GCC's vector extensions: SSE2 on x86-64), for the coarse
 // level's lookups of the search's samples.
 typedef float Float4 __attribute__((vector_size(16)));
 typedef int Int4 __attribute__((vector_size(16)));
-inline Float4 Broadcast(float v) { return Float4{v, v, v, v}; }
-inline Int4 Broadcast(int v) { return Int4{v, v, v, v}; }
+inline Float4 Broadcast(float v) {
+  return Float4{v, v, v, v};
+}
+inline Int4 Broadcast(int v) {
+  return Int4{v, v, v, v};
+}
 
 // The linear search's samples 0..steps: sample k at the rotation R(k) of the ray's plane by k
 // steps from e0 toward s. The coarse stage takes them four at a time in kSlots slots; their
@@ -230,8 +242,7 @@ class Texels {
   // of the exact ones and of unit length (the grid's slack covers it) and i within
   // 3.2e-6 (1 + |cot(theta)|), less than the 1e-5 (1 + |cot(theta)|) the limit is lowered by.
   std::uint32_t OpenSamples(float fc1, float fs1, double cot_t, const glm::dvec3& e0,
-                            const glm::dvec3& e1, const glm::dvec3& s, int steps,
-                            double r0) const {
+                            const glm::dvec3& e1, const glm::dvec3& s, int steps, double r0) const {
     const std::uint32_t end_open = Bound(glm::vec3(s)) > 0.0f;
     // Below this |q0| the limit inv / |q0| leaves float range: no sample is cleared.
     if (!(r0 > 1e-30)) return ((1u << steps) - 1) | end_open << steps;
@@ -255,8 +266,8 @@ class Texels {
     const float* bound = acc_->max_inverse.data();
     Int4 cleared = Broadcast(0);  // bit k in lane k % 4
     for (int k = 0; k < kSlots; k += 4) {
-      const Int4 index = cell(c * e0x + sn * e1x) << 2 * shift |
-                         cell(c * e0y + sn * e1y) << shift | cell(c * e0z + sn * e1z);
+      const Int4 index = cell(c * e0x + sn * e1x) << 2 * shift | cell(c * e0y + sn * e1y) << shift |
+                         cell(c * e0z + sn * e1z);
       int at[4];
       std::memcpy(at, &index, sizeof at);
       const Float4 b = {bound[at[0]], bound[at[1]], bound[at[2]], bound[at[3]]};

@@ -30,8 +30,8 @@ enum class NearFieldMode : std::uint8_t {
 // An object's near-field request: the mode, and the probe's face size and point when given.
 struct NearFieldSpec {
   NearFieldMode mode = NearFieldMode::automatic;
-  int face_size = 0;                  // 0: the render's default (kDefaultProbeFaceSize)
-  std::optional<glm::dvec3> probe;    // default: the centre of the object's bounding box
+  int face_size = 0;                // 0: the render's default (kDefaultProbeFaceSize)
+  std::optional<glm::dvec3> probe;  // default: the centre of the object's bounding box
 };
 
 inline constexpr int kDefaultProbeFaceSize = 256;
@@ -53,8 +53,8 @@ inline constexpr int kProbeBlock = 8;
 //   environment was seen. A direction costs no face selection, only a float scale per axis.
 // Memory: a quarter of the map's, and 16 KB to 1 MB (128 KB at face size 256).
 struct ProbeAcceleration {
-  int size = 0;  // the face size it was built for; 0: none
-  int grid = 0;  // the coarse level's cells per axis: 16 to 64, a power of 2
+  int size = 0;                    // the face size it was built for; 0: none
+  int grid = 0;                    // the coarse level's cells per axis: 16 to 64, a power of 2
   std::vector<float> z;            // 6 faces of size^2 texels, each row-major
   std::vector<float> max_inverse;  // grid^3 cells, (i grid + j) grid + k
 };
@@ -66,7 +66,7 @@ struct ProbeAcceleration {
 // slower.
 struct DistanceProbe {
   glm::dvec3 center{0};
-  envmap::CubeMap map;  // channels == 4: R, G, B, Z
+  envmap::CubeMap map;             // channels == 4: R, G, B, Z
   ProbeAcceleration acceleration;  // of `map`: rebuild it when the map changes
 };
 
@@ -88,8 +88,8 @@ enum class ProbeHit : std::uint8_t {
 
 struct ProbeLookup {
   ProbeHit hit = ProbeHit::environment;
-  glm::vec3 radiance{0};    // with surface and unconverged; finite
-  glm::dvec3 point{0};      // the estimated hit point (world), with surface and unconverged
+  glm::vec3 radiance{0};  // with surface and unconverged; finite
+  glm::dvec3 point{0};    // the estimated hit point (world), with surface and unconverged
 };
 
 // Looks up the ray p + t s, t > 0 (s need not be unit; p and s finite, s non-zero; anything

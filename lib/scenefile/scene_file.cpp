@@ -20,8 +20,8 @@
 #include "envmap/layout.h"
 #include "envmap/transform.h"
 #include "gltf/gltf.h"
-#include "scenefile/objects.h"
 #include "scene/camera_path.h"
+#include "scenefile/objects.h"
 
 namespace lensmap::scenefile {
 namespace {

@@ -1,8 +1,8 @@
 // lensmap scenefile — scene files (JSON) to render-ready scenes.
 //
-// The format is documented in docs/scene-files.md and by the JSON Schema data/scene.schema.json. Paths in
-// a scene resolve relative to the scene file. Unknown fields are errors. Every error message
-// names the file, the line and column, the JSON path (objects[2].mesh.file) and what was
+// The format is documented in docs/scene-files.md and by the JSON Schema data/scene.schema.json.
+// Paths in a scene resolve relative to the scene file. Unknown fields are errors. Every error
+// message names the file, the line and column, the JSON path (objects[2].mesh.file) and what was
 // expected.
 #pragma once
 
@@ -24,9 +24,9 @@ namespace lensmap::scenefile {
 struct RenderBlock {
   int spp = 4;
   int tile = 32;
-  std::string output;             // resolved against the scene's folder; may be empty
-  std::string preview;            // likewise
-  std::vector<std::string> aovs;  // kAovNames
+  std::string output;               // resolved against the scene's folder; may be empty
+  std::string preview;              // likewise
+  std::vector<std::string> aovs;    // kAovNames
   std::string pixel_type = "half";  // "half" or "float"
   scene::RenderModel model = scene::RenderModel::paraxial;  // for glass without its own
   scene::NearFieldSpec near_field;  // the default of objects that do not name their own
@@ -96,10 +96,10 @@ Expected<SceneFile> LoadScene(const std::filesystem::path& path, const SceneLimi
 // for a scene file replaces the file's; `scene`, `camera` and `fps` are for glTF only (an error
 // for a scene file).
 struct GltfOptions {
-  int scene = -1;            // the glTF scene (--gltf-scene); -1: the file's default
-  std::string camera;        // --camera NAME|N
-  std::string environment;   // --environment FILE
-  double fps = 0;            // --fps; 0: gltf::kDefaultFps
+  int scene = -1;           // the glTF scene (--gltf-scene); -1: the file's default
+  std::string camera;       // --camera NAME|N
+  std::string environment;  // --environment FILE
+  double fps = 0;           // --fps; 0: gltf::kDefaultFps
 };
 Expected<SceneFile> LoadAnyScene(const std::filesystem::path& path, const GltfOptions& options = {},
                                  const SceneLimits& limits = {});

@@ -15,8 +15,8 @@
 #include "io/image.h"
 #include "mesh/measure.h"
 #include "scenefile/scene_file.h"
-#include "test_util.h"
 #include "test_paths.h"
+#include "test_util.h"
 
 namespace lensmap {
 namespace {
@@ -85,10 +85,10 @@ TEST(CliRender, ModelOnTheCommandLineIsPreparedAsTheFilesModel) {
     SCOPED_TRACE(m);
     test::WriteFile(dir / (m + ".json"), GlassScene(R"("model": ")" + m + R"(", "spp": 1)"));
     const std::string common = " --pixel-type float --quiet --json -o ";
-    const auto by_file = RunLensmap("render " + Q(dir / (m + ".json")) + common +
-                                    Q(dir / (m + "_file.exr")));
-    const auto by_option = RunLensmap("render " + Q(dir / "none.json") + " --model " + m +
-                                      common + Q(dir / (m + "_option.exr")));
+    const auto by_file =
+        RunLensmap("render " + Q(dir / (m + ".json")) + common + Q(dir / (m + "_file.exr")));
+    const auto by_option = RunLensmap("render " + Q(dir / "none.json") + " --model " + m + common +
+                                      Q(dir / (m + "_option.exr")));
     ASSERT_EQ(by_file.exit_code, 0) << by_file.err;
     ASSERT_EQ(by_option.exit_code, 0) << by_option.err;
     const std::vector<float> a = Pixels(dir / (m + "_file.exr"));
@@ -289,8 +289,8 @@ TEST(Builder, SolidPrimitivesAreWatertightAndMarkedSo) {
       builder::BoxSpec{{1, 2, 3}},
       builder::PlateSpec{1, 1, 0.1},
       mesh::LensShape{},
-      builder::RevolutionSpec{{{0, 0}, {0.45, 0}, {0.5, 1.2}, {0.44, 1.2}, {0.39, 0.1}, {0, 0.1}},
-                              32, 30},
+      builder::RevolutionSpec{
+          {{0, 0}, {0.45, 0}, {0.5, 1.2}, {0.44, 1.2}, {0.39, 0.1}, {0, 0.1}}, 32, 30},
       mesh::WineGlassShape{}};
   for (const builder::Primitive& p : solids) {
     SCOPED_TRACE(p.index());

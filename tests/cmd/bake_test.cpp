@@ -14,8 +14,8 @@
 #include <OpenImageIO/imageio.h>
 
 #include "io/image.h"
-#include "test_util.h"
 #include "test_paths.h"
+#include "test_util.h"
 
 namespace lensmap {
 namespace {
@@ -44,13 +44,15 @@ std::string SceneText(const SceneParts& p) {
   if (p.floor_too)
     objects += R"(, {"name": ")" + p.floor + R"(", "mesh": {"box": {"size": [4, 0.05, 4]}},
      "transform": {"translate": [0, -0.85, 0]},
-     "material": {"diffuse": {"color": )" + p.floor_color + "}}}";
+     "material": {"diffuse": {"color": )" +
+               p.floor_color + "}}}";
   objects += "]";
   return R"({"camera": {"position": [0, 0.6, 3], "look_at": [0, -0.2, 0], "width": 32,
              "height": 24},
   "environment": {"image": ")" +
          p.env + R"("},
-  "objects": )" + objects +
+  "objects": )" +
+         objects +
          R"(,
   "render": {"spp": 1, "pixel_type": "float", "near_field": {"face_size": 16})" +
          p.render_extra + "}}";
@@ -120,9 +122,9 @@ TEST(CliBake, RenderReadingTheBakeEqualsBakingInProcessBitForBit) {
   ASSERT_EQ(a.pixels.size(), b.pixels.size());
   EXPECT_TRUE(a.pixels == b.pixels);  // bit for bit (float EXR)
   // The near field shows: without it the ball reflects the courtyard's ground.
-  ASSERT_EQ(RunLensmap("render " + Q(scene) + " -o " + Q(dir / "c.exr") + " --near-field off")
-                .exit_code,
-            0);
+  ASSERT_EQ(
+      RunLensmap("render " + Q(scene) + " -o " + Q(dir / "c.exr") + " --near-field off").exit_code,
+      0);
   EXPECT_FALSE(Read(dir / "c.exr").pixels == a.pixels);
 
   // Another camera, the same bake (a probe does not depend on the camera).
@@ -211,9 +213,9 @@ TEST(CliBake, AStaleBakeIsRefused) {
   Bake(scene, dir / "probes");
   parts.floor_color = "[0.2, 0.3, 0.8]";
   WriteScene(dir, parts);
-  ExpectRenderRefused(scene, dir / "probes",
-                      {"manifest.json:", "probes[0].hash", "stale", "object \"ball\"",
-                       "changed since the bake"});
+  ExpectRenderRefused(
+      scene, dir / "probes",
+      {"manifest.json:", "probes[0].hash", "stale", "object \"ball\"", "changed since the bake"});
   // The face size the scene asks for changed.
   parts = {};
   std::string text = SceneText(parts);
@@ -295,8 +297,7 @@ TEST(CliBake, BadManifestsAreLocated) {
     test::WriteFile(manifest, t);
   };
   with("\"face_size\": 16", "\"face_size\": 0");
-  ExpectRenderRefused(scene, probes, {manifest.string() + ":", "probes[0].face_size",
-                                      "1..8192"});
+  ExpectRenderRefused(scene, probes, {manifest.string() + ":", "probes[0].face_size", "1..8192"});
   with("\"file\": \"probe-0-ball.exr\"", "\"file\": \"../s.json\"");
   ExpectRenderRefused(scene, probes, {"probes[0].file", "no folder"});
   with("\"version\": 1", "\"version\": 2");
@@ -355,8 +356,7 @@ TEST(CliBake, ASceneWithoutProbesBakesAnEmptyManifest) {
   SceneParts parts;
   parts.floor_too = false;
   const fs::path scene = WriteScene(dir, parts);
-  const test::RunResult r =
-      RunLensmap("bake " + Q(scene) + " -o " + Q(dir / "probes") + " --json");
+  const test::RunResult r = RunLensmap("bake " + Q(scene) + " -o " + Q(dir / "probes") + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("no object needs a probe"), std::string::npos) << r.err;
   EXPECT_TRUE(Parse(r.out)["probes"].empty());

@@ -12,8 +12,8 @@
 
 #include "compare/legend.h"
 #include "io/image.h"
-#include "test_util.h"
 #include "test_paths.h"
+#include "test_util.h"
 
 namespace lensmap {
 namespace {
@@ -51,11 +51,23 @@ bool WellFormedXml(const std::string& s, std::vector<std::string>* names, std::s
   return true;
 }
 
-const char* kRowFields[] = {
-    "model",          "seconds_median", "seconds_min", "seconds_max", "speedup_vs_reference",
-    "cost_vs_mirror", "rmse",           "psnr_db",     "mae",         "angle_mean_deg",
-    "angle_p95_deg",  "angle_max_deg",  "nan_count",   "fallbacks",   "domain_angle_mean_deg",
-    "domain_angle_p95_deg", "domain_pixels"};
+const char* kRowFields[] = {"model",
+                            "seconds_median",
+                            "seconds_min",
+                            "seconds_max",
+                            "speedup_vs_reference",
+                            "cost_vs_mirror",
+                            "rmse",
+                            "psnr_db",
+                            "mae",
+                            "angle_mean_deg",
+                            "angle_p95_deg",
+                            "angle_max_deg",
+                            "nan_count",
+                            "fallbacks",
+                            "domain_angle_mean_deg",
+                            "domain_angle_p95_deg",
+                            "domain_pixels"};
 
 TEST(CliCompare, TheReferenceFinishesTrappedPathsAndCountsTheRest) {
   // The wine glass's lip traps light by total internal reflection: at depth 16 some paths
@@ -73,9 +85,9 @@ TEST(CliCompare, TheReferenceFinishesTrappedPathsAndCountsTheRest) {
   EXPECT_GT(shallow["depth_exceeded"].get<long long>(), 20);
   EXPECT_EQ(deep["max_depth"], 256);
   EXPECT_LT(deep["depth_exceeded"].get<long long>(), 10);  // (measured 6 of the 68)
-  EXPECT_EQ(RunLensmap("compare " + Q(SceneFile("compare_wine_glass.json")) + " --max-depth 0")
-                .exit_code,
-            2);
+  EXPECT_EQ(
+      RunLensmap("compare " + Q(SceneFile("compare_wine_glass.json")) + " --max-depth 0").exit_code,
+      2);
 }
 
 // Issue 13's measures on the bundled series scenes, against the reference (the figures as
@@ -255,12 +267,26 @@ TEST(CliCompare, BadInputLeavesNothing) {
 }
 
 // The row fields and the CSV header of a scene without probes.
-const std::vector<std::string> kPlainRowKeys = {
-    "model",          "seconds_median", "seconds_min",  "seconds_max", "speedup_vs_reference",
-    "cost_vs_mirror", "rmse",           "psnr_db",      "mae",         "angle_mean_deg",
-    "angle_p95_deg",  "angle_max_deg",  "angle_pixels", "domain_angle_mean_deg",
-    "domain_angle_p95_deg", "domain_pixels", "nan_count", "glass_samples", "fallbacks",
-    "lens_paths"};
+const std::vector<std::string> kPlainRowKeys = {"model",
+                                                "seconds_median",
+                                                "seconds_min",
+                                                "seconds_max",
+                                                "speedup_vs_reference",
+                                                "cost_vs_mirror",
+                                                "rmse",
+                                                "psnr_db",
+                                                "mae",
+                                                "angle_mean_deg",
+                                                "angle_p95_deg",
+                                                "angle_max_deg",
+                                                "angle_pixels",
+                                                "domain_angle_mean_deg",
+                                                "domain_angle_p95_deg",
+                                                "domain_pixels",
+                                                "nan_count",
+                                                "glass_samples",
+                                                "fallbacks",
+                                                "lens_paths"};
 const char* kPlainCsvHeader =
     "model,seconds_median,seconds_min,seconds_max,speedup_vs_reference,cost_vs_mirror,rmse,"
     "psnr_db,mae,angle_mean_deg,angle_p95_deg,angle_max_deg,angle_pixels,"
@@ -275,7 +301,9 @@ std::vector<std::string> Keys(const ordered& j) {
   return k;
 }
 
-std::string FirstLine(const std::string& s) { return s.substr(0, s.find('\n') + 1); }
+std::string FirstLine(const std::string& s) {
+  return s.substr(0, s.find('\n') + 1);
+}
 
 // A glass ball and a mirror ball on a checkered floor, small probes: the near field's rows.
 std::string NearFieldScene(bool with_glass) {
@@ -286,13 +314,16 @@ std::string NearFieldScene(bool with_glass) {
           "material": {"glass": {"ior": 1.5}}},)";
   return R"({"camera": {"position": [0, 1, 4], "look_at": [0, 0.5, 0], "vfov_deg": 30,
                         "width": 40, "height": 30},
-             "environment": {"image": ")" + data + R"(/envmaps/courtyard_512.exr"},
-             "objects": [)" + (with_glass ? glass : std::string()) + R"(
+             "environment": {"image": ")" +
+         data + R"(/envmaps/courtyard_512.exr"},
+             "objects": [)" +
+         (with_glass ? glass : std::string()) + R"(
                {"name": "mirror", "mesh": {"sphere": {"radius": 0.5, "subdivisions": 3}},
                 "transform": {"translate": [0.6, 0.5, 0]}, "material": {"mirror": {}}},
                {"name": "floor", "mesh": {"box": {"size": [4, 0.05, 4]}},
                 "transform": {"translate": [0, -0.025, 0]},
-                "material": {"diffuse": {"texture": ")" + data + R"(/textures/checker.png"}}}],
+                "material": {"diffuse": {"texture": ")" +
+         data + R"(/textures/checker.png"}}}],
              "render": {"spp": 1, "near_field": {"face_size": 16}}})";
 }
 
@@ -357,7 +388,8 @@ TEST(CliCompare, NearFieldRowsAndMirrorPixels) {
   std::string header = FirstLine(csv);
   header.pop_back();
   std::string keys;
-  for (const std::string& k : Keys(ordered::parse(r.out)["models"][0])) keys += (keys.empty() ? "" : ",") + k;
+  for (const std::string& k : Keys(ordered::parse(r.out)["models"][0]))
+    keys += (keys.empty() ? "" : ",") + k;
   EXPECT_EQ(header, keys);
   EXPECT_NE(csv.find("\nexact,false,"), std::string::npos);
   EXPECT_NE(csv.find("\nexact,true,"), std::string::npos);
@@ -405,15 +437,14 @@ TEST(CliCompare, MirrorWithoutGlass) {
 TEST(CliCompare, NoProbesKeepsTheRows) {
   // A lone glass object bakes nothing: exactly the rows and columns of a plain comparison.
   test::TempDir dir;
-  const auto r = RunLensmap("compare " + Q(SceneFile("compare_sphere.json")) +
-                            " --models none,exact --runs 1 --size 32x24 --json --quiet -o " +
-                            Q(dir / "out"));
+  const auto r =
+      RunLensmap("compare " + Q(SceneFile("compare_sphere.json")) +
+                 " --models none,exact --runs 1 --size 32x24 --json --quiet -o " + Q(dir / "out"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const ordered j = ordered::parse(r.out);
-  EXPECT_EQ(Keys(j), (std::vector<std::string>{"scene", "width", "height", "spp", "runs",
-                                                "threads", "reference", "glass_pixels",
-                                                "psnr_peak", "mirror_seconds",
-                                                "heatmap_scale_deg", "models"}));
+  EXPECT_EQ(Keys(j), (std::vector<std::string>{"scene", "width", "height", "spp", "runs", "threads",
+                                               "reference", "glass_pixels", "psnr_peak",
+                                               "mirror_seconds", "heatmap_scale_deg", "models"}));
   ASSERT_EQ(j["models"].size(), 2u);
   for (const ordered& row : j["models"]) EXPECT_EQ(Keys(row), kPlainRowKeys);
   EXPECT_EQ(FirstLine(test::ReadFile(dir / "out" / "report.csv")), kPlainCsvHeader);
@@ -429,7 +460,8 @@ std::string PartsScene() {
   const std::string data = std::string(LENSMAP_SOURCE_DIR) + "/data";
   return R"({"camera": {"position": [0, 0, 6], "look_at": [0, 0, 0], "vfov_deg": 40,
                         "width": 96, "height": 64},
-             "environment": {"image": ")" + data + R"(/envmaps/courtyard_512.exr"},
+             "environment": {"image": ")" +
+         data + R"(/envmaps/courtyard_512.exr"},
              "objects": [
                {"name": "left", "mesh": {"sphere": {"radius": 0.8, "subdivisions": 3}},
                 "transform": {"translate": [-1.2, 0, 0]}, "material": {"glass": {"ior": 1.5}}},
@@ -448,7 +480,8 @@ TEST(CliCompare, PartsSplitTheGlassPixels) {
   const fs::path out = dir / "out";
   const auto r = RunLensmap("compare " + Q(dir / "parts.json") +
                             " --models none,exact --runs 1 --threads 2 --json"
-                            " --part lower=-9,-9,-9,9,0,9 -o " + Q(out));
+                            " --part lower=-9,-9,-9,9,0,9 -o " +
+                            Q(out));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const ordered j = ordered::parse(r.out);
   const std::vector<std::string> names = {"left_ball", "upper", "lower"};
@@ -536,9 +569,9 @@ TEST(CliCompare, PartsSplitTheGlassPixels) {
   ASSERT_EQ(jo["parts"].size(), 2u);
   EXPECT_EQ(jo["parts"][1]["pixels"], count[1]);
   // Bad parts on the command line: a usage error, nothing written.
-  for (const std::string bad : {"--part lower=0,0,0,1,1", "--part =0,0,0,1,1,1",
-                                 "--part upper=0,0,0,1,1,1", "--part a=0,2,0,1,1,1",
-                                 "--part a,b=0,0,0,1,1,1"}) {
+  for (const std::string bad :
+       {"--part lower=0,0,0,1,1", "--part =0,0,0,1,1,1", "--part upper=0,0,0,1,1,1",
+        "--part a=0,2,0,1,1,1", "--part a,b=0,0,0,1,1,1"}) {
     const auto b = RunLensmap("compare " + Q(dir / "parts.json") + " --runs 1 " + bad + " -o " +
                               Q(dir / "bad"));
     EXPECT_EQ(b.exit_code, 2) << bad << ": " << b.err;

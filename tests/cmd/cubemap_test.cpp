@@ -9,8 +9,8 @@
 #include "envmap/layout.h"
 #include "envmap/transform.h"
 #include "io/image.h"
-#include "test_util.h"
 #include "test_paths.h"
+#include "test_util.h"
 
 namespace lensmap {
 namespace {
@@ -109,8 +109,8 @@ TEST_F(CliCubemap, JsonFieldsForLatLongToCube) {
   envmap::LatLongMap ll = envmap::MakeLatLongMap(64, 32, 3);
   for (std::size_t i = 0; i < ll.pixels.size(); ++i) ll.pixels[i] = 0.01f * (i % 300);
   ASSERT_TRUE(envmap::WriteLatLong((dir_ / "ll.exr").string(), ll, Info(3)).ok());
-  test::RunResult r = RunLensmap("cubemap " + Q(dir_ / "ll.exr") + " -o " +
-                                 Q(dir_ / "out_{face}.exr") + " --json");
+  test::RunResult r =
+      RunLensmap("cubemap " + Q(dir_ / "ll.exr") + " -o " + Q(dir_ / "out_{face}.exr") + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   json j = ParseJson(r.out);
   EXPECT_EQ(j["exact"], false);
@@ -233,11 +233,11 @@ TEST_F(CliCubemap, CompositionFollowsTheCommandLineOrder) {
   CubeMap a = ReadCube(dir_ / "rm.exr"), b = ReadCube(dir_ / "mr.exr");
   EXPECT_NE(a.faces, b.faces);
   // One run with two operations equals two runs with one each, in the same order.
-  test::RunResult step1 = RunLensmap("cubemap " + in + " -o " + Q(dir_ / "s1.exr") +
-                                     " --rotate 0,1,0:90");
+  test::RunResult step1 =
+      RunLensmap("cubemap " + in + " -o " + Q(dir_ / "s1.exr") + " --rotate 0,1,0:90");
   ASSERT_EQ(step1.exit_code, 0) << step1.err;
-  test::RunResult step2 = RunLensmap("cubemap " + Q(dir_ / "s1.exr") + " -o " +
-                                     Q(dir_ / "s2.exr") + " --mirror 1,0,0");
+  test::RunResult step2 =
+      RunLensmap("cubemap " + Q(dir_ / "s1.exr") + " -o " + Q(dir_ / "s2.exr") + " --mirror 1,0,0");
   ASSERT_EQ(step2.exit_code, 0) << step2.err;
   EXPECT_EQ(ReadCube(dir_ / "s2.exr").faces, a.faces);
   // The rotation moves content: what the input shows at +X is shown at R(+X) = -Z.
@@ -259,8 +259,8 @@ TEST_F(CliCubemap, CompositionFollowsTheCommandLineOrder) {
 TEST_F(CliCubemap, AlphaAndChannelsAreKept) {
   CubeMap rgba = NumberedCube(4, 4);
   WriteCubeFile(dir_ / "rgba.exr", rgba, Layout::hstrip);
-  test::RunResult r = RunLensmap("cubemap " + Q(dir_ / "rgba.exr") + " -o " +
-                                 Q(dir_ / "o.exr") + " --mirror 0,0,1 --out-layout hcross");
+  test::RunResult r = RunLensmap("cubemap " + Q(dir_ / "rgba.exr") + " -o " + Q(dir_ / "o.exr") +
+                                 " --mirror 0,0,1 --out-layout hcross");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   Expected<io::Image> out = io::ReadImage((dir_ / "o.exr").string());
   ASSERT_TRUE(out.ok());
@@ -298,8 +298,8 @@ TEST_F(CliCubemap, EightBitPngCubeStaysWithinOneCode) {
   raw.pixel_type = io::PixelType::uint8;
   raw.encode_srgb = false;  // store the codes as they are
   ASSERT_TRUE(io::WriteImage((dir_ / "in.png").string(), png, raw).ok());
-  test::RunResult r = RunLensmap("cubemap " + Q(dir_ / "in.png") + " -o " +
-                                 Q(dir_ / "mid.exr") + " --mirror 0,0,1 --json");
+  test::RunResult r = RunLensmap("cubemap " + Q(dir_ / "in.png") + " -o " + Q(dir_ / "mid.exr") +
+                                 " --mirror 0,0,1 --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(ParseJson(r.out)["in_layout"], "hcross");
   r = RunLensmap("cubemap " + Q(dir_ / "mid.exr") + " -o " + Q(dir_ / "out.png") +
@@ -326,8 +326,8 @@ TEST_F(CliCubemap, BadInputIsRefusedAndWritesNothing) {
   const std::string in = Q(dir_ / "cross.exr");
   const std::string out = " -o " + Q(dir_ / "out.exr");
   // Unknown layouts, bad axes (usage errors also exit non-zero and write nothing).
-  for (const char* args : {" --in-layout octahedral", " --out-layout sphere",
-                           " --mirror 1,2", " --rotate 0,1,0", " --filter box"}) {
+  for (const char* args : {" --in-layout octahedral", " --out-layout sphere", " --mirror 1,2",
+                           " --rotate 0,1,0", " --filter box"}) {
     test::RunResult r = RunLensmap("cubemap " + in + out + args);
     EXPECT_NE(r.exit_code, 0) << args;
     EXPECT_FALSE(r.err.empty()) << args;

@@ -64,17 +64,17 @@ bool ClusterUp(std::string* why) {
   return up;
 }
 
-#define REQUIRE_CLUSTER()                                                                    \
-  do {                                                                                       \
-    std::string why;                                                                         \
-    if (!ClusterUp(&why)) {                                                                  \
-      const char* required = std::getenv("LENSMAP_SLURM");                                   \
-      if (required && std::string(required) == "1")                                          \
-        FAIL() << "LENSMAP_SLURM=1 but no Slurm cluster is reachable: " << why;              \
+#define REQUIRE_CLUSTER()                                                                       \
+  do {                                                                                          \
+    std::string why;                                                                            \
+    if (!ClusterUp(&why)) {                                                                     \
+      const char* required = std::getenv("LENSMAP_SLURM");                                      \
+      if (required && std::string(required) == "1")                                             \
+        FAIL() << "LENSMAP_SLURM=1 but no Slurm cluster is reachable: " << why;                 \
       GTEST_SKIP() << "no Slurm cluster reachable (start one: eval \"$(scripts/slurm-local.sh " \
-                      "start)\"): "                                                          \
-                   << why;                                                                   \
-    }                                                                                        \
+                      "start)\"): "                                                             \
+                   << why;                                                                      \
+    }                                                                                           \
   } while (0)
 
 // Waits until none of `jobs` (comma-separated ids) is pending or running; false after
@@ -116,8 +116,7 @@ std::string Ids(const json& j) {
 std::string Logs(const fs::path& work) {
   std::string all;
   std::error_code ec;
-  for (const auto& e : fs::directory_iterator(work / "logs", ec))
-  {
+  for (const auto& e : fs::directory_iterator(work / "logs", ec)) {
     all += "--- ";
     all += e.path().string();
     all += '\n';
@@ -217,7 +216,7 @@ TEST(Slurm, ACancelledTaskResubmittedFinishesTheSetWithNoFrameLostOrRenderedTwic
   for (long f = 1; f <= 6; ++f) {
     EXPECT_TRUE(fs::exists(out / ("f.000" + std::to_string(f) + ".exr"))) << f;
     EXPECT_EQ(c.rendered.count(f) ? c.rendered.at(f) : 0, 1) << "frame " << f << "\n"
-                                                            << Logs(dir / "work");
+                                                             << Logs(dir / "work");
   }
   // Frames of the first run were skipped by the second.
   EXPECT_EQ(int(c.skipped.size()), 6 - missing);
@@ -231,9 +230,9 @@ TEST(Slurm, RegionsMergedByTheFinalJobAreTheUnsplitFrames) {
   TempDir dir;
   const fs::path scene = dir / "path.json";
   test::WriteFile(scene, test::FramesSceneText(test::kFramesPath));
-  const json ids = Submit(Q(scene) + " --frames 2-3 --chunk 2 --regions 2x2 -o " +
-                          Q(dir / "f.#.exr") + " --work-dir " + Q(dir / "work") +
-                          " --job-name lensmap-test");
+  const json ids =
+      Submit(Q(scene) + " --frames 2-3 --chunk 2 --regions 2x2 -o " + Q(dir / "f.#.exr") +
+             " --work-dir " + Q(dir / "work") + " --job-name lensmap-test");
   ASSERT_TRUE(ids.contains("merge")) << ids;
   EXPECT_EQ(ids["tasks"], 4);
   std::string state;

@@ -8,8 +8,8 @@
 #include <string>
 
 #include "frames_test_util.h"
-#include "test_util.h"
 #include "test_paths.h"
+#include "test_util.h"
 
 namespace lensmap {
 namespace {
@@ -32,8 +32,8 @@ fs::path WriteFramesScene(const TempDir& dir, const std::string& path = test::kF
 TEST(CliFrames, ASequenceIsTheFramesRenderedOneByOne) {
   TempDir dir;
   const fs::path scene = WriteFramesScene(dir);
-  const test::RunResult r = RunLensmap("render " + Q(scene) + " --frames 2-8x3 -o " +
-                                       Q(dir / "a.#.exr") + " --json");
+  const test::RunResult r =
+      RunLensmap("render " + Q(scene) + " --frames 2-8x3 -o " + Q(dir / "a.#.exr") + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::vector<json> lines = JsonLines(r.out);
   ASSERT_EQ(lines.size(), 4u) << r.out;
@@ -76,7 +76,8 @@ TEST(CliFrames, AFittedLensSeenFromBothSidesIsPreparedForEach) {
   test::WriteFile(scene, R"({"camera": {"position": [0, 0.3, 4], "look_at": [0, 0, 0],
     "width": 24, "height": 16, "path": [{"frame": 1}, {"frame": 2, "position": [4, 0.3, 0.5]},
                                         {"frame": 3, "position": [0.5, 0.3, -4]}]},
-  "environment": {"image": ")" + std::string(LENSMAP_SOURCE_DIR) +
+  "environment": {"image": ")" +
+                             std::string(LENSMAP_SOURCE_DIR) +
                              R"(/data/envmaps/courtyard_512.exr", "layout": "latlong"},
   "objects": [{"name": "lens", "mesh": {"lens": {"rho1": 0.8, "rho2": -0.3, "thickness": 0.5,
                                                  "diameter": 1.6, "segments": 32, "rings": 8}},
@@ -183,9 +184,8 @@ TEST(CliFrames, ATerminatedRunLeavesWholeFramesOnly) {
   // SIGTERM once the first frame is there (as scancel sends it), then what the run left.
   const std::string script =
       "'" + std::string(LENSMAP_EXE) + "' render " + Q(scene) + " --frames 1-8 -o " +
-      Q(dir / "f.#.exr") + " --threads 1 --quiet & pid=$!; while [ ! -e " +
-      Q(dir / "f.0001.exr") + " ]; do sleep 0.01; done; kill -TERM $pid; wait $pid; echo $? > " +
-      Q(dir / "code");
+      Q(dir / "f.#.exr") + " --threads 1 --quiet & pid=$!; while [ ! -e " + Q(dir / "f.0001.exr") +
+      " ]; do sleep 0.01; done; kill -TERM $pid; wait $pid; echo $? > " + Q(dir / "code");
   test::WriteFile(dir / "run.sh", script);
   ASSERT_EQ(std::system(("sh " + Q(dir / "run.sh") + " 2>/dev/null").c_str()), 0);
   EXPECT_EQ(test::ReadFile(dir / "code"), "143\n");
@@ -212,10 +212,10 @@ TEST(CliMerge, RegionCropsMergeIntoTheUnsplitFrameBitForBit) {
   std::string parts;
   for (std::size_t k = 0; k < windows.size(); ++k) {
     const std::string part = Q(dir / ("part" + std::to_string(k) + ".#.exr"));
-    ASSERT_EQ(RunLensmap("render " + Q(scene) + " --frames 3-4 --region " + windows[k] + " -o " +
-                         part)
-                  .exit_code,
-              0);
+    ASSERT_EQ(
+        RunLensmap("render " + Q(scene) + " --frames 3-4 --region " + windows[k] + " -o " + part)
+            .exit_code,
+        0);
     parts += " " + part;
   }
   const test::RunResult r =
@@ -244,9 +244,9 @@ TEST(CliMerge, RegionCropsMergeIntoTheUnsplitFrameBitForBit) {
 TEST(CliFarm, SlurmScriptHasThePreprocessingTheArrayAndItsDependency) {
   TempDir dir;
   const fs::path scene = WriteFramesScene(dir);
-  test::RunResult r = RunLensmap("farm slurm " + Q(scene) + " --frames 1-6 --chunk 2 -o " +
-                                 Q(dir / "out.#.exr") + " --partition p1 --time 0:10:00 " +
-                                 "--cpus-per-task 2");
+  test::RunResult r =
+      RunLensmap("farm slurm " + Q(scene) + " --frames 1-6 --chunk 2 -o " + Q(dir / "out.#.exr") +
+                 " --partition p1 --time 0:10:00 " + "--cpus-per-task 2");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* want :
        {"#!/bin/bash", " bake ", "--cache-dir", "--dependency=afterok:\"$pre\"", "--array=0-2",
@@ -280,10 +280,10 @@ TEST(CliFarm, SlurmScriptHasThePreprocessingTheArrayAndItsDependency) {
             2);
   EXPECT_EQ(
       RunLensmap("farm slurm " + Q(scene) + " --frames 6-1 -o " + Q(dir / "x.#.exr")).exit_code, 2);
-  EXPECT_EQ(RunLensmap("farm slurm " + Q(scene) + " --frames 1-2 --regions 2 -o " +
-                       Q(dir / "x.#.exr"))
-                .exit_code,
-            2);
+  EXPECT_EQ(
+      RunLensmap("farm slurm " + Q(scene) + " --frames 1-2 --regions 2 -o " + Q(dir / "x.#.exr"))
+          .exit_code,
+      2);
 }
 
 TEST(CliFarm, AGltfSceneGivesItsOptionsToTheTasks) {

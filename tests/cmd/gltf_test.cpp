@@ -6,8 +6,8 @@
 #include <string>
 
 #include "gltf_test_util.h"
-#include "test_util.h"
 #include "test_paths.h"
+#include "test_util.h"
 
 namespace lensmap::test {
 namespace {

@@ -24,7 +24,9 @@ namespace fs = std::filesystem;
 
 const std::string kRay = R"({"origin":[0,0,0],"direction":[0,0,1]})";
 
-std::string Nested(int depth) { return std::string(depth, '[') + std::string(depth, ']'); }
+std::string Nested(int depth) {
+  return std::string(depth, '[') + std::string(depth, ']');
+}
 
 bool Contains(const std::string& s, const std::string& part) {
   return s.find(part) != std::string::npos;
@@ -120,8 +122,9 @@ TEST(CliInput, RenderRefusesADeviceSceneAndFramesOverBudget) {
     const std::string render = "render " + Q(dir / "s.json") + " -o " + Q(out) + " --quiet ";
     auto r = RunLensmap(render + "--memory-limit 64K");
     EXPECT_EQ(r.exit_code, 1);
-    EXPECT_TRUE(Contains(r.err, "the frame needs about 132 KiB (32x24 pixels x 4 channels x 4 "
-                                "bytes, and tile buffers), over the memory budget of 64 KiB"))
+    EXPECT_TRUE(Contains(r.err,
+                         "the frame needs about 132 KiB (32x24 pixels x 4 channels x 4 "
+                         "bytes, and tile buffers), over the memory budget of 64 KiB"))
         << r.err;
     ::setenv("LENSMAP_MEMORY_LIMIT", "64K", 1);
     r = RunLensmap(render);

@@ -19,17 +19,17 @@
 #include "io/image.h"
 #include "mesh/mesh_io.h"
 #include "mesh/primitives.h"
-#include "test_util.h"
 #include "test_paths.h"
+#include "test_util.h"
 
 namespace lensmap {
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+using test::Fifo;
 using test::Q;
 using test::RunLensmap;
-using test::Fifo;
 using test::TempDir;
 
 // A device like /dev/full (every write fails with ENOSPC) of the test's own: a fresh node in
@@ -40,7 +40,6 @@ fs::path FullDevice(const TempDir& dir) {
   if (::mknod(p.c_str(), S_IFCHR | 0666, makedev(1, 7)) == 0) return p;
   return "/dev/full";
 }
-
 
 // A coarse sphere (42 vertices: its per-vertex CSV fits a pipe's buffer).
 fs::path WriteBall(const TempDir& dir, const std::string& name = "ball.obj") {
@@ -232,9 +231,8 @@ TEST(CliOutput, CubemapMemoryBudget) {
 void WriteRawExr(const fs::path& path, const io::Image& image) {
   auto out = OIIO::ImageOutput::create(path.string());
   ASSERT_TRUE(out);
-  ASSERT_TRUE(out->open(path.string(),
-                        OIIO::ImageSpec(image.width, image.height, image.channels,
-                                        OIIO::TypeDesc::FLOAT)));
+  ASSERT_TRUE(out->open(path.string(), OIIO::ImageSpec(image.width, image.height, image.channels,
+                                                       OIIO::TypeDesc::FLOAT)));
   ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, image.pixels.data()));
   ASSERT_TRUE(out->close());
 }

@@ -11,8 +11,8 @@
 
 #include "io/image.h"
 #include "scenefile/scene_file.h"
-#include "test_util.h"
 #include "test_paths.h"
+#include "test_util.h"
 
 namespace lensmap {
 namespace {
@@ -36,47 +36,59 @@ std::string SceneText(const std::string& objects, const std::string& extra = "")
 TEST(SceneFile, ErrorsNameFileLineColumnAndPath) {
   test::TempDir dir;
   const std::string sphere = R"({"mesh": {"sphere": {}}, "material": {"mirror": {}}})";
-  test::ExpectRenderErrors(dir, {
-      {"{\"camera\": {\n  \"width\": 10,,\n}}", ":2:15: not valid JSON"},
-      {R"({"camera": {"width": 10, "heigth": 5}})", "camera.heigth: unknown field \"heigth\""},
-      {R"({"objects": []})", "missing \"camera\""},
-      {SceneText("[" + sphere + ", {\"mesh\": {\"file\": \"nope.obj\"}, \"material\": {\"mirror\": {}}}]"),
-       "objects[1].mesh.file: mesh file not found"},
-      {SceneText(R"([{"mesh": {"sphere": {"radius": -2}}, "material": {"mirror": {}}}])"),
-       "objects[0].mesh.sphere.radius: expected a number in (0"},
-      {SceneText(R"([{"mesh": {"sphere": {"subdivisions": 2.5}}, "material": {"mirror": {}}}])"),
-       "objects[0].mesh.sphere.subdivisions: expected a whole number"},
-      {SceneText(R"([{"mesh": {"cube": {}}, "material": {"mirror": {}}}])"),
-       "objects[0].mesh.cube: unknown field \"cube\""},
-      {SceneText(R"([{"mesh": {"sphere": {}}, "material": {"glassy": {}}}])"),
-       "objects[0].material.glassy: unknown field"},
-      {SceneText(R"([{"mesh": {"sphere": {}}}])"), "objects[0]: missing \"material\""},
-      {SceneText("[" + sphere + "]", R"(, "render": {"spp": 0})"), "render.spp: expected a whole number in [1"},
-      {SceneText("[" + sphere + "]", R"(, "render": {"aov": ["albedo"]})"), "render.aov[0]: unknown AOV"},
-      {SceneText("[" + sphere + "]", R"(, "environment": {"image": "missing.exr"})"),
-       "environment.image: environment image not found"},
-      {R"({"camera": {"width": 100000, "height": 10}})", "camera.width: expected a whole number in [1, 32768]"},
-      {R"({"camera": {"position": [0, 0, 0], "look_at": [0, 0, 0]}})", "camera: camera: look_at must differ"},
-      {SceneText(R"([{"mesh": {"sphere": {"subdivisions": 10}}, "material": {"mirror": {}}},
+  test::ExpectRenderErrors(
+      dir,
+      {
+          {"{\"camera\": {\n  \"width\": 10,,\n}}", ":2:15: not valid JSON"},
+          {R"({"camera": {"width": 10, "heigth": 5}})", "camera.heigth: unknown field \"heigth\""},
+          {R"({"objects": []})", "missing \"camera\""},
+          {SceneText("[" + sphere +
+                     ", {\"mesh\": {\"file\": \"nope.obj\"}, \"material\": {\"mirror\": {}}}]"),
+           "objects[1].mesh.file: mesh file not found"},
+          {SceneText(R"([{"mesh": {"sphere": {"radius": -2}}, "material": {"mirror": {}}}])"),
+           "objects[0].mesh.sphere.radius: expected a number in (0"},
+          {SceneText(
+               R"([{"mesh": {"sphere": {"subdivisions": 2.5}}, "material": {"mirror": {}}}])"),
+           "objects[0].mesh.sphere.subdivisions: expected a whole number"},
+          {SceneText(R"([{"mesh": {"cube": {}}, "material": {"mirror": {}}}])"),
+           "objects[0].mesh.cube: unknown field \"cube\""},
+          {SceneText(R"([{"mesh": {"sphere": {}}, "material": {"glassy": {}}}])"),
+           "objects[0].material.glassy: unknown field"},
+          {SceneText(R"([{"mesh": {"sphere": {}}}])"), "objects[0]: missing \"material\""},
+          {SceneText("[" + sphere + "]", R"(, "render": {"spp": 0})"),
+           "render.spp: expected a whole number in [1"},
+          {SceneText("[" + sphere + "]", R"(, "render": {"aov": ["albedo"]})"),
+           "render.aov[0]: unknown AOV"},
+          {SceneText("[" + sphere + "]", R"(, "environment": {"image": "missing.exr"})"),
+           "environment.image: environment image not found"},
+          {R"({"camera": {"width": 100000, "height": 10}})",
+           "camera.width: expected a whole number in [1, 32768]"},
+          {R"({"camera": {"position": [0, 0, 0], "look_at": [0, 0, 0]}})",
+           "camera: camera: look_at must differ"},
+          {SceneText(R"([{"mesh": {"sphere": {"subdivisions": 10}}, "material": {"mirror": {}}},
                     {"mesh": {"sphere": {"subdivisions": 10}}, "material": {"mirror": {}}},
                     {"mesh": {"sphere": {"subdivisions": 10}}, "material": {"mirror": {}}},
                     {"mesh": {"sphere": {"subdivisions": 10}}, "material": {"mirror": {}}},
                     {"mesh": {"sphere": {"subdivisions": 10}}, "material": {"mirror": {}}},
                     {"mesh": {"sphere": {"subdivisions": 10}}, "material": {"mirror": {}}}])"),
-       "objects[4].mesh: the scene would have more than 100000000 triangles"},
-      {SceneText(R"([{"mesh": {"lens": {"rho1": 2, "rho2": -2, "diameter": 3}}, "material": {"mirror": {}}}])"),
-       "objects[0].mesh.lens:"},
-  });
+           "objects[4].mesh: the scene would have more than 100000000 triangles"},
+          {SceneText(
+               R"([{"mesh": {"lens": {"rho1": 2, "rho2": -2, "diameter": 3}}, "material": {"mirror": {}}}])"),
+           "objects[0].mesh.lens:"},
+      });
 }
 
 TEST(SceneFile, LineAndColumnPointAtTheValue) {
   test::TempDir dir;
   const fs::path scene = dir / "s.json";
-  test::WriteFile(scene, "{\n  \"camera\": {\"width\": 32, \"height\": 24},\n  \"objects\": [\n    "
-                          "{\"mesh\": {\"sphere\": {\"radius\": \"big\"}}, \"material\": {\"mirror\": {}}}\n  ]\n}\n");
+  test::WriteFile(
+      scene,
+      "{\n  \"camera\": {\"width\": 32, \"height\": 24},\n  \"objects\": [\n    "
+      "{\"mesh\": {\"sphere\": {\"radius\": \"big\"}}, \"material\": {\"mirror\": {}}}\n  ]\n}\n");
   auto s = scenefile::LoadScene(scene);
   ASSERT_FALSE(s);
-  EXPECT_NE(s.error().message.find(scene.string() + ":4:36: objects[0].mesh.sphere.radius: expected a number"),
+  EXPECT_NE(s.error().message.find(scene.string() +
+                                   ":4:36: objects[0].mesh.sphere.radius: expected a number"),
             std::string::npos)
       << s.error().message;
 }
@@ -127,9 +139,8 @@ TEST(CliRender, FittedCurvatureIsCachedByMeshContent) {
   // the world-space mesh's content; the render is the same bytes either way.
   test::TempDir dir;
   const std::string mesh = std::string(LENSMAP_SOURCE_DIR) + "/data/meshes/icosphere.obj";
-  test::WriteFile(dir / "s.json",
-                  SceneText(R"([{"name": "ball", "mesh": {"file": ")" + mesh +
-                            R"("}, "transform": {"scale": 0.8},
+  test::WriteFile(dir / "s.json", SceneText(R"([{"name": "ball", "mesh": {"file": ")" + mesh +
+                                            R"("}, "transform": {"scale": 0.8},
                    "material": {"glass": {"lens": "local", "model": "exact"}}}])"));
   const std::string base = "render " + Q(dir / "s.json") + " --spp 1 --pixel-type float --quiet " +
                            "--json --cache-dir " + Q(dir / "cache") + " ";
@@ -146,8 +157,9 @@ TEST(CliRender, FittedCurvatureIsCachedByMeshContent) {
   ASSERT_EQ(std::distance(fs::directory_iterator(dir / "cache"), fs::directory_iterator()), 1);
   // Another place is another world-space mesh: fitted again.
   const json moved = [&] {
-    test::WriteFile(dir / "s.json", test::ReadFile(dir / "s.json").replace(
-                                        test::ReadFile(dir / "s.json").find("0.8"), 3, "0.7"));
+    test::WriteFile(dir / "s.json",
+                    test::ReadFile(dir / "s.json")
+                        .replace(test::ReadFile(dir / "s.json").find("0.8"), 3, "0.7"));
     return run("c.exr", "");
   }();
   EXPECT_EQ(moved["fitted"], 1);
@@ -220,8 +232,8 @@ TEST(CliRender, GoldenDemoWithTheNearFieldWithinTolerance) {
   EXPECT_EQ(j["near_field"]["probes"].size(), 2u);  // the ball and the ring
   EXPECT_GT(j["near_field"]["hits"].get<long long>(), 0);
   auto got = io::ReadImage((dir / "demo.exr").string());
-  auto want = io::ReadImage(std::string(LENSMAP_SOURCE_DIR) +
-                            "/data/golden/demo_nearfield_160x90.exr");
+  auto want =
+      io::ReadImage(std::string(LENSMAP_SOURCE_DIR) + "/data/golden/demo_nearfield_160x90.exr");
   auto far = io::ReadImage(kGolden);
   ASSERT_TRUE(got && want && far);
   ASSERT_EQ(got->pixels.size(), want->pixels.size());
@@ -239,7 +251,8 @@ TEST(CliRender, GoldenDemoWithTheNearFieldWithinTolerance) {
 
 TEST(CliRender, RegionsPasteIntoTheFullFrame) {
   test::TempDir dir;
-  const std::string base = "render " + Q(kDemo) + " --size 96x54 --spp 2 --pixel-type float --quiet ";
+  const std::string base =
+      "render " + Q(kDemo) + " --size 96x54 --spp 2 --pixel-type float --quiet ";
   ASSERT_EQ(RunLensmap(base + "-o " + Q(dir / "full.exr")).exit_code, 0);
   ASSERT_EQ(RunLensmap(base + "-o " + Q(dir / "top.exr") + " --region 0,0,96,30").exit_code, 0);
   ASSERT_EQ(RunLensmap(base + "-o " + Q(dir / "bottom.exr") + " --region 0,30,96,54").exit_code, 0);
@@ -252,7 +265,9 @@ TEST(CliRender, RegionsPasteIntoTheFullFrame) {
   EXPECT_EQ(bottom.height, 24);
   const std::size_t row = std::size_t(96) * full.channels;
   EXPECT_EQ(std::memcmp(full.pixels.data(), top.pixels.data(), 30 * row * sizeof(float)), 0);
-  EXPECT_EQ(std::memcmp(full.pixels.data() + 30 * row, bottom.pixels.data(), 24 * row * sizeof(float)), 0);
+  EXPECT_EQ(
+      std::memcmp(full.pixels.data() + 30 * row, bottom.pixels.data(), 24 * row * sizeof(float)),
+      0);
   // A region outside the image is refused and writes nothing.
   const auto r = RunLensmap(base + "-o " + Q(dir / "bad.exr") + " --region 0,0,97,54");
   EXPECT_EQ(r.exit_code, 1);
@@ -262,7 +277,8 @@ TEST(CliRender, RegionsPasteIntoTheFullFrame) {
 
 TEST(CliRender, ThreadsAndTilesGiveTheSameBytes) {
   test::TempDir dir;
-  const std::string base = "render " + Q(kDemo) + " --size 80x45 --spp 3 --pixel-type float --quiet ";
+  const std::string base =
+      "render " + Q(kDemo) + " --size 80x45 --spp 3 --pixel-type float --quiet ";
   ASSERT_EQ(RunLensmap(base + "-o " + Q(dir / "a.exr") + " --threads 1 --tile 32").exit_code, 0);
   ASSERT_EQ(RunLensmap(base + "-o " + Q(dir / "b.exr") + " --threads 2 --tile 5").exit_code, 0);
   auto a = *io::ReadImage((dir / "a.exr").string());
@@ -273,9 +289,9 @@ TEST(CliRender, ThreadsAndTilesGiveTheSameBytes) {
 
 TEST(CliRender, AovsAndPreview) {
   test::TempDir dir;
-  const auto r = RunLensmap("render " + Q(kDemo) + " -o " + Q(dir / "aov.exr") +
-                            " --size 64x36 --spp 1 --aov depth,normal,id --preview " +
-                            Q(dir / "preview.png"));
+  const auto r =
+      RunLensmap("render " + Q(kDemo) + " -o " + Q(dir / "aov.exr") +
+                 " --size 64x36 --spp 1 --aov depth,normal,id --preview " + Q(dir / "preview.png"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(r.err.empty()) << "nothing on stderr when it is not a terminal: " << r.err;
   auto img = *io::ReadImage((dir / "aov.exr").string());
@@ -320,13 +336,15 @@ namespace {
 TEST(CliRender, EverySceneWithEveryModelIsFinite) {
   test::TempDir dir;
   int scenes = 0;
-  for (const auto& entry : fs::directory_iterator(std::string(LENSMAP_SOURCE_DIR) + "/data/scenes")) {
+  for (const auto& entry :
+       fs::directory_iterator(std::string(LENSMAP_SOURCE_DIR) + "/data/scenes")) {
     if (entry.path().extension() != ".json") continue;
     ++scenes;
     for (const char* model : {"none", "plate", "thin", "paraxial", "exact", "mirror"}) {
       const fs::path out = dir / (entry.path().stem().string() + "_" + model + ".exr");
-      const auto r = RunLensmap("render " + Q(entry.path()) + " -o " + Q(out) +
-                                " --size 96x54 --spp 2 --pixel-type float --aov lens --json --model " + model);
+      const auto r =
+          RunLensmap("render " + Q(entry.path()) + " -o " + Q(out) +
+                     " --size 96x54 --spp 2 --pixel-type float --aov lens --json --model " + model);
       ASSERT_EQ(r.exit_code, 0) << entry.path() << " " << model << ": " << r.err;
       const json j = json::parse(r.out);
       EXPECT_EQ(j["model"], model);
@@ -349,8 +367,10 @@ TEST(CliRender, GlassErrorsAreLocated) {
       {R"({"glass": {"lens": "nearby"}})", "objects[0].material.glass.lens: expected \"local\""},
       {R"({"glass": {"lens": {"rho1": 1, "rho2": -1, "d": 1, "axis": [0, 0, 0], "vertex": [0, 0, 0]}}})",
        "objects[0].material.glass.lens.axis: must not be zero"},
-      {R"({"glass": {"model": "magic"}})", "objects[0].material.glass.model: unknown model \"magic\""},
-      {R"({"glass": {"attenuation_color": [0, 1, 1]}})", "attenuation_color: components must lie in (0, 1]"},
+      {R"({"glass": {"model": "magic"}})",
+       "objects[0].material.glass.model: unknown model \"magic\""},
+      {R"({"glass": {"attenuation_color": [0, 1, 1]}})",
+       "attenuation_color: components must lie in (0, 1]"},
   };
   std::vector<test::SceneErrorCase> scenes;
   for (const auto& [material, expect] : cases) {
@@ -371,7 +391,8 @@ namespace {
 
 TEST(SceneFile, FittedLensRecoversTheProceduralLens) {
   test::TempDir dir;
-  test::WriteFile(dir / "lens.json", R"({"camera": {"position": [0, 0, -5], "width": 16, "height": 16},
+  test::WriteFile(dir / "lens.json",
+                  R"({"camera": {"position": [0, 0, -5], "width": 16, "height": 16},
     "objects": [{"name": "lens",
       "mesh": {"lens": {"rho1": 0.5, "rho2": -0.4, "thickness": 0.6, "diameter": 1.6, "segments": 128, "rings": 32}},
       "transform": {"translate": [0, 0, 0.3], "scale": 2},
@@ -398,7 +419,8 @@ namespace {
 TEST(CliRender, RaytraceReferenceAndItsOptions) {
   test::TempDir dir;
   const std::string scene = std::string(LENSMAP_SOURCE_DIR) + "/data/scenes/glass.json";
-  const std::string base = "render " + Q(scene) + " --size 64x36 --spp 1 --pixel-type float --json ";
+  const std::string base =
+      "render " + Q(scene) + " --size 64x36 --spp 1 --pixel-type float --json ";
   const auto a = RunLensmap(base + "-o " + Q(dir / "a.exr") + " --model raytrace");
   const auto b = RunLensmap(base + "-o " + Q(dir / "b.exr") + " --model raytrace --fresnel-split");
   const auto c = RunLensmap(base + "-o " + Q(dir / "c.exr") + " --model raytrace --max-depth 1");
@@ -413,7 +435,8 @@ TEST(CliRender, RaytraceReferenceAndItsOptions) {
   EXPECT_NE(std::memcmp(ia.pixels.data(), ic.pixels.data(), ia.pixels.size() * sizeof(float)), 0);
   for (float v : ib.pixels) ASSERT_TRUE(std::isfinite(v));
   EXPECT_EQ(ia.Meta("lensmap:model"), "raytrace");
-  EXPECT_EQ(RunLensmap(base + "-o " + Q(dir / "d.exr") + " --model raytrace --max-depth 0").exit_code, 2);
+  EXPECT_EQ(
+      RunLensmap(base + "-o " + Q(dir / "d.exr") + " --model raytrace --max-depth 0").exit_code, 2);
 }
 
 }  // namespace

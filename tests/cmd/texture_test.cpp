@@ -9,8 +9,8 @@
 
 #include "io/image.h"
 #include "scenefile/scene_file.h"
-#include "test_util.h"
 #include "test_paths.h"
+#include "test_util.h"
 
 namespace lensmap {
 namespace {
@@ -51,44 +51,47 @@ TEST(SceneTexture, ErrorsAreLocated) {
   // A header promising 20000 x 20000 texels and no pixels: refused from the header alone.
   test::WriteFile(dir / "huge.ppm", "P6\n20000 20000\n255\n");
   fs::copy_file(kData / "meshes" / "icosphere.obj", dir / "plain.obj");  // no vt
-  test::ExpectRenderErrors(dir, {
-      {BoxScene(R"({"diffuse": {"texture": "missing.png"}})"),
-       "objects[0].material.diffuse.texture: texture image not found: "},
-      {BoxScene(R"({"diffuse": {"texture": {"image": "missing.png"}}})"),
-       "objects[0].material.diffuse.texture.image: texture image not found: "},
-      {BoxScene(R"({"diffuse": {"texture": {"wrap": "clamp"}}})"),
-       "objects[0].material.diffuse.texture: missing \"image\""},
-      {BoxScene(R"({"diffuse": {"texture": {"image": "checker.png", "wrap": "tile"}}})"),
-       "objects[0].material.diffuse.texture.wrap: unknown wrap mode \"tile\""},
-      {BoxScene(R"({"diffuse": {"texture": {"image": "checker.png", "wrap": ["clamp"]}}})"),
-       "objects[0].material.diffuse.texture.wrap: expected a wrap mode or an array of two"},
-      {BoxScene(R"({"diffuse": {"texture": {"image": "checker.png", "wrap": ["clamp", 3]}}})"),
-       "objects[0].material.diffuse.texture.wrap[1]: expected a string"},
-      {BoxScene(R"({"diffuse": {"texture": {"image": "checker.png", "filter": "ewa"}}})"),
-       "objects[0].material.diffuse.texture.filter: unknown texture filter \"ewa\""},
-      {BoxScene(R"({"diffuse": {"texture": {"image": "checker.png", "scale": [1, 0]}}})"),
-       "objects[0].material.diffuse.texture.scale: scale factors must not be zero"},
-      {BoxScene(R"({"diffuse": {"texture": {"image": "checker.png", "max_anisotropy": 0}}})"),
-       "objects[0].material.diffuse.texture.max_anisotropy: expected a whole number in [1, 64]"},
-      {BoxScene(R"({"diffuse": {"texture": {"image": "checker.png", "tiling": 2}}})"),
-       "objects[0].material.diffuse.texture.tiling: unknown field \"tiling\""},
-      {BoxScene(R"({"emissive": {"texture": 7}})"),
-       "objects[0].material.emissive.texture: expected an image file name or an object "
-       "{\"image\": ...}, got number"},
-      {BoxScene(R"({"mirror": {"texture": "checker.png"}})"),
-       "objects[0].material.mirror.texture: unknown field \"texture\""},
-      {BoxScene(R"({"diffuse": {"texture": "huge.ppm"}})"),
-       "the texture is 20000x20000, over the limit of 268435456 texels (32768 a side)"},
-      {R"({"camera": {"width": 8, "height": 8}, "environment": {"image": "huge.ppm"}})",
-       "environment: " + (dir / "huge.ppm").string() +
-           ": the image is 20000x20000, over the limit of 268435456 texels"},
-      {BoxScene(R"({"diffuse": {"texture": "broken.png"}})"),
-       "objects[0].material.diffuse.texture: "},
-      {BoxScene(R"({"diffuse": {"texture": {"image": "checker.png", "colorspace": "nope"}}})"),
-       "objects[0].material.diffuse.texture.colorspace: "},
-      {BoxScene(R"({"diffuse": {"texture": "checker.png"}})", R"({"file": "plain.obj"})"),
-       "objects[0].material.diffuse.texture: the object's mesh has no texture coordinates"},
-  });
+  test::ExpectRenderErrors(
+      dir,
+      {
+          {BoxScene(R"({"diffuse": {"texture": "missing.png"}})"),
+           "objects[0].material.diffuse.texture: texture image not found: "},
+          {BoxScene(R"({"diffuse": {"texture": {"image": "missing.png"}}})"),
+           "objects[0].material.diffuse.texture.image: texture image not found: "},
+          {BoxScene(R"({"diffuse": {"texture": {"wrap": "clamp"}}})"),
+           "objects[0].material.diffuse.texture: missing \"image\""},
+          {BoxScene(R"({"diffuse": {"texture": {"image": "checker.png", "wrap": "tile"}}})"),
+           "objects[0].material.diffuse.texture.wrap: unknown wrap mode \"tile\""},
+          {BoxScene(R"({"diffuse": {"texture": {"image": "checker.png", "wrap": ["clamp"]}}})"),
+           "objects[0].material.diffuse.texture.wrap: expected a wrap mode or an array of two"},
+          {BoxScene(R"({"diffuse": {"texture": {"image": "checker.png", "wrap": ["clamp", 3]}}})"),
+           "objects[0].material.diffuse.texture.wrap[1]: expected a string"},
+          {BoxScene(R"({"diffuse": {"texture": {"image": "checker.png", "filter": "ewa"}}})"),
+           "objects[0].material.diffuse.texture.filter: unknown texture filter \"ewa\""},
+          {BoxScene(R"({"diffuse": {"texture": {"image": "checker.png", "scale": [1, 0]}}})"),
+           "objects[0].material.diffuse.texture.scale: scale factors must not be zero"},
+          {BoxScene(R"({"diffuse": {"texture": {"image": "checker.png", "max_anisotropy": 0}}})"),
+           "objects[0].material.diffuse.texture.max_anisotropy: expected a whole number in [1, "
+           "64]"},
+          {BoxScene(R"({"diffuse": {"texture": {"image": "checker.png", "tiling": 2}}})"),
+           "objects[0].material.diffuse.texture.tiling: unknown field \"tiling\""},
+          {BoxScene(R"({"emissive": {"texture": 7}})"),
+           "objects[0].material.emissive.texture: expected an image file name or an object "
+           "{\"image\": ...}, got number"},
+          {BoxScene(R"({"mirror": {"texture": "checker.png"}})"),
+           "objects[0].material.mirror.texture: unknown field \"texture\""},
+          {BoxScene(R"({"diffuse": {"texture": "huge.ppm"}})"),
+           "the texture is 20000x20000, over the limit of 268435456 texels (32768 a side)"},
+          {R"({"camera": {"width": 8, "height": 8}, "environment": {"image": "huge.ppm"}})",
+           "environment: " + (dir / "huge.ppm").string() +
+               ": the image is 20000x20000, over the limit of 268435456 texels"},
+          {BoxScene(R"({"diffuse": {"texture": "broken.png"}})"),
+           "objects[0].material.diffuse.texture: "},
+          {BoxScene(R"({"diffuse": {"texture": {"image": "checker.png", "colorspace": "nope"}}})"),
+           "objects[0].material.diffuse.texture.colorspace: "},
+          {BoxScene(R"({"diffuse": {"texture": "checker.png"}})", R"({"file": "plain.obj"})"),
+           "objects[0].material.diffuse.texture: the object's mesh has no texture coordinates"},
+      });
 }
 
 TEST(SceneTexture, EachFileAndColourSpaceIsLoadedOnce) {
@@ -196,8 +199,7 @@ TEST(CliTexture, ObjTextureCoordinatesReadUprightEndToEnd) {
   }
   // The uv AOV at every pixel centre inside the square: the analytic mapping, u = (x + 1) / 2
   // and v = (y + 1) / 2 of the point the pixel sees on z = 0.
-  ASSERT_EQ(img->channel_names,
-            (std::vector<std::string>{"R", "G", "B", "A", "uv.U", "uv.V"}));
+  ASSERT_EQ(img->channel_names, (std::vector<std::string>{"R", "G", "B", "A", "uv.U", "uv.V"}));
   const double half = 3 * std::tan(M_PI / 6);  // half the view's height on z = 0
   int checked = 0;
   for (int y = 0; y < 64; ++y)

@@ -26,13 +26,12 @@ std::vector<json> ParseLines(const std::string& text) {
   return out;
 }
 
-const char* kRays =
-    R"({"origin":[0.1,0.2,0],"direction":[0.05,-0.02,1]})"
-    "\n"
-    R"({"origin":[0,0,-3],"direction":[0,0,2]})"
-    "\n"
-    R"({"origin":[5,0,0],"direction":[0,0,1],"id":"beyond-rim"})"
-    "\n";
+const char* kRays = R"({"origin":[0.1,0.2,0],"direction":[0.05,-0.02,1]})"
+                    "\n"
+                    R"({"origin":[0,0,-3],"direction":[0,0,2]})"
+                    "\n"
+                    R"({"origin":[5,0,0],"direction":[0,0,1],"id":"beyond-rim"})"
+                    "\n";
 
 TEST(CliTrace, TracesEveryLineInOrderAndMatchesTheLibrary) {
   const auto r = RunLensmap("trace --lens 1,-1,2,1.5 --model exact", kRays);
@@ -61,9 +60,9 @@ TEST(CliTrace, TracesEveryLineInOrderAndMatchesTheLibrary) {
 TEST(CliTrace, EveryModelAndPrecisionRuns) {
   for (const char* model : {"exact", "paraxial", "thin", "mirror", "plate", "none"}) {
     for (const char* prec : {"float", "double"}) {
-      const auto r = RunLensmap(std::string("trace --lens 0.5,-0.5,0.3,1.5 --model ") + model +
-                                     " --precision " + prec,
-                                kRays);
+      const auto r = RunLensmap(
+          std::string("trace --lens 0.5,-0.5,0.3,1.5 --model ") + model + " --precision " + prec,
+          kRays);
       ASSERT_EQ(r.exit_code, 0) << model << " " << prec << ": " << r.err;
       EXPECT_EQ(ParseLines(r.out).size(), 3u);
     }
@@ -170,7 +169,8 @@ TEST(CliTrace, BadLensIsRefused) {
 TEST(CliTrace, RaysFromAFile) {
   test::TempDir dir;
   test::WriteFile(dir / "rays.jsonl", kRays);
-  const auto r = RunLensmap("trace --lens 1,-1,2,1.5 --rays '" + (dir / "rays.jsonl").string() + "'");
+  const auto r =
+      RunLensmap("trace --lens 1,-1,2,1.5 --rays '" + (dir / "rays.jsonl").string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(ParseLines(r.out).size(), 3u);
   const auto missing = RunLensmap("trace --lens 1,-1,2,1.5 --rays /nonexistent/rays.jsonl");

@@ -292,7 +292,7 @@ TEST(CompareReport, PlotSvg) {
 TEST(CompareReport, BoxesIntersect) {
   const PlotBox a{0, 0, 10, 10};
   EXPECT_TRUE(BoxesIntersect(a, {9, 9, 5, 5}));
-  EXPECT_TRUE(BoxesIntersect(a, {2, 2, 1, 1}));  // inside
+  EXPECT_TRUE(BoxesIntersect(a, {2, 2, 1, 1}));    // inside
   EXPECT_FALSE(BoxesIntersect(a, {10, 0, 5, 5}));  // touching
   EXPECT_FALSE(BoxesIntersect(a, {0, 11, 5, 5}));
 }

@@ -41,9 +41,8 @@ TEST(InputFiles, WhatCannotBeReadIsNamed) {
   };
   EXPECT_EQ(error(dir / "missing.json"),
             "scene file not found: '" + (dir / "missing.json").string() + "' (no such file)");
-  EXPECT_EQ(error(dir / "ok.txt" / "sub"), "scene file not found: '" +
-                                               (dir / "ok.txt" / "sub").string() +
-                                               "' (no such file)");
+  EXPECT_EQ(error(dir / "ok.txt" / "sub"),
+            "scene file not found: '" + (dir / "ok.txt" / "sub").string() + "' (no such file)");
   EXPECT_EQ(error(dir.path()), "scene file '" + dir.path().string() + "' is a folder, not a file");
   EXPECT_EQ(error("/dev/zero"), "scene file '/dev/zero' is a device, not a file");
   ASSERT_EQ(::mkfifo((dir / "fifo").c_str(), 0600), 0);
@@ -71,9 +70,7 @@ TEST(InputFiles, ReadsAndLinesAreBounded) {
     ASSERT_FALSE(big);
     EXPECT_TRUE(Contains(big.error().message, "is 100 bytes, over the limit of 99 bytes"));
     // A sparse file over the scene limit: refused from its size alone.
-    {
-      std::ofstream(dir / "huge.json").put(' ');
-    }
+    { std::ofstream(dir / "huge.json").put(' '); }
     fs::resize_file(dir / "huge.json", kMaxJsonFileBytes + 1);
     Expected<nlohmann::json> huge = ReadJsonFile(dir / "huge.json", "scene file");
     ASSERT_FALSE(huge);

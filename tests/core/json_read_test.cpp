@@ -23,7 +23,9 @@ bool Contains(const std::string& s, const std::string& part) {
   return s.find(part) != std::string::npos;
 }
 
-std::string Nested(int depth) { return std::string(depth, '[') + std::string(depth, ']'); }
+std::string Nested(int depth) {
+  return std::string(depth, '[') + std::string(depth, ']');
+}
 
 // The error message of parsing `text` (empty when it parses).
 std::string JsonError(const std::string& text, long first_line = 1) {

@@ -16,9 +16,8 @@ namespace {
 
 using lensmap::test::TempDir;
 
-constexpr Layout kSingleImageCubeLayouts[] = {Layout::hcross,   Layout::vcross,
-                                              Layout::hstrip,   Layout::vstrip,
-                                              Layout::exr_cube, Layout::rman_3x2};
+constexpr Layout kSingleImageCubeLayouts[] = {Layout::hcross, Layout::vcross,   Layout::hstrip,
+                                              Layout::vstrip, Layout::exr_cube, Layout::rman_3x2};
 
 // A cube whose every texel value is unique: face, column, row, channel encoded, plus HDR.
 CubeMap NumberedCube(int n, int channels) {
@@ -113,13 +112,13 @@ TEST(LayoutOrientation, CellCentresLookAlongTheDocumentedAxes) {
     glm::dvec3 axis;
   };
   const Expect expects[] = {
-      {Layout::hcross, 1, 0, {0, 1, 0}},   {Layout::hcross, 0, 1, {-1, 0, 0}},
-      {Layout::hcross, 1, 1, {0, 0, 1}},   {Layout::hcross, 2, 1, {1, 0, 0}},
-      {Layout::hcross, 3, 1, {0, 0, -1}},  {Layout::hcross, 1, 2, {0, -1, 0}},
-      {Layout::vcross, 1, 3, {0, 0, -1}},  {Layout::vcross, 1, 2, {0, -1, 0}},
-      {Layout::hstrip, 0, 0, {1, 0, 0}},   {Layout::hstrip, 5, 0, {0, 0, -1}},
-      {Layout::vstrip, 0, 2, {0, 1, 0}},   {Layout::exr_cube, 0, 3, {0, -1, 0}},
-      {Layout::rman_3x2, 1, 0, {0, 1, 0}}, {Layout::rman_3x2, 0, 1, {-1, 0, 0}},
+      {Layout::hcross, 1, 0, {0, 1, 0}},    {Layout::hcross, 0, 1, {-1, 0, 0}},
+      {Layout::hcross, 1, 1, {0, 0, 1}},    {Layout::hcross, 2, 1, {1, 0, 0}},
+      {Layout::hcross, 3, 1, {0, 0, -1}},   {Layout::hcross, 1, 2, {0, -1, 0}},
+      {Layout::vcross, 1, 3, {0, 0, -1}},   {Layout::vcross, 1, 2, {0, -1, 0}},
+      {Layout::hstrip, 0, 0, {1, 0, 0}},    {Layout::hstrip, 5, 0, {0, 0, -1}},
+      {Layout::vstrip, 0, 2, {0, 1, 0}},    {Layout::exr_cube, 0, 3, {0, -1, 0}},
+      {Layout::rman_3x2, 1, 0, {0, 1, 0}},  {Layout::rman_3x2, 0, 1, {-1, 0, 0}},
       {Layout::rman_3x2, 2, 1, {0, 0, -1}},
   };
   for (const Expect& e : expects) {
@@ -211,8 +210,7 @@ TEST(LayoutDetect, MetadataFirstThenAspectRatio) {
   EXPECT_EQ(*DetectLayout(SizedImage(48, 32), "f"), Layout::rman_3x2);
   EXPECT_EQ(*DetectLayout(SizedImage(16, 96, "CubeFace Environment", "openexr"), "f"),
             Layout::exr_cube);
-  EXPECT_EQ(*DetectLayout(SizedImage(16, 96, "CubeFace Environment", "dds"), "f"),
-            Layout::vstrip);
+  EXPECT_EQ(*DetectLayout(SizedImage(16, 96, "CubeFace Environment", "dds"), "f"), Layout::vstrip);
   EXPECT_EQ(*DetectLayout(SizedImage(48, 32, "CubeFace Environment", "tiff"), "f"),
             Layout::rman_3x2);
   EXPECT_EQ(*DetectLayout(SizedImage(100, 40, "LatLong Environment", "openexr"), "f"),
@@ -246,8 +244,8 @@ TEST(LayoutDetect, AmbiguousOrUnknownSizesAreRefused) {
 TEST(LayoutErrors, SizesThatDoNotFitAndBadFaces) {
   for (auto [l, w, h] : {std::tuple{Layout::hcross, 65, 48}, std::tuple{Layout::vcross, 48, 60},
                          std::tuple{Layout::vstrip, 16, 95}, std::tuple{Layout::hstrip, 96, 15},
-                         std::tuple{Layout::exr_cube, 17, 96},
-                         std::tuple{Layout::rman_3x2, 48, 33}, std::tuple{Layout::hcross, 3, 2}}) {
+                         std::tuple{Layout::exr_cube, 17, 96}, std::tuple{Layout::rman_3x2, 48, 33},
+                         std::tuple{Layout::hcross, 3, 2}}) {
     Expected<CubeMap> cube = UnpackCube(SizedImage(w, h), l, "'x.exr'");
     ASSERT_FALSE(cube.ok()) << ToString(l);
     const std::string& m = cube.error().message;

@@ -36,7 +36,9 @@ void ExpectWellFormed(const TriangleMesh& m, const Curvatures& k) {
   }
 }
 
-double Radius(const glm::dvec3& p) { return std::hypot(p.x, p.y); }
+double Radius(const glm::dvec3& p) {
+  return std::hypot(p.x, p.y);
+}
 
 TEST(AnalyticCurvature, SpheresBoxAndLensByHand) {
   Curvatures k;
@@ -220,8 +222,7 @@ TEST(AnalyticCurvature, WineGlassStripsByHand) {
 // than `margin` from any crease (a position held by two vertices) and from the axis, |k - fit|
 // <= tolerance * max(|k1|, |k2|) for k1 and k2, and d1 within 10 degrees where k1 - k2 is more
 // than a fifth of max(|k1|, |k2|). Returns the vertices compared.
-int ExpectFitAgrees(const TriangleMesh& m, const Curvatures& k, double margin,
-                    double tolerance) {
+int ExpectFitAgrees(const TriangleMesh& m, const Curvatures& k, double margin, double tolerance) {
   auto field = fit::ComputeCurvature(m);
   EXPECT_TRUE(field);
   if (!field) return 0;
@@ -320,8 +321,7 @@ builder::ObjectSource LocalGlass(const builder::Primitive& primitive, const glm:
 
 TEST(AnalyticCurvature, FollowsSimilarityTransformsOnly) {
   const builder::Primitive torus = builder::TorusSpec{1.0, 0.3, 96, 48};
-  const glm::dmat3 rotation(
-      glm::rotate(glm::dmat4(1.0), 0.7, glm::normalize(glm::dvec3(1, 2, 3))));
+  const glm::dmat3 rotation(glm::rotate(glm::dmat4(1.0), 0.7, glm::normalize(glm::dvec3(1, 2, 3))));
   builder::SceneBuilder b;
   ASSERT_TRUE(b.SetCamera({}));
   // Uniform scale, rotated and moved; the same mirrored; a non-uniform scale; opaque; a mesh
@@ -388,8 +388,7 @@ TEST(AnalyticCurvature, PrepareTakesItAtTheWineGlassCreases) {
   for (std::size_t i = 0; i < o.curvature.size(); ++i) {
     const glm::dvec3 p = o.mesh.positions[i], nv = o.mesh.normals[i];
     const double r = Radius(p);
-    if (r == 0 ||
-        glm::length(glm::dvec2((nv.x * p.x + nv.y * p.y) / r, nv.z) - lip_normal) > 1e-9)
+    if (r == 0 || glm::length(glm::dvec2((nv.x * p.x + nv.y * p.y) / r, nv.z) - lip_normal) > 1e-9)
       continue;
     ++lip_band;
     EXPECT_NEAR(o.curvature[i], 0.5 * lip_normal.x / r, 1e-6) << i;

@@ -79,11 +79,14 @@ struct Pin {
 };
 
 std::vector<std::size_t> Counts(const CurvatureReport& r) {
-  return {r.faces_used,         r.degenerate_faces,     r.welded_vertices,   r.reoriented_faces,
-          r.nonmanifold_vertices, r.boundary_vertices,  r.crease_vertices,   r.truncated_vertices,
-          r.isolated_vertices,  r.widened_vertices,     r.too_few_points,    r.fit_failed,
-          r.normal_fallbacks,   r.normal_mismatches,    r.flagged_vertices,
-          static_cast<std::size_t>(r.used_cgal_repair)};
+  return {r.faces_used,           r.degenerate_faces,
+          r.welded_vertices,      r.reoriented_faces,
+          r.nonmanifold_vertices, r.boundary_vertices,
+          r.crease_vertices,      r.truncated_vertices,
+          r.isolated_vertices,    r.widened_vertices,
+          r.too_few_points,       r.fit_failed,
+          r.normal_fallbacks,     r.normal_mismatches,
+          r.flagged_vertices,     static_cast<std::size_t>(r.used_cgal_repair)};
 }
 
 void ExpectPinned(const std::string& name, const TriangleMesh& m, int rings, int degree,
@@ -130,34 +133,55 @@ TEST(FitPinned, BundledMeshes) {
   ExpectPinned("icosphere.obj", ReadBundled("icosphere.obj"), 3, 2,
                {{80, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0},
                 {2.1831092398241, 2.4177909492292, 2.4177909492292, 2.4177909492292},
-                396.09756596609, 933.86708756247, -4.5716622872524, -135.47347472636});
+                396.09756596609,
+                933.86708756247,
+                -4.5716622872524,
+                -135.47347472636});
   ExpectPinned("icosphere.obj d3", ReadBundled("icosphere.obj"), 1, 3,
                {{80, 0, 0, 0, 0, 0, 0, 0, 0, 42, 0, 0, 0, 0, 42, 0},
                 {1.4502408254835, 1.5766579519399, 1.5766579519399, 1.5766579519399},
-                259.44259948827, 400.88554869015, -4.5716622872524, -106.953754096});
+                259.44259948827,
+                400.88554869015,
+                -4.5716622872524,
+                -106.953754096});
   ExpectPinned("biconvex_lens.ply", ReadBundled("biconvex_lens.ply"), 3, 2,
                {{144, 0, 0, 0, 0, 0, 48, 0, 0, 0, 0, 0, 0, 0, 0, 0},
                 {0.61639690119388, 0.44190214214622, 0.44190214214622, 0.61639690119388},
-                184.0994978352, 78.234460644522, 18.413840825612, -94.213222153868});
+                184.0994978352,
+                78.234460644522,
+                18.413840825612,
+                -94.213222153868});
   ExpectPinned("biconvex_lens.ply r2", ReadBundled("biconvex_lens.ply"), 2, 2,
                {{144, 0, 0, 0, 0, 0, 48, 0, 0, 0, 0, 0, 0, 0, 0, 0},
                 {0.55207486500041, 0.50440847796067, 0.50440847796067, 0.55207486500041},
-                188.13085450318, 82.137849220072, 18.221409785478, -103.70031467102});
+                188.13085450318,
+                82.137849220072,
+                18.221409785478,
+                -103.70031467102});
 }
 
 TEST(FitPinned, PrimitivesThroughEveryRepair) {
   ExpectPinned("torus", *mesh::Torus(2.0, 0.7, 32, 12), 3, 2,
                {{768, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0},
                 {1.6100511925704, 1.1427395189081, 1.1427395189081, 1.3276506970739},
-                1833.0853567357, 78.234114460903, 1.7748876822731, 37.410732394541});
+                1833.0853567357,
+                78.234114460903,
+                1.7748876822731,
+                37.410732394541});
   ExpectPinned("damaged sphere", DamagedSphere(), 3, 2,
                {{1281, 1, 1, 183, 3, 3, 0, 0, 1, 0, 0, 0, 0, 0, 4, 1},
                 {1.047099379344, 1.0594096039914, 1.0583302651409, 0},
-                2715.8684385361, 2871.1447912944, 4.5365932179395, -823.79719605351});
+                2715.8684385361,
+                2871.1447912944,
+                4.5365932179395,
+                -823.79719605351});
   ExpectPinned("hollow and touching", HollowAndTouching(), 2, 2,
                {{960, 0, 1, 0, 2, 0, 0, 0, 0, 0, 0, 0, 0, 0, 2, 1},
                 {0.54603310635863, -0.72804414181151, 1.0920662127173, 1.1173379103213},
-                596.36283299422, 1348.407009052, -24.375067817822, 208.63105010827});
+                596.36283299422,
+                1348.407009052,
+                -24.375067817822,
+                208.63105010827});
 }
 
 }  // namespace

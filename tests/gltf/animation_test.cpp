@@ -16,8 +16,8 @@
 #include "gltf_test_util.h"
 #include "scene/camera_path.h"
 #include "scenefile/scene_file.h"
-#include "test_util.h"
 #include "test_paths.h"
+#include "test_util.h"
 
 namespace lensmap::gltf {
 namespace {

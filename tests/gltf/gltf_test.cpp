@@ -26,8 +26,8 @@
 #include "mesh/primitives.h"
 #include "render/renderer.h"
 #include "scenefile/scene_file.h"
-#include "test_util.h"
 #include "test_paths.h"
+#include "test_util.h"
 
 namespace lensmap::gltf {
 namespace {

@@ -24,7 +24,6 @@ int CountEntries(const fs::path& dir) {
   return n;
 }
 
-
 TEST(OutputTransaction, FailureLeavesNothingBehind) {
   TempDir dir;
   test::WriteFile(dir / "b.txt", "old");
@@ -45,8 +44,7 @@ TEST(OutputTransaction, FailureLeavesNothingBehind) {
 TEST(OutputTransaction, RefusesFoldersDuplicatesAndMissingFolders) {
   TempDir dir;
   fs::create_directory(dir / "sub");
-  for (const auto& [paths, expect] :
-       std::vector<std::pair<std::vector<fs::path>, std::string>>{
+  for (const auto& [paths, expect] : std::vector<std::pair<std::vector<fs::path>, std::string>>{
            {{dir / "sub"}, "it is a folder"},
            {{dir / "x.txt", dir / "sub" / ".." / "x.txt"}, "it is also the output"},
            {{dir / "none" / "x.txt"}, "does not exist"}}) {
@@ -64,8 +62,8 @@ TEST(OutputTransaction, RefusesFoldersDuplicatesAndMissingFolders) {
 TEST(OutputTransaction, ReplacesSymlinkTargetsAndKeepsTheMode) {
   TempDir dir;
   test::WriteFile(dir / "target.txt", "old");
-  fs::permissions(dir / "target.txt", fs::perms::owner_read | fs::perms::owner_write |
-                                          fs::perms::group_read);
+  fs::permissions(dir / "target.txt",
+                  fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read);
   fs::create_symlink("target.txt", dir / "link.txt");
   ASSERT_TRUE(io::WriteFileAtomic(dir / "link.txt", "new").ok());
   EXPECT_TRUE(fs::is_symlink(dir / "link.txt"));
@@ -136,8 +134,8 @@ TEST(ImageWriter, NeverWritesNanOrInfAndClampsHalf) {
     ASSERT_TRUE(back.ok()) << back.error().message;
     const bool half = type == io::PixelType::half;
     const float big = half ? io::kHalfMax : std::numeric_limits<float>::max();
-    const std::vector<float> want = {1.0f, half ? io::kHalfMax : 1e9f, 0.0f, -big, big,
-                                     half ? -io::kHalfMax : -70000.0f};
+    const std::vector<float> want = {1.0f, half ? io::kHalfMax : 1e9f,      0.0f, -big,
+                                     big,  half ? -io::kHalfMax : -70000.0f};
     EXPECT_EQ(back->pixels, want) << io::PixelTypeName(type);
     EXPECT_EQ(counts.non_finite, 3) << io::PixelTypeName(type);
     EXPECT_EQ(counts.out_of_range, half ? 2 : 0);

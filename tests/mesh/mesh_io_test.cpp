@@ -19,8 +19,8 @@
 #include "bytes_util.h"
 #include "mesh/measure.h"
 #include "mesh/primitives.h"
-#include "test_util.h"
 #include "test_paths.h"
+#include "test_util.h"
 
 namespace lensmap::mesh {
 namespace {
@@ -479,8 +479,8 @@ TEST(MeshIo, StlTruncatedAndMalformed) {
       MeshFormat::stl, "nan.stl");
   ASSERT_FALSE(m.ok());
   EXPECT_TRUE(Contains(m.error().message, "'nan.stl' line 6: non-finite")) << m.error().message;
-  m = ParseMesh("solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nendloop\n",
-                MeshFormat::stl, "short.stl");
+  m = ParseMesh("solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nendloop\n", MeshFormat::stl,
+                "short.stl");
   ASSERT_FALSE(m.ok());
   EXPECT_TRUE(Contains(m.error().message, "line 5: facet 0 has 1 vertices")) << m.error().message;
   // An empty binary STL has no faces.

@@ -112,8 +112,8 @@ TEST(MeshUvObj, NegativeAndForwardTextureIndices) {
   // Forward: a face before the vt (and v) it names.
   MeshReport report;
   const TriangleMesh fwd =
-      ParseOk("f 1/3 2/2 3/1\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n",
-              MeshFormat::obj, &report);
+      ParseOk("f 1/3 2/2 3/1\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n", MeshFormat::obj,
+              &report);
   EXPECT_EQ(fwd.faces, (Faces{{0, 1, 2}}));
   EXPECT_EQ(fwd.uv_faces, (Faces{{2, 1, 0}}));
   EXPECT_EQ(fwd.uvs, (Uvs{{0, 0}, {1, 0}, {0, 1}}));

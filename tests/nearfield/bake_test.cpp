@@ -167,9 +167,8 @@ TEST(NearFieldPlan, GlassAndMirrorsAloneBakeNothing) {
   ASSERT_TRUE(plans);
   EXPECT_TRUE(plans->empty());
   // With a floor: one probe, at the bounding-box centre, face size 256.
-  s.objects.push_back(
-      scene::MakeObject("floor", Translated(*mesh::Box({4, 0.1, 4}), {0, -1.05, 0}),
-                        scene::Diffuse{}));
+  s.objects.push_back(scene::MakeObject("floor", Translated(*mesh::Box({4, 0.1, 4}), {0, -1.05, 0}),
+                                        scene::Diffuse{}));
   plans = PlanProbes(s, {});
   ASSERT_TRUE(plans);
   ASSERT_EQ(plans->size(), 1u);
@@ -262,12 +261,12 @@ Scene FloorScene() {
   s.camera.look_at = {0, 0.5, 0};
   s.camera.width = 48;
   s.camera.height = 32;
-  s.objects.push_back(
-      scene::MakeObject("glass", Translated(*mesh::Sphere(0.7, 4), {-0.8, 0.7, 0}), scene::Glass{}));
-  s.objects.push_back(
-      scene::MakeObject("mirror", Translated(*mesh::Sphere(0.5, 4), {0.9, 0.5, 0}), scene::Mirror{}));
-  s.objects.push_back(scene::MakeObject(
-      "floor", Translated(*mesh::Box({6, 0.1, 6}), {0, -0.05, 0}), scene::Diffuse{{0.2f, 0.7f, 0.3f}, {}}));
+  s.objects.push_back(scene::MakeObject("glass", Translated(*mesh::Sphere(0.7, 4), {-0.8, 0.7, 0}),
+                                        scene::Glass{}));
+  s.objects.push_back(scene::MakeObject("mirror", Translated(*mesh::Sphere(0.5, 4), {0.9, 0.5, 0}),
+                                        scene::Mirror{}));
+  s.objects.push_back(scene::MakeObject("floor", Translated(*mesh::Box({6, 0.1, 6}), {0, -0.05, 0}),
+                                        scene::Diffuse{{0.2f, 0.7f, 0.3f}, {}}));
   s.objects.back().material = scene::Emissive{{0.2f, 0.7f, 0.3f}, 1, {}};
   return s;
 }

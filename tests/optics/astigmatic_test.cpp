@@ -54,11 +54,14 @@ TEST(Astigmatic, SpheresReduceToEq12) {
     const Lens<double> lens{u(rng), u(rng), pos(rng), idx(rng), i % 2 ? 1.0 : 1.33};
     const RayMatrix<double> m2 = ParaxialMatrix(lens);
     const AstigmaticLens<double> al{Mat2<double>::Scalar(lens.rho1),
-                                    Mat2<double>::Scalar(lens.rho2), lens.d, lens.nu,
-                                    lens.nu_out, lens.nu_out};
+                                    Mat2<double>::Scalar(lens.rho2),
+                                    lens.d,
+                                    lens.nu,
+                                    lens.nu_out,
+                                    lens.nu_out};
     const M4 m4 = Plain(ParaxialMatrix4(al));
-    const M4 expect = {{{m2.a, 0, m2.b, 0}, {0, m2.a, 0, m2.b}, {m2.c, 0, m2.d, 0},
-                        {0, m2.c, 0, m2.d}}};
+    const M4 expect = {
+        {{m2.a, 0, m2.b, 0}, {0, m2.a, 0, m2.b}, {m2.c, 0, m2.d, 0}, {0, m2.c, 0, m2.d}}};
     EXPECT_LT(MaxDiff(m4, expect), 1e-12);
     // The thin lens: Eq. 13's S' = S - P A in both directions.
     const M4 thin = Plain(ThinMatrix4(al));
@@ -72,10 +75,10 @@ TEST(Astigmatic, SpheresReduceToEq12) {
     AstigmaticLens<double> between = al;
     between.nu_before = 1.0;
     between.nu_after = nu_after;
-    EXPECT_LT(MaxDiff(Plain(ParaxialMatrix4(between)),
-                      {{{ms.a, 0, ms.b, 0}, {0, ms.a, 0, ms.b}, {ms.c, 0, ms.d, 0},
-                        {0, ms.c, 0, ms.d}}}),
-              1e-12);
+    EXPECT_LT(
+        MaxDiff(Plain(ParaxialMatrix4(between)),
+                {{{ms.a, 0, ms.b, 0}, {0, ms.a, 0, ms.b}, {ms.c, 0, ms.d, 0}, {0, ms.c, 0, ms.d}}}),
+        1e-12);
   }
 }
 
@@ -100,8 +103,8 @@ TEST(Astigmatic, MatrixIsTheProductOfRefractionsAndTransfer) {
   // Reduced coordinates: the matrix is symplectic, determinant 1.
   EXPECT_NEAR(m.determinant(), 1.0, 1e-12);
   // The cylinder in its own frame bends in x only: a ray in the y-z plane keeps S.x = 0.
-  const AstigmaticLens<double> cyl{Mat2<double>{2.0, 0, 0, 0}, Mat2<double>{-2.0, 0, 0, 0}, 0.5,
-                                   1.5, 1.0, 1.0};
+  const AstigmaticLens<double> cyl{
+      Mat2<double>{2.0, 0, 0, 0}, Mat2<double>{-2.0, 0, 0, 0}, 0.5, 1.5, 1.0, 1.0};
   const PlaneRay<double> r = ApplyMatrix(ParaxialMatrix4(cyl), 1.0, {0, 0.1}, {0, 0.05});
   EXPECT_EQ(r.S.x, 0.0);
   EXPECT_EQ(r.S.y, 0.05);
@@ -150,11 +153,14 @@ TEST(Astigmatic, ExactRefractionAtQuadricsConvergesToTheMatrix) {
   // Convex toward the light (outward normal against +z) is positive (rho's sign).
   const AstigmaticLens<double> lens{CurvatureTensor(1.6, 0.3, std::cos(t1), std::sin(t1)),
                                     -1.0 * CurvatureTensor(0.9, -0.5, std::cos(t2), std::sin(t2)),
-                                    d, nu, 1.0, 1.0};
+                                    d,
+                                    nu,
+                                    1.0,
+                                    1.0};
   const RayMatrix4<double> m = ParaxialMatrix4(lens);
   // The same lens with both surfaces' mean curvature (spheres) is first-order wrong.
-  const AstigmaticLens<double> spheres{Mat2<double>::Scalar(0.95), Mat2<double>::Scalar(-0.2), d,
-                                       nu, 1.0, 1.0};
+  const AstigmaticLens<double> spheres{
+      Mat2<double>::Scalar(0.95), Mat2<double>::Scalar(-0.2), d, nu, 1.0, 1.0};
   const RayMatrix4<double> ms = ParaxialMatrix4(spheres);
   double prev = 0;
   for (double h = 0.08; h > 0.001; h /= 2) {
@@ -165,8 +171,8 @@ TEST(Astigmatic, ExactRefractionAtQuadricsConvergesToTheMatrix) {
     const QuadricTraced<double> t = TraceQuadrics(q1, q2, 1.0, nu, 1.0, o, dir);
     ASSERT_EQ(t.status, Status::ok);
     const Vec2<double> S_exact(t.direction.x, t.direction.y);
-    const Vec2<double> A_exact = Vec2<double>(t.origin.x, t.origin.y) +
-                                 ((d - t.origin.z) / t.direction.z) * S_exact;
+    const Vec2<double> A_exact =
+        Vec2<double>(t.origin.x, t.origin.y) + ((d - t.origin.z) / t.direction.z) * S_exact;
     const PlaneRay<double> p = ApplyMatrix(m, 1.0, A, S);
     ASSERT_EQ(p.status, Status::ok);
     const double err = length(p.S - S_exact) + length(p.A - A_exact);

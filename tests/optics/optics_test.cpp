@@ -100,12 +100,12 @@ double Dist(const Vec3<A>& a, const Vec3<B>& b) {
 }
 
 const Lens<double> kLenses[] = {
-    {0.5, -0.5, 0.4, 1.5, 1},      // biconvex
-    {-0.4, 0.3, 0.1, 1.6, 1},      // biconcave (Fig. 1)
-    {0.6, 0.3, 0.3, 1.5, 1},       // meniscus
-    {0.0, 0.0, 0.5, 1.5, 1},       // plate
-    {0.3, -0.2, 0.5, 1.33, 1.1},   // another outside medium
-    {0.25, -0.25, 0.4, 2.42, 1},   // diamond
+    {0.5, -0.5, 0.4, 1.5, 1},     // biconvex
+    {-0.4, 0.3, 0.1, 1.6, 1},     // biconcave (Fig. 1)
+    {0.6, 0.3, 0.3, 1.5, 1},      // meniscus
+    {0.0, 0.0, 0.5, 1.5, 1},      // plate
+    {0.3, -0.2, 0.5, 1.33, 1.1},  // another outside medium
+    {0.25, -0.25, 0.4, 2.42, 1},  // diamond
 };
 
 // ---- Property 1 -----------------------------------------------------------------------------
@@ -131,15 +131,19 @@ void CheckSnell(double tol) {
       continue;
     }
     ASSERT_EQ(r.status, Status::ok);
-    EXPECT_NEAR(double(length(r.s)), double(nu2), tol * 4) << i;               // |s'| = nu2
-    EXPECT_LT(Dist(tangential(r.s), tangential(s)), tol * 4) << i;             // nu1 sin = nu2 sin
-    EXPECT_GE(double(dot(r.s, o) * dot(s, o)), 0.0) << i;                      // same side
+    EXPECT_NEAR(double(length(r.s)), double(nu2), tol * 4) << i;    // |s'| = nu2
+    EXPECT_LT(Dist(tangential(r.s), tangential(s)), tol * 4) << i;  // nu1 sin = nu2 sin
+    EXPECT_GE(double(dot(r.s, o) * dot(s, o)), 0.0) << i;           // same side
   }
   EXPECT_GT(tir, 50);  // the sample does exercise total internal reflection
 }
 
-TEST(OpticsInterface, SnellInvariantsHoldToRoundingFloat) { CheckSnell<float>(1e-6); }
-TEST(OpticsInterface, SnellInvariantsHoldToRoundingDouble) { CheckSnell<double>(1e-14); }
+TEST(OpticsInterface, SnellInvariantsHoldToRoundingFloat) {
+  CheckSnell<float>(1e-6);
+}
+TEST(OpticsInterface, SnellInvariantsHoldToRoundingDouble) {
+  CheckSnell<double>(1e-14);
+}
 
 TEST(OpticsInterface, StableFormNearEqualIndices) {
   // nu2 = nu1 (1 + 1e-12) at normal incidence: the naive form cancels, the stable one does not.
@@ -192,8 +196,12 @@ void CheckExactAgainstReference(double tol) {
   }
 }
 
-TEST(OpticsExact, MatchesIndependentTracerDouble) { CheckExactAgainstReference<double>(1e-12); }
-TEST(OpticsExact, MatchesIndependentTracerFloat) { CheckExactAgainstReference<float>(2e-5); }
+TEST(OpticsExact, MatchesIndependentTracerDouble) {
+  CheckExactAgainstReference<double>(1e-12);
+}
+TEST(OpticsExact, MatchesIndependentTracerFloat) {
+  CheckExactAgainstReference<float>(2e-5);
+}
 TEST(OpticsExact, MatchesIndependentTracerLongDouble) {
   CheckExactAgainstReference<LD>(1e-15);
 }
@@ -236,8 +244,8 @@ TEST(OpticsExact, ReversibleBackwardTrace) {
 }
 
 TEST(OpticsExact, IndexOneLeavesEveryRayUnchanged) {
-  for (Model m : {Model::exact, Model::paraxial, Model::thin, Model::plate, Model::mirror,
-                  Model::none}) {
+  for (Model m :
+       {Model::exact, Model::paraxial, Model::thin, Model::plate, Model::mirror, Model::none}) {
     const Lens<double> lens{0.7, -0.3, 0.5, 1.0, 1.0};
     Rng rng{19};
     for (int i = 0; i < 200; ++i) {
@@ -389,8 +397,9 @@ TEST(OpticsThin, ErrorAgainstParaxialFallsAsThicknessVanishes) {
   EXPECT_NEAR(LogSlope(ds, errs), 1.0, 0.05);  // linear in d
   Lens<double> zero = base;
   for (const Ray<double>& r : rays) {  // d = 0: thin and paraxial agree to rounding
-    EXPECT_LT(Dist(Trace(zero, Model::thin, r).direction, Trace(zero, Model::paraxial, r).direction),
-              1e-15);
+    EXPECT_LT(
+        Dist(Trace(zero, Model::thin, r).direction, Trace(zero, Model::paraxial, r).direction),
+        1e-15);
   }
 }
 
@@ -520,8 +529,8 @@ TEST(OpticsFrame, DirectionOnlyTraceIsTraceWorldsDirectionBitForBit) {
         if (m == Model::mirror) {
           const Traced<double> r = ReflectEquivalentMirror(lens, *f, world);
           Vec3<double> e;
-          ASSERT_EQ(TraceWorldDirection(lens, m, *f, f->ToLensPoint(world.origin),
-                                        world.direction, e, /*equivalent_mirror=*/true),
+          ASSERT_EQ(TraceWorldDirection(lens, m, *f, f->ToLensPoint(world.origin), world.direction,
+                                        e, /*equivalent_mirror=*/true),
                     r.status);
           EXPECT_EQ(e, r.direction);
         }
@@ -533,8 +542,9 @@ TEST(OpticsFrame, DirectionOnlyTraceIsTraceWorldsDirectionBitForBit) {
 }
 
 // The batched trace (columns, several lanes wide) is TraceWorldDirection, to the bit: every
-// model (exact's plates, misses beyond the rim and total internal reflections included), each ray through its own lens and frame, failing rays included (the same
-// status), at lengths that leave vector tails and cross the chunks.
+// model (exact's plates, misses beyond the rim and total internal reflections included), each ray
+// through its own lens and frame, failing rays included (the same status), at lengths that leave
+// vector tails and cross the chunks.
 TEST(OpticsBatch, ColumnsTraceAsTraceWorldDirectionBitForBit) {
   Rng rng{47};
   for (std::size_t n : {std::size_t(1), std::size_t(7), std::size_t(64), std::size_t(203)}) {
@@ -548,7 +558,7 @@ TEST(OpticsBatch, ColumnsTraceAsTraceWorldDirectionBitForBit) {
         for (auto& v : col) v.resize(n);
         for (std::size_t i = 0; i < n; ++i) {
           Lens<double> l = kLenses[i % std::size(kLenses)];
-          l.rho1 *= rng.Uniform(0.5, 2);  // (every lens its own)
+          l.rho1 *= rng.Uniform(0.5, 2);   // (every lens its own)
           if (i % 9 == 4) l.nu_out = 1.8;  // denser outside: a plate reflects totally
           lenses[i] = l;
           frames[i] = *LensFrame<double>::Make(
@@ -557,22 +567,21 @@ TEST(OpticsBatch, ColumnsTraceAsTraceWorldDirectionBitForBit) {
           const Ray<double> local = RandomRay<double>(rng, 1.5, 1.0);
           origins[i] = local.origin + Vec3<double>(0, 0, rng.Uniform(-3, -0.5));
           dirs[i] = frames[i].ToWorldDirection(local.direction) * rng.Uniform(0.5, 2);
-          if (i % 17 == 5) dirs[i] = Vec3<double>(0);                // no direction
+          if (i % 17 == 5) dirs[i] = Vec3<double>(0);                  // no direction
           if (i % 23 == 7) dirs[i] = frames[i].u + 0.0 * frames[i].n;  // along the vertex plane
-          const double v[20] = {l.rho1, l.rho2, l.d, l.nu, l.nu_out,
-                                frames[i].u.x, frames[i].u.y, frames[i].u.z,
-                                frames[i].v.x, frames[i].v.y, frames[i].v.z,
-                                frames[i].n.x, frames[i].n.y, frames[i].n.z,
-                                origins[i].x, origins[i].y, origins[i].z,
-                                dirs[i].x, dirs[i].y, dirs[i].z};
+          const double v[20] = {l.rho1,        l.rho2,        l.d,           l.nu,
+                                l.nu_out,      frames[i].u.x, frames[i].u.y, frames[i].u.z,
+                                frames[i].v.x, frames[i].v.y, frames[i].v.z, frames[i].n.x,
+                                frames[i].n.y, frames[i].n.z, origins[i].x,  origins[i].y,
+                                origins[i].z,  dirs[i].x,     dirs[i].y,     dirs[i].z};
           for (int k = 0; k < 20; ++k) col[k][i] = v[k];
         }
         std::vector<double> ox(n), oy(n), oz(n);
         std::vector<std::int64_t> st(n);
         DirectionColumns c;
-        const double** in[20] = {&c.rho1, &c.rho2, &c.d, &c.nu, &c.nu_out, &c.ux, &c.uy,
-                                 &c.uz,   &c.vx,   &c.vy, &c.vz, &c.nx,    &c.ny, &c.nz,
-                                 &c.ox,   &c.oy,   &c.oz, &c.wx, &c.wy,    &c.wz};
+        const double** in[20] = {&c.rho1, &c.rho2, &c.d,  &c.nu, &c.nu_out, &c.ux, &c.uy,
+                                 &c.uz,   &c.vx,   &c.vy, &c.vz, &c.nx,     &c.ny, &c.nz,
+                                 &c.ox,   &c.oy,   &c.oz, &c.wx, &c.wy,     &c.wz};
         for (int k = 0; k < 20; ++k) *in[k] = col[k].data();
         c.out_x = ox.data();
         c.out_y = oy.data();
@@ -582,8 +591,7 @@ TEST(OpticsBatch, ColumnsTraceAsTraceWorldDirectionBitForBit) {
         int failed = 0;
         for (std::size_t i = 0; i < n; ++i) {
           Vec3<double> e(0);
-          const Status s =
-              TraceWorldDirection(lenses[i], m, frames[i], origins[i], dirs[i], e, eq);
+          const Status s = TraceWorldDirection(lenses[i], m, frames[i], origins[i], dirs[i], e, eq);
           ASSERT_EQ(std::int64_t(s), st[i]) << ToString(m) << " " << i;
           if (s != Status::ok) {
             ++failed;
@@ -611,8 +619,8 @@ TEST(OpticsBatch, FresnelColumnsAreFresnelDielectricBitForBit) {
     cos_i.push_back(rng.Uniform(-1.2, 1.2));
     eta.push_back(i % 3 == 0 ? 1 / rng.Uniform(1.0, 2.5) : rng.Uniform(1.0, 2.5));
   }
-  const double specials[][2] = {{1, 1.5},  {0, 1.5},   {-1, 1.5}, {1, 1},    {0.3, 1},
-                                {2, 1.5},  {NAN, 1.5}, {0.5, 0},  {0.5, -1}, {0.5, NAN},
+  const double specials[][2] = {{1, 1.5},   {0, 1.5},   {-1, 1.5},      {1, 1},    {0.3, 1},
+                                {2, 1.5},   {NAN, 1.5}, {0.5, 0},       {0.5, -1}, {0.5, NAN},
                                 {0.1, 0.5}, {0.9, 0.5}, {INFINITY, 1.5}};
   for (const auto& sp : specials) {
     cos_i.push_back(sp[0]);
@@ -640,8 +648,8 @@ TEST(OpticsSystem, TwoLensesInSeriesEqualChainedSingleTraces) {
   const Surface<double> system[] = {
       {l1.rho1, l1.nu, l1.d}, {l1.rho2, 1, gap}, {l2.rho1, l2.nu, l2.d}, {l2.rho2, 1, 0}};
   const RayMatrix<double> m_sys = ParaxialMatrix<double>(system, 1.0);
-  const RayMatrix<double> m_chain = ParaxialMatrix(l2) * TransferMatrix(gap, 1.0) *
-                                    ParaxialMatrix(l1);
+  const RayMatrix<double> m_chain =
+      ParaxialMatrix(l2) * TransferMatrix(gap, 1.0) * ParaxialMatrix(l1);
   EXPECT_NEAR(m_sys.a, m_chain.a, 1e-14);
   EXPECT_NEAR(m_sys.b, m_chain.b, 1e-14);
   EXPECT_NEAR(m_sys.c, m_chain.c, 1e-14);
@@ -650,8 +658,8 @@ TEST(OpticsSystem, TwoLensesInSeriesEqualChainedSingleTraces) {
   for (int i = 0; i < 200; ++i) {
     const Ray<double> r = RandomRay<double>(rng, 0.3, 0.1);
     const Vec3<double> u = r.direction / length(r.direction);
-    const PlaneRay<double> s = TraceExact<double>(system, 1.0, {r.origin.x, r.origin.y},
-                                                  {u.x, u.y}, u.z);
+    const PlaneRay<double> s =
+        TraceExact<double>(system, 1.0, {r.origin.x, r.origin.y}, {u.x, u.y}, u.z);
     const Traced<double> t1 = Trace(l1, Model::exact, r);
     ASSERT_EQ(s.status, Status::ok);
     ASSERT_EQ(t1.status, Status::ok);
@@ -676,7 +684,8 @@ TEST(OpticsDispersion, CauchyFitMatchesGltfClosedForm) {
       EXPECT_NEAR(fit.Index(kLambdaF) - fit.Index(kLambdaC), (nd - 1) / V, 1e-12);
       for (double lambda = 400; lambda <= 700; lambda += 25) {
         // KHR_materials_dispersion: max(nd + (nd - 1)/V (523655/lambda^2 - 1.5168), 1).
-        const double gltf = std::max(nd + (nd - 1) / V * (523655 / (lambda * lambda) - 1.5168), 1.0);
+        const double gltf =
+            std::max(nd + (nd - 1) / V * (523655 / (lambda * lambda) - 1.5168), 1.0);
         EXPECT_NEAR(fit.Index(lambda), gltf, 2e-5 * (nd - 1) / V * 100);
       }
     }

@@ -133,8 +133,7 @@ TEST(Quadric, TotalInternalReflectionIsFollowedBackOutThroughTheEntry) {
   ASSERT_GE(b * b - c, 0);
   const V at = entry + (-b - std::sqrt(b * b - c)) * inside;  // on the inner sphere
   const auto q2 = OsculatingQuadric<double>::Make(at, -at / 0.8, -1.25, -1.25, V(0, 1, 0));
-  EXPECT_EQ(TraceQuadrics(q1, q2, 1.0, nu, 1.0, o, d).status,
-            Status::total_internal_reflection);
+  EXPECT_EQ(TraceQuadrics(q1, q2, 1.0, nu, 1.0, o, d).status, Status::total_internal_reflection);
   const QuadricTraced<double> got = TraceQuadrics(q1, q2, 1.0, nu, 1.0, o, d, 1);
   ASSERT_EQ(got.status, Status::ok);
   EXPECT_TRUE(got.back);
@@ -161,11 +160,10 @@ TEST(Quadric, AnExtentEndsAFlatFloorAtTheFarWall) {
   // The entry on the cylinder, by hand.
   const double a = d.x * d.x + d.z * d.z, b = o.x * d.x + o.z * d.z, c = o.x * o.x + o.z * o.z - 1;
   const V entry = o + ((-b - std::sqrt(b * b - a * c)) / a) * d;
-  const auto q1 =
-      OsculatingQuadric<double>::Make(entry, glm::normalize(V(entry.x, 0, entry.z)), 1.0, 0.0,
-                                      V(-entry.z, 0, entry.x));
-  const auto q2 = OsculatingQuadric<double>::Make(V(0.3, 0, -0.5), V(0, -1, 0), 0.0, 0.0,
-                                                  V(1, 0, 0));
+  const auto q1 = OsculatingQuadric<double>::Make(entry, glm::normalize(V(entry.x, 0, entry.z)),
+                                                  1.0, 0.0, V(-entry.z, 0, entry.x));
+  const auto q2 =
+      OsculatingQuadric<double>::Make(V(0.3, 0, -0.5), V(0, -1, 0), 0.0, 0.0, V(1, 0, 0));
   V want;
   ASSERT_TRUE(TraceCylinder(o, d, 1, nu, &want));
   // Without it: the plane, met behind the far wall at grazing incidence, reflects totally.
@@ -198,8 +196,8 @@ TEST(Quadric, AnExtentsSurfaceStandsInFarFromAQuadricsPoint) {
   const auto q2 = OsculatingQuadric<double>::Make(far_point, far_point, 0.0, 0.0, V(1, 0, 0));
   int asked = 0;
   Extent<double> box{V(-1), V(1), nullptr};
-  box.surface = [&](const OsculatingQuadric<double>& met, const V& at, const V& normal)
-      -> std::optional<OsculatingQuadric<double>> {
+  box.surface = [&](const OsculatingQuadric<double>& met, const V& at,
+                    const V& normal) -> std::optional<OsculatingQuadric<double>> {
     EXPECT_GT(glm::dot(normal, met.n), -1.0);
     if (glm::length(at - met.p) < 0.05) return std::nullopt;
     ++asked;

@@ -149,13 +149,13 @@ TEST(ReferenceMirror, SphereAbovePlaneSeesTheAnalyticPlaneHit) {
         continue;
       }
       const glm::dvec3 got = PixelRgb(f, x, y);
-      const double err = std::max({std::abs(got.x - want.x), std::abs(got.y - want.y),
-                                   std::abs(got.z - want.z)});
+      const double err =
+          std::max({std::abs(got.x - want.x), std::abs(got.y - want.y), std::abs(got.z - want.z)});
       double& worst = r.y < 0 ? plane_err : sky_err;
       worst = std::max(worst, err);
-      EXPECT_LE(err, kTolerance) << "pixel " << x << " " << y << ": got " << got.x << " "
-                                 << got.y << " " << got.z << ", want " << want.x << " "
-                                 << want.y << " " << want.z;
+      EXPECT_LE(err, kTolerance) << "pixel " << x << " " << y << ": got " << got.x << " " << got.y
+                                 << " " << got.z << ", want " << want.x << " " << want.y << " "
+                                 << want.z;
     }
   std::printf("mirror sphere over a plane: %d plane pixels (max error %.3g), %d sky (%.3g)\n",
               plane_pixels, plane_err, sky_pixels, sky_err);

@@ -24,14 +24,14 @@
 namespace lensmap::reference {
 namespace {
 
-using scene::Diffuse;
 using optics::FresnelDielectric;
+using render::Frame;
+using render::RenderSettings;
+using scene::Diffuse;
 using scene::Emissive;
 using scene::Environment;
-using render::Frame;
 using scene::Glass;
 using scene::Mirror;
-using render::RenderSettings;
 using scene::Scene;
 
 // ---- Fresnel ----------------------------------------------------------------------------------

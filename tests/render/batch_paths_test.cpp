@@ -92,7 +92,8 @@ TEST(BatchPaths, ViewRaysAreViewRays) {
   std::vector<double> x(n), y(n), z(n);
   render::ViewRays(cam, fx.data(), fy.data(), n, x.data(), y.data(), z.data());
   for (std::size_t k = 0; k < n; ++k) {
-    const glm::dvec3 want = render::ViewRay(cam, render::FromFixed(fx[k]), render::FromFixed(fy[k]));
+    const glm::dvec3 want =
+        render::ViewRay(cam, render::FromFixed(fx[k]), render::FromFixed(fy[k]));
     ASSERT_EQ(x[k], want.x) << k;
     ASSERT_EQ(y[k], want.y) << k;
     ASSERT_EQ(z[k], want.z) << k;

@@ -248,8 +248,8 @@ TEST(RenderGlass, MirrorModelIsThePreMirroredMapsLookupPerPixel) {
     for (int x = 0; x < 80; ++x) {
       if (Px(f, x, y)[3] == 0) continue;
       const glm::dvec3 d = glm::normalize(cam.RayDirection(x + 0.5, y + 0.5));
-      const auto t = optics::ReflectEquivalentMirror(ls.lens, ls.frame,
-                                                     optics::Ray<double>{cam.position, d});
+      const auto t =
+          optics::ReflectEquivalentMirror(ls.lens, ls.frame, optics::Ray<double>{cam.position, d});
       if (t.status != optics::Status::ok) continue;
       const glm::vec3 want = mirrored.Lookup(glm::vec3(t.direction));
       for (int k = 0; k < 3; ++k) ASSERT_EQ(Px(f, x, y)[k], want[k]) << x << "," << y;

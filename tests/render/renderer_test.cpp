@@ -109,7 +109,7 @@ TEST(RenderRaster, TopLeftFillRule) {
   EXPECT_FALSE(covered(4, 2));  // right edge
   EXPECT_TRUE(covered(0, 0));   // top-left corner
   EXPECT_FALSE(covered(4, 4));
-  EXPECT_TRUE(covered(2, 2));   // the shared diagonal: exactly one of the two
+  EXPECT_TRUE(covered(2, 2));  // the shared diagonal: exactly one of the two
   std::array<std::int64_t, 3> e;
   EXPECT_NE(Covers(s1, ToFixed(2), ToFixed(2), e), Covers(s2, ToFixed(2), ToFixed(2), e));
 }
@@ -152,9 +152,9 @@ TEST(RenderRaster, CullsTrianglesThatMissEverySample) {
   // A kept triangle's pixel box holds only pixels whose samples can lie in its box.
   EdgeSetup s;
   bool back = false;
-  ASSERT_TRUE(SetupTriangle({ToFixed(glm::dvec2(1.6, 1.2)), ToFixed(glm::dvec2(3.4, 1.2)),
-                             ToFixed(glm::dvec2(1.6, 3.4))},
-                            centres, s, back));
+  ASSERT_TRUE(SetupTriangle(
+      {ToFixed(glm::dvec2(1.6, 1.2)), ToFixed(glm::dvec2(3.4, 1.2)), ToFixed(glm::dvec2(1.6, 3.4))},
+      centres, s, back));
   EXPECT_EQ(s.min_x, 2);
   EXPECT_EQ(s.max_x, 2);
   EXPECT_EQ(s.min_y, 1);
@@ -182,7 +182,8 @@ TEST(RenderRaster, NearPlaneClippingKeepsTheVisiblePart) {
   int shared = 0;
   for (int i = 0; i < p1.count; ++i)
     for (int j = 0; j < p2.count; ++j)
-      if (std::abs(p1.v[i].clip.w - 0.1) < 1e-12 && std::memcmp(&p1.v[i].clip, &p2.v[j].clip, sizeof(glm::dvec4)) == 0)
+      if (std::abs(p1.v[i].clip.w - 0.1) < 1e-12 &&
+          std::memcmp(&p1.v[i].clip, &p2.v[j].clip, sizeof(glm::dvec4)) == 0)
         ++shared;
   EXPECT_EQ(shared, 1);
 }

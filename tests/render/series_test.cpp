@@ -6,8 +6,8 @@
 #include <glm/geometric.hpp>
 
 #include <cmath>
-#include <limits>
 #include <cstring>
+#include <limits>
 
 #include "env_test_util.h"
 #include "mesh/cavity.h"
@@ -100,8 +100,8 @@ struct ShellRender {
       Object& o = scene.objects.back();
       for (std::size_t i = 0; i < o.curvature.size(); ++i) {
         const glm::dvec3 n = o.mesh.normals[i];
-        const glm::dvec3 t = glm::cross(n, std::abs(n.x) < 0.9 ? glm::dvec3(1, 0, 0)
-                                                                : glm::dvec3(0, 1, 0));
+        const glm::dvec3 t =
+            glm::cross(n, std::abs(n.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0));
         o.principal.push_back({o.curvature[i], o.curvature[i], glm::vec3(glm::normalize(t))});
       }
     }
@@ -236,9 +236,9 @@ TEST(Series, GlassBehindGlassAtQuadricsIsOneSeries) {
           bb = glm::dot(rel, d);
           cc = glm::dot(rel, rel) - radius[b] * radius[b];
           o += (side == 0 ? -bb - std::sqrt(bb * bb - cc) : -bb + std::sqrt(bb * bb - cc)) * d;
-          const optics::Interaction<double> r = optics::Refract(
-              d * (side == 0 ? 1.0 : 1.5), (o - centre[b]) / radius[b], side == 0 ? 1.0 : 1.5,
-              side == 0 ? 1.5 : 1.0);
+          const optics::Interaction<double> r =
+              optics::Refract(d * (side == 0 ? 1.0 : 1.5), (o - centre[b]) / radius[b],
+                              side == 0 ? 1.0 : 1.5, side == 0 ? 1.5 : 1.0);
           ok = r.status == optics::Status::ok;
           d = glm::normalize(r.s);
         }
@@ -272,7 +272,6 @@ TEST(Series, TheLayerLimitCutsAndCounts) {
   EXPECT_EQ(all.series_cut, 0);
   EXPECT_EQ(all.series_samples, st.series_samples);
 }
-
 
 // The exact path through a glass shell between concentric spheres (outer radius 1, inner
 // `inner`, index nu): refraction, and total internal reflection where Snell has no ray, up to
@@ -526,8 +525,10 @@ TEST(Series, AnObjectLensFallsBackToItsParaxialMatrix) {
       const std::size_t i = std::size_t(y) * 48 + x;
       if (fe.directions[i] == glm::vec3(0)) continue;
       const glm::dvec3 v = glm::normalize(cam.RayDirection(x + 0.5, y + 0.5));
-      if (AngleDeg(glm::dvec3(fe.directions[i]), v) < 1e-3) ++straight;
-      else paraxial += fe.directions[i] == fp.directions[i];
+      if (AngleDeg(glm::dvec3(fe.directions[i]), v) < 1e-3)
+        ++straight;
+      else
+        paraxial += fe.directions[i] == fp.directions[i];
     }
   EXPECT_EQ(paraxial + straight, failed);
   EXPECT_GT(paraxial, failed / 3);  // (measured 592 of 1296)
@@ -545,16 +546,16 @@ Object GlassRod() {
   for (const glm::dvec3& n : rod.mesh.normals) {
     const bool side = std::abs(n.y) < 0.5;
     rod.curvature.push_back(side ? float(1 / 0.6) : 0.0f);
-    rod.principal.push_back({side ? float(1 / 0.3) : 0.0f, 0.0f,
-                             glm::vec3(glm::cross(glm::dvec3(0, 1, 0), n))});
+    rod.principal.push_back(
+        {side ? float(1 / 0.3) : 0.0f, 0.0f, glm::vec3(glm::cross(glm::dvec3(0, 1, 0), n))});
   }
   return rod;
 }
 
-// The rod from (0, camera_y, 4) toward (0, look_y, 0), 64x64 pixels, one sample per pixel: over the pixels whose
-// straight ray crosses the side twice between y_lo and y_hi, the mean angle to an analytic trace through the
-// cylinder (Snell at its two crossings, in double), the largest change of the direction's y
-// component (0 through a cylinder about y) and the samples counted `quadric`.
+// The rod from (0, camera_y, 4) toward (0, look_y, 0), 64x64 pixels, one sample per pixel: over the
+// pixels whose straight ray crosses the side twice between y_lo and y_hi, the mean angle to an
+// analytic trace through the cylinder (Snell at its two crossings, in double), the largest change
+// of the direction's y component (0 through a cylinder about y) and the samples counted `quadric`.
 struct RodMeasure {
   double mean_deg = 0, max_dy = 0;
   long long quadric = 0;
@@ -586,7 +587,8 @@ RodMeasure MeasureRod(const Object& rod, RenderModel model, double camera_y = 0.
       // The straight ray's crossings of the infinite cylinder, both on the side (|y| < 1.2).
       const double a = v.x * v.x + v.z * v.z, b = cam.position.x * v.x + cam.position.z * v.z;
       const double c = glm::dot(glm::dvec2(cam.position.x, cam.position.z),
-                                glm::dvec2(cam.position.x, cam.position.z)) - 0.09;
+                                glm::dvec2(cam.position.x, cam.position.z)) -
+                       0.09;
       if (b * b - a * c <= 0) continue;
       const double root = std::sqrt(b * b - a * c);
       const double t1 = (-b - root) / a, t2 = (-b + root) / a;
@@ -598,7 +600,10 @@ RodMeasure MeasureRod(const Object& rod, RenderModel model, double camera_y = 0.
       for (int i = 0; i < 2 && ok; ++i) {
         const double aa = d.x * d.x + d.z * d.z, bb = o2.x * d.x + o2.z * d.z;
         const double cc = o2.x * o2.x + o2.z * o2.z - 0.09, disc = bb * bb - aa * cc;
-        if (disc < 0) { ok = false; break; }
+        if (disc < 0) {
+          ok = false;
+          break;
+        }
         o2 += ((i == 0 ? -1 : 1) * std::sqrt(disc) - bb) / aa * d;
         glm::dvec3 nn = glm::normalize(glm::dvec3(o2.x, 0, o2.z));
         const optics::Interaction<double> r =

@@ -24,8 +24,8 @@ using namespace scene;  // the scene description the tests build
 // v = -z / depth (v up the image = away from the camera).
 mesh::TriangleMesh FloorQuad(double depth, double half_width = 1) {
   mesh::TriangleMesh m;
-  m.positions = {{-half_width, 0, 0}, {half_width, 0, 0}, {half_width, 0, -depth},
-                 {-half_width, 0, -depth}};
+  m.positions = {
+      {-half_width, 0, 0}, {half_width, 0, 0}, {half_width, 0, -depth}, {-half_width, 0, -depth}};
   m.normals.assign(4, glm::dvec3(0, 1, 0));
   m.faces = {{0, 1, 2}, {0, 2, 3}};
   m.uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
@@ -48,7 +48,9 @@ std::shared_ptr<const Texture> RampTexture(int n) {
 }
 
 // The value a clamped ramp of n texels has at coordinate t.
-double Ramp(double t, int n) { return std::clamp(t * n - 0.5, 0.0, n - 1.0) / (n - 1); }
+double Ramp(double t, int n) {
+  return std::clamp(t * n - 0.5, 0.0, n - 1.0) / (n - 1);
+}
 
 Emissive TexturedEmissive(std::shared_ptr<const Texture> t, TextureFilter filter) {
   Emissive e;
@@ -103,10 +105,13 @@ TEST(RenderTexture, CoordinatesArePerspectiveCorrect) {
         // The uv AOV: the coordinates themselves, under the same snapping bound.
         const double uv_slope = std::abs((q.x + 1) / 2 - u) + std::abs(-q.z / depth - v);
         const double uv_bound = uv_slope / 128 + 1e-6;
-        worst_uv = std::max(worst_uv, std::max(std::abs(px[4] - u), std::abs(px[5] - v)) / uv_bound);
-        const float* tp = traced.pixels.data() + (std::size_t(y) * cam.width + x) * traced.channels();
-        worst_traced_uv = std::max(
-            worst_traced_uv, std::max(std::abs(tp[4] - u), std::abs(tp[5] - v)) / (1e-6 + 1e-6 * uv_slope));
+        worst_uv =
+            std::max(worst_uv, std::max(std::abs(px[4] - u), std::abs(px[5] - v)) / uv_bound);
+        const float* tp =
+            traced.pixels.data() + (std::size_t(y) * cam.width + x) * traced.channels();
+        worst_traced_uv =
+            std::max(worst_traced_uv,
+                     std::max(std::abs(tp[4] - u), std::abs(tp[5] - v)) / (1e-6 + 1e-6 * uv_slope));
         ++checked;
         if (x == cam.width / 2) {
           const glm::dvec3 d0 = cam.RayDirection(x + 0.5, y - 0.5),
@@ -132,7 +137,8 @@ TEST(RenderTexture, CoordinatesArePerspectiveCorrect) {
 std::shared_ptr<const Texture> Checker(int n, int cells) {
   std::vector<float> px(std::size_t(n) * n);
   for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) px[std::size_t(j) * n + i] = ((i * cells / n + j * cells / n) % 2) ? 0.9f : 0.1f;
+    for (int i = 0; i < n; ++i)
+      px[std::size_t(j) * n + i] = ((i * cells / n + j * cells / n) % 2) ? 0.9f : 0.1f;
   return *Texture::Make(n, n, 1, px);
 }
 
@@ -172,7 +178,7 @@ TEST(RenderTexture, FootprintsMatchTheReferenceRayDifferentials) {
   }
   EXPECT_GT(count, 3000);
   EXPECT_LT(sum / count, 1e-3);  // measured 3.1e-4
-  EXPECT_LT(worst, 0.01);  // measured 2.7e-3
+  EXPECT_LT(worst, 0.01);        // measured 2.7e-3
 }
 
 TEST(RenderTexture, GrazingCheckerboardDoesNotAlias) {

@@ -53,8 +53,8 @@ TEST(Absorption, NoLengthOrNoDistanceTransmitsEverything) {
     EXPECT_EQ(none.Transmittance(5.0), glm::vec3(1.0f)) << d;
   }
   // An infinite length: the absorbing channels go to 0, the others stay.
-  const glm::vec3 inf = Of({0.5f, 1.0f, 0.0f}, 1.0f).Transmittance(
-      std::numeric_limits<double>::infinity());
+  const glm::vec3 inf =
+      Of({0.5f, 1.0f, 0.0f}, 1.0f).Transmittance(std::numeric_limits<double>::infinity());
   EXPECT_EQ(inf, glm::vec3(0.0f, 1.0f, 0.0f));
 }
 

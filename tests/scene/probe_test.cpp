@@ -115,7 +115,9 @@ bool Finite(const glm::dvec3& v) {
   return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
 }
 
-double TexelAngle(int n) { return 0.5 * std::numbers::pi / n; }
+double TexelAngle(int n) {
+  return 0.5 * std::numbers::pi / n;
+}
 
 bool Finite(const glm::vec3& v) {
   return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
@@ -212,8 +214,8 @@ TEST(ProbeTest, LookupFromTheProbePointIsThePlainCubeLookup) {
   const glm::dvec3 o(0.5, -0.25, 2.0);
   const DistanceProbe probe = MixedProbe(n, o);
   std::mt19937_64 rng(4);
-  std::vector<glm::dvec3> dirs = {{1, 0, 0}, {0, -1, 0}, {0, 0, -1}, {1, 1, 1},  {-1, 1, 0},
-                                  {1, -1, 1}, {0, -1, 1e-9}, {0.3, -2, 5}};
+  std::vector<glm::dvec3> dirs = {{1, 0, 0},  {0, -1, 0}, {0, 0, -1},    {1, 1, 1},
+                                  {-1, 1, 0}, {1, -1, 1}, {0, -1, 1e-9}, {0.3, -2, 5}};
   for (int k = 0; k < 3000; ++k) dirs.push_back(RandomUnit(rng) * 3.0);
   int env = 0;
   for (const glm::dvec3& s : dirs) {
@@ -264,8 +266,8 @@ TEST(ProbeTest, SphereAroundTheProbePointHitsTheExitPoint) {
     const double r = radius * (k % 3 == 0 ? 0.99 + 0.0099 * u(rng) : 0.99 * u(rng));
     const glm::dvec3 p = o + r * e;
     glm::dvec3 s = RandomUnit(rng);
-    if (k % 50 == 1) s = e;  // radially outward
-    if (k % 50 == 2) s = -e;  // through o
+    if (k % 50 == 1) s = e;                            // radially outward
+    if (k % 50 == 2) s = -e;                           // through o
     if (k % 50 == 3) s = -e + 1e-9 * RandomUnit(rng);  // nearly through o
     const double t = InsideSphere(o, radius, p, s);
     const glm::dvec3 x = p + t * s;
@@ -459,9 +461,9 @@ std::vector<DistanceProbe> TestProbes() {
     probe.map = envmap::MakeCubeMap(n, 4);
     for (auto& face : probe.map.faces) {
       for (std::size_t k = 0; k < face.size(); ++k) {
-        face[k] = k % 4 != 3          ? float(u(rng))
-                  : u(rng) < 0.2      ? specials[rng() % std::size(specials)]
-                                      : float(std::exp(6 * u(rng) - 3));
+        face[k] = k % 4 != 3     ? float(u(rng))
+                  : u(rng) < 0.2 ? specials[rng() % std::size(specials)]
+                                 : float(std::exp(6 * u(rng) - 3));
       }
     }
     probes.push_back(probe);
@@ -504,7 +506,7 @@ TEST(ProbeTest, CoarseBoundIsConservative) {
       const double major = std::max({std::abs(d.x), std::abs(d.y), std::abs(d.z)});
       auto sign = [&] { return u(rng) > 0 ? 1.0 : -1.0; };
       if (k % 3 == 1) d[rng() % 3] = sign() * major;            // two major components: an edge
-      if (k % 3 == 2) d = glm::dvec3(sign(), sign(), sign());  // a corner
+      if (k % 3 == 2) d = glm::dvec3(sign(), sign(), sign());   // a corner
       d = glm::normalize(d + 1e-7 * u(rng) * RandomUnit(rng));  // on or next to them
       const double w = std::max(BilinearInverse(probe.map, d), NearestInverse(probe.map, d));
       for (int j = 0; j < 3; ++j) {

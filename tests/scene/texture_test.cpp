@@ -36,8 +36,8 @@ glm::dvec2 Centre(double i, double j, int w, int h) {
 
 TEST(Texture, RejectsBadInput) {
   EXPECT_FALSE(Texture::Make(0, 4, 3, std::vector<float>(0)).ok());
-  EXPECT_FALSE(Texture::Make(Texture::kMaxSide + 1, 1, 1,
-                             std::vector<float>(Texture::kMaxSide + 1)).ok());
+  EXPECT_FALSE(
+      Texture::Make(Texture::kMaxSide + 1, 1, 1, std::vector<float>(Texture::kMaxSide + 1)).ok());
   EXPECT_FALSE(Texture::Make(2, 2, 3, std::vector<float>(11)).ok());  // too few
   std::vector<float> px(12, 0.5f);
   px[7] = std::nanf("");
@@ -109,8 +109,7 @@ TEST(Texture, BilinearHitsTexelCentresAndReproducesLinearFunctions) {
   TextureSampler s;
   s.wrap_u = s.wrap_v = TextureWrap::clamp;
   for (int j = 0; j < h; ++j)
-    for (int i = 0; i < w; ++i)
-      EXPECT_EQ(t->Bilinear(0, Centre(i, j, w, h), s), t->Texel(0, i, j));
+    for (int i = 0; i < w; ++i) EXPECT_EQ(t->Bilinear(0, Centre(i, j, w, h), s), t->Texel(0, i, j));
   // Between interior centres: the linear function itself.
   for (double i = 0; i <= w - 1; i += 0.37)
     for (double j = 0; j <= h - 1; j += 0.29)

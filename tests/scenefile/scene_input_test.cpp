@@ -28,8 +28,9 @@ bool Contains(const std::string& s, const std::string& part) {
   return s.find(part) != std::string::npos;
 }
 
-std::string Nested(int depth) { return std::string(depth, '[') + std::string(depth, ']'); }
-
+std::string Nested(int depth) {
+  return std::string(depth, '[') + std::string(depth, ']');
+}
 
 // A small valid scene with `rest` (JSON members) after its camera.
 std::string Scene(const std::string& rest) {
@@ -60,15 +61,17 @@ void ExpectSceneErrors(const TempDir& dir, const std::vector<test::SceneErrorCas
 TEST(SceneInput, JsonIsBoundedKeysUniqueAndPathsWithoutNul) {
   {
     TempDir dir;
-    ExpectSceneErrors(dir, {
-        {Scene(R"(, "comment": )" + Nested(100000)),
-         ": comment[0][0][0][0][0][0][0]...: nested deeper than 256 arrays and objects"},
-        {R"({"camera": {"width": 32, "height": 24, "width": 16}})",
-         ":1:40: camera.width: duplicate key \"width\" (first at 1:13)"},
-        {WithObject(R"({"sphere": {}})", R"({"mirror": {}, "mirror": {"tint": [1, 0, 0]}})"),
-         "objects[0].material.mirror: duplicate key \"mirror\""},
-        {Scene(R"(, "ambient": [1, 1, 1e400])"), "ambient[2]: non-finite number"},
-    });
+    ExpectSceneErrors(
+        dir,
+        {
+            {Scene(R"(, "comment": )" + Nested(100000)),
+             ": comment[0][0][0][0][0][0][0]...: nested deeper than 256 arrays and objects"},
+            {R"({"camera": {"width": 32, "height": 24, "width": 16}})",
+             ":1:40: camera.width: duplicate key \"width\" (first at 1:13)"},
+            {WithObject(R"({"sphere": {}})", R"({"mirror": {}, "mirror": {"tint": [1, 0, 0]}})"),
+             "objects[0].material.mirror: duplicate key \"mirror\""},
+            {Scene(R"(, "ambient": [1, 1, 1e400])"), "ambient[2]: non-finite number"},
+        });
   }
   {  // a NUL in any file name
     TempDir dir;
@@ -76,17 +79,19 @@ TEST(SceneInput, JsonIsBoundedKeysUniqueAndPathsWithoutNul) {
     fs::copy_file(kData / "meshes" / "icosphere.obj", dir / "ball.obj");
     fs::copy_file(kData / "textures" / "checker.png", dir / "checker.png");
     const std::string nul = "a file name must not hold a NUL character (\\u0000)";
-    ExpectSceneErrors(dir, {
-        {Scene(R"(, "environment": {"image": "env.exr\u0000x"})"), "environment.image: " + nul},
-        {WithObject(R"({"file": "ball.obj\u0000.ply"})", R"({"mirror": {}})"),
-         "objects[0].mesh.file: " + nul},
-        {WithObject(R"({"file": {"path": "ball.obj\u0000"}})", R"({"mirror": {}})"),
-         "objects[0].mesh.file.path: " + nul},
-        {WithObject(R"({"sphere": {}})", R"({"diffuse": {"texture": "checker.png\u0000"}})"),
-         "objects[0].material.diffuse.texture: " + nul},
-        {Scene(R"(, "render": {"output": "out.exr\u0000.png"})"), "render.output: " + nul},
-        {Scene(R"(, "render": {"preview": "p.png\u0000"})"), "render.preview: " + nul},
-    });
+    ExpectSceneErrors(
+        dir,
+        {
+            {Scene(R"(, "environment": {"image": "env.exr\u0000x"})"), "environment.image: " + nul},
+            {WithObject(R"({"file": "ball.obj\u0000.ply"})", R"({"mirror": {}})"),
+             "objects[0].mesh.file: " + nul},
+            {WithObject(R"({"file": {"path": "ball.obj\u0000"}})", R"({"mirror": {}})"),
+             "objects[0].mesh.file.path: " + nul},
+            {WithObject(R"({"sphere": {}})", R"({"diffuse": {"texture": "checker.png\u0000"}})"),
+             "objects[0].material.diffuse.texture: " + nul},
+            {Scene(R"(, "render": {"output": "out.exr\u0000.png"})"), "render.output: " + nul},
+            {Scene(R"(, "render": {"preview": "p.png\u0000"})"), "render.preview: " + nul},
+        });
   }
 }
 
@@ -98,27 +103,31 @@ TEST(SceneInput, InputsThatAreNotFilesAreNamed) {
     fs::create_symlink(dir / "loop.obj", dir / "loop2.obj");
     ASSERT_EQ(::mkfifo((dir / "fifo.exr").c_str(), 0600), 0);
     const std::string loop = "': a symlink loop (too many levels of symbolic links)";
-    ExpectSceneErrors(dir, {
-        {Scene(R"(, "environment": {"image": "/dev/zero"})"),
-         "environment.image: environment image '/dev/zero' is a device, not a file"},
-        {Scene(R"(, "environment": {"image": "fifo.exr"})"),
-         "environment.image: environment image '" + (dir / "fifo.exr").string() + "' is a FIFO"},
-        {Scene(R"(, "environment": {"image": "loop.obj"})"),
-         "environment.image: environment image '" + (dir / "loop.obj").string() + loop},
-        {WithObject(R"({"file": "loop.obj"})", R"({"mirror": {}})"),
-         ":1:116: objects[0].mesh.file: mesh file '" + (dir / "loop.obj").string() + loop},
-        {WithObject(R"({"file": "/dev/zero"})", R"({"mirror": {}})"),
-         "objects[0].mesh.file: mesh file '/dev/zero' is a device, not a file"},
-        {WithObject(R"({"file": {}})", R"({"mirror": {}})"),
-         "objects[0].mesh.file: missing \"path\""},
-        {WithObject(R"({"box": {}})", R"({"diffuse": {"texture": "/dev/zero"}})"),
-         "objects[0].material.diffuse.texture: texture image '/dev/zero' is a device, not a file"},
-        {WithObject(R"({"box": {}})", R"({"diffuse": {"texture": "folder.png"}})"),
-         "texture image '" + (dir / "folder.png").string() + "' is a folder, not a file"},
-        {WithObject(R"({"box": {}})", R"({"diffuse": {"texture": {"image": "loop.obj"}}})"),
-         "objects[0].material.diffuse.texture.image: texture image '" +
-             (dir / "loop.obj").string() + loop},
-    });
+    ExpectSceneErrors(
+        dir,
+        {
+            {Scene(R"(, "environment": {"image": "/dev/zero"})"),
+             "environment.image: environment image '/dev/zero' is a device, not a file"},
+            {Scene(R"(, "environment": {"image": "fifo.exr"})"),
+             "environment.image: environment image '" + (dir / "fifo.exr").string() +
+                 "' is a FIFO"},
+            {Scene(R"(, "environment": {"image": "loop.obj"})"),
+             "environment.image: environment image '" + (dir / "loop.obj").string() + loop},
+            {WithObject(R"({"file": "loop.obj"})", R"({"mirror": {}})"),
+             ":1:116: objects[0].mesh.file: mesh file '" + (dir / "loop.obj").string() + loop},
+            {WithObject(R"({"file": "/dev/zero"})", R"({"mirror": {}})"),
+             "objects[0].mesh.file: mesh file '/dev/zero' is a device, not a file"},
+            {WithObject(R"({"file": {}})", R"({"mirror": {}})"),
+             "objects[0].mesh.file: missing \"path\""},
+            {WithObject(R"({"box": {}})", R"({"diffuse": {"texture": "/dev/zero"}})"),
+             "objects[0].material.diffuse.texture: texture image '/dev/zero' is a device, not a "
+             "file"},
+            {WithObject(R"({"box": {}})", R"({"diffuse": {"texture": "folder.png"}})"),
+             "texture image '" + (dir / "folder.png").string() + "' is a folder, not a file"},
+            {WithObject(R"({"box": {}})", R"({"diffuse": {"texture": {"image": "loop.obj"}}})"),
+             "objects[0].material.diffuse.texture.image: texture image '" +
+                 (dir / "loop.obj").string() + loop},
+        });
   }
   {  // the scene file itself
     TempDir dir;
@@ -145,8 +154,7 @@ std::string CompareScene(const std::string& compare) {
 "compare": )" + compare);
 }
 std::string Part(const std::string& name, const std::string& rest = "") {
-  return R"({"name": ")" + name + R"(", "box": {"min": [0, 0, 0], "max": [1, 1, 1]})" + rest +
-         "}";
+  return R"({"name": ")" + name + R"(", "box": {"min": [0, 0, 0], "max": [1, 1, 1]})" + rest + "}";
 }
 
 TEST(SceneInput, CompareParts) {

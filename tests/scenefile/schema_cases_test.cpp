@@ -8,8 +8,8 @@
 #include <string>
 
 #include "scenefile/scene_file.h"
-#include "test_util.h"
 #include "test_paths.h"
+#include "test_util.h"
 
 namespace lensmap::scenefile {
 namespace {

@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "io/image.h"
-#include "test_util.h"
 #include "test_paths.h"
+#include "test_util.h"
 
 namespace lensmap::test {
 
@@ -18,26 +18,27 @@ namespace lensmap::test {
 // fitted), in the courtyard, the camera moving over `path` (camera.path's JSON text, empty: a
 // static camera), `width` x `height` pixels, `spp` samples.
 inline std::string FramesSceneText(const std::string& path, int width = 32, int height = 24,
-                                   int spp = 1,
-                                   const std::string& interpolation = "catmull-rom") {
+                                   int spp = 1, const std::string& interpolation = "catmull-rom") {
   const std::string data = std::string(LENSMAP_SOURCE_DIR) + "/data";
   std::string camera = R"("position": [0, 1.2, 4], "look_at": [0, 0.4, 0], "vfov_deg": 40, )"
                        R"("width": )" +
                        std::to_string(width) + R"(, "height": )" + std::to_string(height);
-  if (!path.empty())
-    camera += R"(, "interpolation": ")" + interpolation + R"(", "path": )" + path;
+  if (!path.empty()) camera += R"(, "interpolation": ")" + interpolation + R"(", "path": )" + path;
   return R"({"camera": {)" + camera + R"(},
-  "environment": {"image": ")" + data + R"(/envmaps/courtyard_512.exr", "layout": "latlong"},
+  "environment": {"image": ")" +
+         data + R"(/envmaps/courtyard_512.exr", "layout": "latlong"},
   "objects": [
     {"name": "ball", "mesh": {"sphere": {"radius": 0.5, "subdivisions": 3}},
      "transform": {"translate": [-0.5, 0.5, 0]}, "material": {"glass": {"ior": 1.5}}},
-    {"name": "mesh", "mesh": {"file": ")" + data + R"(/meshes/icosphere.obj"},
+    {"name": "mesh", "mesh": {"file": ")" +
+         data + R"(/meshes/icosphere.obj"},
      "transform": {"translate": [0.6, 0.4, 0.3], "scale": 0.4},
      "material": {"glass": {"ior": 1.33, "lens": "local"}}},
     {"name": "floor", "mesh": {"box": {"size": [4, 0.05, 4]}},
      "transform": {"translate": [0, -0.025, 0]},
      "material": {"diffuse": {"color": [0.6, 0.6, 0.55]}}}],
-  "render": {"spp": )" + std::to_string(spp) + R"(, "tile": 16, "near_field": {"face_size": 32}}})";
+  "render": {"spp": )" +
+         std::to_string(spp) + R"(, "tile": 16, "near_field": {"face_size": 32}}})";
 }
 
 // A path around the objects: keys at frames 1, 4 and 8.
