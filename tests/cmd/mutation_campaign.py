@@ -32,7 +32,7 @@ import subprocess
 import sys
 import tempfile
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # tests/cmd/ -> the tree
 DATA = os.path.join(ROOT, "data")
 
 KINDS = ["crash", "hang", "internal_error", "silent_accept", "partial_output", "bad_output",
