@@ -51,6 +51,7 @@ std::optional<CubemapOp> ParseRotate(const std::string& text) {
 std::vector<std::string> FilesOf(const std::string& path) {
   if (!envmap::HasFacePattern(path)) return {path};
   std::vector<std::string> files;
+  files.reserve(6);
   for (int f = 0; f < 6; ++f) files.push_back(envmap::FacePath(path, f));
   return files;
 }

@@ -36,7 +36,9 @@ constexpr Entry kSubcommands[] = {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+namespace {
+
+int Main(int argc, char** argv) {
   CLI::App app{"lensmap: refraction through glass as cheap as a reflection lookup"};
   app.set_version_flag("--version", std::string("lensmap ") + LENSMAP_VERSION);
   app.require_subcommand(1);
@@ -75,4 +77,18 @@ int main(int argc, char** argv) {
     }
   }
   return lensmap::cli::kExitUsage;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // (What a subcommand throws is caught in Main; this catches what setting up the command line
+  // throws, such as an allocation failure.)
+  try {
+    return Main(argc, argv);
+  } catch (const std::exception& e) {
+    return lensmap::cli::Fail("lensmap", std::string("internal error: ") + e.what());
+  } catch (...) {
+    return lensmap::cli::Fail("lensmap", "internal error");
+  }
 }

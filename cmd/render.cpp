@@ -183,8 +183,10 @@ int RenderFrame(const RenderOptions& opt, render::RenderSettings rs, const Prepa
   if (!frame_or) return Fail("render", where + ": " + frame_or.error().message);
   render::Frame& frame = *frame_or;
 
-  // (The pixels move into the image, not copied: the frame can be most of memory. The
-  // frame's sizes and region stay.)
+  // (The pixels move into the image, not copied: the frame can be most of memory. Its sizes
+  // and region, for the report, are read before.)
+  const int full_width = frame.full_width, full_height = frame.full_height;
+  const render::Region region = frame.region;
   io::Image img = render::FrameToImage(
       std::move(frame), {std::filesystem::absolute(opt.scene).string(),
                          std::string(scene::ModelName(rs.model)), rs.spp, stats.seconds});
@@ -228,9 +230,9 @@ int RenderFrame(const RenderOptions& opt, render::RenderSettings rs, const Prepa
     if (job.frame) j["frame"] = *job.frame;
     j["seconds"] = stats.seconds;
     j["cpu_seconds"] = stats.cpu_seconds;
-    j["width"] = frame.full_width;
-    j["height"] = frame.full_height;
-    j["region"] = {frame.region.x0, frame.region.y0, frame.region.x1, frame.region.y1};
+    j["width"] = full_width;
+    j["height"] = full_height;
+    j["region"] = {region.x0, region.y0, region.x1, region.y1};
     j["spp"] = rs.spp;
     j["triangles"] = stats.triangles;
     j["threads"] = stats.threads;
@@ -463,6 +465,8 @@ int RenderJobs(const RenderOptions& opt, const render::RenderSettings& rs, scene
     auto it = prepared.find(sides[i + 1]);
     if (it == prepared.end()) {
       const auto p0 = std::chrono::steady_clock::now();
+      // (sc is moved on the first pass alone: prepared is empty only then.)
+      // NOLINTNEXTLINE(bugprone-use-after-move)
       Prepared p{prepared.empty() ? std::move(sc) : *pristine, {}, {}, false};
       p.file.scene.camera = cameras[i];
       const bool read_bake = !bake_dir.empty() && sides[i + 1] == sides[0];

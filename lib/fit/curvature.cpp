@@ -138,7 +138,7 @@ class Fitter : public MongeFitting {
       }
       for (int k = 0; k <= d; ++k)
         for (int i = 0; i <= k; ++i)
-          m.set(row, static_cast<std::size_t>(k * (k + 1) / 2 + i),
+          m.set(row, std::size_t(k) * std::size_t(k + 1) / 2 + std::size_t(i),
                 xp[k - i] * yp[i] * inv_fact[i] * inv_fact[k - i]);
     }
   }

@@ -155,7 +155,7 @@ std::vector<double> Reader::ReadAccessor(std::size_t a, const Path& where, int t
   for (std::size_t i = 0; i < count; ++i) {
     const unsigned char* p = bytes.data + acc.byteOffset + i * stride;
     for (int c = 0; c < n; ++c) {
-      const unsigned char* q = p + c * comp_size;
+      const unsigned char* q = p + std::ptrdiff_t(c) * comp_size;
       double x = 0;
       switch (comp) {
         case TINYGLTF_COMPONENT_TYPE_FLOAT: {

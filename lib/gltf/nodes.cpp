@@ -251,7 +251,7 @@ NodeTransform Reader::LocalTransform(std::size_t i) {
     const auto v = Numbers(n, "matrix", id, where, -1e300, 1e300);
     glm::dmat4 m;
     for (int c = 0; c < 4; ++c)
-      for (int r = 0; r < 4; ++r) m[c][r] = v[std::size_t(4 * c + r)];
+      for (int r = 0; r < 4; ++r) m[c][r] = v[4 * std::size_t(c) + std::size_t(r)];
     if (m[0][3] != 0 || m[1][3] != 0 || m[2][3] != 0 || m[3][3] != 1)
       Fail(At(where, "matrix"), "not an affine transform (its last row must be 0, 0, 0, 1)");
     nt.local = m;

@@ -67,7 +67,7 @@ std::shared_ptr<mesh::TriangleMesh> AssembleMesh(const std::vector<double>& pos,
   if (!uv.empty()) {
     tm.uvs.resize(3 * faces);
     for (std::size_t c = 0; c < 3 * faces; ++c)
-      tm.uvs[c] = {uv[2 * idx[c]], 1.0 - uv[2 * idx[c] + 1]};
+      tm.uvs[c] = {uv[2 * std::size_t(idx[c])], 1.0 - uv[2 * std::size_t(idx[c]) + 1]};
     tm.uv_faces = tm.faces;
   }
   return mesh;

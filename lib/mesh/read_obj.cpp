@@ -118,12 +118,13 @@ Status ParseTexCoord(const std::vector<std::string_view>& tokens, const std::str
     return b.Fail(place, "a texture coordinate needs at least 1 value (u), found 0");
   }
   glm::dvec2 t(0.0);
-  for (std::size_t i = 0; i < 2 && 1 + i < tokens.size(); ++i) {
-    if (!ParseDouble(tokens[1 + i], t[i])) {
-      return b.Fail(place, "texture coordinate " + Quote(tokens[1 + i]) + " is not a number");
+  for (int i = 0; i < 2 && 1 + std::size_t(i) < tokens.size(); ++i) {
+    const std::string_view token = tokens[1 + std::size_t(i)];
+    if (!ParseDouble(token, t[i])) {
+      return b.Fail(place, "texture coordinate " + Quote(token) + " is not a number");
     }
     if (!std::isfinite(t[i])) {
-      return b.Fail(place, "non-finite texture coordinate " + Quote(tokens[1 + i]));
+      return b.Fail(place, "non-finite texture coordinate " + Quote(token));
     }
   }
   b.mesh().uvs.push_back(t);

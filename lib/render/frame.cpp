@@ -36,7 +36,8 @@ glm::dvec2 SamplePosition(int px, int py, int s, int spp) {
                             Mix(0x9E3779B97F4A7C15ull * std::uint64_t(s + 1));
   const std::uint64_t h1 = Mix(key), h2 = Mix(key ^ 0xD1B54A32D192ED03ull);
   // Wider strata along x when gy > gx: the grid is gx columns by gy rows.
-  return {((s % gx) + ToUnit(h1)) / gx, ((s / gx) + ToUnit(h2)) / gy};
+  const int column = s % gx, row = s / gx;  // the sample's stratum
+  return {(column + ToUnit(h1)) / gx, (row + ToUnit(h2)) / gy};
 }
 
 // (Eight lanes wide where the CPU has AVX-512, whose 64-bit multiplies and conversions the
@@ -67,7 +68,8 @@ __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void SampleP
       of_pixel[i] = Mix((std::uint64_t(std::uint32_t(x0 + i)) << 32) ^ std::uint32_t(py));
     for (int s = 0; s < spp; ++s) {
       const std::uint64_t of_s = Mix(0x9E3779B97F4A7C15ull * std::uint64_t(s + 1));
-      const double column = double(s % gx), row = double(s / gx);
+      const int stratum_column = s % gx, stratum_row = s / gx;
+      const double column = stratum_column, row = stratum_row;
       for (int i = 0; i < w; ++i) {
         const std::uint64_t key = of_pixel[i] ^ of_s;
         const std::uint64_t h1 = Mix(key), h2 = Mix(key ^ 0xD1B54A32D192ED03ull);

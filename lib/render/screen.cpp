@@ -130,7 +130,8 @@ Geometry BuildScreenTriangles(const Scene& scene, const RenderSettings& settings
   tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
     for (std::size_t i = 0; i < parts[c].tris.size(); ++i)
       g.tris[offset[c] + i] = &parts[c].tris[i];
-    std::copy(parts[c].boxes.begin(), parts[c].boxes.end(), g.boxes.begin() + offset[c]);
+    std::copy(parts[c].boxes.begin(), parts[c].boxes.end(),
+              g.boxes.begin() + std::ptrdiff_t(offset[c]));
   });
   return g;
 }

@@ -311,7 +311,7 @@ class Texels {
         for (int k = 0; k < 4; ++k) {
           const int dx = k & 1, dy = k >> 1;
           f.weight[k] = static_cast<float>(wx[dx] * wy[dy]);
-          f.texel[k] = t + 4 * (dy * n + dx);
+          f.texel[k] = t + 4 * std::ptrdiff_t(dy * n + dx);
           f.z[k] = z[dy * n + dx];
         }
         __builtin_prefetch(f.texel[0]);
