@@ -112,6 +112,14 @@ std::string DeviceError(RTCDevice device) {
 
 bool Tracer::Impl::Intersect(const glm::dvec3& o, const glm::dvec3& d, double tnear, Hit& h) const {
   h = Hit{};
+  // Embree takes only rays whose float origin, direction and tnear lie within +-1.844e18
+  // (its RayHit::valid(), asserted in its intersectors): a ray beyond that (a camera or mesh
+  // far out in a scene's numbers) meets nothing.
+  constexpr double kEmbreeLarge = 1.844e18;
+  const auto valid = [&](double v) { return std::abs(v) < kEmbreeLarge; };
+  if (!(valid(o.x) && valid(o.y) && valid(o.z) && valid(d.x) && valid(d.y) && valid(d.z) &&
+        valid(tnear) && tnear >= 0))
+    return false;
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   RTCRayHit rh;
