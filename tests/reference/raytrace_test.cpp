@@ -279,6 +279,21 @@ TEST(ReferenceScene, UvOfGlassMatchesTheRenderer) {
   EXPECT_GT(n, 400);
 }
 
+TEST(ReferenceScene, RaysBeyondEmbreesRangeMeetNothing) {
+  // A camera 3e18 from the origin: its rays start beyond the float range Embree accepts
+  // (+-1.844e18, RayHit::valid, asserted by its intersectors). They meet nothing: the render
+  // succeeds, every sample is the background, every value finite.
+  Scene s = GlassSphereScene(16, 12, 2);
+  s.camera.position = {0, 0, 3e18};
+  RenderSettings rs;
+  rs.spp = 1;
+  const Expected<Frame> f = RenderRaytrace(s, rs);
+  ASSERT_TRUE(f) << f.error().message;
+  for (std::size_t i = 0; i < f->pixels.size(); ++i) ASSERT_TRUE(std::isfinite(f->pixels[i]));
+  for (std::size_t i = 3; i < f->pixels.size(); i += std::size_t(f->channels()))
+    EXPECT_EQ(f->pixels[i], 0.0f);  // no coverage
+}
+
 TEST(ReferenceScene, SettingsAreChecked) {
   const Scene s = GlassSphereScene(16, 16, 2);
   RenderSettings rs;
