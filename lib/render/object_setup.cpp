@@ -12,14 +12,12 @@
 namespace lensmap::render {
 
 using scene::CameraFrame;
-using scene::Environment;
 using scene::Glass;
 using scene::LensSource;
 using scene::Object;
 using scene::ObjectLens;
 using scene::RenderModel;
 using scene::Scene;
-using scene::TexCoord;
 
 // cos 1 degree: where the vertex's quadric agrees with the one met (SurfaceAt; the angle chosen
 // in docs/design-measurements.md).

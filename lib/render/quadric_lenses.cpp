@@ -9,15 +9,8 @@
 
 namespace lensmap::render {
 
-using scene::CameraFrame;
-using scene::Environment;
-using scene::Glass;
-using scene::LensSource;
 using scene::Object;
-using scene::ObjectLens;
 using scene::RenderModel;
-using scene::Scene;
-using scene::TexCoord;
 
 // Whether any vertex of the object is astigmatic (decided once per render).
 bool AnyAstigmatic(const Object& obj) {

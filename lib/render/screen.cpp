@@ -12,14 +12,7 @@
 namespace lensmap::render {
 
 using scene::CameraFrame;
-using scene::Environment;
-using scene::Glass;
-using scene::LensSource;
-using scene::Object;
-using scene::ObjectLens;
-using scene::RenderModel;
 using scene::Scene;
-using scene::TexCoord;
 
 namespace {
 

@@ -5,15 +5,8 @@
 
 namespace lensmap::render {
 
-using scene::CameraFrame;
-using scene::Environment;
-using scene::Glass;
-using scene::LensSource;
 using scene::Object;
-using scene::ObjectLens;
-using scene::RenderModel;
 using scene::Scene;
-using scene::TexCoord;
 
 glm::vec3 NearFieldRadiance(const Scene& scene, const Object& obj, const glm::dvec3& p,
                             const glm::dvec3& dir, TileCounters& counters) {

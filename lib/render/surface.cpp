@@ -2,15 +2,8 @@
 
 namespace lensmap::render {
 
-using scene::CameraFrame;
-using scene::Environment;
-using scene::Glass;
-using scene::LensSource;
 using scene::Object;
-using scene::ObjectLens;
-using scene::RenderModel;
 using scene::Scene;
-using scene::TexCoord;
 
 void SetupPlanes(const Scene& scene, const ScreenTri& t, TrianglePlanes& p) {
   const Object& obj = scene.objects[t.object];
