@@ -187,6 +187,152 @@ template <Model M, bool kEquivalentMirror = false>
   }
 }
 
+// LocalLens (render/lattice_lens.h) on scalars in its order, its cases as selects: every case's
+// values formed (a flat surface's centre at p - n / 0 among them, then dropped).
+[[gnu::always_inline]] inline void SphereLensKernel(std::size_t n, const SphereLensColumns& c) {
+  // (A chunk at a time into local columns, copied out after, as Kernel.)
+  constexpr std::size_t kChunk = 64;
+  double o_rho1[kChunk], o_rho2[kChunk], o_d[kChunk], o_ux[kChunk], o_uy[kChunk], o_uz[kChunk],
+      o_vx[kChunk], o_vy[kChunk], o_vz[kChunk], o_nx[kChunk], o_ny[kChunk], o_nz[kChunk],
+      o_ox[kChunk], o_oy[kChunk], o_oz[kChunk];
+  std::int64_t o_code[kChunk];
+  for (std::size_t i0 = 0; i0 < n; i0 += kChunk) {
+    const std::size_t m = std::min(kChunk, n - i0);
+    const double* p1x = c.p1x + i0;
+    const double* p1y = c.p1y + i0;
+    const double* p1z = c.p1z + i0;
+    const double* n1x = c.n1x + i0;
+    const double* n1y = c.n1y + i0;
+    const double* n1z = c.n1z + i0;
+    const double* k1 = c.k1 + i0;
+    const double* p2x = c.p2x + i0;
+    const double* p2y = c.p2y + i0;
+    const double* p2z = c.p2z + i0;
+    const double* n2x = c.n2x + i0;
+    const double* n2y = c.n2y + i0;
+    const double* n2z = c.n2z + i0;
+    const double* k2 = c.k2 + i0;
+    const double* wx = c.wx + i0;
+    const double* wy = c.wy + i0;
+    const double* wz = c.wz + i0;
+    const double* ex = c.ox + i0;
+    const double* ey = c.oy + i0;
+    const double* ez = c.oz + i0;
+    for (std::size_t i = 0; i < m; ++i) {
+      const double chx = p2x[i] - p1x[i], chy = p2y[i] - p1y[i], chz = p2z[i] - p1z[i];
+      const double chord = std::sqrt(chx * chx + chy * chy + chz * chz);
+      const double scale = chord < 1e-12 ? 1e-12 : chord;  // std::max(chord, 1e-12)
+      const bool flat1 = std::abs(k1[i]) * scale < 1e-6;
+      const bool flat2 = std::abs(k2[i]) * scale < 1e-6;
+      const double c1x = flat1 ? 0.0 : p1x[i] - n1x[i] / k1[i];
+      const double c1y = flat1 ? 0.0 : p1y[i] - n1y[i] / k1[i];
+      const double c1z = flat1 ? 0.0 : p1z[i] - n1z[i] / k1[i];
+      const double c2x = flat2 ? 0.0 : p2x[i] - n2x[i] / k2[i];
+      const double c2y = flat2 ? 0.0 : p2y[i] - n2y[i] / k2[i];
+      const double c2z = flat2 ? 0.0 : p2z[i] - n2z[i] / k2[i];
+      const double r1 = flat1 ? 0.0 : 1 / std::abs(k1[i]);
+      const double r2 = flat2 ? 0.0 : 1 / std::abs(k2[i]);
+      // The axis a and a point `through` on it: both flat, one flat, concentric, or the line
+      // through the centres; a flat surface's normal and the centres' line oriented along view.
+      const double bx = c2x - c1x, by = c2y - c1y, bz = c2z - c1z;
+      const double len = std::sqrt(bx * bx + by * by + bz * bz);
+      const double rmin = r2 < r1 ? r2 : r1;  // std::min(r1, r2)
+      const bool concentric = len < 1e-2 * rmin;
+      const bool any_flat = flat1 | flat2;
+      const double fx = flat1 ? n1x[i] : n2x[i], fy = flat1 ? n1y[i] : n2y[i],
+                   fz = flat1 ? n1z[i] : n2z[i];  // (n1 when both are flat)
+      const double lx = bx / len, ly = by / len, lz = bz / len;
+      const double gx = any_flat ? fx : lx, gy = any_flat ? fy : ly, gz = any_flat ? fz : lz;
+      const bool flip = gx * wx[i] + gy * wy[i] + gz * wz[i] < 0;
+      double ax = flip ? -gx : gx, ay = flip ? -gy : gy, az = flip ? -gz : gz;
+      const bool radial = !any_flat & concentric;
+      ax = radial ? wx[i] : ax;
+      ay = radial ? wy[i] : ay;
+      az = radial ? wz[i] : az;
+      const double fcx = flat1 ? c2x : c1x, fcy = flat1 ? c2y : c1y, fcz = flat1 ? c2z : c1z;
+      double tx = flat1 & flat2 ? p1x[i] : any_flat ? fcx : c1x;
+      double ty = flat1 & flat2 ? p1y[i] : any_flat ? fcy : c1y;
+      double tz = flat1 & flat2 ? p1z[i] : any_flat ? fcz : c1z;
+      tx = radial ? 0.5 * (c1x + c2x) : tx;
+      ty = radial ? 0.5 * (c1y + c2y) : ty;
+      tz = radial ? 0.5 * (c1z + c2z) : tz;
+      // The vertices: a flat surface's tangent plane met by the axis, or the axis point on its
+      // sphere nearest the surface point.
+      auto vertex = [&](double px, double py, double pz, double nx, double ny, double nz, bool flat,
+                        double cx, double cy, double cz, double r, double& vx, double& vy,
+                        double& vz) {
+        const double den = ax * nx + ay * ny + az * nz;
+        const double qx = px - tx, qy = py - ty, qz = pz - tz;
+        const double t = std::abs(den) > 1e-12 ? (qx * nx + qy * ny + qz * nz) / den
+                                               : qx * ax + qy * ay + qz * az;
+        const double sx = px - cx, sy = py - cy, sz = pz - cz;
+        const double side = sx * ax + sy * ay + sz * az >= 0 ? 1.0 : -1.0;
+        const double sr = side * r;
+        vx = flat ? tx + t * ax : cx + sr * ax;
+        vy = flat ? ty + t * ay : cy + sr * ay;
+        vz = flat ? tz + t * az : cz + sr * az;
+      };
+      double v1x, v1y, v1z, v2x, v2y, v2z;
+      vertex(p1x[i], p1y[i], p1z[i], n1x[i], n1y[i], n1z[i], flat1, c1x, c1y, c1z, r1, v1x, v1y,
+             v1z);
+      vertex(p2x[i], p2y[i], p2z[i], n2x[i], n2y[i], n2z[i], flat2, c2x, c2y, c2z, r2, v2x, v2y,
+             v2z);
+      const double d = (v2x - v1x) * ax + (v2y - v1y) * ay + (v2z - v1z) * az;
+      const double s1 = (c1x - v1x) * ax + (c1y - v1y) * ay + (c1z - v1z) * az > 0 ? 1.0 : -1.0;
+      const double s2 = (c2x - v2x) * ax + (c2y - v2y) * ay + (c2z - v2z) * az > 0 ? 1.0 : -1.0;
+      o_rho1[i] = flat1 ? 0.0 : s1 / r1;
+      o_rho2[i] = flat2 ? 0.0 : s2 / r2;
+      o_d[i] = d;
+      // LensFrame::Make(a, v1) (the basis of Duff et al. 2017).
+      const double alen = std::sqrt(ax * ax + ay * ay + az * az);
+      const bool frame_ok = (alen > 0) & (alen <= 1.7976931348623157e308);  // and finite
+      const double nx = ax / alen, ny = ay / alen, nz = az / alen;
+      const double sign = std::copysign(1.0, nz);
+      const double k = -1.0 / (sign + nz);
+      const double b = nx * ny * k;
+      const double ux = 1.0 + sign * nx * nx * k, uy = sign * b, uz = -sign * nx;
+      const double vx = b, vy = sign + ny * ny * k, vz = -ny;
+      o_ux[i] = ux;
+      o_uy[i] = uy;
+      o_uz[i] = uz;
+      o_vx[i] = vx;
+      o_vy[i] = vy;
+      o_vz[i] = vz;
+      o_nx[i] = nx;
+      o_ny[i] = ny;
+      o_nz[i] = nz;
+      // ToLensPoint(eye).
+      const double qx = ex[i] - v1x, qy = ey[i] - v1y, qz = ez[i] - v1z;
+      o_ox[i] = qx * ux + qy * uy + qz * uz;
+      o_oy[i] = qx * vx + qy * vy + qz * vz;
+      o_oz[i] = qx * nx + qy * ny + qz * nz;
+      const std::int64_t path = any_flat ? kSphereLensFlat : concentric ? kSphereLensConcentric : 0;
+      const std::int64_t fail = !(d >= 0)   ? kSphereLensNegativeThickness
+                                : !frame_ok ? kSphereLensOutsideDomain
+                                            : 0;
+      o_code[i] = path | fail;
+    }
+    for (std::size_t i = 0; i < m; ++i) {
+      c.rho1[i0 + i] = o_rho1[i];
+      c.rho2[i0 + i] = o_rho2[i];
+      c.d[i0 + i] = o_d[i];
+      c.ux[i0 + i] = o_ux[i];
+      c.uy[i0 + i] = o_uy[i];
+      c.uz[i0 + i] = o_uz[i];
+      c.vx[i0 + i] = o_vx[i];
+      c.vy[i0 + i] = o_vy[i];
+      c.vz[i0 + i] = o_vz[i];
+      c.nx[i0 + i] = o_nx[i];
+      c.ny[i0 + i] = o_ny[i];
+      c.nz[i0 + i] = o_nz[i];
+      c.ox[i0 + i] = o_ox[i];
+      c.oy[i0 + i] = o_oy[i];
+      c.oz[i0 + i] = o_oz[i];
+      c.code[i0 + i] = o_code[i];
+    }
+  }
+}
+
 }  // namespace
 
 // FresnelDielectric's steps (interface.h) in its order, its early returns as selects (the
@@ -207,6 +353,11 @@ __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void Fresnel
     const double clamped = f == f ? (f < 0.0 ? 0.0 : (f > 1.0 ? 1.0 : f)) : 1.0;
     out[i] = (invalid | total) ? 1.0 : clamped;
   }
+}
+
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void SphereLenses(
+    std::size_t n, const SphereLensColumns& c) {
+  SphereLensKernel(n, c);
 }
 
 // (8 lanes wide where the CPU has AVX-512, 4 with AVX2, 2 otherwise.)

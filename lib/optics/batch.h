@@ -34,6 +34,36 @@ struct DirectionColumns {
 // are formed, -ffp-contract=off).
 void TraceDirections(Model model, bool equivalent_mirror, std::size_t n, const DirectionColumns& c);
 
+// n lenses of the lattice of lenses (Section 2), each from the osculating spheres at its entry
+// and exit points: columns of n entries each.
+struct SphereLensColumns {
+  // The entry's point, unit outward normal and curvature; the exit's; the view direction.
+  const double *p1x = nullptr, *p1y = nullptr, *p1z = nullptr, *n1x = nullptr, *n1y = nullptr,
+               *n1z = nullptr, *k1 = nullptr;
+  const double *p2x = nullptr, *p2y = nullptr, *p2z = nullptr, *n2x = nullptr, *n2y = nullptr,
+               *n2z = nullptr, *k2 = nullptr;
+  const double *wx = nullptr, *wy = nullptr, *wz = nullptr;
+  // In: the eye in world space; out: the eye in the lens frame (LensFrame::ToLensPoint).
+  double *ox = nullptr, *oy = nullptr, *oz = nullptr;
+  // Out: the lens's rho1, rho2 and d, its frame's u, v, n (meaningful where `code` has no
+  // failure), and what the construction met (the kSphereLens bits below).
+  double *rho1 = nullptr, *rho2 = nullptr, *d = nullptr;
+  double *ux = nullptr, *uy = nullptr, *uz = nullptr, *vx = nullptr, *vy = nullptr, *vz = nullptr,
+         *nx = nullptr, *ny = nullptr, *nz = nullptr;
+  std::int64_t* code = nullptr;
+};
+
+// What a lens of SphereLenses met: the lens paths (a flat surface, concentric spheres) and the
+// failures (no lens: a negative thickness, an axis outside the frame's domain): SphereLensColumns'
+// code's bits.
+inline constexpr std::int64_t kSphereLensFlat = 1, kSphereLensConcentric = 2,
+                              kSphereLensNegativeThickness = 4, kSphereLensOutsideDomain = 8;
+
+// For i < n: render/lattice_lens.h's LocalLens (concentric_radial false) of entry i and exit i
+// seen along view i, and the eye in its frame, to the bit (the same operations in the same
+// order, the cases as selects).
+void SphereLenses(std::size_t n, const SphereLensColumns& c);
+
 // For i < n: out[i] = FresnelDielectric(cos_i[i], eta[i]), to the bit, several lanes wide.
 void FresnelColumns(std::size_t n, const double* cos_i, const double* eta, double* out);
 

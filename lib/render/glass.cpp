@@ -108,6 +108,15 @@ LensOutcome TraceLensNow(const SampleLens& sl, optics::Model model, bool mirrore
   if (dg.absorbs) dg.transmittance = setup.absorption.Transmittance(thickness);
 }
 
+// Whether ChooseLocalLens takes the lens of spheres at once, with nothing else traced: no solid
+// part of a hollow object, no astigmatic lens, no quadrics under exact.
+bool SpheresAlone(const ObjectSetup& setup, const SurfacePoint& in, const SurfacePoint& out) {
+  const bool shell = setup.hollow() && in.curvature >= 0 && out.curvature >= 0;
+  return !shell && !UsesAstigmaticLens(setup.model, in, out) &&
+         !(setup.model == RenderModel::exact && in.principal && out.principal &&
+           (Astigmatic(in) || Astigmatic(out)));
+}
+
 // How a channel of a sample with the lattice of lenses goes on.
 enum class LocalChoice {
   spheres,  // through the lens of spheres `sl`
@@ -216,6 +225,16 @@ GlassPending ShadeGlass(const scene::Scene& scene, const scene::Object& obj,
                                                  : 0.0;
   // The row traces the lens of spheres of a sample whose every lookup is at infinity.
   const bool row_traces = row && !obj.probe && !dispersion;
+  if (row_traces && g.lens == LensSource::local && out && model != RenderModel::none &&
+      SpheresAlone(setup, in, *out)) {
+    // The lens of spheres made with the row (RowTracer::PutLattice), as LocalLens would here.
+    row->tracer.PutLattice(in.position, in.normal, in.curvature, out->position, out->normal,
+                           out->curvature, iors[0], eye, view,
+                           {row->sample, OpticsModel(model), false, false, thickness, g.fresnel},
+                           cos_i, double(g.ior));
+    row->lookups.reflected = glm::vec3(refl);
+    return GlassPending::trace;
+  }
   std::optional<Fallback> failed;
   const glm::dvec3 straight_from = out ? out->position : in.position;
   std::array<ChannelRay, 3> rays;
@@ -283,11 +302,21 @@ void FinishRowLens(const RowTracer& tracer, std::size_t i, const scene::Scene& s
   const glm::dvec3 view = tracer.view(i);
   ChannelRay ray{view, view, view, l.mirrored ? &setup.object->mirrored_environment : nullptr};
   double thickness = l.fallback_thickness;
-  LensOutcome o;
-  o.status = {l.status, l.model_status};
-  if (l.status == optics::Status::ok) o.direction = tracer.direction(i);
-  const std::optional<Fallback> failed =
-      ApplyLensOutcome(o, tracer.lens(i), tracer.axis(i), false, ray, thickness, s, counters);
+  std::optional<Fallback> failed;
+  const std::int64_t code = tracer.lens_code(i);
+  if (code & optics::kSphereLensFlat) counters.Count(LensPath::flat);
+  if (code & optics::kSphereLensConcentric) counters.Count(LensPath::concentric);
+  if (code & optics::kSphereLensNegativeThickness) {
+    failed = Fallback::negative_thickness;
+  } else if (code & optics::kSphereLensOutsideDomain) {
+    failed = Fallback::outside_domain;
+  } else {
+    LensOutcome o;
+    o.status = {l.status, l.model_status};
+    if (l.status == optics::Status::ok) o.direction = tracer.direction(i);
+    failed =
+        ApplyLensOutcome(o, tracer.lens(i), tracer.axis(i), false, ray, thickness, s, counters);
+  }
   SettleGlass(&ray, 1, failed, thickness, tracer.F(i), setup, scene.environment.get(), dg, s,
               counters);
 }

@@ -33,7 +33,56 @@ optics::DirectionColumns RowTracer::ColumnsFrom(std::size_t a) const {
   return c;
 }
 
+void RowTracer::MakeLattice(std::size_t a, std::size_t b) {
+  optics::SphereLensColumns c;
+  c.p1x = Col(kP1x) + a;
+  c.p1y = Col(kP1y) + a;
+  c.p1z = Col(kP1z) + a;
+  c.n1x = Col(kN1x) + a;
+  c.n1y = Col(kN1y) + a;
+  c.n1z = Col(kN1z) + a;
+  c.k1 = Col(kK1) + a;
+  c.p2x = Col(kP2x) + a;
+  c.p2y = Col(kP2y) + a;
+  c.p2z = Col(kP2z) + a;
+  c.n2x = Col(kN2x) + a;
+  c.n2y = Col(kN2y) + a;
+  c.n2z = Col(kN2z) + a;
+  c.k2 = Col(kK2) + a;
+  c.wx = Col(kWx) + a;
+  c.wy = Col(kWy) + a;
+  c.wz = Col(kWz) + a;
+  c.ox = Col(kOx) + a;
+  c.oy = Col(kOy) + a;
+  c.oz = Col(kOz) + a;
+  c.rho1 = Col(kRho1) + a;
+  c.rho2 = Col(kRho2) + a;
+  c.d = Col(kD) + a;
+  c.ux = Col(kUx) + a;
+  c.uy = Col(kUy) + a;
+  c.uz = Col(kUz) + a;
+  c.vx = Col(kVx) + a;
+  c.vy = Col(kVy) + a;
+  c.vz = Col(kVz) + a;
+  c.nx = Col(kNx) + a;
+  c.ny = Col(kNy) + a;
+  c.nz = Col(kNz) + a;
+  c.code = code_.get() + a;
+  optics::SphereLenses(b - a, c);
+}
+
 void RowTracer::Trace() {
+  // The lattice's lenses first, a run of them at a time.
+  for (std::size_t a = 0; a < n_;) {
+    if (!slots_[a].lattice) {
+      ++a;
+      continue;
+    }
+    std::size_t b = a + 1;
+    while (b < n_ && slots_[b].lattice) ++b;
+    MakeLattice(a, b);
+    a = b;
+  }
   for (std::size_t a = 0; a < n_;) {
     const optics::Model model = slots_[a].model;
     const bool mirrored = slots_[a].mirrored;

@@ -34,6 +34,7 @@ class RowTracer {
     bool exact_retry = false;       // an object's lens under exact: paraxial where exact fails
     double fallback_thickness = 0;  // Beer-Lambert's path where no ray traces
     bool fresnel = false;           // Fresnel's factor F wanted (RowTracer::F)
+    bool lattice = false;           // its lens made by Trace from two spheres (PutLattice)
     // The outcome, and the model's own status (not ok where the paraxial retry found a ray).
     optics::Status status = optics::Status::ok, model_status = optics::Status::ok;
   };
@@ -77,6 +78,43 @@ class RowTracer {
     slots_[i] = what;
   }
 
+  // Leaves the lens of the lattice of lenses at entry `in` and exit `out` (LocalLens, index
+  // `nu` in air) to make and trace for the ray from `eye` along world `view`, as Put.
+  void PutLattice(const glm::dvec3& p1, const glm::dvec3& n1, double k1, const glm::dvec3& p2,
+                  const glm::dvec3& n2, double k2, double nu, const glm::dvec3& eye,
+                  const glm::dvec3& view, const Slot& what, double cos_i, double eta) {
+    if (!columns_) Allocate();
+    const std::size_t i = n_++;
+    double* at = columns_.get() + i;
+    auto set = [&](Column c, double v) { at[std::size_t(c) * capacity_] = v; };
+    set(kP1x, p1.x);
+    set(kP1y, p1.y);
+    set(kP1z, p1.z);
+    set(kN1x, n1.x);
+    set(kN1y, n1.y);
+    set(kN1z, n1.z);
+    set(kK1, k1);
+    set(kP2x, p2.x);
+    set(kP2y, p2.y);
+    set(kP2z, p2.z);
+    set(kN2x, n2.x);
+    set(kN2y, n2.y);
+    set(kN2z, n2.z);
+    set(kK2, k2);
+    set(kNu, nu);
+    set(kNuOut, 1.0);
+    set(kOx, eye.x);  // (the world eye: Trace puts it in the lens frame)
+    set(kOy, eye.y);
+    set(kOz, eye.z);
+    set(kWx, view.x);
+    set(kWy, view.y);
+    set(kWz, view.z);
+    set(kCosI, cos_i);
+    set(kEta, what.fresnel ? eta : 0.0);
+    slots_[i] = what;
+    slots_[i].lattice = true;
+  }
+
   // Traces every lens put since Clear: runs of one model at a time as columns, then, for an
   // object's lens under exact, the paraxial matrix where exact has no ray (TraceWithRetry).
   [[gnu::noinline]] void Trace();
@@ -86,6 +124,8 @@ class RowTracer {
   glm::dvec3 direction(std::size_t i) const { return Vec3(kOutX, i); }
   // The world view direction it was put with.
   glm::dvec3 view(std::size_t i) const { return Vec3(kWx, i); }
+  // What making a PutLattice lens met: optics::kSphereLens bits (0 for a Put lens).
+  std::int64_t lens_code(std::size_t i) const { return slots_[i].lattice ? code_[i] : 0; }
   // Fresnel's factor at its entry (ShadeGlass's), 0 where not wanted.
   double F(std::size_t i) const { return slots_[i].fresnel ? Col(kF)[i] : 0.0; }
   optics::Lens<double> lens(std::size_t i) const {
@@ -102,7 +142,8 @@ class RowTracer {
 
  private:
   // The columns: the lens, its frame, the ray (the eye in the lens frame, the world view),
-  // Fresnel's cos_i and eta; then the outputs: the direction and F.
+  // Fresnel's cos_i and eta; then the outputs: the direction and F; then a PutLattice lens's
+  // two surface points (point, normal, curvature).
   enum Column : int {
     kRho1,
     kRho2,
@@ -130,11 +171,26 @@ class RowTracer {
     kOutY,
     kOutZ,
     kF,
+    kP1x,
+    kP1y,
+    kP1z,
+    kN1x,
+    kN1y,
+    kN1z,
+    kK1,
+    kP2x,
+    kP2y,
+    kP2z,
+    kN2x,
+    kN2y,
+    kN2z,
+    kK2,
     kColumns
   };
   void Allocate() {
     columns_ = std::make_unique_for_overwrite<double[]>(std::size_t(kColumns) * capacity_);
     status_ = std::make_unique_for_overwrite<std::int64_t[]>(capacity_);
+    code_ = std::make_unique_for_overwrite<std::int64_t[]>(capacity_);
     slots_ = std::make_unique<Slot[]>(capacity_);
   }
   double* Col(Column c) const { return columns_.get() + std::size_t(c) * capacity_; }
@@ -143,10 +199,12 @@ class RowTracer {
   }
   // The columns from lens a on.
   optics::DirectionColumns ColumnsFrom(std::size_t a) const;
+  // Makes the PutLattice lenses a to b.
+  void MakeLattice(std::size_t a, std::size_t b);
 
   std::size_t capacity_, n_ = 0;
   std::unique_ptr<double[]> columns_;
-  std::unique_ptr<std::int64_t[]> status_;
+  std::unique_ptr<std::int64_t[]> status_, code_;
   std::unique_ptr<Slot[]> slots_;
 };
 

@@ -12,6 +12,7 @@
 #include "env_test_util.h"
 #include "optics/frame.h"
 #include "optics/interface.h"
+#include "render/lattice_lens.h"
 #include "render/row_batch.h"
 
 namespace lensmap::render {
@@ -91,6 +92,113 @@ TEST(RowBatch, RowTracerIsEachLensTracedAloneBitForBit) {
   }
   EXPECT_GT(retried, 0);  // the retry and the failures are exercised
   EXPECT_GT(failed, 0);
+}
+
+TEST(RowBatch, LatticeLensesAreLocalLensBitForBit) {
+  // Entry and exit points of every case of the lattice of lenses: spheres (convex, concave,
+  // meniscus), flat surfaces on one side or both, concentric spheres, exits before the entry
+  // (a negative thickness), grazing views, in runs between lenses put whole (Put): each lens,
+  // frame, lens path, fallback and outgoing direction as LocalLens and TraceWorldDirection's,
+  // every bit.
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const std::size_t n = 400;
+  RowTracer tracer(n);
+  const glm::dvec3 eye(0.2, 0.5, 4);
+  struct Want {
+    bool lattice;
+    SurfacePoint in, out;
+    glm::dvec3 view;
+    optics::Model model;
+  };
+  std::vector<Want> wants;
+  const optics::Model models[] = {optics::Model::thin, optics::Model::paraxial,
+                                  optics::Model::exact, optics::Model::mirror};
+  for (std::size_t i = 0; i < n; ++i) {
+    Want w;
+    w.model = models[(i / 5) % 4];
+    w.lattice = i % 11 != 3;
+    const glm::dvec3 c(0.1 * u(rng), 0.1 * u(rng), 0.1 * u(rng));
+    const double R = 0.5 + 0.7 * std::abs(u(rng));
+    const glm::dvec3 d1 = glm::normalize(glm::dvec3(u(rng), u(rng), 1.5));
+    const glm::dvec3 d2 = glm::normalize(glm::dvec3(u(rng), u(rng), -1.5));
+    w.in.position = c + R * d1;
+    w.in.normal = d1;
+    w.in.curvature = 1 / R;
+    const int kind = int(i % 6);
+    const glm::dvec3 c2 = kind == 3 ? c + glm::dvec3(1e-4, 0, 0) : c + glm::dvec3(u(rng), 0, 0);
+    w.out.position = c2 + R * d2;
+    w.out.normal = d2;
+    w.out.curvature = kind == 4 ? -1 / (3 * R) : 1 / R;
+    if (kind == 1) w.in.curvature = 1e-9;                 // flat entry
+    if (kind == 2) w.in.curvature = w.out.curvature = 0;  // both flat
+    if (kind == 5) std::swap(w.in, w.out);                // the exit before the entry
+    w.view = glm::normalize(0.5 * (w.in.position + w.out.position) - eye +
+                            glm::dvec3(0.2 * u(rng), 0.2 * u(rng), 0));
+    const RowTracer::Slot slot{std::uint32_t(i), w.model, false, false, 0.25, i % 2 == 0};
+    SampleLens sl;
+    if (!w.lattice && LocalLens(w.in, w.out, w.view, 1.5, sl, nullptr)) w.lattice = true;
+    if (w.lattice) {
+      tracer.PutLattice(w.in.position, w.in.normal, w.in.curvature, w.out.position, w.out.normal,
+                        w.out.curvature, 1.5, eye, w.view, slot, 0.5, 1.5);
+    } else {
+      tracer.Put(sl.lens, sl.frame, sl.frame.ToLensPoint(eye), w.view, slot, 0.5, 1.5);
+    }
+    wants.push_back(w);
+  }
+  tracer.Trace();
+  int failed = 0, ok = 0, flat = 0, concentric = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Want& w = wants[i];
+    SampleLens sl;
+    TileCounters counters;
+    const std::optional<Fallback> fb = LocalLens(w.in, w.out, w.view, 1.5, sl, &counters);
+    const std::int64_t code = tracer.lens_code(i);
+    if (!w.lattice) {
+      ASSERT_EQ(code, 0);
+    } else {
+      ASSERT_EQ(bool(code & optics::kSphereLensFlat), counters.lens_paths[int(LensPath::flat)] > 0)
+          << i;
+      ASSERT_EQ(bool(code & optics::kSphereLensConcentric),
+                counters.lens_paths[int(LensPath::concentric)] > 0)
+          << i;
+      ASSERT_EQ(bool(code & optics::kSphereLensNegativeThickness),
+                fb == Fallback::negative_thickness)
+          << i;
+      ASSERT_EQ(bool(code & optics::kSphereLensOutsideDomain), fb == Fallback::outside_domain) << i;
+      flat += bool(code & optics::kSphereLensFlat);
+      concentric += bool(code & optics::kSphereLensConcentric);
+    }
+    if (fb) {
+      ++failed;
+      continue;
+    }
+    const optics::Lens<double> lens = tracer.lens(i);
+    ASSERT_EQ(lens.rho1, sl.lens.rho1) << i;
+    ASSERT_EQ(lens.rho2, sl.lens.rho2) << i;
+    ASSERT_EQ(lens.d, sl.lens.d) << i;
+    const optics::LensFrame<double> f = tracer.frame(i);
+    for (int k = 0; k < 3; ++k) {
+      ASSERT_EQ(f.u[k], sl.frame.u[k]) << i;
+      ASSERT_EQ(f.v[k], sl.frame.v[k]) << i;
+      ASSERT_EQ(f.n[k], sl.frame.n[k]) << i;
+    }
+    glm::dvec3 want(0);
+    const optics::Status s = optics::TraceWorldDirection(sl.lens, w.model, sl.frame,
+                                                         sl.frame.ToLensPoint(eye), w.view, want);
+    ASSERT_EQ(tracer.at(i).status, s) << i;
+    if (s != optics::Status::ok) continue;
+    ++ok;
+    const glm::dvec3 got = tracer.direction(i);
+    ASSERT_EQ(got.x, want.x) << i;
+    ASSERT_EQ(got.y, want.y) << i;
+    ASSERT_EQ(got.z, want.z) << i;
+  }
+  // Every case is exercised.
+  EXPECT_GT(failed, 10);
+  EXPECT_GT(ok, 100);
+  EXPECT_GT(flat, 50);
+  EXPECT_GT(concentric, 20);
 }
 
 TEST(RowBatch, RowLookupsAreOneLookupAtATime) {
