@@ -71,9 +71,33 @@ void RowTracer::MakeLattice(std::size_t a, std::size_t b) {
   optics::SphereLenses(b - a, c);
 }
 
+[[gnu::always_inline]] inline void RowTracer::PutSharedColumns(std::size_t i) {
+  const Shared& sh = shared_[std::size_t(slots_[i].shared)];
+  double* at = columns_.get() + i;
+  auto set = [&](Column c, double v) { at[std::size_t(c) * capacity_] = v; };
+  set(kRho1, sh.lens.rho1);
+  set(kRho2, sh.lens.rho2);
+  set(kD, sh.lens.d);
+  set(kNu, sh.lens.nu);
+  set(kNuOut, sh.lens.nu_out);
+  set(kUx, sh.frame.u.x);
+  set(kUy, sh.frame.u.y);
+  set(kUz, sh.frame.u.z);
+  set(kVx, sh.frame.v.x);
+  set(kVy, sh.frame.v.y);
+  set(kVz, sh.frame.v.z);
+  set(kNx, sh.frame.n.x);
+  set(kNy, sh.frame.n.y);
+  set(kNz, sh.frame.n.z);
+  set(kOx, sh.eye.x);
+  set(kOy, sh.eye.y);
+  set(kOz, sh.eye.z);
+}
+
 void RowTracer::Trace() {
-  // The lattice's lenses first, a run of them at a time.
+  // The shared lenses into their columns; the lattice's lenses made, a run of them at a time.
   for (std::size_t a = 0; a < n_;) {
+    if (slots_[a].shared >= 0) PutSharedColumns(a);
     if (!slots_[a].lattice) {
       ++a;
       continue;
@@ -108,7 +132,7 @@ void RowTracer::Trace() {
     a = b;
   }
   // Fresnel's factors (eta 0 where none is wanted: FresnelDielectric's 1, dropped by F).
-  optics::FresnelColumns(n_, Col(kCosI), Col(kEta), Col(kF));
+  if (any_fresnel_) optics::FresnelColumns(n_, Col(kCosI), Col(kEta), Col(kF));
 }
 
 }  // namespace lensmap::render

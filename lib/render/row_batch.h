@@ -35,13 +35,17 @@ class RowTracer {
     double fallback_thickness = 0;  // Beer-Lambert's path where no ray traces
     bool fresnel = false;           // Fresnel's factor F wanted (RowTracer::F)
     bool lattice = false;           // its lens made by Trace from two spheres (PutLattice)
+    std::int32_t shared = -1;       // its shared lens (PutShared), -1 for none
     // The outcome, and the model's own status (not ok where the paraxial retry found a ray).
     optics::Status status = optics::Status::ok, model_status = optics::Status::ok;
   };
 
   explicit RowTracer(std::size_t capacity) : capacity_(capacity) {}
 
-  void Clear() { n_ = 0; }
+  void Clear() {
+    n_ = shared_count_ = 0;
+    any_fresnel_ = false;
+  }
   std::size_t size() const { return n_; }
 
   // Leaves lens `lens` in `frame` to trace for the ray from `local_eye` (in the lens frame)
@@ -76,6 +80,35 @@ class RowTracer {
     set(kCosI, cos_i);
     set(kEta, what.fresnel ? eta : 0.0);
     slots_[i] = what;
+    any_fresnel_ |= what.fresnel;
+  }
+
+  // Leaves the lens `lens` in `frame` that many of the row's samples share (an object's own
+  // lens), known by `key`, for the ray from world `eye` (the same for every lens of a row: the
+  // camera) along world `view`, as Put: the lens, its frame and the eye in it kept once a row
+  // (Trace puts them in the columns).
+  void PutShared(const void* key, const optics::Lens<double>& lens,
+                 const optics::LensFrame<double>& frame, const glm::dvec3& eye,
+                 const glm::dvec3& view, const Slot& what, double cos_i, double eta) {
+    if (!columns_) Allocate();
+    std::size_t e = 0;
+    while (e < shared_count_ && shared_[e].key != key) ++e;
+    if (e == shared_count_) {
+      if (shared_count_ == shared_.size()) shared_.emplace_back();
+      shared_[e] = {key, lens, frame, frame.ToLensPoint(eye)};
+      ++shared_count_;
+    }
+    const std::size_t i = n_++;
+    double* at = columns_.get() + i;
+    auto set = [&](Column c, double v) { at[std::size_t(c) * capacity_] = v; };
+    set(kWx, view.x);
+    set(kWy, view.y);
+    set(kWz, view.z);
+    set(kCosI, cos_i);
+    set(kEta, what.fresnel ? eta : 0.0);
+    slots_[i] = what;
+    any_fresnel_ |= what.fresnel;
+    slots_[i].shared = std::int32_t(e);
   }
 
   // Leaves the lens of the lattice of lenses at entry `in` and exit `out` (LocalLens, index
@@ -112,6 +145,7 @@ class RowTracer {
     set(kCosI, cos_i);
     set(kEta, what.fresnel ? eta : 0.0);
     slots_[i] = what;
+    any_fresnel_ |= what.fresnel;
     slots_[i].lattice = true;
   }
 
@@ -201,8 +235,21 @@ class RowTracer {
   optics::DirectionColumns ColumnsFrom(std::size_t a) const;
   // Makes the PutLattice lenses a to b.
   void MakeLattice(std::size_t a, std::size_t b);
+  // Puts lens i's shared lens, frame and eye in its columns.
+  void PutSharedColumns(std::size_t i);
+
+  // A lens many samples share, its frame, and the eye in it.
+  struct Shared {
+    const void* key = nullptr;
+    optics::Lens<double> lens;
+    optics::LensFrame<double> frame;
+    glm::dvec3 eye{0};
+  };
+  std::vector<Shared> shared_;
+  std::size_t shared_count_ = 0;
 
   std::size_t capacity_, n_ = 0;
+  bool any_fresnel_ = false;  // some lens wants Fresnel's factor
   std::unique_ptr<double[]> columns_;
   std::unique_ptr<std::int64_t[]> status_, code_;
   std::unique_ptr<Slot[]> slots_;

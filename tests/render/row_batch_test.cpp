@@ -94,6 +94,80 @@ TEST(RowBatch, RowTracerIsEachLensTracedAloneBitForBit) {
   EXPECT_GT(failed, 0);
 }
 
+TEST(RowBatch, SharedLensesAreEachLensTracedAloneBitForBit) {
+  // Three objects' lenses shared by many samples (PutShared), between lenses put whole, over two
+  // rows (a key's lens may change after Clear): each outcome as TraceWorldDirection's.
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const std::size_t n = 120;
+  RowTracer tracer(n);
+  const glm::dvec3 eye(0.3, -0.2, 5);
+  const int keys[3] = {};
+  for (int row = 0; row < 2; ++row) {
+    tracer.Clear();
+    optics::Lens<double> lenses[3];
+    optics::LensFrame<double> frames[3];
+    for (int e = 0; e < 3; ++e) {
+      lenses[e] = {1.1 * u(rng), 1.1 * u(rng), 0.3 + 0.4 * std::abs(u(rng)), 1.5, 1.0};
+      frames[e] = *optics::LensFrame<double>::Make(glm::normalize(glm::dvec3(u(rng), u(rng), -2)),
+                                                   glm::dvec3(u(rng), u(rng), u(rng)));
+    }
+    struct Want {
+      optics::Lens<double> lens;
+      optics::LensFrame<double> frame;
+      glm::dvec3 view;
+      RowTracer::Slot slot;
+    };
+    std::vector<Want> wants;
+    const optics::Model models[] = {optics::Model::thin, optics::Model::mirror,
+                                    optics::Model::exact, optics::Model::paraxial};
+    for (std::size_t i = 0; i < n; ++i) {
+      const int e = int(i * 7 % 5);  // 3, 4: a lens put whole
+      Want w;
+      w.lens = e < 3 ? lenses[e] : optics::Lens<double>{u(rng), u(rng), 0.5, 1.5, 1.0};
+      w.frame = e < 3 ? frames[e] : frames[0];
+      w.view = glm::normalize(-w.frame.n + 0.4 * glm::dvec3(u(rng), u(rng), u(rng)));
+      const optics::Model m = models[(i / 3) % 4];
+      w.slot = {std::uint32_t(i),          m,   m == optics::Model::mirror && i % 2 == 0,
+                m == optics::Model::exact, 0.5, i % 3 == 0};
+      if (e < 3) {
+        tracer.PutShared(&keys[e], w.lens, w.frame, eye, w.view, w.slot, 0.7, 1.5);
+      } else {
+        tracer.Put(w.lens, w.frame, w.frame.ToLensPoint(eye), w.view, w.slot, 0.7, 1.5);
+      }
+      wants.push_back(w);
+    }
+    tracer.Trace();
+    int ok = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const Want& w = wants[i];
+      glm::dvec3 want(0);
+      optics::Status s = optics::TraceWorldDirection(
+          w.lens, w.slot.model, w.frame, w.frame.ToLensPoint(eye), w.view, want, w.slot.mirrored);
+      ASSERT_EQ(tracer.at(i).model_status, s) << i;
+      glm::dvec3 retried(0);
+      if (s != optics::Status::ok && w.slot.exact_retry &&
+          optics::TraceWorldDirection(w.lens, optics::Model::paraxial, w.frame,
+                                      w.frame.ToLensPoint(eye), w.view,
+                                      retried) == optics::Status::ok) {
+        s = optics::Status::ok;
+        want = retried;
+      }
+      ASSERT_EQ(tracer.at(i).status, s) << i;
+      EXPECT_EQ(tracer.lens(i).rho1, w.lens.rho1);
+      EXPECT_EQ(tracer.axis(i), w.frame.n);
+      EXPECT_EQ(tracer.F(i), w.slot.fresnel ? optics::FresnelDielectric(0.7, 1.5) : 0.0);
+      if (s != optics::Status::ok) continue;
+      ++ok;
+      const glm::dvec3 got = tracer.direction(i);
+      ASSERT_EQ(got.x, want.x) << i;
+      ASSERT_EQ(got.y, want.y) << i;
+      ASSERT_EQ(got.z, want.z) << i;
+    }
+    EXPECT_GT(ok, 60);
+  }
+}
+
 TEST(RowBatch, LatticeLensesAreLocalLensBitForBit) {
   // Entry and exit points of every case of the lattice of lenses: spheres (convex, concave,
   // meniscus), flat surfaces on one side or both, concentric spheres, exits before the entry
