@@ -42,47 +42,49 @@ struct Hit {
 
 // One model's loop. Every step is TraceWorldDirection's (frame.h), written out on scalars in its
 // order, the conditions as selects: no branch, so the compiler runs it several lanes wide.
-template <Model M, bool kEquivalentMirror = false>
+template <Model M, bool kEquivalentMirror = false, bool kShared = false>
 [[gnu::always_inline]] inline void Kernel(std::size_t n, const DirectionColumns& c) {
   // (A chunk at a time into local columns, copied out after: the outputs then cannot alias the
   // inputs, which spares the vectoriser its run-time alias checks, too many here to make.)
   constexpr std::size_t kChunk = 64;
+  // (kShared: one lens, frame and origin for every ray, at index 0 of their columns.)
+  constexpr std::size_t kStep = kShared ? 0 : 1;
   double out_x[kChunk], out_y[kChunk], out_z[kChunk];
   std::int64_t status[kChunk];
   for (std::size_t i0 = 0; i0 < n; i0 += kChunk) {
     const std::size_t m = std::min(kChunk, n - i0);
-    const double* rho1 = c.rho1 + i0;
-    const double* rho2 = c.rho2 + i0;
-    const double* d = c.d + i0;
-    const double* nu = c.nu + i0;
-    const double* nu_out = c.nu_out + i0;
-    const double* ux = c.ux + i0;
-    const double* uy = c.uy + i0;
-    const double* uz = c.uz + i0;
-    const double* vx = c.vx + i0;
-    const double* vy = c.vy + i0;
-    const double* vz = c.vz + i0;
-    const double* nx = c.nx + i0;
-    const double* ny = c.ny + i0;
-    const double* nz = c.nz + i0;
-    const double* ox = c.ox + i0;
-    const double* oy = c.oy + i0;
-    const double* oz = c.oz + i0;
+    const double* rho1 = c.rho1 + kStep * i0;
+    const double* rho2 = c.rho2 + kStep * i0;
+    const double* d = c.d + kStep * i0;
+    const double* nu = c.nu + kStep * i0;
+    const double* nu_out = c.nu_out + kStep * i0;
+    const double* ux = c.ux + kStep * i0;
+    const double* uy = c.uy + kStep * i0;
+    const double* uz = c.uz + kStep * i0;
+    const double* vx = c.vx + kStep * i0;
+    const double* vy = c.vy + kStep * i0;
+    const double* vz = c.vz + kStep * i0;
+    const double* nx = c.nx + kStep * i0;
+    const double* ny = c.ny + kStep * i0;
+    const double* nz = c.nz + kStep * i0;
+    const double* ox = c.ox + kStep * i0;
+    const double* oy = c.oy + kStep * i0;
+    const double* oz = c.oz + kStep * i0;
     const double* wx = c.wx + i0;
     const double* wy = c.wy + i0;
     const double* wz = c.wz + i0;
     for (std::size_t i = 0; i < m; ++i) {
       // LensFrame::ToLensDirection, then MakeIncident (Procedure 3, Eq. 4).
-      const double lx = wx[i] * ux[i] + wy[i] * uy[i] + wz[i] * uz[i];
-      const double ly = wx[i] * vx[i] + wy[i] * vy[i] + wz[i] * vz[i];
-      const double lz = wx[i] * nx[i] + wy[i] * ny[i] + wz[i] * nz[i];
+      const double lx = wx[i] * ux[kStep * i] + wy[i] * uy[kStep * i] + wz[i] * uz[kStep * i];
+      const double ly = wx[i] * vx[kStep * i] + wy[i] * vy[kStep * i] + wz[i] * vz[kStep * i];
+      const double lz = wx[i] * nx[kStep * i] + wy[i] * ny[kStep * i] + wz[i] * nz[kStep * i];
       const double len = std::sqrt(lx * lx + ly * ly + lz * lz);
       const double ex = lx / len, ey = ly / len, ez = lz / len;
       const bool valid = (len > 0) & (ez != 0);
       const double sign = ez < 0 ? -1.0 : 1.0;
-      const double t = oz[i] / ez;
-      const double ax = ox[i] - t * ex, ay = oy[i] - t * ey;
-      const double no = nu_out[i];
+      const double t = oz[kStep * i] / ez;
+      const double ax = ox[kStep * i] - t * ex, ay = oy[kStep * i] - t * ey;
+      const double no = nu_out[kStep * i];
       const double sx = no * ex, sy = no * ey;
       const double zeta = no * std::abs(ez);
       const double inv = 1.0 / no;
@@ -92,24 +94,25 @@ template <Model M, bool kEquivalentMirror = false>
       bool ok = true;
       if constexpr (M == Model::plate) {
         // TracePlate: only its status (S' = S, zeta' = zeta).
-        const double radicand = (nu[i] - no) * (nu[i] + no) + zeta * zeta;
+        const double radicand = (nu[kStep * i] - no) * (nu[kStep * i] + no) + zeta * zeta;
         ok = radicand > 0;
         fail = std::int64_t(Status::total_internal_reflection);
       } else if constexpr (M == Model::exact) {
         // TraceModel's exact: two planes as the plate (TracePlate), else TraceExact of the lens
         // (Procedure 4 twice), its first failure the status.
-        const bool plate = (rho1[i] == 0) & (rho2[i] == 0);
-        const double radicand = (nu[i] - no) * (nu[i] + no) + zeta * zeta;
-        const Hit h1 = SurfaceHitAt(rho1[i], ax, ay, sx, sy, zeta, no, nu[i]);
-        const double move = (d[i] - h1.z) / h1.zeta;
+        const bool plate = (rho1[kStep * i] == 0) & (rho2[kStep * i] == 0);
+        const double radicand = (nu[kStep * i] - no) * (nu[kStep * i] + no) + zeta * zeta;
+        const Hit h1 = SurfaceHitAt(rho1[kStep * i], ax, ay, sx, sy, zeta, no, nu[kStep * i]);
+        const double move = (d[kStep * i] - h1.z) / h1.zeta;
         const double a2x = h1.px + move * h1.sx, a2y = h1.py + move * h1.sy;
-        const Hit h2 = SurfaceHitAt(rho2[i], a2x, a2y, h1.sx, h1.sy, h1.zeta, nu[i], no);
+        const Hit h2 =
+            SurfaceHitAt(rho2[kStep * i], a2x, a2y, h1.sx, h1.sy, h1.zeta, nu[kStep * i], no);
         const std::int64_t kMiss = std::int64_t(Status::miss),
                            kTir = std::int64_t(Status::total_internal_reflection),
                            kOutside = std::int64_t(Status::outside_domain);
         std::int64_t lens_fail = 0;  // (ok: 0)
         lens_fail = !(h2.zeta > 0) ? kOutside : lens_fail;
-        lens_fail = h2.z < h1.z - d[i] ? kMiss : lens_fail;
+        lens_fail = h2.z < h1.z - d[kStep * i] ? kMiss : lens_fail;
         lens_fail = h2.tir ? kTir : lens_fail;
         lens_fail = h2.miss ? kMiss : lens_fail;
         lens_fail = !(h1.zeta > 0) ? kMiss : lens_fail;
@@ -124,21 +127,21 @@ template <Model M, bool kEquivalentMirror = false>
       } else if constexpr (M == Model::thin || M == Model::paraxial || M == Model::mirror) {
         if constexpr (M == Model::thin) {
           // Eq. 13.
-          const double k = (no - nu[i]) * (rho1[i] - rho2[i]);
+          const double k = (no - nu[kStep * i]) * (rho1[kStep * i] - rho2[kStep * i]);
           tx = sx + k * ax;
           ty = sy + k * ay;
         } else if constexpr (M == Model::paraxial) {
           // Eq. 11-12: S' = gamma A + delta S.
-          const double beta1 = d[i] / nu[i];
-          const double gamma1 = (no - nu[i]) * rho1[i];
-          const double gamma2 = (nu[i] - no) * rho2[i];
+          const double beta1 = d[kStep * i] / nu[kStep * i];
+          const double gamma1 = (no - nu[kStep * i]) * rho1[kStep * i];
+          const double gamma2 = (nu[kStep * i] - no) * rho2[kStep * i];
           const double gamma = gamma1 * beta1 * gamma2 + gamma1 + gamma2;
           const double delta = beta1 * gamma2 + 1.0;
           tx = gamma * ax + delta * sx;
           ty = gamma * ay + delta * sy;
         } else {
           // Theorem 10 and Eq. 14: the equivalent mirror's reflection.
-          const double rho_m = 0.5 * (no - nu[i]) * (rho1[i] - rho2[i]);
+          const double rho_m = 0.5 * (no - nu[kStep * i]) * (rho1[kStep * i] - rho2[kStep * i]);
           tx = 2.0 * rho_m * ax + sx;
           ty = 2.0 * rho_m * ay + sy;
         }
@@ -153,11 +156,12 @@ template <Model M, bool kEquivalentMirror = false>
       if constexpr (M == Model::mirror) {
         // r in world space; s' = M_n r unit (Procedure 11), unless r itself is wanted.
         const double qx = tx * inv, qy = ty * inv, qz = sign * tz * inv;
-        const double rx = qx * ux[i] + qy * vx[i] + qz * nx[i];
-        const double ry = qx * uy[i] + qy * vy[i] + qz * ny[i];
-        const double rz = qx * uz[i] + qy * vz[i] + qz * nz[i];
-        const double dn = 2.0 * (nx[i] * rx + ny[i] * ry + nz[i] * rz);
-        const double mx = rx - dn * nx[i], my = ry - dn * ny[i], mz = rz - dn * nz[i];
+        const double rx = qx * ux[kStep * i] + qy * vx[kStep * i] + qz * nx[kStep * i];
+        const double ry = qx * uy[kStep * i] + qy * vy[kStep * i] + qz * ny[kStep * i];
+        const double rz = qx * uz[kStep * i] + qy * vz[kStep * i] + qz * nz[kStep * i];
+        const double dn = 2.0 * (nx[kStep * i] * rx + ny[kStep * i] * ry + nz[kStep * i] * rz);
+        const double mx = rx - dn * nx[kStep * i], my = ry - dn * ny[kStep * i],
+                     mz = rz - dn * nz[kStep * i];
         const double ml = std::sqrt(mx * mx + my * my + mz * mz);
         px = kEquivalentMirror ? rx : mx / ml;
         py = kEquivalentMirror ? ry : my / ml;
@@ -167,9 +171,9 @@ template <Model M, bool kEquivalentMirror = false>
         const double qx = tx * inv, qy = ty * inv, qz = sign * tz * inv;
         const double ql = std::sqrt(qx * qx + qy * qy + qz * qz);
         const double gx = qx / ql, gy = qy / ql, gz = qz / ql;
-        px = gx * ux[i] + gy * vx[i] + gz * nx[i];
-        py = gx * uy[i] + gy * vy[i] + gz * ny[i];
-        pz = gx * uz[i] + gy * vz[i] + gz * nz[i];
+        px = gx * ux[kStep * i] + gy * vx[kStep * i] + gz * nx[kStep * i];
+        py = gx * uy[kStep * i] + gy * vy[kStep * i] + gz * ny[kStep * i];
+        pz = gx * uz[kStep * i] + gy * vz[kStep * i] + gz * nz[kStep * i];
       }
       out_x[i] = px;
       out_y[i] = py;
@@ -360,23 +364,31 @@ __attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void SphereL
   SphereLensKernel(n, c);
 }
 
-// (8 lanes wide where the CPU has AVX-512, 4 with AVX2, 2 otherwise.)
-__attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void TraceDirections(
-    Model model, bool equivalent_mirror, std::size_t n, const DirectionColumns& c) {
+template <bool kShared>
+[[gnu::always_inline]] inline void Dispatch(Model model, bool equivalent_mirror, std::size_t n,
+                                            const DirectionColumns& c) {
   switch (model) {
     case Model::none:
-      return Kernel<Model::none>(n, c);
+      return Kernel<Model::none, false, kShared>(n, c);
     case Model::plate:
-      return Kernel<Model::plate>(n, c);
+      return Kernel<Model::plate, false, kShared>(n, c);
     case Model::thin:
-      return Kernel<Model::thin>(n, c);
+      return Kernel<Model::thin, false, kShared>(n, c);
     case Model::paraxial:
-      return Kernel<Model::paraxial>(n, c);
+      return Kernel<Model::paraxial, false, kShared>(n, c);
     case Model::mirror:
-      return equivalent_mirror ? Kernel<Model::mirror, true>(n, c) : Kernel<Model::mirror>(n, c);
+      return equivalent_mirror ? Kernel<Model::mirror, true, kShared>(n, c)
+                               : Kernel<Model::mirror, false, kShared>(n, c);
     case Model::exact:
-      return Kernel<Model::exact>(n, c);
+      return Kernel<Model::exact, false, kShared>(n, c);
   }
+}
+
+// (8 lanes wide where the CPU has AVX-512, 4 with AVX2, 2 otherwise.)
+__attribute__((target_clones("arch=x86-64-v4", "avx2", "default"))) void TraceDirections(
+    Model model, bool equivalent_mirror, std::size_t n, const DirectionColumns& c, bool shared) {
+  if (shared) return Dispatch<true>(model, equivalent_mirror, n, c);
+  Dispatch<false>(model, equivalent_mirror, n, c);
 }
 
 }  // namespace lensmap::optics

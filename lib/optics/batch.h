@@ -31,8 +31,10 @@ struct DirectionColumns {
 
 // For i < n: TraceWorldDirection(lens_i, model, frame_i, origin_i, direction_i, out_i,
 // equivalent_mirror), to the bit (the same operations in the same order; no fused multiply-adds
-// are formed, -ffp-contract=off).
-void TraceDirections(Model model, bool equivalent_mirror, std::size_t n, const DirectionColumns& c);
+// are formed, -ffp-contract=off). With `shared`, every ray's lens, frame and origin are entry 0
+// of their columns.
+void TraceDirections(Model model, bool equivalent_mirror, std::size_t n, const DirectionColumns& c,
+                     bool shared = false);
 
 // n lenses of the lattice of lenses (Section 2), each from the osculating spheres at its entry
 // and exit points: columns of n entries each.

@@ -4,25 +4,27 @@
 
 namespace lensmap::render {
 
-optics::DirectionColumns RowTracer::ColumnsFrom(std::size_t a) const {
+optics::DirectionColumns RowTracer::ColumnsFrom(std::size_t a, bool shared) const {
   optics::DirectionColumns c;
-  c.rho1 = Col(kRho1) + a;
-  c.rho2 = Col(kRho2) + a;
-  c.d = Col(kD) + a;
-  c.nu = Col(kNu) + a;
-  c.nu_out = Col(kNuOut) + a;
-  c.ux = Col(kUx) + a;
-  c.uy = Col(kUy) + a;
-  c.uz = Col(kUz) + a;
-  c.vx = Col(kVx) + a;
-  c.vy = Col(kVy) + a;
-  c.vz = Col(kVz) + a;
-  c.nx = Col(kNx) + a;
-  c.ny = Col(kNy) + a;
-  c.nz = Col(kNz) + a;
-  c.ox = Col(kOx) + a;
-  c.oy = Col(kOy) + a;
-  c.oz = Col(kOz) + a;
+  const double* v = shared ? shared_[std::size_t(slots_[a].shared)].v.data() : nullptr;
+  auto in = [&](Column k) { return shared ? v + k : Col(k) + a; };
+  c.rho1 = in(kRho1);
+  c.rho2 = in(kRho2);
+  c.d = in(kD);
+  c.nu = in(kNu);
+  c.nu_out = in(kNuOut);
+  c.ux = in(kUx);
+  c.uy = in(kUy);
+  c.uz = in(kUz);
+  c.vx = in(kVx);
+  c.vy = in(kVy);
+  c.vz = in(kVz);
+  c.nx = in(kNx);
+  c.ny = in(kNy);
+  c.nz = in(kNz);
+  c.ox = in(kOx);
+  c.oy = in(kOy);
+  c.oz = in(kOz);
   c.wx = Col(kWx) + a;
   c.wy = Col(kWy) + a;
   c.wz = Col(kWz) + a;
@@ -71,33 +73,9 @@ void RowTracer::MakeLattice(std::size_t a, std::size_t b) {
   optics::SphereLenses(b - a, c);
 }
 
-[[gnu::always_inline]] inline void RowTracer::PutSharedColumns(std::size_t i) {
-  const Shared& sh = shared_[std::size_t(slots_[i].shared)];
-  double* at = columns_.get() + i;
-  auto set = [&](Column c, double v) { at[std::size_t(c) * capacity_] = v; };
-  set(kRho1, sh.lens.rho1);
-  set(kRho2, sh.lens.rho2);
-  set(kD, sh.lens.d);
-  set(kNu, sh.lens.nu);
-  set(kNuOut, sh.lens.nu_out);
-  set(kUx, sh.frame.u.x);
-  set(kUy, sh.frame.u.y);
-  set(kUz, sh.frame.u.z);
-  set(kVx, sh.frame.v.x);
-  set(kVy, sh.frame.v.y);
-  set(kVz, sh.frame.v.z);
-  set(kNx, sh.frame.n.x);
-  set(kNy, sh.frame.n.y);
-  set(kNz, sh.frame.n.z);
-  set(kOx, sh.eye.x);
-  set(kOy, sh.eye.y);
-  set(kOz, sh.eye.z);
-}
-
 void RowTracer::Trace() {
-  // The shared lenses into their columns; the lattice's lenses made, a run of them at a time.
+  // The lattice's lenses made, a run of them at a time.
   for (std::size_t a = 0; a < n_;) {
-    if (slots_[a].shared >= 0) PutSharedColumns(a);
     if (!slots_[a].lattice) {
       ++a;
       continue;
@@ -108,11 +86,15 @@ void RowTracer::Trace() {
     a = b;
   }
   for (std::size_t a = 0; a < n_;) {
+    // (A run: one model, one mirrored or not, one shared lens or none.)
     const optics::Model model = slots_[a].model;
     const bool mirrored = slots_[a].mirrored;
+    const std::int32_t shared = slots_[a].shared;
     std::size_t b = a + 1;
-    while (b < n_ && slots_[b].model == model && slots_[b].mirrored == mirrored) ++b;
-    optics::TraceDirections(model, mirrored, b - a, ColumnsFrom(a));
+    while (b < n_ && slots_[b].model == model && slots_[b].mirrored == mirrored &&
+           slots_[b].shared == shared)
+      ++b;
+    optics::TraceDirections(model, mirrored, b - a, ColumnsFrom(a, shared >= 0), shared >= 0);
     for (std::size_t i = a; i < b; ++i) {
       Slot& l = slots_[i];
       l.status = l.model_status = optics::Status(status_[i]);
@@ -120,7 +102,7 @@ void RowTracer::Trace() {
       // The columns' model failed: the paraxial retry, as one lens.
       glm::dvec3 d;
       const LensStatus s = TraceWithRetry(l.model_status, true, [&](optics::Model m) {
-        return optics::TraceWorldDirection(lens(i), m, frame(i), Vec3(kOx, i), Vec3(kWx, i), d);
+        return optics::TraceWorldDirection(lens(i), m, frame(i), local_eye(i), Vec3(kWx, i), d);
       });
       l.status = s.status;
       if (l.status == optics::Status::ok) {

@@ -3,9 +3,11 @@
 // sample's lookups and how they combine (DeferredGlass).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <iterator>
 #include <memory>
 #include <vector>
 
@@ -95,7 +97,13 @@ class RowTracer {
     while (e < shared_count_ && shared_[e].key != key) ++e;
     if (e == shared_count_) {
       if (shared_count_ == shared_.size()) shared_.emplace_back();
-      shared_[e] = {key, lens, frame, frame.ToLensPoint(eye)};
+      Shared& sh = shared_[e];
+      sh.key = key;
+      const glm::dvec3 local_eye = frame.ToLensPoint(eye);
+      const double v[] = {lens.rho1, lens.rho2, lens.d,      lens.nu,     lens.nu_out, frame.u.x,
+                          frame.u.y, frame.u.z, frame.v.x,   frame.v.y,   frame.v.z,   frame.n.x,
+                          frame.n.y, frame.n.z, local_eye.x, local_eye.y, local_eye.z};
+      std::copy(std::begin(v), std::end(v), sh.v.begin());
       ++shared_count_;
     }
     const std::size_t i = n_++;
@@ -163,16 +171,18 @@ class RowTracer {
   // Fresnel's factor at its entry (ShadeGlass's), 0 where not wanted.
   double F(std::size_t i) const { return slots_[i].fresnel ? Col(kF)[i] : 0.0; }
   optics::Lens<double> lens(std::size_t i) const {
-    return {Col(kRho1)[i], Col(kRho2)[i], Col(kD)[i], Col(kNu)[i], Col(kNuOut)[i]};
+    return {Value(kRho1, i), Value(kRho2, i), Value(kD, i), Value(kNu, i), Value(kNuOut, i)};
   }
-  glm::dvec3 axis(std::size_t i) const { return Vec3(kNx, i); }  // frame(i).n
+  glm::dvec3 axis(std::size_t i) const { return Value3(kNx, i); }  // frame(i).n
   optics::LensFrame<double> frame(std::size_t i) const {
     optics::LensFrame<double> f;
-    f.u = Vec3(kUx, i);
-    f.v = Vec3(kVx, i);
-    f.n = Vec3(kNx, i);
+    f.u = Value3(kUx, i);
+    f.v = Value3(kVx, i);
+    f.n = Value3(kNx, i);
     return f;
   }
+  // The eye in its lens frame.
+  glm::dvec3 local_eye(std::size_t i) const { return Value3(kOx, i); }
 
  private:
   // The columns: the lens, its frame, the ray (the eye in the lens frame, the world view),
@@ -231,19 +241,22 @@ class RowTracer {
   glm::dvec3 Vec3(Column c, std::size_t i) const {
     return {Col(c)[i], Col(Column(c + 1))[i], Col(Column(c + 2))[i]};
   }
-  // The columns from lens a on.
-  optics::DirectionColumns ColumnsFrom(std::size_t a) const;
+  // Lens i's value in column c (< kWx), from its shared lens where it has one.
+  double Value(Column c, std::size_t i) const {
+    const std::int32_t e = slots_[i].shared;
+    return e >= 0 ? shared_[std::size_t(e)].v[std::size_t(c)] : Col(c)[i];
+  }
+  glm::dvec3 Value3(Column c, std::size_t i) const {
+    return {Value(c, i), Value(Column(c + 1), i), Value(Column(c + 2), i)};
+  }
+  // The columns from lens a on; with `shared`, its shared lens's (entry 0 for all).
+  optics::DirectionColumns ColumnsFrom(std::size_t a, bool shared) const;
   // Makes the PutLattice lenses a to b.
   void MakeLattice(std::size_t a, std::size_t b);
-  // Puts lens i's shared lens, frame and eye in its columns.
-  void PutSharedColumns(std::size_t i);
-
-  // A lens many samples share, its frame, and the eye in it.
+  // A lens many samples share: its columns' values up to the eye in its frame (kRho1 to kOz).
   struct Shared {
     const void* key = nullptr;
-    optics::Lens<double> lens;
-    optics::LensFrame<double> frame;
-    glm::dvec3 eye{0};
+    std::array<double, kOz + 1> v;
   };
   std::vector<Shared> shared_;
   std::size_t shared_count_ = 0;
