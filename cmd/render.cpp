@@ -19,6 +19,8 @@
 
 #include "builder/prepare.h"
 #include "common.h"
+#include "core/clock.h"
+#include "core/phase_times.h"
 #include "core/sequence.h"
 #include "core/text.h"
 #include "io/image.h"
@@ -107,6 +109,25 @@ std::optional<FrameRange> FramesOf(const RenderOptions& opt, std::string* error)
   return *r;
 }
 
+// Where the run's time went, for --json's "timings" (docs/cli.md): wall seconds of the loading
+// and of each preparation, with the phases each recorded (core/phase_times.h).
+using Phases = std::vector<std::pair<std::string, double>>;
+struct RunTimings {
+  double startup = 0;  // the process's CPU seconds before the command began
+  double load = 0;
+  Phases load_phases;
+};
+
+double SecondsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+nlohmann::ordered_json PhasesJson(double total, const Phases& phases) {
+  nlohmann::ordered_json j = {{"total", total}};
+  for (const auto& [name, seconds] : phases) j[name] = seconds;
+  return j;
+}
+
 // What every frame shares: the scene prepared for the render's model and its near field.
 // A camera path whose cameras need differently prepared glass (builder::CameraSides) has one
 // of these per set of sides.
@@ -115,6 +136,8 @@ struct Prepared {
   builder::PrepareStats prepared;
   nearfield::BakeReport bake;
   bool bake_read = false;
+  double seconds = 0;  // the preparation's wall time
+  Phases phases;       // and its phases
 };
 
 // Prepares `p.file.scene` (its camera set) for `rs.model`: the glass pass, then the near
@@ -138,8 +161,10 @@ int PrepareForRender(const RenderOptions& opt, const render::RenderSettings& rs,
     // Read back (lensmap bake) instead of baking: a probe does not depend on the camera.
     auto plans = nearfield::PlanProbes(sc.scene, request);
     if (!plans) return Fail("render", opt.scene + ": " + plans.error().message);
+    PhaseTimer timer("probe_read");
     auto read = nearfield::ReadBake(bake_dir, sc.scene, *plans, rs.model);
     if (!read) return Fail("render", read.error().message);
+    timer.Stop();
     if (const Status st = io::CheckOutputs(outputs, read->files); !st)
       return Fail("render", st.error().message);
     nearfield::AttachProbes(sc.scene, *read);
@@ -160,10 +185,12 @@ struct FrameJob {
   std::string output, preview;
 };
 
-// Renders one frame of `p`'s scene and writes its outputs (and its JSON line with --json).
+// Renders one frame of `p`'s scene and writes its outputs (and its JSON line with --json, with
+// the loading's and the preparation's timings when given: the frame they were done for).
 // Returns the exit code.
 int RenderFrame(const RenderOptions& opt, render::RenderSettings rs, const Prepared& p,
-                const std::string& bake_dir, const FrameJob& job) {
+                const std::string& bake_dir, const FrameJob& job, const RunTimings* loaded,
+                const Prepared* prepared) {
   const scenefile::SceneFile& sc = p.file;
   const std::string where =
       opt.scene + (job.frame ? ": frame " + std::to_string(*job.frame) : std::string());
@@ -182,6 +209,7 @@ int RenderFrame(const RenderOptions& opt, render::RenderSettings rs, const Prepa
                       : render::Render(sc.scene, rs, &stats);
   if (!frame_or) return Fail("render", where + ": " + frame_or.error().message);
   render::Frame& frame = *frame_or;
+  const auto write0 = std::chrono::steady_clock::now();
 
   // (The pixels move into the image, not copied: the frame can be most of memory. Its sizes
   // and region, for the report, are read before.)
@@ -219,6 +247,7 @@ int RenderFrame(const RenderOptions& opt, render::RenderSettings rs, const Prepa
   }
   if (const Status st = CommitDeferringSignals(files); !st)
     return Fail("render", st.error().message);
+  const double write_seconds = SecondsSince(write0);
   if (counts.non_finite + counts.out_of_range > 0)
     Warn("render", output + ": " + DescribeCleaned(counts) +
                        (img.source_type == io::PixelType::half
@@ -276,6 +305,16 @@ int RenderFrame(const RenderOptions& opt, render::RenderSettings rs, const Prepa
                       {"closed_form", p.prepared.closed_form}};
     j["non_finite_cleaned"] = counts.non_finite;
     j["out_of_range_clamped"] = counts.out_of_range;
+    nlohmann::ordered_json timings;
+    if (loaded) {
+      timings["startup"] = loaded->startup;
+      timings["load"] = PhasesJson(loaded->load, loaded->load_phases);
+    }
+    if (prepared) timings["prepare"] = PhasesJson(prepared->seconds, prepared->phases);
+    timings["frame"] = stats.seconds;
+    timings["write"] = write_seconds;
+    timings["process_cpu"] = ProcessCpuSeconds();
+    j["timings"] = timings;
     std::cout << j.dump() << std::endl;
   }
   return kExitOk;
@@ -418,7 +457,7 @@ int RenderSettingsOf(const RenderOptions& opt, std::uint64_t budget, scenefile::
 // with --skip-existing). `sc` is moved from. Returns the exit code.
 int RenderJobs(const RenderOptions& opt, const render::RenderSettings& rs, scenefile::SceneFile& sc,
                const std::vector<FrameJob>& jobs, const std::vector<std::filesystem::path>& outputs,
-               bool frames, std::chrono::steady_clock::time_point t0) {
+               bool frames, std::chrono::steady_clock::time_point t0, const RunTimings& timings) {
   const std::string bake_dir = !opt.bake.empty() ? opt.bake : sc.render.bake;
   if (rs.model == scene::RenderModel::raytrace && !opt.bake.empty())
     Warn("render", "--bake: raytrace traces the scene itself; the bake is not read");
@@ -463,15 +502,19 @@ int RenderJobs(const RenderOptions& opt, const render::RenderSettings& rs, scene
       continue;
     }
     auto it = prepared.find(sides[i + 1]);
+    bool just_prepared = false;
     if (it == prepared.end()) {
       const auto p0 = std::chrono::steady_clock::now();
       // (sc is moved on the first pass alone: prepared is empty only then.)
       // NOLINTNEXTLINE(bugprone-use-after-move)
-      Prepared p{prepared.empty() ? std::move(sc) : *pristine, {}, {}, false};
+      Prepared p{prepared.empty() ? std::move(sc) : *pristine, {}, {}, false, 0, {}};
       p.file.scene.camera = cameras[i];
       const bool read_bake = !bake_dir.empty() && sides[i + 1] == sides[0];
+      TakePhaseSeconds();
       if (int code = PrepareForRender(opt, rs, bake_dir, read_bake, outputs, p); code != 0)
         return code;
+      p.seconds = SecondsSince(p0);
+      p.phases = TakePhaseSeconds();
       if (!bake_dir.empty() && !read_bake)
         Warn("render", opt.scene + ": frame " + std::to_string(*jobs[i].frame) +
                            ": the camera is on the other side of a fitted lens than the "
@@ -480,10 +523,14 @@ int RenderJobs(const RenderOptions& opt, const render::RenderSettings& rs, scene
                                                           (prepared.empty() ? t0 : p0))
                                 .count();
       it = prepared.emplace(sides[i + 1], std::move(p)).first;
+      just_prepared = true;
     }
     Prepared& p = it->second;
     p.file.scene.camera = cameras[i];
-    if (int code = RenderFrame(opt, rs, p, bake_dir, jobs[i]); code != 0) return code;
+    if (int code = RenderFrame(opt, rs, p, bake_dir, jobs[i], rendered == 0 ? &timings : nullptr,
+                               just_prepared ? &p : nullptr);
+        code != 0)
+      return code;
     ++rendered;
   }
   if (opt.json && frames)
@@ -501,6 +548,9 @@ int RenderJobs(const RenderOptions& opt, const render::RenderSettings& rs, scene
 // lensmap render: the scene, its frames and their outputs, the settings, then the frames.
 int RunRender(const RenderOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
+  RunTimings timings;
+  timings.startup = ProcessCpuSeconds();
+  TakePhaseSeconds();
   InstallTerminationHandlers();
   std::string budget_error;
   std::uint64_t budget = 0;
@@ -530,7 +580,9 @@ int RunRender(const RenderOptions& opt) {
     return Fail("render", st.error().message);
   render::RenderSettings rs;
   if (const int code = RenderSettingsOf(opt, budget, sc, rs); code != kExitOk) return code;
-  return RenderJobs(opt, rs, sc, jobs, outputs, range.has_value(), t0);
+  timings.load = SecondsSince(t0);
+  timings.load_phases = TakePhaseSeconds();
+  return RenderJobs(opt, rs, sc, jobs, outputs, range.has_value(), t0, timings);
 }
 
 }  // namespace

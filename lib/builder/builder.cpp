@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include "core/phase_times.h"
 #include "io/image.h"
 #include "mesh/mesh_io.h"
 #include "mesh/normals.h"
@@ -28,14 +29,18 @@ Expected<std::shared_ptr<const scene::Texture>> LoadTexture(const TextureSource&
   const bool named = t.colorspace != "auto";
   io::ReadOptions ro;
   ro.decode_srgb = !named;
+  PhaseTimer read("texture_read");
   auto img = io::ReadImage(t.file.string(), ro);
   if (!img) return img.error();
+  read.Stop();
   if (named && t.colorspace != "linear" && t.colorspace != "scene_linear") {
+    const PhaseTimer convert("texture_colour");
     if (Status s = io::ConvertColor(*img, t.colorspace, "linear"); !s) {
       *failed = Part::texture_colorspace;
       return s.error();
     }
   }
+  const PhaseTimer mip("texture_mip");
   auto tex =
       scene::Texture::Make(img->width, img->height, img->channels, img->pixels, img->alpha_channel);
   if (!tex) return Error{t.file.string() + ": " + tex.error().message};
@@ -169,9 +174,11 @@ Status SceneBuilder::SetEnvironment(const EnvironmentSource& e, Part* failed) {
   // allocated.
   const std::string image = e.image.string();
   const std::string first = envmap::HasFacePattern(image) ? envmap::FacePath(image, 0) : image;
+  PhaseTimer read("environment_read");
   if (Status st = CheckImageSize(first, "image"); !st) return st;
   auto env = envmap::ReadEnvironment(image, e.layout);
   if (!env) return env.error();
+  read.Stop();
   for (int f = 0; f < 6; ++f)
     if (f == 0 || first != image) inputs_.push_back(envmap::FacePath(image, f));
   std::variant<envmap::LatLongMap, envmap::CubeMap> map;
@@ -180,6 +187,7 @@ Status SceneBuilder::SetEnvironment(const EnvironmentSource& e, Part* failed) {
   else
     map = std::move(env->latlong);
   if (e.colorspace != "scene_linear" && e.colorspace != "linear") {
+    const PhaseTimer timer("environment_colour");
     // Convert every stored texel from the named colour space to scene-linear.
     auto convert = [&](std::vector<float>& px, int channels) -> Status {
       io::Image img;
@@ -206,6 +214,7 @@ Status SceneBuilder::SetEnvironment(const EnvironmentSource& e, Part* failed) {
       return s;
     }
   }
+  const PhaseTimer irradiance("environment_irradiance");
   auto made = scene::MakeEnvironment(std::move(map), e.rotation, e.intensity, e.convention);
   if (!made) return made.error();
   scene_.environment = *made;
@@ -217,6 +226,7 @@ Expected<std::size_t> SceneBuilder::AddObject(const ObjectSource& source, Part* 
   Part& part = failed ? *failed : scratch;
   part = Part::mesh;
   const std::size_t index = scene_.objects.size();
+  PhaseTimer meshes("meshes");
   mesh::TriangleMesh m;
   // Glass with lens = local takes a primitive's curvature in closed form (Prepare).
   const auto* glass = std::get_if<scene::Glass>(&source.material);
@@ -263,6 +273,7 @@ Expected<std::size_t> SceneBuilder::AddObject(const ObjectSource& source, Part* 
     obj.analytic_principal.push_back({float(k.k1), float(k.k2), glm::vec3(k.d1)});
   obj.near_field = source.near_field;
   obj.solid = solid;
+  meshes.Stop();
   if (source.texture) {
     part = Part::texture;
     const TextureSource& t = *source.texture;

@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "core/phase_times.h"
 #include "fit/cache.h"
 #include "fit/curvature.h"
 #include "fit/lens_fit.h"
@@ -27,18 +28,23 @@ Expected<fit::CurvatureField> FitCurvature(const scene::Object& obj, const std::
   const fit::CurvatureSettings settings;
   std::optional<fit::CacheKey> key;
   if (!options.cache_dir.empty()) {
+    const PhaseTimer timer("curvature_cache");
     key = fit::MakeCacheKey(obj.mesh, settings);
     if (auto cached = fit::LoadCachedCurvature(options.cache_dir, *key, obj.mesh.vertex_count())) {
       ++stats.cached;
       return *std::move(cached);
     }
   }
+  PhaseTimer fit("curvature_fit");
   auto field = fit::ComputeCurvature(obj.mesh, settings, what);
   if (!field) return field.error();
   ++stats.fitted;
-  if (key)
+  fit.Stop();
+  if (key) {
+    const PhaseTimer store("curvature_cache");
     if (Status st = fit::StoreCachedCurvature(options.cache_dir, *key, *field); !st)
       stats.warnings.push_back(what + ": curvature cache not written: " + st.error().message);
+  }
   return field;
 }
 
@@ -55,6 +61,7 @@ Status PrepareObject(scene::Object& obj, scene::Glass& g, const scene::Scene& sc
   if (g.lens == LensSource::local && lens && obj.curvature.empty() &&
       obj.analytic_principal.size() == obj.mesh.positions.size()) {
     // A primitive's curvature in closed form (builder): no fit.
+    const PhaseTimer timer("curvature_closed_form");
     ++stats.closed_form;
     obj.principal = std::move(obj.analytic_principal);
     obj.analytic_principal.clear();
@@ -75,6 +82,7 @@ Status PrepareObject(scene::Object& obj, scene::Glass& g, const scene::Scene& sc
   }
   if (g.lens == LensSource::local && lens && !obj.cavity_searched) {
     // (View-independent, so found once for every frame a scene renders.)
+    const PhaseTimer timer("cavity");
     mesh::SurfaceSamples cavity = mesh::CavitySurface(obj.mesh, obj.curvature);
     if (!cavity.empty()) obj.cavity = std::make_shared<mesh::PointGrid>(std::move(cavity));
     obj.cavity_searched = true;
@@ -84,6 +92,7 @@ Status PrepareObject(scene::Object& obj, scene::Glass& g, const scene::Scene& sc
     // principal axis through its centroid, oriented along the light, from the camera.
     auto field = FitCurvature(obj, what, options, stats);
     if (!field) return field.error();
+    const PhaseTimer timer("lens_fit");
     const fit::PrincipalFrame pf = fit::SurfacePrincipalFrame(obj.mesh);
     fit::LensFitSettings fs;
     fs.axis = pf.axes[0];
@@ -97,6 +106,7 @@ Status PrepareObject(scene::Object& obj, scene::Glass& g, const scene::Scene& sc
     obj.lens_fitted = true;
   }
   if (g.lens != LensSource::local && mirror && scene.environment && !obj.mirrored_environment) {
+    const PhaseTimer timer("mirrored_environment");
     auto mirrored = scene::MakeMirroredEnvironment(*scene.environment, g.object_lens.axis);
     if (!mirrored) return mirrored.error();
     obj.mirrored_environment = *mirrored;

@@ -11,6 +11,7 @@
 #include <utility>
 #include <variant>
 
+#include "core/phase_times.h"
 #include "envmap/mapping.h"
 #include "mesh/measure.h"
 #include "render/renderer.h"
@@ -117,6 +118,7 @@ Expected<scene::DistanceProbe> BakeProbe(const Scene& scene, const ProbePlan& pl
   if (plan.face_size < 1 || plan.face_size > scene::kMaxProbeFaceSize)
     return Error{FaceSizeError(plan.face_size)};
   const int n = plan.face_size;
+  PhaseTimer timer("probe_render");
   envmap::CubeMap map = envmap::MakeCubeMap(n, 4);
   render::RenderSettings rs;
   rs.spp = 1;  // the texel centre
@@ -155,6 +157,8 @@ Expected<scene::DistanceProbe> BakeProbe(const Scene& scene, const ProbePlan& pl
                    : std::numeric_limits<float>::infinity();
       }
   }
+  timer.Stop();
+  const PhaseTimer acceleration("probe_acceleration");
   return scene::MakeDistanceProbe(plan.center, std::move(map));
 }
 
