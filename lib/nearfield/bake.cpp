@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <optional>
 #include <type_traits>
 #include <utility>
 #include <variant>
@@ -62,6 +63,26 @@ bool NestedGlass(const Object& a, const Object& b) {
 bool HasSurroundings(const Scene& scene, std::size_t o) {
   for (std::size_t j = 0; j < scene.objects.size(); ++j)
     if (j != o && !NestedGlass(scene.objects[o], scene.objects[j])) return true;
+  return false;
+}
+
+// Whether the box [lo, hi] lies wholly outside the 90-degree frustum of the face looking along
+// `forward` from `center` (`right`, `up` its other axes): every corner beyond one of its four
+// side planes by more than a relative 1e-6 (a margin far above the face camera's rounding), so
+// that the rasterizer would clip every triangle within it away.
+bool OutsideFace(const mesh::Bounds& b, const glm::dvec3& center, const glm::dvec3& forward,
+                 const glm::dvec3& right, const glm::dvec3& up) {
+  const glm::dvec3 normals[4] = {forward - right, forward + right, forward - up, forward + up};
+  for (const glm::dvec3& n : normals) {
+    bool outside = true;
+    for (int c = 0; c < 8 && outside; ++c) {
+      const glm::dvec3 q =
+          glm::dvec3(c & 1 ? b.hi.x : b.lo.x, c & 2 ? b.hi.y : b.lo.y, c & 4 ? b.hi.z : b.lo.z) -
+          center;
+      outside = glm::dot(q, n) < -1e-6 * glm::length(q) * glm::length(n);
+    }
+    if (outside) return true;
+  }
   return false;
 }
 
@@ -133,9 +154,29 @@ Expected<scene::DistanceProbe> BakeProbe(const Scene& scene, const ProbePlan& pl
       if (NestedGlass(scene.objects[plan.object], scene.objects[j])) rs.hidden[j] = true;
   }
   const double near = 1e-6 * SceneDiagonal(scene);
+  // (Only a mesh of finite positions is left out: its box holds all of it.)
+  std::vector<std::optional<mesh::Bounds>> bounds(scene.objects.size());
+  for (std::size_t j = 0; j < scene.objects.size(); ++j) {
+    const mesh::TriangleMesh& m = scene.objects[j].mesh;
+    if (rs.hidden[j] || m.positions.empty()) continue;
+    const mesh::Bounds b = mesh::ComputeBounds(m);
+    if (std::isfinite(b.lo.x + b.lo.y + b.lo.z + b.hi.x + b.hi.y + b.hi.z) &&
+        std::all_of(m.positions.begin(), m.positions.end(), [](const glm::dvec3& p) {
+          return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
+        }))
+      bounds[j] = b;
+  }
+  const std::vector<bool> hidden = rs.hidden;
   for (int face = 0; face < 6; ++face) {
     const FaceCamera fc = ProbeFaceCamera(face, n, plan.center, near);
     rs.camera = fc.camera;
+    // (An object wholly outside the face is left out of its render: the same pixels, without
+    // its triangles' setup.)
+    const envmap::FaceFrame& ff = envmap::FaceFrames()[face];
+    auto vec = [](const std::array<int, 3>& a) { return glm::dvec3(a[0], a[1], a[2]); };
+    for (std::size_t j = 0; j < scene.objects.size(); ++j)
+      rs.hidden[j] = hidden[j] || (bounds[j] && OutsideFace(*bounds[j], plan.center, vec(ff.normal),
+                                                            vec(ff.u_axis), vec(ff.v_axis)));
     Expected<render::Frame> frame = render::Render(scene, rs);
     if (!frame) return frame.error();
     Expected<scene::CameraFrame> cam = scene::MakeCameraFrame(fc.camera);
