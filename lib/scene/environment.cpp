@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include <glm/geometric.hpp>
 
@@ -78,16 +79,29 @@ Expected<std::shared_ptr<Environment>> MakeEnvironment(
   env->rotation = rotation;
   env->intensity = intensity;
   env->convention = convention;
-  // Project onto the 9 real SH basis functions with a spherical Fibonacci set.
-  constexpr int kN = 16384;
+  // Project onto the 9 real SH basis functions with a spherical Fibonacci set, its radiance
+  // looked up in batches (LookupMany: Lookup's values).
+  constexpr int kN = 16384, kBatch = 1024;
+  static_assert(kN % kBatch == 0);
   std::array<glm::dvec3, 9> acc{};
   const double golden = M_PI * (3 - std::sqrt(5.0));
+  std::vector<glm::dvec3> dirs(kBatch);
+  std::vector<glm::vec3> radiance(kBatch);
   for (int i = 0; i < kN; ++i) {
-    const double z = 1 - (2 * i + 1) / double(kN);
-    const double r = std::sqrt(std::max(0.0, 1 - z * z));
-    const double phi = golden * i;
-    const glm::dvec3 d(r * std::cos(phi), r * std::sin(phi), z);
-    const glm::dvec3 L(env->Lookup(glm::vec3(d)));
+    const int b = i % kBatch;
+    if (b == 0) {
+      for (int k = 0; k < kBatch; ++k) {
+        const int j = i + k;
+        const double z = 1 - (2 * j + 1) / double(kN);
+        const double r = std::sqrt(std::max(0.0, 1 - z * z));
+        const double phi = golden * j;
+        dirs[k] = glm::dvec3(r * std::cos(phi), r * std::sin(phi), z);
+        radiance[k] = glm::vec3(dirs[k]);
+      }
+      env->LookupMany(radiance.data(), kBatch, radiance.data());
+    }
+    const glm::dvec3& d = dirs[b];
+    const glm::dvec3 L(radiance[b]);
     const double Y[9] = {0.282095,
                          0.488603 * d.y,
                          0.488603 * d.z,
