@@ -18,7 +18,9 @@ SurfaceSamples CavitySurface(const TriangleMesh& mesh, std::span<const float> cu
   if (concave.empty() || concave.size() * 10 < P.size()) return {};
   const std::size_t probes = std::min<std::size_t>(64, concave.size());
   std::size_t across = 0;
-  for (std::size_t k = 0; k < probes; ++k) {
+  // (Decided once a quarter of the probes have met the mesh again, or can no longer.)
+  for (std::size_t k = 0; k < probes && across * 4 < probes && (across + probes - k) * 4 >= probes;
+       ++k) {
     const std::uint32_t v = concave[k * concave.size() / probes];
     const glm::dvec3 n = mesh.normals[v], o = P[v] + 1e-6 * diag * n;
     for (const auto& f : mesh.faces) {
@@ -86,12 +88,24 @@ SurfaceSamples CavitySurface(const TriangleMesh& mesh, std::span<const float> cu
   std::vector<glm::dvec3>& points = samples.points;
   const double spacing = CavitySpacing(diag);
   constexpr std::size_t kMaxPoints = std::size_t(1) << 21;
+  // The samples per side of each cavity triangle (0: none), then the points, reserved at once.
+  std::vector<int> sides(mesh.faces.size(), 0);
+  std::size_t count = 0;
   for (std::uint32_t fi = 0; fi < mesh.faces.size(); ++fi) {
     const auto& f = mesh.faces[fi];
     if (!in_cavity[fi]) continue;
     const double edge = std::max({glm::length(P[f[1]] - P[f[0]]), glm::length(P[f[2]] - P[f[1]]),
                                   glm::length(P[f[0]] - P[f[2]])});
-    const int n = std::clamp(int(std::ceil(edge / spacing)), 1, 64);
+    sides[fi] = std::clamp(int(std::ceil(edge / spacing)), 1, 64);
+    count += std::size_t(sides[fi] + 1) * (sides[fi] + 2) / 2;
+  }
+  // (A triangle's row may run up to 65 points past kMaxPoints.)
+  points.reserve(std::min(count, kMaxPoints + 65));
+  samples.normals.reserve(std::min(count, kMaxPoints + 65));
+  for (std::uint32_t fi = 0; fi < mesh.faces.size(); ++fi) {
+    const auto& f = mesh.faces[fi];
+    if (!in_cavity[fi]) continue;
+    const int n = sides[fi];
     // The triangle's normal, turned to the side of its vertex normals (outward).
     glm::dvec3 normal = glm::cross(P[f[1]] - P[f[0]], P[f[2]] - P[f[0]]);
     const double len = glm::length(normal);
