@@ -34,8 +34,8 @@ def run(exe, scene, out, extra):
         cmd += ["--environment", ENV]
     r = subprocess.run(cmd, capture_output=True, text=True, check=True)
     j = json.loads(r.stdout.splitlines()[0])
-    j["timings"]["frame_cpu"] = j["cpu_seconds"]
-    return j["timings"]
+    j["times"]["frame_cpu"] = j["cpu_seconds"]
+    return j["times"]
 
 
 def main():

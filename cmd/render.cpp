@@ -109,7 +109,7 @@ std::optional<FrameRange> FramesOf(const RenderOptions& opt, std::string* error)
   return *r;
 }
 
-// Where the run's time went, for --json's "timings" (docs/cli.md): wall seconds of the loading
+// Where the run's time went, for --json's "times" (docs/cli.md): wall seconds of the loading
 // and of each preparation, with the phases each recorded (core/phase_times.h).
 using Phases = std::vector<std::pair<std::string, double>>;
 struct RunTimings {
@@ -186,7 +186,7 @@ struct FrameJob {
 };
 
 // Renders one frame of `p`'s scene and writes its outputs (and its JSON line with --json, with
-// the loading's and the preparation's timings when given: the frame they were done for).
+// the loading's and the preparation's times when given: the frame they were done for).
 // Returns the exit code.
 int RenderFrame(const RenderOptions& opt, render::RenderSettings rs, const Prepared& p,
                 const std::string& bake_dir, const FrameJob& job, const RunTimings* loaded,
@@ -314,7 +314,7 @@ int RenderFrame(const RenderOptions& opt, render::RenderSettings rs, const Prepa
     timings["frame"] = stats.seconds;
     timings["write"] = write_seconds;
     timings["process_cpu"] = ProcessCpuSeconds();
-    j["timings"] = timings;
+    j["times"] = timings;
     std::cout << j.dump() << std::endl;
   }
   return kExitOk;

@@ -2,6 +2,8 @@
 
 #include <glm/geometric.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <string>
 
 #include "core/phase_times.h"
@@ -114,6 +116,23 @@ Status PrepareObject(scene::Object& obj, scene::Glass& g, const scene::Scene& sc
   return OkStatus();
 }
 
+// Whether the renderer reads the object's vertex grid under one of `models`
+// (render::SetupObjects' test): glass with the lattice of lenses and principal curvatures under
+// the exact model, hollow, astigmatic (render::AnyAstigmatic's test) or with other glass.
+bool NeedsVertexGrid(const scene::Object& obj, std::span<const RenderModel> models,
+                     int glass_objects) {
+  const auto* g = std::get_if<scene::Glass>(&obj.material);
+  if (!g || g->lens != LensSource::local || obj.principal.size() != obj.mesh.positions.size())
+    return false;
+  if (std::none_of(models.begin(), models.end(),
+                   [&](RenderModel m) { return ModelOf(*g, m) == RenderModel::exact; }))
+    return false;
+  if (obj.cavity || glass_objects >= 2) return true;
+  return std::any_of(obj.principal.begin(), obj.principal.end(), [](const auto& c) {
+    return std::abs(c.k1 - c.k2) > 0.25f * std::max(std::abs(c.k1), std::abs(c.k2));
+  });
+}
+
 }  // namespace
 
 RenderModel ModelOf(const scene::Glass& glass, RenderModel render_model) {
@@ -151,6 +170,18 @@ Status Prepare(scene::Scene& scene, std::span<const RenderModel> models, std::si
       if (failed_object) *failed_object = i;
       return st;
     }
+  }
+  // Every object's bounds, and the vertex grids the models read (render/object_setup.h), once
+  // for every frame and probe face.
+  const PhaseTimer timer("object_geometry");
+  int glass_objects = 0;
+  for (const scene::Object& o : scene.objects)
+    glass_objects += std::holds_alternative<scene::Glass>(o.material);
+  for (scene::Object& obj : scene.objects) {
+    const bool grid = NeedsVertexGrid(obj, models, glass_objects);
+    if (!obj.geometry || (grid && !obj.geometry->vertices))
+      obj.geometry =
+          std::make_shared<const scene::ObjectGeometry>(scene::MakeObjectGeometry(obj.mesh, grid));
   }
   return OkStatus();
 }

@@ -157,14 +157,12 @@ Expected<scene::DistanceProbe> BakeProbe(const Scene& scene, const ProbePlan& pl
   // (Only a mesh of finite positions is left out: its box holds all of it.)
   std::vector<std::optional<mesh::Bounds>> bounds(scene.objects.size());
   for (std::size_t j = 0; j < scene.objects.size(); ++j) {
-    const mesh::TriangleMesh& m = scene.objects[j].mesh;
-    if (rs.hidden[j] || m.positions.empty()) continue;
-    const mesh::Bounds b = mesh::ComputeBounds(m);
-    if (std::isfinite(b.lo.x + b.lo.y + b.lo.z + b.hi.x + b.hi.y + b.hi.z) &&
-        std::all_of(m.positions.begin(), m.positions.end(), [](const glm::dvec3& p) {
-          return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
-        }))
-      bounds[j] = b;
+    const Object& o = scene.objects[j];
+    if (rs.hidden[j] || o.mesh.positions.empty()) continue;
+    const scene::ObjectGeometry g =
+        o.geometry ? scene::ObjectGeometry{o.geometry->bounds, o.geometry->finite, nullptr, 0, 0}
+                   : scene::MakeObjectGeometry(o.mesh, false);
+    if (g.finite) bounds[j] = g.bounds;
   }
   const std::vector<bool> hidden = rs.hidden;
   for (int face = 0; face < 6; ++face) {

@@ -85,7 +85,8 @@ Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
     if (!g) continue;
     os.model = g->model.value_or(settings.model);
     os.absorption = scene::Absorption::Of(*g);
-    if (const mesh::Bounds b = mesh::ComputeBounds(obj.mesh); !b.empty()) {
+    if (const mesh::Bounds b = obj.geometry ? obj.geometry->bounds : mesh::ComputeBounds(obj.mesh);
+        !b.empty()) {
       os.lo = b.lo;
       os.hi = b.hi;
     }
@@ -127,21 +128,15 @@ Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
     if (!os.quadrics) continue;
     const Object& obj = *os.object;
     if (!os.hollow() && glass_objects < 2 && !AnyAstigmatic(obj)) continue;
-    os.vertices = std::make_shared<mesh::PointGrid>(obj.mesh.positions);
-    double shortest = 0, longest = 0;
-    for (const auto& f : obj.mesh.faces) {
-      double lo = std::numeric_limits<double>::infinity(), hi = 0;
-      for (int k = 0; k < 3; ++k) {
-        const double e = glm::length(obj.mesh.positions[f[(k + 1) % 3]] - obj.mesh.positions[f[k]]);
-        lo = std::min(lo, e);
-        hi = std::max(hi, e);
-      }
-      shortest += lo;
-      longest += hi;
-    }
-    const double nf = std::max<double>(1, double(obj.mesh.faces.size()));
-    os.edge = shortest / nf;
-    os.reach = 1.5 * longest / nf;
+    // (Prepared once for every frame, builder::Prepare; else found here.)
+    scene::ObjectGeometry found;
+    const scene::ObjectGeometry& geo =
+        obj.geometry && obj.geometry->vertices
+            ? *obj.geometry
+            : (found = scene::MakeObjectGeometry(obj.mesh, true), found);
+    os.vertices = geo.vertices;
+    os.edge = geo.edge;
+    os.reach = geo.reach;
   }
   return setup;
 }
@@ -154,7 +149,7 @@ std::vector<std::uint8_t> CullBackFaces(const Scene& scene, const std::vector<Ob
   for (std::size_t o = 0; o < scene.objects.size(); ++o) {
     const Object& obj = scene.objects[o];
     if (!obj.solid || objects[o].needs_exit) continue;
-    const mesh::Bounds b = mesh::ComputeBounds(obj.mesh);
+    const mesh::Bounds b = obj.geometry ? obj.geometry->bounds : mesh::ComputeBounds(obj.mesh);
     if (b.empty()) continue;
     const glm::dvec3 gap = glm::max(glm::max(b.lo - cam.position, cam.position - b.hi), 0.0);
     cull[o] = glm::length(gap) > 2 * near_reach;

@@ -16,6 +16,7 @@
 #include "scene/camera.h"
 #include "scene/environment.h"
 #include "scene/material.h"
+#include "scene/object_geometry.h"
 #include "scene/probe.h"
 
 namespace lensmap::scene {
@@ -63,6 +64,9 @@ struct Object {
   // front faces everywhere, and one that reads no exit layer (opaque, or glass with its own
   // lens) is rasterized without them (CullBackFaces). False: not known.
   bool solid = false;
+  // The mesh's bounds and, where the exact model reads them, its vertex grid and edge lengths:
+  // found once by builder::Prepare (null before; the renderer then finds them itself).
+  std::shared_ptr<const ObjectGeometry> geometry;
 };
 
 // An object with no curvature or mirrored map (what opaque materials need).

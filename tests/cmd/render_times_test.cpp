@@ -1,4 +1,4 @@
-// `lensmap render --json`'s "timings": the run's time broken down (docs/cli.md), on a scene with
+// `lensmap render --json`'s "times": the run's time broken down (docs/cli.md), on a scene with
 // glass of every kind of preparation, one frame and a camera path.
 #include <gtest/gtest.h>
 
@@ -28,14 +28,14 @@ std::vector<json> Lines(const std::string& out) {
   return lines;
 }
 
-TEST(CliRender, JsonTimingsBreakTheRunDown) {
+TEST(CliRender, JsonTimesBreakTheRunDown) {
   test::TempDir dir;
   const auto r = RunLensmap("render " + Q(kGlass) + " --size 64x36 --spp 1 --quiet --json " +
                             "--no-cache -o " + Q(dir / "g.exr"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json j = json::parse(r.out);
-  ASSERT_TRUE(j.contains("timings")) << r.out;
-  const json& t = j["timings"];
+  ASSERT_TRUE(j.contains("times")) << r.out;
+  const json& t = j["times"];
   for (const char* key : {"startup", "load", "prepare", "frame", "write", "process_cpu"})
     EXPECT_TRUE(t.contains(key)) << key << ": " << t.dump();
   EXPECT_EQ(t["frame"], j["seconds"]);
@@ -53,7 +53,7 @@ TEST(CliRender, JsonTimingsBreakTheRunDown) {
   EXPECT_GE(t["process_cpu"].get<double>(), t["startup"].get<double>());
 }
 
-TEST(CliRender, JsonTimingsOfFramesComeWithTheFrameThatDidThem) {
+TEST(CliRender, JsonTimesOfFramesComeWithTheFrameThatDidThem) {
   test::TempDir dir;
   const std::string orbit = std::string(LENSMAP_SOURCE_DIR) + "/data/scenes/orbit.json";
   const auto r = RunLensmap("render " + Q(orbit) + " --size 32x18 --spp 1 --quiet --json " +
@@ -61,12 +61,12 @@ TEST(CliRender, JsonTimingsOfFramesComeWithTheFrameThatDidThem) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::vector<json> lines = Lines(r.out);
   ASSERT_EQ(lines.size(), 4u) << r.out;  // three frames and the summary
-  EXPECT_TRUE(lines[0]["timings"].contains("load"));
-  EXPECT_TRUE(lines[0]["timings"].contains("prepare"));
+  EXPECT_TRUE(lines[0]["times"].contains("load"));
+  EXPECT_TRUE(lines[0]["times"].contains("prepare"));
   for (int f = 1; f < 3; ++f) {
-    EXPECT_FALSE(lines[f]["timings"].contains("load")) << f;
-    EXPECT_TRUE(lines[f]["timings"].contains("frame")) << f;
-    EXPECT_TRUE(lines[f]["timings"].contains("write")) << f;
+    EXPECT_FALSE(lines[f]["times"].contains("load")) << f;
+    EXPECT_TRUE(lines[f]["times"].contains("frame")) << f;
+    EXPECT_TRUE(lines[f]["times"].contains("write")) << f;
   }
 }
 
