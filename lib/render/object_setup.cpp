@@ -129,14 +129,13 @@ Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
     const Object& obj = *os.object;
     if (!os.hollow() && glass_objects < 2 && !AnyAstigmatic(obj)) continue;
     // (Prepared once for every frame, builder::Prepare; else found here.)
-    scene::ObjectGeometry found;
-    const scene::ObjectGeometry& geo =
-        obj.geometry && obj.geometry->vertices
-            ? *obj.geometry
-            : (found = scene::MakeObjectGeometry(obj.mesh, true), found);
-    os.vertices = geo.vertices;
-    os.edge = geo.edge;
-    os.reach = geo.reach;
+    std::shared_ptr<const scene::ObjectGeometry> geo = obj.geometry;
+    if (!geo || !geo->vertices)
+      geo =
+          std::make_shared<const scene::ObjectGeometry>(scene::MakeObjectGeometry(obj.mesh, true));
+    os.vertices = geo->vertices;
+    os.edge = geo->edge;
+    os.reach = geo->reach;
   }
   return setup;
 }
