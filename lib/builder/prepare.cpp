@@ -2,8 +2,11 @@
 
 #include <glm/geometric.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <string>
 
+#include "core/phase_times.h"
 #include "fit/cache.h"
 #include "fit/curvature.h"
 #include "fit/lens_fit.h"
@@ -27,18 +30,23 @@ Expected<fit::CurvatureField> FitCurvature(const scene::Object& obj, const std::
   const fit::CurvatureSettings settings;
   std::optional<fit::CacheKey> key;
   if (!options.cache_dir.empty()) {
+    const PhaseTimer timer("curvature_cache");
     key = fit::MakeCacheKey(obj.mesh, settings);
     if (auto cached = fit::LoadCachedCurvature(options.cache_dir, *key, obj.mesh.vertex_count())) {
       ++stats.cached;
       return *std::move(cached);
     }
   }
+  PhaseTimer fit("curvature_fit");
   auto field = fit::ComputeCurvature(obj.mesh, settings, what);
   if (!field) return field.error();
   ++stats.fitted;
-  if (key)
+  fit.Stop();
+  if (key) {
+    const PhaseTimer store("curvature_cache");
     if (Status st = fit::StoreCachedCurvature(options.cache_dir, *key, *field); !st)
       stats.warnings.push_back(what + ": curvature cache not written: " + st.error().message);
+  }
   return field;
 }
 
@@ -55,6 +63,7 @@ Status PrepareObject(scene::Object& obj, scene::Glass& g, const scene::Scene& sc
   if (g.lens == LensSource::local && lens && obj.curvature.empty() &&
       obj.analytic_principal.size() == obj.mesh.positions.size()) {
     // A primitive's curvature in closed form (builder): no fit.
+    const PhaseTimer timer("curvature_closed_form");
     ++stats.closed_form;
     obj.principal = std::move(obj.analytic_principal);
     obj.analytic_principal.clear();
@@ -75,6 +84,7 @@ Status PrepareObject(scene::Object& obj, scene::Glass& g, const scene::Scene& sc
   }
   if (g.lens == LensSource::local && lens && !obj.cavity_searched) {
     // (View-independent, so found once for every frame a scene renders.)
+    const PhaseTimer timer("cavity");
     mesh::SurfaceSamples cavity = mesh::CavitySurface(obj.mesh, obj.curvature);
     if (!cavity.empty()) obj.cavity = std::make_shared<mesh::PointGrid>(std::move(cavity));
     obj.cavity_searched = true;
@@ -84,6 +94,7 @@ Status PrepareObject(scene::Object& obj, scene::Glass& g, const scene::Scene& sc
     // principal axis through its centroid, oriented along the light, from the camera.
     auto field = FitCurvature(obj, what, options, stats);
     if (!field) return field.error();
+    const PhaseTimer timer("lens_fit");
     const fit::PrincipalFrame pf = fit::SurfacePrincipalFrame(obj.mesh);
     fit::LensFitSettings fs;
     fs.axis = pf.axes[0];
@@ -97,11 +108,29 @@ Status PrepareObject(scene::Object& obj, scene::Glass& g, const scene::Scene& sc
     obj.lens_fitted = true;
   }
   if (g.lens != LensSource::local && mirror && scene.environment && !obj.mirrored_environment) {
+    const PhaseTimer timer("mirrored_environment");
     auto mirrored = scene::MakeMirroredEnvironment(*scene.environment, g.object_lens.axis);
     if (!mirrored) return mirrored.error();
     obj.mirrored_environment = *mirrored;
   }
   return OkStatus();
+}
+
+// Whether the renderer reads the object's vertex grid under one of `models`
+// (render::SetupObjects' test): glass with the lattice of lenses and principal curvatures under
+// the exact model, hollow, astigmatic (render::AnyAstigmatic's test) or with other glass.
+bool NeedsVertexGrid(const scene::Object& obj, std::span<const RenderModel> models,
+                     int glass_objects) {
+  const auto* g = std::get_if<scene::Glass>(&obj.material);
+  if (!g || g->lens != LensSource::local || obj.principal.size() != obj.mesh.positions.size())
+    return false;
+  if (std::none_of(models.begin(), models.end(),
+                   [&](RenderModel m) { return ModelOf(*g, m) == RenderModel::exact; }))
+    return false;
+  if (obj.cavity || glass_objects >= 2) return true;
+  return std::any_of(obj.principal.begin(), obj.principal.end(), [](const auto& c) {
+    return std::abs(c.k1 - c.k2) > 0.25f * std::max(std::abs(c.k1), std::abs(c.k2));
+  });
 }
 
 }  // namespace
@@ -141,6 +170,18 @@ Status Prepare(scene::Scene& scene, std::span<const RenderModel> models, std::si
       if (failed_object) *failed_object = i;
       return st;
     }
+  }
+  // Every object's bounds, and the vertex grids the models read (render/object_setup.h), once
+  // for every frame and probe face.
+  const PhaseTimer timer("object_geometry");
+  int glass_objects = 0;
+  for (const scene::Object& o : scene.objects)
+    glass_objects += std::holds_alternative<scene::Glass>(o.material);
+  for (scene::Object& obj : scene.objects) {
+    const bool grid = NeedsVertexGrid(obj, models, glass_objects);
+    if (!obj.geometry || (grid && !obj.geometry->vertices))
+      obj.geometry =
+          std::make_shared<const scene::ObjectGeometry>(scene::MakeObjectGeometry(obj.mesh, grid));
   }
   return OkStatus();
 }
