@@ -194,11 +194,15 @@ def mitsuba_env_rows(rgb):
 
 
 def mitsuba_scene(mi, env_rgb, ball=True, spp=1, sampler="independent", max_depth=17,
-                  fov_axis="y", rotate=True, remap_rows=True):
+                  fov_axis="y", rotate=True, remap_rows=True, mirror_map=False, half_pixel=False):
+    """The scene in Mitsuba; the keywords after max_depth map a convention wrongly on purpose
+    (env_check)."""
     import numpy as np
 
     s = SCENE
     T = mi.ScalarTransform4f
+    if mirror_map:
+        env_rgb = env_rgb[:, ::-1]
     data = mitsuba_env_rows(env_rgb) if remap_rows else np.ascontiguousarray(env_rgb)
     emitter = {"type": "envmap", "bitmap": mi.Bitmap(data)}
     if rotate:
@@ -215,6 +219,9 @@ def mitsuba_scene(mi, env_rgb, ball=True, spp=1, sampler="independent", max_dept
         },
         "emitter": emitter,
     }
+    if half_pixel:  # the image moved by half a pixel right and down
+        d["sensor"]["principal_point_offset_x"] = -0.5 / s["width"]
+        d["sensor"]["principal_point_offset_y"] = -0.5 / s["height"]
     if ball:
         d["ball"] = {"type": "sphere", "radius": s["radius"], "center": [0.0, 0.0, 0.0],
                      "bsdf": {"type": "dielectric", "int_ior": s["ior"], "ext_ior": 1.0}}
@@ -373,6 +380,8 @@ def env_check(mi, args, env_rgb, env_path, out, log):
         "map rows not remapped (Mitsuba's rows at r / (H - 1))": {"remap_rows": False},
         "field of view horizontal (Mitsuba's default fov_axis x)": {"fov_axis": "x"},
         "environment not rotated": {"rotate": False},
+        "map mirrored (+X at 3/4 of the width: cmft's convention)": {"mirror_map": True},
+        "pixel centres half a pixel off": {"half_pixel": True},
     }
     result = {}
     for name, kw in variants.items():
@@ -555,6 +564,12 @@ def main(argv=None):
                 if e:
                     e["x_frame"] = e["seconds"] / row["frame_median_s"]
                     e["x_process"] = e["seconds"] / row["process_median_s"]
+                    # CPU seconds (user + system) of both: steadier than wall time on a shared
+                    # machine; on one thread the same ratio.
+                    c = equal_error(curve, f"psnr_{region}_db", row[f"psnr_{region}_db"],
+                                    "cpu_median_s")
+                    e["cpu_seconds"] = c["seconds"]
+                    e["x_process_cpu"] = c["seconds"] / row["process_cpu_median_s"]
         s2 = [c for c in curve if c["spp"] == 1]
         run = {"threads": threads, "lensmap": rows, "mitsuba": curve}
         if s2:
