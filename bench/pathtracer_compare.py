@@ -87,14 +87,16 @@ def parse_args(argv):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--lensmap", default=str(ROOT / "build" / "lensmap"), help="lensmap binary")
     p.add_argument("--out", default="pathtracer_compare", help="output folder")
-    p.add_argument("--threads", default="1,2", help="thread counts, comma-separated (both renderers)")
+    p.add_argument("--threads", default="1,2",
+                   help="thread counts, comma-separated (both renderers)")
     p.add_argument("--reference-spp", type=int, default=4096, help="Mitsuba reference spp")
     p.add_argument("--envmap", default=str(ROOT / "data" / "envmaps" / "courtyard_512.exr"))
     p.add_argument("--models", default="thin,paraxial,exact,raytrace",
                    help="lensmap models; raytrace+split is raytrace --fresnel-split")
     p.add_argument("--lensmap-spp", default="1,4,16")
     p.add_argument("--runs", type=int, default=10, help="lensmap process runs per row (median)")
-    p.add_argument("--mitsuba-runs", type=int, default=3, help="Mitsuba renders per spp (median time)")
+    p.add_argument("--mitsuba-runs", type=int, default=3,
+                   help="Mitsuba renders per spp (median time)")
     p.add_argument("--mitsuba-max-spp", type=int, default=1024)
     p.add_argument("--mitsuba-sampler", default="multijitter",
                    help="Mitsuba sampler: multijitter (stratified for any spp; +5 dB over "
@@ -274,27 +276,53 @@ def lensmap_cmd(args, scene_path, model, spp, threads, out_exr, extra=()):
     return cmd + list(extra)
 
 
+class EnoughThreadsForExr:
+    """Mitsuba 3.9's EXR reader and writer hang with a thread pool of one (dr.set_thread_count(1),
+    the 1-thread timings): they run with at least two."""
+
+    def __enter__(self):
+        import drjit as dr
+
+        self.n = dr.thread_count()
+        if self.n < 2:
+            dr.set_thread_count(2)
+
+    def __exit__(self, *exc):
+        import drjit as dr
+
+        dr.set_thread_count(self.n)
+
+
 def read_rgb(mi, path):
     import numpy as np
 
-    return np.array(mi.Bitmap(str(path)), dtype=np.float32)[:, :, :3]
+    with EnoughThreadsForExr():
+        return np.array(mi.Bitmap(str(path)), dtype=np.float32)[:, :, :3]
+
+
+def write_exr(mi, rgb, path):
+    import numpy as np
+
+    with EnoughThreadsForExr():
+        mi.Bitmap(np.ascontiguousarray(rgb)).write(str(path))
 
 
 def time_lensmap(cmd, runs):
     """Whole-process wall time (median and min of `runs`, after one warm-up), the child's CPU time
     and the frame time lensmap reports (--json "seconds", median)."""
     run_timed(cmd)  # warm-up: page cache, curvature cache
-    walls, cpus, frames = [], [], []
+    walls, cpus, frames, frame_cpus = [], [], [], []
     for _ in range(runs):
         c0 = child_cpu()
         wall, out = run_timed(cmd)
         cpus.append(child_cpu() - c0)
         walls.append(wall)
         frames.append(json.loads(out)["seconds"])
+        frame_cpus.append(json.loads(out)["cpu_seconds"])
     return {"process_median_s": statistics.median(walls), "process_min_s": min(walls),
             "process_cpu_median_s": statistics.median(cpus),
             "frame_median_s": statistics.median(frames), "frame_min_s": min(frames),
-            "json": json.loads(out)}
+            "frame_cpu_median_s": statistics.median(frame_cpus), "json": json.loads(out)}
 
 
 # ---- Mitsuba ----------------------------------------------------------------------------------
@@ -416,7 +444,7 @@ def reference(mi, args, env_rgb, cache_dir, threads, log):
                           max_depth=args.max_depth + 1)
     img, wall, _ = render_mitsuba(mi, scene, args.reference_spp, REFERENCE_SEED)
     cache_dir.mkdir(parents=True, exist_ok=True)
-    mi.Bitmap(np.ascontiguousarray(img)).write(str(path))
+    write_exr(mi, img, path)
     info = {"spp": args.reference_spp, "seconds": wall, "threads": threads, "file": str(path),
             "key": json.loads(key)}
     meta.write_text(json.dumps(info, indent=1))
@@ -501,10 +529,10 @@ def main(argv=None):
               "scene": SCENE, "settings": {k: v for k, v in vars(args).items()}}
 
     # The map both renderers read: RGB float, negative texels clamped to 0.
-    raw = np.array(mi.Bitmap(args.envmap), dtype=np.float32)[:, :, :3]
+    raw = read_rgb(mi, args.envmap)
     env_rgb = np.ascontiguousarray(np.maximum(raw, 0.0))
     env_path = out / "envmap.exr"
-    mi.Bitmap(env_rgb).write(str(env_path))
+    write_exr(mi, env_rgb, env_path)
     report["envmap"] = {"source": args.envmap, "size": [raw.shape[1], raw.shape[0]],
                         "negative_texels_clamped": int((raw < 0).any(axis=2).sum()),
                         "file": str(env_path)}
@@ -569,6 +597,7 @@ def main(argv=None):
                     c = equal_error(curve, f"psnr_{region}_db", row[f"psnr_{region}_db"],
                                     "cpu_median_s")
                     e["cpu_seconds"] = c["seconds"]
+                    e["x_frame_cpu"] = c["seconds"] / row["frame_cpu_median_s"]
                     e["x_process_cpu"] = c["seconds"] / row["process_cpu_median_s"]
         s2 = [c for c in curve if c["spp"] == 1]
         run = {"threads": threads, "lensmap": rows, "mitsuba": curve}
@@ -616,13 +645,14 @@ def print_table(report):
             print(f"  (the reference's own noise, from Mitsuba's 1-spp variance over its spp: "
                   f">= {run['reference_floor_all_db']:.1f} dB all, "
                   f">= {run['reference_floor_ball_db']:.1f} dB ball)")
-        print(f"{'model':9s} {'spp':>3s} {'dB all':>6s} {'dB ball':>7s} {'frame s':>7s} "
+        print(f"{'model':14s} {'spp':>3s} {'dB all':>6s} {'dB ball':>7s} {'frame s':>7s} "
               f"{'proc s':>6s} | {'Mi s':>6s} {'Mi spp':>6s} {'x frm':>5s} {'x proc':>6s} |"
               f" {'Mi s':>6s} {'Mi spp':>6s} {'x frm':>5s} {'x proc':>6s}")
-        print(f"{'':38s}| {'whole image':^27s} | {'ball pixels':^27s}")
+        print(f"{'':43s}| {'whole image':^27s} | {'ball pixels':^27s}")
         for r in run["lensmap"]:
-            line = (f"{r['model']:9s} {r['spp']:3d} {r['psnr_all_db']:6.2f} {r['psnr_ball_db']:7.2f}"
-                    f" {r['frame_median_s']:7.3f} {r['process_median_s']:6.3f} |")
+            line = (f"{r['model']:14s} {r['spp']:3d} {r['psnr_all_db']:6.2f} "
+                    f"{r['psnr_ball_db']:7.2f} {r['frame_median_s']:7.3f} "
+                    f"{r['process_median_s']:6.3f} |")
             for region in ("all", "ball"):
                 e = r[f"mitsuba_{region}"]
                 line += (f" {fmt_e(e, 'seconds', 6, 3)} {fmt_e(e, 'spp', 6, 1)}"
