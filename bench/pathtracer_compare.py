@@ -597,7 +597,9 @@ def main(argv=None):
                     c = equal_error(curve, f"psnr_{region}_db", row[f"psnr_{region}_db"],
                                     "cpu_median_s")
                     e["cpu_seconds"] = c["seconds"]
-                    e["x_frame_cpu"] = c["seconds"] / row["frame_cpu_median_s"]
+                    # (--model raytrace reports cpu_seconds 0 in its --json)
+                    e["x_frame_cpu"] = (c["seconds"] / row["frame_cpu_median_s"]
+                                        if row["frame_cpu_median_s"] > 0 else None)
                     e["x_process_cpu"] = c["seconds"] / row["process_cpu_median_s"]
         s2 = [c for c in curve if c["spp"] == 1]
         run = {"threads": threads, "lensmap": rows, "mitsuba": curve}
