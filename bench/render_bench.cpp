@@ -1,6 +1,7 @@
 // Mpixel-samples/s of the renderer: an environment-only scene, a mirror sphere and a
 // 1M-triangle mesh, at two image sizes and two triangle counts, on 1 and 2 threads; the cost
-// per triangle of a 1.3M-triangle mirror sphere, its triangles smaller than a pixel.
+// per triangle of a 1.3M-triangle mirror sphere, its triangles smaller than a pixel; a
+// 327,680-triangle glass ball under the lattice of lenses against its mirror twin.
 #include <benchmark/benchmark.h>
 
 #include <glm/geometric.hpp>
@@ -144,6 +145,51 @@ void BM_Glass(benchmark::State& state, int model, bool per_object, bool fresnel)
   state.counters["cost_vs_mirror"] = glass_seconds / mirror_seconds;
 }
 
+// A 327,680-triangle glass ball (20 * 4^7 faces, most smaller than a pixel) under the lattice
+// of lenses (the curvature set as BM_PerSample sets it, Fresnel on, the render's model
+// paraxial) at 320x240, 4 spp, and the mirror ball of the same mesh rendered in the same
+// iterations (cost_vs_mirror, as BM_Glass pairs them): the glass reads the exit layer, its back
+// faces, which the mirror culls. `only`: "glass" or "mirror" renders that one alone (one render
+// an iteration, for callgrind), else both.
+void BM_LatticeBall(benchmark::State& state, const std::string& only) {
+  scene::Scene s = MakeScene(0, 320, 240, 0);
+  scene::Object o;
+  o.name = "ball";
+  o.mesh = *mesh::Sphere(1.2, 7);
+  o.solid = true;  // (as a scene file's sphere: builder::PrimitiveIsSolid)
+  o.material = scene::Glass{};
+  o.curvature.assign(o.mesh.positions.size(), float(1 / 1.2));
+  s.objects.push_back(o);
+  scene::Scene twin = s;
+  twin.objects[0].material = scene::Mirror{};
+  twin.objects[0].curvature.clear();
+  render::RenderSettings rs;
+  rs.spp = 4;
+  rs.threads = int(state.range(0));
+  double glass_seconds = 0, mirror_seconds = 0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    if (only != "mirror") {
+      auto f = render::Render(s, rs);
+      benchmark::DoNotOptimize(f);
+    }
+    const auto t1 = std::chrono::steady_clock::now();
+    if (only != "glass") {
+      auto m = render::Render(twin, rs);
+      benchmark::DoNotOptimize(m);
+    }
+    const auto t2 = std::chrono::steady_clock::now();
+    glass_seconds += std::chrono::duration<double>(t1 - t0).count();
+    mirror_seconds += std::chrono::duration<double>(t2 - t1).count();
+    state.SetIterationTime(only == "mirror" ? std::chrono::duration<double>(t2 - t1).count()
+                                            : std::chrono::duration<double>(t1 - t0).count());
+  }
+  state.counters["triangles"] = double(s.objects[0].mesh.faces.size());
+  if (!only.empty()) return;
+  state.counters["mirror_ms"] = 1e3 * mirror_seconds / double(state.iterations());
+  state.counters["cost_vs_mirror"] = glass_seconds / mirror_seconds;
+}
+
 // compare_sphere.json's glass ball (lattice of lenses, Fresnel, paraxial, the curvature fitted
 // by the preparation pass) at 640x480, 4 spp: a single convex glass, the common case, which the
 // series of lenses (glass seen through glass) must not slow down.
@@ -205,6 +251,14 @@ void Register() {
         (std::string("per_sample/") + kind).c_str(),
         [k = std::string(kind)](benchmark::State& st) { BM_PerSample(st, k); })
         ->Unit(benchmark::kMillisecond);
+  for (const char* only : {"", "glass", "mirror"})
+    benchmark::RegisterBenchmark(
+        (std::string("lattice_ball_327k/320x240") + (*only ? "/" : "") + only).c_str(),
+        [o = std::string(only)](benchmark::State& st) { BM_LatticeBall(st, o); })
+        ->ArgName("threads")
+        ->Arg(1)
+        ->Unit(benchmark::kMillisecond)
+        ->UseManualTime();
   benchmark::RegisterBenchmark("glass_sphere_640x480", BM_RenderGlassSphere)
       ->ArgName("threads")
       ->Arg(1)
