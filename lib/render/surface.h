@@ -35,12 +35,15 @@ struct SurfacePoint {
 // the scene triangle's barycentrics (position, normal, curvature), so a sample pays a dot
 // product per attribute and one division for all of them. (w[k] is corner k's 1/w over twice
 // the area, a[k] is w[k] times A at corner k.) The same values as weighting the vertices by the
-// barycentrics to within rounding (a few ulps of double).
+// barycentrics to within rounding (a few ulps of double). Position and curvature are set up
+// only for the objects whose samples read them (`located`: glass, and objects with a near-field
+// probe); elsewhere a sample's are zero.
 struct TrianglePlanes {
   std::array<double, 3> w;
   std::array<glm::dvec3, 3> position, normal;
   std::array<double, 3> curvature;
-  bool smooth = false;  // the mesh has vertex normals (else the geometric one alone)
+  bool smooth = false;   // the mesh has vertex normals (else the geometric one alone)
+  bool located = false;  // position and curvature are set up
 };
 void SetupPlanes(const scene::Scene& scene, const ScreenTri& t, TrianglePlanes& p);
 
@@ -61,15 +64,22 @@ void SetupPlanes(const scene::Scene& scene, const ScreenTri& t, TrianglePlanes& 
   for (int k = 0; k < 3; ++k) {
     const double ek = double(e[k]);
     wsum += ek * p.w[k];
-    pw += ek * p.position[k];
     nw += ek * p.normal[k];
-    cw += ek * p.curvature[k];
   }
   const double depth = 1.0 / wsum;
   SurfacePoint sp;
   sp.depth = depth;
-  sp.position = pw * depth;
-  sp.curvature = cw * depth;
+  if (p.located) {
+    for (int k = 0; k < 3; ++k) {
+      const double ek = double(e[k]);
+      pw += ek * p.position[k];
+      cw += ek * p.curvature[k];
+    }
+    sp.position = pw * depth;
+    sp.curvature = cw * depth;
+  } else {
+    sp.position = glm::dvec3(0);
+  }
   sp.normal = p.smooth ? UnitOrZero(nw) : glm::dvec3(0);
   if (sp.normal == glm::dvec3(0)) {
     sp.normal = GeometricNormal(scene.objects[t.object].mesh, t.face);
