@@ -25,6 +25,12 @@ struct ScreenVertex {
   FixedPoint Fixed() const { return {x, y}; }
 };
 
+// Whether a fixed-point triangle is wound as a back face (SetupTriangle's `back_facing`, from
+// the same cross product).
+inline bool WoundBack(const std::array<FixedPoint, 3>& v) {
+  return (v[1].x - v[0].x) * (v[2].y - v[0].y) - (v[1].y - v[0].y) * (v[2].x - v[0].x) > 0;
+}
+
 // Pixel coordinates and 1/w of a clip-space point in front of the camera.
 glm::dvec2 ToScreen(const CameraFrame& cam, const glm::dvec4& p, double& inv_w) {
   inv_w = 1 / p.w;
@@ -72,6 +78,8 @@ Geometry BuildScreenTriangles(const Scene& scene, const RenderSettings& settings
   tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
     Geometry::Part& out = parts[c];
     const std::size_t begin = c * kChunk, end = std::min(total, begin + kChunk);
+    out.tris.reserve(end - begin);
+    out.boxes.reserve(end - begin);
     std::size_t j =
         std::size_t(std::upper_bound(first.begin(), first.end(), begin) - first.begin()) - 1;
     for (std::size_t i = begin; i < end; ++i) {
@@ -80,10 +88,12 @@ Geometry BuildScreenTriangles(const Scene& scene, const RenderSettings& settings
       const mesh::TriangleMesh& m = scene.objects[o].mesh;
       const auto& face = m.faces[f];
       // Sets up a triangle; if it is kept, `corners(t)` gives its corners' 1/w and barycentrics.
+      // (The back faces of an object that drops them are known before the setup.)
       auto emit = [&](const std::array<FixedPoint, 3>& p, auto&& corners) {
+        if (cull_back[o] && WoundBack(p)) return;
         EdgeSetup e;
         bool back_facing = false;
-        if (!SetupTriangle(p, window, e, back_facing) || (back_facing && cull_back[o])) return;
+        if (!SetupTriangle(p, window, e, back_facing)) return;
         corners(out.tris.emplace_back(ScreenTri{e, {}, {}, o, f, back_facing}));
         out.boxes.push_back({e.min_x, e.min_y, e.max_x, e.max_y});
       };
