@@ -39,8 +39,11 @@ find_package(Threads REQUIRED)
 # meshoptimizer decompress its meshes.
 find_package(draco REQUIRED CONFIG)
 find_package(meshoptimizer REQUIRED CONFIG)
+# OpenEXR (lib/io/exr.cpp) reads and writes EXR without OpenImageIO.
+find_package(OpenEXR 3 REQUIRED CONFIG)
 find_package(PkgConfig REQUIRED)
 # OpenImageIO's CMake config names /usr/include/opencv4 and fails without OpenCV: use pkg-config.
+# It is linked by the module liblensmap_oiio.so alone (lib/CMakeLists.txt) and by the tests.
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 pkg_check_modules(OCIO REQUIRED IMPORTED_TARGET OpenColorIO)
 

@@ -1,11 +1,14 @@
-// lensmap — image and colour I/O through OpenImageIO and OpenColorIO.
+// lensmap — image and colour I/O: EXR through OpenEXR (exr.h), every other format through
+// OpenImageIO in the module liblensmap_oiio.so (oiio_module.h), loaded on first use; colour
+// through OpenColorIO.
 #include "io/image.h"
 #include "core/files.h"
 #include "core/text.h"
+#include "io/exr.h"
+#include "io/oiio_module.h"
+#include "module/loader.h"
 
 #include <OpenColorIO/OpenColorIO.h>
-#include <OpenImageIO/filesystem.h>
-#include <OpenImageIO/imageio.h>
 
 #include <algorithm>
 #include <cctype>
@@ -26,49 +29,27 @@ namespace OCIO = OCIO_NAMESPACE;
 
 namespace {
 
-// OIIO messages may span lines and end with a newline: make them one clean line.
+// OCIO messages may span lines and end with a newline: make them one clean line.
 std::string OneLine(std::string text) {
   std::replace(text.begin(), text.end(), '\n', ' ');
   while (!text.empty() && (text.back() == ' ' || text.back() == '\t')) text.pop_back();
   return text;
 }
 
-PixelType FromTypeDesc(const OIIO::TypeDesc& type) {
-  switch (type.basetype) {
-    case OIIO::TypeDesc::UINT8:
-      return PixelType::uint8;
-    case OIIO::TypeDesc::UINT16:
-      return PixelType::uint16;
-    case OIIO::TypeDesc::UINT32:
-      return PixelType::uint32;
-    case OIIO::TypeDesc::HALF:
-      return PixelType::half;
-    case OIIO::TypeDesc::FLOAT:
-      return PixelType::float32;
-    case OIIO::TypeDesc::DOUBLE:
-      return PixelType::float64;
-    default:
-      return PixelType::unknown;
+// The OpenImageIO module, loaded on first use. `needed_by` ("cannot read 'x.png': ") starts
+// the error.
+Expected<const OiioCodec*> Oiio(const std::string& needed_by) {
+  static constexpr module::ModuleInfo kModule{
+      "liblensmap_oiio.so", "OpenImageIO, for image formats other than EXR", "lensmap_oiio_module"};
+  const Expected<void*> entry = module::LoadEntryPoint(kModule, needed_by);
+  if (!entry) return entry.error();
+  const auto get = reinterpret_cast<const OiioCodec* (*)(int)>(*entry);
+  const OiioCodec* codec = get(kOiioModuleVersion);
+  if (!codec) {
+    return Error{needed_by + "the module " + kModule.file +
+                 " was built for another version of lensmap"};
   }
-}
-
-OIIO::TypeDesc ToTypeDesc(PixelType type) {
-  switch (type) {
-    case PixelType::uint8:
-      return OIIO::TypeDesc::UINT8;
-    case PixelType::uint16:
-      return OIIO::TypeDesc::UINT16;
-    case PixelType::uint32:
-      return OIIO::TypeDesc::UINT32;
-    case PixelType::half:
-      return OIIO::TypeDesc::HALF;
-    case PixelType::float64:
-      return OIIO::TypeDesc::DOUBLE;
-    case PixelType::float32:
-    case PixelType::unknown:
-      break;
-  }
-  return OIIO::TypeDesc::FLOAT;
+  return codec;
 }
 
 bool SaysLinear(std::string_view color_space) {
@@ -192,6 +173,39 @@ bool NeedsCleaning(const std::vector<float>& pixels, PixelType type) {
                      [largest](float v) { return !(std::fabs(v) <= largest); });
 }
 
+// The metadata a written file carries: image.h's descriptive keys of the image, then Software.
+std::vector<std::pair<std::string, std::string>> FileMetadata(const Image& image) {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& [key, value] : image.metadata) {
+    if (CopyableMetadata(key)) out.emplace_back(key, value);
+  }
+  out.emplace_back("Software", std::string("lensmap ") + LENSMAP_VERSION);
+  return out;
+}
+
+// The pixels a file of pixel type `actual` receives: `image`'s, or a copy with what the type
+// cannot hold replaced (counted) and, for sRGB-encoded types, encoded. `encoded` holds the copy.
+Expected<const Image*> FilePixels(const Image& image, PixelType actual, const WriteOptions& options,
+                                  Image& encoded) {
+  const Image* data = &image;
+  const bool clean = NeedsCleaning(image.pixels, actual);
+  const bool srgb = IsSrgbEncodedType(actual) && options.encode_srgb;
+  if (clean || srgb) {
+    encoded = image;
+    data = &encoded;
+  }
+  if (clean) {
+    WriteCounts counts;
+    CleanForType(encoded.pixels, encoded.channels, encoded.channel_names, actual,
+                 options.counts ? *options.counts : counts);
+  }
+  if (srgb) {
+    Status converted = ConvertColor(encoded, "linear", "sRGB", options.ocio_config);
+    if (!converted) return converted.error();
+  }
+  return data;
+}
+
 // Encodes `image` into the new file `temp`, in the format of `destination` (named in errors).
 Status EncodeImage(const std::string& destination, const std::string& temp, const Image& image,
                    const WriteOptions& options) {
@@ -207,43 +221,9 @@ Status EncodeImage(const std::string& destination, const std::string& temp, cons
   // A name without an extension (/dev/stdout) takes options.format.
   const std::string format_key =
       p.extension().empty() && !options.format.empty() ? options.format : destination;
-  std::unique_ptr<OIIO::ImageOutput> out = OIIO::ImageOutput::create(format_key);
-  if (!out) {
-    OIIO::geterror();  // clear
-    return Error{what + "no image format is known for the extension '" + p.extension().string() +
-                 "' (use .exr, .hdr, .png, .tif, .jpg...)"};
-  }
-  const std::string format = out->format_name();
-  const bool has_alpha = image.alpha_channel >= 0 || image.channels == 2 || image.channels == 4;
-  if (has_alpha && !out->supports("alpha")) {
-    return Error{what + "the " + format + " format cannot store the alpha channel of this " +
-                 std::to_string(image.channels) + "-channel image (use .exr, .png or .tif)"};
-  }
-  if (image.channels > 4 && !out->supports("nchannels")) {
-    return Error{what + "the " + format + " format cannot store " + std::to_string(image.channels) +
-                 " channels (use .exr or .tif)"};
-  }
-
-  // Describe the file.
   PixelType wanted =
       options.pixel_type == PixelType::unknown ? image.source_type : options.pixel_type;
   if (wanted == PixelType::unknown) wanted = PixelType::float32;
-  OIIO::ImageSpec spec(image.width, image.height, image.channels, ToTypeDesc(wanted));
-  if (static_cast<int>(image.channel_names.size()) == image.channels) {
-    spec.channelnames = image.channel_names;
-  }
-  spec.alpha_channel = image.alpha_channel;
-  spec.x = image.x;
-  spec.y = image.y;
-  spec.full_x = 0;
-  spec.full_y = 0;
-  spec.full_width = image.full_width > 0 ? image.full_width : image.width;
-  spec.full_height = image.full_height > 0 ? image.full_height : image.height;
-  if (has_alpha) spec.attribute("oiio:UnassociatedAlpha", 1);  // alpha is written as stored
-  for (const auto& [key, value] : image.metadata) {
-    if (CopyableMetadata(key)) spec.attribute(key, value);
-  }
-  spec.attribute("Software", std::string("lensmap ") + LENSMAP_VERSION);
   std::string texture_format;
   if (options.envmap == EnvmapKind::latlong) {
     texture_format = "LatLong Environment";
@@ -253,47 +233,72 @@ Status EncodeImage(const std::string& destination, const std::string& temp, cons
     std::string tf = image.Meta("textureformat");
     if (tf == "LatLong Environment" || tf == "CubeFace Environment") texture_format = tf;
   }
-  if (!texture_format.empty()) spec.attribute("textureformat", texture_format);
-  if (!options.compression.empty()) spec.attribute("compression", options.compression);
+  Image encoded;
+
+  if (exr::IsExrName(format_key)) {
+    const PixelType actual = exr::FileType(wanted);
+    const Expected<const Image*> data = FilePixels(image, actual, options, encoded);
+    if (!data) return Error{what + data.error().message};
+    Status written = exr::Write(what, temp, **data, actual, FileMetadata(image), texture_format,
+                                options.compression);
+    if (!written) RemoveQuietly(temp);
+    return written;
+  }
+
+  const Expected<const OiioCodec*> codec = Oiio(what);
+  if (!codec) return codec.error();
+  std::unique_ptr<OiioWriter> out = (*codec)->Create(format_key);
+  if (!out) {
+    return Error{what + "no image format is known for the extension '" + p.extension().string() +
+                 "' (use .exr, .hdr, .png, .tif, .jpg...)"};
+  }
+  const std::string format = out->FormatName();
+  const bool has_alpha = image.alpha_channel >= 0 || image.channels == 2 || image.channels == 4;
+  if (has_alpha && !out->Supports("alpha")) {
+    return Error{what + "the " + format + " format cannot store the alpha channel of this " +
+                 std::to_string(image.channels) + "-channel image (use .exr, .png or .tif)"};
+  }
+  if (image.channels > 4 && !out->Supports("nchannels")) {
+    return Error{what + "the " + format + " format cannot store " + std::to_string(image.channels) +
+                 " channels (use .exr or .tif)"};
+  }
+
+  // Describe the file: the image without its pixels, its metadata what the file carries.
+  Image header;
+  header.width = image.width;
+  header.height = image.height;
+  header.channels = image.channels;
+  header.channel_names = image.channel_names;
+  header.alpha_channel = image.alpha_channel;
+  header.x = image.x;
+  header.y = image.y;
+  header.full_width = image.full_width;
+  header.full_height = image.full_height;
+  header.metadata = FileMetadata(image);
+  if (!texture_format.empty()) header.metadata.emplace_back("textureformat", texture_format);
+  if (!options.compression.empty())
+    header.metadata.emplace_back("compression", options.compression);
 
   // Open the temporary; the writer may change the pixel type to one its format supports.
-  if (!out->open(temp, spec)) {
-    std::string msg = OneLine(out->geterror());
+  const Expected<PixelType> actual = out->Open(temp, header, wanted);
+  if (!actual) {
     out.reset();
     RemoveQuietly(temp);
     return Error{what + "the " + format + " writer refused the image (" +
                  std::to_string(image.width) + "x" + std::to_string(image.height) + ", " +
-                 std::to_string(image.channels) + " channels): " + msg};
+                 std::to_string(image.channels) + " channels): " + actual.error().message};
   }
-  const PixelType actual = FromTypeDesc(out->spec().format);
-  const Image* data = &image;
-  Image encoded;
-  const bool clean = NeedsCleaning(image.pixels, actual);
-  const bool srgb = IsSrgbEncodedType(actual) && options.encode_srgb;
-  if (clean || srgb) {
-    encoded = image;
-    data = &encoded;
-  }
-  if (clean) {
-    WriteCounts counts;
-    CleanForType(encoded.pixels, encoded.channels, encoded.channel_names, actual,
-                 options.counts ? *options.counts : counts);
-  }
-  if (srgb) {
-    Status converted = ConvertColor(encoded, "linear", "sRGB", options.ocio_config);
-    if (!converted) {
-      out.reset();
-      RemoveQuietly(temp);
-      return Error{what + converted.error().message};
-    }
-  }
-  bool ok = out->write_image(OIIO::TypeFloat, data->pixels.data());
-  ok = out->close() && ok;
-  std::string msg = ok ? "" : OneLine(out->geterror());
-  out.reset();
-  if (!ok) {
+  const Expected<const Image*> data = FilePixels(image, *actual, options, encoded);
+  if (!data) {
+    out.reset();
     RemoveQuietly(temp);
-    return Error{what + msg};
+    return Error{what + data.error().message};
+  }
+  Status written = out->Write((*data)->pixels.data());
+  out.reset();
+  if (!written) {
+    RemoveQuietly(temp);
+    return Error{what + written.error().message};
   }
   return OkStatus();
 }
@@ -417,109 +422,78 @@ Status ConvertColor(Image& image, std::string_view from, std::string_view to,
 
 namespace {
 
-// Reads the current subimage of an open input into an Image.
-Expected<Image> ReadCurrent(OIIO::ImageInput& in, const std::string& path, int subimage,
-                            const ReadOptions& options) {
-  const std::string what = "cannot read " + Quote(path) + ": ";
-  const OIIO::ImageSpec& spec = in.spec();
-  if (spec.deep) return Error{what + "deep images are not supported"};
-  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0) {
-    return Error{what + "the image is empty"};
-  }
-  if (spec.depth > 1) return Error{what + "volume images are not supported"};
-  Image image;
-  image.width = spec.width;
-  image.height = spec.height;
-  image.channels = spec.nchannels;
-  image.channel_names = spec.channelnames;
-  image.channel_names.resize(spec.nchannels);
-  image.alpha_channel = spec.alpha_channel;
-  image.source_type = FromTypeDesc(spec.format);
-  image.x = spec.x - spec.full_x;
-  image.y = spec.y - spec.full_y;
-  image.full_width = spec.full_width;
-  image.full_height = spec.full_height;
-  image.source_format = in.format_name();
-  for (const OIIO::ParamValue& p : spec.extra_attribs) {
-    image.metadata.emplace_back(p.name().string(), p.get_string());
-  }
-  image.pixels.resize(static_cast<std::size_t>(image.width) * image.height * image.channels);
-  if (!in.read_image(subimage, 0, 0, spec.nchannels, OIIO::TypeFloat, image.pixels.data()) ||
-      in.has_error()) {
-    return Error{what + "corrupt or truncated image data (" + OneLine(in.geterror()) + ")"};
-  }
+// Decodes an integer image from sRGB to scene-linear, as ReadImage describes.
+Status DecodeRead(Image& image, const std::string& what, const ReadOptions& options) {
   if (options.decode_srgb && IsSrgbEncodedType(image.source_type) &&
       !SaysLinear(image.Meta("oiio:ColorSpace"))) {
     Status decoded = ConvertColor(image, "sRGB", "linear", options.ocio_config);
     if (!decoded) return Error{what + decoded.error().message};
     image.SetMeta("oiio:ColorSpace", "Linear");
   }
-  return image;
+  return OkStatus();
 }
 
-// The OIIO format that reads files with extension `ext` (".exr"), or "" when none does.
-std::string FormatForExtension(std::string ext) {
-  if (!ext.empty() && ext[0] == '.') ext.erase(0, 1);
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return std::tolower(c); });
-  if (ext.empty()) return {};
-  // "openexr:exr,sxr,mxr;tiff:tif,tiff,...;..."
-  const std::string list = OIIO::get_string_attribute("extension_list");
-  std::size_t pos = 0;
-  while (pos < list.size()) {
-    std::size_t end = list.find(';', pos);
-    if (end == std::string::npos) end = list.size();
-    const std::string entry = list.substr(pos, end - pos);
-    const std::size_t colon = entry.find(':');
-    if (colon != std::string::npos) {
-      const std::string exts = "," + entry.substr(colon + 1) + ",";
-      if (exts.find("," + ext + ",") != std::string::npos) return entry.substr(0, colon);
-    }
-    pos = end + 1;
-  }
-  return {};
-}
+// How a file is read: through exr.h (`exr` true), or through the OpenImageIO module's reader.
+struct Input {
+  bool exr = false;
+  std::unique_ptr<OiioReader> reader;
+};
 
-// Opens `path` for reading with lensmap's settings, or explains why it cannot be.
-Expected<std::unique_ptr<OIIO::ImageInput>> OpenInput(const std::string& path) {
+// Opens `path` for reading with lensmap's settings, or explains why it cannot be. A file with
+// OpenEXR's magic number is read by exr.h; any other goes to the module (a file named .exr
+// that is not one is reported as such when the module is missing).
+Expected<Input> OpenInput(const std::string& path) {
   const std::string what = "cannot read " + Quote(path) + ": ";
   if (Status st = CheckInputFile(path, "image file"); !st) return st.error();
   std::error_code ec;
   if (fs::file_size(path, ec) == 0) return Error{what + "the file is empty"};
-  OIIO::ImageSpec config;
-  config.attribute("oiio:UnassociatedAlpha", 1);  // keep alpha as stored, no premultiply
-  std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::open(path, &config);
-  if (!in) {
-    std::string msg = OneLine(OIIO::geterror());
-    // A reader for the extension exists: the file is damaged; otherwise the format is unknown.
-    std::string format = FormatForExtension(fs::path(path).extension().string());
-    if (format.empty()) {
-      return Error{what + "unsupported or unrecognised image format (" + msg + ")"};
+  if (exr::FileHasMagic(path)) return Input{true, nullptr};
+  const Expected<const OiioCodec*> codec = Oiio(what);
+  if (!codec) {
+    if (exr::IsExrName(path)) {
+      return Error{what + "corrupt or not a valid openexr file (\"" + path +
+                   "\" is not an OpenEXR file)"};
     }
-    return Error{what + "corrupt or not a valid " + format + " file (" + msg + ")"};
+    return codec.error();
   }
-  return in;
+  Expected<std::unique_ptr<OiioReader>> reader = (*codec)->Open(path);
+  if (!reader) return reader.error();
+  return Input{false, std::move(*reader)};
 }
 
 }  // namespace
 
 Expected<Image> ReadImage(const std::string& path, const ReadOptions& options) {
-  Expected<std::unique_ptr<OIIO::ImageInput>> in = OpenInput(path);
+  Expected<Input> in = OpenInput(path);
   if (!in) return in.error();
-  if (options.subimage != 0 && !(*in)->seek_subimage(options.subimage, 0)) {
-    int count = 1;
-    while ((*in)->seek_subimage(count, 0)) ++count;
-    return Error{"cannot read " + Quote(path) + ": it has no subimage " +
-                 std::to_string(options.subimage) + " (it has " + std::to_string(count) + ")"};
+  const std::string what = "cannot read " + Quote(path) + ": ";
+  Image image;
+  if (in->exr) {
+    Expected<std::vector<Image>> parts = exr::Read(path, options.subimage, false);
+    if (!parts) return parts.error();
+    image = std::move(parts->front());
+  } else {
+    if (options.subimage != 0 && !in->reader->Seek(options.subimage)) {
+      int count = 1;
+      while (in->reader->Seek(count)) ++count;
+      return Error{what + "it has no subimage " + std::to_string(options.subimage) + " (it has " +
+                   std::to_string(count) + ")"};
+    }
+    Expected<Image> read = in->reader->Read();
+    if (!read) return read.error();
+    image = std::move(*read);
   }
-  return ReadCurrent(**in, path, options.subimage, options);
+  if (Status st = DecodeRead(image, what, options); !st) return st.error();
+  return image;
 }
 
 Expected<ImageSize> ProbeImage(const std::string& path) {
-  Expected<std::unique_ptr<OIIO::ImageInput>> in = OpenInput(path);
+  Expected<Input> in = OpenInput(path);
   if (!in) return in.error();
-  const OIIO::ImageSpec& spec = (*in)->spec();
-  return ImageSize{spec.width, spec.height, spec.nchannels};
+  if (!in->exr) return in->reader->Size();
+  Expected<std::vector<Image>> parts = exr::Read(path, 0, true);
+  if (!parts) return parts.error();
+  return ImageSize{parts->front().width, parts->front().height, parts->front().channels};
 }
 
 Expected<Image> ReadImageMemory(const std::string& name, const std::string& extension,
@@ -527,35 +501,55 @@ Expected<Image> ReadImageMemory(const std::string& name, const std::string& exte
                                 long long max_texels, const ReadOptions& options) {
   const std::string what = "cannot read " + Quote(name) + ": ";
   if (size == 0) return Error{what + "the image is empty"};
-  OIIO::Filesystem::IOMemReader proxy(data, size);
-  OIIO::ImageSpec config;
-  config.attribute("oiio:UnassociatedAlpha", 1);  // keep alpha as stored, no premultiply
-  OIIO::Filesystem::IOProxy* proxy_ptr = &proxy;
-  config.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &proxy_ptr);
-  std::unique_ptr<OIIO::ImageInput> in = OIIO::ImageInput::open("embedded" + extension, &config);
-  if (!in) {
-    const std::string format = FormatForExtension(extension);
-    return Error{what + "corrupt or not a valid " + (format.empty() ? "image" : format) + " (" +
-                 OneLine(OIIO::geterror()) + ")"};
+  const auto check_size = [&](int width, int height) -> Status {
+    if (width > max_side || height > max_side || (long long)width * height > max_texels)
+      return Error{name + ": the image is " + std::to_string(width) + "x" + std::to_string(height) +
+                   ", over the limit of " + std::to_string(max_texels) + " texels (" +
+                   std::to_string(max_side) + " a side)"};
+    return OkStatus();
+  };
+  Image image;
+  if (exr::HasMagic(data, size)) {
+    Expected<std::vector<Image>> header = exr::ReadMemory(name, data, size, 0, true);
+    if (!header) return header.error();
+    if (Status st = check_size(header->front().width, header->front().height); !st)
+      return st.error();
+    Expected<std::vector<Image>> parts = exr::ReadMemory(name, data, size, 0, false);
+    if (!parts) return parts.error();
+    image = std::move(parts->front());
+  } else {
+    const Expected<const OiioCodec*> codec = Oiio(what);
+    if (!codec) return codec.error();
+    Expected<std::unique_ptr<OiioReader>> in = (*codec)->OpenMemory(name, extension, data, size);
+    if (!in) return in.error();
+    const ImageSize s = (*in)->Size();
+    if (Status st = check_size(s.width, s.height); !st) return st.error();
+    Expected<Image> read = (*in)->Read();
+    if (!read) return read.error();
+    image = std::move(*read);
   }
-  const OIIO::ImageSpec& spec = in->spec();
-  if (spec.width > max_side || spec.height > max_side ||
-      (long long)spec.width * spec.height > max_texels)
-    return Error{name + ": the image is " + std::to_string(spec.width) + "x" +
-                 std::to_string(spec.height) + ", over the limit of " + std::to_string(max_texels) +
-                 " texels (" + std::to_string(max_side) + " a side)"};
-  return ReadCurrent(*in, name, 0, options);
+  if (Status st = DecodeRead(image, what, options); !st) return st.error();
+  return image;
 }
 
 Expected<std::vector<Image>> ReadAllSubimages(const std::string& path, const ReadOptions& options) {
-  Expected<std::unique_ptr<OIIO::ImageInput>> in = OpenInput(path);
+  Expected<Input> in = OpenInput(path);
   if (!in) return in.error();
+  const std::string what = "cannot read " + Quote(path) + ": ";
   std::vector<Image> images;
-  for (int s = 0; s == 0 || (*in)->seek_subimage(s, 0); ++s) {
-    Expected<Image> image = ReadCurrent(**in, path, s, options);
-    if (!image) return image.error();
-    images.push_back(std::move(*image));
+  if (in->exr) {
+    Expected<std::vector<Image>> parts = exr::Read(path, -1, false);
+    if (!parts) return parts.error();
+    images = std::move(*parts);
+  } else {
+    for (int s = 0; s == 0 || in->reader->Seek(s); ++s) {
+      Expected<Image> image = in->reader->Read();
+      if (!image) return image.error();
+      images.push_back(std::move(*image));
+    }
   }
+  for (Image& image : images)
+    if (Status st = DecodeRead(image, what, options); !st) return st.error();
   return images;
 }
 

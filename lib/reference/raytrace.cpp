@@ -1,8 +1,5 @@
 #include "reference/raytrace.h"
 
-#include <embree3/rtcore.h>
-#include <tbb/task_arena.h>
-
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -14,8 +11,10 @@
 
 #include <glm/geometric.hpp>
 
+#include "module/loader.h"
 #include "optics/dispersion.h"
 #include "optics/interface.h"
+#include "reference/embree_module.h"
 #include "render/medium_stack.h"
 #include "render/pipeline.h"
 
@@ -68,8 +67,7 @@ struct Counters {
 
 struct Tracer::Impl {
   const Scene* scene = nullptr;
-  RTCDevice device = nullptr;
-  RTCScene rtc = nullptr;
+  std::unique_ptr<TriangleScene> bvh;                    // Embree's, from liblensmap_embree.so
   std::vector<std::vector<std::uint32_t>> face_of_prim;  // per object: Embree primID -> face
   // Per object: the index for channels R, G, B (optics::RgbIndices) and n_d; absorption.
   std::vector<std::array<double, 4>> index;
@@ -78,34 +76,23 @@ struct Tracer::Impl {
   long long triangles = 0, dropped = 0;
   double build_seconds = 0;
 
-  ~Impl() {
-    if (rtc) rtcReleaseScene(rtc);
-    if (device) rtcReleaseDevice(device);
-  }
-
   bool Intersect(const glm::dvec3& o, const glm::dvec3& d, double tnear, Hit& h) const;
 };
 
 namespace {
 
-std::string DeviceError(RTCDevice device) {
-  switch (rtcGetDeviceError(device)) {
-    case RTC_ERROR_NONE:
-      return "no error";
-    case RTC_ERROR_UNKNOWN:
-      return "unknown error";
-    case RTC_ERROR_INVALID_ARGUMENT:
-      return "invalid argument";
-    case RTC_ERROR_INVALID_OPERATION:
-      return "invalid operation";
-    case RTC_ERROR_OUT_OF_MEMORY:
-      return "out of memory";
-    case RTC_ERROR_UNSUPPORTED_CPU:
-      return "unsupported CPU";
-    case RTC_ERROR_CANCELLED:
-      return "cancelled";
-  }
-  return "unknown error";
+// The Embree module, loaded on first use.
+Expected<const EmbreeBuilder*> Embree() {
+  static constexpr module::ModuleInfo kModule{
+      "liblensmap_embree.so", "Embree, for the ray-traced reference", "lensmap_embree_module"};
+  const Expected<void*> entry = module::LoadEntryPoint(kModule, "reference: ");
+  if (!entry) return entry.error();
+  const auto get = reinterpret_cast<const EmbreeBuilder* (*)(int)>(*entry);
+  const EmbreeBuilder* builder = get(kEmbreeModuleVersion);
+  if (!builder)
+    return Error{"reference: the module " + std::string(kModule.file) +
+                 " was built for another version of lensmap"};
+  return builder;
 }
 
 }  // namespace
@@ -120,35 +107,19 @@ bool Tracer::Impl::Intersect(const glm::dvec3& o, const glm::dvec3& d, double tn
   if (!(valid(o.x) && valid(o.y) && valid(o.z) && valid(d.x) && valid(d.y) && valid(d.z) &&
         valid(tnear) && tnear >= 0))
     return false;
-  RTCIntersectContext ctx;
-  rtcInitIntersectContext(&ctx);
-  RTCRayHit rh;
-  rh.ray.org_x = float(o.x);
-  rh.ray.org_y = float(o.y);
-  rh.ray.org_z = float(o.z);
-  rh.ray.dir_x = float(d.x);
-  rh.ray.dir_y = float(d.y);
-  rh.ray.dir_z = float(d.z);
-  rh.ray.tnear = float(tnear);
-  rh.ray.tfar = std::numeric_limits<float>::infinity();
-  rh.ray.time = 0;
-  rh.ray.mask = ~0u;
-  rh.ray.id = 0;
-  rh.ray.flags = 0;
-  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-  rtcIntersect1(rtc, &ctx, &rh);
-  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+  MeshHit mh;
+  if (!bvh->Intersect({float(o.x), float(o.y), float(o.z)}, {float(d.x), float(d.y), float(d.z)},
+                      float(tnear), mh))
+    return false;
 
-  const Object& obj = scene->objects[rh.hit.geomID];
-  const auto& face = obj.mesh.faces[face_of_prim[rh.hit.geomID][rh.hit.primID]];
+  const Object& obj = scene->objects[mh.id];
+  const auto& face = obj.mesh.faces[face_of_prim[mh.id][mh.prim]];
   const glm::dvec3 a = obj.mesh.positions[face[0]], b = obj.mesh.positions[face[1]],
                    c = obj.mesh.positions[face[2]];
   // Refine in double: the ray against the triangle's plane, then barycentrics in the plane.
   const glm::dvec3 e1 = b - a, e2 = c - a, n = glm::cross(e1, e2);
   const double nn = glm::dot(n, n), dn = glm::dot(d, n);
-  double t = double(rh.ray.tfar), u = double(rh.hit.u), v = double(rh.hit.v);
+  double t = double(mh.t), u = double(mh.u), v = double(mh.v);
   if (nn > 0 && std::isfinite(nn) && std::abs(dn) > 1e-12 * std::sqrt(nn)) {
     const double tr = glm::dot(a - o, n) / dn;
     // Keep Embree's answer if the refinement disagrees (grazing rays).
@@ -164,8 +135,8 @@ bool Tracer::Impl::Intersect(const glm::dvec3& o, const glm::dvec3& d, double tn
     }
   }
   h.hit = true;
-  h.object = std::int32_t(rh.hit.geomID);
-  h.face = face_of_prim[rh.hit.geomID][rh.hit.primID];
+  h.object = std::int32_t(mh.id);
+  h.face = face_of_prim[mh.id][mh.prim];
   h.u = u;
   h.v = v;
   h.t = t;
@@ -391,17 +362,14 @@ double Tracer::build_seconds() const {
 Expected<Tracer> Tracer::Create(const Scene& scene) {
   const auto t0 = std::chrono::steady_clock::now();
   if (Status st = render::CheckTriangles(scene); !st) return st.error();
-  if (scene.objects.size() >= std::size_t(RTC_INVALID_GEOMETRY_ID))
+  if (scene.objects.size() >= std::size_t(std::numeric_limits<std::uint32_t>::max()))
     return Error{"the scene has too many objects"};
 
   auto impl = std::make_unique<Impl>();
   impl->scene = &scene;
-  impl->device = rtcNewDevice(nullptr);
-  if (!impl->device) return Error{"reference: cannot create the Embree device"};
-  impl->rtc = rtcNewScene(impl->device);
-  if (!impl->rtc) return Error{"reference: Embree scene: " + DeviceError(impl->device)};
-  rtcSetSceneFlags(impl->rtc, RTC_SCENE_FLAG_ROBUST);
-  rtcSetSceneBuildQuality(impl->rtc, RTC_BUILD_QUALITY_MEDIUM);
+  const Expected<const EmbreeBuilder*> embree = Embree();
+  if (!embree) return embree.error();
+  std::vector<TriangleMesh> meshes;
 
   const std::size_t n_obj = scene.objects.size();
   impl->face_of_prim.resize(n_obj);
@@ -445,30 +413,17 @@ Expected<Tracer> Tracer::Create(const Scene& scene) {
       }
     }
     if (map.empty()) continue;
-    RTCGeometry geom = rtcNewGeometry(impl->device, RTC_GEOMETRY_TYPE_TRIANGLE);
-    if (!geom) return Error{"reference: Embree geometry: " + DeviceError(impl->device)};
-    auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
-        geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), verts.size()));
-    auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
-        geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), map.size()));
-    if (!vb || !ib) {
-      rtcReleaseGeometry(geom);
-      return Error{"reference: Embree buffers: " + DeviceError(impl->device)};
-    }
-    for (std::size_t i = 0; i < verts.size(); ++i)
-      for (int k = 0; k < 3; ++k) vb[3 * i + k] = verts[i][k];
+    TriangleMesh& mesh = meshes.emplace_back();
+    mesh.id = std::uint32_t(oi);
+    mesh.vertices = std::move(verts);
+    mesh.triangles.resize(map.size());
     for (std::size_t i = 0; i < map.size(); ++i)
-      for (int k = 0; k < 3; ++k) ib[3 * i + k] = m.faces[map[i]][k];
-    rtcCommitGeometry(geom);
-    rtcAttachGeometryByID(impl->rtc, geom, unsigned(oi));
-    rtcReleaseGeometry(geom);
+      for (int k = 0; k < 3; ++k) mesh.triangles[i][k] = m.faces[map[i]][k];
     impl->triangles += (long long)map.size();
   }
-  // One build thread: the BVH, hence tie-breaking between equally near triangles, does not
-  // depend on the caller's thread count.
-  tbb::task_arena(1).execute([&] { rtcCommitScene(impl->rtc); });
-  if (rtcGetDeviceError(impl->device) != RTC_ERROR_NONE)
-    return Error{"reference: Embree build: " + DeviceError(impl->device)};
+  Expected<std::unique_ptr<TriangleScene>> bvh = (*embree)->Build(meshes);
+  if (!bvh) return bvh.error();
+  impl->bvh = std::move(*bvh);
   impl->build_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return Tracer(std::move(impl));
