@@ -18,7 +18,6 @@
 #include <OpenEXR/ImfMultiPartInputFile.h>
 #include <OpenEXR/ImfOutputFile.h>
 #include <OpenEXR/ImfPartType.h>
-#include <OpenEXR/ImfStdIO.h>
 #include <OpenEXR/ImfStringAttribute.h>
 #include <OpenEXR/ImfStringVectorAttribute.h>
 #include <OpenEXR/ImfTestFile.h>
@@ -78,7 +77,7 @@ class MemoryStream final : public Imf::IStream {
       : Imf::IStream(name.c_str()), data_(data), size_(size) {}
   bool read(char c[], int n) override {
     if (n < 0 || static_cast<std::size_t>(n) > size_ - pos_)
-      throw Iex::InputExc("Unexpected end of file.");
+      throw Iex::IoExc("Unexpected end of file.");
     std::memcpy(c, data_ + pos_, static_cast<std::size_t>(n));
     pos_ += static_cast<std::size_t>(n);
     return pos_ < size_;
@@ -90,6 +89,29 @@ class MemoryStream final : public Imf::IStream {
   const unsigned char* data_;
   std::size_t size_;
   std::size_t pos_ = 0;
+};
+
+// A file as an OpenEXR input stream, reporting a short read as OIIO's stream did ("Unexpected
+// end of file.").
+class FileStream final : public Imf::IStream {
+ public:
+  explicit FileStream(const std::string& path)
+      : Imf::IStream(path.c_str()), in_(path, std::ios::binary) {
+    if (!in_) throw Iex::IoExc("File input failed.");
+  }
+  bool read(char c[], int n) override {
+    if (!in_.read(c, n) || in_.gcount() != n) throw Iex::IoExc("Unexpected end of file.");
+    return true;
+  }
+  uint64_t tellg() override { return static_cast<uint64_t>(in_.tellg()); }
+  void seekg(uint64_t pos) override {
+    in_.clear();
+    if (!in_.seekg(static_cast<std::streamoff>(pos))) throw Iex::IoExc("File input failed.");
+  }
+  void clear() override { in_.clear(); }
+
+ private:
+  std::ifstream in_;
 };
 
 // A channel as OIIO 2.4 orders them: by layer (the name up to and with its last dot), then by
@@ -522,9 +544,9 @@ bool FileHasMagic(const std::string& path) {
 }
 
 Expected<std::vector<Image>> Read(const std::string& path, int subimage, bool header_only) {
-  std::unique_ptr<Imf::StdIFStream> stream;
+  std::unique_ptr<FileStream> stream;
   try {
-    stream = std::make_unique<Imf::StdIFStream>(path.c_str());
+    stream = std::make_unique<FileStream>(path);
   } catch (const std::exception& e) {
     return Error{"cannot read " + Quote(path) + ": " + OneLine(e.what())};
   }
