@@ -50,6 +50,13 @@ pkg_check_modules(OCIO REQUIRED IMPORTED_TARGET OpenColorIO)
 add_subdirectory(lib)
 add_subdirectory(cmd)
 
+# An installed tree: bin/lensmap, its modules in lib/lensmap (module/loader.h looks in
+# <bin>/../lib/lensmap), the OCIO config in share/lensmap (io::FindOcioConfig looks in
+# <bin>/../share/lensmap).
+install(TARGETS lensmap RUNTIME DESTINATION bin)
+install(TARGETS lensmap_oiio lensmap_embree LIBRARY DESTINATION lib/lensmap)
+install(DIRECTORY data/ocio DESTINATION share/lensmap)
+
 if(LENSMAP_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED CONFIG)

@@ -367,7 +367,21 @@ Image MakeImage(int width, int height, int channels) {
   return image;
 }
 
+namespace {
+
+// <the executable's folder>/../share/lensmap: the data of an installed tree (cmake --install),
+// or an empty path when the executable is unknown.
+fs::path InstalledDataDir() {
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (ec || !exe.has_parent_path()) return {};
+  return exe.parent_path().parent_path() / "share" / "lensmap";
+}
+
+}  // namespace
+
 Expected<std::string> FindOcioConfig(std::string_view explicit_path) {
+  std::error_code ec;
   std::string path;
   std::string origin;
   if (!explicit_path.empty()) {
@@ -379,11 +393,14 @@ Expected<std::string> FindOcioConfig(std::string_view explicit_path) {
   } else if (const char* data = std::getenv("LENSMAP_DATA_DIR"); data && *data) {
     path = (fs::path(data) / "ocio" / "config.ocio").string();
     origin = "under LENSMAP_DATA_DIR";
+  } else if (const fs::path installed = InstalledDataDir() / "ocio" / "config.ocio";
+             !installed.empty() && fs::is_regular_file(installed, ec)) {
+    path = installed.string();
+    origin = "installed with lensmap";
   } else {
     path = (fs::path(LENSMAP_DATA_DIR) / "ocio" / "config.ocio").string();
     origin = "shipped with lensmap";
   }
-  std::error_code ec;
   if (!fs::is_regular_file(path, ec)) {
     return Error{"OpenColorIO config " + Quote(path) + " (" + origin + ") does not exist"};
   }

@@ -1,4 +1,6 @@
-// lensmap — image and colour I/O. The only module that includes OpenImageIO and OpenColorIO.
+// lensmap — image and colour I/O: EXR through OpenEXR (io/exr.h), every other format through
+// OpenImageIO in the module liblensmap_oiio.so (io/oiio_module.h, opened on first use), colour
+// through OpenColorIO. The only folder that includes them.
 //
 // Conventions:
 // - In memory every image is scene-linear float, interleaved (`channels` floats per pixel),
@@ -71,8 +73,10 @@ Image MakeImage(int width, int height, int channels);
 
 // Where the OpenColorIO config comes from, in order: `explicit_path` when not empty; the OCIO
 // environment variable when set and not empty; $LENSMAP_DATA_DIR/ocio/config.ocio when that
-// environment variable is set; the compile-time LENSMAP_DATA_DIR/ocio/config.ocio (the source
-// tree's data/). Error when the chosen file does not exist.
+// environment variable is set; <the executable's folder>/../share/lensmap/ocio/config.ocio when
+// it exists (an installed tree, cmake --install); the compile-time
+// LENSMAP_DATA_DIR/ocio/config.ocio (the source tree's data/). Error when the chosen file does
+// not exist.
 Expected<std::string> FindOcioConfig(std::string_view explicit_path = {});
 
 // Colour conversion in place between the named colour spaces of an OCIO config (for lensmap's
@@ -88,10 +92,12 @@ struct ReadOptions {
   std::string ocio_config;  // explicit OCIO config, see FindOcioConfig
 };
 
-// Reads one subimage (MIP level 0) of any format OpenImageIO reads. Integer files are decoded
-// from sRGB to scene-linear unless options.decode_srgb is false or the file's oiio:ColorSpace
-// says it is linear. Errors: the file does not exist, is not an image of a supported format,
-// is corrupt or truncated, is a deep image, or has no such subimage.
+// Reads one subimage (MIP level 0) of any format OpenImageIO reads (a file starting with
+// OpenEXR's magic number through io/exr.h, any other through the OpenImageIO module). Integer
+// files are decoded from sRGB to scene-linear unless options.decode_srgb is false or the file's
+// oiio:ColorSpace says it is linear. Errors: the file does not exist, is not an image of a
+// supported format, is corrupt or truncated, is a deep image, or has no such subimage; the
+// OpenImageIO module is needed and cannot be loaded (module/loader.h).
 Expected<Image> ReadImage(const std::string& path, const ReadOptions& options = {});
 
 // The size of a file's first subimage, from its header alone (no pixels are read): for
@@ -134,8 +140,9 @@ struct WriteOptions {
   PixelType pixel_type = PixelType::unknown;
   bool encode_srgb = true;  // encode to sRGB when the file's pixel type is uint8/uint16
   // EnvmapKind::latlong / cube set the "textureformat" metadata to "LatLong Environment" /
-  // "CubeFace Environment", which OIIO 2.4 writes as OpenEXR's `envmap` attribute (latlong /
-  // cube) in EXR files. none keeps whatever textureformat the image's metadata has.
+  // "CubeFace Environment", written in EXR files (io/exr.h, as OIIO 2.4 wrote them) as OpenEXR's
+  // `envmap` attribute too (latlong / cube). none keeps the textureformat the image's metadata
+  // has.
   EnvmapKind envmap = EnvmapKind::none;
   std::string compression;  // e.g. "zip", "piz", "dwaa"; empty = the format's default
   std::string ocio_config;  // explicit OCIO config, see FindOcioConfig
