@@ -257,9 +257,6 @@ bool AttributeText(const Imf::Attribute& a, std::string& text) {
 // (they are the image's layout, or reported apart).
 std::string OiioName(const std::string& name) {
   static const std::pair<std::string_view, std::string_view> kNames[] = {
-      {"cameraTransform", "worldtocamera"},
-      {"worldToCamera", "worldtocamera"},
-      {"worldToNDC", "worldtoscreen"},
       {"capDate", "DateTime"},
       {"comments", "ImageDescription"},
       {"owner", "Copyright"},
@@ -326,8 +323,8 @@ void Set(Image& image, const std::string& key, const std::string& value) {
 
 // The image a part's header describes (no pixels yet): sizes, windows, channels, metadata.
 Expected<Image> FromHeader(const Imf::Header& header, int parts, const std::string& what) {
-  const Imath::Box2i dw = header.dataWindow();
-  const Imath::Box2i disp = header.displayWindow();
+  const Imath::Box2i& dw = header.dataWindow();
+  const Imath::Box2i& disp = header.displayWindow();
   Image image;
   image.width = dw.max.x - dw.min.x + 1;
   image.height = dw.max.y - dw.min.y + 1;
@@ -370,9 +367,10 @@ Expected<Image> FromHeader(const Imf::Header& header, int parts, const std::stri
     if (!name.empty() && AttributeText(it.attribute(), text)) Set(image, name, text);
   }
   if (const auto* xd = header.findTypedAttribute<Imf::FloatAttribute>("xDensity");
-      xd && xd->value()) {
+      xd && xd->value() != 0.0f) {
     const auto* par = header.findTypedAttribute<Imf::FloatAttribute>("pixelAspectRatio");
-    Set(image, "YResolution", Number(xd->value() * (par ? par->value() : 0.0f)));
+    const float aspect = par ? par->value() : 0.0f;
+    Set(image, "YResolution", Number(xd->value() * (aspect != 0.0f ? aspect : 1.0f)));
     Set(image, "ResolutionUnit", "in");
   }
   if (header.hasName()) Set(image, "oiio:subimagename", header.name());

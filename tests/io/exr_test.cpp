@@ -285,6 +285,14 @@ TEST(IoExr, OiiotoolFilesReadAsOiioReadsThem) {
       {"y.exr", "'" + src + "' --ch Y=R -o " + d + "y.exr'"},
       {"dwaa.exr", "'" + src + "' --compression dwaa:30 -d half -o " + d + "dwaa.exr'"},
       {"latlong.exr", "'" + src + "' -d half -oenv " + d + "latlong.exr'"},
+      {"attributes.exr",
+       "'" + src +
+           "' --attrib XResolution 72.5 --attrib:type=float ratio 0.3333333 "
+           "--attrib:type=int count 7 --attrib:type=matrix worldtocamera "
+           "1,0,0,0,0,1,0,0,0,0,1,0,0.5,0,-2.25,1 --attrib:type=matrix worldtoscreen "
+           "2,0,0,0,0,2,0,0,0,0,1,0,0,0,0,1 --attrib:type=vector dir "
+           "0.1,0.2,0.3 -o " +
+           d + "attributes.exr'"},
       {"parts.exr", "'" + src + "' '" + src + "' --ch R,G,B --siappend -o " + d + "parts.exr'"},
   };
   for (const auto& [name, args] : commands) {
