@@ -486,8 +486,13 @@ Expected<Image> ReadImage(const std::string& path, const ReadOptions& options) {
   const std::string what = "cannot read " + Quote(path) + ": ";
   Image image;
   if (in->exr) {
-    Expected<std::vector<Image>> parts = exr::Read(path, options.subimage, false);
+    Expected<std::vector<Image>> parts =
+        exr::Read(path, std::max(options.subimage, 0), options.subimage < 0);
     if (!parts) return parts.error();
+    if (options.subimage < 0) {
+      return Error{what + "it has no subimage " + std::to_string(options.subimage) + " (it has " +
+                   parts->front().Meta("oiio:subimages") + ")"};
+    }
     image = std::move(parts->front());
   } else {
     if (options.subimage != 0 && !in->reader->Seek(options.subimage)) {

@@ -320,6 +320,17 @@ TEST(IoExr, EmbeddedExrReadsAsTheFile) {
   ASSERT_TRUE(file.ok());
   EXPECT_EQ(AllBits(mem->pixels), AllBits(file->pixels));
   EXPECT_EQ(mem->channel_names, file->channel_names);
+  ReadOptions none;
+  none.subimage = -1;
+  Expected<Image> negative = ReadImage(path, none);
+  ASSERT_FALSE(negative.ok());
+  EXPECT_NE(negative.error().message.find("it has no subimage -1 (it has 1)"), std::string::npos)
+      << negative.error().message;
+  none.subimage = 1;
+  Expected<Image> second = ReadImage(path, none);
+  ASSERT_FALSE(second.ok());
+  EXPECT_NE(second.error().message.find("it has no subimage 1 (it has 1)"), std::string::npos)
+      << second.error().message;
   Expected<Image> big =
       ReadImageMemory("embedded", ".exr", reinterpret_cast<const unsigned char*>(bytes.data()),
                       bytes.size(), 4, 1 << 28);
