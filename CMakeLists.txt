@@ -39,13 +39,23 @@ find_package(Threads REQUIRED)
 # meshoptimizer decompress its meshes.
 find_package(draco REQUIRED CONFIG)
 find_package(meshoptimizer REQUIRED CONFIG)
+# OpenEXR (lib/io/exr.cpp) reads and writes EXR without OpenImageIO.
+find_package(OpenEXR 3 REQUIRED CONFIG)
 find_package(PkgConfig REQUIRED)
 # OpenImageIO's CMake config names /usr/include/opencv4 and fails without OpenCV: use pkg-config.
+# It is linked by the module liblensmap_oiio.so alone (lib/CMakeLists.txt) and by the tests.
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 pkg_check_modules(OCIO REQUIRED IMPORTED_TARGET OpenColorIO)
 
 add_subdirectory(lib)
 add_subdirectory(cmd)
+
+# An installed tree: bin/lensmap, its modules in lib/lensmap (module/loader.h looks in
+# <bin>/../lib/lensmap), the OCIO config in share/lensmap (io::FindOcioConfig looks in
+# <bin>/../share/lensmap).
+install(TARGETS lensmap RUNTIME DESTINATION bin)
+install(TARGETS lensmap_oiio lensmap_embree LIBRARY DESTINATION lib/lensmap)
+install(DIRECTORY data/ocio DESTINATION share/lensmap)
 
 if(LENSMAP_BUILD_TESTS)
   enable_testing()
