@@ -172,8 +172,10 @@ int PrepareForRender(const RenderOptions& opt, const render::RenderSettings& rs,
     p.bake.seconds = read->seconds;
     p.bake_read = true;
   } else {
-    auto baked = nearfield::BakeProbes(sc.scene, request, {rs.model, rs.threads});
+    auto baked =
+        nearfield::BakeProbes(sc.scene, request, {rs.model, rs.threads, CacheDirOf(opt.cache)});
     if (!baked) return Fail("render", opt.scene + ": " + baked.error().message);
+    for (const std::string& w : baked->warnings) Warn("render", opt.scene + ": " + w);
     p.bake = std::move(*baked);
   }
   return kExitOk;

@@ -8,13 +8,16 @@
 #include <cstring>
 #include <limits>
 #include <optional>
+#include <string_view>
 #include <type_traits>
 #include <utility>
 #include <variant>
 
 #include "core/phase_times.h"
 #include "envmap/mapping.h"
+#include "fit/cache.h"
 #include "mesh/measure.h"
+#include "nearfield/probe_cache.h"
 #include "render/renderer.h"
 
 namespace lensmap::nearfield {
@@ -86,6 +89,22 @@ bool OutsideFace(const mesh::Bounds& b, const glm::dvec3& center, const glm::dve
   return false;
 }
 
+// The objects left out of the probe of `plan`: its own and glass nested with it.
+std::vector<bool> LeftOut(const Scene& scene, const ProbePlan& plan) {
+  std::vector<bool> hidden(scene.objects.size(), false);
+  if (plan.object < hidden.size()) {
+    hidden[plan.object] = true;
+    for (std::size_t j = 0; j < scene.objects.size(); ++j)
+      if (NestedGlass(scene.objects[plan.object], scene.objects[j])) hidden[j] = true;
+  }
+  return hidden;
+}
+
+// The probe faces' near plane: relative to the scene's size.
+double ProbeNear(const Scene& scene) {
+  return 1e-6 * SceneDiagonal(scene);
+}
+
 std::string FaceSizeError(int n) {
   return "near_field.face_size: " + std::to_string(n) + " is outside 1.." +
          std::to_string(scene::kMaxProbeFaceSize);
@@ -147,13 +166,8 @@ Expected<scene::DistanceProbe> BakeProbe(const Scene& scene, const ProbePlan& pl
   rs.threads = settings.threads;
   rs.model = settings.model;
   rs.aov_depth = true;
-  rs.hidden.assign(scene.objects.size(), false);
-  if (plan.object < rs.hidden.size()) {
-    rs.hidden[plan.object] = true;
-    for (std::size_t j = 0; j < scene.objects.size(); ++j)
-      if (NestedGlass(scene.objects[plan.object], scene.objects[j])) rs.hidden[j] = true;
-  }
-  const double near = 1e-6 * SceneDiagonal(scene);
+  rs.hidden = LeftOut(scene, plan);
+  const double near = ProbeNear(scene);
   // (Only a mesh of finite positions is left out: its box holds all of it.)
   std::vector<std::optional<mesh::Bounds>> bounds(scene.objects.size());
   for (std::size_t j = 0; j < scene.objects.size(); ++j) {
@@ -211,11 +225,34 @@ Expected<BakeReport> BakeProbes(Scene& scene, const NearFieldRequest& request,
   // Every probe is baked from the scene without probes (one level deep), then attached.
   std::vector<std::shared_ptr<const scene::DistanceProbe>> baked;
   for (const ProbePlan& plan : report.probes) {
-    Expected<scene::DistanceProbe> p = BakeProbe(scene, plan, settings);
-    if (!p)
-      return Error{"object \"" + scene.objects[plan.object].name +
-                   "\": its near-field probe: " + p.error().message};
-    baked.push_back(std::make_shared<const scene::DistanceProbe>(std::move(*p)));
+    const std::string what = "object \"" + scene.objects[plan.object].name + "\": ";
+    std::optional<scene::DistanceProbe> probe;
+    std::uint64_t hash = 0;
+    if (!settings.cache_dir.empty()) {
+      PhaseTimer timer("probe_cache");
+      hash = ProbeHash(scene, plan, settings.model);
+      Expected<std::optional<envmap::CubeMap>> cached =
+          LoadCachedProbe(settings.cache_dir, hash, plan);
+      timer.Stop();
+      if (!cached) {
+        report.warnings.push_back(what + cached.error().message + ": baked again");
+      } else if (*cached) {
+        const PhaseTimer acceleration("probe_acceleration");
+        probe = scene::MakeDistanceProbe(plan.center, std::move(**cached));
+        ++report.cached;
+      }
+    }
+    if (!probe) {
+      Expected<scene::DistanceProbe> p = BakeProbe(scene, plan, settings);
+      if (!p) return Error{what + "its near-field probe: " + p.error().message};
+      probe = std::move(*p);
+      if (!settings.cache_dir.empty()) {
+        const PhaseTimer timer("probe_cache");
+        if (Status st = StoreCachedProbe(settings.cache_dir, hash, plan, probe->map); !st)
+          report.warnings.push_back(what + "probe cache not written: " + st.error().message);
+      }
+    }
+    baked.push_back(std::make_shared<const scene::DistanceProbe>(std::move(*probe)));
   }
   for (std::size_t i = 0; i < baked.size(); ++i)
     scene.objects[report.probes[i].object].probe = baked[i];
@@ -227,10 +264,18 @@ Expected<BakeReport> BakeProbes(Scene& scene, const NearFieldRequest& request,
 
 namespace {
 
-// FNV-1a, 64 bits, over the little-endian bytes of each value.
+// FNV-1a, 64 bits, over the little-endian bytes of each value; a block of 64 bytes or more
+// (a mesh's or a map's array) through fit::HashBytes first (8 bytes a step), its hash then
+// taken as a value.
 class Hasher {
  public:
   void Bytes(const void* data, std::size_t n) {
+    if (n >= 64) {
+      const std::uint64_t block =
+          fit::HashBytes(std::string_view(static_cast<const char*>(data), n));
+      Value(block);
+      return;
+    }
     const auto* b = static_cast<const unsigned char*>(data);
     for (std::size_t i = 0; i < n; ++i) {
       h_ ^= b[i];
@@ -263,8 +308,8 @@ void HashTexture(Hasher& h, const scene::MaterialTexture& t) {
   const scene::Texture& tex = *t.texture;
   h.Value(tex.width());
   h.Value(tex.height());
-  for (int y = 0; y < tex.height(); ++y)
-    for (int x = 0; x < tex.width(); ++x) h.Value(tex.Texel(0, x, y));
+  for (int y = 0; y < tex.height(); ++y)  // (a row's texels lie together)
+    h.Bytes(&tex.Texel(0, 0, y), sizeof(glm::vec3) * std::size_t(tex.width()));
   const scene::TextureSampler& s = t.sampler;
   h.Value(s.wrap_u);
   h.Value(s.wrap_v);
@@ -326,18 +371,22 @@ void HashEnvironment(Hasher& h, const scene::Environment* env) {
 
 std::uint64_t ProbeHash(const Scene& scene, const ProbePlan& plan, scene::RenderModel model) {
   Hasher h;
-  h.String("lensmap probe 1");
+  h.String("lensmap probe 2");
   h.Value(std::uint64_t(plan.object));
   h.Value(plan.center);
   h.Value(plan.face_size);
   h.Value(model);
+  h.Value(ProbeNear(scene));
+  const std::vector<bool> left_out = LeftOut(scene, plan);
   h.Value(scene.ambient);
   HashEnvironment(h, scene.environment.get());
   h.Value(std::uint64_t(scene.objects.size()));
   for (std::size_t o = 0; o < scene.objects.size(); ++o) {
     const Object& obj = scene.objects[o];
     h.String(obj.name);
-    if (o == plan.object) continue;  // left out of its own probe: only its name and place
+    h.Value(bool(left_out[o]));
+    if (left_out[o]) continue;  // left out of the probe: only its name and place
+    h.Value(obj.solid);
     HashMaterial(h, obj.material);
     h.Array(obj.mesh.positions);
     h.Array(obj.mesh.normals);

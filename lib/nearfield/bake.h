@@ -14,6 +14,7 @@
 #include <glm/vec3.hpp>
 
 #include <cstdint>
+#include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
@@ -64,6 +65,9 @@ FaceCamera ProbeFaceCamera(int face, int size, const glm::dvec3& center, double 
 struct BakeSettings {
   scene::RenderModel model = scene::RenderModel::paraxial;  // for glass seen in a probe
   int threads = 0;                                          // 0: all cores
+  // Not empty: BakeProbes reads each probe from this probe cache folder when it holds it, and
+  // stores each it bakes there (nearfield/probe_cache.h).
+  std::filesystem::path cache_dir = {};
 };
 
 // Bakes one probe (the scene's own probes, if any, are not used: one level deep), with its
@@ -74,17 +78,24 @@ Expected<scene::DistanceProbe> BakeProbe(const scene::Scene& scene, const ProbeP
 struct BakeReport {
   std::vector<ProbePlan> probes;
   double seconds = 0;
+  int cached = 0;                     // probes read from the probe cache
+  std::vector<std::string> warnings;  // a cache entry damaged (baked again) or not written
 };
 
-// Plans and bakes every probe the scene needs and attaches each to its object
-// (scene::Object::probe). Errors: PlanProbes's, BakeProbe's, named by object.
+// Plans and bakes every probe the scene needs (or reads it from settings.cache_dir, keyed by
+// ProbeHash: the same texels bit for bit) and attaches each to its object
+// (scene::Object::probe). A damaged cache entry is a warning and baked again. Errors:
+// PlanProbes's, BakeProbe's, named by object.
 Expected<BakeReport> BakeProbes(scene::Scene& scene, const NearFieldRequest& request,
                                 const BakeSettings& settings);
 
-// A 64-bit hash of everything probe `plan` depends on: the other objects (meshes, materials,
-// textures' texels), the environment (texels, rotation, intensity), the ambient term, the probe
-// point and face size, the object left out and the model its glass is shaded with. Not the
-// camera. Stable across runs and machines (FNV-1a over little-endian bytes).
+// A 64-bit hash of everything probe `plan` depends on: the other objects (meshes, curvature,
+// materials, textures' texels, whether solid), the environment (texels, rotation, intensity),
+// the ambient term, the probe point and face size, the objects left out (the probe's own and
+// glass nested with it), the near plane (from the whole scene's bounds) and the model its glass
+// is shaded with. Not the camera, nor the left-out object's material and mesh beyond those.
+// Stable across runs and machines (FNV-1a over little-endian bytes, long arrays through
+// fit::HashBytes).
 std::uint64_t ProbeHash(const scene::Scene& scene, const ProbePlan& plan, scene::RenderModel model);
 
 // A 64-bit hash of a cube map's texels (size, channels, every float's bits, faces in order), as

@@ -1,0 +1,177 @@
+#include "nearfield/probe_cache.h"
+
+#include <link.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <system_error>
+
+#include "fit/cache.h"
+#include "io/output.h"
+
+namespace lensmap::nearfield {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr char kMagic[8] = {'L', 'M', 'P', 'R', 'O', 'B', '\r', '\n'};
+constexpr int kChannels = 4;
+
+// The header after the magic: version, hash, face size, channels, the probe point, the
+// program's identity (length, bytes).
+struct Header {
+  std::uint32_t version = 0;
+  std::uint64_t hash = 0;
+  std::int32_t face_size = 0, channels = 0;
+  double center[3] = {0, 0, 0};
+  std::string identity;
+};
+
+void Put(std::string& out, const void* data, std::size_t n) {
+  out.append(static_cast<const char*>(data), n);
+}
+template <class T>
+void Put(std::string& out, const T& v) {
+  Put(out, &v, sizeof v);
+}
+
+class Reader {
+ public:
+  explicit Reader(std::string_view in) : in_(in) {}
+  bool Bytes(void* out, std::size_t n) {
+    if (in_.size() < n) return false;
+    std::memcpy(out, in_.data(), n);
+    in_.remove_prefix(n);
+    return true;
+  }
+  template <class T>
+  bool Get(T& v) {
+    return Bytes(&v, sizeof v);
+  }
+  std::size_t left() const { return in_.size(); }
+
+ private:
+  std::string_view in_;
+};
+
+std::string Hex(const unsigned char* b, std::size_t n) {
+  std::string s;
+  char buf[3];
+  for (std::size_t i = 0; i < n; ++i) {
+    std::snprintf(buf, sizeof buf, "%02x", b[i]);
+    s += buf;
+  }
+  return s;
+}
+
+// The NT_GNU_BUILD_ID note of the main program (the first object dl_iterate_phdr reports).
+int FindBuildId(dl_phdr_info* info, std::size_t, void* out) {
+  auto* id = static_cast<std::string*>(out);
+  for (int i = 0; i < info->dlpi_phnum; ++i) {
+    const ElfW(Phdr)& ph = info->dlpi_phdr[i];
+    if (ph.p_type != PT_NOTE) continue;
+    const auto* p = reinterpret_cast<const unsigned char*>(info->dlpi_addr + ph.p_vaddr);
+    const unsigned char* end = p + ph.p_memsz;
+    while (p + sizeof(ElfW(Nhdr)) <= end) {
+      ElfW(Nhdr) nh;
+      std::memcpy(&nh, p, sizeof nh);
+      const unsigned char* name = p + sizeof nh;
+      const unsigned char* desc = name + ((nh.n_namesz + 3) & ~3u);
+      if (desc + nh.n_descsz > end) break;
+      if (nh.n_type == NT_GNU_BUILD_ID && nh.n_namesz == 4 && std::memcmp(name, "GNU", 4) == 0) {
+        *id = Hex(desc, nh.n_descsz);
+        return 1;
+      }
+      p = desc + ((nh.n_descsz + 3) & ~3u);
+    }
+  }
+  return 1;  // only the main program
+}
+
+}  // namespace
+
+const std::string& ProgramIdentity() {
+  static const std::string id = [] {
+    std::string s;
+    dl_iterate_phdr(FindBuildId, &s);
+    return s;
+  }();
+  return id;
+}
+
+fs::path ProbeCachePath(const fs::path& dir, std::uint64_t hash) {
+  char name[64];
+  std::snprintf(name, sizeof name, "probe-%016llx-v%u.bin", static_cast<unsigned long long>(hash),
+                kProbeCacheVersion);
+  return dir / name;
+}
+
+Expected<std::optional<envmap::CubeMap>> LoadCachedProbe(const fs::path& dir, std::uint64_t hash,
+                                                         const ProbePlan& plan) {
+  const fs::path path = ProbeCachePath(dir, hash);
+  std::error_code ec;
+  if (!fs::exists(path, ec)) return std::optional<envmap::CubeMap>();
+  const std::string what = "probe cache entry \"" + path.string() + "\"";
+  std::ifstream in(path, std::ios::binary);
+  const std::uintmax_t size = fs::file_size(path, ec);
+  if (!in || ec) return Error{what + ": cannot be read"};
+  std::string bytes(size, '\0');
+  if (!in.read(bytes.data(), std::streamsize(size)) || in.gcount() != std::streamsize(size))
+    return Error{what + ": cannot be read to the end"};
+  // Checksum: the last 8 bytes hash everything before them.
+  std::uint64_t stored = 0;
+  if (bytes.size() < sizeof kMagic + 8) return Error{what + ": truncated"};
+  std::memcpy(&stored, bytes.data() + bytes.size() - 8, 8);
+  const std::string_view body(bytes.data(), bytes.size() - 8);
+  if (fit::HashBytes(body, 1) != stored) return Error{what + ": damaged (its checksum fails)"};
+  if (std::memcmp(body.data(), kMagic, sizeof kMagic) != 0)
+    return Error{what + ": not a probe cache entry"};
+  Reader r(body.substr(sizeof kMagic));
+  Header h;
+  std::uint32_t id_size = 0;
+  bool ok = r.Get(h.version) && r.Get(h.hash) && r.Get(h.face_size) && r.Get(h.channels) &&
+            r.Get(h.center) && r.Get(id_size) && id_size <= 256;
+  if (ok) {
+    h.identity.resize(id_size);
+    ok = r.Bytes(h.identity.data(), id_size);
+  }
+  if (!ok) return Error{what + ": truncated header"};
+  if (h.version != kProbeCacheVersion || h.hash != hash)
+    return Error{what + ": of another version or key"};
+  if (h.face_size != plan.face_size || h.channels != kChannels || h.center[0] != plan.center.x ||
+      h.center[1] != plan.center.y || h.center[2] != plan.center.z)
+    return Error{what + ": of another face size or probe point"};
+  if (h.identity != ProgramIdentity()) return Error{what + ": baked by another build of lensmap"};
+  envmap::CubeMap map = envmap::MakeCubeMap(plan.face_size, kChannels);
+  if (r.left() != 6 * map.face_floats() * sizeof(float)) return Error{what + ": truncated texels"};
+  for (auto& face : map.faces) r.Bytes(face.data(), face.size() * sizeof(float));
+  return std::optional<envmap::CubeMap>(std::move(map));
+}
+
+Status StoreCachedProbe(const fs::path& dir, std::uint64_t hash, const ProbePlan& plan,
+                        const envmap::CubeMap& map) {
+  if (map.size != plan.face_size || map.channels != kChannels)
+    return Error{"not a 4-channel cube of face size " + std::to_string(plan.face_size)};
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) return Error{"cannot create the cache folder \"" + dir.string() + "\": " + ec.message()};
+  std::string out;
+  out.reserve(sizeof kMagic + 64 + ProgramIdentity().size() + 6 * map.face_floats() * 4 + 8);
+  Put(out, kMagic, sizeof kMagic);
+  Put(out, kProbeCacheVersion);
+  Put(out, hash);
+  Put(out, std::int32_t(plan.face_size));
+  Put(out, std::int32_t(kChannels));
+  const double center[3] = {plan.center.x, plan.center.y, plan.center.z};
+  Put(out, center);
+  Put(out, std::uint32_t(ProgramIdentity().size()));
+  Put(out, ProgramIdentity().data(), ProgramIdentity().size());
+  for (const auto& face : map.faces) Put(out, face.data(), face.size() * sizeof(float));
+  Put(out, fit::HashBytes(out, 1));
+  return io::WriteFileAtomic(ProbeCachePath(dir, hash), out);
+}
+
+}  // namespace lensmap::nearfield

@@ -1,0 +1,46 @@
+// lensmap nearfield — a cache of baked probes beside the curvature cache (fit/cache.h), so a
+// render of a scene whose probes were baked before reads them instead of rendering 6 faces each.
+//
+// An entry is one probe, keyed by ProbeHash (everything the probe's texels depend on) and the
+// cache format version; the file name carries both, the file repeats them with the probe's face
+// size and point and the identity of the program that baked it (its ELF build ID: a rebuilt
+// renderer shades probes anew), holds the texels raw (R, G, B, Z floats, faces in lib/envmap's
+// order, Z +inf where the environment was seen) and ends with a checksum. A missing entry is a
+// miss; a truncated, corrupt or mismatched one is a miss with a reason (the caller warns and
+// bakes again). Entries are written atomically (temporary file + rename).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "core/expected.h"
+#include "envmap/envmap.h"
+#include "nearfield/bake.h"
+
+namespace lensmap::nearfield {
+
+// Bumped whenever the file layout or ProbeHash's inputs change: old entries then miss.
+inline constexpr std::uint32_t kProbeCacheVersion = 1;
+
+// The file of the entry keyed by `hash` in the cache folder `dir`:
+// "probe-HASH-vVERSION.bin".
+std::filesystem::path ProbeCachePath(const std::filesystem::path& dir, std::uint64_t hash);
+
+// The probe map of entry `hash` for `plan`: nullopt when there is none; an Error (what is wrong
+// with the file, naming it) when it is there but unreadable, truncated, corrupt, of another
+// key, face size, probe point or program.
+Expected<std::optional<envmap::CubeMap>> LoadCachedProbe(const std::filesystem::path& dir,
+                                                         std::uint64_t hash, const ProbePlan& plan);
+
+// Writes `map` (4 channels, plan.face_size) as entry `hash`, creating `dir` when needed. Errors:
+// a folder that cannot be made, a write error (naming the file).
+Status StoreCachedProbe(const std::filesystem::path& dir, std::uint64_t hash, const ProbePlan& plan,
+                        const envmap::CubeMap& map);
+
+// The running program's identity as a probe cache entry records it: its ELF build ID in hex,
+// empty when it has none.
+const std::string& ProgramIdentity();
+
+}  // namespace lensmap::nearfield
