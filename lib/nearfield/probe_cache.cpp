@@ -144,7 +144,8 @@ Expected<std::optional<envmap::CubeMap>> LoadCachedProbe(const fs::path& dir, st
   if (h.face_size != plan.face_size || h.channels != kChannels || h.center[0] != plan.center.x ||
       h.center[1] != plan.center.y || h.center[2] != plan.center.z)
     return Error{what + ": of another face size or probe point"};
-  if (h.identity != ProgramIdentity()) return Error{what + ": baked by another build of lensmap"};
+  // (Another build's entry is not damaged: a miss, baked anew and written over.)
+  if (h.identity != ProgramIdentity()) return std::optional<envmap::CubeMap>();
   envmap::CubeMap map = envmap::MakeCubeMap(plan.face_size, kChannels);
   if (r.left() != 6 * map.face_floats() * sizeof(float)) return Error{what + ": truncated texels"};
   for (auto& face : map.faces) r.Bytes(face.data(), face.size() * sizeof(float));

@@ -5,9 +5,9 @@
 // cache format version; the file name carries both, the file repeats them with the probe's face
 // size and point and the identity of the program that baked it (its ELF build ID: a rebuilt
 // renderer shades probes anew), holds the texels raw (R, G, B, Z floats, faces in lib/envmap's
-// order, Z +inf where the environment was seen) and ends with a checksum. A missing entry is a
-// miss; a truncated, corrupt or mismatched one is a miss with a reason (the caller warns and
-// bakes again). Entries are written atomically (temporary file + rename).
+// order, Z +inf where the environment was seen) and ends with a checksum. A missing entry, or one
+// another build baked, is a miss; a truncated, corrupt or mismatched one is a miss with a reason
+// (the caller warns and bakes again). Entries are written atomically (temporary file + rename).
 #pragma once
 
 #include <cstdint>
@@ -28,9 +28,9 @@ inline constexpr std::uint32_t kProbeCacheVersion = 1;
 // "probe-HASH-vVERSION.bin".
 std::filesystem::path ProbeCachePath(const std::filesystem::path& dir, std::uint64_t hash);
 
-// The probe map of entry `hash` for `plan`: nullopt when there is none; an Error (what is wrong
-// with the file, naming it) when it is there but unreadable, truncated, corrupt, of another
-// key, face size, probe point or program.
+// The probe map of entry `hash` for `plan`: nullopt when there is none or another build of the
+// program baked it; an Error (what is wrong with the file, naming it) when it is there but
+// unreadable, truncated, corrupt, of another key, face size or probe point.
 Expected<std::optional<envmap::CubeMap>> LoadCachedProbe(const std::filesystem::path& dir,
                                                          std::uint64_t hash, const ProbePlan& plan);
 

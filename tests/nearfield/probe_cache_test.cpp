@@ -15,6 +15,7 @@
 
 #include "core/phase_times.h"
 #include "env_test_util.h"
+#include "fit/cache.h"
 #include "io/image.h"
 #include "mesh/primitives.h"
 #include "nearfield/bake.h"
@@ -257,6 +258,21 @@ TEST(ProbeCache, ADamagedEntryIsAWarningAndBakedAgain) {
   auto none = LoadCachedProbe(settings.cache_dir, 8, plan);
   ASSERT_TRUE(none);
   EXPECT_FALSE(*none);
+  // Another build's entry (its identity changed in place, the checksum made anew): a silent miss.
+  plan.face_size = 12;
+  {
+    std::string bytes = test::ReadFile(ProbeCachePath(settings.cache_dir, hash));
+    const std::size_t at = bytes.find(ProgramIdentity());
+    ASSERT_NE(at, std::string::npos);
+    bytes[at] = bytes[at] == '0' ? '1' : '0';
+    const std::uint64_t sum =
+        fit::HashBytes(std::string_view(bytes).substr(0, bytes.size() - 8), 1);
+    std::memcpy(bytes.data() + bytes.size() - 8, &sum, 8);
+    test::WriteFile(ProbeCachePath(settings.cache_dir, hash), bytes);
+  }
+  auto other = LoadCachedProbe(settings.cache_dir, hash, plan);
+  ASSERT_TRUE(other) << other.error().message;
+  EXPECT_FALSE(*other);
 
   test::WriteFile(dir / "blocked", "a file");
   Scene blocked = CacheScene();
