@@ -561,7 +561,8 @@ def main():
         seed_file = os.path.join(work, "seed%d.json" % i)
         open(seed_file, "w").write(json.dumps(doc))
         r = subprocess.run([exe, "render", seed_file, "-o", os.path.join(work, "seed%d.exr" % i),
-                            "--quiet"], capture_output=True, text=True, timeout=a.timeout)
+                            "--quiet"], capture_output=True, text=True, timeout=a.timeout,
+                           env=dict(os.environ, XDG_CACHE_HOME=os.path.join(work, ".cache")))
         if r.returncode != 0:
             print("seed scene %d does not render: %s" % (i, r.stderr.strip()), file=sys.stderr)
             return 1
