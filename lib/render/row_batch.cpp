@@ -1,5 +1,7 @@
 #include "render/row_batch.h"
 
+#include <algorithm>
+
 #include "render/lattice_lens.h"
 
 namespace lensmap::render {
@@ -94,7 +96,16 @@ void RowTracer::Trace() {
     while (b < n_ && slots_[b].model == model && slots_[b].mirrored == mirrored &&
            slots_[b].shared == shared)
       ++b;
-    optics::TraceDirections(model, mirrored, b - a, ColumnsFrom(a, shared >= 0), shared >= 0);
+    // (The exact model's loop does not vectorise on a shared lens's stride-0 reads with GCC 12:
+    // perf put TraceDirections at 16% of glass_sphere_lens_nofresnel/exact against 4% with the
+    // lens in every column. Its run gets the shared lens spread over its columns instead.)
+    bool from_shared = shared >= 0;
+    if (from_shared && model == optics::Model::exact) {
+      for (int k = 0; k < kWx; ++k)
+        std::fill(Col(Column(k)) + a, Col(Column(k)) + b, shared_[std::size_t(shared)].v[k]);
+      from_shared = false;
+    }
+    optics::TraceDirections(model, mirrored, b - a, ColumnsFrom(a, from_shared), from_shared);
     for (std::size_t i = a; i < b; ++i) {
       Slot& l = slots_[i];
       l.status = l.model_status = optics::Status(status_[i]);
