@@ -11,6 +11,7 @@
 
 #include <glm/geometric.hpp>
 
+#include "core/clock.h"
 #include "module/loader.h"
 #include "optics/dispersion.h"
 #include "optics/interface.h"
@@ -433,6 +434,7 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
                                        const RaytraceOptions& options, render::RenderStats* stats,
                                        RaytraceStats* trace_stats) const {
   const auto t0 = std::chrono::steady_clock::now();
+  const double cpu0 = ProcessCpuSeconds();
   const Scene& scene = *impl_->scene;
   const Expected<render::View> checked = render::CheckSettings(scene, settings);
   if (!checked) return checked.error();
@@ -558,6 +560,7 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
   if (stats) {
     *stats = {};
     stats->seconds = seconds;
+    stats->cpu_seconds = ProcessCpuSeconds() - cpu0;
     stats->triangles = impl_->triangles;
     stats->threads = threads;
     stats->tiles = grid.count();
@@ -583,11 +586,14 @@ Expected<render::Frame> RenderRaytrace(const Scene& scene, const render::RenderS
                                        const RaytraceOptions& options, render::RenderStats* stats,
                                        RaytraceStats* trace_stats) {
   const auto t0 = std::chrono::steady_clock::now();
+  const double cpu0 = ProcessCpuSeconds();
   Expected<Tracer> tracer = Tracer::Create(scene);
   if (!tracer) return tracer.error();
   Expected<render::Frame> frame = tracer->Render(settings, options, stats, trace_stats);
-  if (frame && stats)
+  if (frame && stats) {
     stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    stats->cpu_seconds = ProcessCpuSeconds() - cpu0;
+  }
   return frame;
 }
 

@@ -122,6 +122,19 @@ bool AllFinite(const Frame& f) {
   return true;
 }
 
+// The stats a render reports: its wall and CPU seconds (render --json's "seconds" and
+// "cpu_seconds"), both measured, the CPU time at least the rendering threads' share.
+TEST(ReferenceScene, ReportsItsWallAndCpuSeconds) {
+  Scene s = GlassSphereScene(96, 72, 4, GlassOf(1.5f));
+  RenderSettings rs;
+  rs.spp = 4;
+  rs.threads = 1;
+  render::RenderStats stats;
+  ASSERT_TRUE(RenderRaytrace(s, rs, {}, &stats).ok());
+  EXPECT_GT(stats.seconds, 0);
+  EXPECT_GT(stats.cpu_seconds, 0);
+}
+
 // ---- Conventions: the renderer's ---------------------------------------------------------------
 
 TEST(ReferenceScene, BackgroundIsBitIdenticalToTheRenderer) {
