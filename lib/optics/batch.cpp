@@ -254,9 +254,9 @@ template <Model M, bool kEquivalentMirror = false, bool kShared = false>
       ay = radial ? wy[i] : ay;
       az = radial ? wz[i] : az;
       const double fcx = flat1 ? c2x : c1x, fcy = flat1 ? c2y : c1y, fcz = flat1 ? c2z : c1z;
-      double tx = flat1 & flat2 ? p1x[i] : any_flat ? fcx : c1x;
-      double ty = flat1 & flat2 ? p1y[i] : any_flat ? fcy : c1y;
-      double tz = flat1 & flat2 ? p1z[i] : any_flat ? fcz : c1z;
+      double tx = (flat1 & flat2) ? p1x[i] : any_flat ? fcx : c1x;
+      double ty = (flat1 & flat2) ? p1y[i] : any_flat ? fcy : c1y;
+      double tz = (flat1 & flat2) ? p1z[i] : any_flat ? fcz : c1z;
       tx = radial ? 0.5 * (c1x + c2x) : tx;
       ty = radial ? 0.5 * (c1y + c2y) : ty;
       tz = radial ? 0.5 * (c1z + c2z) : tz;
