@@ -9,6 +9,7 @@
 #include <chrono>
 #include <memory>
 #include <string>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -87,6 +88,33 @@ void BM_Render(benchmark::State& state, int kind, int width, int height, long lo
                                                     benchmark::Counter::kInvert);
 }
 
+// Renders `glass` then its mirror twin each iteration (`only`: "glass" or "mirror" renders that
+// one alone), the iteration's time the glass's (the mirror's when alone); returns the two sums.
+std::pair<double, double> PairedRenders(benchmark::State& state, const scene::Scene& glass,
+                                        const scene::Scene& twin, const render::RenderSettings& rs,
+                                        const std::string& only = "") {
+  double glass_seconds = 0, mirror_seconds = 0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    if (only != "mirror") {
+      auto f = render::Render(glass, rs);
+      benchmark::DoNotOptimize(f);
+    }
+    const auto t1 = std::chrono::steady_clock::now();
+    if (only != "glass") {
+      auto m = render::Render(twin, rs);
+      benchmark::DoNotOptimize(m);
+    }
+    const auto t2 = std::chrono::steady_clock::now();
+    const double g = std::chrono::duration<double>(t1 - t0).count();
+    const double m = std::chrono::duration<double>(t2 - t1).count();
+    glass_seconds += g;
+    mirror_seconds += m;
+    state.SetIterationTime(only == "mirror" ? m : g);
+  }
+  return {glass_seconds, mirror_seconds};
+}
+
 // The same sphere rendered as a mirror and as glass under each model: the cost ratios of the
 // paper's claim. model < 0: the mirror material. `per_object`: one lens for the sphere (the
 // paper's setting, given as a user lens: no exit layer), else the lattice of lenses (two
@@ -126,20 +154,7 @@ void BM_Glass(benchmark::State& state, int model, bool per_object, bool fresnel)
   render::RenderSettings rs;
   rs.spp = 4;
   rs.threads = int(state.range(0));
-  double glass_seconds = 0, mirror_seconds = 0;
-  for (auto _ : state) {
-    const auto t0 = std::chrono::steady_clock::now();
-    auto f = render::Render(s, rs);
-    benchmark::DoNotOptimize(f);
-    const auto t1 = std::chrono::steady_clock::now();
-    auto m = render::Render(twin, rs);
-    benchmark::DoNotOptimize(m);
-    const auto t2 = std::chrono::steady_clock::now();
-    const double g = std::chrono::duration<double>(t1 - t0).count();
-    glass_seconds += g;
-    mirror_seconds += std::chrono::duration<double>(t2 - t1).count();
-    state.SetIterationTime(g);
-  }
+  const auto [glass_seconds, mirror_seconds] = PairedRenders(state, s, twin, rs);
   state.counters["Mpixel_samples_per_s"] = benchmark::Counter(
       960.0 * 540 * rs.spp * 1e-6 * double(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["cost_vs_mirror"] = glass_seconds / mirror_seconds;
@@ -166,24 +181,7 @@ void BM_LatticeBall(benchmark::State& state, const std::string& only) {
   render::RenderSettings rs;
   rs.spp = 4;
   rs.threads = int(state.range(0));
-  double glass_seconds = 0, mirror_seconds = 0;
-  for (auto _ : state) {
-    const auto t0 = std::chrono::steady_clock::now();
-    if (only != "mirror") {
-      auto f = render::Render(s, rs);
-      benchmark::DoNotOptimize(f);
-    }
-    const auto t1 = std::chrono::steady_clock::now();
-    if (only != "glass") {
-      auto m = render::Render(twin, rs);
-      benchmark::DoNotOptimize(m);
-    }
-    const auto t2 = std::chrono::steady_clock::now();
-    glass_seconds += std::chrono::duration<double>(t1 - t0).count();
-    mirror_seconds += std::chrono::duration<double>(t2 - t1).count();
-    state.SetIterationTime(only == "mirror" ? std::chrono::duration<double>(t2 - t1).count()
-                                            : std::chrono::duration<double>(t1 - t0).count());
-  }
+  const auto [glass_seconds, mirror_seconds] = PairedRenders(state, s, twin, rs, only);
   state.counters["triangles"] = double(s.objects[0].mesh.faces.size());
   if (!only.empty()) return;
   state.counters["mirror_ms"] = 1e3 * mirror_seconds / double(state.iterations());
