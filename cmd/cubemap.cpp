@@ -264,12 +264,14 @@ int PlanOutput(const CubemapOptions& opt, const Request& r, const envmap::Enviro
 // its width); `exact` when no resampling was needed. Returns the exit code, 0 when done.
 int Transform(const CubemapOptions& opt, const Request& r, const envmap::EnvironmentImage& env,
               OutputShape& shape, envmap::CubeMap& cube_out, envmap::LatLongMap& latlong_out,
-              bool& exact) {
+              bool& exact, long long& negative_clamped) {
   const bool in_cube = envmap::IsCubeLayout(env.layout);
   const glm::dmat3& m = r.m;
   const int width = shape.width, height = shape.height;
   envmap::ResampleOptions resample;
   resample.filter = r.filter;
+  resample.negative_clamped = &negative_clamped;
+  negative_clamped = 0;
   exact = false;
   if (shape.out_cube) {
     Expected<envmap::CubeMap> result =
@@ -313,9 +315,12 @@ int RunCubemap(const CubemapOptions& opt) {
 
   // Transform.
   bool exact = false;
+  long long negative_clamped = 0;  // ringing of a negative-lobed filter below 0, set to 0
   envmap::CubeMap cube_out;
   envmap::LatLongMap latlong_out;
-  if (const int code = Transform(opt, r, env, shape, cube_out, latlong_out, exact); code != kExitOk)
+  if (const int code =
+          Transform(opt, r, env, shape, cube_out, latlong_out, exact, negative_clamped);
+      code != kExitOk)
     return code;
   const int face_size = shape.face_size;
 
@@ -346,6 +351,7 @@ int RunCubemap(const CubemapOptions& opt) {
     j["seconds"] = seconds;
     j["non_finite_cleaned"] = cleaned + counts.non_finite;
     j["out_of_range_clamped"] = counts.out_of_range;
+    j["negative_clamped"] = negative_clamped;
     if (!out_cube) {
       j["width"] = latlong_out.width;
       j["height"] = latlong_out.height;
@@ -432,7 +438,9 @@ Runner SetupCubemap(CLI::App& sub) {
       ->type_name("N")
       ->check(CLI::Range(1, 32768).description(""));
   sub.add_option("--filter", opt->filter,
-                 "Resampling filter: bilinear, catmull-rom, bspline, lanczos3")
+                 "Resampling filter: bilinear, catmull-rom, bspline, lanczos3 (catmull-rom "
+                 "and lanczos3 can ring at sharp edges: values below 0 are set to 0 and "
+                 "counted; bilinear and bspline cannot ring)")
       ->type_name("NAME")
       ->check(CLI::Validator(
           [](const std::string& v) {

@@ -40,8 +40,8 @@ namespace lensmap::envmap {
 //                at 1024 fractions and interpolated, within 1e-6 of the exact kernel); the
 //                sharpest, with negative lobes (ringing at HDR edges).
 // Catmull-Rom and Lanczos can produce values below the source's minimum (and above its maximum)
-// near strong edges; lookups return them as they are. Resampling (transform.h) can clamp
-// negative results to 0; nothing ever clamps from above.
+// near strong edges; lookups return them as they are. Resampling (transform.h) clamps negative
+// results to 0 by default and counts them; nothing ever clamps from above.
 enum class Filter { bilinear, catmull_rom, bspline, lanczos3 };
 
 // Parses a filter name (case-insensitive): "bilinear", "bicubic" / "catmull-rom", "bspline" /

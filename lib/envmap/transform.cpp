@@ -2,6 +2,7 @@
 #include "envmap/transform.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -468,11 +469,14 @@ struct LatLongTarget {
 // The resampling loop over output rows, in parallel; `sample(q, count, values)` reconstructs
 // the source at the count directions q = M r. Every texel sums its k x k sub-samples in a fixed
 // order: each sub-row in float (k <= 64 terms: relative error <= 64 x 2^-24 = 4e-6), the
-// sub-rows in double.
+// sub-rows in double. Returns how many values clamp_negative set to 0.
 template <class Target, class SampleFn>
-void ResampleInto(Target& tg, int channels, int k, bool clamp_negative, const SampleFn& sample) {
+long long ResampleInto(Target& tg, int channels, int k, bool clamp_negative,
+                       const SampleFn& sample) {
   const int rows = tg.rows(), cols = tg.cols(), kk = k * k;
+  std::atomic<long long> clamped{0};
   tbb::parallel_for(tbb::blocked_range<int>(0, rows), [&](const tbb::blocked_range<int>& range) {
+    long long range_clamped = 0;
     std::vector<glm::vec3> q(kk);
     std::vector<float> w(kk), values(static_cast<std::size_t>(kk) * channels), sub(channels);
     std::vector<double> acc(channels);
@@ -499,12 +503,22 @@ void ResampleInto(Target& tg, int channels, int k, bool clamp_negative, const Sa
         float* o = out + static_cast<std::size_t>(col) * channels;
         for (int c = 0; c < channels; ++c) {
           float val = static_cast<float>(acc[c] * inv);
-          if (clamp_negative && val < 0.0f) val = 0.0f;
+          if (clamp_negative && val < 0.0f) {
+            val = 0.0f;
+            ++range_clamped;
+          }
           o[c] = val;
         }
       }
     }
+    clamped += range_clamped;
   });
+  return clamped;
+}
+
+// Stores a resampling's clamp count where the options ask for it.
+void ReportClamped(const ResampleOptions& options, long long clamped) {
+  if (options.negative_clamped) *options.negative_clamped = clamped;
 }
 
 }  // namespace
@@ -519,9 +533,11 @@ Expected<CubeMap> ResampleCube(const CubeMap& src, const glm::dmat3& m, int out_
   const int k = SupersampleFactor(options, CubeDensity(src.size), CubeDensity(out_size));
   CubeTarget tg(&out, k, m);
   const bool clamp = options.clamp_negative && HasNegativeLobes(options.filter);
-  ResampleInto(tg, src.channels, k, clamp, [&](const glm::vec3* q, int count, float* o) {
-    SampleMany(src, q, count, options.filter, o);
-  });
+  const long long clamped =
+      ResampleInto(tg, src.channels, k, clamp, [&](const glm::vec3* q, int count, float* o) {
+        SampleMany(src, q, count, options.filter, o);
+      });
+  ReportClamped(options, clamped);
   return out;
 }
 
@@ -536,9 +552,11 @@ Expected<CubeMap> LatLongToCube(const LatLongMap& src, int out_size, const glm::
       SupersampleFactor(options, LatLongDensity(src.width, src.height), CubeDensity(out_size));
   CubeTarget tg(&out, k, m);
   const bool clamp = options.clamp_negative && HasNegativeLobes(options.filter);
-  ResampleInto(tg, src.channels, k, clamp, [&](const glm::vec3* q, int count, float* o) {
-    SampleMany(src, q, count, options.filter, o, convention);
-  });
+  const long long clamped =
+      ResampleInto(tg, src.channels, k, clamp, [&](const glm::vec3* q, int count, float* o) {
+        SampleMany(src, q, count, options.filter, o, convention);
+      });
+  ReportClamped(options, clamped);
   return out;
 }
 
@@ -555,9 +573,11 @@ Expected<LatLongMap> CubeToLatLong(const CubeMap& src, int width, int height, co
   const int k = SupersampleFactor(options, CubeDensity(src.size), LatLongDensity(width, height));
   LatLongTarget tg(&out, convention, k, m);
   const bool clamp = options.clamp_negative && HasNegativeLobes(options.filter);
-  ResampleInto(tg, src.channels, k, clamp, [&](const glm::vec3* q, int count, float* o) {
-    SampleMany(src, q, count, options.filter, o);
-  });
+  const long long clamped =
+      ResampleInto(tg, src.channels, k, clamp, [&](const glm::vec3* q, int count, float* o) {
+        SampleMany(src, q, count, options.filter, o);
+      });
+  ReportClamped(options, clamped);
   return out;
 }
 
@@ -577,9 +597,11 @@ Expected<LatLongMap> ResampleLatLong(const LatLongMap& src, const glm::dmat3& m,
                                   LatLongDensity(width, height));
   LatLongTarget tg(&out, dst_convention, k, m);
   const bool clamp = options.clamp_negative && HasNegativeLobes(options.filter);
-  ResampleInto(tg, src.channels, k, clamp, [&](const glm::vec3* q, int count, float* o) {
-    SampleMany(src, q, count, options.filter, o, src_convention);
-  });
+  const long long clamped =
+      ResampleInto(tg, src.channels, k, clamp, [&](const glm::vec3* q, int count, float* o) {
+        SampleMany(src, q, count, options.filter, o, src_convention);
+      });
+  ReportClamped(options, clamped);
   return out;
 }
 
@@ -590,6 +612,7 @@ Expected<CubeMap> TransformCube(const CubeMap& src, const glm::dmat3& m, int out
   if (out_size == src.size) {
     if (const auto p = AsCubeSymmetry(m)) {
       if (exact) *exact = true;
+      ReportClamped(options, 0);
       return ApplySymmetry(src, *p);
     }
   }

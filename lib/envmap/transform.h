@@ -12,8 +12,9 @@
 // reconstructs the input at M r with the chosen kernel (sample.h), seamlessly across cube edges
 // and around the lat-long seam and poles. Values are never clamped from above (HDR survives).
 // Kernels with negative lobes (Catmull-Rom, Lanczos 3) can ring below 0 next to bright edges:
-// by default such negative results are set to 0 (ResampleOptions::clamp_negative). Bilinear and
-// B-spline outputs are convex combinations of input texels and are never altered.
+// by default such negative results are set to 0 (ResampleOptions::clamp_negative) and counted
+// (ResampleOptions::negative_clamped). Bilinear and B-spline outputs are convex combinations of
+// input texels and are never altered.
 //
 // All resampling runs in parallel (TBB, over output rows); every output texel is computed alone
 // from the same inputs in the same order, so the result is bit-identical for any thread count.
@@ -97,6 +98,9 @@ struct ResampleOptions {
   int supersample = 0;
   // Set negative results of negative-lobed kernels to 0 (see above). Off for signed data.
   bool clamp_negative = true;
+  // If given, gets the number of values (texel channels) the clamp set to 0; 0 when nothing
+  // was resampled or the kernel has no negative lobes.
+  long long* negative_clamped = nullptr;
 };
 
 // Cube -> cube: out(r) = src(M r), out_size x out_size faces, same channels.

@@ -145,6 +145,44 @@ TEST_F(CliCubemap, JsonFieldsForLatLongToCube) {
   EXPECT_EQ(c->height, 20);
 }
 
+TEST_F(CliCubemap, RingingBelowZeroIsClampedAndCounted) {
+  // A sharp edge: a dark half and a bright half (a bright sky over a dark ground).
+  envmap::LatLongMap ll = envmap::MakeLatLongMap(64, 32, 3);
+  for (int y = 0; y < ll.height; ++y) {
+    for (int x = 0; x < ll.width; ++x) {
+      for (int c = 0; c < 3; ++c) ll.texel(x, y)[c] = y < ll.height / 2 ? 100.0f : 0.0f;
+    }
+  }
+  ASSERT_TRUE(envmap::WriteLatLong((dir_ / "edge.exr").string(), ll, Info(3)).ok());
+  auto run = [&](const std::string& filter) {
+    test::RunResult r =
+        RunLensmap("cubemap " + Q(dir_ / "edge.exr") + " -o " + Q(dir_ / (filter + ".exr")) +
+                   " --out-layout hcross --face-size 24 --rotate 1,1,0:17 "
+                   "--filter " +
+                   filter + " --json");
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    Expected<io::Image> out = io::ReadImage((dir_ / (filter + ".exr")).string());
+    EXPECT_TRUE(out.ok());
+    float low = 0.0f;
+    if (out.ok()) {
+      for (float v : out->pixels) low = std::min(low, v);
+    }
+    EXPECT_GE(low, 0.0f) << filter;
+    return ParseJson(r.out)["negative_clamped"];
+  };
+  // The kernels with negative lobes ring below 0 at the edge: set to 0 and counted.
+  for (const char* f : {"lanczos3", "catmull-rom"}) {
+    const json n = run(f);
+    ASSERT_TRUE(n.is_number_integer()) << f;
+    EXPECT_GT(n.get<long long>(), 0) << f;
+  }
+  // The positive kernels cannot ring.
+  for (const char* f : {"bilinear", "bspline"}) EXPECT_EQ(run(f), 0) << f;
+  // The help says which filters ring.
+  const test::RunResult help = RunLensmap("cubemap --help");
+  EXPECT_NE(help.out.find("can ring"), std::string::npos) << help.out;
+}
+
 TEST_F(CliCubemap, ShippedHdrMapConvertsWithHdrValuesKept) {
   const fs::path map = fs::path(LENSMAP_SOURCE_DIR) / "data" / "envmaps" / "courtyard_512.exr";
   test::RunResult r = RunLensmap("cubemap " + Q(map) + " -o " + Q(dir_ / "c.exr") +

@@ -1133,7 +1133,15 @@ TEST(EnvmapResample, HdrValuesSurviveUnclamped) {
   for (Filter f : {Filter::bilinear, Filter::catmull_rom, Filter::bspline, Filter::lanczos3}) {
     ResampleOptions o;
     o.filter = f;
+    long long clamped = -1;
+    o.negative_clamped = &clamped;
     const auto a = ResampleCube(spot, r, 32, o);
+    // Only the kernels with negative lobes ring below 0, and each value set to 0 is counted.
+    if (HasNegativeLobes(f)) {
+      EXPECT_GT(clamped, 0) << ToString(f);
+    } else {
+      EXPECT_EQ(clamped, 0) << ToString(f);
+    }
     float peak = 0.0f, low = 1e30f;
     for (const auto& face : a->faces) {
       for (float v : face) {
@@ -1149,12 +1157,23 @@ TEST(EnvmapResample, HdrValuesSurviveUnclamped) {
   ResampleOptions ring;
   ring.filter = Filter::lanczos3;
   ring.clamp_negative = false;
+  long long clamped = -1;
+  ring.negative_clamped = &clamped;
   const auto rung = ResampleCube(spot, r, 32, ring);
   float low = 1e30f;
+  long long negative = 0;
   for (const auto& face : rung->faces) {
-    for (float v : face) low = std::min(low, v);
+    for (float v : face) {
+      low = std::min(low, v);
+      negative += v < 0.0f;
+    }
   }
   EXPECT_LT(low, -1.0f);
+  EXPECT_EQ(clamped, 0);  // nothing clamped
+  // With the clamp (the default), exactly those values are set to 0 and counted.
+  ring.clamp_negative = true;
+  ASSERT_TRUE(ResampleCube(spot, r, 32, ring));
+  EXPECT_EQ(clamped, negative);
 }
 
 // Downsampling 64 -> 2 with 32 x 32 sub-samples (exactly the source texel centres) gives each
