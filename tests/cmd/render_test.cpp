@@ -222,14 +222,15 @@ TEST(CliRender, GoldenDemoWithinTolerance) {
 TEST(CliRender, GoldenDemoWithTheNearFieldWithinTolerance) {
   // Golden: data/golden/demo_nearfield_160x90.exr, rendered by `lensmap render
   // data/scenes/demo.json --size 160x90 --spp 4 --pixel-type float` (the near field on: the
-  // mirrors show the checkered floor and each other). Tolerance as above. The ball's lower
-  // half differs from the golden without the near field by far more than it.
+  // glass and the mirror show the checkered floor, the red box and each other). Tolerance as
+  // above. The glass ball and the tumbler differ from the golden without the near field by far
+  // more than it.
   test::TempDir dir;
   const auto r = RunLensmap("render " + Q(kDemo) + " -o " + Q(dir / "demo.exr") +
                             " --size 160x90 --spp 4 --pixel-type float --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json j = json::parse(r.out);
-  EXPECT_EQ(j["near_field"]["probes"].size(), 2u);  // the ball and the ring
+  EXPECT_EQ(j["near_field"]["probes"].size(), 4u);  // glass_ball, tumbler, water, mirror_ball
   EXPECT_GT(j["near_field"]["hits"].get<long long>(), 0);
   auto got = io::ReadImage((dir / "demo.exr").string());
   auto want =
@@ -304,9 +305,9 @@ TEST(CliRender, AovsAndPreview) {
   }
   ASSERT_GE(id, 0);
   ASSERT_GE(z, 0);
-  // The centre-left pixel sees the mirror ball (object 1), the bottom row the floor (3).
+  // The centre-left pixel sees the glass ball (object 1), the bottom row the floor (6).
   EXPECT_EQ(img.pixel(22, 14)[id], 1.0f);
-  EXPECT_EQ(img.pixel(32, 35)[id], 3.0f);
+  EXPECT_EQ(img.pixel(32, 35)[id], 6.0f);
   EXPECT_GT(img.pixel(22, 14)[z], 3.0f);
   auto pv = io::ReadImage((dir / "preview.png").string());
   ASSERT_TRUE(pv) << pv.error().message;
