@@ -122,10 +122,11 @@ int ParseModelsOption(const CompareOptions& opt, std::vector<std::string>& names
 }
 
 // A model's heat map (<model>_angle.png): its angles in sRGB-encoded values over the dimmed
-// reference elsewhere, its colour scale drawn below it.
+// reference elsewhere, its own colour scale (compare::HeatmapScale) drawn below it.
 io::Image HeatMapImage(const render::Frame& ref, const std::vector<float>& angles,
-                       const std::vector<std::uint8_t>& mask, const compare::Report& report) {
+                       const std::vector<std::uint8_t>& mask, const compare::ModelRow& row) {
   const int iw = ref.region.width(), ih = ref.region.height();
+  const double scale = compare::HeatmapScale(row);
   compare::RgbCanvas heat;
   heat.width = iw;
   heat.height = ih;
@@ -134,7 +135,7 @@ io::Image HeatMapImage(const render::Frame& ref, const std::vector<float>& angle
     for (int x = 0; x < iw; ++x) {
       const std::size_t i = std::size_t(y) * iw + x;
       if (mask[i]) {
-        heat.at(x, y) = compare::RampSrgb(angles[i] / report.heatmap_scale_deg);
+        heat.at(x, y) = compare::RampSrgb(angles[i] / scale);
       } else {
         const float* r = &ref.pixels[i * ref.channels()];
         const float lum = std::max(0.0f, 0.2126f * r[0] + 0.7152f * r[1] + 0.0722f * r[2]);
@@ -142,13 +143,13 @@ io::Image HeatMapImage(const render::Frame& ref, const std::vector<float>& angle
         heat.at(x, y) = glm::vec3(compare::LinearToSrgb(g));
       }
     }
-  const compare::RgbCanvas legend = compare::WithLegend(heat, report.heatmap_scale_deg);
+  const compare::RgbCanvas legend = compare::WithLegend(heat, scale);
   io::Image p = io::MakeImage(legend.width, legend.height, 3);
   p.source_type = io::PixelType::uint8;
   for (int y = 0; y < legend.height; ++y)
     for (int x = 0; x < legend.width; ++x)
       for (int ch = 0; ch < 3; ++ch) p.pixel(x, y)[ch] = compare::SrgbToLinear(legend.at(x, y)[ch]);
-  p.SetMeta("lensmap:heatmap_scale_deg", std::to_string(report.heatmap_scale_deg));
+  p.SetMeta("lensmap:heatmap_scale_deg", std::to_string(scale));
   return p;
 }
 
@@ -185,7 +186,7 @@ void CollectImages(const std::string& scene, const fs::path& dir, const compare:
               "and the reference's exit direction");
     images.push_back(std::move(a));
     paths.push_back((dir / (name + "_angle.exr")).string());
-    images.push_back(HeatMapImage(ref, angle_maps[k], mask, report));
+    images.push_back(HeatMapImage(ref, angle_maps[k], mask, row));
     paths.push_back((dir / (name + "_angle.png")).string());
   }
   // parts.exr: per pixel 1 + the index of its part, 0 elsewhere (glass in no part included).

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <initializer_list>
 #include <limits>
 #include <sstream>
 
@@ -103,6 +104,10 @@ double NiceCeil(double x) {
   for (double m : {1.0, 2.0, 5.0, 10.0})
     if (m * p >= x * (1 - 1e-12)) return m * p;
   return 10 * p;
+}
+
+double HeatmapScale(const ModelRow& row) {
+  return std::max(NiceCeil(row.angle_p95_deg), 1e-4);
 }
 
 std::string ReportJson(const Report& r) {
@@ -348,6 +353,11 @@ PlotBox ReferenceLabelBox(const Report& r, const PlotGeometry& g) {
   return {x - 4 - w, kTop + 3, w, kLabelH};  // no room: the usual place
 }
 
+// The legend's area, right of the frame (PlotSvg draws 12 lines of text from its top).
+PlotBox LegendBox() {
+  return {kLeft + kPw + 12, kTop + 6, kRight - 14, 12 * kLabelH};
+}
+
 bool Inside(const PlotBox& b, const PlotBox& area) {
   return b.x >= area.x && b.y >= area.y && b.x + b.width <= area.x + area.width &&
          b.y + b.height <= area.y + area.height;
@@ -363,7 +373,7 @@ std::vector<PlotLabel> PlotLabels(const Report& r) {
   const PlotGeometry g = MakeGeometry(r);
   std::vector<PlotLabel> labels;
   std::vector<PlotBox> markers;  // one per label, in its order
-  std::vector<PlotBox> taken;    // the reference's label, labels placed so far
+  std::vector<PlotBox> taken;    // the reference's label, the legend, labels placed so far
   for (std::size_t i = 0; i < r.models.size(); ++i) {
     if (!std::isfinite(g.pts[i].seconds)) continue;
     PlotLabel l;
@@ -376,6 +386,7 @@ std::vector<PlotLabel> PlotLabels(const Report& r) {
     markers.push_back(MarkerBox(l.point_x, l.point_y));
   }
   if (TimeOk(r.reference_seconds)) taken.push_back(ReferenceLabelBox(r, g));
+  taken.push_back(LegendBox());
   // From the top point down (then left to right), so that stacked labels keep their order.
   std::vector<std::size_t> order(labels.size());
   for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
@@ -517,24 +528,32 @@ std::string PlotSvg(const Report& r) {
   for (const PlotLabel& l : labels)
     s << "<text class=\"label\" x=\"" << l.box.x << "\" y=\"" << l.box.y + kAscent << "\">"
       << XmlEscape(l.text) << "</text>\n";
-  // The heat maps' legend: the colour ramp from 0 (bottom) to heatmap_scale_deg (top).
-  const double lx = kLeft + pw + 50, lw = 16;
-  s << "<defs><linearGradient id=\"ramp\" x1=\"0\" y1=\"1\" x2=\"0\" y2=\"0\">\n";
-  for (int k = 0; k <= 8; ++k) {
-    const glm::vec3 c = RampSrgb(k / 8.0);
-    char col[16];
-    std::snprintf(col, sizeof col, "#%02x%02x%02x", int(std::lround(c.r * 255)),
-                  int(std::lround(c.g * 255)), int(std::lround(c.b * 255)));
-    s << "<stop offset=\"" << k / 8.0 << "\" stop-color=\"" << col << "\"/>\n";
-  }
-  s << "</linearGradient></defs>\n";
-  s << "<rect class=\"legend\" x=\"" << lx << "\" y=\"" << kTop << "\" width=\"" << lw
-    << "\" height=\"" << ph << "\" fill=\"url(#ramp)\" stroke=\"black\"/>\n";
-  s << "<text x=\"" << lx + lw + 4 << "\" y=\"" << kTop + 10 << "\">"
-    << TickLabel(r.heatmap_scale_deg) << "&#176;</text>\n";
-  s << "<text x=\"" << lx + lw + 4 << "\" y=\"" << kTop + ph << "\">0&#176;</text>\n";
-  s << "<text transform=\"translate(" << lx - 6 << ' ' << kTop + ph / 2
-    << ") rotate(-90)\" text-anchor=\"middle\">heat maps: angular error</text>\n";
+  // The legend, right of the frame: what the markers and the line mean.
+  const PlotBox legend = LegendBox();
+  const double lx = legend.x, ly = legend.y;
+  s << "<g class=\"legend\">\n";
+  auto marker = [&](double y, bool filled) {  // a circle as a path: <circle>s are the models
+    s << "<path d=\"M " << lx + 6 - kMarkerR << ' ' << y << " a " << kMarkerR << ' ' << kMarkerR
+      << " 0 1 0 " << 2 * kMarkerR << " 0 a " << kMarkerR << ' ' << kMarkerR << " 0 1 0 "
+      << -2 * kMarkerR << " 0\" fill=\"" << (filled ? "#1f77b4" : "white")
+      << "\" stroke=\"#1f77b4\" stroke-width=\"1.5\"/>\n";
+  };
+  auto lines = [&](double y, std::initializer_list<const char*> text) {
+    for (const char* t : text) {
+      s << "<text x=\"" << lx + 16 << "\" y=\"" << y + 4 << "\">" << t << "</text>\n";
+      y += kLabelH;
+    }
+  };
+  marker(ly + 4, true);
+  lines(ly + 4,
+        {"filled: on the", "Pareto front: no", "model is both", "faster and more", "accurate"});
+  marker(ly + 4 + 6 * kLabelH, false);
+  lines(ly + 4 + 6 * kLabelH, {"hollow: another", "model is both", "faster and more", "accurate"});
+  const double fy = ly + 4 + 11 * kLabelH;
+  s << "<line x1=\"" << lx << "\" y1=\"" << fy << "\" x2=\"" << lx + 12 << "\" y2=\"" << fy
+    << "\" stroke=\"#1f77b4\" stroke-width=\"1.5\"/>\n";
+  lines(fy, {"the Pareto front"});
+  s << "</g>\n";
   s << "</svg>\n";
   return s.str();
 }

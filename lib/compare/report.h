@@ -76,10 +76,12 @@ struct Report {
   // by total internal reflection: those pixels' reference is the trapped ray's direction).
   int reference_max_depth = 16;
   long long reference_depth_exceeded = 0;
-  long long glass_pixels = 0;    // pixels where the reference's exit direction is non-zero
-  double peak = 0;               // the PSNR peak: largest reference linear RGB value there
-  double mirror_seconds = 0;     // median of the mirror-material renders
-  double heatmap_scale_deg = 0;  // the angle at the top of the heat maps' colour ramp
+  long long glass_pixels = 0;  // pixels where the reference's exit direction is non-zero
+  double peak = 0;             // the PSNR peak: largest reference linear RGB value there
+  double mirror_seconds = 0;   // median of the mirror-material renders
+  // NiceCeil of the largest p95 angle of the models other than `none`: the widest of their heat
+  // maps' scales (each heat map has its own, HeatmapScale).
+  double heatmap_scale_deg = 0;
   // The parts of the image reported apart (RunOptions::parts): name and glass pixels each; the
   // rest of the glass pixels are in no part. None: no part fields are written.
   std::vector<std::pair<std::string, long long>> parts;
@@ -124,10 +126,16 @@ std::string ReportJson(const Report& report);
 std::string ReportCsv(const Report& report);
 
 // plot.svg: angle_mean_deg (log) against seconds_median (log), one labelled <circle> per
-// model, the Pareto front as one <polyline>, the reference's time as a vertical line, decade
-// (and 2, 5) tick labels on both axes, and the heat maps' colour ramp as a legend bar from 0
-// to heatmap_scale_deg. Errors below 1e-4 degrees are drawn at 1e-4.
+// model (filled on the Pareto front, hollow when another model is both faster and more
+// accurate), the Pareto front as one <polyline>, the reference's time as a vertical line, decade
+// (and 2, 5) tick labels on both axes, and a legend (class "legend") right of the frame saying
+// what filled and hollow points and the line mean. Errors below 1e-4 degrees are drawn at 1e-4.
 std::string PlotSvg(const Report& report);
+
+// The angle (degrees) at the top of a model's heat-map colour ramp: its p95 angle rounded up
+// (NiceCeil), at least 1e-4, so that each map spans its own errors whatever the other models'
+// (paraxial's one-degree errors next to a plate's twenty); the 5% above it saturate.
+double HeatmapScale(const ModelRow& row);
 
 // A box in plot.svg's user units (y down): left, top, width, height.
 struct PlotBox {
@@ -150,8 +158,8 @@ struct PlotLabel {
 // The labels of plot.svg, one per model drawn (a model without a finite time has no point),
 // placed greedily from the top point down: beside the point (right and up, right and down,
 // then left), else farther up or down on either side with a leader line. No two boxes
-// intersect, nor a box and any point's marker or the reference's label, and a box keeps clear
-// of other points (so it reads as its own point's); boxes stay inside the plot frame when
+// intersect, nor a box and any point's marker, the reference's label or the legend, and a box keeps
+// clear of other points (so it reads as its own point's); boxes stay inside the plot frame when
 // there is room.
 std::vector<PlotLabel> PlotLabels(const Report& report);
 

@@ -7,10 +7,12 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
 #include "compare/legend.h"
+#include "compare/report.h"
 #include "io/image.h"
 #include "test_paths.h"
 #include "test_util.h"
@@ -212,6 +214,46 @@ TEST(CliCompare, ReportOnSmoothLenses) {
     for (const auto& e : fs::directory_iterator(out))
       EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
   }
+}
+
+TEST(CliCompare, EachHeatMapUsesItsOwnRange) {
+  // Paraxial's errors (about a degree) beside a plate's (about fourteen): each heat map's colour
+  // ramp goes up to its own p95 rounded up, written on its colour bar and in its metadata.
+  test::TempDir dir;
+  const fs::path out = dir / "out";
+  const auto r = RunLensmap("compare " + Q(SceneFile("compare_thin_lens.json")) +
+                            " --models plate,paraxial --runs 1 --size 80x60 --threads 2 --json "
+                            "--quiet -o " +
+                            Q(out));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  std::map<std::string, double> scale;
+  for (const json& row : j["models"]) {
+    const std::string m = row["model"];
+    auto png = io::ReadImage((out / (m + "_angle.png")).string());
+    ASSERT_TRUE(png) << png.error().message;
+    scale[m] = std::stod(png->Meta("lensmap:heatmap_scale_deg"));
+    EXPECT_NEAR(scale[m], compare::NiceCeil(row["angle_p95_deg"].get<double>()), 1e-6) << m;
+  }
+  EXPECT_LE(scale["paraxial"], 2.0);
+  EXPECT_GE(scale["plate"], 10.0);
+  // The small errors use the upper part of their ramp (above 0.4 of the scale: at least the 5%
+  // above the p95, which is at least 0.4 of NiceCeil's rounding up).
+  auto angles = io::ReadImage((out / "paraxial_angle.exr").string());
+  ASSERT_TRUE(angles) << angles.error().message;
+  long long glass = 0, high = 0;
+  for (float a : angles->pixels) {
+    if (!(a > 0)) continue;
+    ++glass;
+    high += a >= 0.4 * scale["paraxial"];
+  }
+  ASSERT_GT(glass, 100);
+  EXPECT_GE(high, glass / 25) << high << " of " << glass;
+  // The plot has no heat-map colour bar, and a legend for its markers.
+  const std::string svg = test::ReadFile(out / "plot.svg");
+  EXPECT_EQ(svg.find("linearGradient"), std::string::npos);
+  EXPECT_NE(svg.find("<g class=\"legend\">"), std::string::npos);
+  EXPECT_NE(svg.find(">hollow: another<"), std::string::npos);
 }
 
 TEST(CliCompare, ModelsSubsetAndDefaultFolder) {

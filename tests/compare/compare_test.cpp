@@ -289,6 +289,34 @@ TEST(CompareReport, PlotSvg) {
   EXPECT_NE(svg.find(">10<"), std::string::npos);    // an error tick label
 }
 
+TEST(CompareReport, PlotSvgHasALegendForItsMarkersAndNoHeatMapBar) {
+  const std::string svg = PlotSvg(SampleReport());
+  // The legend says what filled and hollow points are.
+  const auto legend = svg.find("<g class=\"legend\">");
+  ASSERT_NE(legend, std::string::npos) << svg;
+  const std::string g = svg.substr(legend, svg.find("</g>", legend) - legend);
+  EXPECT_NE(g.find(">filled: on the<"), std::string::npos) << g;
+  EXPECT_NE(g.find(">Pareto front: no<"), std::string::npos) << g;
+  EXPECT_NE(g.find(">hollow: another<"), std::string::npos) << g;
+  EXPECT_NE(g.find("fill=\"white\""), std::string::npos) << g;    // a hollow marker
+  EXPECT_NE(g.find("fill=\"#1f77b4\""), std::string::npos) << g;  // a filled one
+  EXPECT_EQ(Count(svg, "<circle"), 3);                            // still one per model
+  // No heat-map colour bar: nothing of the heat maps in the plot.
+  EXPECT_EQ(svg.find("linearGradient"), std::string::npos);
+  EXPECT_EQ(svg.find("heat map"), std::string::npos);
+}
+
+TEST(CompareReport, EachHeatMapHasItsOwnScale) {
+  // The p95 angle rounded up to 1, 2 or 5 x 10^k: small errors get a small scale.
+  ModelRow paraxial, plate, exact;
+  paraxial.angle_p95_deg = 0.83;
+  plate.angle_p95_deg = 14.0;
+  exact.angle_p95_deg = 0;
+  EXPECT_EQ(HeatmapScale(paraxial), 1.0);
+  EXPECT_EQ(HeatmapScale(plate), 20.0);
+  EXPECT_EQ(HeatmapScale(exact), 1e-4);  // never 0
+}
+
 TEST(CompareReport, BoxesIntersect) {
   const PlotBox a{0, 0, 10, 10};
   EXPECT_TRUE(BoxesIntersect(a, {9, 9, 5, 5}));
@@ -318,6 +346,8 @@ void ExpectLabelsApart(const Report& r, const std::string& svg) {
       EXPECT_FALSE(BoxesIntersect(a.box, {b.point_x - 6, b.point_y - 6, 12, 12}))
           << a.text << " over the point of " << b.text;
     }
+    // Nor over the legend, right of the frame.
+    EXPECT_FALSE(BoxesIntersect(a.box, {582, 46, 136, 168})) << a.text << " over the legend";
     // Drawn where placed: <text class="label" x=".." y="..">name</text>, y the baseline.
     const auto end = svg.find(">" + a.text + "</text>");
     ASSERT_NE(end, std::string::npos) << a.text;
