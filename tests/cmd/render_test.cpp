@@ -96,7 +96,7 @@ TEST(SceneFile, LineAndColumnPointAtTheValue) {
 TEST(SceneFile, DemoSceneLoadsWithEveryPart) {
   auto s = scenefile::LoadScene(kDemo);
   ASSERT_TRUE(s) << s.error().message;
-  EXPECT_EQ(s->scene.objects.size(), 3u);
+  EXPECT_EQ(s->scene.objects.size(), 6u);  // glass_ball, tumbler, water, mirror_ball, box, floor
   EXPECT_TRUE(s->scene.environment);
   EXPECT_EQ(s->render.spp, 4);
   EXPECT_GT(s->triangles, 50000);
