@@ -369,13 +369,22 @@ void HashEnvironment(Hasher& h, const scene::Environment* env) {
 
 }  // namespace
 
+bool ProbeSeesModel(const Scene& scene, const ProbePlan& plan) {
+  const std::vector<bool> left_out = LeftOut(scene, plan);
+  for (std::size_t o = 0; o < scene.objects.size(); ++o) {
+    const auto* g = std::get_if<scene::Glass>(&scene.objects[o].material);
+    if (!left_out[o] && g && !g->model) return true;
+  }
+  return false;
+}
+
 std::uint64_t ProbeHash(const Scene& scene, const ProbePlan& plan, scene::RenderModel model) {
   Hasher h;
   h.String("lensmap probe 2");
   h.Value(std::uint64_t(plan.object));
   h.Value(plan.center);
   h.Value(plan.face_size);
-  h.Value(model);
+  if (ProbeSeesModel(scene, plan)) h.Value(model);
   h.Value(ProbeNear(scene));
   const std::vector<bool> left_out = LeftOut(scene, plan);
   h.Value(scene.ambient);

@@ -93,10 +93,15 @@ Expected<BakeReport> BakeProbes(scene::Scene& scene, const NearFieldRequest& req
 // materials, textures' texels, whether solid), the environment (texels, rotation, intensity),
 // the ambient term, the probe point and face size, the objects left out (the probe's own and
 // glass nested with it), the near plane (from the whole scene's bounds) and the model its glass
-// is shaded with. Not the camera, nor the left-out object's material and mesh beyond those.
+// is shaded with (only when ProbeSeesModel). Not the camera, nor the left-out object's material
+// and mesh beyond those.
 // Stable across runs and machines (FNV-1a over little-endian bytes, long arrays through
 // fit::HashBytes).
 std::uint64_t ProbeHash(const scene::Scene& scene, const ProbePlan& plan, scene::RenderModel model);
+
+// Whether probe `plan`'s texels depend on the render's model: glass without a model of its own
+// is in the probe (not left out of it). A probe of mirrors and diffuse surfaces does not.
+bool ProbeSeesModel(const scene::Scene& scene, const ProbePlan& plan);
 
 // A 64-bit hash of a cube map's texels (size, channels, every float's bits, faces in order), as
 // ProbeHash: a bake's manifest holds it to tell a probe file changed after the bake.

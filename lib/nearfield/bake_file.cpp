@@ -88,7 +88,7 @@ BakeEntry MakeBakeEntry(const scene::Scene& scene, const ProbePlan& plan, scene:
   BakeEntry e;
   e.plan = plan;
   e.object = plan.object < scene.objects.size() ? scene.objects[plan.object].name : "";
-  e.model = model;
+  if (ProbeSeesModel(scene, plan)) e.model = model;
   e.hash = ProbeHash(scene, plan, model);
   e.texels = TexelHash(probe.map);
   e.file = ProbeFileName(plan.object, e.object);
@@ -100,15 +100,17 @@ std::string ManifestJson(const BakeManifest& m) {
   if (m.face_size) overrides["face_size"] = *m.face_size;
   if (m.model) overrides["model"] = scene::ModelName(*m.model);
   nlohmann::ordered_json probes = nlohmann::ordered_json::array();
-  for (const BakeEntry& e : m.probes)
-    probes.push_back({{"object", e.object},
-                      {"index", e.plan.object},
-                      {"probe", {e.plan.center.x, e.plan.center.y, e.plan.center.z}},
-                      {"face_size", e.plan.face_size},
-                      {"model", scene::ModelName(e.model)},
-                      {"hash", HashHex(e.hash)},
-                      {"texels", HashHex(e.texels)},
-                      {"file", e.file}});
+  for (const BakeEntry& e : m.probes) {
+    nlohmann::ordered_json p = {{"object", e.object},
+                                {"index", e.plan.object},
+                                {"probe", {e.plan.center.x, e.plan.center.y, e.plan.center.z}},
+                                {"face_size", e.plan.face_size}};
+    if (e.model) p["model"] = scene::ModelName(*e.model);
+    p["hash"] = HashHex(e.hash);
+    p["texels"] = HashHex(e.texels);
+    p["file"] = e.file;
+    probes.push_back(std::move(p));
+  }
   const nlohmann::ordered_json j = {{"format", kBakeFormat},  {"version", kBakeVersion},
                                     {"scene", m.scene},       {"layout", envmap::ToString(kLayout)},
                                     {"overrides", overrides}, {"probes", probes}};
@@ -178,14 +180,16 @@ class Field {
   const json& raw() const { return j_; }
   const std::vector<JsonStep>& where() const { return where_; }
 
-  // An object holding exactly `keys`.
-  void Keys(std::initializer_list<const char*> keys) const {
+  // An object holding exactly `keys`, and any of `optional`.
+  void Keys(std::initializer_list<const char*> keys,
+            std::initializer_list<const char*> optional = {}) const {
     if (!j_.is_object()) Fail("expected an object, got " + std::string(j_.type_name()));
     for (const char* k : keys)
       if (!j_.contains(k)) Fail(std::string("missing \"") + k + "\"");
     for (const auto& item : j_.items()) {
       bool known = false;
       for (const char* k : keys) known = known || item.key() == k;
+      for (const char* k : optional) known = known || item.key() == k;
       if (!known) Key(item.key()).Fail("unknown field");
     }
   }
@@ -281,7 +285,7 @@ BakeManifest ParseManifest(const json& root) {
   std::set<std::string> objects, files;
   for (std::size_t i = 0; i < ps.raw().size(); ++i) {
     const Field p = ps.At(i);
-    p.Keys({"object", "index", "probe", "face_size", "model", "hash", "texels", "file"});
+    p.Keys({"object", "index", "probe", "face_size", "hash", "texels", "file"}, {"model"});
     BakeEntry e;
     e.object = p.Key("object").String();
     if (!objects.insert(e.object).second)
@@ -291,8 +295,8 @@ BakeManifest ParseManifest(const json& root) {
     e.plan.face_size = int(p.Key("face_size").Whole(1, scene::kMaxProbeFaceSize));
     if (m.face_size && e.plan.face_size != *m.face_size)
       p.Key("face_size").Fail("not the bake's --face-size " + std::to_string(*m.face_size));
-    e.model = p.Key("model").Model();
-    if (m.model && e.model != *m.model)
+    if (p.raw().contains("model")) e.model = p.Key("model").Model();
+    if (m.model && e.model && *e.model != *m.model)
       p.Key("model").Fail("not the bake's --model " + std::string(scene::ModelName(*m.model)));
     e.hash = p.Key("hash").Hash();
     e.texels = p.Key("texels").Hash();
@@ -429,15 +433,15 @@ Expected<BakeRead> ReadBake(const fs::path& dir, const scene::Scene& scene,
       return at(i, "face_size",
                 stale + "its face size is " + std::to_string(plan.face_size) + " in the scene, " +
                     std::to_string(e.plan.face_size) + " in the bake" + again);
-    if (!m.model && e.model != model)
+    if (!m.model && e.model && *e.model != model)
       return at(i, "model",
                 obj + "glass in its probe was shaded with " +
-                    std::string(scene::ModelName(e.model)) + " (the scene's model then), this " +
+                    std::string(scene::ModelName(*e.model)) + " (the scene's model then), this " +
                     "render's model is " + std::string(scene::ModelName(model)) +
                     "; bake again with --model " + std::string(scene::ModelName(model)));
     ProbePlan baked = plan;
     baked.face_size = e.plan.face_size;
-    const std::uint64_t now = ProbeHash(scene, baked, e.model);
+    const std::uint64_t now = ProbeHash(scene, baked, e.model.value_or(model));
     if (now != e.hash)
       return at(i, "hash",
                 stale +

@@ -12,6 +12,8 @@
 //    "probes": [{"object": "ball", "index": 0, "probe": [x, y, z], "face_size": 64,
 //                "model": "paraxial", "hash": "<16 hex digits>", "texels": "<16 hex digits>",
 //                "file": "probe-0-ball.exr"}]}
+// A probe's "model" is there only when glass shaded with the render's model is in it
+// (ProbeSeesModel): a probe of mirrors and diffuse surfaces is read for any model.
 // `scene` is the scene file's name (informational); `overrides` the settings given on bake's
 // command line (each absent when the scene's was used); `hash` is ProbeHash (everything the
 // probe depends on; not the camera, Section 7), `texels` TexelHash of the probe as baked.
@@ -39,12 +41,12 @@ inline constexpr std::string_view kManifestName = "manifest.json";
 
 // One probe of a bake.
 struct BakeEntry {
-  ProbePlan plan;                                           // object index, point, face size
-  std::string object;                                       // the object's name
-  scene::RenderModel model = scene::RenderModel::paraxial;  // of glass seen in the probe
-  std::uint64_t hash = 0;                                   // ProbeHash
-  std::uint64_t texels = 0;                                 // TexelHash
-  std::string file;                                         // in the bake's folder
+  ProbePlan plan;                           // object index, point, face size
+  std::string object;                       // the object's name
+  std::optional<scene::RenderModel> model;  // of glass seen in the probe (none: no such glass)
+  std::uint64_t hash = 0;                   // ProbeHash
+  std::uint64_t texels = 0;                 // TexelHash
+  std::string file;                         // in the bake's folder
 };
 
 struct BakeManifest {
@@ -92,10 +94,10 @@ struct BakeRead {
 // (located "FILE:LINE:COLUMN: JSON path: what"), then every planned probe: an entry for its
 // object (none of the bake's objects in the scene: "a bake of another scene"), at the same
 // index, probe point, face size (unless the bake's --face-size set it) and model (unless the
-// bake's --model set it), and the same ProbeHash ("stale": the scene or its inputs changed since
-// the bake); then its file: a regular file, 6N x N, 32-bit float channels R, G, B, Z, readable
-// to the end, finite R, G, B, Z above 0 and never NaN, and the texels the bake wrote
-// (TexelHash). Every message names the object and the file.
+// bake's --model set it, or the probe has none), and the same ProbeHash ("stale": the scene or its
+// inputs changed since the bake); then its file: a regular file, 6N x N, 32-bit float channels R,
+// G, B, Z, readable to the end, finite R, G, B, Z above 0 and never NaN, and the texels the bake
+// wrote (TexelHash). Every message names the object and the file.
 Expected<BakeRead> ReadBake(const std::filesystem::path& dir, const scene::Scene& scene,
                             const std::vector<ProbePlan>& plans, scene::RenderModel model);
 

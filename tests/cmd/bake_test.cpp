@@ -35,6 +35,7 @@ struct SceneParts {
   std::string env = kEnv;
   std::string render_extra;  // more fields of the render block, each with a leading comma
   bool floor_too = true;
+  bool glass_floor = false;  // a glass floor: glass in the ball's probe
 };
 
 std::string SceneText(const SceneParts& p) {
@@ -44,8 +45,10 @@ std::string SceneText(const SceneParts& p) {
   if (p.floor_too)
     objects += R"(, {"name": ")" + p.floor + R"(", "mesh": {"box": {"size": [4, 0.05, 4]}},
      "transform": {"translate": [0, -0.85, 0]},
-     "material": {"diffuse": {"color": )" +
-               p.floor_color + "}}}";
+     "material": )" +
+               (p.glass_floor ? std::string(R"({"glass": {"ior": 1.5}})")
+                              : R"({"diffuse": {"color": )" + p.floor_color + "}}") +
+               "}";
   objects += "]";
   return R"({"camera": {"position": [0, 0.6, 3], "look_at": [0, -0.2, 0], "width": 32,
              "height": 24},
@@ -151,7 +154,7 @@ TEST(CliBake, TheManifestAndTheProbeFile) {
   EXPECT_EQ(p["object"], "ball");
   EXPECT_EQ(p["index"], 0);
   EXPECT_EQ(p["face_size"], 16);
-  EXPECT_EQ(p["model"], "paraxial");
+  EXPECT_FALSE(p.contains("model")) << p;  // no glass in the probe: no model it depends on
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(p["probe"][i].get<double>(), 0.0, 1e-12);
   for (const char* key : {"hash", "texels"}) {
     const std::string h = p[key].get<std::string>();
@@ -186,7 +189,9 @@ TEST(CliBake, TheManifestAndTheProbeFile) {
 
 TEST(CliBake, OverridesAreRecordedAndKeptByTheReader) {
   TempDir dir;
-  const fs::path scene = WriteScene(dir, {});
+  SceneParts glass;
+  glass.glass_floor = true;
+  const fs::path scene = WriteScene(dir, glass);
   const json bake = Bake(scene, dir / "probes", "--face-size 8 --model exact");
   EXPECT_EQ(bake["probes"][0]["face_size"], 8);
   const json m = Parse(test::ReadFile(dir / "probes" / "manifest.json"));
@@ -197,7 +202,7 @@ TEST(CliBake, OverridesAreRecordedAndKeptByTheReader) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(Parse(r.out)["near_field"]["probes"][0]["face_size"], 8);
   // The bake's --face-size is kept whatever the scene asks for now.
-  std::string text = SceneText({});
+  std::string text = SceneText(glass);
   text.replace(text.find("\"face_size\": 16"), 15, "\"face_size\": 32");
   test::WriteFile(scene, text);
   EXPECT_EQ(RunLensmap("render " + Q(scene) + " -o " + Q(dir / "b.exr") + " --bake " +
@@ -222,14 +227,37 @@ TEST(CliBake, AStaleBakeIsRefused) {
   text.replace(text.find("\"face_size\": 16"), 15, "\"face_size\": 32");
   test::WriteFile(scene, text);
   ExpectRenderRefused(scene, dir / "probes", {"probes[0].face_size", "stale", "32", "16"});
-  // The render's model differs from the one the bake took from the scene.
-  WriteScene(dir, {});
+  // The render's model differs from the one the bake took from the scene, for glass in the
+  // probe.
+  parts = {};
+  parts.glass_floor = true;
+  WriteScene(dir, parts);
+  Bake(scene, dir / "glass-probes");
+  EXPECT_EQ(Parse(test::ReadFile(dir / "glass-probes" / "manifest.json"))["probes"][0]["model"],
+            "paraxial");
   const fs::path out = dir / "m.exr";
   const test::RunResult r = RunLensmap("render " + Q(scene) + " -o " + Q(out) + " --bake " +
-                                       Q(dir / "probes") + " --model exact");
+                                       Q(dir / "glass-probes") + " --model exact");
   EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("glass in its probe was shaded with paraxial"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("--model exact"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(CliBake, AProbeWithoutGlassIsReadForAnyModel) {
+  // The ball's probe sees a diffuse floor and the sky: nothing in it depends on the model.
+  TempDir dir;
+  const fs::path scene = WriteScene(dir, {});
+  Bake(scene, dir / "probes");
+  for (const char* model : {"exact", "thin", "mirror"}) {
+    const std::string m = std::string(" --model ") + model;
+    const test::RunResult read = RunLensmap("render " + Q(scene) + " -o " + Q(dir / "r.exr") +
+                                            " --bake " + Q(dir / "probes") + m + " --json");
+    ASSERT_EQ(read.exit_code, 0) << model << ": " << read.err;
+    EXPECT_EQ(Parse(read.out)["near_field"]["source"], "read");
+    ASSERT_EQ(RunLensmap("render " + Q(scene) + " -o " + Q(dir / "b.exr") + m).exit_code, 0);
+    EXPECT_TRUE(Read(dir / "r.exr").pixels == Read(dir / "b.exr").pixels) << model;
+  }
 }
 
 TEST(CliBake, ABakeOfAnotherSceneIsRefused) {

@@ -214,6 +214,27 @@ TEST(ProbeCache, EveryInputOfTheTexelsChangesTheKey) {
   EXPECT_EQ(ProbeHash(s, mirror, model), key);
 }
 
+// The model enters the key only with glass in the probe: the glass's own probe sees the mirror
+// and the floor, the same texels under every model.
+TEST(ProbeCache, TheModelEntersTheKeyOnlyWithGlassInTheProbe) {
+  const Scene base = CacheScene();
+  auto plans = PlanProbes(base, Request());
+  ASSERT_TRUE(plans);
+  ASSERT_EQ(plans->size(), 2u);
+  const ProbePlan glass = (*plans)[0], mirror = (*plans)[1];
+  EXPECT_FALSE(ProbeSeesModel(base, glass));
+  EXPECT_TRUE(ProbeSeesModel(base, mirror));
+  for (auto model : {scene::RenderModel::exact, scene::RenderModel::mirror,
+                     scene::RenderModel::none, scene::RenderModel::thin})
+    EXPECT_EQ(ProbeHash(base, glass, model), ProbeHash(base, glass, scene::RenderModel::paraxial));
+  // Glass with a model of its own: the render's does not matter either.
+  Scene own = CacheScene();
+  std::get<scene::Glass>(own.objects[0].material).model = scene::RenderModel::exact;
+  EXPECT_FALSE(ProbeSeesModel(own, mirror));
+  EXPECT_EQ(ProbeHash(own, mirror, scene::RenderModel::mirror),
+            ProbeHash(own, mirror, scene::RenderModel::paraxial));
+}
+
 // A truncated entry and one with a byte changed: each a warning naming it, baked again (the
 // same texels) and written anew; a folder that cannot be made: a warning, the bake done.
 TEST(ProbeCache, ADamagedEntryIsAWarningAndBakedAgain) {
