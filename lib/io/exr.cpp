@@ -29,6 +29,7 @@
 #include <cctype>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <fstream>
@@ -476,6 +477,35 @@ std::string Now() {
   return buf;
 }
 
+// The header attribute of metadata `key` = `value`: lensmap's numbers as OpenEXR numbers (int,
+// double, float), the rest as strings (and a number whose text does not parse as one).
+void InsertAttribute(Imf::Header& header, const std::string& name, const std::string& key,
+                     const std::string& value) {
+  enum class Kind { text, integer, real, single };
+  static const std::pair<std::string_view, Kind> kNumeric[] = {
+      {"lensmap:spp", Kind::integer},
+      {"lensmap:render_seconds", Kind::real},
+      {"lensmap:heatmap_scale_deg", Kind::single},
+  };
+  Kind kind = Kind::text;
+  for (const auto& [k, v] : kNumeric)
+    if (key == k) kind = v;
+  char* end = nullptr;
+  if (kind == Kind::integer) {
+    const long n = std::strtol(value.c_str(), &end, 10);
+    if (!value.empty() && *end == '\0' && n >= std::numeric_limits<int>::min() &&
+        n <= std::numeric_limits<int>::max())
+      return header.insert(name, Imf::IntAttribute(int(n)));
+  } else if (kind != Kind::text) {
+    const double x = std::strtod(value.c_str(), &end);
+    if (!value.empty() && *end == '\0') {
+      if (kind == Kind::real) return header.insert(name, Imf::DoubleAttribute(x));
+      return header.insert(name, Imf::FloatAttribute(float(x)));
+    }
+  }
+  header.insert(name, Imf::StringAttribute(value));
+}
+
 // OIIO 2.4's EXR names of image.h's metadata keys.
 std::string ExrName(const std::string& key) {
   if (key == "DateTime") return "capDate";
@@ -602,7 +632,7 @@ Status Write(const std::string& what, const std::string& temp, const Image& imag
   for (const std::string& n : names) header.channels().insert(n, Imf::Channel(file_type));
   bool dated = false;
   for (const auto& [key, value] : attributes) {
-    header.insert(ExrName(key), Imf::StringAttribute(value));
+    InsertAttribute(header, ExrName(key), key, value);
     dated = dated || key == "DateTime";
   }
   if (!dated) header.insert("capDate", Imf::StringAttribute(Now()));

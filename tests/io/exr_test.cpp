@@ -193,6 +193,39 @@ TEST(IoExr, WrittenFilesReadBackBitIdenticallyAndAsOiioReadsThem) {
   }
 }
 
+// lensmap's numeric metadata is stored as OpenEXR numbers (as OIIO reads them), text as text.
+TEST(IoExr, MetadataNumbersAreNumbers) {
+  TempDir dir;
+  Image image = Random(4, 3, 3, 12);
+  image.SetMeta("lensmap:spp", "16");
+  image.SetMeta("lensmap:render_seconds", "1.250000");
+  image.SetMeta("lensmap:heatmap_scale_deg", "20.000000");
+  image.SetMeta("lensmap:model", "exact");
+  image.SetMeta("lensmap:scene", "42");  // a name that looks like a number stays text
+  const std::string path = (dir / "meta.exr").string();
+  ASSERT_TRUE(WriteImage(path, image).ok());
+  auto in = OIIO::ImageInput::open(path);
+  ASSERT_TRUE(in);
+  const OIIO::ImageSpec& spec = in->spec();
+  const auto type = [&](const char* name) {
+    const OIIO::ParamValue* p = spec.find_attribute(name);
+    return p ? p->type() : OIIO::TypeUnknown;
+  };
+  EXPECT_EQ(type("lensmap:spp"), OIIO::TypeInt);
+  EXPECT_EQ(spec.get_int_attribute("lensmap:spp"), 16);
+  EXPECT_EQ(type("lensmap:render_seconds"), OIIO::TypeDesc(OIIO::TypeDesc::DOUBLE));
+  EXPECT_EQ(spec.get_float_attribute("lensmap:render_seconds"), 1.25f);
+  EXPECT_EQ(type("lensmap:heatmap_scale_deg"), OIIO::TypeFloat);
+  EXPECT_EQ(type("lensmap:model"), OIIO::TypeString);
+  EXPECT_EQ(type("lensmap:scene"), OIIO::TypeString);
+  in->close();
+  Expected<Image> back = ReadImage(path);
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_EQ(back->Meta("lensmap:spp"), "16");
+  EXPECT_EQ(back->Meta("lensmap:render_seconds"), "1.25");
+  EXPECT_EQ(back->Meta("lensmap:scene"), "42");
+}
+
 // Writes `image` as the previous writer did: OpenImageIO's EXR output, the same spec.
 void WriteWithOiio(const std::string& path, const Image& image, OIIO::TypeDesc type) {
   auto out = OIIO::ImageOutput::create(path);
