@@ -11,6 +11,7 @@
 #include <iostream>
 #include <string>
 
+#include "envmap/layout.h"
 #include "fit/cache.h"
 #include "scene/model.h"
 
@@ -20,8 +21,9 @@ bool ExpandFrames(const std::string& pattern, const FrameRange& range,
                   std::vector<std::string>& names, std::string* error) {
   names.clear();
   if (range.count() > 1 && !HasFrameField(pattern)) {
-    *error = Quote(pattern) + ": " + std::to_string(range.count()) +
-             " frames need a frame field in the name (# for four digits, @ for one, or %04d)";
+    *error =
+        Quote(pattern) + ": " + std::to_string(range.count()) +
+        " frames need a frame field in the name (one digit per # or @: #### for four, or %04d)";
     return false;
   }
   for (long i = 0; i < range.count(); ++i)
@@ -174,6 +176,31 @@ void AddCacheOptions(CLI::App& sub, CacheOptions* opt) {
                  "Curvature cache folder (default $XDG_CACHE_HOME/lensmap or ~/.cache/lensmap)");
 }
 
+namespace {
+
+// --environment-rotate's AXIS,DEGREES: AXIS x, y or z, or X,Y,Z (not zero); empty on an error.
+std::vector<double> ParseRotate(const std::string& text) {
+  std::vector<double> v;
+  std::size_t start = 0;
+  if (text.size() > 2 && (text[0] == 'x' || text[0] == 'y' || text[0] == 'z') && text[1] == ',') {
+    v = {double(text[0] == 'x'), double(text[0] == 'y'), double(text[0] == 'z')};
+    start = 2;
+  }
+  while (start <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', start), text.size());
+    const std::string field = text.substr(start, comma - start);
+    char* end = nullptr;
+    const double x = std::strtod(field.c_str(), &end);
+    if (field.empty() || *end != '\0' || !std::isfinite(x)) return {};
+    v.push_back(x);
+    start = comma + 1;
+  }
+  if (v.size() != 4 || (v[0] == 0 && v[1] == 0 && v[2] == 0)) return {};
+  return v;
+}
+
+}  // namespace
+
 void AddGltfOptions(CLI::App& sub, scenefile::GltfOptions* opt) {
   sub.add_option("--gltf-scene", opt->scene, "glTF: the scene to render (default the file's)")
       ->check(CLI::Range(0, 1 << 30));
@@ -182,8 +209,36 @@ void AddGltfOptions(CLI::App& sub, scenefile::GltfOptions* opt) {
                  "node; none: a camera framing the scene)")
       ->type_name("NAME|N");
   sub.add_option("--environment", opt->environment,
-                 "The environment map (glTF has none; for a scene file, replaces its own)")
+                 "The environment map (glTF has none; for a scene file, replaces its image and "
+                 "keeps its rotate, intensity and colorspace)")
       ->type_name("FILE");
+  sub.add_option_function<std::string>(
+         "--environment-rotate",
+         [opt](const std::string& s) { opt->environment_rotate = ParseRotate(s); },
+         "Rotate the environment by DEG degrees about AXIS (x, y, z or X,Y,Z), instead of the "
+         "scene's rotate")
+      ->type_name("AXIS,DEG")
+      ->check(CLI::Validator(
+          [](std::string& s) {
+            return ParseRotate(s).empty()
+                       ? "expected AXIS,DEG with AXIS x, y, z or X,Y,Z (not zero), e.g. y,90"
+                       : "";
+          },
+          "AXIS,DEG"));
+  sub.add_option("--environment-intensity", opt->environment_intensity,
+                 "Scale the environment by X, instead of the scene's intensity")
+      ->type_name("X")
+      ->check(CLI::Range(0.0, 1e30));
+  sub.add_option("--environment-layout", opt->environment_layout,
+                 "The environment map's layout, for one that cannot be detected (" +
+                     envmap::LayoutNames() + "; default detected)")
+      ->type_name("LAYOUT")
+      ->check(CLI::Validator(
+          [](std::string& s) {
+            auto l = envmap::ParseLayout(s);
+            return s == "auto" || l ? std::string() : l.error().message;
+          },
+          "LAYOUT"));
 }
 
 std::filesystem::path CacheDirOf(const CacheOptions& opt) {

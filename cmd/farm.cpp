@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -114,8 +115,19 @@ std::string Script(const FarmOptions& opt, const Plan& p) {
     << "# Rerun it to finish an interrupted set: frames already written are skipped.\n"
     << "set -euo pipefail\n"
     << "mkdir -p " << ShellQuote(logs) << "\n"
-    << "# --parsable prints ID[;CLUSTER].\n"
-    << "submit() { local id; id=$(sbatch --parsable \"$@\"); echo \"${id%%;*}\"; }\n\n";
+    << "# --parsable prints ID[;CLUSTER]; anything else stops the script (set -e does not reach\n"
+    << "# into $(...), so submit checks sbatch's exit code and its output itself).\n"
+    << "submit() {\n"
+    << "  local out id\n"
+    << "  if ! out=$(sbatch --parsable \"$@\"); then\n"
+    << "    echo \"lensmap farm: sbatch failed; it printed '$out'\" >&2; return 1\n"
+    << "  fi\n"
+    << "  id=${out%%;*}\n"
+    << "  if [[ ! $id =~ ^[0-9]+$ ]]; then\n"
+    << "    echo \"lensmap farm: sbatch printed no job id: '$out'\" >&2; return 1\n"
+    << "  fi\n"
+    << "  echo \"$id\"\n"
+    << "}\n\n";
   // The preprocessing job.
   s << "# The view-independent work, once: the curvature fits and the near-field probes.\n"
     << "pre=$(submit" << JobOptions(opt, "pre") << " --output=" << ShellQuote(logs + "/pre-%j.out")
@@ -171,6 +183,12 @@ std::string Script(const FarmOptions& opt, const Plan& p) {
   return s.str();
 }
 
+// A Slurm job id: a whole number.
+bool IsJobId(const std::string& id) {
+  return !id.empty() && id.size() <= 18 &&
+         std::all_of(id.begin(), id.end(), [](char c) { return c >= '0' && c <= '9'; });
+}
+
 // Runs the script with bash; its stdout in *out. Returns bash's exit code (-1: not run).
 int RunScript(const std::string& file, std::string* out) {
   const std::string cmd = "bash " + ShellQuote(file);
@@ -220,12 +238,22 @@ int RunFarm(const FarmOptions& opt) {
   if (!g.environment.empty())
     common +=
         " --environment " + ShellQuote(fs::absolute(g.environment, ec).lexically_normal().string());
-  if (g.fps > 0) {
+  const auto number = [](double x) {
     std::ostringstream f;
     f.precision(17);
-    f << g.fps;
-    fps = " --fps " + f.str();
+    f << x;
+    return f.str();
+  };
+  if (!g.environment_rotate.empty()) {
+    common += " --environment-rotate ";
+    for (std::size_t i = 0; i < g.environment_rotate.size(); ++i)
+      common += (i ? "," : "") + number(g.environment_rotate[i]);
   }
+  if (g.environment_intensity >= 0)
+    common += " --environment-intensity " + number(g.environment_intensity);
+  if (!g.environment_layout.empty())
+    common += " --environment-layout " + ShellQuote(g.environment_layout);
+  if (g.fps > 0) fps = " --fps " + number(g.fps);
   p.scene_args = common;
   p.render_args = common + fps;
   const std::string output = !opt.output.empty() ? opt.output : sc.render.output;
@@ -277,15 +305,29 @@ int RunFarm(const FarmOptions& opt) {
     return Fail(kCommand, st.error().message);
   std::string out;
   const int code = RunScript(file, &out);
-  // "<job> <id>" lines.
+  // "<job> <id>" lines, a job id a whole number (the script checks too).
   nlohmann::ordered_json j = {{"script", file}};
   std::istringstream lines(out);
-  std::string job, id;
-  while (lines >> job >> id) j[job] = std::atoll(id.c_str());
+  std::string line, bad;
+  while (std::getline(lines, line)) {
+    std::istringstream words(line);
+    std::string job, id, rest;
+    words >> job >> id >> rest;
+    if (!job.empty() && IsJobId(id) && rest.empty())
+      j[job] = std::atoll(id.c_str());
+    else if (bad.empty())
+      bad = line;
+  }
   if (code != 0)
     return Fail(kCommand, "submitting " + Quote(file) + " failed (bash exit " +
                               std::to_string(code) + ")" +
                               (j.size() > 1 ? "; submitted: " + j.dump() : std::string()));
+  const int jobs = p.regions() > 1 ? 3 : 2;
+  if (!bad.empty() || int(j.size()) != 1 + jobs)
+    return Fail(kCommand,
+                "submitting " + Quote(file) + ": sbatch gave no job id for every job (" +
+                    (bad.empty() ? "the script printed " + Quote(out) : "the line " + Quote(bad)) +
+                    ")" + (j.size() > 1 ? "; submitted: " + j.dump() : std::string()));
   j["tasks"] = p.tasks();
   j["frames"] = p.range.count();
   if (opt.json)
@@ -315,7 +357,7 @@ Runner SetupFarm(CLI::App& sub) {
       ->check(CLI::Range(1, 1'000'000))
       ->capture_default_str();
   slurm->add_option("-o,--output", opt->output,
-                    "Output pattern (# four digits, @ one, %04d; default the scene's "
+                    "Output pattern (one digit per # or @, %04d; default the scene's "
                     "render.output)");
   slurm->add_option("--preview", opt->preview,
                     "Preview pattern (PNG, JPEG, ...) every task writes beside its frames "

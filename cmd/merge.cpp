@@ -60,7 +60,7 @@ Runner SetupMerge(CLI::App& sub) {
       ->required();
   sub.add_option("-o,--output", opt->output, "The whole frame (EXR)")->required();
   sub.add_option("--frames", opt->frames,
-                 "Merge the frames A-B[xSTEP]: the names are patterns (# four digits, @ one, "
+                 "Merge the frames A-B[xSTEP]: the names are patterns (one digit per # or @, "
                  "%04d)")
       ->type_name("RANGE");
   sub.add_flag("--skip-existing", opt->skip_existing,

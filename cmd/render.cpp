@@ -185,6 +185,7 @@ int PrepareForRender(const RenderOptions& opt, const render::RenderSettings& rs,
 struct FrameJob {
   std::optional<long> frame;  // none: a render without --frames / --frame
   std::string output, preview;
+  bool scene_output = false;  // the output is the scene's render.output (no -o)
 };
 
 // Renders one frame of `p`'s scene and writes its outputs (and its JSON line with --json, with
@@ -249,6 +250,10 @@ int RenderFrame(const RenderOptions& opt, render::RenderSettings rs, const Prepa
   }
   if (const Status st = CommitDeferringSignals(files); !st)
     return Fail("render", st.error().message);
+  // Without -o the output is the scene's, beside the scene file: say where it went.
+  if (job.scene_output && !opt.quiet)
+    std::cerr << "lensmap: render : wrote " << Quote(output)
+              << (preview.empty() ? std::string() : " and " + Quote(preview)) << std::endl;
   const double write_seconds = SecondsSince(write0);
   if (counts.non_finite + counts.out_of_range > 0)
     Warn("render", output + ": " + DescribeCleaned(counts) +
@@ -367,7 +372,7 @@ void AddRenderOptions(CLI::App& sub, RenderOptions* opt) {
   AddCacheOptions(sub, &opt->cache);
   auto* frames = sub.add_option("--frames", opt->frames,
                                 "Render the frames A-B[xSTEP] of the camera path, one output each "
-                                "(-o with a frame field: # four digits, @ one, %04d)")
+                                "(-o with a frame field: one digit per # or @, %04d)")
                      ->type_name("RANGE");
   sub.add_option("--fps", opt->gltf.fps,
                  "glTF: frames per second of the camera's animation, frame N at N / FPS seconds "
@@ -397,7 +402,8 @@ int FrameJobsOf(const RenderOptions& opt, const scenefile::SceneFile& sc,
   const std::string preview = !opt.preview.empty() ? opt.preview : sc.render.preview;
   // The frames and their outputs: the patterns expanded (a render without --frames or
   // --frame writes to the names as given).
-  if (!range) jobs.push_back({std::nullopt, output, preview});
+  const bool scene_output = opt.output.empty();
+  if (!range) jobs.push_back({std::nullopt, output, preview, scene_output});
   if (range) {
     std::vector<std::string> names, previews;
     std::string error;
@@ -409,8 +415,8 @@ int FrameJobsOf(const RenderOptions& opt, const scenefile::SceneFile& sc,
       return given ? kExitUsage : kExitFailure;
     }
     for (long i = 0; i < range->count(); ++i)
-      jobs.push_back(
-          {range->at(i), names[std::size_t(i)], previews.empty() ? "" : previews[std::size_t(i)]});
+      jobs.push_back({range->at(i), names[std::size_t(i)],
+                      previews.empty() ? "" : previews[std::size_t(i)], scene_output});
   }
   return kExitOk;
 }
@@ -446,6 +452,11 @@ int RenderSettingsOf(const RenderOptions& opt, std::uint64_t budget, scenefile::
     rs.model = *scene::ParseModelName(opt.model);
     // The command line overrides every object's own model too.
     builder::OverrideObjectModels(sc.scene);
+  }
+  if (opt.fresnel_split && rs.model != scene::RenderModel::raytrace) {
+    Fail("render", "--fresnel-split is for --model raytrace (this render's model is " +
+                       std::string(scene::ModelName(rs.model)) + ")");
+    return kExitUsage;
   }
   if (Status st =
           render::CheckMemoryBudget(rs, sc.scene.camera, budget, render::PeelsGlass(sc.scene));

@@ -176,7 +176,8 @@ Status SceneBuilder::SetEnvironment(const EnvironmentSource& e, Part* failed) {
   const std::string first = envmap::HasFacePattern(image) ? envmap::FacePath(image, 0) : image;
   PhaseTimer read("environment_read");
   if (Status st = CheckImageSize(first, "image"); !st) return st;
-  auto env = envmap::ReadEnvironment(image, e.layout);
+  // (A layout that cannot be detected is given in the scene's "layout" or render's option.)
+  auto env = envmap::ReadEnvironment(image, e.layout, {}, "--environment-layout");
   if (!env) return env.error();
   read.Stop();
   for (int f = 0; f < 6; ++f)

@@ -25,8 +25,7 @@ void ScanPattern(std::string_view pattern, Field field, Text text) {
     if (c == '#' || c == '@') {
       int width = 0;
       std::size_t j = i;
-      for (; j < pattern.size() && (pattern[j] == '#' || pattern[j] == '@'); ++j)
-        width += pattern[j] == '#' ? 4 : 1;
+      for (; j < pattern.size() && (pattern[j] == '#' || pattern[j] == '@'); ++j) ++width;
       field(width);
       i = j;
       continue;

@@ -1,4 +1,5 @@
-// lensmap core — frame sequences: frame ranges and the output-name patterns oiiotool writes.
+// lensmap core — frame sequences: frame ranges and output-name patterns (Nuke's and Houdini's
+// '#', not oiiotool's four digits per '#').
 #pragma once
 
 #include <string>
@@ -23,13 +24,13 @@ struct FrameRange {
 // what is wrong with the text.
 Expected<FrameRange> ParseFrameRange(std::string_view text);
 
-// Whether `pattern` holds a frame field: a run of '#' (four digits each) and '@' (one digit
-// each), or printf's %d / %0Nd (N up to 12).
+// Whether `pattern` holds a frame field: a run of '#' or '@' (one digit each), or printf's %d /
+// %0Nd (N up to 12).
 bool HasFrameField(std::string_view pattern);
 
 // `pattern` with every frame field replaced by `frame`, zero-padded to the field's width
-// ("out.####.exr", 7 -> "out.0007.exr"; "@@" -> "07"; "%03d" -> "007"; wider frames keep their
-// digits) and "%%" by "%"; other text as it is.
+// ("out.####.exr", 7 -> "out.0007.exr"; "#" -> "7"; "@@" -> "07"; "%03d" -> "007"; wider frames
+// keep their digits) and "%%" by "%"; other text as it is.
 std::string ExpandFramePattern(std::string_view pattern, long frame);
 
 }  // namespace lensmap

@@ -287,7 +287,9 @@ Expected<LatLongMap> ImageToLatLong(const io::Image& image, std::string_view wha
   return map;
 }
 
-Expected<Layout> DetectLayout(const io::Image& image, std::string_view what) {
+Expected<Layout> DetectLayout(const io::Image& image, std::string_view what,
+                              std::string_view option) {
+  const std::string pass = "; pass " + std::string(option);
   const int w = image.width, h = image.height;
   const std::string size = SizeText(w, h);
   const std::string tf = image.Meta("textureformat");
@@ -299,7 +301,7 @@ Expected<Layout> DetectLayout(const io::Image& image, std::string_view what) {
     if (w > 0 && 2 * w == 3 * h && w % 3 == 0) return Layout::rman_3x2;
     return Error{std::string(what) + ": marked as a cube map (textureformat \"" + tf +
                  "\") but its size " + size +
-                 " is neither 1:6 (exr-cube, vstrip) nor 3:2 (rman-3x2); pass --in-layout (" +
+                 " is neither 1:6 (exr-cube, vstrip) nor 3:2 (rman-3x2)" + pass + " (" +
                  LayoutNames() + ")"};
   }
   // Written by lensmap: trusted when the size fits.
@@ -320,23 +322,25 @@ Expected<Layout> DetectLayout(const io::Image& image, std::string_view what) {
     if (h == 6 * w) {
       return Error{std::string(what) + ": its size " + size +
                    " (1:6) is ambiguous: it could be vstrip (OpenGL-oriented faces) or exr-cube "
-                   "(OpenEXR's cube map; its envmap attribute is missing); pass --in-layout "
-                   "vstrip or --in-layout exr-cube"};
+                   "(OpenEXR's cube map; its envmap attribute is missing)" +
+                   pass + " vstrip or " + std::string(option) + " exr-cube"};
     }
   }
   return Error{std::string(what) + ": cannot tell the layout from its size " + size +
                " (latlong is 2:1, hcross 4:3, vcross 3:4, hstrip 6:1, vstrip and exr-cube 1:6, "
-               "rman-3x2 3:2) and it has no environment map metadata; pass --in-layout (" +
-               LayoutNames() + ")"};
+               "rman-3x2 3:2) and it has no environment map metadata" +
+               pass + " (" + LayoutNames() + ")"};
 }
 
 Expected<EnvironmentImage> ReadEnvironment(const std::string& path, std::optional<Layout> layout,
-                                           const io::ReadOptions& options) {
+                                           const io::ReadOptions& options,
+                                           std::string_view layout_option) {
   EnvironmentImage env;
   const bool pattern = HasFacePattern(path);
   if (pattern && layout && *layout != Layout::faces) {
     return Error{Quote(path) + ": a path with {face} names six face files, but the layout is " +
-                 std::string(ToString(*layout)) + " (use --in-layout faces or a single file)"};
+                 std::string(ToString(*layout)) + " (use " + std::string(layout_option) +
+                 " faces or a single file)"};
   }
   if (!pattern && layout && *layout == Layout::faces) {
     return Error{Quote(path) +
@@ -365,7 +369,7 @@ Expected<EnvironmentImage> ReadEnvironment(const std::string& path, std::optiona
   if (layout) {
     env.layout = *layout;
   } else {
-    Expected<Layout> detected = DetectLayout(*image, what);
+    Expected<Layout> detected = DetectLayout(*image, what, layout_option);
     if (!detected) return detected.error();
     env.layout = *detected;
   }

@@ -121,10 +121,12 @@ Expected<LatLongMap> ImageToLatLong(const io::Image& image, std::string_view wha
 // 2. then lensmap's own "lensmap:layout" metadata (written by WriteCube / WriteLatLong) when the
 //    size fits that layout;
 // 3. then the aspect ratio: 2:1 latlong, 4:3 hcross, 3:4 vcross, 6:1 hstrip, 3:2 rman-3x2.
-// Errors naming the file, the size and the choices, and saying to pass --in-layout: 1:6 with no
-// metadata (vstrip or exr-cube: ambiguous); any other aspect ratio (fits no layout); cube
-// metadata on an image that is neither 1:6 nor 3:2.
-Expected<Layout> DetectLayout(const io::Image& image, std::string_view what);
+// Errors naming the file, the size and the choices, and saying to pass `option` (the command's
+// layout option: cubemap's --in-layout, render's --environment-layout): 1:6 with no metadata
+// (vstrip or exr-cube: ambiguous); any other aspect ratio (fits no layout); cube metadata on an
+// image that is neither 1:6 nor 3:2.
+Expected<Layout> DetectLayout(const io::Image& image, std::string_view what,
+                              std::string_view option = "--in-layout");
 
 // ---- Files ------------------------------------------------------------------------------------
 
@@ -142,9 +144,10 @@ struct EnvironmentImage {
 // forces the layout (for faces it must match the path), otherwise it is detected
 // (DetectLayout). Errors: a missing, corrupt or unsupported file; {face} in the path with
 // another layout, or the faces layout without {face}; a size that does not fit the layout;
-// faces of unequal or non-square size.
+// faces of unequal or non-square size. Errors name `layout_option` as DetectLayout's do.
 Expected<EnvironmentImage> ReadEnvironment(const std::string& path, std::optional<Layout> layout,
-                                           const io::ReadOptions& options = {});
+                                           const io::ReadOptions& options = {},
+                                           std::string_view layout_option = "--in-layout");
 
 // Writes a cube map in a cube layout (faces: the six files of the pattern, as one transaction)
 // atomically. `info` gives the channel names, the pixel type (when options.pixel_type is auto)

@@ -34,7 +34,7 @@ Expected<Image> PasteImages(std::span<const Image> parts, std::span<const std::s
                    std::to_string(FullHeight(p)) + " image, the first is of " + std::to_string(w) +
                    "x" + std::to_string(h)};
     if (p.channel_names != first.channel_names)
-      return Error{name + ": other channels than " + Quote(names[0]) + "'s"};
+      return Error{name + ": other channels than the first part, " + Quote(names[0])};
     if (p.source_type != first.source_type)
       return Error{name + ": pixel type " + std::string(PixelTypeName(p.source_type)) + ", " +
                    Quote(names[0]) + " has " + std::string(PixelTypeName(first.source_type))};
@@ -60,7 +60,8 @@ Expected<Image> PasteImages(std::span<const Image> parts, std::span<const std::s
         int& o = owner[std::size_t(p.y + y) * w + (p.x + x)];
         if (o >= 0)
           return Error{Quote(names[i]) + ": its window " + WindowText(p) + " overlaps " +
-                       Quote(names[std::size_t(o)]) + "'s " + WindowText(parts[std::size_t(o)])};
+                       Quote(names[std::size_t(o)]) + " (window " +
+                       WindowText(parts[std::size_t(o)]) + ")"};
         o = int(i);
       }
       std::copy_n(p.pixel(0, y), std::size_t(p.width) * nc, out.pixel(p.x, p.y + y));

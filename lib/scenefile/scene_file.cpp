@@ -62,7 +62,24 @@ struct Parsed {
   RenderBlock render;
   CompareBlock compare;
   long long triangles = 0;
+  std::string camera_defaults;  // the camera's fields left out, with the values taken
 };
+
+// The camera's fields `c` leaves out and their defaults, e.g. "position [0, 0, 4], 640x480".
+std::string CameraDefaults(const Node& c, const scene::Camera& cam) {
+  std::ostringstream s;
+  const auto vec = [&](const char* key, const glm::dvec3& v) {
+    if (c.Has(key)) return;
+    s << (s.tellp() > 0 ? ", " : "") << key << " [" << v.x << ", " << v.y << ", " << v.z << "]";
+  };
+  vec("position", cam.position);
+  vec("look_at", cam.look_at);
+  vec("up", cam.up);
+  if (!c.Has("vfov_deg")) s << (s.tellp() > 0 ? ", " : "") << "vfov_deg " << cam.vfov_deg;
+  if (!c.Has("width") || !c.Has("height"))
+    s << (s.tellp() > 0 ? ", " : "") << "size " << cam.width << "x" << cam.height;
+  return s.str();
+}
 
 // The camera's `path` (and `interpolation`): keys in increasing frame order, each a valid
 // camera with the fields it leaves out taken from `base`.
@@ -198,6 +215,7 @@ Parsed ParseRoot(const json& root, const std::filesystem::path& base, const Scen
     cam.near = Opt(c, "near", cam.near, 0, 1e12, true);
     if (auto f = scene::MakeCameraFrame(cam); !f) c.Fail(f.error().message);
     out.camera_path = ParseCameraPath(c, cam);
+    out.camera_defaults = CameraDefaults(c, cam);
   }
   if (n.Has("environment")) {
     const Node e = n.Child("environment");
@@ -326,6 +344,61 @@ Expected<Parsed> ReadAndParse(const std::filesystem::path& path, const SceneLimi
   }
 }
 
+// Whether `o` says anything about the environment.
+bool HasEnvironmentOptions(const GltfOptions& o) {
+  return !o.environment.empty() || !o.environment_rotate.empty() || o.environment_intensity >= 0 ||
+         !o.environment_layout.empty();
+}
+
+// The first environment option of `o` that is not the image, for messages.
+std::string EnvironmentOptionName(const GltfOptions& o) {
+  if (!o.environment_rotate.empty()) return "--environment-rotate";
+  if (o.environment_intensity >= 0) return "--environment-intensity";
+  return "--environment-layout";
+}
+
+// The command line's environment options over `env` (the scene's, or the defaults): a new
+// image (its layout detected unless --environment-layout), the rotation, the intensity.
+Status ApplyEnvironmentOptions(const GltfOptions& o, builder::EnvironmentSource& env) {
+  if (!o.environment.empty()) {
+    const bool faces = envmap::HasFacePattern(o.environment);
+    if (Status st = CheckInputFile(faces ? envmap::FacePath(o.environment, 0) : o.environment,
+                                   faces ? "environment face image" : "environment image");
+        !st)
+      return Error{"--environment " + o.environment + ": " + st.error().message};
+    env.image = o.environment;
+    env.layout.reset();
+  }
+  if (!o.environment_layout.empty() && o.environment_layout != "auto") {
+    auto layout = envmap::ParseLayout(o.environment_layout);
+    if (!layout) return Error{"--environment-layout: " + layout.error().message};
+    env.layout = *layout;
+  }
+  if (!o.environment_rotate.empty()) {
+    const std::vector<double>& r = o.environment_rotate;
+    auto m = r.size() == 4 ? envmap::RotationMatrix({r[0], r[1], r[2]}, r[3])
+                           : Expected<glm::dmat3>(Error{"expected AXIS,DEGREES"});
+    if (!m) return Error{"--environment-rotate: " + m.error().message};
+    env.rotation = *m;
+  }
+  if (o.environment_intensity >= 0) env.intensity = float(o.environment_intensity);
+  return OkStatus();
+}
+
+// Sets the environment `env` into `b`; an error is about the option when the image is the
+// command line's ("--environment FILE: what").
+Status SetEnvironmentOf(builder::SceneBuilder& b, const builder::EnvironmentSource& env,
+                        const GltfOptions* o, builder::Part* part) {
+  Status st = b.SetEnvironment(env, part);
+  if (!st && o && !o->environment.empty())
+    return Error{"--environment " + o->environment + ": " + st.error().message};
+  return st;
+}
+
+// LoadScene with the command line's environment options (`options`, or none).
+Expected<SceneFile> LoadSceneWith(const std::filesystem::path& path, const SceneLimits& limits,
+                                  const GltfOptions* options);
+
 }  // namespace
 
 Status ValidateScene(const std::filesystem::path& path, const SceneLimits& limits) {
@@ -335,6 +408,13 @@ Status ValidateScene(const std::filesystem::path& path, const SceneLimits& limit
 }
 
 Expected<SceneFile> LoadScene(const std::filesystem::path& path, const SceneLimits& limits) {
+  return LoadSceneWith(path, limits, nullptr);
+}
+
+namespace {
+
+Expected<SceneFile> LoadSceneWith(const std::filesystem::path& path, const SceneLimits& limits,
+                                  const GltfOptions* options) {
   std::string text;
   auto parsed_or = ReadAndParse(path, limits, &text);
   if (!parsed_or) return parsed_or.error();
@@ -345,11 +425,19 @@ Expected<SceneFile> LoadScene(const std::filesystem::path& path, const SceneLimi
   builder::SceneBuilder b({limits.max_triangles});
   if (Status st = b.SetCamera(parsed.camera); !st) return located({"camera"}, st.error());
   b.SetAmbient(parsed.ambient);
-  if (parsed.environment) {
-    const EnvSpec& e = *parsed.environment;
+  if (options && !HasEnvironmentOptions(*options)) options = nullptr;
+  if (options && !parsed.environment && options->environment.empty())
+    return Error{path.string() + ": " + EnvironmentOptionName(*options) +
+                 ": the scene has no environment (give --environment FILE)"};
+  if (parsed.environment || options) {
+    builder::EnvironmentSource env =
+        parsed.environment ? parsed.environment->source : builder::EnvironmentSource{};
+    if (options)
+      if (Status st = ApplyEnvironmentOptions(*options, env); !st) return st.error();
     builder::Part part;
-    if (Status st = b.SetEnvironment(e.source, &part); !st) {
-      auto where = e.path;
+    if (Status st = SetEnvironmentOf(b, env, options, &part); !st) {
+      if (options && !options->environment.empty()) return st.error();
+      auto where = parsed.environment->path;
       if (part == builder::Part::environment_colorspace)
         where.emplace_back(std::string("colorspace"));
       return located(where, st.error());
@@ -391,8 +479,16 @@ Expected<SceneFile> LoadScene(const std::filesystem::path& path, const SceneLimi
             : file.places[w.object] + ": " + w.message);
   file.scene = b.Take();
   file.text = std::move(text);
+  if (file.scene.objects.empty() && !file.scene.environment)
+    file.warnings.push_back(path.string() +
+                            ": nothing to see: no objects and no environment, the image is black" +
+                            (parsed.camera_defaults.empty()
+                                 ? std::string()
+                                 : " (the camera's defaults: " + parsed.camera_defaults + ")"));
   return file;
 }
+
+}  // namespace
 
 Status PrepareScene(SceneFile& file, std::span<const scene::RenderModel> models,
                     const builder::PrepareOptions& options, builder::PrepareStats* stats) {
@@ -406,20 +502,6 @@ Status PrepareScene(SceneFile& file, std::span<const scene::RenderModel> models,
 }
 
 namespace {
-
-// `options.environment` into the builder: "--environment FILE: what".
-Status SetEnvironmentOption(builder::SceneBuilder& b, const std::string& image) {
-  builder::EnvironmentSource env;
-  env.image = image;
-  const bool faces = envmap::HasFacePattern(image);
-  if (Status st = CheckInputFile(faces ? envmap::FacePath(image, 0) : image,
-                                 faces ? "environment face image" : "environment image");
-      !st)
-    return Error{"--environment " + image + ": " + st.error().message};
-  if (Status st = b.SetEnvironment(env); !st)
-    return Error{"--environment " + image + ": " + st.error().message};
-  return OkStatus();
-}
 
 Expected<SceneFile> LoadGltfScene(const std::filesystem::path& path, const GltfOptions& options,
                                   const SceneLimits& limits) {
@@ -439,7 +521,12 @@ Expected<SceneFile> LoadGltfScene(const std::filesystem::path& path, const GltfO
   file.path = path;
   file.camera_path = std::move(*animation);
   if (!options.environment.empty()) {
-    if (Status st = SetEnvironmentOption(b, options.environment); !st) return st.error();
+    builder::EnvironmentSource env;
+    if (Status st = ApplyEnvironmentOptions(options, env); !st) return st.error();
+    if (Status st = SetEnvironmentOf(b, env, &options, nullptr); !st) return st.error();
+  } else if (HasEnvironmentOptions(options)) {
+    return Error{path.string() + ": " + EnvironmentOptionName(options) +
+                 ": glTF has no environment (give --environment FILE)"};
   } else {
     file.warnings.push_back(path.string() +
                             ": no environment (glTF has none): a black background, diffuse "
@@ -468,13 +555,7 @@ Expected<SceneFile> LoadAnyScene(const std::filesystem::path& path, const GltfOp
   if (options.fps > 0)
     return Error{path.string() +
                  ": --fps is for glTF animations (a scene file's camera path is keyed by frame)"};
-  auto file = LoadScene(path, limits);
-  if (!file || options.environment.empty()) return file;
-  builder::SceneBuilder b;
-  if (Status st = SetEnvironmentOption(b, options.environment); !st) return st.error();
-  file->scene.environment = b.scene().environment;
-  file->inputs.insert(file->inputs.end(), b.inputs().begin(), b.inputs().end());
-  return file;
+  return LoadSceneWith(path, limits, &options);
 }
 
 }  // namespace lensmap::scenefile

@@ -93,13 +93,18 @@ Expected<SceneFile> LoadScene(const std::filesystem::path& path, const SceneLimi
 // environment from `environment` (none: no environment, as a scene file without one, and a
 // warning). A camera whose node (or an ancestor) is animated moves along the animation: the
 // file's camera_path (gltf::CameraAnimation, frame N at N / fps seconds). `environment` given
-// for a scene file replaces the file's; `scene`, `camera` and `fps` are for glTF only (an error
-// for a scene file).
+// for a scene file replaces the file's image and keeps its rotate, intensity, colorspace and
+// convention (its layout is detected for the new image); environment_rotate, _intensity and
+// _layout override those of either environment (an error without one). `scene`, `camera` and
+// `fps` are for glTF only (an error for a scene file).
 struct GltfOptions {
   int scene = -1;           // the glTF scene (--gltf-scene); -1: the file's default
   std::string camera;       // --camera NAME|N
   std::string environment;  // --environment FILE
-  double fps = 0;           // --fps; 0: gltf::kDefaultFps
+  std::vector<double> environment_rotate{};  // --environment-rotate: axis x, y, z, degrees
+  double environment_intensity = -1;         // --environment-intensity; < 0: the scene's (1)
+  std::string environment_layout{};          // --environment-layout; empty: the scene's, detected
+  double fps = 0;                            // --fps; 0: gltf::kDefaultFps
 };
 Expected<SceneFile> LoadAnyScene(const std::filesystem::path& path, const GltfOptions& options = {},
                                  const SceneLimits& limits = {});

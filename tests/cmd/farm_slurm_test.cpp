@@ -156,14 +156,15 @@ TEST(Slurm, ArrayOfSixFramesInChunksOfTwoIsBitIdenticalToOneProcess) {
   TempDir dir;
   const fs::path scene = dir / "path.json";
   test::WriteFile(scene, test::FramesSceneText(test::kFramesPath));
-  const json ids = Submit(Q(scene) + " --frames 1-6 --chunk 2 -o " + Q(dir / "out" / "f.#.exr") +
+  const json ids = Submit(Q(scene) + " --frames 1-6 --chunk 2 -o " + Q(dir / "out" / "f.####.exr") +
                           " --job-name lensmap-test");
   fs::create_directories(dir / "out");
   std::string state;
   ASSERT_TRUE(WaitForJobs(Ids(ids), &state)) << state << Logs(dir / "out" / "lensmap-farm");
   EXPECT_EQ(ids["tasks"], 3);
-  ASSERT_EQ(RunLensmap("render " + Q(scene) + " --frames 1-6 -o " + Q(dir / "one.#.exr")).exit_code,
-            0);
+  ASSERT_EQ(
+      RunLensmap("render " + Q(scene) + " --frames 1-6 -o " + Q(dir / "one.####.exr")).exit_code,
+      0);
   for (int f = 1; f <= 6; ++f) {
     const std::string name = "000" + std::to_string(f) + ".exr";
     ASSERT_TRUE(fs::exists(dir / "out" / ("f." + name))) << Logs(dir / "out" / "lensmap-farm");
@@ -184,7 +185,7 @@ TEST(Slurm, ACancelledTaskResubmittedFinishesTheSetWithNoFrameLostOrRenderedTwic
   test::WriteFile(scene, test::FramesSceneText(test::kFramesPath, 160, 120, 24));
   const fs::path out = dir / "out";
   fs::create_directories(out);
-  const std::string args = Q(scene) + " --frames 1-6 --chunk 3 -o " + Q(out / "f.#.exr") +
+  const std::string args = Q(scene) + " --frames 1-6 --chunk 3 -o " + Q(out / "f.####.exr") +
                            " --work-dir " + Q(dir / "work") + " --job-name lensmap-test";
   const json first = Submit(args);
   const std::string array = std::to_string(first["render"].get<long>());
@@ -231,14 +232,15 @@ TEST(Slurm, RegionsMergedByTheFinalJobAreTheUnsplitFrames) {
   const fs::path scene = dir / "path.json";
   test::WriteFile(scene, test::FramesSceneText(test::kFramesPath));
   const json ids =
-      Submit(Q(scene) + " --frames 2-3 --chunk 2 --regions 2x2 -o " + Q(dir / "f.#.exr") +
+      Submit(Q(scene) + " --frames 2-3 --chunk 2 --regions 2x2 -o " + Q(dir / "f.####.exr") +
              " --work-dir " + Q(dir / "work") + " --job-name lensmap-test");
   ASSERT_TRUE(ids.contains("merge")) << ids;
   EXPECT_EQ(ids["tasks"], 4);
   std::string state;
   ASSERT_TRUE(WaitForJobs(Ids(ids), &state)) << state << Logs(dir / "work");
-  ASSERT_EQ(RunLensmap("render " + Q(scene) + " --frames 2-3 -o " + Q(dir / "one.#.exr")).exit_code,
-            0);
+  ASSERT_EQ(
+      RunLensmap("render " + Q(scene) + " --frames 2-3 -o " + Q(dir / "one.####.exr")).exit_code,
+      0);
   for (const char* f : {"0002", "0003"}) {
     const std::vector<float> whole = test::Pixels(dir / ("one." + std::string(f) + ".exr"));
     EXPECT_FALSE(whole.empty());

@@ -33,7 +33,7 @@ TEST(CliFrames, ASequenceIsTheFramesRenderedOneByOne) {
   TempDir dir;
   const fs::path scene = WriteFramesScene(dir);
   const test::RunResult r =
-      RunLensmap("render " + Q(scene) + " --frames 2-8x3 -o " + Q(dir / "a.#.exr") + " --json");
+      RunLensmap("render " + Q(scene) + " --frames 2-8x3 -o " + Q(dir / "a.####.exr") + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::vector<json> lines = JsonLines(r.out);
   ASSERT_EQ(lines.size(), 4u) << r.out;
@@ -83,8 +83,8 @@ TEST(CliFrames, AFittedLensSeenFromBothSidesIsPreparedForEach) {
                                                  "diameter": 1.6, "segments": 32, "rings": 8}},
                "material": {"glass": {"ior": 1.5, "lens": "fit"}}}],
   "render": {"spp": 1}})");
-  ASSERT_EQ(RunLensmap("render " + Q(scene) + " --frames 1-3 -o " + Q(dir / "s.#.exr")).exit_code,
-            0);
+  ASSERT_EQ(
+      RunLensmap("render " + Q(scene) + " --frames 1-3 -o " + Q(dir / "s.####.exr")).exit_code, 0);
   for (int f = 1; f <= 3; ++f) {
     ASSERT_EQ(RunLensmap("render " + Q(scene) + " --frame " + std::to_string(f) + " -o " +
                          Q(dir / "one.exr"))
@@ -100,7 +100,7 @@ TEST(CliFrames, BadFramesAndPatternsAreCommandLineErrors) {
   const fs::path scene = WriteFramesScene(dir);
   for (const std::string frames : {"5-1", "abc", "1-4x0", "1-", "-2"}) {
     const test::RunResult r =
-        RunLensmap("render " + Q(scene) + " --frames=" + frames + " -o " + Q(dir / "x.#.exr"));
+        RunLensmap("render " + Q(scene) + " --frames=" + frames + " -o " + Q(dir / "x.####.exr"));
     EXPECT_EQ(r.exit_code, 2) << frames << ": " << r.err;
     EXPECT_NE(r.err.find("--frames"), std::string::npos) << r.err;
   }
@@ -108,15 +108,15 @@ TEST(CliFrames, BadFramesAndPatternsAreCommandLineErrors) {
   test::RunResult r = RunLensmap("render " + Q(scene) + " --frames 1-3 -o " + Q(dir / "x.exr"));
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("3 frames need a frame field"), std::string::npos) << r.err;
-  r = RunLensmap("render " + Q(scene) + " --frames 1-3 -o " + Q(dir / "x.#.exr") + " --preview " +
-                 Q(dir / "x.png"));
+  r = RunLensmap("render " + Q(scene) + " --frames 1-3 -o " + Q(dir / "x.####.exr") +
+                 " --preview " + Q(dir / "x.png"));
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("x.png"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "x.exr"));
   EXPECT_FALSE(fs::exists(dir / "x.0001.exr"));
-  r = RunLensmap("render " + Q(scene) + " --frames 1-3 --frame 2 -o " + Q(dir / "x.#.exr"));
+  r = RunLensmap("render " + Q(scene) + " --frames 1-3 --frame 2 -o " + Q(dir / "x.####.exr"));
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  r = RunLensmap("render " + Q(scene) + " --frame -1 -o " + Q(dir / "x.#.exr"));
+  r = RunLensmap("render " + Q(scene) + " --frame -1 -o " + Q(dir / "x.####.exr"));
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_EQ(r.err.find("internal error"), std::string::npos) << r.err;
 }
@@ -184,8 +184,9 @@ TEST(CliFrames, ATerminatedRunLeavesWholeFramesOnly) {
   // SIGTERM once the first frame is there (as scancel sends it), then what the run left.
   const std::string script =
       "'" + std::string(LENSMAP_EXE) + "' render " + Q(scene) + " --frames 1-8 -o " +
-      Q(dir / "f.#.exr") + " --threads 1 --quiet & pid=$!; while [ ! -e " + Q(dir / "f.0001.exr") +
-      " ]; do sleep 0.01; done; kill -TERM $pid; wait $pid; echo $? > " + Q(dir / "code");
+      Q(dir / "f.####.exr") + " --threads 1 --quiet & pid=$!; while [ ! -e " +
+      Q(dir / "f.0001.exr") + " ]; do sleep 0.01; done; kill -TERM $pid; wait $pid; echo $? > " +
+      Q(dir / "code");
   test::WriteFile(dir / "run.sh", script);
   ASSERT_EQ(std::system(("sh " + Q(dir / "run.sh") + " 2>/dev/null").c_str()), 0);
   EXPECT_EQ(test::ReadFile(dir / "code"), "143\n");
@@ -206,12 +207,13 @@ TEST(CliMerge, RegionCropsMergeIntoTheUnsplitFrameBitForBit) {
   TempDir dir;
   const fs::path scene = WriteFramesScene(dir);
   ASSERT_EQ(
-      RunLensmap("render " + Q(scene) + " --frames 3-4 -o " + Q(dir / "full.#.exr")).exit_code, 0);
+      RunLensmap("render " + Q(scene) + " --frames 3-4 -o " + Q(dir / "full.####.exr")).exit_code,
+      0);
   // Three uneven windows of the 32x24 image.
   const std::vector<std::string> windows = {"0,0,13,24", "13,0,32,10", "13,10,32,24"};
   std::string parts;
   for (std::size_t k = 0; k < windows.size(); ++k) {
-    const std::string part = Q(dir / ("part" + std::to_string(k) + ".#.exr"));
+    const std::string part = Q(dir / ("part" + std::to_string(k) + ".####.exr"));
     ASSERT_EQ(
         RunLensmap("render " + Q(scene) + " --frames 3-4 --region " + windows[k] + " -o " + part)
             .exit_code,
@@ -219,7 +221,7 @@ TEST(CliMerge, RegionCropsMergeIntoTheUnsplitFrameBitForBit) {
     parts += " " + part;
   }
   const test::RunResult r =
-      RunLensmap("merge --frames 3-4 -o " + Q(dir / "merged.#.exr") + parts + " --json");
+      RunLensmap("merge --frames 3-4 -o " + Q(dir / "merged.####.exr") + parts + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(JsonLines(r.out).size(), 2u);
   for (const char* f : {"0003", "0004"}) {
@@ -235,7 +237,8 @@ TEST(CliMerge, RegionCropsMergeIntoTheUnsplitFrameBitForBit) {
       << bad.err;
   bad = RunLensmap("merge -o " + Q(dir / "m.exr") + " " + p0 + " " + p1 + " " + p0);
   EXPECT_EQ(bad.exit_code, 1);
-  EXPECT_NE(bad.err.find("overlaps"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("overlaps " + p0 + " (window 0,0,"), std::string::npos) << bad.err;
+  EXPECT_EQ(bad.err.find("''"), std::string::npos) << bad.err;  // a name's quote not doubled
   EXPECT_FALSE(fs::exists(dir / "m.exr"));
   bad = RunLensmap("merge --frames 3-4 -o " + Q(dir / "m.exr") + parts);
   EXPECT_EQ(bad.exit_code, 2) << bad.err;
@@ -245,20 +248,20 @@ TEST(CliFarm, SlurmScriptHasThePreprocessingTheArrayAndItsDependency) {
   TempDir dir;
   const fs::path scene = WriteFramesScene(dir);
   test::RunResult r =
-      RunLensmap("farm slurm " + Q(scene) + " --frames 1-6 --chunk 2 -o " + Q(dir / "out.#.exr") +
-                 " --partition p1 --time 0:10:00 " + "--cpus-per-task 2");
+      RunLensmap("farm slurm " + Q(scene) + " --frames 1-6 --chunk 2 -o " +
+                 Q(dir / "out.####.exr") + " --partition p1 --time 0:10:00 " + "--cpus-per-task 2");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* want :
        {"#!/bin/bash", " bake ", "--cache-dir", "--dependency=afterok:\"$pre\"", "--array=0-2",
         "SLURM_ARRAY_TASK_ID", "--skip-existing", "--partition='p1'", "--time='0:10:00'",
-        "--cpus-per-task=2", "--frames \"$first-${last}x1\"", "out.#.exr"})
+        "--cpus-per-task=2", "--frames \"$first-${last}x1\"", "out.####.exr"})
     EXPECT_NE(r.out.find(want), std::string::npos) << want << "\n" << r.out;
   EXPECT_EQ(r.out.find(" merge "), std::string::npos);
   test::WriteFile(dir / "s.sh", r.out);
   EXPECT_EQ(std::system(("bash -n " + Q(dir / "s.sh")).c_str()), 0);
   // Regions: an array task per chunk and region, then the merge job.
   ASSERT_EQ(RunLensmap("farm slurm " + Q(scene) + " --frames 1-6x2 --chunk 2 --regions 2x2 -o " +
-                       Q(dir / "out.#.exr") + " --script " + Q(dir / "r.sh"))
+                       Q(dir / "out.####.exr") + " --script " + Q(dir / "r.sh"))
                 .exit_code,
             0);
   const std::string script = test::ReadFile(dir / "r.sh");
@@ -267,21 +270,22 @@ TEST(CliFarm, SlurmScriptHasThePreprocessingTheArrayAndItsDependency) {
     EXPECT_NE(script.find(want), std::string::npos) << want << "\n" << script;
   EXPECT_EQ(std::system(("bash -n " + Q(dir / "r.sh")).c_str()), 0);
   // Previews: passed to the tasks; not with regions.
-  r = RunLensmap("farm slurm " + Q(scene) + " --frames 1-6 -o " + Q(dir / "out.#.exr") +
-                 " --preview " + Q(dir / "out.#.png"));
+  r = RunLensmap("farm slurm " + Q(scene) + " --frames 1-6 -o " + Q(dir / "out.####.exr") +
+                 " --preview " + Q(dir / "out.####.png"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("--preview " + Q(dir / "out.#.png")), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("--preview " + Q(dir / "out.####.png")), std::string::npos) << r.out;
   r = RunLensmap("farm slurm " + Q(scene) + " --frames 1-6 --regions 2x1 -o " +
-                 Q(dir / "out.#.exr") + " --preview " + Q(dir / "out.#.png"));
+                 Q(dir / "out.####.exr") + " --preview " + Q(dir / "out.####.png"));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("no previews with --regions"), std::string::npos) << r.err;
   // Bad command lines.
   EXPECT_EQ(RunLensmap("farm slurm " + Q(scene) + " --frames 1-6 -o " + Q(dir / "x.exr")).exit_code,
             2);
   EXPECT_EQ(
-      RunLensmap("farm slurm " + Q(scene) + " --frames 6-1 -o " + Q(dir / "x.#.exr")).exit_code, 2);
+      RunLensmap("farm slurm " + Q(scene) + " --frames 6-1 -o " + Q(dir / "x.####.exr")).exit_code,
+      2);
   EXPECT_EQ(
-      RunLensmap("farm slurm " + Q(scene) + " --frames 1-2 --regions 2 -o " + Q(dir / "x.#.exr"))
+      RunLensmap("farm slurm " + Q(scene) + " --frames 1-2 --regions 2 -o " + Q(dir / "x.####.exr"))
           .exit_code,
       2);
 }
@@ -293,7 +297,7 @@ TEST(CliFarm, AGltfSceneGivesItsOptionsToTheTasks) {
   const std::string glb = std::string(LENSMAP_SOURCE_DIR) + "/data/gltf/glass_on_floor_orbit.glb";
   const std::string env = std::string(LENSMAP_SOURCE_DIR) + "/data/envmaps/courtyard_512.exr";
   const test::RunResult r =
-      RunLensmap("farm slurm " + Q(glb) + " --frames 0-3 --chunk 2 -o " + Q(dir / "o.#.exr") +
+      RunLensmap("farm slurm " + Q(glb) + " --frames 0-3 --chunk 2 -o " + Q(dir / "o.####.exr") +
                  " --environment " + Q(env) + " --camera 0 --fps 12");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string args = " --camera '0' --environment '" + env + "'";
@@ -307,7 +311,7 @@ TEST(CliFarm, AGltfSceneGivesItsOptionsToTheTasks) {
   test::WriteFile(dir / "s.sh", r.out);
   EXPECT_EQ(std::system(("bash -n " + Q(dir / "s.sh")).c_str()), 0);
   const fs::path scene = WriteFramesScene(dir);
-  EXPECT_NE(RunLensmap("farm slurm " + Q(scene) + " --frames 1-2 -o " + Q(dir / "o.#.exr") +
+  EXPECT_NE(RunLensmap("farm slurm " + Q(scene) + " --frames 1-2 -o " + Q(dir / "o.####.exr") +
                        " --camera 0")
                 .exit_code,
             0);
@@ -320,10 +324,73 @@ TEST(CliFarm, SubmitWithoutSlurmSaysSo) {
   const std::string saved = old ? old : "";
   ::setenv("PATH", (dir / "empty").c_str(), 1);  // (the shell is /bin/sh, the exe absolute)
   const test::RunResult r = RunLensmap("farm slurm " + Q(scene) + " --frames 1-6 -o " +
-                                       Q(dir / "out.#.exr") + " --submit");
+                                       Q(dir / "out.####.exr") + " --submit");
   ::setenv("PATH", saved.c_str(), 1);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("--submit needs Slurm: sbatch is not on PATH"), std::string::npos) << r.err;
+}
+
+// A fake sbatch's shell script: reads the job, prints `output`.
+std::string Prints(const std::string& output) {
+  return "cat > /dev/null\nprintf '%s' '" + output + "'\n";
+}
+
+// `farm slurm --submit` with a fake sbatch (running the shell commands `sbatch`) first on PATH.
+test::RunResult SubmitWithFakeSbatch(const TempDir& dir, const std::string& sbatch,
+                                     const std::string& extra = "") {
+  const fs::path bin = dir / "bin";
+  fs::create_directories(bin);
+  test::WriteFile(bin / "sbatch", "#!/bin/sh\n" + sbatch);
+  fs::permissions(bin / "sbatch", fs::perms::owner_all);
+  const fs::path scene = WriteFramesScene(dir);
+  const char* old = std::getenv("PATH");
+  const std::string saved = old ? old : "";
+  ::setenv("PATH", (bin.string() + ":" + saved).c_str(), 1);
+  const test::RunResult r =
+      RunLensmap("farm slurm " + Q(scene) + " --frames 1-6 --chunk 3 -o " +
+                 Q(dir / "out.####.exr") + " --work-dir " + Q(dir / "work") + " --submit" + extra);
+  ::setenv("PATH", saved.c_str(), 1);
+  return r;
+}
+
+TEST(CliFarm, SubmitWithoutAJobIdIsAnError) {
+  for (const std::string printed : {"", "sbatch: queue is closed", "12x"}) {
+    TempDir dir;
+    const test::RunResult r = SubmitWithFakeSbatch(dir, Prints(printed), " --json");
+    EXPECT_EQ(r.exit_code, 1) << printed << "\n" << r.out << r.err;
+    EXPECT_NE(r.err.find("sbatch printed no job id: '" + printed + "'"), std::string::npos)
+        << r.err;
+    EXPECT_NE(r.err.find("lensmap ERROR"), std::string::npos) << r.err;
+    EXPECT_EQ(r.out, "") << printed;
+    // The script alone stops at the first job without an id too.
+    const fs::path bin = dir / "bin";
+    const std::string run = "PATH=" + Q(bin) + ":\"$PATH\" bash " + Q(dir / "work" / "submit.sh") +
+                            " > " + Q(dir / "o.txt") + " 2>&1";
+    EXPECT_NE(std::system(run.c_str()), 0) << printed;
+    EXPECT_EQ(test::ReadFile(dir / "o.txt").find("render "), std::string::npos)
+        << test::ReadFile(dir / "o.txt");
+  }
+  // A failing sbatch: its message on stderr, the script's exit code reported.
+  TempDir dir;
+  const test::RunResult r =
+      SubmitWithFakeSbatch(dir, "echo 'sbatch: error: no partition' >&2\nexit 1\n");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("sbatch: error: no partition"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("sbatch failed"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("failed (bash exit 1)"), std::string::npos) << r.err;
+}
+
+TEST(CliFarm, SubmitPrintsTheJobIds) {
+  TempDir dir;
+  test::RunResult r = SubmitWithFakeSbatch(dir, Prints("4711;cluster"), " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["preprocess"], 4711);
+  EXPECT_EQ(j["render"], 4711);
+  EXPECT_EQ(j["tasks"], 2);
+  r = SubmitWithFakeSbatch(dir, Prints("4712\n"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.out, "preprocess 4712\nrender 4712\n");
 }
 
 }  // namespace

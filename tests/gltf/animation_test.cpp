@@ -353,8 +353,8 @@ TEST(GltfAnimation, RenderFramesIsTheStaticCamerasRenderedAlone) {
   doc.AddChannel(0, 2, "rotation", kTimes, r);
   doc.WriteGlb(dir / "anim.glb");
   const std::string opts = " --size 24x16 --spp 1 --quiet";
-  const test::RunResult run = RunLensmap("render " + Q(dir / "anim.glb") +
-                                         " --frames 0-2 --fps 4 -o " + Q(dir / "a.#.exr") + opts);
+  const test::RunResult run = RunLensmap(
+      "render " + Q(dir / "anim.glb") + " --frames 0-2 --fps 4 -o " + Q(dir / "a.####.exr") + opts);
   ASSERT_EQ(run.exit_code, 0) << run.err;
   // The warning about the environment, nothing about the animation.
   EXPECT_EQ(run.err.find("animation"), std::string::npos) << run.err;
@@ -386,7 +386,8 @@ TEST(GltfAnimation, RenderFramesIsTheStaticCamerasRenderedAlone) {
   EXPECT_NE(r2.err.find("--fps is for glTF animations"), std::string::npos) << r2.err;
   doc.j["accessors"][doc.j["animations"][0]["samplers"][1]["output"].get<int>()]["count"] = 2;
   doc.WriteGlb(dir / "bad.glb");
-  r2 = RunLensmap("render " + Q(dir / "bad.glb") + " --frames 0-2 -o " + Q(dir / "b.#.exr") + opts);
+  r2 = RunLensmap("render " + Q(dir / "bad.glb") + " --frames 0-2 -o " + Q(dir / "b.####.exr") +
+                  opts);
   EXPECT_EQ(r2.exit_code, 1);
   EXPECT_NE(r2.err.find("bad.glb: animations[0].samplers[1].output: accessor"), std::string::npos)
       << r2.err;

@@ -129,17 +129,19 @@ TEST(FrameRange, Parses) {
   }
 }
 
-TEST(FramePattern, ExpandsAsOiiotool) {
-  // (oiiotool --frames 7 ... -o: '#' is four digits each, '@' one.)
-  EXPECT_EQ(ExpandFramePattern("out.#.exr", 7), "out.0007.exr");
-  EXPECT_EQ(ExpandFramePattern("out.##.exr", 7), "out.00000007.exr");
+TEST(FramePattern, OneDigitPerHashOrAt) {
+  // A run of N '#' or '@' is N digits (Nuke, Houdini, Blender), not oiiotool's four per '#'.
+  EXPECT_EQ(ExpandFramePattern("out.####.exr", 7), "out.0007.exr");
+  EXPECT_EQ(ExpandFramePattern("out.#.exr", 7), "out.7.exr");
+  EXPECT_EQ(ExpandFramePattern("out.##.exr", 7), "out.07.exr");
   EXPECT_EQ(ExpandFramePattern("out.@@@.exr", 7), "out.007.exr");
+  EXPECT_EQ(ExpandFramePattern("out.#@.exr", 7), "out.07.exr");  // one run, mixed
   EXPECT_EQ(ExpandFramePattern("out.@.exr", 12), "out.12.exr");  // wider frames keep digits
+  EXPECT_EQ(ExpandFramePattern("out.####.exr", 123456), "out.123456.exr");
   EXPECT_EQ(ExpandFramePattern("out.%04d.exr", 7), "out.0007.exr");
   EXPECT_EQ(ExpandFramePattern("out.%d.exr", 7), "out.7.exr");
-  EXPECT_EQ(ExpandFramePattern("out.#.exr", 123456), "out.123456.exr");
-  EXPECT_EQ(ExpandFramePattern("a#/b.%03d.exr", 5), "a0005/b.005.exr");  // every field
-  EXPECT_EQ(ExpandFramePattern("100%%.#.exr", 5), "100%.0005.exr");
+  EXPECT_EQ(ExpandFramePattern("a####/b.%03d.exr", 5), "a0005/b.005.exr");  // every field
+  EXPECT_EQ(ExpandFramePattern("100%%.####.exr", 5), "100%.0005.exr");
   EXPECT_EQ(ExpandFramePattern("plain.exr", 5), "plain.exr");
   EXPECT_EQ(ExpandFramePattern("odd%s%4d%.exr", 5), "odd%s%4d%.exr");
   EXPECT_TRUE(HasFrameField("x.#.exr"));
