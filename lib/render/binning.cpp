@@ -44,8 +44,10 @@ Bins BinTriangles(const Geometry& geo, const TileGrid& grid) {
   });
   tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
     std::uint32_t* next = slot.data() + c * tile_count;
-    for (std::size_t i = c * chunk; i < std::min(nt, (c + 1) * chunk); ++i)
-      for_tiles(i, [&](int tile) { bins[tile][next[tile]++] = std::uint32_t(i); });
+    for (std::size_t i = c * chunk; i < std::min(nt, (c + 1) * chunk); ++i) {
+      const std::uint32_t entry = std::uint32_t(i) | (geo.boxes[i].exit_later ? kExitEntry : 0);
+      for_tiles(i, [&](int tile) { bins[tile][next[tile]++] = entry; });
+    }
   });
   return bins;
 }

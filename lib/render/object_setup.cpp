@@ -140,20 +140,41 @@ Expected<std::vector<ObjectSetup>> SetupObjects(const Scene& scene,
   return setup;
 }
 
+namespace {
+
+// Whether the camera sees the box [lo, hi] from outside: farther from it than twice the near
+// plane's farthest corner, so that no clipping opens a solid inside it.
+bool SeenFromOutside(const glm::dvec3& lo, const glm::dvec3& hi, const CameraFrame& cam) {
+  const double near_reach =
+      cam.near * std::sqrt(1 + cam.tan_half_x * cam.tan_half_x + cam.tan_half_y * cam.tan_half_y);
+  const glm::dvec3 gap = glm::max(glm::max(lo - cam.position, cam.position - hi), 0.0);
+  return glm::length(gap) > 2 * near_reach;
+}
+
+}  // namespace
+
 std::vector<std::uint8_t> CullBackFaces(const Scene& scene, const std::vector<ObjectSetup>& objects,
                                         const CameraFrame& cam) {
   std::vector<std::uint8_t> cull(scene.objects.size(), 0);
-  const double near_reach =
-      cam.near * std::sqrt(1 + cam.tan_half_x * cam.tan_half_x + cam.tan_half_y * cam.tan_half_y);
   for (std::size_t o = 0; o < scene.objects.size(); ++o) {
     const Object& obj = scene.objects[o];
     if (!obj.solid || objects[o].needs_exit) continue;
     const mesh::Bounds b = obj.geometry ? obj.geometry->bounds : mesh::ComputeBounds(obj.mesh);
     if (b.empty()) continue;
-    const glm::dvec3 gap = glm::max(glm::max(b.lo - cam.position, cam.position - b.hi), 0.0);
-    cull[o] = glm::length(gap) > 2 * near_reach;
+    cull[o] = SeenFromOutside(b.lo, b.hi, cam);
   }
   return cull;
+}
+
+std::vector<std::uint8_t> ExitLater(const Scene& scene, const std::vector<ObjectSetup>& objects,
+                                    const CameraFrame& cam) {
+  std::vector<std::uint8_t> later(objects.size(), 0);
+  for (std::size_t o = 0; o < objects.size(); ++o) {
+    const ObjectSetup& os = objects[o];
+    if (!os.needs_exit || !scene.objects[o].solid || !(os.lo.x <= os.hi.x)) continue;
+    later[o] = SeenFromOutside(os.lo, os.hi, cam);
+  }
+  return later;
 }
 
 }  // namespace lensmap::render

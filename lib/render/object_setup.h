@@ -63,6 +63,16 @@ std::vector<std::uint8_t> CullBackFaces(const scene::Scene& scene,
                                         const std::vector<ObjectSetup>& objects,
                                         const scene::CameraFrame& cam);
 
+// Which objects' back faces are left out of the depth pass and rasterized in the peel only (the
+// exit layer, PeelGlass's `later`): solids that read their exit layer (glass with the lattice of
+// lenses, ObjectSetup::needs_exit), seen from outside as CullBackFaces says. Wherever such a back
+// face covers a sample a nearer front face of the solid covers it too, so it is the nearest only
+// in rare ties at the silhouette, which the peel detects. Once per render: it depends on the
+// camera and the bounds alone.
+std::vector<std::uint8_t> ExitLater(const scene::Scene& scene,
+                                    const std::vector<ObjectSetup>& objects,
+                                    const scene::CameraFrame& cam);
+
 // The osculating quadric of the surface of `os`'s object (or `other`'s) at a crossing `at`, with
 // outward normal `normal`, of the quadric `met`, where `at` lies more than two short edges
 // (ObjectSetup::edge) from met's point: that of the vertex nearest `at` whose normal is within

@@ -53,8 +53,10 @@ Expected<Frame> Render(const Scene& scene, const RenderSettings& settings, Rende
   const int threads = RunTiles(
       settings, grid,
       [&] {
-        geo = BuildScreenTriangles(scene, settings, view->camera, view->region,
-                                   CullBackFaces(scene, *objects, view->camera));
+        geo = BuildScreenTriangles(
+            scene, settings, view->camera, view->region,
+            CullBackFaces(scene, *objects, view->camera),
+            any_exit ? ExitLater(scene, *objects, view->camera) : std::vector<std::uint8_t>());
         bins = BinTriangles(geo, grid);
       },
       [&](int tile, const Region& b) {

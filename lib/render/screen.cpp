@@ -41,7 +41,8 @@ glm::dvec2 ToScreen(const CameraFrame& cam, const glm::dvec4& p, double& inv_w) 
 
 Geometry BuildScreenTriangles(const Scene& scene, const RenderSettings& settings,
                               const CameraFrame& cam, const Region& region,
-                              const std::vector<std::uint8_t>& cull_back) {
+                              const std::vector<std::uint8_t>& cull_back,
+                              const std::vector<std::uint8_t>& exit_later) {
   Geometry g;
   const double guard = 2 * kGuardBand / std::max(cam.width, cam.height);
   const SampleWindow window = SamplesOf(region, settings.spp);
@@ -95,7 +96,8 @@ Geometry BuildScreenTriangles(const Scene& scene, const RenderSettings& settings
         bool back_facing = false;
         if (!SetupTriangle(p, window, e, back_facing)) return;
         corners(out.tris.emplace_back(ScreenTri{e, {}, {}, o, f, back_facing}));
-        out.boxes.push_back({e.min_x, e.min_y, e.max_x, e.max_y});
+        out.boxes.push_back({e.min_x, e.min_y, e.max_x, e.max_y,
+                             back_facing && !exit_later.empty() && exit_later[o]});
       };
       const ScreenVertex &v0 = vertices[o][face[0]], &v1 = vertices[o][face[1]],
                          &v2 = vertices[o][face[2]];

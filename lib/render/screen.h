@@ -24,9 +24,11 @@ struct ScreenTri {
   bool back_facing = false;
 };
 
-// A screen triangle's pixel box (EdgeSetup's), kept apart for binning.
+// A screen triangle's pixel box (EdgeSetup's), kept apart for binning, and whether the
+// triangle is a back face of the exit layer (ExitLater's), binned for the peel only.
 struct PixelBox {
   int min_x = 0, min_y = 0, max_x = -1, max_y = -1;
+  bool exit_later = false;
 };
 
 // The screen triangles, built in parallel chunks and kept there; `tris` indexes them in scene
@@ -44,9 +46,11 @@ struct Geometry {
 
 // Projects every vertex once, then sets up the triangles in parallel chunks kept in scene
 // order; those with no sample of `region` in their bounding box are dropped there, and the
-// back faces of the objects `cull_back` marks (CullBackFaces).
+// back faces of the objects `cull_back` marks (CullBackFaces). The back faces of the objects
+// `exit_later` marks (ExitLater; empty: none) are marked in their boxes.
 Geometry BuildScreenTriangles(const scene::Scene& scene, const RenderSettings& settings,
                               const scene::CameraFrame& cam, const Region& region,
-                              const std::vector<std::uint8_t>& cull_back);
+                              const std::vector<std::uint8_t>& cull_back,
+                              const std::vector<std::uint8_t>& exit_later = {});
 
 }  // namespace lensmap::render

@@ -73,43 +73,19 @@ void Raster(const ScreenTri& t, const TileSamples& ts, Visit&& visit) {
   }
 }
 
-// Which objects' back faces wait for the peel (PeelGlass's `later`): glass that reads its exit
-// layer, a solid (scene::Object::solid) seen from outside by CullBackFaces' test on its bounding
-// box. Wherever such a back face covers a sample a nearer front face of the solid covers it too,
-// so the back face is the nearest only in rare ties at the silhouette, which the peel detects.
-std::vector<std::uint8_t> ExitLater(const TileRasterizer& r) {
-  std::vector<std::uint8_t> later(r.objects.size(), 0);
-  const scene::CameraFrame& cam = r.cam;
-  const double near_reach =
-      cam.near * std::sqrt(1 + cam.tan_half_x * cam.tan_half_x + cam.tan_half_y * cam.tan_half_y);
-  for (std::size_t o = 0; o < r.objects.size(); ++o) {
-    const ObjectSetup& os = r.objects[o];
-    if (!os.needs_exit || !r.scene.objects[o].solid || !(os.lo.x <= os.hi.x)) continue;
-    const glm::dvec3 gap =
-        glm::max(glm::max(os.lo - cam.position, cam.position - os.hi), glm::dvec3(0));
-    later[o] = glm::length(gap) > 2 * near_reach;
-  }
-  return later;
-}
-
-// Whether screen triangle t is a back face left to the peel (ExitLater's `later`, empty: none).
-inline bool Later(const ScreenTri& t, const std::vector<std::uint8_t>& later) {
-  return t.back_facing && !later.empty() && later[t.object];
-}
-
 // Layer 1, the depth pass: the nearest surface of every sample (strictly nearer wins: ties keep
-// the earlier triangle), the back faces `later` marks left out. With peeling (`any_exit`), also
-// which of the tile's triangles lie behind another somewhere (the result, by index into `tris`):
-// the others are the nearest wherever they cover, so peeling them would add nothing.
+// the earlier triangle), the exit layer's back faces (kExitEntry) left out unless `all`. With
+// peeling (`any_exit`), also which of the tile's triangles lie behind another somewhere (the
+// result, by index into `tris`): the others are the nearest wherever they cover, so peeling them
+// would add nothing.
 std::vector<std::uint8_t> DepthPass(const Geometry& geo, const std::vector<std::uint32_t>& tris,
-                                    bool any_exit, const std::vector<std::uint8_t>& later,
-                                    TileSamples& ts) {
+                                    bool any_exit, bool all, TileSamples& ts) {
   std::vector<std::uint8_t> behind(any_exit ? tris.size() : 0);
   std::vector<std::uint32_t> hit_at(any_exit ? ts.n : 0);  // hit's index in `tris`
   for (std::size_t i = 0; i < tris.size(); ++i) {
-    const std::uint32_t ti = tris[i];
+    if ((tris[i] & kExitEntry) && !all) continue;
+    const std::uint32_t ti = tris[i] & ~kExitEntry;
     const ScreenTri& t = *geo.tris[ti];
-    if (Later(t, later)) continue;
     Raster(t, ts, [&](std::size_t k, double iw) {
       if (iw > ts.best[k]) {
         if (any_exit) {
@@ -129,12 +105,13 @@ std::vector<std::uint8_t> DepthPass(const Geometry& geo, const std::vector<std::
 // Further layers, depth peeling: where the nearest surface is the front face of glass that
 // reads them, the glass surfaces behind it along the view ray (the K nearest, the entry first,
 // in depth order; ties keep the earlier triangle). The entry's exit is the first back face of
-// the same object among them. The back faces `later` marks, left out of the depth pass, are
-// rasterized here only: where one would have been the nearest (nearer, or as near and earlier)
-// the layers are wrong, and the result is false (the tile is then done again without `later`).
+// the same object among them. The exit layer's back faces (kExitEntry), left out of the depth
+// pass unless `all`, are rasterized here only: where one would have been the nearest (nearer,
+// or as near and earlier) the layers are wrong, and the result is false (the tile is then done
+// again with `all`).
 bool PeelGlass(const Geometry& geo, const std::vector<ObjectSetup>& objects,
                const std::vector<std::uint32_t>& tris, const std::vector<std::uint8_t>& behind,
-               const std::vector<std::uint8_t>& later, int K, TileSamples& ts) {
+               bool all, int K, TileSamples& ts) {
   ts.K = K;
   ts.peel_iw = std::make_unique_for_overwrite<double[]>(ts.n * K);
   ts.peel_tri = std::make_unique_for_overwrite<std::int32_t[]>(ts.n * K);
@@ -142,10 +119,11 @@ bool PeelGlass(const Geometry& geo, const std::vector<ObjectSetup>& objects,
   ts.peel_cut.assign(ts.n, 0);
   bool nearest = false;  // a later back face was the nearest somewhere
   for (std::size_t i = 0; i < tris.size() && !nearest; ++i) {
-    const std::uint32_t ti = tris[i];
+    const bool late = (tris[i] & kExitEntry) && !all;
+    if (!late && !behind[i]) continue;
+    const std::uint32_t ti = tris[i] & ~kExitEntry;
     const ScreenTri& t = *geo.tris[ti];
-    const bool late = Later(t, later);
-    if ((!late && !behind[i]) || !objects[t.object].needs_exit) continue;
+    if (!objects[t.object].needs_exit) continue;
     Raster(t, ts, [&](std::size_t k, double iw) {
       if (late && (iw > ts.best[k] || (iw == ts.best[k] && std::int32_t(ti) < ts.hit[k]))) {
         nearest = true;
@@ -394,14 +372,12 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
   ts.hit.assign(ts.n, -1);
   SamplePositions(ts.x0, ts.y0, ts.x1, ts.y1, ts.spp, ts.sxf.data(), ts.syf.data());
   const std::vector<std::uint32_t>& tris = bins[tile];
-  const std::vector<std::uint8_t> later = any_exit ? ExitLater(*this) : std::vector<std::uint8_t>();
-  const std::vector<std::uint8_t> behind = DepthPass(geo, tris, any_exit, later, ts);
-  if (any_exit && !PeelGlass(geo, objects, tris, behind, later, layers, ts)) {
+  const std::vector<std::uint8_t> behind = DepthPass(geo, tris, any_exit, false, ts);
+  if (any_exit && !PeelGlass(geo, objects, tris, behind, false, layers, ts)) {
     // A back face left to the peel was the nearest somewhere: every layer again, in full.
     ts.best.assign(ts.n, 0.0);
     ts.hit.assign(ts.n, -1);
-    const std::vector<std::uint8_t> none;
-    PeelGlass(geo, objects, tris, DepthPass(geo, tris, true, none, ts), none, layers, ts);
+    PeelGlass(geo, objects, tris, DepthPass(geo, tris, true, true, ts), true, layers, ts);
   }
   // The unit view rays of every sample.
   ts.vx = std::make_unique_for_overwrite<double[]>(ts.n);
