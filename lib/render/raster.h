@@ -14,6 +14,9 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace lensmap::render {
 
@@ -132,6 +135,80 @@ inline std::uint64_t CoverageMask(const EdgeSetup& s, const std::int64_t* x, con
                                   int n) {
   return n <= 8 ? CoverageMaskPortable(s, x, y, n) : CoverageMaskWide(s, x, y, n);
 }
+
+// CoverageMask for the samples near a small triangle, as 32-bit integers: the samples given as
+// 16-bit offsets from a tile's corner (PackOffsets), the edge functions from a corner O of the
+// samples' box, E_k(O + d) = E_k(O) + a_k dx + b_k dy, each product in 16 bits times 16 bits
+// (SSE2's multiply-add pmaddwd, four samples a step). The same integers as Covers' where they
+// fit (MakeSmallEdges says where), so the same bits.
+struct SmallEdges {
+  std::array<std::int32_t, 3> ab;  // (a_k, b_k), packed as PackOffsets packs (x, y)
+  std::array<std::int32_t, 3> e0;  // E_k(O), less 1 off the top and left edges
+  std::int32_t origin = 0;         // O, packed as the samples are
+};
+// Offsets (x, y) in [0, 32767] packed into one integer: x in the low 16 bits.
+inline std::int32_t PackOffsets(std::int64_t x, std::int64_t y) {
+  return std::int32_t(std::uint32_t(std::uint16_t(x)) | (std::uint32_t(std::uint16_t(y)) << 16));
+}
+// Sets `out` up for samples at O + d, O = (ox, oy) in fixed point (`origin` packed in the
+// samples' offsets), 0 <= dx <= max_dx and 0 <= dy <= max_dy. False where that might not be
+// exact. It is where the box spans at most 2^13 (32 pixels) each way and a_k, b_k fit 16 bits,
+// so that |a_k dx + b_k dy| <= 2^29, and |E_k(O)| <= 2^30: every edge value lies within 2^31.
+inline bool MakeSmallEdges(const EdgeSetup& s, std::int64_t ox, std::int64_t oy,
+                           std::int64_t max_dx, std::int64_t max_dy, std::int32_t origin,
+                           SmallEdges& out) {
+  constexpr std::int64_t kMax16 = 32767, kMaxE0 = std::int64_t(1) << 30;
+  if (max_dx > 8192 || max_dy > 8192) return false;
+  for (int k = 0; k < 3; ++k) {
+    const std::int64_t a = s.a[k], b = s.b[k];
+    if (std::uint64_t(a + kMax16) > std::uint64_t(2 * kMax16) ||
+        std::uint64_t(b + kMax16) > std::uint64_t(2 * kMax16))
+      return false;
+    const std::int64_t e0 = a * ox + b * oy + s.c[k] - !s.top_left[k];
+    if (std::uint64_t(e0 + kMaxE0) > std::uint64_t(2 * kMaxE0)) return false;
+    out.ab[k] = PackOffsets(a, b);
+    out.e0[k] = std::int32_t(e0);
+  }
+  out.origin = origin;
+  return true;
+}
+#if defined(__SSE2__)
+inline constexpr bool kSmallCoverage = true;
+// Bit i set where sample i of `packed` (n <= 64 of them; up to 3 past the n-th are read) is
+// covered. (The differences d = p - O in 16 bits are exact: both lie in the box.)
+inline std::uint64_t CoverageMaskSmall(const SmallEdges& s, const std::int32_t* packed, int n) {
+  const __m128i origin = _mm_set1_epi32(s.origin);
+  const __m128i ab0 = _mm_set1_epi32(s.ab[0]), ab1 = _mm_set1_epi32(s.ab[1]),
+                ab2 = _mm_set1_epi32(s.ab[2]);
+  const __m128i e00 = _mm_set1_epi32(s.e0[0]), e01 = _mm_set1_epi32(s.e0[1]),
+                e02 = _mm_set1_epi32(s.e0[2]);
+  std::uint64_t mask = 0;
+  for (int i = 0; i < n; i += 4) {
+    const __m128i d =
+        _mm_sub_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(packed + i)), origin);
+    const __m128i e = _mm_or_si128(_mm_or_si128(_mm_add_epi32(_mm_madd_epi16(d, ab0), e00),
+                                                _mm_add_epi32(_mm_madd_epi16(d, ab1), e01)),
+                                   _mm_add_epi32(_mm_madd_epi16(d, ab2), e02));
+    mask |= std::uint64_t(~_mm_movemask_ps(_mm_castsi128_ps(e)) & 0xF) << i;
+  }
+  return n < 64 ? mask & ((std::uint64_t(1) << n) - 1) : mask;
+}
+#else
+inline constexpr bool kSmallCoverage = false;
+// (Without SSE2 the same integers a sample at a time.)
+inline std::uint64_t CoverageMaskSmall(const SmallEdges& s, const std::int32_t* packed, int n) {
+  std::uint64_t mask = 0;
+  for (int i = 0; i < n; ++i) {
+    const std::int32_t dx = std::int16_t(packed[i] & 0xFFFF) - std::int16_t(s.origin & 0xFFFF);
+    const std::int32_t dy = std::int16_t(packed[i] >> 16) - std::int16_t(s.origin >> 16);
+    std::int32_t e = 0;
+    for (int k = 0; k < 3; ++k)
+      e |= std::int16_t(s.ab[k] & 0xFFFF) * dx + std::int16_t(s.ab[k] >> 16) * dy + s.e0[k];
+    mask |= std::uint64_t(e >= 0) << i;
+  }
+  return mask;
+}
+#endif
 
 // The three edge values at a fixed-point position, inside or not.
 inline std::array<std::int64_t, 3> EdgeValues(const EdgeSetup& s, std::int64_t px,

@@ -33,6 +33,9 @@ struct TileSamples {
   int width = 0, height = 0, spp = 1;
   std::size_t n = 0;  // samples
   std::vector<std::int64_t> sxf, syf;
+  // The same as offsets from the tile's corner (PackOffsets; padded by 3 for CoverageMaskSmall),
+  // where they fit 15 bits (tiles up to 127 pixels); else empty.
+  std::vector<std::int32_t> packed;
   std::vector<double> best;       // the nearest 1/w
   std::vector<std::int32_t> hit;  // its triangle, -1 for none
   // Peeled glass layers, K a sample: 1/w and triangle in depth order, the entry first
@@ -47,20 +50,33 @@ struct TileSamples {
 };
 
 // Visits every covered sample k of triangle t in the tile with its 1/w: a row of the box at a
-// time, its samples consecutive, tested up to 64 at once (CoverageMask), the covered ones in
+// time, its samples consecutive, tested up to 64 at once (CoverageMaskSmall where the tile's
+// samples are packed and the triangle's edge values fit, else CoverageMask), the covered ones in
 // order.
 template <class Visit>
 void Raster(const ScreenTri& t, const TileSamples& ts, Visit&& visit) {
   const int x0 = std::max(t.edges.min_x, ts.x0), x1 = std::min(t.edges.max_x, ts.x1 - 1);
   const int y0 = std::max(t.edges.min_y, ts.y0), y1 = std::min(t.edges.max_y, ts.y1 - 1);
+  if (x0 > x1 || y0 > y1) return;
   const double inv_area = 1.0 / double(t.edges.area2);
   const int spp = ts.spp;
   const std::size_t span = std::size_t(x1 - x0 + 1) * spp;
-  for (int y = y0; y <= y1 && x0 <= x1; ++y) {
+  // (The box's samples lie in [x0, x1 + 1] x [y0, y1 + 1] pixels.)
+  SmallEdges small;
+  const bool packed =
+      !ts.packed.empty() &&
+      MakeSmallEdges(
+          t.edges, std::int64_t(x0) * kSubpixel, std::int64_t(y0) * kSubpixel,
+          std::int64_t(x1 - x0 + 1) * kSubpixel, std::int64_t(y1 - y0 + 1) * kSubpixel,
+          PackOffsets(std::int64_t(x0 - ts.x0) * kSubpixel, std::int64_t(y0 - ts.y0) * kSubpixel),
+          small);
+  for (int y = y0; y <= y1; ++y) {
     const std::size_t row_k = (std::size_t(y - ts.y0) * ts.width + (x0 - ts.x0)) * spp;
     for (std::size_t c = 0; c < span; c += 64) {
       const int len = int(std::min<std::size_t>(64, span - c));
-      std::uint64_t mask = CoverageMask(t.edges, &ts.sxf[row_k + c], &ts.syf[row_k + c], len);
+      std::uint64_t mask = packed
+                               ? CoverageMaskSmall(small, &ts.packed[row_k + c], len)
+                               : CoverageMask(t.edges, &ts.sxf[row_k + c], &ts.syf[row_k + c], len);
       while (mask) {
         const std::size_t k = row_k + c + std::size_t(std::countr_zero(mask));
         mask &= mask - 1;
@@ -371,6 +387,12 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
   ts.best.assign(ts.n, 0.0);
   ts.hit.assign(ts.n, -1);
   SamplePositions(ts.x0, ts.y0, ts.x1, ts.y1, ts.spp, ts.sxf.data(), ts.syf.data());
+  if (kSmallCoverage && ts.width < 128 && ts.height < 128) {
+    ts.packed.resize(ts.n + 3, 0);
+    const std::int64_t ox = std::int64_t(ts.x0) * kSubpixel, oy = std::int64_t(ts.y0) * kSubpixel;
+    for (std::size_t k = 0; k < ts.n; ++k)
+      ts.packed[k] = PackOffsets(ts.sxf[k] - ox, ts.syf[k] - oy);
+  }
   const std::vector<std::uint32_t>& tris = bins[tile];
   const std::vector<std::uint8_t> behind = DepthPass(geo, tris, any_exit, false, ts);
   if (any_exit && !PeelGlass(geo, objects, tris, behind, false, layers, ts)) {

@@ -79,5 +79,15 @@ TEST(RenderExitLayer, ABackFaceThatIsTheNearestRendersTheSameBits) {
   EXPECT_TRUE(SameBits(RenderWith(s, 5, 2), ref));
 }
 
+TEST(RenderExitLayer, TilesTooLargeForPackedSamplesRenderTheSameBits) {
+  // Tiles of 128 pixels or more keep the samples' 64-bit coverage test (CoverageMask) alone;
+  // smaller ones test small triangles in 32 bits (CoverageMaskSmall).
+  Scene s = GlassBalls();
+  for (Object& o : s.objects) o.solid = true;
+  const Frame ref = RenderWith(s, 32, 1);
+  EXPECT_TRUE(SameBits(RenderWith(s, 128, 1), ref));
+  EXPECT_TRUE(SameBits(RenderWith(s, 200, 2), ref));
+}
+
 }  // namespace
 }  // namespace lensmap::render

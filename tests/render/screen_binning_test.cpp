@@ -1,5 +1,6 @@
 // Tests of the rasterizer's screen geometry (render/screen.h: projection, clipping at the near
-// plane, culling, scene order) and binning (render/binning.h), against direct computations.
+// plane, culling, scene order) and binning (render/binning.h, the exit layer's entries marked),
+// against direct computations.
 #include <gtest/gtest.h>
 
 #include <glm/geometric.hpp>
@@ -11,6 +12,7 @@
 
 #include "mesh/primitives.h"
 #include "render/binning.h"
+#include "render/object_setup.h"
 #include "render/pipeline.h"
 #include "render/screen.h"
 
@@ -151,6 +153,74 @@ TEST(RenderBinning, EveryTileHoldsExactlyTheTrianglesOverlappingItInSceneOrder) 
           want.push_back(i);
       }
       ASSERT_EQ(bins[tile], want) << "tile " << tile << " of size " << size;
+    }
+  }
+}
+
+// A solid glass ball with the lattice of lenses, a glass ball that is not solid, a solid glass
+// ball with its own lens and an opaque solid box, the camera outside them all.
+Scene FourSolids() {
+  Scene s = TwoObjects(203, 117);
+  s.objects[0].material = Glass{};
+  s.objects[0].solid = true;
+  s.objects[1].solid = true;
+  Object open = MakeObject("open", *mesh::Sphere(0.5, 3), Glass{});
+  for (auto& p : open.mesh.positions) p += glm::dvec3(-1.2, 0.5, 0.3);
+  s.objects.push_back(open);
+  Glass own;
+  own.lens = LensSource::user;
+  Object lens = MakeObject("lens", *mesh::Sphere(0.4, 3), own);
+  for (auto& p : lens.mesh.positions) p += glm::dvec3(1.2, 0.7, 0.2);
+  lens.solid = true;
+  s.objects.push_back(lens);
+  return s;
+}
+
+TEST(RenderExitBins, ExitLaterMarksTheSolidsThatReadTheirExitSeenFromOutside) {
+  Scene s = FourSolids();
+  RenderSettings rs;
+  const std::vector<ObjectSetup> objects = *SetupObjects(s, rs);
+  const CameraFrame cam = *MakeCameraFrame(s.camera);
+  EXPECT_EQ(ExitLater(s, objects, cam), (std::vector<std::uint8_t>{1, 0, 0, 0}));
+  EXPECT_EQ(CullBackFaces(s, objects, cam), (std::vector<std::uint8_t>{0, 1, 0, 1}));
+  // The camera inside the ball (its bounding box): its back faces are the nearest surface.
+  s.camera.position = {0.1, 0, 0.2};
+  const CameraFrame inside = *MakeCameraFrame(s.camera);
+  EXPECT_EQ(ExitLater(s, objects, inside), (std::vector<std::uint8_t>(4, 0)));
+}
+
+TEST(RenderExitBins, TheExitLayersBackFacesAndOnlyTheyAreMarkedInEveryBin) {
+  // The same triangles binned to the same tiles in the same order as without the exit layer;
+  // an entry carries kExitEntry exactly where it is a back face of an object ExitLater marks.
+  const Scene s = FourSolids();
+  RenderSettings rs;
+  const std::vector<ObjectSetup> objects = *SetupObjects(s, rs);
+  const CameraFrame cam = *MakeCameraFrame(s.camera);
+  const Region region{3, 5, 203, 117};
+  const std::vector<std::uint8_t> cull = CullBackFaces(s, objects, cam);
+  const std::vector<std::uint8_t> later = ExitLater(s, objects, cam);
+  const Geometry plain = BuildScreenTriangles(s, rs, cam, region, cull);
+  const Geometry g = BuildScreenTriangles(s, rs, cam, region, cull, later);
+  ASSERT_EQ(g.tris.size(), plain.tris.size());
+  int marked = 0;
+  for (std::size_t i = 0; i < g.tris.size(); ++i) {
+    const ScreenTri& t = *g.tris[i];
+    ASSERT_EQ(g.boxes[i].exit_later, t.back_facing && t.object == 0) << i;
+    EXPECT_FALSE(plain.boxes[i].exit_later);
+    marked += g.boxes[i].exit_later;
+  }
+  EXPECT_GT(marked, 1000);
+  for (int size : {16, 37}) {
+    const TileGrid grid(region, size);
+    const Bins bins = BinTriangles(g, grid), want = BinTriangles(plain, grid);
+    ASSERT_EQ(bins.size(), want.size());
+    for (int tile = 0; tile < grid.count(); ++tile) {
+      ASSERT_EQ(bins[tile].size(), want[tile].size());
+      for (std::size_t j = 0; j < bins[tile].size(); ++j) {
+        const std::uint32_t i = bins[tile][j] & ~kExitEntry;
+        ASSERT_EQ(i, want[tile][j]);
+        ASSERT_EQ(bool(bins[tile][j] & kExitEntry), g.boxes[i].exit_later);
+      }
     }
   }
 }
