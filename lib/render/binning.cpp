@@ -18,15 +18,21 @@ Bins BinTriangles(const Geometry& geo, const TileGrid& grid) {
     chunk *= 2;
   const std::size_t chunks = std::max<std::size_t>(1, (nt + chunk - 1) / chunk);
   std::vector<std::uint32_t> slot(chunks * std::size_t(tile_count), 0);
+  // The tile column of every pixel column of the region, and the tile row's first tile of every
+  // pixel row (no division per triangle).
+  std::vector<int> column(region.width()), row_first(region.height());
+  for (int x = 0; x < region.width(); ++x) column[x] = x / ts;
+  for (int y = 0; y < region.height(); ++y) row_first[y] = (y / ts) * grid.columns;
   // Visits the tiles triangle i overlaps.
   auto for_tiles = [&](std::size_t i, auto&& visit) {
     const PixelBox& e = geo.boxes[i];
     const int x0 = std::max(e.min_x, region.x0), x1 = std::min(e.max_x, region.x1 - 1);
     const int y0 = std::max(e.min_y, region.y0), y1 = std::min(e.max_y, region.y1 - 1);
     if (x0 > x1 || y0 > y1) return;
-    for (int ty = (y0 - region.y0) / ts; ty <= (y1 - region.y0) / ts; ++ty)
-      for (int tx = (x0 - region.x0) / ts; tx <= (x1 - region.x0) / ts; ++tx)
-        visit(ty * grid.columns + tx);
+    const int c0 = column[x0 - region.x0], c1 = column[x1 - region.x0];
+    const int r1 = row_first[y1 - region.y0];
+    for (int r = row_first[y0 - region.y0]; r <= r1; r += grid.columns)
+      for (int c = c0; c <= c1; ++c) visit(r + c);
   };
   tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
     std::uint32_t* count = slot.data() + c * tile_count;
