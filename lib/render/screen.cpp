@@ -90,20 +90,14 @@ Geometry BuildScreenTriangles(const Scene& scene, const RenderSettings& settings
       const auto& face = m.faces[f];
       // Sets up a triangle; if it is kept, `corners(t)` gives its corners' 1/w and barycentrics.
       // (The back faces of an object that drops them are known before the setup.)
-      // (Set up in place, dropped again if it is not kept.)
       auto emit = [&](const std::array<FixedPoint, 3>& p, auto&& corners) {
         if (cull_back[o] && WoundBack(p)) return;
-        ScreenTri& t = out.tris.emplace_back();
-        if (!SetupTriangle(p, window, t.edges, t.back_facing)) {
-          out.tris.pop_back();
-          return;
-        }
-        t.object = o;
-        t.face = f;
-        corners(t);
-        const EdgeSetup& e = t.edges;
+        EdgeSetup e;
+        bool back_facing = false;
+        if (!SetupTriangle(p, window, e, back_facing)) return;
+        corners(out.tris.emplace_back(e, o, f, back_facing));
         out.boxes.push_back({e.min_x, e.min_y, e.max_x, e.max_y,
-                             t.back_facing && !exit_later.empty() && exit_later[o]});
+                             back_facing && !exit_later.empty() && exit_later[o]});
       };
       const ScreenVertex &v0 = vertices[o][face[0]], &v1 = vertices[o][face[1]],
                          &v2 = vertices[o][face[2]];

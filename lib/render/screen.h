@@ -14,8 +14,12 @@
 
 namespace lensmap::render {
 
-// A screen triangle: one fan piece of a clipped scene triangle.
+// A screen triangle: one fan piece of a clipped scene triangle. (Made in place, its corners
+// left for the caller to fill.)
 struct ScreenTri {
+  ScreenTri() = default;
+  ScreenTri(const EdgeSetup& e, std::uint32_t o, std::uint32_t f, bool back)
+      : edges(e), object(o), face(f), back_facing(back) {}
   EdgeSetup edges;
   std::array<double, 3> inv_w;     // 1/w at the three corners
   std::array<glm::dvec3, 3> bary;  // corners' barycentrics in the scene triangle

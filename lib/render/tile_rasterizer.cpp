@@ -49,6 +49,10 @@ struct TileSamples {
   glm::dvec3 View(std::size_t k) const { return {vx[k], vy[k], vz[k]}; }
 };
 
+// Boxes of fewer samples than this are tested a sample at a time (CoverageMask): there the small
+// test's setup would cost more than it saves (callgrind on sphere_1.3M_triangles, spp 1).
+constexpr std::size_t kSmallFrom = 4;
+
 // Visits every covered sample k of triangle t in the tile with its 1/w: a row of the box at a
 // time, its samples consecutive, tested up to 64 at once (CoverageMaskSmall where the tile's
 // samples are packed and the triangle's edge values fit, else CoverageMask), the covered ones in
@@ -64,7 +68,7 @@ void Raster(const ScreenTri& t, const TileSamples& ts, Visit&& visit) {
   // (The box's samples lie in [x0, x1 + 1] x [y0, y1 + 1] pixels.)
   SmallEdges small;
   const bool packed =
-      !ts.packed.empty() &&
+      !ts.packed.empty() && span * std::size_t(y1 - y0 + 1) >= kSmallFrom &&
       MakeSmallEdges(
           t.edges, std::int64_t(x0) * kSubpixel, std::int64_t(y0) * kSubpixel,
           std::int64_t(x1 - x0 + 1) * kSubpixel, std::int64_t(y1 - y0 + 1) * kSubpixel,
