@@ -33,6 +33,9 @@ struct TileSamples {
   int width = 0, height = 0, spp = 1;
   std::size_t n = 0;  // samples
   std::vector<std::int64_t> sxf, syf;
+  // The same as offsets from the tile's corner (PackOffsets; padded by 3 for CoverageMaskSmall),
+  // where they fit 15 bits (tiles up to 127 pixels); else empty.
+  std::vector<std::int32_t> packed;
   std::vector<double> best;       // the nearest 1/w
   std::vector<std::int32_t> hit;  // its triangle, -1 for none
   // Peeled glass layers, K a sample: 1/w and triangle in depth order, the entry first
@@ -46,21 +49,38 @@ struct TileSamples {
   glm::dvec3 View(std::size_t k) const { return {vx[k], vy[k], vz[k]}; }
 };
 
+// Boxes of fewer samples than this are tested a sample at a time (CoverageMask): there the small
+// test's setup would cost more than it saves (callgrind on sphere_1.3M_triangles, spp 1).
+constexpr std::size_t kSmallFrom = 4;
+
 // Visits every covered sample k of triangle t in the tile with its 1/w: a row of the box at a
-// time, its samples consecutive, tested up to 64 at once (CoverageMask), the covered ones in
+// time, its samples consecutive, tested up to 64 at once (CoverageMaskSmall where the tile's
+// samples are packed and the triangle's edge values fit, else CoverageMask), the covered ones in
 // order.
 template <class Visit>
 void Raster(const ScreenTri& t, const TileSamples& ts, Visit&& visit) {
   const int x0 = std::max(t.edges.min_x, ts.x0), x1 = std::min(t.edges.max_x, ts.x1 - 1);
   const int y0 = std::max(t.edges.min_y, ts.y0), y1 = std::min(t.edges.max_y, ts.y1 - 1);
+  if (x0 > x1 || y0 > y1) return;
   const double inv_area = 1.0 / double(t.edges.area2);
   const int spp = ts.spp;
   const std::size_t span = std::size_t(x1 - x0 + 1) * spp;
-  for (int y = y0; y <= y1 && x0 <= x1; ++y) {
+  // (The box's samples lie in [x0, x1 + 1] x [y0, y1 + 1] pixels.)
+  SmallEdges small;
+  const bool packed =
+      !ts.packed.empty() && span * std::size_t(y1 - y0 + 1) >= kSmallFrom &&
+      MakeSmallEdges(
+          t.edges, std::int64_t(x0) * kSubpixel, std::int64_t(y0) * kSubpixel,
+          std::int64_t(x1 - x0 + 1) * kSubpixel, std::int64_t(y1 - y0 + 1) * kSubpixel,
+          PackOffsets(std::int64_t(x0 - ts.x0) * kSubpixel, std::int64_t(y0 - ts.y0) * kSubpixel),
+          small);
+  for (int y = y0; y <= y1; ++y) {
     const std::size_t row_k = (std::size_t(y - ts.y0) * ts.width + (x0 - ts.x0)) * spp;
     for (std::size_t c = 0; c < span; c += 64) {
       const int len = int(std::min<std::size_t>(64, span - c));
-      std::uint64_t mask = CoverageMask(t.edges, &ts.sxf[row_k + c], &ts.syf[row_k + c], len);
+      std::uint64_t mask = packed
+                               ? CoverageMaskSmall(small, &ts.packed[row_k + c], len)
+                               : CoverageMask(t.edges, &ts.sxf[row_k + c], &ts.syf[row_k + c], len);
       while (mask) {
         const std::size_t k = row_k + c + std::size_t(std::countr_zero(mask));
         mask &= mask - 1;
@@ -73,43 +93,19 @@ void Raster(const ScreenTri& t, const TileSamples& ts, Visit&& visit) {
   }
 }
 
-// Which objects' back faces wait for the peel (PeelGlass's `later`): glass that reads its exit
-// layer, a solid (scene::Object::solid) seen from outside by CullBackFaces' test on its bounding
-// box. Wherever such a back face covers a sample a nearer front face of the solid covers it too,
-// so the back face is the nearest only in rare ties at the silhouette, which the peel detects.
-std::vector<std::uint8_t> ExitLater(const TileRasterizer& r) {
-  std::vector<std::uint8_t> later(r.objects.size(), 0);
-  const scene::CameraFrame& cam = r.cam;
-  const double near_reach =
-      cam.near * std::sqrt(1 + cam.tan_half_x * cam.tan_half_x + cam.tan_half_y * cam.tan_half_y);
-  for (std::size_t o = 0; o < r.objects.size(); ++o) {
-    const ObjectSetup& os = r.objects[o];
-    if (!os.needs_exit || !r.scene.objects[o].solid || !(os.lo.x <= os.hi.x)) continue;
-    const glm::dvec3 gap =
-        glm::max(glm::max(os.lo - cam.position, cam.position - os.hi), glm::dvec3(0));
-    later[o] = glm::length(gap) > 2 * near_reach;
-  }
-  return later;
-}
-
-// Whether screen triangle t is a back face left to the peel (ExitLater's `later`, empty: none).
-inline bool Later(const ScreenTri& t, const std::vector<std::uint8_t>& later) {
-  return t.back_facing && !later.empty() && later[t.object];
-}
-
 // Layer 1, the depth pass: the nearest surface of every sample (strictly nearer wins: ties keep
-// the earlier triangle), the back faces `later` marks left out. With peeling (`any_exit`), also
-// which of the tile's triangles lie behind another somewhere (the result, by index into `tris`):
-// the others are the nearest wherever they cover, so peeling them would add nothing.
+// the earlier triangle), the exit layer's back faces (kExitEntry) left out unless `all`. With
+// peeling (`any_exit`), also which of the tile's triangles lie behind another somewhere (the
+// result, by index into `tris`): the others are the nearest wherever they cover, so peeling them
+// would add nothing.
 std::vector<std::uint8_t> DepthPass(const Geometry& geo, const std::vector<std::uint32_t>& tris,
-                                    bool any_exit, const std::vector<std::uint8_t>& later,
-                                    TileSamples& ts) {
+                                    bool any_exit, bool all, TileSamples& ts) {
   std::vector<std::uint8_t> behind(any_exit ? tris.size() : 0);
   std::vector<std::uint32_t> hit_at(any_exit ? ts.n : 0);  // hit's index in `tris`
   for (std::size_t i = 0; i < tris.size(); ++i) {
-    const std::uint32_t ti = tris[i];
+    if ((tris[i] & kExitEntry) && !all) continue;
+    const std::uint32_t ti = tris[i] & ~kExitEntry;
     const ScreenTri& t = *geo.tris[ti];
-    if (Later(t, later)) continue;
     Raster(t, ts, [&](std::size_t k, double iw) {
       if (iw > ts.best[k]) {
         if (any_exit) {
@@ -129,12 +125,13 @@ std::vector<std::uint8_t> DepthPass(const Geometry& geo, const std::vector<std::
 // Further layers, depth peeling: where the nearest surface is the front face of glass that
 // reads them, the glass surfaces behind it along the view ray (the K nearest, the entry first,
 // in depth order; ties keep the earlier triangle). The entry's exit is the first back face of
-// the same object among them. The back faces `later` marks, left out of the depth pass, are
-// rasterized here only: where one would have been the nearest (nearer, or as near and earlier)
-// the layers are wrong, and the result is false (the tile is then done again without `later`).
+// the same object among them. The exit layer's back faces (kExitEntry), left out of the depth
+// pass unless `all`, are rasterized here only: where one would have been the nearest (nearer,
+// or as near and earlier) the layers are wrong, and the result is false (the tile is then done
+// again with `all`).
 bool PeelGlass(const Geometry& geo, const std::vector<ObjectSetup>& objects,
                const std::vector<std::uint32_t>& tris, const std::vector<std::uint8_t>& behind,
-               const std::vector<std::uint8_t>& later, int K, TileSamples& ts) {
+               bool all, int K, TileSamples& ts) {
   ts.K = K;
   ts.peel_iw = std::make_unique_for_overwrite<double[]>(ts.n * K);
   ts.peel_tri = std::make_unique_for_overwrite<std::int32_t[]>(ts.n * K);
@@ -142,10 +139,11 @@ bool PeelGlass(const Geometry& geo, const std::vector<ObjectSetup>& objects,
   ts.peel_cut.assign(ts.n, 0);
   bool nearest = false;  // a later back face was the nearest somewhere
   for (std::size_t i = 0; i < tris.size() && !nearest; ++i) {
-    const std::uint32_t ti = tris[i];
+    const bool late = (tris[i] & kExitEntry) && !all;
+    if (!late && !behind[i]) continue;
+    const std::uint32_t ti = tris[i] & ~kExitEntry;
     const ScreenTri& t = *geo.tris[ti];
-    const bool late = Later(t, later);
-    if ((!late && !behind[i]) || !objects[t.object].needs_exit) continue;
+    if (!objects[t.object].needs_exit) continue;
     Raster(t, ts, [&](std::size_t k, double iw) {
       if (late && (iw > ts.best[k] || (iw == ts.best[k] && std::int32_t(ti) < ts.hit[k]))) {
         nearest = true;
@@ -393,15 +391,19 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
   ts.best.assign(ts.n, 0.0);
   ts.hit.assign(ts.n, -1);
   SamplePositions(ts.x0, ts.y0, ts.x1, ts.y1, ts.spp, ts.sxf.data(), ts.syf.data());
+  if (kSmallCoverage && ts.width < 128 && ts.height < 128) {
+    ts.packed.resize(ts.n + 3, 0);
+    const std::int64_t ox = std::int64_t(ts.x0) * kSubpixel, oy = std::int64_t(ts.y0) * kSubpixel;
+    for (std::size_t k = 0; k < ts.n; ++k)
+      ts.packed[k] = PackOffsets(ts.sxf[k] - ox, ts.syf[k] - oy);
+  }
   const std::vector<std::uint32_t>& tris = bins[tile];
-  const std::vector<std::uint8_t> later = any_exit ? ExitLater(*this) : std::vector<std::uint8_t>();
-  const std::vector<std::uint8_t> behind = DepthPass(geo, tris, any_exit, later, ts);
-  if (any_exit && !PeelGlass(geo, objects, tris, behind, later, layers, ts)) {
+  const std::vector<std::uint8_t> behind = DepthPass(geo, tris, any_exit, false, ts);
+  if (any_exit && !PeelGlass(geo, objects, tris, behind, false, layers, ts)) {
     // A back face left to the peel was the nearest somewhere: every layer again, in full.
     ts.best.assign(ts.n, 0.0);
     ts.hit.assign(ts.n, -1);
-    const std::vector<std::uint8_t> none;
-    PeelGlass(geo, objects, tris, DepthPass(geo, tris, true, none, ts), none, layers, ts);
+    PeelGlass(geo, objects, tris, DepthPass(geo, tris, true, true, ts), true, layers, ts);
   }
   // The unit view rays of every sample.
   ts.vx = std::make_unique_for_overwrite<double[]>(ts.n);
