@@ -186,6 +186,32 @@ void AddGltfOptions(CLI::App& sub, scenefile::GltfOptions* opt) {
       ->type_name("FILE");
 }
 
+void AddDisplayOptions(CLI::App& sub, io::DisplayOptions* opt, bool alpha) {
+  sub.add_option("--exposure", opt->exposure,
+                 "Previews and 8-bit outputs: the colour times 2^EV before the view (default 0)")
+      ->type_name("EV")
+      ->check(CLI::Range(-64.0, 64.0));
+  sub.add_option("--view", opt->view,
+                 "Previews and 8-bit outputs: the OpenColorIO view (shipped config: Filmic, the "
+                 "default; Standard, plain sRGB clipped at 1; Raw)")
+      ->type_name("NAME");
+  if (alpha)
+    sub.add_flag("--alpha", opt->alpha,
+                 "Previews and 8-bit outputs keep the coverage as alpha (default opaque: the "
+                 "environment shows)");
+}
+
+int CheckDisplayOptions(std::string_view command, const io::DisplayOptions& opt) {
+  if (opt.view.empty()) return kExitOk;
+  const Expected<io::DisplayViews> views = io::ListViews();
+  if (!views) return Fail(command, "--view " + opt.view + ": " + views.error().message);
+  if (const Status st = io::CheckView(opt.view); !st) {
+    Fail(command, "--view " + opt.view + ": " + st.error().message);
+    return kExitUsage;
+  }
+  return kExitOk;
+}
+
 std::filesystem::path CacheDirOf(const CacheOptions& opt) {
   if (opt.no_cache) return {};
   return !opt.cache_dir.empty() ? std::filesystem::path(opt.cache_dir) : fit::DefaultCacheDir();

@@ -104,6 +104,12 @@ std::vector<std::string> CliModelNames(bool with_raytrace);
 // "a, b or c", for messages.
 std::string NameList(const std::vector<std::string>& names);
 
+// How previews and 8-bit outputs show the render (io/display.h): --exposure EV, --view NAME and,
+// with `alpha`, --alpha. CheckDisplayOptions: kExitUsage, with the config's views named, for a
+// --view the config does not have; kExitFailure when the config cannot be read.
+void AddDisplayOptions(CLI::App& sub, io::DisplayOptions* opt, bool alpha);
+int CheckDisplayOptions(std::string_view command, const io::DisplayOptions& opt);
+
 // A progress bar on stderr: "[####   ] done/total <unit>  elapsed  left". Thread-safe, at most
 // ten redraws a second, a final newline at done == total. Does nothing when disabled.
 class ProgressBar {

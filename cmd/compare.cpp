@@ -43,6 +43,7 @@ struct CompareOptions {
   std::vector<std::string> parts;  // --part NAME=X0,Y0,Z0,X1,Y1,Z1
   CacheOptions cache;
   int max_depth = 256;
+  io::DisplayOptions display;  // the PNG previews' --exposure, --view
 };
 
 // A --part value: NAME=X0,Y0,Z0,X1,Y1,Z1 (the box's min then max corner); nullopt when
@@ -97,6 +98,7 @@ void AddCompareOptions(CLI::App& sub, CompareOptions* opt) {
                                       : "expected NAME=X0,Y0,Z0,X1,Y1,Z1, got '" + v + "'";
           },
           ""));
+  AddDisplayOptions(sub, &opt->display, false);
   sub.add_flag("--json", opt->json, "Print report.json on stdout");
   sub.add_flag("--quiet", opt->quiet, "No table on stderr");
 }
@@ -152,29 +154,38 @@ io::Image HeatMapImage(const render::Frame& ref, const std::vector<float>& angle
   return p;
 }
 
-// The images of DIR and their paths: reference.exr, <row>.exr, and per model <model>_angle.exr
-// (channel angle_deg) and <model>_angle.png (the colour ramp over the dimmed reference),
-// parts.exr when there are parts. A near-field row has the directions of its model: no heat
-// maps of its own.
+// The images of DIR and their paths: reference.exr, <row>.exr, each with its 8-bit preview
+// beside it (.png, `previews` true: written through the display view), and per model
+// <model>_angle.exr (channel angle_deg) and <model>_angle.png (the colour ramp over the dimmed
+// reference), parts.exr when there are parts. A near-field row has the directions of its
+// model: no heat maps of its own.
 void CollectImages(const std::string& scene, const fs::path& dir, const compare::Comparison& run,
                    const std::vector<compare::Part>& parts, std::vector<io::Image>& images,
-                   std::vector<std::string>& paths) {
+                   std::vector<std::string>& paths, std::vector<bool>& previews) {
   const compare::Report& report = run.report;
   const render::Frame& ref = run.reference;
   const std::vector<render::Frame>& frames = run.frames;
   const std::vector<std::vector<float>>& angle_maps = run.angle_maps;
   const std::vector<std::uint8_t>& mask = run.glass_mask;
   const int iw = ref.region.width(), ih = ref.region.height();
-  images.reserve(3 * frames.size() + 1);
-  images.push_back(
-      render::FrameToImage(ref, {scene, "raytrace", report.spp, report.reference_seconds}));
-  paths.push_back((dir / "reference.exr").string());
+  images.reserve(4 * frames.size() + 3);
+  // A render as <stem>.exr and its preview <stem>.png.
+  const auto add_render = [&](io::Image image, const std::string& stem) {
+    images.push_back(std::move(image));
+    paths.push_back((dir / (stem + ".exr")).string());
+    images.push_back(io::PreviewImage(images.back(), false));
+    paths.push_back((dir / (stem + ".png")).string());
+    previews.resize(images.size(), false);
+    previews.back() = true;
+  };
+  add_render(render::FrameToImage(ref, {scene, "raytrace", report.spp, report.reference_seconds}),
+             "reference");
   for (std::size_t k = 0; k < frames.size(); ++k) {
     const compare::ModelRow& row = report.models[k];
     const std::string& name = row.model;
-    images.push_back(render::FrameToImage(
-        frames[k], {scene, compare::RowLabel(row), report.spp, row.seconds_median}));
-    paths.push_back((dir / (compare::RowFileStem(row) + ".exr")).string());
+    add_render(render::FrameToImage(
+                   frames[k], {scene, compare::RowLabel(row), report.spp, row.seconds_median}),
+               compare::RowFileStem(row));
     if (row.near_field) continue;
     io::Image a = io::MakeImage(iw, ih, 1);
     a.channel_names = {"angle_deg"};
@@ -202,15 +213,21 @@ void CollectImages(const std::string& scene, const fs::path& dir, const compare:
     images.push_back(std::move(labels));
     paths.push_back((dir / "parts.exr").string());
   }
+  previews.resize(images.size(), false);
 }
 
 // Writes DIR: the images and the reports, one transaction (the folder created for it is
 // removed again when it fails); then the table on stderr and report.json on stdout.
 int WriteFolder(const CompareOptions& opt, const fs::path& dir, const compare::Report& report,
-                const std::vector<io::Image>& images, const std::vector<std::string>& paths) {
+                const std::vector<io::Image>& images, const std::vector<std::string>& paths,
+                const std::vector<bool>& previews) {
   std::error_code ec;
   io::OutputTransaction files;
-  for (std::size_t i = 0; i < images.size(); ++i) io::AddImage(files, paths[i], images[i]);
+  for (std::size_t i = 0; i < images.size(); ++i) {
+    io::WriteOptions wo;
+    if (previews[i]) wo.display = opt.display;
+    io::AddImage(files, paths[i], images[i], wo);
+  }
   const std::string json = compare::ReportJson(report);
   files.AddBytes(dir / "report.csv", compare::ReportCsv(report));
   files.AddBytes(dir / "plot.svg", compare::PlotSvg(report));
@@ -243,6 +260,7 @@ int RunCompare(const CompareOptions& opt) {
   std::error_code ec;
   if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
     return Fail(kCmd, dir.string() + ": exists and is not a folder");
+  if (const int code = CheckDisplayOptions(kCmd, opt.display); code != kExitOk) return code;
 
   auto loaded = scenefile::LoadAnyScene(opt.scene, opt.gltf);
   if (!loaded) return Fail(kCmd, loaded.error().message);
@@ -279,11 +297,12 @@ int RunCompare(const CompareOptions& opt) {
     return Fail(kCmd, st.error().message);
   for (const std::string& w : prep.warnings) Warn(kCmd, opt.scene + ": " + w);
   // The files DIR receives, none of them one of the scene's inputs.
-  std::vector<fs::path> outputs = {dir / "reference.exr"};
+  std::vector<fs::path> outputs = {dir / "reference.exr", dir / "reference.png"};
   for (const std::string& name : names) {
-    for (const char* suffix : {".exr", "_angle.exr", "_angle.png"})
+    for (const char* suffix : {".exr", ".png", "_angle.exr", "_angle.png"})
       outputs.push_back(dir / (name + suffix));
-    if (!plans->empty()) outputs.push_back(dir / (name + "_nf.exr"));
+    if (!plans->empty())
+      for (const char* suffix : {"_nf.exr", "_nf.png"}) outputs.push_back(dir / (name + suffix));
   }
   for (const char* name : {"report.csv", "plot.svg", "report.json"}) outputs.push_back(dir / name);
   if (!parts.empty()) outputs.push_back(dir / "parts.exr");
@@ -311,8 +330,9 @@ int RunCompare(const CompareOptions& opt) {
 
   std::vector<io::Image> images;
   std::vector<std::string> paths;
-  CollectImages(opt.scene, dir, *run, parts, images, paths);
-  return WriteFolder(opt, dir, report, images, paths);
+  std::vector<bool> previews;
+  CollectImages(opt.scene, dir, *run, parts, images, paths, previews);
+  return WriteFolder(opt, dir, report, images, paths, previews);
 }
 
 }  // namespace

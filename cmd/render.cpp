@@ -45,6 +45,7 @@ struct RenderOptions {
   std::vector<int> region;
   std::vector<std::string> aovs;
   std::string preview;
+  io::DisplayOptions display;  // --exposure, --view, --alpha: previews and 8-bit outputs
   std::string pixel_type;
   std::string model;
   bool fresnel_split = false;
@@ -229,21 +230,13 @@ int RenderFrame(const RenderOptions& opt, render::RenderSettings rs, const Prepa
   io::WriteCounts counts;
   io::WriteOptions wo;
   wo.counts = &counts;
-  wo.format = "openexr";  // for a name without an extension, such as /dev/stdout
+  wo.format = "openexr";     // for a name without an extension, such as /dev/stdout
+  wo.display = opt.display;  // an 8-bit output (-o out.png, the preview) through the view
   io::AddImage(files, output, img, wo);
   io::Image pv;
   if (!preview.empty()) {
-    // The preview: RGB over black, encoded to 8-bit sRGB through OCIO by the writer.
-    pv = io::MakeImage(img.width, img.height, 3);
-    pv.x = img.x;
-    pv.y = img.y;
-    pv.full_width = img.full_width;
-    pv.full_height = img.full_height;
-    pv.source_type = io::PixelType::uint8;
-    pv.metadata = img.metadata;
-    for (int y = 0; y < img.height; ++y)
-      for (int x = 0; x < img.width; ++x)
-        for (int c = 0; c < 3; ++c) pv.pixel(x, y)[c] = std::max(0.0f, img.pixel(x, y)[c]);
+    // The preview: the colour (and the coverage with --alpha), 8-bit through the view.
+    pv = io::PreviewImage(img, opt.display.alpha);
     wo.format = "png";
     io::AddImage(files, preview, pv, wo);
   }
@@ -306,7 +299,7 @@ int RenderFrame(const RenderOptions& opt, render::RenderSettings rs, const Prepa
                       {"cached", p.prepared.cached},
                       {"closed_form", p.prepared.closed_form}};
     j["non_finite_cleaned"] = counts.non_finite;
-    j["out_of_range_clamped"] = counts.out_of_range;
+    j["out_of_range_clamped"] = counts.out_of_range + counts.display_clipped;
     nlohmann::ordered_json timings;
     if (loaded) {
       timings["startup"] = loaded->startup;
@@ -338,7 +331,9 @@ void AddRenderOptions(CLI::App& sub, RenderOptions* opt) {
   sub.add_option("--aov", opt->aovs, "Extra channels: depth, normal, id, uv, lens")
       ->delimiter(',')
       ->check(CLI::IsMember(scenefile::kAovNames));
-  sub.add_option("--preview", opt->preview, "Also write an 8-bit sRGB preview (PNG, JPEG, ...)");
+  sub.add_option("--preview", opt->preview,
+                 "Also write an 8-bit preview (PNG, JPEG, ...) through the display view");
+  AddDisplayOptions(sub, &opt->display, true);
   sub.add_option("--pixel-type", opt->pixel_type, "EXR pixel type (default half)")
       ->check(CLI::IsMember({"half", "float"}));
   sub.add_option("--model", opt->model, "Refraction model of glass objects (overrides the scene's)")
@@ -560,6 +555,7 @@ int RunRender(const RenderOptions& opt) {
     Fail("render", budget_error);
     return kExitUsage;
   }
+  if (const int code = CheckDisplayOptions("render", opt.display); code != kExitOk) return code;
   std::string frames_error;
   const std::optional<FrameRange> range = FramesOf(opt, &frames_error);
   if (!frames_error.empty()) {

@@ -87,7 +87,8 @@ Expected<OCIO::ConstCPUProcessorRcPtr> GetProcessor(const std::string& config_pa
   }
 }
 
-// Indices of the channels that carry colour: up to three non-alpha channels.
+}  // namespace
+
 std::vector<int> ColorChannels(const Image& image) {
   std::vector<int> result;
   for (int c = 0; c < image.channels && result.size() < 3; ++c) {
@@ -96,6 +97,8 @@ std::vector<int> ColorChannels(const Image& image) {
   if (result.size() == 2) result.resize(1);  // e.g. Y + depth: treat the first as grey
   return result;
 }
+
+namespace {
 
 bool CopyableMetadata(std::string_view key) {
   static constexpr std::string_view kKeys[] = {
@@ -200,7 +203,10 @@ Expected<const Image*> FilePixels(const Image& image, PixelType actual, const Wr
                  options.counts ? *options.counts : counts);
   }
   if (srgb) {
-    Status converted = ConvertColor(encoded, "linear", "sRGB", options.ocio_config);
+    Status converted =
+        options.display ? ApplyDisplay(encoded, *options.display, options.ocio_config,
+                                       options.counts ? &options.counts->display_clipped : nullptr)
+                        : ConvertColor(encoded, "linear", "sRGB", options.ocio_config);
     if (!converted) return converted.error();
   }
   return data;

@@ -15,12 +15,14 @@
 #pragma once
 
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <utility>
 #include <vector>
 
 #include "core/expected.h"
+#include "io/display.h"
 #include "io/output.h"
 
 namespace lensmap::io {
@@ -86,6 +88,10 @@ Expected<std::string> FindOcioConfig(std::string_view explicit_path = {});
 Status ConvertColor(Image& image, std::string_view from, std::string_view to,
                     std::string_view ocio_config = {});
 
+// The channels that carry colour: the first three non-alpha channels (RGB), or the first alone
+// (grey) of an image with fewer.
+std::vector<int> ColorChannels(const Image& image);
+
 struct ReadOptions {
   int subimage = 0;         // which subimage (EXR part, TIFF directory...) to read
   bool decode_srgb = true;  // decode 8/16-bit integer files from sRGB to scene-linear
@@ -127,6 +133,7 @@ inline constexpr float kHalfMax = 65504.0f;
 struct WriteCounts {
   long long non_finite = 0;           // NaN -> 0, +-Inf -> the type's largest / lowest finite value
   long long out_of_range = 0;         // finite values beyond half's +-65504, clamped to it
+  long long display_clipped = 0;      // pixels clipped by WriteOptions::display (display.h)
   std::vector<std::string> channels;  // names of the channels where any of these were found
 };
 
@@ -151,6 +158,10 @@ struct WriteOptions {
   std::string format;
   // When set, receives the counts of values the writer replaced (see below).
   WriteCounts* counts = nullptr;
+  // When set, a file of an sRGB-encoded type (uint8, uint16) gets its colour through
+  // ApplyDisplay (display.h: exposure, the view, opaque unless display->alpha), its clipped
+  // pixels counted in counts->display_clipped, instead of the plain sRGB encoding.
+  std::optional<DisplayOptions> display;
 };
 
 // Writes an image to `path`, its format chosen from the extension, as an OutputTransaction of
