@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <charconv>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -33,6 +34,7 @@ struct FarmOptions {
   int chunk = 1;
   std::string output;
   std::string preview;
+  io::DisplayOptions display;  // the previews' --exposure, --view, --alpha, passed to render
   std::string work_dir;
   bool submit = false;
   std::string partition;
@@ -78,8 +80,9 @@ bool OnPath(const std::string& tool) {
 // What the script needs, resolved.
 struct Plan {
   std::string lensmap, scene, output, preview, work;
-  std::string scene_args;   // the glTF options and --environment, for bake
-  std::string render_args;  // the same and --fps, for render
+  std::string display_args;  // the previews' --exposure, --view, --alpha
+  std::string scene_args;    // the glTF options and --environment, for bake
+  std::string render_args;   // the same and --fps, for render
   FrameRange range;
   long chunks = 1;
   int columns = 1, rows = 1;  // regions
@@ -150,7 +153,7 @@ std::string Script(const FarmOptions& opt, const Plan& p) {
     s << "mkdir -p " << ShellQuote(p.work + "/tiles/r") << "\"$region\"\n";
   } else {
     region_args = " -o " + ShellQuote(p.output);
-    if (!p.preview.empty()) region_args += " --preview " + ShellQuote(p.preview);
+    if (!p.preview.empty()) region_args += " --preview " + ShellQuote(p.preview) + p.display_args;
   }
   s << lensmap << " render " << scene << p.render_args << " --frames \"$first-${last}x"
     << p.range.step << "\"" << region_args << " --skip-existing";
@@ -189,8 +192,16 @@ int RunFarm(const FarmOptions& opt) {
     Fail(kCommand, "--frames " + range.error().message);
     return kExitUsage;
   }
+  if (const int code = CheckDisplayOptions(kCommand, opt.display); code != kExitOk) return code;
   Plan p;
   p.range = *range;
+  if (opt.display.exposure != 0) {
+    char ev[32];  // the shortest text that reads back as the same double
+    const auto end = std::to_chars(ev, ev + sizeof ev, opt.display.exposure).ptr;
+    p.display_args += " --exposure " + std::string(ev, end);
+  }
+  if (!opt.display.view.empty()) p.display_args += " --view " + ShellQuote(opt.display.view);
+  if (opt.display.alpha) p.display_args += " --alpha";
   if (!opt.regions.empty() && !ParseSize(opt.regions, p.columns, p.rows)) {
     Fail(kCommand, "--regions " + opt.regions + ": expected COLUMNSxROWS, e.g. 2x2");
     return kExitUsage;
@@ -320,6 +331,7 @@ Runner SetupFarm(CLI::App& sub) {
   slurm->add_option("--preview", opt->preview,
                     "Preview pattern (PNG, JPEG, ...) every task writes beside its frames "
                     "(default the scene's render.preview)");
+  AddDisplayOptions(*slurm, &opt->display, true);
   slurm
       ->add_option("--work-dir", opt->work_dir,
                    "Folder of the bake, the fits, the tiles and the job logs (default "

@@ -158,6 +158,24 @@ TEST(CliDisplay, AnUnknownViewIsACommandLineErrorNamingTheViews) {
   EXPECT_TRUE(fs::is_empty(dir.path()));
 }
 
+// A farm's tasks write their previews with the farm's --exposure, --view and --alpha.
+TEST(CliDisplay, FarmTasksGetTheDisplayOptions) {
+  test::TempDir dir;
+  const std::string orbit = std::string(LENSMAP_SOURCE_DIR) + "/data/scenes/orbit.json";
+  auto r =
+      RunLensmap("farm slurm " + Q(orbit) + " --frames 1-4 -o " + Q(dir / "o.#.exr") +
+                 " --preview " + Q(dir / "o.#.png") + " --exposure -1.5 --view Standard --alpha");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("--preview " + Q(dir / "o.#.png") + " --exposure -1.5 --view " +
+                       Q("Standard") + " --alpha"),
+            std::string::npos)
+      << r.out;
+  r = RunLensmap("farm slurm " + Q(orbit) + " --frames 1-4 -o " + Q(dir / "o.#.exr") +
+                 " --preview " + Q(dir / "o.#.png") + " --view bogus");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("Filmic, Standard, Raw"), std::string::npos) << r.err;
+}
+
 TEST(CliDisplay, CompareWritesPreviewsBesideItsRenders) {
   test::TempDir dir;
   const fs::path out = dir / "c";
