@@ -47,29 +47,47 @@ template <Model M, bool kEquivalentMirror = false, bool kShared = false>
   // (A chunk at a time into local columns, copied out after: the outputs then cannot alias the
   // inputs, which spares the vectoriser its run-time alias checks, too many here to make.)
   constexpr std::size_t kChunk = 64;
-  // (kShared: one lens, frame and origin for every ray, at index 0 of their columns.)
-  constexpr std::size_t kStep = kShared ? 0 : 1;
+  // kShared: one lens, frame and origin for every ray, at index 0 of their columns, read as
+  // stride-0 columns; under exact spread once over a chunk's local columns instead (GCC 12 does
+  // not vectorise the exact loop on stride-0 reads: bench/render_bench's
+  // glass_sphere_lens_nofresnel/exact measures it).
+  constexpr bool kSpread = kShared && M == Model::exact;
+  constexpr std::size_t kStep = kShared && !kSpread ? 0 : 1;
+  constexpr int kLensColumns = 17;  // rho1 to oz
+  const double* const lens_in[kLensColumns] = {c.rho1, c.rho2, c.d,  c.nu, c.nu_out, c.ux,
+                                               c.uy,   c.uz,   c.vx, c.vy, c.vz,     c.nx,
+                                               c.ny,   c.nz,   c.ox, c.oy, c.oz};
+  double spread[kSpread ? kLensColumns : 1][kSpread ? kChunk : 1];
+  if constexpr (kSpread) {
+    for (int k = 0; k < kLensColumns; ++k)
+      std::fill_n(spread[k], std::min(n, kChunk), lens_in[k][0]);
+  }
+  // Column k of the lens from ray i0 on.
+  auto lens_col = [&](int k, std::size_t i0) -> const double* {
+    if constexpr (kSpread) return spread[k];
+    return lens_in[k] + kStep * i0;
+  };
   double out_x[kChunk], out_y[kChunk], out_z[kChunk];
   std::int64_t status[kChunk];
   for (std::size_t i0 = 0; i0 < n; i0 += kChunk) {
     const std::size_t m = std::min(kChunk, n - i0);
-    const double* rho1 = c.rho1 + kStep * i0;
-    const double* rho2 = c.rho2 + kStep * i0;
-    const double* d = c.d + kStep * i0;
-    const double* nu = c.nu + kStep * i0;
-    const double* nu_out = c.nu_out + kStep * i0;
-    const double* ux = c.ux + kStep * i0;
-    const double* uy = c.uy + kStep * i0;
-    const double* uz = c.uz + kStep * i0;
-    const double* vx = c.vx + kStep * i0;
-    const double* vy = c.vy + kStep * i0;
-    const double* vz = c.vz + kStep * i0;
-    const double* nx = c.nx + kStep * i0;
-    const double* ny = c.ny + kStep * i0;
-    const double* nz = c.nz + kStep * i0;
-    const double* ox = c.ox + kStep * i0;
-    const double* oy = c.oy + kStep * i0;
-    const double* oz = c.oz + kStep * i0;
+    const double* rho1 = lens_col(0, i0);
+    const double* rho2 = lens_col(1, i0);
+    const double* d = lens_col(2, i0);
+    const double* nu = lens_col(3, i0);
+    const double* nu_out = lens_col(4, i0);
+    const double* ux = lens_col(5, i0);
+    const double* uy = lens_col(6, i0);
+    const double* uz = lens_col(7, i0);
+    const double* vx = lens_col(8, i0);
+    const double* vy = lens_col(9, i0);
+    const double* vz = lens_col(10, i0);
+    const double* nx = lens_col(11, i0);
+    const double* ny = lens_col(12, i0);
+    const double* nz = lens_col(13, i0);
+    const double* ox = lens_col(14, i0);
+    const double* oy = lens_col(15, i0);
+    const double* oz = lens_col(16, i0);
     const double* wx = c.wx + i0;
     const double* wy = c.wy + i0;
     const double* wz = c.wz + i0;

@@ -1,7 +1,4 @@
 #include "render/row_batch.h"
-
-#include <algorithm>
-
 #include "render/lattice_lens.h"
 
 namespace lensmap::render {
@@ -96,16 +93,7 @@ void RowTracer::Trace() {
     while (b < n_ && slots_[b].model == model && slots_[b].mirrored == mirrored &&
            slots_[b].shared == shared)
       ++b;
-    // (The exact model's loop does not vectorise on a shared lens's stride-0 reads with GCC 12:
-    // perf put TraceDirections at 16% of glass_sphere_lens_nofresnel/exact against 4% with the
-    // lens in every column. Its run gets the shared lens spread over its columns instead.)
-    bool from_shared = shared >= 0;
-    if (from_shared && model == optics::Model::exact) {
-      for (int k = 0; k < kWx; ++k)
-        std::fill(Col(Column(k)) + a, Col(Column(k)) + b, shared_[std::size_t(shared)].v[k]);
-      from_shared = false;
-    }
-    optics::TraceDirections(model, mirrored, b - a, ColumnsFrom(a, from_shared), from_shared);
+    optics::TraceDirections(model, mirrored, b - a, ColumnsFrom(a, shared >= 0), shared >= 0);
     for (std::size_t i = a; i < b; ++i) {
       Slot& l = slots_[i];
       l.status = l.model_status = optics::Status(status_[i]);

@@ -609,6 +609,71 @@ TEST(OpticsBatch, ColumnsTraceAsTraceWorldDirectionBitForBit) {
   }
 }
 
+// The batched trace of rays sharing one lens, frame and origin (`shared`: entry 0 of their
+// columns, as an object's own lens) is TraceWorldDirection, to the bit, under every model, at
+// lengths that leave vector tails and cross the chunks (exact spreads the lens over a chunk).
+TEST(OpticsBatch, SharedLensColumnsTraceAsTraceWorldDirectionBitForBit) {
+  Rng rng{48};
+  int ok = 0, failed = 0;
+  for (std::size_t n : {std::size_t(1), std::size_t(7), std::size_t(64), std::size_t(203)}) {
+    for (Model m : kAllModels) {
+      for (bool eq : {false, true}) {
+        if (eq && m != Model::mirror) continue;
+        for (const Lens<double>& l : kLenses) {
+          const LensFrame<double> frame = *LensFrame<double>::Make(
+              {rng.Uniform(-1, 1), rng.Uniform(-1, 1), rng.Uniform(0.1, 1)},
+              {rng.Uniform(-2, 2), rng.Uniform(-2, 2), rng.Uniform(-2, 2)});
+          const Vec3<double> origin(rng.Uniform(-0.5, 0.5), rng.Uniform(-0.5, 0.5),
+                                    rng.Uniform(-3, -0.5));
+          const double lens[17] = {l.rho1,    l.rho2,    l.d,       l.nu,      l.nu_out,  frame.u.x,
+                                   frame.u.y, frame.u.z, frame.v.x, frame.v.y, frame.v.z, frame.n.x,
+                                   frame.n.y, frame.n.z, origin.x,  origin.y,  origin.z};
+          std::vector<Vec3<double>> dirs(n);
+          std::vector<double> wx(n), wy(n), wz(n), ox(n), oy(n), oz(n);
+          std::vector<std::int64_t> st(n);
+          for (std::size_t i = 0; i < n; ++i) {
+            // Rays at up to 80 degrees off the axis, toward the lens and away, some beyond its rim.
+            const Vec3<double> local(rng.Uniform(-2.5, 2.5), rng.Uniform(-2.5, 2.5),
+                                     i % 11 == 3 ? -0.5 : 1.0);
+            dirs[i] = frame.ToWorldDirection(local);
+            wx[i] = dirs[i].x;
+            wy[i] = dirs[i].y;
+            wz[i] = dirs[i].z;
+          }
+          DirectionColumns c;
+          const double** in[17] = {&c.rho1, &c.rho2, &c.d,  &c.nu, &c.nu_out, &c.ux,
+                                   &c.uy,   &c.uz,   &c.vx, &c.vy, &c.vz,     &c.nx,
+                                   &c.ny,   &c.nz,   &c.ox, &c.oy, &c.oz};
+          for (int k = 0; k < 17; ++k) *in[k] = &lens[k];
+          c.wx = wx.data();
+          c.wy = wy.data();
+          c.wz = wz.data();
+          c.out_x = ox.data();
+          c.out_y = oy.data();
+          c.out_z = oz.data();
+          c.status = st.data();
+          TraceDirections(m, eq, n, c, true);
+          for (std::size_t i = 0; i < n; ++i) {
+            Vec3<double> e(0);
+            const Status s = TraceWorldDirection(l, m, frame, origin, dirs[i], e, eq);
+            ASSERT_EQ(std::int64_t(s), st[i]) << ToString(m) << " " << i;
+            if (s != Status::ok) {
+              ++failed;
+              continue;
+            }
+            ++ok;
+            EXPECT_EQ(ox[i], e.x) << ToString(m) << " " << i;
+            EXPECT_EQ(oy[i], e.y) << ToString(m) << " " << i;
+            EXPECT_EQ(oz[i], e.z) << ToString(m) << " " << i;
+          }
+        }
+      }
+    }
+  }
+  EXPECT_GT(ok, 1000);
+  EXPECT_GT(failed, 10);  // (the failing paths are exercised)
+}
+
 // The batched Fresnel factor is FresnelDielectric's, to the bit: grazing to normal incidence
 // from either side, into denser and rarer media (total internal reflection), and the cases it
 // returns 1 for (cos_i beyond 1, NaN, eta <= 0), at lengths that leave vector tails.
