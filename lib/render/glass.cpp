@@ -108,15 +108,6 @@ LensOutcome TraceLensNow(const SampleLens& sl, optics::Model model, bool mirrore
   if (dg.absorbs) dg.transmittance = setup.absorption.Transmittance(thickness);
 }
 
-// Whether ChooseLocalLens takes the lens of spheres at once, with nothing else traced: no solid
-// part of a hollow object, no astigmatic lens, no quadrics under exact.
-bool SpheresAlone(const ObjectSetup& setup, const SurfacePoint& in, const SurfacePoint& out) {
-  const bool shell = setup.hollow() && in.curvature >= 0 && out.curvature >= 0;
-  return !shell && !UsesAstigmaticLens(setup.model, in, out) &&
-         !(setup.model == RenderModel::exact && in.principal && out.principal &&
-           (Astigmatic(in) || Astigmatic(out)));
-}
-
 // How a channel of a sample with the lattice of lenses goes on.
 enum class LocalChoice {
   spheres,  // through the lens of spheres `sl`
@@ -196,12 +187,12 @@ LocalChoice ChooseLocalLens(const ObjectSetup& setup, const SurfacePoint& in,
   return fb ? LocalChoice::failed : LocalChoice::spheres;
 }
 
-// ShadeGlass of a sample that the row does not trace whole: `s` started.
-[[gnu::noinline]] GlassPending ShadeGlassAlone(const scene::Scene& scene, const scene::Object& obj,
-                                               const ObjectSetup& setup, const SurfacePoint& in,
-                                               const SurfacePoint* out, const glm::dvec3& view,
-                                               const glm::dvec3& eye, TileCounters& counters,
-                                               Shaded& s, const RowGlass* row) {
+}  // namespace
+
+GlassPending ShadeGlassAlone(const scene::Scene& scene, const scene::Object& obj,
+                             const ObjectSetup& setup, const SurfacePoint& in,
+                             const SurfacePoint* out, const glm::dvec3& view, const glm::dvec3& eye,
+                             TileCounters& counters, Shaded& s, const RowGlass* row) {
   const Glass& g = *setup.glass;
   const RenderModel model = setup.model;
   const double cos_i = -glm::dot(view, in.normal);
@@ -278,54 +269,6 @@ LocalChoice ChooseLocalLens(const ObjectSetup& setup, const SurfacePoint& in,
   if (F > 0) L[channels] = NearFieldRadiance(scene, obj, in.position, refl, counters);
   s.color = dg.Resolve(L);
   return GlassPending::none;
-}
-
-}  // namespace
-
-GlassPending ShadeGlass(const scene::Scene& scene, const scene::Object& obj,
-                        const ObjectSetup& setup, const SurfacePoint& in, const SurfacePoint* out,
-                        const glm::dvec3& view, const glm::dvec3& eye, TileCounters& counters,
-                        Shaded& s, const RowGlass* row) {
-  const Glass& g = *setup.glass;
-  const RenderModel model = setup.model;
-  s = Shaded{};
-  s.glass = true;
-  s.layers = out ? 2 : 1;
-  s.depth = float(in.depth);
-  s.normal = glm::vec3(in.normal);
-  counters.samples++;
-  // The row makes and traces the lens of a sample whose every lookup is at infinity, without
-  // dispersion, where it is the object's lens or the lattice's lens of spheres alone.
-  if (row && !obj.probe && !(g.abbe > 0) && model != RenderModel::none) {
-    const double cos_i = -glm::dot(view, in.normal);
-    const glm::dvec3 refl = optics::Reflect(view, in.normal);
-    const double nu = double(g.ior);
-    const double thickness = g.lens != LensSource::local ? g.object_lens.d
-                             : out                       ? glm::length(out->position - in.position)
-                                                         : 0.0;
-    if (g.lens != LensSource::local) {
-      // The object's lens, the same for its every sample (RowTracer::PutShared).
-      const ObjectLens& ol = g.object_lens;
-      const bool mirrored = model == RenderModel::mirror && obj.mirrored_environment;
-      row->tracer.PutShared(&setup, {ol.rho1, ol.rho2, ol.d, nu, 1.0}, setup.object_frame, eye,
-                            view,
-                            {row->sample, OpticsModel(model), mirrored, model == RenderModel::exact,
-                             thickness, g.fresnel},
-                            cos_i, double(g.ior));
-      row->lookups.reflected = glm::vec3(refl);
-      return GlassPending::trace;
-    }
-    if (out && SpheresAlone(setup, in, *out)) {
-      // The lens of spheres made with the row (RowTracer::PutLattice): ChooseLocalLens's LocalLens.
-      row->tracer.PutLattice(in.position, in.normal, in.curvature, out->position, out->normal,
-                             out->curvature, nu, eye, view,
-                             {row->sample, OpticsModel(model), false, false, thickness, g.fresnel},
-                             cos_i, double(g.ior));
-      row->lookups.reflected = glm::vec3(refl);
-      return GlassPending::trace;
-    }
-  }
-  return ShadeGlassAlone(scene, obj, setup, in, out, view, eye, counters, s, row);
 }
 
 void FinishRowLens(const RowTracer& tracer, std::size_t i, const scene::Scene& scene,

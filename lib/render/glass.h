@@ -6,9 +6,12 @@
 #include <cstddef>
 #include <cstdint>
 
+#include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
+#include "optics/interface.h"
 #include "render/object_setup.h"
+#include "render/quadric_lenses.h"
 #include "render/row_batch.h"
 #include "render/shading.h"
 #include "render/surface.h"
@@ -32,6 +35,24 @@ struct RowGlass {
   std::uint32_t sample = 0;
 };
 
+// ShadeGlass of a sample that the row does not trace whole, `s` started (out of line: the lens
+// chosen, traced and looked up here).
+GlassPending ShadeGlassAlone(const scene::Scene& scene, const scene::Object& obj,
+                             const ObjectSetup& setup, const SurfacePoint& in,
+                             const SurfacePoint* out, const glm::dvec3& view, const glm::dvec3& eye,
+                             TileCounters& counters, Shaded& s, const RowGlass* row);
+
+// Whether the lattice's lens for entry `in` and exit `out` is its lens of spheres at once, with
+// nothing else traced: no solid part of a hollow object, no astigmatic lens, no quadrics under
+// exact.
+inline bool SpheresAlone(const ObjectSetup& setup, const SurfacePoint& in,
+                         const SurfacePoint& out) {
+  const bool shell = setup.hollow() && in.curvature >= 0 && out.curvature >= 0;
+  return !shell && !UsesAstigmaticLens(setup.model, in, out) &&
+         !(setup.model == scene::RenderModel::exact && in.principal && out.principal &&
+           (Astigmatic(in) || Astigmatic(out)));
+}
+
 // Shades a glass sample into `s`: Fresnel at the entry with the true normal, mixed with the
 // refracted lookup through the sample's lens (per channel with dispersion), Beer-Lambert over
 // the lens thickness. A sample whose lens or ray does not exist falls back to the straight ray
@@ -40,11 +61,54 @@ struct RowGlass {
 // sphere; paraxial: Eq. 12's A' on the exit vertex plane; thin and mirror: A on that plane;
 // none and fallbacks: the exit surface point, or the entry without one). With `row` (the scene
 // has an environment), where every lookup is in a map at infinity (no probe), the row makes
-// them, and traces the lens of spheres without dispersion; the result says which.
-GlassPending ShadeGlass(const scene::Scene& scene, const scene::Object& obj,
-                        const ObjectSetup& setup, const SurfacePoint& in, const SurfacePoint* out,
-                        const glm::dvec3& view, const glm::dvec3& eye, TileCounters& counters,
-                        Shaded& s, const RowGlass* row);
+// them, and traces the lens of spheres without dispersion; the result says which. (Inlined:
+// the samples the row traces whole, the object's lens or the lattice's lens of spheres, are
+// shaded here, the rest by ShadeGlassAlone.)
+[[gnu::always_inline]] inline GlassPending ShadeGlass(
+    const scene::Scene& scene, const scene::Object& obj, const ObjectSetup& setup,
+    const SurfacePoint& in, const SurfacePoint* out, const glm::dvec3& view, const glm::dvec3& eye,
+    TileCounters& counters, Shaded& s, const RowGlass* row) {
+  const scene::Glass& g = *setup.glass;
+  const scene::RenderModel model = setup.model;
+  s = Shaded{};
+  s.glass = true;
+  s.layers = out ? 2 : 1;
+  s.depth = float(in.depth);
+  s.normal = glm::vec3(in.normal);
+  counters.samples++;
+  // The row makes and traces the lens of a sample whose every lookup is at infinity, without
+  // dispersion, where it is the object's lens or the lattice's lens of spheres alone.
+  if (row && !obj.probe && !(g.abbe > 0) && model != scene::RenderModel::none) {
+    const double cos_i = -glm::dot(view, in.normal);
+    const glm::dvec3 refl = optics::Reflect(view, in.normal);
+    const double nu = double(g.ior);
+    const double thickness = g.lens != scene::LensSource::local ? g.object_lens.d
+                             : out ? glm::length(out->position - in.position)
+                                   : 0.0;
+    if (g.lens != scene::LensSource::local) {
+      // The object's lens, the same for its every sample (RowTracer::PutShared).
+      const scene::ObjectLens& ol = g.object_lens;
+      const bool mirrored = model == scene::RenderModel::mirror && obj.mirrored_environment;
+      row->tracer.PutShared(&setup, {ol.rho1, ol.rho2, ol.d, nu, 1.0}, setup.object_frame, eye,
+                            view,
+                            {row->sample, OpticsModel(model), mirrored,
+                             model == scene::RenderModel::exact, thickness, g.fresnel},
+                            cos_i, double(g.ior));
+      row->lookups.reflected = glm::vec3(refl);
+      return GlassPending::trace;
+    }
+    if (out && SpheresAlone(setup, in, *out)) {
+      // The lens of spheres made with the row (RowTracer::PutLattice): ChooseLocalLens's LocalLens.
+      row->tracer.PutLattice(in.position, in.normal, in.curvature, out->position, out->normal,
+                             out->curvature, nu, eye, view,
+                             {row->sample, OpticsModel(model), false, false, thickness, g.fresnel},
+                             cos_i, double(g.ior));
+      row->lookups.reflected = glm::vec3(refl);
+      return GlassPending::trace;
+    }
+  }
+  return ShadeGlassAlone(scene, obj, setup, in, out, view, eye, counters, s, row);
+}
 
 // Applies the outcome of row lens i (RowTracer::Trace) to its sample, as ShadeGlass does to a
 // lens it traces: `lookups` and `s` as ShadeGlass would have left them with GlassPending::lookups.
