@@ -236,20 +236,23 @@ void ShadeGlassSample(const TileRasterizer& r, const TileSamples& ts, std::size_
   const Environment* env = r.scene.environment.get();
   int c = os.needs_exit ? ts.peel_count[k] : 0;
   const std::int32_t* layer = c ? &ts.peel_tri[k * ts.K] : nullptr;
-  c = ContiguousLayers(r.geo, r.objects, layer, c);
+  if (c > 2) c = ContiguousLayers(r.geo, r.objects, layer, c);  // (2 or fewer: all contiguous)
   bool single = c <= 1;
   if (c == 2) {
     const ScreenTri& et = *r.geo.tris[layer[1]];
     single = et.back_facing && et.object == t.object;
   }
   if (single) {
-    const ScreenTri* et = c == 2 ? r.geo.tris[layer[1]] : nullptr;
-    const SurfacePoint exit = et ? row.planes.Surface(r.scene, r.geo, std::uint32_t(layer[1]),
-                                                      ts.sxf[k], ts.syf[k], 0.0, os.principal)
-                                 : SurfacePoint{};
     const RowGlass to_row{rs.glass, row.tracer, j};
-    rs.glass_pending = ShadeGlass(r.scene, obj, os, sp, et ? &exit : nullptr, view, r.cam.position,
-                                  counters, rs.sh, env ? &to_row : nullptr);
+    if (c == 2) {
+      const SurfacePoint exit = row.planes.Surface(r.scene, r.geo, std::uint32_t(layer[1]),
+                                                   ts.sxf[k], ts.syf[k], 0.0, os.principal);
+      rs.glass_pending = ShadeGlass(r.scene, obj, os, sp, &exit, view, r.cam.position, counters,
+                                    rs.sh, env ? &to_row : nullptr);
+    } else {
+      rs.glass_pending = ShadeGlass(r.scene, obj, os, sp, nullptr, view, r.cam.position, counters,
+                                    rs.sh, env ? &to_row : nullptr);
+    }
     if (rs.glass_pending == GlassPending::lookups)
       for (int i = 0; i < rs.glass.count(); ++i)
         rs.lookup[i] = row.lookups.Add(rs.glass.Map(i, env), rs.glass.Direction(i));
