@@ -23,15 +23,6 @@ using scene::RenderModel;
 
 namespace {
 
-// A channel's ray through the glass: where its lookup starts and along which direction, the
-// direction recorded for the sample (the refracted s', even where the lookup uses r: Procedure
-// 11), and the object's pre-mirrored map when the lookup is in it.
-// (Left uninitialised: every use assigns all four.)
-struct ChannelRay {
-  glm::dvec3 from, dir, recorded;
-  const std::shared_ptr<const Environment>* mirrored;
-};
-
 // A traced lens of spheres: its statuses (LensStatus), the outgoing world direction, and the
 // exit point where a probe reads it.
 struct LensOutcome {
@@ -82,30 +73,6 @@ LensOutcome TraceLensNow(const SampleLens& sl, optics::Model model, bool mirrore
   thickness = lens.d;
   s.lens = glm::vec3(float(lens.d), float(lens.rho1), float(lens.rho2));
   return std::nullopt;
-}
-
-// What a sample's channels leave for its lookups, in both paths: the fallback counted, the
-// transmitted directions and their maps, the recorded direction (the d line's with
-// dispersion), Fresnel's factor and Beer-Lambert over `thickness` (scene::Absorption, as the
-// reference's).
-[[gnu::always_inline]] inline void SettleGlass(const ChannelRay* rays, int channels,
-                                               std::optional<Fallback> failed, double thickness,
-                                               double F, const ObjectSetup& setup,
-                                               const Environment* scene_map, DeferredGlass& dg,
-                                               Shaded& s, TileCounters& counters) {
-  if (failed) {
-    counters.Count(*failed);
-    s.fell_back = true;
-  }
-  dg.channels = channels;
-  for (int ch = 0; ch < channels; ++ch) {
-    dg.transmitted[ch] = glm::vec3(rays[ch].dir);
-    dg.transmitted_in[ch] = rays[ch].mirrored ? rays[ch].mirrored->get() : scene_map;
-  }
-  s.direction = glm::vec3(rays[channels == 3 ? 1 : 0].recorded);
-  dg.F = F;
-  dg.absorbs = setup.absorption.absorbs;
-  if (dg.absorbs) dg.transmittance = setup.absorption.Transmittance(thickness);
 }
 
 // How a channel of a sample with the lattice of lenses goes on.

@@ -5,6 +5,8 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
+#include <optional>
 
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
@@ -34,6 +36,40 @@ struct RowGlass {
   RowTracer& tracer;
   std::uint32_t sample = 0;
 };
+
+// A channel's ray through the glass: where its lookup starts and along which direction, the
+// direction recorded for the sample (the refracted s', even where the lookup uses r: Procedure
+// 11), and the object's pre-mirrored map when the lookup is in it.
+// (Left uninitialised: every use assigns all four.)
+struct ChannelRay {
+  glm::dvec3 from, dir, recorded;
+  const std::shared_ptr<const scene::Environment>* mirrored;
+};
+
+// What a sample's channels leave for its lookups, in every path (ShadeGlass's straight ray,
+// ShadeGlassAlone, FinishRowLens): the fallback counted, the transmitted directions and their maps,
+// the recorded direction (the d line's with dispersion), Fresnel's factor and Beer-Lambert over
+// `thickness` (scene::Absorption, as the reference's).
+[[gnu::always_inline]] inline void SettleGlass(const ChannelRay* rays, int channels,
+                                               std::optional<Fallback> failed, double thickness,
+                                               double F, const ObjectSetup& setup,
+                                               const scene::Environment* scene_map,
+                                               DeferredGlass& dg, Shaded& s,
+                                               TileCounters& counters) {
+  if (failed) {
+    counters.Count(*failed);
+    s.fell_back = true;
+  }
+  dg.channels = channels;
+  for (int ch = 0; ch < channels; ++ch) {
+    dg.transmitted[ch] = glm::vec3(rays[ch].dir);
+    dg.transmitted_in[ch] = rays[ch].mirrored ? rays[ch].mirrored->get() : scene_map;
+  }
+  s.direction = glm::vec3(rays[channels == 3 ? 1 : 0].recorded);
+  dg.F = F;
+  dg.absorbs = setup.absorption.absorbs;
+  if (dg.absorbs) dg.transmittance = setup.absorption.Transmittance(thickness);
+}
 
 // ShadeGlass of a sample that the row does not trace whole, `s` started (out of line: the lens
 // chosen, traced and looked up here).
@@ -77,14 +113,23 @@ inline bool SpheresAlone(const ObjectSetup& setup, const SurfacePoint& in,
   s.normal = glm::vec3(in.normal);
   counters.samples++;
   // The row makes and traces the lens of a sample whose every lookup is at infinity, without
-  // dispersion, where it is the object's lens or the lattice's lens of spheres alone.
-  if (row && !obj.probe && !(g.abbe > 0) && model != scene::RenderModel::none) {
+  // dispersion, where it is the object's lens or the lattice's lens of spheres alone; under
+  // `none` the row makes its lookups of the straight ray.
+  if (row && !obj.probe && !(g.abbe > 0)) {
     const double cos_i = -glm::dot(view, in.normal);
     const glm::dvec3 refl = optics::Reflect(view, in.normal);
     const double nu = double(g.ior);
     const double thickness = g.lens != scene::LensSource::local ? g.object_lens.d
                              : out ? glm::length(out->position - in.position)
                                    : 0.0;
+    if (model == scene::RenderModel::none) {
+      const ChannelRay ray{out ? out->position : in.position, view, view, nullptr};
+      row->lookups.reflected = glm::vec3(refl);
+      const double F = g.fresnel ? optics::FresnelDielectric(cos_i, double(g.ior)) : 0.0;
+      SettleGlass(&ray, 1, std::nullopt, thickness, F, setup, scene.environment.get(), row->lookups,
+                  s, counters);
+      return GlassPending::lookups;
+    }
     if (g.lens != scene::LensSource::local) {
       // The object's lens, the same for its every sample (RowTracer::PutShared).
       const scene::ObjectLens& ol = g.object_lens;
