@@ -40,6 +40,31 @@ struct Hit {
   return h;
 }
 
+// The lens columns (rho1 to oz, in DirectionColumns' order) a chunk of Kernel reads from ray i0
+// on: `c`'s (kStep 1); with kStep 0 entry 0 of them, a lens every ray shares, read stride-0; with
+// kSpread that lens spread once over local columns of kChunk entries instead (GCC 12 does not
+// vectorise the exact loop on stride-0 reads: glass_sphere_lens_nofresnel/exact measures it).
+template <bool kSpread, std::size_t kStep, std::size_t kChunk>
+class LensColumns {
+ public:
+  LensColumns(const DirectionColumns& c, std::size_t n)
+      : in_{c.rho1, c.rho2, c.d,  c.nu, c.nu_out, c.ux, c.uy, c.uz, c.vx,
+            c.vy,   c.vz,   c.nx, c.ny, c.nz,     c.ox, c.oy, c.oz} {
+    if constexpr (kSpread) {
+      for (int k = 0; k < kCount; ++k) std::fill_n(spread_[k], std::min(n, kChunk), in_[k][0]);
+    }
+  }
+  const double* At(int k, std::size_t i0) const {
+    if constexpr (kSpread) return spread_[k];
+    return in_[k] + kStep * i0;
+  }
+
+ private:
+  static constexpr int kCount = 17;
+  const double* in_[kCount];
+  double spread_[kSpread ? kCount : 1][kSpread ? kChunk : 1];
+};
+
 // One model's loop. Every step is TraceWorldDirection's (frame.h), written out on scalars in its
 // order, the conditions as selects: no branch, so the compiler runs it several lanes wide.
 template <Model M, bool kEquivalentMirror = false, bool kShared = false>
@@ -47,47 +72,31 @@ template <Model M, bool kEquivalentMirror = false, bool kShared = false>
   // (A chunk at a time into local columns, copied out after: the outputs then cannot alias the
   // inputs, which spares the vectoriser its run-time alias checks, too many here to make.)
   constexpr std::size_t kChunk = 64;
-  // kShared: one lens, frame and origin for every ray, at index 0 of their columns, read as
-  // stride-0 columns; under exact spread once over a chunk's local columns instead (GCC 12 does
-  // not vectorise the exact loop on stride-0 reads: bench/render_bench's
-  // glass_sphere_lens_nofresnel/exact measures it).
+  // (kShared: one lens, frame and origin for every ray; spread over local columns under exact.)
   constexpr bool kSpread = kShared && M == Model::exact;
   constexpr std::size_t kStep = kShared && !kSpread ? 0 : 1;
-  constexpr int kLensColumns = 17;  // rho1 to oz
-  const double* const lens_in[kLensColumns] = {c.rho1, c.rho2, c.d,  c.nu, c.nu_out, c.ux,
-                                               c.uy,   c.uz,   c.vx, c.vy, c.vz,     c.nx,
-                                               c.ny,   c.nz,   c.ox, c.oy, c.oz};
-  double spread[kSpread ? kLensColumns : 1][kSpread ? kChunk : 1];
-  if constexpr (kSpread) {
-    for (int k = 0; k < kLensColumns; ++k)
-      std::fill_n(spread[k], std::min(n, kChunk), lens_in[k][0]);
-  }
-  // Column k of the lens from ray i0 on.
-  auto lens_col = [&](int k, std::size_t i0) -> const double* {
-    if constexpr (kSpread) return spread[k];
-    return lens_in[k] + kStep * i0;
-  };
+  const LensColumns<kSpread, kStep, kChunk> lens(c, n);
   double out_x[kChunk], out_y[kChunk], out_z[kChunk];
   std::int64_t status[kChunk];
   for (std::size_t i0 = 0; i0 < n; i0 += kChunk) {
     const std::size_t m = std::min(kChunk, n - i0);
-    const double* rho1 = lens_col(0, i0);
-    const double* rho2 = lens_col(1, i0);
-    const double* d = lens_col(2, i0);
-    const double* nu = lens_col(3, i0);
-    const double* nu_out = lens_col(4, i0);
-    const double* ux = lens_col(5, i0);
-    const double* uy = lens_col(6, i0);
-    const double* uz = lens_col(7, i0);
-    const double* vx = lens_col(8, i0);
-    const double* vy = lens_col(9, i0);
-    const double* vz = lens_col(10, i0);
-    const double* nx = lens_col(11, i0);
-    const double* ny = lens_col(12, i0);
-    const double* nz = lens_col(13, i0);
-    const double* ox = lens_col(14, i0);
-    const double* oy = lens_col(15, i0);
-    const double* oz = lens_col(16, i0);
+    const double* rho1 = lens.At(0, i0);
+    const double* rho2 = lens.At(1, i0);
+    const double* d = lens.At(2, i0);
+    const double* nu = lens.At(3, i0);
+    const double* nu_out = lens.At(4, i0);
+    const double* ux = lens.At(5, i0);
+    const double* uy = lens.At(6, i0);
+    const double* uz = lens.At(7, i0);
+    const double* vx = lens.At(8, i0);
+    const double* vy = lens.At(9, i0);
+    const double* vz = lens.At(10, i0);
+    const double* nx = lens.At(11, i0);
+    const double* ny = lens.At(12, i0);
+    const double* nz = lens.At(13, i0);
+    const double* ox = lens.At(14, i0);
+    const double* oy = lens.At(15, i0);
+    const double* oz = lens.At(16, i0);
     const double* wx = c.wx + i0;
     const double* wy = c.wy + i0;
     const double* wz = c.wz + i0;
