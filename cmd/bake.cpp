@@ -164,7 +164,7 @@ int RunBake(const BakeOptions& opt) {
 
 Runner SetupBake(CLI::App& sub) {
   auto opt = std::make_shared<BakeOptions>();
-  sub.add_option("SCENE", opt->scene, kSceneHelp)->required()->check(CLI::ExistingFile);
+  sub.add_option("SCENE", opt->scene, kSceneHelp)->required();
   AddGltfOptions(sub, &opt->gltf);
   sub.add_option("-o,--output", opt->output,
                  "Output folder, made if missing (default: the scene's render.bake)")

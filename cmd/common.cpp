@@ -46,6 +46,11 @@ int Fail(std::string_view command, std::string_view message) {
   return kExitFailure;
 }
 
+int FailUsage(std::string_view command, std::string_view message) {
+  Fail(command, message);
+  return kExitUsage;
+}
+
 void Warn(std::string_view command, std::string_view message) {
   std::cerr << "lensmap WARNING: " << command << " : " << message << std::endl;
 }
@@ -54,17 +59,94 @@ bool StderrIsTerminal() {
   return isatty(STDERR_FILENO) == 1;
 }
 
-bool ParseSize(const std::string& text, int& width, int& height) {
+double LongRunSeconds() {
+  const char* env = std::getenv("LENSMAP_LONG_RUN_SECONDS");
+  if (env && *env) {
+    char* end = nullptr;
+    const double s = std::strtod(env, &end);
+    if (*end == 0 && s >= 0 && std::isfinite(s)) return s;
+  }
+  return kDefaultLongRunSeconds;
+}
+
+std::string DurationText(double seconds) {
+  char text[64];
+  if (seconds < 120)
+    std::snprintf(text, sizeof text, "%.3g s", seconds);
+  else if (seconds < 7200)
+    std::snprintf(text, sizeof text, "%.1f minutes", seconds / 60);
+  else
+    std::snprintf(text, sizeof text, "%.1f hours", seconds / 3600);
+  return text;
+}
+
+void WarnIfLong(std::string_view command, const std::string& what,
+                const render::RunEstimate& estimate, scene::RenderModel model,
+                const std::string& detail) {
+  const double limit = LongRunSeconds();
+  if (!(estimate.seconds > limit)) return;
+  char samples[32], cost[32];
+  std::snprintf(samples, sizeof samples, "%.3g", estimate.samples);
+  std::snprintf(cost, sizeof cost, "%.0f ns",
+                estimate.seconds * estimate.threads / estimate.samples * 1e9);
+  Warn(command, what + ": " + samples + " samples (" + detail + "), estimated " +
+                    DurationText(estimate.seconds) + " on " + std::to_string(estimate.threads) +
+                    (estimate.threads == 1 ? " thread" : " threads") + " at about " + cost +
+                    " a sample (" + std::string(scene::ModelName(model)) +
+                    "); fewer samples (--spp, --size, --region) shorten it (this warning: "
+                    "estimates over " +
+                    DurationText(limit) + ", LENSMAP_LONG_RUN_SECONDS)");
+}
+
+bool ParseSize(const std::string& text, long long max, int& width, int& height, std::string* error,
+               const std::string& form, const std::string& names) {
+  // Digits only (no sign, no spaces), at most 18 of them: the value fits in 64 bits.
+  auto whole = [](const std::string& s, long long& v) {
+    if (s.empty() || s.size() > 18 || s.find_first_not_of("0123456789") != std::string::npos)
+      return false;
+    v = std::stoll(s);
+    return true;
+  };
   const auto x = text.find('x');
-  if (x == std::string::npos) return false;
-  try {
-    std::size_t a = 0, b = 0;
-    width = std::stoi(text.substr(0, x), &a);
-    height = std::stoi(text.substr(x + 1), &b);
-    return a == x && b == text.size() - x - 1 && width > 0 && height > 0;
-  } catch (const std::exception&) {
+  long long w = 0, h = 0;
+  if (x == std::string::npos || !whole(text.substr(0, x), w) || !whole(text.substr(x + 1), h)) {
+    *error = "expected " + form + " (two whole numbers), got '" + text + "'";
     return false;
   }
+  if (w < 1 || h < 1) {
+    *error = names + " must be at least 1, got " + text;
+    return false;
+  }
+  if (w > max || h > max) {
+    *error = names + " must be at most " + std::to_string(max) + ", got " + text;
+    return false;
+  }
+  width = int(w);
+  height = int(h);
+  return true;
+}
+
+bool CheckRegion(const std::vector<int>& region, int width, int height, std::string* error) {
+  if (region.size() != 4) {
+    *error = "expected X0,Y0,X1,Y1 (four whole numbers)";
+    return false;
+  }
+  const std::int64_t x0 = region[0], y0 = region[1], x1 = region[2], y1 = region[3];
+  const std::string text = std::to_string(x0) + "," + std::to_string(y0) + "," +
+                           std::to_string(x1) + "," + std::to_string(y1);
+  const std::string image = std::to_string(width) + "x" + std::to_string(height);
+  const auto outside = [](std::int64_t v, int side) { return v < 0 || v > side; };
+  if (outside(x0, width) || outside(x1, width) || outside(y0, height) || outside(y1, height)) {
+    *error = text + " is outside the image " + image +
+             " (0 <= X0 < X1 <= " + std::to_string(width) +
+             ", 0 <= Y0 < Y1 <= " + std::to_string(height) + ")";
+    return false;
+  }
+  if (x1 - x0 <= 0 || y1 - y0 <= 0) {
+    *error = text + " is empty (X1 must exceed X0 and Y1 Y0)";
+    return false;
+  }
+  return true;
 }
 
 bool MemoryLimit(const std::string& option, std::uint64_t& bytes, std::string* error) {

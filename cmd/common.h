@@ -19,6 +19,7 @@
 #include "io/image.h"
 #include "nearfield/bake.h"
 #include "render/renderer.h"
+#include "render/run_estimate.h"
 #include "scenefile/scene_file.h"
 
 namespace lensmap::cli {
@@ -44,14 +45,36 @@ Runner SetupFarm(CLI::App& sub);
 
 // Prints `lensmap ERROR: <command> : <message>` on stderr and returns kExitFailure.
 int Fail(std::string_view command, std::string_view message);
+// The same for a bad command line: returns kExitUsage.
+int FailUsage(std::string_view command, std::string_view message);
 // Prints `lensmap WARNING: <command> : <message>` on stderr.
 void Warn(std::string_view command, std::string_view message);
 
 // True when stderr is a terminal (progress bars only then).
 bool StderrIsTerminal();
 
-// Parses "WxH" (positive whole numbers); false when malformed.
-bool ParseSize(const std::string& text, int& width, int& height);
+// Long work: the estimated wall time above which a command warns before it starts, in seconds
+// (LENSMAP_LONG_RUN_SECONDS when set to a number >= 0, else 60).
+inline constexpr double kDefaultLongRunSeconds = 60;
+double LongRunSeconds();
+// "12.3 minutes", "45 s", "2.1 hours".
+std::string DurationText(double seconds);
+// Warns `command`'s `what` (the scene) when `estimate` is over LongRunSeconds(): the samples,
+// where they come from (`detail`: "640x360 pixels x 16384 spp"), the estimated time and how.
+void WarnIfLong(std::string_view command, const std::string& what,
+                const render::RunEstimate& estimate, scene::RenderModel model,
+                const std::string& detail);
+
+// Parses "WxH", each a whole number in 1..max (read in 64 bits: no overflow); false with what
+// is wrong in *error ("expected WxH (two whole numbers)" when malformed, "width and height
+// must be at least 1", "... at most 32768"; `form` and `names` say what the two are).
+bool ParseSize(const std::string& text, long long max, int& width, int& height, std::string* error,
+               const std::string& form = "WxH", const std::string& names = "width and height");
+
+// Checks a pixel window X0,Y0,X1,Y1 (exclusive) of a `width` x `height` image in 64 bits
+// before a render::Region is made of it: four values, 0 <= X0 < X1 <= width, the same in y.
+// False with what is wrong in *error.
+bool CheckRegion(const std::vector<int>& region, int width, int height, std::string* error);
 
 // The memory budget of a command: `option` (--memory-limit) when given, else the
 // LENSMAP_MEMORY_LIMIT environment variable when set, else kDefaultMemoryLimit. False with a

@@ -62,7 +62,7 @@ std::optional<compare::Part> ParsePartOption(const std::string& text) {
 
 // The options of lensmap compare, into opt.
 void AddCompareOptions(CLI::App& sub, CompareOptions* opt) {
-  sub.add_option("SCENE", opt->scene, kSceneHelp)->required()->check(CLI::ExistingFile);
+  sub.add_option("SCENE", opt->scene, kSceneHelp)->required();
   AddGltfOptions(sub, &opt->gltf);
   for (const std::string& m : CliModelNames(false))
     opt->models += (opt->models.empty() ? "" : ",") + m;
@@ -111,13 +111,13 @@ int ParseModelsOption(const CompareOptions& opt, std::vector<std::string>& names
     if (name.empty()) continue;
     auto m = scene::ParseModelName(name);
     if (!m || *m == scene::RenderModel::raytrace)
-      return Fail(kCmd, "--models: unknown model \"" + name + "\" (expected " +
-                            NameList(CliModelNames(false)) + ")");
+      return FailUsage(kCmd, "--models: unknown model \"" + name + "\" (expected " +
+                                 NameList(CliModelNames(false)) + ")");
     if (std::find(names.begin(), names.end(), name) != names.end()) continue;
     names.push_back(name);
     models.push_back(*m);
   }
-  if (models.empty()) return Fail(kCmd, "--models: no model given");
+  if (models.empty()) return FailUsage(kCmd, "--models: no model given");
   return kExitOk;
 }
 
@@ -235,8 +235,9 @@ int RunCompare(const CompareOptions& opt) {
   std::vector<scene::RenderModel> models;
   if (const int code = ParseModelsOption(opt, names, models); code != kExitOk) return code;
   int w = 0, h = 0;
-  if (!opt.size.empty() && !ParseSize(opt.size, w, h))
-    return Fail(kCmd, "--size " + opt.size + ": expected WxH, e.g. 160x120");
+  if (std::string error;
+      !opt.size.empty() && !ParseSize(opt.size, render::kMaxImageSide, w, h, &error))
+    return FailUsage(kCmd, "--size: " + error + ", e.g. 160x120");
   const fs::path dir = !opt.output.empty()
                            ? fs::path(opt.output)
                            : fs::path("compare-" + fs::path(opt.scene).stem().string());

@@ -128,20 +128,21 @@ int ParseRequest(const CubemapOptions& opt, Request& r) {
   // Options that need no file.
   if (!opt.in_layout.empty()) {
     Expected<Layout> l = envmap::ParseLayout(opt.in_layout);
-    if (!l) return Fail(kCommand, "--in-layout: " + l.error().message);
+    if (!l) return FailUsage(kCommand, "--in-layout: " + l.error().message);
     r.in_layout = *l;
   }
   if (!opt.out_layout.empty()) {
     Expected<Layout> l = envmap::ParseLayout(opt.out_layout);
-    if (!l) return Fail(kCommand, "--out-layout: " + l.error().message);
+    if (!l) return FailUsage(kCommand, "--out-layout: " + l.error().message);
     r.out_layout = *l;
   }
   Expected<envmap::Filter> filter = envmap::ParseFilter(opt.filter);
-  if (!filter) return Fail(kCommand, "--filter: " + filter.error().message);
+  if (!filter) return FailUsage(kCommand, "--filter: " + filter.error().message);
   r.filter = *filter;
   Expected<envmap::LatLongConvention> convention =
       envmap::ParseLatLongConvention(opt.latlong_convention);
-  if (!convention) return Fail(kCommand, "--latlong-convention: " + convention.error().message);
+  if (!convention)
+    return FailUsage(kCommand, "--latlong-convention: " + convention.error().message);
   r.convention = *convention;
 
   // The lookup matrix: M = M_1 M_2 ... M_k.
@@ -150,7 +151,7 @@ int ParseRequest(const CubemapOptions& opt, Request& r) {
     Expected<glm::dmat3> mi = op.kind == CubemapOp::Kind::rotate
                                   ? envmap::RotationMatrix(op.axis, op.degrees)
                                   : envmap::MirrorMatrix(op.axis);
-    if (!mi) return Fail(kCommand, op.text + ": " + mi.error().message);
+    if (!mi) return FailUsage(kCommand, op.text + ": " + mi.error().message);
     m = m * (op.kind == CubemapOp::Kind::rotate ? glm::transpose(*mi) : *mi);
   }
 
@@ -158,12 +159,13 @@ int ParseRequest(const CubemapOptions& opt, Request& r) {
   const std::optional<Layout>& out_layout = r.out_layout;
   const bool out_pattern = r.out_pattern = envmap::HasFacePattern(opt.output);
   if (out_layout && (*out_layout == Layout::faces) != out_pattern) {
-    return Fail(kCommand, "-o '" + opt.output + "': " +
-                              (out_pattern ? "a path with {face} is for --out-layout faces, not " +
-                                                 std::string(envmap::ToString(*out_layout))
-                                           : std::string("--out-layout faces needs an output "
-                                                         "path holding {face}, e.g. "
-                                                         "env_{face}.exr")));
+    return FailUsage(kCommand,
+                     "-o '" + opt.output + "': " +
+                         (out_pattern ? "a path with {face} is for --out-layout faces, not " +
+                                            std::string(envmap::ToString(*out_layout))
+                                      : std::string("--out-layout faces needs an output "
+                                                    "path holding {face}, e.g. "
+                                                    "env_{face}.exr")));
   }
   if (Status st = io::CheckOutputs(PathsOf(opt.output), PathsOf(opt.input)); !st)
     return Fail(kCommand, st.error().message);

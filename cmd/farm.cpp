@@ -191,10 +191,10 @@ int RunFarm(const FarmOptions& opt) {
   }
   Plan p;
   p.range = *range;
-  if (!opt.regions.empty() && !ParseSize(opt.regions, p.columns, p.rows)) {
-    Fail(kCommand, "--regions " + opt.regions + ": expected COLUMNSxROWS, e.g. 2x2");
-    return kExitUsage;
-  }
+  if (std::string error;
+      !opt.regions.empty() && !ParseSize(opt.regions, render::kMaxImageSide, p.columns, p.rows,
+                                         &error, "COLUMNSxROWS", "columns and rows"))
+    return FailUsage(kCommand, "--regions: " + error + ", e.g. 2x2");
   if (opt.submit && !OnPath("sbatch"))
     return Fail(kCommand,
                 "--submit needs Slurm: sbatch is not on PATH (install slurm-client, "
@@ -205,9 +205,9 @@ int RunFarm(const FarmOptions& opt) {
   p.width = sc.scene.camera.width;
   p.height = sc.scene.camera.height;
   if (p.columns > p.width || p.rows > p.height)
-    return Fail(kCommand, "--regions " + opt.regions + ": more regions than the " +
-                              std::to_string(p.width) + "x" + std::to_string(p.height) +
-                              " image has pixels across");
+    return FailUsage(kCommand, "--regions " + opt.regions + ": more regions than the " +
+                                   std::to_string(p.width) + "x" + std::to_string(p.height) +
+                                   " image has pixels across");
   p.bake = sc.render.model != scene::RenderModel::raytrace;
   std::error_code ec;
   p.lensmap = SelfPath();
@@ -302,7 +302,7 @@ Runner SetupFarm(CLI::App& sub) {
   sub.require_subcommand(1);
   CLI::App* slurm = sub.add_subcommand(
       "slurm", "Write (or submit) an sbatch script rendering a frame sequence on Slurm");
-  slurm->add_option("SCENE", opt->scene, kSceneHelp)->required()->check(CLI::ExistingFile);
+  slurm->add_option("SCENE", opt->scene, kSceneHelp)->required();
   AddGltfOptions(*slurm, &opt->gltf);
   slurm
       ->add_option("--fps", opt->gltf.fps,

@@ -188,8 +188,8 @@ int RunFit(const FitOptions& opt) {
   const auto start = std::chrono::steady_clock::now();
   std::optional<glm::dvec3> axis;
   if (!ParseAxis(opt.axis, axis))
-    return Fail("fit", "--axis " + opt.axis +
-                           ": expected 'auto' or three finite numbers X,Y,Z, not all zero");
+    return FailUsage("fit", "--axis " + opt.axis +
+                                ": expected 'auto' or three finite numbers X,Y,Z, not all zero");
   std::vector<std::string> warnings;
   // The outputs, one transaction written at the end: a failing fit leaves no file.
   std::vector<std::filesystem::path> outputs;

@@ -9,6 +9,8 @@
 #include <map>
 
 #include "common.h"
+#include "help.h"
+#include "usage.h"
 
 namespace {
 
@@ -42,10 +44,13 @@ int Main(int argc, char** argv) {
   CLI::App app{"lensmap: refraction through glass as cheap as a reflection lookup"};
   app.set_version_flag("--version", std::string("lensmap ") + LENSMAP_VERSION);
   app.require_subcommand(1);
+  app.formatter(lensmap::cli::HelpFormatter());
+  lensmap::cli::PrepareHelp(app);
   std::map<const CLI::App*, lensmap::cli::Runner> runners;
   for (const Entry& e : kSubcommands) {
     CLI::App* sub = app.add_subcommand(e.name, e.description);
     runners[sub] = e.setup(*sub);
+    lensmap::cli::ArrangeHelp(*sub, e.name);
   }
   try {
     app.parse(argc, argv);
@@ -56,8 +61,7 @@ int Main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    app.exit(e);
-    return lensmap::cli::kExitUsage;
+    return lensmap::cli::ReportParseError(app, e, argc, argv);
   }
   for (const auto& [sub, run] : runners) {
     if (sub->parsed()) {

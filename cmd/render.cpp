@@ -185,6 +185,7 @@ int PrepareForRender(const RenderOptions& opt, const render::RenderSettings& rs,
 struct FrameJob {
   std::optional<long> frame;  // none: a render without --frames / --frame
   std::string output, preview;
+  std::size_t index = 0, count = 0;  // of a sequence: "frame 3/49" among the frames rendered
 };
 
 // Renders one frame of `p`'s scene and writes its outputs (and its JSON line with --json, with
@@ -196,7 +197,11 @@ int RenderFrame(const RenderOptions& opt, render::RenderSettings rs, const Prepa
   const scenefile::SceneFile& sc = p.file;
   const std::string where =
       opt.scene + (job.frame ? ": frame " + std::to_string(*job.frame) : std::string());
-  ProgressBar progress(!opt.quiet && (opt.progress || StderrIsTerminal()), "tiles");
+  ProgressBar progress(!opt.quiet && (opt.progress || StderrIsTerminal()),
+                       job.count
+                           ? "tiles, frame " + std::to_string(job.index) + "/" +
+                                 std::to_string(job.count) + " (" + std::to_string(*job.frame) + ")"
+                           : "tiles");
   rs.progress = [&progress](int done, int total) {
     progress.Update(std::size_t(done), std::size_t(total));
   };
@@ -324,7 +329,7 @@ int RenderFrame(const RenderOptions& opt, render::RenderSettings rs, const Prepa
 
 // The options of lensmap render, into opt.
 void AddRenderOptions(CLI::App& sub, RenderOptions* opt) {
-  sub.add_option("SCENE", opt->scene, kSceneHelp)->required()->check(CLI::ExistingFile);
+  sub.add_option("SCENE", opt->scene, kSceneHelp)->required();
   AddGltfOptions(sub, &opt->gltf);
   sub.add_option("-o,--output", opt->output, "Output EXR (default: the scene's render.output)");
   sub.add_option("--spp", opt->spp, "Samples per pixel")->check(CLI::Range(1, render::kMaxSpp));
@@ -422,8 +427,8 @@ int RenderSettingsOf(const RenderOptions& opt, std::uint64_t budget, scenefile::
                      render::RenderSettings& rs) {
   if (!opt.size.empty()) {
     int w, h;
-    if (!ParseSize(opt.size, w, h))
-      return Fail("render", "--size " + opt.size + ": expected WxH, e.g. 1920x1080");
+    if (std::string error; !ParseSize(opt.size, render::kMaxImageSide, w, h, &error))
+      return FailUsage("render", "--size: " + error + ", e.g. 1920x1080");
     sc.scene.camera.width = w;
     sc.scene.camera.height = h;
   }
@@ -431,8 +436,12 @@ int RenderSettingsOf(const RenderOptions& opt, std::uint64_t budget, scenefile::
   rs.tile = opt.tile > 0 ? opt.tile : sc.render.tile;
   rs.threads = opt.threads;
   rs.layers = opt.layers > 0 ? opt.layers : sc.render.layers;
-  if (opt.region.size() == 4)
+  if (!opt.region.empty()) {
+    if (std::string error;
+        !CheckRegion(opt.region, sc.scene.camera.width, sc.scene.camera.height, &error))
+      return FailUsage("render", "--region: " + error);
     rs.region = render::Region{opt.region[0], opt.region[1], opt.region[2], opt.region[3]};
+  }
   std::vector<std::string> aovs = !opt.aovs.empty() ? opt.aovs : sc.render.aovs;
   for (const std::string& a : aovs) {
     rs.aov_depth |= a == "depth";
@@ -453,6 +462,19 @@ int RenderSettingsOf(const RenderOptions& opt, std::uint64_t budget, scenefile::
     return Fail("render", opt.scene + ": " + st.error().message +
                               " (--memory-limit SIZE or LENSMAP_MEMORY_LIMIT raises it)");
   return kExitOk;
+}
+
+// Long work announced: `frames` renders of `camera` (a sequence when `sequence`), their
+// samples and an estimated time, when it is over LongRunSeconds().
+void WarnIfLongRender(const RenderOptions& opt, const render::RenderSettings& rs,
+                      const scene::Camera& camera, long long frames, bool sequence) {
+  const render::Region window =
+      rs.region.value_or(render::Region{0, 0, camera.width, camera.height});
+  WarnIfLong("render", opt.scene, render::EstimateRun(rs, camera, frames, opt.fresnel_split),
+             rs.model,
+             std::to_string(window.width()) + "x" + std::to_string(window.height()) + " pixels x " +
+                 std::to_string(rs.spp) + " spp" +
+                 (sequence ? " x " + std::to_string(frames) + " frames" : ""));
 }
 
 // Prepares and renders the frames of `jobs` (the ones whose outputs are there already left out
@@ -477,6 +499,8 @@ int RenderJobs(const RenderOptions& opt, const render::RenderSettings& rs, scene
                    IsCompleteExr(job.output, base.width, base.height, region) &&
                    (job.preview.empty() || std::filesystem::exists(job.preview)));
   }
+  const long long to_render = std::count(skip.begin(), skip.end(), false);
+  WarnIfLongRender(opt, rs, base, to_render, frames);
   // The view-independent work, once per set of camera sides (builder::CameraSides; one for
   // nearly every path): the glass pass and the near field. The bake folder was baked with
   // the scene's own camera: read for the frames on its sides.
@@ -492,6 +516,11 @@ int RenderJobs(const RenderOptions& opt, const render::RenderSettings& rs, scene
   double preprocess_seconds = 0;
   int rendered = 0, skipped = 0;
   for (std::size_t i = 0; i < jobs.size(); ++i) {
+    FrameJob job = jobs[i];
+    if (frames) {
+      job.index = std::size_t(rendered + 1);
+      job.count = std::size_t(to_render);
+    }
     if (skip[i]) {
       ++skipped;
       if (opt.json) {
@@ -529,7 +558,7 @@ int RenderJobs(const RenderOptions& opt, const render::RenderSettings& rs, scene
     }
     Prepared& p = it->second;
     p.file.scene.camera = cameras[i];
-    if (int code = RenderFrame(opt, rs, p, bake_dir, jobs[i], rendered == 0 ? &timings : nullptr,
+    if (int code = RenderFrame(opt, rs, p, bake_dir, job, rendered == 0 ? &timings : nullptr,
                                just_prepared ? &p : nullptr);
         code != 0)
       return code;

@@ -18,6 +18,8 @@ struct StabilityOptions {
   std::uint64_t seed = optics::kStabilitySeed;
   int threads = 0;
   std::size_t random_rays = optics::kStabilityRandomRays;
+  bool quiet = false;
+  bool progress = false;
 };
 
 nlohmann::json RowJson(const optics::StabilityRow& r) {
@@ -58,6 +60,8 @@ Runner SetupStability(CLI::App& sub) {
                  "Worker threads (0 = all cores); the report does not "
                  "depend on it")
       ->check(CLI::NonNegativeNumber);
+  sub.add_flag("--quiet", opt->quiet, "No progress bar");
+  sub.add_flag("--progress", opt->progress, "Show the progress bar even when stderr is a pipe");
   sub.footer(
       "Every case runs under every model in float and double, against the same model in long\n"
       "double on the same inputs. Error = max(|dir - dir_ref|, |origin - origin_ref| / scale).\n"
@@ -70,9 +74,12 @@ Runner SetupStability(CLI::App& sub) {
       std::erase_if(cases, [&](const optics::StabilityCase& c) {
         return c.name.find(opt->filter) == std::string::npos;
       });
-      if (cases.empty()) return Fail("stability", "--case " + opt->filter + ": no such case");
+      if (cases.empty()) return FailUsage("stability", "--case " + opt->filter + ": no such case");
     }
-    const optics::StabilityReport report = optics::RunStability(cases, opt->threads);
+    ProgressBar bar(!opt->quiet && (opt->progress || StderrIsTerminal()), "cases");
+    const optics::StabilityReport report = optics::RunStability(
+        cases, opt->threads,
+        [&bar](std::size_t done, std::size_t total) { bar.Update(done, total); });
     if (opt->json) {
       nlohmann::json j;
       j["cases"] = nlohmann::json::array();

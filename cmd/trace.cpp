@@ -147,7 +147,8 @@ int RunTrace(const TraceOptions& opt, const LensSpec& spec, Model model, std::is
         optics::Vec3<T>(T(spec.axis[0]), T(spec.axis[1]), T(spec.axis[2])),
         vx.empty() ? optics::Vec3<T>(0) : optics::Vec3<T>(T(vx[0]), T(vx[1]), T(vx[2])));
     if (!frame)
-      return Fail("trace", spec.axis_source + ": the optical axis must be a non-zero vector");
+      return (spec.axis_source == "--axis" ? FailUsage : Fail)(
+          "trace", spec.axis_source + ": the optical axis must be a non-zero vector");
   }
   std::string line;
   long line_no = 0;
@@ -198,8 +199,7 @@ Runner SetupTrace(CLI::App& sub) {
       ->delimiter(',')
       ->expected(4);
   sub.add_option("--lens-file", opt->lens_file,
-                 "Read the lens from JSON (a `lensmap fit` summary or {rho1,rho2,d,nu})")
-      ->check(CLI::ExistingFile);
+                 "Read the lens from JSON (a `lensmap fit` summary or {rho1,rho2,d,nu})");
   sub.add_option("--model", opt->model, "Refraction model")
       ->check(CLI::IsMember(CliModelNames(false)))
       ->capture_default_str();
@@ -227,7 +227,8 @@ Runner SetupTrace(CLI::App& sub) {
   return [opt]() -> int {
     LensSpec spec;
     if (!opt->lens_file.empty()) {
-      if (!opt->lens.empty()) return Fail("trace", "give either --lens or --lens-file, not both");
+      if (!opt->lens.empty())
+        return FailUsage("trace", "give either --lens or --lens-file, not both");
       std::string error;
       if (!ReadLensFile(opt->lens_file, spec, error)) return Fail("trace", error);
     } else if (opt->lens.size() == 4) {
@@ -236,7 +237,7 @@ Runner SetupTrace(CLI::App& sub) {
       spec.d = opt->lens[2];
       spec.nu = opt->lens[3];
     } else {
-      return Fail("trace", "--lens RHO1,RHO2,D,NU or --lens-file FILE is required");
+      return FailUsage("trace", "--lens RHO1,RHO2,D,NU or --lens-file FILE is required");
     }
     auto vec = [](const std::string& text) {
       const glm::dvec3 v = *ParseVec3(text);
@@ -248,19 +249,22 @@ Runner SetupTrace(CLI::App& sub) {
     }
     if (!opt->vertex.empty()) spec.vertex = vec(opt->vertex);
     if (!spec.vertex.empty() && spec.axis.empty())
-      return Fail("trace", "--vertex needs --axis (world-frame rays)");
+      return FailUsage("trace", "--vertex needs --axis (world-frame rays)");
     // (Numbers from a lens file are finite: JSON has no others.)
     if (!FiniteAll({spec.rho1, spec.rho2, spec.d, spec.nu}))
-      return Fail("trace", "--lens RHO1,RHO2,D,NU: the lens parameters must be finite numbers");
+      return FailUsage("trace",
+                       "--lens RHO1,RHO2,D,NU: the lens parameters must be finite numbers");
+    // (A bad lens of --lens is a bad command line, of --lens-file bad input.)
+    const auto fail_lens = spec.file.empty() ? FailUsage : Fail;
     if (!(spec.nu > 0))
-      return Fail("trace",
-                  LensError(spec, "nu", "the lens index NU must be > 0, got " + Number(spec.nu)));
+      return fail_lens(
+          "trace", LensError(spec, "nu", "the lens index NU must be > 0, got " + Number(spec.nu)));
     if (!(spec.d >= 0))
-      return Fail("trace",
-                  LensError(spec, "d", "the thickness D must be >= 0, got " + Number(spec.d)));
+      return fail_lens("trace",
+                       LensError(spec, "d", "the thickness D must be >= 0, got " + Number(spec.d)));
     if (!(opt->outside_index > 0) || !std::isfinite(opt->outside_index))
-      return Fail("trace", "--outside-index: must be a finite number > 0, got " +
-                               Number(opt->outside_index));
+      return FailUsage("trace", "--outside-index: must be a finite number > 0, got " +
+                                    Number(opt->outside_index));
     const Model model = *optics::ModelFromString(opt->model);
 
     std::ifstream file;

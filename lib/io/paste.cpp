@@ -1,6 +1,7 @@
 #include "io/paste.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <vector>
 
 #include "core/text.h"
@@ -38,8 +39,9 @@ Expected<Image> PasteImages(std::span<const Image> parts, std::span<const std::s
     if (p.source_type != first.source_type)
       return Error{name + ": pixel type " + std::string(PixelTypeName(p.source_type)) + ", " +
                    Quote(names[0]) + " has " + std::string(PixelTypeName(first.source_type))};
-    if (p.x < 0 || p.y < 0 || p.x + p.width > w || p.y + p.height > h || p.width <= 0 ||
-        p.height <= 0)
+    // (In 64 bits: a file's window may hold any int.)
+    if (p.x < 0 || p.y < 0 || std::int64_t{p.x} + p.width > w || std::int64_t{p.y} + p.height > h ||
+        p.width <= 0 || p.height <= 0)
       return Error{name + ": its window " + WindowText(p) + " is empty or outside the image"};
   }
   Image out = MakeImage(w, h, first.channels);

@@ -649,11 +649,15 @@ void RunCase(const StabilityCase& c, unsigned threads, StabilityReport& report) 
 
 }  // namespace
 
-StabilityReport RunStability(const std::vector<StabilityCase>& cases, int threads) {
+StabilityReport RunStability(const std::vector<StabilityCase>& cases, int threads,
+                             const std::function<void(std::size_t, std::size_t)>& progress) {
   StabilityReport report;
   const unsigned n =
       threads > 0 ? unsigned(threads) : std::max(1u, std::thread::hardware_concurrency());
-  for (const StabilityCase& c : cases) RunCase(c, n, report);
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    RunCase(cases[i], n, report);
+    if (progress) progress(i + 1, cases.size());
+  }
   return report;
 }
 

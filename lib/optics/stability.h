@@ -107,7 +107,9 @@ inline constexpr double kExactDoubleBound = 1e-13;
 
 // Runs every case under every model in float and double, on `threads` threads (0 = all cores;
 // the report does not depend on it). The report fails when any output is non-finite or the
-// exact model in double exceeds kExactDoubleBound.
-StabilityReport RunStability(const std::vector<StabilityCase>& cases, int threads = 0);
+// exact model in double exceeds kExactDoubleBound. `progress`, when given, is called after each
+// case (cases done, cases in all).
+StabilityReport RunStability(const std::vector<StabilityCase>& cases, int threads = 0,
+                             const std::function<void(std::size_t, std::size_t)>& progress = {});
 
 }  // namespace lensmap::optics

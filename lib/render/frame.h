@@ -22,11 +22,14 @@
 
 namespace lensmap::render {
 
-// A pixel window [x0, x1) x [y0, y1) of the full image.
+// A pixel window [x0, x1) x [y0, y1) of the full image. (The sizes are taken in 64 bits: no
+// overflow for any corners; CheckSettings refuses a window whose size is not a positive int.)
 struct Region {
   int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
-  int width() const { return x1 - x0; }
-  int height() const { return y1 - y0; }
+  std::int64_t Width64() const { return std::int64_t{x1} - x0; }
+  std::int64_t Height64() const { return std::int64_t{y1} - y0; }
+  int width() const { return static_cast<int>(Width64()); }
+  int height() const { return static_cast<int>(Height64()); }
 };
 
 struct RenderSettings {

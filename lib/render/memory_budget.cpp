@@ -11,8 +11,8 @@ namespace lensmap::render {
 std::uint64_t EstimateFrameBytes(const RenderSettings& settings, const scene::Camera& camera,
                                  bool peels) {
   const Region region = settings.region.value_or(Region{0, 0, camera.width, camera.height});
-  const std::uint64_t w = std::uint64_t(std::max(0, region.width()));
-  const std::uint64_t h = std::uint64_t(std::max(0, region.height()));
+  const std::uint64_t w = std::uint64_t(std::max<std::int64_t>(0, region.Width64()));
+  const std::uint64_t h = std::uint64_t(std::max<std::int64_t>(0, region.Height64()));
   const std::uint64_t pixels = w * h;
   std::uint64_t bytes = pixels * FrameChannels(settings).size() * sizeof(float);
   if (settings.record_directions) bytes += pixels * sizeof(glm::vec3);

@@ -30,7 +30,7 @@ Expected<View> CheckSettings(const scene::Scene& scene, const RenderSettings& se
   if (settings.layers == 1) return Error{"layers: 1 keeps no exit surface; use 2 or more"};
   const Region region = settings.region.value_or(Region{0, 0, cam->width, cam->height});
   if (region.x0 < 0 || region.y0 < 0 || region.x1 > cam->width || region.y1 > cam->height ||
-      region.width() <= 0 || region.height() <= 0)
+      region.Width64() <= 0 || region.Height64() <= 0)
     return Error{"region: " + std::to_string(region.x0) + "," + std::to_string(region.y0) + "," +
                  std::to_string(region.x1) + "," + std::to_string(region.y1) +
                  " is empty or outside the image " + std::to_string(cam->width) + "x" +

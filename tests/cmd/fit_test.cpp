@@ -152,7 +152,7 @@ TEST(CliFit, AxisOptions) {
   EXPECT_EQ(j["lens"]["automatic_axis"], false);
   for (const char* bad : {"1,2", "0,0,0", "x,y,z", "1,2,3,4", "nan,0,1"}) {
     r = RunLensmap("fit " + Q(lens) + " --no-cache --axis " + bad);
-    EXPECT_EQ(r.exit_code, 1) << bad;
+    EXPECT_EQ(r.exit_code, 2) << bad;  // a bad command line
     EXPECT_NE(r.err.find("lensmap ERROR: fit : --axis"), std::string::npos) << r.err;
   }
   // An axis that misses the object (through the hole of a torus).

@@ -86,7 +86,7 @@ TEST(CliInput, TraceLensMessagesNameTheirSource) {
   {
     test::TempDir dir;
     auto r = RunLensmap("trace --lens 1,-1,2,0", kRay + "\n");
-    EXPECT_EQ(r.exit_code, 1);
+    EXPECT_EQ(r.exit_code, 2);  // the command line's lens; the lens file's below is bad input
     EXPECT_TRUE(Contains(r.err, "--lens RHO1,RHO2,D,NU: the lens index NU must be > 0, got 0"))
         << r.err;
     // A lens file's values are located in it.

@@ -268,9 +268,9 @@ TEST(CliRender, RegionsPasteIntoTheFullFrame) {
   EXPECT_EQ(
       std::memcmp(full.pixels.data() + 30 * row, bottom.pixels.data(), 24 * row * sizeof(float)),
       0);
-  // A region outside the image is refused and writes nothing.
+  // A region outside the image is refused (a bad command line) and writes nothing.
   const auto r = RunLensmap(base + "-o " + Q(dir / "bad.exr") + " --region 0,0,97,54");
-  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("region"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "bad.exr"));
 }
@@ -316,11 +316,13 @@ TEST(CliRender, AovsAndPreview) {
 
 TEST(CliRender, BadCommandLines) {
   test::TempDir dir;
+  // A malformed --size is a bad command line (2); a missing scene file bad input (1), as a
+  // missing mesh for fit.
   auto r = RunLensmap("render " + Q(kDemo) + " -o " + Q(dir / "x.exr") + " --size 64by36");
-  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("expected WxH"), std::string::npos);
   EXPECT_EQ(RunLensmap("render " + Q(kDemo) + " --spp 0").exit_code, 2);
-  EXPECT_EQ(RunLensmap("render /no/such/scene.json -o x.exr").exit_code, 2);
+  EXPECT_EQ(RunLensmap("render /no/such/scene.json -o x.exr").exit_code, 1);
   r = RunLensmap("render " + Q(kDemo) + " -o " + Q(kDemo));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("refusing to overwrite"), std::string::npos) << r.err;
