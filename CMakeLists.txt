@@ -46,6 +46,8 @@ find_package(PkgConfig REQUIRED)
 # It is linked by the module liblensmap_oiio.so alone (lib/CMakeLists.txt) and by the tests.
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 pkg_check_modules(OCIO REQUIRED IMPORTED_TARGET OpenColorIO)
+# libpng (lib/io/png.cpp) reads and writes PNG without OpenImageIO.
+pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
 
 add_subdirectory(lib)
 add_subdirectory(cmd)

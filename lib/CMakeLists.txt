@@ -1,5 +1,5 @@
 # One static library for all of lib/. Modules are folders; heavy dependencies are linked here
-# but included only by the module that needs them (OpenEXR/OCIO in io/, CGAL in fit/).
+# but included only by the module that needs them (OpenEXR/OCIO/libpng in io/, CGAL in fit/).
 # optics/ uses GLM and the standard library only. OpenImageIO and Embree are not linked at all:
 # each lives in a shared module (below) that module/loader.cpp opens with dlopen on first use,
 # so a process that reads and writes only EXR and never ray traces loads neither.
@@ -42,7 +42,7 @@ target_compile_definitions(lensmap_lib PUBLIC LENSMAP_VERSION="${PROJECT_VERSION
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/io/image.cpp PROPERTIES
   COMPILE_DEFINITIONS LENSMAP_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 target_link_libraries(lensmap_lib PUBLIC glm::glm TBB::tbb Threads::Threads ${CMAKE_DL_LIBS}
-  PRIVATE OpenEXR::OpenEXR PkgConfig::OCIO nlohmann_json::nlohmann_json)
+  PRIVATE OpenEXR::OpenEXR PkgConfig::OCIO PkgConfig::PNG nlohmann_json::nlohmann_json)
 # Where the modules are built, the loader's last place to look (for tests and benchmarks).
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/module/loader.cpp PROPERTIES
   COMPILE_DEFINITIONS LENSMAP_MODULE_BUILD_DIR="${PROJECT_BINARY_DIR}")

@@ -4,7 +4,7 @@
 # calls it first; .ci/run calls it before starting Slurm (slurm-wlm and munge are in the list).
 set -euo pipefail
 
-packages=(libopenimageio-dev openimageio-tools libopenexr-dev libopencolorio-dev libcgal-dev
+packages=(libopenimageio-dev openimageio-tools libopenexr-dev libpng-dev libopencolorio-dev libcgal-dev
   libeigen3-dev libglm-dev libcli11-dev libtbb-dev libembree-dev nlohmann-json3-dev
   libtinygltf-dev libdraco-dev libmeshoptimizer-dev
   libgtest-dev libbenchmark-dev cmake ninja-build pkg-config g++ python3 python3-jsonschema

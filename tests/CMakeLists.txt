@@ -5,7 +5,7 @@ file(GLOB_RECURSE LENSMAP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_
 add_executable(lensmap_tests ${LENSMAP_TEST_SOURCES})
 target_include_directories(lensmap_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(lensmap_tests PRIVATE lensmap_lib GTest::gtest GTest::gtest_main
-  nlohmann_json::nlohmann_json PkgConfig::OIIO draco::draco meshoptimizer::meshoptimizer)
+  nlohmann_json::nlohmann_json PkgConfig::OIIO PkgConfig::PNG draco::draco meshoptimizer::meshoptimizer)
 # The paths the tests run from reach support/test_paths.cpp alone.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/support/test_paths.cpp PROPERTIES
   COMPILE_DEFINITIONS "LENSMAP_TEST_EXE=\"$<TARGET_FILE:lensmap>\";LENSMAP_TEST_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")

@@ -1,11 +1,12 @@
-// lensmap — image and colour I/O: EXR through OpenEXR (exr.h), every other format through
-// OpenImageIO in the module liblensmap_oiio.so (oiio_module.h), loaded on first use; colour
-// through OpenColorIO.
+// lensmap — image and colour I/O: EXR through OpenEXR (exr.h), PNG through libpng (png.h), every
+// other format through OpenImageIO in the module liblensmap_oiio.so (oiio_module.h), loaded on
+// first use; colour through OpenColorIO.
 #include "io/image.h"
 #include "core/files.h"
 #include "core/text.h"
 #include "io/exr.h"
 #include "io/oiio_module.h"
+#include "io/png.h"
 #include "module/loader.h"
 
 #include <OpenColorIO/OpenColorIO.h>
@@ -244,6 +245,20 @@ Status EncodeImage(const std::string& destination, const std::string& temp, cons
     if (!written) RemoveQuietly(temp);
     return written;
   }
+  if (png::IsPngName(format_key)) {
+    if (image.channels > 4) {
+      return Error{what + "the png format cannot store " + std::to_string(image.channels) +
+                   " channels (use .exr or .tif)"};
+    }
+    const PixelType actual = png::FileType(wanted);
+    const Expected<const Image*> data = FilePixels(image, actual, options, encoded);
+    if (!data) return Error{what + data.error().message};
+    std::vector<std::pair<std::string, std::string>> attributes = FileMetadata(image);
+    if (!texture_format.empty()) attributes.emplace_back("textureformat", texture_format);
+    Status written = png::Write(what, temp, **data, actual, attributes);
+    if (!written) RemoveQuietly(temp);
+    return written;
+  }
 
   const Expected<const OiioCodec*> codec = Oiio(what);
   if (!codec) return codec.error();
@@ -450,10 +465,12 @@ Status DecodeRead(Image& image, const std::string& what, const ReadOptions& opti
   return OkStatus();
 }
 
-// How a file is read: through exr.h (`exr` true), or through the OpenImageIO module's reader.
+// How a file is read: through exr.h (`exr` true), png.h (`png` true), or through the
+// OpenImageIO module's reader.
 struct Input {
   bool exr = false;
   std::unique_ptr<OiioReader> reader;
+  bool png = false;
 };
 
 // Opens `path` for reading with lensmap's settings, or explains why it cannot be. A file with
@@ -465,12 +482,15 @@ Expected<Input> OpenInput(const std::string& path) {
   std::error_code ec;
   if (fs::file_size(path, ec) == 0) return Error{what + "the file is empty"};
   if (exr::FileHasMagic(path)) return Input{true, nullptr};
+  if (png::FileHasMagic(path)) return Input{false, nullptr, true};
   const Expected<const OiioCodec*> codec = Oiio(what);
   if (!codec) {
     if (exr::IsExrName(path)) {
       return Error{what + "corrupt or not a valid openexr file (\"" + path +
                    "\" is not an OpenEXR file)"};
     }
+    if (png::IsPngName(path))
+      return Error{what + "corrupt or not a valid png file (Not a PNG file)"};
     return codec.error();
   }
   Expected<std::unique_ptr<OiioReader>> reader = (*codec)->Open(path);
@@ -494,6 +514,13 @@ Expected<Image> ReadImage(const std::string& path, const ReadOptions& options) {
                    parts->front().Meta("oiio:subimages") + ")"};
     }
     image = std::move(parts->front());
+  } else if (in->png) {
+    if (options.subimage != 0) {
+      return Error{what + "it has no subimage " + std::to_string(options.subimage) + " (it has 1)"};
+    }
+    Expected<Image> read = png::Read(path, false);
+    if (!read) return read.error();
+    image = std::move(*read);
   } else {
     if (options.subimage != 0 && !in->reader->Seek(options.subimage)) {
       int count = 1;
@@ -512,6 +539,11 @@ Expected<Image> ReadImage(const std::string& path, const ReadOptions& options) {
 Expected<ImageSize> ProbeImage(const std::string& path) {
   Expected<Input> in = OpenInput(path);
   if (!in) return in.error();
+  if (in->png) {
+    Expected<Image> header = png::Read(path, true);
+    if (!header) return header.error();
+    return ImageSize{header->width, header->height, header->channels};
+  }
   if (!in->exr) return in->reader->Size();
   Expected<std::vector<Image>> parts = exr::Read(path, 0, true);
   if (!parts) return parts.error();
@@ -539,6 +571,13 @@ Expected<Image> ReadImageMemory(const std::string& name, const std::string& exte
     Expected<std::vector<Image>> parts = exr::ReadMemory(name, data, size, 0, false);
     if (!parts) return parts.error();
     image = std::move(parts->front());
+  } else if (png::HasMagic(data, size)) {
+    Expected<Image> header = png::ReadMemory(name, data, size, true);
+    if (!header) return header.error();
+    if (Status st = check_size(header->width, header->height); !st) return st.error();
+    Expected<Image> read = png::ReadMemory(name, data, size, false);
+    if (!read) return read.error();
+    image = std::move(*read);
   } else {
     const Expected<const OiioCodec*> codec = Oiio(what);
     if (!codec) return codec.error();
@@ -563,6 +602,10 @@ Expected<std::vector<Image>> ReadAllSubimages(const std::string& path, const Rea
     Expected<std::vector<Image>> parts = exr::Read(path, -1, false);
     if (!parts) return parts.error();
     images = std::move(*parts);
+  } else if (in->png) {
+    Expected<Image> image = png::Read(path, false);
+    if (!image) return image.error();
+    images.push_back(std::move(*image));
   } else {
     for (int s = 0; s == 0 || in->reader->Seek(s); ++s) {
       Expected<Image> image = in->reader->Read();

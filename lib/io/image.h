@@ -1,6 +1,6 @@
-// lensmap — image and colour I/O: EXR through OpenEXR (io/exr.h), every other format through
-// OpenImageIO in the module liblensmap_oiio.so (io/oiio_module.h, opened on first use), colour
-// through OpenColorIO. The only folder that includes them.
+// lensmap — image and colour I/O: EXR through OpenEXR (io/exr.h), PNG through libpng (io/png.h),
+// every other format through OpenImageIO in the module liblensmap_oiio.so (io/oiio_module.h,
+// opened on first use), colour through OpenColorIO. The only folder that includes them.
 //
 // Conventions:
 // - In memory every image is scene-linear float, interleaved (`channels` floats per pixel),
@@ -93,7 +93,8 @@ struct ReadOptions {
 };
 
 // Reads one subimage (MIP level 0) of any format OpenImageIO reads (a file starting with
-// OpenEXR's magic number through io/exr.h, any other through the OpenImageIO module). Integer
+// OpenEXR's magic number through io/exr.h, with PNG's signature through io/png.h, any other
+// through the OpenImageIO module). Integer
 // files are decoded from sRGB to scene-linear unless options.decode_srgb is false or the file's
 // oiio:ColorSpace says it is linear. Errors: the file does not exist, is not an image of a
 // supported format, is corrupt or truncated, is a deep image, or has no such subimage; the

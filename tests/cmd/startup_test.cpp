@@ -1,7 +1,7 @@
 // Start-up: what a command maps (OpenImageIO and Embree only in their modules, opened on first
-// use), the modules' lookup and their errors. The shared libraries a run loads are the dynamic
-// loader's own record (LD_DEBUG=libs), so a DT_NEEDED on OpenImageIO or Embree coming back into
-// the executable fails here.
+// use; EXR and PNG without either), the modules' lookup and their errors. The shared libraries a
+// run loads are the dynamic loader's own record (LD_DEBUG=libs), so a DT_NEEDED on OpenImageIO or
+// Embree coming back into the executable fails here.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -97,19 +97,34 @@ TEST(CmdStartup, ExrOnlyRenderMapsNoOpenImageIO) {
   EXPECT_EQ(image->width, 32);
 }
 
-TEST(CmdStartup, PngPreviewAndRaytraceOpenTheirModules) {
+// The README's quick start: the demo scene (a PNG texture) with a PNG preview, through libpng.
+TEST(CmdStartup, DemoWithAPngTextureAndPreviewMapsNoOpenImageIO) {
+  TempDir dir;
+  TracedRun r = RunTraced(dir, "",
+                          "render " + Scene("demo.json") + " --size 64x36 --quiet -o " +
+                              Q(dir / "demo.exr") + " --preview " + Q(dir / "demo.png"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(Loaded(r, "libpng16"));
+  ExpectLight(r);
+  Expected<io::Image> png = io::ReadImage((dir / "demo.png").string());
+  ASSERT_TRUE(png.ok()) << png.error().message;
+  EXPECT_EQ(png->source_type, io::PixelType::uint8);
+  EXPECT_EQ(png->width, 64);
+}
+
+TEST(CmdStartup, TiffPreviewAndRaytraceOpenTheirModules) {
   TempDir dir;
   TracedRun r = RunTraced(dir, "",
                           "render " + Scene("glass.json") + " --size 32x18 --quiet -o " +
-                              Q(dir / "a.exr") + " --preview " + Q(dir / "a.png"));
+                              Q(dir / "a.exr") + " --preview " + Q(dir / "a.tif"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(Loaded(r, "liblensmap_oiio.so"));
   EXPECT_TRUE(Loaded(r, "libOpenImageIO"));
   EXPECT_FALSE(Loaded(r, "libembree"));
-  Expected<io::Image> png = io::ReadImage((dir / "a.png").string());
-  ASSERT_TRUE(png.ok()) << png.error().message;
-  EXPECT_EQ(png->source_type, io::PixelType::uint8);
-  EXPECT_EQ(png->width, 32);
+  Expected<io::Image> tif = io::ReadImage((dir / "a.tif").string());
+  ASSERT_TRUE(tif.ok()) << tif.error().message;
+  EXPECT_EQ(tif->source_type, io::PixelType::uint8);
+  EXPECT_EQ(tif->width, 32);
 
   TracedRun rt = RunTraced(dir, "",
                            "render " + Scene("glass.json") + " --size 16x9 --spp 1 --quiet " +
@@ -125,23 +140,30 @@ TEST(CmdStartup, MissingModulesGiveAClearErrorAndExrStillWorks) {
   const fs::path empty = dir / "no modules";
   fs::create_directories(empty);
   const std::string env = "LENSMAP_MODULE_DIR=" + Q(empty);
-  TracedRun png = RunTraced(dir, env,
+  TracedRun tif = RunTraced(dir, env,
                             "render " + Scene("glass.json") + " --size 32x18 --quiet -o " +
-                                Q(dir / "a.exr") + " --preview " + Q(dir / "a.png"));
-  EXPECT_EQ(png.exit_code, 1);
+                                Q(dir / "a.exr") + " --preview " + Q(dir / "a.tif"));
+  EXPECT_EQ(tif.exit_code, 1);
   for (const std::string& needle :
-       {"cannot write '" + (dir / "a.png").string() + "'", std::string("liblensmap_oiio.so"),
+       {"cannot write '" + (dir / "a.tif").string() + "'", std::string("liblensmap_oiio.so"),
         std::string("OpenImageIO"), "searched '" + empty.string() + "' (LENSMAP_MODULE_DIR)",
         std::string("cannot open shared object file")})
-    EXPECT_NE(png.err.find(needle), std::string::npos) << needle << "\n" << png.err;
+    EXPECT_NE(tif.err.find(needle), std::string::npos) << needle << "\n" << tif.err;
   EXPECT_FALSE(fs::exists(dir / "a.exr"));  // one transaction: nothing written
-  EXPECT_FALSE(fs::exists(dir / "a.png"));
+  EXPECT_FALSE(fs::exists(dir / "a.tif"));
 
   TracedRun exr = RunTraced(
       dir, env, "render " + Scene("glass.json") + " --size 32x18 --quiet -o " + Q(dir / "a.exr"));
   EXPECT_EQ(exr.exit_code, 0) << exr.err;
   EXPECT_TRUE(fs::exists(dir / "a.exr"));
   ExpectLight(exr);
+  // PNG needs no module: the demo (a PNG texture) with a PNG preview.
+  TracedRun png = RunTraced(dir, env,
+                            "render " + Scene("demo.json") + " --size 32x18 --quiet -o " +
+                                Q(dir / "d.exr") + " --preview " + Q(dir / "d.png"));
+  EXPECT_EQ(png.exit_code, 0) << png.err;
+  EXPECT_TRUE(fs::exists(dir / "d.png"));
+  ExpectLight(png);
 
   TracedRun rt =
       RunTraced(dir, env,
@@ -156,7 +178,7 @@ TEST(CmdStartup, MissingModulesGiveAClearErrorAndExrStillWorks) {
   test::WriteFile(empty / "liblensmap_oiio.so", "not a shared library\n");
   TracedRun broken = RunTraced(dir, env,
                                "render " + Scene("glass.json") + " --size 32x18 --quiet -o " +
-                                   Q(dir / "b.exr") + " --preview " + Q(dir / "b.png"));
+                                   Q(dir / "b.exr") + " --preview " + Q(dir / "b.tif"));
   EXPECT_EQ(broken.exit_code, 1);
   EXPECT_NE(broken.err.find((empty / "liblensmap_oiio.so").string()), std::string::npos)
       << broken.err;
