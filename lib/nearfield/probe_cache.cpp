@@ -2,11 +2,16 @@
 
 #include <link.h>
 
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <system_error>
+#include <vector>
 
 #include "fit/cache.h"
 #include "io/output.h"
@@ -151,13 +156,78 @@ Expected<std::optional<envmap::CubeMap>> LoadCachedProbe(const fs::path& dir, st
   envmap::CubeMap map = envmap::MakeCubeMap(plan.face_size, kChannels);
   if (r.left() != 6 * map.face_floats() * sizeof(float)) return Error{what + ": truncated texels"};
   for (auto& face : map.faces) r.Bytes(face.data(), face.size() * sizeof(float));
+  fs::last_write_time(path, fs::file_time_type::clock::now(), ec);  // used: last to be evicted
   return std::optional<envmap::CubeMap>(std::move(map));
+}
+
+Expected<std::uint64_t> ProbeCacheBound() {
+  const char* env = std::getenv("LENSMAP_PROBE_CACHE_MAX");
+  if (!env || !*env) return kDefaultProbeCacheBytes;
+  const std::string text = env;
+  const auto bad = [&] {
+    return Error{"LENSMAP_PROBE_CACHE_MAX='" + text +
+                 "' is not a size (bytes, or a count with K, M or G: 512M, 2G; 0 for no bound)"};
+  };
+  if (!std::isdigit(static_cast<unsigned char>(text[0]))) return bad();
+  errno = 0;
+  char* end = nullptr;
+  const unsigned long long count = std::strtoull(text.c_str(), &end, 10);
+  if (errno == ERANGE) return bad();
+  const std::string_view unit(end);
+  int shift = 0;
+  if (unit == "K" || unit == "k") {
+    shift = 10;
+  } else if (unit == "M" || unit == "m") {
+    shift = 20;
+  } else if (unit == "G" || unit == "g") {
+    shift = 30;
+  } else if (!unit.empty()) {
+    return bad();
+  }
+  if (count > (~std::uint64_t(0) >> shift)) return bad();
+  return std::uint64_t(count) << shift;
+}
+
+int PruneProbeCache(const fs::path& dir, std::uint64_t bound, const fs::path& keep) {
+  if (bound == 0) return 0;
+  struct Entry {
+    fs::path path;
+    fs::file_time_type used;
+    std::uintmax_t size;
+  };
+  std::vector<Entry> entries;
+  std::uint64_t total = 0;
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.rfind("probe-", 0) != 0 || it->path().extension() != ".bin") continue;
+    std::error_code e;
+    if (!it->is_regular_file(e)) continue;
+    Entry entry{it->path(), it->last_write_time(e), it->file_size(e)};
+    if (e) continue;  // removed meanwhile (another render pruning)
+    total += entry.size;
+    entries.push_back(std::move(entry));
+  }
+  std::sort(entries.begin(), entries.end(), [](const Entry& a, const Entry& b) {
+    return a.used != b.used ? a.used < b.used : a.path < b.path;
+  });
+  int removed = 0;
+  for (const Entry& entry : entries) {
+    if (total <= bound) break;
+    if (!keep.empty() && entry.path == keep) continue;
+    std::error_code e;
+    if (fs::remove(entry.path, e)) ++removed;
+    if (!e) total -= entry.size;  // gone, by this render or another
+  }
+  return removed;
 }
 
 Status StoreCachedProbe(const fs::path& dir, std::uint64_t hash, const ProbePlan& plan,
                         const envmap::CubeMap& map) {
   if (map.size != plan.face_size || map.channels != kChannels)
     return Error{"not a 4-channel cube of face size " + std::to_string(plan.face_size)};
+  const Expected<std::uint64_t> bound = ProbeCacheBound();
+  if (!bound) return bound.error();
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) return Error{"cannot create the cache folder \"" + dir.string() + "\": " + ec.message()};
@@ -174,7 +244,10 @@ Status StoreCachedProbe(const fs::path& dir, std::uint64_t hash, const ProbePlan
   Put(out, ProgramIdentity().data(), ProgramIdentity().size());
   for (const auto& face : map.faces) Put(out, face.data(), face.size() * sizeof(float));
   Put(out, fit::HashBytes(out, 1));
-  return io::WriteFileAtomic(ProbeCachePath(dir, hash), out);
+  const fs::path path = ProbeCachePath(dir, hash);
+  if (Status written = io::WriteFileAtomic(path, out); !written) return written;
+  PruneProbeCache(dir, *bound, path);
+  return OkStatus();
 }
 
 }  // namespace lensmap::nearfield

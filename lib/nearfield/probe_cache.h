@@ -8,6 +8,8 @@
 // order, Z +inf where the environment was seen) and ends with a checksum. A missing entry, or one
 // another build baked, is a miss; a truncated, corrupt or mismatched one is a miss with a reason
 // (the caller warns and bakes again). Entries are written atomically (temporary file + rename).
+// The entries are bounded in size (ProbeCacheBound): after a store the least recently used ones
+// (by modification time; a hit touches its entry) are removed until the rest fit.
 #pragma once
 
 #include <cstdint>
@@ -28,16 +30,33 @@ inline constexpr std::uint32_t kProbeCacheVersion = 1;
 // "probe-HASH-vVERSION.bin".
 std::filesystem::path ProbeCachePath(const std::filesystem::path& dir, std::uint64_t hash);
 
-// The probe map of entry `hash` for `plan`: nullopt when there is none or another build of the
-// program baked it; an Error (what is wrong with the file, naming it) when it is there but
-// unreadable, truncated, corrupt, of another key, face size or probe point.
+// The probe map of entry `hash` for `plan` (its file's modification time then set to now: it was
+// used): nullopt when there is none or another build of the program baked it; an Error (what is
+// wrong with the file, naming it) when it is there but unreadable, truncated, corrupt, of another
+// key, face size or probe point.
 Expected<std::optional<envmap::CubeMap>> LoadCachedProbe(const std::filesystem::path& dir,
                                                          std::uint64_t hash, const ProbePlan& plan);
 
-// Writes `map` (4 channels, plan.face_size) as entry `hash`, creating `dir` when needed. Errors:
-// a folder that cannot be made, a write error (naming the file).
+// Writes `map` (4 channels, plan.face_size) as entry `hash`, creating `dir` when needed, then
+// prunes `dir` to ProbeCacheBound(). Errors: a bound that is not a size (nothing is written), a
+// folder that cannot be made, a write error (naming the file).
 Status StoreCachedProbe(const std::filesystem::path& dir, std::uint64_t hash, const ProbePlan& plan,
                         const envmap::CubeMap& map);
+
+// The default bound of the probe cache's entries: 1 GiB (about 170 probes of face size 256).
+inline constexpr std::uint64_t kDefaultProbeCacheBytes = std::uint64_t(1) << 30;
+
+// The bound, in bytes, of the probe cache's entries: the environment variable
+// LENSMAP_PROBE_CACHE_MAX when set and not empty (a count of bytes, or of KiB, MiB or GiB with
+// a K, M or G suffix; 0 for no bound), else kDefaultProbeCacheBytes. Error when it is not one.
+Expected<std::uint64_t> ProbeCacheBound();
+
+// Removes the least recently used probe cache entries of `dir` (its "probe-*.bin" files; the
+// curvature cache's files beside them are not counted or touched), oldest modification time
+// first, until those left take at most `bound` bytes; `keep` (an entry just written) is never
+// removed. `bound` 0: nothing is removed. Returns how many were removed.
+int PruneProbeCache(const std::filesystem::path& dir, std::uint64_t bound,
+                    const std::filesystem::path& keep = {});
 
 // The running program's identity as a probe cache entry records it: its ELF build ID in hex,
 // empty when it has none.

@@ -6,10 +6,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include <chrono>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -280,6 +283,123 @@ TEST(ProbeCache, ADamagedEntryIsAWarningAndBakedAgain) {
   ASSERT_TRUE(b) << b.error().message;
   ASSERT_EQ(b->warnings.size(), 2u);
   EXPECT_NE(b->warnings[0].find("probe cache not written"), std::string::npos) << b->warnings[0];
+}
+
+// LENSMAP_PROBE_CACHE_MAX set to `value` (unset when null) for a scope.
+class ScopedBound {
+ public:
+  explicit ScopedBound(const char* value) {
+    if (const char* old = std::getenv("LENSMAP_PROBE_CACHE_MAX")) old_ = old;
+    if (value) {
+      setenv("LENSMAP_PROBE_CACHE_MAX", value, 1);
+    } else {
+      unsetenv("LENSMAP_PROBE_CACHE_MAX");
+    }
+  }
+  ~ScopedBound() {
+    if (old_) {
+      setenv("LENSMAP_PROBE_CACHE_MAX", old_->c_str(), 1);
+    } else {
+      unsetenv("LENSMAP_PROBE_CACHE_MAX");
+    }
+  }
+
+ private:
+  std::optional<std::string> old_;
+};
+
+TEST(ProbeCache, TheBoundIsOneGibibyteUnlessTheEnvironmentSaysOtherwise) {
+  {
+    ScopedBound unset(nullptr);
+    EXPECT_EQ(*ProbeCacheBound(), std::uint64_t(1) << 30);
+  }
+  for (const auto& [text, bytes] :
+       std::vector<std::pair<const char*, std::uint64_t>>{{"", 1ull << 30},
+                                                          {"0", 0},
+                                                          {"123", 123},
+                                                          {"64K", 64ull << 10},
+                                                          {"512M", 512ull << 20},
+                                                          {"3G", 3ull << 30},
+                                                          {"2g", 2ull << 30}}) {
+    ScopedBound bound(text);
+    Expected<std::uint64_t> b = ProbeCacheBound();
+    ASSERT_TRUE(b.ok()) << text;
+    EXPECT_EQ(*b, bytes) << text;
+  }
+  for (const char* text :
+       {"abc", "-1", "12X", "1.5G", " 12", "99999999999999999999", "20000000000G"}) {
+    ScopedBound bound(text);
+    Expected<std::uint64_t> b = ProbeCacheBound();
+    ASSERT_FALSE(b.ok()) << text;
+    EXPECT_NE(b.error().message.find(std::string("LENSMAP_PROBE_CACHE_MAX='") + text + "'"),
+              std::string::npos)
+        << b.error().message;
+  }
+}
+
+TEST(ProbeCache, PruningRemovesTheLeastRecentlyUsedEntriesOnly) {
+  test::TempDir dir;
+  const auto now = fs::file_time_type::clock::now();
+  std::vector<fs::path> entries;
+  for (int i = 0; i < 5; ++i) {
+    entries.push_back(ProbeCachePath(dir.path(), 100 + i));
+    test::WriteFile(entries.back(), std::string(100, 'x'));
+    fs::last_write_time(entries.back(), now - std::chrono::hours(10 - i));  // 0 the oldest
+  }
+  test::WriteFile(dir / "curvature-0123.bin", std::string(1000, 'c'));  // not a probe: kept
+  fs::last_write_time(dir / "curvature-0123.bin", now - std::chrono::hours(100));
+  EXPECT_EQ(PruneProbeCache(dir.path(), 0), 0);  // no bound
+  EXPECT_EQ(PruneProbeCache(dir.path(), 500), 0);
+  // 250 bytes: the three oldest go, but never the one kept (the oldest here).
+  EXPECT_EQ(PruneProbeCache(dir.path(), 250, entries[0]), 3);
+  EXPECT_TRUE(fs::exists(entries[0]));
+  EXPECT_FALSE(fs::exists(entries[1]));
+  EXPECT_FALSE(fs::exists(entries[2]));
+  EXPECT_FALSE(fs::exists(entries[3]));
+  EXPECT_TRUE(fs::exists(entries[4]));
+  EXPECT_TRUE(fs::exists(dir / "curvature-0123.bin"));
+  EXPECT_EQ(PruneProbeCache(dir / "missing", 1), 0);
+}
+
+// Stored entries beyond the bound evict the least recently used; a hit counts as a use.
+TEST(ProbeCache, StoresKeepTheCacheWithinItsBound) {
+  test::TempDir dir;
+  ProbePlan plan;
+  plan.face_size = 4;
+  const envmap::CubeMap map = envmap::MakeCubeMap(4, 4);
+  const fs::path cache = dir / "cache";
+  {
+    ScopedBound unbounded("0");
+    ASSERT_TRUE(StoreCachedProbe(cache, 1, plan, map).ok());
+  }
+  const std::uintmax_t entry = fs::file_size(ProbeCachePath(cache, 1));
+  const std::string two = std::to_string(2 * entry + entry / 2);
+  ScopedBound bound(two.c_str());  // room for two entries
+  const auto now = fs::file_time_type::clock::now();
+  fs::last_write_time(ProbeCachePath(cache, 1), now - std::chrono::hours(3));
+  ASSERT_TRUE(StoreCachedProbe(cache, 2, plan, map).ok());
+  fs::last_write_time(ProbeCachePath(cache, 2), now - std::chrono::hours(2));
+  // Entry 1 is read: now the most recently used, entry 2 the least.
+  Expected<std::optional<envmap::CubeMap>> hit = LoadCachedProbe(cache, 1, plan);
+  ASSERT_TRUE(hit.ok() && hit->has_value());
+  ASSERT_TRUE(StoreCachedProbe(cache, 3, plan, map).ok());
+  EXPECT_TRUE(fs::exists(ProbeCachePath(cache, 1)));
+  EXPECT_FALSE(fs::exists(ProbeCachePath(cache, 2)));
+  EXPECT_TRUE(fs::exists(ProbeCachePath(cache, 3)));
+  // A bound below one entry keeps the entry just written alone.
+  ScopedBound tiny("1");
+  ASSERT_TRUE(StoreCachedProbe(cache, 4, plan, map).ok());
+  EXPECT_FALSE(fs::exists(ProbeCachePath(cache, 1)));
+  EXPECT_FALSE(fs::exists(ProbeCachePath(cache, 3)));
+  EXPECT_TRUE(fs::exists(ProbeCachePath(cache, 4)));
+  // A bound that is not a size: nothing written, the reason given.
+  ScopedBound bad("lots");
+  Status st = StoreCachedProbe(cache, 5, plan, map);
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.error().message.find("LENSMAP_PROBE_CACHE_MAX='lots' is not a size"),
+            std::string::npos)
+      << st.error().message;
+  EXPECT_FALSE(fs::exists(ProbeCachePath(cache, 5)));
 }
 
 TEST(ProbeCache, TheProgramHasAnIdentity) {
