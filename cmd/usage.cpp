@@ -147,9 +147,12 @@ std::vector<std::string> CloseMatches(std::string_view word,
   }
   std::stable_sort(close.begin(), close.end(),
                    [](const auto& x, const auto& y) { return x.first < y.first; });
+  // Only the nearest: "--tiel" means --tile (one transposition), not also --view (two edits).
   std::vector<std::string> out;
   for (const auto& [d, c] : close)
-    if (out.size() < 3 && std::find(out.begin(), out.end(), c) == out.end()) out.push_back(c);
+    if (d == close.front().first && out.size() < 3 &&
+        std::find(out.begin(), out.end(), c) == out.end())
+      out.push_back(c);
   return out;
 }
 
