@@ -209,7 +209,7 @@ std::string ShownTypeName(const CLI::Option& option) {
   static const std::map<std::string, std::string> kGeneric = {
       {"INT", "N"},    {"UINT", "N"},     {"FLOAT", "X"},
       {"NUMBER", "X"}, {"TEXT", "VALUE"}, {"BOOLEAN", "BOOL"}};
-  const std::string full = option.get_type_name();
+  std::string full = option.get_type_name();
   const std::size_t colon = full.find(':');
   const auto generic = kGeneric.find(full.substr(0, colon));
   if (generic == kGeneric.end()) {

@@ -524,7 +524,7 @@ int RenderJobs(const RenderOptions& opt, const render::RenderSettings& rs, scene
   for (std::size_t i = 0; i < jobs.size(); ++i) {
     FrameJob job = jobs[i];
     if (frames) {
-      job.index = std::size_t(rendered + 1);
+      job.index = static_cast<std::size_t>(rendered) + 1;
       job.count = std::size_t(to_render);
     }
     if (skip[i]) {

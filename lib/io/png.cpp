@@ -166,9 +166,8 @@ std::string FloatText(float value) {
 void ReadMetadata(png_structp png, png_infop info, Image& image) {
   int intent = 0;
   double gamma = 0.0;
-  if (png_get_sRGB(png, info, &intent)) {
-    image.SetMeta("oiio:ColorSpace", "sRGB");
-  } else if (png_get_gAMA(png, info, &gamma) && gamma > 0.0) {
+  // An sRGB chunk, or neither chunk (sRGB is presumed), is sRGB; a gamma alone names its curve.
+  if (!png_get_sRGB(png, info, &intent) && png_get_gAMA(png, info, &gamma) && gamma > 0.0) {
     // OIIO rounds the gamma to the nearest hundredth (2.2, not 2.19998).
     const float g = std::round(100.0f * static_cast<float>(1.0 / gamma)) / 100.0f;
     image.SetMeta("oiio:Gamma", FloatText(g));
@@ -180,7 +179,7 @@ void ReadMetadata(png_structp png, png_infop info, Image& image) {
       image.SetMeta("oiio:ColorSpace", name);
     }
   } else {
-    image.SetMeta("oiio:ColorSpace", "sRGB");  // no information: sRGB is presumed
+    image.SetMeta("oiio:ColorSpace", "sRGB");
   }
   png_timep time = nullptr;
   if (png_get_tIME(png, info, &time) && time) {
@@ -330,9 +329,10 @@ std::vector<std::pair<std::string, std::string>> TextChunks(
     const std::vector<std::pair<std::string, std::string>>& attributes, png_time& time,
     bool& has_time) {
   std::vector<std::pair<std::string, std::string>> unique;
-  for (const auto& [key, value] : attributes) {
-    auto it =
-        std::find_if(unique.begin(), unique.end(), [&](const auto& kv) { return kv.first == key; });
+  for (const auto& attribute : attributes) {
+    const auto& [key, value] = attribute;
+    auto it = std::find_if(unique.begin(), unique.end(),
+                           [&attribute](const auto& kv) { return kv.first == attribute.first; });
     if (it != unique.end()) {
       it->second = value;
     } else {
