@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cctype>
-#include <regex>
 #include <utility>
 
 #include "common.h"
@@ -84,26 +83,66 @@ std::vector<std::string> SetItems(const std::string& set) {
   return items;
 }
 
+// No space in `s`, and not empty (a name or a bound in CLI11's messages).
+bool OneWord(std::string_view s) {
+  return !s.empty() && s.find_first_of(" \t\n") == std::string_view::npos;
+}
+
+// "NAME: REST" with NAME one word: the two parts.
+bool SplitName(std::string_view text, std::string_view& name, std::string_view& rest) {
+  const std::size_t colon = text.find(": ");
+  if (colon == std::string_view::npos || !OneWord(text.substr(0, colon))) return false;
+  name = text.substr(0, colon);
+  rest = text.substr(colon + 2);
+  return true;
+}
+
 // CLI11's message of an option's value in lensmap's words: "--spp: expected a number in
-// 1..65536, got 0", "--model: 'paraxal' is not one of ... (did you mean paraxial?)".
+// 1..65536, got 0", "--model: 'paraxal' is not one of ... (did you mean paraxial?)". Parsed
+// by hand: GCC 12's std::regex trips -Wmaybe-uninitialized in the sanitizer build.
 std::string Reworded(const std::string& message) {
-  static const std::regex range(R"(^(\S+): Value (.*) not in range (\S+) to (\S+)$)");
-  static const std::regex member(R"(^(\S+): (.*) not in \{(.*)\}$)");
-  static const std::regex convert(R"(^Could not convert: (\S+) = (.*)$)");
-  static const std::regex file(R"(^(\S+): File does not exist: (.*)$)");
-  std::smatch m;
-  if (std::regex_match(message, m, range))
-    return m[1].str() + ": expected a number in " + m[3].str() + ".." + m[4].str() + ", got " +
-           m[2].str();
-  if (std::regex_match(message, m, member)) {
-    const std::vector<std::string> items = SetItems(m[3].str());
-    return m[1].str() + ": '" + m[2].str() + "' is not one of " + NameList(items) +
-           DidYouMean(m[2].str(), items);
+  const std::string_view whole = message;
+  std::string_view name, rest;
+  const bool named = SplitName(whole, name, rest);
+  // "NAME: Value V not in range LO to HI"
+  if (constexpr std::string_view kValue = "Value ", kRange = " not in range ";
+      named && rest.substr(0, kValue.size()) == kValue) {
+    const std::size_t at = rest.rfind(kRange);
+    if (at != std::string_view::npos && at >= kValue.size()) {
+      const std::string_view bounds = rest.substr(at + kRange.size());
+      const std::size_t to = bounds.find(" to ");
+      if (to != std::string_view::npos && OneWord(bounds.substr(0, to)) &&
+          OneWord(bounds.substr(to + 4)))
+        return std::string(name) + ": expected a number in " + std::string(bounds.substr(0, to)) +
+               ".." + std::string(bounds.substr(to + 4)) + ", got " +
+               std::string(rest.substr(kValue.size(), at - kValue.size()));
+    }
   }
-  if (std::regex_match(message, m, convert))
-    return m[1].str() + ": expected a number, got '" + m[2].str() + "'";
-  if (std::regex_match(message, m, file))
-    return m[1].str() + ": not found: '" + m[2].str() + "' (no such file)";
+  // "NAME: V not in {A,B,...}"
+  if (constexpr std::string_view kIn = " not in {"; named && !rest.empty() && rest.back() == '}') {
+    const std::size_t at = rest.rfind(kIn);
+    if (at != std::string_view::npos) {
+      const std::string value(rest.substr(0, at));
+      const std::vector<std::string> items =
+          SetItems(std::string(rest.substr(at + kIn.size(), rest.size() - at - kIn.size() - 1)));
+      return std::string(name) + ": '" + value + "' is not one of " + NameList(items) +
+             DidYouMean(value, items);
+    }
+  }
+  // "Could not convert: NAME = V"
+  if (constexpr std::string_view kConvert = "Could not convert: ";
+      whole.substr(0, kConvert.size()) == kConvert) {
+    const std::string_view tail = whole.substr(kConvert.size());
+    const std::size_t space = tail.find(' ');
+    if (space != std::string_view::npos && space > 0 && tail.substr(space, 3) == " = ")
+      return std::string(tail.substr(0, space)) + ": expected a number, got '" +
+             std::string(tail.substr(space + 3)) + "'";
+  }
+  // "NAME: File does not exist: PATH"
+  if (constexpr std::string_view kFile = "File does not exist: ";
+      named && rest.substr(0, kFile.size()) == kFile)
+    return std::string(name) + ": not found: '" + std::string(rest.substr(kFile.size())) +
+           "' (no such file)";
   // Otherwise CLI11's own words, lower-case after the option's name ("--region: at least 4
   // required but received 2").
   std::string text = message;
