@@ -27,10 +27,21 @@ struct TriangleMesh {
   std::vector<std::array<std::uint32_t, 3>> faces;
   std::vector<glm::dvec2> uvs;
   std::vector<std::array<std::uint32_t, 3>> uv_faces;
+  // The normals the file gives (OBJ vn, PLY nx ny nz, glTF NORMAL), as it gives them: not
+  // normalised and not checked against the positions (the curvature fit checks them, see
+  // fit/curvature.h). Face-varying like the uvs: `file_normal_faces`, when not empty, holds
+  // one triple of indices into `file_normals` per face, corner for corner with `faces` (a
+  // per-vertex file has file_normal_faces == faces). Either both are empty (the file has no
+  // normals) or file_normal_faces.size() == faces.size() with every index <
+  // file_normals.size(). A transform maps them by its inverse transpose and keeps each one's
+  // length. `normals` above are the shading normals, which may be derived from these.
+  std::vector<glm::dvec3> file_normals;
+  std::vector<std::array<std::uint32_t, 3>> file_normal_faces;
 
   std::size_t vertex_count() const { return positions.size(); }
   std::size_t face_count() const { return faces.size(); }
   bool has_uvs() const { return !uv_faces.empty(); }
+  bool has_file_normals() const { return !file_normal_faces.empty(); }
 };
 
 }  // namespace lensmap::mesh
