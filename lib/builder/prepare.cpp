@@ -23,6 +23,24 @@ bool NeedsLens(RenderModel m) {
   return m != RenderModel::none && m != RenderModel::raytrace;
 }
 
+// What the fit of `obj` did, into stats.objects; measured against the surface the mesh is
+// when asked for.
+void Record(const scene::Object& obj, const fit::CurvatureField& field, bool cached,
+            const PrepareOptions& options, PrepareStats& stats) {
+  ObjectCurvature oc;
+  oc.name = obj.name;
+  oc.cached = cached;
+  oc.report = field.report;
+  if (options.measure_curvature) {
+    const PhaseTimer timer("curvature_reference");
+    if (auto ref = fit::RecogniseEllipsoid(obj.mesh)) {
+      oc.reference = ref->kind;
+      oc.error = fit::MeasureCurvatureError(obj.mesh, field, *ref);
+    }
+  }
+  stats.objects.push_back(std::move(oc));
+}
+
 // The object's curvature field: from the cache when it holds this mesh, else fitted (and
 // stored).
 Expected<fit::CurvatureField> FitCurvature(const scene::Object& obj, const std::string& what,
@@ -34,6 +52,7 @@ Expected<fit::CurvatureField> FitCurvature(const scene::Object& obj, const std::
     key = fit::MakeCacheKey(obj.mesh, settings);
     if (auto cached = fit::LoadCachedCurvature(options.cache_dir, *key, obj.mesh.vertex_count())) {
       ++stats.cached;
+      Record(obj, *cached, true, options, stats);
       return *std::move(cached);
     }
   }
@@ -42,6 +61,7 @@ Expected<fit::CurvatureField> FitCurvature(const scene::Object& obj, const std::
   if (!field) return field.error();
   ++stats.fitted;
   fit.Stop();
+  Record(obj, *field, false, options, stats);
   if (key) {
     const PhaseTimer store("curvature_cache");
     if (Status st = fit::StoreCachedCurvature(options.cache_dir, *key, *field); !st)

@@ -13,6 +13,8 @@
 #include <vector>
 
 #include "core/expected.h"
+#include "fit/curvature.h"
+#include "fit/reference_surface.h"
 #include "scene/model.h"
 #include "scene/scene.h"
 
@@ -44,9 +46,23 @@ void OverrideObjectModels(scene::Scene& scene);
 // read from the cache or taken in closed form, and collects warnings (an entry not written).
 struct PrepareOptions {
   std::filesystem::path cache_dir;
+  // Measure each fitted field against the ellipsoid (or sphere) the world-space mesh is, when
+  // it is one (fit::RecogniseEllipsoid): PrepareStats::objects[].error. Costs one pass over
+  // the vertices per fitted object.
+  bool measure_curvature = false;
+};
+// The curvature of one glass object the pass fitted or read from the cache.
+struct ObjectCurvature {
+  std::string name;
+  bool cached = false;
+  std::string estimator;  // fit::EstimatorName of what ran
+  fit::CurvatureReport report;
+  std::string reference;  // "sphere" or "ellipsoid" when the mesh is one (measure_curvature)
+  fit::CurvatureError error;
 };
 struct PrepareStats {
   int fitted = 0, cached = 0, closed_form = 0;
+  std::vector<ObjectCurvature> objects;  // one per fit or cache read, in object order
   std::vector<std::string> warnings;
 };
 // What of a prepared scene depends on the camera, for each camera position of `cameras`: per
