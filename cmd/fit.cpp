@@ -16,6 +16,7 @@
 #include "fit/curvature.h"
 #include "fit/lens_fit.h"
 #include "fit/per_vertex.h"
+#include "fit/reference_surface.h"
 #include "io/output.h"
 #include "mesh/mesh_io.h"
 
@@ -38,6 +39,7 @@ struct FitOptions {
   std::string output;
   bool json = false;
   int threads = 0;
+  std::string reference = "auto";
   CacheOptions cache;
   bool quiet = false;
 };
@@ -84,6 +86,10 @@ void AddFitOptions(CLI::App& sub, FitOptions* opt) {
                        : "expected a finite number > 0, got '" + v + "'";
           },
           "POSITIVE"))
+      ->capture_default_str();
+  sub.add_option("--reference", opt->reference,
+                 "Measure the curvature against a surface: 'auto' (the ellipsoid or sphere the "
+                 "mesh is, if it is one), 'none', sphere:CX,CY,CZ,R or ellipsoid:CX,CY,CZ,A,B,C")
       ->capture_default_str();
   sub.add_option("--per-vertex", opt->per_vertex,
                  "Write the per-vertex curvature: CSV, or PLY when the name ends in .ply");
@@ -141,7 +147,8 @@ int CurvatureOf(const FitOptions& opt, const mesh::TriangleMesh& m,
 // The JSON summary: the mesh, the curvature (H's statistics `hs`, the flags) and the lens.
 ordered_json Summary(const FitOptions& opt, const mesh::TriangleMesh& m,
                      const fit::CurvatureField& field, bool cached, const fit::FittedLens& lens,
-                     const fit::CurvatureStats& hs, const std::vector<std::string>& warnings,
+                     const fit::CurvatureStats& hs, const ordered_json& reference,
+                     const std::vector<std::string>& warnings,
                      std::chrono::steady_clock::time_point start) {
   ordered_json flags = ordered_json::object();
   for (const auto& [bit, name] : fit::AllFlags()) {
@@ -167,7 +174,8 @@ ordered_json Summary(const FitOptions& opt, const mesh::TriangleMesh& m,
                     {"rings", field.rings},
                     {"degree", field.degree},
                     {"cached", cached},
-                    {"flags", flags}};
+                    {"flags", flags},
+                    {"reference", reference}};
   j["lens"] = {{"axis", Vec(lens.axis)},
                {"vertex", Vec(front.vertex1)},
                {"vertex1", Vec(front.vertex1)},
@@ -181,6 +189,42 @@ ordered_json Summary(const FitOptions& opt, const mesh::TriangleMesh& m,
   j["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   j["warnings"] = warnings;
   return j;
+}
+
+// The reference surface of --reference for `m`: given, recognised ('auto') or none.
+struct Reference {
+  std::optional<fit::ReferenceSurface> surface;
+  bool given = false;
+};
+Expected<Reference> ReferenceOf(const std::string& text, const mesh::TriangleMesh& m) {
+  Reference r;
+  if (text == "none") return r;
+  if (text == "auto") {
+    r.surface = fit::RecogniseEllipsoid(m);
+    return r;
+  }
+  auto s = fit::ParseReferenceSurface(text);
+  if (!s) return Error{"--" + s.error().message};
+  r.surface = *s;
+  r.given = true;
+  return r;
+}
+
+// curvature.reference: null, or the surface and the fit's error against it.
+ordered_json ReferenceJson(const Reference& r, const mesh::TriangleMesh& m,
+                           const fit::CurvatureField& field, fit::CurvatureError& error) {
+  if (!r.surface) return nullptr;
+  error = fit::MeasureCurvatureError(m, field, *r.surface);
+  return {{"kind", r.surface->kind},
+          {"source", r.given ? "given" : "recognised"},
+          {"center", Vec(r.surface->center)},
+          {"radii", Vec(r.surface->radii)},
+          {"error",
+           {{"vertices", error.vertices},
+            {"median_H", error.median_H},
+            {"max_H", error.max_H},
+            {"median_k", error.median_k},
+            {"max_k", error.max_k}}}};
 }
 
 // lensmap fit: the mesh, its curvature, the lens, the summary and the files.
@@ -207,6 +251,8 @@ int RunFit(const FitOptions& opt) {
   if (!mesh_or) return Fail("fit", mesh_or.error().message);
   const mesh::TriangleMesh& m = *mesh_or;
   for (const std::string& w : mesh_report.warnings) warnings.push_back(opt.mesh + ": " + w);
+  auto reference = ReferenceOf(opt.reference, m);
+  if (!reference) return FailUsage("fit", reference.error().message);
 
   // Curvature, from the cache when it holds this file with these settings.
   std::optional<fit::CurvatureField> field;
@@ -231,7 +277,9 @@ int RunFit(const FitOptions& opt) {
 
   // Summary.
   const fit::CurvatureStats hs = fit::MeanCurvatureStats(*field);
-  const ordered_json j = Summary(opt, m, *field, cached, lens, hs, warnings, start);
+  fit::CurvatureError error;
+  const ordered_json ref_json = ReferenceJson(*reference, m, *field, error);
+  const ordered_json j = Summary(opt, m, *field, cached, lens, hs, ref_json, warnings, start);
   const fit::LensElement& front = lens.front();
 
   if (!opt.quiet)
@@ -247,6 +295,12 @@ int RunFit(const FitOptions& opt) {
     std::printf("lens: rho1 %.6g, rho2 %.6g, d %.6g, nu %g, axis (%g, %g, %g)%s\n", front.rho1,
                 front.rho2, front.d, lens.nu, lens.axis.x, lens.axis.y, lens.axis.z,
                 lens.elements.size() > 1 ? " (first of a system; see --json)" : "");
+    if (reference->surface) {
+      const glm::dvec3 r = reference->surface->radii;
+      std::printf("reference: %s %s, radii (%g, %g, %g); H error median %.3g%%, max %.3g%%\n",
+                  reference->given ? "given" : "recognised", reference->surface->kind.c_str(), r.x,
+                  r.y, r.z, 100 * error.median_H, 100 * error.max_H);
+    }
   }
   return kExitOk;
 }

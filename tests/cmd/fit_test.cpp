@@ -330,3 +330,63 @@ TEST(CliFit, CurvatureIsCachedPerFileAndSettings) {
 
 }  // namespace
 }  // namespace lensmap
+
+namespace lensmap {
+namespace {
+
+// --reference: recognised on a sphere and an ellipsoid, given, none, refused when malformed.
+TEST(CliFitReference, RecognisedGivenOrNone) {
+  test::TempDir dir;
+  const auto sphere = dir / "ball.obj";
+  mesh::TriangleMesh ball = *mesh::Sphere(0.5, 3);
+  for (glm::dvec3& p : ball.positions) p += glm::dvec3(1, 2, 3);
+  ASSERT_TRUE(mesh::WriteMesh(sphere, ball).ok());
+  const auto ellipsoid = dir / "spheroid.ply";
+  ASSERT_TRUE(mesh::WriteMesh(ellipsoid, *mesh::Ellipsoid({1, 1, 0.25}, 3)).ok());
+
+  auto r = test::RunLensmap("fit " + test::Q(sphere) + " --json --no-cache --axis 0,0,1");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  json ref = json::parse(r.out)["curvature"]["reference"];
+  EXPECT_EQ(ref["kind"], "sphere");
+  EXPECT_EQ(ref["source"], "recognised");
+  EXPECT_NEAR(ref["radii"][0].get<double>(), 0.5, 1e-9);
+  EXPECT_NEAR(ref["center"][2].get<double>(), 3.0, 1e-9);
+  EXPECT_EQ(ref["error"]["vertices"].get<int>(), 642);
+  // The error is the fit's against 1/r: the summary's median H says the same.
+  const double median = json::parse(r.out)["curvature"]["mean_H"]["median"].get<double>();
+  EXPECT_GE(ref["error"]["max_H"].get<double>(), std::abs(median * 0.5 - 1) * 0.999);
+
+  r = test::RunLensmap("fit " + test::Q(ellipsoid) + " --json --no-cache");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ref = json::parse(r.out)["curvature"]["reference"];
+  EXPECT_EQ(ref["kind"], "ellipsoid");
+  EXPECT_NEAR(ref["radii"][0].get<double>(), 0.25, 1e-9);
+  EXPECT_NEAR(ref["radii"][2].get<double>(), 1.0, 1e-9);
+
+  // Given: a sphere of the wrong radius makes the error its ratio.
+  r = test::RunLensmap("fit " + test::Q(sphere) +
+                       " --json --no-cache --axis 0,0,1 --reference sphere:1,2,3,1.0");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ref = json::parse(r.out)["curvature"]["reference"];
+  EXPECT_EQ(ref["source"], "given");
+  EXPECT_GT(ref["error"]["median_H"].get<double>(), 0.9);
+
+  r = test::RunLensmap("fit " + test::Q(sphere) +
+                       " --json --no-cache --axis 0,0,1 --reference none");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(json::parse(r.out)["curvature"]["reference"].is_null());
+
+  // The text output names it.
+  r = test::RunLensmap("fit " + test::Q(sphere) + " --no-cache --axis 0,0,1");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("reference: recognised sphere, radii (0.5, 0.5, 0.5)"), std::string::npos)
+      << r.out;
+
+  r = test::RunLensmap("fit " + test::Q(sphere) + " --no-cache --reference sphere:0,0,1");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--reference sphere:0,0,1: expected sphere:CX,CY,CZ,R"), std::string::npos)
+      << r.err;
+}
+
+}  // namespace
+}  // namespace lensmap
