@@ -124,9 +124,17 @@ void TransformMesh(mesh::TriangleMesh& m, const glm::dmat4& t) {
     const double len = glm::length(n);
     if (len > 0) n /= len;
   }
+  // The file's normals keep their lengths, so a non-unit one stays detectably non-unit.
+  for (auto& n : m.file_normals) {
+    const double given = glm::length(n);
+    const glm::dvec3 mapped = nm * n;
+    const double len = glm::length(mapped);
+    if (len > 0) n = mapped * (given / len);
+  }
   if (glm::determinant(l) < 0) {
     for (auto& f : m.faces) std::swap(f[1], f[2]);
     for (auto& f : m.uv_faces) std::swap(f[1], f[2]);
+    for (auto& f : m.file_normal_faces) std::swap(f[1], f[2]);
   }
 }
 

@@ -95,8 +95,9 @@ glm::dmat4 ComposeTransform(const glm::dvec3& translate, const glm::dmat3& rotat
                             const glm::dvec3& scale);
 
 // Applies an object's transform to its mesh: positions by M, normals by the inverse transpose
-// (renormalized), and the winding reversed for a mirroring transform (negative determinant)
-// so that faces stay outward.
+// (renormalized), the file's normals by the inverse transpose keeping each one's length (a
+// zero one stays zero), and the winding reversed (faces, uv and file normal faces alike) for
+// a mirroring transform (negative determinant) so that faces stay outward.
 void TransformMesh(mesh::TriangleMesh& mesh, const glm::dmat4& transform);
 
 // Carries principal curvatures through the transform TransformMesh applies, when it is a

@@ -18,9 +18,10 @@
 namespace lensmap::gltf::detail {
 namespace {
 
-// The triangle mesh of a primitive's positions, normals (none: flat normals, glTF's rule for a
-// primitive without them, three vertices a face), uvs (glTF's v down made lensmap's v up) and
-// indices (a multiple of 3).
+// The triangle mesh of a primitive's positions, normals (normalised for shading and kept as
+// given in file_normals, per vertex; none: flat normals, glTF's rule for a primitive without
+// them, three vertices a face, and no file normals), uvs (glTF's v down made lensmap's v up)
+// and indices (a multiple of 3).
 std::shared_ptr<mesh::TriangleMesh> AssembleMesh(const std::vector<double>& pos,
                                                  const std::vector<double>& nrm,
                                                  const std::vector<double>& uv,
@@ -32,15 +33,18 @@ std::shared_ptr<mesh::TriangleMesh> AssembleMesh(const std::vector<double>& pos,
   if (!nrm.empty()) {
     tm.positions.resize(n);
     tm.normals.resize(n);
+    tm.file_normals.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
       tm.positions[i] = {pos[3 * i], pos[3 * i + 1], pos[3 * i + 2]};
       glm::dvec3 nv(nrm[3 * i], nrm[3 * i + 1], nrm[3 * i + 2]);
+      tm.file_normals[i] = nv;
       const double len = glm::length(nv);
       tm.normals[i] = len > 0 ? nv / len : glm::dvec3(0, 0, 1);
     }
     tm.faces.resize(faces);
     for (std::size_t f = 0; f < faces; ++f)
       tm.faces[f] = {idx[3 * f], idx[3 * f + 1], idx[3 * f + 2]};
+    tm.file_normal_faces = tm.faces;
     if (!uv.empty()) {
       tm.uvs.resize(n);
       for (std::size_t i = 0; i < n; ++i) tm.uvs[i] = {uv[2 * i], 1.0 - uv[2 * i + 1]};

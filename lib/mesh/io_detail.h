@@ -108,9 +108,10 @@ class TokenReader {
   std::size_t line_;
 };
 
-// Collects vertices and fan-triangulated polygons, enforcing the limits. Texture coordinates:
-// the parser appends to mesh().uvs itself and passes each polygon's uv indices (corner for
-// corner) to AddPolygon; FinishUvs then settles files where only some polygons have them.
+// Collects vertices and fan-triangulated polygons, enforcing the limits. Texture coordinates
+// and file normals: the parser appends to mesh().uvs (mesh().file_normals) itself and passes
+// each polygon's uv (normal) indices, corner for corner, to AddPolygon; FinishUvs and
+// FinishNormals then settle files where only some polygons have them.
 class MeshBuilder {
  public:
   MeshBuilder(const std::string& name, const ReadLimits& limits, MeshReport& report)
@@ -118,14 +119,20 @@ class MeshBuilder {
 
   // Errors (with `place`, e.g. "line 12", prefixed by the file) past max_vertices.
   Status AddVertex(const glm::dvec3& p, const std::string& place);
-  // Adds a polygon of `n` >= 3 indices already checked to be in range; `uv_indices`, when not
-  // null, holds `n` indices into mesh().uvs (checked by the caller, possibly only later: OBJ
-  // forward references), fan-triangulated like the vertices.
+  // Adds a polygon of `n` >= 3 indices already checked to be in range; `uv_indices`
+  // (`normal_indices`), when not null, holds `n` indices into mesh().uvs (mesh().file_normals),
+  // checked by the caller, possibly only later (OBJ forward references), fan-triangulated like
+  // the vertices.
   Status AddPolygon(const std::uint32_t* indices, std::size_t n, const std::string& place,
-                    const std::uint32_t* uv_indices = nullptr);
+                    const std::uint32_t* uv_indices = nullptr,
+                    const std::uint32_t* normal_indices = nullptr);
   // After parsing: no polygon with uvs -> uvs and uv_faces emptied; some without -> those get
   // one appended uv (0, 0) and the report one warning counting them.
   void FinishUvs();
+  // After parsing: unless every polygon has normal indices, file_normals and
+  // file_normal_faces are emptied; when some had them, the report gets one warning counting
+  // those without (a mesh whose normals cover only part of it carries none).
+  void FinishNormals();
   // Reserves room for `vertices` and `faces`, capped by `cap` each.
   void Reserve(std::size_t vertices, std::size_t faces, std::size_t cap);
 
@@ -146,6 +153,10 @@ class MeshBuilder {
   // with faces, the others holding kNoUv until FinishUvs.
   std::size_t uv_polygons_ = 0;
   std::size_t plain_polygons_ = 0;
+  // Polygons added with and without normal indices; file_normal_faces is kept in step with
+  // faces only while every polygon has them.
+  std::size_t normal_polygons_ = 0;
+  std::size_t unnormaled_polygons_ = 0;
   static constexpr std::uint32_t kNoUv = 0xFFFFFFFFu;  // never a valid index (see ParseObj)
 };
 

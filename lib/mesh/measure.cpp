@@ -43,6 +43,31 @@ Status CheckIndices(const std::vector<std::array<std::uint32_t, 3>>& faces, std:
   return OkStatus();
 }
 
+// CheckMesh's part about the file normals: both empty, or one triple per face into finite
+// normals (of any length: zero and non-unit ones are the fit's to judge).
+Status CheckFileNormals(const TriangleMesh& mesh, const std::string& what) {
+  const std::size_t nn = mesh.file_normals.size();
+  if (mesh.file_normal_faces.empty()) {
+    if (nn > 0)
+      return Error{what + ": " + std::to_string(nn) + " file normals but no normal faces"};
+    return OkStatus();
+  }
+  if (mesh.file_normal_faces.size() != mesh.faces.size()) {
+    return Error{what + ": " + std::to_string(mesh.file_normal_faces.size()) +
+                 " file normal faces for " + std::to_string(mesh.faces.size()) + " faces"};
+  }
+  if (nn > std::numeric_limits<std::uint32_t>::max()) {
+    return Error{what + ": " + std::to_string(nn) + " file normals do not fit 32-bit indices"};
+  }
+  for (std::size_t i = 0; i < nn; ++i) {
+    const glm::dvec3& v = mesh.file_normals[i];
+    if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) {
+      return Error{what + ": file normal " + std::to_string(i) + " is not finite"};
+    }
+  }
+  return CheckIndices(mesh.file_normal_faces, nn, what, "file normal", "file normals");
+}
+
 }  // namespace
 
 double SignedVolume(const TriangleMesh& mesh) {
@@ -137,15 +162,19 @@ TriangleMesh WeldByPosition(const TriangleMesh& mesh) {
       remap[i] = remap[first[i]];
     }
   }
-  // Face-varying uvs are untouched by welding: the seams stay seams.
+  // Face-varying uvs and file normals are untouched by welding: the seams and the creases stay.
   const bool uvs = mesh.uv_faces.size() == mesh.faces.size() && !mesh.uv_faces.empty();
+  const bool file_normals =
+      mesh.file_normal_faces.size() == mesh.faces.size() && !mesh.file_normal_faces.empty();
   if (uvs) out.uvs = mesh.uvs;
+  if (file_normals) out.file_normals = mesh.file_normals;
   out.faces.reserve(mesh.faces.size());
   for (std::size_t i = 0; i < mesh.faces.size(); ++i) {
     const auto& f = mesh.faces[i];
     if (!InRange(mesh, f)) continue;
     out.faces.push_back({remap[f[0]], remap[f[1]], remap[f[2]]});
     if (uvs) out.uv_faces.push_back(mesh.uv_faces[i]);
+    if (file_normals) out.file_normal_faces.push_back(mesh.file_normal_faces[i]);
   }
   if (!mesh.normals.empty()) ComputeVertexNormals(out);
   return out;
@@ -175,15 +204,18 @@ bool IsDegenerateFace(const TriangleMesh& mesh, std::size_t face) {
 
 std::size_t RemoveDegenerateFaces(TriangleMesh& mesh) {
   const bool uvs = mesh.uv_faces.size() == mesh.faces.size();
+  const bool file_normals = mesh.file_normal_faces.size() == mesh.faces.size();
   std::size_t kept = 0;
   for (std::size_t i = 0; i < mesh.faces.size(); ++i) {
     if (IsDegenerateFace(mesh, i)) continue;
     if (uvs) mesh.uv_faces[kept] = mesh.uv_faces[i];
+    if (file_normals) mesh.file_normal_faces[kept] = mesh.file_normal_faces[i];
     mesh.faces[kept++] = mesh.faces[i];
   }
   const std::size_t removed = mesh.faces.size() - kept;
   mesh.faces.resize(kept);
   if (uvs) mesh.uv_faces.resize(kept);
+  if (file_normals) mesh.file_normal_faces.resize(kept);
   return removed;
 }
 
@@ -226,6 +258,7 @@ Status CheckMesh(const TriangleMesh& mesh, const std::string& what) {
       }
     }
   }
+  if (Status s = CheckFileNormals(mesh, what); !s) return s;
   // Texture coordinates: both empty, or one uv triple per face into finite uvs.
   const std::size_t nt = mesh.uvs.size();
   if (mesh.uv_faces.empty()) {

@@ -52,8 +52,9 @@ EdgeReport CheckEdges(const TriangleMesh& mesh);
 // occurrence's index order, and remaps the faces. When the input has normals, the result's
 // normals are recomputed (ComputeVertexNormals, angle-weighted) since merged crease vertices
 // had different ones. Faces are kept as they are (a face may become degenerate); `uvs` and
-// `uv_faces` are carried over unchanged (face-varying, they index no vertex), except that a
-// face with a vertex index out of range is dropped with its uv triple.
+// `uv_faces`, `file_normals` and `file_normal_faces` are carried over unchanged (face-varying,
+// they index no vertex), except that a face with a vertex index out of range is dropped with
+// its uv and file normal triples.
 TriangleMesh WeldByPosition(const TriangleMesh& mesh);
 
 // WeldByPosition's grouping: for each vertex, the first (lowest-index) vertex with a
@@ -66,17 +67,18 @@ std::vector<std::uint32_t> CoincidentVertices(const TriangleMesh& mesh);
 bool IsDegenerateFace(const TriangleMesh& mesh, std::size_t face);
 
 // Removes degenerate faces (IsDegenerateFace) in place, keeping the order of the others, and
-// their `uv_faces` entries with them (when uv_faces has one per face). Vertices and uvs are not
-// touched. Returns the number of faces removed.
+// their `uv_faces` and `file_normal_faces` entries with them (each when it has one per face).
+// Vertices, uvs and file normals are not touched. Returns the number of faces removed.
 std::size_t RemoveDegenerateFaces(TriangleMesh& mesh);
 
 // Number of vertices that no face references.
 std::size_t CountUnreferencedVertices(const TriangleMesh& mesh);
 
 // Checks the invariants of TriangleMesh: every index < vertex_count(), every position finite,
-// `normals` empty or one per vertex and finite; `uvs` and `uv_faces` both empty, or one uv
-// triple per face with every index < uvs.size() and every uv finite. The error names `what`
-// (e.g. a file name or "mesh") and the first offending face, vertex or uv.
+// `normals` empty or one per vertex and finite; `file_normals` and `file_normal_faces` both
+// empty, or one triple per face with every index < file_normals.size() and every file normal
+// finite (any length); `uvs` and `uv_faces` likewise. The error names `what` (e.g. a file name
+// or "mesh") and the first offending face, vertex, file normal or uv.
 Status CheckMesh(const TriangleMesh& mesh, const std::string& what = "mesh");
 
 // The part of CheckMesh about positions and faces (the vertex count, finite positions, indices

@@ -109,7 +109,8 @@ Status MeshBuilder::AddVertex(const glm::dvec3& p, const std::string& place) {
 }
 
 Status MeshBuilder::AddPolygon(const std::uint32_t* indices, std::size_t n,
-                               const std::string& place, const std::uint32_t* uv_indices) {
+                               const std::string& place, const std::uint32_t* uv_indices,
+                               const std::uint32_t* normal_indices) {
   ++report_.polygons;
   const std::size_t triangles = n - 2;
   if (mesh_.faces.size() + triangles > limits_.max_faces) {
@@ -123,12 +124,20 @@ Status MeshBuilder::AddPolygon(const std::uint32_t* indices, std::size_t n,
   } else {
     ++plain_polygons_;
   }
+  // Normals are kept only while every polygon has them (FinishNormals drops partial ones).
+  normal_polygons_ += normal_indices ? 1 : 0;
+  unnormaled_polygons_ += normal_indices ? 0 : 1;
+  const bool keep_normals = normal_indices && unnormaled_polygons_ == 0;
   for (std::size_t i = 1; i + 1 < n; ++i) {
     mesh_.faces.push_back({indices[0], indices[i], indices[i + 1]});
     if (uv_indices) {
       mesh_.uv_faces.push_back({uv_indices[0], uv_indices[i], uv_indices[i + 1]});
     } else if (uv_polygons_ > 0) {
       mesh_.uv_faces.push_back({kNoUv, kNoUv, kNoUv});
+    }
+    if (keep_normals) {
+      mesh_.file_normal_faces.push_back(
+          {normal_indices[0], normal_indices[i], normal_indices[i + 1]});
     }
   }
   report_.triangles += triangles;
@@ -153,6 +162,19 @@ void MeshBuilder::FinishUvs() {
   report_.warnings.push_back(std::to_string(plain_polygons_) + " of " + std::to_string(all) +
                              (plain_polygons_ == 1 ? " faces has" : " faces have") +
                              " no texture coordinates (given the uv (0, 0))");
+}
+
+void MeshBuilder::FinishNormals() {
+  if (normal_polygons_ > 0 && unnormaled_polygons_ == 0) return;
+  mesh_.file_normals.clear();
+  mesh_.file_normal_faces.clear();
+  if (normal_polygons_ == 0) return;
+  // Part of a surface with normals and part without: the fit cannot use part of a mesh's
+  // normals consistently, so none are kept (and the shading normals are computed).
+  const std::size_t all = normal_polygons_ + unnormaled_polygons_;
+  report_.warnings.push_back(std::to_string(unnormaled_polygons_) + " of " + std::to_string(all) +
+                             (unnormaled_polygons_ == 1 ? " faces has" : " faces have") +
+                             " no normals: the file's normals are ignored (normals computed)");
 }
 
 void MeshBuilder::Reserve(std::size_t vertices, std::size_t faces, std::size_t cap) {
@@ -230,7 +252,18 @@ Status Finalize(TriangleMesh& mesh, const std::string& name, const ReadLimits& l
   }
   report.vertices = mesh.positions.size();
   if (limits.compute_normals) {
-    report.normal_fallbacks = ComputeVertexNormals(mesh).fallback_vertices;
+    const NormalReport computed = ComputeVertexNormals(mesh);
+    report.normal_fallbacks = computed.fallback_vertices;
+    const FileNormalReport file = UseFileNormals(mesh);
+    if (file.used) {
+      for (std::size_t v = 0; v < file.taken.size(); ++v) {
+        report.normal_fallbacks -= computed.fallback[v] & file.taken[v];
+      }
+    }
+    if (file.zero_vertices > 0) {
+      report.warnings.push_back(Plural(file.zero_vertices, "vertex has", "vertices have") +
+                                " a zero file normal (given the computed normal)");
+    }
   }
   return OkStatus();
 }
@@ -263,6 +296,7 @@ Expected<TriangleMesh> ParseMesh(std::string_view bytes, MeshFormat format, cons
   }
   if (!parsed) return parsed.error();
   builder.FinishUvs();
+  builder.FinishNormals();
   TriangleMesh& mesh = builder.mesh();
   if (Status s = Finalize(mesh, name, limits, r); !s) return s.error();
   return std::move(mesh);
@@ -317,8 +351,21 @@ void AppendLittle(std::string& out, T value) {
   out.append(reinterpret_cast<const char*>(b), sizeof(T));
 }
 
-std::string ObjText(const TriangleMesh& m, bool normals) {
+// Which normals a writer writes: the file's own (OBJ: face-varying as they are; PLY: when one
+// per vertex), else the shading normals, else none.
+enum class Written { none, shading, file };
+
+Written NormalsToWrite(const TriangleMesh& m, bool wanted, bool per_vertex_only) {
+  if (!wanted) return Written::none;
+  const bool file_per_vertex =
+      m.file_normal_faces == m.faces && m.file_normals.size() == m.positions.size();
+  if (m.has_file_normals() && (!per_vertex_only || file_per_vertex)) return Written::file;
+  return m.normals.empty() ? Written::none : Written::shading;
+}
+
+std::string ObjText(const TriangleMesh& m, Written which) {
   const bool uvs = m.has_uvs();
+  const bool normals = which != Written::none;
   std::string out = "# lensmap mesh: " + std::to_string(m.vertex_count()) + " vertices, " +
                     std::to_string(m.face_count()) + " triangles\n";
   for (const glm::dvec3& p : m.positions) AppendXyz(out, "v ", p);
@@ -332,12 +379,14 @@ std::string ObjText(const TriangleMesh& m, bool normals) {
     }
   }
   if (normals) {
-    for (const glm::dvec3& n : m.normals) AppendXyz(out, "vn ", n);
+    for (const glm::dvec3& n : which == Written::file ? m.file_normals : m.normals) {
+      AppendXyz(out, "vn ", n);
+    }
   }
   for (std::size_t f = 0; f < m.faces.size(); ++f) {
     out += 'f';
     for (int c = 0; c < 3; ++c) {
-      // v, v/vt, v//vn or v/vt/vn; normals are per vertex, so vn = v.
+      // v, v/vt, v//vn or v/vt/vn; shading normals are per vertex, so vn = v.
       const std::string k = std::to_string(m.faces[f][c] + 1);
       out += ' ';
       out += k;
@@ -347,7 +396,7 @@ std::string ObjText(const TriangleMesh& m, bool normals) {
       }
       if (normals) {
         out += uvs ? "/" : "//";
-        out += k;
+        out += which == Written::file ? std::to_string(m.file_normal_faces[f][c] + 1) : k;
       }
     }
     out += '\n';
@@ -376,7 +425,9 @@ void AppendPlyValue(std::string& out, double v, bool binary, bool first = false)
   AppendNumber(out, v);
 }
 
-std::string PlyText(const TriangleMesh& m, bool normals, bool binary) {
+std::string PlyText(const TriangleMesh& m, Written which, bool binary) {
+  const bool normals = which != Written::none;
+  const std::vector<glm::dvec3>& written = which == Written::file ? m.file_normals : m.normals;
   // Texture coordinates per vertex (u v) when they are exactly one per vertex, indexed like
   // the positions; face-varying ones as a `texcoord` list of u v per corner (MeshLab's form).
   const bool vertex_uvs =
@@ -395,7 +446,7 @@ std::string PlyText(const TriangleMesh& m, bool normals, bool binary) {
   for (std::size_t i = 0; i < m.vertex_count(); ++i) {
     for (int k = 0; k < 3; ++k) AppendPlyValue(out, m.positions[i][k], binary, k == 0);
     if (normals) {
-      for (int k = 0; k < 3; ++k) AppendPlyValue(out, m.normals[i][k], binary);
+      for (int k = 0; k < 3; ++k) AppendPlyValue(out, written[i][k], binary);
     }
     if (vertex_uvs) {
       for (int k = 0; k < 2; ++k) AppendPlyValue(out, m.uvs[i][k], binary);
@@ -454,17 +505,16 @@ Status WriteMesh(const fs::path& path, const TriangleMesh& mesh, const WriteOpti
   if (format == MeshFormat::stl && mesh.face_count() > 0xFFFFFFFFull) {
     return Error{"cannot write " + Quote(name) + ": too many faces for STL"};
   }
-  const bool normals = options.normals && !mesh.normals.empty();
   std::string bytes;
   switch (format) {
     case MeshFormat::obj:
-      bytes = ObjText(mesh, normals);
+      bytes = ObjText(mesh, NormalsToWrite(mesh, options.normals, false));
       break;
     case MeshFormat::off:
       bytes = OffText(mesh);
       break;
     case MeshFormat::ply:
-      bytes = PlyText(mesh, normals, options.binary);
+      bytes = PlyText(mesh, NormalsToWrite(mesh, options.normals, true), options.binary);
       break;
     case MeshFormat::stl:
       bytes = StlBytes(mesh);

@@ -3,9 +3,17 @@
 //
 // Reading:
 // - The format comes from the file's extension, case-insensitive: .obj, .off, .ply, .stl.
-// - Polygons are fan-triangulated (v0, vi, vi+1); the result is an indexed TriangleMesh with
-//   smooth vertex normals recomputed (ComputeVertexNormals, angle-weighted). Normals, colours
-//   and materials in the file are ignored.
+// - Polygons are fan-triangulated (v0, vi, vi+1); the result is an indexed TriangleMesh.
+//   Colours and materials in the file are ignored.
+// - Normals (OBJ vn, PLY nx ny nz) become the face-varying `file_normals` and
+//   `file_normal_faces`, triangulated with their faces, as written (not normalised; the
+//   curvature fit judges them). A file without them, or where only some faces have them (one
+//   warning counting those without), gives none. The shading normals `normals` are the file's,
+//   normalised (UseFileNormals), when every vertex has one file normal (all the corners that use
+//   it carry the same value; always so in PLY); else (split normals: flat shading, creases) they
+//   are computed (ComputeVertexNormals, angle-weighted), as for a file without normals. A zero
+//   file normal (or one too small or large to normalise) gives its vertex the computed normal
+//   and one warning counting them; it stays in file_normals as written.
 // - Texture coordinates (OBJ vt, PLY u v or texcoord) become the face-varying `uvs` and
 //   `uv_faces`, triangulated with their faces; positions stay welded by their index (a UV seam
 //   splits no vertex). A file without them gives empty uvs and uv_faces. Values are kept as
@@ -29,23 +37,26 @@
 //   references allowed; a face with fewer than 3 corners is an error (polylines are `l`). When
 //   only some faces have texture coordinates, the others get one added uv (0, 0) and the
 //   report one warning counting them; `vt` lines that no face uses are dropped with a warning.
-//   `vn vp o g s usemtl mtllib l p` and other keywords are ignored (unknown ones give one
-//   warning each). Comments `#`, lines continued with a trailing `\`.
+//   `vn x y z` (exactly 3 finite numbers); corners name them as `i//n` or `i/t/n`, all of a
+//   face with an `n` or none, negative and forward indices as for `t`; `vn` lines that no face
+//   uses are dropped with a warning. `vp o g s usemtl mtllib l p` and other keywords are ignored
+//   (unknown ones give one warning each). Comments `#`, lines continued with a trailing `\`.
 // - OFF: header `OFF`, `COFF`, `NOFF`, `CNOFF`, `STOFF`... (or none, the counts first);
 //   counts `nv nf [ne]`; per vertex x y z then anything (normals, colours) ignored; per face
 //   n i1..in then anything (a colour) ignored. `#` comments. Faces with n < 3 are skipped
 //   with a warning (counted as degenerate). 4D/nD and binary OFF are refused.
 // - PLY: ascii, binary_little_endian, binary_big_endian 1.0. Element `vertex` with scalar
-//   properties x, y, z of any type and optionally a texture coordinate pair, the first present
-//   of `u v`, `s t`, `texture_u texture_v`, `texture_s texture_t` (others skipped); element
-//   `face` with a list property `vertex_indices` or `vertex_index` (any count and index types)
-//   and optionally a list `texcoord` of u v per corner (MeshLab's and Assimp's face-varying
-//   form; its length must be twice the corner count; it wins over per-vertex pairs); other
-//   properties skipped; other elements skipped with a warning. Faces with fewer than 3 indices
-//   are skipped with a warning (counted as degenerate).
+//   properties x, y, z of any type, optionally normals nx, ny, nz of any type (all three, else
+//   none; one per vertex, so file_normal_faces = faces) and a texture coordinate pair, the
+//   first present of `u v`, `s t`, `texture_u texture_v`, `texture_s texture_t` (others
+//   skipped); element `face` with a list property `vertex_indices` or `vertex_index` (any
+//   count and index types) and optionally a list `texcoord` of u v per corner (MeshLab's and
+//   Assimp's face-varying form; its length must be twice the corner count; it wins over
+//   per-vertex pairs); other properties skipped; other elements skipped with a warning. Faces
+//   with fewer than 3 indices are skipped with a warning (counted as degenerate).
 // - STL: binary when the size is exactly 84 + 50 n (n the header's triangle count), ASCII when
 //   the file starts with `solid` and looks like text. Facet normals are ignored. OFF and STL
-//   have no texture coordinates.
+//   have no texture coordinates and no file normals.
 #pragma once
 
 #include <cstddef>
@@ -70,7 +81,7 @@ MeshFormat MeshFormatFromPath(const std::filesystem::path& path);
 struct ReadLimits {
   std::size_t max_vertices = 50'000'000;  // vertices in the mesh (after STL welding)
   std::size_t max_faces = 50'000'000;     // triangles, after fan triangulation
-  bool compute_normals = true;            // fill TriangleMesh::normals
+  bool compute_normals = true;            // fill TriangleMesh::normals (file_normals always)
 };
 
 // What a reader found and repaired.
@@ -99,18 +110,21 @@ Expected<TriangleMesh> ParseMesh(std::string_view bytes, MeshFormat format, cons
 
 struct WriteOptions {
   bool binary = false;  // PLY: binary_little_endian instead of ascii (STL is always binary)
-  bool normals = true;  // write `mesh.normals` when present (OBJ vn, PLY nx ny nz)
+  bool normals = true;  // write the file normals, else `mesh.normals` (OBJ vn, PLY nx ny nz)
 };
 
 // Writes a mesh: OBJ, OFF (positions and faces only) or PLY (double coordinates, uchar/int
 // face lists) with coordinates in shortest round-trip form, so reading it back gives
-// bit-identical positions and uvs; STL binary (float coordinates: lossy; facet normals are the
-// geometric ones). UVs: OBJ `vt` lines and `v/vt` (`v/vt/vn`) corners, reading back as the same
-// uvs and uv_faces; PLY per-vertex `u v` doubles when uv_faces == faces with one uv per vertex,
-// else a face list `texcoord` (uchar double, u v per corner), reading back as one uv per corner
-// (the same values, unshared); OFF and STL drop them. Writes a temporary file in the same
-// folder, then renames it over `path`, so a failed write leaves no partial file. Errors:
-// unknown extension, CheckMesh failures, I/O errors.
+// bit-identical positions, uvs and normals; STL binary (float coordinates: lossy; facet normals
+// are the geometric ones). Normals (WriteOptions::normals): the file normals when the mesh has
+// them (OBJ: face-varying, `v//vn` corners naming file_normal_faces; PLY: only when one per
+// vertex, file_normal_faces == faces), else the shading normals (`vn` indexed like `v`, PLY
+// nx ny nz), reading back as the same file_normals (and so the same shading normals). UVs: OBJ `vt`
+// lines and `v/vt` (`v/vt/vn`) corners, reading back as the same uvs and uv_faces; PLY per-vertex
+// `u v` doubles when uv_faces == faces with one uv per vertex, else a face list `texcoord` (uchar
+// double, u v per corner), reading back as one uv per corner (the same values, unshared); OFF and
+// STL drop them. Writes a temporary file in the same folder, then renames it over `path`, so a
+// failed write leaves no partial file. Errors: unknown extension, CheckMesh failures, I/O errors.
 Status WriteMesh(const std::filesystem::path& path, const TriangleMesh& mesh,
                  const WriteOptions& options = {});
 

@@ -4,6 +4,7 @@
 #include <glm/geometric.hpp>
 
 #include <cmath>
+#include <limits>
 
 namespace lensmap::mesh {
 
@@ -50,6 +51,55 @@ NormalReport ComputeVertexNormals(TriangleMesh& mesh, NormalWeighting weighting,
     } else {
       ++report.fallback_vertices;
       report.fallback[i] = 1;
+    }
+  }
+  return report;
+}
+
+FileNormalReport UseFileNormals(TriangleMesh& mesh) {
+  FileNormalReport report;
+  if (!mesh.has_file_normals() || mesh.file_normal_faces.size() != mesh.faces.size()) {
+    return report;
+  }
+  // Each vertex's file normal, by the first corner that uses it; the vertex is split when a
+  // later corner carries another value.
+  constexpr std::uint32_t kNone = 0xFFFFFFFFu;
+  const std::size_t n = mesh.positions.size();
+  std::vector<std::uint32_t> first(n, kNone);
+  std::vector<std::uint8_t> split(n, 0);
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t v = mesh.faces[f][k], t = mesh.file_normal_faces[f][k];
+      if (first[v] == kNone) {
+        first[v] = t;
+      } else if (first[v] != t && mesh.file_normals[first[v]] != mesh.file_normals[t]) {
+        split[v] = 1;
+      }
+    }
+  }
+  for (std::uint8_t s : split) report.split_vertices += s;
+  if (report.split_vertices > 0) return report;
+  report.used = true;
+  report.taken.assign(n, 0);
+  if (mesh.normals.size() != n) mesh.normals.assign(n, glm::dvec3(0.0, 0.0, 1.0));
+  for (std::size_t v = 0; v < n; ++v) {
+    if (first[v] == kNone) continue;
+    const glm::dvec3& given = mesh.file_normals[first[v]];
+    const double len2 = glm::dot(given, given);
+    // Unit to rounding (|len^2 - 1| a few ulps): as written.
+    if (std::abs(len2 - 1.0) <= 4.0 * std::numeric_limits<double>::epsilon()) {
+      mesh.normals[v] = given;
+      report.taken[v] = 1;
+      continue;
+    }
+    const double len = std::sqrt(len2);
+    const glm::dvec3 unit = given / len;
+    if (len > 0.0 && std::isfinite(len) && std::isfinite(unit.x) && std::isfinite(unit.y) &&
+        std::isfinite(unit.z)) {
+      mesh.normals[v] = unit;
+      report.taken[v] = 1;
+    } else {
+      ++report.zero_vertices;
     }
   }
   return report;

@@ -37,4 +37,24 @@ NormalReport ComputeVertexNormals(TriangleMesh& mesh,
                                   NormalWeighting weighting = NormalWeighting::angle,
                                   double cancellation = kNormalCancellation);
 
+// What UseFileNormals did.
+struct FileNormalReport {
+  bool used = false;                // the shading normals come from the file's normals
+  std::size_t split_vertices = 0;   // vertices whose corners carry different file normals
+  std::size_t zero_vertices = 0;    // with `used`: vertices whose file normal has no direction
+  std::vector<std::uint8_t> taken;  // with `used`: per vertex, 1 where the file's normal is
+};
+
+// The shading normals from the file's normals (TriangleMesh::file_normals), where they are one
+// per vertex: when every corner that uses a vertex carries the same file normal (by value, so
+// a file that repeats one vn per corner counts; always true for per-vertex formats), each
+// vertex's `normals` entry becomes that normal divided by its length (kept bit for bit when its
+// length is 1 to rounding, so written unit normals read back unchanged). A normal that is
+// zero, or too small or too large to divide by its length, leaves the vertex's entry as it
+// was (the computed normal: call ComputeVertexNormals first) and is counted. When some vertex
+// has split normals (a flat-shaded or creased mesh), or the mesh has no file normals,
+// `normals` is left as it is (split_vertices counts them). Unused vertices keep theirs. Faces
+// and file normal faces must be in range (CheckMesh). Cost O(V + F).
+FileNormalReport UseFileNormals(TriangleMesh& mesh);
+
 }  // namespace lensmap::mesh

@@ -1,4 +1,4 @@
-// lensmap — Wavefront OBJ reader (geometry and texture coordinates: v, vt and f).
+// lensmap — Wavefront OBJ reader (geometry, texture coordinates and normals: v, vt, vn and f).
 #include <cmath>
 #include <set>
 #include <string>
@@ -14,11 +14,11 @@ namespace {
 // Keywords that carry nothing for a triangle mesh: ignored silently.
 bool IsIgnoredKeyword(std::string_view k) {
   static const char* const kIgnored[] = {
-      "vn",       "vp",       "o",          "g",         "s",      "usemtl", "mtllib",
-      "l",        "p",        "mg",         "maplib",    "usemap", "lod",    "bevel",
-      "c_interp", "d_interp", "shadow_obj", "trace_obj", "cstype", "deg",    "bmat",
-      "step",     "curv",     "curv2",      "surf",      "parm",   "trim",   "hole",
-      "scrv",     "sp",       "end",        "con",       "call",   "csh"};
+      "vp",       "o",          "g",         "s",      "usemtl", "mtllib", "l",
+      "p",        "mg",         "maplib",    "usemap", "lod",    "bevel",  "c_interp",
+      "d_interp", "shadow_obj", "trace_obj", "cstype", "deg",    "bmat",   "step",
+      "curv",     "curv2",      "surf",      "parm",   "trim",   "hole",   "scrv",
+      "sp",       "end",        "con",       "call",   "csh"};
   for (const char* i : kIgnored) {
     if (k == i) return true;
   }
@@ -131,6 +131,26 @@ Status ParseTexCoord(const std::vector<std::string_view>& tokens, const std::str
   return OkStatus();
 }
 
+// "vn": x y z, as written (not normalised: the fit judges their lengths).
+Status ParseNormal(const std::vector<std::string_view>& tokens, const std::string& place,
+                   MeshBuilder& b) {
+  if (tokens.size() != 4) {
+    return b.Fail(place,
+                  "a normal needs 3 coordinates, found " + std::to_string(tokens.size() - 1));
+  }
+  glm::dvec3 n;
+  for (int i = 0; i < 3; ++i) {
+    if (!ParseDouble(tokens[1 + i], n[i])) {
+      return b.Fail(place, "normal coordinate " + Quote(tokens[1 + i]) + " is not a number");
+    }
+    if (!std::isfinite(n[i])) {
+      return b.Fail(place, "non-finite normal coordinate " + Quote(tokens[1 + i]));
+    }
+  }
+  b.mesh().file_normals.push_back(n);
+  return OkStatus();
+}
+
 // A face corner's up to three '/'-separated parts into `parts`; false when it is malformed
 // (more parts, or texture and normal parts not integers or empty).
 bool SplitCorner(std::string_view corner, std::string_view (&parts)[3], std::size_t& part_count) {
@@ -154,17 +174,16 @@ bool SplitCorner(std::string_view corner, std::string_view (&parts)[3], std::siz
 }
 
 // What the faces of a file share: their buffers, the forward references (index beyond the
-// vertices or vt read so far: checked at the end, as (line, 1-based index)), the faces with
-// texture coordinates.
+// v, vt or vn read so far: checked at the end, as (line, 1-based index)), the faces with
+// texture coordinates and with normals.
 struct FaceState {
-  std::vector<std::uint32_t> polygon, polygon_uvs;
-  std::vector<std::pair<std::size_t, long long>> forward, forward_uvs;
-  std::size_t uv_polygons = 0;
+  std::vector<std::uint32_t> polygon, polygon_uvs, polygon_normals;
+  std::vector<std::pair<std::size_t, long long>> forward, forward_uvs, forward_normals;
+  std::size_t uv_polygons = 0, normal_polygons = 0;
 };
 
-// "f" or "fo": corners v, v/vt, v//vn, v/vt/vn, all with or all without vt; negative indices
-// count back from the last v (vt). The vn part is checked but unused (normals are
-// recomputed).
+// "f" or "fo": corners v, v/vt, v//vn, v/vt/vn, all with or all without vt, all with or all
+// without vn; negative indices count back from the last v (vt, vn).
 Status ParseFace(const std::vector<std::string_view>& tokens, const std::string& place,
                  std::size_t line_no, MeshBuilder& b, FaceState& st) {
   const std::size_t n = tokens.size() - 1;
@@ -173,9 +192,11 @@ Status ParseFace(const std::vector<std::string_view>& tokens, const std::string&
   }
   const long long count = static_cast<long long>(b.mesh().positions.size());
   const long long uv_count = static_cast<long long>(b.mesh().uvs.size());
+  const long long normal_count = static_cast<long long>(b.mesh().file_normals.size());
   st.polygon.clear();
   st.polygon_uvs.clear();
-  bool face_has_uv = false;
+  st.polygon_normals.clear();
+  bool face_has_uv = false, face_has_normal = false;
   for (std::size_t i = 1; i < tokens.size(); ++i) {
     const std::string_view corner = tokens[i];
     std::string_view parts[3];
@@ -192,23 +213,39 @@ Status ParseFace(const std::vector<std::string_view>& tokens, const std::string&
     }
     st.polygon.push_back(index);
     const bool has_uv = part_count > 1 && !parts[1].empty();
+    const bool has_normal = part_count > 2 && !parts[2].empty();
     if (i == 1) {
       face_has_uv = has_uv;
+      face_has_normal = has_normal;
     } else if (has_uv != face_has_uv) {
       return b.Fail(place, "face corners " + Quote(tokens[1]) + " and " + Quote(corner) +
                                " mix forms with and without a texture coordinate index");
+    } else if (has_normal != face_has_normal) {
+      return b.Fail(place, "face corners " + Quote(tokens[1]) + " and " + Quote(corner) +
+                               " mix forms with and without a normal index");
     }
-    if (!has_uv) continue;
-    if (Status s = ResolveIndex(b, place, parts[1], uv_count, "face texture coordinate",
-                                "texture coordinates", line_no, st.forward_uvs, index);
-        !s) {
-      return s;
+    if (has_uv) {
+      if (Status s = ResolveIndex(b, place, parts[1], uv_count, "face texture coordinate",
+                                  "texture coordinates", line_no, st.forward_uvs, index);
+          !s) {
+        return s;
+      }
+      st.polygon_uvs.push_back(index);
     }
-    st.polygon_uvs.push_back(index);
+    if (has_normal) {
+      if (Status s = ResolveIndex(b, place, parts[2], normal_count, "face normal", "normals",
+                                  line_no, st.forward_normals, index);
+          !s) {
+        return s;
+      }
+      st.polygon_normals.push_back(index);
+    }
   }
   st.uv_polygons += face_has_uv ? 1 : 0;
+  st.normal_polygons += face_has_normal ? 1 : 0;
   return b.AddPolygon(st.polygon.data(), st.polygon.size(), place,
-                      face_has_uv ? st.polygon_uvs.data() : nullptr);
+                      face_has_uv ? st.polygon_uvs.data() : nullptr,
+                      face_has_normal ? st.polygon_normals.data() : nullptr);
 }
 
 }  // namespace
@@ -238,6 +275,8 @@ Status ParseObj(std::string_view text, MeshBuilder& b) {
       if (Status s = ParseVertex(tokens, place, b); !s) return s;
     } else if (key == "vt") {
       if (Status s = ParseTexCoord(tokens, place, b); !s) return s;
+    } else if (key == "vn") {
+      if (Status s = ParseNormal(tokens, place, b); !s) return s;
     } else if (key == "f" || key == "fo") {
       if (Status s = ParseFace(tokens, place, line_no, b, faces); !s) return s;
     } else if (IsIgnoredKeyword(key)) {
@@ -256,6 +295,15 @@ Status ParseObj(std::string_view text, MeshBuilder& b) {
                               "texture coordinates");
       !s) {
     return s;
+  }
+  if (Status s = CheckForward(b, faces.forward_normals, b.mesh().file_normals.size(), "face normal",
+                              "normals");
+      !s) {
+    return s;
+  }
+  if (faces.normal_polygons == 0 && !b.mesh().file_normals.empty()) {
+    b.report().warnings.push_back("ignored " + std::to_string(b.mesh().file_normals.size()) +
+                                  " normals ('vn'): no face uses them");
   }
   if (faces.uv_polygons == 0 && !b.mesh().uvs.empty()) {
     b.report().warnings.push_back("ignored " + std::to_string(b.mesh().uvs.size()) +

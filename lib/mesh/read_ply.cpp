@@ -241,10 +241,12 @@ Status ParseHeader(LineReader& lines, MeshBuilder& b, Encoding& encoding,
 struct Layout {
   int vertex_el = -1, face_el = -1;
   int xyz[3] = {-1, -1, -1};
-  int uv_prop[2] = {-1, -1};  // per-vertex u and v
-  int index_prop = -1;        // the face's vertex_indices
-  int texcoord_prop = -1;     // the face's texcoord list
-  bool vertex_uvs = false;    // uvs per vertex (u, v), not per face corner (texcoord)
+  int uv_prop[2] = {-1, -1};          // per-vertex u and v
+  int normal_prop[3] = {-1, -1, -1};  // per-vertex nx, ny and nz
+  bool vertex_normals = false;        // all three present
+  int index_prop = -1;                // the face's vertex_indices
+  int texcoord_prop = -1;             // the face's texcoord list
+  bool vertex_uvs = false;            // uvs per vertex (u, v), not per face corner (texcoord)
 };
 
 // Per-vertex texture coordinates: the first pair of scalar properties both present, in the
@@ -294,6 +296,16 @@ Status FindLayout(const std::vector<Element>& elements, const std::string& place
     }
   }
   FindVertexUvs(ve, l.uv_prop);
+  static const char* const kNormalNames[] = {"nx", "ny", "nz"};
+  for (std::size_t k = 0; k < ve.properties.size(); ++k) {
+    for (int c = 0; c < 3; ++c) {
+      if (!ve.properties[k].list && ve.properties[k].name == kNormalNames[c] &&
+          l.normal_prop[c] < 0) {
+        l.normal_prop[c] = static_cast<int>(k);
+      }
+    }
+  }
+  l.vertex_normals = l.normal_prop[0] >= 0 && l.normal_prop[1] >= 0 && l.normal_prop[2] >= 0;
   if (l.face_el < 0) return b.Fail(place, "no faces: the header has no 'face' element");
   const Element& fe = elements[l.face_el];
   // Face-varying texture coordinates (MeshLab, Assimp): a list `texcoord` of u v per corner.
@@ -353,11 +365,12 @@ class BodyReader {
     return b_.Fail(body_.Place(), what + " " + Quote(body_.token()) + " is not a number" + Where());
   }
 
-  // The item's properties in order: the position and uv of a vertex, the indices and
+  // The item's properties in order: the position, normal and uv of a vertex, the indices and
   // texcoords of a face.
   Status ReadProperties() {
     const Element& el = *item_.el;
     p_ = glm::dvec3(0.0);
+    n_ = glm::dvec3(0.0);
     uv_ = glm::dvec2(0.0);
     polygon_.clear();
     texcoords_.clear();
@@ -386,6 +399,13 @@ class BodyReader {
           return b_.Fail(body_.Place(), "non-finite vertex coordinate " + prop.name + Where());
         }
         p_[c] = v;
+      }
+      for (int c = 0; c < 3 && l_.vertex_normals; ++c) {
+        if (k != l_.normal_prop[c]) continue;
+        if (!std::isfinite(v)) {
+          return b_.Fail(body_.Place(), "non-finite normal coordinate " + prop.name + Where());
+        }
+        n_[c] = v;
       }
       for (int c = 0; c < 2 && l_.vertex_uvs; ++c) {
         if (k != l_.uv_prop[c]) continue;
@@ -443,10 +463,12 @@ class BodyReader {
     return OkStatus();
   }
 
-  // The item read into the builder: a vertex (and its uv) or a face (and its corners' uvs).
+  // The item read into the builder: a vertex (and its normal and uv) or a face (and its
+  // corners' uvs).
   Status AddItem() {
     if (item_.is_vertex) {
       if (Status s = b_.AddVertex(p_, body_.Place()); !s) return s;
+      if (l_.vertex_normals) b_.mesh().file_normals.push_back(n_);
       if (l_.vertex_uvs) b_.mesh().uvs.push_back(uv_);
     } else if (item_.is_face) {
       // The texcoord list may come before the indices: its length is checked once both are in.
@@ -473,7 +495,10 @@ class BodyReader {
         }
         uv_indices = polygon_uvs_.data();
       }
-      if (Status s = b_.AddPolygon(polygon_.data(), polygon_.size(), body_.Place(), uv_indices);
+      // One normal per vertex: file_normal_faces = faces.
+      const std::uint32_t* normal_indices = l_.vertex_normals ? polygon_.data() : nullptr;
+      if (Status s = b_.AddPolygon(polygon_.data(), polygon_.size(), body_.Place(), uv_indices,
+                                   normal_indices);
           !s) {
         return s;
       }
@@ -494,6 +519,7 @@ class BodyReader {
   Item item_;
   // The item being read.
   glm::dvec3 p_{0.0};
+  glm::dvec3 n_{0.0};
   glm::dvec2 uv_{0.0};
   std::vector<std::uint32_t> polygon_, polygon_uvs_;
   std::vector<double> texcoords_;
@@ -521,6 +547,10 @@ Status ParsePly(std::string_view bytes, MeshBuilder& b) {
   if (layout.vertex_uvs) {  // such a vertex takes at least 5 bytes
     b.mesh().uvs.reserve(
         std::min({ve.count, (bytes.size() - body_start) / 5, b.limits().max_vertices}));
+  }
+  if (layout.vertex_normals) {  // such a vertex takes at least 6 bytes
+    b.mesh().file_normals.reserve(
+        std::min({ve.count, (bytes.size() - body_start) / 6, b.limits().max_vertices}));
   }
 
   Body body(bytes, body_start, encoding, header_end_line + 1);

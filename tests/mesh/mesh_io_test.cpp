@@ -121,8 +121,12 @@ TEST(MeshIo, ObjCornerFormsNegativeIndicesPolygonsCommentsAndIgnoredLines) {
   EXPECT_EQ(report.triangles, 6u);
   EXPECT_EQ(report.degenerate_faces, 0u);
   // Only the base and one side name a vt: the other three faces share an added uv (0, 0).
-  ASSERT_EQ(report.warnings.size(), 1u);
+  // Only the base and another side name a vn: none are kept.
+  ASSERT_EQ(report.warnings.size(), 2u);
   EXPECT_EQ(report.warnings[0], "3 of 5 faces have no texture coordinates (given the uv (0, 0))");
+  EXPECT_EQ(report.warnings[1],
+            "3 of 5 faces have no normals: the file's normals are ignored (normals computed)");
+  EXPECT_FALSE(m.has_file_normals());
   EXPECT_EQ(m.uvs, (std::vector<glm::dvec2>{{0, 0}, {0, 0}}));
   ASSERT_EQ(m.normals.size(), m.positions.size());
   EXPECT_TRUE(CheckEdges(m).watertight());
@@ -208,8 +212,9 @@ TEST(MeshIo, DegenerateFacesRemovedUnreferencedVerticesCounted) {
   EXPECT_EQ(report.degenerate_faces, 4u);
   EXPECT_EQ(report.unreferenced_vertices, 2u);
   EXPECT_EQ(report.vertices, 7u);
-  EXPECT_EQ(m.vertex_count(), 7u);        // unreferenced vertices are kept
-  EXPECT_EQ(report.warnings.size(), 3u);  // degenerate, unreferenced, faces without vt
+  EXPECT_EQ(m.vertex_count(), 7u);  // unreferenced vertices are kept
+  // Degenerate, unreferenced, faces without vt, faces without vn.
+  EXPECT_EQ(report.warnings.size(), 4u);
   EXPECT_GE(report.normal_fallbacks, 2u);
   for (const glm::dvec3& n : m.normals) EXPECT_NEAR(glm::length(n), 1.0, 1e-12);
 }

@@ -99,7 +99,10 @@ TEST(MeshUvObj, QuadsAndTrianglesGetTheirUvTriples) {
   EXPECT_EQ(m.uv_faces, (Faces{{0, 1, 2}, {0, 2, 3}, {4, 2, 5}}));
   EXPECT_TRUE(m.has_uvs());
   EXPECT_TRUE(CheckMesh(m).ok());
-  EXPECT_TRUE(report.warnings.empty()) << report.warnings.front();
+  // Only the triangle names a vn: none are kept (file_normals_test.cpp).
+  ASSERT_EQ(report.warnings.size(), 1u);
+  EXPECT_EQ(report.warnings[0],
+            "1 of 2 faces has no normals: the file's normals are ignored (normals computed)");
 }
 
 TEST(MeshUvObj, NegativeAndForwardTextureIndices) {
@@ -162,14 +165,16 @@ TEST(MeshUvObj, FacesWithoutUvsAmongOthersGetOneZeroUvAndOneWarning) {
   // A plain face before the first face with vt, a quad with vt, a plain face after it.
   const TriangleMesh m = ParseOk(
       "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0\nv 2 1 0\nvt 0.5 0.5\nvt 1 0\nvt 1 1\n"
-      "f 2 5 6\nf 1/1 2/2 3/3 4/3\nf 2//1 6//1 3//1\n",
+      "vn 0 0 1\nf 2 5 6\nf 1/1 2/2 3/3 4/3\nf 2//1 6//1 3//1\n",
       MeshFormat::obj, &report);
   EXPECT_EQ(m.faces, (Faces{{1, 4, 5}, {0, 1, 2}, {0, 2, 3}, {1, 5, 2}}));
   EXPECT_EQ(m.uvs, (Uvs{{0.5, 0.5}, {1, 0}, {1, 1}, {0, 0}}));
   EXPECT_EQ(m.uv_faces, (Faces{{3, 3, 3}, {0, 1, 2}, {0, 2, 2}, {3, 3, 3}}));
   EXPECT_TRUE(CheckMesh(m).ok());
-  ASSERT_EQ(report.warnings.size(), 1u);
+  ASSERT_EQ(report.warnings.size(), 2u);
   EXPECT_EQ(report.warnings[0], "2 of 3 faces have no texture coordinates (given the uv (0, 0))");
+  EXPECT_EQ(report.warnings[1],
+            "2 of 3 faces have no normals: the file's normals are ignored (normals computed)");
   // One face of two.
   ParseOk("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\nf 1 3 2\n", MeshFormat::obj, &report);
   ASSERT_EQ(report.warnings.size(), 1u);
