@@ -158,8 +158,8 @@ io::Image HeatMapImage(const render::Frame& ref, const std::vector<float>& angle
 // The images of DIR and their paths: reference.exr, <row>.exr, each with its 8-bit preview
 // beside it (.png, `previews` true: written through the display view), and per model
 // <model>_angle.exr (channel angle_deg) and <model>_angle.png (the colour ramp over the dimmed
-// reference), parts.exr when there are parts. A near-field row has the directions of its
-// model: no heat maps of its own.
+// reference), parts.exr when there are parts, groups.exr when a pixel group has pixels. A
+// near-field row has the directions of its model: no heat maps of its own.
 void CollectImages(const std::string& scene, const fs::path& dir, const compare::Comparison& run,
                    const std::vector<compare::Part>& parts, std::vector<io::Image>& images,
                    std::vector<std::string>& paths, std::vector<bool>& previews) {
@@ -213,6 +213,25 @@ void CollectImages(const std::string& scene, const fs::path& dir, const compare:
                    "1 + the index of the part holding the pixel's first glass hit, 0: none");
     images.push_back(std::move(labels));
     paths.push_back((dir / "parts.exr").string());
+  }
+  // groups.exr: a channel per pixel group, 1 on its pixels (compare::PixelGroup).
+  bool any_group = false;
+  for (int g = 0; g < compare::kPixelGroupCount; ++g)
+    any_group |= report.HasGroup(compare::PixelGroup(g));
+  if (any_group) {
+    io::Image groups = io::MakeImage(iw, ih, compare::kPixelGroupCount);
+    groups.channel_names.clear();
+    groups.alpha_channel = -1;
+    for (int g = 0; g < compare::kPixelGroupCount; ++g) {
+      groups.channel_names.push_back(compare::ToString(compare::PixelGroup(g)));
+      for (std::size_t i = 0; i < run.group_masks[g].size(); ++i)
+        groups.pixels[i * compare::kPixelGroupCount + g] = float(run.group_masks[g][i]);
+    }
+    groups.SetMeta("ImageDescription",
+                   "1 where the reference's path met a second specular object "
+                   "(second_specular), or crossed two glass objects (glass_behind_glass)");
+    images.push_back(std::move(groups));
+    paths.push_back((dir / "groups.exr").string());
   }
   previews.resize(images.size(), false);
 }
@@ -308,6 +327,7 @@ int RunCompare(const CompareOptions& opt) {
   }
   for (const char* name : {"report.csv", "plot.svg", "report.json"}) outputs.push_back(dir / name);
   if (!parts.empty()) outputs.push_back(dir / "parts.exr");
+  if (!plans->empty()) outputs.push_back(dir / "groups.exr");
   if (fs::is_directory(dir, ec))
     if (const Status st = io::CheckOutputs(outputs, sc.inputs); !st)
       return Fail(kCmd, st.error().message);

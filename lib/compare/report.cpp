@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstring>
 #include <initializer_list>
+#include <iterator>
 #include <limits>
 #include <sstream>
 
@@ -91,6 +92,48 @@ std::string CountSummary(const std::vector<std::pair<std::string, long long>>& c
 
 }  // namespace
 
+const char* ToString(PixelGroup g) {
+  switch (g) {
+    case PixelGroup::second_specular:
+      return "second_specular";
+    case PixelGroup::glass_behind_glass:
+      return "glass_behind_glass";
+  }
+  return "?";
+}
+
+namespace {
+
+// The groups with pixels in the report, in PixelGroup order.
+std::vector<PixelGroup> GroupsOf(const Report& r) {
+  std::vector<PixelGroup> g;
+  for (int k = 0; k < kPixelGroupCount; ++k)
+    if (r.HasGroup(PixelGroup(k))) g.push_back(PixelGroup(k));
+  return g;
+}
+
+// A group's row fields after "<group>_", in the order written.
+constexpr const char* kGroupFields[] = {"rmse", "psnr_db", "mae", "angle_mean_deg",
+                                        "angle_p95_deg"};
+
+double GroupField(const GroupRow& g, int field) {
+  const double v[] = {g.rmse, g.psnr_db, g.mae, g.angle_mean_deg, g.angle_p95_deg};
+  return v[field];
+}
+
+// What a group's pixels are, for the table.
+const char* GroupDescription(PixelGroup g) {
+  switch (g) {
+    case PixelGroup::second_specular:
+      return "pixels whose reference path met a second glass or mirror object (or one again)";
+    case PixelGroup::glass_behind_glass:
+      return "pixels whose reference path crossed two glass objects";
+  }
+  return "?";
+}
+
+}  // namespace
+
 std::string RowLabel(const ModelRow& row) {
   return row.model + (row.near_field ? "+nf" : "");
 }
@@ -129,6 +172,10 @@ std::string ReportJson(const Report& r) {
   if (r.near_field) {
     j["mirror_pixels"] = r.mirror_pixels;
     j["mirror_psnr_peak"] = Number(r.mirror_peak);
+    for (const PixelGroup g : GroupsOf(r)) {
+      j[std::string(ToString(g)) + "_pixels"] = r.groups[int(g)].pixels;
+      j[std::string(ToString(g)) + "_psnr_peak"] = Number(r.groups[int(g)].peak);
+    }
     ordered_json probes = ordered_json::array();
     for (const ProbeRow& p : r.probes)
       probes.push_back({{"object", p.object},
@@ -177,6 +224,10 @@ std::string ReportJson(const Report& r) {
       row["series_angle_mean_deg"] = Number(m.series_angle_mean_deg);
       row["series_angle_p95_deg"] = Number(m.series_angle_p95_deg);
     }
+    for (const PixelGroup g : GroupsOf(r))
+      for (int f = 0; f < int(std::size(kGroupFields)); ++f)
+        row[std::string(ToString(g)) + "_" + kGroupFields[f]] =
+            Number(GroupField(m.groups[int(g)], f));
     if (!r.parts.empty()) {
       ordered_json parts = ordered_json::array();
       for (const PartRow& p : m.parts)
@@ -217,6 +268,9 @@ std::string ReportCsv(const Report& r) {
     << "angle_mean_deg,angle_p95_deg,angle_max_deg,angle_pixels,"
        "domain_angle_mean_deg,domain_angle_p95_deg,domain_pixels,"
     << (series ? "series_psnr_db,series_angle_mean_deg,series_angle_p95_deg," : "");
+  const std::vector<PixelGroup> groups = GroupsOf(r);
+  for (const PixelGroup g : groups)
+    for (const char* f : kGroupFields) s << ToString(g) << '_' << f << ',';
   for (const auto& part : r.parts)
     for (const char* f : {"pixels", "angle_mean_deg", "angle_p95_deg", "psnr_db"})
       s << "part_" << part.first << '_' << f << ',';
@@ -236,6 +290,9 @@ std::string ReportCsv(const Report& r) {
     if (series)
       for (double v : {m.series_psnr_db, m.series_angle_mean_deg, m.series_angle_p95_deg})
         s << CsvNumber(v) << ',';
+    for (const PixelGroup g : groups)
+      for (int f = 0; f < int(std::size(kGroupFields)); ++f)
+        s << CsvNumber(GroupField(m.groups[int(g)], f)) << ',';
     for (const PartRow& p : m.parts)
       s << p.pixels << ',' << CsvNumber(p.angle_mean_deg) << ',' << CsvNumber(p.angle_p95_deg)
         << ',' << CsvNumber(p.psnr_db) << ',';
@@ -606,6 +663,17 @@ std::string FormatTable(const Report& r) {
     for (const ModelRow& m : r.models) {
       std::snprintf(line, sizeof line, " %s %.3f/%.2f", RowLabel(m).c_str(),
                     m.series_angle_mean_deg, m.series_psnr_db);
+      s << line;
+    }
+    s << '\n';
+  }
+  for (const PixelGroup g : GroupsOf(r)) {
+    s << ToString(g) << ", over the " << r.groups[int(g)].pixels << ' ' << GroupDescription(g)
+      << " (PSNR dB / mean deg):";
+    for (const ModelRow& m : r.models) {
+      const GroupRow& gr = m.groups[int(g)];
+      std::snprintf(line, sizeof line, " %s %.2f/%.3f", RowLabel(m).c_str(), gr.psnr_db,
+                    gr.angle_mean_deg);
       s << line;
     }
     s << '\n';

@@ -20,6 +20,23 @@ struct PartRow {
   double angle_mean_deg = 0, angle_p95_deg = 0, psnr_db = 0;
 };
 
+// One model's figures over a group of pixels told from the reference's paths (Report::groups),
+// as the mirror and series fields.
+struct GroupRow {
+  double rmse = 0, psnr_db = 0, mae = 0;
+  double angle_mean_deg = 0, angle_p95_deg = 0;  // where the model and the reference refracted
+};
+
+// The groups of pixels told from what the reference's paths met
+// (reference::RaytraceStats::specular_events, glass_objects), measured apart with probes.
+enum class PixelGroup {
+  second_specular,     // a second specular event: another glass or mirror object, or the same again
+  glass_behind_glass,  // a path crossed two distinct glass objects
+};
+inline constexpr int kPixelGroupCount = 2;
+// "second_specular", "glass_behind_glass": the JSON / CSV fields' prefix.
+const char* ToString(PixelGroup g);
+
 // One model's row. Field names are the JSON / CSV column names.
 struct ModelRow {
   std::string model;
@@ -44,6 +61,9 @@ struct ModelRow {
   // The same as rmse, psnr_db and the angles over the series pixels (Report::series_pixels);
   // written only in a report that has them.
   double series_psnr_db = 0, series_angle_mean_deg = 0, series_angle_p95_deg = 0;
+  // Per PixelGroup: the figures over its pixels; written only in a report with probes for the
+  // groups that have pixels (Report::groups).
+  GroupRow groups[kPixelGroupCount];
   std::vector<PartRow> parts;  // per part, in Report::parts order; written only with parts
   // Near-field lookups of the first run (render::RenderStats); with probes only.
   long long probe_lookups = 0, probe_hits = 0, probe_unconverged = 0;
@@ -98,6 +118,14 @@ struct Report {
   std::string bake_model;
   long long mirror_pixels = 0;
   double mirror_peak = 0;
+  // Per PixelGroup, with probes: its pixels and the reference's largest value there (the PSNR
+  // peak); a group without pixels is not written.
+  struct Group {
+    long long pixels = 0;
+    double peak = 0;
+  };
+  Group groups[kPixelGroupCount];
+  bool HasGroup(PixelGroup g) const { return near_field && groups[int(g)].pixels > 0; }
   std::vector<ModelRow> models;
 };
 
@@ -109,10 +137,14 @@ struct Report {
 // objects. A PSNR of
 // +infinity (identical images) is written as null. With probes (near_field) also, after
 // "glass_pixels": "mirror_pixels", "mirror_psnr_peak", "near_field": {"probes": [{"object",
-// "face_size", "probe": [x, y, z]}], "bake_seconds", "bake_model"}; and in every row
+// "face_size", "probe": [x, y, z]}], "bake_seconds", "bake_model"} (after "mirror_psnr_peak",
+// per group with pixels (Report::HasGroup): "<group>_pixels", "<group>_psnr_peak"); and in every
+// row
 // "near_field" (a boolean, after "model"), "mirror_rmse", "mirror_psnr_db", "mirror_mae" (after
 // "mae"), "probe_lookups", "probe_hits", "probe_unconverged" (before "fallbacks"). Without
-// probes the report is as it has always been. With parts also "parts": [{"name", "pixels"}]
+// probes the report is as it has always been. Per group with pixels, in every row after the
+// series fields: "<group>_rmse", "<group>_psnr_db", "<group>_mae", "<group>_angle_mean_deg",
+// "<group>_angle_p95_deg". With parts also "parts": [{"name", "pixels"}]
 // after "glass_pixels" (and "series_pixels"), and in every row "parts": [{"name", "pixels",
 // "angle_mean_deg", "angle_p95_deg", "psnr_db"}] before "nan_count". Indented by 2, ending in
 // a newline.
@@ -122,7 +154,7 @@ std::string ReportJson(const Report& report);
 // "name=count;..." (non-zero counts only). With probes, the columns of ReportJson's rows in its
 // order (near_field as true / false); with parts, per part "part_<name>_pixels",
 // "part_<name>_angle_mean_deg", "part_<name>_angle_p95_deg", "part_<name>_psnr_db" where the JSON
-// has "parts".
+// has "parts"; the groups' row fields where the JSON has them.
 std::string ReportCsv(const Report& report);
 
 // plot.svg: angle_mean_deg (log) against seconds_median (log), one labelled <circle> per
@@ -165,7 +197,8 @@ std::vector<PlotLabel> PlotLabels(const Report& report);
 
 // The table for a person (stderr): model (RowLabel), median s, speedup, cost vs mirror, RMSE,
 // PSNR, mean/p95/max angle, fallbacks (non-zero ones); with probes also the mirror pixels' PSNR
-// and a line on the bake; a line on the series pixels, and one per part.
+// and a line on the bake; a line on the series pixels, one per group with pixels, and one per
+// part.
 std::string FormatTable(const Report& report);
 
 // A number rounded up to 1, 2 or 5 times a power of ten (0 stays 0).

@@ -118,6 +118,14 @@ ModelRow Row(scene::RenderModel model, bool near_field, const Timed& t, const Co
     row.series_angle_mean_deg = ss.angles.mean;
     row.series_angle_p95_deg = ss.angles.p95;
   }
+  for (int g = 0; g < kPixelGroupCount; ++g) {
+    if (!report.HasGroup(PixelGroup(g))) continue;
+    const std::vector<std::uint8_t>& mask = c.group_masks[g];
+    const ImageError ge =
+        ComputeImageError(t.frame.pixels, t.frame.channels(), ref.pixels, ref.channels(), mask);
+    const MaskedFigures gs = OverMask(t.frame, ref, valid, *angles, mask);
+    row.groups[g] = {ge.rmse, ge.psnr_db, ge.mae, gs.angles.mean, gs.angles.p95};
+  }
   for (std::size_t k = 0; k < part_masks.size(); ++k) {
     const MaskedFigures ps = OverMask(t.frame, ref, valid, *angles, part_masks[k]);
     row.parts.push_back(
@@ -318,6 +326,21 @@ Status RenderReference(const scene::Scene& scene, const RunOptions& options,
     report.mirror_peak =
         ComputeImageError(ref.pixels, ref.channels(), ref.pixels, ref.channels(), c.mirror_mask)
             .peak;
+    // The pixel groups, from what the reference's paths met.
+    const std::vector<std::uint8_t>* per_pixel[kPixelGroupCount] = {&ref_trace.specular_events,
+                                                                    &ref_trace.glass_objects};
+    for (int g = 0; g < kPixelGroupCount; ++g) {
+      std::vector<std::uint8_t>& mask = c.group_masks[g];
+      mask.assign(npix, 0);
+      long long n = 0;
+      for (std::size_t i = 0; i < npix && i < per_pixel[g]->size(); ++i)
+        if ((*per_pixel[g])[i] >= 2) {
+          mask[i] = 1;
+          ++n;
+        }
+      report.groups[g] = {
+          n, ComputeImageError(ref.pixels, ref.channels(), ref.pixels, ref.channels(), mask).peak};
+    }
   }
 
   report.width = ref.full_width;

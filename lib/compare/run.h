@@ -75,6 +75,10 @@ struct Comparison {
   // channel) is a mirror.
   std::vector<std::uint8_t> mirror_mask;
   std::vector<std::uint8_t> series_mask;  // glass pixels crossing 4+ surfaces (Report)
+  // Per PixelGroup, with probes: 1 on its pixels, from the reference's paths
+  // (second_specular: RaytraceStats::specular_events >= 2; glass_behind_glass: glass_objects
+  // >= 2).
+  std::vector<std::uint8_t> group_masks[kPixelGroupCount];
   std::vector<int> part_of;  // with parts, per pixel: AssignParts over the glass pixels
 };
 
@@ -87,6 +91,7 @@ struct Comparison {
 // with every glass material replaced by a mirror `runs` times, without probes (the cost of one
 // reflection lookup); each model `runs` times without probes, then, with probes, `runs` times
 // with them (the row after it, near_field = true). The scene keeps its probes afterwards.
+// With probes, the pixel groups (Report::groups) are measured apart in every row.
 // With parts, each row also reports them (ModelRow::parts). Errors: CheckParts's, a part's
 // object index out of range; no glass object (nor a mirror with a probe); the bake's error
 // ("near field: ..."); a render's error, prefixed by what was rendered ("reference: ",

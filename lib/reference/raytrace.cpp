@@ -64,6 +64,48 @@ struct Counters {
             glass_samples = 0;
 };
 
+// Along one path: its specular events so far and the glass objects it crossed (the first, and
+// whether another followed): RaytraceStats::specular_events and glass_objects.
+struct PathState {
+  int events = 0;
+  std::int32_t first_glass = -1;
+  bool other_glass = false;
+  int GlassObjects() const { return first_glass < 0 ? 0 : other_glass ? 2 : 1; }
+  void Cross(std::int32_t object) {
+    if (first_glass < 0) {
+      first_glass = object;
+    } else if (object != first_glass) {
+      other_glass = true;
+    }
+  }
+};
+
+// What one sample's paths met: the most over them.
+struct PathLog {
+  int events = 0, glass_objects = 0;
+  void Note(const PathState& p) {
+    events = std::max(events, p.events);
+    glass_objects = std::max(glass_objects, p.GlassObjects());
+  }
+};
+
+// RaytraceStats's per-pixel records, for `npix` pixels, empty and zero.
+void AssignPixelRecords(RaytraceStats& r, std::size_t npix) {
+  r.exit_direction.assign(npix, glm::vec3(0));
+  r.first_glass_hit.assign(npix, glm::vec3(0));
+  r.first_glass_object.assign(npix, -1);
+  r.specular_events.assign(npix, 0);
+  r.glass_objects.assign(npix, 0);
+}
+
+// Pixel `pi`'s exit direction (the sum of its samples') and what its paths met.
+void StorePixelRecord(RaytraceStats& r, std::size_t pi, const glm::dvec3& exit_sum,
+                      const PathLog& log) {
+  r.exit_direction[pi] = glm::vec3(render::UnitOrZero(exit_sum));
+  r.specular_events[pi] = std::uint8_t(std::min(log.events, 255));
+  r.glass_objects[pi] = std::uint8_t(log.glass_objects);
+}
+
 }  // namespace
 
 struct Tracer::Impl {
@@ -194,9 +236,11 @@ class PathTracer {
   // `depth` interfaces. `known` is the ray's nearest hit when already computed (the camera
   // ray, which also enables the first-entry Fresnel). `exit_dir`, when given, receives the
   // direction of the last segment of the refracted path. `weight` is the path's weight in the
-  // pixel (for split_min_weight).
+  // pixel (for split_min_weight). `log`, when given, receives what the path and its branches
+  // met, `path` what it met before (o, d).
   glm::vec3 Radiance(glm::dvec3 o, glm::dvec3 d, MediumStack stack, int depth, const Hit* known,
-                     glm::dvec3* exit_dir, float weight = 1) const {
+                     glm::dvec3* exit_dir, float weight = 1, PathLog* log = nullptr,
+                     PathState path = {}) const {
     glm::vec3 throughput(1), result(0);
     bool camera_hit = known != nullptr;
     glm::dvec3 glass_dir = d;  // the direction after the last glass interface
@@ -240,6 +284,8 @@ class PathTracer {
       const glm::dvec3 near_origin = h.p - h.offset * g;
 
       if (mirror) {
+        ++path.events;
+        if (log) log->Note(path);
         // Property 1, Eq. 3 about the normal facing the ray (either side reflects); the
         // geometric normal where the smooth one would send the ray through the surface.
         glm::dvec3 r = optics::Reflect(d, FacingNormal(h, d));
@@ -264,6 +310,12 @@ class PathTracer {
       }
       const double n1 = !stack.empty() ? Index(stack.Top()) : 1.0;
       const double n2 = !next.empty() ? Index(next.Top()) : 1.0;
+      // Meeting an object from outside is an event; leaving it is not (the first interface of
+      // a camera inside glass is).
+      if (!leaving || camera_hit) {
+        ++path.events;
+        if (log) log->Note(path);
+      }
 
       // The smooth normal oriented by the winding.
       glm::dvec3 on = back ? h.ns : -h.ns;
@@ -304,7 +356,8 @@ class PathTracer {
             // Without splitting, the entry's reflection traced into the scene (as a mirror's
             // ray is), with no further splits: what the rasterizer's near-field probe
             // approximates. With splitting, a branch above the weight cut-off.
-            result += w * Radiance(near_origin, rd, stack, depth, nullptr, nullptr, branch_weight);
+            result += w * Radiance(near_origin, rd, stack, depth, nullptr, nullptr, branch_weight,
+                                   log, path);
           } else {
             ++counters_.split_cutoffs;
             result += w * scene::EnvironmentRadiance(scene_, rd);
@@ -315,6 +368,10 @@ class PathTracer {
       d = Normalized(r.s, d);
       glass_dir = d;
       o = h.p + h.offset * g;
+      if (!leaving || camera_hit) {
+        path.Cross(h.object);
+        if (log) log->Note(path);
+      }
       stack = next;
       camera_hit = false;
     }
@@ -451,13 +508,8 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
   // The rasterizer's channels; the lens channels stay zero (no lens here).
   render::Frame frame = render::MakeFrame(*checked, settings);
   const std::size_t npix = std::size_t(region.width()) * region.height();
-  std::vector<glm::vec3> exit_direction, first_glass_hit;
-  std::vector<int> first_glass_object;
-  if (trace_stats) {
-    exit_direction.assign(npix, glm::vec3(0));
-    first_glass_hit.assign(npix, glm::vec3(0));
-    first_glass_object.assign(npix, -1);
-  }
+  RaytraceStats records;  // into trace_stats, when given
+  if (trace_stats) AssignPixelRecords(records, npix);
 
   const bool dispersive = options.dispersion && impl_->any_dispersion;
   const render::TileGrid grid(region, settings.tile);
@@ -478,6 +530,7 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
         glm::dvec3 exit_sum(0);
         const std::size_t pi = render::PixelIndex(region, px, py);
         double nearest_glass = std::numeric_limits<double>::infinity();  // to the centre, px^2
+        PathLog pixel_log;  // the most over the pixel's samples
         for (int s = 0; s < spp; ++s) {
           const render::CameraSample cs = render::SampleAt(px, py, s, spp);
           const glm::dvec3 view = render::ViewRay(cam, cs.x, cs.y);
@@ -498,11 +551,13 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
           if (settings.aov_uv && obj.mesh.has_uvs()) pixel.AddUv(tc.uv);
           // Glass and mirrors are traced from the camera (per channel with dispersion).
           auto trace = [&](const MediumStack& start, glm::dvec3* exit) {
-            if (!dispersive) return paths[3].Radiance(cam.position, view, start, 0, &h, exit);
+            PathLog* log = trace_stats ? &pixel_log : nullptr;
+            if (!dispersive)
+              return paths[3].Radiance(cam.position, view, start, 0, &h, exit, 1, log);
             glm::vec3 rgb;
             for (int k = 0; k < 3; ++k)
-              rgb[k] =
-                  paths[k].Radiance(cam.position, view, start, 0, &h, k == 1 ? exit : nullptr)[k];
+              rgb[k] = paths[k].Radiance(cam.position, view, start, 0, &h, k == 1 ? exit : nullptr,
+                                         1, log)[k];
             return rgb;
           };
           glm::vec3 c;
@@ -518,8 +573,8 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
                 (cs.x - px - 0.5) * (cs.x - px - 0.5) + (cs.y - py - 0.5) * (cs.y - py - 0.5);
             if (trace_stats && d2 < nearest_glass) {
               nearest_glass = d2;
-              first_glass_hit[pi] = glm::vec3(h.p);
-              first_glass_object[pi] = int(h.object);
+              records.first_glass_hit[pi] = glm::vec3(h.p);
+              records.first_glass_object[pi] = int(h.object);
             }
           } else if (mirror) {
             c = trace({}, nullptr);
@@ -545,7 +600,7 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
                             float(glm::dot(h.p - cam.position, cam.forward)), h.object});
         }
         pixel.Store(settings, frame, px, py);
-        if (trace_stats) exit_direction[pi] = glm::vec3(render::UnitOrZero(exit_sum));
+        if (trace_stats) StorePixelRecord(records, pi, exit_sum, pixel_log);
       }
     rays += counters.rays;
     tir += counters.tir;
@@ -567,17 +622,15 @@ Expected<render::Frame> Tracer::Render(const render::RenderSettings& settings,
     stats->glass_samples = glass_samples;
   }
   if (trace_stats) {
-    trace_stats->seconds = seconds;
-    trace_stats->build_seconds = impl_->build_seconds;
-    trace_stats->rays = rays;
-    trace_stats->tir = tir;
-    trace_stats->depth_exceeded = depth_exceeded;
-    trace_stats->shading_fallbacks = fallbacks;
-    trace_stats->split_cutoffs = cutoffs;
-    trace_stats->glass_samples = glass_samples;
-    trace_stats->exit_direction = std::move(exit_direction);
-    trace_stats->first_glass_hit = std::move(first_glass_hit);
-    trace_stats->first_glass_object = std::move(first_glass_object);
+    records.seconds = seconds;
+    records.build_seconds = impl_->build_seconds;
+    records.rays = rays;
+    records.tir = tir;
+    records.depth_exceeded = depth_exceeded;
+    records.shading_fallbacks = fallbacks;
+    records.split_cutoffs = cutoffs;
+    records.glass_samples = glass_samples;
+    *trace_stats = std::move(records);
   }
   return frame;
 }

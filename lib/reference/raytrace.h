@@ -70,6 +70,7 @@
 
 #include <glm/vec3.hpp>
 
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -108,6 +109,19 @@ struct RaytraceStats {
   // refraction model: lensmap compare's parts are told from it.
   std::vector<glm::vec3> first_glass_hit;
   std::vector<int> first_glass_object;
+  // Per pixel, likewise: the most specular events along one path of the pixel's samples (the
+  // camera ray's path, and the traced reflection of a glass entry, which continues it), 255 at
+  // most. An event: a mirror bounce, or meeting a glass object from outside it (entered, or
+  // totally reflected off it from inside other glass) or, first, the one the camera is inside;
+  // not total internal reflections inside an object, leaving it, nor interfaces past
+  // max_depth. 0 where no sample's camera ray met glass or a mirror; 2 or more where the path
+  // met another glass or mirror object after the first, or the same one again after leaving it
+  // (a specular object seen through or in another, the far wall of a wine glass's bowl).
+  std::vector<std::uint8_t> specular_events;
+  // Per pixel: the most distinct glass objects one path of the pixel's samples crossed
+  // (refracted into; the first-entry reflection crosses none), 2 at most: 2 where glass is seen
+  // through other glass.
+  std::vector<std::uint8_t> glass_objects;
 };
 
 // A scene prepared for ray tracing: the Embree scene, built once and reused by every render.

@@ -126,6 +126,127 @@ TEST(CliCompare, TheSeriesScenesMeetTheirMeasures) {
   }
 }
 
+// `exact` with and without the near field on a bundled scene (160x120, spp 1): the report.
+json CompareExact(const std::string& scene, const fs::path& out) {
+  const auto r = RunLensmap("compare " + Q(SceneFile(scene)) +
+                            " --models exact --runs 1 --threads 2 --json --quiet -o " + Q(out));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  return r.exit_code == 0 ? json::parse(r.out) : json();
+}
+
+// The row of `model` with (near_field) or without the probes.
+json RowOf(const json& report, const std::string& model, bool near_field) {
+  for (const json& m : report["models"])
+    if (m["model"] == model && m.value("near_field", false) == near_field) return m;
+  ADD_FAILURE() << "no row " << model << (near_field ? "+nf" : "");
+  return json::object();
+}
+
+double Field(const json& row, const std::string& name) {
+  EXPECT_TRUE(row.contains(name) && row[name].is_number()) << name;
+  return row.value(name, 0.0);
+}
+
+// Issue 29's measures, `exact` with the near field against the reference over the glass and
+// mirror pixels and the pixel groups (second_specular, glass_behind_glass), on the bundled
+// near-field scenes. Each bound is a little below today's figure (docs/performance.md,
+// "Specular scenes (session 13)"); the comments give issue 29's target.
+TEST(CliCompare, BallsApartToday) {
+  // The rear ball seen through the front one's edge.
+  test::TempDir dir;
+  const json j = CompareExact("compare_nf_balls_apart.json", dir / "out");
+  const json nf = RowOf(j, "exact", true);
+  EXPECT_GT(j.value("glass_behind_glass_pixels", 0), 1500);  // today 1817
+  EXPECT_GE(Field(nf, "psnr_db"), 19.5);                     // today 20.0; issue 29: >= 30
+  EXPECT_GE(Field(nf, "glass_behind_glass_psnr_db"), 15.3);  // today 15.8; issue 29: >= 28
+  EXPECT_GE(Field(nf, "second_specular_psnr_db"), 15.3);     // today 15.8
+}
+
+TEST(CliCompare, GlassAndMirrorToday) {
+  // A glass ball and a mirror ball, each seen in the other.
+  test::TempDir dir;
+  const json j = CompareExact("compare_nf_glass_mirror.json", dir / "out");
+  const json nf = RowOf(j, "exact", true);
+  EXPECT_GT(j.value("second_specular_pixels", 0), 300);   // today 448
+  EXPECT_GE(Field(nf, "psnr_db"), 27.4);                  // today 27.9; issue 29: >= 30
+  EXPECT_GE(Field(nf, "mirror_psnr_db"), 42.3);           // today 42.8; issue 29: >= 30
+  EXPECT_GE(Field(nf, "second_specular_psnr_db"), 18.6);  // today 19.1; issue 29: >= 30
+}
+
+TEST(CliCompare, MarbleUnderTheMagnifierToday) {
+  // The marble seen through the magnifier: shaded from the magnifier's probe point today.
+  test::TempDir dir;
+  const json j = CompareExact("compare_nf_marble_magnifier.json", dir / "out");
+  const json nf = RowOf(j, "exact", true);
+  EXPECT_GT(j.value("glass_behind_glass_pixels", 0), 600);  // today 821
+  EXPECT_GE(Field(nf, "psnr_db"), 17.8);                    // today 18.3; issue 29: >= 30
+  EXPECT_GE(Field(nf, "glass_behind_glass_psnr_db"), 3.9);  // today 4.4; issue 29: >= 28
+}
+
+TEST(CliCompare, EarlierNearFieldScenesToday) {
+  // The figures issue 29 must keep: a glass ball on the floor 35.2 dB today (issue: 35.0), the
+  // mirror ball 48.6 (48.5), the magnifier 30.8 (31.2), two balls in a row with probes 34.7;
+  // none has a second specular event but the two balls.
+  test::TempDir dir;
+  const json floor = CompareExact("compare_nf_glass_floor.json", dir / "floor");
+  EXPECT_GE(Field(RowOf(floor, "exact", true), "psnr_db"), 34.7);
+  EXPECT_FALSE(floor.contains("second_specular_pixels"));
+  const json mirror = CompareExact("compare_nf_mirror_ball.json", dir / "mirror");
+  EXPECT_GE(Field(RowOf(mirror, "exact", true), "mirror_psnr_db"), 48.0);
+  const json magnifier = CompareExact("compare_nf_magnifier.json", dir / "magnifier");
+  EXPECT_GE(Field(RowOf(magnifier, "exact", true), "psnr_db"), 30.3);
+  const json balls = CompareExact("compare_series_two_balls.json", dir / "balls");
+  const json nf = RowOf(balls, "exact", true);
+  EXPECT_GE(Field(nf, "psnr_db"), 34.2);
+  // The rear ball through the front one: one series of lenses under `exact` (61.1 dB today).
+  EXPECT_GT(balls.value("glass_behind_glass_pixels", 0), 1200);  // today 1490
+  EXPECT_GE(Field(nf, "glass_behind_glass_psnr_db"), 60.0);
+}
+
+TEST(CliCompare, PixelGroupsComeFromTheReferencesPaths) {
+  // groups.exr holds each group's pixels, as many as the report counts; every pixel crossing
+  // two glass objects met a second specular object; the groups' figures are the rows'.
+  test::TempDir dir;
+  const fs::path out = dir / "out";
+  const json j = CompareExact("compare_nf_balls_apart.json", out);
+  auto groups = io::ReadImage((out / "groups.exr").string());
+  ASSERT_TRUE(groups) << groups.error().message;
+  // (EXR keeps its channels in name order.)
+  ASSERT_EQ(groups->channel_names,
+            (std::vector<std::string>{"glass_behind_glass", "second_specular"}));
+  long long second = 0, behind = 0;
+  for (int y = 0; y < groups->height; ++y)
+    for (int x = 0; x < groups->width; ++x) {
+      const float* g = groups->pixel(x, y);
+      second += g[1] == 1.0f;
+      behind += g[0] == 1.0f;
+      if (g[0] == 1.0f) {
+        EXPECT_EQ(g[1], 1.0f) << x << "," << y;
+      }
+    }
+  EXPECT_EQ(j["second_specular_pixels"], second);
+  EXPECT_EQ(j["glass_behind_glass_pixels"], behind);
+  EXPECT_GT(j["second_specular_psnr_peak"].get<double>(), 0);
+  // The rear ball is seen through the front one's right half (a ball lens inverts): the pixels
+  // lie right of the front ball's centre, at x = 80 + 0.3 / tan(18 deg) / 4 * 60 = 94.
+  long long right = 0;
+  for (int y = 0; y < groups->height; ++y)
+    for (int x = 94; x < groups->width; ++x) right += groups->pixel(x, y)[0] == 1.0f;
+  EXPECT_GT(right, behind * 85 / 100);  // today 1717 of 1817
+  for (const json& row : j["models"])
+    for (const char* f : {"rmse", "psnr_db", "mae", "angle_mean_deg", "angle_p95_deg"}) {
+      EXPECT_TRUE(row.contains(std::string("second_specular_") + f)) << f;
+      EXPECT_TRUE(row.contains(std::string("glass_behind_glass_") + f)) << f;
+    }
+  // Without probes, no groups.
+  const auto o =
+      RunLensmap("compare " + Q(SceneFile("compare_nf_balls_apart.json")) +
+                 " --models exact --runs 1 --near-field off --json --quiet -o " + Q(dir / "off"));
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  EXPECT_FALSE(json::parse(o.out).contains("second_specular_pixels"));
+  EXPECT_FALSE(fs::exists(dir / "off" / "groups.exr"));
+}
+
 TEST(CliCompare, ReportOnSmoothLenses) {
   for (const std::string scene : {"compare_thin_lens.json", "compare_sphere.json"}) {
     SCOPED_TRACE(scene);

@@ -267,6 +267,38 @@ TEST(CompareReport, NearFieldColumns) {
   EXPECT_NE(PlotSvg(r).find(">thin+nf<"), std::string::npos);
 }
 
+TEST(CompareReport, PixelGroupColumns) {
+  Report r = SampleReport();
+  r.groups[int(PixelGroup::second_specular)] = {9, 2.5};
+  r.models[1].groups[int(PixelGroup::second_specular)] = {0.5, 17.25, 0.25, 3.5, 7};
+  // Without probes: no group field, whatever its pixels.
+  EXPECT_EQ(ReportJson(r).find("second_specular"), std::string::npos);
+  EXPECT_EQ(ReportCsv(r).find("second_specular"), std::string::npos);
+  EXPECT_EQ(FormatTable(r).find("second_specular"), std::string::npos);
+  // With probes: the groups with pixels only (glass_behind_glass has none here).
+  r.near_field = true;
+  const auto j = nlohmann::ordered_json::parse(ReportJson(r));
+  EXPECT_EQ(j["second_specular_pixels"], 9);
+  EXPECT_EQ(j["second_specular_psnr_peak"], 2.5);
+  EXPECT_FALSE(j.contains("glass_behind_glass_pixels"));
+  const auto& row = j["models"][1];
+  EXPECT_EQ(row["second_specular_rmse"], 0.5);
+  EXPECT_EQ(row["second_specular_psnr_db"], 17.25);
+  EXPECT_EQ(row["second_specular_mae"], 0.25);
+  EXPECT_EQ(row["second_specular_angle_mean_deg"], 3.5);
+  EXPECT_EQ(row["second_specular_angle_p95_deg"], 7);
+  EXPECT_FALSE(row.contains("glass_behind_glass_psnr_db"));
+  // The CSV's header is the JSON row's keys, in order.
+  std::string keys;
+  for (auto it = row.begin(); it != row.end(); ++it) keys += (keys.empty() ? "" : ",") + it.key();
+  const std::string csv = ReportCsv(r);
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), keys);
+  EXPECT_NE(csv.find(",0.5,17.25,0.25,3.5,7,"), std::string::npos) << csv;
+  EXPECT_NE(FormatTable(r).find("second_specular, over the 9 pixels"), std::string::npos);
+  EXPECT_NE(FormatTable(r).find(" thin 17.25/3.500 "), std::string::npos);
+  EXPECT_STREQ(ToString(PixelGroup::glass_behind_glass), "glass_behind_glass");
+}
+
 int Count(const std::string& s, const std::string& what) {
   int n = 0;
   for (auto p = s.find(what); p != std::string::npos; p = s.find(what, p + 1)) ++n;
