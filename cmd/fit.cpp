@@ -29,6 +29,7 @@ constexpr std::size_t kProgressMinVertices = 50'000;
 
 struct FitOptions {
   std::string mesh;
+  std::string estimator = "auto";
   int rings = 3;
   int degree = 2;
   std::string axis = "auto";
@@ -61,6 +62,11 @@ ordered_json Vec(const glm::dvec3& v) {
 // The options of lensmap fit, into opt.
 void AddFitOptions(CLI::App& sub, FitOptions* opt) {
   sub.add_option("MESH", opt->mesh, "Mesh file (OBJ, OFF, PLY, STL)")->required();
+  sub.add_option("--estimator", opt->estimator,
+                 "Curvature from: 'auto' (the file's normals where usable, else the positions), "
+                 "'normals', 'positions' or 'jet' (the positions' jet alone)")
+      ->check(CLI::IsMember({"auto", "normals", "positions", "jet"}))
+      ->capture_default_str();
   sub.add_option("--rings", opt->rings, "Neighbourhood for the curvature fit, in edge rings")
       ->check(CLI::Range(fit::kMinRings, fit::kMaxRings))
       ->capture_default_str();
@@ -94,9 +100,10 @@ void AddFitOptions(CLI::App& sub, FitOptions* opt) {
   AddCacheOptions(sub, &opt->cache);
   sub.add_flag("--quiet", opt->quiet, "No progress bar, no warnings on stderr");
   sub.footer(
-      "Curvature: per vertex, k1 >= k2 and H = (k1 + k2)/2 by jet fitting (CGAL), H > 0 where\n"
-      "convex. Lens: the optical axis through the object, its entry and exit points (vertex1,\n"
-      "vertex2), rho1 and rho2 there (signed: > 0 when convex toward the incoming light), the\n"
+      "Curvature: per vertex, k1 >= k2 and H = (k1 + k2)/2, H > 0 where convex: from the file's\n"
+      "normals (shape operator) where usable, else an algebraic sphere fit with a jet (CGAL).\n"
+      "Lens: the optical axis through the object, its entry and exit points (vertex1, vertex2),\n"
+      "rho1 and rho2 there (signed: > 0 when convex toward the incoming light), the\n"
       "thickness d and the index nu; the `lens` object is what `lensmap trace --lens-file`\n"
       "reads. Several entries and exits along the axis make a lens system (lens.elements).");
 }
@@ -107,6 +114,10 @@ int CurvatureOf(const FitOptions& opt, const mesh::TriangleMesh& m,
                 std::optional<fit::CurvatureField>& field, bool& cached,
                 std::vector<std::string>& warnings) {
   fit::CurvatureSettings settings;
+  for (fit::CurvatureEstimator e :
+       {fit::CurvatureEstimator::automatic, fit::CurvatureEstimator::normals,
+        fit::CurvatureEstimator::positions, fit::CurvatureEstimator::jet})
+    if (opt.estimator == fit::EstimatorName(e)) settings.estimator = e;
   settings.rings = opt.rings;
   settings.degree = opt.degree;
   settings.threads = opt.threads;
@@ -164,6 +175,16 @@ ordered_json Summary(const FitOptions& opt, const mesh::TriangleMesh& m,
   j["faces"] = m.face_count();
   j["flagged_vertices"] = field.report.flagged_vertices;
   j["curvature"] = {{"mean_H", {{"min", hs.min}, {"median", hs.median}, {"max", hs.max}}},
+                    {"estimator", fit::EstimatorName(field.estimator)},
+                    {"from_normals", field.report.from_normals},
+                    {"from_positions", field.report.from_positions},
+                    {"bad_normals",
+                     {{"total", field.report.bad_normals},
+                      {"split", field.report.normals_split},
+                      {"inward", field.report.normals_inward},
+                      {"not_unit", field.report.normals_not_unit},
+                      {"mismatched", field.report.normals_mismatched},
+                      {"nonfinite", field.report.normals_nonfinite}}},
                     {"rings", field.rings},
                     {"degree", field.degree},
                     {"cached", cached},

@@ -89,6 +89,14 @@ constexpr std::size_t CurvatureReport::*kCounters[] = {
     &CurvatureReport::normal_fallbacks,
     &CurvatureReport::normal_mismatches,
     &CurvatureReport::flagged_vertices,
+    &CurvatureReport::from_normals,
+    &CurvatureReport::from_positions,
+    &CurvatureReport::bad_normals,
+    &CurvatureReport::normals_nonfinite,
+    &CurvatureReport::normals_split,
+    &CurvatureReport::normals_not_unit,
+    &CurvatureReport::normals_inward,
+    &CurvatureReport::normals_mismatched,
 };
 
 bool Finite(const glm::dvec3& v) {
@@ -138,6 +146,7 @@ Expected<CacheKey> MakeCacheKey(const fs::path& mesh_file, const CurvatureSettin
   key.size = bytes.size();
   key.rings = settings.rings;
   key.degree = settings.degree;
+  key.estimator = static_cast<int>(settings.estimator);
   return key;
 }
 
@@ -147,9 +156,13 @@ CacheKey MakeCacheKey(const mesh::TriangleMesh& mesh, const CurvatureSettings& s
   };
   CacheKey key;
   key.content_hash = HashBytes(bytes(mesh.faces), HashBytes(bytes(mesh.positions), 0x6d657368));
+  if (mesh.has_file_normals())
+    key.content_hash = HashBytes(bytes(mesh.file_normal_faces),
+                                 HashBytes(bytes(mesh.file_normals), key.content_hash));
   key.size = mesh.positions.size();
   key.rings = settings.rings;
   key.degree = settings.degree;
+  key.estimator = static_cast<int>(settings.estimator);
   return key;
 }
 
@@ -163,10 +176,11 @@ fs::path DefaultCacheDir() {
 
 fs::path CacheEntryPath(const fs::path& dir, const CacheKey& key) {
   char name[128];
-  std::snprintf(name, sizeof name, "curvature-%016llx-%llu-r%d-d%d-v%u.bin",
+  std::snprintf(name, sizeof name, "curvature-%016llx-%llu-%s-r%d-d%d-v%u.bin",
                 static_cast<unsigned long long>(key.content_hash),
-                static_cast<unsigned long long>(key.size), key.rings, key.degree,
-                kCacheFormatVersion);
+                static_cast<unsigned long long>(key.size),
+                EstimatorName(static_cast<CurvatureEstimator>(key.estimator)), key.rings,
+                key.degree, kCacheFormatVersion);
   return dir / name;
 }
 
@@ -189,14 +203,16 @@ std::optional<CurvatureField> LoadCachedCurvature(const fs::path& dir, const Cac
   CacheKey k;
   std::uint64_t n = 0;
   if (!r.Get(version) || !r.Get(k.content_hash) || !r.Get(k.size) || !r.Get(k.rings) ||
-      !r.Get(k.degree) || !r.Get(n))
+      !r.Get(k.degree) || !r.Get(k.estimator) || !r.Get(n))
     return std::nullopt;
   if (version != kCacheFormatVersion || k.content_hash != key.content_hash || k.size != key.size ||
-      k.rings != key.rings || k.degree != key.degree || n != vertex_count)
+      k.rings != key.rings || k.degree != key.degree || k.estimator != key.estimator ||
+      n != vertex_count)
     return std::nullopt;
   CurvatureField f;
   f.rings = k.rings;
   f.degree = k.degree;
+  f.estimator = static_cast<CurvatureEstimator>(k.estimator);
   for (auto member : kCounters) {
     std::uint64_t c = 0;
     if (!r.Get(c)) return std::nullopt;
@@ -236,6 +252,7 @@ Status StoreCachedCurvature(const fs::path& dir, const CacheKey& key, const Curv
   w.Put(key.size);
   w.Put(key.rings);
   w.Put(key.degree);
+  w.Put(key.estimator);
   w.Put<std::uint64_t>(field.vertices.size());
   const CurvatureReport& report = field.report;
   for (auto member : kCounters) w.Put<std::uint64_t>(report.*member);

@@ -15,6 +15,7 @@
 #include <cmath>
 #include <limits>
 #include <mutex>
+#include <numbers>
 #include <numeric>
 #include <string>
 #include <utility>
@@ -35,11 +36,13 @@
 #include <CGAL/Monge_via_jet_fitting.h>
 #include <CGAL/Polygon_mesh_processing/orient_polygon_soup.h>
 #include <CGAL/Simple_cartesian.h>
+#include <Eigen/Cholesky>
 #include <Eigen/QR>
 #pragma GCC diagnostic pop
 
 #include "fit/curvature_steps.h"
 #include "fit/rescale.h"
+#include "fit/sphere_fit.h"
 
 namespace lensmap::fit {
 namespace {
@@ -54,6 +57,7 @@ using detail::NeedsOrientationRepair;
 using detail::Neighbours;
 using detail::OrientComponentsOutward;
 using detail::Repaired;
+using detail::TangentFrame;
 using detail::ToInputNumbering;
 using detail::VertexFaces;
 using detail::VertexNormals;
@@ -173,13 +177,6 @@ struct OrientVisitor : CGAL::Polygon_mesh_processing::Default_orientation_visito
   void polygon_orientation_reversed(std::size_t f) { log->reversed[f] ^= 1; }
 };
 
-// An arbitrary unit tangent frame (t1, t2, n) for a unit n, right-handed.
-void TangentFrame(const glm::dvec3& n, glm::dvec3& t1, glm::dvec3& t2) {
-  const glm::dvec3 a = std::abs(n.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
-  t1 = glm::normalize(glm::cross(a, n));
-  t2 = glm::cross(n, t1);
-}
-
 bool Finite(const glm::dvec3& v) {
   return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
 }
@@ -256,6 +253,9 @@ struct Scratch {
   std::vector<std::uint32_t> stamp;  // == current: already taken
   std::uint32_t current = 0;
   std::vector<CgalPoint> pts;
+  std::vector<glm::dvec3> pos;        // the same points
+  std::vector<std::uint32_t> ids;     // the same points' indices
+  std::vector<std::size_t> ring_end;  // pts[0, ring_end[k]) holds rings 0..k
   std::vector<std::uint32_t> frontier, next;
 };
 
@@ -270,6 +270,9 @@ std::uint32_t GatherRings(std::uint32_t w, const std::vector<glm::dvec3>& points
     s.current = 1;
   }
   s.pts.clear();
+  s.pos.assign(1, points[w]);
+  s.ids.assign(1, w);
+  s.ring_end.assign(1, 1);
   s.frontier.assign(1, w);
   s.stamp[w] = s.current;
   s.pts.emplace_back(points[w].x, points[w].y, points[w].z);
@@ -289,10 +292,13 @@ std::uint32_t GatherRings(std::uint32_t w, const std::vector<glm::dvec3>& points
         s.next.push_back(*it);
         const glm::dvec3& p = points[*it];
         s.pts.emplace_back(p.x, p.y, p.z);
+        s.pos.push_back(p);
+        s.ids.push_back(*it);
       }
       if (truncated) break;
     }
     s.frontier.swap(s.next);
+    s.ring_end.push_back(s.pts.size());
     ++ring;
   }
   return (ring > settings.rings ? kFlagWidened : 0u) | (truncated ? kFlagTruncated : 0u);
@@ -306,6 +312,7 @@ struct FitInput {
   const Csr& nbrs;
   const std::vector<std::uint8_t>& fallback;  // per point: no usable normal
   const CurvatureSettings& settings;
+  const detail::FileNormals* file_normals;  // null: positions only
 };
 
 // The fit at welded vertex w; the vertex normal and a tangent frame (curvature 0) when the
@@ -353,6 +360,107 @@ VertexCurvature FitVertex(std::uint32_t w, const FitInput& in, Scratch& s, Fitte
   return out;
 }
 
+// The end of the sphere fit's points in s.pts: whole rings, at least kSphereMinPoints points
+// (when there are), then ring after ring while every normal of the ring stays within
+// kSphereSpanDegrees of the vertex's `nv`.
+std::size_t SpherePoints(const Scratch& s, const std::vector<glm::dvec3>& normals,
+                         const glm::dvec3& nv) {
+  static const double min_cos = std::cos(kSphereSpanDegrees * std::numbers::pi / 180.0);
+  std::size_t end = s.ring_end.front();
+  for (std::size_t k = 1; k < s.ring_end.size(); ++k) {
+    const std::size_t next = s.ring_end[k];
+    if (end >= kSphereMinPoints) {
+      bool within = true;
+      for (std::size_t i = end; i < next && within; ++i)
+        within = glm::dot(normals[s.ids[i]], nv) >= min_cos;
+      if (!within) break;
+    }
+    end = next;
+  }
+  return end;
+}
+
+// The Hessian (h11, h12, h22) at the vertex of the points' offsets from the fitted sphere,
+// in the jet's tangent frame (v.d1, v.d2): the least-squares quadratic of the first n points of
+// s.pos. False when the points do not determine it.
+bool ResidualHessian(const Scratch& s, std::size_t n, const detail::SphereFit& sphere,
+                     const VertexCurvature& v, double (&h)[3]) {
+  if (n < 6) return false;
+  const glm::dvec3 p0 = s.pos[0];
+  double spread = 0;
+  for (std::size_t i = 1; i < n; ++i) spread += glm::dot(s.pos[i] - p0, s.pos[i] - p0);
+  const double scale = std::sqrt(spread / static_cast<double>(n - 1));
+  if (!(scale > 0)) return false;
+  using Matrix6 = Eigen::Matrix<double, 6, 6>;
+  using Vector6 = Eigen::Matrix<double, 6, 1>;
+  Matrix6 m = Matrix6::Zero();
+  Vector6 rhs = Vector6::Zero();
+  for (std::size_t i = 0; i < n; ++i) {
+    const glm::dvec3 d = (s.pos[i] - p0) / scale;
+    const double x = glm::dot(d, v.d1), y = glm::dot(d, v.d2);
+    const Vector6 q(1.0, x, y, 0.5 * x * x, x * y, 0.5 * y * y);
+    m.selfadjointView<Eigen::Lower>().rankUpdate(q);
+    rhs += q * sphere.Offset(s.pos[i]);
+  }
+  const Eigen::LDLT<Matrix6> ldlt(m.selfadjointView<Eigen::Lower>());
+  if (ldlt.info() != Eigen::Success) return false;
+  const Eigen::VectorXd d = ldlt.vectorD().cwiseAbs();
+  if (!(d.minCoeff() > 1e-10 * d.maxCoeff())) return false;
+  const Vector6 a = ldlt.solve(rhs);
+  const double s2 = scale * scale;
+  h[0] = a(3) / s2;
+  h[1] = a(4) / s2;
+  h[2] = a(5) / s2;
+  return std::isfinite(h[0]) && std::isfinite(h[1]) && std::isfinite(h[2]);
+}
+
+// The positions estimator at welded vertex w: the jet's normal, directions and k1 - k2 around
+// the mean curvature of the algebraic sphere fit (exact on spheres, where the jet is biased by
+// its neighbourhood's span); the jet alone where the sphere fit fails, or for the jet estimator.
+VertexCurvature PositionsVertex(std::uint32_t w, const FitInput& in, Scratch& s, Fitter& fitter) {
+  VertexCurvature out = FitVertex(w, in, s, fitter);
+  if (in.settings.estimator == CurvatureEstimator::jet || (out.flags & kUnusableMask)) return out;
+  const std::size_t n = SpherePoints(s, in.r.mesh.normals, in.r.mesh.normals[w]);
+  const detail::SphereFit sphere =
+      detail::FitAlgebraicSphere(s.pos.data(), n, s.pos[0], out.normal);
+  if (!sphere.ok) return out;
+  double residual[3];
+  if (!ResidualHessian(s, n, sphere, out, residual)) {
+    const double half = 0.5 * (out.k1 - out.k2);
+    out.k1 = sphere.curvature + half;
+    out.k2 = sphere.curvature - half;
+    out.H = 0.5 * (out.k1 + out.k2);
+    return out;
+  }
+  // The shape operator: the sphere's, less the Hessian of the offset (outward) from it.
+  const double t11 = sphere.curvature - residual[0], t12 = -residual[1],
+               t22 = sphere.curvature - residual[2];
+  const double mean = 0.5 * (t11 + t22), half = 0.5 * (t11 - t22);
+  const double radius = std::hypot(half, t12), theta = 0.5 * std::atan2(t12, half);
+  const glm::dvec3 d1 = glm::normalize(std::cos(theta) * out.d1 + std::sin(theta) * out.d2);
+  if (!Finite(d1) || !std::isfinite(mean + radius)) return out;
+  out.d1 = d1;
+  out.d2 = glm::cross(out.normal, d1);
+  out.k1 = mean + radius;
+  out.k2 = mean - radius;
+  out.H = 0.5 * (out.k1 + out.k2);
+  return out;
+}
+
+// The fit at welded vertex w by the estimator that applies there.
+VertexCurvature EstimateVertex(std::uint32_t w, const FitInput& in, Scratch& s, Fitter& fitter) {
+  const detail::FileNormals* fn = in.file_normals;
+  if (fn && fn->usable[w]) {
+    VertexCurvature v;
+    v.flags = in.r.flags[w];
+    if (detail::CurvatureFromNormals(w, in.r, *fn, v)) return v;
+  }
+  VertexCurvature v = PositionsVertex(w, in, s, fitter);
+  if (fn && fn->kind[w] != detail::NormalKind::ok && fn->kind[w] != detail::NormalKind::none)
+    v.flags |= kFlagBadNormal;
+  return v;
+}
+
 // Fits every welded vertex in parallel (TBB, settings.threads), reporting progress.
 std::vector<VertexCurvature> FitVertices(const FitInput& in) {
   const std::size_t count = in.r.welded;
@@ -365,7 +473,7 @@ std::vector<VertexCurvature> FitVertices(const FitInput& in) {
     Scratch& s = scratch.local();
     Fitter fitter;  // one per task: it keeps state between the steps of a fit
     for (std::size_t w = range.begin(); w != range.end(); ++w)
-      result[w] = FitVertex(static_cast<std::uint32_t>(w), in, s, fitter);
+      result[w] = EstimateVertex(static_cast<std::uint32_t>(w), in, s, fitter);
     const std::size_t now = done.fetch_add(range.size()) + range.size();
     if (progress && progress_mutex.try_lock()) {
       progress(now, count);
@@ -400,9 +508,16 @@ Expected<CurvatureField> ComputeCurvature(const mesh::TriangleMesh& input,
       }
     return scaled;
   }
+  const bool wants_normals = settings.estimator == CurvatureEstimator::automatic ||
+                             settings.estimator == CurvatureEstimator::normals;
+  if (settings.estimator == CurvatureEstimator::normals && !input.has_file_normals())
+    return Error{what +
+                 ": the estimator 'normals' needs the file's normals (OBJ vn, PLY nx ny nz, glTF "
+                 "NORMAL); the mesh has none"};
   CurvatureField field;
   field.rings = settings.rings;
   field.degree = settings.degree;
+  field.estimator = settings.estimator;
   CurvatureReport& report = field.report;
   report.vertices = input.vertex_count();
   report.faces = input.face_count();
@@ -411,8 +526,13 @@ Expected<CurvatureField> ComputeCurvature(const mesh::TriangleMesh& input,
   Repaired& r = *repaired;
   const std::vector<std::uint8_t> fallback = VertexNormals(r);
   const Csr nbrs = Neighbours(r);
-  field.vertices = ToInputNumbering(FitVertices({r, nbrs, fallback, settings}), r);
+  detail::FileNormals file_normals;
+  if (wants_normals && input.has_file_normals())
+    file_normals = detail::CheckFileNormals(input, r, fallback);
+  const detail::FileNormals* fn = file_normals.kind.empty() ? nullptr : &file_normals;
+  field.vertices = ToInputNumbering(FitVertices({r, nbrs, fallback, settings, fn}), r);
   CountFlags(field.vertices, report);
+  detail::CountEstimators(field.vertices, r, file_normals, report);
   AddWarnings(settings, report);
   return field;
 }

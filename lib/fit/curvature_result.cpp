@@ -85,6 +85,20 @@ void AddWarnings(const CurvatureSettings& settings, CurvatureReport& report) {
   if (report.normal_fallbacks)
     warn.push_back(Plural(report.normal_fallbacks, "vertex has", "vertices have") +
                    " no usable normal: orientation arbitrary (flag normal_fallback)");
+  if (report.bad_normals) {
+    std::string kinds;
+    const std::pair<std::size_t, const char*> parts[] = {
+        {report.normals_split, "split (flat shading)"},
+        {report.normals_inward, "inward"},
+        {report.normals_not_unit, "not unit"},
+        {report.normals_mismatched, "mismatched"},
+        {report.normals_nonfinite, "zero or not finite"}};
+    for (const auto& [n, name] : parts)
+      if (n) kinds += (kinds.empty() ? "" : ", ") + std::to_string(n) + " " + name;
+    warn.push_back(Plural(report.bad_normals, "vertex has", "vertices have") +
+                   " unusable file normals (" + kinds +
+                   "): fitted from the positions there (flag bad_normal)");
+  }
   if (report.boundary_vertices)
     warn.push_back(Plural(report.boundary_vertices, "vertex lies", "vertices lie") +
                    " on an open border: one-sided fit (flag boundary)");
@@ -100,7 +114,24 @@ Status ValidateSettings(const CurvatureSettings& s) {
     return Error{"degree: " + std::to_string(s.degree) + " is out of range [" +
                  std::to_string(kMinDegree) + ", " + std::to_string(kMaxDegree) + "]"};
   if (s.threads < 0) return Error{"threads: must be >= 0"};
+  if (s.estimator != CurvatureEstimator::automatic && s.estimator != CurvatureEstimator::normals &&
+      s.estimator != CurvatureEstimator::positions && s.estimator != CurvatureEstimator::jet)
+    return Error{"estimator: unknown value " + std::to_string(static_cast<int>(s.estimator))};
   return OkStatus();
+}
+
+const char* EstimatorName(CurvatureEstimator e) {
+  switch (e) {
+    case CurvatureEstimator::automatic:
+      return "auto";
+    case CurvatureEstimator::normals:
+      return "normals";
+    case CurvatureEstimator::positions:
+      return "positions";
+    case CurvatureEstimator::jet:
+      return "jet";
+  }
+  return "auto";
 }
 
 const std::vector<std::pair<std::uint32_t, std::string>>& AllFlags() {
@@ -117,6 +148,8 @@ const std::vector<std::pair<std::uint32_t, std::string>>& AllFlags() {
       {kFlagWelded, "welded"},
       {kFlagCrease, "crease"},
       {kFlagTruncated, "truncated"},
+      {kFlagFromNormals, "from_normals"},
+      {kFlagBadNormal, "bad_normal"},
   };
   return kFlags;
 }

@@ -85,6 +85,44 @@ std::vector<std::uint8_t> VertexNormals(Repaired& r);
 // are flagged boundary.
 Csr Neighbours(Repaired& r);
 
+// --- Step 3a: curvature from the file normals (lib/fit/curvature_normals.cpp) ---------------
+
+// What the check of a welded vertex's file normal found (CurvatureReport's kinds, in order).
+enum class NormalKind : std::uint8_t {
+  none,        // no file normal (no file normals, or no face uses the vertex)
+  ok,          // usable
+  nonfinite,   // zero or not finite
+  split,       // its corners disagree by more than kNormalSplitDegrees
+  not_unit,    // a corner's length off 1 by more than kNormalUnitTolerance
+  inward,      // against the positions' outward normal
+  mismatched,  // more than kNormalMismatchDegrees off it
+};
+
+// The file normals on the welded vertices.
+struct FileNormals {
+  std::vector<glm::dvec3> unit;      // welded vertex: its (first corner's) normal, normalised
+  std::vector<NormalKind> kind;      // welded vertex
+  std::vector<std::uint8_t> usable;  // welded vertex: ok, and every face around it has ok ones
+};
+
+// Maps each input corner's file normal through the weld (r.rep) and checks it against the other
+// corners of its vertex and the positions' outward normal (r.mesh.normals, not where
+// `fallback`).
+FileNormals CheckFileNormals(const mesh::TriangleMesh& input, const Repaired& r,
+                             const std::vector<std::uint8_t>& fallback);
+
+// The shape operator from normal differences at usable welded vertex w (Rusinkiewicz 2004):
+// false when its faces give no usable tensor (then `out` is untouched).
+bool CurvatureFromNormals(std::uint32_t w, const Repaired& r, const FileNormals& fn,
+                          VertexCurvature& out);
+
+// The estimator counters and the bad-normal kinds, in the input's numbering.
+void CountEstimators(const std::vector<VertexCurvature>& vertices, const Repaired& r,
+                     const FileNormals& fn, CurvatureReport& report);
+
+// An arbitrary unit tangent frame (t1, t2, n) for a unit n, right-handed.
+void TangentFrame(const glm::dvec3& n, glm::dvec3& t1, glm::dvec3& t2);
+
 // --- Step 4: the result in the input's numbering, counts and warnings ------------------------
 
 // Every input vertex gets its welded vertex's fit, flagged welded when it shares it, and crease

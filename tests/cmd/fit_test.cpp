@@ -296,10 +296,12 @@ TEST(CliFit, CurvatureIsCachedPerFileAndSettings) {
   EXPECT_EQ(first["lens"], second["lens"]);
   EXPECT_EQ(fit(" --rings 2")["curvature"]["cached"], false);  // other settings
   EXPECT_EQ(fit(" --rings 2")["curvature"]["cached"], true);
+  EXPECT_EQ(fit(" --rings 2 --estimator jet")["curvature"]["cached"], false);  // other estimator
+  EXPECT_EQ(fit(" --rings 2 --estimator jet")["curvature"]["cached"], true);
   // A corrupt entry is ignored and rewritten.
   std::vector<std::filesystem::path> entries;
   for (const auto& e : std::filesystem::directory_iterator(cache)) entries.push_back(e.path());
-  ASSERT_EQ(entries.size(), 2u);
+  ASSERT_EQ(entries.size(), 3u);
   for (const auto& e : entries) test::WriteFile(e, "garbage");
   const json third = fit("");
   EXPECT_EQ(third["curvature"]["cached"], false);
@@ -326,6 +328,43 @@ TEST(CliFit, CurvatureIsCachedPerFileAndSettings) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(std::filesystem::exists(xdg / "lensmap"));
   EXPECT_FALSE(std::filesystem::is_empty(xdg / "lensmap"));
+}
+
+// --estimator picks the estimator; --json reports it with the per-vertex counts.
+TEST(CliFit, EstimatorOptionAndItsJsonFields) {
+  TempDir dir;
+  mesh::TriangleMesh m = *mesh::Sphere(1.0, 2);  // 162 vertices
+  m.normals.clear();                             // no vn: fitted from the positions
+  const auto ball = dir / "ball.obj";
+  ASSERT_TRUE(mesh::WriteMesh(ball, m).ok());
+  auto fit = [&](const std::string& extra) {
+    const auto r = RunLensmap("fit " + Q(ball) + " --json --no-cache --axis 0,0,1" + extra);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return json::parse(r.out);
+  };
+  const json automatic = fit("");
+  const json& c = automatic["curvature"];
+  EXPECT_EQ(c["estimator"], "auto");
+  EXPECT_EQ(c["from_normals"].get<int>(), 0);
+  EXPECT_EQ(c["from_positions"].get<int>(), 162);
+  for (const char* kind : {"total", "split", "inward", "not_unit", "mismatched", "nonfinite"})
+    EXPECT_EQ(c["bad_normals"][kind].get<int>(), 0) << kind;
+  // The sphere fit recovers the unit sphere (issue 28: the jet's median was 1.260 here).
+  EXPECT_NEAR(c["mean_H"]["median"].get<double>(), 1.0, 1e-9);
+  EXPECT_EQ(fit(" --estimator positions")["curvature"]["mean_H"], c["mean_H"]);
+  const json jet = fit(" --estimator jet");
+  EXPECT_EQ(jet["curvature"]["estimator"], "jet");
+  EXPECT_NEAR(jet["curvature"]["mean_H"]["median"].get<double>(), 1.2601, 1e-4);
+  // 'normals' on a mesh without normals is an error naming the file; a bad name is a usage
+  // error.
+  auto r = RunLensmap("fit " + Q(ball) + " --no-cache --estimator normals");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find(ball.string() + ": the estimator 'normals' needs the file's normals"),
+            std::string::npos)
+      << r.err;
+  r = RunLensmap("fit " + Q(ball) + " --no-cache --estimator exact");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--estimator"), std::string::npos) << r.err;
 }
 
 }  // namespace

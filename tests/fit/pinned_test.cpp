@@ -1,6 +1,7 @@
 // Pins the per-vertex output of ComputeCurvature on the bundled meshes and on primitives
 // damaged to go through every repair: exact flag counts, and H and weighted sums of every
-// vertex's values to 1e-10 (relative). A change here is a change of the fit's results.
+// vertex's values to 1e-10 (relative). A change here is a change of the fit's results. They pin
+// the jet estimator (CurvatureEstimator::jet), the fit before issue 28, kept bit for bit.
 #include <gtest/gtest.h>
 
 #include <glm/geometric.hpp>
@@ -93,6 +94,7 @@ void ExpectPinned(const std::string& name, const TriangleMesh& m, int rings, int
                   const Pin& pin) {
   SCOPED_TRACE(name);
   CurvatureSettings s;
+  s.estimator = CurvatureEstimator::jet;
   s.rings = rings;
   s.degree = degree;
   const auto f = ComputeCurvature(m, s, name);
