@@ -13,13 +13,12 @@
 namespace lensmap::fit::detail {
 namespace {
 
-using Matrix5 = Eigen::Matrix<double, 5, 5>;
+using Matrix4 = Eigen::Matrix<double, 4, 4>;
+using Vector4 = Eigen::Matrix<double, 4, 1>;
 using Vector5 = Eigen::Matrix<double, 5, 1>;
 
-// The smallest eigenvalue of the moment matrix below this fraction of its largest: the points
-// lie on a sphere (or plane) to rounding, and its eigenvector is the fit.
-constexpr double kExactFit = 1e-13;
-// The second smallest below this fraction: the points do not determine a sphere (collinear).
+// The second smallest eigenvalue of the moment matrix below this fraction of its largest: the
+// points do not determine a sphere (collinear).
 constexpr double kDegenerate = 1e-20;
 
 }  // namespace
@@ -39,40 +38,31 @@ SphereFit FitAlgebraicSphere(const glm::dvec3* points, std::size_t n, const glm:
   }
   const double scale = std::sqrt(spread / static_cast<double>(n));
   if (!(scale > 0) || !std::isfinite(scale)) return fit;
-  Matrix5 m = Matrix5::Zero();
+  // With the points centred, the best u0 for any (u, u4) is -u4 m2 (m2 the mean |x|^2): the
+  // residuals are u.x + u4 (|x|^2 - m2), and the constraint |u|^2 - 4 u0 u4 becomes |u|^2 +
+  // 4 m2 u4^2 (Taubin's mean squared gradient too): positive definite, so the fit is the
+  // smallest eigenvector of the 4x4 moment matrix scaled by it.
+  double m2 = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const glm::dvec3 x = (points[i] - centre) / scale;
-    const Vector5 q(1.0, x.x, x.y, x.z, glm::dot(x, x));
+    m2 += glm::dot(x, x);
+  }
+  m2 /= static_cast<double>(n);
+  const double w4 = 1.0 / std::sqrt(4.0 * m2);  // u4 = w4 * (scaled unknown)
+  Matrix4 m = Matrix4::Zero();
+  for (std::size_t i = 0; i < n; ++i) {
+    const glm::dvec3 x = (points[i] - centre) / scale;
+    const Vector4 q(x.x, x.y, x.z, (glm::dot(x, x) - m2) * w4);
     m.selfadjointView<Eigen::Lower>().rankUpdate(q);
   }
   m.triangularView<Eigen::StrictlyUpper>() = m.transpose();
-  const Eigen::SelfAdjointEigenSolver<Matrix5> moments(m);
+  const Eigen::SelfAdjointEigenSolver<Matrix4> moments(m);
   if (moments.info() != Eigen::Success) return fit;
-  const Vector5 lambda = moments.eigenvalues();  // ascending
-  const Matrix5& v = moments.eigenvectors();
-  if (!(lambda(4) > 0) || !(lambda(1) > kDegenerate * lambda(4))) return fit;
+  const Vector4 lambda = moments.eigenvalues();  // ascending
+  if (!(lambda(3) > 0) || !(lambda(1) > kDegenerate * lambda(3))) return fit;
+  const Vector4 w = moments.eigenvectors().col(0);
   Vector5 u;
-  if (lambda(0) <= kExactFit * lambda(4)) {
-    u = v.col(0);
-  } else {
-    // With Y = M^(1/2), w = Y u: the stationary points of u'Mu / u'Bu (B the Pratt constraint)
-    // are the eigenvectors of Y B^-1 Y; the fit is the one of the smallest positive eigenvalue.
-    const Vector5 root = lambda.cwiseSqrt();
-    const Matrix5 y = v * root.asDiagonal() * v.transpose();
-    Matrix5 b_inv = Matrix5::Zero();
-    b_inv(1, 1) = b_inv(2, 2) = b_inv(3, 3) = 1.0;
-    b_inv(0, 4) = b_inv(4, 0) = -0.5;
-    const Eigen::SelfAdjointEigenSolver<Matrix5> pratt(y * b_inv * y);
-    if (pratt.info() != Eigen::Success) return fit;
-    int best = -1;
-    for (int k = 0; k < 5; ++k)
-      if (pratt.eigenvalues()(k) > 0) {
-        best = k;  // ascending: the first positive one
-        break;
-      }
-    if (best < 0) return fit;
-    u = v * root.cwiseInverse().asDiagonal() * v.transpose() * pratt.eigenvectors().col(best);
-  }
+  u << -w(3) * w4 * m2, w(0), w(1), w(2), w(3) * w4;
   const double norm2 = u(1) * u(1) + u(2) * u(2) + u(3) * u(3) - 4.0 * u(0) * u(4);
   if (!(norm2 > 0) || !std::isfinite(norm2)) return fit;
   // The gradient of the algebraic distance at `at` points outward: then 2 u4 / sqrt(norm2) is

@@ -30,10 +30,11 @@ struct SphereFit {
 };
 
 // Guennebaud & Gross 2007 (algebraic point set surfaces), without normals: the algebraic
-// sphere u0 + u.x + u4 |x|^2 = 0 that minimises sum_i (u0 + u.x_i + u4 |x_i|^2)^2 under
-// Pratt's normalisation |u|^2 - 4 u0 u4 = 1 (Pratt 1987), solved as in Chernov's "Circular and
-// linear regression" (2010, section 5.5) through the 5x5 moment matrix: exact (to rounding) on
-// points of a sphere. `at` is the point whose side decides the orientation (the vertex).
+// sphere u0 + u.x + u4 |x|^2 = 0 that minimises sum_i (u0 + u.x_i + u4 |x_i|^2)^2 under the
+// normalisation |u|^2 - 4 u0 u4 = 1 (Pratt 1987's, equal to Taubin 1991's mean squared gradient
+// at the optimal u0 of centred points; Chernov 2010, "Circular and linear regression", ch. 5-7):
+// the smallest eigenvector of a 4x4 symmetric matrix, exact (to rounding) on points of a
+// sphere. `at` is the point whose side decides the orientation (the vertex).
 SphereFit FitAlgebraicSphere(const glm::dvec3* points, std::size_t n, const glm::dvec3& at,
                              const glm::dvec3& outward);
 

@@ -13,6 +13,7 @@
 
 #include "mesh/mesh_io.h"
 #include "mesh/primitives.h"
+#include "test_paths.h"
 #include "test_util.h"
 
 namespace lensmap {
@@ -328,6 +329,24 @@ TEST(CliFit, CurvatureIsCachedPerFileAndSettings) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(std::filesystem::exists(xdg / "lensmap"));
   EXPECT_FALSE(std::filesystem::is_empty(xdg / "lensmap"));
+}
+
+// The bundled 42-vertex ball fits its radius, and its lens traces an axial ray (issue 28: the jet
+// fitted H = 2.42 and trace answered outside_domain).
+TEST(CliFit, BundledIcosphereFitsItsRadius) {
+  TempDir dir;
+  const std::string mesh = std::string(LENSMAP_SOURCE_DIR) + "/data/meshes/icosphere.obj";
+  const auto out = dir / "ball.json";
+  auto r = RunLensmap("fit " + Q(mesh) + " --no-cache --axis 0,0,1 --json -o " + Q(out));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_NEAR(j["curvature"]["mean_H"]["min"].get<double>(), 1.0, 1e-9);
+  EXPECT_NEAR(j["curvature"]["mean_H"]["max"].get<double>(), 1.0, 1e-9);
+  const auto traced = RunLensmap("trace --model exact --lens-file " + Q(out),
+                                 R"({"origin":[0,0,-3],"direction":[0,0,1]})"
+                                 "\n");
+  ASSERT_EQ(traced.exit_code, 0) << traced.err;
+  EXPECT_EQ(json::parse(traced.out)["status"], "ok") << traced.out;
 }
 
 // --estimator picks the estimator; --json reports it with the per-vertex counts.
