@@ -3,6 +3,9 @@
 // around it), with the probe's acceleration data and without ("bare"), against one plain
 // bilinear lookup of the same cube; the time to build the acceleration data. Counters: the
 // share of lookups that hit the stored surface, met the environment, or did not converge.
+// Layered: the same scene with 1, 2 and 3 depth layers (the box's near and far sides, the floor
+// behind it; scene/probe.h ProbeLayers), the cost of a lookup per layer searched, and
+// MakeDistanceProbe with the layers.
 #include <benchmark/benchmark.h>
 
 #include <glm/geometric.hpp>
@@ -11,6 +14,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "envmap/mapping.h"
@@ -69,6 +73,74 @@ const scene::DistanceProbe& Probe(bool accelerated = true) {
     return pr;
   }();
   return accelerated ? fast : bare;
+}
+
+// Every crossing of the ray from the origin along d with the box and the floor, nearest first:
+// the box's entry and exit, the floor (behind the box, or alone).
+std::vector<double> Crossings(const glm::dvec3& d) {
+  std::vector<double> t;
+  const glm::dvec3 lo(0.6, -1.0, -0.5), hi(1.6, 0.2, 0.5);
+  double t0 = 0.0, t1 = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 3 && t0 <= t1; ++k) {
+    const double a = lo[k] / d[k], b = hi[k] / d[k];
+    t0 = std::max(t0, std::min(a, b));
+    t1 = std::min(t1, std::max(a, b));
+  }
+  if (t0 < t1 && t0 > 0.0) t.insert(t.end(), {t0, t1});
+  if (d.y < 0.0) {
+    const double f = -1.0 / d.y;
+    if (t.empty() || f > t.back()) t.push_back(f);
+  }
+  return t;
+}
+
+// The layers of the floor and box scene: layer 0 as ProbeMap (radiance alike), then the further
+// crossings, with surfaces (the floor object 0, diffuse; the box object 1, glass).
+struct LayerData {
+  std::vector<envmap::CubeMap> deeper;
+  std::vector<std::vector<scene::ProbeSurface>> surfaces;
+};
+LayerData Layers(int layers) {
+  LayerData l;
+  const std::size_t n2 = std::size_t(kFaceSize) * kFaceSize;
+  l.deeper.assign(layers - 1, envmap::MakeCubeMap(kFaceSize, 4));
+  l.surfaces.assign(layers, std::vector<scene::ProbeSurface>(6 * n2));
+  for (int f = 0; f < 6; ++f) {
+    for (int j = 0; j < kFaceSize; ++j) {
+      for (int i = 0; i < kFaceSize; ++i) {
+        const glm::dvec3 d = glm::normalize(envmap::CubeTexelToDirection(f, i, j, kFaceSize));
+        const std::vector<double> c = Crossings(d);
+        const bool box = c.size() >= 2;
+        for (int k = 0; k < layers && k < int(c.size()); ++k) {
+          const bool on_box = box && k < 2;
+          l.surfaces[k][f * n2 + std::size_t(j) * kFaceSize + i].id = scene::ProbeSurface::Pack(
+              on_box ? 1 : 0, on_box ? scene::SurfaceKind::glass : scene::SurfaceKind::diffuse);
+          if (k == 0) continue;
+          float* px = l.deeper[k - 1].texel(f, i, j);
+          px[0] = px[1] = px[2] = 0.5f;
+          px[3] = float(c[k]);
+        }
+        for (int k = std::max<int>(1, int(c.size())); k < layers; ++k) {
+          float* px = l.deeper[k - 1].texel(f, i, j);
+          px[0] = px[1] = px[2] = 0.0f;
+          px[3] = std::numeric_limits<float>::infinity();
+        }
+      }
+    }
+  }
+  return l;
+}
+
+// The probe with `layers` layers (1: ProbeMap with its surfaces).
+const scene::DistanceProbe& LayeredProbe(int layers) {
+  static std::vector<scene::DistanceProbe> probes(4);
+  scene::DistanceProbe& p = probes[layers];
+  if (p.map.size == 0) {
+    LayerData l = Layers(layers);
+    p = scene::MakeDistanceProbe(glm::dvec3(0), ProbeMap(), std::move(l.deeper),
+                                 std::move(l.surfaces));
+  }
+  return p;
 }
 
 struct Rays {
@@ -140,6 +212,25 @@ void BM_TraceProbe(benchmark::State& state, bool coherent, bool accelerated) {
   state.counters["unconverged"] = double(counts[int(scene::ProbeHit::unconverged)]) / n;
 }
 
+void BM_TraceLayers(benchmark::State& state, bool coherent) {
+  const int layers = int(state.range(0));
+  const scene::DistanceProbe& probe = LayeredProbe(layers);
+  const Rays& rays = coherent ? CoherentRays() : RandomRays();
+  int k = 0;
+  long long counts[3] = {0, 0, 0};
+  for (auto _ : state) {
+    const scene::ProbeLookup r = scene::TraceProbe(probe, rays.p[k], rays.s[k]);
+    benchmark::DoNotOptimize(r);
+    ++counts[int(r.hit)];
+    k = (k + 1) & (kRays - 1);
+  }
+  const double n = double(state.iterations());
+  state.counters["layers"] = probe.layer_count();
+  state.counters["surface"] = double(counts[int(scene::ProbeHit::surface)]) / n;
+  state.counters["environment"] = double(counts[int(scene::ProbeHit::environment)]) / n;
+  state.counters["unconverged"] = double(counts[int(scene::ProbeHit::unconverged)]) / n;
+}
+
 // Baseline: one seamless bilinear lookup of the same 4-channel cube along s.
 void BM_PlainLookup(benchmark::State& state) {
   const scene::DistanceProbe& probe = Probe();
@@ -166,6 +257,8 @@ BENCHMARK_CAPTURE(BM_TraceProbe, random, false, true)->Unit(benchmark::kNanoseco
 BENCHMARK_CAPTURE(BM_TraceProbe, coherent, true, true)->Unit(benchmark::kNanosecond);
 BENCHMARK_CAPTURE(BM_TraceProbe, random_bare, false, false)->Unit(benchmark::kNanosecond);
 BENCHMARK_CAPTURE(BM_TraceProbe, coherent_bare, true, false)->Unit(benchmark::kNanosecond);
+BENCHMARK_CAPTURE(BM_TraceLayers, random, false)->DenseRange(1, 3)->Unit(benchmark::kNanosecond);
+BENCHMARK_CAPTURE(BM_TraceLayers, coherent, true)->DenseRange(1, 3)->Unit(benchmark::kNanosecond);
 BENCHMARK(BM_PlainLookup)->Unit(benchmark::kNanosecond);
 BENCHMARK(BM_MakeDistanceProbe)->Unit(benchmark::kMillisecond);
 

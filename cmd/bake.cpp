@@ -29,6 +29,7 @@ struct BakeOptions {
   scenefile::GltfOptions gltf;  // for a glTF SCENE
   std::string output;
   int face_size = 0;
+  int near_field_layers = 0;
   std::string near_field;
   std::string model;
   int threads = 0;
@@ -94,6 +95,7 @@ int RunBake(const BakeOptions& opt) {
   for (const std::string& w : prepared.warnings) Warn(kCommand, opt.scene + ": " + w);
   nearfield::NearFieldRequest request = NearFieldRequestOf(sc.render.near_field, opt.near_field);
   request.face_size = opt.face_size;
+  request.layers = opt.near_field_layers;
   auto plans = nearfield::PlanProbes(sc.scene, request);
   if (!plans) return Fail(kCommand, opt.scene + ": " + plans.error().message);
 
@@ -109,6 +111,7 @@ int RunBake(const BakeOptions& opt) {
   nearfield::BakeManifest manifest;
   manifest.scene = fs::path(opt.scene).filename().string();
   if (opt.face_size > 0) manifest.face_size = opt.face_size;
+  if (opt.near_field_layers > 0) manifest.layers = opt.near_field_layers;
   if (!opt.model.empty()) manifest.model = model;
   std::vector<scene::DistanceProbe> probes;
   std::vector<double> seconds;
@@ -149,6 +152,7 @@ int RunBake(const BakeOptions& opt) {
                       {"probe", {e.plan.center.x, e.plan.center.y, e.plan.center.z}},
                       {"hash", nearfield::HashHex(e.hash)},
                       {"seconds", seconds[i]}});
+      if (e.plan.layers > 1) list.back()["layers"] = e.plan.layers;
     }
     const nlohmann::ordered_json j = {{"output", dir.string()},
                                       {"manifest", (dir / nearfield::kManifestName).string()},
@@ -176,6 +180,10 @@ Runner SetupBake(CLI::App& sub) {
                  "auto (a probe for each glass or mirror object with other objects around it) "
                  "or off (none); overrides the scene's, as render's --near-field")
       ->check(CLI::IsMember({"auto", "off"}));
+  sub.add_option("--near-field-layers", opt->near_field_layers,
+                 "Depth layers per probe texel (1..8; overrides the scene's near_field.layers; "
+                 "render reads them whatever its own)")
+      ->check(CLI::Range(1, scene::kMaxProbeLayers));
   sub.add_option("--model", opt->model,
                  "Refraction model of glass seen in the probes (default the scene's render.model; "
                  "render with the same --model)")

@@ -38,6 +38,7 @@ struct CompareOptions {
   std::string size;
   std::string output;
   std::string near_field;
+  int near_field_layers = 0;
   bool json = false;
   bool quiet = false;
   std::vector<std::string> parts;  // --part NAME=X0,Y0,Z0,X1,Y1,Z1
@@ -88,6 +89,11 @@ void AddCompareOptions(CLI::App& sub, CompareOptions* opt) {
                  "Near-field probes: auto (rows with and without them where the scene has any) "
                  "or off (no probes); overrides the scene's")
       ->check(CLI::IsMember({"auto", "off"}));
+  sub.add_option(
+         "--near-field-layers", opt->near_field_layers,
+         "Depth layers per near-field probe texel (1..8; depth peeling from the probe point: "
+         "surfaces hidden from it are found); overrides the scene's near_field.layers")
+      ->check(CLI::Range(1, scene::kMaxProbeLayers));
   sub.add_option("--part", opt->parts,
                  "A part of the image reported apart, after the scene's (compare.parts): the "
                  "glass pixels whose first glass hit lies in the world box; repeatable")
@@ -285,8 +291,8 @@ int RunCompare(const CompareOptions& opt) {
   builder::OverrideObjectModels(sc.scene);
   // The near field as `lensmap render` asks for it; glass seen in a probe is shaded with the
   // scene's model.
-  const nearfield::NearFieldRequest request =
-      NearFieldRequestOf(sc.render.near_field, opt.near_field);
+  nearfield::NearFieldRequest request = NearFieldRequestOf(sc.render.near_field, opt.near_field);
+  request.layers = opt.near_field_layers;
   const scene::RenderModel bake_model = sc.render.model == scene::RenderModel::raytrace
                                             ? scene::RenderModel::paraxial
                                             : sc.render.model;

@@ -55,6 +55,7 @@ struct RenderOptions {
   bool json = false;
   std::string memory_limit;
   std::string near_field;
+  int near_field_layers = 0;
   int layers = -1;
   std::string bake;
   CacheOptions cache;
@@ -156,8 +157,8 @@ int PrepareForRender(const RenderOptions& opt, const render::RenderSettings& rs,
   for (const std::string& w : p.prepared.warnings) Warn("render", opt.scene + ": " + w);
   // The near field (the rasterizer's; the reference traces the scene itself).
   if (rs.model == scene::RenderModel::raytrace) return kExitOk;
-  const nearfield::NearFieldRequest request =
-      NearFieldRequestOf(sc.render.near_field, opt.near_field);
+  nearfield::NearFieldRequest request = NearFieldRequestOf(sc.render.near_field, opt.near_field);
+  request.layers = opt.near_field_layers;
   if (read_bake) {
     // Read back (lensmap bake) instead of baking: a probe does not depend on the camera.
     auto plans = nearfield::PlanProbes(sc.scene, request);
@@ -294,6 +295,8 @@ int RenderFrame(const RenderOptions& opt, render::RenderSettings rs, const Prepa
       probes.push_back({{"object", sc.scene.objects[pp.object].name},
                         {"face_size", pp.face_size},
                         {"probe", {pp.center.x, pp.center.y, pp.center.z}}});
+    for (std::size_t i = 0; i < p.bake.probes.size(); ++i)
+      if (p.bake.probes[i].layers > 1) probes[i]["layers"] = p.bake.probes[i].layers;
     j["near_field"] = {{"source", p.bake_read             ? "read"
                                   : p.bake.probes.empty() ? "none"
                                                           : "baked"},
@@ -358,6 +361,11 @@ void AddRenderOptions(CLI::App& sub, RenderOptions* opt) {
                  "Near-field probes for glass and mirrors: auto (each that has other objects "
                  "around it) or off (the environment at infinity); overrides the scene's")
       ->check(CLI::IsMember({"auto", "off"}));
+  sub.add_option(
+         "--near-field-layers", opt->near_field_layers,
+         "Depth layers per near-field probe texel (1..8; depth peeling from the probe point: "
+         "surfaces hidden from it are found); overrides the scene's near_field.layers")
+      ->check(CLI::Range(1, scene::kMaxProbeLayers));
   sub.add_option("--bake", opt->bake,
                  "Read the near-field probes from this folder of lensmap bake instead of baking "
                  "them (overrides the scene's render.bake)")
@@ -462,8 +470,17 @@ int RenderSettingsOf(const RenderOptions& opt, std::uint64_t budget, scenefile::
                        std::string(scene::ModelName(rs.model)) + ")");
     return kExitUsage;
   }
-  if (Status st =
-          render::CheckMemoryBudget(rs, sc.scene.camera, budget, render::PeelsGlass(sc.scene));
+  // The near-field probes it will bake or read (the plan's errors are PrepareForRender's).
+  std::uint64_t probe_bytes = 0;
+  if (rs.model != scene::RenderModel::raytrace) {
+    nearfield::NearFieldRequest request = NearFieldRequestOf(sc.render.near_field, opt.near_field);
+    request.layers = opt.near_field_layers;
+    if (auto plans = nearfield::PlanProbes(sc.scene, request))
+      for (const nearfield::ProbePlan& plan : *plans)
+        probe_bytes += render::EstimateProbeBytes(plan.face_size, plan.layers);
+  }
+  if (Status st = render::CheckMemoryBudget(rs, sc.scene.camera, budget,
+                                            render::PeelsGlass(sc.scene), probe_bytes);
       !st)
     return Fail("render", opt.scene + ": " + st.error().message +
                               " (--memory-limit SIZE or LENSMAP_MEMORY_LIMIT raises it)");

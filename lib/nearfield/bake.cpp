@@ -110,6 +110,17 @@ std::string FaceSizeError(int n) {
          std::to_string(scene::kMaxProbeFaceSize);
 }
 
+std::string LayersError(int n) {
+  return "near_field.layers: " + std::to_string(n) + " is outside 1.." +
+         std::to_string(scene::kMaxProbeLayers);
+}
+
+scene::SurfaceKind KindOf(const scene::Material& m) {
+  if (std::holds_alternative<scene::Glass>(m)) return scene::SurfaceKind::glass;
+  if (std::holds_alternative<scene::Mirror>(m)) return scene::SurfaceKind::mirror;
+  return scene::SurfaceKind::diffuse;
+}
+
 }  // namespace
 
 Expected<std::vector<ProbePlan>> PlanProbes(const Scene& scene, const NearFieldRequest& request) {
@@ -128,6 +139,12 @@ Expected<std::vector<ProbePlan>> PlanProbes(const Scene& scene, const NearFieldR
                                                       : scene::kDefaultProbeFaceSize;
     if (plan.face_size < 1 || plan.face_size > scene::kMaxProbeFaceSize)
       return Error{"object \"" + obj.name + "\": " + FaceSizeError(plan.face_size)};
+    plan.layers = request.layers > 0            ? request.layers
+                  : obj.near_field.layers > 0   ? obj.near_field.layers
+                  : request.defaults.layers > 0 ? request.defaults.layers
+                                                : scene::kDefaultProbeLayers;
+    if (plan.layers < 1 || plan.layers > scene::kMaxProbeLayers)
+      return Error{"object \"" + obj.name + "\": " + LayersError(plan.layers)};
     plan.center = obj.near_field.probe.value_or(BoundsCentre(obj.mesh));
     if (!std::isfinite(plan.center.x) || !std::isfinite(plan.center.y) ||
         !std::isfinite(plan.center.z))
@@ -157,15 +174,20 @@ Expected<scene::DistanceProbe> BakeProbe(const Scene& scene, const ProbePlan& pl
                                          const BakeSettings& settings) {
   if (plan.face_size < 1 || plan.face_size > scene::kMaxProbeFaceSize)
     return Error{FaceSizeError(plan.face_size)};
+  if (plan.layers < 1 || plan.layers > scene::kMaxProbeLayers)
+    return Error{LayersError(plan.layers)};
   const int n = plan.face_size;
+  const bool layered = plan.layers > 1;
   PhaseTimer timer("probe_render");
-  envmap::CubeMap map = envmap::MakeCubeMap(n, 4);
+  std::vector<envmap::CubeMap> maps;
+  std::vector<std::vector<scene::ProbeSurface>> surfaces;
   render::RenderSettings rs;
   rs.spp = 1;  // the texel centre
   rs.tile = 32;
   rs.threads = settings.threads;
   rs.model = settings.model;
   rs.aov_depth = true;
+  rs.aov_normal = rs.aov_id = layered;  // the surfaces
   rs.hidden = LeftOut(scene, plan);
   const double near = ProbeNear(scene);
   // (Only a mesh of finite positions is left out: its box holds all of it.)
@@ -179,40 +201,67 @@ Expected<scene::DistanceProbe> BakeProbe(const Scene& scene, const ProbePlan& pl
     if (g.finite) bounds[j] = g.bounds;
   }
   const std::vector<bool> hidden = rs.hidden;
-  for (int face = 0; face < 6; ++face) {
-    const FaceCamera fc = ProbeFaceCamera(face, n, plan.center, near);
-    rs.camera = fc.camera;
-    // (An object wholly outside the face is left out of its render: the same pixels, without
-    // its triangles' setup.)
-    const envmap::FaceFrame& ff = envmap::FaceFrames()[face];
-    auto vec = [](const std::array<int, 3>& a) { return glm::dvec3(a[0], a[1], a[2]); };
-    for (std::size_t j = 0; j < scene.objects.size(); ++j)
-      rs.hidden[j] = hidden[j] || (bounds[j] && OutsideFace(*bounds[j], plan.center, vec(ff.normal),
-                                                            vec(ff.u_axis), vec(ff.v_axis)));
-    Expected<render::Frame> frame = render::Render(scene, rs);
-    if (!frame) return frame.error();
-    Expected<scene::CameraFrame> cam = scene::MakeCameraFrame(fc.camera);
-    if (!cam) return cam.error();
-    const int ch = frame->channels();  // R G B A Z
-    for (int row = 0; row < n; ++row)
-      for (int col = 0; col < n; ++col) {
-        const float* px = frame->pixels.data() + (std::size_t(row) * n + col) * ch;
-        float* t = map.texel(face, fc.flip_columns ? n - 1 - col : col, row);
-        t[0] = px[0];
-        t[1] = px[1];
-        t[2] = px[2];
-        // The view depth along the face's axis to the radial distance: the ray through the
-        // texel centre has unit forward component.
-        const double depth = px[4];
-        const double radial = depth * glm::length(cam->RayDirection(col + 0.5, row + 0.5));
-        t[3] = px[3] > 0 && depth > 0 && std::isfinite(radial)
-                   ? float(radial)
-                   : std::numeric_limits<float>::infinity();
-      }
+  const std::size_t n2 = std::size_t(n) * n;
+  // Per face, the view depths of the layer last rendered (the next one peels beyond them).
+  std::vector<std::vector<float>> depths(6);
+  for (int layer = 0; layer < plan.layers; ++layer) {
+    envmap::CubeMap& map = maps.emplace_back(envmap::MakeCubeMap(n, 4));
+    if (layered) surfaces.emplace_back(6 * n2);
+    bool seen = false;
+    for (int face = 0; face < 6; ++face) {
+      const FaceCamera fc = ProbeFaceCamera(face, n, plan.center, near);
+      rs.camera = fc.camera;
+      // (An object wholly outside the face is left out of its render: the same pixels, without
+      // its triangles' setup.)
+      const envmap::FaceFrame& ff = envmap::FaceFrames()[face];
+      auto vec = [](const std::array<int, 3>& a) { return glm::dvec3(a[0], a[1], a[2]); };
+      for (std::size_t j = 0; j < scene.objects.size(); ++j)
+        rs.hidden[j] =
+            hidden[j] || (bounds[j] && OutsideFace(*bounds[j], plan.center, vec(ff.normal),
+                                                   vec(ff.u_axis), vec(ff.v_axis)));
+      if (layer > 0) rs.peel_depth = std::move(depths[face]);
+      Expected<render::Frame> frame = render::Render(scene, rs);
+      if (!frame) return frame.error();
+      Expected<scene::CameraFrame> cam = scene::MakeCameraFrame(fc.camera);
+      if (!cam) return cam.error();
+      const int ch = frame->channels();  // R G B A Z (N.X N.Y N.Z id)
+      if (layered) depths[face].resize(n2);
+      for (int row = 0; row < n; ++row)
+        for (int col = 0; col < n; ++col) {
+          const std::size_t pixel = std::size_t(row) * n + col;
+          const float* px = frame->pixels.data() + pixel * ch;
+          const int texel_col = fc.flip_columns ? n - 1 - col : col;
+          float* t = map.texel(face, texel_col, row);
+          t[0] = px[0];
+          t[1] = px[1];
+          t[2] = px[2];
+          // The view depth along the face's axis to the radial distance: the ray through the
+          // texel centre has unit forward component.
+          const double depth = px[4];
+          const double radial = depth * glm::length(cam->RayDirection(col + 0.5, row + 0.5));
+          const bool hit = px[3] > 0 && depth > 0 && std::isfinite(radial);
+          t[3] = hit ? float(radial) : std::numeric_limits<float>::infinity();
+          if (!layered) continue;
+          depths[face][pixel] = hit ? px[4] : 0.0f;
+          seen |= hit;
+          const auto id = static_cast<std::size_t>(px[8]);
+          if (hit && id >= 1 && id <= scene.objects.size()) {
+            scene::ProbeSurface& s = surfaces.back()[face * n2 + std::size_t(row) * n + texel_col];
+            s.normal = glm::vec3(px[5], px[6], px[7]);
+            s.id = scene::ProbeSurface::Pack(std::uint32_t(id - 1),
+                                             KindOf(scene.objects[id - 1].material));
+          }
+        }
+    }
+    rs.peel_depth.clear();
+    if (layer > 0 && !seen) break;  // nothing beyond: no deeper layer sees anything either
   }
   timer.Stop();
   const PhaseTimer acceleration("probe_acceleration");
-  return scene::MakeDistanceProbe(plan.center, std::move(map));
+  envmap::CubeMap first = std::move(maps.front());
+  maps.erase(maps.begin());
+  return scene::MakeDistanceProbe(plan.center, std::move(first), std::move(maps),
+                                  std::move(surfaces));
 }
 
 Expected<BakeReport> BakeProbes(Scene& scene, const NearFieldRequest& request,
@@ -238,7 +287,7 @@ Expected<BakeReport> BakeProbes(Scene& scene, const NearFieldRequest& request,
         report.warnings.push_back(what + cached.error().message + ": baked again");
       } else if (*cached) {
         const PhaseTimer acceleration("probe_acceleration");
-        probe = scene::MakeDistanceProbe(plan.center, std::move(**cached));
+        probe = scene::UnpackProbeTexels(plan.center, **cached);
         ++report.cached;
       }
     }
@@ -248,7 +297,9 @@ Expected<BakeReport> BakeProbes(Scene& scene, const NearFieldRequest& request,
       probe = std::move(*p);
       if (!settings.cache_dir.empty()) {
         const PhaseTimer timer("probe_cache");
-        if (Status st = StoreCachedProbe(settings.cache_dir, hash, plan, probe->map); !st)
+        if (Status st =
+                StoreCachedProbe(settings.cache_dir, hash, plan, scene::PackProbeTexels(*probe));
+            !st)
           report.warnings.push_back(what + "probe cache not written: " + st.error().message);
       }
     }
@@ -384,6 +435,7 @@ std::uint64_t ProbeHash(const Scene& scene, const ProbePlan& plan, scene::Render
   h.Value(std::uint64_t(plan.object));
   h.Value(plan.center);
   h.Value(plan.face_size);
+  if (plan.layers > 1) h.Value(plan.layers);
   if (ProbeSeesModel(scene, plan)) h.Value(model);
   h.Value(ProbeNear(scene));
   const std::vector<bool> left_out = LeftOut(scene, plan);

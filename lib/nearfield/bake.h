@@ -33,6 +33,7 @@ struct NearFieldRequest {
   scene::NearFieldSpec defaults;
   std::optional<scene::NearFieldMode> force;
   int face_size = 0;  // > 0: overrides every object's and the default face size
+  int layers = 0;     // > 0: overrides every object's and the default layers
 };
 
 // One probe to bake: the object, its probe point and face size.
@@ -40,6 +41,7 @@ struct ProbePlan {
   std::size_t object = 0;
   glm::dvec3 center{0};
   int face_size = scene::kDefaultProbeFaceSize;
+  int layers = scene::kDefaultProbeLayers;  // depth layers per texel (scene/probe.h)
 };
 
 // The probes `scene` needs under `request`: every glass or mirror object whose mode is
@@ -71,7 +73,11 @@ struct BakeSettings {
 };
 
 // Bakes one probe (the scene's own probes, if any, are not used: one level deep), with its
-// acceleration data (scene::MakeDistanceProbe). Errors: those of render::Render.
+// acceleration data (scene::MakeDistanceProbe). With plan.layers > 1, depth peeling from the
+// probe point: each face is rendered once a layer, layer k keeping only the surfaces beyond layer
+// k - 1's depth in each texel (render::RenderSettings::peel_depth), and every layer records its
+// surfaces (normal, object, kind; scene/probe.h); peeling stops at the first layer that sees
+// nothing. Errors: those of render::Render.
 Expected<scene::DistanceProbe> BakeProbe(const scene::Scene& scene, const ProbePlan& plan,
                                          const BakeSettings& settings);
 
@@ -93,10 +99,10 @@ Expected<BakeReport> BakeProbes(scene::Scene& scene, const NearFieldRequest& req
 // materials, textures' texels, whether solid), the environment (texels, rotation, intensity),
 // the ambient term, the probe point and face size, the objects left out (the probe's own and
 // glass nested with it), the near plane (from the whole scene's bounds) and the model its glass
-// is shaded with (only when ProbeSeesModel). Not the camera, nor the left-out object's material
-// and mesh beyond those.
-// Stable across runs and machines (FNV-1a over little-endian bytes, long arrays through
-// fit::HashBytes).
+// is shaded with (only when ProbeSeesModel), the layers (only above 1, so that a one-layer
+// probe's hash is that of the bakes before layers). Not the camera, nor the left-out object's
+// material and mesh beyond those. Stable across runs and machines (FNV-1a over little-endian bytes,
+// long arrays through fit::HashBytes).
 std::uint64_t ProbeHash(const scene::Scene& scene, const ProbePlan& plan, scene::RenderModel model);
 
 // Whether probe `plan`'s texels depend on the render's model: glass without a model of its own

@@ -29,6 +29,19 @@ constexpr envmap::Layout kLayout = envmap::Layout::hstrip;
 constexpr float kFarZ = std::numeric_limits<float>::max();  // +inf in a file
 const std::vector<std::string> kChannels = {"R", "G", "B", "Z"};
 
+// The channels of a probe file holding `channels` (PackProbeTexels's): R, G, B, Z for a map;
+// 8 a layer, layer 0's R, G, B, Z, N.X, N.Y, N.Z, id, then L1.R ... L1.id and so on.
+std::vector<std::string> ChannelNames(int channels) {
+  if (channels == 4) return kChannels;
+  std::vector<std::string> names;
+  for (int j = 0; j < channels / 8; ++j) {
+    const std::string prefix = j == 0 ? "" : "L" + std::to_string(j) + ".";
+    for (const char* c : {"R", "G", "B", "Z", "N.X", "N.Y", "N.Z", "id"})
+      names.push_back(prefix + c);
+  }
+  return names;
+}
+
 std::string Quoted(const fs::path& p) {
   return Quote(p.string());
 }
@@ -43,24 +56,30 @@ std::string Point(const glm::dvec3& p) {
 // Texels a probe file holds exactly: finite R, G, B; Z > 0, +inf allowed, NaN and the largest
 // float (which stands for +inf in the file) not. Error naming `what`, the face and the texel.
 Status CheckTexels(const envmap::CubeMap& map, const std::string& what) {
+  const int stride = map.channels == 4 ? 4 : 8;
   for (int f = 0; f < 6; ++f)
     for (int row = 0; row < map.size; ++row)
-      for (int col = 0; col < map.size; ++col) {
-        const float* t = map.texel(f, col, row);
-        std::string bad;
-        if (!std::isfinite(t[0]) || !std::isfinite(t[1]) || !std::isfinite(t[2]))
-          bad = "R, G, B are not finite";
-        else if (std::isnan(t[3]))
-          bad = "Z is NaN";
-        else if (!(t[3] > 0))
-          bad = "Z is " + std::to_string(t[3]) + ", not above 0";
-        else if (t[3] == kFarZ)
-          bad = "Z is the largest float, which a file uses for +inf";
-        if (!bad.empty())
-          return Error{what + ": face " + std::string(envmap::FaceName(f)) + " texel (" +
-                       std::to_string(col) + ", " + std::to_string(row) + "): " + bad +
-                       " (a probe's Z is a distance above 0, or +inf for the environment)"};
-      }
+      for (int col = 0; col < map.size; ++col)
+        for (int c = 0; c < map.channels; c += stride) {
+          const float* t = map.texel(f, col, row) + c;
+          std::string bad;
+          if (stride == 8 && !(std::isfinite(t[4]) && std::isfinite(t[5]) && std::isfinite(t[6]) &&
+                               std::isfinite(t[7])))
+            bad = "a surface's normal or id is not finite";
+          if (!std::isfinite(t[0]) || !std::isfinite(t[1]) || !std::isfinite(t[2]))
+            bad = "R, G, B are not finite";
+          else if (std::isnan(t[3]))
+            bad = "Z is NaN";
+          else if (!(t[3] > 0))
+            bad = "Z is " + std::to_string(t[3]) + ", not above 0";
+          else if (t[3] == kFarZ)
+            bad = "Z is the largest float, which a file uses for +inf";
+          if (!bad.empty())
+            return Error{what + ": face " + std::string(envmap::FaceName(f)) + " texel (" +
+                         std::to_string(col) + ", " + std::to_string(row) + ")" +
+                         (c > 0 ? " layer " + std::to_string(c / 8) : std::string()) + ": " + bad +
+                         " (a probe's Z is a distance above 0, or +inf for the environment)"};
+        }
   return OkStatus();
 }
 
@@ -90,7 +109,7 @@ BakeEntry MakeBakeEntry(const scene::Scene& scene, const ProbePlan& plan, scene:
   e.object = plan.object < scene.objects.size() ? scene.objects[plan.object].name : "";
   if (ProbeSeesModel(scene, plan)) e.model = model;
   e.hash = ProbeHash(scene, plan, model);
-  e.texels = TexelHash(probe.map);
+  e.texels = TexelHash(scene::PackProbeTexels(probe));
   e.file = ProbeFileName(plan.object, e.object);
   return e;
 }
@@ -98,6 +117,7 @@ BakeEntry MakeBakeEntry(const scene::Scene& scene, const ProbePlan& plan, scene:
 std::string ManifestJson(const BakeManifest& m) {
   nlohmann::ordered_json overrides = nlohmann::ordered_json::object();
   if (m.face_size) overrides["face_size"] = *m.face_size;
+  if (m.layers) overrides["layers"] = *m.layers;
   if (m.model) overrides["model"] = scene::ModelName(*m.model);
   nlohmann::ordered_json probes = nlohmann::ordered_json::array();
   for (const BakeEntry& e : m.probes) {
@@ -105,6 +125,7 @@ std::string ManifestJson(const BakeManifest& m) {
                                 {"index", e.plan.object},
                                 {"probe", {e.plan.center.x, e.plan.center.y, e.plan.center.z}},
                                 {"face_size", e.plan.face_size}};
+    if (e.plan.layers > 1) p["layers"] = e.plan.layers;
     if (e.model) p["model"] = scene::ModelName(*e.model);
     p["hash"] = HashHex(e.hash);
     p["texels"] = HashHex(e.texels);
@@ -130,18 +151,19 @@ Status WriteBake(const fs::path& dir, const BakeManifest& manifest,
   wo.compression = "zip";
   for (std::size_t i = 0; i < probes.size(); ++i) {
     const BakeEntry& e = manifest.probes[i];
-    const envmap::CubeMap& map = probes[i].map;
+    const envmap::CubeMap map = scene::PackProbeTexels(probes[i]);
     const std::string what = "cannot write " + Quoted(dir / e.file);
-    if (map.channels != 4 || map.size != e.plan.face_size)
+    if (map.channels > 8 * e.plan.layers || map.size != e.plan.face_size)
       return Error{what + ": the probe of \"" + e.object + "\" is not a 4-channel cube of face " +
                    "size " + std::to_string(e.plan.face_size)};
     if (Status st = CheckTexels(map, what); !st) return st;
     Expected<io::Image> packed = envmap::PackCube(map, kLayout);
     if (!packed) return Error{what + ": " + packed.error().message};
     io::Image& img = images[i] = std::move(*packed);
-    for (std::size_t k = 3; k < img.pixels.size(); k += 4)
+    const std::size_t stride = map.channels == 4 ? 4 : 8;
+    for (std::size_t k = 3; k < img.pixels.size(); k += stride)
       if (std::isinf(img.pixels[k])) img.pixels[k] = kFarZ;
-    img.channel_names = kChannels;
+    img.channel_names = ChannelNames(map.channels);
     img.alpha_channel = -1;
     img.source_type = io::PixelType::float32;
     img.SetMeta("lensmap:layout", envmap::ToString(kLayout));
@@ -260,7 +282,8 @@ BakeManifest ParseManifest(const json& root) {
   if (r.Key("format").String() != kBakeFormat)
     r.Key("format").Fail("expected \"" + std::string(kBakeFormat) +
                          "\": this is not a manifest of lensmap bake");
-  if (r.Key("version").Whole(0, 1 << 30) != kBakeVersion)
+  const auto version = r.Key("version").Whole(0, 1 << 30);
+  if (version != kBakeVersion && version != 1)
     r.Key("version").Fail("version " + r.Key("version").raw().dump() + " is not supported " +
                           "(this lensmap reads version " + std::to_string(kBakeVersion) +
                           "): bake again");
@@ -275,17 +298,24 @@ BakeManifest ParseManifest(const json& root) {
     const Field f = ov.Key(item.key());
     if (item.key() == "face_size")
       m.face_size = int(f.Whole(1, scene::kMaxProbeFaceSize));
+    else if (item.key() == "layers" && version > 1)
+      m.layers = int(f.Whole(1, scene::kMaxProbeLayers));
     else if (item.key() == "model")
       m.model = f.Model();
     else
-      f.Fail("unknown field (expected face_size or model)");
+      f.Fail(version > 1 ? "unknown field (expected face_size, layers or model)"
+                         : "unknown field (expected face_size or model)");
   }
   const Field ps = r.Key("probes");
   if (!ps.raw().is_array()) ps.Fail("expected an array, got " + std::string(ps.raw().type_name()));
   std::set<std::string> objects, files;
   for (std::size_t i = 0; i < ps.raw().size(); ++i) {
     const Field p = ps.At(i);
-    p.Keys({"object", "index", "probe", "face_size", "hash", "texels", "file"}, {"model"});
+    if (version > 1)
+      p.Keys({"object", "index", "probe", "face_size", "hash", "texels", "file"},
+             {"model", "layers"});
+    else
+      p.Keys({"object", "index", "probe", "face_size", "hash", "texels", "file"}, {"model"});
     BakeEntry e;
     e.object = p.Key("object").String();
     if (!objects.insert(e.object).second)
@@ -295,6 +325,10 @@ BakeManifest ParseManifest(const json& root) {
     e.plan.face_size = int(p.Key("face_size").Whole(1, scene::kMaxProbeFaceSize));
     if (m.face_size && e.plan.face_size != *m.face_size)
       p.Key("face_size").Fail("not the bake's --face-size " + std::to_string(*m.face_size));
+    e.plan.layers =
+        p.raw().contains("layers") ? int(p.Key("layers").Whole(2, scene::kMaxProbeLayers)) : 1;
+    if (m.layers && e.plan.layers != *m.layers)
+      p.Key("layers").Fail("not the bake's --near-field-layers " + std::to_string(*m.layers));
     if (p.raw().contains("model")) e.model = p.Key("model").Model();
     if (m.model && e.model && *e.model != *m.model)
       p.Key("model").Fail("not the bake's --model " + std::string(scene::ModelName(*m.model)));
@@ -325,12 +359,20 @@ Expected<scene::DistanceProbe> ReadProbeFile(const fs::path& path, const BakeEnt
   if (Status st = CheckInputFile(path, "probe file of object \"" + entry.object + "\""); !st)
     return st.error();
   const int n = entry.plan.face_size;
-  const std::string expected = "expected " + std::to_string(6 * n) + " x " + std::to_string(n) +
-                               " pixels with 4 channels R, G, B, Z (hstrip, face size " +
-                               std::to_string(n) + " as the manifest says)";
+  const bool layered = entry.plan.layers > 1;
+  const std::string expected =
+      "expected " + std::to_string(6 * n) + " x " + std::to_string(n) + " pixels with " +
+      (layered ? "8 channels a layer (R, G, B, Z, N.X, N.Y, N.Z, id; then L1.R ...), up to " +
+                     std::to_string(entry.plan.layers) + " layers"
+               : std::string("4 channels R, G, B, Z")) +
+      " (hstrip, face size " + std::to_string(n) + " as the manifest says)";
   Expected<io::ImageSize> size = io::ProbeImage(path.string());
   if (!size) return Error{object + size.error().message};
-  if (size->width != 6 * n || size->height != n || size->channels != 4)
+  const int channels = size->channels;
+  const bool channels_ok =
+      layered ? channels % 8 == 0 && channels >= 8 && channels <= 8 * entry.plan.layers
+              : channels == 4;
+  if (size->width != 6 * n || size->height != n || !channels_ok)
     return Error{what + ": " + std::to_string(size->width) + " x " + std::to_string(size->height) +
                  " pixels with " + std::to_string(size->channels) + " channels; " + expected};
   Expected<io::Image> image = io::ReadImage(path.string());
@@ -338,33 +380,32 @@ Expected<scene::DistanceProbe> ReadProbeFile(const fs::path& path, const BakeEnt
   if (image->source_type != io::PixelType::float32)
     return Error{what + ": stored as " + std::string(io::PixelTypeName(image->source_type)) +
                  "; a probe is stored as 32-bit float"};
-  int index[4];
-  for (int c = 0; c < 4; ++c) {
-    index[c] = -1;
+  const std::vector<std::string> names = ChannelNames(channels);
+  std::vector<int> index(names.size(), -1);
+  for (std::size_t c = 0; c < names.size(); ++c) {
     for (int k = 0; k < image->channels; ++k)
-      if (k < int(image->channel_names.size()) && image->channel_names[k] == kChannels[c])
-        index[c] = k;
-    if (index[c] < 0) return Error{what + ": no channel " + kChannels[c] + "; " + expected};
+      if (k < int(image->channel_names.size()) && image->channel_names[k] == names[c]) index[c] = k;
+    if (index[c] < 0) return Error{what + ": no channel " + names[c] + "; " + expected};
   }
   Expected<envmap::CubeMap> cube = envmap::UnpackCube(*image, kLayout, Quoted(path));
   if (!cube) return Error{object + cube.error().message};
-  scene::DistanceProbe probe;
-  probe.center = entry.plan.center;
-  probe.map = envmap::MakeCubeMap(n, 4);
+  envmap::CubeMap packed = envmap::MakeCubeMap(n, channels);
+  const int stride = channels == 4 ? 4 : 8;
   for (int f = 0; f < 6; ++f)
     for (std::size_t t = 0; t < std::size_t(n) * n; ++t) {
       const float* src = cube->faces[f].data() + t * cube->channels;
-      float* dst = probe.map.faces[f].data() + t * 4;
-      for (int c = 0; c < 4; ++c) dst[c] = src[index[c]];
-      if (dst[3] >= kFarZ) dst[3] = std::numeric_limits<float>::infinity();
+      float* dst = packed.faces[f].data() + t * channels;
+      for (int c = 0; c < channels; ++c) dst[c] = src[index[c]];
+      for (int c = 3; c < channels; c += stride)
+        if (dst[c] >= kFarZ) dst[c] = std::numeric_limits<float>::infinity();
     }
-  if (Status st = CheckTexels(probe.map, what); !st) return st.error();
-  if (TexelHash(probe.map) != entry.texels)
+  if (Status st = CheckTexels(packed, what); !st) return st.error();
+  if (TexelHash(packed) != entry.texels)
     return Error{what + ": its texels are not those the bake wrote (texels " +
-                 HashHex(TexelHash(probe.map)) + ", the manifest says " + HashHex(entry.texels) +
+                 HashHex(TexelHash(packed)) + ", the manifest says " + HashHex(entry.texels) +
                  "): the file was changed or damaged after the bake; bake again"};
   // (With the lookup's acceleration data, as a baked probe has.)
-  return scene::MakeDistanceProbe(probe.center, std::move(probe.map));
+  return scene::UnpackProbeTexels(entry.plan.center, packed);
 }
 
 }  // namespace
@@ -433,6 +474,10 @@ Expected<BakeRead> ReadBake(const fs::path& dir, const scene::Scene& scene,
       return at(i, "face_size",
                 stale + "its face size is " + std::to_string(plan.face_size) + " in the scene, " +
                     std::to_string(e.plan.face_size) + " in the bake" + again);
+    if (!m.layers && e.plan.layers != plan.layers)
+      return at(i, nullptr,
+                stale + "its layers are " + std::to_string(plan.layers) + " in the scene, " +
+                    std::to_string(e.plan.layers) + " in the bake" + again);
     if (!m.model && e.model && *e.model != model)
       return at(i, "model",
                 obj + "glass in its probe was shaded with " +
@@ -441,6 +486,7 @@ Expected<BakeRead> ReadBake(const fs::path& dir, const scene::Scene& scene,
                     "; bake again with --model " + std::string(scene::ModelName(model)));
     ProbePlan baked = plan;
     baked.face_size = e.plan.face_size;
+    baked.layers = e.plan.layers;
     const std::uint64_t now = ProbeHash(scene, baked, e.model.value_or(model));
     if (now != e.hash)
       return at(i, "hash",

@@ -6,17 +6,22 @@
 // orientation, tagged lensmap:layout = hstrip, so `lensmap cubemap` reads it), 32-bit float
 // channels R, G, B, Z, ZIP-compressed (lossless). Z is the radial distance from the probe point;
 // an image lensmap writes holds no infinity, so the largest float (3.4028235e38) stands for +inf
-// (the environment at infinity was seen there). The manifest:
-//   {"format": "lensmap-bake", "version": 1, "scene": "scene.json", "layout": "hstrip",
+// (the environment at infinity was seen there). A layered probe's file (near_field.layers above
+// 1) holds scene::PackProbeTexels's channels instead: per layer R, G, B, Z and its surfaces'
+// N.X, N.Y, N.Z, id, layer 0's unprefixed and layer k's prefixed "Lk." (only the layers that
+// see something: up to the entry's "layers"). The manifest:
+//   {"format": "lensmap-bake", "version": 2, "scene": "scene.json", "layout": "hstrip",
 //    "overrides": {"face_size": 64, "model": "exact"},
 //    "probes": [{"object": "ball", "index": 0, "probe": [x, y, z], "face_size": 64,
 //                "model": "paraxial", "hash": "<16 hex digits>", "texels": "<16 hex digits>",
 //                "file": "probe-0-ball.exr"}]}
-// A probe's "model" is there only when glass shaded with the render's model is in it
-// (ProbeSeesModel): a probe of mirrors and diffuse surfaces is read for any model.
-// `scene` is the scene file's name (informational); `overrides` the settings given on bake's
-// command line (each absent when the scene's was used); `hash` is ProbeHash (everything the
-// probe depends on; not the camera, Section 7), `texels` TexelHash of the probe as baked.
+// A probe's "layers" is there only above 1, "overrides" "layers" only when bake's
+// --near-field-layers set it. Version 1 (before layers) is read as version 2 without them: every
+// probe one layer. A probe's "model" is there only when glass shaded with the render's model is in
+// it (ProbeSeesModel): a probe of mirrors and diffuse surfaces is read for any model. `scene` is
+// the scene file's name (informational); `overrides` the settings given on bake's command line
+// (each absent when the scene's was used); `hash` is ProbeHash (everything the probe depends on;
+// not the camera, Section 7), `texels` TexelHash of the probe as baked.
 #pragma once
 
 #include <cstdint>
@@ -36,7 +41,7 @@
 namespace lensmap::nearfield {
 
 inline constexpr std::string_view kBakeFormat = "lensmap-bake";
-inline constexpr int kBakeVersion = 1;
+inline constexpr int kBakeVersion = 2;
 inline constexpr std::string_view kManifestName = "manifest.json";
 
 // One probe of a bake.
@@ -54,6 +59,7 @@ struct BakeManifest {
   // Given on bake's command line (--face-size, --model): the bake's own, kept by a reader.
   // Absent: the scene's, which a reader checks against the scene's now.
   std::optional<int> face_size;
+  std::optional<int> layers;  // --near-field-layers
   std::optional<scene::RenderModel> model;
   std::vector<BakeEntry> probes;
 };

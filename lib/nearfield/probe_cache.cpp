@@ -25,6 +25,13 @@ namespace {
 constexpr char kMagic[8] = {'L', 'M', 'P', 'R', 'O', 'B', '\r', '\n'};
 constexpr int kChannels = 4;
 
+// The channels of an entry for `plan`: a probe's map (4), or its packed layers
+// (scene::PackProbeTexels: 8 a layer, up to plan.layers).
+bool EntryChannels(int channels, const ProbePlan& plan) {
+  return channels == kChannels ||
+         (channels % 8 == 0 && channels >= 8 && channels <= 8 * plan.layers);
+}
+
 // The header after the magic: version, hash, face size, channels, the probe point, the
 // program's identity (length, bytes).
 struct Header {
@@ -148,12 +155,12 @@ Expected<std::optional<envmap::CubeMap>> LoadCachedProbe(const fs::path& dir, st
   if (!ok) return Error{what + ": truncated header"};
   if (h.version != kProbeCacheVersion || h.hash != hash)
     return Error{what + ": of another version or key"};
-  if (h.face_size != plan.face_size || h.channels != kChannels || h.center[0] != plan.center.x ||
-      h.center[1] != plan.center.y || h.center[2] != plan.center.z)
+  if (h.face_size != plan.face_size || !EntryChannels(h.channels, plan) ||
+      h.center[0] != plan.center.x || h.center[1] != plan.center.y || h.center[2] != plan.center.z)
     return Error{what + ": of another face size or probe point"};
   // (Another build's entry is not damaged: a miss, baked anew and written over.)
   if (h.identity != ProgramIdentity()) return std::optional<envmap::CubeMap>();
-  envmap::CubeMap map = envmap::MakeCubeMap(plan.face_size, kChannels);
+  envmap::CubeMap map = envmap::MakeCubeMap(plan.face_size, h.channels);
   if (r.left() != 6 * map.face_floats() * sizeof(float)) return Error{what + ": truncated texels"};
   for (auto& face : map.faces) r.Bytes(face.data(), face.size() * sizeof(float));
   fs::last_write_time(path, fs::file_time_type::clock::now(), ec);  // used: last to be evicted
@@ -224,8 +231,9 @@ int PruneProbeCache(const fs::path& dir, std::uint64_t bound, const fs::path& ke
 
 Status StoreCachedProbe(const fs::path& dir, std::uint64_t hash, const ProbePlan& plan,
                         const envmap::CubeMap& map) {
-  if (map.size != plan.face_size || map.channels != kChannels)
-    return Error{"not a 4-channel cube of face size " + std::to_string(plan.face_size)};
+  if (map.size != plan.face_size || !EntryChannels(map.channels, plan))
+    return Error{"not a 4-channel cube (or a probe's packed layers) of face size " +
+                 std::to_string(plan.face_size)};
   const Expected<std::uint64_t> bound = ProbeCacheBound();
   if (!bound) return bound.error();
   std::error_code ec;
@@ -237,7 +245,7 @@ Status StoreCachedProbe(const fs::path& dir, std::uint64_t hash, const ProbePlan
   Put(out, kProbeCacheVersion);
   Put(out, hash);
   Put(out, std::int32_t(plan.face_size));
-  Put(out, std::int32_t(kChannels));
+  Put(out, std::int32_t(map.channels));
   const double center[3] = {plan.center.x, plan.center.y, plan.center.z};
   Put(out, center);
   Put(out, std::uint32_t(ProgramIdentity().size()));

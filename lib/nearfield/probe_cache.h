@@ -5,7 +5,8 @@
 // cache format version; the file name carries both, the file repeats them with the probe's face
 // size and point and the identity of the program that baked it (its ELF build ID: a rebuilt
 // renderer shades probes anew), holds the texels raw (R, G, B, Z floats, faces in lib/envmap's
-// order, Z +inf where the environment was seen) and ends with a checksum. A missing entry, or one
+// order, Z +inf where the environment was seen; or a probe's layers and surfaces packed by
+// scene::PackProbeTexels, 8 floats a layer) and ends with a checksum. A missing entry, or one
 // another build baked, is a miss; a truncated, corrupt or mismatched one is a miss with a reason
 // (the caller warns and bakes again). Entries are written atomically (temporary file + rename).
 // The entries are bounded in size (ProbeCacheBound): after a store the least recently used ones
@@ -24,7 +25,7 @@
 namespace lensmap::nearfield {
 
 // Bumped whenever the file layout or ProbeHash's inputs change: old entries then miss.
-inline constexpr std::uint32_t kProbeCacheVersion = 1;
+inline constexpr std::uint32_t kProbeCacheVersion = 2;
 
 // The file of the entry keyed by `hash` in the cache folder `dir`:
 // "probe-HASH-vVERSION.bin".
@@ -37,9 +38,9 @@ std::filesystem::path ProbeCachePath(const std::filesystem::path& dir, std::uint
 Expected<std::optional<envmap::CubeMap>> LoadCachedProbe(const std::filesystem::path& dir,
                                                          std::uint64_t hash, const ProbePlan& plan);
 
-// Writes `map` (4 channels, plan.face_size) as entry `hash`, creating `dir` when needed, then
-// prunes `dir` to ProbeCacheBound(). Errors: a bound that is not a size (nothing is written), a
-// folder that cannot be made, a write error (naming the file).
+// Writes `map` (4 channels, or 8 a layer up to plan.layers; plan.face_size) as entry `hash`,
+// creating `dir` when needed, then prunes `dir` to ProbeCacheBound(). Errors: a bound that is not a
+// size (nothing is written), a folder that cannot be made, a write error (naming the file).
 Status StoreCachedProbe(const std::filesystem::path& dir, std::uint64_t hash, const ProbePlan& plan,
                         const envmap::CubeMap& map);
 

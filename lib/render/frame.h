@@ -66,7 +66,13 @@ struct RenderSettings {
   std::optional<scene::Camera> camera;
   std::vector<bool> hidden;
   bool Hidden(std::size_t object) const { return object < hidden.size() && hidden[object]; }
+  // Depth peeling (a near-field probe's layers behind the first): empty, or a view depth per
+  // pixel of the region (row-major); each sample keeps only the surfaces beyond its pixel's by a
+  // relative kPeelMargin, none where it is 0 or not finite. The rasterizer's only.
+  std::vector<float> peel_depth;
 };
+
+inline constexpr double kPeelMargin = 1e-5;
 
 inline constexpr int kMaxLayers = 8;
 

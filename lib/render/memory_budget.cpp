@@ -5,6 +5,7 @@
 
 #include "core/text.h"
 #include "render/renderer.h"
+#include "scene/probe.h"
 
 namespace lensmap::render {
 
@@ -33,10 +34,24 @@ std::uint64_t EstimateFrameBytes(const RenderSettings& settings, const scene::Ca
   return bytes;
 }
 
+std::uint64_t EstimateProbeBytes(int face_size, int layers) {
+  const std::uint64_t n2 =
+      std::uint64_t(std::max(face_size, 0)) * std::uint64_t(std::max(face_size, 0));
+  // The probe, and while it bakes one face's frame (R G B A Z, with layers N.X N.Y N.Z id) and
+  // the peel depths of its six faces.
+  return scene::ProbeBytes(face_size, layers) + n2 * (layers > 1 ? 9 : 5) * sizeof(float) +
+         (layers > 1 ? 6 * n2 * sizeof(float) : 0);
+}
+
 Status CheckMemoryBudget(const RenderSettings& settings, const scene::Camera& camera,
-                         std::uint64_t budget, bool peels) {
-  const std::uint64_t need = EstimateFrameBytes(settings, camera, peels);
+                         std::uint64_t budget, bool peels, std::uint64_t probe_bytes) {
+  const std::uint64_t frame = EstimateFrameBytes(settings, camera, peels);
+  const std::uint64_t need = frame + probe_bytes;
   if (budget == 0 || need <= budget) return OkStatus();
+  if (probe_bytes > 0 && frame <= budget)
+    return Error{"the near-field probes need about " + ByteSizeText(probe_bytes) +
+                 " (EstimateProbeBytes: their maps, layers and surfaces) beside the frame's " +
+                 ByteSizeText(frame) + ", over the memory budget of " + ByteSizeText(budget)};
   const Region region = settings.region.value_or(Region{0, 0, camera.width, camera.height});
   return Error{"the frame needs about " + ByteSizeText(need) + " (" +
                std::to_string(region.width()) + "x" + std::to_string(region.height()) +

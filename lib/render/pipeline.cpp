@@ -37,6 +37,11 @@ Expected<View> CheckSettings(const scene::Scene& scene, const RenderSettings& se
                  std::to_string(cam->height)};
   if ((long long)region.width() * region.height() * settings.spp > kMaxSamples)
     return Error{"width x height x spp exceeds " + std::to_string(kMaxSamples) + " samples"};
+  if (!settings.peel_depth.empty() &&
+      settings.peel_depth.size() != std::size_t(region.width()) * region.height())
+    return Error{"peel_depth: " + std::to_string(settings.peel_depth.size()) +
+                 " depths for a region of " + std::to_string(region.width()) + "x" +
+                 std::to_string(region.height()) + " pixels"};
   if (Status st = CheckTriangles(scene); !st) return st.error();
   for (const scene::Object& o : scene.objects)
     if (scene::TextureOf(o.material) && !o.mesh.has_uvs())

@@ -35,7 +35,14 @@ std::uint64_t EstimateFrameBytes(const RenderSettings& settings, const scene::Ca
 // "the frame needs about 16.0 GiB (32768x32768 pixels x 4 channels x 4 bytes, and tile
 // buffers), over the memory budget of 8 GiB".
 inline constexpr std::uint64_t kDefaultMemoryBudget = std::uint64_t(8) << 30;
+// `probe_bytes`: the near-field probes' (EstimateProbeBytes, summed over the planned probes),
+// counted beside the frame: "the near-field probes need about 1.2 GiB (...) beside the frame's
+// 12.0 MiB, over the memory budget of 1.0 GiB" when the frame alone fits.
 Status CheckMemoryBudget(const RenderSettings& settings, const scene::Camera& camera,
-                         std::uint64_t budget, bool peels = false);
+                         std::uint64_t budget, bool peels = false, std::uint64_t probe_bytes = 0);
+
+// The memory one near-field probe of face size `face_size` with `layers` layers takes, estimated
+// before it is baked: scene::ProbeBytes, and its bake's face frame and peel depths.
+std::uint64_t EstimateProbeBytes(int face_size, int layers);
 
 }  // namespace lensmap::render

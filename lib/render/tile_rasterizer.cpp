@@ -36,7 +36,9 @@ struct TileSamples {
   // The same as offsets from the tile's corner (PackOffsets; padded by 3 for CoverageMaskSmall),
   // where they fit 15 bits (tiles up to 127 pixels); else empty.
   std::vector<std::int32_t> packed;
-  std::vector<double> best;       // the nearest 1/w
+  std::vector<double> best;    // the nearest 1/w
+  std::vector<double> beyond;  // with depth peeling: the 1/w a surface must be below
+  bool Kept(std::size_t k, double iw) const { return beyond.empty() || iw < beyond[k]; }
   std::vector<std::int32_t> hit;  // its triangle, -1 for none
   // Peeled glass layers, K a sample: 1/w and triangle in depth order, the entry first
   // (entries past peel_count are never read: left uninitialised, not cleared per tile), and
@@ -107,6 +109,7 @@ std::vector<std::uint8_t> DepthPass(const Geometry& geo, const std::vector<std::
     const std::uint32_t ti = tris[i] & ~kExitEntry;
     const ScreenTri& t = *geo.tris[ti];
     Raster(t, ts, [&](std::size_t k, double iw) {
+      if (!ts.Kept(k, iw)) return;
       if (iw > ts.best[k]) {
         if (any_exit) {
           if (ts.hit[k] >= 0) behind[hit_at[k]] = 1;
@@ -145,6 +148,7 @@ bool PeelGlass(const Geometry& geo, const std::vector<ObjectSetup>& objects,
     const ScreenTri& t = *geo.tris[ti];
     if (!objects[t.object].needs_exit) continue;
     Raster(t, ts, [&](std::size_t k, double iw) {
+      if (!ts.Kept(k, iw)) return;
       if (late && (iw > ts.best[k] || (iw == ts.best[k] && std::int32_t(ti) < ts.hit[k]))) {
         nearest = true;
         return;
@@ -394,6 +398,15 @@ void TileRasterizer::operator()(int tile, const Region& b, TileCounters* tile_co
   ts.best.assign(ts.n, 0.0);
   ts.hit.assign(ts.n, -1);
   SamplePositions(ts.x0, ts.y0, ts.x1, ts.y1, ts.spp, ts.sxf.data(), ts.syf.data());
+  if (!settings.peel_depth.empty()) {
+    ts.beyond.resize(ts.n);
+    for (std::size_t k = 0; k < ts.n; ++k) {
+      const std::size_t pixel = k / ts.spp;
+      const int px = ts.x0 + int(pixel % ts.width), py = ts.y0 + int(pixel / ts.width);
+      const double d = settings.peel_depth[PixelIndex(frame.region, px, py)];
+      ts.beyond[k] = d > 0 && std::isfinite(d) ? 1.0 / (d * (1.0 + kPeelMargin)) : 0.0;
+    }
+  }
   if (kSmallCoverage && ts.width < 128 && ts.height < 128) {
     ts.packed.resize(ts.n + 3, 0);
     const std::int64_t ox = std::int64_t(ts.x0) * kSubpixel, oy = std::int64_t(ts.y0) * kSubpixel;

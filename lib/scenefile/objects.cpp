@@ -273,15 +273,16 @@ scene::NearFieldSpec ParseNearField(const Node& n, bool object) {
     else if (mode == "off")
       spec.mode = scene::NearFieldMode::off;
     else
-      n.Fail("expected \"auto\", \"off\" or an object {face_size" +
+      n.Fail("expected \"auto\", \"off\" or an object {face_size, layers" +
              std::string(object ? ", probe}" : "}"));
     return spec;
   }
   if (object)
-    n.Object({"face_size", "probe"});
+    n.Object({"face_size", "layers", "probe"});
   else
-    n.Object({"face_size"});
+    n.Object({"face_size", "layers"});
   spec.face_size = OptInt(n, "face_size", 0, 1, scene::kMaxProbeFaceSize);
+  spec.layers = OptInt(n, "layers", 0, 1, scene::kMaxProbeLayers);
   if (n.Has("probe")) spec.probe = n.Child("probe").Vec3();
   return spec;
 }

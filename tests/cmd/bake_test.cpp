@@ -145,7 +145,7 @@ TEST(CliBake, TheManifestAndTheProbeFile) {
   Bake(scene, dir / "out" / "probes", "--threads 2");
   const json m = Parse(test::ReadFile(dir / "out" / "probes" / "manifest.json"));
   EXPECT_EQ(m["format"], "lensmap-bake");
-  EXPECT_EQ(m["version"], 1);
+  EXPECT_EQ(m["version"], 2);
   EXPECT_EQ(m["scene"], "s.json");
   EXPECT_EQ(m["layout"], "hstrip");
   EXPECT_TRUE(m["overrides"].empty());
@@ -328,7 +328,7 @@ TEST(CliBake, BadManifestsAreLocated) {
   ExpectRenderRefused(scene, probes, {manifest.string() + ":", "probes[0].face_size", "1..8192"});
   with("\"file\": \"probe-0-ball.exr\"", "\"file\": \"../s.json\"");
   ExpectRenderRefused(scene, probes, {"probes[0].file", "no folder"});
-  with("\"version\": 1", "\"version\": 2");
+  with("\"version\": 2", "\"version\": 3");
   ExpectRenderRefused(scene, probes, {"version", "not supported"});
   with("\"object\": \"ball\"", "\"object\": \"ball\", \"extra\": 1");
   ExpectRenderRefused(scene, probes, {"probes[0].extra", "unknown field"});
@@ -422,6 +422,49 @@ TEST(CliBake, TheSceneNamesItsBake) {
   r = RunLensmap("render " + Q(scene) + " -o " + Q(dir / "probes" / "probe-0-ball.exr"));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("input"), std::string::npos) << r.err;
+}
+
+// Layers (near_field.layers, --near-field-layers): bake writes 8 channels a layer and the
+// entry's "layers"; render reads them with the same layers, refuses another count as stale; a
+// version 1 manifest (before layers) reads as one layer a probe.
+TEST(CliBake, LayeredProbesAndVersionOne) {
+  TempDir dir;
+  const fs::path scene = WriteScene(dir, {});
+  const fs::path probes = dir / "probes", manifest = probes / "manifest.json";
+  const json bake = Bake(scene, probes, "--near-field-layers 3");
+  ASSERT_EQ(bake["probes"].size(), 1u);
+  EXPECT_EQ(bake["probes"][0]["layers"], 3);
+  const json m = Parse(test::ReadFile(manifest));
+  EXPECT_EQ(m["overrides"], json({{"layers", 3}}));
+  EXPECT_EQ(m["probes"][0]["layers"], 3);
+  const io::Image img = Read(probes / "probe-0-ball.exr");
+  ASSERT_GE(img.channels, 8);
+  EXPECT_EQ(img.channels % 8, 0);
+  EXPECT_EQ(std::vector<std::string>(img.channel_names.begin(), img.channel_names.begin() + 8),
+            (std::vector<std::string>{"R", "G", "B", "Z", "N.X", "N.Y", "N.Z", "id"}));
+  const test::RunResult read =
+      RunLensmap("render " + Q(scene) + " -o " + Q(dir / "a.exr") + " --json --bake " + Q(probes));
+  EXPECT_EQ(read.exit_code, 0) << read.err;
+  EXPECT_EQ(Parse(read.out)["near_field"]["source"], "read");
+  // Baked without the override: the scene's one layer against the bake's three.
+  Bake(scene, probes, "--near-field-layers 3");
+  std::string text = test::ReadFile(manifest);
+  text.replace(text.find("\"layers\": 3"), 13, "\"face_size\": 16");  // the override gone
+  test::WriteFile(manifest, text);
+  ExpectRenderRefused(scene, probes,
+                      {"stale bake", "its layers are 1 in the scene, 3 in the bake"});
+  // Version 1, one layer: read.
+  Bake(scene, probes);
+  text = test::ReadFile(manifest);
+  text.replace(text.find("\"version\": 2"), 12, "\"version\": 1");
+  test::WriteFile(manifest, text);
+  const test::RunResult v1 =
+      RunLensmap("render " + Q(scene) + " -o " + Q(dir / "b.exr") + " --bake " + Q(probes));
+  EXPECT_EQ(v1.exit_code, 0) << v1.err;
+  // Out of range.
+  const test::RunResult bad =
+      RunLensmap("bake " + Q(scene) + " -o " + Q(probes) + " --near-field-layers 9");
+  EXPECT_EQ(bad.exit_code, 2);
 }
 
 }  // namespace

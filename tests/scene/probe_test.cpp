@@ -290,7 +290,8 @@ TEST(ProbeTest, SphereAroundTheProbePointHitsTheExitPoint) {
 // hits 99.0% within a texel angle at the hit's distance, 0.32% missed (a step over the
 // crossing, near the box's corners: the environment instead; 0.72% with 8 steps, 0.15% with
 // 32), 0.11% unconverged (rays that graze the box's silhouette); of the rays that meet nothing
-// 3% find the box's silhouette where the exact ray passes behind it (a disocclusion).
+// 3% find the box's silhouette where the exact ray passes behind it (a disocclusion; with three
+// depth layers 0.21%: tests/scene/probe_layers_test.cpp, DisocclusionsOfOneLayerAndOfThree).
 TEST(ProbeTest, FloorAndBoxAgainstTheExactFirstHit) {
   auto scene = [](const glm::dvec3& x, const glm::dvec3& d) {
     return std::min(Floor(x, d), SolidBox({0.6, -1.0, -0.5}, {1.6, 0.2, 0.5}, x, d));
