@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -440,8 +441,10 @@ TEST(CliBake, LayeredProbesAndVersionOne) {
   const io::Image img = Read(probes / "probe-0-ball.exr");
   ASSERT_GE(img.channels, 8);
   EXPECT_EQ(img.channels % 8, 0);
-  EXPECT_EQ(std::vector<std::string>(img.channel_names.begin(), img.channel_names.begin() + 8),
-            (std::vector<std::string>{"R", "G", "B", "Z", "N.X", "N.Y", "N.Z", "id"}));
+  // (The file's order is the EXR writer's; the reader finds the channels by name.)
+  std::vector<std::string> first(img.channel_names.begin(), img.channel_names.begin() + 8);
+  std::sort(first.begin(), first.end());
+  EXPECT_EQ(first, (std::vector<std::string>{"B", "G", "N.X", "N.Y", "N.Z", "R", "Z", "id"}));
   const test::RunResult read =
       RunLensmap("render " + Q(scene) + " -o " + Q(dir / "a.exr") + " --json --bake " + Q(probes));
   EXPECT_EQ(read.exit_code, 0) << read.err;

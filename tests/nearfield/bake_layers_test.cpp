@@ -57,7 +57,10 @@ std::vector<double> Crossings(const glm::dvec3& dir) {
     if (lo > hi) std::swap(lo, hi);
     t0 = std::max(t0, lo), t1 = std::min(t1, hi);
   }
-  if (t0 < t1 && t0 > 0) t.insert(t.end(), {t0, t1});
+  if (t0 < t1 && t0 > 0) {
+    t.push_back(t0);
+    t.push_back(t1);
+  }
   double exit = 1e300;
   for (int a = 0; a < 3; ++a)
     if (d[a] != 0)
