@@ -94,11 +94,15 @@ class LayerTexels {
     float total = 0.0f, heaviest = -1.0f;
     std::ptrdiff_t best = -1;
     for (int k = 0; k < 4; ++k) {
-      if (t.index[k] < 0 || !(probe_.layers.z[t.index[k] * layers_ + j] > 0.0f)) continue;
+      if (t.index[k] < 0) continue;
+      const bool seen = probe_.layers.z[t.index[k] * layers_ + j] > 0.0f;
+      // Layer 0 as the one-layer lookup blends it (every tap: the environment's radiance where
+      // it was seen); deeper layers over their taps that saw a surface.
+      if (!seen && j > 0) continue;
       const float* px = Texel(t.index[k], j);
       rgb += t.weight[k] * glm::vec3(Finite(px[0]), Finite(px[1]), Finite(px[2]));
       total += t.weight[k];
-      if (t.weight[k] > heaviest) heaviest = t.weight[k], best = t.index[k];
+      if (seen && t.weight[k] > heaviest) heaviest = t.weight[k], best = t.index[k];
     }
     if (total > 0.0f) rgb /= total;
     r->radiance = glm::vec3(Finite(rgb.x), Finite(rgb.y), Finite(rgb.z));
