@@ -10,7 +10,7 @@ for name in ${NAMES:-BM_TraceProbe/random BM_TraceProbe/coherent BM_TraceLayers/
     BM_TraceLayers/coherent/3}; do
   valgrind --tool=callgrind --callgrind-out-file=/tmp/cgp.$$.out \
     --toggle-collect='lensmap::scene::TraceProbe(*' "$bench" --benchmark_filter="^$name\$" \
-    --benchmark_min_time=0.000001 > /tmp/cgp.$$.txt 2>/tmp/cgp.$$.err
+    --benchmark_min_time=${MIN_TIME:-0.02} > /tmp/cgp.$$.txt 2>/tmp/cgp.$$.err
   ir=$(grep -E "^summary:|^totals:" /tmp/cgp.$$.out | head -1 | awk '{print $2}')
   # The iterations the benchmark ran (its output's third column).
   iters=$(grep -E "^$name " /tmp/cgp.$$.txt | awk '{print $6}')
