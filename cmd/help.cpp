@@ -59,6 +59,7 @@ constexpr HelpEntry kEntries[] = {
     {kScene, "no-cache", "Glass"},
     {"*", "cache-dir", "Glass", nullptr, "DIR"},
     {kScene, "near-field", "Near field"},
+    {kScene, "near-field-layers", "Near field", "the scene's near_field.layers, else 1"},
     {kScene, "bake", "Near field"},
     {"bake", "face-size", "Near field", ""},
     {kScene, "environment", "Environment"},
