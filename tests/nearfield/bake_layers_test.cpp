@@ -16,7 +16,9 @@
 #include "envmap/mapping.h"
 #include "mesh/primitives.h"
 #include "nearfield/bake.h"
+#include "nearfield/probe_cache.h"
 #include "render/raster.h"
+#include "test_util.h"
 
 namespace lensmap::nearfield {
 namespace {
@@ -158,6 +160,36 @@ TEST(NearFieldBakeLayers, FirstLayerIsTheOneLayerBakeAndThreadsDoNotMatter) {
   EXPECT_EQ(back.layer_count(), 3);
   EXPECT_EQ(TexelHash(scene::PackProbeTexels(back)), TexelHash(pa));
   EXPECT_EQ(TexelHash(scene::PackProbeTexels(*single)), TexelHash(single->map));
+}
+
+// BakeProbes with a probe cache: a layered probe is stored packed (8 channels a layer) and read
+// back the same texels bit for bit, as the second bake's.
+TEST(NearFieldBakeLayers, TheProbeCacheHoldsTheLayers) {
+  test::TempDir dir;
+  BakeSettings settings;
+  settings.cache_dir = dir / "cache";
+  NearFieldRequest request;
+  request.layers = 3;
+  Scene first = BoxInRoom(), second = BoxInRoom();
+  auto baked = BakeProbes(first, request, settings);
+  ASSERT_TRUE(baked) << baked.error().message;
+  EXPECT_EQ(baked->cached, 0);
+  auto read = BakeProbes(second, request, settings);
+  ASSERT_TRUE(read) << read.error().message;
+  EXPECT_EQ(read->cached, 2);
+  EXPECT_TRUE(read->warnings.empty());
+  for (std::size_t o : {0u, 2u}) {
+    ASSERT_TRUE(first.objects[o].probe && second.objects[o].probe);
+    EXPECT_EQ(second.objects[o].probe->layer_count(), first.objects[o].probe->layer_count());
+    EXPECT_EQ(TexelHash(scene::PackProbeTexels(*first.objects[o].probe)),
+              TexelHash(scene::PackProbeTexels(*second.objects[o].probe)));
+  }
+  EXPECT_EQ(first.objects[0].probe->layer_count(), 3);
+  // A cache entry of more layers than the plan asks for is of another key: a different hash.
+  const ProbePlan one = Plan(1), three = Plan(3);
+  EXPECT_NE(
+      ProbeCachePath(settings.cache_dir, ProbeHash(first, one, scene::RenderModel::paraxial)),
+      ProbeCachePath(settings.cache_dir, ProbeHash(first, three, scene::RenderModel::paraxial)));
 }
 
 // The plan takes the layers from the command line, the object, the render block, else 1; the
