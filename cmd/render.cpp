@@ -289,6 +289,11 @@ int RenderFrame(const RenderOptions& opt, render::RenderSettings rs, const Prepa
     j["glass_samples"] = stats.glass_samples;
     j["series_samples"] = stats.series_samples;
     j["series_cut"] = stats.series_cut;
+    // Only where some lens's exit reflected totally under exact (render/tir_walk.h).
+    if (stats.tir_walks > 0 || stats.tir_exhausted > 0)
+      j["tir_walks"] = {{"rays", stats.tir_walks},
+                        {"reflections", stats.tir_reflections},
+                        {"exhausted", stats.tir_exhausted}};
     nlohmann::ordered_json probes = nlohmann::ordered_json::array();
     for (const nearfield::ProbePlan& pp : p.bake.probes)
       probes.push_back({{"object", sc.scene.objects[pp.object].name},

@@ -136,6 +136,7 @@ struct QuadricTraced {
   Vec3<T> entry{};      // the entry point on the first
   T path = 0;           // the length travelled inside
   bool back = false;    // left through the first surface, after total internal reflection
+  int reflections = 0;  // the total internal reflections followed inside (at most `bounces`)
 };
 
 // An object's extent: its bounding box and, where known, its surface's osculating quadric near
@@ -192,7 +193,7 @@ QuadricTraced<T> TraceQuadrics(const OsculatingQuadric<T>& q1, const OsculatingQ
     const T nu_out = far ? nu_after : nu_before;
     const Interaction<T> r = Refract(d, h.normal, nu, nu_out);
     if (r.status == Status::ok)
-      return {Status::ok, h.point, r.s / length(r.s), h1.point, path, !far};
+      return {Status::ok, h.point, r.s / length(r.s), h1.point, path, !far, k};
     if (k >= bounces) return {r.status, o, unit, o};
     // Property 1's mirror: s' = s - 2 (s . o) o.
     d = d - T(2) * dot(d, h.normal) * h.normal;

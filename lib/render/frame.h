@@ -78,7 +78,8 @@ inline constexpr long long kMaxTriangles = 100'000'000;
 
 // Why a glass sample fell back to the straight-through ray (counted per sample).
 enum class Fallback : std::uint8_t {
-  tir,                 // total internal reflection in the lens model
+  tir,                 // total internal reflection in the lens model (exact: where the walk
+                       // inside the glass used up its depth, render/tir_walk.h)
   miss,                // the ray misses an osculating sphere, or meets it beyond the rim
   outside_domain,      // the approximation has no real ray there
   no_exit,             // no exit surface behind the entry (an open mesh)
@@ -121,6 +122,13 @@ struct RenderStats {
   // surfaces, along the view ray), and those whose series was cut at the layer limit.
   long long series_samples = 0;
   long long series_cut = 0;
+  // Rays whose lens's exit reflected totally under exact and that were walked on inside the
+  // glass to a crossing they leave by (render/tir_walk.h; one per sample, one per channel with
+  // dispersion), the total internal reflections those walks followed, and the walks that used
+  // up kTirWalkDepth (their samples fall back, counted `tir`).
+  long long tir_walks = 0;
+  long long tir_reflections = 0;
+  long long tir_exhausted = 0;
 };
 
 // The rendered window: RGBA (alpha = coverage) then the requested AOVs, float, interleaved.

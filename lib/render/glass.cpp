@@ -12,6 +12,7 @@
 #include "optics/quadric.h"
 #include "render/lattice_lens.h"
 #include "render/quadric_lenses.h"
+#include "render/tir_walk.h"
 
 namespace lensmap::render {
 
@@ -75,6 +76,28 @@ LensOutcome TraceLensNow(const SampleLens& sl, optics::Model model, bool mirrore
   return std::nullopt;
 }
 
+// The lattice's lens of spheres at a peeled point: its osculating sphere alone (the walk of its
+// total internal reflection stays in the lens's spheres, in ShadeGlass's path and the row's).
+SurfacePoint SpherePoint(const SurfacePoint& sp) {
+  SurfacePoint p = sp;
+  p.principal = false;
+  return p;
+}
+
+// Applies a walk of a total internal reflection (WalkTir) to its channel: the ray out, the path
+// inside and the lens AOV (the walk's path, the two curvatures); where it did not leave, the
+// total internal reflection's fallback.
+[[gnu::always_inline]] inline std::optional<Fallback> ApplyWalk(
+    const optics::QuadricTraced<double>& t, double k_in, double k_out, ChannelRay& ray,
+    double& thickness, Shaded& s) {
+  if (t.status != optics::Status::ok) return Fallback::tir;
+  ray.dir = ray.recorded = t.direction;
+  ray.from = t.origin;
+  thickness = t.path;
+  s.lens = glm::vec3(float(t.path), float(k_in), float(-k_out));
+  return std::nullopt;
+}
+
 // How a channel of a sample with the lattice of lenses goes on.
 enum class LocalChoice {
   spheres,  // through the lens of spheres `sl`
@@ -128,6 +151,12 @@ LocalChoice ChooseLocalLens(const ObjectSetup& setup, const SurfacePoint& in,
   }
   if (q && model == RenderModel::exact) {
     if (ch == 0) counters.Count(LensPath::quadric);
+    if (q->status == optics::Status::total_internal_reflection) {
+      // Beyond the guided bounces: walked on (the same quadrics, further).
+      fb = ApplyWalk(WalkTir(in, out, 1.0, nu, 1.0, eye, view, ExtentOf(setup, setup), &counters),
+                     in.curvature, out.curvature, ray, thickness, s);
+      return fb ? LocalChoice::failed : LocalChoice::decided;
+    }
     if (!ok) {
       fb = FromStatus(q->status);
       return LocalChoice::failed;
@@ -152,6 +181,29 @@ LocalChoice ChooseLocalLens(const ObjectSetup& setup, const SurfacePoint& in,
   }
   fb = LocalLens(in, out, view, nu, sl, ch == 0 ? &counters : nullptr);
   return fb ? LocalChoice::failed : LocalChoice::spheres;
+}
+
+// A row lattice lens whose exit reflected totally, walked on in its two spheres (as
+// ShadeGlassAlone walks them): the walk, and the spheres' curvatures for the lens AOV. (Out of
+// line: rare, and kept off FinishRowLens's path; nothing of the caller's passed by address, so
+// that its ray stays in registers.)
+struct RowWalk {
+  optics::QuadricTraced<double> t;
+  double k1, k2;
+};
+[[gnu::noinline]] RowWalk WalkRowLens(const RowTracer& tracer, std::size_t i,
+                                      const ObjectSetup& setup, const glm::dvec3& eye,
+                                      const glm::dvec3& view, TileCounters& counters) {
+  auto point = [](const RowTracer::LatticePoint& p) {
+    SurfacePoint sp;
+    sp.position = p.position;
+    sp.normal = p.normal;
+    sp.curvature = p.curvature;
+    return sp;
+  };
+  const SurfacePoint a = point(tracer.lattice_entry(i)), b = point(tracer.lattice_exit(i));
+  return {WalkTir(a, b, 1.0, tracer.lens(i).nu, 1.0, eye, view, ExtentOf(setup, setup), &counters),
+          a.curvature, b.curvature};
 }
 
 }  // namespace
@@ -216,6 +268,12 @@ GlassPending ShadeGlassAlone(const scene::Scene& scene, const scene::Object& obj
       fb = ApplyLensOutcome(
           TraceLensNow(sl, OpticsModel(model), mirrored, retry, eye, view, obj.probe != nullptr),
           sl.lens, sl.frame.n, obj.probe != nullptr, ray, thickness, s, counters);
+      if (fb == Fallback::tir && model == RenderModel::exact && g.lens == LensSource::local) {
+        const SurfacePoint a = SpherePoint(in), b = SpherePoint(*out);
+        fb = ApplyWalk(
+            WalkTir(a, b, 1.0, iors[ch], 1.0, eye, view, ExtentOf(setup, setup), &counters),
+            a.curvature, b.curvature, ray, thickness, s);
+      }
     }
     if (fb) failed = fb;
   }
@@ -239,7 +297,8 @@ GlassPending ShadeGlassAlone(const scene::Scene& scene, const scene::Object& obj
 }
 
 void FinishRowLens(const RowTracer& tracer, std::size_t i, const scene::Scene& scene,
-                   const ObjectSetup& setup, DeferredGlass& dg, Shaded& s, TileCounters& counters) {
+                   const ObjectSetup& setup, const glm::dvec3& eye, DeferredGlass& dg, Shaded& s,
+                   TileCounters& counters) {
   const RowTracer::Slot& l = tracer.at(i);
   const glm::dvec3 view = tracer.view(i);
   ChannelRay ray{view, view, view, l.mirrored ? &setup.object->mirrored_environment : nullptr};
@@ -258,6 +317,10 @@ void FinishRowLens(const RowTracer& tracer, std::size_t i, const scene::Scene& s
     if (l.status == optics::Status::ok) o.direction = tracer.direction(i);
     failed =
         ApplyLensOutcome(o, tracer.lens(i), tracer.axis(i), false, ray, thickness, s, counters);
+    if (failed == Fallback::tir && l.lattice && l.model == optics::Model::exact) [[unlikely]] {
+      const RowWalk w = WalkRowLens(tracer, i, setup, eye, view, counters);
+      failed = ApplyWalk(w.t, w.k1, w.k2, ray, thickness, s);
+    }
   }
   SettleGlass(&ray, 1, failed, thickness, tracer.F(i), setup, scene.environment.get(), dg, s,
               counters);

@@ -157,8 +157,9 @@ inline bool SpheresAlone(const ObjectSetup& setup, const SurfacePoint& in,
 
 // Applies the outcome of row lens i (RowTracer::Trace) to its sample, as ShadeGlass does to a
 // lens it traces: `lookups` and `s` as ShadeGlass would have left them with GlassPending::lookups.
+// (`eye`: the camera, where a lattice lens's total internal reflection is walked on.)
 void FinishRowLens(const RowTracer& tracer, std::size_t i, const scene::Scene& scene,
-                   const ObjectSetup& setup, DeferredGlass& lookups, Shaded& s,
-                   TileCounters& counters);
+                   const ObjectSetup& setup, const glm::dvec3& eye, DeferredGlass& lookups,
+                   Shaded& s, TileCounters& counters);
 
 }  // namespace lensmap::render

@@ -183,6 +183,17 @@ class RowTracer {
   }
   // The eye in its lens frame.
   glm::dvec3 local_eye(std::size_t i) const { return Value3(kOx, i); }
+  // A PutLattice lens's entry and exit points: position, outward normal, curvature.
+  struct LatticePoint {
+    glm::dvec3 position, normal;
+    double curvature;
+  };
+  LatticePoint lattice_entry(std::size_t i) const {
+    return {Vec3(kP1x, i), Vec3(kN1x, i), Col(kK1)[i]};
+  }
+  LatticePoint lattice_exit(std::size_t i) const {
+    return {Vec3(kP2x, i), Vec3(kN2x, i), Col(kK2)[i]};
+  }
 
  private:
   // The columns: the lens, its frame, the ray (the eye in the lens frame, the world view),

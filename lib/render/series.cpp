@@ -12,6 +12,7 @@
 #include "render/lattice_lens.h"
 #include "render/medium_stack.h"
 #include "render/quadric_lenses.h"
+#include "render/tir_walk.h"
 
 namespace lensmap::render {
 
@@ -43,7 +44,8 @@ const scene::Absorption* AbsorbingAround(const Media& media,
 // the quadrics (TraceSeriesQuadrics) or through the spheres' lens with the object's model.
 // `failed` when the lens does not exist or does not trace; else the outgoing ray, the length
 // inside (the lens's d for the spheres), whether it left back through the entry, and the lens
-// AOV's (d, rho1, rho2). Degenerate cases counted in `counters` unless null.
+// AOV's (d, rho1, rho2). Degenerate cases counted in `counters` unless null; total internal
+// reflections walked on (WalkTir) in `walks`, every channel's.
 struct SeriesElement {
   std::optional<Fallback> failed;
   glm::dvec3 origin{0}, direction{0};
@@ -52,13 +54,33 @@ struct SeriesElement {
   glm::vec3 lens{0};
 };
 
+// A series element's ray after a total internal reflection walked on (WalkTir), or its
+// fallback (tir) where the walk did not leave.
+SeriesElement WalkedElement(const optics::QuadricTraced<double>& q, const SurfacePoint& a,
+                            const SurfacePoint& b) {
+  SeriesElement e;
+  if (q.status != optics::Status::ok) {
+    e.failed = Fallback::tir;
+    return e;
+  }
+  e.origin = q.origin;
+  e.direction = q.direction;
+  e.path = q.path;
+  e.back = q.back;
+  e.lens =
+      glm::vec3(float(glm::length(q.origin - q.entry)), float(a.curvature), float(-b.curvature));
+  return e;
+}
+
 SeriesElement TraceSeriesElement(const SurfacePoint& a, const SurfacePoint& b, RenderModel model,
                                  double nu_before, double nu, double nu_after, const glm::dvec3& o,
                                  const glm::dvec3& dir, TileCounters* counters, bool hollow,
-                                 const optics::Extent<double>& extent) {
+                                 const optics::Extent<double>& extent, TileCounters& walks) {
   SeriesElement e;
   if (const auto q = TraceSeriesQuadrics(a, b, model, nu_before, nu, nu_after, o, dir, &extent)) {
     if (counters) counters->Count(LensPath::quadric);
+    if (q->status == optics::Status::total_internal_reflection)
+      return WalkedElement(WalkTir(a, b, nu_before, nu, nu_after, o, dir, extent, &walks), a, b);
     if (q->status != optics::Status::ok) {
       e.failed = FromStatus(q->status);
       return e;
@@ -92,6 +114,12 @@ SeriesElement TraceSeriesElement(const SurfacePoint& a, const SurfacePoint& b, R
   const optics::Traced<double> t =
       optics::TraceElementWorld(sl.lens.rho1, sl.lens.rho2, sl.lens.d, nu_before, nu, nu_after,
                                 OpticsModel(model), sl.frame, optics::Ray<double>{o, dir});
+  if (t.status == optics::Status::total_internal_reflection && model == RenderModel::exact) {
+    // Walked on in the lens's two spheres (the points' osculating spheres).
+    SurfacePoint sa = a, sb = b;
+    sa.principal = sb.principal = false;
+    return WalkedElement(WalkTir(sa, sb, nu_before, nu, nu_after, o, dir, extent, &walks), sa, sb);
+  }
   if (t.status != optics::Status::ok) {
     e.failed = FromStatus(t.status);
     return e;
@@ -164,7 +192,7 @@ Shaded ShadeSeries(const Scene& scene, const std::vector<ObjectSetup>& setup,
       const SeriesElement e =
           TraceSeriesElement(a.sp, b.sp, setup[a.object].model, n_before, n_in, n_after, o, dir,
                              ch == 0 ? &counters : nullptr, setup[a.object].hollow(),
-                             ExtentOf(setup[a.object], setup[b.object]));
+                             ExtentOf(setup[a.object], setup[b.object]), counters);
       if (e.failed) {
         if (*e.failed == Fallback::miss && i > 0 && a.object == b.object && !a.back && b.back) {
           // The bent ray passes by a whole object the straight view ray met (its entry and

@@ -11,6 +11,9 @@ void TileCounters::AddTo(RenderStats& st) const {
   st.probe_unconverged += probe_unconverged;
   st.series_samples += series_samples;
   st.series_cut += series_cut;
+  st.tir_walks += tir_walks;
+  st.tir_reflections += tir_reflections;
+  st.tir_exhausted += tir_exhausted;
 }
 
 }  // namespace lensmap::render

@@ -15,6 +15,7 @@ struct TileCounters {
   std::array<long long, kLensPathCount> lens_paths{};
   long long probe_lookups = 0, probe_hits = 0, probe_unconverged = 0;
   long long series_samples = 0, series_cut = 0;
+  long long tir_walks = 0, tir_reflections = 0, tir_exhausted = 0;
   void Count(Fallback f) { fallbacks[int(f)]++; }
   void Count(LensPath p) { lens_paths[int(p)]++; }
   // Adds these counts to `stats`.

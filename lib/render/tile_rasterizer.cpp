@@ -343,7 +343,8 @@ void ResolveRow(const TileRasterizer& r, const TileSamples& ts, int y, RowState&
   row.tracer.Trace();
   for (std::size_t i = 0; i < row.tracer.size(); ++i) {
     RowSample& rs = row.samples[row.tracer.at(i).sample];
-    FinishRowLens(row.tracer, i, r.scene, r.objects[rs.sh.object], rs.glass, rs.sh, counters);
+    FinishRowLens(row.tracer, i, r.scene, r.objects[rs.sh.object], r.cam.position, rs.glass, rs.sh,
+                  counters);
     for (int c = 0; c < rs.glass.count(); ++c)
       rs.lookup[c] = row.lookups.Add(rs.glass.Map(c, env), rs.glass.Direction(c));
   }

@@ -126,6 +126,60 @@ TEST(CliCompare, TheSeriesScenesMeetTheirMeasures) {
   }
 }
 
+// The PSNR of `model`'s image against the reference over the covered pixels of image rows
+// y0 to y1 (the reference's alpha > 0), its peak the reference's largest value over all covered
+// pixels (as the report's psnr_peak over the glass pixels of a scene of glass alone).
+double RowsPsnr(const fs::path& out, const std::string& model, int y0, int y1) {
+  auto ref = io::ReadImage((out / "reference.exr").string());
+  auto img = io::ReadImage((out / (model + ".exr")).string());
+  EXPECT_TRUE(ref && img);
+  if (!ref || !img) return 0;
+  double peak = 0, sq = 0;
+  long long n = 0;
+  for (int y = 0; y < ref->height; ++y)
+    for (int x = 0; x < ref->width; ++x) {
+      const float* r = ref->pixel(x, y);
+      if (!(r[3] > 0)) continue;
+      for (int c = 0; c < 3; ++c) peak = std::max(peak, double(r[c]));
+      if (y < y0 || y > y1) continue;
+      ++n;
+      for (int c = 0; c < 3; ++c) sq += std::pow(double(img->pixel(x, y)[c]) - r[c], 2);
+    }
+  EXPECT_GT(n, 0);
+  return 20 * std::log10(peak / std::sqrt(sq / (3.0 * double(n))));
+}
+
+// Issue 29's total internal reflection walked on under exact (render/tir_walk.h): the wine
+// glass's lip (image rows 0-2 of compare_wine_glass) no longer falls back (the session's start:
+// 18 samples counted `tir`), and `render --json` counts the walks; a scene without total internal
+// reflection has no such count. The lip's PSNR: 31.80 dB measured with the walk, 31.17 with the
+// straight ray (its angles are worse: docs/design-measurements.md).
+TEST(CliCompare, TotalInternalReflectionWalksOnAtTheWineGlasssLip) {
+  test::TempDir dir;
+  const fs::path out = dir / "out";
+  const auto r = RunLensmap("compare " + Q(SceneFile("compare_wine_glass.json")) +
+                            " --models exact --runs 1 --threads 2 --json --quiet -o " + Q(out));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json j = json::parse(r.out);
+  ASSERT_EQ(j["models"].size(), 1u);
+  EXPECT_EQ(j["models"][0]["fallbacks"]["tir"], 0);
+  EXPECT_GE(RowsPsnr(out, "exact", 0, 2), 31.5);
+
+  auto walks = [&](const std::string& scene) {
+    const auto rr = RunLensmap("render " + Q(SceneFile(scene)) + " --model exact --threads 2 -o " +
+                               Q(dir / "r.exr") + " --json");
+    EXPECT_EQ(rr.exit_code, 0) << rr.err;
+    return json::parse(rr.out);
+  };
+  const json wine = walks("compare_wine_glass.json");
+  ASSERT_TRUE(wine.contains("tir_walks"));
+  EXPECT_EQ(wine["tir_walks"]["rays"], 18);
+  EXPECT_GE(wine["tir_walks"]["reflections"].get<long long>(), 18);
+  EXPECT_EQ(wine["tir_walks"]["exhausted"], 0);
+  EXPECT_EQ(wine["fallbacks"]["tir"], 0);
+  EXPECT_FALSE(walks("compare_sphere.json").contains("tir_walks"));
+}
+
 TEST(CliCompare, ReportOnSmoothLenses) {
   for (const std::string scene : {"compare_thin_lens.json", "compare_sphere.json"}) {
     SCOPED_TRACE(scene);
