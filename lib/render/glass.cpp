@@ -296,9 +296,16 @@ GlassPending ShadeGlassAlone(const scene::Scene& scene, const scene::Object& obj
   return GlassPending::none;
 }
 
-void FinishRowLens(const RowTracer& tracer, std::size_t i, const scene::Scene& scene,
-                   const ObjectSetup& setup, const glm::dvec3& eye, DeferredGlass& dg, Shaded& s,
-                   TileCounters& counters) {
+namespace {
+
+// FinishRowLens's body; with kWalk, a lattice lens's total internal reflection walked on (the
+// rare case, out of line: FinishRowLens's own path as without the walk).
+template <bool kWalk>
+[[gnu::always_inline]] inline void FinishRowLensWith(const RowTracer& tracer, std::size_t i,
+                                                     const scene::Scene& scene,
+                                                     const ObjectSetup& setup,
+                                                     const glm::dvec3& eye, DeferredGlass& dg,
+                                                     Shaded& s, TileCounters& counters) {
   const RowTracer::Slot& l = tracer.at(i);
   const glm::dvec3 view = tracer.view(i);
   ChannelRay ray{view, view, view, l.mirrored ? &setup.object->mirrored_environment : nullptr};
@@ -317,13 +324,35 @@ void FinishRowLens(const RowTracer& tracer, std::size_t i, const scene::Scene& s
     if (l.status == optics::Status::ok) o.direction = tracer.direction(i);
     failed =
         ApplyLensOutcome(o, tracer.lens(i), tracer.axis(i), false, ray, thickness, s, counters);
-    if (failed == Fallback::tir && l.lattice && l.model == optics::Model::exact) [[unlikely]] {
+    if (kWalk && failed == Fallback::tir) {
       const RowWalk w = WalkRowLens(tracer, i, setup, eye, view, counters);
       failed = ApplyWalk(w.t, w.k1, w.k2, ray, thickness, s);
     }
   }
   SettleGlass(&ray, 1, failed, thickness, tracer.F(i), setup, scene.environment.get(), dg, s,
               counters);
+}
+
+[[gnu::noinline]] void FinishWalkedRowLens(const RowTracer& tracer, std::size_t i,
+                                           const scene::Scene& scene, const ObjectSetup& setup,
+                                           const glm::dvec3& eye, DeferredGlass& dg, Shaded& s,
+                                           TileCounters& counters) {
+  FinishRowLensWith<true>(tracer, i, scene, setup, eye, dg, s, counters);
+}
+
+}  // namespace
+
+void FinishRowLens(const RowTracer& tracer, std::size_t i, const scene::Scene& scene,
+                   const ObjectSetup& setup, const glm::dvec3& eye, DeferredGlass& dg, Shaded& s,
+                   TileCounters& counters) {
+  const RowTracer::Slot& l = tracer.at(i);
+  // (Only a traced lattice lens under exact that reflected totally can walk.)
+  if (l.status == optics::Status::total_internal_reflection && l.lattice &&
+      l.model == optics::Model::exact) [[unlikely]] {
+    FinishWalkedRowLens(tracer, i, scene, setup, eye, dg, s, counters);
+    return;
+  }
+  FinishRowLensWith<false>(tracer, i, scene, setup, eye, dg, s, counters);
 }
 
 }  // namespace lensmap::render
