@@ -320,7 +320,10 @@ int RunCompare(const CompareOptions& opt) {
   std::vector<scene::RenderModel> prepared = models;
   if (!plans->empty()) prepared.push_back(bake_model);
   builder::PrepareStats prep;
-  if (const Status st = scenefile::PrepareScene(sc, prepared, {CacheDirOf(opt.cache)}, &prep); !st)
+  builder::PrepareOptions prep_options;
+  prep_options.cache_dir = CacheDirOf(opt.cache);
+  prep_options.measure_curvature = true;
+  if (const Status st = scenefile::PrepareScene(sc, prepared, prep_options, &prep); !st)
     return Fail(kCmd, st.error().message);
   for (const std::string& w : prep.warnings) Warn(kCmd, opt.scene + ": " + w);
   // The files DIR receives, none of them one of the scene's inputs.
@@ -354,6 +357,10 @@ int RunCompare(const CompareOptions& opt) {
   });
   if (!run) return Fail(kCmd, opt.scene + ": " + run.error().message);
   compare::Report& report = run->report;
+  for (const builder::ObjectCurvature& oc : prep.objects)
+    report.curvature.push_back({oc.name, oc.estimator, oc.reference, oc.cached,
+                                oc.report.from_normals, oc.report.from_positions,
+                                oc.report.bad_normals, oc.error.median_H, oc.error.max_H});
   report.scene = opt.scene;
 
   std::vector<io::Image> images;

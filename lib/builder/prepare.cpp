@@ -30,6 +30,7 @@ void Record(const scene::Object& obj, const fit::CurvatureField& field, bool cac
   ObjectCurvature oc;
   oc.name = obj.name;
   oc.cached = cached;
+  oc.estimator = fit::EstimatorName(field.estimator);
   oc.report = field.report;
   if (options.measure_curvature) {
     const PhaseTimer timer("curvature_reference");

@@ -253,6 +253,22 @@ std::string ReportJson(const Report& r) {
     row["lens_paths"] = lp;
     rows.push_back(row);
   }
+  if (!r.curvature.empty()) {
+    ordered_json cs = ordered_json::array();
+    for (const Report::Curvature& c : r.curvature) {
+      ordered_json ref = nullptr;
+      if (!c.reference.empty())
+        ref = {{"kind", c.reference}, {"median_H", Number(c.median_H)}, {"max_H", Number(c.max_H)}};
+      cs.push_back({{"object", c.object},
+                    {"estimator", c.estimator},
+                    {"cached", c.cached},
+                    {"from_normals", c.from_normals},
+                    {"from_positions", c.from_positions},
+                    {"bad_normals", c.bad_normals},
+                    {"reference", ref}});
+    }
+    j["curvature"] = cs;
+  }
   j["models"] = rows;
   return j.dump(2) + "\n";
 }

@@ -126,13 +126,26 @@ struct Report {
   };
   Group groups[kPixelGroupCount];
   bool HasGroup(PixelGroup g) const { return near_field && groups[int(g)].pixels > 0; }
+  // The glass objects whose lattice of lenses was fitted (or read from the fit cache): the
+  // estimator, its vertex counts and, where the world-space mesh is an ellipsoid or a sphere
+  // (fit::RecogniseEllipsoid), the curvature's error against it (reference empty: none).
+  struct Curvature {
+    std::string object, estimator, reference;
+    bool cached = false;
+    std::size_t from_normals = 0, from_positions = 0, bad_normals = 0;
+    double median_H = 0, max_H = 0;
+  };
+  std::vector<Curvature> curvature;
   std::vector<ModelRow> models;
 };
 
 // report.json: {"scene", "width", "height", "spp", "runs", "threads",
 // "reference": {"model", "seconds", "build_seconds", "mray_per_s", "rays", "max_depth",
 // "depth_exceeded"}, "glass_pixels",
-// "psnr_peak", "mirror_seconds", "heatmap_scale_deg", "models": [rows]}; a row's fields in the
+// "psnr_peak", "mirror_seconds", "heatmap_scale_deg", ["curvature": [{"object", "estimator",
+// "cached", "from_normals", "from_positions", "bad_normals", "reference": null or {"kind",
+// "median_H", "max_H"}}] when some object's curvature was fitted], "models": [rows]}; a row's
+// fields in the
 // order of ModelRow (angle_pixels and glass_samples included), "fallbacks" and "lens_paths"
 // objects. A PSNR of
 // +infinity (identical images) is written as null. With probes (near_field) also, after

@@ -799,3 +799,40 @@ TEST(CliCompare, PartsSplitTheGlassPixels) {
 
 }  // namespace
 }  // namespace lensmap
+
+namespace lensmap {
+namespace {
+
+// Issue 28: the report names each fitted object's estimator and, where its world-space mesh is
+// a sphere or an ellipsoid, the curvature's error against it (glass.json's icosphere.obj ball
+// fits its radius; compare_fit_mesh's flattened icosphere is an ellipsoid).
+TEST(CliCompare, ReportsTheFittedCurvatureAndItsError) {
+  test::TempDir dir;
+  const auto r = test::RunLensmap(
+      "compare " + test::Q(std::filesystem::path(LENSMAP_SOURCE_DIR) / "data/scenes/glass.json") +
+      " --models paraxial --runs 1 --size 80x60 --no-cache --json --quiet -o " +
+      test::Q(dir / "g"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  ASSERT_TRUE(j.contains("curvature")) << r.out;
+  ASSERT_EQ(j["curvature"].size(), 1u);
+  const nlohmann::json& c = j["curvature"][0];
+  EXPECT_EQ(c["object"], "mesh");
+  EXPECT_EQ(c["estimator"], "auto");
+  EXPECT_EQ(c["from_positions"], 42);
+  EXPECT_EQ(c["reference"]["kind"], "sphere");
+  EXPECT_LT(c["reference"]["max_H"].get<double>(), 1e-9);
+
+  const auto f = test::RunLensmap(
+      "compare " +
+      test::Q(std::filesystem::path(LENSMAP_SOURCE_DIR) / "data/scenes/compare_fit_mesh.json") +
+      " --models paraxial --runs 1 --size 80x60 --no-cache --json --quiet -o " +
+      test::Q(dir / "f"));
+  ASSERT_EQ(f.exit_code, 0) << f.err;
+  const nlohmann::json k = nlohmann::json::parse(f.out);
+  EXPECT_EQ(k["curvature"][0]["reference"]["kind"], "ellipsoid");
+  EXPECT_GT(k["curvature"][0]["reference"]["median_H"].get<double>(), 0.0);
+}
+
+}  // namespace
+}  // namespace lensmap
