@@ -77,8 +77,8 @@ scene::RenderModel ParseModel(const Node& n);
 scene::Material ParseMaterial(const Node& n, const std::filesystem::path& base,
                               std::optional<TextureSpec>& texture);
 
-// "near_field": "auto", "off", or {"face_size": N, "layers": L, "probe": [x, y, z]} (an object means auto
-// with those settings; the probe point only on an object).
+// "near_field": "auto", "off", or {"face_size": N, "layers": L, "probe": [x, y, z]} (an object
+// means auto with those settings; the probe point only on an object).
 scene::NearFieldSpec ParseNearField(const Node& n, bool object);
 
 }  // namespace lensmap::scenefile::detail
