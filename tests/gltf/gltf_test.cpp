@@ -612,11 +612,14 @@ struct TwoForms {
   std::filesystem::path gltf, glb, json;
 };
 TwoForms WriteGlassOnFloor(const TempDir& dir) {
-  // (The OBJ reader computes normals: the glTF gets the same ones.)
+  // Both forms carry the same float normals (the OBJs' vn are their file normals, which shade
+  // and which the curvature fit reads, as glTF's NORMAL are): computed, then rounded to floats.
   mesh::TriangleMesh ball = AsFloats(*mesh::Sphere(0.8, 2));
   mesh::TriangleMesh floor = AsFloats(*mesh::Box({4, 0.1, 4}));
   mesh::ComputeVertexNormals(ball);
   mesh::ComputeVertexNormals(floor);
+  ball = AsFloats(ball);
+  floor = AsFloats(floor);
   EXPECT_TRUE(mesh::WriteMesh(dir / "ball.obj", ball));
   EXPECT_TRUE(mesh::WriteMesh(dir / "floor.obj", floor));
   GltfDoc doc;
