@@ -58,7 +58,7 @@ SphereFit FitAlgebraicSphere(const glm::dvec3* points, std::size_t n, const glm:
   m.triangularView<Eigen::StrictlyUpper>() = m.transpose();
   const Eigen::SelfAdjointEigenSolver<Matrix4> moments(m);
   if (moments.info() != Eigen::Success) return fit;
-  const Vector4 lambda = moments.eigenvalues();  // ascending
+  const Vector4& lambda = moments.eigenvalues();  // ascending
   if (!(lambda(3) > 0) || !(lambda(1) > kDegenerate * lambda(3))) return fit;
   const Vector4 w = moments.eigenvectors().col(0);
   Vector5 u;

@@ -201,7 +201,7 @@ envmap::CubeMap PackProbeTexels(const DistanceProbe& probe) {
     const envmap::CubeMap& m = j == 0 ? probe.map : probe.layers.deeper[j - 1];
     for (int f = 0; f < 6; ++f) {
       for (std::size_t k = 0; k < n2; ++k) {
-        float* out = packed.faces[f].data() + k * packed.channels + 8 * j;
+        float* out = packed.faces[f].data() + k * packed.channels + 8 * std::size_t(j);
         std::copy_n(m.faces[f].data() + 4 * k, 4, out);
         if (static_cast<std::size_t>(j) < surfaces.size()) {
           const ProbeSurface& s = surfaces[j][f * n2 + k];
@@ -228,7 +228,7 @@ DistanceProbe UnpackProbeTexels(const glm::dvec3& center, const envmap::CubeMap&
     for (int f = 0; f < 6; ++f) {
       if (packed.faces[f].size() != n2 * packed.channels) return MakeDistanceProbe(center, packed);
       for (std::size_t k = 0; k < n2; ++k) {
-        const float* in = packed.faces[f].data() + k * packed.channels + 8 * j;
+        const float* in = packed.faces[f].data() + k * packed.channels + 8 * std::size_t(j);
         std::copy_n(in, 4, maps[j].faces[f].data() + 4 * k);
         ProbeSurface& s = surfaces[j][f * n2 + k];
         s.normal = glm::vec3(in[4], in[5], in[6]);
