@@ -4,9 +4,6 @@
 // kept), as to OBJ normals read from a file.
 #include <gtest/gtest.h>
 
-#include <draco/compression/encode.h>
-#include <draco/mesh/triangle_soup_mesh_builder.h>
-
 #include <glm/geometric.hpp>
 
 #include <string>
@@ -14,6 +11,7 @@
 
 #include "builder/builder.h"
 #include "gltf/gltf.h"
+#include "gltf_draco_util.h"
 #include "gltf_test_util.h"
 #include "test_util.h"
 
@@ -64,45 +62,7 @@ TEST(GltfFileNormals, NormalIsKeptAsGivenAndFlatNormalsAreNotFileNormals) {
 
 TEST(GltfFileNormals, DracoNormalsAreFileNormals) {
   TempDir dir;
-  const mesh::TriangleMesh tet = Tetrahedron();
-  std::vector<glm::vec3> pos(tet.positions.begin(), tet.positions.end());
-  std::vector<glm::vec3> nrm(tet.normals.begin(), tet.normals.end());
-  draco::TriangleSoupMeshBuilder mb;
-  mb.Start(int(tet.faces.size()));
-  const int pa = mb.AddAttribute(draco::GeometryAttribute::POSITION, 3, draco::DT_FLOAT32);
-  const int na = mb.AddAttribute(draco::GeometryAttribute::NORMAL, 3, draco::DT_FLOAT32);
-  for (std::size_t f = 0; f < tet.faces.size(); ++f) {
-    const auto& c = tet.faces[f];
-    mb.SetAttributeValuesForFace(pa, draco::FaceIndex(std::uint32_t(f)), &pos[c[0]], &pos[c[1]],
-                                 &pos[c[2]]);
-    mb.SetAttributeValuesForFace(na, draco::FaceIndex(std::uint32_t(f)), &nrm[c[0]], &nrm[c[1]],
-                                 &nrm[c[2]]);
-  }
-  std::unique_ptr<draco::Mesh> dm = mb.Finalize();
-  ASSERT_TRUE(dm);
-  draco::Encoder enc;
-  enc.SetEncodingMethod(draco::MESH_SEQUENTIAL_ENCODING);
-  draco::EncoderBuffer out;
-  ASSERT_TRUE(enc.EncodeMeshToBuffer(*dm, &out).ok());
-  GltfDoc doc;
-  const int view = doc.AddView(out.data(), out.size());
-  const std::size_t n = dm->num_points();
-  doc.j["accessors"] = {
-      {{"componentType", 5126}, {"count", n}, {"type", "VEC3"}},
-      {{"componentType", 5126}, {"count", n}, {"type", "VEC3"}},
-      {{"componentType", 5125}, {"count", 3 * dm->num_faces()}, {"type", "SCALAR"}}};
-  json prim = {{"attributes", {{"POSITION", 0}, {"NORMAL", 1}}},
-               {"indices", 2},
-               {"extensions",
-                {{"KHR_draco_mesh_compression",
-                  {{"bufferView", view},
-                   {"attributes",
-                    {{"POSITION", dm->attribute(pa)->unique_id()},
-                     {"NORMAL", dm->attribute(na)->unique_id()}}}}}}}};
-  doc.j["meshes"] = {{{"primitives", {prim}}}};
-  doc.j["extensionsUsed"] = doc.j["extensionsRequired"] = {"KHR_draco_mesh_compression"};
-  doc.SetScene({doc.AddNode({{"mesh", 0}})});
-  doc.WriteGltf(dir / "draco.gltf", "draco.bin");
+  ASSERT_TRUE(test::WriteDracoGltf(Tetrahedron(), dir.path(), "draco"));
   auto d = ReadAsset(dir / "draco.gltf");
   ASSERT_TRUE(d) << d.error().message;
   const mesh::TriangleMesh& m = MeshOf(d->objects[0]);
