@@ -357,10 +357,7 @@ int RunCompare(const CompareOptions& opt) {
   });
   if (!run) return Fail(kCmd, opt.scene + ": " + run.error().message);
   compare::Report& report = run->report;
-  for (const builder::ObjectCurvature& oc : prep.objects)
-    report.curvature.push_back({oc.name, oc.estimator, oc.reference, oc.cached,
-                                oc.report.from_normals, oc.report.from_positions,
-                                oc.report.bad_normals, oc.error.median_H, oc.error.max_H});
+  report.curvature = prep.objects;
   report.scene = opt.scene;
 
   std::vector<io::Image> images;

@@ -255,16 +255,18 @@ std::string ReportJson(const Report& r) {
   }
   if (!r.curvature.empty()) {
     ordered_json cs = ordered_json::array();
-    for (const Report::Curvature& c : r.curvature) {
+    for (const builder::ObjectCurvature& c : r.curvature) {
       ordered_json ref = nullptr;
       if (!c.reference.empty())
-        ref = {{"kind", c.reference}, {"median_H", Number(c.median_H)}, {"max_H", Number(c.max_H)}};
-      cs.push_back({{"object", c.object},
+        ref = {{"kind", c.reference},
+               {"median_H", Number(c.error.median_H)},
+               {"max_H", Number(c.error.max_H)}};
+      cs.push_back({{"object", c.name},
                     {"estimator", c.estimator},
                     {"cached", c.cached},
-                    {"from_normals", c.from_normals},
-                    {"from_positions", c.from_positions},
-                    {"bad_normals", c.bad_normals},
+                    {"from_normals", c.report.from_normals},
+                    {"from_positions", c.report.from_positions},
+                    {"bad_normals", c.report.bad_normals},
                     {"reference", ref}});
     }
     j["curvature"] = cs;

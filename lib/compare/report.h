@@ -9,6 +9,8 @@
 #include <utility>
 #include <vector>
 
+#include "builder/prepare.h"
+
 #include "core/expected.h"
 
 namespace lensmap::compare {
@@ -126,16 +128,10 @@ struct Report {
   };
   Group groups[kPixelGroupCount];
   bool HasGroup(PixelGroup g) const { return near_field && groups[int(g)].pixels > 0; }
-  // The glass objects whose lattice of lenses was fitted (or read from the fit cache): the
-  // estimator, its vertex counts and, where the world-space mesh is an ellipsoid or a sphere
-  // (fit::RecogniseEllipsoid), the curvature's error against it (reference empty: none).
-  struct Curvature {
-    std::string object, estimator, reference;
-    bool cached = false;
-    std::size_t from_normals = 0, from_positions = 0, bad_normals = 0;
-    double median_H = 0, max_H = 0;
-  };
-  std::vector<Curvature> curvature;
+  // The glass objects whose lattice of lenses was fitted (or read from the fit cache), as the
+  // preparation recorded them (builder::PrepareOptions::measure_curvature: the error against the
+  // sphere or ellipsoid the world-space mesh is, when it is one).
+  std::vector<builder::ObjectCurvature> curvature;
   std::vector<ModelRow> models;
 };
 

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "analytic_sphere.h"
 #include "compare/metrics.h"
 #include "mesh/mesh_io.h"
 #include "mesh/primitives.h"
@@ -30,20 +31,6 @@ namespace fs = std::filesystem;
 
 constexpr double kRadius = 0.6, kIor = 1.5;
 constexpr int kWidth = 160, kHeight = 120;
-
-// The true sphere at the origin, traced analytically: refract in, cross the chord, refract out.
-std::optional<glm::dvec3> AnalyticSphere(const glm::dvec3& o, const glm::dvec3& d) {
-  const double b = glm::dot(o, d), c = glm::dot(o, o) - kRadius * kRadius, disc = b * b - c;
-  if (disc < 0) return std::nullopt;
-  const glm::dvec3 p1 = o + (-b - std::sqrt(disc)) * d;
-  const auto in = optics::Refract(d, p1 / kRadius, 1.0, kIor);
-  if (in.status != optics::Status::ok) return std::nullopt;
-  const glm::dvec3 t = in.s / kIor;
-  const glm::dvec3 p2 = p1 + (-2 * glm::dot(p1, t)) * t;
-  const auto out = optics::Refract(in.s, -p2 / kRadius, kIor, 1.0);
-  if (out.status != optics::Status::ok) return std::nullopt;
-  return glm::normalize(out.s);
-}
 
 fs::path TempDir() {
   const fs::path dir = fs::path(testing::TempDir()) / "lensmap_coarse_ball";
@@ -106,7 +93,8 @@ Measured Measure(const fs::path& scene_path) {
   for (int y = 0; y < kHeight; ++y)
     for (int x = 0; x < kWidth; ++x) {
       const float* px = &frame->pixels[(std::size_t(y) * kWidth + x) * ch];
-      const auto out = AnalyticSphere(cam.position, ViewRay(cam, x + 0.5, y + 0.5));
+      const auto out =
+          test::AnalyticSphere(cam.position, ViewRay(cam, x + 0.5, y + 0.5), kRadius, kIor);
       if (!out || px[3] < 1.0f) continue;
       const glm::vec3 want = file->scene.environment->Lookup(glm::vec3(*out));
       test.insert(test.end(), {px[0], px[1], px[2]});

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "analytic_sphere.h"
 #include "env_test_util.h"
 #include "envmap/mapping.h"
 #include "mesh/primitives.h"
@@ -66,23 +67,7 @@ const float* Px(const Frame& f, int x, int y) {
   return &f.pixels[(std::size_t(y) * f.region.width() + x) * f.channels()];
 }
 
-// The true sphere, traced analytically: refract in at the hit, cross the chord, refract out.
-std::optional<glm::dvec3> AnalyticSphere(const glm::dvec3& o, const glm::dvec3& d, double R,
-                                         double ior, double* cos_entry) {
-  const double b = glm::dot(o, d), c = glm::dot(o, o) - R * R, disc = b * b - c;
-  if (disc < 0) return std::nullopt;
-  const glm::dvec3 p1 = o + (-b - std::sqrt(disc)) * d;
-  const glm::dvec3 n1 = p1 / R;
-  *cos_entry = -glm::dot(d, n1);
-  const auto in = optics::Refract(d, n1, 1.0, ior);  // |d| = 1 = nu_out
-  if (in.status != optics::Status::ok) return std::nullopt;
-  const glm::dvec3 t = in.s / ior;
-  const double tb = glm::dot(p1, t);
-  const glm::dvec3 p2 = p1 + (-2 * tb) * t;  // the chord of a sphere through the origin
-  const auto out = optics::Refract(in.s, -p2 / R, ior, 1.0);
-  if (out.status != optics::Status::ok) return std::nullopt;
-  return glm::normalize(out.s);
-}
+using test::AnalyticSphere;
 
 TEST(RenderGlass, LocalExactSphereMatchesTheAnalyticTrace) {
   Scene s = BaseScene(96, 96);
